@@ -1,0 +1,398 @@
+"""Parameters of the towed wheel and their dimensionless form.
+
+Reference: "Micro-shimmy of towed structures in experimentally uncharted unstable
+parameter domain", section 2.3, eqs. (8)-(10); Tables 1 and 2.
+
+This module is the *one* place where parameters are validated.  Every other part of
+the project (linear analysis, solvers, FMU, scenarios) receives instances of the frozen
+dataclasses below and trusts them.  Each field carries its unit, a description and its
+valid range in ``field(metadata=...)``; parameter files, CLI help and FMU variable
+descriptions are generated from that metadata.
+
+Units: SI throughout (k in N/m^2, not the kN/m^2 of the paper's tables).
+
+Sign conventions (Figure 1 of the paper): x points forward along the caster from the
+wheel centre (leading edge L at x = +a, trailing edge R at x = -a); the king pin A sits
+at x = l ahead of the wheel centre; psi is the caster angle about the vertical axis
+through A; q(x, t) is the lateral deformation of the tyre centre line in the frame
+moving with the caster.  Negative l (the king pin behind the wheel: a pushed wheel) is
+allowed in the linear analysis, as in the paper's Fig. 2.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib  # type: ignore[no-redef]
+
+__all__ = [
+    "ParameterError",
+    "Range",
+    "TowedWheelParams",
+    "DimensionlessParams",
+    "to_dimensionless",
+    "from_dimensionless",
+    "natural_frequency",
+    "load_params",
+    "dump_params_toml",
+    "apply_overrides",
+    "describe_fields",
+    "validate",
+]
+
+
+class ParameterError(ValueError):
+    """A parameter is missing, misspelled, non-finite or outside its valid range.
+
+    The message always names the parameter and its valid range, on one line.
+    """
+
+
+@dataclass(frozen=True)
+class Range:
+    """A real interval; ``lo_open``/``hi_open`` make the ends exclusive."""
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def contains(self, x: float) -> bool:
+        if self.lo_open:
+            ok_lo = x > self.lo
+        else:
+            ok_lo = x >= self.lo
+        if self.hi_open:
+            ok_hi = x < self.hi
+        else:
+            ok_hi = x <= self.hi
+        return ok_lo and ok_hi
+
+    def __str__(self) -> str:
+        lb = "(" if (self.lo_open or math.isinf(self.lo)) else "["
+        rb = ")" if (self.hi_open or math.isinf(self.hi)) else "]"
+        return f"{lb}{_fmt(self.lo)}, {_fmt(self.hi)}{rb}"
+
+
+def _fmt(x: float) -> str:
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return f"{x:g}"
+
+
+def positive(hi: float = math.inf) -> Range:
+    return Range(0.0, hi, lo_open=True)
+
+
+def nonnegative(hi: float = math.inf) -> Range:
+    return Range(0.0, hi)
+
+
+def _p(unit: str, description: str, rng: Range, default: float | None = None, *,
+       symbol: str | None = None):
+    """A parameter field with unit, description and valid range in its metadata."""
+    md = {"unit": unit, "description": description, "range": rng, "symbol": symbol}
+    if default is None:
+        return field(metadata=md)
+    return field(default=default, metadata=md)
+
+
+def describe_fields(cls) -> list[dict[str, Any]]:
+    """Name, unit, description, range and default of every field of a parameter class."""
+    out = []
+    for f in dataclasses.fields(cls):
+        md = f.metadata
+        default = None if f.default is dataclasses.MISSING else f.default
+        out.append({
+            "name": f.name,
+            "unit": md.get("unit", ""),
+            "description": md.get("description", ""),
+            "range": md.get("range", Range()),
+            "default": default,
+        })
+    return out
+
+
+def _check_value(cls_name: str, f: dataclasses.Field, value: Any) -> float:
+    md = f.metadata
+    rng: Range = md.get("range", Range())
+    unit = md.get("unit", "")
+    what = f"{f.name} ({md.get('description', '')}, {unit})" if unit else f.name
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"parameter '{f.name}' = {value!r} is not a number: {what} must be a real "
+                f"number in {rng}") from None
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(
+            f"parameter '{f.name}' = {value} is not finite: {what} must be in {rng}")
+    if not rng.contains(value):
+        raise ParameterError(
+            f"parameter '{f.name}' = {value:g} is out of range: {what} must be in {rng}")
+    return value
+
+
+def validate(obj) -> None:
+    """Check every field of a parameter dataclass against its metadata range.
+
+    Called from ``__post_init__``; coerces ints to floats in place.
+    """
+    for f in dataclasses.fields(obj):
+        if "range" not in f.metadata:
+            continue
+        v = _check_value(type(obj).__name__, f, getattr(obj, f.name))
+        object.__setattr__(obj, f.name, v)
+
+
+@dataclass(frozen=True)
+class TowedWheelParams:
+    """Dimensional parameters of the towed wheel (Figure 1, Tables 1 and 2), SI units."""
+
+    v: float = _p("m/s", "towing speed of the king pin", Range(0.0, 1000.0), 0.2978)
+    l: float = _p("m", "caster length, king pin to wheel centre (negative: pushed wheel)",
+                  Range(-100.0, 100.0), 0.1975)
+    sigma: float = _p("m", "relaxation length of the tyre", nonnegative(100.0), 0.079)
+    a: float = _p("m", "half length of the contact patch", positive(10.0), 0.0395)
+    J_A: float = _p("kg m^2", "mass moment of inertia about the king pin axis",
+                    positive(1e6), 3.9742)
+    k: float = _p("N/m^2", "lateral tyre stiffness per unit length", positive(1e10), 62.6e3)
+    b: float = _p("N s/m^2", "lateral tyre damping per unit length", nonnegative(1e10), 99.63)
+    b_t: float = _p("N m s/rad", "torsional viscous damping at the king pin bearing",
+                    nonnegative(1e8), 0.0)
+    F_z: float = _p("N", "normal load on the tyre", positive(1e7), 200.0)
+    mu_s: float = _p("1", "static coefficient of friction", positive(100.0), 1.0)
+    mu_d: float = _p("1", "dynamic (sliding) coefficient of friction", positive(100.0), 0.7)
+    m: float = _p("kg", "mass of the towed structure (caster and wheel); used only for "
+                  "hitch motion", nonnegative(1e6), 10.0)
+    l_c: float = _p("m", "distance of the centre of mass from the king pin, along the "
+                    "caster; used only for hitch motion", Range(-100.0, 100.0), 0.1)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if self.mu_d > self.mu_s:
+            raise ParameterError(
+                f"parameter 'mu_d' = {self.mu_d:g} is out of range: mu_d (dynamic "
+                f"coefficient of friction, 1) must be in (0, mu_s] = (0, {self.mu_s:g}]")
+        if self.m * self.l_c ** 2 > self.J_A * (1.0 + 1e-12):
+            raise ParameterError(
+                f"parameter 'm' = {self.m:g} is out of range: m (mass of the towed "
+                f"structure, kg) must be in [0, J_A/l_c^2] = [0, "
+                f"{self.J_A / self.l_c ** 2 if self.l_c else math.inf:g}] "
+                f"(parallel-axis theorem, J_A >= m l_c^2)")
+
+    # -- derived quantities ---------------------------------------------------------
+    @property
+    def omega_n(self) -> float:
+        """Angular natural frequency at zero speed, eq. (8), rad/s."""
+        return natural_frequency(self)
+
+    @property
+    def f_n(self) -> float:
+        """Natural frequency at zero speed, Hz."""
+        return self.omega_n / (2.0 * math.pi)
+
+    def replace(self, **changes: float) -> "TowedWheelParams":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class DimensionlessParams:
+    """Dimensionless parameters of eq. (10) and the damping ratio of eq. (9)."""
+
+    V: float = _p("1", "dimensionless towing speed v/(2 a omega_n)", positive(1e6), 0.3)
+    L: float = _p("1", "dimensionless caster length l/a", Range(-1e6, 1e6), 5.0)
+    Sigma: float = _p("1", "dimensionless relaxation length sigma/a", nonnegative(1e6), 2.0)
+    zeta: float = _p("1", "damping ratio, eq. (9)", nonnegative(1e3), 0.01)
+    B: float = _p("1", "dimensionless torsional damping b_t/(2 a^3 b)", nonnegative(1e12), 0.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    def replace(self, **changes: float) -> "DimensionlessParams":
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def N(self) -> float:
+        """L^2 + 1/3 + Sigma (L^2 + 1 + Sigma): S/a^3 of eq. (8), denominator in (12), (14)."""
+        L, S = self.L, self.Sigma
+        return L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
+
+
+def _stiffness_integral(p: TowedWheelParams) -> float:
+    """S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma), the bracket in eqs. (8), (9).
+
+    It is (1/k) times the restoring moment stiffness of the tyre about the king pin per
+    unit angle per unit of 2k: the patch term plus both exponential tails of eq. (5).
+    """
+    a, l, s = p.a, p.l, p.sigma
+    return a * (l * l + a * a / 3.0) + s * (l * l + a * a + a * s)
+
+
+def natural_frequency(p: TowedWheelParams) -> float:
+    """omega_n = sqrt((2k/J_A) (a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma))), eq. (8)."""
+    return math.sqrt(2.0 * p.k / p.J_A * _stiffness_integral(p))
+
+
+def to_dimensionless(p: TowedWheelParams) -> DimensionlessParams:
+    """V, L, Sigma, zeta, B from dimensional parameters, eqs. (8)-(10).
+
+    Needs v > 0 (V is proportional to v) and b > 0 when b_t > 0 (B = b_t/(2 a^3 b)).
+    """
+    if not p.v > 0.0:
+        raise ParameterError(
+            f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
+            f"(0, 1000] for the dimensionless parameters V = v/(2 a omega_n) of eq. (10)")
+    if p.b == 0.0 and p.b_t > 0.0:
+        raise ParameterError(
+            f"parameter 'b' = 0 is out of range: b (lateral tyre damping per unit length, "
+            f"N s/m^2) must be in (0, 1e10] when b_t > 0, since B = b_t/(2 a^3 b), eq. (10)")
+    wn = natural_frequency(p)
+    S = _stiffness_integral(p)
+    zeta = (2.0 * p.b / p.J_A * S + p.b_t / p.J_A) / (2.0 * wn)  # eq. (9)
+    B = p.b_t / (2.0 * p.a ** 3 * p.b) if p.b > 0 else 0.0
+    return DimensionlessParams(V=p.v / (wn * 2.0 * p.a), L=p.l / p.a, Sigma=p.sigma / p.a,
+                               zeta=zeta, B=B)
+
+
+def from_dimensionless(d: DimensionlessParams, base: TowedWheelParams) -> TowedWheelParams:
+    """Dimensional parameters that realise ``d``, keeping a, J_A, k, F_z, mu of ``base``.
+
+    Inverts eqs. (8)-(10): l = L a, sigma = Sigma a, v = 2 a omega_n V, and b, b_t from
+    zeta and B (zeta = b (2 S + 2 a^3 B) / (2 omega_n J_A) with S of eq. (8)).
+    """
+    a = base.a
+    tmp = dataclasses.replace(base, l=d.L * a, sigma=d.Sigma * a, v=base.v)
+    wn = natural_frequency(tmp)
+    S = _stiffness_integral(tmp)
+    b = 2.0 * wn * base.J_A * d.zeta / (2.0 * S + 2.0 * a ** 3 * d.B)
+    b_t = 2.0 * a ** 3 * b * d.B
+    return dataclasses.replace(tmp, v=2.0 * a * wn * d.V, b=b, b_t=b_t)
+
+
+# -- files and overrides ---------------------------------------------------------------
+
+_FILE_CLASSES = {"TowedWheelParams": TowedWheelParams}
+
+
+def _field_map(cls) -> dict[str, dataclasses.Field]:
+    return {f.name: f for f in dataclasses.fields(cls)}
+
+
+def _close_names(name: str, names) -> str:
+    import difflib
+    close = difflib.get_close_matches(name, list(names), n=1)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def params_from_mapping(values: Mapping[str, Any], cls=TowedWheelParams, *,
+                        source: str = "parameters"):
+    """Build ``cls`` from {name: value} or {name: {value=..., unit=...}}.
+
+    Unknown keys, wrong units and out-of-range values raise ParameterError naming them.
+    Missing keys take the field defaults.
+    """
+    fields = _field_map(cls)
+    kwargs: dict[str, Any] = {}
+    for key, raw in values.items():
+        if key not in fields:
+            raise ParameterError(
+                f"unknown parameter '{key}' in {source}{_close_names(key, fields)}; valid "
+                f"names: {', '.join(fields)}")
+        f = fields[key]
+        unit = f.metadata.get("unit", "")
+        if isinstance(raw, Mapping):
+            extra = set(raw) - {"value", "unit", "description"}
+            if extra or "value" not in raw:
+                raise ParameterError(
+                    f"parameter '{key}' in {source} must be a number or a table "
+                    f"{{ value = ..., unit = \"{unit}\" }}; got keys {sorted(raw)}")
+            if "unit" in raw and str(raw["unit"]).replace(" ", "") != unit.replace(" ", ""):
+                raise ParameterError(
+                    f"parameter '{key}' in {source} has unit '{raw['unit']}'; {key} must be "
+                    f"given in '{unit}' (SI), valid range {f.metadata['range']}")
+            raw = raw["value"]
+        kwargs[key] = raw
+    # validate each named value before construction so errors name the file's key
+    for key, raw in kwargs.items():
+        kwargs[key] = _check_value(cls.__name__, fields[key], raw)
+    return cls(**kwargs)
+
+
+def load_params(path: str | Path, cls=TowedWheelParams):
+    """Read a parameter file (TOML, SI units, ``[parameters]`` table).
+
+    Format::
+
+        [parameters]
+        v = { value = 0.2978, unit = "m/s" }
+        l = { value = 0.1975, unit = "m" }
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"parameter file '{path}' does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"parameter file '{path}' is not valid TOML: {exc}") from None
+    unknown = set(data) - {"parameters", "meta"}
+    if unknown:
+        raise ParameterError(
+            f"unknown table(s) {sorted(unknown)} in parameter file '{path}'; expected "
+            f"[parameters] and optionally [meta]")
+    if "parameters" not in data:
+        raise ParameterError(f"parameter file '{path}' has no [parameters] table")
+    return params_from_mapping(data["parameters"], cls, source=f"'{path}'")
+
+
+def parse_override(text: str) -> tuple[str, float]:
+    """Parse ``NAME=VALUE`` (SI units) as given to ``--set``."""
+    if "=" not in text:
+        raise ParameterError(f"--set expects NAME=VALUE, got '{text}'")
+    name, _, val = text.partition("=")
+    name = name.strip()
+    try:
+        value = float(val)
+    except ValueError:
+        raise ParameterError(f"--set {name}: '{val}' is not a number") from None
+    return name, value
+
+
+def apply_overrides(p, overrides: Mapping[str, Any] | list[str]):
+    """A copy of ``p`` with ``{name: value}`` or ``["name=value", ...]`` applied and validated."""
+    if not isinstance(overrides, Mapping):
+        overrides = dict(parse_override(t) for t in overrides)
+    fields = _field_map(type(p))
+    for key in overrides:
+        if key not in fields:
+            raise ParameterError(
+                f"unknown parameter '{key}'{_close_names(key, fields)}; valid names: "
+                f"{', '.join(fields)}")
+    merged = {f: getattr(p, f) for f in fields}
+    merged.update({k: _check_value(type(p).__name__, fields[k], v)
+                   for k, v in overrides.items()})
+    return type(p)(**merged)
+
+
+def dump_params_toml(p, title: str = "") -> str:
+    """A parameter file for ``p``, with units and descriptions from the field metadata."""
+    lines = []
+    if title:
+        lines.append(f"# {title}")
+    lines.append("[parameters]")
+    for d in describe_fields(type(p)):
+        val = getattr(p, d["name"])
+        lines.append(f'{d["name"]} = {{ value = {val!r}, unit = "{d["unit"]}" }}'
+                     f'  # {d["description"]}; range {d["range"]}')
+    return "\n".join(lines) + "\n"
