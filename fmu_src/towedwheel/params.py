@@ -45,6 +45,10 @@ __all__ = [
     "apply_overrides",
     "describe_fields",
     "validate",
+    "SolverOptions",
+    "SCHEMES",
+    "check_inputs",
+    "check_solver_params",
 ]
 
 
@@ -396,3 +400,95 @@ def dump_params_toml(p, title: str = "") -> str:
         lines.append(f'{d["name"]} = {{ value = {val!r}, unit = "{d["unit"]}" }}'
                      f'  # {d["description"]}; range {d["range"]}')
     return "\n".join(lines) + "\n"
+
+
+# -- nonlinear solver options and time-dependent inputs ---------------------------------
+
+SCHEMES = ("fast", "reference")
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Options of the nonlinear solver (``towedwheel.nonlinear``), validated here.
+
+    ``dt = 0`` means the scheme's default step: ``reference`` uses the paper's
+    ``dt = 2a/(20 v (n-1))`` (section 4), ``fast`` uses ``dt = cfl * 2a/(v (n-1))``;
+    both are capped by ``dt_max`` (so that v -> 0, standstill, needs no division by v).
+    """
+
+    n: float = _p("1", "number of mesh points on the contact patch [-a, a]",
+                  Range(10.0, 20000.0), 100)
+    scheme: str = field(default="fast", metadata={
+        "description": "time-stepping scheme: 'fast' (default) or 'reference' (paper)"})
+    sliding: bool = field(default=True, metadata={
+        "description": "partial sliding in the contact patch, eqs. (18)-(22)"})
+    dt: float = _p("s", "time step override (0: the scheme's default)", nonnegative(1.0), 0.0)
+    dt_max: float = _p("s", "largest time step (used when v is small or zero)",
+                       positive(1.0), 5e-3)
+    cfl: float = _p("1", "Courant number of the fast scheme w.r.t. the towing speed",
+                    positive(4.0), 1.0)
+    relax_tol: float = _p("1", "reference scheme: relative force residual that ends the "
+                          "explicit sliding relaxation", Range(1e-12, 1e-1), 1e-6)
+    relax_substeps: float = _p("1", "reference scheme: ratio of the main step to the "
+                               "explicit relaxation step (the paper's 1000)",
+                               Range(1.0, 1e9), 1000)
+    record_every: float = _p("1", "keep every k-th step in the time series", Range(1, 1e9), 1)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if self.scheme not in SCHEMES:
+            raise ParameterError(
+                f"option 'scheme' = {self.scheme!r} is not valid: scheme must be one of "
+                f"{', '.join(repr(s) for s in SCHEMES)}")
+        if not isinstance(self.sliding, bool):
+            raise ParameterError(
+                f"option 'sliding' = {self.sliding!r} is not valid: sliding must be True "
+                f"or False")
+        for name in ("n", "record_every"):
+            val = getattr(self, name)
+            if val != int(val):
+                raise ParameterError(
+                    f"option '{name}' = {val:g} is not valid: {name} must be an integer in "
+                    f"{_field_map(SolverOptions)[name].metadata['range']}")
+            object.__setattr__(self, name, int(val))
+
+    def replace(self, **changes: Any) -> "SolverOptions":
+        return dataclasses.replace(self, **changes)
+
+
+def check_solver_params(p: TowedWheelParams) -> None:
+    """Extra conditions of the nonlinear solver on otherwise valid parameters."""
+    if not p.sigma > 0.0:
+        raise ParameterError(
+            f"parameter 'sigma' = {p.sigma:g} is out of range: sigma (relaxation length of "
+            f"the tyre, m) must be in (0, 100] for the nonlinear solver (the tails (5) and "
+            f"the no-kink conditions need sigma > 0)")
+
+
+_INPUT_RANGES = {
+    "v": ("towing speed of the king pin, m/s", Range(0.0, 1000.0)),
+    "w": ("lateral velocity of the king pin, m/s", Range(-1000.0, 1000.0)),
+    "wdot": ("lateral acceleration of the king pin, m/s^2", Range(-1e6, 1e6)),
+}
+
+
+def check_inputs(v: float, w: float = 0.0, wdot: float = 0.0) -> None:
+    """Validate the time-dependent inputs of the nonlinear solver at one instant.
+
+    Raises ParameterError naming the input and its valid range (never lets a NaN or a
+    negative towing speed into the solver).
+    """
+    for name, val in (("v", v), ("w", w), ("wdot", wdot)):
+        desc, rng = _INPUT_RANGES[name]
+        try:
+            x = float(val)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"input '{name}' = {val!r} is not a number: {name} ({desc}) must be in "
+                f"{rng}") from None
+        if not math.isfinite(x):
+            raise ParameterError(
+                f"input '{name}' = {x} is not finite: {name} ({desc}) must be in {rng}")
+        if not rng.contains(x):
+            raise ParameterError(
+                f"input '{name}' = {x:g} is out of range: {name} ({desc}) must be in {rng}")

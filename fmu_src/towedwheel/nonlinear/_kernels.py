@@ -1,0 +1,502 @@
+"""Numba-compiled hot loops of the nonlinear solver (private).
+
+Everything here works on plain float64 arrays; see ``model.py`` for the meaning of the
+packed arrays and ``docs/nonlinear_model.md`` for the derivations.
+
+Packed parameter array ``par``:
+    0 l, 1 sigma, 2 a, 3 J_A, 4 k, 5 b, 6 b_t, 7 m, 8 l_c, 9 h (mesh spacing)
+State ``y``: y[0] = psi, y[1] = psidot, y[2:] = q at the nodes x_i = -a + i h
+(node 0 is the trailing edge R, node n-1 the leading edge L).
+Accumulators ``acc``: 0 W_tow, 1 W_visc, 2 W_slip, 3 W_edge, 4 W_string (J).
+Outputs ``out`` (see model.OUTPUT_NAMES for the order).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+NOUT = 17  # length of the per-step output vector (model.OUTPUT_NAMES)
+
+
+@njit(cache=True)
+def rhs(psi, om, q, v, w, wdot, x, W, par, order, qt, Dq, xd, d):
+    """Semi-discrete right-hand side of eqs. (1)-(3) with the tails (5).
+
+    Fills qt (dq/dt at the nodes, eq. (2) with upwinding by the sign of xdot, eq. (3)),
+    Dq (material derivative of sticking points), xd (xdot), d (upwind dq/dx).
+    Returns (psiddot, F_y, M_z, P_tow, P_visc, P_edge).
+    """
+    n = q.shape[0]
+    l = par[0]; sig = par[1]; a = par[2]; J = par[3]; k = par[4]; b = par[5]
+    bt = par[6]; m = par[7]; lc = par[8]; h = par[9]
+    sp = math.sin(psi); cp = math.cos(psi)
+    u = v * sp - w * cp          # lateral (caster y) speed of the king pin, negated
+    c = v * cp + w * sp          # longitudinal (caster x) speed of the king pin
+    for i in range(n):
+        xd[i] = -c + q[i] * om                    # eq. (3)
+        Dq[i] = u + (l - x[i]) * om               # eq. (2): material derivative
+    inv6h = 1.0 / (6.0 * h); inv2h = 1.0 / (2.0 * h)
+    for i in range(n):
+        if xd[i] < 0.0:            # material moves towards R: information from +x
+            if i == n - 1:
+                d[i] = -q[i] / sig                # no kink at the inflow edge L
+            elif order == 3 and i >= 1 and i <= n - 3:
+                d[i] = (-2.0 * q[i - 1] - 3.0 * q[i] + 6.0 * q[i + 1] - q[i + 2]) * inv6h
+            elif i <= n - 3:
+                d[i] = (-3.0 * q[i] + 4.0 * q[i + 1] - q[i + 2]) * inv2h
+            else:                   # i == n-2
+                if xd[n - 1] < 0.0:
+                    d[i] = 2.0 * (q[n - 1] - q[n - 2]) / h + q[n - 1] / sig
+                else:
+                    d[i] = (q[n - 1] - q[n - 2]) / h
+        elif xd[i] > 0.0:          # material moves towards L: information from -x
+            if i == 0:
+                d[i] = q[0] / sig                 # no kink at the inflow edge R
+            elif order == 3 and i >= 2 and i <= n - 2:
+                d[i] = (q[i - 2] - 6.0 * q[i - 1] + 3.0 * q[i] + 2.0 * q[i + 1]) * inv6h
+            elif i >= 2:
+                d[i] = (3.0 * q[i] - 4.0 * q[i - 1] + q[i - 2]) * inv2h
+            else:                   # i == 1
+                if xd[0] > 0.0:
+                    d[i] = 2.0 * (q[1] - q[0]) / h - q[0] / sig
+                else:
+                    d[i] = (q[1] - q[0]) / h
+        else:
+            d[i] = 0.0
+        qt[i] = Dq[i] - xd[i] * d[i]
+    q0 = q[0]; qN = q[n - 1]
+    # tail velocities: material derivative of the imposed exponential tails (5)
+    wR = Dq[0] - xd[0] * (d[0] - q0 / sig)
+    wL = Dq[n - 1] - xd[n - 1] * (d[n - 1] + qN / sig)
+    Fp = 0.0; Mp = 0.0; Mzp = 0.0; Pv = 0.0
+    for i in range(n):
+        f = k * q[i] + b * Dq[i]
+        Fp += W[i] * f
+        Mp += W[i] * (l - x[i]) * f
+        Mzp += W[i] * x[i] * f
+        Pv += W[i] * b * Dq[i] * Dq[i]
+    Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL)
+    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \
+        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)
+    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))
+    omdot = (-bt * om - Mt + m * lc * wdot * cp) / J
+    P_tow = u * Fy + m * lc * wdot * cp * om
+    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)
+    F_adv = 0.5 * k * (qN * qN * xd[n - 1] - q0 * q0 * xd[0]) \
+        - k * om * (qN ** 3 - q0 ** 3) / 6.0
+    P_edge = F_adv + k * sig * (q0 * xd[0] * d[0] + qN * xd[n - 1] * d[n - 1]) \
+        + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL) \
+        + b * sig * (wR * Dq[0] + wL * Dq[n - 1]) - 0.5 * b * sig * (wR * wR + wL * wL)
+    return omdot, Fy, Mz, P_tow, P_visc, P_edge
+
+
+@njit(cache=True)
+def stored_energy(om, q, W, par):
+    """E = J_A psidot^2/2 + k/2 int_patch q^2 + k sigma/2 (q_R^2 + q_L^2)."""
+    n = q.shape[0]
+    k = par[4]; sig = par[1]; J = par[3]
+    s = 0.0
+    for i in range(n):
+        s += W[i] * q[i] * q[i]
+    return 0.5 * J * om * om + 0.5 * k * s + 0.5 * k * sig * (q[0] ** 2 + q[n - 1] ** 2)
+
+
+@njit(cache=True)
+def string_energy(q, par):
+    """k sigma^2/2 int_patch q'^2 (discrete), the string part of the sliding potential."""
+    n = q.shape[0]
+    k = par[4]; sig = par[1]; h = par[9]
+    s = 0.0
+    for i in range(n - 1):
+        dq = q[i + 1] - q[i]
+        s += dq * dq
+    return 0.5 * k * sig * sig * s / h
+
+
+@njit(cache=True)
+def grad_pi(q, i, W, par):
+    """d Pi/d q_i of Pi = foundation + tails + string energy (discrete)."""
+    n = q.shape[0]
+    k = par[4]; sig = par[1]; h = par[9]
+    ks = k * sig * sig / h
+    g = k * W[i] * q[i]
+    if i == 0:
+        g += k * sig * q[0] + ks * (q[0] - q[1])
+    elif i == n - 1:
+        g += k * sig * q[i] + ks * (q[i] - q[i - 1])
+    else:
+        g += ks * (2.0 * q[i] - q[i - 1] - q[i + 1])
+    return g
+
+
+@njit(cache=True)
+def quad_H(dl, W, par):
+    """dl^T H dl with H the Hessian of Pi."""
+    n = dl.shape[0]
+    k = par[4]; sig = par[1]; h = par[9]
+    s = 0.0
+    for i in range(n):
+        s += k * W[i] * dl[i] * dl[i]
+    s += k * sig * (dl[0] ** 2 + dl[n - 1] ** 2)
+    t = 0.0
+    for i in range(n - 1):
+        e = dl[i + 1] - dl[i]
+        t += e * e
+    return s + k * sig * sig / h * t
+
+
+@njit(cache=True)
+def detect(q, Dq, W, pcr, par, S, sgn, tiny):
+    """Add to the sliding set S the nodes where |p_req| > p_cr, eq. (21); count them."""
+    n = q.shape[0]
+    b = par[5]
+    new = 0
+    for i in range(n):
+        if S[i]:
+            continue
+        preq = grad_pi(q, i, W, par) / W[i] + b * Dq[i]
+        if abs(preq) > pcr[i] + tiny:
+            S[i] = True
+            sgn[i] = 1.0 if preq > 0.0 else -1.0
+            new += 1
+    return new
+
+
+@njit(cache=True)
+def relax_direct(q, Dq, W, pcr, pd, par, S, sgn, q0, dl, lo, di, up, rr, tiny, maxit):
+    """Sliding relaxation, eq. (20) to its fast equilibrium, solved directly.
+
+    On the sliding set S: k(q - sigma^2 q'') + b Dq = sign * p_d (discrete, with the
+    tails' no-kink terms at R and L, Dirichlet at sticking neighbours): one tridiagonal
+    solve per growth of S. Returns (W_slip, W_jumpvisc, dE_string, iterations).
+    """
+    n = q.shape[0]
+    k = par[4]; sig = par[1]; h = par[9]; b = par[5]
+    ks = k * sig * sig / h
+    Wsl = 0.0; Wjv = 0.0; dEs = 0.0
+    it = 0
+    for i in range(n):
+        S[i] = False
+        sgn[i] = 0.0
+    while it < maxit:
+        new = detect(q, Dq, W, pcr, par, S, sgn, tiny)
+        if new == 0:
+            break
+        it += 1
+        Es0 = string_energy(q, par)
+        for i in range(n):
+            q0[i] = q[i]
+            if not S[i]:
+                lo[i] = 0.0; up[i] = 0.0; di[i] = 1.0; rr[i] = q[i]
+                continue
+            dg = k * W[i]
+            if i == 0 or i == n - 1:
+                dg += k * sig + ks
+            else:
+                dg += 2.0 * ks
+            di[i] = dg
+            rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i])
+            lo[i] = 0.0; up[i] = 0.0
+            if i > 0:
+                if S[i - 1]:
+                    lo[i] = -ks
+                else:
+                    rhs_i += ks * q[i - 1]
+            if i < n - 1:
+                if S[i + 1]:
+                    up[i] = -ks
+                else:
+                    rhs_i += ks * q[i + 1]
+            rr[i] = rhs_i
+        # Thomas algorithm
+        for i in range(1, n):
+            f = lo[i] / di[i - 1]
+            di[i] -= f * up[i - 1]
+            rr[i] -= f * rr[i - 1]
+        q[n - 1] = rr[n - 1] / di[n - 1]
+        for i in range(n - 2, -1, -1):
+            q[i] = (rr[i] - up[i] * q[i + 1]) / di[i]
+        sw = 0.0; sd = 0.0
+        for i in range(n):
+            dl[i] = q0[i] - q[i]
+            if S[i]:
+                sw += W[i] * pd[i] * abs(dl[i])
+                sd += W[i] * b * Dq[i] * (q[i] - q0[i])
+        Wsl += sw
+        Wjv += 0.5 * quad_H(dl, W, par) + sd
+        dEs += string_energy(q, par) - Es0
+    return Wsl, Wjv, dEs, it
+
+
+@njit(cache=True)
+def relax_explicit(q, Dq, W, pcr, pd, par, S, sgn, dl, ds, tol, pscale, tiny, maxit,
+                   maxsub):
+    """Sliding relaxation by explicit (forward Euler) steps of eq. (20) in fast time.
+
+    The paper's method: psi, psidot frozen, b dq/ds = p - p_req(q) on the sliding set
+    until every point sticks (force residual below tol * pscale), then the set is
+    checked again.  Returns (W_slip, W_jumpvisc, dE_string, substeps).
+    """
+    n = q.shape[0]
+    b = par[5]
+    Wsl = 0.0; Wjv = 0.0; dEs = 0.0
+    nsub = 0
+    for i in range(n):
+        S[i] = False
+        sgn[i] = 0.0
+    it = 0
+    while it < maxit:
+        new = detect(q, Dq, W, pcr, par, S, sgn, tiny)
+        if new == 0:
+            break
+        it += 1
+        Es0 = string_energy(q, par)
+        while nsub < maxsub:
+            res = 0.0
+            for i in range(n):
+                if S[i]:
+                    g = W[i] * (sgn[i] * pd[i] - b * Dq[i]) - grad_pi(q, i, W, par)
+                    r = abs(g) / W[i]
+                    if r > res:
+                        res = r
+                    dl[i] = ds * g / (b * W[i])
+                else:
+                    dl[i] = 0.0
+            if res < tol * pscale:
+                break
+            nsub += 1
+            sw = 0.0; sv = 0.0
+            for i in range(n):
+                if S[i]:
+                    sw += W[i] * pd[i] * abs(dl[i])
+                    sv += b * W[i] * dl[i] * dl[i] / ds + W[i] * b * Dq[i] * dl[i]
+            Wsl += sw
+            Wjv += sv - 0.5 * quad_H(dl, W, par)
+            for i in range(n):
+                q[i] += dl[i]
+        dEs += string_energy(q, par) - Es0
+    return Wsl, Wjv, dEs, nsub
+
+
+@njit(cache=True)
+def interp(q, xq, a, sig, h):
+    """q at xq: cubic Lagrange inside the patch, the tails (5) outside."""
+    n = q.shape[0]
+    if xq >= a:
+        return q[n - 1] * math.exp(-(xq - a) / sig)
+    if xq <= -a:
+        return q[0] * math.exp((xq + a) / sig)
+    s = (xq + a) / h
+    j = int(math.floor(s)) - 1
+    if j < 0:
+        j = 0
+    if j > n - 4:
+        j = n - 4
+    t = s - j          # position relative to node j, in [0, 3]
+    t0 = t; t1 = t - 1.0; t2 = t - 2.0; t3 = t - 3.0
+    return (-q[j] * t1 * t2 * t3 / 6.0 + q[j + 1] * t0 * t2 * t3 / 2.0
+            - q[j + 2] * t0 * t1 * t3 / 2.0 + q[j + 3] * t0 * t1 * t2 / 6.0)
+
+
+@njit(cache=True)
+def sl_transport(q, qn, x, par, u, c, om, dt, niter):
+    """Semi-Lagrangian transport of q over one step along the exact characteristics.
+
+    With u, c, om held at their mid-step values, a sticking material point obeys
+    d(x - l)/dt = -c + q om, dq/dt = u - (x - l) om: a rigid rotation, solved exactly
+    in complex form Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
+    phi = (1 - e^{-i theta})/(i theta).  The departure point of each node is found by
+    fixed-point iteration; departure points outside the patch take the tails (5).
+    """
+    n = q.shape[0]
+    l = par[0]; sig = par[1]; a = par[2]; h = par[9]
+    th = om * dt
+    ct = math.cos(th); st = math.sin(th)
+    if abs(th) < 1e-4:
+        phr = 1.0 - th * th / 6.0
+        phi = -th / 2.0 + th ** 3 / 24.0
+    else:
+        phr = st / th
+        phi = -(1.0 - ct) / th
+    # F = (-c + i u) dt (phr + i phi)
+    Fr = dt * (-c * phr - u * phi)
+    Fi = dt * (-c * phi + u * phr)
+    for i in range(n):
+        Xi = x[i] - l
+        xdp = x[i] + (c - q[i] * om) * dt
+        for it in range(niter):
+            qd = interp(q, xdp, a, sig, h)
+            Xd = xdp - l
+            Xa = ct * Xd + st * qd + Fr
+            xdp += Xi - Xa
+        qd = interp(q, xdp, a, sig, h)
+        Xd = xdp - l
+        qn[i] = -st * Xd + ct * qd + Fi
+
+
+@njit(cache=True)
+def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, P_str,
+                 slide_frac, E, v, w, wdot, par):
+    n = q.shape[0]
+    m = par[7]; lc = par[8]
+    sp = math.sin(psi); cp = math.cos(psi)
+    qa = 0.0
+    for i in range(n):
+        if abs(q[i]) > qa:
+            qa = abs(q[i])
+    # force of the hitch on the towed structure, ground frame (X towing direction)
+    FAX = m * (lc * omdot * sp + lc * om * om * cp) + Fy * sp
+    FAY = m * (wdot - lc * omdot * cp + lc * om * om * sp) - Fy * cp
+    out[0] = psi; out[1] = om; out[2] = q[n - 1]; out[3] = q[0]
+    out[4] = Fy; out[5] = Mz; out[6] = FAX; out[7] = FAY; out[8] = slide_frac
+    out[9] = P_tow; out[10] = P_visc; out[11] = P_slip; out[12] = P_edge
+    out[13] = P_str; out[14] = E; out[15] = qa; out[16] = omdot
+
+
+@njit(cache=True)
+def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, explicit,
+                      tol, pscale, ds, maxsub, order, qt, Dq, xd, d, S, sgn, q0, dl, lo,
+                      di, up, rr, maxit):
+    """Sliding relaxation after a step (if enabled), then the per-step outputs."""
+    n = y.shape[0] - 2
+    q = y[2:]
+    Wsl = 0.0; Wjv = 0.0; dEs = 0.0; nsub = 0
+    if sliding:
+        sp = math.sin(y[0]); cp = math.cos(y[0])
+        u = v * sp - w * cp
+        for j in range(n):
+            Dq[j] = u + (par[0] - x[j]) * y[1]     # sticking material derivative
+        if explicit:
+            Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, S, sgn, dl, ds,
+                                                 tol, pscale, 1e-9 * pscale, maxit, maxsub)
+        else:
+            Wsl, Wjv, dEs, nsub = relax_direct(q, Dq, W, pcr, pd, par, S, sgn, q0, dl, lo,
+                                               di, up, rr, 1e-9 * pscale, maxit)
+        acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
+    omdot, Fy, Mz, Pt, Pv, Pe = rhs(y[0], y[1], q, v, w, wdot, x, W, par, order, qt, Dq,
+                                    xd, d)
+    sf = 0.0
+    if sliding:
+        for j in range(n):
+            if S[j]:
+                sf += W[j]
+        sf /= 2.0 * par[2]
+    fill_outputs(out, y[0], y[1], omdot, q, Fy, Mz, Pt, Pv + Wjv / dt, Pe, Wsl / dt,
+                 dEs / dt, sf, stored_energy(y[1], q, W, par), v, w, wdot, par)
+    return nsub
+
+
+@njit(cache=True)
+def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
+                   tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
+                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit):
+    """One step of the reference scheme (section 4 of the paper).
+
+    Explicit Runge-Kutta in Shu-Osher form u_{s+1} = rk_a[s] u_0 + rk_b[s] (u_s +
+    dt f(u_s)) (SSP-RK3 by default) of the method of lines with 2nd-order upwind
+    differences; the energy accumulators are integrated as extra ODE components; then
+    the explicit sliding relaxation.  Returns the number of relaxation sub-steps."""
+    n = y.shape[0] - 2
+    for j in range(n + 2):
+        y0[j] = y[j]
+        yk[j] = y[j]
+    for j in range(3):
+        ak[j] = 0.0
+    for s in range(rk_a.shape[0]):
+        omdot, Fy, Mz, Pt, Pv, Pe = rhs(yk[0], yk[1], yk[2:], v, w, wdot, x, W, par, 2,
+                                        qt, Dq, xd, d)
+        f[0] = yk[1]; f[1] = omdot
+        for j in range(n):
+            f[j + 2] = qt[j]
+        fa[0] = Pt; fa[1] = Pv; fa[2] = Pe
+        for j in range(n + 2):
+            yk[j] = rk_a[s] * y0[j] + rk_b[s] * (yk[j] + dt * f[j])
+        for j in range(3):
+            ak[j] = rk_b[s] * (ak[j] + dt * fa[j])
+    for j in range(n + 2):
+        y[j] = yk[j]
+    acc[0] += ak[0]; acc[1] += ak[1]; acc[3] += ak[2]
+    return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
+                             True, tol, pscale, ds, maxsub, 2, qt, Dq, xd, d, S, sgn, q0,
+                             dl, lo, di, up, rr, maxit)
+
+
+@njit(cache=True)
+def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
+              qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes):
+    """One step of the fast scheme: semi-Lagrangian transport of q along the exact
+    (mid-step frozen) characteristics, a predictor-corrector (Hermite) step of the
+    rigid-body ODE (coefficients cf), trapezoidal energy accumulators, then the direct
+    (tridiagonal) sliding relaxation.  Returns the number of relaxation solves."""
+    n = y.shape[0] - 2
+    psi = y[0]; om = y[1]
+    q = y[2:]
+    a0, Fy, Mz, Pt0, Pv0, Pe0 = rhs(psi, om, q, v, w, wdot, x, W, par, 3, qt, Dq, xd, d)
+    # predictor (Taylor) and mid-step values
+    psip = psi + dt * om + cf[0] * dt * dt * a0
+    omp = om + dt * a0
+    psim = psi + 0.5 * dt * om + cf[1] * dt * dt * a0
+    omm = om + 0.5 * dt * a0
+    a1 = a0
+    for ps in range(passes):
+        sp = math.sin(psim); cp = math.cos(psim)
+        sl_transport(q, qn, x, par, v * sp - w * cp, v * cp + w * sp, omm, dt, niter)
+        a1, Fy, Mz, Pt, Pv, Pe = rhs(psip, omp, qn, v, w, wdot, x, W, par, 3, qt, Dq, xd, d)
+        # corrector (Hermite quadrature for psi, trapezoid for psidot)
+        omp = om + 0.5 * dt * (a0 + a1)
+        psip = psi + dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1)
+        psim = psi + 0.5 * dt * om + dt * dt * (a0 / 8.0 + (a1 - a0) / 48.0)
+        omm = om + 0.5 * dt * a0 + dt * (a1 - a0) / 8.0
+    y[0] = psip; y[1] = omp
+    for j in range(n):
+        q[j] = qn[j]
+    a2, Fy, Mz, Pt1, Pv1, Pe1 = rhs(y[0], y[1], q, v, w, wdot, x, W, par, 3, qt, Dq, xd, d)
+    acc[0] += 0.5 * dt * (Pt0 + Pt1)
+    acc[1] += 0.5 * dt * (Pv0 + Pv1)
+    acc[3] += 0.5 * dt * (Pe0 + Pe1)
+    return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
+                             False, 0.0, 1.0, 0.0, 0, 3, qt, Dq, xd, d, S, sgn, q0, dl, lo,
+                             di, up, rr, maxit)
+
+
+@njit(cache=True)
+def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par,
+                  sliding, tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
+                  qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit):
+    """nsteps reference steps with constant inputs; every k-th output row into rec.
+    Stops early (returning the steps done, negated) on a non-finite state."""
+    nsub = 0
+    r = 0
+    for s in range(nsteps):
+        nsub += step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
+                               tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
+                               qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit)
+        if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
+            return -(s + 1), nsub
+        if (s + 1) % every == 0:
+            for j in range(NOUT):
+                rec[r, j] = out[j]
+            r += 1
+    return nsteps, nsub
+
+
+@njit(cache=True)
+def run_fast(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
+             cf, qn, qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes):
+    """nsteps fast steps with constant inputs; every k-th output row into rec."""
+    nrel = 0
+    r = 0
+    for s in range(nsteps):
+        nrel += step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
+                          qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter,
+                          passes)
+        if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
+            return -(s + 1), nrel
+        if (s + 1) % every == 0:
+            for j in range(NOUT):
+                rec[r, j] = out[j]
+            r += 1
+    return nsteps, nrel

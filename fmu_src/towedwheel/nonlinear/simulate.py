@@ -1,0 +1,222 @@
+"""Convenience driver ``simulate`` and the run summary (issue 3's SUMMARY.json).
+
+The summary quantities are defined on the last ``window`` seconds (12 s, as for the
+spectra of Fig. 5(c)): amplitude_rad (half the peak-to-peak of psi), frequency_hz
+(spectral peak of psi), q_max_m (largest |q| on the patch), mean_slip_power_w; plus
+growth_rate_per_s (rate of the exponentially growing envelope, else None),
+energy_residual (closure error of the energy balance relative to the energy dissipated,
+viscous + friction, in the run), wall_s and realtime_factor.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from ..params import ParameterError, SolverOptions, TowedWheelParams
+from . import _kernels as K
+from .model import OUTPUT_NAMES
+from .solver import NonlinearSolver, make_solver
+
+
+@dataclass
+class SimulationResult:
+    time: np.ndarray                      # s
+    outputs: dict[str, np.ndarray]        # OUTPUT_NAMES -> arrays aligned with time
+    energy: dict[str, float]
+    summary: dict[str, Any]
+    q_final: np.ndarray
+    x: np.ndarray
+    solver: NonlinearSolver | None = field(default=None, repr=False)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.time if name == "time" else self.outputs[name]
+
+
+def _extrema(t: np.ndarray, y: np.ndarray):
+    """Times and values of the local extrema of y (parabolic refinement)."""
+    if len(y) < 3:
+        return np.array([]), np.array([])
+    dy = np.diff(y)
+    idx = np.where((dy[:-1] > 0) & (dy[1:] <= 0) | (dy[:-1] < 0) & (dy[1:] >= 0))[0] + 1
+    ts, vs = [], []
+    for i in idx:
+        y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+        den = y0 - 2 * y1 + y2
+        s = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+        s = max(-1.0, min(1.0, s))
+        dt = t[i + 1] - t[i]
+        ts.append(t[i] + s * dt)
+        vs.append(y1 - 0.25 * (y0 - y2) * s)
+    return np.array(ts), np.array(vs)
+
+
+def fit_envelope(t: np.ndarray, psi: np.ndarray, t_start: float, t_stop: float):
+    """(growth rate 1/s, frequency Hz, R^2) of psi on [t_start, t_stop] from its extrema:
+    log|extremum| regressed on time; frequency from the mean half-period."""
+    sel = (t >= t_start) & (t <= t_stop)
+    te, ve = _extrema(t[sel], psi[sel])
+    keep = np.abs(ve) > 0
+    te, ve = te[keep], ve[keep]
+    if len(te) < 4:
+        return None, None, 0.0
+    lg = np.log(np.abs(ve))
+    A = np.vstack([te, np.ones_like(te)]).T
+    coef, *_ = np.linalg.lstsq(A, lg, rcond=None)
+    fit = A @ coef
+    ss = np.sum((lg - lg.mean()) ** 2)
+    r2 = 1.0 - np.sum((lg - fit) ** 2) / ss if ss > 0 else 0.0
+    half = np.diff(te)
+    freq = 1.0 / (2.0 * np.mean(half))
+    return float(coef[0]), float(freq), float(r2)
+
+
+def spectral_peak(t: np.ndarray, y: np.ndarray) -> float | None:
+    """Frequency (Hz) of the largest spectral peak of y (Hann window, zero padding x16,
+    parabolic interpolation of the log magnitude)."""
+    if len(t) < 16:
+        return None
+    dt = (t[-1] - t[0]) / (len(t) - 1)
+    yy = (y - np.mean(y)) * np.hanning(len(y))
+    nfft = 1 << int(math.ceil(math.log2(16 * len(y))))
+    spec = np.abs(np.fft.rfft(yy, nfft))
+    spec[0] = 0.0
+    j = int(np.argmax(spec))
+    if spec[j] == 0.0:
+        return None
+    if 0 < j < len(spec) - 1:
+        a, b, c = np.log(spec[j - 1] + 1e-300), np.log(spec[j]), np.log(spec[j + 1] + 1e-300)
+        den = a - 2 * b + c
+        s = 0.5 * (a - c) / den if den != 0 else 0.0
+    else:
+        s = 0.0
+    return float((j + s) / (nfft * dt))
+
+
+def growth_rate(t: np.ndarray, psi: np.ndarray, t_skip: float = 2.0) -> float | None:
+    """Rate of the envelope while it grows exponentially (before it saturates), else None.
+
+    Uses the extrema after ``t_skip`` up to the first one above 30 % of the largest;
+    accepted if there are at least 6 extrema, the rate is positive and R^2 > 0.98."""
+    te, ve = _extrema(t, psi)
+    sel = te >= t_skip
+    te, ve = te[sel], np.abs(ve[sel])
+    if len(te) < 6:
+        return None
+    jmax = int(np.argmax(ve))
+    stop = np.argmax(ve >= 0.3 * ve[jmax]) if jmax < len(ve) - 1 else len(ve) - 1
+    stop = max(stop, 0)
+    te, ve = te[:stop + 1], ve[:stop + 1]
+    if len(te) < 6 or np.any(ve <= 0):
+        return None
+    lg = np.log(ve)
+    A = np.vstack([te, np.ones_like(te)]).T
+    coef, *_ = np.linalg.lstsq(A, lg, rcond=None)
+    ss = np.sum((lg - lg.mean()) ** 2)
+    r2 = 1.0 - np.sum((lg - A @ coef) ** 2) / ss if ss > 0 else 0.0
+    if coef[0] > 0 and r2 > 0.98:
+        return float(coef[0])
+    return None
+
+
+def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, float],
+              wall_s: float, t_span: float, window: float = 12.0) -> dict[str, Any]:
+    sel = time >= time[-1] - window
+    psi = out["psi"][sel]
+    dissipated = energy["W_visc"] + energy["W_slip"]
+    return {
+        "amplitude_rad": float(0.5 * (psi.max() - psi.min())),
+        "frequency_hz": spectral_peak(time[sel], psi),
+        "q_max_m": float(np.max(out["q_absmax"][sel])),
+        "growth_rate_per_s": growth_rate(time, out["psi"]),
+        "mean_slip_power_w": float(np.mean(out["P_slip"][sel])),
+        "energy_residual": (float(abs(energy["residual"]) / dissipated)
+                            if dissipated > 0 else None),
+        "wall_s": float(wall_s),
+        "realtime_factor": float(t_span / wall_s) if wall_s > 0 else None,
+        "window_s": float(min(window, time[-1] - time[0])),
+        "energy_J": {k: float(v) for k, v in energy.items()},
+    }
+
+
+def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
+             t_end: float = 60.0, inputs: dict[str, Any] | None = None,
+             initial: dict[str, Any] | None = None, *, progress: bool = False,
+             chunk_s: float = 1.0, keep_solver: bool = False) -> SimulationResult:
+    """Simulate from t = 0 to t_end (s).
+
+    inputs: {'v': float | callable(t), 'w': ..., 'wdot': ...} (default: v = params.v,
+    no hitch motion).  initial: {'psi0', 'psidot0', 'q0'} (default zero).  With
+    constant inputs the steps run in compiled chunks; callables are sampled per step.
+    """
+    options = options or SolverOptions()
+    inputs = dict(inputs or {})
+    initial = dict(initial or {})
+    unknown = set(inputs) - {"v", "w", "wdot"}
+    if unknown:
+        raise ParameterError(f"unknown input(s) {sorted(unknown)}; valid: v, w, wdot")
+    unknown = set(initial) - {"psi0", "psidot0", "q0"}
+    if unknown:
+        raise ParameterError(f"unknown initial value(s) {sorted(unknown)}; valid: psi0, "
+                             f"psidot0, q0")
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise ParameterError(f"t_end = {t_end} must be a finite positive time (s)")
+    wall0 = _time.perf_counter()
+    solver = make_solver(params, options, v=inputs.get("v"), w=inputs.get("w", 0.0),
+                         wdot=inputs.get("wdot", 0.0), **initial)
+    dt = solver.dt
+    nsteps = int(round(t_end / dt))
+    if abs(nsteps * dt - t_end) > 1e-9 * t_end:
+        nsteps = int(math.ceil(t_end / dt))
+    every = options.record_every
+    nrec = nsteps // every
+    rec = np.zeros((nrec + 1, K.NOUT))
+    rec[0] = solver.out
+    const = not any(callable(inputs.get(k)) for k in ("v", "w", "wdot"))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=nsteps, unit="step", desc=f"simulate ({options.scheme})",
+                   leave=False)
+    r = 1
+    done = 0
+    if const:
+        per = max(every, int(round(chunk_s / dt)) // every * every)
+        while done < nsteps:
+            k = min(per, nsteps - done)
+            k -= k % every if k >= every else 0
+            if k == 0:
+                k = nsteps - done
+            buf = solver.run(k, every)
+            rec[r:r + len(buf)] = buf
+            r += len(buf)
+            done += k
+            if bar is not None:
+                bar.update(k)
+    else:
+        for s in range(nsteps):
+            msg = solver.step()
+            if msg is not None:
+                raise FloatingPointError(f"{msg} at t = {solver.t:g} s")
+            if (s + 1) % every == 0:
+                rec[r] = solver.out
+                r += 1
+            if bar is not None and (s + 1) % 1000 == 0:
+                bar.update(1000)
+    if bar is not None:
+        bar.close()
+    wall = _time.perf_counter() - wall0
+    rec = rec[:r]
+    time = np.arange(r) * dt * every
+    out = {name: rec[:, j].copy() for j, name in enumerate(OUTPUT_NAMES)}
+    energy = solver.energy()
+    summ = summarize(time, out, energy, wall, nsteps * dt)
+    summ.update(scheme=options.scheme, n=options.n, sliding=options.sliding, dt_s=dt,
+                steps=nsteps, t_end_s=nsteps * dt)
+    return SimulationResult(time=time, outputs=out, energy=energy, summary=summ,
+                            q_final=solver.q, x=solver.mesh.x.copy(),
+                            solver=solver if keep_solver else None)

@@ -1,0 +1,360 @@
+"""Time stepping of the nonlinear model: one interface, two schemes.
+
+The interface follows the template of ``scipy.integrate.OdeSolver``: the public
+``step()`` owns the status (``'running'``, ``'finished'``, ``'failed'``) and the
+counters, and each scheme implements ``_step_impl``.  Time is always
+``t = t_base + i * dt`` with an integer step counter ``i`` (no accumulated round-off).
+
+Schemes (coefficients are class attributes):
+
+``ReferenceScheme`` -- the paper's method (section 4): SSP-RK3 in time, method of lines
+    with 2nd-order upwind differences in x (upwinding follows the sign of xdot, eq. (3)),
+    dt = 2a/(20 v (n-1)), and after every step the explicit relaxation of eq. (20) with
+    psi, psidot frozen and steps 1000 times smaller (capped by the explicit stability
+    limit) until every point sticks again.
+``FastScheme`` (default) -- semi-Lagrangian transport of the deformation along the exact
+    characteristics of (2)-(3) (the memory is a delay: Courant number 1 w.r.t. v by
+    default), cubic interpolation, tails (5) beyond the edges; a Hermite
+    predictor-corrector for psi, psidot; and the sliding relaxation solved directly to
+    its fast equilibrium (one tridiagonal solve per growth of the sliding set).
+
+Inputs (v, w, wdot) are validated by ``params.check_inputs`` at every step and held
+constant over the step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+from ..params import ParameterError, SolverOptions, TowedWheelParams, check_inputs
+from . import _kernels as K
+from .model import OUTPUT_NAMES, Mesh
+
+Input = float | Callable[[float], float]
+
+
+def _as_callable(u: Input) -> Callable[[float], float]:
+    if callable(u):
+        return u
+    val = float(u)
+    return lambda t: val
+
+
+class NonlinearSolver:
+    """Base class: state, inputs, status, counters, ``advance`` and state roll-back."""
+
+    name = "base"
+
+    def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None, *,
+                 t0: float = 0.0, psi0: float = 0.0, psidot0: float = 0.0,
+                 q0: np.ndarray | None = None, v: Input | None = None, w: Input = 0.0,
+                 wdot: Input = 0.0):
+        if options is None:
+            options = SolverOptions(scheme=self.name)
+        self.params = params
+        self.options = options
+        self.mesh = Mesh(params, options.n)
+        n = options.n
+        self.n = n
+        self.v_fun = _as_callable(params.v if v is None else v)
+        self.w_fun = _as_callable(w)
+        self.wdot_fun = _as_callable(wdot)
+        for nm, val in (("psi0", psi0), ("psidot0", psidot0)):
+            if not math.isfinite(float(val)):
+                raise ParameterError(f"initial value '{nm}' = {val} is not finite: "
+                                     f"{nm} must be a finite real number")
+        v_init = self.v_fun(t0)
+        check_inputs(v_init, self.w_fun(t0), self.wdot_fun(t0))
+        self.dt = self._default_dt(v_init) if options.dt == 0.0 else options.dt
+        self.y = np.zeros(n + 2)
+        self.y[0] = psi0
+        self.y[1] = psidot0
+        if q0 is not None:
+            q0 = np.asarray(q0, dtype=float)
+            if q0.shape != (n,) or not np.all(np.isfinite(q0)):
+                raise ParameterError(f"initial value 'q0' must be {n} finite numbers")
+            self.y[2:] = q0
+        self.acc = np.zeros(5)
+        self.out = np.zeros(K.NOUT)
+        self.t_base = float(t0)
+        self.i = 0
+        self.status = "running"
+        self.nsteps = 0
+        self.nrelax = 0      # relaxation solves (fast) or explicit sub-steps (reference)
+        self.nfev = 0
+        self._work()
+        self.E0 = float(K.stored_energy(self.y[1], self.y[2:], self.mesh.W, self.mesh.par))
+        self._fill_initial_outputs(v_init)
+
+    # -- scheme hooks ----------------------------------------------------------------
+    def _default_dt(self, v: float) -> float:
+        raise NotImplementedError
+
+    def _step_impl(self, v: float, w: float, wdot: float, dt: float) -> None:
+        raise NotImplementedError
+
+    def _work(self) -> None:
+        n = self.n
+        z = lambda: np.zeros(n)
+        self.w_qt, self.w_Dq, self.w_xd, self.w_d = z(), z(), z(), z()
+        self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr = (
+            z(), z(), z(), z(), z(), z())
+        self.w_S = np.zeros(n, dtype=np.bool_)
+        self.w_sgn = z()
+
+    def _fill_initial_outputs(self, v: float) -> None:
+        m = self.mesh
+        omdot, Fy, Mz, Pt, Pv, Pe = K.rhs(self.y[0], self.y[1], self.y[2:], v,
+                                          self.w_fun(self.t), self.wdot_fun(self.t), m.x,
+                                          m.W, m.par, 2, self.w_qt, self.w_Dq, self.w_xd,
+                                          self.w_d)
+        K.fill_outputs(self.out, self.y[0], self.y[1], omdot, self.y[2:], Fy, Mz, Pt, Pv,
+                       Pe, 0.0, 0.0, 0.0, self.E0, v, 0.0, 0.0, m.par)
+
+    # -- public interface ---------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        return self.t_base + self.i * self.dt
+
+    def inputs_at(self, t: float) -> tuple[float, float, float]:
+        v, w, wdot = self.v_fun(t), self.w_fun(t), self.wdot_fun(t)
+        check_inputs(v, w, wdot)
+        return float(v), float(w), float(wdot)
+
+    def step(self, v: float | None = None, w: float | None = None,
+             wdot: float | None = None) -> str | None:
+        """Advance by one step dt; inputs default to the input functions at t."""
+        if self.status != "running":
+            raise RuntimeError(f"attempt to step on a {self.status} solver")
+        if v is None:
+            v, w, wdot = self.inputs_at(self.t)
+        else:
+            check_inputs(v, w, wdot)
+        self._step_impl(float(v), float(w), float(wdot), self.dt)
+        self.i += 1
+        self.nsteps += 1
+        if not (np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.out))):
+            self.status = "failed"
+            return "non-finite state"
+        return None
+
+    def advance(self, h: float, v: float, w: float = 0.0, wdot: float = 0.0) -> None:
+        """Advance by exactly h with inputs held constant (the FMU's doStep).
+
+        Uses ceil(h/dt) equal sub-steps; the time grid restarts at the end of the
+        interval (t_base += h) so that t stays t_base + i dt exactly.
+        """
+        check_inputs(v, w, wdot)
+        if not (math.isfinite(h) and h >= 0.0):
+            raise ParameterError(f"communication step h = {h} must be finite and >= 0")
+        if h == 0.0:
+            return
+        m = max(1, int(math.ceil(h / self.dt - 1e-9)))
+        dt = h / m
+        t_end = self.t + h
+        for _ in range(m):
+            if self.status != "running":
+                raise RuntimeError(f"attempt to step on a {self.status} solver")
+            self._step_impl(float(v), float(w), float(wdot), dt)
+            self.nsteps += 1
+            if not (np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.out))):
+                self.status = "failed"
+                raise FloatingPointError("non-finite state in the nonlinear solver")
+        self.t_base = t_end
+        self.i = 0
+
+    def run(self, nsteps: int, every: int = 1, rec: np.ndarray | None = None) -> np.ndarray:
+        """``nsteps`` steps in compiled code with the inputs at the current time held
+        constant (use ``step()`` for time-varying inputs); returns the recorded outputs
+        (every ``every``-th step, one row per record, columns OUTPUT_NAMES)."""
+        if self.status != "running":
+            raise RuntimeError(f"attempt to step on a {self.status} solver")
+        v, w, wdot = self.inputs_at(self.t)
+        if rec is None:
+            rec = np.zeros((nsteps // every, K.NOUT))
+        done = self._run_batch(int(nsteps), int(every), rec, v, w, wdot)
+        if done < 0:
+            self.i += -done
+            self.nsteps += -done
+            self.status = "failed"
+            raise FloatingPointError(
+                f"non-finite state in the nonlinear solver at t = {self.t:g} s")
+        self.i += done
+        self.nsteps += done
+        return rec
+
+    @property
+    def psi(self) -> float:
+        return float(self.y[0])
+
+    @property
+    def psidot(self) -> float:
+        return float(self.y[1])
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.y[2:].copy()
+
+    def outputs(self) -> dict[str, float]:
+        """The latest outputs (those of the last step), by name."""
+        return {name: float(self.out[j]) for j, name in enumerate(OUTPUT_NAMES)}
+
+    def energy(self) -> dict[str, float]:
+        """Stored energy now and at start, accumulated works (J), residual (J)."""
+        E = float(K.stored_energy(self.y[1], self.y[2:], self.mesh.W, self.mesh.par))
+        Wt, Wv, Ws, We, Wst = (float(a) for a in self.acc)
+        res = (E - self.E0) - (Wt - Wv - Ws - We - Wst)
+        return dict(E=E, E0=self.E0, W_tow=Wt, W_visc=Wv, W_slip=Ws, W_edge=We,
+                    W_string=Wst, residual=res)
+
+    def get_state(self) -> dict[str, Any]:
+        """The whole state as a plain JSON-able dict (exact float round-trip)."""
+        return {
+            "scheme": self.name, "n": self.n,
+            "psi": float(self.y[0]), "psidot": float(self.y[1]),
+            "q": [float(v) for v in self.y[2:]],
+            "sliding": [bool(s) for s in self.w_S],
+            "step": int(self.i), "t_base": float(self.t_base), "dt": float(self.dt),
+            "acc": [float(a) for a in self.acc], "E0": float(self.E0),
+            "out": [float(o) for o in self.out],
+            "nsteps": int(self.nsteps), "status": self.status,
+        }
+
+    def set_state(self, st: dict[str, Any]) -> None:
+        """Restore a state from ``get_state`` (bitwise)."""
+        if st.get("scheme") != self.name or int(st.get("n", -1)) != self.n:
+            raise ParameterError(
+                f"state is for scheme {st.get('scheme')!r} with n = {st.get('n')}; this "
+                f"solver is {self.name!r} with n = {self.n}")
+        self.y[0] = st["psi"]
+        self.y[1] = st["psidot"]
+        self.y[2:] = np.asarray(st["q"], dtype=float)
+        self.w_S[:] = np.asarray(st["sliding"], dtype=bool)
+        self.i = int(st["step"])
+        self.t_base = float(st["t_base"])
+        self.dt = float(st["dt"])
+        self.acc[:] = st["acc"]
+        self.E0 = float(st["E0"])
+        self.out[:] = st["out"]
+        self.nsteps = int(st["nsteps"])
+        self.status = st["status"]
+
+
+class ReferenceScheme(NonlinearSolver):
+    """The paper's scheme (section 4); see the module docstring."""
+
+    name = "reference"
+    # SSP-RK3 (Shu and Osher) in the form u_{s+1} = a_s u_0 + b_s (u_s + dt f(u_s))
+    rk_a = np.array([0.0, 0.75, 1.0 / 3.0])
+    rk_b = np.array([1.0, 0.25, 2.0 / 3.0])
+    courant_divisor = 20.0     # dt = 2a/(20 v (n-1)), the paper's empirical formula
+    max_substeps = 10**8       # guard on the explicit relaxation of one step
+
+    def _default_dt(self, v: float) -> float:
+        h = self.mesh.h
+        if v > 0.0:
+            return min(h / (self.courant_divisor * v), self.options.dt_max)
+        return self.options.dt_max
+
+    def _work(self) -> None:
+        super()._work()
+        n = self.n
+        self.w_y0 = np.zeros(n + 2)
+        self.w_yk = np.zeros(n + 2)
+        self.w_f = np.zeros(n + 2)
+        self.w_ak = np.zeros(3)
+        self.w_fa = np.zeros(3)
+
+    def _relax_ds(self, dt: float) -> float:
+        p = self.params
+        h = self.mesh.h
+        lam = p.k / p.b * (1.0 + 2.0 * p.sigma / h + 4.0 * p.sigma ** 2 / h ** 2) \
+            if p.b > 0 else math.inf
+        ds_stab = 1.8 / lam          # forward Euler needs ds < 2 b / lambda_max(H/W)
+        return min(dt / self.options.relax_substeps, ds_stab)
+
+    def _step_impl(self, v, w, wdot, dt):
+        m = self.mesh
+        if self.options.sliding and not self.params.b > 0:
+            raise ParameterError("parameter 'b' = 0 is out of range: b (lateral tyre "
+                                 "damping, N s/m^2) must be > 0 for the reference "
+                                 "scheme's explicit sliding relaxation")
+        ds = self._relax_ds(dt) if self.options.sliding else 0.0
+        nsub = K.step_reference(
+            self.y, self.acc, self.out, v, w, wdot, dt, m.x, m.W, m.pcr, m.pd, m.par,
+            self.options.sliding, self.options.relax_tol, m.pscale, ds, self.max_substeps,
+            self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f, self.w_ak, self.w_fa,
+            self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0,
+            self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1)
+        self.nrelax += nsub
+        self.nfev += len(self.rk_a) + 1
+
+    def _run_batch(self, nsteps, every, rec, v, w, wdot):
+        m = self.mesh
+        ds = self._relax_ds(self.dt) if self.options.sliding else 0.0
+        if self.options.sliding and not self.params.b > 0:
+            self._step_impl(v, w, wdot, self.dt)   # raises the parameter error
+        done, nsub = K.run_reference(
+            nsteps, every, rec, self.y, self.acc, self.out, v, w, wdot, self.dt, m.x, m.W,
+            m.pcr, m.pd, m.par, self.options.sliding, self.options.relax_tol, m.pscale, ds,
+            self.max_substeps, self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f,
+            self.w_ak, self.w_fa, self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S,
+            self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr,
+            self.n + 1)
+        self.nrelax += nsub
+        return done
+
+
+class FastScheme(NonlinearSolver):
+    """Semi-Lagrangian transport + direct sliding relaxation; see the module docstring."""
+
+    name = "fast"
+    # predictor psi += dt psidot + c0 dt^2 psiddot; mid-step psi += dt/2 psidot + c1 dt^2
+    # psiddot; corrector psi += dt psidot + dt^2 (c2 a0 + c3 a1) (exact for linear a)
+    coef = np.array([0.5, 0.125, 1.0 / 3.0, 1.0 / 6.0])
+    fixed_point_iterations = 3
+    passes = 2
+
+    def _default_dt(self, v: float) -> float:
+        h = self.mesh.h
+        if v > 0.0:
+            return min(self.options.cfl * h / v, self.options.dt_max)
+        return self.options.dt_max
+
+    def _work(self) -> None:
+        super()._work()
+        self.w_qn = np.zeros(self.n)
+
+    def _step_impl(self, v, w, wdot, dt):
+        m = self.mesh
+        nrel = K.step_fast(
+            self.y, self.acc, self.out, v, w, wdot, dt, m.x, m.W, m.pcr, m.pd, m.par,
+            self.options.sliding, self.coef, self.w_qn, self.w_qt, self.w_Dq, self.w_xd,
+            self.w_d, self.w_S, self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di,
+            self.w_up, self.w_rr, self.n + 1, self.fixed_point_iterations, self.passes)
+        self.nrelax += nrel
+        self.nfev += 2 + self.passes
+
+    def _run_batch(self, nsteps, every, rec, v, w, wdot):
+        m = self.mesh
+        done, nrel = K.run_fast(
+            nsteps, every, rec, self.y, self.acc, self.out, v, w, wdot, self.dt, m.x, m.W,
+            m.pcr, m.pd, m.par, self.options.sliding, self.coef, self.w_qn, self.w_qt,
+            self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0, self.w_dl,
+            self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1,
+            self.fixed_point_iterations, self.passes)
+        self.nrelax += nrel
+        return done
+
+
+SCHEME_CLASSES = {"fast": FastScheme, "reference": ReferenceScheme}
+
+
+def make_solver(params: TowedWheelParams, options: SolverOptions | None = None,
+                **kwargs) -> NonlinearSolver:
+    """The solver of ``options.scheme`` (default 'fast')."""
+    options = options or SolverOptions()
+    return SCHEME_CLASSES[options.scheme](params, options, **kwargs)
