@@ -324,6 +324,13 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     # F = (-c + i u) dt (phr + i phi)
     Fr = dt * (-c * phr - u * phi)
     Fi = dt * (-c * phi + u * phr)
+    # inflow edges: the edge value obeys the no-kink ODE dq_e/dt = Dq_e - xdot_e q'_e
+    # (q'_e = -q_L/sigma at L, +q_R/sigma at R), solved exactly with frozen coefficients
+    # edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step)
+    xdL = -c + q[n - 1] * om
+    xdR = -c + q[0] * om
+    xdL = -c + (q[n - 1] + 0.5 * dt * (u + (l - a) * om + xdL * q[n - 1] / sig)) * om
+    xdR = -c + (q[0] + 0.5 * dt * (u + (l + a) * om - xdR * q[0] / sig)) * om
     for i in range(n):
         Xi = x[i] - l
         xdp = x[i] + (c - q[i] * om) * dt
@@ -332,9 +339,45 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
             Xd = xdp - l
             Xa = ct * Xd + st * qd + Fr
             xdp += Xi - Xa
-        qd = interp(q, xdp, a, sig, h)
-        Xd = xdp - l
-        qn[i] = -st * Xd + ct * qd + Fi
+        if xdp > a and xdL < 0.0:
+            # entered through L during the step: time spent before entry, then the edge
+            # value at entry, then the characteristic from (a, q_e) to the node
+            tau = dt if i == n - 1 else min(dt, (xdp - a) / (-xdL))
+            qn[i] = _edge_then_char(q[n - 1], xdL / sig, u + (l - a) * om, tau, dt,
+                                    a - l, om, c, u)
+        elif xdp < -a and xdR > 0.0:
+            tau = dt if i == 0 else min(dt, (-a - xdp) / xdR)
+            qn[i] = _edge_then_char(q[0], -xdR / sig, u + (l + a) * om, tau, dt,
+                                    -a - l, om, c, u)
+        else:
+            qd = interp(q, xdp, a, sig, h)
+            Xd = xdp - l
+            qn[i] = -st * Xd + ct * qd + Fi
+
+
+@njit(cache=True)
+def _edge_then_char(qe0, r, De, tau, dt, Xe, om, c, u):
+    """Edge ODE dq/dt = De + r q over tau, then the sticking characteristic (rigid
+    rotation) from (Xe, q_e) over the rest of the step; returns q at the end."""
+    rt = r * tau
+    if abs(rt) < 1e-8:
+        g = tau * (1.0 + 0.5 * rt)
+    else:
+        g = math.expm1(rt) / r
+    qe = qe0 * math.exp(rt) + De * g
+    s = dt - tau
+    if s <= 0.0:
+        return qe
+    th = om * s
+    ct = math.cos(th); st = math.sin(th)
+    if abs(th) < 1e-4:
+        phr = 1.0 - th * th / 6.0
+        phi = -th / 2.0 + th ** 3 / 24.0
+    else:
+        phr = st / th
+        phi = -(1.0 - ct) / th
+    Fi = s * (-c * phi + u * phr)
+    return -st * Xe + ct * qe + Fi
 
 
 @njit(cache=True)
