@@ -149,16 +149,19 @@ def quad_H(dl, W, par):
 
 
 @njit(cache=True)
-def detect(q, Dq, W, pcr, par, S, sgn, tiny):
-    """Add to the sliding set S the nodes where |p_req| > p_cr, eq. (21); count them."""
+def detect(q, Dq, W, pcr, par, A, S, sgn, tiny):
+    """Activate the nodes where |p_req| > p_cr, eq. (21) (sliding starts); returns their
+    number.  A: moving now, S: has slid during this relaxation, sgn: sign of the
+    friction force on the tyre, sign(p_req)."""
     n = q.shape[0]
     b = par[5]
     new = 0
     for i in range(n):
-        if S[i]:
+        if A[i]:
             continue
         preq = grad_pi(q, i, W, par) / W[i] + b * Dq[i]
         if abs(preq) > pcr[i] + tiny:
+            A[i] = True
             S[i] = True
             sgn[i] = 1.0 if preq > 0.0 else -1.0
             new += 1
@@ -166,118 +169,206 @@ def detect(q, Dq, W, pcr, par, S, sgn, tiny):
 
 
 @njit(cache=True)
-def relax_direct(q, Dq, W, pcr, pd, par, S, sgn, q0, dl, lo, di, up, rr, tiny, maxit):
-    """Sliding relaxation, eq. (20) to its fast equilibrium, solved directly.
-
-    On the sliding set S: k(q - sigma^2 q'') + b Dq = sign * p_d (discrete, with the
-    tails' no-kink terms at R and L, Dirichlet at sticking neighbours): one tridiagonal
-    solve per growth of S. Returns (W_slip, W_jumpvisc, dE_string, iterations).
-    """
+def _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr):
+    """Tridiagonal solve of the moving run r0..r1 (all active) with its sticking
+    neighbours fixed (Dirichlet) and the tails' no-kink terms at R, L (Thomas)."""
     n = q.shape[0]
     k = par[4]; sig = par[1]; h = par[9]; b = par[5]
     ks = k * sig * sig / h
-    Wsl = 0.0; Wjv = 0.0; dEs = 0.0
-    it = 0
-    for i in range(n):
-        S[i] = False
-        sgn[i] = 0.0
-    while it < maxit:
-        new = detect(q, Dq, W, pcr, par, S, sgn, tiny)
-        if new == 0:
-            break
-        it += 1
-        Es0 = string_energy(q, par)
-        for i in range(n):
-            q0[i] = q[i]
-            if not S[i]:
-                lo[i] = 0.0; up[i] = 0.0; di[i] = 1.0; rr[i] = q[i]
-                continue
-            dg = k * W[i]
-            if i == 0 or i == n - 1:
-                dg += k * sig + ks
-            else:
-                dg += 2.0 * ks
-            di[i] = dg
-            rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i])
-            lo[i] = 0.0; up[i] = 0.0
-            if i > 0:
-                if S[i - 1]:
-                    lo[i] = -ks
-                else:
-                    rhs_i += ks * q[i - 1]
-            if i < n - 1:
-                if S[i + 1]:
-                    up[i] = -ks
-                else:
-                    rhs_i += ks * q[i + 1]
-            rr[i] = rhs_i
-        # Thomas algorithm
-        for i in range(1, n):
-            f = lo[i] / di[i - 1]
-            di[i] -= f * up[i - 1]
-            rr[i] -= f * rr[i - 1]
-        q[n - 1] = rr[n - 1] / di[n - 1]
-        for i in range(n - 2, -1, -1):
-            q[i] = (rr[i] - up[i] * q[i + 1]) / di[i]
-        sw = 0.0; sd = 0.0
-        for i in range(n):
-            dl[i] = q0[i] - q[i]
-            if S[i]:
-                sw += W[i] * pd[i] * abs(dl[i])
-                sd += W[i] * b * Dq[i] * (q[i] - q0[i])
-        Wsl += sw
-        Wjv += 0.5 * quad_H(dl, W, par) + sd
-        dEs += string_energy(q, par) - Es0
-    return Wsl, Wjv, dEs, it
+    for i in range(r0, r1 + 1):
+        q0[i] = q[i]
+    for i in range(r0, r1 + 1):
+        dg = k * W[i]
+        if i == 0 or i == n - 1:
+            dg += k * sig + ks
+        else:
+            dg += 2.0 * ks
+        di[i] = dg
+        rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i])
+        lo[i] = -ks if i > r0 else 0.0
+        up[i] = -ks if i < r1 else 0.0
+        if i == r0 and i > 0:
+            rhs_i += ks * q[i - 1]
+        if i == r1 and i < n - 1:
+            rhs_i += ks * q[i + 1]
+        rr[i] = rhs_i
+    for i in range(r0 + 1, r1 + 1):
+        f = lo[i] / di[i - 1]
+        di[i] -= f * up[i - 1]
+        rr[i] -= f * rr[i - 1]
+    q[r1] = rr[r1] / di[r1]
+    for i in range(r1 - 1, r0 - 1, -1):
+        q[i] = (rr[i] - up[i] * q[i + 1]) / di[i]
 
 
 @njit(cache=True)
-def relax_explicit(q, Dq, W, pcr, pd, par, S, sgn, dl, ds, tol, pscale, tiny, maxit,
+def _run_energy(q, q0, Dq, W, pd, par, r0, r1):
+    """Energies of the accepted solve of run r0..r1: (W_slip, W_jumpvisc, dE_string)."""
+    n = q.shape[0]
+    k = par[4]; sig = par[1]; h = par[9]; b = par[5]
+    ks = k * sig * sig / h
+    sw = 0.0; sd = 0.0; qh = 0.0
+    for i in range(r0, r1 + 1):
+        dli = q0[i] - q[i]
+        sw += W[i] * pd[i] * abs(dli)
+        sd -= W[i] * b * Dq[i] * dli
+        qh += k * W[i] * dli * dli
+    if r0 == 0:
+        qh += k * sig * (q0[0] - q[0]) ** 2
+    if r1 == n - 1:
+        qh += k * sig * (q0[n - 1] - q[n - 1]) ** 2
+    des = 0.0
+    e0 = r0 - 1 if r0 > 0 else 0
+    e1 = r1 if r1 < n - 1 else n - 2
+    for i in range(e0, e1 + 1):          # edges (i, i+1) touching the run
+        ai = q0[i] if (i >= r0 and i <= r1) else q[i]
+        aj = q0[i + 1] if (i + 1 >= r0 and i + 1 <= r1) else q[i + 1]
+        dd = (ai - q[i]) - (aj - q[i + 1])
+        qh += ks * dd * dd
+        des += 0.5 * ks * ((q[i + 1] - q[i]) ** 2 - (aj - ai) ** 2)
+    return sw, 0.5 * qh + sd, des
+
+
+@njit(cache=True)
+def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, tiny,
+                 maxit):
+    """Sliding relaxation, eq. (20) to its fast equilibrium, solved directly.
+
+    Moving nodes satisfy k(q - sigma^2 q'') + b Dq = sign * p_d (discrete: the no-kink
+    terms of the tails at R and L, Dirichlet at sticking neighbours): a tridiagonal
+    solve per contiguous run.  A node whose solution moves against its friction force
+    stops (sticks) and its run is solved again; nodes whose |p_req| exceeds p_cr join
+    (only neighbours of changed runs need checking).  Each accepted solve satisfies
+    Pi(q0) - Pi(q1) = 1/2 D^T H D + sum W p_d |D| + sum W b Dq (q0 - q1) exactly
+    (D = q0 - q1).  Returns (W_slip, W_jumpvisc, dE_string, solves)."""
+    n = q.shape[0]
+    b = par[5]
+    Wsl = 0.0; Wjv = 0.0; dEs = 0.0
+    nsolve = 0
+    for i in range(n):
+        A[i] = False
+        S[i] = False
+        sgn[i] = 0.0
+        dirty[i] = False
+    new = 0
+    for i in range(n):                        # onset of sliding, eq. (21) > (18)
+        preq = grad_pi(q, i, W, par) / W[i] + b * Dq[i]
+        if abs(preq) > pcr[i] + tiny:
+            A[i] = True; S[i] = True; dirty[i] = True
+            sgn[i] = 1.0 if preq > 0.0 else -1.0
+            new += 1
+    it = 0
+    while new > 0 and it < maxit:
+        it += 1
+        # solve every run containing a dirty node
+        i = 0
+        while i < n:
+            if not A[i]:
+                i += 1
+                continue
+            r0 = i
+            dd = False
+            while i < n and A[i]:
+                if dirty[i]:
+                    dd = True
+                i += 1
+            r1 = i - 1
+            if not dd:
+                continue
+            for j in range(r0, r1 + 1):
+                dirty[j] = False
+            _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr)
+            nsolve += 1
+            bad = False
+            for j in range(r0, r1 + 1):
+                if (q0[j] - q[j]) * sgn[j] < 0.0:
+                    bad = True
+            if bad:
+                # nodes that would move against their friction force stick; redo run
+                for j in range(r0, r1 + 1):
+                    if (q0[j] - q[j]) * sgn[j] < 0.0:
+                        A[j] = False
+                    else:
+                        dirty[j] = True
+                for j in range(r0, r1 + 1):
+                    q[j] = q0[j]
+                i = r0
+                continue
+            sw, sv, de = _run_energy(q, q0, Dq, W, pd, par, r0, r1)
+            Wsl += sw; Wjv += sv; dEs += de
+            # neighbours of the run may now exceed p_cr: they join, and the grown run
+            # is solved again in the next sweep
+            grown = False
+            for j in (r0 - 1, r1 + 1):
+                if j >= 0 and j < n and not A[j]:
+                    preq = grad_pi(q, j, W, par) / W[j] + b * Dq[j]
+                    if abs(preq) > pcr[j] + tiny:
+                        A[j] = True; S[j] = True; dirty[j] = True
+                        sgn[j] = 1.0 if preq > 0.0 else -1.0
+                        grown = True
+            if grown:
+                for j in range(r0, r1 + 1):
+                    dirty[j] = True
+                i = r1 + 2
+        new = 0
+        for j in range(n):
+            if dirty[j]:
+                new += 1
+    return Wsl, Wjv, dEs, nsolve
+
+
+@njit(cache=True)
+def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny, maxit,
                    maxsub):
     """Sliding relaxation by explicit (forward Euler) steps of eq. (20) in fast time.
 
-    The paper's method: psi, psidot frozen, b dq/ds = p - p_req(q) on the sliding set
-    until every point sticks (force residual below tol * pscale), then the set is
-    checked again.  Returns (W_slip, W_jumpvisc, dE_string, substeps).
-    """
+    The paper's method: psi, psidot frozen; on the sliding nodes b dq/ds = g - p_d
+    sign(g), g = -(p_req(q)) the driving force, a node sticks while |g| <= p_d;
+    until no node moves by more than the force residual tol * pscale; then nodes
+    with |p_req| > p_cr join and the relaxation continues.  Per sub-step
+    Pi^m - Pi^{m+1} = sum b W dl^2/ds + sum W b Dq dl - 1/2 dl^T H dl + sum W p_d |dl|.
+    Returns (W_slip, W_jumpvisc, dE_string, substeps)."""
     n = q.shape[0]
     b = par[5]
     Wsl = 0.0; Wjv = 0.0; dEs = 0.0
     nsub = 0
     for i in range(n):
+        A[i] = False
         S[i] = False
         sgn[i] = 0.0
     it = 0
+    Es0 = string_energy(q, par)
     while it < maxit:
-        new = detect(q, Dq, W, pcr, par, S, sgn, tiny)
+        new = detect(q, Dq, W, pcr, par, A, S, sgn, tiny)
         if new == 0:
             break
         it += 1
-        Es0 = string_energy(q, par)
         while nsub < maxsub:
             res = 0.0
             for i in range(n):
-                if S[i]:
-                    g = W[i] * (sgn[i] * pd[i] - b * Dq[i]) - grad_pi(q, i, W, par)
-                    r = abs(g) / W[i]
-                    if r > res:
-                        res = r
-                    dl[i] = ds * g / (b * W[i])
-                else:
-                    dl[i] = 0.0
+                dl[i] = 0.0
+                if A[i]:
+                    g = -grad_pi(q, i, W, par) - W[i] * b * Dq[i]
+                    fr = W[i] * pd[i]
+                    if abs(g) > fr:
+                        gg = g - fr if g > 0.0 else g + fr
+                        r = abs(gg) / W[i]
+                        if r > res:
+                            res = r
+                        dl[i] = ds * gg / (b * W[i])
             if res < tol * pscale:
                 break
             nsub += 1
             sw = 0.0; sv = 0.0
             for i in range(n):
-                if S[i]:
+                if dl[i] != 0.0:
                     sw += W[i] * pd[i] * abs(dl[i])
                     sv += b * W[i] * dl[i] * dl[i] / ds + W[i] * b * Dq[i] * dl[i]
             Wsl += sw
             Wjv += sv - 0.5 * quad_H(dl, W, par)
             for i in range(n):
                 q[i] += dl[i]
-        dEs += string_energy(q, par) - Es0
+    dEs = string_energy(q, par) - Es0
     return Wsl, Wjv, dEs, nsub
 
 
@@ -408,15 +499,17 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
     q = y[2:]
     Wsl = 0.0; Wjv = 0.0; dEs = 0.0; nsub = 0
     if sliding:
+        Aw = np.zeros(n, dtype=np.bool_)
+        Dw = np.zeros(n, dtype=np.bool_)
         sp = math.sin(y[0]); cp = math.cos(y[0])
         u = v * sp - w * cp
         for j in range(n):
             Dq[j] = u + (par[0] - x[j]) * y[1]     # sticking material derivative
         if explicit:
-            Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, S, sgn, dl, ds,
+            Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, Aw, S, sgn, dl, ds,
                                                  tol, pscale, 1e-9 * pscale, maxit, maxsub)
         else:
-            Wsl, Wjv, dEs, nsub = relax_direct(q, Dq, W, pcr, pd, par, S, sgn, q0, dl, lo,
+            Wsl, Wjv, dEs, nsub = relax_direct(q, Dq, W, pcr, pd, par, Aw, S, sgn, q0, Dw, lo,
                                                di, up, rr, 1e-9 * pscale, maxit)
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
     omdot, Fy, Mz, Pt, Pv, Pe = rhs(y[0], y[1], q, v, w, wdot, x, W, par, order, qt, Dq,
