@@ -94,6 +94,60 @@ def rhs(psi, om, q, v, w, wdot, x, W, par, order, qt, Dq, xd, d):
 
 
 @njit(cache=True)
+def _edge_d(q, xd0, xdN, sig, h):
+    """Upwind dq/dx at R and L as used by rhs (no-kink value at an inflow edge)."""
+    n = q.shape[0]
+    if xd0 > 0.0:
+        d0 = q[0] / sig
+    else:
+        d0 = (-3.0 * q[0] + 4.0 * q[1] - q[2]) / (2.0 * h)
+    if xdN < 0.0:
+        dN = -q[n - 1] / sig
+    else:
+        dN = (3.0 * q[n - 1] - 4.0 * q[n - 2] + q[n - 3]) / (2.0 * h)
+    return d0, dN
+
+
+@njit(cache=True)
+def moment(psi, om, q, v, w, wdot, x, W, par):
+    """psiddot, F_y, M_z and the powers of rhs() without the field derivative (O(n)
+    sums only; identical values)."""
+    n = q.shape[0]
+    l = par[0]; sig = par[1]; a = par[2]; J = par[3]; k = par[4]; b = par[5]
+    bt = par[6]; m = par[7]; lc = par[8]; h = par[9]
+    sp = math.sin(psi); cp = math.cos(psi)
+    u = v * sp - w * cp
+    c = v * cp + w * sp
+    Fp = 0.0; Mp = 0.0; Mzp = 0.0; Pv = 0.0
+    for i in range(n):
+        Dqi = u + (l - x[i]) * om
+        f = k * q[i] + b * Dqi
+        wf = W[i] * f
+        Fp += wf
+        Mp += (l - x[i]) * wf
+        Mzp += x[i] * wf
+        Pv += W[i] * b * Dqi * Dqi
+    q0 = q[0]; qN = q[n - 1]
+    xd0 = -c + q0 * om; xdN = -c + qN * om
+    Dq0 = u + (l + a) * om; DqN = u + (l - a) * om
+    d0, dN = _edge_d(q, xd0, xdN, sig, h)
+    wR = Dq0 - xd0 * (d0 - q0 / sig)
+    wL = DqN - xdN * (dN + qN / sig)
+    Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL)
+    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \
+        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)
+    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))
+    omdot = (-bt * om - Mt + m * lc * wdot * cp) / J
+    P_tow = u * Fy + m * lc * wdot * cp * om
+    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)
+    F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN ** 3 - q0 ** 3) / 6.0
+    P_edge = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN) \
+        + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL) \
+        + b * sig * (wR * Dq0 + wL * DqN) - 0.5 * b * sig * (wR * wR + wL * wL)
+    return omdot, Fy, Mz, P_tow, P_visc, P_edge
+
+
+@njit(cache=True)
 def stored_energy(om, q, W, par):
     """E = J_A psidot^2/2 + k/2 int_patch q^2 + k sigma/2 (q_R^2 + q_L^2)."""
     n = q.shape[0]
@@ -275,41 +329,54 @@ def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, t
             r1 = i - 1
             if not dd:
                 continue
-            for j in range(r0, r1 + 1):
-                dirty[j] = False
-            _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr)
-            nsolve += 1
-            bad = False
-            for j in range(r0, r1 + 1):
-                if (q0[j] - q[j]) * sgn[j] < 0.0:
-                    bad = True
-            if bad:
-                # nodes that would move against their friction force stick; redo run
+            rejected = False
+            while True:                  # solve the run, let it grow, solve again
+                for j in range(r0, r1 + 1):
+                    dirty[j] = False
+                _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr)
+                nsolve += 1
+                bad = False
                 for j in range(r0, r1 + 1):
                     if (q0[j] - q[j]) * sgn[j] < 0.0:
-                        A[j] = False
-                    else:
-                        dirty[j] = True
-                for j in range(r0, r1 + 1):
-                    q[j] = q0[j]
-                i = r0
-                continue
-            sw, sv, de = _run_energy(q, q0, Dq, W, pd, par, r0, r1)
-            Wsl += sw; Wjv += sv; dEs += de
-            # neighbours of the run may now exceed p_cr: they join, and the grown run
-            # is solved again in the next sweep
-            grown = False
-            for j in (r0 - 1, r1 + 1):
-                if j >= 0 and j < n and not A[j]:
+                        bad = True
+                if bad:
+                    # nodes that would move against their friction force stick; the
+                    # remaining pieces are solved again in the next sweep
+                    for j in range(r0, r1 + 1):
+                        if (q0[j] - q[j]) * sgn[j] < 0.0:
+                            A[j] = False
+                        else:
+                            dirty[j] = True
+                        q[j] = q0[j]
+                    rejected = True
+                    break
+                sw, sv, de = _run_energy(q, q0, Dq, W, pd, par, r0, r1)
+                Wsl += sw; Wjv += sv; dEs += de
+                # neighbours of the run may now exceed p_cr: they join
+                grown = False
+                j = r0 - 1
+                if j >= 0 and not A[j]:
                     preq = grad_pi(q, j, W, par) / W[j] + b * Dq[j]
                     if abs(preq) > pcr[j] + tiny:
-                        A[j] = True; S[j] = True; dirty[j] = True
+                        A[j] = True; S[j] = True
                         sgn[j] = 1.0 if preq > 0.0 else -1.0
                         grown = True
-            if grown:
-                for j in range(r0, r1 + 1):
-                    dirty[j] = True
-                i = r1 + 2
+                        r0 = j
+                        while r0 > 0 and A[r0 - 1]:
+                            r0 -= 1
+                j = r1 + 1
+                if j < n and not A[j]:
+                    preq = grad_pi(q, j, W, par) / W[j] + b * Dq[j]
+                    if abs(preq) > pcr[j] + tiny:
+                        A[j] = True; S[j] = True
+                        sgn[j] = 1.0 if preq > 0.0 else -1.0
+                        grown = True
+                        r1 = j
+                        while r1 < n - 1 and A[r1 + 1]:
+                            r1 += 1
+                if not grown or nsolve > maxit:
+                    break
+            i = r0 if rejected else r1 + 1
         new = 0
         for j in range(n):
             if dirty[j]:
@@ -393,6 +460,31 @@ def interp(q, xq, a, sig, h):
 
 
 @njit(cache=True)
+def interp2(q, xq, a, sig, h):
+    """(q, dq/dx) at xq: cubic Lagrange inside the patch, the tails (5) outside."""
+    n = q.shape[0]
+    if xq >= a:
+        val = q[n - 1] * math.exp(-(xq - a) / sig)
+        return val, -val / sig
+    if xq <= -a:
+        val = q[0] * math.exp((xq + a) / sig)
+        return val, val / sig
+    s = (xq + a) / h
+    j = int(s) - 1
+    if j < 0:
+        j = 0
+    if j > n - 4:
+        j = n - 4
+    t0 = s - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0
+    q0 = q[j]; q1 = q[j + 1]; q2 = q[j + 2]; q3 = q[j + 3]
+    val = (-q0 * t1 * t2 * t3 + q3 * t0 * t1 * t2) / 6.0 \
+        + (q1 * t0 * t2 * t3 - q2 * t0 * t1 * t3) / 2.0
+    der = (-q0 * (t2 * t3 + t1 * t3 + t1 * t2) + q3 * (t1 * t2 + t0 * t2 + t0 * t1)) / 6.0 \
+        + (q1 * (t2 * t3 + t0 * t3 + t0 * t2) - q2 * (t1 * t3 + t0 * t3 + t0 * t1)) / 2.0
+    return val, der / h
+
+
+@njit(cache=True)
 def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     """Semi-Lagrangian transport of q over one step along the exact characteristics.
 
@@ -425,11 +517,17 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     for i in range(n):
         Xi = x[i] - l
         xdp = x[i] + (c - q[i] * om) * dt
-        for it in range(niter):
-            qd = interp(q, xdp, a, sig, h)
+        # Newton on X_arrival(x_d) = X_i (niter - 1 full iterations) ...
+        for it in range(niter - 1):
+            qd, qp = interp2(q, xdp, a, sig, h)
             Xd = xdp - l
-            Xa = ct * Xd + st * qd + Fr
-            xdp += Xi - Xa
+            xdp -= (ct * Xd + st * qd + Fr - Xi) / (ct + st * qp)
+        # ... and a last one whose result is applied to q by first-order Taylor
+        qd, qp = interp2(q, xdp, a, sig, h)
+        Xd = xdp - l
+        dlt = -(ct * Xd + st * qd + Fr - Xi) / (ct + st * qp)
+        qarr = -st * Xd + ct * qd + Fi + (ct * qp - st) * dlt
+        xdp += dlt
         if xdp > a and xdL < 0.0:
             # entered through L during the step: time spent before entry, then the edge
             # value at entry, then the characteristic from (a, q_e) to the node
@@ -441,9 +539,7 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
             qn[i] = _edge_then_char(q[0], -xdR / sig, u + (l + a) * om, tau, dt,
                                     -a - l, om, c, u)
         else:
-            qd = interp(q, xdp, a, sig, h)
-            Xd = xdp - l
-            qn[i] = -st * Xd + ct * qd + Fi
+            qn[i] = qarr
 
 
 @njit(cache=True)
@@ -512,8 +608,7 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
             Wsl, Wjv, dEs, nsub = relax_direct(q, Dq, W, pcr, pd, par, Aw, S, sgn, q0, Dw, lo,
                                                di, up, rr, 1e-9 * pscale, maxit)
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
-    omdot, Fy, Mz, Pt, Pv, Pe = rhs(y[0], y[1], q, v, w, wdot, x, W, par, order, qt, Dq,
-                                    xd, d)
+    omdot, Fy, Mz, Pt, Pv, Pe = moment(y[0], y[1], q, v, w, wdot, x, W, par)
     sf = 0.0
     if sliding:
         for j in range(n):
@@ -570,7 +665,7 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     n = y.shape[0] - 2
     psi = y[0]; om = y[1]
     q = y[2:]
-    a0, Fy, Mz, Pt0, Pv0, Pe0 = rhs(psi, om, q, v, w, wdot, x, W, par, 3, qt, Dq, xd, d)
+    a0, Fy, Mz, Pt0, Pv0, Pe0 = moment(psi, om, q, v, w, wdot, x, W, par)
     # predictor (Taylor) and mid-step values
     psip = psi + dt * om + cf[0] * dt * dt * a0
     omp = om + dt * a0
@@ -580,7 +675,7 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     for ps in range(passes):
         sp = math.sin(psim); cp = math.cos(psim)
         sl_transport(q, qn, x, par, v * sp - w * cp, v * cp + w * sp, omm, dt, niter)
-        a1, Fy, Mz, Pt, Pv, Pe = rhs(psip, omp, qn, v, w, wdot, x, W, par, 3, qt, Dq, xd, d)
+        a1, Fy, Mz, Pt, Pv, Pe = moment(psip, omp, qn, v, w, wdot, x, W, par)
         # corrector (Hermite quadrature for psi, trapezoid for psidot)
         omp = om + 0.5 * dt * (a0 + a1)
         psip = psi + dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1)
@@ -589,7 +684,7 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     y[0] = psip; y[1] = omp
     for j in range(n):
         q[j] = qn[j]
-    a2, Fy, Mz, Pt1, Pv1, Pe1 = rhs(y[0], y[1], q, v, w, wdot, x, W, par, 3, qt, Dq, xd, d)
+    a2, Fy, Mz, Pt1, Pv1, Pe1 = moment(y[0], y[1], q, v, w, wdot, x, W, par)
     acc[0] += 0.5 * dt * (Pt0 + Pt1)
     acc[1] += 0.5 * dt * (Pv0 + Pv1)
     acc[3] += 0.5 * dt * (Pe0 + Pe1)
