@@ -94,22 +94,27 @@ def rhs(psi, om, q, v, w, wdot, x, W, par, order, qt, Dq, xd, d):
 
 
 @njit(cache=True)
-def _edge_d(q, xd0, xdN, sig, h):
+def _edge_d(q, xd0, xdN, sig, h, order):
     """Upwind dq/dx at R and L as used by rhs (no-kink value at an inflow edge)."""
     n = q.shape[0]
     if xd0 > 0.0:
         d0 = q[0] / sig
-    else:
+    elif order == 2:
         d0 = (-3.0 * q[0] + 4.0 * q[1] - q[2]) / (2.0 * h)
+    else:
+        d0 = (-25.0 * q[0] + 48.0 * q[1] - 36.0 * q[2] + 16.0 * q[3] - 3.0 * q[4]) / (12.0 * h)
     if xdN < 0.0:
         dN = -q[n - 1] / sig
-    else:
+    elif order == 2:
         dN = (3.0 * q[n - 1] - 4.0 * q[n - 2] + q[n - 3]) / (2.0 * h)
+    else:
+        dN = (25.0 * q[n - 1] - 48.0 * q[n - 2] + 36.0 * q[n - 3] - 16.0 * q[n - 4]
+              + 3.0 * q[n - 5]) / (12.0 * h)
     return d0, dN
 
 
 @njit(cache=True)
-def moment(psi, om, q, v, w, wdot, x, W, par):
+def moment(psi, om, q, v, w, wdot, x, W, par, order):
     """psiddot, F_y, M_z and the powers of rhs() without the field derivative (O(n)
     sums only; identical values)."""
     n = q.shape[0]
@@ -130,7 +135,7 @@ def moment(psi, om, q, v, w, wdot, x, W, par):
     q0 = q[0]; qN = q[n - 1]
     xd0 = -c + q0 * om; xdN = -c + qN * om
     Dq0 = u + (l + a) * om; DqN = u + (l - a) * om
-    d0, dN = _edge_d(q, xd0, xdN, sig, h)
+    d0, dN = _edge_d(q, xd0, xdN, sig, h, order)
     wR = Dq0 - xd0 * (d0 - q0 / sig)
     wL = DqN - xdN * (dN + qN / sig)
     Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL)
@@ -608,7 +613,7 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
             Wsl, Wjv, dEs, nsub = relax_direct(q, Dq, W, pcr, pd, par, Aw, S, sgn, q0, Dw, lo,
                                                di, up, rr, 1e-9 * pscale, maxit)
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
-    omdot, Fy, Mz, Pt, Pv, Pe = moment(y[0], y[1], q, v, w, wdot, x, W, par)
+    omdot, Fy, Mz, Pt, Pv, Pe = moment(y[0], y[1], q, v, w, wdot, x, W, par, order)
     sf = 0.0
     if sliding:
         for j in range(n):
@@ -665,7 +670,7 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     n = y.shape[0] - 2
     psi = y[0]; om = y[1]
     q = y[2:]
-    a0, Fy, Mz, Pt0, Pv0, Pe0 = moment(psi, om, q, v, w, wdot, x, W, par)
+    a0, Fy, Mz, Pt0, Pv0, Pe0 = moment(psi, om, q, v, w, wdot, x, W, par, 4)
     # predictor (Taylor) and mid-step values
     psip = psi + dt * om + cf[0] * dt * dt * a0
     omp = om + dt * a0
@@ -675,7 +680,7 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     for ps in range(passes):
         sp = math.sin(psim); cp = math.cos(psim)
         sl_transport(q, qn, x, par, v * sp - w * cp, v * cp + w * sp, omm, dt, niter)
-        a1, Fy, Mz, Pt, Pv, Pe = moment(psip, omp, qn, v, w, wdot, x, W, par)
+        a1, Fy, Mz, Pt, Pv, Pe = moment(psip, omp, qn, v, w, wdot, x, W, par, 4)
         # corrector (Hermite quadrature for psi, trapezoid for psidot)
         omp = om + 0.5 * dt * (a0 + a1)
         psip = psi + dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1)
@@ -684,12 +689,12 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     y[0] = psip; y[1] = omp
     for j in range(n):
         q[j] = qn[j]
-    a2, Fy, Mz, Pt1, Pv1, Pe1 = moment(y[0], y[1], q, v, w, wdot, x, W, par)
+    a2, Fy, Mz, Pt1, Pv1, Pe1 = moment(y[0], y[1], q, v, w, wdot, x, W, par, 4)
     acc[0] += 0.5 * dt * (Pt0 + Pt1)
     acc[1] += 0.5 * dt * (Pv0 + Pv1)
     acc[3] += 0.5 * dt * (Pe0 + Pe1)
     return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
-                             False, 0.0, 1.0, 0.0, 0, 3, qt, Dq, xd, d, S, sgn, q0, dl, lo,
+                             False, 0.0, 1.0, 0.0, 0, 4, qt, Dq, xd, d, S, sgn, q0, dl, lo,
                              di, up, rr, maxit)
 
 

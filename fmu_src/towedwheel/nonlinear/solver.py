@@ -315,8 +315,8 @@ class FastScheme(NonlinearSolver):
     # predictor psi += dt psidot + c0 dt^2 psiddot; mid-step psi += dt/2 psidot + c1 dt^2
     # psiddot; corrector psi += dt psidot + dt^2 (c2 a0 + c3 a1) (exact for linear a)
     coef = np.array([0.5, 0.125, 1.0 / 3.0, 1.0 / 6.0])
-    fixed_point_iterations = 3
-    passes = 2
+    fixed_point_iterations = 1   # Newton iterations for the departure points
+    passes = 1                   # transport passes (2: repeat with corrected mid-step)
 
     def _default_dt(self, v: float) -> float:
         h = self.mesh.h
