@@ -1,0 +1,231 @@
+"""CLI commands of the linear analysis: ``roots``, ``chart``, ``vcr``."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..cli_common import add_dimensionless_args, add_params_args, params_from_args, point_from_args
+from ..params import ParameterError
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = sub.add_parser("roots", help="rightmost characteristic roots and n_unstable",
+                       description="Rightmost roots of eq. (14) with the certified number "
+                                   "of unstable roots. Give a dimensionless point "
+                                   "(--V --L --Sigma --zeta --B) or a dimensional one "
+                                   "(--params FILE [--set NAME=VALUE ...]).")
+    add_dimensionless_args(p)
+    add_params_args(p)
+    p.add_argument("--count", type=int, default=6, help="how many roots to print (default 6)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_roots)
+
+    c = sub.add_parser("chart", help="stability charts (Figs. 2, 3, 4, 8a, 8b)",
+                       description="Draw a stability chart as PNG and write its boundary "
+                                   "curves and domain counts as CSV.")
+    c.add_argument("--figure", default="custom",
+                   choices=["fig2", "fig3", "fig4", "fig8a", "fig8b", "custom"],
+                   help="paper figure preset, or custom (uses --Sigma --zeta --B)")
+    c.add_argument("--Sigma", type=float, default=2.0)
+    c.add_argument("--zeta", type=float, default=0.01)
+    c.add_argument("--B", type=float, default=0.0)
+    c.add_argument("--V-max", type=float, default=1.0)
+    c.add_argument("--L-min", type=float, default=-1.0)
+    c.add_argument("--L-max", type=float, default=300.0)
+    c.add_argument("--L-log", type=float, default=10.0,
+                   help="logarithmic L axis above this value")
+    c.add_argument("--omega-max", type=float, default=8 * math.pi)
+    c.add_argument("--v-max", type=float, default=1.2, help="fig8a/8b: largest v [m/s]")
+    c.add_argument("--l-max", type=float, default=1.0, help="fig8a: largest l [m]")
+    c.add_argument("--grid", type=int, nargs=2, default=None, metavar=("NV", "NL"),
+                   help="grid of certified root counts for the domain labels")
+    add_params_args(c)
+    c.add_argument("--out", default="out/charts", help="output directory")
+    c.set_defaults(func=cmd_chart)
+
+    v = sub.add_parser("vcr", help="V_cr(Sigma) of the first long-caster island (Fig. 3)")
+    v.add_argument("--sigma-max", type=float, default=20.0)
+    v.add_argument("--n", type=int, default=40)
+    v.add_argument("--out", default=None, help="directory for vcr.png and vcr.csv")
+    v.set_defaults(func=cmd_vcr)
+
+
+def _check_positive(name, value, lo=0.0):
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > lo):
+        raise ParameterError(f"--{name} = {value} is out of range: must be in ({lo:g}, inf)")
+
+
+def cmd_roots(args) -> int:
+    from .roots import RootOnContourError, rightmost
+
+    dl, dim = point_from_args(args)
+    t0 = time.perf_counter()
+    try:
+        res = rightmost(dl, min_roots=args.count)
+    except RootOnContourError as exc:
+        print(f"towedwheel: {exc}", file=sys.stderr)
+        return 3
+    wall = time.perf_counter() - t0
+    roots = [r for r in res.roots if r.imag >= -1e-12][: args.count]
+    scale = dl.V  # dimensionless omega -> multiples of omega_n: omega V
+    out = {
+        "V": dl.V, "L": dl.L, "Sigma": dl.Sigma, "zeta": dl.zeta, "B": dl.B,
+        "rightmost": [res.rightmost.real, res.rightmost.imag],
+        "n_unstable": int(res.n_unstable),
+        "roots": [[float(r.real), float(abs(r.imag))] for r in roots],
+        "omega": [float(abs(r.imag)) for r in roots],
+        "omega_over_omega_n": [float(abs(r.imag)) * scale for r in roots],
+        "region": f"Re lambda > {res.x0:g} (complete)",
+        "wall_s": wall,
+    }
+    if dim is not None:
+        tscale = dim.v / (2 * dim.a)
+        out["omega_n_rad_s"] = dim.omega_n
+        out["f_n_hz"] = dim.f_n
+        out["frequency_hz"] = [float(abs(r.imag)) * tscale / (2 * math.pi) for r in roots]
+        out["growth_rate_per_s"] = [float(r.real) * tscale for r in roots]
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"point: V = {dl.V:.6g}, L = {dl.L:.6g}, Sigma = {dl.Sigma:.6g}, "
+          f"zeta = {dl.zeta:.6g}, B = {dl.B:.6g}")
+    print(f"n_unstable = {res.n_unstable} (certified; conjugate pairs count 2)")
+    hdr = "  Re lambda        Im lambda (omega)   omega/omega_n"
+    if dim is not None:
+        hdr += "   growth [1/s]   f [Hz]"
+    print(hdr)
+    for i, r in enumerate(roots):
+        line = f"  {r.real:+.10f}  {abs(r.imag):.10f}      {abs(r.imag) * scale:.6f}"
+        if dim is not None:
+            line += (f"       {out['growth_rate_per_s'][i]:+.5f}      "
+                     f"{out['frequency_hz'][i]:.5f}")
+        print(line)
+    print(f"(all roots with {out['region']}; lambda dimensionless, time scaled by v/(2a))")
+    return 0
+
+
+def _write_csv(path: Path, header, rows) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def _write_chart(ch, out: Path, stem: str) -> None:
+    from ..plotting.charts import plot_chart_VL, save
+    import matplotlib.pyplot as plt
+
+    _write_csv(out / f"{stem}_hopf.csv", ["omega", "V", "L"],
+               zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L))
+    _write_csv(out / f"{stem}_saddle_node.csv", ["V", "L"], zip(ch.sn_V, ch.sn_L))
+    _write_csv(out / f"{stem}_counts.csv", ["V", "L", "n_unstable"],
+               [(V, L, ch.counts[i, j]) for i, L in enumerate(ch.grid_L)
+                for j, V in enumerate(ch.grid_V)])
+    _write_csv(out / f"{stem}_asymptotes.csv", ["V_cr"], [[v] for v in ch.asymptotes_undamped])
+    fig, ax = plt.subplots(figsize=(6, 6))
+    plot_chart_VL(ch, ax)
+    save(fig, out / f"{stem}.png")
+
+
+def cmd_chart(args) -> int:
+    from .charts import PRESETS, chart_VL, chart_vl
+    from .sweeps import rightmost_along_v
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    grid = tuple(args.grid) if args.grid else None
+    written = []
+    if args.figure in ("fig2", "fig3", "fig4", "custom"):
+        if args.figure == "custom":
+            from ..params import DimensionlessParams
+            DimensionlessParams(V=1.0, L=1.0, Sigma=args.Sigma, zeta=args.zeta, B=args.B)
+            _check_positive("V-max", args.V_max)
+            _check_positive("omega-max", args.omega_max)
+            _check_positive("L-log", args.L_log)
+            if not args.L_max > args.L_min:
+                raise ParameterError("--L-max must be larger than --L-min")
+            panels = [dict(Sigma=args.Sigma, zeta=args.zeta, B=args.B,
+                           omega_max=args.omega_max, V_range=(0.0, args.V_max),
+                           L_range=(args.L_min, args.L_max), L_log=args.L_log)]
+        else:
+            panels = PRESETS[args.figure]
+        for i, kw in enumerate(panels):
+            if grid:
+                kw = dict(kw, n_grid=grid)
+            ch = chart_VL(**kw)
+            stem = f"{args.figure}_{chr(ord('a') + i)}" if len(panels) > 1 else args.figure
+            _write_chart(ch, out, stem)
+            written.append(out / f"{stem}.png")
+    elif args.figure == "fig8a":
+        from ..plotting.charts import plot_chart_vl, save
+        import matplotlib.pyplot as plt
+        base = params_from_args(args)
+        _check_positive("v-max", args.v_max)
+        _check_positive("l-max", args.l_max)
+        kw = {"v_range": (0.0, args.v_max), "l_range": (0.01, args.l_max)}
+        if grid:
+            kw["n_grid"] = grid
+        ch = chart_vl(base, **kw)
+        _write_csv(out / "fig8a_hopf.csv", ["v_m_s", "l_m", "omega", "f_hz"],
+                   zip(ch.hopf["v"], ch.hopf["l"], ch.hopf["omega"], ch.hopf["f"]))
+        e = ch.estimate
+        _write_csv(out / "fig8a_estimate_eq17.csv", ["l_m", "v_lo_m_s", "v_hi_m_s"],
+                   zip(e["l"], e["v_lo"], e["v_hi"]))
+        fig, ax = plt.subplots(figsize=(6, 6))
+        plot_chart_vl(ch, ax)
+        save(fig, out / "fig8a.png")
+        written.append(out / "fig8a.png")
+    elif args.figure == "fig8b":
+        from ..plotting.charts import plot_rightmost_vs_v, save
+        import matplotlib.pyplot as plt
+        base = params_from_args(args)
+        _check_positive("v-max", args.v_max)
+        v = np.linspace(args.v_max / 120, args.v_max, 120)
+        r = rightmost_along_v(base, v)
+        _write_csv(out / "fig8b_rightmost.csv",
+                   ["v_m_s", "re_lambda", "im_lambda", "re_per_s", "f_hz", "n_unstable"],
+                   zip(r["v"], r["re"], r["im"], r["re_per_s"], r["f_hz"], r["n_unstable"]))
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        plot_rightmost_vs_v(r["v"], r["re_per_s"], ax)
+        ax.set_title(f"rightmost root at l = {base.l:g} m", fontsize=9)
+        save(fig, out / "fig8b.png")
+        written.append(out / "fig8b.png")
+    for w in written:
+        print(w)
+    return 0
+
+
+def cmd_vcr(args) -> int:
+    from .dsubdivision import vcr_first_island
+
+    _check_positive("sigma-max", args.sigma_max)
+    if args.n < 2:
+        raise ParameterError(f"--n = {args.n} is out of range: must be in [2, inf)")
+    S = np.concatenate([[0.0], np.geomspace(0.05, args.sigma_max, args.n - 1)])
+    V = vcr_first_island(S)
+    print("Sigma      V_cr")
+    for s, vv in zip(S, V):
+        print(f"{s:8.4f}  {vv:.6f}")
+    print(f"(limits: 1/(2 pi) = {1 / (2 * math.pi):.6f} at Sigma = 0, 1/pi = "
+          f"{1 / math.pi:.6f} as Sigma -> inf)")
+    if args.out:
+        from ..plotting.charts import plot_vcr, save
+        import matplotlib.pyplot as plt
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        _write_csv(out / "vcr.csv", ["Sigma", "V_cr"], zip(S, V))
+        fig, ax = plt.subplots(figsize=(5, 3))
+        plot_vcr(S, V, ax)
+        ax.set_xscale("symlog", linthresh=0.1)
+        save(fig, out / "vcr.png")
+        print(out / "vcr.png")
+    return 0

@@ -1,0 +1,323 @@
+"""D-subdivision: stability boundaries of the stationary rolling in parameter planes.
+
+Reference: section 3 of the micro-shimmy paper; Figs. 2-4 and 8a.
+
+Hopf boundaries.  On a Hopf boundary D(i omega) = 0 for some omega > 0.  With the damping
+*ratio* zeta held fixed, eq. (14) is a quadratic in V,
+
+    D(i omega) = a(omega) V^2 + b(omega, L) V + c(omega, L),
+    a = Sigma lambda^3 + 2 lambda^2,
+    b = zeta (2 Sigma lambda^2 + 4 lambda - 4 L (Sigma+1)(Sigma lambda + 2)/N_B
+              - 2 (L-1-Sigma)/N_B (lambda A - 2((1+L+Sigma)E + (1+Sigma-L)))),
+    c = Sigma lambda + 2 - kappa (A + g),            lambda = i omega,
+
+so the boundary is where one of the two roots V of this quadratic is real and positive.
+We scan one coordinate (L at fixed omega, or omega at fixed L), bracket the sign changes
+of Im V on each root branch, refine them by bisection and keep only brackets that
+converge to a real V (a jump between branches converges to a non-real V and is
+dropped).  Scanning both ways catches boundaries of every slope (L = 1 + Sigma is
+horizontal, the long-caster asymptotes are vertical).
+
+Saddle-node boundary.  D(0) = 0, eq. (15), solved for L at each V (a quartic in L after
+multiplying by N N_B; only the real roots are kept and checked in (15)).
+
+Dimensional chart.  In the (v, l) plane of a fixed rig (Fig. 8a) omega_n, zeta and L
+depend on l and V = v/(2 a omega_n(l)); the same scan is done at each l.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import DimensionlessParams, TowedWheelParams, natural_frequency, to_dimensionless
+from .charfun import D_limit_L_inf, phi
+
+__all__ = ["hopf_abc", "HopfPoints", "hopf_points_VL", "hopf_points_along_omega",
+           "saddle_node_L", "long_caster_asymptotes", "vcr_first_island",
+           "hopf_points_vl", "dimensionless_along_l"]
+
+
+def hopf_abc(omega, L, Sigma, zeta, B):
+    """(a, b, c) with D(i omega) = a V^2 + b V + c; all arguments broadcast."""
+    omega = np.asarray(omega, dtype=float)
+    L = np.asarray(L, dtype=float)
+    lam = 1j * omega
+    S = np.asarray(Sigma, dtype=float)
+    z = np.asarray(zeta, dtype=float)
+    B = np.asarray(B, dtype=float)
+    N = L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
+    NB = N + B
+    E = np.exp(-lam)
+    p1, p2 = phi(-lam, 2)
+    sp = 1.0 + L + S
+    sm = L - 1.0 - S
+    A = S * (sp * E + sm)
+    g = 2.0 * (L + 1.0) * p1 - 4.0 * p2
+    a = S * lam ** 3 + 2.0 * lam ** 2
+    b = z * (2.0 * S * lam ** 2 + 4.0 * lam - 4.0 * L * (S + 1.0) * (S * lam + 2.0) / NB
+             - 2.0 * sm / NB * (lam * A - 2.0 * (sp * E + (1.0 + S - L))))
+    c = S * lam + 2.0 - sm / N * (A + g)
+    a = np.broadcast_to(a, np.broadcast(a, b, c).shape)
+    return a, b, c
+
+
+def _V_roots(a, b, c):
+    """The two roots of a V^2 + b V + c (b may be 0)."""
+    disc = np.sqrt(b * b - 4.0 * a * c)
+    return (-b + disc) / (2.0 * a), (-b - disc) / (2.0 * a)
+
+
+@dataclass
+class HopfPoints:
+    """Points on Hopf boundaries: omega (dimensionless), V and L (or v, l)."""
+
+    omega: np.ndarray
+    V: np.ndarray
+    L: np.ndarray
+
+    def __len__(self) -> int:
+        return self.omega.size
+
+    @staticmethod
+    def concat(items) -> "HopfPoints":
+        items = [h for h in items if len(h)]
+        if not items:
+            return HopfPoints(np.zeros(0), np.zeros(0), np.zeros(0))
+        return HopfPoints(np.concatenate([h.omega for h in items]),
+                          np.concatenate([h.V for h in items]),
+                          np.concatenate([h.L for h in items]))
+
+
+def _scan(fun, x, other_shape_args, iters: int = 48, tol_im: float = 1e-7):
+    """Brackets of Im V = 0 along the last axis of ``x``; ``fun(x, idx) -> (a, b, c)``.
+
+    ``fun`` gets the scan coordinate and the index arrays of the other axes (so that it
+    can pick the matching fixed coordinates).  Returns (x*, V*, index tuple of the fixed
+    axes) for every validated crossing.
+    """
+    a, b, c = fun(x, None)
+    out_x, out_V, out_idx = [], [], []
+    for branch in (0, 1):
+        Vb = _V_roots(a, b, c)[branch]
+        im = Vb.imag
+        sgn = np.sign(im)
+        cross = (sgn[..., :-1] * sgn[..., 1:] < 0) & (Vb.real[..., :-1] > 0) & (
+            Vb.real[..., 1:] > 0)
+        # exact zeros on the grid
+        zero = (im[..., :-1] == 0) & (Vb.real[..., :-1] > 0)
+        idx = np.nonzero(cross | zero)
+        if idx[0].size == 0:
+            continue
+        lo = x[idx]
+        hi = x[idx[:-1] + (idx[-1] + 1,)]
+        flo = im[idx]
+        fixed = idx[:-1]
+        for _ in range(iters):
+            mid = 0.5 * (lo + hi)
+            am, bm, cm = fun(mid, fixed)
+            fm = _V_roots(am, bm, cm)[branch].imag
+            left = np.sign(fm) == np.sign(flo)
+            lo = np.where(left, mid, lo)
+            flo = np.where(left, fm, flo)
+            hi = np.where(left, hi, mid)
+        xs = 0.5 * (lo + hi)
+        am, bm, cm = fun(xs, fixed)
+        Vs = _V_roots(am, bm, cm)[branch]
+        ok = (np.abs(Vs.imag) < tol_im * (1.0 + np.abs(Vs))) & (Vs.real > 0)
+        out_x.append(xs[ok])
+        out_V.append(Vs.real[ok])
+        out_idx.append(tuple(f[ok] for f in fixed))
+    return out_x, out_V, out_idx
+
+
+def _L_to_u(L, L_log):
+    """Chart coordinate: linear up to L_log, logarithmic above (C1 at L_log)."""
+    L = np.asarray(L, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(L <= L_log, L, L_log * (1.0 + np.log(np.maximum(L, L_log) / L_log)))
+
+
+def _u_to_L(u, L_log):
+    u = np.asarray(u, dtype=float)
+    return np.where(u <= L_log, u, L_log * np.exp(u / L_log - 1.0))
+
+
+def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 * math.pi,
+                   L_range=(-2.0, 100.0), V_max: float = 1.0, L_log: float = 5.0,
+                   n_omega: int = 1600, n_L: int = 700) -> HopfPoints:
+    """Hopf boundary points in the (V, L) plane for fixed Sigma, zeta, B.
+
+    Two scans: L at each of ``n_omega`` frequencies in (0, omega_max], and omega at each
+    of ``n_L`` caster lengths (grid uniform in the chart coordinate: linear below
+    ``L_log``, logarithmic above).
+    """
+    omegas = np.linspace(omega_max / n_omega, omega_max, n_omega)
+    u = np.linspace(_L_to_u(L_range[0], L_log), _L_to_u(L_range[1], L_log), n_L)
+    Ls = _u_to_L(u, L_log)
+
+    def f_L(xL, fixed):  # scan L at fixed omega (axis 0 = omega)
+        w = omegas[:, None] if fixed is None else omegas[fixed[0]]
+        return hopf_abc(w, xL, Sigma, zeta, B)
+
+    XL = np.broadcast_to(Ls[None, :], (n_omega, n_L)).copy()
+    xs, Vs, idx = _scan(f_L, XL, None)
+    pts = [HopfPoints(omegas[i[0]], V, x) for x, V, i in zip(xs, Vs, idx)]
+
+    # scan omega at fixed L (axis 0 = L); a finer omega grid
+    om2 = np.linspace(omega_max / (2 * n_omega), omega_max, 2 * n_omega)
+
+    def f_w(xw, fixed):
+        Lf = Ls[:, None] if fixed is None else Ls[fixed[0]]
+        return hopf_abc(xw, Lf, Sigma, zeta, B)
+
+    XW = np.broadcast_to(om2[None, :], (n_L, om2.size)).copy()
+    xs, Vs, idx = _scan(f_w, XW, None)
+    pts += [HopfPoints(x, V, Ls[i[0]]) for x, V, i in zip(xs, Vs, idx)]
+    h = HopfPoints.concat(pts)
+    keep = (h.V <= V_max) & (h.L >= L_range[0]) & (h.L <= L_range[1])
+    return HopfPoints(h.omega[keep], h.V[keep], h.L[keep])
+
+
+def hopf_points_along_omega(L: float, Sigma: float, zeta: float, B: float, *,
+                            omega_max: float = 60.0, n_omega: int = 6000) -> tuple:
+    """(omega, V) of all Hopf crossings at fixed L, Sigma, zeta, B (omega in (0, omega_max])."""
+    om = np.linspace(omega_max / n_omega, omega_max, n_omega)[None, :]
+
+    def f(xw, fixed):
+        return hopf_abc(xw, L, Sigma, zeta, B)
+
+    xs, Vs, _ = _scan(f, om, None)
+    w = np.concatenate(xs) if xs else np.zeros(0)
+    V = np.concatenate(Vs) if Vs else np.zeros(0)
+    order = np.argsort(V)
+    return w[order], V[order]
+
+
+def saddle_node_L(V, Sigma: float, zeta: float, B: float) -> list[np.ndarray]:
+    """Real L with D(0) = 0, eq. (15), for each V (a list of arrays).
+
+    2 N N_B - 2 L (L-1-Sigma)(Sigma+1) N_B - 8 zeta V (Sigma+1)^2 N = 0 is a quartic in L.
+    For zeta = 0 the root is L_SN = -(1/3 + Sigma + Sigma^2)/(1+Sigma)^2 (-1/3 at Sigma = 0).
+    """
+    S = Sigma
+    Npoly = np.array([1.0 + S, 0.0, 1.0 / 3.0 + S + S * S])          # N(L), descending
+    NBpoly = Npoly + np.array([0.0, 0.0, B])
+    Lterm = np.array([1.0, -(1.0 + S), 0.0]) * 2.0 * (S + 1.0)          # 2 L (L-1-S)(S+1)
+    out = []
+    for Vi in np.atleast_1d(V):
+        poly = (2.0 * np.polymul(Npoly, NBpoly) - np.polymul(Lterm, NBpoly)
+                - np.concatenate([[0.0, 0.0], 8.0 * zeta * Vi * (S + 1.0) ** 2 * Npoly]))
+        poly = np.trim_zeros(poly, "f")
+        r = np.roots(poly) if poly.size > 1 else np.zeros(0)
+        rr = r[np.abs(r.imag) < 1e-9 * (1.0 + np.abs(r))].real
+        out.append(np.sort(rr))
+    return out
+
+
+def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *, omega_max: float = 8 * math.pi,
+                           n: int = 8000, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """(V_cr, omega) of the Hopf asymptotes for L -> infinity.
+
+    On the limit function D_inf (``charfun.D_limit_L_inf``) a root V of the quadratic in
+    V is real either at a sign change of Im V (a crossing) or at a touching zero: for
+    zeta = 0 Im(-c/a) >= 0 and the asymptotes are its zeros of even order (for
+    Sigma = 0, omega = 2 j pi and V_cr = 1/(2 j pi), eq. (16)).  Both are found: sign
+    changes by bisection, touching zeros as local minima of |Im V| below ``tol``.
+    """
+    from scipy.optimize import minimize_scalar
+
+    w = np.linspace(omega_max / n, omega_max, n)
+
+    def roots(wv):
+        lam = 1j * np.asarray(wv, dtype=float)
+        a = Sigma * lam ** 3 + 2.0 * lam ** 2
+        E = np.exp(-lam)
+        p1 = phi(-lam, 1)[0]
+        c = Sigma * lam + 2.0 - (Sigma * (1.0 + E) + 2.0 * p1) / (1.0 + Sigma)
+        b = zeta * (2.0 * Sigma * lam ** 2 + 4.0 * lam
+                    - 2.0 * (Sigma * lam * (E + 1.0) - 2.0 * (E - 1.0)) / (1.0 + Sigma))
+        return _V_roots(a, b, c)
+
+    Vc, Wc = [], []
+    for branch in (0, 1):
+        Vb = roots(w)[branch]
+        im = np.abs(Vb.imag)
+        for i in range(1, n - 1):
+            if Vb.real[i] <= 0:
+                continue
+            if im[i] <= im[i - 1] and im[i] <= im[i + 1]:
+                res = minimize_scalar(lambda x: abs(roots(x)[branch].imag),
+                                      bounds=(w[i - 1], w[i + 1]), method="bounded",
+                                      options={"xatol": 1e-13})
+                Vx = roots(res.x)[branch]
+                if abs(Vx.imag) < tol and Vx.real > 0:
+                    Vc.append(float(Vx.real))
+                    Wc.append(float(res.x))
+    if not Vc:
+        return np.zeros(0), np.zeros(0)
+    Vc, Wc = np.array(Vc), np.array(Wc)
+    order = np.argsort(-Vc)
+    Vc, Wc = Vc[order], Wc[order]
+    keep = np.concatenate([[True], np.abs(np.diff(Vc)) > 1e-9])
+    # check on the limit function itself
+    res = np.abs(D_limit_L_inf(1j * Wc[keep], Sigma, Vc[keep], zeta))
+    assert np.all(res < 1e-4), res
+    return Vc[keep], Wc[keep]
+
+
+def vcr_first_island(Sigmas) -> np.ndarray:
+    """V_cr(Sigma) of the first (j = 1) long-caster island, undamped (Fig. 3, lower).
+
+    Tends to 1/(2 pi) as Sigma -> 0 and to 1/pi as Sigma -> infinity.
+    """
+    out = []
+    for S in np.atleast_1d(Sigmas):
+        Vc, _ = long_caster_asymptotes(float(S), 0.0, omega_max=2.2 * math.pi, n=3000)
+        out.append(Vc[0] if Vc.size else np.nan)
+    return np.array(out)
+
+
+# -- dimensional (v, l) plane -------------------------------------------------------------
+
+def dimensionless_along_l(base: TowedWheelParams, l) -> dict[str, np.ndarray]:
+    """L, Sigma, zeta, B and omega_n at caster lengths ``l`` for the rig ``base``."""
+    l = np.atleast_1d(np.asarray(l, dtype=float))
+    a, s = base.a, base.sigma
+    S = a * (l * l + a * a / 3.0) + s * (l * l + a * a + a * s)
+    wn = np.sqrt(2.0 * base.k / base.J_A * S)
+    zeta = (2.0 * base.b / base.J_A * S + base.b_t / base.J_A) / (2.0 * wn)
+    B = base.b_t / (2.0 * a ** 3 * base.b) if base.b > 0 else 0.0
+    return {"L": l / a, "Sigma": np.full_like(l, s / a), "zeta": zeta,
+            "B": np.full_like(l, B), "omega_n": wn}
+
+
+def hopf_points_vl(base: TowedWheelParams, *, l_range=(0.01, 1.0), v_max: float = 1.5,
+                   omega_max: float = 60.0, n_l: int = 500, n_omega: int = 4000) -> dict:
+    """Hopf boundary points in the dimensional (v, l) plane of the rig ``base`` (Fig. 8a).
+
+    Returns arrays v (m/s), l (m), omega (dimensionless) and f (Hz).
+    """
+    ls = np.linspace(l_range[0], l_range[1], n_l)
+    dl = dimensionless_along_l(base, ls)
+    om = np.linspace(omega_max / n_omega, omega_max, n_omega)
+
+    def f(xw, fixed):
+        if fixed is None:
+            sel = (slice(None), None)
+            return hopf_abc(xw, dl["L"][sel], dl["Sigma"][sel], dl["zeta"][sel], dl["B"][sel])
+        i = fixed[0]
+        return hopf_abc(xw, dl["L"][i], dl["Sigma"][i], dl["zeta"][i], dl["B"][i])
+
+    XW = np.broadcast_to(om[None, :], (n_l, n_omega)).copy()
+    xs, Vs, idx = _scan(f, XW, None)
+    w = np.concatenate(xs) if xs else np.zeros(0)
+    V = np.concatenate(Vs) if Vs else np.zeros(0)
+    li = np.concatenate([i[0] for i in idx]) if idx else np.zeros(0, dtype=int)
+    wn = dl["omega_n"][li]
+    v = V * 2.0 * base.a * wn
+    keep = v <= v_max
+    return {"v": v[keep], "l": ls[li][keep], "omega": w[keep],
+            "f": (w * V * wn / (2 * math.pi))[keep]}

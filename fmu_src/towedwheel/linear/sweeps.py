@@ -1,0 +1,32 @@
+"""Rightmost root along a line of a rig's parameters (Fig. 8b)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..params import TowedWheelParams, to_dimensionless
+from .roots import rightmost
+
+__all__ = ["rightmost_along_v"]
+
+
+def rightmost_along_v(base: TowedWheelParams, v) -> dict[str, np.ndarray]:
+    """Rightmost root against towing speed at the rig's l (Fig. 8b).
+
+    Returns v (m/s), the dimensionless rightmost root (re, im), its dimensional real
+    part ``re_per_s`` = Re(lambda) v/(2a) (1/s), its frequency ``f_hz`` and n_unstable.
+    """
+    v = np.atleast_1d(np.asarray(v, dtype=float))
+    re, im, nu = [], [], []
+    for vi in v:
+        res = rightmost(to_dimensionless(base.replace(v=float(vi))))
+        r = res.rightmost
+        re.append(r.real)
+        im.append(r.imag)
+        nu.append(res.n_unstable)
+    re, im = np.array(re), np.array(im)
+    scale = v / (2.0 * base.a)
+    return {"v": v, "re": re, "im": im, "re_per_s": re * scale,
+            "f_hz": im * scale / (2.0 * math.pi), "n_unstable": np.array(nu)}

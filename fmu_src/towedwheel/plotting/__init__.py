@@ -1,0 +1,1 @@
+"""Figures of the paper, drawn with matplotlib (Agg backend, PNG files)."""

@@ -1,0 +1,120 @@
+"""Stability charts as in the paper's Figs. 2-4, 3 (lower panel) and 8a-b.
+
+Conventions of the paper kept: stable domains shaded, boundaries thick, the number of
+unstable characteristic roots written (encircled) in each domain, long-caster
+asymptotes dashed, a logarithmic L axis above a threshold (linear below, so that the
+short and pushed casters L <= 1 stay readable).
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..linear.dsubdivision import _L_to_u, _u_to_L  # noqa: E402
+
+__all__ = ["plot_chart_VL", "plot_chart_vl", "plot_vcr", "plot_rightmost_vs_v",
+           "set_linlog_yaxis", "save"]
+
+
+def set_linlog_yaxis(ax, L_log: float, L_range) -> None:
+    """y axis linear up to L_log, logarithmic above (the map is C1 at L_log)."""
+    ax.set_yscale("function", functions=(lambda y: _L_to_u(y, L_log),
+                                         lambda u: _u_to_L(u, L_log)))
+    ax.set_ylim(*L_range)
+    ticks = [t for t in (-1, 0, 1, 2, 3, 4, 5) if L_range[0] <= t <= min(L_log, L_range[1])]
+    ticks += [t for t in (10, 20, 50, 100, 200, 500, 1000)
+              if L_log < t <= L_range[1] or (t == L_log and t not in ticks)]
+    if L_log not in ticks and L_log <= L_range[1]:
+        ticks.append(L_log)
+    ax.set_yticks(sorted(set(ticks)))
+    ax.axhline(L_log, color="0.85", lw=0.6, zorder=0)
+
+
+def _labels(ax, labels, xs, ys):
+    for i, j, val in labels:
+        ax.annotate(str(val), (xs[j], ys[i]), ha="center", va="center", fontsize=8,
+                    bbox=dict(boxstyle="circle,pad=0.25", fc="white", ec="k", lw=0.6),
+                    zorder=6)
+
+
+def plot_chart_VL(ch, ax=None, title: str | None = None):
+    """One (V, L) chart: shading from the certified counts, boundaries, asymptotes."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 5))
+    stable = (ch.counts == 0).astype(float)
+    ax.contourf(ch.grid_V, ch.grid_L, stable, levels=[0.5, 1.5], colors=["0.85"], zorder=0)
+    if ch.hopf_undamped is not None and len(ch.hopf_undamped):
+        ax.plot(ch.hopf_undamped.V, ch.hopf_undamped.L, ",", color="0.45", zorder=2)
+    if len(ch.hopf):
+        ax.plot(ch.hopf.V, ch.hopf.L, ".", ms=1.2, color="k", zorder=3)
+    if ch.sn_V.size:
+        ax.plot(ch.sn_V, ch.sn_L, ".", ms=1.2, color="tab:blue", zorder=3)
+    for Vc in ch.asymptotes_undamped:
+        ax.axvline(Vc, ls="--", color="tab:red", lw=0.9, zorder=4)
+    _labels(ax, ch.labels, ch.grid_V, ch.grid_L)
+    for name, (V, L) in ch.marks.items():
+        ax.plot([V], [L], "x", color="tab:red", ms=8, mew=2, zorder=7)
+        ax.annotate(name, (V, L), xytext=(5, 5), textcoords="offset points", color="tab:red")
+    set_linlog_yaxis(ax, ch.L_log, ch.L_range)
+    ax.set_xlim(*ch.V_range)
+    ax.set_xlabel("V")
+    ax.set_ylabel("L")
+    ax.set_title(title or f"Sigma = {ch.Sigma:g}, zeta = {ch.zeta:g}, B = {ch.B:g}",
+                 fontsize=9)
+    return ax
+
+
+def plot_chart_vl(ch, ax=None, title: str | None = None):
+    """Fig. 8a: the rig's chart in (v, l) with the eq. (17) asymptotes dashed."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 5))
+    stable = (ch.counts == 0).astype(float)
+    ax.contourf(ch.grid_v, ch.grid_l, stable, levels=[0.5, 1.5], colors=["0.85"], zorder=0)
+    ax.plot(ch.hopf["v"], ch.hopf["l"], ".", ms=1.2, color="k", zorder=3)
+    e = ch.estimate
+    ax.plot(e["v_lo"], e["l"], "--", color="tab:red", lw=0.9)
+    ax.plot(e["v_hi"], e["l"], "--", color="tab:red", lw=0.9)
+    ax.axhline(e["l_min"], ls="--", color="tab:red", lw=0.9)
+    _labels(ax, ch.labels, ch.grid_v, ch.grid_l)
+    ax.set_xlim(*ch.v_range)
+    ax.set_ylim(*ch.l_range)
+    ax.set_xlabel("v [m/s]")
+    ax.set_ylabel("l [m]")
+    ax.set_title(title or "rig chart in (v, l)", fontsize=9)
+    return ax
+
+
+def plot_vcr(Sigmas, Vcr, ax=None):
+    """Fig. 3, lower panel: V_cr of the first long-caster island against Sigma."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 3))
+    ax.plot(Sigmas, Vcr, "k-")
+    ax.axhline(1 / math.pi, ls="--", color="tab:red", lw=0.9, label="1/pi")
+    ax.axhline(1 / (2 * math.pi), ls=":", color="tab:blue", lw=0.9, label="1/(2 pi)")
+    ax.set_xlabel("Sigma")
+    ax.set_ylabel("V_cr")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_rightmost_vs_v(v, re, ax=None, unit: str = "1/s"):
+    """Fig. 8b: real part of the rightmost root against the towing speed."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 3))
+    ax.plot(v, re, "k-")
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.set_xlabel("v [m/s]")
+    ax.set_ylabel(f"Re lambda [{unit}]")
+    return ax
+
+
+def save(fig, path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
