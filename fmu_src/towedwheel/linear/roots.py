@@ -250,6 +250,11 @@ def newton(lam0, p, tol: float = 1e-13, maxiter: int = 40):
     """Newton on D itself from each start; returns (roots, converged mask)."""
     c = p if isinstance(p, Coefficients) else coefficients(p)
     lam = np.array(lam0, dtype=complex, ndmin=1)
+    with np.errstate(all="ignore"):  # far-left starts overflow e^-lambda: they fail below
+        return _newton(lam, c, tol, maxiter)
+
+
+def _newton(lam, c, tol, maxiter):
     active = np.arange(lam.size)
     for _ in range(maxiter):
         if active.size == 0:
@@ -263,8 +268,7 @@ def newton(lam0, p, tol: float = 1e-13, maxiter: int = 40):
         active = active[~done]
     Dv, _ = D_and_dD(lam, c, derivative=False)
     scale = 1.0 + np.abs(c.d3) * np.abs(lam) ** 3 + np.abs(c.d2) * np.abs(lam) ** 2
-    with np.errstate(all="ignore"):
-        conv = np.isfinite(lam) & (np.abs(Dv) <= 1e-9 * scale)
+    conv = np.isfinite(lam) & (np.abs(Dv) <= 1e-9 * scale)
     return lam, conv
 
 

@@ -1,0 +1,96 @@
+"""D-subdivision boundaries against closed forms and the rightmost root's sign change."""
+
+import math
+
+import numpy as np
+import pytest
+
+from towedwheel.linear.charfun import D
+from towedwheel.linear.dsubdivision import (hopf_points_along_omega, hopf_points_VL,
+                                            hopf_points_vl, long_caster_asymptotes,
+                                            saddle_node_L, vcr_first_island)
+from towedwheel.linear.estimates import L_saddle_node_undamped, vcr_brush
+from towedwheel.linear.roots import n_unstable, rightmost
+from towedwheel.params import DimensionlessParams as P
+from towedwheel.params import load_params, to_dimensionless
+
+
+def test_brush_asymptotes_eq16():
+    Vc, w = long_caster_asymptotes(0.0, 0.0, omega_max=7 * math.pi)
+    assert Vc.size == 3
+    for j in (1, 2, 3):
+        assert Vc[j - 1] == pytest.approx(vcr_brush(j), rel=1e-7)   # V_cr = 1/(2 j pi)
+        assert w[j - 1] == pytest.approx(2 * j * math.pi, rel=1e-6)
+
+
+def test_brush_island_closes_on_asymptote_for_long_caster():
+    """At L = 1e4 the j = 1 island's two Hopf speeds bracket 1/(2 pi) closely."""
+    w, V = hopf_points_along_omega(1e4, 0.0, 0.0, 0.0, omega_max=8.0, n_omega=4000)
+    near = V[np.abs(V - 1 / (2 * math.pi)) < 0.02]
+    assert near.size == 2
+    assert near.min() < 1 / (2 * math.pi) < near.max()
+    assert near.max() - near.min() < 0.02
+
+
+def test_vcr_sigma_tends_to_one_over_pi():
+    S = np.array([0.0, 0.5, 2.0, 10.0, 100.0, 1000.0])
+    Vc = vcr_first_island(S)
+    assert Vc[0] == pytest.approx(1 / (2 * math.pi), rel=1e-6)
+    assert np.all(np.diff(Vc) > 0)                    # monotone in Sigma
+    assert Vc[-1] == pytest.approx(1 / math.pi, rel=0.01)   # -> 1/pi
+
+
+def test_saddle_node_closed_form():
+    for S in (0.0, 1.0, 2.0):
+        L = saddle_node_L([0.3], S, 0.0, 0.0)[0]
+        assert L.size == 1 and L[0] == pytest.approx(L_saddle_node_undamped(S), rel=1e-10)
+    assert L_saddle_node_undamped(0.0) == pytest.approx(-1 / 3)
+    # damped: D(0) vanishes at the returned L
+    for L in saddle_node_L([0.4], 2.0, 0.05, 1.0)[0]:
+        assert abs(D(0.0, P(V=0.4, L=float(L), Sigma=2.0, zeta=0.05, B=1.0))) < 1e-12
+
+
+@pytest.mark.parametrize("L,Sigma,zeta,B", [(5.0, 2.0, 0.01, 0.0), (0.5, 0.0, 0.0, 0.0),
+                                            (7.6, 3.29, 0.007, 260.0), (2.0, 2.0, 0.002, 0.0)])
+def test_hopf_crossings_match_rightmost_sign_change(L, Sigma, zeta, B):
+    """Along a line of constant L: n_unstable changes by 2 across every Hopf point."""
+    w, V = hopf_points_along_omega(L, Sigma, zeta, B, omega_max=40.0, n_omega=8000)
+    keep = (V > 0.03) & (V < 1.5)
+    w, V = w[keep], V[keep]
+    assert V.size >= 2
+    for Vh, wh in zip(V, w):
+        assert abs(D(1j * wh, P(V=Vh, L=L, Sigma=Sigma, zeta=zeta, B=B))) < 1e-8
+    for Vh in V:
+        d = 1e-5 * Vh
+        lo = rightmost(P(V=Vh - d, L=L, Sigma=Sigma, zeta=zeta, B=B))
+        hi = rightmost(P(V=Vh + d, L=L, Sigma=Sigma, zeta=zeta, B=B))
+        if abs(lo.n_unstable - hi.n_unstable) == 2:
+            continue
+        # two boundaries closer than 2d can cancel; otherwise the count must jump by 2
+        others = V[np.abs(V - Vh) < 3 * d]
+        assert others.size > 1, (Vh, lo.n_unstable, hi.n_unstable)
+
+
+def test_horizontal_boundary_L_equals_1_plus_sigma():
+    """zeta = 0: L = 1 + Sigma is a Hopf boundary (omega = 1/V); crossing it in L at
+    large V flips the stability (stable above for large V)."""
+    h = hopf_points_VL(2.0, 0.0, 0.0, omega_max=8 * math.pi, L_range=(-1, 100), V_max=1.0,
+                       n_omega=400, n_L=200)
+    on_line = np.abs(h.L - 3.0) < 1e-9
+    assert on_line.sum() > 50
+    assert np.allclose(h.omega[on_line] * h.V[on_line], 1.0, rtol=1e-6)
+    assert n_unstable(P(V=0.8, L=3.05, Sigma=2.0, zeta=0.0, B=0)) == 0
+    assert n_unstable(P(V=0.8, L=2.95, Sigma=2.0, zeta=0.0, B=0)) == 2
+
+
+def test_dimensional_chart_points_are_on_boundary(table2_path):
+    base = load_params(table2_path)
+    h = hopf_points_vl(base, l_range=(0.28, 0.32), v_max=1.2, n_l=5, n_omega=3000)
+    at03 = np.isclose(h["l"], 0.30)
+    v = np.sort(h["v"][at03])
+    # the rig's unstable speed range at l = 0.3 m: 0.44-0.75 m/s (paper, Fig. 8b)
+    assert np.any(np.abs(v - 0.44) < 0.01) and np.any(np.abs(v - 0.75) < 0.01)
+    for vi in v[(v > 0.2)]:
+        lo = n_unstable(to_dimensionless(base.replace(v=float(vi) * (1 - 1e-4))))
+        hi = n_unstable(to_dimensionless(base.replace(v=float(vi) * (1 + 1e-4))))
+        assert abs(lo - hi) == 2

@@ -1,0 +1,81 @@
+"""The linear-analysis CLI: JSON output, errors as one line with exit 2, files written."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from towedwheel.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "towedwheel.cli", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_roots_json_dimensionless(capsys):
+    assert main(["roots", "--V", "0.3", "--L", "5", "--Sigma", "2", "--zeta", "0.01",
+                 "--B", "0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n_unstable"] == 2
+    re, im = out["rightmost"]
+    assert re > 0 and im > 0
+    assert all(len(r) == 2 for r in out["roots"])
+    assert out["roots"][0] == [re, im]
+
+
+def test_roots_json_dimensional(capsys, table2_path):
+    assert main(["roots", "--params", str(table2_path), "--set", "v=0.6", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n_unstable"] == 2
+    # frequency of the unstable pair close to the rig's natural frequency (3.76 Hz)
+    assert out["frequency_hz"][0] == pytest.approx(out["f_n_hz"], rel=0.05)
+
+
+def test_roots_text(capsys, table1_path):
+    assert main(["roots", "--params", str(table1_path)]) == 0
+    text = capsys.readouterr().out
+    assert "n_unstable = 2" in text and "f [Hz]" in text
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["roots", "--V", "-0.3", "--L", "5"], "'V'"),
+    (["roots", "--params", "scenarios/params/table1_point_M.toml", "--set", "k=0"], "'k'"),
+    (["roots", "--params", "scenarios/params/table1_point_M.toml", "--set", "mu_d=2"], "'mu_d'"),
+    (["roots", "--params", "scenarios/params/table1_point_M.toml", "--set", "v=0"], "'v'"),
+    (["roots", "--params", "scenarios/params/table1_point_M.toml", "--set", "sigmaa=1"],
+     "'sigmaa'"),
+    (["roots", "--V", "nan", "--L", "5"], "not finite"),
+])
+def test_bad_input_one_line_exit_2(args, needle):
+    r = run(*args)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0]
+    assert any(w in lines[0] for w in ("range", "finite", "valid names"))
+    assert "Traceback" not in r.stderr
+
+
+def test_chart_custom_writes_png_and_csv(tmp_path):
+    assert main(["chart", "--figure", "custom", "--Sigma", "2", "--zeta", "0.01",
+                 "--V-max", "0.6", "--L-max", "30", "--grid", "16", "14",
+                 "--out", str(tmp_path)]) == 0
+    png = tmp_path / "custom.png"
+    assert png.stat().st_size > 10_000
+    rows = (tmp_path / "custom_hopf.csv").read_text().splitlines()
+    assert rows[0] == "omega,V,L" and len(rows) > 100
+
+
+def test_chart_fig8b(tmp_path, table2_path):
+    assert main(["chart", "--figure", "fig8b", "--params", str(table2_path), "--v-max", "1.0",
+                 "--out", str(tmp_path)]) == 0
+    lines = (tmp_path / "fig8b_rightmost.csv").read_text().splitlines()[1:]
+    unstable = [float(l.split(",")[0]) for l in lines if int(l.split(",")[-1]) > 0]
+    assert 0.43 <= min(unstable) <= 0.46 and 0.73 <= max(unstable) <= 0.76
+
+
+def test_vcr(capsys):
+    assert main(["vcr", "--sigma-max", "50", "--n", "6"]) == 0
+    out = capsys.readouterr().out
+    assert "V_cr" in out and "0.159155" in out

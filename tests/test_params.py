@@ -1,0 +1,123 @@
+"""Parameters: Tables 1 and 2 reproduce the printed dimensionless values; bad input."""
+
+import math
+
+import pytest
+
+from towedwheel.params import (DimensionlessParams, ParameterError, TowedWheelParams,
+                               apply_overrides, dump_params_toml, from_dimensionless,
+                               load_params, to_dimensionless)
+
+
+def test_table1_point_M(table1_path):
+    p = load_params(table1_path)
+    d = to_dimensionless(p)
+    assert p.omega_n == pytest.approx(4 * math.pi, rel=1e-3)   # printed: 4 pi rad/s
+    assert p.f_n == pytest.approx(2.0, rel=1e-3)
+    assert d.V == pytest.approx(0.3, abs=5e-4)                 # printed: 0.3
+    assert d.L == pytest.approx(5.0, abs=1e-9)                 # printed: 5
+    assert d.Sigma == pytest.approx(2.0, abs=1e-9)             # printed: 2
+    assert d.zeta == pytest.approx(0.01, abs=5e-6)             # printed: 0.01
+    assert d.B == 0.0
+
+
+def test_table2_rig(table2_path):
+    p = load_params(table2_path)
+    d = to_dimensionless(p)
+    assert p.omega_n == pytest.approx(23.65, abs=0.005)        # printed: 23.65 rad/s
+    assert d.L == pytest.approx(7.60, abs=0.01)                # printed: 7.60 (0.300/0.0395 = 7.595)
+    assert d.Sigma == pytest.approx(3.29, abs=0.005)           # printed: 3.29
+    assert d.zeta == pytest.approx(0.007, abs=0.0005)          # printed: 0.007
+    assert d.B == pytest.approx(260, abs=1.0)                  # printed: 260
+
+
+def test_round_trip_dimensionless(table2_path):
+    p = load_params(table2_path)
+    d = to_dimensionless(p)
+    q = from_dimensionless(d, p)
+    for name in ("v", "l", "sigma", "b", "b_t"):
+        assert getattr(q, name) == pytest.approx(getattr(p, name), rel=1e-12)
+
+
+def test_dump_and_reload(tmp_path, table1_path):
+    p = load_params(table1_path)
+    f = tmp_path / "p.toml"
+    f.write_text(dump_params_toml(p, "round trip"))
+    assert load_params(f) == p
+
+
+@pytest.mark.parametrize("name,value,needle", [
+    ("a", 0.0, "(0, 10]"), ("a", -1.0, "(0, 10]"), ("k", 0.0, "(0, 1e+10]"),
+    ("J_A", -2.0, "(0, 1e+06]"), ("b", -1.0, "[0, 1e+10]"), ("b_t", -0.1, "[0, 1e+08]"),
+    ("sigma", -0.01, "[0, 100]"), ("v", -0.1, "[0, 1000]"), ("k", math.nan, "not finite"),
+    ("l", math.inf, "not finite"), ("F_z", "abc", "not a number"),
+])
+def test_bad_values_name_parameter_and_range(name, value, needle):
+    with pytest.raises(ParameterError) as e:
+        TowedWheelParams(**{name: value})
+    msg = str(e.value)
+    assert f"'{name}'" in msg and needle in msg and "\n" not in msg
+
+
+def test_mu_d_above_mu_s():
+    with pytest.raises(ParameterError, match=r"'mu_d'.*\(0, mu_s\]"):
+        TowedWheelParams(mu_s=0.5, mu_d=0.7)
+
+
+def test_zero_speed_needs_positive_v_for_dimensionless():
+    p = TowedWheelParams(v=0.0)           # standstill is a valid dimensional state
+    with pytest.raises(ParameterError, match=r"'v'.*\(0, 1000\]"):
+        to_dimensionless(p)
+
+
+def test_dimensionless_ranges():
+    with pytest.raises(ParameterError, match="'V'"):
+        DimensionlessParams(V=0.0)
+    with pytest.raises(ParameterError, match="'Sigma'"):
+        DimensionlessParams(Sigma=-1.0)
+    with pytest.raises(ParameterError, match="'zeta'"):
+        DimensionlessParams(zeta=math.nan)
+
+
+def test_unknown_key_in_file(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text('[parameters]\nsigmaa = { value = 0.1, unit = "m" }\n')
+    with pytest.raises(ParameterError, match=r"unknown parameter 'sigmaa'.*did you mean 'sigma'"):
+        load_params(f)
+
+
+def test_wrong_unit_in_file(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text('[parameters]\nk = { value = 62.6, unit = "kN/m^2" }\n')
+    with pytest.raises(ParameterError, match=r"'k'.*'N/m\^2'"):
+        load_params(f)
+
+
+def test_out_of_range_in_file_names_key(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text('[parameters]\nJ_A = { value = -1.0, unit = "kg m^2" }\n')
+    with pytest.raises(ParameterError, match=r"'J_A'"):
+        load_params(f)
+
+
+def test_unknown_table_and_missing_file(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text('[parameter]\nk = 1.0\n')
+    with pytest.raises(ParameterError, match="unknown table"):
+        load_params(f)
+    with pytest.raises(ParameterError, match="does not exist"):
+        load_params(tmp_path / "nope.toml")
+
+
+def test_overrides():
+    p = apply_overrides(TowedWheelParams(), ["v=0.5", "l=0.3"])
+    assert (p.v, p.l) == (0.5, 0.3)
+    with pytest.raises(ParameterError, match="unknown parameter 'vv'"):
+        apply_overrides(TowedWheelParams(), ["vv=1"])
+    with pytest.raises(ParameterError, match="NAME=VALUE"):
+        apply_overrides(TowedWheelParams(), ["v"])
+
+
+def test_parallel_axis_theorem():
+    with pytest.raises(ParameterError, match="'m'"):
+        TowedWheelParams(m=1000.0, l_c=0.5)

@@ -1,0 +1,130 @@
+"""Certified roots: the paper's numbers, independent checks, the removable singularity."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from towedwheel.linear.charfun import D, D_and_dD, D0
+from towedwheel.linear.roots import (RootOnContourError, count_roots_right_of, n_unstable,
+                                     newton, rightmost, root_radius, roots_in_region,
+                                     spectral_candidates)
+from towedwheel.params import DimensionlessParams as P
+from towedwheel.params import load_params, to_dimensionless
+
+M_POINT = P(V=0.3, L=5, Sigma=2, zeta=0.01, B=0)
+
+
+def contour_count(p, x0, R, n=4000):
+    """Independent count: Gauss-Legendre quadrature of D'/D around a rectangle."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    corners = [x0 - 1j * R, R - 1j * R, R + 1j * R, x0 + 1j * R, x0 - 1j * R]
+    total = 0j
+    for a, b in zip(corners[:-1], corners[1:]):
+        z = 0.5 * (a + b) + 0.5 * (b - a) * x
+        Dv, dDv = D_and_dD(z, p)
+        total += np.sum(w * dDv / Dv) * 0.5 * (b - a)
+    return total / (2j * math.pi)
+
+
+def test_point_M_one_unstable_pair_near_fn():
+    res = rightmost(M_POINT)
+    assert res.n_unstable == 2                       # exactly one unstable pair
+    lam = res.rightmost
+    assert lam.real > 0
+    # frequency in units of f_n is omega V (time scaled by v/2a = V omega_n)
+    assert lam.imag * M_POINT.V == pytest.approx(1.0, rel=0.05)
+
+
+def test_table2_unstable_range(table2_path):
+    """n_unstable = 2 exactly for 0.44 <= v <= 0.75 m/s at l = 0.3 m, 0 just outside."""
+    base = load_params(table2_path)
+
+    def re_rm(v):
+        return rightmost(to_dimensionless(base.replace(v=v))).rightmost.real
+
+    v_lo = brentq(re_rm, 0.40, 0.50, xtol=1e-6)
+    v_hi = brentq(re_rm, 0.70, 0.80, xtol=1e-6)
+    assert abs(v_lo - 0.44) <= 0.01 and abs(v_hi - 0.75) <= 0.01   # paper: 0.44-0.75 m/s
+    for v in np.linspace(v_lo + 1e-3, v_hi - 1e-3, 7):
+        assert n_unstable(to_dimensionless(base.replace(v=float(v)))) == 2
+    for v in (v_lo - 0.01, v_hi + 0.01):
+        assert n_unstable(to_dimensionless(base.replace(v=float(v)))) == 0
+
+
+@pytest.mark.parametrize("p", [
+    M_POINT, P(V=0.05, L=2, Sigma=0, zeta=0, B=0), P(V=0.16, L=20, Sigma=0, zeta=0, B=0),
+    P(V=0.08, L=0.5, Sigma=0, zeta=0, B=0), P(V=0.3, L=-0.8, Sigma=2, zeta=0.01, B=0),
+    P(V=0.5, L=0.5, Sigma=2, zeta=0.05, B=1.0), P(V=0.02, L=1.7, Sigma=0.5, zeta=0.0, B=0),
+])
+def test_count_agrees_with_independent_contour_integral(p):
+    n = n_unstable(p)
+    R = root_radius(p) * 1.2
+    ind = contour_count(p, 1e-9, R)
+    assert abs(ind - round(ind.real)) < 1e-3          # quadrature converged (to 1e-3)
+    assert n == round(ind.real)
+
+
+@pytest.mark.parametrize("p", [M_POINT, P(V=0.08, L=7.6, Sigma=3.29, zeta=0.007, B=260),
+                               P(V=0.03, L=3, Sigma=0, zeta=0, B=0)])
+def test_roots_agree_with_discretisation_to_1e8(p):
+    res = roots_in_region(p, -2.0, M=60)
+    cand = spectral_candidates(p, 60)
+    for r in res.roots:
+        assert abs(D(r, p)) < 1e-10 * (1 + abs(r) ** 3)
+        # an eigenvalue of the collocation matrix within 1e-8 of each polished root
+        assert np.min(np.abs(cand - r)) < 1e-8 * (1 + abs(r))
+    # complete: as many as the argument principle counts
+    assert res.roots.size == count_roots_right_of(p, -2.0)
+
+
+def test_no_spurious_root_at_zero():
+    p = P(V=0.3, L=5, Sigma=2, zeta=0.01, B=0)
+    assert abs(D0(p)) > 0.1
+    res = roots_in_region(p, -1.0)
+    assert np.min(np.abs(res.roots)) > 0.1            # lambda^2 D has a double root at 0; D not
+
+
+def test_real_root_through_zero_at_saddle_node():
+    # zeta = 0, Sigma = 0: saddle node at L = -1/3; a real root crosses the origin
+    above = P(V=0.3, L=-0.3, Sigma=0, zeta=0, B=0)
+    below = P(V=0.3, L=-0.4, Sigma=0, zeta=0, B=0)
+    assert D0(above) > 0 > D0(below)
+    # a real root crosses the origin: the count changes by one and D(0) < 0 makes it odd
+    assert abs(n_unstable(below) - n_unstable(above)) == 1
+    assert n_unstable(below) % 2 == 1 and n_unstable(above) % 2 == 0
+    r = roots_in_region(below, -0.5).roots
+    real_pos = r[(np.abs(r.imag) < 1e-12) & (r.real > 0)]
+    assert real_pos.size == 1 and abs(D(real_pos[0], below)) < 1e-12
+    near = P(V=0.3, L=-1 / 3 - 1e-4, Sigma=0, zeta=0, B=0)
+    small = roots_in_region(near, -0.5).roots
+    # undamped: D(0) = D'(0) = 0 at the saddle node, so two real roots ~ +-sqrt(1e-4)
+    # sit next to the origin; both are genuine zeros of D and both are found
+    tiny = small[np.abs(small) < 0.1]
+    assert tiny.size == 2 and np.all(np.abs(tiny.imag) < 1e-12)
+    assert tiny.real.min() < 0 < tiny.real.max()
+    assert np.all(np.abs(D(tiny, near)) < 1e-13)
+
+
+def test_root_on_axis_is_reported():
+    # zeta = 0, L = 1 + Sigma: D = (V^2 l^2 + 1)(Sigma l + 2), roots +-i/V on the axis
+    p = P(V=0.3, L=3.0, Sigma=2.0, zeta=0.0, B=0)
+    with pytest.raises(RootOnContourError) as e:
+        n_unstable(p)
+    assert abs(abs(e.value.where.imag) - 1 / 0.3) < 1e-3
+
+
+def test_radius_bound_contains_all_unstable_roots():
+    # roots found with a much larger collocation all lie inside the certified radius
+    for p in (M_POINT, P(V=0.02, L=1.7, Sigma=0.5, zeta=0, B=0)):
+        R = root_radius(p)
+        lam, ok = newton(spectral_candidates(p, 150), p)
+        right = lam[ok & (lam.real > 0)]
+        assert np.all(np.abs(right) < R)
+
+
+def test_rightmost_certified_nothing_further_right():
+    res = rightmost(P(V=0.6, L=20, Sigma=2, zeta=0.01, B=0))
+    assert count_roots_right_of(P(V=0.6, L=20, Sigma=2, zeta=0.01, B=0),
+                                res.rightmost.real + 1e-6) == 0
