@@ -48,6 +48,8 @@ def register(sub) -> None:
     c.add_argument("--l-max", type=float, default=1.0, help="fig8a: largest l [m]")
     c.add_argument("--grid", type=int, nargs=2, default=None, metavar=("NV", "NL"),
                    help="grid of certified root counts for the domain labels")
+    c.add_argument("--workers", type=int, default=1,
+                   help="worker processes for the grid of root counts (default 1)")
     add_params_args(c)
     c.add_argument("--out", default="out/charts", help="output directory")
     c.set_defaults(func=cmd_chart)
@@ -137,6 +139,15 @@ def _write_chart(ch, out: Path, stem: str) -> None:
 
 
 def cmd_chart(args) -> int:
+    from ..parallel import process_mapper
+
+    if args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is out of range: must be in [1, inf)")
+    with process_mapper(args.workers) as mapper:
+        return _chart(args, mapper)
+
+
+def _chart(args, mapper) -> int:
     from .charts import PRESETS, chart_VL, chart_vl
     from .sweeps import rightmost_along_v
 
@@ -161,7 +172,7 @@ def cmd_chart(args) -> int:
         for i, kw in enumerate(panels):
             if grid:
                 kw = dict(kw, n_grid=grid)
-            ch = chart_VL(**kw)
+            ch = chart_VL(**kw, mapper=mapper)
             stem = f"{args.figure}_{chr(ord('a') + i)}" if len(panels) > 1 else args.figure
             _write_chart(ch, out, stem)
             written.append(out / f"{stem}.png")
@@ -171,7 +182,7 @@ def cmd_chart(args) -> int:
         base = params_from_args(args)
         _check_positive("v-max", args.v_max)
         _check_positive("l-max", args.l_max)
-        kw = {"v_range": (0.0, args.v_max), "l_range": (0.01, args.l_max)}
+        kw = {"v_range": (0.0, args.v_max), "l_range": (0.01, args.l_max), "mapper": mapper}
         if grid:
             kw["n_grid"] = grid
         ch = chart_vl(base, **kw)

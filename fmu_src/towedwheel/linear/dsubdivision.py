@@ -316,8 +316,27 @@ def hopf_points_vl(base: TowedWheelParams, *, l_range=(0.01, 1.0), v_max: float 
     w = np.concatenate(xs) if xs else np.zeros(0)
     V = np.concatenate(Vs) if Vs else np.zeros(0)
     li = np.concatenate([i[0] for i in idx]) if idx else np.zeros(0, dtype=int)
-    wn = dl["omega_n"][li]
+    l_pts = ls[li]
+
+    # second scan: l at fixed omega, for boundaries that run along l = const
+    om2 = np.linspace(omega_max / (n_omega // 2), omega_max, n_omega // 2)
+    ls2 = np.linspace(l_range[0], l_range[1], 4 * n_l)
+
+    def f2(xl, fixed):
+        w2 = om2[:, None] if fixed is None else om2[fixed[0]]
+        d2 = dimensionless_along_l(base, np.ravel(xl))
+        shp = np.shape(xl)
+        return hopf_abc(w2, d2["L"].reshape(shp), d2["Sigma"].reshape(shp),
+                        d2["zeta"].reshape(shp), d2["B"].reshape(shp))
+
+    XL = np.broadcast_to(ls2[None, :], (om2.size, ls2.size)).copy()
+    xs2, Vs2, idx2 = _scan(f2, XL, None)
+    if xs2:
+        w = np.concatenate([w] + [om2[i[0]] for i in idx2])
+        V = np.concatenate([V] + Vs2)
+        l_pts = np.concatenate([l_pts] + xs2)
+    wn = dimensionless_along_l(base, l_pts)["omega_n"]
     v = V * 2.0 * base.a * wn
     keep = v <= v_max
-    return {"v": v[keep], "l": ls[li][keep], "omega": w[keep],
+    return {"v": v[keep], "l": l_pts[keep], "omega": w[keep],
             "f": (w * V * wn / (2 * math.pi))[keep]}

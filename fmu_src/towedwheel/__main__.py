@@ -1,0 +1,7 @@
+"""``python -m towedwheel ...`` is the ``towedwheel`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
