@@ -1,0 +1,158 @@
+"""Solver interface: state roll-back, advance(h), inputs, errors, hitch motion, CLI."""
+
+import argparse
+import json
+import math
+
+import numpy as np
+import pytest
+
+from towedwheel.nonlinear import make_solver, simulate
+from towedwheel.nonlinear import cli as nlcli
+from towedwheel.nonlinear.model import OUTPUT_NAMES
+from towedwheel.params import ParameterError, SolverOptions, TowedWheelParams
+
+M = TowedWheelParams()
+
+
+@pytest.mark.parametrize("scheme", ["fast", "reference"])
+def test_get_set_state_rolls_back_bitwise(scheme):
+    s = make_solver(M, SolverOptions(scheme=scheme, n=40), psidot0=-2.0)
+    for _ in range(50):
+        s.step()
+    st = json.loads(json.dumps(s.get_state()))          # plain JSON round trip
+    for _ in range(30):
+        s.step()
+    y1, out1, acc1, t1 = s.y.copy(), s.out.copy(), s.acc.copy(), s.t
+    s.set_state(st)
+    for _ in range(30):
+        s.step()
+    assert np.array_equal(s.y, y1) and np.array_equal(s.out, out1)   # bitwise
+    assert np.array_equal(s.acc, acc1) and s.t == t1
+
+
+def test_time_is_step_counter_times_dt_and_advance_is_exact():
+    s = make_solver(M, SolverOptions(n=40), psidot0=-2.0)
+    for _ in range(7):
+        s.step()
+    assert s.t == 7 * s.dt                                  # t = t0 + i dt exactly
+    t0 = s.t
+    s.advance(0.01, M.v)
+    assert s.t == t0 + 0.01                                 # exact interval
+    s.advance(0.0123, M.v, 0.0, 0.0)
+    assert abs(s.t - (t0 + 0.0223)) < 1e-15
+
+
+def test_batch_run_equals_single_steps():
+    a = make_solver(M, SolverOptions(n=40), psidot0=-2.0)
+    b = make_solver(M, SolverOptions(n=40), psidot0=-2.0)
+    a.run(100)
+    for _ in range(100):
+        b.step()
+    assert np.array_equal(a.y, b.y) and np.array_equal(a.out, b.out)
+
+
+@pytest.mark.parametrize("bad", [dict(v=-0.1), dict(v=float("nan")), dict(w=float("inf")),
+                                 dict(wdot=float("nan"))])
+def test_bad_inputs_raise_parameter_error(bad):
+    inputs = dict(v=M.v, w=0.0, wdot=0.0)
+    inputs.update(bad)
+    with pytest.raises(ParameterError) as e:
+        simulate(M, SolverOptions(n=20), t_end=0.1, inputs=inputs)
+    assert list(bad)[0] in str(e.value)                     # names the input
+
+
+def test_bad_input_later_in_time_raises_not_nan():
+    vfun = lambda t: M.v if t < 0.05 else -1.0
+    with pytest.raises(ParameterError, match="input 'v'"):
+        simulate(M, SolverOptions(n=20), t_end=0.2, inputs=dict(v=vfun))
+    s = make_solver(M, SolverOptions(n=20))
+    with pytest.raises(ParameterError, match="input 'v'"):
+        s.advance(0.01, float("nan"))
+    assert np.all(np.isfinite(s.y))
+
+
+@pytest.mark.parametrize("kw,name", [(dict(n=5), "n"), (dict(scheme="rk4"), "scheme"),
+                                     (dict(n=10.5), "n"), (dict(dt=-1.0), "dt"),
+                                     (dict(sliding="yes"), "sliding")])
+def test_bad_options(kw, name):
+    with pytest.raises(ParameterError, match=name):
+        SolverOptions(**kw)
+
+
+def test_bad_parameters():
+    with pytest.raises(ParameterError, match="sigma"):
+        make_solver(M.replace(sigma=0.0))
+    with pytest.raises(ParameterError, match="psidot0"):
+        make_solver(M, psidot0=float("nan"))
+
+
+@pytest.mark.parametrize("scheme", ["fast", "reference"])
+def test_standstill_with_sliding_is_finite(scheme):
+    # the reference's explicit relaxation is slow at large slip: short, coarse run
+    n, t_end = (100, 0.5) if scheme == "fast" else (20, 0.05)
+    res = simulate(M.replace(v=0.0), SolverOptions(scheme=scheme, n=n), t_end=t_end,
+                   initial=dict(psidot0=-2.0))
+    assert all(np.all(np.isfinite(res[k])) for k in OUTPUT_NAMES)
+
+
+def test_zero_hitch_motion_is_the_paper_model():
+    a = simulate(M, SolverOptions(n=50), t_end=1.0, initial=dict(psidot0=-2.0))
+    b = simulate(M, SolverOptions(n=50), t_end=1.0, initial=dict(psidot0=-2.0),
+                 inputs=dict(v=M.v, w=0.0, wdot=0.0))
+    assert np.array_equal(a["psi"], b["psi"])
+
+
+def test_constant_hitch_velocity_aligns_caster_with_pin_velocity():
+    """Steady pin velocity (v, w): stationary rolling has tan psi = w / v, q = 0.
+    At l = 0.3 m (linearly stable) the motion settles there."""
+    p = M.replace(l=0.3)
+    w = 0.03
+    res = simulate(p, SolverOptions(sliding=False), t_end=20.0,
+                   inputs=dict(v=p.v, w=w, wdot=0.0))
+    assert abs(res["psi"][-1] - math.atan2(w, p.v)) < 1e-4   # rad
+    assert abs(res["q_L"][-1]) < 1e-5                         # m
+
+
+@pytest.mark.parametrize("sliding", [False, True])
+def test_energy_balance_with_hitch_motion(sliding):
+    A, f = 0.01, 1.5       # pin lateral oscillation: w = A 2 pi f cos(2 pi f t)
+    om = 2 * math.pi * f
+    # n = 200: at n = 100 without sliding this forced run closes to 1.2e-3 only
+    res = simulate(M, SolverOptions(sliding=sliding, n=200), t_end=10.0,
+                   inputs=dict(v=M.v, w=lambda t: A * om * math.cos(om * t),
+                               wdot=lambda t: -A * om * om * math.sin(om * t)))
+    e = res.energy
+    assert abs(e["residual"]) < 1e-3 * (e["W_visc"] + e["W_slip"])   # < 1e-3 of dissipation
+
+
+def test_cli_simulate_writes_csv_and_summary(tmp_path, table1_path):
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers()
+    nlcli.register(sub)
+    out, summ, fig = tmp_path / "r.csv", tmp_path / "s.json", tmp_path / "f.png"
+    args = parser.parse_args(["simulate", "--params", str(table1_path), "--set", "b=99.63",
+                              "--t-end", "2", "--out", str(out), "--summary", str(summ),
+                              "--plot", str(fig)])
+    assert args.func(args) == 0
+    header = out.read_text().splitlines()[0].split(",")
+    assert header[0] == "time"
+    for name in ("psi", "psidot", "q_L", "q_R", "F_y", "M_z", "F_hitch_x", "F_hitch_y",
+                 "slide_frac", "P_tow", "P_visc", "P_slip", "E_stored"):
+        assert name in header
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data.shape[1] == len(header) and np.all(np.isfinite(data))
+    s = json.loads(summ.read_text())
+    for key in ("amplitude_rad", "frequency_hz", "q_max_m", "growth_rate_per_s",
+                "mean_slip_power_w", "energy_residual", "wall_s", "realtime_factor"):
+        assert key in s
+    assert fig.stat().st_size > 0
+
+
+def test_cli_parameter_error_exit_code(tmp_path, table1_path, capsys):
+    from towedwheel.cli import main
+    pytest.importorskip("towedwheel.linear.cli")
+    rc = main(["simulate", "--params", str(table1_path), "--set", "v=-1", "--t-end", "1",
+               "--out", str(tmp_path / "r.csv"), "--summary", str(tmp_path / "s.json")])
+    assert rc == 2
+    assert "'v'" in capsys.readouterr().err
