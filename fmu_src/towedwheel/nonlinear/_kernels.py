@@ -594,7 +594,7 @@ def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, 
 @njit(cache=True)
 def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, explicit,
                       tol, pscale, ds, maxsub, order, qt, Dq, xd, d, S, sgn, q0, dl, lo,
-                      di, up, rr, maxit):
+                      di, up, rr, maxit, cache):
     """Sliding relaxation after a step (if enabled), then the per-step outputs."""
     n = y.shape[0] - 2
     q = y[2:]
@@ -613,7 +613,22 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
             Wsl, Wjv, dEs, nsub = relax_direct(q, Dq, W, pcr, pd, par, Aw, S, sgn, q0, Dw, lo,
                                                di, up, rr, 1e-9 * pscale, maxit)
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
-    omdot, Fy, Mz, Pt, Pv, Pe = moment(y[0], y[1], q, v, w, wdot, x, W, par, order)
+    jumped = False
+    if sliding:
+        for j in range(n):
+            if S[j]:
+                jumped = True
+                break
+    if cache[0] == 2.0 and not jumped:
+        # unchanged state: the values the step computed at its end
+        omdot = cache[4]; Fy = cache[5]; Mz = cache[6]; Pt = cache[7]; Pv = cache[8]
+        Pe = cache[9]
+    else:
+        omdot, Fy, Mz, Pt, Pv, Pe = moment(y[0], y[1], q, v, w, wdot, x, W, par, order)
+    # cache for the next step (fast scheme): right-hand side at the state after the step
+    cache[0] = 1.0; cache[1] = v; cache[2] = w; cache[3] = wdot
+    cache[4] = omdot; cache[5] = Fy; cache[6] = Mz; cache[7] = Pt; cache[8] = Pv
+    cache[9] = Pe
     sf = 0.0
     if sliding:
         for j in range(n):
@@ -628,7 +643,7 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
 @njit(cache=True)
 def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                    tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
-                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit):
+                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache):
     """One step of the reference scheme (section 4 of the paper).
 
     Explicit Runge-Kutta in Shu-Osher form u_{s+1} = rk_a[s] u_0 + rk_b[s] (u_s +
@@ -636,6 +651,7 @@ def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
     differences; the energy accumulators are integrated as extra ODE components; then
     the explicit sliding relaxation.  Returns the number of relaxation sub-steps."""
     n = y.shape[0] - 2
+    cache[0] = 0.0
     for j in range(n + 2):
         y0[j] = y[j]
         yk[j] = y[j]
@@ -657,12 +673,12 @@ def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
     acc[0] += ak[0]; acc[1] += ak[1]; acc[3] += ak[2]
     return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                              True, tol, pscale, ds, maxsub, 2, qt, Dq, xd, d, S, sgn, q0,
-                             dl, lo, di, up, rr, maxit)
+                             dl, lo, di, up, rr, maxit, cache)
 
 
 @njit(cache=True)
 def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
-              qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes):
+              qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes, cache):
     """One step of the fast scheme: semi-Lagrangian transport of q along the exact
     (mid-step frozen) characteristics, a predictor-corrector (Hermite) step of the
     rigid-body ODE (coefficients cf), trapezoidal energy accumulators, then the direct
@@ -670,7 +686,10 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     n = y.shape[0] - 2
     psi = y[0]; om = y[1]
     q = y[2:]
-    a0, Fy, Mz, Pt0, Pv0, Pe0 = moment(psi, om, q, v, w, wdot, x, W, par, 4)
+    if cache[0] == 1.0 and cache[1] == v and cache[2] == w and cache[3] == wdot:
+        a0 = cache[4]; Pt0 = cache[7]; Pv0 = cache[8]; Pe0 = cache[9]
+    else:
+        a0, Fy, Mz, Pt0, Pv0, Pe0 = moment(psi, om, q, v, w, wdot, x, W, par, 4)
     # predictor (Taylor) and mid-step values
     psip = psi + dt * om + cf[0] * dt * dt * a0
     omp = om + dt * a0
@@ -690,18 +709,21 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     for j in range(n):
         q[j] = qn[j]
     a2, Fy, Mz, Pt1, Pv1, Pe1 = moment(y[0], y[1], q, v, w, wdot, x, W, par, 4)
+    cache[0] = 2.0
+    cache[4] = a2; cache[5] = Fy; cache[6] = Mz; cache[7] = Pt1; cache[8] = Pv1
+    cache[9] = Pe1
     acc[0] += 0.5 * dt * (Pt0 + Pt1)
     acc[1] += 0.5 * dt * (Pv0 + Pv1)
     acc[3] += 0.5 * dt * (Pe0 + Pe1)
     return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                              False, 0.0, 1.0, 0.0, 0, 4, qt, Dq, xd, d, S, sgn, q0, dl, lo,
-                             di, up, rr, maxit)
+                             di, up, rr, maxit, cache)
 
 
 @njit(cache=True)
 def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par,
                   sliding, tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
-                  qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit):
+                  qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache):
     """nsteps reference steps with constant inputs; every k-th output row into rec.
     Stops early (returning the steps done, negated) on a non-finite state."""
     nsub = 0
@@ -709,7 +731,8 @@ def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd
     for s in range(nsteps):
         nsub += step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                                tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
-                               qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit)
+                               qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit,
+                               cache)
         if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
             return -(s + 1), nsub
         if (s + 1) % every == 0:
@@ -721,14 +744,15 @@ def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd
 
 @njit(cache=True)
 def run_fast(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
-             cf, qn, qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes):
+             cf, qn, qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes,
+             cache):
     """nsteps fast steps with constant inputs; every k-th output row into rec."""
     nrel = 0
     r = 0
     for s in range(nsteps):
         nrel += step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
                           qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter,
-                          passes)
+                          passes, cache)
         if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
             return -(s + 1), nrel
         if (s + 1) % every == 0:

@@ -104,6 +104,9 @@ class NonlinearSolver:
             z(), z(), z(), z(), z(), z())
         self.w_S = np.zeros(n, dtype=np.bool_)
         self.w_sgn = z()
+        # right-hand side at the current state (valid flag, inputs, values); derived
+        # data, recomputed after set_state
+        self.w_cache = np.zeros(10)
 
     def _fill_initial_outputs(self, v: float) -> None:
         m = self.mesh
@@ -241,6 +244,7 @@ class NonlinearSolver:
         self.out[:] = st["out"]
         self.nsteps = int(st["nsteps"])
         self.status = st["status"]
+        self.w_cache[:] = 0.0
 
 
 class ReferenceScheme(NonlinearSolver):
@@ -288,7 +292,7 @@ class ReferenceScheme(NonlinearSolver):
             self.options.sliding, self.options.relax_tol, m.pscale, ds, self.max_substeps,
             self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f, self.w_ak, self.w_fa,
             self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0,
-            self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1)
+            self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1, self.w_cache)
         self.nrelax += nsub
         self.nfev += len(self.rk_a) + 1
 
@@ -303,7 +307,7 @@ class ReferenceScheme(NonlinearSolver):
             self.max_substeps, self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f,
             self.w_ak, self.w_fa, self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S,
             self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr,
-            self.n + 1)
+            self.n + 1, self.w_cache)
         self.nrelax += nsub
         return done
 
@@ -334,7 +338,8 @@ class FastScheme(NonlinearSolver):
             self.y, self.acc, self.out, v, w, wdot, dt, m.x, m.W, m.pcr, m.pd, m.par,
             self.options.sliding, self.coef, self.w_qn, self.w_qt, self.w_Dq, self.w_xd,
             self.w_d, self.w_S, self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di,
-            self.w_up, self.w_rr, self.n + 1, self.fixed_point_iterations, self.passes)
+            self.w_up, self.w_rr, self.n + 1, self.fixed_point_iterations, self.passes,
+            self.w_cache)
         self.nrelax += nrel
         self.nfev += 2 + self.passes
 
@@ -345,7 +350,7 @@ class FastScheme(NonlinearSolver):
             m.pcr, m.pd, m.par, self.options.sliding, self.coef, self.w_qn, self.w_qt,
             self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0, self.w_dl,
             self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1,
-            self.fixed_point_iterations, self.passes)
+            self.fixed_point_iterations, self.passes, self.w_cache)
         self.nrelax += nrel
         return done
 
