@@ -9,8 +9,10 @@ scheme with sliding is far too slow for 60 s; it is timed on short windows and s
 (b) in the initial transient (t = 0 ..), where the explicit relaxation is slowest.
 
 --convergence: amplitude and frequency (last 12 s) at n = 50, 100, 200, 400 with and
-without sliding for both schemes (reference with sliding: 24 s started on the fast
-scheme's orbit at t = 36 s, see tests/test_nonlinear_fig5.py).  Takes tens of minutes.
+without sliding for both schemes (reference with sliding: started on the fast scheme's
+orbit at t = 36 s, see tests/test_nonlinear_fig5.py, and run for 24 s with the last 12 s
+analysed, at n = 200 for 8 s with the last 4 s, marked [run/window]; not run at n = 400,
+where its explicit relaxation is 64 times dearer than at n = 100).  Takes ~15 minutes.
 """
 
 from __future__ import annotations
@@ -88,6 +90,9 @@ def speed_table(ref_win: float, trans_win: float):
     return res
 
 
+REF_SLIDING_RUN = {50: (24.0, 12.0), 100: (24.0, 12.0), 200: (8.0, 4.0)}  # (run, window) s
+
+
 def convergence_table(ns=(50, 100, 200, 400), ref_sliding_max_n=200):
     print("\nConvergence at M (amplitude_rad, frequency_hz over the last 12 s)")
     print(f"{'n':<6}{'fast no-slide':<24}{'ref no-slide':<24}{'fast slide':<24}"
@@ -105,14 +110,16 @@ def convergence_table(ns=(50, 100, 200, 400), ref_sliding_max_n=200):
             f.run(int(round(36.0 / f.dt)))
             rr = make_solver(M, SolverOptions(scheme="reference", n=n, relax_tol=1e-4),
                              psi0=f.psi, psidot0=f.psidot, q0=f.q)
-            rec = rr.run(int(round(24.0 / rr.dt)), every=10)
+            t_run, win = REF_SLIDING_RUN.get(n, (8.0, 4.0))
+            rec = rr.run(int(round(t_run / rr.dt)), every=10)
             t = np.arange(1, len(rec) + 1) * 10 * rr.dt
-            sel = t >= t[-1] - 12.0
+            sel = t >= t[-1] - win
             cells.append(f"{0.5 * np.ptp(rec[sel, 0]):.6f} "
-                         f"{spectral_peak(t[sel], rec[sel, 0]):.4f}")
+                         f"{spectral_peak(t[sel], rec[sel, 0]):.4f}"
+                         + ("" if win == 12.0 else f" [{t_run:g}s/{win:g}s]"))
         else:
             cells.append("(not run)")
-        print(f"{n:<6}" + "".join(f"{c:<24}" for c in cells), flush=True)
+        print(f"{n:<6}" + "".join(f"{c:<24}" for c in cells[:3]) + cells[3], flush=True)
 
 
 def main(argv=None):
