@@ -156,3 +156,15 @@ def test_cli_parameter_error_exit_code(tmp_path, table1_path, capsys):
                "--out", str(tmp_path / "r.csv"), "--summary", str(tmp_path / "s.json")])
     assert rc == 2
     assert "'v'" in capsys.readouterr().err
+
+
+def test_mean_hitch_power_equals_towing_power_on_periodic_orbit():
+    """F_hitch . v_A and P_tow differ by a time derivative: equal means over periods."""
+    r = simulate(M, SolverOptions(sliding=False), t_end=40.0, initial=dict(psidot0=-2.0))
+    T = 1.0 / r.summary["frequency_hz"]
+    sel = r.time > r.time[-1] - 16 * T
+    p_hitch = np.mean(r["F_hitch_x"][sel] * M.v)
+    p_tow = np.mean(r["P_tow"][sel])
+    assert abs(p_hitch - p_tow) < 1e-3 * abs(p_tow)            # 0.1 %
+    p_out = np.mean(r["P_visc"][sel] + r["P_edge"][sel])
+    assert abs(p_out - p_tow) < 1e-2 * abs(p_tow)              # balance on the orbit, 1 %

@@ -496,9 +496,10 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     With u, c, om held at their mid-step values, a sticking material point obeys
     d(x - l)/dt = -c + q om, dq/dt = u - (x - l) om: a rigid rotation, solved exactly
     in complex form Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
-    phi = (1 - e^{-i theta})/(i theta).  The departure point of each node is found by
-    fixed-point iteration; departure points outside the patch take the tails (5).
-    """
+    phi = (1 - e^{-i theta})/(i theta).  The departure point of each node follows from
+    Newton steps on Re Z_arrival(x_d) = x_i - l (the last one applied to the arrival
+    value to first order: one interpolation per node for niter = 1); characteristics
+    from beyond an inflow edge start on the edge-value ODE (no-kink condition)."""
     n = q.shape[0]
     l = par[0]; sig = par[1]; a = par[2]; h = par[9]
     th = om * dt
