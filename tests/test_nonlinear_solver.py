@@ -168,3 +168,12 @@ def test_mean_hitch_power_equals_towing_power_on_periodic_orbit():
     assert abs(p_hitch - p_tow) < 1e-3 * abs(p_tow)            # 0.1 %
     p_out = np.mean(r["P_visc"][sel] + r["P_edge"][sel])
     assert abs(p_out - p_tow) < 1e-2 * abs(p_tow)              # balance on the orbit, 1 %
+
+
+def test_q_field_recording():
+    r = simulate(M, SolverOptions(n=30), t_end=0.5, initial=dict(psidot0=-2.0), q_every=5)
+    assert r.q_field.shape == (len(r.q_time), 30)
+    assert np.array_equal(r.q_field[-1], r.q_final)
+    j = 7                                           # row j is the state after 5 j steps
+    assert abs(r.q_time[j] - r.time[5 * j]) < 1e-12
+    assert r.q_field[j][0] == r["q_R"][5 * j] and r.q_field[j][-1] == r["q_L"][5 * j]

@@ -93,7 +93,7 @@ def rhs(psi, om, q, v, w, wdot, x, W, par, order, qt, Dq, xd, d):
     return omdot, Fy, Mz, P_tow, P_visc, P_edge
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _edge_d(q, xd0, xdN, sig, h, order):
     """Upwind dq/dx at R and L as used by rhs (no-kink value at an inflow edge)."""
     n = q.shape[0]
@@ -175,7 +175,7 @@ def string_energy(q, par):
     return 0.5 * k * sig * sig * s / h
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def grad_pi(q, i, W, par):
     """d Pi/d q_i of Pi = foundation + tails + string energy (discrete)."""
     n = q.shape[0]
@@ -444,7 +444,7 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
     return Wsl, Wjv, dEs, nsub
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def interp(q, xq, a, sig, h):
     """q at xq: cubic Lagrange inside the patch, the tails (5) outside."""
     n = q.shape[0]
@@ -464,7 +464,7 @@ def interp(q, xq, a, sig, h):
             - q[j + 2] * t0 * t1 * t3 / 2.0 + q[j + 3] * t0 * t1 * t2 / 6.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def interp2(q, xq, a, sig, h):
     """(q, dq/dx) at xq: cubic Lagrange inside the patch, the tails (5) outside."""
     n = q.shape[0]
@@ -548,7 +548,7 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
             qn[i] = qarr
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _edge_then_char(qe0, r, De, tau, dt, Xe, om, c, u):
     """Edge ODE dq/dt = De + r q over tau, then the sticking characteristic (rigid
     rotation) from (Xe, q_e) over the rest of the step; returns q at the end."""

@@ -32,6 +32,8 @@ class SimulationResult:
     q_final: np.ndarray
     x: np.ndarray
     solver: NonlinearSolver | None = field(default=None, repr=False)
+    q_time: np.ndarray | None = None      # times of the recorded fields (q_every > 0)
+    q_field: np.ndarray | None = None     # q(x_i, t_j), shape (len(q_time), n)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.time if name == "time" else self.outputs[name]
@@ -146,12 +148,14 @@ def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, fl
 def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
              t_end: float = 60.0, inputs: dict[str, Any] | None = None,
              initial: dict[str, Any] | None = None, *, progress: bool = False,
-             chunk_s: float = 1.0, keep_solver: bool = False) -> SimulationResult:
+             chunk_s: float = 1.0, keep_solver: bool = False,
+             q_every: int = 0) -> SimulationResult:
     """Simulate from t = 0 to t_end (s).
 
     inputs: {'v': float | callable(t), 'w': ..., 'wdot': ...} (default: v = params.v,
     no hitch motion).  initial: {'psi0', 'psidot0', 'q0'} (default zero).  With
     constant inputs the steps run in compiled chunks; callables are sampled per step.
+    q_every > 0 also records the whole deformation q(x) every q_every steps.
     """
     options = options or SolverOptions()
     inputs = dict(inputs or {})
@@ -184,8 +188,17 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
                    leave=False)
     r = 1
     done = 0
+    q_t, q_f = [], []
+    if q_every:
+        q_t.append(0.0)
+        q_f.append(solver.q)
     if const:
         per = max(every, int(round(chunk_s / dt)) // every * every)
+        if q_every:
+            per = int(q_every)
+            if per % every:
+                raise ParameterError(f"q_every = {q_every} must be a multiple of "
+                                     f"record_every = {every}")
         while done < nsteps:
             k = min(per, nsteps - done)
             k -= k % every if k >= every else 0
@@ -195,6 +208,9 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
             rec[r:r + len(buf)] = buf
             r += len(buf)
             done += k
+            if q_every:
+                q_t.append(done * dt)
+                q_f.append(solver.q)
             if bar is not None:
                 bar.update(k)
     else:
@@ -205,6 +221,9 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
             if (s + 1) % every == 0:
                 rec[r] = solver.out
                 r += 1
+            if q_every and (s + 1) % q_every == 0:
+                q_t.append((s + 1) * dt)
+                q_f.append(solver.q)
             if bar is not None and (s + 1) % 1000 == 0:
                 bar.update(1000)
     if bar is not None:
@@ -219,4 +238,6 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
                 steps=nsteps, t_end_s=nsteps * dt)
     return SimulationResult(time=time, outputs=out, energy=energy, summary=summ,
                             q_final=solver.q, x=solver.mesh.x.copy(),
-                            solver=solver if keep_solver else None)
+                            solver=solver if keep_solver else None,
+                            q_time=np.array(q_t) if q_every else None,
+                            q_field=np.array(q_f) if q_every else None)
