@@ -213,12 +213,19 @@ def detect(q, Dq, W, pcr, par, A, S, sgn, tiny):
     number.  A: moving now, S: has slid during this relaxation, sgn: sign of the
     friction force on the tyre, sign(p_req)."""
     n = q.shape[0]
-    b = par[5]
+    k = par[4]; sig = par[1]; h = par[9]; b = par[5]
+    ks = k * sig * sig / h
     new = 0
     for i in range(n):
         if A[i]:
             continue
-        preq = grad_pi(q, i, W, par) / W[i] + b * Dq[i]
+        if i == 0:
+            g = k * W[0] * q[0] + k * sig * q[0] + ks * (q[0] - q[1])
+        elif i == n - 1:
+            g = k * W[i] * q[i] + k * sig * q[i] + ks * (q[i] - q[i - 1])
+        else:
+            g = k * W[i] * q[i] + ks * (2.0 * q[i] - q[i - 1] - q[i + 1])
+        preq = g / W[i] + b * Dq[i]
         if abs(preq) > pcr[i] + tiny:
             A[i] = True
             S[i] = True
@@ -309,13 +316,9 @@ def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, t
         S[i] = False
         sgn[i] = 0.0
         dirty[i] = False
-    new = 0
-    for i in range(n):                        # onset of sliding, eq. (21) > (18)
-        preq = grad_pi(q, i, W, par) / W[i] + b * Dq[i]
-        if abs(preq) > pcr[i] + tiny:
-            A[i] = True; S[i] = True; dirty[i] = True
-            sgn[i] = 1.0 if preq > 0.0 else -1.0
-            new += 1
+    new = detect(q, Dq, W, pcr, par, A, S, sgn, tiny)   # onset of sliding, (21) > (18)
+    for i in range(n):
+        dirty[i] = A[i]
     it = 0
     while new > 0 and it < maxit:
         it += 1
@@ -401,7 +404,10 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
     Pi^m - Pi^{m+1} = sum b W dl^2/ds + sum W b Dq dl - 1/2 dl^T H dl + sum W p_d |dl|.
     Returns (W_slip, W_jumpvisc, dE_string, substeps)."""
     n = q.shape[0]
-    b = par[5]
+    b = par[5]; k = par[4]; sig = par[1]; h = par[9]
+    ks = k * sig * sig / h
+    ksig = k * sig
+    kW = k * W
     Wsl = 0.0; Wjv = 0.0; dEs = 0.0
     nsub = 0
     for i in range(n):
@@ -420,7 +426,13 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
             for i in range(n):
                 dl[i] = 0.0
                 if A[i]:
-                    g = -grad_pi(q, i, W, par) - W[i] * b * Dq[i]
+                    if i == 0:
+                        gp = kW[0] * q[0] + ksig * q[0] + ks * (q[0] - q[1])
+                    elif i == n - 1:
+                        gp = kW[i] * q[i] + ksig * q[i] + ks * (q[i] - q[i - 1])
+                    else:
+                        gp = kW[i] * q[i] + ks * (2.0 * q[i] - q[i - 1] - q[i + 1])
+                    g = -gp - W[i] * b * Dq[i]
                     fr = W[i] * pd[i]
                     if abs(g) > fr:
                         gg = g - fr if g > 0.0 else g + fr
@@ -516,6 +528,7 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     # inflow edges: the edge value obeys the no-kink ODE dq_e/dt = Dq_e - xdot_e q'_e
     # (q'_e = -q_L/sigma at L, +q_R/sigma at R), solved exactly with frozen coefficients
     # edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step)
+    ih = 1.0 / h
     xdL = -c + q[n - 1] * om
     xdR = -c + q[0] * om
     xdL = -c + (q[n - 1] + 0.5 * dt * (u + (l - a) * om + xdL * q[n - 1] / sig)) * om
@@ -529,7 +542,23 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
             Xd = xdp - l
             xdp -= (ct * Xd + st * qd + Fr - Xi) / (ct + st * qp)
         # ... and a last one whose result is applied to q by first-order Taylor
-        qd, qp = interp2(q, xdp, a, sig, h)
+        if xdp > -a and xdp < a:
+            # cubic Lagrange, inlined (same formulas as interp2)
+            sx = (xdp + a) * ih
+            j = int(sx) - 1
+            if j < 0:
+                j = 0
+            if j > n - 4:
+                j = n - 4
+            t0 = sx - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0
+            c0 = q[j]; c1 = q[j + 1]; c2 = q[j + 2]; c3 = q[j + 3]
+            qd = (-c0 * t1 * t2 * t3 + c3 * t0 * t1 * t2) / 6.0 \
+                + (c1 * t0 * t2 * t3 - c2 * t0 * t1 * t3) / 2.0
+            qp = ((-c0 * (t2 * t3 + t1 * t3 + t1 * t2) + c3 * (t1 * t2 + t0 * t2 + t0 * t1))
+                  / 6.0 + (c1 * (t2 * t3 + t0 * t3 + t0 * t2)
+                           - c2 * (t1 * t3 + t0 * t3 + t0 * t1)) / 2.0) * ih
+        else:
+            qd, qp = interp2(q, xdp, a, sig, h)
         Xd = xdp - l
         dlt = -(ct * Xd + st * qd + Fr - Xi) / (ct + st * qp)
         qarr = -st * Xd + ct * qd + Fi + (ct * qp - st) * dlt
