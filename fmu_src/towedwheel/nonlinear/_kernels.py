@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 NOUT = 17  # length of the per-step output vector (model.OUTPUT_NAMES)
+SIXTH = 1.0 / 6.0
 
 
 @njit(cache=True)
@@ -529,6 +530,7 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     # (q'_e = -q_L/sigma at L, +q_R/sigma at R), solved exactly with frozen coefficients
     # edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step)
     ih = 1.0 / h
+    ict = 1.0 / ct
     xdL = -c + q[n - 1] * om
     xdR = -c + q[0] * om
     xdL = -c + (q[n - 1] + 0.5 * dt * (u + (l - a) * om + xdL * q[n - 1] / sig)) * om
@@ -552,15 +554,17 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
                 j = n - 4
             t0 = sx - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0
             c0 = q[j]; c1 = q[j + 1]; c2 = q[j + 2]; c3 = q[j + 3]
-            qd = (-c0 * t1 * t2 * t3 + c3 * t0 * t1 * t2) / 6.0 \
-                + (c1 * t0 * t2 * t3 - c2 * t0 * t1 * t3) / 2.0
-            qp = ((-c0 * (t2 * t3 + t1 * t3 + t1 * t2) + c3 * (t1 * t2 + t0 * t2 + t0 * t1))
-                  / 6.0 + (c1 * (t2 * t3 + t0 * t3 + t0 * t2)
-                           - c2 * (t1 * t3 + t0 * t3 + t0 * t1)) / 2.0) * ih
+            t01 = t0 * t1; t23 = t2 * t3
+            qd = (c3 * t01 * t2 - c0 * t1 * t23) * SIXTH \
+                + (c1 * t0 * t23 - c2 * t01 * t3) * 0.5
+            qp = ((c3 * (t1 * t2 + t0 * t2 + t01) - c0 * (t23 + t1 * t3 + t1 * t2)) * SIXTH
+                  + (c1 * (t23 + t0 * t3 + t0 * t2) - c2 * (t1 * t3 + t0 * t3 + t01))
+                  * 0.5) * ih
         else:
             qd, qp = interp2(q, xdp, a, sig, h)
         Xd = xdp - l
-        dlt = -(ct * Xd + st * qd + Fr - Xi) / (ct + st * qp)
+        eps = st * qp * ict          # 1/(ct + st qp) = ict (1 - eps + eps^2 - ...)
+        dlt = -(ct * Xd + st * qd + Fr - Xi) * ict * (1.0 - eps + eps * eps)
         qarr = -st * Xd + ct * qd + Fi + (ct * qp - st) * dlt
         xdp += dlt
         if xdp > a and xdL < 0.0:
