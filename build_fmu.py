@@ -1,0 +1,136 @@
+#!/usr/bin/env python3
+"""Build ``dist/TowedWheel.fmu`` (FMI 2.0 co-simulation) with pythonfmu.
+
+    python build_fmu.py [--dest dist]
+
+Steps:
+1. Copy the ``towedwheel`` package into a build folder under a name unique to this build
+   (``towedwheel_fmu_<hash of the sources>``) and point the slave ``fmu_src/TowedWheel.py``
+   at it: two pythonfmu FMUs in one process whose bundled modules share a name would
+   silently run the first one's code.  The package uses relative imports only, so the
+   renamed copy is self-contained; the FMU needs numpy, scipy and numba in the
+   importer's Python (pythonfmu FMUs run in the importing process's interpreter).
+2. Build with pythonfmu's FmuBuilder, declaring get/set and serialisable FMU state.
+3. Post-process modelDescription.xml, which pythonfmu writes without units, min/max or
+   initial unknowns: add UnitDefinitions, ``unit``/``min``/``max`` on every variable that
+   has them (from the parameter metadata, ``towedwheel.fmu_interface``), and
+   ``ModelStructure/InitialUnknowns`` for the outputs (``fmpy validate`` needs them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree import ElementTree as ET
+
+HERE = Path(__file__).resolve().parent
+SRC = HERE / "fmu_src"
+PKG = SRC / "towedwheel"
+SLAVE = SRC / "TowedWheel.py"
+
+
+def source_hash() -> str:
+    h = hashlib.sha1()
+    for f in sorted(PKG.rglob("*.py")) + [SLAVE]:
+        h.update(f.relative_to(SRC).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:10]
+
+
+def postprocess(xml_bytes: bytes) -> bytes:
+    sys.path.insert(0, str(SRC))
+    from towedwheel.fmu_interface import by_name
+
+    table = by_name()
+    root = ET.fromstring(xml_bytes)
+    mv = root.find("ModelVariables")
+    units = []
+    for sv in mv.findall("ScalarVariable"):
+        var = table.get(sv.get("name"))
+        if var is None:
+            continue
+        if var.description:
+            sv.set("description", var.description)
+        typ = sv.find(var.type)
+        if typ is None:
+            continue
+        if var.type == "Real" and var.unit:
+            typ.set("unit", var.unit)
+            if var.unit not in units:
+                units.append(var.unit)
+        if var.type in ("Real", "Integer"):
+            if var.min is not None:
+                typ.set("min", repr(int(var.min)) if var.type == "Integer" else repr(var.min))
+            if var.max is not None:
+                typ.set("max", repr(int(var.max)) if var.type == "Integer" else repr(var.max))
+    # UnitDefinitions go right after the CoSimulation element
+    ud = ET.Element("UnitDefinitions")
+    for u in units:
+        ET.SubElement(ud, "Unit", {"name": u})
+    children = list(root)
+    idx = [i for i, c in enumerate(children) if c.tag == "CoSimulation"][0]
+    root.insert(idx + 1, ud)
+    # InitialUnknowns: every output (initial = calculated by default)
+    ms = root.find("ModelStructure")
+    for old in ms.findall("InitialUnknowns"):
+        ms.remove(old)
+    init = ET.SubElement(ms, "InitialUnknowns")
+    for i, sv in enumerate(mv.findall("ScalarVariable"), start=1):
+        if sv.get("causality") == "output":
+            ET.SubElement(init, "Unknown", {"index": str(i)})
+    for el in root.iter():
+        if el.text is not None and not el.text.strip():
+            el.text = None
+        if el.tail is not None and not el.tail.strip():
+            el.tail = None
+    return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(indent="  ",
+                                                                        encoding="UTF-8")
+
+
+def build(dest: Path) -> Path:
+    from pythonfmu import FmuBuilder
+
+    dest.mkdir(parents=True, exist_ok=True)
+    bundle = f"towedwheel_fmu_{source_hash()}"
+    with tempfile.TemporaryDirectory(prefix="towedwheel_fmu_") as tmp:
+        tmp = Path(tmp)
+        shutil.copytree(PKG, tmp / bundle, ignore=shutil.ignore_patterns("__pycache__", "*.pyc",
+                                                                           "*.nbi", "*.nbc"))
+        text = SLAVE.read_text()
+        assert '_PKG = "towedwheel"' in text
+        (tmp / "TowedWheel.py").write_text(text.replace('_PKG = "towedwheel"',
+                                                        f'_PKG = "{bundle}"'))
+        fmu = FmuBuilder.build_FMU(tmp / "TowedWheel.py", dest=dest,
+                                   project_files=[tmp / bundle],
+                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        sys.modules.pop("TowedWheel", None)
+        # rewrite modelDescription.xml
+        fixed = tmp / "fixed.fmu"
+        with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(fixed, "w",
+                                                          zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                data = zin.read(item.filename)
+                if item.filename == "modelDescription.xml":
+                    data = postprocess(data)
+                zout.writestr(item, data)
+        shutil.move(fixed, fmu)
+    return Path(fmu)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dest", default=str(HERE / "dist"), help="output folder (default dist/)")
+    args = ap.parse_args(argv)
+    fmu = build(Path(args.dest))
+    print(fmu)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,136 @@
+"""FMI 2.0 co-simulation slave ``TowedWheel``: a thin adapter over towedwheel's solver.
+
+Like Chrono's tyre FMU over its ChTire: register the variables (from
+``towedwheel.fmu_interface``), build the native model when initialisation ends, sub-step
+it in ``do_step`` (``towedwheel.cosim.CoSimDriver``).  No physics in this file.
+
+Errors: no FMI call raises (pythonfmu turns an exception into fmi2Fatal).  Setters only
+store values; bad parameters are reported (logged, fmi2Error category) when
+initialisation ends and every ``do_step`` then returns False (fmi2Discard); bad inputs
+(NaN, inf, negative speed, ...) make that ``do_step`` return False with a logged message
+and leave the state untouched, so the importer can restore a saved state and go on.
+
+``build_fmu.py`` replaces the package name below by a name unique to this build so that
+several FMUs built with pythonfmu can live in one process.
+"""
+
+import importlib
+import json
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
+from pythonfmu.variables import Boolean, Integer, Real, String
+
+_PKG = "towedwheel"
+
+_iface = importlib.import_module(_PKG + ".fmu_interface")
+_cosim = importlib.import_module(_PKG + ".cosim")
+_nl = importlib.import_module(_PKG + ".nonlinear.solver")
+
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+_CAUS = {"input": Fmi2Causality.input, "parameter": Fmi2Causality.parameter,
+         "output": Fmi2Causality.output}
+_VARI = {"continuous": Fmi2Variability.continuous, "fixed": Fmi2Variability.fixed,
+         "tunable": Fmi2Variability.tunable, "discrete": Fmi2Variability.discrete}
+
+
+class TowedWheel(Fmi2Slave):
+    author = "towedwheel developers"
+    description = ("Towed caster wheel with the exact stretched-string (delayed) tyre "
+                   "model and partial sliding in the contact patch")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=1e-3)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._vars = _iface.VARIABLES
+        for var in self._vars:
+            setattr(self, var.name, var.start)
+            cls = _TYPES[var.type]
+            kw = dict(causality=_CAUS[var.causality], description=var.description)
+            if var.causality != "output":
+                kw["variability"] = _VARI[var.variability]
+            self.register_variable(cls(var.name, **kw))
+        self._outputs = [v.name for v in self._vars if v.causality == "output"]
+        self._driver = None
+        self._error = None
+        self._t0 = 0.0
+
+    # -- life cycle ------------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._t0 = float(start_time)
+
+    def exit_initialization_mode(self):
+        self._build()
+
+    def _values(self):
+        return {v.name: getattr(self, v.name) for v in self._vars}
+
+    def _build(self):
+        self._driver = None
+        self._error = None
+        try:
+            vals = self._values()
+            params = _iface.build_params(vals)
+            options = _iface.build_options(vals)
+            solver = _nl.make_solver(params, options, t0=self._t0, psi0=vals["psi0"],
+                                     psidot0=vals["psidot0"], v=vals["v"], w=vals["w"],
+                                     wdot=vals["wdot"])
+            self._driver = _cosim.CoSimDriver(solver, self._t0)
+            self._publish()
+        except Exception as exc:  # noqa: BLE001 - never let an exception reach FMI
+            self._error = f"{type(exc).__name__}: {exc}"
+            self.log(f"TowedWheel: cannot initialise: {self._error}", Fmi2Status.error)
+
+    def _publish(self):
+        d = self._driver
+        for name in self._outputs:
+            if name == "E_dissipated":
+                val = d.value("W_visc") + d.value("W_slip")
+            else:
+                val = d.value(name)
+            setattr(self, name, val)
+
+    def do_step(self, current_time, step_size):
+        if self._driver is None:
+            self.log(f"TowedWheel: not initialised: {self._error}", Fmi2Status.error)
+            return False
+        try:
+            self._driver.do_step(current_time, step_size, self.v, self.w, self.wdot)
+        except Exception as exc:  # noqa: BLE001
+            self.log(f"TowedWheel: doStep(t = {current_time}, h = {step_size}) rejected: "
+                     f"{exc}", Fmi2Status.discard)
+            return False
+        self._publish()
+        return True
+
+    # -- FMU state: the registered variables and the whole solver state ----------------
+    def _get_fmu_state(self):
+        return {"vars": self._values(),
+                "driver": None if self._driver is None else self._driver.get_state(),
+                "error": self._error, "t0": self._t0}
+
+    def _set_fmu_state(self, state):
+        try:
+            for name, val in state["vars"].items():
+                setattr(self, name, val)
+            self._error = state["error"]
+            self._t0 = state["t0"]
+            if state["driver"] is None:
+                self._driver = None
+            else:
+                if self._driver is None:
+                    self._build()
+                self._driver.set_state(state["driver"])
+        except Exception as exc:  # noqa: BLE001
+            self._error = f"{type(exc).__name__}: {exc}"
+            self._driver = None
+            self.log(f"TowedWheel: cannot restore state: {self._error}", Fmi2Status.error)
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return json.dumps(state).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(state):
+        return json.loads(state.decode("utf-8"))

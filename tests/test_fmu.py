@@ -1,0 +1,291 @@
+"""The FMU: validation, agreement with the native solver, state, importers, bad input.
+
+Built once per session with build_fmu.py; the first FMU call in a process compiles the
+numba kernels of the bundled package (a few seconds).
+"""
+
+import ctypes
+import math
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                       fmi2CallbackAllocateMemoryTYPE)
+from fmpy.model_description import read_model_description  # noqa: E402
+
+from towedwheel.cosim import ENERGY_NAMES, native_zoh_run  # noqa: E402
+from towedwheel.nonlinear.model import OUTPUT_NAMES  # noqa: E402
+from towedwheel.nonlinear.solver import make_solver  # noqa: E402
+from towedwheel.params import SolverOptions, TowedWheelParams  # noqa: E402
+
+pytestmark = pytest.mark.fmu
+ROOT = Path(__file__).resolve().parents[1]
+COLS = OUTPUT_NAMES + ENERGY_NAMES
+
+
+@pytest.fixture(scope="session")
+def fmu_path(tmp_path_factory):
+    sys.path.insert(0, str(ROOT))
+    import build_fmu
+    return str(build_fmu.build(tmp_path_factory.mktemp("dist")))
+
+
+@pytest.fixture(scope="session")
+def unzipped(fmu_path, tmp_path_factory):
+    d = tmp_path_factory.mktemp("unz")
+    fmpy.extract(fmu_path, str(d))
+    return str(d)
+
+
+def test_validate(fmu_path):
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(fmu_path) == []
+    import subprocess
+    r = subprocess.run([sys.executable, "-m", "fmpy", "validate", fmu_path],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "No problems found" in r.stdout     # `fmpy validate`
+    md = read_model_description(fmu_path)
+    units = {v.name: v.unit for v in md.modelVariables}
+    assert units["v"] == "m/s" and units["k"] == "N/m^2" and units["P_slip"] == "W"
+    k = [v for v in md.modelVariables if v.name == "k"][0]
+    assert float(k.min) == 0.0 and k.description
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert md.defaultExperiment.stopTime == "20.0"
+
+
+def _native(t_comm, inputs, psidot0=-2.0, sliding=True):
+    p = TowedWheelParams()  # Table 1 defaults
+    s = make_solver(p, SolverOptions(sliding=sliding), psidot0=psidot0, v=float(inputs[0][0]),
+                    w=float(inputs[0][1]), wdot=float(inputs[0][2]))
+    return native_zoh_run(s, t_comm, inputs)
+
+
+@pytest.mark.parametrize("h", [1e-3, 1e-2])
+def test_fmpy_agrees_with_native_at_M(unzipped, h):
+    """20 s at M with sliding: fmpy and the native solver to 1e-9 rad in psi."""
+    t_end = 20.0
+    r = fmpy.simulate_fmu(unzipped, stop_time=t_end, output_interval=h,
+                          start_values={"psidot0": -2.0}, output=["psi", "P_slip", "W_slip"])
+    t = r["time"]
+    n = t.size
+    inputs = np.tile([TowedWheelParams().v, 0.0, 0.0], (n, 1))
+    ref = _native(t, inputs)
+    err = np.max(np.abs(r["psi"] - ref[:, COLS.index("psi")]))
+    assert err < 1e-9                                          # issue: 1e-9 rad
+    assert np.max(np.abs(r["W_slip"] - ref[:, COLS.index("W_slip")])) < 1e-9
+
+
+def _lane_change_inputs(t):
+    """Varying towing speed and a hitch lane change (1 m over 2 s, smooth)."""
+    v = 0.2978 + 0.05 * np.sin(2 * np.pi * 0.1 * t)
+    T0, T = 5.0, 2.0
+    s = np.clip((t - T0) / T, 0.0, 1.0)
+    w = np.where((t > T0) & (t < T0 + T), 30 * s ** 2 * (1 - s) ** 2 / T, 0.0)
+    wdot = np.where((t > T0) & (t < T0 + T), 60 * s * (1 - s) * (1 - 2 * s) / T ** 2, 0.0)
+    return np.stack([v, w, wdot], axis=1)
+
+
+@pytest.mark.parametrize("h", [1e-3, 1e-2])
+def test_fmpy_time_varying_inputs(unzipped, h):
+    t_end = 20.0
+    t = np.round(np.arange(0.0, t_end + h / 2, h), 12)
+    u = _lane_change_inputs(t)
+    sig = np.array(list(zip(t, u[:, 0], u[:, 1], u[:, 2])),
+                   dtype=[("time", float), ("v", float), ("w", float), ("wdot", float)])
+    r = fmpy.simulate_fmu(unzipped, stop_time=t_end, output_interval=h, input=sig,
+                          start_values={"psidot0": -2.0}, output=["psi", "F_hitch_y"])
+    assert np.allclose(r["time"], t, atol=1e-12)
+    ref = _native(t, u)
+    assert np.max(np.abs(r["psi"] - ref[:, COLS.index("psi")])) < 1e-9
+    assert np.max(np.abs(r["F_hitch_y"])) > 0
+
+
+def test_result_independent_of_communication_step(unzipped):
+    """Constant inputs: 1 ms, 10 ms and 0.5 s communication steps, same values."""
+    res = {}
+    for h in (1e-3, 1e-2, 0.5):
+        r = fmpy.simulate_fmu(unzipped, stop_time=5.0, output_interval=h,
+                              start_values={"psidot0": -2.0}, output=["psi", "W_slip"])
+        res[h] = r
+    for h in (1e-3, 1e-2):
+        idx = np.searchsorted(res[h]["time"], res[0.5]["time"] - 1e-9)
+        for name in ("psi", "W_slip"):
+            assert np.max(np.abs(res[h][name][idx] - res[0.5][name])) < 1e-12
+
+
+class Logger:
+    """Collects the FMU's log messages (status, text)."""
+
+    def __init__(self):
+        self.messages = []
+
+        def log(env, instance, status, category, message):
+            self.messages.append((status, message.decode(errors="replace")))
+
+        self.cb = fmi2CallbackFunctions()
+        self.cb.logger = fmi2CallbackLoggerTYPE(log)
+        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(ctypes.CDLL(None).calloc)
+        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(ctypes.CDLL(None).free)
+        self.cb.allocateMemory.restype = ctypes.c_void_p
+
+
+def _slave(unzipped, name="tw", logger=None, start=None):
+    md = read_model_description(unzipped)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    fmu.instantiate(callbacks=None if logger is None else logger.cb, loggingOn=True)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for k, val in (start or {}).items():
+        if isinstance(val, bool):
+            fmu.setBoolean([vr[k]], [val])
+        elif isinstance(val, int):
+            fmu.setInteger([vr[k]], [val])
+        else:
+            fmu.setReal([vr[k]], [val])
+    fmu.exitInitializationMode()
+    return fmu, vr
+
+
+def _run(fmu, vr, t0, t1, h, names=("psi", "psidot", "W_slip", "q_L")):
+    rows = []
+    t = t0
+    n = int(round((t1 - t0) / h))
+    for i in range(n):
+        fmu.doStep(currentCommunicationPoint=t0 + i * h, communicationStepSize=h)
+        rows.append(fmu.getReal([vr[k] for k in names]))
+    return np.array(rows)
+
+
+def test_rollback_and_serialize_bitwise(unzipped):
+    fmu, vr = _slave(unzipped, start={"psidot0": -2.0})
+    _run(fmu, vr, 0.0, 1.0, 1e-3)
+    st = fmu.getFMUstate()
+    blob = fmu.serializeFMUstate(st)
+    a = _run(fmu, vr, 1.0, 2.0, 1e-3)
+    fmu.setFMUstate(st)
+    b = _run(fmu, vr, 1.0, 2.0, 1e-3)
+    st2 = fmu.deSerializeFMUstate(blob)
+    fmu.setFMUstate(st2)
+    c = _run(fmu, vr, 1.0, 2.0, 1e-3)
+    assert np.array_equal(a, b) and np.array_equal(a, c)      # bitwise
+    fmu.freeFMUstate(st)
+    fmu.freeFMUstate(st2)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_reset_and_two_instances(unzipped):
+    f1, vr = _slave(unzipped, "one", start={"psidot0": -2.0})
+    f2, _ = _slave(unzipped, "two", start={"psidot0": -1.0, "sliding": False})
+    # interleaved stepping must not mix the instances
+    r1, r2 = [], []
+    for i in range(300):
+        f1.doStep(i * 1e-3, 1e-3)
+        f2.doStep(i * 1e-3, 1e-3)
+        r1.append(f1.getReal([vr["psi"]])[0])
+        r2.append(f2.getReal([vr["psi"]])[0])
+    g, _ = _slave(unzipped, "alone", start={"psidot0": -2.0})
+    alone = [(g.doStep(i * 1e-3, 1e-3), g.getReal([vr["psi"]])[0])[1] for i in range(300)]
+    assert np.array_equal(r1, alone) and not np.array_equal(r1, r2)
+    # reset: back to instantiated; the same run again
+    f1.reset()
+    f1.setupExperiment(startTime=0.0)
+    f1.enterInitializationMode()
+    f1.setReal([vr["psidot0"]], [-2.0])
+    f1.exitInitializationMode()
+    again = [(f1.doStep(i * 1e-3, 1e-3), f1.getReal([vr["psi"]])[0])[1] for i in range(300)]
+    assert np.array_equal(again, alone)
+    for f in (f1, f2, g):
+        f.terminate()
+        f.freeInstance()
+
+
+@pytest.mark.parametrize("name,value", [("v", math.nan), ("v", -0.1), ("w", math.inf),
+                                        ("wdot", math.nan)])
+def test_bad_input_is_discarded_and_state_can_be_restored(unzipped, name, value):
+    log = Logger()
+    fmu, vr = _slave(unzipped, logger=log, start={"psidot0": -2.0})
+    _run(fmu, vr, 0.0, 0.1, 1e-3)
+    st = fmu.getFMUstate()
+    good = _run(fmu, vr, 0.1, 0.2, 1e-3)
+    fmu.setFMUstate(st)
+    fmu.setReal([vr[name]], [value])
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(0.1, 1e-3)
+    assert e.value.status == 2                                 # fmi2Discard, not fatal
+    assert any(f"'{name}'" in m for _, m in log.messages)
+    fmu.setFMUstate(st)                                        # the importer goes on
+    again = _run(fmu, vr, 0.1, 0.2, 1e-3)
+    assert np.array_equal(good, again)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("start,needle", [({"k": 0.0}, "'k'"), ({"k": -5.0}, "'k'"),
+                                          ({"mu_d": 1.5}, "'mu_d'"), ({"n": 5}, "'n'"),
+                                          ({"J_A": math.nan}, "'J_A'"),
+                                          ({"sigma": -0.1}, "'sigma'")])
+def test_bad_parameters_logged_not_fatal(unzipped, start, needle):
+    log = Logger()
+    fmu, vr = _slave(unzipped, logger=log, start=start)
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(0.0, 1e-3)
+    assert e.value.status in (2, 3)                            # discard/error, never fatal (4)
+    assert any(needle in m for _, m in log.messages), log.messages
+    fmu.terminate()
+    fmu.freeInstance()
+    # the importer survives: a good instance runs in the same process
+    ok, vr = _slave(unzipped, "ok", start={"psidot0": -2.0})
+    ok.doStep(0.0, 1e-3)
+    assert math.isfinite(ok.getReal([vr["psi"]])[0])
+    ok.terminate()
+    ok.freeInstance()
+
+
+def test_tiny_and_large_steps(unzipped):
+    fmu, vr = _slave(unzipped, start={"psidot0": -2.0})
+    _run(fmu, vr, 0.0, 1e-3, 1e-5)                             # h = 1e-5 s
+    fmu.doStep(1e-3, 1.0)                                      # h = 1 s
+    assert math.isfinite(fmu.getReal([vr["psi"]])[0])
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_libcosim_second_importer(fmu_path):
+    """OSP libcosim runs the FMU with the same result as fmpy."""
+    lc = pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    h_ns = 1_000_000                                           # 1 ms
+    ex = CosimExecution.from_step_size(step_size=h_ns)
+    idx = ex.add_local_slave(local_slave=CosimLocalSlave(fmu_path=fmu_path, instance_name="tw"))
+    vr = {(v.name.decode() if isinstance(v.name, bytes) else v.name): v.reference
+          for v in ex.slave_variables(idx)}
+    ex.real_initial_value(idx, vr["psidot0"], -2.0)
+    obs = CosimObserver.create_time_series()
+    ex.add_observer(obs)
+    from libcosimpy.CosimEnums import CosimVariableType
+    obs.start_time_series(idx, vr["psi"], CosimVariableType.REAL)
+    ex.simulate_until(target_time=2_000_000_000)               # 2 s
+    times, _, vals = obs.time_series_real_samples(idx, vr["psi"], from_step=1,
+                                                    sample_count=2000)
+    t = np.array(times) * 1e-9
+    psi = np.array(vals)
+    n = t.size
+    assert n > 1000
+    ref = _native(np.concatenate([[0.0], t]),
+                  np.tile([TowedWheelParams().v, 0.0, 0.0], (n + 1, 1)))[1:, COLS.index("psi")]
+    assert np.max(np.abs(psi - ref)) < 1e-9
