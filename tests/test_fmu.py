@@ -289,3 +289,12 @@ def test_libcosim_second_importer(fmu_path):
     ref = _native(np.concatenate([[0.0], t]),
                   np.tile([TowedWheelParams().v, 0.0, 0.0], (n + 1, 1)))[1:, COLS.index("psi")]
     assert np.max(np.abs(psi - ref)) < 1e-9
+
+
+def test_readme_variable_table_is_current(fmu_path):
+    import build_fmu
+    text = (ROOT / "README.md").read_text()
+    block = text[text.find(build_fmu.README_START) + len(build_fmu.README_START):
+                 text.find(build_fmu.README_END)].strip()
+    assert block == build_fmu.variables_table(Path(fmu_path)).strip(), \
+        "README variable table is stale: run python build_fmu.py --readme"
