@@ -91,6 +91,7 @@ class TowedWheel(Fmi2Slave):
                 val = d.value(name)
             setattr(self, name, val)
 
+
     def do_step(self, current_time, step_size):
         if self._driver is None:
             self.log(f"TowedWheel: not initialised: {self._error}", Fmi2Status.error)

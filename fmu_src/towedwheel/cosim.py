@@ -30,19 +30,26 @@ import numpy as np
 from .nonlinear.model import OUTPUT_NAMES
 from .params import ParameterError, check_inputs
 
-__all__ = ["CoSimDriver", "ENERGY_NAMES", "hermite_outputs", "native_zoh_run"]
+__all__ = ["CoSimDriver", "ENERGY_NAMES", "PROFILE_NAMES", "PROFILE_XI", "ALL_NAMES",
+           "hermite_outputs", "native_zoh_run"]
 
 ENERGY_NAMES = ("W_tow", "W_visc", "W_slip", "W_edge", "W_string", "E")
+# the deformation profile q(x) at x = xi a, xi = -1, -0.8, ..., 1 (R to L)
+PROFILE_XI = np.linspace(-1.0, 1.0, 11)
+PROFILE_NAMES = tuple(f"q_p{i:02d}" for i in range(PROFILE_XI.size))
+ALL_NAMES = OUTPUT_NAMES + ENERGY_NAMES + PROFILE_NAMES
 _IPSI = OUTPUT_NAMES.index("psi")
 _IOM = OUTPUT_NAMES.index("psidot")
 _IACC = OUTPUT_NAMES.index("psiddot")
 
 
 def _snapshot(solver) -> np.ndarray:
-    """[t, outputs..., energies...] of the solver's current grid point."""
-    o = solver.outputs()
+    """[t, outputs..., energies..., profile...] of the solver's current grid point."""
     e = solver.energy()
-    return np.array([solver.t] + [o[k] for k in OUTPUT_NAMES] + [e[k] for k in ENERGY_NAMES])
+    x = solver.mesh.x
+    prof = np.interp(PROFILE_XI * x[-1], x, solver.y[2:])
+    return np.concatenate(([solver.t], solver.out[:len(OUTPUT_NAMES)],
+                           [e[k] for k in ENERGY_NAMES], prof))
 
 
 def hermite_outputs(s0: np.ndarray, s1: np.ndarray, t: float) -> np.ndarray:
@@ -73,12 +80,11 @@ class CoSimDriver:
         self.s_curr = self.s_prev.copy()
         self.y = self.s_curr[1:].copy()
 
-    @property
-    def names(self) -> tuple[str, ...]:
-        return OUTPUT_NAMES + ENERGY_NAMES
+    names = ALL_NAMES
+    _index = {n: i for i, n in enumerate(ALL_NAMES)}
 
     def value(self, name: str) -> float:
-        return float(self.y[self.names.index(name)])
+        return float(self.y[self._index[name]])
 
     def do_step(self, t: float, h: float, v: float, w: float = 0.0, wdot: float = 0.0) -> None:
         """Advance the communication time from t to t + h with inputs held constant.
@@ -132,7 +138,7 @@ def native_zoh_run(solver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray
     the same interpolation as ``CoSimDriver``.
     """
     t_comm = np.asarray(t_comm, dtype=float)
-    out = np.zeros((t_comm.size, len(OUTPUT_NAMES) + len(ENERGY_NAMES)))
+    out = np.zeros((t_comm.size, len(ALL_NAMES)))
     s_prev = s_curr = _snapshot(solver)
     out[0] = s_curr[1:]
     j = 0

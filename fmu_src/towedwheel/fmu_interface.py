@@ -109,6 +109,10 @@ def _variables() -> list[FmuVar]:
             ("E", "J", "stored energy (kinetic + elastic)"),
             ("E_dissipated", "J", "dissipated energy since the start: W_visc + W_slip")):
         out.append(FmuVar(name, "Real", "output", "continuous", unit, d, 0.0))
+    from .cosim import PROFILE_NAMES, PROFILE_XI
+    for name, xi in zip(PROFILE_NAMES, PROFILE_XI):
+        out.append(FmuVar(name, "Real", "output", "continuous", "m",
+                          f"lateral tyre deformation q at x = {xi:+.1f} a", 0.0))
     return out
 
 
