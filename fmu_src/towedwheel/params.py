@@ -290,6 +290,7 @@ _FILE_CLASSES = {"TowedWheelParams": TowedWheelParams}
 
 
 def _field_map(cls) -> dict[str, dataclasses.Field]:
+    cls = getattr(cls, "cls", cls)  # _Partial wraps a dataclass
     return {f.name: f for f in dataclasses.fields(cls)}
 
 
@@ -492,3 +493,211 @@ def check_inputs(v: float, w: float = 0.0, wdot: float = 0.0) -> None:
         if not rng.contains(x):
             raise ParameterError(
                 f"input '{name}' = {x:g} is out of range: {name} ({desc}) must be in {rng}")
+
+
+# -- scenario files -----------------------------------------------------------------------
+#
+# A scenario file (TOML) names its kind, a parameter file and its settings:
+#
+#     [scenario]
+#     kind = "micro_shimmy"
+#     title = "..."
+#     params = "params/table1_point_M.toml"     # relative to the scenario file
+#     [settings]
+#     t_end = { value = 20.0, unit = "s" }
+#     [overrides]                                # optional, SI, TowedWheelParams fields
+#     l = { value = 0.3, unit = "m" }
+#
+# Settings are frozen dataclasses with unit/range metadata like the physical parameters.
+
+
+@dataclass(frozen=True)
+class MicroShimmySettings:
+    """micro_shimmy_M: Fig. 5, with and without sliding."""
+
+    t_end: float = _p("s", "simulated time", Range(1.0, 1e5), 20.0)
+    h: float = _p("s", "communication step of the FMU run", Range(1e-5, 1.0), 1e-3)
+    psi0: float = _p("rad", "initial caster angle", Range(-1.0, 1.0), 0.0)
+    psidot0: float = _p("rad/s", "initial caster angular velocity", Range(-100.0, 100.0), -2.0)
+    t_star: float = _p("s", "time of the deformation snapshot q*(x) (<= t_end)",
+                       Range(0.0, 1e5), 19.0)
+    window: float = _p("s", "final window for amplitudes, spectra and mean powers",
+                       Range(0.1, 1e5), 12.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _window_check(self)
+        if self.t_star > self.t_end:
+            raise ParameterError(
+                f"setting 't_star' = {self.t_star:g} is out of range: t_star (time of the "
+                f"deformation snapshot, s) must be in [0, t_end] = [0, {self.t_end:g}]")
+
+
+def _window_check(s) -> None:
+    if s.window > s.t_end:
+        raise ParameterError(
+            f"setting 'window' = {s.window:g} is out of range: window (final window, s) "
+            f"must be in (0, t_end] = (0, {s.t_end:g}]")
+
+
+@dataclass(frozen=True)
+class RigSweepSettings:
+    """rig_speed_sweep: Fig. 8b-e at the rig's caster length."""
+
+    l: float = _p("m", "caster length of the sweep", Range(0.01, 10.0), 0.3)
+    v_min: float = _p("m/s", "lowest towing speed", Range(0.001, 100.0), 0.1)
+    v_max: float = _p("m/s", "highest towing speed", Range(0.001, 100.0), 1.0)
+    n_speeds: float = _p("1", "number of speeds", Range(2, 1000), 40)
+    t_end: float = _p("s", "simulated time at each speed", Range(1.0, 1e5), 120.0)
+    h: float = _p("s", "communication step", Range(1e-4, 1.0), 1e-2)
+    window: float = _p("s", "final window for amplitude and mean slip power",
+                       Range(0.1, 1e5), 20.0)
+    psidot_small: float = _p("rad/s", "tiny initial disturbance psidot(0)",
+                             Range(-100.0, 100.0), -1e-4)
+    psidot_large: float = _p("rad/s", "large initial disturbance psidot(0)",
+                             Range(-100.0, 100.0), -0.5)
+    amp_threshold: float = _p("rad", "amplitude above which a run counts as oscillating",
+                              Range(0.0, 1.0), 1e-4)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _window_check(self)
+        _integer(self, "n_speeds")
+        if not self.v_max > self.v_min:
+            raise ParameterError(
+                f"setting 'v_max' = {self.v_max:g} is out of range: v_max (highest towing "
+                f"speed, m/s) must be in (v_min, 100] = ({self.v_min:g}, 100]")
+
+
+@dataclass(frozen=True)
+class ChartsSettings:
+    """stability_charts: Figs. 2, 3, 4 and 8a."""
+
+    grid_V: float = _p("1", "root-count grid points along V (domain labels, shading)",
+                       Range(4, 1000), 72)
+    grid_L: float = _p("1", "root-count grid points along L", Range(4, 1000), 60)
+    n_omega: float = _p("1", "frequencies of the Hopf scan", Range(50, 100000), 1600)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        for name in ("grid_V", "grid_L", "n_omega"):
+            _integer(self, name)
+
+
+@dataclass(frozen=True)
+class HitchSettings:
+    """hitch_excitation: lane change and sine sweep of the hitch."""
+
+    v_inside: float = _p("m/s", "towing speed inside the unstable island", Range(0.001, 100.0),
+                         0.6)
+    v_outside: float = _p("m/s", "towing speed outside the island", Range(0.001, 100.0), 0.3)
+    lane_offset: float = _p("m", "lateral offset of the lane change", Range(-10.0, 10.0), 0.05)
+    lane_duration: float = _p("s", "duration of the lane change", Range(0.01, 100.0), 1.0)
+    sweep_amplitude: float = _p("m", "lateral amplitude of the sine sweep", Range(0.0, 1.0),
+                                0.002)
+    f_start: float = _p("Hz", "sine sweep start frequency", Range(0.01, 100.0), 0.5)
+    f_end: float = _p("Hz", "sine sweep end frequency", Range(0.01, 100.0), 8.0)
+    t_end: float = _p("s", "simulated time of each run", Range(1.0, 1e4), 40.0)
+    h: float = _p("s", "communication step", Range(1e-4, 0.1), 2e-3)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True)
+class FmuVsNativeSettings:
+    """fmu_vs_native: the FMU through fmpy against the native solver."""
+
+    t_end: float = _p("s", "simulated time", Range(0.1, 1e4), 20.0)
+    h: float = _p("s", "communication step", Range(1e-5, 1.0), 1e-3)
+    psidot0: float = _p("rad/s", "initial caster angular velocity", Range(-100.0, 100.0), -2.0)
+    tolerance: float = _p("rad", "largest allowed |psi_FMU - psi_native|", Range(0.0, 1.0),
+                          1e-9)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+def _integer(obj, name: str) -> None:
+    val = getattr(obj, name)
+    if val != int(val):
+        raise ParameterError(
+            f"setting '{name}' = {val:g} is not valid: {name} must be an integer in "
+            f"{_field_map(type(obj))[name].metadata['range']}")
+    object.__setattr__(obj, name, int(val))
+
+
+SCENARIO_KINDS = {
+    "micro_shimmy": MicroShimmySettings,
+    "rig_speed_sweep": RigSweepSettings,
+    "stability_charts": ChartsSettings,
+    "hitch_excitation": HitchSettings,
+    "fmu_vs_native": FmuVsNativeSettings,
+}
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A validated scenario file."""
+
+    name: str
+    kind: str
+    title: str
+    params: TowedWheelParams
+    settings: Any
+    path: Path | None = None
+
+
+def load_scenario(path: str | Path, settings_overrides: Mapping[str, Any] | None = None
+                  ) -> ScenarioSpec:
+    """Read and validate a scenario file; ``settings_overrides`` ({name: value}) win."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"scenario file '{path}' does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"scenario file '{path}' is not valid TOML: {exc}") from None
+    unknown = set(data) - {"scenario", "settings", "overrides"}
+    if unknown:
+        raise ParameterError(f"unknown table(s) {sorted(unknown)} in scenario file '{path}'; "
+                             f"expected [scenario], [settings], [overrides]")
+    head = data.get("scenario", {})
+    bad = set(head) - {"kind", "title", "params"}
+    if bad:
+        key = sorted(bad)[0]
+        raise ParameterError(f"unknown key '{key}' in [scenario] of '{path}'"
+                             f"{_close_names(key, ['kind', 'title', 'params'])}; valid keys: "
+                             f"kind, title, params")
+    kind = head.get("kind")
+    if kind not in SCENARIO_KINDS:
+        raise ParameterError(f"scenario 'kind' = {kind!r} in '{path}' is not valid: kind must "
+                             f"be one of {', '.join(SCENARIO_KINDS)}")
+    pfile = head.get("params")
+    params = TowedWheelParams()
+    if pfile is not None:
+        params = load_params((path.parent / pfile) if not Path(pfile).is_absolute() else pfile)
+    if "overrides" in data:
+        over = params_from_mapping(data["overrides"], _Partial(TowedWheelParams),
+                                   source=f"[overrides] of '{path}'")
+        params = apply_overrides(params, over)
+    cls = SCENARIO_KINDS[kind]
+    values = dict(data.get("settings", {}))
+    settings = params_from_mapping(values, cls, source=f"[settings] of '{path}'")
+    if settings_overrides:
+        settings = apply_overrides(settings, dict(settings_overrides))
+    return ScenarioSpec(name=path.stem, kind=kind, title=str(head.get("title", path.stem)),
+                        params=params, settings=settings, path=path)
+
+
+class _Partial:
+    """Field lookup of ``cls`` without constructing it (for validated partial overrides)."""
+
+    def __init__(self, cls):
+        self.cls = cls
+        self.__name__ = cls.__name__
+
+    def __call__(self, **kwargs):
+        return kwargs
+

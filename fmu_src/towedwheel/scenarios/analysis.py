@@ -1,0 +1,32 @@
+"""Quantities the scenarios report, from time series (window = the last seconds)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..nonlinear.simulate import spectral_peak
+
+__all__ = ["window_summary", "spectrum"]
+
+
+def window_summary(t: np.ndarray, r: dict, window: float) -> dict:
+    """amplitude (half peak-to-peak of psi), spectral peak, q_max, mean powers."""
+    sel = t >= t[-1] - window - 1e-12
+    psi = r["psi"][sel]
+    out = {
+        "amplitude_rad": float(0.5 * (psi.max() - psi.min())),
+        "frequency_hz": spectral_peak(t[sel], psi),
+        "q_max_m": float(np.max(np.abs(r["q_absmax"][sel]))) if "q_absmax" in r else None,
+        "mean_slip_power_w": float(np.mean(r["P_slip"][sel])) if "P_slip" in r else None,
+        "mean_tow_power_w": float(np.mean(r["P_tow"][sel])) if "P_tow" in r else None,
+    }
+    return out
+
+
+def spectrum(t: np.ndarray, y: np.ndarray):
+    """One-sided amplitude spectrum (Hann window) of y: (f in Hz, |Y|)."""
+    dt = (t[-1] - t[0]) / (len(t) - 1)
+    w = np.hanning(len(y))
+    Y = np.fft.rfft((y - y.mean()) * w)
+    f = np.fft.rfftfreq(len(y), dt)
+    return f, 2.0 * np.abs(Y) / w.sum()

@@ -1,0 +1,79 @@
+"""Scenario stability_charts: Figs. 2, 3 (with its lower panel V_cr(Sigma)), 4 and 8a.
+
+The grids of certified root counts run on the Dask cluster (``sweep.dask_mapper``).
+Writes one PNG per panel and the data of every panel as CSV.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from ..linear.charts import PRESETS, chart_VL, chart_vl
+from ..linear.dsubdivision import vcr_first_island
+from ..params import ChartsSettings, TowedWheelParams
+from ..sweep import SweepOptions, dask_mapper
+
+__all__ = ["run"]
+
+
+def _csv(path: Path, header, rows) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu=None,
+        sweep: SweepOptions | None = None) -> dict:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..plotting.charts import plot_chart_VL, plot_chart_vl, plot_vcr, save
+
+    out.mkdir(parents=True, exist_ok=True)
+    grid = (s.grid_V, s.grid_L)
+    files = []
+    summary = {"scenario": "stability_charts", "panels": {}}
+    with dask_mapper(sweep, desc="chart grids") as mapper:
+        for fig in ("fig2", "fig3", "fig4"):
+            panels = PRESETS[fig]
+            f, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6),
+                                   squeeze=False)
+            for i, kw in enumerate(panels):
+                ch = chart_VL(**dict(kw, n_grid=grid, n_omega=s.n_omega), mapper=mapper)
+                stem = f"{fig}{'abcd'[i] if len(panels) > 1 else ''}"
+                _csv(out / f"{stem}_hopf.csv", ["omega", "V", "L"],
+                     zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L))
+                _csv(out / f"{stem}_counts.csv", ["V", "L", "n_unstable"],
+                     [(V, L, ch.counts[a, b]) for a, L in enumerate(ch.grid_L)
+                      for b, V in enumerate(ch.grid_V)])
+                plot_chart_VL(ch, axes[0, i])
+                summary["panels"][stem] = {
+                    "Sigma": ch.Sigma, "zeta": ch.zeta, "B": ch.B,
+                    "hopf_points": int(len(ch.hopf)),
+                    "domain_counts": sorted({int(v) for _, _, v in ch.labels}),
+                    "asymptotes_V": [float(a) for a in ch.asymptotes_undamped]}
+            save(f, out / f"{fig}.png")
+            files.append(f"{fig}.png")
+        S = np.concatenate([[0.0], np.geomspace(0.05, 50.0, 30)])
+        Vc = vcr_first_island(S)
+        _csv(out / "fig3_vcr.csv", ["Sigma", "V_cr"], zip(S, Vc))
+        f, ax = plt.subplots(figsize=(5, 3))
+        plot_vcr(S, Vc, ax)
+        ax.set_xscale("symlog", linthresh=0.1)
+        save(f, out / "fig3_vcr.png")
+        files.append("fig3_vcr.png")
+        ch = chart_vl(p, n_grid=grid, mapper=mapper)
+        _csv(out / "fig8a_hopf.csv", ["v_m_s", "l_m", "omega", "f_hz"],
+             zip(ch.hopf["v"], ch.hopf["l"], ch.hopf["omega"], ch.hopf["f"]))
+        f, ax = plt.subplots(figsize=(5.5, 5.5))
+        plot_chart_vl(ch, ax)
+        save(f, out / "fig8a.png")
+        files.append("fig8a.png")
+    summary["figures"] = files
+    summary["vcr_sigma_50"] = float(Vc[-1])
+    return summary

@@ -1,0 +1,80 @@
+"""Running the TowedWheel FMU through fmpy (the scenarios' only way to simulate).
+
+``ensure_fmu()`` builds ``dist/TowedWheel.fmu`` with ``build_fmu.py`` when it is missing or
+older than the sources; ``unzipped()`` extracts it once per process; ``run_fmu()`` runs
+one simulation and returns time series as numpy arrays.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..params import TowedWheelParams
+
+__all__ = ["repo_root", "ensure_fmu", "unzipped", "run_fmu", "start_values"]
+
+_UNZ: dict[str, str] = {}
+
+
+def repo_root() -> Path:
+    """The project folder (holds build_fmu.py and scenarios/)."""
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        if (parent / "build_fmu.py").exists():
+            return parent
+    return Path.cwd()
+
+
+def ensure_fmu(path: str | Path | None = None) -> Path:
+    root = repo_root()
+    fmu = Path(path) if path else root / "dist" / "TowedWheel.fmu"
+    if path and fmu.exists():
+        return fmu
+    src = root / "fmu_src"
+    newest = max(f.stat().st_mtime for f in src.rglob("*.py"))
+    if not fmu.exists() or fmu.stat().st_mtime < newest:
+        sys.path.insert(0, str(root))
+        import build_fmu
+        fmu = build_fmu.build(fmu.parent)
+    return fmu
+
+
+def unzipped(fmu: str | Path) -> str:
+    """Extract once per process (and reuse in dask workers via the returned folder)."""
+    import fmpy
+
+    key = str(Path(fmu).resolve())
+    if key not in _UNZ or not os.path.isdir(_UNZ[key]):
+        d = tempfile.mkdtemp(prefix="towedwheel_fmu_")
+        fmpy.extract(key, d)
+        _UNZ[key] = d
+    return _UNZ[key]
+
+
+def start_values(p: TowedWheelParams, **extra) -> dict:
+    """FMU start values: every physical parameter (v is the input's start value)."""
+    sv = {f.name: getattr(p, f.name) for f in dataclasses.fields(p)}
+    sv.update(extra)
+    return sv
+
+
+def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
+            psi0: float = 0.0, psidot0: float = 0.0, sliding: bool = True,
+            inputs: np.ndarray | None = None, outputs=None, **options) -> dict[str, np.ndarray]:
+    """One FMU run via fmpy.simulate_fmu; ``inputs`` columns: time, v, w, wdot."""
+    import fmpy
+
+    sv = start_values(p, psi0=psi0, psidot0=psidot0, sliding=bool(sliding), **options)
+    sig = None
+    if inputs is not None:
+        sig = np.array([tuple(r) for r in inputs],
+                       dtype=[("time", float), ("v", float), ("w", float), ("wdot", float)])
+    res = fmpy.simulate_fmu(fmu_dir, stop_time=t_end, output_interval=h, start_values=sv,
+                            input=sig, output=outputs)
+    return {name: np.asarray(res[name]) for name in res.dtype.names}

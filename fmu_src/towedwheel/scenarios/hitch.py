@@ -1,0 +1,127 @@
+"""Scenario hitch_excitation: the towing vehicle moves the hitch laterally.
+
+Two manoeuvres of the king pin, each at a towing speed inside and one outside the
+unstable island: a lane change (quintic lateral displacement y(t), smooth velocity and
+acceleration) and a linear sine sweep. Inputs w = dy/dt and wdot = d2y/dt2 go to the FMU
+(fmpy). Writes the time responses and the frequency responses (H1 estimate from the
+sweep) from hitch displacement to caster angle and to lateral hitch force.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..params import HitchSettings, TowedWheelParams
+from .fmu_runner import ensure_fmu, run_fmu, unzipped
+
+__all__ = ["run", "lane_change", "sine_sweep"]
+
+
+def lane_change(t, Y, T, t0=1.0):
+    """Quintic lane change of the hitch: offset Y over T seconds starting at t0."""
+    s = np.clip((t - t0) / T, 0.0, 1.0)
+    inside = (t > t0) & (t < t0 + T)
+    y = Y * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
+    w = np.where(inside, Y * (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / T, 0.0)
+    wd = np.where(inside, Y * (60 * s - 180 * s ** 2 + 120 * s ** 3) / T ** 2, 0.0)
+    return y, w, wd
+
+
+def sine_sweep(t, A, f0, f1, T):
+    """Linear sine sweep y = A sin(2 pi (f0 t + (f1 - f0) t^2/(2T)))."""
+    k = (f1 - f0) / T
+    ph = 2 * math.pi * (f0 * t + 0.5 * k * t * t)
+    om = 2 * math.pi * (f0 + k * t)
+    y = A * np.sin(ph)
+    w = A * om * np.cos(ph)
+    wd = A * (2 * math.pi * k * np.cos(ph) - om * om * np.sin(ph))
+    return y, w, wd
+
+
+def _frf(t, u, y, fmax, nseg=8):
+    """H1 = S_uy/S_uu with Welch averaging (Hann, 50 % overlap)."""
+    from scipy.signal import csd, welch
+
+    fs = 1.0 / (t[1] - t[0])
+    nper = max(256, len(t) // nseg)
+    f, Suu = welch(u, fs=fs, nperseg=nper)
+    _, Suy = csd(u, y, fs=fs, nperseg=nper)
+    sel = (f > 0) & (f <= fmax)
+    return f[sel], Suy[sel] / Suu[sel]
+
+
+def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu=None, sweep=None) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    fdir = unzipped(ensure_fmu(fmu))
+    t = np.round(np.arange(0.0, s.t_end + s.h / 2, s.h), 12)
+    cases = {"lane_change": lane_change(t, s.lane_offset, s.lane_duration),
+             "sine_sweep": sine_sweep(t, s.sweep_amplitude, s.f_start, s.f_end, s.t_end)}
+    summary = {"scenario": "hitch_excitation", "runs": {}}
+    results = {}
+    for man, (y, w, wd) in cases.items():
+        for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
+            inp = np.stack([t, np.full_like(t, v), w, wd], axis=1)
+            r = run_fmu(fdir, p.replace(v=v), t_end=s.t_end, h=s.h, inputs=inp,
+                        outputs=["psi", "F_hitch_y", "F_hitch_x", "P_slip", "P_tow"])
+            r["y_hitch"] = np.interp(r["time"], t, y)
+            results[(man, where)] = r
+            name = f"{man}_{where}"
+            with (out / f"{name}.csv").open("w", newline="") as fh:
+                wr = csv.writer(fh)
+                cols = ["time", "y_hitch", "psi", "F_hitch_y", "F_hitch_x", "P_slip"]
+                wr.writerow(cols)
+                wr.writerows(zip(*[r[c] for c in cols]))
+            entry = {"v_m_s": v, "max_abs_psi_rad": float(np.max(np.abs(r["psi"]))),
+                     "max_abs_hitch_force_y_n": float(np.max(np.abs(r["F_hitch_y"]))),
+                     "mean_slip_power_w": float(np.mean(r["P_slip"]))}
+            if man == "sine_sweep":
+                f, Hpsi = _frf(r["time"], r["y_hitch"], r["psi"], s.f_end)
+                _, HF = _frf(r["time"], r["y_hitch"], r["F_hitch_y"], s.f_end)
+                with (out / f"frf_{where}.csv").open("w", newline="") as fh:
+                    wr = csv.writer(fh)
+                    wr.writerow(["f_hz", "abs_psi_per_m", "phase_psi_deg", "abs_Fy_N_per_m",
+                                 "phase_Fy_deg"])
+                    wr.writerows(zip(f, np.abs(Hpsi), np.degrees(np.angle(Hpsi)), np.abs(HF),
+                                     np.degrees(np.angle(HF))))
+                results[("frf", where)] = (f, Hpsi, HF)
+                j = int(np.argmax(np.abs(Hpsi)))
+                entry["frf_peak_hz"] = float(f[j])
+                entry["frf_peak_rad_per_m"] = float(np.abs(Hpsi[j]))
+            summary["runs"][name] = entry
+    _figure(out / "hitch_excitation.png", results, p)
+    return summary
+
+
+def _figure(path, results, p):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(3, 2, figsize=(11, 9))
+    for j, man in enumerate(("lane_change", "sine_sweep")):
+        for where in ("inside", "outside"):
+            r = results[(man, where)]
+            ax[0, j].plot(r["time"], r["psi"], lw=0.7, label=f"{where} the island")
+            ax[1, j].plot(r["time"], r["F_hitch_y"], lw=0.7, label=where)
+        ax[0, j].set_title(man.replace("_", " "), fontsize=9)
+        ax[0, j].set_ylabel("psi [rad]")
+        ax[1, j].set_ylabel("F_hitch_y [N]")
+        ax[1, j].set_xlabel("t [s]")
+        ax[0, j].legend(fontsize=8)
+    for where in ("inside", "outside"):
+        f, Hpsi, HF = results[("frf", where)]
+        ax[2, 0].semilogy(f, np.abs(Hpsi), label=where)
+        ax[2, 1].semilogy(f, np.abs(HF), label=where)
+    ax[2, 0].axvline(p.f_n, color="0.5", ls="--", lw=0.8)
+    ax[2, 0].set_ylabel("|psi / y_hitch| [rad/m]")
+    ax[2, 1].set_ylabel("|F_hitch_y / y_hitch| [N/m]")
+    for a in ax[2]:
+        a.set_xlabel("f [Hz]")
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,110 @@
+"""Scenario micro_shimmy_M: Fig. 5 of the paper (Table 1, point M), through the FMU.
+
+Two FMU runs via fmpy from psi(0) = 0, q(x, 0) = 0, psidot(0) = -2 rad/s: without and
+with partial sliding. Writes the time series, the deformation q*(x) at t*, the spectra
+of the last ``window`` seconds, a three-panel figure and the summary (amplitudes,
+frequencies, q_max, mean micro-slip power) with the paper's statements checked.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..cosim import PROFILE_NAMES, PROFILE_XI
+from ..params import MicroShimmySettings, TowedWheelParams
+from .analysis import spectrum, window_summary
+from .fmu_runner import ensure_fmu, run_fmu, unzipped
+
+__all__ = ["run"]
+
+COLS = ["time", "psi", "psidot", "q_L", "q_R", "F_y", "M_z", "F_hitch_x", "F_hitch_y",
+        "slide_frac", "P_tow", "P_visc", "P_slip", "E_stored", "q_absmax", "W_slip"]
+
+
+def _write(path: Path, r: dict, cols) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        w.writerows(zip(*[r[c] for c in cols]))
+
+
+def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=None) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    fdir = unzipped(ensure_fmu(fmu))
+    runs = {}
+    for label, sliding in (("no_sliding", False), ("sliding", True)):
+        r = run_fmu(fdir, p, t_end=s.t_end, h=s.h, psi0=s.psi0, psidot0=s.psidot0,
+                    sliding=sliding)
+        runs[label] = r
+        _write(out / f"micro_shimmy_{label}.csv", r, COLS)
+    t = runs["sliding"]["time"]
+    i_star = int(np.argmin(np.abs(t - s.t_star)))
+    x = PROFILE_XI * p.a
+    with (out / "deformation_t_star.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["x_m", "q_no_sliding_m", "q_sliding_m"])
+        for j, name in enumerate(PROFILE_NAMES):
+            w.writerow([x[j], runs["no_sliding"][name][i_star], runs["sliding"][name][i_star]])
+    sel = t >= t[-1] - s.window - 1e-12
+    spec = {k: spectrum(t[sel], r["psi"][sel]) for k, r in runs.items()}
+    with (out / "spectra.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["f_hz", "psi_amp_no_sliding_rad", "psi_amp_sliding_rad"])
+        w.writerows(zip(spec["sliding"][0], spec["no_sliding"][1], spec["sliding"][1]))
+    summ = {k: window_summary(t, r, s.window) for k, r in runs.items()}
+    fn = p.f_n
+    summary = {
+        "scenario": "micro_shimmy_M", "f_n_hz": fn, "t_end_s": s.t_end, "h_s": s.h,
+        "t_star_s": float(t[i_star]), "window_s": s.window,
+        "no_sliding": summ["no_sliding"], "sliding": summ["sliding"],
+        "paper_checks": {
+            "no_sliding_amplitude_below_pi_over_4":
+                summ["no_sliding"]["amplitude_rad"] < math.pi / 4,
+            "sliding_amplitude_below_0.016_rad": summ["sliding"]["amplitude_rad"] < 0.016,
+            "peaks_near_f_n_within_15_percent": all(
+                v["frequency_hz"] is not None and abs(v["frequency_hz"] / fn - 1) < 0.15
+                for v in summ.values()),
+            "sliding_peak_lower": (summ["sliding"]["frequency_hz"] or 0)
+                < (summ["no_sliding"]["frequency_hz"] or 0),
+        },
+    }
+    _figure(out / "fig5.png", runs, x, i_star, spec, fn)
+    return summary
+
+
+def _figure(path, runs, x, i_star, spec, fn):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(3, 2, figsize=(10, 9), gridspec_kw={"width_ratios": [3, 1]})
+    for row, label in enumerate(("no_sliding", "sliding")):
+        r = runs[label]
+        ax[row, 0].plot(r["time"], r["psi"], "k-", lw=0.6)
+        ax[row, 0].axvline(r["time"][i_star], color="tab:red", lw=0.8, ls=":")
+        ax[row, 0].set_ylabel("psi [rad]")
+        ax[row, 0].set_title(f"({'ab'[row]}) {label.replace('_', ' ')}", fontsize=9)
+        q = np.array([r[n][i_star] for n in PROFILE_NAMES])
+        ax[row, 1].plot(x * 1e3, q * 1e3, "o-", color="tab:blue")
+        ax[row, 1].set_xlabel("x [mm]")
+        ax[row, 1].set_ylabel("q* [mm]")
+        ax[row, 1].set_title(f"q(x, t* = {r['time'][i_star]:.2f} s)", fontsize=9)
+    ax[1, 0].set_xlabel("t [s]")
+    f, a0 = spec["no_sliding"]
+    _, a1 = spec["sliding"]
+    ax[2, 0].semilogy(f, a0 + 1e-12, label="no sliding")
+    ax[2, 0].semilogy(f, a1 + 1e-12, label="sliding")
+    ax[2, 0].axvline(fn, color="0.5", ls="--", lw=0.8, label="f_n")
+    ax[2, 0].set_xlim(0, 6 * fn)
+    ax[2, 0].set_xlabel("f [Hz]")
+    ax[2, 0].set_ylabel("|psi| [rad]")
+    ax[2, 0].set_title("(c) spectra of the last window", fontsize=9)
+    ax[2, 0].legend(fontsize=8)
+    ax[2, 1].axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,217 @@
+"""Scenario rig_speed_sweep: Fig. 8b-e of the paper (Table 2 rig, l = 0.3 m).
+
+- Fig. 8b: real part of the rightmost characteristic root against v (linear analysis).
+- Fig. 8c: bifurcation diagram. At every speed one FMU run from a tiny and one from a
+  large initial disturbance (independent tasks on the Dask cluster), and two sequential
+  sweeps, up from v_min and down from v_max, each carrying the final FMU state of one
+  speed into the next (fmi2GetFMUstate/serialise at every speed; a resumed sweep
+  restores the serialised state from its cache). Coexisting stable rolling and
+  micro-shimmy and the hysteresis show as different amplitudes at the same speed.
+- Fig. 8d-e counterpart: mean micro-slip power against v, the model's measure of the
+  extra rolling resistance (belt current) and tyre heating (temperature).
+Summary: the speed range of stable periodic motion, the linear island, the speed of peak
+slip power.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..params import RigSweepSettings, TowedWheelParams
+from ..sweep import SweepOptions, run_tasks, task_key
+from .analysis import window_summary
+from .fmu_runner import ensure_fmu, run_fmu, start_values, unzipped
+
+__all__ = ["run", "single_run", "sequential_sweep", "speeds"]
+
+_OUT = ("psi", "P_slip", "P_tow", "q_absmax")
+
+
+def speeds(s: RigSweepSettings) -> np.ndarray:
+    return np.linspace(s.v_min, s.v_max, s.n_speeds)
+
+
+def single_run(fmu_dir: str, params: dict, v: float, psidot0: float, t_end: float, h: float,
+               window: float) -> dict:
+    """One FMU run at constant speed; the summary of its last window."""
+    p = TowedWheelParams(**dict(params, v=v))
+    r = run_fmu(fmu_dir, p, t_end=t_end, h=h, psidot0=psidot0, outputs=list(_OUT))
+    out = window_summary(r["time"], r, window)
+    out.update(v=v, psidot0=psidot0)
+    return out
+
+
+def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end: float,
+                     h: float, window: float, cache_dir: str | None = None) -> list:
+    """Speeds in the given order in one FMU instance, the state carried from speed to speed.
+
+    After each speed the FMU state is serialised into ``cache_dir`` (with that speed's
+    summary), so an interrupted sweep restarts from the last finished speed.
+    """
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.model_description import read_model_description
+
+    md = read_model_description(fmu_dir)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    types = {v.name: v.type for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=fmu_dir,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="sweep")
+    fmu.instantiate()
+    p = TowedWheelParams(**dict(params, v=vs[0]))
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for name, val in start_values(p, psidot0=psidot0).items():
+        if types.get(name) == "Real":
+            fmu.setReal([vr[name]], [float(val)])
+    fmu.exitInitializationMode()
+    cache = Path(cache_dir) if cache_dir else None
+    results = []
+    t = 0.0
+    start = 0
+    if cache is not None:
+        for k in range(len(vs) - 1, -1, -1):
+            f = cache / f"speed{k:04d}.json"
+            if f.exists():
+                saved = json.loads(f.read_text())
+                state = fmu.deSerializeFMUstate(base64.b64decode(saved["state"]))
+                fmu.setFMUstate(state)
+                fmu.freeFMUstate(state)
+                results = saved["results"]
+                t = saved["t"]
+                start = k + 1
+                break
+    ids = [vr[n] for n in _OUT]
+    n = int(round(t_end / h))
+    for k in range(start, len(vs)):
+        fmu.setReal([vr["v"]], [float(vs[k])])
+        rows = np.empty((n, len(_OUT)))
+        times = np.empty(n)
+        for i in range(n):
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            t = t + h
+            times[i] = t
+            rows[i] = fmu.getReal(ids)
+        r = {name: rows[:, j] for j, name in enumerate(_OUT)}
+        summ = window_summary(times, r, window)
+        summ.update(v=float(vs[k]))
+        results.append(summ)
+        if cache is not None:
+            cache.mkdir(parents=True, exist_ok=True)
+            st = fmu.getFMUstate()
+            blob = base64.b64encode(bytes(fmu.serializeFMUstate(st))).decode()
+            fmu.freeFMUstate(st)
+            (cache / f"speed{k:04d}.json").write_text(
+                json.dumps({"state": blob, "results": results, "t": t}))
+    fmu.terminate()
+    fmu.freeInstance()
+    return results
+
+
+def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
+        sweep: SweepOptions | None = None) -> dict:
+    from ..linear.sweeps import rightmost_along_v
+
+    out.mkdir(parents=True, exist_ok=True)
+    base = p.replace(l=s.l)
+    fdir = unzipped(ensure_fmu(fmu))
+    vs = speeds(s)
+    lin = rightmost_along_v(base, np.linspace(s.v_min, s.v_max, 200))
+    params = {k: getattr(base, k) for k in base.__dataclass_fields__ if k != "v"}
+    common = dict(fmu_dir=fdir, params=params, t_end=s.t_end, h=s.h, window=s.window)
+    cache = out / "cache"
+    tasks = []
+    for v in vs:
+        for tag, pd in (("small", s.psidot_small), ("large", s.psidot_large)):
+            kw = dict(common, v=float(v), psidot0=float(pd))
+            tasks.append((task_key(f"run-{tag}", **{k: kw[k] for k in kw if k != "fmu_dir"}),
+                          single_run, kw))
+    for tag, order, pd in (("up", vs, s.psidot_small), ("down", vs[::-1], s.psidot_large)):
+        kw = dict(common, vs=[float(v) for v in order], psidot0=float(pd))
+        key = task_key(f"sweep-{tag}", **{k: kw[k] for k in kw if k != "fmu_dir"})
+        kw["cache_dir"] = str(cache / key)
+        tasks.append((key, sequential_sweep, kw))
+    res = run_tasks(tasks, cache_dir=cache, options=sweep, desc="rig speed sweep")
+    small, large = {}, {}
+    for key, r in res.items():
+        if key.startswith("run-small"):
+            small[r["v"]] = r
+        elif key.startswith("run-large"):
+            large[r["v"]] = r
+    up = [r for k, r in res.items() if k.startswith("sweep-up")][0]
+    down = [r for k, r in res.items() if k.startswith("sweep-down")][0]
+    down_by_v = {r["v"]: r for r in down}
+    up_by_v = {r["v"]: r for r in up}
+    rows = []
+    for v in vs:
+        v = float(v)
+        rows.append([v, small[v]["amplitude_rad"], large[v]["amplitude_rad"],
+                     up_by_v[v]["amplitude_rad"], down_by_v[v]["amplitude_rad"],
+                     small[v]["mean_slip_power_w"], large[v]["mean_slip_power_w"],
+                     up_by_v[v]["mean_slip_power_w"], down_by_v[v]["mean_slip_power_w"],
+                     large[v]["frequency_hz"]])
+    hdr = ["v_m_s", "amp_small_rad", "amp_large_rad", "amp_up_rad", "amp_down_rad",
+           "slip_small_w", "slip_large_w", "slip_up_w", "slip_down_w", "freq_large_hz"]
+    with (out / "bifurcation.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(hdr)
+        w.writerows(rows)
+    with (out / "rightmost_root.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["v_m_s", "re_per_s", "f_hz", "n_unstable"])
+        w.writerows(zip(lin["v"], lin["re_per_s"], lin["f_hz"], lin["n_unstable"]))
+    A = np.array(rows, dtype=float)
+    osc = (np.maximum(A[:, 2], A[:, 4]) > s.amp_threshold)
+    unstable_v = lin["v"][lin["n_unstable"] > 0]
+    slip = np.nanmax(A[:, 5:9], axis=1)
+    summary = {
+        "scenario": "rig_speed_sweep", "l_m": s.l, "speeds_m_s": [float(v) for v in vs],
+        "t_end_s": s.t_end,
+        "linear_island_m_s": ([float(unstable_v.min()), float(unstable_v.max())]
+                              if unstable_v.size else None),
+        "stable_periodic_range_m_s": ([float(vs[osc].min()), float(vs[osc].max())]
+                                      if osc.any() else None),
+        "periodic_below_island": bool(unstable_v.size and osc.any()
+                                      and vs[osc].min() < unstable_v.min()),
+        "peak_slip_power_speed_m_s": float(vs[int(np.argmax(slip))]),
+        "peak_slip_power_w": float(np.max(slip)),
+        "hysteresis": bool(np.any(np.abs(A[:, 3] - A[:, 4]) > s.amp_threshold)),
+    }
+    _figures(out, lin, A, summary)
+    return summary
+
+
+def _figures(out, lin, A, summary):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
+    ax[0].plot(lin["v"], lin["re_per_s"], "k-")
+    ax[0].axhline(0, color="0.5", lw=0.6)
+    ax[0].set_ylabel("Re lambda [1/s]")
+    ax[0].set_title("(b) rightmost characteristic root", fontsize=9)
+    v = A[:, 0]
+    for j, lab, m in ((1, "tiny disturbance", "o"), (2, "large disturbance", "s"),
+                      (3, "up-sweep", "^"), (4, "down-sweep", "v")):
+        ax[1].plot(v, A[:, j], m, ms=4, mfc="none", label=lab)
+    isl = summary["linear_island_m_s"]
+    for a in ax:
+        if isl:
+            a.axvspan(isl[0], isl[1], color="tab:red", alpha=0.08)
+    ax[1].set_ylabel("amplitude of psi [rad]")
+    ax[1].set_title("(c) bifurcation diagram (island shaded)", fontsize=9)
+    ax[1].legend(fontsize=8)
+    for j, lab in ((6, "large disturbance"), (8, "down-sweep"), (7, "up-sweep")):
+        ax[2].plot(v, A[:, j], ".-", label=lab)
+    ax[2].set_ylabel("mean micro-slip power [W]")
+    ax[2].set_xlabel("v [m/s]")
+    ax[2].set_title("(d-e) micro-slip dissipation: rolling resistance and heating", fontsize=9)
+    ax[2].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "fig8bcde.png", dpi=110)
+    plt.close(fig)
