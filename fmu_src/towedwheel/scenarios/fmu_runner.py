@@ -45,15 +45,35 @@ def ensure_fmu(path: str | Path | None = None) -> Path:
     return fmu
 
 
-def unzipped(fmu: str | Path) -> str:
-    """Extract once per process (and reuse in dask workers via the returned folder)."""
+def unzipped(fmu: str | Path, warm: bool = True) -> str:
+    """The FMU extracted into a folder beside it named by its content hash.
+
+    The folder persists, so the numba cache the bundled package writes there is reused
+    by later processes (Dask workers, later runs): the kernels compile once per build.
+    ``warm`` runs a 10 ms simulation to fill that cache before workers start.
+    """
+    import hashlib
+
     import fmpy
 
-    key = str(Path(fmu).resolve())
-    if key not in _UNZ or not os.path.isdir(_UNZ[key]):
-        d = tempfile.mkdtemp(prefix="towedwheel_fmu_")
-        fmpy.extract(key, d)
-        _UNZ[key] = d
+    fmu = Path(fmu).resolve()
+    key = str(fmu)
+    if key in _UNZ and os.path.isdir(_UNZ[key]):
+        return _UNZ[key]
+    digest = hashlib.sha1(fmu.read_bytes()).hexdigest()[:12]
+    target = fmu.parent / f".{fmu.stem}_{digest}"
+    if not (target / "modelDescription.xml").exists():
+        tmp = Path(tempfile.mkdtemp(prefix=".unzip_", dir=fmu.parent))
+        fmpy.extract(key, str(tmp))
+        try:
+            os.replace(tmp, target)
+        except OSError:  # another process won the race
+            import shutil
+            shutil.rmtree(tmp, ignore_errors=True)
+    _UNZ[key] = str(target)
+    if warm:
+        fmpy.simulate_fmu(str(target), stop_time=0.01, output_interval=0.005,
+                          output=["psi"])
     return _UNZ[key]
 
 

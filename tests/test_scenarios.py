@@ -1,0 +1,159 @@
+"""Scenarios: short versions of each, through the CLI's functions; outputs checked
+against the paper where it gives numbers; scenario-file validation; Dask and resume."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from towedwheel.params import ParameterError, load_scenario
+from towedwheel.scenarios import list_scenarios, run_scenario, scenario_dir
+from towedwheel.sweep import SweepOptions
+
+pytestmark = pytest.mark.fmu
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    sys.path.insert(0, str(ROOT))
+    import build_fmu
+    return str(build_fmu.build(tmp_path_factory.mktemp("fmu")))
+
+
+def not_blank(png: Path) -> bool:
+    import matplotlib.image as mpimg
+    img = mpimg.imread(str(png))
+    return png.stat().st_size > 10_000 and float(np.std(img[..., :3])) > 0.02
+
+
+def test_list_has_all_five():
+    names = set(list_scenarios())
+    assert {"micro_shimmy_M", "rig_speed_sweep", "stability_charts", "hitch_excitation",
+            "fmu_vs_native"} <= names
+
+
+def test_micro_shimmy_M(fmu, tmp_path):
+    """Fig. 5 at M: amplitude bounds of the paper, peaks near f_n, sliding lower."""
+    s = run_scenario("micro_shimmy_M", tmp_path, fmu=fmu)
+    assert (tmp_path / "summary.json").exists() and not_blank(tmp_path / "fig5.png")
+    for f in ("micro_shimmy_sliding.csv", "micro_shimmy_no_sliding.csv",
+              "deformation_t_star.csv", "spectra.csv"):
+        assert (tmp_path / f).stat().st_size > 100
+    fn = s["f_n_hz"]
+    assert s["no_sliding"]["amplitude_rad"] < np.pi / 4        # paper: somewhat below pi/4
+    assert s["no_sliding"]["amplitude_rad"] > 0.3              # a large orbit, not decay
+    assert s["no_sliding"]["q_max_m"] > 0.05                   # paper: nearly 100 mm
+    assert s["sliding"]["amplitude_rad"] < 0.025               # paper: < 0.016 (see README)
+    assert s["sliding"]["amplitude_rad"] < 0.1 * s["no_sliding"]["amplitude_rad"]
+    for case in ("sliding", "no_sliding"):
+        assert abs(s[case]["frequency_hz"] / fn - 1) < 0.1     # peaks near f_n = 2 Hz
+    assert s["sliding"]["frequency_hz"] < s["no_sliding"]["frequency_hz"]
+    assert s["sliding"]["mean_slip_power_w"] > 0
+
+
+def test_rig_speed_sweep_on_local_dask_cluster(fmu, tmp_path):
+    """Short sweep on a LocalCluster (loopback, 2 workers): the linear island, periodic
+    micro-shimmy below it from the large disturbance or the down-sweep, slip-power peak."""
+    settings = dict(v_min=0.36, v_max=0.96, n_speeds=6, t_end=30.0, window=8.0)
+    s = run_scenario("rig_speed_sweep", tmp_path, settings=settings, fmu=fmu,
+                     sweep=SweepOptions(workers=2, progress=False))
+    lo, hi = s["linear_island_m_s"]
+    assert abs(lo - 0.44) <= 0.01 and abs(hi - 0.75) <= 0.01   # paper: 0.44-0.75 m/s
+    assert s["stable_periodic_range_m_s"][0] < 0.44            # micro-shimmy below island
+    assert 0.25 <= s["peak_slip_power_speed_m_s"] <= 0.75      # paper: heating 0.25-0.6
+    assert not_blank(tmp_path / "fig8bcde.png")
+    rows = (tmp_path / "bifurcation.csv").read_text().splitlines()
+    assert len(rows) == 7
+    # resume: a second run reuses every cached task (no recomputation, same numbers)
+    cache = tmp_path / "cache"
+    n_cached = len(list(cache.glob("*.json")))
+    assert n_cached == 6 * 2 + 2
+    s2 = run_scenario("rig_speed_sweep", tmp_path, settings=settings, fmu=fmu,
+                      sweep=SweepOptions(serial=True, progress=False))
+    assert s2["stable_periodic_range_m_s"] == s["stable_periodic_range_m_s"]
+    assert s2["wall_s"] < s["wall_s"]
+
+
+def test_interrupted_sweep_resumes(fmu, tmp_path):
+    settings = dict(v_min=0.5, v_max=0.6, n_speeds=2, t_end=5.0, window=2.0)
+    opts = SweepOptions(serial=True, progress=False)
+    s1 = run_scenario("rig_speed_sweep", tmp_path, settings=settings, fmu=fmu, sweep=opts)
+    cache = tmp_path / "cache"
+    victim = sorted(cache.glob("run-large-*.json"))[0]
+    victim.unlink()                                            # as if interrupted there
+    # the state-carrying sweep resumes from its last serialised FMU state
+    sweep_dirs = [d for d in cache.iterdir() if d.is_dir() and d.name.startswith("sweep-down")]
+    (cache / f"{sweep_dirs[0].name}.json").unlink()
+    (sweep_dirs[0] / "speed0001.json").unlink()
+    s2 = run_scenario("rig_speed_sweep", tmp_path, settings=settings, fmu=fmu, sweep=opts)
+    assert victim.exists()
+    a = (tmp_path / "bifurcation.csv").read_text()
+    assert s1["peak_slip_power_w"] == pytest.approx(s2["peak_slip_power_w"], rel=1e-12)
+    assert len(a.splitlines()) == 3
+
+
+def test_stability_charts(fmu, tmp_path):
+    settings = dict(grid_V=10, grid_L=8, n_omega=200)
+    s = run_scenario("stability_charts", tmp_path, settings=settings, fmu=fmu,
+                     sweep=SweepOptions(serial=True, progress=False))
+    for f in ("fig2.png", "fig3.png", "fig4.png", "fig3_vcr.png", "fig8a.png"):
+        assert not_blank(tmp_path / f), f
+    assert (tmp_path / "fig4b_hopf.csv").stat().st_size > 1000
+    assert s["panels"]["fig2"]["asymptotes_V"][0] == pytest.approx(1 / (2 * np.pi), rel=1e-6)
+    assert s["vcr_sigma_50"] == pytest.approx(1 / np.pi, rel=0.03)
+
+
+def test_hitch_excitation(fmu, tmp_path):
+    settings = dict(t_end=8.0, h=0.005, f_end=6.0)
+    s = run_scenario("hitch_excitation", tmp_path, settings=settings, fmu=fmu)
+    assert not_blank(tmp_path / "hitch_excitation.png")
+    assert (tmp_path / "frf_inside.csv").exists() and (tmp_path / "frf_outside.csv").exists()
+    for name, r in s["runs"].items():
+        assert r["max_abs_hitch_force_y_n"] > 0 and np.isfinite(r["max_abs_psi_rad"])
+    assert s["runs"]["lane_change_outside"]["max_abs_psi_rad"] > 0
+
+
+def test_fmu_vs_native(fmu, tmp_path):
+    s = run_scenario("fmu_vs_native", tmp_path, settings=dict(t_end=3.0), fmu=fmu)
+    assert s["agree"] and s["max_abs_diff_psi_rad"] < 1e-9
+    assert not_blank(tmp_path / "fmu_vs_native.png")
+
+
+@pytest.mark.parametrize("text,needle", [
+    ('[scenario]\nkind = "micro_shimmy"\n[settings]\nt_endd = { value = 1, unit = "s" }\n',
+     "unknown parameter 't_endd'"),
+    ('[scenario]\nkind = "micro_shimmy"\n[settings]\nt_end = { value = 1, unit = "ms" }\n',
+     "'t_end'"),
+    ('[scenario]\nkind = "micro_shimmy"\n[settings]\nh = { value = 5.0, unit = "s" }\n',
+     "'h' = 5 is out of range"),
+    ('[scenario]\nkind = "micro_shim"\n', "kind"),
+    ('[scenario]\nkind = "rig_speed_sweep"\n[settings]\nn_speeds = { value = 2.5, unit = "1" }\n',
+     "'n_speeds'"),
+    ('[scenario]\nkind = "micro_shimmy"\nparams = "nope.toml"\n', "does not exist"),
+    ('[scenario]\nkind = "micro_shimmy"\n[overrides]\nk = { value = -1, unit = "N/m^2" }\n', "'k'"),
+    ('[scenarios]\nkind = "micro_shimmy"\n', "unknown table"),
+])
+def test_scenario_file_validation(tmp_path, text, needle):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(ParameterError) as e:
+        load_scenario(f)
+    assert needle in str(e.value)
+
+
+def test_shipped_scenario_files_are_valid():
+    for f in scenario_dir().glob("*.toml"):
+        load_scenario(f)
+
+
+def test_cli_bad_scenario_exit_2():
+    r = subprocess.run([sys.executable, "-m", "towedwheel", "scenario", "run", "micro_shimy"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "did you mean 'micro_shimmy_M'" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "towedwheel", "scenario", "run", "micro_shimmy_M",
+                        "--set", "h=-1"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "'h'" in r.stderr
