@@ -33,21 +33,40 @@ HERE = Path(__file__).resolve().parent
 SRC = HERE / "fmu_src"
 PKG = SRC / "towedwheel"
 SLAVE = SRC / "TowedWheel.py"
+CAR_SLAVE = SRC / "TowingCar.py"
+# slave file -> prefix of its bundled package name (unique per FMU and per build)
+SLAVES = {"TowedWheel": (SLAVE, "towedwheel_fmu"), "TowingCar": (CAR_SLAVE, "towingcar_fmu")}
 
 
-def source_hash() -> str:
+def source_hash(slave: Path = SLAVE) -> str:
     h = hashlib.sha1()
-    for f in sorted(PKG.rglob("*.py")) + [SLAVE]:
+    for f in sorted(PKG.rglob("*.py")) + [slave]:
         h.update(f.relative_to(SRC).as_posix().encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:10]
 
 
-def postprocess(xml_bytes: bytes) -> bytes:
+def _car_table():
+    from towedwheel.fmu_interface import FmuVar
+    from towedwheel.params import CarParams, describe_fields
+    from towedwheel.vehicle.bicycle import UNITS
+
+    t = {"delta": FmuVar("delta", "Real", "input", "continuous", "rad", "", 0.0),
+         "F_hitch_x": FmuVar("F_hitch_x", "Real", "input", "continuous", "N", "", 0.0),
+         "F_hitch_y": FmuVar("F_hitch_y", "Real", "input", "continuous", "N", "", 0.0)}
+    for d in describe_fields(CarParams):
+        t[d["name"]] = FmuVar(d["name"], "Real", "parameter", "fixed", d["unit"], "",
+                              d["default"], d["range"])
+    for name, unit in UNITS.items():
+        t[name] = FmuVar(name, "Real", "output", "continuous", unit, "", 0.0)
+    return t
+
+
+def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     sys.path.insert(0, str(SRC))
     from towedwheel.fmu_interface import by_name
 
-    table = by_name()
+    table = by_name() if model == "TowedWheel" else _car_table()
     root = ET.fromstring(xml_bytes)
     mv = root.find("ModelVariables")
     units = []
@@ -93,23 +112,24 @@ def postprocess(xml_bytes: bytes) -> bytes:
                                                                         encoding="UTF-8")
 
 
-def build(dest: Path) -> Path:
+def build(dest: Path, model: str = "TowedWheel") -> Path:
+    """Build one FMU (``TowedWheel`` or ``TowingCar``) into ``dest``."""
     from pythonfmu import FmuBuilder
 
+    slave, prefix = SLAVES[model]
     dest.mkdir(parents=True, exist_ok=True)
-    bundle = f"towedwheel_fmu_{source_hash()}"
+    bundle = f"{prefix}_{source_hash(slave)}"
     with tempfile.TemporaryDirectory(prefix="towedwheel_fmu_") as tmp:
         tmp = Path(tmp)
         shutil.copytree(PKG, tmp / bundle, ignore=shutil.ignore_patterns("__pycache__", "*.pyc",
                                                                            "*.nbi", "*.nbc"))
-        text = SLAVE.read_text()
+        text = slave.read_text()
         assert '_PKG = "towedwheel"' in text
-        (tmp / "TowedWheel.py").write_text(text.replace('_PKG = "towedwheel"',
-                                                        f'_PKG = "{bundle}"'))
-        fmu = FmuBuilder.build_FMU(tmp / "TowedWheel.py", dest=dest,
+        (tmp / slave.name).write_text(text.replace('_PKG = "towedwheel"', f'_PKG = "{bundle}"'))
+        fmu = FmuBuilder.build_FMU(tmp / slave.name, dest=dest,
                                    project_files=[tmp / bundle],
                                    canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-        sys.modules.pop("TowedWheel", None)
+        sys.modules.pop(model, None)
         # rewrite modelDescription.xml
         fixed = tmp / "fixed.fmu"
         with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(fixed, "w",
@@ -117,7 +137,7 @@ def build(dest: Path) -> Path:
             for item in zin.infolist():
                 data = zin.read(item.filename)
                 if item.filename == "modelDescription.xml":
-                    data = postprocess(data)
+                    data = postprocess(data, model)
                 zout.writestr(item, data)
         shutil.move(fixed, fmu)
     return Path(fmu)
@@ -156,11 +176,15 @@ def main(argv=None) -> int:
     ap.add_argument("--dest", default=str(HERE / "dist"), help="output folder (default dist/)")
     ap.add_argument("--readme", action="store_true",
                     help="also regenerate the variable table in README.md")
+    ap.add_argument("--car", action="store_true",
+                    help="also build dist/TowingCar.fmu (the towing vehicle of issue 7)")
     args = ap.parse_args(argv)
     fmu = build(Path(args.dest))
     if args.readme:
         update_readme(fmu)
     print(fmu)
+    if args.car:
+        print(build(Path(args.dest), "TowingCar"))
     return 0
 
 

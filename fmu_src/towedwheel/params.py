@@ -701,3 +701,44 @@ class _Partial:
     def __call__(self, **kwargs):
         return kwargs
 
+
+
+# -- towing vehicle (linear single-track model) ---------------------------------------------
+
+@dataclass(frozen=True)
+class CarParams:
+    """Linear single-track (bicycle) towing car; defaults: a small passenger car.
+
+    The hitch point sits on the car's centre line ``d_hitch`` behind the rear axle.
+    Manoeuvres: 0 = steering angle from the input ``delta``; 1 = built-in ISO-style
+    double lane change of the car's path (steering from the path curvature); 2 =
+    constant steering angle ``delta0``.
+    """
+
+    m_car: float = _p("kg", "mass of the car", positive(1e5), 1300.0)
+    I_z: float = _p("kg m^2", "yaw moment of inertia of the car", positive(1e6), 2000.0)
+    a_f: float = _p("m", "distance from the centre of mass to the front axle", positive(10.0), 1.1)
+    b_r: float = _p("m", "distance from the centre of mass to the rear axle", positive(10.0), 1.5)
+    C_f: float = _p("N/rad", "cornering stiffness of the front axle", positive(1e7), 80e3)
+    C_r: float = _p("N/rad", "cornering stiffness of the rear axle", positive(1e7), 90e3)
+    d_hitch: float = _p("m", "distance from the rear axle back to the hitch point",
+                        nonnegative(10.0), 0.9)
+    U: float = _p("m/s", "forward speed of the car (held by its drive)", positive(100.0), 0.6)
+    manoeuvre: float = _p("1", "0: steering from input delta; 1: double lane change; "
+                          "2: constant steering delta0", Range(0, 2), 1)
+    delta0: float = _p("rad", "steering angle of manoeuvre 2", Range(-0.6, 0.6), 0.0)
+    lane_offset: float = _p("m", "lateral offset of the double lane change", Range(-20.0, 20.0),
+                            0.5)
+    lane_change_length: float = _p("m", "path length of each lane change", positive(1000.0),
+                                   3.0)
+    lane_hold_length: float = _p("m", "path length driven in the offset lane",
+                                 nonnegative(1000.0), 2.0)
+    lane_start: float = _p("m", "path length before the first lane change",
+                           nonnegative(1000.0), 1.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _integer(self, "manoeuvre")
+
+    def replace(self, **changes: Any) -> "CarParams":
+        return dataclasses.replace(self, **changes)

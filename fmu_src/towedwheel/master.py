@@ -1,0 +1,298 @@
+"""A fixed-step co-simulation master on fmpy that reads an OSP system structure file.
+
+The coupled system (FMUs, initial values, connections) is described once in
+``OspSystemStructure.xml`` (the format OSP libcosim reads); this master runs the same file
+with fmpy's FMU2Slave:
+
+- ``jacobi`` (libcosim's fixedStep algorithm): every FMU steps from t to t + h with the
+  inputs taken from the outputs at t;
+- ``gauss-seidel``: FMUs step in the file's order, each with inputs from the FMUs that
+  already stepped (their outputs at t + h) and from the others at t.
+
+Inputs are held over each step (zero-order hold), so the splitting error is O(h).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .params import ParameterError
+
+__all__ = ["SystemStructure", "read_osp", "write_osp", "with_overrides", "run_master",
+           "run_libcosim", "run_libcosim_isolated"]
+
+_NS = "{http://opensimulationplatform.com/MSMI/OSPSystemStructure}"
+
+
+@dataclass
+class SystemStructure:
+    base_step: float
+    start_time: float
+    simulators: dict[str, Path]                       # name -> FMU path
+    initial: dict[str, dict[str, object]] = field(default_factory=dict)
+    connections: list[tuple[str, str, str, str]] = field(default_factory=list)
+    # (source simulator, output, target simulator, input)
+
+
+def read_osp(path: str | Path) -> SystemStructure:
+    path = Path(path)
+    root = ET.parse(path).getroot()
+
+    def find(el, tag):
+        return el.find(_NS + tag)
+
+    base = float(find(root, "BaseStepSize").text)
+    st = find(root, "StartTime")
+    sims, init = {}, {}
+    for s in find(root, "Simulators"):
+        name = s.get("name")
+        sims[name] = (path.parent / s.get("source")).resolve()
+        iv = {}
+        ivs = find(s, "InitialValues")
+        for v in (ivs if ivs is not None else []):
+            val = list(v)[0]
+            kind = val.tag.replace(_NS, "")
+            raw = val.get("value")
+            iv[v.get("variable")] = (float(raw) if kind == "Real" else int(raw)
+                                     if kind == "Integer" else raw.lower() == "true"
+                                     if kind == "Boolean" else raw)
+        init[name] = iv
+    conns = []
+    cs = find(root, "Connections")
+    for c in (cs if cs is not None else []):
+        a, b = list(c)
+        conns.append((a.get("simulator"), a.get("name"), b.get("simulator"), b.get("name")))
+    return SystemStructure(base_step=base, start_time=float(st.text) if st is not None else 0.0,
+                           simulators=sims, initial=init, connections=conns)
+
+
+def write_osp(system: SystemStructure, path: str | Path) -> Path:
+    """Write ``system`` as an OSP system structure file (FMU paths absolute)."""
+    path = Path(path)
+    root = ET.Element("OspSystemStructure", {
+        "xmlns": _NS.strip("{}"), "version": "0.1"})
+    ET.SubElement(root, "StartTime").text = repr(system.start_time)
+    ET.SubElement(root, "BaseStepSize").text = repr(system.base_step)
+    ET.SubElement(root, "Algorithm").text = "fixedStep"
+    sims = ET.SubElement(root, "Simulators")
+    for name, fmu in system.simulators.items():
+        s = ET.SubElement(sims, "Simulator", {"name": name, "source": str(Path(fmu).resolve())})
+        ivs = ET.SubElement(s, "InitialValues")
+        for var, val in system.initial.get(name, {}).items():
+            iv = ET.SubElement(ivs, "InitialValue", {"variable": var})
+            if isinstance(val, bool):
+                ET.SubElement(iv, "Boolean", {"value": str(val).lower()})
+            elif isinstance(val, (int, float)):
+                ET.SubElement(iv, "Real", {"value": repr(float(val))})
+            else:
+                ET.SubElement(iv, "String", {"value": str(val)})
+    cs = ET.SubElement(root, "Connections")
+    for a, o, b, i in system.connections:
+        c = ET.SubElement(cs, "VariableConnection")
+        ET.SubElement(c, "Variable", {"simulator": a, "name": o})
+        ET.SubElement(c, "Variable", {"simulator": b, "name": i})
+    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    return path
+
+
+def with_overrides(system: SystemStructure, overrides: dict[str, dict] | None = None,
+                   h: float | None = None) -> SystemStructure:
+    init = {k: dict(v) for k, v in system.initial.items()}
+    for k, v in (overrides or {}).items():
+        init.setdefault(k, {}).update(v)
+    return SystemStructure(base_step=system.base_step if h is None else float(h),
+                           start_time=system.start_time, simulators=dict(system.simulators),
+                           initial=init, connections=list(system.connections))
+
+
+def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
+                 record: dict[str, list[str]] | None = None,
+                 workdir: str | Path | None = None) -> dict[str, np.ndarray]:
+    """Run the same system in OSP libcosim (libcosimpy); same output layout as run_master."""
+    import tempfile
+
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    if not isinstance(system, SystemStructure):
+        system = read_osp(system)
+    log_output_level(CosimLogLevel.ERROR)
+    wd = Path(workdir or tempfile.mkdtemp(prefix="osp_"))
+    osp = write_osp(system, wd / "OspSystemStructure.xml")
+    ex = CosimExecution.from_osp_config_file(str(osp))
+    idx = {}
+    for info in ex.slave_infos():
+        nm = info.name.decode() if isinstance(info.name, bytes) else info.name
+        idx[nm] = info.index
+    vrs = {}
+    for nm, i in idx.items():
+        vrs[nm] = {(v.name.decode() if isinstance(v.name, bytes) else v.name): v.reference
+                   for v in ex.slave_variables(i)}
+    obs = CosimObserver.create_time_series(buffer_size=int(t_end / system.base_step) + 16)
+    ex.add_observer(obs)
+    record = record or {}
+    for s, vs in record.items():
+        for v in vs:
+            obs.start_time_series(idx[s], vrs[s][v], CosimVariableType.REAL)
+    n = int(round((t_end - system.start_time) / system.base_step))
+    ex.simulate_until(target_time=int(round(t_end * 1e9)))
+    out = {}
+    times = None
+    for s, vs in record.items():
+        for v in vs:
+            tp, _, vals = obs.time_series_real_samples(idx[s], vrs[s][v], from_step=0,
+                                                        sample_count=n + 1)
+            out[f"{s}.{v}"] = np.array(vals)
+            times = np.array(tp) * 1e-9
+    out["time"] = times
+    return out
+
+
+def _libcosim_child(system, t_end, record, path):  # pragma: no cover - child process
+    import os
+    try:
+        out = run_libcosim(system, t_end, record=record)
+        np.savez(path, **out)
+    finally:
+        # libcosim and a pythonfmu FMU loaded twice can corrupt the heap in their
+        # destructors at interpreter exit: leave without running them
+        os._exit(0)
+
+
+def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
+                          record: dict[str, list[str]] | None = None, timeout: float = 900.0
+                          ) -> dict[str, np.ndarray]:
+    """``run_libcosim`` in a spawned child process (keeps the importer's process safe)."""
+    import multiprocessing as mp
+    import tempfile
+
+    if not isinstance(system, SystemStructure):
+        system = read_osp(system)
+    path = Path(tempfile.mkdtemp(prefix="libcosim_")) / "result.npz"
+    ctx = mp.get_context("spawn")
+    p = ctx.Process(target=_libcosim_child, args=(system, t_end, record, str(path)))
+    p.start()
+    p.join(timeout)
+    if p.is_alive():
+        p.kill()
+        raise TimeoutError("libcosim run timed out")
+    if not path.exists():
+        raise RuntimeError("libcosim run failed (no result written)")
+    with np.load(path) as d:
+        return {k: d[k] for k in d.files}
+
+
+class _Slave:
+    def __init__(self, name: str, fmu: Path, start: float, initial: dict):
+        import fmpy
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.model_description import read_model_description
+
+        from .scenarios.fmu_runner import unzipped
+
+        d = unzipped(fmu, warm=False)
+        md = read_model_description(d)
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.types = {v.name: v.type for v in md.modelVariables}
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
+                             modelIdentifier=md.coSimulation.modelIdentifier,
+                             instanceName=name)
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=start)
+        self.fmu.enterInitializationMode()
+        for k, v in initial.items():
+            self.set(k, v)
+        self.fmu.exitInitializationMode()
+
+    def set(self, name, value):
+        if name not in self.vr:
+            raise ParameterError(f"variable '{name}' does not exist in this FMU")
+        t = self.types[name]
+        if t == "Real":
+            self.fmu.setReal([self.vr[name]], [float(value)])
+        elif t == "Integer":
+            self.fmu.setInteger([self.vr[name]], [int(value)])
+        elif t == "Boolean":
+            self.fmu.setBoolean([self.vr[name]], [bool(value)])
+        else:
+            self.fmu.setString([self.vr[name]], [str(value)])
+
+    def get(self, names):
+        return self.fmu.getReal([self.vr[n] for n in names])
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float | None = None,
+               algorithm: str = "jacobi", record: dict[str, list[str]] | None = None,
+               initial_overrides: dict[str, dict] | None = None,
+               initial_transfer: bool = True) -> dict[str, np.ndarray]:
+    """Run the system to ``t_end``; returns {"time": ..., "sim.var": ...} recorded each step.
+
+    ``initial_transfer``: pass the outputs computed at initialisation to the connected
+    inputs before the first step. libcosim's fixedStep algorithm does not (the first step
+    runs with the inputs' start values); ``initial_transfer=False`` reproduces it.
+    """
+    if not isinstance(system, SystemStructure):
+        system = read_osp(system)
+    system = with_overrides(system, initial_overrides, h)
+    initial_overrides = None
+    h = None
+    if algorithm not in ("jacobi", "gauss-seidel"):
+        raise ParameterError(f"algorithm '{algorithm}' is not valid: must be 'jacobi' or "
+                             f"'gauss-seidel'")
+    h = system.base_step if h is None else float(h)
+    if not (math.isfinite(h) and h > 0):
+        raise ParameterError(f"communication step h = {h} must be finite and > 0")
+    init = {k: dict(v) for k, v in system.initial.items()}
+    for k, v in (initial_overrides or {}).items():
+        init.setdefault(k, {}).update(v)
+    slaves = {n: _Slave(n, p, system.start_time, init.get(n, {}))
+              for n, p in system.simulators.items()}
+    order = list(system.simulators)
+    record = record or {}
+    n = int(round((t_end - system.start_time) / h))
+    out = {"time": system.start_time + h * np.arange(n + 1)}
+    rec_keys = [(s, v) for s, vs in record.items() for v in vs]
+    data = np.zeros((n + 1, len(rec_keys)))
+
+    def sample(i):
+        for j, (s, v) in enumerate(rec_keys):
+            data[i, j] = slaves[s].get([v])[0]
+
+    def transfer(targets=None):
+        for src, o, dst, inp in system.connections:
+            if targets is None or dst in targets:
+                slaves[dst].set(inp, slaves[src].get([o])[0])
+
+    try:
+        if initial_transfer:
+            transfer()
+        sample(0)
+        for i in range(n):
+            t = system.start_time + i * h
+            if algorithm == "jacobi":
+                for name in order:
+                    slaves[name].fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                transfer()
+            else:
+                for name in order:
+                    transfer(targets={name})
+                    slaves[name].fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                transfer()
+            sample(i + 1)
+    finally:
+        for s in slaves.values():
+            s.close()
+    for j, (s, v) in enumerate(rec_keys):
+        out[f"{s}.{v}"] = data[:, j]
+    return out
