@@ -126,6 +126,17 @@ def describe_fields(cls) -> list[dict[str, Any]]:
 
 def _check_value(cls_name: str, f: dataclasses.Field, value: Any) -> float:
     md = f.metadata
+    if "range" not in md:  # a non-numeric field: booleans may come as 0/1 or true/false
+        if isinstance(f.default, bool):
+            if isinstance(value, bool):
+                return value
+            if isinstance(value, (int, float)) and value in (0, 1):
+                return bool(value)
+            if isinstance(value, str) and value.lower() in ("true", "false"):
+                return value.lower() == "true"
+            raise ParameterError(f"'{f.name}' = {value!r} is not valid: {f.name} "
+                                 f"({md.get('description', '')}) must be true or false")
+        return value
     rng: Range = md.get("range", Range())
     unit = md.get("unit", "")
     what = f"{f.name} ({md.get('description', '')}, {unit})" if unit else f.name
@@ -367,6 +378,8 @@ def parse_override(text: str) -> tuple[str, float]:
         raise ParameterError(f"--set expects NAME=VALUE, got '{text}'")
     name, _, val = text.partition("=")
     name = name.strip()
+    if val.strip().lower() in ("true", "false"):
+        return name, val.strip().lower() == "true"
     try:
         value = float(val)
     except ValueError:
@@ -618,6 +631,27 @@ class FmuVsNativeSettings:
         validate(self)
 
 
+@dataclass(frozen=True)
+class VehicleLaneChangeSettings:
+    """vehicle_lane_change: the towing car's double lane change, both masters."""
+
+    v_inside: float = _p("m/s", "speed inside the towed wheel's unstable island",
+                         Range(0.01, 100.0), 0.6)
+    v_outside: float = _p("m/s", "speed outside the island", Range(0.01, 100.0), 0.3)
+    t_end: float = _p("s", "simulated time", Range(0.1, 1e4), 20.0)
+    h: float = _p("s", "communication step of both masters", Range(1e-5, 0.1), 1e-3)
+    lane_offset: float = _p("m", "lateral offset of the double lane change",
+                            Range(-20.0, 20.0), 0.3)
+    libcosim: bool = field(default=True, metadata={
+        "description": "also run the system in OSP libcosim (libcosimpy)"})
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if not isinstance(self.libcosim, bool):
+            raise ParameterError(f"setting 'libcosim' = {self.libcosim!r} is not valid: "
+                                 f"libcosim must be true or false")
+
+
 def _integer(obj, name: str) -> None:
     val = getattr(obj, name)
     if val != int(val):
@@ -633,6 +667,7 @@ SCENARIO_KINDS = {
     "stability_charts": ChartsSettings,
     "hitch_excitation": HitchSettings,
     "fmu_vs_native": FmuVsNativeSettings,
+    "vehicle_lane_change": VehicleLaneChangeSettings,
 }
 
 

@@ -31,9 +31,11 @@ def repo_root() -> Path:
     return Path.cwd()
 
 
-def ensure_fmu(path: str | Path | None = None) -> Path:
+def ensure_fmu(path: str | Path | None = None, model: str = "TowedWheel") -> Path:
+    """The FMU ``model`` (TowedWheel or TowingCar): ``path`` if given and present, else
+    ``dist/<model>.fmu``, (re)built by build_fmu.py when missing or older than the sources."""
     root = repo_root()
-    fmu = Path(path) if path else root / "dist" / "TowedWheel.fmu"
+    fmu = Path(path) if path else root / "dist" / f"{model}.fmu"
     if path and fmu.exists():
         return fmu
     src = root / "fmu_src"
@@ -41,7 +43,7 @@ def ensure_fmu(path: str | Path | None = None) -> Path:
     if not fmu.exists() or fmu.stat().st_mtime < newest:
         sys.path.insert(0, str(root))
         import build_fmu
-        fmu = build_fmu.build(fmu.parent)
+        fmu = build_fmu.build(fmu.parent, model)
     return fmu
 
 
@@ -71,7 +73,7 @@ def unzipped(fmu: str | Path, warm: bool = True) -> str:
             import shutil
             shutil.rmtree(tmp, ignore_errors=True)
     _UNZ[key] = str(target)
-    if warm:
+    if warm and fmu.stem == "TowedWheel":
         fmpy.simulate_fmu(str(target), stop_time=0.01, output_interval=0.005,
                           output=["psi"])
     return _UNZ[key]

@@ -20,7 +20,9 @@ only the drive power).
 Sign conventions: ground X forward, Y to the left, psi_c counter-clockwise, delta
 positive to the left: the same ground frame as TowedWheel's inputs (v = hitch velocity
 along X, w along Y, wdot = dw/dt). The towed wheel keeps X as its towing direction, so
-the coupling is valid for small heading angles of the car (a lane change, not a turn).
+the coupling is valid for small heading angles of the car (a lane change, not a turn);
+the hitch outputs are linearised like the model (v = U, w = dY_hitch/dt, wdot = dw/dt
+exactly, so that w and wdot are consistent).
 
 Time stepping: the model is linear time-invariant with inputs held over a step, so each
 step is exact: s(t+h) = Phi(h) s(t) + Gamma(h) u with Phi, Gamma from one matrix
@@ -162,11 +164,11 @@ class BicycleCar:
         vy, r, ps, Y = self.s
         sdot = self.A @ self.s + self.B @ self.u
         U, d = c.U, self.d
-        # hitch point velocity in the car frame: (U, v_y - d r); ground frame: rotate by psi_c
-        vxb, vyb = U, vy - d * r
-        v = vxb * math.cos(ps) - vyb * math.sin(ps)
-        w = vxb * math.sin(ps) + vyb * math.cos(ps)
-        # acceleration of the hitch point, linearised like the model: d/dt (U psi + v_y - d r)
+        # hitch point kinematics, linearised like the model (small heading angles):
+        # Y_hitch = Y - d psi_c, so w = dY_hitch/dt = U psi_c + v_y - d r and wdot = dw/dt
+        # exactly (a consistent pair keeps the trailer's energy balance exact); v = U
+        v = U
+        w = U * ps + vy - d * r
         wdot = U * r + sdot[0] - d * sdot[1]
         P_hitch = F_hx * v + F_hy * w  # power the car delivers to the trailer at the hitch
         return {"v": v, "w": w, "wdot": wdot, "X": self.X, "Y": Y, "psi_c": ps, "r": r,

@@ -1,0 +1,118 @@
+"""Scenario vehicle_lane_change: the towing car's double lane change, two-way coupled.
+
+The coupled system is the one described in ``scenarios/vehicle/OspSystemStructure.xml``
+(TowingCar + TowedWheel with the rig of Table 2 at l = 0.3 m). At a speed inside and one
+outside the towed wheel's unstable island it runs in the project's fmpy master (Jacobi,
+fixed communication step) and in OSP libcosim; writes the car's path, the caster angle,
+the hitch force and the micro-slip power, the agreement of the two masters and the
+energy bookkeeping across the hitch:
+
+    int F_hitch . V_hitch dt = W_tow(T) - W_tow(0) + G(T) - G(0),
+    G = m |V_hitch|^2 / 2 - m l_c psidot (V_hitch . e_y),   e_y = (-sin psi, cos psi),
+
+(TowedWheel's W_tow is the work in the frame translating with the hitch; G is the
+kinetic-energy coupling term between the two frames: docs/vehicle_cosim.md).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..master import read_osp, run_libcosim_isolated, run_master, with_overrides
+from ..params import TowedWheelParams, VehicleLaneChangeSettings
+from .fmu_runner import ensure_fmu
+
+__all__ = ["run", "RECORD", "system_for", "hitch_energy_check"]
+
+RECORD = {"car": ["X", "Y", "Y_hitch", "psi_c", "v", "w", "wdot", "P_hitch", "delta_applied"],
+          "trailer": ["psi", "psidot", "F_hitch_x", "F_hitch_y", "P_slip", "P_tow", "W_tow",
+                      "W_slip"]}
+
+
+def system_for(v: float, s: VehicleLaneChangeSettings, fmu=None, car_fmu=None, h=None):
+    from . import scenario_dir
+
+    base = read_osp(scenario_dir() / "vehicle" / "OspSystemStructure.xml")
+    base.simulators["trailer"] = ensure_fmu(fmu).resolve()
+    base.simulators["car"] = ensure_fmu(car_fmu, "TowingCar").resolve()
+    return with_overrides(base, {"car": {"U": v, "lane_offset": s.lane_offset},
+                                 "trailer": {"v": v}}, h if h is not None else s.h)
+
+
+def hitch_energy_check(r: dict, m: float, l_c: float) -> dict:
+    t = r["time"]
+    v, w = r["car.v"], r["car.w"]
+    P = r["trailer.F_hitch_x"] * v + r["trailer.F_hitch_y"] * w
+    W_hitch = float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(t)))
+    psi, om = r["trailer.psi"], r["trailer.psidot"]
+    G = 0.5 * m * (v * v + w * w) - m * l_c * om * (-v * np.sin(psi) + w * np.cos(psi))
+    W_tow = float(r["trailer.W_tow"][-1] - r["trailer.W_tow"][0])
+    dG = float(G[-1] - G[0])
+    scale = float(np.sum(np.abs(P[1:]) * np.diff(t))) or 1.0
+    return {"W_hitch_j": W_hitch, "W_tow_j": W_tow, "delta_G_j": dG,
+            "residual_j": W_hitch - W_tow - dG, "relative_residual": (W_hitch - W_tow - dG) / scale}
+
+
+def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
+        sweep=None, car_fmu=None) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    summary = {"scenario": "vehicle_lane_change", "runs": {}}
+    for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
+        system = system_for(v, s, fmu, car_fmu)
+        trailer = system.initial["trailer"]
+        r = run_master(system, s.t_end, record=RECORD)
+        results[(where, "fmpy")] = r
+        entry = {"v_m_s": v,
+                 "max_abs_psi_rad": float(np.max(np.abs(r["trailer.psi"]))),
+                 "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
+                 "mean_slip_power_w": float(np.mean(r["trailer.P_slip"])),
+                 "energy": hitch_energy_check(r, trailer.get("m", 10.0), trailer.get("l_c", 0.15))}
+        if s.libcosim:
+            lc = run_libcosim_isolated(system, s.t_end, record=RECORD)
+            results[(where, "libcosim")] = lc
+            n = min(lc["trailer.psi"].size, r["trailer.psi"].size)
+            entry["max_abs_diff_psi_masters_rad"] = float(np.max(np.abs(
+                lc["trailer.psi"][:n] - r["trailer.psi"][:n])))
+        summary["runs"][where] = entry
+        with (out / f"lane_change_{where}.csv").open("w", newline="") as fh:
+            wr = csv.writer(fh)
+            keys = ["time"] + [f"{a}.{b}" for a, bs in RECORD.items() for b in bs]
+            wr.writerow(keys)
+            wr.writerows(zip(*[r[k] for k in keys]))
+    _figure(out / "vehicle_lane_change.png", results, s)
+    return summary
+
+
+def _figure(path, results, s):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(4, 1, figsize=(8, 11))
+    for (where, master), r in results.items():
+        ls = "-" if master == "fmpy" else "--"
+        lw = 1.2 if master == "fmpy" else 0.8
+        lab = f"{where} island, {master}"
+        if master == "fmpy":
+            ax[0].plot(r["car.X"], r["car.Y"], ls, lw=lw, label=f"car CG, {where}")
+            ax[0].plot(r["car.X"], r["car.Y_hitch"], ":", lw=lw, label=f"hitch, {where}")
+        ax[1].plot(r["time"], r["trailer.psi"], ls, lw=lw, label=lab)
+        ax[2].plot(r["time"], r["trailer.F_hitch_y"], ls, lw=lw, label=lab)
+        ax[3].plot(r["time"], r["trailer.P_slip"], ls, lw=lw, label=lab)
+    ax[0].set_xlabel("X [m]")
+    ax[0].set_ylabel("Y [m]")
+    ax[0].set_title("double lane change: path of the car and of the hitch", fontsize=9)
+    ax[1].set_ylabel("caster angle psi [rad]")
+    ax[2].set_ylabel("hitch force F_y [N]")
+    ax[3].set_ylabel("micro-slip power [W]")
+    ax[3].set_xlabel("t [s]")
+    for a in ax:
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

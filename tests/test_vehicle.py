@@ -1,0 +1,116 @@
+"""Vehicle-level co-simulation: the towing car FMU, two masters, convergence, energy."""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from towedwheel.master import (read_osp, run_libcosim_isolated, run_master, with_overrides,
+                               write_osp)
+from towedwheel.params import CarParams, VehicleLaneChangeSettings
+from towedwheel.scenarios import run_scenario
+from towedwheel.scenarios.vehicle import RECORD, hitch_energy_check, system_for
+from towedwheel.vehicle.bicycle import BicycleCar, steady_state_cornering
+
+pytestmark = pytest.mark.fmu
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    sys.path.insert(0, str(ROOT))
+    import build_fmu
+    d = tmp_path_factory.mktemp("fmus")
+    return str(build_fmu.build(d)), str(build_fmu.build(d, "TowingCar"))
+
+
+def test_car_steady_cornering_closed_form_native():
+    c = CarParams(U=20.0, manoeuvre=2, delta0=0.02)
+    car = BicycleCar(c)
+    for _ in range(4000):
+        car.step(5e-3)
+    ss = steady_state_cornering(c, 0.02)
+    assert car.out["r"] == pytest.approx(ss["r"], rel=1e-9)
+    assert car.out["v_y"] == pytest.approx(ss["v_y"], rel=1e-9)
+
+
+def test_car_fmu_steady_cornering_without_hitch_force(fmus):
+    """Car FMU alone (trailer force off): the closed-form steady-state cornering."""
+    import fmpy
+    _, car = fmus
+    r = fmpy.simulate_fmu(car, stop_time=20.0, output_interval=5e-3,
+                          start_values={"U": 20.0, "manoeuvre": 2, "delta0": 0.02},
+                          output=["r", "v_y", "a_y"])
+    ss = steady_state_cornering(CarParams(U=20.0, manoeuvre=2, delta0=0.02), 0.02)
+    assert r["r"][-1] == pytest.approx(ss["r"], rel=1e-9)       # r = U delta/(L + K U^2)
+    assert r["v_y"][-1] == pytest.approx(ss["v_y"], rel=1e-9)
+    assert r["a_y"][-1] == pytest.approx(ss["a_y"], rel=1e-9)
+
+
+def test_osp_file_round_trip(tmp_path):
+    s = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
+    assert set(s.simulators) == {"car", "trailer"} and len(s.connections) == 5
+    t = read_osp(write_osp(s, tmp_path / "o.xml"))
+    assert t.connections == s.connections and t.initial == s.initial
+
+
+def _system(fmus, v=0.6, h=1e-3, **trailer):
+    s = VehicleLaneChangeSettings()
+    sysm = system_for(v, s, fmu=fmus[0], car_fmu=fmus[1], h=h)
+    return with_overrides(sysm, {"trailer": trailer}) if trailer else sysm
+
+
+def test_two_masters_agree(fmus):
+    """libcosim (fixedStep) and the fmpy master (Jacobi) on the same OSP file."""
+    sysm = _system(fmus)
+    rec = {"car": ["Y", "w"], "trailer": ["psi", "F_hitch_y"]}
+    lc = run_libcosim_isolated(sysm, 4.0, record=rec)
+    jac = run_master(sysm, 4.0, record=rec)
+    n = lc["trailer.psi"].size
+    assert n >= 3999
+    assert np.max(np.abs(lc["trailer.psi"] - jac["trailer.psi"][:n])) < 1e-10
+    assert np.max(np.abs(lc["car.Y"] - jac["car.Y"][:n])) < 1e-12
+    # Gauss-Seidel differs from Jacobi only by the splitting error
+    gs = run_master(sysm, 4.0, record=rec, algorithm="gauss-seidel")
+    d = np.max(np.abs(gs["trailer.psi"] - jac["trailer.psi"]))
+    assert 0 < d < 0.02 * np.max(np.abs(jac["trailer.psi"]))
+
+
+def test_convergence_with_communication_step(fmus):
+    """psi(t) converges as the communication step shrinks; the order is about 1."""
+    T = 3.0
+    rec = {"trailer": ["psi"]}
+    ref = run_master(_system(fmus, h=1.25e-4, dt=1.25e-4), T, record=rec)
+    errs = []
+    hs = (2e-3, 1e-3, 5e-4)
+    for h in hs:
+        r = run_master(_system(fmus, h=h, dt=1.25e-4), T, record=rec)
+        k = int(round(h / 1.25e-4))
+        errs.append(np.max(np.abs(r["trailer.psi"] - ref["trailer.psi"][::k])))
+    orders = [math.log2(errs[i] / errs[i + 1]) for i in range(len(errs) - 1)]
+    assert errs[0] > errs[1] > errs[2]
+    assert all(0.7 < p < 1.5 for p in orders), (errs, orders)
+
+
+def test_hitch_energy_bookkeeping(fmus):
+    """Power through the hitch = the trailer's towing power + dG/dt (frame change); the
+    residual is the splitting error: it falls with the communication step."""
+    res = []
+    for h in (1e-3, 2.5e-4):
+        r = run_master(_system(fmus, h=h, dt=min(h, 2.5e-4)), 4.0, record=RECORD)
+        res.append(abs(hitch_energy_check(r, 10.0, 0.15)["relative_residual"]))
+    assert res[0] < 0.05 and res[1] < 0.5 * res[0]
+
+
+def test_vehicle_lane_change_scenario(fmus, tmp_path):
+    s = run_scenario("vehicle_lane_change", tmp_path, settings={"t_end": 4.0}, fmu=fmus[0])
+    for where in ("inside", "outside"):
+        run = s["runs"][where]
+        assert run["max_abs_diff_psi_masters_rad"] < 1e-10
+        assert run["max_abs_psi_rad"] > 0 and run["max_abs_hitch_force_y_n"] > 0
+        assert (tmp_path / f"lane_change_{where}.csv").exists()
+    import matplotlib.image as mpimg
+    img = mpimg.imread(str(tmp_path / "vehicle_lane_change.png"))
+    assert float(np.std(img[..., :3])) > 0.02
