@@ -39,7 +39,8 @@ from ..params import DimensionlessParams
 from .charfun import Coefficients, D_and_dD, coefficients, quasi_polynomial
 
 __all__ = ["RootOnContourError", "RootResult", "root_radius", "count_roots_right_of",
-           "n_unstable", "roots_in_region", "rightmost", "newton"]
+           "n_unstable", "roots_in_region", "rightmost", "newton", "count_roots_fn",
+           "track_phase_fn", "spectral_candidates_qp"]
 
 
 class RootOnContourError(ArithmeticError):
@@ -104,15 +105,25 @@ def _dD_bound(c: Coefficients, shift: float, rho: np.ndarray) -> np.ndarray:
 
 def _track_phase(c: Coefficients, shift: float, path, s_end: float, rho_of_s,
                  n0: int = 48, max_points: int = 200_000):
-    """Certified total change of arg D along path(s), s in [0, s_end] (arclength).
+    """Certified total change of arg D along path(s), s in [0, s_end] (arclength)."""
+    return track_phase_fn(lambda z: D_and_dD(z, c, derivative=False)[0],
+                          lambda rho: _dD_bound(c, shift, rho), shift, path, s_end,
+                          rho_of_s, n0=n0, max_points=max_points)
 
-    Refines intervals until M(interval) * h < max(|D| at the two ends).
+
+def track_phase_fn(fun, dbound, shift: float, path, s_end: float, rho_of_s,
+                   n0: int = 48, max_points: int = 200_000):
+    """Certified total change of arg f along path(s), s in [0, s_end] (arclength).
+
+    ``fun(z)`` evaluates f (vectorised); ``dbound(rho)`` bounds |f'| on
+    {Re z >= -shift, |z| <= rho}.  Refines intervals until M(interval) * h < max(|f|
+    at the two ends), so no winding can be missed (docs/linear_analysis.md).
     """
     s = np.linspace(0.0, s_end, n0 + 1)
-    Dv = D_and_dD(path(s), c, derivative=False)[0]
+    Dv = fun(path(s))
     for _ in range(60):
         h = np.diff(s)
-        M = _dD_bound(c, shift, np.maximum(rho_of_s(s[:-1]), rho_of_s(s[1:])))
+        M = dbound(np.maximum(rho_of_s(s[:-1]), rho_of_s(s[1:])))
         a = np.abs(Dv)
         bad = M * h >= np.maximum(a[:-1], a[1:])
         if not bad.any():
@@ -125,7 +136,7 @@ def _track_phase(c: Coefficients, shift: float, path, s_end: float, rho_of_s,
                 f"near lambda = {where:.6g}: the parameter point is on a stability boundary "
                 f"(within rounding)", where)
         mids = 0.5 * (s[:-1][bad] + s[1:][bad])
-        Dm = D_and_dD(path(mids), c, derivative=False)[0]
+        Dm = fun(path(mids))
         idx = np.flatnonzero(bad) + 1
         s = np.insert(s, idx, mids)
         Dv = np.insert(Dv, idx, Dm)
@@ -143,14 +154,27 @@ def count_roots_right_of(p, x0: float = 0.0) -> int:
     RootOnContourError if a root lies on Re lambda = x0 (within rounding).
     """
     c = p if isinstance(p, Coefficients) else coefficients(p)
+    return count_roots_fn(lambda z: D_and_dD(z, c, derivative=False)[0],
+                          lambda shift, rho: _dD_bound(c, shift, rho),
+                          lambda shift: root_radius(c, shift), x0)
+
+
+def count_roots_fn(fun, dbound, radius, x0: float = 0.0) -> int:
+    """Certified number of zeros with Re z > x0 of any real-symmetric f (f(conj z) = conj f(z)).
+
+    The machinery of ``count_roots_right_of`` for a general characteristic function:
+    ``fun(z)`` evaluates f (vectorised), ``dbound(shift, rho)`` bounds |f'| on
+    {Re z >= -shift, |z| <= rho} and ``radius(shift)`` is an R with no zero in
+    {Re z >= -shift, |z| >= R}.  Used by the tyre models (``towedwheel.tyres``).
+    """
     shift = -x0
-    R = root_radius(c, shift)
+    R = radius(shift)
     if x0 >= R:
         return 0
     R = max(R, abs(x0) * 1.001 + 1e-3)
     if x0 <= -R:
         R = abs(x0) * 1.01 + 1.0
-        R = root_radius(c, shift) if root_radius(c, shift) > R else R
+        R = radius(shift) if radius(shift) > R else R
     h = math.sqrt(R * R - x0 * x0)
     theta_top = math.atan2(h, x0)
     # arc from lambda = R (theta 0) to x0 + i h, then the line down to x0 (real axis)
@@ -170,7 +194,7 @@ def count_roots_right_of(p, x0: float = 0.0) -> int:
         s = np.asarray(s, dtype=float)
         return np.where(s <= arc_len, R, np.abs(path(s)))
 
-    dphase, _, _ = _track_phase(c, shift, path, total, rho)
+    dphase, _, _ = track_phase_fn(fun, lambda r: dbound(shift, r), shift, path, total, rho)
     n = dphase / math.pi
     nr = round(n)
     if abs(n - nr) > 1e-6:  # pragma: no cover - would mean a bug in the bounds
@@ -224,10 +248,31 @@ def spectral_candidates(p, M: int) -> np.ndarray:
     """
     c = p if isinstance(p, Coefficients) else coefficients(p)
     pc, rc = quasi_polynomial(c)
+    return spectral_candidates_qp(pc, rc, M)
+
+
+def spectral_candidates_qp(pc, rc, M: int) -> np.ndarray:
+    """The collocation of ``spectral_candidates`` for any retarded quasi-polynomial
+    p(lambda) + r(lambda) e^-lambda (ascending coefficients, deg r < deg p, deg r <= 3)."""
+    pc = np.asarray(pc, dtype=float)
+    rc = np.asarray(rc, dtype=float)
     while pc.size > 1 and pc[-1] == 0.0:
         pc = pc[:-1]
     n = pc.size - 1
+    if rc.size > 4:
+        raise ValueError("deg r <= 3 supported")
     theta, pw = _cheb_interval(M)
+    if n == 1:  # w_0 = u_0 only: the DDE row replaces the row of u_0
+        size = M + 1
+        A = np.zeros((size, size))
+        A[1:M + 1, :M + 1] = pw[1][1:, :]
+        row = np.zeros(size)
+        row[0] -= pc[0] / pc[1]
+        for j, rj in enumerate(rc):
+            if rj != 0.0:
+                row[:M + 1] -= rj / pc[1] * pw[j][M, :]
+        A[0, :] = row
+        return np.linalg.eigvals(A)
     size = (M + 1) + (n - 1)
     A = np.zeros((size, size))
     A[1:M + 1, :M + 1] = pw[1][1:, :]
