@@ -45,6 +45,8 @@ __all__ = [
     "apply_overrides",
     "describe_fields",
     "validate",
+    "TyreModelParams",
+    "check_tyre_model_inputs",
 ]
 
 
@@ -396,3 +398,61 @@ def dump_params_toml(p, title: str = "") -> str:
         lines.append(f'{d["name"]} = {{ value = {val!r}, unit = "{d["unit"]}" }}'
                      f'  # {d["description"]}; range {d["range"]}')
     return "\n".join(lines) + "\n"
+
+
+# -- tyre-model benchmark (towedwheel.tyres) -------------------------------------------
+
+@dataclass(frozen=True)
+class TyreModelParams:
+    """Extra parameters of the reference tyre models of the benchmark (``towedwheel.tyres``).
+
+    Only TMeasy (Rill) needs parameters beyond the wheel's k, b, a, sigma, F_z, mu_s,
+    mu_d: the shape of its steady-state lateral force curve and of its pneumatic trail.
+    Slips are dimensionless (s_y = -v_y/|u|, about tan of the slip angle) and given
+    relative to physical references so that the defaults follow the wheel:
+
+    - s_M = tm_sM_rel * 3 mu_s F_z / C_alpha: slip at the force maximum F_M = mu_s F_z
+      (3 mu F_z / C_alpha is the full-sliding slip of the brush model with the parabolic
+      pressure of eq. (18); C_alpha = 2 k (a + sigma)^2);
+    - s_S = tm_sS_rel * s_M: slip where full sliding begins, F_S = mu_d F_z beyond;
+    - n_0 = tm_n0_rel * t_p: pneumatic trail at zero slip relative to the stretched
+      string's t_p = a (a^2/3 + a sigma + sigma^2)/(a + sigma)^2;
+    - s_0 = tm_s0_rel * s_S: slip where the trail has fallen (linearly) to zero;
+    - tm_v_N: Rill's regularising speed in the slip denominator |u| + v_N (0: none; the
+      linear analysis assumes 0).
+    """
+
+    tm_sM_rel: float = _p("1", "TMeasy: slip at the force maximum / brush full-sliding "
+                          "slip 3 mu_s F_z / C_alpha", positive(100.0), 1.0)
+    tm_sS_rel: float = _p("1", "TMeasy: slip of full sliding / slip at the maximum",
+                          Range(1.0, 1000.0, lo_open=True), 2.0)
+    tm_n0_rel: float = _p("1", "TMeasy: pneumatic trail at zero slip / stretched-string "
+                          "trail t_p", nonnegative(10.0), 1.0)
+    tm_s0_rel: float = _p("1", "TMeasy: slip where the trail vanishes / slip of full "
+                          "sliding", positive(100.0), 1.0)
+    tm_v_N: float = _p("m/s", "TMeasy: regularising speed in the slip denominator",
+                       nonnegative(10.0), 0.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    def replace(self, **changes: float) -> "TyreModelParams":
+        return dataclasses.replace(self, **changes)
+
+
+def check_tyre_model_inputs(p: TowedWheelParams, model: str, needs_sigma: bool,
+                            needs_speed: bool = True) -> None:
+    """Applicability of a reference tyre model to the wheel ``p`` (``towedwheel.tyres``).
+
+    Models built on the leading-edge relaxation q' = -q/sigma (von Schlippe, straight
+    tangent) need sigma > 0; every rolling tyre model needs v > 0 (its delay 2a/v, its
+    relaxation time sigma/v and the slip -v_y/v are undefined at standstill).
+    """
+    if needs_sigma and not p.sigma > 0.0:
+        raise ParameterError(
+            f"parameter 'sigma' = {p.sigma:g} is out of range: sigma (relaxation length of "
+            f"the tyre, m) must be in (0, 100] for the {model} tyre model")
+    if needs_speed and not p.v > 0.0:
+        raise ParameterError(
+            f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
+            f"(0, 1000] for the {model} tyre model")

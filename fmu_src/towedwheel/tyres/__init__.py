@@ -1,0 +1,25 @@
+"""Reference tyre models on the caster wheel: the tyre-model benchmark (issue 6).
+
+One interface (``base.Tyre``: parameters, state and contact data kept apart; plain-float
+kinematic inputs u, v_y, r, psi, y_c, ydot_c; outputs F_y, M_z; SI units, signs in
+``base``), one module per model, a common caster-wheel simulator (``caster``), linear
+stability with the root machinery of the stretched string (``charfun``, ``linear``),
+the benchmark (``benchmark``) and its CLI ``towedwheel benchmark-tyres`` (``cli``).
+Parameter mappings and characteristic equations: docs/tyre_models.md.
+"""
+
+from .base import Kinematics, Tyre, TyreOutputs
+from .brush import Brush
+from .pacejka_relaxation import PacejkaRelaxation
+from .straight_tangent import StraightTangent
+from .stretched_string import StretchedString, nonlinear_available
+from .tmeasy import TMeasy
+from .von_schlippe import VonSchlippe
+
+#: benchmark order: the reference first
+MODELS = {cls.name: cls for cls in (StretchedString, Brush, VonSchlippe, StraightTangent,
+                                     PacejkaRelaxation, TMeasy)}
+
+__all__ = ["Kinematics", "Tyre", "TyreOutputs", "MODELS", "StretchedString", "Brush",
+           "VonSchlippe", "StraightTangent", "PacejkaRelaxation", "TMeasy",
+           "nonlinear_available"]

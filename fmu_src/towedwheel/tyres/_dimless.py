@@ -1,0 +1,49 @@
+"""Dimensionless building blocks shared by the models' characteristic functions.
+
+lambda: characteristic exponent in the time T = (v/2a) t; lengths in units of a.
+N = L^2 + 1/3 + Sigma (L^2 + 1 + Sigma) (eq. (12)), N_B = N + B,
+beta = (b/k)(v/2a) = 2 zeta V N / N_B (tyre damping over stiffness per unit lambda),
+c = 1 + Sigma (sigma_alpha/a), m = 1/3 + Sigma + Sigma^2 (C_M/(2 k a^3)),
+t = m/c^2 (t_p/a).  The caster equation J_A psi'' + b_t psi' + l F_y - M_z = 0 divided by
+k a^3 N is
+
+    2 V^2 lambda^2 + (2 B beta/N) lambda + (L Fh - Mh)/N = 0,
+
+Fh = F_y/(k a^2), Mh = M_z/(k a^3) per unit psi; at lambda = 0 this is eq. (15) for
+every model that reproduces the string's steady state (docs/tyre_models.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.polynomial import polynomial as P
+
+__all__ = ["consts", "mass_part", "pm", "pa"]
+
+
+def consts(V, L, S, z, B):
+    N = L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
+    NB = N + B
+    beta = 2.0 * z * V * N / NB
+    c = 1.0 + S
+    m = 1.0 / 3.0 + S + S * S
+    return {"B": B, "N": N, "NB": NB, "beta": beta, "c": c, "m": m, "t": m / (c * c)}
+
+
+def mass_part(V, k):
+    """2 V^2 lambda^2 + (2 B beta / N) lambda, ascending coefficients."""
+    return np.array([0.0, 2.0 * k["B"] * k["beta"] / k["N"], 2.0 * V * V])
+
+
+def pm(*ps):
+    out = np.array([1.0])
+    for q in ps:
+        out = P.polymul(out, np.atleast_1d(np.asarray(q, dtype=float)))
+    return out
+
+
+def pa(*ps):
+    out = np.array([0.0])
+    for q in ps:
+        out = P.polyadd(out, np.atleast_1d(np.asarray(q, dtype=float)))
+    return out
