@@ -16,6 +16,7 @@ from .params import ParameterError
 # Modules that contribute sub-commands (each has ``register(subparsers)``).
 COMMAND_MODULES = [
     "towedwheel.linear.cli",
+    "towedwheel.tyres.cli",
 ]
 
 

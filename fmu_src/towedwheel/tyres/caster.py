@@ -189,8 +189,9 @@ def fit_mode(t, y, t_start: float | None = None) -> dict:
                 + c * np.exp(rho * tt) - y / scale)
 
     a0 = y[0] / scale
-    sol = least_squares(res, [sig0, w0, a0, 0.0, 2.0 * sig0 - abs(w0) * 0.1, 0.0],
-                        x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    with np.errstate(over="ignore", invalid="ignore"):
+        sol = least_squares(res, [sig0, w0, a0, 0.0, 2.0 * sig0 - abs(w0) * 0.1, 0.0],
+                            x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15)
     sig, w = sol.x[0], abs(sol.x[1])
     rms = math.sqrt(np.mean(sol.fun ** 2)) / (math.sqrt(np.mean((y / scale) ** 2)) or 1.0)
     return {"growth_rate": float(sig), "frequency_hz": float(w / (2 * math.pi)),
