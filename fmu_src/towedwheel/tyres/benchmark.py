@@ -46,13 +46,15 @@ class BenchmarkConfig:
 
     def __init__(self, n_V: int = 40, n_L: int = 32, point_refine: int = 3,
                  V_max: float = 1.0, L_range=(-1.0, 100.0), L_log: float = 10.0,
-                 n_L_hopf: int = 120, sim_t_end: float = 6.0, nonlinear_t_end: float = 20.0,
+                 n_L_hopf: int = 120, n_V_line: int = 160, sim_t_end: float = 6.0, v_sweep_max: float = 1.5,
+                 n_v_sweep: int = 300, nonlinear_t_end: float = 20.0,
                  string_nonlinear_t_end: float = 20.0, workers: int = 1,
                  models: list[str] | None = None, extra: TyreModelParams | None = None):
         self.n_V, self.n_L, self.point_refine = n_V, n_L, point_refine
         self.V_max, self.L_range, self.L_log = V_max, tuple(L_range), L_log
-        self.n_L_hopf = n_L_hopf
+        self.n_L_hopf, self.n_V_line = n_L_hopf, n_V_line
         self.sim_t_end, self.nonlinear_t_end = sim_t_end, nonlinear_t_end
+        self.v_sweep_max, self.n_v_sweep = v_sweep_max, n_v_sweep
         self.string_nonlinear_t_end = string_nonlinear_t_end
         self.workers = workers
         self.models = list(models or MODELS)
@@ -112,7 +114,7 @@ def _speeds(model, p, d, cfg) -> dict:
     """Stability changes along v at the set's l: speeds, ranges, crossing frequencies."""
     wn = natural_frequency(p)
     vfac = 2.0 * p.a * wn
-    Vg = np.linspace(0.004, 1.5 / vfac if vfac > 0 else 1.2, 300)
+    Vg = np.linspace(0.004, cfg.v_sweep_max / vfac, cfg.n_v_sweep)
     ch = analysis.stability_changes_along_V(model, d.L, d.Sigma, d.zeta, d.B, V_grid=Vg,
                                             extra=cfg.extra)
     speeds = [c["V"] * vfac for c in ch]
@@ -143,7 +145,7 @@ def _island(model, d, counts, gV, gL, cfg) -> dict:
         if L > cfg.L_range[1]:
             continue
         ch = analysis.stability_changes_along_V(model, L, d.Sigma, d.zeta, d.B,
-                                                V_grid=np.linspace(0.004, cfg.V_max, 240),
+                                                V_grid=np.linspace(0.004, cfg.V_max, cfg.n_V_line),
                                                 extra=cfg.extra)
         rng, start = [], None
         for c in ch:

@@ -1,0 +1,212 @@
+"""Reference tyre models on the caster wheel: closed forms, roots vs own simulation, errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from towedwheel.linear.charfun import D0
+from towedwheel.params import (DimensionlessParams, ParameterError, TyreModelParams,
+                               load_params, to_dimensionless)
+from towedwheel.tyres import MODELS, TMeasy, VonSchlippe, StraightTangent
+from towedwheel.tyres import analysis
+from towedwheel.tyres.base import Kinematics, cornering_stiffness, aligning_stiffness
+from towedwheel.tyres.caster import fit_mode, kinematics, simulate
+
+POINT = analysis.POINT_MODELS
+
+
+def _bisect_L(model, V, S, z, B, lo, hi, tol=1e-10):
+    """Independent boundary in L at fixed V from eigenvalue counts (no closed form)."""
+    c_lo = analysis.n_unstable(model, V, lo, S, z, B)
+    c_hi = analysis.n_unstable(model, V, hi, S, z, B)
+    assert (c_lo == 0) != (c_hi == 0), "bracket does not contain a stability change"
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if (analysis.n_unstable(model, V, mid, S, z, B) == 0) == (c_lo == 0):
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("model", POINT)
+@pytest.mark.parametrize("Sigma", [0.5, 2.0, 3.29])
+@pytest.mark.parametrize("V", [0.1, 0.3, 0.7])
+def test_undamped_boundary_is_closed_form(model, Sigma, V):
+    # closed form (Routh-Hurwitz, zeta = 0): a1 a2 - a0 a3 = 4 K V^2 (L - 1 - Sigma)
+    L_cf = analysis.undamped_boundary_L(Sigma)
+    L_num = _bisect_L(model, V, Sigma, 0.0, 0.0, L_cf - 0.7, L_cf + 0.9)
+    assert abs(L_num - L_cf) < 1e-8  # bisection tolerance 1e-10, eigenvalues to ~1e-12
+
+
+@pytest.mark.parametrize("model", POINT)
+@pytest.mark.parametrize("case", [(2.0, 0.01, 0.0), (3.29, 0.00716, 260.0)])
+def test_damped_hopf_points_match_closed_form(model, case):
+    S, z, B = case
+    found = 0
+    for L in (1.0, 2.0, 2.5, 3.0):
+        Vcf, wcf = analysis.hopf_closed_form(model, L, S, z, B)
+        Vcf, wcf = Vcf[Vcf <= 1.2], wcf[Vcf <= 1.2]
+        ch = analysis.stability_changes_along_V(model, L, S, z, B,
+                                                V_grid=np.linspace(0.004, 1.2, 300),
+                                                rtol=1e-11)
+        Vnum = np.array([c["V"] for c in ch])
+        # every certified stability change is a closed-form Hopf point
+        for c in ch:
+            i = np.argmin(np.abs(Vcf - c["V"])) if Vcf.size else None
+            assert i is not None and abs(Vcf[i] - c["V"]) < 1e-8 * Vcf[i]  # bisection 1e-11
+            assert abs(wcf[i] - c["omega"]) < 1e-6 * wcf[i]  # eigenvalue at the bracket
+        # at each closed-form point the eigenvalues contain +-i omega
+        for Vh, wh in zip(Vcf, wcf):
+            ev = analysis.characteristic(model, Vh, L, S, z, B).eigenvalues()
+            k = np.argmin(np.abs(ev - 1j * wh))
+            assert abs(ev[k] - 1j * wh) < 1e-7 * wh
+        found += Vnum.size
+    assert found > 0  # the cases do contain damped Hopf boundaries
+
+
+def _jacobian_eigs(tyre, p, eps=1e-7):
+    """Eigenvalues (1/s) of the linearised caster + tyre from the tyre's own rates."""
+    n = 2 + tyre.n_states
+
+    def f(x):
+        k = kinematics(x, p, p.v)
+        kin = Kinematics(*(float(k[f]) for f in ("u", "v_y", "r", "psi", "y_c", "ydot_c")))
+        zdot, out = tyre.rates(0.0, x[2:], kin, None)
+        return np.concatenate([[x[1], (-p.b_t * x[1] + out.M_z - p.l * out.F_y) / p.J_A],
+                               zdot])
+
+    A = np.zeros((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = eps
+        A[:, j] = (f(e) - f(-e)) / (2 * eps)
+    return np.linalg.eigvals(A)
+
+
+@pytest.mark.parametrize("model", POINT)
+def test_characteristic_polynomial_is_the_models_own(model, table2_path):
+    # the char. polynomial (docs/tyre_models.md) against the Jacobian of the tyre's rates
+    p = load_params(table2_path).replace(v=0.6)
+    d = to_dimensionless(p)
+    lam = analysis.characteristic(model, d.V, d.L, d.Sigma, d.zeta, d.B).eigenvalues()
+    s_poly = np.sort_complex(lam * p.v / (2 * p.a))
+    s_jac = np.sort_complex(_jacobian_eigs(MODELS[model](p), p))
+    assert np.allclose(s_poly, s_jac, rtol=1e-6, atol=1e-6)  # central differences ~1e-9
+
+
+POINTS = [("table1_point_M.toml", None), ("table2_rig.toml", None), ("table2_rig.toml", 0.6)]
+
+
+@pytest.mark.parametrize("model", list(MODELS))
+@pytest.mark.parametrize("where", POINTS, ids=["M", "rig", "rig-v0.6"])
+def test_roots_agree_with_own_simulation(model, where):
+    from pathlib import Path
+    fname, v = where
+    p = load_params(Path(__file__).resolve().parents[1] / "scenarios" / "params" / fname)
+    if v is not None:
+        p = p.replace(v=v)
+    d = to_dimensionless(p)
+    tyre = MODELS[model](p)
+    lr = tyre.characteristic(d).analyse()
+    s = lr.rightmost * p.v / (2 * p.a)
+    r = simulate(tyre, p, t_end=6.0, psidot0=1e-5)  # linear regime: |psi| < 1e-4 rad
+    assert np.max(np.abs(r.psi)) < 1e-3
+    if abs(s.imag) > 1e-9:
+        fm = fit_mode(r.t, r.psi)
+        assert abs(fm["growth_rate"] - s.real) < 0.01 * abs(s.real)  # issue 6: within 1 %
+        assert abs(2 * math.pi * fm["frequency_hz"] - s.imag) < 0.01 * s.imag
+    else:
+        sel = r.t >= 3.0
+        g = np.polyfit(r.t[sel], np.log(np.abs(r.psi[sel])), 1)[0]
+        assert abs(g - s.real) < 0.01 * abs(s.real)
+
+
+@pytest.mark.parametrize("model", ["von_schlippe", "straight_tangent"])
+@pytest.mark.parametrize("z", [0.0, 0.01])
+def test_string_shape_models_keep_the_exact_steady_state(model, z):
+    # lambda -> 0: eq. (15) of the paper, damping term included
+    for L in (-0.5, 1.0, 5.0, 30.0):
+        d = DimensionlessParams(V=0.3, L=L, Sigma=2.0, zeta=z, B=3.0)
+        ch = analysis.characteristic(model, d.V, d.L, d.Sigma, d.zeta, d.B)
+        assert abs(ch(0.0).real / 2.0 - D0(d)) < 1e-12 * (1 + abs(D0(d)))  # d(0) = 2
+
+
+@pytest.mark.parametrize("model", ["pacejka_relaxation", "tmeasy"])
+def test_point_models_steady_state_undamped(model):
+    for L in (-0.5, 1.0, 5.0, 30.0):
+        d = DimensionlessParams(V=0.3, L=L, Sigma=2.0, zeta=0.0, B=0.0)
+        ch = analysis.characteristic(model, d.V, d.L, d.Sigma, d.zeta, d.B)
+        assert abs(ch(0.0).real / 2.0 - D0(d)) < 1e-12 * (1 + abs(D0(d)))
+
+
+@pytest.mark.parametrize("model", list(MODELS))
+def test_steady_cornering_force_and_moment(model, table1_path):
+    # steady slip alpha: F_y = C_alpha alpha, M_z = -C_M alpha (the string's), b = 0
+    p = load_params(table1_path).replace(b=0.0)
+    tyre = MODELS[model](p)
+    alpha = 1e-7  # TMeasy's curve deviates from C_alpha s by ~ s/s_M = 3e-7 relative
+    kin = Kinematics(u=p.v, v_y=-p.v * alpha, r=0.0, psi=alpha, y_c=0.0, ydot_c=0.0)
+    if tyre.delay:  # a steady history: ground positions drift with y_c' = u sin(psi) + v_y = 0
+        class Steady:
+            steps = 40
+
+            def kin(self, lags):
+                n = len(lags)
+                return {"psi": np.full(n, alpha), "y_c": np.zeros(n), "r": np.zeros(n),
+                        "ydot_c": np.zeros(n)}
+
+            def z(self, lags):
+                return np.full((len(lags), 1), p.sigma * alpha), np.zeros((len(lags), 1))
+        past = Steady()
+    else:
+        past = None
+    # steady internal state: solve zdot = 0 by a few Newton steps on the model's own rates
+    zs = np.zeros(tyre.n_states)
+    for _ in range(20):
+        f0, _ = tyre.rates(0.0, zs, kin, past)
+        J = np.array([[(tyre.rates(0.0, zs + 1e-12, kin, past)[0][0] - f0[0]) / 1e-12]])
+        zs = zs - np.linalg.solve(J, f0) if abs(J[0, 0]) > 0 else zs
+    _, out = tyre.rates(0.0, zs, kin, past)
+    pp = tyre.wheel
+    C, CM = cornering_stiffness(pp), aligning_stiffness(pp)
+    assert abs(out.F_y - C * alpha) < 1e-6 * C * alpha   # Newton + differences
+    assert abs(out.M_z + CM * alpha) < 1e-6 * CM * alpha
+
+
+def test_tmeasy_curve_and_nonlinear_bound(table1_path):
+    p = load_params(table1_path)
+    tm = TMeasy(p)
+    s = np.linspace(-5 * tm.sS, 5 * tm.sS, 2001)
+    F = tm.force_curve(s)
+    assert abs(np.max(F) - p.mu_s * p.F_z) < 1e-9 * p.F_z          # maximum F_M = mu_s F_z
+    assert abs(F[-1] - p.mu_d * p.F_z) < 1e-12 * p.F_z             # sliding F_S = mu_d F_z
+    ds = 1e-9 * tm.sM
+    assert abs(tm.force_curve(ds) / ds - cornering_stiffness(p)) < 1e-6 * cornering_stiffness(p)
+    assert np.allclose(F, -tm.force_curve(-s))                     # odd
+    # the force never exceeds F_M in a large-amplitude simulation (short caster: unstable)
+    pp = p.replace(l=0.5 * (p.a + p.sigma), v=0.8)
+    r = simulate(TMeasy(pp), pp, t_end=4.0, psidot0=-2.0)
+    assert np.max(np.abs(r.F_y)) < 1.05 * p.mu_s * p.F_z  # d_y part can exceed F^S slightly
+    assert np.all(r.P_slip >= -1e-9)                              # slip power dissipates
+
+
+def test_bad_input_is_a_parameter_error(table1_path):
+    p = load_params(table1_path)
+    with pytest.raises(ParameterError, match="tm_sS_rel"):
+        TyreModelParams(tm_sS_rel=0.5)
+    with pytest.raises(ParameterError, match="tm_sM_rel"):
+        TyreModelParams(tm_sM_rel=-1.0)
+    with pytest.raises(ParameterError, match="sigma"):
+        VonSchlippe(p.replace(sigma=0.0))
+    with pytest.raises(ParameterError, match="sigma"):
+        StraightTangent(p.replace(sigma=0.0))
+    for cls in MODELS.values():
+        with pytest.raises(ParameterError, match="'v'"):
+            cls(p.replace(v=0.0))
+    from towedwheel.tyres.benchmark import BenchmarkConfig
+    with pytest.raises(ParameterError, match="unknown tyre model"):
+        BenchmarkConfig(models=["pacejka", "tmeasy"])
