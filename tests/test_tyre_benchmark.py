@@ -1,0 +1,101 @@
+"""The tyre-model benchmark: table, JSON, plots, CLI (small resolution)."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from towedwheel.cli import main
+from towedwheel.params import load_params, to_dimensionless
+from towedwheel.tyres import analysis
+from towedwheel.tyres.benchmark import BenchmarkConfig, markdown, run, write_outputs
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory, request):
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1] / "scenarios" / "params"
+    files = {"table1": root / "table1_point_M.toml", "table2": root / "table2_rig.toml"}
+    cfg = BenchmarkConfig(n_V=14, n_L=10, point_refine=2, n_L_hopf=24, n_V_line=80,
+                          n_v_sweep=160, sim_t_end=4.0, nonlinear_t_end=6.0)
+    rows, charts = run(files, cfg)
+    out = tmp_path_factory.mktemp("bench")
+    paths = write_outputs(rows, charts, out, cfg, 0.0)
+    return rows, out, paths, files
+
+
+def test_json_rows(small_run):
+    rows, out, paths, files = small_run
+    data = json.loads((out / "benchmark.json").read_text())
+    assert isinstance(data, list) and len(data) == 6 * 2
+    for r in data:
+        for key in ("model", "params", "finds_long_caster_island", "critical_speeds_m_s",
+                    "unstable_speed_ranges_m_s", "crossing_frequencies_hz"):
+            assert key in r
+        assert isinstance(r["finds_long_caster_island"], bool)
+    assert {r["model"] for r in data} == set(analysis.POINT_MODELS + analysis.DELAY_MODELS)
+    for p in paths["png"]:
+        assert p.stat().st_size > 10_000
+
+
+def test_exact_string_rig_speeds_are_the_papers(small_run):
+    rows = small_run[0]
+    r = next(r for r in rows if r["model"] == "stretched_string" and r["params"] == "table2")
+    assert r["finds_long_caster_island"]
+    (lo, hi), = r["unstable_speed_ranges_m_s"]
+    # paper, section 7 / Fig. 8b: linearly unstable for 0.44-0.75 m/s (two digits given)
+    assert abs(lo - 0.44) <= 0.01 and abs(hi - 0.75) <= 0.01
+    # the crossing frequencies are near f_n = omega_n/(2 pi) (paper, section 5)
+    fn = r["omega_n_rad_s"] / (2 * np.pi)
+    assert all(abs(f - fn) < 0.1 * fn for f in r["crossing_frequencies_hz"])
+
+
+def test_table_states_which_models_find_the_island_at_the_rig(small_run):
+    rows, out, _, files = small_run
+    md = (out / "benchmark.md").read_text()
+    rig = [r for r in rows if r["params"] == "table2"]
+    for r in rig:
+        line = next(l for l in md.splitlines() if l.startswith(f"- {r['label']}:"))
+        if r["unstable_speed_ranges_m_s"]:
+            assert "predicts it" in line
+            nums = [float(x) for x in re.findall(r"(\d+\.\d+)-(\d+\.\d+)", line)[0]]
+            assert np.allclose(nums, r["unstable_speed_ranges_m_s"][0], atol=5e-4)  # 3 decimals
+        else:
+            assert "does not predict it" in line
+    # the statement agrees with an independent check at the rig's point: a certified
+    # count at the middle of each stated unstable speed range is > 0
+    p = load_params(files["table2"])
+    for r in rig:
+        for lo, hi in r["unstable_speed_ranges_m_s"]:
+            d = to_dimensionless(p.replace(v=0.5 * (lo + hi)))
+            assert analysis.n_unstable(r["model"], d.V, d.L, d.Sigma, d.zeta, d.B) > 0
+
+
+def test_point_models_have_no_undamped_long_caster_island():
+    # Routh-Hurwitz, zeta = 0: a1 a2 - a0 a3 = 4 K V^2 (L - 1 - Sigma) > 0 for L > 1 + Sigma
+    for model in analysis.POINT_MODELS:
+        for S in (0.5, 2.0, 3.29):
+            for L in (1.01 * (1 + S), 2 * (1 + S), 20 * (1 + S)):
+                for V in np.linspace(0.02, 1.0, 15):
+                    assert analysis.n_unstable(model, V, L, S, 0.0, 0.0) == 0
+
+
+def test_markdown_has_one_row_per_model_and_set(small_run):
+    rows = small_run[0]
+    md = markdown(rows)
+    table = [l for l in md.splitlines() if l.startswith("| table")]
+    assert len(table) == len(rows)
+
+
+def test_cli_benchmark_tyres(tmp_path, capsys):
+    rc = main(["benchmark-tyres", "--out", str(tmp_path), "--models", "pacejka_relaxation",
+               "--grid", "6", "5", "--quiet"])
+    assert rc == 0
+    data = json.loads((tmp_path / "benchmark.json").read_text())
+    assert [r["model"] for r in data] == ["stretched_string", "pacejka_relaxation"] * 2
+    assert (tmp_path / "overlay_table2.png").is_file()
+    assert main(["benchmark-tyres", "--out", str(tmp_path), "--tm-set", "tm_sS_rel=0.5"]) == 2
+    assert "tm_sS_rel" in capsys.readouterr().err
