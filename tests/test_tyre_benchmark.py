@@ -60,7 +60,7 @@ def test_table_states_which_models_find_the_island_at_the_rig(small_run):
     for r in rig:
         line = next(l for l in md.splitlines() if l.startswith(f"- {r['label']}:"))
         if r["unstable_speed_ranges_m_s"]:
-            assert "predicts it" in line
+            assert "predicts a long-caster instability" in line
             nums = [float(x) for x in re.findall(r"(\d+\.\d+)-(\d+\.\d+)", line)[0]]
             assert np.allclose(nums, r["unstable_speed_ranges_m_s"][0], atol=5e-4)  # 3 decimals
         else:

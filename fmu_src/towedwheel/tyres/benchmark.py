@@ -202,6 +202,16 @@ def _nonlinear(model, p, v_probe, cfg) -> dict:
         lc["v_m_s"] = v_probe
         lc["psidot0_rad_s"] = -2.0
         lc["t_end_s"] = cfg.nonlinear_t_end
+        # and where the model itself is linearly unstable: a short caster
+        # l = (a + sigma)/2 < a + sigma at the same speed (its own shimmy domain)
+        ps = pp.replace(l=0.5 * (p.a + p.sigma))
+        ds = to_dimensionless(ps)
+        rs = simulate(MODELS[model](ps, cfg.extra), ps, t_end=cfg.nonlinear_t_end,
+                      psidot0=-2.0, record_every=2)
+        sc = limit_cycle(rs, window=min(5.0, 0.25 * cfg.nonlinear_t_end))
+        sc.update(l_m=ps.l, v_m_s=ps.v, n_unstable=analysis.n_unstable(
+            model, ds.V, ds.L, ds.Sigma, ds.zeta, ds.B, cfg.extra))
+        lc["short_caster"] = sc
         return lc
     if model == "stretched_string":
         out = {}
@@ -295,9 +305,13 @@ def _fmt_nl(r) -> tuple[str, str]:
     nl = r["nonlinear"]
     if r["model"] == "tmeasy":
         tag = "decays to 0, " if nl.get("decays") else ""
+        sc = nl["short_caster"]
         return (f"{nl['amplitude_rad']:.3g} ({tag}v = {nl['v_m_s']:.3f} m/s, "
-                f"psidot0 = {nl['psidot0_rad_s']:g} rad/s, t = {nl['t_end_s']:g} s)",
-                f"{nl['mean_slip_power_w']:.3g}")
+                f"psidot0 = {nl['psidot0_rad_s']:g} rad/s, t = {nl['t_end_s']:g} s); "
+                f"short caster l = {sc['l_m']:.4g} m (n_unstable {sc['n_unstable']}): "
+                f"{sc['amplitude_rad']:.3g} at "
+                f"{'-' if sc['frequency_hz'] is None else format(sc['frequency_hz'], '.3g')} Hz",
+                f"{nl['mean_slip_power_w']:.3g}; short caster: {sc['mean_slip_power_w']:.3g}")
     if r["model"] == "stretched_string":
         parts_a, parts_p = [], []
         for key, lab in (("without_sliding", "no sliding"), ("with_sliding", "sliding")):
@@ -347,7 +361,7 @@ def markdown(rows: list[dict], cfg: BenchmarkConfig | None = None) -> str:
                   f"{rig[0]['l_m']:.3g} m, L = {rig[0]['dimensionless']['L']:.3g} > 1 + Sigma = "
                   f"{1 + rig[0]['dimensionless']['Sigma']:.3g})", ""]
         for r in yes:
-            lines.append(f"- {r['label']}: predicts it, unstable for v in "
+            lines.append(f"- {r['label']}: predicts a long-caster instability, unstable for v in "
                          f"{_fmt_speeds(r)} m/s (crossing frequencies "
                          f"{', '.join(f'{f:.3g}' for f in r['crossing_frequencies_hz'])} Hz); "
                          f"island in the (V, L) chart: "
