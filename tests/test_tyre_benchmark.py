@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 
 import numpy as np
@@ -20,7 +21,8 @@ def small_run(tmp_path_factory, request):
     root = Path(__file__).resolve().parents[1] / "scenarios" / "params"
     files = {"table1": root / "table1_point_M.toml", "table2": root / "table2_rig.toml"}
     cfg = BenchmarkConfig(n_V=14, n_L=10, point_refine=2, n_L_hopf=24, n_V_line=80,
-                          n_v_sweep=160, sim_t_end=4.0, nonlinear_t_end=6.0)
+                          n_v_sweep=160, sim_t_end=4.0, nonlinear_t_end=6.0,
+                          string_nonlinear_t_end=0.0)
     rows, charts = run(files, cfg)
     out = tmp_path_factory.mktemp("bench")
     paths = write_outputs(rows, charts, out, cfg, 0.0)
@@ -92,10 +94,22 @@ def test_markdown_has_one_row_per_model_and_set(small_run):
 
 def test_cli_benchmark_tyres(tmp_path, capsys):
     rc = main(["benchmark-tyres", "--out", str(tmp_path), "--models", "pacejka_relaxation",
-               "--grid", "6", "5", "--quiet"])
+               "--grid", "6", "5", "--quiet", "--string-nonlinear-t-end", "0"])
     assert rc == 0
     data = json.loads((tmp_path / "benchmark.json").read_text())
     assert [r["model"] for r in data] == ["stretched_string", "pacejka_relaxation"] * 2
     assert (tmp_path / "overlay_table2.png").is_file()
     assert main(["benchmark-tyres", "--out", str(tmp_path), "--tm-set", "tm_sS_rel=0.5"]) == 2
     assert "tm_sS_rel" in capsys.readouterr().err
+
+
+def test_nonlinear_string_adapter(table1_path):
+    from towedwheel.tyres.stretched_string import nonlinear_available, simulate_nonlinear
+    p = load_params(table1_path)
+    res = simulate_nonlinear(p, sliding=True, t_end=4.0)
+    if not nonlinear_available():
+        assert res == {"available": False, "reason": "towedwheel.nonlinear is not installed"}
+        pytest.skip("towedwheel.nonlinear not installed: the benchmark row says 'not available'")
+    assert res["available"]
+    assert 0.0 < res["amplitude_rad"] < math.pi / 4            # paper, Fig. 5b: < 0.016 rad
+    assert abs(res["frequency_hz"] - p.f_n) < 0.2 * p.f_n      # Fig. 5c: near f_n = 2 Hz

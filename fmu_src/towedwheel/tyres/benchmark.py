@@ -217,6 +217,9 @@ def _nonlinear(model, p, v_probe, cfg) -> dict:
         out = {}
         for sliding in (False, True):
             key = "with_sliding" if sliding else "without_sliding"
+            if cfg.string_nonlinear_t_end <= 0:
+                out[key] = {"available": False, "reason": "skipped (t_end = 0)"}
+                continue
             try:
                 out[key] = simulate_nonlinear(pp, sliding, cfg.string_nonlinear_t_end)
             except Exception as exc:  # report, do not hide
@@ -317,10 +320,12 @@ def _fmt_nl(r) -> tuple[str, str]:
         for key, lab in (("without_sliding", "no sliding"), ("with_sliding", "sliding")):
             e = nl[key]
             if not e.get("available"):
-                parts_a.append(f"{lab}: not available")
-                parts_p.append(f"{lab}: not available")
+                why = "skipped" if "skipped" in e.get("reason", "") else "not available"
+                parts_a.append(f"{lab}: {why}")
+                parts_p.append(f"{lab}: {why}")
             else:
-                parts_a.append(f"{lab}: {e['amplitude_rad']:.3g}")
+                parts_a.append(f"{lab}: {e['amplitude_rad']:.3g} (v = {nl['v_m_s']:.3f} m/s, "
+                               f"t = {e['t_end_s']:g} s)")
                 parts_p.append(f"{lab}: {e['mean_slip_power_w']:.3g}")
         return "; ".join(parts_a), "; ".join(parts_p)
     return "not defined (linear)", "not defined"

@@ -29,6 +29,9 @@ def register(sub) -> None:
     b.add_argument("--workers", type=int, default=1, help="worker processes for the grids")
     b.add_argument("--tm-set", metavar="NAME=VALUE", action="append", default=[],
                    help="TMeasy curve parameters (TyreModelParams), e.g. tm_sM_rel=0.5")
+    b.add_argument("--string-nonlinear-t-end", type=float, default=20.0, metavar="S",
+                   help="simulated time of the nonlinear stretched string (with and "
+                        "without sliding; needs towedwheel.nonlinear); 0 skips it")
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=cmd_benchmark)
 
@@ -45,7 +48,8 @@ def cmd_benchmark(args) -> int:
     files = files or default_param_files()
     extra = apply_overrides(TyreModelParams(), args.tm_set) if args.tm_set else None
     cfg = BenchmarkConfig(n_V=args.grid[0], n_L=args.grid[1], workers=args.workers,
-                          models=args.models, extra=extra)
+                          models=args.models, extra=extra,
+                          string_nonlinear_t_end=args.string_nonlinear_t_end)
     t0 = time.perf_counter()
     prog = None if args.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
     rows, charts = run(files, cfg, progress=prog)
