@@ -106,7 +106,7 @@ def test_cli_benchmark_tyres(tmp_path, capsys):
 def test_nonlinear_string_adapter(table1_path):
     from towedwheel.tyres.stretched_string import nonlinear_available, simulate_nonlinear
     p = load_params(table1_path)
-    res = simulate_nonlinear(p, sliding=True, t_end=4.0)
+    res = simulate_nonlinear(p, sliding=True, t_end=20.0)  # sliding: fast (~1 s)
     if not nonlinear_available():
         assert res == {"available": False, "reason": "towedwheel.nonlinear is not installed"}
         pytest.skip("towedwheel.nonlinear not installed: the benchmark row says 'not available'")
