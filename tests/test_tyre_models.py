@@ -210,3 +210,13 @@ def test_bad_input_is_a_parameter_error(table1_path):
     from towedwheel.tyres.benchmark import BenchmarkConfig
     with pytest.raises(ParameterError, match="unknown tyre model"):
         BenchmarkConfig(models=["pacejka", "tmeasy"])
+
+
+def test_brush_point_is_the_wheel_with_sigma_zero(table2_path):
+    # the brush's own dimensionless point = eqs. (8)-(10) of the same wheel with sigma = 0
+    from towedwheel.tyres.brush import brush_point
+    p = load_params(table2_path).replace(v=0.6)
+    got = brush_point(to_dimensionless(p))
+    want = to_dimensionless(p.replace(sigma=0.0))
+    for f in ("V", "L", "Sigma", "zeta", "B"):
+        assert abs(getattr(got, f) - getattr(want, f)) <= 1e-12 * (1 + abs(getattr(want, f)))

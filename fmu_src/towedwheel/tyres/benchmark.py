@@ -48,7 +48,8 @@ class BenchmarkConfig:
                  V_max: float = 1.0, L_range=(-1.0, 100.0), L_log: float = 10.0,
                  n_L_hopf: int = 120, n_V_line: int = 160, sim_t_end: float = 6.0, v_sweep_max: float = 1.5,
                  n_v_sweep: int = 300, nonlinear_t_end: float = 20.0,
-                 string_nonlinear_t_end: float = 20.0, workers: int = 1,
+                 string_nonlinear_t_end: float = 20.0, workers: int = 1, n_v_plot: int = 80,
+                 vl_grid=(32, 24), l_max: float = 1.0,
                  models: list[str] | None = None, extra: TyreModelParams | None = None):
         self.n_V, self.n_L, self.point_refine = n_V, n_L, point_refine
         self.V_max, self.L_range, self.L_log = V_max, tuple(L_range), L_log
@@ -57,6 +58,7 @@ class BenchmarkConfig:
         self.v_sweep_max, self.n_v_sweep = v_sweep_max, n_v_sweep
         self.string_nonlinear_t_end = string_nonlinear_t_end
         self.workers = workers
+        self.n_v_plot, self.vl_grid, self.l_max = n_v_plot, tuple(vl_grid), l_max
         self.models = list(models or MODELS)
         unknown = set(self.models) - set(MODELS)
         if unknown:
@@ -190,6 +192,39 @@ def _hopf_points(model, d, cfg) -> dict:
     return {"V": V, "L": L}
 
 
+def _along_v(model, p, d, cfg) -> dict:
+    """Real part (1/s) and frequency (Hz) of the rightmost root against v at the set's l."""
+    wn = natural_frequency(p)
+    v = np.linspace(cfg.v_sweep_max / cfg.n_v_plot, cfg.v_sweep_max, cfg.n_v_plot)
+    re, f = [], []
+    for vi in v:
+        V = vi / (2.0 * p.a * wn)
+        try:
+            lr = analysis.rightmost(model, V, d.L, d.Sigma, d.zeta, d.B, cfg.extra)
+            re.append(lr.rightmost.real * vi / (2 * p.a))
+            f.append(lr.rightmost.imag * vi / (2 * p.a) / (2 * math.pi))
+        except Exception:  # pragma: no cover - a root on the contour within rounding
+            re.append(float("nan"))
+            f.append(float("nan"))
+    return {"v": v, "re_per_s": np.array(re), "f_hz": np.array(f)}
+
+
+def _vl_counts(model, p, cfg, mapper) -> dict:
+    """Certified counts in the dimensional (v, l) plane of the set's wheel (Fig. 8a)."""
+    from ..linear.dsubdivision import dimensionless_along_l
+
+    nv, nl = cfg.vl_grid
+    gv = np.linspace(cfg.v_sweep_max / nv, cfg.v_sweep_max, nv) - 0.5 * cfg.v_sweep_max / nv
+    gl = np.linspace(cfg.l_max / nl, cfg.l_max, nl)
+    dl = dimensionless_along_l(p, gl)
+    tasks = [(model, float(v / (2.0 * p.a * dl["omega_n"][i])), float(dl["L"][i]),
+              float(dl["Sigma"][i]), float(dl["zeta"][i]), float(dl["B"][i]), cfg.extra)
+             for i in range(nl) for v in gv]
+    m = map if mapper is None else mapper
+    counts = np.array(list(m(analysis._count_task, tasks)), dtype=int).reshape(nl, nv)
+    return {"v": gv, "l": gl, "counts": counts}
+
+
 def _nonlinear(model, p, v_probe, cfg) -> dict:
     pp = p.replace(v=v_probe)
     if model == "tmeasy":
@@ -243,7 +278,7 @@ def run(param_files: dict[str, Path] | None = None, cfg: BenchmarkConfig | None 
             p = load_params(path) if not isinstance(path, TowedWheelParams) else path
             d = to_dimensionless(p)
             wn = natural_frequency(p)
-            charts[set_name] = {"d": d, "models": {}}
+            charts[set_name] = {"d": d, "p": p, "models": {}}
             exact_v_probe = None
             for model in ["stretched_string"] + [m for m in cfg.models
                                                  if m != "stretched_string"]:
@@ -289,7 +324,9 @@ def run(param_files: dict[str, Path] | None = None, cfg: BenchmarkConfig | None 
                     row["nonlinear"] = _nonlinear(model, p, p.v, cfg)
                 row["wall_s"] = time.perf_counter() - t0
                 charts[set_name]["models"][model] = {"gV": gV, "gL": gL, "counts": counts,
-                                                      "hopf": hp}
+                                                      "hopf": hp,
+                                                      "along_v": _along_v(model, p, d, cfg),
+                                                      "vl": _vl_counts(model, p, cfg, mapper)}
                 rows.append(row)
                 if progress:
                     progress(f"{set_name:7s} {model:20s} {row['wall_s']:6.1f} s")
@@ -428,7 +465,49 @@ def plot_overlays(charts: dict, out: Path, cfg: BenchmarkConfig) -> list[Path]:
         fig.savefig(path, dpi=130)
         plt.close(fig)
         paths.append(path)
+        paths += _plot_dimensional(set_name, ch, out, cfg, plt, Line2D)
     return paths
+
+
+def _plot_dimensional(set_name, ch, out, cfg, plt, Line2D) -> list[Path]:
+    """Fig. 8a/8b analogues: (v, l) boundaries and Re(rightmost) against v at l."""
+    p = ch["p"]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5.2))
+    handles = []
+    ex = ch["models"].get("stretched_string")
+    if ex is not None:
+        vl = ex["vl"]
+        ax1.contourf(vl["v"], vl["l"], (vl["counts"] == 0).astype(float), levels=[0.5, 1.5],
+                     colors=["0.88"])
+    for model, m in ch["models"].items():
+        col = _COLORS.get(model, "0.3")
+        vl = m["vl"]
+        ind = (vl["counts"] > 0).astype(float)
+        if ind.min() < ind.max():
+            ax1.contour(vl["v"], vl["l"], ind, levels=[0.5], colors=[col],
+                        linewidths=1.6 if model == "stretched_string" else 1.0)
+        av = m["along_v"]
+        ax2.plot(av["v"], av["re_per_s"], "-", color=col, lw=1.2)
+        handles.append(Line2D([], [], color=col, label=MODELS[model].label))
+    ax1.axhline(p.a + p.sigma, ls="--", color="0.4", lw=0.8)
+    ax1.axhline(p.l, ls=":", color="tab:red", lw=0.8)
+    ax1.set_xlabel("v [m/s]")
+    ax1.set_ylabel("l [m]")
+    ax1.set_title(f"{set_name}: stability boundaries in (v, l); grey: stable (exact string); "
+                  f"dashed l = a + sigma, dotted l = {p.l:g} m", fontsize=8)
+    ax1.legend(handles=handles, fontsize=7, loc="upper right")
+    ax2.axhline(0.0, color="0.5", lw=0.6)
+    ax2.set_xlabel("v [m/s]")
+    ax2.set_ylabel("Re of the rightmost root [1/s]")
+    ax2.set_title(f"{set_name}: rightmost root at l = {p.l:g} m", fontsize=8)
+    lo = min(np.nanmin(m["along_v"]["re_per_s"]) for m in ch["models"].values())
+    hi = max(np.nanmax(m["along_v"]["re_per_s"]) for m in ch["models"].values())
+    ax2.set_ylim(max(lo, -3.0), max(hi, 0.5) * 1.1)
+    fig.tight_layout()
+    path = out / f"dimensional_{set_name}.png"
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return [path]
 
 
 def _jsonable(x):
