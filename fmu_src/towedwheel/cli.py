@@ -17,6 +17,7 @@ from .params import ParameterError
 COMMAND_MODULES = [
     "towedwheel.linear.cli",
     "towedwheel.scenarios.cli",
+    "towedwheel.tyres.cli",
 ]
 
 
