@@ -18,6 +18,7 @@ COMMAND_MODULES = [
     "towedwheel.linear.cli",
     "towedwheel.scenarios.cli",
     "towedwheel.tyres.cli",
+    "towedwheel.nonlinear.cli",
 ]
 
 

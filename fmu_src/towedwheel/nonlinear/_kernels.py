@@ -93,6 +93,65 @@ def rhs(psi, om, q, v, w, wdot, x, W, par, order, qt, Dq, xd, d):
     return omdot, Fy, Mz, P_tow, P_visc, P_edge
 
 
+@njit(cache=True, inline='always')
+def _edge_d(q, xd0, xdN, sig, h, order):
+    """Upwind dq/dx at R and L as used by rhs (no-kink value at an inflow edge)."""
+    n = q.shape[0]
+    if xd0 > 0.0:
+        d0 = q[0] / sig
+    elif order == 2:
+        d0 = (-3.0 * q[0] + 4.0 * q[1] - q[2]) / (2.0 * h)
+    else:
+        d0 = (-25.0 * q[0] + 48.0 * q[1] - 36.0 * q[2] + 16.0 * q[3] - 3.0 * q[4]) / (12.0 * h)
+    if xdN < 0.0:
+        dN = -q[n - 1] / sig
+    elif order == 2:
+        dN = (3.0 * q[n - 1] - 4.0 * q[n - 2] + q[n - 3]) / (2.0 * h)
+    else:
+        dN = (25.0 * q[n - 1] - 48.0 * q[n - 2] + 36.0 * q[n - 3] - 16.0 * q[n - 4]
+              + 3.0 * q[n - 5]) / (12.0 * h)
+    return d0, dN
+
+
+@njit(cache=True)
+def moment(psi, om, q, v, w, wdot, x, W, par, order):
+    """psiddot, F_y, M_z and the powers of rhs() without the field derivative (O(n)
+    sums only; identical values)."""
+    n = q.shape[0]
+    l = par[0]; sig = par[1]; a = par[2]; J = par[3]; k = par[4]; b = par[5]
+    bt = par[6]; m = par[7]; lc = par[8]; h = par[9]
+    sp = math.sin(psi); cp = math.cos(psi)
+    u = v * sp - w * cp
+    c = v * cp + w * sp
+    Fp = 0.0; Mp = 0.0; Mzp = 0.0; Pv = 0.0
+    for i in range(n):
+        Dqi = u + (l - x[i]) * om
+        f = k * q[i] + b * Dqi
+        wf = W[i] * f
+        Fp += wf
+        Mp += (l - x[i]) * wf
+        Mzp += x[i] * wf
+        Pv += W[i] * b * Dqi * Dqi
+    q0 = q[0]; qN = q[n - 1]
+    xd0 = -c + q0 * om; xdN = -c + qN * om
+    Dq0 = u + (l + a) * om; DqN = u + (l - a) * om
+    d0, dN = _edge_d(q, xd0, xdN, sig, h, order)
+    wR = Dq0 - xd0 * (d0 - q0 / sig)
+    wL = DqN - xdN * (dN + qN / sig)
+    Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL)
+    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \
+        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)
+    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))
+    omdot = (-bt * om - Mt + m * lc * wdot * cp) / J
+    P_tow = u * Fy + m * lc * wdot * cp * om
+    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)
+    F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN ** 3 - q0 ** 3) / 6.0
+    P_edge = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN) \
+        + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL) \
+        + b * sig * (wR * Dq0 + wL * DqN) - 0.5 * b * sig * (wR * wR + wL * wL)
+    return omdot, Fy, Mz, P_tow, P_visc, P_edge
+
+
 @njit(cache=True)
 def stored_energy(om, q, W, par):
     """E = J_A psidot^2/2 + k/2 int_patch q^2 + k sigma/2 (q_R^2 + q_L^2)."""
@@ -116,7 +175,7 @@ def string_energy(q, par):
     return 0.5 * k * sig * sig * s / h
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def grad_pi(q, i, W, par):
     """d Pi/d q_i of Pi = foundation + tails + string energy (discrete)."""
     n = q.shape[0]
@@ -149,16 +208,26 @@ def quad_H(dl, W, par):
 
 
 @njit(cache=True)
-def detect(q, Dq, W, pcr, par, S, sgn, tiny):
-    """Add to the sliding set S the nodes where |p_req| > p_cr, eq. (21); count them."""
+def detect(q, Dq, W, pcr, par, A, S, sgn, tiny):
+    """Activate the nodes where |p_req| > p_cr, eq. (21) (sliding starts); returns their
+    number.  A: moving now, S: has slid during this relaxation, sgn: sign of the
+    friction force on the tyre, sign(p_req)."""
     n = q.shape[0]
-    b = par[5]
+    k = par[4]; sig = par[1]; h = par[9]; b = par[5]
+    ks = k * sig * sig / h
     new = 0
     for i in range(n):
-        if S[i]:
+        if A[i]:
             continue
-        preq = grad_pi(q, i, W, par) / W[i] + b * Dq[i]
+        if i == 0:
+            g = k * W[0] * q[0] + k * sig * q[0] + ks * (q[0] - q[1])
+        elif i == n - 1:
+            g = k * W[i] * q[i] + k * sig * q[i] + ks * (q[i] - q[i - 1])
+        else:
+            g = k * W[i] * q[i] + ks * (2.0 * q[i] - q[i - 1] - q[i + 1])
+        preq = g / W[i] + b * Dq[i]
         if abs(preq) > pcr[i] + tiny:
+            A[i] = True
             S[i] = True
             sgn[i] = 1.0 if preq > 0.0 else -1.0
             new += 1
@@ -166,122 +235,228 @@ def detect(q, Dq, W, pcr, par, S, sgn, tiny):
 
 
 @njit(cache=True)
-def relax_direct(q, Dq, W, pcr, pd, par, S, sgn, q0, dl, lo, di, up, rr, tiny, maxit):
-    """Sliding relaxation, eq. (20) to its fast equilibrium, solved directly.
-
-    On the sliding set S: k(q - sigma^2 q'') + b Dq = sign * p_d (discrete, with the
-    tails' no-kink terms at R and L, Dirichlet at sticking neighbours): one tridiagonal
-    solve per growth of S. Returns (W_slip, W_jumpvisc, dE_string, iterations).
-    """
+def _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr):
+    """Tridiagonal solve of the moving run r0..r1 (all active) with its sticking
+    neighbours fixed (Dirichlet) and the tails' no-kink terms at R, L (Thomas)."""
     n = q.shape[0]
     k = par[4]; sig = par[1]; h = par[9]; b = par[5]
     ks = k * sig * sig / h
-    Wsl = 0.0; Wjv = 0.0; dEs = 0.0
-    it = 0
-    for i in range(n):
-        S[i] = False
-        sgn[i] = 0.0
-    while it < maxit:
-        new = detect(q, Dq, W, pcr, par, S, sgn, tiny)
-        if new == 0:
-            break
-        it += 1
-        Es0 = string_energy(q, par)
-        for i in range(n):
-            q0[i] = q[i]
-            if not S[i]:
-                lo[i] = 0.0; up[i] = 0.0; di[i] = 1.0; rr[i] = q[i]
-                continue
-            dg = k * W[i]
-            if i == 0 or i == n - 1:
-                dg += k * sig + ks
-            else:
-                dg += 2.0 * ks
-            di[i] = dg
-            rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i])
-            lo[i] = 0.0; up[i] = 0.0
-            if i > 0:
-                if S[i - 1]:
-                    lo[i] = -ks
-                else:
-                    rhs_i += ks * q[i - 1]
-            if i < n - 1:
-                if S[i + 1]:
-                    up[i] = -ks
-                else:
-                    rhs_i += ks * q[i + 1]
-            rr[i] = rhs_i
-        # Thomas algorithm
-        for i in range(1, n):
-            f = lo[i] / di[i - 1]
-            di[i] -= f * up[i - 1]
-            rr[i] -= f * rr[i - 1]
-        q[n - 1] = rr[n - 1] / di[n - 1]
-        for i in range(n - 2, -1, -1):
-            q[i] = (rr[i] - up[i] * q[i + 1]) / di[i]
-        sw = 0.0; sd = 0.0
-        for i in range(n):
-            dl[i] = q0[i] - q[i]
-            if S[i]:
-                sw += W[i] * pd[i] * abs(dl[i])
-                sd += W[i] * b * Dq[i] * (q[i] - q0[i])
-        Wsl += sw
-        Wjv += 0.5 * quad_H(dl, W, par) + sd
-        dEs += string_energy(q, par) - Es0
-    return Wsl, Wjv, dEs, it
+    for i in range(r0, r1 + 1):
+        q0[i] = q[i]
+    for i in range(r0, r1 + 1):
+        dg = k * W[i]
+        if i == 0 or i == n - 1:
+            dg += k * sig + ks
+        else:
+            dg += 2.0 * ks
+        di[i] = dg
+        rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i])
+        lo[i] = -ks if i > r0 else 0.0
+        up[i] = -ks if i < r1 else 0.0
+        if i == r0 and i > 0:
+            rhs_i += ks * q[i - 1]
+        if i == r1 and i < n - 1:
+            rhs_i += ks * q[i + 1]
+        rr[i] = rhs_i
+    for i in range(r0 + 1, r1 + 1):
+        f = lo[i] / di[i - 1]
+        di[i] -= f * up[i - 1]
+        rr[i] -= f * rr[i - 1]
+    q[r1] = rr[r1] / di[r1]
+    for i in range(r1 - 1, r0 - 1, -1):
+        q[i] = (rr[i] - up[i] * q[i + 1]) / di[i]
 
 
 @njit(cache=True)
-def relax_explicit(q, Dq, W, pcr, pd, par, S, sgn, dl, ds, tol, pscale, tiny, maxit,
-                   maxsub):
-    """Sliding relaxation by explicit (forward Euler) steps of eq. (20) in fast time.
+def _run_energy(q, q0, Dq, W, pd, par, r0, r1):
+    """Energies of the accepted solve of run r0..r1: (W_slip, W_jumpvisc, dE_string)."""
+    n = q.shape[0]
+    k = par[4]; sig = par[1]; h = par[9]; b = par[5]
+    ks = k * sig * sig / h
+    sw = 0.0; sd = 0.0; qh = 0.0
+    for i in range(r0, r1 + 1):
+        dli = q0[i] - q[i]
+        sw += W[i] * pd[i] * abs(dli)
+        sd -= W[i] * b * Dq[i] * dli
+        qh += k * W[i] * dli * dli
+    if r0 == 0:
+        qh += k * sig * (q0[0] - q[0]) ** 2
+    if r1 == n - 1:
+        qh += k * sig * (q0[n - 1] - q[n - 1]) ** 2
+    des = 0.0
+    e0 = r0 - 1 if r0 > 0 else 0
+    e1 = r1 if r1 < n - 1 else n - 2
+    for i in range(e0, e1 + 1):          # edges (i, i+1) touching the run
+        ai = q0[i] if (i >= r0 and i <= r1) else q[i]
+        aj = q0[i + 1] if (i + 1 >= r0 and i + 1 <= r1) else q[i + 1]
+        dd = (ai - q[i]) - (aj - q[i + 1])
+        qh += ks * dd * dd
+        des += 0.5 * ks * ((q[i + 1] - q[i]) ** 2 - (aj - ai) ** 2)
+    return sw, 0.5 * qh + sd, des
 
-    The paper's method: psi, psidot frozen, b dq/ds = p - p_req(q) on the sliding set
-    until every point sticks (force residual below tol * pscale), then the set is
-    checked again.  Returns (W_slip, W_jumpvisc, dE_string, substeps).
-    """
+
+@njit(cache=True)
+def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, tiny,
+                 maxit):
+    """Sliding relaxation, eq. (20) to its fast equilibrium, solved directly.
+
+    Moving nodes satisfy k(q - sigma^2 q'') + b Dq = sign * p_d (discrete: the no-kink
+    terms of the tails at R and L, Dirichlet at sticking neighbours): a tridiagonal
+    solve per contiguous run.  A node whose solution moves against its friction force
+    stops (sticks) and its run is solved again; nodes whose |p_req| exceeds p_cr join
+    (only neighbours of changed runs need checking).  Each accepted solve satisfies
+    Pi(q0) - Pi(q1) = 1/2 D^T H D + sum W p_d |D| + sum W b Dq (q0 - q1) exactly
+    (D = q0 - q1).  Returns (W_slip, W_jumpvisc, dE_string, solves)."""
     n = q.shape[0]
     b = par[5]
     Wsl = 0.0; Wjv = 0.0; dEs = 0.0
+    nsolve = 0
+    for i in range(n):
+        A[i] = False
+        S[i] = False
+        sgn[i] = 0.0
+        dirty[i] = False
+    new = detect(q, Dq, W, pcr, par, A, S, sgn, tiny)   # onset of sliding, (21) > (18)
+    for i in range(n):
+        dirty[i] = A[i]
+    it = 0
+    while new > 0 and it < maxit:
+        it += 1
+        # solve every run containing a dirty node
+        i = 0
+        while i < n:
+            if not A[i]:
+                i += 1
+                continue
+            r0 = i
+            dd = False
+            while i < n and A[i]:
+                if dirty[i]:
+                    dd = True
+                i += 1
+            r1 = i - 1
+            if not dd:
+                continue
+            rejected = False
+            while True:                  # solve the run, let it grow, solve again
+                for j in range(r0, r1 + 1):
+                    dirty[j] = False
+                _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr)
+                nsolve += 1
+                bad = False
+                for j in range(r0, r1 + 1):
+                    if (q0[j] - q[j]) * sgn[j] < 0.0:
+                        bad = True
+                if bad:
+                    # nodes that would move against their friction force stick; the
+                    # remaining pieces are solved again in the next sweep
+                    for j in range(r0, r1 + 1):
+                        if (q0[j] - q[j]) * sgn[j] < 0.0:
+                            A[j] = False
+                        else:
+                            dirty[j] = True
+                        q[j] = q0[j]
+                    rejected = True
+                    break
+                sw, sv, de = _run_energy(q, q0, Dq, W, pd, par, r0, r1)
+                Wsl += sw; Wjv += sv; dEs += de
+                # neighbours of the run may now exceed p_cr: they join
+                grown = False
+                j = r0 - 1
+                if j >= 0 and not A[j]:
+                    preq = grad_pi(q, j, W, par) / W[j] + b * Dq[j]
+                    if abs(preq) > pcr[j] + tiny:
+                        A[j] = True; S[j] = True
+                        sgn[j] = 1.0 if preq > 0.0 else -1.0
+                        grown = True
+                        r0 = j
+                        while r0 > 0 and A[r0 - 1]:
+                            r0 -= 1
+                j = r1 + 1
+                if j < n and not A[j]:
+                    preq = grad_pi(q, j, W, par) / W[j] + b * Dq[j]
+                    if abs(preq) > pcr[j] + tiny:
+                        A[j] = True; S[j] = True
+                        sgn[j] = 1.0 if preq > 0.0 else -1.0
+                        grown = True
+                        r1 = j
+                        while r1 < n - 1 and A[r1 + 1]:
+                            r1 += 1
+                if not grown or nsolve > maxit:
+                    break
+            i = r0 if rejected else r1 + 1
+        new = 0
+        for j in range(n):
+            if dirty[j]:
+                new += 1
+    return Wsl, Wjv, dEs, nsolve
+
+
+@njit(cache=True)
+def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny, maxit,
+                   maxsub):
+    """Sliding relaxation by explicit (forward Euler) steps of eq. (20) in fast time.
+
+    The paper's method: psi, psidot frozen; on the sliding nodes b dq/ds = g - p_d
+    sign(g), g = -(p_req(q)) the driving force, a node sticks while |g| <= p_d;
+    until no node moves by more than the force residual tol * pscale; then nodes
+    with |p_req| > p_cr join and the relaxation continues.  Per sub-step
+    Pi^m - Pi^{m+1} = sum b W dl^2/ds + sum W b Dq dl - 1/2 dl^T H dl + sum W p_d |dl|.
+    Returns (W_slip, W_jumpvisc, dE_string, substeps)."""
+    n = q.shape[0]
+    b = par[5]; k = par[4]; sig = par[1]; h = par[9]
+    ks = k * sig * sig / h
+    ksig = k * sig
+    kW = k * W
+    Wsl = 0.0; Wjv = 0.0; dEs = 0.0
     nsub = 0
     for i in range(n):
+        A[i] = False
         S[i] = False
         sgn[i] = 0.0
     it = 0
+    Es0 = string_energy(q, par)
     while it < maxit:
-        new = detect(q, Dq, W, pcr, par, S, sgn, tiny)
+        new = detect(q, Dq, W, pcr, par, A, S, sgn, tiny)
         if new == 0:
             break
         it += 1
-        Es0 = string_energy(q, par)
         while nsub < maxsub:
             res = 0.0
             for i in range(n):
-                if S[i]:
-                    g = W[i] * (sgn[i] * pd[i] - b * Dq[i]) - grad_pi(q, i, W, par)
-                    r = abs(g) / W[i]
-                    if r > res:
-                        res = r
-                    dl[i] = ds * g / (b * W[i])
-                else:
-                    dl[i] = 0.0
+                dl[i] = 0.0
+                if A[i]:
+                    if i == 0:
+                        gp = kW[0] * q[0] + ksig * q[0] + ks * (q[0] - q[1])
+                    elif i == n - 1:
+                        gp = kW[i] * q[i] + ksig * q[i] + ks * (q[i] - q[i - 1])
+                    else:
+                        gp = kW[i] * q[i] + ks * (2.0 * q[i] - q[i - 1] - q[i + 1])
+                    g = -gp - W[i] * b * Dq[i]
+                    fr = W[i] * pd[i]
+                    if abs(g) > fr:
+                        gg = g - fr if g > 0.0 else g + fr
+                        r = abs(gg) / W[i]
+                        if r > res:
+                            res = r
+                        dl[i] = ds * gg / (b * W[i])
             if res < tol * pscale:
                 break
             nsub += 1
             sw = 0.0; sv = 0.0
             for i in range(n):
-                if S[i]:
+                if dl[i] != 0.0:
                     sw += W[i] * pd[i] * abs(dl[i])
                     sv += b * W[i] * dl[i] * dl[i] / ds + W[i] * b * Dq[i] * dl[i]
             Wsl += sw
             Wjv += sv - 0.5 * quad_H(dl, W, par)
             for i in range(n):
                 q[i] += dl[i]
-        dEs += string_energy(q, par) - Es0
+    dEs = string_energy(q, par) - Es0
     return Wsl, Wjv, dEs, nsub
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def interp(q, xq, a, sig, h):
     """q at xq: cubic Lagrange inside the patch, the tails (5) outside."""
     n = q.shape[0]
@@ -301,6 +476,31 @@ def interp(q, xq, a, sig, h):
             - q[j + 2] * t0 * t1 * t3 / 2.0 + q[j + 3] * t0 * t1 * t2 / 6.0)
 
 
+@njit(cache=True, inline='always')
+def interp2(q, xq, a, sig, h):
+    """(q, dq/dx) at xq: cubic Lagrange inside the patch, the tails (5) outside."""
+    n = q.shape[0]
+    if xq >= a:
+        val = q[n - 1] * math.exp(-(xq - a) / sig)
+        return val, -val / sig
+    if xq <= -a:
+        val = q[0] * math.exp((xq + a) / sig)
+        return val, val / sig
+    s = (xq + a) / h
+    j = int(s) - 1
+    if j < 0:
+        j = 0
+    if j > n - 4:
+        j = n - 4
+    t0 = s - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0
+    q0 = q[j]; q1 = q[j + 1]; q2 = q[j + 2]; q3 = q[j + 3]
+    val = (-q0 * t1 * t2 * t3 + q3 * t0 * t1 * t2) / 6.0 \
+        + (q1 * t0 * t2 * t3 - q2 * t0 * t1 * t3) / 2.0
+    der = (-q0 * (t2 * t3 + t1 * t3 + t1 * t2) + q3 * (t1 * t2 + t0 * t2 + t0 * t1)) / 6.0 \
+        + (q1 * (t2 * t3 + t0 * t3 + t0 * t2) - q2 * (t1 * t3 + t0 * t3 + t0 * t1)) / 2.0
+    return val, der / h
+
+
 @njit(cache=True)
 def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     """Semi-Lagrangian transport of q over one step along the exact characteristics.
@@ -308,9 +508,10 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     With u, c, om held at their mid-step values, a sticking material point obeys
     d(x - l)/dt = -c + q om, dq/dt = u - (x - l) om: a rigid rotation, solved exactly
     in complex form Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
-    phi = (1 - e^{-i theta})/(i theta).  The departure point of each node is found by
-    fixed-point iteration; departure points outside the patch take the tails (5).
-    """
+    phi = (1 - e^{-i theta})/(i theta).  The departure point of each node follows from
+    Newton steps on Re Z_arrival(x_d) = x_i - l (the last one applied to the arrival
+    value to first order: one interpolation per node for niter = 1); characteristics
+    from beyond an inflow edge start on the edge-value ODE (no-kink condition)."""
     n = q.shape[0]
     l = par[0]; sig = par[1]; a = par[2]; h = par[9]
     th = om * dt
@@ -327,6 +528,7 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     # inflow edges: the edge value obeys the no-kink ODE dq_e/dt = Dq_e - xdot_e q'_e
     # (q'_e = -q_L/sigma at L, +q_R/sigma at R), solved exactly with frozen coefficients
     # edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step)
+    ih = 1.0 / h
     xdL = -c + q[n - 1] * om
     xdR = -c + q[0] * om
     xdL = -c + (q[n - 1] + 0.5 * dt * (u + (l - a) * om + xdL * q[n - 1] / sig)) * om
@@ -334,11 +536,33 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
     for i in range(n):
         Xi = x[i] - l
         xdp = x[i] + (c - q[i] * om) * dt
-        for it in range(niter):
-            qd = interp(q, xdp, a, sig, h)
+        # Newton on X_arrival(x_d) = X_i (niter - 1 full iterations) ...
+        for it in range(niter - 1):
+            qd, qp = interp2(q, xdp, a, sig, h)
             Xd = xdp - l
-            Xa = ct * Xd + st * qd + Fr
-            xdp += Xi - Xa
+            xdp -= (ct * Xd + st * qd + Fr - Xi) / (ct + st * qp)
+        # ... and a last one whose result is applied to q by first-order Taylor
+        if xdp > -a and xdp < a:
+            # cubic Lagrange, inlined (same formulas as interp2)
+            sx = (xdp + a) * ih
+            j = int(sx) - 1
+            if j < 0:
+                j = 0
+            if j > n - 4:
+                j = n - 4
+            t0 = sx - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0
+            c0 = q[j]; c1 = q[j + 1]; c2 = q[j + 2]; c3 = q[j + 3]
+            qd = (-c0 * t1 * t2 * t3 + c3 * t0 * t1 * t2) / 6.0 \
+                + (c1 * t0 * t2 * t3 - c2 * t0 * t1 * t3) / 2.0
+            qp = ((-c0 * (t2 * t3 + t1 * t3 + t1 * t2) + c3 * (t1 * t2 + t0 * t2 + t0 * t1))
+                  / 6.0 + (c1 * (t2 * t3 + t0 * t3 + t0 * t2)
+                           - c2 * (t1 * t3 + t0 * t3 + t0 * t1)) / 2.0) * ih
+        else:
+            qd, qp = interp2(q, xdp, a, sig, h)
+        Xd = xdp - l
+        dlt = -(ct * Xd + st * qd + Fr - Xi) / (ct + st * qp)
+        qarr = -st * Xd + ct * qd + Fi + (ct * qp - st) * dlt
+        xdp += dlt
         if xdp > a and xdL < 0.0:
             # entered through L during the step: time spent before entry, then the edge
             # value at entry, then the characteristic from (a, q_e) to the node
@@ -350,12 +574,10 @@ def sl_transport(q, qn, x, par, u, c, om, dt, niter):
             qn[i] = _edge_then_char(q[0], -xdR / sig, u + (l + a) * om, tau, dt,
                                     -a - l, om, c, u)
         else:
-            qd = interp(q, xdp, a, sig, h)
-            Xd = xdp - l
-            qn[i] = -st * Xd + ct * qd + Fi
+            qn[i] = qarr
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _edge_then_char(qe0, r, De, tau, dt, Xe, om, c, u):
     """Edge ODE dq/dt = De + r q over tau, then the sticking characteristic (rigid
     rotation) from (Xe, q_e) over the rest of the step; returns q at the end."""
@@ -402,25 +624,41 @@ def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, 
 @njit(cache=True)
 def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, explicit,
                       tol, pscale, ds, maxsub, order, qt, Dq, xd, d, S, sgn, q0, dl, lo,
-                      di, up, rr, maxit):
+                      di, up, rr, maxit, cache):
     """Sliding relaxation after a step (if enabled), then the per-step outputs."""
     n = y.shape[0] - 2
     q = y[2:]
     Wsl = 0.0; Wjv = 0.0; dEs = 0.0; nsub = 0
     if sliding:
+        Aw = np.zeros(n, dtype=np.bool_)
+        Dw = np.zeros(n, dtype=np.bool_)
         sp = math.sin(y[0]); cp = math.cos(y[0])
         u = v * sp - w * cp
         for j in range(n):
             Dq[j] = u + (par[0] - x[j]) * y[1]     # sticking material derivative
         if explicit:
-            Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, S, sgn, dl, ds,
+            Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, Aw, S, sgn, dl, ds,
                                                  tol, pscale, 1e-9 * pscale, maxit, maxsub)
         else:
-            Wsl, Wjv, dEs, nsub = relax_direct(q, Dq, W, pcr, pd, par, S, sgn, q0, dl, lo,
+            Wsl, Wjv, dEs, nsub = relax_direct(q, Dq, W, pcr, pd, par, Aw, S, sgn, q0, Dw, lo,
                                                di, up, rr, 1e-9 * pscale, maxit)
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
-    omdot, Fy, Mz, Pt, Pv, Pe = rhs(y[0], y[1], q, v, w, wdot, x, W, par, order, qt, Dq,
-                                    xd, d)
+    jumped = False
+    if sliding:
+        for j in range(n):
+            if S[j]:
+                jumped = True
+                break
+    if cache[0] == 2.0 and not jumped:
+        # unchanged state: the values the step computed at its end
+        omdot = cache[4]; Fy = cache[5]; Mz = cache[6]; Pt = cache[7]; Pv = cache[8]
+        Pe = cache[9]
+    else:
+        omdot, Fy, Mz, Pt, Pv, Pe = moment(y[0], y[1], q, v, w, wdot, x, W, par, order)
+    # cache for the next step (fast scheme): right-hand side at the state after the step
+    cache[0] = 1.0; cache[1] = v; cache[2] = w; cache[3] = wdot
+    cache[4] = omdot; cache[5] = Fy; cache[6] = Mz; cache[7] = Pt; cache[8] = Pv
+    cache[9] = Pe
     sf = 0.0
     if sliding:
         for j in range(n):
@@ -435,7 +673,7 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
 @njit(cache=True)
 def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                    tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
-                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit):
+                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache):
     """One step of the reference scheme (section 4 of the paper).
 
     Explicit Runge-Kutta in Shu-Osher form u_{s+1} = rk_a[s] u_0 + rk_b[s] (u_s +
@@ -443,6 +681,7 @@ def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
     differences; the energy accumulators are integrated as extra ODE components; then
     the explicit sliding relaxation.  Returns the number of relaxation sub-steps."""
     n = y.shape[0] - 2
+    cache[0] = 0.0
     for j in range(n + 2):
         y0[j] = y[j]
         yk[j] = y[j]
@@ -464,12 +703,12 @@ def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
     acc[0] += ak[0]; acc[1] += ak[1]; acc[3] += ak[2]
     return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                              True, tol, pscale, ds, maxsub, 2, qt, Dq, xd, d, S, sgn, q0,
-                             dl, lo, di, up, rr, maxit)
+                             dl, lo, di, up, rr, maxit, cache)
 
 
 @njit(cache=True)
 def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
-              qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes):
+              qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes, cache):
     """One step of the fast scheme: semi-Lagrangian transport of q along the exact
     (mid-step frozen) characteristics, a predictor-corrector (Hermite) step of the
     rigid-body ODE (coefficients cf), trapezoidal energy accumulators, then the direct
@@ -477,7 +716,10 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     n = y.shape[0] - 2
     psi = y[0]; om = y[1]
     q = y[2:]
-    a0, Fy, Mz, Pt0, Pv0, Pe0 = rhs(psi, om, q, v, w, wdot, x, W, par, 3, qt, Dq, xd, d)
+    if cache[0] == 1.0 and cache[1] == v and cache[2] == w and cache[3] == wdot:
+        a0 = cache[4]; Pt0 = cache[7]; Pv0 = cache[8]; Pe0 = cache[9]
+    else:
+        a0, Fy, Mz, Pt0, Pv0, Pe0 = moment(psi, om, q, v, w, wdot, x, W, par, 4)
     # predictor (Taylor) and mid-step values
     psip = psi + dt * om + cf[0] * dt * dt * a0
     omp = om + dt * a0
@@ -487,7 +729,7 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     for ps in range(passes):
         sp = math.sin(psim); cp = math.cos(psim)
         sl_transport(q, qn, x, par, v * sp - w * cp, v * cp + w * sp, omm, dt, niter)
-        a1, Fy, Mz, Pt, Pv, Pe = rhs(psip, omp, qn, v, w, wdot, x, W, par, 3, qt, Dq, xd, d)
+        a1, Fy, Mz, Pt, Pv, Pe = moment(psip, omp, qn, v, w, wdot, x, W, par, 4)
         # corrector (Hermite quadrature for psi, trapezoid for psidot)
         omp = om + 0.5 * dt * (a0 + a1)
         psip = psi + dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1)
@@ -496,19 +738,22 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     y[0] = psip; y[1] = omp
     for j in range(n):
         q[j] = qn[j]
-    a2, Fy, Mz, Pt1, Pv1, Pe1 = rhs(y[0], y[1], q, v, w, wdot, x, W, par, 3, qt, Dq, xd, d)
+    a2, Fy, Mz, Pt1, Pv1, Pe1 = moment(y[0], y[1], q, v, w, wdot, x, W, par, 4)
+    cache[0] = 2.0
+    cache[4] = a2; cache[5] = Fy; cache[6] = Mz; cache[7] = Pt1; cache[8] = Pv1
+    cache[9] = Pe1
     acc[0] += 0.5 * dt * (Pt0 + Pt1)
     acc[1] += 0.5 * dt * (Pv0 + Pv1)
     acc[3] += 0.5 * dt * (Pe0 + Pe1)
     return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
-                             False, 0.0, 1.0, 0.0, 0, 3, qt, Dq, xd, d, S, sgn, q0, dl, lo,
-                             di, up, rr, maxit)
+                             False, 0.0, 1.0, 0.0, 0, 4, qt, Dq, xd, d, S, sgn, q0, dl, lo,
+                             di, up, rr, maxit, cache)
 
 
 @njit(cache=True)
 def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par,
                   sliding, tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
-                  qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit):
+                  qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache):
     """nsteps reference steps with constant inputs; every k-th output row into rec.
     Stops early (returning the steps done, negated) on a non-finite state."""
     nsub = 0
@@ -516,7 +761,8 @@ def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd
     for s in range(nsteps):
         nsub += step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                                tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
-                               qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit)
+                               qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit,
+                               cache)
         if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
             return -(s + 1), nsub
         if (s + 1) % every == 0:
@@ -528,14 +774,15 @@ def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd
 
 @njit(cache=True)
 def run_fast(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
-             cf, qn, qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes):
+             cf, qn, qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes,
+             cache):
     """nsteps fast steps with constant inputs; every k-th output row into rec."""
     nrel = 0
     r = 0
     for s in range(nsteps):
         nrel += step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
                           qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter,
-                          passes)
+                          passes, cache)
         if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
             return -(s + 1), nrel
         if (s + 1) % every == 0:
