@@ -49,6 +49,9 @@ __all__ = [
     "SCHEMES",
     "check_inputs",
     "check_solver_params",
+
+    "TyreModelParams",
+    "check_tyre_model_inputs",
 ]
 
 
@@ -126,6 +129,17 @@ def describe_fields(cls) -> list[dict[str, Any]]:
 
 def _check_value(cls_name: str, f: dataclasses.Field, value: Any) -> float:
     md = f.metadata
+    if "range" not in md:  # a non-numeric field: booleans may come as 0/1 or true/false
+        if isinstance(f.default, bool):
+            if isinstance(value, bool):
+                return value
+            if isinstance(value, (int, float)) and value in (0, 1):
+                return bool(value)
+            if isinstance(value, str) and value.lower() in ("true", "false"):
+                return value.lower() == "true"
+            raise ParameterError(f"'{f.name}' = {value!r} is not valid: {f.name} "
+                                 f"({md.get('description', '')}) must be true or false")
+        return value
     rng: Range = md.get("range", Range())
     unit = md.get("unit", "")
     what = f"{f.name} ({md.get('description', '')}, {unit})" if unit else f.name
@@ -290,6 +304,7 @@ _FILE_CLASSES = {"TowedWheelParams": TowedWheelParams}
 
 
 def _field_map(cls) -> dict[str, dataclasses.Field]:
+    cls = getattr(cls, "cls", cls)  # _Partial wraps a dataclass
     return {f.name: f for f in dataclasses.fields(cls)}
 
 
@@ -366,6 +381,8 @@ def parse_override(text: str) -> tuple[str, float]:
         raise ParameterError(f"--set expects NAME=VALUE, got '{text}'")
     name, _, val = text.partition("=")
     name = name.strip()
+    if val.strip().lower() in ("true", "false"):
+        return name, val.strip().lower() == "true"
     try:
         value = float(val)
     except ValueError:
@@ -492,3 +509,331 @@ def check_inputs(v: float, w: float = 0.0, wdot: float = 0.0) -> None:
         if not rng.contains(x):
             raise ParameterError(
                 f"input '{name}' = {x:g} is out of range: {name} ({desc}) must be in {rng}")
+
+
+# -- scenario files -----------------------------------------------------------------------
+#
+# A scenario file (TOML) names its kind, a parameter file and its settings:
+#
+#     [scenario]
+#     kind = "micro_shimmy"
+#     title = "..."
+#     params = "params/table1_point_M.toml"     # relative to the scenario file
+#     [settings]
+#     t_end = { value = 20.0, unit = "s" }
+#     [overrides]                                # optional, SI, TowedWheelParams fields
+#     l = { value = 0.3, unit = "m" }
+#
+# Settings are frozen dataclasses with unit/range metadata like the physical parameters.
+
+
+@dataclass(frozen=True)
+class MicroShimmySettings:
+    """micro_shimmy_M: Fig. 5, with and without sliding."""
+
+    t_end: float = _p("s", "simulated time", Range(1.0, 1e5), 20.0)
+    h: float = _p("s", "communication step of the FMU run", Range(1e-5, 1.0), 1e-3)
+    psi0: float = _p("rad", "initial caster angle", Range(-1.0, 1.0), 0.0)
+    psidot0: float = _p("rad/s", "initial caster angular velocity", Range(-100.0, 100.0), -2.0)
+    t_star: float = _p("s", "time of the deformation snapshot q*(x) (<= t_end)",
+                       Range(0.0, 1e5), 19.0)
+    window: float = _p("s", "final window for amplitudes, spectra and mean powers",
+                       Range(0.1, 1e5), 12.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _window_check(self)
+        if self.t_star > self.t_end:
+            raise ParameterError(
+                f"setting 't_star' = {self.t_star:g} is out of range: t_star (time of the "
+                f"deformation snapshot, s) must be in [0, t_end] = [0, {self.t_end:g}]")
+
+
+def _window_check(s) -> None:
+    if s.window > s.t_end:
+        raise ParameterError(
+            f"setting 'window' = {s.window:g} is out of range: window (final window, s) "
+            f"must be in (0, t_end] = (0, {s.t_end:g}]")
+
+
+@dataclass(frozen=True)
+class RigSweepSettings:
+    """rig_speed_sweep: Fig. 8b-e at the rig's caster length."""
+
+    l: float = _p("m", "caster length of the sweep", Range(0.01, 10.0), 0.3)
+    v_min: float = _p("m/s", "lowest towing speed", Range(0.001, 100.0), 0.1)
+    v_max: float = _p("m/s", "highest towing speed", Range(0.001, 100.0), 1.0)
+    n_speeds: float = _p("1", "number of speeds", Range(2, 1000), 40)
+    t_end: float = _p("s", "simulated time at each speed", Range(1.0, 1e5), 120.0)
+    h: float = _p("s", "communication step", Range(1e-4, 1.0), 1e-2)
+    window: float = _p("s", "final window for amplitude and mean slip power",
+                       Range(0.1, 1e5), 20.0)
+    psidot_small: float = _p("rad/s", "tiny initial disturbance psidot(0)",
+                             Range(-100.0, 100.0), -1e-4)
+    psidot_large: float = _p("rad/s", "large initial disturbance psidot(0)",
+                             Range(-100.0, 100.0), -0.5)
+    amp_threshold: float = _p("rad", "amplitude above which a run counts as oscillating",
+                              Range(0.0, 1.0), 1e-4)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _window_check(self)
+        _integer(self, "n_speeds")
+        if not self.v_max > self.v_min:
+            raise ParameterError(
+                f"setting 'v_max' = {self.v_max:g} is out of range: v_max (highest towing "
+                f"speed, m/s) must be in (v_min, 100] = ({self.v_min:g}, 100]")
+
+
+@dataclass(frozen=True)
+class ChartsSettings:
+    """stability_charts: Figs. 2, 3, 4 and 8a."""
+
+    grid_V: float = _p("1", "root-count grid points along V (domain labels, shading)",
+                       Range(4, 1000), 72)
+    grid_L: float = _p("1", "root-count grid points along L", Range(4, 1000), 60)
+    n_omega: float = _p("1", "frequencies of the Hopf scan", Range(50, 100000), 1600)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        for name in ("grid_V", "grid_L", "n_omega"):
+            _integer(self, name)
+
+
+@dataclass(frozen=True)
+class HitchSettings:
+    """hitch_excitation: lane change and sine sweep of the hitch."""
+
+    v_inside: float = _p("m/s", "towing speed inside the unstable island", Range(0.001, 100.0),
+                         0.6)
+    v_outside: float = _p("m/s", "towing speed outside the island", Range(0.001, 100.0), 0.3)
+    lane_offset: float = _p("m", "lateral offset of the lane change", Range(-10.0, 10.0), 0.05)
+    lane_duration: float = _p("s", "duration of the lane change", Range(0.01, 100.0), 1.0)
+    sweep_amplitude: float = _p("m", "lateral amplitude of the sine sweep", Range(0.0, 1.0),
+                                0.002)
+    f_start: float = _p("Hz", "sine sweep start frequency", Range(0.01, 100.0), 0.5)
+    f_end: float = _p("Hz", "sine sweep end frequency", Range(0.01, 100.0), 8.0)
+    t_end: float = _p("s", "simulated time of each run", Range(1.0, 1e4), 40.0)
+    h: float = _p("s", "communication step", Range(1e-4, 0.1), 2e-3)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True)
+class FmuVsNativeSettings:
+    """fmu_vs_native: the FMU through fmpy against the native solver."""
+
+    t_end: float = _p("s", "simulated time", Range(0.1, 1e4), 20.0)
+    h: float = _p("s", "communication step", Range(1e-5, 1.0), 1e-3)
+    psidot0: float = _p("rad/s", "initial caster angular velocity", Range(-100.0, 100.0), -2.0)
+    tolerance: float = _p("rad", "largest allowed |psi_FMU - psi_native|", Range(0.0, 1.0),
+                          1e-9)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True)
+class VehicleLaneChangeSettings:
+    """vehicle_lane_change: the towing car's double lane change, both masters."""
+
+    v_inside: float = _p("m/s", "speed inside the towed wheel's unstable island",
+                         Range(0.01, 100.0), 0.6)
+    v_outside: float = _p("m/s", "speed outside the island", Range(0.01, 100.0), 0.3)
+    t_end: float = _p("s", "simulated time", Range(0.1, 1e4), 20.0)
+    h: float = _p("s", "communication step of both masters", Range(1e-5, 0.1), 1e-3)
+    lane_offset: float = _p("m", "lateral offset of the double lane change",
+                            Range(-20.0, 20.0), 0.3)
+    libcosim: bool = field(default=True, metadata={
+        "description": "also run the system in OSP libcosim (libcosimpy)"})
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if not isinstance(self.libcosim, bool):
+            raise ParameterError(f"setting 'libcosim' = {self.libcosim!r} is not valid: "
+                                 f"libcosim must be true or false")
+
+
+def _integer(obj, name: str) -> None:
+    val = getattr(obj, name)
+    if val != int(val):
+        raise ParameterError(
+            f"setting '{name}' = {val:g} is not valid: {name} must be an integer in "
+            f"{_field_map(type(obj))[name].metadata['range']}")
+    object.__setattr__(obj, name, int(val))
+
+
+SCENARIO_KINDS = {
+    "micro_shimmy": MicroShimmySettings,
+    "rig_speed_sweep": RigSweepSettings,
+    "stability_charts": ChartsSettings,
+    "hitch_excitation": HitchSettings,
+    "fmu_vs_native": FmuVsNativeSettings,
+    "vehicle_lane_change": VehicleLaneChangeSettings,
+}
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A validated scenario file."""
+
+    name: str
+    kind: str
+    title: str
+    params: TowedWheelParams
+    settings: Any
+    path: Path | None = None
+
+
+def load_scenario(path: str | Path, settings_overrides: Mapping[str, Any] | None = None
+                  ) -> ScenarioSpec:
+    """Read and validate a scenario file; ``settings_overrides`` ({name: value}) win."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"scenario file '{path}' does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"scenario file '{path}' is not valid TOML: {exc}") from None
+    unknown = set(data) - {"scenario", "settings", "overrides"}
+    if unknown:
+        raise ParameterError(f"unknown table(s) {sorted(unknown)} in scenario file '{path}'; "
+                             f"expected [scenario], [settings], [overrides]")
+    head = data.get("scenario", {})
+    bad = set(head) - {"kind", "title", "params"}
+    if bad:
+        key = sorted(bad)[0]
+        raise ParameterError(f"unknown key '{key}' in [scenario] of '{path}'"
+                             f"{_close_names(key, ['kind', 'title', 'params'])}; valid keys: "
+                             f"kind, title, params")
+    kind = head.get("kind")
+    if kind not in SCENARIO_KINDS:
+        raise ParameterError(f"scenario 'kind' = {kind!r} in '{path}' is not valid: kind must "
+                             f"be one of {', '.join(SCENARIO_KINDS)}")
+    pfile = head.get("params")
+    params = TowedWheelParams()
+    if pfile is not None:
+        params = load_params((path.parent / pfile) if not Path(pfile).is_absolute() else pfile)
+    if "overrides" in data:
+        over = params_from_mapping(data["overrides"], _Partial(TowedWheelParams),
+                                   source=f"[overrides] of '{path}'")
+        params = apply_overrides(params, over)
+    cls = SCENARIO_KINDS[kind]
+    values = dict(data.get("settings", {}))
+    settings = params_from_mapping(values, cls, source=f"[settings] of '{path}'")
+    if settings_overrides:
+        settings = apply_overrides(settings, dict(settings_overrides))
+    return ScenarioSpec(name=path.stem, kind=kind, title=str(head.get("title", path.stem)),
+                        params=params, settings=settings, path=path)
+
+
+class _Partial:
+    """Field lookup of ``cls`` without constructing it (for validated partial overrides)."""
+
+    def __init__(self, cls):
+        self.cls = cls
+        self.__name__ = cls.__name__
+
+    def __call__(self, **kwargs):
+        return kwargs
+
+
+
+# -- towing vehicle (linear single-track model) ---------------------------------------------
+
+@dataclass(frozen=True)
+class CarParams:
+    """Linear single-track (bicycle) towing car; defaults: a small passenger car.
+
+    The hitch point sits on the car's centre line ``d_hitch`` behind the rear axle.
+    Manoeuvres: 0 = steering angle from the input ``delta``; 1 = built-in ISO-style
+    double lane change of the car's path (steering from the path curvature); 2 =
+    constant steering angle ``delta0``.
+    """
+
+    m_car: float = _p("kg", "mass of the car", positive(1e5), 1300.0)
+    I_z: float = _p("kg m^2", "yaw moment of inertia of the car", positive(1e6), 2000.0)
+    a_f: float = _p("m", "distance from the centre of mass to the front axle", positive(10.0), 1.1)
+    b_r: float = _p("m", "distance from the centre of mass to the rear axle", positive(10.0), 1.5)
+    C_f: float = _p("N/rad", "cornering stiffness of the front axle", positive(1e7), 80e3)
+    C_r: float = _p("N/rad", "cornering stiffness of the rear axle", positive(1e7), 90e3)
+    d_hitch: float = _p("m", "distance from the rear axle back to the hitch point",
+                        nonnegative(10.0), 0.9)
+    U: float = _p("m/s", "forward speed of the car (held by its drive)", positive(100.0), 0.6)
+    manoeuvre: float = _p("1", "0: steering from input delta; 1: double lane change; "
+                          "2: constant steering delta0", Range(0, 2), 1)
+    delta0: float = _p("rad", "steering angle of manoeuvre 2", Range(-0.6, 0.6), 0.0)
+    lane_offset: float = _p("m", "lateral offset of the double lane change", Range(-20.0, 20.0),
+                            0.5)
+    lane_change_length: float = _p("m", "path length of each lane change", positive(1000.0),
+                                   3.0)
+    lane_hold_length: float = _p("m", "path length driven in the offset lane",
+                                 nonnegative(1000.0), 2.0)
+    lane_start: float = _p("m", "path length before the first lane change",
+                           nonnegative(1000.0), 1.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _integer(self, "manoeuvre")
+
+    def replace(self, **changes: Any) -> "CarParams":
+        return dataclasses.replace(self, **changes)
+
+# -- tyre-model benchmark (towedwheel.tyres) -------------------------------------------
+
+@dataclass(frozen=True)
+class TyreModelParams:
+    """Extra parameters of the reference tyre models of the benchmark (``towedwheel.tyres``).
+
+    Only TMeasy (Rill) needs parameters beyond the wheel's k, b, a, sigma, F_z, mu_s,
+    mu_d: the shape of its steady-state lateral force curve and of its pneumatic trail.
+    Slips are dimensionless (s_y = -v_y/|u|, about tan of the slip angle) and given
+    relative to physical references so that the defaults follow the wheel:
+
+    - s_M = tm_sM_rel * 3 mu_s F_z / C_alpha: slip at the force maximum F_M = mu_s F_z
+      (3 mu F_z / C_alpha is the full-sliding slip of the brush model with the parabolic
+      pressure of eq. (18); C_alpha = 2 k (a + sigma)^2);
+    - s_S = tm_sS_rel * s_M: slip where full sliding begins, F_S = mu_d F_z beyond;
+    - n_0 = tm_n0_rel * t_p: pneumatic trail at zero slip relative to the stretched
+      string's t_p = a (a^2/3 + a sigma + sigma^2)/(a + sigma)^2;
+    - s_0 = tm_s0_rel * s_S: slip where the trail has fallen (linearly) to zero;
+    - tm_v_N: Rill's regularising speed in the slip denominator |u| + v_N (0: none; the
+      linear analysis assumes 0).
+    """
+
+    tm_sM_rel: float = _p("1", "TMeasy: slip at the force maximum / brush full-sliding "
+                          "slip 3 mu_s F_z / C_alpha", positive(100.0), 1.0)
+    tm_sS_rel: float = _p("1", "TMeasy: slip of full sliding / slip at the maximum",
+                          Range(1.0, 1000.0, lo_open=True), 2.0)
+    tm_n0_rel: float = _p("1", "TMeasy: pneumatic trail at zero slip / stretched-string "
+                          "trail t_p", nonnegative(10.0), 1.0)
+    tm_s0_rel: float = _p("1", "TMeasy: slip where the trail vanishes / slip of full "
+                          "sliding", positive(100.0), 1.0)
+    tm_v_N: float = _p("m/s", "TMeasy: regularising speed in the slip denominator",
+                       nonnegative(10.0), 0.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    def replace(self, **changes: float) -> "TyreModelParams":
+        return dataclasses.replace(self, **changes)
+
+
+def check_tyre_model_inputs(p: TowedWheelParams, model: str, needs_sigma: bool,
+                            needs_speed: bool = True) -> None:
+    """Applicability of a reference tyre model to the wheel ``p`` (``towedwheel.tyres``).
+
+    Models built on the leading-edge relaxation q' = -q/sigma (von Schlippe, straight
+    tangent) need sigma > 0; every rolling tyre model needs v > 0 (its delay 2a/v, its
+    relaxation time sigma/v and the slip -v_y/v are undefined at standstill).
+    """
+    if needs_sigma and not p.sigma > 0.0:
+        raise ParameterError(
+            f"parameter 'sigma' = {p.sigma:g} is out of range: sigma (relaxation length of "
+            f"the tyre, m) must be in (0, 100] for the {model} tyre model")
+    if needs_speed and not p.v > 0.0:
+        raise ParameterError(
+            f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
+            f"(0, 1000] for the {model} tyre model")
