@@ -270,30 +270,36 @@ def _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr):
 
 @njit(cache=True)
 def _run_energy(q, q0, Dq, W, pd, par, r0, r1):
-    """Energies of the accepted solve of run r0..r1: (W_slip, W_jumpvisc, dE_string)."""
+    """Energies of the accepted solve of run r0..r1: (W_slip, W_jumpvisc, dE_string).
+    D = q0 - q on the run, zero outside; H the Hessian of Pi."""
     n = q.shape[0]
     k = par[4]; sig = par[1]; h = par[9]; b = par[5]
     ks = k * sig * sig / h
-    sw = 0.0; sd = 0.0; qh = 0.0
+    sw = 0.0; sd = 0.0; qh = 0.0; tq = 0.0; des = 0.0
+    dprev = 0.0
     for i in range(r0, r1 + 1):
         dli = q0[i] - q[i]
         sw += W[i] * pd[i] * abs(dli)
         sd -= W[i] * b * Dq[i] * dli
-        qh += k * W[i] * dli * dli
+        qh += W[i] * dli * dli
+        e = dli - dprev
+        tq += e * e
+        dprev = dli
+        if i > r0:
+            des += (q[i] - q[i - 1]) ** 2 - (q0[i] - q0[i - 1]) ** 2
+    if r1 < n - 1:
+        tq += dprev * dprev                      # edge (r1, r1+1)
+        des += (q[r1 + 1] - q[r1]) ** 2 - (q[r1 + 1] - q0[r1]) ** 2
+    if r0 > 0:
+        des += (q[r0] - q[r0 - 1]) ** 2 - (q0[r0] - q[r0 - 1]) ** 2
+    else:
+        tq -= (q0[0] - q[0]) ** 2                # no edge (-1, 0)
+    qh = k * qh + ks * tq
     if r0 == 0:
         qh += k * sig * (q0[0] - q[0]) ** 2
     if r1 == n - 1:
         qh += k * sig * (q0[n - 1] - q[n - 1]) ** 2
-    des = 0.0
-    e0 = r0 - 1 if r0 > 0 else 0
-    e1 = r1 if r1 < n - 1 else n - 2
-    for i in range(e0, e1 + 1):          # edges (i, i+1) touching the run
-        ai = q0[i] if (i >= r0 and i <= r1) else q[i]
-        aj = q0[i + 1] if (i + 1 >= r0 and i + 1 <= r1) else q[i + 1]
-        dd = (ai - q[i]) - (aj - q[i + 1])
-        qh += ks * dd * dd
-        des += 0.5 * ks * ((q[i + 1] - q[i]) ** 2 - (aj - ai) ** 2)
-    return sw, 0.5 * qh + sd, des
+    return sw, 0.5 * qh + sd, 0.5 * ks * des
 
 
 @njit(cache=True)
