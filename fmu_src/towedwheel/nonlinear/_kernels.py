@@ -235,7 +235,20 @@ def detect(q, Dq, W, pcr, par, A, S, sgn, tiny):
     return new
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
+def _preq(q, j, W, Dq, k, sig, ks, b):
+    """p_req at node j, eq. (21) (discrete), constants precomputed."""
+    n = q.shape[0]
+    if j == 0:
+        g = k * W[0] * q[0] + k * sig * q[0] + ks * (q[0] - q[1])
+    elif j == n - 1:
+        g = k * W[j] * q[j] + k * sig * q[j] + ks * (q[j] - q[j - 1])
+    else:
+        g = k * W[j] * q[j] + ks * (2.0 * q[j] - q[j - 1] - q[j + 1])
+    return g / W[j] + b * Dq[j]
+
+
+@njit(cache=True, inline='always')
 def _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr):
     """Tridiagonal solve of the moving run r0..r1 (all active) with its sticking
     neighbours fixed (Dirichlet) and the tails' no-kink terms at R, L (Thomas)."""
@@ -268,7 +281,7 @@ def _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr):
         q[i] = (rr[i] - up[i] * q[i + 1]) / di[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _run_energy(q, q0, Dq, W, pd, par, r0, r1):
     """Energies of the accepted solve of run r0..r1: (W_slip, W_jumpvisc, dE_string).
     D = q0 - q on the run, zero outside; H the Hessian of Pi."""
@@ -315,7 +328,8 @@ def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, t
     Pi(q0) - Pi(q1) = 1/2 D^T H D + sum W p_d |D| + sum W b Dq (q0 - q1) exactly
     (D = q0 - q1).  Returns (W_slip, W_jumpvisc, dE_string, solves)."""
     n = q.shape[0]
-    b = par[5]
+    b = par[5]; k = par[4]; sig = par[1]
+    ks = k * sig * sig / par[9]
     Wsl = 0.0; Wjv = 0.0; dEs = 0.0
     nsolve = 0
     for i in range(n):
@@ -371,7 +385,7 @@ def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, t
                 grown = False
                 j = r0 - 1
                 if j >= 0 and not A[j]:
-                    preq = grad_pi(q, j, W, par) / W[j] + b * Dq[j]
+                    preq = _preq(q, j, W, Dq, k, sig, ks, b)
                     if abs(preq) > pcr[j] + tiny:
                         A[j] = True; S[j] = True
                         sgn[j] = 1.0 if preq > 0.0 else -1.0
@@ -381,7 +395,7 @@ def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, t
                             r0 -= 1
                 j = r1 + 1
                 if j < n and not A[j]:
-                    preq = grad_pi(q, j, W, par) / W[j] + b * Dq[j]
+                    preq = _preq(q, j, W, Dq, k, sig, ks, b)
                     if abs(preq) > pcr[j] + tiny:
                         A[j] = True; S[j] = True
                         sgn[j] = 1.0 if preq > 0.0 else -1.0
@@ -634,14 +648,15 @@ def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, 
 @njit(cache=True)
 def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, explicit,
                       tol, pscale, ds, maxsub, order, qt, Dq, xd, d, S, sgn, q0, dl, lo,
-                      di, up, rr, maxit, cache):
-    """Sliding relaxation after a step (if enabled), then the per-step outputs."""
+                      di, up, rr, maxit, cache, bw):
+    """Sliding relaxation after a step (if enabled), then the per-step outputs.
+    bw: boolean work array of length 2n."""
     n = y.shape[0] - 2
     q = y[2:]
     Wsl = 0.0; Wjv = 0.0; dEs = 0.0; nsub = 0
     if sliding:
-        Aw = np.zeros(n, dtype=np.bool_)
-        Dw = np.zeros(n, dtype=np.bool_)
+        Aw = bw[:n]
+        Dw = bw[n:]
         sp = math.sin(y[0]); cp = math.cos(y[0])
         u = v * sp - w * cp
         for j in range(n):
@@ -683,7 +698,7 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
 @njit(cache=True)
 def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                    tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
-                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache):
+                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache, bw):
     """One step of the reference scheme (section 4 of the paper).
 
     Explicit Runge-Kutta in Shu-Osher form u_{s+1} = rk_a[s] u_0 + rk_b[s] (u_s +
@@ -713,12 +728,13 @@ def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
     acc[0] += ak[0]; acc[1] += ak[1]; acc[3] += ak[2]
     return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                              True, tol, pscale, ds, maxsub, 2, qt, Dq, xd, d, S, sgn, q0,
-                             dl, lo, di, up, rr, maxit, cache)
+                             dl, lo, di, up, rr, maxit, cache, bw)
 
 
 @njit(cache=True)
 def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
-              qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes, cache):
+              qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes, cache,
+              bw):
     """One step of the fast scheme: semi-Lagrangian transport of q along the exact
     (mid-step frozen) characteristics, a predictor-corrector (Hermite) step of the
     rigid-body ODE (coefficients cf), trapezoidal energy accumulators, then the direct
@@ -757,13 +773,13 @@ def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
     acc[3] += 0.5 * dt * (Pe0 + Pe1)
     return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                              False, 0.0, 1.0, 0.0, 0, 4, qt, Dq, xd, d, S, sgn, q0, dl, lo,
-                             di, up, rr, maxit, cache)
+                             di, up, rr, maxit, cache, bw)
 
 
 @njit(cache=True)
 def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par,
                   sliding, tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
-                  qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache):
+                  qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache, bw):
     """nsteps reference steps with constant inputs; every k-th output row into rec.
     Stops early (returning the steps done, negated) on a non-finite state."""
     nsub = 0
@@ -772,7 +788,7 @@ def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd
         nsub += step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
                                tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
                                qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit,
-                               cache)
+                               cache, bw)
         if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
             return -(s + 1), nsub
         if (s + 1) % every == 0:
@@ -785,14 +801,14 @@ def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd
 @njit(cache=True)
 def run_fast(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
              cf, qn, qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes,
-             cache):
+             cache, bw):
     """nsteps fast steps with constant inputs; every k-th output row into rec."""
     nrel = 0
     r = 0
     for s in range(nsteps):
         nrel += step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
                           qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter,
-                          passes, cache)
+                          passes, cache, bw)
         if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
             return -(s + 1), nrel
         if (s + 1) % every == 0:

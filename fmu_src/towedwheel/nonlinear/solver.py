@@ -107,6 +107,7 @@ class NonlinearSolver:
         # right-hand side at the current state (valid flag, inputs, values); derived
         # data, recomputed after set_state
         self.w_cache = np.zeros(10)
+        self.w_bw = np.zeros(2 * n, dtype=np.bool_)    # relaxation flags (work)
 
     def _fill_initial_outputs(self, v: float) -> None:
         m = self.mesh
@@ -292,7 +293,7 @@ class ReferenceScheme(NonlinearSolver):
             self.options.sliding, self.options.relax_tol, m.pscale, ds, self.max_substeps,
             self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f, self.w_ak, self.w_fa,
             self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0,
-            self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1, self.w_cache)
+            self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1, self.w_cache, self.w_bw)
         self.nrelax += nsub
         self.nfev += len(self.rk_a) + 1
 
@@ -307,7 +308,7 @@ class ReferenceScheme(NonlinearSolver):
             self.max_substeps, self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f,
             self.w_ak, self.w_fa, self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S,
             self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr,
-            self.n + 1, self.w_cache)
+            self.n + 1, self.w_cache, self.w_bw)
         self.nrelax += nsub
         return done
 
@@ -339,7 +340,7 @@ class FastScheme(NonlinearSolver):
             self.options.sliding, self.coef, self.w_qn, self.w_qt, self.w_Dq, self.w_xd,
             self.w_d, self.w_S, self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di,
             self.w_up, self.w_rr, self.n + 1, self.fixed_point_iterations, self.passes,
-            self.w_cache)
+            self.w_cache, self.w_bw)
         self.nrelax += nrel
         self.nfev += 2 + self.passes
 
@@ -350,7 +351,7 @@ class FastScheme(NonlinearSolver):
             m.pcr, m.pd, m.par, self.options.sliding, self.coef, self.w_qn, self.w_qt,
             self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0, self.w_dl,
             self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1,
-            self.fixed_point_iterations, self.passes, self.w_cache)
+            self.fixed_point_iterations, self.passes, self.w_cache, self.w_bw)
         self.nrelax += nrel
         return done
 
