@@ -316,6 +316,63 @@ def _run_energy(q, q0, Dq, W, pd, par, r0, r1):
 
 
 @njit(cache=True)
+def _grow_right(q, q0, Dq, W, pcr, pd, A, S, sgn, r0, r1, j, sj, lo, di, up, rr, k, sig,
+                ks, b, tiny):
+    """Grow the committed run r0..r1 (forward elimination still in lo, di, up, rr) by
+    node j = r1 + 1 and following nodes, one elimination row each, while the joining
+    node slides in the run's direction sj and moves consistently.  Then every node
+    of the run is pulled along its own sliding direction (the Dirichlet Green's
+    function of the M-matrix is positive), so this equals solving, checking and
+    re-solving node by node, including the energies.  Returns the new end of the
+    run after back substitution (r1 if no node could be added)."""
+    n = q.shape[0]
+    for jj in range(r0, r1 + 1):
+        q0[jj] = q[jj]
+    cur = r1
+    while True:
+        if j + 1 < n and A[j + 1]:
+            break                         # j would merge two runs: full solve instead
+        q0[j] = q[j]
+        rr[cur] -= ks * q[j]              # row cur: node j becomes an unknown
+        up[cur] = -ks
+        if j == n - 1:
+            dg = k * W[j] + k * sig + ks
+            rhs_j = W[j] * (sj * pd[j] - b * Dq[j])
+        else:
+            dg = k * W[j] + 2.0 * ks
+            rhs_j = W[j] * (sj * pd[j] - b * Dq[j]) + ks * q[j + 1]
+        lo[j] = -ks; up[j] = 0.0
+        f = lo[j] / di[cur]
+        di[j] = dg - f * up[cur]
+        rr[j] = rhs_j - f * rr[cur]
+        qj = rr[j] / di[j]
+        if (q[j] - qj) * sj < 0.0:
+            rr[cur] += ks * q[j]          # j would move against its friction: undo
+            up[cur] = 0.0
+            break
+        A[j] = True; S[j] = True; sgn[j] = sj
+        cur = j
+        nx = j + 1
+        if nx >= n:
+            break
+        if nx == n - 1:
+            g = k * W[nx] * q[nx] + k * sig * q[nx] + ks * (q[nx] - qj)
+        else:
+            g = k * W[nx] * q[nx] + ks * (2.0 * q[nx] - qj - q[nx + 1])
+        preq = g / W[nx] + b * Dq[nx]
+        if not abs(preq) > pcr[nx] + tiny:
+            break
+        if (1.0 if preq > 0.0 else -1.0) != sj:
+            break
+        j = nx
+    if cur > r1:
+        q[cur] = rr[cur] / di[cur]
+        for jj in range(cur - 1, r0 - 1, -1):
+            q[jj] = (rr[jj] - up[jj] * q[jj + 1]) / di[jj]
+    return cur
+
+
+@njit(cache=True)
 def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, tiny,
                  maxit):
     """Sliding relaxation, eq. (20) to its fast equilibrium, solved directly.
@@ -359,15 +416,18 @@ def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, t
             if not dd:
                 continue
             rejected = False
+            skip_solve = False
             while True:                  # solve the run, let it grow, solve again
                 for j in range(r0, r1 + 1):
                     dirty[j] = False
-                _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr)
-                nsolve += 1
+                if not skip_solve:
+                    _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr)
+                    nsolve += 1
                 bad = False
-                for j in range(r0, r1 + 1):
-                    if (q0[j] - q[j]) * sgn[j] < 0.0:
-                        bad = True
+                if not skip_solve:
+                    for j in range(r0, r1 + 1):
+                        if (q0[j] - q[j]) * sgn[j] < 0.0:
+                            bad = True
                 if bad:
                     # nodes that would move against their friction force stick; the
                     # remaining pieces are solved again in the next sweep
@@ -379,8 +439,10 @@ def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, t
                         q[j] = q0[j]
                     rejected = True
                     break
-                sw, sv, de = _run_energy(q, q0, Dq, W, pd, par, r0, r1)
-                Wsl += sw; Wjv += sv; dEs += de
+                if not skip_solve:
+                    sw, sv, de = _run_energy(q, q0, Dq, W, pd, par, r0, r1)
+                    Wsl += sw; Wjv += sv; dEs += de
+                skip_solve = False
                 # neighbours of the run may now exceed p_cr: they join
                 grown = False
                 j = r0 - 1
@@ -397,8 +459,27 @@ def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, t
                 if j < n and not A[j]:
                     preq = _preq(q, j, W, Dq, k, sig, ks, b)
                     if abs(preq) > pcr[j] + tiny:
+                        sj = 1.0 if preq > 0.0 else -1.0
+                        same = not grown
+                        for jj in range(r0, r1 + 1):
+                            if sgn[jj] != sj:
+                                same = False
+                        if same:
+                            # growth in one sliding direction: continue the elimination
+                            # of the committed solve (Thomas arrays still hold it)
+                            r1n = _grow_right(q, q0, Dq, W, pcr, pd, A, S, sgn, r0, r1,
+                                              j, sj, lo, di, up, rr, k, sig, ks, b, tiny)
+                            if r1n > r1:
+                                sw, sv, de = _run_energy(q, q0, Dq, W, pd, par, r0, r1n)
+                                Wsl += sw; Wjv += sv; dEs += de
+                                nsolve += 1
+                                r1 = r1n
+                                skip_solve = True
+                                if nsolve > maxit:
+                                    break
+                                continue
                         A[j] = True; S[j] = True
-                        sgn[j] = 1.0 if preq > 0.0 else -1.0
+                        sgn[j] = sj
                         grown = True
                         r1 = j
                         while r1 < n - 1 and A[r1 + 1]:
