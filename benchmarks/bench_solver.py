@@ -3,7 +3,8 @@
     PYTHONPATH=fmu_src python benchmarks/bench_solver.py [--convergence] [--ref-window S]
 
 Speed: 60 s of Fig. 5 (psidot(0) = -2 rad/s) with and without sliding for both schemes,
-n = 100, all measured in this run (compilation excluded by a warm-up).  The reference
+n = 100, all measured in this run (compilation excluded by a warm-up; wall time of simulate() itself: set-up, steps and
+recording of every step's outputs, without the summary's post-processing).  The reference
 scheme with sliding is far too slow for 60 s; it is timed on short windows and scaled:
 (a) in the micro-shimmy regime (started from the fast scheme's state at t = 48 s), and
 (b) in the initial transient (t = 0 ..), where the explicit relaxation is slowest.
@@ -66,9 +67,12 @@ def speed_table(ref_win: float, trans_win: float):
         for sl in (False, True):
             if scheme == "reference" and sl:
                 continue
-            out, wall = timed(lambda: simulate(M, SolverOptions(scheme=scheme, sliding=sl),
-                                               t_end=60.0, initial=FIG5))
-            res[(scheme, sl)] = (wall, 60.0, out.summary)
+            out, wall_total = timed(lambda: simulate(M, SolverOptions(scheme=scheme,
+                                                                      sliding=sl),
+                                                     t_end=60.0, initial=FIG5))
+            # simulate()'s own wall time: set-up, stepping and recording of the outputs
+            # (the summary's post-processing, FFT and fits, excluded)
+            res[(scheme, sl)] = (out.summary["wall_s"], 60.0, out.summary)
     w1, s1 = ref_window(48.0, ref_win)
     w2, s2 = ref_window(0.0, trans_win)
     res[("reference", True)] = (w1 * 60.0 / s1, s1, None)

@@ -687,16 +687,27 @@ def _edge_then_char(qe0, r, De, tau, dt, Xe, om, c, u):
     """Edge ODE dq/dt = De + r q over tau, then the sticking characteristic (rigid
     rotation) from (Xe, q_e) over the rest of the step; returns q at the end."""
     rt = r * tau
-    if abs(rt) < 1e-8:
-        g = tau * (1.0 + 0.5 * rt)
+    if abs(rt) < 0.02:
+        # series (truncation < 1e-13 relative)
+        em1 = rt * (1.0 + rt * (0.5 + rt * (SIXTH + rt * (1.0 / 24.0 + rt * (1.0 / 120.0
+                                                                            + rt / 720.0)))))
+        g = tau * (1.0 + rt * (0.5 + rt * (SIXTH + rt * (1.0 / 24.0 + rt * (1.0 / 120.0
+                                                                            + rt / 720.0)))))
+        ert = 1.0 + em1
     else:
         g = math.expm1(rt) / r
-    qe = qe0 * math.exp(rt) + De * g
+        ert = math.exp(rt)
+    qe = qe0 * ert + De * g
     s = dt - tau
     if s <= 0.0:
         return qe
     th = om * s
-    ct = math.cos(th); st = math.sin(th)
+    if abs(th) < 0.02:
+        t2 = th * th
+        ct = 1.0 - t2 * (0.5 - t2 * (1.0 / 24.0 - t2 / 720.0))
+        st = th * (1.0 - t2 * (SIXTH - t2 * (1.0 / 120.0 - t2 / 5040.0)))
+    else:
+        ct = math.cos(th); st = math.sin(th)
     if abs(th) < 1e-4:
         phr = 1.0 - th * th / 6.0
         phi = -th / 2.0 + th ** 3 / 24.0
@@ -715,8 +726,9 @@ def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, 
     sp = math.sin(psi); cp = math.cos(psi)
     qa = 0.0
     for i in range(n):
-        if abs(q[i]) > qa:
-            qa = abs(q[i])
+        aq = abs(q[i])
+        if aq > qa:
+            qa = aq
     # force of the hitch on the towed structure, ground frame (X towing direction)
     FAX = m * (lc * omdot * sp + lc * om * om * cp) + Fy * sp
     FAY = m * (wdot - lc * omdot * cp + lc * om * om * sp) - Fy * cp

@@ -193,7 +193,8 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
         q_t.append(0.0)
         q_f.append(solver.q)
     if const:
-        per = max(every, int(round(chunk_s / dt)) // every * every)
+        per = max(every, int(round((chunk_s if progress else 10.0 * chunk_s) / dt))
+                  // every * every)
         if q_every:
             per = int(q_every)
             if per % every:
