@@ -5,8 +5,10 @@ ratios). Rows:
 - native, batch: the solver's compiled batch runner over the whole run (no communication);
 - native, driver: the same solver through ``CoSimDriver`` at the communication step h
   (what a Python master does without FMI);
-- FMU via fmpy: ``fmpy.simulate_fmu`` with output_interval h (fmpy's own recording of all
-  outputs included).
+- FMU via fmpy: ``fmpy.simulate_fmu`` with output_interval h, recording 3 outputs, and
+  recording all of them (fmpy's default);
+- the floor: an empty pythonfmu FMU (doStep does nothing) through the same fmpy loop,
+  i.e. the cost of fmpy + pythonfmu per communication step that no FMU can avoid.
 
     python benchmarks/bench_fmu.py [--t-end 20]
 """
@@ -66,9 +68,30 @@ def main():
             for i in range(n):
                 d.do_step(i * h, h, p.v, 0.0, 0.0)
 
-        def via_fmpy(h):
+        def via_fmpy(h, output=("psi", "P_slip", "W_slip")):
             fmpy.simulate_fmu(str(unz), stop_time=T, output_interval=h,
-                              start_values={"psidot0": -2.0})
+                              start_values={"psidot0": -2.0},
+                              output=None if output is None else list(output))
+
+        # the floor: a pythonfmu FMU whose doStep does nothing, through the same fmpy loop
+        floor_dir = Path(tmp) / "floor"
+        floor_dir.mkdir()
+        (floor_dir / "NullSlave.py").write_text(
+            "from pythonfmu import Fmi2Slave, Fmi2Causality, Real\n"
+            "class NullSlave(Fmi2Slave):\n"
+            "    def __init__(self, **kw):\n"
+            "        super().__init__(**kw)\n"
+            "        for n in ('psi', 'P_slip', 'W_slip'):\n"
+            "            setattr(self, n, 0.0)\n"
+            "            self.register_variable(Real(n, causality=Fmi2Causality.output))\n"
+            "    def do_step(self, t, h):\n"
+            "        return True\n")
+        from pythonfmu import FmuBuilder
+        null_fmu = FmuBuilder.build_FMU(floor_dir / "NullSlave.py", dest=floor_dir)
+
+        def null_fmpy(h):
+            fmpy.simulate_fmu(str(null_fmu), stop_time=T, output_interval=h,
+                              output=["psi", "P_slip", "W_slip"])
 
         native_batch()
         via_fmpy(0.1)  # warm-up: compiles the bundled kernels once per process
@@ -80,10 +103,16 @@ def main():
         for h in (1e-3, 1e-2):
             td = best_of(lambda: native_driver(h), args.reps)
             tf = best_of(lambda: via_fmpy(h), args.reps)
+            ta = best_of(lambda: via_fmpy(h, None), args.reps)
+            t0 = best_of(lambda: null_fmpy(h), args.reps)
             print(f"{'native, CoSimDriver':28s} {h * 1e3:7.0f} {td:9.3f} {T / td:12.0f} "
                   f"{1.0:16.2f} {td / tb:15.2f}")
-            print(f"{'FMU via fmpy':28s} {h * 1e3:7.0f} {tf:9.3f} {T / tf:12.0f} "
+            print(f"{'FMU via fmpy (3 outputs)':28s} {h * 1e3:7.0f} {tf:9.3f} {T / tf:12.0f} "
                   f"{tf / td:16.2f} {tf / tb:15.2f}")
+            print(f"{'FMU via fmpy (all outputs)':28s} {h * 1e3:7.0f} {ta:9.3f} {T / ta:12.0f} "
+                  f"{ta / td:16.2f} {ta / tb:15.2f}")
+            print(f"{'empty pythonfmu FMU, fmpy':28s} {h * 1e3:7.0f} {t0:9.3f} {T / t0:12.0f} "
+                  f"{t0 / td:16.2f} {t0 / tb:15.2f}")
 
 
 if __name__ == "__main__":

@@ -44,14 +44,20 @@ class TowedWheel(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._vars = _iface.VARIABLES
+        index = _cosim.CoSimDriver._index
         for var in self._vars:
-            setattr(self, var.name, var.start)
             cls = _TYPES[var.type]
             kw = dict(causality=_CAUS[var.causality], description=var.description)
             if var.causality != "output":
+                setattr(self, var.name, var.start)
                 kw["variability"] = _VARI[var.variability]
+            else:
+                # outputs are read straight from the driver when the importer asks
+                kw["getter"] = (lambda n=var.name, i=index.get(var.name): self._output(n, i))
             self.register_variable(cls(var.name, **kw))
         self._outputs = [v.name for v in self._vars if v.causality == "output"]
+        self._ivisc = index["W_visc"]
+        self._islip = index["W_slip"]
         self._driver = None
         self._error = None
         self._t0 = 0.0
@@ -64,7 +70,7 @@ class TowedWheel(Fmi2Slave):
         self._build()
 
     def _values(self):
-        return {v.name: getattr(self, v.name) for v in self._vars}
+        return {v.name: getattr(self, v.name) for v in self._vars if v.causality != "output"}
 
     def _build(self):
         self._driver = None
@@ -82,14 +88,16 @@ class TowedWheel(Fmi2Slave):
             self._error = f"{type(exc).__name__}: {exc}"
             self.log(f"TowedWheel: cannot initialise: {self._error}", Fmi2Status.error)
 
-    def _publish(self):
+    def _output(self, name, i):
         d = self._driver
-        for name in self._outputs:
-            if name == "E_dissipated":
-                val = d.value("W_visc") + d.value("W_slip")
-            else:
-                val = d.value(name)
-            setattr(self, name, val)
+        if d is None:
+            return 0.0
+        if i is None:  # E_dissipated
+            return float(d.y[self._ivisc] + d.y[self._islip])
+        return float(d.y[i])
+
+    def _publish(self):
+        pass  # outputs are computed on demand (see _output)
 
 
     def do_step(self, current_time, step_size):

@@ -26,6 +26,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from .nonlinear.model import OUTPUT_NAMES
 from .params import ParameterError, check_inputs
@@ -43,31 +44,71 @@ _IOM = OUTPUT_NAMES.index("psidot")
 _IACC = OUTPUT_NAMES.index("psiddot")
 
 
-def _snapshot(solver) -> np.ndarray:
-    """[t, outputs..., energies..., profile...] of the solver's current grid point."""
-    e = solver.energy()
-    x = solver.mesh.x
-    prof = np.interp(PROFILE_XI * x[-1], x, solver.y[2:])
-    return np.concatenate(([solver.t], solver.out[:len(OUTPUT_NAMES)],
-                           [e[k] for k in ENERGY_NAMES], prof))
+_NOUT = len(OUTPUT_NAMES)
+_NE = len(ENERGY_NAMES)
+_IE = OUTPUT_NAMES.index("E_stored")
 
 
-def hermite_outputs(s0: np.ndarray, s1: np.ndarray, t: float) -> np.ndarray:
-    """Outputs and energies at t between snapshots s0 (t0) and s1 (t1), t0 <= t <= t1."""
-    t0, t1 = s0[0], s1[0]
-    y0, y1 = s0[1:], s1[1:]
+@njit(cache=True)
+def _snap_into(buf, t, out, acc, q, x, xi):
+    """buf = [t, outputs, W_tow, W_visc, W_slip, W_edge, W_string, E, q(xi a)]."""
+    nout = out.shape[0] if out.shape[0] < _NOUT else _NOUT
+    buf[0] = t
+    for j in range(nout):
+        buf[1 + j] = out[j]
+    k = 1 + _NOUT
+    for j in range(5):
+        buf[k + j] = acc[j]
+    buf[k + 5] = out[_IE]
+    n = q.shape[0]
+    a = x[n - 1]
+    h = (x[n - 1] - x[0]) / (n - 1)
+    for m in range(xi.shape[0]):
+        pos = (xi[m] * a - x[0]) / h
+        i = int(pos)
+        if i >= n - 1:
+            i = n - 2
+        if i < 0:
+            i = 0
+        th = pos - i
+        buf[k + _NE + m] = (1.0 - th) * q[i] + th * q[i + 1]
+
+
+@njit(cache=True)
+def _hermite_into(y, s0, s1, t, ipsi, iom, iacc):
+    t0 = s0[0]
+    t1 = s1[0]
+    n = y.shape[0]
     if t1 <= t0:
-        return y1.copy()
-    hstep = t1 - t0
-    th = (t - t0) / hstep
-    out = y0 + th * (y1 - y0)
+        for j in range(n):
+            y[j] = s1[1 + j]
+        return
+    hs = t1 - t0
+    th = (t - t0) / hs
+    for j in range(n):
+        y[j] = s0[1 + j] + th * (s1[1 + j] - s0[1 + j])
     h00 = (1 + 2 * th) * (1 - th) ** 2
     h10 = th * (1 - th) ** 2
     h01 = th * th * (3 - 2 * th)
     h11 = th * th * (th - 1)
-    for i, di in ((_IPSI, _IOM), (_IOM, _IACC)):
-        out[i] = (h00 * y0[i] + h10 * hstep * y0[di] + h01 * y1[i] + h11 * hstep * y1[di])
-    return out
+    y[ipsi] = h00 * s0[1 + ipsi] + h10 * hs * s0[1 + iom] + h01 * s1[1 + ipsi] + h11 * hs * s1[1 + iom]
+    y[iom] = h00 * s0[1 + iom] + h10 * hs * s0[1 + iacc] + h01 * s1[1 + iom] + h11 * hs * s1[1 + iacc]
+
+
+def _snapshot(solver, buf: np.ndarray | None = None) -> np.ndarray:
+    """[t, outputs..., energies..., profile...] of the solver's current grid point."""
+    if buf is None:
+        buf = np.empty(1 + len(ALL_NAMES))
+    _snap_into(buf, solver.t, solver.out, solver.acc, solver.y[2:], solver.mesh.x, PROFILE_XI)
+    return buf
+
+
+def hermite_outputs(s0: np.ndarray, s1: np.ndarray, t: float) -> np.ndarray:
+    """Outputs and energies at t between snapshots s0 (t0) and s1 (t1), t0 <= t <= t1:
+    cubic Hermite for psi (with psidot) and psidot (with psiddot), linear otherwise."""
+    y = np.empty(s0.size - 1)
+    _hermite_into(y, s0, s1, float(t), _IPSI, _IOM, _IACC)
+    return y
 
 
 class CoSimDriver:
@@ -104,17 +145,16 @@ class CoSimDriver:
         t_end = float(t) + h   # the master's clock: no drift from summing h
         eps = 1e-12 * max(1.0, abs(t_end))
         s = self.solver
+        v, w, wdot = float(v), float(w), float(wdot)
         while s.t < t_end - eps:
             msg = s.step(v, w, wdot)
             if msg is not None or s.status != "running":
                 raise FloatingPointError(f"solver failed at t = {s.t:g} s: {msg or s.status}")
-            self.s_prev = self.s_curr
-            self.s_curr = _snapshot(s)
+            # reuse the two snapshot buffers (no allocation per step)
+            self.s_prev, self.s_curr = self.s_curr, self.s_prev
+            _snapshot(s, self.s_curr)
         self.t_comm = t_end
-        if abs(self.s_curr[0] - t_end) <= eps:
-            self.y = self.s_curr[1:].copy()
-        else:
-            self.y = hermite_outputs(self.s_prev, self.s_curr, t_end)
+        _hermite_into(self.y, self.s_prev, self.s_curr, t_end, _IPSI, _IOM, _IACC)
 
     def get_state(self) -> dict[str, Any]:
         return {"solver": self.solver.get_state(), "t_comm": self.t_comm,
