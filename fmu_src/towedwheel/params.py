@@ -49,7 +49,6 @@ __all__ = [
     "SCHEMES",
     "check_inputs",
     "check_solver_params",
-
     "TyreModelParams",
     "check_tyre_model_inputs",
 ]
