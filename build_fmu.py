@@ -34,8 +34,10 @@ SRC = HERE / "fmu_src"
 PKG = SRC / "towedwheel"
 SLAVE = SRC / "TowedWheel.py"
 CAR_SLAVE = SRC / "TowingCar.py"
+TYRE_SLAVE = SRC / "TyreModels.py"
 # slave file -> prefix of its bundled package name (unique per FMU and per build)
-SLAVES = {"TowedWheel": (SLAVE, "towedwheel_fmu"), "TowingCar": (CAR_SLAVE, "towingcar_fmu")}
+SLAVES = {"TowedWheel": (SLAVE, "towedwheel_fmu"), "TowingCar": (CAR_SLAVE, "towingcar_fmu"),
+          "TyreModels": (TYRE_SLAVE, "tyremodels_fmu")}
 
 
 def source_hash(slave: Path = SLAVE) -> str:
@@ -66,7 +68,13 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     sys.path.insert(0, str(SRC))
     from towedwheel.fmu_interface import by_name
 
-    table = by_name() if model == "TowedWheel" else _car_table()
+    if model == "TowedWheel":
+        table = by_name()
+    elif model == "TyreModels":
+        from towedwheel.tyres.fmu_variables import tyre_by_name
+        table = tyre_by_name()
+    else:
+        table = _car_table()
     root = ET.fromstring(xml_bytes)
     mv = root.find("ModelVariables")
     units = []
@@ -178,6 +186,9 @@ def main(argv=None) -> int:
                     help="also regenerate the variable table in README.md")
     ap.add_argument("--car", action="store_true",
                     help="also build dist/TowingCar.fmu (the towing vehicle of issue 7)")
+    ap.add_argument("--tyres", action="store_true",
+                    help="also build dist/TyreModels.fmu (the reference tyre models behind "
+                         "the caster-wheel tyre interface, issue 6)")
     args = ap.parse_args(argv)
     fmu = build(Path(args.dest))
     if args.readme:
@@ -185,6 +196,8 @@ def main(argv=None) -> int:
     print(fmu)
     if args.car:
         print(build(Path(args.dest), "TowingCar"))
+    if args.tyres:
+        print(build(Path(args.dest), "TyreModels"))
     return 0
 
 

@@ -34,6 +34,9 @@ except ModuleNotFoundError:  # pragma: no cover
 
 __all__ = [
     "ParameterError",
+    "TYRE_MODEL_NAMES",
+    "TyreFmuOptions",
+    "TyreHarnessParams",
     "Range",
     "TowedWheelParams",
     "DimensionlessParams",
@@ -837,3 +840,73 @@ def check_tyre_model_inputs(p: TowedWheelParams, model: str, needs_sigma: bool,
         raise ParameterError(
             f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
             f"(0, 1000] for the {model} tyre model")
+
+
+# -- the tyre FMU and its caster-wheel harness (issue 6) --------------------------------
+
+#: reference tyre models the TyreModels FMU can run (``towedwheel.tyres.MODELS``)
+TYRE_MODEL_NAMES = ("stretched_string", "brush", "von_schlippe", "straight_tangent",
+                    "pacejka_relaxation", "tmeasy")
+
+
+@dataclass(frozen=True)
+class TyreFmuOptions:
+    """Settings of the TyreModels FMU (``fmu_src/TyreModels.py``) besides the tyre's own
+    parameters: the model selection and the lag unit of the delay models' input history
+    (``towedwheel.tyres.fmu_adapter``)."""
+
+    model: str = field(default="pacejka_relaxation", metadata={
+        "description": "reference tyre model: " + " | ".join(TYRE_MODEL_NAMES)})
+    n_delay: float = _p("1", "steps per delay 2a/v of the delay models' history (lag unit "
+                        "2a/(v n_delay); keep the communication step at most that long; "
+                        "even)", Range(2.0, 10000.0), 40)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if not isinstance(self.model, str) or self.model not in TYRE_MODEL_NAMES:
+            raise ParameterError(
+                f"parameter 'model' = {self.model!r} is not valid: model must be one of "
+                f"{', '.join(repr(m) for m in TYRE_MODEL_NAMES)}")
+        if self.n_delay != int(self.n_delay) or int(self.n_delay) % 2:
+            raise ParameterError(
+                f"parameter 'n_delay' = {self.n_delay:g} is not valid: n_delay must be an "
+                f"even integer in {_field_map(TyreFmuOptions)['n_delay'].metadata['range']}")
+        object.__setattr__(self, "n_delay", int(self.n_delay))
+
+
+@dataclass(frozen=True)
+class TyreHarnessParams:
+    """Settings of the tyre-FMU harness on the caster wheel (``towedwheel.tyres.harness``).
+
+    The communication step is h = (2a/v)/n_comm, capped by h_max (so that it stays small
+    against the oscillation period when 2a/v is long, at low speed): every run uses a
+    whole number of steps per delay 2a/v.
+    """
+
+    n_comm: float = _p("1", "communication steps per delay 2a/v", Range(4.0, 10000.0), 40)
+    h_max: float = _p("s", "largest communication step", positive(1.0), 5e-3)
+    t_end: float = _p("s", "simulated time of one growth-rate run (fit over the second "
+                      "half)", positive(1e4), 6.0)
+    psidot0: float = _p("rad/s", "initial caster rate of the linear-regime runs",
+                        Range(-10.0, 10.0), 1e-5)
+    v_max: float = _p("m/s", "largest towing speed of the speed scan", positive(1000.0), 1.5)
+    n_scan: float = _p("1", "speeds of the scan (v_max/n_scan .. v_max)", Range(2, 1000), 12)
+    v_tol: float = _p("m/s", "bisection tolerance of the critical speeds", positive(1.0),
+                      1e-3)
+    n_island: float = _p("1", "speeds probed on each long-caster line L = f (1 + Sigma)",
+                         Range(0, 1000), 6)
+    nonlinear_t_end: float = _p("s", "simulated time of the limit-cycle run (0: none)",
+                                nonnegative(1e4), 0.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        for name in ("n_comm", "n_scan", "n_island"):
+            val = getattr(self, name)
+            if val != int(val):
+                raise ParameterError(
+                    f"option '{name}' = {val:g} is not valid: {name} must be an integer in "
+                    f"{_field_map(TyreHarnessParams)[name].metadata['range']}")
+            object.__setattr__(self, name, int(val))
+
+    def replace(self, **changes) -> "TyreHarnessParams":
+        return dataclasses.replace(self, **changes)
