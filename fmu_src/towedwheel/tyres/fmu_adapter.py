@@ -27,6 +27,7 @@ JSON-serialisable copy of everything (roll-back, fmi2Get/SetFMUstate).
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -92,6 +93,8 @@ class _History:
     def kin(self, lags) -> dict:
         st = self.s
         s = self._times(lags)
+        if s.size == 1:
+            return {f: np.array([x]) for f, x in zip(KIN_FIELDS, self._kin1(float(s[0])))}
         K = st.K.view
         T = st.TK.view[:, 0]
         out = np.empty((s.size, 6))
@@ -109,9 +112,52 @@ class _History:
                 out[m] = _lagrange4(T[idx], K[idx], sm)
         return {f: out[:, j] for j, f in enumerate(KIN_FIELDS)}
 
+    def _kin1(self, s: float):
+        """kin at one time s (the scalar path of ``kin``, same formulas)."""
+        st = self.s
+        T = st.TK.a[:st.TK.n, 0]
+        n = T.size
+        if n == 0 or s < T[0]:
+            return st.pre_kin
+        K = st.K.a
+        if n < 4:
+            return K[min(max(bisect.bisect_left(T, s) - 1, 0), n - 1)]
+        i = min(max(bisect.bisect_right(T, s) - 2, 0), n - 4)
+        t0, t1, t2, t3 = T[i], T[i + 1], T[i + 2], T[i + 3]
+        w0 = (s - t1) * (s - t2) * (s - t3) / ((t0 - t1) * (t0 - t2) * (t0 - t3))
+        w1 = (s - t0) * (s - t2) * (s - t3) / ((t1 - t0) * (t1 - t2) * (t1 - t3))
+        w2 = (s - t0) * (s - t1) * (s - t3) / ((t2 - t0) * (t2 - t1) * (t2 - t3))
+        w3 = (s - t0) * (s - t1) * (s - t2) / ((t3 - t0) * (t3 - t1) * (t3 - t2))
+        return w0 * K[i] + w1 * K[i + 1] + w2 * K[i + 2] + w3 * K[i + 3]
+
+    def _z1(self, s: float):
+        st = self.s
+        TB = st.TB.a[:st.TB.n, 0]
+        if s <= TB[0]:
+            return st.z0.copy(), np.zeros(st.nz)
+        nseg = TB.size - 1
+        if nseg > 0 and s <= TB[-1]:
+            j = min(max(bisect.bisect_left(TB, s) - 1, 0), nseg - 1)
+            t0, t1 = TB[j], TB[j + 1]
+            hh = t1 - t0
+            th = (s - t0) / hh
+            z0, z1 = st.Z.a[j, :st.nz], st.Z.a[j + 1, :st.nz]
+            d0, d1 = st.D0.a[j, :st.nz], st.D1.a[j, :st.nz]
+            t2, t3 = th * th, th * th * th
+            x = ((2 * t3 - 3 * t2 + 1) * z0 + (t3 - 2 * t2 + th) * hh * d0
+                 + (-2 * t3 + 3 * t2) * z1 + (t3 - t2) * hh * d1)
+            d = ((6 * t2 - 6 * th) / hh * z0 + (3 * t2 - 4 * th + 1) * d0
+                 + (-6 * t2 + 6 * th) / hh * z1 + (3 * t2 - 2 * th) * d1)
+            return x, d
+        z_now, d_now = st._cur
+        return z_now + (s - st._cur_t) * d_now, np.array(d_now, dtype=float)
+
     def z(self, lags):
         st = self.s
         s = self._times(lags)
+        if s.size == 1:
+            x, d = self._z1(float(s[0]))
+            return x[None, :], d[None, :]
         nz = st.nz
         x = np.zeros((s.size, nz))
         d = np.zeros((s.size, nz))
