@@ -884,7 +884,7 @@ class TyreHarnessParams:
     """
 
     n_comm: float = _p("1", "communication steps per delay 2a/v", Range(4.0, 10000.0), 40)
-    h_max: float = _p("s", "largest communication step", positive(1.0), 5e-3)
+    h_max: float = _p("s", "largest communication step", positive(1.0), 2.5e-3)
     t_end: float = _p("s", "simulated time of one growth-rate run (fit over the second "
                       "half)", positive(1e4), 6.0)
     psidot0: float = _p("rad/s", "initial caster rate of the linear-regime runs",

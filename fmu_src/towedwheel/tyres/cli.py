@@ -32,6 +32,20 @@ def register(sub) -> None:
     b.add_argument("--string-nonlinear-t-end", type=float, default=20.0, metavar="S",
                    help="simulated time of the nonlinear stretched string (with and "
                         "without sliding; needs towedwheel.nonlinear); 0 skips it")
+    b.add_argument("--fmu", metavar="PATH", default=None,
+                   help="benchmark a tyre given as an FMU (FMI 2.0 co-simulation) with the "
+                        "caster-wheel tyre interface (inputs u, v_y, r, psi, y_c, ydot_c; "
+                        "outputs F_y, M_z; docs/tyre_models.md) in the caster-wheel harness "
+                        "under fmpy, instead of the native models")
+    b.add_argument("--fmu-model", metavar="NAME", default=None,
+                   help="with --fmu: value of the FMU's String parameter 'model' (the "
+                        "TyreModels FMU: stretched_string, brush, von_schlippe, "
+                        "straight_tangent, pacejka_relaxation, tmeasy)")
+    b.add_argument("--fmu-set", metavar="NAME=VALUE", action="append", default=[],
+                   help="with --fmu: start value of another FMU variable")
+    b.add_argument("--harness-set", metavar="NAME=VALUE", action="append", default=[],
+                   help="with --fmu: harness settings (TyreHarnessParams), e.g. n_comm=40, "
+                        "n_scan=12, v_tol=1e-3, nonlinear_t_end=20")
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=cmd_benchmark)
 
@@ -46,6 +60,8 @@ def cmd_benchmark(args) -> int:
         k, _, v = item.partition("=")
         files[k.strip()] = Path(v.strip())
     files = files or default_param_files()
+    if args.fmu:
+        return _cmd_fmu(args, files)
     extra = apply_overrides(TyreModelParams(), args.tm_set) if args.tm_set else None
     cfg = BenchmarkConfig(n_V=args.grid[0], n_L=args.grid[1], workers=args.workers,
                           models=args.models, extra=extra,
@@ -58,4 +74,43 @@ def cmd_benchmark(args) -> int:
     print(Path(paths["markdown"]).read_text())
     print(f"wrote {paths['json']}, {paths['markdown']}, "
           + ", ".join(str(p) for p in paths["png"]))
+    return 0
+
+
+def _fmu_value(text: str):
+    t = text.strip()
+    if t.lower() in ("true", "false"):
+        return t.lower() == "true"
+    for conv in (int, float):
+        try:
+            return conv(t)
+        except ValueError:
+            pass
+    return t
+
+
+def _cmd_fmu(args, files) -> int:
+    from ..params import TyreHarnessParams
+    from .harness import HarnessError, run, write_outputs
+
+    start = {}
+    for item in args.fmu_set:
+        if "=" not in item:
+            raise ParameterError(f"--fmu-set expects NAME=VALUE, got '{item}'")
+        k, _, v = item.partition("=")
+        start[k.strip()] = _fmu_value(v)
+    if args.fmu_model:
+        start["model"] = args.fmu_model
+    hp = apply_overrides(TyreHarnessParams(), args.harness_set)
+    t0 = time.perf_counter()
+    prog = None if args.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
+    try:
+        rows = run(Path(args.fmu), files, hp, start, progress=prog)
+    except HarnessError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    wall = time.perf_counter() - t0
+    paths = write_outputs(rows, Path(args.out), hp, wall)
+    print(Path(paths["markdown"]).read_text())
+    print(f"wrote {paths['json']}, {paths['markdown']}")
     return 0

@@ -1,0 +1,302 @@
+"""The TyreModels FMU and the caster-wheel harness for tyre FMUs (issue 6).
+
+The FMU is built once per session into a temporary folder; every harness run is a
+caster-wheel simulation through fmpy (0.3-1.5 s each).
+"""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.model_description import read_model_description  # noqa: E402
+
+from towedwheel.params import (ParameterError, TowedWheelParams, TyreHarnessParams,  # noqa: E402
+                               load_params, to_dimensionless)
+from towedwheel.tyres import analysis  # noqa: E402
+from towedwheel.tyres.base import aligning_stiffness, cornering_stiffness  # noqa: E402
+from towedwheel.tyres.benchmark import (BenchmarkConfig, _grid, _island,  # noqa: E402
+                                        _mode_check, _speeds)
+from towedwheel.tyres.harness import FmuTyre, growth  # noqa: E402
+
+pytestmark = pytest.mark.fmu
+ROOT = Path(__file__).resolve().parents[1]
+TABLE2 = ROOT / "scenarios" / "params" / "table2_rig.toml"
+IN = ["u", "v_y", "r", "psi", "y_c", "ydot_c"]
+
+
+@pytest.fixture(scope="session")
+def tyre_fmu(tmp_path_factory):
+    sys.path.insert(0, str(ROOT))
+    import build_fmu
+    return str(build_fmu.build(tmp_path_factory.mktemp("dist_tyres"), "TyreModels"))
+
+
+@pytest.fixture(scope="session")
+def tyre_dir(tyre_fmu, tmp_path_factory):
+    d = tmp_path_factory.mktemp("unz_tyres")
+    fmpy.extract(tyre_fmu, str(d))
+    return str(d)
+
+
+def test_validate(tyre_fmu):
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(tyre_fmu) == []
+    r = subprocess.run([sys.executable, "-m", "fmpy", "validate", tyre_fmu],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "No problems found" in r.stdout     # `fmpy validate`
+    md = read_model_description(tyre_fmu)
+    v = {x.name: x for x in md.modelVariables}
+    assert [n for n in v if v[n].causality == "input"] == IN
+    assert {n for n in v if v[n].causality == "output"} == {"F_y", "M_z", "P_slip"}
+    assert [v[n].unit for n in IN] == ["m/s", "m/s", "rad/s", "rad", "m", "m/s"]
+    assert v["F_y"].unit == "N" and v["M_z"].unit == "N m" and v["k"].unit == "N/m^2"
+    assert v["model"].type == "String" and v["model"].start == "pacejka_relaxation"
+    assert float(v["k"].min) == 0.0 and v["n_delay"].type == "Integer"
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert md.coSimulation.modelIdentifier == "TyreModels"
+
+
+class Logger:
+    def __init__(self):
+        import ctypes
+
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        self.messages = []
+
+        def log(env, instance, status, category, message):
+            self.messages.append((status, message.decode(errors="replace")))
+
+        self.cb = fmi2CallbackFunctions()
+        self.cb.logger = fmi2CallbackLoggerTYPE(log)
+        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(ctypes.CDLL(None).calloc)
+        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(ctypes.CDLL(None).free)
+        self.cb.allocateMemory.restype = ctypes.c_void_p
+
+
+def _slave(d, start=None, logger=None, name="tyre"):
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(d)
+    vr = {x.name: x.valueReference for x in md.modelVariables}
+    typ = {x.name: x.type for x in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier="TyreModels",
+                    instanceName=name)
+    fmu.instantiate(callbacks=None if logger is None else logger.cb, loggingOn=True)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for k, val in (start or {}).items():
+        if typ[k] == "String":
+            fmu.setString([vr[k]], [val])
+        elif typ[k] == "Integer":
+            fmu.setInteger([vr[k]], [int(val)])
+        else:
+            fmu.setReal([vr[k]], [float(val)])
+    fmu.exitInitializationMode()
+    return fmu, vr
+
+
+@pytest.mark.parametrize("model", ["pacejka_relaxation", "von_schlippe", "stretched_string"])
+def test_steady_cornering_and_state_rollback(tyre_dir, model):
+    """Held slip angle: F_y -> C_alpha alpha, M_z -> -C_M alpha (the string's, b = 0);
+    get/set FMU state reproduces the steps bit for bit; outputs follow the inputs."""
+    v, alpha, h = 0.5, 1e-3, 2e-3
+    fmu, vr = _slave(tyre_dir, {"model": model, "v": v, "b": 0.0})
+    vy = -v * alpha                     # psi = 0: the centre drifts, y_c = vy t
+    out = [vr["F_y"], vr["M_z"]]
+    for i in range(3000):                                       # 6 s >> sigma/v, 2a/v
+        fmu.setReal([vr[n] for n in IN], [v, vy, 0.0, 0.0, vy * (i + 0.5) * h, vy])
+        fmu.doStep(i * h, h)
+    fmu.setReal([vr["y_c"]], [vy * 3000 * h])   # the inputs at t (feedthrough), not held
+    F, M = fmu.getReal(out)
+    p = TowedWheelParams(b=0.0, v=v)
+    assert F == pytest.approx(cornering_stiffness(p) * alpha, rel=1e-6)
+    assert M == pytest.approx(-aligning_stiffness(p) * alpha, rel=1e-6)
+    st = fmu.getFMUstate()
+    t = 3000 * h
+
+    def steps(n):
+        res = []
+        for i in range(n):
+            fmu.setReal([vr[n_] for n_ in IN], [v, vy, 1e-3 * i, 0.0, vy * (t + i * h), vy])
+            fmu.doStep(t + i * h, h)
+            res.append(fmu.getReal(out))
+        return res
+
+    a = steps(20)
+    fmu.setFMUstate(st)
+    assert steps(20) == a
+    blob = fmu.serializeFMUstate(st)
+    fmu.setFMUstate(fmu.deSerializeFMUstate(blob))
+    assert steps(20) == a
+    # direct feedthrough: a lateral velocity changes F_y at once (damping b = 0 here:
+    # only Pacejka's F = c_y y + d_y dy/dt has none; set b > 0 in a fresh instance)
+    fmu.freeInstance()
+    fmu, vr = _slave(tyre_dir, {"model": model, "v": v})
+    fmu.setReal([vr[n] for n in IN], [v, 0.0, 0.0, 0.0, 0.0, 0.0])
+    F0 = fmu.getReal([vr["F_y"]])[0]
+    fmu.setReal([vr["v_y"]], [-1e-3])
+    F1 = fmu.getReal([vr["F_y"]])[0]
+    assert F0 == 0.0 and F1 > 0.0                               # b > 0: damping force at once
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("start,needle", [({"model": "magic"}, "'model'"),
+                                          ({"model": "von_schlippe", "sigma": 0.0}, "'sigma'"),
+                                          ({"k": -5.0}, "'k'"), ({"n_delay": 7}, "'n_delay'"),
+                                          ({"mu_d": 2.0}, "'mu_d'"), ({"v": 0.0}, "'v'")])
+def test_bad_parameters_logged_not_fatal(tyre_dir, start, needle):
+    log = Logger()
+    fmu, vr = _slave(tyre_dir, start, log)
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(0.0, 1e-3)
+    assert e.value.status in (2, 3)                             # discard/error, never fatal
+    assert any(needle in m for _, m in log.messages), log.messages
+    fmu.terminate()
+    fmu.freeInstance()
+    ok, vr = _slave(tyre_dir, {"model": "tmeasy"}, name="ok")  # the importer goes on
+    ok.doStep(0.0, 1e-3)
+    assert math.isfinite(ok.getReal([vr["F_y"]])[0])
+    ok.terminate()
+    ok.freeInstance()
+
+
+@pytest.mark.parametrize("name,value,needle", [("v_y", math.nan, "v_y"), ("u", 0.0, "u = 0"),
+                                               ("psi", math.inf, "psi"), ("u", -1.0, "u = -1")])
+def test_bad_input_discarded_state_untouched(tyre_dir, name, value, needle):
+    log = Logger()
+    fmu, vr = _slave(tyre_dir, {"model": "von_schlippe", "v": 0.5}, log)
+    h = 2e-3
+
+    def run(t0, n, r=1e-3):
+        res = []
+        for i in range(n):
+            fmu.setReal([vr[x] for x in IN], [0.5, -1e-4 * i, r, 1e-4 * i, -1e-4 * i, 0.0])
+            fmu.doStep(t0 + i * h, h)
+            res.append(fmu.getReal([vr["F_y"], vr["M_z"]]))
+        return res
+
+    run(0.0, 50)
+    st = fmu.getFMUstate()
+    good = run(0.1, 10)
+    fmu.setFMUstate(st)
+    fmu.setReal([vr[name]], [value])
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(0.1, h)
+    assert e.value.status == 2                                  # fmi2Discard
+    assert any(needle in m for _, m in log.messages), log.messages
+    assert run(0.1, 10) == good                 # the refused step left the state untouched
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_harness_rejects_an_fmu_without_the_interface(tmp_path_factory):
+    sys.path.insert(0, str(ROOT))
+    import build_fmu
+    wheel = build_fmu.build(tmp_path_factory.mktemp("dist_wheel"), "TowedWheel")
+    with pytest.raises(ParameterError, match="lacks the caster-wheel tyre interface"):
+        FmuTyre(wheel)
+
+
+# -- the acceptance: the harness on the reference FMU gives the native row -------------
+
+def _native_row(model, p, cfg):
+    """The native benchmark's fields for one model at p (benchmark.run's helpers)."""
+    d = to_dimensionless(p)
+    lr = analysis.rightmost(model, d.V, d.L, d.Sigma, d.zeta, d.B, cfg.extra)
+    row = {"growth_root": lr.rightmost.real * p.v / (2 * p.a)}
+    row.update(_speeds(model, p, d, cfg))
+    row.update(_mode_check(model, p, cfg, lr.rightmost))
+    gV, gL = _grid(cfg)
+    counts = analysis.count_grid(model, gV, gL, d.Sigma, d.zeta, d.B, extra=cfg.extra)
+    row.update(_island(model, d, counts, gV, gL, cfg))
+    return row
+
+
+# Scan 0.25, 0.5, 0.75, 1.0 m/s (native: von Schlippe unstable 0.449-0.786 m/s at the
+# rig), bisection to 2 mm/s; 3 speeds per island probe line.
+HP = TyreHarnessParams(v_max=1.0, n_scan=4, v_tol=2e-3, n_island=3)
+
+
+def _compare(row, nat):
+    # growth rate at the set's point (v = 0.145 m/s): the harness's own splitting error
+    # is ~ omega^4 h^3/8 = 7e-4 1/s (h = 2.5 ms, omega = 24 rad/s), the native run's
+    # (RK4, h = 2a/v/40) 6e-4 1/s against the root: 1 % is 10x that
+    assert row["growth_rate_per_s"] == pytest.approx(nat["sim_growth_rate_per_s"], rel=1e-2)
+    assert row["frequency_hz"] == pytest.approx(nat["sim_frequency_hz"], rel=1e-3)
+    assert row["finds_long_caster_island"] == nat["finds_long_caster_island"]
+    # critical speeds: bisection to v_tol = 2 mm/s plus the growth error near the
+    # crossing (1e-3 1/s over a slope of ~4 (1/s)/(m/s): 2.5e-4 m/s); the native ones
+    # are bisected certified counts (1e-6): 3 mm/s, 0.7 % of the speed
+    assert len(row["critical_speeds_m_s"]) == len(nat["critical_speeds_m_s"])
+    for a, b in zip(row["critical_speeds_m_s"], nat["critical_speeds_m_s"]):
+        assert abs(a - b) < 3e-3, (a, b)
+    for a, b in zip(row["crossing_frequencies_hz"], nat["crossing_frequencies_hz"]):
+        assert a == pytest.approx(b, rel=1e-2)
+    assert len(row["unstable_speed_ranges_m_s"]) == len(nat["unstable_speed_ranges_m_s"])
+
+
+def test_harness_row_von_schlippe_matches_native(tyre_fmu):
+    """The delay model that finds the island: speed range, crossings, growth, island."""
+    p = load_params(TABLE2)
+    cfg = BenchmarkConfig(n_V=10, n_L=8, n_v_sweep=60, v_sweep_max=HP.v_max, n_V_line=40)
+    nat = _native_row("von_schlippe", p, cfg)
+    from towedwheel.tyres.harness import benchmark_row
+    row = benchmark_row(FmuTyre(tyre_fmu, {"model": "von_schlippe"}), p, "table2", HP)
+    assert nat["finds_long_caster_island"] and len(nat["critical_speeds_m_s"]) == 2
+    _compare(row, nat)
+    assert row["island_V_range"][0] == pytest.approx(nat["island_V_range"][0], rel=2e-2)
+
+
+def test_cli_harness_pacejka_matches_native(tyre_fmu, tmp_path):
+    """`towedwheel benchmark-tyres --fmu ... --fmu-model pacejka_relaxation`: the row of
+    a point model that misses the island (stable at the rig's l for v <= 1 m/s)."""
+    from towedwheel.cli import main
+    out = tmp_path / "out"
+    rc = main(["benchmark-tyres", "--fmu", tyre_fmu, "--fmu-model", "pacejka_relaxation",
+               "--params", f"table2={TABLE2}", "--out", str(out), "--quiet"]
+              + [f"--harness-set={k}={v}" for k, v in
+                 (("v_max", HP.v_max), ("n_scan", HP.n_scan), ("v_tol", HP.v_tol),
+                  ("n_island", HP.n_island))])
+    assert rc == 0
+    rows = json.loads((out / "benchmark.json").read_text())
+    assert len(rows) == 1 and rows[0]["params"] == "table2" and rows[0]["source"] == "fmu"
+    md = (out / "benchmark.md").read_text()
+    assert "pacejka_relaxation" in md and "| no |" in md
+    p = load_params(TABLE2)
+    cfg = BenchmarkConfig(n_V=10, n_L=8, n_v_sweep=60, v_sweep_max=HP.v_max, n_V_line=40)
+    nat = _native_row("pacejka_relaxation", p, cfg)
+    assert not nat["finds_long_caster_island"] and not nat["critical_speeds_m_s"]
+    _compare(rows[0], nat)
+    assert rows[0]["growth_rate_per_s"] == pytest.approx(nat["growth_root"], rel=5e-3)
+    # every scan speed's growth rate against the model's rightmost root (1 %)
+    d = to_dimensionless(p)
+    for g in rows[0]["scan"]:
+        pv = p.replace(v=g["v"])
+        dv = to_dimensionless(pv)
+        lr = analysis.rightmost("pacejka_relaxation", dv.V, dv.L, d.Sigma, dv.zeta, dv.B)
+        assert g["growth_rate_per_s"] == pytest.approx(lr.rightmost.real * pv.v / (2 * p.a),
+                                                       rel=1e-2)
+
+
+def test_harness_growth_at_one_speed_tmeasy_and_straight_tangent(tyre_fmu):
+    """One speed (v = 0.6 m/s, rig) for the other reference models: growth within 1 %
+    of each model's own native simulation."""
+    from towedwheel.tyres import MODELS
+    from towedwheel.tyres.caster import fit_mode, simulate
+    p = load_params(TABLE2).replace(v=0.6)
+    hp = TyreHarnessParams(t_end=4.0)
+    for model in ("tmeasy", "straight_tangent"):
+        r = simulate(MODELS[model](p), p, t_end=4.0, psidot0=1e-5)
+        fm = fit_mode(r.t, r.psi)
+        g = growth(FmuTyre(tyre_fmu, {"model": model}), p, hp)
+        assert g["growth_rate_per_s"] == pytest.approx(fm["growth_rate"], rel=1e-2), model
+        assert g["frequency_hz"] == pytest.approx(fm["frequency_hz"], rel=1e-3), model
+        assert np.isfinite(g["growth_rate_per_s"])
