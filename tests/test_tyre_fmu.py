@@ -4,6 +4,7 @@ The FMU is built once per session into a temporary folder; every harness run is 
 caster-wheel simulation through fmpy (0.3-1.5 s each).
 """
 
+import ctypes
 import json
 import math
 import subprocess
@@ -64,21 +65,24 @@ def test_validate(tyre_fmu):
 
 
 class Logger:
-    def __init__(self):
-        import ctypes
+    """Collects the FMU's log messages (status, text); fmpy's calloc/free and logger proxy."""
 
+    def __init__(self):
+        from fmpy import calloc, free
         from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                                fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy.logging import addLoggerProxy
         self.messages = []
 
         def log(env, instance, status, category, message):
             self.messages.append((status, message.decode(errors="replace")))
 
+        self._log = log
         self.cb = fmi2CallbackFunctions()
         self.cb.logger = fmi2CallbackLoggerTYPE(log)
-        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(ctypes.CDLL(None).calloc)
-        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(ctypes.CDLL(None).free)
-        self.cb.allocateMemory.restype = ctypes.c_void_p
+        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(self.cb))
 
 
 def _slave(d, start=None, logger=None, name="tyre"):

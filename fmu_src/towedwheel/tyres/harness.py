@@ -113,6 +113,7 @@ class FmuTyre:
         self.vr_out = [self.vars[n].valueReference for n in outs]
         self.messages: list[tuple[int, str]] = []
         self._cb = None
+        self._keep: list = []
         self.fmu = None
 
     @property
@@ -123,6 +124,10 @@ class FmuTyre:
         return f"{self.md.modelName}" + (f" (model = {m})" if m is not None else "")
 
     def _callbacks(self):
+        """fmi2CallbackFunctions collecting the log; fmpy's calloc/free (their ctypes
+        prototypes return pointers), fmpy's varargs logger proxy; kept alive for the
+        lifetime of this object (an FMU may hold the pointer until it is unloaded)."""
+        from fmpy import calloc, free
         from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                                fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
@@ -131,9 +136,14 @@ class FmuTyre:
 
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(log)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(ctypes.CDLL(None).calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(ctypes.CDLL(None).free)
-        cb.allocateMemory.restype = ctypes.c_void_p
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(cb))
+        except Exception:  # noqa: BLE001 - as fmpy: without the proxy if unavailable
+            pass
+        self._keep.append((cb, log))
         return cb
 
     def _set(self, name, value):
