@@ -897,6 +897,9 @@ class TyreHarnessParams:
                          Range(0, 1000), 6)
     nonlinear_t_end: float = _p("s", "simulated time of the limit-cycle run (0: none)",
                                 nonnegative(1e4), 0.0)
+    nonlinear_v: float = _p("m/s", "towing speed of the limit-cycle run (0: the set's v if "
+                            "unstable there, else the middle of the first unstable range)",
+                            nonnegative(1000.0), 0.0)
 
     def __post_init__(self) -> None:
         validate(self)

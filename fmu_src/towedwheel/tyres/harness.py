@@ -403,6 +403,8 @@ def _nonlinear(tyre, p, row, hp) -> dict:
         return {"defined": False, "reason": "not run (nonlinear_t_end = 0)"}
     rng = row["unstable_speed_ranges_m_s"]
     v = p.v if row["growth_rate_per_s"] > 0 or not rng else 0.5 * (rng[0][0] + rng[0][1])
+    if hp.nonlinear_v > 0:
+        v = hp.nonlinear_v
     pp = p.replace(v=v)
     try:
         r = simulate_fmu(tyre, pp, hp.nonlinear_t_end, psidot0=-2.0, hp=hp)
