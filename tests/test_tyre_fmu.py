@@ -304,3 +304,11 @@ def test_harness_growth_at_one_speed_tmeasy_and_straight_tangent(tyre_fmu):
         assert g["growth_rate_per_s"] == pytest.approx(fm["growth_rate"], rel=1e-2), model
         assert g["frequency_hz"] == pytest.approx(fm["frequency_hz"], rel=1e-3), model
         assert np.isfinite(g["growth_rate_per_s"])
+
+
+@pytest.mark.parametrize("kw,needle", [({"n_comm": 40.5}, "'n_comm'"), ({"n_comm": 2}, "'n_comm'"),
+                                       ({"h_max": 0.0}, "'h_max'"), ({"v_tol": -1.0}, "'v_tol'"),
+                                       ({"n_scan": 1}, "'n_scan'")])
+def test_harness_settings_validated_in_params(kw, needle):
+    with pytest.raises(ParameterError, match=needle):
+        TyreHarnessParams(**kw)
