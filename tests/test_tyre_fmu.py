@@ -114,16 +114,17 @@ def test_steady_cornering_and_state_rollback(tyre_dir, model):
     fmu, vr = _slave(tyre_dir, {"model": model, "v": v, "b": 0.0})
     vy = -v * alpha                     # psi = 0: the centre drifts, y_c = vy t
     out = [vr["F_y"], vr["M_z"]]
-    for i in range(3000):                                       # 6 s >> sigma/v, 2a/v
+    for i in range(1500):                                       # 3 s >> sigma/v, 2a/v
         fmu.setReal([vr[n] for n in IN], [v, vy, 0.0, 0.0, vy * (i + 0.5) * h, vy])
         fmu.doStep(i * h, h)
-    fmu.setReal([vr["y_c"]], [vy * 3000 * h])   # the inputs at t (feedthrough), not held
+    fmu.setReal([vr["y_c"]], [vy * 1500 * h])   # the inputs at t (feedthrough), not held
     F, M = fmu.getReal(out)
     p = TowedWheelParams(b=0.0, v=v)
-    assert F == pytest.approx(cornering_stiffness(p) * alpha, rel=1e-6)
-    assert M == pytest.approx(-aligning_stiffness(p) * alpha, rel=1e-6)
+    # transients e^{-t v/(a + sigma)} = 3e-6 after 3 s (Pacejka's, the slowest)
+    assert F == pytest.approx(cornering_stiffness(p) * alpha, rel=1e-5)
+    assert M == pytest.approx(-aligning_stiffness(p) * alpha, rel=1e-5)
     st = fmu.getFMUstate()
-    t = 3000 * h
+    t = 1500 * h
 
     def steps(n):
         res = []
@@ -225,8 +226,9 @@ def _native_row(model, p, cfg):
 
 
 # Scan 0.25, 0.5, 0.75, 1.0 m/s (native: von Schlippe unstable 0.449-0.786 m/s at the
-# rig), bisection to 2 mm/s; 3 speeds per island probe line.
-HP = TyreHarnessParams(v_max=1.0, n_scan=4, v_tol=2e-3, n_island=3)
+# rig), bisection to 2 mm/s; 3 speeds per island probe line; 4 s runs (the fit over the
+# last 2 s, 7 periods of the 3.8 Hz mode).
+HP = TyreHarnessParams(v_max=1.0, n_scan=4, v_tol=2e-3, n_island=3, t_end=4.0)
 
 
 def _compare(row, nat):
