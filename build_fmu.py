@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Build ``dist/TowedWheel.fmu`` (FMI 2.0 co-simulation) with pythonfmu.
 
-    python build_fmu.py [--dest dist]
+    python build_fmu.py [--dest dist] [--car] [--tyres]
+
+(``--car``: also ``TowingCar.fmu``; ``--tyres``: also ``TyreModels.fmu``, the reference
+tyre models behind the caster-wheel tyre interface, ``docs/tyre_models.md`` section 7.)
 
 Steps:
 1. Copy the ``towedwheel`` package into a build folder under a name unique to this build
