@@ -131,9 +131,10 @@ class Logger:
 
         self.cb = fmi2CallbackFunctions()
         self.cb.logger = fmi2CallbackLoggerTYPE(log)
-        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(ctypes.CDLL(None).calloc)
-        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(ctypes.CDLL(None).free)
-        self.cb.allocateMemory.restype = ctypes.c_void_p
+        # fmpy's calloc/free have pointer-sized return types (a bare CDLL(None).calloc
+        # returns int and would truncate 64-bit pointers)
+        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
 
 
 def _slave(unzipped, name="tw", logger=None, start=None):

@@ -267,13 +267,16 @@ def _nonlinear(model, p, v_probe, cfg) -> dict:
 def run(param_files: dict[str, Path] | None = None, cfg: BenchmarkConfig | None = None,
         progress=None) -> tuple[list[dict], dict]:
     """All rows (one per model and parameter set) and the chart data for the plots."""
-    from ..parallel import process_mapper
+    from ..sweep import SweepOptions, dask_mapper
 
     cfg = cfg or BenchmarkConfig()
     files = param_files or default_param_files()
     rows: list[dict] = []
     charts: dict[str, Any] = {}
-    with process_mapper(cfg.workers) as mapper:
+    # the grids run on the Dask sweep machinery (a LocalCluster of cfg.workers
+    # single-threaded processes; in this process when workers == 1)
+    opts = SweepOptions(workers=max(1, cfg.workers), serial=cfg.workers <= 1, progress=False)
+    with dask_mapper(opts, desc="tyre grids") as mapper:
         for set_name, path in files.items():
             p = load_params(path) if not isinstance(path, TowedWheelParams) else path
             d = to_dimensionless(p)

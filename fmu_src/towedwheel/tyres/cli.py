@@ -26,7 +26,8 @@ def register(sub) -> None:
     b.add_argument("--models", nargs="+", default=None, help="subset of the models")
     b.add_argument("--grid", type=int, nargs=2, default=(40, 32), metavar=("NV", "NL"),
                    help="(V, L) grid of certified counts (default 40 32)")
-    b.add_argument("--workers", type=int, default=1, help="worker processes for the grids")
+    b.add_argument("--workers", type=int, default=2,
+                   help="Dask LocalCluster workers for the grids (1: in this process)")
     b.add_argument("--tm-set", metavar="NAME=VALUE", action="append", default=[],
                    help="TMeasy curve parameters (TyreModelParams), e.g. tm_sM_rel=0.5")
     b.add_argument("--string-nonlinear-t-end", type=float, default=20.0, metavar="S",
