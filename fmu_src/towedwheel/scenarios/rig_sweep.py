@@ -125,16 +125,18 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
     common = dict(fmu_dir=fdir, params=params, t_end=s.t_end, h=s.h, window=s.window)
     cache = out / "cache"
     tasks = []
-    for v in vs:
-        for tag, pd in (("small", s.psidot_small), ("large", s.psidot_large)):
-            kw = dict(common, v=float(v), psidot0=float(pd))
-            tasks.append((task_key(f"run-{tag}", **{k: kw[k] for k in kw if k != "fmu_dir"}),
-                          single_run, kw))
+    # longest tasks first (the two sequential sweeps, then the fast speeds), so that the
+    # workers finish together
     for tag, order, pd in (("up", vs, s.psidot_small), ("down", vs[::-1], s.psidot_large)):
         kw = dict(common, vs=[float(v) for v in order], psidot0=float(pd))
         key = task_key(f"sweep-{tag}", **{k: kw[k] for k in kw if k != "fmu_dir"})
         kw["cache_dir"] = str(cache / key)
         tasks.append((key, sequential_sweep, kw))
+    for v in vs[::-1]:
+        for tag, pd in (("small", s.psidot_small), ("large", s.psidot_large)):
+            kw = dict(common, v=float(v), psidot0=float(pd))
+            tasks.append((task_key(f"run-{tag}", **{k: kw[k] for k in kw if k != "fmu_dir"}),
+                          single_run, kw))
     res = run_tasks(tasks, cache_dir=cache, options=sweep, desc="rig speed sweep")
     small, large = {}, {}
     for key, r in res.items():
