@@ -47,7 +47,8 @@ def test_micro_shimmy_M(fmu, tmp_path):
     assert s["no_sliding"]["amplitude_rad"] < np.pi / 4        # paper: somewhat below pi/4
     assert s["no_sliding"]["amplitude_rad"] > 0.3              # a large orbit, not decay
     assert s["no_sliding"]["q_max_m"] > 0.05                   # paper: nearly 100 mm
-    assert s["sliding"]["amplitude_rad"] < 0.025               # paper: < 0.016 (see README)
+    assert all(s["paper_checks"].values())
+    assert s["sliding"]["amplitude_rad"] < 0.016               # paper: below 0.016 rad
     assert s["sliding"]["amplitude_rad"] < 0.1 * s["no_sliding"]["amplitude_rad"]
     for case in ("sliding", "no_sliding"):
         assert abs(s[case]["frequency_hz"] / fn - 1) < 0.1     # peaks near f_n = 2 Hz

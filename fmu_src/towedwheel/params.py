@@ -533,12 +533,12 @@ def check_inputs(v: float, w: float = 0.0, wdot: float = 0.0) -> None:
 class MicroShimmySettings:
     """micro_shimmy_M: Fig. 5, with and without sliding."""
 
-    t_end: float = _p("s", "simulated time", Range(1.0, 1e5), 20.0)
+    t_end: float = _p("s", "simulated time", Range(1.0, 1e5), 60.0)
     h: float = _p("s", "communication step of the FMU run", Range(1e-5, 1.0), 1e-3)
     psi0: float = _p("rad", "initial caster angle", Range(-1.0, 1.0), 0.0)
     psidot0: float = _p("rad/s", "initial caster angular velocity", Range(-100.0, 100.0), -2.0)
     t_star: float = _p("s", "time of the deformation snapshot q*(x) (<= t_end)",
-                       Range(0.0, 1e5), 19.0)
+                       Range(0.0, 1e5), 59.0)
     window: float = _p("s", "final window for amplitudes, spectra and mean powers",
                        Range(0.1, 1e5), 12.0)
 
