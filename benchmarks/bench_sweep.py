@@ -11,6 +11,7 @@ neither configuration pays the compilation.
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 import tempfile
@@ -57,3 +58,7 @@ def main():
 
 if __name__ == "__main__":
     main()
+    # pythonfmu FMUs that ran in this process occasionally corrupt the heap in library
+    # destructors at interpreter exit: the table is printed, leave without them
+    sys.stdout.flush()
+    os._exit(0)

@@ -15,7 +15,6 @@ several FMUs built with pythonfmu can live in one process.
 """
 
 import importlib
-import json
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
@@ -114,6 +113,7 @@ class TowedWheel(Fmi2Slave):
         return True
 
     # -- FMU state: the registered variables and the whole solver state ----------------
+    # (a JSON-able dict, so pythonfmu's default JSON serialisation applies)
     def _get_fmu_state(self):
         return {"vars": self._values(),
                 "driver": None if self._driver is None else self._driver.get_state(),
@@ -135,11 +135,3 @@ class TowedWheel(Fmi2Slave):
             self._error = f"{type(exc).__name__}: {exc}"
             self._driver = None
             self.log(f"TowedWheel: cannot restore state: {self._error}", Fmi2Status.error)
-
-    @staticmethod
-    def _fmu_state_to_bytes(state):
-        return json.dumps(state).encode("utf-8")
-
-    @staticmethod
-    def _fmu_state_from_bytes(state):
-        return json.loads(state.decode("utf-8"))

@@ -8,7 +8,6 @@ raised (see TowedWheel.py). ``build_fmu.py`` gives the bundled package its own n
 """
 
 import importlib
-import json
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
@@ -116,11 +115,3 @@ class TowingCar(Fmi2Slave):
                 self._publish()
         except Exception as exc:  # noqa: BLE001
             self.log(f"TowingCar: cannot restore state: {exc}", Fmi2Status.error)
-
-    @staticmethod
-    def _fmu_state_to_bytes(state):
-        return json.dumps(state).encode("utf-8")
-
-    @staticmethod
-    def _fmu_state_from_bytes(state):
-        return json.loads(state.decode("utf-8"))

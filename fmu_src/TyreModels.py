@@ -19,7 +19,6 @@ store values; bad parameters are logged (fmi2Error) when initialisation ends and
 """
 
 import importlib
-import json
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
@@ -143,11 +142,3 @@ class TyreModels(Fmi2Slave):
             self._error = f"{type(exc).__name__}: {exc}"
             self._stepper = None
             self.log(f"TyreModels: cannot restore state: {self._error}", Fmi2Status.error)
-
-    @staticmethod
-    def _fmu_state_to_bytes(state):
-        return json.dumps(state).encode("utf-8")
-
-    @staticmethod
-    def _fmu_state_from_bytes(state):
-        return json.loads(state.decode("utf-8"))
