@@ -18,20 +18,15 @@ import importlib
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
-from pythonfmu.variables import Boolean, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
 
 _PKG = "towedwheel"
 
 _iface = importlib.import_module(_PKG + ".fmu_interface")
 _cosim = importlib.import_module(_PKG + ".cosim")
 _nl = importlib.import_module(_PKG + ".nonlinear.solver")
+_common = importlib.import_module(_PKG + ".fmu_common")
 
-_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
-_CAUS = {"input": Fmi2Causality.input, "parameter": Fmi2Causality.parameter,
-         "output": Fmi2Causality.output}
-_VARI = {"continuous": Fmi2Variability.continuous, "fixed": Fmi2Variability.fixed,
-         "tunable": Fmi2Variability.tunable, "discrete": Fmi2Variability.discrete}
 
 
 class TowedWheel(Fmi2Slave):
@@ -45,15 +40,13 @@ class TowedWheel(Fmi2Slave):
         self._vars = _iface.VARIABLES
         index = _cosim.CoSimDriver._index
         for var in self._vars:
-            cls = _TYPES[var.type]
-            kw = dict(causality=_CAUS[var.causality], description=var.description)
+            getter = None
             if var.causality != "output":
                 setattr(self, var.name, var.start)
-                kw["variability"] = _VARI[var.variability]
             else:
                 # outputs are read straight from the driver when the importer asks
-                kw["getter"] = (lambda n=var.name, i=index.get(var.name): self._output(n, i))
-            self.register_variable(cls(var.name, **kw))
+                getter = (lambda n=var.name, i=index.get(var.name): self._output(n, i))
+            self.register_variable(_common.scalar_variable(var, getter))
         self._outputs = [v.name for v in self._vars if v.causality == "output"]
         self._ivisc = index["W_visc"]
         self._islip = index["W_slip"]

@@ -22,20 +22,15 @@ import importlib
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
-from pythonfmu.variables import Boolean, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
 
 _PKG = "towedwheel"
 
 _vars = importlib.import_module(_PKG + ".tyres.fmu_variables")
 _adapter = importlib.import_module(_PKG + ".tyres.fmu_adapter")
 _base = importlib.import_module(_PKG + ".tyres.base")
+_common = importlib.import_module(_PKG + ".fmu_common")
 
-_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
-_CAUS = {"input": Fmi2Causality.input, "parameter": Fmi2Causality.parameter,
-         "output": Fmi2Causality.output}
-_VARI = {"continuous": Fmi2Variability.continuous, "fixed": Fmi2Variability.fixed,
-         "tunable": Fmi2Variability.tunable, "discrete": Fmi2Variability.discrete}
 
 
 class TyreModels(Fmi2Slave):
@@ -50,10 +45,7 @@ class TyreModels(Fmi2Slave):
         self._vars = _vars.TYRE_VARIABLES
         for var in self._vars:
             setattr(self, var.name, var.start)
-            kw = dict(causality=_CAUS[var.causality], description=var.description)
-            if var.causality != "output":
-                kw["variability"] = _VARI[var.variability]
-            self.register_variable(_TYPES[var.type](var.name, **kw))
+            self.register_variable(_common.scalar_variable(var))
         self._inputs = [v.name for v in self._vars if v.causality == "input"]
         self._input_vrs = {vr for vr, v in self.vars.items() if v.name in self._inputs}
         self._stepper = None
