@@ -10,9 +10,8 @@ import math
 from towedwheel.params import TowedWheelParams, to_dimensionless
 
 
-def D14(lam: complex, p: TowedWheelParams) -> complex:
-    d = to_dimensionless(p)
-    V, L, S, z, B = d.V, d.L, d.Sigma, d.zeta, d.B
+def D14_dimensionless(lam: complex, V, L, S, z, B) -> complex:
+    """Eq. (14) in the dimensionless parameters V, L, Sigma, zeta, B."""
     N = L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
     e = cmath.exp(-lam)
     t1 = V ** 2 * S * lam ** 3 + (2 * V ** 2 + 2 * z * V * S) * lam ** 2 + (S + 4 * z * V) * lam
@@ -25,18 +24,29 @@ def D14(lam: complex, p: TowedWheelParams) -> complex:
     return t1 + t2 + t3 + t4
 
 
-def root_near_natural(p: TowedWheelParams) -> tuple[float, float]:
-    """(growth rate 1/s, frequency Hz) of the root of (14) found from lambda = i/V."""
+def D14(lam: complex, p: TowedWheelParams) -> complex:
     d = to_dimensionless(p)
-    lam = 1j / d.V
+    return D14_dimensionless(lam, d.V, d.L, d.Sigma, d.zeta, d.B)
+
+
+def D14_dimensionless_root(V, L, S, z, B, lam0: complex) -> complex:
+    """The root of (14) that Newton's method (central-difference derivative) reaches
+    from lam0; asserts convergence (|D| < 1e-9)."""
+    lam = complex(lam0)
+    f = lambda x: D14_dimensionless(x, V, L, S, z, B)
     for _ in range(100):
         h = 1e-7 * max(1.0, abs(lam))
-        f = D14(lam, p)
-        df = (D14(lam + h, p) - D14(lam - h, p)) / (2 * h)
-        step = f / df
+        step = f(lam) / ((f(lam + h) - f(lam - h)) / (2 * h))
         lam -= step
         if abs(step) < 1e-14 * abs(lam):
             break
-    assert abs(D14(lam, p)) < 1e-9, "Newton did not converge"
+    assert abs(f(lam)) < 1e-9, "Newton did not converge"
+    return lam
+
+
+def root_near_natural(p: TowedWheelParams) -> tuple[float, float]:
+    """(growth rate 1/s, frequency Hz) of the root of (14) found from lambda = i/V."""
+    d = to_dimensionless(p)
+    lam = D14_dimensionless_root(d.V, d.L, d.Sigma, d.zeta, d.B, 1j / d.V)
     scale = p.v / (2 * p.a)
     return lam.real * scale, abs(lam.imag) * scale / (2 * math.pi)

@@ -79,22 +79,55 @@ def test_rig_speed_sweep_on_local_dask_cluster(fmu, tmp_path):
     assert s2["wall_s"] < s["wall_s"]
 
 
+def _snapshot(folder: Path) -> dict:
+    """{relative path: (bytes, mtime_ns)} of every file below folder."""
+    return {f.relative_to(folder).as_posix(): (f.read_bytes(), f.stat().st_mtime_ns)
+            for f in sorted(folder.rglob("*")) if f.is_file()}
+
+
 def test_interrupted_sweep_resumes(fmu, tmp_path):
-    settings = dict(v_min=0.5, v_max=0.6, n_speeds=2, t_end=5.0, window=2.0)
+    """Resume after an interruption: the same results byte for byte, the finished cache
+    files are not rewritten, and the state-carrying sweep restarts from the serialised
+    FMU state of its last finished speed (an off-by-one resume recomputes a finished
+    speed and fails both checks)."""
+    settings = dict(v_min=0.5, v_max=0.6, n_speeds=3, t_end=3.0, window=1.0)
     opts = SweepOptions(serial=True, progress=False)
-    s1 = run_scenario("rig_speed_sweep", tmp_path, settings=settings, fmu=fmu, sweep=opts)
+    run_scenario("rig_speed_sweep", tmp_path, settings=settings, fmu=fmu, sweep=opts)
+    first_csv = (tmp_path / "bifurcation.csv").read_bytes()
     cache = tmp_path / "cache"
+    before = _snapshot(cache)
+    # as if interrupted: one independent run and the down-sweep's last two speeds missing
     victim = sorted(cache.glob("run-large-*.json"))[0]
-    victim.unlink()                                            # as if interrupted there
-    # the state-carrying sweep resumes from its last serialised FMU state
-    sweep_dirs = [d for d in cache.iterdir() if d.is_dir() and d.name.startswith("sweep-down")]
-    (cache / f"{sweep_dirs[0].name}.json").unlink()
-    (sweep_dirs[0] / "speed0001.json").unlink()
-    s2 = run_scenario("rig_speed_sweep", tmp_path, settings=settings, fmu=fmu, sweep=opts)
-    assert victim.exists()
-    a = (tmp_path / "bifurcation.csv").read_text()
-    assert s1["peak_slip_power_w"] == pytest.approx(s2["peak_slip_power_w"], rel=1e-12)
-    assert len(a.splitlines()) == 3
+    victim.unlink()
+    sweep_dir = [d for d in cache.iterdir() if d.is_dir() and d.name.startswith("sweep-down")][0]
+    (cache / f"{sweep_dir.name}.json").unlink()
+    for k in (1, 2):
+        (sweep_dir / f"speed{k:04d}.json").unlink()
+    removed = {victim.relative_to(cache).as_posix(), f"{sweep_dir.name}.json",
+               f"{sweep_dir.name}/speed0001.json", f"{sweep_dir.name}/speed0002.json"}
+    run_scenario("rig_speed_sweep", tmp_path, settings=settings, fmu=fmu, sweep=opts)
+    after = _snapshot(cache)
+    assert set(after) == set(before)
+    for name, (data, mtime) in before.items():
+        assert after[name][0] == data, f"{name} differs after the resume"
+        if name not in removed:
+            assert after[name][1] == mtime, f"{name} was rewritten by the resume"
+    assert (tmp_path / "bifurcation.csv").read_bytes() == first_csv
+
+
+def test_cache_key_names_code_and_fmu():
+    """A cached result is tied to the code version and to the FMU (its GUID)."""
+    from towedwheel import sweep
+    k = sweep.task_key("run", v=0.5, fmu_guid="{a}")
+    assert k == sweep.task_key("run", v=0.5, fmu_guid="{a}")
+    assert k != sweep.task_key("run", v=0.5, fmu_guid="{b}")
+    saved = sweep._CODE_VERSION[:]
+    try:
+        sweep._CODE_VERSION[:] = ["0.0.0+other"]
+        assert k != sweep.task_key("run", v=0.5, fmu_guid="{a}")
+    finally:
+        sweep._CODE_VERSION[:] = saved
+    assert sweep.code_version().startswith(__import__("towedwheel").__version__ + "+")
 
 
 def test_stability_charts(fmu, tmp_path):

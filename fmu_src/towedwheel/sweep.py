@@ -24,7 +24,7 @@ from typing import Any, Callable, Iterable
 
 from .params import ParameterError
 
-__all__ = ["SweepOptions", "run_tasks", "task_key", "dask_mapper"]
+__all__ = ["SweepOptions", "run_tasks", "task_key", "code_version", "dask_mapper"]
 
 
 @dataclass(frozen=True)
@@ -40,9 +40,35 @@ class SweepOptions:
                                  f"workers must be an integer in [1, 256]")
 
 
+_CODE_VERSION: list[str] = []
+
+
+def code_version() -> str:
+    """The package version and a hash of its Python sources and compiled libraries.
+
+    Part of every cache key (``task_key``): a result cached by other code is never
+    reused, so a sweep re-run after a code change recomputes instead of mixing old and
+    new numbers.
+    """
+    if not _CODE_VERSION:
+        from . import __version__
+        root = Path(__file__).resolve().parent
+        h = hashlib.sha1(__version__.encode())
+        files = [f for f in root.rglob("*") if f.suffix in (".py", ".so", ".dll", ".dylib")
+                 and "__pycache__" not in f.parts]
+        for f in sorted(files):
+            h.update(f.relative_to(root).as_posix().encode())
+            h.update(f.read_bytes())
+        _CODE_VERSION.append(f"{__version__}+{h.hexdigest()[:12]}")
+    return _CODE_VERSION[0]
+
+
 def task_key(prefix: str, **kw) -> str:
-    """A stable file-name key for a task from its arguments."""
-    blob = json.dumps(kw, sort_keys=True, default=str).encode()
+    """A stable file-name key for a task from its arguments and ``code_version()``.
+
+    Callers whose tasks run an FMU pass its GUID among ``kw`` (a rebuilt FMU is other
+    code too)."""
+    blob = json.dumps(dict(kw, _code=code_version()), sort_keys=True, default=str).encode()
     return f"{prefix}-{hashlib.sha1(blob).hexdigest()[:12]}"
 
 

@@ -93,6 +93,21 @@ def root_radius(p, shift: float = 0.0) -> float:
     return 1.02 * R + 1e-3
 
 
+def _D_scale(c: Coefficients, shift: float, rho: np.ndarray) -> np.ndarray:
+    """Upper bound of the sum of the magnitudes of the terms of D for Re lambda >= -shift,
+    |lambda| <= rho: |d_m| rho^m + b(rho) (``_rest_poly``).  Rounding in the evaluation
+    of D is below ROUND_REL times this (docs/linear_analysis.md, section 3)."""
+    m, dm, b = _rest_poly(c, shift)
+    rho = np.asarray(rho, dtype=float)
+    return abs(dm) * rho ** m + np.polynomial.polynomial.polyval(rho, b)
+
+
+# Relative rounding of an evaluated characteristic function against the sum of the
+# magnitudes of its terms: ~100 floating-point operations give at most ~100 u = 1.1e-14;
+# 1e-12 leaves a factor 90 on top.  The certified-sampling test keeps this margin.
+ROUND_REL = 1e-12
+
+
 def _dD_bound(c: Coefficients, shift: float, rho: np.ndarray) -> np.ndarray:
     """Upper bound of |D'(lambda)| for Re lambda >= -shift, |lambda| <= rho."""
     eE, A, dA, g, dg = _bounds(c, shift)
@@ -108,24 +123,31 @@ def _track_phase(c: Coefficients, shift: float, path, s_end: float, rho_of_s,
     """Certified total change of arg D along path(s), s in [0, s_end] (arclength)."""
     return track_phase_fn(lambda z: D_and_dD(z, c, derivative=False)[0],
                           lambda rho: _dD_bound(c, shift, rho), shift, path, s_end,
-                          rho_of_s, n0=n0, max_points=max_points)
+                          rho_of_s, n0=n0, max_points=max_points,
+                          fscale=lambda rho: _D_scale(c, shift, rho))
 
 
 def track_phase_fn(fun, dbound, shift: float, path, s_end: float, rho_of_s,
-                   n0: int = 48, max_points: int = 200_000):
+                   n0: int = 48, max_points: int = 200_000, *, fscale):
     """Certified total change of arg f along path(s), s in [0, s_end] (arclength).
 
     ``fun(z)`` evaluates f (vectorised); ``dbound(rho)`` bounds |f'| on
-    {Re z >= -shift, |z| <= rho}.  Refines intervals until M(interval) * h < max(|f|
-    at the two ends), so no winding can be missed (docs/linear_analysis.md).
+    {Re z >= -shift, |z| <= rho}; ``fscale(rho)`` bounds the sum of the magnitudes of
+    the terms of f there (its rounding is below ROUND_REL times that).  Refines
+    intervals until M h (1 + ROUND_REL) + ROUND_REL fscale < max(|f| at the two ends):
+    then the computed samples certify that f has no zero on the interval, whatever the
+    rounding of f and of the bound, so no winding can be missed
+    (docs/linear_analysis.md).
     """
     s = np.linspace(0.0, s_end, n0 + 1)
     Dv = fun(path(s))
     for _ in range(60):
         h = np.diff(s)
-        M = dbound(np.maximum(rho_of_s(s[:-1]), rho_of_s(s[1:])))
+        M = dbound(np.maximum(rho_of_s(s[:-1]), rho_of_s(s[1:])))  # before rounding
         a = np.abs(Dv)
-        bad = M * h >= np.maximum(a[:-1], a[1:])
+        rho = np.maximum(rho_of_s(s[:-1]), rho_of_s(s[1:]))
+        err = ROUND_REL * fscale(rho)
+        bad = M * h * (1.0 + ROUND_REL) + err >= np.maximum(a[:-1], a[1:])
         if not bad.any():
             break
         if s.size > max_points or h[bad].min() < 1e-14 * max(1.0, s_end):
@@ -156,15 +178,17 @@ def count_roots_right_of(p, x0: float = 0.0) -> int:
     c = p if isinstance(p, Coefficients) else coefficients(p)
     return count_roots_fn(lambda z: D_and_dD(z, c, derivative=False)[0],
                           lambda shift, rho: _dD_bound(c, shift, rho),
-                          lambda shift: root_radius(c, shift), x0)
+                          lambda shift: root_radius(c, shift), x0,
+                          fscale=lambda shift, rho: _D_scale(c, shift, rho))
 
 
-def count_roots_fn(fun, dbound, radius, x0: float = 0.0) -> int:
+def count_roots_fn(fun, dbound, radius, x0: float = 0.0, *, fscale) -> int:
     """Certified number of zeros with Re z > x0 of any real-symmetric f (f(conj z) = conj f(z)).
 
     The machinery of ``count_roots_right_of`` for a general characteristic function:
     ``fun(z)`` evaluates f (vectorised), ``dbound(shift, rho)`` bounds |f'| on
-    {Re z >= -shift, |z| <= rho} and ``radius(shift)`` is an R with no zero in
+    {Re z >= -shift, |z| <= rho}, ``fscale(shift, rho)`` bounds the sum of the
+    magnitudes of its terms there, and ``radius(shift)`` is an R with no zero in
     {Re z >= -shift, |z| >= R}.  Used by the tyre models (``towedwheel.tyres``).
     """
     shift = -x0
@@ -194,7 +218,8 @@ def count_roots_fn(fun, dbound, radius, x0: float = 0.0) -> int:
         s = np.asarray(s, dtype=float)
         return np.where(s <= arc_len, R, np.abs(path(s)))
 
-    dphase, _, _ = track_phase_fn(fun, lambda r: dbound(shift, r), shift, path, total, rho)
+    dphase, _, _ = track_phase_fn(fun, lambda r: dbound(shift, r), shift, path, total, rho,
+                                  fscale=lambda r: fscale(shift, r))
     n = dphase / math.pi
     nr = round(n)
     if abs(n - nr) > 1e-6:  # pragma: no cover - would mean a bug in the bounds

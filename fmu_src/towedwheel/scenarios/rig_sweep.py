@@ -123,20 +123,25 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
     lin = rightmost_along_v(base, np.linspace(s.v_min, s.v_max, 200))
     params = {k: getattr(base, k) for k in base.__dataclass_fields__ if k != "v"}
     common = dict(fmu_dir=fdir, params=params, t_end=s.t_end, h=s.h, window=s.window)
+    # the cache keys name the FMU by its GUID (the extraction folder is not part of them)
+    from fmpy.model_description import read_model_description
+    guid = read_model_description(fdir).guid
     cache = out / "cache"
     tasks = []
     # longest tasks first (the two sequential sweeps, then the fast speeds), so that the
     # workers finish together
     for tag, order, pd in (("up", vs, s.psidot_small), ("down", vs[::-1], s.psidot_large)):
         kw = dict(common, vs=[float(v) for v in order], psidot0=float(pd))
-        key = task_key(f"sweep-{tag}", **{k: kw[k] for k in kw if k != "fmu_dir"})
+        key = task_key(f"sweep-{tag}", fmu_guid=guid,
+                       **{k: kw[k] for k in kw if k != "fmu_dir"})
         kw["cache_dir"] = str(cache / key)
         tasks.append((key, sequential_sweep, kw))
     for v in vs[::-1]:
         for tag, pd in (("small", s.psidot_small), ("large", s.psidot_large)):
             kw = dict(common, v=float(v), psidot0=float(pd))
-            tasks.append((task_key(f"run-{tag}", **{k: kw[k] for k in kw if k != "fmu_dir"}),
-                          single_run, kw))
+            key = task_key(f"run-{tag}", fmu_guid=guid,
+                           **{k: kw[k] for k in kw if k != "fmu_dir"})
+            tasks.append((key, single_run, kw))
     res = run_tasks(tasks, cache_dir=cache, options=sweep, desc="rig speed sweep")
     small, large = {}, {}
     for key, r in res.items():

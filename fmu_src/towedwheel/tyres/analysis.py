@@ -179,11 +179,15 @@ def stability_changes_along_V(model: str, L: float, S: float, z: float, B: float
             else:
                 hi = mid
         Vc = 0.5 * (lo + hi)
+        entry = {"V": Vc, "from": int(c0), "to": int(c1)}
         try:
-            w = abs(rightmost(model, Vc, L, S, z, B, extra).rightmost.imag)
-        except Exception:  # pragma: no cover - boundary within rounding
-            w = float("nan")
-        out.append({"V": Vc, "omega": float(w), "from": int(c0), "to": int(c1)})
+            entry["omega"] = float(abs(rightmost(model, Vc, L, S, z, B, extra).rightmost.imag))
+        except RootOnContourError as exc:
+            # the bisection ended within rounding of the boundary root itself: the
+            # crossing speed stands, its frequency is not known; say why
+            entry["omega"] = float("nan")
+            entry["omega_missing"] = f"RootOnContourError: {exc}"
+        out.append(entry)
     return out
 
 

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..linear.dsubdivision import _L_to_u, _u_to_L, hopf_points_VL
+from ..linear.roots import RootOnContourError
 from ..params import (ParameterError, TowedWheelParams, TyreModelParams, load_params,
                       natural_frequency, to_dimensionless)
 from . import MODELS, analysis
@@ -196,17 +197,20 @@ def _along_v(model, p, d, cfg) -> dict:
     """Real part (1/s) and frequency (Hz) of the rightmost root against v at the set's l."""
     wn = natural_frequency(p)
     v = np.linspace(cfg.v_sweep_max / cfg.n_v_plot, cfg.v_sweep_max, cfg.n_v_plot)
-    re, f = [], []
+    re, f, missing = [], [], []
     for vi in v:
         V = vi / (2.0 * p.a * wn)
         try:
             lr = analysis.rightmost(model, V, d.L, d.Sigma, d.zeta, d.B, cfg.extra)
             re.append(lr.rightmost.real * vi / (2 * p.a))
             f.append(lr.rightmost.imag * vi / (2 * p.a) / (2 * math.pi))
-        except Exception:  # pragma: no cover - a root on the contour within rounding
+        except RootOnContourError as exc:
+            # a root within rounding of the counting contour: this speed lies on a
+            # stability boundary; the point is left out of the curve and said so
             re.append(float("nan"))
             f.append(float("nan"))
-    return {"v": v, "re_per_s": np.array(re), "f_hz": np.array(f)}
+            missing.append({"v": float(vi), "reason": f"RootOnContourError: {exc}"})
+    return {"v": v, "re_per_s": np.array(re), "f_hz": np.array(f), "missing": missing}
 
 
 def _vl_counts(model, p, cfg, mapper) -> dict:

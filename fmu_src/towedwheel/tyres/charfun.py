@@ -95,12 +95,21 @@ class QuasiPolynomial:
             out = out + eE * (P.polyval(rho, np.abs(self.dr)) + P.polyval(rho, np.abs(self.r)))
         return out
 
+    def scale(self, shift: float, rho):
+        """Sum of the magnitudes of the terms for Re lambda >= -shift, |lambda| <= rho
+        (bounds the rounding of the evaluation, ``roots.ROUND_REL``)."""
+        rho = np.asarray(rho, dtype=float)
+        out = P.polyval(rho, np.abs(self.p))
+        if not self.is_polynomial:
+            out = out + math.exp(shift) * P.polyval(rho, np.abs(self.r))
+        return out
+
     # roots
     def count_right_of(self, x0: float = 0.0) -> int:
         if self.is_polynomial:
             z = self.eigenvalues()
             return int(np.sum(z.real > x0))
-        return _roots.count_roots_fn(self, self.dbound, self.radius, x0)
+        return _roots.count_roots_fn(self, self.dbound, self.radius, x0, fscale=self.scale)
 
     def eigenvalues(self) -> np.ndarray:
         return np.roots(self.p[::-1])

@@ -268,16 +268,39 @@ def simulate_fmu(tyre: FmuTyre, p: TowedWheelParams, t_end: float, *, psi0: floa
 def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams) -> dict:
     """Growth rate (1/s) and frequency (Hz) of the caster with the tyre FMU at ``p``."""
     r = simulate_fmu(tyre, p, hp.t_end, psidot0=hp.psidot0, hp=hp)
+    mode = "oscillatory"
     try:
         fm = fit_mode(r["t"], r["psi"])
         g, f = fm["growth_rate"], fm["frequency_hz"]
         res = fm["relative_rms_residual"]
-    except ValueError:     # no oscillation: a real dominant root, slope of log|psi|
-        sel = r["t"] >= 0.5 * r["t"][-1]
-        g = float(np.polyfit(r["t"][sel], np.log(np.abs(r["psi"][sel]) + 1e-300), 1)[0])
-        f, res = 0.0, None
+    except ValueError as exc:
+        g, f, res = _real_mode(r["t"], r["psi"], exc)
+        mode = "real"
     return {"v": p.v, "l": p.l, "growth_rate_per_s": g, "frequency_hz": f,
-            "relative_rms_residual": res, "h": r["h"], "wall_s": r["wall_s"]}
+            "relative_rms_residual": res, "mode": mode, "h": r["h"], "wall_s": r["wall_s"]}
+
+
+def _real_mode(t, psi, why) -> tuple[float, float, float]:
+    """(rate, 0 Hz, relative rms residual) when the dominant root is real.
+
+    Accepted only when psi keeps one sign over the second half of the run (no zero
+    crossing: a real root dominates) and log|psi| is a straight line there (relative
+    rms residual of the exponential fit below 1e-2); anything else is a HarnessError
+    that says why the oscillatory fit failed (e.g. a window shorter than two periods).
+    """
+    sel = t >= 0.5 * t[-1]
+    ts, ys = t[sel], psi[sel]
+    if ys.size < 8 or not (np.all(ys > 0) or np.all(ys < 0)):
+        raise HarnessError(f"no growth rate: the oscillatory mode fit failed ({why}) and "
+                           f"psi changes sign in the window, so the dominant root is not "
+                           f"real; run longer (t_end) to cover at least two periods")
+    c = np.polyfit(ts, np.log(np.abs(ys)), 1)
+    fit = np.exp(np.polyval(c, ts))
+    res = float(np.sqrt(np.mean((np.abs(ys) - fit) ** 2)) / np.sqrt(np.mean(ys ** 2)))
+    if res > 1e-2:
+        raise HarnessError(f"no growth rate: no oscillation in the window and log|psi| is "
+                           f"not linear (relative rms residual {res:.2g} > 1e-2)")
+    return float(c[0]), 0.0, res
 
 
 def _crossing(fn, va, ga, vb, gb, tol):
