@@ -11,7 +11,8 @@ from towedwheel.master import (read_osp, run_libcosim_isolated, run_master, with
                                write_osp)
 from towedwheel.params import CarParams, VehicleLaneChangeSettings
 from towedwheel.scenarios import run_scenario
-from towedwheel.scenarios.vehicle import RECORD, hitch_energy_check, system_for
+from towedwheel.scenarios.vehicle import (RECORD, hitch_energy_check, system_for,
+                                          trailer_value)
 from towedwheel.vehicle.bicycle import BicycleCar, steady_state_cornering
 
 pytestmark = pytest.mark.fmu
@@ -99,8 +100,10 @@ def test_hitch_energy_bookkeeping(fmus):
     residual is the splitting error: it falls with the communication step."""
     res = []
     for h in (1e-3, 2.5e-4):
-        r = run_master(_system(fmus, h=h, dt=min(h, 2.5e-4)), 4.0, record=RECORD)
-        res.append(abs(hitch_energy_check(r, 10.0, 0.15)["relative_residual"]))
+        system = _system(fmus, h=h, dt=min(h, 2.5e-4))
+        r = run_master(system, 4.0, record=RECORD)
+        m, l_c = trailer_value(system, "m"), trailer_value(system, "l_c")
+        res.append(abs(hitch_energy_check(r, m, l_c)["relative_residual"]))
     assert res[0] < 0.05 and res[1] < 0.5 * res[0]
 
 
@@ -114,3 +117,18 @@ def test_vehicle_lane_change_scenario(fmus, tmp_path):
     import matplotlib.image as mpimg
     img = mpimg.imread(str(tmp_path / "vehicle_lane_change.png"))
     assert float(np.std(img[..., :3])) > 0.02
+
+
+def test_trailer_inertia_comes_from_the_system_or_the_fmu(fmus):
+    """The energy check uses the m and l_c the trailer runs with: the system's initial
+    values (OspSystemStructure.xml: Table 2's 10 kg, 0.15 m), else the FMU's start
+    values (0.1 m), never a default of the scenario's own."""
+    from towedwheel.master import with_overrides
+    from towedwheel.params import TowedWheelParams
+    system = _system(fmus)
+    assert trailer_value(system, "m") == 10.0 and trailer_value(system, "l_c") == 0.15
+    bare = with_overrides(system)
+    bare.initial["trailer"].pop("l_c")
+    assert trailer_value(bare, "l_c") == TowedWheelParams().l_c
+    with pytest.raises(KeyError, match="no variable 'l_cc'"):
+        trailer_value(bare, "l_cc")

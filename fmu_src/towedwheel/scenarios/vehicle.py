@@ -26,7 +26,7 @@ from ..master import read_osp, run_libcosim_isolated, run_master, with_overrides
 from ..params import TowedWheelParams, VehicleLaneChangeSettings
 from .fmu_runner import ensure_fmu
 
-__all__ = ["run", "RECORD", "system_for", "hitch_energy_check"]
+__all__ = ["run", "RECORD", "system_for", "hitch_energy_check", "trailer_value"]
 
 RECORD = {"car": ["X", "Y", "Y_hitch", "psi_c", "v", "w", "wdot", "P_hitch", "delta_applied"],
           "trailer": ["psi", "psidot", "F_hitch_x", "F_hitch_y", "P_slip", "P_tow", "W_tow",
@@ -41,6 +41,20 @@ def system_for(v: float, s: VehicleLaneChangeSettings, fmu=None, car_fmu=None, h
     base.simulators["car"] = ensure_fmu(car_fmu, "TowingCar").resolve()
     return with_overrides(base, {"car": {"U": v, "lane_offset": s.lane_offset},
                                  "trailer": {"v": v}}, h if h is not None else s.h)
+
+
+def trailer_value(system, name: str) -> float:
+    """The value the trailer FMU runs with: the system's initial value if it sets one,
+    else the start value in the FMU's model description (never a default of our own)."""
+    init = system.initial.get("trailer", {})
+    if name in init:
+        return float(init[name])
+    from fmpy.model_description import read_model_description
+    md = read_model_description(str(system.simulators["trailer"]))
+    for var in md.modelVariables:
+        if var.name == name:
+            return float(var.start)
+    raise KeyError(f"the trailer FMU has no variable '{name}'")
 
 
 def hitch_energy_check(r: dict, m: float, l_c: float) -> dict:
@@ -64,14 +78,14 @@ def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
     summary = {"scenario": "vehicle_lane_change", "runs": {}}
     for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
         system = system_for(v, s, fmu, car_fmu)
-        trailer = system.initial["trailer"]
+        m, l_c = (trailer_value(system, k) for k in ("m", "l_c"))
         r = run_master(system, s.t_end, record=RECORD)
         results[(where, "fmpy")] = r
         entry = {"v_m_s": v,
                  "max_abs_psi_rad": float(np.max(np.abs(r["trailer.psi"]))),
                  "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
                  "mean_slip_power_w": float(np.mean(r["trailer.P_slip"])),
-                 "energy": hitch_energy_check(r, trailer.get("m", 10.0), trailer.get("l_c", 0.15))}
+                 "energy": hitch_energy_check(r, m, l_c)}
         if s.libcosim:
             lc = run_libcosim_isolated(system, s.t_end, record=RECORD)
             results[(where, "libcosim")] = lc

@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Physics mutation check (issue 14): every mutation must make the default suite fail.
+
+    python tests/mutation/run_mutations.py [--only ID,ID] [--timeout S] [--report FILE]
+
+Not part of the default suite (it runs the suite once per mutation; minutes each).
+For each hand-written mutation in ``mutations.py`` it copies the files git tracks into
+a scratch folder, applies the one textual change (which must match exactly once, else
+the mutation list is stale and the run stops with an error), builds the compiled core
+there if the project has one, and runs the README's test command there with ``-x``
+(stop at the first failure).  A mutation is *killed* when the suite fails; the first
+failing test is reported as its killer.  A survivor exits with status 1.
+
+The scratch copy is imported through PYTHONPATH (it wins over the editable install),
+so the installed package is never touched.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from mutations import MUTATIONS  # noqa: E402
+
+
+def tracked_files() -> list[str]:
+    out = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT,
+                         capture_output=True, text=True, check=True).stdout
+    return [f for f in out.splitlines() if (ROOT / f).is_file()]
+
+
+def make_copy(dest: Path) -> None:
+    for f in tracked_files():
+        (dest / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / f, dest / f)
+
+
+def apply(dest: Path, mut: dict) -> None:
+    path = dest / mut["file"]
+    text = path.read_text()
+    count = text.count(mut["old"])
+    if count != 1:
+        raise SystemExit(f"mutation {mut['id']}: the text to change occurs {count} times in "
+                         f"{mut['file']} (must be exactly once): update mutations.py")
+    path.write_text(text.replace(mut["old"], mut["new"]))
+
+
+def build_native(dest: Path, env: dict) -> None:
+    """Compile the C core in the copy, if the project has one (setup.py build_ext)."""
+    if (dest / "setup.py").exists():
+        subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--inplace"],
+                       cwd=dest, env=env, check=True, capture_output=True)
+
+
+def run_one(mut: dict, timeout: float) -> dict:
+    with tempfile.TemporaryDirectory(prefix=f"mut-{mut['id']}-") as tmp:
+        dest = Path(tmp)
+        make_copy(dest)
+        apply(dest, mut)
+        env = dict(os.environ, PYTHONPATH=f"{dest / 'fmu_src'}{os.pathsep}{dest}",
+                   MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1")
+        build_native(dest, env)
+        t0 = time.perf_counter()
+        try:
+            r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
+                                "no:cacheprovider", *mut.get("tests", [])], cwd=dest, env=env,
+                               capture_output=True, text=True, timeout=timeout)
+            rc, out = r.returncode, r.stdout + r.stderr
+        except subprocess.TimeoutExpired as exc:
+            rc, out = "timeout", (exc.stdout or b"").decode(errors="replace")
+        wall = time.perf_counter() - t0
+    killer = re.findall(r"^FAILED (\S+)", out, flags=re.M)
+    err = re.findall(r"^ERROR (\S+)", out, flags=re.M)
+    return dict(id=mut["id"], what=mut["what"], file=mut["file"], rc=rc,
+                killed=rc != 0, killer=(killer or err or [f"rc={rc}"])[0], wall_s=wall)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", default=None, help="comma-separated mutation ids")
+    ap.add_argument("--timeout", type=float, default=1800.0,
+                    help="seconds per mutation run (default 1800)")
+    ap.add_argument("--report", default=None, help="also write the table (Markdown) here")
+    a = ap.parse_args()
+    muts = MUTATIONS
+    if a.only:
+        ids = a.only.split(",")
+        unknown = set(ids) - {m["id"] for m in MUTATIONS}
+        if unknown:
+            ap.error(f"unknown mutation id(s) {sorted(unknown)}")
+        muts = [m for m in MUTATIONS if m["id"] in ids]
+    rows = []
+    for m in muts:
+        r = run_one(m, a.timeout)
+        rows.append(r)
+        print(f"{r['id']:22s} {'killed' if r['killed'] else 'SURVIVED':8s} "
+              f"{r['wall_s']:7.1f} s  {r['killer']}", flush=True)
+    lines = ["| id | mutation | file | killed by | s |", "|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| `{r['id']}` | {r['what']} | `{r['file']}` | "
+                     f"{'`' + r['killer'] + '`' if r['killed'] else '**survived**'} | "
+                     f"{r['wall_s']:.0f} |")
+    table = "\n".join(lines)
+    print("\n" + table)
+    if a.report:
+        Path(a.report).write_text(table + "\n")
+    survivors = [r["id"] for r in rows if not r["killed"]]
+    if survivors:
+        print(f"\nsurvivors: {', '.join(survivors)}")
+    return 1 if survivors else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
