@@ -1,10 +1,10 @@
 """Fig. 5 of the paper at point M (Table 1): psi(0) = 0, q(x, 0) = 0, psidot(0) = -2 rad/s.
 
-Default run: the fast scheme, 60 s, with and without sliding (about 1 s each).
-Opt-in (TOWEDWHEEL_SLOW=1): the reference scheme and the mesh-convergence table."""
+The fast scheme, 60 s, with and without sliding (about 1 s each), and its agreement with
+the paper's reference scheme (a few seconds).  The tight pins of these numbers (stored
+references, convergence bands) are in test_pinned_physics.py."""
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -15,8 +15,6 @@ from towedwheel.params import SolverOptions, TowedWheelParams
 
 M = TowedWheelParams()
 FIG5 = dict(psi0=0.0, psidot0=-2.0)
-slow = pytest.mark.skipif(not os.environ.get("TOWEDWHEEL_SLOW"),
-                          reason="slow: set TOWEDWHEEL_SLOW=1")
 
 
 @pytest.fixture(scope="module")
@@ -36,13 +34,23 @@ def test_without_sliding_periodic_orbit_below_pi_over_4(runs):
     assert 0.5 < a < math.pi / 4                       # "somewhat below pi/4"
     assert abs(_amp(r, 36, 48) - a) < 0.01 * a         # settled: last two 12 s agree 1 %
     assert r.summary["q_max_m"] > 0.05                 # large deformation (paper ~0.1 m)
-    assert r.summary["growth_rate_per_s"] is not None  # grew from the linear instability
+    # grew from the linear instability: the envelope fit runs up to 30 % of the saturated
+    # amplitude, where the geometric nonlinearity already lowers the rate (measured
+    # 0.1086 1/s against Re lambda v/(2a) = 0.1178 1/s from (14), -8 %); the 1 % check of
+    # the linear regime against (14) is tests/test_nonlinear_linear.py
+    g_lin = 0.0312587 * M.v / (2 * M.a)                # point M's root (test_pinned_physics)
+    assert abs(r.summary["growth_rate_per_s"] / g_lin - 1) < 0.12
 
 
 def test_with_sliding_micro_shimmy(runs):
     r = runs[True]
     a = r.summary["amplitude_rad"]
-    assert 1e-3 < a < 0.016                            # below 0.016 rad, not decayed
+    assert 1e-3 < a < 0.016                            # paper: below 0.016 rad, not decayed
+    # converged 0.01499 rad (n = 1600); the default mesh is within 1.4 % (pinned tightly
+    # in test_pinned_physics.py)
+    assert abs(a / 0.014991 - 1) < 0.014
+    assert r.summary["growth_rate_per_s"] is None      # no exponential growth phase:
+    # sliding caps the amplitude during the first oscillations
     assert r.summary["mean_slip_power_w"] > 0          # micro-slips dissipate
     assert r.summary["q_max_m"] < 0.1 * runs[False].summary["q_max_m"]
 
@@ -63,37 +71,48 @@ def test_energy_balance_closes(runs, sliding):
     assert e["W_visc"] > 0 and (e["W_slip"] > 0) == sliding
 
 
-@slow
-@pytest.mark.slow
 def test_reference_without_sliding_agrees_with_fast():
-    ref = simulate(M, SolverOptions(scheme="reference", sliding=False, n=200), t_end=60.0,
+    """The paper's scheme (RK3, upwind, n = 100) and the fast scheme, 60 s at M without
+    sliding: measured differences 0.006 % in amplitude and 0.002 % in frequency; the
+    bands (0.1 %, 0.05 %) are the reference scheme's own discretisation error at n = 100
+    (its amplitude moves by 0.03 % from n = 50 to n = 100)."""
+    ref = simulate(M, SolverOptions(scheme="reference", sliding=False, n=100), t_end=60.0,
                    initial=FIG5)
-    fast = simulate(M, SolverOptions(sliding=False), t_end=60.0, initial=FIG5)
+    fast = simulate(M, SolverOptions(sliding=False, n=100), t_end=60.0, initial=FIG5)
     a0, a1 = ref.summary["amplitude_rad"], fast.summary["amplitude_rad"]
     f0, f1 = ref.summary["frequency_hz"], fast.summary["frequency_hz"]
-    assert abs(a1 - a0) < 0.02 * a0 and abs(f1 - f0) < 0.01 * f0     # 2 % / 1 %
+    assert abs(a1 - a0) < 1e-3 * a0 and abs(f1 - f0) < 5e-4 * f0
     assert ref.summary["energy_residual"] < 1e-3
 
 
-def _reference_on_fast_orbit(n, t_start=36.0, t_run=24.0, relax_tol=1e-4):
+def _reference_on_fast_orbit(n, t_start=36.0, t_run=4.0, window=2.0, relax_tol=1e-4):
     """The reference with sliding is far too slow through the large initial transient
     (explicit relaxation, about 0.005 x real time); start it on the fast scheme's
-    micro-shimmy orbit at t_start and let it run t_run seconds."""
+    micro-shimmy orbit at t_start and let it run t_run seconds.  Returns the amplitude,
+    frequency and mean slip power of the last ``window`` seconds for the reference and
+    for the fast scheme over the same window."""
     f = make_solver(M, SolverOptions(n=n), **FIG5)
     f.run(int(round(t_start / f.dt)))
     r = make_solver(M, SolverOptions(scheme="reference", n=n, relax_tol=relax_tol),
                     psi0=f.psi, psidot0=f.psidot, q0=f.q)
-    rec = r.run(int(round(t_run / r.dt)), every=10)
-    t = np.arange(1, len(rec) + 1) * 10 * r.dt
-    psi = rec[:, 0]
-    sel = t >= t[-1] - 12.0
-    return 0.5 * np.ptp(psi[sel]), spectral_peak(t[sel], psi[sel])
+    out = {}
+    for name, s in (("reference", r), ("fast", f)):
+        rec = s.run(int(round(t_run / s.dt)), every=1)
+        t = np.arange(1, len(rec) + 1) * s.dt
+        sel = t >= t[-1] - window
+        psi = rec[sel, 0]
+        out[name] = (0.5 * np.ptp(psi), spectral_peak(t[sel], psi), float(np.mean(rec[sel, 11])))
+    return out
 
 
-@slow
-@pytest.mark.slow
 def test_reference_with_sliding_agrees_with_fast():
-    a_ref, f_ref = _reference_on_fast_orbit(100)
-    fast = simulate(M, SolverOptions(), t_end=60.0, initial=FIG5)
-    a, f = fast.summary["amplitude_rad"], fast.summary["frequency_hz"]
-    assert abs(a - a_ref) < 0.02 * a_ref and abs(f - f_ref) < 0.01 * f_ref   # 2 % / 1 %
+    """Both schemes on the micro-shimmy orbit at M with sliding (n = 100), 4 s from the
+    fast scheme's state at 36 s, last 2 s (4 periods).  Measured: amplitude 0.04 %,
+    frequency 0.09 %, mean slip power 4.6 % apart.  Bands: 0.5 % and 0.3 % (the
+    schemes' difference on the settled 12 s window was 0.16 % and 0.08 %, plus the short
+    window), slip power 8 % (the fast scheme's slip-power error at n = 100 is 7 %, the
+    reference's explicit relaxation resolves the slip zones differently)."""
+    out = _reference_on_fast_orbit(100)
+    (a_ref, f_ref, p_ref), (a, f, p) = out["reference"], out["fast"]
+    assert abs(a - a_ref) < 5e-3 * a_ref and abs(f - f_ref) < 3e-3 * f_ref
+    assert abs(p - p_ref) < 0.08 * p_ref

@@ -49,6 +49,18 @@ def test_micro_shimmy_M(fmu, tmp_path):
     assert s["no_sliding"]["q_max_m"] > 0.05                   # paper: nearly 100 mm
     assert all(s["paper_checks"].values())
     assert s["sliding"]["amplitude_rad"] < 0.016               # paper: below 0.016 rad
+    # the FMU run equals the native solver's pinned run (tests/reference): the FMU
+    # samples psi and P_slip at its 1 ms communication points, the native run on its own
+    # grid; measured differences 1.4e-5 (sliding) and 2.2e-5 (no sliding) in amplitude,
+    # 3.2e-4 in mean slip power, 1e-8 in frequency
+    pinned = json.loads((ROOT / "tests" / "reference" / "pinned_physics.json").read_text())
+    for case, key in (("sliding", "M"), ("no_sliding", "M_no_sliding")):
+        ref = pinned["cases"][key]["default_mesh"]
+        assert s[case]["amplitude_rad"] == pytest.approx(ref["amplitude_rad"], rel=1e-4)
+        assert s[case]["frequency_hz"] == pytest.approx(ref["frequency_hz"], rel=1e-6)
+    ref = pinned["cases"]["M"]["default_mesh"]
+    assert s["sliding"]["mean_slip_power_w"] == pytest.approx(ref["mean_slip_power_w"],
+                                                              rel=2e-3)
     assert s["sliding"]["amplitude_rad"] < 0.1 * s["no_sliding"]["amplitude_rad"]
     for case in ("sliding", "no_sliding"):
         assert abs(s[case]["frequency_hz"] / fn - 1) < 0.1     # peaks near f_n = 2 Hz
@@ -66,6 +78,19 @@ def test_rig_speed_sweep_on_local_dask_cluster(fmu, tmp_path):
     assert abs(lo - 0.44) <= 0.01 and abs(hi - 0.75) <= 0.01   # paper: 0.44-0.75 m/s
     assert s["stable_periodic_range_m_s"][0] < 0.44            # micro-shimmy below island
     assert 0.25 <= s["peak_slip_power_speed_m_s"] <= 0.75      # paper: heating 0.25-0.6
+    # on this grid (0.36, 0.48, ... m/s) the peak is at 0.48 m/s, the first speed inside
+    # the island; 0.36 and 0.6 m/s dissipate less than half of it (measured 0.149, 0.120
+    # against 0.346 W)
+    assert s["peak_slip_power_speed_m_s"] == pytest.approx(0.48)
+    rows = np.genfromtxt(tmp_path / "bifurcation.csv", delimiter=",", names=True)
+    slip = dict(zip(np.round(rows["v_m_s"], 6), rows["slip_large_w"]))
+    assert slip[0.36] < 0.5 * slip[0.48] and slip[0.6] < 0.5 * slip[0.48]
+    # the large-disturbance orbit at 0.6 m/s (30 s run, last 8 s) against the settled
+    # native orbit (120 s, last 20 s; tests/reference): 0.65 % apart, band 2 %
+    pinned = json.loads((ROOT / "tests" / "reference" / "pinned_physics.json").read_text())
+    amp = dict(zip(np.round(rows["v_m_s"], 6), rows["amp_large_rad"]))
+    ref = pinned["cases"]["rig_v0.60"]["default_mesh"]["amplitude_rad"]
+    assert amp[0.6] == pytest.approx(ref, rel=0.02)
     assert not_blank(tmp_path / "fig8bcde.png")
     rows = (tmp_path / "bifurcation.csv").read_text().splitlines()
     assert len(rows) == 7
@@ -141,14 +166,32 @@ def test_stability_charts(fmu, tmp_path):
     assert s["vcr_sigma_50"] == pytest.approx(1 / np.pi, rel=0.03)
 
 
+# FRF peak of the shipped hitch_excitation settings (40 s sweep 0.5-8 Hz, 2 mm, h = 2 ms),
+# interpolated between Welch bins; stored from this code (deterministic: round-off only)
+FRF_PEAK_HZ = {"outside": 1.7712925, "inside": 1.7486028}
+FRF_PEAK_RAD_PER_M = {"outside": 24.546335, "inside": 29.879457}
+
+
 def test_hitch_excitation(fmu, tmp_path):
-    settings = dict(t_end=8.0, h=0.005, f_end=6.0)
-    s = run_scenario("hitch_excitation", tmp_path, settings=settings, fmu=fmu)
+    from towedwheel.linear.roots import rightmost
+    from towedwheel.params import TowedWheelParams, to_dimensionless
+    s = run_scenario("hitch_excitation", tmp_path, fmu=fmu)      # the shipped settings
     assert not_blank(tmp_path / "hitch_excitation.png")
     assert (tmp_path / "frf_inside.csv").exists() and (tmp_path / "frf_outside.csv").exists()
-    for name, r in s["runs"].items():
-        assert r["max_abs_hitch_force_y_n"] > 0 and np.isfinite(r["max_abs_psi_rad"])
-    assert s["runs"]["lane_change_outside"]["max_abs_psi_rad"] > 0
+    for where in ("inside", "outside"):
+        r = s["runs"][f"sine_sweep_{where}"]
+        # stored reference, 1e-6 relative (round-off of a deterministic run and estimate)
+        assert r["frf_peak_hz"] == pytest.approx(FRF_PEAK_HZ[where], rel=1e-6)
+        assert r["frf_peak_rad_per_m"] == pytest.approx(FRF_PEAK_RAD_PER_M[where], rel=1e-6)
+    # outside the island the wheel is linearly stable: the resonance lies below the
+    # linear mode's frequency (2.105 Hz at 0.5 m/s from (14)) because the 2 mm sweep
+    # drives psi to ~0.05 rad, where the tyre slides and softens (16 % lower)
+    p = TowedWheelParams(v=0.5)
+    lam = rightmost(to_dimensionless(p)).rightmost
+    f_lin = lam.imag * p.v / (2 * p.a) / (2 * np.pi)
+    assert 0.8 * f_lin < s["runs"]["sine_sweep_outside"]["frf_peak_hz"] < f_lin
+    lc = s["runs"]["lane_change_outside"]
+    assert lc["max_abs_psi_rad"] > 0 and lc["max_abs_hitch_force_y_n"] > 0
 
 
 def test_fmu_vs_native(fmu, tmp_path):

@@ -54,6 +54,20 @@ def _frf(t, u, y, fmax, nseg=8):
     return f[sel], Suy[sel] / Suu[sel]
 
 
+def _peak(f, mag):
+    """(frequency, magnitude) of the largest peak of a sampled FRF magnitude: parabolic
+    interpolation of log|H| through the largest bin and its neighbours (the Welch bins
+    are 8/T apart, 0.2 Hz for the shipped 40 s sweep; the interpolated peak resolves
+    changes far below a bin)."""
+    j = int(np.argmax(mag))
+    if not 0 < j < len(mag) - 1:
+        return float(f[j]), float(mag[j])
+    a, b, c = np.log(mag[j - 1]), np.log(mag[j]), np.log(mag[j + 1])
+    den = a - 2.0 * b + c
+    d = 0.5 * (a - c) / den if den != 0 else 0.0
+    return float(f[j] + d * (f[j + 1] - f[j])), float(np.exp(b - 0.25 * (a - c) * d))
+
+
 def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu=None, sweep=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
@@ -88,9 +102,9 @@ def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu=None, sweep=None) 
                     wr.writerows(zip(f, np.abs(Hpsi), np.degrees(np.angle(Hpsi)), np.abs(HF),
                                      np.degrees(np.angle(HF))))
                 results[("frf", where)] = (f, Hpsi, HF)
-                j = int(np.argmax(np.abs(Hpsi)))
-                entry["frf_peak_hz"] = float(f[j])
-                entry["frf_peak_rad_per_m"] = float(np.abs(Hpsi[j]))
+                fpk, apk = _peak(f, np.abs(Hpsi))
+                entry["frf_peak_hz"] = fpk
+                entry["frf_peak_rad_per_m"] = apk
             summary["runs"][name] = entry
     _figure(out / "hitch_excitation.png", results, p)
     return summary
