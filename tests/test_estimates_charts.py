@@ -11,16 +11,42 @@ from towedwheel.linear.estimates import (island_estimate, island_estimate_dimens
 from towedwheel.params import load_params
 
 
-def test_eq17_equals_eq23(table2_path):
+def test_eq17_and_eq23_against_the_certified_analysis(table2_path):
+    """The closed-form estimates against independent numbers: eq. (17) and eq. (23) are
+    one band written with omega_n and with f_n (1e-14); its ends in V are eq. (16)'s
+    first asymptote 1/(2 pi) and 1/pi; and the numerically computed V_cr(Sigma) of the
+    first island (D-subdivision of the L -> infinity limit, Fig. 3) lies inside the band,
+    at 1/(2 pi) for Sigma = 0 (eq. (16)) to 1e-6 and near 1/pi for large Sigma."""
+    from towedwheel.linear.dsubdivision import vcr_first_island
+    from towedwheel.linear.estimates import vcr_brush
     p = load_params(table2_path)
     e17, e23 = island_estimate(p), island_estimate_eq23(p)
     assert e17["v_lo"] == pytest.approx(e23["v_lo"], rel=1e-14)
     assert e17["v_hi"] == pytest.approx(e23["v_hi"], rel=1e-14)
-    assert e17["l_min"] == pytest.approx(p.a + p.sigma)
+    assert e17["l_min"] == pytest.approx(p.a + p.sigma, rel=1e-15)
+    V_lo = e17["v_lo"] / (2 * p.a * p.omega_n)
+    V_hi = e17["v_hi"] / (2 * p.a * p.omega_n)
+    assert V_lo == pytest.approx(vcr_brush(1), rel=1e-12) and V_hi == pytest.approx(2 * V_lo)
     d = island_estimate_dimensionless(p.sigma / p.a)
-    assert d["V_lo"] == pytest.approx(1 / (2 * math.pi)) and d["V_hi"] == pytest.approx(1 / math.pi)
-    # eq. (17) is dimensionally the V band 1/(2 pi) .. 1/pi
-    assert e17["v_lo"] / (2 * p.a * p.omega_n) == pytest.approx(1 / (2 * math.pi))
+    assert (d["V_lo"], d["V_hi"]) == pytest.approx((V_lo, V_hi), rel=1e-12)
+    v0, v_rig, v_big = vcr_first_island([0.0, p.sigma / p.a, 1000.0])
+    assert v0 == pytest.approx(1 / (2 * math.pi), rel=1e-6)            # eq. (16), j = 1
+    assert V_lo < v_rig < V_hi
+    assert v_big == pytest.approx(1 / math.pi, rel=2e-3)               # Fig. 3: -> 1/pi
+
+
+def test_saddle_node_line_is_the_zero_of_eq15():
+    """L_SN(Sigma) of the undamped saddle-node line against brentq on D(0) of eq. (15)."""
+    from scipy.optimize import brentq
+
+    from towedwheel.linear.charfun import D0
+    from towedwheel.linear.estimates import L_saddle_node_undamped
+    from towedwheel.params import DimensionlessParams as P
+    for S in (0.0, 0.5, 2.0, 3.29):
+        L = brentq(lambda L: D0(P(V=0.3, L=L, Sigma=S, zeta=0.0, B=0.0)), -0.999, -1e-6,
+                   xtol=1e-14)
+        assert L_saddle_node_undamped(S) == pytest.approx(L, abs=1e-12)
+    assert L_saddle_node_undamped(0.0) == pytest.approx(-1 / 3, rel=1e-15)   # the paper's
 
 
 def test_label_domains():

@@ -32,7 +32,8 @@ def small_run(tmp_path_factory, request):
 def test_json_rows(small_run):
     rows, out, paths, files = small_run
     data = json.loads((out / "benchmark.json").read_text())
-    assert isinstance(data, list) and len(data) == 6 * 2
+    from towedwheel.tyres import MODELS
+    assert isinstance(data, list) and len(data) == len(MODELS) * 2
     for r in data:
         for key in ("model", "params", "finds_long_caster_island", "critical_speeds_m_s",
                     "unstable_speed_ranges_m_s", "crossing_frequencies_hz"):
@@ -60,7 +61,9 @@ def test_table_states_which_models_find_the_island_at_the_rig(small_run):
     md = (out / "benchmark.md").read_text()
     rig = [r for r in rows if r["params"] == "table2"]
     for r in rig:
-        line = next(l for l in md.splitlines() if l.startswith(f"- {r['label']}:"))
+        line = next(l for l in md.splitlines() if l.startswith(f"- {r['label']}"))
+        # a row whose cornering stiffness is not the string's says so
+        assert ("not comparable as printed" in line) == (r["model"] == "brush")
         if r["unstable_speed_ranges_m_s"]:
             assert "predicts a long-caster instability" in line
             nums = [float(x) for x in re.findall(r"(\d+\.\d+)-(\d+\.\d+)", line)[0]]
@@ -106,10 +109,59 @@ def test_cli_benchmark_tyres(tmp_path, capsys):
 def test_nonlinear_string_adapter(table1_path):
     from towedwheel.tyres.stretched_string import nonlinear_available, simulate_nonlinear
     p = load_params(table1_path)
-    res = simulate_nonlinear(p, sliding=True, t_end=20.0)  # sliding: fast (~1 s)
+    res = simulate_nonlinear(p, sliding=True)  # default 60 s, settled orbit (~1 s)
     if not nonlinear_available():
         assert res == {"available": False, "reason": "towedwheel.nonlinear is not installed"}
         pytest.skip("towedwheel.nonlinear not installed: the benchmark row says 'not available'")
     assert res["available"]
-    assert 0.0 < res["amplitude_rad"] < math.pi / 4            # paper, Fig. 5b: < 0.016 rad
-    assert abs(res["frequency_hz"] - p.f_n) < 0.2 * p.f_n      # Fig. 5c: near f_n = 2 Hz
+    assert 0.0 < res["amplitude_rad"] < 0.016                  # paper, Fig. 5b: < 0.016 rad
+    # the solver's own run at M (tests/reference/pinned_physics.json), to round-off
+    import json
+    from pathlib import Path
+    ref = json.loads((Path(__file__).resolve().parent / "reference" /
+                      "pinned_physics.json").read_text())["cases"]["M"]["default_mesh"]
+    assert res["amplitude_rad"] == pytest.approx(ref["amplitude_rad"], rel=1e-6)
+    assert res["frequency_hz"] == pytest.approx(ref["frequency_hz"], rel=1e-6)
+    assert abs(res["frequency_hz"] - p.f_n) < 0.05 * p.f_n     # Fig. 5c: near f_n = 2 Hz
+
+
+def test_narrow_brush_windows_at_table1_are_found(table1_path):
+    """The brush at Table 1 is unstable in four windows below 0.11 m/s, the first only
+    0.0007 m/s wide (0.0217-0.0224 m/s), which a 300-point count scan misses; the
+    crossing candidates (D-subdivision up to the root radius) find all of them.  Checked
+    independently: certified counts inside each window > 0, just outside 0."""
+    from towedwheel.tyres.benchmark import _speeds
+    p = load_params(table1_path)
+    d = to_dimensionless(p)
+    cfg = BenchmarkConfig()
+    r = _speeds("brush", p, d, cfg)
+    ranges = r["unstable_speed_ranges_m_s"]
+    assert len(ranges) == 4
+    (lo, hi) = ranges[0]
+    assert abs(lo - 0.02171) < 5e-5 and abs(hi - 0.02241) < 5e-5
+    vfac = 2 * p.a * p.omega_n
+    for lo, hi in ranges:
+        w = hi - lo
+        for v, stable in ((lo - 0.05 * w, True), (0.5 * (lo + hi), False), (hi + 0.05 * w, True)):
+            n = analysis.n_unstable("brush", v / vfac, d.L, d.Sigma, d.zeta, d.B)
+            assert (n == 0) == stable, (v, n)
+
+
+def test_matched_brush_has_the_strings_cornering_stiffness(table2_path):
+    """brush_matched: k_b = (1 + Sigma)^2 k, so C_alpha = 2 k_b a^2 = 2 k (a + sigma)^2;
+    at the rig (l = 0.3 m) its island moves to 0.54-0.68 m/s, near the string's
+    0.44-0.76 m/s (the unmatched brush: 0.127-0.159 m/s)."""
+    from towedwheel.tyres import MODELS
+    from towedwheel.tyres.base import cornering_stiffness
+    from towedwheel.tyres.benchmark import _speeds
+    p = load_params(table2_path)
+    bm = MODELS["brush_matched"](p)
+    assert cornering_stiffness(bm.wheel) == pytest.approx(cornering_stiffness(p), rel=1e-14)
+    br = MODELS["brush"](p)
+    assert cornering_stiffness(br.wheel) == pytest.approx(
+        cornering_stiffness(p) * p.a ** 2 / (p.a + p.sigma) ** 2, rel=1e-14)
+    d = to_dimensionless(p)
+    rm = _speeds("brush_matched", p, d, BenchmarkConfig())["unstable_speed_ranges_m_s"]
+    assert [round(x, 3) for x in rm[-1]] == [0.542, 0.683]
+    rb = _speeds("brush", p, d, BenchmarkConfig())["unstable_speed_ranges_m_s"]
+    assert [round(x, 3) for x in rb[0]] == [0.127, 0.159]

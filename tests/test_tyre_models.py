@@ -113,7 +113,11 @@ def test_roots_agree_with_own_simulation(model, where):
     tyre = MODELS[model](p)
     lr = tyre.characteristic(d).analyse()
     s = lr.rightmost * p.v / (2 * p.a)
-    r = simulate(tyre, p, t_end=6.0, psidot0=1e-5)  # linear regime: |psi| < 1e-4 rad
+    # at least 40 steps per delay 2a/v, and |s| h <= 0.1 (the C_alpha-matched brush's
+    # 7.5 Hz mode at the rig's 0.145 m/s needs 260 steps per delay)
+    tau = 2 * p.a / p.v
+    spd = max(40, 2 * math.ceil(abs(s) * tau / 0.2))
+    r = simulate(tyre, p, t_end=6.0, psidot0=1e-5, steps_per_delay=spd)  # |psi| < 1e-4
     assert np.max(np.abs(r.psi)) < 1e-3
     if abs(s.imag) > 1e-9:
         fm = fit_mode(r.t, r.psi)

@@ -844,7 +844,8 @@ def check_tyre_model_inputs(p: TowedWheelParams, model: str, needs_sigma: bool,
 # -- the tyre FMU and its caster-wheel harness (issue 6) --------------------------------
 
 #: reference tyre models the TyreModels FMU can run (``towedwheel.tyres.MODELS``)
-TYRE_MODEL_NAMES = ("stretched_string", "brush", "von_schlippe", "straight_tangent",
+TYRE_MODEL_NAMES = ("stretched_string", "brush", "brush_matched", "von_schlippe",
+                    "straight_tangent",
                     "pacejka_relaxation", "tmeasy")
 
 

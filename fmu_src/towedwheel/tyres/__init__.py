@@ -12,7 +12,7 @@ Parameter mappings and characteristic equations: docs/tyre_models.md.
 """
 
 from .base import Kinematics, Tyre, TyreOutputs
-from .brush import Brush
+from .brush import Brush, BrushMatched
 from .pacejka_relaxation import PacejkaRelaxation
 from .straight_tangent import StraightTangent
 from .stretched_string import StretchedString, nonlinear_available
@@ -20,9 +20,10 @@ from .tmeasy import TMeasy
 from .von_schlippe import VonSchlippe
 
 #: benchmark order: the reference first
-MODELS = {cls.name: cls for cls in (StretchedString, Brush, VonSchlippe, StraightTangent,
-                                     PacejkaRelaxation, TMeasy)}
+MODELS = {cls.name: cls for cls in (StretchedString, Brush, BrushMatched, VonSchlippe,
+                                     StraightTangent, PacejkaRelaxation, TMeasy)}
 
 __all__ = ["Kinematics", "Tyre", "TyreOutputs", "MODELS", "StretchedString", "Brush",
+           "BrushMatched",
            "VonSchlippe", "StraightTangent", "PacejkaRelaxation", "TMeasy",
            "nonlinear_available"]

@@ -12,6 +12,9 @@
 - ``stability_changes_along_V``: V at which the certified count switches between 0 and
   > 0 along a line of fixed L (sweep + bisection on the count), with the frequency of
   the crossing root;
+  the candidate speeds are every V at which a root lies on the imaginary axis (Hopf:
+  the D-subdivision in omega up to the root radius; static: lambda = 0), so narrow
+  windows are not missed (``crossing_candidates``);
 - ``count_grid``: certified counts on a (V, L) grid (map-like ``mapper`` for processes).
 """
 
@@ -36,10 +39,14 @@ from .charfun import LinearResult, QuasiPolynomial, StringCharacteristic
 
 __all__ = ["POINT_MODELS", "DELAY_MODELS", "characteristic", "n_unstable", "rightmost",
            "hopf_closed_form", "undamped_boundary_L", "hopf_dsubdivision",
-           "stability_changes_along_V", "count_grid"]
+           "stability_changes_along_V", "crossing_candidates", "count_grid"]
 
 POINT_MODELS = ("straight_tangent", "pacejka_relaxation", "tmeasy")
-DELAY_MODELS = ("stretched_string", "brush", "von_schlippe")
+DELAY_MODELS = ("stretched_string", "brush", "brush_matched", "von_schlippe")
+
+
+def _brush_kappa(model: str, S: float) -> float:
+    return _brush.matched_kappa(S) if model == "brush_matched" else 1.0
 
 
 def _parts(model: str, extra: TyreModelParams | None = None) -> Callable:
@@ -59,8 +66,9 @@ def characteristic(model: str, V, L, S, z, B, extra=None):
     """The characteristic function of the caster wheel with ``model`` at (V, L, Sigma, zeta, B)."""
     if model == "stretched_string":
         return StringCharacteristic(DimensionlessParams(V=V, L=L, Sigma=S, zeta=z, B=B))
-    if model == "brush":
-        return StringCharacteristic(DimensionlessParams(**_brush.brush_point_raw(V, L, S, z, B)))
+    if model in ("brush", "brush_matched"):
+        return StringCharacteristic(DimensionlessParams(
+            **_brush.brush_point_raw(V, L, S, z, B, _brush_kappa(model, S))))
     return QuasiPolynomial(*_parts(model, extra)(V, L, S, z, B))
 
 
@@ -119,10 +127,11 @@ def hopf_dsubdivision(model: str, L: float, S: float, z: float, B: float, *,
         from ..linear.dsubdivision import hopf_points_along_omega
         w, V = hopf_points_along_omega(L, S, z, B, omega_max=omega_max, n_omega=n_omega)
         return V, w
-    if model == "brush":
+    if model in ("brush", "brush_matched"):
         from ..linear.dsubdivision import hopf_points_along_omega
-        bp = _brush.brush_point_raw(1.0, L, S, z, B)
-        w, Vb = hopf_points_along_omega(L, 0.0, bp["zeta"], B, omega_max=omega_max,
+        # zeta_b and V_b / V do not depend on V: the brush's Hopf points map linearly
+        bp = _brush.brush_point_raw(1.0, L, S, z, B, _brush_kappa(model, S))
+        w, Vb = hopf_points_along_omega(L, 0.0, bp["zeta"], bp["B"], omega_max=omega_max,
                                         n_omega=n_omega)
         return Vb / bp["V"], w
     parts = _parts(model)
@@ -151,44 +160,118 @@ def _safe_count(model, V, L, S, z, B, extra=None) -> int:
         return -1
 
 
+def _radius0(model, V, L, S, z, B, extra) -> float:
+    """Root radius: no root with Re >= 0 and |lambda| >= R at V."""
+    ch = characteristic(model, V, L, S, z, B, extra)
+    if isinstance(ch, StringCharacteristic):
+        return lroots.root_radius(ch.d, 0.0)
+    if ch.is_polynomial:
+        return float(np.max(np.abs(ch.eigenvalues()))) * 1.01 + 1e-3
+    return ch.radius(0.0)
+
+
+def crossing_candidates(model: str, L: float, S: float, z: float, B: float,
+                        V_lo: float, V_hi: float, extra=None,
+                        d_omega: float = 2e-3) -> np.ndarray:
+    """Every V in [V_lo, V_hi] at which a characteristic root lies on the imaginary axis.
+
+    Hopf points: the single-point models' Routh-Hurwitz condition in closed form; the
+    delay models' D-subdivision (D(i omega) = 0 solved for V at each omega) over
+    omega in (0, omega_max], omega_max the largest root radius for Re >= 0 over the V
+    range (no root with Re >= 0 lies beyond it), with spacing ``d_omega``.  A window of
+    relative width eps in V opens at a fold of a D-subdivision curve V(omega), where its
+    two ends lie ~sqrt(eps) apart in omega: the scan in omega resolves windows far
+    narrower than its spacing.  Static points: lambda = 0 is a root (D(0) = 0, quadratic
+    in V).
+    """
+    if model in POINT_MODELS:
+        Vh, _ = hopf_closed_form(model, L, S, z, B, extra, V_max=V_hi)
+    else:
+        Vs = np.geomspace(V_lo, V_hi, 24)
+        om_max = 1.1 * max(_radius0(model, float(V), L, S, z, B, extra) for V in Vs)
+        Vh, _ = hopf_dsubdivision(model, L, S, z, B, omega_max=om_max,
+                                  n_omega=int(math.ceil(om_max / d_omega)))
+    # lambda = 0 is a root where the characteristic function at 0, a quadratic in V, is 0
+    Vq = np.array([V_lo, 0.5 * (V_lo + V_hi), V_hi])
+    c = np.polyfit(Vq, [_value_at_zero(characteristic(model, float(Vx), L, S, z, B, extra))
+                        for Vx in Vq], 2)
+    r0 = np.roots(c) if np.any(c != 0) else np.zeros(0)
+    r0 = r0[np.abs(r0.imag) < 1e-12 * (1 + np.abs(r0))].real
+    V = np.concatenate([np.asarray(Vh, dtype=float), r0])
+    return np.unique(V[(V >= V_lo) & (V <= V_hi)])
+
+
+def _value_at_zero(ch) -> float:
+    """The characteristic function at lambda = 0 (eq. (15) for the string and brush)."""
+    if isinstance(ch, StringCharacteristic):
+        from ..linear.charfun import D0
+        return float(D0(ch.d))
+    return float(ch.p[0] + ch.r[0])
+
+
 def stability_changes_along_V(model: str, L: float, S: float, z: float, B: float, *,
                               V_grid=None, extra=None, rtol: float = 1e-7) -> list[dict]:
     """Stability boundaries along V at fixed L: [{'V', 'omega', 'from', 'to'}].
 
-    Certified counts on ``V_grid`` (default 300 points in (0, 1.2]); each switch between
-    0 and > 0 refined by bisection on the count to relative width ``rtol``; omega is the
-    imaginary part of the rightmost root at the boundary (0: a real root crosses).
+    The range is [V_grid[0], V_grid[-1]] (default (0.004, 1.2)).  Certified counts on
+    the grid and between every pair of consecutive ``crossing_candidates`` (the speeds
+    at which a root is on the imaginary axis) classify each interval; each switch
+    between 0 and > 0 is refined by bisection on the count to relative width ``rtol``.
+    omega is the imaginary part of the rightmost root at the boundary (0: a real root
+    crosses).  A count can change only at a candidate, so no window is missed because
+    of the grid's spacing.
     """
     if V_grid is None:
         V_grid = np.linspace(0.004, 1.2, 300)
-    counts = [_safe_count(model, float(V), L, S, z, B, extra) for V in V_grid]
+    V_grid = np.asarray(V_grid, dtype=float)
+    V_lo, V_hi = float(V_grid[0]), float(V_grid[-1])
+    cand = crossing_candidates(model, L, S, z, B, V_lo, V_hi, extra)
+    # sample points: the grid, and the midpoints between consecutive candidates (plus
+    # points just beside each candidate, so two candidates closer than the grid
+    # spacing each get their own interval)
+    pts = [V_grid]
+    if cand.size:
+        edges = np.concatenate([[V_lo], cand, [V_hi]])
+        pts.append(0.5 * (edges[:-1] + edges[1:]))
+        eps = 1e-6 * cand
+        pts += [cand - eps, cand + eps]
+    Vs = np.unique(np.clip(np.concatenate(pts), V_lo, V_hi))
+    counts = [_safe_count(model, float(V), L, S, z, B, extra) for V in Vs]
     out = []
-    for i in range(len(V_grid) - 1):
+    for i in range(len(Vs) - 1):
         c0, c1 = counts[i], counts[i + 1]
         if c0 < 0 or c1 < 0 or (c0 == 0) == (c1 == 0):
             continue
-        lo, hi = float(V_grid[i]), float(V_grid[i + 1])
-        s_lo = c0 == 0
-        while hi - lo > rtol * hi:
-            mid = 0.5 * (lo + hi)
-            cm = _safe_count(model, mid, L, S, z, B, extra)
-            if cm < 0:
-                break
-            if (cm == 0) == s_lo:
-                lo = mid
-            else:
-                hi = mid
-        Vc = 0.5 * (lo + hi)
-        entry = {"V": Vc, "from": int(c0), "to": int(c1)}
-        try:
-            entry["omega"] = float(abs(rightmost(model, Vc, L, S, z, B, extra).rightmost.imag))
-        except RootOnContourError as exc:
-            # the bisection ended within rounding of the boundary root itself: the
-            # crossing speed stands, its frequency is not known; say why
-            entry["omega"] = float("nan")
-            entry["omega_missing"] = f"RootOnContourError: {exc}"
-        out.append(entry)
+        out.append(_bisect_change(model, L, S, z, B, extra, float(Vs[i]), float(Vs[i + 1]),
+                                  c0, c1, rtol))
     return out
+
+
+def _bisect_change(model, L, S, z, B, extra, lo, hi, c0, c1, rtol) -> dict:
+    s_lo = c0 == 0
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        cm = _safe_count(model, mid, L, S, z, B, extra)
+        if cm < 0:
+            break
+        if (cm == 0) == s_lo:
+            lo = mid
+        else:
+            hi = mid
+    Vc = 0.5 * (lo + hi)
+    entry = {"V": Vc, "from": int(c0), "to": int(c1)}
+    # the crossing root's frequency, from the unstable end of the final bracket (its root
+    # lies within rtol of the axis, on the side where the count is certified > 0)
+    V_unst = hi if s_lo else lo
+    try:
+        entry["omega"] = float(abs(rightmost(model, V_unst, L, S, z, B, extra)
+                                   .rightmost.imag))
+    except (RootOnContourError, RuntimeError) as exc:
+        # the root is within rounding of the axis even there: the crossing speed stands,
+        # its frequency is not known; say why
+        entry["omega"] = float("nan")
+        entry["omega_missing"] = f"{type(exc).__name__}: {exc}"
+    return entry
 
 
 def _count_task(args) -> int:

@@ -34,7 +34,9 @@ measured along +y, and the distributed force on the rim is p(x) = k q + b Dq/Dt 
 rim is pulled towards the tread), so F_y = int p dx, M_z = int x p dx.  In steady
 cornering at slip angle alpha = -v_y/u > 0 every model gives F_y = C_alpha alpha > 0 and
 M_z = -C_M alpha < 0 (the trail), with C_alpha = 2 k (a + sigma)^2 and
-C_M = 2 k a (a^2/3 + a sigma + sigma^2), those of the stretched string.
+C_M = 2 k a (a^2/3 + a sigma + sigma^2), those of the stretched string, evaluated with
+the model's own wheel (``Tyre.wheel``): for the brush (sigma = 0) C_alpha = 2 k_b a^2,
+the string's only for ``brush_matched`` (k_b = (1 + Sigma)^2 k; docs/tyre_models.md).
 
 The caster wheel (``towedwheel.tyres.caster``) closes the loop:
     u = v cos psi, v_y = -v sin psi - l psidot, r = psidot, y_c = -l sin psi,

@@ -35,6 +35,7 @@ from ..linear.roots import RootOnContourError
 from ..params import (ParameterError, TowedWheelParams, TyreModelParams, load_params,
                       natural_frequency, to_dimensionless)
 from . import MODELS, analysis
+from .base import cornering_stiffness
 from .caster import fit_mode, limit_cycle, simulate
 from .stretched_string import nonlinear_available, simulate_nonlinear
 
@@ -49,7 +50,7 @@ class BenchmarkConfig:
                  V_max: float = 1.0, L_range=(-1.0, 100.0), L_log: float = 10.0,
                  n_L_hopf: int = 120, n_V_line: int = 160, sim_t_end: float = 6.0, v_sweep_max: float = 1.5,
                  n_v_sweep: int = 300, nonlinear_t_end: float = 20.0,
-                 string_nonlinear_t_end: float = 20.0, workers: int = 1, n_v_plot: int = 80,
+                 string_nonlinear_t_end: float = 60.0, workers: int = 1, n_v_plot: int = 80,
                  vl_grid=(32, 24), l_max: float = 1.0,
                  models: list[str] | None = None, extra: TyreModelParams | None = None):
         self.n_V, self.n_L, self.point_refine = n_V, n_L, point_refine
@@ -292,7 +293,7 @@ def run(param_files: dict[str, Path] | None = None, cfg: BenchmarkConfig | None 
                 if model not in cfg.models and model != "stretched_string":
                     continue
                 t0 = time.perf_counter()
-                MODELS[model](p, cfg.extra)  # applicability (ParameterError)
+                tyre = MODELS[model](p, cfg.extra)  # applicability (ParameterError)
                 tl0 = time.perf_counter()
                 lr = analysis.rightmost(model, d.V, d.L, d.Sigma, d.zeta, d.B, cfg.extra)
                 t_lin = time.perf_counter() - tl0
@@ -308,6 +309,10 @@ def run(param_files: dict[str, Path] | None = None, cfg: BenchmarkConfig | None 
                     "growth_rate_per_s": lr.rightmost.real * scale,
                     "frequency_hz": lr.rightmost.imag * scale / (2 * math.pi),
                     "linear_point_wall_s": t_lin,
+                    # the mapping: the model's own cornering stiffness against the string's
+                    "C_alpha_N_per_rad": cornering_stiffness(tyre.wheel),
+                    "C_alpha_rel_string": cornering_stiffness(tyre.wheel)
+                    / cornering_stiffness(p),
                 }
                 row.update(_speeds(model, p, d, cfg))
                 if model == "stretched_string":
@@ -409,22 +414,33 @@ def markdown(rows: list[dict], cfg: BenchmarkConfig | None = None) -> str:
         lines += ["", "## Long-caster island at the rig (Table 2, l = "
                   f"{rig[0]['l_m']:.3g} m, L = {rig[0]['dimensionless']['L']:.3g} > 1 + Sigma = "
                   f"{1 + rig[0]['dimensionless']['Sigma']:.3g})", ""]
+        def mapping(r):
+            rel = r.get("C_alpha_rel_string", 1.0)
+            return ("" if abs(rel - 1.0) < 1e-9 else
+                    f" [not comparable as printed: its C_alpha is {100 * rel:.1f} % of the "
+                    f"string's]")
         for r in yes:
-            lines.append(f"- {r['label']}: predicts a long-caster instability, unstable for v in "
+            lines.append(f"- {r['label']}{mapping(r)}: predicts a long-caster instability, "
+                         f"unstable for v in "
                          f"{_fmt_speeds(r)} m/s (crossing frequencies "
                          f"{', '.join(f'{f:.3g}' for f in r['crossing_frequencies_hz'])} Hz); "
                          f"island in the (V, L) chart: "
                          f"{'yes' if r['finds_long_caster_island'] else 'no'}")
         for r in no:
-            lines.append(f"- {r['label']}: does not predict it (stable for all "
+            lines.append(f"- {r['label']}{mapping(r)}: does not predict it (stable for all "
                          f"v <= {r['speed_sweep_max_m_s']:.2f} m/s at this l); island in "
                          f"the (V, L) chart: {'yes' if r['finds_long_caster_island'] else 'no'}")
         lines.append("")
         lines.append("The paper (Fig. 8b, exact string) gives 0.44-0.75 m/s.")
+        lines += ["", "Mapping: every model has the string's cornering stiffness "
+                  "C_alpha = 2 k (a + sigma)^2 except `brush` (the string's bristles, "
+                  "sigma = 0: C_alpha = 2 k a^2); `brush_matched` is the brush with its "
+                  "bristles scaled to the string's C_alpha (docs/tyre_models.md)."]
     return "\n".join(lines) + "\n"
 
 
-_COLORS = {"stretched_string": "k", "brush": "tab:purple", "von_schlippe": "tab:red",
+_COLORS = {"stretched_string": "k", "brush": "tab:purple", "brush_matched": "tab:pink",
+           "von_schlippe": "tab:red",
            "straight_tangent": "tab:green", "pacejka_relaxation": "tab:blue",
            "tmeasy": "tab:orange"}
 

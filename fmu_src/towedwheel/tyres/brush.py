@@ -1,16 +1,29 @@
 """The delayed brush model: the exact stretched string with zero relaxation length.
 
-Sigma = 0 (the model of ref. [22] of the paper): bristles of stiffness k and damping b
-per unit length on the patch [-a, a] only, no carcass tails, leading-edge deflection 0,
-each bristle tip keeping its ground position while it sticks (a distributed delay
-0 .. 2a/v).  Same wheel (J_A, b_t, k, b, a, l, v), sigma set to 0; so its natural
-frequency (eq. (8) with sigma = 0), V and zeta differ from the string's: at a point
-(V, L, Sigma, zeta, B) of the string's chart the brush sees
+Sigma = 0 (the model of ref. [22] of the paper): bristles of stiffness k_b and damping
+b_b per unit length on the patch [-a, a] only, leading-edge deflection 0, each bristle
+tip keeping its ground position while it sticks (a distributed delay 0 .. 2a/v).  With
+sigma = 0 the string's exponential tails have zero length and carry no stiffness; the
+simulation keeps the string's trailing-edge term of the release (the b sigma tail
+rate, which vanishes with sigma), so nothing of a carcass remains.
 
-    V_b = V sqrt(N/N_b),   zeta_b = zeta (N_b + B)/(N + B) sqrt(N/N_b),   N_b = L^2 + 1/3
+Two mappings of the same wheel (J_A, b_t, a, l, v):
 
-(``brush_point``).  Linear stability: eq. (14) at Sigma = 0 (``towedwheel.linear``);
-simulation: the string's linear simulation with sigma = 0.
+- ``brush``: the bristles of the string, k_b = k, b_b = b.  Its cornering stiffness is
+  C_alpha = 2 k a^2, a fraction a^2/(a + sigma)^2 of the string's (5.4 % at Table 1),
+  and its natural frequency (eq. (8) with sigma = 0), V and zeta differ from the
+  string's;
+- ``brush_matched``: k_b = kappa k, b_b = kappa b with kappa = (1 + Sigma)^2, so that
+  C_alpha = 2 k_b a^2 = 2 k (a + sigma)^2 is the string's (and the bristles' damping
+  time b/k is kept).
+
+At a point (V, L, Sigma, zeta, B) of the string's chart the brush sees (``brush_point``)
+
+    V_b = V sqrt(N/(kappa N_b)),   zeta_b = zeta (kappa N_b + B)/(N + B) sqrt(N/(kappa N_b)),
+    B_b = B/kappa,   N_b = L^2 + 1/3,   kappa = 1 or (1 + Sigma)^2.
+
+Linear stability: eq. (14) at Sigma = 0 (``towedwheel.linear``); simulation: the
+string's linear simulation with sigma = 0 and k_b, b_b.
 """
 
 from __future__ import annotations
@@ -21,29 +34,50 @@ from ..params import DimensionlessParams, TowedWheelParams, check_tyre_model_inp
 from .charfun import StringCharacteristic
 from .stretched_string import StretchedString
 
-__all__ = ["Brush", "brush_point"]
+__all__ = ["Brush", "BrushMatched", "brush_point", "brush_point_raw", "matched_kappa"]
 
 
-def brush_point(d: DimensionlessParams) -> DimensionlessParams:
+def matched_kappa(Sigma: float) -> float:
+    """kappa = (1 + Sigma)^2: bristle stiffness of the C_alpha-matched brush over k."""
+    return (1.0 + Sigma) ** 2
+
+
+def brush_point(d: DimensionlessParams, kappa: float = 1.0) -> DimensionlessParams:
     """The brush's own dimensionless parameters at the string's point ``d``."""
-    return DimensionlessParams(**brush_point_raw(d.V, d.L, d.Sigma, d.zeta, d.B))
+    return DimensionlessParams(**brush_point_raw(d.V, d.L, d.Sigma, d.zeta, d.B, kappa))
 
 
-def brush_point_raw(V, L, S, z, B) -> dict:
+def brush_point_raw(V, L, S, z, B, kappa: float = 1.0) -> dict:
     N = L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
-    Nb = L * L + 1.0 / 3.0
+    Nb = kappa * (L * L + 1.0 / 3.0)
     r = math.sqrt(N / Nb)
-    return {"V": V * r, "L": L, "Sigma": 0.0, "zeta": z * (Nb + B) / (N + B) * r, "B": B}
+    return {"V": V * r, "L": L, "Sigma": 0.0, "zeta": z * (Nb + B) / (N + B) * r,
+            "B": B / kappa}
 
 
 class Brush(StretchedString):
     name = "brush"
-    label = "brush (Sigma = 0, delayed)"
+    label = "brush (Sigma = 0, delayed; k_b = k)"
 
     def __init__(self, wheel: TowedWheelParams, extra=None):
-        check_tyre_model_inputs(wheel, "brush", needs_sigma=False)
-        super().__init__(wheel.replace(sigma=0.0), extra)
+        check_tyre_model_inputs(wheel, self.name, needs_sigma=False)
+        kappa = self.kappa(wheel.sigma / wheel.a)
+        super().__init__(wheel.replace(sigma=0.0, k=kappa * wheel.k, b=kappa * wheel.b),
+                         extra)
         self.const = dict(self.const)
 
+    @staticmethod
+    def kappa(Sigma: float) -> float:
+        return 1.0
+
     def characteristic(self, d: DimensionlessParams):
-        return StringCharacteristic(brush_point(d))
+        return StringCharacteristic(brush_point(d, self.kappa(d.Sigma)))
+
+
+class BrushMatched(Brush):
+    name = "brush_matched"
+    label = "brush (Sigma = 0, delayed; C_alpha matched)"
+
+    @staticmethod
+    def kappa(Sigma: float) -> float:
+        return matched_kappa(Sigma)

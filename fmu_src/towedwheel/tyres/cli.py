@@ -30,9 +30,10 @@ def register(sub) -> None:
                    help="Dask LocalCluster workers for the grids (1: in this process)")
     b.add_argument("--tm-set", metavar="NAME=VALUE", action="append", default=[],
                    help="TMeasy curve parameters (TyreModelParams), e.g. tm_sM_rel=0.5")
-    b.add_argument("--string-nonlinear-t-end", type=float, default=20.0, metavar="S",
+    b.add_argument("--string-nonlinear-t-end", type=float, default=60.0, metavar="S",
                    help="simulated time of the nonlinear stretched string (with and "
-                        "without sliding; needs towedwheel.nonlinear); 0 skips it")
+                        "without sliding), s; its summary is that of the last 12 s, which "
+                        "lie on the settled orbit from 60 s on (default 60); 0 skips it")
     b.add_argument("--fmu", metavar="PATH", default=None,
                    help="benchmark a tyre given as an FMU (FMI 2.0 co-simulation) with the "
                         "caster-wheel tyre interface (inputs u, v_y, r, psi, y_c, ydot_c; "

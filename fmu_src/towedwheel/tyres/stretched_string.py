@@ -98,7 +98,7 @@ def nonlinear_available() -> bool:
         return False
 
 
-def simulate_nonlinear(p: TowedWheelParams, sliding: bool, t_end: float = 30.0,
+def simulate_nonlinear(p: TowedWheelParams, sliding: bool, t_end: float = 60.0,
                        psidot0: float = -2.0) -> dict[str, Any]:
     """Amplitude, frequency and slip power of the nonlinear string (paper, section 4).
 

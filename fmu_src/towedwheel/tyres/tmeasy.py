@@ -15,7 +15,10 @@ s_k = -v_y/v*:
 Steady-state curve (Rill): F^S(s) = dF0 s/(1 + S(S + dF0 s_M/F_M - 2)), S = s/s_M, up to
 the maximum F_M at s_M; a cubic blend F_M - (F_M - F_S) S'^2 (3 - 2 S') to F_S at s_S;
 F_S beyond; odd in s.  Pneumatic trail n(s) = n_0 (1 - |s|/s_0), 0 beyond s_0 (Rill's
-negative overshoot omitted).  Mapping: dF0 = C_alpha = 2 k (a + sigma)^2,
+negative overshoot omitted).  Left out: TMeasy's bore torque (the turning resistance of
+the patch against the yaw rate r), its longitudinal and combined slip, and camber; the
+caster benchmark needs the lateral force and the aligning torque only, and a bore
+torque would add damping of psi that the other models do not have.  Mapping: dF0 = C_alpha = 2 k (a + sigma)^2,
 c_y = 2 k (a + sigma) (relaxation length dF0/c_y = a + sigma), d_y = 2 b (a + sigma),
 F_M = mu_s F_z, F_S = mu_d F_z, s_M, s_S, n_0, s_0 from ``TyreModelParams``.  Linearised
 (f = dF0, v_N = 0) the characteristic equation on the caster is a cubic; it equals the
