@@ -37,6 +37,11 @@ class TowedWheel(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        # pythonfmu 0.7.0's wrapper corrupts the heap at process exit unless its
+        # global interpreter handle is reset first (towedwheel.fmu_common)
+        guard = _common.guard_process_exit(self.resources, type(self).__name__)
+        if guard is not None:
+            self.log(guard, Fmi2Status.warning)
         self._vars = _iface.VARIABLES
         index = _cosim.CoSimDriver._index
         for var in self._vars:

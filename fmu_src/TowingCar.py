@@ -18,6 +18,7 @@ _PKG = "towedwheel"
 
 _params = importlib.import_module(_PKG + ".params")
 _car = importlib.import_module(_PKG + ".vehicle.bicycle")
+_common = importlib.import_module(_PKG + ".fmu_common")
 
 _IN = (("delta", "rad", "steering angle (manoeuvre 0), positive to the left"),
        ("F_hitch_x", "N", "TowedWheel's F_hitch_x: force of the king pin on the towed "
@@ -44,6 +45,11 @@ class TowingCar(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        # pythonfmu 0.7.0's wrapper corrupts the heap at process exit unless its
+        # global interpreter handle is reset first (towedwheel.fmu_common)
+        guard = _common.guard_process_exit(self.resources, type(self).__name__)
+        if guard is not None:
+            self.log(guard, Fmi2Status.warning)
         for name, unit, desc in _IN:
             setattr(self, name, 0.0)
             self.register_variable(Real(name, causality=Fmi2Causality.input, description=desc))

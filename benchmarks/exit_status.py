@@ -1,0 +1,143 @@
+#!/usr/bin/env python3
+"""Exit status of host processes that ran a pythonfmu FMU of this project (issue 10).
+
+    python benchmarks/exit_status.py [--dist dist] [--fmpy 30] [--cli 30] [--cosim 10]
+                                     [--workers 2] [--fmus TowedWheel TowingCar TyreModels]
+
+Runs, per FMU, plain subprocesses as a user would (no ``os._exit``, nothing special at
+the end): ``--fmpy`` Python scripts calling ``fmpy.simulate_fmu`` on the .fmu file, ``--cli``
+``fmpy simulate FILE.fmu`` calls and ``--cosim`` Python scripts running the FMU alone in
+OSP libcosim (``libcosimpy``), each a 0.5 s simulation.  A run is clean when its exit
+status is 0 and its stderr names no heap corruption; the table counts the others
+(an abort is SIGABRT, exit status -6, typically with "corrupted double-linked list").
+
+Not a timing benchmark: the numbers are counts of failures; it prints a table and
+returns status 1 when any run was not clean.  The default test suite runs a small version
+of the same children (``tests/test_fmu_exit.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+FMUS = ("TowedWheel", "TowingCar", "TyreModels")
+# stderr text that marks a corrupted heap or a crash even when the status is 0
+BAD_STDERR = ("corrupted", "double free", "free():", "malloc():", "Segmentation fault",
+              "Fatal Python error", "Aborted")
+
+FMPY_CHILD = """\
+import sys
+import fmpy
+res = fmpy.simulate_fmu(sys.argv[1], stop_time=0.5, output_interval=0.01)
+print(len(res))
+"""
+
+COSIM_CHILD = """\
+import sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimSlave import CosimLocalSlave
+ex = CosimExecution.from_step_size(step_size=int(1e7))
+slave = CosimLocalSlave(fmu_path=sys.argv[1], instance_name="s")
+assert ex.add_local_slave(local_slave=slave) >= 0
+assert ex.simulate_until(target_time=int(0.5e9))
+print(ex.status().current_time)
+"""
+
+
+def _child_env() -> dict:
+    env = dict(os.environ)
+    env.setdefault("MPLBACKEND", "Agg")
+    return env
+
+
+def command(kind: str, fmu: Path, workdir: Path) -> list[str]:
+    """The command line of one child of ``kind`` ('fmpy', 'cli' or 'cosim')."""
+    if kind == "fmpy":
+        script = workdir / "fmpy_child.py"
+        script.write_text(FMPY_CHILD)
+        return [sys.executable, str(script), str(fmu)]
+    if kind == "cosim":
+        script = workdir / "cosim_child.py"
+        script.write_text(COSIM_CHILD)
+        return [sys.executable, str(script), str(fmu)]
+    if kind == "cli":
+        # the console script 'fmpy' of this interpreter, as a user types it
+        exe = Path(sys.executable).with_name("fmpy")
+        head = [str(exe)] if exe.is_file() else [sys.executable, "-m", "fmpy"]
+        return head + ["simulate", str(fmu),
+                "--stop-time", "0.5", "--output-interval", "0.01",
+                "--output-file", str(workdir / f"{fmu.stem}_cli.csv")]
+    raise ValueError(f"kind must be 'fmpy', 'cli' or 'cosim', got {kind!r}")
+
+
+def run_child(cmd: list[str], timeout: float = 300.0) -> tuple[int, str]:
+    """(exit status, stderr) of one plain subprocess."""
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
+                       env=_child_env(), cwd=str(ROOT))
+    return p.returncode, p.stderr
+
+
+def is_clean(rc: int, stderr: str) -> bool:
+    return rc == 0 and not any(s in stderr for s in BAD_STDERR)
+
+
+def count(fmu: Path, kind: str, n: int, workers: int = 2) -> dict:
+    """Run ``n`` children of ``kind`` on ``fmu``: counts and the first bad stderr."""
+    with tempfile.TemporaryDirectory(prefix="exit_status_") as tmp:
+        cmd = command(kind, fmu, Path(tmp))
+        with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+            results = list(pool.map(lambda _: run_child(cmd), range(n)))
+    bad = [(rc, err) for rc, err in results if not is_clean(rc, err)]
+    return {"fmu": fmu.stem, "kind": kind, "runs": n, "not_clean": len(bad),
+            "aborts": sum(1 for rc, _ in results if rc == -6),
+            "statuses": sorted({rc for rc, _ in results}),
+            "first_bad_stderr": bad[0][1][-600:] if bad else ""}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Count unclean exits of host processes that "
+                                             "ran this project's pythonfmu FMUs.")
+    ap.add_argument("--dist", default=str(ROOT / "dist"),
+                    help="folder with the FMUs built by build_fmu.py --car --tyres")
+    ap.add_argument("--fmus", nargs="+", default=list(FMUS), choices=FMUS,
+                    help="FMUs to run (default: all three)")
+    ap.add_argument("--fmpy", type=int, default=30, help="plain fmpy scripts per FMU")
+    ap.add_argument("--cli", type=int, default=30, help="'fmpy simulate' calls per FMU")
+    ap.add_argument("--cosim", type=int, default=10, help="plain libcosimpy scripts per FMU")
+    ap.add_argument("--workers", type=int, default=2, help="children run at a time")
+    args = ap.parse_args(argv)
+    rows = []
+    for name in args.fmus:
+        fmu = Path(args.dist) / f"{name}.fmu"
+        if not fmu.is_file():
+            print(f"exit_status: {fmu} not found (python build_fmu.py --car --tyres)",
+                  file=sys.stderr)
+            return 2
+        for kind, n in (("fmpy", args.fmpy), ("cli", args.cli), ("cosim", args.cosim)):
+            if n > 0:
+                rows.append(count(fmu, kind, n, args.workers))
+                r = rows[-1]
+                print(f"{r['fmu']:<11} {r['kind']:<6} {r['runs']:>4} runs  "
+                      f"{r['not_clean']:>3} not clean  {r['aborts']:>3} SIGABRT  "
+                      f"statuses {r['statuses']}", flush=True)
+    print()
+    print("| FMU | host | runs | not clean | SIGABRT |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['fmu']} | {r['kind']} | {r['runs']} | {r['not_clean']} | {r['aborts']} |")
+    for r in rows:
+        if r["first_bad_stderr"]:
+            print(f"\nfirst unclean stderr ({r['fmu']}, {r['kind']}):\n{r['first_bad_stderr']}")
+    return 1 if any(r["not_clean"] for r in rows) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
