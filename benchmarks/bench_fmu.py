@@ -117,7 +117,3 @@ def main():
 
 if __name__ == "__main__":
     main()
-    # pythonfmu FMUs that ran in this process occasionally corrupt the heap in library
-    # destructors at interpreter exit: the table is printed, leave without them
-    sys.stdout.flush()
-    os._exit(0)

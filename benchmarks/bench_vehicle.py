@@ -10,7 +10,6 @@ its wall time), measured in the same run, plus the ratio of the two.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -47,7 +46,3 @@ def main():
 
 if __name__ == "__main__":
     main()
-    # pythonfmu FMUs that ran in this process occasionally corrupt the heap in library
-    # destructors at interpreter exit: the table is printed, leave without them
-    sys.stdout.flush()
-    os._exit(0)

@@ -11,6 +11,11 @@ OSP libcosim (``libcosimpy``), each a 0.5 s simulation.  A run is clean when its
 status is 0 and its stderr names no heap corruption; the table counts the others
 (an abort is SIGABRT, exit status -6, typically with "corrupted double-linked list").
 
+``--cycles`` instantiates, initialises, steps and frees each FMU that many times in one
+process (pythonfmu 0.7.0's ``findClass`` drops a borrowed reference to the slave module's
+``__dict__`` on each instantiation; the row checks that the process survives and that the
+dict's reference count never falls below its first value).
+
 Not a timing benchmark: the numbers are counts of failures; it prints a table and
 returns status 1 when any run was not clean.  The default test suite runs a small version
 of the same children (``tests/test_fmu_exit.py``).
@@ -52,6 +57,46 @@ print(ex.status().current_time)
 """
 
 
+CYCLES_CHILD = """\
+import sys
+from fmpy import extract
+from fmpy.fmi2 import FMU2Slave
+from fmpy.model_description import read_model_description
+fmu, n = sys.argv[1], int(sys.argv[2])
+d = extract(fmu)
+md = read_model_description(d)
+mid = md.coSimulation.modelIdentifier
+refs = []
+for i in range(n):
+    s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=mid, instanceName=f"c{i}")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    s.doStep(0.0, 1e-3)
+    s.terminate()
+    refs.append(sys.getrefcount(sys.modules[mid].__dict__))
+    s.freeInstance()
+print("module dict references first/min/last", refs[0], min(refs), refs[-1])
+"""
+
+
+def cycles(fmu: Path, n: int) -> tuple[int, list[int], str]:
+    """``n`` instantiate/initialise/step/free cycles of ``fmu`` in one plain subprocess.
+
+    pythonfmu 0.7.0's ``findClass`` releases a borrowed reference to the slave module's
+    ``__dict__`` on every instantiation; the dict must stay referenced.  Returns the exit
+    status, the slave module dict's reference counts (first, min, last) and stderr.
+    """
+    with tempfile.TemporaryDirectory(prefix="exit_cycles_") as tmp:
+        script = Path(tmp) / "cycles_child.py"
+        script.write_text(CYCLES_CHILD)
+        rc, out, err = run_child([sys.executable, str(script), str(fmu), str(n)],
+                                 with_stdout=True)
+    nums = [int(x) for x in out.split()[-3:]] if rc == 0 else []
+    return rc, nums, err
+
+
 def _child_env() -> dict:
     env = dict(os.environ)
     env.setdefault("MPLBACKEND", "Agg")
@@ -78,11 +123,11 @@ def command(kind: str, fmu: Path, workdir: Path) -> list[str]:
     raise ValueError(f"kind must be 'fmpy', 'cli' or 'cosim', got {kind!r}")
 
 
-def run_child(cmd: list[str], timeout: float = 300.0) -> tuple[int, str]:
-    """(exit status, stderr) of one plain subprocess."""
+def run_child(cmd: list[str], timeout: float = 300.0, with_stdout: bool = False):
+    """(exit status, stderr) of one plain subprocess (with stdout in the middle if asked)."""
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
                        env=_child_env(), cwd=str(ROOT))
-    return p.returncode, p.stderr
+    return (p.returncode, p.stdout, p.stderr) if with_stdout else (p.returncode, p.stderr)
 
 
 def is_clean(rc: int, stderr: str) -> bool:
@@ -112,6 +157,8 @@ def main(argv=None) -> int:
     ap.add_argument("--fmpy", type=int, default=30, help="plain fmpy scripts per FMU")
     ap.add_argument("--cli", type=int, default=30, help="'fmpy simulate' calls per FMU")
     ap.add_argument("--cosim", type=int, default=10, help="plain libcosimpy scripts per FMU")
+    ap.add_argument("--cycles", type=int, default=1000,
+                    help="instantiate/free cycles in one process per FMU (0: skip)")
     ap.add_argument("--workers", type=int, default=2, help="children run at a time")
     args = ap.parse_args(argv)
     rows = []
@@ -128,6 +175,14 @@ def main(argv=None) -> int:
                 print(f"{r['fmu']:<11} {r['kind']:<6} {r['runs']:>4} runs  "
                       f"{r['not_clean']:>3} not clean  {r['aborts']:>3} SIGABRT  "
                       f"statuses {r['statuses']}", flush=True)
+        if args.cycles > 0:
+            rc, nums, err = cycles(fmu, args.cycles)
+            ok = is_clean(rc, err) and len(nums) == 3 and nums[1] >= nums[0]
+            rows.append({"fmu": name, "kind": f"{args.cycles} cycles", "runs": 1,
+                         "not_clean": 0 if ok else 1, "aborts": int(rc == -6),
+                         "statuses": [rc], "first_bad_stderr": "" if ok else err[-600:]})
+            print(f"{name:<11} {args.cycles} instantiate/free cycles: exit status {rc}, "
+                  f"slave module dict references first/min/last {nums}", flush=True)
     print()
     print("| FMU | host | runs | not clean | SIGABRT |")
     print("|---|---|---|---|---|")

@@ -42,15 +42,6 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"towedwheel: error: {exc}", file=sys.stderr)
         rc = 2
-    if argv is None and "fmpy.fmi2" in sys.modules:
-        # FMUs built with pythonfmu that ran in this process occasionally corrupt the
-        # heap in library destructors at interpreter exit (seen in about 1 of 10 plain
-        # fmpy runs, never during a run): the command's work is done and written, so
-        # leave without running them.
-        import os
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(rc)
     return rc
 
 

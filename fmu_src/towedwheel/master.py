@@ -156,14 +156,8 @@ def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
 
 
 def _libcosim_child(system, t_end, record, path):  # pragma: no cover - child process
-    import os
-    try:
-        out = run_libcosim(system, t_end, record=record)
-        np.savez(path, **out)
-    finally:
-        # libcosim and a pythonfmu FMU loaded twice can corrupt the heap in their
-        # destructors at interpreter exit: leave without running them
-        os._exit(0)
+    out = run_libcosim(system, t_end, record=record)
+    np.savez(path, **out)
 
 
 def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
@@ -183,6 +177,9 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
     if p.is_alive():
         p.kill()
         raise TimeoutError("libcosim run timed out")
+    if p.exitcode != 0:
+        raise RuntimeError(f"libcosim child process exited with status {p.exitcode}"
+                           + ("" if path.exists() else " (no result written)"))
     if not path.exists():
         raise RuntimeError("libcosim run failed (no result written)")
     with np.load(path) as d:
