@@ -137,7 +137,7 @@ class Logger:
         self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
 
 
-def _slave(unzipped, name="tw", logger=None, start=None):
+def _slave(unzipped, name="tw", logger=None, start=None, init=True):
     md = read_model_description(unzipped)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
@@ -152,7 +152,8 @@ def _slave(unzipped, name="tw", logger=None, start=None):
             fmu.setInteger([vr[k]], [val])
         else:
             fmu.setReal([vr[k]], [val])
-    fmu.exitInitializationMode()
+    if init:
+        fmu.exitInitializationMode()
     return fmu, vr
 
 
@@ -235,13 +236,16 @@ def test_bad_input_is_discarded_and_state_can_be_restored(unzipped, name, value)
                                           ({"mu_d": 1.5}, "'mu_d'"), ({"n": 5}, "'n'"),
                                           ({"J_A": math.nan}, "'J_A'"),
                                           ({"sigma": -0.1}, "'sigma'")])
-def test_bad_parameters_logged_not_fatal(unzipped, start, needle):
+def test_bad_parameters_error_at_initialisation(unzipped, start, needle):
     log = Logger()
-    fmu, vr = _slave(unzipped, logger=log, start=start)
+    fmu, vr = _slave(unzipped, logger=log, start=start, init=False)
+    with pytest.raises(FMICallException) as e:
+        fmu.exitInitializationMode()
+    assert e.value.status == 3                                 # fmi2Error, never fatal (4)
+    assert any(st == 3 and needle in m for st, m in log.messages), log.messages
     with pytest.raises(FMICallException) as e:
         fmu.doStep(0.0, 1e-3)
-    assert e.value.status in (2, 3)                            # discard/error, never fatal (4)
-    assert any(needle in m for _, m in log.messages), log.messages
+    assert e.value.status == 3                                 # not initialised: error
     fmu.terminate()
     fmu.freeInstance()
     # the importer survives: a good instance runs in the same process

@@ -85,7 +85,7 @@ class Logger:
         addLoggerProxy(ctypes.byref(self.cb))
 
 
-def _slave(d, start=None, logger=None, name="tyre"):
+def _slave(d, start=None, logger=None, name="tyre", init=True):
     from fmpy.fmi2 import FMU2Slave
     md = read_model_description(d)
     vr = {x.name: x.valueReference for x in md.modelVariables}
@@ -102,7 +102,8 @@ def _slave(d, start=None, logger=None, name="tyre"):
             fmu.setInteger([vr[k]], [int(val)])
         else:
             fmu.setReal([vr[k]], [float(val)])
-    fmu.exitInitializationMode()
+    if init:
+        fmu.exitInitializationMode()
     return fmu, vr
 
 
@@ -157,13 +158,16 @@ def test_steady_cornering_and_state_rollback(tyre_dir, model):
                                           ({"model": "von_schlippe", "sigma": 0.0}, "'sigma'"),
                                           ({"k": -5.0}, "'k'"), ({"n_delay": 7}, "'n_delay'"),
                                           ({"mu_d": 2.0}, "'mu_d'"), ({"v": 0.0}, "'v'")])
-def test_bad_parameters_logged_not_fatal(tyre_dir, start, needle):
+def test_bad_parameters_error_at_initialisation(tyre_dir, start, needle):
     log = Logger()
-    fmu, vr = _slave(tyre_dir, start, log)
+    fmu, vr = _slave(tyre_dir, start, log, init=False)
+    with pytest.raises(FMICallException) as e:
+        fmu.exitInitializationMode()
+    assert e.value.status == 3                                  # fmi2Error, never fatal
+    assert any(st == 3 and needle in m for st, m in log.messages), log.messages
     with pytest.raises(FMICallException) as e:
         fmu.doStep(0.0, 1e-3)
-    assert e.value.status in (2, 3)                             # discard/error, never fatal
-    assert any(needle in m for _, m in log.messages), log.messages
+    assert e.value.status == 3                                  # not initialised: error
     fmu.terminate()
     fmu.freeInstance()
     ok, vr = _slave(tyre_dir, {"model": "tmeasy"}, name="ok")  # the importer goes on

@@ -1,5 +1,6 @@
-"""What the FMU slaves share: a pythonfmu variable from a table entry (``FmuVar``) and the
-exit guard for pythonfmu 0.7.0's C++ wrapper (``guard_process_exit``).
+"""What the FMU slaves share: a pythonfmu variable from a table entry (``FmuVar``), the
+FMI life cycle and statuses (``StatusSlave``) and the exit guard for pythonfmu 0.7.0's
+C++ wrapper (``guard_process_exit``).
 
 Imported only by the slaves (``fmu_src/TowedWheel.py``, ``TowingCar.py``,
 ``TyreModels.py``), so the package itself does not need pythonfmu.
@@ -32,10 +33,20 @@ import os
 import sys
 from pathlib import Path
 
-from pythonfmu.enums import Fmi2Causality, Fmi2Variability
+import json
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-__all__ = ["scalar_variable", "guard_process_exit", "binary_path"]
+__all__ = ["scalar_variable", "guard_process_exit", "binary_path", "StatusSlave",
+           "STATUS_VR", "INNER_SUFFIX"]
+
+# Value reference (outside every model description) through which the status adapter
+# fmu_src/shim/pythonfmu_status.c reads the slave's verdict; build_fmu.py compiles it in.
+STATUS_VR = 2147480000
+# pythonfmu's wrapper is renamed <model><INNER_SUFFIX>.so when the adapter takes its place
+INNER_SUFFIX = "_pythonfmu"
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAUS = {"input": Fmi2Causality.input, "parameter": Fmi2Causality.parameter,
@@ -68,7 +79,9 @@ def binary_path(resources: str | None, model_identifier: str) -> Path | None:
     res = str(resources)
     if res.startswith("file://"):
         res = res[len("file://"):]
-    return Path(res).resolve().parent / "binaries" / "linux64" / f"{model_identifier}.so"
+    folder = Path(res).resolve().parent / "binaries" / "linux64"
+    inner = folder / f"{model_identifier}{INNER_SUFFIX}.so"   # behind the status adapter
+    return inner if inner.is_file() else folder / f"{model_identifier}.so"
 
 
 def guard_process_exit(resources: str | None, model_identifier: str) -> str | None:
@@ -100,3 +113,215 @@ def guard_process_exit(resources: str | None, model_identifier: str) -> str | No
         return f"exit guard not installed for {key}: {exc}"
     _GUARDED[key] = lib
     return None
+
+
+_MODES_BEFORE_INIT = ("instantiated", "initialization")
+
+
+class StatusSlave(Fmi2Slave):
+    """FMI 2.0 life cycle and statuses shared by the slaves (no physics).
+
+    A subclass registers its variables and provides ``_initialise()`` (build the model
+    from the variables; raise with a message naming the parameter on bad input),
+    ``_step(t, h)`` (advance; raise on a bad input, leaving the state untouched),
+    ``_model_state()`` / ``_restore_model(state)`` (JSON-able) and ``_model_ready()``.
+
+    Statuses (through the adapter ``fmu_src/shim/pythonfmu_status.c``, which reads the
+    verdict kept here; pythonfmu alone turns an exception into fmi2Fatal, so nothing here
+    raises into FMI):
+    - a bad parameter: ``fmi2ExitInitializationMode`` answers fmi2Error, logged; every
+      later doStep answers fmi2Error until ``fmi2Reset``;
+    - a fixed parameter set after initialisation: fmi2Error, logged, value unchanged;
+    - a call out of order (doStep before initialisation, exitInitializationMode without
+      enterInitializationMode, ...): fmi2Error with a message saying what to call first;
+    - ``fmi2SetFMUstate`` with a state of an instance with other parameters (mesh,
+      scheme, ...) or a corrupt state: fmi2Error, the instance keeps its previous state;
+    - a bad input (NaN, out of range): doStep answers fmi2Discard, logged, state unchanged.
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._verdict = 0
+        self._mode = "instantiated"
+        self._error = None
+        self._t0 = 0.0
+        # pythonfmu 0.7.0's wrapper corrupts the heap at process exit unless its global
+        # interpreter handle is reset first (module docstring)
+        guard = guard_process_exit(self.resources, type(self).__name__)
+        if guard is not None:
+            self.log(guard, Fmi2Status.warning)
+
+    # -- verdict and messages ------------------------------------------------------------
+    def refuse(self, msg: str, status: Fmi2Status = Fmi2Status.error) -> None:
+        """Log ``msg`` and make the current FMI call answer ``status`` (via the adapter)."""
+        self.log(f"{type(self).__name__}: {msg}", status)
+        self._verdict = max(self._verdict, int(status.value))
+
+    def get_integer(self, vrs):
+        if len(vrs) == 1 and vrs[0] == STATUS_VR:
+            v, self._verdict = self._verdict, 0
+            return [v]
+        return super().get_integer(vrs)
+
+    # -- variables ---------------------------------------------------------------------
+    def _by_causality(self, causality):
+        return [v.name for v in self.vars.values() if v.causality == causality]
+
+    def _values(self) -> dict:
+        """Every input and parameter by name (outputs are computed)."""
+        return {v.name: getattr(self, v.name) for v in self.vars.values()
+                if v.causality != Fmi2Causality.output}
+
+    def _may_set(self, vrs, kind: str) -> bool:
+        self._verdict = 0
+        unknown = [vr for vr in vrs if vr not in self.vars]
+        if unknown:
+            self.refuse(f"fmi2Set{kind}: unknown value reference(s) {unknown}")
+            return False
+        outputs = [self.vars[vr].name for vr in vrs
+                   if self.vars[vr].causality == Fmi2Causality.output]
+        if outputs:
+            self.refuse(f"fmi2Set{kind}: {', '.join(outputs)} is an output and cannot be set")
+            return False
+        if self._mode not in _MODES_BEFORE_INIT:
+            fixed = [self.vars[vr] for vr in vrs
+                     if self.vars[vr].causality == Fmi2Causality.parameter
+                     and self.vars[vr].variability != Fmi2Variability.tunable]
+            if fixed:
+                names = ", ".join(f"{v.name} (now {getattr(self, v.name)!r})" for v in fixed)
+                self.refuse(f"fmi2Set{kind} refused: {names}: a fixed parameter cannot be "
+                            f"set after initialisation ended; the value is unchanged. Set "
+                            f"it before fmi2ExitInitializationMode (after fmi2Reset).")
+                return False
+        return True
+
+    def _set(self, setter, kind, vrs, values):
+        if self._may_set(vrs, kind):
+            try:
+                setter(vrs, values)
+            except TypeError as exc:
+                self.refuse(f"fmi2Set{kind}: {exc}")
+
+    def set_real(self, vrs, values):
+        self._set(super().set_real, "Real", vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._set(super().set_integer, "Integer", vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._set(super().set_boolean, "Boolean", vrs, values)
+
+    def set_string(self, vrs, values):
+        self._set(super().set_string, "String", vrs, values)
+
+    # -- life cycle ----------------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._verdict = 0
+        if self._mode != "instantiated":
+            self.refuse(f"fmi2SetupExperiment called after fmi2EnterInitializationMode "
+                        f"(mode: {self._mode}); call it right after fmi2Instantiate "
+                        f"(or fmi2Reset)")
+            return
+        self._t0 = float(start_time)
+
+    def enter_initialization_mode(self):
+        self._verdict = 0
+        if self._mode != "instantiated":
+            self.refuse(f"fmi2EnterInitializationMode called in mode {self._mode}; it "
+                        f"follows fmi2Instantiate (or fmi2Reset) and fmi2SetupExperiment")
+            return
+        self._mode = "initialization"
+
+    def exit_initialization_mode(self):
+        self._verdict = 0
+        if self._mode != "initialization":
+            self.refuse(f"fmi2ExitInitializationMode called in mode {self._mode}; call "
+                        f"fmi2EnterInitializationMode first")
+            return
+        try:
+            self._initialise()
+        except Exception as exc:  # noqa: BLE001 - never let an exception reach FMI
+            self._error = f"{type(exc).__name__}: {exc}"
+            self._mode = "error"
+            self.refuse(f"cannot initialise: {self._error}")
+            return
+        self._error = None
+        self._mode = "stepping"
+
+    def do_step(self, current_time, step_size):
+        self._verdict = 0
+        if self._mode != "stepping":
+            what = {"instantiated": "call fmi2EnterInitializationMode and "
+                                    "fmi2ExitInitializationMode first",
+                    "initialization": "call fmi2ExitInitializationMode first",
+                    "terminated": "the instance was terminated; call fmi2Reset first",
+                    "error": f"initialisation failed ({self._error}); set valid parameters "
+                             f"after fmi2Reset and initialise again"}[self._mode]
+            self.refuse(f"fmi2DoStep refused: {what}")
+            return False
+        try:
+            self._step(float(current_time), float(step_size))
+        except Exception as exc:  # noqa: BLE001
+            self.refuse(f"doStep(t = {current_time}, h = {step_size}) rejected: {exc}",
+                        Fmi2Status.discard)
+            return False
+        return True
+
+    def terminate(self):
+        self._verdict = 0
+        self._mode = "terminated"
+
+    # -- FMU state: the variables, the life-cycle mode and the model's own state ---------
+    def _get_fmu_state(self):
+        return {"model_identifier": type(self).__name__, "vars": self._values(),
+                "mode": self._mode, "error": self._error, "t0": self._t0,
+                "model": self._model_state() if self._model_ready() else None}
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes):
+        # called on the class by the wrapper: a corrupt blob must not raise (fatal);
+        # fmi2SetFMUstate refuses it with fmi2Error
+        try:
+            return json.loads(state.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError) as exc:
+            return {"invalid": f"not a serialised FMU state ({exc})"}
+
+    def _incompatible(self, state) -> str | None:
+        if not isinstance(state, dict):
+            return "not an FMU state of this model"
+        if "invalid" in state:
+            return state["invalid"]
+        keys = ("model_identifier", "vars", "mode", "error", "t0", "model")
+        if any(k not in state for k in keys) or state["model_identifier"] != type(self).__name__:
+            return f"not an FMU state of {type(self).__name__}"
+        if self._mode not in _MODES_BEFORE_INIT:
+            sv = state["vars"]
+            diff = [f"{n} (state {sv.get(n)!r}, instance {getattr(self, n)!r})"
+                    for n in self._by_causality(Fmi2Causality.parameter)
+                    if sv.get(n) != getattr(self, n)]
+            if diff:
+                return ("the state belongs to an instance with other fixed parameters: "
+                        + ", ".join(diff))
+        return None
+
+    def _apply_state(self, state):
+        for name, val in state["vars"].items():
+            setattr(self, name, val)
+        self._mode, self._error, self._t0 = state["mode"], state["error"], state["t0"]
+        self._restore_model(state["model"])
+
+    def _set_fmu_state(self, state):
+        self._verdict = 0
+        why = self._incompatible(state)
+        if why is None:
+            before = self._get_fmu_state()
+            try:
+                self._apply_state(state)
+                return
+            except Exception as exc:  # noqa: BLE001
+                why = f"{type(exc).__name__}: {exc}"
+                try:
+                    self._apply_state(before)
+                except Exception as exc2:  # noqa: BLE001
+                    self._mode, self._error = "error", f"state restore failed: {exc2}"
+        self.refuse(f"fmi2SetFMUstate refused: {why}; the instance keeps its previous state")

@@ -60,8 +60,11 @@ def _variables() -> list[FmuVar]:
                           d["default"], d["range"]))
     out.append(FmuVar("psi0", "Real", "parameter", "fixed", "rad",
                       "initial caster angle psi(0)", 0.0, Range(-math.pi, math.pi)))
+    # default -2 rad/s: with the other defaults (Table 1, point M, sliding) the FMU's
+    # default experiment is the paper's Fig. 5 case
     out.append(FmuVar("psidot0", "Real", "parameter", "fixed", "rad/s",
-                      "initial caster angular velocity psidot(0)", 0.0, Range(-1e3, 1e3)))
+                      "initial caster angular velocity psidot(0) (default: the paper's "
+                      "Fig. 5 disturbance)", -2.0, Range(-1e3, 1e3)))
     for d in describe_fields(SolverOptions):
         name = d["name"]
         if name == "record_every":

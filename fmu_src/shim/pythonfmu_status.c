@@ -1,0 +1,397 @@
+/* pythonfmu_status.c: FMI 2.0 status adapter in front of pythonfmu's C++ wrapper.
+ *
+ * Why: pythonfmu 0.7.0's wrapper maps every Python exception to fmi2Fatal and ignores
+ * what the slave's methods return (except do_step: False -> fmi2Discard), so a Python
+ * slave cannot answer fmi2Error (bad parameter at fmi2ExitInitializationMode, a call out
+ * of order, an incompatible FMU state, a fixed parameter set after initialisation), and
+ * it passes log messages to the importer only while debug logging is on.
+ *
+ * What: build_fmu.py installs this file, compiled, as binaries/linux64/<model>.so and
+ * pythonfmu's wrapper beside it as <model>_pythonfmu.so (SHIM_INNER).  Every fmi2
+ * function is forwarded.  After the calls at which the slave may refuse (setup,
+ * initialisation, doStep answered with fmi2Discard, set*, setFMUstate, deserialise),
+ * the adapter asks the slave for its verdict through fmi2GetInteger on a value
+ * reference outside the model description (SHIM_STATUS_VR; the Python side is
+ * towedwheel.fmu_common.StatusSlave, which reads and clears it) and returns the worse
+ * of the wrapper's status and the verdict.  Messages: the wrapper is instantiated with
+ * debug logging on and this adapter forwards to the importer's logger every message of
+ * status fmi2Warning or worse, and the others only while the importer has debug logging
+ * on (loggingOn / fmi2SetDebugLogging; categories are not filtered).  A '%' in a
+ * message is doubled (the logger's message argument is a format string).
+ *
+ * No physics, no state of its own beyond the forwarding.  Headers: the FMI 2.0 headers
+ * that fmpy ships (fmpy/c-code), given with -I by build_fmu.py.
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <libgen.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+#ifndef SHIM_INNER
+#error "define SHIM_INNER, the file name of pythonfmu's wrapper beside this binary"
+#endif
+#ifndef SHIM_STATUS_VR
+#error "define SHIM_STATUS_VR, the value reference of the slave's verdict"
+#endif
+
+/* -- the wrapper's functions ------------------------------------------------------- */
+static struct {
+    int loaded;
+    void *handle;
+    char error[4200];
+    fmi2InstantiateTYPE *Instantiate;
+    fmi2FreeInstanceTYPE *FreeInstance;
+    fmi2SetDebugLoggingTYPE *SetDebugLogging;
+    fmi2SetupExperimentTYPE *SetupExperiment;
+    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
+    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
+    fmi2TerminateTYPE *Terminate;
+    fmi2ResetTYPE *Reset;
+    fmi2GetRealTYPE *GetReal;
+    fmi2GetIntegerTYPE *GetInteger;
+    fmi2GetBooleanTYPE *GetBoolean;
+    fmi2GetStringTYPE *GetString;
+    fmi2SetRealTYPE *SetReal;
+    fmi2SetIntegerTYPE *SetInteger;
+    fmi2SetBooleanTYPE *SetBoolean;
+    fmi2SetStringTYPE *SetString;
+    fmi2GetFMUstateTYPE *GetFMUstate;
+    fmi2SetFMUstateTYPE *SetFMUstate;
+    fmi2FreeFMUstateTYPE *FreeFMUstate;
+    fmi2SerializedFMUstateSizeTYPE *SerializedFMUstateSize;
+    fmi2SerializeFMUstateTYPE *SerializeFMUstate;
+    fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
+    fmi2GetDirectionalDerivativeTYPE *GetDirectionalDerivative;
+    fmi2SetRealInputDerivativesTYPE *SetRealInputDerivatives;
+    fmi2GetRealOutputDerivativesTYPE *GetRealOutputDerivatives;
+    fmi2DoStepTYPE *DoStep;
+    fmi2CancelStepTYPE *CancelStep;
+    fmi2GetStatusTYPE *GetStatus;
+    fmi2GetRealStatusTYPE *GetRealStatus;
+    fmi2GetIntegerStatusTYPE *GetIntegerStatus;
+    fmi2GetBooleanStatusTYPE *GetBooleanStatus;
+    fmi2GetStringStatusTYPE *GetStringStatus;
+} in;
+
+static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
+
+#define LOAD(name)                                                                       \
+    if (ok && !(in.name = (fmi2##name##TYPE *)dlsym(in.handle, "fmi2" #name))) {          \
+        snprintf(in.error, sizeof in.error, "%s has no fmi2" #name, path);                \
+        ok = 0;                                                                         \
+    }
+
+/* Load the wrapper beside this binary once per process; 1 on success. */
+static int load_inner(void)
+{
+    pthread_mutex_lock(&load_lock);
+    if (!in.loaded) {
+        Dl_info info;
+        char self[4096], path[4096];
+        int ok = 1;
+        if (!dladdr((void *)&load_inner, &info) || !info.dli_fname) {
+            snprintf(in.error, sizeof in.error, "cannot locate the FMU binary (dladdr)");
+            ok = 0;
+        } else {
+            snprintf(self, sizeof self, "%s", info.dli_fname);
+            snprintf(path, sizeof path, "%s/%s", dirname(self), SHIM_INNER);
+            in.handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+            if (!in.handle) {
+                snprintf(in.error, sizeof in.error, "cannot load %.4000s: %.150s", path, dlerror());
+                ok = 0;
+            }
+        }
+        LOAD(Instantiate) LOAD(FreeInstance) LOAD(SetDebugLogging) LOAD(SetupExperiment)
+        LOAD(EnterInitializationMode) LOAD(ExitInitializationMode) LOAD(Terminate)
+        LOAD(Reset) LOAD(GetReal) LOAD(GetInteger) LOAD(GetBoolean) LOAD(GetString)
+        LOAD(SetReal) LOAD(SetInteger) LOAD(SetBoolean) LOAD(SetString) LOAD(GetFMUstate)
+        LOAD(SetFMUstate) LOAD(FreeFMUstate) LOAD(SerializedFMUstateSize)
+        LOAD(SerializeFMUstate) LOAD(DeSerializeFMUstate) LOAD(GetDirectionalDerivative)
+        LOAD(SetRealInputDerivatives) LOAD(GetRealOutputDerivatives) LOAD(DoStep)
+        LOAD(CancelStep) LOAD(GetStatus) LOAD(GetRealStatus) LOAD(GetIntegerStatus)
+        LOAD(GetBooleanStatus) LOAD(GetStringStatus)
+        in.loaded = ok ? 1 : -1;
+    }
+    pthread_mutex_unlock(&load_lock);
+    return in.loaded == 1;
+}
+
+/* -- one instance ------------------------------------------------------------------- */
+typedef struct {
+    fmi2Component inner;
+    fmi2CallbackFunctions user;   /* the importer's callbacks */
+    fmi2CallbackFunctions mine;   /* handed to the wrapper: its logger is shim_logger */
+    int debug;                    /* importer's debug logging switch */
+    char *name;
+} Shim;
+
+static void shim_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
+                        fmi2Status status, fmi2String category, fmi2String message, ...)
+{
+    Shim *s = (Shim *)env;
+    if (!s || !s->user.logger)
+        return;
+    if (!(status >= fmi2Warning || s->debug))
+        return;
+    /* the message is the logger's format string: a '%' in the text is doubled, so an
+     * importer that formats it and one that prints it as is both show the text */
+    const char *m = message ? message : "";
+    size_t n = strlen(m), k = 0;
+    char *buf = (char *)malloc(2 * n + 1);
+    if (!buf)
+        return;
+    for (size_t i = 0; i < n; i++) {
+        buf[k++] = m[i];
+        if (m[i] == '%')
+            buf[k++] = '%';
+    }
+    buf[k] = 0;
+    s->user.logger(s->user.componentEnvironment, instanceName ? instanceName : s->name,
+                   status, category ? category : "", buf);
+    free(buf);
+}
+
+/* The worse of the wrapper's status and the slave's verdict (read and cleared). */
+static fmi2Status verdict(Shim *s, fmi2Status st)
+{
+    if (st >= fmi2Error)
+        return st;
+    const fmi2ValueReference vr = SHIM_STATUS_VR;
+    fmi2Integer v = 0;
+    fmi2Status q = in.GetInteger(s->inner, &vr, 1, &v);
+    if (q != fmi2OK)
+        return q > st ? q : st;
+    if (v > (fmi2Integer)st && v <= (fmi2Integer)fmi2Error)
+        return (fmi2Status)v;
+    return st;
+}
+
+#define SHIM(c) ((Shim *)(c))
+#define CHECK(c)                                                                        \
+    if (!(c))                                                                           \
+        return fmi2Error;
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation,
+                              const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+                              fmi2Boolean loggingOn)
+{
+    if (!load_inner()) {
+        if (functions && functions->logger)
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Error,
+                              "logStatusError", in.error);
+        return NULL;
+    }
+    Shim *s = (Shim *)calloc(1, sizeof(Shim));
+    if (!s)
+        return NULL;
+    if (functions)
+        s->user = *functions;
+    s->mine = s->user;
+    s->mine.logger = shim_logger;
+    s->mine.componentEnvironment = s;
+    s->debug = loggingOn == fmi2True;
+    s->name = strdup(instanceName ? instanceName : "");
+    s->inner = in.Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &s->mine,
+                              visible, fmi2True);
+    if (!s->inner) {
+        free(s->name);
+        free(s);
+        return NULL;
+    }
+    return s;
+}
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    if (!c)
+        return;
+    in.FreeInstance(SHIM(c)->inner);
+    free(SHIM(c)->name);
+    free(c);
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[])
+{
+    CHECK(c);
+    (void)nCategories;
+    (void)categories;
+    SHIM(c)->debug = loggingOn == fmi2True;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
+                               fmi2Real tolerance, fmi2Real startTime,
+                               fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    CHECK(c);
+    return verdict(SHIM(c), in.SetupExperiment(SHIM(c)->inner, toleranceDefined, tolerance,
+                                               startTime, stopTimeDefined, stopTime));
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    CHECK(c);
+    return verdict(SHIM(c), in.EnterInitializationMode(SHIM(c)->inner));
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    CHECK(c);
+    return verdict(SHIM(c), in.ExitInitializationMode(SHIM(c)->inner));
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    CHECK(c);
+    return verdict(SHIM(c), in.Terminate(SHIM(c)->inner));
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    CHECK(c);
+    return in.Reset(SHIM(c)->inner);
+}
+
+#define GETTER(T, N)                                                                    \
+    fmi2Status fmi2Get##N(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,    \
+                          T value[])                                                    \
+    {                                                                                   \
+        CHECK(c);                                                                       \
+        return in.Get##N(SHIM(c)->inner, vr, nvr, value);                               \
+    }
+#define SETTER(T, N)                                                                    \
+    fmi2Status fmi2Set##N(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,    \
+                          const T value[])                                              \
+    {                                                                                   \
+        CHECK(c);                                                                       \
+        return verdict(SHIM(c), in.Set##N(SHIM(c)->inner, vr, nvr, value));             \
+    }
+GETTER(fmi2Real, Real)
+GETTER(fmi2Integer, Integer)
+GETTER(fmi2Boolean, Boolean)
+GETTER(fmi2String, String)
+SETTER(fmi2Real, Real)
+SETTER(fmi2Integer, Integer)
+SETTER(fmi2Boolean, Boolean)
+SETTER(fmi2String, String)
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
+{
+    CHECK(c);
+    return in.GetFMUstate(SHIM(c)->inner, state);
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
+{
+    CHECK(c);
+    return verdict(SHIM(c), in.SetFMUstate(SHIM(c)->inner, state));
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
+{
+    CHECK(c);
+    return in.FreeFMUstate(SHIM(c)->inner, state);
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
+{
+    CHECK(c);
+    return in.SerializedFMUstateSize(SHIM(c)->inner, state, size);
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[],
+                                 size_t size)
+{
+    CHECK(c);
+    return in.SerializeFMUstate(SHIM(c)->inner, state, bytes, size);
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
+                                   fmi2FMUstate *state)
+{
+    CHECK(c);
+    return verdict(SHIM(c), in.DeSerializeFMUstate(SHIM(c)->inner, bytes, size, state));
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown[],
+                                        size_t nKnown, const fmi2Real dvKnown[],
+                                        fmi2Real dvUnknown[])
+{
+    CHECK(c);
+    return in.GetDirectionalDerivative(SHIM(c)->inner, vUnknown, nUnknown, vKnown, nKnown,
+                                       dvKnown, dvUnknown);
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                       size_t nvr, const fmi2Integer order[],
+                                       const fmi2Real value[])
+{
+    CHECK(c);
+    return in.SetRealInputDerivatives(SHIM(c)->inner, vr, nvr, order, value);
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                        size_t nvr, const fmi2Integer order[],
+                                        fmi2Real value[])
+{
+    CHECK(c);
+    return in.GetRealOutputDerivatives(SHIM(c)->inner, vr, nvr, order, value);
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    CHECK(c);
+    fmi2Status st = in.DoStep(SHIM(c)->inner, currentCommunicationPoint,
+                              communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+    /* the slave answers False for both a rejected input and a refused call: ask */
+    return st == fmi2Discard ? verdict(SHIM(c), st) : st;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    CHECK(c);
+    return in.CancelStep(SHIM(c)->inner);
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    CHECK(c);
+    return in.GetStatus(SHIM(c)->inner, s, value);
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+{
+    CHECK(c);
+    return in.GetRealStatus(SHIM(c)->inner, s, value);
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
+{
+    CHECK(c);
+    return in.GetIntegerStatus(SHIM(c)->inner, s, value);
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    CHECK(c);
+    return in.GetBooleanStatus(SHIM(c)->inner, s, value);
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
+{
+    CHECK(c);
+    return in.GetStringStatus(SHIM(c)->inner, s, value);
+}
