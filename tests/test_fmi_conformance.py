@@ -291,3 +291,33 @@ def test_default_experiment_is_fig5_with_sliding(dirs):
     assert np.array_equal(r["psi"], ref["psi"])      # the defaults are that case, bitwise
     assert np.max(np.abs(r["psi"])) > 1e-3           # not the all-zero equilibrium
     assert r["W_slip"][-1] > 0.0                     # and it slides
+
+
+# -- the project's own importers report the FMU's messages ------------------------------
+def test_scenario_runner_reports_fmu_errors(dirs):
+    from towedwheel.params import TowedWheelParams
+    from towedwheel.scenarios.fmu_runner import FmuError, run_fmu
+
+    # a towing speed that turns negative at t = 2 ms: fmpy alone stops quietly there
+    inputs = np.array([[0.0, 0.3, 0.0, 0.0], [0.005, -1.0, 0.0, 0.0], [0.01, -1.0, 0.0, 0.0]])
+    with pytest.raises(FmuError) as e:
+        run_fmu(dirs["TowedWheel"], TowedWheelParams(), t_end=0.01, h=1e-3, inputs=inputs)
+    msg = str(e.value)
+    assert "stopped at t = 0.002 s of 0.01 s" in msg and "'v'" in msg and "[0, 1000]" in msg
+    with pytest.raises(FmuError) as e:
+        run_fmu(dirs["TowedWheel"], TowedWheelParams(), t_end=0.01, h=1e-3, dt=-1.0)
+    assert "status 3" in str(e.value) and "'dt'" in str(e.value)
+
+
+def test_master_reports_fmu_errors(dirs, tmp_path_factory):
+    from towedwheel.master import run_master
+    from towedwheel.scenarios.fmu_runner import FmuError
+    from towedwheel.scenarios.vehicle import system_for
+    from towedwheel.params import VehicleLaneChangeSettings
+
+    d = Path(dirs["TowedWheel.fmu"]).parent
+    sysm = system_for(0.6, VehicleLaneChangeSettings(), fmu=d / "TowedWheel.fmu",
+                      car_fmu=d / "TowingCar.fmu", h=1e-3)
+    with pytest.raises(FmuError) as e:
+        run_master(sysm, 0.01, initial_overrides={"trailer": {"mu_d": 2.0}})
+    assert "trailer FMU" in str(e.value) and "mu_d" in str(e.value)

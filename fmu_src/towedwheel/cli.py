@@ -12,6 +12,7 @@ import importlib
 import sys
 
 from .params import ParameterError
+from .scenarios.fmu_runner import FmuError
 
 # Modules that contribute sub-commands (each has ``register(subparsers)``).
 COMMAND_MODULES = [
@@ -42,6 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"towedwheel: error: {exc}", file=sys.stderr)
         rc = 2
+    except FmuError as exc:
+        print(f"towedwheel: FMU error: {exc}", file=sys.stderr)
+        rc = 1
     return rc
 
 

@@ -192,21 +192,34 @@ class _Slave:
         from fmpy.fmi2 import FMU2Slave
         from fmpy.model_description import read_model_description
 
-        from .scenarios.fmu_runner import unzipped
+        from .scenarios.fmu_runner import FmuLog, unzipped
 
         d = unzipped(fmu, warm=False)
+        self.log = FmuLog(f"{name} FMU")
         md = read_model_description(d)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.types = {v.name: v.type for v in md.modelVariables}
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
                              modelIdentifier=md.coSimulation.modelIdentifier,
                              instanceName=name)
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=start)
-        self.fmu.enterInitializationMode()
-        for k, v in initial.items():
-            self.set(k, v)
-        self.fmu.exitInitializationMode()
+        self.fmu.instantiate(callbacks=self.log.callbacks())
+        try:
+            self.fmu.setupExperiment(startTime=start)
+            self.fmu.enterInitializationMode()
+            for k, v in initial.items():
+                self.set(k, v)
+            self.fmu.exitInitializationMode()
+        except ParameterError:
+            raise
+        except Exception as exc:  # fmpy's FMICallException: with the FMU's messages
+            raise self.log.error(exc) from None
+
+    def do_step(self, t, h):
+        from fmpy.fmi1 import FMICallException
+        try:
+            self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        except FMICallException as exc:
+            raise self.log.error(exc) from None
 
     def set(self, name, value):
         if name not in self.vr:
@@ -279,12 +292,12 @@ def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float |
             t = system.start_time + i * h
             if algorithm == "jacobi":
                 for name in order:
-                    slaves[name].fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                    slaves[name].do_step(t, h)
                 transfer()
             else:
                 for name in order:
                     transfer(targets={name})
-                    slaves[name].fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                    slaves[name].do_step(t, h)
                 transfer()
             sample(i + 1)
     finally:

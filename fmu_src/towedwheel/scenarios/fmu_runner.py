@@ -17,7 +17,59 @@ import numpy as np
 
 from ..params import TowedWheelParams
 
-__all__ = ["repo_root", "ensure_fmu", "unzipped", "run_fmu", "start_values"]
+__all__ = ["repo_root", "ensure_fmu", "unzipped", "run_fmu", "start_values", "FmuError",
+           "FmuLog"]
+
+_STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+
+class FmuError(RuntimeError):
+    """An FMU call failed; the message carries the FMU's own log lines."""
+
+
+class FmuLog:
+    """The FMU's messages, for fmpy: ``logger`` (for ``simulate_fmu``) or ``callbacks()``
+    (for ``FMU2Slave.instantiate``).  Warnings are printed to stderr as they come; every
+    message of status warning or worse is kept for ``error()``."""
+
+    def __init__(self, name: str = "FMU"):
+        self.name = name
+        self.messages: list[tuple[int, str]] = []
+        self._keep = []
+
+    def logger(self, env, instance, status, category, message):
+        text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
+        status = int(status)
+        if status >= 1:
+            self.messages.append((status, text))
+        if status == 1:
+            print(f"towedwheel: {self.name} warning: {text}", file=sys.stderr)
+
+    def callbacks(self):
+        """fmi2CallbackFunctions around ``logger`` (fmpy's calloc/free, its varargs proxy)."""
+        import ctypes
+
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(self.logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(cb))
+        except Exception:  # noqa: BLE001 - as fmpy: without the proxy if unavailable
+            pass
+        self._keep.append(cb)  # the FMU holds the pointer while it lives
+        return cb
+
+    def error(self, exc) -> FmuError:
+        """The FmuError for a failed call ``exc`` (fmpy's FMICallException)."""
+        status = getattr(exc, "status", None)
+        label = _STATUS[status] if isinstance(status, int) and 0 <= status < 6 else "failed"
+        said = "; ".join(m for st, m in self.messages if st >= 2) or "(no message)"
+        return FmuError(f"{self.name}: {exc} [{label}]: {said}")
 
 _UNZ: dict[str, str] = {}
 
@@ -97,6 +149,18 @@ def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
     if inputs is not None:
         sig = np.array([tuple(r) for r in inputs],
                        dtype=[("time", float), ("v", float), ("w", float), ("wdot", float)])
-    res = fmpy.simulate_fmu(fmu_dir, stop_time=t_end, output_interval=h, start_values=sv,
-                            input=sig, output=outputs)
+    from fmpy.fmi1 import FMICallException
+
+    log = FmuLog("TowedWheel FMU")
+    try:
+        res = fmpy.simulate_fmu(fmu_dir, stop_time=t_end, output_interval=h, start_values=sv,
+                                input=sig, output=outputs, logger=log.logger)
+    except FMICallException as exc:
+        raise log.error(exc) from None
+    t_last = float(res["time"][-1]) if len(res) else float("nan")
+    if not t_last >= t_end - 0.5 * h:
+        # fmpy ends a run quietly when doStep answers fmi2Discard: say so, with the reason
+        said = "; ".join(m for st, m in log.messages if st >= 2) or "(no message)"
+        raise FmuError(f"TowedWheel FMU: the run stopped at t = {t_last:g} s of {t_end:g} s: "
+                       f"{said}")
     return {name: np.asarray(res[name]) for name in res.dtype.names}
