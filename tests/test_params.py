@@ -1,12 +1,15 @@
 """Parameters: Tables 1 and 2 reproduce the printed dimensionless values; bad input."""
 
 import math
+from pathlib import Path
 
 import pytest
 
 from towedwheel.params import (DimensionlessParams, ParameterError, TowedWheelParams,
                                apply_overrides, dump_params_toml, from_dimensionless,
                                load_params, to_dimensionless)
+
+PARAMS_DIR = Path(__file__).resolve().parents[1] / "scenarios" / "params"
 
 
 def test_table1_point_M(table1_path):
@@ -121,3 +124,51 @@ def test_overrides():
 def test_parallel_axis_theorem():
     with pytest.raises(ParameterError, match="'m'"):
         TowedWheelParams(m=1000.0, l_c=0.5)
+
+
+# -- strict parameter files (issue 10) -----------------------------------------------
+def _table2_without(name, tmp_path, head=""):
+    src = (PARAMS_DIR / "table2_rig.toml").read_text().splitlines()
+    lines = [ln for ln in src if not ln.split("=")[0].strip() == name]
+    assert len(lines) == len(src) - 1
+    f = tmp_path / "rig.toml"
+    f.write_text(head + "\n".join(lines) + "\n")
+    return f
+
+
+def test_missing_parameter_is_an_error_naming_it(tmp_path):
+    f = _table2_without("J_A", tmp_path)
+    with pytest.raises(ParameterError, match=r"does not give J_A \(kg m\^2\).*base = "):
+        load_params(f)
+
+
+def test_base_file_supplies_the_missing_parameters(tmp_path):
+    import shutil
+    shutil.copy(PARAMS_DIR / "table1_point_M.toml", tmp_path / "table1_point_M.toml")
+    f = _table2_without("J_A", tmp_path, head='base = "table1_point_M.toml"\n')
+    p = load_params(f)
+    assert p.J_A == 3.9742                      # exactly Table 1's value (file value)
+    assert p.l == 0.300 and p.b == 19.0         # the rest from the file itself (Table 2)
+
+
+def test_base_cycle_is_an_error(tmp_path):
+    (tmp_path / "a.toml").write_text('base = "b.toml"\n[parameters]\n')
+    (tmp_path / "b.toml").write_text('base = "a.toml"\n[parameters]\n')
+    with pytest.raises(ParameterError, match="cycle"):
+        load_params(tmp_path / "a.toml")
+
+
+@pytest.mark.parametrize("text", ['v = 0.2978', 'v = { value = 0.2978 }'])
+def test_dimensional_value_without_unit_is_an_error(tmp_path, text):
+    f = tmp_path / "p.toml"
+    f.write_text(f'base = "{(PARAMS_DIR / "table1_point_M.toml").as_posix()}"\n'
+                 f'[parameters]\n{text}\n')
+    with pytest.raises(ParameterError, match=r"'v'.*has no unit: v is in m/s \(SI\)"):
+        load_params(f)
+
+
+def test_dimensionless_value_may_be_bare(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text(f'base = "{(PARAMS_DIR / "table1_point_M.toml").as_posix()}"\n'
+                 f'[parameters]\nmu_d = 0.5\n')
+    assert load_params(f).mu_d == 0.5

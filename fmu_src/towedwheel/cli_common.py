@@ -49,4 +49,5 @@ def point_from_args(args) -> tuple[DimensionlessParams, TowedWheelParams | None]
         p = params_from_args(args)
         return to_dimensionless(p), p
     from .params import params_from_mapping
-    return params_from_mapping(given, DimensionlessParams, source="the command line"), None
+    return params_from_mapping(given, DimensionlessParams, source="the command line",
+                               require_units=False), None

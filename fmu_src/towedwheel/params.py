@@ -317,11 +317,16 @@ def _close_names(name: str, names) -> str:
 
 
 def params_from_mapping(values: Mapping[str, Any], cls=TowedWheelParams, *,
-                        source: str = "parameters"):
-    """Build ``cls`` from {name: value} or {name: {value=..., unit=...}}.
+                        source: str = "parameters", require_units: bool = True,
+                        base=None):
+    """Build ``cls`` from {name: {value=..., unit=...}} (files) or {name: value}.
 
     Unknown keys, wrong units and out-of-range values raise ParameterError naming them.
-    Missing keys take the field defaults.
+    ``require_units``: a dimensional value (SI unit other than "1") must come as a table
+    with its unit (files); the command line gives bare SI numbers (False).  Missing keys
+    take the values of ``base`` (an instance of ``cls``) if given, else the field
+    defaults (scenario settings; parameter files use ``load_params``, which requires
+    every parameter or a base file).
     """
     fields = _field_map(cls)
     kwargs: dict[str, Any] = {}
@@ -332,6 +337,12 @@ def params_from_mapping(values: Mapping[str, Any], cls=TowedWheelParams, *,
                 f"names: {', '.join(fields)}")
         f = fields[key]
         unit = f.metadata.get("unit", "")
+        if (require_units and unit not in ("", "1")
+                and not (isinstance(raw, Mapping) and "unit" in raw)):
+            shown = raw.get("value", "...") if isinstance(raw, Mapping) else raw
+            raise ParameterError(
+                f"parameter '{key}' in {source} has no unit: {key} is in {unit} (SI); "
+                f"write {key} = {{ value = {shown}, unit = \"{unit}\" }}")
         if isinstance(raw, Mapping):
             extra = set(raw) - {"value", "unit", "description"}
             if extra or "value" not in raw:
@@ -347,17 +358,23 @@ def params_from_mapping(values: Mapping[str, Any], cls=TowedWheelParams, *,
     # validate each named value before construction so errors name the file's key
     for key, raw in kwargs.items():
         kwargs[key] = _check_value(cls.__name__, fields[key], raw)
+    if base is not None:
+        return apply_overrides(base, kwargs)
     return cls(**kwargs)
 
 
-def load_params(path: str | Path, cls=TowedWheelParams):
+def load_params(path: str | Path, cls=TowedWheelParams, _seen: tuple = ()):
     """Read a parameter file (TOML, SI units, ``[parameters]`` table).
 
     Format::
 
+        base = "table1_point_M.toml"        # optional: the values not given here
         [parameters]
         v = { value = 0.2978, unit = "m/s" }
         l = { value = 0.1975, unit = "m" }
+
+    Without ``base`` the file must give every parameter; a missing one is an error that
+    names it.  ``base`` is a path relative to the file; bases may chain (no cycles).
     """
     path = Path(path)
     try:
@@ -365,16 +382,40 @@ def load_params(path: str | Path, cls=TowedWheelParams):
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise ParameterError(f"parameter file '{path}' does not exist") from None
+    except IsADirectoryError:
+        raise ParameterError(f"parameter file '{path}' is a folder, not a file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"parameter file '{path}' is not valid TOML: {exc}") from None
-    unknown = set(data) - {"parameters", "meta"}
+    unknown = set(data) - {"parameters", "meta", "base"}
     if unknown:
         raise ParameterError(
-            f"unknown table(s) {sorted(unknown)} in parameter file '{path}'; expected "
-            f"[parameters] and optionally [meta]")
+            f"unknown table(s) or key(s) {sorted(unknown)} in parameter file '{path}'; "
+            f"expected [parameters], optionally base = \"FILE.toml\" and [meta]")
     if "parameters" not in data:
         raise ParameterError(f"parameter file '{path}' has no [parameters] table")
-    return params_from_mapping(data["parameters"], cls, source=f"'{path}'")
+    base = None
+    if "base" in data:
+        if not isinstance(data["base"], str):
+            raise ParameterError(f"base in '{path}' must be a file name (a string), got "
+                                 f"{data['base']!r}")
+        bpath = Path(data["base"])
+        bpath = bpath if bpath.is_absolute() else path.parent / bpath
+        key = str(bpath.resolve())
+        if key in _seen or key == str(path.resolve()):
+            raise ParameterError(f"base files of '{path}' form a cycle through '{bpath}'")
+        base = load_params(bpath, cls, _seen + (str(path.resolve()),))
+    else:
+        # unknown names, units and ranges first (their messages are the more specific)
+        params_from_mapping(data["parameters"], cls, source=f"'{path}'")
+        fields = _field_map(cls)
+        missing = [n for n in fields if n not in data["parameters"]]
+        if missing:
+            what = ", ".join(f"{n} ({fields[n].metadata.get('unit', '')})" for n in missing)
+            raise ParameterError(
+                f"parameter file '{path}' does not give {what}: give every parameter, or "
+                f"name the file the others come from, e.g. base = \"table1_point_M.toml\" "
+                f"(path relative to the file)")
+    return params_from_mapping(data["parameters"], cls, source=f"'{path}'", base=base)
 
 
 def parse_override(text: str) -> tuple[str, float]:
