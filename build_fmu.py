@@ -228,15 +228,25 @@ def update_readme(fmu: Path, readme: Path = HERE / "README.md") -> bool:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dest", default=str(HERE / "dist"), help="output folder (default dist/)")
-    ap.add_argument("--readme", action="store_true",
-                    help="also regenerate the variable table in README.md")
+    ap = argparse.ArgumentParser(
+        prog="build_fmu.py",
+        description="Build the towed wheel as an FMI 2.0 co-simulation FMU "
+                    "(dist/TowedWheel.fmu) for fmpy, OSP libcosim or any FMI importer, "
+                    "and optionally the towing car and the reference tyre models.",
+        epilog="The FMUs run in the importer's Python (3.10 or newer, with numpy, scipy "
+               "and numba). Building needs pythonfmu, fmpy and a C compiler (cc, or $CC) "
+               "for the FMU's status adapter.")
+    ap.add_argument("--dest", default=str(HERE / "dist"), metavar="FOLDER",
+                    help="folder to write the FMUs to (default: dist/ beside this script)")
     ap.add_argument("--car", action="store_true",
-                    help="also build dist/TowingCar.fmu (the towing vehicle of issue 7)")
+                    help="also build TowingCar.fmu, the towing vehicle of the "
+                         "vehicle_lane_change scenario")
     ap.add_argument("--tyres", action="store_true",
-                    help="also build dist/TyreModels.fmu (the reference tyre models behind "
-                         "the caster-wheel tyre interface, issue 6)")
+                    help="also build TyreModels.fmu, the benchmark's reference tyre models "
+                         "behind the caster-wheel tyre interface (towedwheel "
+                         "benchmark-tyres --fmu)")
+    ap.add_argument("--readme", action="store_true",
+                    help="for developers: also rewrite the FMU variable table in README.md")
     args = ap.parse_args(argv)
     fmu = build(Path(args.dest))
     if args.readme:

@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import re
 import sys
 
+from . import __version__
 from .params import ParameterError
 from .scenarios.fmu_runner import FmuError
 
@@ -23,11 +26,29 @@ COMMAND_MODULES = [
 ]
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with numbers in any notation as option values: ``--psidot0 -1e-4``.
+
+    argparse takes an argument that starts with '-' for an option unless it looks like a
+    negative number, and its test knows only '-2' and '-0.5'; this one also knows
+    exponents, '-.5', '-inf' and '-nan'.  Sub-parsers inherit the class.
+    """
+
+    _NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$",
+                         re.IGNORECASE)
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = self._NUMBER
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="towedwheel",
         description="Towed wheel with the exact stretched-string tyre model: stability "
                     "analysis, nonlinear simulation, FMU.")
+    parser.add_argument("--version", action="version", version=f"towedwheel {__version__}",
+                        help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
@@ -40,6 +61,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         rc = int(args.func(args) or 0)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # the reader went away (``towedwheel roots ... | head``): no traceback; stdout
+        # points to devnull so that the flush at exit does not fail again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # as a program ended by SIGPIPE
     except ParameterError as exc:
         print(f"towedwheel: error: {exc}", file=sys.stderr)
         rc = 2

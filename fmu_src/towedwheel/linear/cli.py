@@ -35,15 +35,26 @@ def register(sub) -> None:
     c.add_argument("--figure", default="custom",
                    choices=["fig2", "fig3", "fig4", "fig8a", "fig8b", "custom"],
                    help="paper figure preset, or custom (uses --Sigma --zeta --B)")
-    c.add_argument("--Sigma", type=float, default=2.0)
-    c.add_argument("--zeta", type=float, default=0.01)
-    c.add_argument("--B", type=float, default=0.0)
-    c.add_argument("--V-max", type=float, default=1.0)
-    c.add_argument("--L-min", type=float, default=-1.0)
-    c.add_argument("--L-max", type=float, default=300.0)
+    c.add_argument("--Sigma", type=float, default=2.0,
+                   help="custom chart: relaxation length / half contact length, sigma/a "
+                        "(default 2, point M)")
+    c.add_argument("--zeta", type=float, default=0.01,
+                   help="custom chart: damping ratio of the tyre, eq. (9) (default 0.01)")
+    c.add_argument("--B", type=float, default=0.0,
+                   help="custom chart: torsional damping b_t/(2 a^3 b) (default 0)")
+    c.add_argument("--V-max", type=float, default=1.0,
+                   help="largest dimensionless speed V = v/(2 a omega_n) on the chart "
+                        "(default 1)")
+    c.add_argument("--L-min", type=float, default=-1.0,
+                   help="smallest dimensionless caster length L = l/a (default -1; "
+                        "negative: pushed wheel)")
+    c.add_argument("--L-max", type=float, default=300.0,
+                   help="largest dimensionless caster length L = l/a (default 300)")
     c.add_argument("--L-log", type=float, default=10.0,
                    help="logarithmic L axis above this value")
-    c.add_argument("--omega-max", type=float, default=8 * math.pi)
+    c.add_argument("--omega-max", type=float, default=8 * math.pi,
+                   help="largest dimensionless frequency scanned for Hopf boundaries "
+                        "(imaginary part of lambda, time scaled by v/(2a); default 8 pi)")
     c.add_argument("--v-max", type=float, default=1.2, help="fig8a/8b: largest v [m/s]")
     c.add_argument("--l-max", type=float, default=1.0, help="fig8a: largest l [m]")
     c.add_argument("--grid", type=int, nargs=2, default=None, metavar=("NV", "NL"),
@@ -55,8 +66,11 @@ def register(sub) -> None:
     c.set_defaults(func=cmd_chart)
 
     v = sub.add_parser("vcr", help="V_cr(Sigma) of the first long-caster island (Fig. 3)")
-    v.add_argument("--sigma-max", type=float, default=20.0)
-    v.add_argument("--n", type=int, default=40)
+    v.add_argument("--sigma-max", type=float, default=20.0,
+                   help="largest Sigma = sigma/a of the curve (default 20)")
+    v.add_argument("--n", type=int, default=40,
+                   help="number of Sigma values, 0 and n - 1 geometrically spaced up to "
+                        "--sigma-max (default 40, at least 2)")
     v.add_argument("--out", default=None, help="directory for vcr.png and vcr.csv")
     v.set_defaults(func=cmd_vcr)
 

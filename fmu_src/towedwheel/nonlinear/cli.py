@@ -2,7 +2,7 @@
 
     towedwheel simulate --params FILE [--set NAME=VALUE ...] [--no-sliding]
         [--scheme fast|reference] --t-end T [--psidot0 X] --out RESULT.csv
-        --summary SUMMARY.json [--plot FIG.png]
+        [--summary SUMMARY.json] [--plot FIG.png]
 
 RESULT.csv: a ``time`` column (s) and one column per output, named as the FMU names
 them (see ``towedwheel.nonlinear.model.OUTPUT_NAMES`` for units and meanings).
@@ -48,8 +48,11 @@ def register(subparsers) -> None:
     p.add_argument("--n", type=int, default=100, help="mesh points (default 100)")
     p.add_argument("--dt", type=float, default=0.0,
                    help="time step override, s (default: the scheme's)")
-    p.add_argument("--out", required=True, metavar="RESULT.csv")
-    p.add_argument("--summary", required=True, metavar="SUMMARY.json")
+    p.add_argument("--out", required=True, metavar="RESULT.csv",
+                   help="time series: a time column (s) and one column per output (SI)")
+    p.add_argument("--summary", default=None, metavar="SUMMARY.json",
+                   help="also write the summary (amplitude, frequency, energy residual, "
+                        "...) as JSON; it is printed as one line in any case")
     p.add_argument("--plot", metavar="FIG.png", help="also plot psi(t), q(x), spectrum")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: on for long runs)")
@@ -83,9 +86,10 @@ def run(args) -> int:
     summ = dict(res.summary)
     summ["units"] = {"time": "s", **UNITS}
     summ["params"] = {k: getattr(params, k) for k in params.__dataclass_fields__}
-    sp = Path(args.summary)
-    sp.parent.mkdir(parents=True, exist_ok=True)
-    sp.write_text(json.dumps(summ, indent=2) + "\n")
+    if args.summary:
+        sp = Path(args.summary)
+        sp.parent.mkdir(parents=True, exist_ok=True)
+        sp.write_text(json.dumps(summ, indent=2) + "\n")
     if args.plot:
         plot_result(res, args.plot)
     s = res.summary

@@ -45,7 +45,10 @@ def list_scenarios() -> dict[str, str]:
 
 def _resolve(name: str) -> Path:
     p = Path(name)
-    if p.suffix == ".toml" and p.exists():
+    if p.suffix == ".toml" or len(p.parts) > 1:
+        if not p.is_file():
+            raise ParameterError(f"scenario file '{name}' does not exist" if not p.exists()
+                                 else f"scenario file '{name}' is not a file")
         return p
     f = scenario_dir() / f"{name}.toml"
     if not f.exists():

@@ -84,14 +84,22 @@ def repo_root() -> Path:
 
 
 def ensure_fmu(path: str | Path | None = None, model: str = "TowedWheel") -> Path:
-    """The FMU ``model`` (TowedWheel or TowingCar): ``path`` if given and present, else
-    ``dist/<model>.fmu``, (re)built by build_fmu.py when missing or older than the sources."""
+    """The FMU ``model`` (TowedWheel or TowingCar): ``path`` if given (an error when it
+    does not exist), else ``dist/<model>.fmu``, (re)built by build_fmu.py when missing or
+    older than the sources."""
     root = repo_root()
-    fmu = Path(path) if path else root / "dist" / f"{model}.fmu"
-    if path and fmu.exists():
+    if path:
+        fmu = Path(path)
+        if not fmu.is_file():
+            from ..params import ParameterError
+            raise ParameterError(
+                f"FMU file '{path}' does not exist; build one with 'python build_fmu.py "
+                f"--dest FOLDER' (writes FOLDER/{model}.fmu) or leave the option out to use "
+                f"dist/{model}.fmu (built when missing)")
         return fmu
+    fmu = root / "dist" / f"{model}.fmu"
     src = root / "fmu_src"
-    newest = max(f.stat().st_mtime for f in src.rglob("*.py"))
+    newest = max(f.stat().st_mtime for f in list(src.rglob("*.py")) + list(src.rglob("*.c")))
     if not fmu.exists() or fmu.stat().st_mtime < newest:
         sys.path.insert(0, str(root))
         import build_fmu

@@ -47,7 +47,7 @@ def register(sub) -> None:
     b.add_argument("--harness-set", metavar="NAME=VALUE", action="append", default=[],
                    help="with --fmu: harness settings (TyreHarnessParams), e.g. n_comm=40, "
                         "n_scan=12, v_tol=1e-3, nonlinear_t_end=20")
-    b.add_argument("--quiet", action="store_true")
+    b.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
     b.set_defaults(func=cmd_benchmark)
 
 

@@ -1,0 +1,90 @@
+"""The command line refuses what it should and accepts what it should (issue 10, item 3)."""
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from towedwheel import __version__
+from towedwheel.cli import build_parser, main
+
+ROOT = Path(__file__).resolve().parents[1]
+TABLE1 = ROOT / "scenarios" / "params" / "table1_point_M.toml"
+
+
+def _walk(parser, path=("towedwheel",)):
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for name, sp in a.choices.items():
+                yield from _walk(sp, path + (name,))
+        else:
+            yield path, a
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out.strip() == f"towedwheel {__version__}"
+
+
+def test_every_option_has_help():
+    missing = [(" ".join(p), a.option_strings or a.dest) for p, a in _walk(build_parser())
+               if not a.help]
+    assert missing == []
+
+
+@pytest.mark.parametrize("text,value", [("-1e-4", -1e-4), ("-2", -2.0), ("-.5", -0.5),
+                                        ("-2.5E-3", -2.5e-3), ("-inf", float("-inf"))])
+def test_negative_numbers_in_any_notation(text, value):
+    a = build_parser().parse_args(["simulate", "--params", "p.toml", "--t-end", "1",
+                                   "--psidot0", text, "--out", "r.csv"])
+    assert a.psidot0 == value                        # exact: float() of the same text
+    b = build_parser().parse_args(["roots", "--L", text])
+    assert b.L == value
+
+
+def test_simulate_without_summary(tmp_path, capsys):
+    out = tmp_path / "r.csv"
+    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.05", "--psidot0", "-1e-4",
+               "--out", str(out)])
+    assert rc == 0 and out.is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.csv"]   # no summary file
+    assert "amplitude" in capsys.readouterr().out                    # summary printed
+
+
+def test_scenario_file_not_found(tmp_path, capsys):
+    rc = main(["scenario", "run", str(tmp_path / "missing.toml")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "scenario file" in err and "missing.toml' does not exist" in err
+
+
+def test_scenario_missing_fmu_is_an_error(tmp_path, capsys):
+    rc = main(["scenario", "run", "fmu_vs_native", "--fmu", str(tmp_path / "missing.fmu"),
+               "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "missing.fmu' does not exist" in err
+    assert not (tmp_path / "TowedWheel.fmu").exists()                 # nothing built there
+
+
+def test_output_into_closed_pipe_without_traceback():
+    """`towedwheel roots ... | head`: the reader is gone before the output is written."""
+    p = subprocess.Popen([sys.executable, "-m", "towedwheel", "roots", "--V", "0.3"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=str(ROOT))
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    p.stderr.close()
+    assert p.wait(timeout=120) == 141                # as a program ended by SIGPIPE
+    assert "Traceback" not in err and "BrokenPipeError" not in err, err
+
+
+def test_build_fmu_help_in_user_terms():
+    r = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--help"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0
+    for opt, words in (("--dest", "folder"), ("--car", "TowingCar.fmu"),
+                       ("--tyres", "TyreModels.fmu"), ("--readme", "README.md")):
+        assert opt in r.stdout and words in r.stdout
+    assert "issue" not in r.stdout                   # no project-internal references
