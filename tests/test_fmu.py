@@ -15,11 +15,10 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
-                       fmi2CallbackAllocateMemoryTYPE)
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmpy.model_description import read_model_description  # noqa: E402
 
+from _fmi import Logger  # noqa: E402,F401
 from towedwheel.cosim import ENERGY_NAMES, native_zoh_run  # noqa: E402
 from towedwheel.nonlinear.model import OUTPUT_NAMES  # noqa: E402
 from towedwheel.nonlinear.solver import make_solver  # noqa: E402
@@ -75,6 +74,7 @@ def test_fmpy_agrees_with_native_at_M(unzipped, h):
                           start_values={"psidot0": -2.0}, output=["psi", "P_slip", "W_slip"])
     t = r["time"]
     n = t.size
+    assert n == round(t_end / h) + 1                           # the whole run, every step
     inputs = np.tile([TowedWheelParams().v, 0.0, 0.0], (n, 1))
     ref = _native(t, inputs)
     err = np.max(np.abs(r["psi"] - ref[:, COLS.index("psi")]))
@@ -118,23 +118,6 @@ def test_result_independent_of_communication_step(unzipped):
         idx = np.searchsorted(res[h]["time"], res[0.5]["time"] - 1e-9)
         for name in ("psi", "W_slip"):
             assert np.max(np.abs(res[h][name][idx] - res[0.5][name])) < 1e-12
-
-
-class Logger:
-    """Collects the FMU's log messages (status, text)."""
-
-    def __init__(self):
-        self.messages = []
-
-        def log(env, instance, status, category, message):
-            self.messages.append((status, message.decode(errors="replace")))
-
-        self.cb = fmi2CallbackFunctions()
-        self.cb.logger = fmi2CallbackLoggerTYPE(log)
-        # fmpy's calloc/free have pointer-sized return types (a bare CDLL(None).calloc
-        # returns int and would truncate 64-bit pointers)
-        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
 
 
 def _slave(unzipped, name="tw", logger=None, start=None):

@@ -183,20 +183,18 @@ def test_q_field_recording():
 def test_direct_relaxation_properties(seed):
     """After the relaxation: moving nodes have p_req = sign p_d, sticking ones
     |p_req| <= p_cr, and the jump's energy identity holds to rounding."""
-    from towedwheel.nonlinear import _kernels as K
+    from towedwheel._native import binding
+    from towedwheel.nonlinear import _kernels as K        # energies: the reference's
     from towedwheel.nonlinear.model import Mesh
     n = 100
     m = Mesh(M, n)
     rng = np.random.default_rng(seed)
     q = 0.003 * np.sin(40 * m.x + seed) + 0.002 * rng.standard_normal() * m.x / M.a
     Dq = 0.05 * rng.standard_normal() * (1 + m.x)
-    z = lambda: np.zeros(n)
     pi = lambda q: K.stored_energy(0.0, q, m.W, m.par) + K.string_energy(q, m.par)
-    A, S, D = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
-    sgn = z()
     q1 = q.copy()
-    Wsl, Wjv, dEs, _ = K.relax_direct(q1, Dq, m.W, m.pcr, m.pd, m.par, A, S, sgn, z(), D,
-                                      z(), z(), z(), z(), 1e-9 * m.pscale, n + 1)
+    Wsl, Wjv, dEs, _, A, S, sgn = binding.relax_direct(q1, Dq, m.W, m.pcr, m.pd, m.par,
+                                                       1e-9 * m.pscale, n + 1)
     preq = np.array([K.grad_pi(q1, i, m.W, m.par) / m.W[i] for i in range(n)]) + M.b * Dq
     assert abs(pi(q) - pi(q1) - (Wjv + Wsl)) < 1e-12 * max(1.0, pi(q))   # energy identity
     assert abs(dEs - (K.string_energy(q1, m.par) - K.string_energy(q, m.par))) < 1e-14

@@ -10,10 +10,6 @@ Rooms, with one-way doors (each imports only from those above it):
 - ``towedwheel.cli``: the command line on top.
 """
 
-if __name__ != "towedwheel":  # a copy bundled in an FMU: keep its numba cache per user
-    from . import _numba_cache as _nc
-    _nc.install(__name__, __path__[0])
-
 from .params import (DimensionlessParams, ParameterError, TowedWheelParams,
                      from_dimensionless, load_params, to_dimensionless)
 

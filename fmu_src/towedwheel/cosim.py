@@ -18,6 +18,12 @@ Design (why the result does not depend on the communication step h):
   for every h (1e-5 s to 1 s and beyond: for h < dt most calls only interpolate).
 - ``get_state``/``set_state`` cover the solver state, the communication time and the two
   bracketing snapshots, so a roll-back repeats the run bitwise.
+
+Implementation: for the ``fast`` scheme the whole doStep runs in the compiled core
+(``tw_driver_do_step`` in ``fmu_src/native/twcore.c``, the same code as the native FMU's
+doStep), whose state array holds the communication time and the snapshots.  For the
+``reference`` scheme (the oracle) the loop below steps the Python solver, with the same
+C snapshot and interpolation functions.
 """
 
 from __future__ import annotations
@@ -26,7 +32,6 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from .nonlinear.model import OUTPUT_NAMES
 from .params import ParameterError, check_inputs
@@ -39,67 +44,18 @@ ENERGY_NAMES = ("W_tow", "W_visc", "W_slip", "W_edge", "W_string", "E")
 PROFILE_XI = np.linspace(-1.0, 1.0, 11)
 PROFILE_NAMES = tuple(f"q_p{i:02d}" for i in range(PROFILE_XI.size))
 ALL_NAMES = OUTPUT_NAMES + ENERGY_NAMES + PROFILE_NAMES
-_IPSI = OUTPUT_NAMES.index("psi")
-_IOM = OUTPUT_NAMES.index("psidot")
-_IACC = OUTPUT_NAMES.index("psiddot")
 
 
-_NOUT = len(OUTPUT_NAMES)
-_NE = len(ENERGY_NAMES)
-_IE = OUTPUT_NAMES.index("E_stored")
-
-
-@njit(cache=True)
-def _snap_into(buf, t, out, acc, q, x, xi):
-    """buf = [t, outputs, W_tow, W_visc, W_slip, W_edge, W_string, E, q(xi a)]."""
-    nout = out.shape[0] if out.shape[0] < _NOUT else _NOUT
-    buf[0] = t
-    for j in range(nout):
-        buf[1 + j] = out[j]
-    k = 1 + _NOUT
-    for j in range(5):
-        buf[k + j] = acc[j]
-    buf[k + 5] = out[_IE]
-    n = q.shape[0]
-    a = x[n - 1]
-    h = (x[n - 1] - x[0]) / (n - 1)
-    for m in range(xi.shape[0]):
-        pos = (xi[m] * a - x[0]) / h
-        i = int(pos)
-        if i >= n - 1:
-            i = n - 2
-        if i < 0:
-            i = 0
-        th = pos - i
-        buf[k + _NE + m] = (1.0 - th) * q[i] + th * q[i + 1]
-
-
-@njit(cache=True)
-def _hermite_into(y, s0, s1, t, ipsi, iom, iacc):
-    t0 = s0[0]
-    t1 = s1[0]
-    n = y.shape[0]
-    if t1 <= t0:
-        for j in range(n):
-            y[j] = s1[1 + j]
-        return
-    hs = t1 - t0
-    th = (t - t0) / hs
-    for j in range(n):
-        y[j] = s0[1 + j] + th * (s1[1 + j] - s0[1 + j])
-    h00 = (1 + 2 * th) * (1 - th) ** 2
-    h10 = th * (1 - th) ** 2
-    h01 = th * th * (3 - 2 * th)
-    h11 = th * th * (th - 1)
-    y[ipsi] = h00 * s0[1 + ipsi] + h10 * hs * s0[1 + iom] + h01 * s1[1 + ipsi] + h11 * hs * s1[1 + iom]
-    y[iom] = h00 * s0[1 + iom] + h10 * hs * s0[1 + iacc] + h01 * s1[1 + iom] + h11 * hs * s1[1 + iacc]
+def _binding():
+    from ._native import binding
+    return binding
 
 
 def _snapshot(solver, buf: np.ndarray | None = None) -> np.ndarray:
     """[t, outputs..., energies..., profile...] of the solver's current grid point."""
     if buf is None:
         buf = np.empty(1 + len(ALL_NAMES))
-    _snap_into(buf, solver.t, solver.out, solver.acc, solver.y[2:], solver.mesh.x, PROFILE_XI)
+    _binding().snapshot(buf, solver.t, solver.out, solver.acc, solver.y[2:], solver.mesh.x)
     return buf
 
 
@@ -107,7 +63,8 @@ def hermite_outputs(s0: np.ndarray, s1: np.ndarray, t: float) -> np.ndarray:
     """Outputs and energies at t between snapshots s0 (t0) and s1 (t1), t0 <= t <= t1:
     cubic Hermite for psi (with psidot) and psidot (with psiddot), linear otherwise."""
     y = np.empty(s0.size - 1)
-    _hermite_into(y, s0, s1, float(t), _IPSI, _IOM, _IACC)
+    _binding().hermite(y, np.ascontiguousarray(s0, dtype=float),
+                       np.ascontiguousarray(s1, dtype=float), float(t))
     return y
 
 
@@ -116,13 +73,35 @@ class CoSimDriver:
 
     def __init__(self, solver, t0: float | None = None):
         self.solver = solver
-        self.t_comm = float(solver.t if t0 is None else t0)
-        self.s_prev = _snapshot(solver)
-        self.s_curr = self.s_prev.copy()
-        self.y = self.s_curr[1:].copy()
+        t_comm = float(solver.t if t0 is None else t0)
+        self._core = getattr(solver, "_core", None)
+        if self._core is not None:
+            # the compiled driver: its state lives in the core's state array
+            self._core.driver_reset(t_comm)
+            self.s_prev, self.s_curr, self.y = (self._core.s_prev, self._core.s_curr,
+                                                self._core.yout)
+            self._B = _binding()
+        else:
+            self._t_comm = t_comm
+            self.s_prev = _snapshot(solver)
+            self.s_curr = self.s_prev.copy()
+            self.y = self.s_curr[1:].copy()
 
     names = ALL_NAMES
     _index = {n: i for i, n in enumerate(ALL_NAMES)}
+
+    @property
+    def t_comm(self) -> float:
+        if self._core is not None:
+            return float(self._core.st[self._B.ST_TCOMM])
+        return self._t_comm
+
+    @t_comm.setter
+    def t_comm(self, val: float) -> None:
+        if self._core is not None:
+            self._core.st[self._B.ST_TCOMM] = float(val)
+        else:
+            self._t_comm = float(val)
 
     def value(self, name: str) -> float:
         return float(self.y[self._index[name]])
@@ -134,14 +113,32 @@ class CoSimDriver:
         current communication time (nothing is changed then), FloatingPointError if the
         solution becomes non-finite (the solver is then 'failed' until a state is set).
         """
+        if self._core is not None:
+            try:
+                args = (float(t), float(h), float(v), float(w), float(wdot))
+            except (TypeError, ValueError):
+                check_inputs(v, w, wdot)     # names the input that is not a number
+                raise ParameterError(f"doStep time t = {t!r} and step h = {h!r} must be "
+                                     f"numbers") from None
+            rc = self._core.driver_do_step(*args)
+            if rc == self._B.OK:
+                return
+            msg = self._core.message()
+            if rc == self._B.DISCARD:
+                raise ParameterError(msg)
+            raise FloatingPointError(f"solver failed: {msg}")
+        self._py_do_step(t, h, v, w, wdot)
+
+    def _py_do_step(self, t, h, v, w, wdot) -> None:
+        """The same loop as tw_driver_do_step, over a Python-stepped solver."""
         check_inputs(v, w, wdot)
         if not (math.isfinite(h) and h >= 0.0):
             raise ParameterError(f"communication step size h = {h} must be finite and >= 0")
-        tol = 1e-9 * max(1.0, abs(self.t_comm))
-        if not (math.isfinite(t) and abs(t - self.t_comm) <= max(tol, 1e-9 * h)):
+        tol = 1e-9 * max(1.0, abs(self._t_comm))
+        if not (math.isfinite(t) and abs(t - self._t_comm) <= max(tol, 1e-9 * h)):
             raise ParameterError(
                 f"doStep current time t = {t!r} does not match the FMU's time "
-                f"{self.t_comm!r} (set a saved state to go back in time)")
+                f"{self._t_comm!r} (set a saved state to go back in time)")
         t_end = float(t) + h   # the master's clock: no drift from summing h
         eps = 1e-12 * max(1.0, abs(t_end))
         s = self.solver
@@ -153,8 +150,8 @@ class CoSimDriver:
             # reuse the two snapshot buffers (no allocation per step)
             self.s_prev, self.s_curr = self.s_curr, self.s_prev
             _snapshot(s, self.s_curr)
-        self.t_comm = t_end
-        _hermite_into(self.y, self.s_prev, self.s_curr, t_end, _IPSI, _IOM, _IACC)
+        self._t_comm = t_end
+        _binding().hermite(self.y, self.s_prev, self.s_curr, t_end)
 
     def get_state(self) -> dict[str, Any]:
         return {"solver": self.solver.get_state(), "t_comm": self.t_comm,
@@ -163,11 +160,16 @@ class CoSimDriver:
                 "y": [float(x) for x in self.y]}
 
     def set_state(self, st: dict[str, Any]) -> None:
+        """Restore a state from ``get_state`` (bitwise); written in place."""
+        for key, arr in (("s_prev", self.s_prev), ("s_curr", self.s_curr), ("y", self.y)):
+            if len(st[key]) != arr.size:
+                raise ParameterError(f"driver state '{key}' has {len(st[key])} values; "
+                                     f"this driver has {arr.size}")
         self.solver.set_state(st["solver"])
         self.t_comm = float(st["t_comm"])
-        self.s_prev = np.array(st["s_prev"], dtype=float)
-        self.s_curr = np.array(st["s_curr"], dtype=float)
-        self.y = np.array(st["y"], dtype=float)
+        self.s_prev[:] = st["s_prev"]
+        self.s_curr[:] = st["s_curr"]
+        self.y[:] = st["y"]
 
 
 def native_zoh_run(solver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray:

@@ -1,4 +1,8 @@
-"""Numba-compiled hot loops of the nonlinear solver (private).
+"""Numba-compiled hot loops of the reference scheme (private).
+
+The fast scheme runs in the compiled C core (fmu_src/native/twcore.c); these kernels are
+the paper's method kept as the independent oracle, and numba is imported only when the
+reference scheme is used.
 
 Everything here works on plain float64 arrays; see ``model.py`` for the meaning of the
 packed arrays and ``docs/nonlinear_model.md`` for the derivations.
@@ -19,7 +23,6 @@ import numpy as np
 from numba import njit
 
 NOUT = 17  # length of the per-step output vector (model.OUTPUT_NAMES)
-SIXTH = 1.0 / 6.0
 
 
 @njit(cache=True)
@@ -235,265 +238,6 @@ def detect(q, Dq, W, pcr, par, A, S, sgn, tiny):
     return new
 
 
-@njit(cache=True, inline='always')
-def _preq(q, j, W, Dq, k, sig, ks, b):
-    """p_req at node j, eq. (21) (discrete), constants precomputed."""
-    n = q.shape[0]
-    if j == 0:
-        g = k * W[0] * q[0] + k * sig * q[0] + ks * (q[0] - q[1])
-    elif j == n - 1:
-        g = k * W[j] * q[j] + k * sig * q[j] + ks * (q[j] - q[j - 1])
-    else:
-        g = k * W[j] * q[j] + ks * (2.0 * q[j] - q[j - 1] - q[j + 1])
-    return g / W[j] + b * Dq[j]
-
-
-@njit(cache=True, inline='always')
-def _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr):
-    """Tridiagonal solve of the moving run r0..r1 (all active) with its sticking
-    neighbours fixed (Dirichlet) and the tails' no-kink terms at R, L (Thomas)."""
-    n = q.shape[0]
-    k = par[4]; sig = par[1]; h = par[9]; b = par[5]
-    ks = k * sig * sig / h
-    for i in range(r0, r1 + 1):
-        q0[i] = q[i]
-    for i in range(r0, r1 + 1):
-        dg = k * W[i]
-        if i == 0 or i == n - 1:
-            dg += k * sig + ks
-        else:
-            dg += 2.0 * ks
-        di[i] = dg
-        rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i])
-        lo[i] = -ks if i > r0 else 0.0
-        up[i] = -ks if i < r1 else 0.0
-        if i == r0 and i > 0:
-            rhs_i += ks * q[i - 1]
-        if i == r1 and i < n - 1:
-            rhs_i += ks * q[i + 1]
-        rr[i] = rhs_i
-    for i in range(r0 + 1, r1 + 1):
-        f = lo[i] / di[i - 1]
-        di[i] -= f * up[i - 1]
-        rr[i] -= f * rr[i - 1]
-    q[r1] = rr[r1] / di[r1]
-    for i in range(r1 - 1, r0 - 1, -1):
-        q[i] = (rr[i] - up[i] * q[i + 1]) / di[i]
-
-
-@njit(cache=True, inline='always')
-def _run_energy(q, q0, Dq, W, pd, par, r0, r1):
-    """Energies of the accepted solve of run r0..r1: (W_slip, W_jumpvisc, dE_string).
-    D = q0 - q on the run, zero outside; H the Hessian of Pi."""
-    n = q.shape[0]
-    k = par[4]; sig = par[1]; h = par[9]; b = par[5]
-    ks = k * sig * sig / h
-    sw = 0.0; sd = 0.0; qh = 0.0; tq = 0.0; des = 0.0
-    dprev = 0.0
-    for i in range(r0, r1 + 1):
-        dli = q0[i] - q[i]
-        sw += W[i] * pd[i] * abs(dli)
-        sd -= W[i] * b * Dq[i] * dli
-        qh += W[i] * dli * dli
-        e = dli - dprev
-        tq += e * e
-        dprev = dli
-        if i > r0:
-            des += (q[i] - q[i - 1]) ** 2 - (q0[i] - q0[i - 1]) ** 2
-    if r1 < n - 1:
-        tq += dprev * dprev                      # edge (r1, r1+1)
-        des += (q[r1 + 1] - q[r1]) ** 2 - (q[r1 + 1] - q0[r1]) ** 2
-    if r0 > 0:
-        des += (q[r0] - q[r0 - 1]) ** 2 - (q0[r0] - q[r0 - 1]) ** 2
-    else:
-        tq -= (q0[0] - q[0]) ** 2                # no edge (-1, 0)
-    qh = k * qh + ks * tq
-    if r0 == 0:
-        qh += k * sig * (q0[0] - q[0]) ** 2
-    if r1 == n - 1:
-        qh += k * sig * (q0[n - 1] - q[n - 1]) ** 2
-    return sw, 0.5 * qh + sd, 0.5 * ks * des
-
-
-@njit(cache=True)
-def _grow_right(q, q0, Dq, W, pcr, pd, A, S, sgn, r0, r1, j, sj, lo, di, up, rr, k, sig,
-                ks, b, tiny):
-    """Grow the committed run r0..r1 (forward elimination still in lo, di, up, rr) by
-    node j = r1 + 1 and following nodes, one elimination row each, while the joining
-    node slides in the run's direction sj and moves consistently.  Then every node
-    of the run is pulled along its own sliding direction (the Dirichlet Green's
-    function of the M-matrix is positive), so this equals solving, checking and
-    re-solving node by node, including the energies.  Returns the new end of the
-    run after back substitution (r1 if no node could be added)."""
-    n = q.shape[0]
-    for jj in range(r0, r1 + 1):
-        q0[jj] = q[jj]
-    cur = r1
-    while True:
-        if j + 1 < n and A[j + 1]:
-            break                         # j would merge two runs: full solve instead
-        q0[j] = q[j]
-        rr[cur] -= ks * q[j]              # row cur: node j becomes an unknown
-        up[cur] = -ks
-        if j == n - 1:
-            dg = k * W[j] + k * sig + ks
-            rhs_j = W[j] * (sj * pd[j] - b * Dq[j])
-        else:
-            dg = k * W[j] + 2.0 * ks
-            rhs_j = W[j] * (sj * pd[j] - b * Dq[j]) + ks * q[j + 1]
-        lo[j] = -ks; up[j] = 0.0
-        f = lo[j] / di[cur]
-        di[j] = dg - f * up[cur]
-        rr[j] = rhs_j - f * rr[cur]
-        qj = rr[j] / di[j]
-        if (q[j] - qj) * sj < 0.0:
-            rr[cur] += ks * q[j]          # j would move against its friction: undo
-            up[cur] = 0.0
-            break
-        A[j] = True; S[j] = True; sgn[j] = sj
-        cur = j
-        nx = j + 1
-        if nx >= n:
-            break
-        if nx == n - 1:
-            g = k * W[nx] * q[nx] + k * sig * q[nx] + ks * (q[nx] - qj)
-        else:
-            g = k * W[nx] * q[nx] + ks * (2.0 * q[nx] - qj - q[nx + 1])
-        preq = g / W[nx] + b * Dq[nx]
-        if not abs(preq) > pcr[nx] + tiny:
-            break
-        if (1.0 if preq > 0.0 else -1.0) != sj:
-            break
-        j = nx
-    if cur > r1:
-        q[cur] = rr[cur] / di[cur]
-        for jj in range(cur - 1, r0 - 1, -1):
-            q[jj] = (rr[jj] - up[jj] * q[jj + 1]) / di[jj]
-    return cur
-
-
-@njit(cache=True)
-def relax_direct(q, Dq, W, pcr, pd, par, A, S, sgn, q0, dirty, lo, di, up, rr, tiny,
-                 maxit):
-    """Sliding relaxation, eq. (20) to its fast equilibrium, solved directly.
-
-    Moving nodes satisfy k(q - sigma^2 q'') + b Dq = sign * p_d (discrete: the no-kink
-    terms of the tails at R and L, Dirichlet at sticking neighbours): a tridiagonal
-    solve per contiguous run.  A node whose solution moves against its friction force
-    stops (sticks) and its run is solved again; nodes whose |p_req| exceeds p_cr join
-    (only neighbours of changed runs need checking).  Each accepted solve satisfies
-    Pi(q0) - Pi(q1) = 1/2 D^T H D + sum W p_d |D| + sum W b Dq (q0 - q1) exactly
-    (D = q0 - q1).  Returns (W_slip, W_jumpvisc, dE_string, solves)."""
-    n = q.shape[0]
-    b = par[5]; k = par[4]; sig = par[1]
-    ks = k * sig * sig / par[9]
-    Wsl = 0.0; Wjv = 0.0; dEs = 0.0
-    nsolve = 0
-    for i in range(n):
-        A[i] = False
-        S[i] = False
-        sgn[i] = 0.0
-        dirty[i] = False
-    new = detect(q, Dq, W, pcr, par, A, S, sgn, tiny)   # onset of sliding, (21) > (18)
-    for i in range(n):
-        dirty[i] = A[i]
-    it = 0
-    while new > 0 and it < maxit:
-        it += 1
-        # solve every run containing a dirty node
-        i = 0
-        while i < n:
-            if not A[i]:
-                i += 1
-                continue
-            r0 = i
-            dd = False
-            while i < n and A[i]:
-                if dirty[i]:
-                    dd = True
-                i += 1
-            r1 = i - 1
-            if not dd:
-                continue
-            rejected = False
-            skip_solve = False
-            while True:                  # solve the run, let it grow, solve again
-                for j in range(r0, r1 + 1):
-                    dirty[j] = False
-                if not skip_solve:
-                    _solve_run(q, q0, Dq, W, pd, par, sgn, r0, r1, lo, di, up, rr)
-                    nsolve += 1
-                bad = False
-                if not skip_solve:
-                    for j in range(r0, r1 + 1):
-                        if (q0[j] - q[j]) * sgn[j] < 0.0:
-                            bad = True
-                if bad:
-                    # nodes that would move against their friction force stick; the
-                    # remaining pieces are solved again in the next sweep
-                    for j in range(r0, r1 + 1):
-                        if (q0[j] - q[j]) * sgn[j] < 0.0:
-                            A[j] = False
-                        else:
-                            dirty[j] = True
-                        q[j] = q0[j]
-                    rejected = True
-                    break
-                if not skip_solve:
-                    sw, sv, de = _run_energy(q, q0, Dq, W, pd, par, r0, r1)
-                    Wsl += sw; Wjv += sv; dEs += de
-                skip_solve = False
-                # neighbours of the run may now exceed p_cr: they join
-                grown = False
-                j = r0 - 1
-                if j >= 0 and not A[j]:
-                    preq = _preq(q, j, W, Dq, k, sig, ks, b)
-                    if abs(preq) > pcr[j] + tiny:
-                        A[j] = True; S[j] = True
-                        sgn[j] = 1.0 if preq > 0.0 else -1.0
-                        grown = True
-                        r0 = j
-                        while r0 > 0 and A[r0 - 1]:
-                            r0 -= 1
-                j = r1 + 1
-                if j < n and not A[j]:
-                    preq = _preq(q, j, W, Dq, k, sig, ks, b)
-                    if abs(preq) > pcr[j] + tiny:
-                        sj = 1.0 if preq > 0.0 else -1.0
-                        same = not grown
-                        for jj in range(r0, r1 + 1):
-                            if sgn[jj] != sj:
-                                same = False
-                        if same:
-                            # growth in one sliding direction: continue the elimination
-                            # of the committed solve (Thomas arrays still hold it)
-                            r1n = _grow_right(q, q0, Dq, W, pcr, pd, A, S, sgn, r0, r1,
-                                              j, sj, lo, di, up, rr, k, sig, ks, b, tiny)
-                            if r1n > r1:
-                                sw, sv, de = _run_energy(q, q0, Dq, W, pd, par, r0, r1n)
-                                Wsl += sw; Wjv += sv; dEs += de
-                                nsolve += 1
-                                r1 = r1n
-                                skip_solve = True
-                                if nsolve > maxit:
-                                    break
-                                continue
-                        A[j] = True; S[j] = True
-                        sgn[j] = sj
-                        grown = True
-                        r1 = j
-                        while r1 < n - 1 and A[r1 + 1]:
-                            r1 += 1
-                if not grown or nsolve > maxit:
-                    break
-            i = r0 if rejected else r1 + 1
-        new = 0
-        for j in range(n):
-            if dirty[j]:
-                new += 1
-    return Wsl, Wjv, dEs, nsolve
-
-
 @njit(cache=True)
 def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny, maxit,
                    maxsub):
@@ -558,166 +302,6 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
     return Wsl, Wjv, dEs, nsub
 
 
-@njit(cache=True, inline='always')
-def interp(q, xq, a, sig, h):
-    """q at xq: cubic Lagrange inside the patch, the tails (5) outside."""
-    n = q.shape[0]
-    if xq >= a:
-        return q[n - 1] * math.exp(-(xq - a) / sig)
-    if xq <= -a:
-        return q[0] * math.exp((xq + a) / sig)
-    s = (xq + a) / h
-    j = int(math.floor(s)) - 1
-    if j < 0:
-        j = 0
-    if j > n - 4:
-        j = n - 4
-    t = s - j          # position relative to node j, in [0, 3]
-    t0 = t; t1 = t - 1.0; t2 = t - 2.0; t3 = t - 3.0
-    return (-q[j] * t1 * t2 * t3 / 6.0 + q[j + 1] * t0 * t2 * t3 / 2.0
-            - q[j + 2] * t0 * t1 * t3 / 2.0 + q[j + 3] * t0 * t1 * t2 / 6.0)
-
-
-@njit(cache=True, inline='always')
-def interp2(q, xq, a, sig, h):
-    """(q, dq/dx) at xq: cubic Lagrange inside the patch, the tails (5) outside."""
-    n = q.shape[0]
-    if xq >= a:
-        val = q[n - 1] * math.exp(-(xq - a) / sig)
-        return val, -val / sig
-    if xq <= -a:
-        val = q[0] * math.exp((xq + a) / sig)
-        return val, val / sig
-    s = (xq + a) / h
-    j = int(s) - 1
-    if j < 0:
-        j = 0
-    if j > n - 4:
-        j = n - 4
-    t0 = s - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0
-    q0 = q[j]; q1 = q[j + 1]; q2 = q[j + 2]; q3 = q[j + 3]
-    val = (-q0 * t1 * t2 * t3 + q3 * t0 * t1 * t2) / 6.0 \
-        + (q1 * t0 * t2 * t3 - q2 * t0 * t1 * t3) / 2.0
-    der = (-q0 * (t2 * t3 + t1 * t3 + t1 * t2) + q3 * (t1 * t2 + t0 * t2 + t0 * t1)) / 6.0 \
-        + (q1 * (t2 * t3 + t0 * t3 + t0 * t2) - q2 * (t1 * t3 + t0 * t3 + t0 * t1)) / 2.0
-    return val, der / h
-
-
-@njit(cache=True)
-def sl_transport(q, qn, x, par, u, c, om, dt, niter):
-    """Semi-Lagrangian transport of q over one step along the exact characteristics.
-
-    With u, c, om held at their mid-step values, a sticking material point obeys
-    d(x - l)/dt = -c + q om, dq/dt = u - (x - l) om: a rigid rotation, solved exactly
-    in complex form Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
-    phi = (1 - e^{-i theta})/(i theta).  The departure point of each node follows from
-    Newton steps on Re Z_arrival(x_d) = x_i - l (the last one applied to the arrival
-    value to first order: one interpolation per node for niter = 1); characteristics
-    from beyond an inflow edge start on the edge-value ODE (no-kink condition)."""
-    n = q.shape[0]
-    l = par[0]; sig = par[1]; a = par[2]; h = par[9]
-    th = om * dt
-    ct = math.cos(th); st = math.sin(th)
-    if abs(th) < 1e-4:
-        phr = 1.0 - th * th / 6.0
-        phi = -th / 2.0 + th ** 3 / 24.0
-    else:
-        phr = st / th
-        phi = -(1.0 - ct) / th
-    # F = (-c + i u) dt (phr + i phi)
-    Fr = dt * (-c * phr - u * phi)
-    Fi = dt * (-c * phi + u * phr)
-    # inflow edges: the edge value obeys the no-kink ODE dq_e/dt = Dq_e - xdot_e q'_e
-    # (q'_e = -q_L/sigma at L, +q_R/sigma at R), solved exactly with frozen coefficients
-    # edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step)
-    ih = 1.0 / h
-    ict = 1.0 / ct
-    xdL = -c + q[n - 1] * om
-    xdR = -c + q[0] * om
-    xdL = -c + (q[n - 1] + 0.5 * dt * (u + (l - a) * om + xdL * q[n - 1] / sig)) * om
-    xdR = -c + (q[0] + 0.5 * dt * (u + (l + a) * om - xdR * q[0] / sig)) * om
-    for i in range(n):
-        Xi = x[i] - l
-        xdp = x[i] + (c - q[i] * om) * dt
-        # Newton on X_arrival(x_d) = X_i (niter - 1 full iterations) ...
-        for it in range(niter - 1):
-            qd, qp = interp2(q, xdp, a, sig, h)
-            Xd = xdp - l
-            xdp -= (ct * Xd + st * qd + Fr - Xi) / (ct + st * qp)
-        # ... and a last one whose result is applied to q by first-order Taylor
-        if xdp > -a and xdp < a:
-            # cubic Lagrange, inlined (same formulas as interp2)
-            sx = (xdp + a) * ih
-            j = int(sx) - 1
-            if j < 0:
-                j = 0
-            if j > n - 4:
-                j = n - 4
-            t0 = sx - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0
-            c0 = q[j]; c1 = q[j + 1]; c2 = q[j + 2]; c3 = q[j + 3]
-            t01 = t0 * t1; t23 = t2 * t3
-            qd = (c3 * t01 * t2 - c0 * t1 * t23) * SIXTH \
-                + (c1 * t0 * t23 - c2 * t01 * t3) * 0.5
-            qp = ((c3 * (t1 * t2 + t0 * t2 + t01) - c0 * (t23 + t1 * t3 + t1 * t2)) * SIXTH
-                  + (c1 * (t23 + t0 * t3 + t0 * t2) - c2 * (t1 * t3 + t0 * t3 + t01))
-                  * 0.5) * ih
-        else:
-            qd, qp = interp2(q, xdp, a, sig, h)
-        Xd = xdp - l
-        eps = st * qp * ict          # 1/(ct + st qp) = ict (1 - eps + eps^2 - ...)
-        dlt = -(ct * Xd + st * qd + Fr - Xi) * ict * (1.0 - eps + eps * eps)
-        qarr = -st * Xd + ct * qd + Fi + (ct * qp - st) * dlt
-        xdp += dlt
-        if xdp > a and xdL < 0.0:
-            # entered through L during the step: time spent before entry, then the edge
-            # value at entry, then the characteristic from (a, q_e) to the node
-            tau = dt if i == n - 1 else min(dt, (xdp - a) / (-xdL))
-            qn[i] = _edge_then_char(q[n - 1], xdL / sig, u + (l - a) * om, tau, dt,
-                                    a - l, om, c, u)
-        elif xdp < -a and xdR > 0.0:
-            tau = dt if i == 0 else min(dt, (-a - xdp) / xdR)
-            qn[i] = _edge_then_char(q[0], -xdR / sig, u + (l + a) * om, tau, dt,
-                                    -a - l, om, c, u)
-        else:
-            qn[i] = qarr
-
-
-@njit(cache=True, inline='always')
-def _edge_then_char(qe0, r, De, tau, dt, Xe, om, c, u):
-    """Edge ODE dq/dt = De + r q over tau, then the sticking characteristic (rigid
-    rotation) from (Xe, q_e) over the rest of the step; returns q at the end."""
-    rt = r * tau
-    if abs(rt) < 0.02:
-        # series (truncation < 1e-13 relative)
-        em1 = rt * (1.0 + rt * (0.5 + rt * (SIXTH + rt * (1.0 / 24.0 + rt * (1.0 / 120.0
-                                                                            + rt / 720.0)))))
-        g = tau * (1.0 + rt * (0.5 + rt * (SIXTH + rt * (1.0 / 24.0 + rt * (1.0 / 120.0
-                                                                            + rt / 720.0)))))
-        ert = 1.0 + em1
-    else:
-        g = math.expm1(rt) / r
-        ert = math.exp(rt)
-    qe = qe0 * ert + De * g
-    s = dt - tau
-    if s <= 0.0:
-        return qe
-    th = om * s
-    if abs(th) < 0.02:
-        t2 = th * th
-        ct = 1.0 - t2 * (0.5 - t2 * (1.0 / 24.0 - t2 / 720.0))
-        st = th * (1.0 - t2 * (SIXTH - t2 * (1.0 / 120.0 - t2 / 5040.0)))
-    else:
-        ct = math.cos(th); st = math.sin(th)
-    if abs(th) < 1e-4:
-        phr = 1.0 - th * th / 6.0
-        phi = -th / 2.0 + th ** 3 / 24.0
-    else:
-        phr = st / th
-        phi = -(1.0 - ct) / th
-    Fi = s * (-c * phi + u * phr)
-    return -st * Xe + ct * qe + Fi
-
-
 @njit(cache=True)
 def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, P_str,
                  slide_frac, E, v, w, wdot, par):
@@ -749,17 +333,13 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
     Wsl = 0.0; Wjv = 0.0; dEs = 0.0; nsub = 0
     if sliding:
         Aw = bw[:n]
-        Dw = bw[n:]
         sp = math.sin(y[0]); cp = math.cos(y[0])
         u = v * sp - w * cp
         for j in range(n):
             Dq[j] = u + (par[0] - x[j]) * y[1]     # sticking material derivative
-        if explicit:
-            Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, Aw, S, sgn, dl, ds,
-                                                 tol, pscale, 1e-9 * pscale, maxit, maxsub)
-        else:
-            Wsl, Wjv, dEs, nsub = relax_direct(q, Dq, W, pcr, pd, par, Aw, S, sgn, q0, Dw, lo,
-                                               di, up, rr, 1e-9 * pscale, maxit)
+        # the reference's explicit relaxation (the fast scheme's direct one is in C)
+        Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, Aw, S, sgn, dl, ds,
+                                             tol, pscale, 1e-9 * pscale, maxit, maxsub)
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
     jumped = False
     if sliding:
@@ -825,51 +405,6 @@ def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
 
 
 @njit(cache=True)
-def step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
-              qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes, cache,
-              bw):
-    """One step of the fast scheme: semi-Lagrangian transport of q along the exact
-    (mid-step frozen) characteristics, a predictor-corrector (Hermite) step of the
-    rigid-body ODE (coefficients cf), trapezoidal energy accumulators, then the direct
-    (tridiagonal) sliding relaxation.  Returns the number of relaxation solves."""
-    n = y.shape[0] - 2
-    psi = y[0]; om = y[1]
-    q = y[2:]
-    if cache[0] == 1.0 and cache[1] == v and cache[2] == w and cache[3] == wdot:
-        a0 = cache[4]; Pt0 = cache[7]; Pv0 = cache[8]; Pe0 = cache[9]
-    else:
-        a0, Fy, Mz, Pt0, Pv0, Pe0 = moment(psi, om, q, v, w, wdot, x, W, par, 4)
-    # predictor (Taylor) and mid-step values
-    psip = psi + dt * om + cf[0] * dt * dt * a0
-    omp = om + dt * a0
-    psim = psi + 0.5 * dt * om + cf[1] * dt * dt * a0
-    omm = om + 0.5 * dt * a0
-    a1 = a0
-    for ps in range(passes):
-        sp = math.sin(psim); cp = math.cos(psim)
-        sl_transport(q, qn, x, par, v * sp - w * cp, v * cp + w * sp, omm, dt, niter)
-        a1, Fy, Mz, Pt, Pv, Pe = moment(psip, omp, qn, v, w, wdot, x, W, par, 4)
-        # corrector (Hermite quadrature for psi, trapezoid for psidot)
-        omp = om + 0.5 * dt * (a0 + a1)
-        psip = psi + dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1)
-        psim = psi + 0.5 * dt * om + dt * dt * (a0 / 8.0 + (a1 - a0) / 48.0)
-        omm = om + 0.5 * dt * a0 + dt * (a1 - a0) / 8.0
-    y[0] = psip; y[1] = omp
-    for j in range(n):
-        q[j] = qn[j]
-    a2, Fy, Mz, Pt1, Pv1, Pe1 = moment(y[0], y[1], q, v, w, wdot, x, W, par, 4)
-    cache[0] = 2.0
-    cache[4] = a2; cache[5] = Fy; cache[6] = Mz; cache[7] = Pt1; cache[8] = Pv1
-    cache[9] = Pe1
-    acc[0] += 0.5 * dt * (Pt0 + Pt1)
-    acc[1] += 0.5 * dt * (Pv0 + Pv1)
-    acc[3] += 0.5 * dt * (Pe0 + Pe1)
-    return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
-                             False, 0.0, 1.0, 0.0, 0, 4, qt, Dq, xd, d, S, sgn, q0, dl, lo,
-                             di, up, rr, maxit, cache, bw)
-
-
-@njit(cache=True)
 def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par,
                   sliding, tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache, bw):
@@ -890,22 +425,3 @@ def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd
             r += 1
     return nsteps, nsub
 
-
-@njit(cache=True)
-def run_fast(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
-             cf, qn, qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter, passes,
-             cache, bw):
-    """nsteps fast steps with constant inputs; every k-th output row into rec."""
-    nrel = 0
-    r = 0
-    for s in range(nsteps):
-        nrel += step_fast(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, cf, qn,
-                          qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, niter,
-                          passes, cache, bw)
-        if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
-            return -(s + 1), nrel
-        if (s + 1) % every == 0:
-            for j in range(NOUT):
-                rec[r, j] = out[j]
-            r += 1
-    return nsteps, nrel

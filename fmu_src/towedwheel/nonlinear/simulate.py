@@ -18,7 +18,6 @@ from typing import Any, Callable
 import numpy as np
 
 from ..params import ParameterError, SolverOptions, TowedWheelParams
-from . import _kernels as K
 from .model import OUTPUT_NAMES
 from .solver import NonlinearSolver, make_solver
 
@@ -178,7 +177,7 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
         nsteps = int(math.ceil(t_end / dt))
     every = options.record_every
     nrec = nsteps // every
-    rec = np.zeros((nrec + 1, K.NOUT))
+    rec = np.zeros((nrec + 1, len(OUTPUT_NAMES)))
     rec[0] = solver.out
     const = not any(callable(inputs.get(k)) for k in ("v", "w", "wdot"))
     bar = None

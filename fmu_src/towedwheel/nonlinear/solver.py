@@ -29,11 +29,31 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..params import ParameterError, SolverOptions, TowedWheelParams, check_inputs
-from . import _kernels as K
+from ..params import (ParameterError, SolverOptions, TowedWheelParams, check_inputs,
+                      check_solver_params)
+from .._native import layout as _L
 from .model import OUTPUT_NAMES, Mesh
 
 Input = float | Callable[[float], float]
+
+K = None    # the reference scheme's numba kernels, imported on first use
+
+
+def _reference_kernels():
+    """The numba kernels of the reference scheme (numba is needed only for it)."""
+    import os
+    import sys
+    pkg = __name__.split(".")[0]
+    if pkg != "towedwheel":   # a copy bundled in an FMU: keep its numba cache per user
+        from .. import _numba_cache
+        _numba_cache.install(pkg, os.path.dirname(sys.modules[pkg].__file__))
+    try:
+        from . import _kernels
+    except ImportError as exc:
+        raise ImportError(
+            f"the 'reference' scheme needs numba ({exc}); install numba or use "
+            f"scheme = 'fast' (the compiled core)") from exc
+    return _kernels
 
 
 def _as_callable(u: Input) -> Callable[[float], float]:
@@ -68,28 +88,24 @@ class NonlinearSolver:
                                      f"{nm} must be a finite real number")
         v_init = self.v_fun(t0)
         check_inputs(v_init, self.w_fun(t0), self.wdot_fun(t0))
-        self.dt = self._default_dt(v_init) if options.dt == 0.0 else options.dt
-        self.y = np.zeros(n + 2)
-        self.y[0] = psi0
-        self.y[1] = psidot0
+        dt = self._default_dt(v_init) if options.dt == 0.0 else options.dt
         if q0 is not None:
             q0 = np.asarray(q0, dtype=float)
             if q0.shape != (n,) or not np.all(np.isfinite(q0)):
                 raise ParameterError(f"initial value 'q0' must be {n} finite numbers")
-            self.y[2:] = q0
-        self.acc = np.zeros(5)
-        self.out = np.zeros(K.NOUT)
-        self.t_base = float(t0)
-        self.i = 0
-        self.status = "running"
-        self.nsteps = 0
         self.nrelax = 0      # relaxation solves (fast) or explicit sub-steps (reference)
         self.nfev = 0
-        self._work()
-        self.E0 = float(K.stored_energy(self.y[1], self.y[2:], self.mesh.W, self.mesh.par))
-        self._fill_initial_outputs(v_init)
+        self._init_state(float(t0), float(psi0), float(psidot0), q0, float(v_init),
+                         float(self.w_fun(t0)), float(self.wdot_fun(t0)), float(dt))
 
     # -- scheme hooks ----------------------------------------------------------------
+    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, dt) -> None:
+        """State arrays y, acc, out, the counters, E0 and the initial outputs."""
+        raise NotImplementedError
+
+    def _stored_energy(self) -> float:
+        raise NotImplementedError
+
     def _default_dt(self, v: float) -> float:
         raise NotImplementedError
 
@@ -108,15 +124,6 @@ class NonlinearSolver:
         # data, recomputed after set_state
         self.w_cache = np.zeros(10)
         self.w_bw = np.zeros(2 * n, dtype=np.bool_)    # relaxation flags (work)
-
-    def _fill_initial_outputs(self, v: float) -> None:
-        m = self.mesh
-        omdot, Fy, Mz, Pt, Pv, Pe = K.rhs(self.y[0], self.y[1], self.y[2:], v,
-                                          self.w_fun(self.t), self.wdot_fun(self.t), m.x,
-                                          m.W, m.par, 2, self.w_qt, self.w_Dq, self.w_xd,
-                                          self.w_d)
-        K.fill_outputs(self.out, self.y[0], self.y[1], omdot, self.y[2:], Fy, Mz, Pt, Pv,
-                       Pe, 0.0, 0.0, 0.0, self.E0, v, 0.0, 0.0, m.par)
 
     # -- public interface ---------------------------------------------------------------
     @property
@@ -178,7 +185,7 @@ class NonlinearSolver:
             raise RuntimeError(f"attempt to step on a {self.status} solver")
         v, w, wdot = self.inputs_at(self.t)
         if rec is None:
-            rec = np.zeros((nsteps // every, K.NOUT))
+            rec = np.zeros((nsteps // every, len(OUTPUT_NAMES)))
         done = self._run_batch(int(nsteps), int(every), rec, v, w, wdot)
         if done < 0:
             self.i += -done
@@ -208,7 +215,7 @@ class NonlinearSolver:
 
     def energy(self) -> dict[str, float]:
         """Stored energy now and at start, accumulated works (J), residual (J)."""
-        E = float(K.stored_energy(self.y[1], self.y[2:], self.mesh.W, self.mesh.par))
+        E = self._stored_energy()
         Wt, Wv, Ws, We, Wst = (float(a) for a in self.acc)
         res = (E - self.E0) - (Wt - Wv - Ws - We - Wst)
         return dict(E=E, E0=self.E0, W_tow=Wt, W_visc=Wv, W_slip=Ws, W_edge=We,
@@ -264,6 +271,35 @@ class ReferenceScheme(NonlinearSolver):
             return min(h / (self.courant_divisor * v), self.options.dt_max)
         return self.options.dt_max
 
+    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, dt) -> None:
+        global K
+        if K is None:
+            K = _reference_kernels()
+        n = self.n
+        self.dt = dt
+        self.y = np.zeros(n + 2)
+        self.y[0] = psi0
+        self.y[1] = psidot0
+        if q0 is not None:
+            self.y[2:] = q0
+        self.acc = np.zeros(5)
+        self.out = np.zeros(len(OUTPUT_NAMES))
+        self.t_base = t0
+        self.i = 0
+        self.status = "running"
+        self.nsteps = 0
+        self._work()
+        self.E0 = self._stored_energy()
+        m = self.mesh
+        omdot, Fy, Mz, Pt, Pv, Pe = K.rhs(self.y[0], self.y[1], self.y[2:], v, w, wdot, m.x,
+                                          m.W, m.par, 2, self.w_qt, self.w_Dq, self.w_xd,
+                                          self.w_d)
+        K.fill_outputs(self.out, self.y[0], self.y[1], omdot, self.y[2:], Fy, Mz, Pt, Pv,
+                       Pe, 0.0, 0.0, 0.0, self.E0, v, 0.0, 0.0, m.par)
+
+    def _stored_energy(self) -> float:
+        return float(K.stored_energy(self.y[1], self.y[2:], self.mesh.W, self.mesh.par))
+
     def _work(self) -> None:
         super()._work()
         n = self.n
@@ -313,47 +349,74 @@ class ReferenceScheme(NonlinearSolver):
         return done
 
 
+def _state_field(idx: int, kind=float, doc: str = ""):
+    """A solver attribute stored in the C core's state array (see twcore.h)."""
+    def get(self):
+        return kind(self._core.st[idx])
+
+    def set(self, val):
+        self._core.st[idx] = float(val)
+    return property(get, set, doc=doc)
+
+
+def _get_status(self):
+    return "running" if self._core.st[_L.ST_STATUS] == 0.0 else "failed"
+
+
+def _set_status(self, val):
+    if val not in ("running", "failed"):
+        raise ParameterError(f"solver status {val!r} is not valid: 'running' or 'failed'")
+    self._core.st[_L.ST_STATUS] = 0.0 if val == "running" else 1.0
+
+
 class FastScheme(NonlinearSolver):
-    """Semi-Lagrangian transport + direct sliding relaxation; see the module docstring."""
+    """Semi-Lagrangian transport + direct sliding relaxation; see the module docstring.
+
+    The steps run in the compiled core (``fmu_src/native/twcore.c`` through
+    ``towedwheel._native``), the same code as the native FMU: ``y``, ``out``, ``acc`` are
+    views of the core's state array, and the counters live there too."""
 
     name = "fast"
-    # predictor psi += dt psidot + c0 dt^2 psiddot; mid-step psi += dt/2 psidot + c1 dt^2
-    # psiddot; corrector psi += dt psidot + dt^2 (c2 a0 + c3 a1) (exact for linear a)
-    coef = np.array([0.5, 0.125, 1.0 / 3.0, 1.0 / 6.0])
-    fixed_point_iterations = 1   # Newton iterations for the departure points
-    passes = 1                   # transport passes (2: repeat with corrected mid-step)
+
+    def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None,
+                 **kwargs):
+        from .._native import binding   # the compiled core: ImportError if not built
+        if options is None:
+            options = SolverOptions(scheme=self.name)
+        check_solver_params(params)
+        self._core = binding.Core(params, options.n, options.sliding)
+        super().__init__(params, options, **kwargs)
+
+    i = _state_field(_L.ST_I, int, "step counter since t_base")
+    t_base = _state_field(_L.ST_TBASE, float, "start of the time grid, s")
+    dt = _state_field(_L.ST_DT, float, "grid step, s")
+    nsteps = _state_field(_L.ST_NSTEPS, int, "steps taken")
+    E0 = _state_field(_L.ST_E0, float, "stored energy at the start, J")
+    status = property(_get_status, _set_status)
 
     def _default_dt(self, v: float) -> float:
-        h = self.mesh.h
-        if v > 0.0:
-            return min(self.options.cfl * h / v, self.options.dt_max)
-        return self.options.dt_max
+        return self._core.default_dt(v, self.options.cfl, self.options.dt_max)
 
-    def _work(self) -> None:
-        super()._work()
-        self.w_qn = np.zeros(self.n)
+    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, dt) -> None:
+        c = self._core
+        c.start(t0, psi0, psidot0, q0, v, w, wdot, dt)
+        self.y, self.acc, self.out, self.w_S, self.w_cache = c.y, c.acc, c.out, c.S, c.cache
+
+    def _stored_energy(self) -> float:
+        return float(self._core.stored_energy())
 
     def _step_impl(self, v, w, wdot, dt):
-        m = self.mesh
-        nrel = K.step_fast(
-            self.y, self.acc, self.out, v, w, wdot, dt, m.x, m.W, m.pcr, m.pd, m.par,
-            self.options.sliding, self.coef, self.w_qn, self.w_qt, self.w_Dq, self.w_xd,
-            self.w_d, self.w_S, self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di,
-            self.w_up, self.w_rr, self.n + 1, self.fixed_point_iterations, self.passes,
-            self.w_cache, self.w_bw)
-        self.nrelax += nrel
-        self.nfev += 2 + self.passes
+        self.nrelax += self._core.step_impl(v, w, wdot, dt)
+        self.nfev += 3
 
     def _run_batch(self, nsteps, every, rec, v, w, wdot):
-        m = self.mesh
-        done, nrel = K.run_fast(
-            nsteps, every, rec, self.y, self.acc, self.out, v, w, wdot, self.dt, m.x, m.W,
-            m.pcr, m.pd, m.par, self.options.sliding, self.coef, self.w_qn, self.w_qt,
-            self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0, self.w_dl,
-            self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1,
-            self.fixed_point_iterations, self.passes, self.w_cache, self.w_bw)
+        done, nrel = self._core.run(nsteps, every, rec, v, w, wdot)
         self.nrelax += nrel
         return done
+
+    def set_state(self, st: dict[str, Any]) -> None:
+        super().set_state(st)
+        self._core.state_changed()
 
 
 SCHEME_CLASSES = {"fast": FastScheme, "reference": ReferenceScheme}

@@ -1,0 +1,123 @@
+/* host.c: a minimal FMI 2.0 co-simulation host for TowedWheelNative (tests, benchmark).
+ *
+ * Loads the FMU's binary with dlopen (no Python in this process), runs it from t = 0 to
+ * t_end with communication step h, prints t and the outputs psi, W_slip, P_slip after
+ * every step as CSV (%.17g, exact round trip), and the wall time of the stepping loop on
+ * stderr.
+ *
+ *     cc -std=c99 -O2 -I<fmi2 headers> -I fmu_src/native host.c -o host -ldl
+ *     ./host <unzipped FMU dir> <t_end> <h> <psidot0> [inputs.csv|-] [quiet]
+ *
+ * inputs.csv: one line "v,w,wdot" per communication step (held over [t_k, t_k + h));
+ * "-": the defaults.  "quiet": no CSV, only the timing (the outputs are still read).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fmi2Functions.h"
+#include "tw_vars.h"
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    va_list ap;
+    (void)env;
+    fprintf(stderr, "[%s] status %d %s: ", name, (int)status, category);
+    va_start(ap, message);
+    vfprintf(stderr, message, ap);
+    va_end(ap);
+    fprintf(stderr, "\n");
+}
+
+#define LOAD(var, type, name)                                                          \
+    type var = (type)dlsym(lib, name);                                                 \
+    if (!var) {                                                                        \
+        fprintf(stderr, "missing symbol %s\n", name);                                  \
+        return 2;                                                                      \
+    }
+
+int main(int argc, char **argv)
+{
+    char path[4096];
+    void *lib;
+    double t_end, h, psidot0, *u = NULL;
+    long nsteps, k, nu = 0;
+    int quiet;
+    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    fmi2Component c;
+    struct timespec t0, t1;
+    const fmi2ValueReference vr_out[3] = {TW_VR_psi, TW_VR_W_slip, TW_VR_P_slip};
+    const fmi2ValueReference vr_in[3] = {TW_VR_v, TW_VR_w, TW_VR_wdot};
+    fmi2ValueReference vr_pd = TW_VR_psidot0;
+    double y[3];
+    if (argc < 5) {
+        fprintf(stderr, "usage: %s <fmu dir> <t_end> <h> <psidot0> [inputs.csv|-] [quiet]\n",
+                argv[0]);
+        return 2;
+    }
+    t_end = atof(argv[2]);
+    h = atof(argv[3]);
+    psidot0 = atof(argv[4]);
+    quiet = argc > 6 && strcmp(argv[6], "quiet") == 0;
+    nsteps = (long)(t_end / h + 0.5);
+    if (argc > 5 && strcmp(argv[5], "-") != 0) {
+        FILE *f = fopen(argv[5], "r");
+        if (!f) {
+            fprintf(stderr, "cannot open %s\n", argv[5]);
+            return 2;
+        }
+        u = (double *)malloc(3 * sizeof(double) * (size_t)nsteps);
+        while (nu < nsteps && fscanf(f, "%lf,%lf,%lf", &u[3 * nu], &u[3 * nu + 1],
+                                     &u[3 * nu + 2]) == 3)
+            nu++;
+        fclose(f);
+        if (nu != nsteps) {
+            fprintf(stderr, "%s: %ld input rows, %ld needed\n", argv[5], nu, nsteps);
+            return 2;
+        }
+    }
+    snprintf(path, sizeof path, "%s/binaries/linux64/TowedWheelNative.so", argv[1]);
+    lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "dlopen: %s\n", dlerror());
+        return 2;
+    }
+    {
+        LOAD(inst, fmi2InstantiateTYPE *, "fmi2Instantiate");
+        LOAD(setup, fmi2SetupExperimentTYPE *, "fmi2SetupExperiment");
+        LOAD(enter, fmi2EnterInitializationModeTYPE *, "fmi2EnterInitializationMode");
+        LOAD(exit_, fmi2ExitInitializationModeTYPE *, "fmi2ExitInitializationMode");
+        LOAD(setr, fmi2SetRealTYPE *, "fmi2SetReal");
+        LOAD(getr, fmi2GetRealTYPE *, "fmi2GetReal");
+        LOAD(step, fmi2DoStepTYPE *, "fmi2DoStep");
+        LOAD(term, fmi2TerminateTYPE *, "fmi2Terminate");
+        LOAD(freei, fmi2FreeInstanceTYPE *, "fmi2FreeInstance");
+        c = inst("host", fmi2CoSimulation, TW_GUID, "", &cb, fmi2False, fmi2False);
+        if (!c) return 3;
+        if (setup(c, fmi2False, 0.0, 0.0, fmi2True, t_end) != fmi2OK) return 3;
+        if (enter(c) != fmi2OK) return 3;
+        if (setr(c, &vr_pd, 1, &psidot0) != fmi2OK) return 3;
+        if (exit_(c) != fmi2OK) return 3;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        for (k = 0; k < nsteps; k++) {
+            double t = k * h;
+            if (u && setr(c, vr_in, 3, &u[3 * k]) != fmi2OK) return 4;
+            if (step(c, t, h, fmi2True) != fmi2OK) return 4;
+            if (getr(c, vr_out, 3, y) != fmi2OK) return 4;
+            if (!quiet) printf("%.17g,%.17g,%.17g,%.17g\n", (k + 1) * h, y[0], y[1], y[2]);
+        }
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        fprintf(stderr, "wall %.6f s\n",
+                (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec));
+        term(c);
+        freei(c);
+    }
+    dlclose(lib);
+    free(u);
+    return 0;
+}

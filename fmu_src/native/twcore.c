@@ -1,0 +1,1033 @@
+/* twcore.c: the `fast` scheme of towedwheel and its communication-point driver in C99.
+ *
+ * A line-by-line port of the former numba kernels (step_fast, run_fast, sl_transport,
+ * relax_direct, moment, fill_outputs) and of towedwheel.cosim.CoSimDriver; see
+ * fmu_src/native/README.md for the equations and docs/nonlinear_model.md for their
+ * derivation.  Paper: "Micro-shimmy of towed structures ...", eqs. (1)-(3), (5),
+ * (18)-(22).
+ *
+ * Sign conventions (Figure 1): x forward along the caster from the wheel centre (R at
+ * x = -a, node 0; L at x = +a, node n-1; king pin A at x = l); psi counter-clockwise;
+ * q the lateral deformation along the caster's y axis.
+ *
+ * No globals, no allocation after tw_core_create, no I/O; every message goes into the
+ * instance's buffer (tw_message) or the caller's.
+ */
+#include "twcore.h"
+#include "tw_vars.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define SIXTH (1.0 / 6.0)
+#define TW_MSG 1024
+
+struct tw_core {
+    /* m_par: fixed after creation */
+    int n;
+    int sliding;
+    double par[TW_NPAR];
+    double pscale;
+    int niter, passes, maxit;
+    double cf[4];                 /* Hermite predictor-corrector coefficients */
+    double *x, *W, *pcr, *pd;     /* mesh, trapezoidal weights, eqs. (18), (19) */
+    /* m_states: one flat array (layout in twcore.h) */
+    double *st;
+    size_t nst;
+    /* m_data: work */
+    double cache[10];
+    double *qn, *Dq, *q0, *lo, *di, *up, *rr, *sgn;
+    unsigned char *A, *dirty;
+    char msg[TW_MSG];
+};
+
+/* ---------------------------------------------------------------------------------- */
+/* validation                                                                         */
+
+static int in_range(const tw_var *v, double x)
+{
+    int lo = v->lo_open ? (x > v->lo) : (x >= v->lo);
+    int hi = v->hi_open ? (x < v->hi) : (x <= v->hi);
+    return lo && hi;
+}
+
+/* message in the words of towedwheel.params (_check_value / check_inputs) */
+static int check_var(int vr, double x, const char *kind, char *err, size_t errlen)
+{
+    const tw_var *v = &TW_VARS[vr];
+    if (!isfinite(x)) {
+        if (err)
+            snprintf(err, errlen, "%s '%s' = %g is not finite: %s must be in %s", kind,
+                     v->name, x, v->what, v->range);
+        return TW_ERROR;
+    }
+    if (!in_range(v, x)) {
+        if (err)
+            snprintf(err, errlen, "%s '%s' = %g is out of range: %s must be in %s", kind,
+                     v->name, x, v->what, v->range);
+        return TW_ERROR;
+    }
+    return TW_OK;
+}
+
+int tw_check_inputs(double v, double w, double wdot, char *err, size_t errlen)
+{
+    if (check_var(TW_VR_v, v, "input", err, errlen) != TW_OK) return TW_DISCARD;
+    if (check_var(TW_VR_w, w, "input", err, errlen) != TW_OK) return TW_DISCARD;
+    if (check_var(TW_VR_wdot, wdot, "input", err, errlen) != TW_OK) return TW_DISCARD;
+    return TW_OK;
+}
+
+int tw_check_params(const tw_params *p, int n, char *err, size_t errlen)
+{
+    const int vr[] = {TW_VR_l, TW_VR_sigma, TW_VR_a, TW_VR_J_A, TW_VR_k, TW_VR_b,
+                      TW_VR_b_t, TW_VR_F_z, TW_VR_mu_s, TW_VR_mu_d, TW_VR_m, TW_VR_l_c};
+    const double val[] = {p->l, p->sigma, p->a, p->J_A, p->k, p->b, p->b_t, p->F_z,
+                          p->mu_s, p->mu_d, p->m, p->l_c};
+    size_t j;
+    for (j = 0; j < sizeof vr / sizeof vr[0]; j++)
+        if (check_var(vr[j], val[j], "parameter", err, errlen) != TW_OK) return TW_ERROR;
+    if (p->mu_d > p->mu_s) {
+        if (err)
+            snprintf(err, errlen, "parameter 'mu_d' = %g is out of range: mu_d (dynamic "
+                     "coefficient of friction, 1) must be in (0, mu_s] = (0, %g]", p->mu_d,
+                     p->mu_s);
+        return TW_ERROR;
+    }
+    if (!(p->sigma > 0.0)) {
+        if (err)
+            snprintf(err, errlen, "parameter 'sigma' = %g is out of range: sigma (relaxation "
+                     "length of the tyre, m) must be in (0, 100] for the nonlinear solver "
+                     "(the tails (5) and the no-kink conditions need sigma > 0)", p->sigma);
+        return TW_ERROR;
+    }
+    if (!in_range(&TW_VARS[TW_VR_n], (double)n)) {
+        if (err)
+            snprintf(err, errlen, "option 'n' = %d is out of range: n (%s) must be an "
+                     "integer in %s", n, TW_VARS[TW_VR_n].description, TW_VARS[TW_VR_n].range);
+        return TW_ERROR;
+    }
+    return TW_OK;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* life cycle                                                                         */
+
+tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_t errlen)
+{
+    tw_core *c;
+    int i;
+    double h, sc, sd;
+    if (tw_check_params(p, n, err, errlen) != TW_OK) return NULL;
+    c = (tw_core *)calloc(1, sizeof *c);
+    if (!c) {
+        if (err) snprintf(err, errlen, "out of memory creating the towedwheel core");
+        return NULL;
+    }
+    c->n = n;
+    c->sliding = sliding ? 1 : 0;
+    c->nst = (size_t)TW_ST_Y + 2 * (size_t)n + 2;
+    c->x = (double *)calloc((size_t)n, sizeof(double));
+    c->W = (double *)calloc((size_t)n, sizeof(double));
+    c->pcr = (double *)calloc((size_t)n, sizeof(double));
+    c->pd = (double *)calloc((size_t)n, sizeof(double));
+    c->st = (double *)calloc(c->nst, sizeof(double));
+    c->qn = (double *)calloc((size_t)n, sizeof(double));
+    c->Dq = (double *)calloc((size_t)n, sizeof(double));
+    c->q0 = (double *)calloc((size_t)n, sizeof(double));
+    c->lo = (double *)calloc((size_t)n, sizeof(double));
+    c->di = (double *)calloc((size_t)n, sizeof(double));
+    c->up = (double *)calloc((size_t)n, sizeof(double));
+    c->rr = (double *)calloc((size_t)n, sizeof(double));
+    c->sgn = (double *)calloc((size_t)n, sizeof(double));
+    c->A = (unsigned char *)calloc((size_t)n, 1);
+    c->dirty = (unsigned char *)calloc((size_t)n, 1);
+    if (!(c->x && c->W && c->pcr && c->pd && c->st && c->qn && c->Dq && c->q0 && c->lo &&
+          c->di && c->up && c->rr && c->sgn && c->A && c->dirty)) {
+        tw_core_free(c);
+        if (err) snprintf(err, errlen, "out of memory creating the towedwheel core");
+        return NULL;
+    }
+    /* mesh x_i = -a + i h (as numpy.linspace), trapezoidal weights (model.Mesh) */
+    h = 2.0 * p->a / (n - 1);
+    for (i = 0; i < n; i++) c->x[i] = i * h + (-p->a);
+    c->x[n - 1] = p->a;
+    for (i = 0; i < n; i++) c->W[i] = h;
+    c->W[0] = c->W[n - 1] = 0.5 * h;
+    sc = 0.75 * p->mu_s * p->F_z / p->a;   /* eq. (18) */
+    sd = 0.75 * p->mu_d * p->F_z / p->a;   /* eq. (19) */
+    for (i = 0; i < n; i++) {
+        double xa = c->x[i] / p->a;
+        double shape = (i == 0 || i == n - 1) ? 0.0 : 1.0 - xa * xa;
+        c->pcr[i] = sc * shape;
+        c->pd[i] = sd * shape;
+    }
+    c->pscale = sc;
+    c->par[TW_L] = p->l; c->par[TW_SIG] = p->sigma; c->par[TW_A] = p->a;
+    c->par[TW_J] = p->J_A; c->par[TW_K] = p->k; c->par[TW_B] = p->b;
+    c->par[TW_BT] = p->b_t; c->par[TW_M] = p->m; c->par[TW_LC] = p->l_c;
+    c->par[TW_H] = h;
+    c->niter = 1;          /* Newton iterations for the departure points */
+    c->passes = 1;         /* transport passes */
+    c->maxit = n + 1;      /* relaxation guard */
+    c->cf[0] = 0.5; c->cf[1] = 0.125; c->cf[2] = 1.0 / 3.0; c->cf[3] = 1.0 / 6.0;
+    return c;
+}
+
+void tw_core_free(tw_core *c)
+{
+    if (!c) return;
+    free(c->x); free(c->W); free(c->pcr); free(c->pd); free(c->st); free(c->qn);
+    free(c->Dq); free(c->q0); free(c->lo); free(c->di); free(c->up); free(c->rr);
+    free(c->sgn); free(c->A); free(c->dirty);
+    free(c);
+}
+
+int tw_n(const tw_core *c) { return c->n; }
+double *tw_state(tw_core *c) { return c->st; }
+size_t tw_state_size(const tw_core *c) { return c->nst; }
+double *tw_cache(tw_core *c) { return c->cache; }
+const double *tw_par(const tw_core *c) { return c->par; }
+const char *tw_message(const tw_core *c) { return c->msg; }
+void tw_state_changed(tw_core *c) { memset(c->cache, 0, sizeof c->cache); }
+
+double tw_default_dt(const tw_core *c, double v, double cfl, double dt_max)
+{
+    double h = c->par[TW_H];
+    if (v > 0.0) {
+        double d = cfl * h / v;
+        return d < dt_max ? d : dt_max;
+    }
+    return dt_max;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* tyre forces, energy, outputs                                                       */
+
+typedef struct { double omdot, Fy, Mz, Pt, Pv, Pe; } tw_rhs;
+
+/* psiddot (eq. (1')), F_y, M_z and the powers, with the closed-form tails (5) and the
+ * 4th-order one-sided edge derivatives (no-kink value at an inflow edge). */
+static tw_rhs moment(const double *par, int n, const double *x, const double *W,
+                     double psi, double om, const double *q, double v, double w,
+                     double wdot)
+{
+    tw_rhs r;
+    double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], J = par[TW_J], k = par[TW_K];
+    double b = par[TW_B], bt = par[TW_BT], m = par[TW_M], lc = par[TW_LC], h = par[TW_H];
+    double sp = sin(psi), cp = cos(psi);
+    double u = v * sp - w * cp, cc = v * cp + w * sp;
+    double Fp = 0.0, Mp = 0.0, Mzp = 0.0, Pv = 0.0;
+    double q0, qN, xd0, xdN, Dq0, DqN, d0, dN, wR, wL, Fy, Mt, Mz, F_adv;
+    int i;
+    for (i = 0; i < n; i++) {
+        double Dqi = u + (l - x[i]) * om;
+        double f = k * q[i] + b * Dqi;
+        double wf = W[i] * f;
+        Fp += wf;
+        Mp += (l - x[i]) * wf;
+        Mzp += x[i] * wf;
+        Pv += W[i] * b * Dqi * Dqi;
+    }
+    q0 = q[0]; qN = q[n - 1];
+    xd0 = -cc + q0 * om; xdN = -cc + qN * om;
+    Dq0 = u + (l + a) * om; DqN = u + (l - a) * om;
+    if (xd0 > 0.0)
+        d0 = q[0] / sig;
+    else
+        d0 = (-25.0 * q[0] + 48.0 * q[1] - 36.0 * q[2] + 16.0 * q[3] - 3.0 * q[4]) / (12.0 * h);
+    if (xdN < 0.0)
+        dN = -q[n - 1] / sig;
+    else
+        dN = (25.0 * q[n - 1] - 48.0 * q[n - 2] + 36.0 * q[n - 3] - 16.0 * q[n - 4]
+              + 3.0 * q[n - 5]) / (12.0 * h);
+    wR = Dq0 - xd0 * (d0 - q0 / sig);
+    wL = DqN - xdN * (dN + qN / sig);
+    Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL);
+    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN)
+        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL);
+    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR));
+    r.omdot = (-bt * om - Mt + m * lc * wdot * cp) / J;
+    r.Fy = Fy;
+    r.Mz = Mz;
+    r.Pt = u * Fy + m * lc * wdot * cp * om;
+    r.Pv = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL);
+    F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN * qN * qN - q0 * q0 * q0) / 6.0;
+    r.Pe = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN)
+        + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL)
+        + b * sig * (wR * Dq0 + wL * DqN) - 0.5 * b * sig * (wR * wR + wL * wL);
+    return r;
+}
+
+/* E = J_A psidot^2/2 + k/2 int_patch q^2 + k sigma/2 (q_R^2 + q_L^2) */
+static double stored_energy(const double *par, int n, const double *W, double om,
+                            const double *q)
+{
+    double k = par[TW_K], sig = par[TW_SIG], J = par[TW_J], s = 0.0;
+    int i;
+    for (i = 0; i < n; i++) s += W[i] * q[i] * q[i];
+    return 0.5 * J * om * om + 0.5 * k * s + 0.5 * k * sig * (q[0] * q[0] + q[n - 1] * q[n - 1]);
+}
+
+double tw_stored_energy(const tw_core *c)
+{
+    const double *y = c->st + TW_ST_Y;
+    return stored_energy(c->par, c->n, c->W, y[1], y + 2);
+}
+
+static void fill_outputs(double *out, const double *par, int n, double psi, double om,
+                         double omdot, const double *q, tw_rhs r, double P_visc,
+                         double P_slip, double P_str, double slide_frac, double E,
+                         double wdot)
+{
+    double m = par[TW_M], lc = par[TW_LC];
+    double sp = sin(psi), cp = cos(psi), qa = 0.0;
+    int i;
+    for (i = 0; i < n; i++) {
+        double aq = fabs(q[i]);
+        if (aq > qa) qa = aq;
+    }
+    /* force of the hitch on the towed structure, ground frame (X towing direction) */
+    out[0] = psi; out[1] = om; out[2] = q[n - 1]; out[3] = q[0];
+    out[4] = r.Fy; out[5] = r.Mz;
+    out[6] = m * (lc * omdot * sp + lc * om * om * cp) + r.Fy * sp;
+    out[7] = m * (wdot - lc * omdot * cp + lc * om * om * sp) - r.Fy * cp;
+    out[8] = slide_frac;
+    out[9] = r.Pt; out[10] = P_visc; out[11] = P_slip; out[12] = r.Pe;
+    out[13] = P_str; out[14] = E; out[15] = qa; out[16] = omdot;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* semi-Lagrangian transport                                                          */
+
+/* (q, dq/dx) at xq: cubic Lagrange inside the patch, the tails (5) outside */
+static void interp2(const double *q, int n, double xq, double a, double sig, double h,
+                    double *val, double *der)
+{
+    double s, t0, t1, t2, t3, q0, q1, q2, q3, d;
+    int j;
+    if (xq >= a) {
+        *val = q[n - 1] * exp(-(xq - a) / sig);
+        *der = -*val / sig;
+        return;
+    }
+    if (xq <= -a) {
+        *val = q[0] * exp((xq + a) / sig);
+        *der = *val / sig;
+        return;
+    }
+    s = (xq + a) / h;
+    j = (int)s - 1;
+    if (j < 0) j = 0;
+    if (j > n - 4) j = n - 4;
+    t0 = s - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0;
+    q0 = q[j]; q1 = q[j + 1]; q2 = q[j + 2]; q3 = q[j + 3];
+    *val = (-q0 * t1 * t2 * t3 + q3 * t0 * t1 * t2) / 6.0
+        + (q1 * t0 * t2 * t3 - q2 * t0 * t1 * t3) / 2.0;
+    d = (-q0 * (t2 * t3 + t1 * t3 + t1 * t2) + q3 * (t1 * t2 + t0 * t2 + t0 * t1)) / 6.0
+        + (q1 * (t2 * t3 + t0 * t3 + t0 * t2) - q2 * (t1 * t3 + t0 * t3 + t0 * t1)) / 2.0;
+    *der = d / h;
+}
+
+/* series of e^x - 1 for |x| < 0.02 (truncation < 1e-13 relative) */
+static double ser(double rt)
+{
+    return 1.0 + rt * (0.5 + rt * (SIXTH + rt * (1.0 / 24.0 + rt * (1.0 / 120.0 + rt / 720.0))));
+}
+
+/* Edge ODE dq/dt = De + r q over tau, then the sticking characteristic (a rigid
+ * rotation) from (Xe, q_e) over the rest of the step; returns q at the end. */
+static double edge_then_char(double qe0, double r, double De, double tau, double dt,
+                             double Xe, double om, double c, double u)
+{
+    double rt = r * tau, g, ert, qe, s, th, ct, st, phr, phi, Fi;
+    if (fabs(rt) < 0.02) {
+        double sr = ser(rt);
+        g = tau * sr;
+        ert = 1.0 + rt * sr;
+    } else {
+        g = expm1(rt) / r;
+        ert = exp(rt);
+    }
+    qe = qe0 * ert + De * g;
+    s = dt - tau;
+    if (s <= 0.0) return qe;
+    th = om * s;
+    if (fabs(th) < 0.02) {
+        double t2 = th * th;
+        ct = 1.0 - t2 * (0.5 - t2 * (1.0 / 24.0 - t2 / 720.0));
+        st = th * (1.0 - t2 * (SIXTH - t2 * (1.0 / 120.0 - t2 / 5040.0)));
+    } else {
+        ct = cos(th); st = sin(th);
+    }
+    if (fabs(th) < 1e-4) {
+        phr = 1.0 - th * th / 6.0;
+        phi = -th / 2.0 + th * th * th / 24.0;
+    } else {
+        phr = st / th;
+        phi = -(1.0 - ct) / th;
+    }
+    Fi = s * (-c * phi + u * phr);
+    return -st * Xe + ct * qe + Fi;
+}
+
+/* Transport of q over one step along the exact characteristics with u, c, om held at
+ * their mid-step values: a sticking point moves by a rigid rotation, in complex form
+ * Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
+ * phi = (1 - e^{-i theta})/(i theta).  Departure points by Newton on
+ * Re Z_arrival(x_d) = x_i - l (the last step applied to the arrival value to first
+ * order); characteristics from beyond an inflow edge start on the edge-value ODE. */
+static void sl_transport(const tw_core *c, const double *q, double *qn, double u,
+                         double cc, double om, double dt)
+{
+    int n = c->n, i, it;
+    const double *x = c->x, *par = c->par;
+    double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], h = par[TW_H];
+    double th = om * dt, ct = cos(th), st = sin(th), phr, phi, Fr, Fi, ih, ict, xdL, xdR;
+    if (fabs(th) < 1e-4) {
+        phr = 1.0 - th * th / 6.0;
+        phi = -th / 2.0 + th * th * th / 24.0;
+    } else {
+        phr = st / th;
+        phi = -(1.0 - ct) / th;
+    }
+    Fr = dt * (-cc * phr - u * phi);
+    Fi = dt * (-cc * phi + u * phr);
+    ih = 1.0 / h;
+    ict = 1.0 / ct;
+    /* edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step) */
+    xdL = -cc + q[n - 1] * om;
+    xdR = -cc + q[0] * om;
+    xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (l - a) * om + xdL * q[n - 1] / sig)) * om;
+    xdR = -cc + (q[0] + 0.5 * dt * (u + (l + a) * om - xdR * q[0] / sig)) * om;
+    for (i = 0; i < n; i++) {
+        double Xi = x[i] - l, xdp = x[i] + (cc - q[i] * om) * dt, qd, qp, Xd, eps, dlt, qarr;
+        for (it = 0; it < c->niter - 1; it++) {
+            interp2(q, n, xdp, a, sig, h, &qd, &qp);
+            Xd = xdp - l;
+            xdp -= (ct * Xd + st * qd + Fr - Xi) / (ct + st * qp);
+        }
+        if (xdp > -a && xdp < a) {
+            /* cubic Lagrange, inlined (same formulas as interp2) */
+            double sx = (xdp + a) * ih, t0, t1, t2, t3, c0, c1, c2, c3, t01, t23;
+            int j = (int)sx - 1;
+            if (j < 0) j = 0;
+            if (j > n - 4) j = n - 4;
+            t0 = sx - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0;
+            c0 = q[j]; c1 = q[j + 1]; c2 = q[j + 2]; c3 = q[j + 3];
+            t01 = t0 * t1; t23 = t2 * t3;
+            qd = (c3 * t01 * t2 - c0 * t1 * t23) * SIXTH + (c1 * t0 * t23 - c2 * t01 * t3) * 0.5;
+            qp = ((c3 * (t1 * t2 + t0 * t2 + t01) - c0 * (t23 + t1 * t3 + t1 * t2)) * SIXTH
+                  + (c1 * (t23 + t0 * t3 + t0 * t2) - c2 * (t1 * t3 + t0 * t3 + t01)) * 0.5) * ih;
+        } else {
+            interp2(q, n, xdp, a, sig, h, &qd, &qp);
+        }
+        Xd = xdp - l;
+        eps = st * qp * ict;   /* 1/(ct + st qp) = ict (1 - eps + eps^2 - ...) */
+        dlt = -(ct * Xd + st * qd + Fr - Xi) * ict * (1.0 - eps + eps * eps);
+        qarr = -st * Xd + ct * qd + Fi + (ct * qp - st) * dlt;
+        xdp += dlt;
+        if (xdp > a && xdL < 0.0) {
+            /* entered through L during the step: time before entry, the edge value at
+             * entry, then the characteristic from (a, q_e) to the node */
+            double tau = dt;
+            if (i != n - 1) {
+                double tt = (xdp - a) / (-xdL);
+                tau = tt < dt ? tt : dt;
+            }
+            qn[i] = edge_then_char(q[n - 1], xdL / sig, u + (l - a) * om, tau, dt, a - l,
+                                   om, cc, u);
+        } else if (xdp < -a && xdR > 0.0) {
+            double tau = dt;
+            if (i != 0) {
+                double tt = (-a - xdp) / xdR;
+                tau = tt < dt ? tt : dt;
+            }
+            qn[i] = edge_then_char(q[0], -xdR / sig, u + (l + a) * om, tau, dt, -a - l, om,
+                                   cc, u);
+        } else {
+            qn[i] = qarr;
+        }
+    }
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* direct sliding relaxation, eqs. (20)-(21)                                          */
+
+typedef struct {
+    int n;
+    double *q;
+    const double *Dq, *W, *pcr, *pd, *par;
+    unsigned char *A, *dirty;
+    double *S, *sgn, *q0, *lo, *di, *up, *rr;
+} relax_ws;
+
+/* p_req at node j, eq. (21) (discrete) */
+static double preq_at(const double *q, int n, int j, const double *W, const double *Dq,
+                      double k, double sig, double ks, double b)
+{
+    double g;
+    if (j == 0)
+        g = k * W[0] * q[0] + k * sig * q[0] + ks * (q[0] - q[1]);
+    else if (j == n - 1)
+        g = k * W[j] * q[j] + k * sig * q[j] + ks * (q[j] - q[j - 1]);
+    else
+        g = k * W[j] * q[j] + ks * (2.0 * q[j] - q[j - 1] - q[j + 1]);
+    return g / W[j] + b * Dq[j];
+}
+
+/* Activate the sticking nodes where |p_req| > p_cr, eq. (21) > (18): sliding starts */
+static int detect(relax_ws *r, double tiny)
+{
+    int n = r->n, i, nw = 0;
+    const double *par = r->par;
+    double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
+    double ks = k * sig * sig / h;
+    for (i = 0; i < n; i++) {
+        double preq;
+        if (r->A[i]) continue;
+        preq = preq_at(r->q, n, i, r->W, r->Dq, k, sig, ks, b);
+        if (fabs(preq) > r->pcr[i] + tiny) {
+            r->A[i] = 1;
+            r->S[i] = 1.0;
+            r->sgn[i] = preq > 0.0 ? 1.0 : -1.0;
+            nw++;
+        }
+    }
+    return nw;
+}
+
+/* Tridiagonal solve (Thomas) of the moving run r0..r1 with its sticking neighbours
+ * fixed and the tails' no-kink terms at R, L. */
+static void solve_run(relax_ws *r, int r0, int r1)
+{
+    int n = r->n, i;
+    double *q = r->q, *lo = r->lo, *di = r->di, *up = r->up, *rr = r->rr;
+    const double *W = r->W, *par = r->par;
+    double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
+    double ks = k * sig * sig / h;
+    for (i = r0; i <= r1; i++) r->q0[i] = q[i];
+    for (i = r0; i <= r1; i++) {
+        double dg = k * W[i], rhs_i;
+        if (i == 0 || i == n - 1)
+            dg += k * sig + ks;
+        else
+            dg += 2.0 * ks;
+        di[i] = dg;
+        rhs_i = W[i] * (r->sgn[i] * r->pd[i] - b * r->Dq[i]);
+        lo[i] = i > r0 ? -ks : 0.0;
+        up[i] = i < r1 ? -ks : 0.0;
+        if (i == r0 && i > 0) rhs_i += ks * q[i - 1];
+        if (i == r1 && i < n - 1) rhs_i += ks * q[i + 1];
+        rr[i] = rhs_i;
+    }
+    for (i = r0 + 1; i <= r1; i++) {
+        double f = lo[i] / di[i - 1];
+        di[i] -= f * up[i - 1];
+        rr[i] -= f * rr[i - 1];
+    }
+    q[r1] = rr[r1] / di[r1];
+    for (i = r1 - 1; i >= r0; i--) q[i] = (rr[i] - up[i] * q[i + 1]) / di[i];
+}
+
+/* Energies of the accepted solve of run r0..r1: W_slip, W_jumpvisc, dE_string */
+static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, double *dEs)
+{
+    int n = r->n, i;
+    const double *q = r->q, *q0 = r->q0, *W = r->W, *par = r->par;
+    double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
+    double ks = k * sig * sig / h;
+    double sw = 0.0, sd = 0.0, qh = 0.0, tq = 0.0, des = 0.0, dprev = 0.0, e;
+    for (i = r0; i <= r1; i++) {
+        double dli = q0[i] - q[i];
+        sw += W[i] * r->pd[i] * fabs(dli);
+        sd -= W[i] * b * r->Dq[i] * dli;
+        qh += W[i] * dli * dli;
+        e = dli - dprev;
+        tq += e * e;
+        dprev = dli;
+        if (i > r0) {
+            double a1 = q[i] - q[i - 1], a0 = q0[i] - q0[i - 1];
+            des += a1 * a1 - a0 * a0;
+        }
+    }
+    if (r1 < n - 1) {
+        double a1 = q[r1 + 1] - q[r1], a0 = q[r1 + 1] - q0[r1];
+        tq += dprev * dprev;   /* edge (r1, r1+1) */
+        des += a1 * a1 - a0 * a0;
+    }
+    if (r0 > 0) {
+        double a1 = q[r0] - q[r0 - 1], a0 = q0[r0] - q[r0 - 1];
+        des += a1 * a1 - a0 * a0;
+    } else {
+        double d0 = q0[0] - q[0];
+        tq -= d0 * d0;           /* no edge (-1, 0) */
+    }
+    qh = k * qh + ks * tq;
+    if (r0 == 0) {
+        double d0 = q0[0] - q[0];
+        qh += k * sig * d0 * d0;
+    }
+    if (r1 == n - 1) {
+        double dN = q0[n - 1] - q[n - 1];
+        qh += k * sig * dN * dN;
+    }
+    *Wsl += sw;
+    *Wjv += 0.5 * qh + sd;
+    *dEs += 0.5 * ks * des;
+}
+
+/* Grow the committed run r0..r1 (forward elimination still in lo, di, up, rr) by node
+ * j = r1 + 1 and the following nodes, one elimination row each, while the joining node
+ * slides in the run's direction sj and moves consistently (the Dirichlet Green's
+ * function of the M-matrix is positive, so this equals solving node by node). Returns
+ * the new end of the run after back substitution (r1 if no node could be added). */
+static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, double sig,
+                      double ks, double b, double tiny)
+{
+    int n = r->n, jj, cur = r1;
+    double *q = r->q, *q0 = r->q0, *lo = r->lo, *di = r->di, *up = r->up, *rr = r->rr;
+    const double *W = r->W, *Dq = r->Dq, *pd = r->pd;
+    for (jj = r0; jj <= r1; jj++) q0[jj] = q[jj];
+    for (;;) {
+        double dg, rhs_j, f, qj, g, preq;
+        int nx;
+        if (j + 1 < n && r->A[j + 1]) break;   /* j would merge two runs */
+        q0[j] = q[j];
+        rr[cur] -= ks * q[j];                   /* row cur: node j becomes an unknown */
+        up[cur] = -ks;
+        if (j == n - 1) {
+            dg = k * W[j] + k * sig + ks;
+            rhs_j = W[j] * (sj * pd[j] - b * Dq[j]);
+        } else {
+            dg = k * W[j] + 2.0 * ks;
+            rhs_j = W[j] * (sj * pd[j] - b * Dq[j]) + ks * q[j + 1];
+        }
+        lo[j] = -ks; up[j] = 0.0;
+        f = lo[j] / di[cur];
+        di[j] = dg - f * up[cur];
+        rr[j] = rhs_j - f * rr[cur];
+        qj = rr[j] / di[j];
+        if ((q[j] - qj) * sj < 0.0) {
+            rr[cur] += ks * q[j];               /* j would move against friction: undo */
+            up[cur] = 0.0;
+            break;
+        }
+        r->A[j] = 1; r->S[j] = 1.0; r->sgn[j] = sj;
+        cur = j;
+        nx = j + 1;
+        if (nx >= n) break;
+        if (nx == n - 1)
+            g = k * W[nx] * q[nx] + k * sig * q[nx] + ks * (q[nx] - qj);
+        else
+            g = k * W[nx] * q[nx] + ks * (2.0 * q[nx] - qj - q[nx + 1]);
+        preq = g / W[nx] + b * Dq[nx];
+        if (!(fabs(preq) > r->pcr[nx] + tiny)) break;
+        if ((preq > 0.0 ? 1.0 : -1.0) != sj) break;
+        j = nx;
+    }
+    if (cur > r1) {
+        q[cur] = rr[cur] / di[cur];
+        for (jj = cur - 1; jj >= r0; jj--) q[jj] = (rr[jj] - up[jj] * q[jj + 1]) / di[jj];
+    }
+    return cur;
+}
+
+/* Sliding relaxation, eq. (20) to its fast equilibrium, solved directly: moving nodes
+ * satisfy k(q - sigma^2 q'') + b Dq = sign p_d (a tridiagonal solve per contiguous
+ * run); a node whose solution moves against its friction force sticks and its run is
+ * solved again; nodes whose |p_req| exceeds p_cr join.  Each accepted solve satisfies
+ * Pi(q0) - Pi(q1) = 1/2 D^T H D + sum W p_d |D| + sum W b Dq (q0 - q1) exactly. */
+static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, double *Wjv_o,
+                        double *dEs_o)
+{
+    int n = r->n, i, j, jj, nw, it = 0, nsolve = 0;
+    double *q = r->q;
+    const double *par = r->par, *W = r->W, *Dq = r->Dq;
+    double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG];
+    double ks = k * sig * sig / par[TW_H];
+    double Wsl = 0.0, Wjv = 0.0, dEs = 0.0;
+    for (i = 0; i < n; i++) {
+        r->A[i] = 0; r->S[i] = 0.0; r->sgn[i] = 0.0; r->dirty[i] = 0;
+    }
+    nw = detect(r, tiny);   /* onset of sliding, (21) > (18) */
+    for (i = 0; i < n; i++) r->dirty[i] = r->A[i];
+    while (nw > 0 && it < maxit) {
+        it++;
+        i = 0;
+        while (i < n) {
+            int r0, r1, dd = 0, rejected = 0, skip_solve = 0;
+            if (!r->A[i]) { i++; continue; }
+            r0 = i;
+            while (i < n && r->A[i]) {
+                if (r->dirty[i]) dd = 1;
+                i++;
+            }
+            r1 = i - 1;
+            if (!dd) continue;
+            for (;;) {   /* solve the run, let it grow, solve again */
+                int bad = 0, grown = 0;
+                for (jj = r0; jj <= r1; jj++) r->dirty[jj] = 0;
+                if (!skip_solve) {
+                    solve_run(r, r0, r1);
+                    nsolve++;
+                    for (jj = r0; jj <= r1; jj++)
+                        if ((r->q0[jj] - q[jj]) * r->sgn[jj] < 0.0) bad = 1;
+                }
+                if (bad) {
+                    /* nodes that would move against their friction force stick; the
+                     * remaining pieces are solved again in the next sweep */
+                    for (jj = r0; jj <= r1; jj++) {
+                        if ((r->q0[jj] - q[jj]) * r->sgn[jj] < 0.0)
+                            r->A[jj] = 0;
+                        else
+                            r->dirty[jj] = 1;
+                        q[jj] = r->q0[jj];
+                    }
+                    rejected = 1;
+                    break;
+                }
+                if (!skip_solve) run_energy(r, r0, r1, &Wsl, &Wjv, &dEs);
+                skip_solve = 0;
+                /* neighbours of the run may now exceed p_cr: they join */
+                j = r0 - 1;
+                if (j >= 0 && !r->A[j]) {
+                    double pq = preq_at(q, n, j, W, Dq, k, sig, ks, b);
+                    if (fabs(pq) > r->pcr[j] + tiny) {
+                        r->A[j] = 1; r->S[j] = 1.0;
+                        r->sgn[j] = pq > 0.0 ? 1.0 : -1.0;
+                        grown = 1;
+                        r0 = j;
+                        while (r0 > 0 && r->A[r0 - 1]) r0--;
+                    }
+                }
+                j = r1 + 1;
+                if (j < n && !r->A[j]) {
+                    double pq = preq_at(q, n, j, W, Dq, k, sig, ks, b);
+                    if (fabs(pq) > r->pcr[j] + tiny) {
+                        double sj = pq > 0.0 ? 1.0 : -1.0;
+                        int same = !grown, grew = 0;
+                        for (jj = r0; jj <= r1; jj++)
+                            if (r->sgn[jj] != sj) same = 0;
+                        if (same) {
+                            /* growth in one sliding direction: continue the elimination
+                             * of the committed solve */
+                            int r1n = grow_right(r, r0, r1, j, sj, k, sig, ks, b, tiny);
+                            if (r1n > r1) {
+                                run_energy(r, r0, r1n, &Wsl, &Wjv, &dEs);
+                                nsolve++;
+                                r1 = r1n;
+                                skip_solve = 1;
+                                grew = 1;
+                            }
+                        }
+                        if (grew) {
+                            if (nsolve > maxit) break;
+                            continue;
+                        }
+                        r->A[j] = 1; r->S[j] = 1.0;
+                        r->sgn[j] = sj;
+                        grown = 1;
+                        r1 = j;
+                        while (r1 < n - 1 && r->A[r1 + 1]) r1++;
+                    }
+                }
+                if (!grown || nsolve > maxit) break;
+            }
+            i = rejected ? r0 : r1 + 1;
+        }
+        nw = 0;
+        for (j = 0; j < n; j++)
+            if (r->dirty[j]) nw++;
+    }
+    *Wsl_o = Wsl; *Wjv_o = Wjv; *dEs_o = dEs;
+    return nsolve;
+}
+
+void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const double *pcr,
+                     const double *pd, const double *par, unsigned char *A, double *S,
+                     double *sgn, double *q0, unsigned char *dirty, double *lo, double *di,
+                     double *up, double *rr, double tiny, int maxit, double *res)
+{
+    relax_ws r;
+    r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.pcr = pcr; r.pd = pd; r.par = par;
+    r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.lo = lo; r.di = di;
+    r.up = up; r.rr = rr;
+    res[3] = relax_direct(&r, tiny, maxit, &res[0], &res[1], &res[2]);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* the fast step                                                                      */
+
+/* Sliding relaxation after a step (if enabled), then the per-step outputs. */
+static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double dt)
+{
+    int n = c->n, j, nsub = 0, jumped = 0;
+    double *y = c->st + TW_ST_Y, *q = y + 2, *S = y + 2 + n, *acc = c->st + TW_ST_ACC;
+    double Wsl = 0.0, Wjv = 0.0, dEs = 0.0, sf = 0.0;
+    double *cache = c->cache;
+    tw_rhs r;
+    if (c->sliding) {
+        relax_ws ws;
+        double sp = sin(y[0]), cp = cos(y[0]), u = v * sp - w * cp;
+        for (j = 0; j < n; j++) c->Dq[j] = u + (c->par[TW_L] - c->x[j]) * y[1];
+        ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.pcr = c->pcr; ws.pd = c->pd;
+        ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
+        ws.q0 = c->q0; ws.lo = c->lo; ws.di = c->di; ws.up = c->up; ws.rr = c->rr;
+        nsub = relax_direct(&ws, 1e-9 * c->pscale, c->maxit, &Wsl, &Wjv, &dEs);
+        acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs;
+        for (j = 0; j < n; j++)
+            if (S[j] != 0.0) { jumped = 1; break; }
+    }
+    if (cache[0] == 2.0 && !jumped) {
+        /* unchanged state: the values the step computed at its end */
+        r.omdot = cache[4]; r.Fy = cache[5]; r.Mz = cache[6]; r.Pt = cache[7];
+        r.Pv = cache[8]; r.Pe = cache[9];
+    } else {
+        r = moment(c->par, n, c->x, c->W, y[0], y[1], q, v, w, wdot);
+    }
+    /* cache for the next step: right-hand side at the state after the step */
+    cache[0] = 1.0; cache[1] = v; cache[2] = w; cache[3] = wdot;
+    cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt;
+    cache[8] = r.Pv; cache[9] = r.Pe;
+    if (c->sliding) {
+        for (j = 0; j < n; j++)
+            if (S[j] != 0.0) sf += c->W[j];
+        sf /= 2.0 * c->par[TW_A];
+    }
+    fill_outputs(c->st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, q, r, r.Pv + Wjv / dt,
+                 Wsl / dt, dEs / dt, sf, stored_energy(c->par, n, c->W, y[1], q), wdot);
+    return nsub;
+}
+
+/* One step of the fast scheme: semi-Lagrangian transport of q along the exact
+ * (mid-step frozen) characteristics, a Hermite predictor-corrector step of the
+ * rigid-body ODE (1'), trapezoidal energy accumulators, then the direct relaxation. */
+int tw_step_impl(tw_core *c, double v, double w, double wdot, double dt)
+{
+    int n = c->n, j, ps;
+    double *y = c->st + TW_ST_Y, *q = y + 2, *acc = c->st + TW_ST_ACC, *cache = c->cache;
+    const double *cf = c->cf;
+    double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, psim, omm, a1;
+    tw_rhs r;
+    if (cache[0] == 1.0 && cache[1] == v && cache[2] == w && cache[3] == wdot) {
+        a0 = cache[4]; Pt0 = cache[7]; Pv0 = cache[8]; Pe0 = cache[9];
+    } else {
+        r = moment(c->par, n, c->x, c->W, psi, om, q, v, w, wdot);
+        a0 = r.omdot; Pt0 = r.Pt; Pv0 = r.Pv; Pe0 = r.Pe;
+    }
+    /* predictor (Taylor) and mid-step values */
+    psip = psi + dt * om + cf[0] * dt * dt * a0;
+    omp = om + dt * a0;
+    psim = psi + 0.5 * dt * om + cf[1] * dt * dt * a0;
+    omm = om + 0.5 * dt * a0;
+    for (ps = 0; ps < c->passes; ps++) {
+        double sp = sin(psim), cp = cos(psim);
+        sl_transport(c, q, c->qn, v * sp - w * cp, v * cp + w * sp, omm, dt);
+        r = moment(c->par, n, c->x, c->W, psip, omp, c->qn, v, w, wdot);
+        a1 = r.omdot;
+        /* corrector (Hermite quadrature for psi, trapezoid for psidot) */
+        omp = om + 0.5 * dt * (a0 + a1);
+        psip = psi + dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1);
+        psim = psi + 0.5 * dt * om + dt * dt * (a0 / 8.0 + (a1 - a0) / 48.0);
+        omm = om + 0.5 * dt * a0 + dt * (a1 - a0) / 8.0;
+    }
+    y[0] = psip; y[1] = omp;
+    for (j = 0; j < n; j++) q[j] = c->qn[j];
+    r = moment(c->par, n, c->x, c->W, y[0], y[1], q, v, w, wdot);
+    cache[0] = 2.0;
+    cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt; cache[8] = r.Pv;
+    cache[9] = r.Pe;
+    acc[0] += 0.5 * dt * (Pt0 + r.Pt);
+    acc[1] += 0.5 * dt * (Pv0 + r.Pv);
+    acc[3] += 0.5 * dt * (Pe0 + r.Pe);
+    return jump_and_outputs(c, v, w, wdot, dt);
+}
+
+static int finite_state(const tw_core *c)
+{
+    const double *y = c->st + TW_ST_Y, *out = c->st + TW_ST_OUT;
+    int j;
+    for (j = 0; j < c->n + 2; j++)
+        if (!isfinite(y[j])) return 0;
+    for (j = 0; j < TW_NOUT; j++)
+        if (!isfinite(out[j])) return 0;
+    return 1;
+}
+
+static double grid_time(const double *st)
+{
+    return st[TW_ST_TBASE] + st[TW_ST_I] * st[TW_ST_DT];
+}
+
+int tw_grid_step(tw_core *c, double v, double w, double wdot)
+{
+    double *st = c->st;
+    if (st[TW_ST_STATUS] != 0.0) {
+        snprintf(c->msg, TW_MSG, "attempt to step on a failed solver (non-finite state at "
+                 "t = %g s): set a saved state first", grid_time(st));
+        return TW_ERROR;
+    }
+    tw_step_impl(c, v, w, wdot, st[TW_ST_DT]);
+    st[TW_ST_I] += 1.0;
+    st[TW_ST_NSTEPS] += 1.0;
+    if (!finite_state(c)) {
+        st[TW_ST_STATUS] = 1.0;
+        snprintf(c->msg, TW_MSG, "non-finite state in the nonlinear solver at t = %g s",
+                 grid_time(st));
+        return TW_ERROR;
+    }
+    return TW_OK;
+}
+
+long tw_run(tw_core *c, long nsteps, long every, double *rec, double v, double w,
+            double wdot, long *nrel)
+{
+    long s, r = 0;
+    const double *out = c->st + TW_ST_OUT, *y = c->st + TW_ST_Y;
+    double dt = c->st[TW_ST_DT];
+    for (s = 0; s < nsteps; s++) {
+        *nrel += tw_step_impl(c, v, w, wdot, dt);
+        if (!(isfinite(y[0]) && isfinite(y[1]) && isfinite(out[14]))) return -(s + 1);
+        if ((s + 1) % every == 0) {
+            memcpy(rec + r * TW_NOUT, out, TW_NOUT * sizeof(double));
+            r++;
+        }
+    }
+    return nsteps;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* the communication-point driver (towedwheel.cosim)                                  */
+
+/* buf = [t, outputs, W_tow, W_visc, W_slip, W_edge, W_string, E, q(xi a)] */
+void tw_snapshot(double *buf, double t, const double *out, const double *acc,
+                 const double *q, int n, const double *x)
+{
+    int j, m, k = 1 + TW_NOUT;
+    double a = x[n - 1], h = (x[n - 1] - x[0]) / (n - 1);
+    buf[0] = t;
+    for (j = 0; j < TW_NOUT; j++) buf[1 + j] = out[j];
+    for (j = 0; j < 5; j++) buf[k + j] = acc[j];
+    buf[k + 5] = out[14];
+    for (m = 0; m < TW_NPROF; m++) {
+        /* xi as numpy.linspace(-1, 1, 11) */
+        double xi = (m == TW_NPROF - 1) ? 1.0 : m * (2.0 / (TW_NPROF - 1)) + (-1.0);
+        double pos = (xi * a - x[0]) / h, th;
+        int i = (int)pos;
+        if (i >= n - 1) i = n - 2;
+        if (i < 0) i = 0;
+        th = pos - i;
+        buf[k + TW_NE + m] = (1.0 - th) * q[i] + th * q[i + 1];
+    }
+}
+
+/* outputs at t between snapshots s0 (t0) and s1 (t1): cubic Hermite for psi (with
+ * psidot) and psidot (with psiddot), linear for the rest */
+void tw_hermite(double *y, const double *s0, const double *s1, double t)
+{
+    double t0 = s0[0], t1 = s1[0], hs, th, h00, h10, h01, h11, om1;
+    int j;
+    const int ipsi = 0, iom = 1, iacc = 16;
+    if (t1 <= t0) {
+        for (j = 0; j < TW_NY; j++) y[j] = s1[1 + j];
+        return;
+    }
+    hs = t1 - t0;
+    th = (t - t0) / hs;
+    for (j = 0; j < TW_NY; j++) y[j] = s0[1 + j] + th * (s1[1 + j] - s0[1 + j]);
+    om1 = 1.0 - th;
+    h00 = (1.0 + 2.0 * th) * (om1 * om1);
+    h10 = th * (om1 * om1);
+    h01 = th * th * (3.0 - 2.0 * th);
+    h11 = th * th * (th - 1.0);
+    y[ipsi] = h00 * s0[1 + ipsi] + h10 * hs * s0[1 + iom] + h01 * s1[1 + ipsi]
+        + h11 * hs * s1[1 + iom];
+    y[iom] = h00 * s0[1 + iom] + h10 * hs * s0[1 + iacc] + h01 * s1[1 + iom]
+        + h11 * hs * s1[1 + iacc];
+}
+
+static void snap_current(tw_core *c, double *buf)
+{
+    double *st = c->st;
+    tw_snapshot(buf, grid_time(st), st + TW_ST_OUT, st + TW_ST_ACC, st + TW_ST_Y + 2, c->n,
+                c->x);
+}
+
+void tw_driver_reset(tw_core *c, double t_comm)
+{
+    double *st = c->st;
+    st[TW_ST_TCOMM] = t_comm;
+    snap_current(c, st + TW_ST_SPREV);
+    memcpy(st + TW_ST_SCURR, st + TW_ST_SPREV, TW_NSNAP * sizeof(double));
+    memcpy(st + TW_ST_YOUT, st + TW_ST_SCURR + 1, TW_NY * sizeof(double));
+}
+
+int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const double *q0,
+                  double v, double w, double wdot, double dt)
+{
+    int n = c->n, j;
+    double *st = c->st, *y = st + TW_ST_Y;
+    tw_rhs r;
+    memset(st, 0, c->nst * sizeof(double));
+    memset(c->cache, 0, sizeof c->cache);
+    if (!isfinite(psi0) || !isfinite(psidot0)) {
+        snprintf(c->msg, TW_MSG, "initial value '%s' = %g is not finite: %s must be a "
+                 "finite real number", isfinite(psi0) ? "psidot0" : "psi0",
+                 isfinite(psi0) ? psidot0 : psi0, isfinite(psi0) ? "psidot0" : "psi0");
+        return TW_ERROR;
+    }
+    if (!(isfinite(dt) && dt > 0.0)) {
+        snprintf(c->msg, TW_MSG, "time step dt = %g must be finite and > 0", dt);
+        return TW_ERROR;
+    }
+    if (tw_check_inputs(v, w, wdot, c->msg, TW_MSG) != TW_OK) return TW_ERROR;
+    y[0] = psi0;
+    y[1] = psidot0;
+    if (q0)
+        for (j = 0; j < n; j++) y[2 + j] = q0[j];
+    st[TW_ST_TBASE] = t0;
+    st[TW_ST_DT] = dt;
+    st[TW_ST_E0] = stored_energy(c->par, n, c->W, y[1], y + 2);
+    /* initial outputs: the right-hand side at the initial state */
+    r = moment(c->par, n, c->x, c->W, y[0], y[1], y + 2, v, w, wdot);
+    fill_outputs(st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, y + 2, r, r.Pv, 0.0, 0.0,
+                 0.0, st[TW_ST_E0], 0.0);
+    tw_driver_reset(c, t0);
+    c->msg[0] = '\0';
+    return TW_OK;
+}
+
+int tw_driver_do_step(tw_core *c, double t, double h, double v, double w, double wdot)
+{
+    double *st = c->st, tol, t_end, eps, tc = st[TW_ST_TCOMM];
+    if (tw_check_inputs(v, w, wdot, c->msg, TW_MSG) != TW_OK) return TW_DISCARD;
+    if (!(isfinite(h) && h >= 0.0)) {
+        snprintf(c->msg, TW_MSG, "communication step size h = %g must be finite and >= 0", h);
+        return TW_DISCARD;
+    }
+    tol = 1e-9 * (fabs(tc) > 1.0 ? fabs(tc) : 1.0);
+    if (tol < 1e-9 * h) tol = 1e-9 * h;
+    if (!(isfinite(t) && fabs(t - tc) <= tol)) {
+        snprintf(c->msg, TW_MSG, "doStep current time t = %.17g does not match the FMU's "
+                 "time %.17g (set a saved state to go back in time)", t, tc);
+        return TW_DISCARD;
+    }
+    if (st[TW_ST_STATUS] != 0.0) {
+        snprintf(c->msg, TW_MSG, "the solver failed (non-finite state at t = %g s): set a "
+                 "saved state to go on", grid_time(st));
+        return TW_ERROR;
+    }
+    t_end = t + h;   /* the master's clock: no drift from summing h */
+    eps = 1e-12 * (fabs(t_end) > 1.0 ? fabs(t_end) : 1.0);
+    while (grid_time(st) < t_end - eps) {
+        if (tw_grid_step(c, v, w, wdot) != TW_OK) return TW_ERROR;
+        memcpy(st + TW_ST_SPREV, st + TW_ST_SCURR, TW_NSNAP * sizeof(double));
+        snap_current(c, st + TW_ST_SCURR);
+    }
+    st[TW_ST_TCOMM] = t_end;
+    tw_hermite(st + TW_ST_YOUT, st + TW_ST_SPREV, st + TW_ST_SCURR, t_end);
+    return TW_OK;
+}

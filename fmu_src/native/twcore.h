@@ -1,0 +1,125 @@
+/* twcore: the compiled core of towedwheel's `fast` scheme and its communication-point
+ * driver (C99, no globals, no allocation after tw_core_create, no Python).
+ *
+ * References: the paper "Micro-shimmy of towed structures in experimentally uncharted
+ * unstable parameter domain", eqs. (1)-(3), the tails (5), (18)-(22); the derivations the
+ * paper leaves out are in docs/nonlinear_model.md; the equations of this file and its
+ * structure in fmu_src/native/README.md.
+ *
+ * One instance (tw_core) keeps apart
+ *   - parameters (m_par): packed physical parameters, mesh, friction distributions;
+ *   - state (m_states): one flat double array `st` (layout below), so that get/set and
+ *     serialisation of the state are plain copies and the Python binding can view it;
+ *   - work arrays (m_data): scratch of the transport and the relaxation; the cache of
+ *     the right-hand side at the current state (derived data: invalidated on set).
+ * Time is t = t_base + i dt with an integer step counter i.
+ */
+#ifndef TWCORE_H
+#define TWCORE_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(_WIN32)
+#define TW_API __declspec(dllexport)
+#else
+#define TW_API __attribute__((visibility("default")))
+#endif
+
+#define TW_NOUT 17   /* outputs per step, order of towedwheel.nonlinear.model.OUTPUT_NAMES */
+#define TW_NE 6      /* W_tow, W_visc, W_slip, W_edge, W_string, E */
+#define TW_NPROF 11  /* q at x = xi a, xi = -1, -0.8, ..., 1 */
+#define TW_NY (TW_NOUT + TW_NE + TW_NPROF)  /* driver outputs (cosim.ALL_NAMES) */
+#define TW_NSNAP (1 + TW_NY)                /* snapshot: t, then the TW_NY values */
+
+/* indices in the packed parameter array par[] (same order as model.Mesh.par) */
+enum { TW_L, TW_SIG, TW_A, TW_J, TW_K, TW_B, TW_BT, TW_M, TW_LC, TW_H, TW_NPAR };
+
+/* physical parameters as given (SI), order of TowedWheelParams without v */
+typedef struct {
+    double l, sigma, a, J_A, k, b, b_t, F_z, mu_s, mu_d, m, l_c;
+} tw_params;
+
+/* layout of the state array st[] (doubles) */
+enum {
+    TW_ST_TBASE = 0,   /* t_base, s */
+    TW_ST_I,           /* step counter i (exact integer in a double) */
+    TW_ST_DT,          /* grid step dt, s */
+    TW_ST_NSTEPS,      /* steps taken since the start */
+    TW_ST_STATUS,      /* 0 running, 1 failed (non-finite) */
+    TW_ST_E0,          /* stored energy at the start, J */
+    TW_ST_TCOMM,       /* driver: communication time, s */
+    TW_ST_ACC,         /* 5 accumulated works: W_tow, W_visc, W_slip, W_edge, W_string */
+    TW_ST_OUT = TW_ST_ACC + 5,          /* TW_NOUT outputs of the last step */
+    TW_ST_SPREV = TW_ST_OUT + TW_NOUT,  /* driver: snapshot at the grid point before */
+    TW_ST_SCURR = TW_ST_SPREV + TW_NSNAP, /* driver: snapshot at the current grid point */
+    TW_ST_YOUT = TW_ST_SCURR + TW_NSNAP,  /* driver: outputs at the communication time */
+    TW_ST_Y = TW_ST_YOUT + TW_NY,         /* psi, psidot, q[0..n-1] */
+    /* then the sliding flags S[0..n-1] (0 or 1): total TW_ST_Y + 2 n + 2 */
+};
+
+enum { TW_OK = 0, TW_DISCARD = 1, TW_ERROR = 2 };
+
+typedef struct tw_core tw_core;
+
+/* Validated creation: NULL and a message in err (if given) on bad parameters. */
+TW_API tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err,
+                               size_t errlen);
+TW_API void tw_core_free(tw_core *c);
+/* Physical parameters and n, sliding valid for the solver? TW_OK or TW_ERROR + message */
+TW_API int tw_check_params(const tw_params *p, int n, char *err, size_t errlen);
+/* Inputs valid? TW_OK or TW_DISCARD with a message naming the input and its range. */
+TW_API int tw_check_inputs(double v, double w, double wdot, char *err, size_t errlen);
+
+/* (Re)start: psi, psidot, q (NULL: zero), t0, dt; initial outputs and driver snapshots.*/
+TW_API int tw_core_start(tw_core *c, double t0, double psi0, double psidot0,
+                         const double *q0, double v, double w, double wdot, double dt);
+/* Default step of the fast scheme: min(cfl h / v, dt_max), dt_max if v = 0. */
+TW_API double tw_default_dt(const tw_core *c, double v, double cfl, double dt_max);
+
+/* One fast step of size dt with inputs held; returns the relaxation solves. Does not
+ * touch the step counter (the caller's bookkeeping, see tw_grid_step). */
+TW_API int tw_step_impl(tw_core *c, double v, double w, double wdot, double dt);
+/* One grid step (dt from the state), counters, finiteness: TW_OK or TW_ERROR. */
+TW_API int tw_grid_step(tw_core *c, double v, double w, double wdot);
+/* nsteps grid steps, every k-th output row into rec (row-major, TW_NOUT columns);
+ * returns the steps done, negated (-(s+1)) at a non-finite state; *nrel += solves. */
+TW_API long tw_run(tw_core *c, long nsteps, long every, double *rec, double v, double w,
+                   double wdot, long *nrel);
+
+/* Driver (cosim.CoSimDriver): doStep(t, h) with inputs held over [t, t + h). */
+TW_API void tw_driver_reset(tw_core *c, double t_comm);
+TW_API int tw_driver_do_step(tw_core *c, double t, double h, double v, double w,
+                             double wdot);
+TW_API const char *tw_message(const tw_core *c);
+
+/* views */
+TW_API int tw_n(const tw_core *c);
+TW_API double *tw_state(tw_core *c);         /* the state array */
+TW_API size_t tw_state_size(const tw_core *c); /* its length (doubles) */
+TW_API double *tw_cache(tw_core *c);         /* 10 doubles, cache[0] = 0: invalid */
+TW_API const double *tw_par(const tw_core *c);
+TW_API double tw_stored_energy(const tw_core *c);
+/* after a state was written into tw_state(): drop derived data */
+TW_API void tw_state_changed(tw_core *c);
+
+/* Snapshot and Hermite interpolation of the driver (exposed for the binding). */
+TW_API void tw_snapshot(double *buf, double t, const double *out, const double *acc,
+                        const double *q, int n, const double *x);
+TW_API void tw_hermite(double *y, const double *s0, const double *s1, double t);
+
+/* The direct sliding relaxation on given arrays (for tests); res = (W_slip, W_jumpvisc,
+ * dE_string, solves). A, S, dirty: n bytes; q0, lo, di, up, rr: n doubles of work. */
+TW_API void tw_relax_direct(int n, double *q, const double *Dq, const double *W,
+                            const double *pcr, const double *pd, const double *par,
+                            unsigned char *A, double *S, double *sgn, double *q0,
+                            unsigned char *dirty, double *lo, double *di, double *up,
+                            double *rr, double tiny, int maxit, double *res);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,189 @@
+"""ctypes binding of the compiled core ``fmu_src/native/twcore.c`` (private).
+
+The core holds the ``fast`` scheme and the communication-point driver (see
+``fmu_src/native/README.md``); ``towedwheel.nonlinear.solver.FastScheme`` and
+``towedwheel.cosim.CoSimDriver`` call it, and the native FMU ``TowedWheelNative`` is the
+same C code under an FMI wrapper, so all three follow the same trajectories.
+
+The library ``libtwcore.so`` (``.dylib``, ``.dll``) lives next to this file; it is built by
+``pip install -e .`` (setup.py) or, in a source tree, ``python setup.py build_ext
+--inplace``.  A missing library is an ImportError that says so; there is no fallback.
+
+The instance's whole state is one flat double array (layout in ``twcore.h``); the
+binding views it with numpy, so ``FastScheme.y``, ``.out``, ``.acc`` are views into C
+memory, written in place by the C steps.
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+import sys
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "NOUT", "NY", "NSNAP",
+           "ST_TBASE", "ST_I", "ST_DT", "ST_NSTEPS", "ST_STATUS", "ST_E0", "ST_TCOMM",
+           "ST_ACC", "ST_OUT", "ST_SPREV", "ST_SCURR", "ST_YOUT", "ST_Y", "OK", "DISCARD",
+           "ERROR"]
+
+from .layout import (DISCARD, ERROR, NE, NOUT, NPROF, NSNAP, NY, OK, ST_ACC,  # noqa: F401
+                     ST_DT, ST_E0, ST_I, ST_NSTEPS, ST_OUT, ST_SCURR, ST_SPREV,
+                     ST_STATUS, ST_TBASE, ST_TCOMM, ST_Y, ST_YOUT)
+
+_EXT = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+LIB_PATH = Path(__file__).resolve().parent / f"libtwcore{_EXT}"
+
+_P = C.c_void_p
+_D = C.c_double
+_I = C.c_int
+_L = C.c_long
+
+
+class TwParams(C.Structure):
+    """tw_params of twcore.h (TowedWheelParams without v)."""
+    _fields_ = [(f, _D) for f in ("l", "sigma", "a", "J_A", "k", "b", "b_t", "F_z", "mu_s",
+                                  "mu_d", "m", "l_c")]
+
+
+def _load() -> C.CDLL:
+    if not LIB_PATH.exists():
+        raise ImportError(
+            f"towedwheel's compiled core {LIB_PATH.name} is missing in {LIB_PATH.parent}: "
+            f"build it with 'python3 -m pip install -e .' (needs a C99 compiler, e.g. gcc) "
+            f"or, in a source tree, 'python3 setup.py build_ext --inplace'")
+    L = C.CDLL(str(LIB_PATH))
+    sig = {
+        "tw_core_create": (_P, [C.POINTER(TwParams), _I, _I, C.c_char_p, C.c_size_t]),
+        "tw_core_free": (None, [_P]),
+        "tw_check_inputs": (_I, [_D, _D, _D, C.c_char_p, C.c_size_t]),
+        "tw_core_start": (_I, [_P, _D, _D, _D, _P, _D, _D, _D, _D]),
+        "tw_default_dt": (_D, [_P, _D, _D, _D]),
+        "tw_step_impl": (_I, [_P, _D, _D, _D, _D]),
+        "tw_grid_step": (_I, [_P, _D, _D, _D]),
+        "tw_run": (_L, [_P, _L, _L, _P, _D, _D, _D, C.POINTER(_L)]),
+        "tw_driver_reset": (None, [_P, _D]),
+        "tw_driver_do_step": (_I, [_P, _D, _D, _D, _D, _D]),
+        "tw_message": (C.c_char_p, [_P]),
+        "tw_n": (_I, [_P]),
+        "tw_state": (C.POINTER(_D), [_P]),
+        "tw_state_size": (C.c_size_t, [_P]),
+        "tw_cache": (C.POINTER(_D), [_P]),
+        "tw_stored_energy": (_D, [_P]),
+        "tw_state_changed": (None, [_P]),
+        "tw_snapshot": (None, [_P, _D, _P, _P, _P, _I, _P]),
+        "tw_hermite": (None, [_P, _P, _P, _D]),
+        "tw_relax_direct": (None, [_I] + [_P] * 15 + [_D, _I, _P]),
+    }
+    for name, (res, args) in sig.items():
+        f = getattr(L, name)
+        f.restype = res
+        f.argtypes = args
+    return L
+
+
+lib = _load()
+
+
+def _ptr(a: np.ndarray) -> int:
+    return a.ctypes.data
+
+
+class Core:
+    """One C instance (tw_core) and numpy views of its state."""
+
+    def __init__(self, params, n: int, sliding: bool):
+        p = TwParams(*(float(getattr(params, f)) for f, _ in TwParams._fields_))
+        err = C.create_string_buffer(1024)
+        h = lib.tw_core_create(C.byref(p), int(n), int(bool(sliding)), err, len(err))
+        if not h:
+            from ..params import ParameterError
+            raise ParameterError(err.value.decode())
+        self._h = h
+        self._lib = lib                  # kept for __del__ at interpreter exit
+        self.n = int(n)
+        size = lib.tw_state_size(h)
+        if size != ST_Y + 2 * self.n + 2:
+            raise ImportError(f"{LIB_PATH.name} does not match this binding (state size "
+                              f"{size}): rebuild it (python3 setup.py build_ext --inplace)")
+        self.st = np.ctypeslib.as_array(lib.tw_state(h), shape=(size,))
+        self.cache = np.ctypeslib.as_array(lib.tw_cache(h), shape=(10,))
+        self.y = self.st[ST_Y:ST_Y + self.n + 2]
+        self.S = self.st[ST_Y + self.n + 2:]
+        self.acc = self.st[ST_ACC:ST_ACC + 5]
+        self.out = self.st[ST_OUT:ST_OUT + NOUT]
+        self.s_prev = self.st[ST_SPREV:ST_SPREV + NSNAP]
+        self.s_curr = self.st[ST_SCURR:ST_SCURR + NSNAP]
+        self.yout = self.st[ST_YOUT:ST_YOUT + NY]
+
+    def __del__(self):
+        h, self._h = getattr(self, "_h", None), None
+        if h:
+            self._lib.tw_core_free(h)
+
+    def message(self) -> str:
+        return (lib.tw_message(self._h) or b"").decode(errors="replace")
+
+    def start(self, t0, psi0, psidot0, q0, v, w, wdot, dt) -> None:
+        qp = None if q0 is None else _ptr(np.ascontiguousarray(q0, dtype=float))
+        if lib.tw_core_start(self._h, t0, psi0, psidot0, qp, v, w, wdot, dt) != OK:
+            from ..params import ParameterError
+            raise ParameterError(self.message())
+
+    def default_dt(self, v, cfl, dt_max) -> float:
+        return lib.tw_default_dt(self._h, v, cfl, dt_max)
+
+    def step_impl(self, v, w, wdot, dt) -> int:
+        return lib.tw_step_impl(self._h, v, w, wdot, dt)
+
+    def run(self, nsteps, every, rec, v, w, wdot):
+        if rec.dtype != np.float64 or not rec.flags.c_contiguous or rec.shape[1:] != (NOUT,) \
+                or rec.shape[0] < nsteps // every:
+            raise ValueError(f"rec must be a C-contiguous float64 array of shape "
+                             f"(>= {nsteps // every}, {NOUT})")
+        nrel = _L(0)
+        done = lib.tw_run(self._h, nsteps, every, _ptr(rec), v, w, wdot, C.byref(nrel))
+        return int(done), int(nrel.value)
+
+    def stored_energy(self) -> float:
+        return lib.tw_stored_energy(self._h)
+
+    def state_changed(self) -> None:
+        lib.tw_state_changed(self._h)
+
+    def driver_reset(self, t_comm) -> None:
+        lib.tw_driver_reset(self._h, t_comm)
+
+    def driver_do_step(self, t, h, v, w, wdot) -> int:
+        return lib.tw_driver_do_step(self._h, t, h, v, w, wdot)
+
+
+def snapshot(buf, t, out, acc, q, x) -> None:
+    """buf = [t, outputs, works, E, q at the profile points] (twcore.c tw_snapshot)."""
+    q = np.ascontiguousarray(q, dtype=float)
+    x = np.ascontiguousarray(x, dtype=float)
+    out = np.ascontiguousarray(out, dtype=float)
+    acc = np.ascontiguousarray(acc, dtype=float)
+    lib.tw_snapshot(_ptr(buf), t, _ptr(out), _ptr(acc), _ptr(q), q.shape[0], _ptr(x))
+
+
+def hermite(y, s0, s1, t) -> None:
+    lib.tw_hermite(_ptr(y), _ptr(s0), _ptr(s1), t)
+
+
+def relax_direct(q, Dq, W, pcr, pd, par, tiny, maxit):
+    """The direct sliding relaxation on q (in place), for tests: returns
+    (W_slip, W_jumpvisc, dE_string, solves, A, S, sgn)."""
+    n = q.shape[0]
+    f = lambda a: np.ascontiguousarray(a, dtype=float)
+    Dq, W, pcr, pd, par = f(Dq), f(W), f(pcr), f(pd), f(par)
+    A = np.zeros(n, np.uint8)
+    dirty = np.zeros(n, np.uint8)
+    S, sgn = np.zeros(n), np.zeros(n)
+    work = [np.zeros(n) for _ in range(5)]
+    res = np.zeros(4)
+    lib.tw_relax_direct(n, _ptr(q), _ptr(Dq), _ptr(W), _ptr(pcr), _ptr(pd), _ptr(par),
+                        _ptr(A), _ptr(S), _ptr(sgn), _ptr(work[0]), _ptr(dirty),
+                        _ptr(work[1]), _ptr(work[2]), _ptr(work[3]), _ptr(work[4]),
+                        tiny, maxit, _ptr(res))
+    return res[0], res[1], res[2], int(res[3]), A.astype(bool), S.astype(bool), sgn

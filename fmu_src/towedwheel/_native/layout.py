@@ -1,0 +1,13 @@
+"""Layout of the C core's state array and its status codes (must match twcore.h; the
+binding checks the state size against the library when it creates an instance)."""
+
+NOUT, NE, NPROF = 17, 6, 11          # outputs, energies, profile points
+NY = NOUT + NE + NPROF               # driver outputs (cosim.ALL_NAMES)
+NSNAP = 1 + NY                       # snapshot: t and the NY values
+ST_TBASE, ST_I, ST_DT, ST_NSTEPS, ST_STATUS, ST_E0, ST_TCOMM, ST_ACC = range(8)
+ST_OUT = ST_ACC + 5
+ST_SPREV = ST_OUT + NOUT
+ST_SCURR = ST_SPREV + NSNAP
+ST_YOUT = ST_SCURR + NSNAP
+ST_Y = ST_YOUT + NY                  # psi, psidot, q[0..n-1], then the sliding flags S
+OK, DISCARD, ERROR = 0, 1, 2         # TW_OK, TW_DISCARD, TW_ERROR

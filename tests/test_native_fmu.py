@@ -1,0 +1,504 @@
+"""TowedWheelNative.fmu: the compiled core under an FMI 2.0 wrapper, no Python inside.
+
+Against the native solver (the same C core through ctypes: the trajectories must agree
+to 1e-12 rad, and are in fact bitwise equal), a C host with no Python in its process,
+libcosim, a rebuild from the FMU's own sources/, plain fmpy subprocesses (exit codes),
+the binary's symbols, and every FMI status case of the issue.
+"""
+
+import json
+import math
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.model_description import read_model_description  # noqa: E402
+
+from _fmi import Logger  # noqa: E402
+from towedwheel.cosim import ALL_NAMES, native_zoh_run  # noqa: E402
+from towedwheel.nonlinear.solver import make_solver  # noqa: E402
+from towedwheel.params import SolverOptions, TowedWheelParams  # noqa: E402
+
+pytestmark = pytest.mark.fmu
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+import build_fmu  # noqa: E402
+
+M = TowedWheelParams()
+T_END = 20.0
+
+
+@pytest.fixture(scope="session")
+def native_fmu(tmp_path_factory):
+    return build_fmu.build_native(tmp_path_factory.mktemp("native"))
+
+
+@pytest.fixture(scope="session")
+def native_dir(native_fmu, tmp_path_factory):
+    d = tmp_path_factory.mktemp("native_unz")
+    fmpy.extract(str(native_fmu), str(d))
+    return d
+
+
+@pytest.fixture(scope="session")
+def host_exe(tmp_path_factory):
+    """The C host (fmu_src/native/host.c), compiled here."""
+    exe = tmp_path_factory.mktemp("host") / "host"
+    r = subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra",
+                        f"-I{build_fmu.fmi_include_dir()}", f"-I{build_fmu.NATIVE}",
+                        str(build_fmu.NATIVE / "host.c"), "-o", str(exe), "-ldl"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and not r.stderr.strip(), r.stderr
+    return exe
+
+
+def ramp_lane_change(t):
+    """Speed ramp 0.2978 -> 0.45 m/s over 4..12 s and a hitch lane change of 1 m over
+    2 s at t = 5 s (smooth: w = dY/dt, wdot = d^2Y/dt^2)."""
+    v = M.v + (0.45 - M.v) * np.clip((t - 4.0) / 8.0, 0.0, 1.0)
+    T0, T = 5.0, 2.0
+    s = np.clip((t - T0) / T, 0.0, 1.0)
+    inside = (t > T0) & (t < T0 + T)
+    w = np.where(inside, 30 * s ** 2 * (1 - s) ** 2 / T, 0.0)
+    wdot = np.where(inside, 60 * s * (1 - s) * (1 - 2 * s) / T ** 2, 0.0)
+    return np.stack([v, w, wdot], axis=1)
+
+
+def native_solver_run(t, u, psidot0=-2.0, **opts):
+    s = make_solver(M, SolverOptions(**opts), psidot0=psidot0, v=float(u[0, 0]),
+                    w=float(u[0, 1]), wdot=float(u[0, 2]))
+    return native_zoh_run(s, t, u)
+
+
+def fmpy_run(fmu_dir, t, u, names, psidot0=-2.0, h=1e-3):
+    sig = np.array(list(zip(t, u[:, 0], u[:, 1], u[:, 2])),
+                   dtype=[("time", float), ("v", float), ("w", float), ("wdot", float)])
+    return fmpy.simulate_fmu(str(fmu_dir), stop_time=float(t[-1]), output_interval=h,
+                             input=sig, start_values={"psidot0": psidot0},
+                             output=list(names))
+
+
+def test_vars_header_is_current():
+    """tw_vars.h is generated from towedwheel.fmu_interface.VARIABLES (no drift)."""
+    assert build_fmu.VARS_HEADER.read_text() == build_fmu.vars_header(), \
+        "fmu_src/native/tw_vars.h is stale: run python build_fmu.py"
+
+
+def test_validate_and_same_variables_as_pythonfmu(native_fmu, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "fmpy", "validate", str(native_fmu)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "No problems found" in r.stdout, r.stdout + r.stderr
+    py_fmu = build_fmu.build(tmp_path)
+    a = read_model_description(str(native_fmu))
+    b = read_model_description(str(py_fmu))
+    assert a.coSimulation.modelIdentifier == "TowedWheelNative"
+    assert a.coSimulation.canGetAndSetFMUstate and a.coSimulation.canSerializeFMUstate
+    assert len(a.modelVariables) == len(b.modelVariables)
+    for va, vb in zip(a.modelVariables, b.modelVariables):
+        for attr in ("name", "valueReference", "type", "causality", "variability", "unit",
+                     "description", "min", "max"):
+            assert getattr(va, attr) == getattr(vb, attr), (va.name, attr)
+        if va.type == "Real" and vb.start is not None:
+            assert float(va.start) == float(vb.start), va.name
+        else:
+            assert str(va.start).lower() == str(vb.start).lower(), va.name
+    with zipfile.ZipFile(native_fmu) as z:
+        names = set(z.namelist())
+    assert {"binaries/linux64/TowedWheelNative.so", "sources/twcore.c", "sources/twcore.h",
+            "sources/tw_vars.h", "sources/fmi2Functions.c",
+            "sources/buildDescription.xml"} <= names
+
+
+def test_no_python_symbols(native_dir):
+    so = native_dir / "binaries" / "linux64" / "TowedWheelNative.so"
+    r = subprocess.run(["nm", "-D", "--undefined-only", str(so)], capture_output=True,
+                       text=True, check=True)
+    undefined = [ln.split()[-1] for ln in r.stdout.splitlines() if ln.strip()]
+    assert undefined and not [s for s in undefined if s.startswith(("Py", "_Py"))]
+    r = subprocess.run(["ldd", str(so)], capture_output=True, text=True)
+    assert "python" not in r.stdout.lower()
+
+
+def test_native_fmu_equals_native_solver_ramp_lane_change(native_dir):
+    """20 s at M with sliding, speed ramp and hitch lane change, h = 1 ms: the issue
+    asks 1e-12 rad; the same C code gives the same bits."""
+    h = 1e-3
+    t = np.round(np.arange(0.0, T_END + h / 2, h), 12)
+    u = ramp_lane_change(t)
+    r = fmpy_run(native_dir, t, u, ["psi", "W_slip", "F_hitch_y", "q_p05"])
+    assert np.allclose(r["time"], t, atol=1e-12) and r.size == t.size
+    ref = native_solver_run(t, u)
+    err = np.max(np.abs(r["psi"] - ref[:, ALL_NAMES.index("psi")]))
+    # issue: 1e-12 rad. Not bitwise: fmpy interpolates the input table at its own time
+    # points (k h summed), which moves the ramp's values by an ulp or so; the C host
+    # below, given the inputs exactly, is bitwise equal to the solver
+    assert err < 1e-12
+    for name, tol in (("W_slip", 1e-11), ("F_hitch_y", 1e-9), ("q_p05", 1e-14)):
+        # J, N, m: the same rounding noise carried to outputs of larger magnitude
+        assert np.max(np.abs(r[name] - ref[:, ALL_NAMES.index(name)])) < tol, name
+    assert np.max(ref[:, ALL_NAMES.index("W_slip")]) > 1.0     # sliding happened (J)
+    assert np.max(np.abs(r["F_hitch_y"])) > 1.0                 # the lane change acted (N)
+
+
+def test_native_fmu_equals_pythonfmu_fmu(native_dir, tmp_path):
+    """TowedWheel.fmu (pythonfmu, bundling the same library) gives the same bits."""
+    py_fmu = build_fmu.build(tmp_path)
+    kw = dict(stop_time=5.0, output_interval=1e-2, start_values={"psidot0": -2.0},
+              output=["psi", "W_slip", "E_dissipated", "q_p10"])
+    a = fmpy.simulate_fmu(str(native_dir), **kw)
+    b = fmpy.simulate_fmu(str(py_fmu), **kw)
+    for name in kw["output"]:
+        assert np.array_equal(a[name], b[name]), name
+
+
+def _host(host_exe, fmu_dir, t_end, h, psidot0, inputs=None, tmp_path=None):
+    arg = "-"
+    if inputs is not None:
+        arg = str(tmp_path / "inputs.csv")
+        np.savetxt(arg, inputs, delimiter=",", fmt="%.17g")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    r = subprocess.run([str(host_exe), str(fmu_dir), repr(t_end), repr(h), repr(psidot0),
+                        arg], capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr
+    return np.loadtxt(r.stdout.splitlines(), delimiter=",")
+
+
+def test_c_host_equals_native_solver_and_fmpy(host_exe, native_dir, tmp_path):
+    """A C program (dlopen, no Python in its process) with the ramp and lane change:
+    bitwise the native solver's trajectory, and fmpy's result to 1e-12 rad."""
+    h = 1e-3
+    t = np.round(np.arange(0.0, T_END + h / 2, h), 12)
+    u = ramp_lane_change(t)
+    out = _host(host_exe, native_dir, T_END, h, -2.0, u[:-1], tmp_path)
+    assert out.shape == (t.size - 1, 4)
+    # the host calls doStep(k h, h): the FMU's clock is t + h, i.e. k h + h (the master's
+    # numbers, not (k + 1) h); the same communication times for the solver
+    k = np.arange(t.size - 1)
+    ref = native_solver_run(np.concatenate([[0.0], k * h + h]), u)[1:]
+    assert np.array_equal(out[:, 1], ref[:, ALL_NAMES.index("psi")])      # same bits
+    assert np.array_equal(out[:, 2], ref[:, ALL_NAMES.index("W_slip")])
+    r = fmpy_run(native_dir, t, u, ["psi", "W_slip", "P_slip"])
+    assert np.max(np.abs(out[:, 1] - r["psi"][1:])) < 1e-12     # rad (fmpy's inputs)
+    # constant inputs: the grid trajectory is the same; the outputs differ only by the
+    # interpolation at fmpy's communication times ((k + 1) h, not k h + h: an ulp of t)
+    c = _host(host_exe, native_dir, 5.0, h, -2.0)
+    rc = fmpy.simulate_fmu(str(native_dir), stop_time=5.0, output_interval=h,
+                           start_values={"psidot0": -2.0}, output=["psi"])
+    assert np.max(np.abs(c[:, 1] - rc["psi"][1:])) < 1e-13     # rad: psidot * ulp(t)
+
+
+def test_rebuilt_from_sources_gives_same_results(native_fmu, native_dir, tmp_path):
+    """Unzip, delete the binary, compile sources/ with gcc, run: the same numbers."""
+    d = tmp_path / "rebuilt"
+    fmpy.extract(str(native_fmu), str(d))
+    so = d / "binaries" / "linux64" / "TowedWheelNative.so"
+    so.unlink()
+    src = d / "sources"
+    r = subprocess.run(["gcc", "-std=c99", "-O2", "-fPIC", "-shared",
+                        f"-I{build_fmu.fmi_include_dir()}", f"-I{src}", str(src / "twcore.c"),
+                        str(src / "fmi2Functions.c"), "-o", str(so), "-lm"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    kw = dict(stop_time=5.0, output_interval=1e-3, start_values={"psidot0": -2.0},
+              output=["psi", "W_slip"])
+    a = fmpy.simulate_fmu(str(d), **kw)
+    b = fmpy.simulate_fmu(str(native_dir), **kw)
+    assert np.array_equal(a["psi"], b["psi"]) and np.array_equal(a["W_slip"], b["W_slip"])
+
+
+def test_fmpy_compile_platform_binary(native_fmu, tmp_path):
+    """fmpy's own build from sources/ (what an importer on another platform does)."""
+    import shutil
+    if shutil.which("cmake") is None:
+        pytest.skip("fmpy.build.build_platform_binary needs cmake")
+    from fmpy.build import build_platform_binary
+    d = tmp_path / "fmpy_built"
+    fmpy.extract(str(native_fmu), str(d))
+    shutil.rmtree(d / "binaries")
+    (tmp_path / "build").mkdir()
+    build_platform_binary(d, build_dir=tmp_path / "build")
+    kw = dict(stop_time=2.0, output_interval=1e-2, start_values={"psidot0": -2.0},
+              output=["psi"])
+    a = fmpy.simulate_fmu(str(d), **kw)
+    b = fmpy.simulate_fmu(str(native_fmu), **kw)
+    assert np.max(np.abs(a["psi"] - b["psi"])) < 1e-12        # rad; other flags, same code
+
+
+def test_libcosim_runs_native_fmu(native_fmu):
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_step_size(step_size=1_000_000)      # 1 ms
+    idx = ex.add_local_slave(local_slave=CosimLocalSlave(fmu_path=str(native_fmu),
+                                                         instance_name="twn"))
+    vr = {(v.name.decode() if isinstance(v.name, bytes) else v.name): v.reference
+          for v in ex.slave_variables(idx)}
+    ex.real_initial_value(idx, vr["psidot0"], -2.0)
+    obs = CosimObserver.create_time_series()
+    ex.add_observer(obs)
+    obs.start_time_series(idx, vr["psi"], CosimVariableType.REAL)
+    ex.simulate_until(target_time=2_000_000_000)                  # 2 s
+    times, _, vals = obs.time_series_real_samples(idx, vr["psi"], from_step=1,
+                                                    sample_count=2000)
+    t = np.array(times) * 1e-9
+    assert t.size > 1000
+    ref = native_solver_run(np.concatenate([[0.0], t]),
+                            np.tile([M.v, 0.0, 0.0], (t.size + 1, 1)))[1:, 0]
+    assert np.max(np.abs(np.array(vals) - ref)) < 1e-12           # rad
+
+
+EXIT_SCRIPT = ROOT / "benchmarks" / "fmu_exit_runs.py"
+
+
+def test_plain_fmpy_subprocess_runs_exit_cleanly(native_fmu):
+    """Plain subprocesses (no os._exit) that run the FMU through fmpy: every exit code 0
+    (the issue's 30 runs: python benchmarks/fmu_exit_runs.py --runs 30)."""
+    r = subprocess.run([sys.executable, str(EXIT_SCRIPT), "--fmu", str(native_fmu),
+                        "--runs", "4", "--t-end", "1"], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "4 runs, 0 non-zero exit codes" in r.stdout
+
+
+# -- FMI semantics ---------------------------------------------------------------------
+
+def _slave(d, name="twn", logger=None, start=None, init=True):
+    md = read_model_description(str(d))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(d),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    fmu.instantiate(callbacks=None if logger is None else logger.cb, loggingOn=True)
+    if init:
+        _init(fmu, vr, start)
+    return fmu, vr
+
+
+def _init(fmu, vr, start=None):
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for k, val in (start or {}).items():
+        if isinstance(val, bool):
+            fmu.setBoolean([vr[k]], [val])
+        elif isinstance(val, int):
+            fmu.setInteger([vr[k]], [val])
+        elif isinstance(val, str):
+            fmu.setString([vr[k]], [val])
+        else:
+            fmu.setReal([vr[k]], [val])
+    fmu.exitInitializationMode()
+
+
+def _run(fmu, vr, t0, t1, h, names=("psi", "psidot", "W_slip", "q_L")):
+    rows = []
+    for i in range(int(round((t1 - t0) / h))):
+        fmu.doStep(currentCommunicationPoint=t0 + i * h, communicationStepSize=h)
+        rows.append(fmu.getReal([vr[k] for k in names]))
+    return np.array(rows)
+
+
+def _close(*fmus):
+    for f in fmus:
+        f.terminate()
+        f.freeInstance()
+
+
+def test_rollback_and_serialise_bitwise(native_dir):
+    fmu, vr = _slave(native_dir, start={"psidot0": -2.0})
+    _run(fmu, vr, 0.0, 1.0, 1e-3)
+    st = fmu.getFMUstate()
+    blob = fmu.serializeFMUstate(st)
+    a = _run(fmu, vr, 1.0, 2.0, 1e-3)
+    fmu.setFMUstate(st)
+    b = _run(fmu, vr, 1.0, 2.0, 1e-3)
+    st2 = fmu.deSerializeFMUstate(blob)
+    fmu.setFMUstate(st2)
+    c = _run(fmu, vr, 1.0, 2.0, 1e-3)
+    assert np.array_equal(a, b) and np.array_equal(a, c)        # bitwise
+    fmu.freeFMUstate(st)
+    fmu.freeFMUstate(st2)
+    _close(fmu)
+
+
+_CHILD = """
+import sys, json, numpy as np
+sys.path.insert(0, {tests!r})
+from test_native_fmu import _slave, _run, _close
+from pathlib import Path
+fmu, vr = _slave(Path({d!r}), init=False)
+st = fmu.deSerializeFMUstate(Path({blob!r}).read_bytes())
+fmu.setFMUstate(st)
+fmu.freeFMUstate(st)
+rows = _run(fmu, vr, 1.0, 1.5, 1e-3)
+_close(fmu)
+print(json.dumps(rows.tolist()))
+"""
+
+
+def test_serialised_state_continues_in_another_process(native_dir, tmp_path):
+    fmu, vr = _slave(native_dir, start={"psidot0": -2.0})
+    _run(fmu, vr, 0.0, 1.0, 1e-3)
+    st = fmu.getFMUstate()
+    blob = tmp_path / "state.bin"
+    blob.write_bytes(bytes(fmu.serializeFMUstate(st)))
+    fmu.freeFMUstate(st)
+    here = _run(fmu, vr, 1.0, 1.5, 1e-3)
+    _close(fmu)
+    code = _CHILD.format(tests=str(ROOT / "tests"), d=str(native_dir), blob=str(blob))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    there = np.array(json.loads(r.stdout.splitlines()[-1]))
+    assert np.array_equal(here, there)                          # bitwise, across processes
+
+
+def test_several_instances_and_reset(native_dir):
+    f1, vr = _slave(native_dir, "one", start={"psidot0": -2.0})
+    f2, _ = _slave(native_dir, "two", start={"psidot0": -1.0, "sliding": False})
+    r1, r2 = [], []
+    for i in range(300):
+        f1.doStep(i * 1e-3, 1e-3)
+        f2.doStep(i * 1e-3, 1e-3)
+        r1.append(f1.getReal([vr["psi"]])[0])
+        r2.append(f2.getReal([vr["psi"]])[0])
+    g, _ = _slave(native_dir, "alone", start={"psidot0": -2.0})
+    alone = [(g.doStep(i * 1e-3, 1e-3), g.getReal([vr["psi"]])[0])[1] for i in range(300)]
+    assert np.array_equal(r1, alone) and not np.array_equal(r1, r2)
+    f1.reset()
+    _init(f1, vr, {"psidot0": -2.0})
+    again = [(f1.doStep(i * 1e-3, 1e-3), f1.getReal([vr["psi"]])[0])[1] for i in range(300)]
+    assert np.array_equal(again, alone)
+    _close(f1, f2, g)
+
+
+@pytest.mark.parametrize("name,value", [("v", math.nan), ("v", -0.1), ("w", math.inf),
+                                        ("wdot", math.nan), ("wdot", 2e6)])
+def test_bad_input_is_discarded_state_unchanged(native_dir, name, value):
+    log = Logger()
+    fmu, vr = _slave(native_dir, logger=log, start={"psidot0": -2.0})
+    _run(fmu, vr, 0.0, 0.1, 1e-3)
+    st = fmu.getFMUstate()
+    good = _run(fmu, vr, 0.1, 0.2, 1e-3)
+    fmu.setFMUstate(st)
+    before = fmu.getReal([vr["psi"], vr["W_slip"]])
+    fmu.setReal([vr[name]], [value])
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(0.1, 1e-3)
+    assert e.value.status == 2                                  # fmi2Discard
+    assert any(s == 2 and f"input '{name}'" in m and "must be in" in m
+               for s, m in log.messages), log.messages
+    assert fmu.getReal([vr["psi"], vr["W_slip"]]) == before     # state unchanged
+    fmu.setReal([vr[name]], [{"v": M.v}.get(name, 0.0)])        # the importer goes on
+    again = _run(fmu, vr, 0.1, 0.2, 1e-3)
+    assert np.array_equal(good, again)
+    fmu.freeFMUstate(st)
+    _close(fmu)
+
+
+@pytest.mark.parametrize("start,needle", [
+    ({"k": 0.0}, "parameter 'k' = 0 is out of range"), ({"k": -5.0}, "'k'"),
+    ({"mu_d": 1.5}, "'mu_d'"), ({"n": 5}, "'n'"), ({"J_A": math.nan}, "'J_A'"),
+    ({"sigma": -0.1}, "'sigma'"), ({"sigma": 0.0}, "'sigma'"), ({"v": -1.0}, "'v'"),
+    ({"scheme": "reference"}, "use TowedWheel.fmu")])
+def test_bad_parameter_is_error_at_exit_initialization(native_dir, start, needle):
+    log = Logger()
+    fmu, vr = _slave(native_dir, logger=log, init=False)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    _set(fmu, vr, start)
+    with pytest.raises(FMICallException) as e:
+        fmu.exitInitializationMode()
+    assert e.value.status == 3                                  # fmi2Error, not fatal
+    assert any(s == 3 and needle in m for s, m in log.messages), log.messages
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(0.0, 1e-3)
+    assert e.value.status == 3
+    fmu.freeInstance()
+    ok, vr = _slave(native_dir, "ok", start={"psidot0": -2.0})   # the importer survives
+    ok.doStep(0.0, 1e-3)
+    assert math.isfinite(ok.getReal([vr["psi"]])[0])
+    _close(ok)
+
+
+def _set(fmu, vr, values):
+    for k, val in values.items():
+        if isinstance(val, str):
+            fmu.setString([vr[k]], [val])
+        elif isinstance(val, int) and not isinstance(val, bool):
+            fmu.setInteger([vr[k]], [val])
+        else:
+            fmu.setReal([vr[k]], [val])
+
+
+def test_fixed_parameter_after_initialisation_is_error(native_dir):
+    log = Logger()
+    fmu, vr = _slave(native_dir, logger=log, start={"psidot0": -2.0})
+    k0 = fmu.getReal([vr["k"]])[0]
+    with pytest.raises(FMICallException) as e:
+        fmu.setReal([vr["k"]], [1.0])
+    assert e.value.status == 3
+    assert fmu.getReal([vr["k"]])[0] == k0                      # value unchanged
+    assert any("parameter 'k' is fixed" in m for _, m in log.messages)
+    with pytest.raises(FMICallException):
+        fmu.setInteger([vr["n"]], [50])
+    assert fmu.getInteger([vr["n"]])[0] == 100
+    fmu.doStep(0.0, 1e-3)                                       # still usable
+    _close(fmu)
+
+
+def test_do_step_before_initialisation_is_error(native_dir):
+    log = Logger()
+    fmu, vr = _slave(native_dir, logger=log, init=False)
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(0.0, 1e-3)
+    assert e.value.status == 3
+    assert any("fmi2ExitInitializationMode first" in m for _, m in log.messages)
+    _init(fmu, vr, {"psidot0": -2.0})                           # then it works
+    fmu.doStep(0.0, 1e-3)
+    _close(fmu)
+
+
+def test_incompatible_state_is_error_previous_kept(native_dir):
+    log = Logger()
+    a, vr = _slave(native_dir, "a", logger=log, start={"psidot0": -2.0})
+    b, _ = _slave(native_dir, "b", logger=log, start={"psidot0": -2.0, "n": 50})
+    _run(b, vr, 0.0, 0.1, 1e-3)
+    st_b = b.getFMUstate()
+    _run(a, vr, 0.0, 0.1, 1e-3)
+    st_a = a.getFMUstate()
+    ref = _run(a, vr, 0.1, 0.2, 1e-3)
+    a.setFMUstate(st_a)
+    with pytest.raises(FMICallException) as e:
+        a.setFMUstate(st_b)
+    assert e.value.status == 3
+    assert any("n = 50" in m and "previous state kept" in m for _, m in log.messages)
+    assert np.array_equal(_run(a, vr, 0.1, 0.2, 1e-3), ref)     # previous state kept
+    with pytest.raises(FMICallException) as e:
+        a.deSerializeFMUstate(b"not a state" * 10)
+    assert e.value.status == 3
+    a.freeFMUstate(st_a)
+    b.freeFMUstate(st_b)
+    _close(a, b)
+
+
+def test_result_independent_of_communication_step(native_dir):
+    res = {}
+    for h in (1e-3, 1e-2, 0.5):
+        res[h] = fmpy.simulate_fmu(str(native_dir), stop_time=5.0, output_interval=h,
+                                   start_values={"psidot0": -2.0}, output=["psi", "W_slip"])
+    for h in (1e-3, 1e-2):
+        idx = np.searchsorted(res[h]["time"], res[0.5]["time"] - 1e-9)
+        for name in ("psi", "W_slip"):
+            assert np.max(np.abs(res[h][name][idx] - res[0.5][name])) < 1e-12
