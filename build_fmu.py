@@ -1,23 +1,30 @@
 #!/usr/bin/env python3
-"""Build ``dist/TowedWheel.fmu`` (FMI 2.0 co-simulation) with pythonfmu.
+"""Build ``dist/TowedWheel.fmu`` (pythonfmu) and ``dist/TowedWheelNative.fmu`` (C, no Python).
 
     python build_fmu.py [--dest dist] [--car] [--tyres]
 
 (``--car``: also ``TowingCar.fmu``; ``--tyres``: also ``TyreModels.fmu``, the reference
 tyre models behind the caster-wheel tyre interface, ``docs/tyre_models.md`` section 7.)
 
-Steps:
+TowedWheel.fmu:
 1. Copy the ``towedwheel`` package into a build folder under a name unique to this build
    (``towedwheel_fmu_<hash of the sources>``) and point the slave ``fmu_src/TowedWheel.py``
    at it: two pythonfmu FMUs in one process whose bundled modules share a name would
    silently run the first one's code.  The package uses relative imports only, so the
-   renamed copy is self-contained; the FMU needs numpy, scipy and numba in the
-   importer's Python (pythonfmu FMUs run in the importing process's interpreter).
+   renamed copy is self-contained, with the compiled core ``_native/libtwcore.so`` (built
+   by ``pip install -e .``); the FMU needs numpy and scipy in the importer's Python
+   (numba only for ``scheme = "reference"``).
 2. Build with pythonfmu's FmuBuilder, declaring get/set and serialisable FMU state.
 3. Post-process modelDescription.xml, which pythonfmu writes without units, min/max or
    initial unknowns: add UnitDefinitions, ``unit``/``min``/``max`` on every variable that
    has them (from the parameter metadata, ``towedwheel.fmu_interface``), and
    ``ModelStructure/InitialUnknowns`` for the outputs (``fmpy validate`` needs them).
+
+TowedWheelNative.fmu (``build_native``): regenerate ``fmu_src/native/tw_vars.h`` from the
+same variable table, compile ``fmu_src/native/{fmi2Functions,twcore}.c`` with gcc against
+the FMI headers of the installed fmpy (``c-code/``), write the modelDescription.xml from
+the table (the same post-processing), and zip it with ``binaries/linux64`` and
+``sources/`` (with ``buildDescription.xml``) for a build on other platforms.
 """
 
 from __future__ import annotations

@@ -9,6 +9,10 @@ scheme with sliding is far too slow for 60 s; it is timed on short windows and s
 (a) in the micro-shimmy regime (started from the fast scheme's state at t = 48 s), and
 (b) in the initial transient (t = 0 ..), where the explicit relaxation is slowest.
 
+--baseline-src DIR: also time the fast scheme of another source tree (e.g. the numba
+kernels of an older checkout, ``--baseline-src /path/to/old/fmu_src``) in a subprocess
+of this run, and print the ratios.
+
 --convergence: amplitude and frequency (last 12 s) at n = 50, 100, 200, 400 with and
 without sliding for both schemes (reference with sliding: started on the fast scheme's
 orbit at t = 36 s, see tests/test_nonlinear_fig5.py, and run for 24 s with the last 12 s
@@ -94,6 +98,43 @@ def speed_table(ref_win: float, trans_win: float):
     return res
 
 
+_BASELINE = """
+import sys, json, time
+sys.path.insert(0, {src!r})
+from towedwheel.nonlinear import simulate
+from towedwheel.params import SolverOptions, TowedWheelParams
+M = TowedWheelParams()
+out = {{}}
+for sl in (False, True):
+    simulate(M, SolverOptions(sliding=sl, n=20), t_end=0.01, initial=dict(psidot0=-2.0))
+    best = min(simulate(M, SolverOptions(sliding=sl), t_end=60.0,
+                        initial=dict(psidot0=-2.0)).summary["wall_s"] for _ in range({reps}))
+    out[str(sl)] = best
+print(json.dumps(out))
+"""
+
+
+def baseline_table(src: str, reps: int = 3):
+    """The fast scheme of this tree against that of ``src``, same machine, same run."""
+    import json
+    import os
+    import subprocess
+    here = str(Path(__file__).resolve().parents[1] / "fmu_src")
+    res = {}
+    for tag, tree in (("this tree", here), ("baseline", src)):
+        env = dict(os.environ, PYTHONPATH=tree)
+        r = subprocess.run([sys.executable, "-c", _BASELINE.format(src=tree, reps=reps)],
+                           capture_output=True, text=True, env=env, check=True)
+        res[tag] = json.loads(r.stdout.splitlines()[-1])
+    print(f"\nFast scheme, 60 s at M, n = 100, best of {reps} (subprocesses of this run)")
+    print(f"{'sliding':<9}{'this tree [s]':<15}{'baseline [s]':<15}{'baseline/this':<14}")
+    for sl in ("False", "True"):
+        a, b = res["this tree"][sl], res["baseline"][sl]
+        print(f"{sl:<9}{a:<15.4g}{b:<15.4g}{b / a:<14.2f}")
+    print(f"baseline: {src}")
+    return res
+
+
 REF_SLIDING_RUN = {50: (24.0, 12.0), 100: (24.0, 12.0), 200: (8.0, 4.0)}  # (run, window) s
 
 
@@ -134,9 +175,13 @@ def main(argv=None):
     ap.add_argument("--transient-window", type=float, default=0.05,
                     help="reference-with-sliding window in the initial transient, s")
     ap.add_argument("--ref-sliding-max-n", type=int, default=200)
+    ap.add_argument("--baseline-src", default=None,
+                    help="fmu_src folder of another checkout: time its fast scheme too")
     args = ap.parse_args(argv)
     warmup()
     speed_table(args.ref_window, args.transient_window)
+    if args.baseline_src:
+        baseline_table(args.baseline_src)
     if args.convergence:
         convergence_table(ref_sliding_max_n=args.ref_sliding_max_n)
 

@@ -502,3 +502,29 @@ def test_result_independent_of_communication_step(native_dir):
         idx = np.searchsorted(res[h]["time"], res[0.5]["time"] - 1e-9)
         for name in ("psi", "W_slip"):
             assert np.max(np.abs(res[h][name][idx] - res[0.5][name])) < 1e-12
+
+
+# -- the rest of the project takes either FMU ------------------------------------------
+
+def test_scenario_runner_and_vehicle_master_either_fmu_same_results(native_fmu, tmp_path):
+    """The scenarios' fmpy runner and the vehicle master (fmpy Jacobi, towing car FMU)
+    with TowedWheelNative.fmu or TowedWheel.fmu: the same numbers."""
+    from towedwheel.master import run_master
+    from towedwheel.params import VehicleLaneChangeSettings
+    from towedwheel.scenarios.fmu_runner import DEFAULT_MODEL, run_fmu, unzipped
+    from towedwheel.scenarios.vehicle import system_for
+
+    assert DEFAULT_MODEL == "TowedWheelNative"
+    py_fmu = build_fmu.build(tmp_path)
+    names = ["psi", "W_slip", "F_hitch_y"]
+    a = run_fmu(unzipped(native_fmu), M, t_end=3.0, h=1e-3, psidot0=-2.0, outputs=names)
+    b = run_fmu(unzipped(py_fmu), M, t_end=3.0, h=1e-3, psidot0=-2.0, outputs=names)
+    for name in names:
+        assert np.array_equal(a[name], b[name]), name
+    car = build_fmu.build(tmp_path, "TowingCar")
+    rec = {"car": ["Y"], "trailer": ["psi", "F_hitch_y"]}
+    s = VehicleLaneChangeSettings()
+    runs = [run_master(system_for(0.6, s, fmu=f, car_fmu=car, h=1e-3), 2.0, record=rec)
+            for f in (native_fmu, py_fmu)]
+    for key in ("trailer.psi", "trailer.F_hitch_y", "car.Y"):
+        assert np.array_equal(runs[0][key], runs[1][key]), key

@@ -21,7 +21,8 @@ def register(sub) -> None:
     r.add_argument("--out", default=None, help="output folder (default out/NAME)")
     r.add_argument("--set", metavar="NAME=VALUE", action="append", default=[],
                    help="override a setting of the scenario file (SI units)")
-    r.add_argument("--fmu", default=None, help="FMU to use (default: build dist/TowedWheel.fmu)")
+    r.add_argument("--fmu", default=None, help="towed-wheel FMU to use: dist/TowedWheelNative.fmu (default, built "
+                        "if missing) or dist/TowedWheel.fmu (pythonfmu)")
     r.add_argument("--workers", type=int, default=2, help="Dask LocalCluster workers")
     r.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     r.add_argument("--serial", action="store_true", help="no Dask: run in this process")

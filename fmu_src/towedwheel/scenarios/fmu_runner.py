@@ -1,7 +1,7 @@
-"""Running the TowedWheel FMU through fmpy (the scenarios' only way to simulate).
+"""Running the towed-wheel FMU (TowedWheelNative.fmu or TowedWheel.fmu) through fmpy (the scenarios' only way to simulate).
 
-``ensure_fmu()`` builds ``dist/TowedWheel.fmu`` with ``build_fmu.py`` when it is missing or
-older than the sources; ``unzipped()`` extracts it once per process; ``run_fmu()`` runs
+``ensure_fmu()`` builds ``dist/TowedWheelNative.fmu`` (or another model) with
+``build_fmu.py`` when it is missing or older than the sources; ``unzipped()`` extracts it once per process; ``run_fmu()`` runs
 one simulation and returns time series as numpy arrays.
 """
 
@@ -17,7 +17,7 @@ import numpy as np
 
 from ..params import TowedWheelParams
 
-__all__ = ["repo_root", "ensure_fmu", "unzipped", "run_fmu", "start_values"]
+__all__ = ["repo_root", "DEFAULT_MODEL", "ensure_fmu", "unzipped", "run_fmu", "start_values"]
 
 _UNZ: dict[str, str] = {}
 
@@ -31,19 +31,27 @@ def repo_root() -> Path:
     return Path.cwd()
 
 
-def ensure_fmu(path: str | Path | None = None, model: str = "TowedWheel") -> Path:
-    """The FMU ``model`` (TowedWheel or TowingCar): ``path`` if given and present, else
-    ``dist/<model>.fmu``, (re)built by build_fmu.py when missing or older than the sources."""
+DEFAULT_MODEL = "TowedWheelNative"   # the faster FMU (compiled core, no Python inside)
+
+
+def ensure_fmu(path: str | Path | None = None, model: str = DEFAULT_MODEL) -> Path:
+    """The FMU ``model`` (TowedWheelNative, TowedWheel or TowingCar): ``path`` if given and
+    present, else ``dist/<model>.fmu``, (re)built by build_fmu.py when missing or older than
+    the sources.  The default is TowedWheelNative: the same trajectories as the pythonfmu
+    TowedWheel.fmu (both run the compiled core), cheaper per step and to instantiate."""
     root = repo_root()
     fmu = Path(path) if path else root / "dist" / f"{model}.fmu"
     if path and fmu.exists():
         return fmu
     src = root / "fmu_src"
-    newest = max(f.stat().st_mtime for f in src.rglob("*.py"))
+    newest = max(f.stat().st_mtime for f in list(src.rglob("*.py")) + list(src.rglob("*.[ch]")))
     if not fmu.exists() or fmu.stat().st_mtime < newest:
         sys.path.insert(0, str(root))
         import build_fmu
-        fmu = build_fmu.build(fmu.parent, model)
+        if fmu.stem == "TowedWheelNative":
+            fmu = build_fmu.build_native(fmu.parent)
+        else:
+            fmu = build_fmu.build(fmu.parent, fmu.stem if path else model)
     return fmu
 
 
