@@ -1,7 +1,7 @@
 """The FMU: validation, agreement with the native solver, state, importers, bad input.
 
-Built once per session with build_fmu.py; the first FMU call in a process compiles the
-numba kernels of the bundled package (a few seconds).
+Built once per session with build_fmu.py; the FMU bundles the compiled core (no numba
+compile step for the default fast scheme).
 """
 
 import ctypes

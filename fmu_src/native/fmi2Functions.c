@@ -562,7 +562,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serialized
         return ERR(c, "TowedWheelNative: fmi2DeSerializeFMUstate: %lu bytes are not a state",
                    (unsigned long)size);
     memcpy(&h, serializedState, sizeof h);
-    if (h.magic != STATE_MAGIC || h.version != STATE_VERSION || !(h.nst >= 0.0) ||
+    if (h.magic != STATE_MAGIC || h.version != STATE_VERSION || !(h.nst >= 0.0 && h.nst < 1e9) ||
         size != state_bytes((size_t)h.nst))
         return ERR(c, "TowedWheelNative: fmi2DeSerializeFMUstate: not a serialised "
                    "TowedWheelNative state (version %g)", STATE_VERSION);
