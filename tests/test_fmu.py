@@ -282,3 +282,27 @@ def test_readme_variable_table_is_current(fmu_path):
                  text.find(build_fmu.README_END)].strip()
     assert block == build_fmu.variables_table(Path(fmu_path)).strip(), \
         "README variable table is stale: run python build_fmu.py --readme"
+
+
+def test_fmu_runs_without_numba(fmu_path):
+    """The importer needs no numba for the default (fast) scheme: a process in which
+    `import numba` fails runs the FMU; the reference scheme then says what it needs."""
+    import subprocess
+    code = (
+        "import sys; sys.modules['numba'] = None\n"
+        "import fmpy\n"
+        f"r = fmpy.simulate_fmu({fmu_path!r}, stop_time=0.5, output_interval=1e-3,\n"
+        "                      start_values={'psidot0': -2.0}, output=['psi'])\n"
+        "assert r.size == 501 and abs(r['psi'][-1]) > 0\n"
+        "from towedwheel.nonlinear import make_solver\n"
+        "from towedwheel.params import SolverOptions, TowedWheelParams\n"
+        "try:\n"
+        "    make_solver(TowedWheelParams(), SolverOptions(scheme='reference', n=20))\n"
+        "except ImportError as e:\n"
+        "    assert 'numba' in str(e), e\n"
+        "else:\n"
+        "    raise SystemExit('reference scheme ran without numba')\n"
+        "print('ok')\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stderr[-2000:]

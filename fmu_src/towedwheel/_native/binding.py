@@ -89,6 +89,34 @@ def _ptr(a: np.ndarray) -> int:
     return a.ctypes.data
 
 
+class _Owner:
+    """Owns one C instance (tw_core) and frees it."""
+
+    def __init__(self, handle):
+        self.handle = handle
+        self._free = lib.tw_core_free    # kept for __del__ at interpreter exit
+
+    def __del__(self):
+        h, self.handle = self.handle, None
+        if h:
+            self._free(h)
+
+
+class _Memory:
+    """The owner of a numpy view of C memory: keeps the instance (and so the memory)
+    alive as long as any view of it exists."""
+
+    def __init__(self, owner, address: int, n: int):
+        self.owner = owner
+        self.__array_interface__ = {"data": (address, False), "shape": (n,),
+                                    "typestr": "<f8", "version": 3}
+
+
+def _view(owner, pointer, n: int) -> np.ndarray:
+    address = C.cast(pointer, C.c_void_p).value
+    return np.asarray(_Memory(owner, address, n))
+
+
 class Core:
     """One C instance (tw_core) and numpy views of its state."""
 
@@ -100,14 +128,16 @@ class Core:
             from ..params import ParameterError
             raise ParameterError(err.value.decode())
         self._h = h
-        self._lib = lib                  # kept for __del__ at interpreter exit
+        # the owner of the C instance: freed when the Core and every view of its memory
+        # are gone (views hold the owner, not the Core: no reference cycle through numpy)
+        self._owner = _Owner(h)
         self.n = int(n)
         size = lib.tw_state_size(h)
         if size != ST_Y + 2 * self.n + 2:
             raise ImportError(f"{LIB_PATH.name} does not match this binding (state size "
                               f"{size}): rebuild it (python3 setup.py build_ext --inplace)")
-        self.st = np.ctypeslib.as_array(lib.tw_state(h), shape=(size,))
-        self.cache = np.ctypeslib.as_array(lib.tw_cache(h), shape=(10,))
+        self.st = _view(self._owner, lib.tw_state(h), size)
+        self.cache = _view(self._owner, lib.tw_cache(h), 10)
         self.y = self.st[ST_Y:ST_Y + self.n + 2]
         self.S = self.st[ST_Y + self.n + 2:]
         self.acc = self.st[ST_ACC:ST_ACC + 5]
@@ -115,11 +145,6 @@ class Core:
         self.s_prev = self.st[ST_SPREV:ST_SPREV + NSNAP]
         self.s_curr = self.st[ST_SCURR:ST_SCURR + NSNAP]
         self.yout = self.st[ST_YOUT:ST_YOUT + NY]
-
-    def __del__(self):
-        h, self._h = getattr(self, "_h", None), None
-        if h:
-            self._lib.tw_core_free(h)
 
     def message(self) -> str:
         return (lib.tw_message(self._h) or b"").decode(errors="replace")
