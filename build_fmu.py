@@ -268,16 +268,16 @@ def fmi_include_dir() -> Path:
     return d
 
 
-def compile_native(src_dir: Path, out: Path, cc: str = "gcc") -> Path:
-    """Compile the native FMU's shared library from the C files in src_dir."""
+def compile_native(src_dir: Path, out: Path, cc: str = "gcc") -> tuple[Path, str]:
+    """Compile the native FMU's shared library from the C files in src_dir; returns the
+    library and the compiler's diagnostics (warnings; tests require none)."""
     import subprocess
     cmd = [cc, *NATIVE_CFLAGS, "-shared", f"-I{src_dir}", f"-I{fmi_include_dir()}",
            *[str(src_dir / f) for f in NATIVE_SOURCES], "-o", str(out), "-lm"]
     r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0 or r.stderr.strip():
-        raise RuntimeError(f"compiling the native FMU failed or warned:\n{' '.join(cmd)}\n"
-                           f"{r.stderr}")
-    return out
+    if r.returncode != 0:
+        raise RuntimeError(f"compiling the native FMU failed:\n{' '.join(cmd)}\n{r.stderr}")
+    return out, r.stderr
 
 
 def native_model_description(guid: str) -> bytes:
@@ -358,7 +358,9 @@ def build_native(dest: Path, cc: str = "gcc") -> Path:
         tmp = Path(tmp)
         files = {}
         if sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64"):
-            so = compile_native(NATIVE, tmp / f"{NATIVE_ID}.so", cc)
+            so, warnings = compile_native(NATIVE, tmp / f"{NATIVE_ID}.so", cc)
+            if warnings.strip():
+                print(warnings, file=sys.stderr)
             files[f"binaries/linux64/{NATIVE_ID}.so"] = so.read_bytes()
         files["modelDescription.xml"] = native_model_description(native_guid())
         for f in NATIVE_SOURCES + NATIVE_HEADERS:

@@ -117,6 +117,17 @@ def test_validate_and_same_variables_as_pythonfmu(native_fmu, tmp_path):
             "sources/buildDescription.xml"} <= names
 
 
+def test_compiles_without_warnings(tmp_path):
+    """C99, -Wall -Wextra (and -pedantic) clean: the core, the FMI wrapper."""
+    _, warnings = build_fmu.compile_native(build_fmu.NATIVE, tmp_path / "a.so")
+    assert warnings.strip() == ""
+    r = subprocess.run(["gcc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-fsyntax-only",
+                        f"-I{build_fmu.fmi_include_dir()}", f"-I{build_fmu.NATIVE}",
+                        *[str(build_fmu.NATIVE / f) for f in build_fmu.NATIVE_SOURCES]],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr.strip() == "", r.stderr
+
+
 def test_no_python_symbols(native_dir):
     so = native_dir / "binaries" / "linux64" / "TowedWheelNative.so"
     r = subprocess.run(["nm", "-D", "--undefined-only", str(so)], capture_output=True,
