@@ -1,7 +1,7 @@
 """The FMU: validation, agreement with the native solver, state, importers, bad input.
 
-Built once per session with build_fmu.py; the first FMU call in a process compiles the
-numba kernels of the bundled package (a few seconds).
+Built once per session with build_fmu.py; the FMU bundles the compiled core (no numba
+compile step for the default fast scheme).
 """
 
 import ctypes
@@ -15,11 +15,10 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFreeMemoryTYPE,  # noqa: E402
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
-                       fmi2CallbackAllocateMemoryTYPE)
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmpy.model_description import read_model_description  # noqa: E402
 
+from _fmi import Logger  # noqa: E402,F401
 from towedwheel.cosim import ENERGY_NAMES, native_zoh_run  # noqa: E402
 from towedwheel.nonlinear.model import OUTPUT_NAMES  # noqa: E402
 from towedwheel.nonlinear.solver import make_solver  # noqa: E402
@@ -75,6 +74,7 @@ def test_fmpy_agrees_with_native_at_M(unzipped, h):
                           start_values={"psidot0": -2.0}, output=["psi", "P_slip", "W_slip"])
     t = r["time"]
     n = t.size
+    assert n == round(t_end / h) + 1                           # the whole run, every step
     inputs = np.tile([TowedWheelParams().v, 0.0, 0.0], (n, 1))
     ref = _native(t, inputs)
     err = np.max(np.abs(r["psi"] - ref[:, COLS.index("psi")]))
@@ -118,23 +118,6 @@ def test_result_independent_of_communication_step(unzipped):
         idx = np.searchsorted(res[h]["time"], res[0.5]["time"] - 1e-9)
         for name in ("psi", "W_slip"):
             assert np.max(np.abs(res[h][name][idx] - res[0.5][name])) < 1e-12
-
-
-class Logger:
-    """Collects the FMU's log messages (status, text)."""
-
-    def __init__(self):
-        self.messages = []
-
-        def log(env, instance, status, category, message):
-            self.messages.append((status, message.decode(errors="replace")))
-
-        self.cb = fmi2CallbackFunctions()
-        self.cb.logger = fmi2CallbackLoggerTYPE(log)
-        # fmpy's calloc/free have pointer-sized return types (a bare CDLL(None).calloc
-        # returns int and would truncate 64-bit pointers)
-        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
 
 
 def _slave(unzipped, name="tw", logger=None, start=None, init=True):
@@ -303,3 +286,27 @@ def test_readme_variable_table_is_current(fmu_path):
                  text.find(build_fmu.README_END)].strip()
     assert block == build_fmu.variables_table(Path(fmu_path)).strip(), \
         "README variable table is stale: run python build_fmu.py --readme"
+
+
+def test_fmu_runs_without_numba(fmu_path):
+    """The importer needs no numba for the default (fast) scheme: a process in which
+    `import numba` fails runs the FMU; the reference scheme then says what it needs."""
+    import subprocess
+    code = (
+        "import sys; sys.modules['numba'] = None\n"
+        "import fmpy\n"
+        f"r = fmpy.simulate_fmu({fmu_path!r}, stop_time=0.5, output_interval=1e-3,\n"
+        "                      start_values={'psidot0': -2.0}, output=['psi'])\n"
+        "assert r.size == 501 and abs(r['psi'][-1]) > 0\n"
+        "from towedwheel.nonlinear import make_solver\n"
+        "from towedwheel.params import SolverOptions, TowedWheelParams\n"
+        "try:\n"
+        "    make_solver(TowedWheelParams(), SolverOptions(scheme='reference', n=20))\n"
+        "except ImportError as e:\n"
+        "    assert 'numba' in str(e), e\n"
+        "else:\n"
+        "    raise SystemExit('reference scheme ran without numba')\n"
+        "print('ok')\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stderr[-2000:]
