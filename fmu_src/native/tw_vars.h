@@ -82,7 +82,7 @@ typedef struct {
 #define TW_VR_q_p10 59
 
 #define TW_NVARS 60
-#define TW_GUID "{bb295e96-e556-5fd6-9c14-b2557c901587}"
+#define TW_GUID "{30a8c71c-d8bf-5c97-b234-418309bd1e81}"
 
 static const tw_var TW_VARS[TW_NVARS] = {
     {"v", 0, 'R', 'i', 0.0, 1000.0, 0, 0, 0.2978, 0, -1, "m/s", "towing speed of the king pin (>= 0)", "v (towing speed of the king pin (>= 0), m/s)", "[0, 1000]"},
@@ -101,7 +101,7 @@ static const tw_var TW_VARS[TW_NVARS] = {
     {"m", 13, 'R', 'p', 0.0, 1000000.0, 0, 0, 10.0, 0, -1, "kg", "mass of the towed structure (caster and wheel); used only for hitch motion", "m (mass of the towed structure (caster and wheel); used only for hitch motion, kg)", "[0, 1e+06]"},
     {"l_c", 14, 'R', 'p', -100.0, 100.0, 0, 0, 0.1, 0, -1, "m", "distance of the centre of mass from the king pin, along the caster; used only for hitch motion", "l_c (distance of the centre of mass from the king pin, along the caster; used only for hitch motion, m)", "[-100, 100]"},
     {"psi0", 15, 'R', 'p', -3.141592653589793, 3.141592653589793, 0, 0, 0.0, 0, -1, "rad", "initial caster angle psi(0)", "psi0 (initial caster angle psi(0), rad)", "[-3.14159, 3.14159]"},
-    {"psidot0", 16, 'R', 'p', -1000.0, 1000.0, 0, 0, 0.0, 0, -1, "rad/s", "initial caster angular velocity psidot(0)", "psidot0 (initial caster angular velocity psidot(0), rad/s)", "[-1000, 1000]"},
+    {"psidot0", 16, 'R', 'p', -1000.0, 1000.0, 0, 0, -2.0, 0, -1, "rad/s", "initial caster angular velocity psidot(0) (default: the paper's Fig. 5 disturbance)", "psidot0 (initial caster angular velocity psidot(0) (default: the paper's Fig. 5 disturbance), rad/s)", "[-1000, 1000]"},
     {"n", 17, 'I', 'p', 10.0, 20000.0, 0, 0, 100.0, 0, -1, "", "number of mesh points on the contact patch [-a, a]", "n", "[10, 20000]"},
     {"scheme", 18, 'S', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, "fast", -1, "", "time-stepping scheme: 'fast' (default) or 'reference' (paper)", "scheme", "(-inf, inf)"},
     {"sliding", 19, 'B', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 1.0, 0, -1, "", "partial sliding in the contact patch, eqs. (18)-(22)", "sliding", "(-inf, inf)"},
