@@ -153,3 +153,36 @@ def test_point_M_root_pinned():
     assert abs(lam - M_ROOT_README) < 1e-4               # README: 0.0313 + 3.365i
     lam_indep = D14_dimensionless_root(0.3, 5.0, 2.0, 0.01, 0.0, 1j / 0.3)
     assert abs(lam - lam_indep) < 1e-10                  # Newton to 1e-14, two codes
+
+
+# -- the driver's output interpolation --------------------------------------------------
+
+def test_hermite_output_interpolation_is_exact_for_a_cubic():
+    """Between two grid snapshots the driver interpolates psi by the cubic Hermite
+    polynomial with psidot, psidot with psiddot, the rest linearly (cosim.py, eq. of the
+    native README).  For psi(t) a cubic (so psidot quadratic, psiddot linear) and the
+    other outputs linear in t, the interpolated values are exact to round-off (1e-13);
+    dropping a derivative term or a weight makes them wrong by O(h psidot)."""
+    from towedwheel._native import binding
+    from towedwheel.cosim import hermite_outputs
+
+    c = np.array([0.3, -1.7, 2.9, -4.1])           # psi = c0 + c1 t + c2 t^2 + c3 t^3
+    psi = lambda t: c[0] + c[1] * t + c[2] * t ** 2 + c[3] * t ** 3
+    om = lambda t: c[1] + 2 * c[2] * t + 3 * c[3] * t ** 2
+    acc = lambda t: 2 * c[2] + 6 * c[3] * t
+    lin = np.linspace(-1.0, 2.0, binding.NSNAP - 1)
+
+    def snap(t):
+        s = np.zeros(binding.NSNAP)
+        s[0] = t
+        s[1:] = lin * (1.0 + t)                    # linear in t
+        s[1 + 0], s[1 + 1], s[1 + 16] = psi(t), om(t), acc(t)
+        return s
+
+    t0, t1 = 0.4, 0.9
+    s0, s1 = snap(t0), snap(t1)
+    for t in (0.45, 0.6, 0.77, 0.9):
+        y = hermite_outputs(s0, s1, t)
+        assert abs(y[0] - psi(t)) < 1e-13 and abs(y[1] - om(t)) < 1e-13, t
+        ref = snap(t)[1:]                          # psiddot (index 16) is linear too
+        assert np.max(np.abs(y[2:] - ref[2:])) < 1e-13, t

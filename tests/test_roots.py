@@ -1,5 +1,6 @@
 """Certified roots: the paper's numbers, independent checks, the removable singularity."""
 
+import functools
 import math
 
 import numpy as np
@@ -16,9 +17,15 @@ from towedwheel.params import load_params, to_dimensionless
 M_POINT = P(V=0.3, L=5, Sigma=2, zeta=0.01, B=0)
 
 
+@functools.lru_cache(maxsize=None)
+def _leggauss(n):
+    # the nodes of a 4000-point rule take seconds (an eigenvalue problem): once per session
+    return np.polynomial.legendre.leggauss(n)
+
+
 def contour_count(p, x0, R, n=4000):
     """Independent count: Gauss-Legendre quadrature of D'/D around a rectangle."""
-    x, w = np.polynomial.legendre.leggauss(n)
+    x, w = _leggauss(n)
     corners = [x0 - 1j * R, R - 1j * R, R + 1j * R, x0 + 1j * R, x0 - 1j * R]
     total = 0j
     for a, b in zip(corners[:-1], corners[1:]):

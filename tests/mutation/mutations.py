@@ -6,11 +6,52 @@ optionally narrows the suite to run (default: the whole default suite, with -x).
 docs/testing.md lists the result of the last run (which test kills each).
 """
 
+C = "fmu_src/native/twcore.c"
+
 MUTATIONS = [
-    dict(id="pd_19", what="sliding pressure of eq. (19) cut by 20 % (0.75 -> 0.6)",
+    # -- the compiled core (the fast scheme, the driver): fmu_src/native/twcore.c --------
+    dict(id="c_pd_19", what="C core: sliding pressure of eq. (19) cut by 20 % (0.75 -> 0.6)",
+         file=C, old="sd = 0.75 * p->mu_d", new="sd = 0.6 * p->mu_d"),
+    dict(id="c_pcr_18", what="C core: critical pressure of eq. (18) raised 5 %",
+         file=C, old="sc = 0.75 * p->mu_s", new="sc = 0.7875 * p->mu_s"),
+    dict(id="c_hitch_sign", what="C core: sign of the hitch inertia moment m l_c wdot cos(psi)",
+         file=C, old="r.omdot = (-bt * om - Mt + m * lc * wdot * cp) / J;",
+         new="r.omdot = (-bt * om - Mt - m * lc * wdot * cp) / J;"),
+    dict(id="c_tail_moment", what="C core: tail integral of (5) in the moment, lever arm "
+                                  "(l + a + sigma) -> (l + a) at the trailing edge",
+         file=C, old="Mt = Mp + k * sig * ((l + a + sig) * q0",
+         new="Mt = Mp + k * sig * ((l + a) * q0"),
+    dict(id="c_tail_force", what="C core: tail stiffness of (5) in F_y dropped at the "
+                                 "leading edge",
+         file=C, old="Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL);",
+         new="Fy = Fp + k * sig * (q0) + b * sig * (wR + wL);"),
+    dict(id="c_edge_release", what="C core: edge-release energy term k sigma^2 psidot "
+                                   "(q_R - q_L) with the wrong sign",
+         file=C, old="+ k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL)",
+         new="+ k * sig * sig * om * (qN - q0) + b * sig * sig * om * (wR - wL)"),
+    dict(id="c_stick_slip", what="C core: stick/slip switch at the dynamic instead of the "
+                                 "static friction limit (p_req > p_d instead of p_cr)",
+         file=C, old="if (fabs(preq) > r->pcr[i] + tiny) {",
+         new="if (fabs(preq) > r->pd[i] + tiny) {"),
+    dict(id="c_relax_damping", what="C core: the relaxation step (20) without the damping "
+                                    "term b Dq",
+         file=C, old="rhs_i = W[i] * (r->sgn[i] * r->pd[i] - b * r->Dq[i]);",
+         new="rhs_i = W[i] * (r->sgn[i] * r->pd[i]);"),
+    dict(id="c_inflow_edge", what="C core: the leading edge L never treated as the inflow "
+                                  "edge (characteristics from beyond L take the tail shape)",
+         file=C, old="if (xdp > a && xdL < 0.0) {", new="if (xdp > a && xdL < -1e300) {"),
+    dict(id="c_inflow_relax", what="C core: relaxation rate xdot/sigma of the inflow edge "
+                                   "value halved",
+         file=C, old="qn[i] = edge_then_char(q[n - 1], xdL / sig,",
+         new="qn[i] = edge_then_char(q[n - 1], xdL / (2.0 * sig),"),
+    dict(id="c_hermite", what="C core: the Hermite output interpolation without the "
+                              "derivative weight h10",
+         file=C, old="h10 = th * (om1 * om1);", new="h10 = 0.0;"),
+    # -- the linear analysis (eq. (14)) and the reference scheme (numba) -----------------
+    dict(id="pd_19", what="reference scheme: sliding pressure of eq. (19) cut by 20 % (0.75 -> 0.6)",
          file="fmu_src/towedwheel/nonlinear/model.py",
          old="self.pd = 0.75 * p.mu_d", new="self.pd = 0.6 * p.mu_d"),
-    dict(id="pcr_18", what="critical pressure of eq. (18) raised 5 % (0.75 -> 0.7875)",
+    dict(id="pcr_18", what="reference scheme: critical pressure of eq. (18) raised 5 %",
          file="fmu_src/towedwheel/nonlinear/model.py",
          old="self.pcr = 0.75 * p.mu_s", new="self.pcr = 0.7875 * p.mu_s"),
     dict(id="charfun_d1", what="eq. (14): coefficient 4 zeta V of lambda -> 3 zeta V",

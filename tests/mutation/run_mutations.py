@@ -6,8 +6,8 @@
 Not part of the default suite (it runs the suite once per mutation; minutes each).
 For each hand-written mutation in ``mutations.py`` it copies the files git tracks into
 a scratch folder, applies the one textual change (which must match exactly once, else
-the mutation list is stale and the run stops with an error), builds the compiled core
-there if the project has one, and runs the README's test command there with ``-x``
+the mutation list is stale and the run stops with an error), compiles the C core there
+(fmu_src/native/twcore.c, with setup.py's flags), and runs the README's test command there with ``-x``
 (stop at the first failure).  A mutation is *killed* when the suite fails; the first
 failing test is reported as its killer.  A survivor exits with status 1.
 
@@ -55,10 +55,16 @@ def apply(dest: Path, mut: dict) -> None:
 
 
 def build_native(dest: Path, env: dict) -> None:
-    """Compile the C core in the copy, if the project has one (setup.py build_ext)."""
-    if (dest / "setup.py").exists():
-        subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--inplace"],
-                       cwd=dest, env=env, check=True, capture_output=True)
+    """Compile the C core in the copy (what setup.py's build_ext does at pip install, with
+    the same flags), so that the package in the copy loads the mutated core."""
+    src = dest / "fmu_src" / "native" / "twcore.c"
+    if not src.exists():
+        return
+    out = dest / "fmu_src" / "towedwheel" / "_native" / "libtwcore.so"
+    cmd = [os.environ.get("CC", "gcc"), "-std=c99", "-O2", "-Wall", "-Wextra",
+           "-ffp-contract=off", "-shared", "-fPIC", f"-I{src.parent}", str(src), "-o",
+           str(out), "-lm"]
+    subprocess.run(cmd, cwd=dest, env=env, check=True, capture_output=True)
 
 
 def run_one(mut: dict, timeout: float) -> dict:

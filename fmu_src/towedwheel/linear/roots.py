@@ -396,7 +396,11 @@ def roots_in_region(p, x0: float = -1.0, M: int | None = None, max_tries: int = 
     if x0 < 0 and np.all(np.abs(good.real) > 1e-9 * (1.0 + np.abs(good))):
         nu = int(np.sum(good.real > 0))
     else:
-        nu = count_roots_right_of(c, 0.0)
+        try:
+            nu = count_roots_right_of(c, 0.0)
+        except RootOnContourError as exc:
+            exc.on_axis = True      # the point itself is on a stability boundary
+            raise
     order = np.lexsort((-good.imag, -good.real))
     return RootResult(roots=good[order], x0=x0, n_unstable=nu, candidates=cand, M=M)
 
@@ -413,7 +417,9 @@ def rightmost(p, x0: float | None = None, min_roots: int = 1) -> RootResult:
     for _ in range(40):
         try:
             res = roots_in_region(c, x)
-        except RootOnContourError:
+        except RootOnContourError as exc:
+            if getattr(exc, "on_axis", False):
+                raise               # moving the search region cannot help: say so
             x -= 0.137
             continue
         if np.sum(res.roots.imag >= 0) >= min_roots:
