@@ -204,3 +204,27 @@ def test_direct_relaxation_properties(seed):
     assert np.allclose(preq[moving], sgn[moving] * m.pd[moving], rtol=1e-9, atol=1e-6)
     assert np.all(np.abs(preq[~S]) <= m.pcr[~S] * (1 + 1e-9) + 1e-6)  # N/m
     assert np.all((q - q1)[moving] * sgn[moving] >= 0)   # moves against friction force
+
+
+# -- summary: no frequency of noise, reasons for null values (issue 10) ------------------
+def test_window_frequency_null_for_decayed_run_with_reason():
+    from towedwheel.nonlinear.simulate import DECAYED, window_frequency
+    t = np.arange(0.0, 60.0, 1e-3)
+    f0 = 2.0
+    live = np.exp(-0.05 * t) * np.sin(2 * np.pi * f0 * t)
+    f, note = window_frequency(t, live, 12.0)
+    assert note is None and abs(f - f0) < 1e-3      # 12 s window: peak within 1 mHz
+    dead = np.exp(-1.0 * t) * np.sin(2 * np.pi * f0 * t)   # e^-48 ~ 1e-21 in the window
+    f, note = window_frequency(t, dead, 12.0)
+    assert f is None and note.startswith("decayed") and f"{DECAYED:g}" in note
+    f, note = window_frequency(t, np.zeros_like(t), 12.0)
+    assert f is None and note.startswith("decayed")
+
+
+def test_growth_rate_null_comes_with_a_reason():
+    from towedwheel.nonlinear.simulate import growth_rate_note
+    t = np.arange(0.0, 30.0, 1e-3)
+    rate, note = growth_rate_note(t, np.exp(0.1 * t) * np.sin(2 * np.pi * 2.0 * t))
+    assert note is None and abs(rate - 0.1) < 2e-3  # extrema-based fit of e^{0.1 t}
+    rate, note = growth_rate_note(t, np.exp(-0.1 * t) * np.sin(2 * np.pi * 2.0 * t))
+    assert rate is None and note

@@ -103,13 +103,13 @@ def _variables() -> list[FmuVar]:
     for name in OUTPUT_NAMES:
         out.append(FmuVar(name, "Real", "output", "continuous", UNITS[name],
                           desc.get(name, name), 0.0))
+    # (the driver's E, identical to the output E_stored, is not exposed twice)
     for name, unit, d in (
             ("W_tow", "J", "work delivered through the hitch since the start"),
             ("W_visc", "J", "viscous dissipation since the start"),
             ("W_slip", "J", "micro-slip (friction) dissipation since the start"),
             ("W_edge", "J", "energy released at the patch edges since the start"),
             ("W_string", "J", "string strain energy taken up in sliding since the start"),
-            ("E", "J", "stored energy (kinetic + elastic)"),
             ("E_dissipated", "J", "dissipated energy since the start: W_visc + W_slip")):
         out.append(FmuVar(name, "Real", "output", "continuous", unit, d, 0.0))
     from .cosim import PROFILE_NAMES, PROFILE_XI

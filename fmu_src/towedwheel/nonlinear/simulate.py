@@ -5,7 +5,8 @@ spectra of Fig. 5(c)): amplitude_rad (half the peak-to-peak of psi), frequency_h
 (spectral peak of psi), q_max_m (largest |q| on the patch), mean_slip_power_w; plus
 growth_rate_per_s (rate of the exponentially growing envelope, else None),
 energy_residual (closure error of the energy balance relative to the energy dissipated,
-viscous + friction, in the run), wall_s and realtime_factor.
+viscous + friction, in the run), wall_s and realtime_factor; a null value comes with a
+``*_note`` key saying why.  All keys, units and definitions: docs/outputs.md.
 """
 
 from __future__ import annotations
@@ -100,7 +101,14 @@ def spectral_peak(t: np.ndarray, y: np.ndarray) -> float | None:
 
 
 def growth_rate(t: np.ndarray, psi: np.ndarray, t_skip: float = 2.0) -> float | None:
-    """Rate of the envelope while it grows exponentially (before it saturates), else None.
+    """Rate of the envelope while it grows exponentially (before it saturates), else None
+    (``growth_rate_note`` says why)."""
+    return growth_rate_note(t, psi, t_skip)[0]
+
+
+def growth_rate_note(t: np.ndarray, psi: np.ndarray, t_skip: float = 2.0
+                     ) -> tuple[float | None, str | None]:
+    """(rate 1/s, None) of the exponentially growing envelope, or (None, the reason).
 
     Uses the extrema after ``t_skip`` up to the first one above 30 % of the largest;
     accepted if there are at least 6 extrema, the rate is positive and R^2 > 0.98."""
@@ -108,21 +116,53 @@ def growth_rate(t: np.ndarray, psi: np.ndarray, t_skip: float = 2.0) -> float | 
     sel = te >= t_skip
     te, ve = te[sel], np.abs(ve[sel])
     if len(te) < 6:
-        return None
+        return None, (f"fewer than 6 extrema of psi after t = {t_skip:g} s: no oscillation "
+                      f"to fit")
     jmax = int(np.argmax(ve))
     stop = np.argmax(ve >= 0.3 * ve[jmax]) if jmax < len(ve) - 1 else len(ve) - 1
     stop = max(stop, 0)
     te, ve = te[:stop + 1], ve[:stop + 1]
     if len(te) < 6 or np.any(ve <= 0):
-        return None
+        return None, ("no exponential growth phase: the envelope reaches 30 % of its "
+                      "largest value within 6 extrema (already large at the start, or "
+                      "decaying)")
     lg = np.log(ve)
     A = np.vstack([te, np.ones_like(te)]).T
     coef, *_ = np.linalg.lstsq(A, lg, rcond=None)
     ss = np.sum((lg - lg.mean()) ** 2)
     r2 = 1.0 - np.sum((lg - A @ coef) ** 2) / ss if ss > 0 else 0.0
-    if coef[0] > 0 and r2 > 0.98:
-        return float(coef[0])
-    return None
+    if coef[0] <= 0:
+        return None, f"the envelope does not grow (fitted rate {coef[0]:.3g} 1/s <= 0)"
+    if r2 <= 0.98:
+        return None, f"the growing envelope is not exponential (R^2 = {r2:.3f} <= 0.98)"
+    return float(coef[0]), None
+
+
+# a window whose amplitude is below this fraction of the run's largest |psi| has decayed
+# to the level where its spectrum is that of round-off, not of the wheel (double
+# precision: 1e-16 relative; margin for accumulated round-off of the solver)
+DECAYED = 1e-8
+
+
+def window_frequency(t: np.ndarray, psi: np.ndarray, window: float
+                     ) -> tuple[float | None, str | None]:
+    """(spectral peak Hz of psi in the last ``window`` s, None), or (None, the reason).
+
+    None when the window holds fewer than two periods of oscillation (fewer than 4
+    extrema) or when psi there has decayed below DECAYED times its largest |psi| in the
+    run (the peak would be that of noise)."""
+    sel = t >= t[-1] - window - 1e-12
+    tw, pw = t[sel], psi[sel]
+    amp = 0.5 * float(np.ptp(pw)) if len(pw) else 0.0
+    peak = float(np.max(np.abs(psi))) if len(psi) else 0.0
+    if not amp > DECAYED * peak:
+        return None, (f"decayed: the amplitude in the window, {amp:.3g} rad, is below "
+                      f"{DECAYED:g} of the run's largest |psi|, {peak:.3g} rad")
+    te, _ = _extrema(tw, pw)
+    if len(te) < 4:
+        return None, "fewer than two periods of oscillation in the window"
+    f = spectral_peak(tw, pw)
+    return (f, None) if f is not None else (None, "no spectral peak in the window")
 
 
 def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, float],
@@ -130,12 +170,15 @@ def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, fl
     sel = time >= time[-1] - window
     psi = out["psi"][sel]
     dissipated = energy["W_visc"] + energy["W_slip"]
-    return {
+    freq, freq_note = window_frequency(time, out["psi"], window)
+    rate, rate_note = growth_rate_note(time, out["psi"])
+    summ = {
         "amplitude_rad": float(0.5 * (psi.max() - psi.min())),
-        "frequency_hz": spectral_peak(time[sel], psi),
+        "frequency_hz": freq,
         "q_max_m": float(np.max(out["q_absmax"][sel])),
-        "growth_rate_per_s": growth_rate(time, out["psi"]),
+        "growth_rate_per_s": rate,
         "mean_slip_power_w": float(np.mean(out["P_slip"][sel])),
+        # docs/outputs.md: |energy_J.residual| / (W_visc + W_slip), dimensionless
         "energy_residual": (float(abs(energy["residual"]) / dissipated)
                             if dissipated > 0 else None),
         "wall_s": float(wall_s),
@@ -143,6 +186,13 @@ def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, fl
         "window_s": float(min(window, time[-1] - time[0])),
         "energy_J": {k: float(v) for k, v in energy.items()},
     }
+    if freq_note:
+        summ["frequency_note"] = freq_note
+    if rate_note:
+        summ["growth_rate_note"] = rate_note
+    if summ["energy_residual"] is None:
+        summ["energy_residual_note"] = "nothing dissipated: no scale for the residual"
+    return summ
 
 
 def simulate(params: TowedWheelParams, options: SolverOptions | None = None,

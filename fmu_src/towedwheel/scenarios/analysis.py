@@ -4,22 +4,26 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..nonlinear.simulate import spectral_peak
+from ..nonlinear.simulate import window_frequency
 
 __all__ = ["window_summary", "spectrum"]
 
 
 def window_summary(t: np.ndarray, r: dict, window: float) -> dict:
-    """amplitude (half peak-to-peak of psi), spectral peak, q_max, mean powers."""
+    """amplitude (half peak-to-peak of psi), spectral peak (null with a note when the
+    window holds no oscillation or only round-off), q_max, mean powers (docs/outputs.md)."""
     sel = t >= t[-1] - window - 1e-12
     psi = r["psi"][sel]
+    freq, note = window_frequency(t, r["psi"], window)
     out = {
         "amplitude_rad": float(0.5 * (psi.max() - psi.min())),
-        "frequency_hz": spectral_peak(t[sel], psi),
+        "frequency_hz": freq,
         "q_max_m": float(np.max(np.abs(r["q_absmax"][sel]))) if "q_absmax" in r else None,
         "mean_slip_power_w": float(np.mean(r["P_slip"][sel])) if "P_slip" in r else None,
         "mean_tow_power_w": float(np.mean(r["P_tow"][sel])) if "P_tow" in r else None,
     }
+    if note:
+        out["frequency_note"] = note   # why frequency_hz is null
     return out
 
 

@@ -108,11 +108,14 @@ def ensure_fmu(path: str | Path | None = None, model: str = "TowedWheel") -> Pat
 
 
 def unzipped(fmu: str | Path, warm: bool = True) -> str:
-    """The FMU extracted into a folder beside it named by its content hash.
+    """The FMU extracted into a folder beside it named by its content hash,
+    ``.<name>_<hash>`` (e.g. ``dist/.TowedWheel_3f2a9c1b7d04``).
 
-    The folder persists, so the numba cache the bundled package writes there is reused
-    by later processes (Dask workers, later runs): the kernels compile once per build.
-    ``warm`` runs a 10 ms simulation to fill that cache before workers start.
+    One extraction per build serves every process of a run (Dask workers get the folder,
+    not the zip).  Folders of other builds of the same FMU beside it are stale and are
+    removed when a new one is made, so there is at most one per FMU; deleting them by hand
+    is safe when nothing runs.  ``warm`` runs a 10 ms simulation first, which compiles the
+    numba kernels into the per-user cache before workers start.
     """
     import hashlib
 
@@ -127,11 +130,14 @@ def unzipped(fmu: str | Path, warm: bool = True) -> str:
     if not (target / "modelDescription.xml").exists():
         tmp = Path(tempfile.mkdtemp(prefix=".unzip_", dir=fmu.parent))
         fmpy.extract(key, str(tmp))
+        import shutil
         try:
             os.replace(tmp, target)
         except OSError:  # another process won the race
-            import shutil
             shutil.rmtree(tmp, ignore_errors=True)
+        for old in fmu.parent.glob(f".{fmu.stem}_*"):
+            if old.is_dir() and old != target and len(old.name) == len(target.name):
+                shutil.rmtree(old, ignore_errors=True)   # a previous build's extraction
     _UNZ[key] = str(target)
     if warm and fmu.stem == "TowedWheel":
         fmpy.simulate_fmu(str(target), stop_time=0.01, output_interval=0.005,

@@ -68,8 +68,11 @@ def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=
             "peaks_near_f_n_within_15_percent": all(
                 v["frequency_hz"] is not None and abs(v["frequency_hz"] / fn - 1) < 0.15
                 for v in summ.values()),
-            "sliding_peak_lower": (summ["sliding"]["frequency_hz"] or 0)
-                < (summ["no_sliding"]["frequency_hz"] or 0),
+            # null (not false) when a run has no frequency: the check cannot be made
+            "sliding_peak_lower": (None if None in (summ["sliding"]["frequency_hz"],
+                                                    summ["no_sliding"]["frequency_hz"])
+                                   else summ["sliding"]["frequency_hz"]
+                                   < summ["no_sliding"]["frequency_hz"]),
         },
     }
     _figure(out / "fig5.png", runs, x, i_star, spec, fn)
