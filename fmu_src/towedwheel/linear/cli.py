@@ -250,7 +250,6 @@ def cmd_vcr(args) -> int:
         _write_csv(out / "vcr.csv", ["Sigma", "V_cr"], zip(S, V))
         fig, ax = plt.subplots(figsize=(5, 3))
         plot_vcr(S, V, ax)
-        ax.set_xscale("symlog", linthresh=0.1)
         save(fig, out / "vcr.png")
         print(out / "vcr.png")
     return 0

@@ -27,7 +27,13 @@ def set_linlog_yaxis(ax, L_log: float, L_range) -> None:
     ax.set_yscale("function", functions=(lambda y: _L_to_u(y, L_log),
                                          lambda u: _u_to_L(u, L_log)))
     ax.set_ylim(*L_range)
-    ticks = [t for t in (-1, 0, 1, 2, 3, 4, 5) if L_range[0] <= t <= min(L_log, L_range[1])]
+    # linear ticks no closer than 1/16 of the axis height (in the axis coordinate u)
+    span = _L_to_u(L_range[1], L_log) - _L_to_u(L_range[0], L_log)
+    step = next(st for st in (1, 2, 5, 10, 20) if st >= span / 16.0)
+    lo = math.ceil(L_range[0] / step) * step
+    ticks = [int(round(t)) for t in np.arange(lo, min(L_log, L_range[1]) + 1e-9, step)]
+    if L_range[0] <= 1 <= min(L_log, L_range[1]) and 1 not in ticks and step <= 2:
+        ticks.append(1)                      # L = 1: contact patch edge, worth a tick
     ticks += [t for t in (10, 20, 50, 100, 200, 500, 1000)
               if L_log < t <= L_range[1] or (t == L_log and t not in ticks)]
     if L_log not in ticks and L_log <= L_range[1]:
@@ -41,6 +47,30 @@ def _labels(ax, labels, xs, ys):
         ax.annotate(str(val), (xs[j], ys[i]), ha="center", va="center", fontsize=8,
                     bbox=dict(boxstyle="circle,pad=0.25", fc="white", ec="k", lw=0.6),
                     zorder=6)
+
+
+def _legend(ax, *, undamped=False, sn=False, asymptotes=False, L1=False, est=False):
+    """One legend entry per line type drawn, the shading and the circled counts."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    h = [Patch(fc="0.85", ec="none", label="stable (no root with Re > 0)"),
+         Line2D([], [], ls="none", marker="o", ms=8, mfc="white", mec="k",
+                label="circled: number of unstable roots"),
+         Line2D([], [], ls="none", marker=".", color="k", label="Hopf boundary")]
+    if undamped:
+        h.append(Line2D([], [], ls="none", marker=".", color="0.45",
+                        label="Hopf boundary, undamped"))
+    if sn:
+        h.append(Line2D([], [], ls="none", marker=".", color="tab:blue",
+                        label="saddle-node line (lambda = 0)"))
+    if asymptotes:
+        h.append(Line2D([], [], ls="--", color="tab:red",
+                        label="asymptotes V = 1/(2 j pi), eq. (16)"))
+    if est:
+        h.append(Line2D([], [], ls="--", color="tab:red", label="estimates, eq. (17)"))
+    if L1:
+        h.append(Line2D([], [], ls=":", color="tab:green", label="L = 1 + Sigma"))
+    ax.legend(handles=h, fontsize=6.5, loc="upper right", framealpha=0.9)
 
 
 def plot_chart_VL(ch, ax=None, title: str | None = None):
@@ -57,7 +87,11 @@ def plot_chart_VL(ch, ax=None, title: str | None = None):
         ax.plot(ch.sn_V, ch.sn_L, ".", ms=1.2, color="tab:blue", zorder=3)
     for Vc in ch.asymptotes_undamped:
         ax.axvline(Vc, ls="--", color="tab:red", lw=0.9, zorder=4)
+    ax.axhline(1.0 + ch.Sigma, ls=":", color="tab:green", lw=1.0, zorder=4)
     _labels(ax, ch.labels, ch.grid_V, ch.grid_L)
+    _legend(ax, undamped=ch.hopf_undamped is not None and len(ch.hopf_undamped) > 0,
+            sn=bool(ch.sn_V.size), asymptotes=bool(len(ch.asymptotes_undamped)),
+            L1=True)
     for name, (V, L) in ch.marks.items():
         ax.plot([V], [L], "x", color="tab:red", ms=8, mew=2, zorder=7)
         ax.annotate(name, (V, L), xytext=(5, 5), textcoords="offset points", color="tab:red")
@@ -82,6 +116,7 @@ def plot_chart_vl(ch, ax=None, title: str | None = None):
     ax.plot(e["v_hi"], e["l"], "--", color="tab:red", lw=0.9)
     ax.axhline(e["l_min"], ls="--", color="tab:red", lw=0.9)
     _labels(ax, ch.labels, ch.grid_v, ch.grid_l)
+    _legend(ax, est=True)
     ax.set_xlim(*ch.v_range)
     ax.set_ylim(*ch.l_range)
     ax.set_xlabel("v [m/s]")
@@ -91,15 +126,30 @@ def plot_chart_vl(ch, ax=None, title: str | None = None):
 
 
 def plot_vcr(Sigmas, Vcr, ax=None):
-    """Fig. 3, lower panel: V_cr of the first long-caster island against Sigma."""
+    """Fig. 3, lower panel: V_cr of the first long-caster island against Sigma.
+
+    Sigma on a logarithmic axis; the value at Sigma = 0 (the brush limit) cannot sit on
+    it and is drawn as a marker at the left edge, labelled as such."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 3))
-    ax.plot(Sigmas, Vcr, "k-")
-    ax.axhline(1 / math.pi, ls="--", color="tab:red", lw=0.9, label="1/pi")
-    ax.axhline(1 / (2 * math.pi), ls=":", color="tab:blue", lw=0.9, label="1/(2 pi)")
-    ax.set_xlabel("Sigma")
-    ax.set_ylabel("V_cr")
-    ax.legend(fontsize=8)
+    S = np.asarray(Sigmas, dtype=float)
+    V = np.asarray(Vcr, dtype=float)
+    pos = S > 0
+    ax.plot(S[pos], V[pos], "k-", label="V_cr(Sigma), first island")
+    ax.set_xscale("log")
+    if np.any(~pos):
+        x0 = S[pos].min() / 1.6 if pos.any() else 1e-2
+        ax.plot([x0], [V[~pos][0]], "ko", mfc="white",
+                label=f"Sigma = 0 (left edge): V_cr = {V[~pos][0]:.4f}")
+        ax.set_xlim(left=x0 / 1.3)
+    ax.axhline(1 / math.pi, ls="--", color="tab:red", lw=0.9, label="1/pi (Sigma -> inf)")
+    ax.axhline(1 / (2 * math.pi), ls=":", color="tab:blue", lw=0.9,
+               label="1/(2 pi), eq. (16) (Sigma = 0)")
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, max(hi, 1.04 / math.pi))   # keep the 1/pi line inside the frame
+    ax.set_xlabel("Sigma = sigma/a (log scale)")
+    ax.set_ylabel("V_cr = v_cr/(2 a omega_n)")
+    ax.legend(fontsize=7)
     return ax
 
 

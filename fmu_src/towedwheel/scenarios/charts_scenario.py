@@ -64,7 +64,6 @@ def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu=None,
         _csv(out / "fig3_vcr.csv", ["Sigma", "V_cr"], zip(S, Vc))
         f, ax = plt.subplots(figsize=(5, 3))
         plot_vcr(S, Vc, ax)
-        ax.set_xscale("symlog", linthresh=0.1)
         save(f, out / "fig3_vcr.png")
         files.append("fig3_vcr.png")
         ch = chart_vl(p, n_grid=grid, mapper=mapper)

@@ -57,6 +57,13 @@ def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=
         w.writerows(zip(spec["sliding"][0], spec["no_sliding"][1], spec["sliding"][1]))
     summ = {k: window_summary(t, r, s.window) for k, r in runs.items()}
     fn = p.f_n
+    full = _full_state_at(p, s, float(t[i_star]))
+    with (out / "deformation_t_star_full.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["x_m", "q_no_sliding_m", "q_sliding_m", "sliding_node"])
+        xs = full["sliding"]["x"]
+        w.writerows(zip(xs, full["no_sliding"]["q"], full["sliding"]["q"],
+                        full["sliding"]["slides"].astype(int)))
     summary = {
         "scenario": "micro_shimmy_M", "f_n_hz": fn, "t_end_s": s.t_end, "h_s": s.h,
         "t_star_s": float(t[i_star]), "window_s": s.window,
@@ -75,8 +82,110 @@ def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=
                                    < summ["no_sliding"]["frequency_hz"]),
         },
     }
-    _figure(out / "fig5.png", runs, x, i_star, spec, fn)
+    _figure(out / "fig5.png", runs, x, i_star, spec, fn, full, p, s)
     return summary
+
+
+def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings, t_star: float) -> dict:
+    """q(x) on the whole mesh and the sliding nodes at t* (the native solver, the same
+    code the FMU runs; the FMU itself exposes q at 11 points only)."""
+    from ..nonlinear.simulate import simulate
+    from ..params import SolverOptions
+
+    out = {}
+    for label, sliding in (("no_sliding", False), ("sliding", True)):
+        res = simulate(p, SolverOptions(sliding=sliding), t_end=t_star,
+                       initial=dict(psi0=s.psi0, psidot0=s.psidot0), keep_solver=True)
+        st = res.solver.get_state()
+        out[label] = {"x": np.asarray(res.x), "q": np.asarray(st["q"]),
+                      "slides": np.asarray(st["sliding"], dtype=bool),
+                      "t": float(res.time[-1])}
+    return out
+
+
+def _figure(path, runs, x, i_star, spec, fn, full, p, s):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..params import to_dimensionless
+
+    d = to_dimensionless(p)
+    fig, ax = plt.subplots(3, 2, figsize=(11, 9.5), gridspec_kw={"width_ratios": [3, 1.3]})
+    t_star = runs["sliding"]["time"][i_star]
+    for row, label in enumerate(("no_sliding", "sliding")):
+        r = runs[label]
+        ax[row, 0].plot(r["time"], r["psi"], "k-", lw=0.6, label="psi(t), FMU")
+        ax[row, 0].axvline(t_star, color="tab:red", lw=0.8, ls=":",
+                           label=f"t* = {t_star:.2f} s (q* snapshot)")
+        ax[row, 0].axvspan(r["time"][-1] - s.window, r["time"][-1], color="0.9", zorder=0,
+                           label=f"last {s.window:g} s: spectra (c)")
+        ax[row, 0].set_xlabel("t [s]")
+        ax[row, 0].set_ylabel("psi [rad]")
+        ax[row, 0].set_title(f"({'ab'[row]}) {label.replace('_', ' ')}: caster angle",
+                             fontsize=9)
+        ax[row, 0].legend(fontsize=7, loc="upper right")
+        fs = full[label]
+        a = ax[row, 1]
+        a.plot(fs["x"] * 1e3, fs["q"] * 1e3, "-", color="tab:blue",
+               label=f"q(x), whole mesh (n = {fs['x'].size})")
+        q11 = np.array([r[n][i_star] for n in PROFILE_NAMES])
+        a.plot(x * 1e3, q11 * 1e3, "o", color="tab:blue", mfc="none", ms=4,
+               label="FMU outputs q_p00..q_p10")
+        if fs["slides"].any():
+            a.plot(fs["x"][fs["slides"]] * 1e3, fs["q"][fs["slides"]] * 1e3, "s",
+                   color="tab:red", ms=3, label="sliding nodes")
+        a.set_xlabel("x [mm] (R at -a, L at +a)")
+        a.set_ylabel("q* [mm]")
+        a.set_title(f"q(x, t* = {fs['t']:.2f} s)", fontsize=9)
+        a.legend(fontsize=7)
+    f, a0 = spec["no_sliding"]
+    _, a1 = spec["sliding"]
+    ax[2, 0].semilogy(f, a0 + 1e-12, label="no sliding")
+    ax[2, 0].semilogy(f, a1 + 1e-12, label="sliding")
+    ax[2, 0].axvline(fn, color="0.5", ls="--", lw=0.8, label=f"f_n = {fn:.2f} Hz, eq. (8)")
+    ax[2, 0].set_xlim(0, 6 * fn)
+    ax[2, 0].set_xlabel("f [Hz]")
+    ax[2, 0].set_ylabel("amplitude of psi [rad]")
+    t_end = runs["sliding"]["time"][-1]
+    ax[2, 0].set_title(f"(c) amplitude spectra of psi over the last {s.window:g} s "
+                       f"({t_end - s.window:g}-{t_end:g} s, Hann window)", fontsize=9)
+    ax[2, 0].legend(fontsize=8)
+    ax[2, 1].axis("off")
+    ax[2, 1].text(0.0, 1.0,
+                  "Without sliding the whole patch sticks:\n"
+                  "q grows with the caster angle and\n"
+                  "reaches tens of mm (the paper: near\n"
+                  "100 mm), far beyond a real tyre.\n"
+                  "With sliding the friction limit\n"
+                  "(mu_s, mu_d, F_z) caps q; the rear of\n"
+                  "the patch slides and the motion stays\n"
+                  "a micro-shimmy below 0.016 rad.",
+                  va="top", fontsize=8, transform=ax[2, 1].transAxes)
+    fig.suptitle(f"Fig. 5: point M (Table 1): V = {d.V:.2f}, L = {d.L:.2f}, "
+                 f"Sigma = {d.Sigma:.2f}, zeta = {d.zeta:.3f}, B = {d.B:g}; "
+                 f"v = {p.v:g} m/s, psi(0) = {s.psi0:g} rad, psidot(0) = {s.psidot0:g} rad/s",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings, t_star: float) -> dict:
+    """q(x) on the whole mesh and the sliding nodes at t* (the native solver, the same
+    code the FMU runs; the FMU itself exposes q at 11 points only)."""
+    from ..nonlinear.simulate import simulate
+    from ..params import SolverOptions
+
+    out = {}
+    for label, sliding in (("no_sliding", False), ("sliding", True)):
+        res = simulate(p, SolverOptions(sliding=sliding), t_end=t_star,
+                       initial=dict(psi0=s.psi0, psidot0=s.psidot0), keep_solver=True)
+        st = res.solver.get_state()
+        out[label] = {"x": np.asarray(res.x), "q": np.asarray(st["q"]),
+                      "slides": np.asarray(st["sliding"], dtype=bool),
+                      "t": float(res.time[-1])}
+    return out
 
 
 def _figure(path, runs, x, i_star, spec, fn):
