@@ -123,22 +123,23 @@ def _figure(path, runs, x, i_star, spec, fn, full, p, s):
         ax[row, 0].set_xlabel("t [s]")
         ax[row, 0].set_ylabel("psi [rad]")
         ax[row, 0].set_title(f"({'ab'[row]}) {label.replace('_', ' ')}: caster angle",
-                             fontsize=9)
-        ax[row, 0].legend(fontsize=7, loc="upper right")
+                             fontsize=9, loc="left")
+        ax[row, 0].legend(fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3,
+                          frameon=False, borderaxespad=0.1)
         fs = full[label]
         a = ax[row, 1]
         a.plot(fs["x"] * 1e3, fs["q"] * 1e3, "-", color="tab:blue",
-               label=f"q(x), whole mesh (n = {fs['x'].size})")
+               label=f"whole mesh (n = {fs['x'].size}), solver step t = {fs['t']:.4f} s")
         q11 = np.array([r[n][i_star] for n in PROFILE_NAMES])
         a.plot(x * 1e3, q11 * 1e3, "o", color="tab:blue", mfc="none", ms=4,
-               label="FMU outputs q_p00..q_p10")
+               label=f"FMU outputs q_p00..q_p10 at t* = {t_star:.4f} s")
         if fs["slides"].any():
             a.plot(fs["x"][fs["slides"]] * 1e3, fs["q"][fs["slides"]] * 1e3, "s",
                    color="tab:red", ms=3, label="sliding nodes")
         a.set_xlabel("x [mm] (R at -a, L at +a)")
         a.set_ylabel("q* [mm]")
-        a.set_title(f"q(x, t* = {fs['t']:.2f} s)", fontsize=9)
-        a.legend(fontsize=7)
+        a.set_title(f"({'ab'[row]}') deformation q*(x) at t*", fontsize=9)
+        a.legend(fontsize=6)
     f, a0 = spec["no_sliding"]
     _, a1 = spec["sliding"]
     ax[2, 0].semilogy(f, a0 + 1e-12, label="no sliding")
@@ -152,71 +153,24 @@ def _figure(path, runs, x, i_star, spec, fn, full, p, s):
                        f"({t_end - s.window:g}-{t_end:g} s, Hann window)", fontsize=9)
     ax[2, 0].legend(fontsize=8)
     ax[2, 1].axis("off")
+    qmax = {k: 1e3 * float(np.max(np.abs(v["q"]))) for k, v in full.items()}
     ax[2, 1].text(0.0, 1.0,
                   "Without sliding the whole patch sticks:\n"
-                  "q grows with the caster angle and\n"
-                  "reaches tens of mm (the paper: near\n"
-                  "100 mm), far beyond a real tyre.\n"
+                  f"|q*| reaches {qmax['no_sliding']:.0f} mm (the paper: nearly\n"
+                  "100 mm), far beyond a real tyre, since\n"
+                  "the string model has no force limit.\n"
                   "With sliding the friction limit\n"
-                  "(mu_s, mu_d, F_z) caps q; the rear of\n"
-                  "the patch slides and the motion stays\n"
-                  "a micro-shimmy below 0.016 rad.",
+                  "(mu_s, mu_d, F_z) caps the force, the\n"
+                  f"edges slide, |q*| <= {qmax['sliding']:.1f} mm, and the motion\n"
+                  "is a micro-shimmy (below 0.016 rad).\n\n"
+                  "The whole-mesh curve is the solver state\n"
+                  "at its grid step just after t*; the FMU\n"
+                  "outputs are interpolated to t* itself.",
                   va="top", fontsize=8, transform=ax[2, 1].transAxes)
     fig.suptitle(f"Fig. 5: point M (Table 1): V = {d.V:.2f}, L = {d.L:.2f}, "
                  f"Sigma = {d.Sigma:.2f}, zeta = {d.zeta:.3f}, B = {d.B:g}; "
                  f"v = {p.v:g} m/s, psi(0) = {s.psi0:g} rad, psidot(0) = {s.psidot0:g} rad/s",
                  fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings, t_star: float) -> dict:
-    """q(x) on the whole mesh and the sliding nodes at t* (the native solver, the same
-    code the FMU runs; the FMU itself exposes q at 11 points only)."""
-    from ..nonlinear.simulate import simulate
-    from ..params import SolverOptions
-
-    out = {}
-    for label, sliding in (("no_sliding", False), ("sliding", True)):
-        res = simulate(p, SolverOptions(sliding=sliding), t_end=t_star,
-                       initial=dict(psi0=s.psi0, psidot0=s.psidot0), keep_solver=True)
-        st = res.solver.get_state()
-        out[label] = {"x": np.asarray(res.x), "q": np.asarray(st["q"]),
-                      "slides": np.asarray(st["sliding"], dtype=bool),
-                      "t": float(res.time[-1])}
-    return out
-
-
-def _figure(path, runs, x, i_star, spec, fn):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(3, 2, figsize=(10, 9), gridspec_kw={"width_ratios": [3, 1]})
-    for row, label in enumerate(("no_sliding", "sliding")):
-        r = runs[label]
-        ax[row, 0].plot(r["time"], r["psi"], "k-", lw=0.6)
-        ax[row, 0].axvline(r["time"][i_star], color="tab:red", lw=0.8, ls=":")
-        ax[row, 0].set_ylabel("psi [rad]")
-        ax[row, 0].set_title(f"({'ab'[row]}) {label.replace('_', ' ')}", fontsize=9)
-        q = np.array([r[n][i_star] for n in PROFILE_NAMES])
-        ax[row, 1].plot(x * 1e3, q * 1e3, "o-", color="tab:blue")
-        ax[row, 1].set_xlabel("x [mm]")
-        ax[row, 1].set_ylabel("q* [mm]")
-        ax[row, 1].set_title(f"q(x, t* = {r['time'][i_star]:.2f} s)", fontsize=9)
-    ax[1, 0].set_xlabel("t [s]")
-    f, a0 = spec["no_sliding"]
-    _, a1 = spec["sliding"]
-    ax[2, 0].semilogy(f, a0 + 1e-12, label="no sliding")
-    ax[2, 0].semilogy(f, a1 + 1e-12, label="sliding")
-    ax[2, 0].axvline(fn, color="0.5", ls="--", lw=0.8, label="f_n")
-    ax[2, 0].set_xlim(0, 6 * fn)
-    ax[2, 0].set_xlabel("f [Hz]")
-    ax[2, 0].set_ylabel("|psi| [rad]")
-    ax[2, 0].set_title("(c) spectra of the last window", fontsize=9)
-    ax[2, 0].legend(fontsize=8)
-    ax[2, 1].axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
