@@ -23,8 +23,9 @@ TowedWheel.fmu:
 TowedWheelNative.fmu (``build_native``): regenerate ``fmu_src/native/tw_vars.h`` from the
 same variable table, compile ``fmu_src/native/{fmi2Functions,twcore}.c`` with gcc against
 the FMI headers of the installed fmpy (``c-code/``), write the modelDescription.xml from
-the table (the same post-processing), and zip it with ``binaries/linux64`` and
-``sources/`` (with ``buildDescription.xml``) for a build on other platforms.
+the table (the same post-processing), and zip it with ``binaries/linux64``,
+``binaries/win64`` (only where the mingw-w64 cross compiler ``x86_64-w64-mingw32-gcc`` is
+installed) and ``sources/`` (with ``buildDescription.xml``) for a build elsewhere.
 """
 
 from __future__ import annotations
@@ -268,12 +269,19 @@ def fmi_include_dir() -> Path:
     return d
 
 
+MINGW64 = "x86_64-w64-mingw32-gcc"   # the mingw-w64 cross compiler, if installed
+
+
 def compile_native(src_dir: Path, out: Path, cc: str = "gcc") -> tuple[Path, str]:
     """Compile the native FMU's shared library from the C files in src_dir; returns the
-    library and the compiler's diagnostics (warnings; tests require none)."""
+    library and the compiler's diagnostics (warnings; tests require none).  With the
+    mingw-w64 cross compiler ``cc = MINGW64`` builds the win64 DLL."""
     import subprocess
-    cmd = [cc, *NATIVE_CFLAGS, "-shared", f"-I{src_dir}", f"-I{fmi_include_dir()}",
-           *[str(src_dir / f) for f in NATIVE_SOURCES], "-o", str(out), "-lm"]
+    win = cc == MINGW64
+    flags = [f for f in NATIVE_CFLAGS if not (win and f == "-fPIC")]
+    cmd = [cc, *flags, "-shared", f"-I{src_dir}", f"-I{fmi_include_dir()}",
+           *[str(src_dir / f) for f in NATIVE_SOURCES], "-o", str(out)] + (
+               ["-static-libgcc"] if win else ["-lm"])
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError(f"compiling the native FMU failed:\n{' '.join(cmd)}\n{r.stderr}")
@@ -362,6 +370,11 @@ def build_native(dest: Path, cc: str = "gcc") -> Path:
             if warnings.strip():
                 print(warnings, file=sys.stderr)
             files[f"binaries/linux64/{NATIVE_ID}.so"] = so.read_bytes()
+        if shutil.which(MINGW64):        # optional: only where the cross compiler is
+            dll, warnings = compile_native(NATIVE, tmp / f"{NATIVE_ID}.dll", MINGW64)
+            if warnings.strip():
+                print(warnings, file=sys.stderr)
+            files[f"binaries/win64/{NATIVE_ID}.dll"] = dll.read_bytes()
         files["modelDescription.xml"] = native_model_description(native_guid())
         for f in NATIVE_SOURCES + NATIVE_HEADERS:
             files[f"sources/{f}"] = (NATIVE / f).read_bytes()
