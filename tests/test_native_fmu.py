@@ -557,3 +557,18 @@ def test_scenario_runner_and_vehicle_master_either_fmu_same_results(native_fmu, 
             for f in (native_fmu, py_fmu)]
     for key in ("trailer.psi", "trailer.F_hitch_y", "car.Y"):
         assert np.array_equal(runs[0][key], runs[1][key]), key
+
+
+def test_core_layout_matches_the_python_names():
+    """The indices hard-coded in twcore.c (outputs, Hermite channels, energies) are those
+    of towedwheel's name tables."""
+    from towedwheel._native import layout
+    from towedwheel.cosim import ENERGY_NAMES, PROFILE_NAMES
+    from towedwheel.nonlinear.model import OUTPUT_NAMES
+    assert layout.NOUT == len(OUTPUT_NAMES) and layout.NE == len(ENERGY_NAMES)
+    assert layout.NPROF == len(PROFILE_NAMES) and layout.NY == len(ALL_NAMES)
+    idx = {n: i for i, n in enumerate(OUTPUT_NAMES)}
+    assert (idx["psi"], idx["psidot"], idx["E_stored"], idx["psiddot"]) == (0, 1, 14, 16)
+    text = (build_fmu.NATIVE / "twcore.c").read_text()
+    assert "const int ipsi = 0, iom = 1, iacc = 16;" in text
+    assert "buf[k + 5] = out[14];" in text                     # E = E_stored

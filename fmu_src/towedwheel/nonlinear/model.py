@@ -24,7 +24,8 @@ import numpy as np
 
 from ..params import TowedWheelParams, check_solver_params
 
-# Names of the per-step outputs, in the order of _kernels.fill_outputs
+# Names of the per-step outputs, in the order of fill_outputs (fmu_src/native/twcore.c and,
+# for the reference scheme, _kernels.py)
 OUTPUT_NAMES = (
     "psi",        # rad, caster angle
     "psidot",     # rad/s
