@@ -132,11 +132,28 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
                                                                         encoding="UTF-8")
 
 
+def _check_core_library() -> None:
+    """TowedWheel.fmu bundles the compiled core built from fmu_src/native: it must exist
+    and be newer than its sources (else the two FMUs would run different code)."""
+    libs = sorted((PKG / "_native").glob("libtwcore.*"))
+    how = "with 'python3 -m pip install -e .' or 'python3 setup.py build_ext --inplace'"
+    if not libs:
+        raise FileNotFoundError(f"the compiled core {PKG / '_native'}/libtwcore.* is missing: "
+                                f"build it {how}")
+    newest_src = max((SRC / "native" / f).stat().st_mtime
+                     for f in ("twcore.c", "twcore.h", "tw_vars.h"))
+    if max(f.stat().st_mtime for f in libs) < newest_src:
+        raise RuntimeError(f"the compiled core {libs[0]} is older than its sources "
+                           f"fmu_src/native/twcore.[ch], tw_vars.h: rebuild it {how}")
+
+
 def build(dest: Path, model: str = "TowedWheel") -> Path:
     """Build one FMU (``TowedWheel`` or ``TowingCar``) into ``dest``."""
     from pythonfmu import FmuBuilder
 
     slave, prefix = SLAVES[model]
+    if model == "TowedWheel":
+        _check_core_library()
     dest.mkdir(parents=True, exist_ok=True)
     bundle = f"{prefix}_{source_hash(slave)}"
     with tempfile.TemporaryDirectory(prefix="towedwheel_fmu_") as tmp:

@@ -572,3 +572,27 @@ def test_core_layout_matches_the_python_names():
     text = (build_fmu.NATIVE / "twcore.c").read_text()
     assert "const int ipsi = 0, iom = 1, iacc = 16;" in text
     assert "buf[k + 5] = out[14];" in text                     # E = E_stored
+
+
+def test_missing_library_is_a_clear_import_error(tmp_path):
+    """A package copy without libtwcore: the fast scheme raises an ImportError saying how
+    to build it (no fallback to another implementation)."""
+    import shutil
+    src = ROOT / "fmu_src" / "towedwheel"
+    shutil.copytree(src, tmp_path / "towedwheel",
+                    ignore=shutil.ignore_patterns("*.so", "*.dylib", "*.dll", "__pycache__"))
+    code = (
+        "import sys\n"
+        f"sys.path.insert(0, {str(tmp_path)!r})\n"
+        "from towedwheel.nonlinear import make_solver\n"
+        "from towedwheel.params import SolverOptions, TowedWheelParams\n"
+        "try:\n"
+        "    make_solver(TowedWheelParams())\n"
+        "except ImportError as e:\n"
+        "    print('ImportError:', e)\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300, env=env, cwd=str(tmp_path))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "ImportError:" in r.stdout and "libtwcore" in r.stdout
+    assert "pip install -e ." in r.stdout and "setup.py build_ext --inplace" in r.stdout
