@@ -596,3 +596,32 @@ def test_missing_library_is_a_clear_import_error(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     assert "ImportError:" in r.stdout and "libtwcore" in r.stdout
     assert "pip install -e ." in r.stdout and "setup.py build_ext --inplace" in r.stdout
+
+
+def test_calls_out_of_order_and_bad_references_are_errors(native_dir):
+    """Every rejected call is fmi2Error with a message, never fmi2Fatal; the instance
+    stays usable."""
+    log = Logger()
+    fmu, vr = _slave(native_dir, logger=log, init=False)
+    def rejected(call, needle):
+        with pytest.raises(FMICallException) as e:
+            call()
+        assert e.value.status == 3, needle
+        assert needle in log.messages[-1][1], (needle, log.messages[-1:])
+
+    rejected(lambda: fmu.exitInitializationMode(), "fmi2EnterInitializationMode first")
+    rejected(lambda: fmu.getReal([10_000]), "value reference 10000 does not exist")
+    rejected(lambda: fmu.setReal([vr["psi"]], [1.0]), "'psi' is an output")
+    rejected(lambda: fmu.setReal([vr["n"]], [1.0]),
+             "'n' (value reference 17) is not of this type")
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    rejected(lambda: fmu.enterInitializationMode(), "allowed only after")
+    rejected(lambda: fmu.setupExperiment(startTime=0.0), "allowed only after")
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 1e-3)
+    fmu.terminate()
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(1e-3, 1e-3)
+    assert e.value.status == 3 and "after fmi2Terminate" in log.messages[-1][1]
+    fmu.freeInstance()
