@@ -128,6 +128,24 @@ def test_compiles_without_warnings(tmp_path):
     assert r.returncode == 0 and r.stderr.strip() == "", r.stderr
 
 
+def test_win64_binary_where_a_cross_compiler_is_installed(native_fmu, tmp_path):
+    """binaries/win64 (mingw-w64; not run here: no Windows) exports the FMI functions and
+    needs only Windows system DLLs."""
+    import shutil
+    if shutil.which(build_fmu.MINGW64) is None:
+        pytest.skip("no mingw-w64 cross compiler: the FMU has no win64 binary")
+    with zipfile.ZipFile(native_fmu) as z:
+        dll = tmp_path / "TowedWheelNative.dll"
+        dll.write_bytes(z.read("binaries/win64/TowedWheelNative.dll"))
+    r = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(dll)], capture_output=True,
+                       text=True, check=True)
+    for f in ("fmi2Instantiate", "fmi2DoStep", "fmi2GetFMUstate", "fmi2SerializeFMUstate"):
+        assert f in r.stdout, f
+    dlls = {ln.split()[-1].lower() for ln in r.stdout.splitlines() if "DLL Name" in ln}
+    assert dlls <= {"kernel32.dll", "msvcrt.dll"}, dlls
+    assert not any("python" in d for d in dlls)
+
+
 def test_no_python_symbols(native_dir):
     so = native_dir / "binaries" / "linux64" / "TowedWheelNative.so"
     r = subprocess.run(["nm", "-D", "--undefined-only", str(so)], capture_output=True,
@@ -539,3 +557,71 @@ def test_scenario_runner_and_vehicle_master_either_fmu_same_results(native_fmu, 
             for f in (native_fmu, py_fmu)]
     for key in ("trailer.psi", "trailer.F_hitch_y", "car.Y"):
         assert np.array_equal(runs[0][key], runs[1][key]), key
+
+
+def test_core_layout_matches_the_python_names():
+    """The indices hard-coded in twcore.c (outputs, Hermite channels, energies) are those
+    of towedwheel's name tables."""
+    from towedwheel._native import layout
+    from towedwheel.cosim import ENERGY_NAMES, PROFILE_NAMES
+    from towedwheel.nonlinear.model import OUTPUT_NAMES
+    assert layout.NOUT == len(OUTPUT_NAMES) and layout.NE == len(ENERGY_NAMES)
+    assert layout.NPROF == len(PROFILE_NAMES) and layout.NY == len(ALL_NAMES)
+    idx = {n: i for i, n in enumerate(OUTPUT_NAMES)}
+    assert (idx["psi"], idx["psidot"], idx["E_stored"], idx["psiddot"]) == (0, 1, 14, 16)
+    text = (build_fmu.NATIVE / "twcore.c").read_text()
+    assert "const int ipsi = 0, iom = 1, iacc = 16;" in text
+    assert "buf[k + 5] = out[14];" in text                     # E = E_stored
+
+
+def test_missing_library_is_a_clear_import_error(tmp_path):
+    """A package copy without libtwcore: the fast scheme raises an ImportError saying how
+    to build it (no fallback to another implementation)."""
+    import shutil
+    src = ROOT / "fmu_src" / "towedwheel"
+    shutil.copytree(src, tmp_path / "towedwheel",
+                    ignore=shutil.ignore_patterns("*.so", "*.dylib", "*.dll", "__pycache__"))
+    code = (
+        "import sys\n"
+        f"sys.path.insert(0, {str(tmp_path)!r})\n"
+        "from towedwheel.nonlinear import make_solver\n"
+        "from towedwheel.params import SolverOptions, TowedWheelParams\n"
+        "try:\n"
+        "    make_solver(TowedWheelParams())\n"
+        "except ImportError as e:\n"
+        "    print('ImportError:', e)\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300, env=env, cwd=str(tmp_path))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "ImportError:" in r.stdout and "libtwcore" in r.stdout
+    assert "pip install -e ." in r.stdout and "setup.py build_ext --inplace" in r.stdout
+
+
+def test_calls_out_of_order_and_bad_references_are_errors(native_dir):
+    """Every rejected call is fmi2Error with a message, never fmi2Fatal; the instance
+    stays usable."""
+    log = Logger()
+    fmu, vr = _slave(native_dir, logger=log, init=False)
+    def rejected(call, needle):
+        with pytest.raises(FMICallException) as e:
+            call()
+        assert e.value.status == 3, needle
+        assert needle in log.messages[-1][1], (needle, log.messages[-1:])
+
+    rejected(lambda: fmu.exitInitializationMode(), "fmi2EnterInitializationMode first")
+    rejected(lambda: fmu.getReal([10_000]), "value reference 10000 does not exist")
+    rejected(lambda: fmu.setReal([vr["psi"]], [1.0]), "'psi' is an output")
+    rejected(lambda: fmu.setReal([vr["n"]], [1.0]),
+             "'n' (value reference 17) is not of this type")
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    rejected(lambda: fmu.enterInitializationMode(), "allowed only after")
+    rejected(lambda: fmu.setupExperiment(startTime=0.0), "allowed only after")
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 1e-3)
+    fmu.terminate()
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(1e-3, 1e-3)
+    assert e.value.status == 3 and "after fmi2Terminate" in log.messages[-1][1]
+    fmu.freeInstance()
