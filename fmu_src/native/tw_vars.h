@@ -67,22 +67,21 @@ typedef struct {
 #define TW_VR_W_slip 44
 #define TW_VR_W_edge 45
 #define TW_VR_W_string 46
-#define TW_VR_E 47
-#define TW_VR_E_dissipated 48
-#define TW_VR_q_p00 49
-#define TW_VR_q_p01 50
-#define TW_VR_q_p02 51
-#define TW_VR_q_p03 52
-#define TW_VR_q_p04 53
-#define TW_VR_q_p05 54
-#define TW_VR_q_p06 55
-#define TW_VR_q_p07 56
-#define TW_VR_q_p08 57
-#define TW_VR_q_p09 58
-#define TW_VR_q_p10 59
+#define TW_VR_E_dissipated 47
+#define TW_VR_q_p00 48
+#define TW_VR_q_p01 49
+#define TW_VR_q_p02 50
+#define TW_VR_q_p03 51
+#define TW_VR_q_p04 52
+#define TW_VR_q_p05 53
+#define TW_VR_q_p06 54
+#define TW_VR_q_p07 55
+#define TW_VR_q_p08 56
+#define TW_VR_q_p09 57
+#define TW_VR_q_p10 58
 
-#define TW_NVARS 60
-#define TW_GUID "{30a8c71c-d8bf-5c97-b234-418309bd1e81}"
+#define TW_NVARS 59
+#define TW_GUID "{7355da86-b7fa-56a6-ac7a-3ae29468b658}"
 
 static const tw_var TW_VARS[TW_NVARS] = {
     {"v", 0, 'R', 'i', 0.0, 1000.0, 0, 0, 0.2978, 0, -1, "m/s", "towing speed of the king pin (>= 0)", "v (towing speed of the king pin (>= 0), m/s)", "[0, 1000]"},
@@ -132,19 +131,18 @@ static const tw_var TW_VARS[TW_NVARS] = {
     {"W_slip", 44, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 19, "J", "micro-slip (friction) dissipation since the start", "W_slip (micro-slip (friction) dissipation since the start, J)", "(-inf, inf)"},
     {"W_edge", 45, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 20, "J", "energy released at the patch edges since the start", "W_edge (energy released at the patch edges since the start, J)", "(-inf, inf)"},
     {"W_string", 46, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 21, "J", "string strain energy taken up in sliding since the start", "W_string (string strain energy taken up in sliding since the start, J)", "(-inf, inf)"},
-    {"E", 47, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 22, "J", "stored energy (kinetic + elastic)", "E (stored energy (kinetic + elastic), J)", "(-inf, inf)"},
-    {"E_dissipated", 48, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "J", "dissipated energy since the start: W_visc + W_slip", "E_dissipated (dissipated energy since the start: W_visc + W_slip, J)", "(-inf, inf)"},
-    {"q_p00", 49, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 23, "m", "lateral tyre deformation q at x = -1.0 a", "q_p00 (lateral tyre deformation q at x = -1.0 a, m)", "(-inf, inf)"},
-    {"q_p01", 50, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 24, "m", "lateral tyre deformation q at x = -0.8 a", "q_p01 (lateral tyre deformation q at x = -0.8 a, m)", "(-inf, inf)"},
-    {"q_p02", 51, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 25, "m", "lateral tyre deformation q at x = -0.6 a", "q_p02 (lateral tyre deformation q at x = -0.6 a, m)", "(-inf, inf)"},
-    {"q_p03", 52, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 26, "m", "lateral tyre deformation q at x = -0.4 a", "q_p03 (lateral tyre deformation q at x = -0.4 a, m)", "(-inf, inf)"},
-    {"q_p04", 53, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 27, "m", "lateral tyre deformation q at x = -0.2 a", "q_p04 (lateral tyre deformation q at x = -0.2 a, m)", "(-inf, inf)"},
-    {"q_p05", 54, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 28, "m", "lateral tyre deformation q at x = +0.0 a", "q_p05 (lateral tyre deformation q at x = +0.0 a, m)", "(-inf, inf)"},
-    {"q_p06", 55, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 29, "m", "lateral tyre deformation q at x = +0.2 a", "q_p06 (lateral tyre deformation q at x = +0.2 a, m)", "(-inf, inf)"},
-    {"q_p07", 56, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 30, "m", "lateral tyre deformation q at x = +0.4 a", "q_p07 (lateral tyre deformation q at x = +0.4 a, m)", "(-inf, inf)"},
-    {"q_p08", 57, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 31, "m", "lateral tyre deformation q at x = +0.6 a", "q_p08 (lateral tyre deformation q at x = +0.6 a, m)", "(-inf, inf)"},
-    {"q_p09", 58, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 32, "m", "lateral tyre deformation q at x = +0.8 a", "q_p09 (lateral tyre deformation q at x = +0.8 a, m)", "(-inf, inf)"},
-    {"q_p10", 59, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 33, "m", "lateral tyre deformation q at x = +1.0 a", "q_p10 (lateral tyre deformation q at x = +1.0 a, m)", "(-inf, inf)"},
+    {"E_dissipated", 47, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "J", "dissipated energy since the start: W_visc + W_slip", "E_dissipated (dissipated energy since the start: W_visc + W_slip, J)", "(-inf, inf)"},
+    {"q_p00", 48, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 23, "m", "lateral tyre deformation q at x = -1.0 a", "q_p00 (lateral tyre deformation q at x = -1.0 a, m)", "(-inf, inf)"},
+    {"q_p01", 49, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 24, "m", "lateral tyre deformation q at x = -0.8 a", "q_p01 (lateral tyre deformation q at x = -0.8 a, m)", "(-inf, inf)"},
+    {"q_p02", 50, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 25, "m", "lateral tyre deformation q at x = -0.6 a", "q_p02 (lateral tyre deformation q at x = -0.6 a, m)", "(-inf, inf)"},
+    {"q_p03", 51, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 26, "m", "lateral tyre deformation q at x = -0.4 a", "q_p03 (lateral tyre deformation q at x = -0.4 a, m)", "(-inf, inf)"},
+    {"q_p04", 52, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 27, "m", "lateral tyre deformation q at x = -0.2 a", "q_p04 (lateral tyre deformation q at x = -0.2 a, m)", "(-inf, inf)"},
+    {"q_p05", 53, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 28, "m", "lateral tyre deformation q at x = +0.0 a", "q_p05 (lateral tyre deformation q at x = +0.0 a, m)", "(-inf, inf)"},
+    {"q_p06", 54, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 29, "m", "lateral tyre deformation q at x = +0.2 a", "q_p06 (lateral tyre deformation q at x = +0.2 a, m)", "(-inf, inf)"},
+    {"q_p07", 55, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 30, "m", "lateral tyre deformation q at x = +0.4 a", "q_p07 (lateral tyre deformation q at x = +0.4 a, m)", "(-inf, inf)"},
+    {"q_p08", 56, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 31, "m", "lateral tyre deformation q at x = +0.6 a", "q_p08 (lateral tyre deformation q at x = +0.6 a, m)", "(-inf, inf)"},
+    {"q_p09", 57, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 32, "m", "lateral tyre deformation q at x = +0.8 a", "q_p09 (lateral tyre deformation q at x = +0.8 a, m)", "(-inf, inf)"},
+    {"q_p10", 58, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 33, "m", "lateral tyre deformation q at x = +1.0 a", "q_p10 (lateral tyre deformation q at x = +1.0 a, m)", "(-inf, inf)"},
 };
 
 #endif

@@ -32,6 +32,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mutations import MUTATIONS  # noqa: E402
 
 
+# The whole default suite runs for every mutation; these files go first only so that a
+# killed mutation stops early (pytest collects each test once; the verdict is the same in
+# any order, the reported killer is the first failure in this order).
+FIRST = ["tests/test_pinned_physics.py", "tests/test_nonlinear_fig5.py",
+         "tests/test_readme_claims.py"]
+
+
 def tracked_files() -> list[str]:
     out = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT,
                          capture_output=True, text=True, check=True).stdout
@@ -78,7 +85,8 @@ def run_one(mut: dict, timeout: float) -> dict:
         t0 = time.perf_counter()
         try:
             r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
-                                "no:cacheprovider", *mut.get("tests", [])], cwd=dest, env=env,
+                                "no:cacheprovider", *mut.get("tests", FIRST + ["tests"])],
+                               cwd=dest, env=env,
                                capture_output=True, text=True, timeout=timeout)
             rc, out = r.returncode, r.stdout + r.stderr
         except subprocess.TimeoutExpired as exc:
