@@ -32,9 +32,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mutations import MUTATIONS  # noqa: E402
 
 
-# The whole default suite runs for every mutation; these files go first only so that a
-# killed mutation stops early (pytest collects each test once; the verdict is the same in
-# any order, the reported killer is the first failure in this order).
+# The pinned-physics files run first, on their own: a mutation they kill stops there.
+# A mutation they do not kill then meets the whole default suite (the verdict is the
+# default suite's either way; the reported killer is the first failure).
 FIRST = ["tests/test_pinned_physics.py", "tests/test_nonlinear_fig5.py",
          "tests/test_readme_claims.py"]
 
@@ -83,14 +83,17 @@ def run_one(mut: dict, timeout: float) -> dict:
                    MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1")
         build_native(dest, env)
         t0 = time.perf_counter()
-        try:
-            r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
-                                "no:cacheprovider", *mut.get("tests", FIRST + ["tests"])],
-                               cwd=dest, env=env,
-                               capture_output=True, text=True, timeout=timeout)
-            rc, out = r.returncode, r.stdout + r.stderr
-        except subprocess.TimeoutExpired as exc:
-            rc, out = "timeout", (exc.stdout or b"").decode(errors="replace")
+        rc, out = "not run", ""
+        for tests in ([mut["tests"]] if "tests" in mut else [FIRST, ["tests"]]):
+            try:
+                r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
+                                    "no:cacheprovider", *tests], cwd=dest, env=env,
+                                   capture_output=True, text=True, timeout=timeout)
+                rc, out = r.returncode, r.stdout + r.stderr
+            except subprocess.TimeoutExpired as exc:
+                rc, out = "timeout", (exc.stdout or b"").decode(errors="replace")
+            if rc != 0:
+                break
         wall = time.perf_counter() - t0
     killer = re.findall(r"^FAILED (\S+)", out, flags=re.M)
     err = re.findall(r"^ERROR (\S+)", out, flags=re.M)
