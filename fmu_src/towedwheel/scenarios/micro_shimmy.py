@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +37,10 @@ def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     runs = {}
-    for label, sliding in (("no_sliding", False), ("sliding", True)):
+    for k, (label, sliding) in enumerate((("no_sliding", False), ("sliding", True))):
+        # progress on stderr: each run is a few seconds, the whole scenario ~30 s
+        print(f"micro_shimmy: FMU run {k + 1}/2 ({label.replace('_', ' ')}, "
+              f"{s.t_end:g} s at h = {s.h:g} s)", file=sys.stderr, flush=True)
         r = run_fmu(fdir, p, t_end=s.t_end, h=s.h, psi0=s.psi0, psidot0=s.psidot0,
                     sliding=sliding)
         runs[label] = r
@@ -57,6 +61,8 @@ def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=
         w.writerows(zip(spec["sliding"][0], spec["no_sliding"][1], spec["sliding"][1]))
     summ = {k: window_summary(t, r, s.window) for k, r in runs.items()}
     fn = p.f_n
+    print("micro_shimmy: q*(x) on the whole mesh (native solver to t*), figure",
+          file=sys.stderr, flush=True)
     full = _full_state_at(p, s, float(t[i_star]))
     with (out / "deformation_t_star_full.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
