@@ -77,7 +77,8 @@ def run(args) -> int:
         progress = args.t_end / dt > PROGRESS_STEPS or (
             opts.scheme == "reference" and opts.sliding and args.t_end > 2.0)
     res = simulate(params, opts, t_end=args.t_end,
-                   initial=dict(psi0=args.psi0, psidot0=args.psidot0), progress=progress)
+                   initial=dict(psi0=args.psi0, psidot0=args.psidot0), progress=progress,
+                   keep_solver=bool(args.plot))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     cols = ["time"] + list(OUTPUT_NAMES)
@@ -91,7 +92,7 @@ def run(args) -> int:
         sp.parent.mkdir(parents=True, exist_ok=True)
         sp.write_text(json.dumps(summ, indent=2) + "\n")
     if args.plot:
-        plot_result(res, args.plot)
+        plot_result(res, args.plot, params)
     s = res.summary
     print(f"amplitude {s['amplitude_rad']:.6g} rad, frequency {s['frequency_hz']} Hz, "
           f"q_max {s['q_max_m']:.4g} m, energy residual {s['energy_residual']}, "
@@ -99,26 +100,48 @@ def run(args) -> int:
     return 0
 
 
-def plot_result(res, path: str) -> None:
+def plot_result(res, path: str, params=None, window: float = 12.0) -> None:
+    """psi(t), q(x) at the end with the sliding nodes, and the amplitude spectrum of the
+    last ``window`` seconds (same scales as the scenario's fig5.png)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from .simulate import spectral_peak
-    fig, ax = plt.subplots(3, 1, figsize=(7, 8))
-    ax[0].plot(res.time, res["psi"], lw=0.6)
+    from .simulate import amplitude_spectrum, window_frequency
+    fig, ax = plt.subplots(3, 1, figsize=(7, 8.5))
+    t_end = float(res.time[-1])
+    t0 = max(float(res.time[0]), t_end - window)
+    ax[0].plot(res.time, res["psi"], "k-", lw=0.6, label="psi(t)")
+    ax[0].axvspan(t0, t_end, color="0.9", zorder=0, label=f"last {t_end - t0:g} s: spectrum")
     ax[0].set_xlabel("t [s]"); ax[0].set_ylabel("psi [rad]")
-    ax[1].plot(res.x * 1e3, res.q_final * 1e3)
-    ax[1].set_xlabel("x [mm]"); ax[1].set_ylabel("q(x, t_end) [mm]")
-    sel = res.time >= res.time[-1] - 12.0
-    t, y = res.time[sel], res["psi"][sel]
-    dt = (t[-1] - t[0]) / max(len(t) - 1, 1)
-    spec = np.abs(np.fft.rfft((y - y.mean()) * np.hanning(len(y))))
-    f = np.fft.rfftfreq(len(y), dt)
-    ax[2].semilogy(f, spec + 1e-30)
-    ax[2].set_xlim(0, 10); ax[2].set_xlabel("f [Hz]"); ax[2].set_ylabel("|PSI(f)|")
-    fp = spectral_peak(t, y)
+    ax[0].legend(fontsize=7, loc="lower right")
+    ax[1].plot(res.x * 1e3, res.q_final * 1e3, "-", color="tab:blue",
+               label=f"q(x, t = {t_end:g} s)")
+    if res.solver is not None:
+        slides = np.asarray(res.solver.get_state()["sliding"], dtype=bool)
+        if slides.any():
+            ax[1].plot(res.x[slides] * 1e3, res.q_final[slides] * 1e3, "s", ms=3,
+                       color="tab:red", label="sliding nodes")
+    ax[1].set_xlabel("x [mm] (R at -a, L at +a)"); ax[1].set_ylabel("q [mm]")
+    ax[1].legend(fontsize=7)
+    sel = res.time >= t0
+    f, amp = amplitude_spectrum(res.time[sel], res["psi"][sel])
+    ax[2].semilogy(f, amp + 1e-12, color="tab:orange", label="amplitude spectrum of psi")
+    fp, note = window_frequency(res.time, res["psi"], window)
     if fp:
-        ax[2].axvline(fp, color="r", lw=0.5)
+        ax[2].axvline(fp, color="tab:red", lw=0.6, ls=":", label=f"peak {fp:.3f} Hz")
+    fn = params.f_n if params is not None else None
+    if fn:
+        ax[2].axvline(fn, color="0.5", ls="--", lw=0.8, label=f"f_n = {fn:.2f} Hz, eq. (8)")
+    ax[2].set_xlim(0, 6 * fn if fn else 10.0)
+    ax[2].set_xlabel("f [Hz]"); ax[2].set_ylabel("amplitude of psi [rad]")
+    ax[2].set_title(f"spectrum of the last {t_end - t0:g} s (Hann window)"
+                    + ("" if fp else f": {note}"), fontsize=8)
+    ax[2].legend(fontsize=7)
+    if params is not None:
+        from ..params import to_dimensionless
+        d = to_dimensionless(params)
+        fig.suptitle(f"V = {d.V:.3g}, L = {d.L:.3g}, Sigma = {d.Sigma:.3g}, "
+                     f"zeta = {d.zeta:.3g}, B = {d.B:.3g}; v = {params.v:g} m/s", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -138,6 +138,16 @@ def growth_rate_note(t: np.ndarray, psi: np.ndarray, t_skip: float = 2.0
     return float(coef[0]), None
 
 
+def amplitude_spectrum(t: np.ndarray, y: np.ndarray):
+    """One-sided amplitude spectrum (Hann window) of y: (f in Hz, |Y| in the unit of y;
+    a sine of amplitude A shows a peak of height A)."""
+    dt = (t[-1] - t[0]) / (len(t) - 1)
+    w = np.hanning(len(y))
+    Y = np.fft.rfft((y - y.mean()) * w)
+    f = np.fft.rfftfreq(len(y), dt)
+    return f, 2.0 * np.abs(Y) / w.sum()
+
+
 # a window whose amplitude is below this fraction of the run's largest |psi| has decayed
 # to the level where its spectrum is that of round-off, not of the wheel (double
 # precision: 1e-16 relative; margin for accumulated round-off of the solver)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..nonlinear.simulate import amplitude_spectrum as spectrum
 from ..nonlinear.simulate import window_frequency
 
 __all__ = ["window_summary", "spectrum"]
@@ -25,12 +26,3 @@ def window_summary(t: np.ndarray, r: dict, window: float) -> dict:
     if note:
         out["frequency_note"] = note   # why frequency_hz is null
     return out
-
-
-def spectrum(t: np.ndarray, y: np.ndarray):
-    """One-sided amplitude spectrum (Hann window) of y: (f in Hz, |Y|)."""
-    dt = (t[-1] - t[0]) / (len(t) - 1)
-    w = np.hanning(len(y))
-    Y = np.fft.rfft((y - y.mean()) * w)
-    f = np.fft.rfftfreq(len(y), dt)
-    return f, 2.0 * np.abs(Y) / w.sum()
