@@ -479,15 +479,30 @@ def update_readme(fmu: Path, readme: Path = HERE / "README.md") -> bool:
     return new != text
 
 
+def build_ssp(dest: Path, trailer: Path, car: Path) -> Path:
+    """``dest/TowedWheelSystem.ssp``: the coupled vehicle system of
+    ``scenarios/vehicle/OspSystemStructure.xml`` (the one description of it) as an SSP 1.0
+    archive with the given trailer and car FMUs inside (``towedwheel.ssp``)."""
+    sys.path.insert(0, str(SRC))
+    from towedwheel.master import read_osp
+    from towedwheel.ssp import write_ssp
+    system = read_osp(HERE / "scenarios" / "vehicle" / "OspSystemStructure.xml")
+    system.simulators = {"car": Path(car).resolve(), "trailer": Path(trailer).resolve()}
+    return write_ssp(system, Path(dest) / "TowedWheelSystem.ssp", name="TowedWheelSystem")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         prog="build_fmu.py",
-        description="Build the towed wheel as an FMI 2.0 co-simulation FMU "
-                    "(dist/TowedWheel.fmu) for fmpy, OSP libcosim or any FMI importer, "
-                    "and optionally the towing car and the reference tyre models.",
-        epilog="The FMUs run in the importer's Python (3.10 or newer, with numpy, scipy "
-               "and numba). Building needs pythonfmu, fmpy and a C compiler (cc, or $CC) "
-               "for the FMU's status adapter.")
+        description="Build the towed wheel as FMI 2.0 co-simulation FMUs for fmpy, OSP "
+                    "libcosim or any FMI importer: dist/TowedWheelNative.fmu (the compiled "
+                    "core, no Python needed) and dist/TowedWheel.fmu (pythonfmu, also runs "
+                    "the paper's reference scheme); optionally the towing car, the "
+                    "reference tyre models and the coupled system as an SSP archive.",
+        epilog="TowedWheel.fmu, TowingCar.fmu and TyreModels.fmu run in the importer's "
+               "Python (3.10 or newer, with numpy and scipy; numba only for the reference "
+               "scheme). Building needs pythonfmu, fmpy, the compiled core (pip install -e "
+               ".) and a C compiler (cc, or $CC).")
     ap.add_argument("--dest", default=str(HERE / "dist"), metavar="FOLDER",
                     help="folder to write the FMUs to (default: dist/ beside this script)")
     ap.add_argument("--car", action="store_true",
@@ -497,18 +512,27 @@ def main(argv=None) -> int:
                     help="also build TyreModels.fmu, the benchmark's reference tyre models "
                          "behind the caster-wheel tyre interface (towedwheel "
                          "benchmark-tyres --fmu)")
+    ap.add_argument("--ssp", action="store_true",
+                    help="also build TowingCar.fmu and write TowedWheelSystem.ssp, the "
+                         "car and the towed wheel (TowedWheelNative.fmu) coupled at the "
+                         "hitch as an SSP 1.0 archive (OSP libcosim loads it)")
     ap.add_argument("--readme", action="store_true",
                     help="for developers: also rewrite the FMU variable table in README.md")
     args = ap.parse_args(argv)
     fmu = build(Path(args.dest))
-    print(build_native(Path(args.dest)))
+    native = build_native(Path(args.dest))
+    print(native)
     if args.readme:
         update_readme(fmu)
     print(fmu)
-    if args.car:
-        print(build(Path(args.dest), "TowingCar"))
+    car = None
+    if args.car or args.ssp:
+        car = build(Path(args.dest), "TowingCar")
+        print(car)
     if args.tyres:
         print(build(Path(args.dest), "TyreModels"))
+    if args.ssp:
+        print(build_ssp(Path(args.dest), native, car))
     return 0
 
 

@@ -23,7 +23,8 @@ import numpy as np
 
 from .params import ParameterError
 
-__all__ = ["SystemStructure", "read_osp", "write_osp", "with_overrides", "run_master",
+__all__ = ["SystemStructure", "read_osp", "load_system", "write_osp", "with_overrides",
+           "run_master",
            "run_libcosim", "run_libcosim_isolated"]
 
 _NS = "{http://opensimulationplatform.com/MSMI/OSPSystemStructure}"
@@ -69,6 +70,14 @@ def read_osp(path: str | Path) -> SystemStructure:
         conns.append((a.get("simulator"), a.get("name"), b.get("simulator"), b.get("name")))
     return SystemStructure(base_step=base, start_time=float(st.text) if st is not None else 0.0,
                            simulators=sims, initial=init, connections=conns)
+
+
+def load_system(path: str | Path) -> SystemStructure:
+    """The system of an OSP system structure file or of an SSP archive (``.ssp``)."""
+    if Path(path).suffix == ".ssp":
+        from .ssp import read_ssp   # same room; imported here to keep ssp -> master one-way
+        return read_ssp(path)
+    return read_osp(path)
 
 
 def write_osp(system: SystemStructure, path: str | Path) -> Path:
@@ -121,12 +130,20 @@ def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
+    ssp_path = None
     if not isinstance(system, SystemStructure):
-        system = read_osp(system)
+        if Path(system).suffix == ".ssp":
+            ssp_path = Path(system).resolve()
+        system = load_system(system)
     log_output_level(CosimLogLevel.ERROR)
-    wd = Path(workdir or tempfile.mkdtemp(prefix="osp_"))
-    osp = write_osp(system, wd / "OspSystemStructure.xml")
-    ex = CosimExecution.from_osp_config_file(str(osp))
+    if ssp_path is not None:
+        # libcosim reads the SSP archive itself; its step in integer nanoseconds
+        ex = CosimExecution.from_ssp_file(str(ssp_path),
+                                          step_size=int(round(system.base_step * 1e9)))
+    else:
+        wd = Path(workdir or tempfile.mkdtemp(prefix="osp_"))
+        osp = write_osp(system, wd / "OspSystemStructure.xml")
+        ex = CosimExecution.from_osp_config_file(str(osp))
     idx = {}
     for info in ex.slave_infos():
         nm = info.name.decode() if isinstance(info.name, bytes) else info.name
@@ -168,7 +185,9 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
     import tempfile
 
     if not isinstance(system, SystemStructure):
-        system = read_osp(system)
+        # an SSP archive goes to the child as a path (libcosim loads it there)
+        system = str(Path(system).resolve()) if Path(system).suffix == ".ssp" \
+            else read_osp(system)
     path = Path(tempfile.mkdtemp(prefix="libcosim_")) / "result.npz"
     ctx = mp.get_context("spawn")
     p = ctx.Process(target=_libcosim_child, args=(system, t_end, record, str(path)))
@@ -253,7 +272,7 @@ def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float |
     runs with the inputs' start values); ``initial_transfer=False`` reproduces it.
     """
     if not isinstance(system, SystemStructure):
-        system = read_osp(system)
+        system = load_system(system)
     system = with_overrides(system, initial_overrides, h)
     initial_overrides = None
     h = None

@@ -1,0 +1,166 @@
+"""The coupled system as an SSP 1.0 archive (``.ssp``): write and read.
+
+SSP (System Structure and Parameterization, Modelica Association, version 1.0) packs a
+co-simulation system into one zip file: ``SystemStructure.ssd`` (the components, their
+connectors and parameter values, the connections, the default experiment) and the FMUs
+under ``resources/``.  This module writes the same ``SystemStructure`` that
+``towedwheel.master`` reads from ``OspSystemStructure.xml`` into such an archive, and
+reads an archive back, so that
+
+- OSP libcosim loads it natively (``CosimExecution.from_ssp_file``; ``master.run_libcosim``
+  with an ``.ssp`` path), and
+- the project's fmpy master runs it (``master.run_master`` with an ``.ssp`` path).
+
+What is written (and read): one ``ssd:System`` of ``ssd:Component`` elements (type
+``application/x-fmu-sharedlibrary``, ``source="resources/<name>.fmu"``), a connector for
+every connected variable (kind ``input``/``output``, ``ssc:Real``), the initial values
+as an inline ``ssv:ParameterSet`` in ``ssd:ParameterBindings`` (Real, Integer, Boolean,
+String), ``ssd:Connection`` elements, and ``ssd:DefaultExperiment`` with the start time
+and the communication step in an annotation (``towedwheel:BaseStepSize``, SSP's place for
+tool data; libcosim takes the step as an argument).  Not used: signal dictionaries,
+units on connectors, linear transformations, nested systems.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+from .master import SystemStructure
+from .params import ParameterError
+
+__all__ = ["write_ssp", "read_ssp", "SSD_NAME"]
+
+SSD_NAME = "SystemStructure.ssd"
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+}
+_TW_ANNOTATION = "org.towedwheel.experiment"
+
+
+def _q(prefix: str, tag: str) -> str:
+    return f"{{{NS[prefix]}}}{tag}"
+
+
+def _typed(parent, prefix: str, value) -> None:
+    if isinstance(value, bool):
+        ET.SubElement(parent, _q(prefix, "Boolean"), {"value": str(value).lower()})
+    elif isinstance(value, int):
+        ET.SubElement(parent, _q(prefix, "Integer"), {"value": str(value)})
+    elif isinstance(value, float):
+        ET.SubElement(parent, _q(prefix, "Real"), {"value": repr(value)})
+    else:
+        ET.SubElement(parent, _q(prefix, "String"), {"value": str(value)})
+
+
+def write_ssp(system: SystemStructure, path: str | Path, *, name: str = "towedwheel_system",
+              stop_time: float | None = None) -> Path:
+    """Write ``system`` (its FMU files included) as the SSP 1.0 archive ``path``."""
+    for prefix, uri in NS.items():
+        ET.register_namespace(prefix, uri)
+    path = Path(path)
+    root = ET.Element(_q("ssd", "SystemStructureDescription"),
+                      {"version": "1.0", "name": name, "generationTool": "towedwheel"})
+    sysel = ET.SubElement(root, _q("ssd", "System"), {"name": name})
+    kinds: dict[tuple[str, str], str] = {}
+    for a, o, b, i in system.connections:
+        kinds[(a, o)] = "output"
+        kinds[(b, i)] = "input"
+    elements = ET.SubElement(sysel, _q("ssd", "Elements"))
+    for comp, fmu in system.simulators.items():
+        if not Path(fmu).is_file():
+            raise ParameterError(f"FMU of component '{comp}' not found: {fmu}")
+        c = ET.SubElement(elements, _q("ssd", "Component"), {
+            "name": comp, "type": "application/x-fmu-sharedlibrary",
+            "source": f"resources/{comp}.fmu"})
+        conns = ET.SubElement(c, _q("ssd", "Connectors"))
+        for (s, var), kind in kinds.items():
+            if s == comp:
+                cn = ET.SubElement(conns, _q("ssd", "Connector"), {"name": var, "kind": kind})
+                ET.SubElement(cn, _q("ssc", "Real"))
+        init = system.initial.get(comp, {})
+        if init:
+            pb = ET.SubElement(ET.SubElement(c, _q("ssd", "ParameterBindings")),
+                               _q("ssd", "ParameterBinding"))
+            ps = ET.SubElement(ET.SubElement(pb, _q("ssd", "ParameterValues")),
+                               _q("ssv", "ParameterSet"),
+                               {"version": "1.0", "name": f"{comp}_initial_values"})
+            params = ET.SubElement(ps, _q("ssv", "Parameters"))
+            for var, val in init.items():
+                _typed(ET.SubElement(params, _q("ssv", "Parameter"), {"name": var}), "ssv",
+                       val)
+    cs = ET.SubElement(sysel, _q("ssd", "Connections"))
+    for a, o, b, i in system.connections:
+        ET.SubElement(cs, _q("ssd", "Connection"), {
+            "startElement": a, "startConnector": o, "endElement": b, "endConnector": i})
+    de_attr = {"startTime": repr(float(system.start_time))}
+    if stop_time is not None:
+        de_attr["stopTime"] = repr(float(stop_time))
+    de = ET.SubElement(root, _q("ssd", "DefaultExperiment"), de_attr)
+    ann = ET.SubElement(ET.SubElement(de, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+                        {"type": _TW_ANNOTATION})
+    ET.SubElement(ann, "BaseStepSize", {"value": repr(float(system.base_step))})
+    ET.indent(root)
+    xml = ET.tostring(root, encoding="utf-8", xml_declaration=True)
+    tmp = path.with_suffix(".ssp.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr(SSD_NAME, xml)
+        for comp, fmu in system.simulators.items():
+            z.write(fmu, f"resources/{comp}.fmu")
+    shutil.move(tmp, path)
+    return path
+
+
+def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemStructure:
+    """The system of an SSP archive written by ``write_ssp`` (FMUs extracted to
+    ``extract_to``, default a new temporary folder); unsupported content is an error."""
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"SSP archive '{path}' does not exist")
+    dest = Path(extract_to or tempfile.mkdtemp(prefix="ssp_"))
+    with zipfile.ZipFile(path) as z:
+        if SSD_NAME not in z.namelist():
+            raise ParameterError(f"'{path}' is not an SSP archive: no {SSD_NAME}")
+        z.extractall(dest)
+    root = ET.parse(dest / SSD_NAME).getroot()
+    systems = root.findall(_q("ssd", "System"))
+    if len(systems) != 1:
+        raise ParameterError(f"{path}: expected one ssd:System, found {len(systems)}")
+    sysel = systems[0]
+    sims, init = {}, {}
+    for c in sysel.find(_q("ssd", "Elements")):
+        if c.tag != _q("ssd", "Component"):
+            raise ParameterError(f"{path}: only ssd:Component elements are supported "
+                                 f"(found {c.tag})")
+        comp = c.get("name")
+        sims[comp] = (dest / c.get("source")).resolve()
+        values = {}
+        for p in c.iter(_q("ssv", "Parameter")):
+            val = list(p)[0]
+            kind, raw = val.tag.split("}")[1], val.get("value")
+            values[p.get("name")] = (float(raw) if kind == "Real" else int(raw)
+                                     if kind == "Integer" else raw.lower() == "true"
+                                     if kind == "Boolean" else raw)
+        init[comp] = values
+    conns = []
+    cs = sysel.find(_q("ssd", "Connections"))
+    for c in (cs if cs is not None else []):
+        conns.append((c.get("startElement"), c.get("startConnector"), c.get("endElement"),
+                      c.get("endConnector")))
+    de = root.find(_q("ssd", "DefaultExperiment"))
+    start = float(de.get("startTime", "0")) if de is not None else 0.0
+    step = None
+    if de is not None:
+        for ann in de.iter(_q("ssc", "Annotation")):
+            if ann.get("type") == _TW_ANNOTATION:
+                step = float(ann.find("BaseStepSize").get("value"))
+    if step is None:
+        raise ParameterError(f"{path}: no communication step (annotation "
+                             f"'{_TW_ANNOTATION}' of ssd:DefaultExperiment)")
+    return SystemStructure(base_step=step, start_time=start, simulators=sims, initial=init,
+                           connections=conns)

@@ -1,0 +1,69 @@
+"""The coupled vehicle system as an SSP 1.0 archive (issue 13, item 4): written from the
+same description as OspSystemStructure.xml, loaded natively by OSP libcosim and read by
+the project's fmpy master, with the same results as the OSP file."""
+
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.fmu
+ROOT = Path(__file__).resolve().parents[1]
+REC = {"car": ["Y", "w"], "trailer": ["psi", "F_hitch_y"]}
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    sys.path.insert(0, str(ROOT))
+    import build_fmu
+    d = tmp_path_factory.mktemp("ssp")
+    native = build_fmu.build_native(d)
+    car = build_fmu.build(d, "TowingCar")
+    return build_fmu.build_ssp(d, native, car), native, car
+
+
+def test_archive_layout_and_round_trip(built):
+    from towedwheel.master import read_osp
+    from towedwheel.ssp import read_ssp
+    ssp, native, car = built
+    with zipfile.ZipFile(ssp) as z:
+        assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/car.fmu",
+                                        "resources/trailer.fmu"]
+        assert z.read("resources/trailer.fmu") == Path(native).read_bytes()
+    osp = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
+    back = read_ssp(ssp)
+    assert back.initial == osp.initial and back.connections == osp.connections
+    assert back.base_step == osp.base_step and back.start_time == osp.start_time
+
+
+def test_libcosim_and_fmpy_master_run_the_archive(built):
+    """libcosim loads the .ssp itself (CosimExecution.from_ssp_file) and gives the OSP
+    file's trajectory bitwise; the fmpy master reads it and gives its own OSP result
+    bitwise; the two masters agree to the splitting-free level of the OSP tests."""
+    from towedwheel.master import read_osp, run_libcosim_isolated, run_master
+    ssp, native, car = built
+    osp = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
+    osp.simulators = {"car": Path(car), "trailer": Path(native)}
+    lc_ssp = run_libcosim_isolated(ssp, 2.0, record=REC)
+    lc_osp = run_libcosim_isolated(osp, 2.0, record=REC)
+    assert np.array_equal(lc_ssp["trailer.psi"], lc_osp["trailer.psi"])
+    m_ssp = run_master(ssp, 2.0, record=REC, initial_transfer=False)
+    m_osp = run_master(osp, 2.0, record=REC, initial_transfer=False)
+    assert np.array_equal(m_ssp["trailer.psi"], m_osp["trailer.psi"])
+    n = min(lc_ssp["trailer.psi"].size, m_ssp["trailer.psi"].size)
+    assert np.max(np.abs(lc_ssp["trailer.psi"][:n] - m_ssp["trailer.psi"][:n])) < 1e-9
+    assert np.max(np.abs(m_ssp["trailer.psi"])) > 1e-4          # the lane change moved it
+
+
+def test_bad_archives_are_errors(tmp_path):
+    from towedwheel.params import ParameterError
+    from towedwheel.ssp import read_ssp
+    with pytest.raises(ParameterError, match="does not exist"):
+        read_ssp(tmp_path / "missing.ssp")
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(bad, "w") as z:
+        z.writestr("readme.txt", "no system here")
+    with pytest.raises(ParameterError, match="no SystemStructure.ssd"):
+        read_ssp(bad)
