@@ -186,3 +186,20 @@ def test_hermite_output_interpolation_is_exact_for_a_cubic():
         assert abs(y[0] - psi(t)) < 1e-13 and abs(y[1] - om(t)) < 1e-13, t
         ref = snap(t)[1:]                          # psiddot (index 16) is linear too
         assert np.max(np.abs(y[2:] - ref[2:])) < 1e-13, t
+
+
+def test_friction_distributions_integrate_to_the_friction_forces():
+    """Eqs. (18), (19): p_cr = 3 mu_s F_z/(4a) (1 - x^2/a^2), p_d likewise with mu_d, so
+    that the patch integrals are mu_s F_z and mu_d F_z.  The reference scheme's mesh
+    (towedwheel.nonlinear.model.Mesh) integrates the parabola by the trapezoidal rule,
+    whose error for it is exactly -h^2/(4 a^2) of the integral: checked to 1e-13."""
+    from towedwheel.nonlinear.model import Mesh
+    from towedwheel.params import TowedWheelParams
+    p = TowedWheelParams()
+    for n in (20, 100, 401):
+        m = Mesh(p, n)
+        corr = 1.0 - m.h ** 2 / (4.0 * p.a ** 2)
+        assert np.sum(m.W * m.pcr) == pytest.approx(p.mu_s * p.F_z * corr, rel=1e-13)
+        assert np.sum(m.W * m.pd) == pytest.approx(p.mu_d * p.F_z * corr, rel=1e-13)
+        assert m.pcr[0] == m.pcr[-1] == 0.0 and m.pd[n // 2] == pytest.approx(
+            0.75 * p.mu_d * p.F_z / p.a * (1 - (m.x[n // 2] / p.a) ** 2), rel=1e-15)
