@@ -36,6 +36,7 @@ __all__ = [
     "ParameterError",
     "TYRE_MODEL_NAMES",
     "TyreFmuOptions",
+    "PlanarCarParams",
     "TyreHarnessParams",
     "Range",
     "TowedWheelParams",
@@ -823,6 +824,56 @@ class CarParams:
 
     def replace(self, **changes: Any) -> "CarParams":
         return dataclasses.replace(self, **changes)
+
+@dataclass(frozen=True)
+class PlanarCarParams:
+    """Nonlinear planar single-track towing vehicle (``towedwheel.vehicle.planar``):
+    Magic-Formula axles with relaxed slip angles, any heading, drive/brake demand,
+    standstill; defaults: a small passenger car at the rig's walking speeds.
+
+    Manoeuvres: 0 = steering ``delta`` and drive/brake ``a_cmd`` from the inputs; 1 = a
+    turn by ``turn_angle`` with steering ``delta0`` after ``turn_start`` m, then braking at
+    ``brake_decel`` to a stop from ``brake_start`` s on; 2 = constant ``delta0``, ``a_cmd0``.
+    """
+
+    m_car: float = _p("kg", "mass of the car", positive(1e5), 1300.0)
+    I_z: float = _p("kg m^2", "yaw moment of inertia of the car", positive(1e6), 2000.0)
+    a_f: float = _p("m", "distance from the centre of mass to the front axle", positive(10.0), 1.1)
+    b_r: float = _p("m", "distance from the centre of mass to the rear axle", positive(10.0), 1.5)
+    C_f: float = _p("N/rad", "cornering stiffness of the front axle", positive(1e7), 80e3)
+    C_r: float = _p("N/rad", "cornering stiffness of the rear axle", positive(1e7), 90e3)
+    mu: float = _p("1", "friction coefficient of the axles (peak lateral force mu F_z)",
+                   positive(5.0), 0.9)
+    mf_C: float = _p("1", "Magic Formula shape factor C", Range(1.0, 2.0), 1.3)
+    mf_E: float = _p("1", "Magic Formula curvature factor E", Range(-10.0, 1.0), 0.0)
+    sigma_alpha: float = _p("m", "relaxation length of the axles' slip angles",
+                            positive(10.0), 0.5)
+    d_hitch: float = _p("m", "distance from the rear axle back to the hitch point",
+                        nonnegative(10.0), 0.9)
+    U0: float = _p("m/s", "initial forward speed (0: start from rest)", nonnegative(100.0), 0.6)
+    X0: float = _p("m", "initial X of the centre of mass", Range(-1e6, 1e6), 0.0)
+    Y0: float = _p("m", "initial Y of the centre of mass", Range(-1e6, 1e6), 0.0)
+    psi_c0: float = _p("rad", "initial heading (any angle)", Range(-100.0, 100.0), 0.0)
+    manoeuvre: float = _p("1", "0: steering and drive from the inputs; 1: turn, then braking "
+                          "stop; 2: constant delta0 and a_cmd0", Range(0, 2), 0)
+    delta0: float = _p("rad", "steering angle of manoeuvres 1 and 2", Range(-0.6, 0.6), 0.2)
+    a_cmd0: float = _p("m/s^2", "drive (> 0) or brake (< 0) demand of manoeuvre 2",
+                       Range(-20.0, 20.0), 0.0)
+    turn_start: float = _p("m", "manoeuvre 1: path length before the turn", nonnegative(1e4), 1.0)
+    turn_angle: float = _p("rad", "manoeuvre 1: heading change of the turn",
+                           Range(-7.0, 7.0), math.pi / 2)
+    brake_start: float = _p("s", "manoeuvre 1: time at which braking to a stop starts",
+                            nonnegative(1e5), 30.0)
+    brake_decel: float = _p("m/s^2", "manoeuvre 1: braking deceleration", nonnegative(20.0), 0.2)
+    h_max: float = _p("s", "largest integration sub-step (RK4)", Range(1e-6, 0.1), 1e-3)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _integer(self, "manoeuvre")
+
+    def replace(self, **changes: Any) -> "PlanarCarParams":
+        return dataclasses.replace(self, **changes)
+
 
 # -- tyre-model benchmark (towedwheel.tyres) -------------------------------------------
 

@@ -1,0 +1,217 @@
+"""Nonlinear planar single-track towing vehicle: any heading, drive and brake, standstill.
+
+References: the single-track (bicycle) model with nonlinear axle characteristics
+(Mitschke & Wallentowitz, *Dynamik der Kraftfahrzeuge*; Rajamani, *Vehicle Dynamics and
+Control*, ch. 2 and 13); the lateral force by Pacejka's Magic Formula (Pacejka, *Tire and
+Vehicle Dynamics*, ch. 4), with first-order relaxation of the slip angle (ch. 7), which
+keeps the model regular at standstill.
+
+States (SI): ground position X, Y of the centre of mass (CG), heading psi_c (angle of the
+car's x axis from the ground X axis, counter-clockwise, any value), forward and lateral
+velocity U, V of the CG in the car frame, yaw rate r, and the axles' slip angles
+alpha_f, alpha_r (relaxed).
+
+    m (U' - V r) = F_x - F_yf sin(delta) + F_hx
+    m (V' + U r) = F_yf cos(delta) + F_yr + F_hy
+    I_z r'       = a F_yf cos(delta) - b F_yr - d F_hy,      d = b + d_hitch
+    sigma alpha_f' = -v_f - |u_f| alpha_f,  (u_f, v_f) = R(-delta) (U, V + a r)
+    sigma alpha_r' = -(V - b r) - |U| alpha_r
+    F_y = D sin(C atan(B alpha - E (B alpha - atan(B alpha)))),  D = mu F_z,  B C D = C_alpha
+
+with static axle loads F_zf = m g b/L, F_zr = m g a/L (no load transfer), the drive/brake
+force F_x = m a_cmd (a_cmd the drive/brake demand, m/s^2; braking cannot drive the car
+backwards: at U = 0 a braking demand holds the car at rest), and (F_hx, F_hy) the
+trailer's hitch force on the car in the car frame: TowedWheel's F_hitch_x, F_hitch_y
+(force of the king pin on the towed structure, ground frame) reversed and rotated by
+-psi_c.  Steady state of the relaxation: alpha_f = delta - atan((V + a r)/U) for small
+angles, the kinematic slip; at U = 0 the tyre acts as a lateral spring instead of
+dividing by the speed.
+
+The hitch point P lies on the centre line d behind the CG.  Its ground-frame velocity and
+acceleration (the outputs for TowedWheel's hitch inputs) are
+
+    v_P = v_G + r R(psi_c) (0, -d)^T ... = v_G + r d (sin psi_c, -cos psi_c),
+    a_P = a_G + r' d (sin psi_c, -cos psi_c) + r^2 d (cos psi_c, sin psi_c),
+
+from the state and its derivative at the same instant (a consistent pair).
+
+Time stepping: classical RK4 with the inputs held over the step, sub-steps no longer
+than ``h_max``.  Manoeuvres (``PlanarCarParams.manoeuvre``): 0, steering and drive from
+the inputs; 1, a turn: straight at U0 for ``turn_start`` m, then steering ``delta0``
+until the heading has turned by ``turn_angle``, then straight, then braking at
+``brake_decel`` to a stop after ``brake_start`` s; 2, constant steering ``delta0`` and
+drive ``a_cmd0``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..params import ParameterError, PlanarCarParams
+
+__all__ = ["PlanarCar", "OUTPUTS", "UNITS", "magic_formula", "G"]
+
+G = 9.81
+OUTPUTS = ("X", "Y", "psi_c", "U", "V", "r", "v_hitch_x", "v_hitch_y", "a_hitch_x",
+           "a_hitch_y", "v", "w", "wdot", "delta_applied", "a_cmd_applied", "F_yf", "F_yr",
+           "P_hitch", "P_drive")
+UNITS = {"X": "m", "Y": "m", "psi_c": "rad", "U": "m/s", "V": "m/s", "r": "rad/s",
+         "v_hitch_x": "m/s", "v_hitch_y": "m/s", "a_hitch_x": "m/s^2", "a_hitch_y": "m/s^2",
+         "v": "m/s", "w": "m/s", "wdot": "m/s^2", "delta_applied": "rad",
+         "a_cmd_applied": "m/s^2", "F_yf": "N", "F_yr": "N", "P_hitch": "W", "P_drive": "W"}
+
+_IX, _IY, _IPSI, _IU, _IV, _IR, _IAF, _IAR = range(8)
+
+
+def magic_formula(alpha, C_alpha: float, mu: float, F_z: float, C: float, E: float):
+    """Pacejka's lateral Magic Formula with peak D = mu F_z and slope B C D = C_alpha."""
+    D = mu * F_z
+    B = C_alpha / (C * D)
+    Ba = B * np.asarray(alpha)
+    return D * np.sin(C * np.arctan(Ba - E * (Ba - np.arctan(Ba))))
+
+
+class PlanarCar:
+    """The vehicle of the module docstring; ``step(h, delta, a_cmd, F_hitch_x, F_hitch_y)``."""
+
+    def __init__(self, c: PlanarCarParams, t0: float = 0.0):
+        self.c = c
+        L = c.a_f + c.b_r
+        self.Fzf = c.m_car * G * c.b_r / L
+        self.Fzr = c.m_car * G * c.a_f / L
+        self.s = np.zeros(8)
+        self.s[_IX], self.s[_IY], self.s[_IPSI], self.s[_IU] = c.X0, c.Y0, c.psi_c0, c.U0
+        self.t0 = float(t0)
+        self.k = 0                 # steps taken (time = t0 + sum of the steps' h)
+        self.t = float(t0)
+        self.turned = 0.0          # heading turned so far in manoeuvre 1 (rad)
+        self.phase = 0             # manoeuvre 1: 0 straight, 1 turning, 2 straight, 3 brake
+        self.dist = 0.0            # path length of the CG (m)
+        self.out: dict[str, float] = {}
+        self._update_outputs(0.0, 0.0, 0.0, 0.0)
+
+    # -- the model ------------------------------------------------------------------
+    def _controls(self, delta_in: float, a_in: float) -> tuple[float, float]:
+        c = self.c
+        if c.manoeuvre == 0:
+            return delta_in, a_in
+        if c.manoeuvre == 2:
+            return c.delta0, c.a_cmd0
+        # manoeuvre 1: turn by turn_angle, then brake to a stop
+        if self.phase == 0:
+            return 0.0, 0.0
+        if self.phase == 1:
+            return c.delta0, 0.0
+        if self.phase == 2:
+            return 0.0, 0.0
+        return 0.0, -c.brake_decel
+
+    def _advance_phase(self) -> None:
+        c = self.c
+        if c.manoeuvre != 1:
+            return
+        if self.phase == 0 and self.dist >= c.turn_start:
+            self.phase = 1
+        if self.phase == 1 and abs(self.turned) >= abs(c.turn_angle):
+            self.phase = 2
+        if self.phase == 2 and self.t - self.t0 >= c.brake_start:
+            self.phase = 3
+
+    def rates(self, s: np.ndarray, delta: float, a_cmd: float, Fhx_g: float,
+              Fhy_g: float) -> tuple[np.ndarray, dict[str, float]]:
+        """ds/dt and the forces, inputs held (hitch forces: TowedWheel's, ground frame)."""
+        c = self.c
+        psi, U, V, r, af, ar = s[_IPSI], s[_IU], s[_IV], s[_IR], s[_IAF], s[_IAR]
+        if a_cmd <= 0.0 and U < 0.0:
+            U = 0.0                # an RK stage past the stop: braking does not reverse
+        cp, sp = math.cos(psi), math.sin(psi)
+        cd, sd = math.cos(delta), math.sin(delta)
+        # the trailer's force on the car, in the car frame
+        Fhx = -(cp * Fhx_g + sp * Fhy_g)
+        Fhy = -(-sp * Fhx_g + cp * Fhy_g)
+        Fyf = float(magic_formula(af, c.C_f, c.mu, self.Fzf, c.mf_C, c.mf_E))
+        Fyr = float(magic_formula(ar, c.C_r, c.mu, self.Fzr, c.mf_C, c.mf_E))
+        Fx = c.m_car * a_cmd
+        d = c.b_r + c.d_hitch
+        FX = Fx - Fyf * sd + Fhx
+        dU = FX / c.m_car + V * r
+        if U <= 0.0 and a_cmd <= 0.0 and dU <= 0.0:
+            dU = 0.0               # braking holds the car at rest; it does not reverse
+        dV = (Fyf * cd + Fyr + Fhy) / c.m_car - U * r
+        dr = (c.a_f * Fyf * cd - c.b_r * Fyr - d * Fhy) / c.I_z
+        uf = U * cd + (V + c.a_f * r) * sd
+        vf = -U * sd + (V + c.a_f * r) * cd
+        daf = (-vf - abs(uf) * af) / c.sigma_alpha
+        dar = (-(V - c.b_r * r) - abs(U) * ar) / c.sigma_alpha
+        dX = U * cp - V * sp
+        dY = U * sp + V * cp
+        ds = np.array([dX, dY, r, dU, dV, dr, daf, dar])
+        return ds, {"F_yf": Fyf, "F_yr": Fyr, "F_x": Fx}
+
+    def step(self, h: float, delta: float = 0.0, a_cmd: float = 0.0, F_hitch_x: float = 0.0,
+             F_hitch_y: float = 0.0) -> None:
+        """Advance by h (s) with the inputs held (RK4, sub-steps <= h_max)."""
+        for name, val in (("delta", delta), ("a_cmd", a_cmd), ("F_hitch_x", F_hitch_x),
+                          ("F_hitch_y", F_hitch_y), ("h", h)):
+            if not math.isfinite(val):
+                raise ParameterError(f"input '{name}' = {val} is not finite")
+        if not h > 0.0:
+            raise ParameterError(f"communication step h = {h} must be > 0")
+        m = max(1, int(math.ceil(h / self.c.h_max - 1e-9)))
+        dt = h / m
+        for _ in range(m):
+            self._advance_phase()
+            dl, ac = self._controls(delta, a_cmd)
+            s0 = self.s
+            k1, _ = self.rates(s0, dl, ac, F_hitch_x, F_hitch_y)
+            k2, _ = self.rates(s0 + 0.5 * dt * k1, dl, ac, F_hitch_x, F_hitch_y)
+            k3, _ = self.rates(s0 + 0.5 * dt * k2, dl, ac, F_hitch_x, F_hitch_y)
+            k4, _ = self.rates(s0 + dt * k3, dl, ac, F_hitch_x, F_hitch_y)
+            s1 = s0 + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            if s1[_IU] < 0.0 and ac <= 0.0:
+                s1[_IU] = 0.0      # the stop: no reverse by braking
+            self.turned += s1[_IPSI] - s0[_IPSI]
+            self.dist += math.hypot(s1[_IX] - s0[_IX], s1[_IY] - s0[_IY])
+            self.s = s1
+            self.t += dt
+        self.k += 1
+        self._update_outputs(dl, ac, F_hitch_x, F_hitch_y)
+
+    def _update_outputs(self, delta: float, a_cmd: float, Fhx_g: float, Fhy_g: float) -> None:
+        c = self.c
+        s = self.s
+        ds, f = self.rates(s, delta, a_cmd, Fhx_g, Fhy_g)
+        psi, U, V, r = s[_IPSI], s[_IU], s[_IV], s[_IR]
+        cp, sp = math.cos(psi), math.sin(psi)
+        d = c.b_r + c.d_hitch
+        vx = U * cp - V * sp + r * d * sp
+        vy = U * sp + V * cp - r * d * cp
+        # CG acceleration in the ground frame: d/dt of (U cp - V sp, U sp + V cp)
+        agx = ds[_IU] * cp - ds[_IV] * sp - r * (U * sp + V * cp)
+        agy = ds[_IU] * sp + ds[_IV] * cp + r * (U * cp - V * sp)
+        ax = agx + ds[_IR] * d * sp + r * r * d * cp
+        ay = agy - ds[_IR] * d * cp + r * r * d * sp
+        self.out = {"X": s[_IX], "Y": s[_IY], "psi_c": psi, "U": U, "V": V, "r": r,
+                    "v_hitch_x": vx, "v_hitch_y": vy, "a_hitch_x": ax, "a_hitch_y": ay,
+                    "v": vx, "w": vy, "wdot": ay, "delta_applied": delta,
+                    "a_cmd_applied": a_cmd, "F_yf": f["F_yf"], "F_yr": f["F_yr"],
+                    # the trailer's force on the car is -F_hitch: the car does work
+                    # F_hitch . v_P on the trailer
+                    "P_hitch": Fhx_g * vx + Fhy_g * vy,
+                    "P_drive": f["F_x"] * U}
+        self.out = {k: float(v) for k, v in self.out.items()}
+
+    # -- state ----------------------------------------------------------------------
+    def get_state(self) -> dict[str, Any]:
+        return {"s": [float(x) for x in self.s], "t": self.t, "t0": self.t0, "k": self.k,
+                "turned": self.turned, "phase": self.phase, "dist": self.dist,
+                "out": dict(self.out)}
+
+    def set_state(self, st: dict[str, Any]) -> None:
+        self.s = np.array(st["s"], dtype=float)
+        self.t, self.t0, self.k = float(st["t"]), float(st["t0"]), int(st["k"])
+        self.turned, self.phase, self.dist = float(st["turned"]), int(st["phase"]), float(st["dist"])
+        self.out = dict(st["out"])

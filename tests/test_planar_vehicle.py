@@ -1,0 +1,113 @@
+"""The nonlinear planar towing vehicle (issue 13, item 3): closed forms, symmetry,
+standstill, and the consistency of its hitch outputs."""
+
+import math
+
+import numpy as np
+import pytest
+
+from towedwheel.params import ParameterError, PlanarCarParams
+from towedwheel.vehicle.planar import PlanarCar, magic_formula
+
+
+def run(c, t_end, h=1e-3, **inputs):
+    car = PlanarCar(c)
+    rows = []
+    for _ in range(int(round(t_end / h))):
+        car.step(h, **inputs)
+        rows.append(dict(car.out))
+    return car, {k: np.array([r[k] for r in rows]) for k in rows[0]}
+
+
+def test_magic_formula_slope_and_peak():
+    F = magic_formula(np.array([1e-7, 10.0]), 80e3, 0.9, 5000.0, 1.3, 0.0)
+    assert F[0] / 1e-7 == pytest.approx(80e3, rel=1e-9)          # B C D = C_alpha
+    a = np.linspace(0, 1.5, 30001)
+    assert magic_formula(a, 80e3, 0.9, 5000.0, 1.3, 0.0).max() == pytest.approx(4500.0,
+                                                                                 rel=1e-6)
+
+
+def test_drive_from_rest_and_braking_stop():
+    """From rest with a = 0.5 m/s^2: U = a t and X = a t^2/2 (RK4 exact for them);
+    from 2 m/s braking at 1 m/s^2: stops after 2 m (U0^2/(2 a), to the 1 ms sub-step)
+    and stays at rest, never reversing."""
+    car, r = run(PlanarCarParams(U0=0.0, manoeuvre=2, delta0=0.0, a_cmd0=0.5), 4.0)
+    t = np.arange(1, 4001) * 1e-3
+    assert np.max(np.abs(r["U"] - 0.5 * t)) < 1e-12
+    assert np.max(np.abs(r["X"] - 0.25 * t ** 2)) < 1e-12
+    car, r = run(PlanarCarParams(U0=2.0, manoeuvre=2, delta0=0.0, a_cmd0=-1.0), 4.0)
+    assert r["U"].min() == 0.0 and np.all(r["U"][2100:] == 0.0)
+    assert abs(r["X"][-1] - 2.0) < 2e-3
+    assert np.all(np.diff(r["X"]) >= -1e-12)               # it never rolls back
+
+
+def test_steady_cornering_matches_the_linear_single_track_model():
+    """Constant steering 0.05 rad at 5 m/s: the yaw rate follows the linear model's
+    r = U delta/(L + K U^2), K = (m/L)(b/C_f - a/C_r), at the current (slowly falling)
+    speed to 0.2 % (the Magic Formula's curvature at 0.3 deg of slip)."""
+    c = PlanarCarParams(manoeuvre=2, delta0=0.05, U0=5.0)
+    car, r = run(c, 20.0)
+    L = c.a_f + c.b_r
+    K = c.m_car / L * (c.b_r / c.C_f - c.a_f / c.C_r)
+    U = r["U"][-1]
+    assert r["r"][-1] == pytest.approx(U * c.delta0 / (L + K * U * U), rel=2e-3)
+
+
+def test_any_heading_frame_invariance():
+    """A turn started with the heading and position rotated by 2.3 rad: the same motion,
+    rotated (positions, heading, hitch velocity and acceleration) to 1e-9."""
+    th = 2.3
+    base = PlanarCarParams(manoeuvre=1, U0=0.6, turn_start=0.3, brake_start=8.0)
+    _, a = run(base, 10.0)
+    _, b = run(base.replace(psi_c0=th, X0=0.0, Y0=0.0), 10.0)
+    R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    for kx, ky in (("X", "Y"), ("v_hitch_x", "v_hitch_y"), ("a_hitch_x", "a_hitch_y")):
+        rot = R @ np.vstack([a[kx], a[ky]])
+        assert np.max(np.abs(rot[0] - b[kx])) < 1e-9 and np.max(np.abs(rot[1] - b[ky])) < 1e-9
+    assert np.max(np.abs(b["psi_c"] - a["psi_c"] - th)) < 1e-12
+    for k in ("U", "V", "r"):
+        assert np.max(np.abs(a[k] - b[k])) < 1e-12
+
+
+def test_turn_manoeuvre_turns_by_the_angle_then_stops():
+    """A 90 deg turn at 0.6 m/s with 0.5 rad of steering (yaw rate U delta/L = 0.115
+    rad/s: 14 s), then braking at 0.2 m/s^2 from 22 s: the heading ends within 2 % of
+    90 deg (the yaw overshoot once the steering is taken back), the car at rest."""
+    c = PlanarCarParams(manoeuvre=1, U0=0.6, delta0=0.5, turn_start=0.3,
+                        turn_angle=math.pi / 2, brake_start=22.0, brake_decel=0.2)
+    car, r = run(c, 26.0)
+    assert abs(car.out["psi_c"] / (math.pi / 2) - 1) < 0.02   # straightened after the turn
+    assert car.out["U"] == 0.0 and r["U"].min() == 0.0     # stopped, no reverse
+
+
+def test_hitch_velocity_and_acceleration_are_consistent():
+    """The hitch outputs form a consistent pair: their time integral is the hitch path
+    (positions from X, Y, psi_c and d) and the velocity's derivative is the acceleration,
+    to the 2nd-order finite-difference error (measured 1.7e-6 m/s and 1e-5 m/s^2 at
+    1 ms)."""
+    c = PlanarCarParams(manoeuvre=1, U0=0.6, turn_start=0.2, brake_start=6.0)
+    _, r = run(c, 8.0)
+    d = c.b_r + c.d_hitch
+    Px = r["X"] - d * np.cos(r["psi_c"])
+    Py = r["Y"] - d * np.sin(r["psi_c"])
+    h = 1e-3
+    assert np.max(np.abs((Px[2:] - Px[:-2]) / (2 * h) - r["v_hitch_x"][1:-1])) < 5e-6
+    assert np.max(np.abs((Py[2:] - Py[:-2]) / (2 * h) - r["v_hitch_y"][1:-1])) < 5e-6
+    smooth = slice(1, -1)
+    ax = (r["v_hitch_x"][2:] - r["v_hitch_x"][:-2]) / (2 * h)
+    ay = (r["v_hitch_y"][2:] - r["v_hitch_y"][:-2]) / (2 * h)
+    # away from the instants where the manoeuvre switches its steering (jumps in a)
+    ok = (np.abs(np.diff(r["delta_applied"]))[1:] == 0) & (
+        np.abs(np.diff(r["delta_applied"]))[:-1] == 0) & (
+        np.abs(np.diff(r["a_cmd_applied"]))[1:] == 0) & (
+        np.abs(np.diff(r["a_cmd_applied"]))[:-1] == 0)
+    assert np.max(np.abs(ax - r["a_hitch_x"][smooth])[ok]) < 1e-4
+    assert np.max(np.abs(ay - r["a_hitch_y"][smooth])[ok]) < 1e-4
+
+
+def test_bad_input_and_parameters():
+    car = PlanarCar(PlanarCarParams())
+    with pytest.raises(ParameterError, match="'delta'"):
+        car.step(1e-3, delta=float("nan"))
+    with pytest.raises(ParameterError, match="'mu'"):
+        PlanarCarParams(mu=0.0)
