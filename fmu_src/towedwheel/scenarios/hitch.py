@@ -92,36 +92,51 @@ def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu=None, sweep=None) 
                 entry["frf_peak_hz"] = float(f[j])
                 entry["frf_peak_rad_per_m"] = float(np.abs(Hpsi[j]))
             summary["runs"][name] = entry
-    _figure(out / "hitch_excitation.png", results, p)
+    _figure(out / "hitch_excitation.png", results, p, s)
     return summary
 
 
-def _figure(path, results, p):
+def _figure(path, results, p, s):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(3, 2, figsize=(11, 9))
+    speed = {"inside": s.v_inside, "outside": s.v_outside}
+    lab = {w: f"v = {speed[w]:g} m/s, {w} the linear island" for w in speed}
+    fig, ax = plt.subplots(3, 2, figsize=(11, 9.5))
     for j, man in enumerate(("lane_change", "sine_sweep")):
         for where in ("inside", "outside"):
             r = results[(man, where)]
-            ax[0, j].plot(r["time"], r["psi"], lw=0.7, label=f"{where} the island")
-            ax[1, j].plot(r["time"], r["F_hitch_y"], lw=0.7, label=where)
-        ax[0, j].set_title(man.replace("_", " "), fontsize=9)
+            ax[0, j].plot(r["time"], r["psi"], lw=0.7, label=lab[where])
+            ax[1, j].plot(r["time"], r["F_hitch_y"], lw=0.7, label=lab[where])
+        what = (f"hitch lane change, {s.lane_offset:g} m in {s.lane_duration:g} s"
+                if man == "lane_change" else
+                f"hitch sine sweep, {s.sweep_amplitude * 1e3:g} mm, "
+                f"{s.f_start:g}-{s.f_end:g} Hz")
+        ax[0, j].set_title(f"({'ab'[j]}) {what}", fontsize=9)
         ax[0, j].set_ylabel("psi [rad]")
         ax[1, j].set_ylabel("F_hitch_y [N]")
         ax[1, j].set_xlabel("t [s]")
-        ax[0, j].legend(fontsize=8)
+        ax[0, j].legend(fontsize=7)
+        ax[1, j].legend(fontsize=7)
     for where in ("inside", "outside"):
         f, Hpsi, HF = results[("frf", where)]
-        ax[2, 0].semilogy(f, np.abs(Hpsi), label=where)
-        ax[2, 1].semilogy(f, np.abs(HF), label=where)
-    ax[2, 0].axvline(p.f_n, color="0.5", ls="--", lw=0.8)
+        short = (f"{where}, v = {speed[where]:g} m/s"
+                 + (" (self-oscillating)" if where == "inside" else ""))
+        ax[2, 0].semilogy(f, np.abs(Hpsi), label=short)
+        ax[2, 1].semilogy(f, np.abs(HF), label=short)
+    for a in ax[2]:
+        a.axvline(p.f_n, color="0.5", ls="--", lw=0.8, label=f"f_n = {p.f_n:.2f} Hz")
     ax[2, 0].set_ylabel("|psi / y_hitch| [rad/m]")
     ax[2, 1].set_ylabel("|F_hitch_y / y_hitch| [N/m]")
-    for a in ax[2]:
+    ax[2, 0].set_title("(c) sine sweep: caster angle per hitch displacement", fontsize=9)
+    ax[2, 1].set_title("(d) sine sweep: hitch force per hitch displacement", fontsize=9)
+    for a, loc in zip(ax[2], ("lower left", "upper right")):
         a.set_xlabel("f [Hz]")
-        a.legend(fontsize=8)
+        a.legend(fontsize=7, loc=loc, framealpha=0.9)
+    fig.suptitle("Hitch motion at the Table 1 wheel: inside the linear island the wheel "
+                 "oscillates by itself (micro-shimmy), so the ratio there mixes the "
+                 "response with the self-excited motion", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
