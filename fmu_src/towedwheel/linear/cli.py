@@ -186,6 +186,10 @@ def _chart(args, mapper) -> int:
         for i, kw in enumerate(panels):
             if grid:
                 kw = dict(kw, n_grid=grid)
+            # progress on stderr: a panel takes 10-35 s (Hopf scans and certified counts)
+            print(f"chart {args.figure}: panel {i + 1}/{len(panels)} (Sigma = "
+                  f"{kw['Sigma']:g}, zeta = {kw['zeta']:g}, B = {kw['B']:g})",
+                  file=sys.stderr, flush=True)
             ch = chart_VL(**kw, mapper=mapper)
             stem = f"{args.figure}_{chr(ord('a') + i)}" if len(panels) > 1 else args.figure
             _write_chart(ch, out, stem)
@@ -197,6 +201,8 @@ def _chart(args, mapper) -> int:
         _check_positive("v-max", args.v_max)
         _check_positive("l-max", args.l_max)
         kw = {"v_range": (0.0, args.v_max), "l_range": (0.01, args.l_max), "mapper": mapper}
+        print("chart fig8a: Hopf curves and certified counts in the (v, l) plane",
+              file=sys.stderr, flush=True)
         if grid:
             kw["n_grid"] = grid
         ch = chart_vl(base, **kw)
