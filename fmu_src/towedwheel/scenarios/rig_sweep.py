@@ -166,7 +166,9 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
         w = csv.writer(fh)
         w.writerow(["v_m_s", "re_per_s", "f_hz", "n_unstable"])
         w.writerows(zip(lin["v"], lin["re_per_s"], lin["f_hz"], lin["n_unstable"]))
-    A = np.array(rows, dtype=float)
+    # the numeric columns (freq_large_hz may be null: a decayed run has no frequency;
+    # the CSV leaves that cell empty, docs/outputs.md)
+    A = np.array([r[:9] for r in rows], dtype=float)
     osc = (np.maximum(A[:, 2], A[:, 4]) > s.amp_threshold)
     unstable_v = lin["v"][lin["n_unstable"] > 0]
     slip = np.nanmax(A[:, 5:9], axis=1)
