@@ -48,3 +48,29 @@ def test_fig8a_chart_small(table2_path):
                   n_grid=(20, 12))
     assert ch.hopf["v"].size > 50 and ch.counts.shape == (12, 20)
     assert ch.counts.max() >= 2
+
+
+def test_shading_follows_the_boundary_not_the_grid():
+    """A disc of instability on a 20 x 20 grid with its boundary points: the raster
+    shading errs only along the boundary's pixel band, the nearest-grid shading along a
+    half-cell band; with a gap in the boundary it falls back to the grid, not worse."""
+    from towedwheel.plotting.charts import boundary_shading
+    xs = us = (np.arange(20) + 0.5) / 20
+    inside = lambda x, u: (x - 0.5) ** 2 + (u - 0.5) ** 2 < 0.3 ** 2  # noqa: E731
+    stable = ~inside(xs[None, :], us[:, None])
+    th = np.linspace(0, 2 * np.pi, 4000)
+    bx, bu = 0.5 + 0.3 * np.cos(th), 0.5 + 0.3 * np.sin(th)
+    X, U, val = boundary_shading(xs, us, stable, bx, bu, (0, 1), (0, 1), n=(400, 400))
+    truth = ~inside(X[None, :], U[:, None])
+    err = np.mean((val > 0.5) != truth)
+    jx = np.abs(X[:, None] - xs[None, :]).argmin(1)
+    ju = np.abs(U[:, None] - us[None, :]).argmin(1)
+    err_grid = np.mean(stable[np.ix_(ju, jx)] != truth)
+    # band of ~1 pixel (1/400) along a circumference 1.88: ~0.5 % of the area; the grid's
+    # half cell (1/40) band: ~3 %; assert a clear factor, not the exact numbers
+    assert err < 0.01 and err < 0.3 * err_grid, (err, err_grid)
+    gap = (th > 0.3) & (th < 6.0)                 # a wide gap joins inside and outside
+    _, _, val2 = boundary_shading(xs, us, stable, bx[gap], bu[gap], (0, 1), (0, 1),
+                                  n=(400, 400))
+    err2 = np.mean((val2 > 0.5) != truth)
+    assert err2 <= err_grid + 1e-12               # the grid's own error, never worse

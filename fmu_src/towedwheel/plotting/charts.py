@@ -73,12 +73,64 @@ def _legend(ax, *, undamped=False, sn=False, asymptotes=False, L1=False, est=Fal
     ax.legend(handles=h, fontsize=6.5, loc="upper right", framealpha=0.9)
 
 
+def boundary_shading(xs, us, stable, bx, bu, x_range, u_range, n=(640, 560), width=2):
+    """Stable/unstable on a fine raster whose domains follow the boundary points.
+
+    ``stable`` is the certified grid (rows: ``us``, columns: ``xs``); ``bx``, ``bu`` the
+    boundary points (Hopf, saddle-node), all in plot coordinates.  The raster pixels
+    within ``width`` pixels of a boundary point separate the others into connected
+    domains; a domain takes the value its grid points agree on.  Where they do not (a gap
+    in the boundary joins two domains), or where a domain holds no grid point, a pixel
+    takes the value of the nearest grid point: never worse than the grid itself.
+    Returns (x, u, values) for contourf; boundary pixels take their nearest domain's.
+    """
+    from scipy import ndimage
+
+    nx, nu = n
+    X = np.linspace(x_range[0], x_range[1], nx)
+    U = np.linspace(u_range[0], u_range[1], nu)
+    # nearest grid value for every pixel (the fallback, = today's stair steps)
+    jx = np.clip(np.searchsorted(xs, X), 1, len(xs) - 1)
+    jx -= (X - xs[jx - 1]) < (xs[jx] - X)
+    ju = np.clip(np.searchsorted(us, U), 1, len(us) - 1)
+    ju -= (U - us[ju - 1]) < (us[ju] - U)
+    near = stable[np.ix_(ju, jx)].astype(float)
+    wall = np.zeros((nu, nx), dtype=bool)
+    ok = np.isfinite(bx) & np.isfinite(bu)
+    px = np.round((np.asarray(bx)[ok] - x_range[0]) / (x_range[1] - x_range[0]) * (nx - 1))
+    pu = np.round((np.asarray(bu)[ok] - u_range[0]) / (u_range[1] - u_range[0]) * (nu - 1))
+    inside = (px >= 0) & (px < nx) & (pu >= 0) & (pu < nu)
+    wall[pu[inside].astype(int), px[inside].astype(int)] = True
+    wall = ndimage.binary_dilation(wall, iterations=width)
+    lab, nlab = ndimage.label(~wall)
+    out = near.copy()
+    gi = np.clip(np.round((us - u_range[0]) / (u_range[1] - u_range[0]) * (nu - 1)), 0,
+                 nu - 1).astype(int)
+    gj = np.clip(np.round((xs - x_range[0]) / (x_range[1] - x_range[0]) * (nx - 1)), 0,
+                 nx - 1).astype(int)
+    glab = lab[np.ix_(gi, gj)]
+    for k in range(1, nlab + 1):
+        vals = stable[glab == k]
+        if vals.size and (vals.all() or not vals.any()):
+            out[lab == k] = float(vals[0])
+    # boundary pixels: the value of the nearest non-boundary pixel
+    idx = ndimage.distance_transform_edt(wall, return_distances=False, return_indices=True)
+    out = out[idx[0], idx[1]]
+    return X, U, out
+
+
 def plot_chart_VL(ch, ax=None, title: str | None = None):
     """One (V, L) chart: shading from the certified counts, boundaries, asymptotes."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
-    stable = (ch.counts == 0).astype(float)
-    ax.contourf(ch.grid_V, ch.grid_L, stable, levels=[0.5, 1.5], colors=["0.85"], zorder=0)
+    stable = ch.counts == 0
+    bV = np.concatenate([ch.hopf.V, ch.sn_V]) if len(ch.hopf) else np.asarray(ch.sn_V)
+    bL = np.concatenate([ch.hopf.L, ch.sn_L]) if len(ch.hopf) else np.asarray(ch.sn_L)
+    u_rng = (float(_L_to_u(ch.L_range[0], ch.L_log)), float(_L_to_u(ch.L_range[1], ch.L_log)))
+    X, U, val = boundary_shading(ch.grid_V, np.asarray(_L_to_u(ch.grid_L, ch.L_log)),
+                                 stable, bV, np.asarray(_L_to_u(bL, ch.L_log)),
+                                 ch.V_range, u_rng)
+    ax.contourf(X, _u_to_L(U, ch.L_log), val, levels=[0.5, 1.5], colors=["0.85"], zorder=0)
     if ch.hopf_undamped is not None and len(ch.hopf_undamped):
         ax.plot(ch.hopf_undamped.V, ch.hopf_undamped.L, ",", color="0.45", zorder=2)
     if len(ch.hopf):
