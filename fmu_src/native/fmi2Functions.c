@@ -32,7 +32,7 @@
 #define MSG_LEN 1024
 #define SCHEME_LEN 64
 #define STATE_MAGIC 7.2317105e9   /* marks a TowedWheelNative state */
-#define STATE_VERSION 1.0
+#define STATE_VERSION 2.0   /* 2: step rule (cfl, dt_max, v of dt) in the state */
 
 typedef enum { PH_INSTANTIATED, PH_INIT, PH_STEP, PH_TERMINATED } phase_t;
 
@@ -225,7 +225,9 @@ static int build(Inst *c)
         ? tw_default_dt(core, c->val[TW_VR_v], c->val[TW_VR_cfl], c->val[TW_VR_dt_max])
         : c->val[TW_VR_dt];
     if (tw_core_start(core, c->t0, c->val[TW_VR_psi0], c->val[TW_VR_psidot0], NULL,
-                      c->val[TW_VR_v], c->val[TW_VR_w], c->val[TW_VR_wdot], dt) != TW_OK) {
+                      c->val[TW_VR_v], c->val[TW_VR_w], c->val[TW_VR_wdot], dt) != TW_OK
+        || (c->val[TW_VR_dt] == 0.0   /* default step: it follows the speed input */
+            && tw_set_step_rule(core, c->val[TW_VR_cfl], c->val[TW_VR_dt_max]) != TW_OK)) {
         snprintf(c->err, MSG_LEN, "%s", tw_message(core));
         tw_core_free(core);
         return TW_ERROR;

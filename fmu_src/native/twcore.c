@@ -203,6 +203,42 @@ double tw_default_dt(const tw_core *c, double v, double cfl, double dt_max)
     return dt_max;
 }
 
+static double grid_time(const double *st)
+{
+    return st[TW_ST_TBASE] + st[TW_ST_I] * st[TW_ST_DT];
+}
+
+int tw_set_step_rule(tw_core *c, double cfl, double dt_max)
+{
+    if (!(isfinite(cfl) && cfl >= 0.0)) {
+        snprintf(c->msg, TW_MSG, "option 'cfl' = %g is out of range: the Courant number of "
+                 "the step rule must be finite and >= 0 (0: dt fixed)", cfl);
+        return TW_ERROR;
+    }
+    if (cfl > 0.0 && !(isfinite(dt_max) && dt_max > 0.0)) {
+        snprintf(c->msg, TW_MSG, "option 'dt_max' = %g is out of range: it must be finite "
+                 "and > 0", dt_max);
+        return TW_ERROR;
+    }
+    c->st[TW_ST_CFL] = cfl;
+    c->st[TW_ST_DTMAX] = dt_max;
+    return TW_OK;
+}
+
+int tw_follow_speed(tw_core *c, double v)
+{
+    double *st = c->st, dt;
+    if (st[TW_ST_CFL] == 0.0 || v == st[TW_ST_VDT]) return 0;
+    dt = tw_default_dt(c, v, st[TW_ST_CFL], st[TW_ST_DTMAX]);
+    st[TW_ST_VDT] = v;
+    if (dt == st[TW_ST_DT]) return 0;
+    /* restart the grid here, so that t = t_base + i dt stays exact at the new dt */
+    st[TW_ST_TBASE] = grid_time(st);
+    st[TW_ST_I] = 0.0;
+    st[TW_ST_DT] = dt;
+    return 1;
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* tyre forces, energy, outputs                                                       */
 
@@ -857,11 +893,6 @@ static int finite_state(const tw_core *c)
     return 1;
 }
 
-static double grid_time(const double *st)
-{
-    return st[TW_ST_TBASE] + st[TW_ST_I] * st[TW_ST_DT];
-}
-
 int tw_grid_step(tw_core *c, double v, double w, double wdot)
 {
     double *st = c->st;
@@ -870,6 +901,7 @@ int tw_grid_step(tw_core *c, double v, double w, double wdot)
                  "t = %g s): set a saved state first", grid_time(st));
         return TW_ERROR;
     }
+    tw_follow_speed(c, v);
     tw_step_impl(c, v, w, wdot, st[TW_ST_DT]);
     st[TW_ST_I] += 1.0;
     st[TW_ST_NSTEPS] += 1.0;
@@ -887,7 +919,9 @@ long tw_run(tw_core *c, long nsteps, long every, double *rec, double v, double w
 {
     long s, r = 0;
     const double *out = c->st + TW_ST_OUT, *y = c->st + TW_ST_Y;
-    double dt = c->st[TW_ST_DT];
+    double dt;
+    tw_follow_speed(c, v);
+    dt = c->st[TW_ST_DT];
     for (s = 0; s < nsteps; s++) {
         *nrel += tw_step_impl(c, v, w, wdot, dt);
         if (!(isfinite(y[0]) && isfinite(y[1]) && isfinite(out[14]))) return -(s + 1);
@@ -990,6 +1024,7 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
         for (j = 0; j < n; j++) y[2 + j] = q0[j];
     st[TW_ST_TBASE] = t0;
     st[TW_ST_DT] = dt;
+    st[TW_ST_VDT] = v;   /* the step rule is off (cfl = 0) until tw_set_step_rule */
     st[TW_ST_E0] = stored_energy(c->par, n, c->W, y[1], y + 2);
     /* initial outputs: the right-hand side at the initial state */
     r = moment(c->par, n, c->x, c->W, y[0], y[1], y + 2, v, w, wdot);

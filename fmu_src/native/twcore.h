@@ -52,6 +52,9 @@ enum {
     TW_ST_STATUS,      /* 0 running, 1 failed (non-finite) */
     TW_ST_E0,          /* stored energy at the start, J */
     TW_ST_TCOMM,       /* driver: communication time, s */
+    TW_ST_CFL,         /* step rule: Courant number of dt = min(cfl h / v, dt_max); 0: dt fixed */
+    TW_ST_DTMAX,       /* step rule: dt_max, s */
+    TW_ST_VDT,         /* the speed v the current dt was chosen for, m/s */
     TW_ST_ACC,         /* 5 accumulated works: W_tow, W_visc, W_slip, W_edge, W_string */
     TW_ST_OUT = TW_ST_ACC + 5,          /* TW_NOUT outputs of the last step */
     TW_ST_SPREV = TW_ST_OUT + TW_NOUT,  /* driver: snapshot at the grid point before */
@@ -79,6 +82,13 @@ TW_API int tw_core_start(tw_core *c, double t0, double psi0, double psidot0,
                          const double *q0, double v, double w, double wdot, double dt);
 /* Default step of the fast scheme: min(cfl h / v, dt_max), dt_max if v = 0. */
 TW_API double tw_default_dt(const tw_core *c, double v, double cfl, double dt_max);
+/* The step follows the speed: with cfl > 0, whenever a grid step is taken at a speed v
+ * other than the one dt was chosen for, dt = tw_default_dt(v, cfl, dt_max) and the time
+ * grid restarts at the current time (t_base = t, i = 0).  cfl = 0 (the state after
+ * tw_core_start): dt stays fixed.  TW_ERROR on cfl < 0 or dt_max <= 0 (message). */
+TW_API int tw_set_step_rule(tw_core *c, double cfl, double dt_max);
+/* Apply the rule for speed v now; returns 1 if dt changed (grid restarted), else 0. */
+TW_API int tw_follow_speed(tw_core *c, double v);
 
 /* One fast step of size dt with inputs held; returns the relaxation solves. Does not
  * touch the step counter (the caller's bookkeeping, see tw_grid_step). */

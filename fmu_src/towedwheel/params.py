@@ -474,6 +474,9 @@ class SolverOptions:
     ``dt = 0`` means the scheme's default step: ``reference`` uses the paper's
     ``dt = 2a/(20 v (n-1))`` (section 4), ``fast`` uses ``dt = cfl * 2a/(v (n-1))``;
     both are capped by ``dt_max`` (so that v -> 0, standstill, needs no division by v).
+    The default step follows the speed: a step taken at a speed other than the one the
+    current dt was chosen for re-chooses dt and restarts the time grid there; a step set
+    by ``dt`` stays fixed.
     """
 
     n: float = _p("1", "number of mesh points on the contact patch [-a, a]",

@@ -37,6 +37,10 @@ MUTATIONS = [
                                     "term b Dq",
          file=C, old="rhs_i = W[i] * (r->sgn[i] * r->pd[i] - b * r->Dq[i]);",
          new="rhs_i = W[i] * (r->sgn[i] * r->pd[i]);"),
+    dict(id="c_step_fixed", what="C core: the internal step no longer follows the speed "
+                                 "(dt kept from the first speed, issue 12)",
+         file=C, old="if (st[TW_ST_CFL] == 0.0 || v == st[TW_ST_VDT]) return 0;",
+         new="if (1) return 0;", tests=["tests/test_step_follows_speed.py"]),
     dict(id="c_inflow_edge", what="C core: the leading edge L never treated as the inflow "
                                   "edge (characteristics from beyond L take the tail shape)",
          file=C, old="if (xdp > a && xdL < 0.0) {", new="if (xdp > a && xdL < -1e300) {"),

@@ -23,13 +23,15 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "NOUT", "NY", "NSNAP",
-           "ST_TBASE", "ST_I", "ST_DT", "ST_NSTEPS", "ST_STATUS", "ST_E0", "ST_TCOMM",
+           "ST_TBASE", "ST_I", "ST_DT", "ST_NSTEPS", "ST_STATUS", "ST_E0", "ST_TCOMM", "ST_CFL",
+           "ST_DTMAX", "ST_VDT",
            "ST_ACC", "ST_OUT", "ST_SPREV", "ST_SCURR", "ST_YOUT", "ST_Y", "OK", "DISCARD",
            "ERROR"]
 
 from .layout import (DISCARD, ERROR, NE, NOUT, NPROF, NSNAP, NY, OK, ST_ACC,  # noqa: F401
-                     ST_DT, ST_E0, ST_I, ST_NSTEPS, ST_OUT, ST_SCURR, ST_SPREV,
-                     ST_STATUS, ST_TBASE, ST_TCOMM, ST_Y, ST_YOUT)
+                     ST_CFL, ST_DT, ST_DTMAX, ST_E0, ST_I, ST_NSTEPS, ST_OUT,
+                     ST_SCURR, ST_SPREV, ST_STATUS, ST_TBASE, ST_TCOMM, ST_VDT, ST_Y,
+                     ST_YOUT)
 
 _EXT = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
 LIB_PATH = Path(__file__).resolve().parent / f"libtwcore{_EXT}"
@@ -59,6 +61,8 @@ def _load() -> C.CDLL:
         "tw_check_inputs": (_I, [_D, _D, _D, C.c_char_p, C.c_size_t]),
         "tw_core_start": (_I, [_P, _D, _D, _D, _P, _D, _D, _D, _D]),
         "tw_default_dt": (_D, [_P, _D, _D, _D]),
+        "tw_set_step_rule": (_I, [_P, _D, _D]),
+        "tw_follow_speed": (_I, [_P, _D]),
         "tw_step_impl": (_I, [_P, _D, _D, _D, _D]),
         "tw_grid_step": (_I, [_P, _D, _D, _D]),
         "tw_run": (_L, [_P, _L, _L, _P, _D, _D, _D, C.POINTER(_L)]),
@@ -157,6 +161,14 @@ class Core:
 
     def default_dt(self, v, cfl, dt_max) -> float:
         return lib.tw_default_dt(self._h, v, cfl, dt_max)
+
+    def set_step_rule(self, cfl, dt_max) -> None:
+        if lib.tw_set_step_rule(self._h, cfl, dt_max) != OK:
+            from ..params import ParameterError
+            raise ParameterError(self.message())
+
+    def follow_speed(self, v) -> bool:
+        return bool(lib.tw_follow_speed(self._h, v))
 
     def step_impl(self, v, w, wdot, dt) -> int:
         return lib.tw_step_impl(self._h, v, w, wdot, dt)

@@ -20,6 +20,13 @@ Schemes (coefficients are class attributes):
 
 Inputs (v, w, wdot) are validated by ``params.check_inputs`` at every step and held
 constant over the step.
+
+The default step follows the speed (``options.dt = 0``): a step taken at a speed other
+than the one the current dt was chosen for re-chooses dt = min(cfl h / v, dt_max) (the
+scheme's rule) and restarts the time grid at the current time (t_base = t, i = 0), so
+that the Courant number never exceeds the rule's and time stays t_base + i dt exactly
+while the speed is constant (bitwise the former trajectory at constant speed).  A step
+set by ``options.dt`` stays fixed.
 """
 
 from __future__ import annotations
@@ -112,6 +119,19 @@ class NonlinearSolver:
     def _step_impl(self, v: float, w: float, wdot: float, dt: float) -> None:
         raise NotImplementedError
 
+    def _follow_speed(self, v: float) -> bool:
+        """The step follows the speed (module docstring); True if dt changed."""
+        if self.options.dt != 0.0 or v == self.v_dt:
+            return False
+        dt = self._default_dt(v)
+        self.v_dt = v
+        if dt == self.dt:
+            return False
+        self.t_base = self.t
+        self.i = 0
+        self.dt = dt
+        return True
+
     def _work(self) -> None:
         n = self.n
         z = lambda: np.zeros(n)
@@ -144,6 +164,7 @@ class NonlinearSolver:
             v, w, wdot = self.inputs_at(self.t)
         else:
             check_inputs(v, w, wdot)
+        self._follow_speed(float(v))
         self._step_impl(float(v), float(w), float(wdot), self.dt)
         self.i += 1
         self.nsteps += 1
@@ -163,6 +184,7 @@ class NonlinearSolver:
             raise ParameterError(f"communication step h = {h} must be finite and >= 0")
         if h == 0.0:
             return
+        self._follow_speed(float(v))
         m = max(1, int(math.ceil(h / self.dt - 1e-9)))
         dt = h / m
         t_end = self.t + h
@@ -184,6 +206,7 @@ class NonlinearSolver:
         if self.status != "running":
             raise RuntimeError(f"attempt to step on a {self.status} solver")
         v, w, wdot = self.inputs_at(self.t)
+        self._follow_speed(v)
         if rec is None:
             rec = np.zeros((nsteps // every, len(OUTPUT_NAMES)))
         done = self._run_batch(int(nsteps), int(every), rec, v, w, wdot)
@@ -229,6 +252,7 @@ class NonlinearSolver:
             "q": [float(v) for v in self.y[2:]],
             "sliding": [bool(s) for s in self.w_S],
             "step": int(self.i), "t_base": float(self.t_base), "dt": float(self.dt),
+            "v_dt": float(self.v_dt),
             "acc": [float(a) for a in self.acc], "E0": float(self.E0),
             "out": [float(o) for o in self.out],
             "nsteps": int(self.nsteps), "status": self.status,
@@ -247,6 +271,7 @@ class NonlinearSolver:
         self.i = int(st["step"])
         self.t_base = float(st["t_base"])
         self.dt = float(st["dt"])
+        self.v_dt = float(st["v_dt"])
         self.acc[:] = st["acc"]
         self.E0 = float(st["E0"])
         self.out[:] = st["out"]
@@ -277,6 +302,7 @@ class ReferenceScheme(NonlinearSolver):
             K = _reference_kernels()
         n = self.n
         self.dt = dt
+        self.v_dt = v
         self.y = np.zeros(n + 2)
         self.y[0] = psi0
         self.y[1] = psidot0
@@ -392,6 +418,7 @@ class FastScheme(NonlinearSolver):
     dt = _state_field(_L.ST_DT, float, "grid step, s")
     nsteps = _state_field(_L.ST_NSTEPS, int, "steps taken")
     E0 = _state_field(_L.ST_E0, float, "stored energy at the start, J")
+    v_dt = _state_field(_L.ST_VDT, float, "the speed the current dt was chosen for, m/s")
     status = property(_get_status, _set_status)
 
     def _default_dt(self, v: float) -> float:
@@ -400,6 +427,8 @@ class FastScheme(NonlinearSolver):
     def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, dt) -> None:
         c = self._core
         c.start(t0, psi0, psidot0, q0, v, w, wdot, dt)
+        if self.options.dt == 0.0:    # the default step follows the speed (in the core)
+            c.set_step_rule(self.options.cfl, self.options.dt_max)
         self.y, self.acc, self.out, self.w_S, self.w_cache = c.y, c.acc, c.out, c.S, c.cache
 
     def _stored_energy(self) -> float:
@@ -408,6 +437,9 @@ class FastScheme(NonlinearSolver):
     def _step_impl(self, v, w, wdot, dt):
         self.nrelax += self._core.step_impl(v, w, wdot, dt)
         self.nfev += 3
+
+    def _follow_speed(self, v: float) -> bool:
+        return self._core.follow_speed(v)
 
     def _run_batch(self, nsteps, every, rec, v, w, wdot):
         done, nrel = self._core.run(nsteps, every, rec, v, w, wdot)

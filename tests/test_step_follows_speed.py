@@ -1,0 +1,158 @@
+"""The internal step follows the speed (issue 12 item 4).
+
+With the default step (``SolverOptions.dt = 0``) a step taken at a speed other than the
+one dt was chosen for re-chooses dt = min(cfl h / v, dt_max) and restarts the time grid
+at the current time.  Checked here: the Courant number of a speed ramp never exceeds the
+``cfl`` setting, time stays t_base + i dt, constant speed is untouched (bitwise), the
+communication-point driver's result still does not depend on the communication step, a
+roll-back across a speed change is bitwise, and a ramp 0.1 -> 0.6 m/s at the rig reaches
+the slip power of a run started at 0.6 m/s (the former fixed step does not).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from towedwheel.cosim import CoSimDriver
+from towedwheel.nonlinear import make_solver
+from towedwheel.params import SolverOptions, TowedWheelParams, load_params
+
+M = TowedWheelParams()
+
+
+def _ramp(t):
+    """0.1 m/s, then 0.5 m/s^2 up to 1.0 m/s (changes at every step), held."""
+    return 0.1 if t < 0.2 else min(1.0, 0.1 + 0.5 * (t - 0.2))
+
+
+@pytest.mark.parametrize("scheme,cfl", [("fast", 1.0), ("fast", 2.0), ("reference", None)])
+def test_courant_number_of_a_ramp_never_above_the_setting(scheme, cfl):
+    opts = SolverOptions(n=40, scheme=scheme, **({} if cfl is None else {"cfl": cfl}))
+    s = make_solver(M, opts, v=_ramp, psidot0=-1.0)
+    h = s.mesh.h
+    limit = cfl if cfl is not None else 1.0 / s.courant_divisor
+    courant, capped, dts = [], [], []
+    t_end = 2.2 if scheme == "fast" else 0.25     # the reference scheme: 20x more steps
+    while s.t < t_end:
+        v = s.v_fun(s.t)
+        s.step()
+        courant.append(v * s.dt / h)
+        dts.append(s.dt)
+        capped.append(min(limit, v * opts.dt_max / h))   # the rule: min(cfl h / v, dt_max)
+        # time is t_base + i dt with the grid restarted at each change (exact)
+        assert s.t == s.t_base + s.i * s.dt
+    courant = np.array(courant)
+    # 1e-12: the rounding of cfl h / v times v / h
+    assert courant.max() <= limit * (1 + 1e-12)
+    # the step follows: at every speed of the ramp the Courant number is the rule's,
+    # the setting itself or v dt_max / h where dt_max caps the step (1e-12 as above)
+    assert np.all(np.abs(courant / np.array(capped) - 1.0) < 1e-12)
+    # and the ramp did change the step: many distinct steps at the setting itself
+    assert np.sum(courant > limit * (1 - 1e-12)) > 100 and len(set(dts)) > 20
+    assert np.all(np.isfinite(s.y))
+
+
+def test_constant_speed_is_bitwise_the_fixed_step_run():
+    """At constant speed nothing changes: the default step equals dt set by hand."""
+    a = make_solver(M, SolverOptions(n=40), psidot0=-2.0)
+    b = make_solver(M, SolverOptions(n=40, dt=a.dt), psidot0=-2.0)
+    a.run(300)
+    for _ in range(300):
+        b.step()
+    assert np.array_equal(a.y, b.y) and np.array_equal(a.out, b.out) and a.t == b.t
+
+
+def test_fixed_step_set_by_the_user_stays_fixed():
+    s = make_solver(M, SolverOptions(n=40, dt=1e-4), v=_ramp, psidot0=-1.0)
+    for _ in range(3000):
+        s.step()
+    assert s.dt == 1e-4 and s.i == 3000
+
+
+def test_rollback_across_a_speed_change_is_bitwise():
+    s = make_solver(M, SolverOptions(n=40), v=_ramp, psidot0=-2.0)
+    while s.t < 0.15:
+        s.step()
+    st = json.loads(json.dumps(s.get_state()))
+    dt0 = s.dt
+    while s.t < 1.2:
+        s.step()
+    assert s.dt != dt0                              # the step changed after the roll-back point
+    y1, t1, dt1 = s.y.copy(), s.t, s.dt
+    s.set_state(st)
+    while s.t < 1.2:
+        s.step()
+    assert np.array_equal(s.y, y1) and s.t == t1 and s.dt == dt1
+
+
+def _driver_run(h, T=3.0):
+    """The compiled driver with the speed stepped at every 0.5 s (a common point of all
+    communication steps h used below)."""
+    s = make_solver(M, SolverOptions(n=40), psidot0=-2.0)
+    d = CoSimDriver(s)
+    k, rows = 0, {}
+    while k * h < T - 1e-12:
+        t = k * h
+        v = 0.5 + 0.5 * (int(round(t, 9) // 0.5) % 3)     # 0.5, 1.0, 1.5 m/s
+        d.do_step(t, h, v)
+        k += 1
+        rows[round(k * h, 9)] = (d.value("psi"), d.value("W_slip"))
+    return s, rows
+
+
+def test_driver_result_independent_of_communication_step_with_speed_steps():
+    runs = {h: _driver_run(h) for h in (0.5, 0.1, 0.01)}
+    s5, r5 = runs[0.5]
+    for h in (0.1, 0.01):
+        s, r = runs[h]
+        assert np.array_equal(s.y, s5.y)               # the same grid trajectory, bitwise
+        for t, val in r5.items():
+            # outputs at the common points: the same bracketing grid points; 1e-15 rad,
+            # 1e-14 J: the interpolation weight (t - t0)/(t1 - t0) from t summed by the
+            # master in different ways
+            assert abs(r[t][0] - val[0]) < 1e-15 and abs(r[t][1] - val[1]) < 1e-14
+
+
+def _rig_run(vfun, t_hold, T, opts, window=10.0):
+    """Steps with v(t) until t_hold, then v(t_hold) held (batch) until T; the last
+    window's mean slip power and amplitude, the largest Courant number."""
+    s = make_solver(load_params_rig(), opts, v=vfun, psidot0=0.05)
+    h, cmax = s.mesh.h, 0.0
+    while s.t < t_hold:
+        v = s.v_fun(s.t)
+        s.step()
+        cmax = max(cmax, v * s.dt / h)
+    v = vfun(s.t)
+    s.step()                                   # the held speed's own step from here
+    cmax = max(cmax, v * s.dt / h)
+    nrest, nw = int(round((T - s.t) / s.dt)), int(round(window / s.dt))
+    rec = s.run(nrest)[-nw:]
+    return rec[:, 11].mean(), 0.5 * (rec[:, 0].max() - rec[:, 0].min()), cmax
+
+
+def load_params_rig():
+    from pathlib import Path
+    return load_params(Path(__file__).resolve().parents[1] / "scenarios" / "params"
+                       / "table2_rig.toml")
+
+
+def test_sweep_reaches_the_slip_power_of_a_run_started_at_that_speed():
+    """Rig, n = 100: 0.1 m/s, a ramp to 0.6 m/s (inside the island: one attracting
+    orbit), held to 60 s, against a run at 0.6 m/s from the start.  Measured (docs/
+    bifurcation.md): slip power 0.11773 vs 0.11751 W (+0.19 %), amplitude 0.0091432 vs
+    0.0091450 rad; with the former step kept from 0.1 m/s (Courant 6): 0.0839 W."""
+    ramp = lambda t: 0.1 if t < 1.0 else min(0.6, 0.1 + 0.5 * (t - 1.0))
+    P_r, A_r, c_r = _rig_run(ramp, 2.0, 60.0, SolverOptions(n=100))
+    P_c, A_c, c_c = _rig_run(lambda t: 0.6, 0.0, 60.0, SolverOptions(n=100))
+    # 1e-12: rounding of cfl h / v; the setting is cfl = 1
+    assert c_r <= 1.0 + 1e-12 and c_c <= 1.0 + 1e-12
+    # 1 %: the window mean of the slip power still moves by 0.3 % between 60, 100 and
+    # 150 s of settling (measured, both runs); the fixed step is 29 % low
+    assert abs(P_r / P_c - 1.0) < 0.01
+    # 0.1 %: the amplitude has settled to 2e-4 relative at 60 s (measured)
+    assert abs(A_r / A_c - 1.0) < 1e-3
+    # the former behaviour (dt kept from 0.1 m/s) fails the 1 % band: the test can fail
+    dt01 = 2 * load_params_rig().a / 99 / 0.1
+    P_f, _, c_f = _rig_run(ramp, 2.0, 60.0, SolverOptions(n=100, dt=dt01))
+    assert c_f > 5.9 and abs(P_f / P_c - 1.0) > 0.2
