@@ -46,9 +46,11 @@ PKG = SRC / "towedwheel"
 SLAVE = SRC / "TowedWheel.py"
 CAR_SLAVE = SRC / "TowingCar.py"
 TYRE_SLAVE = SRC / "TyreModels.py"
+VEHICLE_SLAVE = SRC / "TowingVehicle.py"
 # slave file -> prefix of its bundled package name (unique per FMU and per build)
 SLAVES = {"TowedWheel": (SLAVE, "towedwheel_fmu"), "TowingCar": (CAR_SLAVE, "towingcar_fmu"),
-          "TyreModels": (TYRE_SLAVE, "tyremodels_fmu")}
+          "TyreModels": (TYRE_SLAVE, "tyremodels_fmu"),
+          "TowingVehicle": (VEHICLE_SLAVE, "towingvehicle_fmu")}
 
 
 def source_hash(slave: Path = SLAVE) -> str:
@@ -60,20 +62,32 @@ def source_hash(slave: Path = SLAVE) -> str:
     return h.hexdigest()[:10]
 
 
-def _car_table():
+def _plain_table(inputs: dict[str, str], params_cls, units: dict[str, str]):
+    """Variable table of a vehicle-like FMU: Real inputs {name: unit}, the fields of the
+    parameter dataclass, Real outputs {name: unit}."""
     from towedwheel.fmu_interface import FmuVar
-    from towedwheel.params import CarParams, describe_fields
-    from towedwheel.vehicle.bicycle import UNITS
+    from towedwheel.params import describe_fields
 
-    t = {"delta": FmuVar("delta", "Real", "input", "continuous", "rad", "", 0.0),
-         "F_hitch_x": FmuVar("F_hitch_x", "Real", "input", "continuous", "N", "", 0.0),
-         "F_hitch_y": FmuVar("F_hitch_y", "Real", "input", "continuous", "N", "", 0.0)}
-    for d in describe_fields(CarParams):
+    t = {n: FmuVar(n, "Real", "input", "continuous", u, "", 0.0) for n, u in inputs.items()}
+    for d in describe_fields(params_cls):
         t[d["name"]] = FmuVar(d["name"], "Real", "parameter", "fixed", d["unit"], "",
                               d["default"], d["range"])
-    for name, unit in UNITS.items():
+    for name, unit in units.items():
         t[name] = FmuVar(name, "Real", "output", "continuous", unit, "", 0.0)
     return t
+
+
+def _car_table():
+    from towedwheel.params import CarParams
+    from towedwheel.vehicle.bicycle import UNITS
+    return _plain_table({"delta": "rad", "F_hitch_x": "N", "F_hitch_y": "N"}, CarParams, UNITS)
+
+
+def _vehicle_table():
+    from towedwheel.params import PlanarCarParams
+    from towedwheel.vehicle.planar import UNITS
+    return _plain_table({"delta": "rad", "a_cmd": "m/s^2", "F_hitch_x": "N", "F_hitch_y": "N"},
+                        PlanarCarParams, UNITS)
 
 
 def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
@@ -85,6 +99,8 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     elif model == "TyreModels":
         from towedwheel.tyres.fmu_variables import tyre_by_name
         table = tyre_by_name()
+    elif model == "TowingVehicle":
+        table = _vehicle_table()
     else:
         table = _car_table()
     root = ET.fromstring(xml_bytes)
@@ -508,6 +524,9 @@ def main(argv=None) -> int:
     ap.add_argument("--car", action="store_true",
                     help="also build TowingCar.fmu, the towing vehicle of the "
                          "vehicle_lane_change scenario")
+    ap.add_argument("--vehicle", action="store_true",
+                    help="also build TowingVehicle.fmu, the nonlinear planar towing vehicle "
+                         "(any heading, drive and brake, start from rest)")
     ap.add_argument("--tyres", action="store_true",
                     help="also build TyreModels.fmu, the benchmark's reference tyre models "
                          "behind the caster-wheel tyre interface (towedwheel "
@@ -531,6 +550,8 @@ def main(argv=None) -> int:
         print(car)
     if args.tyres:
         print(build(Path(args.dest), "TyreModels"))
+    if args.vehicle:
+        print(build(Path(args.dest), "TowingVehicle"))
     if args.ssp:
         print(build_ssp(Path(args.dest), native, car))
     return 0

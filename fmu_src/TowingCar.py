@@ -11,8 +11,6 @@ own name.
 import importlib
 
 from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Causality, Fmi2Variability
-from pythonfmu.variables import Real
 
 _PKG = "towedwheel"
 
@@ -45,20 +43,10 @@ class TowingCar(_common.StatusSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, unit, desc in _IN:
-            setattr(self, name, 0.0)
-            self.register_variable(Real(name, causality=Fmi2Causality.input, description=desc))
-        self._fields = _params.describe_fields(_params.CarParams)
-        for d in self._fields:
-            setattr(self, d["name"], float(d["default"]))
-            self.register_variable(Real(d["name"], causality=Fmi2Causality.parameter,
-                                        variability=Fmi2Variability.fixed,
-                                        description=d["description"]))
+        self._fields = _common.register_plain(self, _IN, _params.CarParams, _car.OUTPUTS,
+                                              _DESC, self._output)
         for name in _car.OUTPUTS:
             setattr(self, "_o_" + name, 0.0)
-            self.register_variable(Real(name, causality=Fmi2Causality.output,
-                                        description=_DESC[name],
-                                        getter=(lambda n=name: self._output(n))))
         self._model = None
 
     def _initialise(self):

@@ -111,3 +111,28 @@ def test_bad_input_and_parameters():
         car.step(1e-3, delta=float("nan"))
     with pytest.raises(ParameterError, match="'mu'"):
         PlanarCarParams(mu=0.0)
+
+
+@pytest.mark.fmu
+def test_towing_vehicle_fmu_equals_the_model(tmp_path):
+    """TowingVehicle.fmu (pythonfmu, built by build_fmu.py --vehicle): fmpy validates it,
+    and its turn manoeuvre through fmpy equals the native model to round-off."""
+    import sys
+    from pathlib import Path
+
+    import fmpy
+    from fmpy.validation import validate_fmu
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    import build_fmu
+    fmu = build_fmu.build(tmp_path, "TowingVehicle")
+    assert validate_fmu(str(fmu)) == []
+    start = {"manoeuvre": 1.0, "U0": 0.6, "delta0": 0.5, "turn_start": 0.3,
+             "brake_start": 3.0}
+    r = fmpy.simulate_fmu(str(fmu), stop_time=4.0, output_interval=1e-3,
+                          start_values=start, output=["psi_c", "v_hitch_x", "a_hitch_y"])
+    car, ref = run(PlanarCarParams(manoeuvre=1, U0=0.6, delta0=0.5, turn_start=0.3,
+                                   brake_start=3.0), 4.0)
+    # fmpy's communication steps are differences of its time points (round-off apart
+    # from 1 ms), so the RK4 steps differ in the last bits: 8e-16 rad measured
+    for k in ("psi_c", "v_hitch_x", "a_hitch_y"):
+        assert np.max(np.abs(r[k][1:] - ref[k])) < 1e-12, k

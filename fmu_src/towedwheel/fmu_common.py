@@ -68,6 +68,28 @@ def scalar_variable(var, getter=None):
     return _TYPES[var.type](var.name, **kw)
 
 
+def register_plain(slave, inputs, params_cls, outputs, descriptions, getter) -> list[dict]:
+    """Register a vehicle-like slave's variables: Real ``inputs`` ((name, unit,
+    description), start 0), the fields of the parameter dataclass ``params_cls`` (fixed
+    parameters, their defaults as start values) and Real ``outputs`` read through
+    ``getter(name)``.  Returns the parameter fields (``params.describe_fields``)."""
+    from .params import describe_fields
+    for name, _unit, desc in inputs:
+        setattr(slave, name, 0.0)
+        slave.register_variable(Real(name, causality=Fmi2Causality.input, description=desc))
+    fields = describe_fields(params_cls)
+    for d in fields:
+        setattr(slave, d["name"], float(d["default"]))
+        slave.register_variable(Real(d["name"], causality=Fmi2Causality.parameter,
+                                     variability=Fmi2Variability.fixed,
+                                     description=d["description"]))
+    for name in outputs:
+        slave.register_variable(Real(name, causality=Fmi2Causality.output,
+                                     description=descriptions[name],
+                                     getter=(lambda n=name: getter(n))))
+    return fields
+
+
 def binary_path(resources: str | None, model_identifier: str) -> Path | None:
     """The FMU binary the importer loaded: ``<fmu root>/binaries/linux64/<model>.so``.
 

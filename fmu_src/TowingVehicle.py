@@ -1,0 +1,89 @@
+"""FMI 2.0 co-simulation slave ``TowingVehicle``: the nonlinear planar towing vehicle.
+
+A thin adapter over ``towedwheel.vehicle.planar.PlanarCar`` (single track, Magic-Formula
+axles, any heading, drive/brake demand, standstill; hitch point behind the rear axle).
+Inputs: steering ``delta``, drive/brake demand ``a_cmd`` and the trailer's ``F_hitch_x``,
+``F_hitch_y`` (ground frame).  Outputs: the hitch velocity and acceleration in the ground
+frame (``v_hitch_x``, ``v_hitch_y``, ``a_hitch_x``, ``a_hitch_y``, a consistent pair),
+and ``v``, ``w``, ``wdot`` (the same hitch velocity and lateral acceleration under
+TowedWheel's current input names).  No physics here; life cycle and statuses as in
+TowedWheel.py (``towedwheel.fmu_common.StatusSlave``).
+"""
+
+import importlib
+
+from pythonfmu.default_experiment import DefaultExperiment
+
+_PKG = "towedwheel"
+
+_params = importlib.import_module(_PKG + ".params")
+_veh = importlib.import_module(_PKG + ".vehicle.planar")
+_common = importlib.import_module(_PKG + ".fmu_common")
+
+_IN = (("delta", "rad", "steering angle (manoeuvre 0), positive to the left"),
+       ("a_cmd", "m/s^2", "drive (> 0) or brake (< 0) demand (manoeuvre 0)"),
+       ("F_hitch_x", "N", "TowedWheel's F_hitch_x: force of the king pin on the towed "
+                          "structure along X (the vehicle receives its negative)"),
+       ("F_hitch_y", "N", "TowedWheel's F_hitch_y: force of the king pin on the towed "
+                          "structure along Y (the vehicle receives its negative)"))
+_DESC = {"X": "position of the centre of mass along X", "Y": "position of the centre of "
+         "mass along Y", "psi_c": "heading of the vehicle (any angle)",
+         "U": "forward speed of the centre of mass (vehicle frame)",
+         "V": "lateral speed of the centre of mass (vehicle frame)", "r": "yaw rate",
+         "v_hitch_x": "hitch velocity along the ground X axis",
+         "v_hitch_y": "hitch velocity along the ground Y axis",
+         "a_hitch_x": "hitch acceleration along X", "a_hitch_y": "hitch acceleration along Y",
+         "v": "= v_hitch_x (TowedWheel input v)", "w": "= v_hitch_y (TowedWheel input w)",
+         "wdot": "= a_hitch_y (TowedWheel input wdot)",
+         "delta_applied": "steering angle applied", "a_cmd_applied": "drive/brake demand applied",
+         "F_yf": "lateral force of the front axle", "F_yr": "lateral force of the rear axle",
+         "P_hitch": "power the vehicle delivers to the trailer through the hitch",
+         "P_drive": "drive (> 0) or brake (< 0) power"}
+
+
+class TowingVehicle(_common.StatusSlave):
+    author = "towedwheel developers"
+    description = ("Nonlinear planar single-track towing vehicle (Magic-Formula axles, any "
+                   "heading, drive and brake) with a hitch behind the rear axle")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=30.0, step_size=1e-3)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._fields = _common.register_plain(self, _IN, _params.PlanarCarParams,
+                                              _veh.OUTPUTS, _DESC, self._output)
+        self._model = None
+
+    def _initialise(self):
+        self._model = None
+        c = _params.PlanarCarParams(**{d["name"]: getattr(self, d["name"])
+                                       for d in self._fields})
+        self._model = _veh.PlanarCar(c, self._t0)
+
+    def _output(self, name):
+        # before initialisation ends: the vehicle at its initial state (so that a master
+        # transferring values in initialisation mode hands the trailer the right speed)
+        if self._model is None:
+            try:
+                c = _params.PlanarCarParams(**{d["name"]: getattr(self, d["name"])
+                                               for d in self._fields})
+            except _params.ParameterError:
+                return 0.0
+            return float(_veh.PlanarCar(c, self._t0).out[name])
+        return float(self._model.out[name])
+
+    def _step(self, t, h):
+        self._model.step(h, self.delta, self.a_cmd, self.F_hitch_x, self.F_hitch_y)
+
+    def _model_ready(self):
+        return self._model is not None
+
+    def _model_state(self):
+        return self._model.get_state()
+
+    def _restore_model(self, state):
+        if state is None:
+            self._model = None
+            return
+        if self._model is None:
+            self._initialise()
+        self._model.set_state(state)
