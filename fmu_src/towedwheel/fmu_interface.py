@@ -32,11 +32,20 @@ class FmuVar:
 
     @property
     def min(self):
-        return None if self.range is None or math.isinf(self.range.lo) else self.range.lo
+        """The smallest value initialisation accepts (FMI's min is inclusive: an open
+        lower end, such as k > 0, is declared as the next double above it)."""
+        r = self.range
+        if r is None or math.isinf(r.lo):
+            return None
+        return math.nextafter(r.lo, math.inf) if r.lo_open else r.lo
 
     @property
     def max(self):
-        return None if self.range is None or math.isinf(self.range.hi) else self.range.hi
+        """The largest value initialisation accepts (an open upper end likewise)."""
+        r = self.range
+        if r is None or math.isinf(r.hi):
+            return None
+        return math.nextafter(r.hi, -math.inf) if r.hi_open else r.hi
 
 
 def _variables() -> list[FmuVar]:
