@@ -53,7 +53,8 @@ def test_fig8a_chart_small(table2_path):
 def test_shading_follows_the_boundary_not_the_grid():
     """A disc of instability on a 20 x 20 grid with its boundary points: the raster
     shading errs only along the boundary's pixel band, the nearest-grid shading along a
-    half-cell band; with a gap in the boundary it falls back to the grid, not worse."""
+    half-cell band; with a gap in the boundary the sides mix only near the gap, still
+    better than the grid (measured: 0.08 %, 0.20 % with the gap, grid 1.9 %)."""
     from towedwheel.plotting.charts import boundary_shading
     xs = us = (np.arange(20) + 0.5) / 20
     inside = lambda x, u: (x - 0.5) ** 2 + (u - 0.5) ** 2 < 0.3 ** 2  # noqa: E731
@@ -73,4 +74,4 @@ def test_shading_follows_the_boundary_not_the_grid():
     _, _, val2 = boundary_shading(xs, us, stable, bx[gap], bu[gap], (0, 1), (0, 1),
                                   n=(400, 400))
     err2 = np.mean((val2 > 0.5) != truth)
-    assert err2 <= err_grid + 1e-12               # the grid's own error, never worse
+    assert err2 < 0.3 * err_grid, (err2, err_grid)   # the gap costs only near the gap

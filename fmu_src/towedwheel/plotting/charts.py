@@ -78,23 +78,23 @@ def boundary_shading(xs, us, stable, bx, bu, x_range, u_range, n=(640, 560), wid
 
     ``stable`` is the certified grid (rows: ``us``, columns: ``xs``); ``bx``, ``bu`` the
     boundary points (Hopf, saddle-node), all in plot coordinates.  The raster pixels
-    within ``width`` pixels of a boundary point separate the others into connected
-    domains; a domain takes the value its grid points agree on.  Where they do not (a gap
-    in the boundary joins two domains), or where a domain holds no grid point, a pixel
-    takes the value of the nearest grid point: never worse than the grid itself.
-    Returns (x, u, values) for contourf; boundary pixels take their nearest domain's.
+    within ``width`` pixels of a boundary point are walls; every grid point seeds its
+    value at its pixel and the values spread pixel by pixel around the walls (a
+    geodesic Voronoi partition), so a pixel takes the value of the nearest grid point it
+    can reach without crossing a boundary.  Where the boundary has a gap the two sides
+    mix only near the gap; pixels no seed reaches take the nearest grid point's value.
+    Returns (x, u, values) for contourf.
     """
     from scipy import ndimage
 
     nx, nu = n
     X = np.linspace(x_range[0], x_range[1], nx)
     U = np.linspace(u_range[0], u_range[1], nu)
-    # nearest grid value for every pixel (the fallback, = today's stair steps)
     jx = np.clip(np.searchsorted(xs, X), 1, len(xs) - 1)
     jx -= (X - xs[jx - 1]) < (xs[jx] - X)
     ju = np.clip(np.searchsorted(us, U), 1, len(us) - 1)
     ju -= (U - us[ju - 1]) < (us[ju] - U)
-    near = stable[np.ix_(ju, jx)].astype(float)
+    near = stable[np.ix_(ju, jx)].astype(np.int8) + 1          # 1 unstable, 2 stable
     wall = np.zeros((nu, nx), dtype=bool)
     ok = np.isfinite(bx) & np.isfinite(bu)
     px = np.round((np.asarray(bx)[ok] - x_range[0]) / (x_range[1] - x_range[0]) * (nx - 1))
@@ -102,21 +102,37 @@ def boundary_shading(xs, us, stable, bx, bu, x_range, u_range, n=(640, 560), wid
     inside = (px >= 0) & (px < nx) & (pu >= 0) & (pu < nu)
     wall[pu[inside].astype(int), px[inside].astype(int)] = True
     wall = ndimage.binary_dilation(wall, iterations=width)
-    lab, nlab = ndimage.label(~wall)
-    out = near.copy()
-    gi = np.clip(np.round((us - u_range[0]) / (u_range[1] - u_range[0]) * (nu - 1)), 0,
-                 nu - 1).astype(int)
-    gj = np.clip(np.round((xs - x_range[0]) / (x_range[1] - x_range[0]) * (nx - 1)), 0,
-                 nx - 1).astype(int)
-    glab = lab[np.ix_(gi, gj)]
-    for k in range(1, nlab + 1):
-        vals = stable[glab == k]
-        if vals.size and (vals.all() or not vals.any()):
-            out[lab == k] = float(vals[0])
-    # boundary pixels: the value of the nearest non-boundary pixel
+    val = np.zeros((nu, nx), dtype=np.int8)                     # 0: not reached yet
+    gi = np.round((us - u_range[0]) / (u_range[1] - u_range[0]) * (nu - 1)).astype(int)
+    gj = np.round((xs - x_range[0]) / (x_range[1] - x_range[0]) * (nx - 1)).astype(int)
+    okg = (gi >= 0) & (gi < nu)
+    okj = (gj >= 0) & (gj < nx)
+    seeds = (stable.astype(np.int8) + 1)[np.ix_(okg, okj)]
+    GI, GJ = np.meshgrid(gi[okg], gj[okj], indexing="ij")
+    free = ~wall[GI, GJ]
+    val[GI[free], GJ[free]] = seeds[free]
+    for _ in range(nx + nu):                                   # spread around the walls
+        todo = (val == 0) & ~wall
+        if not todo.any():
+            break
+        grown = val.copy()
+        for sh, ax_ in ((1, 0), (-1, 0), (1, 1), (-1, 1)):
+            nb = np.roll(val, sh, axis=ax_)
+            # no wrap-around at the raster's edges
+            if ax_ == 0:
+                nb[0 if sh == 1 else -1, :] = 0
+            else:
+                nb[:, 0 if sh == 1 else -1] = 0
+            take = todo & (grown == 0) & (nb > 0)
+            grown[take] = nb[take]
+        if np.array_equal(grown, val):
+            break
+        val = grown
+    val = np.where(val == 0, near, val)                         # unreached: nearest grid
+    # wall pixels: the value of the nearest non-wall pixel
     idx = ndimage.distance_transform_edt(wall, return_distances=False, return_indices=True)
-    out = out[idx[0], idx[1]]
-    return X, U, out
+    val = val[idx[0], idx[1]]
+    return X, U, (val == 2).astype(float)
 
 
 def plot_chart_VL(ch, ax=None, title: str | None = None):
@@ -160,8 +176,10 @@ def plot_chart_vl(ch, ax=None, title: str | None = None):
     """Fig. 8a: the rig's chart in (v, l) with the eq. (17) asymptotes dashed."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
-    stable = (ch.counts == 0).astype(float)
-    ax.contourf(ch.grid_v, ch.grid_l, stable, levels=[0.5, 1.5], colors=["0.85"], zorder=0)
+    X, Y, val = boundary_shading(ch.grid_v, ch.grid_l, ch.counts == 0,
+                                 np.asarray(ch.hopf["v"]), np.asarray(ch.hopf["l"]),
+                                 ch.v_range, ch.l_range)
+    ax.contourf(X, Y, val, levels=[0.5, 1.5], colors=["0.85"], zorder=0)
     ax.plot(ch.hopf["v"], ch.hopf["l"], ".", ms=1.2, color="k", zorder=3)
     e = ch.estimate
     ax.plot(e["v_lo"], e["l"], "--", color="tab:red", lw=0.9)
