@@ -55,8 +55,7 @@ class TowedWheel(_common.StatusSlave):
         params = _iface.build_params(vals)
         options = _iface.build_options(vals)
         solver = _nl.make_solver(params, options, t0=self._t0, psi0=vals["psi0"],
-                                 psidot0=vals["psidot0"], v=vals["v"], w=vals["w"],
-                                 wdot=vals["wdot"])
+                                 psidot0=vals["psidot0"], **_iface.solver_inputs(vals))
         self._driver = _cosim.CoSimDriver(solver, self._t0)
 
     def _output(self, name, i):
@@ -68,7 +67,8 @@ class TowedWheel(_common.StatusSlave):
         return float(d.y[i])
 
     def _step(self, t, h):
-        self._driver.do_step(t, h, self.v, self.w, self.wdot)
+        self._driver.do_step(t, h, v=self.v_hitch_x, w=self.v_hitch_y, wdot=self.a_hitch_y,
+                             vdot=self.a_hitch_x)
 
     # -- FMU state: the whole solver state (JSON-able, pythonfmu's default serialisation)
     def _model_ready(self):

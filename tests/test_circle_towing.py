@@ -4,8 +4,8 @@ The king pin moves on a circle of radius R at U = 0.05 m/s (hitch velocity
 U (cos Omega t, sin Omega t), Omega = U/R, and its lateral acceleration).  The caster
 settles at the angle psi_rel = -arcsin((l/R) l/(l + t_p)) from the hitch velocity, the
 rigid value arcsin(l/R) corrected by the string's pneumatic trail t_p = C_M/C_alpha
-(12 % at Table 1).  The hitch's longitudinal acceleration -U Omega sin(Omega t) is not an
-input of the solver yet; its inertia moment m l_c U^2/R is below 1e-5 of the tyre's here.
+(12 % at Table 1).  Both components of the hitch acceleration U Omega (-sin, cos) are
+given (a consistent pair with the velocity).
 """
 
 import math
@@ -21,7 +21,8 @@ U = 0.05
 def settled_relative_angle(p, R, sliding):
     Om = U / R
     inputs = {"v": lambda t: U * math.cos(Om * t), "w": lambda t: U * math.sin(Om * t),
-              "wdot": lambda t: U * Om * math.cos(Om * t)}
+              "wdot": lambda t: U * Om * math.cos(Om * t),
+              "vdot": lambda t: -U * Om * math.sin(Om * t)}
     r = simulate(p, SolverOptions(sliding=sliding), t_end=0.6 * R / U, inputs=inputs,
                  initial={"psi0": 0.0, "psidot0": 0.0})
     return float(r["psi"][-1] - Om * r.time[-1])

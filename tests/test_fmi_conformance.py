@@ -169,7 +169,7 @@ def test_inputs_and_fixed_parameters_before_initialisation_accepted(dirs):
     s.fmu.enterInitializationMode()
     assert s.set("n", 50) == 0                       # initialisation mode: allowed
     assert s.status("exitInitializationMode") == 0
-    assert s.set("v", 0.3) == 0                      # an input: allowed while stepping
+    assert s.set("v_hitch_x", 0.3) == 0                      # an input: allowed while stepping
     assert s.get("k") == 60000.0 and s.get("n") == 50
     s.free()
 
@@ -252,15 +252,17 @@ def test_corrupt_serialised_state_refused_not_fatal(dirs):
 
 # -- messages reach the user -----------------------------------------------------------
 def test_messages_reach_fmpy_without_debug_logging(dirs):
-    """simulate_fmu with a bad start value of the input v (debug logging off): fmpy
-    raises with the status and its logger received the reason, naming v and its range."""
+    """simulate_fmu with a bad start value of the input v_hitch_x (debug logging off):
+    fmpy raises with the status and its logger received the reason, naming the input and
+    its range."""
     got = []
     with pytest.raises(FMICallException) as e:
         fmpy.simulate_fmu(dirs["TowedWheel"], stop_time=0.01, output_interval=1e-3,
-                          start_values={"v": -0.3},
+                          start_values={"v_hitch_x": -2000.0},
                           logger=lambda env, inst, st, cat, msg: got.append((st, msg)))
-    assert e.value.status == ERROR                   # the model cannot start with v < 0
-    assert any(st == ERROR and b"'v'" in msg and b"[0, 1000]" in msg for st, msg in got), got
+    assert e.value.status == ERROR                   # the model cannot start out of range
+    assert any(st == ERROR and b"'v_hitch_x'" in msg and b"[-1000, 1000]" in msg
+               for st, msg in got), got
 
 
 def test_ok_messages_only_with_debug_logging(dirs):
@@ -270,9 +272,9 @@ def test_ok_messages_only_with_debug_logging(dirs):
         s.fmu.setupExperiment(startTime=0.0)
         s.fmu.enterInitializationMode()
         s.fmu.exitInitializationMode()
-        s.fmu.setReal([s.vr["v"]], [math.nan])
+        s.fmu.setReal([s.vr["v_hitch_x"]], [math.nan])
         assert s.status("doStep", 0.0, 1e-3) == DISCARD
-        assert s.log.has(DISCARD, "'v'")             # warnings and worse: always
+        assert s.log.has(DISCARD, "'v_hitch_x'")     # warnings and worse: always
     quiet.free()
     loud.free()
 
@@ -284,7 +286,7 @@ def test_default_experiment_is_fig5_with_sliding(dirs):
     assert (float(de.startTime), float(de.stopTime), float(de.stepSize)) == (0.0, 20.0, 1e-3)
     start = {v.name: v.start for v in md.modelVariables}
     assert float(start["psidot0"]) == -2.0 and start["sliding"] == "true"
-    assert float(start["v"]) == 0.2978 and float(start["l"]) == 0.1975   # Table 1, M
+    assert float(start["v_hitch_x"]) == 0.2978 and float(start["l"]) == 0.1975   # Table 1, M
     r = fmpy.simulate_fmu(dirs["TowedWheel"], stop_time=1.0, output=["psi", "W_slip"])
     ref = fmpy.simulate_fmu(dirs["TowedWheel"], stop_time=1.0, output=["psi", "W_slip"],
                             start_values={"psidot0": -2.0, "sliding": True})
@@ -298,12 +300,14 @@ def test_scenario_runner_reports_fmu_errors(dirs):
     from towedwheel.params import TowedWheelParams
     from towedwheel.scenarios.fmu_runner import FmuError, run_fmu
 
-    # a towing speed that turns negative at t = 2 ms: fmpy alone stops quietly there
-    inputs = np.array([[0.0, 0.3, 0.0, 0.0], [0.005, -1.0, 0.0, 0.0], [0.01, -1.0, 0.0, 0.0]])
+    # a hitch velocity out of range (fmpy interpolates it linearly: below -1000 m/s from
+    # t = 2.5 ms, so the step from 3 ms is rejected): fmpy alone stops quietly there
+    inputs = np.array([[0.0, 0.3, 0.0, 0.0], [0.005, -2000.0, 0.0, 0.0],
+                       [0.01, -2000.0, 0.0, 0.0]])
     with pytest.raises(FmuError) as e:
         run_fmu(dirs["TowedWheel"], TowedWheelParams(), t_end=0.01, h=1e-3, inputs=inputs)
     msg = str(e.value)
-    assert "stopped at t = 0.002 s of 0.01 s" in msg and "'v'" in msg and "[0, 1000]" in msg
+    assert "stopped at t = 0.003 s of 0.01 s" in msg and "'v_hitch_x'" in msg and "[-1000, 1000]" in msg
     with pytest.raises(FmuError) as e:
         run_fmu(dirs["TowedWheel"], TowedWheelParams(), t_end=0.01, h=1e-3, dt=-1.0)
     assert "status 3" in str(e.value) and "'dt'" in str(e.value)

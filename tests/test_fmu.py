@@ -52,7 +52,7 @@ def test_validate(fmu_path):
     assert r.returncode == 0 and "No problems found" in r.stdout     # `fmpy validate`
     md = read_model_description(fmu_path)
     units = {v.name: v.unit for v in md.modelVariables}
-    assert units["v"] == "m/s" and units["k"] == "N/m^2" and units["P_slip"] == "W"
+    assert units["v_hitch_x"] == "m/s" and units["k"] == "N/m^2" and units["P_slip"] == "W"
     k = [v for v in md.modelVariables if v.name == "k"][0]
     assert float(k.min) == math.nextafter(0.0, 1.0) and k.description   # k > 0: open end
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
@@ -98,7 +98,7 @@ def test_fmpy_time_varying_inputs(unzipped, h):
     t = np.round(np.arange(0.0, t_end + h / 2, h), 12)
     u = _lane_change_inputs(t)
     sig = np.array(list(zip(t, u[:, 0], u[:, 1], u[:, 2])),
-                   dtype=[("time", float), ("v", float), ("w", float), ("wdot", float)])
+                   dtype=[("time", float), ("v_hitch_x", float), ("v_hitch_y", float), ("a_hitch_y", float)])
     r = fmpy.simulate_fmu(unzipped, stop_time=t_end, output_interval=h, input=sig,
                           start_values={"psidot0": -2.0}, output=["psi", "F_hitch_y"])
     assert np.allclose(r["time"], t, atol=1e-12)
@@ -194,8 +194,9 @@ def test_reset_and_two_instances(unzipped):
         f.freeInstance()
 
 
-@pytest.mark.parametrize("name,value", [("v", math.nan), ("v", -0.1), ("w", math.inf),
-                                        ("wdot", math.nan)])
+@pytest.mark.parametrize("name,value", [("v_hitch_x", math.nan), ("v_hitch_x", -2000.0),
+                                        ("v_hitch_y", math.inf), ("a_hitch_y", math.nan),
+                                        ("a_hitch_x", math.nan)])
 def test_bad_input_is_discarded_and_state_can_be_restored(unzipped, name, value):
     log = Logger()
     fmu, vr = _slave(unzipped, logger=log, start={"psidot0": -2.0})

@@ -15,8 +15,22 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
-from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE,  # noqa: E402
+                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE)
 from fmpy.model_description import read_model_description  # noqa: E402
+
+
+def _callbacks():
+    """Callbacks of our own, kept alive with the slave.  fmpy's default callbacks go
+    through one process-wide logger proxy that a run with a custom logger (other test
+    files: simulate_fmu(logger=...)) re-targets and leaves dangling: an FMU message
+    (here: the refused k = 0) then crashes the process in the proxy."""
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda env, inst, st, cat, msg: None)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    return cb
 
 pytestmark = pytest.mark.fmu
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,7 +51,8 @@ def _instance(unzipped, name, start):
     vr = {v.name: v.valueReference for v in md.modelVariables}
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    s.instantiate()
+    s._own_callbacks = _callbacks()        # referenced by the instance: keep alive
+    s.instantiate(callbacks=s._own_callbacks)
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     for k, val in start.items():
@@ -56,7 +71,7 @@ def _instance(unzipped, name, start):
 def _steps(s, vr, t, h, n, v):
     out = []
     for _ in range(n):
-        s.setReal([vr["v"]], [v])
+        s.setReal([vr["v_hitch_x"]], [v])
         s.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         t += h
         out.append(s.getReal([vr["psi"], vr["W_slip"], vr["q_L"]]))

@@ -80,7 +80,7 @@ def native_solver_run(t, u, psidot0=-2.0, **opts):
 
 def fmpy_run(fmu_dir, t, u, names, psidot0=-2.0, h=1e-3):
     sig = np.array(list(zip(t, u[:, 0], u[:, 1], u[:, 2])),
-                   dtype=[("time", float), ("v", float), ("w", float), ("wdot", float)])
+                   dtype=[("time", float), ("v_hitch_x", float), ("v_hitch_y", float), ("a_hitch_y", float)])
     return fmpy.simulate_fmu(str(fmu_dir), stop_time=float(t[-1]), output_interval=h,
                              input=sig, start_values={"psidot0": psidot0},
                              output=list(names))
@@ -412,8 +412,9 @@ def test_several_instances_and_reset(native_dir):
     _close(f1, f2, g)
 
 
-@pytest.mark.parametrize("name,value", [("v", math.nan), ("v", -0.1), ("w", math.inf),
-                                        ("wdot", math.nan), ("wdot", 2e6)])
+@pytest.mark.parametrize("name,value", [("v_hitch_x", math.nan), ("v_hitch_x", -2000.0),
+                                        ("v_hitch_y", math.inf), ("a_hitch_y", math.nan),
+                                        ("a_hitch_y", 2e6), ("a_hitch_x", -2e6)])
 def test_bad_input_is_discarded_state_unchanged(native_dir, name, value):
     log = Logger()
     fmu, vr = _slave(native_dir, logger=log, start={"psidot0": -2.0})
@@ -429,7 +430,7 @@ def test_bad_input_is_discarded_state_unchanged(native_dir, name, value):
     assert any(s == 2 and f"input '{name}'" in m and "must be in" in m
                for s, m in log.messages), log.messages
     assert fmu.getReal([vr["psi"], vr["W_slip"]]) == before     # state unchanged
-    fmu.setReal([vr[name]], [{"v": M.v}.get(name, 0.0)])        # the importer goes on
+    fmu.setReal([vr[name]], [{"v_hitch_x": M.v}.get(name, 0.0)])        # the importer goes on
     again = _run(fmu, vr, 0.1, 0.2, 1e-3)
     assert np.array_equal(good, again)
     fmu.freeFMUstate(st)
@@ -439,7 +440,7 @@ def test_bad_input_is_discarded_state_unchanged(native_dir, name, value):
 @pytest.mark.parametrize("start,needle", [
     ({"k": 0.0}, "parameter 'k' = 0 is out of range"), ({"k": -5.0}, "'k'"),
     ({"mu_d": 1.5}, "'mu_d'"), ({"n": 5}, "'n'"), ({"J_A": math.nan}, "'J_A'"),
-    ({"sigma": -0.1}, "'sigma'"), ({"sigma": 0.0}, "'sigma'"), ({"v": -1.0}, "'v'"),
+    ({"sigma": -0.1}, "'sigma'"), ({"sigma": 0.0}, "'sigma'"), ({"v_hitch_x": -2000.0}, "'v_hitch_x'"),
     ({"scheme": "reference"}, "use TowedWheel.fmu")])
 def test_bad_parameter_is_error_at_exit_initialization(native_dir, start, needle):
     log = Logger()
@@ -613,7 +614,7 @@ def test_calls_out_of_order_and_bad_references_are_errors(native_dir):
     rejected(lambda: fmu.getReal([10_000]), "value reference 10000 does not exist")
     rejected(lambda: fmu.setReal([vr["psi"]], [1.0]), "'psi' is an output")
     rejected(lambda: fmu.setReal([vr["n"]], [1.0]),
-             "'n' (value reference 17) is not of this type")
+             f"'n' (value reference {vr['n']}) is not of this type")
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     rejected(lambda: fmu.enterInitializationMode(), "allowed only after")

@@ -37,7 +37,7 @@ def _jacobian_root(p, n, order):
     qt, Dq, xd, dd = z(), z(), z(), z()
 
     def F(y):
-        om = K.rhs(y[0], y[1], y[2:].copy(), p.v, 0.0, 0.0, m.x, m.W, m.par, order, qt,
+        om = K.rhs(y[0], y[1], y[2:].copy(), p.v, 0.0, 0.0, 0.0, m.x, m.W, m.par, order, qt,
                    Dq, xd, dd)[0]
         return np.concatenate([[y[1], om], qt])
 

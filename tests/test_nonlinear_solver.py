@@ -52,7 +52,7 @@ def test_batch_run_equals_single_steps():
     assert np.array_equal(a.y, b.y) and np.array_equal(a.out, b.out)
 
 
-@pytest.mark.parametrize("bad", [dict(v=-0.1), dict(v=float("nan")), dict(w=float("inf")),
+@pytest.mark.parametrize("bad", [dict(v=-2000.0), dict(v=float("nan")), dict(w=float("inf")),
                                  dict(wdot=float("nan"))])
 def test_bad_inputs_raise_parameter_error(bad):
     inputs = dict(v=M.v, w=0.0, wdot=0.0)
@@ -63,7 +63,7 @@ def test_bad_inputs_raise_parameter_error(bad):
 
 
 def test_bad_input_later_in_time_raises_not_nan():
-    vfun = lambda t: M.v if t < 0.05 else -1.0
+    vfun = lambda t: M.v if t < 0.05 else -2000.0
     with pytest.raises(ParameterError, match="input 'v'"):
         simulate(M, SolverOptions(n=20), t_end=0.2, inputs=dict(v=vfun))
     s = make_solver(M, SolverOptions(n=20))

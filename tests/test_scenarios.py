@@ -167,9 +167,13 @@ def test_stability_charts(fmu, tmp_path):
 
 
 # FRF peak of the shipped hitch_excitation settings (40 s sweep 0.5-8 Hz, 2 mm, h = 2 ms),
-# interpolated between Welch bins; stored from this code (deterministic: round-off only)
-FRF_PEAK_HZ = {"outside": 1.7712925, "inside": 1.7486028}
-FRF_PEAK_RAD_PER_M = {"outside": 24.546335, "inside": 29.879457}
+# interpolated between Welch bins; stored from this code (deterministic: round-off only).
+# Issue 13: the internal step follows the hitch speed |V| = hypot(v, w) (before: v), so
+# the sweep's lateral hitch velocity re-chooses dt; the peaks moved by 1e-6 to 9e-6 (Hz)
+# and 1.4e-5 to 2.9e-4 (rad/m) relative (former: 1.7712925, 1.7486028 Hz; 24.546335,
+# 29.879457 rad/m)
+FRF_PEAK_HZ = {"outside": 1.7712907, "inside": 1.7486186}
+FRF_PEAK_RAD_PER_M = {"outside": 24.546679, "inside": 29.888071}
 
 
 def test_hitch_excitation(fmu, tmp_path):

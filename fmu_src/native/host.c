@@ -8,7 +8,8 @@
  *     cc -std=c99 -O2 -I<fmi2 headers> -I fmu_src/native host.c -o host -ldl
  *     ./host <unzipped FMU dir> <t_end> <h> <psidot0> [inputs.csv|-] [quiet]
  *
- * inputs.csv: one line "v,w,wdot" per communication step (held over [t_k, t_k + h));
+ * inputs.csv: one line "v_hitch_x,v_hitch_y,a_hitch_y" per communication step (held over
+ * [t_k, t_k + h); a_hitch_x stays 0);
  * "-": the defaults.  "quiet": no CSV, only the timing (the outputs are still read).
  */
 #define _POSIX_C_SOURCE 200809L
@@ -52,7 +53,7 @@ int main(int argc, char **argv)
     fmi2Component c;
     struct timespec t0, t1;
     const fmi2ValueReference vr_out[3] = {TW_VR_psi, TW_VR_W_slip, TW_VR_P_slip};
-    const fmi2ValueReference vr_in[3] = {TW_VR_v, TW_VR_w, TW_VR_wdot};
+    const fmi2ValueReference vr_in[3] = {TW_VR_v_hitch_x, TW_VR_v_hitch_y, TW_VR_a_hitch_y};
     fmi2ValueReference vr_pd = TW_VR_psidot0;
     double y[3];
     if (argc < 5) {

@@ -37,7 +37,7 @@ struct tw_core {
     double *st;
     size_t nst;
     /* m_data: work */
-    double cache[10];
+    double cache[11];
     double *qn, *Dq, *q0, *lo, *di, *up, *rr, *sgn;
     unsigned char *A, *dirty;
     char msg[TW_MSG];
@@ -72,11 +72,12 @@ static int check_var(int vr, double x, const char *kind, char *err, size_t errle
     return TW_OK;
 }
 
-int tw_check_inputs(double v, double w, double wdot, char *err, size_t errlen)
+int tw_check_inputs(double v, double w, double wdot, double vdot, char *err, size_t errlen)
 {
-    if (check_var(TW_VR_v, v, "input", err, errlen) != TW_OK) return TW_DISCARD;
-    if (check_var(TW_VR_w, w, "input", err, errlen) != TW_OK) return TW_DISCARD;
-    if (check_var(TW_VR_wdot, wdot, "input", err, errlen) != TW_OK) return TW_DISCARD;
+    if (check_var(TW_VR_v_hitch_x, v, "input", err, errlen) != TW_OK) return TW_DISCARD;
+    if (check_var(TW_VR_v_hitch_y, w, "input", err, errlen) != TW_OK) return TW_DISCARD;
+    if (check_var(TW_VR_a_hitch_x, vdot, "input", err, errlen) != TW_OK) return TW_DISCARD;
+    if (check_var(TW_VR_a_hitch_y, wdot, "input", err, errlen) != TW_OK) return TW_DISCARD;
     return TW_OK;
 }
 
@@ -203,6 +204,20 @@ double tw_default_dt(const tw_core *c, double v, double cfl, double dt_max)
     return dt_max;
 }
 
+/* direction of the hitch velocity (v, w) in the ground frame; prev at standstill */
+static double hitch_dir(double v, double w, double prev)
+{
+    return (v != 0.0 || w != 0.0) ? atan2(w, v) : prev;
+}
+
+/* x wrapped to (-pi, pi] */
+static double wrap_pi(double x)
+{
+    const double twopi = 6.283185307179586;
+    double r = remainder(x, twopi);   /* [-pi, pi] */
+    return r <= -0.5 * twopi ? r + twopi : r;
+}
+
 static double grid_time(const double *st)
 {
     return st[TW_ST_TBASE] + st[TW_ST_I] * st[TW_ST_DT];
@@ -228,6 +243,7 @@ int tw_set_step_rule(tw_core *c, double cfl, double dt_max)
 int tw_follow_speed(tw_core *c, double v)
 {
     double *st = c->st, dt;
+    /* v: the hitch speed |V| = hypot(v_x, v_y) (the callers pass it) */
     if (st[TW_ST_CFL] == 0.0 || v == st[TW_ST_VDT]) return 0;
     dt = tw_default_dt(c, v, st[TW_ST_CFL], st[TW_ST_DTMAX]);
     st[TW_ST_VDT] = v;
@@ -248,13 +264,16 @@ typedef struct { double omdot, Fy, Mz, Pt, Pv, Pe; } tw_rhs;
  * 4th-order one-sided edge derivatives (no-kink value at an inflow edge). */
 static tw_rhs moment(const double *par, int n, const double *x, const double *W,
                      double psi, double om, const double *q, double v, double w,
-                     double wdot)
+                     double wdot, double vdot)
 {
     tw_rhs r;
     double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], J = par[TW_J], k = par[TW_K];
     double b = par[TW_B], bt = par[TW_BT], m = par[TW_M], lc = par[TW_LC], h = par[TW_H];
     double sp = sin(psi), cp = cos(psi);
     double u = v * sp - w * cp, cc = v * cp + w * sp;
+    /* inertia moment of the accelerated hitch about A: m l_c (e_psi x a_A), e_psi the
+     * caster axis (docs/planar_hitch.md) */
+    double Mi = m * lc * (wdot * cp - vdot * sp);
     double Fp = 0.0, Mp = 0.0, Mzp = 0.0, Pv = 0.0;
     double q0, qN, xd0, xdN, Dq0, DqN, d0, dN, wR, wL, Fy, Mt, Mz, F_adv;
     int i;
@@ -285,10 +304,10 @@ static tw_rhs moment(const double *par, int n, const double *x, const double *W,
     Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN)
         + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL);
     Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR));
-    r.omdot = (-bt * om - Mt + m * lc * wdot * cp) / J;
+    r.omdot = (-bt * om - Mt + Mi) / J;
     r.Fy = Fy;
     r.Mz = Mz;
-    r.Pt = u * Fy + m * lc * wdot * cp * om;
+    r.Pt = u * Fy + Mi * om;
     r.Pv = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL);
     F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN * qN * qN - q0 * q0 * q0) / 6.0;
     r.Pe = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN)
@@ -316,7 +335,7 @@ double tw_stored_energy(const tw_core *c)
 static void fill_outputs(double *out, const double *par, int n, double psi, double om,
                          double omdot, const double *q, tw_rhs r, double P_visc,
                          double P_slip, double P_str, double slide_frac, double E,
-                         double wdot)
+                         double wdot, double vdot)
 {
     double m = par[TW_M], lc = par[TW_LC];
     double sp = sin(psi), cp = cos(psi), qa = 0.0;
@@ -325,10 +344,10 @@ static void fill_outputs(double *out, const double *par, int n, double psi, doub
         double aq = fabs(q[i]);
         if (aq > qa) qa = aq;
     }
-    /* force of the hitch on the towed structure, ground frame (X towing direction) */
+    /* force of the hitch on the towed structure, ground frame: m a_G + tyre force */
     out[0] = psi; out[1] = om; out[2] = q[n - 1]; out[3] = q[0];
     out[4] = r.Fy; out[5] = r.Mz;
-    out[6] = m * (lc * omdot * sp + lc * om * om * cp) + r.Fy * sp;
+    out[6] = m * (vdot + lc * omdot * sp + lc * om * om * cp) + r.Fy * sp;
     out[7] = m * (wdot - lc * omdot * cp + lc * om * om * sp) - r.Fy * cp;
     out[8] = slide_frac;
     out[9] = r.Pt; out[10] = P_visc; out[11] = P_slip; out[12] = r.Pe;
@@ -798,7 +817,8 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
 /* the fast step                                                                      */
 
 /* Sliding relaxation after a step (if enabled), then the per-step outputs. */
-static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double dt)
+static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double vdot,
+                            double dt)
 {
     int n = c->n, j, nsub = 0, jumped = 0;
     double *y = c->st + TW_ST_Y, *q = y + 2, *S = y + 2 + n, *acc = c->st + TW_ST_ACC;
@@ -822,10 +842,10 @@ static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double 
         r.omdot = cache[4]; r.Fy = cache[5]; r.Mz = cache[6]; r.Pt = cache[7];
         r.Pv = cache[8]; r.Pe = cache[9];
     } else {
-        r = moment(c->par, n, c->x, c->W, y[0], y[1], q, v, w, wdot);
+        r = moment(c->par, n, c->x, c->W, y[0], y[1], q, v, w, wdot, vdot);
     }
     /* cache for the next step: right-hand side at the state after the step */
-    cache[0] = 1.0; cache[1] = v; cache[2] = w; cache[3] = wdot;
+    cache[0] = 1.0; cache[1] = v; cache[2] = w; cache[3] = wdot; cache[10] = vdot;
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt;
     cache[8] = r.Pv; cache[9] = r.Pe;
     if (c->sliding) {
@@ -834,24 +854,26 @@ static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double 
         sf /= 2.0 * c->par[TW_A];
     }
     fill_outputs(c->st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, q, r, r.Pv + Wjv / dt,
-                 Wsl / dt, dEs / dt, sf, stored_energy(c->par, n, c->W, y[1], q), wdot);
+                 Wsl / dt, dEs / dt, sf, stored_energy(c->par, n, c->W, y[1], q), wdot,
+                 vdot);
     return nsub;
 }
 
 /* One step of the fast scheme: semi-Lagrangian transport of q along the exact
  * (mid-step frozen) characteristics, a Hermite predictor-corrector step of the
  * rigid-body ODE (1'), trapezoidal energy accumulators, then the direct relaxation. */
-int tw_step_impl(tw_core *c, double v, double w, double wdot, double dt)
+int tw_step_impl(tw_core *c, double v, double w, double wdot, double vdot, double dt)
 {
     int n = c->n, j, ps;
     double *y = c->st + TW_ST_Y, *q = y + 2, *acc = c->st + TW_ST_ACC, *cache = c->cache;
     const double *cf = c->cf;
     double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, psim, omm, a1;
     tw_rhs r;
-    if (cache[0] == 1.0 && cache[1] == v && cache[2] == w && cache[3] == wdot) {
+    if (cache[0] == 1.0 && cache[1] == v && cache[2] == w && cache[3] == wdot
+        && cache[10] == vdot) {
         a0 = cache[4]; Pt0 = cache[7]; Pv0 = cache[8]; Pe0 = cache[9];
     } else {
-        r = moment(c->par, n, c->x, c->W, psi, om, q, v, w, wdot);
+        r = moment(c->par, n, c->x, c->W, psi, om, q, v, w, wdot, vdot);
         a0 = r.omdot; Pt0 = r.Pt; Pv0 = r.Pv; Pe0 = r.Pe;
     }
     /* predictor (Taylor) and mid-step values */
@@ -862,7 +884,7 @@ int tw_step_impl(tw_core *c, double v, double w, double wdot, double dt)
     for (ps = 0; ps < c->passes; ps++) {
         double sp = sin(psim), cp = cos(psim);
         sl_transport(c, q, c->qn, v * sp - w * cp, v * cp + w * sp, omm, dt);
-        r = moment(c->par, n, c->x, c->W, psip, omp, c->qn, v, w, wdot);
+        r = moment(c->par, n, c->x, c->W, psip, omp, c->qn, v, w, wdot, vdot);
         a1 = r.omdot;
         /* corrector (Hermite quadrature for psi, trapezoid for psidot) */
         omp = om + 0.5 * dt * (a0 + a1);
@@ -872,14 +894,14 @@ int tw_step_impl(tw_core *c, double v, double w, double wdot, double dt)
     }
     y[0] = psip; y[1] = omp;
     for (j = 0; j < n; j++) q[j] = c->qn[j];
-    r = moment(c->par, n, c->x, c->W, y[0], y[1], q, v, w, wdot);
+    r = moment(c->par, n, c->x, c->W, y[0], y[1], q, v, w, wdot, vdot);
     cache[0] = 2.0;
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt; cache[8] = r.Pv;
     cache[9] = r.Pe;
     acc[0] += 0.5 * dt * (Pt0 + r.Pt);
     acc[1] += 0.5 * dt * (Pv0 + r.Pv);
     acc[3] += 0.5 * dt * (Pe0 + r.Pe);
-    return jump_and_outputs(c, v, w, wdot, dt);
+    return jump_and_outputs(c, v, w, wdot, vdot, dt);
 }
 
 static int finite_state(const tw_core *c)
@@ -893,7 +915,7 @@ static int finite_state(const tw_core *c)
     return 1;
 }
 
-int tw_grid_step(tw_core *c, double v, double w, double wdot)
+int tw_grid_step(tw_core *c, double v, double w, double wdot, double vdot)
 {
     double *st = c->st;
     if (st[TW_ST_STATUS] != 0.0) {
@@ -901,8 +923,8 @@ int tw_grid_step(tw_core *c, double v, double w, double wdot)
                  "t = %g s): set a saved state first", grid_time(st));
         return TW_ERROR;
     }
-    tw_follow_speed(c, v);
-    tw_step_impl(c, v, w, wdot, st[TW_ST_DT]);
+    tw_follow_speed(c, hypot(v, w));
+    tw_step_impl(c, v, w, wdot, vdot, st[TW_ST_DT]);
     st[TW_ST_I] += 1.0;
     st[TW_ST_NSTEPS] += 1.0;
     if (!finite_state(c)) {
@@ -915,15 +937,15 @@ int tw_grid_step(tw_core *c, double v, double w, double wdot)
 }
 
 long tw_run(tw_core *c, long nsteps, long every, double *rec, double v, double w,
-            double wdot, long *nrel)
+            double wdot, double vdot, long *nrel)
 {
     long s, r = 0;
     const double *out = c->st + TW_ST_OUT, *y = c->st + TW_ST_Y;
     double dt;
-    tw_follow_speed(c, v);
+    tw_follow_speed(c, hypot(v, w));
     dt = c->st[TW_ST_DT];
     for (s = 0; s < nsteps; s++) {
-        *nrel += tw_step_impl(c, v, w, wdot, dt);
+        *nrel += tw_step_impl(c, v, w, wdot, vdot, dt);
         if (!(isfinite(y[0]) && isfinite(y[1]) && isfinite(out[14]))) return -(s + 1);
         if ((s + 1) % every == 0) {
             memcpy(rec + r * TW_NOUT, out, TW_NOUT * sizeof(double));
@@ -946,6 +968,7 @@ void tw_snapshot(double *buf, double t, const double *out, const double *acc,
     for (j = 0; j < TW_NOUT; j++) buf[1 + j] = out[j];
     for (j = 0; j < 5; j++) buf[k + j] = acc[j];
     buf[k + 5] = out[14];
+    buf[k + TW_NE + TW_NPROF] = 0.0;   /* psi_rel: set by the driver (needs the inputs) */
     for (m = 0; m < TW_NPROF; m++) {
         /* xi as numpy.linspace(-1, 1, 11) */
         double xi = (m == TW_NPROF - 1) ? 1.0 : m * (2.0 / (TW_NPROF - 1)) + (-1.0);
@@ -997,10 +1020,11 @@ void tw_driver_reset(tw_core *c, double t_comm)
     snap_current(c, st + TW_ST_SPREV);
     memcpy(st + TW_ST_SCURR, st + TW_ST_SPREV, TW_NSNAP * sizeof(double));
     memcpy(st + TW_ST_YOUT, st + TW_ST_SCURR + 1, TW_NY * sizeof(double));
+    st[TW_ST_YOUT + TW_IPSIREL] = wrap_pi(st[TW_ST_YOUT] - st[TW_ST_HDIR]);
 }
 
 int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const double *q0,
-                  double v, double w, double wdot, double dt)
+                  double v, double w, double wdot, double vdot, double dt)
 {
     int n = c->n, j;
     double *st = c->st, *y = st + TW_ST_Y;
@@ -1017,28 +1041,30 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
         snprintf(c->msg, TW_MSG, "time step dt = %g must be finite and > 0", dt);
         return TW_ERROR;
     }
-    if (tw_check_inputs(v, w, wdot, c->msg, TW_MSG) != TW_OK) return TW_ERROR;
+    if (tw_check_inputs(v, w, wdot, vdot, c->msg, TW_MSG) != TW_OK) return TW_ERROR;
     y[0] = psi0;
     y[1] = psidot0;
     if (q0)
         for (j = 0; j < n; j++) y[2 + j] = q0[j];
     st[TW_ST_TBASE] = t0;
     st[TW_ST_DT] = dt;
-    st[TW_ST_VDT] = v;   /* the step rule is off (cfl = 0) until tw_set_step_rule */
+    st[TW_ST_VDT] = hypot(v, w);   /* step rule off (cfl = 0) until tw_set_step_rule */
+    st[TW_ST_HDIR] = hitch_dir(v, w, 0.0);
     st[TW_ST_E0] = stored_energy(c->par, n, c->W, y[1], y + 2);
     /* initial outputs: the right-hand side at the initial state */
-    r = moment(c->par, n, c->x, c->W, y[0], y[1], y + 2, v, w, wdot);
+    r = moment(c->par, n, c->x, c->W, y[0], y[1], y + 2, v, w, wdot, vdot);
     fill_outputs(st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, y + 2, r, r.Pv, 0.0, 0.0,
-                 0.0, st[TW_ST_E0], 0.0);
+                 0.0, st[TW_ST_E0], wdot, vdot);
     tw_driver_reset(c, t0);
     c->msg[0] = '\0';
     return TW_OK;
 }
 
-int tw_driver_do_step(tw_core *c, double t, double h, double v, double w, double wdot)
+int tw_driver_do_step(tw_core *c, double t, double h, double v, double w, double wdot,
+                      double vdot)
 {
     double *st = c->st, tol, t_end, eps, tc = st[TW_ST_TCOMM];
-    if (tw_check_inputs(v, w, wdot, c->msg, TW_MSG) != TW_OK) return TW_DISCARD;
+    if (tw_check_inputs(v, w, wdot, vdot, c->msg, TW_MSG) != TW_OK) return TW_DISCARD;
     if (!(isfinite(h) && h >= 0.0)) {
         snprintf(c->msg, TW_MSG, "communication step size h = %g must be finite and >= 0", h);
         return TW_DISCARD;
@@ -1055,14 +1081,18 @@ int tw_driver_do_step(tw_core *c, double t, double h, double v, double w, double
                  "saved state to go on", grid_time(st));
         return TW_ERROR;
     }
+    /* psi_rel is relative to the velocity held over this step (the last defined
+     * direction at standstill) */
+    st[TW_ST_HDIR] = hitch_dir(v, w, st[TW_ST_HDIR]);
     t_end = t + h;   /* the master's clock: no drift from summing h */
     eps = 1e-12 * (fabs(t_end) > 1.0 ? fabs(t_end) : 1.0);
     while (grid_time(st) < t_end - eps) {
-        if (tw_grid_step(c, v, w, wdot) != TW_OK) return TW_ERROR;
+        if (tw_grid_step(c, v, w, wdot, vdot) != TW_OK) return TW_ERROR;
         memcpy(st + TW_ST_SPREV, st + TW_ST_SCURR, TW_NSNAP * sizeof(double));
         snap_current(c, st + TW_ST_SCURR);
     }
     st[TW_ST_TCOMM] = t_end;
     tw_hermite(st + TW_ST_YOUT, st + TW_ST_SPREV, st + TW_ST_SCURR, t_end);
+    st[TW_ST_YOUT + TW_IPSIREL] = wrap_pi(st[TW_ST_YOUT] - st[TW_ST_HDIR]);
     return TW_OK;
 }

@@ -13,6 +13,12 @@
  *   - work arrays (m_data): scratch of the transport and the relaxation; the cache of
  *     the right-hand side at the current state (derived data: invalidated on set).
  * Time is t = t_base + i dt with an integer step counter i.
+ *
+ * Inputs of every step function, held over a step (ground frame X, Y; any heading, any
+ * sign): v, w the hitch (king pin) velocity (FMU v_hitch_x, v_hitch_y), wdot, vdot its
+ * acceleration along Y and X (a_hitch_y, a_hitch_x).  They must be a consistent pair
+ * (a = dV/dt): the acceleration enters only through the inertia moment
+ * m l_c (a_y cos psi - a_x sin psi), the velocity only through the string kinematics.
  */
 #ifndef TWCORE_H
 #define TWCORE_H
@@ -32,7 +38,8 @@ extern "C" {
 #define TW_NOUT 17   /* outputs per step, order of towedwheel.nonlinear.model.OUTPUT_NAMES */
 #define TW_NE 6      /* W_tow, W_visc, W_slip, W_edge, W_string, E */
 #define TW_NPROF 11  /* q at x = xi a, xi = -1, -0.8, ..., 1 */
-#define TW_NY (TW_NOUT + TW_NE + TW_NPROF)  /* driver outputs (cosim.ALL_NAMES) */
+#define TW_IPSIREL (TW_NOUT + TW_NE + TW_NPROF) /* psi_rel in the driver outputs */
+#define TW_NY (TW_IPSIREL + 1)              /* driver outputs (cosim.ALL_NAMES) */
 #define TW_NSNAP (1 + TW_NY)                /* snapshot: t, then the TW_NY values */
 
 /* indices in the packed parameter array par[] (same order as model.Mesh.par) */
@@ -54,7 +61,9 @@ enum {
     TW_ST_TCOMM,       /* driver: communication time, s */
     TW_ST_CFL,         /* step rule: Courant number of dt = min(cfl h / v, dt_max); 0: dt fixed */
     TW_ST_DTMAX,       /* step rule: dt_max, s */
-    TW_ST_VDT,         /* the speed v the current dt was chosen for, m/s */
+    TW_ST_VDT,         /* the hitch speed |V| the current dt was chosen for, m/s */
+    TW_ST_HDIR,        /* driver: direction of the hitch velocity for psi_rel, rad (the
+                        * last defined one at standstill; 0, ground X, before any motion) */
     TW_ST_ACC,         /* 5 accumulated works: W_tow, W_visc, W_slip, W_edge, W_string */
     TW_ST_OUT = TW_ST_ACC + 5,          /* TW_NOUT outputs of the last step */
     TW_ST_SPREV = TW_ST_OUT + TW_NOUT,  /* driver: snapshot at the grid point before */
@@ -75,11 +84,13 @@ TW_API void tw_core_free(tw_core *c);
 /* Physical parameters and n, sliding valid for the solver? TW_OK or TW_ERROR + message */
 TW_API int tw_check_params(const tw_params *p, int n, char *err, size_t errlen);
 /* Inputs valid? TW_OK or TW_DISCARD with a message naming the input and its range. */
-TW_API int tw_check_inputs(double v, double w, double wdot, char *err, size_t errlen);
+TW_API int tw_check_inputs(double v, double w, double wdot, double vdot, char *err,
+                           size_t errlen);
 
 /* (Re)start: psi, psidot, q (NULL: zero), t0, dt; initial outputs and driver snapshots.*/
 TW_API int tw_core_start(tw_core *c, double t0, double psi0, double psidot0,
-                         const double *q0, double v, double w, double wdot, double dt);
+                         const double *q0, double v, double w, double wdot, double vdot,
+                         double dt);
 /* Default step of the fast scheme: min(cfl h / v, dt_max), dt_max if v = 0. */
 TW_API double tw_default_dt(const tw_core *c, double v, double cfl, double dt_max);
 /* The step follows the speed: with cfl > 0, whenever a grid step is taken at a speed v
@@ -92,25 +103,26 @@ TW_API int tw_follow_speed(tw_core *c, double v);
 
 /* One fast step of size dt with inputs held; returns the relaxation solves. Does not
  * touch the step counter (the caller's bookkeeping, see tw_grid_step). */
-TW_API int tw_step_impl(tw_core *c, double v, double w, double wdot, double dt);
+TW_API int tw_step_impl(tw_core *c, double v, double w, double wdot, double vdot,
+                        double dt);
 /* One grid step (dt from the state), counters, finiteness: TW_OK or TW_ERROR. */
-TW_API int tw_grid_step(tw_core *c, double v, double w, double wdot);
+TW_API int tw_grid_step(tw_core *c, double v, double w, double wdot, double vdot);
 /* nsteps grid steps, every k-th output row into rec (row-major, TW_NOUT columns);
  * returns the steps done, negated (-(s+1)) at a non-finite state; *nrel += solves. */
 TW_API long tw_run(tw_core *c, long nsteps, long every, double *rec, double v, double w,
-                   double wdot, long *nrel);
+                   double wdot, double vdot, long *nrel);
 
 /* Driver (cosim.CoSimDriver): doStep(t, h) with inputs held over [t, t + h). */
 TW_API void tw_driver_reset(tw_core *c, double t_comm);
 TW_API int tw_driver_do_step(tw_core *c, double t, double h, double v, double w,
-                             double wdot);
+                             double wdot, double vdot);
 TW_API const char *tw_message(const tw_core *c);
 
 /* views */
 TW_API int tw_n(const tw_core *c);
 TW_API double *tw_state(tw_core *c);         /* the state array */
 TW_API size_t tw_state_size(const tw_core *c); /* its length (doubles) */
-TW_API double *tw_cache(tw_core *c);         /* 10 doubles, cache[0] = 0: invalid */
+TW_API double *tw_cache(tw_core *c);         /* 11 doubles, cache[0] = 0: invalid */
 TW_API const double *tw_par(const tw_core *c);
 TW_API double tw_stored_energy(const tw_core *c);
 /* after a state was written into tw_state(): drop derived data */

@@ -16,8 +16,12 @@ Design (why the result does not depend on the communication step h):
   the accumulated energies.
 - With constant inputs the grid trajectory is bitwise that of the solver run on its own,
   for every h (1e-5 s to 1 s and beyond: for h < dt most calls only interpolate).
-- ``get_state``/``set_state`` cover the solver state, the communication time and the two
-  bracketing snapshots, so a roll-back repeats the run bitwise.
+- ``psi_rel`` (last driver output) is the caster angle relative to the direction of the
+  hitch velocity held over the step just taken, wrap(psi - atan2(w, v)) in (-pi, pi];
+  at standstill (v = w = 0) the last defined direction is kept (the ground X axis before
+  any motion).  It is computed at the communication point from the interpolated psi.
+- ``get_state``/``set_state`` cover the solver state, the communication time, the two
+  bracketing snapshots and that direction, so a roll-back repeats the run bitwise.
 
 Implementation: for the ``fast`` scheme the whole doStep runs in the compiled core
 (``tw_driver_do_step`` in ``fmu_src/native/twcore.c``, the same code as the native FMU's
@@ -43,7 +47,19 @@ ENERGY_NAMES = ("W_tow", "W_visc", "W_slip", "W_edge", "W_string", "E")
 # the deformation profile q(x) at x = xi a, xi = -1, -0.8, ..., 1 (R to L)
 PROFILE_XI = np.linspace(-1.0, 1.0, 11)
 PROFILE_NAMES = tuple(f"q_p{i:02d}" for i in range(PROFILE_XI.size))
-ALL_NAMES = OUTPUT_NAMES + ENERGY_NAMES + PROFILE_NAMES
+ALL_NAMES = OUTPUT_NAMES + ENERGY_NAMES + PROFILE_NAMES + ("psi_rel",)
+_IPSIREL = len(ALL_NAMES) - 1
+
+
+def wrap_pi(x: float) -> float:
+    """x wrapped to (-pi, pi] (as twcore.c wrap_pi: IEEE remainder, bitwise equal)."""
+    r = math.remainder(x, 2.0 * math.pi)
+    return r + 2.0 * math.pi if r <= -math.pi else r
+
+
+def hitch_direction(v: float, w: float, prev: float) -> float:
+    """Direction of the hitch velocity (v, w) in the ground frame; prev at standstill."""
+    return math.atan2(w, v) if (v != 0.0 or w != 0.0) else prev
 
 
 def _binding():
@@ -83,9 +99,11 @@ class CoSimDriver:
             self._B = _binding()
         else:
             self._t_comm = t_comm
+            self._hdir = hitch_direction(solver.v_fun(t_comm), solver.w_fun(t_comm), 0.0)
             self.s_prev = _snapshot(solver)
             self.s_curr = self.s_prev.copy()
             self.y = self.s_curr[1:].copy()
+            self.y[_IPSIREL] = wrap_pi(self.y[0] - self._hdir)
 
     names = ALL_NAMES
     _index = {n: i for i, n in enumerate(ALL_NAMES)}
@@ -103,11 +121,27 @@ class CoSimDriver:
         else:
             self._t_comm = float(val)
 
+    @property
+    def hitch_dir(self) -> float:
+        """The direction psi_rel refers to (rad, ground frame)."""
+        if self._core is not None:
+            return float(self._core.st[self._B.ST_HDIR])
+        return self._hdir
+
+    @hitch_dir.setter
+    def hitch_dir(self, val: float) -> None:
+        if self._core is not None:
+            self._core.st[self._B.ST_HDIR] = float(val)
+        else:
+            self._hdir = float(val)
+
     def value(self, name: str) -> float:
         return float(self.y[self._index[name]])
 
-    def do_step(self, t: float, h: float, v: float, w: float = 0.0, wdot: float = 0.0) -> None:
-        """Advance the communication time from t to t + h with inputs held constant.
+    def do_step(self, t: float, h: float, v: float, w: float = 0.0, wdot: float = 0.0,
+                vdot: float = 0.0) -> None:
+        """Advance the communication time from t to t + h with inputs held constant:
+        the hitch velocity (v, w) and acceleration (vdot, wdot), ground frame.
 
         Raises ParameterError for bad inputs or a step that does not start at the
         current communication time (nothing is changed then), FloatingPointError if the
@@ -115,9 +149,9 @@ class CoSimDriver:
         """
         if self._core is not None:
             try:
-                args = (float(t), float(h), float(v), float(w), float(wdot))
+                args = (float(t), float(h), float(v), float(w), float(wdot), float(vdot))
             except (TypeError, ValueError):
-                check_inputs(v, w, wdot)     # names the input that is not a number
+                check_inputs(v, w, wdot, vdot)     # names the input that is not a number
                 raise ParameterError(f"doStep time t = {t!r} and step h = {h!r} must be "
                                      f"numbers") from None
             rc = self._core.driver_do_step(*args)
@@ -127,11 +161,11 @@ class CoSimDriver:
             if rc == self._B.DISCARD:
                 raise ParameterError(msg)
             raise FloatingPointError(f"solver failed: {msg}")
-        self._py_do_step(t, h, v, w, wdot)
+        self._py_do_step(t, h, v, w, wdot, vdot)
 
-    def _py_do_step(self, t, h, v, w, wdot) -> None:
+    def _py_do_step(self, t, h, v, w, wdot, vdot) -> None:
         """The same loop as tw_driver_do_step, over a Python-stepped solver."""
-        check_inputs(v, w, wdot)
+        check_inputs(v, w, wdot, vdot)
         if not (math.isfinite(h) and h >= 0.0):
             raise ParameterError(f"communication step size h = {h} must be finite and >= 0")
         tol = 1e-9 * max(1.0, abs(self._t_comm))
@@ -139,12 +173,13 @@ class CoSimDriver:
             raise ParameterError(
                 f"doStep current time t = {t!r} does not match the FMU's time "
                 f"{self._t_comm!r} (set a saved state to go back in time)")
+        v, w, wdot, vdot = float(v), float(w), float(wdot), float(vdot)
+        self._hdir = hitch_direction(v, w, self._hdir)
         t_end = float(t) + h   # the master's clock: no drift from summing h
         eps = 1e-12 * max(1.0, abs(t_end))
         s = self.solver
-        v, w, wdot = float(v), float(w), float(wdot)
         while s.t < t_end - eps:
-            msg = s.step(v, w, wdot)
+            msg = s.step(v, w, wdot, vdot)
             if msg is not None or s.status != "running":
                 raise FloatingPointError(f"solver failed at t = {s.t:g} s: {msg or s.status}")
             # reuse the two snapshot buffers (no allocation per step)
@@ -152,12 +187,13 @@ class CoSimDriver:
             _snapshot(s, self.s_curr)
         self._t_comm = t_end
         _binding().hermite(self.y, self.s_prev, self.s_curr, t_end)
+        self.y[_IPSIREL] = wrap_pi(self.y[0] - self._hdir)
 
     def get_state(self) -> dict[str, Any]:
         return {"solver": self.solver.get_state(), "t_comm": self.t_comm,
                 "s_prev": [float(x) for x in self.s_prev],
                 "s_curr": [float(x) for x in self.s_curr],
-                "y": [float(x) for x in self.y]}
+                "y": [float(x) for x in self.y], "hitch_dir": self.hitch_dir}
 
     def set_state(self, st: dict[str, Any]) -> None:
         """Restore a state from ``get_state`` (bitwise); written in place."""
@@ -170,19 +206,26 @@ class CoSimDriver:
         self.s_prev[:] = st["s_prev"]
         self.s_curr[:] = st["s_curr"]
         self.y[:] = st["y"]
+        self.hitch_dir = float(st["hitch_dir"])
 
 
 def native_zoh_run(solver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray:
     """Reference for FMU validation: the solver on its own grid with zero-order-hold inputs.
 
-    ``inputs[j] = (v, w, wdot)`` holds on [t_comm[j], t_comm[j+1]); each grid step takes
-    the input held at its start time.  Returns the outputs at every t_comm (rows), by
-    the same interpolation as ``CoSimDriver``.
+    ``inputs[j] = (v, w, wdot)`` or ``(v, w, wdot, vdot)`` holds on [t_comm[j],
+    t_comm[j+1]); each grid step takes the input held at its start time.  Returns the
+    outputs at every t_comm (rows), by the same interpolation (and psi_rel) as
+    ``CoSimDriver``.
     """
     t_comm = np.asarray(t_comm, dtype=float)
+    inputs = np.asarray(inputs, dtype=float)
+    if inputs.shape[1] == 3:
+        inputs = np.column_stack([inputs, np.zeros(inputs.shape[0])])
     out = np.zeros((t_comm.size, len(ALL_NAMES)))
     s_prev = s_curr = _snapshot(solver)
+    hdir = hitch_direction(inputs[0, 0], inputs[0, 1], 0.0)
     out[0] = s_curr[1:]
+    out[0, _IPSIREL] = wrap_pi(out[0, 0] - hdir)
     j = 0
     for k in range(1, t_comm.size):
         t_end = t_comm[k]
@@ -191,9 +234,11 @@ def native_zoh_run(solver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray
             # the input held at the step's start time
             while j + 1 < t_comm.size and t_comm[j + 1] <= solver.t + 1e-12 * max(1.0, solver.t):
                 j += 1
-            v, w, wdot = inputs[j]
-            solver.step(float(v), float(w), float(wdot))
+            v, w, wdot, vdot = inputs[j]
+            solver.step(float(v), float(w), float(wdot), float(vdot))
             s_prev, s_curr = s_curr, _snapshot(solver)
         out[k] = s_curr[1:] if abs(s_curr[0] - t_end) <= eps else hermite_outputs(
             s_prev, s_curr, t_end)
+        hdir = hitch_direction(inputs[k - 1, 0], inputs[k - 1, 1], hdir)
+        out[k, _IPSIREL] = wrap_pi(out[k, 0] - hdir)
     return out

@@ -4,9 +4,13 @@ The slave (``fmu_src/TowedWheel.py``) registers these variables, ``build_fmu.py`
 their units, min/max and descriptions into modelDescription.xml, and the README's
 variable table is generated from the built model description.
 
-Names: the inputs are named as the solver's inputs (``v``, ``w``, ``wdot``), the
+Names: the inputs are the hitch's velocity and acceleration in the ground frame,
+``v_hitch_x``, ``v_hitch_y``, ``a_hitch_x``, ``a_hitch_y`` (the solver's v, w, vdot,
+wdot; before issue 13 they were ``v``, ``w`` and ``wdot``, with no a_hitch_x), the
 parameters as the fields of ``TowedWheelParams`` and ``SolverOptions`` (SI units), the
-outputs as the columns of ``towedwheel simulate``.
+outputs as the columns of ``towedwheel simulate``, plus ``psi_rel``.
+
+INPUTS maps each FMU input to the solver's argument name.
 """
 
 from __future__ import annotations
@@ -16,7 +20,16 @@ from dataclasses import dataclass
 
 from .params import Range, SolverOptions, TowedWheelParams, describe_fields
 
-__all__ = ["FmuVar", "VARIABLES", "by_name", "build_params", "build_options"]
+__all__ = ["FmuVar", "VARIABLES", "INPUTS", "by_name", "build_params", "build_options",
+           "check_fmu_inputs", "solver_inputs"]
+
+# FMU input -> argument of the solver and of CoSimDriver.do_step
+INPUTS = {"v_hitch_x": "v", "v_hitch_y": "w", "a_hitch_x": "vdot", "a_hitch_y": "wdot"}
+
+_PAIR = ("velocity and acceleration must be a consistent pair (a = dV/dt): the "
+         "acceleration enters only through the caster's inertia moment "
+         "m l_c (a_y cos psi - a_x sin psi), so a velocity sent without its acceleration "
+         "drops that moment")
 
 
 @dataclass(frozen=True)
@@ -52,23 +65,28 @@ def _variables() -> list[FmuVar]:
     out: list[FmuVar] = []
     defaults = TowedWheelParams()
     fields = {d["name"]: d for d in describe_fields(TowedWheelParams)}
-    v = fields["v"]
-    out.append(FmuVar("v", "Real", "input", "continuous", "m/s",
-                      "towing speed of the king pin (>= 0)", defaults.v, v["range"]))
-    out.append(FmuVar("w", "Real", "input", "continuous", "m/s",
-                      "lateral velocity of the king pin (hitch), ground frame, "
-                      "positive to the left of the towing direction", 0.0,
+    # ranges: those of params.check_inputs (the solver's validation)
+    out.append(FmuVar("v_hitch_x", "Real", "input", "continuous", "m/s",
+                      "velocity of the king pin (hitch) along ground X (any sign; the "
+                      "paper's straight towing: v_hitch = (v, 0))", defaults.v,
                       Range(-1000.0, 1000.0)))
-    out.append(FmuVar("wdot", "Real", "input", "continuous", "m/s^2",
-                      "lateral acceleration of the king pin (hitch), ground frame", 0.0,
-                      Range(-1e6, 1e6)))
+    out.append(FmuVar("v_hitch_y", "Real", "input", "continuous", "m/s",
+                      "velocity of the king pin (hitch) along ground Y", 0.0,
+                      Range(-1000.0, 1000.0)))
+    out.append(FmuVar("a_hitch_x", "Real", "input", "continuous", "m/s^2",
+                      "acceleration of the king pin along ground X, d v_hitch_x/dt; "
+                      + _PAIR, 0.0, Range(-1e6, 1e6)))
+    out.append(FmuVar("a_hitch_y", "Real", "input", "continuous", "m/s^2",
+                      "acceleration of the king pin along ground Y, d v_hitch_y/dt; "
+                      + _PAIR, 0.0, Range(-1e6, 1e6)))
     for name, d in fields.items():
         if name == "v":
             continue
         out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"], d["description"],
                           d["default"], d["range"]))
     out.append(FmuVar("psi0", "Real", "parameter", "fixed", "rad",
-                      "initial caster angle psi(0)", 0.0, Range(-math.pi, math.pi)))
+                      "initial caster angle psi(0), ground frame (from ground X, "
+                      "counter-clockwise)", 0.0, Range(-math.pi, math.pi)))
     # default -2 rad/s: with the other defaults (Table 1, point M, sliding) the FMU's
     # default experiment is the paper's Fig. 5 case
     out.append(FmuVar("psidot0", "Real", "parameter", "fixed", "rad/s",
@@ -92,13 +110,15 @@ def _variables() -> list[FmuVar]:
                               d["description"], float(d["default"]), d["range"]))
     from .nonlinear.model import OUTPUT_NAMES, UNITS
     desc = {
-        "psi": "caster angle", "psidot": "caster angular velocity",
+        "psi": "caster angle (yaw), ground frame: from ground X, counter-clockwise, "
+               "continuous (not wrapped)",
+        "psidot": "caster angular velocity",
         "q_L": "lateral tyre deformation at the leading edge L (x = +a)",
         "q_R": "lateral tyre deformation at the trailing edge R (x = -a)",
         "F_y": "lateral tyre force on the wheel (caster y axis), tails included",
         "M_z": "aligning moment of the tyre force about the wheel centre",
-        "F_hitch_x": "force of the king pin on the towed structure, towing direction",
-        "F_hitch_y": "force of the king pin on the towed structure, lateral (ground)",
+        "F_hitch_x": "force of the king pin on the towed structure, ground X",
+        "F_hitch_y": "force of the king pin on the towed structure, ground Y",
         "slide_frac": "fraction of the contact patch relaxed by sliding in the last step",
         "P_tow": "power delivered through the hitch",
         "P_visc": "viscous dissipation (b, b_t)",
@@ -125,6 +145,11 @@ def _variables() -> list[FmuVar]:
     for name, xi in zip(PROFILE_NAMES, PROFILE_XI):
         out.append(FmuVar(name, "Real", "output", "continuous", "m",
                           f"lateral tyre deformation q at x = {xi:+.1f} a", 0.0))
+    out.append(FmuVar("psi_rel", "Real", "output", "continuous", "rad",
+                      "caster angle relative to the direction of the hitch velocity, "
+                      "psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at "
+                      "standstill relative to the last defined direction (ground X "
+                      "before any motion)", 0.0))
     return out
 
 
@@ -139,8 +164,33 @@ _PHYS = [d["name"] for d in describe_fields(TowedWheelParams)]
 
 
 def build_params(values: dict) -> TowedWheelParams:
-    """TowedWheelParams from the FMU's variable values (validated by the params module)."""
-    return TowedWheelParams(**{k: values[k] for k in _PHYS})
+    """TowedWheelParams from the FMU's variable values (validated by the params module);
+    its speed v is the hitch speed |V| at initialisation (the inputs carry the motion)."""
+    check_fmu_inputs(values)
+    vals = dict(values)
+    vals["v"] = math.hypot(float(values["v_hitch_x"]), float(values["v_hitch_y"]))
+    return TowedWheelParams(**{k: vals[k] for k in _PHYS})
+
+
+def check_fmu_inputs(values: dict) -> None:
+    """ParameterError naming the FMU input and its range if an input value is bad."""
+    from .params import ParameterError
+    table = by_name()
+    for name in INPUTS:
+        var, x = table[name], values[name]
+        try:
+            x = float(x)
+        except (TypeError, ValueError):
+            raise ParameterError(f"input '{name}' = {x!r} is not a number: {name} "
+                                 f"({var.unit}) must be in {var.range}") from None
+        if not (math.isfinite(x) and var.range.contains(x)):
+            raise ParameterError(f"input '{name}' = {x:g} is out of range: {name} "
+                                 f"({var.unit}) must be in {var.range}")
+
+
+def solver_inputs(values: dict) -> dict:
+    """The solver's input arguments (v, w, vdot, wdot) from the FMU's input values."""
+    return {arg: float(values[name]) for name, arg in INPUTS.items()}
 
 
 def build_options(values: dict) -> SolverOptions:

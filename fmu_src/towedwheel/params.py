@@ -530,19 +530,22 @@ def check_solver_params(p: TowedWheelParams) -> None:
 
 
 _INPUT_RANGES = {
-    "v": ("towing speed of the king pin, m/s", Range(0.0, 1000.0)),
-    "w": ("lateral velocity of the king pin, m/s", Range(-1000.0, 1000.0)),
-    "wdot": ("lateral acceleration of the king pin, m/s^2", Range(-1e6, 1e6)),
+    # the hitch (king pin) velocity and acceleration, ground frame (any heading, any sign)
+    "v": ("hitch velocity along ground X (FMU input v_hitch_x), m/s", Range(-1000.0, 1000.0)),
+    "w": ("hitch velocity along ground Y (FMU input v_hitch_y), m/s", Range(-1000.0, 1000.0)),
+    "wdot": ("hitch acceleration along ground Y (FMU input a_hitch_y), m/s^2", Range(-1e6, 1e6)),
+    "vdot": ("hitch acceleration along ground X (FMU input a_hitch_x), m/s^2", Range(-1e6, 1e6)),
 }
 
 
-def check_inputs(v: float, w: float = 0.0, wdot: float = 0.0) -> None:
+def check_inputs(v: float, w: float = 0.0, wdot: float = 0.0, vdot: float = 0.0) -> None:
     """Validate the time-dependent inputs of the nonlinear solver at one instant.
 
-    Raises ParameterError naming the input and its valid range (never lets a NaN or a
-    negative towing speed into the solver).
+    (v, w) is the hitch velocity and (vdot, wdot) its acceleration in the ground frame
+    (the FMU's v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y).  Raises ParameterError naming
+    the input and its valid range (never lets a NaN into the solver).
     """
-    for name, val in (("v", v), ("w", w), ("wdot", wdot)):
+    for name, val in (("v", v), ("w", w), ("wdot", wdot), ("vdot", vdot)):
         desc, rng = _INPUT_RANGES[name]
         try:
             x = float(val)

@@ -1,7 +1,9 @@
 <?xml version="1.0" encoding="utf-8" ?>
 <!-- The towing car and the towed caster wheel (the rig of Table 2 at l = 0.3 m), coupled
      both ways at the hitch. Read by OSP libcosim and by towedwheel.master (fmpy).
-     The FMUs are built into dist/ by build_fmu.py with its car option. -->
+     The FMUs are built into dist/ by build_fmu.py with its car option.
+     The car's v, w, wdot feed the trailer's v_hitch_x, v_hitch_y, a_hitch_y; the trailer's
+     a_hitch_x stays 0, consistent with this car's constant forward speed. -->
 <OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
     <StartTime>0.0</StartTime>
     <BaseStepSize>0.001</BaseStepSize>
@@ -19,7 +21,7 @@
         </Simulator>
         <Simulator name="trailer" source="../../dist/TowedWheel.fmu">
             <InitialValues>
-                <InitialValue variable="v"><Real value="0.6"/></InitialValue>
+                <InitialValue variable="v_hitch_x"><Real value="0.6"/></InitialValue>
                 <InitialValue variable="l"><Real value="0.3"/></InitialValue>
                 <InitialValue variable="sigma"><Real value="0.13"/></InitialValue>
                 <InitialValue variable="a"><Real value="0.0395"/></InitialValue>
@@ -39,15 +41,15 @@
     <Connections>
         <VariableConnection>
             <Variable simulator="car" name="v"/>
-            <Variable simulator="trailer" name="v"/>
+            <Variable simulator="trailer" name="v_hitch_x"/>
         </VariableConnection>
         <VariableConnection>
             <Variable simulator="car" name="w"/>
-            <Variable simulator="trailer" name="w"/>
+            <Variable simulator="trailer" name="v_hitch_y"/>
         </VariableConnection>
         <VariableConnection>
             <Variable simulator="car" name="wdot"/>
-            <Variable simulator="trailer" name="wdot"/>
+            <Variable simulator="trailer" name="a_hitch_y"/>
         </VariableConnection>
         <VariableConnection>
             <Variable simulator="trailer" name="F_hitch_x"/>

@@ -14,9 +14,10 @@ MUTATIONS = [
          file=C, old="sd = 0.75 * p->mu_d", new="sd = 0.6 * p->mu_d"),
     dict(id="c_pcr_18", what="C core: critical pressure of eq. (18) raised 5 %",
          file=C, old="sc = 0.75 * p->mu_s", new="sc = 0.7875 * p->mu_s"),
-    dict(id="c_hitch_sign", what="C core: sign of the hitch inertia moment m l_c wdot cos(psi)",
-         file=C, old="r.omdot = (-bt * om - Mt + m * lc * wdot * cp) / J;",
-         new="r.omdot = (-bt * om - Mt - m * lc * wdot * cp) / J;"),
+    dict(id="c_hitch_sign", what="C core: sign of the hitch inertia moment "
+                                 "m l_c (a_y cos psi - a_x sin psi)",
+         file=C, old="r.omdot = (-bt * om - Mt + Mi) / J;",
+         new="r.omdot = (-bt * om - Mt - Mi) / J;"),
     dict(id="c_tail_moment", what="C core: tail integral of (5) in the moment, lever arm "
                                   "(l + a + sigma) -> (l + a) at the trailing edge",
          file=C, old="Mt = Mp + k * sig * ((l + a + sig) * q0",
@@ -65,14 +66,14 @@ MUTATIONS = [
          file="fmu_src/towedwheel/linear/charfun.py",
          old="    N = L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)\n    NB = N + B",
          new="    N = L * L + 1.0 / 2.0 + S * (L * L + 1.0 + S)\n    NB = N + B"),
-    dict(id="hitch_sign_ref", what="sign of the hitch inertia term m l_c wdot cos(psi) "
+    dict(id="hitch_sign_ref", what="sign of the hitch inertia term m l_c (a_y cos psi - a_x sin psi) "
                                    "in the reference scheme's right-hand side",
          file="fmu_src/towedwheel/nonlinear/_kernels.py",
-         old="    omdot = (-bt * om - Mt + m * lc * wdot * cp) / J\n    P_tow = u * Fy + m * lc * wdot * cp * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]",
-         new="    omdot = (-bt * om - Mt - m * lc * wdot * cp) / J\n    P_tow = u * Fy + m * lc * wdot * cp * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]"),
+         old="    Mi = m * lc * (wdot * cp - vdot * sp)    # inertia moment m l_c (e_psi x a_A)\n    omdot = (-bt * om - Mt + Mi) / J\n    P_tow = u * Fy + Mi * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]",
+         new="    Mi = m * lc * (wdot * cp - vdot * sp)    # inertia moment m l_c (e_psi x a_A)\n    omdot = (-bt * om - Mt - Mi) / J\n    P_tow = u * Fy + Mi * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]"),
     dict(id="tail_moment_ref", what="tail integral of (5) in the moment: lever arm "
                                     "(l + a + sigma) -> (l + a) at the trailing edge",
          file="fmu_src/towedwheel/nonlinear/_kernels.py",
-         old="    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \\\n        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)\n    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))\n    omdot = (-bt * om - Mt + m * lc * wdot * cp) / J\n    P_tow = u * Fy + m * lc * wdot * cp * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]",
-         new="    Mt = Mp + k * sig * ((l + a) * q0 + (l - a - sig) * qN) \\\n        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)\n    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))\n    omdot = (-bt * om - Mt + m * lc * wdot * cp) / J\n    P_tow = u * Fy + m * lc * wdot * cp * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]"),
+         old="    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \\\n        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)\n    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))\n    Mi = m * lc * (wdot * cp - vdot * sp)    # inertia moment m l_c (e_psi x a_A)\n    omdot = (-bt * om - Mt + Mi) / J\n    P_tow = u * Fy + Mi * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]",
+         new="    Mt = Mp + k * sig * ((l + a) * q0 + (l - a - sig) * qN) \\\n        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)\n    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))\n    Mi = m * lc * (wdot * cp - vdot * sp)    # inertia moment m l_c (e_psi x a_A)\n    omdot = (-bt * om - Mt + Mi) / J\n    P_tow = u * Fy + Mi * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]"),
 ]

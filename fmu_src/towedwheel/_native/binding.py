@@ -24,13 +24,13 @@ import numpy as np
 
 __all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "NOUT", "NY", "NSNAP",
            "ST_TBASE", "ST_I", "ST_DT", "ST_NSTEPS", "ST_STATUS", "ST_E0", "ST_TCOMM", "ST_CFL",
-           "ST_DTMAX", "ST_VDT",
+           "ST_DTMAX", "ST_VDT", "ST_HDIR", "IPSIREL",
            "ST_ACC", "ST_OUT", "ST_SPREV", "ST_SCURR", "ST_YOUT", "ST_Y", "OK", "DISCARD",
            "ERROR"]
 
-from .layout import (DISCARD, ERROR, NE, NOUT, NPROF, NSNAP, NY, OK, ST_ACC,  # noqa: F401
-                     ST_CFL, ST_DT, ST_DTMAX, ST_E0, ST_I, ST_NSTEPS, ST_OUT,
-                     ST_SCURR, ST_SPREV, ST_STATUS, ST_TBASE, ST_TCOMM, ST_VDT, ST_Y,
+from .layout import (DISCARD, ERROR, IPSIREL, NE, NOUT, NPROF, NSNAP, NY,  # noqa: F401
+                     OK, ST_ACC, ST_CFL, ST_DT, ST_DTMAX, ST_E0, ST_HDIR, ST_I, ST_NSTEPS,
+                     ST_OUT, ST_SCURR, ST_SPREV, ST_STATUS, ST_TBASE, ST_TCOMM, ST_VDT, ST_Y,
                      ST_YOUT)
 
 _EXT = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
@@ -58,16 +58,16 @@ def _load() -> C.CDLL:
     sig = {
         "tw_core_create": (_P, [C.POINTER(TwParams), _I, _I, C.c_char_p, C.c_size_t]),
         "tw_core_free": (None, [_P]),
-        "tw_check_inputs": (_I, [_D, _D, _D, C.c_char_p, C.c_size_t]),
-        "tw_core_start": (_I, [_P, _D, _D, _D, _P, _D, _D, _D, _D]),
+        "tw_check_inputs": (_I, [_D, _D, _D, _D, C.c_char_p, C.c_size_t]),
+        "tw_core_start": (_I, [_P, _D, _D, _D, _P, _D, _D, _D, _D, _D]),
         "tw_default_dt": (_D, [_P, _D, _D, _D]),
         "tw_set_step_rule": (_I, [_P, _D, _D]),
         "tw_follow_speed": (_I, [_P, _D]),
-        "tw_step_impl": (_I, [_P, _D, _D, _D, _D]),
-        "tw_grid_step": (_I, [_P, _D, _D, _D]),
-        "tw_run": (_L, [_P, _L, _L, _P, _D, _D, _D, C.POINTER(_L)]),
+        "tw_step_impl": (_I, [_P, _D, _D, _D, _D, _D]),
+        "tw_grid_step": (_I, [_P, _D, _D, _D, _D]),
+        "tw_run": (_L, [_P, _L, _L, _P, _D, _D, _D, _D, C.POINTER(_L)]),
         "tw_driver_reset": (None, [_P, _D]),
-        "tw_driver_do_step": (_I, [_P, _D, _D, _D, _D, _D]),
+        "tw_driver_do_step": (_I, [_P, _D, _D, _D, _D, _D, _D]),
         "tw_message": (C.c_char_p, [_P]),
         "tw_n": (_I, [_P]),
         "tw_state": (C.POINTER(_D), [_P]),
@@ -141,7 +141,7 @@ class Core:
             raise ImportError(f"{LIB_PATH.name} does not match this binding (state size "
                               f"{size}): rebuild it (python3 setup.py build_ext --inplace)")
         self.st = _view(self._owner, lib.tw_state(h), size)
-        self.cache = _view(self._owner, lib.tw_cache(h), 10)
+        self.cache = _view(self._owner, lib.tw_cache(h), 11)
         self.y = self.st[ST_Y:ST_Y + self.n + 2]
         self.S = self.st[ST_Y + self.n + 2:]
         self.acc = self.st[ST_ACC:ST_ACC + 5]
@@ -153,9 +153,9 @@ class Core:
     def message(self) -> str:
         return (lib.tw_message(self._h) or b"").decode(errors="replace")
 
-    def start(self, t0, psi0, psidot0, q0, v, w, wdot, dt) -> None:
+    def start(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
         qp = None if q0 is None else _ptr(np.ascontiguousarray(q0, dtype=float))
-        if lib.tw_core_start(self._h, t0, psi0, psidot0, qp, v, w, wdot, dt) != OK:
+        if lib.tw_core_start(self._h, t0, psi0, psidot0, qp, v, w, wdot, vdot, dt) != OK:
             from ..params import ParameterError
             raise ParameterError(self.message())
 
@@ -170,16 +170,17 @@ class Core:
     def follow_speed(self, v) -> bool:
         return bool(lib.tw_follow_speed(self._h, v))
 
-    def step_impl(self, v, w, wdot, dt) -> int:
-        return lib.tw_step_impl(self._h, v, w, wdot, dt)
+    def step_impl(self, v, w, wdot, vdot, dt) -> int:
+        return lib.tw_step_impl(self._h, v, w, wdot, vdot, dt)
 
-    def run(self, nsteps, every, rec, v, w, wdot):
+    def run(self, nsteps, every, rec, v, w, wdot, vdot):
         if rec.dtype != np.float64 or not rec.flags.c_contiguous or rec.shape[1:] != (NOUT,) \
                 or rec.shape[0] < nsteps // every:
             raise ValueError(f"rec must be a C-contiguous float64 array of shape "
                              f"(>= {nsteps // every}, {NOUT})")
         nrel = _L(0)
-        done = lib.tw_run(self._h, nsteps, every, _ptr(rec), v, w, wdot, C.byref(nrel))
+        done = lib.tw_run(self._h, nsteps, every, _ptr(rec), v, w, wdot, vdot,
+                          C.byref(nrel))
         return int(done), int(nrel.value)
 
     def stored_energy(self) -> float:
@@ -191,8 +192,8 @@ class Core:
     def driver_reset(self, t_comm) -> None:
         lib.tw_driver_reset(self._h, t_comm)
 
-    def driver_do_step(self, t, h, v, w, wdot) -> int:
-        return lib.tw_driver_do_step(self._h, t, h, v, w, wdot)
+    def driver_do_step(self, t, h, v, w, wdot, vdot) -> int:
+        return lib.tw_driver_do_step(self._h, t, h, v, w, wdot, vdot)
 
 
 def snapshot(buf, t, out, acc, q, x) -> None:

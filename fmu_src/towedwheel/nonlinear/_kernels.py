@@ -26,12 +26,13 @@ NOUT = 17  # length of the per-step output vector (model.OUTPUT_NAMES)
 
 
 @njit(cache=True)
-def rhs(psi, om, q, v, w, wdot, x, W, par, order, qt, Dq, xd, d):
+def rhs(psi, om, q, v, w, wdot, vdot, x, W, par, order, qt, Dq, xd, d):
     """Semi-discrete right-hand side of eqs. (1)-(3) with the tails (5).
 
     Fills qt (dq/dt at the nodes, eq. (2) with upwinding by the sign of xdot, eq. (3)),
     Dq (material derivative of sticking points), xd (xdot), d (upwind dq/dx).
-    Returns (psiddot, F_y, M_z, P_tow, P_visc, P_edge).
+    Returns (psiddot, F_y, M_z, P_tow, P_visc, P_edge).  (v, w): hitch velocity, (vdot,
+    wdot): its acceleration, ground frame X, Y.
     """
     n = q.shape[0]
     l = par[0]; sig = par[1]; a = par[2]; J = par[3]; k = par[4]; b = par[5]
@@ -86,8 +87,9 @@ def rhs(psi, om, q, v, w, wdot, x, W, par, order, qt, Dq, xd, d):
     Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \
         + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)
     Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))
-    omdot = (-bt * om - Mt + m * lc * wdot * cp) / J
-    P_tow = u * Fy + m * lc * wdot * cp * om
+    Mi = m * lc * (wdot * cp - vdot * sp)    # inertia moment m l_c (e_psi x a_A)
+    omdot = (-bt * om - Mt + Mi) / J
+    P_tow = u * Fy + Mi * om
     P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)
     F_adv = 0.5 * k * (qN * qN * xd[n - 1] - q0 * q0 * xd[0]) \
         - k * om * (qN ** 3 - q0 ** 3) / 6.0
@@ -118,7 +120,7 @@ def _edge_d(q, xd0, xdN, sig, h, order):
 
 
 @njit(cache=True)
-def moment(psi, om, q, v, w, wdot, x, W, par, order):
+def moment(psi, om, q, v, w, wdot, vdot, x, W, par, order):
     """psiddot, F_y, M_z and the powers of rhs() without the field derivative (O(n)
     sums only; identical values)."""
     n = q.shape[0]
@@ -146,8 +148,9 @@ def moment(psi, om, q, v, w, wdot, x, W, par, order):
     Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \
         + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)
     Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))
-    omdot = (-bt * om - Mt + m * lc * wdot * cp) / J
-    P_tow = u * Fy + m * lc * wdot * cp * om
+    Mi = m * lc * (wdot * cp - vdot * sp)    # inertia moment m l_c (e_psi x a_A)
+    omdot = (-bt * om - Mt + Mi) / J
+    P_tow = u * Fy + Mi * om
     P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)
     F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN ** 3 - q0 ** 3) / 6.0
     P_edge = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN) \
@@ -304,7 +307,7 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
 
 @njit(cache=True)
 def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, P_str,
-                 slide_frac, E, v, w, wdot, par):
+                 slide_frac, E, v, w, wdot, vdot, par):
     n = q.shape[0]
     m = par[7]; lc = par[8]
     sp = math.sin(psi); cp = math.cos(psi)
@@ -313,8 +316,8 @@ def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, 
         aq = abs(q[i])
         if aq > qa:
             qa = aq
-    # force of the hitch on the towed structure, ground frame (X towing direction)
-    FAX = m * (lc * omdot * sp + lc * om * om * cp) + Fy * sp
+    # force of the hitch on the towed structure, ground frame: m a_G + tyre force
+    FAX = m * (vdot + lc * omdot * sp + lc * om * om * cp) + Fy * sp
     FAY = m * (wdot - lc * omdot * cp + lc * om * om * sp) - Fy * cp
     out[0] = psi; out[1] = om; out[2] = q[n - 1]; out[3] = q[0]
     out[4] = Fy; out[5] = Mz; out[6] = FAX; out[7] = FAY; out[8] = slide_frac
@@ -323,7 +326,7 @@ def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, 
 
 
 @njit(cache=True)
-def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, explicit,
+def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding, explicit,
                       tol, pscale, ds, maxsub, order, qt, Dq, xd, d, S, sgn, q0, dl, lo,
                       di, up, rr, maxit, cache, bw):
     """Sliding relaxation after a step (if enabled), then the per-step outputs.
@@ -352,9 +355,9 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
         omdot = cache[4]; Fy = cache[5]; Mz = cache[6]; Pt = cache[7]; Pv = cache[8]
         Pe = cache[9]
     else:
-        omdot, Fy, Mz, Pt, Pv, Pe = moment(y[0], y[1], q, v, w, wdot, x, W, par, order)
+        omdot, Fy, Mz, Pt, Pv, Pe = moment(y[0], y[1], q, v, w, wdot, vdot, x, W, par, order)
     # cache for the next step (fast scheme): right-hand side at the state after the step
-    cache[0] = 1.0; cache[1] = v; cache[2] = w; cache[3] = wdot
+    cache[0] = 1.0; cache[1] = v; cache[2] = w; cache[3] = wdot; cache[10] = vdot
     cache[4] = omdot; cache[5] = Fy; cache[6] = Mz; cache[7] = Pt; cache[8] = Pv
     cache[9] = Pe
     sf = 0.0
@@ -364,12 +367,12 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding, 
                 sf += W[j]
         sf /= 2.0 * par[2]
     fill_outputs(out, y[0], y[1], omdot, q, Fy, Mz, Pt, Pv + Wjv / dt, Pe, Wsl / dt,
-                 dEs / dt, sf, stored_energy(y[1], q, W, par), v, w, wdot, par)
+                 dEs / dt, sf, stored_energy(y[1], q, W, par), v, w, wdot, vdot, par)
     return nsub
 
 
 @njit(cache=True)
-def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
+def step_reference(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding,
                    tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
                    qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache, bw):
     """One step of the reference scheme (section 4 of the paper).
@@ -386,7 +389,7 @@ def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
     for j in range(3):
         ak[j] = 0.0
     for s in range(rk_a.shape[0]):
-        omdot, Fy, Mz, Pt, Pv, Pe = rhs(yk[0], yk[1], yk[2:], v, w, wdot, x, W, par, 2,
+        omdot, Fy, Mz, Pt, Pv, Pe = rhs(yk[0], yk[1], yk[2:], v, w, wdot, vdot, x, W, par, 2,
                                         qt, Dq, xd, d)
         f[0] = yk[1]; f[1] = omdot
         for j in range(n):
@@ -399,13 +402,13 @@ def step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
     for j in range(n + 2):
         y[j] = yk[j]
     acc[0] += ak[0]; acc[1] += ak[1]; acc[3] += ak[2]
-    return _jump_and_outputs(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
+    return _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding,
                              True, tol, pscale, ds, maxsub, 2, qt, Dq, xd, d, S, sgn, q0,
                              dl, lo, di, up, rr, maxit, cache, bw)
 
 
 @njit(cache=True)
-def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par,
+def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par,
                   sliding, tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache, bw):
     """nsteps reference steps with constant inputs; every k-th output row into rec.
@@ -413,7 +416,7 @@ def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, dt, x, W, pcr, pd
     nsub = 0
     r = 0
     for s in range(nsteps):
-        nsub += step_reference(y, acc, out, v, w, wdot, dt, x, W, pcr, pd, par, sliding,
+        nsub += step_reference(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding,
                                tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
                                qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit,
                                cache, bw)

@@ -10,12 +10,14 @@ sliding boundary conditions, hitch kinematics, energy balance): docs/nonlinear_m
 Sign conventions (Figure 1): x forward along the caster from the wheel centre (R at
 x = -a, L at x = +a, king pin A at x = l); psi counter-clockwise caster angle; q
 lateral deformation along the caster's y axis (e_y = (-sin psi, cos psi) in the ground
-frame, X = towing direction).  The tyre's foundation force on the rim is
+frame; the paper's towing direction is ground X).  The tyre's foundation force on the rim is
 +(k q + b Dq) e_y per unit length, so its moment about A is -(l - x)(k q + b Dq), eq. (1).
 
-Simplifications (besides the paper's): the towing speed v(t) enters only kinematically
-(no inertial term from dv/dt); the hitch's lateral velocity w and acceleration wdot are
-inputs; inputs are held constant over each step.
+Inputs: the hitch (king pin) velocity (v, w) and acceleration (vdot, wdot) along ground
+X and Y, any heading and sign (docs/planar_hitch.md).  The velocity enters the string
+kinematics, the acceleration only the inertia moment m l_c (wdot cos psi - vdot sin psi)
+about A (the caster's centre of mass l_c behind A).  Simplification (besides the
+paper's): inputs are held constant over each step.
 """
 
 from __future__ import annotations

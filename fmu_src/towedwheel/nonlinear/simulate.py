@@ -211,17 +211,18 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
              q_every: int = 0) -> SimulationResult:
     """Simulate from t = 0 to t_end (s).
 
-    inputs: {'v': float | callable(t), 'w': ..., 'wdot': ...} (default: v = params.v,
-    no hitch motion).  initial: {'psi0', 'psidot0', 'q0'} (default zero).  With
+    inputs: {'v': float | callable(t), 'w': ..., 'wdot': ..., 'vdot': ...}: the hitch
+    velocity (v, w) and acceleration (vdot, wdot) along ground X, Y (default: v =
+    params.v, no other hitch motion).  initial: {'psi0', 'psidot0', 'q0'} (default zero).  With
     constant inputs the steps run in compiled chunks; callables are sampled per step.
     q_every > 0 also records the whole deformation q(x) every q_every steps.
     """
     options = options or SolverOptions()
     inputs = dict(inputs or {})
     initial = dict(initial or {})
-    unknown = set(inputs) - {"v", "w", "wdot"}
+    unknown = set(inputs) - {"v", "w", "wdot", "vdot"}
     if unknown:
-        raise ParameterError(f"unknown input(s) {sorted(unknown)}; valid: v, w, wdot")
+        raise ParameterError(f"unknown input(s) {sorted(unknown)}; valid: v, w, wdot, vdot")
     unknown = set(initial) - {"psi0", "psidot0", "q0"}
     if unknown:
         raise ParameterError(f"unknown initial value(s) {sorted(unknown)}; valid: psi0, "
@@ -230,7 +231,8 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
         raise ParameterError(f"t_end = {t_end} must be a finite positive time (s)")
     wall0 = _time.perf_counter()
     solver = make_solver(params, options, v=inputs.get("v"), w=inputs.get("w", 0.0),
-                         wdot=inputs.get("wdot", 0.0), **initial)
+                         wdot=inputs.get("wdot", 0.0), vdot=inputs.get("vdot", 0.0),
+                         **initial)
     dt = solver.dt
     nsteps = int(round(t_end / dt))
     if abs(nsteps * dt - t_end) > 1e-9 * t_end:
@@ -239,7 +241,7 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     nrec = nsteps // every
     rec = np.zeros((nrec + 1, len(OUTPUT_NAMES)))
     rec[0] = solver.out
-    const = not any(callable(inputs.get(k)) for k in ("v", "w", "wdot"))
+    const = not any(callable(inputs.get(k)) for k in ("v", "w", "wdot", "vdot"))
     bar = None
     if progress:
         from tqdm import tqdm

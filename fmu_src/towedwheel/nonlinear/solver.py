@@ -18,12 +18,14 @@ Schemes (coefficients are class attributes):
     predictor-corrector for psi, psidot; and the sliding relaxation solved directly to
     its fast equilibrium (one tridiagonal solve per growth of the sliding set).
 
-Inputs (v, w, wdot) are validated by ``params.check_inputs`` at every step and held
-constant over the step.
+Inputs (v, w, wdot, vdot) are the hitch (king pin) velocity along the ground X and Y
+axes and its acceleration along Y and X (the FMU's v_hitch_x, v_hitch_y, a_hitch_y,
+a_hitch_x; any heading, any sign; vdot = 0 by default).  They are validated by
+``params.check_inputs`` at every step and held constant over the step.
 
 The default step follows the speed (``options.dt = 0``): a step taken at a speed other
 than the one the current dt was chosen for re-chooses dt = min(cfl h / v, dt_max) (the
-scheme's rule) and restarts the time grid at the current time (t_base = t, i = 0), so
+scheme's rule, v the hitch speed |V| = hypot(v, w)) and restarts the time grid at the current time (t_base = t, i = 0), so
 that the Courant number never exceeds the rule's and time stays t_base + i dt exactly
 while the speed is constant (bitwise the former trajectory at constant speed).  A step
 set by ``options.dt`` stays fixed.
@@ -78,7 +80,7 @@ class NonlinearSolver:
     def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None, *,
                  t0: float = 0.0, psi0: float = 0.0, psidot0: float = 0.0,
                  q0: np.ndarray | None = None, v: Input | None = None, w: Input = 0.0,
-                 wdot: Input = 0.0):
+                 wdot: Input = 0.0, vdot: Input = 0.0):
         if options is None:
             options = SolverOptions(scheme=self.name)
         self.params = params
@@ -89,24 +91,24 @@ class NonlinearSolver:
         self.v_fun = _as_callable(params.v if v is None else v)
         self.w_fun = _as_callable(w)
         self.wdot_fun = _as_callable(wdot)
+        self.vdot_fun = _as_callable(vdot)
         for nm, val in (("psi0", psi0), ("psidot0", psidot0)):
             if not math.isfinite(float(val)):
                 raise ParameterError(f"initial value '{nm}' = {val} is not finite: "
                                      f"{nm} must be a finite real number")
-        v_init = self.v_fun(t0)
-        check_inputs(v_init, self.w_fun(t0), self.wdot_fun(t0))
-        dt = self._default_dt(v_init) if options.dt == 0.0 else options.dt
+        v_init, w_init, wdot_init, vdot_init = self.inputs_at(t0)
+        dt = self._default_dt(math.hypot(v_init, w_init)) if options.dt == 0.0 else options.dt
         if q0 is not None:
             q0 = np.asarray(q0, dtype=float)
             if q0.shape != (n,) or not np.all(np.isfinite(q0)):
                 raise ParameterError(f"initial value 'q0' must be {n} finite numbers")
         self.nrelax = 0      # relaxation solves (fast) or explicit sub-steps (reference)
         self.nfev = 0
-        self._init_state(float(t0), float(psi0), float(psidot0), q0, float(v_init),
-                         float(self.w_fun(t0)), float(self.wdot_fun(t0)), float(dt))
+        self._init_state(float(t0), float(psi0), float(psidot0), q0, v_init, w_init,
+                         wdot_init, vdot_init, float(dt))
 
     # -- scheme hooks ----------------------------------------------------------------
-    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, dt) -> None:
+    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
         """State arrays y, acc, out, the counters, E0 and the initial outputs."""
         raise NotImplementedError
 
@@ -116,11 +118,11 @@ class NonlinearSolver:
     def _default_dt(self, v: float) -> float:
         raise NotImplementedError
 
-    def _step_impl(self, v: float, w: float, wdot: float, dt: float) -> None:
+    def _step_impl(self, v: float, w: float, wdot: float, vdot: float, dt: float) -> None:
         raise NotImplementedError
 
     def _follow_speed(self, v: float) -> bool:
-        """The step follows the speed (module docstring); True if dt changed."""
+        """The step follows the speed v = |V| (module docstring); True if dt changed."""
         if self.options.dt != 0.0 or v == self.v_dt:
             return False
         dt = self._default_dt(v)
@@ -142,7 +144,7 @@ class NonlinearSolver:
         self.w_sgn = z()
         # right-hand side at the current state (valid flag, inputs, values); derived
         # data, recomputed after set_state
-        self.w_cache = np.zeros(10)
+        self.w_cache = np.zeros(11)
         self.w_bw = np.zeros(2 * n, dtype=np.bool_)    # relaxation flags (work)
 
     # -- public interface ---------------------------------------------------------------
@@ -150,22 +152,23 @@ class NonlinearSolver:
     def t(self) -> float:
         return self.t_base + self.i * self.dt
 
-    def inputs_at(self, t: float) -> tuple[float, float, float]:
-        v, w, wdot = self.v_fun(t), self.w_fun(t), self.wdot_fun(t)
-        check_inputs(v, w, wdot)
-        return float(v), float(w), float(wdot)
+    def inputs_at(self, t: float) -> tuple[float, float, float, float]:
+        """(v, w, wdot, vdot) of the input functions at t, validated."""
+        v, w, wdot, vdot = self.v_fun(t), self.w_fun(t), self.wdot_fun(t), self.vdot_fun(t)
+        check_inputs(v, w, wdot, vdot)
+        return float(v), float(w), float(wdot), float(vdot)
 
     def step(self, v: float | None = None, w: float | None = None,
-             wdot: float | None = None) -> str | None:
+             wdot: float | None = None, vdot: float = 0.0) -> str | None:
         """Advance by one step dt; inputs default to the input functions at t."""
         if self.status != "running":
             raise RuntimeError(f"attempt to step on a {self.status} solver")
         if v is None:
-            v, w, wdot = self.inputs_at(self.t)
+            v, w, wdot, vdot = self.inputs_at(self.t)
         else:
-            check_inputs(v, w, wdot)
-        self._follow_speed(float(v))
-        self._step_impl(float(v), float(w), float(wdot), self.dt)
+            check_inputs(v, w, wdot, vdot)
+        self._follow_speed(math.hypot(float(v), float(w)))
+        self._step_impl(float(v), float(w), float(wdot), float(vdot), self.dt)
         self.i += 1
         self.nsteps += 1
         if not (np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.out))):
@@ -173,25 +176,26 @@ class NonlinearSolver:
             return "non-finite state"
         return None
 
-    def advance(self, h: float, v: float, w: float = 0.0, wdot: float = 0.0) -> None:
+    def advance(self, h: float, v: float, w: float = 0.0, wdot: float = 0.0,
+                vdot: float = 0.0) -> None:
         """Advance by exactly h with inputs held constant (the FMU's doStep).
 
         Uses ceil(h/dt) equal sub-steps; the time grid restarts at the end of the
         interval (t_base += h) so that t stays t_base + i dt exactly.
         """
-        check_inputs(v, w, wdot)
+        check_inputs(v, w, wdot, vdot)
         if not (math.isfinite(h) and h >= 0.0):
             raise ParameterError(f"communication step h = {h} must be finite and >= 0")
         if h == 0.0:
             return
-        self._follow_speed(float(v))
+        self._follow_speed(math.hypot(float(v), float(w)))
         m = max(1, int(math.ceil(h / self.dt - 1e-9)))
         dt = h / m
         t_end = self.t + h
         for _ in range(m):
             if self.status != "running":
                 raise RuntimeError(f"attempt to step on a {self.status} solver")
-            self._step_impl(float(v), float(w), float(wdot), dt)
+            self._step_impl(float(v), float(w), float(wdot), float(vdot), dt)
             self.nsteps += 1
             if not (np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.out))):
                 self.status = "failed"
@@ -205,11 +209,11 @@ class NonlinearSolver:
         (every ``every``-th step, one row per record, columns OUTPUT_NAMES)."""
         if self.status != "running":
             raise RuntimeError(f"attempt to step on a {self.status} solver")
-        v, w, wdot = self.inputs_at(self.t)
-        self._follow_speed(v)
+        v, w, wdot, vdot = self.inputs_at(self.t)
+        self._follow_speed(math.hypot(v, w))
         if rec is None:
             rec = np.zeros((nsteps // every, len(OUTPUT_NAMES)))
-        done = self._run_batch(int(nsteps), int(every), rec, v, w, wdot)
+        done = self._run_batch(int(nsteps), int(every), rec, v, w, wdot, vdot)
         if done < 0:
             self.i += -done
             self.nsteps += -done
@@ -296,13 +300,13 @@ class ReferenceScheme(NonlinearSolver):
             return min(h / (self.courant_divisor * v), self.options.dt_max)
         return self.options.dt_max
 
-    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, dt) -> None:
+    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
         global K
         if K is None:
             K = _reference_kernels()
         n = self.n
         self.dt = dt
-        self.v_dt = v
+        self.v_dt = math.hypot(v, w)
         self.y = np.zeros(n + 2)
         self.y[0] = psi0
         self.y[1] = psidot0
@@ -317,11 +321,11 @@ class ReferenceScheme(NonlinearSolver):
         self._work()
         self.E0 = self._stored_energy()
         m = self.mesh
-        omdot, Fy, Mz, Pt, Pv, Pe = K.rhs(self.y[0], self.y[1], self.y[2:], v, w, wdot, m.x,
-                                          m.W, m.par, 2, self.w_qt, self.w_Dq, self.w_xd,
+        omdot, Fy, Mz, Pt, Pv, Pe = K.rhs(self.y[0], self.y[1], self.y[2:], v, w, wdot, vdot,
+                                          m.x, m.W, m.par, 2, self.w_qt, self.w_Dq, self.w_xd,
                                           self.w_d)
         K.fill_outputs(self.out, self.y[0], self.y[1], omdot, self.y[2:], Fy, Mz, Pt, Pv,
-                       Pe, 0.0, 0.0, 0.0, self.E0, v, 0.0, 0.0, m.par)
+                       Pe, 0.0, 0.0, 0.0, self.E0, v, w, wdot, vdot, m.par)
 
     def _stored_energy(self) -> float:
         return float(K.stored_energy(self.y[1], self.y[2:], self.mesh.W, self.mesh.par))
@@ -343,7 +347,7 @@ class ReferenceScheme(NonlinearSolver):
         ds_stab = 1.8 / lam          # forward Euler needs ds < 2 b / lambda_max(H/W)
         return min(dt / self.options.relax_substeps, ds_stab)
 
-    def _step_impl(self, v, w, wdot, dt):
+    def _step_impl(self, v, w, wdot, vdot, dt):
         m = self.mesh
         if self.options.sliding and not self.params.b > 0:
             raise ParameterError("parameter 'b' = 0 is out of range: b (lateral tyre "
@@ -351,7 +355,7 @@ class ReferenceScheme(NonlinearSolver):
                                  "scheme's explicit sliding relaxation")
         ds = self._relax_ds(dt) if self.options.sliding else 0.0
         nsub = K.step_reference(
-            self.y, self.acc, self.out, v, w, wdot, dt, m.x, m.W, m.pcr, m.pd, m.par,
+            self.y, self.acc, self.out, v, w, wdot, vdot, dt, m.x, m.W, m.pcr, m.pd, m.par,
             self.options.sliding, self.options.relax_tol, m.pscale, ds, self.max_substeps,
             self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f, self.w_ak, self.w_fa,
             self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0,
@@ -359,13 +363,13 @@ class ReferenceScheme(NonlinearSolver):
         self.nrelax += nsub
         self.nfev += len(self.rk_a) + 1
 
-    def _run_batch(self, nsteps, every, rec, v, w, wdot):
+    def _run_batch(self, nsteps, every, rec, v, w, wdot, vdot):
         m = self.mesh
         ds = self._relax_ds(self.dt) if self.options.sliding else 0.0
         if self.options.sliding and not self.params.b > 0:
-            self._step_impl(v, w, wdot, self.dt)   # raises the parameter error
+            self._step_impl(v, w, wdot, vdot, self.dt)   # raises the parameter error
         done, nsub = K.run_reference(
-            nsteps, every, rec, self.y, self.acc, self.out, v, w, wdot, self.dt, m.x, m.W,
+            nsteps, every, rec, self.y, self.acc, self.out, v, w, wdot, vdot, self.dt, m.x, m.W,
             m.pcr, m.pd, m.par, self.options.sliding, self.options.relax_tol, m.pscale, ds,
             self.max_substeps, self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f,
             self.w_ak, self.w_fa, self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S,
@@ -418,15 +422,15 @@ class FastScheme(NonlinearSolver):
     dt = _state_field(_L.ST_DT, float, "grid step, s")
     nsteps = _state_field(_L.ST_NSTEPS, int, "steps taken")
     E0 = _state_field(_L.ST_E0, float, "stored energy at the start, J")
-    v_dt = _state_field(_L.ST_VDT, float, "the speed the current dt was chosen for, m/s")
+    v_dt = _state_field(_L.ST_VDT, float, "the speed |V| the current dt was chosen for, m/s")
     status = property(_get_status, _set_status)
 
     def _default_dt(self, v: float) -> float:
         return self._core.default_dt(v, self.options.cfl, self.options.dt_max)
 
-    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, dt) -> None:
+    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
         c = self._core
-        c.start(t0, psi0, psidot0, q0, v, w, wdot, dt)
+        c.start(t0, psi0, psidot0, q0, v, w, wdot, vdot, dt)
         if self.options.dt == 0.0:    # the default step follows the speed (in the core)
             c.set_step_rule(self.options.cfl, self.options.dt_max)
         self.y, self.acc, self.out, self.w_S, self.w_cache = c.y, c.acc, c.out, c.S, c.cache
@@ -434,15 +438,15 @@ class FastScheme(NonlinearSolver):
     def _stored_energy(self) -> float:
         return float(self._core.stored_energy())
 
-    def _step_impl(self, v, w, wdot, dt):
-        self.nrelax += self._core.step_impl(v, w, wdot, dt)
+    def _step_impl(self, v, w, wdot, vdot, dt):
+        self.nrelax += self._core.step_impl(v, w, wdot, vdot, dt)
         self.nfev += 3
 
     def _follow_speed(self, v: float) -> bool:
         return self._core.follow_speed(v)
 
-    def _run_batch(self, nsteps, every, rec, v, w, wdot):
-        done, nrel = self._core.run(nsteps, every, rec, v, w, wdot)
+    def _run_batch(self, nsteps, every, rec, v, w, wdot, vdot):
+        done, nrel = self._core.run(nsteps, every, rec, v, w, wdot, vdot)
         self.nrelax += nrel
         return done
 

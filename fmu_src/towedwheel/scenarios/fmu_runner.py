@@ -154,8 +154,10 @@ def unzipped(fmu: str | Path, warm: bool = True) -> str:
 
 
 def start_values(p: TowedWheelParams, **extra) -> dict:
-    """FMU start values: every physical parameter (v is the input's start value)."""
-    sv = {f.name: getattr(p, f.name) for f in dataclasses.fields(p)}
+    """FMU start values: every physical parameter (the speed v is the start value of the
+    input v_hitch_x: straight towing along ground X)."""
+    sv = {f.name: getattr(p, f.name) for f in dataclasses.fields(p) if f.name != "v"}
+    sv["v_hitch_x"] = p.v
     sv.update(extra)
     return sv
 
@@ -163,14 +165,17 @@ def start_values(p: TowedWheelParams, **extra) -> dict:
 def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
             psi0: float = 0.0, psidot0: float = 0.0, sliding: bool = True,
             inputs: np.ndarray | None = None, outputs=None, **options) -> dict[str, np.ndarray]:
-    """One FMU run via fmpy.simulate_fmu; ``inputs`` columns: time, v, w, wdot."""
+    """One FMU run via fmpy.simulate_fmu; ``inputs`` columns: time, v_hitch_x,
+    v_hitch_y, a_hitch_y (a_hitch_x = 0) or time, v_hitch_x, v_hitch_y, a_hitch_x,
+    a_hitch_y."""
     import fmpy
 
     sv = start_values(p, psi0=psi0, psidot0=psidot0, sliding=bool(sliding), **options)
     sig = None
     if inputs is not None:
-        sig = np.array([tuple(r) for r in inputs],
-                       dtype=[("time", float), ("v", float), ("w", float), ("wdot", float)])
+        rows = [tuple(r) if len(r) == 5 else (r[0], r[1], r[2], 0.0, r[3]) for r in inputs]
+        names = ("time", "v_hitch_x", "v_hitch_y", "a_hitch_x", "a_hitch_y")
+        sig = np.array(rows, dtype=[(n, float) for n in names])
     from fmpy.fmi1 import FMICallException
 
     log = FmuLog("TowedWheel FMU")

@@ -88,7 +88,7 @@ def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end
     ids = [vr[n] for n in _OUT]
     n = int(round(t_end / h))
     for k in range(start, len(vs)):
-        fmu.setReal([vr["v"]], [float(vs[k])])
+        fmu.setReal([vr["v_hitch_x"]], [float(vs[k])])
         rows = np.empty((n, len(_OUT)))
         times = np.empty(n)
         for i in range(n):

@@ -40,7 +40,7 @@ def system_for(v: float, s: VehicleLaneChangeSettings, fmu=None, car_fmu=None, h
     base.simulators["trailer"] = ensure_fmu(fmu).resolve()
     base.simulators["car"] = ensure_fmu(car_fmu, "TowingCar").resolve()
     return with_overrides(base, {"car": {"U": v, "lane_offset": s.lane_offset},
-                                 "trailer": {"v": v}}, h if h is not None else s.h)
+                                 "trailer": {"v_hitch_x": v}}, h if h is not None else s.h)
 
 
 def trailer_value(system, name: str) -> float:

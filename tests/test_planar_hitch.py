@@ -1,0 +1,164 @@
+"""The towed wheel under any planar hitch motion (issue 13, items 1 and 2).
+
+Inputs: the hitch velocity (v, w) and acceleration (vdot, wdot) in the ground frame (the
+FMU's v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y); outputs psi (ground frame) and psi_rel
+(relative to the hitch velocity, docs/planar_hitch.md).  Checked here:
+
+- frame invariance: towing along any direction theta with psi0 rotated by theta gives the
+  psi_rel(t) of towing along X, with and without sliding, to 1e-9 rad;
+- the inertia moment of the longitudinal acceleration in closed form:
+  d psiddot / d a_x = -m l_c sin(psi) / J_A and d F_hitch_x / d a_x = m (1 + l_c sin psi
+  d psiddot / d a_x), at any state (the moment is linear in the acceleration);
+- a speed ramp from rest and a braking stop to standstill: the energy balance closes
+  with the a_x term (and does not without it), the step follows |V| (dt_max at rest),
+  and psi_rel stays defined at standstill;
+- towing backwards (v_hitch_x < 0) is accepted: the caster trails the reversed motion.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from towedwheel.cosim import ALL_NAMES, CoSimDriver, wrap_pi
+from towedwheel.nonlinear import make_solver
+from towedwheel.params import ParameterError, SolverOptions, TowedWheelParams
+
+M = TowedWheelParams()          # Table 1, point M
+IPSI, IREL = ALL_NAMES.index("psi"), ALL_NAMES.index("psi_rel")
+
+
+def _run_rotated(theta, sliding, t_end=3.0, h=0.01, psi0_rel=0.05):
+    """psi_rel(t) towing along direction theta at M's speed, with a speed modulation and
+    a lateral (relative to the towing direction) sinusoidal hitch motion, all rotated."""
+    c, s = math.cos(theta), math.sin(theta)
+    U = M.v
+
+    def body(t):
+        # velocity and acceleration in the towing frame: longitudinal and lateral
+        vl = U * (1.0 + 0.2 * math.sin(2.0 * t))
+        al = U * 0.4 * math.cos(2.0 * t)
+        vt = 0.02 * math.sin(5.0 * t)
+        at = 0.1 * math.cos(5.0 * t)
+        return vl, vt, al, at
+
+    vl, vt, al, at = body(0.0)
+    solver = make_solver(M, SolverOptions(sliding=sliding, n=60), psi0=theta + psi0_rel,
+                         psidot0=-2.0 if sliding else -0.5, v=c * vl - s * vt,
+                         w=s * vl + c * vt, vdot=c * al - s * at, wdot=s * al + c * at)
+    d = CoSimDriver(solver)
+    out = [d.value("psi_rel")]
+    for k in range(int(round(t_end / h))):
+        vl, vt, al, at = body(k * h)
+        d.do_step(k * h, h, c * vl - s * vt, s * vl + c * vt, s * al + c * at,
+                  c * al - s * at)
+        out.append(d.value("psi_rel"))
+    return np.array(out), solver
+
+
+@pytest.mark.parametrize("sliding", [False, True])
+def test_frame_invariance_of_psi_rel(sliding):
+    ref, s0 = _run_rotated(0.0, sliding)
+    if sliding:
+        assert s0.energy()["W_slip"] > 1e-3          # the run really slides (measured 0.5 J)
+    for theta in (0.7, 2.0, -2.5, math.pi):
+        got, _ = _run_rotated(theta, sliding)
+        # issue 13: 1e-9 rad; measured < 1e-12 (rounding of sin/cos of rotated angles)
+        assert np.max(np.abs(got - ref)) < 1e-9, theta
+
+
+def test_inertia_moment_of_the_longitudinal_acceleration_in_closed_form():
+    p = M
+    rng = np.random.default_rng(3)
+    for psi0 in (0.3, -1.2, 2.5):
+        q0 = 1e-4 * rng.standard_normal(40)
+        base = dict(psi0=psi0, psidot0=0.7, q0=q0, v=0.2, w=-0.1, wdot=0.3)
+        s0 = make_solver(p, SolverOptions(n=40), vdot=0.0, **base).outputs()
+        ax = 2.0
+        s1 = make_solver(p, SolverOptions(n=40), vdot=ax, **base).outputs()
+        d_acc = (s1["psiddot"] - s0["psiddot"]) / ax
+        want = -p.m * p.l_c * math.sin(psi0) / p.J_A
+        # linear in a_x: equal up to the rounding of the other terms (|psiddot| ~ 1e3)
+        assert d_acc == pytest.approx(want, rel=1e-9, abs=1e-9)
+        dF = (s1["F_hitch_x"] - s0["F_hitch_x"]) / ax
+        assert dF == pytest.approx(p.m * (1.0 + p.l_c * math.sin(psi0) * want), rel=1e-9)
+        # the lateral hitch force sees a_x only through psiddot
+        dFy = (s1["F_hitch_y"] - s0["F_hitch_y"]) / ax
+        assert dFy == pytest.approx(-p.m * p.l_c * math.cos(psi0) * want, rel=1e-9)
+
+
+def _ramp_stop(t, T1=2.0, T2=3.0, T3=5.0, U=0.3):
+    """Speed along a direction: 0 -> U over [0, T1] (cosine ramp, smooth), held, then a
+    braking stop U -> 0 over [T2, T3], rest after.  Returns (speed, acceleration)."""
+    if t < T1:
+        return 0.5 * U * (1 - math.cos(math.pi * t / T1)), \
+            0.5 * U * math.pi / T1 * math.sin(math.pi * t / T1)
+    if t < T2:
+        return U, 0.0
+    if t < T3:
+        x = (t - T2) / (T3 - T2)
+        return 0.5 * U * (1 + math.cos(math.pi * x)), \
+            -0.5 * U * math.pi / (T3 - T2) * math.sin(math.pi * x)
+    return 0.0, 0.0
+
+
+def test_speed_ramp_and_braking_stop_energy_and_standstill():
+    """A heavy caster (m l_c = 6 kg m) towed along theta = 0.4 rad with psi0 off the towing
+    direction, so that the acceleration has a lever arm: from rest, a ramp, a braking
+    stop, rest.  The balance E - E0 = W_tow - W_visc - W_slip - W_edge - W_string closes
+    only if P_tow carries the work of the a_x part of the inertia moment (W_ax here)."""
+    p = M.replace(m=40.0, l_c=0.15)
+    theta, h, t_end = 0.4, 1e-3, 6.0
+    c, s = math.cos(theta), math.sin(theta)
+    solver = make_solver(p, SolverOptions(n=60, sliding=False), psi0=theta + 0.3,
+                         psidot0=0.0, v=0.0, w=0.0)
+    d = CoSimDriver(solver)
+    dt_max = solver.options.dt_max
+    assert solver.dt == dt_max                        # at rest: the step's upper bound
+    assert d.value("psi_rel") == pytest.approx(theta + 0.3)   # before motion: ground X
+    W_ax = 0.0
+    for k in range(int(round(t_end / h))):
+        t = k * h
+        U, A = _ramp_stop(t)
+        psi_before, om_before = solver.psi, solver.psidot
+        d.do_step(t, h, c * U, s * U, s * A, c * A)
+        # work of the a_x part of the inertia moment, -m l_c a_x sin(psi) psidot
+        W_ax += -p.m * p.l_c * c * A * math.sin(0.5 * (psi_before + solver.psi)) \
+            * 0.5 * (om_before + solver.psidot) * h
+        if U > 0.0:
+            # the step follows |V| (cfl h / |V| below dt_max while moving fast enough)
+            assert solver.dt == min(solver.options.cfl * solver.mesh.h / U, dt_max) \
+                or solver.v_dt != U
+    assert solver.dt == dt_max                        # at rest again
+    assert all(math.isfinite(d.value(n)) for n in ALL_NAMES)
+    # at standstill psi_rel is relative to the last direction of motion (theta)
+    assert d.value("psi_rel") == pytest.approx(wrap_pi(d.value("psi") - theta), abs=1e-15)
+    e = solver.energy()
+    scale = abs(e["W_tow"]) + e["W_visc"] + abs(e["W_edge"])
+    # measured: residual 2.7e-5 of the works (1.5e-5 J), W_ax = 0.48 of them
+    assert abs(e["residual"]) < 1e-3 * scale
+    assert abs(W_ax) > 0.1 * scale                    # the a_x term is not negligible
+
+
+def test_towing_backwards_is_accepted_and_the_caster_turns_round():
+    """v_hitch = (-U, 0) at M with sliding: the caster, started 0.3 rad off trailing the
+    +X direction, turns round to trail the reversed motion (psi_rel from -2.84 rad to the
+    micro-shimmy of Fig. 5 around 0)."""
+    p = M
+    solver = make_solver(p, SolverOptions(n=40), psi0=0.3, psidot0=0.0, v=-p.v, w=0.0)
+    d = CoSimDriver(solver)
+    assert d.value("psi_rel") == pytest.approx(0.3 - math.pi, abs=1e-15)
+    late = []
+    for k in range(4000):
+        d.do_step(k * 5e-3, 5e-3, -p.v, 0.0)
+        if k >= 3000:
+            late.append(d.value("psi_rel"))
+    print("max |psi_rel| over the last 5 s:", max(map(abs, late)))
+    assert max(map(abs, late)) < 0.2
+
+
+def test_inputs_name_their_range():
+    with pytest.raises(ParameterError, match="'vdot'.*a_hitch_x"):
+        make_solver(M, SolverOptions(n=40), vdot=math.nan)
+    with pytest.raises(ParameterError, match="'v'.*v_hitch_x.*-1000, 1000"):
+        make_solver(M, SolverOptions(n=40), v=-2000.0)
