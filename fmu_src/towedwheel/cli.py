@@ -21,6 +21,7 @@ from .scenarios.fmu_runner import FmuError
 COMMAND_MODULES = [
     "towedwheel.linear.cli",
     "towedwheel.scenarios.cli",
+    "towedwheel.scenarios.continuation_cli",
     "towedwheel.tyres.cli",
     "towedwheel.nonlinear.cli",
 ]

@@ -620,6 +620,9 @@ class RigSweepSettings:
                              Range(-100.0, 100.0), -0.5)
     amp_threshold: float = _p("rad", "amplitude above which a run counts as oscillating",
                               Range(0.0, 1.0), 1e-4)
+    kick_w: float = _p("m/s", "up-sweep: lateral hitch velocity held over the first "
+                       "communication step of every speed (a tiny kick; 0: none)",
+                       Range(0.0, 1.0), 1e-3)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -629,6 +632,47 @@ class RigSweepSettings:
             raise ParameterError(
                 f"setting 'v_max' = {self.v_max:g} is out of range: v_max (highest towing "
                 f"speed, m/s) must be in (v_min, 100] = ({self.v_min:g}, 100]")
+
+
+@dataclass(frozen=True)
+class RigBifurcationSettings:
+    """rig_bifurcation: Fig. 8c by continuation of periodic orbits, with true sweeps."""
+
+    l: float = _p("m", "caster length", Range(0.01, 10.0), 0.3)
+    v_from: float = _p("m/s", "start of the continuation (a stable small orbit near the "
+                       "supercritical Hopf point)", Range(0.001, 100.0), 0.70)
+    v_to: float = _p("m/s", "end of the continuation range (below the fold)",
+                     Range(0.001, 100.0), 0.30)
+    n: float = _p("1", "mesh points of the continuation and the sweeps", Range(10, 2000), 100)
+    max_points: float = _p("1", "largest number of continuation points", Range(3, 10000), 80)
+    sweep_v_min: float = _p("m/s", "lowest speed of the sweeps", Range(0.001, 100.0), 0.30)
+    sweep_v_max: float = _p("m/s", "highest speed of the sweeps", Range(0.001, 100.0), 0.80)
+    sweep_n_speeds: float = _p("1", "speeds of each sweep (0: no sweeps)", Range(0, 1000), 26)
+    t_per_speed: float = _p("s", "simulated time at each speed of a sweep", Range(1.0, 1e5),
+                            120.0)
+    h: float = _p("s", "communication step of the sweeps", Range(1e-4, 1.0), 1e-2)
+    window: float = _p("s", "final window of each speed (amplitude, slip power)",
+                       Range(0.1, 1e5), 20.0)
+    kick_w: float = _p("m/s", "up-sweep: lateral hitch velocity over the first "
+                       "communication step of every speed", Range(0.0, 1.0), 1e-3)
+    amp_threshold: float = _p("rad", "amplitude above which a sweep speed counts as "
+                              "oscillating", Range(0.0, 1.0), 1e-3)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _integer(self, "n")
+        _integer(self, "max_points")
+        _integer(self, "sweep_n_speeds")
+        if self.window > self.t_per_speed:
+            raise ParameterError(f"setting 'window' = {self.window:g} is out of range: "
+                                 f"window must be in (0, t_per_speed] = (0, "
+                                 f"{self.t_per_speed:g}]")
+        if not self.sweep_v_max > self.sweep_v_min:
+            raise ParameterError(
+                f"setting 'sweep_v_max' = {self.sweep_v_max:g} is out of range: it must be "
+                f"in (sweep_v_min, 100] = ({self.sweep_v_min:g}, 100]")
+        if self.v_from == self.v_to:
+            raise ParameterError(f"setting 'v_to' = {self.v_to:g} must differ from v_from")
 
 
 @dataclass(frozen=True)
@@ -713,6 +757,7 @@ def _integer(obj, name: str) -> None:
 SCENARIO_KINDS = {
     "micro_shimmy": MicroShimmySettings,
     "rig_speed_sweep": RigSweepSettings,
+    "rig_bifurcation": RigBifurcationSettings,
     "stability_charts": ChartsSettings,
     "hitch_excitation": HitchSettings,
     "fmu_vs_native": FmuVsNativeSettings,

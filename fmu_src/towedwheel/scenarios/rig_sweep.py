@@ -32,6 +32,12 @@ __all__ = ["run", "single_run", "sequential_sweep", "speeds"]
 _OUT = ("psi", "P_slip", "P_tow", "q_absmax")
 
 
+def _island(lin) -> tuple[float, float] | None:
+    """The speed range where (14) has unstable roots (the linear island)."""
+    u = lin["v"][lin["n_unstable"] > 0]
+    return (float(u.min()), float(u.max())) if u.size else None
+
+
 def speeds(s: RigSweepSettings) -> np.ndarray:
     return np.linspace(s.v_min, s.v_max, s.n_speeds)
 
@@ -47,9 +53,15 @@ def single_run(fmu_dir: str, params: dict, v: float, psidot0: float, t_end: floa
 
 
 def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end: float,
-                     h: float, window: float, cache_dir: str | None = None) -> list:
+                     h: float, window: float, cache_dir: str | None = None,
+                     kick_w: float = 0.0, n: int | None = None) -> list:
     """Speeds in the given order in one FMU instance, the state carried from speed to speed.
 
+    ``kick_w`` (m/s): a lateral hitch velocity w held over the first communication step
+    of every speed (a small kick, the rig's ever-present disturbance), so that a sweep
+    on stable rolling does not decay to a state of 1e-200 rad that no instability can
+    lift within a run; 0: none.  The internal step follows the speed (the core
+    re-chooses dt at every speed change), so every speed runs at its own resolution.
     After each speed the FMU state is serialised into ``cache_dir`` (with that speed's
     summary), so an interrupted sweep restarts from the last finished speed.
     """
@@ -68,6 +80,11 @@ def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end
     for name, val in start_values(p, psidot0=psidot0).items():
         if types.get(name) == "Real":
             fmu.setReal([vr[name]], [float(val)])
+    if n is not None:      # mesh points (the FMU's default otherwise)
+        if types.get("n") == "Integer":
+            fmu.setInteger([vr["n"]], [int(n)])
+        else:
+            fmu.setReal([vr["n"]], [float(n)])
     fmu.exitInitializationMode()
     cache = Path(cache_dir) if cache_dir else None
     results = []
@@ -92,6 +109,8 @@ def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end
         rows = np.empty((n, len(_OUT)))
         times = np.empty(n)
         for i in range(n):
+            if kick_w and i < 2:
+                fmu.setReal([vr["w"]], [float(kick_w) if i == 0 else 0.0])
             fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
             t = t + h
             times[i] = t
@@ -128,10 +147,17 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
     guid = read_model_description(fdir).guid
     cache = out / "cache"
     tasks = []
+    # the up-sweep starts on stable rolling at v_min (tiny disturbance, a tiny kick at
+    # every speed); the down-sweep starts on the stable orbit at the top of the linear
+    # island (large disturbance at the highest speed inside it) and carries it down
+    inside = vs[(vs >= _island(lin)[0]) & (vs <= _island(lin)[1])] if _island(lin) else vs
+    v_top = float(inside.max()) if inside.size else float(vs.max())
+    down_vs = vs[vs <= v_top][::-1]
     # longest tasks first (the two sequential sweeps, then the fast speeds), so that the
     # workers finish together
-    for tag, order, pd in (("up", vs, s.psidot_small), ("down", vs[::-1], s.psidot_large)):
-        kw = dict(common, vs=[float(v) for v in order], psidot0=float(pd))
+    for tag, order, pd, kick in (("up", vs, s.psidot_small, s.kick_w),
+                                 ("down", down_vs, s.psidot_large, 0.0)):
+        kw = dict(common, vs=[float(v) for v in order], psidot0=float(pd), kick_w=float(kick))
         key = task_key(f"sweep-{tag}", fmu_guid=guid,
                        **{k: kw[k] for k in kw if k != "fmu_dir"})
         kw["cache_dir"] = str(cache / key)
@@ -151,15 +177,17 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
             large[r["v"]] = r
     up = [r for k, r in res.items() if k.startswith("sweep-up")][0]
     down = [r for k, r in res.items() if k.startswith("sweep-down")][0]
+    nan = {"amplitude_rad": float("nan"), "mean_slip_power_w": float("nan")}
     down_by_v = {r["v"]: r for r in down}
     up_by_v = {r["v"]: r for r in up}
     rows = []
     for v in vs:
         v = float(v)
         rows.append([v, small[v]["amplitude_rad"], large[v]["amplitude_rad"],
-                     up_by_v[v]["amplitude_rad"], down_by_v[v]["amplitude_rad"],
+                     up_by_v[v]["amplitude_rad"], down_by_v.get(v, nan)["amplitude_rad"],
                      small[v]["mean_slip_power_w"], large[v]["mean_slip_power_w"],
-                     up_by_v[v]["mean_slip_power_w"], down_by_v[v]["mean_slip_power_w"],
+                     up_by_v[v]["mean_slip_power_w"],
+                     down_by_v.get(v, nan)["mean_slip_power_w"],
                      large[v]["frequency_hz"]])
     hdr = ["v_m_s", "amp_small_rad", "amp_large_rad", "amp_up_rad", "amp_down_rad",
            "slip_small_w", "slip_large_w", "slip_up_w", "slip_down_w", "freq_large_hz"]
@@ -172,8 +200,13 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
         w.writerow(["v_m_s", "re_per_s", "f_hz", "n_unstable"])
         w.writerows(zip(lin["v"], lin["re_per_s"], lin["f_hz"], lin["n_unstable"]))
     A = np.array(rows, dtype=float)
-    osc = (np.maximum(A[:, 2], A[:, 4]) > s.amp_threshold)
+    osc = (np.fmax(A[:, 2], A[:, 4]) > s.amp_threshold)
     unstable_v = lin["v"][lin["n_unstable"] > 0]
+    # hysteresis: the down-sweep still on the orbit where the up-sweep is still rolling
+    down_osc = np.nan_to_num(A[:, 4], nan=0.0) > s.amp_threshold
+    up_osc = A[:, 3] > s.amp_threshold
+    both = down_osc & ~up_osc
+    down_on = vs[down_osc]
     slip = np.nanmax(A[:, 5:9], axis=1)
     summary = {
         "scenario": "rig_speed_sweep", "l_m": s.l, "speeds_m_s": [float(v) for v in vs],
@@ -186,7 +219,12 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
                                       and vs[osc].min() < unstable_v.min()),
         "peak_slip_power_speed_m_s": float(vs[int(np.argmax(slip))]),
         "peak_slip_power_w": float(np.max(slip)),
-        "hysteresis": bool(np.any(np.abs(A[:, 3] - A[:, 4]) > s.amp_threshold)),
+        "hysteresis": bool(both.any()),
+        "coexistence_range_m_s": ([float(vs[both].min()), float(vs[both].max())]
+                                  if both.any() else None),
+        "down_sweep_start_m_s": v_top,
+        "down_sweep_lowest_orbit_m_s": float(down_on.min()) if down_on.size else None,
+        "up_sweep_first_orbit_m_s": float(vs[up_osc].min()) if up_osc.any() else None,
     }
     _figures(out, lin, A, summary)
     return summary
@@ -203,9 +241,13 @@ def _figures(out, lin, A, summary):
     ax[0].set_ylabel("Re lambda [1/s]")
     ax[0].set_title("(b) rightmost characteristic root", fontsize=9)
     v = A[:, 0]
-    for j, lab, m in ((1, "tiny disturbance", "o"), (2, "large disturbance", "s"),
-                      (3, "up-sweep", "^"), (4, "down-sweep", "v")):
-        ax[1].plot(v, A[:, j], m, ms=4, mfc="none", label=lab)
+    # markers told apart: sizes, fills and colours differ, so that none hides another
+    for j, lab, m, ms, fill, col in (
+            (1, "single run, tiny disturbance", "o", 9, "none", "tab:gray"),
+            (2, "single run, large disturbance", "s", 4, "tab:blue", "tab:blue"),
+            (3, "up-sweep from rolling (state carried)", "^", 7, "none", "tab:purple"),
+            (4, "down-sweep from the orbit (state carried)", "v", 7, "none", "tab:green")):
+        ax[1].plot(v, A[:, j], m, ms=ms, mfc=fill, mec=col, color=col, label=lab)
     isl = summary["linear_island_m_s"]
     for a in ax:
         if isl:

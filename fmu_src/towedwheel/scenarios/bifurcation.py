@@ -1,0 +1,378 @@
+"""The bifurcation diagram of Fig. 8c by continuation of periodic orbits (issue 12).
+
+References: the paper's Fig. 8c (rig of Table 2, l = 0.3 m: supercritical Hopf point at
+~0.75 m/s, subcritical at ~0.44 m/s, stable micro-shimmy coexisting with stable rolling
+below the linear island); eq. (14) for the stability of rolling; the method in
+``towedwheel.nonlinear.periodic`` (shooting on the section psidot = 0, pseudo-arclength
+continuation) and docs/bifurcation.md.
+
+``compute_branch`` starts on the stable small orbit near the supercritical Hopf point
+(found by simulation at ``p_from``, refined by Newton), follows the branch toward
+``p_to`` through the fold and back along the unstable branch until the orbit shrinks to
+the subcritical Hopf point, and follows the start orbit the other way to the
+supercritical Hopf point.  ``hopf_v`` lists the Hopf points of rolling from (14) in the
+range (the linear island's edges) and the ends of the branch extrapolated to zero
+amplitude (A^2 linear in the parameter near a Hopf point); ``fold_v`` is the extreme
+parameter value of the branch (a parabola through the points around it).
+
+No physics here beyond that bookkeeping; the figure is drawn by ``draw_fig8c``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..params import ParameterError, SolverOptions, TowedWheelParams, to_dimensionless
+
+__all__ = ["compute_branch", "write_branch", "draw_fig8c", "rolling_stability",
+           "hopf_from_branch", "fold_from_branch"]
+
+
+def rolling_stability(base: TowedWheelParams, parameter: str, values) -> dict:
+    """Rightmost root of (14) and the number of unstable roots along the parameter."""
+    from ..linear.roots import rightmost
+    values = np.asarray(values, dtype=float)
+    re, nu = [], []
+    for p in values:
+        pt = base.replace(**{parameter: float(p)})
+        r = rightmost(to_dimensionless(pt))
+        re.append(r.rightmost.real * pt.v / (2.0 * pt.a))
+        nu.append(r.n_unstable)
+    return {"values": values, "re_per_s": np.array(re), "n_unstable": np.array(nu)}
+
+
+def _linear_hopf(base, parameter, lo, hi, n_grid=161) -> list[float]:
+    """Parameter values in [lo, hi] where the number of unstable roots of (14) changes
+    (bisection on the real part of the rightmost root, to 1e-6 of the range)."""
+    from ..linear.roots import rightmost
+    grid = np.linspace(lo, hi, n_grid)
+    st = rolling_stability(base, parameter, grid)
+    out = []
+
+    def re_at(p):
+        pt = base.replace(**{parameter: float(p)})
+        return rightmost(to_dimensionless(pt)).rightmost.real
+
+    for k in range(len(grid) - 1):
+        if (st["n_unstable"][k] > 0) != (st["n_unstable"][k + 1] > 0):
+            a, b = grid[k], grid[k + 1]
+            fa = re_at(a)
+            for _ in range(40):
+                c = 0.5 * (a + b)
+                fc = re_at(c)
+                if (fc > 0) == (fa > 0):
+                    a, fa = c, fc
+                else:
+                    b = c
+                if b - a < 1e-6 * (hi - lo):
+                    break
+            out.append(0.5 * (a + b))
+    return out
+
+
+def hopf_from_branch(ps: np.ndarray, amps: np.ndarray, k: int = 3) -> float | None:
+    """Zero-amplitude end of a branch end: A^2 = c (p - p_H) fitted on its last k points
+    (the normal form of a Hopf bifurcation); None if the points do not approach A = 0."""
+    if len(ps) < k:
+        return None
+    p, a2 = ps[-k:], amps[-k:] ** 2
+    if not np.all(np.diff(a2) < 0):
+        return None
+    c = np.polyfit(a2, p, 1)        # p(A^2), linear: p_H = p at A^2 = 0
+    return float(c[1])
+
+
+def fold_from_branch(ps: np.ndarray, amps: np.ndarray, kind: str) -> float | None:
+    """The extreme parameter value along the branch (min for kind 'min'): a parabola
+    p(A) through the five points around the extreme point, its vertex if it lies
+    within them; None if the extreme is an end of the branch (no fold passed)."""
+    i = int(np.argmin(ps) if kind == "min" else np.argmax(ps))
+    if i == 0 or i == len(ps) - 1:
+        return None
+    lo, hi = max(0, i - 2), min(len(ps), i + 3)
+    c = np.polyfit(amps[lo:hi], ps[lo:hi], 2)
+    if c[0] != 0:
+        a_v = -c[1] / (2 * c[0])
+        if amps[lo:hi].min() <= a_v <= amps[lo:hi].max():
+            return float(np.polyval(c, a_v))
+    return float(ps[i])
+
+
+def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: float = 0.70,
+                   p_to: float = 0.30, n: int = 100, ds: float = 0.1, ds_max: float = 0.4,
+                   max_points: int = 80, stop_amplitude: float = 5e-4,
+                   t_settle: float = 100.0, psidot0: float = -0.5, progress=None) -> dict:
+    """The branch of periodic orbits (module docstring).  Returns the content of
+    branch.json: parameter, hopf_v, fold_v, points (each a PeriodicOrbit.as_dict() with
+    the continuation parameter's value under its name) and run statistics."""
+    from ..nonlinear.periodic import continue_branch, find_orbit
+    import time
+    if parameter not in base.__dataclass_fields__:
+        raise ParameterError(f"--parameter {parameter!r} is not a parameter of the towed "
+                             f"wheel: one of {', '.join(base.__dataclass_fields__)}")
+    if not (math.isfinite(p_from) and math.isfinite(p_to) and p_from != p_to):
+        raise ParameterError(f"the continuation range from {p_from} to {p_to} must be two "
+                             f"different finite numbers")
+    t0 = time.perf_counter()
+    opts = SolverOptions(n=n)
+    start_p = base.replace(**{parameter: float(p_from)})
+    start = find_orbit(start_p, opts, psidot0=psidot0, t_settle=t_settle)
+    if not start.stable:
+        raise ParameterError(f"the orbit found by simulation at {parameter} = {p_from} is "
+                             f"not stable: start the continuation on the stable branch")
+    lo, hi = min(p_from, p_to), max(p_from, p_to)
+    margin = 0.25 * (hi - lo)
+    direction = 1.0 if p_to > p_from else -1.0
+    common = dict(parameter=parameter, ds=ds, ds_max=ds_max, stop_amplitude=stop_amplitude,
+                  options=opts, callback=progress)
+    # toward the Hopf point the start is near (amplitude falls), then the main branch
+    back = continue_branch(start, direction=-direction, p_min=lo - margin, p_max=hi + margin,
+                           max_points=max_points // 4, **common)
+    main = continue_branch(start, direction=direction, p_min=lo, p_max=hi + margin,
+                           max_points=max_points, **common)
+    pts = [c for c in back[:0:-1]] + main      # ordered from the start-side Hopf point
+    rows = []
+    for c in pts:
+        d = c.orbit.as_dict()
+        d[parameter] = float(c.p)
+        rows.append(d)
+    ps = np.array([r[parameter] for r in rows])
+    amps = np.array([r["amplitude_rad"] for r in rows])
+    k_end = len(back) - 1           # index of the start in rows
+    ends = {"start_side": hopf_from_branch(ps[:k_end + 1][::-1], amps[:k_end + 1][::-1]),
+            "far_side": hopf_from_branch(ps[k_end:], amps[k_end:])}
+    fold = fold_from_branch(ps[k_end:], amps[k_end:], "min" if direction < 0 else "max")
+    linear = _linear_hopf(base, parameter, lo - margin, hi + margin) if parameter in (
+        "v", "l", "sigma", "a", "J_A", "k", "b", "b_t") else []
+    stab = [r["stable"] for r in rows]
+    return {"parameter": parameter, "n": n, "p_from": p_from, "p_to": p_to,
+            "params": {k: float(getattr(base, k)) for k in base.__dataclass_fields__
+                       if k != parameter},
+            "hopf_v": {"linear_eq14": linear, "branch_ends": ends},
+            "fold_v": fold,
+            "stability_changes": [float(0.5 * (ps[i] + ps[i + 1])) for i in range(len(ps) - 1)
+                                  if stab[i] != stab[i + 1]],
+            "points": rows, "wall_s": time.perf_counter() - t0}
+
+
+def write_branch(out: Path, branch: dict, sweeps: dict | None = None) -> dict:
+    """branch.json, branch.csv and fig8c.png in ``out``; returns the summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "branch.json").write_text(json.dumps(branch, indent=1, default=float))
+    par = branch["parameter"]
+    with (out / "branch.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow([par, "amplitude_rad", "period_s", "mean_slip_power_w", "stable",
+                    "max_multiplier_abs"])
+        for r in branch["points"]:
+            w.writerow([r[par], r["amplitude_rad"], r["period_s"], r["mean_slip_power_w"],
+                        int(r["stable"]), r["max_multiplier_abs"]])
+    draw_fig8c(out / "fig8c.png", branch, sweeps)
+    return {"hopf_v": branch["hopf_v"], "fold_v": branch["fold_v"],
+            "stability_changes": branch["stability_changes"],
+            "points": len(branch["points"]), "wall_s": branch["wall_s"]}
+
+
+def _runs(x, flag):
+    """Index runs of equal flag values (with the neighbour, so that lines join)."""
+    out, i = [], 0
+    while i < len(x):
+        j = i
+        while j + 1 < len(x) and flag[j + 1] == flag[i]:
+            j += 1
+        out.append((max(i - 1, 0) if i > 0 else i, j + 1, flag[i]))
+        i = j + 1
+    return out
+
+
+def draw_fig8c(path: Path, branch: dict, sweeps: dict | None = None) -> None:
+    """Fig. 8c: amplitude (top) and mean slip power (bottom) of the orbits against the
+    parameter; stable solid, unstable dashed; rolling (amplitude 0) solid where (14) has
+    no unstable root, dashed where it has; the linear island shaded; sweep results as
+    markers."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    par = branch["parameter"]
+    unit = {"v": "m/s", "l": "m"}.get(par, "SI")
+    pts = branch["points"]
+    p = np.array([r[par] for r in pts])
+    A = np.array([r["amplitude_rad"] for r in pts])
+    Ps = np.array([r["mean_slip_power_w"] for r in pts])
+    st = [r["stable"] for r in pts]
+    base = TowedWheelParams(**{k: v for k, v in branch["params"].items()},
+                            **{par: float(p[0])})
+    lo = min(p.min(), branch["p_from"], branch["p_to"])
+    hi = max(p.max(), branch["p_from"], branch["p_to"])
+    grid = np.linspace(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo), 121)
+    roll = rolling_stability(base, par, grid)
+    fig, ax = plt.subplots(2, 1, figsize=(7.5, 7.5), sharex=True)
+    lab_done = set()
+    for a, y, ylab in ((ax[0], A, "amplitude of psi [rad]"),
+                       (ax[1], Ps, "mean micro-slip power [W]")):
+        for i, j, s in _runs(p, st):
+            lab = "periodic orbit, stable" if s else "periodic orbit, unstable"
+            a.plot(p[i:j], y[i:j], "-" if s else "--", color="tab:blue" if s else "tab:red",
+                   lw=1.8, label=lab if (a, lab) not in lab_done else None)
+            lab_done.add((a, lab))
+        un = roll["n_unstable"] > 0
+        for i, j, s in _runs(grid, list(un)):
+            lab = "rolling, unstable by (14)" if s else "rolling, stable by (14)"
+            a.plot(grid[i:j], np.zeros(j - i), "--" if s else "-", color="k", lw=1.2,
+                   label=lab if (a, lab) not in lab_done else None)
+            lab_done.add((a, lab))
+        if un.any():
+            a.axvspan(grid[un].min(), grid[un].max(), color="tab:red", alpha=0.07,
+                      label="linear island (14)")
+        a.set_ylabel(ylab)
+        a.grid(alpha=0.3)
+    if sweeps:
+        for key, mk, lab in (("down", "v", "down-sweep (FMU state carried)"),
+                             ("up", "^", "up-sweep (FMU state carried)")):
+            rows = sweeps.get(key) or []
+            if rows:
+                vs = [r["v"] for r in rows]
+                ax[0].plot(vs, [r["amplitude_rad"] for r in rows], mk, ms=6, mfc="none",
+                           color="tab:green" if key == "down" else "tab:purple", label=lab)
+                ax[1].plot(vs, [r["mean_slip_power_w"] for r in rows], mk, ms=6,
+                           mfc="none", color="tab:green" if key == "down" else "tab:purple")
+    fold = branch.get("fold_v")
+    if fold is not None:
+        for a in ax:
+            a.axvline(fold, color="0.4", lw=0.8, ls=":")
+        ax[0].annotate(f"fold {fold:.3f} {unit}", (fold, A.max() * 0.5), fontsize=8,
+                       xytext=(4, 0), textcoords="offset points")
+    ax[0].legend(fontsize=7, loc="upper right")
+    ax[1].set_xlabel(f"{par} [{unit}]")
+    pp = branch["params"]
+    fixed = ", ".join(f"{k} = {pp[k]:g}" for k in ("l", "v") if k in pp)
+    ax[0].set_title(f"Fig. 8c by continuation of periodic orbits (shooting, n = {branch['n']})"
+                    f"\nrig of Table 2, {fixed}, sliding on", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def true_sweeps(base: TowedWheelParams, vs, *, fmu=None, t_per_speed: float = 120.0,
+                h: float = 0.01, window: float = 20.0, kick_w: float = 1e-3,
+                n: int = 100, sweep=None, cache: Path | None = None) -> dict:
+    """The two state-carrying FMU sweeps of issue 12: down from the stable orbit at the
+    top of the linear island (large disturbance at the highest speed inside it), up from
+    stable rolling at the lowest speed (tiny disturbance, a tiny hitch kick ``kick_w`` at
+    every speed).  Returns {"down": [...], "up": [...], "island": (lo, hi)}."""
+    from ..linear.sweeps import rightmost_along_v
+    from ..sweep import run_tasks, task_key
+    from .fmu_runner import ensure_fmu, unzipped
+    from .rig_sweep import _island, sequential_sweep
+    from fmpy.model_description import read_model_description
+    vs = np.asarray(vs, dtype=float)
+    lin = rightmost_along_v(base, np.linspace(vs.min(), vs.max(), 200))
+    isl = _island(lin)
+    inside = vs[(vs >= isl[0]) & (vs <= isl[1])] if isl else vs
+    v_top = float(inside.max()) if inside.size else float(vs.max())
+    fdir = unzipped(ensure_fmu(fmu))
+    guid = read_model_description(fdir).guid
+    params = {k: getattr(base, k) for k in base.__dataclass_fields__ if k != "v"}
+    common = dict(fmu_dir=fdir, params=params, t_end=t_per_speed, h=h, window=window,
+                  n=n)
+    tasks = []
+    for tag, order, pd, kick in (("down", vs[vs <= v_top][::-1], -0.5, 0.0),
+                                 ("up", vs, -1e-4, kick_w)):
+        kw = dict(common, vs=[float(v) for v in order], psidot0=pd, kick_w=float(kick))
+        key = task_key(f"bif-sweep-{tag}", fmu_guid=guid,
+                       **{k: kw[k] for k in kw if k != "fmu_dir"})
+        if cache is not None:
+            kw["cache_dir"] = str(Path(cache) / key)
+        tasks.append((key, sequential_sweep, kw))
+    res = run_tasks(tasks, cache_dir=cache, options=sweep, desc="rig bifurcation sweeps")
+    out = {"island": isl, "down_start_m_s": v_top}
+    for key, r in res.items():
+        out["down" if key.startswith("bif-sweep-down") else "up"] = r
+    return out
+
+
+def compare(branch: dict, sw: dict, amp_threshold: float) -> dict:
+    """What the sweeps say against the branch: where the down-sweep leaves the orbit
+    (should be just below the fold: the last speed on the orbit at or above it) and
+    where the up-sweep leaves rolling (the first speed inside the island)."""
+    down = sorted(sw.get("down") or [], key=lambda r: r["v"])
+    up = sorted(sw.get("up") or [], key=lambda r: r["v"])
+    d_on = [r["v"] for r in down if r["amplitude_rad"] > amp_threshold]
+    u_on = [r["v"] for r in up if r["amplitude_rad"] > amp_threshold]
+    up_roll = {r["v"] for r in up if r["amplitude_rad"] <= amp_threshold}
+    both = sorted(v for v in d_on if v in up_roll)
+    return {"down_sweep_lowest_orbit_m_s": min(d_on) if d_on else None,
+            "up_sweep_first_orbit_m_s": min(u_on) if u_on else None,
+            "hysteresis": bool(both),
+            "coexistence_range_m_s": [both[0], both[-1]] if both else None,
+            "fold_v": branch.get("fold_v"),
+            "linear_island_m_s": list(sw["island"]) if sw.get("island") else None}
+
+
+def run(p: TowedWheelParams, s, out: Path, fmu=None, sweep=None) -> dict:
+    """Scenario rig_bifurcation: the continuation, the true sweeps, Fig. 8c."""
+    base = p.replace(l=s.l)
+    branch = compute_branch(base, p_from=s.v_from, p_to=s.v_to, n=s.n,
+                            max_points=s.max_points)
+    sw = None
+    if s.sweep_n_speeds > 0:
+        vs = np.linspace(s.sweep_v_min, s.sweep_v_max, s.sweep_n_speeds)
+        sw = true_sweeps(base, vs, fmu=fmu, t_per_speed=s.t_per_speed, h=s.h,
+                         window=s.window, kick_w=s.kick_w, n=s.n, sweep=sweep,
+                         cache=Path(out) / "cache")
+    summary = write_branch(out, branch, sw)
+    if sw is not None:
+        summary["sweeps"] = compare(branch, sw, s.amp_threshold)
+        (Path(out) / "sweeps.json").write_text(json.dumps(sw, indent=1, default=float))
+    return summary
+
+
+def fold_by_bisection(base: TowedWheelParams, *, n: int = 100, v_lo: float = 0.30,
+                      v_hi: float = 0.42, v_start: float = 0.40, t_hold: float = 300.0,
+                      tol: float = 5e-4, t_settle: float = 60.0) -> dict:
+    """The fold speed by simulation, independent of the shooting: the settled large orbit
+    at v_start is carried to a trial speed and held t_hold s; it survives if the psi
+    amplitude of the last 10 s is above half its start value.  Bisection between v_lo
+    (collapses) and v_hi (survives) to ``tol``.  Near the fold the orbit lingers for a
+    time that grows like (v_fold - v)^(-1/2), so a finite t_hold puts the estimate
+    below the fold by an amount that shrinks with t_hold (compare two t_hold)."""
+    from ..nonlinear import make_solver
+    opts = SolverOptions(n=n)
+    s0 = make_solver(base.replace(v=v_start), opts, psidot0=-0.5)
+    s0.run(int(round(t_settle / s0.dt)))
+    st = s0.get_state()
+    rec = s0.run(int(round(10.0 / s0.dt)))
+    a0 = 0.5 * (rec[:, 0].max() - rec[:, 0].min())
+    st = s0.get_state()
+    trials = []
+
+    def survives(v):
+        s = make_solver(base.replace(v=v_start), opts)
+        s.set_state(st)
+        s.v_fun = lambda t, v=v: v
+        s.run(int(round((t_hold - 10.0) / s.dt)))
+        r = s.run(int(round(10.0 / s.dt)))
+        a = 0.5 * (r[:, 0].max() - r[:, 0].min())
+        trials.append((v, a))
+        return a > 0.5 * a0
+
+    lo, hi = v_lo, v_hi
+    if survives(lo) or not survives(hi):
+        raise ParameterError(f"the fold is not bracketed by [{v_lo}, {v_hi}] m/s "
+                             f"(trials {trials})")
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if survives(mid):
+            hi = mid
+        else:
+            lo = mid
+    return {"fold_v": 0.5 * (lo + hi), "bracket": [lo, hi], "n": n, "t_hold": t_hold,
+            "start_amplitude_rad": a0, "trials": trials}

@@ -1,0 +1,71 @@
+"""``towedwheel continuation``: the branch of periodic orbits (Fig. 8c) by shooting and
+pseudo-arclength continuation, a thin layer over ``towedwheel.scenarios.bifurcation``.
+
+    towedwheel continuation --params FILE [--set NAME=VALUE ...] --v-from A --v-to B
+        --out DIR [--parameter NAME] [--n N]
+
+writes DIR/branch.json (hopf_v, fold_v, points: v, amplitude_rad, period_s,
+mean_slip_power_w, stable, multipliers, ...), DIR/branch.csv and DIR/fig8c.png.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from ..cli_common import add_params_args, params_from_args
+from ..params import ParameterError
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "continuation", help="periodic orbits by shooting and pseudo-arclength "
+                             "continuation: the bifurcation diagram of Fig. 8c",
+        description="Start on the stable small orbit at --v-from (found by simulation), "
+                    "follow the branch of periodic orbits toward --v-to through the fold "
+                    "and back along the unstable branch; write branch.json, branch.csv "
+                    "and fig8c.png into --out.")
+    add_params_args(p, required=True)
+    p.add_argument("--v-from", "--from", dest="p_from", type=float, required=True,
+                   metavar="A", help="start value of the continuation parameter (SI; a "
+                                     "speed in m/s for the default --parameter v), where a "
+                                     "stable orbit exists")
+    p.add_argument("--v-to", "--to", dest="p_to", type=float, required=True, metavar="B",
+                   help="the other end of the parameter range (SI)")
+    p.add_argument("--parameter", default="v", metavar="NAME",
+                   help="the continuation parameter (any parameter by name, e.g. l for a "
+                        "(v, l) picture; default v)")
+    p.add_argument("--n", type=int, default=100, help="mesh points (default 100)")
+    p.add_argument("--max-points", type=int, default=80,
+                   help="largest number of continuation points (default 80)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from .bifurcation import compute_branch, write_branch
+    for name, val in (("--v-from", args.p_from), ("--v-to", args.p_to)):
+        if not math.isfinite(val):
+            raise ParameterError(f"{name} = {val} must be a finite number")
+    if not 10 <= args.n <= 2000:
+        raise ParameterError(f"--n = {args.n} is out of range: mesh points must be in "
+                             f"[10, 2000]")
+    if not 3 <= args.max_points <= 10000:
+        raise ParameterError(f"--max-points = {args.max_points} is out of range: [3, 10000]")
+    base = params_from_args(args)
+
+    def progress(pt):
+        o = pt.orbit
+        print(f"  {args.parameter} = {pt.p:.5f}  amplitude {o.amplitude_rad:.5f} rad  "
+              f"{'stable' if o.stable else 'unstable'}", file=sys.stderr, flush=True)
+
+    branch = compute_branch(base, parameter=args.parameter, p_from=args.p_from,
+                            p_to=args.p_to, n=args.n, max_points=args.max_points,
+                            progress=progress)
+    summary = write_branch(Path(args.out), branch)
+    print(json.dumps(summary, default=float))
+    return 0

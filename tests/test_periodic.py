@@ -1,0 +1,182 @@
+"""Periodic orbits by shooting, continuation through the fold, and the true sweeps
+(issue 12): against long simulations (the orbit is the attractor's period; an unstable
+orbit separates decay from growth), the linear island of (14), and the FMU sweeps.
+
+Short versions: one orbit at n = 100, the fold bracket on a coarse mesh (n = 50), a
+three-point CLI continuation; the full branch is ``scenario run rig_bifurcation``.
+"""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from towedwheel.nonlinear import make_solver
+from towedwheel.nonlinear.periodic import (ShootingError, continue_branch, find_orbit,
+                                           orbit_guess_from_simulation)
+from towedwheel.params import SolverOptions, load_params
+
+ROOT = Path(__file__).resolve().parents[1]
+RIG = load_params(ROOT / "scenarios" / "params" / "table2_rig.toml")
+
+
+def _maxima(solver, t_run):
+    """Times and values of the maxima of psi over t_run s of stepping."""
+    ts, vals = [], []
+    prev_om, prev_psi = solver.y[1], solver.y[0]
+    t_end = solver.t + t_run
+    while solver.t < t_end:
+        solver.step()
+        om = solver.y[1]
+        if prev_om > 0.0 >= om:
+            th = prev_om / (prev_om - om)
+            ts.append(solver.t - solver.dt + th * solver.dt)
+            vals.append(max(prev_psi, solver.y[0]))
+        prev_om, prev_psi = om, solver.y[0]
+    return np.array(ts), np.array(vals)
+
+
+def test_orbit_at_the_rig_is_the_period_of_a_long_simulation():
+    """v = 0.6 m/s (inside the island: one attracting orbit), n = 100."""
+    p = RIG.replace(v=0.6)
+    o = find_orbit(p, SolverOptions(n=100), psidot0=0.05, t_settle=30.0)
+    # a long simulation: 150 s, then the last 20 s
+    s = make_solver(p, SolverOptions(n=100), psidot0=0.05)
+    s.run(int(round(130.0 / s.dt)))
+    W0 = s.acc[2]
+    t0 = s.t
+    ts, vals = _maxima(s, 20.0)
+    sim_T = float(np.mean(np.diff(ts)))
+    sim_P = (s.acc[2] - W0) / (s.t - t0)
+    # 1e-3: the simulation's step is Courant 1 exactly, the orbit's T/m at most 1 +
+    # 1/m (m = 204); measured 2e-5
+    assert o.period_s == pytest.approx(sim_T, rel=1e-3)
+    # 2e-3: the orbit's psi at the section is the exact maximum, the simulation's a
+    # sampled one with a linear crossing time; measured 7e-4
+    assert o.amplitude_rad == pytest.approx(float(np.mean(vals)), rel=2e-3)
+    # 1 %: the 20-s mean of the settling simulation moves by 0.3 % between 60 and 150 s
+    # (docs/bifurcation.md); measured 0.1 %
+    assert o.mean_slip_power_w == pytest.approx(sim_P, rel=1e-2)
+    assert o.stable and np.max(np.abs(o.multipliers)) < 1.0
+    # the shift along the orbit: 1 for the exact flow, 1 + O(discretisation) for the
+    # scheme's map; measured 1.015 (3 % band)
+    assert abs(o.trivial_multiplier - 1.0) < 0.03
+    # Newton converged or stalled at the map's non-smooth floor (periodic.FLOOR; measured
+    # 1e-12 .. 6e-6 at this speed, by the guess): far below the discretisation error
+    assert o.residual < 1e-4
+
+
+def test_largest_floquet_multiplier_is_the_simulated_rate_of_approach():
+    """The orbit at 0.6 m/s perturbed (psi at the section + 5 %): the deviation of the
+    psi maxima from the orbit's falls per period by the largest multiplier."""
+    p = RIG.replace(v=0.6)
+    o = find_orbit(p, SolverOptions(n=100), psidot0=0.05, t_settle=30.0)
+    mu = float(np.max(np.abs(o.multipliers)))
+    # the map's own step T/m, so that the simulation iterates the same map
+    s = make_solver(p, SolverOptions(n=100, dt=o.period_s / o.m), psi0=1.05 * o.psi0,
+                    q0=1.05 * o.q0)
+    ts, vals = _maxima(s, 12.0)
+    dev = np.abs(vals - o.amplitude_rad)
+    k = np.arange(len(dev))
+    sel = (k >= 5) & (dev > 1e-3 * dev[0])     # after the fast modes (0.54^5 = 0.05)
+    rate = math.exp(np.polyfit(k[sel], np.log(dev[sel]), 1)[0])
+    # 1 %: the fit over ~35 periods of a sampled maximum; the multiplier is 0.94
+    assert rate == pytest.approx(mu, abs=0.01)
+
+
+@pytest.fixture(scope="module")
+def coarse_branch():
+    """n = 50: the stable orbit at 0.40 m/s (large disturbance), continued down through
+    the fold and back along the unstable branch for a few points."""
+    opts = SolverOptions(n=50)
+    start = find_orbit(RIG.replace(v=0.40), opts, psidot0=-0.5, t_settle=40.0)
+    pts = continue_branch(start, direction=-1.0, ds=0.04, ds_max=0.2, p_min=0.3,
+                          p_max=0.8, max_points=40, stop_amplitude=5e-3, options=opts)
+    return start, pts
+
+
+def test_fold_bracketed_on_a_coarse_mesh(coarse_branch):
+    from towedwheel.scenarios.bifurcation import fold_from_branch
+    start, pts = coarse_branch
+    assert start.stable
+    v = np.array([c.p for c in pts])
+    A = np.array([c.orbit.amplitude_rad for c in pts])
+    fold = fold_from_branch(v, A, "min")
+    # the fold lies below the linear island (0.437 m/s) and above 0.33 m/s (n = 100:
+    # 0.366 m/s, docs/bifurcation.md); it is passed: the branch turns back up in v
+    assert fold is not None and 0.33 < fold < 0.42
+    assert v[-1] > fold + 0.005
+    # stable before the fold, unstable after it (largest multiplier above 1); right at
+    # the fold the critical multiplier is 1 +- the noise of the non-smooth map, so the
+    # verdict is asserted 0.003 m/s away from it (measured: it flips there)
+    i_f = int(np.argmin(v))
+    assert all(c.orbit.stable for c in pts[:i_f] if c.p > fold + 0.003)
+    late = [c.orbit for c in pts[i_f + 1:] if c.p > fold + 0.003]
+    assert len(late) >= 3 and not any(o.stable for o in late)
+    assert all(np.max(np.abs(o.multipliers)) > 1.0 for o in late)
+
+
+def test_unstable_orbit_separates_decay_from_the_stable_orbit(coarse_branch):
+    """An unstable orbit of the branch, scaled by 1.1 and by 0.9 as initial states: the
+    first grows to the stable orbit, the second decays to rolling (simulation)."""
+    start, pts = coarse_branch
+    v = np.array([c.p for c in pts])
+    i_f = int(np.argmin(v))
+    o = pts[-1].orbit
+    assert not o.stable and pts[-1].p > v[i_f]
+    p = o.params
+    amps = []
+    for f in (1.1, 0.9):
+        s = make_solver(p, SolverOptions(n=50), psi0=f * o.psi0, q0=f * o.q0)
+        s.run(int(round(60.0 / s.dt)))
+        _, vals = _maxima(s, 3.0)
+        amps.append(float(np.max(np.abs(vals))) if len(vals) else 0.0)
+    # above: on the stable orbit (its amplitude at this speed is above the fold's);
+    # below: decayed under half the unstable orbit's amplitude in 60 s
+    assert amps[0] > o.amplitude_rad * 1.05
+    assert amps[1] < 0.5 * o.amplitude_rad
+
+
+def test_decayed_simulation_is_no_orbit():
+    with pytest.raises(ShootingError, match="decayed"):
+        orbit_guess_from_simulation(RIG.replace(v=0.2), SolverOptions(n=40), psidot0=-1e-3,
+                                    t_settle=20.0)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "towedwheel", *args], capture_output=True,
+                          text=True, cwd=ROOT)
+
+
+def test_cli_continuation_writes_branch_csv_and_figure(tmp_path):
+    r = _cli("continuation", "--params", "scenarios/params/table2_rig.toml", "--v-from",
+             "0.6", "--v-to", "0.4", "--n", "40", "--max-points", "3", "--out",
+             str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    b = json.loads((tmp_path / "branch.json").read_text())
+    assert {"hopf_v", "fold_v", "points"} <= set(b)
+    assert len(b["points"]) >= 3
+    for pt in b["points"]:
+        assert {"v", "amplitude_rad", "period_s", "mean_slip_power_w", "stable",
+                "multipliers"} <= set(pt)
+    # the linear island's lower edge from (14) in the widened range (0.35 - 0.65 m/s):
+    # 0.437 m/s (README, to 1e-6 of the range by bisection: band 0.001)
+    assert [round(h, 3) for h in b["hopf_v"]["linear_eq14"]] == [0.437]
+    rows = (tmp_path / "branch.csv").read_text().splitlines()
+    assert rows[0].startswith("v,amplitude_rad") and len(rows) == len(b["points"]) + 1
+    assert (tmp_path / "fig8c.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--v-from", "nan", "--v-to", "0.5"], "--v-from"),
+    (["--v-from", "0.6", "--v-to", "0.5", "--n", "5"], "--n"),
+    (["--v-from", "0.6", "--v-to", "0.5", "--parameter", "speed"], "speed"),
+])
+def test_cli_continuation_bad_input_names_it(tmp_path, args, needle):
+    r = _cli("continuation", "--params", "scenarios/params/table2_rig.toml", *args,
+             "--out", str(tmp_path))
+    assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr
