@@ -180,3 +180,34 @@ def test_cli_continuation_bad_input_names_it(tmp_path, args, needle):
     r = _cli("continuation", "--params", "scenarios/params/table2_rig.toml", *args,
              "--out", str(tmp_path))
     assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.fmu
+def test_true_sweeps_show_the_hysteresis_of_the_branch(tmp_path):
+    """TowedWheelNative through fmpy, n = 100, four speeds: the down-sweep (from the
+    orbit at the top of the island) stays on the orbit down to the fold, the up-sweep
+    (from rolling, a tiny hitch kick per speed) stays rolling up to the island; the
+    coexistence range lies between the fold (bisection of simulations, n = 100) and
+    the island's lower edge from (14)."""
+    sys.path.insert(0, str(ROOT))
+    import build_fmu
+    from towedwheel.scenarios.bifurcation import compare, fold_by_bisection, true_sweeps
+    from towedwheel.sweep import SweepOptions
+    fmu = build_fmu.build_native(tmp_path)
+    base = RIG.replace(l=0.3)
+    vs = [0.34, 0.40, 0.46, 0.52]
+    sw = true_sweeps(base, vs, fmu=fmu, t_per_speed=60.0, window=10.0, kick_w=1e-3,
+                     n=100, sweep=SweepOptions(serial=True, progress=False))
+    fold = fold_by_bisection(base, n=100, t_hold=300.0)["fold_v"]
+    c = compare({"fold_v": fold}, sw, amp_threshold=1e-3)
+    lo_island = sw["island"][0]
+    assert sw["down_start_m_s"] == 0.52
+    assert c["hysteresis"] and c["coexistence_range_m_s"] == [0.40, 0.40]
+    # the down-sweep leaves the orbit at the grid speed below the fold
+    assert c["down_sweep_lowest_orbit_m_s"] == 0.40 and 0.34 < fold <= 0.40
+    # the up-sweep leaves rolling at the first grid speed above the island's lower edge
+    assert c["up_sweep_first_orbit_m_s"] in (0.46, 0.52) and 0.40 < lo_island < 0.46
+    # at 0.52 m/s both sweeps are on the one attracting orbit: 2 % (the up-sweep has
+    # grown from the kick for 60 s and may still settle; measured below)
+    amp = {k: {r["v"]: r["amplitude_rad"] for r in sw[k]} for k in ("up", "down")}
+    assert amp["up"][0.52] == pytest.approx(amp["down"][0.52], rel=0.02)
