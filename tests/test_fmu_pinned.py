@@ -18,6 +18,8 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmpy.model_description import read_model_description  # noqa: E402
 
+from _fmi import Logger  # noqa: E402
+
 pytestmark = pytest.mark.fmu
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,7 +39,11 @@ def _instance(unzipped, name, start):
     vr = {v.name: v.valueReference for v in md.modelVariables}
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    s.instantiate()
+    # our own callbacks, kept alive with the instance: fmpy's default callbacks log
+    # through a process-wide slot that an earlier fmpy.simulate_fmu(logger=...) may have
+    # left pointing at a freed Python function (an fmpy limitation)
+    s._log = Logger()
+    s.instantiate(callbacks=s._log.cb)
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     for k, val in start.items():

@@ -66,13 +66,13 @@ def test_validate(tyre_fmu):
 
 
 class Logger:
-    """Collects the FMU's log messages (status, text); fmpy's calloc/free and logger proxy."""
+    """Collects the FMU's log messages (status, text); fmpy's calloc/free (no logger
+    proxy: it has one process-wide slot, see towedwheel.scenarios.fmu_runner.FmuLog)."""
 
     def __init__(self):
         from fmpy import calloc, free
         from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                                fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-        from fmpy.logging import addLoggerProxy
         self.messages = []
 
         def log(env, instance, status, category, message):
@@ -83,7 +83,6 @@ class Logger:
         self.cb.logger = fmi2CallbackLoggerTYPE(log)
         self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(self.cb))
 
 
 def _slave(d, start=None, logger=None, name="tyre", init=True):

@@ -39,6 +39,7 @@ class FmuLog:
 
     def logger(self, env, instance, status, category, message):
         text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
+        text = text.replace("%%", "%")      # a format string without arguments
         status = int(status)
         if status >= 1:
             self.messages.append((status, text))
@@ -46,9 +47,7 @@ class FmuLog:
             print(f"towedwheel: {self.name} warning: {text}", file=sys.stderr)
 
     def callbacks(self):
-        """fmi2CallbackFunctions around ``logger`` (fmpy's calloc/free, its varargs proxy)."""
-        import ctypes
-
+        """fmi2CallbackFunctions around ``logger`` (fmpy's calloc/free)."""
         from fmpy import calloc, free
         from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                                fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
@@ -56,11 +55,11 @@ class FmuLog:
         cb.logger = fmi2CallbackLoggerTYPE(self.logger)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy
-            addLoggerProxy(ctypes.byref(cb))
-        except Exception:  # noqa: BLE001 - as fmpy: without the proxy if unavailable
-            pass
+        # No fmpy.logging.addLoggerProxy here: that proxy keeps ONE process-wide slot for
+        # the Python logger it formats for, so registering ours would leave fmpy's default
+        # callbacks (and every other instance) calling this logger after it is freed (a
+        # segfault seen in the test suite).  Our FMUs pass messages without format
+        # arguments ('%' doubled), which the logger undoes.
         self._keep.append(cb)  # the FMU holds the pointer while it lives
         return cb
 

@@ -138,11 +138,11 @@ class FmuTyre:
         cb.logger = fmi2CallbackLoggerTYPE(log)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy
-            addLoggerProxy(ctypes.byref(cb))
-        except Exception:  # noqa: BLE001 - as fmpy: without the proxy if unavailable
-            pass
+        # No fmpy.logging.addLoggerProxy here: that proxy keeps ONE process-wide slot for
+        # the Python logger it formats for, so registering ours would leave fmpy's default
+        # callbacks (and every other instance) calling this logger after it is freed (a
+        # segfault seen in the test suite).  A tyre FMU's message that uses format
+        # arguments is therefore kept unformatted.
         self._keep.append((cb, log))
         return cb
 
