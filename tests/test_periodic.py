@@ -211,3 +211,13 @@ def test_true_sweeps_show_the_hysteresis_of_the_branch(tmp_path):
     # grown from the kick for 60 s and may still settle; measured below)
     amp = {k: {r["v"]: r["amplitude_rad"] for r in sw[k]} for k in ("up", "down")}
     assert amp["up"][0.52] == pytest.approx(amp["down"][0.52], rel=0.02)
+
+
+def test_rig_bifurcation_scenario_file_and_bad_settings():
+    from towedwheel.params import ParameterError, load_scenario
+    spec = load_scenario(ROOT / "scenarios" / "rig_bifurcation.toml")
+    assert spec.kind == "rig_bifurcation" and spec.settings.l == 0.3
+    with pytest.raises(ParameterError, match="v_to"):
+        load_scenario(ROOT / "scenarios" / "rig_bifurcation.toml", {"v_to": 0.7})
+    with pytest.raises(ParameterError, match="sweep_v_max"):
+        load_scenario(ROOT / "scenarios" / "rig_bifurcation.toml", {"sweep_v_max": 0.2})

@@ -446,8 +446,9 @@ def continue_branch(start: PeriodicOrbit, *, parameter: str = "v", p_min: float 
     predictor (tangent from the null vector of [dG/dz dG/dp] at the first point),
     Newton corrector on the arclength condition, step halving on failure and growth by
     1.5 after a fast convergence.  ``direction`` is the initial sign of dp/ds.  Stops
-    when p leaves [p_min, p_max], the amplitude falls below ``stop_amplitude`` (the
-    branch reaches a Hopf point), ``ds`` falls below ``ds_min``, or after ``max_points``.
+    when p leaves [p_min, p_max], the amplitude falls below ``stop_amplitude`` or psi at
+    the section changes sign (the branch reaches a Hopf point), ``ds`` falls below
+    ``ds_min``, or after ``max_points``.
     """
     options = options or SolverOptions(n=start.n)
     prob = _Problem(start.params, options, parameter)
@@ -486,6 +487,11 @@ def continue_branch(start: PeriodicOrbit, *, parameter: str = "v", p_min: float 
             if ds < ds_min:
                 break
             continue
+        if zn[0] * X[0] <= 0.0:
+            # psi at the section changed sign: the step went through the Hopf point
+            # (A = 0) onto the mirror image of the same branch (psi -> -psi, half a period
+            # later); the branch ends here
+            break
         Xn = np.concatenate([zn, [pn]])
         tn = (Xn - X)
         tn /= np.linalg.norm(tn * w)

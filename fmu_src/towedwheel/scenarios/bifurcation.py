@@ -11,9 +11,10 @@ continuation) and docs/bifurcation.md.
 ``p_to`` through the fold and back along the unstable branch until the orbit shrinks to
 the subcritical Hopf point, and follows the start orbit the other way to the
 supercritical Hopf point.  ``hopf_v`` lists the Hopf points of rolling from (14) in the
-range (the linear island's edges) and the ends of the branch extrapolated to zero
-amplitude (A^2 linear in the parameter near a Hopf point); ``fold_v`` is the extreme
-parameter value of the branch (a parabola through the points around it).
+range (the linear island's edges), those of the model with sliding (zeros of the growth
+rate of a tiny disturbance; O(h) from (14)'s) and the two ends of the branch with their
+criticality; ``fold_v`` is the extreme parameter value of the branch (a parabola
+through the points around it).
 
 No physics here beyond that bookkeeping; the figure is drawn by ``draw_fig8c``.
 """
@@ -31,7 +32,8 @@ import numpy as np
 from ..params import ParameterError, SolverOptions, TowedWheelParams, to_dimensionless
 
 __all__ = ["compute_branch", "write_branch", "draw_fig8c", "rolling_stability",
-           "hopf_from_branch", "fold_from_branch"]
+           "hopf_with_sliding", "tiny_growth_rate", "fold_from_branch", "fold_by_bisection",
+           "true_sweeps", "compare", "criticality"]
 
 
 def rolling_stability(base: TowedWheelParams, parameter: str, values) -> dict:
@@ -76,16 +78,48 @@ def _linear_hopf(base, parameter, lo, hi, n_grid=161) -> list[float]:
     return out
 
 
-def hopf_from_branch(ps: np.ndarray, amps: np.ndarray, k: int = 3) -> float | None:
-    """Zero-amplitude end of a branch end: A^2 = c (p - p_H) fitted on its last k points
-    (the normal form of a Hopf bifurcation); None if the points do not approach A = 0."""
-    if len(ps) < k:
-        return None
-    p, a2 = ps[-k:], amps[-k:] ** 2
-    if not np.all(np.diff(a2) < 0):
-        return None
-    c = np.polyfit(a2, p, 1)        # p(A^2), linear: p_H = p at A^2 = 0
-    return float(c[1])
+def tiny_growth_rate(base: TowedWheelParams, v: float, n: int, t_end: float = 30.0,
+                     parameter: str = "v") -> float:
+    """Growth rate (1/s) of a tiny disturbance (psidot0 = 1e-6 rad/s) with sliding on:
+    the envelope of psi fitted on [5 s, t_end] (simulate.fit_envelope)."""
+    from ..nonlinear import make_solver
+    from ..nonlinear.simulate import fit_envelope
+    s = make_solver(base.replace(**{parameter: float(v)}), SolverOptions(n=n),
+                    psidot0=1e-6)
+    rec = s.run(int(round(t_end / s.dt)))
+    t = (np.arange(rec.shape[0]) + 1) * s.dt
+    g = fit_envelope(t, rec[:, 0], 5.0, t_end)[0]
+    if g is None:
+        raise ParameterError(f"no oscillation of a tiny disturbance at {parameter} = {v}")
+    return float(g)
+
+
+def hopf_with_sliding(base: TowedWheelParams, parameter: str, lo: float, hi: float, n: int,
+                      n_grid: int = 13, xtol: float = 2e-4) -> list[float]:
+    """The Hopf points of rolling in the model with sliding: zeros of the growth rate of
+    a tiny disturbance (Brent's method between grid points of opposite sign).  They
+    differ from (14)'s by O(h): the edge nodes always slide (p_cr = 0 there), see
+    docs/bifurcation.md section 6."""
+    from scipy.optimize import brentq
+    grid = np.linspace(lo, hi, n_grid)
+    g = [tiny_growth_rate(base, v, n, parameter=parameter) for v in grid]
+    out = []
+    for k in range(n_grid - 1):
+        if (g[k] > 0) != (g[k + 1] > 0):
+            out.append(float(brentq(lambda v: tiny_growth_rate(base, v, n, parameter=parameter),
+                                    grid[k], grid[k + 1], xtol=xtol)))
+    return out
+
+
+def criticality(end: dict, rolling_unstable: bool) -> str:
+    """A branch end near a Hopf point: a stable orbit where rolling is unstable is born
+    in a supercritical bifurcation, an unstable orbit where rolling is stable in a
+    subcritical one."""
+    if end["stable"] and rolling_unstable:
+        return "supercritical"
+    if not end["stable"] and not rolling_unstable:
+        return "subcritical"
+    return "undetermined"
 
 
 def fold_from_branch(ps: np.ndarray, amps: np.ndarray, kind: str) -> float | None:
@@ -145,16 +179,21 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
     ps = np.array([r[parameter] for r in rows])
     amps = np.array([r["amplitude_rad"] for r in rows])
     k_end = len(back) - 1           # index of the start in rows
-    ends = {"start_side": hopf_from_branch(ps[:k_end + 1][::-1], amps[:k_end + 1][::-1]),
-            "far_side": hopf_from_branch(ps[k_end:], amps[k_end:])}
     fold = fold_from_branch(ps[k_end:], amps[k_end:], "min" if direction < 0 else "max")
     linear = _linear_hopf(base, parameter, lo - margin, hi + margin) if parameter in (
         "v", "l", "sigma", "a", "J_A", "k", "b", "b_t") else []
+    sliding = hopf_with_sliding(base, parameter, lo - margin, hi + margin, n)
+    ends = {}
+    for name, r in (("start_side", rows[0]), ("far_side", rows[-1])):
+        g = tiny_growth_rate(base, r[parameter], n, parameter=parameter)
+        ends[name] = {parameter: r[parameter], "amplitude_rad": r["amplitude_rad"],
+                      "stable": r["stable"], "rolling_growth_rate_per_s": g,
+                      "criticality": criticality(r, g > 0)}
     stab = [r["stable"] for r in rows]
     return {"parameter": parameter, "n": n, "p_from": p_from, "p_to": p_to,
             "params": {k: float(getattr(base, k)) for k in base.__dataclass_fields__
                        if k != parameter},
-            "hopf_v": {"linear_eq14": linear, "branch_ends": ends},
+            "hopf_v": {"linear_eq14": linear, "with_sliding": sliding, "branch_ends": ends},
             "fold_v": fold,
             "stability_changes": [float(0.5 * (ps[i] + ps[i + 1])) for i in range(len(ps) - 1)
                                   if stab[i] != stab[i + 1]],
@@ -238,12 +277,20 @@ def draw_fig8c(path: Path, branch: dict, sweeps: dict | None = None) -> None:
         for key, mk, lab in (("down", "v", "down-sweep (FMU state carried)"),
                              ("up", "^", "up-sweep (FMU state carried)")):
             rows = sweeps.get(key) or []
+            lab = f"{lab}, {sweeps.get('t_per_speed', 0):g} s per speed" if sweeps.get(
+                "t_per_speed") else lab
             if rows:
                 vs = [r["v"] for r in rows]
                 ax[0].plot(vs, [r["amplitude_rad"] for r in rows], mk, ms=6, mfc="none",
                            color="tab:green" if key == "down" else "tab:purple", label=lab)
                 ax[1].plot(vs, [r["mean_slip_power_w"] for r in rows], mk, ms=6,
                            mfc="none", color="tab:green" if key == "down" else "tab:purple")
+    hs = (branch.get("hopf_v") or {}).get("with_sliding") or []
+    if hs:
+        for a in ax:
+            a.plot(hs, np.zeros(len(hs)), "kx", ms=9, mew=1.5,
+                   label="Hopf point with sliding (tiny-disturbance rate 0)"
+                   if a is ax[0] else None)
     fold = branch.get("fold_v")
     if fold is not None:
         for a in ax:
@@ -253,7 +300,8 @@ def draw_fig8c(path: Path, branch: dict, sweeps: dict | None = None) -> None:
     ax[0].legend(fontsize=7, loc="upper right")
     ax[1].set_xlabel(f"{par} [{unit}]")
     pp = branch["params"]
-    fixed = ", ".join(f"{k} = {pp[k]:g}" for k in ("l", "v") if k in pp)
+    fixed = ", ".join(f"{k} = {pp[k]:g} {u}" for k, u in (("l", "m"), ("v", "m/s"))
+                      if k in pp)
     ax[0].set_title(f"Fig. 8c by continuation of periodic orbits (shooting, n = {branch['n']})"
                     f"\nrig of Table 2, {fixed}, sliding on", fontsize=9)
     fig.tight_layout()
@@ -293,7 +341,7 @@ def true_sweeps(base: TowedWheelParams, vs, *, fmu=None, t_per_speed: float = 12
             kw["cache_dir"] = str(Path(cache) / key)
         tasks.append((key, sequential_sweep, kw))
     res = run_tasks(tasks, cache_dir=cache, options=sweep, desc="rig bifurcation sweeps")
-    out = {"island": isl, "down_start_m_s": v_top}
+    out = {"island": isl, "down_start_m_s": v_top, "t_per_speed": t_per_speed}
     for key, r in res.items():
         out["down" if key.startswith("bif-sweep-down") else "up"] = r
     return out
