@@ -184,11 +184,16 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
         "v", "l", "sigma", "a", "J_A", "k", "b", "b_t") else []
     sliding = hopf_with_sliding(base, parameter, lo - margin, hi + margin, n)
     ends = {}
+    a_max = float(amps.max())
     for name, r in (("start_side", rows[0]), ("far_side", rows[-1])):
         g = tiny_growth_rate(base, r[parameter], n, parameter=parameter)
+        # an end counts as near a Hopf point if the orbit has shrunk below 10 % of the
+        # branch's largest amplitude; otherwise it is where the range or the budget ended
+        near = r["amplitude_rad"] < 0.1 * a_max
         ends[name] = {parameter: r[parameter], "amplitude_rad": r["amplitude_rad"],
                       "stable": r["stable"], "rolling_growth_rate_per_s": g,
-                      "criticality": criticality(r, g > 0)}
+                      "criticality": criticality(r, g > 0) if near else
+                      "not near a Hopf point (end of the range or of max_points)"}
     stab = [r["stable"] for r in rows]
     return {"parameter": parameter, "n": n, "p_from": p_from, "p_to": p_to,
             "params": {k: float(getattr(base, k)) for k in base.__dataclass_fields__
