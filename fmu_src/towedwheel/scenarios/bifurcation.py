@@ -258,7 +258,7 @@ def draw_fig8c(path: Path, branch: dict, sweeps: dict | None = None) -> None:
     hi = max(p.max(), branch["p_from"], branch["p_to"])
     grid = np.linspace(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo), 121)
     roll = rolling_stability(base, par, grid)
-    fig, ax = plt.subplots(2, 1, figsize=(7.5, 7.5), sharex=True)
+    fig, ax = plt.subplots(2, 1, figsize=(8, 7.5), sharex=True)
     lab_done = set()
     for a, y, ylab in ((ax[0], A, "amplitude of psi [rad]"),
                        (ax[1], Ps, "mean micro-slip power [W]")):
@@ -302,7 +302,8 @@ def draw_fig8c(path: Path, branch: dict, sweeps: dict | None = None) -> None:
             a.axvline(fold, color="0.4", lw=0.8, ls=":")
         ax[0].annotate(f"fold {fold:.3f} {unit}", (fold, A.max() * 0.5), fontsize=8,
                        xytext=(4, 0), textcoords="offset points")
-    ax[0].legend(fontsize=7, loc="upper right")
+    # outside the axes: inside, it would cover the branch somewhere
+    ax[0].legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax[1].set_xlabel(f"{par} [{unit}]")
     pp = branch["params"]
     fixed = ", ".join(f"{k} = {pp[k]:g} {u}" for k, u in (("l", "m"), ("v", "m/s"))
@@ -310,7 +311,7 @@ def draw_fig8c(path: Path, branch: dict, sweeps: dict | None = None) -> None:
     ax[0].set_title(f"Fig. 8c by continuation of periodic orbits (shooting, n = {branch['n']})"
                     f"\nrig of Table 2, {fixed}, sliding on", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, bbox_inches="tight")   # the legend outside the axes
     plt.close(fig)
 
 
