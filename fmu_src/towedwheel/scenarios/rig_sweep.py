@@ -261,6 +261,8 @@ def _figures(out, lin, A, summary):
     ax[2].set_xlabel("v [m/s]")
     ax[2].set_title("(d-e) micro-slip dissipation: rolling resistance and heating", fontsize=9)
     ax[2].legend(fontsize=8)
+    fig.suptitle(f"rig of Table 2, l = {summary['l_m']:g} m, sliding on; "
+                 f"{summary['t_end_s']:g} s per speed", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / "fig8bcde.png", dpi=110)
     plt.close(fig)
