@@ -156,3 +156,12 @@ def test_sweep_reaches_the_slip_power_of_a_run_started_at_that_speed():
     dt01 = 2 * load_params_rig().a / 99 / 0.1
     P_f, _, c_f = _rig_run(ramp, 2.0, 60.0, SolverOptions(n=100, dt=dt01))
     assert c_f > 5.9 and abs(P_f / P_c - 1.0) > 0.2
+
+
+def test_state_saved_without_the_step_rule_is_a_clear_error():
+    from towedwheel.params import ParameterError
+    s = make_solver(M, SolverOptions(n=40))
+    st = s.get_state()
+    del st["v_dt"]
+    with pytest.raises(ParameterError, match="v_dt"):
+        s.set_state(st)

@@ -260,6 +260,10 @@ class NonlinearSolver:
 
     def set_state(self, st: dict[str, Any]) -> None:
         """Restore a state from ``get_state`` (bitwise)."""
+        if "v_dt" not in st:
+            raise ParameterError("state has no 'v_dt' (the speed its step was chosen for): "
+                                 "it was saved before the step followed the speed; save "
+                                 "it again with this version")
         if st.get("scheme") != self.name or int(st.get("n", -1)) != self.n:
             raise ParameterError(
                 f"state is for scheme {st.get('scheme')!r} with n = {st.get('n')}; this "
