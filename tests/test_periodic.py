@@ -221,3 +221,30 @@ def test_rig_bifurcation_scenario_file_and_bad_settings():
         load_scenario(ROOT / "scenarios" / "rig_bifurcation.toml", {"v_to": 0.7})
     with pytest.raises(ParameterError, match="sweep_v_max"):
         load_scenario(ROOT / "scenarios" / "rig_bifurcation.toml", {"sweep_v_max": 0.2})
+
+
+def test_tiny_disturbance_with_sliding_tends_to_eq14_as_n_grows():
+    """Issue item 6: the edge nodes always slide (p_cr = 0 there), an O(h) change of the
+    contact: the rate of a tiny disturbance with sliding approaches the root of (14)
+    as the mesh is refined (docs/bifurcation.md section 6)."""
+    from towedwheel.linear.roots import rightmost
+    from towedwheel.params import to_dimensionless
+    from towedwheel.scenarios.bifurcation import tiny_growth_rate
+    p = RIG.replace(v=0.35)
+    lam = rightmost(to_dimensionless(p)).rightmost.real * p.v / (2 * p.a)
+    err = {n: tiny_growth_rate(RIG, 0.35, n, t_end=20.0) / lam - 1 for n in (50, 100, 200)}
+    # measured -9.4 %, -4.2 %, -1.6 %: the error at least halves with each doubling
+    assert err[50] < err[100] < err[200] < 0
+    assert abs(err[100]) < 0.6 * abs(err[50]) and abs(err[200]) < 0.6 * abs(err[100])
+
+
+def test_hopf_points_with_sliding_approach_eq14_with_n():
+    """The lower Hopf point of the model with sliding (tiny-disturbance rate 0): below
+    (14)'s 0.4368 m/s, closer at n = 200 than at n = 100 (measured 0.4334, 0.4355)."""
+    from towedwheel.scenarios.bifurcation import _linear_hopf, hopf_with_sliding
+    lin = _linear_hopf(RIG, "v", 0.40, 0.48)
+    h = {n: hopf_with_sliding(RIG, "v", 0.40, 0.48, n, n_grid=3) for n in (100, 200)}
+    assert len(lin) == 1 and len(h[100]) == 1 and len(h[200]) == 1
+    # 2e-4 m/s: Brent's tolerance; the shift at n = 100 is 3.4e-3 m/s
+    assert h[100][0] < h[200][0] < lin[0] + 2e-4
+    assert lin[0] - h[200][0] < 0.6 * (lin[0] - h[100][0])
