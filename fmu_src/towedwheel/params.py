@@ -732,7 +732,9 @@ class VehicleLaneChangeSettings:
     v_inside: float = _p("m/s", "speed inside the towed wheel's unstable island",
                          Range(0.01, 100.0), 0.6)
     v_outside: float = _p("m/s", "speed outside the island", Range(0.01, 100.0), 0.3)
-    t_end: float = _p("s", "simulated time", Range(0.1, 1e4), 20.0)
+    t_end: float = _p("s", "simulated time at v_inside; the run at v_outside lasts "
+                      "t_end v_inside/v_outside, so that both cover the same path",
+                      Range(0.1, 1e4), 20.0)
     h: float = _p("s", "communication step of both masters", Range(1e-5, 0.1), 1e-3)
     lane_offset: float = _p("m", "lateral offset of the double lane change",
                             Range(-20.0, 20.0), 0.3)

@@ -79,15 +79,16 @@ def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
     for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
         system = system_for(v, s, fmu, car_fmu)
         m, l_c = (trailer_value(system, k) for k in ("m", "l_c"))
-        r = run_master(system, s.t_end, record=RECORD)
+        t_end = s.t_end * s.v_inside / v          # the same path length at both speeds
+        r = run_master(system, t_end, record=RECORD)
         results[(where, "fmpy")] = r
-        entry = {"v_m_s": v,
+        entry = {"v_m_s": v, "t_end_s": t_end,
                  "max_abs_psi_rad": float(np.max(np.abs(r["trailer.psi"]))),
                  "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
                  "mean_slip_power_w": float(np.mean(r["trailer.P_slip"])),
                  "energy": hitch_energy_check(r, m, l_c)}
         if s.libcosim:
-            lc = run_libcosim_isolated(system, s.t_end, record=RECORD)
+            lc = run_libcosim_isolated(system, t_end, record=RECORD)
             results[(where, "libcosim")] = lc
             n = min(lc["trailer.psi"].size, r["trailer.psi"].size)
             entry["max_abs_diff_psi_masters_rad"] = float(np.max(np.abs(
@@ -107,24 +108,47 @@ def _figure(path, results, s):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(4, 1, figsize=(8, 11))
+    from ..params import CarParams
+    from ..vehicle.bicycle import lane_path
+
+    fig, ax = plt.subplots(4, 1, figsize=(8, 12))
+    style = {"inside": dict(color="tab:blue"), "outside": dict(color="tab:green")}
     for (where, master), r in results.items():
         ls = "-" if master == "fmpy" else "--"
-        lw = 1.2 if master == "fmpy" else 0.8
-        lab = f"{where} island, {master}"
+        lw = 1.6 if master == "fmpy" else 0.9
+        col = style[where]["color"]
+        lab = f"{where} the island, v = {r['car.v'][0]:.2g} m/s, {master}"
         if master == "fmpy":
-            ax[0].plot(r["car.X"], r["car.Y"], ls, lw=lw, label=f"car CG, {where}")
-            ax[0].plot(r["car.X"], r["car.Y_hitch"], ":", lw=lw, label=f"hitch, {where}")
-        ax[1].plot(r["time"], r["trailer.psi"], ls, lw=lw, label=lab)
-        ax[2].plot(r["time"], r["trailer.F_hitch_y"], ls, lw=lw, label=lab)
-        ax[3].plot(r["time"], r["trailer.P_slip"], ls, lw=lw, label=lab)
+            ax[0].plot(r["car.X"], r["car.Y"], "-", lw=1.6 if where == "inside" else 3.0,
+                       color=col, alpha=1.0 if where == "inside" else 0.45,
+                       label=f"car CG, {where} (v = {r['car.v'][0]:.2g} m/s)")
+            ax[0].plot(r["car.X"], r["car.Y_hitch"], ":", lw=1.6 if where == "inside" else 3.0,
+                       color=col, alpha=1.0 if where == "inside" else 0.45,
+                       label=f"hitch, {where} (the paths of both speeds coincide)")
+        ax[1].plot(r["time"], r["trailer.psi"], ls, lw=lw, color=col, label=lab)
+        ax[2].plot(r["time"], r["trailer.F_hitch_y"], ls, lw=lw, color=col, label=lab)
+        ax[3].plot(r["time"], r["trailer.P_slip"], ls, lw=lw, color=col, label=lab)
+        if master == "libcosim":
+            for a in ax[1:]:
+                a.lines[-1].set_color("k")
+    Xs = np.linspace(0.0, max(r["car.X"][-1] for r in results.values()), 600)
+    c = CarParams(lane_offset=s.lane_offset)
+    ax[0].plot(Xs, lane_path(Xs, c)[0], "k--", lw=0.8, label="reference path of the steering")
     ax[0].set_xlabel("X [m]")
     ax[0].set_ylabel("Y [m]")
-    ax[0].set_title("double lane change: path of the car and of the hitch", fontsize=9)
+    ax[0].set_title(f"{s.lane_offset:g} m double lane change, TowingCar + TowedWheel "
+                    f"(Table 2, l = 0.3 m): paths of the car's CG and of the hitch",
+                    fontsize=9)
+    ax[0].text(0.01, 0.03, "The steering is the feed-forward of the path's curvature at the "
+               "CG's X (no path feedback):\nat this walking speed the car moves "
+               "kinematically, its CG runs outside the path by b psi_c\n(b = 1.5 m from the "
+               "CG to the rear axle), up to about 0.16 m beyond the offset.",
+               transform=ax[0].transAxes, fontsize=7, va="bottom")
     ax[1].set_ylabel("caster angle psi [rad]")
-    ax[2].set_ylabel("hitch force F_y [N]")
-    ax[3].set_ylabel("micro-slip power [W]")
-    ax[3].set_xlabel("t [s]")
+    ax[2].set_ylabel("hitch force F_hitch_y [N]")
+    ax[3].set_ylabel("micro-slip power P_slip [W]")
+    for a in ax[1:]:
+        a.set_xlabel("t [s] (the slower run lasts longer: same path)")
     for a in ax:
         a.legend(fontsize=7)
     fig.tight_layout()
