@@ -56,7 +56,8 @@ class TowedWheel(_common.StatusSlave):
         options = _iface.build_options(vals)
         solver = _nl.make_solver(params, options, t0=self._t0, psi0=vals["psi0"],
                                  psidot0=vals["psidot0"], **_iface.solver_inputs(vals))
-        self._driver = _cosim.CoSimDriver(solver, self._t0)
+        self._driver = _cosim.CoSimDriver(
+            solver, self._t0, differentiate_velocity=bool(vals["differentiate_velocity"]))
 
     def _output(self, name, i):
         d = self._driver

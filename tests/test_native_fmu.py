@@ -626,3 +626,40 @@ def test_calls_out_of_order_and_bad_references_are_errors(native_dir):
         fmu.doStep(1e-3, 1e-3)
     assert e.value.status == 3 and "after fmi2Terminate" in log.messages[-1][1]
     fmu.freeInstance()
+
+
+def _planar_run(native_dir, frame, h=1e-2, t_end=8.0):
+    """The lane change with a speed ramp rotated into the direction `frame`, velocity
+    only, differentiate_velocity = true: (native FMU via fmpy, the Python-facing driver)."""
+    from towedwheel.cosim import CoSimDriver
+    t = np.round(np.arange(0.0, t_end + h / 2, h), 12)
+    u = ramp_lane_change(t)
+    c, s = math.cos(frame), math.sin(frame)
+    vx, vy = c * u[:, 0] - s * u[:, 1], s * u[:, 0] + c * u[:, 1]
+    sig = np.array(list(zip(t, vx, vy, 0 * t, 0 * t)),
+                   dtype=[("time", float), ("v_hitch_x", float), ("v_hitch_y", float),
+                          ("a_hitch_x", float), ("a_hitch_y", float)])
+    r = fmpy.simulate_fmu(str(native_dir), stop_time=t_end, output_interval=h, input=sig,
+                          start_values={"psidot0": -2.0, "psi0": frame,
+                                        "differentiate_velocity": True},
+                          output=["psi", "psi_rel"])
+    sol = make_solver(M, SolverOptions(), psi0=frame, psidot0=-2.0, v=vx[0], w=vy[0])
+    d = CoSimDriver(sol, differentiate_velocity=True)
+    ref = []
+    for k in range(t.size - 1):
+        d.do_step(t[k], h, vx[k], vy[k])
+        ref.append((d.value("psi"), d.value("psi_rel")))
+    return r, np.array(ref)
+
+
+def test_planar_inputs_and_differentiate_velocity(native_dir):
+    """Issue 13 through the native FMU: the FMU and the Python-facing driver (the same C
+    driver) agree to 1e-9 rad in psi and psi_rel, and psi_rel does not depend on the
+    direction of motion (frame invariance, 1e-9 rad)."""
+    rel = {}
+    for frame in (0.0, 2.3):
+        r, ref = _planar_run(native_dir, frame)
+        assert np.max(np.abs(r["psi"][1:] - ref[:, 0])) < 1e-9
+        assert np.max(np.abs(r["psi_rel"][1:] - ref[:, 1])) < 1e-9
+        rel[frame] = r["psi_rel"]
+    assert np.max(np.abs(rel[2.3] - rel[0.0])) < 1e-9

@@ -162,3 +162,58 @@ def test_inputs_name_their_range():
         make_solver(M, SolverOptions(n=40), vdot=math.nan)
     with pytest.raises(ParameterError, match="'v'.*v_hitch_x.*-1000, 1000"):
         make_solver(M, SolverOptions(n=40), v=-2000.0)
+
+
+def _lane(t, Y=0.3, T0=0.5, T=2.0):
+    """Quintic lane change of the hitch by Y over T from T0: (y, dy/dt, d2y/dt2)."""
+    s = min(max((t - T0) / T, 0.0), 1.0)
+    return (Y * s ** 3 * (10 - 15 * s + 6 * s * s),
+            Y * 30 * s * s * (1 - s) ** 2 / T,
+            Y * 60 * s * (1 - s) * (1 - 2 * s) / T ** 2)
+
+
+def _lane_run(mode, h, U=0.3, t_end=3.5):
+    """'given': velocity and acceleration; 'none': velocity only; 'diff': velocity only,
+    the driver differentiates it.  Returns psi(t), F_hitch_y(t) at t = k h."""
+    p = M
+    s = make_solver(p, SolverOptions(n=60, sliding=False), psidot0=0.0, v=U)
+    d = CoSimDriver(s, differentiate_velocity=(mode == "diff"))
+    psi, fy = [], []
+    for k in range(int(round(t_end / h))):
+        _, w, wdot = _lane(k * h)
+        d.do_step(k * h, h, U, w, wdot if mode == "given" else 0.0)
+        psi.append(d.value("psi"))
+        fy.append(d.value("F_hitch_y"))
+    return np.array(psi), np.array(fy)
+
+
+def test_velocity_without_acceleration_and_the_differentiating_option():
+    """A 0.3 m lane change at 0.3 m/s (Table 1): a velocity sent without its acceleration
+    drops the inertia moment; differentiate_velocity recovers it to O(h)."""
+    err = {}
+    for h in (0.01, 0.005):
+        psi0, fy0 = _lane_run("given", h)
+        for mode in ("none", "diff"):
+            psi, fy = _lane_run(mode, h)
+            err[mode, h] = (np.max(np.abs(psi - psi0)), np.max(np.abs(fy - fy0)))
+    print({k: tuple(f"{x:.3g}" for x in v) for k, v in err.items()})
+    # measured (psi rad, F_hitch_y N): velocity only 1.03e-3, 2.99 (both h); differentiated
+    # 2.6e-5, 0.107 (h = 10 ms) and 1.3e-5, 0.054 (5 ms)
+    assert err["none", 0.01][1] > 1.0 and err["none", 0.01][0] > 1e-4
+    # differentiated: much closer, and first order in h (one-step lag): ratio 0.5
+    assert err["diff", 0.01][1] < 0.1 * err["none", 0.01][1]
+    assert err["diff", 0.01][0] < 0.1 * err["none", 0.01][0]
+    assert 0.3 < err["diff", 0.005][1] / err["diff", 0.01][1] < 0.7
+
+
+def test_differentiating_driver_rolls_back_bitwise():
+    s = make_solver(M, SolverOptions(n=40, sliding=False), psidot0=0.0)
+    d = CoSimDriver(s, differentiate_velocity=True)
+    for k in range(50):
+        d.do_step(k * 0.01, 0.01, M.v, _lane(k * 0.01, T0=0.1, T=0.5)[1])
+    st = d.get_state()
+    run = lambda: [(d.do_step(k * 0.01, 0.01, M.v, _lane(k * 0.01, T0=0.1, T=0.5)[1]),
+                    d.value("F_hitch_y"))[1] for k in range(50, 80)]
+    first = run()
+    d.set_state(st)
+    assert run() == first

@@ -32,7 +32,8 @@
 #define MSG_LEN 1024
 #define SCHEME_LEN 64
 #define STATE_MAGIC 7.2317105e9   /* marks a TowedWheelNative state */
-#define STATE_VERSION 2.0   /* 2: step rule (cfl, dt_max, v of dt) in the state */
+#define STATE_VERSION 3.0   /* 2: step rule (cfl, dt_max, v of dt) in the state; 3: planar
+                             * hitch (psi_rel's direction, velocity differentiation) */
 
 typedef enum { PH_INSTANTIATED, PH_INIT, PH_STEP, PH_TERMINATED } phase_t;
 
@@ -234,6 +235,7 @@ static int build(Inst *c)
         tw_core_free(core);
         return TW_ERROR;
     }
+    tw_driver_differentiate(core, c->val[TW_VR_differentiate_velocity] != 0.0);
     tw_core_free(c->core);
     c->core = core;
     return TW_OK;

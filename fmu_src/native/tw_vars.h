@@ -38,52 +38,53 @@ typedef struct {
 #define TW_VR_l_c 15
 #define TW_VR_psi0 16
 #define TW_VR_psidot0 17
-#define TW_VR_n 18
-#define TW_VR_scheme 19
-#define TW_VR_sliding 20
-#define TW_VR_dt 21
-#define TW_VR_dt_max 22
-#define TW_VR_cfl 23
-#define TW_VR_relax_tol 24
-#define TW_VR_relax_substeps 25
-#define TW_VR_psi 26
-#define TW_VR_psidot 27
-#define TW_VR_q_L 28
-#define TW_VR_q_R 29
-#define TW_VR_F_y 30
-#define TW_VR_M_z 31
-#define TW_VR_F_hitch_x 32
-#define TW_VR_F_hitch_y 33
-#define TW_VR_slide_frac 34
-#define TW_VR_P_tow 35
-#define TW_VR_P_visc 36
-#define TW_VR_P_slip 37
-#define TW_VR_P_edge 38
-#define TW_VR_P_string 39
-#define TW_VR_E_stored 40
-#define TW_VR_q_absmax 41
-#define TW_VR_psiddot 42
-#define TW_VR_W_tow 43
-#define TW_VR_W_visc 44
-#define TW_VR_W_slip 45
-#define TW_VR_W_edge 46
-#define TW_VR_W_string 47
-#define TW_VR_E_dissipated 48
-#define TW_VR_q_p00 49
-#define TW_VR_q_p01 50
-#define TW_VR_q_p02 51
-#define TW_VR_q_p03 52
-#define TW_VR_q_p04 53
-#define TW_VR_q_p05 54
-#define TW_VR_q_p06 55
-#define TW_VR_q_p07 56
-#define TW_VR_q_p08 57
-#define TW_VR_q_p09 58
-#define TW_VR_q_p10 59
-#define TW_VR_psi_rel 60
+#define TW_VR_differentiate_velocity 18
+#define TW_VR_n 19
+#define TW_VR_scheme 20
+#define TW_VR_sliding 21
+#define TW_VR_dt 22
+#define TW_VR_dt_max 23
+#define TW_VR_cfl 24
+#define TW_VR_relax_tol 25
+#define TW_VR_relax_substeps 26
+#define TW_VR_psi 27
+#define TW_VR_psidot 28
+#define TW_VR_q_L 29
+#define TW_VR_q_R 30
+#define TW_VR_F_y 31
+#define TW_VR_M_z 32
+#define TW_VR_F_hitch_x 33
+#define TW_VR_F_hitch_y 34
+#define TW_VR_slide_frac 35
+#define TW_VR_P_tow 36
+#define TW_VR_P_visc 37
+#define TW_VR_P_slip 38
+#define TW_VR_P_edge 39
+#define TW_VR_P_string 40
+#define TW_VR_E_stored 41
+#define TW_VR_q_absmax 42
+#define TW_VR_psiddot 43
+#define TW_VR_W_tow 44
+#define TW_VR_W_visc 45
+#define TW_VR_W_slip 46
+#define TW_VR_W_edge 47
+#define TW_VR_W_string 48
+#define TW_VR_E_dissipated 49
+#define TW_VR_q_p00 50
+#define TW_VR_q_p01 51
+#define TW_VR_q_p02 52
+#define TW_VR_q_p03 53
+#define TW_VR_q_p04 54
+#define TW_VR_q_p05 55
+#define TW_VR_q_p06 56
+#define TW_VR_q_p07 57
+#define TW_VR_q_p08 58
+#define TW_VR_q_p09 59
+#define TW_VR_q_p10 60
+#define TW_VR_psi_rel 61
 
-#define TW_NVARS 61
-#define TW_GUID "{b2838e69-08dd-5473-9ff7-e9a94450146f}"
+#define TW_NVARS 62
+#define TW_GUID "{7ed4beb6-7937-565a-905b-1fa0edba4e84}"
 
 static const tw_var TW_VARS[TW_NVARS] = {
     {"v_hitch_x", 0, 'R', 'i', -1000.0, 1000.0, 0, 0, 0.2978, 0, -1, "m/s", "velocity of the king pin (hitch) along ground X (any sign; the paper's straight towing: v_hitch = (v, 0))", "v_hitch_x (velocity of the king pin (hitch) along ground X (any sign; the paper's straight towing: v_hitch = (v, 0)), m/s)", "[-1000, 1000]"},
@@ -104,49 +105,50 @@ static const tw_var TW_VARS[TW_NVARS] = {
     {"l_c", 15, 'R', 'p', -100.0, 100.0, 0, 0, 0.1, 0, -1, "m", "distance of the centre of mass from the king pin, along the caster; used only for hitch motion", "l_c (distance of the centre of mass from the king pin, along the caster; used only for hitch motion, m)", "[-100, 100]"},
     {"psi0", 16, 'R', 'p', -3.141592653589793, 3.141592653589793, 0, 0, 0.0, 0, -1, "rad", "initial caster angle psi(0), ground frame (from ground X, counter-clockwise)", "psi0 (initial caster angle psi(0), ground frame (from ground X, counter-clockwise), rad)", "[-3.14159, 3.14159]"},
     {"psidot0", 17, 'R', 'p', -1000.0, 1000.0, 0, 0, -2.0, 0, -1, "rad/s", "initial caster angular velocity psidot(0) (default: the paper's Fig. 5 disturbance)", "psidot0 (initial caster angular velocity psidot(0) (default: the paper's Fig. 5 disturbance), rad/s)", "[-1000, 1000]"},
-    {"n", 18, 'I', 'p', 10.0, 20000.0, 0, 0, 100.0, 0, -1, "", "number of mesh points on the contact patch [-a, a]", "n", "[10, 20000]"},
-    {"scheme", 19, 'S', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, "fast", -1, "", "time-stepping scheme: 'fast' (default) or 'reference' (paper)", "scheme", "(-inf, inf)"},
-    {"sliding", 20, 'B', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 1.0, 0, -1, "", "partial sliding in the contact patch, eqs. (18)-(22)", "sliding", "(-inf, inf)"},
-    {"dt", 21, 'R', 'p', 0.0, 1.0, 0, 0, 0.0, 0, -1, "s", "time step override (0: the scheme's default)", "dt (time step override (0: the scheme's default), s)", "[0, 1]"},
-    {"dt_max", 22, 'R', 'p', 0.0, 1.0, 1, 0, 0.005, 0, -1, "s", "largest time step (used when v is small or zero)", "dt_max (largest time step (used when v is small or zero), s)", "(0, 1]"},
-    {"cfl", 23, 'R', 'p', 0.0, 4.0, 1, 0, 1.0, 0, -1, "1", "Courant number of the fast scheme w.r.t. the towing speed", "cfl (Courant number of the fast scheme w.r.t. the towing speed, 1)", "(0, 4]"},
-    {"relax_tol", 24, 'R', 'p', 1e-12, 0.1, 0, 0, 1e-06, 0, -1, "1", "reference scheme: relative force residual that ends the explicit sliding relaxation", "relax_tol (reference scheme: relative force residual that ends the explicit sliding relaxation, 1)", "[1e-12, 0.1]"},
-    {"relax_substeps", 25, 'R', 'p', 1.0, 1000000000.0, 0, 0, 1000.0, 0, -1, "1", "reference scheme: ratio of the main step to the explicit relaxation step (the paper's 1000)", "relax_substeps (reference scheme: ratio of the main step to the explicit relaxation step (the paper's 1000), 1)", "[1, 1e+09]"},
-    {"psi", 26, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 0, "rad", "caster angle (yaw), ground frame: from ground X, counter-clockwise, continuous (not wrapped)", "psi (caster angle (yaw), ground frame: from ground X, counter-clockwise, continuous (not wrapped), rad)", "(-inf, inf)"},
-    {"psidot", 27, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 1, "rad/s", "caster angular velocity", "psidot (caster angular velocity, rad/s)", "(-inf, inf)"},
-    {"q_L", 28, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 2, "m", "lateral tyre deformation at the leading edge L (x = +a)", "q_L (lateral tyre deformation at the leading edge L (x = +a), m)", "(-inf, inf)"},
-    {"q_R", 29, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 3, "m", "lateral tyre deformation at the trailing edge R (x = -a)", "q_R (lateral tyre deformation at the trailing edge R (x = -a), m)", "(-inf, inf)"},
-    {"F_y", 30, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 4, "N", "lateral tyre force on the wheel (caster y axis), tails included", "F_y (lateral tyre force on the wheel (caster y axis), tails included, N)", "(-inf, inf)"},
-    {"M_z", 31, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 5, "N m", "aligning moment of the tyre force about the wheel centre", "M_z (aligning moment of the tyre force about the wheel centre, N m)", "(-inf, inf)"},
-    {"F_hitch_x", 32, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 6, "N", "force of the king pin on the towed structure, ground X", "F_hitch_x (force of the king pin on the towed structure, ground X, N)", "(-inf, inf)"},
-    {"F_hitch_y", 33, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 7, "N", "force of the king pin on the towed structure, ground Y", "F_hitch_y (force of the king pin on the towed structure, ground Y, N)", "(-inf, inf)"},
-    {"slide_frac", 34, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 8, "1", "fraction of the contact patch relaxed by sliding in the last step", "slide_frac (fraction of the contact patch relaxed by sliding in the last step, 1)", "(-inf, inf)"},
-    {"P_tow", 35, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 9, "W", "power delivered through the hitch", "P_tow (power delivered through the hitch, W)", "(-inf, inf)"},
-    {"P_visc", 36, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 10, "W", "viscous dissipation (b, b_t)", "P_visc (viscous dissipation (b, b_t), W)", "(-inf, inf)"},
-    {"P_slip", 37, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 11, "W", "friction (micro-slip) dissipation in the contact patch", "P_slip (friction (micro-slip) dissipation in the contact patch, W)", "(-inf, inf)"},
-    {"P_edge", 38, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 12, "W", "energy released at the patch edges (imposed tail shapes)", "P_edge (energy released at the patch edges (imposed tail shapes), W)", "(-inf, inf)"},
-    {"P_string", 39, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 13, "W", "power taken up by the string strain during sliding relaxation", "P_string (power taken up by the string strain during sliding relaxation, W)", "(-inf, inf)"},
-    {"E_stored", 40, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 14, "J", "stored energy: kinetic + elastic", "E_stored (stored energy: kinetic + elastic, J)", "(-inf, inf)"},
-    {"q_absmax", 41, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 15, "m", "largest |q| on the contact patch", "q_absmax (largest |q| on the contact patch, m)", "(-inf, inf)"},
-    {"psiddot", 42, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 16, "rad/s^2", "caster angular acceleration", "psiddot (caster angular acceleration, rad/s^2)", "(-inf, inf)"},
-    {"W_tow", 43, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 17, "J", "work delivered through the hitch since the start", "W_tow (work delivered through the hitch since the start, J)", "(-inf, inf)"},
-    {"W_visc", 44, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 18, "J", "viscous dissipation since the start", "W_visc (viscous dissipation since the start, J)", "(-inf, inf)"},
-    {"W_slip", 45, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 19, "J", "micro-slip (friction) dissipation since the start", "W_slip (micro-slip (friction) dissipation since the start, J)", "(-inf, inf)"},
-    {"W_edge", 46, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 20, "J", "energy released at the patch edges since the start", "W_edge (energy released at the patch edges since the start, J)", "(-inf, inf)"},
-    {"W_string", 47, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 21, "J", "string strain energy taken up in sliding since the start", "W_string (string strain energy taken up in sliding since the start, J)", "(-inf, inf)"},
-    {"E_dissipated", 48, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "J", "dissipated energy since the start: W_visc + W_slip", "E_dissipated (dissipated energy since the start: W_visc + W_slip, J)", "(-inf, inf)"},
-    {"q_p00", 49, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 23, "m", "lateral tyre deformation q at x = -1.0 a", "q_p00 (lateral tyre deformation q at x = -1.0 a, m)", "(-inf, inf)"},
-    {"q_p01", 50, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 24, "m", "lateral tyre deformation q at x = -0.8 a", "q_p01 (lateral tyre deformation q at x = -0.8 a, m)", "(-inf, inf)"},
-    {"q_p02", 51, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 25, "m", "lateral tyre deformation q at x = -0.6 a", "q_p02 (lateral tyre deformation q at x = -0.6 a, m)", "(-inf, inf)"},
-    {"q_p03", 52, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 26, "m", "lateral tyre deformation q at x = -0.4 a", "q_p03 (lateral tyre deformation q at x = -0.4 a, m)", "(-inf, inf)"},
-    {"q_p04", 53, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 27, "m", "lateral tyre deformation q at x = -0.2 a", "q_p04 (lateral tyre deformation q at x = -0.2 a, m)", "(-inf, inf)"},
-    {"q_p05", 54, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 28, "m", "lateral tyre deformation q at x = +0.0 a", "q_p05 (lateral tyre deformation q at x = +0.0 a, m)", "(-inf, inf)"},
-    {"q_p06", 55, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 29, "m", "lateral tyre deformation q at x = +0.2 a", "q_p06 (lateral tyre deformation q at x = +0.2 a, m)", "(-inf, inf)"},
-    {"q_p07", 56, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 30, "m", "lateral tyre deformation q at x = +0.4 a", "q_p07 (lateral tyre deformation q at x = +0.4 a, m)", "(-inf, inf)"},
-    {"q_p08", 57, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 31, "m", "lateral tyre deformation q at x = +0.6 a", "q_p08 (lateral tyre deformation q at x = +0.6 a, m)", "(-inf, inf)"},
-    {"q_p09", 58, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 32, "m", "lateral tyre deformation q at x = +0.8 a", "q_p09 (lateral tyre deformation q at x = +0.8 a, m)", "(-inf, inf)"},
-    {"q_p10", 59, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 33, "m", "lateral tyre deformation q at x = +1.0 a", "q_p10 (lateral tyre deformation q at x = +1.0 a, m)", "(-inf, inf)"},
-    {"psi_rel", 60, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 34, "rad", "caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill relative to the last defined direction (ground X before any motion)", "psi_rel (caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill relative to the last defined direction (ground X before any motion), rad)", "(-inf, inf)"},
+    {"differentiate_velocity", 18, 'B', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "", "for masters that send no acceleration: true ignores a_hitch_x, a_hitch_y and uses the difference quotient of the velocities held over consecutive communication steps (lags by about one step; 0 at the first step); false (default): the accelerations as given", "differentiate_velocity", "(-inf, inf)"},
+    {"n", 19, 'I', 'p', 10.0, 20000.0, 0, 0, 100.0, 0, -1, "", "number of mesh points on the contact patch [-a, a]", "n", "[10, 20000]"},
+    {"scheme", 20, 'S', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, "fast", -1, "", "time-stepping scheme: 'fast' (default) or 'reference' (paper)", "scheme", "(-inf, inf)"},
+    {"sliding", 21, 'B', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 1.0, 0, -1, "", "partial sliding in the contact patch, eqs. (18)-(22)", "sliding", "(-inf, inf)"},
+    {"dt", 22, 'R', 'p', 0.0, 1.0, 0, 0, 0.0, 0, -1, "s", "time step override (0: the scheme's default)", "dt (time step override (0: the scheme's default), s)", "[0, 1]"},
+    {"dt_max", 23, 'R', 'p', 0.0, 1.0, 1, 0, 0.005, 0, -1, "s", "largest time step (used when v is small or zero)", "dt_max (largest time step (used when v is small or zero), s)", "(0, 1]"},
+    {"cfl", 24, 'R', 'p', 0.0, 4.0, 1, 0, 1.0, 0, -1, "1", "Courant number of the fast scheme w.r.t. the towing speed", "cfl (Courant number of the fast scheme w.r.t. the towing speed, 1)", "(0, 4]"},
+    {"relax_tol", 25, 'R', 'p', 1e-12, 0.1, 0, 0, 1e-06, 0, -1, "1", "reference scheme: relative force residual that ends the explicit sliding relaxation", "relax_tol (reference scheme: relative force residual that ends the explicit sliding relaxation, 1)", "[1e-12, 0.1]"},
+    {"relax_substeps", 26, 'R', 'p', 1.0, 1000000000.0, 0, 0, 1000.0, 0, -1, "1", "reference scheme: ratio of the main step to the explicit relaxation step (the paper's 1000)", "relax_substeps (reference scheme: ratio of the main step to the explicit relaxation step (the paper's 1000), 1)", "[1, 1e+09]"},
+    {"psi", 27, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 0, "rad", "caster angle (yaw), ground frame: from ground X, counter-clockwise, continuous (not wrapped)", "psi (caster angle (yaw), ground frame: from ground X, counter-clockwise, continuous (not wrapped), rad)", "(-inf, inf)"},
+    {"psidot", 28, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 1, "rad/s", "caster angular velocity", "psidot (caster angular velocity, rad/s)", "(-inf, inf)"},
+    {"q_L", 29, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 2, "m", "lateral tyre deformation at the leading edge L (x = +a)", "q_L (lateral tyre deformation at the leading edge L (x = +a), m)", "(-inf, inf)"},
+    {"q_R", 30, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 3, "m", "lateral tyre deformation at the trailing edge R (x = -a)", "q_R (lateral tyre deformation at the trailing edge R (x = -a), m)", "(-inf, inf)"},
+    {"F_y", 31, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 4, "N", "lateral tyre force on the wheel (caster y axis), tails included", "F_y (lateral tyre force on the wheel (caster y axis), tails included, N)", "(-inf, inf)"},
+    {"M_z", 32, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 5, "N m", "aligning moment of the tyre force about the wheel centre", "M_z (aligning moment of the tyre force about the wheel centre, N m)", "(-inf, inf)"},
+    {"F_hitch_x", 33, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 6, "N", "force of the king pin on the towed structure, ground X", "F_hitch_x (force of the king pin on the towed structure, ground X, N)", "(-inf, inf)"},
+    {"F_hitch_y", 34, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 7, "N", "force of the king pin on the towed structure, ground Y", "F_hitch_y (force of the king pin on the towed structure, ground Y, N)", "(-inf, inf)"},
+    {"slide_frac", 35, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 8, "1", "fraction of the contact patch relaxed by sliding in the last step", "slide_frac (fraction of the contact patch relaxed by sliding in the last step, 1)", "(-inf, inf)"},
+    {"P_tow", 36, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 9, "W", "power delivered through the hitch", "P_tow (power delivered through the hitch, W)", "(-inf, inf)"},
+    {"P_visc", 37, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 10, "W", "viscous dissipation (b, b_t)", "P_visc (viscous dissipation (b, b_t), W)", "(-inf, inf)"},
+    {"P_slip", 38, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 11, "W", "friction (micro-slip) dissipation in the contact patch", "P_slip (friction (micro-slip) dissipation in the contact patch, W)", "(-inf, inf)"},
+    {"P_edge", 39, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 12, "W", "energy released at the patch edges (imposed tail shapes)", "P_edge (energy released at the patch edges (imposed tail shapes), W)", "(-inf, inf)"},
+    {"P_string", 40, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 13, "W", "power taken up by the string strain during sliding relaxation", "P_string (power taken up by the string strain during sliding relaxation, W)", "(-inf, inf)"},
+    {"E_stored", 41, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 14, "J", "stored energy: kinetic + elastic", "E_stored (stored energy: kinetic + elastic, J)", "(-inf, inf)"},
+    {"q_absmax", 42, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 15, "m", "largest |q| on the contact patch", "q_absmax (largest |q| on the contact patch, m)", "(-inf, inf)"},
+    {"psiddot", 43, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 16, "rad/s^2", "caster angular acceleration", "psiddot (caster angular acceleration, rad/s^2)", "(-inf, inf)"},
+    {"W_tow", 44, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 17, "J", "work delivered through the hitch since the start", "W_tow (work delivered through the hitch since the start, J)", "(-inf, inf)"},
+    {"W_visc", 45, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 18, "J", "viscous dissipation since the start", "W_visc (viscous dissipation since the start, J)", "(-inf, inf)"},
+    {"W_slip", 46, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 19, "J", "micro-slip (friction) dissipation since the start", "W_slip (micro-slip (friction) dissipation since the start, J)", "(-inf, inf)"},
+    {"W_edge", 47, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 20, "J", "energy released at the patch edges since the start", "W_edge (energy released at the patch edges since the start, J)", "(-inf, inf)"},
+    {"W_string", 48, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 21, "J", "string strain energy taken up in sliding since the start", "W_string (string strain energy taken up in sliding since the start, J)", "(-inf, inf)"},
+    {"E_dissipated", 49, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "J", "dissipated energy since the start: W_visc + W_slip", "E_dissipated (dissipated energy since the start: W_visc + W_slip, J)", "(-inf, inf)"},
+    {"q_p00", 50, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 23, "m", "lateral tyre deformation q at x = -1.0 a", "q_p00 (lateral tyre deformation q at x = -1.0 a, m)", "(-inf, inf)"},
+    {"q_p01", 51, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 24, "m", "lateral tyre deformation q at x = -0.8 a", "q_p01 (lateral tyre deformation q at x = -0.8 a, m)", "(-inf, inf)"},
+    {"q_p02", 52, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 25, "m", "lateral tyre deformation q at x = -0.6 a", "q_p02 (lateral tyre deformation q at x = -0.6 a, m)", "(-inf, inf)"},
+    {"q_p03", 53, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 26, "m", "lateral tyre deformation q at x = -0.4 a", "q_p03 (lateral tyre deformation q at x = -0.4 a, m)", "(-inf, inf)"},
+    {"q_p04", 54, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 27, "m", "lateral tyre deformation q at x = -0.2 a", "q_p04 (lateral tyre deformation q at x = -0.2 a, m)", "(-inf, inf)"},
+    {"q_p05", 55, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 28, "m", "lateral tyre deformation q at x = +0.0 a", "q_p05 (lateral tyre deformation q at x = +0.0 a, m)", "(-inf, inf)"},
+    {"q_p06", 56, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 29, "m", "lateral tyre deformation q at x = +0.2 a", "q_p06 (lateral tyre deformation q at x = +0.2 a, m)", "(-inf, inf)"},
+    {"q_p07", 57, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 30, "m", "lateral tyre deformation q at x = +0.4 a", "q_p07 (lateral tyre deformation q at x = +0.4 a, m)", "(-inf, inf)"},
+    {"q_p08", 58, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 31, "m", "lateral tyre deformation q at x = +0.6 a", "q_p08 (lateral tyre deformation q at x = +0.6 a, m)", "(-inf, inf)"},
+    {"q_p09", 59, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 32, "m", "lateral tyre deformation q at x = +0.8 a", "q_p09 (lateral tyre deformation q at x = +0.8 a, m)", "(-inf, inf)"},
+    {"q_p10", 60, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 33, "m", "lateral tyre deformation q at x = +1.0 a", "q_p10 (lateral tyre deformation q at x = +1.0 a, m)", "(-inf, inf)"},
+    {"psi_rel", 61, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 34, "rad", "caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill relative to the last defined direction (ground X before any motion)", "psi_rel (caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill relative to the last defined direction (ground X before any motion), rad)", "(-inf, inf)"},
 };
 
 #endif

@@ -1060,6 +1060,11 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
     return TW_OK;
 }
 
+void tw_driver_differentiate(tw_core *c, int on)
+{
+    c->st[TW_ST_DIFF] = on ? 1.0 : 0.0;
+}
+
 int tw_driver_do_step(tw_core *c, double t, double h, double v, double w, double wdot,
                       double vdot)
 {
@@ -1083,6 +1088,25 @@ int tw_driver_do_step(tw_core *c, double t, double h, double v, double w, double
     }
     /* psi_rel is relative to the velocity held over this step (the last defined
      * direction at standstill) */
+    if (st[TW_ST_DIFF] != 0.0) {
+        /* the acceleration from the held velocities (the inputs' accelerations unused):
+         * the difference quotient over the previous communication step; a step at the
+         * same time (h = 0 before it) keeps the last estimate */
+        double dtc = t - st[TW_ST_TPREV], ax = st[TW_ST_AEX], ay = st[TW_ST_AEY];
+        int take = st[TW_ST_DIFF] == 1.0 || dtc > 0.0;
+        if (st[TW_ST_DIFF] == 2.0 && dtc > 0.0) {
+            ax = (v - st[TW_ST_VPX]) / dtc;
+            ay = (w - st[TW_ST_VPY]) / dtc;
+        }
+        if (tw_check_inputs(v, w, ay, ax, c->msg, TW_MSG) != TW_OK) return TW_DISCARD;
+        vdot = ax;
+        wdot = ay;
+        if (take) {
+            st[TW_ST_VPX] = v; st[TW_ST_VPY] = w; st[TW_ST_TPREV] = t;
+            st[TW_ST_AEX] = ax; st[TW_ST_AEY] = ay;
+            st[TW_ST_DIFF] = 2.0;
+        }
+    }
     st[TW_ST_HDIR] = hitch_dir(v, w, st[TW_ST_HDIR]);
     t_end = t + h;   /* the master's clock: no drift from summing h */
     eps = 1e-12 * (fabs(t_end) > 1.0 ? fabs(t_end) : 1.0);

@@ -64,6 +64,13 @@ enum {
     TW_ST_VDT,         /* the hitch speed |V| the current dt was chosen for, m/s */
     TW_ST_HDIR,        /* driver: direction of the hitch velocity for psi_rel, rad (the
                         * last defined one at standstill; 0, ground X, before any motion) */
+    TW_ST_DIFF,        /* driver: 0 accelerations as given; 1 differentiate the velocity
+                        * (no sample yet), 2 (the previous sample below is held) */
+    TW_ST_VPX,         /* driver: previous step's hitch velocity X, Y (m/s) and start */
+    TW_ST_VPY,         /*   time (s), for the difference quotient of TW_ST_DIFF, and */
+    TW_ST_TPREV,       /*   the last estimate of the acceleration X, Y (m/s^2) */
+    TW_ST_AEX,
+    TW_ST_AEY,
     TW_ST_ACC,         /* 5 accumulated works: W_tow, W_visc, W_slip, W_edge, W_string */
     TW_ST_OUT = TW_ST_ACC + 5,          /* TW_NOUT outputs of the last step */
     TW_ST_SPREV = TW_ST_OUT + TW_NOUT,  /* driver: snapshot at the grid point before */
@@ -114,6 +121,11 @@ TW_API long tw_run(tw_core *c, long nsteps, long every, double *rec, double v, d
 
 /* Driver (cosim.CoSimDriver): doStep(t, h) with inputs held over [t, t + h). */
 TW_API void tw_driver_reset(tw_core *c, double t_comm);
+/* on != 0: the driver ignores the acceleration inputs and uses the difference quotient
+ * of the held velocities of consecutive doSteps, (V_k - V_{k-1}) / (t_k - t_{k-1}) (0 at
+ * the first step).  For masters that send no acceleration; it lags by about one
+ * communication step (docs/planar_hitch.md). */
+TW_API void tw_driver_differentiate(tw_core *c, int on);
 TW_API int tw_driver_do_step(tw_core *c, double t, double h, double v, double w,
                              double wdot, double vdot);
 TW_API const char *tw_message(const tw_core *c);

@@ -20,8 +20,13 @@ Design (why the result does not depend on the communication step h):
   hitch velocity held over the step just taken, wrap(psi - atan2(w, v)) in (-pi, pi];
   at standstill (v = w = 0) the last defined direction is kept (the ground X axis before
   any motion).  It is computed at the communication point from the interpolated psi.
+- ``differentiate_velocity`` (for masters that send no acceleration): the accelerations
+  given to do_step are ignored and replaced by the difference quotient of the velocities
+  of consecutive do_steps, (V_k - V_{k-1}) / (t_k - t_{k-1}) (0 at the first step); it
+  lags the true acceleration by about one communication step.
 - ``get_state``/``set_state`` cover the solver state, the communication time, the two
-  bracketing snapshots and that direction, so a roll-back repeats the run bitwise.
+  bracketing snapshots, that direction and the differentiation's last sample, so a
+  roll-back repeats the run bitwise.
 
 Implementation: for the ``fast`` scheme the whole doStep runs in the compiled core
 (``tw_driver_do_step`` in ``fmu_src/native/twcore.c``, the same code as the native FMU's
@@ -87,18 +92,23 @@ def hermite_outputs(s0: np.ndarray, s1: np.ndarray, t: float) -> np.ndarray:
 class CoSimDriver:
     """doStep semantics over a fixed-grid solver (see the module docstring)."""
 
-    def __init__(self, solver, t0: float | None = None):
+    def __init__(self, solver, t0: float | None = None, differentiate_velocity: bool = False):
         self.solver = solver
         t_comm = float(solver.t if t0 is None else t0)
         self._core = getattr(solver, "_core", None)
+        self.differentiate_velocity = bool(differentiate_velocity)
         if self._core is not None:
             # the compiled driver: its state lives in the core's state array
             self._core.driver_reset(t_comm)
+            self._core.driver_differentiate(self.differentiate_velocity)
             self.s_prev, self.s_curr, self.y = (self._core.s_prev, self._core.s_curr,
                                                 self._core.yout)
             self._B = _binding()
         else:
             self._t_comm = t_comm
+            # differentiation: [mode (as TW_ST_DIFF), v, w, t of the last sample, ax, ay]
+            self._diff = [1.0 if self.differentiate_velocity else 0.0, 0.0, 0.0, 0.0, 0.0,
+                          0.0]
             self._hdir = hitch_direction(solver.v_fun(t_comm), solver.w_fun(t_comm), 0.0)
             self.s_prev = _snapshot(solver)
             self.s_curr = self.s_prev.copy()
@@ -174,6 +184,16 @@ class CoSimDriver:
                 f"doStep current time t = {t!r} does not match the FMU's time "
                 f"{self._t_comm!r} (set a saved state to go back in time)")
         v, w, wdot, vdot = float(v), float(w), float(wdot), float(vdot)
+        d = self._diff
+        if d[0] != 0.0:      # as tw_driver_do_step
+            dtc, ax, ay = t - d[3], d[4], d[5]
+            take = d[0] == 1.0 or dtc > 0.0
+            if d[0] == 2.0 and dtc > 0.0:
+                ax, ay = (v - d[1]) / dtc, (w - d[2]) / dtc
+            check_inputs(v, w, ay, ax)
+            vdot, wdot = ax, ay
+            if take:
+                d[:] = [2.0, v, w, float(t), ax, ay]
         self._hdir = hitch_direction(v, w, self._hdir)
         t_end = float(t) + h   # the master's clock: no drift from summing h
         eps = 1e-12 * max(1.0, abs(t_end))
@@ -193,10 +213,21 @@ class CoSimDriver:
         return {"solver": self.solver.get_state(), "t_comm": self.t_comm,
                 "s_prev": [float(x) for x in self.s_prev],
                 "s_curr": [float(x) for x in self.s_curr],
-                "y": [float(x) for x in self.y], "hitch_dir": self.hitch_dir}
+                "y": [float(x) for x in self.y], "hitch_dir": self.hitch_dir,
+                "diff": self._diff_state()}
+
+    def _diff_state(self) -> list[float]:
+        if self._core is not None:
+            B = self._B
+            return [float(self._core.st[i]) for i in (B.ST_DIFF, B.ST_VPX, B.ST_VPY,
+                                                      B.ST_TPREV, B.ST_AEX, B.ST_AEY)]
+        return list(self._diff)
 
     def set_state(self, st: dict[str, Any]) -> None:
         """Restore a state from ``get_state`` (bitwise); written in place."""
+        if len(st.get("diff", ())) != 6 or "hitch_dir" not in st:
+            raise ParameterError("driver state has no 'hitch_dir' and 6 'diff' values: it was "
+                                 "saved before issue 13's planar hitch; save it again")
         for key, arr in (("s_prev", self.s_prev), ("s_curr", self.s_curr), ("y", self.y)):
             if len(st[key]) != arr.size:
                 raise ParameterError(f"driver state '{key}' has {len(st[key])} values; "
@@ -207,6 +238,14 @@ class CoSimDriver:
         self.s_curr[:] = st["s_curr"]
         self.y[:] = st["y"]
         self.hitch_dir = float(st["hitch_dir"])
+        diff = [float(x) for x in st["diff"]]
+        if self._core is not None:
+            B = self._B
+            for i, x in zip((B.ST_DIFF, B.ST_VPX, B.ST_VPY, B.ST_TPREV, B.ST_AEX,
+                             B.ST_AEY), diff):
+                self._core.st[i] = x
+        else:
+            self._diff[:] = diff
 
 
 def native_zoh_run(solver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray:

@@ -92,6 +92,12 @@ def _variables() -> list[FmuVar]:
     out.append(FmuVar("psidot0", "Real", "parameter", "fixed", "rad/s",
                       "initial caster angular velocity psidot(0) (default: the paper's "
                       "Fig. 5 disturbance)", -2.0, Range(-1e3, 1e3)))
+    out.append(FmuVar("differentiate_velocity", "Boolean", "parameter", "fixed", "",
+                      "for masters that send no acceleration: true ignores a_hitch_x, "
+                      "a_hitch_y and uses the difference quotient of the velocities held "
+                      "over consecutive communication steps (lags by about one step; "
+                      "0 at the first step); false (default): the accelerations as given",
+                      False))
     for d in describe_fields(SolverOptions):
         name = d["name"]
         if name == "record_every":

@@ -24,12 +24,14 @@ import numpy as np
 
 __all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "NOUT", "NY", "NSNAP",
            "ST_TBASE", "ST_I", "ST_DT", "ST_NSTEPS", "ST_STATUS", "ST_E0", "ST_TCOMM", "ST_CFL",
-           "ST_DTMAX", "ST_VDT", "ST_HDIR", "IPSIREL",
+           "ST_DTMAX", "ST_VDT", "ST_HDIR", "IPSIREL", "ST_DIFF", "ST_VPX", "ST_VPY",
+           "ST_TPREV", "ST_AEX", "ST_AEY",
            "ST_ACC", "ST_OUT", "ST_SPREV", "ST_SCURR", "ST_YOUT", "ST_Y", "OK", "DISCARD",
            "ERROR"]
 
 from .layout import (DISCARD, ERROR, IPSIREL, NE, NOUT, NPROF, NSNAP, NY,  # noqa: F401
-                     OK, ST_ACC, ST_CFL, ST_DT, ST_DTMAX, ST_E0, ST_HDIR, ST_I, ST_NSTEPS,
+                     OK, ST_ACC, ST_AEX, ST_AEY, ST_CFL, ST_DIFF, ST_DT, ST_DTMAX, ST_E0,
+                     ST_HDIR, ST_I, ST_NSTEPS, ST_TPREV, ST_VPX, ST_VPY,
                      ST_OUT, ST_SCURR, ST_SPREV, ST_STATUS, ST_TBASE, ST_TCOMM, ST_VDT, ST_Y,
                      ST_YOUT)
 
@@ -67,6 +69,7 @@ def _load() -> C.CDLL:
         "tw_grid_step": (_I, [_P, _D, _D, _D, _D]),
         "tw_run": (_L, [_P, _L, _L, _P, _D, _D, _D, _D, C.POINTER(_L)]),
         "tw_driver_reset": (None, [_P, _D]),
+        "tw_driver_differentiate": (None, [_P, _I]),
         "tw_driver_do_step": (_I, [_P, _D, _D, _D, _D, _D, _D]),
         "tw_message": (C.c_char_p, [_P]),
         "tw_n": (_I, [_P]),
@@ -191,6 +194,9 @@ class Core:
 
     def driver_reset(self, t_comm) -> None:
         lib.tw_driver_reset(self._h, t_comm)
+
+    def driver_differentiate(self, on: bool) -> None:
+        lib.tw_driver_differentiate(self._h, 1 if on else 0)
 
     def driver_do_step(self, t, h, v, w, wdot, vdot) -> int:
         return lib.tw_driver_do_step(self._h, t, h, v, w, wdot, vdot)

@@ -6,7 +6,7 @@ IPSIREL = NOUT + NE + NPROF          # psi_rel in the driver outputs
 NY = IPSIREL + 1                     # driver outputs (cosim.ALL_NAMES)
 NSNAP = 1 + NY                       # snapshot: t and the NY values
 (ST_TBASE, ST_I, ST_DT, ST_NSTEPS, ST_STATUS, ST_E0, ST_TCOMM, ST_CFL, ST_DTMAX, ST_VDT,
- ST_HDIR, ST_ACC) = range(12)
+ ST_HDIR, ST_DIFF, ST_VPX, ST_VPY, ST_TPREV, ST_AEX, ST_AEY, ST_ACC) = range(18)
 ST_OUT = ST_ACC + 5
 ST_SPREV = ST_OUT + NOUT
 ST_SCURR = ST_SPREV + NSNAP
