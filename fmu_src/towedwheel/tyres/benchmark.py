@@ -361,8 +361,9 @@ def _fmt_nl(r) -> tuple[str, str]:
         return (f"{nl['amplitude_rad']:.3g} ({tag}v = {nl['v_m_s']:.3f} m/s, "
                 f"psidot0 = {nl['psidot0_rad_s']:g} rad/s, t = {nl['t_end_s']:g} s); "
                 f"short caster l = {sc['l_m']:.4g} m (n_unstable {sc['n_unstable']}): "
-                f"{sc['amplitude_rad']:.3g} at "
-                f"{'-' if sc['frequency_hz'] is None else format(sc['frequency_hz'], '.3g')} Hz",
+                f"{sc['amplitude_rad']:.3g} "
+                + (f"({sc['frequency_note']})" if sc['frequency_hz'] is None
+                   else f"at {sc['frequency_hz']:.3g} Hz"),
                 f"{nl['mean_slip_power_w']:.3g}; short caster: {sc['mean_slip_power_w']:.3g}")
     if r["model"] == "stretched_string":
         parts_a, parts_p = [], []
@@ -463,14 +464,19 @@ def plot_overlays(charts: dict, out: Path, cfg: BenchmarkConfig) -> list[Path]:
             stable = (ex["counts"] == 0).astype(float)
             ax.contourf(ex["gV"], ex["gL"], stable, levels=[0.5, 1.5], colors=["0.88"])
         for model, m in ch["models"].items():
+            # each model once: its Hopf boundary points (exact, from the D-subdivision or
+            # the closed form), not also the contour of its coarse count grid
             col = _COLORS.get(model, "0.3")
-            ind = (m["counts"] > 0).astype(float)
-            if ind.min() < ind.max():
-                ax.contour(m["gV"], m["gL"], ind, levels=[0.5], colors=[col],
-                           linewidths=1.6 if model == "stretched_string" else 1.0)
+            ms = 2.5 if model == "stretched_string" else 1.6
             if m["hopf"]["V"]:
-                ax.plot(m["hopf"]["V"], m["hopf"]["L"], ".", ms=1.5, color=col)
-            handles.append(Line2D([], [], color=col, label=MODELS[model].label))
+                ax.plot(m["hopf"]["V"], m["hopf"]["L"], ".", ms=ms, color=col)
+            else:
+                ind = (m["counts"] > 0).astype(float)
+                if ind.min() < ind.max():
+                    ax.contour(m["gV"], m["gL"], ind, levels=[0.5], colors=[col],
+                               linewidths=1.0)
+            handles.append(Line2D([], [], color=col, marker=".", ls="none", ms=8,
+                                  label=MODELS[model].label))
         ax.axhline(1 + d.Sigma, ls="--", color="0.4", lw=0.8)
         ax.plot([d.V], [d.L], "x", color="tab:red", ms=8, mew=2)
         ax.annotate(f"{set_name} point", (d.V, d.L), xytext=(5, 5), textcoords="offset points",
@@ -479,9 +485,9 @@ def plot_overlays(charts: dict, out: Path, cfg: BenchmarkConfig) -> list[Path]:
         ax.set_xlim(0, cfg.V_max)
         ax.set_xlabel("V")
         ax.set_ylabel("L")
-        ax.set_title(f"{set_name}: Sigma = {d.Sigma:.3g}, zeta = {d.zeta:.3g}, B = {d.B:.3g}; "
-                     f"grey: stable (exact string); lines: boundaries; dashed: L = 1 + Sigma",
-                     fontsize=8)
+        ax.set_title(f"{set_name}: Sigma = {d.Sigma:.3g}, zeta = {d.zeta:.3g}, B = {d.B:.3g}\n"
+                     f"grey: stable (exact string, certified counts on the grid); dots: each "
+                     f"model's Hopf boundary; dashed: L = 1 + Sigma", fontsize=8)
         ax.legend(handles=handles, fontsize=7, loc="upper right")
         fig.tight_layout()
         path = out / f"overlay_{set_name}.png"

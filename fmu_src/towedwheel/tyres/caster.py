@@ -207,5 +207,10 @@ def limit_cycle(r: SimResult, window: float) -> dict:
     y = psi - psi.mean()
     zc = np.flatnonzero(np.sign(y[:-1]) * np.sign(y[1:]) < 0)
     f = (0.5 * (zc.size - 1) / (t[zc[-1]] - t[zc[0]])) if zc.size >= 3 else None
-    return {"amplitude_rad": float(amp), "frequency_hz": f,
-            "mean_slip_power_w": float(np.mean(r.P_slip[sel])), "window_s": float(window)}
+    out = {"amplitude_rad": float(amp), "frequency_hz": f,
+           "mean_slip_power_w": float(np.mean(r.P_slip[sel])), "window_s": float(window)}
+    if f is None:
+        # not a silent gap: say why there is no frequency
+        out["frequency_note"] = (f"no frequency: {zc.size} crossings of the mean in the "
+                                 f"last {window:g} s (fewer than one period)")
+    return out
