@@ -91,8 +91,9 @@ class ChartVL:
 def chart_VL(Sigma: float, zeta: float = 0.0, B: float = 0.0, *, omega_max: float = 8 * math.pi,
              V_range=(0.0, 0.6), L_range=(-1.0, 100.0), L_log: float = 5.0,
              n_grid=(72, 60), mapper=None, n_omega: int = 1600, n_L: int = 700,
-             marks: dict | None = None) -> ChartVL:
-    """Boundaries, asymptotes and domain counts of one (V, L) chart."""
+             marks: dict | None = None, asymptotes_omega_max: float | None = None) -> ChartVL:
+    """Boundaries, asymptotes and domain counts of one (V, L) chart (the asymptotes drawn
+    up to ``asymptotes_omega_max``, default ``omega_max``)."""
     hopf = hopf_points_VL(Sigma, zeta, B, omega_max=omega_max, L_range=L_range,
                           V_max=V_range[1], L_log=L_log, n_omega=n_omega, n_L=n_L)
     und = None
@@ -107,8 +108,9 @@ def chart_VL(Sigma: float, zeta: float = 0.0, B: float = 0.0, *, omega_max: floa
             if L_range[0] <= Li <= L_range[1]:
                 sv.append(Vi)
                 sl.append(Li)
-    asy, _ = long_caster_asymptotes(Sigma, zeta, omega_max=omega_max)
-    asy0, _ = long_caster_asymptotes(Sigma, 0.0, omega_max=omega_max) if zeta > 0 else (asy, None)
+    om_a = omega_max if asymptotes_omega_max is None else asymptotes_omega_max
+    asy, _ = long_caster_asymptotes(Sigma, zeta, omega_max=om_a)
+    asy0, _ = long_caster_asymptotes(Sigma, 0.0, omega_max=om_a) if zeta > 0 else (asy, None)
     nV, nL = n_grid
     gV = np.linspace(V_range[1] / nV, V_range[1], nV) - 0.5 * V_range[1] / nV
     gV = np.maximum(gV, V_range[1] * 1e-3)
@@ -169,6 +171,11 @@ def chart_vl(base: TowedWheelParams, *, v_range=(0.0, 1.2), l_range=(0.01, 1.0),
 
 # Figure presets: name -> list of chart_VL keyword sets (one per panel)
 PRESETS: dict[str, list[dict]] = {
+    # fig2: omega <= 8 pi as in the paper.  The narrower islands at V < 0.04 cross at
+    # higher frequencies (island j near V = 1/(2 j pi) at omega ~ 2 j pi): their cells
+    # show in the certified counts (white) without boundary curves.  Drawing them
+    # (omega_max = 40 pi, n_omega = 8000, asymptotes_omega_max = 8 pi) fills V < 0.03
+    # with boundary points too dense to read at this scale.
     "fig2": [dict(Sigma=0.0, zeta=0.0, B=0.0, omega_max=8 * math.pi, V_range=(0.0, 0.5),
                   L_range=(-1.0, 100.0), L_log=5.0)],
     "fig3": [dict(Sigma=S, zeta=0.0, B=0.0, omega_max=8 * math.pi, V_range=(0.0, 1.0),

@@ -6,6 +6,8 @@ Writes one PNG per panel and the data of every panel as CSV.
 
 from __future__ import annotations
 
+import math
+
 import csv
 from pathlib import Path
 
@@ -44,7 +46,10 @@ def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu=None,
             f, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6),
                                    squeeze=False)
             for i, kw in enumerate(panels):
-                ch = chart_VL(**dict(kw, n_grid=grid, n_omega=s.n_omega), mapper=mapper)
+                # n_omega is set for the paper's omega <= 8 pi: the same spacing in omega
+                # for a preset that scans further (fig2)
+                n_om = int(round(s.n_omega * kw.get("omega_max", 8 * math.pi) / (8 * math.pi)))
+                ch = chart_VL(**dict(kw, n_grid=grid, n_omega=n_om), mapper=mapper)
                 stem = f"{fig}{'abcd'[i] if len(panels) > 1 else ''}"
                 _csv(out / f"{stem}_hopf.csv", ["omega", "V", "L"],
                      zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L))
