@@ -46,9 +46,11 @@ PKG = SRC / "towedwheel"
 SLAVE = SRC / "TowedWheel.py"
 CAR_SLAVE = SRC / "TowingCar.py"
 TYRE_SLAVE = SRC / "TyreModels.py"
+VEHICLE_SLAVE = SRC / "TowingVehicle.py"
 # slave file -> prefix of its bundled package name (unique per FMU and per build)
 SLAVES = {"TowedWheel": (SLAVE, "towedwheel_fmu"), "TowingCar": (CAR_SLAVE, "towingcar_fmu"),
-          "TyreModels": (TYRE_SLAVE, "tyremodels_fmu")}
+          "TyreModels": (TYRE_SLAVE, "tyremodels_fmu"),
+          "TowingVehicle": (VEHICLE_SLAVE, "towingvehicle_fmu")}
 
 
 def source_hash(slave: Path = SLAVE) -> str:
@@ -60,20 +62,32 @@ def source_hash(slave: Path = SLAVE) -> str:
     return h.hexdigest()[:10]
 
 
-def _car_table():
+def _plain_table(inputs: dict[str, str], params_cls, units: dict[str, str]):
+    """Variable table of a vehicle-like FMU: Real inputs {name: unit}, the fields of the
+    parameter dataclass, Real outputs {name: unit}."""
     from towedwheel.fmu_interface import FmuVar
-    from towedwheel.params import CarParams, describe_fields
-    from towedwheel.vehicle.bicycle import UNITS
+    from towedwheel.params import describe_fields
 
-    t = {"delta": FmuVar("delta", "Real", "input", "continuous", "rad", "", 0.0),
-         "F_hitch_x": FmuVar("F_hitch_x", "Real", "input", "continuous", "N", "", 0.0),
-         "F_hitch_y": FmuVar("F_hitch_y", "Real", "input", "continuous", "N", "", 0.0)}
-    for d in describe_fields(CarParams):
+    t = {n: FmuVar(n, "Real", "input", "continuous", u, "", 0.0) for n, u in inputs.items()}
+    for d in describe_fields(params_cls):
         t[d["name"]] = FmuVar(d["name"], "Real", "parameter", "fixed", d["unit"], "",
                               d["default"], d["range"])
-    for name, unit in UNITS.items():
+    for name, unit in units.items():
         t[name] = FmuVar(name, "Real", "output", "continuous", unit, "", 0.0)
     return t
+
+
+def _car_table():
+    from towedwheel.params import CarParams
+    from towedwheel.vehicle.bicycle import UNITS
+    return _plain_table({"delta": "rad", "F_hitch_x": "N", "F_hitch_y": "N"}, CarParams, UNITS)
+
+
+def _vehicle_table():
+    from towedwheel.params import PlanarCarParams
+    from towedwheel.vehicle.planar import UNITS
+    return _plain_table({"delta": "rad", "a_cmd": "m/s^2", "F_hitch_x": "N", "F_hitch_y": "N"},
+                        PlanarCarParams, UNITS)
 
 
 def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
@@ -85,6 +99,8 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     elif model == "TyreModels":
         from towedwheel.tyres.fmu_variables import tyre_by_name
         table = tyre_by_name()
+    elif model == "TowingVehicle":
+        table = _vehicle_table()
     else:
         table = _car_table()
     root = ET.fromstring(xml_bytes)
@@ -479,36 +495,65 @@ def update_readme(fmu: Path, readme: Path = HERE / "README.md") -> bool:
     return new != text
 
 
+def build_ssp(dest: Path, trailer: Path, car: Path) -> Path:
+    """``dest/TowedWheelSystem.ssp``: the coupled vehicle system of
+    ``scenarios/vehicle/OspSystemStructure.xml`` (the one description of it) as an SSP 1.0
+    archive with the given trailer and car FMUs inside (``towedwheel.ssp``)."""
+    sys.path.insert(0, str(SRC))
+    from towedwheel.master import read_osp
+    from towedwheel.ssp import write_ssp
+    system = read_osp(HERE / "scenarios" / "vehicle" / "OspSystemStructure.xml")
+    system.simulators = {"car": Path(car).resolve(), "trailer": Path(trailer).resolve()}
+    return write_ssp(system, Path(dest) / "TowedWheelSystem.ssp", name="TowedWheelSystem")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         prog="build_fmu.py",
-        description="Build the towed wheel as an FMI 2.0 co-simulation FMU "
-                    "(dist/TowedWheel.fmu) for fmpy, OSP libcosim or any FMI importer, "
-                    "and optionally the towing car and the reference tyre models.",
-        epilog="The FMUs run in the importer's Python (3.10 or newer, with numpy, scipy "
-               "and numba). Building needs pythonfmu, fmpy and a C compiler (cc, or $CC) "
-               "for the FMU's status adapter.")
+        description="Build the towed wheel as FMI 2.0 co-simulation FMUs for fmpy, OSP "
+                    "libcosim or any FMI importer: dist/TowedWheelNative.fmu (the compiled "
+                    "core, no Python needed) and dist/TowedWheel.fmu (pythonfmu, also runs "
+                    "the paper's reference scheme); optionally the towing car, the "
+                    "reference tyre models and the coupled system as an SSP archive.",
+        epilog="TowedWheel.fmu, TowingCar.fmu and TyreModels.fmu run in the importer's "
+               "Python (3.10 or newer, with numpy and scipy; numba only for the reference "
+               "scheme). Building needs pythonfmu, fmpy, the compiled core (pip install -e "
+               ".) and a C compiler (cc, or $CC).")
     ap.add_argument("--dest", default=str(HERE / "dist"), metavar="FOLDER",
                     help="folder to write the FMUs to (default: dist/ beside this script)")
     ap.add_argument("--car", action="store_true",
                     help="also build TowingCar.fmu, the towing vehicle of the "
                          "vehicle_lane_change scenario")
+    ap.add_argument("--vehicle", action="store_true",
+                    help="also build TowingVehicle.fmu, the nonlinear planar towing vehicle "
+                         "(any heading, drive and brake, start from rest)")
     ap.add_argument("--tyres", action="store_true",
                     help="also build TyreModels.fmu, the benchmark's reference tyre models "
                          "behind the caster-wheel tyre interface (towedwheel "
                          "benchmark-tyres --fmu)")
+    ap.add_argument("--ssp", action="store_true",
+                    help="also build TowingCar.fmu and write TowedWheelSystem.ssp, the "
+                         "car and the towed wheel (TowedWheelNative.fmu) coupled at the "
+                         "hitch as an SSP 1.0 archive (OSP libcosim loads it)")
     ap.add_argument("--readme", action="store_true",
                     help="for developers: also rewrite the FMU variable table in README.md")
     args = ap.parse_args(argv)
     fmu = build(Path(args.dest))
-    print(build_native(Path(args.dest)))
+    native = build_native(Path(args.dest))
+    print(native)
     if args.readme:
         update_readme(fmu)
     print(fmu)
-    if args.car:
-        print(build(Path(args.dest), "TowingCar"))
+    car = None
+    if args.car or args.ssp:
+        car = build(Path(args.dest), "TowingCar")
+        print(car)
     if args.tyres:
         print(build(Path(args.dest), "TyreModels"))
+    if args.vehicle:
+        print(build(Path(args.dest), "TowingVehicle"))
+    if args.ssp:
+        print(build_ssp(Path(args.dest), native, car))
     return 0
 
 

@@ -18,6 +18,8 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmpy.model_description import read_model_description  # noqa: E402
 
+from _fmi import Logger  # noqa: E402
+
 pytestmark = pytest.mark.fmu
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,7 +39,11 @@ def _instance(unzipped, name, start):
     vr = {v.name: v.valueReference for v in md.modelVariables}
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    s.instantiate()
+    # our own callbacks, kept alive with the instance: fmpy's default callbacks log
+    # through a process-wide slot that an earlier fmpy.simulate_fmu(logger=...) may have
+    # left pointing at a freed Python function (an fmpy limitation)
+    s._log = Logger()
+    s.instantiate(callbacks=s._log.cb)
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     for k, val in start.items():
@@ -110,3 +116,35 @@ def test_outputs_independent_of_communication_step_down_to_1e_5_s(unzipped):
         err = np.max(np.abs(res[h] - res[1e-3]), axis=0)
         assert np.all(err <= 1e-12 * np.maximum(scale, 1.0)), (h, err)
     assert np.max(np.abs(res[1e-3][:, 1])) > 0       # sliding happened in the window
+
+
+def test_declared_min_max_are_what_initialisation_accepts(unzipped):
+    """Every parameter's declared min/max (FMI: inclusive) is accepted by the parameter
+    validation and the next double beyond it is not (an open end such as k > 0 is
+    declared as the next double above 0); and the FMU itself refuses k = 0 with fmi2Error
+    at initialisation and accepts k = min."""
+    import math
+
+    from fmpy.fmi1 import FMICallException
+
+    from towedwheel.fmu_interface import VARIABLES
+    checked = 0
+    for v in VARIABLES:
+        if v.range is None:
+            continue
+        if v.min is not None:
+            assert v.range.contains(v.min), v.name
+            assert not v.range.contains(math.nextafter(v.min, -math.inf)), v.name
+            checked += 1
+        if v.max is not None:
+            assert v.range.contains(v.max), v.name
+            assert not v.range.contains(math.nextafter(v.max, math.inf)), v.name
+    assert checked > 10
+    md = read_model_description(unzipped)
+    k = [x for x in md.modelVariables if x.name == "k"][0]
+    assert float(k.min) == math.nextafter(0.0, 1.0)
+    s, vr = _instance(unzipped, "kmin", {"k": float(k.min), "psidot0": -2.0})   # init OK
+    s.terminate()
+    s.freeInstance()
+    with pytest.raises(FMICallException):
+        _instance(unzipped, "kzero", {"k": 0.0})

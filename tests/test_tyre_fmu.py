@@ -59,19 +59,20 @@ def test_validate(tyre_fmu):
     assert [v[n].unit for n in IN] == ["m/s", "m/s", "rad/s", "rad", "m", "m/s"]
     assert v["F_y"].unit == "N" and v["M_z"].unit == "N m" and v["k"].unit == "N/m^2"
     assert v["model"].type == "String" and v["model"].start == "pacejka_relaxation"
-    assert float(v["k"].min) == 0.0 and v["n_delay"].type == "Integer"
+    assert float(v["k"].min) == math.nextafter(0.0, 1.0)           # k > 0: open end
+    assert v["n_delay"].type == "Integer"
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert md.coSimulation.modelIdentifier == "TyreModels"
 
 
 class Logger:
-    """Collects the FMU's log messages (status, text); fmpy's calloc/free and logger proxy."""
+    """Collects the FMU's log messages (status, text); fmpy's calloc/free (no logger
+    proxy: it has one process-wide slot, see towedwheel.scenarios.fmu_runner.FmuLog)."""
 
     def __init__(self):
         from fmpy import calloc, free
         from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                                fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-        from fmpy.logging import addLoggerProxy
         self.messages = []
 
         def log(env, instance, status, category, message):
@@ -82,7 +83,6 @@ class Logger:
         self.cb.logger = fmi2CallbackLoggerTYPE(log)
         self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(self.cb))
 
 
 def _slave(d, start=None, logger=None, name="tyre", init=True):
