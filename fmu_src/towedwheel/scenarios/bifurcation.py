@@ -180,6 +180,8 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
     amps = np.array([r["amplitude_rad"] for r in rows])
     k_end = len(back) - 1           # index of the start in rows
     fold = fold_from_branch(ps[k_end:], amps[k_end:], "min" if direction < 0 else "max")
+    # (14) does not contain F_z, mu_s, mu_d (friction), m, l_c (hitch inertia): along
+    # those the linear stability does not change, so it has no Hopf point there
     linear = _linear_hopf(base, parameter, lo - margin, hi + margin) if parameter in (
         "v", "l", "sigma", "a", "J_A", "k", "b", "b_t") else []
     sliding = hopf_with_sliding(base, parameter, lo - margin, hi + margin, n)
