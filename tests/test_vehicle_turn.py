@@ -81,3 +81,30 @@ def test_vehicle_turn_both_masters(system):
     assert np.max(np.abs(rel[steady])) < 0.15     # measured 0.102 (micro-shimmy at M)
     assert a["car.U"][-1] == 0.0                               # at rest
     assert all(np.all(np.isfinite(a[k])) for k in a)
+
+
+def test_energy_bookkeeping_across_the_coupling_in_the_turn(system):
+    """Issue 13 item 5: hitch work (ground frame, F_hitch . V_hitch) = the trailer's towing
+    work W_tow + Delta G, G = m |V|^2/2 - m l_c psidot (e_y . V) (the structure's kinetic
+    energy beyond E_stored; exact for any planar motion, docs/vehicle_cosim.md), up to
+    the splitting error of the coupling, which falls with the communication step."""
+    from dataclasses import replace
+
+    from towedwheel.scenarios.vehicle import hitch_energy_check
+    rec = {"car": ["v_hitch_x", "v_hitch_y"],
+           "trailer": ["psi", "psidot", "F_hitch_x", "F_hitch_y", "W_tow"]}
+    from towedwheel.params import TowedWheelParams
+    m, l_c = TowedWheelParams().m, TowedWheelParams().l_c   # the trailer runs its defaults
+    res = {}
+    for h in (0.02, 0.01, 0.005):
+        a = run_master(replace(system, base_step=h), 29.0, record=rec)
+        a["car.v"], a["car.w"] = a["car.v_hitch_x"], a["car.v_hitch_y"]
+        res[h] = hitch_energy_check(a, m, l_c)
+    print({h: (f"{r['residual_j']:.3e}", f"{r['relative_residual']:.2e}",
+               f"{r['W_hitch_j']:.4g}") for h, r in res.items()})
+    rel = [abs(res[h]["relative_residual"]) for h in (0.02, 0.01, 0.005)]
+    # measured relative residual 9.3e-2, 4.8e-3, 1.0e-3 at h = 20, 10, 5 ms (the hitch
+    # work itself, 2.6, 3.0, 3.6 J, also moves with h: the coupled run is not converged
+    # in h at 20 ms)
+    assert rel[1] < 0.7 * rel[0] and rel[2] < 0.7 * rel[1]      # falls with h
+    assert rel[2] < 1e-2
