@@ -67,15 +67,18 @@ def test_frame_invariance_of_psi_rel(sliding):
         assert np.max(np.abs(got - ref)) < 1e-9, theta
 
 
-def test_inertia_moment_of_the_longitudinal_acceleration_in_closed_form():
+@pytest.mark.parametrize("scheme", ["fast", "reference"])
+def test_inertia_moment_of_the_longitudinal_acceleration_in_closed_form(scheme):
+    """At the initial state and after one step (the step's own moment evaluation)."""
     p = M
     rng = np.random.default_rng(3)
     for psi0 in (0.3, -1.2, 2.5):
         q0 = 1e-4 * rng.standard_normal(40)
         base = dict(psi0=psi0, psidot0=0.7, q0=q0, v=0.2, w=-0.1, wdot=0.3)
-        s0 = make_solver(p, SolverOptions(n=40), vdot=0.0, **base).outputs()
+        opts = SolverOptions(n=40, scheme=scheme, sliding=False)
+        s0 = make_solver(p, opts, vdot=0.0, **base).outputs()
         ax = 2.0
-        s1 = make_solver(p, SolverOptions(n=40), vdot=ax, **base).outputs()
+        s1 = make_solver(p, opts, vdot=ax, **base).outputs()
         d_acc = (s1["psiddot"] - s0["psiddot"]) / ax
         want = -p.m * p.l_c * math.sin(psi0) / p.J_A
         # linear in a_x: equal up to the rounding of the other terms (|psiddot| ~ 1e3)
@@ -85,6 +88,17 @@ def test_inertia_moment_of_the_longitudinal_acceleration_in_closed_form():
         # the lateral hitch force sees a_x only through psiddot
         dFy = (s1["F_hitch_y"] - s0["F_hitch_y"]) / ax
         assert dFy == pytest.approx(-p.m * p.l_c * math.cos(psi0) * want, rel=1e-9)
+    # one step with a_x against one without: psidot differs by dt * d psiddot to first
+    # order (the transport does not see a_x; the second order, the moment of the changed
+    # psidot, is the rest): measured relative deviation 1.6e-3 (fast scheme)
+    a0 = make_solver(p, SolverOptions(n=40, scheme=scheme, sliding=False), psi0=0.4,
+                     v=0.2, vdot=0.0)
+    a1 = make_solver(p, SolverOptions(n=40, scheme=scheme, sliding=False), psi0=0.4,
+                     v=0.2, vdot=ax)
+    a0.step()
+    a1.step()
+    want = -p.m * p.l_c * math.sin(0.4) / p.J_A * ax * a0.dt
+    assert (a1.psidot - a0.psidot) == pytest.approx(want, rel=5e-3)
 
 
 def _ramp_stop(t, T1=2.0, T2=3.0, T3=5.0, U=0.3):

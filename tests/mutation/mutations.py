@@ -14,6 +14,20 @@ MUTATIONS = [
          file=C, old="sd = 0.75 * p->mu_d", new="sd = 0.6 * p->mu_d"),
     dict(id="c_pcr_18", what="C core: critical pressure of eq. (18) raised 5 %",
          file=C, old="sc = 0.75 * p->mu_s", new="sc = 0.7875 * p->mu_s"),
+    dict(id="c_hitch_ax_sign", what="C core: sign of the longitudinal hitch acceleration "
+                                    "in the inertia moment (- a_x sin psi -> + a_x sin psi)",
+         file=C, old="double Mi = m * lc * (wdot * cp - vdot * sp);",
+         new="double Mi = m * lc * (wdot * cp + vdot * sp);",
+         tests=["tests/test_planar_hitch.py"]),
+    dict(id="c_hitch_force_ax", what="C core: m a_x missing in F_hitch_x",
+         file=C, old="out[6] = m * (vdot + lc * omdot * sp", new="out[6] = m * (0.0 + lc * omdot * sp",
+         tests=["tests/test_planar_hitch.py"]),
+    dict(id="ref_hitch_ax_sign", what="reference scheme: sign of the longitudinal hitch "
+                                      "acceleration in the inertia moment",
+         file="fmu_src/towedwheel/nonlinear/_kernels.py",
+         old="    Mi = m * lc * (wdot * cp - vdot * sp)    # inertia moment m l_c (e_psi x a_A)\n    omdot = (-bt * om - Mt + Mi) / J\n    P_tow = u * Fy + Mi * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]",
+         new="    Mi = m * lc * (wdot * cp + vdot * sp)    # inertia moment m l_c (e_psi x a_A)\n    omdot = (-bt * om - Mt + Mi) / J\n    P_tow = u * Fy + Mi * om\n    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)\n    F_adv = 0.5 * k * (qN * qN * xd[n - 1]",
+         tests=["tests/test_planar_hitch.py"]),
     dict(id="c_hitch_sign", what="C core: sign of the hitch inertia moment "
                                  "m l_c (a_y cos psi - a_x sin psi)",
          file=C, old="r.omdot = (-bt * om - Mt + Mi) / J;",
