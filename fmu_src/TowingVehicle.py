@@ -5,8 +5,8 @@ axles, any heading, drive/brake demand, standstill; hitch point behind the rear 
 Inputs: steering ``delta``, drive/brake demand ``a_cmd`` and the trailer's ``F_hitch_x``,
 ``F_hitch_y`` (ground frame).  Outputs: the hitch velocity and acceleration in the ground
 frame (``v_hitch_x``, ``v_hitch_y``, ``a_hitch_x``, ``a_hitch_y``, a consistent pair),
-and ``v``, ``w``, ``wdot`` (the same hitch velocity and lateral acceleration under
-TowedWheel's current input names).  No physics here; life cycle and statuses as in
+which connect to TowedWheel's inputs of the same names, and ``v``, ``w``, ``wdot``
+(aliases of three of them under the linear TowingCar's output names).  No physics here; life cycle and statuses as in
 TowedWheel.py (``towedwheel.fmu_common.StatusSlave``).
 """
 
@@ -33,8 +33,9 @@ _DESC = {"X": "position of the centre of mass along X", "Y": "position of the ce
          "v_hitch_x": "hitch velocity along the ground X axis",
          "v_hitch_y": "hitch velocity along the ground Y axis",
          "a_hitch_x": "hitch acceleration along X", "a_hitch_y": "hitch acceleration along Y",
-         "v": "= v_hitch_x (TowedWheel input v)", "w": "= v_hitch_y (TowedWheel input w)",
-         "wdot": "= a_hitch_y (TowedWheel input wdot)",
+         "v": "= v_hitch_x (alias, the linear TowingCar's name)",
+         "w": "= v_hitch_y (alias, the linear TowingCar's name)",
+         "wdot": "= a_hitch_y (alias, the linear TowingCar's name)",
          "delta_applied": "steering angle applied", "a_cmd_applied": "drive/brake demand applied",
          "F_yf": "lateral force of the front axle", "F_yr": "lateral force of the rear axle",
          "P_hitch": "power the vehicle delivers to the trailer through the hitch",
