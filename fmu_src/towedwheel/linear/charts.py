@@ -171,13 +171,13 @@ def chart_vl(base: TowedWheelParams, *, v_range=(0.0, 1.2), l_range=(0.01, 1.0),
 
 # Figure presets: name -> list of chart_VL keyword sets (one per panel)
 PRESETS: dict[str, list[dict]] = {
-    # fig2: omega <= 8 pi as in the paper.  The narrower islands at V < 0.04 cross at
-    # higher frequencies (island j near V = 1/(2 j pi) at omega ~ 2 j pi): their cells
-    # show in the certified counts (white) without boundary curves.  Drawing them
-    # (omega_max = 40 pi, n_omega = 8000, asymptotes_omega_max = 8 pi) fills V < 0.03
-    # with boundary points too dense to read at this scale.
-    "fig2": [dict(Sigma=0.0, zeta=0.0, B=0.0, omega_max=8 * math.pi, V_range=(0.0, 0.5),
-                  L_range=(-1.0, 100.0), L_log=5.0)],
+    # fig2: the paper scans omega <= 8 pi; its narrower islands at V < 0.04 cross at
+    # higher frequencies (island j near V = 1/(2 j pi) at omega ~ 2 j pi) and would show
+    # only as certified cells without boundaries.  Scanned to 40 pi (j <= 20, V >= 0.008;
+    # the extra points drawn as single pixels), the asymptotes of (16) to 8 pi as the paper.
+    "fig2": [dict(Sigma=0.0, zeta=0.0, B=0.0, omega_max=40 * math.pi, n_omega=8000,
+                  V_range=(0.0, 0.5), L_range=(-1.0, 100.0), L_log=5.0,
+                  asymptotes_omega_max=8 * math.pi)],
     "fig3": [dict(Sigma=S, zeta=0.0, B=0.0, omega_max=8 * math.pi, V_range=(0.0, 1.0),
                   L_range=(-1.0, 300.0), L_log=10.0) for S in (0.5, 1.0, 2.0, 4.0)],
     "fig4": [dict(Sigma=2.0, zeta=z, B=0.0, omega_max=8 * math.pi, V_range=(0.0, 1.0),

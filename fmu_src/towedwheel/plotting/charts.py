@@ -150,7 +150,12 @@ def plot_chart_VL(ch, ax=None, title: str | None = None):
     if ch.hopf_undamped is not None and len(ch.hopf_undamped):
         ax.plot(ch.hopf_undamped.V, ch.hopf_undamped.L, ",", color="0.45", zorder=2)
     if len(ch.hopf):
-        ax.plot(ch.hopf.V, ch.hopf.L, ".", ms=1.2, color="k", zorder=3)
+        # boundary points beyond the paper's omega <= 8 pi (fig2's narrow islands at small
+        # V) as single pixels: drawn, but not as a solid blob where the islands crowd
+        hi = np.asarray(ch.hopf.omega) > 8 * math.pi + 1e-9
+        ax.plot(ch.hopf.V[~hi], ch.hopf.L[~hi], ".", ms=1.2, color="k", zorder=3)
+        if hi.any():
+            ax.plot(ch.hopf.V[hi], ch.hopf.L[hi], ",", color="0.25", zorder=3)
     if ch.sn_V.size:
         ax.plot(ch.sn_V, ch.sn_L, ".", ms=1.2, color="tab:blue", zorder=3)
     for Vc in ch.asymptotes_undamped:
