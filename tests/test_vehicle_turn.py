@@ -108,3 +108,20 @@ def test_energy_bookkeeping_across_the_coupling_in_the_turn(system):
     # in h at 20 ms)
     assert rel[1] < 0.7 * rel[0] and rel[2] < 0.7 * rel[1]      # falls with h
     assert rel[2] < 1e-2
+
+
+def test_vehicle_turn_scenario(tmp_path):
+    """The scenario through the CLI's function, shortened (a 0.2 rad turn, then braking
+    at 0.3 m/s^2 from 6 s): both masters agree to round-off until the braking (measured
+    1.2e-15 rad; the stop is an event, the speed clamps at 0, which a round-off
+    difference moves by one step: 3.4e-4 rad after it), the energy across the hitch
+    closes to the splitting error of h = 10 ms (measured 2.1 % here, 0.5 % for the full
+    scenario; band 3.5 %), the vehicle stops, and the figure is written."""
+    from towedwheel.scenarios import run_scenario
+    settings = {"t_end": 9.0, "turn_angle": 0.2, "brake_start": 6.0, "brake_decel": 0.3}
+    s = run_scenario("vehicle_turn", tmp_path, settings=settings)
+    assert s["max_abs_diff_psi_masters_before_braking_rad"] < 1e-9
+    assert s["max_abs_diff_psi_masters_rad"] < 1e-2
+    assert abs(s["energy"]["relative_residual"]) < 0.035
+    assert s["stop_time_s"] is not None and 6.0 < s["stop_time_s"] < 8.0
+    assert (tmp_path / "vehicle_turn.png").stat().st_size > 10_000

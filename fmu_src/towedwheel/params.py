@@ -760,6 +760,32 @@ def _integer(obj, name: str) -> None:
     object.__setattr__(obj, name, int(val))
 
 
+@dataclass(frozen=True)
+class VehicleTurnSettings:
+    """vehicle_turn: the towed wheel behind the nonlinear planar vehicle, a turn then a
+    braking stop, in both masters."""
+
+    U: float = _p("m/s", "the vehicle's speed (at the scenario's parameter point)",
+                  Range(0.01, 50.0), 0.2978)
+    delta0: float = _p("rad", "steering angle of the turn", Range(-0.6, 0.6), 0.6)
+    turn_angle: float = _p("rad", "heading change of the turn", Range(-7.0, 7.0),
+                           math.pi / 2)
+    turn_start: float = _p("m", "path length before the turn", nonnegative(1e4), 0.3)
+    brake_start: float = _p("s", "time at which braking to a stop starts",
+                            nonnegative(1e5), 26.0)
+    brake_decel: float = _p("m/s^2", "braking deceleration", positive(20.0), 0.2)
+    t_end: float = _p("s", "simulated time", Range(0.1, 1e4), 30.0)
+    h: float = _p("s", "communication step of both masters", Range(1e-5, 0.1), 1e-2)
+    libcosim: bool = field(default=True, metadata={
+        "description": "also run the system in OSP libcosim (libcosimpy)"})
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if not isinstance(self.libcosim, bool):
+            raise ParameterError(f"setting 'libcosim' = {self.libcosim!r} is not valid: "
+                                 f"libcosim must be true or false")
+
+
 SCENARIO_KINDS = {
     "micro_shimmy": MicroShimmySettings,
     "rig_speed_sweep": RigSweepSettings,
@@ -768,6 +794,7 @@ SCENARIO_KINDS = {
     "hitch_excitation": HitchSettings,
     "fmu_vs_native": FmuVsNativeSettings,
     "vehicle_lane_change": VehicleLaneChangeSettings,
+    "vehicle_turn": VehicleTurnSettings,
 }
 
 

@@ -23,11 +23,12 @@ __all__ = ["scenario_dir", "list_scenarios", "run_scenario", "RUNNERS"]
 
 def _runners():
     from . import (bifurcation, charts_scenario, fmu_vs_native, hitch, micro_shimmy,
-                   rig_sweep, vehicle)
+                   rig_sweep, vehicle, vehicle_turn)
     return {"micro_shimmy": micro_shimmy.run, "rig_speed_sweep": rig_sweep.run,
             "rig_bifurcation": bifurcation.run,
             "stability_charts": charts_scenario.run, "hitch_excitation": hitch.run,
-            "fmu_vs_native": fmu_vs_native.run, "vehicle_lane_change": vehicle.run}
+            "fmu_vs_native": fmu_vs_native.run, "vehicle_lane_change": vehicle.run,
+            "vehicle_turn": vehicle_turn.run}
 
 
 RUNNERS = _runners

@@ -35,6 +35,11 @@ acceleration (the outputs for TowedWheel's hitch inputs) are
 
 from the state and its derivative at the same instant (a consistent pair).
 
+Known limitation: at standstill the relaxed axles act as undamped lateral springs (the
+relaxation has no damping when U = 0), so after a stop the vehicle can keep swaying on
+them (hitch speeds of mm/s); a low-speed damping of the slip (e.g. Pacejka's) would
+remove it.
+
 Time stepping: classical RK4 with the inputs held over the step, sub-steps no longer
 than ``h_max``.  Manoeuvres (``PlanarCarParams.manoeuvre``): 0, steering and drive from
 the inputs; 1, a turn: straight at U0 for ``turn_start`` m, then steering ``delta0``

@@ -1,0 +1,163 @@
+"""Scenario vehicle_turn: the towed wheel behind the nonlinear planar towing vehicle.
+
+TowingVehicle.fmu (``towedwheel.vehicle.planar``, manoeuvre 1: straight, a turn by
+``turn_angle`` with steering ``delta0``, straight, then braking at ``brake_decel`` to a
+stop) sends the hitch velocity and acceleration in the ground frame (a consistent pair)
+to the towed wheel (the scenario's parameter file; by default Table 1, whose point M
+speed lies inside the micro-shimmy island); the trailer's hitch force goes back.  Runs in
+the project's fmpy master (Jacobi) and in OSP libcosim; writes the paths of the vehicle
+and the hitch, the caster angle in the ground frame and relative to the hitch velocity,
+the hitch force and the micro-slip power, the agreement of the masters and the energy
+bookkeeping across the hitch (hitch work = W_tow + dG, docs/vehicle_cosim.md).
+
+After the stop the vehicle sways on its undamped axle springs (planar.py, known
+limitation); the hitch then moves at mm/s in alternating directions and psi_rel, the
+caster angle relative to that motion, flips.  The summary's ``max_abs_psi_rel_moving_rad``
+covers the time the vehicle moves (U > 1 mm/s).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..master import SystemStructure, run_libcosim_isolated, run_master
+from ..params import TowedWheelParams, VehicleTurnSettings
+from .fmu_runner import ensure_fmu, start_values
+
+__all__ = ["run", "system_for", "RECORD"]
+
+RECORD = {"car": ["X", "Y", "psi_c", "U", "v_hitch_x", "v_hitch_y", "a_hitch_x",
+                  "a_hitch_y"],
+          "trailer": ["psi", "psidot", "psi_rel", "F_hitch_x", "F_hitch_y", "P_slip",
+                      "W_tow", "W_slip"]}
+_HITCH = ("v_hitch_x", "v_hitch_y", "a_hitch_x", "a_hitch_y")
+
+
+def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu=None,
+               car_fmu=None) -> SystemStructure:
+    trailer = ensure_fmu(fmu).resolve()
+    car = ensure_fmu(car_fmu, "TowingVehicle").resolve()
+    conns = [("car", n, "trailer", n) for n in _HITCH]
+    conns += [("trailer", n, "car", n) for n in ("F_hitch_x", "F_hitch_y")]
+    tr = {k: float(v) for k, v in start_values(p.replace(v=s.U), psidot0=0.0).items()
+          if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    init = {"car": {"manoeuvre": 1.0, "U0": s.U, "delta0": s.delta0,
+                    "turn_angle": s.turn_angle, "turn_start": s.turn_start,
+                    "brake_start": s.brake_start, "brake_decel": s.brake_decel,
+                    "h_max": min(s.h, 1e-2)},
+            "trailer": tr}
+    return SystemStructure(base_step=s.h, start_time=0.0,
+                           simulators={"car": car, "trailer": trailer},
+                           initial=init, connections=conns)
+
+
+def _energy(r: dict, m: float, l_c: float) -> dict:
+    """Hitch work against W_tow + dG (G = m |V|^2/2 - m l_c psidot (V . e_y))."""
+    t = r["time"]
+    vx, vy = r["car.v_hitch_x"], r["car.v_hitch_y"]
+    P = r["trailer.F_hitch_x"] * vx + r["trailer.F_hitch_y"] * vy
+    W_hitch = float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(t)))
+    psi, om = r["trailer.psi"], r["trailer.psidot"]
+    G = 0.5 * m * (vx * vx + vy * vy) - m * l_c * om * (-vx * np.sin(psi) + vy * np.cos(psi))
+    W_tow = float(r["trailer.W_tow"][-1] - r["trailer.W_tow"][0])
+    dG = float(G[-1] - G[0])
+    scale = float(np.sum(np.abs(P[1:]) * np.diff(t))) or 1.0
+    return {"W_hitch_j": W_hitch, "W_tow_j": W_tow, "delta_G_j": dG,
+            "residual_j": W_hitch - W_tow - dG,
+            "relative_residual": (W_hitch - W_tow - dG) / scale}
+
+
+def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu=None, sweep=None,
+        car_fmu=None) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    system = system_for(p, s, fmu, car_fmu)
+    r = run_master(system, s.t_end, record=RECORD)
+    results = {"fmpy": r}
+    t = r["time"]
+    moving = r["car.U"] > 1e-3
+    summary = {"scenario": "vehicle_turn", "U_m_s": s.U,
+               "final_heading_rad": float(r["car.psi_c"][-1]),
+               "final_caster_psi_rad": float(r["trailer.psi"][-1]),
+               "max_abs_psi_rel_moving_rad": float(np.max(np.abs(
+                   r["trailer.psi_rel"][moving]))) if moving.any() else None,
+               "stop_time_s": (float(t[np.argmax(~moving & (t > s.brake_start))])
+                               if np.any(~moving & (t > s.brake_start)) else None),
+               "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
+               "W_slip_j": float(r["trailer.W_slip"][-1]),
+               "energy": _energy(r, p.m, p.l_c)}
+    if s.libcosim:
+        lc = run_libcosim_isolated(system, s.t_end, record=RECORD)
+        results["libcosim"] = lc
+        n = min(lc["trailer.psi"].size, r["trailer.psi"].size)
+        diff = np.abs(lc["trailer.psi"][:n] - r["trailer.psi"][:n])
+        summary["max_abs_diff_psi_masters_rad"] = float(np.max(diff))
+        # before the braking: the stop is an event (the speed clamps at 0), which a
+        # round-off difference between the masters can move by one step
+        before = r["time"][:n] < s.brake_start
+        summary["max_abs_diff_psi_masters_before_braking_rad"] = float(np.max(diff[before]))
+    with (out / "vehicle_turn.csv").open("w", newline="") as fh:
+        wr = csv.writer(fh)
+        keys = ["time"] + [f"{a}.{b}" for a, bs in RECORD.items() for b in bs]
+        wr.writerow(keys)
+        wr.writerows(zip(*[r[k] for k in keys]))
+    _figure(out / "vehicle_turn.png", results, p, s)
+    return summary
+
+
+def _figure(path, results, p, s):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    r = results["fmpy"]
+    d = None
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8.5))
+    a = ax[0, 0]
+    a.plot(r["car.X"], r["car.Y"], "-", color="tab:blue", label="vehicle CG")
+    # the hitch path from the hitch velocity (the vehicle's own geometry is in its FMU)
+    t = r["time"]
+    hx = np.concatenate([[0.0], np.cumsum(0.5 * (r["car.v_hitch_x"][1:] +
+                                                 r["car.v_hitch_x"][:-1]) * np.diff(t))])
+    hy = np.concatenate([[0.0], np.cumsum(0.5 * (r["car.v_hitch_y"][1:] +
+                                                 r["car.v_hitch_y"][:-1]) * np.diff(t))])
+    x0 = r["car.X"][0] - 2.4   # hitch at rest: d = b_r + d_hitch behind the CG (defaults)
+    a.plot(x0 + hx, hy, ":", color="tab:red", label="hitch (integrated hitch velocity)")
+    a.set_aspect("equal", adjustable="datalim")
+    a.set_xlabel("X [m]")
+    a.set_ylabel("Y [m]")
+    a.set_title("paths in the ground frame", fontsize=9)
+    a.legend(fontsize=8)
+    a = ax[0, 1]
+    a.plot(t, r["car.psi_c"], "-", color="tab:blue", label="vehicle heading psi_c")
+    a.plot(t, r["trailer.psi"], "-", color="k", lw=0.8, label="caster yaw psi (ground)")
+    a.plot(t, r["trailer.psi_rel"], "-", color="tab:orange", lw=0.8,
+           label="caster angle psi_rel (to the hitch velocity)")
+    if "libcosim" in results:
+        a.plot(results["libcosim"]["time"], results["libcosim"]["trailer.psi"], "--",
+               color="0.5", lw=0.8, label="caster yaw psi, libcosim")
+    a.axvline(s.brake_start, color="0.6", ls=":", lw=0.8)
+    a.set_xlabel("t [s]")
+    a.set_ylabel("angle [rad]")
+    a.set_title("angles (dotted: braking starts)", fontsize=9)
+    a.legend(fontsize=7)
+    a = ax[1, 0]
+    a.plot(t, r["trailer.F_hitch_x"], "-", lw=0.8, label="F_hitch_x")
+    a.plot(t, r["trailer.F_hitch_y"], "-", lw=0.8, label="F_hitch_y")
+    a.set_xlabel("t [s]")
+    a.set_ylabel("hitch force on the towed structure [N] (ground frame)")
+    a.legend(fontsize=8)
+    a = ax[1, 1]
+    a.plot(t, r["trailer.P_slip"], "-", lw=0.8, color="tab:purple")
+    a.set_xlabel("t [s]")
+    a.set_ylabel("micro-slip power P_slip [W]")
+    fig.suptitle(f"vehicle_turn: {math.degrees(s.turn_angle):.0f} deg turn at U = "
+                 f"{s.U:g} m/s (steering {s.delta0:g} rad), braking {s.brake_decel:g} "
+                 f"m/s^2 from {s.brake_start:g} s; towed wheel l = {p.l:g} m, "
+                 f"a = {p.a:g} m, sigma = {p.sigma:g} m, sliding on", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
