@@ -20,3 +20,7 @@ class Logger:
         # returns int and would truncate 64-bit pointers)
         self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
         self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+
+    def has(self, status, *needles):
+        """A message of ``status`` containing every needle."""
+        return any(st == status and all(n in m for n in needles) for st, m in self.messages)

@@ -22,10 +22,10 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE,  # noqa: E402
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmpy.model_description import read_model_description  # noqa: E402
+
+from _fmi import Logger  # noqa: E402
 
 pytestmark = pytest.mark.fmu
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,22 +45,6 @@ def dirs(tmp_path_factory):
         out[m] = str(u)
     out["TowedWheel.fmu"] = str(d / "TowedWheel.fmu")
     return out
-
-
-class Logger:
-    def __init__(self):
-        self.messages = []
-
-        def log(env, instance, status, category, message):
-            self.messages.append((status, message.decode(errors="replace")))
-
-        self.cb = fmi2CallbackFunctions()
-        self.cb.logger = fmi2CallbackLoggerTYPE(log)
-        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-
-    def has(self, status, *needles):
-        return any(st == status and all(n in m for n in needles) for st, m in self.messages)
 
 
 class Slave:

@@ -746,9 +746,7 @@ class VehicleLaneChangeSettings:
 
     def __post_init__(self) -> None:
         validate(self)
-        if not isinstance(self.libcosim, bool):
-            raise ParameterError(f"setting 'libcosim' = {self.libcosim!r} is not valid: "
-                                 f"libcosim must be true or false")
+        _boolean(self, "libcosim")
 
 
 def _integer(obj, name: str) -> None:
@@ -781,9 +779,15 @@ class VehicleTurnSettings:
 
     def __post_init__(self) -> None:
         validate(self)
-        if not isinstance(self.libcosim, bool):
-            raise ParameterError(f"setting 'libcosim' = {self.libcosim!r} is not valid: "
-                                 f"libcosim must be true or false")
+        _boolean(self, "libcosim")
+
+
+def _boolean(obj, name: str) -> None:
+    """A Boolean setting: true or false, nothing else."""
+    val = getattr(obj, name)
+    if not isinstance(val, bool):
+        raise ParameterError(f"setting '{name}' = {val!r} is not valid: {name} must be true "
+                             f"or false")
 
 
 SCENARIO_KINDS = {

@@ -57,9 +57,12 @@ def trailer_value(system, name: str) -> float:
     raise KeyError(f"the trailer FMU has no variable '{name}'")
 
 
-def hitch_energy_check(r: dict, m: float, l_c: float) -> dict:
+def hitch_energy_check(r: dict, m: float, l_c: float,
+                       velocity=("car.v", "car.w")) -> dict:
+    """Hitch work against W_tow + dG, docs/vehicle_cosim.md; ``velocity`` names the
+    recorded columns of the hitch velocity in the ground frame."""
     t = r["time"]
-    v, w = r["car.v"], r["car.w"]
+    v, w = r[velocity[0]], r[velocity[1]]
     P = r["trailer.F_hitch_x"] * v + r["trailer.F_hitch_y"] * w
     W_hitch = float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(t)))
     psi, om = r["trailer.psi"], r["trailer.psidot"]

@@ -27,6 +27,7 @@ import numpy as np
 from ..master import SystemStructure, run_libcosim_isolated, run_master
 from ..params import TowedWheelParams, VehicleTurnSettings
 from .fmu_runner import ensure_fmu, start_values
+from .vehicle import hitch_energy_check
 
 __all__ = ["run", "system_for", "RECORD"]
 
@@ -55,22 +56,6 @@ def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu=None,
                            initial=init, connections=conns)
 
 
-def _energy(r: dict, m: float, l_c: float) -> dict:
-    """Hitch work against W_tow + dG (G = m |V|^2/2 - m l_c psidot (V . e_y))."""
-    t = r["time"]
-    vx, vy = r["car.v_hitch_x"], r["car.v_hitch_y"]
-    P = r["trailer.F_hitch_x"] * vx + r["trailer.F_hitch_y"] * vy
-    W_hitch = float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(t)))
-    psi, om = r["trailer.psi"], r["trailer.psidot"]
-    G = 0.5 * m * (vx * vx + vy * vy) - m * l_c * om * (-vx * np.sin(psi) + vy * np.cos(psi))
-    W_tow = float(r["trailer.W_tow"][-1] - r["trailer.W_tow"][0])
-    dG = float(G[-1] - G[0])
-    scale = float(np.sum(np.abs(P[1:]) * np.diff(t))) or 1.0
-    return {"W_hitch_j": W_hitch, "W_tow_j": W_tow, "delta_G_j": dG,
-            "residual_j": W_hitch - W_tow - dG,
-            "relative_residual": (W_hitch - W_tow - dG) / scale}
-
-
 def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu=None, sweep=None,
         car_fmu=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
@@ -88,7 +73,8 @@ def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu=None, sweep=
                                if np.any(~moving & (t > s.brake_start)) else None),
                "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
                "W_slip_j": float(r["trailer.W_slip"][-1]),
-               "energy": _energy(r, p.m, p.l_c)}
+               "energy": hitch_energy_check(r, p.m, p.l_c,
+                                            velocity=("car.v_hitch_x", "car.v_hitch_y"))}
     if s.libcosim:
         lc = run_libcosim_isolated(system, s.t_end, record=RECORD)
         results["libcosim"] = lc
@@ -113,8 +99,10 @@ def _figure(path, results, p, s):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..params import PlanarCarParams
+
     r = results["fmpy"]
-    d = None
+    car = PlanarCarParams()           # the scenario keeps the vehicle's geometry defaults
     fig, ax = plt.subplots(2, 2, figsize=(11, 8.5))
     a = ax[0, 0]
     a.plot(r["car.X"], r["car.Y"], "-", color="tab:blue", label="vehicle CG")
@@ -124,7 +112,7 @@ def _figure(path, results, p, s):
                                                  r["car.v_hitch_x"][:-1]) * np.diff(t))])
     hy = np.concatenate([[0.0], np.cumsum(0.5 * (r["car.v_hitch_y"][1:] +
                                                  r["car.v_hitch_y"][:-1]) * np.diff(t))])
-    x0 = r["car.X"][0] - 2.4   # hitch at rest: d = b_r + d_hitch behind the CG (defaults)
+    x0 = r["car.X"][0] - (car.b_r + car.d_hitch)    # the hitch, behind the CG at t = 0
     a.plot(x0 + hx, hy, ":", color="tab:red", label="hitch (integrated hitch velocity)")
     a.set_aspect("equal", adjustable="datalim")
     a.set_xlabel("X [m]")
