@@ -30,10 +30,12 @@
 #include "twcore.h"
 
 #define MSG_LEN 1024
-#define SCHEME_LEN 64
+#define STR_LEN 64
+#define NSTR 2                    /* the String parameters: scheme, sliding_rule */
 #define STATE_MAGIC 7.2317105e9   /* marks a TowedWheelNative state */
-#define STATE_VERSION 3.0   /* 2: step rule (cfl, dt_max, v of dt) in the state; 3: planar
-                             * hitch (psi_rel's direction, velocity differentiation) */
+#define STATE_VERSION 4.0   /* 2: step rule (cfl, dt_max, v of dt) in the state; 3: planar
+                             * hitch (psi_rel's direction, velocity differentiation); 4:
+                             * the String parameter sliding_rule */
 
 typedef enum { PH_INSTANTIATED, PH_INIT, PH_STEP, PH_TERMINATED } phase_t;
 
@@ -43,7 +45,7 @@ typedef struct {
     int logging;
     phase_t phase;
     double val[TW_NVARS];       /* Real, Integer and Boolean values by value reference */
-    char scheme[SCHEME_LEN];
+    char str[NSTR][STR_LEN];    /* String values (str_slot) */
     double t0;
     tw_core *core;              /* built at fmi2ExitInitializationMode */
     char err[MSG_LEN];          /* why initialisation failed ('' if it did not) */
@@ -54,7 +56,7 @@ typedef struct {
 typedef struct {
     double magic, version, n, nst, has_core, phase, t0;
     double val[TW_NVARS];
-    char scheme[SCHEME_LEN];
+    char str[NSTR][STR_LEN];
     char err[MSG_LEN];
 } StateHeader;
 
@@ -94,11 +96,18 @@ static void mem_free(Inst *c, void *p)
         free(p);
 }
 
+/* the slot of a String variable in Inst.str (-1: not a String) */
+static int str_slot(int vr)
+{
+    return vr == TW_VR_scheme ? 0 : vr == TW_VR_sliding_rule ? 1 : -1;
+}
+
 static void set_defaults(Inst *c)
 {
     int i;
     for (i = 0; i < TW_NVARS; i++) c->val[i] = TW_VARS[i].start;
-    snprintf(c->scheme, SCHEME_LEN, "%s", TW_VARS[TW_VR_scheme].start_str);
+    snprintf(c->str[0], STR_LEN, "%s", TW_VARS[TW_VR_scheme].start_str);
+    snprintf(c->str[1], STR_LEN, "%s", TW_VARS[TW_VR_sliding_rule].start_str);
     c->t0 = 0.0;
     c->err[0] = '\0';
 }
@@ -188,6 +197,7 @@ static int build(Inst *c)
 {
     int i, n;
     double dt;
+    int sliding;
     tw_params p;
     tw_core *core;
     c->err[0] = '\0';
@@ -209,21 +219,31 @@ static int build(Inst *c)
             return TW_ERROR;
         }
     }
-    if (strcmp(c->scheme, "fast") != 0) {
+    if (strcmp(c->str[0], "fast") != 0) {
         snprintf(c->err, MSG_LEN, "parameter 'scheme' = '%s' is not available in "
                  "TowedWheelNative, which has the 'fast' scheme only: use TowedWheel.fmu "
-                 "(pythonfmu) for the 'reference' scheme", c->scheme);
+                 "(pythonfmu) for the 'reference' scheme", c->str[0]);
         return TW_ERROR;
     }
+    if (strcmp(c->str[1], "paper") == 0)
+        sliding = TW_SLIDING_PAPER;
+    else if (strcmp(c->str[1], "kinetic") == 0)
+        sliding = TW_SLIDING_KINETIC;
+    else {
+        snprintf(c->err, MSG_LEN, "parameter 'sliding_rule' = '%s' is not valid: "
+                 "sliding_rule must be one of 'paper', 'kinetic'", c->str[1]);
+        return TW_ERROR;
+    }
+    if (c->val[TW_VR_sliding] == 0.0) sliding = TW_SLIDING_OFF;
     p.l = c->val[TW_VR_l]; p.sigma = c->val[TW_VR_sigma]; p.a = c->val[TW_VR_a];
     p.J_A = c->val[TW_VR_J_A]; p.k = c->val[TW_VR_k]; p.b = c->val[TW_VR_b];
     p.b_t = c->val[TW_VR_b_t]; p.F_z = c->val[TW_VR_F_z]; p.mu_s = c->val[TW_VR_mu_s];
     p.mu_d = c->val[TW_VR_mu_d]; p.m = c->val[TW_VR_m]; p.l_c = c->val[TW_VR_l_c];
     n = (int)c->val[TW_VR_n];
-    core = tw_core_create(&p, n, c->val[TW_VR_sliding] != 0.0, c->err, MSG_LEN);
+    core = tw_core_create(&p, n, sliding, c->err, MSG_LEN);
     if (!core) return TW_ERROR;
     dt = c->val[TW_VR_dt] == 0.0
-        ? tw_default_dt(core, hypot(c->val[TW_VR_v_hitch_x], c->val[TW_VR_v_hitch_y]),
+        ? tw_default_dt(core, tw_speed(c->val[TW_VR_v_hitch_x], c->val[TW_VR_v_hitch_y]),
                         c->val[TW_VR_cfl], c->val[TW_VR_dt_max])
         : c->val[TW_VR_dt];
     if (tw_core_start(core, c->t0, c->val[TW_VR_psi0], c->val[TW_VR_psidot0], NULL,
@@ -366,7 +386,7 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
     if (!c) return fmi2Error;
     for (i = 0; i < nvr; i++) {
         if (check_vr(c, vr[i], 'S', "fmi2GetString") != fmi2OK) return fmi2Error;
-        value[i] = c->scheme;
+        value[i] = c->str[str_slot((int)vr[i])];
     }
     return fmi2OK;
 }
@@ -425,11 +445,14 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
         if (check_vr(c, vr[i], 'S', "fmi2SetString") != fmi2OK ||
             settable(c, vr[i], "fmi2SetString") != fmi2OK)
             return fmi2Error;
-        if (!value[i] || strlen(value[i]) >= SCHEME_LEN)
-            return ERR(c, "TowedWheelNative: fmi2SetString: parameter 'scheme' must be "
-                       "'fast' (got %s)", value[i] ? "a string that is too long" : "NULL");
+        if (!value[i] || strlen(value[i]) >= STR_LEN)
+            return ERR(c, "TowedWheelNative: fmi2SetString: parameter '%s' must be %s (got "
+                       "%s)", TW_VARS[vr[i]].name, vr[i] == TW_VR_scheme ? "'fast'"
+                       : "'paper' or 'kinetic'", value[i] ? "a string that is too long"
+                       : "NULL");
     }
-    for (i = 0; i < nvr; i++) snprintf(c->scheme, SCHEME_LEN, "%s", value[i]);
+    for (i = 0; i < nvr; i++)
+        snprintf(c->str[str_slot((int)vr[i])], STR_LEN, "%s", value[i]);
     return fmi2OK;
 }
 
@@ -456,7 +479,7 @@ static fmi2Status make_state(Inst *c, fmi2FMUstate *FMUstate)
     s->phase = (double)c->phase;
     s->t0 = c->t0;
     memcpy(s->val, c->val, sizeof s->val);
-    memcpy(s->scheme, c->scheme, SCHEME_LEN);
+    memcpy(s->str, c->str, sizeof c->str);
     memcpy(s->err, c->err, MSG_LEN);
     if (c->core) memcpy((char *)s + sizeof(StateHeader), tw_state(c->core), nst * sizeof(double));
     *FMUstate = s;
@@ -498,7 +521,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate FMUstate)
             Inst tmp = *c;
             tmp.core = NULL;
             memcpy(tmp.val, s->val, sizeof tmp.val);
-            memcpy(tmp.scheme, s->scheme, SCHEME_LEN);
+            memcpy(tmp.str, s->str, sizeof tmp.str);
             tmp.t0 = s->t0;
             if (build(&tmp) != TW_OK)
                 return ERR(c, "TowedWheelNative: fmi2SetFMUstate: the state's parameters "
@@ -517,7 +540,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate FMUstate)
         c->core = NULL;
     }
     memcpy(c->val, s->val, sizeof c->val);
-    memcpy(c->scheme, s->scheme, SCHEME_LEN);
+    memcpy(c->str, s->str, sizeof c->str);
     memcpy(c->err, s->err, MSG_LEN);
     c->phase = (phase_t)(int)s->phase;
     c->t0 = s->t0;

@@ -22,17 +22,24 @@
 #include <string.h>
 
 #define SIXTH (1.0 / 6.0)
+#ifndef TW_PASSES
+#define TW_PASSES 1
+#endif
 #define TW_MSG 1024
 
 struct tw_core {
     /* m_par: fixed after creation */
     int n;
     int sliding;
+    int kinetic;                  /* sliding rule: 0 the paper's, 1 kinetic (slide_limit) */
     double par[TW_NPAR];
     double pscale;
     int niter, passes, maxit;
     double cf[4];                 /* Hermite predictor-corrector coefficients */
     double *x, *W, *pcr, *pd;     /* mesh, trapezoidal weights, eqs. (18), (19) */
+    double *iW;                   /* 1 / W */
+    double *prev;                 /* work: the sliding directions of the step before */
+    double mw0, xb, mwv;          /* sum W, xbar = sum W x / sum W, sum W (x - xbar)^2 */
     /* m_states: one flat array (layout in twcore.h) */
     double *st;
     size_t nst;
@@ -122,6 +129,11 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     int i;
     double h, sc, sd;
     if (tw_check_params(p, n, err, errlen) != TW_OK) return NULL;
+    if (sliding < TW_SLIDING_OFF || sliding > TW_SLIDING_KINETIC) {
+        if (err) snprintf(err, errlen, "sliding = %d is not valid: 0 (off), 1 (the paper's "
+                          "rule) or 2 (kinetic rule)", sliding);
+        return NULL;
+    }
     c = (tw_core *)calloc(1, sizeof *c);
     if (!c) {
         if (err) snprintf(err, errlen, "out of memory creating the towedwheel core");
@@ -129,6 +141,7 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     }
     c->n = n;
     c->sliding = sliding ? 1 : 0;
+    c->kinetic = sliding == TW_SLIDING_KINETIC;
     c->nst = (size_t)TW_ST_Y + 2 * (size_t)n + 2;
     c->x = (double *)calloc((size_t)n, sizeof(double));
     c->W = (double *)calloc((size_t)n, sizeof(double));
@@ -137,6 +150,8 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->st = (double *)calloc(c->nst, sizeof(double));
     c->qn = (double *)calloc((size_t)n, sizeof(double));
     c->Dq = (double *)calloc((size_t)n, sizeof(double));
+    c->iW = (double *)calloc((size_t)n, sizeof(double));
+    c->prev = (double *)calloc((size_t)n, sizeof(double));
     c->q0 = (double *)calloc((size_t)n, sizeof(double));
     c->lo = (double *)calloc((size_t)n, sizeof(double));
     c->di = (double *)calloc((size_t)n, sizeof(double));
@@ -145,7 +160,7 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->sgn = (double *)calloc((size_t)n, sizeof(double));
     c->A = (unsigned char *)calloc((size_t)n, 1);
     c->dirty = (unsigned char *)calloc((size_t)n, 1);
-    if (!(c->x && c->W && c->pcr && c->pd && c->st && c->qn && c->Dq && c->q0 && c->lo &&
+    if (!(c->x && c->W && c->iW && c->prev && c->pcr && c->pd && c->st && c->qn && c->Dq && c->q0 && c->lo &&
           c->di && c->up && c->rr && c->sgn && c->A && c->dirty)) {
         tw_core_free(c);
         if (err) snprintf(err, errlen, "out of memory creating the towedwheel core");
@@ -157,6 +172,21 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->x[n - 1] = p->a;
     for (i = 0; i < n; i++) c->W[i] = h;
     c->W[0] = c->W[n - 1] = 0.5 * h;
+    {
+        /* moments of the weights: the viscous parts of eq. (1') and P_visc in closed
+         * form (the patch integrals of b Dq are linear in u and psidot) */
+        double s0 = 0.0, s1 = 0.0, xb, sv = 0.0;
+        for (i = 0; i < n; i++) {
+            c->iW[i] = 1.0 / c->W[i];
+            s0 += c->W[i];
+            s1 += c->W[i] * c->x[i];
+        }
+        xb = s1 / s0;
+        for (i = 0; i < n; i++) sv += c->W[i] * (c->x[i] - xb) * (c->x[i] - xb);
+        c->mw0 = s0;
+        c->xb = xb;
+        c->mwv = sv;
+    }
     sc = 0.75 * p->mu_s * p->F_z / p->a;   /* eq. (18) */
     sd = 0.75 * p->mu_d * p->F_z / p->a;   /* eq. (19) */
     for (i = 0; i < n; i++) {
@@ -171,7 +201,7 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->par[TW_BT] = p->b_t; c->par[TW_M] = p->m; c->par[TW_LC] = p->l_c;
     c->par[TW_H] = h;
     c->niter = 1;          /* Newton iterations for the departure points */
-    c->passes = 1;         /* transport passes */
+    c->passes = TW_PASSES;         /* transport passes */
     c->maxit = n + 1;      /* relaxation guard */
     c->cf[0] = 0.5; c->cf[1] = 0.125; c->cf[2] = 1.0 / 3.0; c->cf[3] = 1.0 / 6.0;
     return c;
@@ -181,7 +211,7 @@ void tw_core_free(tw_core *c)
 {
     if (!c) return;
     free(c->x); free(c->W); free(c->pcr); free(c->pd); free(c->st); free(c->qn);
-    free(c->Dq); free(c->q0); free(c->lo); free(c->di); free(c->up); free(c->rr);
+    free(c->Dq); free(c->iW); free(c->prev); free(c->q0); free(c->lo); free(c->di); free(c->up); free(c->rr);
     free(c->sgn); free(c->A); free(c->dirty);
     free(c);
 }
@@ -223,6 +253,10 @@ static double grid_time(const double *st)
     return st[TW_ST_TBASE] + st[TW_ST_I] * st[TW_ST_DT];
 }
 
+/* |V|: the one definition of the hitch speed (Python's math.hypot can differ from the C
+ * library's by an ulp, and the grid step is chosen from it) */
+double tw_speed(double v, double w) { return hypot(v, w); }
+
 int tw_set_step_rule(tw_core *c, double cfl, double dt_max)
 {
     if (!(isfinite(cfl) && cfl >= 0.0)) {
@@ -260,13 +294,35 @@ int tw_follow_speed(tw_core *c, double v)
 
 typedef struct { double omdot, Fy, Mz, Pt, Pv, Pe; } tw_rhs;
 
+/* The patch integrals of q that eq. (1') and the stored energy need (trapezoidal
+ * weights W): S0 = sum W q, S1 = sum W x q, S2 = sum W q^2, and qa = max |q|. */
+typedef struct { double S0, S1, S2, qa; } tw_qstat;
+
+static tw_qstat q_stats(const tw_core *c, const double *q)
+{
+    tw_qstat s = {0.0, 0.0, 0.0, 0.0};
+    const double *W = c->W, *x = c->x;
+    int i;
+    for (i = 0; i < c->n; i++) {
+        double wq = W[i] * q[i], aq = fabs(q[i]);
+        s.S0 += wq;
+        s.S1 += x[i] * wq;
+        s.S2 += wq * q[i];
+        if (aq > s.qa) s.qa = aq;
+    }
+    return s;
+}
+
 /* psiddot (eq. (1')), F_y, M_z and the powers, with the closed-form tails (5) and the
- * 4th-order one-sided edge derivatives (no-kink value at an inflow edge). */
-static tw_rhs moment(const double *par, int n, const double *x, const double *W,
-                     double psi, double om, const double *q, double v, double w,
-                     double wdot, double vdot)
+ * 4th-order one-sided edge derivatives (no-kink value at an inflow edge).  The patch
+ * integrals are linear in q (the moments S0, S1 of tw_qstat) and in Dq = u + (l - x)
+ * psidot (the moments of the weights, fixed by the mesh), so no loop over the mesh. */
+static tw_rhs moment(const tw_core *c, double psi, double om, const double *q,
+                     const tw_qstat *qs, double v, double w, double wdot, double vdot)
 {
     tw_rhs r;
+    const double *par = c->par;
+    int n = c->n;
     double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], J = par[TW_J], k = par[TW_K];
     double b = par[TW_B], bt = par[TW_BT], m = par[TW_M], lc = par[TW_LC], h = par[TW_H];
     double sp = sin(psi), cp = cos(psi);
@@ -274,18 +330,14 @@ static tw_rhs moment(const double *par, int n, const double *x, const double *W,
     /* inertia moment of the accelerated hitch about A: m l_c (e_psi x a_A), e_psi the
      * caster axis (docs/planar_hitch.md) */
     double Mi = m * lc * (wdot * cp - vdot * sp);
-    double Fp = 0.0, Mp = 0.0, Mzp = 0.0, Pv = 0.0;
+    double mw0 = c->mw0, xb = c->xb, db = l - xb, mwv = c->mwv;
+    /* sum W Dq = mw0 (u + db om); sum W (l-x) Dq, sum W x Dq; sum W Dq^2 (>= 0) */
+    double Dm = u + db * om;
+    double Fp = k * qs->S0 + b * mw0 * Dm;
+    double Mp = k * (l * qs->S0 - qs->S1) + b * (mw0 * db * Dm + mwv * om);
+    double Mzp = k * qs->S1 + b * (mw0 * xb * Dm - mwv * om);
+    double Pv = b * (mw0 * Dm * Dm + mwv * om * om);
     double q0, qN, xd0, xdN, Dq0, DqN, d0, dN, wR, wL, Fy, Mt, Mz, F_adv;
-    int i;
-    for (i = 0; i < n; i++) {
-        double Dqi = u + (l - x[i]) * om;
-        double f = k * q[i] + b * Dqi;
-        double wf = W[i] * f;
-        Fp += wf;
-        Mp += (l - x[i]) * wf;
-        Mzp += x[i] * wf;
-        Pv += W[i] * b * Dqi * Dqi;
-    }
     q0 = q[0]; qN = q[n - 1];
     xd0 = -cc + q0 * om; xdN = -cc + qN * om;
     Dq0 = u + (l + a) * om; DqN = u + (l - a) * om;
@@ -317,33 +369,28 @@ static tw_rhs moment(const double *par, int n, const double *x, const double *W,
 }
 
 /* E = J_A psidot^2/2 + k/2 int_patch q^2 + k sigma/2 (q_R^2 + q_L^2) */
-static double stored_energy(const double *par, int n, const double *W, double om,
-                            const double *q)
+static double stored_energy_s(const tw_core *c, double om, const double *q,
+                              const tw_qstat *qs)
 {
-    double k = par[TW_K], sig = par[TW_SIG], J = par[TW_J], s = 0.0;
-    int i;
-    for (i = 0; i < n; i++) s += W[i] * q[i] * q[i];
-    return 0.5 * J * om * om + 0.5 * k * s + 0.5 * k * sig * (q[0] * q[0] + q[n - 1] * q[n - 1]);
+    double k = c->par[TW_K];
+    return 0.5 * c->par[TW_J] * om * om + 0.5 * k * qs->S2
+        + 0.5 * k * c->par[TW_SIG] * (q[0] * q[0] + q[c->n - 1] * q[c->n - 1]);
 }
 
 double tw_stored_energy(const tw_core *c)
 {
     const double *y = c->st + TW_ST_Y;
-    return stored_energy(c->par, c->n, c->W, y[1], y + 2);
+    tw_qstat qs = q_stats(c, y + 2);
+    return stored_energy_s(c, y[1], y + 2, &qs);
 }
 
 static void fill_outputs(double *out, const double *par, int n, double psi, double om,
-                         double omdot, const double *q, tw_rhs r, double P_visc,
+                         double omdot, const double *q, double qa, tw_rhs r, double P_visc,
                          double P_slip, double P_str, double slide_frac, double E,
                          double wdot, double vdot)
 {
     double m = par[TW_M], lc = par[TW_LC];
-    double sp = sin(psi), cp = cos(psi), qa = 0.0;
-    int i;
-    for (i = 0; i < n; i++) {
-        double aq = fabs(q[i]);
-        if (aq > qa) qa = aq;
-    }
+    double sp = sin(psi), cp = cos(psi);
     /* force of the hitch on the towed structure, ground frame: m a_G + tyre force */
     out[0] = psi; out[1] = om; out[2] = q[n - 1]; out[3] = q[0];
     out[4] = r.Fy; out[5] = r.Mz;
@@ -514,14 +561,16 @@ static void sl_transport(const tw_core *c, const double *q, double *qn, double u
 typedef struct {
     int n;
     double *q;
-    const double *Dq, *W, *pcr, *pd, *par;
+    const double *Dq, *W, *iW, *pcr, *pd, *par;
+    const double *prev;   /* kinetic rule: direction each node slid in the step before
+                           * (+-1, 0 sticking); NULL: the paper's rule */
     unsigned char *A, *dirty;
     double *S, *sgn, *q0, *lo, *di, *up, *rr;
 } relax_ws;
 
 /* p_req at node j, eq. (21) (discrete) */
-static double preq_at(const double *q, int n, int j, const double *W, const double *Dq,
-                      double k, double sig, double ks, double b)
+static double preq_at(const double *q, int n, int j, const double *W, const double *iW,
+                      const double *Dq, double k, double sig, double ks, double b)
 {
     double g;
     if (j == 0)
@@ -530,10 +579,28 @@ static double preq_at(const double *q, int n, int j, const double *W, const doub
         g = k * W[j] * q[j] + k * sig * q[j] + ks * (q[j] - q[j - 1]);
     else
         g = k * W[j] * q[j] + ks * (2.0 * q[j] - q[j - 1] - q[j + 1]);
-    return g / W[j] + b * Dq[j];
+    return g * iW[j] + b * Dq[j];
 }
 
-/* Activate the sticking nodes where |p_req| > p_cr, eq. (21) > (18): sliding starts */
+/* The friction limit a node must exceed to slide.  The paper's rule: every node starts
+ * the step sticking, so the static limit p_cr (18).  The kinetic rule: a node that slid
+ * in the step before and is pushed the same way keeps sliding against p_d (19) (it has
+ * not stuck again: eq. (2) is relaxed until the point sticks); otherwise p_cr. */
+static double slide_limit(const relax_ws *r, int i, double preq)
+{
+    if (r->prev && r->prev[i] != 0.0 && (r->prev[i] > 0.0) == (preq > 0.0))
+        return r->pd[i];
+    return r->pcr[i];
+}
+
+/* the sliding flag of a node that slides in direction s: 1 (paper's rule) or s */
+static double slide_flag(const relax_ws *r, double s)
+{
+    return r->prev ? s : 1.0;
+}
+
+/* Activate the sticking nodes where |p_req| exceeds the friction limit, eq. (21) > (18)
+ * (or > (19) under the kinetic rule for a node that keeps sliding): sliding starts */
 static int detect(relax_ws *r, double tiny)
 {
     int n = r->n, i, nw = 0;
@@ -543,11 +610,11 @@ static int detect(relax_ws *r, double tiny)
     for (i = 0; i < n; i++) {
         double preq;
         if (r->A[i]) continue;
-        preq = preq_at(r->q, n, i, r->W, r->Dq, k, sig, ks, b);
-        if (fabs(preq) > r->pcr[i] + tiny) {
+        preq = preq_at(r->q, n, i, r->W, r->iW, r->Dq, k, sig, ks, b);
+        if (fabs(preq) > slide_limit(r, i, preq) + tiny) {
             r->A[i] = 1;
-            r->S[i] = 1.0;
             r->sgn[i] = preq > 0.0 ? 1.0 : -1.0;
+            r->S[i] = slide_flag(r, r->sgn[i]);
             nw++;
         }
     }
@@ -629,8 +696,12 @@ static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, do
         double dN = q0[n - 1] - q[n - 1];
         qh += k * sig * dN * dN;
     }
-    *Wsl += sw;
-    *Wjv += 0.5 * qh + sd;
+    /* the jump's loss 1/2 D^T H D beyond the friction work is dissipated by the sliding
+     * too (the work of the driving force above p_d on the slip, which the fast dynamics
+     * (20) turns into heat at the contact): slip; only the rolling-kinematics share of the
+     * viscous force, b Dq, stays viscous (docs/nonlinear_model.md, energy split) */
+    *Wsl += sw + 0.5 * qh;
+    *Wjv += sd;
     *dEs += 0.5 * ks * des;
 }
 
@@ -670,7 +741,7 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
             up[cur] = 0.0;
             break;
         }
-        r->A[j] = 1; r->S[j] = 1.0; r->sgn[j] = sj;
+        r->A[j] = 1; r->S[j] = slide_flag(r, sj); r->sgn[j] = sj;
         cur = j;
         nx = j + 1;
         if (nx >= n) break;
@@ -678,8 +749,8 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
             g = k * W[nx] * q[nx] + k * sig * q[nx] + ks * (q[nx] - qj);
         else
             g = k * W[nx] * q[nx] + ks * (2.0 * q[nx] - qj - q[nx + 1]);
-        preq = g / W[nx] + b * Dq[nx];
-        if (!(fabs(preq) > r->pcr[nx] + tiny)) break;
+        preq = g * r->iW[nx] + b * Dq[nx];
+        if (!(fabs(preq) > slide_limit(r, nx, preq) + tiny)) break;
         if ((preq > 0.0 ? 1.0 : -1.0) != sj) break;
         j = nx;
     }
@@ -749,10 +820,11 @@ static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, doub
                 /* neighbours of the run may now exceed p_cr: they join */
                 j = r0 - 1;
                 if (j >= 0 && !r->A[j]) {
-                    double pq = preq_at(q, n, j, W, Dq, k, sig, ks, b);
-                    if (fabs(pq) > r->pcr[j] + tiny) {
-                        r->A[j] = 1; r->S[j] = 1.0;
+                    double pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
+                    if (fabs(pq) > slide_limit(r, j, pq) + tiny) {
+                        r->A[j] = 1;
                         r->sgn[j] = pq > 0.0 ? 1.0 : -1.0;
+                        r->S[j] = slide_flag(r, r->sgn[j]);
                         grown = 1;
                         r0 = j;
                         while (r0 > 0 && r->A[r0 - 1]) r0--;
@@ -760,8 +832,8 @@ static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, doub
                 }
                 j = r1 + 1;
                 if (j < n && !r->A[j]) {
-                    double pq = preq_at(q, n, j, W, Dq, k, sig, ks, b);
-                    if (fabs(pq) > r->pcr[j] + tiny) {
+                    double pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
+                    if (fabs(pq) > slide_limit(r, j, pq) + tiny) {
                         double sj = pq > 0.0 ? 1.0 : -1.0;
                         int same = !grown, grew = 0;
                         for (jj = r0; jj <= r1; jj++)
@@ -782,7 +854,7 @@ static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, doub
                             if (nsolve > maxit) break;
                             continue;
                         }
-                        r->A[j] = 1; r->S[j] = 1.0;
+                        r->A[j] = 1; r->S[j] = slide_flag(r, sj);
                         r->sgn[j] = sj;
                         grown = 1;
                         r1 = j;
@@ -807,10 +879,19 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
                      double *up, double *rr, double tiny, int maxit, double *res)
 {
     relax_ws r;
-    r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.pcr = pcr; r.pd = pd; r.par = par;
+    int i;
+    /* a test entry point, not on the stepping path: the reciprocal weights are made here */
+    double *iW = (double *)malloc((size_t)n * sizeof(double));
+    if (!iW) {
+        res[0] = res[1] = res[2] = res[3] = NAN;
+        return;
+    }
+    for (i = 0; i < n; i++) iW[i] = 1.0 / W[i];
+    r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.iW = iW; r.pcr = pcr; r.pd = pd; r.par = par;
     r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.lo = lo; r.di = di;
-    r.up = up; r.rr = rr;
+    r.up = up; r.rr = rr; r.prev = NULL;
     res[3] = relax_direct(&r, tiny, maxit, &res[0], &res[1], &res[2]);
+    free(iW);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -818,7 +899,7 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
 
 /* Sliding relaxation after a step (if enabled), then the per-step outputs. */
 static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double vdot,
-                            double dt)
+                            double dt, tw_qstat qs)
 {
     int n = c->n, j, nsub = 0, jumped = 0;
     double *y = c->st + TW_ST_Y, *q = y + 2, *S = y + 2 + n, *acc = c->st + TW_ST_ACC;
@@ -829,7 +910,9 @@ static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double 
         relax_ws ws;
         double sp = sin(y[0]), cp = cos(y[0]), u = v * sp - w * cp;
         for (j = 0; j < n; j++) c->Dq[j] = u + (c->par[TW_L] - c->x[j]) * y[1];
-        ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.pcr = c->pcr; ws.pd = c->pd;
+        if (c->kinetic) memcpy(c->prev, S, (size_t)n * sizeof(double));
+        ws.prev = c->kinetic ? c->prev : NULL;
+        ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.iW = c->iW; ws.pcr = c->pcr; ws.pd = c->pd;
         ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
         ws.q0 = c->q0; ws.lo = c->lo; ws.di = c->di; ws.up = c->up; ws.rr = c->rr;
         nsub = relax_direct(&ws, 1e-9 * c->pscale, c->maxit, &Wsl, &Wjv, &dEs);
@@ -842,7 +925,8 @@ static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double 
         r.omdot = cache[4]; r.Fy = cache[5]; r.Mz = cache[6]; r.Pt = cache[7];
         r.Pv = cache[8]; r.Pe = cache[9];
     } else {
-        r = moment(c->par, n, c->x, c->W, y[0], y[1], q, v, w, wdot, vdot);
+        if (jumped) qs = q_stats(c, q);
+        r = moment(c, y[0], y[1], q, &qs, v, w, wdot, vdot);
     }
     /* cache for the next step: right-hand side at the state after the step */
     cache[0] = 1.0; cache[1] = v; cache[2] = w; cache[3] = wdot; cache[10] = vdot;
@@ -853,9 +937,9 @@ static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double 
             if (S[j] != 0.0) sf += c->W[j];
         sf /= 2.0 * c->par[TW_A];
     }
-    fill_outputs(c->st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, q, r, r.Pv + Wjv / dt,
-                 Wsl / dt, dEs / dt, sf, stored_energy(c->par, n, c->W, y[1], q), wdot,
-                 vdot);
+    fill_outputs(c->st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, q, qs.qa, r,
+                 r.Pv + Wjv / dt, Wsl / dt, dEs / dt, sf, stored_energy_s(c, y[1], q, &qs),
+                 wdot, vdot);
     return nsub;
 }
 
@@ -869,11 +953,13 @@ int tw_step_impl(tw_core *c, double v, double w, double wdot, double vdot, doubl
     const double *cf = c->cf;
     double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, psim, omm, a1;
     tw_rhs r;
+    tw_qstat qs;
     if (cache[0] == 1.0 && cache[1] == v && cache[2] == w && cache[3] == wdot
         && cache[10] == vdot) {
         a0 = cache[4]; Pt0 = cache[7]; Pv0 = cache[8]; Pe0 = cache[9];
     } else {
-        r = moment(c->par, n, c->x, c->W, psi, om, q, v, w, wdot, vdot);
+        qs = q_stats(c, q);
+        r = moment(c, psi, om, q, &qs, v, w, wdot, vdot);
         a0 = r.omdot; Pt0 = r.Pt; Pv0 = r.Pv; Pe0 = r.Pe;
     }
     /* predictor (Taylor) and mid-step values */
@@ -884,7 +970,8 @@ int tw_step_impl(tw_core *c, double v, double w, double wdot, double vdot, doubl
     for (ps = 0; ps < c->passes; ps++) {
         double sp = sin(psim), cp = cos(psim);
         sl_transport(c, q, c->qn, v * sp - w * cp, v * cp + w * sp, omm, dt);
-        r = moment(c->par, n, c->x, c->W, psip, omp, c->qn, v, w, wdot, vdot);
+        qs = q_stats(c, c->qn);
+        r = moment(c, psip, omp, c->qn, &qs, v, w, wdot, vdot);
         a1 = r.omdot;
         /* corrector (Hermite quadrature for psi, trapezoid for psidot) */
         omp = om + 0.5 * dt * (a0 + a1);
@@ -894,14 +981,14 @@ int tw_step_impl(tw_core *c, double v, double w, double wdot, double vdot, doubl
     }
     y[0] = psip; y[1] = omp;
     for (j = 0; j < n; j++) q[j] = c->qn[j];
-    r = moment(c->par, n, c->x, c->W, y[0], y[1], q, v, w, wdot, vdot);
+    r = moment(c, y[0], y[1], q, &qs, v, w, wdot, vdot);   /* qs: the stats of qn = q */
     cache[0] = 2.0;
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt; cache[8] = r.Pv;
     cache[9] = r.Pe;
     acc[0] += 0.5 * dt * (Pt0 + r.Pt);
     acc[1] += 0.5 * dt * (Pv0 + r.Pv);
     acc[3] += 0.5 * dt * (Pe0 + r.Pe);
-    return jump_and_outputs(c, v, w, wdot, vdot, dt);
+    return jump_and_outputs(c, v, w, wdot, vdot, dt, qs);
 }
 
 static int finite_state(const tw_core *c)
@@ -923,7 +1010,7 @@ int tw_grid_step(tw_core *c, double v, double w, double wdot, double vdot)
                  "t = %g s): set a saved state first", grid_time(st));
         return TW_ERROR;
     }
-    tw_follow_speed(c, hypot(v, w));
+    tw_follow_speed(c, tw_speed(v, w));
     tw_step_impl(c, v, w, wdot, vdot, st[TW_ST_DT]);
     st[TW_ST_I] += 1.0;
     st[TW_ST_NSTEPS] += 1.0;
@@ -942,7 +1029,7 @@ long tw_run(tw_core *c, long nsteps, long every, double *rec, double v, double w
     long s, r = 0;
     const double *out = c->st + TW_ST_OUT, *y = c->st + TW_ST_Y;
     double dt;
-    tw_follow_speed(c, hypot(v, w));
+    tw_follow_speed(c, tw_speed(v, w));
     dt = c->st[TW_ST_DT];
     for (s = 0; s < nsteps; s++) {
         *nrel += tw_step_impl(c, v, w, wdot, vdot, dt);
@@ -1029,6 +1116,7 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
     int n = c->n, j;
     double *st = c->st, *y = st + TW_ST_Y;
     tw_rhs r;
+    tw_qstat qs;
     memset(st, 0, c->nst * sizeof(double));
     memset(c->cache, 0, sizeof c->cache);
     if (!isfinite(psi0) || !isfinite(psidot0)) {
@@ -1048,12 +1136,13 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
         for (j = 0; j < n; j++) y[2 + j] = q0[j];
     st[TW_ST_TBASE] = t0;
     st[TW_ST_DT] = dt;
-    st[TW_ST_VDT] = hypot(v, w);   /* step rule off (cfl = 0) until tw_set_step_rule */
+    st[TW_ST_VDT] = tw_speed(v, w);   /* step rule off (cfl = 0) until tw_set_step_rule */
     st[TW_ST_HDIR] = hitch_dir(v, w, 0.0);
-    st[TW_ST_E0] = stored_energy(c->par, n, c->W, y[1], y + 2);
+    qs = q_stats(c, y + 2);
+    st[TW_ST_E0] = stored_energy_s(c, y[1], y + 2, &qs);
     /* initial outputs: the right-hand side at the initial state */
-    r = moment(c->par, n, c->x, c->W, y[0], y[1], y + 2, v, w, wdot, vdot);
-    fill_outputs(st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, y + 2, r, r.Pv, 0.0, 0.0,
+    r = moment(c, y[0], y[1], y + 2, &qs, v, w, wdot, vdot);
+    fill_outputs(st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, y + 2, qs.qa, r, r.Pv, 0.0, 0.0,
                  0.0, st[TW_ST_E0], wdot, vdot);
     tw_driver_reset(c, t0);
     c->msg[0] = '\0';

@@ -77,17 +77,26 @@ enum {
     TW_ST_SCURR = TW_ST_SPREV + TW_NSNAP, /* driver: snapshot at the current grid point */
     TW_ST_YOUT = TW_ST_SCURR + TW_NSNAP,  /* driver: outputs at the communication time */
     TW_ST_Y = TW_ST_YOUT + TW_NY,         /* psi, psidot, q[0..n-1] */
-    /* then the sliding flags S[0..n-1] (0 or 1): total TW_ST_Y + 2 n + 2 */
+    /* then the sliding flags S[0..n-1] (0 sticking; 1 sliding, or under the kinetic
+     * rule the sliding direction +-1): total TW_ST_Y + 2 n + 2 */
 };
 
 enum { TW_OK = 0, TW_DISCARD = 1, TW_ERROR = 2 };
 
 typedef struct tw_core tw_core;
 
+/* tw_core_create's sliding argument: no sliding, the paper's rule (every node starts a
+ * step sticking and must exceed p_cr), the kinetic rule (a node that slid in the step
+ * before keeps sliding against p_d while pushed the same way; docs/nonlinear_model.md) */
+enum { TW_SLIDING_OFF = 0, TW_SLIDING_PAPER = 1, TW_SLIDING_KINETIC = 2 };
+
 /* Validated creation: NULL and a message in err (if given) on bad parameters. */
 TW_API tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err,
                                size_t errlen);
 TW_API void tw_core_free(tw_core *c);
+/* The hitch speed |V| = hypot(v_x, v_y) that chooses the grid step (every caller, the
+ * Python solver included, takes it from here: one rounding) */
+TW_API double tw_speed(double v, double w);
 /* Physical parameters and n, sliding valid for the solver? TW_OK or TW_ERROR + message */
 TW_API int tw_check_params(const tw_params *p, int n, char *err, size_t errlen);
 /* Inputs valid? TW_OK or TW_DISCARD with a message naming the input and its range. */

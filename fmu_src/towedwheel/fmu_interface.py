@@ -100,8 +100,8 @@ def _variables() -> list[FmuVar]:
                       False))
     for d in describe_fields(SolverOptions):
         name = d["name"]
-        if name == "record_every":
-            continue
+        if name in ("record_every", "sliding_rule"):
+            continue   # sliding_rule: appended at the end (value references kept)
         if name == "n":
             out.append(FmuVar("n", "Integer", "parameter", "fixed", "",
                               d["description"], int(d["default"]), d["range"]))
@@ -156,6 +156,9 @@ def _variables() -> list[FmuVar]:
                       "psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at "
                       "standstill relative to the last defined direction (ground X "
                       "before any motion)", 0.0))
+    d = {x["name"]: x for x in describe_fields(SolverOptions)}["sliding_rule"]
+    out.append(FmuVar("sliding_rule", "String", "parameter", "fixed", "", d["description"],
+                      d["default"]))
     return out
 
 

@@ -466,6 +466,7 @@ def dump_params_toml(p, title: str = "") -> str:
 # -- nonlinear solver options and time-dependent inputs ---------------------------------
 
 SCHEMES = ("fast", "reference")
+SLIDING_RULES = ("paper", "kinetic")
 
 
 @dataclass(frozen=True)
@@ -486,6 +487,11 @@ class SolverOptions:
         "description": "time-stepping scheme: 'fast' (default) or 'reference' (paper)"})
     sliding: bool = field(default=True, metadata={
         "description": "partial sliding in the contact patch, eqs. (18)-(22)"})
+    sliding_rule: str = field(default="paper", metadata={
+        "description": "when a node slides: 'paper' (every node starts a step sticking and "
+                       "slides when |p_req| > p_cr, the paper's section 4), 'kinetic' (a "
+                       "node that slid in the step before keeps sliding while |p_req| > "
+                       "p_d in the same direction; docs/nonlinear_model.md)"})
     dt: float = _p("s", "time step override (0: the scheme's default)", nonnegative(1.0), 0.0)
     dt_max: float = _p("s", "largest time step (used when v is small or zero)",
                        positive(1.0), 5e-3)
@@ -504,6 +510,10 @@ class SolverOptions:
             raise ParameterError(
                 f"option 'scheme' = {self.scheme!r} is not valid: scheme must be one of "
                 f"{', '.join(repr(s) for s in SCHEMES)}")
+        if self.sliding_rule not in SLIDING_RULES:
+            raise ParameterError(
+                f"option 'sliding_rule' = {self.sliding_rule!r} is not valid: sliding_rule "
+                f"must be one of {', '.join(repr(s) for s in SLIDING_RULES)}")
         if not isinstance(self.sliding, bool):
             raise ParameterError(
                 f"option 'sliding' = {self.sliding!r} is not valid: sliding must be True "
@@ -515,6 +525,13 @@ class SolverOptions:
                     f"option '{name}' = {val:g} is not valid: {name} must be an integer in "
                     f"{_field_map(SolverOptions)[name].metadata['range']}")
             object.__setattr__(self, name, int(val))
+
+    @property
+    def sliding_mode(self) -> int:
+        """0 no sliding, 1 the paper's rule, 2 the kinetic rule (twcore.h TW_SLIDING_*)."""
+        if not self.sliding:
+            return 0
+        return 2 if self.sliding_rule == "kinetic" else 1
 
     def replace(self, **changes: Any) -> "SolverOptions":
         return dataclasses.replace(self, **changes)

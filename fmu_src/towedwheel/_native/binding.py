@@ -65,6 +65,7 @@ def _load() -> C.CDLL:
         "tw_default_dt": (_D, [_P, _D, _D, _D]),
         "tw_set_step_rule": (_I, [_P, _D, _D]),
         "tw_follow_speed": (_I, [_P, _D]),
+        "tw_speed": (_D, [_D, _D]),
         "tw_step_impl": (_I, [_P, _D, _D, _D, _D, _D]),
         "tw_grid_step": (_I, [_P, _D, _D, _D, _D]),
         "tw_run": (_L, [_P, _L, _L, _P, _D, _D, _D, _D, C.POINTER(_L)]),
@@ -127,10 +128,12 @@ def _view(owner, pointer, n: int) -> np.ndarray:
 class Core:
     """One C instance (tw_core) and numpy views of its state."""
 
-    def __init__(self, params, n: int, sliding: bool):
+    def __init__(self, params, n: int, sliding: int):
         p = TwParams(*(float(getattr(params, f)) for f, _ in TwParams._fields_))
         err = C.create_string_buffer(1024)
-        h = lib.tw_core_create(C.byref(p), int(n), int(bool(sliding)), err, len(err))
+        # sliding: twcore.h TW_SLIDING_*, 0 off, 1 the paper's rule, 2 the kinetic rule
+        # (towedwheel.params.SolverOptions.sliding_mode)
+        h = lib.tw_core_create(C.byref(p), int(n), int(sliding), err, len(err))
         if not h:
             from ..params import ParameterError
             raise ParameterError(err.value.decode())
@@ -169,6 +172,10 @@ class Core:
         if lib.tw_set_step_rule(self._h, cfl, dt_max) != OK:
             from ..params import ParameterError
             raise ParameterError(self.message())
+
+    @staticmethod
+    def speed(v, w) -> float:
+        return lib.tw_speed(v, w)
 
     def follow_speed(self, v) -> bool:
         return bool(lib.tw_follow_speed(self._h, v))
@@ -230,4 +237,6 @@ def relax_direct(q, Dq, W, pcr, pd, par, tiny, maxit):
                         _ptr(A), _ptr(S), _ptr(sgn), _ptr(work[0]), _ptr(dirty),
                         _ptr(work[1]), _ptr(work[2]), _ptr(work[3]), _ptr(work[4]),
                         tiny, maxit, _ptr(res))
+    if not np.isfinite(res).all():
+        raise MemoryError("tw_relax_direct: out of memory for the reciprocal weights")
     return res[0], res[1], res[2], int(res[3]), A.astype(bool), S.astype(bool), sgn

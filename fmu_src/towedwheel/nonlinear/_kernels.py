@@ -215,10 +215,12 @@ def quad_H(dl, W, par):
 
 
 @njit(cache=True)
-def detect(q, Dq, W, pcr, par, A, S, sgn, tiny):
+def detect(q, Dq, W, pcr, pd, par, A, S, sgn, tiny, prev, kinetic):
     """Activate the nodes where |p_req| > p_cr, eq. (21) (sliding starts); returns their
-    number.  A: moving now, S: has slid during this relaxation, sgn: sign of the
-    friction force on the tyre, sign(p_req)."""
+    number.  A: moving now, S: has slid during this relaxation (1; under the kinetic rule
+    its direction +-1), sgn: sign of the friction force on the tyre, sign(p_req).
+    Kinetic rule: a node that slid in the step before (prev, +-1) and is pushed the same
+    way keeps sliding against p_d, eq. (19) (twcore.c slide_limit)."""
     n = q.shape[0]
     k = par[4]; sig = par[1]; h = par[9]; b = par[5]
     ks = k * sig * sig / h
@@ -233,17 +235,20 @@ def detect(q, Dq, W, pcr, par, A, S, sgn, tiny):
         else:
             g = k * W[i] * q[i] + ks * (2.0 * q[i] - q[i - 1] - q[i + 1])
         preq = g / W[i] + b * Dq[i]
-        if abs(preq) > pcr[i] + tiny:
+        lim = pcr[i]
+        if kinetic and prev[i] != 0.0 and (prev[i] > 0.0) == (preq > 0.0):
+            lim = pd[i]
+        if abs(preq) > lim + tiny:
             A[i] = True
-            S[i] = True
             sgn[i] = 1.0 if preq > 0.0 else -1.0
+            S[i] = sgn[i] if kinetic else 1.0
             new += 1
     return new
 
 
 @njit(cache=True)
 def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny, maxit,
-                   maxsub):
+                   maxsub, prev, kinetic):
     """Sliding relaxation by explicit (forward Euler) steps of eq. (20) in fast time.
 
     The paper's method: psi, psidot frozen; on the sliding nodes b dq/ds = g - p_d
@@ -260,13 +265,14 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
     Wsl = 0.0; Wjv = 0.0; dEs = 0.0
     nsub = 0
     for i in range(n):
+        prev[i] = S[i]       # the sliding directions of the step before (kinetic rule)
         A[i] = False
-        S[i] = False
+        S[i] = 0.0
         sgn[i] = 0.0
     it = 0
     Es0 = string_energy(q, par)
     while it < maxit:
-        new = detect(q, Dq, W, pcr, par, A, S, sgn, tiny)
+        new = detect(q, Dq, W, pcr, pd, par, A, S, sgn, tiny, prev, kinetic)
         if new == 0:
             break
         it += 1
@@ -295,10 +301,13 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
             sw = 0.0; sv = 0.0
             for i in range(n):
                 if dl[i] != 0.0:
-                    sw += W[i] * pd[i] * abs(dl[i])
-                    sv += b * W[i] * dl[i] * dl[i] / ds + W[i] * b * Dq[i] * dl[i]
-            Wsl += sw
-            Wjv += sv - 0.5 * quad_H(dl, W, par)
+                    # friction work and the fast dynamics' dissipation: slip; the rolling
+                    # kinematics' share of the viscous force, b Dq: viscous (twcore.c
+                    # run_energy, docs/nonlinear_model.md)
+                    sw += W[i] * pd[i] * abs(dl[i]) + b * W[i] * dl[i] * dl[i] / ds
+                    sv += W[i] * b * Dq[i] * dl[i]
+            Wsl += sw - 0.5 * quad_H(dl, W, par)
+            Wjv += sv
             for i in range(n):
                 q[i] += dl[i]
     dEs = string_energy(q, par) - Es0
@@ -341,13 +350,15 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sli
         for j in range(n):
             Dq[j] = u + (par[0] - x[j]) * y[1]     # sticking material derivative
         # the reference's explicit relaxation (the fast scheme's direct one is in C)
+        # sliding: 1 the paper's rule, 2 the kinetic rule (q0: work for the directions)
         Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, Aw, S, sgn, dl, ds,
-                                             tol, pscale, 1e-9 * pscale, maxit, maxsub)
+                                             tol, pscale, 1e-9 * pscale, maxit, maxsub,
+                                             q0, sliding == 2)
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
     jumped = False
     if sliding:
         for j in range(n):
-            if S[j]:
+            if S[j] != 0.0:
                 jumped = True
                 break
     if cache[0] == 2.0 and not jumped:
@@ -363,7 +374,7 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sli
     sf = 0.0
     if sliding:
         for j in range(n):
-            if S[j]:
+            if S[j] != 0.0:
                 sf += W[j]
         sf /= 2.0 * par[2]
     fill_outputs(out, y[0], y[1], omdot, q, Fy, Mz, Pt, Pv + Wjv / dt, Pe, Wsl / dt,

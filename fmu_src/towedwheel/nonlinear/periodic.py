@@ -15,11 +15,16 @@ z = (psi, q, T), equations G(z) = Phi_T(psi, 0, q) - (psi, 0, q) = 0 (n + 2 equa
 n + 2 unknowns), where Phi_T is m equal steps dt = T/m of the fast scheme with the inputs
 (v, w = 0, wdot = 0) held, so that the map is smooth in T.  m is chosen once per solve as
 ceil(T / dt_default(v)) (Courant number at most the ``cfl`` setting, as the simulation).
-The sliding flags need no special handling: the fast scheme's relaxation (20)-(21) starts
-from scratch after every step (twcore.c ``relax_direct`` clears the sliding set), so Phi_T
-depends on (psi, psidot, q) alone; it is continuous and piecewise smooth (a node that
-starts sliding one step later changes the result by O(dt) times its jump), which limits
-Newton's attainable residual to about 1e-10 relative (measured, docs/bifurcation.md).
+The sliding flags: under the paper's rule the relaxation (20)-(21) starts from scratch
+after every step, so Phi_T depends on (psi, psidot, q) alone.  Under the kinetic rule (the
+default) the directions S in which the nodes slid in the step before are state too (they
+set the friction limit of the next step, twcore.c ``slide_limit``): they are discrete, so
+they are not unknowns; each period starts from the S that the last base run of Newton's
+method ended with (a fixed-point iteration on S beside Newton on the continuous state;
+all the difference columns of one Jacobian use the same S).  Phi_T is continuous and
+piecewise smooth (a node that starts sliding one step later changes the result by O(dt)
+times its jump), which limits Newton's attainable residual to about 1e-10 relative
+(measured, docs/bifurcation.md).
 
 The Jacobian is built by two-sided differences, two periods per column (2 (n + 3) periods
 per Newton iteration: psi, psidot, q, T; one period at n = 100 costs ~1-4 ms): central
@@ -107,10 +112,13 @@ class Shooter:
         self.params = params
         self.options = options
         self.n = int(options.n)
-        self.core = binding.Core(params, self.n, options.sliding)
+        self.core = binding.Core(params, self.n, options.sliding_mode)
         self.h = 2.0 * params.a / (self.n - 1)
         self._rec = np.zeros((1, 17))
         self.runs = 0
+        # sliding directions at the section (kinetic rule, module docstring); None: 0
+        self.S: np.ndarray | None = None
+        self.S_end = np.zeros(self.n)
 
     def default_dt(self, v: float) -> float:
         return self.core.default_dt(v, self.options.cfl, self.options.dt_max)
@@ -125,6 +133,8 @@ class Shooter:
                v: float, record: bool = False):
         c = self.core
         c.start(0.0, psi, psidot, q, v, 0.0, 0.0, 0.0, T / m)
+        if self.S is not None:
+            c.S[:] = self.S
         if record:
             if self._rec.shape[0] != m:
                 self._rec = np.zeros((m, 17))
@@ -132,6 +142,7 @@ class Shooter:
         else:
             done, _ = c.run(m, m, self._rec[:1], v, 0.0, 0.0, 0.0)
         self.runs += 1
+        self.S_end[:] = c.S
         if done != m:
             raise ShootingError(f"non-finite state in the shooting run at v = {v} m/s, "
                                 f"T = {T} s")
@@ -187,6 +198,7 @@ class _Problem:
         v = self.v(p)
         psi, q, T = z[0], z[1:n + 1], z[n + 1]
         y0, _, _ = sh.period(psi, 0.0, q, T, m, v)
+        S_next = sh.S_end.copy()    # the section's sliding directions for the next iterate
         x0 = np.concatenate([[psi, 0.0], q])
         G = y0 - x0
         amp = max(abs(psi), 1e-6)
@@ -226,6 +238,7 @@ class _Problem:
             ep = self.eps * max(abs(p), 1e-3)
             Gp = column(lambda e: self.shooter(p + e).period(psi, 0.0, q, T, m,
                                                              self.v(p + e))[0], ep)
+        sh.S = S_next
         return G, J, Gp, Mono
 
     def monodromy(self, z: np.ndarray, p: float, m: int) -> np.ndarray:

@@ -97,7 +97,7 @@ class NonlinearSolver:
                 raise ParameterError(f"initial value '{nm}' = {val} is not finite: "
                                      f"{nm} must be a finite real number")
         v_init, w_init, wdot_init, vdot_init = self.inputs_at(t0)
-        dt = self._default_dt(math.hypot(v_init, w_init)) if options.dt == 0.0 else options.dt
+        dt = self._default_dt(self._speed(v_init, w_init)) if options.dt == 0.0 else options.dt
         if q0 is not None:
             q0 = np.asarray(q0, dtype=float)
             if q0.shape != (n,) or not np.all(np.isfinite(q0)):
@@ -121,6 +121,10 @@ class NonlinearSolver:
     def _step_impl(self, v: float, w: float, wdot: float, vdot: float, dt: float) -> None:
         raise NotImplementedError
 
+    def _speed(self, v: float, w: float) -> float:
+        """The hitch speed |V| that chooses the step."""
+        return math.hypot(v, w)
+
     def _follow_speed(self, v: float) -> bool:
         """The step follows the speed v = |V| (module docstring); True if dt changed."""
         if self.options.dt != 0.0 or v == self.v_dt:
@@ -140,7 +144,7 @@ class NonlinearSolver:
         self.w_qt, self.w_Dq, self.w_xd, self.w_d = z(), z(), z(), z()
         self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr = (
             z(), z(), z(), z(), z(), z())
-        self.w_S = np.zeros(n, dtype=np.bool_)
+        self.w_S = np.zeros(n)   # 0 sticking, 1 sliding (kinetic rule: direction +-1)
         self.w_sgn = z()
         # right-hand side at the current state (valid flag, inputs, values); derived
         # data, recomputed after set_state
@@ -167,7 +171,7 @@ class NonlinearSolver:
             v, w, wdot, vdot = self.inputs_at(self.t)
         else:
             check_inputs(v, w, wdot, vdot)
-        self._follow_speed(math.hypot(float(v), float(w)))
+        self._follow_speed(self._speed(float(v), float(w)))
         self._step_impl(float(v), float(w), float(wdot), float(vdot), self.dt)
         self.i += 1
         self.nsteps += 1
@@ -188,7 +192,7 @@ class NonlinearSolver:
             raise ParameterError(f"communication step h = {h} must be finite and >= 0")
         if h == 0.0:
             return
-        self._follow_speed(math.hypot(float(v), float(w)))
+        self._follow_speed(self._speed(float(v), float(w)))
         m = max(1, int(math.ceil(h / self.dt - 1e-9)))
         dt = h / m
         t_end = self.t + h
@@ -210,7 +214,7 @@ class NonlinearSolver:
         if self.status != "running":
             raise RuntimeError(f"attempt to step on a {self.status} solver")
         v, w, wdot, vdot = self.inputs_at(self.t)
-        self._follow_speed(math.hypot(v, w))
+        self._follow_speed(self._speed(v, w))
         if rec is None:
             rec = np.zeros((nsteps // every, len(OUTPUT_NAMES)))
         done = self._run_batch(int(nsteps), int(every), rec, v, w, wdot, vdot)
@@ -254,7 +258,8 @@ class NonlinearSolver:
             "scheme": self.name, "n": self.n,
             "psi": float(self.y[0]), "psidot": float(self.y[1]),
             "q": [float(v) for v in self.y[2:]],
-            "sliding": [bool(s) for s in self.w_S],
+            # 0 sticking; 1 sliding (or its direction +-1 under the kinetic rule)
+            "sliding": [float(s) for s in self.w_S],
             "step": int(self.i), "t_base": float(self.t_base), "dt": float(self.dt),
             "v_dt": float(self.v_dt),
             "acc": [float(a) for a in self.acc], "E0": float(self.E0),
@@ -275,7 +280,7 @@ class NonlinearSolver:
         self.y[0] = st["psi"]
         self.y[1] = st["psidot"]
         self.y[2:] = np.asarray(st["q"], dtype=float)
-        self.w_S[:] = np.asarray(st["sliding"], dtype=bool)
+        self.w_S[:] = np.asarray(st["sliding"], dtype=float).astype(self.w_S.dtype)
         self.i = int(st["step"])
         self.t_base = float(st["t_base"])
         self.dt = float(st["dt"])
@@ -310,7 +315,7 @@ class ReferenceScheme(NonlinearSolver):
             K = _reference_kernels()
         n = self.n
         self.dt = dt
-        self.v_dt = math.hypot(v, w)
+        self.v_dt = self._speed(v, w)
         self.y = np.zeros(n + 2)
         self.y[0] = psi0
         self.y[1] = psidot0
@@ -360,7 +365,7 @@ class ReferenceScheme(NonlinearSolver):
         ds = self._relax_ds(dt) if self.options.sliding else 0.0
         nsub = K.step_reference(
             self.y, self.acc, self.out, v, w, wdot, vdot, dt, m.x, m.W, m.pcr, m.pd, m.par,
-            self.options.sliding, self.options.relax_tol, m.pscale, ds, self.max_substeps,
+            self.options.sliding_mode, self.options.relax_tol, m.pscale, ds, self.max_substeps,
             self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f, self.w_ak, self.w_fa,
             self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0,
             self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1, self.w_cache, self.w_bw)
@@ -374,7 +379,7 @@ class ReferenceScheme(NonlinearSolver):
             self._step_impl(v, w, wdot, vdot, self.dt)   # raises the parameter error
         done, nsub = K.run_reference(
             nsteps, every, rec, self.y, self.acc, self.out, v, w, wdot, vdot, self.dt, m.x, m.W,
-            m.pcr, m.pd, m.par, self.options.sliding, self.options.relax_tol, m.pscale, ds,
+            m.pcr, m.pd, m.par, self.options.sliding_mode, self.options.relax_tol, m.pscale, ds,
             self.max_substeps, self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f,
             self.w_ak, self.w_fa, self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S,
             self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr,
@@ -418,7 +423,7 @@ class FastScheme(NonlinearSolver):
         if options is None:
             options = SolverOptions(scheme=self.name)
         check_solver_params(params)
-        self._core = binding.Core(params, options.n, options.sliding)
+        self._core = binding.Core(params, options.n, options.sliding_mode)
         super().__init__(params, options, **kwargs)
 
     i = _state_field(_L.ST_I, int, "step counter since t_base")
@@ -445,6 +450,11 @@ class FastScheme(NonlinearSolver):
     def _step_impl(self, v, w, wdot, vdot, dt):
         self.nrelax += self._core.step_impl(v, w, wdot, vdot, dt)
         self.nfev += 3
+
+    def _speed(self, v: float, w: float) -> float:
+        # the core's hypot: the FMUs choose their step from it (math.hypot may differ by
+        # an ulp, and so would the grid)
+        return self._core.speed(v, w)
 
     def _follow_speed(self, v: float) -> bool:
         return self._core.follow_speed(v)
