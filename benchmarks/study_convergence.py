@@ -1,28 +1,35 @@
 #!/usr/bin/env python3
 """Mesh-convergence study of the sliding results that the tests pin (issue 14).
 
-    python benchmarks/study_convergence.py [--ns 50,100,200,400,800,1600] [--json OUT.json]
+    python benchmarks/study_convergence.py [--ns 50,100,150,200,400,800,1600] [--cfl 1]
+        [--rule kinetic|paper] [--json OUT.json]
     python benchmarks/study_convergence.py --write-reference tests/reference/pinned_physics.json
 
 Protocol of the tests: point M (Table 1), Fig. 5 initial condition (psidot0 = -2 rad/s),
 60 s, summary of the last 12 s; the rig (Table 2, l = 0.3 m) at v = 0.6 m/s (inside the
 linear island) and 0.40 m/s (below it), large disturbance psidot0 = -0.5 rad/s, 120 s,
-last 20 s.  Fast scheme with its default step dt = cfl h / v.  Prints one row per mesh:
+last 20 s.  Fast scheme with the step dt = cfl h / v (``--cfl``, default 1 as the solver)
+and the sliding rule ``--rule`` (default: the solver's).  Prints one row per mesh:
 amplitude, frequency, mean slip power, viscous and friction work over the run, energy
 residual, and the relative change against the finest mesh.  The tests' bands are the
-difference between the default mesh (n = 100) and the finest mesh, with a margin.
+difference between the default mesh (SolverOptions().n) and the finest mesh, with a
+margin.
 
-``--write-reference FILE`` stores, for every case, the values at the tests' mesh
-(n = 100, pinned to round-off by tests/test_pinned_physics.py) and at the finest mesh
-of ``--ns`` (the converged values the tests' convergence bands are measured against).
-Regenerate it only for a deliberate change of the numerics, and say so in the commit.
+``--write-reference FILE`` stores, for every case, the values at the tests' mesh (the
+default n, pinned to round-off by tests/test_pinned_physics.py) and at the finest mesh
+of ``--ns`` (the converged values the tests' convergence bands are measured against),
+with the default step and rule.  Regenerate it only for a deliberate change of the
+numerics, and say so in the commit.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # no BLAS threads spinning beside it
 
 from towedwheel.nonlinear import simulate
 from towedwheel.nonlinear.simulate import summarize
@@ -40,14 +47,18 @@ CASES = {
 }
 
 
-def run_case(name: str, n: int) -> dict:
+DEFAULT_N = SolverOptions().n
+
+
+def run_case(name: str, n: int, cfl: float = 1.0, rule: str | None = None) -> dict:
     c = CASES[name]
     p = load_params(c["params"]).replace(**c["set"])
+    o = SolverOptions(n=n, cfl=cfl, sliding=c.get("sliding", True),
+                      **({"sliding_rule": rule} if rule else {}))
     t0 = time.perf_counter()
-    r = simulate(p, SolverOptions(n=n, sliding=c.get("sliding", True)), t_end=c["t_end"],
-                 initial=dict(psi0=0.0, psidot0=c["psidot0"]))
+    r = simulate(p, o, t_end=c["t_end"], initial=dict(psi0=0.0, psidot0=c["psidot0"]))
     s = summarize(r.time, r.outputs, r.energy, 1.0, c["t_end"], window=c["window"])
-    return dict(case=name, n=n, amplitude_rad=s["amplitude_rad"],
+    return dict(case=name, n=n, cfl=cfl, rule=o.sliding_rule, amplitude_rad=s["amplitude_rad"],
                 frequency_hz=s["frequency_hz"], mean_slip_power_w=s["mean_slip_power_w"],
                 W_visc_J=r.energy["W_visc"], W_slip_J=r.energy["W_slip"],
                 energy_residual=s["energy_residual"], wall_s=time.perf_counter() - t0)
@@ -55,21 +66,28 @@ def run_case(name: str, n: int) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ns", default="50,100,200,400,800",
-                    help="comma-separated mesh sizes n (default 50,100,200,400,800)")
+    ap.add_argument("--ns", default="50,100,150,200,400,800",
+                    help="comma-separated mesh sizes n (default 50,100,150,200,400,800)")
+    ap.add_argument("--cfl", type=float, default=1.0,
+                    help="Courant number of the step dt = cfl h / v (default 1)")
+    ap.add_argument("--rule", choices=("kinetic", "paper"), default=None,
+                    help="sliding rule (default: the solver's)")
     ap.add_argument("--cases", default=",".join(CASES), help="comma-separated cases")
     ap.add_argument("--json", default=None, help="write all rows to this JSON file")
     ap.add_argument("--write-reference", default=None, metavar="FILE",
                     help="write the tests' stored references (n = 100 and the finest n)")
     a = ap.parse_args()
     ns = [int(s) for s in a.ns.split(",")]
-    if a.write_reference and (100 not in ns or max(ns) < 800):
-        ap.error("--write-reference needs n = 100 and a finest mesh n >= 800 in --ns")
+    if a.write_reference and (DEFAULT_N not in ns or max(ns) < 800 or a.cfl != 1.0
+                              or a.rule is not None):
+        ap.error(f"--write-reference needs the default n = {DEFAULT_N} and a finest mesh "
+                 f"n >= 800 in --ns, the default --cfl and --rule")
     rows = []
     for name in a.cases.split(","):
-        case_rows = [run_case(name, n) for n in ns]
+        case_rows = [run_case(name, n, a.cfl, a.rule) for n in ns]
         ref = case_rows[-1]
-        print(f"\n{name}  (relative change against n = {ref['n']})")
+        print(f"\n{name}  (cfl {a.cfl:g}, rule {ref['rule']}; relative change against "
+              f"n = {ref['n']})")
         print(f"{'n':>5} {'amp rad':>10} {'d%':>7} {'f Hz':>8} {'d%':>7} {'P_slip W':>9} "
               f"{'d%':>7} {'W_visc J':>9} {'W_slip J':>9} {'resid':>8} {'wall s':>7}")
         for r in case_rows:
@@ -92,7 +110,8 @@ def main() -> None:
         for name in a.cases.split(","):
             cr = [r for r in rows if r["case"] == name]
             by_n = {r["n"]: {k: r[k] for k in keys} for r in cr}
-            ref["cases"][name] = dict(CASES[name], default_mesh=by_n[100],
+            ref["cases"][name] = dict(CASES[name], default_n=DEFAULT_N,
+                                      default_mesh=by_n[DEFAULT_N],
                                       finest_n=max(by_n), finest=by_n[max(by_n)],
                                       all=by_n)
         with open(a.write_reference, "w") as f:

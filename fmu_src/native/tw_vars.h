@@ -85,7 +85,7 @@ typedef struct {
 #define TW_VR_sliding_rule 62
 
 #define TW_NVARS 63
-#define TW_GUID "{eeab76d6-164c-5bdb-ab84-d0d24263fd17}"
+#define TW_GUID "{3eff8491-7056-58d4-9b2e-88864e522b98}"
 
 static const tw_var TW_VARS[TW_NVARS] = {
     {"v_hitch_x", 0, 'R', 'i', -1000.0, 1000.0, 0, 0, 0.2978, 0, -1, "m/s", "velocity of the king pin (hitch) along ground X (any sign; the paper's straight towing: v_hitch = (v, 0))", "v_hitch_x (velocity of the king pin (hitch) along ground X (any sign; the paper's straight towing: v_hitch = (v, 0)), m/s)", "[-1000, 1000]"},
@@ -107,7 +107,7 @@ static const tw_var TW_VARS[TW_NVARS] = {
     {"psi0", 16, 'R', 'p', -3.141592653589793, 3.141592653589793, 0, 0, 0.0, 0, -1, "rad", "initial caster angle psi(0), ground frame (from ground X, counter-clockwise)", "psi0 (initial caster angle psi(0), ground frame (from ground X, counter-clockwise), rad)", "[-3.14159, 3.14159]"},
     {"psidot0", 17, 'R', 'p', -1000.0, 1000.0, 0, 0, -2.0, 0, -1, "rad/s", "initial caster angular velocity psidot(0) (default: the paper's Fig. 5 disturbance)", "psidot0 (initial caster angular velocity psidot(0) (default: the paper's Fig. 5 disturbance), rad/s)", "[-1000, 1000]"},
     {"differentiate_velocity", 18, 'B', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "", "for masters that send no acceleration: true ignores a_hitch_x, a_hitch_y and uses the difference quotient of the velocities held over consecutive communication steps (lags by about one step; 0 at the first step); false (default): the accelerations as given", "differentiate_velocity", "(-inf, inf)"},
-    {"n", 19, 'I', 'p', 10.0, 20000.0, 0, 0, 100.0, 0, -1, "", "number of mesh points on the contact patch [-a, a]", "n", "[10, 20000]"},
+    {"n", 19, 'I', 'p', 10.0, 20000.0, 0, 0, 150.0, 0, -1, "", "number of mesh points on the contact patch [-a, a]", "n", "[10, 20000]"},
     {"scheme", 20, 'S', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, "fast", -1, "", "time-stepping scheme: 'fast' (default) or 'reference' (paper)", "scheme", "(-inf, inf)"},
     {"sliding", 21, 'B', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 1.0, 0, -1, "", "partial sliding in the contact patch, eqs. (18)-(22)", "sliding", "(-inf, inf)"},
     {"dt", 22, 'R', 'p', 0.0, 1.0, 0, 0, 0.0, 0, -1, "s", "time step override (0: the scheme's default)", "dt (time step override (0: the scheme's default), s)", "[0, 1]"},
@@ -150,7 +150,7 @@ static const tw_var TW_VARS[TW_NVARS] = {
     {"q_p09", 59, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 32, "m", "lateral tyre deformation q at x = +0.8 a", "q_p09 (lateral tyre deformation q at x = +0.8 a, m)", "(-inf, inf)"},
     {"q_p10", 60, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 33, "m", "lateral tyre deformation q at x = +1.0 a", "q_p10 (lateral tyre deformation q at x = +1.0 a, m)", "(-inf, inf)"},
     {"psi_rel", 61, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 34, "rad", "caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill relative to the last defined direction (ground X before any motion)", "psi_rel (caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill relative to the last defined direction (ground X before any motion), rad)", "(-inf, inf)"},
-    {"sliding_rule", 62, 'S', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, "paper", -1, "", "when a node slides: 'paper' (every node starts a step sticking and slides when |p_req| > p_cr, the paper's section 4), 'kinetic' (a node that slid in the step before keeps sliding while |p_req| > p_d in the same direction; docs/nonlinear_model.md)", "sliding_rule", "(-inf, inf)"},
+    {"sliding_rule", 62, 'S', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, "kinetic", -1, "", "when a node slides: 'kinetic' (default: a node that slid in the step before keeps sliding while its required force p_req exceeds p_d in the same direction, the others slide when it exceeds p_cr), 'paper' (every node starts a step sticking and slides when p_req exceeds p_cr, the paper's section 4; it converges to another limit as dt -> 0: docs/nonlinear_model.md)", "sliding_rule", "(-inf, inf)"},
 };
 
 #endif

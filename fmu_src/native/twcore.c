@@ -22,9 +22,6 @@
 #include <string.h>
 
 #define SIXTH (1.0 / 6.0)
-#ifndef TW_PASSES
-#define TW_PASSES 1
-#endif
 #define TW_MSG 1024
 
 struct tw_core {
@@ -45,10 +42,15 @@ struct tw_core {
     size_t nst;
     /* m_data: work */
     double cache[11];
-    double *qn, *Dq, *q0, *lo, *di, *up, *rr, *sgn;
+    double *qn, *Dq, *q0, *di, *rr, *sgn;
+    double *ip0, *ipI;            /* inverse pivots of the relaxation's runs (pivots()) */
+    double dgL;                   /* the L edge row's diagonal */
     unsigned char *A, *dirty;
     char msg[TW_MSG];
 };
+
+static void pivots(int n, const double *W, const double *par, double *ip0, double *ipI,
+                   double *dgL);
 
 /* ---------------------------------------------------------------------------------- */
 /* validation                                                                         */
@@ -153,15 +155,15 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->iW = (double *)calloc((size_t)n, sizeof(double));
     c->prev = (double *)calloc((size_t)n, sizeof(double));
     c->q0 = (double *)calloc((size_t)n, sizeof(double));
-    c->lo = (double *)calloc((size_t)n, sizeof(double));
+    c->ip0 = (double *)calloc((size_t)n, sizeof(double));
     c->di = (double *)calloc((size_t)n, sizeof(double));
-    c->up = (double *)calloc((size_t)n, sizeof(double));
+    c->ipI = (double *)calloc((size_t)n, sizeof(double));
     c->rr = (double *)calloc((size_t)n, sizeof(double));
     c->sgn = (double *)calloc((size_t)n, sizeof(double));
     c->A = (unsigned char *)calloc((size_t)n, 1);
     c->dirty = (unsigned char *)calloc((size_t)n, 1);
-    if (!(c->x && c->W && c->iW && c->prev && c->pcr && c->pd && c->st && c->qn && c->Dq && c->q0 && c->lo &&
-          c->di && c->up && c->rr && c->sgn && c->A && c->dirty)) {
+    if (!(c->x && c->W && c->iW && c->prev && c->pcr && c->pd && c->st && c->qn && c->Dq && c->q0 && c->ip0 &&
+          c->di && c->ipI && c->rr && c->sgn && c->A && c->dirty)) {
         tw_core_free(c);
         if (err) snprintf(err, errlen, "out of memory creating the towedwheel core");
         return NULL;
@@ -200,8 +202,9 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->par[TW_J] = p->J_A; c->par[TW_K] = p->k; c->par[TW_B] = p->b;
     c->par[TW_BT] = p->b_t; c->par[TW_M] = p->m; c->par[TW_LC] = p->l_c;
     c->par[TW_H] = h;
+    pivots(n, c->W, c->par, c->ip0, c->ipI, &c->dgL);
     c->niter = 1;          /* Newton iterations for the departure points */
-    c->passes = TW_PASSES;         /* transport passes */
+    c->passes = 1;         /* transport passes */
     c->maxit = n + 1;      /* relaxation guard */
     c->cf[0] = 0.5; c->cf[1] = 0.125; c->cf[2] = 1.0 / 3.0; c->cf[3] = 1.0 / 6.0;
     return c;
@@ -211,7 +214,7 @@ void tw_core_free(tw_core *c)
 {
     if (!c) return;
     free(c->x); free(c->W); free(c->pcr); free(c->pd); free(c->st); free(c->qn);
-    free(c->Dq); free(c->iW); free(c->prev); free(c->q0); free(c->lo); free(c->di); free(c->up); free(c->rr);
+    free(c->Dq); free(c->iW); free(c->prev); free(c->q0); free(c->ip0); free(c->di); free(c->ipI); free(c->rr);
     free(c->sgn); free(c->A); free(c->dirty);
     free(c);
 }
@@ -404,11 +407,22 @@ static void fill_outputs(double *out, const double *par, int n, double psi, doub
 /* ---------------------------------------------------------------------------------- */
 /* semi-Lagrangian transport                                                          */
 
+/* The cubic through (0, c0), (1, c1), (2, c2), (3, c3) and its derivative at t, in
+ * Newton's forward-difference form (the Lagrange cubic, fewer operations). */
+static void cubic4(double c0, double c1, double c2, double c3, double t, double *val,
+                   double *der)
+{
+    double d1 = c1 - c0, d2 = c2 - 2.0 * c1 + c0, d3 = c3 - 3.0 * (c2 - c1) - c0;
+    double t1 = t - 1.0, A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
+    *val = c0 + t * (d1 + 0.5 * t1 * A);
+    *der = d1 + (t - 0.5) * A + t * t1 * d3 * SIXTH;
+}
+
 /* (q, dq/dx) at xq: cubic Lagrange inside the patch, the tails (5) outside */
 static void interp2(const double *q, int n, double xq, double a, double sig, double h,
                     double *val, double *der)
 {
-    double s, t0, t1, t2, t3, q0, q1, q2, q3, d;
+    double s, d;
     int j;
     if (xq >= a) {
         *val = q[n - 1] * exp(-(xq - a) / sig);
@@ -424,12 +438,7 @@ static void interp2(const double *q, int n, double xq, double a, double sig, dou
     j = (int)s - 1;
     if (j < 0) j = 0;
     if (j > n - 4) j = n - 4;
-    t0 = s - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0;
-    q0 = q[j]; q1 = q[j + 1]; q2 = q[j + 2]; q3 = q[j + 3];
-    *val = (-q0 * t1 * t2 * t3 + q3 * t0 * t1 * t2) / 6.0
-        + (q1 * t0 * t2 * t3 - q2 * t0 * t1 * t3) / 2.0;
-    d = (-q0 * (t2 * t3 + t1 * t3 + t1 * t2) + q3 * (t1 * t2 + t0 * t2 + t0 * t1)) / 6.0
-        + (q1 * (t2 * t3 + t0 * t3 + t0 * t2) - q2 * (t1 * t3 + t0 * t3 + t0 * t1)) / 2.0;
+    cubic4(q[j], q[j + 1], q[j + 2], q[j + 3], s - j, val, &d);
     *der = d / h;
 }
 
@@ -512,17 +521,13 @@ static void sl_transport(const tw_core *c, const double *q, double *qn, double u
             xdp -= (ct * Xd + st * qd + Fr - Xi) / (ct + st * qp);
         }
         if (xdp > -a && xdp < a) {
-            /* cubic Lagrange, inlined (same formulas as interp2) */
-            double sx = (xdp + a) * ih, t0, t1, t2, t3, c0, c1, c2, c3, t01, t23;
+            /* cubic Lagrange (as interp2, the division by h as a product) */
+            double sx = (xdp + a) * ih;
             int j = (int)sx - 1;
             if (j < 0) j = 0;
             if (j > n - 4) j = n - 4;
-            t0 = sx - j; t1 = t0 - 1.0; t2 = t0 - 2.0; t3 = t0 - 3.0;
-            c0 = q[j]; c1 = q[j + 1]; c2 = q[j + 2]; c3 = q[j + 3];
-            t01 = t0 * t1; t23 = t2 * t3;
-            qd = (c3 * t01 * t2 - c0 * t1 * t23) * SIXTH + (c1 * t0 * t23 - c2 * t01 * t3) * 0.5;
-            qp = ((c3 * (t1 * t2 + t0 * t2 + t01) - c0 * (t23 + t1 * t3 + t1 * t2)) * SIXTH
-                  + (c1 * (t23 + t0 * t3 + t0 * t2) - c2 * (t1 * t3 + t0 * t3 + t01)) * 0.5) * ih;
+            cubic4(q[j], q[j + 1], q[j + 2], q[j + 3], sx - j, &qd, &qp);
+            qp *= ih;
         } else {
             interp2(q, n, xdp, a, sig, h, &qd, &qp);
         }
@@ -565,8 +570,39 @@ typedef struct {
     const double *prev;   /* kinetic rule: direction each node slid in the step before
                            * (+-1, 0 sticking); NULL: the paper's rule */
     unsigned char *A, *dirty;
-    double *S, *sgn, *q0, *lo, *di, *up, *rr;
+    double *S, *sgn, *q0, *di, *rr;
+    const double *ip0, *ipI;   /* inverse pivots of runs from node 0 / an interior node */
+    double dgL;                /* diagonal of the L edge row */
 } relax_ws;
+
+/* The runs' tridiagonal matrices H_run = k W + k sigma e_edge + ks (2 I - shifts): the
+ * off-diagonal is -ks everywhere and the diagonal depends only on the node (k h + 2 ks
+ * inside the uniform mesh, k W_0 + k sigma + ks at R, dgL at L), so the pivots of the
+ * elimination of a run depend only on its start (node 0 or an interior node) and the
+ * row's offset: ip0[i] (run from node 0), ipI[j] (run from an interior node, row r0 + j)
+ * are their inverses, computed once (no division in the relaxation but the L row's). */
+static void pivots(int n, const double *W, const double *par, double *ip0, double *ipI,
+                   double *dgL)
+{
+    double k = par[TW_K], sig = par[TW_SIG], ks = k * sig * sig / par[TW_H];
+    double D = k * W[1] + 2.0 * ks, ks2 = ks * ks;
+    int i;
+    ip0[0] = 1.0 / (k * W[0] + k * sig + ks);
+    ipI[0] = 1.0 / D;
+    for (i = 1; i < n; i++) {
+        ip0[i] = 1.0 / (D - ks2 * ip0[i - 1]);
+        ipI[i] = 1.0 / (D - ks2 * ipI[i - 1]);
+    }
+    *dgL = k * W[n - 1] + k * sig + ks;
+}
+
+/* inverse pivot of row i of the run starting at r0; ipp: that of row i - 1 */
+static double inv_pivot(const relax_ws *r, int r0, int i, double ipp, double ks)
+{
+    if (i == r->n - 1)
+        return 1.0 / (i > r0 ? r->dgL - ks * ks * ipp : r->dgL);
+    return r0 == 0 ? r->ip0[i] : r->ipI[i - r0];
+}
 
 /* p_req at node j, eq. (21) (discrete) */
 static double preq_at(const double *q, int n, int j, const double *W, const double *iW,
@@ -621,37 +657,28 @@ static int detect(relax_ws *r, double tiny)
     return nw;
 }
 
-/* Tridiagonal solve (Thomas) of the moving run r0..r1 with its sticking neighbours
- * fixed and the tails' no-kink terms at R, L. */
+/* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
+ * r0..r1 with its sticking neighbours fixed and the tails' no-kink terms at R, L; di
+ * keeps the inverse pivots and rr the eliminated right-hand side (grow_right). */
 static void solve_run(relax_ws *r, int r0, int r1)
 {
     int n = r->n, i;
-    double *q = r->q, *lo = r->lo, *di = r->di, *up = r->up, *rr = r->rr;
+    double *q = r->q, *di = r->di, *rr = r->rr;
     const double *W = r->W, *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
-    double ks = k * sig * sig / h;
+    double ks = k * sig * sig / h, ip = 0.0;
     for (i = r0; i <= r1; i++) r->q0[i] = q[i];
     for (i = r0; i <= r1; i++) {
-        double dg = k * W[i], rhs_i;
-        if (i == 0 || i == n - 1)
-            dg += k * sig + ks;
-        else
-            dg += 2.0 * ks;
-        di[i] = dg;
-        rhs_i = W[i] * (r->sgn[i] * r->pd[i] - b * r->Dq[i]);
-        lo[i] = i > r0 ? -ks : 0.0;
-        up[i] = i < r1 ? -ks : 0.0;
+        double rhs_i = W[i] * (r->sgn[i] * r->pd[i] - b * r->Dq[i]);
         if (i == r0 && i > 0) rhs_i += ks * q[i - 1];
         if (i == r1 && i < n - 1) rhs_i += ks * q[i + 1];
+        if (i > r0) rhs_i += ks * ip * rr[i - 1];   /* row i - (-ks / pivot) row i-1 */
+        ip = inv_pivot(r, r0, i, ip, ks);
+        di[i] = ip;
         rr[i] = rhs_i;
     }
-    for (i = r0 + 1; i <= r1; i++) {
-        double f = lo[i] / di[i - 1];
-        di[i] -= f * up[i - 1];
-        rr[i] -= f * rr[i - 1];
-    }
-    q[r1] = rr[r1] / di[r1];
-    for (i = r1 - 1; i >= r0; i--) q[i] = (rr[i] - up[i] * q[i + 1]) / di[i];
+    q[r1] = rr[r1] * di[r1];
+    for (i = r1 - 1; i >= r0; i--) q[i] = (rr[i] + ks * q[i + 1]) * di[i];
 }
 
 /* Energies of the accepted solve of run r0..r1: W_slip, W_jumpvisc, dE_string */
@@ -705,7 +732,7 @@ static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, do
     *dEs += 0.5 * ks * des;
 }
 
-/* Grow the committed run r0..r1 (forward elimination still in lo, di, up, rr) by node
+/* Grow the committed run r0..r1 (forward elimination still in di, rr) by node
  * j = r1 + 1 and the following nodes, one elimination row each, while the joining node
  * slides in the run's direction sj and moves consistently (the Dirichlet Green's
  * function of the M-matrix is positive, so this equals solving node by node). Returns
@@ -714,31 +741,22 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
                       double ks, double b, double tiny)
 {
     int n = r->n, jj, cur = r1;
-    double *q = r->q, *q0 = r->q0, *lo = r->lo, *di = r->di, *up = r->up, *rr = r->rr;
+    double *q = r->q, *q0 = r->q0, *di = r->di, *rr = r->rr;
     const double *W = r->W, *Dq = r->Dq, *pd = r->pd;
     for (jj = r0; jj <= r1; jj++) q0[jj] = q[jj];
     for (;;) {
-        double dg, rhs_j, f, qj, g, preq;
+        double rhs_j, qj, g, preq, rr_cur = rr[cur];
         int nx;
         if (j + 1 < n && r->A[j + 1]) break;   /* j would merge two runs */
         q0[j] = q[j];
         rr[cur] -= ks * q[j];                   /* row cur: node j becomes an unknown */
-        up[cur] = -ks;
-        if (j == n - 1) {
-            dg = k * W[j] + k * sig + ks;
-            rhs_j = W[j] * (sj * pd[j] - b * Dq[j]);
-        } else {
-            dg = k * W[j] + 2.0 * ks;
-            rhs_j = W[j] * (sj * pd[j] - b * Dq[j]) + ks * q[j + 1];
-        }
-        lo[j] = -ks; up[j] = 0.0;
-        f = lo[j] / di[cur];
-        di[j] = dg - f * up[cur];
-        rr[j] = rhs_j - f * rr[cur];
-        qj = rr[j] / di[j];
+        rhs_j = W[j] * (sj * pd[j] - b * Dq[j]);
+        if (j < n - 1) rhs_j += ks * q[j + 1];
+        di[j] = inv_pivot(r, r0, j, di[cur], ks);
+        rr[j] = rhs_j + ks * di[cur] * rr[cur];
+        qj = rr[j] * di[j];
         if ((q[j] - qj) * sj < 0.0) {
-            rr[cur] += ks * q[j];               /* j would move against friction: undo */
-            up[cur] = 0.0;
+            rr[cur] = rr_cur;                   /* j would move against friction: undo */
             break;
         }
         r->A[j] = 1; r->S[j] = slide_flag(r, sj); r->sgn[j] = sj;
@@ -755,8 +773,8 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
         j = nx;
     }
     if (cur > r1) {
-        q[cur] = rr[cur] / di[cur];
-        for (jj = cur - 1; jj >= r0; jj--) q[jj] = (rr[jj] - up[jj] * q[jj + 1]) / di[jj];
+        q[cur] = rr[cur] * di[cur];
+        for (jj = cur - 1; jj >= r0; jj--) q[jj] = (rr[jj] + ks * q[jj + 1]) * di[jj];
     }
     return cur;
 }
@@ -879,17 +897,23 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
                      double *up, double *rr, double tiny, int maxit, double *res)
 {
     relax_ws r;
-    int i;
-    /* a test entry point, not on the stepping path: the reciprocal weights are made here */
-    double *iW = (double *)malloc((size_t)n * sizeof(double));
-    if (!iW) {
+    int i, uniform = 1;
+    /* a test entry point, not on the stepping path: the reciprocal weights and the
+     * pivots are made here; lo and up (work of an earlier version) are not needed */
+    double *iW = (double *)malloc(3 * (size_t)n * sizeof(double));
+    (void)lo; (void)up;
+    for (i = 2; i < n - 1; i++)
+        if (W[i] != W[1]) uniform = 0;
+    if (!iW || !uniform) {
         res[0] = res[1] = res[2] = res[3] = NAN;
+        free(iW);
         return;
     }
     for (i = 0; i < n; i++) iW[i] = 1.0 / W[i];
+    pivots(n, W, par, iW + n, iW + 2 * n, &r.dgL);
     r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.iW = iW; r.pcr = pcr; r.pd = pd; r.par = par;
-    r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.lo = lo; r.di = di;
-    r.up = up; r.rr = rr; r.prev = NULL;
+    r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.di = di; r.rr = rr;
+    r.ip0 = iW + n; r.ipI = iW + 2 * n; r.prev = NULL;
     res[3] = relax_direct(&r, tiny, maxit, &res[0], &res[1], &res[2]);
     free(iW);
 }
@@ -914,7 +938,8 @@ static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double 
         ws.prev = c->kinetic ? c->prev : NULL;
         ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.iW = c->iW; ws.pcr = c->pcr; ws.pd = c->pd;
         ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
-        ws.q0 = c->q0; ws.lo = c->lo; ws.di = c->di; ws.up = c->up; ws.rr = c->rr;
+        ws.q0 = c->q0; ws.di = c->di; ws.rr = c->rr;
+        ws.ip0 = c->ip0; ws.ipI = c->ipI; ws.dgL = c->dgL;
         nsub = relax_direct(&ws, 1e-9 * c->pscale, c->maxit, &Wsl, &Wjv, &dEs);
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs;
         for (j = 0; j < n; j++)

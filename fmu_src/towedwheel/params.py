@@ -482,16 +482,18 @@ class SolverOptions:
     """
 
     n: float = _p("1", "number of mesh points on the contact patch [-a, a]",
-                  Range(10.0, 20000.0), 100)
+                  Range(10.0, 20000.0), 150)
     scheme: str = field(default="fast", metadata={
         "description": "time-stepping scheme: 'fast' (default) or 'reference' (paper)"})
     sliding: bool = field(default=True, metadata={
         "description": "partial sliding in the contact patch, eqs. (18)-(22)"})
-    sliding_rule: str = field(default="paper", metadata={
-        "description": "when a node slides: 'paper' (every node starts a step sticking and "
-                       "slides when |p_req| > p_cr, the paper's section 4), 'kinetic' (a "
-                       "node that slid in the step before keeps sliding while |p_req| > "
-                       "p_d in the same direction; docs/nonlinear_model.md)"})
+    sliding_rule: str = field(default="kinetic", metadata={
+        "description": "when a node slides: 'kinetic' (default: a node that slid in the "
+                       "step before keeps sliding while its required force p_req exceeds "
+                       "p_d in the same direction, the others slide when it exceeds p_cr), "
+                       "'paper' (every node starts a step sticking and slides when p_req "
+                       "exceeds p_cr, the paper's section 4; it converges to another limit "
+                       "as dt -> 0: docs/nonlinear_model.md)"})
     dt: float = _p("s", "time step override (0: the scheme's default)", nonnegative(1.0), 0.0)
     dt_max: float = _p("s", "largest time step (used when v is small or zero)",
                        positive(1.0), 5e-3)
