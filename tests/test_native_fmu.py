@@ -483,7 +483,7 @@ def test_fixed_parameter_after_initialisation_is_error(native_dir):
     assert any("parameter 'k' is fixed" in m for _, m in log.messages)
     with pytest.raises(FMICallException):
         fmu.setInteger([vr["n"]], [50])
-    assert fmu.getInteger([vr["n"]])[0] == 100
+    assert fmu.getInteger([vr["n"]])[0] == SolverOptions().n     # the default, unchanged
     fmu.doStep(0.0, 1e-3)                                       # still usable
     _close(fmu)
 

@@ -4,7 +4,9 @@ The fast scheme, 60 s, with and without sliding (about 1 s each), and its agreem
 the paper's reference scheme (a few seconds).  The tight pins of these numbers (stored
 references, convergence bands) are in test_pinned_physics.py."""
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +17,9 @@ from towedwheel.params import SolverOptions, TowedWheelParams
 
 M = TowedWheelParams()
 FIG5 = dict(psi0=0.0, psidot0=-2.0)
+# the converged values (n = 1600) of benchmarks/study_convergence.py
+FINE_M = json.loads((Path(__file__).resolve().parent / "reference" / "pinned_physics.json")
+                    .read_text())["cases"]["M"]["finest"]
 
 
 @pytest.fixture(scope="module")
@@ -46,9 +51,10 @@ def test_with_sliding_micro_shimmy(runs):
     r = runs[True]
     a = r.summary["amplitude_rad"]
     assert 1e-3 < a < 0.016                            # paper: below 0.016 rad, not decayed
-    # converged 0.01499 rad (n = 1600); the default mesh is within 1.4 % (pinned tightly
-    # in test_pinned_physics.py)
-    assert abs(a / 0.014991 - 1) < 0.014
+    # issue 12: within 2 % of the converged value (n = 1600, tests/reference; measured
+    # -1.0 % at the default n = 150; pinned tightly in test_pinned_physics.py)
+    assert abs(a / FINE_M["amplitude_rad"] - 1) < 0.02
+    assert abs(r.summary["mean_slip_power_w"] / FINE_M["mean_slip_power_w"] - 1) < 0.02
     assert r.summary["growth_rate_per_s"] is None      # no exponential growth phase:
     # sliding caps the amplitude during the first oscillations
     assert r.summary["mean_slip_power_w"] > 0          # micro-slips dissipate

@@ -3,8 +3,8 @@ bands as tight as the numerics allow, so that a wrong coefficient makes a test f
 
 Three kinds of check, each with its tolerance next to it:
 
-1. **Stored references at the tests' mesh** (n = 100, the default; fast scheme, default
-   step).  ``tests/reference/pinned_physics.json`` holds the values that
+1. **Stored references at the tests' mesh** (the default n = 150; fast scheme, default
+   step and sliding rule).  ``tests/reference/pinned_physics.json`` holds the values that
    ``benchmarks/study_convergence.py --write-reference`` measured.  The runs end on a
    stable periodic orbit (micro-shimmy) or a stable large orbit, which forgets
    round-off; what is left is the round-off of the 12 s / 20 s window statistics and of
@@ -13,7 +13,7 @@ Three kinds of check, each with its tolerance next to it:
    moves the amplitude by 16 %).
 2. **Convergence under refinement**, against the finest mesh of the same study
    (n = 1600): the default mesh lies within its measured discretisation error (a margin
-   of 1.5 over the error measured by the study), and n = 200 is closer than n = 100.
+   of 1.5 over the error measured by the study), and twice the default n is closer.
 3. **The paper's bounds** (amplitude below 0.016 rad, spectral peak near f_n and lower
    with sliding): kept, but never the only check.
 
@@ -59,7 +59,16 @@ def run_case(name: str, n: int) -> dict:
 _RUNS: dict = {}
 
 
-def run(name: str, n: int = 100) -> dict:
+DEFAULT_N = SolverOptions().n
+
+
+def test_references_are_for_the_default_mesh():
+    """The stored references were measured at today's default n (regenerate them with
+    benchmarks/study_convergence.py --write-reference when the default changes)."""
+    assert all(c["default_n"] == DEFAULT_N for c in CASES.values())
+
+
+def run(name: str, n: int = DEFAULT_N) -> dict:
     if (name, n) not in _RUNS:
         _RUNS[name, n] = run_case(name, n)
     return _RUNS[name, n]
@@ -84,23 +93,23 @@ def test_default_mesh_matches_stored_reference(case):
 
 # -- 2. convergence under refinement ----------------------------------------------------
 
-# Discretisation error of the default mesh (n = 100) against n = 1600, as measured by the
+# Discretisation error of the default mesh (n = 150) against n = 1600, as measured by the
 # study (docs/testing.md has the table); the band is 1.5 times that, so a test fails when
 # the default mesh drifts from the converged answer by half as much again.
 CONV_BANDS = {
-    # case: {quantity: relative band}, each 1.5 x the measured error at n = 100
-    "M": {"amplitude_rad": 0.014,         # measured -0.88 % (not monotone: +0.5 % at 400)
-          "frequency_hz": 0.003,          # +0.19 %
-          "mean_slip_power_w": 0.11,      # -7.1 %
-          "W_slip_J": 0.085},             # -5.6 %
-    "M_no_sliding": {"amplitude_rad": 2e-4,     # -0.01 %
-                     "frequency_hz": 7e-5},     # +0.004 %
-    "rig_v0.60": {"amplitude_rad": 0.007,       # +0.43 %
-                  "frequency_hz": 0.002,        # +0.12 %
-                  "mean_slip_power_w": 0.085},  # -5.5 %
-    "rig_v0.40": {"amplitude_rad": 0.065,       # -4.1 %
-                  "frequency_hz": 0.0045,       # +0.29 %
-                  "mean_slip_power_w": 0.25},   # -16.7 %
+    # case: {quantity: relative band}, each 1.5 x the measured error at n = 150
+    "M": {"amplitude_rad": 0.016,         # measured -1.01 %
+          "frequency_hz": 0.002,          # +0.13 %
+          "mean_slip_power_w": 0.013,     # -0.82 %
+          "W_slip_J": 0.013},             # -0.83 %
+    "M_no_sliding": {"amplitude_rad": 1e-4,     # -0.005 %
+                     "frequency_hz": 3e-5},     # +0.0015 %
+    "rig_v0.60": {"amplitude_rad": 0.0095,      # -0.63 %
+                  "frequency_hz": 0.0012,       # +0.08 %
+                  "mean_slip_power_w": 0.02},   # -1.32 %
+    "rig_v0.40": {"amplitude_rad": 0.052,       # -3.45 % (below the island: the large
+                  "frequency_hz": 0.0028,       # +0.18 %  orbit converges more slowly)
+                  "mean_slip_power_w": 0.093},  # -6.19 %
 }
 
 
@@ -112,14 +121,17 @@ def test_default_mesh_within_its_discretisation_error(case):
         assert abs(got[k] / fine[k] - 1.0) < band, (k, got[k], fine[k])
 
 
-@pytest.mark.parametrize("case", ["M", "rig_v0.60", "rig_v0.40"])
-def test_error_falls_under_refinement(case):
-    """n = 200 is closer to the converged slip power and frequency than n = 100."""
+@pytest.mark.parametrize("case, factor", [("M", 2), ("rig_v0.60", 4), ("rig_v0.40", 2)])
+def test_error_falls_under_refinement(case, factor):
+    """A finer mesh is closer to the converged slip power and frequency than the default,
+    and its energy residual is smaller.  At the rig at 0.6 m/s the slip power converges
+    with an oscillation (study: -1.3, -2.3, -0.7 % at n = 150, 200, 400; -1.8 % at 300), so
+    the finer mesh there is 4 n."""
     fine = CASES[case]["finest"]
-    e100, e200 = run(case, 100), run(case, 200)
+    e1, e2 = run(case, DEFAULT_N), run(case, factor * DEFAULT_N)
     for k in ("mean_slip_power_w", "frequency_hz"):
-        assert abs(e200[k] - fine[k]) < abs(e100[k] - fine[k]), k
-    assert e200["energy_residual"] < e100["energy_residual"]
+        assert abs(e2[k] - fine[k]) < abs(e1[k] - fine[k]), k
+    assert e2["energy_residual"] < e1["energy_residual"]
 
 
 # -- 3. the paper's statements at M (Fig. 5) ---------------------------------------------

@@ -141,7 +141,8 @@ def test_sweep_reaches_the_slip_power_of_a_run_started_at_that_speed():
     """Rig, n = 100: 0.1 m/s, a ramp to 0.6 m/s (inside the island: one attracting
     orbit), held to 60 s, against a run at 0.6 m/s from the start.  Measured (docs/
     bifurcation.md): slip power 0.11773 vs 0.11751 W (+0.19 %), amplitude 0.0091432 vs
-    0.0091450 rad; with the former step kept from 0.1 m/s (Courant 6): 0.0839 W."""
+    0.0091450 rad with the paper's sliding rule; with the former step kept from 0.1 m/s
+    (Courant 6) 5.5 % off under the kinetic rule (29 % under the paper's)."""
     ramp = lambda t: 0.1 if t < 1.0 else min(0.6, 0.1 + 0.5 * (t - 1.0))
     P_r, A_r, c_r = _rig_run(ramp, 2.0, 60.0, SolverOptions(n=100))
     P_c, A_c, c_c = _rig_run(lambda t: 0.6, 0.0, 60.0, SolverOptions(n=100))
@@ -153,9 +154,11 @@ def test_sweep_reaches_the_slip_power_of_a_run_started_at_that_speed():
     # 0.1 %: the amplitude has settled to 2e-4 relative at 60 s (measured)
     assert abs(A_r / A_c - 1.0) < 1e-3
     # the former behaviour (dt kept from 0.1 m/s) fails the 1 % band: the test can fail
+    # (measured 5.5 % with the kinetic sliding rule, which converges in dt; 29 % with the
+    # paper's rule)
     dt01 = 2 * load_params_rig().a / 99 / 0.1
     P_f, _, c_f = _rig_run(ramp, 2.0, 60.0, SolverOptions(n=100, dt=dt01))
-    assert c_f > 5.9 and abs(P_f / P_c - 1.0) > 0.2
+    assert c_f > 5.9 and abs(P_f / P_c - 1.0) > 0.03
 
 
 def test_state_saved_without_the_step_rule_is_a_clear_error():

@@ -467,6 +467,9 @@ def dump_params_toml(p, title: str = "") -> str:
 
 SCHEMES = ("fast", "reference")
 SLIDING_RULES = ("paper", "kinetic")
+# the default mesh: amplitude, frequency and mean slip power within 1.4 % of n = 1600 at
+# point M and at the rig (docs/testing.md; issue 12)
+DEFAULT_N = 150
 
 
 @dataclass(frozen=True)
@@ -482,7 +485,7 @@ class SolverOptions:
     """
 
     n: float = _p("1", "number of mesh points on the contact patch [-a, a]",
-                  Range(10.0, 20000.0), 150)
+                  Range(10.0, 20000.0), DEFAULT_N)
     scheme: str = field(default="fast", metadata={
         "description": "time-stepping scheme: 'fast' (default) or 'reference' (paper)"})
     sliding: bool = field(default=True, metadata={
@@ -666,7 +669,8 @@ class RigBifurcationSettings:
                        "supercritical Hopf point)", Range(0.001, 100.0), 0.70)
     v_to: float = _p("m/s", "end of the continuation range (below the fold)",
                      Range(0.001, 100.0), 0.30)
-    n: float = _p("1", "mesh points of the continuation and the sweeps", Range(10, 2000), 100)
+    n: float = _p("1", "mesh points of the continuation and the sweeps", Range(10, 2000),
+                  DEFAULT_N)
     max_points: float = _p("1", "largest number of continuation points", Range(3, 10000), 80)
     sweep_v_min: float = _p("m/s", "lowest speed of the sweeps", Range(0.001, 100.0), 0.30)
     sweep_v_max: float = _p("m/s", "highest speed of the sweeps", Range(0.001, 100.0), 0.80)
