@@ -12,6 +12,11 @@ an orbit found from a 60-s simulation, ten continuation steps through the fold f
 
 from __future__ import annotations
 
+import os
+
+# no BLAS threads spinning beside the timed runs (they took 11 % of a core here)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import sys
 import time

@@ -26,6 +26,11 @@ dist/TowedWheel.fmu with the numba kernels), warmed up once (numba compile exclu
 
 from __future__ import annotations
 
+import os
+
+# no BLAS threads spinning beside the timed runs (they took 11 % of a core here)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import os
 import re

@@ -22,6 +22,11 @@ where its explicit relaxation is 64 times dearer than at n = 100).  Takes ~15 mi
 
 from __future__ import annotations
 
+import os
+
+# no BLAS threads spinning beside the timed runs (they took 11 % of a core here)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import sys
 import time

@@ -10,6 +10,11 @@ neither configuration pays the compilation.
 
 from __future__ import annotations
 
+import os
+
+# no BLAS threads spinning beside the timed runs (they took 11 % of a core here)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import shutil
 import sys

@@ -9,6 +9,11 @@ its wall time), measured in the same run, plus the ratio of the two.
 
 from __future__ import annotations
 
+import os
+
+# no BLAS threads spinning beside the timed runs (they took 11 % of a core here)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import sys
 import time

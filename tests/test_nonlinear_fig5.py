@@ -112,16 +112,17 @@ def _reference_on_fast_orbit(n, t_start=36.0, t_run=4.0, window=2.0, relax_tol=1
 
 
 def test_reference_with_sliding_agrees_with_fast():
-    """Both schemes on the micro-shimmy orbit at M with sliding (n = 100), 4 s from the
-    fast scheme's state at 36 s, last 2 s (4 periods).  Measured: amplitude 0.04 %,
-    frequency 0.09 %, mean slip power 4.6 % apart.  Bands: 0.5 % and 0.3 % (the
-    schemes' difference on the settled 12 s window was 0.16 % and 0.08 %, plus the short
-    window), slip power 8 % (the fast scheme's slip-power error at n = 100 is 7 %, the
-    reference's explicit relaxation resolves the slip zones differently)."""
+    """Both schemes on the micro-shimmy orbit at M with sliding (n = 100, the kinetic
+    rule), 4 s from the fast scheme's state at 36 s, last 2 s (4 periods).  Measured:
+    amplitude 0.04 %, frequency 0.14 %, mean slip power 0.34 % apart (with the paper's
+    rule and the jump's loss counted as viscous the slip powers were 4.6 % apart).
+    Bands: 0.5 % and 0.3 % (the schemes' difference on the settled 12 s window, plus
+    the short window), slip power 1 % (three times the measured difference: the direct
+    and the explicit relaxation split the dissipation the same way)."""
     out = _reference_on_fast_orbit(100)
     (a_ref, f_ref, p_ref), (a, f, p) = out["reference"], out["fast"]
     assert abs(a - a_ref) < 5e-3 * a_ref and abs(f - f_ref) < 3e-3 * f_ref
-    assert abs(p - p_ref) < 0.08 * p_ref
+    assert abs(p - p_ref) < 0.01 * p_ref
 
 
 def test_schemes_agree_under_hitch_motion():

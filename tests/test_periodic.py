@@ -2,8 +2,9 @@
 (issue 12): against long simulations (the orbit is the attractor's period; an unstable
 orbit separates decay from growth), the linear island of (14), and the FMU sweeps.
 
-Short versions: one orbit at n = 100, the fold bracket on a coarse mesh (n = 50), a
-three-point CLI continuation; the full branch is ``scenario run rig_bifurcation``.
+Short versions: one orbit at n = 100, the fold bracket on a coarse mesh (n = 100, below
+the default 150), a three-point CLI continuation; the full branch is ``scenario run
+rig_bifurcation``.
 """
 
 import json
@@ -90,9 +91,11 @@ def test_largest_floquet_multiplier_is_the_simulated_rate_of_approach():
 
 @pytest.fixture(scope="module")
 def coarse_branch():
-    """n = 50: the stable orbit at 0.40 m/s (large disturbance), continued down through
-    the fold and back along the unstable branch for a few points."""
-    opts = SolverOptions(n=50)
+    """n = 100: the stable orbit at 0.40 m/s (large disturbance), continued down through
+    the fold and back along the unstable branch for a few points.  (At n = 50 the kinetic
+    rule's return map is too rough near the fold: the shift multiplier is 1 +- 0.03 there,
+    as far from 1 as the critical one, and the stability verdict flips point by point.)"""
+    opts = SolverOptions(n=100)
     start = find_orbit(RIG.replace(v=0.40), opts, psidot0=-0.5, t_settle=40.0)
     pts = continue_branch(start, direction=-1.0, ds=0.04, ds_max=0.2, p_min=0.3,
                           p_max=0.8, max_points=40, stop_amplitude=5e-3, options=opts)
@@ -107,7 +110,8 @@ def test_fold_bracketed_on_a_coarse_mesh(coarse_branch):
     A = np.array([c.orbit.amplitude_rad for c in pts])
     fold = fold_from_branch(v, A, "min")
     # the fold lies below the linear island (0.437 m/s) and above 0.33 m/s (n = 100:
-    # 0.366 m/s, docs/bifurcation.md); it is passed: the branch turns back up in v
+    # 0.3710 m/s by bisection, docs/bifurcation.md); it is passed: the branch turns back
+    # up in v
     assert fold is not None and 0.33 < fold < 0.42
     assert v[-1] > fold + 0.005
     # stable before the fold, unstable after it (largest multiplier above 1); right at
@@ -131,7 +135,7 @@ def test_unstable_orbit_separates_decay_from_the_stable_orbit(coarse_branch):
     p = o.params
     amps = []
     for f in (1.1, 0.9):
-        s = make_solver(p, SolverOptions(n=50), psi0=f * o.psi0, q0=f * o.q0)
+        s = make_solver(p, SolverOptions(n=100), psi0=f * o.psi0, q0=f * o.q0)
         s.run(int(round(60.0 / s.dt)))
         _, vals = _maxima(s, 3.0)
         amps.append(float(np.max(np.abs(vals))) if len(vals) else 0.0)

@@ -46,8 +46,16 @@ MUTATIONS = [
          new="+ k * sig * sig * om * (qN - q0) + b * sig * sig * om * (wR - wL)"),
     dict(id="c_stick_slip", what="C core: stick/slip switch at the dynamic instead of the "
                                  "static friction limit (p_req > p_d instead of p_cr)",
-         file=C, old="if (fabs(preq) > r->pcr[i] + tiny) {",
-         new="if (fabs(preq) > r->pd[i] + tiny) {"),
+         file=C, old="        return r->pd[i];\n    return r->pcr[i];",
+         new="        return r->pd[i];\n    return r->pd[i];"),
+    dict(id="c_kinetic_rule", what="C core: the kinetic sliding rule lost (a node that slid "
+                                   "in the step before needs p_cr again: the paper's rule)",
+         file=C, old="if (r->prev && r->prev[i] != 0.0 && (r->prev[i] > 0.0) == (preq > 0.0))",
+         new="if (0 && r->prev)"),
+    dict(id="c_slip_split", what="C core: the jump's loss 1/2 D^T H D booked as viscous "
+                                 "instead of slip",
+         file=C, old="    *Wsl += sw + 0.5 * qh;\n    *Wjv += sd;",
+         new="    *Wsl += sw;\n    *Wjv += sd + 0.5 * qh;"),
     dict(id="c_relax_damping", what="C core: the relaxation step (20) without the damping "
                                     "term b Dq",
          file=C, old="rhs_i = W[i] * (r->sgn[i] * r->pd[i] - b * r->Dq[i]);",
