@@ -136,3 +136,41 @@ def test_towing_vehicle_fmu_equals_the_model(tmp_path):
     # from 1 ms), so the RK4 steps differ in the last bits: 8e-16 rad measured
     for k in ("psi_c", "v_hitch_x", "a_hitch_y"):
         assert np.max(np.abs(r[k][1:] - ref[k])) < 1e-12, k
+
+
+def _stop_after_turn(c_vlow):
+    """Turn by 0.5 rad at 0.3 m/s, brake at 1 m/s^2 from 10 s: times, hitch speed, U."""
+    c = PlanarCarParams(manoeuvre=1, U0=0.3, delta0=0.6, turn_start=0.3, turn_angle=0.5,
+                        brake_start=10.0, brake_decel=1.0, h_max=1e-2, c_vlow=c_vlow)
+    car = PlanarCar(c)
+    rows = []
+    for _ in range(1500):
+        car.step(0.01)
+        rows.append((car.t, math.hypot(car.out["v_hitch_x"], car.out["v_hitch_y"]),
+                     car.out["U"]))
+    return np.array(rows).T
+
+
+def test_low_speed_damping_stops_the_standstill_sway():
+    """At U = 0 the relaxed axles are undamped springs C_alpha/sigma; the low-speed damping
+    (planar.py header) makes the sway after a stop decay, and is off above v_low."""
+    t, sp0, U0 = _stop_after_turn(0.0)
+    t, sp, U = _stop_after_turn(PlanarCarParams().c_vlow)
+    fast = U0 >= PlanarCarParams().v_low
+    i_slow = int(np.argmax(~fast))
+    # above v_low the two runs are the same model: identical to the last bit
+    assert np.array_equal(sp[:i_slow], sp0[:i_slow])
+    ts = t[np.argmax((U == 0.0) & (t > 10.0))]
+    late = t > ts + 1.0
+    print("stop at", ts, "s; max hitch speed 1 s after it: undamped", sp0[late].max(),
+          "damped", sp[late].max())
+    # undamped: the sway keeps its amplitude (measured 3.9e-2 m/s to the end, 4 s on)
+    assert sp0[t > ts + 3.0].max() > 1e-2
+    # damped: below 1 um/s one second after the stop (measured 1.9e-8 m/s; the slowest
+    # mode of the near-critically damped axles decays at ~20/s, so 1 s is > e^-15 of the
+    # 3.5e-3 m/s at the stop)
+    assert sp[late].max() < 1e-6
+    with pytest.raises(ParameterError, match="c_vlow"):
+        PlanarCar(PlanarCarParams(c_vlow=1e6, h_max=1e-2))   # RK4 cannot resolve it
+    with pytest.raises(ParameterError, match="c_vlow"):
+        PlanarCarParams(c_vlow=-1.0)

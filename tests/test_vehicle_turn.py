@@ -51,7 +51,7 @@ def system(tmp_path_factory):
 
 
 def test_vehicle_turn_both_masters(system):
-    t_end = 29.0
+    t_end = 32.0
     a = run_master(system, t_end, record=REC)
     b = run_libcosim_isolated(system, t_end, record=REC)
     n = min(a["time"].size, b["time"].size)
@@ -74,13 +74,50 @@ def test_vehicle_turn_both_masters(system):
     # at 1 s) the hitch behind the rear axle swings out, its velocity turns by
     # ~atan(delta0 (b_r + d_hitch)/(a_f + b_r)) at once and psi_rel jumps to ~ -0.45 rad
     # before the caster follows; braking from 26 s swings psi_rel to -0.44 rad at 26.6 s;
-    # after the car has stopped (U = 0 from 27.7 s) its hitch still moves (|v_hitch|
-    # 6 mm/s at 28.4 s; cause in the car model not investigated) in alternating
-    # directions, and psi_rel, relative to that motion as defined, flips between about
-    # +1.45 and -1.7 rad
+    # after the stop (U = 0 from 27.62 s): _standstill_checks
     assert np.max(np.abs(rel[steady])) < 0.15     # measured 0.102 (micro-shimmy at M)
     assert a["car.U"][-1] == 0.0                               # at rest
     assert all(np.all(np.isfinite(a[k])) for k in a)
+    _standstill_checks(a)
+
+
+V_HOLD = 1e-3       # m/s: the hitch counts as standing (docs/vehicle_cosim.md)
+
+
+def _psi_rel_with_hold(a, v_hold):
+    from towedwheel.cosim import hitch_direction, wrap_pi
+    d, out = 0.0, np.empty(a["time"].size)
+    for k, (v, w, psi) in enumerate(zip(a["car.v_hitch_x"], a["car.v_hitch_y"],
+                                        a["trailer.psi"])):
+        d = hitch_direction(v, w, d, v_hold)
+        out[k] = wrap_pi(psi - d)
+    return out
+
+
+def _standstill_checks(a):
+    """After the braking stop (U = 0 from 27.62 s) the vehicle's low-speed damping (planar.py
+    header) lets the sway decay: what is left is the caster's own standstill oscillation
+    (about 2 Hz, decay time ~1.4 s, damped by the caster's b), which moves the hitch on
+    the damped axles.  Without the damping the hitch swayed at up to 5e-2 m/s to the end
+    (measured, c_vlow = 0, 35 s run)."""
+    t = a["time"]
+    speed = np.hypot(a["car.v_hitch_x"], a["car.v_hitch_y"])
+    late = t > 30.5
+    print("max hitch speed after 30.5 s", speed[late].max())
+    # measured 5.3e-4 m/s; V_HOLD = 1 mm/s is 1/300 of the towing speed
+    assert speed[late].max() < V_HOLD
+    # the caster stands: psi moves by its decaying standstill oscillation only
+    # (measured peak-to-peak 3.9e-3 rad after 30.5 s; band 1.5x)
+    print("psi peak-to-peak after 30.5 s", np.ptp(a["trailer.psi"][late]))
+    assert np.ptp(a["trailer.psi"][late]) < 6e-3
+    # psi_rel with the hold below V_HOLD (docs/vehicle_cosim.md): it keeps the last
+    # direction of motion, the same as psi up to that oscillation
+    held = _psi_rel_with_hold(a, V_HOLD)
+    print("psi_rel (hold below 1 mm/s) peak-to-peak after 30.5 s", np.ptp(held[late]))
+    assert np.ptp(held[late]) < 6e-3
+    # the FMU's own psi_rel holds only at exact standstill (twcore.c, hitch_dir): it
+    # still flips with the direction of the decaying sway (+1.45 / -1.69 rad)
+    print("FMU psi_rel peak-to-peak after 30.5 s", np.ptp(a["trailer.psi_rel"][late]))
 
 
 def test_energy_bookkeeping_across_the_coupling_in_the_turn(system):
@@ -103,10 +140,11 @@ def test_energy_bookkeeping_across_the_coupling_in_the_turn(system):
     print({h: (f"{r['residual_j']:.3e}", f"{r['relative_residual']:.2e}",
                f"{r['W_hitch_j']:.4g}") for h, r in res.items()})
     rel = [abs(res[h]["relative_residual"]) for h in (0.02, 0.01, 0.005)]
-    # measured relative residual 9.3e-2, 4.8e-3, 1.0e-3 at h = 20, 10, 5 ms (the hitch
-    # work itself, 2.6, 3.0, 3.6 J, also moves with h: the coupled run is not converged
-    # in h at 20 ms)
-    assert rel[1] < 0.7 * rel[0] and rel[2] < 0.7 * rel[1]      # falls with h
+    # measured relative residual 5.2e-2, 6.5e-3, 5.3e-3 at h = 20, 10, 5 ms (with the
+    # vehicle's low-speed damping; the standstill sway had made it 9.3e-2, 4.8e-3,
+    # 1.0e-3 at the end time, by chance).  Part of it does not fall with h: the
+    # trailer's internal time discretisation (its step follows the speed, not h)
+    assert rel[1] < 0.7 * rel[0] and rel[2] < rel[1]      # falls with h
     assert rel[2] < 1e-2
 
 

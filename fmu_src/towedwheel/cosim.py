@@ -62,8 +62,14 @@ def wrap_pi(x: float) -> float:
     return r + 2.0 * math.pi if r <= -math.pi else r
 
 
-def hitch_direction(v: float, w: float, prev: float) -> float:
-    """Direction of the hitch velocity (v, w) in the ground frame; prev at standstill."""
+def hitch_direction(v: float, w: float, prev: float, v_hold: float = 0.0) -> float:
+    """Direction of the hitch velocity (v, w) in the ground frame; prev at standstill.
+
+    ``v_hold`` (m/s): the speed below which the hitch counts as standing (prev kept).  The
+    FMUs use 0 (exact standstill only); docs/vehicle_cosim.md proposes 1 mm/s, so that a
+    decaying sway after a stop does not flip psi_rel."""
+    if v_hold > 0.0:
+        return math.atan2(w, v) if math.hypot(v, w) >= v_hold else prev
     return math.atan2(w, v) if (v != 0.0 or w != 0.0) else prev
 
 

@@ -932,6 +932,11 @@ class PlanarCarParams:
     mf_E: float = _p("1", "Magic Formula curvature factor E", Range(-10.0, 1.0), 0.0)
     sigma_alpha: float = _p("m", "relaxation length of the axles' slip angles",
                             positive(10.0), 0.5)
+    c_vlow: float = _p("N s/m", "low-speed damping of each axle's lateral slip velocity "
+                       "at standstill (faded out by |U| = v_low; 0: none)", nonnegative(1e6),
+                       2.0e4)
+    v_low: float = _p("m/s", "forward speed above which the low-speed damping is off",
+                      positive(10.0), 0.1)
     d_hitch: float = _p("m", "distance from the rear axle back to the hitch point",
                         nonnegative(10.0), 0.9)
     U0: float = _p("m/s", "initial forward speed (0: start from rest)", nonnegative(100.0), 0.6)

@@ -10,10 +10,11 @@ and the hitch, the caster angle in the ground frame and relative to the hitch ve
 the hitch force and the micro-slip power, the agreement of the masters and the energy
 bookkeeping across the hitch (hitch work = W_tow + dG, docs/vehicle_cosim.md).
 
-After the stop the vehicle sways on its undamped axle springs (planar.py, known
-limitation); the hitch then moves at mm/s in alternating directions and psi_rel, the
-caster angle relative to that motion, flips.  The summary's ``max_abs_psi_rel_moving_rad``
-covers the time the vehicle moves (U > 1 mm/s).
+After the stop the vehicle's low-speed damping (planar.py) lets its sway decay; the
+caster's own standstill oscillation moves the hitch at a decaying speed (below 1 mm/s
+about 3 s after the stop), and psi_rel, relative to that creep as the FMU defines it,
+still flips (the proposed hold below 1 mm/s: docs/vehicle_cosim.md).  The summary's
+``max_abs_psi_rel_moving_rad`` covers the time the vehicle moves (U > 1 mm/s).
 """
 
 from __future__ import annotations

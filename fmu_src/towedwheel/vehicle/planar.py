@@ -35,10 +35,26 @@ acceleration (the outputs for TowedWheel's hitch inputs) are
 
 from the state and its derivative at the same instant (a consistent pair).
 
-Known limitation: at standstill the relaxed axles act as undamped lateral springs (the
-relaxation has no damping when U = 0), so after a stop the vehicle can keep swaying on
-them (hitch speeds of mm/s); a low-speed damping of the slip (e.g. Pacejka's) would
-remove it.
+Low-speed damping (the practice of MF-Tyre/MF-Swift, Pacejka, *Tire and Vehicle
+Dynamics*, the low-speed treatment of the transient slip; the VXLOW of tyre property
+files): at U = 0 the relaxation reduces to sigma alpha' = -v_slip, so each axle is an
+undamped lateral spring
+of stiffness C_alpha/sigma (160 kN/m front with the defaults), and after a stop the car
+sways on it for ever (a 4 cm/s hitch sway measured without damping).  A viscous term on
+the axle's lateral slip velocity v_slip (v_f front, V - b r rear), faded out with speed,
+removes it:
+
+    F_y = F_MF(alpha) - c_low(U) v_slip,
+    c_low(U) = c_vlow (1 + cos(pi |U|/v_low))/2 for |U| < v_low,  0 for |U| >= v_low.
+
+Above v_low the model is exactly the undamped one (results at speed unchanged, bit for
+bit); at rest each axle is a Kelvin-Voigt element (spring C_alpha/sigma parallel to
+c_vlow), so it still holds a steady side force.  Default c_vlow = 2e4 N s/m: about the
+critical damping 2 sqrt(m_axle C_alpha/sigma) of each axle's share of the mass on its
+standstill spring (21.9e3 front, 19.9e3 N s/m rear); v_low = 0.1 m/s as the VXLOW of
+low-speed tyre property files, below the walking speeds of the scenarios (point M:
+0.2978 m/s).  Range: 0 <= c_vlow <= 1e6 N s/m, and RK4 must resolve the damper
+(``h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) <= 1.0``, checked at construction).
 
 Time stepping: classical RK4 with the inputs held over the step, sub-steps no longer
 than ``h_max``.  Manoeuvres (``PlanarCarParams.manoeuvre``): 0, steering and drive from
@@ -85,6 +101,13 @@ class PlanarCar:
     def __init__(self, c: PlanarCarParams, t0: float = 0.0):
         self.c = c
         L = c.a_f + c.b_r
+        # the damper's decay rate times the sub-step: RK4 is stable to 2.78, accurate to ~1
+        stiff = c.h_max * c.c_vlow * (1.0 / c.m_car + max(c.a_f, c.b_r) ** 2 / c.I_z)
+        if stiff > 1.0:
+            raise ParameterError(
+                f"c_vlow = {c.c_vlow:g} N s/m is too stiff for h_max = {c.h_max:g} s: "
+                f"h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) = {stiff:.3g} must be <= 1 "
+                f"(lower c_vlow or h_max)")
         self.Fzf = c.m_car * G * c.b_r / L
         self.Fzr = c.m_car * G * c.a_f / L
         self.s = np.zeros(8)
@@ -125,6 +148,13 @@ class PlanarCar:
         if self.phase == 2 and self.t - self.t0 >= c.brake_start:
             self.phase = 3
 
+    def low_speed_damping(self, U: float) -> float:
+        """c_vlow (1 + cos(pi |U|/v_low))/2 below v_low, 0 above (N s/m)."""
+        c = self.c
+        if c.c_vlow == 0.0 or abs(U) >= c.v_low:
+            return 0.0
+        return 0.5 * c.c_vlow * (1.0 + math.cos(math.pi * abs(U) / c.v_low))
+
     def rates(self, s: np.ndarray, delta: float, a_cmd: float, Fhx_g: float,
               Fhy_g: float) -> tuple[np.ndarray, dict[str, float]]:
         """ds/dt and the forces, inputs held (hitch forces: TowedWheel's, ground frame)."""
@@ -137,8 +167,14 @@ class PlanarCar:
         # the trailer's force on the car, in the car frame
         Fhx = -(cp * Fhx_g + sp * Fhy_g)
         Fhy = -(-sp * Fhx_g + cp * Fhy_g)
-        Fyf = float(magic_formula(af, c.C_f, c.mu, self.Fzf, c.mf_C, c.mf_E))
-        Fyr = float(magic_formula(ar, c.C_r, c.mu, self.Fzr, c.mf_C, c.mf_E))
+        uf = U * cd + (V + c.a_f * r) * sd
+        vf = -U * sd + (V + c.a_f * r) * cd
+        vr = V - c.b_r * r
+        # low-speed damping of the slip velocity (module docstring): the relaxed axle is
+        # an undamped spring C/sigma at U = 0
+        cl = self.low_speed_damping(U)
+        Fyf = float(magic_formula(af, c.C_f, c.mu, self.Fzf, c.mf_C, c.mf_E)) - cl * vf
+        Fyr = float(magic_formula(ar, c.C_r, c.mu, self.Fzr, c.mf_C, c.mf_E)) - cl * vr
         Fx = c.m_car * a_cmd
         d = c.b_r + c.d_hitch
         FX = Fx - Fyf * sd + Fhx
@@ -147,10 +183,8 @@ class PlanarCar:
             dU = 0.0               # braking holds the car at rest; it does not reverse
         dV = (Fyf * cd + Fyr + Fhy) / c.m_car - U * r
         dr = (c.a_f * Fyf * cd - c.b_r * Fyr - d * Fhy) / c.I_z
-        uf = U * cd + (V + c.a_f * r) * sd
-        vf = -U * sd + (V + c.a_f * r) * cd
         daf = (-vf - abs(uf) * af) / c.sigma_alpha
-        dar = (-(V - c.b_r * r) - abs(U) * ar) / c.sigma_alpha
+        dar = (-vr - abs(U) * ar) / c.sigma_alpha
         dX = U * cp - V * sp
         dY = U * sp + V * cp
         ds = np.array([dX, dY, r, dU, dV, dr, daf, dar])
