@@ -58,7 +58,8 @@ def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end
     """Speeds in the given order in one FMU instance, the state carried from speed to speed.
 
     ``kick_w`` (m/s): a lateral hitch velocity w held over the first communication step
-    of every speed (a small kick, the rig's ever-present disturbance), so that a sweep
+    of every speed, with the matching acceleration (+kick_w/h over that step, -kick_w/h
+    over the next: a consistent pair; a small kick, the rig's ever-present disturbance), so that a sweep
     on stable rolling does not decay to a state of 1e-200 rad that no instability can
     lift within a run; 0: none.  The internal step follows the speed (the core
     re-chooses dt at every speed change), so every speed runs at its own resolution.
@@ -110,7 +111,16 @@ def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end
         times = np.empty(n)
         for i in range(n):
             if kick_w and i < 2:
-                fmu.setReal([vr["v_hitch_y"]], [float(kick_w) if i == 0 else 0.0])
+                # the kick as a consistent pair (docs/bifurcation.md, section 4): the
+                # hitch moves sideways by kick_w h, its velocity held at kick_w over
+                # step 0 and at 0 over step 1, the acceleration the mean over each step
+                # of that velocity's change, +kick_w/h then -kick_w/h (what the FMU's
+                # differentiate_velocity would compute from the velocities)
+                fmu.setReal([vr["v_hitch_y"], vr["a_hitch_y"]],
+                            [float(kick_w), float(kick_w) / h] if i == 0
+                            else [0.0, -float(kick_w) / h])
+            elif kick_w and i == 2:
+                fmu.setReal([vr["a_hitch_y"]], [0.0])
             fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
             t = t + h
             times[i] = t
