@@ -497,8 +497,10 @@ def update_readme(fmu: Path, readme: Path = HERE / "README.md") -> bool:
 
 def build_ssp(dest: Path, trailer: Path, car: Path) -> Path:
     """``dest/TowedWheelSystem.ssp``: the coupled vehicle system of
-    ``scenarios/vehicle/OspSystemStructure.xml`` (the one description of it) as an SSP 1.0
-    archive with the given trailer and car FMUs inside (``towedwheel.ssp``)."""
+    ``scenarios/vehicle/OspSystemStructure.xml`` (the one description of it: TowingVehicle
+    and the towed wheel, four hitch signals to the trailer, the hitch force back, the
+    parameter values) as an SSP 1.0 archive with the given trailer and vehicle FMUs
+    inside (``towedwheel.ssp``)."""
     sys.path.insert(0, str(SRC))
     from towedwheel.master import read_osp
     from towedwheel.ssp import write_ssp
@@ -522,19 +524,20 @@ def main(argv=None) -> int:
     ap.add_argument("--dest", default=str(HERE / "dist"), metavar="FOLDER",
                     help="folder to write the FMUs to (default: dist/ beside this script)")
     ap.add_argument("--car", action="store_true",
-                    help="also build TowingCar.fmu, the towing vehicle of the "
-                         "vehicle_lane_change scenario")
+                    help="also build TowingCar.fmu, the linear single-track towing car "
+                         "(constant speed, small heading angles)")
     ap.add_argument("--vehicle", action="store_true",
                     help="also build TowingVehicle.fmu, the nonlinear planar towing vehicle "
-                         "(any heading, drive and brake, start from rest)")
+                         "(any heading, drive and brake, start from rest) of the "
+                         "vehicle_turn and vehicle_lane_change scenarios")
     ap.add_argument("--tyres", action="store_true",
                     help="also build TyreModels.fmu, the benchmark's reference tyre models "
                          "behind the caster-wheel tyre interface (towedwheel "
                          "benchmark-tyres --fmu)")
     ap.add_argument("--ssp", action="store_true",
-                    help="also build TowingCar.fmu and write TowedWheelSystem.ssp, the "
-                         "car and the towed wheel (TowedWheelNative.fmu) coupled at the "
-                         "hitch as an SSP 1.0 archive (OSP libcosim loads it)")
+                    help="also build TowingVehicle.fmu and write TowedWheelSystem.ssp, "
+                         "the vehicle and the towed wheel (TowedWheelNative.fmu) coupled at "
+                         "the hitch as an SSP 1.0 archive (OSP libcosim loads it)")
     ap.add_argument("--readme", action="store_true",
                     help="for developers: also rewrite the FMU variable table in README.md")
     args = ap.parse_args(argv)
@@ -544,16 +547,16 @@ def main(argv=None) -> int:
     if args.readme:
         update_readme(fmu)
     print(fmu)
-    car = None
-    if args.car or args.ssp:
-        car = build(Path(args.dest), "TowingCar")
-        print(car)
+    if args.car:
+        print(build(Path(args.dest), "TowingCar"))
     if args.tyres:
         print(build(Path(args.dest), "TyreModels"))
-    if args.vehicle:
-        print(build(Path(args.dest), "TowingVehicle"))
+    vehicle = None
+    if args.vehicle or args.ssp:
+        vehicle = build(Path(args.dest), "TowingVehicle")
+        print(vehicle)
     if args.ssp:
-        print(build_ssp(Path(args.dest), native, car))
+        print(build_ssp(Path(args.dest), native, vehicle))
     return 0
 
 

@@ -30,6 +30,8 @@ _DESC = {"X": "position of the centre of mass along X", "Y": "position of the ce
          "mass along Y", "psi_c": "heading of the vehicle (any angle)",
          "U": "forward speed of the centre of mass (vehicle frame)",
          "V": "lateral speed of the centre of mass (vehicle frame)", "r": "yaw rate",
+         "X_hitch": "position of the hitch point along X",
+         "Y_hitch": "position of the hitch point along Y",
          "v_hitch_x": "hitch velocity along the ground X axis",
          "v_hitch_y": "hitch velocity along the ground Y axis",
          "a_hitch_x": "hitch acceleration along X", "a_hitch_y": "hitch acceleration along Y",

@@ -303,9 +303,11 @@ def test_master_reports_fmu_errors(dirs, tmp_path_factory):
     from towedwheel.scenarios.vehicle import system_for
     from towedwheel.params import VehicleLaneChangeSettings
 
+    import build_fmu
     d = Path(dirs["TowedWheel.fmu"]).parent
+    car = build_fmu.build(d, "TowingVehicle")       # the vehicle of the lane change
     sysm = system_for(0.6, VehicleLaneChangeSettings(), fmu=d / "TowedWheel.fmu",
-                      car_fmu=d / "TowingCar.fmu", h=1e-3)
+                      car_fmu=car, h=1e-3)
     with pytest.raises(FmuError) as e:
         run_master(sysm, 0.01, initial_overrides={"trailer": {"mu_d": 2.0}})
     assert "trailer FMU" in str(e.value) and "mu_d" in str(e.value)

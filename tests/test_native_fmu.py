@@ -537,7 +537,7 @@ def test_result_independent_of_communication_step(native_dir):
 # -- the rest of the project takes either FMU ------------------------------------------
 
 def test_scenario_runner_and_vehicle_master_either_fmu_same_results(native_fmu, tmp_path):
-    """The scenarios' fmpy runner and the vehicle master (fmpy Jacobi, towing car FMU)
+    """The scenarios' fmpy runner and the vehicle master (fmpy Jacobi, towing vehicle FMU)
     with TowedWheelNative.fmu or TowedWheel.fmu: the same numbers."""
     from towedwheel.master import run_master
     from towedwheel.params import VehicleLaneChangeSettings
@@ -551,7 +551,7 @@ def test_scenario_runner_and_vehicle_master_either_fmu_same_results(native_fmu, 
     b = run_fmu(unzipped(py_fmu), M, t_end=3.0, h=1e-3, psidot0=-2.0, outputs=names)
     for name in names:
         assert np.array_equal(a[name], b[name]), name
-    car = build_fmu.build(tmp_path, "TowingCar")
+    car = build_fmu.build(tmp_path, "TowingVehicle")
     rec = {"car": ["Y"], "trailer": ["psi", "F_hitch_y"]}
     s = VehicleLaneChangeSettings()
     runs = [run_master(system_for(0.6, s, fmu=f, car_fmu=car, h=1e-3), 2.0, record=rec)

@@ -1,6 +1,7 @@
-"""The coupled vehicle system as an SSP 1.0 archive (issue 13, item 4): written from the
-same description as OspSystemStructure.xml, loaded natively by OSP libcosim and read by
-the project's fmpy master, with the same results as the OSP file."""
+"""The coupled vehicle system as an SSP 1.0 archive (issue 13, item 4): the nonlinear
+TowingVehicle and TowedWheelNative, the four hitch signals and the hitch force back,
+written from the same description as OspSystemStructure.xml, loaded natively by OSP
+libcosim and read by the project's fmpy master, with the same results as the OSP file."""
 
 import sys
 import zipfile
@@ -11,7 +12,7 @@ import pytest
 
 pytestmark = pytest.mark.fmu
 ROOT = Path(__file__).resolve().parents[1]
-REC = {"car": ["Y", "w"], "trailer": ["psi", "F_hitch_y"]}
+REC = {"car": ["Y", "v_hitch_y"], "trailer": ["psi", "F_hitch_y"]}
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +21,7 @@ def built(tmp_path_factory):
     import build_fmu
     d = tmp_path_factory.mktemp("ssp")
     native = build_fmu.build_native(d)
-    car = build_fmu.build(d, "TowingCar")
+    car = build_fmu.build(d, "TowingVehicle")
     return build_fmu.build_ssp(d, native, car), native, car
 
 
@@ -36,12 +37,24 @@ def test_archive_layout_and_round_trip(built):
     back = read_ssp(ssp)
     assert back.initial == osp.initial and back.connections == osp.connections
     assert back.base_step == osp.base_step and back.start_time == osp.start_time
+    # the SSD names the four hitch signals and the force back, and the vehicle's and the
+    # trailer's parameter values
+    import xml.etree.ElementTree as ET
+    from towedwheel.ssp import NS
+    with zipfile.ZipFile(ssp) as z:
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+    conns = {(c.get("startElement"), c.get("startConnector"), c.get("endElement"),
+              c.get("endConnector")) for c in root.iter(f"{{{NS['ssd']}}}Connection")}
+    assert conns == {("car", n, "trailer", n) for n in ("v_hitch_x", "v_hitch_y",
+                                                         "a_hitch_x", "a_hitch_y")} | {
+        ("trailer", n, "car", n) for n in ("F_hitch_x", "F_hitch_y")}
+    assert back.initial["car"]["manoeuvre"] == 3.0 and back.initial["trailer"]["l"] == 0.3
 
 
 def test_libcosim_and_fmpy_master_run_the_archive(built):
     """libcosim loads the .ssp itself (CosimExecution.from_ssp_file) and gives the OSP
     file's trajectory bitwise; the fmpy master reads it and gives its own OSP result
-    bitwise; the two masters agree to the splitting-free level of the OSP tests."""
+    bitwise; the two masters agree to round-off (both pass the initial outputs on)."""
     from towedwheel.master import read_osp, run_libcosim_isolated, run_master
     ssp, native, car = built
     osp = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
@@ -49,11 +62,13 @@ def test_libcosim_and_fmpy_master_run_the_archive(built):
     lc_ssp = run_libcosim_isolated(ssp, 2.0, record=REC)
     lc_osp = run_libcosim_isolated(osp, 2.0, record=REC)
     assert np.array_equal(lc_ssp["trailer.psi"], lc_osp["trailer.psi"])
-    m_ssp = run_master(ssp, 2.0, record=REC, initial_transfer=False)
-    m_osp = run_master(osp, 2.0, record=REC, initial_transfer=False)
+    m_ssp = run_master(ssp, 2.0, record=REC)
+    m_osp = run_master(osp, 2.0, record=REC)
     assert np.array_equal(m_ssp["trailer.psi"], m_osp["trailer.psi"])
     n = min(lc_ssp["trailer.psi"].size, m_ssp["trailer.psi"].size)
-    assert np.max(np.abs(lc_ssp["trailer.psi"][:n] - m_ssp["trailer.psi"][:n])) < 1e-9
+    d = np.max(np.abs(lc_ssp["trailer.psi"][:n] - m_ssp["trailer.psi"][:n]))
+    print("libcosim vs fmpy master on the archive: max |delta psi|", d)
+    assert d < 1e-12      # the same Jacobi scheme: round-off (measured 3.6e-16 rad)
     assert np.max(np.abs(m_ssp["trailer.psi"])) > 1e-4          # the lane change moved it
 
 

@@ -1,4 +1,6 @@
-"""Vehicle-level co-simulation: the towing car FMU, two masters, convergence, energy."""
+"""Vehicle-level co-simulation: the coupled system of scenarios/vehicle/
+OspSystemStructure.xml (the nonlinear planar TowingVehicle.fmu behind which the towed
+wheel runs), two masters, convergence, energy; the linear TowingCar.fmu on its own."""
 
 import math
 import sys
@@ -24,7 +26,8 @@ def fmus(tmp_path_factory):
     sys.path.insert(0, str(ROOT))
     import build_fmu
     d = tmp_path_factory.mktemp("fmus")
-    return str(build_fmu.build(d)), str(build_fmu.build(d, "TowingCar"))
+    return (str(build_fmu.build(d)), str(build_fmu.build(d, "TowingVehicle")),
+            str(build_fmu.build(d, "TowingCar")))
 
 
 def test_car_steady_cornering_closed_form_native():
@@ -40,7 +43,7 @@ def test_car_steady_cornering_closed_form_native():
 def test_car_fmu_steady_cornering_without_hitch_force(fmus):
     """Car FMU alone (trailer force off): the closed-form steady-state cornering."""
     import fmpy
-    _, car = fmus
+    car = fmus[2]
     r = fmpy.simulate_fmu(car, stop_time=20.0, output_interval=5e-3,
                           start_values={"U": 20.0, "manoeuvre": 2, "delta0": 0.02},
                           output=["r", "v_y", "a_y"])
@@ -52,7 +55,11 @@ def test_car_fmu_steady_cornering_without_hitch_force(fmus):
 
 def test_osp_file_round_trip(tmp_path):
     s = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
-    assert set(s.simulators) == {"car", "trailer"} and len(s.connections) == 5
+    assert set(s.simulators) == {"car", "trailer"} and len(s.connections) == 6
+    # all four hitch signals go to the trailer, the hitch force comes back
+    assert {(a, o) for a, o, b, i in s.connections if o == i} == {
+        ("car", n) for n in ("v_hitch_x", "v_hitch_y", "a_hitch_x", "a_hitch_y")} | {
+        ("trailer", "F_hitch_x"), ("trailer", "F_hitch_y")}
     t = read_osp(write_osp(s, tmp_path / "o.xml"))
     assert t.connections == s.connections and t.initial == s.initial
 
@@ -66,7 +73,7 @@ def _system(fmus, v=0.6, h=1e-3, **trailer):
 def test_two_masters_agree(fmus):
     """libcosim (fixedStep) and the fmpy master (Jacobi) on the same OSP file."""
     sysm = _system(fmus)
-    rec = {"car": ["Y", "w"], "trailer": ["psi", "F_hitch_y"]}
+    rec = {"car": ["Y", "v_hitch_y"], "trailer": ["psi", "F_hitch_y"]}
     lc = run_libcosim_isolated(sysm, 4.0, record=rec)
     jac = run_master(sysm, 4.0, record=rec)
     n = lc["trailer.psi"].size
@@ -80,15 +87,19 @@ def test_two_masters_agree(fmus):
 
 
 def test_convergence_with_communication_step(fmus):
-    """psi(t) converges as the communication step shrinks; the order is about 1."""
+    """psi(t) converges as the communication step shrinks; the order is about 1 (Jacobi,
+    zero-order hold).  Measured against h = 62.5 us (trailer dt = 62.5 us):
+    max |psi - psi_ref| = 5.2e-4, 3.1e-4, 2.0e-4, 9.3e-5, 4.0e-5 rad at h = 4, 2, 1, 0.5,
+    0.25 ms, orders 0.77, 0.62, 1.10, 1.22: pre-asymptotic above 1 ms, so the test takes
+    the last three."""
     T = 3.0
     rec = {"trailer": ["psi"]}
-    ref = run_master(_system(fmus, h=1.25e-4, dt=1.25e-4), T, record=rec)
+    ref = run_master(_system(fmus, h=6.25e-5, dt=6.25e-5), T, record=rec)
     errs = []
-    hs = (2e-3, 1e-3, 5e-4)
+    hs = (1e-3, 5e-4, 2.5e-4)
     for h in hs:
-        r = run_master(_system(fmus, h=h, dt=1.25e-4), T, record=rec)
-        k = int(round(h / 1.25e-4))
+        r = run_master(_system(fmus, h=h, dt=6.25e-5), T, record=rec)
+        k = int(round(h / 6.25e-5))
         errs.append(np.max(np.abs(r["trailer.psi"] - ref["trailer.psi"][::k])))
     orders = [math.log2(errs[i] / errs[i + 1]) for i in range(len(errs) - 1)]
     assert errs[0] > errs[1] > errs[2]

@@ -730,9 +730,13 @@ class FmuVsNativeSettings:
 
 @dataclass(frozen=True)
 class VehicleLaneChangeSettings:
-    """vehicle_lane_change: the towing car's double lane change, both masters."""
+    """vehicle_lane_change: the nonlinear planar towing vehicle's double lane change
+    (TowingVehicle manoeuvre 3, scenarios/vehicle/OspSystemStructure.xml) with the towed
+    wheel, both masters; the speed, the offset and the communication step override the
+    description's values."""
 
-    v_inside: float = _p("m/s", "speed inside the towed wheel's unstable island",
+    v_inside: float = _p("m/s", "speed inside the towed wheel's unstable island (the "
+                         "vehicle's held speed U0)",
                          Range(0.01, 100.0), 0.6)
     v_outside: float = _p("m/s", "speed outside the island", Range(0.01, 100.0), 0.3)
     t_end: float = _p("s", "simulated time at v_inside; the run at v_outside lasts "
@@ -944,7 +948,8 @@ class PlanarCarParams:
     Y0: float = _p("m", "initial Y of the centre of mass", Range(-1e6, 1e6), 0.0)
     psi_c0: float = _p("rad", "initial heading (any angle)", Range(-100.0, 100.0), 0.0)
     manoeuvre: float = _p("1", "0: steering and drive from the inputs; 1: turn, then braking "
-                          "stop; 2: constant delta0 and a_cmd0", Range(0, 2), 0)
+                          "stop; 2: constant delta0 and a_cmd0; 3: double lane change at "
+                          "the held speed U0", Range(0, 3), 0)
     delta0: float = _p("rad", "steering angle of manoeuvres 1 and 2", Range(-0.6, 0.6), 0.2)
     a_cmd0: float = _p("m/s^2", "drive (> 0) or brake (< 0) demand of manoeuvre 2",
                        Range(-20.0, 20.0), 0.0)
@@ -954,6 +959,15 @@ class PlanarCarParams:
     brake_start: float = _p("s", "manoeuvre 1: time at which braking to a stop starts",
                             nonnegative(1e5), 30.0)
     brake_decel: float = _p("m/s^2", "manoeuvre 1: braking deceleration", nonnegative(20.0), 0.2)
+    lane_offset: float = _p("m", "manoeuvre 3: lateral offset of the double lane change",
+                            Range(-20.0, 20.0), 0.3)
+    lane_change_length: float = _p("m", "manoeuvre 3: path length of each lane change",
+                                   positive(1000.0), 3.0)
+    lane_hold_length: float = _p("m", "manoeuvre 3: path length driven in the offset lane",
+                                 nonnegative(1000.0), 2.0)
+    lane_start: float = _p("m", "manoeuvre 3: path length before the first lane change",
+                           nonnegative(1000.0), 1.0)
+    k_speed: float = _p("1/s", "manoeuvre 3: rate of the speed hold, U' = k_speed (U0 - U)", positive(100.0), 5.0)
     h_max: float = _p("s", "largest integration sub-step (RK4)", Range(1e-6, 0.1), 1e-3)
 
     def __post_init__(self) -> None:

@@ -1,22 +1,26 @@
 <?xml version="1.0" encoding="utf-8" ?>
-<!-- The towing car and the towed caster wheel (the rig of Table 2 at l = 0.3 m), coupled
-     both ways at the hitch. Read by OSP libcosim and by towedwheel.master (fmpy).
-     The FMUs are built into dist/ by build_fmu.py with its car option.
-     The car's v, w, wdot feed the trailer's v_hitch_x, v_hitch_y, a_hitch_y; the trailer's
-     a_hitch_x stays 0, consistent with this car's constant forward speed. -->
+<!-- The nonlinear planar towing vehicle (TowingVehicle.fmu, manoeuvre 3: the double lane
+     change at the held speed U0) and the towed caster wheel (the rig of Table 2 at
+     l = 0.3 m), coupled both ways at the hitch: the vehicle's hitch velocity and
+     acceleration in the ground frame (v_hitch_x/y, a_hitch_x/y, a consistent pair) feed
+     the trailer's inputs of the same names, the trailer's hitch force (F_hitch_x/y) goes
+     back. The one description of the coupled system: read by OSP libcosim and by
+     towedwheel.master (fmpy); build_fmu.py with its ssp option packs it into TowedWheelSystem.ssp.
+     The FMUs are built into dist/ by build_fmu.py with its vehicle option. -->
 <OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
     <StartTime>0.0</StartTime>
     <BaseStepSize>0.001</BaseStepSize>
     <Algorithm>fixedStep</Algorithm>
     <Simulators>
-        <Simulator name="car" source="../../dist/TowingCar.fmu">
+        <Simulator name="car" source="../../dist/TowingVehicle.fmu">
             <InitialValues>
-                <InitialValue variable="U"><Real value="0.6"/></InitialValue>
-                <InitialValue variable="manoeuvre"><Real value="1"/></InitialValue>
+                <InitialValue variable="U0"><Real value="0.6"/></InitialValue>
+                <InitialValue variable="manoeuvre"><Real value="3"/></InitialValue>
                 <InitialValue variable="lane_offset"><Real value="0.3"/></InitialValue>
                 <InitialValue variable="lane_change_length"><Real value="3.0"/></InitialValue>
                 <InitialValue variable="lane_hold_length"><Real value="2.0"/></InitialValue>
                 <InitialValue variable="lane_start"><Real value="1.0"/></InitialValue>
+                <InitialValue variable="h_max"><Real value="0.001"/></InitialValue>
             </InitialValues>
         </Simulator>
         <Simulator name="trailer" source="../../dist/TowedWheel.fmu">
@@ -40,15 +44,19 @@
     </Simulators>
     <Connections>
         <VariableConnection>
-            <Variable simulator="car" name="v"/>
+            <Variable simulator="car" name="v_hitch_x"/>
             <Variable simulator="trailer" name="v_hitch_x"/>
         </VariableConnection>
         <VariableConnection>
-            <Variable simulator="car" name="w"/>
+            <Variable simulator="car" name="v_hitch_y"/>
             <Variable simulator="trailer" name="v_hitch_y"/>
         </VariableConnection>
         <VariableConnection>
-            <Variable simulator="car" name="wdot"/>
+            <Variable simulator="car" name="a_hitch_x"/>
+            <Variable simulator="trailer" name="a_hitch_x"/>
+        </VariableConnection>
+        <VariableConnection>
+            <Variable simulator="car" name="a_hitch_y"/>
             <Variable simulator="trailer" name="a_hitch_y"/>
         </VariableConnection>
         <VariableConnection>

@@ -1,17 +1,22 @@
-"""Scenario vehicle_lane_change: the towing car's double lane change, two-way coupled.
+"""Scenario vehicle_lane_change: the towing vehicle's double lane change, two-way coupled.
 
 The coupled system is the one described in ``scenarios/vehicle/OspSystemStructure.xml``
-(TowingCar + TowedWheel with the rig of Table 2 at l = 0.3 m). At a speed inside and one
-outside the towed wheel's unstable island it runs in the project's fmpy master (Jacobi,
-fixed communication step) and in OSP libcosim; writes the car's path, the caster angle,
-the hitch force and the micro-slip power, the agreement of the two masters and the
-energy bookkeeping across the hitch:
+(the nonlinear planar vehicle TowingVehicle.fmu, manoeuvre 3: the double lane change at
+the held speed U0, behind it TowedWheel with the rig of Table 2 at l = 0.3 m; the hitch
+velocity and acceleration in the ground frame go to the trailer, its hitch force comes
+back).  At a speed inside and one outside the towed wheel's unstable island it runs in
+the project's fmpy master (Jacobi, fixed communication step) and in OSP libcosim;
+writes the paths of the vehicle and of the hitch, the caster angle, the hitch force and
+the micro-slip power, the agreement of the two masters and the energy bookkeeping
+across the hitch:
 
     int F_hitch . V_hitch dt = W_tow(T) - W_tow(0) + G(T) - G(0),
     G = m |V_hitch|^2 / 2 - m l_c psidot (V_hitch . e_y),   e_y = (-sin psi, cos psi),
 
 (TowedWheel's W_tow is the work in the frame translating with the hitch; G is the
-kinetic-energy coupling term between the two frames: docs/vehicle_cosim.md).
+kinetic-energy coupling term between the two frames: docs/vehicle_cosim.md).  The linear
+TowingCar.fmu (``vehicle.bicycle``) is no longer part of the scenario; it remains as an
+FMU of its own.
 """
 
 from __future__ import annotations
@@ -28,7 +33,8 @@ from .fmu_runner import ensure_fmu
 
 __all__ = ["run", "RECORD", "system_for", "hitch_energy_check", "trailer_value"]
 
-RECORD = {"car": ["X", "Y", "Y_hitch", "psi_c", "v", "w", "wdot", "P_hitch", "delta_applied"],
+RECORD = {"car": ["X", "Y", "X_hitch", "Y_hitch", "psi_c", "U", "v_hitch_x", "v_hitch_y",
+                  "a_hitch_x", "a_hitch_y", "P_hitch", "delta_applied"],
           "trailer": ["psi", "psidot", "F_hitch_x", "F_hitch_y", "P_slip", "P_tow", "W_tow",
                       "W_slip"]}
 
@@ -38,8 +44,8 @@ def system_for(v: float, s: VehicleLaneChangeSettings, fmu=None, car_fmu=None, h
 
     base = read_osp(scenario_dir() / "vehicle" / "OspSystemStructure.xml")
     base.simulators["trailer"] = ensure_fmu(fmu).resolve()
-    base.simulators["car"] = ensure_fmu(car_fmu, "TowingCar").resolve()
-    return with_overrides(base, {"car": {"U": v, "lane_offset": s.lane_offset},
+    base.simulators["car"] = ensure_fmu(car_fmu, "TowingVehicle").resolve()
+    return with_overrides(base, {"car": {"U0": v, "lane_offset": s.lane_offset},
                                  "trailer": {"v_hitch_x": v}}, h if h is not None else s.h)
 
 
@@ -58,7 +64,7 @@ def trailer_value(system, name: str) -> float:
 
 
 def hitch_energy_check(r: dict, m: float, l_c: float,
-                       velocity=("car.v", "car.w")) -> dict:
+                       velocity=("car.v_hitch_x", "car.v_hitch_y")) -> dict:
     """Hitch work against W_tow + dG, docs/vehicle_cosim.md; ``velocity`` names the
     recorded columns of the hitch velocity in the ground frame."""
     t = r["time"]
@@ -82,10 +88,12 @@ def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
     for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
         system = system_for(v, s, fmu, car_fmu)
         m, l_c = (trailer_value(system, k) for k in ("m", "l_c"))
+        wheel = {k: trailer_value(system, k) for k in ("l", "a", "sigma")}
         t_end = s.t_end * s.v_inside / v          # the same path length at both speeds
         r = run_master(system, t_end, record=RECORD)
         results[(where, "fmpy")] = r
         entry = {"v_m_s": v, "t_end_s": t_end,
+                 "max_abs_Y_hitch_m": float(np.max(np.abs(r["car.Y_hitch"]))),
                  "max_abs_psi_rad": float(np.max(np.abs(r["trailer.psi"]))),
                  "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
                  "mean_slip_power_w": float(np.mean(r["trailer.P_slip"])),
@@ -102,58 +110,68 @@ def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
             keys = ["time"] + [f"{a}.{b}" for a, bs in RECORD.items() for b in bs]
             wr.writerow(keys)
             wr.writerows(zip(*[r[k] for k in keys]))
-    _figure(out / "vehicle_lane_change.png", results, s)
+    _figure(out / "vehicle_lane_change.png", results, s, wheel)
     return summary
 
 
-def _figure(path, results, s):
+def _figure(path, results, s, wheel):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..params import CarParams
+    from ..params import PlanarCarParams
     from ..vehicle.bicycle import lane_path
 
-    fig, ax = plt.subplots(4, 1, figsize=(8, 12))
-    style = {"inside": dict(color="tab:blue"), "outside": dict(color="tab:green")}
+    fig, ax = plt.subplots(4, 1, figsize=(8.5, 12.5))
+    colour = {"inside": "tab:blue", "outside": "tab:green"}
+    dark = {"inside": "navy", "outside": "darkgreen"}      # libcosim, dashed on top
     for (where, master), r in results.items():
-        ls = "-" if master == "fmpy" else "--"
-        lw = 1.6 if master == "fmpy" else 0.9
-        col = style[where]["color"]
-        lab = f"{where} the island, v = {r['car.v'][0]:.2g} m/s, {master}"
+        v = r["car.U"][0]
+        col = colour[where]
         if master == "fmpy":
-            ax[0].plot(r["car.X"], r["car.Y"], "-", lw=1.6 if where == "inside" else 3.0,
-                       color=col, alpha=1.0 if where == "inside" else 0.45,
-                       label=f"car CG, {where} (v = {r['car.v'][0]:.2g} m/s)")
-            ax[0].plot(r["car.X"], r["car.Y_hitch"], ":", lw=1.6 if where == "inside" else 3.0,
-                       color=col, alpha=1.0 if where == "inside" else 0.45,
-                       label=f"hitch, {where} (the paths of both speeds coincide)")
-        ax[1].plot(r["time"], r["trailer.psi"], ls, lw=lw, color=col, label=lab)
-        ax[2].plot(r["time"], r["trailer.F_hitch_y"], ls, lw=lw, color=col, label=lab)
-        ax[3].plot(r["time"], r["trailer.P_slip"], ls, lw=lw, color=col, label=lab)
-        if master == "libcosim":
-            for a in ax[1:]:
-                a.lines[-1].set_color("k")
+            wide = dict(lw=1.6) if where == "inside" else dict(lw=3.0, alpha=0.45)
+            ax[0].plot(r["car.X"], r["car.Y"], "-", color=col, **wide,
+                       label=f"vehicle CG, {where} the island (v = {v:.2g} m/s)")
+            ax[0].plot(r["car.X_hitch"], r["car.Y_hitch"], ":", color=col, **wide,
+                       label=f"hitch, {where} the island (v = {v:.2g} m/s)")
+            style = dict(ls="-", lw=1.6, color=col)
+        else:
+            style = dict(ls="--", lw=0.9, color=dark[where])
+        lab = f"{where} the island, v = {v:.2g} m/s, {master}"
+        ax[1].plot(r["time"], r["trailer.psi"], label=lab, **style)
+        ax[2].plot(r["time"], r["trailer.F_hitch_y"], label=lab, **style)
+        ax[3].plot(r["time"], r["trailer.P_slip"], label=lab, **style)
+    car = PlanarCarParams(lane_offset=s.lane_offset)     # the description keeps its geometry
     Xs = np.linspace(0.0, max(r["car.X"][-1] for r in results.values()), 600)
-    c = CarParams(lane_offset=s.lane_offset)
-    ax[0].plot(Xs, lane_path(Xs, c)[0], "k--", lw=0.8, label="reference path of the steering")
+    # the steering's reference path over the CG's path length s; the rear axle (b_r
+    # behind the CG, path length ~ s) follows it, at X = s - b_r
+    ax[0].plot(Xs - car.b_r, lane_path(Xs, car)[0], "k--", lw=0.8,
+               label="reference path of the steering, as the rear axle follows it")
     ax[0].set_xlabel("X [m]")
     ax[0].set_ylabel("Y [m]")
-    ax[0].set_title(f"{s.lane_offset:g} m double lane change, TowingCar + TowedWheel "
-                    f"(Table 2, l = 0.3 m): paths of the car's CG and of the hitch",
-                    fontsize=9)
-    ax[0].text(0.01, 0.03, "The steering is the feed-forward of the path's curvature at the "
-               "CG's X (no path feedback):\nat this walking speed the car moves "
-               "kinematically, its CG runs outside the path by b psi_c\n(b = 1.5 m from the "
-               "CG to the rear axle), up to about 0.16 m beyond the offset.",
+    ax[0].set_title("paths of the vehicle's CG and of the hitch (both speeds nearly "
+                    "coincide)", fontsize=9)
+    ax[0].text(0.01, 0.03, "Steering: the feed-forward of the path's curvature (no path "
+               "feedback); at this walking speed\nthe vehicle moves kinematically, its CG "
+               "runs outside the path by about b psi_c (b = 1.5 m).",
                transform=ax[0].transAxes, fontsize=7, va="bottom")
-    ax[1].set_ylabel("caster angle psi [rad]")
-    ax[2].set_ylabel("hitch force F_hitch_y [N]")
+    # room below the paths for the note and above them for the legend
+    lo = min(float(np.min(r["car.Y"])) for r in results.values())
+    hi = max(float(np.max(r["car.Y"])) for r in results.values())
+    ax[0].set_ylim(lo - 0.3 * (hi - lo), hi + 0.35 * (hi - lo))
+    ax[1].set_ylabel("caster angle psi [rad] (ground frame)")
+    ax[2].set_ylabel("hitch force F_hitch_y [N] (ground frame)")
     ax[3].set_ylabel("micro-slip power P_slip [W]")
     for a in ax[1:]:
         a.set_xlabel("t [s] (the slower run lasts longer: same path)")
-    for a in ax:
+    ax[0].legend(fontsize=7, loc="upper right")
+    for a in ax[1:]:
         a.legend(fontsize=7)
+    fig.suptitle(f"vehicle_lane_change: {s.lane_offset:g} m double lane change, "
+                 f"TowingVehicle (planar, Magic-Formula axles)\n+ towed wheel l = "
+                 f"{wheel['l']:g} m, a = {wheel['a']:g} m, sigma = {wheel['sigma']:g} m "
+                 f"(Table 2 rig), h = {s.h:g} s",
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

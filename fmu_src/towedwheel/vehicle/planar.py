@@ -61,7 +61,13 @@ than ``h_max``.  Manoeuvres (``PlanarCarParams.manoeuvre``): 0, steering and dri
 the inputs; 1, a turn: straight at U0 for ``turn_start`` m, then steering ``delta0``
 until the heading has turned by ``turn_angle``, then straight, then braking at
 ``brake_decel`` to a stop after ``brake_start`` s; 2, constant steering ``delta0`` and
-drive ``a_cmd0``.
+drive ``a_cmd0``; 3, the linear TowingCar's double lane change (``bicycle.lane_path``,
+quintic transitions by ``lane_offset`` over ``lane_change_length``, held for
+``lane_hold_length``, from ``lane_start``) along the CG's path length, steering the
+steady-state inverse of the path curvature, ``delta = (L + K U^2) kappa`` with the
+linear understeer gradient ``K = (m/L)(b/C_f - a/C_r)`` of the axles' slopes, and the speed
+held at U0 by the drive: ``F_x = m_car (k_speed (U0 - U) - V r) + F_yf sin(delta) -
+F_hx``, so that ``U' = k_speed (U0 - U)`` (``a_cmd_applied`` = F_x/m_car).
 """
 
 from __future__ import annotations
@@ -72,14 +78,16 @@ from typing import Any
 import numpy as np
 
 from ..params import ParameterError, PlanarCarParams
+from .bicycle import lane_path
 
 __all__ = ["PlanarCar", "OUTPUTS", "UNITS", "magic_formula", "G"]
 
 G = 9.81
-OUTPUTS = ("X", "Y", "psi_c", "U", "V", "r", "v_hitch_x", "v_hitch_y", "a_hitch_x",
+OUTPUTS = ("X", "Y", "psi_c", "U", "V", "r", "X_hitch", "Y_hitch", "v_hitch_x", "v_hitch_y", "a_hitch_x",
            "a_hitch_y", "v", "w", "wdot", "delta_applied", "a_cmd_applied", "F_yf", "F_yr",
            "P_hitch", "P_drive")
 UNITS = {"X": "m", "Y": "m", "psi_c": "rad", "U": "m/s", "V": "m/s", "r": "rad/s",
+         "X_hitch": "m", "Y_hitch": "m",
          "v_hitch_x": "m/s", "v_hitch_y": "m/s", "a_hitch_x": "m/s^2", "a_hitch_y": "m/s^2",
          "v": "m/s", "w": "m/s", "wdot": "m/s^2", "delta_applied": "rad",
          "a_cmd_applied": "m/s^2", "F_yf": "N", "F_yr": "N", "P_hitch": "W", "P_drive": "W"}
@@ -128,6 +136,16 @@ class PlanarCar:
             return delta_in, a_in
         if c.manoeuvre == 2:
             return c.delta0, c.a_cmd0
+        if c.manoeuvre == 3:
+            # the double lane change of the linear TowingCar (bicycle.lane_path) along the
+            # CG's path length; steering: the steady-state inverse of the path curvature
+            # with the linear understeer gradient; drive: the speed hold
+            _, dY, ddY = lane_path(self.dist, c)
+            kappa = float(ddY) / (1.0 + float(dY) ** 2) ** 1.5
+            L = c.a_f + c.b_r
+            K = c.m_car / L * (c.b_r / c.C_f - c.a_f / c.C_r)
+            U = self.s[_IU]
+            return (L + K * U * U) * kappa, 0.0    # the drive: in rates (speed hold)
         # manoeuvre 1: turn by turn_angle, then brake to a stop
         if self.phase == 0:
             return 0.0, 0.0
@@ -175,7 +193,12 @@ class PlanarCar:
         cl = self.low_speed_damping(U)
         Fyf = float(magic_formula(af, c.C_f, c.mu, self.Fzf, c.mf_C, c.mf_E)) - cl * vf
         Fyr = float(magic_formula(ar, c.C_r, c.mu, self.Fzr, c.mf_C, c.mf_E)) - cl * vr
-        Fx = c.m_car * a_cmd
+        if c.manoeuvre == 3:
+            # speed hold: the drive cancels the other longitudinal forces and the
+            # centripetal term, and pulls U to U0 at the rate k_speed
+            Fx = c.m_car * (c.k_speed * (c.U0 - U) - V * r) + Fyf * sd - Fhx
+        else:
+            Fx = c.m_car * a_cmd
         d = c.b_r + c.d_hitch
         FX = Fx - Fyf * sd + Fhx
         dU = FX / c.m_car + V * r
@@ -234,9 +257,10 @@ class PlanarCar:
         ax = agx + ds[_IR] * d * sp + r * r * d * cp
         ay = agy - ds[_IR] * d * cp + r * r * d * sp
         self.out = {"X": s[_IX], "Y": s[_IY], "psi_c": psi, "U": U, "V": V, "r": r,
+                    "X_hitch": s[_IX] - d * cp, "Y_hitch": s[_IY] - d * sp,
                     "v_hitch_x": vx, "v_hitch_y": vy, "a_hitch_x": ax, "a_hitch_y": ay,
                     "v": vx, "w": vy, "wdot": ay, "delta_applied": delta,
-                    "a_cmd_applied": a_cmd, "F_yf": f["F_yf"], "F_yr": f["F_yr"],
+                    "a_cmd_applied": f["F_x"] / c.m_car, "F_yf": f["F_yf"], "F_yr": f["F_yr"],
                     # the trailer's force on the car is -F_hitch: the car does work
                     # F_hitch . v_P on the trailer
                     "P_hitch": Fhx_g * vx + Fhy_g * vy,
