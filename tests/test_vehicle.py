@@ -109,13 +109,20 @@ def test_convergence_with_communication_step(fmus):
 def test_hitch_energy_bookkeeping(fmus):
     """Power through the hitch = the trailer's towing power + dG/dt (frame change); the
     residual is the splitting error: it falls with the communication step."""
-    res = []
+    res, split = [], []
     for h in (1e-3, 2.5e-4):
         system = _system(fmus, h=h, dt=min(h, 2.5e-4))
         r = run_master(system, 4.0, record=RECORD)
         m, l_c = trailer_value(system, "m"), trailer_value(system, "l_c")
-        res.append(abs(hitch_energy_check(r, m, l_c)["relative_residual"]))
+        e = hitch_energy_check(r, m, l_c)
+        print(h, e)
+        res.append(abs(e["relative_residual"]))
+        split.append(e["splitting_j"])
+    # measured relative residual 6.7e-3, 2.7e-3
     assert res[0] < 0.05 and res[1] < 0.5 * res[0]
+    # the energy the coupling creates at the interface, first order in h: measured
+    # 1.72e-3, 4.3e-4 J (ratio 0.25 for h / 4)
+    assert 0.15 < split[1] / split[0] < 0.35
 
 
 def test_vehicle_lane_change_scenario(fmus, tmp_path):

@@ -43,7 +43,7 @@ def system(tmp_path_factory):
     # braking at 0.2 m/s^2 from 26 s: at rest after 1.5 s
     init = {"car": {"manoeuvre": 1.0, "U0": U, "delta0": 0.6, "turn_start": 0.3,
                     "turn_angle": math.pi / 2, "brake_start": 26.0, "brake_decel": 0.2,
-                    "h_max": 1e-2},
+                    "h_max": 1e-2, "v_low": 1.0},      # as the scenario (its toml)
             "trailer": {"v_hitch_x": U, "psidot0": -0.01}}
     return SystemStructure(base_step=1e-2, start_time=0.0,
                            simulators={"car": car.resolve(), "trailer": trailer.resolve()},
@@ -58,24 +58,26 @@ def test_vehicle_turn_both_masters(system):
     for k in ("trailer.psi", "trailer.psi_rel", "trailer.F_hitch_y", "car.psi_c"):
         d = np.max(np.abs(a[k][:n] - b[k][:n]))
         print(k, "masters differ by", d)
-        # the same Jacobi scheme on the same FMUs: round-off (measured 1.5e-14 rad in psi,
-        # 1.4e-12 rad in psi_rel, 6e-12 N)
+        # the same Jacobi scheme on the same FMUs: round-off (measured 3.3e-15 rad in psi,
+        # 2.1e-13 rad in psi_rel, 6.4e-13 N)
         assert d < 1e-9, k
     psi_c, psi, rel = a["car.psi_c"], a["trailer.psi"], a["trailer.psi_rel"]
     print("car heading at the end", psi_c[-1], "caster", psi[-1], "W_slip",
           a["trailer.W_slip"][-1])
     assert abs(psi_c[-1] / (math.pi / 2) - 1) < 0.05           # the car turned 90 deg
-    assert abs(psi[-1] - psi_c[-1]) < 0.2          # the caster followed (measured 0.136)
+    assert abs(psi[-1] - psi_c[-1]) < 0.2          # the caster followed (measured 0.123)
     t = a["time"]
     print("max |psi_rel| at turn-in (t < 5 s)", np.max(np.abs(rel[t < 5.0])))
     steady = (t > 5.0) & (t < 26.0)               # in the turn, before the braking
     print("max |psi_rel| in the turn", np.max(np.abs(rel[steady])))
     # trailing through the turn.  Not asserted, measured: at turn-in (the steering step
     # at 1 s) the hitch behind the rear axle swings out, its velocity turns by
-    # ~atan(delta0 (b_r + d_hitch)/(a_f + b_r)) at once and psi_rel jumps to ~ -0.45 rad
-    # before the caster follows; braking from 26 s swings psi_rel to -0.44 rad at 26.6 s;
+    # at once and psi_rel jumps (to 0.25 rad with the scenario's v_low = 1 m/s; 0.45 rad
+    # without the low-speed damping) before the caster follows;
     # after the stop (U = 0 from 27.62 s): _standstill_checks
-    assert np.max(np.abs(rel[steady])) < 0.15     # measured 0.102 (micro-shimmy at M)
+    # measured 0.045 (micro-shimmy at M; 0.102 without the vehicle's low-speed damping,
+    # whose lateral mode the micro-shimmy then drives)
+    assert np.max(np.abs(rel[steady])) < 0.15
     assert a["car.U"][-1] == 0.0                               # at rest
     assert all(np.all(np.isfinite(a[k])) for k in a)
     _standstill_checks(a)
@@ -97,24 +99,24 @@ def _psi_rel_with_hold(a, v_hold):
 def _standstill_checks(a):
     """After the braking stop (U = 0 from 27.62 s) the vehicle's low-speed damping (planar.py
     header) lets the sway decay: what is left is the caster's own standstill oscillation
-    (about 2 Hz, decay time ~1.4 s, damped by the caster's b), which moves the hitch on
-    the damped axles.  Without the damping the hitch swayed at up to 5e-2 m/s to the end
-    (measured, c_vlow = 0, 35 s run)."""
+    (about 2 Hz, damped by the caster's b), which moves the hitch on the damped axles.
+    Without the damping the hitch swayed at up to 5e-2 m/s to the end (measured,
+    c_vlow = 0, 35 s run)."""
     t = a["time"]
     speed = np.hypot(a["car.v_hitch_x"], a["car.v_hitch_y"])
     late = t > 30.5
     print("max hitch speed after 30.5 s", speed[late].max())
-    # measured 5.3e-4 m/s; V_HOLD = 1 mm/s is 1/300 of the towing speed
+    # measured 2.8e-4 m/s; V_HOLD = 1 mm/s is 1/300 of the towing speed
     assert speed[late].max() < V_HOLD
     # the caster stands: psi moves by its decaying standstill oscillation only
-    # (measured peak-to-peak 3.9e-3 rad after 30.5 s; band 1.5x)
+    # (measured peak-to-peak 2.0e-3 rad after 30.5 s; band 2x)
     print("psi peak-to-peak after 30.5 s", np.ptp(a["trailer.psi"][late]))
-    assert np.ptp(a["trailer.psi"][late]) < 6e-3
+    assert np.ptp(a["trailer.psi"][late]) < 4e-3
     # psi_rel with the hold below V_HOLD (docs/vehicle_cosim.md): it keeps the last
     # direction of motion, the same as psi up to that oscillation
     held = _psi_rel_with_hold(a, V_HOLD)
     print("psi_rel (hold below 1 mm/s) peak-to-peak after 30.5 s", np.ptp(held[late]))
-    assert np.ptp(held[late]) < 6e-3
+    assert np.ptp(held[late]) < 4e-3
     # the FMU's own psi_rel holds only at exact standstill (twcore.c, hitch_dir): it
     # still flips with the direction of the decaying sway (+1.45 / -1.69 rad)
     print("FMU psi_rel peak-to-peak after 30.5 s", np.ptp(a["trailer.psi_rel"][late]))
@@ -124,7 +126,9 @@ def test_energy_bookkeeping_across_the_coupling_in_the_turn(system):
     """Issue 13 item 5: hitch work (ground frame, F_hitch . V_hitch) = the trailer's towing
     work W_tow + Delta G, G = m |V|^2/2 - m l_c psidot (e_y . V) (the structure's kinetic
     energy beyond E_stored; exact for any planar motion, docs/vehicle_cosim.md), up to
-    the splitting error of the coupling, which falls with the communication step."""
+    the splitting error of the coupling, which falls with the communication step, and
+    the trailer's own discretisation error, which does not (it follows the trailer's
+    internal step).  To 26 s, before the braking."""
     from dataclasses import replace
 
     from towedwheel.scenarios.vehicle import hitch_energy_check
@@ -133,28 +137,32 @@ def test_energy_bookkeeping_across_the_coupling_in_the_turn(system):
     from towedwheel.params import TowedWheelParams
     m, l_c = TowedWheelParams().m, TowedWheelParams().l_c   # the trailer runs its defaults
     res = {}
-    for h in (0.02, 0.01, 0.005):
-        a = run_master(replace(system, base_step=h), 29.0, record=rec)
-        a["car.v"], a["car.w"] = a["car.v_hitch_x"], a["car.v_hitch_y"]
+    for h in (0.01, 0.005):
+        a = run_master(replace(system, base_step=h), 26.0, record=rec)
         res[h] = hitch_energy_check(a, m, l_c)
-    print({h: (f"{r['residual_j']:.3e}", f"{r['relative_residual']:.2e}",
-               f"{r['W_hitch_j']:.4g}") for h, r in res.items()})
-    rel = [abs(res[h]["relative_residual"]) for h in (0.02, 0.01, 0.005)]
-    # measured relative residual 5.2e-2, 6.5e-3, 5.3e-3 at h = 20, 10, 5 ms (with the
-    # vehicle's low-speed damping; the standstill sway had made it 9.3e-2, 4.8e-3,
-    # 1.0e-3 at the end time, by chance).  Part of it does not fall with h: the
-    # trailer's internal time discretisation (its step follows the speed, not h)
-    assert rel[1] < 0.7 * rel[0] and rel[2] < rel[1]      # falls with h
-    assert rel[2] < 1e-2
+    for h, r in res.items():
+        print(h, {k: f"{v:.4g}" for k, v in r.items()})
+    a, b = res[0.01], res[0.005]
+    # the hitch work converges in h (measured 0.548, 0.536 J; 0.532 ... 0.531 J from 20
+    # to 1.25 ms, docs/vehicle_cosim.md): 5 %
+    assert abs(a["W_hitch_j"] / b["W_hitch_j"] - 1) < 0.05
+    # the energy the coupling creates at the interface is first order in h (measured
+    # 2.67e-2, 1.48e-2 J: ratio 0.55)
+    assert 0.4 < b["splitting_j"] / a["splitting_j"] < 0.65
+    # what is left with the trailer's sampling is its own discretisation error, not
+    # the coupling's: 3.6e-2, 2.5e-2 J here (first order in the trailer's cfl,
+    # docs/vehicle_cosim.md); bound 10 % of the hitch work
+    assert abs(b["trailer_residual_j"]) < 0.1 * b["W_hitch_j"]
 
 
 def test_vehicle_turn_scenario(tmp_path):
     """The scenario through the CLI's function, shortened (a 0.2 rad turn, then braking
     at 0.3 m/s^2 from 6 s): both masters agree to round-off until the braking (measured
-    1.2e-15 rad; the stop is an event, the speed clamps at 0, which a round-off
-    difference moves by one step: 3.4e-4 rad after it), the energy across the hitch
-    closes to the splitting error of h = 10 ms (measured 2.1 % here, 0.5 % for the full
-    scenario; band 3.5 %), the vehicle stops, and the figure is written."""
+    1.4e-15 rad; the stop is an event, the speed clamps at 0, which a round-off
+    difference moves by one step: 2.2e-4 rad after it), the energy across the hitch
+    closes to the splitting and the trailer's discretisation error at h = 10 ms
+    (measured 2.7 % here, 3.0 % for the full scenario; band 3.5 %), the vehicle stops,
+    and the figure is written."""
     from towedwheel.scenarios import run_scenario
     settings = {"t_end": 9.0, "turn_angle": 0.2, "brake_start": 6.0, "brake_decel": 0.3}
     s = run_scenario("vehicle_turn", tmp_path, settings=settings)

@@ -778,6 +778,9 @@ class VehicleTurnSettings:
     brake_decel: float = _p("m/s^2", "braking deceleration", positive(20.0), 0.2)
     t_end: float = _p("s", "simulated time", Range(0.1, 1e4), 30.0)
     h: float = _p("s", "communication step of both masters", Range(1e-5, 0.1), 1e-2)
+    v_low: float = _p("m/s", "the vehicle's v_low: its axles' low-speed damping acts below "
+                      "this speed (1 m/s: at the walking speed of the turn, "
+                      "docs/vehicle_cosim.md)", positive(10.0), 1.0)
     libcosim: bool = field(default=True, metadata={
         "description": "also run the system in OSP libcosim (libcosimpy)"})
 

@@ -66,18 +66,43 @@ def trailer_value(system, name: str) -> float:
 def hitch_energy_check(r: dict, m: float, l_c: float,
                        velocity=("car.v_hitch_x", "car.v_hitch_y")) -> dict:
     """Hitch work against W_tow + dG, docs/vehicle_cosim.md; ``velocity`` names the
-    recorded columns of the hitch velocity in the ground frame."""
+    recorded columns of the hitch velocity in the ground frame (recorded at every
+    communication point of a Jacobi run).
+
+    Three samplings of the hitch work: ``W_hitch_j``, the trapezoid of F . V at the
+    communication points; ``W_delivered_j``, what the vehicle delivers (it holds the
+    force F_k over step k and moves its hitch by the trapezoid of its velocity);
+    ``W_received_j``, what the trailer receives (it holds the velocity V_k over step k,
+    the trapezoid of its force).  Their difference ``splitting_j`` is the energy the
+    coupling creates (> 0) or destroys at the interface: first order in h.
+    ``trailer_residual_j`` = W_received - W_tow - dG (G with the velocity the trailer
+    held over the last step) is the trailer's own discretisation error."""
     t = r["time"]
     v, w = r[velocity[0]], r[velocity[1]]
-    P = r["trailer.F_hitch_x"] * v + r["trailer.F_hitch_y"] * w
-    W_hitch = float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(t)))
+    Fx, Fy = r["trailer.F_hitch_x"], r["trailer.F_hitch_y"]
+    dt = np.diff(t)
+    P = Fx * v + Fy * w
+    W_hitch = float(np.sum(0.5 * (P[1:] + P[:-1]) * dt))
+    W_deliv = float(np.sum((Fx[:-1] * (v[1:] + v[:-1]) + Fy[:-1] * (w[1:] + w[:-1]))
+                           * 0.5 * dt))
+    W_recv = float(np.sum(((Fx[1:] + Fx[:-1]) * v[:-1] + (Fy[1:] + Fy[:-1]) * w[:-1])
+                          * 0.5 * dt))
     psi, om = r["trailer.psi"], r["trailer.psidot"]
-    G = 0.5 * m * (v * v + w * w) - m * l_c * om * (-v * np.sin(psi) + w * np.cos(psi))
+
+    def G(k, j):       # velocity sample k, trailer state j
+        return (0.5 * m * (v[k] ** 2 + w[k] ** 2)
+                - m * l_c * om[j] * (-v[k] * np.sin(psi[j]) + w[k] * np.cos(psi[j])))
+
     W_tow = float(r["trailer.W_tow"][-1] - r["trailer.W_tow"][0])
-    dG = float(G[-1] - G[0])
-    scale = float(np.sum(np.abs(P[1:]) * np.diff(t))) or 1.0
+    dG = float(G(-1, -1) - G(0, 0))
+    dG_held = float(G(-2, -1) - G(0, 0)) if t.size > 1 else dG
+    scale = float(np.sum(np.abs(P[1:]) * dt)) or 1.0
     return {"W_hitch_j": W_hitch, "W_tow_j": W_tow, "delta_G_j": dG,
-            "residual_j": W_hitch - W_tow - dG, "relative_residual": (W_hitch - W_tow - dG) / scale}
+            "residual_j": W_hitch - W_tow - dG,
+            "relative_residual": (W_hitch - W_tow - dG) / scale,
+            "W_delivered_j": W_deliv, "W_received_j": W_recv,
+            "splitting_j": W_deliv - W_recv,
+            "trailer_residual_j": W_recv - W_tow - dG_held}
 
 
 def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,

@@ -50,7 +50,7 @@ def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu=None,
     init = {"car": {"manoeuvre": 1.0, "U0": s.U, "delta0": s.delta0,
                     "turn_angle": s.turn_angle, "turn_start": s.turn_start,
                     "brake_start": s.brake_start, "brake_decel": s.brake_decel,
-                    "h_max": min(s.h, 1e-2)},
+                    "h_max": min(s.h, 1e-2), "v_low": s.v_low},
             "trailer": tr}
     return SystemStructure(base_step=s.h, start_time=0.0,
                            simulators={"car": car, "trailer": trailer},
@@ -145,7 +145,8 @@ def _figure(path, results, p, s):
     a.set_ylabel("micro-slip power P_slip [W]")
     fig.suptitle(f"vehicle_turn: {math.degrees(s.turn_angle):.0f} deg turn at U = "
                  f"{s.U:g} m/s (steering {s.delta0:g} rad), braking {s.brake_decel:g} "
-                 f"m/s^2 from {s.brake_start:g} s; towed wheel l = {p.l:g} m, "
+                 f"m/s^2 from {s.brake_start:g} s, vehicle's v_low = {s.v_low:g} m/s;\n"
+                 f"towed wheel l = {p.l:g} m, "
                  f"a = {p.a:g} m, sigma = {p.sigma:g} m, sliding on", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
