@@ -89,7 +89,7 @@ def test_two_masters_agree(fmus):
 def test_convergence_with_communication_step(fmus):
     """psi(t) converges as the communication step shrinks; the order is about 1 (Jacobi,
     zero-order hold).  Measured against h = 62.5 us (trailer dt = 62.5 us):
-    max |psi - psi_ref| = 5.2e-4, 3.1e-4, 2.0e-4, 9.3e-5, 4.0e-5 rad at h = 4, 2, 1, 0.5,
+    max |psi - psi_ref| = 4.1e-4, 2.4e-4, 1.6e-4, 7.3e-5, 3.1e-5 rad at h = 4, 2, 1, 0.5,
     0.25 ms, orders 0.77, 0.62, 1.10, 1.22: pre-asymptotic above 1 ms, so the test takes
     the last three."""
     T = 3.0
@@ -118,10 +118,10 @@ def test_hitch_energy_bookkeeping(fmus):
         print(h, e)
         res.append(abs(e["relative_residual"]))
         split.append(e["splitting_j"])
-    # measured relative residual 6.7e-3, 2.7e-3
+    # measured relative residual 9.6e-3, 4.0e-3
     assert res[0] < 0.05 and res[1] < 0.5 * res[0]
     # the energy the coupling creates at the interface, first order in h: measured
-    # 1.72e-3, 4.3e-4 J (ratio 0.25 for h / 4)
+    # 1.15e-3, 2.9e-4 J (ratio 0.250 for h / 4)
     assert 0.15 < split[1] / split[0] < 0.35
 
 

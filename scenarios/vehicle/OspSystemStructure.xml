@@ -6,6 +6,8 @@
      the trailer's inputs of the same names, the trailer's hitch force (F_hitch_x/y) goes
      back. The one description of the coupled system: read by OSP libcosim and by
      towedwheel.master (fmpy); build_fmu.py with its ssp option packs it into TowedWheelSystem.ssp.
+     The vehicle's axles get their low-speed damping below v_low = 1 m/s, i.e. at these
+     walking speeds (docs/vehicle_cosim.md, energy across the coupling).
      The FMUs are built into dist/ by build_fmu.py with its vehicle option. -->
 <OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
     <StartTime>0.0</StartTime>
@@ -21,6 +23,7 @@
                 <InitialValue variable="lane_hold_length"><Real value="2.0"/></InitialValue>
                 <InitialValue variable="lane_start"><Real value="1.0"/></InitialValue>
                 <InitialValue variable="h_max"><Real value="0.001"/></InitialValue>
+                <InitialValue variable="v_low"><Real value="1.0"/></InitialValue>
             </InitialValues>
         </Simulator>
         <Simulator name="trailer" source="../../dist/TowedWheel.fmu">

@@ -114,6 +114,7 @@ def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
         system = system_for(v, s, fmu, car_fmu)
         m, l_c = (trailer_value(system, k) for k in ("m", "l_c"))
         wheel = {k: trailer_value(system, k) for k in ("l", "a", "sigma")}
+        wheel["v_low"] = system.initial.get("car", {}).get("v_low")
         t_end = s.t_end * s.v_inside / v          # the same path length at both speeds
         r = run_master(system, t_end, record=RECORD)
         results[(where, "fmpy")] = r
@@ -195,7 +196,8 @@ def _figure(path, results, s, wheel):
     fig.suptitle(f"vehicle_lane_change: {s.lane_offset:g} m double lane change, "
                  f"TowingVehicle (planar, Magic-Formula axles)\n+ towed wheel l = "
                  f"{wheel['l']:g} m, a = {wheel['a']:g} m, sigma = {wheel['sigma']:g} m "
-                 f"(Table 2 rig), h = {s.h:g} s",
+                 f"(Table 2 rig), h = {s.h:g} s"
+                 + (f", vehicle's v_low = {wheel['v_low']:g} m/s" if wheel["v_low"] else ""),
                  fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
