@@ -1,4 +1,5 @@
-"""The coupled 20 s double lane change at 1 ms communication step in both masters.
+"""The coupled 20 s double lane change (TowingVehicle + TowedWheel) at 1 ms communication
+step in both masters.
 
     python benchmarks/bench_vehicle.py [--t-end 20]
 
@@ -37,7 +38,7 @@ def main():
     run_libcosim_isolated(sysm, args.t_end, record=RECORD)
     t_lc = time.perf_counter() - t0
     print(f"coupled double lane change, {args.t_end:g} s at h = {args.h * 1e3:g} ms "
-          f"(car + towed wheel, v = {s.v_inside} m/s)")
+          f"(TowingVehicle + towed wheel, v = {s.v_inside} m/s)")
     print(f"{'master':28s} {'wall [s]':>9s} {'x real time':>12s} {'/ fmpy master':>14s}")
     print(f"{'fmpy master (Jacobi)':28s} {t_fmpy:9.2f} {args.t_end / t_fmpy:12.2f} {1.0:14.2f}")
     print(f"{'OSP libcosim (child proc.)':28s} {t_lc:9.2f} {args.t_end / t_lc:12.2f} "

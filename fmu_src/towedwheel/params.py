@@ -924,7 +924,8 @@ class PlanarCarParams:
 
     Manoeuvres: 0 = steering ``delta`` and drive/brake ``a_cmd`` from the inputs; 1 = a
     turn by ``turn_angle`` with steering ``delta0`` after ``turn_start`` m, then braking at
-    ``brake_decel`` to a stop from ``brake_start`` s on; 2 = constant ``delta0``, ``a_cmd0``.
+    ``brake_decel`` to a stop from ``brake_start`` s on; 2 = constant ``delta0``, ``a_cmd0``;
+    3 = the double lane change (``lane_*``) at the speed U0 held by the drive.
     """
 
     m_car: float = _p("kg", "mass of the car", positive(1e5), 1300.0)

@@ -38,9 +38,10 @@ from the state and its derivative at the same instant (a consistent pair).
 Low-speed damping (the practice of MF-Tyre/MF-Swift, Pacejka, *Tire and Vehicle
 Dynamics*, the low-speed treatment of the transient slip; the VXLOW of tyre property
 files): at U = 0 the relaxation reduces to sigma alpha' = -v_slip, so each axle is an
-undamped lateral spring
-of stiffness C_alpha/sigma (160 kN/m front with the defaults), and after a stop the car
-sways on it for ever (a 4 cm/s hitch sway measured without damping).  A viscous term on
+undamped lateral spring of stiffness C_alpha/sigma (160 kN/m front with the defaults),
+and after a stop the car sways on it for ever (a 4 cm/s hitch sway measured without
+damping); at walking speeds the relaxation's damping, which scales with |U|/sigma, is
+still small.  A viscous term on
 the axle's lateral slip velocity v_slip (v_f front, V - b r rear), faded out with speed,
 removes it:
 
@@ -53,7 +54,10 @@ c_vlow), so it still holds a steady side force.  Default c_vlow = 2e4 N s/m: abo
 critical damping 2 sqrt(m_axle C_alpha/sigma) of each axle's share of the mass on its
 standstill spring (21.9e3 front, 19.9e3 N s/m rear); v_low = 0.1 m/s as the VXLOW of
 low-speed tyre property files, below the walking speeds of the scenarios (point M:
-0.2978 m/s).  Range: 0 <= c_vlow <= 1e6 N s/m, and RK4 must resolve the damper
+0.2978 m/s); the vehicle scenarios set v_low = 1 m/s, so that the damping also acts at
+their walking speeds (docs/vehicle_cosim.md: otherwise the trailer's micro-shimmy drives
+the barely damped vehicle and the coupled run does not converge in the communication
+step).  Range: 0 <= c_vlow <= 1e6 N s/m, and RK4 must resolve the damper
 (``h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) <= 1.0``, checked at construction).
 
 Time stepping: classical RK4 with the inputs held over the step, sub-steps no longer
