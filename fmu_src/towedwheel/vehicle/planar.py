@@ -35,17 +35,43 @@ acceleration (the outputs for TowedWheel's hitch inputs) are
 
 from the state and its derivative at the same instant (a consistent pair).
 
-Known limitation: at standstill the relaxed axles act as undamped lateral springs (the
-relaxation has no damping when U = 0), so after a stop the vehicle can keep swaying on
-them (hitch speeds of mm/s); a low-speed damping of the slip (e.g. Pacejka's) would
-remove it.
+Low-speed damping (the practice of MF-Tyre/MF-Swift, Pacejka, *Tire and Vehicle
+Dynamics*, the low-speed treatment of the transient slip; the VXLOW of tyre property
+files): at U = 0 the relaxation reduces to sigma alpha' = -v_slip, so each axle is an
+undamped lateral spring of stiffness C_alpha/sigma (160 kN/m front with the defaults),
+and after a stop the car sways on it for ever (a 4 cm/s hitch sway measured without
+damping); at walking speeds the relaxation's damping, which scales with |U|/sigma, is
+still small.  A viscous term on
+the axle's lateral slip velocity v_slip (v_f front, V - b r rear), faded out with speed,
+removes it:
+
+    F_y = F_MF(alpha) - c_low(U) v_slip,
+    c_low(U) = c_vlow (1 + cos(pi |U|/v_low))/2 for |U| < v_low,  0 for |U| >= v_low.
+
+Above v_low the model is exactly the undamped one (results at speed unchanged, bit for
+bit); at rest each axle is a Kelvin-Voigt element (spring C_alpha/sigma parallel to
+c_vlow), so it still holds a steady side force.  Default c_vlow = 2e4 N s/m: about the
+critical damping 2 sqrt(m_axle C_alpha/sigma) of each axle's share of the mass on its
+standstill spring (21.9e3 front, 19.9e3 N s/m rear); v_low = 0.1 m/s as the VXLOW of
+low-speed tyre property files, below the walking speeds of the scenarios (point M:
+0.2978 m/s); the vehicle scenarios set v_low = 1 m/s, so that the damping also acts at
+their walking speeds (docs/vehicle_cosim.md: otherwise the trailer's micro-shimmy drives
+the barely damped vehicle and the coupled run does not converge in the communication
+step).  Range: 0 <= c_vlow <= 1e6 N s/m, and RK4 must resolve the damper
+(``h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) <= 1.0``, checked at construction).
 
 Time stepping: classical RK4 with the inputs held over the step, sub-steps no longer
 than ``h_max``.  Manoeuvres (``PlanarCarParams.manoeuvre``): 0, steering and drive from
 the inputs; 1, a turn: straight at U0 for ``turn_start`` m, then steering ``delta0``
 until the heading has turned by ``turn_angle``, then straight, then braking at
 ``brake_decel`` to a stop after ``brake_start`` s; 2, constant steering ``delta0`` and
-drive ``a_cmd0``.
+drive ``a_cmd0``; 3, the linear TowingCar's double lane change (``bicycle.lane_path``,
+quintic transitions by ``lane_offset`` over ``lane_change_length``, held for
+``lane_hold_length``, from ``lane_start``) along the CG's path length, steering the
+steady-state inverse of the path curvature, ``delta = (L + K U^2) kappa`` with the
+linear understeer gradient ``K = (m/L)(b/C_f - a/C_r)`` of the axles' slopes, and the speed
+held at U0 by the drive: ``F_x = m_car (k_speed (U0 - U) - V r) + F_yf sin(delta) -
+F_hx``, so that ``U' = k_speed (U0 - U)`` (``a_cmd_applied`` = F_x/m_car).
 """
 
 from __future__ import annotations
@@ -56,14 +82,16 @@ from typing import Any
 import numpy as np
 
 from ..params import ParameterError, PlanarCarParams
+from .bicycle import lane_path
 
 __all__ = ["PlanarCar", "OUTPUTS", "UNITS", "magic_formula", "G"]
 
 G = 9.81
-OUTPUTS = ("X", "Y", "psi_c", "U", "V", "r", "v_hitch_x", "v_hitch_y", "a_hitch_x",
+OUTPUTS = ("X", "Y", "psi_c", "U", "V", "r", "X_hitch", "Y_hitch", "v_hitch_x", "v_hitch_y", "a_hitch_x",
            "a_hitch_y", "v", "w", "wdot", "delta_applied", "a_cmd_applied", "F_yf", "F_yr",
            "P_hitch", "P_drive")
 UNITS = {"X": "m", "Y": "m", "psi_c": "rad", "U": "m/s", "V": "m/s", "r": "rad/s",
+         "X_hitch": "m", "Y_hitch": "m",
          "v_hitch_x": "m/s", "v_hitch_y": "m/s", "a_hitch_x": "m/s^2", "a_hitch_y": "m/s^2",
          "v": "m/s", "w": "m/s", "wdot": "m/s^2", "delta_applied": "rad",
          "a_cmd_applied": "m/s^2", "F_yf": "N", "F_yr": "N", "P_hitch": "W", "P_drive": "W"}
@@ -85,6 +113,13 @@ class PlanarCar:
     def __init__(self, c: PlanarCarParams, t0: float = 0.0):
         self.c = c
         L = c.a_f + c.b_r
+        # the damper's decay rate times the sub-step: RK4 is stable to 2.78, accurate to ~1
+        stiff = c.h_max * c.c_vlow * (1.0 / c.m_car + max(c.a_f, c.b_r) ** 2 / c.I_z)
+        if stiff > 1.0:
+            raise ParameterError(
+                f"c_vlow = {c.c_vlow:g} N s/m is too stiff for h_max = {c.h_max:g} s: "
+                f"h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) = {stiff:.3g} must be <= 1 "
+                f"(lower c_vlow or h_max)")
         self.Fzf = c.m_car * G * c.b_r / L
         self.Fzr = c.m_car * G * c.a_f / L
         self.s = np.zeros(8)
@@ -105,6 +140,16 @@ class PlanarCar:
             return delta_in, a_in
         if c.manoeuvre == 2:
             return c.delta0, c.a_cmd0
+        if c.manoeuvre == 3:
+            # the double lane change of the linear TowingCar (bicycle.lane_path) along the
+            # CG's path length; steering: the steady-state inverse of the path curvature
+            # with the linear understeer gradient; drive: the speed hold
+            _, dY, ddY = lane_path(self.dist, c)
+            kappa = float(ddY) / (1.0 + float(dY) ** 2) ** 1.5
+            L = c.a_f + c.b_r
+            K = c.m_car / L * (c.b_r / c.C_f - c.a_f / c.C_r)
+            U = self.s[_IU]
+            return (L + K * U * U) * kappa, 0.0    # the drive: in rates (speed hold)
         # manoeuvre 1: turn by turn_angle, then brake to a stop
         if self.phase == 0:
             return 0.0, 0.0
@@ -125,6 +170,13 @@ class PlanarCar:
         if self.phase == 2 and self.t - self.t0 >= c.brake_start:
             self.phase = 3
 
+    def low_speed_damping(self, U: float) -> float:
+        """c_vlow (1 + cos(pi |U|/v_low))/2 below v_low, 0 above (N s/m)."""
+        c = self.c
+        if c.c_vlow == 0.0 or abs(U) >= c.v_low:
+            return 0.0
+        return 0.5 * c.c_vlow * (1.0 + math.cos(math.pi * abs(U) / c.v_low))
+
     def rates(self, s: np.ndarray, delta: float, a_cmd: float, Fhx_g: float,
               Fhy_g: float) -> tuple[np.ndarray, dict[str, float]]:
         """ds/dt and the forces, inputs held (hitch forces: TowedWheel's, ground frame)."""
@@ -137,9 +189,20 @@ class PlanarCar:
         # the trailer's force on the car, in the car frame
         Fhx = -(cp * Fhx_g + sp * Fhy_g)
         Fhy = -(-sp * Fhx_g + cp * Fhy_g)
-        Fyf = float(magic_formula(af, c.C_f, c.mu, self.Fzf, c.mf_C, c.mf_E))
-        Fyr = float(magic_formula(ar, c.C_r, c.mu, self.Fzr, c.mf_C, c.mf_E))
-        Fx = c.m_car * a_cmd
+        uf = U * cd + (V + c.a_f * r) * sd
+        vf = -U * sd + (V + c.a_f * r) * cd
+        vr = V - c.b_r * r
+        # low-speed damping of the slip velocity (module docstring): the relaxed axle is
+        # an undamped spring C/sigma at U = 0
+        cl = self.low_speed_damping(U)
+        Fyf = float(magic_formula(af, c.C_f, c.mu, self.Fzf, c.mf_C, c.mf_E)) - cl * vf
+        Fyr = float(magic_formula(ar, c.C_r, c.mu, self.Fzr, c.mf_C, c.mf_E)) - cl * vr
+        if c.manoeuvre == 3:
+            # speed hold: the drive cancels the other longitudinal forces and the
+            # centripetal term, and pulls U to U0 at the rate k_speed
+            Fx = c.m_car * (c.k_speed * (c.U0 - U) - V * r) + Fyf * sd - Fhx
+        else:
+            Fx = c.m_car * a_cmd
         d = c.b_r + c.d_hitch
         FX = Fx - Fyf * sd + Fhx
         dU = FX / c.m_car + V * r
@@ -147,10 +210,8 @@ class PlanarCar:
             dU = 0.0               # braking holds the car at rest; it does not reverse
         dV = (Fyf * cd + Fyr + Fhy) / c.m_car - U * r
         dr = (c.a_f * Fyf * cd - c.b_r * Fyr - d * Fhy) / c.I_z
-        uf = U * cd + (V + c.a_f * r) * sd
-        vf = -U * sd + (V + c.a_f * r) * cd
         daf = (-vf - abs(uf) * af) / c.sigma_alpha
-        dar = (-(V - c.b_r * r) - abs(U) * ar) / c.sigma_alpha
+        dar = (-vr - abs(U) * ar) / c.sigma_alpha
         dX = U * cp - V * sp
         dY = U * sp + V * cp
         ds = np.array([dX, dY, r, dU, dV, dr, daf, dar])
@@ -200,9 +261,10 @@ class PlanarCar:
         ax = agx + ds[_IR] * d * sp + r * r * d * cp
         ay = agy - ds[_IR] * d * cp + r * r * d * sp
         self.out = {"X": s[_IX], "Y": s[_IY], "psi_c": psi, "U": U, "V": V, "r": r,
+                    "X_hitch": s[_IX] - d * cp, "Y_hitch": s[_IY] - d * sp,
                     "v_hitch_x": vx, "v_hitch_y": vy, "a_hitch_x": ax, "a_hitch_y": ay,
                     "v": vx, "w": vy, "wdot": ay, "delta_applied": delta,
-                    "a_cmd_applied": a_cmd, "F_yf": f["F_yf"], "F_yr": f["F_yr"],
+                    "a_cmd_applied": f["F_x"] / c.m_car, "F_yf": f["F_yf"], "F_yr": f["F_yr"],
                     # the trailer's force on the car is -F_hitch: the car does work
                     # F_hitch . v_P on the trailer
                     "P_hitch": Fhx_g * vx + Fhy_g * vy,
