@@ -117,9 +117,12 @@ def _standstill_checks(a):
     held = _psi_rel_with_hold(a, V_HOLD)
     print("psi_rel (hold below 1 mm/s) peak-to-peak after 30.5 s", np.ptp(held[late]))
     assert np.ptp(held[late]) < 4e-3
-    # the FMU's own psi_rel holds only at exact standstill (twcore.c, hitch_dir): it
-    # still flips with the direction of the decaying sway (+1.45 / -1.69 rad)
+    # the FMU's own psi_rel holds the same way (twcore.c hitch_dir, TW_V_HOLD = 1 mm/s):
+    # measured 1.8e-3 rad (it flipped by +1.45 / -1.69 rad when it held only at exact
+    # standstill)
     print("FMU psi_rel peak-to-peak after 30.5 s", np.ptp(a["trailer.psi_rel"][late]))
+    assert np.ptp(a["trailer.psi_rel"][late]) < 4e-3
+    assert np.array_equal(a["trailer.psi_rel"][late], held[late])
 
 
 def test_energy_bookkeeping_across_the_coupling_in_the_turn(system):

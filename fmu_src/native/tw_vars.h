@@ -85,7 +85,7 @@ typedef struct {
 #define TW_VR_sliding_rule 62
 
 #define TW_NVARS 63
-#define TW_GUID "{3eff8491-7056-58d4-9b2e-88864e522b98}"
+#define TW_GUID "{fc0cb57b-5588-5f7a-863e-63c50e3fbd80}"
 
 static const tw_var TW_VARS[TW_NVARS] = {
     {"v_hitch_x", 0, 'R', 'i', -1000.0, 1000.0, 0, 0, 0.2978, 0, -1, "m/s", "velocity of the king pin (hitch) along ground X (any sign; the paper's straight towing: v_hitch = (v, 0))", "v_hitch_x (velocity of the king pin (hitch) along ground X (any sign; the paper's straight towing: v_hitch = (v, 0)), m/s)", "[-1000, 1000]"},
@@ -149,7 +149,7 @@ static const tw_var TW_VARS[TW_NVARS] = {
     {"q_p08", 58, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 31, "m", "lateral tyre deformation q at x = +0.6 a", "q_p08 (lateral tyre deformation q at x = +0.6 a, m)", "(-inf, inf)"},
     {"q_p09", 59, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 32, "m", "lateral tyre deformation q at x = +0.8 a", "q_p09 (lateral tyre deformation q at x = +0.8 a, m)", "(-inf, inf)"},
     {"q_p10", 60, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 33, "m", "lateral tyre deformation q at x = +1.0 a", "q_p10 (lateral tyre deformation q at x = +1.0 a, m)", "(-inf, inf)"},
-    {"psi_rel", 61, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 34, "rad", "caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill relative to the last defined direction (ground X before any motion)", "psi_rel (caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill relative to the last defined direction (ground X before any motion), rad)", "(-inf, inf)"},
+    {"psi_rel", 61, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, 34, "rad", "caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill (hitch speed below 1 mm/s) relative to the last direction of motion (ground X before any motion)", "psi_rel (caster angle relative to the direction of the hitch velocity, psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at standstill (hitch speed below 1 mm/s) relative to the last direction of motion (ground X before any motion), rad)", "(-inf, inf)"},
     {"sliding_rule", 62, 'S', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, "kinetic", -1, "", "when a node slides: 'kinetic' (default: a node that slid in the step before keeps sliding while its required force p_req exceeds p_d in the same direction, the others slide when it exceeds p_cr), 'paper' (every node starts a step sticking and slides when p_req exceeds p_cr, the paper's section 4; it converges to another limit as dt -> 0: docs/nonlinear_model.md)", "sliding_rule", "(-inf, inf)"},
 };
 

@@ -238,10 +238,15 @@ double tw_default_dt(const tw_core *c, double v, double cfl, double dt_max)
 }
 
 /* direction of the hitch velocity (v, w) in the ground frame; prev at standstill */
+/* the direction of the hitch velocity for psi_rel; below TW_V_HOLD the hitch counts as
+ * standing and the last direction is kept (a decaying sway after a stop does not flip
+ * psi_rel; docs/vehicle_cosim.md) */
 static double hitch_dir(double v, double w, double prev)
 {
-    return (v != 0.0 || w != 0.0) ? atan2(w, v) : prev;
+    return tw_speed(v, w) >= TW_V_HOLD ? atan2(w, v) : prev;
 }
+
+double tw_v_hold(void) { return TW_V_HOLD; }
 
 /* x wrapped to (-pi, pi] */
 static double wrap_pi(double x)

@@ -62,14 +62,18 @@ def wrap_pi(x: float) -> float:
     return r + 2.0 * math.pi if r <= -math.pi else r
 
 
-def hitch_direction(v: float, w: float, prev: float, v_hold: float = 0.0) -> float:
+def hitch_direction(v: float, w: float, prev: float, v_hold: float | None = None) -> float:
     """Direction of the hitch velocity (v, w) in the ground frame; prev at standstill.
 
-    ``v_hold`` (m/s): the speed below which the hitch counts as standing (prev kept).  The
-    FMUs use 0 (exact standstill only); docs/vehicle_cosim.md proposes 1 mm/s, so that a
-    decaying sway after a stop does not flip psi_rel."""
+    ``v_hold`` (m/s): the speed below which the hitch counts as standing (prev kept);
+    default the core's TW_V_HOLD = 1 mm/s, as both FMUs (twcore.c ``hitch_dir``), so that
+    a decaying sway after a stop does not flip psi_rel (docs/vehicle_cosim.md); 0: only
+    exact standstill.  The speed is the core's (tw_speed), as the FMUs'."""
+    b = _binding()
+    if v_hold is None:
+        v_hold = b.lib.tw_v_hold()
     if v_hold > 0.0:
-        return math.atan2(w, v) if math.hypot(v, w) >= v_hold else prev
+        return math.atan2(w, v) if b.lib.tw_speed(v, w) >= v_hold else prev
     return math.atan2(w, v) if (v != 0.0 or w != 0.0) else prev
 
 

@@ -154,8 +154,8 @@ def _variables() -> list[FmuVar]:
     out.append(FmuVar("psi_rel", "Real", "output", "continuous", "rad",
                       "caster angle relative to the direction of the hitch velocity, "
                       "psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at "
-                      "standstill relative to the last defined direction (ground X "
-                      "before any motion)", 0.0))
+                      "standstill (hitch speed below 1 mm/s) relative to the last "
+                      "direction of motion (ground X before any motion)", 0.0))
     d = {x["name"]: x for x in describe_fields(SolverOptions)}["sliding_rule"]
     out.append(FmuVar("sliding_rule", "String", "parameter", "fixed", "", d["description"],
                       d["default"]))
