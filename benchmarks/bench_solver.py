@@ -3,15 +3,16 @@
     PYTHONPATH=fmu_src python benchmarks/bench_solver.py [--convergence] [--ref-window S]
 
 Speed: 60 s of Fig. 5 (psidot(0) = -2 rad/s) with and without sliding for both schemes,
-n = 100, all measured in this run (compilation excluded by a warm-up; wall time of simulate() itself: set-up, steps and
+at the solver's defaults (n = 150, kinetic sliding rule), all measured in this run (compilation excluded by a warm-up; wall time of simulate() itself: set-up, steps and
 recording of every step's outputs, without the summary's post-processing).  The reference
 scheme with sliding is far too slow for 60 s; it is timed on short windows and scaled:
 (a) in the micro-shimmy regime (started from the fast scheme's state at t = 48 s), and
 (b) in the initial transient (t = 0 ..), where the explicit relaxation is slowest.
 
---baseline-src DIR: also time the fast scheme of another source tree (e.g. the numba
-kernels of an older checkout, ``--baseline-src /path/to/old/fmu_src``) in a subprocess
-of this run, and print the ratios.
+--baseline-src DIR: also time the fast scheme of another source tree (an older checkout,
+``--baseline-src /path/to/old/fmu_src``) at its own defaults, and this tree at the same
+mesh and sliding rule (n = 100, the paper's rule: the cost of the same physics) and at
+its defaults, each in a subprocess of this run; ratios against the baseline.
 
 --convergence: amplitude and frequency (last 12 s) at n = 50, 100, 200, 400 with and
 without sliding for both schemes (reference with sliding: started on the fast scheme's
@@ -86,7 +87,8 @@ def speed_table(ref_win: float, trans_win: float):
     w2, s2 = ref_window(0.0, trans_win)
     res[("reference", True)] = (w1 * 60.0 / s1, s1, None)
     res[("reference-transient", True)] = (w2 * 60.0 / s2, s2, None)
-    print("\nSpeed at M, n = 100, 60 s simulated (2-core machine, one process)")
+    print(f"\nSpeed at M, n = {SolverOptions().n} ({SolverOptions().sliding_rule} rule), 60 s "
+          f"simulated (2-core machine, one process)")
     print(f"{'scheme':<22}{'sliding':<9}{'dt [s]':<11}{'wall [s]':<12}{'x real time':<13}"
           f"{'fast/ref':<10}{'note'}")
     for (scheme, sl), (wall, span, summ) in res.items():
@@ -109,10 +111,11 @@ sys.path.insert(0, {src!r})
 from towedwheel.nonlinear import simulate
 from towedwheel.params import SolverOptions, TowedWheelParams
 M = TowedWheelParams()
+opts = {opts!r}
 out = {{}}
 for sl in (False, True):
     simulate(M, SolverOptions(sliding=sl, n=20), t_end=0.01, initial=dict(psidot0=-2.0))
-    best = min(simulate(M, SolverOptions(sliding=sl), t_end=60.0,
+    best = min(simulate(M, SolverOptions(sliding=sl, **opts), t_end=60.0,
                         initial=dict(psidot0=-2.0)).summary["wall_s"] for _ in range({reps}))
     out[str(sl)] = best
 print(json.dumps(out))
@@ -125,17 +128,24 @@ def baseline_table(src: str, reps: int = 3):
     import os
     import subprocess
     here = str(Path(__file__).resolve().parents[1] / "fmu_src")
+    runs = (("baseline, its defaults", src, {}),
+            ("this tree, n = 100, paper rule", here, {"n": 100, "sliding_rule": "paper"}),
+            (f"this tree, its defaults (n = {SolverOptions().n}, "
+             f"{SolverOptions().sliding_rule})", here, {}))
     res = {}
-    for tag, tree in (("this tree", here), ("baseline", src)):
+    for tag, tree, opts in runs:
         env = dict(os.environ, PYTHONPATH=tree)
-        r = subprocess.run([sys.executable, "-c", _BASELINE.format(src=tree, reps=reps)],
+        r = subprocess.run([sys.executable, "-c",
+                            _BASELINE.format(src=tree, reps=reps, opts=opts)],
                            capture_output=True, text=True, env=env, check=True)
         res[tag] = json.loads(r.stdout.splitlines()[-1])
-    print(f"\nFast scheme, 60 s at M, n = 100, best of {reps} (subprocesses of this run)")
-    print(f"{'sliding':<9}{'this tree [s]':<15}{'baseline [s]':<15}{'baseline/this':<14}")
-    for sl in ("False", "True"):
-        a, b = res["this tree"][sl], res["baseline"][sl]
-        print(f"{sl:<9}{a:<15.4g}{b:<15.4g}{b / a:<14.2f}")
+    print(f"\nFast scheme, 60 s at M, best of {reps} (subprocesses of this run)")
+    print(f"{'run':<44}{'sliding':<9}{'wall [s]':<11}{'x real time':<13}{'/ baseline':<10}")
+    base = res[runs[0][0]]
+    for tag, _, _ in runs:
+        for sl in ("False", "True"):
+            w = res[tag][sl]
+            print(f"{tag:<44}{sl:<9}{w:<11.4g}{60.0 / w:<13.4g}{w / base[sl]:<10.2f}")
     print(f"baseline: {src}")
     return res
 
