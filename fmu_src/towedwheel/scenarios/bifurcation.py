@@ -197,7 +197,8 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
                       "criticality": criticality(r, g > 0) if near else
                       "not near a Hopf point (end of the range or of max_points)"}
     stab = [r["stable"] for r in rows]
-    return {"parameter": parameter, "n": n, "p_from": p_from, "p_to": p_to,
+    return {"parameter": parameter, "n": n, "sliding_rule": opts.sliding_rule,
+            "p_from": p_from, "p_to": p_to,
             "params": {k: float(getattr(base, k)) for k in base.__dataclass_fields__
                        if k != parameter},
             "hopf_v": {"linear_eq14": linear, "with_sliding": sliding, "branch_ends": ends},
@@ -311,7 +312,8 @@ def draw_fig8c(path: Path, branch: dict, sweeps: dict | None = None) -> None:
     fixed = ", ".join(f"{k} = {pp[k]:g} {u}" for k, u in (("l", "m"), ("v", "m/s"))
                       if k in pp)
     ax[0].set_title(f"Fig. 8c by continuation of periodic orbits (shooting, n = {branch['n']})"
-                    f"\nrig of Table 2, {fixed}, sliding on", fontsize=9)
+                    f"\nrig of Table 2, {fixed}, sliding on "
+                    f"({branch.get('sliding_rule', 'paper')} rule)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120, bbox_inches="tight")   # the legend outside the axes
     plt.close(fig)
