@@ -494,9 +494,11 @@ static double edge_then_char(double qe0, double r, double De, double tau, double
  * Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
  * phi = (1 - e^{-i theta})/(i theta).  Departure points by Newton on
  * Re Z_arrival(x_d) = x_i - l (the last step applied to the arrival value to first
- * order); characteristics from beyond an inflow edge start on the edge-value ODE. */
+ * order); characteristics from beyond an inflow edge start on the edge-value ODE.
+ * The nodes skip0 <= i < skip1 are left out (n, n: none; the edge energy flux's
+ * mid-step state needs only the nodes near the edges, tw_step_impl). */
 static void sl_transport(const tw_core *c, const double *q, double *qn, double u,
-                         double cc, double om, double dt)
+                         double cc, double om, double dt, int skip0, int skip1)
 {
     int n = c->n, i, it;
     const double *x = c->x, *par = c->par;
@@ -519,7 +521,13 @@ static void sl_transport(const tw_core *c, const double *q, double *qn, double u
     xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (l - a) * om + xdL * q[n - 1] / sig)) * om;
     xdR = -cc + (q[0] + 0.5 * dt * (u + (l + a) * om - xdR * q[0] / sig)) * om;
     for (i = 0; i < n; i++) {
-        double Xi = x[i] - l, xdp = x[i] + (cc - q[i] * om) * dt, qd, qp, Xd, eps, dlt, qarr;
+        double Xi, xdp, qd, qp, Xd, eps, dlt, qarr;
+        if (i == skip0) {
+            i = skip1;
+            if (i >= n) break;
+        }
+        Xi = x[i] - l;
+        xdp = x[i] + (cc - q[i] * om) * dt;
         for (it = 0; it < c->niter - 1; it++) {
             interp2(q, n, xdp, a, sig, h, &qd, &qp);
             Xd = xdp - l;
@@ -973,6 +981,35 @@ static int jump_and_outputs(tw_core *c, double v, double w, double wdot, double 
     return nsub;
 }
 
+/* The edge energy flux P_edge at mid-step, for Simpson's rule of W_edge.  P_edge (the
+ * advective flux and the tails' terms at R and L, `moment`) varies within a step much
+ * more than the other powers: after every relaxation the edge nodes start from their
+ * sliding equilibrium, and the trapezoidal rule of P_edge left most of the energy
+ * residual (measured: Simpson on P_edge alone took it from 2.5e-4 to 1.45e-4 at M and
+ * from 4.3e-4 to 1.9e-4 at the rig, Simpson on P_tow or P_visc changed nothing).  The
+ * mid-step state: psi, psidot from the step's cubic Hermite (psi, psidot, psiddot at
+ * both ends), q at the EDGE_NODES nodes at each edge by a half-step transport with the
+ * kinematics frozen at the quarter step; P_edge reads only those (moment's one-sided
+ * edge derivatives), so the patch moments passed are unused. */
+#define EDGE_NODES 5
+static double edge_flux_mid(tw_core *c, const double *q, double psi, double om, double a0,
+                            double psip, double omp, double a1, double v, double w,
+                            double wdot, double vdot, double dt)
+{
+    int n = c->n;
+    double sq, cq, psq, omq, psh, omh;
+    tw_qstat none = {0.0, 0.0, 0.0, 0.0};
+    /* cubic Hermite of psi on the step at s = 1/4, 1/2; psidot from psiddot linear */
+    psq = (27.0 * psi + 5.0 * psip) / 32.0 + dt * (9.0 * om - 3.0 * omp) / 64.0;
+    psh = 0.5 * (psi + psip) + 0.125 * dt * (om - omp);
+    omq = om + 0.25 * dt * a0 + 0.03125 * dt * (a1 - a0);
+    omh = om + 0.5 * dt * a0 + 0.125 * dt * (a1 - a0);
+    sq = sin(psq); cq = cos(psq);
+    sl_transport(c, q, c->q0, v * sq - w * cq, v * cq + w * sq, omq, 0.5 * dt,
+                 EDGE_NODES, n - EDGE_NODES);
+    return moment(c, psh, omh, c->q0, &none, v, w, wdot, vdot).Pe;
+}
+
 /* One step of the fast scheme: semi-Lagrangian transport of q along the exact
  * (mid-step frozen) characteristics, a Hermite predictor-corrector step of the
  * rigid-body ODE (1'), trapezoidal energy accumulators, then the direct relaxation. */
@@ -981,7 +1018,7 @@ int tw_step_impl(tw_core *c, double v, double w, double wdot, double vdot, doubl
     int n = c->n, j, ps;
     double *y = c->st + TW_ST_Y, *q = y + 2, *acc = c->st + TW_ST_ACC, *cache = c->cache;
     const double *cf = c->cf;
-    double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, psim, omm, a1;
+    double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, psim, omm, a1 = 0.0, Pem;
     tw_rhs r;
     tw_qstat qs;
     if (cache[0] == 1.0 && cache[1] == v && cache[2] == w && cache[3] == wdot
@@ -999,7 +1036,7 @@ int tw_step_impl(tw_core *c, double v, double w, double wdot, double vdot, doubl
     omm = om + 0.5 * dt * a0;
     for (ps = 0; ps < c->passes; ps++) {
         double sp = sin(psim), cp = cos(psim);
-        sl_transport(c, q, c->qn, v * sp - w * cp, v * cp + w * sp, omm, dt);
+        sl_transport(c, q, c->qn, v * sp - w * cp, v * cp + w * sp, omm, dt, n, n);
         qs = q_stats(c, c->qn);
         r = moment(c, psip, omp, c->qn, &qs, v, w, wdot, vdot);
         a1 = r.omdot;
@@ -1009,6 +1046,7 @@ int tw_step_impl(tw_core *c, double v, double w, double wdot, double vdot, doubl
         psim = psi + 0.5 * dt * om + dt * dt * (a0 / 8.0 + (a1 - a0) / 48.0);
         omm = om + 0.5 * dt * a0 + dt * (a1 - a0) / 8.0;
     }
+    Pem = edge_flux_mid(c, q, psi, om, a0, psip, omp, a1, v, w, wdot, vdot, dt);
     y[0] = psip; y[1] = omp;
     for (j = 0; j < n; j++) q[j] = c->qn[j];
     r = moment(c, y[0], y[1], q, &qs, v, w, wdot, vdot);   /* qs: the stats of qn = q */
@@ -1017,7 +1055,7 @@ int tw_step_impl(tw_core *c, double v, double w, double wdot, double vdot, doubl
     cache[9] = r.Pe;
     acc[0] += 0.5 * dt * (Pt0 + r.Pt);
     acc[1] += 0.5 * dt * (Pv0 + r.Pv);
-    acc[3] += 0.5 * dt * (Pe0 + r.Pe);
+    acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson: edge_flux_mid */
     return jump_and_outputs(c, v, w, wdot, vdot, dt, qs);
 }
 
