@@ -246,7 +246,7 @@ def main():
             rows.append(("TowedWheel.fmu, fmpy, 3 outputs", ms,
                          best_of(lambda: via_fmpy("pythonfmu", h), reps)))
             if args.old_fmu:
-                rows.append(("old TowedWheel.fmu (numba), fmpy, 3 out", ms,
+                rows.append(("--old-fmu FMU, fmpy, 3 outputs", ms,
                              best_of(lambda: via_fmpy("old", h), reps)))
             rows.append(("floor: empty C FMU, fmpy", ms,
                          best_of(lambda: via_fmpy("null_c", h, start=False), reps)))
@@ -260,7 +260,7 @@ def main():
               + (f" {'old FMU /':>13s}" if args.old_fmu else ""))
         for name, ms, w in rows:
             ref = by.get(("TowedWheel.fmu, fmpy, 3 outputs", ms))
-            old = by.get(("old TowedWheel.fmu (numba), fmpy, 3 out", ms))
+            old = by.get(("--old-fmu FMU, fmpy, 3 outputs", ms))
             vs = f"{ref / w:17.2f}" if ref is not None and "fmpy" in name else f"{'':17s}"
             if old is not None and "fmpy" in name:
                 vs += f" {old / w:13.2f}"
