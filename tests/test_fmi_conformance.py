@@ -102,7 +102,8 @@ class Slave:
 @pytest.mark.parametrize("start,needle", [({"k": -1.0}, "'k'"),
                                           ({"mu_d": 1.5, "mu_s": 1.0}, "mu_d"),
                                           ({"a": 0.0}, "'a'"), ({"scheme": "foo"}, "scheme"),
-                                          ({"k": math.nan}, "'k'")])
+                                          ({"k": math.nan}, "'k'"),
+                                          ({"sliding_rule": "foo"}, "sliding_rule")])
 def test_bad_parameter_is_error_at_initialisation(dirs, start, needle):
     s = Slave(dirs["TowedWheel"])
     assert s.init(**start) == ERROR                  # exact status, not fatal (4)

@@ -86,6 +86,33 @@ def fmpy_run(fmu_dir, t, u, names, psidot0=-2.0, h=1e-3):
                              output=list(names))
 
 
+@pytest.mark.parametrize("rule", ["kinetic", "paper"])
+def test_sliding_rule_parameter_is_the_solvers(native_dir, rule):
+    """The FMU's String parameter sliding_rule (default 'kinetic') runs the solver's rule:
+    2 s at M with sliding, bitwise the native solver's psi and W_slip at 1 ms; the two
+    rules give different trajectories (the parameter is not ignored)."""
+    h = 1e-3
+    t = np.round(np.arange(0.0, 2.0 + h / 2, h), 12)
+    u = np.column_stack([np.full(t.size, M.v), np.zeros(t.size), np.zeros(t.size)])
+    fmu, vr = _slave(native_dir, "rule", start={"psidot0": -2.0, "sliding_rule": rule})
+    assert fmu.getString([vr["sliding_rule"]]) == [rule.encode()]
+    got = []
+    k = np.arange(t.size - 1)
+    for kk in k:                       # the master's times k h, as the C host test
+        fmu.doStep(kk * h, h)
+        got.append(fmu.getReal([vr["psi"], vr["W_slip"]]))
+    _close(fmu)
+    tc = np.concatenate([[0.0], k * h + h])
+    ref = native_solver_run(tc, u, sliding_rule=rule)[1:]
+    got = np.array(got)
+    assert np.array_equal(got[:, 0], ref[:, ALL_NAMES.index("psi")])
+    assert np.array_equal(got[:, 1], ref[:, ALL_NAMES.index("W_slip")])
+    other = native_solver_run(tc, u, sliding_rule="paper" if rule == "kinetic" else "kinetic")
+    assert not np.array_equal(other[1:, ALL_NAMES.index("psi")], got[:, 0])
+    if rule == "kinetic":
+        assert SolverOptions().sliding_rule == "kinetic"        # the default, both sides
+
+
 def test_vars_header_is_current():
     """tw_vars.h is generated from towedwheel.fmu_interface.VARIABLES (no drift)."""
     assert build_fmu.VARS_HEADER.read_text() == build_fmu.vars_header(), \
@@ -441,7 +468,8 @@ def test_bad_input_is_discarded_state_unchanged(native_dir, name, value):
     ({"k": 0.0}, "parameter 'k' = 0 is out of range"), ({"k": -5.0}, "'k'"),
     ({"mu_d": 1.5}, "'mu_d'"), ({"n": 5}, "'n'"), ({"J_A": math.nan}, "'J_A'"),
     ({"sigma": -0.1}, "'sigma'"), ({"sigma": 0.0}, "'sigma'"), ({"v_hitch_x": -2000.0}, "'v_hitch_x'"),
-    ({"scheme": "reference"}, "use TowedWheel.fmu")])
+    ({"scheme": "reference"}, "use TowedWheel.fmu"),
+    ({"sliding_rule": "static"}, "parameter 'sliding_rule' = 'static' is not valid")])
 def test_bad_parameter_is_error_at_exit_initialization(native_dir, start, needle):
     log = Logger()
     fmu, vr = _slave(native_dir, logger=log, init=False)
