@@ -71,17 +71,6 @@ class TowedWheel(_common.StatusSlave):
         self._driver.do_step(t, h, v=self.v_hitch_x, w=self.v_hitch_y, wdot=self.a_hitch_y,
                              vdot=self.a_hitch_x)
 
-    # -- FMU state: the whole solver state (JSON-able, pythonfmu's default serialisation)
-    def _model_ready(self):
-        return self._driver is not None
-
-    def _model_state(self):
-        return self._driver.get_state()
-
-    def _restore_model(self, state):
-        if state is None:
-            self._driver = None
-            return
-        if self._driver is None:
-            self._initialise()
-        self._driver.set_state(state)
+    # FMU state: the whole solver state (JSON-able, pythonfmu's default serialisation),
+    # by StatusSlave's defaults on the driver
+    _model_attr = "_driver"

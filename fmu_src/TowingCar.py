@@ -71,17 +71,5 @@ class TowingCar(_common.StatusSlave):
         self._model.step(h, self.delta, self.F_hitch_x, self.F_hitch_y)
         self._publish()
 
-    def _model_ready(self):
-        return self._model is not None
-
-    def _model_state(self):
-        return self._model.get_state()
-
-    def _restore_model(self, state):
-        if state is None:
-            self._model = None
-            return
-        if self._model is None:
-            self._initialise()
-        self._model.set_state(state)
+    def _after_restore(self):
         self._publish()

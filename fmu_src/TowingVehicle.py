@@ -77,16 +77,3 @@ class TowingVehicle(_common.StatusSlave):
     def _step(self, t, h):
         self._model.step(h, self.delta, self.a_cmd, self.F_hitch_x, self.F_hitch_y)
 
-    def _model_ready(self):
-        return self._model is not None
-
-    def _model_state(self):
-        return self._model.get_state()
-
-    def _restore_model(self, state):
-        if state is None:
-            self._model = None
-            return
-        if self._model is None:
-            self._initialise()
-        self._model.set_state(state)

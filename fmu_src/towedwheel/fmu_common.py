@@ -146,7 +146,10 @@ class StatusSlave(Fmi2Slave):
     A subclass registers its variables and provides ``_initialise()`` (build the model
     from the variables; raise with a message naming the parameter on bad input),
     ``_step(t, h)`` (advance; raise on a bad input, leaving the state untouched),
-    ``_model_state()`` / ``_restore_model(state)`` (JSON-able) and ``_model_ready()``.
+    ``_model_state()`` / ``_restore_model(state)`` (JSON-able) and ``_model_ready()``:
+    by default those of the object in the attribute named by ``_model_attr`` (built by
+    ``_initialise``, None before; it has ``get_state()`` / ``set_state()``), with the
+    hook ``_after_restore()``; a slave whose state holds more overrides them.
 
     Statuses (through the adapter ``fmu_src/shim/pythonfmu_status.c``, which reads the
     verdict kept here; pythonfmu alone turns an exception into fmi2Fatal, so nothing here
@@ -325,6 +328,27 @@ class StatusSlave(Fmi2Slave):
                 return ("the state belongs to an instance with other fixed parameters: "
                         + ", ".join(diff))
         return None
+
+    # -- the model's part of the FMU state (the default: one object with get/set_state) --
+    _model_attr = "_model"
+
+    def _model_ready(self):
+        return getattr(self, self._model_attr) is not None
+
+    def _model_state(self):
+        return getattr(self, self._model_attr).get_state()
+
+    def _restore_model(self, state):
+        if state is None:
+            setattr(self, self._model_attr, None)
+            return
+        if getattr(self, self._model_attr) is None:
+            self._initialise()
+        getattr(self, self._model_attr).set_state(state)
+        self._after_restore()
+
+    def _after_restore(self):
+        """After the model's state is restored (e.g. publish its outputs)."""
 
     def _apply_state(self, state):
         for name, val in state["vars"].items():

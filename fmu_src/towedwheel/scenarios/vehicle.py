@@ -105,6 +105,21 @@ def hitch_energy_check(r: dict, m: float, l_c: float,
             "trailer_residual_j": W_recv - W_tow - dG_held}
 
 
+def masters_psi_diff(a: dict, b: dict) -> np.ndarray:
+    """|psi_a - psi_b| of the trailer in two masters' records (over the common length)."""
+    n = min(a["trailer.psi"].size, b["trailer.psi"].size)
+    return np.abs(a["trailer.psi"][:n] - b["trailer.psi"][:n])
+
+
+def write_record_csv(path: Path, r: dict, record: dict) -> None:
+    """A master's record as CSV: time, then ``instance.variable`` columns."""
+    with path.open("w", newline="") as fh:
+        wr = csv.writer(fh)
+        keys = ["time"] + [f"{a}.{b}" for a, bs in record.items() for b in bs]
+        wr.writerow(keys)
+        wr.writerows(zip(*[r[k] for k in keys]))
+
+
 def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
         sweep=None, car_fmu=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
@@ -127,15 +142,9 @@ def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
         if s.libcosim:
             lc = run_libcosim_isolated(system, t_end, record=RECORD)
             results[(where, "libcosim")] = lc
-            n = min(lc["trailer.psi"].size, r["trailer.psi"].size)
-            entry["max_abs_diff_psi_masters_rad"] = float(np.max(np.abs(
-                lc["trailer.psi"][:n] - r["trailer.psi"][:n])))
+            entry["max_abs_diff_psi_masters_rad"] = float(np.max(masters_psi_diff(lc, r)))
         summary["runs"][where] = entry
-        with (out / f"lane_change_{where}.csv").open("w", newline="") as fh:
-            wr = csv.writer(fh)
-            keys = ["time"] + [f"{a}.{b}" for a, bs in RECORD.items() for b in bs]
-            wr.writerow(keys)
-            wr.writerows(zip(*[r[k] for k in keys]))
+        write_record_csv(out / f"lane_change_{where}.csv", r, RECORD)
     _figure(out / "vehicle_lane_change.png", results, s, wheel)
     return summary
 

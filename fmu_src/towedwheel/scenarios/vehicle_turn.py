@@ -19,7 +19,6 @@ still flips (the proposed hold below 1 mm/s: docs/vehicle_cosim.md).  The summar
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -28,7 +27,7 @@ import numpy as np
 from ..master import SystemStructure, run_libcosim_isolated, run_master
 from ..params import TowedWheelParams, VehicleTurnSettings
 from .fmu_runner import ensure_fmu, start_values
-from .vehicle import hitch_energy_check
+from .vehicle import hitch_energy_check, masters_psi_diff, write_record_csv
 
 __all__ = ["run", "system_for", "RECORD"]
 
@@ -79,18 +78,14 @@ def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu=None, sweep=
     if s.libcosim:
         lc = run_libcosim_isolated(system, s.t_end, record=RECORD)
         results["libcosim"] = lc
-        n = min(lc["trailer.psi"].size, r["trailer.psi"].size)
-        diff = np.abs(lc["trailer.psi"][:n] - r["trailer.psi"][:n])
+        diff = masters_psi_diff(lc, r)
+        n = diff.size
         summary["max_abs_diff_psi_masters_rad"] = float(np.max(diff))
         # before the braking: the stop is an event (the speed clamps at 0), which a
         # round-off difference between the masters can move by one step
         before = r["time"][:n] < s.brake_start
         summary["max_abs_diff_psi_masters_before_braking_rad"] = float(np.max(diff[before]))
-    with (out / "vehicle_turn.csv").open("w", newline="") as fh:
-        wr = csv.writer(fh)
-        keys = ["time"] + [f"{a}.{b}" for a, bs in RECORD.items() for b in bs]
-        wr.writerow(keys)
-        wr.writerows(zip(*[r[k] for k in keys]))
+    write_record_csv(out / "vehicle_turn.csv", r, RECORD)
     _figure(out / "vehicle_turn.png", results, p, s)
     return summary
 
