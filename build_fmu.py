@@ -164,7 +164,8 @@ def _check_core_library() -> None:
 
 
 def build(dest: Path, model: str = "TowedWheel") -> Path:
-    """Build one FMU (``TowedWheel`` or ``TowingCar``) into ``dest``."""
+    """Build one FMU (a key of SLAVES: TowedWheel, TowingCar, TyreModels, TowingVehicle)
+    into ``dest``."""
     from pythonfmu import FmuBuilder
 
     slave, prefix = SLAVES[model]

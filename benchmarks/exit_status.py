@@ -2,7 +2,7 @@
 """Exit status of host processes that ran a pythonfmu FMU of this project (issue 10).
 
     python benchmarks/exit_status.py [--dist dist] [--fmpy 30] [--cli 30] [--cosim 10]
-                                     [--workers 2] [--fmus TowedWheel TowingCar TyreModels]
+                                     [--workers 2] [--fmus TowedWheel TowingCar TyreModels TowingVehicle]
 
 Runs, per FMU, plain subprocesses as a user would (no ``os._exit``, nothing special at
 the end): ``--fmpy`` Python scripts calling ``fmpy.simulate_fmu`` on the .fmu file, ``--cli``
@@ -33,7 +33,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-FMUS = ("TowedWheel", "TowingCar", "TyreModels")
+FMUS = ("TowedWheel", "TowingCar", "TyreModels", "TowingVehicle")
 # stderr text that marks a corrupted heap or a crash even when the status is 0
 BAD_STDERR = ("corrupted", "double free", "free():", "malloc():", "Segmentation fault",
               "Fatal Python error", "Aborted")
