@@ -23,6 +23,11 @@ _common = importlib.import_module(_PKG + ".fmu_common")
 _iface, _cosim, _nl = _common.modules(_PKG, "fmu_interface", "cosim", "nonlinear.solver")
 
 
+# the error-estimate outputs and their keys in the solver's error_estimate()
+_ERRORS = {"error_max": "max", "error_psi": "psi", "error_F_y": "F_y",
+           "error_P_slip": "P_slip"}
+
+
 class TowedWheel(_common.StatusSlave):
     description = ("Towed caster wheel with the exact stretched-string (delayed) tyre "
                    "model and partial sliding in the contact patch")
@@ -62,6 +67,14 @@ class TowedWheel(_common.StatusSlave):
             return 0.0
         if name == "energy_residual":
             return float(d.energy_residual)
+        if name in _ERRORS:
+            e = d.solver.error_estimate()
+            v = e[_ERRORS[name]]
+            return -1.0 if v is None else float(v)
+        if name == "n_mesh":
+            return float(d.solver.n)
+        if name == "dt_step":
+            return float(d.solver.dt)
         if i is None:  # E_dissipated
             return float(d.y[self._ivisc] + d.y[self._islip])
         return float(d.y[i])

@@ -169,9 +169,32 @@ static int build_core(const double *val, char str[TWF_NSTR][TWF_STR], double t0,
     p.J_A = val[TW_VR_J_A]; p.k = val[TW_VR_k]; p.b = val[TW_VR_b];
     p.b_t = val[TW_VR_b_t]; p.F_z = val[TW_VR_F_z]; p.mu_s = val[TW_VR_mu_s];
     p.mu_d = val[TW_VR_mu_d]; p.m = val[TW_VR_m]; p.l_c = val[TW_VR_l_c];
-    n = (int)val[TW_VR_n];   /* in the table's range of n: checked above */
-    core = tw_core_create(&p, n, sliding, err, TWF_MSG);
-    if (!core) return TW_ERROR;
+    {
+        /* the mesh: as set, or the rule's (n = 0) for the slowest speed it must serve:
+         * v_min, else the speed at the start (twcore.h tw_rule_n) */
+        double vm = val[TW_VR_v_min] > 0.0 ? val[TW_VR_v_min]
+                                           : tw_speed(val[TW_VR_v_hitch_x], val[TW_VR_v_hitch_y]);
+        n = (int)val[TW_VR_n];   /* in the table's range of n: checked above */
+        if (n > 0 && n < 10) {
+            snprintf(err, TWF_MSG, "parameter 'n' = %d is out of range: n (number of mesh "
+                     "points) must be 0 (chosen by the rule) or an integer in [10, 5000]", n);
+            return TW_ERROR;
+        }
+        if (n == 0) n = tw_rule_n(&p, vm, val[TW_VR_accuracy]);
+        if (n == 0) {
+            snprintf(err, TWF_MSG, "parameters k, J_A, l, a, sigma give no finite natural "
+                     "frequency omega_n (eq. (8)): the mesh-and-step rule needs one");
+            return TW_ERROR;
+        }
+        core = tw_core_create(&p, n, sliding, err, TWF_MSG);
+        if (!core) return TW_ERROR;
+        if (tw_set_accuracy(core, val[TW_VR_accuracy], val[TW_VR_error_estimate] != 0.0,
+                            val[TW_VR_n] == 0.0, vm) != TW_OK) {
+            snprintf(err, TWF_MSG, "%s", tw_message(core));
+            tw_core_free(core);
+            return TW_ERROR;
+        }
+    }
     if (tw_check_step(core, tw_speed(val[TW_VR_v_hitch_x], val[TW_VR_v_hitch_y]),
                       val[TW_VR_dt], val[TW_VR_cfl], val[TW_VR_dt_max], err, TWF_MSG)
         != TW_OK) {
@@ -328,6 +351,14 @@ static double output_value(const twf *c, unsigned vr)
     y = tw_state(c->core) + TW_ST_YOUT;
     if (k >= 0) return y[k];
     if (vr == TW_VR_energy_residual) return tw_driver_energy_residual(c->core);
+    if (vr == TW_VR_error_max || vr == TW_VR_error_psi || vr == TW_VR_error_F_y
+        || vr == TW_VR_error_P_slip) {
+        double e[3], worst = tw_error_estimate(c->core, e);
+        return vr == TW_VR_error_max ? worst : vr == TW_VR_error_psi ? e[0]
+             : vr == TW_VR_error_F_y ? e[1] : e[2];
+    }
+    if (vr == TW_VR_n_mesh) return (double)tw_n(c->core);
+    if (vr == TW_VR_dt_step) return tw_state(c->core)[TW_ST_DT];
     /* E_dissipated = W_visc + W_slip */
     return y[TW_VARS[TW_VR_W_visc].yidx] + y[TW_VARS[TW_VR_W_slip].yidx];
 }
@@ -607,7 +638,7 @@ static int validate(const twf *c, const unsigned char *s, size_t size, char *why
         if (!terminated_within((const unsigned char *)str[i], TWF_STR))
             return WHY("String value %d is not terminated", i);
     if (!terminated_within(s + PAY_ERR, TWF_MSG)) return WHY("message is not terminated");
-    if (has_core && val[TW_VR_n] != (double)n)
+    if (has_core && val[TW_VR_n] != 0.0 && val[TW_VR_n] != (double)n)
         return WHY("header n = %lu, parameter n = %g", n, val[TW_VR_n]);
     if (c->fmi3 && !(in_range(&TW_VARS[TW_VR_n], val[TW_VR_n])))
         return WHY("structural parameter n = %g is out of range %s", val[TW_VR_n],

@@ -86,9 +86,18 @@ typedef struct {
 #define TW_VR_sliding_rule 62
 #define TW_VR_energy_tolerance 63
 #define TW_VR_energy_residual 64
+#define TW_VR_accuracy 65
+#define TW_VR_v_min 66
+#define TW_VR_error_estimate 67
+#define TW_VR_error_max 68
+#define TW_VR_error_psi 69
+#define TW_VR_error_F_y 70
+#define TW_VR_error_P_slip 71
+#define TW_VR_n_mesh 72
+#define TW_VR_dt_step 73
 
-#define TW_NVARS 65
-#define TW_GUID "{9a2b043a-185d-5d9b-a99a-2ee4dc1e0162}"
+#define TW_NVARS 74
+#define TW_GUID "{1c45969f-c4d4-5103-b12e-e4e4120baeca}"
 
 static const tw_var TW_VARS[TW_NVARS] = {
     {"v_hitch_x", 0, 'R', 'i', -1000.0, 1000.0, 0, 0, 0.2978, 0, -1, "m/s", "velocity of the king pin (hitch) along ground X (any sign; the paper's straight towing: v_hitch = (v, 0))", "v_hitch_x (velocity of the king pin (hitch) along ground X (any sign; the paper's straight towing: v_hitch = (v, 0)), m/s)", "[-1000, 1000]"},
@@ -110,7 +119,7 @@ static const tw_var TW_VARS[TW_NVARS] = {
     {"psi0", 16, 'R', 'p', -3.141592653589793, 3.141592653589793, 0, 0, 0.0, 0, -1, "rad", "initial caster angle psi(0), ground frame (from ground X, counter-clockwise)", "psi0 (initial caster angle psi(0), ground frame (from ground X, counter-clockwise), rad)", "[-3.14159, 3.14159]"},
     {"psidot0", 17, 'R', 'p', -1000.0, 1000.0, 0, 0, -2.0, 0, -1, "rad/s", "initial caster angular velocity psidot(0) (default: the paper's Fig. 5 disturbance)", "psidot0 (initial caster angular velocity psidot(0) (default: the paper's Fig. 5 disturbance), rad/s)", "[-1000, 1000]"},
     {"differentiate_velocity", 18, 'B', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "", "for masters that send no acceleration: true ignores a_hitch_x, a_hitch_y and uses the difference quotient of the velocities held over consecutive communication steps (lags by about one step; 0 at the first step); false (default): the accelerations as given", "differentiate_velocity", "(-inf, inf)"},
-    {"n", 19, 'I', 'p', 10.0, 5000.0, 0, 0, 150.0, 0, -1, "", "number of mesh points on the contact patch [-a, a]", "n", "[10, 5000]"},
+    {"n", 19, 'I', 'p', 0.0, 5000.0, 0, 0, 0.0, 0, -1, "", "number of mesh points on the contact patch [-a, a] (0: chosen by the mesh-and-step rule from accuracy; else at least 10)", "n", "[0, 5000]"},
     {"scheme", 20, 'S', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, "fast", -1, "", "time-stepping scheme: 'fast' (default) or 'reference' (paper)", "scheme", "(-inf, inf)"},
     {"sliding", 21, 'B', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 1.0, 0, -1, "", "partial sliding in the contact patch, eqs. (18)-(22)", "sliding", "(-inf, inf)"},
     {"dt", 22, 'R', 'p', 0.0, 0.1, 0, 0, 0.0, 0, -1, "s", "fixed internal time step (0: the step rule); refused above the scheme's stability bound", "dt (fixed internal time step (0: the step rule); refused above the scheme's stability bound, s)", "[0, 0.1]"},
@@ -156,6 +165,15 @@ static const tw_var TW_VARS[TW_NVARS] = {
     {"sliding_rule", 62, 'S', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, "kinetic", -1, "", "when a node slides: 'kinetic' (default: a node that slid in the step before keeps sliding while its required force p_req exceeds p_d in the same direction, the others slide when it exceeds p_cr), 'paper' (every node starts a step sticking and slides when p_req exceeds p_cr, the paper's section 4; it converges to another limit as dt -> 0: docs/nonlinear_model.md)", "sliding_rule", "(-inf, inf)"},
     {"energy_tolerance", 63, 'R', 'p', 0.0, 1.0, 0, 0, 0.001, 0, -1, "1", "accuracy monitor: largest energy residual, as a fraction of the dissipated energy, before a warning (0: no monitor)", "energy_tolerance (accuracy monitor: largest energy residual, as a fraction of the dissipated energy, before a warning (0: no monitor), 1)", "[0, 1]"},
     {"energy_residual", 64, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "1", "accuracy monitor: |E - E0 - (W_tow - W_visc - W_slip - W_edge - W_string)| / (W_visc + W_slip), the energy balance's closure error relative to the dissipated energy (0 while nothing is dissipated)", "energy_residual (accuracy monitor: |E - E0 - (W_tow - W_visc - W_slip - W_edge - W_string)| / (W_visc + W_slip), the energy balance's closure error relative to the dissipated energy (0 while nothing is dissipated), 1)", "(-inf, inf)"},
+    {"accuracy", 65, 'R', 'p', 0.001, 0.5, 0, 0, 0.02, 0, -1, "1", "relative accuracy asked for: amplitude, forces and mean slip power within it of the converged solution; sets the mesh (n = 0) and the step (dt = 0), and the error estimate warns above it", "accuracy (relative accuracy asked for: amplitude, forces and mean slip power within it of the converged solution; sets the mesh (n = 0) and the step (dt = 0), and the error estimate warns above it, 1)", "[0.001, 0.5]"},
+    {"v_min", 66, 'R', 'p', 0.0, 1000.0, 0, 0, 0.0, 0, -1, "m/s", "the slowest hitch speed the chosen mesh (n = 0) must serve (0: the speed at the start); slower, the error estimator warns once", "v_min (the slowest hitch speed the chosen mesh (n = 0) must serve (0: the speed at the start); slower, the error estimator warns once, m/s)", "[0, 1000]"},
+    {"error_estimate", 67, 'B', 'p', (-HUGE_VAL), HUGE_VAL, 0, 0, 1.0, 0, -1, "", "run the error estimator beside the solution: a companion on the mesh (n-1)/2+1 with twice the step (about 1/4 of the cost); its estimate is reported and warns above accuracy (needs n >= 21)", "error_estimate", "(-inf, inf)"},
+    {"error_max", 68, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "1", "error estimate, relative, the largest of error_psi, error_F_y, error_P_slip: the companion on the mesh (n-1)/2+1 with twice the step against the run, first order (-1: no estimator)", "error_max (error estimate, relative, the largest of error_psi, error_F_y, error_P_slip: the companion on the mesh (n-1)/2+1 with twice the step against the run, first order (-1: no estimator), 1)", "(-inf, inf)"},
+    {"error_psi", 69, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "1", "error estimate, relative, of psi over the run (its largest |psi| and its rms): the companion on the mesh (n-1)/2+1 with twice the step against the run, first order (-1: no estimator)", "error_psi (error estimate, relative, of psi over the run (its largest |psi| and its rms): the companion on the mesh (n-1)/2+1 with twice the step against the run, first order (-1: no estimator), 1)", "(-inf, inf)"},
+    {"error_F_y", 70, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "1", "error estimate, relative, of the lateral tyre force over the run (largest and rms): the companion on the mesh (n-1)/2+1 with twice the step against the run, first order (-1: no estimator)", "error_F_y (error estimate, relative, of the lateral tyre force over the run (largest and rms): the companion on the mesh (n-1)/2+1 with twice the step against the run, first order (-1: no estimator), 1)", "(-inf, inf)"},
+    {"error_P_slip", 71, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "1", "error estimate, relative, of the mean slip power over the run: the companion on the mesh (n-1)/2+1 with twice the step against the run, first order (-1: no estimator)", "error_P_slip (error estimate, relative, of the mean slip power over the run: the companion on the mesh (n-1)/2+1 with twice the step against the run, first order (-1: no estimator), 1)", "(-inf, inf)"},
+    {"n_mesh", 72, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "1", "mesh points in use (n, or the rule's choice when n = 0)", "n_mesh (mesh points in use (n, or the rule's choice when n = 0), 1)", "(-inf, inf)"},
+    {"dt_step", 73, 'R', 'o', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "s", "internal time step in use (it follows the speed with dt = 0)", "dt_step (internal time step in use (it follows the speed with dt = 0), s)", "(-inf, inf)"},
 };
 
 #endif

@@ -51,6 +51,13 @@ struct tw_core {
     double omega_n, cdamp, dt_stab, etol, efloor;
     unsigned char *A, *dirty;
     double *backup;               /* work: the state before a doStep (restored on discard) */
+    /* the error estimator (issue 25): the accuracy asked for, on/off, the mesh chosen by
+     * the rule for the slowest speed v_mesh; the companion core, whose state lives inside
+     * this core's state array (not owned); F_ref = mu_s F_z, the force scale */
+    double acc, v_mesh, fref;
+    int est_on, auto_mesh, owns_st;
+    size_t nbase;                 /* TW_BASE_SIZE(n): this core's own part of st */
+    struct tw_core *comp;
     char msg[TW_MSG];
 };
 
@@ -131,17 +138,65 @@ int tw_check_params(const tw_params *p, int n, char *err, size_t errlen)
 /* ---------------------------------------------------------------------------------- */
 /* life cycle                                                                         */
 
+/* eq. (8)'s S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma): omega_n^2 = (2k/J_A) S and
+ * eq. (9)'s damping rate (2 b S + b_t)/J_A */
+static double eq8_S(const tw_params *p)
+{
+    double l = p->l, a = p->a, sg = p->sigma;
+    return a * (l * l + a * a / 3.0) + sg * (l * l + a * a + a * sg);
+}
+
+int tw_rule_n(const tw_params *p, double speed, double acc)
+{
+    double wn = sqrt(2.0 * p->k / p->J_A * eq8_S(p)), V, f, m, theta, dt;
+    if (!(isfinite(wn) && wn > 0.0 && acc > 0.0 && isfinite(speed))) return 0;
+    V = fabs(speed) / (2.0 * p->a * wn);
+    f = V > 1.0 ? 2.0 / V : 2.0;                 /* clamp(2/V, 1, 2) */
+    if (f < 1.0) f = 1.0;
+    m = TW_ACC_MESH * (TW_ACC_DEFAULT / acc) * f;
+    if (V > 0.0) {
+        /* the transport's Courant number theta (n - 1) at least min(1, V/4): at V >> 1 the
+         * interpolation error of a transported sliding front accumulates over the 1/theta
+         * steps of a transit */
+        dt = TW_2PI / wn * acc / TW_ACC_PERIOD;
+        if (TW_ACC_TRANSIT * acc * 2.0 * p->a / fabs(speed) < dt)
+            dt = TW_ACC_TRANSIT * acc * 2.0 * p->a / fabs(speed);
+        theta = fabs(speed) * dt / (2.0 * p->a);
+        if (TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta > m)
+            m = TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta;
+    }
+    if (m > TW_RULE_N_MAX - 1) m = TW_RULE_N_MAX - 1;
+    if (m < TW_COMP_MIN_N - 1) m = TW_COMP_MIN_N - 1;
+    {
+        int k = (int)ceil(m);
+        if (k % 2) k++;                           /* odd n: the companion takes every other node */
+        if (k > TW_RULE_N_MAX - 1) k = TW_RULE_N_MAX - 1;
+        return k + 1;
+    }
+}
+
+/* one core on n nodes; st_ext: its state inside another core's array (the companion),
+ * else its own array of TW_STATE_SIZE(n) doubles with a companion inside */
+static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ext,
+                           char *err, size_t errlen);
+
 tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_t errlen)
 {
-    tw_core *c;
-    int i;
-    double h, sc, sd;
     if (tw_check_params(p, n, err, errlen) != TW_OK) return NULL;
     if (sliding < TW_SLIDING_OFF || sliding > TW_SLIDING_KINETIC) {
         if (err) snprintf(err, errlen, "sliding = %d is not valid: 0 (off), 1 (the paper's "
                           "rule) or 2 (kinetic rule)", sliding);
         return NULL;
     }
+    return core_alloc(p, n, sliding, NULL, err, errlen);
+}
+
+static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ext,
+                           char *err, size_t errlen)
+{
+    tw_core *c;
+    int i;
+    double h, sc, sd;
     c = (tw_core *)calloc(1, sizeof *c);
     if (!c) {
         if (err) snprintf(err, errlen, "out of memory creating the towedwheel core");
@@ -150,12 +205,14 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->n = n;
     c->sliding = sliding ? 1 : 0;
     c->kinetic = sliding == TW_SLIDING_KINETIC;
-    c->nst = TW_STATE_SIZE(n);
+    c->nbase = TW_BASE_SIZE(n);
+    c->nst = st_ext ? c->nbase : TW_STATE_SIZE(n);
+    c->owns_st = st_ext == NULL;
     c->x = (double *)calloc((size_t)n, sizeof(double));
     c->W = (double *)calloc((size_t)n, sizeof(double));
     c->pcr = (double *)calloc((size_t)n, sizeof(double));
     c->pd = (double *)calloc((size_t)n, sizeof(double));
-    c->st = (double *)calloc(c->nst, sizeof(double));
+    c->st = st_ext ? st_ext : (double *)calloc(c->nst, sizeof(double));
     c->qn = (double *)calloc((size_t)n, sizeof(double));
     c->Dq = (double *)calloc((size_t)n, sizeof(double));
     c->iW = (double *)calloc((size_t)n, sizeof(double));
@@ -211,10 +268,8 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->par[TW_H] = h;
     pivots(n, c->W, c->par, c->ip0, c->ipI, &c->dgL);
     {
-        /* eq. (8): omega_n^2 = (2k/J_A) S, S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma);
-         * eq. (9): 2 zeta omega_n = (2 b S + b_t)/J_A */
-        double l = p->l, a = p->a, sg = p->sigma;
-        double S = a * (l * l + a * a / 3.0) + sg * (l * l + a * a + a * sg);
+        /* eq. (8): omega_n^2 = (2k/J_A) S; eq. (9): 2 zeta omega_n = (2 b S + b_t)/J_A */
+        double S = eq8_S(p);
         c->omega_n = sqrt(2.0 * p->k / p->J_A * S);
         c->cdamp = (2.0 * p->b * S + p->b_t) / p->J_A;
         c->dt_stab = tw_stable_dt(c->omega_n, c->cdamp);
@@ -227,13 +282,27 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->passes = 1;         /* transport passes */
     c->maxit = n + 1;      /* relaxation guard */
     c->cf[0] = 0.5; c->cf[1] = 0.125; c->cf[2] = 1.0 / 3.0; c->cf[3] = 1.0 / 6.0;
+    c->acc = TW_ACC_DEFAULT;
+    c->fref = p->mu_s * p->F_z;
+    c->est_on = 0;
+    if (!st_ext && TW_COMP_N(n)) {
+        c->comp = core_alloc(p, TW_COMP_N(n), sliding, c->st + c->nbase + TW_NCTRL, err,
+                             errlen);
+        if (!c->comp) {
+            tw_core_free(c);
+            return NULL;
+        }
+        c->est_on = 1;
+    }
     return c;
 }
 
 void tw_core_free(tw_core *c)
 {
     if (!c) return;
-    free(c->x); free(c->W); free(c->pcr); free(c->pd); free(c->st); free(c->qn);
+    tw_core_free(c->comp);
+    if (c->owns_st) free(c->st);
+    free(c->x); free(c->W); free(c->pcr); free(c->pd); free(c->qn);
     free(c->Dq); free(c->iW); free(c->prev); free(c->q0); free(c->ip0); free(c->di); free(c->ipI); free(c->rr);
     free(c->sgn); free(c->A); free(c->dirty); free(c->backup);
     free(c);
@@ -245,7 +314,11 @@ size_t tw_state_size(const tw_core *c) { return c->nst; }
 double *tw_cache(tw_core *c) { return c->cache; }
 const double *tw_par(const tw_core *c) { return c->par; }
 const char *tw_message(const tw_core *c) { return c->msg; }
-void tw_state_changed(tw_core *c) { memset(c->cache, 0, sizeof c->cache); }
+void tw_state_changed(tw_core *c)
+{
+    memset(c->cache, 0, sizeof c->cache);
+    if (c->comp) memset(c->comp->cache, 0, sizeof c->comp->cache);
+}
 
 /* g(V) of the step rule: 1 up to V = TW_V_COURANT (eq. (10)), V/TW_V_COURANT above, at
  * most TW_COURANT_GROWTH */
@@ -265,11 +338,16 @@ double tw_default_dt(const tw_core *c, double speed, double cfl, double dt_max)
     double h = c->par[TW_H], d = dt_max;
     double dyn = TW_2PI / (TW_STEPS_PER_PERIOD * c->omega_n);
     double stab = TW_STAB_SAFETY * c->dt_stab;
+    /* the accuracy asked for (TW_ACC_PERIOD, TW_ACC_TRANSIT in twcore.h) */
+    double per = TW_2PI / c->omega_n * c->acc / TW_ACC_PERIOD;
     if (dyn < d) d = dyn;
+    if (per < d) d = per;
     if (stab < d) d = stab;
     if (speed > 0.0 && cfl > 0.0) {
         double tr = cfl * courant_growth(c, speed) * h / speed;
+        double tp = TW_ACC_TRANSIT * c->acc * 2.0 * c->par[TW_A] / speed;
         if (tr < d) d = tr;
+        if (tp < d) d = tp;
     }
     return d;
 }
@@ -524,11 +602,44 @@ int tw_check_state(const tw_core *c, const double *st, char *err, size_t errlen)
     for (j = TW_ST_ACC; j < c->nst; j++)
         if (!isfinite(st[j]))
             return state_field_error(err, errlen, "value", st[j], "finite in a running state");
-    tg = grid_time(st);
-    tol = 1e-9 * (fabs(tc) > 1.0 ? fabs(tc) : 1.0);
-    if (!(tg >= tc - tol && tg <= tc + dt + tol))
-        return state_field_error(err, errlen, "t_base + i dt", tg,
-                                 "the grid time, within one step dt after t_comm");
+    if (c->owns_st) {
+        /* an instance: its grid time against the communication time; the estimator's
+         * control block and the companion */
+        const double *ct = st + c->nbase;
+        tg = grid_time(st);
+        tol = 1e-9 * (fabs(tc) > 1.0 ? fabs(tc) : 1.0);
+        if (!(tg >= tc - tol && tg <= tc + dt + tol))
+            return state_field_error(err, errlen, "t_base + i dt", tg,
+                                     "the grid time, within one step dt after t_comm");
+        if (c->comp) {
+            const tw_core *k = c->comp;
+            const double *ks = st + c->nbase + TW_NCTRL;
+            double kdt = ks[TW_ST_DT];
+            for (i = 0; i < TW_NCTRL; i++)
+                if (!isfinite(ct[i]))
+                    return state_field_error(err, errlen, "estimator", ct[i], "finite");
+            if (ct[TW_CT_ACC] != c->acc)
+                return state_field_error(err, errlen, "accuracy", ct[TW_CT_ACC],
+                                         "the instance's accuracy");
+            for (i = TW_CT_ON; i <= TW_CT_RWARNED; i++)
+                if (i != TW_CT_VMESH && ct[i] != 0.0 && ct[i] != 1.0)
+                    return state_field_error(err, errlen, "estimator flag", ct[i], "0 or 1");
+            if (ct[TW_CT_ON] != (double)c->est_on)
+                return state_field_error(err, errlen, "estimator on", ct[TW_CT_ON],
+                                         "the instance's error_estimate");
+            if (ks[TW_ST_CFL] != 0.0)
+                return state_field_error(err, errlen, "companion cfl", ks[TW_ST_CFL], "0");
+            if (tw_check_state(k, ks, err, errlen) != TW_OK) return TW_ERROR;
+            if (c->est_on && ks[TW_ST_STATUS] == 0.0
+                && !(kdt == 2.0 * dt || kdt == dt))
+                return state_field_error(err, errlen, "companion dt", kdt,
+                                         "twice the run's step (or the run's step)");
+            if (c->est_on && ks[TW_ST_STATUS] == 0.0
+                && !(fabs(grid_time(ks) - tg) <= kdt + tol))
+                return state_field_error(err, errlen, "companion grid time", grid_time(ks),
+                                         "within one of its steps of the run's grid time");
+        }
+    }
     return TW_OK;
 }
 
@@ -1308,6 +1419,142 @@ int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_
     return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs);
 }
 
+/* ---------------------------------------------------------------------------------- */
+/* the error estimate (issue 25; docs/nonlinear_model.md, "The error estimate")        */
+
+static double *stats_of(tw_core *c) { return c->st + TW_ST_Y + 2 + 2 * (size_t)c->n; }
+static const double *cstats_of(const tw_core *c)
+{
+    return c->st + TW_ST_Y + 2 + 2 * (size_t)c->n;
+}
+static double *ctrl_of(tw_core *c) { return c->st + c->nbase; }
+
+/* the run's statistics after a step of dt (right-point sums: the run and its companion
+ * use the same rule, and the estimate compares them) */
+static void stats_update(tw_core *c, double dt)
+{
+    double *sv = stats_of(c), psi = c->st[TW_ST_OUT], F = c->st[TW_ST_OUT + 4];
+    sv[TW_STAT_T] += dt;
+    if (fabs(psi) > sv[TW_STAT_PSIMAX]) sv[TW_STAT_PSIMAX] = fabs(psi);
+    sv[TW_STAT_PSI2] += dt * psi * psi;
+    if (fabs(F) > sv[TW_STAT_FMAX]) sv[TW_STAT_FMAX] = fabs(F);
+    sv[TW_STAT_F2] += dt * F * F;
+}
+
+static void stats_start(tw_core *c)
+{
+    double *sv = stats_of(c);
+    memset(sv, 0, TW_NSTAT * sizeof(double));
+    sv[TW_STAT_PSIMAX] = fabs(c->st[TW_ST_OUT]);
+    sv[TW_STAT_FMAX] = fabs(c->st[TW_ST_OUT + 4]);
+}
+
+/* the companion's step: twice the run's, within the rigid-body step's stability bound */
+static double comp_dt(const tw_core *c)
+{
+    double d = 2.0 * c->st[TW_ST_DT];
+    return d <= c->dt_stab ? d : c->st[TW_ST_DT];
+}
+
+/* Advance the companion to the run's grid time (within half its step), with the run's
+ * inputs; its step follows the run's (its grid restarts where the run's dt changed).  A
+ * companion that fails (non-finite) stops; the estimate then says the run diverged. */
+static void comp_follow(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                        double a_hitch_y)
+{
+    tw_core *k = c->comp;
+    double *ks, t, dtc;
+    if (!k || !c->est_on) return;
+    ks = k->st;
+    dtc = comp_dt(c);
+    if (ks[TW_ST_DT] != dtc) {
+        ks[TW_ST_TBASE] = grid_time(ks);
+        ks[TW_ST_I] = 0.0;
+        ks[TW_ST_DT] = dtc;
+    }
+    t = grid_time(c->st);
+    while (ks[TW_ST_STATUS] == 0.0 && grid_time(ks) + 0.5 * dtc <= t + 1e-9 * dtc) {
+        tw_step_impl(k, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dtc);
+        ks[TW_ST_I] += 1.0;
+        ks[TW_ST_NSTEPS] += 1.0;
+        if (!(isfinite(ks[TW_ST_Y]) && isfinite(ks[TW_ST_Y + 1])
+              && isfinite(ks[TW_ST_OUT + 4]) && isfinite(ks[TW_ST_ACC + 2]))) {
+            ks[TW_ST_STATUS] = 1.0;
+            break;
+        }
+        stats_update(k, dtc);
+    }
+}
+
+/* |a - b| / max(|b|, floor) */
+static double rel(double a, double b, double floor)
+{
+    double s = fabs(b) > floor ? fabs(b) : floor;
+    return s > 0.0 ? fabs(a - b) / s : 0.0;
+}
+
+double tw_error_estimate(const tw_core *c, double *e)
+{
+    const tw_core *k = c->comp;
+    const double *f, *g, *af = c->st + TW_ST_ACC, *ag;
+    double r, d, ep, eF, eS, Tf, Tg, Pf, Pg, Df, worst;
+    if (e) e[0] = e[1] = e[2] = -1.0;
+    if (!k || !c->est_on) return -1.0;
+    if (k->st[TW_ST_STATUS] != 0.0) {
+        /* the companion diverged where the run did not: nothing is converged */
+        if (e) e[0] = e[1] = e[2] = HUGE_VAL;
+        return HUGE_VAL;
+    }
+    f = cstats_of(c); g = cstats_of(k); ag = k->st + TW_ST_ACC;
+    Tf = f[TW_STAT_T]; Tg = g[TW_STAT_T];
+    if (!(Tf > 0.0 && Tg > 0.0)) {
+        if (e) e[0] = e[1] = e[2] = 0.0;
+        return 0.0;
+    }
+    /* first order in the mesh and the step refined together by r (2 for odd n): the
+     * error of the run is (Q_companion - Q_run) / (r - 1) */
+    r = (double)(c->n - 1) / (double)(k->n - 1);
+    d = r - 1.0;
+    ep = rel(g[TW_STAT_PSIMAX], f[TW_STAT_PSIMAX], 1e-6);
+    {
+        double e2 = rel(sqrt(g[TW_STAT_PSI2] / Tg), sqrt(f[TW_STAT_PSI2] / Tf), 1e-6);
+        if (e2 > ep) ep = e2;
+    }
+    eF = rel(g[TW_STAT_FMAX], f[TW_STAT_FMAX], 1e-6 * c->fref);
+    {
+        double e2 = rel(sqrt(g[TW_STAT_F2] / Tg), sqrt(f[TW_STAT_F2] / Tf), 1e-6 * c->fref);
+        if (e2 > eF) eF = e2;
+    }
+    /* the mean slip power, against at least 5 % of the mean dissipated power (a slip
+     * power that is a sliver of the dissipation has no relative accuracy to speak of) */
+    Pf = af[2] / Tf; Pg = ag[2] / Tg; Df = (af[1] + af[2]) / Tf;
+    eS = rel(Pg, Pf, 0.05 * Df);
+    ep /= d; eF /= d; eS /= d;
+    if (e) { e[0] = ep; e[1] = eF; e[2] = eS; }
+    worst = ep > eF ? ep : eF;
+    return eS > worst ? eS : worst;
+}
+
+int tw_set_accuracy(tw_core *c, double acc, int estimate, int auto_mesh, double v_mesh)
+{
+    if (!(isfinite(acc) && acc > 0.0 && acc < 1.0)) {
+        snprintf(c->msg, TW_MSG, "option 'accuracy' = %g is out of range: accuracy (the "
+                 "relative accuracy asked for) must be in (0, 1)", acc);
+        return TW_ERROR;
+    }
+    if (!(isfinite(v_mesh) && v_mesh >= 0.0)) {
+        snprintf(c->msg, TW_MSG, "option 'v_min' = %g is out of range: it must be finite "
+                 "and >= 0", v_mesh);
+        return TW_ERROR;
+    }
+    c->acc = acc;
+    /* below TW_COMP_MIN_N nodes there is no companion: no estimate (-1) */
+    c->est_on = estimate && c->comp ? 1 : 0;
+    c->auto_mesh = auto_mesh ? 1 : 0;
+    c->v_mesh = v_mesh;
+    return TW_OK;
+}
+
 static int finite_state(const tw_core *c)
 {
     const double *y = c->st + TW_ST_Y, *out = c->st + TW_ST_OUT;
@@ -1338,6 +1585,8 @@ int tw_grid_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_
                  grid_time(st));
         return TW_ERROR;
     }
+    stats_update(c, st[TW_ST_DT]);
+    comp_follow(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
     return TW_OK;
 }
 
@@ -1352,6 +1601,11 @@ long tw_run(tw_core *c, long nsteps, long every, double *rec, double v_hitch_x,
     for (s = 0; s < nsteps; s++) {
         *nrel += tw_step_impl(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt);
         if (!(isfinite(y[0]) && isfinite(y[1]) && isfinite(out[14]))) return -(s + 1);
+        /* the step counter advances here, so that the companion sees the run's time */
+        c->st[TW_ST_I] += 1.0;
+        c->st[TW_ST_NSTEPS] += 1.0;
+        stats_update(c, dt);
+        comp_follow(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
         if ((s + 1) % every == 0) {
             memcpy(rec + r * TW_NOUT, out, TW_NOUT * sizeof(double));
             r++;
@@ -1466,6 +1720,41 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
     fill_outputs(st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, y + 2, qs.qa, r, r.Pv, 0.0, 0.0,
                  0.0, st[TW_ST_E0], a_hitch_x, a_hitch_y);
     tw_driver_reset(c, t0);
+    stats_start(c);
+    if (c->comp) {
+        /* the companion from the same initial state (q sampled on its mesh, linear) */
+        tw_core *k = c->comp;
+        double *kq, kdt;
+        int rc;
+        double *ct = ctrl_of(c);
+        ct[TW_CT_ACC] = c->acc; ct[TW_CT_ON] = c->est_on; ct[TW_CT_WARNED] = 0.0;
+        ct[TW_CT_AUTO] = c->auto_mesh; ct[TW_CT_VMESH] = c->v_mesh; ct[TW_CT_RWARNED] = 0.0;
+        kdt = 2.0 * dt <= c->dt_stab ? 2.0 * dt : dt;
+        rc = tw_core_start(k, t0, psi0, psidot0, NULL, v_hitch_x, v_hitch_y, a_hitch_x,
+                           a_hitch_y, kdt);
+        if (rc != TW_OK) return rc;
+        if (q0) {
+            tw_qstat kqs;
+            kq = k->st + TW_ST_Y + 2;
+            for (j = 0; j < k->n; j++) {
+                double pos = (k->x[j] - c->x[0]) / c->par[TW_H], th;
+                int i0 = (int)pos;
+                if (i0 >= n - 1) i0 = n - 2;
+                if (i0 < 0) i0 = 0;
+                th = pos - i0;
+                kq[j] = (1.0 - th) * q0[i0] + th * q0[i0 + 1];
+            }
+            /* its initial energy and outputs from that q (as tw_core_start) */
+            kqs = q_stats(k, kq);
+            k->st[TW_ST_E0] = stored_energy_s(k, psidot0, kq, &kqs);
+            r = moment(k, psi0, psidot0, kq, &kqs, v_hitch_x, v_hitch_y, a_hitch_x,
+                       a_hitch_y);
+            fill_outputs(k->st + TW_ST_OUT, k->par, k->n, psi0, psidot0, r.omdot, kq,
+                         kqs.qa, r, r.Pv, 0.0, 0.0, 0.0, k->st[TW_ST_E0], a_hitch_x,
+                         a_hitch_y);
+            stats_start(k);
+        }
+    }
     c->msg[0] = '\0';
     return TW_OK;
 }
@@ -1481,7 +1770,7 @@ void tw_driver_differentiate(tw_core *c, int on)
  *   put in (E0 + |W_tow|), is discarded: the state before the doStep is restored;
  * - an energy error above etol times the dissipated energy (but at least TW_MONITOR_FLOOR
  *   of the tyre's energy at its friction limit) answers TW_WARNING, once. */
-static int monitor(tw_core *c, double t, double h)
+static int monitor(tw_core *c, double t, double h, double speed)
 {
     double *st = c->st, D, scale, err = tw_energy_error(c, &D, &scale);
     double input = fabs(st[TW_ST_E0]) + fabs(st[TW_ST_ACC]);
@@ -1495,6 +1784,49 @@ static int monitor(tw_core *c, double t, double h)
                  "doStep from t = %.17g, h = %.17g not taken, the state before it is kept",
                  tf, err, D, input, t, h);
         return TW_DISCARD;
+    }
+    if (c->comp && c->est_on) {
+        /* the error estimate against the accuracy asked for; then the speed range the
+         * mesh was chosen for (warned once each) */
+        double *ct = ctrl_of(c), e[3], worst = tw_error_estimate(c, e);
+        if (ct[TW_CT_WARNED] == 0.0 && worst > c->acc) {
+            static const char *const what[3] = {"psi", "the lateral force F_y",
+                                                "the mean slip power"};
+            int w = e[0] >= e[1] && e[0] >= e[2] ? 0 : (e[1] >= e[2] ? 1 : 2);
+            ct[TW_CT_WARNED] = 1.0;
+            if (c->comp->st[TW_ST_STATUS] != 0.0)
+                snprintf(c->msg, TW_MSG, "error estimate: the companion run (n = %d, dt = "
+                         "%.3g s) diverged at t = %g s while this run (n = %d) did not: "
+                         "the results are not converged; raise n or lower dt (warned "
+                         "once)", c->comp->n, c->comp->st[TW_ST_DT],
+                         grid_time(c->comp->st), c->n);
+            else
+                snprintf(c->msg, TW_MSG, "error estimate %.3g of %s at t = %g s is above "
+                         "accuracy = %g (estimates: psi %.3g, F_y %.3g, slip power %.3g; n "
+                         "= %d, dt = %.3g s): the results are less accurate than asked "
+                         "for; set n = 0 and dt = 0 (the rule), or raise n, lower dt "
+                         "(warned once)", worst, what[w], grid_time(st), c->acc, e[0],
+                         e[1], e[2], c->n, st[TW_ST_DT]);
+            return TW_WARNING;
+        }
+        if (ct[TW_CT_AUTO] != 0.0 && ct[TW_CT_RWARNED] == 0.0) {
+            tw_params pp;
+            int need;
+            memset(&pp, 0, sizeof pp);
+            pp.l = c->par[TW_L]; pp.sigma = c->par[TW_SIG]; pp.a = c->par[TW_A];
+            pp.J_A = c->par[TW_J]; pp.k = c->par[TW_K];
+            need = tw_rule_n(&pp, speed, c->acc);
+            if (need > c->n) {
+                ct[TW_CT_RWARNED] = 1.0;
+                snprintf(c->msg, TW_MSG, "the hitch speed %g m/s at t = %g s is below the "
+                         "speed range the mesh was chosen for (n = %d from v_min = %g m/s; "
+                         "the rule asks for n = %d here): the results may be less accurate "
+                         "than asked for (accuracy = %g); declare the slowest speed in "
+                         "v_min (warned once)", speed, grid_time(st), c->n,
+                         ct[TW_CT_VMESH], need, c->acc);
+                return TW_WARNING;
+            }
+        }
     }
     if (c->etol > 0.0 && st[TW_ST_WARNED] == 0.0
         && err > c->etol * (D > c->efloor ? D : c->efloor) + floor) {
@@ -1585,5 +1917,5 @@ int tw_driver_do_step(tw_core *c, double t, double h, double v_hitch_x, double v
     st[TW_ST_TCOMM] = t_end;
     tw_hermite(st + TW_ST_YOUT, st + TW_ST_SPREV, st + TW_ST_SCURR, t_end);
     st[TW_ST_YOUT + TW_IPSIREL] = wrap_pi(st[TW_ST_YOUT] - st[TW_ST_HDIR]);
-    return monitor(c, t, h);
+    return monitor(c, t, h, tw_speed(v_hitch_x, v_hitch_y));
 }

@@ -80,14 +80,33 @@ enum {
     TW_ST_YOUT = TW_ST_SCURR + TW_NSNAP,  /* driver: outputs at the communication time */
     TW_ST_Y = TW_ST_YOUT + TW_NY,         /* psi, psidot, q[0..n-1] */
     /* then the sliding flags S[0..n-1] (0 sticking; 1 sliding, or under the kinetic
-     * rule the sliding direction +-1): total TW_STATE_SIZE(n) */
+     * rule the sliding direction +-1), then the run's statistics (TW_NSTAT, below): a
+     * core's own state, TW_BASE_SIZE(n); an instance then holds the error estimator's
+     * control block (TW_NCTRL) and the companion core's own state: TW_STATE_SIZE(n) */
 };
+/* the run's statistics of a core (after S), read by the error estimator: elapsed time
+ * (s), max |psi| (rad), int psi^2 dt (rad^2 s), max |F_y| (N), int F_y^2 dt (N^2 s) */
+enum { TW_STAT_T = 0, TW_STAT_PSIMAX, TW_STAT_PSI2, TW_STAT_FMAX, TW_STAT_F2, TW_NSTAT };
+#define TW_BASE_SIZE(n) ((size_t)TW_ST_Y + 2 * (size_t)(n) + 2 + TW_NSTAT)
+/* the estimator's control block (after the instance's own state): the accuracy asked
+ * for, the estimator on (1) or off (0), its warning given (1), the mesh chosen by the
+ * rule (1) or set by hand (0), the slowest hitch speed the mesh was chosen for (m/s),
+ * the speed-range warning given (1) */
+enum { TW_CT_ACC = 0, TW_CT_ON, TW_CT_WARNED, TW_CT_AUTO, TW_CT_VMESH, TW_CT_RWARNED,
+       TW_NCTRL };
+/* The companion of the error estimator (docs/nonlinear_model.md, "The error estimate"):
+ * the same model on the mesh (n - 1)/2 + 1 (every other node for odd n) with twice the
+ * step, advanced beside the run; none below TW_COMP_MIN_N nodes */
+#define TW_COMP_MIN_N 21
+#define TW_COMP_N(n) ((n) >= TW_COMP_MIN_N ? ((n) - 1) / 2 + 1 : 0)
+#define TW_STATE_SIZE(n) (TW_BASE_SIZE(n) + TW_NCTRL \
+                          + (TW_COMP_N(n) ? TW_BASE_SIZE(TW_COMP_N(n)) : 0))
 /* Version of the layout above: a serialised FMU state records it and refuses a state of
  * another layout.  Bump it with every change of the layout (a field added, moved or
  * given another meaning), together with TW_STATE_SIZE and tw_check_state. */
-#define TW_STATE_LAYOUT 2   /* 1: as of issue 21's start; 2: TW_ST_WARNED (the accuracy
-                             * monitor, issue 18) */
-#define TW_STATE_SIZE(n) ((size_t)TW_ST_Y + 2 * (size_t)(n) + 2)
+#define TW_STATE_LAYOUT 3   /* 1: as of issue 21's start; 2: TW_ST_WARNED (the accuracy
+                             * monitor, issue 18); 3: the run's statistics, the error
+                             * estimator's control block and companion (issue 25) */
 
 /* statuses: TW_WARNING is a completed step whose result is less accurate than asked
  * (the driver's energy monitor) */
@@ -101,6 +120,20 @@ enum { TW_OK = 0, TW_DISCARD = 1, TW_ERROR = 2, TW_WARNING = 3 };
  * steps per simulated second is refused. */
 #define TW_STEPS_PER_PERIOD 120.0
 #define TW_STAB_SAFETY 0.5
+/* The mesh-and-step rule of the accuracy asked for, acc (issue 25; derivation and the
+ * evidence tables: docs/nonlinear_model.md, "The mesh-and-step rule"): the step also
+ * obeys dt <= T_n acc / TW_ACC_PERIOD (the sliding relaxation's splitting is first order
+ * in dt against the caster's period) and dt <= TW_ACC_TRANSIT acc 2a/v (first order in the
+ * fraction of the patch a particle crosses in a step, which limits at V >> 1); the mesh
+ * (n = 0: chosen) has n - 1 = TW_ACC_MESH (0.02/acc) clamp(2/V, 1, 2) intervals, at
+ * least TW_ACC_COURANT min(1, V/4)/theta (theta = v dt/(2a)), odd n, in [21, 2001].  The
+ * default accuracy TW_ACC_DEFAULT: amplitude and mean slip power within 2 %. */
+#define TW_ACC_DEFAULT 0.02
+#define TW_ACC_PERIOD 16.0
+#define TW_ACC_TRANSIT 2.0
+#define TW_ACC_MESH 48.0
+#define TW_ACC_COURANT 1.0
+#define TW_RULE_N_MAX 2001
 #define TW_V_COURANT 3.0
 #define TW_COURANT_GROWTH 4.0
 #define TW_MAX_STEPS_PER_S 1e6
@@ -117,6 +150,10 @@ typedef struct tw_core tw_core;
  * before keeps sliding against p_d while pushed the same way; docs/nonlinear_model.md) */
 enum { TW_SLIDING_OFF = 0, TW_SLIDING_PAPER = 1, TW_SLIDING_KINETIC = 2 };
 
+/* The rule's mesh for the accuracy acc at the hitch speed `speed` (m/s; the slowest of
+ * the speed range the mesh must serve): odd n in [TW_COMP_MIN_N, TW_RULE_N_MAX] (see the
+ * constants above); 0 if the parameters give no finite omega_n (eq. (8)). */
+TW_API int tw_rule_n(const tw_params *p, double speed, double acc);
 /* Validated creation: NULL and a message in err (if given) on bad parameters. */
 TW_API tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err,
                                size_t errlen);
@@ -162,6 +199,18 @@ TW_API int tw_check_step(const tw_core *c, double speed, double dt_fixed, double
 /* The driver's accuracy monitor: a doStep whose energy residual exceeds tol times the
  * dissipated energy answers TW_WARNING once (tol = 0: never). */
 TW_API void tw_set_energy_tolerance(tw_core *c, double tol);
+/* The accuracy asked for (relative, > 0; the step rule and the error estimator read it)
+ * and the error estimator on or off; auto_mesh: the mesh was chosen by tw_rule_n for the
+ * slowest speed v_mesh (the driver warns once when the hitch is slower than that).  Call
+ * before tw_core_start.  TW_ERROR with a message on a bad value.  A mesh below
+ * TW_COMP_MIN_N nodes has no companion: the estimator stays off (estimate -1). */
+TW_API int tw_set_accuracy(tw_core *c, double acc, int estimate, int auto_mesh,
+                           double v_mesh);
+/* The error estimate of the run so far (the companion against the run, first order in
+ * the mesh and step refined together): e[0] psi (its largest |psi| and its rms), e[1]
+ * the lateral force F_y (largest and rms), e[2] the mean slip power, each relative;
+ * returns their largest, or -1 without an estimator (off, or no companion). */
+TW_API double tw_error_estimate(const tw_core *c, double *e);
 /* |E - E0 - (W_tow - W_visc - W_slip - W_edge - W_string)| at the current grid point (J);
  * *dissipated = W_visc + W_slip (J), *scale = the energy in play (J) */
 TW_API double tw_energy_error(const tw_core *c, double *dissipated, double *scale);

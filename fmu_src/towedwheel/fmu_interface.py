@@ -103,7 +103,8 @@ def _variables() -> list[FmuVar]:
                       False))
     for d in describe_fields(SolverOptions):
         name = d["name"]
-        if name in ("record_every", "sliding_rule", "energy_tolerance"):
+        if name in ("record_every", "sliding_rule", "energy_tolerance", "accuracy",
+                    "error_estimate", "v_min"):
             continue   # appended at the end (value references kept)
         if name == "n":
             out.append(FmuVar("n", "Integer", "parameter", "fixed", "",
@@ -171,6 +172,28 @@ def _variables() -> list[FmuVar]:
                       "W_string)| / (W_visc + W_slip), the energy balance's closure error "
                       "relative to the dissipated energy (0 while nothing is dissipated)",
                       0.0))
+    # the mesh-and-step rule and the error estimate (issue 25; appended: value
+    # references kept)
+    for name in ("accuracy", "v_min"):
+        d = opts[name]
+        out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"], d["description"],
+                          float(d["default"]), d["range"]))
+    d = opts["error_estimate"]
+    out.append(FmuVar("error_estimate", "Boolean", "parameter", "fixed", "",
+                      d["description"], bool(d["default"])))
+    for name, what in (("error_max", "the largest of error_psi, error_F_y, error_P_slip"),
+                       ("error_psi", "of psi over the run (its largest |psi| and its rms)"),
+                       ("error_F_y", "of the lateral tyre force over the run (largest and "
+                                     "rms)"),
+                       ("error_P_slip", "of the mean slip power over the run")):
+        out.append(FmuVar(name, "Real", "output", "continuous", "1",
+                          f"error estimate, relative, {what}: the companion on the mesh "
+                          f"(n-1)/2+1 with twice the step against the run, first order "
+                          f"(-1: no estimator)", 0.0))
+    out.append(FmuVar("n_mesh", "Real", "output", "continuous", "1",
+                      "mesh points in use (n, or the rule's choice when n = 0)", 0.0))
+    out.append(FmuVar("dt_step", "Real", "output", "continuous", "s",
+                      "internal time step in use (it follows the speed with dt = 0)", 0.0))
     return out
 
 
@@ -223,4 +246,6 @@ def solver_inputs(values: dict) -> dict:
 
 def build_options(values: dict) -> SolverOptions:
     names = [d["name"] for d in describe_fields(SolverOptions) if d["name"] != "record_every"]
+    values = dict(values)
+    values["error_estimate"] = bool(values["error_estimate"])
     return SolverOptions(**{k: values[k] for k in names})

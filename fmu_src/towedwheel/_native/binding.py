@@ -33,7 +33,7 @@ from .layout import (DISCARD, ERROR, IPSIREL, NE, NOUT, NPROF, NSNAP, NY,  # noq
                      OK, ST_ACC, ST_AEX, ST_AEY, ST_CFL, ST_DIFF, ST_DT, ST_DTMAX, ST_E0,
                      ST_WARNED, WARNING,
                      ST_HDIR, ST_I, ST_NSTEPS, ST_TPREV, ST_VPX, ST_VPY,
-                     ST_OUT, ST_SCURR, ST_SPREV, ST_STATUS, ST_TBASE, ST_TCOMM, ST_VDT, ST_Y,
+                     ST_OUT, ST_SCURR, ST_SPREV, ST_STATUS, ST_TBASE, ST_TCOMM, ST_VDT, ST_Y, state_size,
                      ST_YOUT)
 
 _EXT = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
@@ -90,6 +90,9 @@ def _load() -> C.CDLL:
         "tw_snapshot": (None, [_P, _D, _P, _P, _P, _I, _P]),
         "tw_hermite": (None, [_P, _P, _P, _D]),
         "tw_relax_direct": (None, [_I] + [_P] * 15 + [_D, _I, _P]),
+        "tw_rule_n": (_I, [C.POINTER(TwParams), _D, _D]),
+        "tw_set_accuracy": (_I, [_P, _D, _I, _I, _D]),
+        "tw_error_estimate": (_D, [_P, C.POINTER(_D)]),
     }
     for name, (res, args) in sig.items():
         f = getattr(L, name)
@@ -151,13 +154,15 @@ class Core:
         self._owner = _Owner(h)
         self.n = int(n)
         size = lib.tw_state_size(h)
-        if size != ST_Y + 2 * self.n + 2:
+        if size != state_size(self.n):
             raise ImportError(f"{LIB_PATH.name} does not match this binding (state size "
                               f"{size}): rebuild it (python3 setup.py build_ext --inplace)")
         self.st = _view(self._owner, lib.tw_state(h), size)
         self.cache = _view(self._owner, lib.tw_cache(h), 11)
         self.y = self.st[ST_Y:ST_Y + self.n + 2]
-        self.S = self.st[ST_Y + self.n + 2:]
+        self.S = self.st[ST_Y + self.n + 2:ST_Y + 2 * self.n + 2]
+        # the run's statistics, the estimator's control block and the companion's state
+        self.tail = self.st[ST_Y + 2 * self.n + 2:]
         self.acc = self.st[ST_ACC:ST_ACC + 5]
         self.out = self.st[ST_OUT:ST_OUT + NOUT]
         self.s_prev = self.st[ST_SPREV:ST_SPREV + NSNAP]
@@ -166,6 +171,19 @@ class Core:
 
     def message(self) -> str:
         return (lib.tw_message(self._h) or b"").decode(errors="replace")
+
+    def set_accuracy(self, acc, estimate, auto_mesh, v_mesh) -> None:
+        if lib.tw_set_accuracy(self._h, acc, 1 if estimate else 0, 1 if auto_mesh else 0,
+                               v_mesh) != OK:
+            from ..params import ParameterError
+            raise ParameterError(self.message())
+
+    def error_estimate(self) -> tuple[float, tuple[float, float, float]]:
+        """(largest, (psi, F_y, mean slip power)): the run's relative error estimates
+        (twcore.h tw_error_estimate); -1 without an estimator."""
+        e = (_D * 3)()
+        worst = lib.tw_error_estimate(self._h, e)
+        return worst, (e[0], e[1], e[2])
 
     # the inputs with the FMU's names, in its order: v_hitch_x, v_hitch_y, a_hitch_x,
     # a_hitch_y (the solver's v, w, vdot, wdot)
@@ -243,6 +261,18 @@ class Core:
     def driver_do_step(self, t, h, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y) -> int:
         return lib.tw_driver_do_step(self._h, t, h, v_hitch_x, v_hitch_y, a_hitch_x,
                                      a_hitch_y)
+
+
+def rule_n(params, speed: float, accuracy: float) -> int:
+    """The mesh of the mesh-and-step rule (twcore.h tw_rule_n) for the parameters, the
+    slowest hitch speed the mesh must serve (m/s) and the accuracy asked for."""
+    p = TwParams(*(float(getattr(params, f)) for f, _ in TwParams._fields_))
+    n = lib.tw_rule_n(C.byref(p), float(speed), float(accuracy))
+    if n <= 0:
+        from ..params import ParameterError
+        raise ParameterError("parameters k, J_A, l, a, sigma give no finite natural "
+                             "frequency omega_n (eq. (8)): the mesh-and-step rule needs one")
+    return int(n)
 
 
 def snapshot(buf, t, out, acc, q, x) -> None:

@@ -12,6 +12,23 @@ ST_SPREV = ST_OUT + NOUT
 ST_SCURR = ST_SPREV + NSNAP
 ST_YOUT = ST_SCURR + NSNAP
 ST_Y = ST_YOUT + NY                  # psi, psidot, q[0..n-1], then the sliding flags S
+# then the run's statistics (T, max|psi|, int psi^2, max|F_y|, int F_y^2): a core's own
+# state; an instance then holds the error estimator's control block and its companion's
+NSTAT, NCTRL, COMP_MIN_N = 5, 6, 21
+
+
+def base_size(n: int) -> int:
+    return ST_Y + 2 * n + 2 + NSTAT
+
+
+def comp_n(n: int) -> int:
+    """The companion's mesh (twcore.h TW_COMP_N): every other node; 0 below 21 nodes."""
+    return (n - 1) // 2 + 1 if n >= COMP_MIN_N else 0
+
+
+def state_size(n: int) -> int:
+    """twcore.h TW_STATE_SIZE(n)."""
+    return base_size(n) + NCTRL + (base_size(comp_n(n)) if comp_n(n) else 0)
 OK, DISCARD, ERROR, WARNING = 0, 1, 2, 3   # TW_OK, TW_DISCARD, TW_ERROR, TW_WARNING
 # the step rule's constants (twcore.h)
 STEPS_PER_PERIOD, STAB_SAFETY, V_COURANT, COURANT_GROWTH, MAX_STEPS_PER_S = 120.0, 0.5, 3.0, 4.0, 1e6

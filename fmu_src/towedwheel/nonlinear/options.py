@@ -14,15 +14,20 @@ from ..fields import check_number
 from ..params import (ParameterError, Range, TowedWheelParams, check_integer, nonnegative,
                       param, positive, validate)
 
-__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "SIGMA_RANGE", "SolverOptions",
+__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "DEFAULT_ACCURACY", "SIGMA_RANGE", "SolverOptions",
            "check_solver_params", "check_inputs"]
 
 
 SCHEMES = ("fast", "reference")
 SLIDING_RULES = ("paper", "kinetic")
-# the default mesh: amplitude, frequency and mean slip power within 1.4 % of n = 1600 at
-# point M and at the rig (docs/testing.md; issue 12)
-DEFAULT_N = 150
+# the default mesh: 0, chosen by the mesh-and-step rule from the accuracy asked for
+# (issue 25; twcore.h tw_rule_n, docs/nonlinear_model.md "The mesh-and-step rule")
+DEFAULT_N = 0
+#: the mesh of periodic orbits, their continuation and folds (a fixed mesh: the shooting
+#: method's state has its size; docs/bifurcation.md)
+PERIODIC_N = 150
+#: the default accuracy: amplitude and mean slip power within 2 % (twcore.h TW_ACC_DEFAULT)
+DEFAULT_ACCURACY = 0.02
 
 
 @dataclass(frozen=True)
@@ -42,8 +47,9 @@ class SolverOptions:
     accuracy monitor's bound on the energy residual (relative to the dissipated energy).
     """
 
-    n: float = param("1", "number of mesh points on the contact patch [-a, a]",
-                     Range(10.0, 5000.0), DEFAULT_N)
+    n: float = param("1", "number of mesh points on the contact patch [-a, a] (0: chosen "
+                     "by the mesh-and-step rule from accuracy; else at least 10)",
+                     Range(0.0, 5000.0), DEFAULT_N)
     scheme: str = field(default="fast", metadata={
         "description": "time-stepping scheme: 'fast' (default) or 'reference' (paper)"})
     sliding: bool = field(default=True, metadata={
@@ -71,6 +77,17 @@ class SolverOptions:
     energy_tolerance: float = param("1", "accuracy monitor: largest energy residual, as a "
                                     "fraction of the dissipated energy, before a warning "
                                     "(0: no monitor)", Range(0.0, 1.0), 1e-3)
+    accuracy: float = param("1", "relative accuracy asked for: amplitude, forces and mean "
+                            "slip power within it of the converged solution; sets the "
+                            "mesh (n = 0) and the step (dt = 0), and the error estimate "
+                            "warns above it", Range(1e-3, 0.5), DEFAULT_ACCURACY)
+    error_estimate: bool = field(default=True, metadata={
+        "description": "run the error estimator beside the solution: a companion on the "
+                       "mesh (n-1)/2+1 with twice the step (about 1/4 of the cost); its "
+                       "estimate is reported and warns above accuracy (needs n >= 21)"})
+    v_min: float = param("m/s", "the slowest hitch speed the chosen mesh (n = 0) must serve "
+                         "(0: the speed at the start); slower, the error estimator warns "
+                         "once", Range(0.0, 1000.0), 0.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -88,6 +105,15 @@ class SolverOptions:
                 f"or False")
         for name in ("n", "record_every"):
             check_integer(self, name, "option")
+        if 0 < self.n < 10:
+            raise ParameterError(
+                f"option 'n' = {self.n:g} is out of range: n (number of mesh points) must "
+                f"be 0 (chosen by the rule) or an integer in [10, 5000]")
+        if not isinstance(self.error_estimate, bool):
+            raise ParameterError(
+                f"option 'error_estimate' = {self.error_estimate!r} is not valid: "
+                f"error_estimate must be True or False")
+
 
     @property
     def sliding_mode(self) -> int:

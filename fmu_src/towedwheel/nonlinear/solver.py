@@ -52,6 +52,14 @@ STAB_SAFETY, MAX_STEPS_PER_S = _L.STAB_SAFETY, _L.MAX_STEPS_PER_S
 MAX_RELAX_PER_S = 1e10     # explicit relaxation sub-steps of the reference scheme
 
 
+def mesh_rule(p: TowedWheelParams, speed: float, accuracy: float) -> int:
+    """The mesh of the mesh-and-step rule for the accuracy asked for at the slowest hitch
+    speed the mesh must serve (twcore.h ``tw_rule_n``; docs/nonlinear_model.md, "The
+    mesh-and-step rule"): one rule for the library, the CLI and the FMUs."""
+    from .._native import binding
+    return binding.rule_n(p, speed, accuracy)
+
+
 def time_scales(p: TowedWheelParams) -> tuple[float, float]:
     """(omega_n of eq. (8), rad/s; the damping rate 2 zeta omega_n of eq. (9), 1/s)."""
     a, l, sg = p.a, p.l, p.sigma
@@ -96,9 +104,6 @@ class NonlinearSolver:
             options = SolverOptions(scheme=self.name)
         self.params = params
         self.options = options
-        self.mesh = Mesh(params, options.n)
-        n = options.n
-        self.n = n
         self.v_fun = _as_callable(params.v if v is None else v)
         self.w_fun = _as_callable(w)
         self.wdot_fun = _as_callable(wdot)
@@ -108,6 +113,14 @@ class NonlinearSolver:
                 raise ParameterError(f"initial value '{nm}' = {val} is not finite: "
                                      f"{nm} must be a finite real number")
         v_init, w_init, wdot_init, vdot_init = self.inputs_at(t0)
+        # the mesh: as given, or the rule's for the slowest speed it must serve (v_min,
+        # else the start speed; twcore.h tw_rule_n)
+        self.auto_mesh = options.n == 0
+        self.v_mesh = options.v_min if options.v_min > 0 else math.hypot(v_init, w_init)
+        n = int(options.n) if options.n else mesh_rule(params, self.v_mesh, options.accuracy)
+        self.n = n
+        self.mesh = Mesh(params, n)
+        self._setup(n)
         self._check_step(self._speed(v_init, w_init))
         dt = self._default_dt(self._speed(v_init, w_init)) if options.dt == 0.0 else options.dt
         if q0 is not None:
@@ -120,6 +133,15 @@ class NonlinearSolver:
                          wdot_init, vdot_init, float(dt))
 
     # -- scheme hooks ----------------------------------------------------------------
+    def _setup(self, n: int) -> None:
+        """What the scheme builds once the mesh is known (before the first step check)."""
+
+    def error_estimate(self) -> dict[str, Any]:
+        """The run's error estimate (``max``, ``psi``, ``F_y``, ``P_slip``: relative), or
+        ``None`` values with a note where the scheme or the options have none."""
+        return {"max": None, "psi": None, "F_y": None, "P_slip": None,
+                "note": f"the {self.name} scheme has no error estimator"}
+
     def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
         """State arrays y, acc, out, the counters, E0 and the initial outputs."""
         raise NotImplementedError
@@ -236,15 +258,12 @@ class NonlinearSolver:
         self._follow_speed(self._speed(v, w))
         if rec is None:
             rec = np.zeros((nsteps // every, len(OUTPUT_NAMES)))
+        # the scheme's batch advances the step counters (the failed step counted too)
         done = self._run_batch(int(nsteps), int(every), rec, v, w, wdot, vdot)
         if done < 0:
-            self.i += -done
-            self.nsteps += -done
             self.status = "failed"
             raise FloatingPointError(
                 f"non-finite state in the nonlinear solver at t = {self.t:g} s")
-        self.i += done
-        self.nsteps += done
         return rec
 
     @property
@@ -446,6 +465,8 @@ class ReferenceScheme(NonlinearSolver):
             self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr,
             self.n + 1, self.w_cache, self.w_bw)
         self.nrelax += nsub
+        self.i += abs(done)
+        self.nsteps += abs(done)
         return done
 
 
@@ -480,12 +501,26 @@ class FastScheme(NonlinearSolver):
 
     def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None,
                  **kwargs):
-        from .._native import binding  # the compiled core: ImportError if not built
         if options is None:
             options = SolverOptions(scheme=self.name)
         check_solver_params(params)
-        self._core = binding.Core(params, options.n, options.sliding_mode)
         super().__init__(params, options, **kwargs)
+
+    def _setup(self, n: int) -> None:
+        from .._native import binding  # the compiled core: ImportError if not built
+        o = self.options
+        self._core = binding.Core(self.params, n, o.sliding_mode)
+        self._core.set_accuracy(o.accuracy, o.error_estimate, self.auto_mesh, self.v_mesh)
+
+    def error_estimate(self) -> dict[str, Any]:
+        if not self.options.error_estimate:
+            return {"max": None, "psi": None, "F_y": None, "P_slip": None,
+                    "note": "error_estimate = false: no estimate"}
+        if self.n < _L.COMP_MIN_N:
+            return {"max": None, "psi": None, "F_y": None, "P_slip": None,
+                    "note": f"n = {self.n} < {_L.COMP_MIN_N}: no companion, no estimate"}
+        worst, (ep, eF, eS) = self._core.error_estimate()
+        return {"max": worst, "psi": ep, "F_y": eF, "P_slip": eS}
 
     i = _state_field(_L.ST_I, int, "step counter since t_base")
     t_base = _state_field(_L.ST_TBASE, float, "start of the time grid, s")
@@ -528,12 +563,29 @@ class FastScheme(NonlinearSolver):
         return self._core.follow_speed(v)
 
     def _run_batch(self, nsteps, every, rec, v, w, wdot, vdot):
+        # the core advances the step counters of the steps it took (tw_run)
         done, nrel = self._core.run(nsteps, every, rec, v, w, vdot, wdot)
         self.nrelax += nrel
+        if done < 0:          # the failed step counts as taken
+            self.i += 1
+            self.nsteps += 1
         return done
 
+    def get_state(self) -> dict[str, Any]:
+        st = super().get_state()
+        # the run's statistics, the estimator's control block and its companion's state
+        st["estimator"] = [float(v) for v in self._core.tail]
+        return st
+
     def set_state(self, st: dict[str, Any]) -> None:
+        tail = st.get("estimator")
+        if tail is None or len(tail) != len(self._core.tail):
+            raise ParameterError(
+                f"state has no estimator part of {len(self._core.tail)} values (the run's "
+                f"statistics and the error estimator's companion): it was saved by another "
+                f"version or for another n; save it again with this version")
         super().set_state(st)
+        self._core.tail[:] = np.asarray(tail, dtype=float)
         self._core.state_changed()
 
 

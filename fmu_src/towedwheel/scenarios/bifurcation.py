@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..nonlinear.options import DEFAULT_N, SolverOptions
+from ..nonlinear.options import PERIODIC_N, SolverOptions
 from ..params import (ParameterError, Range, TowedWheelParams, check_integer, param,
                       to_dimensionless, validate)
 
@@ -48,7 +48,7 @@ class RigBifurcationSettings:
     v_to: float = param("m/s", "end of the continuation range (below the fold)",
                         Range(0.001, 100.0), 0.30)
     n: float = param("1", "mesh points of the continuation and the sweeps", Range(10, 2000),
-                     DEFAULT_N)
+                     PERIODIC_N)
     max_points: float = param("1", "largest number of continuation points", Range(3, 10000), 80)
     sweep_v_min: float = param("m/s", "lowest speed of the sweeps", Range(0.001, 100.0), 0.30)
     sweep_v_max: float = param("m/s", "highest speed of the sweeps", Range(0.001, 100.0), 0.80)

@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from ..cli_common import add_params_args, params_from_args
-from ..nonlinear.options import DEFAULT_N
+from ..nonlinear.options import PERIODIC_N
 from ..params import ParameterError
 
 __all__ = ["register"]
@@ -40,8 +40,8 @@ def register(sub) -> None:
     p.add_argument("--parameter", default="v", metavar="NAME",
                    help="the continuation parameter (any parameter by name, e.g. l for a "
                         "(v, l) picture; default v)")
-    p.add_argument("--n", type=int, default=DEFAULT_N,
-                   help=f"mesh points (default {DEFAULT_N}, the solver's)")
+    p.add_argument("--n", type=int, default=PERIODIC_N,
+                   help=f"mesh points (default {PERIODIC_N}, the solver's)")
     p.add_argument("--max-points", type=int, default=80,
                    help="largest number of continuation points (default 80)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..nonlinear.options import DEFAULT_N
+from ..nonlinear.options import PERIODIC_N
 from ..params import (ParameterError, Range, TowedWheelParams, check_integer, param,
                       validate)
 from ..sweep import SweepOptions, run_tasks, task_key
@@ -67,7 +67,7 @@ class MicroShimmyRegionSettings:
     l_from: float = param("m", "smallest caster length", Range(0.01, 10.0), 0.2)
     l_to: float = param("m", "largest caster length", Range(0.01, 10.0), 0.6)
     points: float = param("1", "caster lengths (evenly spaced)", Range(1, 200), 9)
-    n: float = param("1", "mesh points of the branch (the run's n)", MESH_RANGE, DEFAULT_N)
+    n: float = param("1", "mesh points of the branch (the run's n)", MESH_RANGE, PERIODIC_N)
     meshes: str = field(default="100,150,200,300", metadata={
         "description": "meshes of the fold's mesh limit (comma separated; n is added)"})
     v_max: float = param("m/s", "highest speed of the island search by (14)",
@@ -199,7 +199,7 @@ def check_values(base: TowedWheelParams, parameter: str, values) -> None:
         base.replace(**{parameter: float(x)})
 
 
-def fold_curve(base: TowedWheelParams, parameter: str, values, *, n: int = DEFAULT_N,
+def fold_curve(base: TowedWheelParams, parameter: str, values, *, n: int = PERIODIC_N,
                meshes=(), v_max: float = 1.6, max_points: int = 80,
                sweep: SweepOptions | None = None, cache: Path | None = None) -> dict:
     """The fold curve: ``region_point`` at every value of ``parameter`` (Dask tasks)."""
