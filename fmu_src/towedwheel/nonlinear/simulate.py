@@ -297,13 +297,19 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     out = {name: rec[:, j].copy() for j, name in enumerate(OUTPUT_NAMES)}
     energy = solver.energy()
     summ = summarize(time, out, energy, wall, nsteps * dt)
-    summ.update(scheme=options.scheme, n=options.n, sliding=options.sliding, dt_s=dt,
-                steps=nsteps, t_end_s=nsteps * dt)
-    # the accuracy monitor's flag (as the FMUs' warning): the residual above the tolerance
+    summ.update(scheme=options.scheme, n=solver.n, n_chosen=solver.auto_mesh,
+                sliding=options.sliding, sliding_rule=options.sliding_rule, cfl=options.cfl,
+                dt_s=dt, steps=nsteps, t_end_s=nsteps * dt)
+    # the accuracy monitor's flag (as the FMUs' warning): the error estimate above the
+    # accuracy asked for, or the energy residual above its tolerance
     tol = options.energy_tolerance
+    est = solver.error_estimate()
     summ["energy_tolerance"] = tol
-    summ["accuracy_warning"] = bool(tol > 0 and summ["energy_residual"] is not None
-                                    and summ["energy_residual"] > tol)
+    summ["accuracy"] = options.accuracy
+    summ["error_estimate"] = est
+    summ["accuracy_warning"] = bool(
+        (tol > 0 and summ["energy_residual"] is not None and summ["energy_residual"] > tol)
+        or (est["max"] is not None and est["max"] > options.accuracy))
     return SimulationResult(time=time, outputs=out, energy=energy, summary=summ,
                             q_final=solver.q, x=solver.mesh.x.copy(),
                             solver=solver if keep_solver else None,
