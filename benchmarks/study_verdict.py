@@ -1,0 +1,66 @@
+"""The verdict on random realistic sets (issue 25, item 4): accurate, or it warns.
+
+    python benchmarks/study_verdict.py [--count 30] [--seed 1] [--accuracy 0.02]
+                                       [--out FILE.json]
+
+Draws ``--count`` parameter sets (``towedwheel.nonlinear.verdict.random_set``: v 0.2-40
+m/s, l 0.02-5 m, a 0.005-0.15 m, sigma 1-8 a, k 1e4-1e8 N/m^2, F_z 50-3e4 N, caster
+frequency 1-30 Hz, b = 1.6 ms k, a disturbance of 0.05 rad), runs each at the library's
+defaults (the mesh-and-step rule, the error estimate beside it) and against the converged
+value of every quantity the estimate covers (Richardson from three runs refined by 2 in
+the mesh and the step together, starting at the default run's n and dt), and classifies:
+
+- accurate and silent (as it should be);
+- warned and inaccurate (as it should be);
+- warned but accurate (a false alarm);
+- silent but inaccurate (a miss: the estimate failed).
+
+Prints the table and the counts; ``--out`` writes the raw rows.  Minutes: the converged
+references cost 21 default runs each.  Not a test (tests/test_error_estimate.py runs a
+small sample of its own).
+"""
+
+from __future__ import annotations
+
+import _common  # noqa: F401  (first: one BLAS thread, this tree's package)
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--count", type=int, default=30)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--accuracy", type=float, default=0.02)
+    ap.add_argument("--out", default=None)
+    a = ap.parse_args(argv)
+    rng = np.random.default_rng(a.seed)
+    rows = []
+    print("| # | V | L | Sigma | n | dt [s] | estimate | true error | worst quantity | "
+          "verdict | x real time |")
+    print("|" + "---|" * 11)
+    for k in range(a.count):
+        p, init, t_end = random_set(rng)
+        t0 = time.perf_counter()
+        r = check_set(p, init, t_end, accuracy=a.accuracy)
+        r["wall_s"] = time.perf_counter() - t0
+        rows.append(r)
+        print(f"| {k} | {r['V']:.3g} | {r['L']:.3g} | {r['Sigma']:.3g} | {r['n']} | "
+              f"{r['dt']:.3g} | {r['estimate']:.3g} | {r['true_error']:.3g} | "
+              f"{r['worst']} | {r['category']} | {r['realtime_factor']:.0f} |", flush=True)
+    counts = {c: sum(r["category"] == c for r in rows) for c in CATEGORIES}
+    print("\n" + ", ".join(f"{c}: {v}" for c, v in counts.items()))
+    if a.out:
+        with open(a.out, "w") as f:
+            json.dump({"rows": rows, "counts": counts}, f, indent=1, default=float)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,179 @@
+"""Accuracy as the contract (issue 25): the mesh-and-step rule, the error estimate beside
+every run, and the verdict built on it (docs/nonlinear_model.md, "The mesh-and-step rule
+and the error estimate").
+
+Each test names its tolerance and why.  The converged references are Richardson limits
+of runs refined by 2 in the mesh and the step together (towedwheel.nonlinear.verdict).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from towedwheel.nonlinear.options import SolverOptions
+from towedwheel.nonlinear.simulate import simulate
+from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set
+from towedwheel.params import natural_frequency, to_dimensionless
+from towedwheel.scenarios.envelope import POINTS, _params
+
+
+# -- the rule, implemented again from its documented formula ------------------------------
+
+def rule_n(p, speed, acc=0.02):
+    """docs/nonlinear_model.md: n - 1 = max(48 (0.02/acc) clamp(2/V, 1, 2),
+    min(1, V/4)/theta), odd, in [21, 2001]."""
+    wn = natural_frequency(p)
+    V = speed / (2 * p.a * wn)
+    m = 48 * (0.02 / acc) * min(max(2 / V, 1), 2) if V > 0 else 96 * (0.02 / acc)
+    if V > 0:
+        dt = min(2 * math.pi / wn * acc / 16, 2 * acc * 2 * p.a / speed)
+        m = max(m, min(1, V / 4) / (speed * dt / (2 * p.a)))
+    k = math.ceil(min(max(m, 20), 2000))
+    k += k % 2
+    return min(k, 2000) + 1
+
+
+def rule_dt(p, n, speed, acc=0.02, cfl=1.0, dt_max=5e-3):
+    """dt = min(dt_max, T_n/120, T_n acc/16, dt_stab/2, cfl g(V) h/v, 2 acc 2a/v)."""
+    from towedwheel._native import binding
+    wn = natural_frequency(p)
+    T = 2 * math.pi / wn
+    core = binding.Core(p, n, 2)
+    stab = core.time_scales()["dt_stab"]
+    V = speed / (2 * p.a * wn)
+    g = min(max(1.0, V / 3.0), 4.0)
+    h = 2 * p.a / (n - 1)
+    return min(dt_max, T / 120, T * acc / 16, 0.5 * stab, cfl * g * h / speed,
+               2 * acc * 2 * p.a / speed)
+
+
+@pytest.mark.parametrize("name", list(POINTS))
+def test_rule_choice_at_each_envelope_set(name):
+    """The library's n and dt at every envelope set are the documented rule's (a wrong
+    coefficient in twcore.c moves one of them); exact for n, 1e-15 relative for dt (one
+    rounding apart at most)."""
+    p = _params(name)
+    r = simulate(p, SolverOptions(), t_end=0.01, keep_solver=True)
+    assert r.solver.n == rule_n(p, p.v)
+    assert r.summary["n"] == r.solver.n and r.summary["n_chosen"] is True
+    assert r.solver.dt == pytest.approx(rule_dt(p, r.solver.n, p.v), rel=1e-15)
+
+
+def test_rule_follows_accuracy_and_speed():
+    """n grows as 1/accuracy and at V below 2 (the clamp), the step shrinks with the
+    accuracy; v_min chooses the mesh for the slowest speed."""
+    p = _params("caravan")                         # V = 12
+    assert rule_n(p, p.v) == 49
+    r = simulate(p, SolverOptions(accuracy=0.01), t_end=0.01, keep_solver=True)
+    assert r.solver.n == rule_n(p, p.v, 0.01) == 97
+    slow = 0.5 * 2 * p.a * natural_frequency(p)    # V = 0.5
+    r = simulate(p, SolverOptions(v_min=slow), t_end=0.01, keep_solver=True)
+    assert r.solver.n == rule_n(p, slow) == 97
+    # an explicit n overrides the rule
+    r = simulate(p, SolverOptions(n=61), t_end=0.01, keep_solver=True)
+    assert r.solver.n == 61 and r.summary["n_chosen"] is False
+
+
+# -- the estimate -----------------------------------------------------------------------
+
+def _run(name, **opts):
+    pt, p = POINTS[name], _params(name)
+    return simulate(p, SolverOptions(**opts), t_end=pt.t_end,
+                    initial={"psi0": pt.psi0, "psidot0": pt.psidot0}, keep_solver=True)
+
+
+@pytest.mark.parametrize("name", list(POINTS))
+def test_default_runs_are_silent(name):
+    """Every envelope set at the defaults: an estimate below the accuracy (measured
+    0.4-1.0 %), no warning, and an energy residual far below its tolerance."""
+    r = _run(name)
+    est = r.summary["error_estimate"]
+    assert 0.0 < est["max"] < 0.02
+    assert est["max"] == max(est["psi"], est["F_y"], est["P_slip"])
+    assert r.summary["accuracy_warning"] is False
+
+
+def test_estimate_tracks_the_true_error_at_point_m():
+    """At M on a coarse setting (n = 49, 100 steps per period: errors of several %) the
+    estimate is within a factor 2 of the error against the converged reference of each
+    quantity (first order: the estimate is the error itself to leading order)."""
+    pt, p = POINTS["point_M"], _params("point_M")
+    T = 2 * math.pi / natural_frequency(p)
+    opts = SolverOptions(n=49, dt=T / 100)
+    row = check_set(p, {"psi0": pt.psi0, "psidot0": pt.psidot0}, pt.t_end, options=opts)
+    assert row["category"] == CATEGORIES[1]          # inaccurate, warned
+    assert 0.5 <= row["estimate"] / row["true_error"] <= 2.0
+
+
+def test_forced_coarse_run_warns():
+    """n = 25 and a step of T_n/50 at M: several % off; the estimate says so."""
+    p = _params("point_M")
+    T = 2 * math.pi / natural_frequency(p)
+    r = _run("point_M", n=25, dt=T / 50)
+    assert r.summary["error_estimate"]["max"] > 0.05
+    assert r.summary["accuracy_warning"] is True
+
+
+def test_a_caster_turning_over_warns():
+    """F_z = 1e-3 N at M (inside the declared ranges): no friction to speak of, the caster
+    turns over; the run is not converged and the estimate says so."""
+    p = _params("point_M").replace(F_z=1e-3)
+    r = simulate(p, SolverOptions(), t_end=10.0, initial={"psidot0": -2.0}, keep_solver=True)
+    assert r.summary["accuracy_warning"] is True
+    assert r.summary["error_estimate"]["max"] > 0.02
+
+
+def test_small_mesh_has_no_estimate_and_says_so():
+    r = _run("point_M", n=20)
+    est = r.summary["error_estimate"]
+    assert est["max"] is None and "no companion" in est["note"]
+    r = _run("point_M", error_estimate=False)
+    assert r.summary["error_estimate"]["max"] is None
+
+
+def test_estimator_does_not_change_the_run():
+    """The companion only reads the inputs: the run's outputs are bitwise those without
+    the estimator."""
+    a = _run("wheelchair_castor")
+    b = _run("wheelchair_castor", error_estimate=False)
+    for k in ("psi", "F_y", "P_slip"):
+        assert np.array_equal(a.outputs[k], b.outputs[k])
+
+
+def test_random_sample_is_accurate_or_warns():
+    """Six realistic sets drawn at random (seed 7; the issue's ranges), each against its
+    converged reference: none silent and inaccurate (a miss).  The full sample is
+    benchmarks/study_verdict.py (docs/testing.md)."""
+    rng = np.random.default_rng(7)
+    cats = []
+    for _ in range(6):
+        p, init, t_end = random_set(rng)
+        row = check_set(p, init, min(t_end, 3.0))
+        cats.append(row["category"])
+    assert CATEGORIES[3] not in cats, cats
+
+
+# -- the FMU ---------------------------------------------------------------------------
+
+def test_native_fmu_reports_the_library_estimate(built):
+    """TowedWheelNative.fmu at the defaults (point M, Fig. 5): n_mesh and dt_step are the
+    rule's, error_* the library driver's to round-off of the interpolation-free grid
+    statistics (bitwise: the same C code on the same grid), and no warning."""
+    import fmpy
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    from towedwheel.params import TowedWheelParams
+    res = fmpy.simulate_fmu(str(built.fmu()), stop_time=5.0, output_interval=0.01,
+                            output=["psi", "error_max", "error_psi", "error_F_y",
+                                    "error_P_slip", "n_mesh", "dt_step"])
+    p = TowedWheelParams()
+    s = make_solver(p, SolverOptions(), psidot0=-2.0)
+    d = CoSimDriver(s, 0.0)
+    for k in range(500):
+        d.do_step(0.01 * k, 0.01, v=p.v)
+    assert res["n_mesh"][-1] == s.n == rule_n(p, p.v)
+    assert res["dt_step"][-1] == s.dt
+    est = s.error_estimate()
+    assert res["error_max"][-1] == est["max"]
+    assert res["error_P_slip"][-1] == est["P_slip"]
+    assert 0.0 < res["error_max"][-1] < 0.02
