@@ -26,7 +26,7 @@ def rule_n(p, speed, acc=0.02):
     V = speed / (2 * p.a * wn)
     m = 48 * (0.02 / acc) * min(max(2 / V, 1), 2) if V > 0 else 96 * (0.02 / acc)
     if V > 0:
-        dt = min(2 * math.pi / wn * acc / 16, 2 * acc * 2 * p.a / speed)
+        dt = min(2 * math.pi / wn * acc / 20, 2 * acc * 2 * p.a / speed)
         m = max(m, min(1, V / 4) / (speed * dt / (2 * p.a)))
     k = math.ceil(min(max(m, 20), 2000))
     k += k % 2
@@ -34,7 +34,7 @@ def rule_n(p, speed, acc=0.02):
 
 
 def rule_dt(p, n, speed, acc=0.02, cfl=1.0, dt_max=5e-3):
-    """dt = min(dt_max, T_n/120, T_n acc/16, dt_stab/2, cfl g(V) h/v, 2 acc 2a/v)."""
+    """dt = min(dt_max, T_n/120, T_n acc/20, dt_stab/2, cfl g(V) h/v, 2 acc 2a/v)."""
     from towedwheel._native import binding
     wn = natural_frequency(p)
     T = 2 * math.pi / wn
@@ -43,7 +43,7 @@ def rule_dt(p, n, speed, acc=0.02, cfl=1.0, dt_max=5e-3):
     V = speed / (2 * p.a * wn)
     g = min(max(1.0, V / 3.0), 4.0)
     h = 2 * p.a / (n - 1)
-    return min(dt_max, T / 120, T * acc / 16, 0.5 * stab, cfl * g * h / speed,
+    return min(dt_max, T / 120, T * acc / 20, 0.5 * stab, cfl * g * h / speed,
                2 * acc * 2 * p.a / speed)
 
 
@@ -177,3 +177,31 @@ def test_native_fmu_reports_the_library_estimate(built):
     assert res["error_max"][-1] == est["max"]
     assert res["error_P_slip"][-1] == est["P_slip"]
     assert 0.0 < res["error_max"][-1] < 0.02
+
+
+def test_speed_below_the_mesh_range_warns_once():
+    """The mesh chosen at 3 m/s at M (V = 3: 49 nodes); the hitch slows to 0.3 m/s (V =
+    0.3: the rule asks for 97): one warning naming the speed and v_min, then no more;
+    declared with v_min = 0.3 m/s the same run is silent on it."""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    from towedwheel.params import TowedWheelParams
+    p = TowedWheelParams().replace(v=3.0)
+
+    def drive(opts):
+        s = make_solver(p, opts, psidot0=-0.5)
+        d = CoSimDriver(s, 0.0)
+        msgs = []
+        for k in range(200):
+            v = 3.0 if k < 50 else 0.3
+            m = d.do_step(0.01 * k, 0.01, v=v)
+            if m:
+                msgs.append(m)
+        return s, msgs
+
+    s, msgs = drive(SolverOptions())
+    assert s.n == 49
+    slow = [m for m in msgs if "below the speed range" in m]
+    assert len(slow) == 1 and "0.3 m/s" in slow[0] and "v_min" in slow[0]
+    s, msgs = drive(SolverOptions(v_min=0.3))
+    assert s.n == 97 and not [m for m in msgs if "below the speed range" in m]

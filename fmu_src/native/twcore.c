@@ -1789,7 +1789,11 @@ static int monitor(tw_core *c, double t, double h, double speed)
         /* the error estimate against the accuracy asked for; then the speed range the
          * mesh was chosen for (warned once each) */
         double *ct = ctrl_of(c), e[3], worst = tw_error_estimate(c, e);
-        if (ct[TW_CT_WARNED] == 0.0 && worst > c->acc) {
+        /* judged once the run has lasted a natural period: before, the run's statistics
+         * are a handful of steps, and the companion's lag of up to half its step is not
+         * small against them */
+        if (ct[TW_CT_WARNED] == 0.0 && worst > c->acc
+            && cstats_of(c)[TW_STAT_T] >= TW_2PI / c->omega_n) {
             static const char *const what[3] = {"psi", "the lateral force F_y",
                                                 "the mean slip power"};
             int w = e[0] >= e[1] && e[0] >= e[2] ? 0 : (e[1] >= e[2] ? 1 : 2);

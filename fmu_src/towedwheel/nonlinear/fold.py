@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import ParameterError, Range, TowedWheelParams, check_integer, param, validate
-from .options import SolverOptions
+from .options import SolverOptions, periodic_options
 from .periodic import FLOOR, ShootingError, _finish, _Problem, _res_norm
 
 __all__ = ["FoldOptions", "fold_fit", "AmplitudeSolver", "locate_fold", "branch_to_end",
@@ -402,7 +402,7 @@ def fold_in_mesh(base: TowedWheelParams, fold: dict, meshes, *, parameter: str =
     mesh done before (``fold`` from locate_fold at fold["n"]; its orbit is carried by
     ``remesh``).  Returns one locate_fold result per mesh (no multipliers), by n."""
     import dataclasses
-    so = solver_options or SolverOptions()
+    so = solver_options or periodic_options()
     have = {int(fold["n"]): fold}
     for nn in sorted(int(k) for k in meshes):
         if nn in have:

@@ -14,7 +14,7 @@ from ..fields import check_number
 from ..params import (ParameterError, Range, TowedWheelParams, check_integer, nonnegative,
                       param, positive, validate)
 
-__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "DEFAULT_ACCURACY", "SIGMA_RANGE", "SolverOptions",
+__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "SolverOptions",
            "check_solver_params", "check_inputs"]
 
 
@@ -26,6 +26,11 @@ DEFAULT_N = 0
 #: the mesh of periodic orbits, their continuation and folds (a fixed mesh: the shooting
 #: method's state has its size; docs/bifurcation.md)
 PERIODIC_N = 150
+#: the accuracy of the periodic-orbit room's runs: its mesh studies refine n with the
+#: step tied to the mesh (issue 18's rule: T_n/120 and Courant 1, the diagonal refinement
+#: of docs/bifurcation.md), and accuracy = 0.15 leaves that step as it was (the accuracy
+#: terms of the rule bind only below T_n/107 and 0.3 2a/v)
+PERIODIC_ACCURACY = 0.15
 #: the default accuracy: amplitude and mean slip power within 2 % (twcore.h TW_ACC_DEFAULT)
 DEFAULT_ACCURACY = 0.02
 
@@ -129,6 +134,13 @@ class SolverOptions:
 #: the nonlinear solver's range of sigma (the linear analysis also takes sigma = 0): the
 #: tails (5) and the no-kink conditions need sigma > 0 (the FMUs declare this range)
 SIGMA_RANGE = Range(1e-6, 100.0)
+
+
+def periodic_options(n: int = PERIODIC_N, **changes: Any) -> SolverOptions:
+    """The solver options of periodic orbits, their continuation and folds: a fixed mesh,
+    the step of their mesh studies (PERIODIC_ACCURACY), no error estimator (the studies
+    estimate the mesh error themselves, docs/bifurcation.md)."""
+    return SolverOptions(n=n, accuracy=PERIODIC_ACCURACY, error_estimate=False, **changes)
 
 
 def check_solver_params(p: TowedWheelParams) -> None:

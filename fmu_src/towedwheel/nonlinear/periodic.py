@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 
 from ..params import ParameterError, TowedWheelParams
-from .options import SolverOptions, check_solver_params
+from .options import SolverOptions, check_solver_params, periodic_options
 
 __all__ = ["PeriodicOrbit", "Shooter", "orbit_guess_from_simulation", "find_orbit",
            "ContinuationPoint", "continue_branch", "ShootingError"]
@@ -105,7 +105,7 @@ class Shooter:
 
     def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None):
         from .._native import binding  # the compiled core (ImportError if not built)
-        options = options or SolverOptions()
+        options = options or periodic_options()
         if options.scheme != "fast":
             raise ParameterError(f"option 'scheme' = {options.scheme!r}: periodic orbits "
                                  f"are computed on the 'fast' scheme (the compiled core)")
@@ -331,7 +331,7 @@ def orbit_guess_from_simulation(params: TowedWheelParams, options: SolverOptions
 
     Raises ShootingError if the motion has decayed (no orbit to start from)."""
     from .solver import make_solver
-    options = options or SolverOptions()
+    options = options or periodic_options()
     s = make_solver(params, options, psi0=psi0, psidot0=psidot0, q0=q0)
     nset = int(round(t_settle / s.dt))
     if nset > 0:
@@ -427,7 +427,7 @@ def find_orbit(params: TowedWheelParams, options: SolverOptions | None = None, *
                guess=None, tol: float = 1e-9, maxit: int = 12, **sim) -> PeriodicOrbit:
     """The periodic orbit at ``params`` by shooting from ``guess`` = (psi, q, T), or from
     a simulation (``orbit_guess_from_simulation(**sim)``) if no guess is given."""
-    options = options or SolverOptions()
+    options = options or periodic_options()
     prob = _Problem(params, options, "v")
     if guess is None:
         guess = orbit_guess_from_simulation(params, options, **sim)
@@ -464,7 +464,7 @@ def continue_branch(start: PeriodicOrbit, *, parameter: str = "v", p_min: float 
     the section changes sign (the branch reaches a Hopf point), ``ds`` falls below
     ``ds_min``, or after ``max_points``.
     """
-    options = options or SolverOptions(n=start.n)
+    options = options or periodic_options(start.n)
     prob = _Problem(start.params, options, parameter)
     n = prob.n
     p0 = float(getattr(start.params, parameter))

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..params import ParameterError, TowedWheelParams
+from ..params import natural_frequency, ParameterError, TowedWheelParams
 from .model import OUTPUT_NAMES
 from .options import SolverOptions
 from .solver import NonlinearSolver, make_solver
@@ -309,7 +309,9 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     summ["error_estimate"] = est
     summ["accuracy_warning"] = bool(
         (tol > 0 and summ["energy_residual"] is not None and summ["energy_residual"] > tol)
-        or (est["max"] is not None and est["max"] > options.accuracy))
+        or (est["max"] is not None and est["max"] > options.accuracy
+            # judged after a natural period, as the FMUs' monitor (twcore.c monitor)
+            and nsteps * dt >= 2.0 * math.pi / natural_frequency(params)))
     return SimulationResult(time=time, outputs=out, energy=energy, summary=summ,
                             q_final=solver.q, x=solver.mesh.x.copy(),
                             solver=solver if keep_solver else None,

@@ -55,15 +55,25 @@ def _limit(q1: float, q2: float, q3: float) -> float:
 
 
 def converged(p: TowedWheelParams, init: dict, t_end: float, n: int, dt: float,
-              sliding: bool = True) -> dict[str, float]:
-    """Richardson limits of QUANTITIES from (n, dt), (2n - 1, dt/2), (4n - 3, dt/4)."""
+              sliding: bool = True, measure=None) -> dict[str, float]:
+    """Richardson limits of the quantities ``measure(result)`` (default ``quantities``)
+    from (n, dt), (2n - 1, dt/2), (4n - 3, dt/4); the finest run's values under
+    ``"finest"``."""
+    measure = measure or quantities
     levels = []
     for k in range(3):
         o = SolverOptions(n=(n - 1) * 2 ** k + 1, dt=dt / 2 ** k, error_estimate=False,
                           sliding=sliding)
-        levels.append(quantities(simulate(p, o, t_end=t_end, initial=init)))
-    out = {q: _limit(*(lv[q] for lv in levels)) for q in QUANTITIES}
-    out["P_diss"] = levels[-1]["P_diss"]
+        levels.append(measure(simulate(p, o, t_end=t_end, initial=init)))
+    out = {q: _limit(*(lv[q] for lv in levels)) for q in levels[0]}
+    # the limit's uncertainty: its distance from the finest run (at least the last
+    # difference where the differences change sign)
+    out["uncertainty"] = {q: max(abs(out[q] - levels[2][q]), abs(levels[2][q] - levels[1][q])
+                                 if (levels[1][q] - levels[0][q]) * (levels[2][q] - levels[1][q])
+                                 < 0 else 0.0) for q in levels[0]}
+    out["finest"] = levels[-1]
+    if "P_diss" in out:
+        out["P_diss"] = levels[-1]["P_diss"]
     return out
 
 

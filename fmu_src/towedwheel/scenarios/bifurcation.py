@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..nonlinear.options import PERIODIC_N, SolverOptions
+from ..nonlinear.options import PERIODIC_N, SolverOptions, periodic_options
 from ..params import (ParameterError, Range, TowedWheelParams, check_integer, param,
                       to_dimensionless, validate)
 
@@ -128,7 +128,7 @@ def tiny_growth_rate(base: TowedWheelParams, v: float, n: int, t_end: float = 30
     the envelope of psi fitted on [5 s, t_end] (simulate.fit_envelope)."""
     from ..nonlinear import make_solver
     from ..nonlinear.simulate import fit_envelope
-    s = make_solver(base.replace(**{parameter: float(v)}), SolverOptions(n=n),
+    s = make_solver(base.replace(**{parameter: float(v)}), periodic_options(n),
                     psidot0=1e-6)
     rec = s.run(int(round(t_end / s.dt)))
     t = (np.arange(rec.shape[0]) + 1) * s.dt
@@ -260,7 +260,7 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
         raise ParameterError(f"the continuation range from {p_from} to {p_to} must be two "
                              f"different finite numbers")
     t0 = time.perf_counter()
-    opts = SolverOptions(n=n)
+    opts = periodic_options(n)
     start_p = base.replace(**{parameter: float(p_from)})
     start = find_orbit(start_p, opts, psidot0=psidot0, t_settle=t_settle)
     if not start.stable:
@@ -540,7 +540,7 @@ def fold_by_bisection(base: TowedWheelParams, *, n: int = 100, v_lo: float = 0.3
     time that grows like (v_fold - v)^(-1/2), so a finite t_hold puts the estimate
     below the fold by an amount that shrinks with t_hold (compare two t_hold)."""
     from ..nonlinear import make_solver
-    opts = SolverOptions(n=n)
+    opts = periodic_options(n)
     s0 = make_solver(base.replace(v=v_start), opts, psidot0=-0.5)
     s0.run(int(round(t_settle / s0.dt)))
     st = s0.get_state()

@@ -8,10 +8,11 @@ settings (n = 150, the step rule, the kinetic sliding rule):
 - the linear analysis against the nonlinear solver: the growth rate and frequency of the
   rightmost root of eq. (14) at the set's point against those fitted (``fit_envelope``)
   to a small-disturbance run of the solver without sliding;
-- a sliding run from the set's disturbance at the defaults against a 4x finer run
-  (n' = 4 (n - 1) + 1 mesh points, dt' = dt/4): amplitude and mean slip power over the
-  set's window, the energy residual, the step, its Courant number and the real-time
-  factor of the default run.
+- a sliding run from the set's disturbance at the defaults (the mesh-and-step rule)
+  against the converged values (Richardson from the default run's n and dt refined by 2
+  and 4 together, ``towedwheel.nonlinear.verdict.converged``): amplitude and mean slip
+  power over the set's window, the run's error estimate, the energy residual, the mesh,
+  the step, its Courant number and the real-time factor of the default run.
 
 Writes ``envelope.json`` and ``envelope.md`` (the table of docs/envelope.md).
 """
@@ -30,7 +31,8 @@ import numpy as np
 from ..linear.roots import rightmost
 from ..nonlinear.options import SolverOptions
 from ..nonlinear.simulate import fit_envelope, simulate
-from ..params import (Range, TowedWheelParams, check_integer, load_params, natural_frequency,
+from ..nonlinear.verdict import converged
+from ..params import (Range, TowedWheelParams, load_params, natural_frequency,
                       param, to_dimensionless, validate)
 from ..resources import params_dir
 
@@ -65,14 +67,11 @@ _SPEED = {"rig_0.6": 0.6}          # the rig at the top of its island (Fig. 8b)
 class EnvelopeSettings:
     """envelope: the model beyond the paper's two points."""
 
-    fine: float = param("1", "refinement of the comparison run: n' = fine (n - 1) + 1 and "
-                        "dt' = dt/fine", Range(2, 8), 4)
     psidot_small: float = param("rad/s", "disturbance of the linear check (no sliding)",
                                 Range(1e-8, 1e-2), 1e-4)
 
     def __post_init__(self) -> None:
         validate(self)
-        check_integer(self, "fine")
 
 
 def _params(name: str) -> TowedWheelParams:
@@ -100,12 +99,17 @@ def check_point(name: str, s: EnvelopeSettings | None = None) -> dict:
     o = SolverOptions()
     init = {"psi0": pt.psi0, "psidot0": pt.psidot0}
     t0 = time.perf_counter()
-    base = simulate(p, o, t_end=pt.t_end, initial=init)
+    base = simulate(p, o, t_end=pt.t_end, initial=init, keep_solver=True)
     wall = time.perf_counter() - t0
-    dt = base.summary["dt_s"]
-    fine = simulate(p, o.replace(n=s.fine * (o.n - 1) + 1, dt=dt / s.fine), t_end=pt.t_end,
-                    initial=init)
-    (a0, p0), (a1, p1) = _window(base, pt.window), _window(fine, pt.window)
+    dt, n = base.summary["dt_s"], base.summary["n"]
+    # the converged values: Richardson from the default run's (n, dt) refined by 2 and 4
+    # in the mesh and the step together (towedwheel.nonlinear.verdict)
+    ref = converged(p, init, pt.t_end, n, dt,
+                    measure=lambda r: dict(zip(("amplitude", "slip_power"),
+                                               _window(r, pt.window))))
+    a0, p0 = _window(base, pt.window)
+    a1, p1 = ref["amplitude"], ref["slip_power"]
+    est = base.summary["error_estimate"]
     return {
         "set": name, "file": pt.file, "v_m_s": p.v, "dimensionless": {
             "V": d.V, "L": d.L, "Sigma": d.Sigma, "zeta": d.zeta, "B": d.B},
@@ -117,9 +121,14 @@ def check_point(name: str, s: EnvelopeSettings | None = None) -> dict:
         "frequency_rel_error": abs(f - freq) / freq if f is not None else None,
         "sliding": {"psi0_rad": pt.psi0, "psidot0_rad_s": pt.psidot0, "t_end_s": pt.t_end,
                     "window_s": pt.window, "amplitude_rad": a0, "mean_slip_power_w": p0,
-                    "fine_amplitude_rad": a1, "fine_mean_slip_power_w": p1,
+                    "converged_amplitude_rad": a1, "converged_mean_slip_power_w": p1,
+                    "converged_uncertainty": {
+                        "amplitude_rel": ref["uncertainty"]["amplitude"] / abs(a1),
+                        "slip_power_rel": ref["uncertainty"]["slip_power"] / abs(p1)},
                     "energy_residual": base.summary["energy_residual"],
-                    "dt_s": dt, "courant": dt * p.v / (2.0 * p.a / (o.n - 1)),
+                    "error_estimate": est["max"], "accuracy_warning":
+                        base.summary["accuracy_warning"],
+                    "n": n, "dt_s": dt, "courant": dt * p.v / (2.0 * p.a / (n - 1)),
                     "realtime_factor": pt.t_end / wall},
         "amplitude_rel_diff": a0 / a1 - 1.0,
         "slip_power_rel_diff": p0 / p1 - 1.0 if p1 else None,
@@ -128,9 +137,10 @@ def check_point(name: str, s: EnvelopeSettings | None = None) -> dict:
 
 def markdown(rows: list[dict]) -> str:
     lines = ["| set | v [m/s] | V | L | Sigma | zeta | growth (14) / fit [1/s] | "
-             "f (14) / fit [Hz] | dt [s] | Courant | amplitude [rad] | vs 4x finer | "
-             "slip power [W] | vs 4x finer | energy residual | x real time |",
-             "|" + "---|" * 16]
+             "f (14) / fit [Hz] | n | dt [s] | Courant | amplitude [rad] | vs converged | "
+             "slip power [W] | vs converged | error estimate | energy residual | "
+             "x real time |",
+             "|" + "---|" * 18]
     for r in rows:
         dm, lin, nl, sl = r["dimensionless"], r["linear"], r["nonlinear_small"], r["sliding"]
         sp = r["slip_power_rel_diff"]
@@ -138,11 +148,12 @@ def markdown(rows: list[dict]) -> str:
             f"| {r['set']} | {r['v_m_s']:g} | {dm['V']:.3g} | {dm['L']:.3g} | "
             f"{dm['Sigma']:.3g} | {dm['zeta']:.3g} | {lin['growth_rate_per_s']:+.4g} / "
             f"{nl['growth_rate_per_s']:+.4g} | {lin['frequency_hz']:.4g} / "
-            f"{nl['frequency_hz']:.4g} | {sl['dt_s']:.3g} | {sl['courant']:.3g} | "
+            f"{nl['frequency_hz']:.4g} | {sl['n']} | {sl['dt_s']:.3g} | {sl['courant']:.3g} | "
             f"{sl['amplitude_rad']:.4g} | {100 * r['amplitude_rel_diff']:+.2f} % | "
             f"{sl['mean_slip_power_w']:.4g} | "
             f"{'-' if sp is None else f'{100 * sp:+.2f} %'} | "
-            f"{sl['energy_residual']:.2e} | {sl['realtime_factor']:.0f} |")
+            f"{sl['error_estimate']:.3g} | {sl['energy_residual']:.2e} | "
+            f"{sl['realtime_factor']:.0f} |")
     return "\n".join(lines) + "\n"
 
 
