@@ -40,12 +40,17 @@ def omega_damping(p) -> tuple[float, float]:
     return math.sqrt(2 * p.k * S / p.J_A), (2 * p.b * S + p.b_t) / p.J_A
 
 
-def rule_dt(p, opts, v: float) -> float:
-    """min(dt_max, T_n/120, dt_stab/2, cfl g(V) h/v), g(V) = min(max(1, V/3), 4)."""
+def rule_dt(p, opts, v: float, n: int | None = None) -> float:
+    """min(dt_max, T_n/120, T_n acc/20, dt_stab/2, cfl g(V) h/v, 2 acc 2a/v), g(V) =
+    min(max(1, V/3), 4), on the mesh n (default opts.n; the solver's own when the rule
+    chose it): docs/nonlinear_model.md, the step rule and the mesh-and-step rule."""
+    n = n or opts.n
     w, c = omega_damping(p)
-    d = min(opts.dt_max, 2 * math.pi / (120 * w), 0.5 * stable_dt(w, c))
+    T = 2 * math.pi / w
+    d = min(opts.dt_max, T / 120, T * opts.accuracy / 20, 0.5 * stable_dt(w, c))
     if v > 0:
         V = v / (2 * p.a * w)
         g = min(max(1.0, V / 3.0), 4.0)
-        d = min(d, opts.cfl * g * (2 * p.a / (opts.n - 1)) / v)
+        d = min(d, opts.cfl * g * (2 * p.a / (n - 1)) / v,
+                2 * opts.accuracy * 2 * p.a / v)
     return d

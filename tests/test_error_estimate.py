@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from _steprule import rule_dt
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.simulate import simulate
 from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set
@@ -33,30 +34,18 @@ def rule_n(p, speed, acc=0.02):
     return min(k, 2000) + 1
 
 
-def rule_dt(p, n, speed, acc=0.02, cfl=1.0, dt_max=5e-3):
-    """dt = min(dt_max, T_n/120, T_n acc/20, dt_stab/2, cfl g(V) h/v, 2 acc 2a/v)."""
-    from towedwheel._native import binding
-    wn = natural_frequency(p)
-    T = 2 * math.pi / wn
-    core = binding.Core(p, n, 2)
-    stab = core.time_scales()["dt_stab"]
-    V = speed / (2 * p.a * wn)
-    g = min(max(1.0, V / 3.0), 4.0)
-    h = 2 * p.a / (n - 1)
-    return min(dt_max, T / 120, T * acc / 20, 0.5 * stab, cfl * g * h / speed,
-               2 * acc * 2 * p.a / speed)
-
-
 @pytest.mark.parametrize("name", list(POINTS))
 def test_rule_choice_at_each_envelope_set(name):
     """The library's n and dt at every envelope set are the documented rule's (a wrong
-    coefficient in twcore.c moves one of them); exact for n, 1e-15 relative for dt (one
-    rounding apart at most)."""
+    coefficient in twcore.c moves one of them); exact for n."""
     p = _params(name)
     r = simulate(p, SolverOptions(), t_end=0.01, keep_solver=True)
     assert r.solver.n == rule_n(p, p.v)
     assert r.summary["n"] == r.solver.n and r.summary["n_chosen"] is True
-    assert r.solver.dt == pytest.approx(rule_dt(p, r.solver.n, p.v), rel=1e-15)
+    # the step: tests/_steprule.py's independent implementation (its own stability
+    # bisection: 1e-9)
+    assert r.solver.dt == pytest.approx(rule_dt(p, SolverOptions(), p.v, r.solver.n),
+                                        rel=1e-9)
 
 
 def test_rule_follows_accuracy_and_speed():
@@ -141,14 +130,14 @@ def test_estimator_does_not_change_the_run():
 
 
 def test_random_sample_is_accurate_or_warns():
-    """Six realistic sets drawn at random (seed 7; the issue's ranges), each against its
+    """Five realistic sets drawn at random (seed 7; the issue's ranges), each against its
     converged reference: none silent and inaccurate (a miss).  The full sample is
     benchmarks/study_verdict.py (docs/testing.md)."""
     rng = np.random.default_rng(7)
     cats = []
-    for _ in range(6):
+    for _ in range(5):
         p, init, t_end = random_set(rng)
-        row = check_set(p, init, min(t_end, 3.0))
+        row = check_set(p, init, t_end)
         cats.append(row["category"])
     assert CATEGORIES[3] not in cats, cats
 

@@ -29,7 +29,10 @@ def _ramp(t):
 
 @pytest.mark.parametrize("scheme,cfl", [("fast", 1.0), ("fast", 2.0), ("reference", None)])
 def test_courant_number_of_a_ramp_never_above_the_setting(scheme, cfl):
-    opts = SolverOptions(n=40, scheme=scheme, **({} if cfl is None else {"cfl": cfl}))
+    # accuracy 0.2: the accuracy terms of the rule slack (T_n/100, 0.4 2a/v), so that
+    # the transport's Courant term binds and follows the speed (what is tested here)
+    opts = SolverOptions(n=40, scheme=scheme, accuracy=0.2,
+                         **({} if cfl is None else {"cfl": cfl}))
     s = make_solver(M, opts, v=_ramp, psidot0=-1.0)
     h = s.mesh.h
     # V <= 1 on the ramp at M: the transport's Courant number is cfl itself (g(V) = 1)
@@ -77,7 +80,8 @@ def test_fixed_step_set_by_the_user_stays_fixed():
 
 
 def test_rollback_across_a_speed_change_is_bitwise():
-    s = make_solver(M, SolverOptions(n=40), v=_ramp, psidot0=-2.0)
+    # accuracy 0.2: the Courant term binds (see above)
+    s = make_solver(M, SolverOptions(n=40, accuracy=0.2), v=_ramp, psidot0=-2.0)
     while s.t < 0.15:
         s.step()
     st = json.loads(json.dumps(s.get_state()))

@@ -108,16 +108,20 @@ def test_default_step_is_the_rule(name):
     for v in (0.0, 0.3 * p.v, p.v, 10 * p.v):
         s = make_solver(p.replace(v=v) if v > 0 else p, o, v=v)
         # 1e-9: the rule's two implementations (bisections, rounding)
-        assert s.dt == pytest.approx(rule_dt(p, o, v), rel=1e-9), (name, v)
+        assert s.dt == pytest.approx(rule_dt(p, o, v, s.n), rel=1e-9), (name, v)
 
 
-def test_point_M_and_the_rig_keep_courant_1():
-    """Where the transport binds (V < 3) the rule is the former cfl h/v: bitwise."""
+def test_point_M_and_the_rig_take_the_accuracy_step():
+    """Where V < 1 the accuracy's step binds: T_n acc/20 (1000 steps per natural period at
+    the default accuracy; docs/nonlinear_model.md, the mesh-and-step rule)."""
+    import math
     for p in (M, TowedWheelParams(v=0.6, l=0.3, sigma=0.13, a=0.0395, J_A=3.6132,
                                   k=62600.0, b=19.0, b_t=0.61, F_z=180.0, mu_s=1.5,
                                   mu_d=1.0, m=10.0, l_c=0.15)):
         s = make_solver(p, SolverOptions())
-        assert s.dt == SolverOptions().cfl * s.mesh.h / p.v
+        w, _ = omega_damping(p)
+        assert s.dt == pytest.approx(2 * math.pi / w * SolverOptions().accuracy / 20,
+                                     rel=1e-12)
 
 
 def test_fixed_dt_above_the_bound_is_refused():

@@ -1789,11 +1789,11 @@ static int monitor(tw_core *c, double t, double h, double speed)
         /* the error estimate against the accuracy asked for; then the speed range the
          * mesh was chosen for (warned once each) */
         double *ct = ctrl_of(c), e[3], worst = tw_error_estimate(c, e);
-        /* judged once the run has lasted a natural period: before, the run's statistics
-         * are a handful of steps, and the companion's lag of up to half its step is not
-         * small against them */
+        /* judged once the run has lasted TW_EST_SETTLE natural periods: the estimate is
+         * of the run's means so far, and a start-up transient dominates them before (the
+         * rig from rest into a sway: 3.6 % at one period, 1.5 % from ten on) */
         if (ct[TW_CT_WARNED] == 0.0 && worst > c->acc
-            && cstats_of(c)[TW_STAT_T] >= TW_2PI / c->omega_n) {
+            && cstats_of(c)[TW_STAT_T] >= TW_EST_SETTLE * TW_2PI / c->omega_n) {
             static const char *const what[3] = {"psi", "the lateral force F_y",
                                                 "the mean slip power"};
             int w = e[0] >= e[1] && e[0] >= e[2] ? 0 : (e[1] >= e[2] ? 1 : 2);

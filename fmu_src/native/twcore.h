@@ -98,6 +98,8 @@ enum { TW_CT_ACC = 0, TW_CT_ON, TW_CT_WARNED, TW_CT_AUTO, TW_CT_VMESH, TW_CT_RWA
  * the same model on the mesh (n - 1)/2 + 1 (every other node for odd n) with twice the
  * step, advanced beside the run; none below TW_COMP_MIN_N nodes */
 #define TW_COMP_MIN_N 21
+/* the estimate is judged (the warning) once the run has lasted this many natural periods */
+#define TW_EST_SETTLE 10.0
 #define TW_COMP_N(n) ((n) >= TW_COMP_MIN_N ? ((n) - 1) / 2 + 1 : 0)
 #define TW_STATE_SIZE(n) (TW_BASE_SIZE(n) + TW_NCTRL \
                           + (TW_COMP_N(n) ? TW_BASE_SIZE(TW_COMP_N(n)) : 0))

@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from ..params import natural_frequency, ParameterError, TowedWheelParams
+from .._native import layout as _L
+from ..params import ParameterError, TowedWheelParams, natural_frequency
 from .model import OUTPUT_NAMES
 from .options import SolverOptions
 from .solver import NonlinearSolver, make_solver
@@ -310,8 +311,12 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     summ["accuracy_warning"] = bool(
         (tol > 0 and summ["energy_residual"] is not None and summ["energy_residual"] > tol)
         or (est["max"] is not None and est["max"] > options.accuracy
-            # judged after a natural period, as the FMUs' monitor (twcore.c monitor)
-            and nsteps * dt >= 2.0 * math.pi / natural_frequency(params)))
+            # judged after EST_SETTLE natural periods, as the FMUs' monitor (twcore.c)
+            and nsteps * dt >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)))
+    if nsteps * dt < _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params):
+        summ["error_estimate"]["note"] = (
+            f"the run is shorter than {_L.EST_SETTLE:g} natural periods: the estimate is "
+            f"reported, not judged")
     return SimulationResult(time=time, outputs=out, energy=energy, summary=summ,
                             q_final=solver.q, x=solver.mesh.x.copy(),
                             solver=solver if keep_solver else None,
