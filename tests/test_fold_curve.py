@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from towedwheel.nonlinear.fold import (AmplitudeSolver, MeshConvergenceError, branch_to_end,
                                        extrapolate_in_mesh, fold_fit)
-from towedwheel.nonlinear.options import SolverOptions
+from towedwheel.nonlinear.options import periodic_options
 from towedwheel.nonlinear.periodic import _Problem, find_orbit
 from towedwheel.params import ParameterError, load_params
 
@@ -81,7 +81,7 @@ def test_unstable_branch_ends_at_the_hopf_point_with_sliding():
     (the branch arrives from below: subcritical); at the end v stops changing (only the
     edge nodes slide: the map is linear in the amplitude)."""
     from towedwheel.scenarios.bifurcation import hopf_with_sliding
-    opts = SolverOptions(n=100)
+    opts = periodic_options(100)
     o = find_orbit(RIG.replace(v=0.38), opts, psidot0=-0.5, t_settle=60.0)
     prob = _Problem(o.params, opts, "v")
     z0 = np.concatenate([[o.psi0], o.q0, [o.period_s]])

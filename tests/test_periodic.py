@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from towedwheel.nonlinear import make_solver
-from towedwheel.nonlinear.options import SolverOptions
+from towedwheel.nonlinear.options import periodic_options
 from towedwheel.nonlinear.periodic import (ShootingError, continue_branch, find_orbit,
                                            orbit_guess_from_simulation)
 from towedwheel.params import load_params
@@ -44,9 +44,9 @@ def _maxima(solver, t_run):
 def test_orbit_at_the_rig_is_the_period_of_a_long_simulation():
     """v = 0.6 m/s (inside the island: one attracting orbit), n = 100."""
     p = RIG.replace(v=0.6)
-    o = find_orbit(p, SolverOptions(n=100), psidot0=0.05, t_settle=30.0)
+    o = find_orbit(p, periodic_options(100), psidot0=0.05, t_settle=30.0)
     # a long simulation: 150 s, then the last 20 s
-    s = make_solver(p, SolverOptions(n=100), psidot0=0.05)
+    s = make_solver(p, periodic_options(100), psidot0=0.05)
     s.run(int(round(130.0 / s.dt)))
     W0 = s.acc[2]
     t0 = s.t
@@ -75,10 +75,10 @@ def test_largest_floquet_multiplier_is_the_simulated_rate_of_approach():
     """The orbit at 0.6 m/s perturbed (psi at the section + 5 %): the deviation of the
     psi maxima from the orbit's falls per period by the largest multiplier."""
     p = RIG.replace(v=0.6)
-    o = find_orbit(p, SolverOptions(n=100), psidot0=0.05, t_settle=30.0)
+    o = find_orbit(p, periodic_options(100), psidot0=0.05, t_settle=30.0)
     mu = float(np.max(np.abs(o.multipliers)))
     # the map's own step T/m, so that the simulation iterates the same map
-    s = make_solver(p, SolverOptions(n=100, dt=o.period_s / o.m), psi0=1.05 * o.psi0,
+    s = make_solver(p, periodic_options(100, dt=o.period_s / o.m), psi0=1.05 * o.psi0,
                     q0=1.05 * o.q0)
     ts, vals = _maxima(s, 12.0)
     dev = np.abs(vals - o.amplitude_rad)
@@ -95,7 +95,7 @@ def coarse_branch():
     the fold and back along the unstable branch for a few points.  (At n = 50 the kinetic
     rule's return map is too rough near the fold: the shift multiplier is 1 +- 0.03 there,
     as far from 1 as the critical one, and the stability verdict flips point by point.)"""
-    opts = SolverOptions(n=100)
+    opts = periodic_options(100)
     start = find_orbit(RIG.replace(v=0.40), opts, psidot0=-0.5, t_settle=40.0)
     pts = continue_branch(start, direction=-1.0, ds=0.04, ds_max=0.2, p_min=0.3,
                           p_max=0.8, max_points=40, stop_amplitude=5e-3, options=opts)
@@ -135,7 +135,7 @@ def test_unstable_orbit_separates_decay_from_the_stable_orbit(coarse_branch):
     p = o.params
     amps = []
     for f in (1.1, 0.9):
-        s = make_solver(p, SolverOptions(n=100), psi0=f * o.psi0, q0=f * o.q0)
+        s = make_solver(p, periodic_options(100), psi0=f * o.psi0, q0=f * o.q0)
         s.run(int(round(60.0 / s.dt)))
         _, vals = _maxima(s, 3.0)
         amps.append(float(np.max(np.abs(vals))) if len(vals) else 0.0)
@@ -147,7 +147,7 @@ def test_unstable_orbit_separates_decay_from_the_stable_orbit(coarse_branch):
 
 def test_decayed_simulation_is_no_orbit():
     with pytest.raises(ShootingError, match="decayed"):
-        orbit_guess_from_simulation(RIG.replace(v=0.2), SolverOptions(n=40), psidot0=-1e-3,
+        orbit_guess_from_simulation(RIG.replace(v=0.2), periodic_options(40), psidot0=-1e-3,
                                     t_settle=20.0)
 
 

@@ -278,29 +278,38 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
             if bar is not None:
                 bar.update(k)
     else:
-        for s in range(nsteps):
+        # time-varying inputs: the step follows the speed (dt may change from step to
+        # step), so the steps run to t_end and every record keeps the time it was taken
+        rows, times = [rec[0].copy()], [solver.t]
+        k = 0
+        while solver.t < t_end - 1e-9 * t_end:      # as nsteps above: ceil(t_end/dt)
             msg = solver.step()
             if msg is not None:
                 raise FloatingPointError(f"{msg} at t = {solver.t:g} s")
-            if (s + 1) % every == 0:
-                rec[r] = solver.out
-                r += 1
-            if q_every and (s + 1) % q_every == 0:
-                q_t.append((s + 1) * dt)
+            k += 1
+            if k % every == 0:
+                rows.append(solver.out.copy())
+                times.append(solver.t)
+            if q_every and k % q_every == 0:
+                q_t.append(solver.t)
                 q_f.append(solver.q)
-            if bar is not None and (s + 1) % 1000 == 0:
+            if bar is not None and k % 1000 == 0:
                 bar.update(1000)
+        nsteps = k
+        rec = np.array(rows)
+        r = len(rows)
     if bar is not None:
         bar.close()
     wall = _time.perf_counter() - wall0
     rec = rec[:r]
-    time = np.arange(r) * dt * every
+    time = np.arange(r) * dt * every if const else np.array(times)
     out = {name: rec[:, j].copy() for j, name in enumerate(OUTPUT_NAMES)}
     energy = solver.energy()
-    summ = summarize(time, out, energy, wall, nsteps * dt)
+    t_span = nsteps * dt if const else float(time[-1] - time[0])
+    summ = summarize(time, out, energy, wall, t_span)
     summ.update(scheme=options.scheme, n=solver.n, n_chosen=solver.auto_mesh,
                 sliding=options.sliding, sliding_rule=options.sliding_rule, cfl=options.cfl,
-                dt_s=dt, steps=nsteps, t_end_s=nsteps * dt)
+                dt_s=dt, steps=nsteps, t_end_s=t_span)
     # the accuracy monitor's flag (as the FMUs' warning): the error estimate above the
     # accuracy asked for, or the energy residual above its tolerance
     tol = options.energy_tolerance
@@ -312,8 +321,8 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
         (tol > 0 and summ["energy_residual"] is not None and summ["energy_residual"] > tol)
         or (est["max"] is not None and est["max"] > options.accuracy
             # judged after EST_SETTLE natural periods, as the FMUs' monitor (twcore.c)
-            and nsteps * dt >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)))
-    if nsteps * dt < _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params):
+            and t_span >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)))
+    if t_span < _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params):
         summ["error_estimate"]["note"] = (
             f"the run is shorter than {_L.EST_SETTLE:g} natural periods: the estimate is "
             f"reported, not judged")
