@@ -118,11 +118,12 @@ class Logger3:
         return any(st == status and all(n in m for n in needles) for st, m in self.messages)
 
 
-def slave3(d, name="fmu3", logger=None, start=None, n=None, init=True):
+def slave3(d, name="fmu3", logger=None, start=None, n=None, init=True, nq=None):
     """An FMU3Slave of the extracted FMI 3.0 FMU ``d``: instantiated (``logger``: a
-    Logger3), the structural parameter ``n`` set in Configuration Mode if given, the
-    ``start`` values set in Initialization Mode and initialised (``init``).  Returns
-    (fmu, {name: value reference}); fmu._log is the logger."""
+    Logger3), the structural parameter ``nq`` (q's output grid) set in Configuration
+    Mode if given, the mesh ``n`` and the ``start`` values set in Initialization Mode
+    and initialised (``init``).  Returns (fmu, {name: value reference}); fmu._log is the
+    logger."""
     from fmpy.fmi3 import FMU3Slave
     from fmpy.model_description import read_model_description
 
@@ -133,13 +134,13 @@ def slave3(d, name="fmu3", logger=None, start=None, n=None, init=True):
     fmu._log = logger if logger is not None else Logger3()
     fmu.instantiate(loggingOn=True, logMessage=fmu._log)
     fmu._types = {v.name: v.type for v in md.modelVariables}
-    if n is not None:
+    if nq is not None:
         fmu.enterConfigurationMode()
-        fmu.setUInt64([vr["n"]], [int(n)])
+        fmu.setUInt64([vr["nq"]], [int(nq)])
         fmu.exitConfigurationMode()
     if init:
         fmu.enterInitializationMode(startTime=0.0)
-        set_values3(fmu, vr, start or {})
+        set_values3(fmu, vr, dict(start or {}, **({} if n is None else {"n": n})))
         fmu.exitInitializationMode()
     return fmu, vr
 

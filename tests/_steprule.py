@@ -47,10 +47,11 @@ def rule_dt(p, opts, v: float, n: int | None = None) -> float:
     n = n or opts.n
     w, c = omega_damping(p)
     T = 2 * math.pi / w
-    d = min(opts.dt_max, T / 120, T * opts.accuracy / 20, 0.5 * stable_dt(w, c))
+    wmin = 1.000001 / 1e6     # the accuracy's terms yield to the work bound (1e6 steps/s)
+    d = min(opts.dt_max, T / 120, max(T * opts.accuracy / 20, wmin), 0.5 * stable_dt(w, c))
     if v > 0:
         V = v / (2 * p.a * w)
         g = min(max(1.0, V / 3.0), 4.0)
         d = min(d, opts.cfl * g * (2 * p.a / (n - 1)) / v,
-                2 * opts.accuracy * 2 * p.a / v)
+                max(2 * opts.accuracy * 2 * p.a / v, wmin))
     return d

@@ -42,7 +42,8 @@ def test_fmpy_validate_clean(fmu3):
 
 def test_same_variables_as_fmi2(fmu3, built):
     """Every FMI 2.0 variable with the same name, value reference, unit, range, start
-    and description; n a structural parameter (UInt64); q an array of dimension n."""
+    and description (n a UInt64); q an array on its own output grid of the structural
+    parameter nq (issue 25: the importer's array size does not follow the mesh)."""
     a = read_model_description(str(built.fmu("TowedWheelNative")))
     b = read_model_description(str(fmu3))
     assert b.fmiVersion == "3.0" and b.guid == a.guid
@@ -55,12 +56,14 @@ def test_same_variables_as_fmi2(fmu3, built):
         for attr in ("unit", "description", "variability") + (
                 () if va.name == "n" else ("min", "max")):   # fmpy reads no UInt64 min/max
             assert getattr(vb, attr) == getattr(va, attr), (va.name, attr)
-        assert vb.causality == ("structuralParameter" if va.name == "n" else va.causality)
+        assert vb.causality == va.causality
         if va.start is not None:
             assert str(vb.start).lower() == str(va.start).lower(), va.name
     q = by["q"]
     assert q.causality == "output" and q.type == "Float64" and q.unit == "m"
-    assert [d.variable.name for d in q.dimensions] == ["n"]
+    assert [d.variable.name for d in q.dimensions] == ["nq"]
+    assert by["nq"].causality == "structuralParameter" and by["nq"].type == "UInt64"
+    assert int(by["nq"].start) == 101
     assert by["time"].causality == "independent"
     import xml.etree.ElementTree as ET
     import zipfile
@@ -68,7 +71,7 @@ def test_same_variables_as_fmi2(fmu3, built):
         n = ET.fromstring(z.read("modelDescription.xml")).find(".//UInt64[@name='n']")
     n2 = next(v for v in a.modelVariables if v.name == "n")
     assert (n.get("min"), n.get("max"), n.get("variability")) == (n2.min, n2.max, "fixed")
-    assert set(by) == {v.name for v in a.modelVariables} | {"q", "time"}
+    assert set(by) == {v.name for v in a.modelVariables} | {"q", "time", "nq"}
 
 
 def _inputs(t):
@@ -101,8 +104,10 @@ def test_fmpy_simulate_equals_fmi2_bitwise(dir3, built):
 
 def test_q_array_is_the_cores_q(dir3):
     """The array output q after every doStep is the core's q (its state at the grid
-    point the step ended on), bitwise, over the lane change with sliding: the same
-    core stepped by towedwheel's CoSimDriver (ctypes), n = 40 and the default 150."""
+    point the step ended on), over the lane change with sliding, against the same core
+    stepped by towedwheel's CoSimDriver (ctypes): bitwise where the output grid is the
+    mesh (nq = n, n = 41), and linear between the nodes otherwise (the default nq = 101 on
+    the rule's mesh, and nq = 21 on n = 41: every other node, bitwise)."""
     from towedwheel.cosim import CoSimDriver
     from towedwheel.nonlinear.options import SolverOptions
     from towedwheel.nonlinear.solver import make_solver
@@ -111,19 +116,24 @@ def test_q_array_is_the_cores_q(dir3):
     h = 1e-3
     t = np.round(np.arange(0.0, 6.0 + h / 2, h), 12)
     u = ramp_lane_change(t)
-    for n in (40, 150):
-        fmu, vr = slave3(dir3, start={"psidot0": -2.0}, n=None if n == 150 else n)
+    for n, nq in ((41, 41), (41, 21), (0, None)):
+        fmu, vr = slave3(dir3, start={"psidot0": -2.0}, n=n or None, nq=nq)
         solver = make_solver(TowedWheelParams(), SolverOptions(n=n), psidot0=-2.0,
                              v=float(u[0, 0]), w=float(u[0, 1]), wdot=float(u[0, 2]))
         drv = CoSimDriver(solver, 0.0)
-        assert fmu.getUInt64([vr["n"]]) == [n]
+        m = nq or 101
+        assert fmu.getUInt64([vr["nq"]]) == [m]
+        x, xm = np.linspace(-1.0, 1.0, m), np.linspace(-1.0, 1.0, solver.n)
         for k in range(t.size - 1):
             fmu.setFloat64([vr["v_hitch_x"], vr["v_hitch_y"], vr["a_hitch_y"]], list(u[k]))
             fmu.doStep(k * h, h)
             drv.do_step(k * h, h, v=u[k, 0], w=u[k, 1], wdot=u[k, 2])
             if k % 97 == 0 or k == t.size - 2:
-                q = np.array(fmu.getFloat64([vr["q"]], nValues=n))
-                assert np.array_equal(q, solver.y[2:]), (n, k)
+                q = np.array(fmu.getFloat64([vr["q"]], nValues=m))
+                if nq is not None:
+                    assert np.array_equal(q, solver.y[2:][::(solver.n - 1) // (m - 1)]), (n, k)
+                else:     # linear interpolation: 1e-15 m, the rounding of the positions
+                    assert np.allclose(q, np.interp(x, xm, solver.y[2:]), rtol=0, atol=1e-15)
                 assert fmu.getFloat64([vr["psi"]]) == [drv.value("psi")]
         assert np.max(np.abs(q)) > 1e-4                          # a deformed patch (m)
         # and the samples q_p00, q_p10 of the patch edges are its end nodes' values
@@ -131,25 +141,25 @@ def test_q_array_is_the_cores_q(dir3):
         fmu.freeInstance()
 
 
-def test_structural_parameter_n(dir3):
+def test_structural_parameter_nq(dir3):
     log = Logger3()
     fmu, vr = slave3(dir3, logger=log, init=False)
     # not in Instantiated (FMI 3.0: structural parameters in Configuration Mode only)
     with pytest.raises(FMICallException) as e:
-        fmu.setUInt64([vr["n"]], [40])
+        fmu.setUInt64([vr["nq"]], [40])
     assert e.value.status == ERROR and log.has(ERROR, "structural parameter", "Configuration")
     fmu.enterConfigurationMode()
     with pytest.raises(FMICallException) as e:
-        fmu.setUInt64([vr["n"]], [5])                      # checked at the set
-    assert e.value.status == ERROR and log.has(ERROR, "'n' = 5 is out of range")
+        fmu.setUInt64([vr["nq"]], [1])                     # checked at the set
+    assert e.value.status == ERROR and log.has(ERROR, "'nq' = 1 is out of range")
     with pytest.raises(FMICallException) as e:
-        fmu.setFloat64([vr["k"]], [1e5])                   # only n in Configuration Mode
+        fmu.setFloat64([vr["k"]], [1e5])                   # only nq in Configuration Mode
     assert e.value.status == ERROR
-    fmu.setUInt64([vr["n"]], [12])
+    fmu.setUInt64([vr["nq"]], [12])
     fmu.exitConfigurationMode()
     assert len(fmu.getFloat64([vr["q"]], nValues=12)) == 12   # zeros before initialisation
     with pytest.raises(FMICallException):
-        fmu.getFloat64([vr["q"]], nValues=150)                # nValues must be n
+        fmu.getFloat64([vr["q"]], nValues=150)                # nValues must be nq
     fmu.enterInitializationMode(startTime=0.0)
     fmu.exitInitializationMode()
     fmu.doStep(0.0, 1e-3)
@@ -209,7 +219,7 @@ def test_state_rollback_serialise_and_refusals(dir3, built):
         rows = []
         for k in range(k0, k1):
             fmu.doStep(k * 1e-3, 1e-3)
-            rows.append(fmu.getFloat64(out, nValues=152))
+            rows.append(fmu.getFloat64(out, nValues=103))
         return np.array(rows)
 
     run(0, 500)

@@ -5,11 +5,11 @@
  * its statuses, the FMU state and its serialisation are tw_fmu.c, shared with the FMI
  * 2.0 wrapper; this file maps the fmi3 calls to it.  What FMI 3.0 adds:
  *   - the variables of tw_vars.h with the same names, value references, units and
- *     ranges as Float64, Boolean and String; the mesh size n is a structural parameter
- *     (UInt64, set in Configuration Mode: fmi3EnterConfigurationMode after
- *     fmi3Instantiate or fmi3Reset, and checked against its range at the set);
- *   - the deformation q on the mesh as an array output (value reference TWF_VR_Q,
- *     dimension n) besides q_L, q_R and the 11 samples q_p00..q_p10;
+ *     ranges as Float64, UInt64 (n), Boolean and String;
+ *   - the deformation q as an array output (value reference TWF_VR_Q) on its own output
+ *     grid of nq points, the structural parameter nq (TWF_VR_NQ, UInt64, set in
+ *     Configuration Mode: fmi3EnterConfigurationMode after fmi3Instantiate or fmi3Reset,
+ *     checked against its range at the set), besides q_L, q_R and q_p00..q_p10;
  *   - the independent variable time (TWF_VR_TIME): the FMU's communication time.
  * Statuses: as the FMI 2.0 FMU (fmi2Functions.c); fmi3DoStep reports the last
  * successful time in its argument (FMI 3.0 has no status inquiries).  No event mode, no
@@ -267,7 +267,7 @@ fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], s
     for (i = 0; i < nvr; i++)   /* all checked before any is set */
         if (twf_check_structural(&c->m, vr[i], (double)values[i], "fmi3SetUInt64") != TWF_OK)
             return fmi3Error;
-    for (i = 0; i < nvr; i++) c->m.val[vr[i]] = (double)values[i];
+    for (i = 0; i < nvr; i++) twf_set_integer(&c->m, vr[i], (double)values[i]);
     return fmi3OK;
 }
 

@@ -49,6 +49,7 @@ static void set_defaults(twf *c)
     for (i = 0; i < TW_NVARS; i++) c->val[i] = TW_VARS[i].start;
     snprintf(c->str[0], TWF_STR, "%s", TW_VARS[TW_VR_scheme].start_str);
     snprintf(c->str[1], TWF_STR, "%s", TW_VARS[TW_VR_sliding_rule].start_str);
+    c->nq = TWF_NQ_DEFAULT;
     c->t0 = 0.0;
     c->err[0] = '\0';
 }
@@ -287,14 +288,18 @@ static const char *type_name(const twf *c, char type)
 
 static const char *var_name(unsigned vr)
 {
-    return vr < TW_NVARS ? TW_VARS[vr].name : vr == TWF_VR_Q ? "q" : "time";
+    return vr < TW_NVARS ? TW_VARS[vr].name : vr == TWF_VR_Q ? "q"
+         : vr == TWF_VR_NQ ? "nq" : "time";
 }
 
-static char var_type(unsigned vr) { return vr < TW_NVARS ? TW_VARS[vr].type : 'R'; }
+static char var_type(unsigned vr)
+{
+    return vr < TW_NVARS ? TW_VARS[vr].type : vr == TWF_VR_NQ ? 'I' : 'R';
+}
 
 static int check_vr(twf *c, unsigned vr, char type, const char *fn)
 {
-    unsigned nv = (unsigned)TW_NVARS + (c->fmi3 ? 2u : 0u);
+    unsigned nv = (unsigned)TW_NVARS + (c->fmi3 ? 3u : 0u);
     if (vr >= nv)
         return ERR(c, "%s: value reference %u does not exist (0..%u)", fn, vr, nv - 1);
     if (var_type(vr) != type) {
@@ -311,21 +316,21 @@ static int check_vr(twf *c, unsigned vr, char type, const char *fn)
 static int settable(twf *c, unsigned vr, const char *fn)
 {
     const tw_var *v;
+    if (vr == TWF_VR_NQ) {
+        if (c->phase != TWF_CONFIGURATION)
+            return ERR(c, "%s: 'nq' is a structural parameter (the size of q): set it in "
+                       "Configuration Mode (fmi3EnterConfigurationMode after "
+                       "fmi3Instantiate or fmi3Reset); value unchanged", fn);
+        return TWF_OK;
+    }
     if (vr >= TW_NVARS)
         return ERR(c, "%s: '%s' is %s and cannot be set", fn, var_name(vr),
                    vr == TWF_VR_Q ? "an output" : "the independent variable");
     v = &TW_VARS[vr];
     if (v->causality == 'o')
         return ERR(c, "%s: '%s' is an output and cannot be set", fn, v->name);
-    if (c->fmi3 && vr == TW_VR_n) {
-        if (c->phase != TWF_CONFIGURATION)
-            return ERR(c, "%s: 'n' is a structural parameter (the size of q): set it in "
-                       "Configuration Mode (fmi3EnterConfigurationMode after "
-                       "fmi3Instantiate or fmi3Reset); value unchanged", fn);
-        return TWF_OK;
-    }
     if (c->phase == TWF_CONFIGURATION)
-        return ERR(c, "%s: in Configuration Mode only the structural parameter 'n' may be "
+        return ERR(c, "%s: in Configuration Mode only the structural parameter 'nq' may be "
                    "set, not '%s'", fn, v->name);
     if (v->causality == 'p' && c->phase != TWF_INSTANTIATED && c->phase != TWF_INITIALIZATION)
         return ERR(c, "%s: parameter '%s' is fixed: set it before %sExitInitializationMode "
@@ -365,6 +370,7 @@ static double output_value(const twf *c, unsigned vr)
 
 double twf_value(const twf *c, unsigned vr)
 {
+    if (vr == TWF_VR_NQ) return c->nq;
     if (vr == TWF_VR_TIME) {
         double t = c->t0;
         twf_last_successful_time(c, &t);
@@ -389,18 +395,37 @@ int twf_set_strings(twf *c, const unsigned vr[], size_t nvr, const char *const v
     return TWF_OK;
 }
 
-size_t twf_q_size(const twf *c)
-{
-    return c->core ? (size_t)tw_n(c->core) : (size_t)c->val[TW_VR_n];
-}
+size_t twf_q_size(const twf *c) { return (size_t)c->nq; }
 
+/* q on its output grid: x_j = -a + 2a j/(nq - 1), linear between the mesh's nodes (the
+ * mesh's own values where the grids coincide: nq - 1 dividing n - 1) */
 void twf_q(const twf *c, double *q)
 {
-    size_t j, n = twf_q_size(c);
-    if (c->core)
-        memcpy(q, tw_state(c->core) + TW_ST_Y + 2, n * sizeof(double));
+    size_t j, m = twf_q_size(c);
+    if (!c->core) {
+        for (j = 0; j < m; j++) q[j] = 0.0;
+        return;
+    }
+    {
+        const double *qm = tw_state(c->core) + TW_ST_Y + 2;
+        int n = tw_n(c->core);
+        for (j = 0; j < m; j++) {
+            /* the position in mesh intervals, exact at the ends */
+            double pos = (double)j * (double)(n - 1) / (double)(m - 1), th;
+            int i = (int)pos;
+            if (i >= n - 1) i = n - 2;
+            th = pos - (double)i;
+            q[j] = th == 0.0 ? qm[i] : (1.0 - th) * qm[i] + th * qm[i + 1];
+        }
+    }
+}
+
+void twf_set_integer(twf *c, unsigned vr, double x)
+{
+    if (vr == TWF_VR_NQ)
+        c->nq = x;
     else
-        for (j = 0; j < n; j++) q[j] = 0.0;
+        c->val[vr] = x;
 }
 
 static int in_range(const tw_var *v, double x)
@@ -412,7 +437,15 @@ static int in_range(const tw_var *v, double x)
 
 int twf_check_structural(twf *c, unsigned vr, double x, const char *fn)
 {
-    const tw_var *v = &TW_VARS[vr];
+    const tw_var *v;
+    if (vr == TWF_VR_NQ) {
+        if (!(x >= TWF_NQ_MIN && x <= TWF_NQ_MAX && floor(x) == x))
+            return ERR(c, "%s: structural parameter 'nq' = %.17g is out of range: nq (the "
+                       "points of q's output grid) must be an integer in [%g, %g]; value "
+                       "unchanged", fn, x, TWF_NQ_MIN, TWF_NQ_MAX);
+        return TWF_OK;
+    }
+    v = &TW_VARS[vr];
     if (!(in_range(v, x) && floor(x) == x))
         return ERR(c, "%s: structural parameter '%s' = %.17g is out of range: it must be an "
                    "integer in %s; value unchanged", fn, v->name, x, v->range);
@@ -578,6 +611,7 @@ static int validate(const twf *c, const unsigned char *s, size_t size, char *why
     char str[TWF_NSTR][TWF_STR];
     int i;
 #define WHY(...) (snprintf(why, TWF_MSG, __VA_ARGS__), TWF_ERROR)
+    (void)c;   /* the same checks for both FMI versions */
     if (!s) return WHY("no state (NULL)");
     if (size < TWF_STATE_HEADER)
         return WHY("%lu bytes are too short for a state (its header has %u bytes)",
@@ -640,8 +674,8 @@ static int validate(const twf *c, const unsigned char *s, size_t size, char *why
     if (!terminated_within(s + PAY_ERR, TWF_MSG)) return WHY("message is not terminated");
     if (has_core && val[TW_VR_n] != 0.0 && val[TW_VR_n] != (double)n)
         return WHY("header n = %lu, parameter n = %g", n, val[TW_VR_n]);
-    if (c->fmi3 && !(in_range(&TW_VARS[TW_VR_n], val[TW_VR_n])))
-        return WHY("structural parameter n = %g is out of range %s", val[TW_VR_n],
+    if (!(in_range(&TW_VARS[TW_VR_n], val[TW_VR_n])))
+        return WHY("parameter n = %g is out of range %s", val[TW_VR_n],
                    TW_VARS[TW_VR_n].range);
     if (get_u64(s + OFF_FINGER) != fingerprint(val, (const char(*)[TWF_STR])str))
         return WHY("the fingerprint does not match the state's parameters");

@@ -56,6 +56,13 @@
  * array output, dimension n) and the independent variable time */
 #define TWF_VR_Q ((unsigned)TW_NVARS)
 #define TWF_VR_TIME ((unsigned)TW_NVARS + 1u)
+/* FMI 3.0: the structural parameter nq, the size of q's own output grid (nq points
+ * x_j = -a + 2a j/(nq - 1), linear interpolation of the mesh: the importer's array size
+ * does not depend on the mesh the rule chooses), its default and range */
+#define TWF_VR_NQ ((unsigned)TW_NVARS + 2u)
+#define TWF_NQ_DEFAULT 101.0
+#define TWF_NQ_MIN 2.0
+#define TWF_NQ_MAX 5000.0
 
 enum { TWF_OK = 0, TWF_WARNING = 1, TWF_DISCARD = 2, TWF_ERROR = 3 };
 
@@ -86,6 +93,7 @@ typedef struct {
     /* the instance */
     twf_phase phase;
     double val[TW_NVARS];       /* Real, Integer and Boolean values by value reference */
+    double nq;                  /* FMI 3.0: the size of q's output grid (TWF_VR_NQ) */
     char str[TWF_NSTR][TWF_STR];
     double t0;
     tw_core *core;              /* built at the end of initialisation */
@@ -120,6 +128,9 @@ int twf_wants_to_terminate(const twf *c);
  * Real/Float64, 'I' Integer/UInt64, 'B' Boolean, 'S' String, anything else: no
  * variable), and (set) may be set now; checked before anything is read or written */
 int twf_access(twf *c, const unsigned vr[], size_t nvr, char type, const char *fn, int set);
+/* an Integer (UInt64) value: n, or FMI 3.0's structural parameter nq (checked first by
+ * twf_check_structural) */
+void twf_set_integer(twf *c, unsigned vr, double x);
 double twf_value(const twf *c, unsigned vr);           /* Real, Integer, Boolean */
 const char *twf_string(const twf *c, unsigned vr);
 int twf_set_strings(twf *c, const unsigned vr[], size_t nvr, const char *const value[],

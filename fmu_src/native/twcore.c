@@ -338,14 +338,20 @@ double tw_default_dt(const tw_core *c, double speed, double cfl, double dt_max)
     double h = c->par[TW_H], d = dt_max;
     double dyn = TW_2PI / (TW_STEPS_PER_PERIOD * c->omega_n);
     double stab = TW_STAB_SAFETY * c->dt_stab;
-    /* the accuracy asked for (TW_ACC_PERIOD, TW_ACC_TRANSIT in twcore.h) */
+    /* the accuracy asked for (TW_ACC_PERIOD, TW_ACC_TRANSIT in twcore.h), within the work
+     * bound: where the accuracy would need more than TW_MAX_STEPS_PER_S steps per
+     * simulated second its terms yield (the error estimate then says how accurate the run
+     * is) rather than refuse a set that the other terms accept */
+    const double wmin = 1.000001 / TW_MAX_STEPS_PER_S;
     double per = TW_2PI / c->omega_n * c->acc / TW_ACC_PERIOD;
+    if (per < wmin) per = wmin;
     if (dyn < d) d = dyn;
     if (per < d) d = per;
     if (stab < d) d = stab;
     if (speed > 0.0 && cfl > 0.0) {
         double tr = cfl * courant_growth(c, speed) * h / speed;
         double tp = TW_ACC_TRANSIT * c->acc * 2.0 * c->par[TW_A] / speed;
+        if (tp < wmin) tp = wmin;
         if (tr < d) d = tr;
         if (tp < d) d = tp;
     }

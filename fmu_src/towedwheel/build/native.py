@@ -218,8 +218,7 @@ def native_model_description_fmi3(guid: str) -> bytes:
     independent variable time (TW_NVARS + 1); as fmi3Functions.c serves them."""
     from ..fmu_interface import VARIABLES
 
-    n_vr = next(i for i, v in enumerate(VARIABLES) if v.name == "n")
-    q_vr, time_vr = len(VARIABLES), len(VARIABLES) + 1
+    q_vr, time_vr, nq_vr = len(VARIABLES), len(VARIABLES) + 1, len(VARIABLES) + 2
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "3.0", "modelName": NATIVE_ID, "instantiationToken": guid,
         "description": "Towed caster wheel with the exact stretched-string (delayed) tyre "
@@ -252,7 +251,7 @@ def native_model_description_fmi3(guid: str) -> bytes:
     for vr, v in enumerate(VARIABLES):
         tag = {"Real": "Float64", "Integer": "UInt64"}.get(v.type, v.type)
         a = {"name": v.name, "valueReference": str(vr), "description": v.description,
-             "causality": ("structuralParameter" if v.name == "n" else v.causality)}
+             "causality": v.causality}
         if v.causality != "output":
             a["variability"] = v.variability
         if v.type == "Real" and v.unit:
@@ -274,13 +273,21 @@ def native_model_description_fmi3(guid: str) -> bytes:
             ET.SubElement(el, "Start", {"value": start})
         if v.causality == "output":
             outputs.append(vr)
+    # q on its own output grid, sized by the structural parameter nq (tw_fmu.h TWF_VR_NQ):
+    # the importer's array size does not depend on the mesh the rule chooses
+    ET.SubElement(mv, "UInt64", {
+        "name": "nq", "valueReference": str(nq_vr), "causality": "structuralParameter",
+        "variability": "fixed", "start": "101", "min": "2", "max": "5000",
+        "description": "points of the output grid of q (x_j = -a + 2 a j / (nq - 1)), set "
+                       "in Configuration Mode"})
     q = ET.SubElement(mv, "Float64", {
         "name": "q", "valueReference": str(q_vr), "causality": "output",
         "variability": "continuous", "unit": "m",
-        "description": "lateral tyre deformation q on the mesh x_i = -a + 2 a i / (n - 1), "
-                       "i = 0 .. n - 1 (node 0 at the trailing edge R, node n - 1 at the "
-                       "leading edge L), at the communication time"})
-    ET.SubElement(q, "Dimension", {"valueReference": str(n_vr)})
+        "description": "lateral tyre deformation q on the output grid x_j = -a + 2 a j / "
+                       "(nq - 1), j = 0 .. nq - 1 (j = 0 at the trailing edge R, nq - 1 at "
+                       "the leading edge L), linear between the mesh's nodes (the mesh's "
+                       "own values where nq - 1 divides n - 1), at the communication time"})
+    ET.SubElement(q, "Dimension", {"valueReference": str(nq_vr)})
     outputs.append(q_vr)
     ms = ET.SubElement(root, "ModelStructure")
     for vr in outputs:
