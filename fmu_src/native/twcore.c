@@ -22,6 +22,21 @@
 #include <string.h>
 
 #define SIXTH (1.0 / 6.0)
+
+/* The hot loops (the transport's interior, the relaxation's detection): with GCC on an
+ * x86-64 ELF target, built twice, for the x86-64 baseline and for x86-64-v3 (AVX2),
+ * chosen at load time (target_clones, an ifunc), and vectorised (-O3 for these loops
+ * only).  No FMA in either: fp-contract stays off (restated here because an optimize
+ * attribute starts from the command line's options, and the clones must round as the
+ * other builds of the core do), and vectorisation changes no result (no reassociation:
+ * the loops' reductions are integer counts).  Other compilers and targets: plain C. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) \
+    && !defined(TW_NO_CLONES)
+#define TW_HOT __attribute__((target_clones("default", "arch=x86-64-v3"), \
+                              optimize("O3", "fp-contract=off")))
+#else
+#define TW_HOT
+#endif
 #define TW_2PI 6.283185307179586
 #define TW_MSG 1024
 
@@ -32,7 +47,7 @@ struct tw_core {
     int kinetic;                  /* sliding rule: 0 the paper's, 1 kinetic (slide_limit) */
     double par[TW_NPAR];
     double pscale;
-    int niter, passes, maxit;
+    int passes, maxit;
     double cf[4];                 /* Hermite predictor-corrector coefficients */
     double *x, *W, *pcr, *pd;     /* mesh, trapezoidal weights, eqs. (18), (19) */
     double *iW;                   /* 1 / W */
@@ -223,7 +238,6 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     /* the monitor's smallest reference energy (TW_MONITOR_FLOOR) */
     c->efloor = TW_MONITOR_FLOOR * (p->mu_s * p->F_z) * (p->mu_s * p->F_z)
                 / (4.0 * p->k * (p->a + p->sigma));
-    c->niter = 1;          /* Newton iterations for the departure points */
     c->passes = 1;         /* transport passes */
     c->maxit = n + 1;      /* relaxation guard */
     c->cf[0] = 0.5; c->cf[1] = 0.125; c->cf[2] = 1.0 / 3.0; c->cf[3] = 1.0 / 6.0;
@@ -650,8 +664,8 @@ static void fill_outputs(double *out, const double *par, int n, double psi, doub
 
 /* The cubic through (0, c0), (1, c1), (2, c2), (3, c3) and its derivative at t, in
  * Newton's forward-difference form (the Lagrange cubic, fewer operations). */
-static void cubic4(double c0, double c1, double c2, double c3, double t, double *val,
-                   double *der)
+static inline void cubic4(double c0, double c1, double c2, double c3, double t,
+                          double *val, double *der)
 {
     double d1 = c1 - c0, d2 = c2 - 2.0 * c1 + c0, d3 = c3 - 3.0 * (c2 - c1) - c0;
     double t1 = t - 1.0, A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
@@ -737,82 +751,157 @@ static double edge_then_char(double qe0, double r, double De, double tau, double
     return -st * Xe + ct * qe + Fi;
 }
 
+/* The step's constants of the transport (sl_transport) */
+typedef struct {
+    double l, sig, a, h, ih, ct, st, ict, Fr, Fi, u, cc, om, dt, xdL, xdR;
+} tr_step;
+
+/* One node of the transport, every case (the departure point outside the patch: the
+ * tails; a characteristic entering through an inflow edge: edge_then_char). */
+static double transport_node(const tw_core *c, const double *q, const tr_step *s, int i)
+{
+    int n = c->n;
+    double l = s->l, a = s->a, ih = s->ih, ct = s->ct, st = s->st, ict = s->ict;
+    double om = s->om, dt = s->dt, cc = s->cc, u = s->u;
+    double Xi, xdp, qd, qp, Xd, eps, dlt, qarr;
+    Xi = c->x[i] - l;
+    xdp = c->x[i] + (cc - q[i] * om) * dt;
+    if (xdp > -a && xdp < a) {
+        /* cubic Lagrange (as interp2, the division by h as a product) */
+        double sx = (xdp + a) * ih;
+        int j = (int)sx - 1;
+        if (j < 0) j = 0;
+        if (j > n - 4) j = n - 4;
+        cubic4(q[j], q[j + 1], q[j + 2], q[j + 3], sx - j, &qd, &qp);
+        qp *= ih;
+    } else {
+        interp2(q, n, xdp, a, s->sig, s->h, &qd, &qp);
+    }
+    Xd = xdp - l;
+    eps = st * qp * ict;   /* 1/(ct + st qp) = ict (1 - eps + eps^2 - ...) */
+    dlt = -(ct * Xd + st * qd + s->Fr - Xi) * ict * (1.0 - eps + eps * eps);
+    qarr = -st * Xd + ct * qd + s->Fi + (ct * qp - st) * dlt;
+    xdp += dlt;
+    if (xdp > a && s->xdL < 0.0) {
+        /* entered through L during the step: time before entry, the edge value at
+         * entry, then the characteristic from (a, q_e) to the node */
+        double tau = dt;
+        if (i != n - 1) {
+            double tt = (xdp - a) / (-s->xdL);
+            tau = tt < dt ? tt : dt;
+        }
+        return edge_then_char(q[n - 1], s->xdL / s->sig, u + (l - a) * om, tau, dt, a - l,
+                              om, cc, u);
+    }
+    if (xdp < -a && s->xdR > 0.0) {
+        double tau = dt;
+        if (i != 0) {
+            double tt = (-a - xdp) / s->xdR;
+            tau = tt < dt ? tt : dt;
+        }
+        return edge_then_char(q[0], -s->xdR / s->sig, u + (l + a) * om, tau, dt, -a - l, om,
+                              cc, u);
+    }
+    return qarr;
+}
+
+/* The interior nodes i0 <= i < i1 of the transport on the common path (the departure
+ * point inside the patch, no entry through an edge): the operations of transport_node in
+ * the same order, so bitwise the same values, but without a branch, so that the loop
+ * vectorises (the stencil index a clamped conversion, the cases a mask).  Returns the
+ * number of nodes that are not on the common path; their qn are then not valid (the
+ * caller redoes the range with transport_node).  The stencil index is clamped in double
+ * before the conversion, so a NaN or huge departure point (a diverging state) never
+ * reaches (int) (undefined behaviour) nor an index outside [0, n - 4]. */
+TW_HOT static int transport_interior(int n, int i0, int i1, const double *restrict x,
+                                     const double *restrict q, double *restrict qn,
+                                     const tr_step *sp)
+{
+    const tr_step s = *sp;
+    double hi = n - 3.0;
+    int i, nbad = 0;
+    for (i = i0; i < i1; i++) {
+        double xi = x[i], xdp = xi + (s.cc - q[i] * s.om) * s.dt;
+        double sx = (xdp + s.a) * s.ih, sc, t, d1, d2, d3, t1, A, qd, qp, Xd, eps, dlt, xf;
+        int j, bad;
+        sc = sx > 1.0 ? sx : 1.0;
+        sc = sc < hi ? sc : hi;
+        j = (int)sc - 1;             /* = (int)sx - 1 clamped to [0, n - 4] */
+        t = sx - j;
+        /* cubic4 (Newton's forward differences) at t */
+        d1 = q[j + 1] - q[j];
+        d2 = q[j + 2] - 2.0 * q[j + 1] + q[j];
+        d3 = q[j + 3] - 3.0 * (q[j + 2] - q[j + 1]) - q[j];
+        t1 = t - 1.0;
+        A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
+        qd = q[j] + t * (d1 + 0.5 * t1 * A);
+        qp = (d1 + (t - 0.5) * A + t * t1 * d3 * SIXTH) * s.ih;
+        Xd = xdp - s.l;
+        eps = s.st * qp * s.ict;
+        dlt = -(s.ct * Xd + s.st * qd + s.Fr - (xi - s.l)) * s.ict * (1.0 - eps + eps * eps);
+        qn[i] = -s.st * Xd + s.ct * qd + s.Fi + (s.ct * qp - s.st) * dlt;
+        xf = xdp + dlt;
+        bad = (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
+              | ((xf < -s.a) & (s.xdR > 0.0));
+        nbad += bad;
+    }
+    return nbad;
+}
+
 /* Transport of q over one step along the exact characteristics with u, c, om held at
  * their mid-step values: a sticking point moves by a rigid rotation, in complex form
  * Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
- * phi = (1 - e^{-i theta})/(i theta).  Departure points by Newton on
+ * phi = (1 - e^{-i theta})/(i theta).  The departure point by one Newton step on
  * Re Z_arrival(x_d) = x_i - l (the last step applied to the arrival value to first
  * order); characteristics from beyond an inflow edge start on the edge-value ODE.
  * The nodes skip0 <= i < skip1 are left out (n, n: none; the edge energy flux's
- * mid-step state needs only the nodes near the edges, tw_step_impl). */
-static void sl_transport(const tw_core *c, const double *q, double *qn, double u,
-                         double cc, double om, double dt, int skip0, int skip1)
+ * mid-step state needs only the nodes near the edges, tw_step_impl).
+ *
+ * Speed (issue 25): the nodes more than about a Courant number plus 3 from the edges go
+ * through transport_interior (branch-free, vectorised; bitwise the values of
+ * transport_node), the others through transport_node; if any interior node is not on
+ * the common path (a large Courant number, a state far from the patch), the interior is
+ * redone node by node, so the result never depends on the split.  qs (if not NULL)
+ * receives the patch moments of qn (q_stats, the same sums in the same order). */
+static void sl_transport(const tw_core *c, const double *restrict q, double *restrict qn,
+                         double u, double cc, double om, double dt, int skip0, int skip1,
+                         tw_qstat *qs)
 {
-    int n = c->n, i, it;
-    const double *x = c->x, *par = c->par;
-    double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], h = par[TW_H];
-    double th = om * dt, ct = cos(th), st = sin(th), phr, phi, Fr, Fi, ih, ict, xdL, xdR;
-    rotation_phi(th, ct, st, &phr, &phi);
-    Fr = dt * (-cc * phr - u * phi);
-    Fi = dt * (-cc * phi + u * phr);
-    ih = 1.0 / h;
-    ict = 1.0 / ct;
+    int n = c->n, i, i0, i1, m;
+    const double *par = c->par;
+    tr_step s;
+    double phr, phi, xdL, xdR, cr;
+    s.l = par[TW_L]; s.sig = par[TW_SIG]; s.a = par[TW_A]; s.h = par[TW_H];
+    s.u = u; s.cc = cc; s.om = om; s.dt = dt;
+    s.ct = cos(om * dt); s.st = sin(om * dt);
+    rotation_phi(om * dt, s.ct, s.st, &phr, &phi);
+    s.Fr = dt * (-cc * phr - u * phi);
+    s.Fi = dt * (-cc * phi + u * phr);
+    s.ih = 1.0 / s.h;
+    s.ict = 1.0 / s.ct;
     /* edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step) */
     xdL = -cc + q[n - 1] * om;
     xdR = -cc + q[0] * om;
-    xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (l - a) * om + xdL * q[n - 1] / sig)) * om;
-    xdR = -cc + (q[0] + 0.5 * dt * (u + (l + a) * om - xdR * q[0] / sig)) * om;
+    s.xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (s.l - s.a) * om + xdL * q[n - 1] / s.sig)) * om;
+    s.xdR = -cc + (q[0] + 0.5 * dt * (u + (s.l + s.a) * om - xdR * q[0] / s.sig)) * om;
+    /* the margin: nodes whose departure point may lie beyond an edge */
+    cr = fabs(cc) * dt * s.ih;
+    m = cr < 0.25 * n ? (int)cr + 3 : n;
+    i0 = m; i1 = n - m;
+    if (skip0 < n || i1 - i0 < 8) {
+        /* the edge nodes only (edge_flux_mid), or a small mesh: all on the general path */
+        i0 = skip0; i1 = skip1;
+    } else if (transport_interior(n, i0, i1, c->x, q, qn, &s) > 0) {
+        for (i = i0; i < i1; i++) qn[i] = transport_node(c, q, &s, i);
+    }
     for (i = 0; i < n; i++) {
-        double Xi, xdp, qd, qp, Xd, eps, dlt, qarr;
-        if (i == skip0) {
-            i = skip1;
+        if (i == i0) {
+            i = i1;
             if (i >= n) break;
         }
-        Xi = x[i] - l;
-        xdp = x[i] + (cc - q[i] * om) * dt;
-        for (it = 0; it < c->niter - 1; it++) {
-            interp2(q, n, xdp, a, sig, h, &qd, &qp);
-            Xd = xdp - l;
-            xdp -= (ct * Xd + st * qd + Fr - Xi) / (ct + st * qp);
-        }
-        if (xdp > -a && xdp < a) {
-            /* cubic Lagrange (as interp2, the division by h as a product) */
-            double sx = (xdp + a) * ih;
-            int j = (int)sx - 1;
-            if (j < 0) j = 0;
-            if (j > n - 4) j = n - 4;
-            cubic4(q[j], q[j + 1], q[j + 2], q[j + 3], sx - j, &qd, &qp);
-            qp *= ih;
-        } else {
-            interp2(q, n, xdp, a, sig, h, &qd, &qp);
-        }
-        Xd = xdp - l;
-        eps = st * qp * ict;   /* 1/(ct + st qp) = ict (1 - eps + eps^2 - ...) */
-        dlt = -(ct * Xd + st * qd + Fr - Xi) * ict * (1.0 - eps + eps * eps);
-        qarr = -st * Xd + ct * qd + Fi + (ct * qp - st) * dlt;
-        xdp += dlt;
-        if (xdp > a && xdL < 0.0) {
-            /* entered through L during the step: time before entry, the edge value at
-             * entry, then the characteristic from (a, q_e) to the node */
-            double tau = dt;
-            if (i != n - 1) {
-                double tt = (xdp - a) / (-xdL);
-                tau = tt < dt ? tt : dt;
-            }
-            qn[i] = edge_then_char(q[n - 1], xdL / sig, u + (l - a) * om, tau, dt, a - l,
-                                   om, cc, u);
-        } else if (xdp < -a && xdR > 0.0) {
-            double tau = dt;
-            if (i != 0) {
-                double tt = (-a - xdp) / xdR;
-                tau = tt < dt ? tt : dt;
-            }
-            qn[i] = edge_then_char(q[0], -xdR / sig, u + (l + a) * om, tau, dt, -a - l, om,
-                                   cc, u);
-        } else {
-            qn[i] = qarr;
-        }
+        qn[i] = transport_node(c, q, &s, i);
     }
+    if (qs) *qs = q_stats(c, qn);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -1250,8 +1339,7 @@ static double edge_flux_mid(tw_core *c, const double *q, double psi, double om, 
     omh = om + 0.5 * dt * a0 + 0.125 * dt * (a1 - a0);
     sq = sin(psq); cq = cos(psq);
     sl_transport(c, q, c->q0, v_hitch_x * sq - v_hitch_y * cq, v_hitch_x * cq + v_hitch_y * sq,
-                 omq, 0.5 * dt,
-                 EDGE_NODES, n - EDGE_NODES);
+                 omq, 0.5 * dt, EDGE_NODES, n - EDGE_NODES, NULL);
     return moment(c, psh, omh, c->q0, &none, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y).Pe;
 }
 
@@ -1283,8 +1371,7 @@ int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_
     for (ps = 0; ps < c->passes; ps++) {
         double sp = sin(psim), cp = cos(psim);
         sl_transport(c, q, c->qn, v_hitch_x * sp - v_hitch_y * cp,
-                     v_hitch_x * cp + v_hitch_y * sp, omm, dt, n, n);
-        qs = q_stats(c, c->qn);
+                     v_hitch_x * cp + v_hitch_y * sp, omm, dt, n, n, &qs);
         r = moment(c, psip, omp, c->qn, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
         a1 = r.omdot;
         /* corrector (Hermite quadrature for psi, trapezoid for psidot) */
