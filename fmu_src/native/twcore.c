@@ -17,6 +17,7 @@
 #include "tw_vars.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -979,26 +980,81 @@ static double slide_flag(const relax_ws *r, double s)
     return r->prev ? s : 1.0;
 }
 
-/* Activate the sticking nodes where |p_req| exceeds the friction limit, eq. (21) > (18)
- * (or > (19) under the kinetic rule for a node that keeps sliding): sliding starts */
-static int detect(relax_ws *r, double tiny)
+/* The start of the relaxation in one pass (it was four array clears, a copy of the
+ * sliding flags and a detection pass): every node starts sticking (A, dirty, sgn, S
+ * cleared); under the kinetic rule, prev receives the node's sliding direction of the
+ * step before (the S it had); then the nodes where |p_req| exceeds the friction limit,
+ * eq. (21) > (18) (or > (19) for a node that keeps sliding, slide_limit), are activated:
+ * sliding starts.  The interior nodes in a branch-free loop (vectorised; the same
+ * operations as preq_at and slide_limit, so the same values), the two edge nodes as
+ * before.  Returns the number of activated nodes. */
+static int detect_node(relax_ws *r, int i, double tiny, double k, double sig, double ks,
+                       double b, double *prev)
 {
-    int n = r->n, i, nw = 0;
+    double old = r->S[i], preq = preq_at(r->q, r->n, i, r->W, r->iW, r->Dq, k, sig, ks, b);
+    double lim;
+    if (prev) prev[i] = old;
+    lim = (prev && old != 0.0 && (old > 0.0) == (preq > 0.0)) ? r->pd[i] : r->pcr[i];
+    r->A[i] = r->dirty[i] = 0; r->sgn[i] = 0.0; r->S[i] = 0.0;
+    if (fabs(preq) > lim + tiny) {
+        r->A[i] = r->dirty[i] = 1;
+        r->sgn[i] = preq > 0.0 ? 1.0 : -1.0;
+        r->S[i] = slide_flag(r, r->sgn[i]);
+        return 1;
+    }
+    return 0;
+}
+
+TW_HOT static int detect_interior(int n, const double *restrict q,
+                                  const double *restrict Dq, const double *restrict W,
+                                  const double *restrict iW, const double *restrict pcr,
+                                  const double *restrict pd, double *restrict S,
+                                  double *restrict prev, double *restrict sgn,
+                                  unsigned char *restrict A, unsigned char *restrict dirty,
+                                  int kin, double tiny, double k, double ks, double b)
+{
+    int i, nw = 0;
+    for (i = 1; i < n - 1; i++) {
+        double g = k * W[i] * q[i] + ks * (2.0 * q[i] - q[i - 1] - q[i + 1]);
+        double preq = g * iW[i] + b * Dq[i], old = S[i], sg = preq > 0.0 ? 1.0 : -1.0;
+        int keep = kin & (old != 0.0) & ((old > 0.0) == (preq > 0.0));
+        double lim = keep ? pd[i] : pcr[i];
+        int act = fabs(preq) > lim + tiny;
+        prev[i] = old;
+        sgn[i] = act ? sg : 0.0;
+        S[i] = act ? (kin ? sg : 1.0) : 0.0;
+        A[i] = (unsigned char)act;
+        dirty[i] = (unsigned char)act;
+        nw += act;
+    }
+    return nw;
+}
+
+static int detect(relax_ws *r, double tiny, double *prevbuf)
+{
+    int n = r->n, nw;
     const double *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
     double ks = k * sig * sig / h;
-    for (i = 0; i < n; i++) {
-        double preq;
-        if (r->A[i]) continue;
-        preq = preq_at(r->q, n, i, r->W, r->iW, r->Dq, k, sig, ks, b);
-        if (fabs(preq) > slide_limit(r, i, preq) + tiny) {
-            r->A[i] = 1;
-            r->sgn[i] = preq > 0.0 ? 1.0 : -1.0;
-            r->S[i] = slide_flag(r, r->sgn[i]);
-            nw++;
-        }
-    }
+    double *prev = r->prev ? prevbuf : NULL;
+    nw = detect_node(r, 0, tiny, k, sig, ks, b, prev);
+    nw += detect_interior(n, r->q, r->Dq, r->W, r->iW, r->pcr, r->pd, r->S, prevbuf,
+                          r->sgn, r->A, r->dirty, prev != NULL, tiny, k, ks, b);
+    nw += detect_node(r, n - 1, tiny, k, sig, ks, b, prev);
     return nw;
+}
+
+/* the first i0 <= i < n with f[i] != 0 (n if none), eight flags at a time */
+static int next_set(const unsigned char *f, int i, int n)
+{
+    while (i + 8 <= n) {
+        uint64_t w;
+        memcpy(&w, f + i, 8);
+        if (w) break;
+        i += 8;
+    }
+    while (i < n && !f[i]) i++;
+    return i;
 }
 
 /* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
@@ -1128,8 +1184,8 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
  * run); a node whose solution moves against its friction force sticks and its run is
  * solved again; nodes whose |p_req| exceeds p_cr join.  Each accepted solve satisfies
  * Pi(q0) - Pi(q1) = 1/2 D^T H D + sum W p_d |D| + sum W b Dq (q0 - q1) exactly. */
-static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, double *Wjv_o,
-                        double *dEs_o)
+static int relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, double *Wsl_o,
+                        double *Wjv_o, double *dEs_o)
 {
     int n = r->n, i, j, jj, nw, it = 0, nsolve = 0;
     double *q = r->q;
@@ -1137,17 +1193,16 @@ static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, doub
     double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG];
     double ks = k * sig * sig / par[TW_H];
     double Wsl = 0.0, Wjv = 0.0, dEs = 0.0;
-    for (i = 0; i < n; i++) {
-        r->A[i] = 0; r->S[i] = 0.0; r->sgn[i] = 0.0; r->dirty[i] = 0;
-    }
-    nw = detect(r, tiny);   /* onset of sliding, (21) > (18) */
-    for (i = 0; i < n; i++) r->dirty[i] = r->A[i];
+    nw = detect(r, tiny, prevbuf);   /* onset of sliding, (21) > (18) */
     while (nw > 0 && it < maxit) {
         it++;
         i = 0;
         while (i < n) {
             int r0, r1, dd = 0, rejected = 0, skip_solve = 0;
-            if (!r->A[i]) { i++; continue; }
+            if (!r->A[i]) {
+                i = next_set(r->A, i, n);
+                continue;
+            }
             r0 = i;
             while (i < n && r->A[i]) {
                 if (r->dirty[i]) dd = 1;
@@ -1227,9 +1282,7 @@ static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, doub
             }
             i = rejected ? r0 : r1 + 1;
         }
-        nw = 0;
-        for (j = 0; j < n; j++)
-            if (r->dirty[j]) nw++;
+        nw = next_set(r->dirty, 0, n) < n;   /* a dirty node left: another sweep */
     }
     *Wsl_o = Wsl; *Wjv_o = Wjv; *dEs_o = dEs;
     return nsolve;
@@ -1244,7 +1297,7 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
     int i, uniform = 1;
     /* a test entry point, not on the stepping path: the reciprocal weights and the
      * pivots are made here; lo and up (work of an earlier version) are not needed */
-    double *iW = (double *)malloc(3 * (size_t)n * sizeof(double));
+    double *iW = (double *)malloc(4 * (size_t)n * sizeof(double));
     (void)lo; (void)up;
     for (i = 2; i < n - 1; i++)
         if (W[i] != W[1]) uniform = 0;
@@ -1258,7 +1311,7 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
     r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.iW = iW; r.pcr = pcr; r.pd = pd; r.par = par;
     r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.di = di; r.rr = rr;
     r.ip0 = iW + n; r.ipI = iW + 2 * n; r.prev = NULL;
-    res[3] = relax_direct(&r, tiny, maxit, &res[0], &res[1], &res[2]);
+    res[3] = relax_direct(&r, tiny, maxit, iW + 3 * n, &res[0], &res[1], &res[2]);
     free(iW);
 }
 
@@ -1278,24 +1331,40 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
     if (c->sliding) {
         relax_ws ws;
         double sp = sin(y[0]), cp = cos(y[0]), u = v_hitch_x * sp - v_hitch_y * cp;
-        for (j = 0; j < n; j++) c->Dq[j] = u + (c->par[TW_L] - c->x[j]) * y[1];
-        if (c->kinetic) memcpy(c->prev, S, (size_t)n * sizeof(double));
-        ws.prev = c->kinetic ? c->prev : NULL;
+        double l = c->par[TW_L], om = y[1], *restrict Dq = c->Dq;
+        const double *restrict x = c->x;
+        for (j = 0; j < n; j++) Dq[j] = u + (l - x[j]) * om;
+        ws.prev = c->kinetic ? c->prev : NULL;   /* filled by detect */
         ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.iW = c->iW; ws.pcr = c->pcr; ws.pd = c->pd;
         ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
         ws.q0 = c->q0; ws.di = c->di; ws.rr = c->rr;
         ws.ip0 = c->ip0; ws.ipI = c->ipI; ws.dgL = c->dgL;
-        nsub = relax_direct(&ws, 1e-9 * c->pscale, c->maxit, &Wsl, &Wjv, &dEs);
+        nsub = relax_direct(&ws, 1e-9 * c->pscale, c->maxit, c->prev, &Wsl, &Wjv, &dEs);
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs;
-        for (j = 0; j < n; j++)
-            if (S[j] != 0.0) { jumped = 1; break; }
+        /* a node slid (a flag S set) exactly when a run was solved: the flags are
+         * cleared at the start and set only on activation, which solves its run */
+        jumped = nsub > 0;
     }
     if (cache[0] == 2.0 && !jumped) {
         /* unchanged state: the values the step computed at its end */
         r.omdot = cache[4]; r.Fy = cache[5]; r.Mz = cache[6]; r.Pt = cache[7];
         r.Pv = cache[8]; r.Pe = cache[9];
     } else {
-        if (jumped) qs = q_stats(c, q);
+        if (jumped) {
+            /* the patch moments after the jump and the sliding fraction, one pass */
+            const double *restrict W = c->W, *restrict x = c->x;
+            double S0 = 0.0, S1 = 0.0, S2 = 0.0, qa = 0.0;
+            for (j = 0; j < n; j++) {
+                double wq = W[j] * q[j], aq = fabs(q[j]);
+                S0 += wq;
+                S1 += x[j] * wq;
+                S2 += wq * q[j];
+                if (aq > qa) qa = aq;
+                if (S[j] != 0.0) sf += W[j];
+            }
+            qs.S0 = S0; qs.S1 = S1; qs.S2 = S2; qs.qa = qa;
+            sf /= 2.0 * c->par[TW_A];
+        }
         r = moment(c, y[0], y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
     }
     /* cache for the next step: right-hand side at the state after the step */
@@ -1303,11 +1372,7 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
     cache[10] = a_hitch_x;
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt;
     cache[8] = r.Pv; cache[9] = r.Pe;
-    if (c->sliding) {
-        for (j = 0; j < n; j++)
-            if (S[j] != 0.0) sf += c->W[j];
-        sf /= 2.0 * c->par[TW_A];
-    }
+    /* not jumped: no flag set, sf = 0 (as the sum over no node divided by 2a) */
     fill_outputs(c->st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, q, qs.qa, r,
                  r.Pv + Wjv / dt, Wsl / dt, dEs / dt, sf, stored_energy_s(c, y[1], q, &qs),
                  a_hitch_x, a_hitch_y);
