@@ -5,9 +5,10 @@
 ns per node and step of the compiled core (``libtwcore``, as built by setup.py: -O2,
 x86-64 baseline, -ffp-contract=off) at point M (Table 1,
 ``scenarios/params/table1_point_M.toml``) with n = 50, 150, 600, without and with sliding
-(the kinetic rule, the Fig. 5 kick psidot(0) = -2 rad/s as in bench_solver.py; timed in
-the micro-shimmy regime after WARM s of simulated time), each the best of --reps runs of
-``FastScheme.run`` (one ctypes call for all steps).  The time per step is fitted as
+(the kinetic rule, the Fig. 5 kick psidot(0) = -2 rad/s as in bench_solver.py; with
+sliding timed over 6 s of the micro-shimmy orbit after 3 s, without over 0.5-3.5 s of the
+growing swing: WINDOWS), each the best of --reps runs of ``FastScheme.run`` (one ctypes
+call for all steps).  The time per step is fitted as
 a + b n over the three meshes: a is the per-step overhead (the rigid-body step, moment
 evaluations, the call), b the cost per node.
 
@@ -38,7 +39,6 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 NS = (50, 150, 600)
-WARM = 3.0   # s of simulated time before timing: the orbit's sliding zones established
 
 _MEASURE = r"""
 import json, sys, time
@@ -49,26 +49,31 @@ from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.params import load_params
 p = load_params({params!r})
 out = {{"file": towedwheel.__file__}}
-for sl in (False, True):
+for sl, (warm, window) in (({windows!r})):
     for n in {ns!r}:
-        f = make_solver(p, SolverOptions(n=n, sliding=sl), psi0=0.0, psidot0=-2.0)
-        f.run(int(round({warm!r} / f.dt)), every=1 << 30)
-        k = max(2000, int(3e6 / n))
         best = 1e30
         for _ in range({reps!r}):
+            f = make_solver(p, SolverOptions(n=n, sliding=sl), psi0=0.0, psidot0=-2.0)
+            f.run(max(1, int(round(warm / f.dt))), every=1 << 30)
+            k = int(round(window / f.dt))
             t = time.perf_counter()
             f.run(k, every=k)
-            best = min(best, time.perf_counter() - t)
-        out[f"{{int(sl)}},{{n}}"] = best / k * 1e9   # ns per step
+            best = min(best, (time.perf_counter() - t) / k)
+        out[f"{{int(sl)}},{{n}}"] = best * 1e9   # ns per step
 print(json.dumps(out))
 """
+# (warm-up, timed window) in s of simulated time.  With sliding: the micro-shimmy orbit
+# (established after 3 s).  Without: point M is unstable, the kick grows; the window
+# ends before the swing is large (psi about 0.1 rad at 3.5 s), where every node departs
+# from about the same stencil offset as in normal running.
+WINDOWS = ((False, (0.5, 3.0)), (True, (3.0, 6.0)))
 
 
 def measure(src: str, reps: int) -> dict:
     """ns per step of the core of the tree ``src`` (its fmu_src), at each (sliding, n)."""
     code = _MEASURE.format(src=src, params=str(HERE.parent / "scenarios" / "params"
                                                / "table1_point_M.toml"),
-                           ns=NS, warm=WARM, reps=reps)
+                           ns=NS, windows=WINDOWS, reps=reps)
     env = dict(os.environ, PYTHONPATH=src, OPENBLAS_NUM_THREADS="1")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        env=env, check=True)

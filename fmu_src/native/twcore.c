@@ -752,6 +752,19 @@ static double edge_then_char(double qe0, double r, double De, double tau, double
     return -st * Xe + ct * qe + Fi;
 }
 
+/* the first i <= j < n with f[j] != 0 (n if none), eight flags at a time */
+static int next_set(const unsigned char *f, int i, int n)
+{
+    while (i + 8 <= n) {
+        uint64_t w;
+        memcpy(&w, f + i, 8);
+        if (w) break;
+        i += 8;
+    }
+    while (i < n && !f[i]) i++;
+    return i;
+}
+
 /* The step's constants of the transport (sl_transport) */
 typedef struct {
     double l, sig, a, h, ih, ct, st, ict, Fr, Fi, u, cc, om, dt, xdL, xdR;
@@ -806,16 +819,22 @@ static double transport_node(const tw_core *c, const double *q, const tr_step *s
     return qarr;
 }
 
-/* The interior nodes i0 <= i < i1 of the transport on the common path (the departure
- * point inside the patch, no entry through an edge): the operations of transport_node in
- * the same order, so bitwise the same values, but without a branch, so that the loop
- * vectorises (the stencil index a clamped conversion, the cases a mask).  Returns the
- * number of nodes that are not on the common path; their qn are then not valid (the
- * caller redoes the range with transport_node).  The stencil index is clamped in double
- * before the conversion, so a NaN or huge departure point (a diverging state) never
- * reaches (int) (undefined behaviour) nor an index outside [0, n - 4]. */
-TW_HOT static int transport_interior(int n, int i0, int i1, const double *restrict x,
-                                     const double *restrict q, double *restrict qn,
+/* The nodes i0 <= i < i1 of the transport on the common path (the departure point
+ * inside the patch, no entry through an edge): the operations of transport_node in the
+ * same order, so bitwise the same values, but without a branch, so that the loop
+ * vectorises (the cases a mask).  The stencil: each node's own index j = (int)sx - 1
+ * clamped to [0, n - 4], as in transport_node, but its values are loaded from the
+ * contiguous q[i + off .. i + off + 4] and the four of them selected by j = i + off or
+ * i + off + 1 (off fixed for the step, sl_transport): a gather of four values per node is
+ * slower than the whole cubic on some x86 cores, and selection keeps the result that of
+ * the node's own stencil.  The caller keeps 0 <= i + off and i + off + 4 < n.
+ * bad[i] = 1 marks a node not on the common path or whose j is neither (its qn is not
+ * valid: the caller redoes it with transport_node); returns their number.  The stencil
+ * index is clamped in double before the conversion, so a NaN or huge departure point
+ * (a diverging state) never reaches (int) (undefined behaviour). */
+TW_HOT static int transport_interior(int n, int i0, int i1, int off,
+                                     const double *restrict x, const double *restrict q,
+                                     double *restrict qn, unsigned char *restrict bad,
                                      const tr_step *sp)
 {
     const tr_step s = *sp;
@@ -824,29 +843,108 @@ TW_HOT static int transport_interior(int n, int i0, int i1, const double *restri
     for (i = i0; i < i1; i++) {
         double xi = x[i], xdp = xi + (s.cc - q[i] * s.om) * s.dt;
         double sx = (xdp + s.a) * s.ih, sc, t, d1, d2, d3, t1, A, qd, qp, Xd, eps, dlt, xf;
-        int j, bad;
+        double c0, c1, c2, c3;
+        const double *p = q + i + off;
+        int j, b, up, ok;
         sc = sx > 1.0 ? sx : 1.0;
         sc = sc < hi ? sc : hi;
         j = (int)sc - 1;             /* = (int)sx - 1 clamped to [0, n - 4] */
+        up = j == i + off + 1;
+        ok = up | (j == i + off);
+        c0 = up ? p[1] : p[0];       /* = q[j .. j + 3] where ok */
+        c1 = up ? p[2] : p[1];
+        c2 = up ? p[3] : p[2];
+        c3 = up ? p[4] : p[3];
         t = sx - j;
         /* cubic4 (Newton's forward differences) at t */
-        d1 = q[j + 1] - q[j];
-        d2 = q[j + 2] - 2.0 * q[j + 1] + q[j];
-        d3 = q[j + 3] - 3.0 * (q[j + 2] - q[j + 1]) - q[j];
+        d1 = c1 - c0;
+        d2 = c2 - 2.0 * c1 + c0;
+        d3 = c3 - 3.0 * (c2 - c1) - c0;
         t1 = t - 1.0;
         A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
-        qd = q[j] + t * (d1 + 0.5 * t1 * A);
+        qd = c0 + t * (d1 + 0.5 * t1 * A);
         qp = (d1 + (t - 0.5) * A + t * t1 * d3 * SIXTH) * s.ih;
         Xd = xdp - s.l;
         eps = s.st * qp * s.ict;
         dlt = -(s.ct * Xd + s.st * qd + s.Fr - (xi - s.l)) * s.ict * (1.0 - eps + eps * eps);
         qn[i] = -s.st * Xd + s.ct * qd + s.Fi + (s.ct * qp - s.st) * dlt;
         xf = xdp + dlt;
-        bad = (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
-              | ((xf < -s.a) & (s.xdR > 0.0));
-        nbad += bad;
+        b = (!ok) | (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
+            | ((xf < -s.a) & (s.xdR > 0.0));
+        bad[i] = (unsigned char)b;
+        nbad += b;
     }
     return nbad;
+}
+
+/* transport_interior with each node's stencil loaded from q[j] (a gather): for the steps
+ * where the nodes' offsets j - i spread over more than two values (a fast-turning caster,
+ * q psidot comparable to c) */
+TW_HOT static int transport_gather(int n, int i0, int i1,
+                                     const double *restrict x, const double *restrict q,
+                                     double *restrict qn, unsigned char *restrict bad,
+                                     const tr_step *sp)
+{
+    const tr_step s = *sp;
+    double hi = n - 3.0;
+    int i, nbad = 0;
+    for (i = i0; i < i1; i++) {
+        double xi = x[i], xdp = xi + (s.cc - q[i] * s.om) * s.dt;
+        double sx = (xdp + s.a) * s.ih, sc, t, d1, d2, d3, t1, A, qd, qp, Xd, eps, dlt, xf;
+        double c0, c1, c2, c3;
+        int j, b;
+        sc = sx > 1.0 ? sx : 1.0;
+        sc = sc < hi ? sc : hi;
+        j = (int)sc - 1;             /* = (int)sx - 1 clamped to [0, n - 4] */
+        c0 = q[j]; c1 = q[j + 1]; c2 = q[j + 2]; c3 = q[j + 3];
+        t = sx - j;
+        /* cubic4 (Newton's forward differences) at t */
+        d1 = c1 - c0;
+        d2 = c2 - 2.0 * c1 + c0;
+        d3 = c3 - 3.0 * (c2 - c1) - c0;
+        t1 = t - 1.0;
+        A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
+        qd = c0 + t * (d1 + 0.5 * t1 * A);
+        qp = (d1 + (t - 0.5) * A + t * t1 * d3 * SIXTH) * s.ih;
+        Xd = xdp - s.l;
+        eps = s.st * qp * s.ict;
+        dlt = -(s.ct * Xd + s.st * qd + s.Fr - (xi - s.l)) * s.ict * (1.0 - eps + eps * eps);
+        qn[i] = -s.st * Xd + s.ct * qd + s.Fi + (s.ct * qp - s.st) * dlt;
+        xf = xdp + dlt;
+        b = (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
+            | ((xf < -s.a) & (s.xdR > 0.0));
+        bad[i] = (unsigned char)b;
+        nbad += b;
+    }
+    return nbad;
+}
+
+/* The nodes i0 <= i < i1: transport_interior where its contiguous stencil fits, then
+ * transport_node for the nodes it marks and those next to the edges.  The step's stencil
+ * offset: node i departs from about i + d, d = c dt / h (the Courant number; the q psidot
+ * part of the speed moves it by much less than a node), so j - i is floor(d) - 1 or,
+ * with d near an integer, its neighbour: off = floor(d - 1/2) - 1 covers both. */
+static void transport_range(const tw_core *c, const double *q, double *qn,
+                            const tr_step *s, int i0, int i1)
+{
+    unsigned char *bad = c->A;   /* work: the relaxation sets A afresh (detect) */
+    int n = c->n, i, off, lo, hi;
+    double d = s->cc * s->dt * s->ih;
+    d = d > n ? n : (d < -n ? -n : d);   /* (NaN: off = 0 below) */
+    off = d == d ? (int)floor(d - 0.5) - 1 : 0;
+    lo = i0 > -off ? i0 : -off;
+    hi = i1 < n - 4 - off ? i1 : n - 4 - off;
+    if (hi <= lo) {
+        lo = hi = i1;
+    } else {
+        int nb = transport_interior(n, lo, hi, off, c->x, q, qn, bad, s);
+        if (nb > 8) nb = transport_gather(n, lo, hi, c->x, q, qn, bad, s);
+        if (nb > 0)
+            for (i = next_set(bad, lo, hi); i < hi; i = next_set(bad, i + 1, hi))
+                qn[i] = transport_node(c, q, s, i);
+    }
+    for (i = i0; i < lo; i++) qn[i] = transport_node(c, q, s, i);
+    for (i = hi; i < i1; i++) qn[i] = transport_node(c, q, s, i);
 }
 
 /* Transport of q over one step along the exact characteristics with u, c, om held at
@@ -858,20 +956,19 @@ TW_HOT static int transport_interior(int n, int i0, int i1, const double *restri
  * The nodes skip0 <= i < skip1 are left out (n, n: none; the edge energy flux's
  * mid-step state needs only the nodes near the edges, tw_step_impl).
  *
- * Speed (issue 25): the nodes more than about a Courant number plus 3 from the edges go
- * through transport_interior (branch-free, vectorised; bitwise the values of
- * transport_node), the others through transport_node; if any interior node is not on
- * the common path (a large Courant number, a state far from the patch), the interior is
- * redone node by node, so the result never depends on the split.  qs (if not NULL)
+ * Speed (issue 25): every node goes through transport_interior (branch-free,
+ * vectorised; bitwise the values of transport_node) and the few it marks (next to an
+ * inflow edge, departure points beyond an edge) are redone by transport_node, so the
+ * result never depends on the split.  qs (if not NULL)
  * receives the patch moments of qn (q_stats, the same sums in the same order). */
 static void sl_transport(const tw_core *c, const double *restrict q, double *restrict qn,
                          double u, double cc, double om, double dt, int skip0, int skip1,
                          tw_qstat *qs)
 {
-    int n = c->n, i, i0, i1, m;
+    int n = c->n, i;
     const double *par = c->par;
     tr_step s;
-    double phr, phi, xdL, xdR, cr;
+    double phr, phi, xdL, xdR;
     s.l = par[TW_L]; s.sig = par[TW_SIG]; s.a = par[TW_A]; s.h = par[TW_H];
     s.u = u; s.cc = cc; s.om = om; s.dt = dt;
     s.ct = cos(om * dt); s.st = sin(om * dt);
@@ -885,22 +982,14 @@ static void sl_transport(const tw_core *c, const double *restrict q, double *res
     xdR = -cc + q[0] * om;
     s.xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (s.l - s.a) * om + xdL * q[n - 1] / s.sig)) * om;
     s.xdR = -cc + (q[0] + 0.5 * dt * (u + (s.l + s.a) * om - xdR * q[0] / s.sig)) * om;
-    /* the margin: nodes whose departure point may lie beyond an edge */
-    cr = fabs(cc) * dt * s.ih;
-    m = cr < 0.25 * n ? (int)cr + 3 : n;
-    i0 = m; i1 = n - m;
-    if (skip0 < n || i1 - i0 < 8) {
-        /* the edge nodes only (edge_flux_mid), or a small mesh: all on the general path */
-        i0 = skip0; i1 = skip1;
-    } else if (transport_interior(n, i0, i1, c->x, q, qn, &s) > 0) {
-        for (i = i0; i < i1; i++) qn[i] = transport_node(c, q, &s, i);
-    }
-    for (i = 0; i < n; i++) {
-        if (i == i0) {
-            i = i1;
-            if (i >= n) break;
-        }
-        qn[i] = transport_node(c, q, &s, i);
+    if (n < 8) {
+        for (i = 0; i < n; i++)
+            if (i < skip0 || i >= skip1) qn[i] = transport_node(c, q, &s, i);
+    } else if (skip0 < skip1) {
+        transport_range(c, q, qn, &s, 0, skip0);   /* the edge nodes (edge_flux_mid) */
+        transport_range(c, q, qn, &s, skip1, n);
+    } else {
+        transport_range(c, q, qn, &s, 0, n);
     }
     if (qs) *qs = q_stats(c, qn);
 }
@@ -1042,19 +1131,6 @@ static int detect(relax_ws *r, double tiny, double *prevbuf)
                           r->sgn, r->A, r->dirty, prev != NULL, tiny, k, ks, b);
     nw += detect_node(r, n - 1, tiny, k, sig, ks, b, prev);
     return nw;
-}
-
-/* the first i0 <= i < n with f[i] != 0 (n if none), eight flags at a time */
-static int next_set(const unsigned char *f, int i, int n)
-{
-    while (i + 8 <= n) {
-        uint64_t w;
-        memcpy(&w, f + i, 8);
-        if (w) break;
-        i += 8;
-    }
-    while (i < n && !f[i]) i++;
-    return i;
 }
 
 /* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
