@@ -575,16 +575,15 @@ static tw_qstat q_stats(const tw_core *c, const double *q)
  * 4th-order one-sided edge derivatives (no-kink value at an inflow edge).  The patch
  * integrals are linear in q (the moments S0, S1 of tw_qstat) and in Dq = u + (l - x)
  * psidot (the moments of the weights, fixed by the mesh), so no loop over the mesh. */
-static tw_rhs moment(const tw_core *c, double psi, double om, const double *q,
-                     const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
-                     double a_hitch_x, double a_hitch_y)
+static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om, const double *q,
+                        const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
+                        double a_hitch_x, double a_hitch_y)
 {
     tw_rhs r;
     const double *par = c->par;
     int n = c->n;
     double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], J = par[TW_J], k = par[TW_K];
     double b = par[TW_B], bt = par[TW_BT], m = par[TW_M], lc = par[TW_LC], h = par[TW_H];
-    double sp = sin(psi), cp = cos(psi);
     double u = v_hitch_x * sp - v_hitch_y * cp, cc = v_hitch_x * cp + v_hitch_y * sp;
     /* inertia moment of the accelerated hitch about A: m l_c (e_psi x a_A), e_psi the
      * caster axis (docs/planar_hitch.md) */
@@ -627,6 +626,15 @@ static tw_rhs moment(const tw_core *c, double psi, double om, const double *q,
     return r;
 }
 
+/* moment at psi (sin and cos of psi here; the step passes those it has, moment_sc) */
+static tw_rhs moment(const tw_core *c, double psi, double om, const double *q,
+                     const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
+                     double a_hitch_x, double a_hitch_y)
+{
+    return moment_sc(c, sin(psi), cos(psi), om, q, qs, v_hitch_x, v_hitch_y, a_hitch_x,
+                     a_hitch_y);
+}
+
 /* E = J_A psidot^2/2 + k/2 int_patch q^2 + k sigma/2 (q_R^2 + q_L^2) */
 static double stored_energy_s(const tw_core *c, double om, const double *q,
                               const tw_qstat *qs)
@@ -643,13 +651,12 @@ double tw_stored_energy(const tw_core *c)
     return stored_energy_s(c, y[1], y + 2, &qs);
 }
 
-static void fill_outputs(double *out, const double *par, int n, double psi, double om,
-                         double omdot, const double *q, double qa, tw_rhs r, double P_visc,
-                         double P_slip, double P_str, double slide_frac, double E,
-                         double a_hitch_x, double a_hitch_y)
+static void fill_outputs_sc(double *out, const double *par, int n, double psi, double sp,
+                            double cp, double om, double omdot, const double *q, double qa,
+                            tw_rhs r, double P_visc, double P_slip, double P_str,
+                            double slide_frac, double E, double a_hitch_x, double a_hitch_y)
 {
     double m = par[TW_M], lc = par[TW_LC];
-    double sp = sin(psi), cp = cos(psi);
     /* force of the hitch on the towed structure, ground frame: m a_G + tyre force */
     out[0] = psi; out[1] = om; out[2] = q[n - 1]; out[3] = q[0];
     out[4] = r.Fy; out[5] = r.Mz;
@@ -658,6 +665,15 @@ static void fill_outputs(double *out, const double *par, int n, double psi, doub
     out[8] = slide_frac;
     out[9] = r.Pt; out[10] = P_visc; out[11] = P_slip; out[12] = r.Pe;
     out[13] = P_str; out[14] = E; out[15] = qa; out[16] = omdot;
+}
+
+static void fill_outputs(double *out, const double *par, int n, double psi, double om,
+                         double omdot, const double *q, double qa, tw_rhs r, double P_visc,
+                         double P_slip, double P_str, double slide_frac, double E,
+                         double a_hitch_x, double a_hitch_y)
+{
+    fill_outputs_sc(out, par, n, psi, sin(psi), cos(psi), om, omdot, q, qa, r, P_visc,
+                    P_slip, P_str, slide_frac, E, a_hitch_x, a_hitch_y);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -919,32 +935,34 @@ TW_HOT static int transport_gather(int n, int i0, int i1,
     return nbad;
 }
 
-/* The nodes i0 <= i < i1: transport_interior where its contiguous stencil fits, then
- * transport_node for the nodes it marks and those next to the edges.  The step's stencil
- * offset: node i departs from about i + d, d = c dt / h (the Courant number; the q psidot
- * part of the speed moves it by much less than a node), so j - i is floor(d) - 1 or,
- * with d near an integer, its neighbour: off = floor(d - 1/2) - 1 covers both. */
+/* The nodes i0 <= i < i1: transport_interior where its contiguous stencil fits,
+ * transport_gather next to the edges (and for all if the offsets spread), then
+ * transport_node for the nodes they mark.  The step's stencil offset: node i departs
+ * from about i + d, d = c dt / h (the Courant number; the q psidot part of the speed moves
+ * it by much less than a node), so j - i is floor(d) - 1 or, with d near an integer, its
+ * neighbour: off = floor(d - 1/2) - 1 covers both. */
 static void transport_range(const tw_core *c, const double *q, double *qn,
                             const tr_step *s, int i0, int i1)
 {
     unsigned char *bad = c->A;   /* work: the relaxation sets A afresh (detect) */
-    int n = c->n, i, off, lo, hi;
+    int n = c->n, i, off, lo, hi, nb = 0;
     double d = s->cc * s->dt * s->ih;
     d = d > n ? n : (d < -n ? -n : d);   /* (NaN: off = 0 below) */
     off = d == d ? (int)floor(d - 0.5) - 1 : 0;
     lo = i0 > -off ? i0 : -off;
     hi = i1 < n - 4 - off ? i1 : n - 4 - off;
-    if (hi <= lo) {
+    if (hi - lo < 4) {
         lo = hi = i1;
+        nb = transport_gather(n, i0, i1, c->x, q, qn, bad, s);
     } else {
-        int nb = transport_interior(n, lo, hi, off, c->x, q, qn, bad, s);
+        nb = transport_interior(n, lo, hi, off, c->x, q, qn, bad, s);
         if (nb > 8) nb = transport_gather(n, lo, hi, c->x, q, qn, bad, s);
-        if (nb > 0)
-            for (i = next_set(bad, lo, hi); i < hi; i = next_set(bad, i + 1, hi))
-                qn[i] = transport_node(c, q, s, i);
+        if (lo > i0) nb += transport_gather(n, i0, lo, c->x, q, qn, bad, s);
+        if (i1 > hi) nb += transport_gather(n, hi, i1, c->x, q, qn, bad, s);
     }
-    for (i = i0; i < lo; i++) qn[i] = transport_node(c, q, s, i);
-    for (i = hi; i < i1; i++) qn[i] = transport_node(c, q, s, i);
+    if (nb > 0)
+        for (i = next_set(bad, i0, i1); i < i1; i = next_set(bad, i + 1, i1))
+            qn[i] = transport_node(c, q, s, i);
 }
 
 /* Transport of q over one step along the exact characteristics with u, c, om held at
@@ -1397,7 +1415,7 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
 /* Sliding relaxation after a step (if enabled), then the per-step outputs. */
 static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
                             double a_hitch_x, double a_hitch_y,
-                            double dt, tw_qstat qs)
+                            double dt, tw_qstat qs, double sp, double cp)
 {
     int n = c->n, j, nsub = 0, jumped = 0;
     double *y = c->st + TW_ST_Y, *q = y + 2, *S = y + 2 + n, *acc = c->st + TW_ST_ACC;
@@ -1406,7 +1424,7 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
     tw_rhs r;
     if (c->sliding) {
         relax_ws ws;
-        double sp = sin(y[0]), cp = cos(y[0]), u = v_hitch_x * sp - v_hitch_y * cp;
+        double u = v_hitch_x * sp - v_hitch_y * cp;
         double l = c->par[TW_L], om = y[1], *restrict Dq = c->Dq;
         const double *restrict x = c->x;
         for (j = 0; j < n; j++) Dq[j] = u + (l - x[j]) * om;
@@ -1441,7 +1459,7 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
             qs.S0 = S0; qs.S1 = S1; qs.S2 = S2; qs.qa = qa;
             sf /= 2.0 * c->par[TW_A];
         }
-        r = moment(c, y[0], y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+        r = moment_sc(c, sp, cp, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
     }
     /* cache for the next step: right-hand side at the state after the step */
     cache[0] = 1.0; cache[1] = v_hitch_x; cache[2] = v_hitch_y; cache[3] = a_hitch_y;
@@ -1449,7 +1467,7 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt;
     cache[8] = r.Pv; cache[9] = r.Pe;
     /* not jumped: no flag set, sf = 0 (as the sum over no node divided by 2a) */
-    fill_outputs(c->st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, q, qs.qa, r,
+    fill_outputs_sc(c->st + TW_ST_OUT, c->par, n, y[0], sp, cp, y[1], r.omdot, q, qs.qa, r,
                  r.Pv + Wjv / dt, Wsl / dt, dEs / dt, sf, stored_energy_s(c, y[1], q, &qs),
                  a_hitch_x, a_hitch_y);
     return nsub;
@@ -1490,10 +1508,11 @@ static double edge_flux_mid(tw_core *c, const double *q, double psi, double om, 
 int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
                  double a_hitch_y, double dt)
 {
-    int n = c->n, j, ps;
+    int n = c->n, ps;
     double *y = c->st + TW_ST_Y, *q = y + 2, *acc = c->st + TW_ST_ACC, *cache = c->cache;
     const double *cf = c->cf;
     double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, psim, omm, a1 = 0.0, Pem;
+    double spn, cpn;
     tw_rhs r;
     tw_qstat qs;
     if (cache[0] == 1.0 && cache[1] == v_hitch_x && cache[2] == v_hitch_y
@@ -1524,16 +1543,18 @@ int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_
     Pem = edge_flux_mid(c, q, psi, om, a0, psip, omp, a1, v_hitch_x, v_hitch_y, a_hitch_x,
                         a_hitch_y, dt);
     y[0] = psip; y[1] = omp;
-    for (j = 0; j < n; j++) q[j] = c->qn[j];
-    /* qs: the stats of qn = q */
-    r = moment(c, y[0], y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+    memcpy(q, c->qn, (size_t)n * sizeof *q);
+    /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
+     * moment, the relaxation's Dq, the moment after a jump and the outputs) */
+    spn = sin(y[0]); cpn = cos(y[0]);
+    r = moment_sc(c, spn, cpn, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
     cache[0] = 2.0;
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt; cache[8] = r.Pv;
     cache[9] = r.Pe;
     acc[0] += 0.5 * dt * (Pt0 + r.Pt);
     acc[1] += 0.5 * dt * (Pv0 + r.Pv);
     acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson: edge_flux_mid */
-    return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs);
+    return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs, spn, cpn);
 }
 
 static int finite_state(const tw_core *c)
