@@ -1157,44 +1157,55 @@ static int detect(relax_ws *r, double tiny, double *prevbuf)
 static void solve_run(relax_ws *r, int r0, int r1)
 {
     int n = r->n, i;
-    double *q = r->q, *di = r->di, *rr = r->rr;
-    const double *W = r->W, *par = r->par;
+    double *restrict q = r->q, *restrict di = r->di, *restrict rr = r->rr;
+    double *restrict q0 = r->q0;
+    const double *restrict W = r->W, *restrict sgn = r->sgn, *restrict pd = r->pd;
+    const double *restrict Dq = r->Dq, *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
-    double ks = k * sig * sig / h, ip = 0.0;
-    for (i = r0; i <= r1; i++) r->q0[i] = q[i];
+    double ks = k * sig * sig / h, ip = 0.0, rp = 0.0, qn;
+    /* The elimination and the back substitution are recurrences: the previous row's
+     * value is carried in a register (rp, qn), not reloaded from the array just stored
+     * (a store-to-load forwarding on the critical path each row); same operations. */
+    for (i = r0; i <= r1; i++) q0[i] = q[i];
     for (i = r0; i <= r1; i++) {
-        double rhs_i = W[i] * (r->sgn[i] * r->pd[i] - b * r->Dq[i]);
+        double rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i]);
         if (i == r0 && i > 0) rhs_i += ks * q[i - 1];
         if (i == r1 && i < n - 1) rhs_i += ks * q[i + 1];
-        if (i > r0) rhs_i += ks * ip * rr[i - 1];   /* row i - (-ks / pivot) row i-1 */
+        if (i > r0) rhs_i += ks * ip * rp;   /* row i - (-ks / pivot) row i-1 */
         ip = inv_pivot(r, r0, i, ip, ks);
         di[i] = ip;
-        rr[i] = rhs_i;
+        rr[i] = rp = rhs_i;
     }
-    q[r1] = rr[r1] * di[r1];
-    for (i = r1 - 1; i >= r0; i--) q[i] = (rr[i] + ks * q[i + 1]) * di[i];
+    q[r1] = qn = rr[r1] * di[r1];
+    for (i = r1 - 1; i >= r0; i--) q[i] = qn = (rr[i] + ks * qn) * di[i];
 }
 
 /* Energies of the accepted solve of run r0..r1: W_slip, W_jumpvisc, dE_string */
 static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, double *dEs)
 {
     int n = r->n, i;
-    const double *q = r->q, *q0 = r->q0, *W = r->W, *par = r->par;
+    const double *restrict q = r->q, *restrict q0 = r->q0, *restrict W = r->W;
+    const double *restrict pd = r->pd, *restrict Dq = r->Dq, *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
     double ks = k * sig * sig / h;
     double sw = 0.0, sd = 0.0, qh = 0.0, tq = 0.0, des = 0.0, dprev = 0.0, e;
-    for (i = r0; i <= r1; i++) {
-        double dli = q0[i] - q[i];
-        sw += W[i] * r->pd[i] * fabs(dli);
-        sd -= W[i] * b * r->Dq[i] * dli;
+    double dl0 = q0[r0] - q[r0];
+    /* node r0 (no left difference inside the run), then the rest, in the same order */
+    sw += W[r0] * pd[r0] * fabs(dl0);
+    sd -= W[r0] * b * Dq[r0] * dl0;
+    qh += W[r0] * dl0 * dl0;
+    e = dl0 - dprev;
+    tq += e * e;
+    dprev = dl0;
+    for (i = r0 + 1; i <= r1; i++) {
+        double dli = q0[i] - q[i], a1 = q[i] - q[i - 1], a0 = q0[i] - q0[i - 1];
+        sw += W[i] * pd[i] * fabs(dli);
+        sd -= W[i] * b * Dq[i] * dli;
         qh += W[i] * dli * dli;
         e = dli - dprev;
         tq += e * e;
         dprev = dli;
-        if (i > r0) {
-            double a1 = q[i] - q[i - 1], a0 = q0[i] - q0[i - 1];
-            des += a1 * a1 - a0 * a0;
-        }
+        des += a1 * a1 - a0 * a0;
     }
     if (r1 < n - 1) {
         double a1 = q[r1 + 1] - q[r1], a0 = q[r1 + 1] - q0[r1];
@@ -1267,8 +1278,9 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
         j = nx;
     }
     if (cur > r1) {
-        q[cur] = rr[cur] * di[cur];
-        for (jj = cur - 1; jj >= r0; jj--) q[jj] = (rr[jj] + ks * q[jj + 1]) * di[jj];
+        double qn;   /* carried in a register, as in solve_run */
+        q[cur] = qn = rr[cur] * di[cur];
+        for (jj = cur - 1; jj >= r0; jj--) q[jj] = qn = (rr[jj] + ks * qn) * di[jj];
     }
     return cur;
 }
