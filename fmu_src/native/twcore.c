@@ -957,8 +957,10 @@ static void transport_range(const tw_core *c, const double *q, double *qn,
     } else {
         nb = transport_interior(n, lo, hi, off, c->x, q, qn, bad, s);
         if (nb > 8) nb = transport_gather(n, lo, hi, c->x, q, qn, bad, s);
-        if (lo > i0) nb += transport_gather(n, i0, lo, c->x, q, qn, bad, s);
-        if (i1 > hi) nb += transport_gather(n, hi, i1, c->x, q, qn, bad, s);
+        /* the few nodes next to the edges: one by one (a vector loop's set-up costs more) */
+        for (i = i0; i < lo; i++) qn[i] = transport_node(c, q, s, i);
+        for (i = hi; i < i1; i++) qn[i] = transport_node(c, q, s, i);
+        i1 = hi; i0 = lo;
     }
     if (nb > 0)
         for (i = next_set(bad, i0, i1); i < i1; i = next_set(bad, i + 1, i1))
