@@ -1155,8 +1155,9 @@ static int detect(relax_ws *r, double tiny, double *prevbuf)
 
 /* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
  * r0..r1 with its sticking neighbours fixed and the tails' no-kink terms at R, L; di
- * keeps the inverse pivots and rr the eliminated right-hand side (grow_right). */
-static void solve_run(relax_ws *r, int r0, int r1)
+ * keeps the inverse pivots and rr the eliminated right-hand side (grow_right).  Returns 1
+ * if a node of the run moved against its friction force (sgn). */
+static int solve_run(relax_ws *r, int r0, int r1)
 {
     int n = r->n, i;
     double *restrict q = r->q, *restrict di = r->di, *restrict rr = r->rr;
@@ -1165,6 +1166,7 @@ static void solve_run(relax_ws *r, int r0, int r1)
     const double *restrict Dq = r->Dq, *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
     double ks = k * sig * sig / h, ip = 0.0, rp = 0.0, qn;
+    int bad;
     /* The elimination and the back substitution are recurrences: the previous row's
      * value is carried in a register (rp, qn), not reloaded from the array just stored
      * (a store-to-load forwarding on the critical path each row); same operations. */
@@ -1179,7 +1181,12 @@ static void solve_run(relax_ws *r, int r0, int r1)
         rr[i] = rp = rhs_i;
     }
     q[r1] = qn = rr[r1] * di[r1];
-    for (i = r1 - 1; i >= r0; i--) q[i] = qn = (rr[i] + ks * qn) * di[i];
+    bad = (q0[r1] - qn) * sgn[r1] < 0.0;
+    for (i = r1 - 1; i >= r0; i--) {
+        q[i] = qn = (rr[i] + ks * qn) * di[i];
+        bad |= (q0[i] - qn) * sgn[i] < 0.0;
+    }
+    return bad;
 }
 
 /* Energies of the accepted solve of run r0..r1: W_slip, W_jumpvisc, dE_string */
@@ -1322,10 +1329,8 @@ static int relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, do
                 int bad = 0, grown = 0;
                 for (jj = r0; jj <= r1; jj++) r->dirty[jj] = 0;
                 if (!skip_solve) {
-                    solve_run(r, r0, r1);
+                    bad = solve_run(r, r0, r1);
                     nsolve++;
-                    for (jj = r0; jj <= r1; jj++)
-                        if ((r->q0[jj] - q[jj]) * r->sgn[jj] < 0.0) bad = 1;
                 }
                 if (bad) {
                     /* nodes that would move against their friction force stick; the
