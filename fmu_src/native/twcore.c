@@ -1006,8 +1006,9 @@ static void sl_transport(const tw_core *c, const double *restrict q, double *res
         for (i = 0; i < n; i++)
             if (i < skip0 || i >= skip1) qn[i] = transport_node(c, q, &s, i);
     } else if (skip0 < skip1) {
-        transport_range(c, q, qn, &s, 0, skip0);   /* the edge nodes (edge_flux_mid) */
-        transport_range(c, q, qn, &s, skip1, n);
+        /* the edge nodes (edge_flux_mid): too few for a vector loop */
+        for (i = 0; i < skip0; i++) qn[i] = transport_node(c, q, &s, i);
+        for (i = skip1; i < n; i++) qn[i] = transport_node(c, q, &s, i);
     } else {
         transport_range(c, q, qn, &s, 0, n);
     }
