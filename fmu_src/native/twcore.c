@@ -1002,7 +1002,12 @@ static void sl_transport(const tw_core *c, const double *restrict q, double *res
     xdR = -cc + q[0] * om;
     s.xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (s.l - s.a) * om + xdL * q[n - 1] / s.sig)) * om;
     s.xdR = -cc + (q[0] + 0.5 * dt * (u + (s.l + s.a) * om - xdR * q[0] / s.sig)) * om;
+#ifdef TW_REFERENCE_PATHS
+    /* a test build (tests/test_kernel_paths.py): every node on the general path */
+    if (1) {
+#else
     if (n < 8) {
+#endif
         for (i = 0; i < n; i++)
             if (i < skip0 || i >= skip1) qn[i] = transport_node(c, q, &s, i);
     } else if (skip0 < skip1) {
@@ -1147,6 +1152,12 @@ static int detect(relax_ws *r, double tiny, double *prevbuf)
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
     double ks = k * sig * sig / h;
     double *prev = r->prev ? prevbuf : NULL;
+#ifdef TW_REFERENCE_PATHS
+    /* a test build (tests/test_kernel_paths.py): every node through detect_node */
+    int i;
+    for (i = 0, nw = 0; i < n; i++) nw += detect_node(r, i, tiny, k, sig, ks, b, prev);
+    return nw;
+#endif
     nw = detect_node(r, 0, tiny, k, sig, ks, b, prev);
     nw += detect_interior(n, r->q, r->Dq, r->W, r->iW, r->pcr, r->pd, r->S, prevbuf,
                           r->sgn, r->A, r->dirty, prev != NULL, tiny, k, ks, b);
