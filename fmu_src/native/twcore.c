@@ -46,6 +46,9 @@ struct tw_core {
     int n;
     int sliding;
     int kinetic;                  /* sliding rule: 0 the paper's, 1 kinetic (slide_limit) */
+    int splitting;                /* TW_SPLIT_LIE (0, calloc) or TW_SPLIT_STRANG */
+    double carry[3];              /* Strang: W_slip, W_jumpvisc, dE_string of the step's
+                                   * relaxation for the second half's outputs */
     double par[TW_NPAR];
     double pscale;
     int passes, maxit;
@@ -1446,14 +1449,14 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
 /* Sliding relaxation after a step (if enabled), then the per-step outputs. */
 static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
                             double a_hitch_x, double a_hitch_y,
-                            double dt, tw_qstat qs, double sp, double cp)
+                            double dt, tw_qstat qs, double sp, double cp, int part)
 {
     int n = c->n, j, nsub = 0, jumped = 0;
     double *y = c->st + TW_ST_Y, *q = y + 2, *S = y + 2 + n, *acc = c->st + TW_ST_ACC;
     double Wsl = 0.0, Wjv = 0.0, dEs = 0.0, sf = 0.0;
     double *cache = c->cache;
     tw_rhs r;
-    if (c->sliding) {
+    if (c->sliding && part != 2) {
         relax_ws ws;
         double u = v_hitch_x * sp - v_hitch_y * cp;
         double l = c->par[TW_L], om = y[1], *restrict Dq = c->Dq;
@@ -1498,6 +1501,18 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt;
     cache[8] = r.Pv; cache[9] = r.Pe;
     /* not jumped: no flag set, sf = 0 (as the sum over no node divided by 2a) */
+    if (part == 1) {
+        /* Strang, first half: the relaxation's works go to the step's outputs */
+        c->carry[0] = Wsl; c->carry[1] = Wjv; c->carry[2] = dEs;
+    } else if (part == 2) {
+        /* Strang, second half (no relaxation): the step's works over the whole step,
+         * the sliding fraction of the step's relaxation */
+        Wsl = c->carry[0]; Wjv = c->carry[1]; dEs = c->carry[2];
+        dt *= 2.0;
+        for (j = 0; j < n; j++)
+            if (S[j] != 0.0) sf += c->W[j];
+        sf /= 2.0 * c->par[TW_A];
+    }
     fill_outputs_sc(c->st + TW_ST_OUT, c->par, n, y[0], sp, cp, y[1], r.omdot, q, qs.qa, r,
                  r.Pv + Wjv / dt, Wsl / dt, dEs / dt, sf, stored_energy_s(c, y[1], q, &qs),
                  a_hitch_x, a_hitch_y);
@@ -1536,8 +1551,8 @@ static double edge_flux_mid(tw_core *c, const double *q, double psi, double om, 
 /* One step of the fast scheme: semi-Lagrangian transport of q along the exact
  * (mid-step frozen) characteristics, a Hermite predictor-corrector step of the
  * rigid-body ODE (1'), trapezoidal energy accumulators, then the direct relaxation. */
-int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
-                 double a_hitch_y, double dt)
+static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                     double a_hitch_y, double dt, int part)
 {
     int n = c->n, ps;
     double *y = c->st + TW_ST_Y, *q = y + 2, *acc = c->st + TW_ST_ACC, *cache = c->cache;
@@ -1585,8 +1600,36 @@ int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_
     acc[0] += 0.5 * dt * (Pt0 + r.Pt);
     acc[1] += 0.5 * dt * (Pv0 + r.Pv);
     acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson: edge_flux_mid */
-    return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs, spn, cpn);
+    return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs, spn, cpn,
+                            part);
 }
+
+/* One step of the fast scheme.  TW_SPLIT_LIE (the default): the transport and rigid-body
+ * step over dt, then the relaxation (a first-order splitting).  TW_SPLIT_STRANG: half a
+ * step, the relaxation, half a step (the relaxation at mid-step, Strang's symmetric
+ * splitting; two transports per step; docs/nonlinear_model.md, "the splitting"). */
+int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                 double a_hitch_y, double dt)
+{
+    int ns;
+    if (c->splitting != TW_SPLIT_STRANG || !c->sliding)
+        return fast_step(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, 0);
+    ns = fast_step(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, 0.5 * dt, 1);
+    return ns + fast_step(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, 0.5 * dt, 2);
+}
+
+int tw_set_splitting(tw_core *c, int splitting)
+{
+    if (splitting != TW_SPLIT_LIE && splitting != TW_SPLIT_STRANG) {
+        snprintf(c->msg, TW_MSG, "splitting = %d is not valid: 0 (Lie, the default) or 1 "
+                 "(Strang)", splitting);
+        return TW_ERROR;
+    }
+    c->splitting = splitting;
+    return TW_OK;
+}
+
+int tw_splitting(const tw_core *c) { return c->splitting; }
 
 static int finite_state(const tw_core *c)
 {

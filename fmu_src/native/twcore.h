@@ -176,6 +176,14 @@ TW_API int tw_set_step_rule(tw_core *c, double cfl, double dt_max);
 /* Apply the rule for speed v now; returns 1 if dt changed (grid restarted), else 0. */
 TW_API int tw_follow_speed(tw_core *c, double speed);
 
+/* The splitting of the relaxation against the transport and rigid-body step:
+ * TW_SPLIT_LIE (the default: relaxation after the step) or TW_SPLIT_STRANG (half step,
+ * relaxation, half step).  A solver option, not part of the state; TW_ERROR (message) on
+ * another value. */
+#define TW_SPLIT_LIE 0
+#define TW_SPLIT_STRANG 1
+TW_API int tw_set_splitting(tw_core *c, int splitting);
+TW_API int tw_splitting(const tw_core *c);
 /* One fast step of size dt with inputs held; returns the relaxation solves. Does not
  * touch the step counter (the caller's bookkeeping, see tw_grid_step). */
 TW_API int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
