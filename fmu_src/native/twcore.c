@@ -854,7 +854,7 @@ static double transport_node(const tw_core *c, const double *q, const tr_step *s
  * (a diverging state) never reaches (int) (undefined behaviour). */
 TW_HOT static int transport_interior(int n, int i0, int i1, int off,
                                      const double *restrict x, const double *restrict q,
-                                     double *restrict qn, unsigned char *restrict bad,
+                                     double *restrict qn, double *restrict bad,
                                      const tr_step *sp)
 {
     const tr_step s = *sp;
@@ -891,7 +891,7 @@ TW_HOT static int transport_interior(int n, int i0, int i1, int off,
         xf = xdp + dlt;
         b = (!ok) | (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
             | ((xf < -s.a) & (s.xdR > 0.0));
-        bad[i] = (unsigned char)b;
+        bad[i] = b;
         nbad += b;
     }
     return nbad;
@@ -902,7 +902,7 @@ TW_HOT static int transport_interior(int n, int i0, int i1, int off,
  * q psidot comparable to c) */
 TW_HOT static int transport_gather(int n, int i0, int i1,
                                      const double *restrict x, const double *restrict q,
-                                     double *restrict qn, unsigned char *restrict bad,
+                                     double *restrict qn, double *restrict bad,
                                      const tr_step *sp)
 {
     const tr_step s = *sp;
@@ -933,7 +933,7 @@ TW_HOT static int transport_gather(int n, int i0, int i1,
         xf = xdp + dlt;
         b = (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
             | ((xf < -s.a) & (s.xdR > 0.0));
-        bad[i] = (unsigned char)b;
+        bad[i] = b;
         nbad += b;
     }
     return nbad;
@@ -948,7 +948,10 @@ TW_HOT static int transport_gather(int n, int i0, int i1,
 static void transport_range(const tw_core *c, const double *q, double *qn,
                             const tr_step *s, int i0, int i1)
 {
-    unsigned char *bad = c->A;   /* work: the relaxation sets A afresh (detect) */
+    /* work: the marks as doubles (one per double lane: byte marks made the vector loop
+     * 32 nodes wide, most of a short mesh then in its remainder loops); sgn is set
+     * afresh by the relaxation (detect) */
+    double *bad = c->sgn;
     int n = c->n, i, off, lo, hi, nb = 0;
     double d = s->cc * s->dt * s->ih;
     d = d > n ? n : (d < -n ? -n : d);   /* (NaN: off = 0 below) */
@@ -967,8 +970,11 @@ static void transport_range(const tw_core *c, const double *q, double *qn,
         i1 = hi; i0 = lo;
     }
     if (nb > 0)
-        for (i = next_set(bad, i0, i1); i < i1; i = next_set(bad, i + 1, i1))
-            qn[i] = transport_node(c, q, s, i);
+        for (i = i1 - 1; i >= i0 && nb > 0; i--)   /* the marks lie mostly at L: from there */
+            if (bad[i] != 0.0) {
+                qn[i] = transport_node(c, q, s, i);
+                nb--;
+            }
 }
 
 /* Transport of q over one step along the exact characteristics with u, c, om held at
