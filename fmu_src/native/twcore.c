@@ -839,13 +839,51 @@ static double transport_node(const tw_core *c, const double *q, const tr_step *s
     return qarr;
 }
 
+/* The common part of transport_interior and transport_gather (inlined in their loops):
+ * node i's departure point xdp and its cubic through the stencil values c0..c3 from q[j]
+ * (sx the departure point in mesh units), the departure correction, the arrival value
+ * into *qn; returns 1 if the node is not on the common path (departure point outside
+ * the patch, entry through an inflow edge). */
+static inline int arrival(const tr_step *restrict sp, double xi, double xdp, double sx,
+                          int j, double c0, double c1, double c2, double c3,
+                          double *restrict qn)
+{
+    const tr_step s = *sp;
+    double t = sx - j, d1, d2, d3, t1, A, qd, qp, Xd, eps, dlt, xf;
+    /* cubic4 (Newton's forward differences) at t */
+    d1 = c1 - c0;
+    d2 = c2 - 2.0 * c1 + c0;
+    d3 = c3 - 3.0 * (c2 - c1) - c0;
+    t1 = t - 1.0;
+    A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
+    qd = c0 + t * (d1 + 0.5 * t1 * A);
+    qp = (d1 + (t - 0.5) * A + t * t1 * d3 * SIXTH) * s.ih;
+    Xd = xdp - s.l;
+    eps = s.st * qp * s.ict;
+    dlt = -(s.ct * Xd + s.st * qd + s.Fr - (xi - s.l)) * s.ict * (1.0 - eps + eps * eps);
+    *qn = -s.st * Xd + s.ct * qd + s.Fi + (s.ct * qp - s.st) * dlt;
+    xf = xdp + dlt;
+    return (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
+           | ((xf < -s.a) & (s.xdR > 0.0));
+}
+
+/* the stencil index of a node, (int)sx - 1 clamped to [0, n - 4] (hi = n - 3), clamped
+ * in double before the conversion: a NaN or huge departure point (a diverging state)
+ * never reaches (int) (undefined behaviour) */
+static inline int stencil_index(double sx, double hi)
+{
+    double sc = sx > 1.0 ? sx : 1.0;
+    sc = sc < hi ? sc : hi;
+    return (int)sc - 1;
+}
+
 /* The nodes i0 <= i < i1 of the transport on the common path (the departure point
  * inside the patch, no entry through an edge): the operations of transport_node in the
  * same order, so bitwise the same values, but without a branch, so that the loop
  * vectorises (the cases a mask).  The stencil: each node's own index j = (int)sx - 1
  * clamped to [0, n - 4], as in transport_node, but its values are loaded from the
  * contiguous q[i + off .. i + off + 4] and the four of them selected by j = i + off or
- * i + off + 1 (off fixed for the step, sl_transport): a gather of four values per node is
+ * i + off + 1 (off fixed for the step, transport_range): a gather of four values per node is
  * slower than the whole cubic on some x86 cores, and selection keeps the result that of
  * the node's own stencil.  The caller keeps 0 <= i + off and i + off + 4 < n.
  * bad[i] = 1 marks a node not on the common path or whose j is neither (its qn is not
@@ -857,40 +895,16 @@ TW_HOT static int transport_interior(int n, int i0, int i1, int off,
                                      double *restrict qn, double *restrict bad,
                                      const tr_step *sp)
 {
-    const tr_step s = *sp;
     double hi = n - 3.0;
     int i, nbad = 0;
     for (i = i0; i < i1; i++) {
-        double xi = x[i], xdp = xi + (s.cc - q[i] * s.om) * s.dt;
-        double sx = (xdp + s.a) * s.ih, sc, t, d1, d2, d3, t1, A, qd, qp, Xd, eps, dlt, xf;
-        double c0, c1, c2, c3;
+        double xi = x[i], xdp = xi + (sp->cc - q[i] * sp->om) * sp->dt;
+        double sx = (xdp + sp->a) * sp->ih;
         const double *p = q + i + off;
-        int j, b, up, ok;
-        sc = sx > 1.0 ? sx : 1.0;
-        sc = sc < hi ? sc : hi;
-        j = (int)sc - 1;             /* = (int)sx - 1 clamped to [0, n - 4] */
-        up = j == i + off + 1;
-        ok = up | (j == i + off);
-        c0 = up ? p[1] : p[0];       /* = q[j .. j + 3] where ok */
-        c1 = up ? p[2] : p[1];
-        c2 = up ? p[3] : p[2];
-        c3 = up ? p[4] : p[3];
-        t = sx - j;
-        /* cubic4 (Newton's forward differences) at t */
-        d1 = c1 - c0;
-        d2 = c2 - 2.0 * c1 + c0;
-        d3 = c3 - 3.0 * (c2 - c1) - c0;
-        t1 = t - 1.0;
-        A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
-        qd = c0 + t * (d1 + 0.5 * t1 * A);
-        qp = (d1 + (t - 0.5) * A + t * t1 * d3 * SIXTH) * s.ih;
-        Xd = xdp - s.l;
-        eps = s.st * qp * s.ict;
-        dlt = -(s.ct * Xd + s.st * qd + s.Fr - (xi - s.l)) * s.ict * (1.0 - eps + eps * eps);
-        qn[i] = -s.st * Xd + s.ct * qd + s.Fi + (s.ct * qp - s.st) * dlt;
-        xf = xdp + dlt;
-        b = (!ok) | (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
-            | ((xf < -s.a) & (s.xdR > 0.0));
+        int j = stencil_index(sx, hi), up = j == i + off + 1, ok = up | (j == i + off), b;
+        /* c = q[j .. j + 3] where ok */
+        b = arrival(sp, xi, xdp, sx, j, up ? p[1] : p[0], up ? p[2] : p[1],
+                    up ? p[3] : p[2], up ? p[4] : p[3], qn + i) | !ok;
         bad[i] = b;
         nbad += b;
     }
@@ -900,39 +914,17 @@ TW_HOT static int transport_interior(int n, int i0, int i1, int off,
 /* transport_interior with each node's stencil loaded from q[j] (a gather): for the steps
  * where the nodes' offsets j - i spread over more than two values (a fast-turning caster,
  * q psidot comparable to c) */
-TW_HOT static int transport_gather(int n, int i0, int i1,
-                                     const double *restrict x, const double *restrict q,
-                                     double *restrict qn, double *restrict bad,
-                                     const tr_step *sp)
+TW_HOT static int transport_gather(int n, int i0, int i1, const double *restrict x,
+                                   const double *restrict q, double *restrict qn,
+                                   double *restrict bad, const tr_step *sp)
 {
-    const tr_step s = *sp;
     double hi = n - 3.0;
     int i, nbad = 0;
     for (i = i0; i < i1; i++) {
-        double xi = x[i], xdp = xi + (s.cc - q[i] * s.om) * s.dt;
-        double sx = (xdp + s.a) * s.ih, sc, t, d1, d2, d3, t1, A, qd, qp, Xd, eps, dlt, xf;
-        double c0, c1, c2, c3;
-        int j, b;
-        sc = sx > 1.0 ? sx : 1.0;
-        sc = sc < hi ? sc : hi;
-        j = (int)sc - 1;             /* = (int)sx - 1 clamped to [0, n - 4] */
-        c0 = q[j]; c1 = q[j + 1]; c2 = q[j + 2]; c3 = q[j + 3];
-        t = sx - j;
-        /* cubic4 (Newton's forward differences) at t */
-        d1 = c1 - c0;
-        d2 = c2 - 2.0 * c1 + c0;
-        d3 = c3 - 3.0 * (c2 - c1) - c0;
-        t1 = t - 1.0;
-        A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
-        qd = c0 + t * (d1 + 0.5 * t1 * A);
-        qp = (d1 + (t - 0.5) * A + t * t1 * d3 * SIXTH) * s.ih;
-        Xd = xdp - s.l;
-        eps = s.st * qp * s.ict;
-        dlt = -(s.ct * Xd + s.st * qd + s.Fr - (xi - s.l)) * s.ict * (1.0 - eps + eps * eps);
-        qn[i] = -s.st * Xd + s.ct * qd + s.Fi + (s.ct * qp - s.st) * dlt;
-        xf = xdp + dlt;
-        b = (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
-            | ((xf < -s.a) & (s.xdR > 0.0));
+        double xi = x[i], xdp = xi + (sp->cc - q[i] * sp->om) * sp->dt;
+        double sx = (xdp + sp->a) * sp->ih;
+        int j = stencil_index(sx, hi);
+        int b = arrival(sp, xi, xdp, sx, j, q[j], q[j + 1], q[j + 2], q[j + 3], qn + i);
         bad[i] = b;
         nbad += b;
     }
