@@ -1212,16 +1212,11 @@ static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, do
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
     double ks = k * sig * sig / h;
     double sw = 0.0, sd = 0.0, qh = 0.0, tq = 0.0, des = 0.0, dprev = 0.0, e;
-    double dl0 = q0[r0] - q[r0];
-    /* node r0 (no left difference inside the run), then the rest, in the same order */
-    sw += W[r0] * pd[r0] * fabs(dl0);
-    sd -= W[r0] * b * Dq[r0] * dl0;
-    qh += W[r0] * dl0 * dl0;
-    e = dl0 - dprev;
-    tq += e * e;
-    dprev = dl0;
-    for (i = r0 + 1; i <= r1; i++) {
-        double dli = q0[i] - q[i], a1 = q[i] - q[i - 1], a0 = q0[i] - q0[i - 1];
+    double qp = q[r0], q0p = q0[r0];
+    /* the differences to the node before carried in registers; at i = r0 they are exact
+     * zeros (x - x), so the first node adds +0 to des, as the loop that skipped it */
+    for (i = r0; i <= r1; i++) {
+        double dli = q0[i] - q[i], a1 = q[i] - qp, a0 = q0[i] - q0p;
         sw += W[i] * pd[i] * fabs(dli);
         sd -= W[i] * b * Dq[i] * dli;
         qh += W[i] * dli * dli;
@@ -1229,6 +1224,8 @@ static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, do
         tq += e * e;
         dprev = dli;
         des += a1 * a1 - a0 * a0;
+        qp = q[i];
+        q0p = q0[i];
     }
     if (r1 < n - 1) {
         double a1 = q[r1 + 1] - q[r1], a0 = q[r1 + 1] - q0[r1];
