@@ -16,7 +16,7 @@ dt = dt0 / r, r = 1, 2, 4, ... (the splitting's error is one in dt; the mesh's e
 the same for both and is left out).  The reference: Richardson extrapolation (first
 order, the observed order of Lie) of the two finest Lie runs, its uncertainty the
 difference to the extrapolation of the two next finer (printed).  Cost: wall time of the
-run (best of 2, this machine, in this run), relative to Lie at r = 1.
+run (best of REPS = 5, this machine, in this run), relative to Lie at r = 1.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from towedwheel.scenarios.envelope import POINTS, _params
 
 binding.lib.tw_set_splitting.argtypes = [ctypes.c_void_p, ctypes.c_int]
 binding.lib.tw_set_splitting.restype = ctypes.c_int
+REPS = 5   # wall time: best of REPS runs
 IP = OUTPUT_NAMES.index("psi")
 ISL = OUTPUT_NAMES.index("P_slip")
 
@@ -46,7 +47,7 @@ ISL = OUTPUT_NAMES.index("P_slip")
 def run(name: str, dt: float, strang: bool, n: int = 150):
     pt, p = POINTS[name], _params(name)
     best = 1e30
-    for _ in range(2):
+    for _ in range(REPS):
         f = make_solver(p, SolverOptions(n=n, dt=dt), psi0=pt.psi0, psidot0=pt.psidot0)
         assert binding.lib.tw_set_splitting(f._core._h, 1 if strang else 0) == 0
         k = int(round(pt.t_end / f.dt))
@@ -63,6 +64,7 @@ def study(name: str, levels: int):
     p = _params(name)
     dt0 = make_solver(p, SolverOptions(n=150)).dt
     rs = [2 ** i for i in range(levels)]
+    run(name, dt0, False)   # warm-up (the first run of a set pays one-time costs)
     res = {(s, r): run(name, dt0 / r, s) for s in (False, True) for r in rs}
     # reference: Richardson (order 1) of the two finest Lie runs; uncertainty from the
     # next pair
