@@ -41,14 +41,14 @@ def omega_damping(p) -> tuple[float, float]:
 
 
 def rule_dt(p, opts, v: float, n: int | None = None) -> float:
-    """min(dt_max, T_n/120, T_n acc/20, dt_stab/2, cfl g(V) h/v, 2 acc 2a/v), g(V) =
+    """min(dt_max, T_n/120, T_n acc/30, dt_stab/2, cfl g(V) h/v, 2 acc 2a/v), g(V) =
     min(max(1, V/3), 4), on the mesh n (default opts.n; the solver's own when the rule
     chose it): docs/nonlinear_model.md, the step rule and the mesh-and-step rule."""
     n = n or opts.n
     w, c = omega_damping(p)
     T = 2 * math.pi / w
     wmin = 1.000001 / 1e6     # the accuracy's terms yield to the work bound (1e6 steps/s)
-    d = min(opts.dt_max, T / 120, max(T * opts.accuracy / 20, wmin), 0.5 * stable_dt(w, c))
+    d = min(opts.dt_max, T / 120, max(T * opts.accuracy / 30, wmin), 0.5 * stable_dt(w, c))
     if v > 0:
         V = v / (2 * p.a * w)
         g = min(max(1.0, V / 3.0), 4.0)

@@ -61,7 +61,7 @@ def test_sliding_run_at_the_defaults_within_2_percent_of_the_converged_value(row
 
 
 def test_the_rule_picks_mesh_and_step_by_V(rows):
-    """97 nodes and 1000 steps per natural period where V < 1 (M, the rig, the castor:
+    """97 nodes and 1500 steps per natural period where V < 1 (M, the rig, the castor:
     the step's splitting error against the period limits), 49 nodes and v dt/(2a) = 0.04
     where V >> 1 (the caravan at V = 12, the nose gear at V = 4.4), or the period's limit
     where it is shorter."""
@@ -69,7 +69,7 @@ def test_the_rule_picks_mesh_and_step_by_V(rows):
     for name in ("point_M", "rig_0.6", "wheelchair_castor"):
         sl = rows[name]["sliding"]
         T = 2 * math.pi / rows[name]["omega_n_rad_s"]
-        assert sl["n"] == 97 and sl["dt_s"] == pytest.approx(T / 1000, rel=1e-12)
+        assert sl["n"] == 97 and sl["dt_s"] == pytest.approx(T / 1500, rel=1e-12)
     for name in ("caravan", "nose_gear"):
         sl = rows[name]["sliding"]
         T = 2 * math.pi / rows[name]["omega_n_rad_s"]
@@ -78,5 +78,5 @@ def test_the_rule_picks_mesh_and_step_by_V(rows):
         # at the caravan; the nose gear's period (0.11 s) binds first (0.028)
         theta = sl["courant"] / (sl["n"] - 1)
         assert min(theta, 0.04) == pytest.approx(0.04 if name == "caravan" else theta)
-        assert sl["dt_s"] == pytest.approx(min(T / 1000, sl["dt_s"] * 0.04 / theta),
+        assert sl["dt_s"] == pytest.approx(min(T / 1500, sl["dt_s"] * 0.04 / theta),
                                            rel=1e-12)

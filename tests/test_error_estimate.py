@@ -27,7 +27,7 @@ def rule_n(p, speed, acc=0.02):
     V = speed / (2 * p.a * wn)
     m = 48 * (0.02 / acc) * min(max(2 / V, 1), 2) if V > 0 else 96 * (0.02 / acc)
     if V > 0:
-        dt = min(2 * math.pi / wn * acc / 20, 2 * acc * 2 * p.a / speed)
+        dt = min(2 * math.pi / wn * acc / 30, 2 * acc * 2 * p.a / speed)
         m = max(m, min(1, V / 4) / (speed * dt / (2 * p.a)))
     k = math.ceil(min(max(m, 20), 2000))
     k += k % 2

@@ -278,7 +278,9 @@ def test_every_fmu_output_is_the_drivers(built, model):
     names = [v.name for v in md.modelVariables if v.causality == "output"]
     # every output is checked below: the driver's (its E is exposed once, as E_stored)
     # and the two formed from them
-    assert set(names) == (set(ALL_NAMES) - {"E"}) | {"E_dissipated", "energy_residual"}
+    est_names = {"error_max", "error_psi", "error_F_y", "error_P_slip", "n_mesh", "dt_step"}
+    assert set(names) == (set(ALL_NAMES) - {"E"}) | {"E_dissipated", "energy_residual"} \
+        | est_names
     rows = []
     for k in range(steps):
         fmu.setReal([vr["v_hitch_x"], vr["v_hitch_y"], vr["a_hitch_y"], vr["a_hitch_x"]],
@@ -297,6 +299,15 @@ def test_every_fmu_output_is_the_drivers(built, model):
         if nm != "E":
             assert np.array_equal(g[nm], ref[:, j]), nm
     assert np.max(g["W_slip"]) > 0.1                          # J: the run slid
+    # the error estimate, the mesh and the step: the same solver's after the same grid
+    # steps (bitwise: the same C code), error_max the largest of the three at every row
+    est = s.error_estimate()
+    for nm, key in (("error_max", "max"), ("error_psi", "psi"), ("error_F_y", "F_y"),
+                    ("error_P_slip", "P_slip")):
+        assert g[nm][-1] == est[key], nm
+    assert np.array_equal(g["error_max"], np.maximum(np.maximum(g["error_psi"], g["error_F_y"]),
+                                                     g["error_P_slip"]))
+    assert np.all(g["n_mesh"] == s.n) and g["dt_step"][-1] == s.dt
     assert np.array_equal(g["E_dissipated"], g["W_visc"] + g["W_slip"])
     bal = g["E_stored"] - E0 - (g["W_tow"] - g["W_visc"] - g["W_slip"] - g["W_edge"]
                                 - g["W_string"])

@@ -3,17 +3,18 @@ bands as tight as the numerics allow, so that a wrong coefficient makes a test f
 
 Three kinds of check, each with its tolerance next to it:
 
-1. **Stored references at the tests' mesh** (the default n = 150; fast scheme, default
-   step and sliding rule).  ``tests/reference/pinned_physics.json`` holds the values that
+1. **Stored references at the defaults** (the mesh-and-step rule's n and dt; fast
+   scheme, default sliding rule).  ``tests/reference/pinned_physics.json`` holds the values that
    ``benchmarks/study_convergence.py --write-reference`` measured.  The runs end on a
    stable periodic orbit (micro-shimmy) or a stable large orbit, which forgets
    round-off; what is left is the round-off of the 12 s / 20 s window statistics and of
    the stick/slip decisions, far below 1e-6 relative.  A change of the physics or of the
    numerics moves these numbers by much more (a 20 % cut of the sliding pressure (19)
    moves the amplitude by 16 %).
-2. **Convergence under refinement**, against the finest mesh of the same study
-   (n = 1600): the default mesh lies within its measured discretisation error (a margin
-   of 1.5 over the error measured by the study), and twice the default n is closer.
+2. **Convergence under refinement**, against the converged values of the same study
+   (Richardson from the mesh and the step refined together by 2, 4, 8): the defaults lie
+   within their measured discretisation error (a margin of 1.5 over the error measured
+   by the study), and the level refined by 2 is closer.
 3. **The paper's bounds** (amplitude below 0.016 rad, spectral peak near f_n and lower
    with sliding): kept, but never the only check.
 
@@ -44,12 +45,16 @@ ROUNDOFF = 1e-6
 ROUNDOFF_RESIDUAL = 1e-3
 
 
-def run_case(name: str, n: int) -> dict:
-    """The study's protocol (benchmarks/study_convergence.py): one fast-scheme run."""
+def run_case(name: str, level: int) -> dict:
+    """The study's protocol (benchmarks/study_convergence.py): one fast-scheme run at the
+    defaults (level 1) or with the mesh and the step refined together by ``level``."""
     c = CASES[name]
     p = load_params(ROOT / c["params"]).replace(**c["set"])
-    r = simulate(p, SolverOptions(n=n, sliding=c.get("sliding", True)), t_end=c["t_end"],
-                 initial=dict(psi0=0.0, psidot0=c["psidot0"]))
+    sliding = c.get("sliding", True)
+    o = SolverOptions(sliding=sliding) if level == 1 else SolverOptions(
+        n=level * (c["default_n"] - 1) + 1, dt=c["default_dt"] / level, sliding=sliding,
+        error_estimate=False)
+    r = simulate(p, o, t_end=c["t_end"], initial=dict(psi0=0.0, psidot0=c["psidot0"]))
     s = summarize(r.time, r.outputs, r.energy, 1.0, c["t_end"], window=c["window"])
     return dict(amplitude_rad=s["amplitude_rad"], frequency_hz=s["frequency_hz"],
                 mean_slip_power_w=s["mean_slip_power_w"], W_visc_J=r.energy["W_visc"],
@@ -59,19 +64,21 @@ def run_case(name: str, n: int) -> dict:
 _RUNS: dict = {}
 
 
-DEFAULT_N = SolverOptions().n
+def test_references_are_for_the_defaults():
+    """The stored references were measured at today's defaults: the rule's n and dt
+    (regenerate them with benchmarks/study_convergence.py --write-reference when the
+    rule changes)."""
+    from towedwheel.nonlinear.solver import make_solver
+    for c in CASES.values():
+        p = load_params(ROOT / c["params"]).replace(**c["set"])
+        s = make_solver(p, SolverOptions(sliding=c.get("sliding", True)))
+        assert (s.n, s.dt) == (c["default_n"], c["default_dt"])
 
 
-def test_references_are_for_the_default_mesh():
-    """The stored references were measured at today's default n (regenerate them with
-    benchmarks/study_convergence.py --write-reference when the default changes)."""
-    assert all(c["default_n"] == DEFAULT_N for c in CASES.values())
-
-
-def run(name: str, n: int = DEFAULT_N) -> dict:
-    if (name, n) not in _RUNS:
-        _RUNS[name, n] = run_case(name, n)
-    return _RUNS[name, n]
+def run(name: str, level: int = 1) -> dict:
+    if (name, level) not in _RUNS:
+        _RUNS[name, level] = run_case(name, level)
+    return _RUNS[name, level]
 
 
 # -- 1. stored references at the default mesh ------------------------------------------

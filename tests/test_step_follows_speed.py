@@ -29,9 +29,9 @@ def _ramp(t):
 
 @pytest.mark.parametrize("scheme,cfl", [("fast", 1.0), ("fast", 2.0), ("reference", None)])
 def test_courant_number_of_a_ramp_never_above_the_setting(scheme, cfl):
-    # accuracy 0.2: the accuracy terms of the rule slack (T_n/100, 0.4 2a/v), so that
+    # accuracy 0.3: the accuracy terms of the rule slack (T_n/100, 0.6 2a/v), so that
     # the transport's Courant term binds and follows the speed (what is tested here)
-    opts = SolverOptions(n=40, scheme=scheme, accuracy=0.2,
+    opts = SolverOptions(n=40, scheme=scheme, accuracy=0.3,
                          **({} if cfl is None else {"cfl": cfl}))
     s = make_solver(M, opts, v=_ramp, psidot0=-1.0)
     h = s.mesh.h
@@ -80,8 +80,8 @@ def test_fixed_step_set_by_the_user_stays_fixed():
 
 
 def test_rollback_across_a_speed_change_is_bitwise():
-    # accuracy 0.2: the Courant term binds (see above)
-    s = make_solver(M, SolverOptions(n=40, accuracy=0.2), v=_ramp, psidot0=-2.0)
+    # accuracy 0.3: the Courant term binds (see above)
+    s = make_solver(M, SolverOptions(n=40, accuracy=0.3), v=_ramp, psidot0=-2.0)
     while s.t < 0.15:
         s.step()
     st = json.loads(json.dumps(s.get_state()))

@@ -112,7 +112,7 @@ def test_default_step_is_the_rule(name):
 
 
 def test_point_M_and_the_rig_take_the_accuracy_step():
-    """Where V < 1 the accuracy's step binds: T_n acc/20 (1000 steps per natural period at
+    """Where V < 1 the accuracy's step binds: T_n acc/30 (1500 steps per natural period at
     the default accuracy; docs/nonlinear_model.md, the mesh-and-step rule)."""
     import math
     for p in (M, TowedWheelParams(v=0.6, l=0.3, sigma=0.13, a=0.0395, J_A=3.6132,
@@ -120,7 +120,7 @@ def test_point_M_and_the_rig_take_the_accuracy_step():
                                   mu_d=1.0, m=10.0, l_c=0.15)):
         s = make_solver(p, SolverOptions())
         w, _ = omega_damping(p)
-        assert s.dt == pytest.approx(2 * math.pi / w * SolverOptions().accuracy / 20,
+        assert s.dt == pytest.approx(2 * math.pi / w * SolverOptions().accuracy / 30,
                                      rel=1e-12)
 
 

@@ -131,7 +131,7 @@ enum { TW_OK = 0, TW_DISCARD = 1, TW_ERROR = 2, TW_WARNING = 3 };
  * least TW_ACC_COURANT min(1, V/4)/theta (theta = v dt/(2a)), odd n, in [21, 2001].  The
  * default accuracy TW_ACC_DEFAULT: amplitude and mean slip power within 2 %. */
 #define TW_ACC_DEFAULT 0.02
-#define TW_ACC_PERIOD 20.0
+#define TW_ACC_PERIOD 30.0
 #define TW_ACC_TRANSIT 2.0
 #define TW_ACC_MESH 48.0
 #define TW_ACC_COURANT 1.0

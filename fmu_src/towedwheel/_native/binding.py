@@ -233,6 +233,11 @@ class Core:
     def follow_speed(self, speed) -> bool:
         return bool(lib.tw_follow_speed(self._h, speed))
 
+    def grid_step(self, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y) -> int:
+        """One grid step (tw_grid_step: the step follows the speed, the counters, the
+        run's statistics, the error estimator's companion); OK or ERROR (non-finite)."""
+        return lib.tw_grid_step(self._h, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y)
+
     def step_impl(self, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt) -> int:
         return lib.tw_step_impl(self._h, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt)
 

@@ -28,9 +28,9 @@ DEFAULT_N = 0
 PERIODIC_N = 150
 #: the accuracy of the periodic-orbit room's runs: its mesh studies refine n with the
 #: step tied to the mesh (issue 18's rule: T_n/120 and Courant 1, the diagonal refinement
-#: of docs/bifurcation.md), and accuracy = 0.2 leaves that step as it was (the accuracy
-#: terms of the rule bind only below T_n/100 and 0.4 2a/v)
-PERIODIC_ACCURACY = 0.2
+#: of docs/bifurcation.md), and accuracy = 0.3 leaves that step as it was (the accuracy
+#: terms of the rule bind only below T_n/100 and 0.6 2a/v)
+PERIODIC_ACCURACY = 0.3
 #: the default accuracy: amplitude and mean slip power within 2 % (twcore.h TW_ACC_DEFAULT)
 DEFAULT_ACCURACY = 0.02
 

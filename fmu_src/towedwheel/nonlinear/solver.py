@@ -562,6 +562,24 @@ class FastScheme(NonlinearSolver):
             self._check_step(v)      # a speed whose step needs too much work: refused
         return self._core.follow_speed(v)
 
+    def step(self, v: float | None = None, w: float | None = None,
+             wdot: float | None = None, vdot: float = 0.0) -> str | None:
+        """One grid step in the core (``tw_grid_step``: as the base class's, and the
+        run's statistics and the error estimator's companion advance with it)."""
+        if self.status != "running":
+            raise RuntimeError(f"attempt to step on a {self.status} solver")
+        if v is None:
+            v, w, wdot, vdot = self.inputs_at(self.t)
+        else:
+            check_inputs(v, w, wdot, vdot)
+        v, w, wdot, vdot = float(v), float(w), float(wdot), float(vdot)
+        speed = self._speed(v, w)
+        if self.options.dt == 0.0 and speed != self.v_dt:
+            self._check_step(speed)      # a speed whose step needs too much work: refused
+        if self._core.grid_step(v, w, vdot, wdot) != _L.OK:
+            return "non-finite state"
+        return None
+
     def _run_batch(self, nsteps, every, rec, v, w, wdot, vdot):
         # the core advances the step counters of the steps it took (tw_run)
         done, nrel = self._core.run(nsteps, every, rec, v, w, vdot, wdot)
