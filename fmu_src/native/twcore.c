@@ -311,7 +311,7 @@ static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ex
             tw_core_free(c);
             return NULL;
         }
-        c->est_on = 1;
+        /* the estimator stays off until tw_set_accuracy turns it on */
     }
     return c;
 }

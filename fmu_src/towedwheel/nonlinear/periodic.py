@@ -114,6 +114,8 @@ class Shooter:
         self.options = options
         self.n = int(options.n)
         self.core = binding.Core(params, self.n, options.sliding_mode)
+        # the options' accuracy chooses the step (the rule); no estimator on the map
+        self.core.set_accuracy(options.accuracy, False, False, 0.0)
         self.h = 2.0 * params.a / (self.n - 1)
         self._rec = np.zeros((1, 17))
         self.runs = 0
