@@ -56,7 +56,11 @@ def register(subparsers) -> None:
     p.add_argument("--psi0", type=float, default=0.0, metavar="X",
                    help="initial caster angle, rad (default 0)")
     p.add_argument("--n", type=int, default=_D.n,
-                   help=f"mesh points (default {_D.n})")
+                   help=f"mesh points (default {_D.n}: chosen by the mesh-and-step rule from "
+                        f"--accuracy)")
+    p.add_argument("--accuracy", type=float, default=_D.accuracy,
+                   help=f"relative accuracy asked for (default {_D.accuracy:g}): it chooses "
+                        f"n and dt where they are 0, and the error estimate warns above it")
     p.add_argument("--dt", type=float, default=_D.dt,
                    help="fixed internal time step, s (default 0: the step rule)")
     p.add_argument("--out", required=True, metavar="RESULT.csv",
@@ -79,7 +83,7 @@ def run(args) -> int:
         params = apply_overrides(params, {k: v for k, v in sets.items()
                                           if k not in option_names})
     opts = SolverOptions(n=args.n, scheme=args.scheme, sliding=not args.no_sliding,
-                         dt=args.dt, sliding_rule=args.sliding_rule)
+                         dt=args.dt, sliding_rule=args.sliding_rule, accuracy=args.accuracy)
     if sets.keys() & option_names:       # --set n=200 etc.: solver options by name
         opts = apply_overrides(opts, {k: v for k, v in sets.items() if k in option_names})
     for name in ("t_end", "psidot0", "psi0"):
@@ -110,15 +114,26 @@ def run(args) -> int:
     if args.plot:
         plot_result(res, args.plot, params)
     s = res.summary
+    est = s["error_estimate"]
+    est_txt = (f"error estimate {est['max']:.3g}" if est["max"] is not None
+               else f"no error estimate ({est['note']})")
     print(f"amplitude {s['amplitude_rad']:.6g} rad, frequency {s['frequency_hz']} Hz, "
-          f"q_max {s['q_max_m']:.4g} m, energy residual {s['energy_residual']}, "
-          f"wall {s['wall_s']:.3g} s ({s['realtime_factor']:.4g} x real time)")
+          f"q_max {s['q_max_m']:.4g} m, {est_txt} (accuracy {s['accuracy']:g}), energy "
+          f"residual {s['energy_residual']}, n = {s['n']}"
+          f"{' (the rule)' if s['n_chosen'] else ''}, dt = {s['dt_s']:.4g} s, wall "
+          f"{s['wall_s']:.3g} s ({s['realtime_factor']:.4g} x real time)")
     if s["accuracy_warning"]:
         import sys
-        print(f"towedwheel: warning: the energy residual {s['energy_residual']:.3g} exceeds "
-              f"energy_tolerance = {s['energy_tolerance']:g} of the dissipated energy: the "
-              f"results are less accurate than asked for (lower dt or cfl, or raise n)",
-              file=sys.stderr)
+        res_bad = (s["energy_residual"] is not None
+                   and s["energy_residual"] > s["energy_tolerance"] > 0)
+        why = (f"the error estimate {est['max']:.3g} exceeds accuracy = {s['accuracy']:g}"
+               if est["max"] is not None and est["max"] > s["accuracy"] else "")
+        if res_bad:
+            why += (" and " if why else "") + (
+                f"the energy residual {s['energy_residual']:.3g} exceeds energy_tolerance = "
+                f"{s['energy_tolerance']:g} of the dissipated energy")
+        print(f"towedwheel: warning: {why}: the results are less accurate than asked for "
+              f"(set n = 0 and dt = 0 for the rule, or raise n, lower dt)", file=sys.stderr)
     return 0
 
 
