@@ -294,7 +294,7 @@ static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ex
         c->cdamp = (2.0 * p->b * S + p->b_t) / p->J_A;
         c->dt_stab = tw_stable_dt(c->omega_n, c->cdamp);
     }
-    c->etol = 1e-3;
+    c->etol = 5e-3;       /* SolverOptions.energy_tolerance's default */
     /* the monitor's smallest reference energy (TW_MONITOR_FLOOR) */
     c->efloor = TW_MONITOR_FLOOR * (p->mu_s * p->F_z) * (p->mu_s * p->F_z)
                 / (4.0 * p->k * (p->a + p->sigma));

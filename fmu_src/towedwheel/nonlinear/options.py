@@ -31,6 +31,10 @@ PERIODIC_N = 150
 #: of docs/bifurcation.md), and accuracy = 0.3 leaves that step as it was (the accuracy
 #: terms of the rule bind only below T_n/100 and 0.6 2a/v)
 PERIODIC_ACCURACY = 0.3
+#: the energy monitor's default tolerance: the residual is the second check, of the
+#: balance (the accuracy's verdict is the error estimate); a quarter of the default
+#: accuracy (point M without sliding, the README's first command, peaks at 1.0e-3)
+ENERGY_TOLERANCE = 5e-3
 #: the default accuracy: amplitude and mean slip power within 2 % (twcore.h TW_ACC_DEFAULT)
 DEFAULT_ACCURACY = 0.02
 
@@ -81,7 +85,7 @@ class SolverOptions:
     record_every: float = param("1", "keep every k-th step in the time series", Range(1, 1e9), 1)
     energy_tolerance: float = param("1", "accuracy monitor: largest energy residual, as a "
                                     "fraction of the dissipated energy, before a warning "
-                                    "(0: no monitor)", Range(0.0, 1.0), 1e-3)
+                                    "(0: no monitor)", Range(0.0, 1.0), ENERGY_TOLERANCE)
     accuracy: float = param("1", "relative accuracy asked for: amplitude, forces and mean "
                             "slip power within it of the converged solution; sets the "
                             "mesh (n = 0) and the step (dt = 0), and the error estimate "
