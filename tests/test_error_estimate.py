@@ -55,7 +55,7 @@ def test_rule_follows_accuracy_and_speed():
     assert rule_n(p, p.v) == 49
     r = simulate(p, SolverOptions(accuracy=0.01), t_end=0.01, keep_solver=True)
     assert r.solver.n == rule_n(p, p.v, 0.01) == 97
-    slow = 0.5 * 2 * p.a * natural_frequency(p)    # V = 0.5
+    slow = 1.0 * 2 * p.a * natural_frequency(p)    # V = 1: 2/V = 2, twice the nodes
     r = simulate(p, SolverOptions(v_min=slow), t_end=0.01, keep_solver=True)
     assert r.solver.n == rule_n(p, slow) == 97
     # an explicit n overrides the rule
@@ -169,9 +169,10 @@ def test_native_fmu_reports_the_library_estimate(built):
 
 
 def test_speed_below_the_mesh_range_warns_once():
-    """The mesh chosen at 3 m/s at M (V = 3: 49 nodes); the hitch slows to 0.3 m/s (V =
-    0.3: the rule asks for 97): one warning naming the speed and v_min, then no more;
-    declared with v_min = 0.3 m/s the same run is silent on it."""
+    """The mesh chosen at 3 m/s at M (V = 3: 61 nodes, the Courant floor binding); the
+    hitch slows to 0.3 m/s (V = 0.3: the rule asks for 97): one warning naming the speed
+    and v_min, then no more; declared with v_min = 0.3 m/s the same run is silent on
+    it."""
     from towedwheel.cosim import CoSimDriver
     from towedwheel.nonlinear.solver import make_solver
     from towedwheel.params import TowedWheelParams
@@ -189,8 +190,71 @@ def test_speed_below_the_mesh_range_warns_once():
         return s, msgs
 
     s, msgs = drive(SolverOptions())
-    assert s.n == 49
+    assert s.n == rule_n(p, 3.0) == 61
     slow = [m for m in msgs if "below the speed range" in m]
     assert len(slow) == 1 and "0.3 m/s" in slow[0] and "v_min" in slow[0]
     s, msgs = drive(SolverOptions(v_min=0.3))
     assert s.n == 97 and not [m for m in msgs if "below the speed range" in m]
+
+
+def _stats(st, n):
+    """The run's statistics in a core's state (twcore.h: after S): T, max|psi|, int
+    psi^2, max|F_y|, int F_y^2."""
+    from towedwheel._native import layout as L
+    o = L.ST_Y + 2 * n + 2
+    return st[o:o + L.NSTAT]
+
+
+@pytest.mark.parametrize("name", ["point_M", "nose_gear"])
+def test_estimate_is_the_documented_formula(name):
+    # (the slip power's floor, 5 % of the dissipated power, binds in none of the envelope
+    # sets: slip is 73-96 % of the dissipation there)
+    """The estimate recomputed here from the run's and the companion's states (twcore.h
+    layout) by the formula of docs/nonlinear_model.md: e = |Q_c - Q_f| / (r - 1) /
+    max(|Q_f|, floor); the companion on (n - 1)/2 + 1 nodes at twice the step; the
+    statistics the documented sums.  Exact to 1e-12 (the same sums, other rounding)."""
+    from towedwheel._native import layout as L
+    r = _run(name)
+    s = r.solver
+    st = s._core.st
+    n = s.n
+    nc = L.comp_n(n)
+    k0 = L.base_size(n) + L.NCTRL
+    kst = st[k0:k0 + L.base_size(nc)]
+    assert kst[L.ST_DT] == 2 * s.dt                          # the companion's step
+    f, g = _stats(st, n), _stats(kst, nc)
+    # the run's statistics are those of its recorded outputs (right-point sums)
+    q = r.outputs
+    dts = np.diff(r.time)
+    assert f[0] == pytest.approx(r.time[-1], rel=1e-10)      # a sum of the steps
+    assert f[1] == np.abs(q["psi"]).max() and f[3] == np.abs(q["F_y"]).max()
+    assert f[2] == pytest.approx(np.sum(dts * q["psi"][1:] ** 2), rel=1e-9)
+    assert f[4] == pytest.approx(np.sum(dts * q["F_y"][1:] ** 2), rel=1e-9)
+    rr = (n - 1) / (nc - 1)
+    p = _params(name)
+
+    def rel(a, b, floor):
+        return abs(a - b) / max(abs(b), floor)
+    ep = max(rel(g[1], f[1], 1e-6), rel(math.sqrt(g[2] / g[0]), math.sqrt(f[2] / f[0]), 1e-6))
+    fref = p.mu_s * p.F_z
+    eF = max(rel(g[3], f[3], 1e-6 * fref),
+             rel(math.sqrt(g[4] / g[0]), math.sqrt(f[4] / f[0]), 1e-6 * fref))
+    af, ag = st[L.ST_ACC:L.ST_ACC + 5], kst[L.ST_ACC:L.ST_ACC + 5]
+    Pf, Pg, Df = af[2] / f[0], ag[2] / g[0], (af[1] + af[2]) / f[0]
+    eS = rel(Pg, Pf, 0.05 * Df)
+    est = s.error_estimate()
+    for key, val in (("psi", ep), ("F_y", eF), ("P_slip", eS)):
+        assert est[key] == pytest.approx(val / (rr - 1), rel=1e-12), key
+
+
+def test_estimate_warning_is_given_once():
+    """A coarse run through the driver (M, n = 25, dt = T_n/50): one estimate warning in
+    40 s, not one per doStep."""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    p = _params("point_M")
+    T = 2 * math.pi / natural_frequency(p)
+    d = CoSimDriver(make_solver(p, SolverOptions(n=25, dt=T / 50, energy_tolerance=0.0),
+                                psidot0=-2.0))
+    msgs = [m for k in range(400) if (m := d.do_step(0.1 * k, 0.1, v=p.v))]
+    assert len(msgs) == 1 and "error estimate" in msgs[0], msgs
