@@ -39,7 +39,7 @@ def test_every_option_has_help():
 @pytest.mark.parametrize("text,value", [("-1e-4", -1e-4), ("-2", -2.0), ("-.5", -0.5),
                                         ("-2.5E-3", -2.5e-3), ("-inf", float("-inf"))])
 def test_negative_numbers_in_any_notation(text, value):
-    a = build_parser().parse_args(["simulate", "--params", "p.toml", "--t-end", "1",
+    a = build_parser().parse_args(["simulate", "--params", str(TABLE1), "--t-end", "1",
                                    "--psidot0", text, "--out", "r.csv"])
     assert a.psidot0 == value                        # exact: float() of the same text
     b = build_parser().parse_args(["roots", "--L", text])

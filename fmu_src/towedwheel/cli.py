@@ -2,7 +2,9 @@
 
 Each command lives in its own module exposing ``register(subparsers)``; that function
 adds a sub-parser whose ``func(args) -> int`` does the work.  Parameter errors print as
-one line on stderr and exit with status 2.
+one line on stderr and exit with status 2; so do bad paths, refused while the arguments
+are parsed (``cli_common``'s ``ParamsFile``, ``InputFile``, ``OutputFile``,
+``OutputFolder``).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from . import __version__
 from .build import BuildError
 from .importer import FmuError
 from .params import ParameterError
+from .resources import MissingExtra
 
 # Modules that contribute sub-commands (each has ``register(subparsers)``).
 COMMAND_MODULES = [
@@ -63,8 +66,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        # inside: the paths given are checked while parsing (cli_common's actions), so a
+        # bad one is refused in one line before any work starts
+        args = parser.parse_args(argv)
         rc = int(args.func(args) or 0)
         sys.stdout.flush()
     except BrokenPipeError:
@@ -81,6 +86,9 @@ def main(argv: list[str] | None = None) -> int:
         rc = 1
     except BuildError as exc:
         print(f"towedwheel: build error: {exc}", file=sys.stderr)
+        rc = 1
+    except MissingExtra as exc:             # an optional dependency not installed
+        print(f"towedwheel: error: {exc}", file=sys.stderr)
         rc = 1
     except FloatingPointError as exc:       # a run that became non-finite: said, no trace
         print(f"towedwheel: solver error: {exc}", file=sys.stderr)

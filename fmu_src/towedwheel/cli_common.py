@@ -1,15 +1,59 @@
-"""Argument helpers shared by the CLI commands (help texts from the parameter metadata)."""
+"""Argument helpers shared by the CLI commands (help texts from the parameter metadata).
+
+The path options take one of the actions below (``action=OutputFolder``, ...): each
+checks its path while the arguments are parsed (``towedwheel.resources``), so that a
+missing file, a folder given for a file, an unwritable place or an unknown bundled
+parameter set is refused in one line that names it (exit 2) before any work starts.
+"""
 
 from __future__ import annotations
 
 import argparse
 
+from . import resources
 from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, describe_fields,
                      load_params, to_dimensionless)
 
-__all__ = ["add_params_args", "add_dimensionless_args", "params_from_args",
+__all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "add_params_args", "add_dimensionless_args", "params_from_args",
            "point_from_args", "fields_help", "heartbeat", "add_sweep_args",
            "sweep_from_args"]
+
+
+class _PathAction(argparse.Action):
+    """Store the value of a path option as ``check(value, name)`` returns it (a Path);
+    ``check`` raises a ParameterError that names the option and the path."""
+
+    @staticmethod
+    def check(value: str, what: str):
+        raise NotImplementedError
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        what = option_string or self.metavar or self.dest
+        setattr(namespace, self.dest, type(self).check(values, what))
+
+
+class ParamsFile(_PathAction):
+    """FILE|NAME: a parameter file, or a bundled set by its name (``params list``)."""
+    check = staticmethod(resources.params_file)
+
+
+class InputFile(_PathAction):
+    """A file to read: it exists and is not a folder."""
+    check = staticmethod(resources.input_file)
+
+
+class OutputFile(_PathAction):
+    """A file to write: not a folder, in a place that can be written (folder made)."""
+    check = staticmethod(resources.output_file)
+
+
+class OutputFolder(_PathAction):
+    """A folder to write into: not a file, in a place that can be written (made)."""
+    check = staticmethod(resources.output_folder)
+
+
+PARAMS_HELP = ("parameter file (TOML, SI units) or the name of a bundled set, e.g. "
+               "table1_point_M ('towedwheel params list')")
 
 
 def fields_help(cls) -> str:
@@ -17,9 +61,8 @@ def fields_help(cls) -> str:
 
 
 def add_params_args(p: argparse.ArgumentParser, required: bool = False) -> None:
-    p.add_argument("--params", metavar="FILE", required=required,
-                   help="parameter file (TOML, SI units), e.g. "
-                        "scenarios/params/table1_point_M.toml")
+    p.add_argument("--params", metavar="FILE|NAME", required=required, action=ParamsFile,
+                   help=PARAMS_HELP)
     p.add_argument("--set", metavar="NAME=VALUE", action="append", default=[],
                    help="override a parameter in SI units (repeatable). Parameters: "
                         + fields_help(TowedWheelParams))

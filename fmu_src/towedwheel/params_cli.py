@@ -1,5 +1,6 @@
-"""CLI: ``towedwheel params export FILE --format json|ssv --out PATH``: a parameter file
-(TOML, SI) as start values for an FMU importer.
+"""CLI: ``towedwheel params export FILE|NAME --format json|ssv --out PATH``: a parameter
+file (TOML, SI) or a bundled set by its name as start values for an FMU importer;
+``towedwheel params list``: the bundled sets, with their title and source.
 
 - ``json``: {FMU variable name: value}, e.g. for fmpy's ``simulate_fmu(start_values=...)``;
 - ``ssv``: an SSP 1.0 parameter-values file (one ``ssv:ParameterSet``), for SSP tools
@@ -15,6 +16,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from . import resources
+from .cli_common import ParamsFile
 from .params import ParameterError, fmu_start_values, load_params
 
 __all__ = ["register", "export_values"]
@@ -38,16 +41,25 @@ def export_values(path: str | Path, fmu: str = "TowedWheel",
 
 
 def register(sub) -> None:
-    p = sub.add_parser("params", help="parameter files for FMU importers (export)",
-                       description="Parameter files (TOML, SI units) as FMU start values.")
+    p = sub.add_parser("params", help="parameter files: the bundled sets (list), start "
+                       "values for FMU importers (export)",
+                       description="Parameter files (TOML, SI units): the bundled sets, "
+                                   "and any set as FMU start values.")
     psub = p.add_subparsers(dest="params_command", metavar="CMD")
     psub.required = True
+    ls = psub.add_parser("list", help="the bundled parameter sets (their names work "
+                         "wherever a parameter file does: --params NAME)",
+                         description="List the parameter sets shipped with the package: "
+                                     "name, title and source; the name stands for the "
+                                     "file in every --params and in 'params export'.")
+    ls.set_defaults(func=cmd_list)
     e = psub.add_parser("export", help="write a parameter file as FMU start values (JSON) "
                         "or SSP parameter values (.ssv)",
                         description="Write the start values of an FMU from a parameter "
                                     "file: JSON ({variable: value}) or an SSP 1.0 .ssv file.")
-    e.add_argument("file", metavar="FILE", help="parameter file (TOML, SI units), e.g. "
-                   "scenarios/params/table2_rig.toml")
+    e.add_argument("file", metavar="FILE|NAME", action=ParamsFile,
+                   help="parameter file (TOML, SI units) or a bundled set by its name, e.g. "
+                        "table2_rig ('towedwheel params list')")
     e.add_argument("--format", choices=("json", "ssv"), required=True,
                    help="json: {FMU variable: value} (fmpy start_values); ssv: an SSP 1.0 "
                         "parameter set")
@@ -63,11 +75,21 @@ def register(sub) -> None:
     e.set_defaults(func=cmd_export)
 
 
+def cmd_list(args) -> int:
+    sets = resources.bundled_params()
+    width = max(len(name) for name in sets)
+    for name, path in sets.items():
+        meta = resources.params_meta(path)
+        print(f"{name:{width}s}  {meta.get('title', '')}")
+        if meta.get("source"):
+            print(f"{'':{width}s}  source: {meta['source']}")
+    print(f"({len(sets)} sets in {resources.params_dir()}; give one as --params NAME)")
+    return 0
+
+
 def cmd_export(args) -> int:
+    out = resources.output_file(args.out, "--out", parent_must_exist=True)
     values = export_values(args.file, args.fmu, args.psidot0)
-    out = Path(args.out)
-    if out.parent and not out.parent.exists():
-        raise ParameterError(f"--out '{out}': the folder '{out.parent}' does not exist")
     if args.format == "json":
         out.write_text(json.dumps(values, indent=1) + "\n")
     else:

@@ -78,9 +78,11 @@ def _reference_kernels():
     try:
         from . import _kernels
     except ImportError as exc:
-        raise ImportError(
-            f"the 'reference' scheme needs numba ({exc}); install numba or use "
-            f"scheme = 'fast' (the compiled core)") from exc
+        from ..resources import MissingExtra
+        why = (str(exc).splitlines() or ["not importable"])[0]
+        raise MissingExtra(
+            f"the 'reference' scheme needs numba ({why}): pip install "
+            f"'towedwheel[reference]', or use scheme = 'fast' (the compiled core)") from exc
     return _kernels
 
 
