@@ -1,20 +1,28 @@
-"""A wheel that works outside the source tree (issue 20, item 4).
+"""A wheel that stands alone, outside the source tree (issue 20, item 4; issue 26, item 2).
 
-``pip wheel .`` builds the package with the compiled core; installed into a fresh
-virtual environment (with the system's site packages for numpy, scipy, fmpy, pythonfmu:
-the wheel itself is installed without dependencies) and run from a folder outside the
-tree, it builds the FMUs (``towedwheel build-fmu --out DIR``), lists the scenarios and
-runs one, reading the scenario and parameter files shipped inside the package.  The
-venv's site packages come before the system's (where an editable install of the tree
-may sit), and the test checks that the package imported is the wheel's.
+``pip wheel .`` builds the package with the compiled core.  It is installed into a fresh
+virtual environment, built from the base interpreter without the system's site
+packages; a ``.pth`` file gives that venv the site folders of the environment running
+the tests (a venv or the system Python, whichever it is), so that the wheel's
+dependencies are found there, offline (``pip install --no-index``: pip checks that every
+requirement of the wheel is met and fetches nothing).  Lines of a ``.pth`` file are
+appended to ``sys.path`` after the venv's own site packages, and ``.pth`` files inside
+those folders are not run, so an editable install of the tree cannot shadow the wheel:
+the test checks that the package imported is the wheel's.
+
+Run from a folder outside the tree, the wheel builds the FMUs into ``./dist`` (the
+default of ``towedwheel build-fmu`` from a wheel), lists the scenarios and runs two,
+lists the bundled parameter sets and exports one by its name.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import site
 import subprocess
 import sys
+import sysconfig
 from pathlib import Path
 
 import pytest
@@ -29,24 +37,49 @@ def _run(cmd, cwd, env, timeout=600):
     return r
 
 
+def _site_dirs() -> list[str]:
+    """The site folders of the running environment (venv or not), in its order."""
+    dirs = list(site.getsitepackages()) + [sysconfig.get_paths()["purelib"],
+                                           sysconfig.get_paths()["platlib"]]
+    if site.ENABLE_USER_SITE:
+        dirs.append(site.getusersitepackages())
+    return [d for d in dict.fromkeys(dirs) if os.path.isdir(d)]
+
+
+def _base_python() -> str:
+    """The base interpreter (outside any venv), which ``python -m venv`` builds on."""
+    base = getattr(sys, "_base_executable", None)
+    return base if base and os.path.exists(base) else sys.executable
+
+
 def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
-    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
-    env.update(TOWEDWHEEL_DIST=str(tmp_path / "dist_default"),
-               XDG_CACHE_HOME=str(tmp_path / "cache"), MPLBACKEND="Agg")
-    wheels = tmp_path / "wheels"
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith("PYTHON") and k not in ("VIRTUAL_ENV", "TOWEDWHEEL_DIST")}
+    env.update(XDG_CACHE_HOME=str(tmp_path / "cache"), MPLBACKEND="Agg",
+               PIP_DISABLE_PIP_VERSION_CHECK="1")
+    wheels = tmp_path / "wheels"          # (the build back-end from pip's cache or PyPI)
     _run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w",
           str(wheels)], tmp_path, env)
     (whl,) = wheels.glob("towedwheel-*.whl")
     venv = tmp_path / "venv"
-    _run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], tmp_path, env)
+    _run([_base_python(), "-m", "venv", str(venv)], tmp_path, env)
     py = venv / "bin" / "python"
-    _run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(whl)], tmp_path, env)
+    r = _run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+             tmp_path, env)
+    (Path(r.stdout.strip()) / "_towedwheel_test_deps.pth").write_text(
+        "\n".join(_site_dirs()) + "\n")
+    # with its dependencies, from the running environment only: nothing fetched
+    _run([str(py), "-m", "pip", "install", "-q", "--no-index", str(whl)], tmp_path, env)
     work = tmp_path / "work"
     work.mkdir()
     r = _run([str(py), "-c", "import towedwheel; print(towedwheel.__file__)"], work, env)
     assert Path(r.stdout.strip()).is_relative_to(venv), r.stdout     # the wheel's package
+    # its dependencies: the running environment's (a venv's own, not its base's)
+    r = _run([str(py), "-c", "import fmpy, pythonfmu; print(pythonfmu.__file__)"], work, env)
+    assert any(Path(r.stdout.strip()).is_relative_to(d) for d in _site_dirs()), r.stdout
     tw = [str(venv / "bin" / "towedwheel")]
-    r = _run(tw + ["build-fmu", "--out", str(work / "dist")], work, env)
+    # build-fmu without --out: from a wheel, dist/ in the current folder
+    r = _run(tw + ["build-fmu"], work, env)
     assert {p.name for p in (work / "dist").glob("*.fmu")} >= {"TowedWheel.fmu",
                                                                "TowedWheelNative.fmu"}
     r = _run(tw + ["scenario", "list"], work, env)
@@ -61,11 +94,19 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
     err = r.stderr.splitlines()          # the heartbeat of a command that may run long
     assert err[0] == "scenario fmu_vs_native: started", err[:3]
     assert err[-1].startswith("scenario fmu_vs_native: done after "), err[-3:]
-    # and a parameter file shipped in the package, exported for an importer
+    # the main job's scenario, shortened (its FMU: ./dist's, the default from a wheel)
+    _run(tw + ["scenario", "run", "micro_shimmy_M", "--set", "t_end=3", "--set", "t_star=2",
+               "--set", "window=2", "--no-progress"], work, env)
+    assert (work / "out" / "micro_shimmy_M" / "summary.json").is_file()
+    # the parameter files shipped in the package: listed, and exported by name
     r = _run([str(py), "-c", "from towedwheel.resources import params_dir; "
               "print(params_dir())"], work, env)
     pdir = Path(r.stdout.strip())
     assert pdir.is_relative_to(venv) and (pdir / "table2_rig.toml").is_file(), pdir
-    _run(tw + ["params", "export", str(pdir / "table2_rig.toml"), "--format", "json",
+    r = _run(tw + ["params", "list"], work, env)
+    listed = {line.split()[0] for line in r.stdout.splitlines() if line[:1].strip()}
+    assert {p.stem for p in (ROOT / "scenarios" / "params").glob("*.toml")} <= listed
+    assert "Table 2: experimental rig" in r.stdout and "source: " in r.stdout
+    _run(tw + ["params", "export", "table2_rig", "--format", "json",
                "--out", str(work / "rig.json")], work, env)
     assert json.loads((work / "rig.json").read_text())["v_hitch_x"] == 0.145

@@ -136,7 +136,10 @@ EXTRAS = {
 
 def add_arguments(ap) -> None:
     ap.add_argument("--out", "--dest", dest="out", default=None, metavar="FOLDER",
-                    help=f"folder to write the FMUs to (default: {resources.dist_dir()})")
+                    help=f"folder to write the FMUs to (default {resources.dist_dir()}: "
+                         f"from a source tree its dist/, the folder of the README's quick "
+                         f"starts; from an installed wheel dist/ in the current folder; "
+                         f"$TOWEDWHEEL_DIST overrides both)")
     for flag, what in EXTRAS.items():
         ap.add_argument(f"--{flag}", action="store_true", help=what)
     ap.add_argument("--readme", action="store_true",
@@ -156,7 +159,7 @@ EPILOG = ("TowedWheel.fmu, TowingCar.fmu, TowingVehicle.fmu and TyreModels.fmu r
 
 
 def run(args) -> int:
-    dest = Path(args.out) if args.out else resources.dist_dir()
+    dest = resources.output_folder(args.out or resources.dist_dir(), "--out")
     fmu = build(dest)
     print(build_native(dest))
     print(build_native_fmi3(dest))

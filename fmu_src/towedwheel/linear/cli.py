@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cli_common import add_dimensionless_args, add_params_args, point_from_args
+from ..cli_common import OutputFolder, add_dimensionless_args, add_params_args, point_from_args
 from ..params import ParameterError
 
 __all__ = ["register"]
@@ -66,7 +66,8 @@ def register(sub) -> None:
     c.add_argument("--workers", type=int, default=1,
                    help="worker processes for the grid of root counts (default 1)")
     add_params_args(c)
-    c.add_argument("--out", default="out/charts", help="output directory")
+    c.add_argument("--out", default="out/charts", action=OutputFolder,
+                   help="output directory")
     c.set_defaults(func=cmd_chart)
 
     v = sub.add_parser("vcr", help="V_cr(Sigma) of the first long-caster island (Fig. 3)")
@@ -75,7 +76,8 @@ def register(sub) -> None:
     v.add_argument("--n", type=int, default=40,
                    help="number of Sigma values, 0 and n - 1 geometrically spaced up to "
                         "--sigma-max (default 40, at least 2)")
-    v.add_argument("--out", default=None, help="directory for vcr.png and vcr.csv")
+    v.add_argument("--out", default=None, action=OutputFolder,
+                   help="directory for vcr.png and vcr.csv")
     v.set_defaults(func=cmd_vcr)
 
 

@@ -1,6 +1,6 @@
 """``towedwheel simulate``: run the nonlinear solver, write RESULT.csv and SUMMARY.json.
 
-    towedwheel simulate --params FILE [--set NAME=VALUE ...] [--no-sliding]
+    towedwheel simulate --params FILE|NAME [--set NAME=VALUE ...] [--no-sliding]
         [--scheme fast|reference] [--sliding-rule kinetic|paper] --t-end T [--psidot0 X]
         [--n N] [--dt DT] --out RESULT.csv [--summary SUMMARY.json] [--plot FIG.png]
 
@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cli_common import PARAMS_HELP, OutputFile, ParamsFile
 from ..params import ParameterError, apply_overrides, load_params, parse_override
 from .model import OUTPUT_NAMES, UNITS
 from .options import SCHEMES, SLIDING_RULES, SolverOptions
@@ -37,8 +38,8 @@ def register(subparsers) -> None:
         "simulate", help="simulate the nonlinear towed wheel (sections 2, 4, 5)",
         description="Simulate the towed wheel with the stretched-string tyre and partial "
                     "sliding; write the time series (CSV) and a summary (JSON).")
-    p.add_argument("--params", required=True, metavar="FILE",
-                   help="parameter file (TOML, SI units)")
+    p.add_argument("--params", required=True, metavar="FILE|NAME", action=ParamsFile,
+                   help=PARAMS_HELP)
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a parameter (SI units) or a solver option (n, dt, cfl, "
                         "dt_max, energy_tolerance, ...); repeatable")
@@ -59,12 +60,12 @@ def register(subparsers) -> None:
                    help=f"mesh points (default {_D.n})")
     p.add_argument("--dt", type=float, default=_D.dt,
                    help="fixed internal time step, s (default 0: the step rule)")
-    p.add_argument("--out", required=True, metavar="RESULT.csv",
+    p.add_argument("--out", required=True, metavar="RESULT.csv", action=OutputFile,
                    help="time series: a time column (s) and one column per output (SI)")
-    p.add_argument("--summary", default=None, metavar="SUMMARY.json",
+    p.add_argument("--summary", default=None, metavar="SUMMARY.json", action=OutputFile,
                    help="also write the summary (amplitude, frequency, energy residual, "
                         "...) as JSON; it is printed as one line in any case")
-    p.add_argument("--plot", metavar="FIG.png", help="also plot psi(t), q(x), spectrum")
+    p.add_argument("--plot", metavar="FIG.png", action=OutputFile, help="also plot psi(t), q(x), spectrum")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: on for long runs)")
     p.set_defaults(func=run)

@@ -21,7 +21,8 @@ from ..resources import scenario_dir
 from ..sweep import SweepOptions
 from .spec import ScenarioSpec, read_scenario
 
-__all__ = ["scenario_dir", "list_scenarios", "load_scenario", "run_scenario", "KINDS",
+__all__ = ["scenario_dir", "scenario_file", "list_scenarios", "load_scenario",
+           "run_scenario", "KINDS",
            "SCENARIO_KINDS", "ScenarioSpec"]
 
 #: scenario kind -> (module of this package, its settings class); the module's ``run``
@@ -77,7 +78,9 @@ def list_scenarios() -> dict[str, str]:
     return out
 
 
-def _resolve(name: str) -> Path:
+def scenario_file(name: str) -> Path:
+    """The scenario file of ``name``: a bundled scenario's name ('scenario list') or a
+    path to a .toml file; a ParameterError that names it when there is none."""
     p = Path(name)
     if p.suffix == ".toml" or len(p.parts) > 1:
         if not p.is_file():
@@ -98,7 +101,7 @@ def run_scenario(name: str, out: str | Path | None = None,
                  settings: Mapping[str, Any] | None = None,
                  sweep: SweepOptions | None = None, fmu: str | Path | None = None) -> dict:
     """Run a scenario by name (or path); returns and writes its summary.json."""
-    spec = load_scenario(_resolve(name), settings)
+    spec = load_scenario(scenario_file(name), settings)
     out = Path(out) if out else Path("out") / spec.name
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

@@ -15,7 +15,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli_common import add_params_args, params_from_args
+from ..cli_common import OutputFolder, add_params_args, params_from_args
 from ..nonlinear.options import PERIODIC_N
 from ..params import ParameterError
 
@@ -44,7 +44,8 @@ def register(sub) -> None:
                    help=f"mesh points (default {PERIODIC_N}, the solver's)")
     p.add_argument("--max-points", type=int, default=80,
                    help="largest number of continuation points (default 80)")
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
+                   help="output folder")
     p.set_defaults(func=run)
 
 

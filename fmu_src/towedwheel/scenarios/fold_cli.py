@@ -16,7 +16,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli_common import (add_params_args, add_sweep_args, heartbeat, params_from_args,
+from ..cli_common import (OutputFolder, add_params_args, add_sweep_args, heartbeat, params_from_args,
                           sweep_from_args)
 from ..params import ParameterError
 from .micro_shimmy_region import MicroShimmyRegionSettings
@@ -59,7 +59,8 @@ def register(sub) -> None:
                    default=(int(_S.chart_grid_v), int(_S.chart_grid_l)), metavar=("NV", "NL"),
                    help=f"root-count grid of the Fig. 8a background (default "
                         f"{int(_S.chart_grid_v)} {int(_S.chart_grid_l)})")
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
+                   help="output folder")
     add_sweep_args(p)
     p.set_defaults(func=run)
 

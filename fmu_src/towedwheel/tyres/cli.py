@@ -6,6 +6,8 @@ import sys
 import time
 from pathlib import Path
 
+from .. import resources
+from ..cli_common import InputFile, OutputFolder
 from ..params import ParameterError, apply_overrides
 from .params import BenchmarkConfig, TyreModelParams
 
@@ -22,10 +24,11 @@ def register(sub) -> None:
                                    "relaxation, TMeasy) on the caster wheel at Table 1 and "
                                    "Table 2 and over the (V, L) plane; write benchmark.md, "
                                    "benchmark.json and overlay_<set>.png to --out.")
-    b.add_argument("--out", required=True, help="output directory")
+    b.add_argument("--out", required=True, action=OutputFolder, help="output directory")
     b.add_argument("--params", metavar="NAME=FILE", action="append", default=[],
-                   help="parameter set (TOML, SI); default table1 and table2 from "
-                        "scenarios/params")
+                   help="parameter set (TOML, SI) under a row name; FILE may be a bundled "
+                        "set's name ('towedwheel params list'); default table1 and table2 "
+                        "from scenarios/params")
     b.add_argument("--models", nargs="+", default=None, help="subset of the models")
     b.add_argument("--grid", type=int, nargs=2, default=(_CFG.n_V, _CFG.n_L),
                    metavar=("NV", "NL"), help=f"(V, L) grid of certified counts (default "
@@ -40,7 +43,7 @@ def register(sub) -> None:
                    help="simulated time of the nonlinear stretched string (with and "
                         "without sliding), s; its summary is that of the last 12 s, which "
                         "lie on the settled orbit from 60 s on (default 60); 0 skips it")
-    b.add_argument("--fmu", metavar="PATH", default=None,
+    b.add_argument("--fmu", metavar="PATH", default=None, action=InputFile,
                    help="benchmark a tyre given as an FMU (FMI 2.0 co-simulation) with the "
                         "caster-wheel tyre interface (inputs u, v_y, r, psi, y_c, ydot_c; "
                         "outputs F_y, M_z; docs/tyre_models.md) in the caster-wheel harness "
@@ -67,7 +70,7 @@ def cmd_benchmark(args) -> int:
         if "=" not in item:
             raise ParameterError(f"--params expects NAME=FILE, got '{item}'")
         k, _, v = item.partition("=")
-        files[k.strip()] = Path(v.strip())
+        files[k.strip()] = resources.params_file(v.strip(), f"--params {k.strip()}")
     files = files or default_param_files()
     if args.fmu:
         return _cmd_fmu(args, files)
