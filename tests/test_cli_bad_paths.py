@@ -154,3 +154,17 @@ def test_the_issues_tracebacks_are_gone(argv, tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "is a folder" in r.stderr, r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_reference_scheme_without_numba_names_the_extra(tmp_path, capsys, monkeypatch):
+    """numba is an extra now: without it, the reference scheme is one line naming the
+    extra (exit 1: the installation lacks it, the arguments are fine), no traceback."""
+    monkeypatch.setitem(sys.modules, "numba", None)           # `import numba` fails
+    monkeypatch.delitem(sys.modules, "towedwheel.nonlinear._kernels", raising=False)
+    rc = main(["simulate", "--params", "table1_point_M", "--scheme", "reference",
+               "--t-end", "0.01", "--out", str(tmp_path / "r.csv")])
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert rc == 1 and len(lines) == 1, err
+    assert "numba" in lines[0] and "pip install 'towedwheel[reference]'" in lines[0], lines
+    assert not (tmp_path / "r.csv").exists()

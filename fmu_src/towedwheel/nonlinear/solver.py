@@ -79,10 +79,8 @@ def _reference_kernels():
         from . import _kernels
     except ImportError as exc:
         from ..resources import MissingExtra
-        why = (str(exc).splitlines() or ["not importable"])[0]
-        raise MissingExtra(
-            f"the 'reference' scheme needs numba ({why}): pip install "
-            f"'towedwheel[reference]', or use scheme = 'fast' (the compiled core)") from exc
+        raise MissingExtra(f"the 'reference' scheme needs numba ({exc!s:.80}): "
+                           "pip install 'towedwheel[reference]', or use scheme = 'fast'") from exc
     return _kernels
 
 
