@@ -14,9 +14,9 @@ from . import resources
 from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, describe_fields,
                      load_params, to_dimensionless)
 
-__all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "add_params_args", "add_dimensionless_args", "params_from_args",
-           "point_from_args", "fields_help", "heartbeat", "add_sweep_args",
-           "sweep_from_args"]
+__all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "PARAMS_HELP",
+           "add_params_args", "add_dimensionless_args", "params_from_args", "point_from_args",
+           "fields_help", "heartbeat", "add_sweep_args", "sweep_from_args"]
 
 
 class _PathAction(argparse.Action):

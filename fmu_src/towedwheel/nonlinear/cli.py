@@ -65,7 +65,8 @@ def register(subparsers) -> None:
     p.add_argument("--summary", default=None, metavar="SUMMARY.json", action=OutputFile,
                    help="also write the summary (amplitude, frequency, energy residual, "
                         "...) as JSON; it is printed as one line in any case")
-    p.add_argument("--plot", metavar="FIG.png", action=OutputFile, help="also plot psi(t), q(x), spectrum")
+    p.add_argument("--plot", metavar="FIG.png", action=OutputFile,
+                   help="also plot psi(t), q(x), spectrum")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: on for long runs)")
     p.set_defaults(func=run)

@@ -22,7 +22,8 @@ def register(sub) -> None:
                    help="output folder (default out/NAME)")
     r.add_argument("--set", metavar="NAME=VALUE", action="append", default=[],
                    help="override a setting of the scenario file (SI units)")
-    r.add_argument("--fmu", default=None, action=InputFile, help="towed-wheel FMU to use: dist/TowedWheelNative.fmu (default, built "
+    r.add_argument("--fmu", default=None, action=InputFile,
+                   help="towed-wheel FMU to use: dist/TowedWheelNative.fmu (default, built "
                         "if missing) or dist/TowedWheel.fmu (pythonfmu)")
     add_sweep_args(r)
     r.set_defaults(func=cmd_run)

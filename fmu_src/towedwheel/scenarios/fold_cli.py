@@ -16,8 +16,8 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli_common import (OutputFolder, add_params_args, add_sweep_args, heartbeat, params_from_args,
-                          sweep_from_args)
+from ..cli_common import (OutputFolder, add_params_args, add_sweep_args, heartbeat,
+                          params_from_args, sweep_from_args)
 from ..params import ParameterError
 from .micro_shimmy_region import MicroShimmyRegionSettings
 
