@@ -21,19 +21,23 @@ __all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "PARAMS_HELP
 
 class _PathAction(argparse.Action):
     """Store the value of a path option as ``check(value, name)`` returns it (a Path);
-    ``check`` raises a ParameterError that names the option and the path."""
+    ``check`` raises a ParameterError that names the option (a positional argument: its
+    ``noun``) and the path."""
+
+    noun = "file"
 
     @staticmethod
     def check(value: str, what: str):
         raise NotImplementedError
 
     def __call__(self, parser, namespace, values, option_string=None):
-        what = option_string or self.metavar or self.dest
+        what = option_string or self.noun
         setattr(namespace, self.dest, type(self).check(values, what))
 
 
 class ParamsFile(_PathAction):
     """FILE|NAME: a parameter file, or a bundled set by its name (``params list``)."""
+    noun = "parameter file"
     check = staticmethod(resources.params_file)
 
 
