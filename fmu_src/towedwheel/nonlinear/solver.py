@@ -78,9 +78,9 @@ def _reference_kernels():
     try:
         from . import _kernels
     except ImportError as exc:
-        raise ImportError(
-            f"the 'reference' scheme needs numba ({exc}); install numba or use "
-            f"scheme = 'fast' (the compiled core)") from exc
+        from ..resources import MissingExtra
+        raise MissingExtra(f"the 'reference' scheme needs numba ({exc!s:.80}): "
+                           "pip install 'towedwheel[reference]', or use scheme = 'fast'") from exc
     return _kernels
 
 
