@@ -1,18 +1,20 @@
-"""Speed where vehicles drive (issue 18, item 6): the envelope's sets with sliding.
+"""Speed where vehicles drive (issues 18, 25): the envelope's sets with sliding.
 
     python benchmarks/bench_envelope.py [--repeat 3] [--out FILE.md]
 
 For every set of the envelope (``towedwheel.scenarios.envelope.POINTS``: Table 1's point
 M, the rig at 0.6 m/s, a caravan at 25 m/s, a nose gear at 20 m/s, a wheelchair castor
-at 2 m/s) the sliding run of the envelope (its disturbance and length) at the solver's
-defaults, i.e. the step rule of docs/nonlinear_model.md section 4 ("The step rule"),
-against the baseline measured in the same run: the same run at Courant number 1, the
-fixed step dt = h/v of the transport alone (the rule before issue 18, where that is
-stable).  Wall time of ``simulate()`` (set-up, steps, recording of every step), best of
-``--repeat``; the real-time factor is the simulated time over it.  Targets: >= 100x real
-time for every set, >= 300x at point M.  Run on a quiet machine: a second job on the
-2-core machine halves the numbers.  The accuracy of the default runs against 4x finer
-ones is the envelope scenario's (docs/envelope.md).
+at 2 m/s) the sliding run of the envelope (its disturbance and length) at the library's
+defaults: the mesh-and-step rule at the default accuracy, with the error estimate
+running beside it (its cost is part of the figure).  Baselines measured in the same
+run: the same run without the estimator (the estimate's cost), and the former defaults
+(n = 150, the step rule of issue 18: accuracy 0.3 leaves the rule's accuracy terms
+slack, no estimator).  Wall time of ``simulate()`` (set-up, steps, recording of every
+step), best of ``--repeat``; the real-time factor is the simulated time over it.
+Targets of issue 25: M >= 1000x, the rig >= 500x, the caravan and the nose gear >= 300x,
+the castor >= 100x.  Run on a quiet machine: a second job on the 2-core machine halves
+the numbers.  The accuracy of the default runs against converged values is the envelope
+scenario's (docs/envelope.md).
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ from towedwheel.nonlinear.simulate import simulate
 from towedwheel.params import ParameterError
 from towedwheel.scenarios.envelope import POINTS, _params
 
-TARGET = {"point_M": 300.0}
+TARGET = {"point_M": 1000.0, "rig_0.6": 500.0, "caravan": 300.0, "nose_gear": 300.0,
+          "wheelchair_castor": 100.0}
 
 
 def best_wall(p, opts, pt, repeat: int) -> tuple[float, dict]:
@@ -48,23 +51,25 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     # warm-up: the library's first call loads the core
     simulate(_params("point_M"), SolverOptions(n=20), t_end=0.01)
-    rows = ["| set | v [m/s] | dt [s] | Courant | x real time | baseline: Courant 1, "
-            "x real time | ratio | target | met |", "|" + "---|" * 9]
+    rows = ["| set | v [m/s] | n | dt [s] | x real time | without the estimate | "
+            "estimate's cost | former defaults (n = 150) | vs former | target | met |",
+            "|" + "---|" * 11]
     for name, pt in POINTS.items():
         p = _params(name)
         o = SolverOptions()
         wall, s = best_wall(p, o, pt, a.repeat)
-        h = 2.0 * p.a / (o.n - 1)
-        dt = s["dt_s"]
+        wall0, _ = best_wall(p, o.replace(error_estimate=False), pt, a.repeat)
         try:
-            wall1, _ = best_wall(p, o.replace(dt=h / p.v), pt, a.repeat)
+            wall1, _ = best_wall(p, o.replace(n=150, accuracy=0.3, error_estimate=False),
+                                 pt, a.repeat)
             base, ratio = f"{pt.t_end / wall1:.0f}", f"{wall1 / wall:.2f}"
-        except ParameterError as e:     # h/v beyond the stability bound: refused
+        except ParameterError as e:
             base, ratio = f"refused ({str(e)[:60]}...)", "-"
         rt = pt.t_end / wall
-        target = TARGET.get(name, 100.0)
-        rows.append(f"| {name} | {p.v:g} | {dt:.3g} | {dt * p.v / h:.3g} | {rt:.0f} | "
-                    f"{base} | {ratio} | {target:.0f} | {'yes' if rt >= target else 'no'} |")
+        target = TARGET[name]
+        rows.append(f"| {name} | {p.v:g} | {s['n']} | {s['dt_s']:.3g} | {rt:.0f} | "
+                    f"{pt.t_end / wall0:.0f} | {wall / wall0:.2f}x | {base} | {ratio} | "
+                    f"{target:.0f} | {'yes' if rt >= target else 'no'} |")
     load = os.getloadavg()[0]
     text = "\n".join(rows) + f"\n\n(load average at the end: {load:.2f})\n"
     print(text)

@@ -100,44 +100,45 @@ def test_default_mesh_matches_stored_reference(case):
 
 # -- 2. convergence under refinement ----------------------------------------------------
 
-# Discretisation error of the default mesh (n = 150) against n = 1600, as measured by the
-# study (docs/testing.md has the table); the band is 1.5 times that, so a test fails when
-# the default mesh drifts from the converged answer by half as much again.
+# Discretisation error of the defaults against the converged values of the study
+# (Richardson from the mesh and the step refined by 2, 4, 8; where the levels do not
+# converge monotonically, the finest level); the band is 1.5 times the measured error, so
+# a test fails when the defaults drift from the converged answer by half as much again.
 CONV_BANDS = {
-    # case: {quantity: relative band}, each 1.5 x the measured error at n = 150
-    "M": {"amplitude_rad": 0.016,         # measured -1.01 %
-          "frequency_hz": 0.002,          # +0.13 %
-          "mean_slip_power_w": 0.013,     # -0.82 %
-          "W_slip_J": 0.013},             # -0.83 %
-    "M_no_sliding": {"amplitude_rad": 1e-4,     # -0.005 %
-                     "frequency_hz": 3e-5},     # +0.0015 %
-    "rig_v0.60": {"amplitude_rad": 0.0095,      # -0.63 %
-                  "frequency_hz": 0.0012,       # +0.08 %
-                  "mean_slip_power_w": 0.02},   # -1.32 %
-    "rig_v0.40": {"amplitude_rad": 0.052,       # -3.45 % (below the island: the large
-                  "frequency_hz": 0.0028,       # +0.18 %  orbit converges more slowly)
-                  "mean_slip_power_w": 0.093},  # -6.19 %
+    # case: {quantity: relative band}, each 1.5 x the measured error of the defaults
+    "M": {"amplitude_rad": 0.013,         # measured -0.88 %
+          "frequency_hz": 7e-4,           # +0.044 %
+          "mean_slip_power_w": 0.025,     # -1.64 %
+          "W_slip_J": 0.0043},            # -0.28 %
+    "M_no_sliding": {"amplitude_rad": 2e-5,     # +0.001 %
+                     "frequency_hz": 1e-5},     # -0.0000 %
+    "rig_v0.60": {"amplitude_rad": 0.0091,      # -0.61 %
+                  "frequency_hz": 3.6e-4,       # +0.024 %
+                  "mean_slip_power_w": 0.022},  # -1.45 %
+    "rig_v0.40": {"amplitude_rad": 0.017,       # -1.13 % (below the island: the large
+                  "frequency_hz": 7.7e-4,       # +0.051 %  orbit converges more slowly)
+                  "mean_slip_power_w": 0.030},  # -2.0 %
 }
 
 
 @pytest.mark.parametrize("case", sorted(CONV_BANDS))
 def test_default_mesh_within_its_discretisation_error(case):
-    fine = CASES[case]["finest"]
+    conv = CASES[case]["converged"]
     got = run(case)
     for k, band in CONV_BANDS[case].items():
-        assert abs(got[k] / fine[k] - 1.0) < band, (k, got[k], fine[k])
+        assert abs(got[k] / conv[k] - 1.0) < band, (k, got[k], conv[k])
 
 
-@pytest.mark.parametrize("case, factor", [("M", 2), ("rig_v0.60", 4), ("rig_v0.40", 2)])
-def test_error_falls_under_refinement(case, factor):
-    """A finer mesh is closer to the converged slip power and frequency than the default,
-    and its energy residual is smaller.  At the rig at 0.6 m/s the slip power converges
-    with an oscillation (study: -1.3, -2.3, -0.7 % at n = 150, 200, 400; -1.8 % at 300), so
-    the finer mesh there is 4 n."""
-    fine = CASES[case]["finest"]
-    e1, e2 = run(case, DEFAULT_N), run(case, factor * DEFAULT_N)
+@pytest.mark.parametrize("case, level", [("M", 2), ("rig_v0.60", 4), ("rig_v0.40", 2)])
+def test_error_falls_under_refinement(case, level):
+    """The mesh and the step refined together are closer to the converged slip power and
+    frequency than the defaults, and the energy residual is smaller.  At the rig at
+    0.6 m/s the residual at level 2 is about that of the defaults (7.7e-6 against
+    6.5e-6, study), so the level there is 4."""
+    conv = CASES[case]["converged"]
+    e1, e2 = run(case), run(case, level)
     for k in ("mean_slip_power_w", "frequency_hz"):
-        assert abs(e2[k] - fine[k]) < abs(e1[k] - fine[k]), k
+        assert abs(e2[k] - conv[k]) < abs(e1[k] - conv[k]), k
     assert e2["energy_residual"] < e1["energy_residual"]
 
 
