@@ -61,7 +61,7 @@ step).  Range: 0 <= c_vlow <= 1e6 N s/m, and RK4 must resolve the damper
 (``h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) <= 1.0``, checked at construction).
 
 Time stepping: classical RK4 with the inputs held over the step, sub-steps no longer
-than ``h_max``.  Manoeuvres (``PlanarCarParams.manoeuvre``): 0, steering and drive from
+than ``h_max``; the clock is ``t = t_base + i dt`` with an integer sub-step counter.  Manoeuvres (``PlanarCarParams.manoeuvre``): 0, steering and drive from
 the inputs; 1, a turn: straight at U0 for ``turn_start`` m, then steering ``delta0``
 until the heading has turned by ``turn_angle``, then straight, then braking at
 ``brake_decel`` to a stop after ``brake_start`` s; 2, constant steering ``delta0`` and
@@ -126,7 +126,11 @@ class PlanarCar:
         self.s = np.zeros(8)
         self.s[_IX], self.s[_IY], self.s[_IPSI], self.s[_IU] = c.X0, c.Y0, c.psi_c0, c.U0
         self.t0 = float(t0)
-        self.k = 0                 # steps taken (time = t0 + sum of the steps' h)
+        self.k = 0                 # communication steps taken
+        # the clock t = t_base + i dt with an integer sub-step counter i (rebased when
+        # the sub-step dt changes): no accumulated round-off, and the native car
+        # (native/tvcore.c) keeps the same clock
+        self.t_base, self.i, self.dt = float(t0), 0, 0.0
         self.t = float(t0)
         self.turned = 0.0          # heading turned so far in manoeuvre 1 (rad)
         self.phase = 0             # manoeuvre 1: 0 straight, 1 turning, 2 straight, 3 brake
@@ -229,6 +233,8 @@ class PlanarCar:
             raise ParameterError(f"communication step h = {h} must be > 0")
         m = max(1, int(math.ceil(h / self.c.h_max - 1e-9)))
         dt = h / m
+        if dt != self.dt:          # a new sub-step: rebase the clock
+            self.t_base, self.i, self.dt = self.t_base + self.i * self.dt, 0, dt
         for _ in range(m):
             self._advance_phase()
             dl, ac = self._controls(delta, a_cmd)
@@ -241,9 +247,13 @@ class PlanarCar:
             if s1[_IU] < 0.0 and ac <= 0.0:
                 s1[_IU] = 0.0      # the stop: no reverse by braking
             self.turned += s1[_IPSI] - s0[_IPSI]
-            self.dist += math.hypot(s1[_IX] - s0[_IX], s1[_IY] - s0[_IY])
+            # sqrt(dx^2 + dy^2), not math.hypot: the C library's hypot and Python's differ
+            # in the last bit, sqrt is exactly rounded in both
+            dx, dy = s1[_IX] - s0[_IX], s1[_IY] - s0[_IY]
+            self.dist += math.sqrt(dx * dx + dy * dy)
             self.s = s1
-            self.t += dt
+            self.i += 1
+            self.t = self.t_base + self.i * self.dt
         self.k += 1
         self._update_outputs(dl, ac, F_hitch_x, F_hitch_y)
 
@@ -275,11 +285,13 @@ class PlanarCar:
     # -- state ----------------------------------------------------------------------
     def get_state(self) -> dict[str, Any]:
         return {"s": [float(x) for x in self.s], "t": self.t, "t0": self.t0, "k": self.k,
+                "t_base": self.t_base, "i": self.i, "dt": self.dt,
                 "turned": self.turned, "phase": self.phase, "dist": self.dist,
                 "out": dict(self.out)}
 
     def set_state(self, st: dict[str, Any]) -> None:
         self.s = np.array(st["s"], dtype=float)
         self.t, self.t0, self.k = float(st["t"]), float(st["t0"]), int(st["k"])
+        self.t_base, self.i, self.dt = float(st["t_base"]), int(st["i"]), float(st["dt"])
         self.turned, self.phase, self.dist = float(st["turned"]), int(st["phase"]), float(st["dist"])
         self.out = dict(st["out"])
