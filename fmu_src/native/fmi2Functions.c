@@ -90,18 +90,18 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     c = (Inst *)calloc(1, sizeof *c);
     if (!c) return NULL;
     if (functions) c->cb = *functions;
-    twf_init(&c->m, "fmi2", 0, instanceName ? instanceName : "TowedWheelNative", fmi2_log, c,
+    twf_init(&c->m, &TWF_MODEL, "fmi2", 0, instanceName ? instanceName : TWF_MODEL.id, fmi2_log, c,
              c->cb.allocateMemory, c->cb.freeMemory, loggingOn ? 1 : 0);
     if (fmuType != fmi2CoSimulation) {
-        twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: only co-simulation (fmi2CoSimulation) "
+        twf_error(&c->m, "only co-simulation (fmi2CoSimulation) "
                 "is supported");
         free(c);
         return NULL;
     }
-    if (!fmuGUID || strcmp(fmuGUID, TW_GUID) != 0) {
-        twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: GUID '%s' does not match this binary's "
+    if (!fmuGUID || strcmp(fmuGUID, TWF_MODEL.guid) != 0) {
+        twf_error(&c->m, "GUID '%s' does not match this binary's "
                 "'%s' (modelDescription.xml and binary from different builds)",
-                fmuGUID ? fmuGUID : "(null)", TW_GUID);
+                fmuGUID ? fmuGUID : "(null)", TWF_MODEL.guid);
         free(c);
         return NULL;
     }
@@ -161,7 +161,7 @@ fmi2Status fmi2Reset(fmi2Component comp)
         INST(comp);                                                                      \
         if (twf_access(&c->m, vr, nvr, code, "fmi2Get" #Name, 0) != TWF_OK)             \
             return fmi2Error;                                                            \
-        if (nvr > 0 && !value) return st(twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: "  \
+        if (nvr > 0 && !value) return st(twf_error(&c->m, ""  \
                                                   "fmi2Get" #Name ": values NULL"));      \
         for (i = 0; i < nvr; i++) value[i] = EXPR;                                       \
         return fmi2OK;                                                                   \
@@ -180,9 +180,9 @@ GETTER(String, fmi2String, 'S', twf_string(&c->m, vr[i]))
         INST(comp);                                                                      \
         if (twf_access(&c->m, vr, nvr, code, "fmi2Set" #Name, 1) != TWF_OK)             \
             return fmi2Error;                                                            \
-        if (nvr > 0 && !value) return st(twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: "  \
+        if (nvr > 0 && !value) return st(twf_error(&c->m, ""  \
                                                   "fmi2Set" #Name ": values NULL"));      \
-        for (i = 0; i < nvr; i++) c->m.val[vr[i]] = EXPR;                                \
+        for (i = 0; i < nvr; i++) twf_set_value(&c->m, vr[i], EXPR);                                \
         return fmi2OK;                                                                   \
     }
 SETTER(Real, fmi2Real, 'R', value[i])
@@ -255,7 +255,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
 fmi2Status fmi2CancelStep(fmi2Component comp)
 {
     INST(comp);
-    return st(twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: fmi2CancelStep: doStep is "
+    return st(twf_error(&c->m, "fmi2CancelStep: doStep is "
                       "synchronous, nothing to cancel"));
 }
 
@@ -265,7 +265,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueRefere
 {
     INST(comp);
     (void)vr; (void)nvr; (void)order; (void)value;
-    return st(twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: input derivatives are not "
+    return st(twf_error(&c->m, "input derivatives are not "
                       "supported (canInterpolateInputs = false)"));
 }
 
@@ -275,7 +275,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
 {
     INST(comp);
     (void)vr; (void)nvr; (void)order; (void)value;
-    return st(twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: output derivatives are not "
+    return st(twf_error(&c->m, "output derivatives are not "
                       "supported (maxOutputDerivativeOrder = 0)"));
 }
 
@@ -288,7 +288,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp,
     INST(comp);
     (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown;
     (void)dvUnknown;
-    return st(twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: directional derivatives are not "
+    return st(twf_error(&c->m, "directional derivatives are not "
                       "supported (providesDirectionalDerivative = false)"));
 }
 
@@ -296,8 +296,8 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp,
 
 static fmi2Status cannot(Inst *c, const char *fn, const char *why)
 {
-    return st(twf_msg(&c->m, TWF_DISCARD, "TowedWheelNative: %s: %s (fmi2Discard: a status "
-                      "this slave cannot give)", fn, why));
+    return st(twf_msg(&c->m, TWF_DISCARD, "%s: %s: %s (fmi2Discard: a status "
+                      "this slave cannot give)", TWF_MODEL.id, fn, why));
 }
 
 fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value)
@@ -311,7 +311,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Rea
 {
     double t;
     INST(comp);
-    if (!value) return st(twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: "
+    if (!value) return st(twf_error(&c->m, ""
                                   "fmi2GetRealStatus: value NULL"));
     if (s != fmi2LastSuccessfulTime)
         return cannot(c, "fmi2GetRealStatus", "only fmi2LastSuccessfulTime");
@@ -333,7 +333,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s,
                                 fmi2Boolean *value)
 {
     INST(comp);
-    if (!value) return st(twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: "
+    if (!value) return st(twf_error(&c->m, ""
                                   "fmi2GetBooleanStatus: value NULL"));
     if (s != fmi2Terminated) return cannot(c, "fmi2GetBooleanStatus", "only fmi2Terminated");
     /* true after a discarded doStep (tw_fmu.h, twf_wants_to_terminate) */

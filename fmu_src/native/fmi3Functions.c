@@ -43,11 +43,22 @@ static void fmi3_log(void *env, const char *instance, int status, const char *ca
 static fmi3Status st(int s) { return (fmi3Status)s; }
 
 #define INST(inst) Inst *c = (Inst *)(inst); if (!c) return fmi3Error
-#define FAIL(...) st(twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: " __VA_ARGS__))
+#define FAIL(...) st(twf_error(&c->m, "" __VA_ARGS__))
 
 /* ---------------------------------------------------------------------------------- */
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
+
+/* the instantiation of an interface type this FMU does not have: logged, NULL */
+static void unsupported(fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
+                        const char *what)
+{
+    char buf[256];
+    if (!log) return;
+    snprintf(buf, sizeof buf, "%s: only Co-Simulation is supported (no %s)", TWF_MODEL.id,
+             what);
+    log(env, fmi3Error, "logStatusError", buf);
+}
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
                                size_t nCategories, const fmi3String categories[])
@@ -66,9 +77,7 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
                                           fmi3LogMessageCallback logMessage)
 {
     (void)instantiationToken; (void)resourcePath; (void)visible; (void)loggingOn;
-    if (logMessage)
-        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                   "TowedWheelNative: only Co-Simulation is supported (no Model Exchange)");
+    unsupported(instanceEnvironment, logMessage, "Model Exchange");
     (void)instanceName;
     return NULL;
 }
@@ -92,17 +101,17 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName,
     if (!c) return NULL;
     c->env = instanceEnvironment;
     c->logger = logMessage;
-    twf_init(&c->m, "fmi3", 1, instanceName ? instanceName : "TowedWheelNative", fmi3_log, c,
+    twf_init(&c->m, &TWF_MODEL, "fmi3", 1, instanceName ? instanceName : TWF_MODEL.id, fmi3_log, c,
              NULL, NULL, loggingOn ? 1 : 0);
-    if (!instantiationToken || strcmp(instantiationToken, TW_GUID) != 0) {
-        twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: instantiation token '%s' does not "
+    if (!instantiationToken || strcmp(instantiationToken, TWF_MODEL.guid) != 0) {
+        twf_error(&c->m, "instantiation token '%s' does not "
                 "match this binary's '%s' (modelDescription.xml and binary from different "
-                "builds)", instantiationToken ? instantiationToken : "(null)", TW_GUID);
+                "builds)", instantiationToken ? instantiationToken : "(null)", TWF_MODEL.guid);
         free(c);
         return NULL;
     }
     if (eventModeUsed) {
-        twf_msg(&c->m, TWF_ERROR, "TowedWheelNative: event mode is not supported "
+        twf_error(&c->m, "event mode is not supported "
                 "(hasEventMode = false): instantiate with eventModeUsed = false");
         free(c);
         return NULL;
@@ -118,10 +127,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(
 {
     (void)instanceName; (void)instantiationToken; (void)resourcePath; (void)visible;
     (void)loggingOn; (void)clockUpdate; (void)lockPreemption; (void)unlockPreemption;
-    if (logMessage)
-        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                   "TowedWheelNative: only Co-Simulation is supported (no Scheduled "
-                   "Execution)");
+    unsupported(instanceEnvironment, logMessage, "Scheduled Execution");
     return NULL;
 }
 
@@ -176,7 +182,7 @@ fmi3Status fmi3Reset(fmi3Instance instance)
 static size_t nvalues(const Inst *c, const fmi3ValueReference vr[], size_t nvr)
 {
     size_t i, k = 0;
-    for (i = 0; i < nvr; i++) k += vr[i] == TWF_VR_Q ? twf_q_size(&c->m) : 1;
+    for (i = 0; i < nvr; i++) k += vr[i] == twf_vr_array(&c->m) ? twf_q_size(&c->m) : 1;
     return k;
 }
 
@@ -202,7 +208,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     if (check_call(c, vr, nvr, values, nValues, 'R', "fmi3GetFloat64", 0) != fmi3OK)
         return fmi3Error;
     for (i = 0; i < nvr; i++) {
-        if (vr[i] == TWF_VR_Q) {
+        if (vr[i] == twf_vr_array(&c->m)) {
             twf_q(&c->m, values + k);
             k += twf_q_size(&c->m);
         } else {
@@ -253,7 +259,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     /* inputs are checked at doStep (fmi3Discard there, as the FMI 2.0 FMU) */
     if (check_call(c, vr, nvr, values, nValues, 'R', "fmi3SetFloat64", 1) != fmi3OK)
         return fmi3Error;
-    for (i = 0; i < nvr; i++) c->m.val[vr[i]] = values[i];
+    for (i = 0; i < nvr; i++) twf_set_value(&c->m, vr[i], values[i]);
     return fmi3OK;
 }
 
@@ -267,7 +273,7 @@ fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], s
     for (i = 0; i < nvr; i++)   /* all checked before any is set */
         if (twf_check_structural(&c->m, vr[i], (double)values[i], "fmi3SetUInt64") != TWF_OK)
             return fmi3Error;
-    for (i = 0; i < nvr; i++) c->m.val[vr[i]] = (double)values[i];
+    for (i = 0; i < nvr; i++) twf_set_value(&c->m, vr[i], (double)values[i]);
     return fmi3OK;
 }
 
@@ -278,7 +284,7 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
     INST(instance);
     if (check_call(c, vr, nvr, values, nValues, 'B', "fmi3SetBoolean", 1) != fmi3OK)
         return fmi3Error;
-    for (i = 0; i < nvr; i++) c->m.val[vr[i]] = values[i] ? 1.0 : 0.0;
+    for (i = 0; i < nvr; i++) twf_set_value(&c->m, vr[i], values[i] ? 1.0 : 0.0);
     return fmi3OK;
 }
 

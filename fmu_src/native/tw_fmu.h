@@ -1,33 +1,41 @@
-/* tw_fmu.h: what the FMI 2.0 and the FMI 3.0 wrapper of TowedWheelNative share.
+/* tw_fmu.h: what the FMI 2.0 and the FMI 3.0 wrappers of the native FMUs share.
  *
- * Everything of an FMU instance that does not depend on the FMI version lives here (in
- * tw_fmu.c): the values of the variables of the generated table tw_vars.h, the life
- * cycle's phase, the core built from the values at the end of initialisation, doStep
- * and its statuses, the access checks of the getters and setters, and the FMU state with
- * its serialisation.  The wrappers fmi2Functions.c and fmi3Functions.c translate the FMI
- * calls of their version to these functions (types, argument lists, the logger) and add
- * nothing of their own to the semantics, so that a change of a status happens once.
+ * Everything of an FMU instance that depends neither on the FMI version nor on the model
+ * lives here (in tw_fmu.c): the values of the variables of a generated table (tw_vars.h
+ * for TowedWheelNative, tv_vars.h for TowingVehicleNative), the life cycle's phase, the
+ * parameters' range checks, the core built from the values at the end of
+ * initialisation, doStep and its statuses, the access checks of the getters and
+ * setters, and the FMU state with its serialisation.  The wrappers fmi2Functions.c and
+ * fmi3Functions.c translate the FMI calls of their version to these functions (types,
+ * argument lists, the logger) and add nothing of their own to the semantics, so that a
+ * change of a status happens once.
+ *
+ * What is the model's is behind the small interface twf_model below: its table, its
+ * core (build, step, outputs, the state array and its checks) and, for FMI 3.0, its
+ * structural parameter and array output.  A binary holds one model, the constant
+ * TWF_MODEL of the model file it is linked with (tw_model.c: the towed wheel over
+ * twcore; tv_model.c: the towing vehicle over tvcore).
  *
  * Statuses: TWF_OK .. TWF_ERROR have the values of fmi2Status and fmi3Status alike
  * (OK 0, Warning 1, Discard 2, Error 3); never Fatal.  Every refusal is logged.
  *
  * The serialised state (format TWF_STATE_FORMAT, all integers and doubles little-endian
  * whatever the host, so a state moves between Linux and Windows):
- *     offset  0  magic "TWNSTATE" (8 bytes)
+ *     offset  0  magic (8 bytes: "TWNSTATE" the towed wheel, "TVNSTATE" the vehicle)
  *             8  u32 format version (TWF_STATE_FORMAT)
- *            12  u32 core state layout (TW_STATE_LAYOUT of twcore.h)
+ *            12  u32 core state layout (TW_STATE_LAYOUT of twcore.h, TV_STATE_LAYOUT)
  *            16  u64 total size in bytes
  *            24  u64 variable table id (FNV-1a 64 of TW_GUID: the build's variables)
  *            32  u64 fingerprint of the instance: FNV-1a 64 over every parameter's name
  *                and value (n, scheme, sliding, sliding_rule, dt, dt_max, cfl, ... and
  *                the physical parameters)
  *            40  u64 nst (doubles of the core's state; 0 without a core)
- *            48  u32 n (the core's mesh size; 0 without a core)
+ *            48  u32 n (the wheel core's mesh size; 0 without a core, 0 the vehicle)
  *            52  u32 phase, 56 u32 has_core (0, 1)
  *            60  u32 number of variables, 64 u32 String slots, 68 u32 String slot
  *                size, 72 u32 message size, 76 u32 0
  *            80  u64 checksum: FNV-1a 64 over the whole state with these 8 bytes zero
- *            88  payload: t0, the values of the TW_NVARS variables (doubles), the
+ *            88  payload: t0, the values of the model's variables (doubles), the
  *                String values, the initialisation error message, the core's state
  *                (nst doubles)
  * The in-memory FMU state (fmi2FMUstate, fmi3FMUState) is the same bytes.  Every state
@@ -43,21 +51,67 @@
 
 #include <stddef.h>
 
-#include "tw_vars.h"
-#include "twcore.h"
+#include "twf_var.h"
 
 #define TWF_MSG 1024     /* message buffers */
 #define TWF_STR 64       /* a String value, its terminating NUL included */
-#define TWF_NSTR 2       /* the String parameters: scheme, sliding_rule */
+#define TWF_NSTR 2       /* the most String parameters of a model (the wheel: scheme,
+                            sliding_rule) */
+#define TWF_MAXVARS 96   /* the most variables of a model's table */
 #define TWF_STATE_FORMAT 6u   /* 1-5: the earlier headers of doubles (not read) */
 #define TWF_STATE_HEADER 88u
 
-/* value references beyond the table, FMI 3.0 only: the deformation q on the mesh (an
- * array output, dimension n) and the independent variable time */
-#define TWF_VR_Q ((unsigned)TW_NVARS)
-#define TWF_VR_TIME ((unsigned)TW_NVARS + 1u)
+/* value references beyond the table, FMI 3.0 only: a model with a structural parameter
+ * (the wheel: n) has its array output (q, dimension n) at nvars and the independent
+ * variable time at nvars + 1; one without (the vehicle) has time at nvars */
 
 enum { TWF_OK = 0, TWF_WARNING = 1, TWF_DISCARD = 2, TWF_ERROR = 3 };
+
+/* the model behind an FMU (tw_model.c, tv_model.c): its variable table and its core.
+ * The generic half (tw_fmu.c) checks the ranges of the table's parameters before build
+ * and every value reference and type before a hook sees it. */
+typedef struct twf_model {
+    const char *id;          /* model identifier: messages, the default instance name */
+    const char *guid;        /* the table's GUID (FMI 3.0: the instantiation token) */
+    const char *magic;       /* the 8 bytes a serialised state starts with */
+    unsigned long layout;    /* the core's state layout (state header) */
+    const tw_var *vars;      /* the generated table (value reference = position) */
+    int nvars;               /* <= TWF_MAXVARS */
+    int nstr;                /* String parameters, <= TWF_NSTR */
+    int structural;          /* FMI 3.0: value reference of the structural parameter that
+                                sizes the array output; -1: none */
+    size_t (*max_nst)(void); /* doubles of the largest core state */
+    int (*str_slot)(unsigned vr);            /* slot of a String variable, -1 none */
+    const char *(*str_allowed)(unsigned vr); /* what a String parameter may be (messages) */
+    /* the core for the values (parameters in range): TWF_OK, or TWF_ERROR with the
+     * reason in err (TWF_MSG bytes) */
+    int (*build)(const double *val, char str[TWF_NSTR][TWF_STR], double t0, void **core,
+                 char *err);
+    void (*free)(void *core);
+    /* TWF_OK, TWF_WARNING (a completed step, less accurate than asked), TWF_DISCARD (a
+     * rejected input, state unchanged) or TWF_ERROR; the reason in message() */
+    int (*do_step)(void *core, const double *val, double t, double h);
+    const char *(*message)(const void *core);
+    double (*time)(const void *core);        /* end of the last communication step */
+    /* an output's value; before initialisation (core NULL) from the values */
+    double (*output)(const void *core, const double *val, double t0, unsigned vr);
+    size_t (*state_size)(const void *core);
+    double *(*state)(void *core);
+    unsigned long (*core_n)(const void *core);              /* the header's n */
+    /* the header's n and nst of a state with a core consistent?  TWF_OK or TWF_ERROR */
+    int (*check_header)(unsigned long n, unsigned long long nst, char *why);
+    /* the values of a state consistent with its header?  TWF_OK or TWF_ERROR */
+    int (*check_values)(const double *val, int has_core, unsigned long n, int fmi3,
+                        char *why);
+    /* the core state st valid for core with the values val?  TWF_OK or TWF_ERROR */
+    int (*check_state)(void *core, const double *val, const double *st, char *why);
+    void (*state_changed)(void *core);       /* after the state array was replaced */
+    size_t (*q_size)(const void *core, const double *val);  /* FMI 3.0 array output */
+    void (*q)(const void *core, double *q);
+} twf_model;
+
+/* the model of this binary (defined by the model file linked in) */
+extern const twf_model TWF_MODEL;
 
 typedef enum {
     TWF_INSTANTIATED = 0,
@@ -83,20 +137,28 @@ typedef struct {
     twf_dealloc *dealloc;
     char name[256];
     int logging;                /* debug logging: OK messages too */
+    const twf_model *model;
     /* the instance */
     twf_phase phase;
-    double val[TW_NVARS];       /* Real, Integer and Boolean values by value reference */
+    double val[TWF_MAXVARS];    /* Real, Integer and Boolean values by value reference */
     char str[TWF_NSTR][TWF_STR];
     double t0;
-    tw_core *core;              /* built at the end of initialisation */
+    void *core;                 /* the model's core, built at the end of initialisation */
     char err[TWF_MSG];          /* why initialisation failed ('' if it did not) */
     int discarded;              /* the last doStep was discarded (not in the FMU state) */
 } twf;
 
-void twf_init(twf *c, const char *api, int fmi3, const char *name, twf_logger *log,
-              void *env, twf_alloc *alloc, twf_dealloc *dealloc, int logging);
+void twf_init(twf *c, const twf_model *model, const char *api, int fmi3, const char *name,
+              twf_logger *log, void *env, twf_alloc *alloc, twf_dealloc *dealloc,
+              int logging);
 void twf_free(twf *c);           /* the core; the twf itself is the wrapper's */
 int twf_msg(twf *c, int status, const char *fmt, ...);   /* log; returns status */
+int twf_error(twf *c, const char *fmt, ...);   /* "<model>: ..." as TWF_ERROR */
+/* FMI 3.0's value references beyond the table: the array output (none: (unsigned)-1)
+ * and time */
+unsigned twf_vr_array(const twf *c);
+unsigned twf_vr_time(const twf *c);
+int twf_set_value(twf *c, unsigned vr, double x);   /* after twf_access */
 
 /* life cycle */
 int twf_reset(twf *c);
@@ -124,8 +186,8 @@ double twf_value(const twf *c, unsigned vr);           /* Real, Integer, Boolean
 const char *twf_string(const twf *c, unsigned vr);
 int twf_set_strings(twf *c, const unsigned vr[], size_t nvr, const char *const value[],
                     const char *fn);
-/* FMI 3.0: the size of q (the structural parameter n) and its values (0 before
- * initialisation, like every output) */
+/* FMI 3.0: the size of the array output (the wheel's q: the structural parameter n; 0
+ * for a model without one) and its values (0 before initialisation, like every output) */
 size_t twf_q_size(const twf *c);
 void twf_q(const twf *c, double *q);
 /* FMI 3.0: may the structural parameter be set to x?  (checked at the set, so that the

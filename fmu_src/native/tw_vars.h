@@ -5,21 +5,7 @@
 #define TW_VARS_H
 #include <math.h>
 
-typedef struct {
-    const char *name;
-    int vr;             /* value reference */
-    char type;          /* 'R' Real, 'I' Integer, 'B' Boolean, 'S' String */
-    char causality;     /* 'i' input, 'p' parameter, 'o' output */
-    double lo, hi;      /* valid range (inf: none) */
-    int lo_open, hi_open;
-    double start;       /* default (Real, Integer, Boolean) */
-    const char *start_str; /* default (String) */
-    int yidx;           /* outputs: index in the driver's outputs, -1 none */
-    const char *unit;
-    const char *description;
-    const char *what;   /* 'name (description, unit)' as in the messages */
-    const char *range;  /* the range as printed in messages */
-} tw_var;
+#include "twf_var.h"
 
 #define TW_VR_v_hitch_x 0
 #define TW_VR_v_hitch_y 1
