@@ -17,31 +17,11 @@ from pythonfmu.default_experiment import DefaultExperiment
 _PKG = "towedwheel"
 
 _common = importlib.import_module(_PKG + ".fmu_common")
-_params, _vparams, _veh = _common.modules(
-    _PKG, "params", "vehicle.params", "vehicle.planar")
+_params, _vparams, _veh, _vtable = _common.modules(
+    _PKG, "params", "vehicle.params", "vehicle.planar", "vehicle.fmu_variables")
 
-_IN = (("delta", "rad", "steering angle (manoeuvre 0), positive to the left"),
-       ("a_cmd", "m/s^2", "drive (> 0) or brake (< 0) demand (manoeuvre 0)"),
-       ("F_hitch_x", "N", "TowedWheel's F_hitch_x: force of the king pin on the towed "
-                          "structure along X (the vehicle receives its negative)"),
-       ("F_hitch_y", "N", "TowedWheel's F_hitch_y: force of the king pin on the towed "
-                          "structure along Y (the vehicle receives its negative)"))
-_DESC = {"X": "position of the centre of mass along X", "Y": "position of the centre of "
-         "mass along Y", "psi_c": "heading of the vehicle (any angle)",
-         "U": "forward speed of the centre of mass (vehicle frame)",
-         "V": "lateral speed of the centre of mass (vehicle frame)", "r": "yaw rate",
-         "X_hitch": "position of the hitch point along X",
-         "Y_hitch": "position of the hitch point along Y",
-         "v_hitch_x": "hitch velocity along the ground X axis",
-         "v_hitch_y": "hitch velocity along the ground Y axis",
-         "a_hitch_x": "hitch acceleration along X", "a_hitch_y": "hitch acceleration along Y",
-         "v": "= v_hitch_x (alias, the linear TowingCar's name)",
-         "w": "= v_hitch_y (alias, the linear TowingCar's name)",
-         "wdot": "= a_hitch_y (alias, the linear TowingCar's name)",
-         "delta_applied": "steering angle applied", "a_cmd_applied": "drive/brake demand applied",
-         "F_yf": "lateral force of the front axle", "F_yr": "lateral force of the rear axle",
-         "P_hitch": "power the vehicle delivers to the trailer through the hitch",
-         "P_drive": "drive (> 0) or brake (< 0) power"}
+# the one table of the vehicle FMUs' variables (TowingVehicleNative.fmu's tv_vars.h too)
+_IN, _DESC = _vtable.INPUTS, _vtable.DESCRIPTIONS
 
 
 class TowingVehicle(_common.StatusSlave):

@@ -20,6 +20,8 @@ def table2_path():
 
 
 FMI3 = "TowedWheelNative3"   # built.fmu(FMI3): fmi3/TowedWheelNative.fmu (FMI 3.0)
+CAR = "TowingVehicleNative"  # built.fmu(CAR): the native towing vehicle (FMI 2.0)
+CAR3 = "TowingVehicleNative3"   # fmi3/TowingVehicleNative.fmu (FMI 3.0)
 
 
 class _Built:
@@ -36,9 +38,13 @@ class _Built:
     def fmu(self, model: str = "TowedWheelNative") -> Path:
         if model not in self._fmu:
             import towedwheel.build as builder
+            from towedwheel.build import vehicle_native
             dest = self._tmp.mktemp(f"dist_{model}")
             self._fmu[model] = (builder.build_native(dest) if model == "TowedWheelNative"
                                 else builder.build_native_fmi3(dest) if model == FMI3
+                                else vehicle_native.build_vehicle_native(dest) if model == CAR
+                                else vehicle_native.build_vehicle_native_fmi3(dest)
+                                if model == CAR3
                                 else builder.build(dest, model))
         return self._fmu[model]
 

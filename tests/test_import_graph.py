@@ -36,6 +36,7 @@ LAYERS = {
     # description and the masters
     "towedwheel.cosim": 2, "towedwheel.fmu_interface": 2, "towedwheel.fmu_common": 2,
     "towedwheel.tyres.fmu_variables": 2, "towedwheel.tyres.fmu_adapter": 2,
+    "towedwheel.vehicle.fmu_variables": 2,
     "towedwheel.importer": 2, "towedwheel.system": 2, "towedwheel.ssp": 2,
     "towedwheel.master": 2, "towedwheel.build": 2,
     "TowedWheel": 2, "TowingCar": 2, "TowingVehicle": 2, "TyreModels": 2,

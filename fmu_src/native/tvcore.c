@@ -181,21 +181,21 @@ static void update_outputs(tv_core *c, double delta, double a_cmd, double Fhx_g,
     o[TV_O_P_drive] = F[2] * U;
 }
 
-tv_core *tv_core_create(const tv_params *p, double t0, char *err, size_t errlen)
+/* the parameters valid?  0, or -1 with the reason in err */
+static int check_params(const tv_params *p, char *err, size_t errlen)
 {
-    tv_core *c;
-    double stiff, L, arm;
+    double stiff, arm;
     int i;
     if (err && errlen) err[0] = '\0';
     for (i = 0; i < TV_NPAR; i++)
         if (!isfinite(p->p[i])) {
             if (err) snprintf(err, errlen, "parameter %d of the vehicle is not finite", i);
-            return NULL;
+            return -1;
         }
     if (floor(p->p[TV_P_manoeuvre]) != p->p[TV_P_manoeuvre]) {
         if (err) snprintf(err, errlen, "parameter 'manoeuvre' = %g must be an integer "
                           "(0, 1, 2 or 3)", p->p[TV_P_manoeuvre]);
-        return NULL;
+        return -1;
     }
     /* the damper's decay rate times the sub-step: RK4 is stable to 2.78, accurate to ~1 */
     arm = p->p[TV_P_a_f] > p->p[TV_P_b_r] ? p->p[TV_P_a_f] : p->p[TV_P_b_r];
@@ -206,13 +206,16 @@ tv_core *tv_core_create(const tv_params *p, double t0, char *err, size_t errlen)
                           "h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) = %.3g must be <= 1 "
                           "(lower c_vlow or h_max)", p->p[TV_P_c_vlow], p->p[TV_P_h_max],
                           stiff);
-        return NULL;
+        return -1;
     }
-    c = (tv_core *)calloc(1, sizeof *c);
-    if (!c) {
-        if (err) snprintf(err, errlen, "out of memory");
-        return NULL;
-    }
+    return 0;
+}
+
+/* the vehicle at its initial state (planar.py's PlanarCar.__init__) */
+static void start(tv_core *c, const tv_params *p, double t0)
+{
+    double L;
+    memset(c, 0, sizeof *c);
     memcpy(c->p, p->p, sizeof c->p);
     L = P(c, a_f) + P(c, b_r);
     c->Fzf = P(c, m_car) * TV_G * P(c, b_r) / L;
@@ -221,7 +224,29 @@ tv_core *tv_core_create(const tv_params *p, double t0, char *err, size_t errlen)
     c->st[TV_ST_S + TV_PSI] = P(c, psi_c0), c->st[TV_ST_S + TV_U] = P(c, U0);
     c->st[TV_ST_T0] = t0, c->st[TV_ST_TBASE] = t0;
     update_outputs(c, 0.0, 0.0, 0.0, 0.0);
+}
+
+tv_core *tv_core_create(const tv_params *p, double t0, char *err, size_t errlen)
+{
+    tv_core *c;
+    if (check_params(p, err, errlen) != 0) return NULL;
+    c = (tv_core *)malloc(sizeof *c);
+    if (!c) {
+        if (err) snprintf(err, errlen, "out of memory");
+        return NULL;
+    }
+    start(c, p, t0);
     return c;
+}
+
+int tv_initial_outputs(const tv_params *p, double t0, double out[TV_NOUT], char *err,
+                       size_t errlen)
+{
+    tv_core c;
+    if (check_params(p, err, errlen) != 0) return TV_ERROR;
+    start(&c, p, t0);
+    memcpy(out, c.st + TV_ST_OUT, TV_NOUT * sizeof(double));
+    return TV_OK;
 }
 
 void tv_core_free(tv_core *c) { free(c); }

@@ -84,6 +84,11 @@ typedef struct tv_core tv_core;
  * the damper resolved by RK4: h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) <= 1). */
 TV_API tv_core *tv_core_create(const tv_params *p, double t0, char *err, size_t errlen);
 TV_API void tv_core_free(tv_core *c);
+/* The outputs of tv_core_create's vehicle at its initial state, without an instance
+ * (no allocation: what an FMU answers before its initialisation ends); TV_OK, or
+ * TV_ERROR with the reason as tv_core_create. */
+TV_API int tv_initial_outputs(const tv_params *p, double t0, double out[TV_NOUT], char *err,
+                              size_t errlen);
 /* One communication step of length h with the inputs held (PlanarCar.step): TV_OK, or
  * TV_DISCARD with the state unchanged and a message (a non-finite input, h <= 0). */
 TV_API int tv_do_step(tv_core *c, double h, double delta, double a_cmd, double F_hitch_x,

@@ -27,16 +27,16 @@ NATIVE = SRC / "native"
 VARS_HEADER = NATIVE / "tw_vars.h"
 
 
-def _log_categories_and_experiment(root, fmi: str) -> None:
+def _log_categories_and_experiment(root, fmi: str, stop: str = "20.0") -> None:
     """The log categories (the statuses the FMU logs, ``fmi`` naming the standard's
-    prefix) and the default experiment (Fig. 5 (b): 20 s, 1 ms), alike in both
+    prefix) and the default experiment (the wheel: Fig. 5 (b), 20 s, 1 ms), alike in both
     standards' model descriptions."""
     cats = ET.SubElement(root, "LogCategories")
     for name, d in (("logStatusWarning", f"less accurate than asked ({fmi}Warning)"),
                     ("logStatusDiscard", f"rejected inputs and runaway steps ({fmi}Discard)"),
                     ("logStatusError", f"errors ({fmi}Error)")):
         ET.SubElement(cats, "Category", {"name": name, "description": d})
-    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": "20.0",
+    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": stop,
                                               "stepSize": "0.001"})
 
 
@@ -158,30 +158,37 @@ def compile_native(src_dir: Path, out: Path, cc: str = "gcc",
     return out, r.stderr
 
 
-def native_model_description(guid: str) -> bytes:
-    """modelDescription.xml of TowedWheelNative: the variables of TowedWheel.fmu (same
-    table, value references = positions in it), with the units, ranges and initial
-    unknowns that ``postprocess`` adds to TowedWheel.fmu's."""
-    from ..fmu_interface import VARIABLES
+_WHEEL_DESCRIPTION = ("Towed caster wheel with the exact stretched-string (delayed) tyre "
+                      "model and partial sliding in the contact patch (compiled C core, "
+                      "fast scheme)")
+
+
+def native_model_description(guid: str, variables=None, model_id: str = NATIVE_ID,
+                             description: str = _WHEEL_DESCRIPTION,
+                             sources: tuple[str, ...] = NATIVE_SOURCES,
+                             postprocess_as: str = "TowedWheel", stop: str = "20.0") -> bytes:
+    """modelDescription.xml of a native FMU (FMI 2.0; default TowedWheelNative: the
+    variables of TowedWheel.fmu, same table, value references = positions in it), with
+    the units, ranges and initial unknowns that ``postprocess`` adds to the pythonfmu
+    FMU's (``postprocess_as``: TowedWheel, TowingVehicle)."""
+    if variables is None:
+        from ..fmu_interface import VARIABLES as variables
 
     root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "2.0", "modelName": NATIVE_ID, "guid": guid,
+        "fmiVersion": "2.0", "modelName": model_id, "guid": guid,
         "generationTool": "towedwheel build_fmu.py", "variableNamingConvention": "structured",
-        "description": "Towed caster wheel with the exact stretched-string (delayed) tyre "
-                       "model and partial sliding in the contact patch (compiled C core, "
-                       "fast scheme)",
-        "author": "towedwheel developers"})
+        "description": description, "author": "towedwheel developers"})
     cs = ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": NATIVE_ID, "canHandleVariableCommunicationStepSize": "true",
+        "modelIdentifier": model_id, "canHandleVariableCommunicationStepSize": "true",
         "canInterpolateInputs": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
         "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true"})
     sf = ET.SubElement(cs, "SourceFiles")
-    for f in NATIVE_SOURCES:
+    for f in sources:
         ET.SubElement(sf, "File", {"name": f})
-    _log_categories_and_experiment(root, "fmi2")
+    _log_categories_and_experiment(root, "fmi2", stop)
     mv = ET.SubElement(root, "ModelVariables")
     outputs = []
-    for vr, v in enumerate(VARIABLES):
+    for vr, v in enumerate(variables):
         attrs = {"name": v.name, "valueReference": str(vr), "causality": v.causality}
         if v.causality != "output":
             attrs["variability"] = v.variability
@@ -204,28 +211,33 @@ def native_model_description(guid: str) -> bytes:
     for i in outputs:
         ET.SubElement(out_el, "Unknown", {"index": str(i)})
     xml = ET.tostring(root, encoding="UTF-8")
-    return postprocess(xml, "TowedWheel")
+    return postprocess(xml, postprocess_as)
 
 
-def native_model_description_fmi3(guid: str) -> bytes:
-    """modelDescription.xml of the FMI 3.0 TowedWheelNative: the FMI 2.0 FMU's variables
-    (same names, value references, units, ranges, starts and descriptions; Real as
-    Float64, the mesh size n as the structural parameter UInt64), the deformation q on
-    the mesh as an array output of dimension n (value reference TW_NVARS) and the
-    independent variable time (TW_NVARS + 1); as fmi3Functions.c serves them."""
-    from ..fmu_interface import VARIABLES
+def native_model_description_fmi3(guid: str, variables=None, model_id: str = NATIVE_ID,
+                                  description: str = _WHEEL_DESCRIPTION,
+                                  structural: str | None = "n", stop: str = "20.0") -> bytes:
+    """modelDescription.xml of a native FMU under FMI 3.0 (default TowedWheelNative): the
+    FMI 2.0 FMU's variables (same names, value references, units, ranges, starts and
+    descriptions; Real as Float64), and, for the wheel, the mesh size n as the structural
+    parameter UInt64 and the deformation q on the mesh as an array output of dimension
+    n (value reference nvars); the independent variable time (nvars + 1 with a
+    structural parameter, else nvars); as fmi3Functions.c serves them."""
+    if variables is None:
+        from ..fmu_interface import VARIABLES as variables
+    VARIABLES = variables
 
-    n_vr = next(i for i, v in enumerate(VARIABLES) if v.name == "n")
-    q_vr, time_vr = len(VARIABLES), len(VARIABLES) + 1
+    n_vr = (next(i for i, v in enumerate(VARIABLES) if v.name == structural)
+            if structural else None)
+    q_vr = len(VARIABLES) if structural else None
+    time_vr = len(VARIABLES) + (1 if structural else 0)
     root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "3.0", "modelName": NATIVE_ID, "instantiationToken": guid,
-        "description": "Towed caster wheel with the exact stretched-string (delayed) tyre "
-                       "model and partial sliding in the contact patch (compiled C core, "
-                       "fast scheme; FMI 3.0)",
+        "fmiVersion": "3.0", "modelName": model_id, "instantiationToken": guid,
+        "description": description + " (FMI 3.0)",
         "author": "towedwheel developers", "generationTool": "towedwheel build_fmu.py",
         "variableNamingConvention": "structured"})
     ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": NATIVE_ID, "canHandleVariableCommunicationStepSize": "true",
+        "modelIdentifier": model_id, "canHandleVariableCommunicationStepSize": "true",
         "canGetAndSetFMUState": "true", "canSerializeFMUState": "true",
         "canBeInstantiatedOnlyOncePerProcess": "false", "hasEventMode": "false",
         "providesIntermediateUpdate": "false", "canReturnEarlyAfterIntermediateUpdate":
@@ -237,7 +249,7 @@ def native_model_description_fmi3(guid: str) -> bytes:
     ud = ET.SubElement(root, "UnitDefinitions")
     for u in units:
         ET.SubElement(ud, "Unit", {"name": u})
-    _log_categories_and_experiment(root, "fmi3")
+    _log_categories_and_experiment(root, "fmi3", stop)
     mv = ET.SubElement(root, "ModelVariables")
     ET.SubElement(mv, "Float64", {"name": "time", "valueReference": str(time_vr),
                                   "causality": "independent", "variability": "continuous",
@@ -249,7 +261,7 @@ def native_model_description_fmi3(guid: str) -> bytes:
     for vr, v in enumerate(VARIABLES):
         tag = {"Real": "Float64", "Integer": "UInt64"}.get(v.type, v.type)
         a = {"name": v.name, "valueReference": str(vr), "description": v.description,
-             "causality": ("structuralParameter" if v.name == "n" else v.causality)}
+             "causality": ("structuralParameter" if v.name == structural else v.causality)}
         if v.causality != "output":
             a["variability"] = v.variability
         if v.type == "Real" and v.unit:
@@ -271,14 +283,9 @@ def native_model_description_fmi3(guid: str) -> bytes:
             ET.SubElement(el, "Start", {"value": start})
         if v.causality == "output":
             outputs.append(vr)
-    q = ET.SubElement(mv, "Float64", {
-        "name": "q", "valueReference": str(q_vr), "causality": "output",
-        "variability": "continuous", "unit": "m",
-        "description": "lateral tyre deformation q on the mesh x_i = -a + 2 a i / (n - 1), "
-                       "i = 0 .. n - 1 (node 0 at the trailing edge R, node n - 1 at the "
-                       "leading edge L), at the communication time"})
-    ET.SubElement(q, "Dimension", {"valueReference": str(n_vr)})
-    outputs.append(q_vr)
+    if structural:
+        _q_output(mv, q_vr, n_vr)
+        outputs.append(q_vr)
     ms = ET.SubElement(root, "ModelStructure")
     for vr in outputs:
         ET.SubElement(ms, "Output", {"valueReference": str(vr)})
@@ -288,10 +295,22 @@ def native_model_description_fmi3(guid: str) -> bytes:
                                                                         encoding="UTF-8")
 
 
-def build_description(sources: tuple[str, ...] = NATIVE_SOURCES) -> bytes:
+def _q_output(mv, q_vr: int, n_vr: int) -> None:
+    """The wheel's array output q (FMI 3.0), dimension n."""
+    q = ET.SubElement(mv, "Float64", {
+        "name": "q", "valueReference": str(q_vr), "causality": "output",
+        "variability": "continuous", "unit": "m",
+        "description": "lateral tyre deformation q on the mesh x_i = -a + 2 a i / (n - 1), "
+                       "i = 0 .. n - 1 (node 0 at the trailing edge R, node n - 1 at the "
+                       "leading edge L), at the communication time"})
+    ET.SubElement(q, "Dimension", {"valueReference": str(n_vr)})
+
+
+def build_description(sources: tuple[str, ...] = NATIVE_SOURCES,
+                      model_id: str = NATIVE_ID) -> bytes:
     """sources/buildDescription.xml (FMI 3 style, read by fmpy and other importers)."""
     root = ET.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
-    bc = ET.SubElement(root, "BuildConfiguration", {"modelIdentifier": NATIVE_ID})
+    bc = ET.SubElement(root, "BuildConfiguration", {"modelIdentifier": model_id})
     fs = ET.SubElement(bc, "SourceFileSet", {"language": "C99"})
     for f in sources:
         ET.SubElement(fs, "SourceFile", {"name": f})
@@ -312,34 +331,43 @@ def _check_vars_header() -> None:
         raise BuildError(f"{VARS_HEADER} does not match this package's variable table")
 
 
-def _zip_native(fmu: Path, fmi: int, cc: str) -> Path:
-    """Compile (linux here; win64 with mingw-w64 where installed) and zip the native FMU
-    of FMI version ``fmi`` (2 or 3) into ``fmu``."""
-    import platform
+def _wheel_spec(fmi: int) -> dict:
+    """What _zip_native needs of TowedWheelNative (FMI ``fmi``)."""
     sources = NATIVE_SOURCES if fmi == 2 else NATIVE3_SOURCES
+    md = (native_model_description(native_guid()) if fmi == 2
+          else native_model_description_fmi3(native_guid()))
+    return {"id": NATIVE_ID, "sources": sources, "headers": NATIVE_HEADERS, "md": md}
+
+
+def _zip_native(fmu: Path, fmi: int, cc: str, spec: dict | None = None) -> Path:
+    """Compile (linux here; win64 with mingw-w64 where installed) and zip the native FMU
+    of FMI version ``fmi`` (2 or 3) into ``fmu``; ``spec``: the model's identifier,
+    C sources, headers and model description (default: TowedWheelNative's)."""
+    import platform
+    spec = spec or _wheel_spec(fmi)
+    model_id, sources = spec["id"], spec["sources"]
     plat = _PLATFORMS[fmi]
     fmu.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="towedwheel_native_") as tmp:
         tmp = Path(tmp)
         files = {}
         if sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64"):
-            so, warnings = compile_native(NATIVE, tmp / f"{NATIVE_ID}.so", cc, sources)
+            so, warnings = compile_native(NATIVE, tmp / f"{model_id}.so", cc, sources)
             if warnings.strip():
                 print(warnings, file=sys.stderr)
-            files[f"binaries/{plat['linux']}/{NATIVE_ID}.so"] = so.read_bytes()
+            files[f"binaries/{plat['linux']}/{model_id}.so"] = so.read_bytes()
         if shutil.which(MINGW64):
-            dll, warnings = compile_native(NATIVE, tmp / f"{NATIVE_ID}.dll", MINGW64, sources)
+            dll, warnings = compile_native(NATIVE, tmp / f"{model_id}.dll", MINGW64, sources)
             if warnings.strip():
                 print(warnings, file=sys.stderr)
-            files[f"binaries/{plat['win']}/{NATIVE_ID}.dll"] = dll.read_bytes()
+            files[f"binaries/{plat['win']}/{model_id}.dll"] = dll.read_bytes()
         else:
             print(f"build_fmu: no {MINGW64} (mingw-w64): {fmu} has no Windows binary",
                   file=sys.stderr)
-        files["modelDescription.xml"] = (native_model_description(native_guid()) if fmi == 2
-                                         else native_model_description_fmi3(native_guid()))
-        for f in sources + NATIVE_HEADERS:
+        files["modelDescription.xml"] = spec["md"]
+        for f in sources + spec["headers"]:
             files[f"sources/{f}"] = (NATIVE / f).read_bytes()
-        files["sources/buildDescription.xml"] = build_description(sources)
+        files["sources/buildDescription.xml"] = build_description(sources, model_id)
         files["documentation/README.md"] = (NATIVE / "README.md").read_bytes() \
             if (NATIVE / "README.md").exists() else b""
         tmp_fmu = tmp / fmu.name

@@ -1,0 +1,199 @@
+"""TowingVehicleNative.fmu: the planar towing vehicle of towedwheel.vehicle.planar in C
+(native/tvcore.c behind the shared FMI wrappers, native/tv_model.c).
+
+- Every output, bitwise, equals the Python car's (PlanarCar) over the double lane change
+  and the 90 deg turn with its braking stop, FMI 2.0 and 3.0: the hitch forces are the
+  towed wheel's, recorded in the coupled run of the fmpy master with the native car
+  (Jacobi: the car steps from t_k with the trailer's outputs at t_k), and replayed into
+  PlanarCar.  Tolerance 0: the C code keeps planar.py's operand order, compiles without
+  fused multiply-adds and calls the same libm (sin, cos, atan, pow, sqrt).
+- Statuses: a non-finite input is Discard with the state unchanged; a bad parameter is
+  Error at initialisation with a message naming it and its range; a saved state
+  continues bitwise; another model's state is refused.
+- tv_vars.h is the table's (towedwheel.vehicle.fmu_variables), and the sources compile
+  -Wall -Wextra -pedantic clean.
+"""
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _fmi import close, set_values, slave, slave3, set_values3  # noqa: E402
+from conftest import CAR, CAR3  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+
+from towedwheel.build import vehicle_native  # noqa: E402
+from towedwheel.master import run_master  # noqa: E402
+from towedwheel.params import TowedWheelParams, load_params  # noqa: E402
+from towedwheel.vehicle.params import PlanarCarParams  # noqa: E402
+from towedwheel.vehicle.planar import OUTPUTS, PlanarCar  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _lane(built):
+    from towedwheel.scenarios.vehicle import VehicleLaneChangeSettings, system_for
+    s = VehicleLaneChangeSettings()
+    # 16 s at 0.6 m/s: the whole lane change (lane_start 1 m + 3 + 2 + 3 m) and after
+    return system_for(s.v_inside, s, built.fmu(), built.fmu(CAR)), 16.0
+
+
+def _turn(built):
+    from towedwheel.scenarios.vehicle_turn import VehicleTurnSettings, system_for
+    p = load_params(ROOT / "scenarios" / "params" / "table1_point_M.toml")
+    s = VehicleTurnSettings()
+    # the turn at 0.2978 m/s, then the braking stop from brake_start = 26 s
+    return system_for(p, s, built.fmu(), built.fmu(CAR)), 30.0
+
+
+@pytest.fixture(scope="module", params=["lane_change", "turn"])
+def coupled(request, built):
+    """(car parameters, h, recorded run) of the coupled system with the native car."""
+    system, t_end = (_lane if request.param == "lane_change" else _turn)(built)
+    rec = {"car": list(OUTPUTS), "trailer": ["F_hitch_x", "F_hitch_y"]}
+    r = run_master(system, t_end, record=rec)
+    c = PlanarCarParams(**system.initial["car"])
+    return request.param, c, system.base_step, r
+
+
+def _python_car(c, h, r):
+    """PlanarCar with the recorded hitch forces: its outputs at every recorded step."""
+    car = PlanarCar(c, 0.0)
+    n = len(r["time"])
+    out = np.zeros((n, len(OUTPUTS)))
+    out[0] = [car.out[k] for k in OUTPUTS]
+    fx, fy = r["trailer.F_hitch_x"], r["trailer.F_hitch_y"]
+    for k in range(n - 1):
+        car.step(h, 0.0, 0.0, float(fx[k]), float(fy[k]))
+        out[k + 1] = [car.out[k2] for k2 in OUTPUTS]
+    return out
+
+
+def test_coupled_native_car_is_the_python_car(coupled):
+    """The native car's outputs in the coupled run (fmpy master, FMI 2.0) are PlanarCar's
+    with the same hitch forces, every output at every step, bitwise."""
+    name, c, h, r = coupled
+    py = _python_car(c, h, r)
+    for j, o in enumerate(OUTPUTS):
+        bad = np.flatnonzero(r["car." + o] != py[:, j])
+        assert bad.size == 0, (name, o, bad[:3], r["car." + o][bad[:3]], py[bad[:3], j])
+    # the run did what it is for (not a car standing still): the lane change's offset,
+    # the turn's heading and the stop
+    if name == "lane_change":
+        # m: the path's offset is 0.3 m; the CG, steered by the steady-state inverse of
+        # the path curvature, overshoots it (0.467 m measured)
+        assert 0.3 < np.max(r["car.Y"]) < 0.6
+    else:
+        assert abs(r["car.psi_c"][-1] - math.pi / 2) < 0.05 and r["car.U"][-1] == 0.0
+
+
+def test_fmi3_car_is_the_python_car(coupled, built):
+    """The FMI 3.0 car, stepped with the same hitch forces: the same doubles."""
+    name, c, h, r = coupled
+    py = _python_car(c, h, r)
+    fmu, vr = slave3(built.dir(CAR3), start={k: float(v) for k, v in
+                                             vars(c).items()})
+    try:
+        n = len(r["time"])
+        got = np.zeros((n, len(OUTPUTS)))
+        vrs = [vr[o] for o in OUTPUTS]
+        got[0] = fmu.getFloat64(vrs)
+        for k in range(n - 1):
+            fmu.setFloat64([vr["F_hitch_x"], vr["F_hitch_y"]],
+                           [float(r["trailer.F_hitch_x"][k]), float(r["trailer.F_hitch_y"][k])])
+            fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+            got[k + 1] = fmu.getFloat64(vrs)
+    finally:
+        close(fmu)
+    assert np.array_equal(got, py), name
+
+
+def _car(built, start=None, init=True):
+    return slave(built.dir(CAR), name="car", start=start, init=init)
+
+
+def test_rejected_input_is_discard_with_state_unchanged(built):
+    fmu, vr = _car(built, start={"manoeuvre": 2.0, "a_cmd0": 0.5})
+    try:
+        fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+        before = fmu.getReal([vr[o] for o in OUTPUTS])
+        fmu.setReal([vr["F_hitch_y"]], [float("nan")])
+        with pytest.raises(FMICallException) as e:
+            fmu.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+        assert e.value.status == 2                                      # fmi2Discard
+        assert fmu._log.has(2, "input 'F_hitch_y' = nan is not finite")
+        assert fmu.getReal([vr[o] for o in OUTPUTS]) == before
+        fmu.setReal([vr["F_hitch_y"]], [0.0])                           # goes on
+        fmu.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+    finally:
+        close(fmu)
+
+
+@pytest.mark.parametrize("start, needle", [
+    ({"m_car": -1.0}, "parameter 'm_car' = -1 is out of range"),
+    ({"manoeuvre": 1.5}, "parameter 'manoeuvre' = 1.5 must be an integer"),
+    ({"c_vlow": 1e6, "h_max": 0.1}, "c_vlow = 1e+06 N s/m is too stiff for h_max = 0.1 s"),
+])
+def test_bad_parameter_is_error_naming_it(built, start, needle):
+    fmu, vr = _car(built, start=start, init=False)
+    try:
+        with pytest.raises(FMICallException) as e:
+            fmu.exitInitializationMode()
+        assert e.value.status == 3                                      # fmi2Error
+        assert fmu._log.has(3, "TowingVehicleNative", needle), fmu._log.messages
+        with pytest.raises(FMICallException):                            # never steps
+            fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    finally:
+        close(fmu)
+
+
+def test_outputs_before_initialisation_are_the_initial_vehicle(built):
+    """As TowingVehicle.fmu: a master transferring values in initialisation mode hands
+    the trailer the vehicle's initial hitch speed."""
+    fmu, vr = _car(built, start={"U0": 0.7, "psi_c0": 0.3}, init=False)
+    try:
+        want = PlanarCar(PlanarCarParams(U0=0.7, psi_c0=0.3)).out
+        got = fmu.getReal([vr[o] for o in OUTPUTS])
+        assert got == [want[o] for o in OUTPUTS]
+    finally:
+        close(fmu)
+
+
+def test_saved_state_continues_bitwise_and_foreign_state_is_refused(built):
+    start = {"manoeuvre": 3.0, "U0": 0.6}
+    fmu, vr = _car(built, start=start)
+    other, _ = slave(built.dir(), name="wheel")
+    try:
+        for k in range(50):
+            fmu.doStep(currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
+        st = fmu.deSerializeFMUstate(fmu.serializeFMUstate(fmu.getFMUstate()))
+        run = []
+        for _ in range(2):
+            fmu.setFMUstate(st)
+            for k in range(50, 80):
+                fmu.doStep(currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
+            run.append(fmu.getReal([vr[o] for o in OUTPUTS]))
+        assert run[0] == run[1]
+        with pytest.raises(FMICallException):
+            fmu.setFMUstate(other.getFMUstate())                        # the wheel's state
+        assert fmu._log.has(3, "not a TowingVehicleNative state")
+        assert fmu.getReal([vr[o] for o in OUTPUTS]) == run[1]          # state kept
+    finally:
+        close(fmu, other)
+
+
+def test_vars_header_is_current_and_sources_compile_clean(tmp_path):
+    assert vehicle_native.VEHICLE_VARS_HEADER.read_text() == \
+        vehicle_native.vehicle_vars_header()
+    from towedwheel.build import native
+    for sources in (vehicle_native.VEHICLE_SOURCES, vehicle_native.VEHICLE3_SOURCES):
+        r = subprocess.run(["gcc", "-std=c99", "-pedantic", "-Wall", "-Wextra",
+                            "-fsyntax-only", f"-I{native.fmi_include_dir()}",
+                            f"-I{native.NATIVE}", *[str(native.NATIVE / f) for f in sources]],
+                           capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr.strip() == "", r.stderr
