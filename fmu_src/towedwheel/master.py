@@ -214,7 +214,13 @@ class _Slave:
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
                              modelIdentifier=md.coSimulation.modelIdentifier,
                              instanceName=name)
-        self.fmu.instantiate(callbacks=self.log.callbacks())
+        try:
+            # an FMU that cannot instantiate (a pythonfmu FMU whose module does not
+            # import in this Python: fmi2Fatal and no instance) is an error naming the
+            # component and what the FMU said; nothing of the system is stepped
+            self.fmu.instantiate(callbacks=self.log.callbacks())
+        except Exception as exc:  # noqa: BLE001 - fmpy raises a bare Exception here
+            raise self.log.error(exc) from None
         try:
             self.fmu.setupExperiment(startTime=start)
             self.fmu.enterInitializationMode()
@@ -278,8 +284,14 @@ def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float |
     init = {k: dict(v) for k, v in system.initial.items()}
     for k, v in (initial_overrides or {}).items():
         init.setdefault(k, {}).update(v)
-    slaves = {n: _Slave(n, p, system.start_time, init.get(n, {}))
-              for n, p in system.simulators.items()}
+    slaves: dict[str, _Slave] = {}
+    try:
+        for name, path in system.simulators.items():
+            slaves[name] = _Slave(name, path, system.start_time, init.get(name, {}))
+    except BaseException:
+        for s in slaves.values():      # those that did instantiate: freed, never stepped
+            s.close()
+        raise
     order = list(system.simulators)
     record = record or {}
     n = int(round((t_end - system.start_time) / h))

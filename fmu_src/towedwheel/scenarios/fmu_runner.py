@@ -51,6 +51,12 @@ def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
                                 input=sig, output=outputs, logger=log.logger)
     except FMICallException as exc:
         raise log.error(exc) from None
+    except Exception as exc:  # noqa: BLE001
+        # fmpy's bare Exception when the FMU does not instantiate (a pythonfmu FMU whose
+        # module does not import): the FMU's own messages say why
+        if log.messages:
+            raise log.error(exc) from None
+        raise
     finally:
         restore_fmpy_logger()      # fmpy's proxy would keep pointing at log.logger
     t_last = float(res["time"][-1]) if len(res) else float("nan")
