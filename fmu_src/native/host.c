@@ -14,6 +14,14 @@
  * inputs.csv: one line "v_hitch_x,v_hitch_y,a_hitch_y" per communication step (held over
  * [t_k, t_k + h); a_hitch_x stays 0);
  * "-": the defaults.  "quiet": no CSV, only the timing (the outputs are still read).
+ *
+ * Any native FMU of the project (the FMI cross-check runs, towedwheel.build.cross_check):
+ *     ./host --run <unzipped FMU dir> <model identifier> <guid> <t_end> <h> <in.csv>
+ *            <input vrs> <output vrs>
+ * with the parameters at their defaults; in.csv: a header line, then "t,u_1,..,u_m" at
+ * t = k h for k = 0 .. (the inputs of the comma-separated value references <input vrs>,
+ * set at t_k and held over the step); prints "t,y_1,..,y_n" (the outputs <output vrs>)
+ * at t = 0 and after every step.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stdarg.h>
@@ -24,6 +32,7 @@
 #ifdef _WIN32
 #include <windows.h>
 #define BINARY "binaries/win64/TowedWheelNative.dll"
+#define BINARY_OF "binaries/win64/%s.dll"
 typedef HMODULE lib_t;
 static lib_t lib_open(const char *path) { return LoadLibraryA(path); }
 static void *lib_sym(lib_t lib, const char *name)
@@ -45,6 +54,7 @@ static double now(void)
 #else
 #include <dlfcn.h>
 #define BINARY "binaries/linux64/TowedWheelNative.so"
+#define BINARY_OF "binaries/linux64/%s.so"
 typedef void *lib_t;
 static lib_t lib_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
 static void *lib_sym(lib_t lib, const char *name) { return dlsym(lib, name); }
@@ -80,6 +90,96 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
         return 2;                                                                      \
     }
 
+/* "1,2,3" -> vr[0..], the count (at most max) */
+static size_t parse_vrs(const char *s, fmi2ValueReference *vr, size_t max)
+{
+    size_t n = 0;
+    char *end;
+    while (*s && n < max) {
+        vr[n++] = (fmi2ValueReference)strtoul(s, &end, 10);
+        if (end == s) return 0;
+        s = *end == ',' ? end + 1 : end;
+    }
+    return n;
+}
+
+#define MAXV 64
+
+/* --run: any native FMU, the inputs of a CSV file (the usage at the top) */
+static int run_any(int argc, char **argv)
+{
+    char path[4096], line[8192];
+    lib_t lib;
+    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    fmi2Component c;
+    fmi2ValueReference vin[MAXV], vout[MAXV];
+    double t_end, h, u[MAXV + 1], y[MAXV];
+    size_t nin, nout, i;
+    long nsteps, k;
+    FILE *f;
+    if (argc != 10) {
+        fprintf(stderr, "usage: %s --run <fmu dir> <model> <guid> <t_end> <h> <in.csv> "
+                "<input vrs> <output vrs>\n", argv[0]);
+        return 2;
+    }
+    t_end = atof(argv[5]);
+    h = atof(argv[6]);
+    nsteps = (long)(t_end / h + 0.5);
+    nin = parse_vrs(argv[8], vin, MAXV);
+    nout = parse_vrs(argv[9], vout, MAXV);
+    f = fopen(argv[7], "r");
+    if (!f || !fgets(line, sizeof line, f)) {   /* the header */
+        fprintf(stderr, "cannot read %s\n", argv[7]);
+        return 2;
+    }
+    snprintf(path, sizeof path, "%s/" BINARY_OF, argv[2], argv[3]);
+    lib = lib_open(path);
+    if (!lib) {
+        fprintf(stderr, "loading %s: %s\n", path, lib_error());
+        return 2;
+    }
+    {
+        LOAD(inst, fmi2InstantiateTYPE *, "fmi2Instantiate");
+        LOAD(setup, fmi2SetupExperimentTYPE *, "fmi2SetupExperiment");
+        LOAD(enter, fmi2EnterInitializationModeTYPE *, "fmi2EnterInitializationMode");
+        LOAD(exit_, fmi2ExitInitializationModeTYPE *, "fmi2ExitInitializationMode");
+        LOAD(setr, fmi2SetRealTYPE *, "fmi2SetReal");
+        LOAD(getr, fmi2GetRealTYPE *, "fmi2GetReal");
+        LOAD(step, fmi2DoStepTYPE *, "fmi2DoStep");
+        LOAD(term, fmi2TerminateTYPE *, "fmi2Terminate");
+        LOAD(freei, fmi2FreeInstanceTYPE *, "fmi2FreeInstance");
+        c = inst("host", fmi2CoSimulation, argv[4], "", &cb, fmi2False, fmi2False);
+        if (!c) return 3;
+        if (setup(c, fmi2False, 0.0, 0.0, fmi2True, t_end) != fmi2OK) return 3;
+        if (enter(c) != fmi2OK) return 3;
+        if (exit_(c) != fmi2OK) return 3;
+        for (k = 0; k <= nsteps; k++) {
+            double t = k * h;
+            if (k > 0) {
+                fmi2Status st = step(c, (k - 1) * h, h, fmi2True);
+                if (st != fmi2OK && st != fmi2Warning) return 4;
+            }
+            if (getr(c, vout, nout, y) != fmi2OK) return 4;
+            printf("%.17g", t);
+            for (i = 0; i < nout; i++) printf(",%.17g", y[i]);
+            printf("\n");
+            if (k == nsteps) break;
+            /* the inputs at t_k, held over the step */
+            for (i = 0; i <= nin; i++)
+                if (fscanf(f, i ? ",%lf" : "%lf", &u[i]) != 1) {
+                    fprintf(stderr, "%s: row %ld is short\n", argv[7], k + 1);
+                    return 2;
+                }
+            if (nin && setr(c, vin, nin, u + 1) != fmi2OK) return 4;
+        }
+        term(c);
+        freei(c);
+    }
+    fclose(f);
+    lib_close(lib);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     char path[4096];
@@ -94,6 +194,7 @@ int main(int argc, char **argv)
     const fmi2ValueReference vr_in[3] = {TW_VR_v_hitch_x, TW_VR_v_hitch_y, TW_VR_a_hitch_y};
     fmi2ValueReference vr_pd = TW_VR_psidot0;
     double y[3];
+    if (argc > 1 && strcmp(argv[1], "--run") == 0) return run_any(argc, argv);
     if (argc < 5) {
         fprintf(stderr, "usage: %s <fmu dir> <t_end> <h> <psidot0> [inputs.csv|-] [quiet]\n",
                 argv[0]);

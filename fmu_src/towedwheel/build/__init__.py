@@ -150,6 +150,11 @@ def add_arguments(ap) -> None:
                     help=f"folder to write the FMUs to (default: {resources.dist_dir()})")
     for flag, what in EXTRAS.items():
         ap.add_argument(f"--{flag}", action="store_true", help=what)
+    ap.add_argument("--cross-check", dest="cross_check", default=None, metavar="DIR",
+                    help="also write the FMUs in the FMI cross-check layout under DIR "
+                         "(DIR/fmus/{2.0,3.0}/cs/{linux64,win64}/towedwheel/<version>/"
+                         "<Model>/: the FMU, its input, reference and options files, a "
+                         "log and a ReadMe; the references from the library, not the FMUs)")
     ap.add_argument("--readme", action="store_true",
                     help="for developers: also rewrite the FMU variable table in docs/fmu.md")
 
@@ -185,6 +190,15 @@ def run(args) -> int:
         print(path)
     if args.ssp:
         print(build_ssp(dest, dest / f"{NATIVE_ID}.fmu", car))
+    if args.cross_check:
+        from .cross_check import write_cross_check
+        fmus = {("TowedWheelNative", "2.0"): dest / f"{NATIVE_ID}.fmu",
+                ("TowedWheelNative", "3.0"): dest / FMI3_SUBDIR / f"{NATIVE_ID}.fmu",
+                ("TowingVehicleNative", "2.0"): car,
+                ("TowingVehicleNative", "3.0"): dest / FMI3_SUBDIR / car.name,
+                ("TowedWheel", "2.0"): fmu}
+        for d in write_cross_check(Path(args.cross_check), fmus):
+            print(d)
     return 0
 
 
