@@ -142,6 +142,9 @@ EXTRAS = {
     "ssp": "also write TowedWheelSystem.ssp, the native vehicle and the towed wheel "
            "(TowingVehicleNative.fmu, TowedWheelNative.fmu) coupled at the hitch as an SSP "
            "1.0 archive that needs no Python (OSP libcosim and ecos load it)",
+    "container": "also build TowedWheelSystem.fmu, the same two native FMUs coupled in one "
+                 "container FMU (FMI 2.0) for importers without SSP (needs the FMU "
+                 "Manipulation Toolbox: pip install fmu-manipulation-toolbox)",
 }
 
 
@@ -190,6 +193,9 @@ def run(args) -> int:
         print(path)
     if args.ssp:
         print(build_ssp(dest, dest / f"{NATIVE_ID}.fmu", car))
+    if args.container:
+        from .container import build_container
+        print(build_container(dest, dest / f"{NATIVE_ID}.fmu", car))
     if args.cross_check:
         from .cross_check import write_cross_check
         fmus = {("TowedWheelNative", "2.0"): dest / f"{NATIVE_ID}.fmu",
