@@ -3,7 +3,7 @@
 
     python benchmarks/fuzz_states.py [--count 100000] [--seeds 1 2 3] [--keep DIR]
 
-Compiles the native FMU's FMI 2.0 binary (fmi2Functions.c, tw_fmu.c, twcore.c) and the C
+Compiles the native FMU's FMI 2.0 binary (fmi2Functions.c, tw_fmu.c, tw_model.c, twcore.c) and the C
 harness ``benchmarks/fuzz_states.c`` with AddressSanitizer and UndefinedBehaviorSanitizer
 (float-cast-overflow included: the double-to-int conversions the issue found), every
 report fatal (``-fno-sanitize-recover=all``), and runs the harness ``--count`` times per

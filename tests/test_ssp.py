@@ -1,5 +1,5 @@
-"""The coupled vehicle system as an SSP 1.0 archive (issue 13, item 4; issue 21, item 5):
-the nonlinear TowingVehicle and TowedWheelNative, the four hitch signals and the hitch
+"""The coupled vehicle system as an SSP 1.0 archive (issue 13, item 4; issue 21, item 5;
+issue 27: the native car): the nonlinear TowingVehicleNative and TowedWheelNative, the four hitch signals and the hitch
 force back, written from the same description as OspSystemStructure.xml, loaded natively
 by OSP libcosim and by NTNU's ecos (with both components' parameter values: one
 parameter set name, towedwheel.system.SSP_PARAMETER_SET) and read by the project's fmpy
@@ -20,7 +20,8 @@ REC = {"car": ["Y", "v_hitch_y"], "trailer": ["psi", "F_hitch_y"]}
 @pytest.fixture(scope="module")
 def archive(built, tmp_path_factory):
     import towedwheel.build as builder
-    native, car = built.fmu("TowedWheelNative"), built.fmu("TowingVehicle")
+    # the archive build-fmu --ssp writes: the two native FMUs (no Python inside)
+    native, car = built.fmu("TowedWheelNative"), built.fmu("TowingVehicleNative")
     return builder.build_ssp(tmp_path_factory.mktemp("ssp"), native, car), native, car
 
 
@@ -48,6 +49,10 @@ def test_archive_layout_and_round_trip(archive):
                                                          "a_hitch_x", "a_hitch_y")} | {
         ("trailer", n, "car", n) for n in ("F_hitch_x", "F_hitch_y")}
     assert back.initial["car"]["manoeuvre"] == 3.0 and back.initial["trailer"]["l"] == 0.3
+    # a default experiment with a stop time (the standard allows none; pyssp-standard
+    # needs one: tests/test_checkers.py)
+    de = root.find(f"{{{NS['ssd']}}}DefaultExperiment")
+    assert (de.get("startTime"), de.get("stopTime")) == ("0.0", "20.0")
     # one parameter set name for every component: the one ecos is told to apply
     from towedwheel.system import SSP_PARAMETER_SET
     names = {ps.get("name") for ps in root.iter(f"{{{NS['ssv']}}}ParameterSet")}
