@@ -83,12 +83,39 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     fprintf(stderr, "\n");
 }
 
-#define LOAD(var, type, name)                                                          \
-    type var = (type)lib_sym(lib, name);                                               \
-    if (!var) {                                                                        \
+/* the FMI functions the host calls */
+typedef struct {
+    fmi2InstantiateTYPE *inst;
+    fmi2SetupExperimentTYPE *setup;
+    fmi2EnterInitializationModeTYPE *enter;
+    fmi2ExitInitializationModeTYPE *exit_;
+    fmi2SetRealTYPE *setr;
+    fmi2GetRealTYPE *getr;
+    fmi2DoStepTYPE *step;
+    fmi2TerminateTYPE *term;
+    fmi2FreeInstanceTYPE *freei;
+} api_t;
+
+#define LOAD(field, type, name)                                                        \
+    if (!(a->field = (type)lib_sym(lib, name))) {                                      \
         fprintf(stderr, "missing symbol %s\n", name);                                  \
         return 2;                                                                      \
     }
+
+/* 0, or 2 with a message naming the missing symbol */
+static int load_api(lib_t lib, api_t *a)
+{
+    LOAD(inst, fmi2InstantiateTYPE *, "fmi2Instantiate");
+    LOAD(setup, fmi2SetupExperimentTYPE *, "fmi2SetupExperiment");
+    LOAD(enter, fmi2EnterInitializationModeTYPE *, "fmi2EnterInitializationMode");
+    LOAD(exit_, fmi2ExitInitializationModeTYPE *, "fmi2ExitInitializationMode");
+    LOAD(setr, fmi2SetRealTYPE *, "fmi2SetReal");
+    LOAD(getr, fmi2GetRealTYPE *, "fmi2GetReal");
+    LOAD(step, fmi2DoStepTYPE *, "fmi2DoStep");
+    LOAD(term, fmi2TerminateTYPE *, "fmi2Terminate");
+    LOAD(freei, fmi2FreeInstanceTYPE *, "fmi2FreeInstance");
+    return 0;
+}
 
 /* "1,2,3" -> vr[0..], the count (at most max) */
 static size_t parse_vrs(const char *s, fmi2ValueReference *vr, size_t max)
@@ -139,27 +166,20 @@ static int run_any(int argc, char **argv)
         return 2;
     }
     {
-        LOAD(inst, fmi2InstantiateTYPE *, "fmi2Instantiate");
-        LOAD(setup, fmi2SetupExperimentTYPE *, "fmi2SetupExperiment");
-        LOAD(enter, fmi2EnterInitializationModeTYPE *, "fmi2EnterInitializationMode");
-        LOAD(exit_, fmi2ExitInitializationModeTYPE *, "fmi2ExitInitializationMode");
-        LOAD(setr, fmi2SetRealTYPE *, "fmi2SetReal");
-        LOAD(getr, fmi2GetRealTYPE *, "fmi2GetReal");
-        LOAD(step, fmi2DoStepTYPE *, "fmi2DoStep");
-        LOAD(term, fmi2TerminateTYPE *, "fmi2Terminate");
-        LOAD(freei, fmi2FreeInstanceTYPE *, "fmi2FreeInstance");
-        c = inst("host", fmi2CoSimulation, argv[4], "", &cb, fmi2False, fmi2False);
+        api_t api;
+        if (load_api(lib, &api) != 0) return 2;
+        c = api.inst("host", fmi2CoSimulation, argv[4], "", &cb, fmi2False, fmi2False);
         if (!c) return 3;
-        if (setup(c, fmi2False, 0.0, 0.0, fmi2True, t_end) != fmi2OK) return 3;
-        if (enter(c) != fmi2OK) return 3;
-        if (exit_(c) != fmi2OK) return 3;
+        if (api.setup(c, fmi2False, 0.0, 0.0, fmi2True, t_end) != fmi2OK) return 3;
+        if (api.enter(c) != fmi2OK) return 3;
+        if (api.exit_(c) != fmi2OK) return 3;
         for (k = 0; k <= nsteps; k++) {
             double t = k * h;
             if (k > 0) {
-                fmi2Status st = step(c, (k - 1) * h, h, fmi2True);
+                fmi2Status st = api.step(c, (k - 1) * h, h, fmi2True);
                 if (st != fmi2OK && st != fmi2Warning) return 4;
             }
-            if (getr(c, vout, nout, y) != fmi2OK) return 4;
+            if (api.getr(c, vout, nout, y) != fmi2OK) return 4;
             printf("%.17g", t);
             for (i = 0; i < nout; i++) printf(",%.17g", y[i]);
             printf("\n");
@@ -170,10 +190,10 @@ static int run_any(int argc, char **argv)
                     fprintf(stderr, "%s: row %ld is short\n", argv[7], k + 1);
                     return 2;
                 }
-            if (nin && setr(c, vin, nin, u + 1) != fmi2OK) return 4;
+            if (nin && api.setr(c, vin, nin, u + 1) != fmi2OK) return 4;
         }
-        term(c);
-        freei(c);
+        api.term(c);
+        api.freei(c);
     }
     fclose(f);
     lib_close(lib);
@@ -228,35 +248,28 @@ int main(int argc, char **argv)
         return 2;
     }
     {
-        LOAD(inst, fmi2InstantiateTYPE *, "fmi2Instantiate");
-        LOAD(setup, fmi2SetupExperimentTYPE *, "fmi2SetupExperiment");
-        LOAD(enter, fmi2EnterInitializationModeTYPE *, "fmi2EnterInitializationMode");
-        LOAD(exit_, fmi2ExitInitializationModeTYPE *, "fmi2ExitInitializationMode");
-        LOAD(setr, fmi2SetRealTYPE *, "fmi2SetReal");
-        LOAD(getr, fmi2GetRealTYPE *, "fmi2GetReal");
-        LOAD(step, fmi2DoStepTYPE *, "fmi2DoStep");
-        LOAD(term, fmi2TerminateTYPE *, "fmi2Terminate");
-        LOAD(freei, fmi2FreeInstanceTYPE *, "fmi2FreeInstance");
-        c = inst("host", fmi2CoSimulation, TW_GUID, "", &cb, fmi2False, fmi2False);
+        api_t api;
+        if (load_api(lib, &api) != 0) return 2;
+        c = api.inst("host", fmi2CoSimulation, TW_GUID, "", &cb, fmi2False, fmi2False);
         if (!c) return 3;
-        if (setup(c, fmi2False, 0.0, 0.0, fmi2True, t_end) != fmi2OK) return 3;
-        if (enter(c) != fmi2OK) return 3;
-        if (setr(c, &vr_pd, 1, &psidot0) != fmi2OK) return 3;
-        if (exit_(c) != fmi2OK) return 3;
+        if (api.setup(c, fmi2False, 0.0, 0.0, fmi2True, t_end) != fmi2OK) return 3;
+        if (api.enter(c) != fmi2OK) return 3;
+        if (api.setr(c, &vr_pd, 1, &psidot0) != fmi2OK) return 3;
+        if (api.exit_(c) != fmi2OK) return 3;
         t0 = now();
         for (k = 0; k < nsteps; k++) {
             double t = k * h;
             fmi2Status st;
-            if (u && setr(c, vr_in, 3, &u[3 * k]) != fmi2OK) return 4;
-            st = step(c, t, h, fmi2True);
+            if (u && api.setr(c, vr_in, 3, &u[3 * k]) != fmi2OK) return 4;
+            st = api.step(c, t, h, fmi2True);
             if (st != fmi2OK && st != fmi2Warning) return 4;   /* Warning: a step done */
-            if (getr(c, vr_out, 3, y) != fmi2OK) return 4;
+            if (api.getr(c, vr_out, 3, y) != fmi2OK) return 4;
             if (!quiet) printf("%.17g,%.17g,%.17g,%.17g\n", (k + 1) * h, y[0], y[1], y[2]);
         }
         t1 = now();
         fprintf(stderr, "wall %.6f s\n", t1 - t0);
-        term(c);
-        freei(c);
+        api.term(c);
+        api.freei(c);
     }
     lib_close(lib);
     free(u);

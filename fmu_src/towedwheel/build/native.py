@@ -105,9 +105,10 @@ def native_guid() -> str:
     return re.search(r'#define TW_GUID "([^"]+)"', vars_header()).group(1)
 
 
-def write_vars_header(path: Path = VARS_HEADER) -> bool:
-    """Write tw_vars.h; True if it changed."""
-    text = vars_header()
+def write_vars_header(path: Path = VARS_HEADER, text: str | None = None) -> bool:
+    """Write tw_vars.h (or ``text``, another generated table, to ``path``); True if it
+    changed."""
+    text = vars_header() if text is None else text
     old = path.read_text() if path.exists() else None
     if old != text:
         path.write_text(text)
@@ -324,11 +325,14 @@ _PLATFORMS = {2: {"linux": "linux64", "win": "win64"},
               3: {"linux": "x86_64-linux", "win": "x86_64-windows"}}
 
 
-def _check_vars_header() -> None:
+def _check_vars_header(path: Path = VARS_HEADER, text: str | None = None) -> None:
+    """The generated table ``path`` (default tw_vars.h; ``text`` its contents) current:
+    rewritten in the source tree, an error in an installed package where it is not."""
+    text = vars_header() if text is None else text
     if resources.source_root() is not None:
-        write_vars_header()      # current with the table (a test checks the committed one)
-    elif VARS_HEADER.read_text() != vars_header():
-        raise BuildError(f"{VARS_HEADER} does not match this package's variable table")
+        write_vars_header(path, text)   # current with the table (a test checks the committed one)
+    elif path.read_text() != text:
+        raise BuildError(f"{path} does not match this package's variable table")
 
 
 def _wheel_spec(fmi: int) -> dict:

@@ -11,10 +11,9 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from .. import resources
-from .common import BuildError
-from .native import (FMI3_SUBDIR, NATIVE, _zip_native, native_model_description,
-                     native_model_description_fmi3, table_header)
+from .native import (FMI3_SUBDIR, NATIVE, _check_vars_header, _zip_native,
+                     native_model_description, native_model_description_fmi3, table_header,
+                     write_vars_header)
 
 __all__ = ["VEHICLE_NATIVE_ID", "VEHICLE_VARS_HEADER", "VEHICLE_SOURCES",
            "VEHICLE3_SOURCES", "VEHICLE_HEADERS", "vehicle_vars_header", "vehicle_guid",
@@ -46,18 +45,11 @@ def vehicle_guid() -> str:
 
 def write_vehicle_vars_header(path: Path = VEHICLE_VARS_HEADER) -> bool:
     """Write tv_vars.h; True if it changed."""
-    text = vehicle_vars_header()
-    old = path.read_text() if path.exists() else None
-    if old != text:
-        path.write_text(text)
-    return old != text
+    return write_vars_header(path, vehicle_vars_header())
 
 
 def _check_header() -> None:
-    if resources.source_root() is not None:
-        write_vehicle_vars_header()   # current with the table (a test checks the committed one)
-    elif VEHICLE_VARS_HEADER.read_text() != vehicle_vars_header():
-        raise BuildError(f"{VEHICLE_VARS_HEADER} does not match this package's vehicle table")
+    _check_vars_header(VEHICLE_VARS_HEADER, vehicle_vars_header())
 
 
 def _spec(fmi: int) -> dict:
