@@ -9,8 +9,9 @@ the end): ``--fmpy`` Python scripts calling ``fmpy.simulate_fmu`` on the .fmu fi
 ``fmpy simulate FILE.fmu`` calls, ``--cosim`` Python scripts running the FMU alone in
 OSP libcosim (``libcosimpy``; FMI 2.0 only) and ``--ecos`` ones running it in NTNU's ecos
 (``ecospy``), each a 0.5 s simulation.  The FMUs: the pythonfmu ones (FMUS) and the
-native TowedWheelNative.fmu, FMI 2.0 and 3.0 (NATIVE_FMUS).  A run is clean when its exit
-status is 0 and its stderr names no heap corruption; the table counts the others
+native TowedWheelNative.fmu and TowingVehicleNative.fmu, FMI 2.0 and 3.0 (NATIVE_FMUS).
+A run is clean when its exit status is 0 and its stderr names no heap corruption; the
+table counts the others
 (an abort is SIGABRT, exit status -6, typically with "corrupted double-linked list").
 
 ``--cycles`` instantiates, initialises, steps and frees each FMU that many times in one
@@ -36,7 +37,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 FMUS = ("TowedWheel", "TowingCar", "TyreModels", "TowingVehicle")     # pythonfmu
-NATIVE_FMUS = ("TowedWheelNative", "fmi3/TowedWheelNative")            # C, FMI 2.0 and 3.0
+NATIVE_FMUS = ("TowedWheelNative", "fmi3/TowedWheelNative",             # C, FMI 2.0 and 3.0
+               "TowingVehicleNative", "fmi3/TowingVehicleNative")
 # stderr text that marks a corrupted heap or a crash even when the status is 0
 BAD_STDERR = ("corrupted", "double free", "free():", "malloc():", "Segmentation fault",
               "Fatal Python error", "Aborted")

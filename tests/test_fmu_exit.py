@@ -27,7 +27,7 @@ _spec = importlib.util.spec_from_file_location("memory_per_instance",
 memory = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(memory)
 
-from conftest import FMI3  # noqa: E402
+from conftest import CAR, CAR3, FMI3  # noqa: E402
 from _tools import require_module  # noqa: E402
 
 
@@ -36,6 +36,8 @@ def fmus(built):
     out = {m: built.fmu(m) for m in exit_status.FMUS}
     out["TowedWheelNative"] = built.fmu("TowedWheelNative")
     out["fmi3/TowedWheelNative"] = built.fmu(FMI3)
+    out["TowingVehicleNative"] = built.fmu(CAR)
+    out["fmi3/TowingVehicleNative"] = built.fmu(CAR3)
     return out
 
 
@@ -69,7 +71,8 @@ def test_many_instantiations_keep_the_slave_module_alive(fmus):
 
 @pytest.mark.parametrize("model", exit_status.NATIVE_FMUS)
 def test_native_fmus_plain_fmpy_and_ecos_scripts_exit_0(fmus, model):
-    """TowedWheelNative, FMI 2.0 and 3.0: plain fmpy and ecos scripts exit cleanly."""
+    """TowedWheelNative and TowingVehicleNative, FMI 2.0 and 3.0: plain fmpy and ecos
+    scripts exit cleanly."""
     r = exit_status.count(fmus[model], "fmpy", 3, workers=2)
     assert r["not_clean"] == 0 and r["statuses"] == [0], r
     require_module("ecospy", "ecospy (NTNU's ecos)")

@@ -128,6 +128,11 @@ def broken_car(built, tmp_path_factory):
                    "TowingVehicle.fmu")
 
 
+# the FMU's own message: pythonfmu's findClass fails; in a process that already loaded a
+# TowingVehicle slave (this test session) with another error than the missing module
+_FAILED = r"(?s)car FMU: Failed to instantiate model \[failed\]: .*\[ctor\] findClass"
+
+
 def test_masters_report_a_pythonfmu_fmu_that_cannot_import(broken_car, built, monkeypatch,
                                                            tmp_path):
     import towedwheel.master as master
@@ -138,14 +143,14 @@ def test_masters_report_a_pythonfmu_fmu_that_cannot_import(broken_car, built, mo
     osp = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
     # the trailer first: it instantiates, the car then fails
     osp.simulators = {"trailer": Path(built.fmu()), "car": broken_car}
-    with pytest.raises(FmuError, match=r"(?s)car FMU: .*No module named 'scipy_is_not_here'"):
+    with pytest.raises(FmuError, match=_FAILED):
         master.run_master(osp, 1.0)
     # the vehicle scenario's runner (its fmpy master)
     from towedwheel.params import load_params
     from towedwheel.scenarios import vehicle_turn
     p = load_params(ROOT / "scenarios" / "params" / "table1_point_M.toml")
     s = vehicle_turn.VehicleTurnSettings(t_end=1.0, libcosim=False)
-    with pytest.raises(FmuError, match="No module named 'scipy_is_not_here'"):
+    with pytest.raises(FmuError, match=_FAILED):
         vehicle_turn.run(p, s, tmp_path / "turn", car_fmu=broken_car)
     assert steps == []                                  # nothing of the system stepped
     # the single-FMU runner of the trailer scenarios (fmpy.simulate_fmu)
@@ -153,5 +158,31 @@ def test_masters_report_a_pythonfmu_fmu_that_cannot_import(broken_car, built, mo
     d = tmp_path / "unz"
     import fmpy
     fmpy.extract(str(broken_car), str(d))
-    with pytest.raises(FmuError, match="No module named 'scipy_is_not_here'"):
+    with pytest.raises(FmuError, match=r"(?s)TowedWheel FMU: Failed to instantiate model"):
         run_fmu(str(d), p, t_end=0.1, h=0.01)
+
+
+def test_run_master_names_the_missing_module_in_a_fresh_process(broken_car, built, tmp_path):
+    """As a user's process meets it: the error names the module that is not there."""
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import sys\n"
+        "from pathlib import Path\n"
+        "from towedwheel.importer import FmuError\n"
+        "from towedwheel.master import run_master\n"
+        "from towedwheel.system import read_osp\n"
+        "osp = read_osp(sys.argv[1])\n"
+        "osp.simulators = {'trailer': Path(sys.argv[2]), 'car': Path(sys.argv[3])}\n"
+        "try:\n"
+        "    run_master(osp, 1.0)\n"
+        "except FmuError as exc:\n"
+        "    print(exc)\n"
+        "    sys.exit(3)\n")
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "fmu_src"))
+    r = subprocess.run([sys.executable, str(script),
+                        str(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml"),
+                        str(built.fmu()), str(broken_car)], capture_output=True, text=True,
+                       env=env, cwd=tmp_path, timeout=300)
+    assert r.returncode == 3, r.stdout + r.stderr
+    assert "car FMU: Failed to instantiate model" in r.stdout
+    assert "No module named 'scipy_is_not_here'" in r.stdout, r.stdout
