@@ -95,6 +95,6 @@ static int check_state(void *core, const double *val, const double *st, char *wh
 static size_t max_nst(void) { return TV_STATE_SIZE; }
 
 const twf_model TWF_MODEL = {
-    "TowingVehicleNative", TV_GUID, "TVNSTATE", TV_STATE_LAYOUT, TV_VARS, TV_NVARS, 0, -1,
+    "TowingVehicleNative", TV_GUID, "TVNSTATE", TV_STATE_LAYOUT, TV_VARS, TV_NVARS, 0, 0, -1,
     max_nst, NULL, NULL, build, core_free, do_step, message, comm_time, output,
-    state_size, state, core_n, check_header, NULL, check_state, NULL, NULL, NULL};
+    state_size, state, core_n, check_header, NULL, check_state, NULL, NULL};

@@ -62,6 +62,7 @@ static void set_defaults(twf *c)
         if (m->vars[i].type == 'S')
             snprintf(c->str[str_slot(c, (unsigned)i)], TWF_STR, "%s", m->vars[i].start_str);
     }
+    c->nq = TWF_NQ_DEFAULT;
     c->t0 = 0.0;
     c->err[0] = '\0';
 }
@@ -92,12 +93,17 @@ void twf_free(twf *c)
 
 unsigned twf_vr_array(const twf *c)
 {
-    return c->model->structural >= 0 ? (unsigned)c->model->nvars : (unsigned)-1;
+    return c->model->array ? (unsigned)c->model->nvars : (unsigned)-1;
 }
 
 unsigned twf_vr_time(const twf *c)
 {
-    return (unsigned)c->model->nvars + (c->model->structural >= 0 ? 1u : 0u);
+    return (unsigned)c->model->nvars + (c->model->array ? 1u : 0u);
+}
+
+unsigned twf_vr_nq(const twf *c)
+{
+    return c->model->array ? (unsigned)c->model->nvars + 2u : (unsigned)-1;
 }
 
 int twf_reset(twf *c)
@@ -120,7 +126,7 @@ int twf_start_time(twf *c, double start, const char *fn)
 
 int twf_enter_configuration(twf *c)
 {
-    if (c->model->structural < 0)
+    if (!c->model->array)
         return ERR(c, "%sEnterConfigurationMode: this FMU has no structural parameters "
                    "(nothing to configure)", c->api);
     if (c->phase != TWF_INSTANTIATED)
@@ -250,17 +256,21 @@ static const char *type_name(const twf *c, char type)
 static const char *var_name(const twf *c, unsigned vr)
 {
     return vr < (unsigned)c->model->nvars ? c->model->vars[vr].name
-           : vr == twf_vr_array(c) ? "q" : "time";
+           : vr == twf_vr_array(c) ? "q" : vr == twf_vr_nq(c) ? "nq" : "time";
 }
 
 static char var_type(const twf *c, unsigned vr)
 {
-    return vr < (unsigned)c->model->nvars ? c->model->vars[vr].type : 'R';
+    return vr < (unsigned)c->model->nvars ? c->model->vars[vr].type
+           : vr == twf_vr_nq(c) ? 'I' : 'R';
 }
 
 static int check_vr(twf *c, unsigned vr, char type, const char *fn)
 {
-    unsigned nv = twf_vr_time(c) + (c->fmi3 ? 1u : 0u);
+    /* beyond the table (FMI 3.0): q, time, nq of a model with an array; time of one
+     * without */
+    unsigned nv = (unsigned)c->model->nvars
+                  + (c->fmi3 ? (c->model->array ? 3u : 1u) : 0u);
     if (vr >= nv)
         return ERR(c, "%s: value reference %u does not exist (0..%u)", fn, vr, nv - 1);
     if (var_type(c, vr) != type) {
@@ -277,21 +287,21 @@ static int check_vr(twf *c, unsigned vr, char type, const char *fn)
 static int settable(twf *c, unsigned vr, const char *fn)
 {
     const tw_var *v;
+    if (vr == twf_vr_nq(c)) {
+        if (c->phase != TWF_CONFIGURATION)
+            return ERR(c, "%s: 'nq' is a structural parameter (the size of q): set it in "
+                       "Configuration Mode (fmi3EnterConfigurationMode after "
+                       "fmi3Instantiate or fmi3Reset); value unchanged", fn);
+        return TWF_OK;
+    }
     if (vr >= (unsigned)c->model->nvars)
         return ERR(c, "%s: '%s' is %s and cannot be set", fn, var_name(c, vr),
                    vr == twf_vr_array(c) ? "an output" : "the independent variable");
     v = &c->model->vars[vr];
     if (v->causality == 'o')
         return ERR(c, "%s: '%s' is an output and cannot be set", fn, v->name);
-    if (c->fmi3 && (int)vr == c->model->structural) {
-        if (c->phase != TWF_CONFIGURATION)
-            return ERR(c, "%s: 'n' is a structural parameter (the size of q): set it in "
-                       "Configuration Mode (fmi3EnterConfigurationMode after "
-                       "fmi3Instantiate or fmi3Reset); value unchanged", fn);
-        return TWF_OK;
-    }
     if (c->phase == TWF_CONFIGURATION)
-        return ERR(c, "%s: in Configuration Mode only the structural parameter 'n' may be "
+        return ERR(c, "%s: in Configuration Mode only the structural parameter 'nq' may be "
                    "set, not '%s'", fn, v->name);
     if (v->causality == 'p' && c->phase != TWF_INSTANTIATED && c->phase != TWF_INITIALIZATION)
         return ERR(c, "%s: parameter '%s' is fixed: set it before %sExitInitializationMode "
@@ -311,6 +321,7 @@ int twf_access(twf *c, const unsigned vr[], size_t nvr, char type, const char *f
 
 double twf_value(const twf *c, unsigned vr)
 {
+    if (vr == twf_vr_nq(c)) return c->nq;
     if (vr == twf_vr_time(c)) {
         double t = c->t0;
         twf_last_successful_time(c, &t);
@@ -322,7 +333,10 @@ double twf_value(const twf *c, unsigned vr)
 
 int twf_set_value(twf *c, unsigned vr, double x)
 {
-    c->val[vr] = x;
+    if (vr == twf_vr_nq(c))
+        c->nq = x;
+    else
+        c->val[vr] = x;
     return TWF_OK;
 }
 
@@ -342,23 +356,28 @@ int twf_set_strings(twf *c, const unsigned vr[], size_t nvr, const char *const v
     return TWF_OK;
 }
 
-size_t twf_q_size(const twf *c)
-{
-    return c->model->q_size ? c->model->q_size(c->core, c->val) : 0;
-}
+size_t twf_q_size(const twf *c) { return c->model->array ? (size_t)c->nq : 0; }
 
 void twf_q(const twf *c, double *q)
 {
-    size_t j, n = twf_q_size(c);
+    size_t j, m = twf_q_size(c);
     if (c->core)
-        c->model->q(c->core, q);
+        c->model->q(c->core, q, m);
     else
-        for (j = 0; j < n; j++) q[j] = 0.0;
+        for (j = 0; j < m; j++) q[j] = 0.0;
 }
 
 int twf_check_structural(twf *c, unsigned vr, double x, const char *fn)
 {
-    const tw_var *v = &c->model->vars[vr];
+    const tw_var *v;
+    if (vr == twf_vr_nq(c)) {
+        if (!(x >= TWF_NQ_MIN && x <= TWF_NQ_MAX && floor(x) == x))
+            return ERR(c, "%s: structural parameter 'nq' = %.17g is out of range: nq (the "
+                       "points of q's output grid) must be an integer in [%g, %g]; value "
+                       "unchanged", fn, x, TWF_NQ_MIN, TWF_NQ_MAX);
+        return TWF_OK;
+    }
+    v = &c->model->vars[vr];
     if (!(in_range(v, x) && floor(x) == x))
         return ERR(c, "%s: structural parameter '%s' = %.17g is out of range: it must be an "
                    "integer in %s; value unchanged", fn, v->name, x, v->range);
@@ -646,7 +665,7 @@ int twf_set_state(twf *c, const void *state, const char *fn)
     char why[TWF_MSG], str[TWF_NSTR][TWF_STR];
     double val[TWF_MAXVARS], *buf = NULL;
     void *core = NULL, *fresh = NULL;
-    int i, has_core, sv = m->structural;
+    int i, has_core, sv = m->size_vr;
     if (!total) return ERR(c, "%s: not a %s state; previous state kept", fn, m->id);
     if (validate(c, s, total, why) != TWF_OK)
         return ERR(c, "%s: %s; previous state kept", fn, why);

@@ -61,9 +61,15 @@
 #define TWF_STATE_FORMAT 6u   /* 1-5: the earlier headers of doubles (not read) */
 #define TWF_STATE_HEADER 88u
 
-/* value references beyond the table, FMI 3.0 only: a model with a structural parameter
- * (the wheel: n) has its array output (q, dimension n) at nvars and the independent
- * variable time at nvars + 1; one without (the vehicle) has time at nvars */
+/* value references beyond the table, FMI 3.0 only: a model with an array output (the
+ * wheel's q) has it at nvars, the independent variable time at nvars + 1 and the
+ * structural parameter nq that sizes the array at nvars + 2; one without (the vehicle)
+ * has time at nvars.  nq: the size of q's own output grid (nq points x_j = -a + 2a
+ * j/(nq - 1), linear interpolation of the mesh: the importer's array size does not
+ * depend on the mesh the rule chooses), its default and range */
+#define TWF_NQ_DEFAULT 101.0
+#define TWF_NQ_MIN 2.0
+#define TWF_NQ_MAX 5000.0
 
 enum { TWF_OK = 0, TWF_WARNING = 1, TWF_DISCARD = 2, TWF_ERROR = 3 };
 
@@ -78,8 +84,10 @@ typedef struct twf_model {
     const tw_var *vars;      /* the generated table (value reference = position) */
     int nvars;               /* <= TWF_MAXVARS */
     int nstr;                /* String parameters, <= TWF_NSTR */
-    int structural;          /* FMI 3.0: value reference of the structural parameter that
-                                sizes the array output; -1: none */
+    int array;               /* FMI 3.0: an array output sized by the structural parameter
+                                nq (outside the table; twf_vr_array, twf_vr_nq): 1, or 0 */
+    int size_vr;             /* the parameter a refused state names first when it differs
+                                (the wheel's mesh size n); -1: none */
     size_t (*max_nst)(void); /* doubles of the largest core state */
     int (*str_slot)(unsigned vr);            /* slot of a String variable, -1 none */
     const char *(*str_allowed)(unsigned vr); /* what a String parameter may be (messages) */
@@ -106,8 +114,8 @@ typedef struct twf_model {
     /* the core state st valid for core with the values val?  TWF_OK or TWF_ERROR */
     int (*check_state)(void *core, const double *val, const double *st, char *why);
     void (*state_changed)(void *core);       /* after the state array was replaced */
-    size_t (*q_size)(const void *core, const double *val);  /* FMI 3.0 array output */
-    void (*q)(const void *core, double *q);
+    /* FMI 3.0: the array output's nq values (on its own grid) */
+    void (*q)(const void *core, double *q, size_t nq);
 } twf_model;
 
 /* the model of this binary (defined by the model file linked in) */
@@ -115,7 +123,7 @@ extern const twf_model TWF_MODEL;
 
 typedef enum {
     TWF_INSTANTIATED = 0,
-    TWF_CONFIGURATION = 1,   /* FMI 3.0: the structural parameter n may be set */
+    TWF_CONFIGURATION = 1,   /* FMI 3.0: the structural parameter nq may be set */
     TWF_INITIALIZATION = 2,
     TWF_STEP = 3,
     TWF_TERMINATED = 4
@@ -130,7 +138,7 @@ typedef void twf_dealloc(void *p);
 typedef struct {
     /* the wrapper's: set by twf_init */
     const char *api;            /* "fmi2" or "fmi3": function names in messages */
-    int fmi3;                   /* n a structural parameter; q and time exist */
+    int fmi3;                   /* time (and the model's array q with nq) exist */
     twf_logger *log;
     void *env;
     twf_alloc *alloc;           /* FMU states (calloc and free if NULL) */
@@ -141,6 +149,7 @@ typedef struct {
     /* the instance */
     twf_phase phase;
     double val[TWF_MAXVARS];    /* Real, Integer and Boolean values by value reference */
+    double nq;                  /* FMI 3.0: the size of the array output (twf_vr_nq) */
     char str[TWF_NSTR][TWF_STR];
     double t0;
     void *core;                 /* the model's core, built at the end of initialisation */
@@ -154,11 +163,14 @@ void twf_init(twf *c, const twf_model *model, const char *api, int fmi3, const c
 void twf_free(twf *c);           /* the core; the twf itself is the wrapper's */
 int twf_msg(twf *c, int status, const char *fmt, ...);   /* log; returns status */
 int twf_error(twf *c, const char *fmt, ...);   /* "<model>: ..." as TWF_ERROR */
-/* FMI 3.0's value references beyond the table: the array output (none: (unsigned)-1)
- * and time */
+/* FMI 3.0's value references beyond the table: the array output and its structural
+ * parameter nq (none: (unsigned)-1), and time */
 unsigned twf_vr_array(const twf *c);
+unsigned twf_vr_nq(const twf *c);
 unsigned twf_vr_time(const twf *c);
-int twf_set_value(twf *c, unsigned vr, double x);   /* after twf_access */
+/* a Real, Integer or Boolean value after twf_access (and, for FMI 3.0's structural
+ * parameter nq, twf_check_structural) */
+int twf_set_value(twf *c, unsigned vr, double x);
 
 /* life cycle */
 int twf_reset(twf *c);
@@ -186,7 +198,7 @@ double twf_value(const twf *c, unsigned vr);           /* Real, Integer, Boolean
 const char *twf_string(const twf *c, unsigned vr);
 int twf_set_strings(twf *c, const unsigned vr[], size_t nvr, const char *const value[],
                     const char *fn);
-/* FMI 3.0: the size of the array output (the wheel's q: the structural parameter n; 0
+/* FMI 3.0: the size of the array output (the wheel's q: the structural parameter nq; 0
  * for a model without one) and its values (0 before initialisation, like every output) */
 size_t twf_q_size(const twf *c);
 void twf_q(const twf *c, double *q);

@@ -2,8 +2,8 @@
  * table tw_vars.h and the core twcore (its driver).  What the generic half (tw_fmu.c)
  * cannot know of the towed wheel: the String parameters scheme and sliding_rule, the
  * core's build from the values (scheme, sliding rule, step rule, energy tolerance), the
- * driver's doStep and outputs, the mesh size n (FMI 3.0: the structural parameter, the
- * size of the array output q) and the checks of a core's state against the values.
+ * driver's doStep and outputs, the mesh size n, the array output q of FMI 3.0 on its own
+ * grid of nq points and the checks of a core's state against the values.
  * No physics (twcore.c).
  */
 #include <math.h>
@@ -56,9 +56,32 @@ static int build(const double *val, char str[TWF_NSTR][TWF_STR], double t0, void
     p.J_A = val[TW_VR_J_A]; p.k = val[TW_VR_k]; p.b = val[TW_VR_b];
     p.b_t = val[TW_VR_b_t]; p.F_z = val[TW_VR_F_z]; p.mu_s = val[TW_VR_mu_s];
     p.mu_d = val[TW_VR_mu_d]; p.m = val[TW_VR_m]; p.l_c = val[TW_VR_l_c];
-    n = (int)val[TW_VR_n];   /* in the table's range of n: checked by tw_fmu.c */
-    core = tw_core_create(&p, n, sliding, err, TWF_MSG);
-    if (!core) return TWF_ERROR;
+    {
+        /* the mesh: as set, or the rule's (n = 0) for the slowest speed it must serve:
+         * v_min, else the speed at the start (twcore.h tw_rule_n) */
+        double vm = val[TW_VR_v_min] > 0.0 ? val[TW_VR_v_min]
+                                           : tw_speed(val[TW_VR_v_hitch_x], val[TW_VR_v_hitch_y]);
+        n = (int)val[TW_VR_n];   /* in the table's range of n: checked by tw_fmu.c */
+        if (n > 0 && n < 10) {
+            snprintf(err, TWF_MSG, "parameter 'n' = %d is out of range: n (number of mesh "
+                     "points) must be 0 (chosen by the rule) or an integer in [10, 5000]", n);
+            return TWF_ERROR;
+        }
+        if (n == 0) n = tw_rule_n(&p, vm, val[TW_VR_accuracy]);
+        if (n == 0) {
+            snprintf(err, TWF_MSG, "parameters k, J_A, l, a, sigma give no finite natural "
+                     "frequency omega_n (eq. (8)): the mesh-and-step rule needs one");
+            return TWF_ERROR;
+        }
+        core = tw_core_create(&p, n, sliding, err, TWF_MSG);
+        if (!core) return TWF_ERROR;
+        if (tw_set_accuracy(core, val[TW_VR_accuracy], val[TW_VR_error_estimate] != 0.0,
+                            val[TW_VR_n] == 0.0, vm) != TW_OK) {
+            snprintf(err, TWF_MSG, "%s", tw_message(core));
+            tw_core_free(core);
+            return TWF_ERROR;
+        }
+    }
     if (tw_check_step(core, tw_speed(val[TW_VR_v_hitch_x], val[TW_VR_v_hitch_y]),
                       val[TW_VR_dt], val[TW_VR_cfl], val[TW_VR_dt_max], err, TWF_MSG)
         != TW_OK) {
@@ -111,6 +134,14 @@ static double output(const void *core, const double *val, double t0, unsigned vr
     y = tw_state((tw_core *)core) + TW_ST_YOUT;
     if (k >= 0) return y[k];
     if (vr == TW_VR_energy_residual) return tw_driver_energy_residual((const tw_core *)core);
+    if (vr == TW_VR_error_max || vr == TW_VR_error_psi || vr == TW_VR_error_F_y
+        || vr == TW_VR_error_P_slip) {
+        double e[3], worst = tw_error_estimate((const tw_core *)core, e);
+        return vr == TW_VR_error_max ? worst : vr == TW_VR_error_psi ? e[0]
+             : vr == TW_VR_error_F_y ? e[1] : e[2];
+    }
+    if (vr == TW_VR_n_mesh) return (double)tw_n((const tw_core *)core);
+    if (vr == TW_VR_dt_step) return tw_state((tw_core *)core)[TW_ST_DT];
     /* E_dissipated = W_visc + W_slip */
     return y[TW_VARS[TW_VR_W_visc].yidx] + y[TW_VARS[TW_VR_W_slip].yidx];
 }
@@ -144,10 +175,11 @@ static int check_header(unsigned long n, unsigned long long nst, char *why)
 static int check_values(const double *val, int has_core, unsigned long n, int fmi3,
                         char *why)
 {
-    if (has_core && val[TW_VR_n] != (double)n)
+    (void)fmi3;   /* the same checks for both FMI versions */
+    if (has_core && val[TW_VR_n] != 0.0 && val[TW_VR_n] != (double)n)
         return WHY("header n = %lu, parameter n = %g", n, val[TW_VR_n]);
-    if (fmi3 && !(in_range(&TW_VARS[TW_VR_n], val[TW_VR_n])))
-        return WHY("structural parameter n = %g is out of range %s", val[TW_VR_n],
+    if (!(in_range(&TW_VARS[TW_VR_n], val[TW_VR_n])))
+        return WHY("parameter n = %g is out of range %s", val[TW_VR_n],
                    TW_VARS[TW_VR_n].range);
     return TWF_OK;
 }
@@ -176,19 +208,24 @@ static size_t max_nst(void) { return TW_STATE_SIZE((size_t)TW_VARS[TW_VR_n].hi);
 
 static void state_changed(void *core) { tw_state_changed((tw_core *)core); }
 
-static size_t q_size(const void *core, const double *val)
+/* q on its output grid of nq points: x_j = -a + 2a j/(nq - 1), linear between the mesh's
+ * nodes (the mesh's own values where the grids coincide: nq - 1 dividing n - 1) */
+static void q(const void *core, double *out, size_t m)
 {
-    return core ? (size_t)tw_n((const tw_core *)core) : (size_t)val[TW_VR_n];
-}
-
-static void q(const void *core, double *out)
-{
-    memcpy(out, tw_state((tw_core *)core) + TW_ST_Y + 2,
-           (size_t)tw_n((const tw_core *)core) * sizeof(double));
+    const double *qm = tw_state((tw_core *)core) + TW_ST_Y + 2;
+    int n = tw_n((const tw_core *)core);
+    size_t j;
+    for (j = 0; j < m; j++) {
+        /* the position in mesh intervals, exact at the ends */
+        double pos = (double)j * (double)(n - 1) / (double)(m - 1), th;
+        int i = (int)pos;
+        if (i >= n - 1) i = n - 2;
+        th = pos - (double)i;
+        out[j] = th == 0.0 ? qm[i] : (1.0 - th) * qm[i] + th * qm[i + 1];
+    }
 }
 
 const twf_model TWF_MODEL = {
-    MODEL, TW_GUID, "TWNSTATE", TW_STATE_LAYOUT, TW_VARS, TW_NVARS, 2, TW_VR_n, max_nst,
-    str_slot, str_allowed, build, core_free, do_step, message, comm_time, output,
-    state_size, state, core_n, check_header, check_values, check_state, state_changed,
-    q_size, q};
+    MODEL, TW_GUID, "TWNSTATE", TW_STATE_LAYOUT, TW_VARS, TW_NVARS, 2, 1, TW_VR_n,
+    max_nst, str_slot, str_allowed, build, core_free, do_step, message, comm_time, output,
+    state_size, state, core_n, check_header, check_values, check_state, state_changed, q};

@@ -17,11 +17,28 @@
 #include "tw_vars.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #define SIXTH (1.0 / 6.0)
+
+/* The hot loops (the transport's interior, the relaxation's detection): with GCC >= 12
+ * on an x86-64 glibc target, built twice, for the x86-64 baseline and for x86-64-v3
+ * (AVX2), chosen at load time (target_clones, an ifunc: the binaries stay portable), and
+ * vectorised (-O3 for these loops only).  No FMA in either: fp-contract stays off
+ * (restated because an optimize attribute starts from the command line's options), and
+ * vectorisation changes no result (no reassociation: the loops' only reductions are
+ * integer counts), so every build of the core rounds the same way.  Other compilers and
+ * targets (mingw-w64, macOS, musl, clang): plain C.  -DTW_NO_CLONES: plain C too. */
+#if defined(__GNUC__) && __GNUC__ >= 12 && !defined(__clang__) && defined(__x86_64__) \
+    && defined(__ELF__) && defined(__GLIBC__) && !defined(TW_NO_CLONES)
+#define TW_HOT __attribute__((target_clones("default", "arch=x86-64-v3"), \
+                              optimize("O3", "fp-contract=off")))
+#else
+#define TW_HOT
+#endif
 #define TW_2PI 6.283185307179586
 #define TW_MSG 1024
 
@@ -30,9 +47,12 @@ struct tw_core {
     int n;
     int sliding;
     int kinetic;                  /* sliding rule: 0 the paper's, 1 kinetic (slide_limit) */
+    int splitting;                /* TW_SPLIT_LIE (0, calloc) or TW_SPLIT_STRANG */
+    double carry[3];              /* Strang: W_slip, W_jumpvisc, dE_string of the step's
+                                   * relaxation for the second half's outputs */
     double par[TW_NPAR];
     double pscale;
-    int niter, passes, maxit;
+    int passes, maxit;
     double cf[4];                 /* Hermite predictor-corrector coefficients */
     double *x, *W, *pcr, *pd;     /* mesh, trapezoidal weights, eqs. (18), (19) */
     double *iW;                   /* 1 / W */
@@ -51,6 +71,13 @@ struct tw_core {
     double omega_n, cdamp, dt_stab, etol, efloor;
     unsigned char *A, *dirty;
     double *backup;               /* work: the state before a doStep (restored on discard) */
+    /* the error estimator (issue 25): the accuracy asked for, on/off, the mesh chosen by
+     * the rule for the slowest speed v_mesh; the companion core, whose state lives inside
+     * this core's state array (not owned); F_ref = mu_s F_z, the force scale */
+    double acc, v_mesh, fref;
+    int est_on, auto_mesh, owns_st;
+    size_t nbase;                 /* TW_BASE_SIZE(n): this core's own part of st */
+    struct tw_core *comp;
     char msg[TW_MSG];
 };
 
@@ -131,17 +158,65 @@ int tw_check_params(const tw_params *p, int n, char *err, size_t errlen)
 /* ---------------------------------------------------------------------------------- */
 /* life cycle                                                                         */
 
+/* eq. (8)'s S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma): omega_n^2 = (2k/J_A) S and
+ * eq. (9)'s damping rate (2 b S + b_t)/J_A */
+static double eq8_S(const tw_params *p)
+{
+    double l = p->l, a = p->a, sg = p->sigma;
+    return a * (l * l + a * a / 3.0) + sg * (l * l + a * a + a * sg);
+}
+
+int tw_rule_n(const tw_params *p, double speed, double acc)
+{
+    double wn = sqrt(2.0 * p->k / p->J_A * eq8_S(p)), V, f, m, theta, dt;
+    if (!(isfinite(wn) && wn > 0.0 && acc > 0.0 && isfinite(speed))) return 0;
+    V = fabs(speed) / (2.0 * p->a * wn);
+    f = V > 1.0 ? 2.0 / V : 2.0;                 /* clamp(2/V, 1, 2) */
+    if (f < 1.0) f = 1.0;
+    m = TW_ACC_MESH * (TW_ACC_DEFAULT / acc) * f;
+    if (V > 0.0) {
+        /* the transport's Courant number theta (n - 1) at least min(1, V/4): at V >> 1 the
+         * interpolation error of a transported sliding front accumulates over the 1/theta
+         * steps of a transit */
+        dt = TW_2PI / wn * acc / TW_ACC_PERIOD;
+        if (TW_ACC_TRANSIT * acc * 2.0 * p->a / fabs(speed) < dt)
+            dt = TW_ACC_TRANSIT * acc * 2.0 * p->a / fabs(speed);
+        theta = fabs(speed) * dt / (2.0 * p->a);
+        if (TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta > m)
+            m = TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta;
+    }
+    if (m > TW_RULE_N_MAX - 1) m = TW_RULE_N_MAX - 1;
+    if (m < TW_COMP_MIN_N - 1) m = TW_COMP_MIN_N - 1;
+    {
+        int k = (int)ceil(m);
+        if (k % 2) k++;                           /* odd n: the companion takes every other node */
+        if (k > TW_RULE_N_MAX - 1) k = TW_RULE_N_MAX - 1;
+        return k + 1;
+    }
+}
+
+/* one core on n nodes; st_ext: its state inside another core's array (the companion),
+ * else its own array of TW_STATE_SIZE(n) doubles with a companion inside */
+static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ext,
+                           char *err, size_t errlen);
+
 tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_t errlen)
 {
-    tw_core *c;
-    int i;
-    double h, sc, sd;
     if (tw_check_params(p, n, err, errlen) != TW_OK) return NULL;
     if (sliding < TW_SLIDING_OFF || sliding > TW_SLIDING_KINETIC) {
         if (err) snprintf(err, errlen, "sliding = %d is not valid: 0 (off), 1 (the paper's "
                           "rule) or 2 (kinetic rule)", sliding);
         return NULL;
     }
+    return core_alloc(p, n, sliding, NULL, err, errlen);
+}
+
+static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ext,
+                           char *err, size_t errlen)
+{
+    tw_core *c;
+    int i;
+    double h, sc, sd;
     c = (tw_core *)calloc(1, sizeof *c);
     if (!c) {
         if (err) snprintf(err, errlen, "out of memory creating the towedwheel core");
@@ -150,12 +225,14 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->n = n;
     c->sliding = sliding ? 1 : 0;
     c->kinetic = sliding == TW_SLIDING_KINETIC;
-    c->nst = TW_STATE_SIZE(n);
+    c->nbase = TW_BASE_SIZE(n);
+    c->nst = st_ext ? c->nbase : TW_STATE_SIZE(n);
+    c->owns_st = st_ext == NULL;
     c->x = (double *)calloc((size_t)n, sizeof(double));
     c->W = (double *)calloc((size_t)n, sizeof(double));
     c->pcr = (double *)calloc((size_t)n, sizeof(double));
     c->pd = (double *)calloc((size_t)n, sizeof(double));
-    c->st = (double *)calloc(c->nst, sizeof(double));
+    c->st = st_ext ? st_ext : (double *)calloc(c->nst, sizeof(double));
     c->qn = (double *)calloc((size_t)n, sizeof(double));
     c->Dq = (double *)calloc((size_t)n, sizeof(double));
     c->iW = (double *)calloc((size_t)n, sizeof(double));
@@ -211,10 +288,8 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     c->par[TW_H] = h;
     pivots(n, c->W, c->par, c->ip0, c->ipI, &c->dgL);
     {
-        /* eq. (8): omega_n^2 = (2k/J_A) S, S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma);
-         * eq. (9): 2 zeta omega_n = (2 b S + b_t)/J_A */
-        double l = p->l, a = p->a, sg = p->sigma;
-        double S = a * (l * l + a * a / 3.0) + sg * (l * l + a * a + a * sg);
+        /* eq. (8): omega_n^2 = (2k/J_A) S; eq. (9): 2 zeta omega_n = (2 b S + b_t)/J_A */
+        double S = eq8_S(p);
         c->omega_n = sqrt(2.0 * p->k / p->J_A * S);
         c->cdamp = (2.0 * p->b * S + p->b_t) / p->J_A;
         c->dt_stab = tw_stable_dt(c->omega_n, c->cdamp);
@@ -223,17 +298,30 @@ tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err, size_
     /* the monitor's smallest reference energy (TW_MONITOR_FLOOR) */
     c->efloor = TW_MONITOR_FLOOR * (p->mu_s * p->F_z) * (p->mu_s * p->F_z)
                 / (4.0 * p->k * (p->a + p->sigma));
-    c->niter = 1;          /* Newton iterations for the departure points */
     c->passes = 1;         /* transport passes */
     c->maxit = n + 1;      /* relaxation guard */
     c->cf[0] = 0.5; c->cf[1] = 0.125; c->cf[2] = 1.0 / 3.0; c->cf[3] = 1.0 / 6.0;
+    c->acc = TW_ACC_DEFAULT;
+    c->fref = p->mu_s * p->F_z;
+    c->est_on = 0;
+    if (!st_ext && TW_COMP_N(n)) {
+        c->comp = core_alloc(p, TW_COMP_N(n), sliding, c->st + c->nbase + TW_NCTRL, err,
+                             errlen);
+        if (!c->comp) {
+            tw_core_free(c);
+            return NULL;
+        }
+        c->est_on = 1;
+    }
     return c;
 }
 
 void tw_core_free(tw_core *c)
 {
     if (!c) return;
-    free(c->x); free(c->W); free(c->pcr); free(c->pd); free(c->st); free(c->qn);
+    tw_core_free(c->comp);
+    if (c->owns_st) free(c->st);
+    free(c->x); free(c->W); free(c->pcr); free(c->pd); free(c->qn);
     free(c->Dq); free(c->iW); free(c->prev); free(c->q0); free(c->ip0); free(c->di); free(c->ipI); free(c->rr);
     free(c->sgn); free(c->A); free(c->dirty); free(c->backup);
     free(c);
@@ -245,7 +333,11 @@ size_t tw_state_size(const tw_core *c) { return c->nst; }
 double *tw_cache(tw_core *c) { return c->cache; }
 const double *tw_par(const tw_core *c) { return c->par; }
 const char *tw_message(const tw_core *c) { return c->msg; }
-void tw_state_changed(tw_core *c) { memset(c->cache, 0, sizeof c->cache); }
+void tw_state_changed(tw_core *c)
+{
+    memset(c->cache, 0, sizeof c->cache);
+    if (c->comp) memset(c->comp->cache, 0, sizeof c->comp->cache);
+}
 
 /* g(V) of the step rule: 1 up to V = TW_V_COURANT (eq. (10)), V/TW_V_COURANT above, at
  * most TW_COURANT_GROWTH */
@@ -265,11 +357,22 @@ double tw_default_dt(const tw_core *c, double speed, double cfl, double dt_max)
     double h = c->par[TW_H], d = dt_max;
     double dyn = TW_2PI / (TW_STEPS_PER_PERIOD * c->omega_n);
     double stab = TW_STAB_SAFETY * c->dt_stab;
+    /* the accuracy asked for (TW_ACC_PERIOD, TW_ACC_TRANSIT in twcore.h), within the work
+     * bound: where the accuracy would need more than TW_MAX_STEPS_PER_S steps per
+     * simulated second its terms yield (the error estimate then says how accurate the run
+     * is) rather than refuse a set that the other terms accept */
+    const double wmin = 1.000001 / TW_MAX_STEPS_PER_S;
+    double per = TW_2PI / c->omega_n * c->acc / TW_ACC_PERIOD;
+    if (per < wmin) per = wmin;
     if (dyn < d) d = dyn;
+    if (per < d) d = per;
     if (stab < d) d = stab;
     if (speed > 0.0 && cfl > 0.0) {
         double tr = cfl * courant_growth(c, speed) * h / speed;
+        double tp = TW_ACC_TRANSIT * c->acc * 2.0 * c->par[TW_A] / speed;
+        if (tp < wmin) tp = wmin;
         if (tr < d) d = tr;
+        if (tp < d) d = tp;
     }
     return d;
 }
@@ -524,11 +627,44 @@ int tw_check_state(const tw_core *c, const double *st, char *err, size_t errlen)
     for (j = TW_ST_ACC; j < c->nst; j++)
         if (!isfinite(st[j]))
             return state_field_error(err, errlen, "value", st[j], "finite in a running state");
-    tg = grid_time(st);
-    tol = 1e-9 * (fabs(tc) > 1.0 ? fabs(tc) : 1.0);
-    if (!(tg >= tc - tol && tg <= tc + dt + tol))
-        return state_field_error(err, errlen, "t_base + i dt", tg,
-                                 "the grid time, within one step dt after t_comm");
+    if (c->owns_st) {
+        /* an instance: its grid time against the communication time; the estimator's
+         * control block and the companion */
+        const double *ct = st + c->nbase;
+        tg = grid_time(st);
+        tol = 1e-9 * (fabs(tc) > 1.0 ? fabs(tc) : 1.0);
+        if (!(tg >= tc - tol && tg <= tc + dt + tol))
+            return state_field_error(err, errlen, "t_base + i dt", tg,
+                                     "the grid time, within one step dt after t_comm");
+        if (c->comp) {
+            const tw_core *k = c->comp;
+            const double *ks = st + c->nbase + TW_NCTRL;
+            double kdt = ks[TW_ST_DT];
+            for (i = 0; i < TW_NCTRL; i++)
+                if (!isfinite(ct[i]))
+                    return state_field_error(err, errlen, "estimator", ct[i], "finite");
+            if (ct[TW_CT_ACC] != c->acc)
+                return state_field_error(err, errlen, "accuracy", ct[TW_CT_ACC],
+                                         "the instance's accuracy");
+            for (i = TW_CT_ON; i <= TW_CT_RWARNED; i++)
+                if (i != TW_CT_VMESH && ct[i] != 0.0 && ct[i] != 1.0)
+                    return state_field_error(err, errlen, "estimator flag", ct[i], "0 or 1");
+            if (ct[TW_CT_ON] != (double)c->est_on)
+                return state_field_error(err, errlen, "estimator on", ct[TW_CT_ON],
+                                         "the instance's error_estimate");
+            if (ks[TW_ST_CFL] != 0.0)
+                return state_field_error(err, errlen, "companion cfl", ks[TW_ST_CFL], "0");
+            if (tw_check_state(k, ks, err, errlen) != TW_OK) return TW_ERROR;
+            if (c->est_on && ks[TW_ST_STATUS] == 0.0
+                && !(kdt == 2.0 * dt || kdt == dt))
+                return state_field_error(err, errlen, "companion dt", kdt,
+                                         "twice the run's step (or the run's step)");
+            if (c->est_on && ks[TW_ST_STATUS] == 0.0
+                && !(fabs(grid_time(ks) - tg) <= kdt + tol))
+                return state_field_error(err, errlen, "companion grid time", grid_time(ks),
+                                         "within one of its steps of the run's grid time");
+        }
+    }
     return TW_OK;
 }
 
@@ -560,16 +696,15 @@ static tw_qstat q_stats(const tw_core *c, const double *q)
  * 4th-order one-sided edge derivatives (no-kink value at an inflow edge).  The patch
  * integrals are linear in q (the moments S0, S1 of tw_qstat) and in Dq = u + (l - x)
  * psidot (the moments of the weights, fixed by the mesh), so no loop over the mesh. */
-static tw_rhs moment(const tw_core *c, double psi, double om, const double *q,
-                     const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
-                     double a_hitch_x, double a_hitch_y)
+static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om, const double *q,
+                        const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
+                        double a_hitch_x, double a_hitch_y)
 {
     tw_rhs r;
     const double *par = c->par;
     int n = c->n;
     double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], J = par[TW_J], k = par[TW_K];
     double b = par[TW_B], bt = par[TW_BT], m = par[TW_M], lc = par[TW_LC], h = par[TW_H];
-    double sp = sin(psi), cp = cos(psi);
     double u = v_hitch_x * sp - v_hitch_y * cp, cc = v_hitch_x * cp + v_hitch_y * sp;
     /* inertia moment of the accelerated hitch about A: m l_c (e_psi x a_A), e_psi the
      * caster axis (docs/planar_hitch.md) */
@@ -612,6 +747,15 @@ static tw_rhs moment(const tw_core *c, double psi, double om, const double *q,
     return r;
 }
 
+/* moment at psi (sin and cos of psi here; the step passes those it has, moment_sc) */
+static tw_rhs moment(const tw_core *c, double psi, double om, const double *q,
+                     const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
+                     double a_hitch_x, double a_hitch_y)
+{
+    return moment_sc(c, sin(psi), cos(psi), om, q, qs, v_hitch_x, v_hitch_y, a_hitch_x,
+                     a_hitch_y);
+}
+
 /* E = J_A psidot^2/2 + k/2 int_patch q^2 + k sigma/2 (q_R^2 + q_L^2) */
 static double stored_energy_s(const tw_core *c, double om, const double *q,
                               const tw_qstat *qs)
@@ -628,13 +772,12 @@ double tw_stored_energy(const tw_core *c)
     return stored_energy_s(c, y[1], y + 2, &qs);
 }
 
-static void fill_outputs(double *out, const double *par, int n, double psi, double om,
-                         double omdot, const double *q, double qa, tw_rhs r, double P_visc,
-                         double P_slip, double P_str, double slide_frac, double E,
-                         double a_hitch_x, double a_hitch_y)
+static void fill_outputs_sc(double *out, const double *par, int n, double psi, double sp,
+                            double cp, double om, double omdot, const double *q, double qa,
+                            tw_rhs r, double P_visc, double P_slip, double P_str,
+                            double slide_frac, double E, double a_hitch_x, double a_hitch_y)
 {
     double m = par[TW_M], lc = par[TW_LC];
-    double sp = sin(psi), cp = cos(psi);
     /* force of the hitch on the towed structure, ground frame: m a_G + tyre force */
     out[0] = psi; out[1] = om; out[2] = q[n - 1]; out[3] = q[0];
     out[4] = r.Fy; out[5] = r.Mz;
@@ -645,13 +788,22 @@ static void fill_outputs(double *out, const double *par, int n, double psi, doub
     out[13] = P_str; out[14] = E; out[15] = qa; out[16] = omdot;
 }
 
+static void fill_outputs(double *out, const double *par, int n, double psi, double om,
+                         double omdot, const double *q, double qa, tw_rhs r, double P_visc,
+                         double P_slip, double P_str, double slide_frac, double E,
+                         double a_hitch_x, double a_hitch_y)
+{
+    fill_outputs_sc(out, par, n, psi, sin(psi), cos(psi), om, omdot, q, qa, r, P_visc,
+                    P_slip, P_str, slide_frac, E, a_hitch_x, a_hitch_y);
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* semi-Lagrangian transport                                                          */
 
 /* The cubic through (0, c0), (1, c1), (2, c2), (3, c3) and its derivative at t, in
  * Newton's forward-difference form (the Lagrange cubic, fewer operations). */
-static void cubic4(double c0, double c1, double c2, double c3, double t, double *val,
-                   double *der)
+static inline void cubic4(double c0, double c1, double c2, double c3, double t,
+                          double *val, double *der)
 {
     double d1 = c1 - c0, d2 = c2 - 2.0 * c1 + c0, d3 = c3 - 3.0 * (c2 - c1) - c0;
     double t1 = t - 1.0, A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
@@ -737,82 +889,254 @@ static double edge_then_char(double qe0, double r, double De, double tau, double
     return -st * Xe + ct * qe + Fi;
 }
 
+/* the first i <= j < n with f[j] != 0 (n if none), eight flags at a time */
+static int next_set(const unsigned char *f, int i, int n)
+{
+    while (i + 8 <= n) {
+        uint64_t w;
+        memcpy(&w, f + i, 8);
+        if (w) break;
+        i += 8;
+    }
+    while (i < n && !f[i]) i++;
+    return i;
+}
+
+/* The step's constants of the transport (sl_transport) */
+typedef struct {
+    double l, sig, a, h, ih, ct, st, ict, Fr, Fi, u, cc, om, dt, xdL, xdR;
+} tr_step;
+
+/* One node of the transport, every case (the departure point outside the patch: the
+ * tails; a characteristic entering through an inflow edge: edge_then_char). */
+static double transport_node(const tw_core *c, const double *q, const tr_step *s, int i)
+{
+    int n = c->n;
+    double l = s->l, a = s->a, ih = s->ih, ct = s->ct, st = s->st, ict = s->ict;
+    double om = s->om, dt = s->dt, cc = s->cc, u = s->u;
+    double Xi, xdp, qd, qp, Xd, eps, dlt, qarr;
+    Xi = c->x[i] - l;
+    xdp = c->x[i] + (cc - q[i] * om) * dt;
+    if (xdp > -a && xdp < a) {
+        /* cubic Lagrange (as interp2, the division by h as a product) */
+        double sx = (xdp + a) * ih;
+        int j = (int)sx - 1;
+        if (j < 0) j = 0;
+        if (j > n - 4) j = n - 4;
+        cubic4(q[j], q[j + 1], q[j + 2], q[j + 3], sx - j, &qd, &qp);
+        qp *= ih;
+    } else {
+        interp2(q, n, xdp, a, s->sig, s->h, &qd, &qp);
+    }
+    Xd = xdp - l;
+    eps = st * qp * ict;   /* 1/(ct + st qp) = ict (1 - eps + eps^2 - ...) */
+    dlt = -(ct * Xd + st * qd + s->Fr - Xi) * ict * (1.0 - eps + eps * eps);
+    qarr = -st * Xd + ct * qd + s->Fi + (ct * qp - st) * dlt;
+    xdp += dlt;
+    if (xdp > a && s->xdL < 0.0) {
+        /* entered through L during the step: time before entry, the edge value at
+         * entry, then the characteristic from (a, q_e) to the node */
+        double tau = dt;
+        if (i != n - 1) {
+            double tt = (xdp - a) / (-s->xdL);
+            tau = tt < dt ? tt : dt;
+        }
+        return edge_then_char(q[n - 1], s->xdL / s->sig, u + (l - a) * om, tau, dt, a - l,
+                              om, cc, u);
+    }
+    if (xdp < -a && s->xdR > 0.0) {
+        double tau = dt;
+        if (i != 0) {
+            double tt = (-a - xdp) / s->xdR;
+            tau = tt < dt ? tt : dt;
+        }
+        return edge_then_char(q[0], -s->xdR / s->sig, u + (l + a) * om, tau, dt, -a - l, om,
+                              cc, u);
+    }
+    return qarr;
+}
+
+/* The common part of transport_interior and transport_gather (inlined in their loops):
+ * node i's departure point xdp and its cubic through the stencil values c0..c3 from q[j]
+ * (sx the departure point in mesh units), the departure correction, the arrival value
+ * into *qn; returns 1 if the node is not on the common path (departure point outside
+ * the patch, entry through an inflow edge). */
+static inline int arrival(const tr_step *restrict sp, double xi, double xdp, double sx,
+                          int j, double c0, double c1, double c2, double c3,
+                          double *restrict qn)
+{
+    const tr_step s = *sp;
+    double t = sx - j, d1, d2, d3, t1, A, qd, qp, Xd, eps, dlt, xf;
+    /* cubic4 (Newton's forward differences) at t */
+    d1 = c1 - c0;
+    d2 = c2 - 2.0 * c1 + c0;
+    d3 = c3 - 3.0 * (c2 - c1) - c0;
+    t1 = t - 1.0;
+    A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
+    qd = c0 + t * (d1 + 0.5 * t1 * A);
+    qp = (d1 + (t - 0.5) * A + t * t1 * d3 * SIXTH) * s.ih;
+    Xd = xdp - s.l;
+    eps = s.st * qp * s.ict;
+    dlt = -(s.ct * Xd + s.st * qd + s.Fr - (xi - s.l)) * s.ict * (1.0 - eps + eps * eps);
+    *qn = -s.st * Xd + s.ct * qd + s.Fi + (s.ct * qp - s.st) * dlt;
+    xf = xdp + dlt;
+    return (!((xdp > -s.a) & (xdp < s.a))) | ((xf > s.a) & (s.xdL < 0.0))
+           | ((xf < -s.a) & (s.xdR > 0.0));
+}
+
+/* the stencil index of a node, (int)sx - 1 clamped to [0, n - 4] (hi = n - 3), clamped
+ * in double before the conversion: a NaN or huge departure point (a diverging state)
+ * never reaches (int) (undefined behaviour) */
+static inline int stencil_index(double sx, double hi)
+{
+    double sc = sx > 1.0 ? sx : 1.0;
+    sc = sc < hi ? sc : hi;
+    return (int)sc - 1;
+}
+
+/* The nodes i0 <= i < i1 of the transport on the common path (the departure point
+ * inside the patch, no entry through an edge): the operations of transport_node in the
+ * same order, so bitwise the same values, but without a branch, so that the loop
+ * vectorises (the cases a mask).  The stencil: each node's own index j = (int)sx - 1
+ * clamped to [0, n - 4], as in transport_node, but its values are loaded from the
+ * contiguous q[i + off .. i + off + 4] and the four of them selected by j = i + off or
+ * i + off + 1 (off fixed for the step, transport_range): a gather of four values per node is
+ * slower than the whole cubic on some x86 cores, and selection keeps the result that of
+ * the node's own stencil.  The caller keeps 0 <= i + off and i + off + 4 < n.
+ * bad[i] = 1 marks a node not on the common path or whose j is neither (its qn is not
+ * valid: the caller redoes it with transport_node); returns their number.  The stencil
+ * index is clamped in double before the conversion, so a NaN or huge departure point
+ * (a diverging state) never reaches (int) (undefined behaviour). */
+TW_HOT static int transport_interior(int n, int i0, int i1, int off,
+                                     const double *restrict x, const double *restrict q,
+                                     double *restrict qn, double *restrict bad,
+                                     const tr_step *sp)
+{
+    double hi = n - 3.0;
+    int i, nbad = 0;
+    for (i = i0; i < i1; i++) {
+        double xi = x[i], xdp = xi + (sp->cc - q[i] * sp->om) * sp->dt;
+        double sx = (xdp + sp->a) * sp->ih;
+        const double *p = q + i + off;
+        int j = stencil_index(sx, hi), up = j == i + off + 1, ok = up | (j == i + off), b;
+        /* c = q[j .. j + 3] where ok */
+        b = arrival(sp, xi, xdp, sx, j, up ? p[1] : p[0], up ? p[2] : p[1],
+                    up ? p[3] : p[2], up ? p[4] : p[3], qn + i) | !ok;
+        bad[i] = b;
+        nbad += b;
+    }
+    return nbad;
+}
+
+/* transport_interior with each node's stencil loaded from q[j] (a gather): for the steps
+ * where the nodes' offsets j - i spread over more than two values (a fast-turning caster,
+ * q psidot comparable to c) */
+TW_HOT static int transport_gather(int n, int i0, int i1, const double *restrict x,
+                                   const double *restrict q, double *restrict qn,
+                                   double *restrict bad, const tr_step *sp)
+{
+    double hi = n - 3.0;
+    int i, nbad = 0;
+    for (i = i0; i < i1; i++) {
+        double xi = x[i], xdp = xi + (sp->cc - q[i] * sp->om) * sp->dt;
+        double sx = (xdp + sp->a) * sp->ih;
+        int j = stencil_index(sx, hi);
+        int b = arrival(sp, xi, xdp, sx, j, q[j], q[j + 1], q[j + 2], q[j + 3], qn + i);
+        bad[i] = b;
+        nbad += b;
+    }
+    return nbad;
+}
+
+/* The nodes i0 <= i < i1: transport_interior where its contiguous stencil fits,
+ * transport_gather next to the edges (and for all if the offsets spread), then
+ * transport_node for the nodes they mark.  The step's stencil offset: node i departs
+ * from about i + d, d = c dt / h (the Courant number; the q psidot part of the speed moves
+ * it by much less than a node), so j - i is floor(d) - 1 or, with d near an integer, its
+ * neighbour: off = floor(d - 1/2) - 1 covers both. */
+static void transport_range(const tw_core *c, const double *q, double *qn,
+                            const tr_step *s, int i0, int i1)
+{
+    /* work: the marks as doubles (one per double lane: byte marks made the vector loop
+     * 32 nodes wide, most of a short mesh then in its remainder loops); sgn is set
+     * afresh by the relaxation (detect) */
+    double *bad = c->sgn;
+    int n = c->n, i, off, lo, hi, nb = 0;
+    double d = s->cc * s->dt * s->ih;
+    d = d > n ? n : (d < -n ? -n : d);   /* (NaN: off = 0 below) */
+    off = d == d ? (int)floor(d - 0.5) - 1 : 0;
+    lo = i0 > -off ? i0 : -off;
+    hi = i1 < n - 4 - off ? i1 : n - 4 - off;
+    if (hi - lo < 4) {
+        lo = hi = i1;
+        nb = transport_gather(n, i0, i1, c->x, q, qn, bad, s);
+    } else {
+        nb = transport_interior(n, lo, hi, off, c->x, q, qn, bad, s);
+        if (nb > 8) nb = transport_gather(n, lo, hi, c->x, q, qn, bad, s);
+        /* the few nodes next to the edges: one by one (a vector loop's set-up costs more) */
+        for (i = i0; i < lo; i++) qn[i] = transport_node(c, q, s, i);
+        for (i = hi; i < i1; i++) qn[i] = transport_node(c, q, s, i);
+        i1 = hi; i0 = lo;
+    }
+    if (nb > 0)
+        for (i = i1 - 1; i >= i0 && nb > 0; i--)   /* the marks lie mostly at L: from there */
+            if (bad[i] != 0.0) {
+                qn[i] = transport_node(c, q, s, i);
+                nb--;
+            }
+}
+
 /* Transport of q over one step along the exact characteristics with u, c, om held at
  * their mid-step values: a sticking point moves by a rigid rotation, in complex form
  * Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
- * phi = (1 - e^{-i theta})/(i theta).  Departure points by Newton on
+ * phi = (1 - e^{-i theta})/(i theta).  The departure point by one Newton step on
  * Re Z_arrival(x_d) = x_i - l (the last step applied to the arrival value to first
  * order); characteristics from beyond an inflow edge start on the edge-value ODE.
  * The nodes skip0 <= i < skip1 are left out (n, n: none; the edge energy flux's
- * mid-step state needs only the nodes near the edges, tw_step_impl). */
-static void sl_transport(const tw_core *c, const double *q, double *qn, double u,
-                         double cc, double om, double dt, int skip0, int skip1)
+ * mid-step state needs only the nodes near the edges, tw_step_impl).
+ *
+ * Speed (issue 25): every node goes through transport_interior (branch-free,
+ * vectorised; bitwise the values of transport_node) and the few it marks (next to an
+ * inflow edge, departure points beyond an edge) are redone by transport_node, so the
+ * result never depends on the split.  qs (if not NULL)
+ * receives the patch moments of qn (q_stats, the same sums in the same order). */
+static void sl_transport(const tw_core *c, const double *restrict q, double *restrict qn,
+                         double u, double cc, double om, double dt, int skip0, int skip1,
+                         tw_qstat *qs)
 {
-    int n = c->n, i, it;
-    const double *x = c->x, *par = c->par;
-    double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], h = par[TW_H];
-    double th = om * dt, ct = cos(th), st = sin(th), phr, phi, Fr, Fi, ih, ict, xdL, xdR;
-    rotation_phi(th, ct, st, &phr, &phi);
-    Fr = dt * (-cc * phr - u * phi);
-    Fi = dt * (-cc * phi + u * phr);
-    ih = 1.0 / h;
-    ict = 1.0 / ct;
+    int n = c->n, i;
+    const double *par = c->par;
+    tr_step s;
+    double phr, phi, xdL, xdR;
+    s.l = par[TW_L]; s.sig = par[TW_SIG]; s.a = par[TW_A]; s.h = par[TW_H];
+    s.u = u; s.cc = cc; s.om = om; s.dt = dt;
+    s.ct = cos(om * dt); s.st = sin(om * dt);
+    rotation_phi(om * dt, s.ct, s.st, &phr, &phi);
+    s.Fr = dt * (-cc * phr - u * phi);
+    s.Fi = dt * (-cc * phi + u * phr);
+    s.ih = 1.0 / s.h;
+    s.ict = 1.0 / s.ct;
     /* edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step) */
     xdL = -cc + q[n - 1] * om;
     xdR = -cc + q[0] * om;
-    xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (l - a) * om + xdL * q[n - 1] / sig)) * om;
-    xdR = -cc + (q[0] + 0.5 * dt * (u + (l + a) * om - xdR * q[0] / sig)) * om;
-    for (i = 0; i < n; i++) {
-        double Xi, xdp, qd, qp, Xd, eps, dlt, qarr;
-        if (i == skip0) {
-            i = skip1;
-            if (i >= n) break;
-        }
-        Xi = x[i] - l;
-        xdp = x[i] + (cc - q[i] * om) * dt;
-        for (it = 0; it < c->niter - 1; it++) {
-            interp2(q, n, xdp, a, sig, h, &qd, &qp);
-            Xd = xdp - l;
-            xdp -= (ct * Xd + st * qd + Fr - Xi) / (ct + st * qp);
-        }
-        if (xdp > -a && xdp < a) {
-            /* cubic Lagrange (as interp2, the division by h as a product) */
-            double sx = (xdp + a) * ih;
-            int j = (int)sx - 1;
-            if (j < 0) j = 0;
-            if (j > n - 4) j = n - 4;
-            cubic4(q[j], q[j + 1], q[j + 2], q[j + 3], sx - j, &qd, &qp);
-            qp *= ih;
-        } else {
-            interp2(q, n, xdp, a, sig, h, &qd, &qp);
-        }
-        Xd = xdp - l;
-        eps = st * qp * ict;   /* 1/(ct + st qp) = ict (1 - eps + eps^2 - ...) */
-        dlt = -(ct * Xd + st * qd + Fr - Xi) * ict * (1.0 - eps + eps * eps);
-        qarr = -st * Xd + ct * qd + Fi + (ct * qp - st) * dlt;
-        xdp += dlt;
-        if (xdp > a && xdL < 0.0) {
-            /* entered through L during the step: time before entry, the edge value at
-             * entry, then the characteristic from (a, q_e) to the node */
-            double tau = dt;
-            if (i != n - 1) {
-                double tt = (xdp - a) / (-xdL);
-                tau = tt < dt ? tt : dt;
-            }
-            qn[i] = edge_then_char(q[n - 1], xdL / sig, u + (l - a) * om, tau, dt, a - l,
-                                   om, cc, u);
-        } else if (xdp < -a && xdR > 0.0) {
-            double tau = dt;
-            if (i != 0) {
-                double tt = (-a - xdp) / xdR;
-                tau = tt < dt ? tt : dt;
-            }
-            qn[i] = edge_then_char(q[0], -xdR / sig, u + (l + a) * om, tau, dt, -a - l, om,
-                                   cc, u);
-        } else {
-            qn[i] = qarr;
-        }
+    s.xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (s.l - s.a) * om + xdL * q[n - 1] / s.sig)) * om;
+    s.xdR = -cc + (q[0] + 0.5 * dt * (u + (s.l + s.a) * om - xdR * q[0] / s.sig)) * om;
+#ifdef TW_REFERENCE_PATHS
+    /* a test build (tests/test_kernel_paths.py): every node on the general path */
+    if (1) {
+#else
+    if (n < 8) {
+#endif
+        for (i = 0; i < n; i++)
+            if (i < skip0 || i >= skip1) qn[i] = transport_node(c, q, &s, i);
+    } else if (skip0 < skip1) {
+        /* the edge nodes (edge_flux_mid): too few for a vector loop */
+        for (i = 0; i < skip0; i++) qn[i] = transport_node(c, q, &s, i);
+        for (i = skip1; i < n; i++) qn[i] = transport_node(c, q, &s, i);
+    } else {
+        transport_range(c, q, qn, &s, 0, n);
     }
+    if (qs) *qs = q_stats(c, qn);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -890,72 +1214,135 @@ static double slide_flag(const relax_ws *r, double s)
     return r->prev ? s : 1.0;
 }
 
-/* Activate the sticking nodes where |p_req| exceeds the friction limit, eq. (21) > (18)
- * (or > (19) under the kinetic rule for a node that keeps sliding): sliding starts */
-static int detect(relax_ws *r, double tiny)
+/* The start of the relaxation in one pass (it was four array clears, a copy of the
+ * sliding flags and a detection pass): every node starts sticking (A, dirty, sgn, S
+ * cleared); under the kinetic rule, prev receives the node's sliding direction of the
+ * step before (the S it had); then the nodes where |p_req| exceeds the friction limit,
+ * eq. (21) > (18) (or > (19) for a node that keeps sliding, slide_limit), are activated:
+ * sliding starts.  The interior nodes in a branch-free loop (vectorised; the same
+ * operations as preq_at and slide_limit, so the same values), the two edge nodes as
+ * before.  Returns the number of activated nodes. */
+static int detect_node(relax_ws *r, int i, double tiny, double k, double sig, double ks,
+                       double b, double *prev)
 {
-    int n = r->n, i, nw = 0;
+    double old = r->S[i], preq = preq_at(r->q, r->n, i, r->W, r->iW, r->Dq, k, sig, ks, b);
+    double lim;
+    if (prev) prev[i] = old;
+    lim = (prev && old != 0.0 && (old > 0.0) == (preq > 0.0)) ? r->pd[i] : r->pcr[i];
+    r->A[i] = r->dirty[i] = 0; r->sgn[i] = 0.0; r->S[i] = 0.0;
+    if (fabs(preq) > lim + tiny) {
+        r->A[i] = r->dirty[i] = 1;
+        r->sgn[i] = preq > 0.0 ? 1.0 : -1.0;
+        r->S[i] = slide_flag(r, r->sgn[i]);
+        return 1;
+    }
+    return 0;
+}
+
+TW_HOT static int detect_interior(int n, const double *restrict q,
+                                  const double *restrict Dq, const double *restrict W,
+                                  const double *restrict iW, const double *restrict pcr,
+                                  const double *restrict pd, double *restrict S,
+                                  double *restrict prev, double *restrict sgn,
+                                  unsigned char *restrict A, unsigned char *restrict dirty,
+                                  int kin, double tiny, double k, double ks, double b)
+{
+    int i, nw = 0;
+    for (i = 1; i < n - 1; i++) {
+        double g = k * W[i] * q[i] + ks * (2.0 * q[i] - q[i - 1] - q[i + 1]);
+        double preq = g * iW[i] + b * Dq[i], old = S[i], sg = preq > 0.0 ? 1.0 : -1.0;
+        int keep = kin & (old != 0.0) & ((old > 0.0) == (preq > 0.0));
+        double lim = keep ? pd[i] : pcr[i];
+        int act = fabs(preq) > lim + tiny;
+        prev[i] = old;
+        sgn[i] = act ? sg : 0.0;
+        S[i] = act ? (kin ? sg : 1.0) : 0.0;
+        A[i] = (unsigned char)act;
+        dirty[i] = (unsigned char)act;
+        nw += act;
+    }
+    return nw;
+}
+
+static int detect(relax_ws *r, double tiny, double *prevbuf)
+{
+    int n = r->n, nw;
     const double *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
     double ks = k * sig * sig / h;
-    for (i = 0; i < n; i++) {
-        double preq;
-        if (r->A[i]) continue;
-        preq = preq_at(r->q, n, i, r->W, r->iW, r->Dq, k, sig, ks, b);
-        if (fabs(preq) > slide_limit(r, i, preq) + tiny) {
-            r->A[i] = 1;
-            r->sgn[i] = preq > 0.0 ? 1.0 : -1.0;
-            r->S[i] = slide_flag(r, r->sgn[i]);
-            nw++;
-        }
-    }
+    double *prev = r->prev ? prevbuf : NULL;
+#ifdef TW_REFERENCE_PATHS
+    /* a test build (tests/test_kernel_paths.py): every node through detect_node */
+    int i;
+    for (i = 0, nw = 0; i < n; i++) nw += detect_node(r, i, tiny, k, sig, ks, b, prev);
+    return nw;
+#endif
+    nw = detect_node(r, 0, tiny, k, sig, ks, b, prev);
+    nw += detect_interior(n, r->q, r->Dq, r->W, r->iW, r->pcr, r->pd, r->S, prevbuf,
+                          r->sgn, r->A, r->dirty, prev != NULL, tiny, k, ks, b);
+    nw += detect_node(r, n - 1, tiny, k, sig, ks, b, prev);
     return nw;
 }
 
 /* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
  * r0..r1 with its sticking neighbours fixed and the tails' no-kink terms at R, L; di
- * keeps the inverse pivots and rr the eliminated right-hand side (grow_right). */
-static void solve_run(relax_ws *r, int r0, int r1)
+ * keeps the inverse pivots and rr the eliminated right-hand side (grow_right).  Returns 1
+ * if a node of the run moved against its friction force (sgn). */
+static int solve_run(relax_ws *r, int r0, int r1)
 {
     int n = r->n, i;
-    double *q = r->q, *di = r->di, *rr = r->rr;
-    const double *W = r->W, *par = r->par;
+    double *restrict q = r->q, *restrict di = r->di, *restrict rr = r->rr;
+    double *restrict q0 = r->q0;
+    const double *restrict W = r->W, *restrict sgn = r->sgn, *restrict pd = r->pd;
+    const double *restrict Dq = r->Dq, *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
-    double ks = k * sig * sig / h, ip = 0.0;
-    for (i = r0; i <= r1; i++) r->q0[i] = q[i];
+    double ks = k * sig * sig / h, ip = 0.0, rp = 0.0, qn;
+    int bad;
+    /* The elimination and the back substitution are recurrences: the previous row's
+     * value is carried in a register (rp, qn), not reloaded from the array just stored
+     * (a store-to-load forwarding on the critical path each row); same operations. */
+    for (i = r0; i <= r1; i++) q0[i] = q[i];
     for (i = r0; i <= r1; i++) {
-        double rhs_i = W[i] * (r->sgn[i] * r->pd[i] - b * r->Dq[i]);
+        double rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i]);
         if (i == r0 && i > 0) rhs_i += ks * q[i - 1];
         if (i == r1 && i < n - 1) rhs_i += ks * q[i + 1];
-        if (i > r0) rhs_i += ks * ip * rr[i - 1];   /* row i - (-ks / pivot) row i-1 */
+        if (i > r0) rhs_i += ks * ip * rp;   /* row i - (-ks / pivot) row i-1 */
         ip = inv_pivot(r, r0, i, ip, ks);
         di[i] = ip;
-        rr[i] = rhs_i;
+        rr[i] = rp = rhs_i;
     }
-    q[r1] = rr[r1] * di[r1];
-    for (i = r1 - 1; i >= r0; i--) q[i] = (rr[i] + ks * q[i + 1]) * di[i];
+    q[r1] = qn = rr[r1] * di[r1];
+    bad = (q0[r1] - qn) * sgn[r1] < 0.0;
+    for (i = r1 - 1; i >= r0; i--) {
+        q[i] = qn = (rr[i] + ks * qn) * di[i];
+        bad |= (q0[i] - qn) * sgn[i] < 0.0;
+    }
+    return bad;
 }
 
 /* Energies of the accepted solve of run r0..r1: W_slip, W_jumpvisc, dE_string */
 static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, double *dEs)
 {
     int n = r->n, i;
-    const double *q = r->q, *q0 = r->q0, *W = r->W, *par = r->par;
+    const double *restrict q = r->q, *restrict q0 = r->q0, *restrict W = r->W;
+    const double *restrict pd = r->pd, *restrict Dq = r->Dq, *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
     double ks = k * sig * sig / h;
     double sw = 0.0, sd = 0.0, qh = 0.0, tq = 0.0, des = 0.0, dprev = 0.0, e;
+    double qp = q[r0], q0p = q0[r0];
+    /* the differences to the node before carried in registers; at i = r0 they are exact
+     * zeros (x - x), so the first node adds +0 to des, as the loop that skipped it */
     for (i = r0; i <= r1; i++) {
-        double dli = q0[i] - q[i];
-        sw += W[i] * r->pd[i] * fabs(dli);
-        sd -= W[i] * b * r->Dq[i] * dli;
+        double dli = q0[i] - q[i], a1 = q[i] - qp, a0 = q0[i] - q0p;
+        sw += W[i] * pd[i] * fabs(dli);
+        sd -= W[i] * b * Dq[i] * dli;
         qh += W[i] * dli * dli;
         e = dli - dprev;
         tq += e * e;
         dprev = dli;
-        if (i > r0) {
-            double a1 = q[i] - q[i - 1], a0 = q0[i] - q0[i - 1];
-            des += a1 * a1 - a0 * a0;
-        }
+        des += a1 * a1 - a0 * a0;
+        qp = q[i];
+        q0p = q0[i];
     }
     if (r1 < n - 1) {
         double a1 = q[r1 + 1] - q[r1], a0 = q[r1 + 1] - q0[r1];
@@ -1028,8 +1415,9 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
         j = nx;
     }
     if (cur > r1) {
-        q[cur] = rr[cur] * di[cur];
-        for (jj = cur - 1; jj >= r0; jj--) q[jj] = (rr[jj] + ks * q[jj + 1]) * di[jj];
+        double qn;   /* carried in a register, as in solve_run */
+        q[cur] = qn = rr[cur] * di[cur];
+        for (jj = cur - 1; jj >= r0; jj--) q[jj] = qn = (rr[jj] + ks * qn) * di[jj];
     }
     return cur;
 }
@@ -1039,8 +1427,8 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
  * run); a node whose solution moves against its friction force sticks and its run is
  * solved again; nodes whose |p_req| exceeds p_cr join.  Each accepted solve satisfies
  * Pi(q0) - Pi(q1) = 1/2 D^T H D + sum W p_d |D| + sum W b Dq (q0 - q1) exactly. */
-static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, double *Wjv_o,
-                        double *dEs_o)
+static int relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, double *Wsl_o,
+                        double *Wjv_o, double *dEs_o)
 {
     int n = r->n, i, j, jj, nw, it = 0, nsolve = 0;
     double *q = r->q;
@@ -1048,17 +1436,16 @@ static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, doub
     double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG];
     double ks = k * sig * sig / par[TW_H];
     double Wsl = 0.0, Wjv = 0.0, dEs = 0.0;
-    for (i = 0; i < n; i++) {
-        r->A[i] = 0; r->S[i] = 0.0; r->sgn[i] = 0.0; r->dirty[i] = 0;
-    }
-    nw = detect(r, tiny);   /* onset of sliding, (21) > (18) */
-    for (i = 0; i < n; i++) r->dirty[i] = r->A[i];
+    nw = detect(r, tiny, prevbuf);   /* onset of sliding, (21) > (18) */
     while (nw > 0 && it < maxit) {
         it++;
         i = 0;
         while (i < n) {
             int r0, r1, dd = 0, rejected = 0, skip_solve = 0;
-            if (!r->A[i]) { i++; continue; }
+            if (!r->A[i]) {
+                i = next_set(r->A, i, n);
+                continue;
+            }
             r0 = i;
             while (i < n && r->A[i]) {
                 if (r->dirty[i]) dd = 1;
@@ -1070,10 +1457,8 @@ static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, doub
                 int bad = 0, grown = 0;
                 for (jj = r0; jj <= r1; jj++) r->dirty[jj] = 0;
                 if (!skip_solve) {
-                    solve_run(r, r0, r1);
+                    bad = solve_run(r, r0, r1);
                     nsolve++;
-                    for (jj = r0; jj <= r1; jj++)
-                        if ((r->q0[jj] - q[jj]) * r->sgn[jj] < 0.0) bad = 1;
                 }
                 if (bad) {
                     /* nodes that would move against their friction force stick; the
@@ -1138,9 +1523,7 @@ static int relax_direct(relax_ws *r, double tiny, int maxit, double *Wsl_o, doub
             }
             i = rejected ? r0 : r1 + 1;
         }
-        nw = 0;
-        for (j = 0; j < n; j++)
-            if (r->dirty[j]) nw++;
+        nw = next_set(r->dirty, 0, n) < n;   /* a dirty node left: another sweep */
     }
     *Wsl_o = Wsl; *Wjv_o = Wjv; *dEs_o = dEs;
     return nsolve;
@@ -1155,7 +1538,7 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
     int i, uniform = 1;
     /* a test entry point, not on the stepping path: the reciprocal weights and the
      * pivots are made here; lo and up (work of an earlier version) are not needed */
-    double *iW = (double *)malloc(3 * (size_t)n * sizeof(double));
+    double *iW = (double *)malloc(4 * (size_t)n * sizeof(double));
     (void)lo; (void)up;
     for (i = 2; i < n - 1; i++)
         if (W[i] != W[1]) uniform = 0;
@@ -1169,7 +1552,7 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
     r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.iW = iW; r.pcr = pcr; r.pd = pd; r.par = par;
     r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.di = di; r.rr = rr;
     r.ip0 = iW + n; r.ipI = iW + 2 * n; r.prev = NULL;
-    res[3] = relax_direct(&r, tiny, maxit, &res[0], &res[1], &res[2]);
+    res[3] = relax_direct(&r, tiny, maxit, iW + 3 * n, &res[0], &res[1], &res[2]);
     free(iW);
 }
 
@@ -1179,47 +1562,71 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
 /* Sliding relaxation after a step (if enabled), then the per-step outputs. */
 static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
                             double a_hitch_x, double a_hitch_y,
-                            double dt, tw_qstat qs)
+                            double dt, tw_qstat qs, double sp, double cp, int part)
 {
     int n = c->n, j, nsub = 0, jumped = 0;
     double *y = c->st + TW_ST_Y, *q = y + 2, *S = y + 2 + n, *acc = c->st + TW_ST_ACC;
     double Wsl = 0.0, Wjv = 0.0, dEs = 0.0, sf = 0.0;
     double *cache = c->cache;
     tw_rhs r;
-    if (c->sliding) {
+    if (c->sliding && part != 2) {
         relax_ws ws;
-        double sp = sin(y[0]), cp = cos(y[0]), u = v_hitch_x * sp - v_hitch_y * cp;
-        for (j = 0; j < n; j++) c->Dq[j] = u + (c->par[TW_L] - c->x[j]) * y[1];
-        if (c->kinetic) memcpy(c->prev, S, (size_t)n * sizeof(double));
-        ws.prev = c->kinetic ? c->prev : NULL;
+        double u = v_hitch_x * sp - v_hitch_y * cp;
+        double l = c->par[TW_L], om = y[1], *restrict Dq = c->Dq;
+        const double *restrict x = c->x;
+        for (j = 0; j < n; j++) Dq[j] = u + (l - x[j]) * om;
+        ws.prev = c->kinetic ? c->prev : NULL;   /* filled by detect */
         ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.iW = c->iW; ws.pcr = c->pcr; ws.pd = c->pd;
         ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
         ws.q0 = c->q0; ws.di = c->di; ws.rr = c->rr;
         ws.ip0 = c->ip0; ws.ipI = c->ipI; ws.dgL = c->dgL;
-        nsub = relax_direct(&ws, 1e-9 * c->pscale, c->maxit, &Wsl, &Wjv, &dEs);
+        nsub = relax_direct(&ws, 1e-9 * c->pscale, c->maxit, c->prev, &Wsl, &Wjv, &dEs);
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs;
-        for (j = 0; j < n; j++)
-            if (S[j] != 0.0) { jumped = 1; break; }
+        /* a node slid (a flag S set) exactly when a run was solved: the flags are
+         * cleared at the start and set only on activation, which solves its run */
+        jumped = nsub > 0;
     }
     if (cache[0] == 2.0 && !jumped) {
         /* unchanged state: the values the step computed at its end */
         r.omdot = cache[4]; r.Fy = cache[5]; r.Mz = cache[6]; r.Pt = cache[7];
         r.Pv = cache[8]; r.Pe = cache[9];
     } else {
-        if (jumped) qs = q_stats(c, q);
-        r = moment(c, y[0], y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+        if (jumped) {
+            /* the patch moments after the jump and the sliding fraction, one pass */
+            const double *restrict W = c->W, *restrict x = c->x;
+            double S0 = 0.0, S1 = 0.0, S2 = 0.0, qa = 0.0;
+            for (j = 0; j < n; j++) {
+                double wq = W[j] * q[j], aq = fabs(q[j]);
+                S0 += wq;
+                S1 += x[j] * wq;
+                S2 += wq * q[j];
+                if (aq > qa) qa = aq;
+                if (S[j] != 0.0) sf += W[j];
+            }
+            qs.S0 = S0; qs.S1 = S1; qs.S2 = S2; qs.qa = qa;
+            sf /= 2.0 * c->par[TW_A];
+        }
+        r = moment_sc(c, sp, cp, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
     }
     /* cache for the next step: right-hand side at the state after the step */
     cache[0] = 1.0; cache[1] = v_hitch_x; cache[2] = v_hitch_y; cache[3] = a_hitch_y;
     cache[10] = a_hitch_x;
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt;
     cache[8] = r.Pv; cache[9] = r.Pe;
-    if (c->sliding) {
+    /* not jumped: no flag set, sf = 0 (as the sum over no node divided by 2a) */
+    if (part == 1) {
+        /* Strang, first half: the relaxation's works go to the step's outputs */
+        c->carry[0] = Wsl; c->carry[1] = Wjv; c->carry[2] = dEs;
+    } else if (part == 2) {
+        /* Strang, second half (no relaxation): the step's works over the whole step,
+         * the sliding fraction of the step's relaxation */
+        Wsl = c->carry[0]; Wjv = c->carry[1]; dEs = c->carry[2];
+        dt *= 2.0;
         for (j = 0; j < n; j++)
             if (S[j] != 0.0) sf += c->W[j];
         sf /= 2.0 * c->par[TW_A];
     }
-    fill_outputs(c->st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, q, qs.qa, r,
+    fill_outputs_sc(c->st + TW_ST_OUT, c->par, n, y[0], sp, cp, y[1], r.omdot, q, qs.qa, r,
                  r.Pv + Wjv / dt, Wsl / dt, dEs / dt, sf, stored_energy_s(c, y[1], q, &qs),
                  a_hitch_x, a_hitch_y);
     return nsub;
@@ -1250,21 +1657,21 @@ static double edge_flux_mid(tw_core *c, const double *q, double psi, double om, 
     omh = om + 0.5 * dt * a0 + 0.125 * dt * (a1 - a0);
     sq = sin(psq); cq = cos(psq);
     sl_transport(c, q, c->q0, v_hitch_x * sq - v_hitch_y * cq, v_hitch_x * cq + v_hitch_y * sq,
-                 omq, 0.5 * dt,
-                 EDGE_NODES, n - EDGE_NODES);
+                 omq, 0.5 * dt, EDGE_NODES, n - EDGE_NODES, NULL);
     return moment(c, psh, omh, c->q0, &none, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y).Pe;
 }
 
 /* One step of the fast scheme: semi-Lagrangian transport of q along the exact
  * (mid-step frozen) characteristics, a Hermite predictor-corrector step of the
  * rigid-body ODE (1'), trapezoidal energy accumulators, then the direct relaxation. */
-int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
-                 double a_hitch_y, double dt)
+static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                     double a_hitch_y, double dt, int part)
 {
-    int n = c->n, j, ps;
+    int n = c->n, ps;
     double *y = c->st + TW_ST_Y, *q = y + 2, *acc = c->st + TW_ST_ACC, *cache = c->cache;
     const double *cf = c->cf;
     double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, psim, omm, a1 = 0.0, Pem;
+    double spn, cpn;
     tw_rhs r;
     tw_qstat qs;
     if (cache[0] == 1.0 && cache[1] == v_hitch_x && cache[2] == v_hitch_y
@@ -1283,8 +1690,7 @@ int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_
     for (ps = 0; ps < c->passes; ps++) {
         double sp = sin(psim), cp = cos(psim);
         sl_transport(c, q, c->qn, v_hitch_x * sp - v_hitch_y * cp,
-                     v_hitch_x * cp + v_hitch_y * sp, omm, dt, n, n);
-        qs = q_stats(c, c->qn);
+                     v_hitch_x * cp + v_hitch_y * sp, omm, dt, n, n, &qs);
         r = moment(c, psip, omp, c->qn, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
         a1 = r.omdot;
         /* corrector (Hermite quadrature for psi, trapezoid for psidot) */
@@ -1296,17 +1702,183 @@ int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_
     Pem = edge_flux_mid(c, q, psi, om, a0, psip, omp, a1, v_hitch_x, v_hitch_y, a_hitch_x,
                         a_hitch_y, dt);
     y[0] = psip; y[1] = omp;
-    for (j = 0; j < n; j++) q[j] = c->qn[j];
-    /* qs: the stats of qn = q */
-    r = moment(c, y[0], y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+    memcpy(q, c->qn, (size_t)n * sizeof *q);
+    /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
+     * moment, the relaxation's Dq, the moment after a jump and the outputs) */
+    spn = sin(y[0]); cpn = cos(y[0]);
+    r = moment_sc(c, spn, cpn, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
     cache[0] = 2.0;
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt; cache[8] = r.Pv;
     cache[9] = r.Pe;
     acc[0] += 0.5 * dt * (Pt0 + r.Pt);
     acc[1] += 0.5 * dt * (Pv0 + r.Pv);
     acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson: edge_flux_mid */
-    return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs);
+    return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs, spn, cpn,
+                            part);
 }
+
+/* ---------------------------------------------------------------------------------- */
+/* the error estimate (issue 25; docs/nonlinear_model.md, "The error estimate")        */
+
+static double *stats_of(tw_core *c) { return c->st + TW_ST_Y + 2 + 2 * (size_t)c->n; }
+static const double *cstats_of(const tw_core *c)
+{
+    return c->st + TW_ST_Y + 2 + 2 * (size_t)c->n;
+}
+static double *ctrl_of(tw_core *c) { return c->st + c->nbase; }
+
+/* the run's statistics after a step of dt (right-point sums: the run and its companion
+ * use the same rule, and the estimate compares them) */
+static void stats_update(tw_core *c, double dt)
+{
+    double *sv = stats_of(c), psi = c->st[TW_ST_OUT], F = c->st[TW_ST_OUT + 4];
+    sv[TW_STAT_T] += dt;
+    if (fabs(psi) > sv[TW_STAT_PSIMAX]) sv[TW_STAT_PSIMAX] = fabs(psi);
+    sv[TW_STAT_PSI2] += dt * psi * psi;
+    if (fabs(F) > sv[TW_STAT_FMAX]) sv[TW_STAT_FMAX] = fabs(F);
+    sv[TW_STAT_F2] += dt * F * F;
+}
+
+static void stats_start(tw_core *c)
+{
+    double *sv = stats_of(c);
+    memset(sv, 0, TW_NSTAT * sizeof(double));
+    sv[TW_STAT_PSIMAX] = fabs(c->st[TW_ST_OUT]);
+    sv[TW_STAT_FMAX] = fabs(c->st[TW_ST_OUT + 4]);
+}
+
+/* the companion's step: twice the run's, within the rigid-body step's stability bound */
+static double comp_dt(const tw_core *c)
+{
+    double d = 2.0 * c->st[TW_ST_DT];
+    return d <= c->dt_stab ? d : c->st[TW_ST_DT];
+}
+
+/* Advance the companion to the run's grid time (within half its step), with the run's
+ * inputs; its step follows the run's (its grid restarts where the run's dt changed).  A
+ * companion that fails (non-finite) stops; the estimate then says the run diverged. */
+static void comp_follow(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                        double a_hitch_y)
+{
+    tw_core *k = c->comp;
+    double *ks, t, dtc;
+    if (!k || !c->est_on) return;
+    ks = k->st;
+    dtc = comp_dt(c);
+    if (ks[TW_ST_DT] != dtc) {
+        ks[TW_ST_TBASE] = grid_time(ks);
+        ks[TW_ST_I] = 0.0;
+        ks[TW_ST_DT] = dtc;
+    }
+    t = grid_time(c->st);
+    while (ks[TW_ST_STATUS] == 0.0 && grid_time(ks) + 0.5 * dtc <= t + 1e-9 * dtc) {
+        tw_step_impl(k, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dtc);
+        ks[TW_ST_I] += 1.0;
+        ks[TW_ST_NSTEPS] += 1.0;
+        if (!(isfinite(ks[TW_ST_Y]) && isfinite(ks[TW_ST_Y + 1])
+              && isfinite(ks[TW_ST_OUT + 4]) && isfinite(ks[TW_ST_ACC + 2]))) {
+            ks[TW_ST_STATUS] = 1.0;
+            break;
+        }
+        stats_update(k, dtc);
+    }
+}
+
+/* |a - b| / max(|b|, floor) */
+static double rel(double a, double b, double floor)
+{
+    double s = fabs(b) > floor ? fabs(b) : floor;
+    return s > 0.0 ? fabs(a - b) / s : 0.0;
+}
+
+double tw_error_estimate(const tw_core *c, double *e)
+{
+    const tw_core *k = c->comp;
+    const double *f, *g, *af = c->st + TW_ST_ACC, *ag;
+    double r, d, ep, eF, eS, Tf, Tg, Pf, Pg, Df, worst;
+    if (e) e[0] = e[1] = e[2] = -1.0;
+    if (!k || !c->est_on) return -1.0;
+    if (k->st[TW_ST_STATUS] != 0.0) {
+        /* the companion diverged where the run did not: nothing is converged */
+        if (e) e[0] = e[1] = e[2] = HUGE_VAL;
+        return HUGE_VAL;
+    }
+    f = cstats_of(c); g = cstats_of(k); ag = k->st + TW_ST_ACC;
+    Tf = f[TW_STAT_T]; Tg = g[TW_STAT_T];
+    if (!(Tf > 0.0 && Tg > 0.0)) {
+        if (e) e[0] = e[1] = e[2] = 0.0;
+        return 0.0;
+    }
+    /* first order in the mesh and the step refined together by r (2 for odd n): the
+     * error of the run is (Q_companion - Q_run) / (r - 1) */
+    r = (double)(c->n - 1) / (double)(k->n - 1);
+    d = r - 1.0;
+    ep = rel(g[TW_STAT_PSIMAX], f[TW_STAT_PSIMAX], 1e-6);
+    {
+        double e2 = rel(sqrt(g[TW_STAT_PSI2] / Tg), sqrt(f[TW_STAT_PSI2] / Tf), 1e-6);
+        if (e2 > ep) ep = e2;
+    }
+    eF = rel(g[TW_STAT_FMAX], f[TW_STAT_FMAX], 1e-6 * c->fref);
+    {
+        double e2 = rel(sqrt(g[TW_STAT_F2] / Tg), sqrt(f[TW_STAT_F2] / Tf), 1e-6 * c->fref);
+        if (e2 > eF) eF = e2;
+    }
+    /* the mean slip power, against at least 5 % of the mean dissipated power (a slip
+     * power that is a sliver of the dissipation has no relative accuracy to speak of) */
+    Pf = af[2] / Tf; Pg = ag[2] / Tg; Df = (af[1] + af[2]) / Tf;
+    eS = rel(Pg, Pf, 0.05 * Df);
+    ep /= d; eF /= d; eS /= d;
+    if (e) { e[0] = ep; e[1] = eF; e[2] = eS; }
+    worst = ep > eF ? ep : eF;
+    return eS > worst ? eS : worst;
+}
+
+int tw_set_accuracy(tw_core *c, double acc, int estimate, int auto_mesh, double v_mesh)
+{
+    if (!(isfinite(acc) && acc > 0.0 && acc < 1.0)) {
+        snprintf(c->msg, TW_MSG, "option 'accuracy' = %g is out of range: accuracy (the "
+                 "relative accuracy asked for) must be in (0, 1)", acc);
+        return TW_ERROR;
+    }
+    if (!(isfinite(v_mesh) && v_mesh >= 0.0)) {
+        snprintf(c->msg, TW_MSG, "option 'v_min' = %g is out of range: it must be finite "
+                 "and >= 0", v_mesh);
+        return TW_ERROR;
+    }
+    c->acc = acc;
+    /* below TW_COMP_MIN_N nodes there is no companion: no estimate (-1) */
+    c->est_on = estimate && c->comp ? 1 : 0;
+    c->auto_mesh = auto_mesh ? 1 : 0;
+    c->v_mesh = v_mesh;
+    return TW_OK;
+}
+
+/* One step of the fast scheme.  TW_SPLIT_LIE (the default): the transport and rigid-body
+ * step over dt, then the relaxation (a first-order splitting).  TW_SPLIT_STRANG: half a
+ * step, the relaxation, half a step (the relaxation at mid-step, Strang's symmetric
+ * splitting; two transports per step; docs/nonlinear_model.md, "the splitting"). */
+int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                 double a_hitch_y, double dt)
+{
+    int ns;
+    if (c->splitting != TW_SPLIT_STRANG || !c->sliding)
+        return fast_step(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, 0);
+    ns = fast_step(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, 0.5 * dt, 1);
+    return ns + fast_step(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, 0.5 * dt, 2);
+}
+
+int tw_set_splitting(tw_core *c, int splitting)
+{
+    if (splitting != TW_SPLIT_LIE && splitting != TW_SPLIT_STRANG) {
+        snprintf(c->msg, TW_MSG, "splitting = %d is not valid: 0 (Lie, the default) or 1 "
+                 "(Strang)", splitting);
+        return TW_ERROR;
+    }
+    c->splitting = splitting;
+    return TW_OK;
+}
+
+int tw_splitting(const tw_core *c) { return c->splitting; }
 
 static int finite_state(const tw_core *c)
 {
@@ -1338,6 +1910,8 @@ int tw_grid_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_
                  grid_time(st));
         return TW_ERROR;
     }
+    stats_update(c, st[TW_ST_DT]);
+    comp_follow(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
     return TW_OK;
 }
 
@@ -1352,6 +1926,11 @@ long tw_run(tw_core *c, long nsteps, long every, double *rec, double v_hitch_x,
     for (s = 0; s < nsteps; s++) {
         *nrel += tw_step_impl(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt);
         if (!(isfinite(y[0]) && isfinite(y[1]) && isfinite(out[14]))) return -(s + 1);
+        /* the step counter advances here, so that the companion sees the run's time */
+        c->st[TW_ST_I] += 1.0;
+        c->st[TW_ST_NSTEPS] += 1.0;
+        stats_update(c, dt);
+        comp_follow(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
         if ((s + 1) % every == 0) {
             memcpy(rec + r * TW_NOUT, out, TW_NOUT * sizeof(double));
             r++;
@@ -1466,6 +2045,41 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
     fill_outputs(st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, y + 2, qs.qa, r, r.Pv, 0.0, 0.0,
                  0.0, st[TW_ST_E0], a_hitch_x, a_hitch_y);
     tw_driver_reset(c, t0);
+    stats_start(c);
+    if (c->comp) {
+        /* the companion from the same initial state (q sampled on its mesh, linear) */
+        tw_core *k = c->comp;
+        double *kq, kdt;
+        int rc;
+        double *ct = ctrl_of(c);
+        ct[TW_CT_ACC] = c->acc; ct[TW_CT_ON] = c->est_on; ct[TW_CT_WARNED] = 0.0;
+        ct[TW_CT_AUTO] = c->auto_mesh; ct[TW_CT_VMESH] = c->v_mesh; ct[TW_CT_RWARNED] = 0.0;
+        kdt = 2.0 * dt <= c->dt_stab ? 2.0 * dt : dt;
+        rc = tw_core_start(k, t0, psi0, psidot0, NULL, v_hitch_x, v_hitch_y, a_hitch_x,
+                           a_hitch_y, kdt);
+        if (rc != TW_OK) return rc;
+        if (q0) {
+            tw_qstat kqs;
+            kq = k->st + TW_ST_Y + 2;
+            for (j = 0; j < k->n; j++) {
+                double pos = (k->x[j] - c->x[0]) / c->par[TW_H], th;
+                int i0 = (int)pos;
+                if (i0 >= n - 1) i0 = n - 2;
+                if (i0 < 0) i0 = 0;
+                th = pos - i0;
+                kq[j] = (1.0 - th) * q0[i0] + th * q0[i0 + 1];
+            }
+            /* its initial energy and outputs from that q (as tw_core_start) */
+            kqs = q_stats(k, kq);
+            k->st[TW_ST_E0] = stored_energy_s(k, psidot0, kq, &kqs);
+            r = moment(k, psi0, psidot0, kq, &kqs, v_hitch_x, v_hitch_y, a_hitch_x,
+                       a_hitch_y);
+            fill_outputs(k->st + TW_ST_OUT, k->par, k->n, psi0, psidot0, r.omdot, kq,
+                         kqs.qa, r, r.Pv, 0.0, 0.0, 0.0, k->st[TW_ST_E0], a_hitch_x,
+                         a_hitch_y);
+            stats_start(k);
+        }
+    }
     c->msg[0] = '\0';
     return TW_OK;
 }
@@ -1481,7 +2095,7 @@ void tw_driver_differentiate(tw_core *c, int on)
  *   put in (E0 + |W_tow|), is discarded: the state before the doStep is restored;
  * - an energy error above etol times the dissipated energy (but at least TW_MONITOR_FLOOR
  *   of the tyre's energy at its friction limit) answers TW_WARNING, once. */
-static int monitor(tw_core *c, double t, double h)
+static int monitor(tw_core *c, double t, double h, double speed)
 {
     double *st = c->st, D, scale, err = tw_energy_error(c, &D, &scale);
     double input = fabs(st[TW_ST_E0]) + fabs(st[TW_ST_ACC]);
@@ -1495,6 +2109,53 @@ static int monitor(tw_core *c, double t, double h)
                  "doStep from t = %.17g, h = %.17g not taken, the state before it is kept",
                  tf, err, D, input, t, h);
         return TW_DISCARD;
+    }
+    if (c->comp && c->est_on) {
+        /* the error estimate against the accuracy asked for; then the speed range the
+         * mesh was chosen for (warned once each) */
+        double *ct = ctrl_of(c), e[3], worst = tw_error_estimate(c, e);
+        /* judged once the run has lasted TW_EST_SETTLE natural periods: the estimate is
+         * of the run's means so far, and a start-up transient dominates them before (the
+         * rig from rest into a sway: 3.6 % at one period, 1.5 % from ten on) */
+        if (ct[TW_CT_WARNED] == 0.0 && worst > c->acc
+            && cstats_of(c)[TW_STAT_T] >= TW_EST_SETTLE * TW_2PI / c->omega_n) {
+            static const char *const what[3] = {"psi", "the lateral force F_y",
+                                                "the mean slip power"};
+            int w = e[0] >= e[1] && e[0] >= e[2] ? 0 : (e[1] >= e[2] ? 1 : 2);
+            ct[TW_CT_WARNED] = 1.0;
+            if (c->comp->st[TW_ST_STATUS] != 0.0)
+                snprintf(c->msg, TW_MSG, "error estimate: the companion run (n = %d, dt = "
+                         "%.3g s) diverged at t = %g s while this run (n = %d) did not: "
+                         "the results are not converged; raise n or lower dt (warned "
+                         "once)", c->comp->n, c->comp->st[TW_ST_DT],
+                         grid_time(c->comp->st), c->n);
+            else
+                snprintf(c->msg, TW_MSG, "error estimate %.3g of %s at t = %g s is above "
+                         "accuracy = %g (estimates: psi %.3g, F_y %.3g, slip power %.3g; n "
+                         "= %d, dt = %.3g s): the results are less accurate than asked "
+                         "for; set n = 0 and dt = 0 (the rule), or raise n, lower dt "
+                         "(warned once)", worst, what[w], grid_time(st), c->acc, e[0],
+                         e[1], e[2], c->n, st[TW_ST_DT]);
+            return TW_WARNING;
+        }
+        if (ct[TW_CT_AUTO] != 0.0 && ct[TW_CT_RWARNED] == 0.0) {
+            tw_params pp;
+            int need;
+            memset(&pp, 0, sizeof pp);
+            pp.l = c->par[TW_L]; pp.sigma = c->par[TW_SIG]; pp.a = c->par[TW_A];
+            pp.J_A = c->par[TW_J]; pp.k = c->par[TW_K];
+            need = tw_rule_n(&pp, speed, c->acc);
+            if (need > c->n) {
+                ct[TW_CT_RWARNED] = 1.0;
+                snprintf(c->msg, TW_MSG, "the hitch speed %g m/s at t = %g s is below the "
+                         "speed range the mesh was chosen for (n = %d from v_min = %g m/s; "
+                         "the rule asks for n = %d here): the results may be less accurate "
+                         "than asked for (accuracy = %g); declare the slowest speed in "
+                         "v_min (warned once)", speed, grid_time(st), c->n,
+                         ct[TW_CT_VMESH], need, c->acc);
+                return TW_WARNING;
+            }
+        }
     }
     if (c->etol > 0.0 && st[TW_ST_WARNED] == 0.0
         && err > c->etol * (D > c->efloor ? D : c->efloor) + floor) {
@@ -1585,5 +2246,5 @@ int tw_driver_do_step(tw_core *c, double t, double h, double v_hitch_x, double v
     st[TW_ST_TCOMM] = t_end;
     tw_hermite(st + TW_ST_YOUT, st + TW_ST_SPREV, st + TW_ST_SCURR, t_end);
     st[TW_ST_YOUT + TW_IPSIREL] = wrap_pi(st[TW_ST_YOUT] - st[TW_ST_HDIR]);
-    return monitor(c, t, h);
+    return monitor(c, t, h, tw_speed(v_hitch_x, v_hitch_y));
 }

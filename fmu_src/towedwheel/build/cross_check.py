@@ -59,7 +59,7 @@ CROSS_CHECK_MODELS = (
     XcModel("TowedWheelNative", "2.0", ("linux64", "win64"), "wheel",
             "towed caster wheel, exact stretched-string tyre with partial sliding (C)"),
     XcModel("TowedWheelNative", "3.0", ("linux64", "win64"), "wheel",
-            "the same under FMI 3.0 (q an array output, n structural)"),
+            "the same under FMI 3.0 (q an array output on its own grid of nq points)"),
     XcModel("TowingVehicleNative", "2.0", ("linux64", "win64"), "vehicle",
             "nonlinear planar towing vehicle, Magic-Formula axles (C)"),
     XcModel("TowingVehicleNative", "3.0", ("linux64", "win64"), "vehicle",

@@ -217,21 +217,20 @@ def native_model_description(guid: str, variables=None, model_id: str = NATIVE_I
 
 def native_model_description_fmi3(guid: str, variables=None, model_id: str = NATIVE_ID,
                                   description: str = _WHEEL_DESCRIPTION,
-                                  structural: str | None = "n", stop: str = "20.0") -> bytes:
+                                  array_q: bool = True, stop: str = "20.0") -> bytes:
     """modelDescription.xml of a native FMU under FMI 3.0 (default TowedWheelNative): the
     FMI 2.0 FMU's variables (same names, value references, units, ranges, starts and
-    descriptions; Real as Float64), and, for the wheel, the mesh size n as the structural
-    parameter UInt64 and the deformation q on the mesh as an array output of dimension
-    n (value reference nvars); the independent variable time (nvars + 1 with a
-    structural parameter, else nvars); as fmi3Functions.c serves them."""
+    descriptions; Real as Float64), and, for the wheel (``array_q``), the deformation q as
+    an array output (value reference nvars) on its own output grid sized by the
+    structural parameter nq (nvars + 2); the independent variable time (nvars + 1 with
+    q, else nvars); as fmi3Functions.c serves them."""
     if variables is None:
         from ..fmu_interface import VARIABLES as variables
     VARIABLES = variables
 
-    n_vr = (next(i for i, v in enumerate(VARIABLES) if v.name == structural)
-            if structural else None)
-    q_vr = len(VARIABLES) if structural else None
-    time_vr = len(VARIABLES) + (1 if structural else 0)
+    q_vr = len(VARIABLES) if array_q else None
+    time_vr = len(VARIABLES) + (1 if array_q else 0)
+    nq_vr = len(VARIABLES) + 2 if array_q else None
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "3.0", "modelName": model_id, "instantiationToken": guid,
         "description": description + " (FMI 3.0)",
@@ -262,7 +261,7 @@ def native_model_description_fmi3(guid: str, variables=None, model_id: str = NAT
     for vr, v in enumerate(VARIABLES):
         tag = {"Real": "Float64", "Integer": "UInt64"}.get(v.type, v.type)
         a = {"name": v.name, "valueReference": str(vr), "description": v.description,
-             "causality": ("structuralParameter" if v.name == structural else v.causality)}
+             "causality": v.causality}
         if v.causality != "output":
             a["variability"] = v.variability
         if v.type == "Real" and v.unit:
@@ -284,8 +283,8 @@ def native_model_description_fmi3(guid: str, variables=None, model_id: str = NAT
             ET.SubElement(el, "Start", {"value": start})
         if v.causality == "output":
             outputs.append(vr)
-    if structural:
-        _q_output(mv, q_vr, n_vr)
+    if array_q:
+        _q_output(mv, q_vr, nq_vr)
         outputs.append(q_vr)
     ms = ET.SubElement(root, "ModelStructure")
     for vr in outputs:
@@ -296,15 +295,23 @@ def native_model_description_fmi3(guid: str, variables=None, model_id: str = NAT
                                                                         encoding="UTF-8")
 
 
-def _q_output(mv, q_vr: int, n_vr: int) -> None:
-    """The wheel's array output q (FMI 3.0), dimension n."""
+def _q_output(mv, q_vr: int, nq_vr: int) -> None:
+    """The wheel's array output q (FMI 3.0) on its own output grid, sized by the
+    structural parameter nq (tw_fmu.h TWF_VR_NQ): the importer's array size does not
+    depend on the mesh the rule chooses."""
+    ET.SubElement(mv, "UInt64", {
+        "name": "nq", "valueReference": str(nq_vr), "causality": "structuralParameter",
+        "variability": "fixed", "start": "101", "min": "2", "max": "5000",
+        "description": "points of the output grid of q (x_j = -a + 2 a j / (nq - 1)), set "
+                       "in Configuration Mode"})
     q = ET.SubElement(mv, "Float64", {
         "name": "q", "valueReference": str(q_vr), "causality": "output",
         "variability": "continuous", "unit": "m",
-        "description": "lateral tyre deformation q on the mesh x_i = -a + 2 a i / (n - 1), "
-                       "i = 0 .. n - 1 (node 0 at the trailing edge R, node n - 1 at the "
-                       "leading edge L), at the communication time"})
-    ET.SubElement(q, "Dimension", {"valueReference": str(n_vr)})
+        "description": "lateral tyre deformation q on the output grid x_j = -a + 2 a j / "
+                       "(nq - 1), j = 0 .. nq - 1 (j = 0 at the trailing edge R, nq - 1 at "
+                       "the leading edge L), linear between the mesh's nodes (the mesh's "
+                       "own values where nq - 1 divides n - 1), at the communication time"})
+    ET.SubElement(q, "Dimension", {"valueReference": str(nq_vr)})
 
 
 def build_description(sources: tuple[str, ...] = NATIVE_SOURCES,

@@ -59,7 +59,7 @@ def _spec(fmi: int) -> dict:
                                       _DESCRIPTION, VEHICLE_SOURCES, "TowingVehicle", _STOP)
     else:
         md = native_model_description_fmi3(vehicle_guid(), VEHICLE_VARIABLES,
-                                           VEHICLE_NATIVE_ID, _DESCRIPTION, None, _STOP)
+                                           VEHICLE_NATIVE_ID, _DESCRIPTION, False, _STOP)
     return {"id": VEHICLE_NATIVE_ID, "headers": VEHICLE_HEADERS, "md": md,
             "sources": VEHICLE_SOURCES if fmi == 2 else VEHICLE3_SOURCES}
 
