@@ -78,7 +78,7 @@ def test_layout_and_validator(layout):
     assert ("3.0", "win64", "TowingVehicleNative") in plats
 
 
-def test_fmpy_from_the_input_files_matches_the_references(layout):
+def test_fmpy_from_the_input_files_matches_the_references(layout, built):
     import fmpy
     from fmpy.cross_check import validate_result
     root, dirs = layout
@@ -86,7 +86,13 @@ def test_fmpy_from_the_input_files_matches_the_references(layout):
         if d.parts[-4] != "linux64":
             continue
         name, inp, ref, opt = _entry(d)
-        r = fmpy.simulate_fmu(str(d / f"{name}.fmu"), stop_time=opt["StopTime"],
+        fmu = str(d / f"{name}.fmu")
+        if name == "TowedWheel":
+            # a pythonfmu FMU's package stays imported in the process: run the session's
+            # extraction of the same file (tests/conftest.py), not a second one
+            assert (d / f"{name}.fmu").read_bytes() == built.fmu(name).read_bytes()
+            fmu = built.dir(name)
+        r = fmpy.simulate_fmu(fmu, stop_time=opt["StopTime"],
                               step_size=opt["StepSize"], output_interval=opt["StepSize"],
                               input=inp, output=list(ref.dtype.names[1:]))
         assert validate_result(r, ref, opt["StartTime"], opt["StopTime"]) is None, d
