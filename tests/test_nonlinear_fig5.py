@@ -17,9 +17,9 @@ from towedwheel.params import TowedWheelParams
 
 M = TowedWheelParams()
 FIG5 = dict(psi0=0.0, psidot0=-2.0)
-# the converged values (n = 1600) of benchmarks/study_convergence.py
+# the converged values of benchmarks/study_convergence.py (mesh and step refined together)
 FINE_M = json.loads((Path(__file__).resolve().parent / "reference" / "pinned_physics.json")
-                    .read_text())["cases"]["M"]["finest"]
+                    .read_text())["cases"]["M"]["converged"]
 
 
 @pytest.fixture(scope="module")
