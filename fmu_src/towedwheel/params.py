@@ -40,7 +40,7 @@ except ModuleNotFoundError:  # pragma: no cover
 
 __all__ = [
     "ParameterError", "Range", "TowedWheelParams", "DimensionlessParams",
-    "to_dimensionless", "from_dimensionless", "natural_frequency",
+    "to_dimensionless", "from_dimensionless", "natural_frequency", "damping_rate",
     "load_params", "read_toml", "params_from_mapping", "dump_params_toml", "apply_overrides",
     "parse_override", "describe_fields", "validate", "param", "positive", "nonnegative",
     "field_map", "close_names", "check_integer", "check_boolean", "Partial",
@@ -139,6 +139,11 @@ def _stiffness_integral(p: TowedWheelParams) -> float:
 def natural_frequency(p: TowedWheelParams) -> float:
     """omega_n = sqrt((2k/J_A) (a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma))), eq. (8)."""
     return math.sqrt(2.0 * p.k / p.J_A * _stiffness_integral(p))
+
+
+def damping_rate(p: TowedWheelParams) -> float:
+    """2 zeta omega_n = (2 b S + b_t)/J_A, eq. (9) (1/s), S the bracket of eq. (8)."""
+    return (2.0 * p.b * _stiffness_integral(p) + p.b_t) / p.J_A
 
 
 def to_dimensionless(p: TowedWheelParams) -> DimensionlessParams:

@@ -23,12 +23,10 @@ axes and its acceleration along Y and X (the FMU's v_hitch_x, v_hitch_y, a_hitch
 a_hitch_x; any heading, any sign; vdot = 0 by default).  They are validated by
 ``params.check_inputs`` at every step and held constant over the step.
 
-The default step follows the speed (``options.dt = 0``): a step taken at a speed other
-than the one the current dt was chosen for re-chooses dt = min(cfl h / v, dt_max) (the
-scheme's rule, v the hitch speed |V| = hypot(v, w)) and restarts the time grid at the current time (t_base = t, i = 0), so
-that the Courant number never exceeds the rule's and time stays t_base + i dt exactly
-while the speed is constant (bitwise the former trajectory at constant speed).  A step
-set by ``options.dt`` stays fixed.
+The mesh (``options.n = 0``) and the step (``options.dt = 0``) are the mesh-and-step
+rule's for the accuracy asked for (twcore.h ``tw_rule_n``; docs/nonlinear_model.md).  The step
+follows the speed: a step at another hitch speed |V| re-chooses dt and restarts the
+grid there (t_base = t, i = 0); a step set by ``options.dt`` stays fixed.
 """
 
 from __future__ import annotations
@@ -39,7 +37,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .._native import layout as _L
-from ..params import ParameterError, TowedWheelParams
+from ..params import ParameterError, TowedWheelParams, damping_rate, natural_frequency
 from .model import OUTPUT_NAMES, Mesh
 from .options import SolverOptions, check_inputs, check_solver_params
 
@@ -52,19 +50,8 @@ STAB_SAFETY, MAX_STEPS_PER_S = _L.STAB_SAFETY, _L.MAX_STEPS_PER_S
 MAX_RELAX_PER_S = 1e10     # explicit relaxation sub-steps of the reference scheme
 
 
-def mesh_rule(p: TowedWheelParams, speed: float, accuracy: float) -> int:
-    """The mesh of the mesh-and-step rule for the accuracy asked for at the slowest hitch
-    speed the mesh must serve (twcore.h ``tw_rule_n``; docs/nonlinear_model.md, "The
-    mesh-and-step rule"): one rule for the library, the CLI and the FMUs."""
-    from .._native import binding
-    return binding.rule_n(p, speed, accuracy)
-
-
-def time_scales(p: TowedWheelParams) -> tuple[float, float]:
-    """(omega_n of eq. (8), rad/s; the damping rate 2 zeta omega_n of eq. (9), 1/s)."""
-    a, l, sg = p.a, p.l, p.sigma
-    S = a * (l * l + a * a / 3.0) + sg * (l * l + a * a + a * sg)
-    return math.sqrt(2.0 * p.k / p.J_A * S), (2.0 * p.b * S + p.b_t) / p.J_A
+def _no_estimate(note: str) -> dict[str, Any]:
+    return {"max": None, "psi": None, "F_y": None, "P_slip": None, "note": note}
 
 
 def _reference_kernels():
@@ -117,7 +104,11 @@ class NonlinearSolver:
         # else the start speed; twcore.h tw_rule_n)
         self.auto_mesh = options.n == 0
         self.v_mesh = options.v_min if options.v_min > 0 else math.hypot(v_init, w_init)
-        n = int(options.n) if options.n else mesh_rule(params, self.v_mesh, options.accuracy)
+        if options.n:
+            n = int(options.n)
+        else:     # one rule for the library, the CLI and the FMUs: the C core's
+            from .._native import binding
+            n = binding.rule_n(params, self.v_mesh, options.accuracy)
         self.n = n
         self.mesh = Mesh(params, n)
         self._setup(n)
@@ -139,8 +130,7 @@ class NonlinearSolver:
     def error_estimate(self) -> dict[str, Any]:
         """The run's error estimate (``max``, ``psi``, ``F_y``, ``P_slip``: relative), or
         ``None`` values with a note where the scheme or the options have none."""
-        return {"max": None, "psi": None, "F_y": None, "P_slip": None,
-                "note": f"the {self.name} scheme has no error estimator"}
+        return _no_estimate(f"the {self.name} scheme has no error estimator")
 
     def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
         """State arrays y, acc, out, the counters, E0 and the initial outputs."""
@@ -212,14 +202,19 @@ class NonlinearSolver:
             v, w, wdot, vdot = self.inputs_at(self.t)
         else:
             check_inputs(v, w, wdot, vdot)
-        self._follow_speed(self._speed(float(v), float(w)))
-        self._step_impl(float(v), float(w), float(wdot), float(vdot), self.dt)
-        self.i += 1
-        self.nsteps += 1
-        if not (np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.out))):
+        if not self._grid_step(float(v), float(w), float(wdot), float(vdot)):
             self.status = "failed"
             return "non-finite state"
         return None
+
+    def _grid_step(self, v: float, w: float, wdot: float, vdot: float) -> bool:
+        """One step on the grid (the step following the speed) and its counters; False
+        at a non-finite state."""
+        self._follow_speed(self._speed(v, w))
+        self._step_impl(v, w, wdot, vdot, self.dt)
+        self.i += 1
+        self.nsteps += 1
+        return bool(np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.out)))
 
     def advance(self, h: float, v: float, w: float = 0.0, wdot: float = 0.0,
                 vdot: float = 0.0) -> None:
@@ -353,7 +348,7 @@ class ReferenceScheme(NonlinearSolver):
         - 2 zeta omega_n psi' (eqs. (8), (9)): the largest dt with |R(lambda dt)| <= 1,
         R(z) = 1 + z + z^2/2 + z^3/6, for both roots lambda (bisection)."""
         if getattr(self, "_dts", None) is None:
-            wn, cd = time_scales(self.params)
+            wn, cd = natural_frequency(self.params), damping_rate(self.params)
             lam = np.roots([1.0, cd, wn * wn]).astype(complex)
 
             def stable(dt):
@@ -514,11 +509,9 @@ class FastScheme(NonlinearSolver):
 
     def error_estimate(self) -> dict[str, Any]:
         if not self.options.error_estimate:
-            return {"max": None, "psi": None, "F_y": None, "P_slip": None,
-                    "note": "error_estimate = false: no estimate"}
+            return _no_estimate("error_estimate = false: no estimate")
         if self.n < _L.COMP_MIN_N:
-            return {"max": None, "psi": None, "F_y": None, "P_slip": None,
-                    "note": f"n = {self.n} < {_L.COMP_MIN_N}: no companion, no estimate"}
+            return _no_estimate(f"n = {self.n} < {_L.COMP_MIN_N}: no companion, no estimate")
         worst, (ep, eF, eS) = self._core.error_estimate()
         return {"max": worst, "psi": ep, "F_y": eF, "P_slip": eS}
 
@@ -562,23 +555,13 @@ class FastScheme(NonlinearSolver):
             self._check_step(v)      # a speed whose step needs too much work: refused
         return self._core.follow_speed(v)
 
-    def step(self, v: float | None = None, w: float | None = None,
-             wdot: float | None = None, vdot: float = 0.0) -> str | None:
+    def _grid_step(self, v: float, w: float, wdot: float, vdot: float) -> bool:
         """One grid step in the core (``tw_grid_step``: as the base class's, and the
         run's statistics and the error estimator's companion advance with it)."""
-        if self.status != "running":
-            raise RuntimeError(f"attempt to step on a {self.status} solver")
-        if v is None:
-            v, w, wdot, vdot = self.inputs_at(self.t)
-        else:
-            check_inputs(v, w, wdot, vdot)
-        v, w, wdot, vdot = float(v), float(w), float(wdot), float(vdot)
         speed = self._speed(v, w)
         if self.options.dt == 0.0 and speed != self.v_dt:
             self._check_step(speed)      # a speed whose step needs too much work: refused
-        if self._core.grid_step(v, w, vdot, wdot) != _L.OK:
-            return "non-finite state"
-        return None
+        return self._core.grid_step(v, w, vdot, wdot) == _L.OK
 
     def _run_batch(self, nsteps, every, rec, v, w, wdot, vdot):
         # the core advances the step counters of the steps it took (tw_run)
@@ -598,10 +581,9 @@ class FastScheme(NonlinearSolver):
     def set_state(self, st: dict[str, Any]) -> None:
         tail = st.get("estimator")
         if tail is None or len(tail) != len(self._core.tail):
-            raise ParameterError(
-                f"state has no estimator part of {len(self._core.tail)} values (the run's "
-                f"statistics and the error estimator's companion): it was saved by another "
-                f"version or for another n; save it again with this version")
+            raise ParameterError(f"state has no estimator part of {len(self._core.tail)} "
+                                 f"values (statistics, companion): saved by another version "
+                                 f"or for another n; save it again with this version")
         super().set_state(st)
         self._core.tail[:] = np.asarray(tail, dtype=float)
         self._core.state_changed()
