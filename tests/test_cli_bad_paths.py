@@ -161,6 +161,9 @@ def test_reference_scheme_without_numba_names_the_extra(tmp_path, capsys, monkey
     extra (exit 1: the installation lacks it, the arguments are fine), no traceback."""
     monkeypatch.setitem(sys.modules, "numba", None)           # `import numba` fails
     monkeypatch.delitem(sys.modules, "towedwheel.nonlinear._kernels", raising=False)
+    # and the kernels an earlier test may have loaded (the solver keeps them)
+    import towedwheel.nonlinear.solver as solver_mod
+    monkeypatch.setattr(solver_mod, "K", None)
     rc = main(["simulate", "--params", "table1_point_M", "--scheme", "reference",
                "--t-end", "0.01", "--out", str(tmp_path / "r.csv")])
     out, err = capsys.readouterr()

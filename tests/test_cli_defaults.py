@@ -27,6 +27,7 @@ LIBRARY = {
     ("simulate", "sliding_rule"): _S.sliding_rule,
     ("simulate", "n"): _S.n,
     ("simulate", "dt"): _S.dt,
+    ("simulate", "accuracy"): _S.accuracy,
     ("simulate", "psidot0"): _F["psidot0"].start,      # the FMUs' initial caster rate
     ("simulate", "psi0"): _F["psi0"].start,
     ("continuation", "n"): _R.n,

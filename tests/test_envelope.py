@@ -62,9 +62,10 @@ def test_sliding_run_at_the_defaults_within_2_percent_of_the_converged_value(row
 
 def test_the_rule_picks_mesh_and_step_by_V(rows):
     """97 nodes and 1500 steps per natural period where V < 1 (M, the rig, the castor:
-    the step's splitting error against the period limits), 49 nodes and v dt/(2a) = 0.04
-    where V >> 1 (the caravan at V = 12, the nose gear at V = 4.4), or the period's limit
-    where it is shorter."""
+    the step's splitting error against the period limits); where V >> 1 (the caravan at
+    V = 12, the nose gear at V = 4.4) 49 nodes (55 at the nose gear, where the period's
+    step binds and the Courant floor asks for more) and v dt/(2a) = 0.04, or the period's
+    limit where it is shorter."""
     import math
     for name in ("point_M", "rig_0.6", "wheelchair_castor"):
         sl = rows[name]["sliding"]
@@ -73,7 +74,8 @@ def test_the_rule_picks_mesh_and_step_by_V(rows):
     for name in ("caravan", "nose_gear"):
         sl = rows[name]["sliding"]
         T = 2 * math.pi / rows[name]["omega_n_rad_s"]
-        assert sl["n"] == 49
+        # 49 nodes, or the Courant floor's min(1, V/4)/theta (the nose gear: 55)
+        assert sl["n"] == (49 if name == "caravan" else 55)
         # v dt/(2a) = Courant/(n - 1), the Courant number v dt/h on h = 2a/(n - 1): 0.04
         # at the caravan; the nose gear's period (0.11 s) binds first (0.028)
         theta = sl["courant"] / (sl["n"] - 1)

@@ -76,13 +76,15 @@ def test_rig_speed_sweep_on_local_dask_cluster(fmu, tmp_path):
     assert s["stable_periodic_range_m_s"][0] < 0.44            # micro-shimmy below island
     assert 0.25 <= s["peak_slip_power_speed_m_s"] <= 0.75      # paper: heating 0.25-0.6
     # on this grid (0.36, 0.48, ... m/s) the peak is at 0.48 m/s, the first speed inside
-    # the island; 0.36 and 0.6 m/s dissipate much less (measured 0.167, 0.116 against
-    # 0.334 W at n = 150 with the kinetic rule; 0.149, 0.120, 0.346 W at n = 100 with the
-    # paper's): band 0.6 of the peak
+    # the island; 0.6 m/s dissipates much less (measured 0.117 against 0.343 W at the
+    # mesh-and-step rule's defaults): band 0.6 of the peak.  At 0.36 m/s, just above the
+    # fold's mesh limit (0.355 m/s, docs/bifurcation.md), the large orbit lives on at the
+    # defaults (0.282 W); on the former n = 150 and its coarser step the fold was at
+    # 0.366 m/s and the run decayed (0.167 W): asserted as half the peak or more
     assert s["peak_slip_power_speed_m_s"] == pytest.approx(0.48)
     rows = np.genfromtxt(tmp_path / "bifurcation.csv", delimiter=",", names=True)
     slip = dict(zip(np.round(rows["v_m_s"], 6), rows["slip_large_w"]))
-    assert slip[0.36] < 0.6 * slip[0.48] and slip[0.6] < 0.6 * slip[0.48]
+    assert slip[0.6] < 0.6 * slip[0.48] and slip[0.36] > 0.5 * slip[0.48]
     # the large-disturbance orbit at 0.6 m/s (30 s run, last 8 s) against the settled
     # native orbit (120 s, last 20 s; tests/reference): 0.65 % apart, band 2 %
     pinned = json.loads((ROOT / "tests" / "reference" / "pinned_physics.json").read_text())
@@ -172,8 +174,11 @@ def test_stability_charts(fmu, tmp_path):
 # 29.879457 rad/m).  Issue 12: the default n = 150 and the kinetic sliding rule moved
 # them by -0.04 %, -0.02 % (Hz) and -0.53 %, -0.78 % (rad/m) (former: 1.7712907,
 # 1.7486186 Hz; 24.546679, 29.888071 rad/m)
-FRF_PEAK_HZ = {"outside": 1.7705188, "inside": 1.7483249}
-FRF_PEAK_RAD_PER_M = {"outside": 24.416535, "inside": 29.654339}
+# Issue 25's mesh-and-step rule (n = 97, 1500 steps per natural period) moved them by
+# -0.05 %, -0.06 % (Hz) and +0.08 %, -0.14 % (rad/m) (former: 1.7705188, 1.7483249 Hz;
+# 24.416535, 29.654339 rad/m)
+FRF_PEAK_HZ = {"outside": 1.7695904, "inside": 1.7472038}
+FRF_PEAK_RAD_PER_M = {"outside": 24.436531, "inside": 29.611846}
 
 
 def test_hitch_excitation(fmu, tmp_path):
