@@ -49,11 +49,17 @@ from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.params import load_params
 p = load_params({params!r})
 out = {{"file": towedwheel.__file__}}
+# the kernel alone, on the step of issue 18's rule (Courant 1): in a tree with issue 25's
+# options, no error estimate beside it and accuracy 0.3 (its terms slack), so that the
+# figures compare with the trees before it (the estimate's cost: bench_envelope.py)
+extra = ({{"error_estimate": False, "accuracy": 0.3}}
+         if "error_estimate" in SolverOptions.__dataclass_fields__ else {{}})
 for sl, (warm, window) in (({windows!r})):
     for n in {ns!r}:
         best = 1e30
         for _ in range({reps!r}):
-            f = make_solver(p, SolverOptions(n=n, sliding=sl), psi0=0.0, psidot0=-2.0)
+            f = make_solver(p, SolverOptions(n=n, sliding=sl, **extra), psi0=0.0,
+                            psidot0=-2.0)
             f.run(max(1, int(round(warm / f.dt))), every=1 << 30)
             k = int(round(window / f.dt))
             t = time.perf_counter()
