@@ -258,3 +258,29 @@ def test_estimate_warning_is_given_once():
                                 psidot0=-2.0))
     msgs = [m for k in range(400) if (m := d.do_step(0.1 * k, 0.1, v=p.v))]
     assert len(msgs) == 1 and "error estimate" in msgs[0], msgs
+
+
+def test_speed_ramp_from_standstill_to_30_m_s():
+    """The default FMU driver from standstill (the mesh for V -> 0: 97 nodes, which
+    serves every faster speed) up a ramp to 30 m/s in 3 s at M with sliding: the step
+    follows the speed (at 30 m/s v dt/(2a) = 0.04, the transit's limit; at standstill
+    1500 steps per period), no speed-range warning, the estimate reported and finite."""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    p = _params("point_M")
+    s = make_solver(p, SolverOptions(), v=0.0, psidot0=-0.5)
+    assert s.n == rule_n(p, 0.0) == 97
+    T = 2 * math.pi / natural_frequency(p)
+    assert s.dt == pytest.approx(T / 1500, rel=1e-12)
+    d = CoSimDriver(s)
+    h, msgs = 0.01, []
+    for k in range(400):
+        v = min(30.0, 10.0 * k * h)
+        m = d.do_step(k * h, h, v=v, vdot=10.0 if k * h < 3.0 else 0.0)
+        if m:
+            msgs.append(m)
+    assert not [m for m in msgs if "below the speed range" in m], msgs
+    assert s.dt == pytest.approx(0.04 * 2 * p.a / 30.0, rel=1e-12)
+    est = s.error_estimate()
+    assert math.isfinite(est["max"]) and est["max"] >= 0.0
+    assert all(math.isfinite(d.value(nm)) for nm in ("psi", "F_hitch_x", "W_slip"))
