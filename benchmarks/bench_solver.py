@@ -70,7 +70,6 @@ def ref_window(t_start: float, window: float, n: int = 100, relax_tol: float = 1
 
 
 def speed_table(ref_win: float, trans_win: float):
-    rows = []
     res = {}
     for scheme in ("fast", "reference"):
         for sl in (False, True):

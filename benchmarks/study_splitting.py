@@ -33,8 +33,6 @@ from towedwheel._native import binding
 from towedwheel.nonlinear import make_solver
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.solver import OUTPUT_NAMES
-from towedwheel.params import load_params
-from towedwheel.resources import params_dir
 from towedwheel.scenarios.envelope import POINTS, _params
 
 binding.lib.tw_set_splitting.argtypes = [ctypes.c_void_p, ctypes.c_int]

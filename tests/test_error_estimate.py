@@ -14,7 +14,7 @@ from _steprule import rule_dt
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.simulate import simulate
 from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set
-from towedwheel.params import natural_frequency, to_dimensionless
+from towedwheel.params import natural_frequency
 from towedwheel.scenarios.envelope import POINTS, _params
 
 

@@ -4,7 +4,6 @@ Built once per session with build_fmu.py; the FMU bundles the compiled core (no 
 compile step for the default fast scheme).
 """
 
-import math
 import sys
 from pathlib import Path
 

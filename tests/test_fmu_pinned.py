@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
-from fmpy.model_description import read_model_description  # noqa: E402
 
 from _fmi import slave  # noqa: E402
 

@@ -16,7 +16,7 @@ import pytest
 fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.model_description import read_model_description  # noqa: E402
-from towedwheel.params import (ParameterError, TowedWheelParams, load_params,
+from towedwheel.params import (ParameterError, TowedWheelParams, load_params,  # noqa: E402
                                to_dimensionless)
 from towedwheel.tyres import analysis  # noqa: E402
 from towedwheel.tyres.base import aligning_stiffness, cornering_stiffness  # noqa: E402

@@ -23,13 +23,13 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _fmi import close, set_values, slave, slave3, set_values3  # noqa: E402
+from _fmi import close, slave, slave3  # noqa: E402
 from conftest import CAR, CAR3  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 
 from towedwheel.build import vehicle_native  # noqa: E402
 from towedwheel.master import run_master  # noqa: E402
-from towedwheel.params import TowedWheelParams, load_params  # noqa: E402
+from towedwheel.params import load_params  # noqa: E402
 from towedwheel.vehicle.params import PlanarCarParams  # noqa: E402
 from towedwheel.vehicle.planar import OUTPUTS, PlanarCar  # noqa: E402
 

@@ -157,8 +157,8 @@ def to_dimensionless(p: TowedWheelParams) -> DimensionlessParams:
             f"(0, 1500] for the dimensionless parameters V = v/(2 a omega_n) of eq. (10)")
     if p.b == 0.0 and p.b_t > 0.0:
         raise ParameterError(
-            f"parameter 'b' = 0 is out of range: b (lateral tyre damping per unit length, "
-            f"N s/m^2) must be in (0, 1e6] when b_t > 0, since B = b_t/(2 a^3 b), eq. (10)")
+            "parameter 'b' = 0 is out of range: b (lateral tyre damping per unit length, "
+            "N s/m^2) must be in (0, 1e6] when b_t > 0, since B = b_t/(2 a^3 b), eq. (10)")
     wn = natural_frequency(p)
     S = _stiffness_integral(p)
     zeta = (2.0 * p.b / p.J_A * S + p.b_t / p.J_A) / (2.0 * wn)  # eq. (9)

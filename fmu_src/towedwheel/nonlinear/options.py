@@ -11,8 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..fields import check_number
-from ..params import (ParameterError, Range, TowedWheelParams, check_integer, nonnegative,
-                      param, positive, validate)
+from ..params import (ParameterError, Range, TowedWheelParams, check_integer, param, validate)
 
 __all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "SolverOptions",
            "check_solver_params", "check_inputs"]

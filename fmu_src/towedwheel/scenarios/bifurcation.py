@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..nonlinear.options import PERIODIC_N, SolverOptions, periodic_options
+from ..nonlinear.options import PERIODIC_N, periodic_options
 from ..params import (ParameterError, Range, TowedWheelParams, check_integer, param,
                       to_dimensionless, validate)
 
