@@ -128,14 +128,20 @@ def test_validate_and_same_variables_as_pythonfmu(native_fmu, built):
 
 
 def test_compiles_without_warnings(tmp_path):
-    """C99, -Wall -Wextra (and -pedantic) clean: the core, the FMI wrapper."""
+    """C99, -Wall -Wextra (and -pedantic) clean: the core, the FMI wrappers, the C host;
+    and -Wconversion -Wshadow clean too (issue 26, item 4)."""
     _, warnings = builder.compile_native(builder.NATIVE, tmp_path / "a.so")
     assert warnings.strip() == ""
-    r = subprocess.run(["gcc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-fsyntax-only",
-                        f"-I{builder.fmi_include_dir()}", f"-I{builder.NATIVE}",
-                        *[str(builder.NATIVE / f) for f in builder.NATIVE_SOURCES]],
-                       capture_output=True, text=True)
-    assert r.returncode == 0 and r.stderr.strip() == "", r.stderr
+    files = sorted({str(builder.NATIVE / f) for f in builder.NATIVE_SOURCES
+                    + ("fmi3Functions.c",)})
+    # host.c without -pedantic: dlsym's object pointer becomes a function pointer
+    # (POSIX allows it, ISO C does not)
+    for pedantic, srcs in ((["-pedantic"], files), ([], [str(builder.NATIVE / "host.c")])):
+        r = subprocess.run(["gcc", "-std=c99", *pedantic, "-Wall", "-Wextra", "-Wconversion",
+                            "-Wshadow", "-fsyntax-only", f"-I{builder.fmi_include_dir()}",
+                            f"-I{builder.NATIVE}", *srcs],
+                           capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr.strip() == "", r.stderr
 
 
 def test_no_python_symbols(native_dir):

@@ -174,9 +174,9 @@ static int run_any(int argc, char **argv)
         if (api.enter(c) != fmi2OK) return 3;
         if (api.exit_(c) != fmi2OK) return 3;
         for (k = 0; k <= nsteps; k++) {
-            double t = k * h;
+            double t = (double)k * h;
             if (k > 0) {
-                fmi2Status st = api.step(c, (k - 1) * h, h, fmi2True);
+                fmi2Status st = api.step(c, (double)(k - 1) * h, h, fmi2True);
                 if (st != fmi2OK && st != fmi2Warning) return 4;
             }
             if (api.getr(c, vout, nout, y) != fmi2OK) return 4;
@@ -258,13 +258,13 @@ int main(int argc, char **argv)
         if (api.exit_(c) != fmi2OK) return 3;
         t0 = now();
         for (k = 0; k < nsteps; k++) {
-            double t = k * h;
+            double t = (double)k * h;
             fmi2Status st;
             if (u && api.setr(c, vr_in, 3, &u[3 * k]) != fmi2OK) return 4;
             st = api.step(c, t, h, fmi2True);
             if (st != fmi2OK && st != fmi2Warning) return 4;   /* Warning: a step done */
             if (api.getr(c, vr_out, 3, y) != fmi2OK) return 4;
-            if (!quiet) printf("%.17g,%.17g,%.17g,%.17g\n", (k + 1) * h, y[0], y[1], y[2]);
+            if (!quiet) printf("%.17g,%.17g,%.17g,%.17g\n", (double)(k + 1) * h, y[0], y[1], y[2]);
         }
         t1 = now();
         fprintf(stderr, "wall %.6f s\n", t1 - t0);
