@@ -156,18 +156,18 @@ def test_the_issues_tracebacks_are_gone(argv, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_reference_scheme_without_numba_names_the_extra(tmp_path, capsys, monkeypatch):
+def test_reference_scheme_without_numba_names_the_extra(tmp_path):
     """numba is an extra now: without it, the reference scheme is one line naming the
-    extra (exit 1: the installation lacks it, the arguments are fine), no traceback."""
-    monkeypatch.setitem(sys.modules, "numba", None)           # `import numba` fails
-    monkeypatch.delitem(sys.modules, "towedwheel.nonlinear._kernels", raising=False)
-    # and the kernels an earlier test may have loaded (the solver keeps them)
-    import towedwheel.nonlinear.solver as solver_mod
-    monkeypatch.setattr(solver_mod, "K", None)
-    rc = main(["simulate", "--params", "table1_point_M", "--scheme", "reference",
-               "--t-end", "0.01", "--out", str(tmp_path / "r.csv")])
-    out, err = capsys.readouterr()
-    lines = err.strip().splitlines()
-    assert rc == 1 and len(lines) == 1, err
+    extra (exit 1: the installation lacks it, the arguments are fine), no traceback.  In
+    a fresh process (an earlier test of this one may have loaded numba and the kernels):
+    `import numba` fails there."""
+    code = ("import sys; sys.modules['numba'] = None\n"
+            "from towedwheel.cli import main\n"
+            f"sys.exit(main(['simulate', '--params', 'table1_point_M', '--scheme', "
+            f"'reference', '--t-end', '0.01', '--out', {str(tmp_path / 'r.csv')!r}]))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=120)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and len(lines) == 1, r.stderr
     assert "numba" in lines[0] and "pip install 'towedwheel[reference]'" in lines[0], lines
-    assert not (tmp_path / "r.csv").exists()
+    assert "Traceback" not in r.stderr and not (tmp_path / "r.csv").exists()
