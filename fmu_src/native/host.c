@@ -132,6 +132,29 @@ static size_t parse_vrs(const char *s, fmi2ValueReference *vr, size_t max)
 
 #define MAXV 64
 
+/* Load the binary at path, instantiate it (guid) and set it up for [0, t_end] up to
+ * Initialization Mode (the caller sets its start values, then exit_): the instance, or
+ * NULL with *rc the exit status (2 the binary, 3 the FMU). */
+static fmi2Component open_fmu(const char *path, const char *guid, double t_end,
+                              const fmi2CallbackFunctions *cb, lib_t *lib, api_t *api,
+                              int *rc)
+{
+    fmi2Component c;
+    *rc = 2;
+    *lib = lib_open(path);
+    if (!*lib) {
+        fprintf(stderr, "loading %s: %s\n", path, lib_error());
+        return NULL;
+    }
+    if (load_api(*lib, api) != 0) return NULL;
+    *rc = 3;
+    c = api->inst("host", fmi2CoSimulation, guid, "", cb, fmi2False, fmi2False);
+    if (!c) return NULL;
+    if (api->setup(c, fmi2False, 0.0, 0.0, fmi2True, t_end) != fmi2OK) return NULL;
+    if (api->enter(c) != fmi2OK) return NULL;
+    return c;
+}
+
 /* --run: any native FMU, the inputs of a CSV file (the usage at the top) */
 static int run_any(int argc, char **argv)
 {
@@ -160,18 +183,10 @@ static int run_any(int argc, char **argv)
         return 2;
     }
     snprintf(path, sizeof path, "%s/" BINARY_OF, argv[2], argv[3]);
-    lib = lib_open(path);
-    if (!lib) {
-        fprintf(stderr, "loading %s: %s\n", path, lib_error());
-        return 2;
-    }
     {
         api_t api;
-        if (load_api(lib, &api) != 0) return 2;
-        c = api.inst("host", fmi2CoSimulation, argv[4], "", &cb, fmi2False, fmi2False);
-        if (!c) return 3;
-        if (api.setup(c, fmi2False, 0.0, 0.0, fmi2True, t_end) != fmi2OK) return 3;
-        if (api.enter(c) != fmi2OK) return 3;
+        int rc;
+        if (!(c = open_fmu(path, argv[4], t_end, &cb, &lib, &api, &rc))) return rc;
         if (api.exit_(c) != fmi2OK) return 3;
         for (k = 0; k <= nsteps; k++) {
             double t = (double)k * h;
@@ -242,18 +257,10 @@ int main(int argc, char **argv)
         }
     }
     snprintf(path, sizeof path, "%s/" BINARY, argv[1]);
-    lib = lib_open(path);
-    if (!lib) {
-        fprintf(stderr, "loading %s: %s\n", path, lib_error());
-        return 2;
-    }
     {
         api_t api;
-        if (load_api(lib, &api) != 0) return 2;
-        c = api.inst("host", fmi2CoSimulation, TW_GUID, "", &cb, fmi2False, fmi2False);
-        if (!c) return 3;
-        if (api.setup(c, fmi2False, 0.0, 0.0, fmi2True, t_end) != fmi2OK) return 3;
-        if (api.enter(c) != fmi2OK) return 3;
+        int rc;
+        if (!(c = open_fmu(path, TW_GUID, t_end, &cb, &lib, &api, &rc))) return rc;
         if (api.setr(c, &vr_pd, 1, &psidot0) != fmi2OK) return 3;
         if (api.exit_(c) != fmi2OK) return 3;
         t0 = now();

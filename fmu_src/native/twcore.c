@@ -166,11 +166,27 @@ static double eq8_S(const tw_params *p)
     return a * (l * l + a * a / 3.0) + sg * (l * l + a * a + a * sg);
 }
 
-int tw_rule_n(const tw_params *p, double speed, double acc)
+/* The accuracy's terms of the step rule (TW_ACC_PERIOD, TW_ACC_TRANSIT in twcore.h),
+ * within the work bound: where the accuracy would need more than TW_MAX_STEPS_PER_S steps
+ * per simulated second its terms yield (the error estimate then says how accurate the
+ * run is) rather than refuse a set that the other terms accept.  speed <= 0: the period's
+ * term alone.  One home for tw_default_dt and the mesh rule. */
+static double accuracy_dt(double wn, double a, double speed, double acc)
 {
-    double wn = sqrt(2.0 * p->k / p->J_A * eq8_S(p)), V, f, m, theta, dt;
+    const double wmin = 1.000001 / TW_MAX_STEPS_PER_S;
+    double d = TW_2PI / wn * acc / TW_ACC_PERIOD;
+    if (speed > 0.0 && TW_ACC_TRANSIT * acc * 2.0 * a / speed < d)
+        d = TW_ACC_TRANSIT * acc * 2.0 * a / speed;
+    return d > wmin ? d : wmin;
+}
+
+/* the rule's mesh from omega_n (eq. (8)) and a (tw_rule_n) */
+static int rule_n(double wn, double a, double speed, double acc)
+{
+    double V, f, m, theta;
     if (!(isfinite(wn) && wn > 0.0 && acc > 0.0 && isfinite(speed))) return 0;
-    V = fabs(speed) / (2.0 * p->a * wn);
+    speed = fabs(speed);
+    V = speed / (2.0 * a * wn);
     f = V > 1.0 ? 2.0 / V : 2.0;                 /* clamp(2/V, 1, 2) */
     if (f < 1.0) f = 1.0;
     m = TW_ACC_MESH * (TW_ACC_DEFAULT / acc) * f;
@@ -178,10 +194,7 @@ int tw_rule_n(const tw_params *p, double speed, double acc)
         /* the transport's Courant number theta (n - 1) at least min(1, V/4): at V >> 1 the
          * interpolation error of a transported sliding front accumulates over the 1/theta
          * steps of a transit */
-        dt = TW_2PI / wn * acc / TW_ACC_PERIOD;
-        if (TW_ACC_TRANSIT * acc * 2.0 * p->a / fabs(speed) < dt)
-            dt = TW_ACC_TRANSIT * acc * 2.0 * p->a / fabs(speed);
-        theta = fabs(speed) * dt / (2.0 * p->a);
+        theta = speed * accuracy_dt(wn, a, speed, acc) / (2.0 * a);
         if (TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta > m)
             m = TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta;
     }
@@ -193,6 +206,11 @@ int tw_rule_n(const tw_params *p, double speed, double acc)
         if (k > TW_RULE_N_MAX - 1) k = TW_RULE_N_MAX - 1;
         return k + 1;
     }
+}
+
+int tw_rule_n(const tw_params *p, double speed, double acc)
+{
+    return rule_n(sqrt(2.0 * p->k / p->J_A * eq8_S(p)), p->a, speed, acc);
 }
 
 /* one core on n nodes; st_ext: its state inside another core's array (the companion),
@@ -357,22 +375,15 @@ double tw_default_dt(const tw_core *c, double speed, double cfl, double dt_max)
     double h = c->par[TW_H], d = dt_max;
     double dyn = TW_2PI / (TW_STEPS_PER_PERIOD * c->omega_n);
     double stab = TW_STAB_SAFETY * c->dt_stab;
-    /* the accuracy asked for (TW_ACC_PERIOD, TW_ACC_TRANSIT in twcore.h), within the work
-     * bound: where the accuracy would need more than TW_MAX_STEPS_PER_S steps per
-     * simulated second its terms yield (the error estimate then says how accurate the run
-     * is) rather than refuse a set that the other terms accept */
-    const double wmin = 1.000001 / TW_MAX_STEPS_PER_S;
-    double per = TW_2PI / c->omega_n * c->acc / TW_ACC_PERIOD;
-    if (per < wmin) per = wmin;
+    /* the accuracy asked for (accuracy_dt; its transit term with the transport's) */
+    double acc_d = accuracy_dt(c->omega_n, c->par[TW_A], speed > 0.0 && cfl > 0.0 ? speed
+                               : 0.0, c->acc);
     if (dyn < d) d = dyn;
-    if (per < d) d = per;
+    if (acc_d < d) d = acc_d;
     if (stab < d) d = stab;
     if (speed > 0.0 && cfl > 0.0) {
         double tr = cfl * courant_growth(c, speed) * h / speed;
-        double tp = TW_ACC_TRANSIT * c->acc * 2.0 * c->par[TW_A] / speed;
-        if (tp < wmin) tp = wmin;
         if (tr < d) d = tr;
-        if (tp < d) d = tp;
     }
     return d;
 }
@@ -2139,12 +2150,7 @@ static int monitor(tw_core *c, double t, double h, double speed)
             return TW_WARNING;
         }
         if (ct[TW_CT_AUTO] != 0.0 && ct[TW_CT_RWARNED] == 0.0) {
-            tw_params pp;
-            int need;
-            memset(&pp, 0, sizeof pp);
-            pp.l = c->par[TW_L]; pp.sigma = c->par[TW_SIG]; pp.a = c->par[TW_A];
-            pp.J_A = c->par[TW_J]; pp.k = c->par[TW_K];
-            need = tw_rule_n(&pp, speed, c->acc);
+            int need = rule_n(c->omega_n, c->par[TW_A], speed, c->acc);
             if (need > c->n) {
                 ct[TW_CT_RWARNED] = 1.0;
                 snprintf(c->msg, TW_MSG, "the hitch speed %g m/s at t = %g s is below the "

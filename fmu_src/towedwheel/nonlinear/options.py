@@ -107,20 +107,17 @@ class SolverOptions:
             raise ParameterError(
                 f"option 'sliding_rule' = {self.sliding_rule!r} is not valid: sliding_rule "
                 f"must be one of {', '.join(repr(s) for s in SLIDING_RULES)}")
-        if not isinstance(self.sliding, bool):
-            raise ParameterError(
-                f"option 'sliding' = {self.sliding!r} is not valid: sliding must be True "
-                f"or False")
+        for name in ("sliding", "error_estimate"):
+            val = getattr(self, name)
+            if not isinstance(val, bool):
+                raise ParameterError(f"option '{name}' = {val!r} is not valid: {name} must "
+                                     f"be True or False")
         for name in ("n", "record_every"):
             check_integer(self, name, "option")
         if 0 < self.n < 10:
             raise ParameterError(
                 f"option 'n' = {self.n:g} is out of range: n (number of mesh points) must "
                 f"be 0 (chosen by the rule) or an integer in [10, 5000]")
-        if not isinstance(self.error_estimate, bool):
-            raise ParameterError(
-                f"option 'error_estimate' = {self.error_estimate!r} is not valid: "
-                f"error_estimate must be True or False")
 
 
     @property

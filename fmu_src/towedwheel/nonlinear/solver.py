@@ -42,7 +42,6 @@ from .model import OUTPUT_NAMES, Mesh
 from .options import SolverOptions, check_inputs, check_solver_params
 
 Input = float | Callable[[float], float]
-
 K = None    # the reference scheme's numba kernels, imported on first use
 
 # the step rule's bounds (twcore.h): work per simulated second, safety on stability
@@ -550,17 +549,19 @@ class FastScheme(NonlinearSolver):
         # an ulp, and so would the grid)
         return self._core.speed(v, w)
 
-    def _follow_speed(self, v: float) -> bool:
+    def _refuse_costly_speed(self, v: float) -> None:
+        """A new speed whose rule step needs too much work is refused."""
         if self.options.dt == 0.0 and v != self.v_dt:
-            self._check_step(v)      # a speed whose step needs too much work: refused
+            self._check_step(v)
+
+    def _follow_speed(self, v: float) -> bool:
+        self._refuse_costly_speed(v)
         return self._core.follow_speed(v)
 
     def _grid_step(self, v: float, w: float, wdot: float, vdot: float) -> bool:
         """One grid step in the core (``tw_grid_step``: as the base class's, and the
         run's statistics and the error estimator's companion advance with it)."""
-        speed = self._speed(v, w)
-        if self.options.dt == 0.0 and speed != self.v_dt:
-            self._check_step(speed)      # a speed whose step needs too much work: refused
+        self._refuse_costly_speed(self._speed(v, w))
         return self._core.grid_step(v, w, vdot, wdot) == _L.OK
 
     def _run_batch(self, nsteps, every, rec, v, w, wdot, vdot):
