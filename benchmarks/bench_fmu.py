@@ -49,7 +49,7 @@ from towedwheel.nonlinear.options import SolverOptions  # noqa: E402
 from towedwheel.nonlinear.solver import make_solver  # noqa: E402
 from towedwheel.params import TowedWheelParams  # noqa: E402
 
-import towedwheel.build as builder  # noqa: E402
+import towedwheel.fmu_build as builder  # noqa: E402
 
 OUT3 = ["psi", "P_slip", "W_slip"]
 

@@ -47,7 +47,7 @@ def _host(cmd: list[str], env: dict) -> float:
 
 def main(argv=None) -> int:
     import fmpy
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dist", default=str(ROOT / "dist"))
     ap.add_argument("--t-end", type=float, default=20.0)

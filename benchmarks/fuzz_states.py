@@ -37,7 +37,7 @@ REPORT = ("runtime error", "AddressSanitizer", "LeakSanitizer", "UndefinedBehavi
 
 def build(workdir: Path) -> tuple[Path, Path]:
     """The sanitizer builds of the FMU binary and the harness in workdir."""
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     so, warnings = builder.compile_native(builder.NATIVE, workdir / "TowedWheelNative_san.so",
                                           "gcc", builder.NATIVE_SOURCES, tuple(SANITIZE))
     exe = workdir / "fuzz_states"

@@ -25,7 +25,7 @@ CAR3 = "TowingVehicleNative3"   # fmi3/TowingVehicleNative.fmu (FMI 3.0)
 
 
 class _Built:
-    """The project's FMUs, each built once per test session (``towedwheel.build``) and
+    """The project's FMUs, each built once per test session (``towedwheel.fmu_build``) and
     extracted once: ``built.fmu(model)`` is the .fmu file (model ``FMI3``: the FMI 3.0
     TowedWheelNative), ``built.dir(model)`` the
     folder it was extracted to (a pythonfmu FMU's package stays imported in the process,
@@ -37,8 +37,8 @@ class _Built:
 
     def fmu(self, model: str = "TowedWheelNative") -> Path:
         if model not in self._fmu:
-            import towedwheel.build as builder
-            from towedwheel.build import vehicle_native
+            import towedwheel.fmu_build as builder
+            from towedwheel.fmu_build import vehicle_native
             dest = self._tmp.mktemp(f"dist_{model}")
             self._fmu[model] = (builder.build_native(dest) if model == "TowedWheelNative"
                                 else builder.build_native_fmi3(dest) if model == FMI3

@@ -9,7 +9,7 @@
 - pyssp-standard 0.9.1 reads TowedWheelSystem.ssp: its default experiment (start and
   stop time), the two components and their FMUs, the six connections and each
   component's parameter set with the values of scenarios/vehicle/OspSystemStructure.xml.
-- The container FMU of the two native FMUs (towedwheel.build.container, the toolbox's
+- The container FMU of the two native FMUs (towedwheel.fmu_build.container, the toolbox's
   fmucontainer) runs in fmpy and gives run_master's trajectory on the archive bitwise:
   both are the Jacobi scheme with the car initialised first (measured: 0 difference
   over 5 s in psi, the hitch forces and the car's Y).
@@ -47,13 +47,13 @@ def _check(fmu):
 @pytest.fixture(scope="module")
 def container(built, tmp_path_factory):
     require(shutil.which("fmucontainer"), "fmucontainer (pip install fmu-manipulation-toolbox)")
-    from towedwheel.build.container import build_container
+    from towedwheel.fmu_build.container import build_container
     return build_container(tmp_path_factory.mktemp("container"), built.fmu(), built.fmu(CAR))
 
 
 @pytest.fixture(scope="module")
 def archive(built, tmp_path_factory):
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     return builder.build_ssp(tmp_path_factory.mktemp("ssp_checkers"), built.fmu(),
                              built.fmu(CAR))
 

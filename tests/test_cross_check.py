@@ -1,4 +1,4 @@
-"""Issue 27, item 3: the FMUs in the FMI cross-check layout (towedwheel.build.cross_check).
+"""Issue 27, item 3: the FMUs in the FMI cross-check layout (towedwheel.fmu_build.cross_check).
 
 - fmpy's validator of a vendor repository (fmpy.cross_check.validate_vendor_repo.
   validate_repo) finds no problem in the layout; it checks FMI 1.0 and 2.0 entries only,
@@ -36,7 +36,7 @@ pytestmark = pytest.mark.fmu
 
 @pytest.fixture(scope="module")
 def layout(built, tmp_path_factory):
-    from towedwheel.build.cross_check import write_cross_check
+    from towedwheel.fmu_build.cross_check import write_cross_check
     fmus = {("TowedWheelNative", "2.0"): built.fmu(), ("TowedWheelNative", "3.0"): built.fmu(FMI3),
             ("TowingVehicleNative", "2.0"): built.fmu(CAR),
             ("TowingVehicleNative", "3.0"): built.fmu(CAR3),
@@ -103,7 +103,7 @@ def test_fmpy_from_the_input_files_matches_the_references(layout, built):
 
 
 def test_win64_entries_under_wine_through_the_c_host(layout, tmp_path_factory):
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     from fmpy.model_description import read_model_description
     require(shutil.which(builder.MINGW64), "the mingw-w64 cross compiler x86_64-w64-mingw32-gcc")
     require(shutil.which("wine"), "Wine (wine64)")

@@ -99,7 +99,7 @@ def test_fmpy_time_varying_inputs(unzipped, h):
 
 
 def test_readme_variable_table_is_current(fmu_path):
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     text = (ROOT / "docs" / "fmu.md").read_text()
     block = text[text.find(builder.README_START) + len(builder.README_START):
                  text.find(builder.README_END)].strip()

@@ -72,7 +72,7 @@ RUNS = {
 
 
 def _build(model: str, dest: Path) -> Path:
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     fmu = builder.build_native(dest) if model == "TowedWheelNative" else \
         builder.build(dest, model)
     # one extraction per FMU, kept: a pythonfmu FMU's package stays imported in this

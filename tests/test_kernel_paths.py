@@ -24,7 +24,7 @@ from pathlib import Path
 import pytest
 
 from _tools import require
-from towedwheel.build import native as builder
+from towedwheel.fmu_build import native as builder
 from towedwheel.params import load_params
 
 ROOT = Path(__file__).resolve().parents[1]

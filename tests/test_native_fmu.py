@@ -27,7 +27,7 @@ from towedwheel.params import TowedWheelParams  # noqa: E402
 
 pytestmark = pytest.mark.fmu
 ROOT = Path(__file__).resolve().parents[1]
-import towedwheel.build as builder  # noqa: E402
+import towedwheel.fmu_build as builder  # noqa: E402
 
 M = TowedWheelParams()
 T_END = 20.0

@@ -197,7 +197,7 @@ def test_true_sweeps_show_the_hysteresis_of_the_branch(tmp_path):
     from towedwheel.scenarios.bifurcation import compare, fold_by_bisection, true_sweeps
     from towedwheel.sweep import SweepOptions
 
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     fmu = builder.build_native(tmp_path)
     base = RIG.replace(l=0.3)
     vs = [0.34, 0.40, 0.46, 0.52]

@@ -123,7 +123,7 @@ def test_towing_vehicle_fmu_equals_the_model(tmp_path):
     import fmpy
     from fmpy.validation import validate_fmu
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     fmu = builder.build(tmp_path, "TowingVehicle")
     assert validate_fmu(str(fmu)) == []
     start = {"manoeuvre": 1.0, "U0": 0.6, "delta0": 0.5, "turn_start": 0.3,

@@ -64,7 +64,7 @@ def engine_python(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def archive(built, tmp_path_factory):
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     return builder.build_ssp(tmp_path_factory.mktemp("ssp_native"), built.fmu(),
                              built.fmu(CAR))
 

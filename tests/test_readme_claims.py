@@ -74,7 +74,7 @@ def test_fmpy_snippet_prints_what_the_readme_says(tmp_path):
     assert m, "README: the fmpy snippet is missing"
     code = m.group(1)
     printed = re.search(r"# prints: (.*)", code).group(1).strip()
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     fmu = builder.build(tmp_path / "build")
     (tmp_path / "dist").mkdir()
     shutil.copy(fmu, tmp_path / "dist" / "TowedWheel.fmu")

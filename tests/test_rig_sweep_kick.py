@@ -35,7 +35,7 @@ class _Recorder:
 
 
 def test_the_kick_carries_its_acceleration(tmp_path, monkeypatch):
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     import fmpy.fmi2
     from fmpy.model_description import read_model_description
 

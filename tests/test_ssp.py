@@ -19,7 +19,7 @@ REC = {"car": ["Y", "v_hitch_y"], "trailer": ["psi", "F_hitch_y"]}
 
 @pytest.fixture(scope="module")
 def archive(built, tmp_path_factory):
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     # the archive build-fmu --ssp writes: the two native FMUs (no Python inside)
     native, car = built.fmu("TowedWheelNative"), built.fmu("TowingVehicleNative")
     return builder.build_ssp(tmp_path_factory.mktemp("ssp"), native, car), native, car

@@ -91,7 +91,7 @@ def test_native_header_names_version_layout_fingerprint_checksum(built):
     """The binary header (tw_fmu.h): magic, format 6, the core's TW_STATE_LAYOUT, the
     size, the fingerprint and a checksum that covers every byte."""
     import re
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     fmu, vr = slave(built.dir("TowedWheelNative"), start={"psidot0": -2.0})
     st = fmu.getFMUstate()
     b = bytes(fmu.serializeFMUstate(st))

@@ -27,7 +27,7 @@ from _fmi import close, slave, slave3  # noqa: E402
 from conftest import CAR, CAR3  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 
-from towedwheel.build import vehicle_native  # noqa: E402
+from towedwheel.fmu_build import vehicle_native  # noqa: E402
 from towedwheel.master import run_master  # noqa: E402
 from towedwheel.params import load_params  # noqa: E402
 from towedwheel.vehicle.params import PlanarCarParams  # noqa: E402
@@ -190,7 +190,7 @@ def test_saved_state_continues_bitwise_and_foreign_state_is_refused(built):
 def test_vars_header_is_current_and_sources_compile_clean(tmp_path):
     assert vehicle_native.VEHICLE_VARS_HEADER.read_text() == \
         vehicle_native.vehicle_vars_header()
-    from towedwheel.build import native
+    from towedwheel.fmu_build import native
     for sources in (vehicle_native.VEHICLE_SOURCES, vehicle_native.VEHICLE3_SOURCES):
         r = subprocess.run(["gcc", "-std=c99", "-pedantic", "-Wall", "-Wextra",
                             "-fsyntax-only", f"-I{native.fmi_include_dir()}",

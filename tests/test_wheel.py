@@ -110,3 +110,19 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
     _run(tw + ["params", "export", "table2_rig", "--format", "json",
                "--out", str(work / "rig.json")], work, env)
     assert json.loads((work / "rig.json").read_text())["v_hitch_x"] == 0.145
+
+
+def test_one_version():
+    """Issue 26: the version is written once (towedwheel.__version__); pyproject reads it
+    and the citation file repeats it (checked here, because CFF cannot include)."""
+    import importlib.metadata
+    import re
+    import tomllib
+
+    import towedwheel
+    root = Path(__file__).resolve().parents[1]
+    project = tomllib.loads((root / "pyproject.toml").read_text())["project"]
+    assert "version" not in project and "version" in project["dynamic"]
+    assert importlib.metadata.version("towedwheel") == towedwheel.__version__
+    cff = re.search(r"^version:\s*(\S+)", (root / "CITATION.cff").read_text(), re.M)
+    assert cff and cff.group(1) == towedwheel.__version__

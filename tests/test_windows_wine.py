@@ -34,7 +34,7 @@ TOL = {"psi": 1e-12, "W_slip": 1e-10, "P_slip": 1e-8}
 
 
 def _compile_host(cc, out, flags=(), libs=()):
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     r = subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", *flags,
                         f"-I{builder.fmi_include_dir()}", f"-I{builder.NATIVE}",
                         str(builder.NATIVE / "host.c"), "-o", str(out), *libs],
@@ -46,7 +46,7 @@ def _compile_host(cc, out, flags=(), libs=()):
 @pytest.fixture(scope="module")
 def wine(tmp_path_factory):
     """(run(exe, args) -> CompletedProcess, path converter) under a fresh Wine prefix."""
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     require(shutil.which(builder.MINGW64), "the mingw-w64 cross compiler x86_64-w64-mingw32-gcc")
     require(shutil.which("wine"), "Wine (wine64)")
     prefix = tmp_path_factory.mktemp("wineprefix")
@@ -62,7 +62,7 @@ def wine(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def hosts(tmp_path_factory):
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     d = tmp_path_factory.mktemp("hosts")
     linux = _compile_host("gcc", d / "host", libs=("-ldl",))
     win = None
@@ -122,7 +122,7 @@ def test_win64_dll_rejects_a_bad_input_under_wine(built, wine, hosts, tmp_path):
 
 @pytest.mark.parametrize("model", ["TowedWheelNative", FMI3])
 def test_win64_dlls_export_fmi_and_need_only_system_dlls(built, model, tmp_path):
-    import towedwheel.build as builder
+    import towedwheel.fmu_build as builder
     require(shutil.which(builder.MINGW64), "the mingw-w64 cross compiler")
     fmi, folder = ("fmi2", "win64") if model == "TowedWheelNative" else ("fmi3", "x86_64-windows")
     with zipfile.ZipFile(built.fmu(model)) as z:

@@ -15,7 +15,7 @@
  * [t_k, t_k + h); a_hitch_x stays 0);
  * "-": the defaults.  "quiet": no CSV, only the timing (the outputs are still read).
  *
- * Any native FMU of the project (the FMI cross-check runs, towedwheel.build.cross_check):
+ * Any native FMU of the project (the FMI cross-check runs, towedwheel.fmu_build.cross_check):
  *     ./host --run <unzipped FMU dir> <model identifier> <guid> <t_end> <h> <in.csv>
  *            <input vrs> <output vrs>
  * with the parameters at their defaults; in.csv: a header line, then "t,u_1,..,u_m" at

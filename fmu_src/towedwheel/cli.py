@@ -16,14 +16,14 @@ import re
 import sys
 
 from . import __version__
-from .build import BuildError
+from .fmu_build import BuildError
 from .importer import FmuError
 from .params import ParameterError
 from .resources import MissingExtra
 
 # Modules that contribute sub-commands (each has ``register(subparsers)``).
 COMMAND_MODULES = [
-    "towedwheel.build",
+    "towedwheel.fmu_build",
     "towedwheel.linear.cli",
     "towedwheel.scenarios.cli",
     "towedwheel.scenarios.continuation_cli",

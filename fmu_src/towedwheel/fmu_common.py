@@ -156,7 +156,7 @@ _MODES_BEFORE_INIT = ("instantiated", "initialization")
 
 def modules(pkg: str, *names: str) -> list:
     """The modules ``pkg.name`` of the package a slave bundles (its name is unique to the
-    build: ``towedwheel.build``)."""
+    build: ``towedwheel.fmu_build``)."""
     import importlib
     return [importlib.import_module(f"{pkg}.{n}") for n in names]
 

@@ -1,7 +1,7 @@
 """Running the towed-wheel FMU (TowedWheelNative.fmu or TowedWheel.fmu) through fmpy: the
 scenarios' only way to simulate.
 
-``ensure_fmu()`` (``towedwheel.build``) gives a built FMU, building it when it is missing
+``ensure_fmu()`` (``towedwheel.fmu_build``) gives a built FMU, building it when it is missing
 or older than the sources; ``unzipped()`` (``towedwheel.importer``) extracts it once per
 process; ``run_fmu()`` runs one simulation and returns time series as numpy arrays.
 """
@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 
-from ..build import DEFAULT_MODEL, ensure_fmu
+from ..fmu_build import DEFAULT_MODEL, ensure_fmu
 from ..importer import FmuError, FmuLog, restore_fmpy_logger, unzipped
 from ..params import TowedWheelParams
 

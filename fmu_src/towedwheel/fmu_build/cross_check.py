@@ -160,7 +160,7 @@ towedwheel {version}: {m.what}.
 - The reference does not come from the FMU: it is {ref}, stepped with the same inputs.
 
 Built with `towedwheel build-fmu --cross-check DIR` (source: the towedwheel repository,
-`fmu_src/towedwheel/build/cross_check.py`).
+`fmu_src/towedwheel/fmu_build/cross_check.py`).
 """
 
 

@@ -1,6 +1,6 @@
 """The pythonfmu FMUs: TowedWheel.fmu, TowingCar.fmu, TowingVehicle.fmu, TyreModels.fmu
 (a thin slave in ``fmu_src/`` over a renamed copy of the package, pythonfmu's wrapper,
-the FMI status adapter in front of it; ``towedwheel.build`` describes the steps)."""
+the FMI status adapter in front of it; ``towedwheel.fmu_build`` describes the steps)."""
 
 from __future__ import annotations
 

@@ -4,7 +4,7 @@ TowedWheelNative (``fmi2Functions.c``, ``fmi3Functions.c`` over ``tw_fmu.c``; th
 file ``tv_model.c``), with the variable table ``native/tv_vars.h`` generated from
 ``towedwheel.vehicle.fmu_variables.VEHICLE_VARIABLES`` (the pythonfmu TowingVehicle.fmu's
 variables, in its order).  No Python inside: the SSP archive of the coupled system runs
-in any FMI importer with it (``towedwheel.build.build_ssp``)."""
+in any FMI importer with it (``towedwheel.fmu_build.build_ssp``)."""
 
 from __future__ import annotations
 
