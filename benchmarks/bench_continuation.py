@@ -22,9 +22,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 import numpy as np  # noqa: E402
 from towedwheel.nonlinear.options import SolverOptions  # noqa: E402
-from towedwheel.nonlinear.periodic import _Problem, continue_branch, find_orbit  # noqa: E402
+from towedwheel.nonlinear.periodic import ShootingProblem, continue_branch, find_orbit  # noqa: E402
 from towedwheel.params import load_params  # noqa: E402
-from towedwheel.scenarios.bifurcation import compute_branch, fold_by_bisection  # noqa: E402
+from towedwheel.nonlinear.fold import fold_by_bisection  # noqa: E402
+from towedwheel.scenarios.bifurcation import compute_branch  # noqa: E402
 
 
 def best(f, k=3):
@@ -45,7 +46,7 @@ def main():
     opts = SolverOptions(n=args.n)
     p = rig.replace(v=0.40)
     t_orbit, o = best(lambda: find_orbit(p, opts, psidot0=-0.5, t_settle=60.0), 1)
-    prob = _Problem(p, opts)
+    prob = ShootingProblem(p, opts)
     z = np.concatenate([[o.psi0], o.q0, [o.period_s]])
     sh = prob.shooter(0.40)
     t_per, _ = best(lambda: sh.period(o.psi0, 0.0, o.q0, o.period_s, o.m, 0.40), 20)

@@ -28,7 +28,7 @@ import time
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.simulate import simulate
 from towedwheel.params import ParameterError
-from towedwheel.scenarios.envelope import POINTS, _params
+from towedwheel.scenarios.envelope import POINTS, envelope_params
 
 TARGET = {"point_M": 1000.0, "rig_0.6": 500.0, "caravan": 300.0, "nose_gear": 300.0,
           "wheelchair_castor": 100.0}
@@ -50,12 +50,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="also write the table (Markdown) here")
     a = ap.parse_args(argv)
     # warm-up: the library's first call loads the core
-    simulate(_params("point_M"), SolverOptions(n=20), t_end=0.01)
+    simulate(envelope_params("point_M"), SolverOptions(n=20), t_end=0.01)
     rows = ["| set | v [m/s] | n | dt [s] | x real time | without the estimate | "
             "estimate's cost | former defaults (n = 150) | vs former | target | met |",
             "|" + "---|" * 11]
     for name, pt in POINTS.items():
-        p = _params(name)
+        p = envelope_params(name)
         o = SolverOptions()
         wall, s = best_wall(p, o, pt, a.repeat)
         wall0, _ = best_wall(p, o.replace(error_estimate=False), pt, a.repeat)

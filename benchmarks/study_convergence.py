@@ -84,8 +84,8 @@ def run_case(name: str, r: int = 1) -> dict:
 
 def limit(q1: float, q2: float, q3: float) -> float:
     """Richardson limit of three levels refined by 2 (towedwheel.nonlinear.verdict)."""
-    from towedwheel.nonlinear.verdict import _limit
-    return _limit(q1, q2, q3)
+    from towedwheel.nonlinear.verdict import richardson_limit
+    return richardson_limit(q1, q2, q3)
 
 
 def main() -> None:

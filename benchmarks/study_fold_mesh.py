@@ -31,7 +31,7 @@ import numpy as np
 from towedwheel.nonlinear.fold import (branch_to_end, extrapolate_in_mesh, fold_in_mesh,
                                        locate_fold, remesh)
 from towedwheel.nonlinear.options import SolverOptions
-from towedwheel.nonlinear.periodic import _Problem, continue_branch, find_orbit
+from towedwheel.nonlinear.periodic import ShootingProblem, continue_branch, find_orbit
 from towedwheel.params import load_params
 from towedwheel.scenarios.bifurcation import hopf_with_sliding
 from towedwheel.scenarios.micro_shimmy_region import parse_meshes
@@ -51,7 +51,7 @@ def fold_at(base, n):
                           options=opts)
     ps = [c.p for c in pts]
     i = int(np.argmin(ps))
-    prob = _Problem(base.replace(v=pts[i].p), opts, "v")
+    prob = ShootingProblem(base.replace(v=pts[i].p), opts, "v")
     f = locate_fold(prob, [(_z(c), c.p) for c in pts[max(i - 1, 0):i + 2]])
     return f, pts
 
@@ -62,7 +62,7 @@ def end_at(base, fold, n):
     opts = SolverOptions(n=n)
     z0 = remesh(np.array(fold["orbit"]["z"]), fold["n"], n)
     p0 = fold["orbit"]["v"]
-    prob = _Problem(base.replace(v=p0), opts, "v")
+    prob = ShootingProblem(base.replace(v=p0), opts, "v")
     from towedwheel.nonlinear.fold import AmplitudeSolver
     sol = AmplitudeSolver(prob, prob.shooter(p0).steps_for(z0[n + 1], p0))
     z, p, _, _ = sol.solve(z0, p0, z0[0] * 0.85)          # onto the unstable side

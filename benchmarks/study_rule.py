@@ -27,7 +27,7 @@ import numpy as np
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.simulate import simulate
 from towedwheel.params import natural_frequency, to_dimensionless
-from towedwheel.scenarios.envelope import POINTS, _params
+from towedwheel.scenarios.envelope import POINTS, envelope_params
 
 QUANTITIES = ("amplitude", "slip_power", "psi_max", "W_slip")
 
@@ -52,7 +52,7 @@ def richardson(q1: float, q2: float, q3: float) -> tuple[float, float]:
 
 
 def study(name: str, levels: int) -> dict:
-    pt, p = POINTS[name], _params(name)
+    pt, p = POINTS[name], envelope_params(name)
     d = to_dimensionless(p)
     wn = natural_frequency(p)
     V = d.V

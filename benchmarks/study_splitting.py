@@ -32,8 +32,8 @@ import numpy as np
 from towedwheel._native import binding
 from towedwheel.nonlinear import make_solver
 from towedwheel.nonlinear.options import SolverOptions
-from towedwheel.nonlinear.solver import OUTPUT_NAMES
-from towedwheel.scenarios.envelope import POINTS, _params
+from towedwheel.nonlinear.model import OUTPUT_NAMES
+from towedwheel.scenarios.envelope import POINTS, envelope_params
 
 binding.lib.tw_set_splitting.argtypes = [ctypes.c_void_p, ctypes.c_int]
 binding.lib.tw_set_splitting.restype = ctypes.c_int
@@ -43,11 +43,11 @@ ISL = OUTPUT_NAMES.index("P_slip")
 
 
 def run(name: str, dt: float, strang: bool, n: int = 150):
-    pt, p = POINTS[name], _params(name)
+    pt, p = POINTS[name], envelope_params(name)
     best = 1e30
     for _ in range(REPS):
         f = make_solver(p, SolverOptions(n=n, dt=dt), psi0=pt.psi0, psidot0=pt.psidot0)
-        assert binding.lib.tw_set_splitting(f._core._h, 1 if strang else 0) == 0
+        assert binding.lib.tw_set_splitting(f.core._h, 1 if strang else 0) == 0
         k = int(round(pt.t_end / f.dt))
         t = time.perf_counter()
         rec = f.run(k, every=1)
@@ -59,7 +59,7 @@ def run(name: str, dt: float, strang: bool, n: int = 150):
 
 
 def study(name: str, levels: int):
-    p = _params(name)
+    p = envelope_params(name)
     dt0 = make_solver(p, SolverOptions(n=150)).dt
     rs = [2 ** i for i in range(levels)]
     run(name, dt0, False)   # warm-up (the first run of a set pays one-time costs)

@@ -15,7 +15,7 @@ from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.simulate import simulate
 from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set
 from towedwheel.params import natural_frequency
-from towedwheel.scenarios.envelope import POINTS, _params
+from towedwheel.scenarios.envelope import POINTS, envelope_params
 
 
 # -- the rule, implemented again from its documented formula ------------------------------
@@ -38,7 +38,7 @@ def rule_n(p, speed, acc=0.02):
 def test_rule_choice_at_each_envelope_set(name):
     """The library's n and dt at every envelope set are the documented rule's (a wrong
     coefficient in twcore.c moves one of them); exact for n."""
-    p = _params(name)
+    p = envelope_params(name)
     r = simulate(p, SolverOptions(), t_end=0.01, keep_solver=True)
     assert r.solver.n == rule_n(p, p.v)
     assert r.summary["n"] == r.solver.n and r.summary["n_chosen"] is True
@@ -51,7 +51,7 @@ def test_rule_choice_at_each_envelope_set(name):
 def test_rule_follows_accuracy_and_speed():
     """n grows as 1/accuracy and at V below 2 (the clamp), the step shrinks with the
     accuracy; v_min chooses the mesh for the slowest speed."""
-    p = _params("caravan")                         # V = 12
+    p = envelope_params("caravan")                         # V = 12
     assert rule_n(p, p.v) == 49
     r = simulate(p, SolverOptions(accuracy=0.01), t_end=0.01, keep_solver=True)
     assert r.solver.n == rule_n(p, p.v, 0.01) == 97
@@ -66,7 +66,7 @@ def test_rule_follows_accuracy_and_speed():
 # -- the estimate -----------------------------------------------------------------------
 
 def _run(name, **opts):
-    pt, p = POINTS[name], _params(name)
+    pt, p = POINTS[name], envelope_params(name)
     return simulate(p, SolverOptions(**opts), t_end=pt.t_end,
                     initial={"psi0": pt.psi0, "psidot0": pt.psidot0}, keep_solver=True)
 
@@ -86,7 +86,7 @@ def test_estimate_tracks_the_true_error_at_point_m():
     """At M on a coarse setting (n = 49, 100 steps per period: errors of several %) the
     estimate is within a factor 2 of the error against the converged reference of each
     quantity (first order: the estimate is the error itself to leading order)."""
-    pt, p = POINTS["point_M"], _params("point_M")
+    pt, p = POINTS["point_M"], envelope_params("point_M")
     T = 2 * math.pi / natural_frequency(p)
     opts = SolverOptions(n=49, dt=T / 100)
     row = check_set(p, {"psi0": pt.psi0, "psidot0": pt.psidot0}, pt.t_end, options=opts)
@@ -96,7 +96,7 @@ def test_estimate_tracks_the_true_error_at_point_m():
 
 def test_forced_coarse_run_warns():
     """n = 25 and a step of T_n/50 at M: several % off; the estimate says so."""
-    p = _params("point_M")
+    p = envelope_params("point_M")
     T = 2 * math.pi / natural_frequency(p)
     r = _run("point_M", n=25, dt=T / 50)
     assert r.summary["error_estimate"]["max"] > 0.05
@@ -106,7 +106,7 @@ def test_forced_coarse_run_warns():
 def test_a_caster_turning_over_warns():
     """F_z = 1e-3 N at M (inside the declared ranges): no friction to speak of, the caster
     turns over; the run is not converged and the estimate says so."""
-    p = _params("point_M").replace(F_z=1e-3)
+    p = envelope_params("point_M").replace(F_z=1e-3)
     r = simulate(p, SolverOptions(), t_end=10.0, initial={"psidot0": -2.0}, keep_solver=True)
     assert r.summary["accuracy_warning"] is True
     assert r.summary["error_estimate"]["max"] > 0.02
@@ -216,7 +216,7 @@ def test_estimate_is_the_documented_formula(name):
     from towedwheel._native import layout as L
     r = _run(name)
     s = r.solver
-    st = s._core.st
+    st = s.core.st
     n = s.n
     nc = L.comp_n(n)
     k0 = L.base_size(n) + L.NCTRL
@@ -231,7 +231,7 @@ def test_estimate_is_the_documented_formula(name):
     assert f[2] == pytest.approx(np.sum(dts * q["psi"][1:] ** 2), rel=1e-9)
     assert f[4] == pytest.approx(np.sum(dts * q["F_y"][1:] ** 2), rel=1e-9)
     rr = (n - 1) / (nc - 1)
-    p = _params(name)
+    p = envelope_params(name)
 
     def rel(a, b, floor):
         return abs(a - b) / max(abs(b), floor)
@@ -252,7 +252,7 @@ def test_estimate_warning_is_given_once():
     40 s, not one per doStep."""
     from towedwheel.cosim import CoSimDriver
     from towedwheel.nonlinear.solver import make_solver
-    p = _params("point_M")
+    p = envelope_params("point_M")
     T = 2 * math.pi / natural_frequency(p)
     d = CoSimDriver(make_solver(p, SolverOptions(n=25, dt=T / 50, energy_tolerance=0.0),
                                 psidot0=-2.0))
@@ -267,7 +267,7 @@ def test_speed_ramp_from_standstill_to_30_m_s():
     1500 steps per period), no speed-range warning, the estimate reported and finite."""
     from towedwheel.cosim import CoSimDriver
     from towedwheel.nonlinear.solver import make_solver
-    p = _params("point_M")
+    p = envelope_params("point_M")
     s = make_solver(p, SolverOptions(), v=0.0, psidot0=-0.5)
     assert s.n == rule_n(p, 0.0) == 97
     T = 2 * math.pi / natural_frequency(p)

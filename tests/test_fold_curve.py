@@ -18,7 +18,7 @@ import pytest
 from towedwheel.nonlinear.fold import (AmplitudeSolver, MeshConvergenceError, branch_to_end,
                                        extrapolate_in_mesh, fold_fit)
 from towedwheel.nonlinear.options import periodic_options
-from towedwheel.nonlinear.periodic import _Problem, find_orbit
+from towedwheel.nonlinear.periodic import ShootingProblem, find_orbit
 from towedwheel.params import ParameterError, load_params
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -83,7 +83,7 @@ def test_unstable_branch_ends_at_the_hopf_point_with_sliding():
     from towedwheel.scenarios.bifurcation import hopf_with_sliding
     opts = periodic_options(100)
     o = find_orbit(RIG.replace(v=0.38), opts, psidot0=-0.5, t_settle=60.0)
-    prob = _Problem(o.params, opts, "v")
+    prob = ShootingProblem(o.params, opts, "v")
     z0 = np.concatenate([[o.psi0], o.q0, [o.period_s]])
     sol = AmplitudeSolver(prob, o.m)
     z, v, res, _ = sol.solve(z0, o.v, 0.8 * o.psi0)

@@ -25,7 +25,8 @@ LAYER_NAMES = ("ground", "models", "co-simulation and FMUs", "scenarios and stud
                "command line")
 LAYERS = {
     # ground: parameters, their files and validation; resources; executors
-    "towedwheel": 0, "towedwheel.params": 0, "towedwheel.fields": 0, "towedwheel.resources": 0,
+    "towedwheel": 0, "towedwheel.params": 0, "towedwheel.fields": 0, "towedwheel.errors": 0,
+    "towedwheel.resources": 0,
     "towedwheel._numba_cache": 0, "towedwheel.parallel": 0, "towedwheel.sweep": 0,
     "towedwheel.ssv": 0,
     # models: linear analysis, nonlinear core, tyre models, vehicles, charts
@@ -222,3 +223,32 @@ if __name__ == "__main__":
     sizes = sorted(((len(f.read_text().splitlines()), m) for m, f in files.items()),
                    reverse=True)[:5]
     print("largest:", ", ".join(f"{m} {k}" for k, m in sizes))
+
+
+def test_no_private_name_crosses_a_module_boundary():
+    """Issue 26: what one module takes from another is public.  ``from X import _name``
+    inside the package is refused; a private *module* (``_native``, ``_kernels``,
+    ``_numba_cache``, ``_dimless``) is the package's own plumbing and may be imported."""
+    offenders = []
+    for name, path in modules().items():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                for a in node.names:
+                    if a.name.startswith("_") and not a.name.startswith("__"):
+                        full = f"{node.module or ''}.{a.name}".lstrip(".")
+                        if not _is_private_module(node, a.name, path):
+                            offenders.append(f"{name}: from {node.module} import {a.name}"
+                                             f" ({full})")
+    assert not offenders, "\n".join(offenders)
+
+
+def _is_private_module(node: ast.ImportFrom, alias: str, path: Path) -> bool:
+    """``from . import _kernels`` names a module file, not a private name."""
+    base = path.parent
+    for _ in range(max(node.level - 1, 0)):
+        base = base.parent
+    if node.module and node.level:
+        base = base.joinpath(*node.module.split("."))
+    elif node.module:
+        base = ROOT / "fmu_src" / Path(*node.module.split("."))
+    return (base / f"{alias}.py").exists() or (base / alias / "__init__.py").exists()

@@ -103,7 +103,7 @@ def coarse_branch():
 
 
 def test_fold_bracketed_on_a_coarse_mesh(coarse_branch):
-    from towedwheel.scenarios.bifurcation import fold_from_branch
+    from towedwheel.nonlinear.fold import fold_from_branch
     start, pts = coarse_branch
     assert start.stable
     v = np.array([c.p for c in pts])
@@ -194,7 +194,8 @@ def test_true_sweeps_show_the_hysteresis_of_the_branch(tmp_path):
     coexistence range lies between the fold (bisection of simulations, n = 100) and
     the island's lower edge from (14)."""
     sys.path.insert(0, str(ROOT))
-    from towedwheel.scenarios.bifurcation import compare, fold_by_bisection, true_sweeps
+    from towedwheel.nonlinear.fold import fold_by_bisection
+    from towedwheel.scenarios.bifurcation import compare, true_sweeps
     from towedwheel.sweep import SweepOptions
 
     import towedwheel.fmu_build as builder
@@ -247,8 +248,8 @@ def test_tiny_disturbance_with_sliding_tends_to_eq14_as_n_grows():
 def test_hopf_points_with_sliding_approach_eq14_with_n():
     """The lower Hopf point of the model with sliding (tiny-disturbance rate 0): below
     (14)'s 0.4368 m/s, closer at n = 200 than at n = 100 (measured 0.4334, 0.4355)."""
-    from towedwheel.scenarios.bifurcation import _linear_hopf, hopf_with_sliding
-    lin = _linear_hopf(RIG, "v", 0.40, 0.48)
+    from towedwheel.scenarios.bifurcation import linear_hopf_points, hopf_with_sliding
+    lin = linear_hopf_points(RIG, "v", 0.40, 0.48)
     h = {n: hopf_with_sliding(RIG, "v", 0.40, 0.48, n, n_grid=3) for n in (100, 200)}
     assert len(lin) == 1 and len(h[100]) == 1 and len(h[200]) == 1
     # 2e-4 m/s: Brent's tolerance; the shift at n = 100 is 3.4e-3 m/s

@@ -23,7 +23,7 @@ import pytest
 from towedwheel._native import binding
 from towedwheel.nonlinear import make_solver
 from towedwheel.nonlinear.options import SolverOptions
-from towedwheel.nonlinear.solver import OUTPUT_NAMES
+from towedwheel.nonlinear.model import OUTPUT_NAMES
 from towedwheel.params import load_params
 from towedwheel.resources import params_dir
 
@@ -40,7 +40,7 @@ M = load_params(params_dir() / "table1_point_M.toml")
 
 def _solver(split, dt=0.0, n=50):
     f = make_solver(M, SolverOptions(n=n, dt=dt), psi0=0.0, psidot0=-2.0)
-    assert lib.tw_set_splitting(f._core._h, split) == 0
+    assert lib.tw_set_splitting(f.core._h, split) == 0
     return f
 
 
@@ -55,10 +55,10 @@ def _orbit(split, dt, n=50, t_end=12.0, window=4.0):
 
 def test_switch_refuses_invalid_values_and_defaults_to_lie():
     f = make_solver(M, SolverOptions(n=50))
-    assert lib.tw_splitting(f._core._h) == 0
-    assert lib.tw_set_splitting(f._core._h, 2) != 0
-    assert b"splitting = 2 is not valid" in lib.tw_message(f._core._h)
-    assert lib.tw_splitting(f._core._h) == 0
+    assert lib.tw_splitting(f.core._h) == 0
+    assert lib.tw_set_splitting(f.core._h, 2) != 0
+    assert b"splitting = 2 is not valid" in lib.tw_message(f.core._h)
+    assert lib.tw_splitting(f.core._h) == 0
 
 
 @pytest.mark.parametrize("refine", [4, 8])

@@ -18,6 +18,7 @@ import sys
 from . import __version__
 from .fmu_build import BuildError
 from .importer import FmuError
+from .errors import SolverFailure
 from .params import ParameterError
 from .resources import MissingExtra
 
@@ -90,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     except MissingExtra as exc:             # an optional dependency not installed
         print(f"towedwheel: error: {exc}", file=sys.stderr)
         rc = 1
-    except FloatingPointError as exc:       # a run that became non-finite: said, no trace
+    except SolverFailure as exc:            # a run that became non-finite: said, no trace
         print(f"towedwheel: solver error: {exc}", file=sys.stderr)
         rc = 1
     return rc

@@ -11,8 +11,9 @@ from __future__ import annotations
 import argparse
 
 from . import resources
-from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, describe_fields,
-                     load_params, to_dimensionless)
+from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, load_params,
+                     to_dimensionless)
+from .fields import describe_fields
 
 __all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "PARAMS_HELP",
            "add_params_args", "add_dimensionless_args", "params_from_args", "point_from_args",

@@ -44,9 +44,9 @@ import numpy as np
 
 from .nonlinear.model import OUTPUT_NAMES
 from .nonlinear.options import check_inputs
-from .params import ParameterError
+from .errors import ParameterError, SolverFailure
 
-__all__ = ["CoSimDriver", "ENERGY_NAMES", "PROFILE_NAMES", "PROFILE_XI", "ALL_NAMES",
+__all__ = ["CoSimDriver", "NativeDriver", "PythonDriver", "ENERGY_NAMES", "PROFILE_NAMES", "PROFILE_XI", "ALL_NAMES",
            "hermite_outputs", "native_zoh_run"]
 
 ENERGY_NAMES = ("W_tow", "W_visc", "W_slip", "W_edge", "W_string", "E")
@@ -101,76 +101,48 @@ def hermite_outputs(s0: np.ndarray, s1: np.ndarray, t: float) -> np.ndarray:
 
 
 class CoSimDriver:
-    """doStep semantics over a fixed-grid solver (see the module docstring)."""
+    """doStep semantics over a fixed-grid solver (see the module docstring).
 
-    def __init__(self, solver, t0: float | None = None, differentiate_velocity: bool = False):
-        self.solver = solver
-        t_comm = float(solver.t if t0 is None else t0)
-        self._core = getattr(solver, "_core", None)
-        self.differentiate_velocity = bool(differentiate_velocity)
-        if self._core is not None:
-            # the compiled driver: its state lives in the core's state array
-            self._core.driver_reset(t_comm)
-            self._core.driver_differentiate(self.differentiate_velocity)
-            self.s_prev, self.s_curr, self.y = (self._core.s_prev, self._core.s_curr,
-                                                self._core.yout)
-            self._B = _binding()
-        else:
-            self._t_comm = t_comm
-            # differentiation: [mode (as TW_ST_DIFF), v, w, t of the last sample, ax, ay]
-            self._diff = [1.0 if self.differentiate_velocity else 0.0, 0.0, 0.0, 0.0, 0.0,
-                          0.0]
-            self._hdir = hitch_direction(solver.v_fun(t_comm), solver.w_fun(t_comm), 0.0)
-            self.s_prev = _snapshot(solver)
-            self.s_curr = self.s_prev.copy()
-            self.y = self.s_curr[1:].copy()
-            self.y[_IPSIREL] = wrap_pi(self.y[0] - self._hdir)
-            self._warned_py = False
+    The base of the two back-ends, as the solver's schemes are classes on one base:
+    ``CoSimDriver(solver, ...)`` makes a ``NativeDriver`` for a solver on the compiled
+    core (the ``fast`` scheme: the whole doStep in ``tw_driver_do_step``) and a
+    ``PythonDriver`` for the Python-stepped ``reference`` scheme.  The base owns the
+    public interface (``do_step``, the outputs, the state); each back-end implements
+    ``_do_step`` and keeps the communication time, the hitch direction, the monitor's
+    flag and the differentiation's sample where its stepping code needs them.
+
+    Failures (docs/architecture.md): ``do_step`` raises ParameterError for a rejected
+    input or call, and for a step not taken because it would run away (the state before
+    the call is kept: fmi2Discard); SolverFailure if the solver had failed before.
+    """
 
     names = ALL_NAMES
     _index = {n: i for i, n in enumerate(ALL_NAMES)}
 
-    @property
-    def t_comm(self) -> float:
-        if self._core is not None:
-            return float(self._core.st[self._B.ST_TCOMM])
-        return self._t_comm
+    def __new__(cls, solver, *args: Any, **kwargs: Any) -> CoSimDriver:
+        if cls is CoSimDriver:
+            cls = NativeDriver if getattr(solver, "core", None) is not None else PythonDriver
+        return super().__new__(cls)
 
-    @t_comm.setter
-    def t_comm(self, val: float) -> None:
-        if self._core is not None:
-            self._core.st[self._B.ST_TCOMM] = float(val)
-        else:
-            self._t_comm = float(val)
+    def __init__(self, solver, t0: float | None = None, differentiate_velocity: bool = False):
+        self.solver = solver
+        self.differentiate_velocity = bool(differentiate_velocity)
+        self._start(float(solver.t if t0 is None else t0))
 
-    @property
-    def hitch_dir(self) -> float:
-        """The direction psi_rel refers to (rad, ground frame)."""
-        if self._core is not None:
-            return float(self._core.st[self._B.ST_HDIR])
-        return self._hdir
+    # -- what each back-end implements ---------------------------------------------------
+    def _start(self, t_comm: float) -> None:
+        raise NotImplementedError
 
-    @hitch_dir.setter
-    def hitch_dir(self, val: float) -> None:
-        if self._core is not None:
-            self._core.st[self._B.ST_HDIR] = float(val)
-        else:
-            self._hdir = float(val)
+    def _do_step(self, t: float, h: float, v: float, w: float, wdot: float,
+                 vdot: float) -> str | None:
+        raise NotImplementedError
 
-    @property
-    def _warned(self) -> bool:
-        """The accuracy monitor has warned (once per run; part of the state)."""
-        if self._core is not None:
-            return bool(self._core.st[self._B.ST_WARNED])
-        return self._warned_py
+    t_comm: float           # the communication time (s)
+    hitch_dir: float        # the direction psi_rel refers to (rad, ground frame)
+    warned: bool            # the accuracy monitor has warned (once per run; in the state)
+    diff_state: list[float]  # differentiation: [mode (TW_ST_DIFF), v, w, t, ax, ay]
 
-    @_warned.setter
-    def _warned(self, val: bool) -> None:
-        if self._core is not None:
-            self._core.st[self._B.ST_WARNED] = 1.0 if val else 0.0
-        else:
-            self._warned_py = bool(val)
-
+    # -- the public interface --------------------------------------------------------------
     def value(self, name: str) -> float:
         return float(self.y[self._index[name]])
 
@@ -184,38 +156,139 @@ class CoSimDriver:
         done).  Raises ParameterError for bad inputs, a step that does not start at the
         current communication time, or a step that ran away (non-finite, or an energy
         error above all the energy in play): nothing is changed then, the state before
-        the call is kept.
+        the call is kept.  Raises SolverFailure if the solver had failed before.
         """
-        if self._core is not None:
-            try:
-                args = (float(t), float(h), float(v), float(w), float(vdot), float(wdot))
-            except (TypeError, ValueError):
-                check_inputs(v, w, wdot, vdot)     # names the input that is not a number
-                raise ParameterError(f"doStep time t = {t!r} and step h = {h!r} must be "
-                                     f"numbers") from None
-            rc = self._core.driver_do_step(*args)
-            if rc == self._B.OK:
-                return None
-            msg = self._core.message()
-            if rc == self._B.WARNING:
-                return msg
-            if rc == self._B.DISCARD:
-                raise ParameterError(msg)
-            raise FloatingPointError(f"solver failed: {msg}")
-        return self._py_do_step(t, h, v, w, wdot, vdot)
+        try:
+            args = (float(t), float(h), float(v), float(w), float(wdot), float(vdot))
+        except (TypeError, ValueError):
+            check_inputs(v, w, wdot, vdot)     # names the input that is not a number
+            raise ParameterError(f"doStep time t = {t!r} and step h = {h!r} must be "
+                                 f"numbers") from None
+        return self._do_step(*args)
 
-    def _py_do_step(self, t, h, v, w, wdot, vdot) -> None:
-        """The same loop as tw_driver_do_step, over a Python-stepped solver."""
+    @property
+    def energy_residual(self) -> float:
+        """The energy balance's closure error at the communication time relative to the
+        dissipated energy (the FMUs' output energy_residual; 0 while nothing is
+        dissipated), from the interpolated energies (twcore.c tw_driver_energy_residual)."""
+        i = self._index
+        W = [float(self.y[i[n]]) for n in ENERGY_NAMES]     # W_tow .. W_string, E
+        err = abs((W[5] - self.solver.E0) - (W[0] - W[1] - W[2] - W[3] - W[4]))
+        D = W[1] + W[2]
+        return err / D if D > 0.0 else 0.0
+
+    def get_state(self) -> dict[str, Any]:
+        return {"solver": self.solver.get_state(), "t_comm": self.t_comm,
+                "s_prev": [float(x) for x in self.s_prev],
+                "s_curr": [float(x) for x in self.s_curr],
+                "y": [float(x) for x in self.y], "hitch_dir": self.hitch_dir,
+                "diff": list(self.diff_state), "warned": self.warned}
+
+    def set_state(self, st: dict[str, Any]) -> None:
+        """Restore a state from ``get_state`` (bitwise); written in place."""
+        if len(st.get("diff", ())) != 6 or "hitch_dir" not in st:
+            raise ParameterError("driver state has no 'hitch_dir' and 6 'diff' values: it was "
+                                 "saved before issue 13's planar hitch; save it again")
+        for key, arr in (("s_prev", self.s_prev), ("s_curr", self.s_curr), ("y", self.y)):
+            if len(st[key]) != arr.size:
+                raise ParameterError(f"driver state '{key}' has {len(st[key])} values; "
+                                     f"this driver has {arr.size}")
+        self.solver.set_state(st["solver"])
+        self.t_comm = float(st["t_comm"])
+        self.s_prev[:] = st["s_prev"]
+        self.s_curr[:] = st["s_curr"]
+        self.y[:] = st["y"]
+        self.hitch_dir = float(st["hitch_dir"])
+        self.warned = bool(st.get("warned", False))
+        self.diff_state = [float(x) for x in st["diff"]]
+
+
+class _CoreSlot:
+    """A driver attribute stored in the compiled core's state array (twcore.h TW_ST_*)."""
+
+    def __init__(self, index: str, kind: type = float):
+        self.index, self.kind = index, kind
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        return self.kind(obj.solver.core.st[getattr(_binding(), self.index)])
+
+    def __set__(self, obj, val) -> None:
+        obj.solver.core.st[getattr(_binding(), self.index)] = float(val)
+
+
+_DIFF_SLOTS = ("ST_DIFF", "ST_VPX", "ST_VPY", "ST_TPREV", "ST_AEX", "ST_AEY")
+
+
+class NativeDriver(CoSimDriver):
+    """The compiled driver (``tw_driver_do_step``, the native FMU's doStep): its state
+    lives in the core's state array, so the solver's state carries it."""
+
+    t_comm = _CoreSlot("ST_TCOMM")
+    hitch_dir = _CoreSlot("ST_HDIR")
+    warned = _CoreSlot("ST_WARNED", bool)
+
+    def _start(self, t_comm: float) -> None:
+        core = self.solver.core
+        core.driver_reset(t_comm)
+        core.driver_differentiate(self.differentiate_velocity)
+        self.s_prev, self.s_curr, self.y = core.s_prev, core.s_curr, core.yout
+
+    @property
+    def diff_state(self) -> list[float]:
+        st, B = self.solver.core.st, _binding()
+        return [float(st[getattr(B, k)]) for k in _DIFF_SLOTS]
+
+    @diff_state.setter
+    def diff_state(self, vals: list[float]) -> None:
+        st, B = self.solver.core.st, _binding()
+        for k, x in zip(_DIFF_SLOTS, vals):
+            st[getattr(B, k)] = float(x)
+
+    def _do_step(self, t, h, v, w, wdot, vdot) -> str | None:
+        B, core = _binding(), self.solver.core
+        rc = core.driver_do_step(t, h, v, w, wdot, vdot)
+        if rc == B.OK:
+            return None
+        msg = core.message()
+        if rc == B.WARNING:
+            return msg
+        if rc == B.DISCARD:
+            raise ParameterError(msg)
+        raise SolverFailure(f"solver failed: {msg}")
+
+
+class PythonDriver(CoSimDriver):
+    """The same loop as ``tw_driver_do_step`` over a Python-stepped solver (the
+    reference scheme, the oracle), with the C snapshot and interpolation functions."""
+
+    def _start(self, t_comm: float) -> None:
+        s = self.solver
+        self.t_comm = t_comm
+        self.diff_state = [1.0 if self.differentiate_velocity else 0.0, 0.0, 0.0, 0.0,
+                           0.0, 0.0]
+        self.hitch_dir = hitch_direction(s.v_fun(t_comm), s.w_fun(t_comm), 0.0)
+        self.s_prev = _snapshot(s)
+        self.s_curr = self.s_prev.copy()
+        self.y = self.s_curr[1:].copy()
+        self.y[_IPSIREL] = wrap_pi(self.y[0] - self.hitch_dir)
+        self.warned = False
+
+    def _do_step(self, t, h, v, w, wdot, vdot) -> str | None:
         check_inputs(v, w, wdot, vdot)
         if not (math.isfinite(h) and h >= 0.0):
             raise ParameterError(f"communication step size h = {h} must be finite and >= 0")
-        tol = 1e-9 * max(1.0, abs(self._t_comm))
-        if not (math.isfinite(t) and abs(t - self._t_comm) <= max(tol, 1e-9 * h)):
+        tol = 1e-9 * max(1.0, abs(self.t_comm))
+        if not (math.isfinite(t) and abs(t - self.t_comm) <= max(tol, 1e-9 * h)):
             raise ParameterError(
                 f"doStep current time t = {t!r} does not match the FMU's time "
-                f"{self._t_comm!r} (set a saved state to go back in time)")
-        v, w, wdot, vdot = float(v), float(w), float(wdot), float(vdot)
-        d = self._diff
+                f"{self.t_comm!r} (set a saved state to go back in time)")
+        s = self.solver
+        if s.status != "running":
+            raise SolverFailure(f"solver failed: the solver failed before (status "
+                                f"{s.status}): set a saved state")
+        d = self.diff_state
         if d[0] != 0.0:      # as tw_driver_do_step
             dtc, ax, ay = t - d[3], d[4], d[5]
             take = d[0] == 1.0 or dtc > 0.0
@@ -224,26 +297,26 @@ class CoSimDriver:
             check_inputs(v, w, ay, ax)
             vdot, wdot = ax, ay
             if take:
-                d[:] = [2.0, v, w, float(t), ax, ay]
-        s = self.solver
+                self.diff_state = [2.0, v, w, float(t), ax, ay]
         backup = self.get_state()        # kept if the step runs away (as the C driver)
-        self._hdir = hitch_direction(v, w, self._hdir)
+        self.hitch_dir = hitch_direction(v, w, self.hitch_dir)
         t_end = float(t) + h   # the master's clock: no drift from summing h
         eps = 1e-12 * max(1.0, abs(t_end))
         while s.t < t_end - eps:
-            msg = s.step(v, w, wdot, vdot)
-            if msg is not None or s.status != "running":
+            try:
+                s.step(v, w, wdot, vdot)
+            except SolverFailure:
                 tf = s.t
                 self.set_state(backup)
                 raise ParameterError(f"non-finite state in the nonlinear solver at t = "
                                      f"{tf:g} s (doStep from t = {t!r}, h = {h!r} not "
-                                     f"taken; the state before it is kept)")
+                                     f"taken; the state before it is kept)") from None
             # reuse the two snapshot buffers (no allocation per step)
             self.s_prev, self.s_curr = self.s_curr, self.s_prev
             _snapshot(s, self.s_curr)
-        self._t_comm = t_end
+        self.t_comm = t_end
         _binding().hermite(self.y, self.s_prev, self.s_curr, t_end)
-        self.y[_IPSIREL] = wrap_pi(self.y[0] - self._hdir)
+        self.y[_IPSIREL] = wrap_pi(self.y[0] - self.hitch_dir)
         return self._monitor(t, h, backup)
 
     def _monitor(self, t, h, backup) -> str | None:
@@ -269,63 +342,13 @@ class CoSimDriver:
         p = s.params
         ref = (_binding().lib.tw_monitor_floor() * (p.mu_s * p.F_z) ** 2
                / (4.0 * p.k * (p.a + p.sigma)))
-        if tol > 0.0 and not self._warned and err > tol * max(D, ref) + floor:
-            self._warned = True
+        if tol > 0.0 and not self.warned and err > tol * max(D, ref) + floor:
+            self.warned = True
             return (f"energy residual {err:.3g} J at t = {s.t:g} s is "
                     f"{err / D if D > 0 else math.inf:.3g} of the dissipated energy "
                     f"{D:.3g} J, above energy_tolerance = {tol:g}: the results are less "
                     f"accurate than asked for; lower dt or cfl, or raise n (warned once)")
         return None
-
-    @property
-    def energy_residual(self) -> float:
-        """The energy balance's closure error at the communication time relative to the
-        dissipated energy (the FMUs' output energy_residual; 0 while nothing is
-        dissipated), from the interpolated energies (twcore.c tw_driver_energy_residual)."""
-        i = self._index
-        W = [float(self.y[i[n]]) for n in ENERGY_NAMES]     # W_tow .. W_string, E
-        err = abs((W[5] - self.solver.E0) - (W[0] - W[1] - W[2] - W[3] - W[4]))
-        D = W[1] + W[2]
-        return err / D if D > 0.0 else 0.0
-
-    def get_state(self) -> dict[str, Any]:
-        return {"solver": self.solver.get_state(), "t_comm": self.t_comm,
-                "s_prev": [float(x) for x in self.s_prev],
-                "s_curr": [float(x) for x in self.s_curr],
-                "y": [float(x) for x in self.y], "hitch_dir": self.hitch_dir,
-                "diff": self._diff_state(), "warned": self._warned}
-
-    def _diff_state(self) -> list[float]:
-        if self._core is not None:
-            B = self._B
-            return [float(self._core.st[i]) for i in (B.ST_DIFF, B.ST_VPX, B.ST_VPY,
-                                                      B.ST_TPREV, B.ST_AEX, B.ST_AEY)]
-        return list(self._diff)
-
-    def set_state(self, st: dict[str, Any]) -> None:
-        """Restore a state from ``get_state`` (bitwise); written in place."""
-        if len(st.get("diff", ())) != 6 or "hitch_dir" not in st:
-            raise ParameterError("driver state has no 'hitch_dir' and 6 'diff' values: it was "
-                                 "saved before issue 13's planar hitch; save it again")
-        for key, arr in (("s_prev", self.s_prev), ("s_curr", self.s_curr), ("y", self.y)):
-            if len(st[key]) != arr.size:
-                raise ParameterError(f"driver state '{key}' has {len(st[key])} values; "
-                                     f"this driver has {arr.size}")
-        self.solver.set_state(st["solver"])
-        self.t_comm = float(st["t_comm"])
-        self.s_prev[:] = st["s_prev"]
-        self.s_curr[:] = st["s_curr"]
-        self.y[:] = st["y"]
-        self.hitch_dir = float(st["hitch_dir"])
-        self._warned = bool(st.get("warned", False))
-        diff = [float(x) for x in st["diff"]]
-        if self._core is not None:
-            B = self._B
-            for i, x in zip((B.ST_DIFF, B.ST_VPX, B.ST_VPY, B.ST_TPREV, B.ST_AEX,
-                             B.ST_AEY), diff):
-                self._core.st[i] = x
-        else:
-            self._diff[:] = diff
 
 
 def native_zoh_run(solver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray:

@@ -1,5 +1,5 @@
 """Declared, validated settings fields: the machinery every parameter and settings class
-of the project uses (``towedwheel.params`` re-exports it).
+of the project uses (imported from here; ``towedwheel.params`` builds the wheel's parameters with it).
 
 A field declared with ``param(unit, description, range, default)`` carries its SI unit,
 a description and its valid range (``Range``) in the dataclass field's metadata;
@@ -16,16 +16,13 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from .errors import ParameterError
+
 __all__ = ["ParameterError", "Range", "positive", "nonnegative", "param", "describe_fields",
            "check_value", "check_number", "validate", "field_map", "close_names", "check_integer",
            "check_boolean", "Partial"]
 
 
-class ParameterError(ValueError):
-    """A parameter is missing, misspelled, non-finite or outside its valid range.
-
-    The message always names the parameter and its valid range, on one line.
-    """
 
 
 @dataclass(frozen=True)

@@ -86,8 +86,8 @@ def register_plain(slave, inputs, params_cls, outputs, descriptions, getter) -> 
     """Register a vehicle-like slave's variables: Real ``inputs`` ((name, unit,
     description), start 0), the fields of the parameter dataclass ``params_cls`` (fixed
     parameters, their defaults as start values) and Real ``outputs`` read through
-    ``getter(name)``.  Returns the parameter fields (``params.describe_fields``)."""
-    from .params import describe_fields
+    ``getter(name)``.  Returns the parameter fields (``fields.describe_fields``)."""
+    from .fields import describe_fields
     for name, _unit, desc in inputs:
         setattr(slave, name, 0.0)
         slave.register_variable(Real(name, causality=Fmi2Causality.input, description=desc))

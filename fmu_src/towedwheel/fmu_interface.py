@@ -19,7 +19,8 @@ import math
 from dataclasses import dataclass
 
 from .nonlinear.options import SIGMA_RANGE, SolverOptions
-from .params import Range, TowedWheelParams, describe_fields
+from .params import TowedWheelParams
+from .fields import Range, describe_fields
 
 __all__ = ["FmuVar", "VARIABLES", "INPUTS", "by_name", "build_params", "build_options",
            "check_fmu_inputs", "solver_inputs"]

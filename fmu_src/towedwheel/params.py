@@ -29,9 +29,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from .fields import (ParameterError, Partial, Range, check_boolean, check_integer,  # noqa: F401
-                     check_value, close_names, describe_fields, field_map, nonnegative,
-                     param, positive, validate)
+from .errors import ParameterError
+from .fields import (Range, check_value, close_names,
+                     describe_fields, field_map, nonnegative, param, positive, validate)
 
 try:  # Python >= 3.11
     import tomllib
@@ -39,12 +39,10 @@ except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib  # type: ignore[no-redef]
 
 __all__ = [
-    "ParameterError", "Range", "TowedWheelParams", "DimensionlessParams",
+    "ParameterError", "TowedWheelParams", "DimensionlessParams",
     "to_dimensionless", "from_dimensionless", "natural_frequency", "damping_rate",
     "load_params", "read_toml", "params_from_mapping", "dump_params_toml", "apply_overrides",
-    "parse_override", "describe_fields", "validate", "param", "positive", "nonnegative",
-    "field_map", "close_names", "check_integer", "check_boolean", "Partial",
-    "fmu_start_values",
+    "parse_override", "fmu_start_values",
 ]
 
 

@@ -1,7 +1,7 @@
 """ctypes binding of the compiled core ``fmu_src/native/twcore.c`` (private).
 
 The core holds the ``fast`` scheme and the communication-point driver (see
-``fmu_src/native/README.md``); ``towedwheel.nonlinear.solver.FastScheme`` and
+``fmu_src/native/README.md``); ``towedwheel.nonlinear.fast.FastScheme`` and
 ``towedwheel.cosim.CoSimDriver`` call it, and the native FMU ``TowedWheelNative`` is the
 same C code under an FMI wrapper, so all three follow the same trajectories.
 
@@ -185,13 +185,13 @@ class Core:
         worst = lib.tw_error_estimate(self._h, e)
         return worst, (e[0], e[1], e[2])
 
-    # the inputs with the FMU's names, in its order: v_hitch_x, v_hitch_y, a_hitch_x,
-    # a_hitch_y (the solver's v, w, vdot, wdot)
-    def start(self, t0, psi0, psidot0, q0, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y,
-              dt) -> None:
+    # The inputs, here as everywhere in Python, in the solver's order (v, w, wdot, vdot):
+    # the hitch velocity along the ground X and Y axes and its accelerations along Y and X.
+    # The core and the FMUs take them as (v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y) =
+    # (v, w, vdot, wdot); this binding is the one place where the order changes.
+    def start(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
         qp = None if q0 is None else _ptr(np.ascontiguousarray(q0, dtype=float))
-        if lib.tw_core_start(self._h, t0, psi0, psidot0, qp, v_hitch_x, v_hitch_y,
-                             a_hitch_x, a_hitch_y, dt) != OK:
+        if lib.tw_core_start(self._h, t0, psi0, psidot0, qp, v, w, vdot, wdot, dt) != OK:
             from ..params import ParameterError
             raise ParameterError(self.message())
 
@@ -233,22 +233,22 @@ class Core:
     def follow_speed(self, speed) -> bool:
         return bool(lib.tw_follow_speed(self._h, speed))
 
-    def grid_step(self, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y) -> int:
+    def grid_step(self, v, w, wdot, vdot) -> int:
         """One grid step (tw_grid_step: the step follows the speed, the counters, the
         run's statistics, the error estimator's companion); OK or ERROR (non-finite)."""
-        return lib.tw_grid_step(self._h, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y)
+        return lib.tw_grid_step(self._h, v, w, vdot, wdot)
 
-    def step_impl(self, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt) -> int:
-        return lib.tw_step_impl(self._h, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt)
+    def step_impl(self, v, w, wdot, vdot, dt) -> int:
+        return lib.tw_step_impl(self._h, v, w, vdot, wdot, dt)
 
-    def run(self, nsteps, every, rec, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y):
+    def run(self, nsteps, every, rec, v, w, wdot, vdot):
         if rec.dtype != np.float64 or not rec.flags.c_contiguous or rec.shape[1:] != (NOUT,) \
                 or rec.shape[0] < nsteps // every:
             raise ValueError(f"rec must be a C-contiguous float64 array of shape "
                              f"(>= {nsteps // every}, {NOUT})")
         nrel = _L(0)
-        done = lib.tw_run(self._h, nsteps, every, _ptr(rec), v_hitch_x, v_hitch_y,
-                          a_hitch_x, a_hitch_y, C.byref(nrel))
+        done = lib.tw_run(self._h, nsteps, every, _ptr(rec), v, w, vdot, wdot,
+                          C.byref(nrel))
         return int(done), int(nrel.value)
 
     def stored_energy(self) -> float:
@@ -263,9 +263,8 @@ class Core:
     def driver_differentiate(self, on: bool) -> None:
         lib.tw_driver_differentiate(self._h, 1 if on else 0)
 
-    def driver_do_step(self, t, h, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y) -> int:
-        return lib.tw_driver_do_step(self._h, t, h, v_hitch_x, v_hitch_y, a_hitch_x,
-                                     a_hitch_y)
+    def driver_do_step(self, t, h, v, w, wdot, vdot) -> int:
+        return lib.tw_driver_do_step(self._h, t, h, v, w, vdot, wdot)
 
 
 def rule_n(params, speed: float, accuracy: float) -> int:

@@ -24,7 +24,7 @@ def _plain_table(inputs: dict[str, str], params_cls, units: dict[str, str]):
     """Variable table of a vehicle-like FMU: Real inputs {name: unit}, the fields of the
     parameter dataclass, Real outputs {name: unit}."""
     from ..fmu_interface import FmuVar
-    from ..params import describe_fields
+    from ..fields import describe_fields
 
     t = {n: FmuVar(n, "Real", "input", "continuous", u, "", 0.0) for n, u in inputs.items()}
     for d in describe_fields(params_cls):

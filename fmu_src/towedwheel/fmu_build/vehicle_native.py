@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from .native import (FMI3_SUBDIR, NATIVE, _check_vars_header, _zip_native,
+from .native import (FMI3_SUBDIR, NATIVE, check_vars_header, zip_native,
                      native_model_description, native_model_description_fmi3, table_header,
                      write_vars_header)
 
@@ -49,7 +49,7 @@ def write_vehicle_vars_header(path: Path = VEHICLE_VARS_HEADER) -> bool:
 
 
 def _check_header() -> None:
-    _check_vars_header(VEHICLE_VARS_HEADER, vehicle_vars_header())
+    check_vars_header(VEHICLE_VARS_HEADER, vehicle_vars_header())
 
 
 def _spec(fmi: int) -> dict:
@@ -68,12 +68,12 @@ def build_vehicle_native(dest: Path, cc: str = "gcc") -> Path:
     """Build dest/TowingVehicleNative.fmu (FMI 2.0): binaries/linux64, binaries/win64
     (mingw-w64, where installed), sources/."""
     _check_header()
-    return _zip_native(Path(dest) / f"{VEHICLE_NATIVE_ID}.fmu", 2, cc, _spec(2))
+    return zip_native(Path(dest) / f"{VEHICLE_NATIVE_ID}.fmu", 2, cc, _spec(2))
 
 
 def build_vehicle_native_fmi3(dest: Path, cc: str = "gcc") -> Path:
     """Build dest/fmi3/TowingVehicleNative.fmu (FMI 3.0): binaries/x86_64-linux,
     binaries/x86_64-windows (mingw-w64, where installed), sources/."""
     _check_header()
-    return _zip_native(Path(dest) / FMI3_SUBDIR / f"{VEHICLE_NATIVE_ID}.fmu", 3, cc,
+    return zip_native(Path(dest) / FMI3_SUBDIR / f"{VEHICLE_NATIVE_ID}.fmu", 3, cc,
                        _spec(3))

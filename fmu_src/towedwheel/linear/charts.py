@@ -19,7 +19,7 @@ from typing import Callable, Iterable
 import numpy as np
 
 from ..params import DimensionlessParams, TowedWheelParams
-from .dsubdivision import (HopfPoints, _L_to_u, _u_to_L, dimensionless_along_l,
+from .dsubdivision import (HopfPoints, L_to_u, u_to_L, dimensionless_along_l,
                            hopf_points_VL, hopf_points_vl, long_caster_asymptotes,
                            saddle_node_L)
 from .roots import RootOnContourError, n_unstable
@@ -114,8 +114,8 @@ def chart_VL(Sigma: float, zeta: float = 0.0, B: float = 0.0, *, omega_max: floa
     nV, nL = n_grid
     gV = np.linspace(V_range[1] / nV, V_range[1], nV) - 0.5 * V_range[1] / nV
     gV = np.maximum(gV, V_range[1] * 1e-3)
-    u = np.linspace(_L_to_u(L_range[0], L_log), _L_to_u(L_range[1], L_log), nL + 1)
-    gL = _u_to_L(0.5 * (u[:-1] + u[1:]), L_log)
+    u = np.linspace(L_to_u(L_range[0], L_log), L_to_u(L_range[1], L_log), nL + 1)
+    gL = u_to_L(0.5 * (u[:-1] + u[1:]), L_log)
     pts = [(float(V), float(L), Sigma, zeta, B) for L in gL for V in gV]
     counts = count_grid(pts, mapper).reshape(nL, nV)
     return ChartVL(Sigma=Sigma, zeta=zeta, B=B, L_log=L_log, V_range=tuple(V_range),

@@ -91,7 +91,7 @@ class HopfPoints:
                           np.concatenate([h.L for h in items]))
 
 
-def _scan(fun, x, other_shape_args, iters: int = 48, tol_im: float = 1e-7):
+def scan_crossings(fun, x, other_shape_args, iters: int = 48, tol_im: float = 1e-7):
     """Brackets of Im V = 0 along the last axis of ``x``; ``fun(x, idx) -> (a, b, c)``.
 
     ``fun`` gets the scan coordinate and the index arrays of the other axes (so that it
@@ -133,14 +133,14 @@ def _scan(fun, x, other_shape_args, iters: int = 48, tol_im: float = 1e-7):
     return out_x, out_V, out_idx
 
 
-def _L_to_u(L, L_log):
+def L_to_u(L, L_log):
     """Chart coordinate: linear up to L_log, logarithmic above (C1 at L_log)."""
     L = np.asarray(L, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(L <= L_log, L, L_log * (1.0 + np.log(np.maximum(L, L_log) / L_log)))
 
 
-def _u_to_L(u, L_log):
+def u_to_L(u, L_log):
     u = np.asarray(u, dtype=float)
     return np.where(u <= L_log, u, L_log * np.exp(u / L_log - 1.0))
 
@@ -155,15 +155,15 @@ def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 
     ``L_log``, logarithmic above).
     """
     omegas = np.linspace(omega_max / n_omega, omega_max, n_omega)
-    u = np.linspace(_L_to_u(L_range[0], L_log), _L_to_u(L_range[1], L_log), n_L)
-    Ls = _u_to_L(u, L_log)
+    u = np.linspace(L_to_u(L_range[0], L_log), L_to_u(L_range[1], L_log), n_L)
+    Ls = u_to_L(u, L_log)
 
     def f_L(xL, fixed):  # scan L at fixed omega (axis 0 = omega)
         w = omegas[:, None] if fixed is None else omegas[fixed[0]]
         return hopf_abc(w, xL, Sigma, zeta, B)
 
     XL = np.broadcast_to(Ls[None, :], (n_omega, n_L)).copy()
-    xs, Vs, idx = _scan(f_L, XL, None)
+    xs, Vs, idx = scan_crossings(f_L, XL, None)
     pts = [HopfPoints(omegas[i[0]], V, x) for x, V, i in zip(xs, Vs, idx)]
 
     # scan omega at fixed L (axis 0 = L); a finer omega grid
@@ -174,7 +174,7 @@ def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 
         return hopf_abc(xw, Lf, Sigma, zeta, B)
 
     XW = np.broadcast_to(om2[None, :], (n_L, om2.size)).copy()
-    xs, Vs, idx = _scan(f_w, XW, None)
+    xs, Vs, idx = scan_crossings(f_w, XW, None)
     pts += [HopfPoints(x, V, Ls[i[0]]) for x, V, i in zip(xs, Vs, idx)]
     h = HopfPoints.concat(pts)
     keep = (h.V <= V_max) & (h.L >= L_range[0]) & (h.L <= L_range[1])
@@ -189,7 +189,7 @@ def hopf_points_along_omega(L: float, Sigma: float, zeta: float, B: float, *,
     def f(xw, fixed):
         return hopf_abc(xw, L, Sigma, zeta, B)
 
-    xs, Vs, _ = _scan(f, om, None)
+    xs, Vs, _ = scan_crossings(f, om, None)
     w = np.concatenate(xs) if xs else np.zeros(0)
     V = np.concatenate(Vs) if Vs else np.zeros(0)
     order = np.argsort(V)
@@ -312,7 +312,7 @@ def hopf_points_vl(base: TowedWheelParams, *, l_range=(0.01, 1.0), v_max: float 
         return hopf_abc(xw, dl["L"][i], dl["Sigma"][i], dl["zeta"][i], dl["B"][i])
 
     XW = np.broadcast_to(om[None, :], (n_l, n_omega)).copy()
-    xs, Vs, idx = _scan(f, XW, None)
+    xs, Vs, idx = scan_crossings(f, XW, None)
     w = np.concatenate(xs) if xs else np.zeros(0)
     V = np.concatenate(Vs) if Vs else np.zeros(0)
     li = np.concatenate([i[0] for i in idx]) if idx else np.zeros(0, dtype=int)
@@ -330,7 +330,7 @@ def hopf_points_vl(base: TowedWheelParams, *, l_range=(0.01, 1.0), v_max: float 
                         d2["zeta"].reshape(shp), d2["B"].reshape(shp))
 
     XL = np.broadcast_to(ls2[None, :], (om2.size, ls2.size)).copy()
-    xs2, Vs2, idx2 = _scan(f2, XL, None)
+    xs2, Vs2, idx2 = scan_crossings(f2, XL, None)
     if xs2:
         w = np.concatenate([w] + [om2[i[0]] for i in idx2])
         V = np.concatenate([V] + Vs2)

@@ -44,12 +44,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import ParameterError, Range, TowedWheelParams, check_integer, param, validate
+from ..errors import SolverFailure
+from ..params import ParameterError, TowedWheelParams
+from ..fields import Range, check_integer, param, validate
 from .options import SolverOptions, periodic_options
-from .periodic import FLOOR, ShootingError, _finish, _Problem, _res_norm
+from .periodic import FLOOR, ShootingError, finish_orbit, ShootingProblem, residual_norm
 
 __all__ = ["FoldOptions", "fold_fit", "AmplitudeSolver", "locate_fold", "branch_to_end",
-           "remesh", "fold_in_mesh", "extrapolate_in_mesh", "MeshConvergenceError"]
+           "remesh", "fold_in_mesh", "extrapolate_in_mesh", "MeshConvergenceError",
+           "fold_from_branch", "fold_by_bisection"]
 
 
 @dataclass(frozen=True)
@@ -128,7 +131,7 @@ class AmplitudeSolver:
     """Periodic orbits at a prescribed psi at the section: G(psi_0, q, T; p) = 0 solved for
     (q, T, p) by chord iterations (module docstring) with m steps per period."""
 
-    def __init__(self, prob: _Problem, m: int, options: FoldOptions | None = None):
+    def __init__(self, prob: ShootingProblem, m: int, options: FoldOptions | None = None):
         self.prob = prob
         self.m = int(m)
         self.opt = options or FoldOptions()
@@ -162,10 +165,10 @@ class AmplitudeSolver:
             try:
                 sh = self.prob.shooter(p)
                 G = self.prob.residual(z, p, self.m)
-            except (ShootingError, ParameterError, FloatingPointError):
+            except (ShootingError, ParameterError, SolverFailure):
                 break                       # the iterate left the model's valid inputs
             sh.S = sh.S_end.copy()          # the sliding directions: fixed point beside
-            res = _res_norm(G, z, n)
+            res = residual_norm(G, z, n)
             if not math.isfinite(res) or (best is not None and res > 1e3 * max(best[2], 1e-8)):
                 break                       # diverging
             if best is None or res < best[2]:
@@ -182,7 +185,7 @@ class AmplitudeSolver:
                     break
                 try:
                     self._jacobian(z, p)   # the contraction is slow: a fresh Jacobian
-                except (ShootingError, ParameterError, FloatingPointError):
+                except (ShootingError, ParameterError, SolverFailure):
                     break
                 refreshed += 1
                 slow = 0
@@ -203,7 +206,7 @@ class AmplitudeSolver:
                             f"{best[2] if best else math.nan:.3g})")
 
 
-def _summary(prob: _Problem, z: np.ndarray, p: float, m: int, res: float) -> dict:
+def _summary(prob: ShootingProblem, z: np.ndarray, p: float, m: int, res: float) -> dict:
     """Amplitude and mean slip power of the orbit from one recorded period."""
     n = prob.n
     T = float(z[n + 1])
@@ -225,7 +228,7 @@ def _predict(done: list, psi0: float):
     return z1 + f * (z2 - z1), p1 + f * (p2 - p1)
 
 
-def locate_fold(prob: _Problem, guesses, *, options: FoldOptions | None = None,
+def locate_fold(prob: ShootingProblem, guesses, *, options: FoldOptions | None = None,
                 kind: str = "min", multipliers: bool = True) -> dict:
     """The fold of the branch near ``guesses`` = [(z, p), ...] (orbits near the turning
     point, at least one; with three or more their parabola centres the window).
@@ -317,7 +320,7 @@ def _locate_fold(prob, guesses, psi_c, opt, kind, multipliers, t0) -> dict:
         i_v = int(np.argmin(np.abs(a_s - fit["amplitude"])))
         for i in sorted({0, i_v, len(a_s) - 1}):
             z, p, res = near[a_s[i]]
-            o = _finish(prob, z, p, m, None, res, 0)
+            o = finish_orbit(prob, z, p, m, None, res, 0)
             mu = o.multipliers
             crit = mu[int(np.argmin(np.abs(mu - 1.0)))] if mu.size else complex(math.nan)
             # the two multipliers nearest +1, the shift's among them: at the fold they
@@ -339,7 +342,7 @@ def _locate_fold(prob, guesses, psi_c, opt, kind, multipliers, t0) -> dict:
     return out
 
 
-def branch_to_end(prob: _Problem, z: np.ndarray, p: float, *,
+def branch_to_end(prob: ShootingProblem, z: np.ndarray, p: float, *,
                   options: FoldOptions | None = None, max_points: int = 60) -> dict:
     """The branch from the orbit (z, p) toward vanishing amplitude: psi at the section
     reduced by ``end_ratio`` per step (solved at that psi, m re-chosen per step as in a
@@ -409,7 +412,7 @@ def fold_in_mesh(base: TowedWheelParams, fold: dict, meshes, *, parameter: str =
             continue
         src = have[min(have, key=lambda k: abs(k - nn))]
         z0, p0 = np.array(src["orbit"]["z"]), float(src["orbit"][parameter])
-        prob = _Problem(base.replace(**{parameter: float(p0)}),
+        prob = ShootingProblem(base.replace(**{parameter: float(p0)}),
                         dataclasses.replace(so, n=nn), parameter)
         have[nn] = locate_fold(prob, [(remesh(z0, int(src["n"]), nn), p0)], options=options,
                                multipliers=False)
@@ -501,3 +504,64 @@ def extrapolate_in_mesh(ns, values, *, stderr=None, formal_order: float = 1.0,
             "spread": float(spread), "stat": float(stat), "C": float(C),
             "others": {k: float(v) for k, v in others.items()},
             "n": ns.astype(int).tolist(), "values": f.tolist()}
+
+
+# -- the coarse fold of a continuation, and the fold by simulation (an independent check)
+
+def fold_from_branch(ps: np.ndarray, amps: np.ndarray, kind: str) -> float | None:
+    """The coarse fold of a continuation: the fold fit (``fold_fit``, the least-squares
+    parabola p(A)) through the five points around the extreme point, its
+    vertex if it lies within them, else the extreme point; None if the extreme is an end
+    of the branch (no fold passed).  It centres the window of the fold fit at fixed
+    amplitudes (``locate_fold``), whose vertex is the reported fold."""
+    i = int(np.argmin(ps) if kind == "min" else np.argmax(ps))
+    if i == 0 or i == len(ps) - 1:
+        return None
+    lo, hi = max(0, i - 2), min(len(ps), i + 3)
+    try:
+        f = fold_fit(amps[lo:hi], ps[lo:hi], kind)
+    except ParameterError:
+        return float(ps[i])
+    return f["value"] if f["inside"] else float(ps[i])
+
+
+def fold_by_bisection(base: TowedWheelParams, *, n: int = 100, v_lo: float = 0.30,
+                      v_hi: float = 0.42, v_start: float = 0.40, t_hold: float = 300.0,
+                      tol: float = 5e-4, t_settle: float = 60.0) -> dict:
+    """The fold speed by simulation, independent of the shooting: the settled large orbit
+    at v_start is carried to a trial speed and held t_hold s; it survives if the psi
+    amplitude of the last 10 s is above half its start value.  Bisection between v_lo
+    (collapses) and v_hi (survives) to ``tol``.  Near the fold the orbit lingers for a
+    time that grows like (v_fold - v)^(-1/2), so a finite t_hold puts the estimate
+    below the fold by an amount that shrinks with t_hold (compare two t_hold)."""
+    from . import make_solver
+    opts = periodic_options(n)
+    s0 = make_solver(base.replace(v=v_start), opts, psidot0=-0.5)
+    s0.run(int(round(t_settle / s0.dt)))
+    rec = s0.run(int(round(10.0 / s0.dt)))
+    a0 = 0.5 * (rec[:, 0].max() - rec[:, 0].min())
+    st = s0.get_state()
+    trials = []
+
+    def survives(v):
+        s = make_solver(base.replace(v=v_start), opts)
+        s.set_state(st)
+        s.set_inputs(v=v)
+        s.run(int(round((t_hold - 10.0) / s.dt)))
+        r = s.run(int(round(10.0 / s.dt)))
+        a = 0.5 * (r[:, 0].max() - r[:, 0].min())
+        trials.append((v, a))
+        return a > 0.5 * a0
+
+    lo, hi = v_lo, v_hi
+    if survives(lo) or not survives(hi):
+        raise ParameterError(f"the fold is not bracketed by [{v_lo}, {v_hi}] m/s "
+                             f"(trials {trials})")
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if survives(mid):
+            hi = mid
+        else:
+            lo = mid
+    return {"fold_v": 0.5 * (lo + hi), "bracket": [lo, hi], "n": n, "t_hold": t_hold,
+            "start_amplitude_rad": a0, "trials": trials}

@@ -152,7 +152,7 @@ class Shooter:
         return c.y.copy(), (self._rec[:, 0].copy() if record else None), float(c.acc[2])
 
 
-class _Problem:
+class ShootingProblem:
     """G(z; p) with z = (psi, q, T) and the parameter p (name ``par``), FD Jacobians."""
 
     def __init__(self, base: TowedWheelParams, options: SolverOptions, par: str = "v"):
@@ -284,7 +284,7 @@ class _Problem:
         return np.concatenate([[amp_scale], np.full(n, qs), [z[n + 1]]])
 
 
-def _res_norm(G: np.ndarray, z: np.ndarray, n: int) -> float:
+def residual_norm(G: np.ndarray, z: np.ndarray, n: int) -> float:
     """max |G| with psi, psidot (times T/2pi) and q rows scaled by the orbit's size."""
     amp = max(abs(z[0]), 1e-6)
     qs = max(float(np.max(np.abs(z[1:n + 1]))), 1e-9)
@@ -293,7 +293,7 @@ def _res_norm(G: np.ndarray, z: np.ndarray, n: int) -> float:
                      np.max(np.abs(G[2:])) / qs))
 
 
-def _finish(prob: _Problem, z: np.ndarray, p: float, m: int, Mono: np.ndarray, res: float,
+def finish_orbit(prob: ShootingProblem, z: np.ndarray, p: float, m: int, Mono: np.ndarray, res: float,
             its: int) -> PeriodicOrbit:
     n = prob.n
     sh = prob.shooter(p)
@@ -372,7 +372,7 @@ def orbit_guess_from_simulation(params: TowedWheelParams, options: SolverOptions
 FLOOR = 2e-3
 
 
-def _newton(prob: _Problem, z: np.ndarray, p: float, m: int, tol: float, maxit: int,
+def _newton(prob: ShootingProblem, z: np.ndarray, p: float, m: int, tol: float, maxit: int,
             arclength=None):
     """Newton on G(z; p) = 0 (p fixed), or, with ``arclength`` = (t_z, t_p, X_pred, w),
     on [G; t . W (X - X_pred)] = 0 with (z, p) both unknown.  Returns z, p, Mono, res, its."""
@@ -386,7 +386,7 @@ def _newton(prob: _Problem, z: np.ndarray, p: float, m: int, tol: float, maxit: 
                                 f"section {z[0]:.3g} rad from {psi_start:.3g} rad) at "
                                 f"{prob.par} = {p:.6g}: no orbit near the guess")
         G, J, Gp, Mono = prob.jacobians(z, p, m, with_p=arclength is not None)
-        res = _res_norm(G, z, n)
+        res = residual_norm(G, z, n)
         if res < tol:
             return z, p, Mono, res, it - 1
         if best is None or res < best[3]:
@@ -418,7 +418,7 @@ def _newton(prob: _Problem, z: np.ndarray, p: float, m: int, tol: float, maxit: 
         z = z + lam * dz
         p = p + lam * dp
     G = prob.residual(z, p, m)
-    res = _res_norm(G, z, n)
+    res = residual_norm(G, z, n)
     if best is not None and best[3] < FLOOR:
         return best
     raise ShootingError(f"Newton on the return map did not converge at {prob.par} = {p:.6g} "
@@ -430,7 +430,7 @@ def find_orbit(params: TowedWheelParams, options: SolverOptions | None = None, *
     """The periodic orbit at ``params`` by shooting from ``guess`` = (psi, q, T), or from
     a simulation (``orbit_guess_from_simulation(**sim)``) if no guess is given."""
     options = options or periodic_options()
-    prob = _Problem(params, options, "v")
+    prob = ShootingProblem(params, options, "v")
     if guess is None:
         guess = orbit_guess_from_simulation(params, options, **sim)
     psi, q, T = guess
@@ -438,7 +438,7 @@ def find_orbit(params: TowedWheelParams, options: SolverOptions | None = None, *
     v = float(params.v)
     m = prob.shooter(v).steps_for(T, v)
     z, _, Mono, res, its = _newton(prob, z, v, m, tol, maxit)
-    return _finish(prob, z, v, m, Mono, res, its)
+    return finish_orbit(prob, z, v, m, Mono, res, its)
 
 
 @dataclass
@@ -467,7 +467,7 @@ def continue_branch(start: PeriodicOrbit, *, parameter: str = "v", p_min: float 
     ``ds_min``, or after ``max_points``.
     """
     options = options or periodic_options(start.n)
-    prob = _Problem(start.params, options, parameter)
+    prob = ShootingProblem(start.params, options, parameter)
     n = prob.n
     p0 = float(getattr(start.params, parameter))
     if p_scale is None:
@@ -513,7 +513,7 @@ def continue_branch(start: PeriodicOrbit, *, parameter: str = "v", p_min: float 
         tn /= np.linalg.norm(tn * w)
         if tn @ (t * w * w) < 0:     # keep the orientation
             tn = -tn
-        orbit = _finish(prob, zn, pn, m, Mono, res, its)
+        orbit = finish_orbit(prob, zn, pn, m, Mono, res, its)
         pts.append(ContinuationPoint(orbit, float(pn), float(tn[-1] * w[-1])))
         if callback is not None:
             callback(pts[-1])

@@ -283,9 +283,7 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
         rows, times = [rec[0].copy()], [solver.t]
         k = 0
         while solver.t < t_end - 1e-9 * t_end:      # as nsteps above: ceil(t_end/dt)
-            msg = solver.step()
-            if msg is not None:
-                raise FloatingPointError(f"{msg} at t = {solver.t:g} s")
+            solver.step()       # SolverFailure if the state becomes non-finite
             k += 1
             if k % every == 0:
                 rows.append(solver.out.copy())

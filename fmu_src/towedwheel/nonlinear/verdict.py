@@ -46,7 +46,7 @@ def quantities(r) -> dict[str, float]:
             "P_diss": float((r.energy["W_slip"] + r.energy["W_visc"]) / T)}
 
 
-def _limit(q1: float, q2: float, q3: float) -> float:
+def richardson_limit(q1: float, q2: float, q3: float) -> float:
     d1, d2 = q2 - q1, q3 - q2
     if d1 == 0.0 or d2 == 0.0 or d1 * d2 < 0.0:
         return q3
@@ -65,7 +65,7 @@ def converged(p: TowedWheelParams, init: dict, t_end: float, n: int, dt: float,
         o = SolverOptions(n=(n - 1) * 2 ** k + 1, dt=dt / 2 ** k, error_estimate=False,
                           sliding=sliding)
         levels.append(measure(simulate(p, o, t_end=t_end, initial=init)))
-    out = {q: _limit(*(lv[q] for lv in levels)) for q in levels[0]}
+    out = {q: richardson_limit(*(lv[q] for lv in levels)) for q in levels[0]}
     # the limit's uncertainty: its distance from the finest run (at least the last
     # difference where the differences change sign)
     out["uncertainty"] = {q: max(abs(out[q] - levels[2][q]), abs(levels[2][q] - levels[1][q])

@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..linear.dsubdivision import _L_to_u, _u_to_L  # noqa: E402
+from ..linear.dsubdivision import L_to_u, u_to_L  # noqa: E402
 
 __all__ = ["plot_chart_VL", "plot_chart_vl", "plot_vcr", "plot_rightmost_vs_v",
            "set_linlog_yaxis", "save"]
@@ -24,11 +24,11 @@ __all__ = ["plot_chart_VL", "plot_chart_vl", "plot_vcr", "plot_rightmost_vs_v",
 
 def set_linlog_yaxis(ax, L_log: float, L_range) -> None:
     """y axis linear up to L_log, logarithmic above (the map is C1 at L_log)."""
-    ax.set_yscale("function", functions=(lambda y: _L_to_u(y, L_log),
-                                         lambda u: _u_to_L(u, L_log)))
+    ax.set_yscale("function", functions=(lambda y: L_to_u(y, L_log),
+                                         lambda u: u_to_L(u, L_log)))
     ax.set_ylim(*L_range)
     # linear ticks no closer than 1/16 of the axis height (in the axis coordinate u)
-    span = _L_to_u(L_range[1], L_log) - _L_to_u(L_range[0], L_log)
+    span = L_to_u(L_range[1], L_log) - L_to_u(L_range[0], L_log)
     step = next(st for st in (1, 2, 5, 10, 20) if st >= span / 16.0)
     lo = math.ceil(L_range[0] / step) * step
     ticks = [int(round(t)) for t in np.arange(lo, min(L_log, L_range[1]) + 1e-9, step)]
@@ -155,11 +155,11 @@ def plot_chart_VL(ch, ax=None, title: str | None = None):
     stable = ch.counts == 0
     bV = np.concatenate([ch.hopf.V, ch.sn_V]) if len(ch.hopf) else np.asarray(ch.sn_V)
     bL = np.concatenate([ch.hopf.L, ch.sn_L]) if len(ch.hopf) else np.asarray(ch.sn_L)
-    u_rng = (float(_L_to_u(ch.L_range[0], ch.L_log)), float(_L_to_u(ch.L_range[1], ch.L_log)))
-    X, U, val = boundary_shading(ch.grid_V, np.asarray(_L_to_u(ch.grid_L, ch.L_log)),
-                                 stable, bV, np.asarray(_L_to_u(bL, ch.L_log)),
+    u_rng = (float(L_to_u(ch.L_range[0], ch.L_log)), float(L_to_u(ch.L_range[1], ch.L_log)))
+    X, U, val = boundary_shading(ch.grid_V, np.asarray(L_to_u(ch.grid_L, ch.L_log)),
+                                 stable, bV, np.asarray(L_to_u(bL, ch.L_log)),
                                  ch.V_range, u_rng)
-    ax.contourf(X, _u_to_L(U, ch.L_log), val, levels=[0.5, 1.5], colors=["0.85"], zorder=0)
+    ax.contourf(X, u_to_L(U, ch.L_log), val, levels=[0.5, 1.5], colors=["0.85"], zorder=0)
     if ch.hopf_undamped is not None and len(ch.hopf_undamped):
         ax.plot(ch.hopf_undamped.V, ch.hopf_undamped.L, ",", color="0.45", zorder=2)
     if len(ch.hopf):

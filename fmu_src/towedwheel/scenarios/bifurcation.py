@@ -13,8 +13,10 @@ the subcritical Hopf point, and follows the start orbit the other way to the
 supercritical Hopf point.  ``hopf_v`` lists the Hopf points of rolling from (14) in the
 range (the linear island's edges), those of the model with sliding (zeros of the growth
 rate of a tiny disturbance; O(h) from (14)'s) and the two ends of the branch with their
-criticality; ``fold_v`` is the extreme parameter value of the branch (a parabola
-through the points around it).
+criticality; ``fold_v`` is the fold located at fixed amplitudes around the branch's
+turning point (``nonlinear.fold.locate_fold``: the vertex of the least-squares fit
+v(psi_0) over amplitudes solved with the same steps per period), or, where that fit
+fails, the coarse fold of the continuation's own points (``nonlinear.fold.fold_from_branch``).
 
 No physics here beyond that bookkeeping; the figure is drawn by ``draw_fig8c``.
 """
@@ -29,12 +31,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..nonlinear.fold import fold_by_bisection, fold_from_branch
 from ..nonlinear.options import PERIODIC_N, periodic_options
-from ..params import (ParameterError, Range, TowedWheelParams, check_integer, param,
-                      to_dimensionless, validate)
+from ..params import ParameterError, TowedWheelParams, to_dimensionless
+from ..fields import Range, check_integer, param, validate
 
 __all__ = ["RigBifurcationSettings", "compute_branch", "write_branch", "draw_fig8c", "rolling_stability",
-           "hopf_with_sliding", "tiny_growth_rate", "fold_from_branch", "fold_by_bisection",
+           "hopf_with_sliding", "tiny_growth_rate",
            "true_sweeps", "compare", "criticality"]
 
 
@@ -93,7 +96,7 @@ def rolling_stability(base: TowedWheelParams, parameter: str, values) -> dict:
     return {"values": values, "re_per_s": np.array(re), "n_unstable": np.array(nu)}
 
 
-def _linear_hopf(base, parameter, lo, hi, n_grid=161) -> list[float]:
+def linear_hopf_points(base, parameter, lo, hi, n_grid=161) -> list[float]:
     """Parameter values in [lo, hi] where the number of unstable roots of (14) changes
     (bisection on the real part of the rightmost root, to 1e-6 of the range)."""
     from ..linear.roots import rightmost
@@ -166,29 +169,11 @@ def criticality(end: dict, rolling_unstable: bool) -> str:
     return "undetermined"
 
 
-def fold_from_branch(ps: np.ndarray, amps: np.ndarray, kind: str) -> float | None:
-    """The coarse fold of a continuation: the fold fit (``nonlinear.fold.fold_fit``, the
-    least-squares parabola p(A)) through the five points around the extreme point, its
-    vertex if it lies within them, else the extreme point; None if the extreme is an end
-    of the branch (no fold passed).  It centres the window of the fold fit at fixed
-    amplitudes (``nonlinear.fold.locate_fold``), whose vertex is the reported fold."""
-    from ..nonlinear.fold import fold_fit
-    i = int(np.argmin(ps) if kind == "min" else np.argmax(ps))
-    if i == 0 or i == len(ps) - 1:
-        return None
-    lo, hi = max(0, i - 2), min(len(ps), i + 3)
-    try:
-        f = fold_fit(amps[lo:hi], ps[lo:hi], kind)
-    except ParameterError:
-        return float(ps[i])
-    return f["value"] if f["inside"] else float(ps[i])
-
-
 def _refine_fold_and_end(main, parameter, opts, kind, passed, to_end, fold_options):
     """The fold fit around the turning point of the continuation ``main`` (if it passed
     one) and the far side continued to vanishing amplitude (``nonlinear.fold``)."""
     from ..nonlinear.fold import branch_to_end, locate_fold
-    from ..nonlinear.periodic import ShootingError, _Problem
+    from ..nonlinear.periodic import ShootingError, ShootingProblem
 
     def zp(c):
         return np.concatenate([[c.orbit.psi0], c.orbit.q0, [c.orbit.period_s]]), c.p
@@ -197,7 +182,7 @@ def _refine_fold_and_end(main, parameter, opts, kind, passed, to_end, fold_optio
     fold_info = end = None
     if passed:
         i = int(np.argmin(ps) if kind == "min" else np.argmax(ps))
-        prob = _Problem(main[i].orbit.params, opts, parameter)
+        prob = ShootingProblem(main[i].orbit.params, opts, parameter)
         try:
             fold_info = locate_fold(prob, [zp(c) for c in main[max(i - 1, 0):i + 2]],
                                     options=fold_options, kind=kind)
@@ -205,7 +190,7 @@ def _refine_fold_and_end(main, parameter, opts, kind, passed, to_end, fold_optio
             fold_info = {"error": f"fold fit failed: {exc}"}
     if to_end and passed and (ps[-1] - min(ps) if kind == "min" else max(ps) - ps[-1]) > 0:
         # the last point lies past the fold, on the unstable side
-        prob = _Problem(main[-1].orbit.params, opts, parameter)
+        prob = ShootingProblem(main[-1].orbit.params, opts, parameter)
         end = branch_to_end(prob, *zp(main[-1]), options=fold_options)
     return fold_info, end
 
@@ -302,7 +287,7 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
         fold = fold_info["fold_v"]
     # (14) does not contain F_z, mu_s, mu_d (friction), m, l_c (hitch inertia): along
     # those the linear stability does not change, so it has no Hopf point there
-    linear = _linear_hopf(base, parameter, lo - margin, hi + margin) if parameter in (
+    linear = linear_hopf_points(base, parameter, lo - margin, hi + margin) if parameter in (
         "v", "l", "sigma", "a", "J_A", "k", "b", "b_t") else []
     sliding = hopf_with_sliding(base, parameter, lo - margin, hi + margin, n)
     if end is not None and sliding:
@@ -467,10 +452,10 @@ def true_sweeps(base: TowedWheelParams, vs, *, fmu=None, t_per_speed: float = 12
     from ..linear.sweeps import rightmost_along_v
     from ..sweep import run_tasks, task_key
     from .fmu_runner import ensure_fmu, unzipped
-    from .rig_sweep import _island, sequential_sweep
+    from .rig_sweep import linear_island, sequential_sweep
     vs = np.asarray(vs, dtype=float)
     lin = rightmost_along_v(base, np.linspace(vs.min(), vs.max(), 200))
-    isl = _island(lin)
+    isl = linear_island(lin)
     inside = vs[(vs >= isl[0]) & (vs <= isl[1])] if isl else vs
     v_top = float(inside.max()) if inside.size else float(vs.max())
     fdir = unzipped(ensure_fmu(fmu))
@@ -528,46 +513,3 @@ def run(p: TowedWheelParams, s, out: Path, fmu=None, sweep=None) -> dict:
         summary["sweeps"] = compare(branch, sw, s.amp_threshold)
         (Path(out) / "sweeps.json").write_text(json.dumps(sw, indent=1, default=float))
     return summary
-
-
-def fold_by_bisection(base: TowedWheelParams, *, n: int = 100, v_lo: float = 0.30,
-                      v_hi: float = 0.42, v_start: float = 0.40, t_hold: float = 300.0,
-                      tol: float = 5e-4, t_settle: float = 60.0) -> dict:
-    """The fold speed by simulation, independent of the shooting: the settled large orbit
-    at v_start is carried to a trial speed and held t_hold s; it survives if the psi
-    amplitude of the last 10 s is above half its start value.  Bisection between v_lo
-    (collapses) and v_hi (survives) to ``tol``.  Near the fold the orbit lingers for a
-    time that grows like (v_fold - v)^(-1/2), so a finite t_hold puts the estimate
-    below the fold by an amount that shrinks with t_hold (compare two t_hold)."""
-    from ..nonlinear import make_solver
-    opts = periodic_options(n)
-    s0 = make_solver(base.replace(v=v_start), opts, psidot0=-0.5)
-    s0.run(int(round(t_settle / s0.dt)))
-    st = s0.get_state()
-    rec = s0.run(int(round(10.0 / s0.dt)))
-    a0 = 0.5 * (rec[:, 0].max() - rec[:, 0].min())
-    st = s0.get_state()
-    trials = []
-
-    def survives(v):
-        s = make_solver(base.replace(v=v_start), opts)
-        s.set_state(st)
-        s.v_fun = lambda t, v=v: v
-        s.run(int(round((t_hold - 10.0) / s.dt)))
-        r = s.run(int(round(10.0 / s.dt)))
-        a = 0.5 * (r[:, 0].max() - r[:, 0].min())
-        trials.append((v, a))
-        return a > 0.5 * a0
-
-    lo, hi = v_lo, v_hi
-    if survives(lo) or not survives(hi):
-        raise ParameterError(f"the fold is not bracketed by [{v_lo}, {v_hi}] m/s "
-                             f"(trials {trials})")
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        if survives(mid):
-            hi = mid
-        else:
-            lo = mid
-    return {"fold_v": 0.5 * (lo + hi), "bracket": [lo, hi], "n": n, "t_hold": t_hold,
-            "start_amplitude_rad": a0, "trials": trials}

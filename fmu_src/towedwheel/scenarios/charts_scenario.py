@@ -15,7 +15,8 @@ import numpy as np
 
 from ..linear.charts import PRESETS, chart_VL, chart_vl
 from ..linear.dsubdivision import vcr_first_island
-from ..params import Range, TowedWheelParams, check_integer, param, validate
+from ..params import TowedWheelParams
+from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, dask_mapper
 
 __all__ = ["ChartsSettings", "run"]

@@ -32,8 +32,8 @@ from ..linear.roots import rightmost
 from ..nonlinear.options import SolverOptions
 from ..nonlinear.simulate import fit_envelope, simulate
 from ..nonlinear.verdict import converged
-from ..params import (Range, TowedWheelParams, load_params, natural_frequency,
-                      param, to_dimensionless, validate)
+from ..params import TowedWheelParams, load_params, natural_frequency, to_dimensionless
+from ..fields import Range, param, validate
 from ..resources import params_dir
 
 __all__ = ["EnvelopeSettings", "POINTS", "run", "check_point", "markdown"]
@@ -74,7 +74,7 @@ class EnvelopeSettings:
         validate(self)
 
 
-def _params(name: str) -> TowedWheelParams:
+def envelope_params(name: str) -> TowedWheelParams:
     p = load_params(params_dir() / POINTS[name].file)
     return p.replace(v=_SPEED[name]) if name in _SPEED else p
 
@@ -88,7 +88,7 @@ def _window(r, window: float) -> tuple[float, float]:
 def check_point(name: str, s: EnvelopeSettings | None = None) -> dict:
     """The envelope's row of one set (module docstring)."""
     s = s or EnvelopeSettings()
-    pt, p = POINTS[name], _params(name)
+    pt, p = POINTS[name], envelope_params(name)
     d = to_dimensionless(p)
     lam = rightmost(d).rightmost
     scale = p.v / (2.0 * p.a)

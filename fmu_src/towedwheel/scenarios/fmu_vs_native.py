@@ -18,7 +18,8 @@ import numpy as np
 from ..cosim import ALL_NAMES, native_zoh_run
 from ..nonlinear.options import SolverOptions
 from ..nonlinear.solver import make_solver
-from ..params import Range, TowedWheelParams, param, validate
+from ..params import TowedWheelParams
+from ..fields import Range, param, validate
 from .fmu_runner import ensure_fmu, run_fmu, unzipped
 
 __all__ = ["FmuVsNativeSettings", "run"]

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..params import Range, TowedWheelParams, param, validate
+from ..params import TowedWheelParams
+from ..fields import Range, param, validate
 from .fmu_runner import ensure_fmu, run_fmu, unzipped
 
 __all__ = ["HitchSettings", "run", "lane_change", "sine_sweep"]

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ..cosim import PROFILE_NAMES, PROFILE_XI
-from ..params import ParameterError, Range, TowedWheelParams, param, validate
+from ..params import ParameterError, TowedWheelParams
+from ..fields import Range, param, validate
 from .analysis import spectrum, window_summary
 from .fmu_runner import ensure_fmu, run_fmu, unzipped
 from .spec import check_window

@@ -31,8 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from ..nonlinear.options import PERIODIC_N
-from ..params import (ParameterError, Range, TowedWheelParams, check_integer, param,
-                      validate)
+from ..params import ParameterError, TowedWheelParams
+from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, run_tasks, task_key
 
 __all__ = ["MicroShimmyRegionSettings", "parse_meshes", "island", "region_point", "check_values",
@@ -91,9 +91,9 @@ class MicroShimmyRegionSettings:
 
 def island(base: TowedWheelParams, v_max: float) -> tuple[float, float] | None:
     """The first bounded speed range in (0, v_max] where (14) has unstable roots."""
-    from .bifurcation import _linear_hopf, rolling_stability
+    from .bifurcation import linear_hopf_points, rolling_stability
     v_lo = 0.01 * v_max
-    edges = _linear_hopf(base, "v", v_lo, v_max)
+    edges = linear_hopf_points(base, "v", v_lo, v_max)
     for a, b in zip(edges, edges[1:]):
         if rolling_stability(base, "v", [0.5 * (a + b)])["n_unstable"][0] > 0:
             return float(a), float(b)

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..params import (ParameterError, Range, TowedWheelParams, check_integer, param,
-                       validate)
+from ..params import ParameterError, TowedWheelParams
+from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, run_tasks, task_key
 from .analysis import window_summary
 from .fmu_runner import FmuLog, ensure_fmu, run_fmu, start_values, unzipped
@@ -67,7 +67,7 @@ class RigSweepSettings:
 _OUT = ("psi", "P_slip", "P_tow", "q_absmax")
 
 
-def _island(lin) -> tuple[float, float] | None:
+def linear_island(lin) -> tuple[float, float] | None:
     """The speed range where (14) has unstable roots (the linear island)."""
     u = lin["v"][lin["n_unstable"] > 0]
     return (float(u.min()), float(u.max())) if u.size else None
@@ -196,7 +196,7 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
     # the up-sweep starts on stable rolling at v_min (tiny disturbance, a tiny kick at
     # every speed); the down-sweep starts on the stable orbit at the top of the linear
     # island (large disturbance at the highest speed inside it) and carries it down
-    inside = vs[(vs >= _island(lin)[0]) & (vs <= _island(lin)[1])] if _island(lin) else vs
+    inside = vs[(vs >= linear_island(lin)[0]) & (vs <= linear_island(lin)[1])] if linear_island(lin) else vs
     v_top = float(inside.max()) if inside.size else float(vs.max())
     down_vs = vs[vs <= v_top][::-1]
     # longest tasks first (the two sequential sweeps, then the fast speeds), so that the

@@ -29,7 +29,8 @@ import numpy as np
 
 from ..master import run_libcosim_isolated, run_master
 from ..system import read_osp, with_overrides
-from ..params import Range, TowedWheelParams, check_boolean, param, validate
+from ..params import TowedWheelParams
+from ..fields import Range, check_boolean, param, validate
 from ..resources import scenario_dir
 from .fmu_runner import ensure_fmu
 

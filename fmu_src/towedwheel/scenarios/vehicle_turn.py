@@ -30,8 +30,8 @@ import numpy as np
 
 from ..master import run_libcosim_isolated, run_master
 from ..system import SystemStructure
-from ..params import (Range, TowedWheelParams, check_boolean, nonnegative, param, positive,
-                      validate)
+from ..params import TowedWheelParams
+from ..fields import Range, check_boolean, nonnegative, param, positive, validate
 from .fmu_runner import ensure_fmu, start_values
 from .vehicle import hitch_energy_check, masters_psi_diff, write_record_csv
 

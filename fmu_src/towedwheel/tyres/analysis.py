@@ -27,7 +27,7 @@ import numpy as np
 from numpy.polynomial import polynomial as P
 
 from ..linear import roots as lroots
-from ..linear.dsubdivision import _scan
+from ..linear.dsubdivision import scan_crossings
 from ..linear.roots import RootOnContourError
 from ..params import DimensionlessParams
 from . import brush as _brush
@@ -147,7 +147,7 @@ def hopf_dsubdivision(model: str, L: float, S: float, z: float, B: float, *,
         b = 0.5 * (f[2] - f[0])
         return a, b, c
 
-    xs, Vs, _ = _scan(fun, om, None)
+    xs, Vs, _ = scan_crossings(fun, om, None)
     w = np.concatenate(xs) if xs else np.zeros(0)
     V = np.concatenate(Vs) if Vs else np.zeros(0)
     o = np.argsort(V)

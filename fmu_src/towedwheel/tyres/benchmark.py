@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ..linear.dsubdivision import _L_to_u, _u_to_L, dimensionless_along_l, hopf_points_VL
+from ..linear.dsubdivision import L_to_u, u_to_L, dimensionless_along_l, hopf_points_VL
 from ..linear.roots import RootOnContourError
 from ..params import natural_frequency, to_dimensionless
 from . import MODELS, analysis
@@ -126,9 +126,9 @@ def run(param_files=None, cfg: BenchmarkConfig | None = None,
 def _grid(cfg: BenchmarkConfig, refine: int = 1):
     nV, nL = cfg.n_V * refine, cfg.n_L * refine
     gV = np.linspace(cfg.V_max / nV, cfg.V_max, nV) - 0.5 * cfg.V_max / nV
-    u = np.linspace(_L_to_u(cfg.L_range[0], cfg.L_log), _L_to_u(cfg.L_range[1], cfg.L_log),
+    u = np.linspace(L_to_u(cfg.L_range[0], cfg.L_log), L_to_u(cfg.L_range[1], cfg.L_log),
                     nL + 1)
-    gL = _u_to_L(0.5 * (u[:-1] + u[1:]), cfg.L_log)
+    gL = u_to_L(0.5 * (u[:-1] + u[1:]), cfg.L_log)
     return gV, gL
 
 
@@ -201,10 +201,10 @@ def _hopf_points(model, d, cfg) -> dict:
         h = hopf_points_VL(d.Sigma, d.zeta, d.B, L_range=cfg.L_range, V_max=cfg.V_max,
                            L_log=cfg.L_log, n_omega=800, n_L=350)
         return {"V": h.V.tolist(), "L": h.L.tolist()}
-    u = np.linspace(_L_to_u(cfg.L_range[0], cfg.L_log), _L_to_u(cfg.L_range[1], cfg.L_log),
+    u = np.linspace(L_to_u(cfg.L_range[0], cfg.L_log), L_to_u(cfg.L_range[1], cfg.L_log),
                     cfg.n_L_hopf)
     V, L = [], []
-    for Li in _u_to_L(u, cfg.L_log):
+    for Li in u_to_L(u, cfg.L_log):
         if model in analysis.POINT_MODELS:
             Vh, _ = analysis.hopf_closed_form(model, float(Li), d.Sigma, d.zeta, d.B,
                                               cfg.extra, V_max=cfg.V_max)

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SolverFailure
 from ..params import ParameterError, TowedWheelParams
 from .base import Kinematics, Tyre
 from .params import TyreHarnessParams
@@ -150,7 +151,7 @@ def simulate(tyre: Tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0
         k4, _ = f(t + h, x + h * k3, 1.0)
         X[n + 1] = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not np.all(np.isfinite(X[n + 1])):
-            raise FloatingPointError(f"simulation of {tyre.name} diverged at t = {t:g} s")
+            raise SolverFailure(f"simulation of {tyre.name} diverged at t = {t:g} s")
     rec = rec[:ri]
     idx = np.arange(0, nsteps, record_every)[:ri]
     return SimResult(t=rec[:, 0], psi=rec[:, 1], psidot=X[idx, 1], F_y=rec[:, 2],
@@ -312,7 +313,7 @@ def simulate_fmu(tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0,
             y_prev = y
             y = np.asarray(tyre.outputs(_kin(x, p)))
             if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-                raise FloatingPointError(f"caster run with the tyre FMU diverged at t = "
+                raise SolverFailure(f"caster run with the tyre FMU diverged at t = "
                                          f"{t + h:g} s")
             rec[n + 1] = ((n + 1) * h, x[0], x[1], y[0], y[1], y[2] if y.size > 2 else 0.0)
     finally:

@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import SolverFailure
 from ..importer import FmuLog, unzipped
 from ..params import ParameterError, TowedWheelParams, to_dimensionless
 from .base import KIN_FIELDS
@@ -331,7 +332,7 @@ class FmuBackend:
         v = hp.nonlinear_v if hp.nonlinear_v > 0 else probe_speed(row)
         try:
             r = simulate_fmu(self.tyre, p.replace(v=v), hp.nonlinear_t_end, psidot0=-2.0, hp=hp)
-        except (HarnessError, FloatingPointError) as exc:
+        except (HarnessError, SolverFailure) as exc:
             return {"defined": False, "reason": str(exc), "v_m_s": v}
         lc = settled(SimpleNamespace(**r), hp.nonlinear_t_end)
         # bounded: the last window's amplitude at most 1.05 x that of the window before

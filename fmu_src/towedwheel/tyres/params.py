@@ -8,8 +8,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from ..params import (ParameterError, Range, TowedWheelParams, check_integer, field_map,
-                       nonnegative, param, positive, validate)
+from ..params import ParameterError, TowedWheelParams
+from ..fields import (Range, check_integer, field_map, nonnegative, param, positive,
+                      validate)
 
 __all__ = ["TyreModelParams", "check_tyre_model_inputs", "TYRE_MODEL_NAMES",
            "TyreFmuOptions", "BenchmarkConfig", "TyreHarnessParams"]

@@ -12,7 +12,7 @@ acceleration in the ground frame connect to TowedWheel's inputs of the same name
 from __future__ import annotations
 
 from ..fmu_interface import FmuVar
-from ..params import describe_fields
+from ..fields import describe_fields
 from .params import PlanarCarParams
 from .planar import OUTPUTS, UNITS
 

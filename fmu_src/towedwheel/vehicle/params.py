@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..params import Range, check_integer, nonnegative, param, positive, validate
+from ..fields import Range, check_integer, nonnegative, param, positive, validate
 
 __all__ = ["CarParams", "PlanarCarParams"]
 

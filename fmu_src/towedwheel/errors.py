@@ -1,0 +1,29 @@
+"""The package's two failures (one convention, docs/architecture.md "Failures").
+
+- ``ParameterError`` (a ``ValueError``): a value was refused: a parameter, an option, an
+  input, a saved state, a call out of order.  Nothing was changed.  The one-line message
+  names the value and its valid range.  In an FMU: fmi2Discard for an input or a doStep
+  not taken, fmi2Error for a parameter or a call out of order.
+- ``SolverFailure`` (a ``FloatingPointError``): the numerical solution failed (its state
+  became non-finite) and the solver is marked failed; only a saved state brings it back.
+  The co-simulation driver never leaves its solver failed on a doStep it did not take: it
+  restores the state before the call and raises ``ParameterError`` (fmi2Discard).
+
+Warnings are not failures: they are returned (the driver's ``do_step``) or logged
+(fmi2Warning) and the run goes on.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ParameterError", "SolverFailure"]
+
+
+class ParameterError(ValueError):
+    """A parameter is missing, misspelled, non-finite or outside its valid range.
+
+    The message always names the parameter and its valid range, on one line.
+    """
+
+
+class SolverFailure(FloatingPointError):
+    """The solver's state became non-finite; the solver is failed (``status``)."""
