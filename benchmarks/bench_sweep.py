@@ -21,7 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 from towedwheel.scenarios import run_scenario  # noqa: E402
-from towedwheel.scenarios.fmu_runner import ensure_fmu, unzipped  # noqa: E402
+from towedwheel.fmu_build import ensure_fmu  # noqa: E402
+from towedwheel.importer import unzipped  # noqa: E402
 from towedwheel.sweep import SweepOptions  # noqa: E402
 
 

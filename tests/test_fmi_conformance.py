@@ -305,7 +305,8 @@ def test_default_experiment_is_fig5_with_sliding(dirs):
 # -- the project's own importers report the FMU's messages ------------------------------
 def test_scenario_runner_reports_fmu_errors(dirs):
     from towedwheel.params import TowedWheelParams
-    from towedwheel.scenarios.fmu_runner import FmuError, run_fmu
+    from towedwheel.importer import FmuError
+    from towedwheel.scenarios.fmu_runner import run_fmu
 
     # a hitch velocity out of range (fmpy interpolates it linearly: below -1000 m/s from
     # t = 2.5 ms, so the step from 3 ms is rejected): fmpy alone stops quietly there
@@ -322,7 +323,7 @@ def test_scenario_runner_reports_fmu_errors(dirs):
 
 def test_master_reports_fmu_errors(dirs, built):
     from towedwheel.master import run_master
-    from towedwheel.scenarios.fmu_runner import FmuError
+    from towedwheel.importer import FmuError
     from towedwheel.scenarios.vehicle import VehicleLaneChangeSettings, system_for
 
     d = Path(dirs["TowedWheel.fmu"]).parent

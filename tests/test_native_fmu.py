@@ -335,7 +335,9 @@ def test_scenario_runner_and_vehicle_master_either_fmu_same_results(native_fmu, 
     """The scenarios' fmpy runner and the vehicle master (fmpy Jacobi, towing vehicle FMU)
     with TowedWheelNative.fmu or TowedWheel.fmu: the same numbers."""
     from towedwheel.master import run_master
-    from towedwheel.scenarios.fmu_runner import DEFAULT_MODEL, run_fmu, unzipped
+    from towedwheel.fmu_build import DEFAULT_MODEL
+    from towedwheel.scenarios.fmu_runner import run_fmu
+    from towedwheel.importer import unzipped
     from towedwheel.scenarios.vehicle import VehicleLaneChangeSettings, system_for
 
     assert DEFAULT_MODEL == "TowedWheelNative"

@@ -39,7 +39,7 @@ def test_the_kick_carries_its_acceleration(tmp_path, monkeypatch):
     import fmpy.fmi2
     from fmpy.model_description import read_model_description
 
-    from towedwheel.scenarios.fmu_runner import unzipped
+    from towedwheel.importer import unzipped
     from towedwheel.scenarios.rig_sweep import sequential_sweep
     d = unzipped(builder.build_native(tmp_path), warm=False)
     vr = {v.name: v.valueReference for v in read_model_description(d).modelVariables}

@@ -42,6 +42,8 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, String
 
+from .errors import SolverFailure
+
 #: the status of a completed step whose result is less accurate than asked (the slaves
 #: report the accuracy monitor's warning with it)
 WARNING = Fmi2Status.warning
@@ -325,7 +327,10 @@ class StatusSlave(Fmi2Slave):
             return False
         try:
             self._step(float(current_time), float(step_size))
-        except Exception as exc:  # noqa: BLE001
+        except SolverFailure as exc:     # the solver had failed before: only a saved state
+            self.refuse(f"doStep(t = {current_time}, h = {step_size}): {exc}")   # fmi2Error
+            return False
+        except Exception as exc:  # noqa: BLE001 - a rejected input or step: fmi2Discard
             self.refuse(f"doStep(t = {current_time}, h = {step_size}) rejected: {exc}",
                         Fmi2Status.discard)
             return False

@@ -67,7 +67,7 @@ def _variables() -> list[FmuVar]:
     out: list[FmuVar] = []
     defaults = TowedWheelParams()
     fields = {d["name"]: d for d in describe_fields(TowedWheelParams)}
-    # ranges: those of params.check_inputs (the solver's validation)
+    # ranges: those of nonlinear.options.check_inputs (the solver's validation)
     out.append(FmuVar("v_hitch_x", "Real", "input", "continuous", "m/s",
                       "velocity of the king pin (hitch) along ground X (any sign; the "
                       "paper's straight towing: v_hitch = (v, 0))", defaults.v,

@@ -42,7 +42,7 @@ __all__ = [
     "ParameterError", "TowedWheelParams", "DimensionlessParams",
     "to_dimensionless", "from_dimensionless", "natural_frequency", "damping_rate",
     "load_params", "read_toml", "params_from_mapping", "dump_params_toml", "apply_overrides",
-    "parse_override", "fmu_start_values",
+    "parse_override", "fmu_start_values", "stiffness_integral", "stiffness_integral_dimless",
 ]
 
 
@@ -120,28 +120,34 @@ class DimensionlessParams:
     @property
     def N(self) -> float:
         """L^2 + 1/3 + Sigma (L^2 + 1 + Sigma): S/a^3 of eq. (8), denominator in (12), (14)."""
-        L, S = self.L, self.Sigma
-        return L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
+        return stiffness_integral_dimless(self.L, self.Sigma)
 
 
-def _stiffness_integral(p: TowedWheelParams) -> float:
-    """S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma), the bracket in eqs. (8), (9).
+def stiffness_integral(a, l, sigma):
+    """S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma), the bracket in eqs. (8), (9), m^3
+    (numbers or numpy arrays).  The one home of this formula in Python; the C core's
+    (twcore) is checked against it by a test.
 
     It is (1/k) times the restoring moment stiffness of the tyre about the king pin per
     unit angle per unit of 2k: the patch term plus both exponential tails of eq. (5).
     """
-    a, l, s = p.a, p.l, p.sigma
-    return a * (l * l + a * a / 3.0) + s * (l * l + a * a + a * s)
+    return a * (l * l + a * a / 3.0) + sigma * (l * l + a * a + a * sigma)
+
+
+def stiffness_integral_dimless(L, Sigma):
+    """N = S / a^3 = L^2 + 1/3 + Sigma (L^2 + 1 + Sigma) (eq. (8) in the units of a; the
+    denominator in (12), (14)); numbers or numpy arrays."""
+    return L * L + 1.0 / 3.0 + Sigma * (L * L + 1.0 + Sigma)
 
 
 def natural_frequency(p: TowedWheelParams) -> float:
     """omega_n = sqrt((2k/J_A) (a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma))), eq. (8)."""
-    return math.sqrt(2.0 * p.k / p.J_A * _stiffness_integral(p))
+    return math.sqrt(2.0 * p.k / p.J_A * stiffness_integral(p.a, p.l, p.sigma))
 
 
 def damping_rate(p: TowedWheelParams) -> float:
     """2 zeta omega_n = (2 b S + b_t)/J_A, eq. (9) (1/s), S the bracket of eq. (8)."""
-    return (2.0 * p.b * _stiffness_integral(p) + p.b_t) / p.J_A
+    return (2.0 * p.b * stiffness_integral(p.a, p.l, p.sigma) + p.b_t) / p.J_A
 
 
 def to_dimensionless(p: TowedWheelParams) -> DimensionlessParams:
@@ -158,7 +164,7 @@ def to_dimensionless(p: TowedWheelParams) -> DimensionlessParams:
             "parameter 'b' = 0 is out of range: b (lateral tyre damping per unit length, "
             "N s/m^2) must be in (0, 1e6] when b_t > 0, since B = b_t/(2 a^3 b), eq. (10)")
     wn = natural_frequency(p)
-    S = _stiffness_integral(p)
+    S = stiffness_integral(p.a, p.l, p.sigma)
     zeta = (2.0 * p.b / p.J_A * S + p.b_t / p.J_A) / (2.0 * wn)  # eq. (9)
     B = p.b_t / (2.0 * p.a ** 3 * p.b) if p.b > 0 else 0.0
     return DimensionlessParams(V=p.v / (wn * 2.0 * p.a), L=p.l / p.a, Sigma=p.sigma / p.a,
@@ -174,7 +180,7 @@ def from_dimensionless(d: DimensionlessParams, base: TowedWheelParams) -> TowedW
     a = base.a
     tmp = dataclasses.replace(base, l=d.L * a, sigma=d.Sigma * a, v=base.v)
     wn = natural_frequency(tmp)
-    S = _stiffness_integral(tmp)
+    S = stiffness_integral(tmp.a, tmp.l, tmp.sigma)
     b = 2.0 * wn * base.J_A * d.zeta / (2.0 * S + 2.0 * a ** 3 * d.B)
     b_t = 2.0 * a ** 3 * b * d.B
     return dataclasses.replace(tmp, v=2.0 * a * wn * d.V, b=b, b_t=b_t)
@@ -336,25 +342,29 @@ def dump_params_toml(p, title: str = "") -> str:
 
 
 
-def fmu_start_values(path: str | Path, *, psidot0: float | None = None) -> dict[str, float]:
+def fmu_start_values(source: str | Path | TowedWheelParams, *, psidot0: float | None = None,
+                     **extra: Any) -> dict[str, Any]:
     """Start values of the towed-wheel FMUs (TowedWheel, TowedWheelNative) from a
-    parameter file: {FMU variable name: value}, SI.
+    parameter set or a parameter file: {FMU variable name: value}, SI.  The one place
+    where parameters become FMU variables (the scenarios, ``params export``, the tests).
 
     Every field of ``TowedWheelParams`` is an FMU parameter of the same name, except the
     towing speed ``v``: the FMUs take the hitch motion as inputs, so ``v`` becomes the
     start value of the input ``v_hitch_x`` (towing along ground X; ``v_hitch_y`` and the
     accelerations start at 0).  The initial caster rate is not a parameter of the file:
     the FMUs' default ``psidot0`` is -2 rad/s (the kick of the paper's Fig. 5); pass
-    ``psidot0=0.0`` to start from rest inside a vehicle model.  The file is validated
-    (ranges, units, every parameter or a base file) by ``load_params``.
+    ``psidot0=0.0`` to start from rest inside a vehicle model.  A file is validated
+    (ranges, units, every parameter or a base file) by ``load_params``.  ``extra``: more
+    start values by FMU variable name (the solver's options, ``psi0``), passed as given.
     """
-    p = load_params(path)
-    out = {("v_hitch_x" if d["name"] == "v" else d["name"]): float(getattr(p, d["name"]))
-           for d in describe_fields(TowedWheelParams)}
+    p = source if isinstance(source, TowedWheelParams) else load_params(source)
+    out: dict[str, Any] = {("v_hitch_x" if d["name"] == "v" else d["name"]):
+                           float(getattr(p, d["name"])) for d in describe_fields(TowedWheelParams)}
     if psidot0 is not None:
         f = float(psidot0)
         if not math.isfinite(f):
             raise ParameterError(f"start value 'psidot0' = {psidot0!r} is not finite: "
                                  f"psidot0 (rad/s) must be a finite real number")
         out["psidot0"] = f
+    out.update(extra)
     return out

@@ -143,7 +143,7 @@ class Core:
         p = TwParams(*(float(getattr(params, f)) for f, _ in TwParams._fields_))
         err = C.create_string_buffer(1024)
         # sliding: twcore.h TW_SLIDING_*, 0 off, 1 the paper's rule, 2 the kinetic rule
-        # (towedwheel.params.SolverOptions.sliding_mode)
+        # (towedwheel.nonlinear.options.SolverOptions.sliding_mode)
         h = lib.tw_core_create(C.byref(p), int(n), int(sliding), err, len(err))
         if not h:
             from ..params import ParameterError

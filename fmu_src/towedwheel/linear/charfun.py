@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import DimensionlessParams
+from ..params import DimensionlessParams, stiffness_integral_dimless
 
 __all__ = ["Coefficients", "coefficients", "phi", "D", "dD", "D_and_dD",
            "quasi_polynomial", "D0", "D_limit_L_inf"]
@@ -101,7 +101,7 @@ class Coefficients:
 
 def coefficients(p: DimensionlessParams) -> Coefficients:
     V, L, S, z, B = p.V, p.L, p.Sigma, p.zeta, p.B
-    N = L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
+    N = stiffness_integral_dimless(L, S)
     NB = N + B
     sm = L - 1.0 - S
     return Coefficients(

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import TowedWheelParams
+from ..params import TowedWheelParams, stiffness_integral, stiffness_integral_dimless
 from .charfun import D_limit_L_inf, phi
 
 __all__ = ["hopf_abc", "HopfPoints", "hopf_points_VL", "hopf_points_along_omega",
@@ -48,7 +48,7 @@ def hopf_abc(omega, L, Sigma, zeta, B):
     S = np.asarray(Sigma, dtype=float)
     z = np.asarray(zeta, dtype=float)
     B = np.asarray(B, dtype=float)
-    N = L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
+    N = stiffness_integral_dimless(L, S)
     NB = N + B
     E = np.exp(-lam)
     p1, p2 = phi(-lam, 2)
@@ -286,7 +286,7 @@ def dimensionless_along_l(base: TowedWheelParams, l) -> dict[str, np.ndarray]:
     """L, Sigma, zeta, B and omega_n at caster lengths ``l`` for the rig ``base``."""
     l = np.atleast_1d(np.asarray(l, dtype=float))
     a, s = base.a, base.sigma
-    S = a * (l * l + a * a / 3.0) + s * (l * l + a * a + a * s)
+    S = stiffness_integral(a, l, s)     # eq. (8)
     wn = np.sqrt(2.0 * base.k / base.J_A * S)
     zeta = (2.0 * base.b / base.J_A * S + base.b_t / base.J_A) / (2.0 * wn)
     B = base.b_t / (2.0 * a ** 3 * base.b) if base.b > 0 else 0.0

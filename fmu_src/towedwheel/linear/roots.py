@@ -117,15 +117,6 @@ def _dD_bound(c: Coefficients, shift: float, rho: np.ndarray) -> np.ndarray:
 
 # -- 2. certified count ------------------------------------------------------------------
 
-def _track_phase(c: Coefficients, shift: float, path, s_end: float, rho_of_s,
-                 n0: int = 48, max_points: int = 200_000):
-    """Certified total change of arg D along path(s), s in [0, s_end] (arclength)."""
-    return track_phase_fn(lambda z: D_and_dD(z, c, derivative=False)[0],
-                          lambda rho: _dD_bound(c, shift, rho), shift, path, s_end,
-                          rho_of_s, n0=n0, max_points=max_points,
-                          fscale=lambda rho: _D_scale(c, shift, rho))
-
-
 def track_phase_fn(fun, dbound, shift: float, path, s_end: float, rho_of_s,
                    n0: int = 48, max_points: int = 200_000, *, fscale):
     """Certified total change of arg f along path(s), s in [0, s_end] (arclength).

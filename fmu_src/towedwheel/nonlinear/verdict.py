@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from ..params import ParameterError, TowedWheelParams, natural_frequency, to_dimensionless
+from ..params import (ParameterError, TowedWheelParams, natural_frequency, stiffness_integral,
+                      to_dimensionless)
 from .options import SolverOptions
 from .simulate import simulate
 
@@ -136,7 +137,7 @@ def random_set(rng: np.random.Generator) -> tuple[TowedWheelParams, dict, float]
     F_z = logu(50.0, 3e4)
     f_n = logu(1.0, 30.0)
     v = logu(0.2, 40.0)
-    S = a * (l * l + a * a / 3.0) + sigma * (l * l + a * a + a * sigma)    # eq. (8)
+    S = stiffness_integral(a, l, sigma)    # eq. (8)
     J_A = 2.0 * k * S / (2.0 * math.pi * f_n) ** 2
     p = TowedWheelParams(v=v, l=l, sigma=sigma, a=a, J_A=J_A, k=k, b=1.6e-3 * k, b_t=0.0,
                          F_z=F_z, mu_s=1.0, mu_d=0.7, m=1.0, l_c=0.5 * l)

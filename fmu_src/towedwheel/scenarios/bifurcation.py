@@ -451,7 +451,8 @@ def true_sweeps(base: TowedWheelParams, vs, *, fmu=None, t_per_speed: float = 12
 
     from ..linear.sweeps import rightmost_along_v
     from ..sweep import run_tasks, task_key
-    from .fmu_runner import ensure_fmu, unzipped
+    from ..fmu_build import ensure_fmu
+    from ..importer import unzipped
     from .rig_sweep import linear_island, sequential_sweep
     vs = np.asarray(vs, dtype=float)
     lin = rightmost_along_v(base, np.linspace(vs.min(), vs.max(), 200))

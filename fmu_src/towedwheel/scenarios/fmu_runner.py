@@ -1,32 +1,21 @@
 """Running the towed-wheel FMU (TowedWheelNative.fmu or TowedWheel.fmu) through fmpy: the
-scenarios' only way to simulate.
+scenarios' way to simulate.
 
-``ensure_fmu()`` (``towedwheel.fmu_build``) gives a built FMU, building it when it is missing
-or older than the sources; ``unzipped()`` (``towedwheel.importer``) extracts it once per
-process; ``run_fmu()`` runs one simulation and returns time series as numpy arrays.
+``run_fmu()`` runs one simulation and returns time series as numpy arrays.  The FMU comes
+from ``towedwheel.fmu_build.ensure_fmu()`` (built when it is missing or older than the
+sources) and is extracted once per process by ``towedwheel.importer.unzipped()``; its
+start values from ``towedwheel.params.fmu_start_values``.
 """
 
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 
-from ..fmu_build import DEFAULT_MODEL, ensure_fmu
-from ..importer import FmuError, FmuLog, restore_fmpy_logger, unzipped
-from ..params import TowedWheelParams
+from ..importer import FmuError, FmuLog, restore_fmpy_logger
+from ..params import TowedWheelParams, fmu_start_values
 
-__all__ = ["DEFAULT_MODEL", "ensure_fmu", "unzipped", "run_fmu", "start_values", "FmuError",
-           "FmuLog"]
-
-
-def start_values(p: TowedWheelParams, **extra) -> dict:
-    """FMU start values: every physical parameter (the speed v is the start value of the
-    input v_hitch_x: straight towing along ground X)."""
-    sv = {f.name: getattr(p, f.name) for f in dataclasses.fields(p) if f.name != "v"}
-    sv["v_hitch_x"] = p.v
-    sv.update(extra)
-    return sv
+__all__ = ["run_fmu"]
 
 
 def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
@@ -37,7 +26,7 @@ def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
     a_hitch_y."""
     import fmpy
 
-    sv = start_values(p, psi0=psi0, psidot0=psidot0, sliding=bool(sliding), **options)
+    sv = fmu_start_values(p, psi0=psi0, psidot0=psidot0, sliding=bool(sliding), **options)
     sig = None
     if inputs is not None:
         rows = [tuple(r) if len(r) == 5 else (r[0], r[1], r[2], 0.0, r[3]) for r in inputs]

@@ -20,7 +20,9 @@ from ..nonlinear.options import SolverOptions
 from ..nonlinear.solver import make_solver
 from ..params import TowedWheelParams
 from ..fields import Range, param, validate
-from .fmu_runner import ensure_fmu, run_fmu, unzipped
+from ..fmu_build import ensure_fmu
+from .fmu_runner import run_fmu
+from ..importer import unzipped
 
 __all__ = ["FmuVsNativeSettings", "run"]
 

@@ -18,7 +18,9 @@ import numpy as np
 
 from ..params import TowedWheelParams
 from ..fields import Range, param, validate
-from .fmu_runner import ensure_fmu, run_fmu, unzipped
+from ..fmu_build import ensure_fmu
+from .fmu_runner import run_fmu
+from ..importer import unzipped
 
 __all__ = ["HitchSettings", "run", "lane_change", "sine_sweep"]
 

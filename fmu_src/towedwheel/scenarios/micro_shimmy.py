@@ -20,7 +20,9 @@ from ..cosim import PROFILE_NAMES, PROFILE_XI
 from ..params import ParameterError, TowedWheelParams
 from ..fields import Range, param, validate
 from .analysis import spectrum, window_summary
-from .fmu_runner import ensure_fmu, run_fmu, unzipped
+from ..fmu_build import ensure_fmu
+from .fmu_runner import run_fmu
+from ..importer import unzipped
 from .spec import check_window
 
 __all__ = ["MicroShimmySettings", "run"]

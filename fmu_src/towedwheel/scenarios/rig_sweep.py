@@ -27,7 +27,10 @@ from ..params import ParameterError, TowedWheelParams
 from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, run_tasks, task_key
 from .analysis import window_summary
-from .fmu_runner import FmuLog, ensure_fmu, run_fmu, start_values, unzipped
+from ..importer import FmuLog, unzipped
+from ..fmu_build import ensure_fmu
+from .fmu_runner import run_fmu
+from ..params import fmu_start_values
 from .spec import check_window
 
 __all__ = ["RigSweepSettings", "run", "single_run", "sequential_sweep", "speeds"]
@@ -114,7 +117,7 @@ def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end
     p = TowedWheelParams(**dict(params, v=vs[0]))
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
-    for name, val in start_values(p, psidot0=psidot0).items():
+    for name, val in fmu_start_values(p, psidot0=psidot0).items():
         if types.get(name) == "Real":
             fmu.setReal([vr[name]], [float(val)])
     if n is not None:      # mesh points (the FMU's default otherwise)

@@ -32,7 +32,7 @@ from ..system import read_osp, with_overrides
 from ..params import TowedWheelParams
 from ..fields import Range, check_boolean, param, validate
 from ..resources import scenario_dir
-from .fmu_runner import ensure_fmu
+from ..fmu_build import ensure_fmu
 
 __all__ = ["VehicleLaneChangeSettings", "run", "RECORD", "system_for", "hitch_energy_check", "trailer_value"]
 

@@ -32,7 +32,8 @@ from ..master import run_libcosim_isolated, run_master
 from ..system import SystemStructure
 from ..params import TowedWheelParams
 from ..fields import Range, check_boolean, nonnegative, param, positive, validate
-from .fmu_runner import ensure_fmu, start_values
+from ..fmu_build import ensure_fmu
+from ..params import fmu_start_values
 from .vehicle import hitch_energy_check, masters_psi_diff, write_record_csv
 
 __all__ = ["VehicleTurnSettings", "run", "system_for", "RECORD"]
@@ -77,7 +78,7 @@ def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu=None,
     car = ensure_fmu(car_fmu, "TowingVehicle").resolve()
     conns = [("car", n, "trailer", n) for n in _HITCH]
     conns += [("trailer", n, "car", n) for n in ("F_hitch_x", "F_hitch_y")]
-    tr = {k: float(v) for k, v in start_values(p.replace(v=s.U), psidot0=0.0).items()
+    tr = {k: float(v) for k, v in fmu_start_values(p.replace(v=s.U), psidot0=0.0).items()
           if isinstance(v, (int, float)) and not isinstance(v, bool)}
     init = {"car": {"manoeuvre": 1.0, "U0": s.U, "delta0": s.delta0,
                     "turn_angle": s.turn_angle, "turn_start": s.turn_start,

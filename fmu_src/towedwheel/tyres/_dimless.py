@@ -18,11 +18,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.polynomial import polynomial as P
 
+from ..params import stiffness_integral_dimless
+
 __all__ = ["consts", "mass_part", "trail_point_parts", "pm", "pa"]
 
 
 def consts(V, L, S, z, B):
-    N = L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
+    N = stiffness_integral_dimless(L, S)
     NB = N + B
     beta = 2.0 * z * V * N / NB
     c = 1.0 + S

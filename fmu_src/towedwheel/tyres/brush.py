@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 
-from ..params import DimensionlessParams, TowedWheelParams
+from ..params import DimensionlessParams, TowedWheelParams, stiffness_integral_dimless
 from .charfun import StringCharacteristic
 from .stretched_string import StretchedString
 
@@ -48,7 +48,7 @@ def brush_point(d: DimensionlessParams, kappa: float = 1.0) -> DimensionlessPara
 
 
 def brush_point_raw(V, L, S, z, B, kappa: float = 1.0) -> dict:
-    N = L * L + 1.0 / 3.0 + S * (L * L + 1.0 + S)
+    N = stiffness_integral_dimless(L, S)
     Nb = kappa * (L * L + 1.0 / 3.0)
     r = math.sqrt(N / Nb)
     return {"V": V * r, "L": L, "Sigma": 0.0, "zeta": z * (Nb + B) / (N + B) * r,

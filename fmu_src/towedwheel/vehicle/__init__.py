@@ -1,4 +1,7 @@
-"""The towing vehicle: a linear single-track car with a hitch behind its rear axle."""
+"""The towing vehicles, each with a hitch behind its rear axle: the linear single-track car
+(``bicycle``: TowingCar.fmu) and the nonlinear planar single-track vehicle with drive,
+brake and standstill (``planar``: TowingVehicle.fmu, TowingVehicleNative.fmu); their
+parameters in ``params``."""
 
 from .bicycle import BicycleCar, lane_path
 

@@ -1,0 +1,130 @@
+"""One failure convention (issue 26, docs/architecture.md "Failures"): ParameterError for
+a refused value (nothing changed), SolverFailure for a solver whose state became
+non-finite; the co-simulation driver's two back-ends (classes on one base) answer alike.
+Also the helpers that became the one home of what several modules did: the solver's
+``set_inputs`` and ``params.fmu_start_values``, eq. (8)'s stiffness integral."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from towedwheel import ParameterError, SolverFailure, TowedWheelParams
+from towedwheel.cosim import CoSimDriver, NativeDriver, PythonDriver
+from towedwheel.nonlinear import make_solver
+from towedwheel.nonlinear.options import SolverOptions
+from towedwheel.params import (fmu_start_values, natural_frequency, stiffness_integral,
+                               stiffness_integral_dimless, to_dimensionless)
+
+M = TowedWheelParams()
+SCHEMES = ["fast", "reference"]
+
+
+def _solver(scheme: str):
+    if scheme == "reference":
+        pytest.importorskip("numba")
+    return make_solver(M, SolverOptions(scheme=scheme, n=21), psidot0=-2.0)
+
+
+def _poison(s) -> None:
+    """A non-finite caster angle: the next step's state is non-finite."""
+    s.y[0] = math.nan
+    if hasattr(s, "core"):
+        s.core.state_changed()
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_step_advance_and_run_raise_solver_failure(scheme):
+    for call in (lambda s: s.step(), lambda s: s.advance(0.01, M.v), lambda s: s.run(10)):
+        s = _solver(scheme)
+        s.step()
+        _poison(s)
+        with pytest.raises(SolverFailure, match="non-finite"):
+            call(s)
+        assert s.status == "failed"
+        # a failed solver refuses to go on, with the same exception, until set_state
+        with pytest.raises(SolverFailure, match="failed solver"):
+            s.step()
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_driver_back_ends_are_classes_on_one_base(scheme):
+    s = _solver(scheme)
+    d = CoSimDriver(s, 0.0)
+    assert isinstance(d, CoSimDriver)
+    assert type(d) is (NativeDriver if scheme == "fast" else PythonDriver)
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_driver_rejects_a_runaway_step_and_keeps_the_state(scheme):
+    s = _solver(scheme)
+    d = CoSimDriver(s, 0.0)
+    assert d.do_step(0.0, 0.01, M.v) is None
+    t_comm, y = d.t_comm, d.y.copy()
+    _poison(s)
+    with pytest.raises(ParameterError, match="non-finite"):
+        d.do_step(0.01, 0.01, M.v)
+    # the step was not taken: the communication time and the outputs are those before it
+    assert d.t_comm == t_comm
+    np.testing.assert_array_equal(d.y, y)
+    assert s.status == "running"
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_driver_on_a_failed_solver_raises_solver_failure(scheme):
+    s = _solver(scheme)
+    d = CoSimDriver(s, 0.0)
+    d.do_step(0.0, 0.01, M.v)
+    s.status = "failed"
+    with pytest.raises(SolverFailure):
+        d.do_step(0.01, 0.01, M.v)
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_driver_bad_inputs_are_parameter_errors(scheme):
+    d = CoSimDriver(_solver(scheme), 0.0)
+    for args, word in (((0.0, 0.01, math.nan), "v"), ((0.0, -1.0, M.v), "h"),
+                       ((0.5, 0.01, M.v), "time"), ((0.0, 0.01, "fast"), "v")):
+        with pytest.raises(ParameterError, match=word):
+            d.do_step(*args)
+    assert d.t_comm == 0.0
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_set_inputs_validates_before_it_changes(scheme):
+    s = _solver(scheme)
+    with pytest.raises(ParameterError, match="'v'"):
+        s.set_inputs(v=math.nan, w=1.0)
+    assert s.inputs_at(s.t) == (M.v, 0.0, 0.0, 0.0)      # w not changed either
+    s.set_inputs(v=lambda t: 2.0 + t, wdot=0.5)
+    assert s.inputs_at(1.0) == (3.0, 0.0, 0.5, 0.0)
+
+
+def test_fmu_start_values_from_a_set_and_from_its_file(tmp_path):
+    from towedwheel.params import dump_params_toml
+    p = M.replace(v=3.25, l=0.21)
+    f = tmp_path / "p.toml"
+    f.write_text(dump_params_toml(p))
+    a, b = fmu_start_values(p), fmu_start_values(f)
+    assert a == b
+    assert a["v_hitch_x"] == 3.25 and "v" not in a and a["l"] == 0.21
+    assert fmu_start_values(p, psidot0=0.0, sliding=False)["sliding"] is False
+    with pytest.raises(ParameterError, match="psidot0"):
+        fmu_start_values(p, psidot0=math.inf)
+
+
+def test_stiffness_integral_is_eq8_in_both_units():
+    """S (m^3) against omega_n^2 J_A / (2k) (eq. (8)) and N = S/a^3 against the
+    dimensionless parameters (L, Sigma), on random sets; 1e-14: rounding only."""
+    rng = np.random.default_rng(8)
+    for _ in range(50):
+        a = float(rng.uniform(0.005, 0.15))
+        p = M.replace(a=a, l=float(rng.uniform(0.02, 5.0)),
+                      sigma=float(a * rng.uniform(0.0, 8.0)), k=float(10 ** rng.uniform(4, 8)))
+        S = stiffness_integral(p.a, p.l, p.sigma)
+        assert S == pytest.approx(natural_frequency(p) ** 2 * p.J_A / (2.0 * p.k), rel=1e-14)
+        d = to_dimensionless(p)
+        assert stiffness_integral_dimless(d.L, d.Sigma) == pytest.approx(S / a ** 3, rel=1e-14)
+        assert d.N == stiffness_integral_dimless(d.L, d.Sigma)
