@@ -242,7 +242,7 @@ def test_messages_reach_fmpy_without_debug_logging(dirs):
     finally:
         restore_fmpy_logger()     # fmpy's proxy would keep pointing at the freed lambda
     assert e.value.status == ERROR                   # the model cannot start out of range
-    assert any(st == ERROR and b"'v_hitch_x'" in msg and b"[-1000, 1000]" in msg
+    assert any(st == ERROR and b"'v_hitch_x'" in msg and b"[-150, 150]" in msg
                for st, msg in got), got
 
 
@@ -307,14 +307,14 @@ def test_scenario_runner_reports_fmu_errors(dirs):
     from towedwheel.params import TowedWheelParams
     from towedwheel.scenarios.fmu_runner import FmuError, run_fmu
 
-    # a hitch velocity out of range (fmpy interpolates it linearly: below -1000 m/s from
+    # a hitch velocity out of range (fmpy interpolates it linearly: below -150 m/s from
     # t = 2.5 ms, so the step from 3 ms is rejected): fmpy alone stops quietly there
-    inputs = np.array([[0.0, 0.3, 0.0, 0.0], [0.005, -2000.0, 0.0, 0.0],
-                       [0.01, -2000.0, 0.0, 0.0]])
+    inputs = np.array([[0.0, 0.3, 0.0, 0.0], [0.005, -300.0, 0.0, 0.0],
+                       [0.01, -300.0, 0.0, 0.0]])
     with pytest.raises(FmuError) as e:
         run_fmu(dirs["TowedWheel"], TowedWheelParams(), t_end=0.01, h=1e-3, inputs=inputs)
     msg = str(e.value)
-    assert "stopped at t = 0.003 s of 0.01 s" in msg and "'v_hitch_x'" in msg and "[-1000, 1000]" in msg
+    assert "stopped at t = 0.003 s of 0.01 s" in msg and "'v_hitch_x'" in msg and "[-150, 150]" in msg
     with pytest.raises(FmuError) as e:
         run_fmu(dirs["TowedWheel"], TowedWheelParams(), t_end=0.01, h=1e-3, dt=-1.0)
     assert "status 3" in str(e.value) and "'dt'" in str(e.value)

@@ -52,7 +52,7 @@ def test_dump_and_reload(tmp_path, table1_path):
 @pytest.mark.parametrize("name,value,needle", [
     ("a", 0.0, "[0.0001, 10]"), ("a", -1.0, "[0.0001, 10]"), ("k", 0.0, "[1, 1e+10]"),
     ("J_A", -2.0, "[1e-06, 1e+06]"), ("b", -1.0, "[0, 1e+06]"), ("b_t", -0.1, "[0, 10000]"),
-    ("sigma", -0.01, "[0, 100]"), ("v", -0.1, "[0, 1500]"), ("k", math.nan, "not finite"),
+    ("sigma", -0.01, "[0, 100]"), ("v", -0.1, "[0, 150]"), ("k", math.nan, "not finite"),
     ("l", math.inf, "not finite"), ("F_z", "abc", "not a number"),
 ])
 def test_bad_values_name_parameter_and_range(name, value, needle):
@@ -69,7 +69,7 @@ def test_mu_d_above_mu_s():
 
 def test_zero_speed_needs_positive_v_for_dimensionless():
     p = TowedWheelParams(v=0.0)           # standstill is a valid dimensional state
-    with pytest.raises(ParameterError, match=r"'v'.*\(0, 1500\]"):
+    with pytest.raises(ParameterError, match=r"'v'.*\(0, 150\]"):
         to_dimensionless(p)
 
 

@@ -176,7 +176,7 @@ def test_towing_backwards_is_accepted_and_the_caster_turns_round():
 def test_inputs_name_their_range():
     with pytest.raises(ParameterError, match="'vdot'.*a_hitch_x"):
         make_solver(M, SolverOptions(n=40), vdot=math.nan)
-    with pytest.raises(ParameterError, match="'v'.*v_hitch_x.*-1000, 1000"):
+    with pytest.raises(ParameterError, match="'v'.*v_hitch_x.*-150, 150"):
         make_solver(M, SolverOptions(n=40), v=-2000.0)
 
 

@@ -116,7 +116,7 @@ def test_win64_dll_rejects_a_bad_input_under_wine(built, wine, hosts, tmp_path):
     np.savetxt(csv, u, delimiter=",", fmt="%.17g")
     r = run(win, [winpath(d), "0.02", "0.001", "-2.0", winpath(csv)])
     assert r.returncode == 4, (r.returncode, r.stderr[-1500:])
-    assert "status 2" in r.stderr and "'v_hitch_x'" in r.stderr and "[-1000, 1000]" in r.stderr
+    assert "status 2" in r.stderr and "'v_hitch_x'" in r.stderr and "[-150, 150]" in r.stderr
     assert len(_rows(r.stdout)) == 10                                   # 10 good steps
 
 

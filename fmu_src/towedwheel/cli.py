@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
-import re
 import sys
 
 from . import __version__
@@ -35,19 +34,17 @@ COMMAND_MODULES = [
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with numbers in any notation as option values: ``--psidot0 -1e-4``.
+    """argparse without abbreviated options: ``--set`` is never taken for ``--setting``
+    (nor ``--param`` for ``--params``).  Sub-parsers inherit the class.
 
-    argparse takes an argument that starts with '-' for an option unless it looks like a
-    negative number, and its test knows only '-2' and '-0.5'; this one also knows
-    exponents, '-.5', '-inf' and '-nan'.  Sub-parsers inherit the class.
+    A negative value is given after '=' (``--psidot0=-1e-4``, ``--set v=-2`` is a value
+    of its own): argparse takes a separate argument that starts with '-' for an option
+    unless it reads as a plain negative number ('-2', '-0.5').
     """
 
-    _NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$",
-                         re.IGNORECASE)
-
     def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
-        self._negative_number_matcher = self._NUMBER
 
 
 def build_parser() -> argparse.ArgumentParser:

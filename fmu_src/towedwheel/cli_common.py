@@ -14,9 +14,11 @@ from . import resources
 from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, describe_fields,
                      load_params, to_dimensionless)
 
-__all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "PARAMS_HELP",
-           "add_params_args", "add_dimensionless_args", "params_from_args", "point_from_args",
-           "fields_help", "heartbeat", "add_sweep_args", "sweep_from_args"]
+__all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "Overrides",
+           "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",
+           "add_progress_arg", "add_range_args", "add_dimensionless_args",
+           "params_from_args", "point_from_args", "fields_help", "heartbeat",
+           "add_sweep_args", "sweep_from_args"]
 
 
 class _PathAction(argparse.Action):
@@ -56,6 +58,116 @@ class OutputFolder(_PathAction):
     check = staticmethod(resources.output_folder)
 
 
+class Overrides(argparse.Action):
+    """``NAME=VALUE`` (repeatable), stored as {name: value}; each is checked while the
+    arguments are parsed: the form, the name (a field of one of ``classes``) and the value
+    (a number in the field's range, true/false, or a word for a text field), so that a
+    bad one is refused in one line before any work starts.  ``add_set_arg`` and
+    ``add_settings_arg`` make the subclasses; ``elsewhere`` names the other flag for the
+    hint when a name belongs to it (``--set n=200`` in simulate: a solver setting)."""
+
+    classes: tuple = ()
+    elsewhere: tuple = ()        # (flag, classes) of the command's other NAME=VALUE flag
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .params import ParameterError, check_value, close_names, field_map
+        flag = option_string or self.dest
+        name, eq, text = values.partition("=")
+        name, text = name.strip(), text.strip()
+        if not eq or not name:
+            raise ParameterError(f"{flag} expects NAME=VALUE, got '{values}'")
+        fields = {}
+        for cls in self.classes:
+            fields.update({k: (cls, f) for k, f in field_map(cls).items()})
+        if name not in fields:
+            hint = close_names(name, fields)
+            for other, classes in self.elsewhere:
+                if any(name in field_map(c) for c in classes):
+                    hint = f" ('{name}' is given with {other} {name}={text})"
+            kind = "parameter" if flag == "--set" else "setting"
+            raise ParameterError(f"{flag} {values}: unknown {kind} '{name}'{hint}; valid "
+                                 f"names: {', '.join(fields)}")
+        cls, f = fields[name]
+        value = _word(text)
+        try:
+            if "range" in f.metadata or isinstance(f.default, bool):   # a number in its
+                value = check_value(cls.__name__, f, text)              # range, a Boolean
+            elif isinstance(f.default, str):
+                value = text
+        except ParameterError as exc:
+            raise ParameterError(f"{flag} {values}: {exc}") from None
+        given = dict(getattr(namespace, self.dest, None) or {})
+        given[name] = value
+        setattr(namespace, self.dest, given)
+
+
+def _word(text: str):
+    t = text.lower()
+    if t in ("true", "false"):
+        return t == "true"
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def add_set_arg(p: argparse.ArgumentParser, classes=None, what: str | None = None,
+                elsewhere: tuple = ()) -> None:
+    """``--set NAME=VALUE``: a physical parameter (SI units), repeatable; the fields of
+    ``classes`` (default ``TowedWheelParams``)."""
+    classes = tuple(classes or (TowedWheelParams,))
+    action = type("SetParameter", (Overrides,), {"classes": classes,
+                                                 "elsewhere": tuple(elsewhere)})
+    p.add_argument("--set", metavar="NAME=VALUE", action=action, default=None,
+                   help=what or ("a physical parameter in SI units (repeatable), over "
+                                 "--params. Parameters: " + "; ".join(
+                                     fields_help(c) for c in classes)))
+
+
+def add_settings_arg(p: argparse.ArgumentParser, classes, what: str,
+                     elsewhere: tuple = ()) -> None:
+    """``--setting NAME=VALUE``: a setting of the command or scenario (not a physical
+    parameter), repeatable; the fields of ``classes`` (or checked later when empty)."""
+    classes = tuple(classes)
+    action = type("SetSetting", (Overrides,), {"classes": classes,
+                                               "elsewhere": tuple(elsewhere)})
+    if not classes:
+        action = _RawSettings
+    p.add_argument("--setting", metavar="NAME=VALUE", action=action, default=None,
+                   help=what)
+
+
+class _RawSettings(argparse.Action):
+    """``--setting NAME=VALUE`` whose names depend on another argument (the scenario's
+    kind): the form is checked here, the name and value by the caller before work."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .params import ParameterError
+        name, eq, text = values.partition("=")
+        if not eq or not name.strip():
+            raise ParameterError(f"{option_string} expects NAME=VALUE, got '{values}'")
+        given = dict(getattr(namespace, self.dest, None) or {})
+        given[name.strip()] = _word(text.strip())
+        setattr(namespace, self.dest, given)
+
+
+def add_progress_arg(p: argparse.ArgumentParser, default: bool | None = True,
+                     what: str = "progress on stderr: a bar or lines, and 'still running' "
+                                 "lines") -> None:
+    """``--progress/--no-progress`` (``args.progress``), one flag in every command that
+    shows progress; ``default=None``: the command decides (``simulate``: long runs)."""
+    dflt = {True: "on", False: "off", None: "on for long runs"}[default]
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=default,
+                   help=f"{what} (default {dflt})")
+
+
+def add_range_args(p: argparse.ArgumentParser, first: str, second: str) -> None:
+    """``--from A --to B`` of a sweep (``args.p_from``, ``args.p_to``), SI units."""
+    p.add_argument("--from", dest="p_from", type=float, required=True, metavar="A",
+                   help=first)
+    p.add_argument("--to", dest="p_to", type=float, required=True, metavar="B", help=second)
+
+
 PARAMS_HELP = ("parameter file (TOML, SI units) or the name of a bundled set, e.g. "
                "table1_point_M ('towedwheel params list')")
 
@@ -67,9 +179,7 @@ def fields_help(cls) -> str:
 def add_params_args(p: argparse.ArgumentParser, required: bool = False) -> None:
     p.add_argument("--params", metavar="FILE|NAME", required=required, action=ParamsFile,
                    help=PARAMS_HELP)
-    p.add_argument("--set", metavar="NAME=VALUE", action="append", default=[],
-                   help="override a parameter in SI units (repeatable). Parameters: "
-                        + fields_help(TowedWheelParams))
+    add_set_arg(p)
 
 
 def add_dimensionless_args(p: argparse.ArgumentParser) -> None:
@@ -80,23 +190,22 @@ def add_dimensionless_args(p: argparse.ArgumentParser) -> None:
 
 
 def add_sweep_args(p: argparse.ArgumentParser) -> None:
-    """--workers, --scheduler, --serial and --no-progress of a command that runs a Dask
-    sweep (``towedwheel.sweep.SweepOptions``)."""
+    """--workers, --scheduler, --serial and --progress/--no-progress of a command that
+    runs a Dask sweep (``towedwheel.sweep.SweepOptions``)."""
     from .sweep import SweepOptions
     w = SweepOptions().workers
     p.add_argument("--workers", type=int, default=w,
                    help=f"Dask LocalCluster workers (default {w})")
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     p.add_argument("--serial", action="store_true", help="no Dask: run in this process")
-    p.add_argument("--no-progress", action="store_true",
-                   help="no progress bar and no 'still running' lines on stderr")
+    add_progress_arg(p, what="progress bar and 'still running' lines on stderr")
 
 
 def sweep_from_args(args):
     """The ``SweepOptions`` of ``add_sweep_args``' options."""
     from .sweep import SweepOptions
     return SweepOptions(workers=args.workers, scheduler=args.scheduler, serial=args.serial,
-                        progress=not args.no_progress)
+                        progress=args.progress)
 
 
 def params_from_args(args) -> TowedWheelParams:

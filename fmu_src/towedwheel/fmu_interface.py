@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 
 from .nonlinear.options import SIGMA_RANGE, SolverOptions
-from .params import Range, TowedWheelParams, describe_fields
+from .params import SPEED_MAX, Range, TowedWheelParams, describe_fields
 
 __all__ = ["FmuVar", "VARIABLES", "INPUTS", "by_name", "build_params", "build_options",
            "check_fmu_inputs", "solver_inputs"]
@@ -70,10 +70,10 @@ def _variables() -> list[FmuVar]:
     out.append(FmuVar("v_hitch_x", "Real", "input", "continuous", "m/s",
                       "velocity of the king pin (hitch) along ground X (any sign; the "
                       "paper's straight towing: v_hitch = (v, 0))", defaults.v,
-                      Range(-1000.0, 1000.0)))
+                      Range(-SPEED_MAX, SPEED_MAX)))
     out.append(FmuVar("v_hitch_y", "Real", "input", "continuous", "m/s",
                       "velocity of the king pin (hitch) along ground Y", 0.0,
-                      Range(-1000.0, 1000.0)))
+                      Range(-SPEED_MAX, SPEED_MAX)))
     out.append(FmuVar("a_hitch_x", "Real", "input", "continuous", "m/s^2",
                       "acceleration of the king pin along ground X, d v_hitch_x/dt; "
                       + _PAIR, 0.0, Range(-1e6, 1e6)))

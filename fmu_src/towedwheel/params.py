@@ -48,13 +48,19 @@ __all__ = [
 ]
 
 
+#: the largest towing speed, m/s: one range per quantity, used by the parameter v
+#: ([0, SPEED_MAX]), the FMUs' hitch velocity inputs and the solver's input check (each
+#: in [-SPEED_MAX, SPEED_MAX]); realistic: an aircraft lands at under 100 m/s
+SPEED_MAX = 150.0
+
+
 @dataclass(frozen=True)
 class TowedWheelParams:
     """Dimensional parameters of the towed wheel (Figure 1, Tables 1 and 2), SI units."""
 
     v: float = param("m/s", "towing speed of the king pin (the hitch speed |V| of the "
-                     "FMUs' velocity inputs, each in [-1000, 1000])", Range(0.0, 1500.0),
-                     0.2978)
+                     f"FMUs' velocity inputs, each in [-{SPEED_MAX:g}, {SPEED_MAX:g}])",
+                     Range(0.0, SPEED_MAX), 0.2978)
     l: float = param("m", "caster length, king pin to wheel centre (negative: pushed wheel)",
                      Range(-100.0, 100.0), 0.1975)
     sigma: float = param("m", "relaxation length of the tyre", nonnegative(100.0), 0.079)
@@ -154,7 +160,7 @@ def to_dimensionless(p: TowedWheelParams) -> DimensionlessParams:
     if not p.v > 0.0:
         raise ParameterError(
             f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
-            f"(0, 1500] for the dimensionless parameters V = v/(2 a omega_n) of eq. (10)")
+            f"(0, {SPEED_MAX:g}] for the dimensionless parameters V = v/(2 a omega_n) of eq. (10)")
     if p.b == 0.0 and p.b_t > 0.0:
         raise ParameterError(
             "parameter 'b' = 0 is out of range: b (lateral tyre damping per unit length, "

@@ -1,5 +1,6 @@
-"""CLI: ``towedwheel params export FILE|NAME --format json|ssv --out PATH``: a parameter
-file (TOML, SI) or a bundled set by its name as start values for an FMU importer;
+"""CLI: ``towedwheel params export FILE|NAME --format json|ssv --out DIR``: a parameter
+file (TOML, SI) or a bundled set by its name as start values for an FMU importer,
+written to DIR/STEM.json or DIR/STEM.ssv (STEM: ``--name``, else the file's stem);
 ``towedwheel params list``: the bundled sets, with their title and source.
 
 - ``json``: {FMU variable name: value}, e.g. for fmpy's ``simulate_fmu(start_values=...)``;
@@ -17,7 +18,7 @@ import json
 from pathlib import Path
 
 from . import resources
-from .cli_common import ParamsFile
+from .cli_common import OutputFolder, ParamsFile
 from .params import ParameterError, fmu_start_values, load_params
 
 __all__ = ["register", "export_values"]
@@ -63,7 +64,9 @@ def register(sub) -> None:
     e.add_argument("--format", choices=("json", "ssv"), required=True,
                    help="json: {FMU variable: value} (fmpy start_values); ssv: an SSP 1.0 "
                         "parameter set")
-    e.add_argument("--out", required=True, metavar="PATH", help="file to write")
+    e.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
+                   help="output folder: writes DIR/STEM.json or DIR/STEM.ssv (STEM: --name, "
+                        "else the parameter file's stem)")
     e.add_argument("--fmu", choices=FMUS, default="TowedWheel",
                    help="the FMU whose variables to write (default TowedWheel; "
                         "TowedWheelNative has the same variables)")
@@ -71,7 +74,8 @@ def register(sub) -> None:
                    help="also write the initial caster rate (the FMUs' default is -2 rad/s, "
                         "the kick of Fig. 5; 0 starts from rest)")
     e.add_argument("--name", default=None,
-                   help="name of the ssv:ParameterSet (default: the file's stem)")
+                   help="the STEM of the file written, and the name of the "
+                        "ssv:ParameterSet (default: the parameter file's stem)")
     e.set_defaults(func=cmd_export)
 
 
@@ -88,12 +92,17 @@ def cmd_list(args) -> int:
 
 
 def cmd_export(args) -> int:
-    out = resources.output_file(args.out, "--out", parent_must_exist=True)
+    stem = args.name or Path(args.file).stem
+    if not stem or Path(stem).name != stem:
+        raise ParameterError(f"--name '{args.name}' is not valid: a file's stem, without "
+                             f"a folder")
     values = export_values(args.file, args.fmu, args.psidot0)
+    out = resources.output_file(Path(args.out) / f"{stem}.{args.format}", "--out")
+    Path(args.out).mkdir(parents=True, exist_ok=True)
     if args.format == "json":
         out.write_text(json.dumps(values, indent=1) + "\n")
     else:
         from .ssv import write_ssv
-        write_ssv(out, values, args.name or Path(args.file).stem)
+        write_ssv(out, values, stem)
     print(f"wrote {len(values)} start values of {args.fmu} to {out}")
     return 0

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cli_common import OutputFolder, add_dimensionless_args, add_params_args, point_from_args
+from ..cli_common import (OutputFolder, add_dimensionless_args, add_params_args,
+                          add_progress_arg, point_from_args)
 from ..params import ParameterError
 
 __all__ = ["register"]
@@ -66,8 +67,9 @@ def register(sub) -> None:
     c.add_argument("--workers", type=int, default=1,
                    help="worker processes for the grid of root counts (default 1)")
     add_params_args(c)
-    c.add_argument("--out", default="out/charts", action=OutputFolder,
-                   help="output directory")
+    c.add_argument("--out", default="out/charts", metavar="DIR", action=OutputFolder,
+                   help="output folder (default out/charts)")
+    add_progress_arg(c, what="a line on stderr per panel or chart")
     c.set_defaults(func=cmd_chart)
 
     v = sub.add_parser("vcr", help="V_cr(Sigma) of the first long-caster island (Fig. 3)")
@@ -76,8 +78,8 @@ def register(sub) -> None:
     v.add_argument("--n", type=int, default=40,
                    help="number of Sigma values, 0 and n - 1 geometrically spaced up to "
                         "--sigma-max (default 40, at least 2)")
-    v.add_argument("--out", default=None, action=OutputFolder,
-                   help="directory for vcr.png and vcr.csv")
+    v.add_argument("--out", default=None, metavar="DIR", action=OutputFolder,
+                   help="output folder for vcr.png and vcr.csv (default: none, print only)")
     v.set_defaults(func=cmd_vcr)
 
 
@@ -180,8 +182,7 @@ def _chart(args, mapper) -> int:
     from .charts import PRESETS, chart_VL, chart_vl
     from .sweeps import rightmost_along_v
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = Path(args.out)            # made once the arguments are checked
     grid = tuple(args.grid) if args.grid else None
     written = []
     if args.figure in ("fig2", "fig3", "fig4", "custom"):
@@ -198,13 +199,15 @@ def _chart(args, mapper) -> int:
                            L_range=(args.L_min, args.L_max), L_log=args.L_log)]
         else:
             panels = PRESETS[args.figure]
+        out.mkdir(parents=True, exist_ok=True)
         for i, kw in enumerate(panels):
             if grid:
                 kw = dict(kw, n_grid=grid)
             # progress on stderr: a panel takes 10-35 s (Hopf scans and certified counts)
-            print(f"chart {args.figure}: panel {i + 1}/{len(panels)} (Sigma = "
-                  f"{kw['Sigma']:g}, zeta = {kw['zeta']:g}, B = {kw['B']:g})",
-                  file=sys.stderr, flush=True)
+            if args.progress:
+                print(f"chart {args.figure}: panel {i + 1}/{len(panels)} (Sigma = "
+                      f"{kw['Sigma']:g}, zeta = {kw['zeta']:g}, B = {kw['B']:g})",
+                      file=sys.stderr, flush=True)
             ch = chart_VL(**kw, mapper=mapper)
             stem = f"{args.figure}_{chr(ord('a') + i)}" if len(panels) > 1 else args.figure
             _write_chart(ch, out, stem)
@@ -215,9 +218,11 @@ def _chart(args, mapper) -> int:
         base = _rig_params(args)
         _check_positive("v-max", args.v_max)
         _check_positive("l-max", args.l_max)
+        out.mkdir(parents=True, exist_ok=True)
         kw = {"v_range": (0.0, args.v_max), "l_range": (0.01, args.l_max), "mapper": mapper}
-        print("chart fig8a: Hopf curves and certified counts in the (v, l) plane",
-              file=sys.stderr, flush=True)
+        if args.progress:
+            print("chart fig8a: Hopf curves and certified counts in the (v, l) plane",
+                  file=sys.stderr, flush=True)
         if grid:
             kw["n_grid"] = grid
         ch = chart_vl(base, **kw)
@@ -235,6 +240,7 @@ def _chart(args, mapper) -> int:
         import matplotlib.pyplot as plt
         base = _rig_params(args)
         _check_positive("v-max", args.v_max)
+        out.mkdir(parents=True, exist_ok=True)
         v = np.linspace(args.v_max / 120, args.v_max, 120)
         r = rightmost_along_v(base, v)
         _write_csv(out / "fig8b_rightmost.csv",

@@ -1,29 +1,34 @@
-"""``towedwheel simulate``: run the nonlinear solver, write RESULT.csv and SUMMARY.json.
+"""``towedwheel simulate``: run the nonlinear solver, write DIR/result.csv and
+DIR/summary.json.
 
     towedwheel simulate --params FILE|NAME [--set NAME=VALUE ...] [--no-sliding]
-        [--scheme fast|reference] [--sliding-rule kinetic|paper] --t-end T [--psidot0 X]
-        [--n N] [--dt DT] --out RESULT.csv [--summary SUMMARY.json] [--plot FIG.png]
+        [--scheme fast|reference] [--sliding-rule kinetic|paper] --t-end T
+        [--psidot0=X] [--n N] [--dt DT] [--setting NAME=VALUE ...] --out DIR [--plot]
+        [--progress|--no-progress]
 
-Defaults are the library's (``SolverOptions``); ``--set`` takes parameters and solver
-options by name (``--set k=1e6 --set n=200``).
+Defaults are the library's (``SolverOptions``); ``--set`` takes physical parameters by
+name (``--set k=1e6``), ``--setting`` the solver's settings (``--setting cfl=0.5
+--setting n=200``), applied over the flags of their own.
 
-RESULT.csv: a ``time`` column (s) and one column per output, named as the FMU names
+DIR/result.csv: a ``time`` column (s) and one column per output, named as the FMU names
 them (see ``towedwheel.nonlinear.model.OUTPUT_NAMES`` for units and meanings).
-SUMMARY.json: amplitude_rad, frequency_hz, q_max_m, growth_rate_per_s,
-mean_slip_power_w, energy_residual, wall_s, realtime_factor, and run details.
+DIR/summary.json: amplitude_rad, frequency_hz, q_max_m, growth_rate_per_s,
+mean_slip_power_w, energy_residual, wall_s, realtime_factor, run details, the
+parameters and the solver options that ran (``options``).  ``--plot``: DIR/result.png.
 """
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 
-from ..cli_common import PARAMS_HELP, OutputFile, ParamsFile
-from ..params import ParameterError, apply_overrides, load_params, parse_override
+from ..cli_common import (PARAMS_HELP, OutputFolder, ParamsFile, add_progress_arg, add_set_arg,
+                          add_settings_arg)
+from ..params import ParameterError, TowedWheelParams, apply_overrides, load_params
 from .model import OUTPUT_NAMES, UNITS
 from .options import SCHEMES, SLIDING_RULES, SolverOptions
 
@@ -40,9 +45,10 @@ def register(subparsers) -> None:
                     "sliding; write the time series (CSV) and a summary (JSON).")
     p.add_argument("--params", required=True, metavar="FILE|NAME", action=ParamsFile,
                    help=PARAMS_HELP)
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a parameter (SI units) or a solver option (n, dt, cfl, "
-                        "dt_max, energy_tolerance, ...); repeatable")
+    add_set_arg(p, elsewhere=(("--setting", (SolverOptions,)),))
+    add_settings_arg(p, (SolverOptions,), "a setting of the solver by name (repeatable), "
+                     "over the flags: " + ", ".join(SolverOptions.__dataclass_fields__),
+                     elsewhere=(("--set", (TowedWheelParams,)),))
     p.add_argument("--no-sliding", action="store_true",
                    help="switch partial sliding off (pure rolling, mu_s -> infinity)")
     p.add_argument("--scheme", choices=SCHEMES, default=_D.scheme,
@@ -64,30 +70,26 @@ def register(subparsers) -> None:
                         f"n and dt where they are 0, and the error estimate warns above it")
     p.add_argument("--dt", type=float, default=_D.dt,
                    help="fixed internal time step, s (default 0: the step rule)")
-    p.add_argument("--out", required=True, metavar="RESULT.csv", action=OutputFile,
-                   help="time series: a time column (s) and one column per output (SI)")
-    p.add_argument("--summary", default=None, metavar="SUMMARY.json", action=OutputFile,
-                   help="also write the summary (amplitude, frequency, energy residual, "
-                        "...) as JSON; it is printed as one line in any case")
-    p.add_argument("--plot", metavar="FIG.png", action=OutputFile,
-                   help="also plot psi(t), q(x), spectrum")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar (default: on for long runs)")
+    p.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
+                   help="output folder: result.csv (a time column, s, and one column per "
+                        "output, SI) and summary.json (amplitude, frequency, energy "
+                        "residual, the parameters and solver options that ran); the "
+                        "summary is also printed as one line")
+    p.add_argument("--plot", action="store_true",
+                   help="also plot psi(t), q(x), spectrum: DIR/result.png")
+    add_progress_arg(p, default=None, what="progress bar on stderr")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from .simulate import simulate
     params = load_params(args.params)
-    sets = dict(parse_override(t) for t in args.set)
-    option_names = set(SolverOptions.__dataclass_fields__)
-    if sets.keys() - option_names:
-        params = apply_overrides(params, {k: v for k, v in sets.items()
-                                          if k not in option_names})
+    if args.set:
+        params = apply_overrides(params, args.set)
     opts = SolverOptions(n=args.n, scheme=args.scheme, sliding=not args.no_sliding,
                          dt=args.dt, sliding_rule=args.sliding_rule, accuracy=args.accuracy)
-    if sets.keys() & option_names:       # --set n=200 etc.: solver options by name
-        opts = apply_overrides(opts, {k: v for k, v in sets.items() if k in option_names})
+    if args.setting:                     # --setting cfl=0.5 etc.: over the flags
+        opts = apply_overrides(opts, args.setting)
     for name in ("t_end", "psidot0", "psi0"):
         val = getattr(args, name)
         if not math.isfinite(val):
@@ -102,19 +104,18 @@ def run(args) -> int:
                    initial=dict(psi0=args.psi0, psidot0=args.psidot0), progress=progress,
                    keep_solver=bool(args.plot))
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
     cols = ["time"] + list(OUTPUT_NAMES)
     data = np.column_stack([res.time] + [res.outputs[c] for c in OUTPUT_NAMES])
-    np.savetxt(out, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+    np.savetxt(out / "result.csv", data, delimiter=",", header=",".join(cols), comments="",
+               fmt="%.10g")
     summ = dict(res.summary)
     summ["units"] = {"time": "s", **UNITS}
     summ["params"] = {k: getattr(params, k) for k in params.__dataclass_fields__}
-    if args.summary:
-        sp = Path(args.summary)
-        sp.parent.mkdir(parents=True, exist_ok=True)
-        sp.write_text(json.dumps(summ, indent=2) + "\n")
+    summ["options"] = dataclasses.asdict(opts)      # the solver options that ran
+    (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
     if args.plot:
-        plot_result(res, args.plot, params)
+        plot_result(res, out / "result.png", params)
     s = res.summary
     est = s["error_estimate"]
     est_txt = (f"error estimate {est['max']:.3g}" if est["max"] is not None

@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..fields import check_number
-from ..params import (ParameterError, Range, TowedWheelParams, check_integer, param, validate)
+from ..params import (SPEED_MAX, ParameterError, Range, TowedWheelParams, check_integer,
+                      param, validate)
 
 __all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "SolverOptions",
            "check_solver_params", "check_inputs"]
@@ -95,7 +96,7 @@ class SolverOptions:
                        "estimate is reported and warns above accuracy (needs n >= 21)"})
     v_min: float = param("m/s", "the slowest hitch speed the chosen mesh (n = 0) must serve "
                          "(0: the speed at the start); slower, the error estimator warns "
-                         "once", Range(0.0, 1000.0), 0.0)
+                         "once", Range(0.0, SPEED_MAX), 0.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -154,8 +155,8 @@ def check_solver_params(p: TowedWheelParams) -> None:
 
 _INPUT_RANGES = {
     # the hitch (king pin) velocity and acceleration, ground frame (any heading, any sign)
-    "v": ("hitch velocity along ground X (FMU input v_hitch_x), m/s", Range(-1000.0, 1000.0)),
-    "w": ("hitch velocity along ground Y (FMU input v_hitch_y), m/s", Range(-1000.0, 1000.0)),
+    "v": ("hitch velocity along ground X (FMU input v_hitch_x), m/s", Range(-SPEED_MAX, SPEED_MAX)),
+    "w": ("hitch velocity along ground Y (FMU input v_hitch_y), m/s", Range(-SPEED_MAX, SPEED_MAX)),
     "wdot": ("hitch acceleration along ground Y (FMU input a_hitch_y), m/s^2", Range(-1e6, 1e6)),
     "vdot": ("hitch acceleration along ground X (FMU input a_hitch_x), m/s^2", Range(-1e6, 1e6)),
 }

@@ -1,11 +1,13 @@
-"""``towedwheel scenario list`` and ``towedwheel scenario run NAME [--out DIR]``."""
+"""``towedwheel scenario list`` and ``towedwheel scenario run NAME [--out DIR]
+[--setting NAME=VALUE ...]``."""
 
 from __future__ import annotations
 
+import argparse
 import json
 
-from ..cli_common import InputFile, OutputFolder, add_sweep_args, heartbeat, sweep_from_args
-from ..params import parse_override
+from ..cli_common import (InputFile, OutputFolder, add_settings_arg, add_sweep_args, heartbeat,
+                          sweep_from_args)
 
 __all__ = ["register"]
 
@@ -18,15 +20,28 @@ def register(sub) -> None:
     ls.set_defaults(func=cmd_list)
     r = ss.add_parser("run", help="run one scenario")
     r.add_argument("name", help="scenario name (see 'scenario list') or a .toml file")
-    r.add_argument("--out", default=None, action=OutputFolder,
+    r.add_argument("--out", default=None, metavar="DIR", action=OutputFolder,
                    help="output folder (default out/NAME)")
-    r.add_argument("--set", metavar="NAME=VALUE", action="append", default=[],
-                   help="override a setting of the scenario file (SI units)")
+    add_settings_arg(r, (), "a setting of the scenario, over its file's [settings] (SI "
+                            "units; repeatable); the names: the scenario file")
     r.add_argument("--fmu", default=None, action=InputFile,
                    help="towed-wheel FMU to use: dist/TowedWheelNative.fmu (default, built "
                         "if missing) or dist/TowedWheel.fmu (pythonfmu)")
+    r.add_argument("--set", action=_NoParameters, help=argparse.SUPPRESS)
     add_sweep_args(r)
     r.set_defaults(func=cmd_run)
+
+
+class _NoParameters(argparse.Action):
+    """``scenario run --set``: refused with the way to do it (the wheel's parameters are
+    the scenario file's; a setting is ``--setting``)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from ..params import ParameterError
+        raise ParameterError(
+            f"--set {values}: scenario run takes no physical parameters (they are the "
+            f"scenario file's: [scenario] params and [overrides]); a setting of the "
+            f"scenario is --setting NAME=VALUE")
 
 
 def cmd_list(args) -> int:
@@ -38,10 +53,16 @@ def cmd_list(args) -> int:
 
 def cmd_run(args) -> int:
     from . import load_scenario, run_scenario, scenario_file
-    settings = dict(parse_override(s) for s in args.set)
-    load_scenario(scenario_file(args.name), settings)   # a bad name or setting: said first
+    from ..params import ParameterError
+    settings = args.setting or {}
+    path = scenario_file(args.name)                     # a bad name or setting: said first
+    spec = load_scenario(path)
+    try:
+        load_scenario(path, settings)
+    except ParameterError as exc:
+        raise ParameterError(f"--setting of scenario '{spec.name}': {exc}") from None
     sweep = sweep_from_args(args)
-    with heartbeat(f"scenario {args.name}", quiet=args.no_progress):
+    with heartbeat(f"scenario {args.name}", quiet=not args.progress):
         summary = run_scenario(args.name, args.out, settings=settings, sweep=sweep,
                                fmu=args.fmu)
     print(json.dumps(summary, indent=2, default=float))

@@ -1,8 +1,8 @@
 """``towedwheel continuation``: the branch of periodic orbits (Fig. 8c) by shooting and
 pseudo-arclength continuation, a thin layer over ``towedwheel.scenarios.bifurcation``.
 
-    towedwheel continuation --params FILE [--set NAME=VALUE ...] --v-from A --v-to B
-        --out DIR [--parameter NAME] [--n N]
+    towedwheel continuation --params FILE|NAME [--set NAME=VALUE ...] --from A --to B
+        --out DIR [--parameter NAME] [--n N] [--progress|--no-progress]
 
 writes DIR/branch.json (hopf_v, fold_v, points: v, amplitude_rad, period_s,
 mean_slip_power_w, stable, multipliers, ...), DIR/branch.csv and DIR/fig8c.png.
@@ -15,7 +15,8 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli_common import OutputFolder, add_params_args, params_from_args
+from ..cli_common import (OutputFolder, add_params_args, add_progress_arg, add_range_args,
+                          params_from_args)
 from ..nonlinear.options import PERIODIC_N
 from ..params import ParameterError
 
@@ -26,17 +27,14 @@ def register(sub) -> None:
     p = sub.add_parser(
         "continuation", help="periodic orbits by shooting and pseudo-arclength "
                              "continuation: the bifurcation diagram of Fig. 8c",
-        description="Start on the stable small orbit at --v-from (found by simulation), "
-                    "follow the branch of periodic orbits toward --v-to through the fold "
+        description="Start on the stable small orbit at --from (found by simulation), "
+                    "follow the branch of periodic orbits toward --to through the fold "
                     "and back along the unstable branch; write branch.json, branch.csv "
                     "and fig8c.png into --out.")
     add_params_args(p, required=True)
-    p.add_argument("--v-from", "--from", dest="p_from", type=float, required=True,
-                   metavar="A", help="start value of the continuation parameter (SI; a "
-                                     "speed in m/s for the default --parameter v), where a "
-                                     "stable orbit exists")
-    p.add_argument("--v-to", "--to", dest="p_to", type=float, required=True, metavar="B",
-                   help="the other end of the parameter range (SI)")
+    add_range_args(p, "start value of the continuation parameter (SI; a speed in m/s for "
+                      "the default --parameter v), where a stable orbit exists",
+                   "the other end of the parameter range (SI)")
     p.add_argument("--parameter", default="v", metavar="NAME",
                    help="the continuation parameter (any parameter by name, e.g. l for a "
                         "(v, l) picture; default v)")
@@ -46,12 +44,13 @@ def register(sub) -> None:
                    help="largest number of continuation points (default 80)")
     p.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
                    help="output folder")
+    add_progress_arg(p, what="a line on stderr per continuation point")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from .bifurcation import compute_branch, write_branch
-    for name, val in (("--v-from", args.p_from), ("--v-to", args.p_to)):
+    for name, val in (("--from", args.p_from), ("--to", args.p_to)):
         if not math.isfinite(val):
             raise ParameterError(f"{name} = {val} must be a finite number")
     if not 10 <= args.n <= 2000:
@@ -68,7 +67,7 @@ def run(args) -> int:
 
     branch = compute_branch(base, parameter=args.parameter, p_from=args.p_from,
                             p_to=args.p_to, n=args.n, max_points=args.max_points,
-                            progress=progress)
+                            progress=progress if args.progress else None)
     summary = write_branch(Path(args.out), branch)
     print(json.dumps(summary, default=float))
     return 0

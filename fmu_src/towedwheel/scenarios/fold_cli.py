@@ -1,9 +1,9 @@
 """``towedwheel fold-curve``: the fold of periodic orbits in (v, a second parameter), where
 micro-shimmy exists; a thin layer over ``towedwheel.scenarios.micro_shimmy_region``.
 
-    towedwheel fold-curve --params FILE [--set NAME=VALUE ...] --parameter l --from A
-        --to B --points N [--n N] [--meshes 100,150,200,300] --out DIR
-        [--workers W | --scheduler ADDRESS | --serial]
+    towedwheel fold-curve --params FILE|NAME [--set NAME=VALUE ...] --parameter l
+        --from A --to B --points N [--n N] [--meshes 100,150,200,300] --out DIR
+        [--workers W | --scheduler ADDRESS | --serial] [--progress|--no-progress]
 
 writes DIR/fold_curve.json ({"parameter": "l", "points": [...]}), DIR/fold_curve.csv and
 DIR/fold_curve.png (over the linear chart of Fig. 8a when the parameter is l).
@@ -16,8 +16,8 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli_common import (OutputFolder, add_params_args, add_sweep_args, heartbeat,
-                          params_from_args, sweep_from_args)
+from ..cli_common import (OutputFolder, add_params_args, add_range_args, add_sweep_args,
+                          heartbeat, params_from_args, sweep_from_args)
 from ..params import ParameterError
 from .micro_shimmy_region import MicroShimmyRegionSettings
 
@@ -38,10 +38,7 @@ def register(sub) -> None:
     add_params_args(p, required=True)
     p.add_argument("--parameter", default="l", metavar="NAME",
                    help="the second parameter by name (default l, the caster length)")
-    p.add_argument("--from", dest="p_from", type=float, required=True, metavar="A",
-                   help="first value of the parameter (SI)")
-    p.add_argument("--to", dest="p_to", type=float, required=True, metavar="B",
-                   help="last value of the parameter (SI)")
+    add_range_args(p, "first value of the parameter (SI)", "last value of the parameter (SI)")
     p.add_argument("--points", type=int, required=True, metavar="N",
                    help="number of values, evenly spaced from A to B")
     p.add_argument("--n", type=int, default=int(_S.n),
@@ -94,7 +91,7 @@ def run(args) -> int:
     sweep = sweep_from_args(args)
     values = np.linspace(args.p_from, args.p_to, args.points)
     out = Path(args.out)
-    with heartbeat("fold-curve", quiet=args.no_progress):
+    with heartbeat("fold-curve", quiet=not args.progress):
         curve = fold_curve(base, args.parameter, values, n=args.n, meshes=meshes,
                            v_max=args.v_max, max_points=args.max_points, sweep=sweep,
                            cache=out / "cache")

@@ -6,10 +6,10 @@ import sys
 import time
 from pathlib import Path
 
-from .. import resources
-from ..cli_common import InputFile, OutputFolder
+from ..cli_common import (PARAMS_HELP, InputFile, ParamsFile, OutputFolder, add_progress_arg, add_set_arg,
+                          add_settings_arg)
 from ..params import ParameterError, apply_overrides
-from .params import BenchmarkConfig, TyreModelParams
+from .params import BenchmarkConfig, TyreHarnessParams, TyreModelParams
 
 __all__ = ["register"]
 
@@ -24,11 +24,11 @@ def register(sub) -> None:
                                    "relaxation, TMeasy) on the caster wheel at Table 1 and "
                                    "Table 2 and over the (V, L) plane; write benchmark.md, "
                                    "benchmark.json and overlay_<set>.png to --out.")
-    b.add_argument("--out", required=True, action=OutputFolder, help="output directory")
-    b.add_argument("--params", metavar="NAME=FILE", action="append", default=[],
-                   help="parameter set (TOML, SI) under a row name; FILE may be a bundled "
-                        "set's name ('towedwheel params list'); default table1 and table2 "
-                        "from scenarios/params")
+    b.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
+                   help="output folder")
+    b.add_argument("--params", metavar="FILE|NAME", action=_ParamsFiles, default=None,
+                   help=PARAMS_HELP + "; repeatable: one row per set, named by the file's "
+                        "stem (default table1 = table1_point_M and table2 = table2_rig)")
     b.add_argument("--models", nargs="+", default=None, help="subset of the models")
     b.add_argument("--grid", type=int, nargs=2, default=(_CFG.n_V, _CFG.n_L),
                    metavar=("NV", "NL"), help=f"(V, L) grid of certified counts (default "
@@ -36,8 +36,10 @@ def register(sub) -> None:
     b.add_argument("--workers", type=int, default=_CFG.workers,
                    help="Dask LocalCluster workers for the grids (default 1: in this "
                         "process; 2 on a 2-core machine about halves the grids' time)")
-    b.add_argument("--tm-set", metavar="NAME=VALUE", action="append", default=[],
-                   help="TMeasy curve parameters (TyreModelParams), e.g. tm_sM_rel=0.5")
+    add_set_arg(b, (TyreModelParams,),
+                "a physical parameter of the reference tyre models (TyreModelParams: "
+                "TMeasy's curve), e.g. tm_sM_rel=0.5; repeatable",
+                elsewhere=(("--setting", (TyreHarnessParams,)),))
     b.add_argument("--string-nonlinear-t-end", type=float,
                    default=_CFG.string_nonlinear_t_end, metavar="S",
                    help="simulated time of the nonlinear stretched string (with and "
@@ -52,34 +54,58 @@ def register(sub) -> None:
                    help="with --fmu: value of the FMU's String parameter 'model' (the "
                         "TyreModels FMU: stretched_string, brush, von_schlippe, "
                         "straight_tangent, pacejka_relaxation, tmeasy)")
-    b.add_argument("--fmu-set", metavar="NAME=VALUE", action="append", default=[],
-                   help="with --fmu: start value of another FMU variable")
-    b.add_argument("--harness-set", metavar="NAME=VALUE", action="append", default=[],
-                   help="with --fmu: harness settings (TyreHarnessParams), e.g. n_comm=40, "
-                        "n_scan=12, v_tol=1e-3, nonlinear_t_end=20")
-    b.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    b.add_argument("--start", metavar="NAME=VALUE", action="append", default=[],
+                   help="with --fmu: the start value of another variable of the FMU "
+                        "(repeatable)")
+    add_settings_arg(b, (TyreHarnessParams,),
+                     "with --fmu: a setting of the harness (TyreHarnessParams), e.g. "
+                     "n_comm=40, n_scan=12, v_tol=1e-3, nonlinear_t_end=20; repeatable",
+                     elsewhere=(("--set", (TyreModelParams,)),))
+    add_progress_arg(b, what="progress messages on stderr")
     b.set_defaults(func=cmd_benchmark)
+
+
+class _ParamsFiles(ParamsFile):
+    """Repeatable ``--params FILE|NAME``: a list of checked paths."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        path = type(self).check(values, option_string or self.noun)
+        setattr(namespace, self.dest, list(getattr(namespace, self.dest, None) or [])
+                + [path])
+
+
+def _row_names(paths) -> dict:
+    """{row name: file}: the file's stem, but table1/table2 for the two default files
+    (the names the benchmark's rig rows and outputs use), so that giving them is as
+    leaving them out."""
+    from .pipeline import default_param_files
+    try:
+        short = {f.name: k for k, f in default_param_files().items()}
+    except ParameterError:
+        short = {}
+    files = {}
+    for path in paths:
+        name = short.get(path.name, path.stem)
+        if name in files:
+            raise ParameterError(f"--params {path}: a second set named '{name}' (each row "
+                                 f"is named by its file's stem)")
+        files[name] = path
+    return files
 
 
 def cmd_benchmark(args) -> int:
     from .benchmark import run
     from .pipeline import default_param_files, write_outputs
 
-    files = {}
-    for item in args.params:
-        if "=" not in item:
-            raise ParameterError(f"--params expects NAME=FILE, got '{item}'")
-        k, _, v = item.partition("=")
-        files[k.strip()] = resources.params_file(v.strip(), f"--params {k.strip()}")
-    files = files or default_param_files()
+    files = _row_names(args.params) if args.params else default_param_files()
     if args.fmu:
         return _cmd_fmu(args, files)
-    extra = apply_overrides(TyreModelParams(), args.tm_set) if args.tm_set else None
+    extra = apply_overrides(TyreModelParams(), args.set) if args.set else None
     cfg = BenchmarkConfig(n_V=args.grid[0], n_L=args.grid[1], workers=args.workers,
                           models=args.models, extra=extra,
                           string_nonlinear_t_end=args.string_nonlinear_t_end)
     t0 = time.perf_counter()
-    prog = None if args.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
+    prog = None if not args.progress else (lambda s: print(s, file=sys.stderr, flush=True))
     rows, charts = run(files, cfg, progress=prog)
     wall = time.perf_counter() - t0
     paths = write_outputs(rows, charts, Path(args.out), cfg, wall)
@@ -103,20 +129,19 @@ def _fmu_value(text: str):
 
 def _cmd_fmu(args, files) -> int:
     from .harness import HarnessError, run
-    from .params import TyreHarnessParams
     from .pipeline import write_outputs
 
     start = {}
-    for item in args.fmu_set:
+    for item in args.start:
         if "=" not in item:
-            raise ParameterError(f"--fmu-set expects NAME=VALUE, got '{item}'")
+            raise ParameterError(f"--start expects NAME=VALUE, got '{item}'")
         k, _, v = item.partition("=")
         start[k.strip()] = _fmu_value(v)
     if args.fmu_model:
         start["model"] = args.fmu_model
-    hp = apply_overrides(TyreHarnessParams(), args.harness_set)
+    hp = apply_overrides(TyreHarnessParams(), args.setting or {})
     t0 = time.perf_counter()
-    prog = None if args.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
+    prog = None if not args.progress else (lambda s: print(s, file=sys.stderr, flush=True))
     try:
         rows = run(Path(args.fmu), files, hp, start, progress=prog)
     except HarnessError as exc:

@@ -8,7 +8,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from ..params import (ParameterError, Range, TowedWheelParams, check_integer, field_map,
+from ..params import (SPEED_MAX, ParameterError, Range, TowedWheelParams, check_integer,
+                      field_map,
                        nonnegative, param, positive, validate)
 
 __all__ = ["TyreModelParams", "check_tyre_model_inputs", "TYRE_MODEL_NAMES",
@@ -69,7 +70,7 @@ def check_tyre_model_inputs(p: TowedWheelParams, model: str, needs_sigma: bool,
     if needs_speed and not p.v > 0.0:
         raise ParameterError(
             f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
-            f"(0, 1500] for the {model} tyre model")
+            f"(0, {SPEED_MAX:g}] for the {model} tyre model")
 
 
 
@@ -156,7 +157,7 @@ class TyreHarnessParams:
                          "half)", positive(1e4), 6.0)
     psidot0: float = param("rad/s", "initial caster rate of the linear-regime runs",
                            Range(-10.0, 10.0), 1e-5)
-    v_max: float = param("m/s", "largest towing speed of the speed scan", positive(1000.0), 1.5)
+    v_max: float = param("m/s", "largest towing speed of the speed scan", positive(SPEED_MAX), 1.5)
     n_scan: float = param("1", "speeds of the scan (v_max/n_scan .. v_max)", Range(2, 1000), 12)
     v_tol: float = param("m/s", "bisection tolerance of the critical speeds", positive(1.0),
                          1e-3)
