@@ -88,9 +88,9 @@ def test_library_and_cli_summaries_carry_the_flag(tmp_path):
     import subprocess
     import sys
     r = subprocess.run([sys.executable, "-m", "towedwheel", "simulate", "--params",
-                        "scenarios/params/table1_point_M.toml", "--set",
+                        "scenarios/params/table1_point_M.toml", "--setting",
                         "energy_tolerance=1e-9", "--t-end", "1", "--out",
-                        str(tmp_path / "r.csv")], capture_output=True, text=True, timeout=120)
+                        str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "warning: the energy residual" in r.stderr
 
 

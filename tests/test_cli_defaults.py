@@ -42,6 +42,8 @@ LIBRARY = {
     ("fold-curve", "v_max"): _M.v_max,
     ("fold-curve", "chart_grid"): (_M.chart_grid_v, _M.chart_grid_l),
     ("fold-curve", "workers"): SweepOptions().workers,
+    ("fold-curve", "progress"): SweepOptions().progress,
+    ("scenario run", "progress"): SweepOptions().progress,
 }
 
 #: options that belong to the command line alone (no library setting of that name)
@@ -65,6 +67,9 @@ CLI_ONLY = {
     ("continuation", "parameter"): "which parameter the command continues in",
     ("fold-curve", "parameter"): "which second parameter the fold is continued in",
     ("params export", "fmu"): "which FMU's variables to write",
+    ("chart", "progress"): "feedback of this command on stderr (--progress/--no-progress)",
+    ("continuation", "progress"): "feedback of this command on stderr",
+    ("benchmark-tyres", "progress"): "feedback of this command on stderr",
 }
 
 

@@ -1,6 +1,7 @@
 """The command line refuses what it should and accepts what it should (issue 10, item 3)."""
 
 import argparse
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -39,20 +40,51 @@ def test_every_option_has_help():
 @pytest.mark.parametrize("text,value", [("-1e-4", -1e-4), ("-2", -2.0), ("-.5", -0.5),
                                         ("-2.5E-3", -2.5e-3), ("-inf", float("-inf"))])
 def test_negative_numbers_in_any_notation(text, value):
+    """A negative value after '=' (docs/cli.md, "The grammar"), in any notation; no
+    private argparse attribute is set for it."""
     a = build_parser().parse_args(["simulate", "--params", str(TABLE1), "--t-end", "1",
-                                   "--psidot0", text, "--out", "r.csv"])
+                                   f"--psidot0={text}", "--out", "o"])
     assert a.psidot0 == value                        # exact: float() of the same text
-    b = build_parser().parse_args(["roots", "--L", text])
+    b = build_parser().parse_args(["roots", f"--L={text}"])
     assert b.L == value
+    if text != "-inf":                               # --set takes finite values only
+        c = build_parser().parse_args(["roots", "--params", str(TABLE1), f"--set=l={text}"])
+        assert c.set == {"l": value}
 
 
-def test_simulate_without_summary(tmp_path, capsys):
-    out = tmp_path / "r.csv"
-    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.05", "--psidot0", "-1e-4",
+@pytest.mark.parametrize("text", ["-2", "-0.5", "-.5"])
+def test_plain_negative_numbers_also_as_a_separate_argument(text):
+    a = build_parser().parse_args(["roots", "--L", text])
+    assert a.L == float(text)
+
+
+def test_no_private_argparse_attributes():
+    import towedwheel.cli as cli
+    src = Path(cli.__file__).read_text()
+    assert "_negative_number_matcher" not in src
+
+
+def test_simulate_writes_its_folder(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.05", "--psidot0=-1e-4",
                "--out", str(out)])
-    assert rc == 0 and out.is_file()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.csv"]   # no summary file
+    assert rc == 0
+    assert sorted(p.name for p in out.iterdir()) == ["result.csv", "summary.json"]
     assert "amplitude" in capsys.readouterr().out                    # summary printed
+
+
+def test_simulate_summary_records_the_solver_options(tmp_path):
+    """Two runs that differ only in the sliding rule or the Courant number write
+    different options (issue 26): the summary holds the options that ran."""
+    runs = {"a": [], "b": ["--sliding-rule", "paper"], "c": ["--setting", "cfl=0.5"]}
+    opts = {}
+    for name, extra in runs.items():
+        assert main(["simulate", "--params", str(TABLE1), "--t-end", "0.05", "--out",
+                     str(tmp_path / name), *extra]) == 0
+        opts[name] = json.loads((tmp_path / name / "summary.json").read_text())["options"]
+    assert opts["a"]["sliding_rule"] == "kinetic" and opts["b"]["sliding_rule"] == "paper"
+    assert opts["c"]["cfl"] == 0.5 and opts["a"]["cfl"] != 0.5
+    assert opts["a"] != opts["b"] and opts["a"] != opts["c"]
 
 
 def test_scenario_file_not_found(tmp_path, capsys):

@@ -130,10 +130,9 @@ def test_cli_simulate_writes_csv_and_summary(tmp_path, table1_path):
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers()
     nlcli.register(sub)
-    out, summ, fig = tmp_path / "r.csv", tmp_path / "s.json", tmp_path / "f.png"
+    out, summ, fig = tmp_path / "result.csv", tmp_path / "summary.json", tmp_path / "result.png"
     args = parser.parse_args(["simulate", "--params", str(table1_path), "--set", "b=99.63",
-                              "--t-end", "2", "--out", str(out), "--summary", str(summ),
-                              "--plot", str(fig)])
+                              "--t-end", "2", "--out", str(tmp_path), "--plot"])
     assert args.func(args) == 0
     header = out.read_text().splitlines()[0].split(",")
     assert header[0] == "time"
@@ -152,8 +151,8 @@ def test_cli_simulate_writes_csv_and_summary(tmp_path, table1_path):
 def test_cli_parameter_error_exit_code(tmp_path, table1_path, capsys):
     from towedwheel.cli import main
     pytest.importorskip("towedwheel.linear.cli")
-    rc = main(["simulate", "--params", str(table1_path), "--set", "v=-1", "--t-end", "1",
-               "--out", str(tmp_path / "r.csv"), "--summary", str(tmp_path / "s.json")])
+    rc = main(["simulate", "--params", str(table1_path), "--set=v=-1", "--t-end", "1",
+               "--out", str(tmp_path / "o")])
     assert rc == 2
     assert "'v'" in capsys.readouterr().err
 

@@ -52,9 +52,9 @@ def test_start_values_are_the_fmus_variables(path):
 
 
 def test_tyre_fmu_export_is_its_parameters(tmp_path):
-    out = tmp_path / "tyre.json"
+    out = tmp_path / "caravan_25ms.json"
     r = cli("params", "export", str(ROOT / "scenarios/params/caravan_25ms.toml"),
-            "--format", "json", "--fmu", "TyreModels", "--out", str(out))
+            "--format", "json", "--fmu", "TyreModels", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     vals = json.loads(out.read_text())
     p = load_params(ROOT / "scenarios/params/caravan_25ms.toml")
@@ -65,8 +65,8 @@ def test_tyre_fmu_export_is_its_parameters(tmp_path):
 
 def test_ssv_file_is_an_ssp_parameter_set(tmp_path):
     src = ROOT / "scenarios/params/table2_rig.toml"
-    out = tmp_path / "rig.ssv"
-    r = cli("params", "export", str(src), "--format", "ssv", "--out", str(out))
+    out = tmp_path / "table2_rig.ssv"
+    r = cli("params", "export", str(src), "--format", "ssv", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     root = ET.parse(out).getroot()
     assert root.tag == f"{{{NS['ssv']}}}ParameterSet"
@@ -84,7 +84,7 @@ def test_ssv_file_is_an_ssp_parameter_set(tmp_path):
 
 def test_bad_input_is_one_line_and_exit_2(tmp_path):
     r = cli("params", "export", str(tmp_path / "missing.toml"), "--format", "json", "--out",
-            str(tmp_path / "x.json"))
+            str(tmp_path))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "does not exist" in r.stderr
     bad = tmp_path / "bad.toml"
@@ -92,9 +92,13 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path):
                    'base = "x"\n')
     r = cli("params", "export", str(bad), "--format", "json", "--out", str(tmp_path / "y"))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    (tmp_path / "a_file").write_text("x")
     r = cli("params", "export", str(ROOT / "scenarios/params/table1_point_M.toml"),
-            "--format", "json", "--out", str(tmp_path / "no" / "dir" / "x.json"))
-    assert r.returncode == 2 and "does not exist" in r.stderr
+            "--format", "json", "--out", str(tmp_path / "a_file"))
+    assert r.returncode == 2 and "is a file" in r.stderr
+    r = cli("params", "export", str(ROOT / "scenarios/params/table1_point_M.toml"),
+            "--format", "json", "--out", str(tmp_path / "no" / "dir"))   # folders: made
+    assert r.returncode == 0 and (tmp_path / "no" / "dir" / "table1_point_M.json").is_file()
 
 
 fmpy = pytest.importorskip("fmpy")
@@ -109,8 +113,8 @@ def test_exported_start_values_run_the_files_model(built, tmp_path):
     from towedwheel.nonlinear.options import SolverOptions
     src = ROOT / "scenarios/params/table2_rig.toml"
     out = tmp_path / "rig.json"
-    r = cli("params", "export", str(src), "--format", "json", "--psidot0", "-0.3",
-            "--out", str(out))
+    r = cli("params", "export", str(src), "--format", "json", "--psidot0=-0.3",
+            "--out", str(tmp_path), "--name", "rig")
     assert r.returncode == 0, r.stderr
     start = json.loads(out.read_text())
     h = 1e-3

@@ -157,8 +157,8 @@ def _cli(*args):
 
 
 def test_cli_continuation_writes_branch_csv_and_figure(tmp_path):
-    r = _cli("continuation", "--params", "scenarios/params/table2_rig.toml", "--v-from",
-             "0.6", "--v-to", "0.4", "--n", "40", "--max-points", "3", "--out",
+    r = _cli("continuation", "--params", "scenarios/params/table2_rig.toml", "--from",
+             "0.6", "--to", "0.4", "--n", "40", "--max-points", "3", "--out",
              str(tmp_path))
     assert r.returncode == 0, r.stderr
     b = json.loads((tmp_path / "branch.json").read_text())
@@ -176,9 +176,9 @@ def test_cli_continuation_writes_branch_csv_and_figure(tmp_path):
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["--v-from", "nan", "--v-to", "0.5"], "--v-from"),
-    (["--v-from", "0.6", "--v-to", "0.5", "--n", "5"], "--n"),
-    (["--v-from", "0.6", "--v-to", "0.5", "--parameter", "speed"], "speed"),
+    (["--from", "nan", "--to", "0.5"], "--from"),
+    (["--from", "0.6", "--to", "0.5", "--n", "5"], "--n"),
+    (["--from", "0.6", "--to", "0.5", "--parameter", "speed"], "speed"),
 ])
 def test_cli_continuation_bad_input_names_it(tmp_path, args, needle):
     r = _cli("continuation", "--params", "scenarios/params/table2_rig.toml", *args,

@@ -95,8 +95,8 @@ def test_quick_start_snippet_prints_what_the_readme_says(tmp_path, built):
     code = m.group(1)
     pm = re.search(r"# prints \(([^)]+)\): (.*)", code)
     src, printed = ROOT / pm.group(1), pm.group(2).strip()
-    cmd = re.search(r"towedwheel params export my_wheel\.toml (--format json .*?--out "
-                    r"start\.json)", README).group(1).split()
+    cmd = re.search(r"towedwheel params export my_wheel\.toml (--format json .*?--out \.)",
+                    README).group(1).split() + ["--name", "my_wheel"]   # the file: a stand-in
     r = subprocess.run([sys.executable, "-m", "towedwheel", "params", "export", str(src),
                         *cmd], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr

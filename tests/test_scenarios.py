@@ -241,5 +241,5 @@ def test_cli_bad_scenario_exit_2():
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "did you mean 'micro_shimmy_M'" in r.stderr
     r = subprocess.run([sys.executable, "-m", "towedwheel", "scenario", "run", "micro_shimmy_M",
-                        "--set", "h=-1"], capture_output=True, text=True, timeout=120)
+                        "--setting", "h=-1"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "'h'" in r.stderr

@@ -158,7 +158,7 @@ def test_cli_refuses_with_one_line(tmp_path):
     r = subprocess.run([sys.executable, "-m", "towedwheel", "simulate", "--params",
                         "scenarios/params/table1_point_M.toml", "--set", "k=1e10",
                         "--set", "J_A=1e-6", "--set", "m=0", "--t-end", "0.1",
-                        "--out", str(tmp_path / "r.csv")], capture_output=True, text=True,
+                        "--out", str(tmp_path / "o")], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()

@@ -96,12 +96,12 @@ def test_markdown_has_one_row_per_model_and_set(small_run):
 
 def test_cli_benchmark_tyres(tmp_path, capsys):
     rc = main(["benchmark-tyres", "--out", str(tmp_path), "--models", "pacejka_relaxation",
-               "--grid", "6", "5", "--quiet", "--string-nonlinear-t-end", "0"])
+               "--grid", "6", "5", "--no-progress", "--string-nonlinear-t-end", "0"])
     assert rc == 0
     data = json.loads((tmp_path / "benchmark.json").read_text())
     assert [r["model"] for r in data] == ["stretched_string", "pacejka_relaxation"] * 2
     assert (tmp_path / "overlay_table2.png").is_file()
-    assert main(["benchmark-tyres", "--out", str(tmp_path), "--tm-set", "tm_sS_rel=0.5"]) == 2
+    assert main(["benchmark-tyres", "--out", str(tmp_path), "--set", "tm_sS_rel=0.5"]) == 2
     assert "tm_sS_rel" in capsys.readouterr().err
 
 

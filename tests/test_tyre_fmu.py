@@ -273,8 +273,8 @@ def test_cli_harness_pacejka_matches_native(tyre_fmu, tmp_path):
     from towedwheel.cli import main
     out = tmp_path / "out"
     rc = main(["benchmark-tyres", "--fmu", tyre_fmu, "--fmu-model", "pacejka_relaxation",
-               "--params", f"table2={TABLE2}", "--out", str(out), "--quiet"]
-              + [f"--harness-set={k}={v}" for k, v in
+               "--params", TABLE2, "--out", str(out), "--no-progress"]
+              + [f"--setting={k}={v}" for k, v in
                  (("v_max", HP.v_max), ("n_scan", HP.n_scan), ("v_tol", HP.v_tol),
                   ("n_island", HP.n_island))])
     assert rc == 0
@@ -329,13 +329,13 @@ def test_harness_settings_validated_in_params(kw, needle):
                      "TyreModels: cannot initialise: ParameterError: parameter 'model'"),
 ])
 def test_cli_bad_fmu_start_value_is_one_line(tyre_fmu, tmp_path, setting, rc, needle):
-    """`--fmu-set` with a value its variable cannot take (a word for a Real, an unknown
+    """`--start` with a value its variable cannot take (a word for a Real, an unknown
     name): exit 2 and one line naming the variable, before any run; a value of the right
     type that the FMU itself refuses at initialisation (an unknown model name): exit 1
     (the harness's error) with the FMU's own message on one line.  Never a traceback."""
     r = subprocess.run([sys.executable, "-m", "towedwheel", "benchmark-tyres", "--fmu",
-                        tyre_fmu, "--fmu-set", setting, "--out", str(tmp_path / "o"),
-                        "--quiet"], capture_output=True, text=True, timeout=120)
+                        tyre_fmu, "--start", setting, "--out", str(tmp_path / "o"),
+                        "--no-progress"], capture_output=True, text=True, timeout=120)
     assert r.returncode == rc, (r.returncode, r.stderr[-2000:])
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in r.stderr, r.stderr

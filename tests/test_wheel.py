@@ -95,8 +95,8 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
     assert err[0] == "scenario fmu_vs_native: started", err[:3]
     assert err[-1].startswith("scenario fmu_vs_native: done after "), err[-3:]
     # the main job's scenario, shortened (its FMU: ./dist's, the default from a wheel)
-    _run(tw + ["scenario", "run", "micro_shimmy_M", "--set", "t_end=3", "--set", "t_star=2",
-               "--set", "window=2", "--no-progress"], work, env)
+    _run(tw + ["scenario", "run", "micro_shimmy_M", "--setting", "t_end=3", "--setting",
+               "t_star=2", "--setting", "window=2", "--no-progress"], work, env)
     assert (work / "out" / "micro_shimmy_M" / "summary.json").is_file()
     # the parameter files shipped in the package: listed, and exported by name
     r = _run([str(py), "-c", "from towedwheel.resources import params_dir; "
@@ -107,9 +107,9 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
     listed = {line.split()[0] for line in r.stdout.splitlines() if line[:1].strip()}
     assert {p.stem for p in (ROOT / "scenarios" / "params").glob("*.toml")} <= listed
     assert "Table 2: experimental rig" in r.stdout and "source: " in r.stdout
-    _run(tw + ["params", "export", "table2_rig", "--format", "json",
-               "--out", str(work / "rig.json")], work, env)
-    assert json.loads((work / "rig.json").read_text())["v_hitch_x"] == 0.145
+    _run(tw + ["params", "export", "table2_rig", "--format", "json", "--out", str(work)],
+         work, env)
+    assert json.loads((work / "table2_rig.json").read_text())["v_hitch_x"] == 0.145
 
 
 def test_one_version():

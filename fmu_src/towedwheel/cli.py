@@ -34,7 +34,7 @@ COMMAND_MODULES = [
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse without abbreviated options: ``--set`` is never taken for ``--setting``
+    """argparse with usage errors in one line, without abbreviated options: ``--set`` is never taken for ``--setting``
     (nor ``--param`` for ``--params``).  Sub-parsers inherit the class.
 
     A negative value is given after '=' (``--psidot0=-1e-4``, ``--set v=-2`` is a value
@@ -45,6 +45,11 @@ class Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        """A usage error (a missing or unknown argument, a bad choice): one line on stderr
+        that names it and where the usage is, exit status 2 (argparse's own: usage too)."""
+        self.exit(2, f"{self.prog}: error: {message} ('{self.prog} --help': the usage)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
