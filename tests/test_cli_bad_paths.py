@@ -1,16 +1,22 @@
-"""Bad paths and names are refused before any work starts (issue 26).
+"""Bad arguments are refused before any work starts (issue 26): the bad-argument table.
 
-Every command that reads or writes a file is driven with each kind of bad path: a
-missing file, a folder given for a file (and a file for a folder), a place that cannot
-be written, an unknown bundled name.  Each must end with exit status 2 and one line on
-stderr that names the option and the path, print nothing on stdout (no work done) and
+Every command is driven with every kind of bad argument that it can be given: a missing
+file, a folder given for a file (and a file for a folder), a place that cannot be
+written, an unknown name (bundled parameter set, scenario, parameter, setting), a bad
+value (not a number, out of range, not NAME=VALUE) and a usage error (a missing or
+unknown option).  Each must end with exit status 2 and one line on stderr that starts
+with 'towedwheel' and names the bad thing, print nothing on stdout (no work done) and
 write nothing; none may raise (an uncaught exception here is the traceback a user would
 see).  The two commands of the issue are also run as programs, to see no 'Traceback'.
+
+The table is printed in docs/cli.md ("The bad-argument table"), and checked to be the
+same: ``python3 tests/test_cli_bad_paths.py`` prints it.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -40,85 +46,221 @@ def _unwritable(tmp_path: Path) -> Path | None:
     return None
 
 
-# (id, argv with {tmp} = an empty folder, {file} = an existing file, {ro} = an unwritable
-#  folder, {t2} = Table 2's file; the words the one line must hold)
+# The commands' good arguments, that each case spoils once: {tmp} = an empty folder,
+# {file} = an existing file, {ro} = an unwritable folder, {t2} = Table 2's file.  The
+# simulations are 1e4 s long: they would take minutes, so a refusal is seen at once.
+SIM = ["simulate", "--params", "{t2}", "--t-end", "1e4", "--out", "{tmp}/o"]
+CONT = ["continuation", "--params", "{t2}", "--from", "0.7", "--to", "0.3", "--out",
+        "{tmp}/o"]
+FOLD = ["fold-curve", "--params", "{t2}", "--parameter", "l", "--from", "0.2", "--to",
+        "0.3", "--points", "3", "--out", "{tmp}/o"]
+EXPORT = ["params", "export", "{t2}", "--format", "json", "--out", "{tmp}/o"]
+BENCH = ["benchmark-tyres", "--out", "{tmp}/o"]
+SCEN = ["scenario", "run", "micro_shimmy_M", "--out", "{tmp}/o"]
+
+#: (command, kind of bad argument, argv, the words the one line must hold)
 CASES = [
-    # a missing file
-    ("simulate --params missing", ["simulate", "--params", "{tmp}/missing.toml", "--t-end",
-     "1", "--out", "{tmp}/r.csv"], ["--params", "missing.toml", "does not exist"]),
-    ("roots --params missing", ["roots", "--params", "{tmp}/missing.toml"],
+    # roots
+    ("roots", "missing file", ["roots", "--params", "{tmp}/missing.toml"],
      ["--params", "missing.toml", "does not exist"]),
-    ("params export missing", ["params", "export", "{tmp}/missing.toml", "--format", "json",
-     "--out", "{tmp}/x.json"], ["missing.toml", "does not exist"]),
-    ("continuation --params missing", ["continuation", "--params", "{tmp}/m.toml", "--from",
-     "0.7", "--to", "0.3", "--out", "{tmp}/o"], ["--params", "m.toml", "does not exist"]),
-    ("scenario run --fmu missing", ["scenario", "run", "fmu_vs_native", "--fmu",
-     "{tmp}/missing.fmu", "--out", "{tmp}/o"], ["--fmu", "missing.fmu", "does not exist"]),
-    ("benchmark-tyres --params missing", ["benchmark-tyres", "--params",
-     "t1={tmp}/missing.toml", "--out", "{tmp}/o"], ["--params t1", "does not exist"]),
-    ("benchmark-tyres --fmu missing", ["benchmark-tyres", "--fmu", "{tmp}/missing.fmu",
-     "--out", "{tmp}/o"], ["--fmu", "missing.fmu", "does not exist"]),
-    ("params export: folder missing", ["params", "export", "{t2}", "--format", "json",
-     "--out", "{tmp}/no/x.json"], ["--out", "does not exist"]),
-    # a folder given for a file (the two tracebacks of the issue first)
-    ("params export --out FOLDER", ["params", "export", "{t2}", "--format", "json", "--out",
-     "{tmp}"], ["--out", "is a folder"]),
-    ("simulate --out FOLDER", ["simulate", "--params", "{t2}", "--t-end", "1e4", "--out",
-     "{tmp}"], ["--out", "is a folder"]),
-    ("simulate --summary FOLDER", ["simulate", "--params", "{t2}", "--t-end", "1e4", "--out",
-     "{tmp}/r.csv", "--summary", "{tmp}"], ["--summary", "is a folder"]),
-    ("simulate --plot FOLDER", ["simulate", "--params", "{t2}", "--t-end", "1e4", "--out",
-     "{tmp}/r.csv", "--plot", "{tmp}"], ["--plot", "is a folder"]),
-    ("simulate --params FOLDER", ["simulate", "--params", "{tmp}", "--t-end", "1", "--out",
-     "{tmp}/r.csv"], ["--params", "is a folder"]),
-    ("scenario run --fmu FOLDER", ["scenario", "run", "fmu_vs_native", "--fmu", "{tmp}",
-     "--out", "{tmp}/o"], ["--fmu", "is a folder"]),
-    ("simulate --out under a file", ["simulate", "--params", "{t2}", "--t-end", "1e4",
-     "--out", "{file}/r.csv"], ["--out", "is a file, not a folder"]),
-    # a file given for a folder
-    ("chart --out FILE", ["chart", "--figure", "fig2", "--out", "{file}"], ["--out", "is a file"]),
-    ("vcr --out FILE", ["vcr", "--out", "{file}"], ["--out", "is a file"]),
-    ("continuation --out FILE", ["continuation", "--params", "{t2}", "--from", "0.7", "--to",
-     "0.3", "--out", "{file}"], ["--out", "is a file"]),
-    ("fold-curve --out FILE", ["fold-curve", "--params", "{t2}", "--parameter", "l",
-     "--from", "0.2", "--to", "0.3", "--points", "3", "--out", "{file}"],
-     ["--out", "is a file"]),
-    ("scenario run --out FILE", ["scenario", "run", "micro_shimmy_M", "--out", "{file}"],
-     ["--out", "is a file"]),
-    ("benchmark-tyres --out FILE", ["benchmark-tyres", "--out", "{file}"],
-     ["--out", "is a file"]),
-    ("build-fmu --out FILE", ["build-fmu", "--out", "{file}"], ["--out", "is a file"]),
-    # a place that cannot be written
-    ("simulate --out UNWRITABLE", ["simulate", "--params", "{t2}", "--t-end", "1e4", "--out",
-     "{ro}/r.csv"], ["--out", "cannot write in"]),
-    ("params export --out UNWRITABLE", ["params", "export", "{t2}", "--format", "ssv",
-     "--out", "{ro}/x.ssv"], ["--out", "cannot write in"]),
-    ("build-fmu --out UNWRITABLE", ["build-fmu", "--out", "{ro}/dist"],
-     ["--out", "cannot write in"]),
-    ("scenario run --out UNWRITABLE", ["scenario", "run", "micro_shimmy_M", "--out",
-     "{ro}/o"], ["--out", "cannot write in"]),
-    ("chart --out UNWRITABLE", ["chart", "--figure", "fig2", "--out", "{ro}/c"],
-     ["--out", "cannot write in"]),
-    # an unknown bundled name
-    ("roots --params UNKNOWN", ["roots", "--params", "table3_rig"],
+    ("roots", "folder for a file", ["roots", "--params", "{tmp}"], ["--params", "is a folder"]),
+    ("roots", "unknown name", ["roots", "--params", "table3_rig"],
      ["--params", "table3_rig", "table2_rig", "params list"]),
-    ("simulate --params UNKNOWN", ["simulate", "--params", "table3_rig", "--t-end", "1",
-     "--out", "{tmp}/r.csv"], ["--params", "table3_rig", "table2_rig"]),
-    ("params export UNKNOWN", ["params", "export", "table3_rig", "--format", "json", "--out",
-     "{tmp}/x.json"], ["table3_rig", "table2_rig"]),
-    ("fold-curve --params UNKNOWN", ["fold-curve", "--params", "table3_rig", "--parameter",
-     "l", "--from", "0.2", "--to", "0.3", "--points", "3", "--out", "{tmp}/o"],
-     ["--params", "table3_rig"]),
-    ("benchmark-tyres --params UNKNOWN", ["benchmark-tyres", "--params", "t=table3_rig",
-     "--out", "{tmp}/o"], ["--params t", "table3_rig"]),
-    ("scenario run UNKNOWN", ["scenario", "run", "micro_shimmy_Q"],
-     ["unknown scenario", "micro_shimmy_Q"]),
+    ("roots", "bad value", ["roots", "--params", "{t2}", "--set", "v=abc"],
+     ["--set v=abc", "not a number"]),
+    ("roots", "unknown parameter", ["roots", "--params", "{t2}", "--set", "nosuch=1"],
+     ["--set nosuch=1", "unknown parameter 'nosuch'"]),
+    ("roots", "out of range", ["roots", "--params", "{t2}", "--set", "v=500"],
+     ["--set v=500", "out of range", "[0, 150]"]),
+    ("roots", "not NAME=VALUE", ["roots", "--params", "{t2}", "--set", "v"],
+     ["--set", "NAME=VALUE", "'v'"]),
+    ("roots", "out of range", ["roots", "--V", "0.3", "--L", "5", "--zeta=-1"], ["'zeta'"]),
+    ("roots", "usage", ["roots", "--count"], ["--count", "expected one argument"]),
+    # chart
+    ("chart", "file for a folder", ["chart", "--figure", "fig2", "--out", "{file}"],
+     ["--out", "is a file"]),
+    ("chart", "unwritable place", ["chart", "--figure", "fig2", "--out", "{ro}/c"],
+     ["--out", "cannot write in"]),
+    ("chart", "unknown name", ["chart", "--figure", "fig8a", "--params", "table3_rig",
+                               "--out", "{tmp}/o"], ["--params", "table3_rig"]),
+    ("chart", "bad value", ["chart", "--figure", "fig8b", "--set", "l=abc", "--out",
+                            "{tmp}/o"], ["--set l=abc", "not a number"]),
+    ("chart", "unknown parameter", ["chart", "--figure", "fig8b", "--set", "nosuch=1",
+                                    "--out", "{tmp}/o"], ["unknown parameter 'nosuch'"]),
+    ("chart", "out of range", ["chart", "--figure", "custom", "--Sigma=-1", "--out",
+                               "{tmp}/o"], ["'Sigma'"]),
+    ("chart", "out of range", ["chart", "--figure", "fig2", "--workers", "0", "--out",
+                               "{tmp}/o"], ["--workers", "out of range"]),
+    ("chart", "usage", ["chart", "--figure", "fig9", "--out", "{tmp}/o"],
+     ["--figure", "invalid choice", "fig9"]),
+    # vcr
+    ("vcr", "file for a folder", ["vcr", "--out", "{file}"], ["--out", "is a file"]),
+    ("vcr", "unwritable place", ["vcr", "--out", "{ro}/v"], ["--out", "cannot write in"]),
+    ("vcr", "out of range", ["vcr", "--n", "1", "--out", "{tmp}/o"], ["--n", "out of range"]),
+    ("vcr", "bad value", ["vcr", "--sigma-max", "abc"], ["--sigma-max", "invalid float"]),
+    # scenario run
+    ("scenario run", "unknown name", ["scenario", "run", "micro_shimmy_Q"],
+     ["unknown scenario", "micro_shimmy_Q", "micro_shimmy_M"]),
+    ("scenario run", "missing file", ["scenario", "run", "{tmp}/missing.toml"],
+     ["scenario file", "missing.toml", "does not exist"]),
+    ("scenario run", "file for a folder", SCEN[:-1] + ["{file}"], ["--out", "is a file"]),
+    ("scenario run", "unwritable place", SCEN[:-1] + ["{ro}/o"], ["--out", "cannot write in"]),
+    ("scenario run", "missing file", ["scenario", "run", "fmu_vs_native", "--fmu",
+                                      "{tmp}/missing.fmu", "--out", "{tmp}/o"],
+     ["--fmu", "missing.fmu", "does not exist"]),
+    ("scenario run", "folder for a file", ["scenario", "run", "fmu_vs_native", "--fmu",
+                                           "{tmp}", "--out", "{tmp}/o"],
+     ["--fmu", "is a folder"]),
+    ("scenario run", "unknown setting", SCEN + ["--setting", "nosuch=1"],
+     ["--setting", "micro_shimmy_M", "'nosuch'"]),
+    ("scenario run", "bad value", SCEN + ["--setting", "t_end=abc"],
+     ["--setting", "'t_end'", "not a number"]),
+    ("scenario run", "out of range", SCEN + ["--setting", "t_end=0"],
+     ["--setting", "'t_end'", "out of range"]),
+    ("scenario run", "a parameter for a setting", SCEN + ["--set", "v=1"],
+     ["--set v=1", "--setting NAME=VALUE"]),
+    # continuation
+    ("continuation", "missing file", ["continuation", "--params", "{tmp}/m.toml", "--from",
+                                      "0.7", "--to", "0.3", "--out", "{tmp}/o"],
+     ["--params", "m.toml", "does not exist"]),
+    ("continuation", "file for a folder", CONT[:-1] + ["{file}"], ["--out", "is a file"]),
+    ("continuation", "bad value", CONT + ["--set", "l=abc"], ["--set l=abc", "not a number"]),
+    ("continuation", "unknown parameter", CONT + ["--set", "nosuch=1"],
+     ["unknown parameter 'nosuch'"]),
+    ("continuation", "out of range", CONT + ["--set", "v=500"], ["--set v=500", "[0, 150]"]),
+    ("continuation", "bad value", ["continuation", "--params", "{t2}", "--from", "nan",
+                                   "--to", "0.3", "--out", "{tmp}/o"], ["--from", "nan"]),
+    ("continuation", "out of range", CONT + ["--n", "5"], ["--n", "out of range"]),
+    ("continuation", "usage", ["continuation", "--params", "{t2}", "--v-from", "0.7",
+                               "--to", "0.3", "--out", "{tmp}/o"],
+     ["required", "--from"]),
+    # fold-curve
+    ("fold-curve", "unknown name", ["fold-curve", "--params", "table3_rig", "--parameter",
+                                    "l", "--from", "0.2", "--to", "0.3", "--points", "3",
+                                    "--out", "{tmp}/o"], ["--params", "table3_rig"]),
+    ("fold-curve", "file for a folder", FOLD[:-1] + ["{file}"], ["--out", "is a file"]),
+    ("fold-curve", "bad value", FOLD + ["--set", "k=abc"], ["--set k=abc", "not a number"]),
+    ("fold-curve", "unknown parameter", FOLD + ["--set", "nosuch=1"],
+     ["unknown parameter 'nosuch'"]),
+    ("fold-curve", "out of range", FOLD + ["--set", "v=500"], ["--set v=500", "[0, 150]"]),
+    ("fold-curve", "out of range", FOLD + ["--points", "1"], ["--points", "out of range"]),
+    ("fold-curve", "bad value", ["fold-curve", "--params", "{t2}", "--parameter", "l",
+                                 "--from", "0.3", "--to", "0.2", "--points", "3", "--out",
+                                 "{tmp}/o"], ["--from", "--to", "below"]),
+    ("fold-curve", "usage", FOLD + ["--no-progres"], ["unrecognized arguments",
+                                                      "--no-progres"]),
+    # benchmark-tyres
+    ("benchmark-tyres", "missing file", BENCH + ["--params", "{tmp}/missing.toml"],
+     ["--params", "missing.toml", "does not exist"]),
+    ("benchmark-tyres", "folder for a file", BENCH + ["--params", "{tmp}"],
+     ["--params", "is a folder"]),
+    ("benchmark-tyres", "unknown name", BENCH + ["--params", "table3_rig"],
+     ["--params", "table3_rig", "table2_rig"]),
+    ("benchmark-tyres", "file for a folder", ["benchmark-tyres", "--out", "{file}"],
+     ["--out", "is a file"]),
+    ("benchmark-tyres", "unwritable place", ["benchmark-tyres", "--out", "{ro}/o"],
+     ["--out", "cannot write in"]),
+    ("benchmark-tyres", "missing file", BENCH + ["--fmu", "{tmp}/missing.fmu"],
+     ["--fmu", "missing.fmu", "does not exist"]),
+    ("benchmark-tyres", "unknown parameter", BENCH + ["--set", "nosuch=1"],
+     ["--set nosuch=1", "unknown parameter 'nosuch'"]),
+    ("benchmark-tyres", "bad value", BENCH + ["--set", "tm_sM_rel=abc"],
+     ["--set tm_sM_rel=abc", "not a number"]),
+    ("benchmark-tyres", "out of range", BENCH + ["--setting", "n_comm=2"],
+     ["--setting n_comm=2", "out of range"]),
+    ("benchmark-tyres", "a setting for a parameter", BENCH + ["--set", "n_comm=40"],
+     ["--set n_comm=40", "--setting n_comm=40"]),
+    ("benchmark-tyres", "usage", BENCH + ["--quiet"], ["unrecognized arguments", "--quiet"]),
+    # simulate
+    ("simulate", "missing file", ["simulate", "--params", "{tmp}/missing.toml", "--t-end",
+                                  "1", "--out", "{tmp}/o"],
+     ["--params", "missing.toml", "does not exist"]),
+    ("simulate", "folder for a file", ["simulate", "--params", "{tmp}", "--t-end", "1",
+                                       "--out", "{tmp}/o"], ["--params", "is a folder"]),
+    ("simulate", "unknown name", ["simulate", "--params", "table3_rig", "--t-end", "1",
+                                  "--out", "{tmp}/o"], ["--params", "table3_rig", "table2_rig"]),
+    ("simulate", "file for a folder", SIM[:-1] + ["{file}"], ["--out", "is a file"]),
+    ("simulate", "file for a folder", SIM[:-1] + ["{file}/o"],
+     ["--out", "is a file, not a folder"]),
+    ("simulate", "unwritable place", SIM[:-1] + ["{ro}/o"], ["--out", "cannot write in"]),
+    ("simulate", "bad value", SIM + ["--set", "v=abc"], ["--set v=abc", "not a number"]),
+    ("simulate", "unknown parameter", SIM + ["--set", "nosuch=1"],
+     ["--set nosuch=1", "unknown parameter 'nosuch'"]),
+    ("simulate", "out of range", SIM + ["--set", "v=500"], ["--set v=500", "[0, 150]"]),
+    ("simulate", "a setting for a parameter", SIM + ["--set", "n=200"],
+     ["--set n=200", "--setting n=200"]),
+    ("simulate", "unknown setting", SIM + ["--setting", "nosuch=1"],
+     ["--setting nosuch=1", "unknown setting 'nosuch'"]),
+    ("simulate", "bad value", SIM + ["--setting", "cfl=abc"], ["--setting cfl=abc",
+                                                               "not a number"]),
+    ("simulate", "out of range", SIM + ["--setting", "n=5"], ["'n'"]),
+    ("simulate", "bad value", ["simulate", "--params", "{t2}", "--t-end", "nan", "--out",
+                               "{tmp}/o"], ["--t-end", "nan"]),
+    ("simulate", "usage", ["simulate", "--params", "{t2}", "--out", "{tmp}/o"],
+     ["required", "--t-end"]),
+    ("simulate", "usage", SIM + ["--scheme", "slow"], ["--scheme", "invalid choice", "slow"]),
+    # params export and list
+    ("params export", "missing file", ["params", "export", "{tmp}/missing.toml", "--format",
+                                       "json", "--out", "{tmp}/o"],
+     ["missing.toml", "does not exist"]),
+    ("params export", "folder for a file", ["params", "export", "{tmp}", "--format", "json",
+                                            "--out", "{tmp}/o"], ["is a folder"]),
+    ("params export", "unknown name", ["params", "export", "table3_rig", "--format", "json",
+                                       "--out", "{tmp}/o"], ["table3_rig", "table2_rig"]),
+    ("params export", "file for a folder", EXPORT[:-1] + ["{file}"], ["--out", "is a file"]),
+    ("params export", "unwritable place", EXPORT[:-1] + ["{ro}/o"],
+     ["--out", "cannot write in"]),
+    ("params export", "bad value", EXPORT + ["--name", "a/b"], ["--name", "a/b"]),
+    ("params export", "bad value", EXPORT + ["--psidot0", "abc"], ["--psidot0", "abc"]),
+    ("params export", "usage", ["params", "export", "{t2}", "--format", "xml", "--out",
+                                "{tmp}/o"], ["--format", "invalid choice", "xml"]),
+    ("params list", "usage", ["params", "list", "--all"], ["unrecognized arguments", "--all"]),
+    ("params", "usage", ["params", "lst"], ["invalid choice", "lst"]),
+    # build-fmu
+    ("build-fmu", "file for a folder", ["build-fmu", "--out", "{file}"],
+     ["--out", "is a file"]),
+    ("build-fmu", "unwritable place", ["build-fmu", "--out", "{ro}/dist"],
+     ["--out", "cannot write in"]),
+    ("build-fmu", "file for a folder", ["build-fmu", "--out", "{tmp}/d", "--cross-check",
+                                        "{file}"], ["--cross-check", "is a file"]),
+    ("build-fmu", "usage", ["build-fmu", "--fmi4"], ["unrecognized arguments", "--fmi4"]),
+    # no command
+    ("(none)", "usage", ["simulat"], ["invalid choice", "simulat"]),
 ]
 
+#: every command of the CLI: the table drives each
+COMMANDS = ["roots", "chart", "vcr", "scenario run", "continuation", "fold-curve",
+            "benchmark-tyres", "simulate", "params export", "params list", "build-fmu"]
 
-@pytest.mark.parametrize("argv, words", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_bad_path_is_one_line_exit_2_before_any_work(argv, words, tmp_path, capsys,
-                                                     monkeypatch):
+
+def markdown_table() -> str:
+    """The bad-argument table of docs/cli.md, from CASES."""
+    rows = ["| command | bad argument | arguments (`{tmp}` an empty folder, `{file}` a file, "
+            "`{ro}` a read-only folder, `{t2}` Table 2's file) | the one line names |",
+            "|---|---|---|---|"]
+    for cmd, kind, argv, words in CASES:
+        args = " ".join(argv).replace("|", "\\|")
+        rows.append(f"| {cmd} | {kind} | `{args}` | "
+                    + ", ".join(f"`{w}`" for w in words).replace("|", "\\|") + " |")
+    return "\n".join(rows)
+
+
+def _ids():
+    seen: dict[str, int] = {}
+    out = []
+    for cmd, kind, _, _ in CASES:
+        key = f"{cmd}: {kind}"
+        seen[key] = seen.get(key, 0) + 1
+        out.append(key if seen[key] == 1 else f"{key} ({seen[key]})")
+    return out
+
+
+LINE = re.compile(r"^towedwheel( [a-z-]+)*: error: ")
+
+
+@pytest.mark.parametrize("argv, words", [c[2:] for c in CASES], ids=_ids())
+def test_bad_argument_is_one_line_exit_2_before_any_work(argv, words, tmp_path, capsys,
+                                                         monkeypatch):
     monkeypatch.chdir(tmp_path)                  # a default output folder lands here
     (tmp_path / "a_file.txt").write_text("x\n")
     ro = _unwritable(tmp_path) if any("{ro}" in a for a in argv) else None
@@ -128,32 +270,63 @@ def test_bad_path_is_one_line_exit_2_before_any_work(argv, words, tmp_path, caps
     empty.mkdir()
     argv = [a.format(tmp=empty, file=tmp_path / "a_file.txt", ro=ro, t2=TABLE2)
             for a in argv]
-    rc = main(argv)
+    try:
+        rc = main(argv)
+    except SystemExit as exc:                    # argparse's usage errors
+        rc = exc.code
     out, err = capsys.readouterr()
     lines = err.strip().splitlines()
     assert rc == 2 and len(lines) == 1, (rc, err)          # one line, exit 2
-    assert lines[0].startswith("towedwheel: error: "), lines
-    for w in words:                                        # it names the option and path
+    assert LINE.match(lines[0]), lines
+    assert "Traceback" not in err
+    for w in words:                                        # it names the bad thing
         assert w in lines[0], (w, lines[0])
     assert out == ""                                       # no work done, no result
     assert list(empty.iterdir()) == []                     # nothing written
     assert not (tmp_path / "out").exists()
 
 
+def test_the_table_drives_every_command():
+    assert set(COMMANDS) <= {c[0] for c in CASES}
+    from towedwheel.cli import build_parser
+    import argparse
+    names = set()
+    for a in build_parser()._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for name, sp in a.choices.items():
+                subs = [x for x in sp._actions if isinstance(x, argparse._SubParsersAction)]
+                names |= ({f"{name} {n}" for s in subs for n in s.choices} if subs
+                          else {name})
+    missing = names - {c[0] for c in CASES} - {"scenario list"}   # list: no arguments
+    assert not missing, missing
+
+
+def test_the_table_is_in_the_docs():
+    """docs/cli.md prints the table (between its markers) as CASES says."""
+    text = (ROOT / "docs" / "cli.md").read_text()
+    m = re.search(r"<!-- bad-argument-table:start -->\n(.*?)\n<!-- bad-argument-table:end -->",
+                  text, flags=re.S)
+    assert m, "docs/cli.md: the bad-argument table's markers are missing"
+    assert m.group(1) == markdown_table(), "run: python3 tests/test_cli_bad_paths.py"
+
+
 @pytest.mark.parametrize("argv", [
-    ["params", "export", TABLE2, "--format", "json", "--out", "{tmp}"],
-    ["simulate", "--params", "table1_point_M", "--t-end", "1e4", "--out", "{tmp}"],
-], ids=["params export --out FOLDER", "simulate --out FOLDER"])
+    ["params", "export", TABLE2, "--format", "json", "--out", "{file}"],
+    ["simulate", "--params", "table1_point_M", "--t-end", "1e4", "--out", "{file}"],
+], ids=["params export --out FILE", "simulate --out FILE"])
 def test_the_issues_tracebacks_are_gone(argv, tmp_path):
     """As programs: exit 2, one line, no traceback; the simulation does not run (1e4 s of
-    simulated time would take minutes; the refusal comes at once)."""
-    argv = [a.format(tmp=tmp_path) for a in argv]
+    simulated time would take minutes; the refusal comes at once).  (The issue's cases
+    gave a folder for the file --out was; --out is a folder now, so a file is wrong.)"""
+    f = tmp_path / "a_file.txt"
+    f.write_text("x\n")
+    argv = [a.format(file=f) for a in argv]
     env = dict(os.environ, PYTHONPATH=str(ROOT / "fmu_src"))
     r = subprocess.run([sys.executable, "-m", "towedwheel", *argv], capture_output=True,
                        text=True, timeout=60, env=env, cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1 and "is a folder" in r.stderr, r.stderr
-    assert list(tmp_path.iterdir()) == []
+    assert len(r.stderr.strip().splitlines()) == 1 and "is a file" in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == [f]
 
 
 def test_reference_scheme_without_numba_names_the_extra(tmp_path):
@@ -171,3 +344,7 @@ def test_reference_scheme_without_numba_names_the_extra(tmp_path):
     assert r.returncode == 1 and len(lines) == 1, r.stderr
     assert "numba" in lines[0] and "pip install 'towedwheel[reference]'" in lines[0], lines
     assert "Traceback" not in r.stderr and not (tmp_path / "r.csv").exists()
+
+
+if __name__ == "__main__":
+    print(markdown_table())

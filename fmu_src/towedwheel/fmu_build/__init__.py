@@ -149,7 +149,7 @@ EXTRAS = {
 
 
 def add_arguments(ap) -> None:
-    ap.add_argument("--out", "--dest", dest="out", default=None, metavar="FOLDER",
+    ap.add_argument("--out", "--dest", dest="out", default=None, metavar="DIR",
                     help=f"folder to write the FMUs to (default {resources.dist_dir()}: "
                          f"from a source tree its dist/, the folder of the README's quick "
                          f"starts; from an installed wheel dist/ in the current folder; "
@@ -180,6 +180,8 @@ EPILOG = ("TowedWheel.fmu, TowingCar.fmu, TowingVehicle.fmu and TyreModels.fmu r
 
 def run(args) -> int:
     dest = resources.output_folder(args.out or resources.dist_dir(), "--out")
+    if args.cross_check:                     # checked before any work, as --out
+        resources.output_folder(args.cross_check, "--cross-check")
     fmu = build(dest)
     print(build_native(dest))
     print(build_native_fmi3(dest))
