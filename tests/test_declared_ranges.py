@@ -89,3 +89,34 @@ def test_library_accepts_the_same_ranges(name, which):
         bad = _start(name, beyond)
         make_solver(TowedWheelParams(**{k: v for k, v in bad.items() if k in _PHYS}),
                     SolverOptions(**{k: v for k, v in bad.items() if k in _OPTS}))
+
+
+def test_one_speed_range_everywhere():
+    """The towing speed has one range, defined once (``params.SPEED_MAX``, realistic: an
+    aircraft lands at under 100 m/s): the parameter v, the FMUs' hitch velocity inputs
+    (and so the generated C table), the solver's input check and the CLI's --set."""
+    from pathlib import Path
+
+    from towedwheel.cli import main
+    from towedwheel.fields import field_map
+    from towedwheel.nonlinear.options import _INPUT_RANGES
+    from towedwheel.params import SPEED_MAX
+
+    assert SPEED_MAX == 150.0
+    r = field_map(TowedWheelParams)["v"].metadata["range"]
+    assert (r.lo, r.hi) == (0.0, SPEED_MAX)
+    var = {v.name: v for v in VARIABLES}
+    for name in ("v_hitch_x", "v_hitch_y"):
+        assert (var[name].min, var[name].max) == (-SPEED_MAX, SPEED_MAX), name
+    for name in ("v", "w"):
+        rng = _INPUT_RANGES[name][1]
+        assert (rng.lo, rng.hi) == (-SPEED_MAX, SPEED_MAX), name
+    header = (Path(__file__).resolve().parents[1] / "fmu_src" / "native" /
+              "tw_vars.h").read_text()
+    assert "{\"v_hitch_x\", 0, 'R', 'i', -150.0, 150.0," in header
+    make_solver(TowedWheelParams(v=SPEED_MAX), SolverOptions(n=40))
+    with pytest.raises(ParameterError, match="'v'"):
+        TowedWheelParams(v=math.nextafter(SPEED_MAX, math.inf))
+    with pytest.raises(ParameterError, match="'v'.*-150, 150"):
+        make_solver(TowedWheelParams(), SolverOptions(n=40), v=-150.5)
+    assert main(["roots", "--params", "table2_rig", "--set", "v=150.5"]) == 2

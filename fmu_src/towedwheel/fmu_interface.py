@@ -210,10 +210,13 @@ _PHYS = [d["name"] for d in describe_fields(TowedWheelParams)]
 def build_params(values: dict) -> TowedWheelParams:
     """TowedWheelParams from the FMU's variable values (every input and parameter checked
     against its declared range first, ``check_ranges``); its speed v is the hitch speed
-    |V| at initialisation (the inputs carry the motion)."""
+    |V| at initialisation (the inputs carry the motion), at most SPEED_MAX: each input
+    is in its declared range [-SPEED_MAX, SPEED_MAX], so that both FMUs accept the same
+    (the native core, like the solver, checks the inputs one by one)."""
     check_ranges(values)
     vals = dict(values)
-    vals["v"] = math.hypot(float(values["v_hitch_x"]), float(values["v_hitch_y"]))
+    vals["v"] = min(math.hypot(float(values["v_hitch_x"]), float(values["v_hitch_y"])),
+                    SPEED_MAX)
     return TowedWheelParams(**{k: vals[k] for k in _PHYS})
 
 
