@@ -273,7 +273,7 @@ def test_cli_harness_pacejka_matches_native(tyre_fmu, tmp_path):
     from towedwheel.cli import main
     out = tmp_path / "out"
     rc = main(["benchmark-tyres", "--fmu", tyre_fmu, "--fmu-model", "pacejka_relaxation",
-               "--params", TABLE2, "--out", str(out), "--no-progress"]
+               "--params", str(TABLE2), "--out", str(out), "--no-progress"]
               + [f"--setting={k}={v}" for k, v in
                  (("v_max", HP.v_max), ("n_scan", HP.n_scan), ("v_tol", HP.v_tol),
                   ("n_island", HP.n_island))])
