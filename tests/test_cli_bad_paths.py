@@ -91,6 +91,9 @@ CASES = [
                                "{tmp}/o"], ["'Sigma'"]),
     ("chart", "out of range", ["chart", "--figure", "fig2", "--workers", "0", "--out",
                                "{tmp}/o"], ["--workers", "out of range"]),
+    ("chart", "a parameter where none applies", ["chart", "--figure", "fig2", "--set",
+                                                 "l=0.3", "--out", "{tmp}/o"],
+     ["--set", "fig8a", "--figure fig2"]),
     ("chart", "usage", ["chart", "--figure", "fig9", "--out", "{tmp}/o"],
      ["--figure", "invalid choice", "fig9"]),
     # vcr
@@ -170,6 +173,10 @@ CASES = [
      ["--setting n_comm=2", "out of range"]),
     ("benchmark-tyres", "a setting for a parameter", BENCH + ["--set", "n_comm=40"],
      ["--set n_comm=40", "--setting n_comm=40"]),
+    ("benchmark-tyres", "a setting where none applies", BENCH + ["--setting", "n_comm=40"],
+     ["--setting", "--fmu"]),
+    ("benchmark-tyres", "a parameter where none applies", BENCH + [
+        "--fmu", "{file}", "--set", "tm_sM_rel=0.5"], ["--set", "--start"]),
     ("benchmark-tyres", "usage", BENCH + ["--quiet"], ["unrecognized arguments", "--quiet"]),
     # simulate
     ("simulate", "missing file", ["simulate", "--params", "{tmp}/missing.toml", "--t-end",

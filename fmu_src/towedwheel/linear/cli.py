@@ -186,6 +186,10 @@ def _chart(args, mapper) -> int:
     grid = tuple(args.grid) if args.grid else None
     written = []
     if args.figure in ("fig2", "fig3", "fig4", "custom"):
+        if args.params or args.set:
+            raise ParameterError(f"--params and --set apply to the dimensional charts "
+                                 f"fig8a and fig8b, not to --figure {args.figure} "
+                                 f"(dimensionless: --Sigma, --zeta, --B)")
         if args.figure == "custom":
             from ..params import DimensionlessParams
             DimensionlessParams(V=1.0, L=1.0, Sigma=args.Sigma, zeta=args.zeta, B=args.B)

@@ -42,7 +42,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "simulate", help="simulate the nonlinear towed wheel (sections 2, 4, 5)",
         description="Simulate the towed wheel with the stretched-string tyre and partial "
-                    "sliding; write the time series (CSV) and a summary (JSON).")
+                    "sliding; write the time series (DIR/result.csv) and a summary "
+                    "(DIR/summary.json) into --out DIR.")
     p.add_argument("--params", required=True, metavar="FILE|NAME", action=ParamsFile,
                    help=PARAMS_HELP)
     add_set_arg(p, elsewhere=(("--setting", (SolverOptions,)),))

@@ -98,6 +98,12 @@ def cmd_benchmark(args) -> int:
     from .pipeline import default_param_files, write_outputs
 
     files = _row_names(args.params) if args.params else default_param_files()
+    if not args.fmu and (args.setting or args.start or args.fmu_model):
+        flag = "--setting" if args.setting else "--start" if args.start else "--fmu-model"
+        raise ParameterError(f"{flag} applies to a tyre FMU: give it with --fmu PATH")
+    if args.fmu and args.set:
+        raise ParameterError("--set sets the reference models' parameters "
+                             "(TyreModelParams); a tyre FMU's are --start NAME=VALUE")
     if args.fmu:
         return _cmd_fmu(args, files)
     extra = apply_overrides(TyreModelParams(), args.set) if args.set else None
