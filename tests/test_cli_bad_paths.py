@@ -122,6 +122,8 @@ CASES = [
      ["--setting", "'t_end'", "out of range"]),
     ("scenario run", "a parameter for a setting", SCEN + ["--set", "v=1"],
      ["--set v=1", "--setting NAME=VALUE"]),
+    ("scenario list", "usage", ["scenario", "list", "--all"],
+     ["unrecognized arguments", "--all"]),
     # continuation
     ("continuation", "missing file", ["continuation", "--params", "{tmp}/m.toml", "--from",
                                       "0.7", "--to", "0.3", "--out", "{tmp}/o"],
@@ -304,7 +306,7 @@ def test_the_table_drives_every_command():
                 subs = [x for x in sp._actions if isinstance(x, argparse._SubParsersAction)]
                 names |= ({f"{name} {n}" for s in subs for n in s.choices} if subs
                           else {name})
-    missing = names - {c[0] for c in CASES} - {"scenario list"}   # list: no arguments
+    missing = names - {c[0] for c in CASES}
     assert not missing, missing
 
 
