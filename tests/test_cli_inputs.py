@@ -120,3 +120,18 @@ def test_build_fmu_help_in_user_terms():
                        ("--tyres", "TyreModels.fmu"), ("--readme", "docs/fmu.md")):
         assert opt in r.stdout and words in r.stdout
     assert "issue" not in r.stdout                   # no project-internal references
+
+
+def test_set_and_setting_are_checked_while_parsing():
+    """--set takes physical parameters, --setting the command's settings, each value
+    checked as it is read: numbers, Booleans (true/false, 1/0) and words for text."""
+    a = build_parser().parse_args(["simulate", "--params", str(TABLE1), "--t-end", "1",
+                                   "--out", "o", "--set", "k=6.26e4", "--setting",
+                                   "sliding=0", "--setting", "error_estimate=true",
+                                   "--setting", "sliding_rule=paper", "--setting=cfl=0.5"])
+    assert a.set == {"k": 62600.0}
+    assert a.setting == {"sliding": False, "error_estimate": True, "sliding_rule": "paper",
+                         "cfl": 0.5}
+    b = build_parser().parse_args(["scenario", "run", "micro_shimmy_M", "--setting",
+                                   "t_end=3", "--setting", "meshes=100,150"])
+    assert b.setting == {"t_end": 3.0, "meshes": "100,150"}   # checked before the run

@@ -90,8 +90,10 @@ class Overrides(argparse.Action):
         cls, f = fields[name]
         value = _word(text)
         try:
-            if "range" in f.metadata or isinstance(f.default, bool):   # a number in its
-                value = check_value(cls.__name__, f, text)              # range, a Boolean
+            if "range" in f.metadata:                  # a number in its range
+                value = check_value(cls.__name__, f, text)
+            elif isinstance(f.default, bool):          # true/false or 1/0
+                value = check_value(cls.__name__, f, value)
             elif isinstance(f.default, str):
                 value = text
         except ParameterError as exc:
