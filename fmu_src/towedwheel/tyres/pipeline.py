@@ -49,7 +49,7 @@ def default_param_files() -> dict[str, Path]:
         if all((d / n).is_file() for n in names.values()):
             return {k: d / n for k, n in names.items()}
     raise ParameterError("parameter files table1_point_M.toml / table2_rig.toml not found "
-                         "under ./scenarios/params; give them with --params NAME=FILE")
+                         "under ./scenarios/params; give them with --params FILE|NAME")
 
 
 def row(tyre, p: TowedWheelParams, set_name: str, params_file: str = "") -> dict[str, Any]:
