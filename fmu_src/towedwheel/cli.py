@@ -34,8 +34,9 @@ COMMAND_MODULES = [
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with usage errors in one line, without abbreviated options: ``--set`` is never taken for ``--setting``
-    (nor ``--param`` for ``--params``).  Sub-parsers inherit the class.
+    """argparse with usage errors in one line, and without abbreviated options: ``--set``
+    is never taken for ``--setting`` (nor ``--param`` for ``--params``).  Sub-parsers
+    inherit the class.
 
     A negative value is given after '=' (``--psidot0=-1e-4``, ``--set v=-2`` is a value
     of its own): argparse takes a separate argument that starts with '-' for an option

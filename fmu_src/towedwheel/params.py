@@ -160,7 +160,8 @@ def to_dimensionless(p: TowedWheelParams) -> DimensionlessParams:
     if not p.v > 0.0:
         raise ParameterError(
             f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
-            f"(0, {SPEED_MAX:g}] for the dimensionless parameters V = v/(2 a omega_n) of eq. (10)")
+            f"(0, {SPEED_MAX:g}] for the dimensionless parameters V = v/(2 a omega_n) of "
+            f"eq. (10)")
     if p.b == 0.0 and p.b_t > 0.0:
         raise ParameterError(
             "parameter 'b' = 0 is out of range: b (lateral tyre damping per unit length, "

@@ -155,8 +155,11 @@ def check_solver_params(p: TowedWheelParams) -> None:
 
 _INPUT_RANGES = {
     # the hitch (king pin) velocity and acceleration, ground frame (any heading, any sign)
-    "v": ("hitch velocity along ground X (FMU input v_hitch_x), m/s", Range(-SPEED_MAX, SPEED_MAX)),
-    "w": ("hitch velocity along ground Y (FMU input v_hitch_y), m/s", Range(-SPEED_MAX, SPEED_MAX)),
+    # (each velocity component in the one speed range, params.SPEED_MAX)
+    "v": ("hitch velocity along ground X (FMU input v_hitch_x), m/s",
+          Range(-SPEED_MAX, SPEED_MAX)),
+    "w": ("hitch velocity along ground Y (FMU input v_hitch_y), m/s",
+          Range(-SPEED_MAX, SPEED_MAX)),
     "wdot": ("hitch acceleration along ground Y (FMU input a_hitch_y), m/s^2", Range(-1e6, 1e6)),
     "vdot": ("hitch acceleration along ground X (FMU input a_hitch_x), m/s^2", Range(-1e6, 1e6)),
 }

@@ -6,8 +6,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..cli_common import (PARAMS_HELP, InputFile, ParamsFile, OutputFolder, add_progress_arg, add_set_arg,
-                          add_settings_arg)
+from ..cli_common import (PARAMS_HELP, InputFile, OutputFolder, ParamsFile, add_progress_arg,
+                          add_set_arg, add_settings_arg)
 from ..params import ParameterError, apply_overrides
 from .params import BenchmarkConfig, TyreHarnessParams, TyreModelParams
 

@@ -9,8 +9,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from ..params import (SPEED_MAX, ParameterError, Range, TowedWheelParams, check_integer,
-                      field_map,
-                       nonnegative, param, positive, validate)
+                      field_map, nonnegative, param, positive, validate)
 
 __all__ = ["TyreModelParams", "check_tyre_model_inputs", "TYRE_MODEL_NAMES",
            "TyreFmuOptions", "BenchmarkConfig", "TyreHarnessParams"]
@@ -157,7 +156,8 @@ class TyreHarnessParams:
                          "half)", positive(1e4), 6.0)
     psidot0: float = param("rad/s", "initial caster rate of the linear-regime runs",
                            Range(-10.0, 10.0), 1e-5)
-    v_max: float = param("m/s", "largest towing speed of the speed scan", positive(SPEED_MAX), 1.5)
+    v_max: float = param("m/s", "largest towing speed of the speed scan", positive(SPEED_MAX),
+                         1.5)
     n_scan: float = param("1", "speeds of the scan (v_max/n_scan .. v_max)", Range(2, 1000), 12)
     v_tol: float = param("m/s", "bisection tolerance of the critical speeds", positive(1.0),
                          1e-3)
