@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 
 from .nonlinear.options import SIGMA_RANGE, SolverOptions
-from .params import TowedWheelParams
+from .params import SPEED_MAX, TowedWheelParams
 from .fields import Range, describe_fields
 
 __all__ = ["FmuVar", "VARIABLES", "INPUTS", "by_name", "build_params", "build_options",
@@ -71,10 +71,10 @@ def _variables() -> list[FmuVar]:
     out.append(FmuVar("v_hitch_x", "Real", "input", "continuous", "m/s",
                       "velocity of the king pin (hitch) along ground X (any sign; the "
                       "paper's straight towing: v_hitch = (v, 0))", defaults.v,
-                      Range(-1000.0, 1000.0)))
+                      Range(-SPEED_MAX, SPEED_MAX)))
     out.append(FmuVar("v_hitch_y", "Real", "input", "continuous", "m/s",
                       "velocity of the king pin (hitch) along ground Y", 0.0,
-                      Range(-1000.0, 1000.0)))
+                      Range(-SPEED_MAX, SPEED_MAX)))
     out.append(FmuVar("a_hitch_x", "Real", "input", "continuous", "m/s^2",
                       "acceleration of the king pin along ground X, d v_hitch_x/dt; "
                       + _PAIR, 0.0, Range(-1e6, 1e6)))
@@ -211,10 +211,13 @@ _PHYS = [d["name"] for d in describe_fields(TowedWheelParams)]
 def build_params(values: dict) -> TowedWheelParams:
     """TowedWheelParams from the FMU's variable values (every input and parameter checked
     against its declared range first, ``check_ranges``); its speed v is the hitch speed
-    |V| at initialisation (the inputs carry the motion)."""
+    |V| at initialisation (the inputs carry the motion), at most SPEED_MAX: each input
+    is in its declared range [-SPEED_MAX, SPEED_MAX], so that both FMUs accept the same
+    (the native core, like the solver, checks the inputs one by one)."""
     check_ranges(values)
     vals = dict(values)
-    vals["v"] = math.hypot(float(values["v_hitch_x"]), float(values["v_hitch_y"]))
+    vals["v"] = min(math.hypot(float(values["v_hitch_x"]), float(values["v_hitch_y"])),
+                    SPEED_MAX)
     return TowedWheelParams(**{k: vals[k] for k in _PHYS})
 
 
