@@ -1,6 +1,7 @@
 """Build step of the package.
 
-1. The compiled core (fmu_src/native/twcore.c) as a plain shared library
+1. The compiled core (fmu_src/native/twcore.c and its other files, CORE_SOURCES) as a
+   plain shared library
    ``towedwheel/_native/libtwcore.so`` loaded with ctypes (no Python C API).
 2. In a wheel (``pip wheel .`` / ``pip install .``), the files the package needs from
    outside its folder, shipped inside it (``towedwheel.resources`` finds them): the FMU
@@ -25,6 +26,12 @@ NATIVE = os.path.join("fmu_src", "native")
 # -ffp-contract=off: no fused multiply-add, so every build of the core (this library,
 # the native FMU, a rebuild from the FMU's sources) rounds the same way
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-ffp-contract=off"]
+# the core's C files and headers: those of towedwheel.fmu_build.native (CORE_SOURCES,
+# CORE_HEADERS; not imported here, setup.py runs before the package is importable;
+# tests/test_native_fmu.py checks that the lists agree)
+CORE_SOURCES = ["twcore.c", "tw_rule.c", "tw_state.c", "tw_step.c", "tw_transport.c",
+                "tw_relax.c"]
+CORE_HEADERS = ["twcore.h", "tw_internal.h", "tw_vars.h", "twf_var.h"]
 
 # (source folder, patterns, destination inside the package)
 SHIPPED = [
@@ -69,8 +76,8 @@ class build_py_with_sources(build_py):
 setup(
     ext_modules=[Extension(
         "towedwheel._native.libtwcore",
-        sources=[os.path.join(NATIVE, "twcore.c")],
-        depends=[os.path.join(NATIVE, "twcore.h"), os.path.join(NATIVE, "tw_vars.h")],
+        sources=[os.path.join(NATIVE, f) for f in CORE_SOURCES],
+        depends=[os.path.join(NATIVE, f) for f in CORE_HEADERS],
         include_dirs=[NATIVE],
         extra_compile_args=[] if sys.platform == "win32" else CFLAGS,
         libraries=[] if sys.platform == "win32" else ["m"],

@@ -155,13 +155,6 @@ int twf_enter_initialization(twf *c, const char *fn)
     return TWF_OK;
 }
 
-static int in_range(const tw_var *v, double x)
-{
-    int lo = v->lo_open ? (x > v->lo) : (x >= v->lo);
-    int hi = v->hi_open ? (x < v->hi) : (x <= v->hi);
-    return lo && hi;
-}
-
 /* the core for the values val, str, t0: every numeric parameter of the table in its
  * range, then the model's build; TWF_OK, or TWF_ERROR with the reason in err */
 static int build_core(const twf_model *m, const double *val, char str[TWF_NSTR][TWF_STR],
@@ -172,18 +165,8 @@ static int build_core(const twf_model *m, const double *val, char str[TWF_NSTR][
     *out = NULL;
     for (i = 0; i < m->nvars; i++) {
         const tw_var *v = &m->vars[i];
-        double x = val[i];
         if (v->causality != 'p' || v->type == 'S' || v->type == 'B') continue;
-        if (!isfinite(x)) {
-            snprintf(err, TWF_MSG, "parameter '%s' = %g is not finite: %s must be in %s",
-                     v->name, x, v->what, v->range);
-            return TWF_ERROR;
-        }
-        if (!in_range(v, x)) {
-            snprintf(err, TWF_MSG, "parameter '%s' = %g is out of range: %s must be in %s",
-                     v->name, x, v->what, v->range);
-            return TWF_ERROR;
-        }
+        if (!twf_check_value(v, val[i], "parameter", err, TWF_MSG)) return TWF_ERROR;
     }
     return m->build(val, str, t0, out, err);
 }
@@ -378,7 +361,7 @@ int twf_check_structural(twf *c, unsigned vr, double x, const char *fn)
         return TWF_OK;
     }
     v = &c->model->vars[vr];
-    if (!(in_range(v, x) && floor(x) == x))
+    if (!(twf_in_range(v, x) && floor(x) == x))
         return ERR(c, "%s: structural parameter '%s' = %.17g is out of range: it must be an "
                    "integer in %s; value unchanged", fn, v->name, x, v->range);
     return TWF_OK;

@@ -153,18 +153,11 @@ static unsigned long core_n(const void *core)
     return (unsigned long)tw_n((const tw_core *)core);
 }
 
-static int in_range(const tw_var *v, double x)
-{
-    int lo = v->lo_open ? (x > v->lo) : (x >= v->lo);
-    int hi = v->hi_open ? (x < v->hi) : (x <= v->hi);
-    return lo && hi;
-}
-
 #define WHY(...) (snprintf(why, TWF_MSG, __VA_ARGS__), TWF_ERROR)
 
 static int check_header(unsigned long n, unsigned long long nst, char *why)
 {
-    if (!in_range(&TW_VARS[TW_VR_n], (double)n))
+    if (!twf_in_range(&TW_VARS[TW_VR_n], (double)n))
         return WHY("header field n = %lu is out of range %s", n, TW_VARS[TW_VR_n].range);
     if (nst != (unsigned long long)TW_STATE_SIZE(n))
         return WHY("header field nst = %llu does not match n = %lu (layout %d: %lu)", nst,
@@ -178,7 +171,7 @@ static int check_values(const double *val, int has_core, unsigned long n, int fm
     (void)fmi3;   /* the same checks for both FMI versions */
     if (has_core && val[TW_VR_n] != 0.0 && val[TW_VR_n] != (double)n)
         return WHY("header n = %lu, parameter n = %g", n, val[TW_VR_n]);
-    if (!(in_range(&TW_VARS[TW_VR_n], val[TW_VR_n])))
+    if (!(twf_in_range(&TW_VARS[TW_VR_n], val[TW_VR_n])))
         return WHY("parameter n = %g is out of range %s", val[TW_VR_n],
                    TW_VARS[TW_VR_n].range);
     return TWF_OK;

@@ -156,6 +156,10 @@ enum { TW_SLIDING_OFF = 0, TW_SLIDING_PAPER = 1, TW_SLIDING_KINETIC = 2 };
  * the speed range the mesh must serve): odd n in [TW_COMP_MIN_N, TW_RULE_N_MAX] (see the
  * constants above); 0 if the parameters give no finite omega_n (eq. (8)). */
 TW_API int tw_rule_n(const tw_params *p, double speed, double acc);
+/* Eq. (8)'s S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma) (m^3): omega_n^2 =
+ * (2k/J_A) S, eq. (9)'s damping rate (2 b S + b_t)/J_A; the same value as
+ * towedwheel.params' helper (tests/test_eq8.py). */
+TW_API double tw_eq8_S(const tw_params *p);
 /* Validated creation: NULL and a message in err (if given) on bad parameters. */
 TW_API tw_core *tw_core_create(const tw_params *p, int n, int sliding, char *err,
                                size_t errlen);
@@ -185,7 +189,7 @@ TW_API double tw_default_dt(const tw_core *c, double speed, double cfl, double d
 /* The largest step for which the fast scheme's rigid-body step is stable on the
  * caster's oscillator psi'' = -omega^2 psi - c psi' (omega = omega_n of eq. (8), c =
  * 2 zeta omega_n of eq. (9)): bisection on the spectral radius of its exact 2x2
- * amplification matrix (twcore.c step_radius; omega dt -> 2 without damping, c dt -> 2
+ * amplification matrix (tw_rule.c step_radius; omega dt -> 2 without damping, c dt -> 2
  * when the damping dominates). */
 TW_API double tw_stable_dt(double omega_n, double damping_rate);
 /* The time scales of the instance: omega_n (rad/s, eq. (8)), the damping rate
@@ -263,7 +267,6 @@ TW_API int tw_n(const tw_core *c);
 TW_API double *tw_state(tw_core *c);         /* the state array */
 TW_API size_t tw_state_size(const tw_core *c); /* its length (doubles) */
 TW_API double *tw_cache(tw_core *c);         /* 11 doubles, cache[0] = 0: invalid */
-TW_API const double *tw_par(const tw_core *c);
 TW_API double tw_stored_energy(const tw_core *c);
 /* after a state was written into tw_state(): drop derived data */
 TW_API void tw_state_changed(tw_core *c);

@@ -4,6 +4,10 @@
 #ifndef TWF_VAR_H
 #define TWF_VAR_H
 
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+
 typedef struct {
     const char *name;
     int vr;             /* value reference */
@@ -19,5 +23,32 @@ typedef struct {
     const char *what;   /* 'name (description, unit)' as in the messages */
     const char *range;  /* the range as printed in messages */
 } tw_var;
+
+/* x in the row's range (lo, hi, open or closed at each end): the one range check of the
+ * tables (the core's validation, twf_check_value below; the FMU's structural parameters,
+ * tw_fmu.c; a state's header, tw_model.c) */
+static inline int twf_in_range(const tw_var *v, double x)
+{
+    int lo = v->lo_open ? (x > v->lo) : (x >= v->lo);
+    int hi = v->hi_open ? (x < v->hi) : (x <= v->hi);
+    return lo && hi;
+}
+
+/* x finite and in the row's range: 1; else 0 and, if err is given, the message in the
+ * words of towedwheel.params ("<kind> 'k' = 0 is out of range: k (lateral tyre stiffness
+ * per unit length, N/m^2) must be in [1, 1e+10]"; kind "parameter" or "input").  The one
+ * check of a value against its row, for the core (twcore.c tw_check_params,
+ * tw_check_inputs) and the FMU's parameters (tw_fmu.c). */
+static inline int twf_check_value(const tw_var *v, double x, const char *kind, char *err,
+                                  size_t errlen)
+{
+    const char *why = !isfinite(x) ? "is not finite" : !twf_in_range(v, x)
+                      ? "is out of range" : NULL;
+    if (!why) return 1;
+    if (err)
+        snprintf(err, errlen, "%s '%s' = %g %s: %s must be in %s", kind, v->name, x, why,
+                 v->what, v->range);
+    return 0;
+}
 
 #endif

@@ -25,8 +25,8 @@ TowedWheel.fmu:
    ``ModelStructure/InitialUnknowns`` for the outputs (``fmpy validate`` needs them).
 
 TowedWheelNative.fmu (``build_native``): regenerate ``native/tw_vars.h`` from the same
-variable table (in the source tree), compile ``native/{fmi2Functions,tw_fmu,twcore}.c``
-with gcc against the FMI headers of the installed fmpy (``c-code/``), write the
+variable table (in the source tree), compile ``native/{fmi2Functions,tw_fmu,tw_model}.c`` and the core's files
+(``CORE_SOURCES``: ``twcore.c``, ``tw_rule.c``, ...) with gcc against the FMI headers of the installed fmpy (``c-code/``), write the
 modelDescription.xml from the table (the same post-processing), and zip it with
 ``binaries/linux64``, ``binaries/win64`` (cross-compiled with mingw-w64,
 ``x86_64-w64-mingw32-gcc``, where it is installed; a note on stderr where not) and
@@ -47,8 +47,8 @@ from pathlib import Path
 from .. import resources
 from ..params import ParameterError
 from .common import PKG, SRC, BuildError, postprocess, variables_table  # noqa: F401
-from .native import (FMI3_SUBDIR, MINGW64, NATIVE, NATIVE3_SOURCES,  # noqa: F401
-                     NATIVE_CFLAGS, NATIVE_HEADERS, NATIVE_ID, NATIVE_SOURCES, VARS_HEADER,
+from .native import (CORE_HEADERS, CORE_SOURCES, FMI3_SUBDIR, MINGW64,  # noqa: F401
+                     NATIVE, NATIVE3_SOURCES, NATIVE_CFLAGS, NATIVE_HEADERS, NATIVE_ID, NATIVE_SOURCES, VARS_HEADER,
                      build_description, build_native, build_native_fmi3, compile_native,
                      fmi_include_dir, native_guid, native_model_description,
                      native_model_description_fmi3, vars_header, write_vars_header)

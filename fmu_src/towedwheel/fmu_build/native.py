@@ -17,7 +17,8 @@ from xml.etree import ElementTree as ET
 from .. import resources
 from .common import SRC, BuildError, postprocess
 
-__all__ = ["NATIVE", "VARS_HEADER", "NATIVE_ID", "NATIVE_SOURCES", "NATIVE3_SOURCES",
+__all__ = ["NATIVE", "VARS_HEADER", "NATIVE_ID", "CORE_SOURCES", "CORE_HEADERS",
+           "NATIVE_SOURCES", "NATIVE3_SOURCES",
            "NATIVE_HEADERS", "NATIVE_CFLAGS", "MINGW64", "FMI3_SUBDIR", "vars_header",
            "native_guid", "write_vars_header", "fmi_include_dir", "compile_native",
            "native_model_description", "native_model_description_fmi3",
@@ -118,9 +119,15 @@ def write_vars_header(path: Path = VARS_HEADER, text: str | None = None) -> bool
 # -- the native FMU (TowedWheelNative.fmu) ---------------------------------------------
 
 NATIVE_ID = "TowedWheelNative"
-NATIVE_SOURCES = ("fmi2Functions.c", "tw_fmu.c", "tw_model.c", "twcore.c")   # FMI 2.0
-NATIVE3_SOURCES = ("fmi3Functions.c", "tw_fmu.c", "tw_model.c", "twcore.c")  # FMI 3.0
-NATIVE_HEADERS = ("twcore.h", "tw_vars.h", "tw_fmu.h", "twf_var.h")
+# the compiled core's C files (fmu_src/native/README.md, "Files"; setup.py builds
+# libtwcore from the same list, tests/test_native_fmu.py checks that the two agree) and
+# its headers (twcore.h the public API, tw_internal.h what its files share)
+CORE_SOURCES = ("twcore.c", "tw_rule.c", "tw_state.c", "tw_step.c", "tw_transport.c",
+                "tw_relax.c")
+CORE_HEADERS = ("twcore.h", "tw_internal.h", "tw_vars.h", "twf_var.h")
+NATIVE_SOURCES = ("fmi2Functions.c", "tw_fmu.c", "tw_model.c") + CORE_SOURCES   # FMI 2.0
+NATIVE3_SOURCES = ("fmi3Functions.c", "tw_fmu.c", "tw_model.c") + CORE_SOURCES  # FMI 3.0
+NATIVE_HEADERS = ("twcore.h", "tw_internal.h", "tw_vars.h", "tw_fmu.h", "twf_var.h")
 FMI3_SUBDIR = "fmi3"     # dist/fmi3/TowedWheelNative.fmu beside dist/TowedWheelNative.fmu
 NATIVE_CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-ffp-contract=off", "-fPIC"]
 

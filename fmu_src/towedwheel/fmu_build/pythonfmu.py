@@ -13,6 +13,7 @@ from pathlib import Path
 
 from .. import resources
 from .common import PKG, SRC, BuildError, postprocess
+from .native import CORE_HEADERS, CORE_SOURCES
 
 __all__ = ["SLAVES", "source_hash", "build", "compile_status_shim"]
 
@@ -53,10 +54,11 @@ def _check_core_library() -> None:
     if resources.source_root() is None:
         return        # an installed wheel: the library was built from the shipped sources
     newest_src = max((SRC / "native" / f).stat().st_mtime
-                     for f in ("twcore.c", "twcore.h", "tw_vars.h"))
+                     for f in CORE_SOURCES + CORE_HEADERS)
     if max(f.stat().st_mtime for f in libs) < newest_src:
         raise BuildError(f"the compiled core {libs[0]} is older than its sources "
-                         f"fmu_src/native/twcore.[ch], tw_vars.h: rebuild it {how}")
+                         f"fmu_src/native/{{{','.join(CORE_SOURCES + CORE_HEADERS)}}}: "
+                         f"rebuild it {how}")
 
 
 def build(dest: Path, model: str = "TowedWheel") -> Path:

@@ -1,0 +1,429 @@
+/* tw_relax.c: the direct sliding relaxation, eqs. (18)-(21) (twi_relax_direct; the
+ * test entry point tw_relax_direct): the detection of the sliding nodes (detect, the
+ * vectorised detect_interior), the tridiagonal solve of each moving run with the
+ * precomputed inverse pivots (twi_pivots, solve_run, grow_right) and each solve's
+ * energies (run_energy).  Equations: fmu_src/native/README.md ("Partial sliding").
+ */
+#include "tw_internal.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* the first i <= j < n with f[j] != 0 (n if none), eight flags at a time */
+static int next_set(const unsigned char *f, int i, int n)
+{
+    while (i + 8 <= n) {
+        uint64_t w;
+        memcpy(&w, f + i, 8);
+        if (w) break;
+        i += 8;
+    }
+    while (i < n && !f[i]) i++;
+    return i;
+}
+
+
+/* The runs' tridiagonal matrices H_run = k W + k sigma e_edge + ks (2 I - shifts): the
+ * off-diagonal is -ks everywhere and the diagonal depends only on the node (k h + 2 ks
+ * inside the uniform mesh, k W_0 + k sigma + ks at R, dgL at L), so the pivots of the
+ * elimination of a run depend only on its start (node 0 or an interior node) and the
+ * row's offset: ip0[i] (run from node 0), ipI[j] (run from an interior node, row r0 + j)
+ * are their inverses, computed once (no division in the relaxation but the L row's). */
+void twi_pivots(int n, const double *W, const double *par, double *ip0, double *ipI,
+                double *dgL)
+{
+    double k = par[TW_K], sig = par[TW_SIG], ks = k * sig * sig / par[TW_H];
+    double D = k * W[1] + 2.0 * ks, ks2 = ks * ks;
+    int i;
+    ip0[0] = 1.0 / (k * W[0] + k * sig + ks);
+    ipI[0] = 1.0 / D;
+    for (i = 1; i < n; i++) {
+        ip0[i] = 1.0 / (D - ks2 * ip0[i - 1]);
+        ipI[i] = 1.0 / (D - ks2 * ipI[i - 1]);
+    }
+    *dgL = k * W[n - 1] + k * sig + ks;
+}
+
+/* inverse pivot of row i of the run starting at r0; ipp: that of row i - 1 */
+static double inv_pivot(const relax_ws *r, int r0, int i, double ipp, double ks)
+{
+    if (i == r->n - 1)
+        return 1.0 / (i > r0 ? r->dgL - ks * ks * ipp : r->dgL);
+    return r0 == 0 ? r->ip0[i] : r->ipI[i - r0];
+}
+
+/* p_req at node j, eq. (21) (discrete) */
+static double preq_at(const double *q, int n, int j, const double *W, const double *iW,
+                      const double *Dq, double k, double sig, double ks, double b)
+{
+    double g;
+    if (j == 0)
+        g = k * W[0] * q[0] + k * sig * q[0] + ks * (q[0] - q[1]);
+    else if (j == n - 1)
+        g = k * W[j] * q[j] + k * sig * q[j] + ks * (q[j] - q[j - 1]);
+    else
+        g = k * W[j] * q[j] + ks * (2.0 * q[j] - q[j - 1] - q[j + 1]);
+    return g * iW[j] + b * Dq[j];
+}
+
+/* The friction limit a node must exceed to slide.  The paper's rule: every node starts
+ * the step sticking, so the static limit p_cr (18).  The kinetic rule: a node that slid
+ * in the step before and is pushed the same way keeps sliding against p_d (19) (it has
+ * not stuck again: eq. (2) is relaxed until the point sticks); otherwise p_cr. */
+static double slide_limit(const relax_ws *r, int i, double preq)
+{
+    if (r->prev && r->prev[i] != 0.0 && (r->prev[i] > 0.0) == (preq > 0.0))
+        return r->pd[i];
+    return r->pcr[i];
+}
+
+/* the sliding flag of a node that slides in direction s: 1 (paper's rule) or s */
+static double slide_flag(const relax_ws *r, double s)
+{
+    return r->prev ? s : 1.0;
+}
+
+/* The start of the relaxation in one pass (it was four array clears, a copy of the
+ * sliding flags and a detection pass): every node starts sticking (A, dirty, sgn, S
+ * cleared); under the kinetic rule, prev receives the node's sliding direction of the
+ * step before (the S it had); then the nodes where |p_req| exceeds the friction limit,
+ * eq. (21) > (18) (or > (19) for a node that keeps sliding, slide_limit), are activated:
+ * sliding starts.  The interior nodes in a branch-free loop (vectorised; the same
+ * operations as preq_at and slide_limit, so the same values), the two edge nodes as
+ * before.  Returns the number of activated nodes. */
+static int detect_node(relax_ws *r, int i, double tiny, double k, double sig, double ks,
+                       double b, double *prev)
+{
+    double old = r->S[i], preq = preq_at(r->q, r->n, i, r->W, r->iW, r->Dq, k, sig, ks, b);
+    double lim;
+    if (prev) prev[i] = old;
+    lim = (prev && old != 0.0 && (old > 0.0) == (preq > 0.0)) ? r->pd[i] : r->pcr[i];
+    r->A[i] = r->dirty[i] = 0; r->sgn[i] = 0.0; r->S[i] = 0.0;
+    if (fabs(preq) > lim + tiny) {
+        r->A[i] = r->dirty[i] = 1;
+        r->sgn[i] = preq > 0.0 ? 1.0 : -1.0;
+        r->S[i] = slide_flag(r, r->sgn[i]);
+        return 1;
+    }
+    return 0;
+}
+
+TW_HOT static int detect_interior(int n, const double *restrict q,
+                                  const double *restrict Dq, const double *restrict W,
+                                  const double *restrict iW, const double *restrict pcr,
+                                  const double *restrict pd, double *restrict S,
+                                  double *restrict prev, double *restrict sgn,
+                                  unsigned char *restrict A, unsigned char *restrict dirty,
+                                  int kin, double tiny, double k, double ks, double b)
+{
+    int i, nw = 0;
+    for (i = 1; i < n - 1; i++) {
+        double g = k * W[i] * q[i] + ks * (2.0 * q[i] - q[i - 1] - q[i + 1]);
+        double preq = g * iW[i] + b * Dq[i], old = S[i], sg = preq > 0.0 ? 1.0 : -1.0;
+        int keep = kin & (old != 0.0) & ((old > 0.0) == (preq > 0.0));
+        double lim = keep ? pd[i] : pcr[i];
+        int act = fabs(preq) > lim + tiny;
+        prev[i] = old;
+        sgn[i] = act ? sg : 0.0;
+        S[i] = act ? (kin ? sg : 1.0) : 0.0;
+        A[i] = (unsigned char)act;
+        dirty[i] = (unsigned char)act;
+        nw += act;
+    }
+    return nw;
+}
+
+static int detect(relax_ws *r, double tiny, double *prevbuf)
+{
+    int n = r->n, nw;
+    const double *par = r->par;
+    double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
+    double ks = k * sig * sig / h;
+    double *prev = r->prev ? prevbuf : NULL;
+#ifdef TW_REFERENCE_PATHS
+    /* a test build (tests/test_kernel_paths.py): every node through detect_node */
+    int i;
+    for (i = 0, nw = 0; i < n; i++) nw += detect_node(r, i, tiny, k, sig, ks, b, prev);
+    return nw;
+#endif
+    nw = detect_node(r, 0, tiny, k, sig, ks, b, prev);
+    nw += detect_interior(n, r->q, r->Dq, r->W, r->iW, r->pcr, r->pd, r->S, prevbuf,
+                          r->sgn, r->A, r->dirty, prev != NULL, tiny, k, ks, b);
+    nw += detect_node(r, n - 1, tiny, k, sig, ks, b, prev);
+    return nw;
+}
+
+/* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
+ * r0..r1 with its sticking neighbours fixed and the tails' no-kink terms at R, L; di
+ * keeps the inverse pivots and rr the eliminated right-hand side (grow_right).  Returns 1
+ * if a node of the run moved against its friction force (sgn). */
+static int solve_run(relax_ws *r, int r0, int r1)
+{
+    int n = r->n, i;
+    double *restrict q = r->q, *restrict di = r->di, *restrict rr = r->rr;
+    double *restrict q0 = r->q0;
+    const double *restrict W = r->W, *restrict sgn = r->sgn, *restrict pd = r->pd;
+    const double *restrict Dq = r->Dq, *par = r->par;
+    double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
+    double ks = k * sig * sig / h, ip = 0.0, rp = 0.0, qn;
+    int bad;
+    /* The elimination and the back substitution are recurrences: the previous row's
+     * value is carried in a register (rp, qn), not reloaded from the array just stored
+     * (a store-to-load forwarding on the critical path each row); same operations. */
+    for (i = r0; i <= r1; i++) q0[i] = q[i];
+    for (i = r0; i <= r1; i++) {
+        double rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i]);
+        if (i == r0 && i > 0) rhs_i += ks * q[i - 1];
+        if (i == r1 && i < n - 1) rhs_i += ks * q[i + 1];
+        if (i > r0) rhs_i += ks * ip * rp;   /* row i - (-ks / pivot) row i-1 */
+        ip = inv_pivot(r, r0, i, ip, ks);
+        di[i] = ip;
+        rr[i] = rp = rhs_i;
+    }
+    q[r1] = qn = rr[r1] * di[r1];
+    bad = (q0[r1] - qn) * sgn[r1] < 0.0;
+    for (i = r1 - 1; i >= r0; i--) {
+        q[i] = qn = (rr[i] + ks * qn) * di[i];
+        bad |= (q0[i] - qn) * sgn[i] < 0.0;
+    }
+    return bad;
+}
+
+/* Energies of the accepted solve of run r0..r1: W_slip, W_jumpvisc, dE_string */
+static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, double *dEs)
+{
+    int n = r->n, i;
+    const double *restrict q = r->q, *restrict q0 = r->q0, *restrict W = r->W;
+    const double *restrict pd = r->pd, *restrict Dq = r->Dq, *par = r->par;
+    double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
+    double ks = k * sig * sig / h;
+    double sw = 0.0, sd = 0.0, qh = 0.0, tq = 0.0, des = 0.0, dprev = 0.0, e;
+    double qp = q[r0], q0p = q0[r0];
+    /* the differences to the node before carried in registers; at i = r0 they are exact
+     * zeros (x - x), so the first node adds +0 to des, as the loop that skipped it */
+    for (i = r0; i <= r1; i++) {
+        double dli = q0[i] - q[i], a1 = q[i] - qp, a0 = q0[i] - q0p;
+        sw += W[i] * pd[i] * fabs(dli);
+        sd -= W[i] * b * Dq[i] * dli;
+        qh += W[i] * dli * dli;
+        e = dli - dprev;
+        tq += e * e;
+        dprev = dli;
+        des += a1 * a1 - a0 * a0;
+        qp = q[i];
+        q0p = q0[i];
+    }
+    if (r1 < n - 1) {
+        double a1 = q[r1 + 1] - q[r1], a0 = q[r1 + 1] - q0[r1];
+        tq += dprev * dprev;   /* edge (r1, r1+1) */
+        des += a1 * a1 - a0 * a0;
+    }
+    if (r0 > 0) {
+        double a1 = q[r0] - q[r0 - 1], a0 = q0[r0] - q[r0 - 1];
+        des += a1 * a1 - a0 * a0;
+    } else {
+        double d0 = q0[0] - q[0];
+        tq -= d0 * d0;           /* no edge (-1, 0) */
+    }
+    qh = k * qh + ks * tq;
+    if (r0 == 0) {
+        double d0 = q0[0] - q[0];
+        qh += k * sig * d0 * d0;
+    }
+    if (r1 == n - 1) {
+        double dN = q0[n - 1] - q[n - 1];
+        qh += k * sig * dN * dN;
+    }
+    /* the jump's loss 1/2 D^T H D beyond the friction work is dissipated by the sliding
+     * too (the work of the driving force above p_d on the slip, which the fast dynamics
+     * (20) turns into heat at the contact): slip; only the rolling-kinematics share of the
+     * viscous force, b Dq, stays viscous (docs/nonlinear_model.md, energy split) */
+    *Wsl += sw + 0.5 * qh;
+    *Wjv += sd;
+    *dEs += 0.5 * ks * des;
+}
+
+/* Grow the committed run r0..r1 (forward elimination still in di, rr) by node
+ * j = r1 + 1 and the following nodes, one elimination row each, while the joining node
+ * slides in the run's direction sj and moves consistently (the Dirichlet Green's
+ * function of the M-matrix is positive, so this equals solving node by node). Returns
+ * the new end of the run after back substitution (r1 if no node could be added). */
+static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, double sig,
+                      double ks, double b, double tiny)
+{
+    int n = r->n, jj, cur = r1;
+    double *q = r->q, *q0 = r->q0, *di = r->di, *rr = r->rr;
+    const double *W = r->W, *Dq = r->Dq, *pd = r->pd;
+    for (jj = r0; jj <= r1; jj++) q0[jj] = q[jj];
+    for (;;) {
+        double rhs_j, qj, g, preq, rr_cur = rr[cur];
+        int nx;
+        if (j + 1 < n && r->A[j + 1]) break;   /* j would merge two runs */
+        q0[j] = q[j];
+        rr[cur] -= ks * q[j];                   /* row cur: node j becomes an unknown */
+        rhs_j = W[j] * (sj * pd[j] - b * Dq[j]);
+        if (j < n - 1) rhs_j += ks * q[j + 1];
+        di[j] = inv_pivot(r, r0, j, di[cur], ks);
+        rr[j] = rhs_j + ks * di[cur] * rr[cur];
+        qj = rr[j] * di[j];
+        if ((q[j] - qj) * sj < 0.0) {
+            rr[cur] = rr_cur;                   /* j would move against friction: undo */
+            break;
+        }
+        r->A[j] = 1; r->S[j] = slide_flag(r, sj); r->sgn[j] = sj;
+        cur = j;
+        nx = j + 1;
+        if (nx >= n) break;
+        if (nx == n - 1)
+            g = k * W[nx] * q[nx] + k * sig * q[nx] + ks * (q[nx] - qj);
+        else
+            g = k * W[nx] * q[nx] + ks * (2.0 * q[nx] - qj - q[nx + 1]);
+        preq = g * r->iW[nx] + b * Dq[nx];
+        if (!(fabs(preq) > slide_limit(r, nx, preq) + tiny)) break;
+        if ((preq > 0.0 ? 1.0 : -1.0) != sj) break;
+        j = nx;
+    }
+    if (cur > r1) {
+        double qn;   /* carried in a register, as in solve_run */
+        q[cur] = qn = rr[cur] * di[cur];
+        for (jj = cur - 1; jj >= r0; jj--) q[jj] = qn = (rr[jj] + ks * qn) * di[jj];
+    }
+    return cur;
+}
+
+/* Sliding relaxation, eq. (20) to its fast equilibrium, solved directly: moving nodes
+ * satisfy k(q - sigma^2 q'') + b Dq = sign p_d (a tridiagonal solve per contiguous
+ * run); a node whose solution moves against its friction force sticks and its run is
+ * solved again; nodes whose |p_req| exceeds p_cr join.  Each accepted solve satisfies
+ * Pi(q0) - Pi(q1) = 1/2 D^T H D + sum W p_d |D| + sum W b Dq (q0 - q1) exactly. */
+int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, double *Wsl_o,
+                     double *Wjv_o, double *dEs_o)
+{
+    int n = r->n, i, j, jj, nw, it = 0, nsolve = 0;
+    double *q = r->q;
+    const double *par = r->par, *W = r->W, *Dq = r->Dq;
+    double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG];
+    double ks = k * sig * sig / par[TW_H];
+    double Wsl = 0.0, Wjv = 0.0, dEs = 0.0;
+    nw = detect(r, tiny, prevbuf);   /* onset of sliding, (21) > (18) */
+    while (nw > 0 && it < maxit) {
+        it++;
+        i = 0;
+        while (i < n) {
+            int r0, r1, dd = 0, rejected = 0, skip_solve = 0;
+            if (!r->A[i]) {
+                i = next_set(r->A, i, n);
+                continue;
+            }
+            r0 = i;
+            while (i < n && r->A[i]) {
+                if (r->dirty[i]) dd = 1;
+                i++;
+            }
+            r1 = i - 1;
+            if (!dd) continue;
+            for (;;) {   /* solve the run, let it grow, solve again */
+                int bad = 0, grown = 0;
+                for (jj = r0; jj <= r1; jj++) r->dirty[jj] = 0;
+                if (!skip_solve) {
+                    bad = solve_run(r, r0, r1);
+                    nsolve++;
+                }
+                if (bad) {
+                    /* nodes that would move against their friction force stick; the
+                     * remaining pieces are solved again in the next sweep */
+                    for (jj = r0; jj <= r1; jj++) {
+                        if ((r->q0[jj] - q[jj]) * r->sgn[jj] < 0.0)
+                            r->A[jj] = 0;
+                        else
+                            r->dirty[jj] = 1;
+                        q[jj] = r->q0[jj];
+                    }
+                    rejected = 1;
+                    break;
+                }
+                if (!skip_solve) run_energy(r, r0, r1, &Wsl, &Wjv, &dEs);
+                skip_solve = 0;
+                /* neighbours of the run may now exceed p_cr: they join */
+                j = r0 - 1;
+                if (j >= 0 && !r->A[j]) {
+                    double pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
+                    if (fabs(pq) > slide_limit(r, j, pq) + tiny) {
+                        r->A[j] = 1;
+                        r->sgn[j] = pq > 0.0 ? 1.0 : -1.0;
+                        r->S[j] = slide_flag(r, r->sgn[j]);
+                        grown = 1;
+                        r0 = j;
+                        while (r0 > 0 && r->A[r0 - 1]) r0--;
+                    }
+                }
+                j = r1 + 1;
+                if (j < n && !r->A[j]) {
+                    double pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
+                    if (fabs(pq) > slide_limit(r, j, pq) + tiny) {
+                        double sj = pq > 0.0 ? 1.0 : -1.0;
+                        int same = !grown, grew = 0;
+                        for (jj = r0; jj <= r1; jj++)
+                            if (r->sgn[jj] != sj) same = 0;
+                        if (same) {
+                            /* growth in one sliding direction: continue the elimination
+                             * of the committed solve */
+                            int r1n = grow_right(r, r0, r1, j, sj, k, sig, ks, b, tiny);
+                            if (r1n > r1) {
+                                run_energy(r, r0, r1n, &Wsl, &Wjv, &dEs);
+                                nsolve++;
+                                r1 = r1n;
+                                skip_solve = 1;
+                                grew = 1;
+                            }
+                        }
+                        if (grew) {
+                            if (nsolve > maxit) break;
+                            continue;
+                        }
+                        r->A[j] = 1; r->S[j] = slide_flag(r, sj);
+                        r->sgn[j] = sj;
+                        grown = 1;
+                        r1 = j;
+                        while (r1 < n - 1 && r->A[r1 + 1]) r1++;
+                    }
+                }
+                if (!grown || nsolve > maxit) break;
+            }
+            i = rejected ? r0 : r1 + 1;
+        }
+        nw = next_set(r->dirty, 0, n) < n;   /* a dirty node left: another sweep */
+    }
+    *Wsl_o = Wsl; *Wjv_o = Wjv; *dEs_o = dEs;
+    return nsolve;
+}
+
+void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const double *pcr,
+                     const double *pd, const double *par, unsigned char *A, double *S,
+                     double *sgn, double *q0, unsigned char *dirty, double *lo, double *di,
+                     double *up, double *rr, double tiny, int maxit, double *res)
+{
+    relax_ws r;
+    int i, uniform = 1;
+    /* a test entry point, not on the stepping path: the reciprocal weights and the
+     * pivots are made here; lo and up (work of an earlier version) are not needed */
+    double *iW = (double *)malloc(4 * (size_t)n * sizeof(double));
+    (void)lo; (void)up;
+    for (i = 2; i < n - 1; i++)
+        if (W[i] != W[1]) uniform = 0;
+    if (!iW || !uniform) {
+        res[0] = res[1] = res[2] = res[3] = NAN;
+        free(iW);
+        return;
+    }
+    for (i = 0; i < n; i++) iW[i] = 1.0 / W[i];
+    twi_pivots(n, W, par, iW + n, iW + 2 * n, &r.dgL);
+    r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.iW = iW; r.pcr = pcr; r.pd = pd; r.par = par;
+    r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.di = di; r.rr = rr;
+    r.ip0 = iW + n; r.ipI = iW + 2 * n; r.prev = NULL;
+    res[3] = twi_relax_direct(&r, tiny, maxit, iW + 3 * n, &res[0], &res[1], &res[2]);
+    free(iW);
+}
+

@@ -1,0 +1,375 @@
+/* tw_step.c: the fast step of towedwheel's `fast` scheme.  The tyre forces and powers
+ * of eq. (1') with the closed-form tails (5) (moment), the stored energy and the per-step
+ * outputs (fill_outputs), one step (fast_step: the transport of tw_transport.c, the
+ * Hermite predictor-corrector of the rigid body, the energy accumulators with Simpson's
+ * rule for the edge flux, then the relaxation of tw_relax.c), the splitting, the grid
+ * step (tw_grid_step) and the batch run (tw_run).  Equations: fmu_src/native/README.md.
+ */
+#include "tw_internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+/* ---------------------------------------------------------------------------------- */
+/* tyre forces, energy, outputs                                                       */
+
+/* psiddot (eq. (1')), F_y, M_z and the powers, with the closed-form tails (5) and the
+ * 4th-order one-sided edge derivatives (no-kink value at an inflow edge).  The patch
+ * integrals are linear in q (the moments S0, S1 of tw_qstat) and in Dq = u + (l - x)
+ * psidot (the moments of the weights, fixed by the mesh), so no loop over the mesh. */
+static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om, const double *q,
+                        const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
+                        double a_hitch_x, double a_hitch_y)
+{
+    tw_rhs r;
+    const double *par = c->par;
+    int n = c->n;
+    double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], J = par[TW_J], k = par[TW_K];
+    double b = par[TW_B], bt = par[TW_BT], m = par[TW_M], lc = par[TW_LC], h = par[TW_H];
+    double u = v_hitch_x * sp - v_hitch_y * cp, cc = v_hitch_x * cp + v_hitch_y * sp;
+    /* inertia moment of the accelerated hitch about A: m l_c (e_psi x a_A), e_psi the
+     * caster axis (docs/planar_hitch.md) */
+    double Mi = m * lc * (a_hitch_y * cp - a_hitch_x * sp);
+    double mw0 = c->mw0, xb = c->xb, db = l - xb, mwv = c->mwv;
+    /* sum W Dq = mw0 (u + db om); sum W (l-x) Dq, sum W x Dq; sum W Dq^2 (>= 0) */
+    double Dm = u + db * om;
+    double Fp = k * qs->S0 + b * mw0 * Dm;
+    double Mp = k * (l * qs->S0 - qs->S1) + b * (mw0 * db * Dm + mwv * om);
+    double Mzp = k * qs->S1 + b * (mw0 * xb * Dm - mwv * om);
+    double Pv = b * (mw0 * Dm * Dm + mwv * om * om);
+    double q0, qN, xd0, xdN, Dq0, DqN, d0, dN, wR, wL, Fy, Mt, Mz, F_adv;
+    q0 = q[0]; qN = q[n - 1];
+    xd0 = -cc + q0 * om; xdN = -cc + qN * om;
+    Dq0 = u + (l + a) * om; DqN = u + (l - a) * om;
+    if (xd0 > 0.0)
+        d0 = q[0] / sig;
+    else
+        d0 = (-25.0 * q[0] + 48.0 * q[1] - 36.0 * q[2] + 16.0 * q[3] - 3.0 * q[4]) / (12.0 * h);
+    if (xdN < 0.0)
+        dN = -q[n - 1] / sig;
+    else
+        dN = (25.0 * q[n - 1] - 48.0 * q[n - 2] + 36.0 * q[n - 3] - 16.0 * q[n - 4]
+              + 3.0 * q[n - 5]) / (12.0 * h);
+    wR = Dq0 - xd0 * (d0 - q0 / sig);
+    wL = DqN - xdN * (dN + qN / sig);
+    Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL);
+    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN)
+        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL);
+    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR));
+    r.omdot = (-bt * om - Mt + Mi) / J;
+    r.Fy = Fy;
+    r.Mz = Mz;
+    r.Pt = u * Fy + Mi * om;
+    r.Pv = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL);
+    F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN * qN * qN - q0 * q0 * q0) / 6.0;
+    r.Pe = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN)
+        + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL)
+        + b * sig * (wR * Dq0 + wL * DqN) - 0.5 * b * sig * (wR * wR + wL * wL);
+    return r;
+}
+
+/* moment at psi (sin and cos of psi here; the step passes those it has, moment_sc) */
+static tw_rhs moment(const tw_core *c, double psi, double om, const double *q,
+                     const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
+                     double a_hitch_x, double a_hitch_y)
+{
+    return moment_sc(c, sin(psi), cos(psi), om, q, qs, v_hitch_x, v_hitch_y, a_hitch_x,
+                     a_hitch_y);
+}
+
+double tw_stored_energy(const tw_core *c)
+{
+    const double *y = c->st + TW_ST_Y;
+    tw_qstat qs = q_stats(c, y + 2);
+    return stored_energy_s(c, y[1], y + 2, &qs);
+}
+
+static void fill_outputs_sc(double *out, const double *par, int n, double psi, double sp,
+                            double cp, double om, double omdot, const double *q, double qa,
+                            tw_rhs r, double P_visc, double P_slip, double P_str,
+                            double slide_frac, double E, double a_hitch_x, double a_hitch_y)
+{
+    double m = par[TW_M], lc = par[TW_LC];
+    /* force of the hitch on the towed structure, ground frame: m a_G + tyre force */
+    out[0] = psi; out[1] = om; out[2] = q[n - 1]; out[3] = q[0];
+    out[4] = r.Fy; out[5] = r.Mz;
+    out[6] = m * (a_hitch_x + lc * omdot * sp + lc * om * om * cp) + r.Fy * sp;
+    out[7] = m * (a_hitch_y - lc * omdot * cp + lc * om * om * sp) - r.Fy * cp;
+    out[8] = slide_frac;
+    out[9] = r.Pt; out[10] = P_visc; out[11] = P_slip; out[12] = r.Pe;
+    out[13] = P_str; out[14] = E; out[15] = qa; out[16] = omdot;
+}
+
+static void fill_outputs(double *out, const double *par, int n, double psi, double om,
+                         double omdot, const double *q, double qa, tw_rhs r, double P_visc,
+                         double P_slip, double P_str, double slide_frac, double E,
+                         double a_hitch_x, double a_hitch_y)
+{
+    fill_outputs_sc(out, par, n, psi, sin(psi), cos(psi), om, omdot, q, qa, r, P_visc,
+                    P_slip, P_str, slide_frac, E, a_hitch_x, a_hitch_y);
+}
+
+
+/* the tyre forces and the outputs for the units that start a state (twcore.c) */
+tw_rhs twi_moment(const tw_core *c, double psi, double om, const double *q,
+                  const tw_qstat *qs, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                  double a_hitch_y)
+{
+    return moment(c, psi, om, q, qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+}
+
+void twi_fill_outputs(double *out, const double *par, int n, double psi, double om,
+                      double omdot, const double *q, double qa, tw_rhs r, double P_visc,
+                      double P_slip, double P_str, double slide_frac, double E,
+                      double a_hitch_x, double a_hitch_y)
+{
+    fill_outputs(out, par, n, psi, om, omdot, q, qa, r, P_visc, P_slip, P_str, slide_frac, E,
+                 a_hitch_x, a_hitch_y);
+}
+
+/* Sliding relaxation after a step (if enabled), then the per-step outputs. */
+static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
+                            double a_hitch_x, double a_hitch_y,
+                            double dt, tw_qstat qs, double sp, double cp, int part)
+{
+    int n = c->n, j, nsub = 0, jumped = 0;
+    double *y = c->st + TW_ST_Y, *q = y + 2, *S = y + 2 + n, *acc = c->st + TW_ST_ACC;
+    double Wsl = 0.0, Wjv = 0.0, dEs = 0.0, sf = 0.0;
+    double *cache = c->cache;
+    tw_rhs r;
+    if (c->sliding && part != 2) {
+        relax_ws ws;
+        double u = v_hitch_x * sp - v_hitch_y * cp;
+        double l = c->par[TW_L], om = y[1], *restrict Dq = c->Dq;
+        const double *restrict x = c->x;
+        for (j = 0; j < n; j++) Dq[j] = u + (l - x[j]) * om;
+        ws.prev = c->kinetic ? c->prev : NULL;   /* filled by detect */
+        ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.iW = c->iW; ws.pcr = c->pcr; ws.pd = c->pd;
+        ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
+        ws.q0 = c->q0; ws.di = c->di; ws.rr = c->rr;
+        ws.ip0 = c->ip0; ws.ipI = c->ipI; ws.dgL = c->dgL;
+        nsub = twi_relax_direct(&ws, 1e-9 * c->pscale, c->maxit, c->prev, &Wsl, &Wjv, &dEs);
+        acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs;
+        /* a node slid (a flag S set) exactly when a run was solved: the flags are
+         * cleared at the start and set only on activation, which solves its run */
+        jumped = nsub > 0;
+    }
+    if (cache[0] == 2.0 && !jumped) {
+        /* unchanged state: the values the step computed at its end */
+        r.omdot = cache[4]; r.Fy = cache[5]; r.Mz = cache[6]; r.Pt = cache[7];
+        r.Pv = cache[8]; r.Pe = cache[9];
+    } else {
+        if (jumped) {
+            /* the patch moments after the jump and the sliding fraction, one pass */
+            const double *restrict W = c->W, *restrict x = c->x;
+            double S0 = 0.0, S1 = 0.0, S2 = 0.0, qa = 0.0;
+            for (j = 0; j < n; j++) {
+                double wq = W[j] * q[j], aq = fabs(q[j]);
+                S0 += wq;
+                S1 += x[j] * wq;
+                S2 += wq * q[j];
+                if (aq > qa) qa = aq;
+                if (S[j] != 0.0) sf += W[j];
+            }
+            qs.S0 = S0; qs.S1 = S1; qs.S2 = S2; qs.qa = qa;
+            sf /= 2.0 * c->par[TW_A];
+        }
+        r = moment_sc(c, sp, cp, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+    }
+    /* cache for the next step: right-hand side at the state after the step */
+    cache[0] = 1.0; cache[1] = v_hitch_x; cache[2] = v_hitch_y; cache[3] = a_hitch_y;
+    cache[10] = a_hitch_x;
+    cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt;
+    cache[8] = r.Pv; cache[9] = r.Pe;
+    /* not jumped: no flag set, sf = 0 (as the sum over no node divided by 2a) */
+    if (part == 1) {
+        /* Strang, first half: the relaxation's works go to the step's outputs */
+        c->carry[0] = Wsl; c->carry[1] = Wjv; c->carry[2] = dEs;
+    } else if (part == 2) {
+        /* Strang, second half (no relaxation): the step's works over the whole step,
+         * the sliding fraction of the step's relaxation */
+        Wsl = c->carry[0]; Wjv = c->carry[1]; dEs = c->carry[2];
+        dt *= 2.0;
+        for (j = 0; j < n; j++)
+            if (S[j] != 0.0) sf += c->W[j];
+        sf /= 2.0 * c->par[TW_A];
+    }
+    fill_outputs_sc(c->st + TW_ST_OUT, c->par, n, y[0], sp, cp, y[1], r.omdot, q, qs.qa, r,
+                 r.Pv + Wjv / dt, Wsl / dt, dEs / dt, sf, stored_energy_s(c, y[1], q, &qs),
+                 a_hitch_x, a_hitch_y);
+    return nsub;
+}
+
+/* The edge energy flux P_edge at mid-step, for Simpson's rule of W_edge.  P_edge (the
+ * advective flux and the tails' terms at R and L, `moment`) varies within a step much
+ * more than the other powers: after every relaxation the edge nodes start from their
+ * sliding equilibrium, and the trapezoidal rule of P_edge left most of the energy
+ * residual (measured: Simpson on P_edge alone took it from 2.5e-4 to 1.45e-4 at M and
+ * from 4.3e-4 to 1.9e-4 at the rig, Simpson on P_tow or P_visc changed nothing).  The
+ * mid-step state: psi, psidot from the step's cubic Hermite (psi, psidot, psiddot at
+ * both ends), q at the EDGE_NODES nodes at each edge by a half-step transport with the
+ * kinematics frozen at the quarter step; P_edge reads only those (moment's one-sided
+ * edge derivatives), so the patch moments passed are unused. */
+#define EDGE_NODES 5
+static double edge_flux_mid(tw_core *c, const double *q, double psi, double om, double a0,
+                            double psip, double omp, double a1, double v_hitch_x,
+                            double v_hitch_y, double a_hitch_x, double a_hitch_y, double dt)
+{
+    int n = c->n;
+    double sq, cq, psq, omq, psh, omh;
+    tw_qstat none = {0.0, 0.0, 0.0, 0.0};
+    /* cubic Hermite of psi on the step at s = 1/4, 1/2; psidot from psiddot linear */
+    psq = (27.0 * psi + 5.0 * psip) / 32.0 + dt * (9.0 * om - 3.0 * omp) / 64.0;
+    psh = 0.5 * (psi + psip) + 0.125 * dt * (om - omp);
+    omq = om + 0.25 * dt * a0 + 0.03125 * dt * (a1 - a0);
+    omh = om + 0.5 * dt * a0 + 0.125 * dt * (a1 - a0);
+    sq = sin(psq); cq = cos(psq);
+    twi_sl_transport(c, q, c->q0, v_hitch_x * sq - v_hitch_y * cq, v_hitch_x * cq + v_hitch_y * sq,
+                 omq, 0.5 * dt, EDGE_NODES, n - EDGE_NODES, NULL);
+    return moment(c, psh, omh, c->q0, &none, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y).Pe;
+}
+
+/* One step of the fast scheme: semi-Lagrangian transport of q along the exact
+ * (mid-step frozen) characteristics, a Hermite predictor-corrector step of the
+ * rigid-body ODE (1'), trapezoidal energy accumulators, then the direct relaxation. */
+static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                     double a_hitch_y, double dt, int part)
+{
+    int n = c->n, ps;
+    double *y = c->st + TW_ST_Y, *q = y + 2, *acc = c->st + TW_ST_ACC, *cache = c->cache;
+    const double *cf = c->cf;
+    double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, psim, omm, a1 = 0.0, Pem;
+    double spn, cpn;
+    tw_rhs r;
+    tw_qstat qs;
+    if (cache[0] == 1.0 && cache[1] == v_hitch_x && cache[2] == v_hitch_y
+        && cache[3] == a_hitch_y && cache[10] == a_hitch_x) {
+        a0 = cache[4]; Pt0 = cache[7]; Pv0 = cache[8]; Pe0 = cache[9];
+    } else {
+        qs = q_stats(c, q);
+        r = moment(c, psi, om, q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+        a0 = r.omdot; Pt0 = r.Pt; Pv0 = r.Pv; Pe0 = r.Pe;
+    }
+    /* predictor (Taylor) and mid-step values */
+    psip = psi + dt * om + cf[0] * dt * dt * a0;
+    omp = om + dt * a0;
+    psim = psi + 0.5 * dt * om + cf[1] * dt * dt * a0;
+    omm = om + 0.5 * dt * a0;
+    for (ps = 0; ps < c->passes; ps++) {
+        double sp = sin(psim), cp = cos(psim);
+        twi_sl_transport(c, q, c->qn, v_hitch_x * sp - v_hitch_y * cp,
+                     v_hitch_x * cp + v_hitch_y * sp, omm, dt, n, n, &qs);
+        r = moment(c, psip, omp, c->qn, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+        a1 = r.omdot;
+        /* corrector (Hermite quadrature for psi, trapezoid for psidot) */
+        omp = om + 0.5 * dt * (a0 + a1);
+        psip = psi + dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1);
+        psim = psi + 0.5 * dt * om + dt * dt * (a0 / 8.0 + (a1 - a0) / 48.0);
+        omm = om + 0.5 * dt * a0 + dt * (a1 - a0) / 8.0;
+    }
+    Pem = edge_flux_mid(c, q, psi, om, a0, psip, omp, a1, v_hitch_x, v_hitch_y, a_hitch_x,
+                        a_hitch_y, dt);
+    y[0] = psip; y[1] = omp;
+    memcpy(q, c->qn, (size_t)n * sizeof *q);
+    /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
+     * moment, the relaxation's Dq, the moment after a jump and the outputs) */
+    spn = sin(y[0]); cpn = cos(y[0]);
+    r = moment_sc(c, spn, cpn, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+    cache[0] = 2.0;
+    cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt; cache[8] = r.Pv;
+    cache[9] = r.Pe;
+    acc[0] += 0.5 * dt * (Pt0 + r.Pt);
+    acc[1] += 0.5 * dt * (Pv0 + r.Pv);
+    acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson: edge_flux_mid */
+    return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs, spn, cpn,
+                            part);
+}
+
+
+/* One step of the fast scheme.  TW_SPLIT_LIE (the default): the transport and rigid-body
+ * step over dt, then the relaxation (a first-order splitting).  TW_SPLIT_STRANG: half a
+ * step, the relaxation, half a step (the relaxation at mid-step, Strang's symmetric
+ * splitting; two transports per step; docs/nonlinear_model.md, "the splitting"). */
+int tw_step_impl(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                 double a_hitch_y, double dt)
+{
+    int ns;
+    if (c->splitting != TW_SPLIT_STRANG || !c->sliding)
+        return fast_step(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, 0);
+    ns = fast_step(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, 0.5 * dt, 1);
+    return ns + fast_step(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, 0.5 * dt, 2);
+}
+
+int tw_set_splitting(tw_core *c, int splitting)
+{
+    if (splitting != TW_SPLIT_LIE && splitting != TW_SPLIT_STRANG) {
+        snprintf(c->msg, TW_MSG, "splitting = %d is not valid: 0 (Lie, the default) or 1 "
+                 "(Strang)", splitting);
+        return TW_ERROR;
+    }
+    c->splitting = splitting;
+    return TW_OK;
+}
+
+int tw_splitting(const tw_core *c) { return c->splitting; }
+
+static int finite_state(const tw_core *c)
+{
+    const double *y = c->st + TW_ST_Y, *out = c->st + TW_ST_OUT;
+    int j;
+    for (j = 0; j < c->n + 2; j++)
+        if (!isfinite(y[j])) return 0;
+    for (j = 0; j < TW_NOUT; j++)
+        if (!isfinite(out[j])) return 0;
+    return 1;
+}
+
+int tw_grid_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,
+                 double a_hitch_y)
+{
+    double *st = c->st;
+    if (st[TW_ST_STATUS] != 0.0) {
+        snprintf(c->msg, TW_MSG, "attempt to step on a failed solver (non-finite state at "
+                 "t = %g s): set a saved state first", grid_time(st));
+        return TW_ERROR;
+    }
+    tw_follow_speed(c, tw_speed(v_hitch_x, v_hitch_y));
+    tw_step_impl(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, st[TW_ST_DT]);
+    st[TW_ST_I] += 1.0;
+    st[TW_ST_NSTEPS] += 1.0;
+    if (!finite_state(c)) {
+        st[TW_ST_STATUS] = 1.0;
+        snprintf(c->msg, TW_MSG, "non-finite state in the nonlinear solver at t = %g s",
+                 grid_time(st));
+        return TW_ERROR;
+    }
+    twi_stats_update(c, st[TW_ST_DT]);
+    twi_comp_follow(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+    return TW_OK;
+}
+
+long tw_run(tw_core *c, long nsteps, long every, double *rec, double v_hitch_x,
+            double v_hitch_y, double a_hitch_x, double a_hitch_y, long *nrel)
+{
+    long s, r = 0;
+    const double *out = c->st + TW_ST_OUT, *y = c->st + TW_ST_Y;
+    double dt;
+    tw_follow_speed(c, tw_speed(v_hitch_x, v_hitch_y));
+    dt = c->st[TW_ST_DT];
+    for (s = 0; s < nsteps; s++) {
+        *nrel += tw_step_impl(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt);
+        if (!(isfinite(y[0]) && isfinite(y[1]) && isfinite(out[14]))) return -(s + 1);
+        /* the step counter advances here, so that the companion sees the run's time */
+        c->st[TW_ST_I] += 1.0;
+        c->st[TW_ST_NSTEPS] += 1.0;
+        twi_stats_update(c, dt);
+        twi_comp_follow(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+        if ((s + 1) % every == 0) {
+            memcpy(rec + r * TW_NOUT, out, TW_NOUT * sizeof(double));
+            r++;
+        }
+    }
+    return nsteps;
+}
+
