@@ -1,7 +1,7 @@
 /* bench_kernel_bound.c: the lower-bound micro-kernel of benchmarks/bench_kernel.py.
  *
  * What one step of the fast scheme cannot do without, written as fast as C allows:
- * - the transport of sl_transport (fmu_src/native/twcore.c): each node's departure point
+ * - the transport of twi_sl_transport (fmu_src/native/tw_transport.c): each node's departure point
  *   x_i + (c - q_i om) dt, the same cubic (Newton's forward-difference form) and the same
  *   departure correction and arrival value of the rigid rotation, but the stencil offset
  *   fixed once per step (contiguous loads: the loop vectorises) and no edge logic (the

@@ -3,14 +3,15 @@
 
     python benchmarks/fuzz_states.py [--count 100000] [--seeds 1 2 3] [--keep DIR]
 
-Compiles the native FMU's FMI 2.0 binary (fmi2Functions.c, tw_fmu.c, tw_model.c, twcore.c) and the C
-harness ``benchmarks/fuzz_states.c`` with AddressSanitizer and UndefinedBehaviorSanitizer
-(float-cast-overflow included: the double-to-int conversions the issue found), every
-report fatal (``-fno-sanitize-recover=all``), and runs the harness ``--count`` times per
-seed: bit flips, truncations, random bytes, header edits, foreign states and re-signed
-edits (a recomputed checksum) of a state taken at 3 s while sliding (what the harness
-checks: its header comment).  A run passes when the harness exits 0 (no failure, no
-sanitizer report, no leak).  Prints the counts; exit status 1 if any run failed.
+Compiles the native FMU's FMI 2.0 binary (fmi2Functions.c, tw_fmu.c, tw_model.c and the
+core's files: NATIVE_SOURCES) and the C harness ``benchmarks/fuzz_states.c`` with
+AddressSanitizer and UndefinedBehaviorSanitizer (float-cast-overflow included: the
+double-to-int conversions the issue found), every report fatal
+(``-fno-sanitize-recover=all``), and runs the harness ``--count`` times per seed: bit
+flips, truncations, random bytes, header edits, foreign states and re-signed edits (a
+recomputed checksum) of a state taken at 3 s while sliding (what the harness checks: its
+header comment). A run passes when the harness exits 0 (no failure, no sanitizer report,
+no leak). Prints the counts; exit status 1 if any run failed.
 
 The test suite runs a short version (tests/test_state_fuzz.py); this is the long run.
 Not a timing benchmark.

@@ -57,7 +57,8 @@ def harnesses(tmp_path_factory):
         flags = [f for f in builder.NATIVE_CFLAGS if f != "-fPIC"]
         r = subprocess.run([gcc, *flags, *extra, "-I", str(builder.NATIVE),
                             str(ROOT / "tests" / "c" / "kernel_paths.c"),
-                            str(builder.NATIVE / "twcore.c"), "-lm", "-o", str(exe)],
+                            *[str(builder.NATIVE / f) for f in builder.CORE_SOURCES], "-lm", "-o",
+                            str(exe)],
                            capture_output=True, text=True)
         assert r.returncode == 0 and not r.stderr.strip(), r.stderr   # warning-free
         exes[tag] = exe

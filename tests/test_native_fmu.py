@@ -122,18 +122,22 @@ def test_validate_and_same_variables_as_pythonfmu(native_fmu, built):
             assert str(va.start).lower() == str(vb.start).lower(), va.name
     with zipfile.ZipFile(native_fmu) as z:
         names = set(z.namelist())
-    assert {"binaries/linux64/TowedWheelNative.so", "sources/twcore.c", "sources/twcore.h",
-            "sources/tw_vars.h", "sources/fmi2Functions.c",
-            "sources/buildDescription.xml"} <= names
+    assert {"binaries/linux64/TowedWheelNative.so", "sources/buildDescription.xml"} <= names
+    # every C file the binary is built from and every header they include (the core's
+    # files after issue 26's split: CORE_SOURCES)
+    assert {f"sources/{f}" for f in builder.NATIVE_SOURCES + builder.NATIVE_HEADERS} <= names
+    assert set(builder.CORE_SOURCES) <= set(builder.NATIVE_SOURCES)
 
 
 def test_compiles_without_warnings(tmp_path):
     """C99, -Wall -Wextra (and -pedantic) clean: the core, the FMI wrappers, the C host;
-    and -Wconversion -Wshadow clean too (issue 26, item 4)."""
+    and -Wconversion -Wshadow clean too (issue 26, item 4): every C file of
+    fmu_src/native (the core's files, both wrappers, both models, the vehicle's core)."""
     _, warnings = builder.compile_native(builder.NATIVE, tmp_path / "a.so")
     assert warnings.strip() == ""
-    files = sorted({str(builder.NATIVE / f) for f in builder.NATIVE_SOURCES
-                    + ("fmi3Functions.c",)})
+    every = {f.name for f in builder.NATIVE.glob("*.c")}
+    assert set(builder.NATIVE_SOURCES) | set(builder.NATIVE3_SOURCES) <= every
+    files = sorted(str(builder.NATIVE / f) for f in every - {"host.c"})
     # host.c without -pedantic: dlsym's object pointer becomes a function pointer
     # (POSIX allows it, ISO C does not)
     for pedantic, srcs in ((["-pedantic"], files), ([], [str(builder.NATIVE / "host.c")])):
@@ -142,6 +146,22 @@ def test_compiles_without_warnings(tmp_path):
                             f"-I{builder.NATIVE}", *srcs],
                            capture_output=True, text=True)
         assert r.returncode == 0 and r.stderr.strip() == "", r.stderr
+
+
+def test_setup_builds_the_core_from_the_same_files():
+    """setup.py's libtwcore (its own lists: it runs before the package is importable) is
+    built from the core's files of towedwheel.fmu_build.native, with their headers as
+    dependencies; the C core has no other .c file."""
+    import ast
+    tree = ast.parse((ROOT / "setup.py").read_text())
+    lists = {t.id: ast.literal_eval(node.value) for node in ast.walk(tree)
+             if isinstance(node, ast.Assign) for t in node.targets if isinstance(t, ast.Name)
+             and t.id in ("CORE_SOURCES", "CORE_HEADERS")}
+    assert tuple(lists["CORE_SOURCES"]) == builder.CORE_SOURCES
+    assert tuple(lists["CORE_HEADERS"]) == builder.CORE_HEADERS
+    fmu_side = {"fmi2Functions.c", "fmi3Functions.c", "tw_fmu.c", "tw_model.c", "tv_model.c",
+                "tvcore.c", "host.c"}
+    assert {f.name for f in builder.NATIVE.glob("*.c")} - fmu_side == set(builder.CORE_SOURCES)
 
 
 def test_no_python_symbols(native_dir):
@@ -355,8 +375,8 @@ def test_scenario_runner_and_vehicle_master_either_fmu_same_results(native_fmu, 
 
 
 def test_core_layout_matches_the_python_names():
-    """The indices hard-coded in twcore.c (outputs, Hermite channels, energies) are those
-    of towedwheel's name tables."""
+    """The indices hard-coded in twcore.c (the driver: outputs, Hermite channels,
+    energies) are those of towedwheel's name tables."""
     from towedwheel._native import layout
     from towedwheel.cosim import ENERGY_NAMES, PROFILE_NAMES
     from towedwheel.nonlinear.model import OUTPUT_NAMES

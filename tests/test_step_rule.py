@@ -1,7 +1,7 @@
 """The step rule from every time scale, its stability bound, bounded work (issue 18,
 items 1 and 2; docs/nonlinear_model.md, "The step rule").
 
-- The bound of the rigid-body step (twcore.c ``tw_stable_dt``) against an independent
+- The bound of the rigid-body step (tw_rule.c ``tw_stable_dt``) against an independent
   computation (numpy's eigenvalues of the amplification matrix, tests/_steprule.py) and
   its closed-form limits; and against the largest stable step found by bisection on
   simulations of the whole discrete model at standstill, for several parameter sets.
@@ -12,6 +12,8 @@ items 1 and 2; docs/nonlinear_model.md, "The step rule").
   set), in the library, the CLI and both FMUs; a speed whose step needs too much work is
   a rejected input (fmi2Discard, state unchanged).
 - The issue's k sweep at point M: every stiffness runs, bounded and accurate.
+- Eq. (8)'s S, behind omega_n, the damping rate and the mesh rule: the core's (twcore.c
+  ``tw_eq8_S``) is the Python helper's (towedwheel.params) on random parameter sets.
 """
 
 from __future__ import annotations
@@ -178,3 +180,27 @@ def test_stiff_tyres_run_bounded_and_accurate(k):
     assert r.summary["energy_residual"] < 1e-3
     w, _ = omega_damping(p)
     assert r.summary["dt_s"] <= 2 * math.pi / (120 * w) * (1 + 1e-12)
+
+
+def test_eq8_S_of_the_core_is_the_python_helpers():
+    """Eq. (8)'s S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma) has one home in C
+    (tw_eq8_S, read by omega_n, the damping rate and tw_rule_n) and one in Python
+    (towedwheel.params): the two agree to 1e-15 relative on random parameter sets over
+    the declared ranges' orders of magnitude (the same operations: in fact bitwise)."""
+    from towedwheel.params import _stiffness_integral
+    rng = np.random.default_rng(26)
+    worst = 0.0
+    for _ in range(2000):
+        l, a, sigma = 10.0 ** rng.uniform(-3.0, 1.0, 3)
+        p = M.replace(l=float(l), a=float(a), sigma=float(sigma), m=0.0, l_c=0.0,
+                      k=float(10.0 ** rng.uniform(3.0, 9.0)),
+                      J_A=float(10.0 ** rng.uniform(-4.0, 4.0)))
+        s_c, s_py = binding.eq8_S(p), _stiffness_integral(p)
+        assert s_py > 0.0
+        worst = max(worst, abs(s_c - s_py) / s_py)
+    assert worst <= 1e-15, worst
+    # and the core's omega_n and damping rate are built from it (eqs. (8), (9))
+    ts = binding.Core(M, 50, 2).time_scales()
+    S = binding.eq8_S(M)
+    assert ts["omega_n"] == math.sqrt(2.0 * M.k / M.J_A * S)
+    assert ts["damping_rate"] == (2.0 * M.b * S + M.b_t) / M.J_A

@@ -1,6 +1,7 @@
 /* kernel_paths.c: trajectories of the fast step for tests/test_kernel_paths.py.
  *
- * Built twice from fmu_src/native/twcore.c: as shipped (the vectorised transport and
+ * Built twice from the core's files (fmu_src/native/twcore.c, tw_step.c, tw_transport.c,
+ * tw_relax.c, ...: CORE_SOURCES of towedwheel.fmu_build.native): as shipped (the vectorised transport and
  * detection with their fix-ups, run-time dispatch) and with -DTW_REFERENCE_PATHS (every
  * node on the general path).  Runs one case given on the command line and writes every
  * step's 17 outputs, then the final state (psi, psidot, q, S) and the accumulated works,

@@ -1,4 +1,5 @@
-"""ctypes binding of the compiled core ``fmu_src/native/twcore.c`` (private).
+"""ctypes binding of the compiled core ``fmu_src/native/twcore.c`` and its other files
+(``tw_step.c``, ``tw_transport.c``, ``tw_relax.c``, ...; private).
 
 The core holds the ``fast`` scheme and the communication-point driver (see
 ``fmu_src/native/README.md``); ``towedwheel.nonlinear.solver.FastScheme`` and
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "NOUT", "NY", "NSNAP",
+__all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "eq8_S", "NOUT", "NY", "NSNAP",
            "ST_TBASE", "ST_I", "ST_DT", "ST_NSTEPS", "ST_STATUS", "ST_E0", "ST_TCOMM", "ST_CFL",
            "ST_DTMAX", "ST_VDT", "ST_HDIR", "IPSIREL", "ST_DIFF", "ST_VPX", "ST_VPY",
            "ST_TPREV", "ST_AEX", "ST_AEY", "ST_WARNED", "WARNING",
@@ -91,6 +92,7 @@ def _load() -> C.CDLL:
         "tw_hermite": (None, [_P, _P, _P, _D]),
         "tw_relax_direct": (None, [_I] + [_P] * 15 + [_D, _I, _P]),
         "tw_rule_n": (_I, [C.POINTER(TwParams), _D, _D]),
+        "tw_eq8_S": (_D, [C.POINTER(TwParams)]),
         "tw_set_accuracy": (_I, [_P, _D, _I, _I, _D]),
         "tw_error_estimate": (_D, [_P, C.POINTER(_D)]),
     }
@@ -143,7 +145,7 @@ class Core:
         p = TwParams(*(float(getattr(params, f)) for f, _ in TwParams._fields_))
         err = C.create_string_buffer(1024)
         # sliding: twcore.h TW_SLIDING_*, 0 off, 1 the paper's rule, 2 the kinetic rule
-        # (towedwheel.params.SolverOptions.sliding_mode)
+        # (towedwheel.nonlinear.options.SolverOptions.sliding_mode)
         h = lib.tw_core_create(C.byref(p), int(n), int(sliding), err, len(err))
         if not h:
             from ..params import ParameterError
@@ -278,6 +280,13 @@ def rule_n(params, speed: float, accuracy: float) -> int:
         raise ParameterError("parameters k, J_A, l, a, sigma give no finite natural "
                              "frequency omega_n (eq. (8)): the mesh-and-step rule needs one")
     return int(n)
+
+
+def eq8_S(params) -> float:
+    """Eq. (8)'s S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma) (m^3) as the core
+    computes it (twcore.h tw_eq8_S: omega_n, the damping rate and the mesh rule)."""
+    p = TwParams(*(float(getattr(params, f)) for f, _ in TwParams._fields_))
+    return float(lib.tw_eq8_S(C.byref(p)))
 
 
 def snapshot(buf, t, out, acc, q, x) -> None:
