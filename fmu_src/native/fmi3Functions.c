@@ -45,6 +45,21 @@ static fmi3Status st(int s) { return (fmi3Status)s; }
 
 #define INST(inst) Inst *c = (Inst *)(inst); if (!c) return fmi3Error
 #define FAIL(...) st(twf_error(&c->m, "" __VA_ARGS__))
+/* A function this FMU does not provide (as fmi2Functions.c's getters and setters, one
+ * macro): fmi3Error with the message why.  args: the FMI signature's parameter list in
+ * parentheses, the instance first; unused: the other parameters cast to void. */
+#define STUB(fn, args, unused, why)                                                       \
+    fmi3Status fn args                                                                   \
+    {                                                                                    \
+        INST(instance);                                                                  \
+        unused;                                                                          \
+        return FAIL(why);                                                                \
+    }
+#define NO_CLOCKS(fn, args, unused) STUB(fn, args, unused, #fn ": this FMU has no clocks")
+#define NO_ME(fn, args, unused) \
+    STUB(fn, args, unused, #fn ": Model Exchange is not supported")
+#define NO_EVENTS(fn, args, unused) \
+    STUB(fn, args, unused, #fn ": no event mode (hasEventMode = false)")
 
 /* ---------------------------------------------------------------------------------- */
 
@@ -363,28 +378,19 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], si
     return st(twf_access(&c->m, vr, nvr, '-', "fmi3SetClock", 0));
 }
 
-fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance,
-                                               fmi3ValueReference valueReference,
-                                               size_t *nDependencies)
-{
-    INST(instance);
-    (void)valueReference; (void)nDependencies;
-    return FAIL("fmi3GetNumberOfVariableDependencies: no dependency information "
-                "(modelDescription.xml gives none)");
-}
-
-fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
-                                       size_t elementIndicesOfDependent[],
-                                       fmi3ValueReference independents[],
-                                       size_t elementIndicesOfIndependents[],
-                                       fmi3DependencyKind dependencyKinds[],
-                                       size_t nDependencies)
-{
-    INST(instance);
-    (void)dependent; (void)elementIndicesOfDependent; (void)independents;
-    (void)elementIndicesOfIndependents; (void)dependencyKinds; (void)nDependencies;
-    return FAIL("fmi3GetVariableDependencies: no dependency information");
-}
+STUB(fmi3GetNumberOfVariableDependencies,
+     (fmi3Instance instance, fmi3ValueReference valueReference, size_t *nDependencies),
+     ((void)valueReference, (void)nDependencies),
+     "fmi3GetNumberOfVariableDependencies: no dependency information (modelDescription.xml "
+     "gives none)")
+STUB(fmi3GetVariableDependencies,
+     (fmi3Instance instance, fmi3ValueReference dependent,
+      size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
+      size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[],
+      size_t nDependencies),
+     ((void)dependent, (void)elementIndicesOfDependent, (void)independents,
+      (void)elementIndicesOfIndependents, (void)dependencyKinds, (void)nDependencies),
+     "fmi3GetVariableDependencies: no dependency information")
 
 /* ---------------------------------------------------------------------------------- */
 /* FMU state (tw_fmu.c: version, fingerprint, checksum; the same bytes as FMI 2.0's)  */
@@ -433,29 +439,20 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
 /* ---------------------------------------------------------------------------------- */
 /* what this FMU does not provide                                                     */
 
-fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance,
-                                        const fmi3ValueReference unknowns[], size_t nUnknowns,
-                                        const fmi3ValueReference knowns[], size_t nKnowns,
-                                        const fmi3Float64 seed[], size_t nSeed,
-                                        fmi3Float64 sensitivity[], size_t nSensitivity)
-{
-    INST(instance);
-    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed;
-    (void)sensitivity; (void)nSensitivity;
-    return FAIL("directional derivatives are not supported "
-                "(providesDirectionalDerivatives = false)");
-}
-
-fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
-                                    size_t nUnknowns, const fmi3ValueReference knowns[],
-                                    size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
-                                    fmi3Float64 sensitivity[], size_t nSensitivity)
-{
-    INST(instance);
-    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed;
-    (void)sensitivity; (void)nSensitivity;
-    return FAIL("adjoint derivatives are not supported (providesAdjointDerivatives = false)");
-}
+STUB(fmi3GetDirectionalDerivative,
+     (fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+      const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+      size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity),
+     ((void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed,
+      (void)sensitivity, (void)nSensitivity),
+     "directional derivatives are not supported (providesDirectionalDerivatives = false)")
+STUB(fmi3GetAdjointDerivative,
+     (fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+      const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+      size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity),
+     ((void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed,
+      (void)sensitivity, (void)nSensitivity),
+     "adjoint derivatives are not supported (providesAdjointDerivatives = false)")
 
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)
 {
@@ -469,192 +466,86 @@ fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance)
     return st(twf_exit_configuration(&c->m));
 }
 
-#define NO_CLOCKS(fn) FAIL(#fn ": this FMU has no clocks")
+NO_CLOCKS(fmi3GetIntervalDecimal,
+          (fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+           fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]),
+          ((void)vr, (void)nvr, (void)intervals, (void)qualifiers))
+NO_CLOCKS(fmi3GetIntervalFraction,
+          (fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+           fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+           fmi3IntervalQualifier qualifiers[]),
+          ((void)vr, (void)nvr, (void)counters, (void)resolutions, (void)qualifiers))
+NO_CLOCKS(fmi3GetShiftDecimal,
+          (fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+           fmi3Float64 shifts[]),
+          ((void)vr, (void)nvr, (void)shifts))
+NO_CLOCKS(fmi3GetShiftFraction,
+          (fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+           fmi3UInt64 counters[], fmi3UInt64 resolutions[]),
+          ((void)vr, (void)nvr, (void)counters, (void)resolutions))
+NO_CLOCKS(fmi3SetIntervalDecimal,
+          (fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+           const fmi3Float64 intervals[]),
+          ((void)vr, (void)nvr, (void)intervals))
+NO_CLOCKS(fmi3SetIntervalFraction,
+          (fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+           const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]),
+          ((void)vr, (void)nvr, (void)counters, (void)resolutions))
+NO_CLOCKS(fmi3SetShiftDecimal,
+          (fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+           const fmi3Float64 shifts[]),
+          ((void)vr, (void)nvr, (void)shifts))
+NO_CLOCKS(fmi3SetShiftFraction,
+          (fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+           const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]),
+          ((void)vr, (void)nvr, (void)counters, (void)resolutions))
 
-fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
-                                  size_t nvr, fmi3Float64 intervals[],
-                                  fmi3IntervalQualifier qualifiers[])
-{
-    INST(instance);
-    (void)vr; (void)nvr; (void)intervals; (void)qualifiers;
-    return NO_CLOCKS(fmi3GetIntervalDecimal);
-}
+NO_EVENTS(fmi3EvaluateDiscreteStates, (fmi3Instance instance), (void)0)
+NO_EVENTS(fmi3UpdateDiscreteStates,
+          (fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
+           fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
+           fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
+           fmi3Float64 *nextEventTime),
+          ((void)discreteStatesNeedUpdate, (void)terminateSimulation,
+           (void)nominalsOfContinuousStatesChanged, (void)valuesOfContinuousStatesChanged,
+           (void)nextEventTimeDefined, (void)nextEventTime))
 
-fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
-                                   size_t nvr, fmi3UInt64 counters[],
-                                   fmi3UInt64 resolutions[],
-                                   fmi3IntervalQualifier qualifiers[])
-{
-    INST(instance);
-    (void)vr; (void)nvr; (void)counters; (void)resolutions; (void)qualifiers;
-    return NO_CLOCKS(fmi3GetIntervalFraction);
-}
+NO_ME(fmi3EnterContinuousTimeMode, (fmi3Instance instance), (void)0)
+NO_ME(fmi3CompletedIntegratorStep,
+      (fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation),
+      ((void)noSetFMUStatePriorToCurrentPoint, (void)enterEventMode,
+       (void)terminateSimulation))
+NO_ME(fmi3SetTime, (fmi3Instance instance, fmi3Float64 time), (void)time)
+NO_ME(fmi3SetContinuousStates,
+      (fmi3Instance instance, const fmi3Float64 continuousStates[],
+       size_t nContinuousStates),
+      ((void)continuousStates, (void)nContinuousStates))
+NO_ME(fmi3GetContinuousStateDerivatives,
+      (fmi3Instance instance, fmi3Float64 derivatives[], size_t nContinuousStates),
+      ((void)derivatives, (void)nContinuousStates))
+NO_ME(fmi3GetEventIndicators,
+      (fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators),
+      ((void)eventIndicators, (void)nEventIndicators))
+NO_ME(fmi3GetContinuousStates,
+      (fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates),
+      ((void)continuousStates, (void)nContinuousStates))
+NO_ME(fmi3GetNominalsOfContinuousStates,
+      (fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates),
+      ((void)nominals, (void)nContinuousStates))
+NO_ME(fmi3GetNumberOfEventIndicators, (fmi3Instance instance, size_t *nEventIndicators),
+      (void)nEventIndicators)
+NO_ME(fmi3GetNumberOfContinuousStates, (fmi3Instance instance, size_t *nContinuousStates),
+      (void)nContinuousStates)
 
-fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
-                               size_t nvr, fmi3Float64 shifts[])
-{
-    INST(instance);
-    (void)vr; (void)nvr; (void)shifts;
-    return NO_CLOCKS(fmi3GetShiftDecimal);
-}
-
-fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[],
-                                size_t nvr, fmi3UInt64 counters[], fmi3UInt64 resolutions[])
-{
-    INST(instance);
-    (void)vr; (void)nvr; (void)counters; (void)resolutions;
-    return NO_CLOCKS(fmi3GetShiftFraction);
-}
-
-fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
-                                  size_t nvr, const fmi3Float64 intervals[])
-{
-    INST(instance);
-    (void)vr; (void)nvr; (void)intervals;
-    return NO_CLOCKS(fmi3SetIntervalDecimal);
-}
-
-fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
-                                   size_t nvr, const fmi3UInt64 counters[],
-                                   const fmi3UInt64 resolutions[])
-{
-    INST(instance);
-    (void)vr; (void)nvr; (void)counters; (void)resolutions;
-    return NO_CLOCKS(fmi3SetIntervalFraction);
-}
-
-fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
-                               size_t nvr, const fmi3Float64 shifts[])
-{
-    INST(instance);
-    (void)vr; (void)nvr; (void)shifts;
-    return NO_CLOCKS(fmi3SetShiftDecimal);
-}
-
-fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[],
-                                size_t nvr, const fmi3UInt64 counters[],
-                                const fmi3UInt64 resolutions[])
-{
-    INST(instance);
-    (void)vr; (void)nvr; (void)counters; (void)resolutions;
-    return NO_CLOCKS(fmi3SetShiftFraction);
-}
-
-fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
-{
-    INST(instance);
-    return FAIL("fmi3EvaluateDiscreteStates: no event mode (hasEventMode = false)");
-}
-
-fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
-                                    fmi3Boolean *discreteStatesNeedUpdate,
-                                    fmi3Boolean *terminateSimulation,
-                                    fmi3Boolean *nominalsOfContinuousStatesChanged,
-                                    fmi3Boolean *valuesOfContinuousStatesChanged,
-                                    fmi3Boolean *nextEventTimeDefined,
-                                    fmi3Float64 *nextEventTime)
-{
-    INST(instance);
-    (void)discreteStatesNeedUpdate; (void)terminateSimulation;
-    (void)nominalsOfContinuousStatesChanged; (void)valuesOfContinuousStatesChanged;
-    (void)nextEventTimeDefined; (void)nextEventTime;
-    return FAIL("fmi3UpdateDiscreteStates: no event mode (hasEventMode = false)");
-}
-
-#define NO_ME(fn) FAIL(#fn ": Model Exchange is not supported")
-
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
-{
-    INST(instance);
-    return NO_ME(fmi3EnterContinuousTimeMode);
-}
-
-fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
-                                       fmi3Boolean noSetFMUStatePriorToCurrentPoint,
-                                       fmi3Boolean *enterEventMode,
-                                       fmi3Boolean *terminateSimulation)
-{
-    INST(instance);
-    (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
-    return NO_ME(fmi3CompletedIntegratorStep);
-}
-
-fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time)
-{
-    INST(instance);
-    (void)time;
-    return NO_ME(fmi3SetTime);
-}
-
-fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
-                                   size_t nContinuousStates)
-{
-    INST(instance);
-    (void)continuousStates; (void)nContinuousStates;
-    return NO_ME(fmi3SetContinuousStates);
-}
-
-fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
-                                             size_t nContinuousStates)
-{
-    INST(instance);
-    (void)derivatives; (void)nContinuousStates;
-    return NO_ME(fmi3GetContinuousStateDerivatives);
-}
-
-fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[],
-                                  size_t nEventIndicators)
-{
-    INST(instance);
-    (void)eventIndicators; (void)nEventIndicators;
-    return NO_ME(fmi3GetEventIndicators);
-}
-
-fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[],
-                                   size_t nContinuousStates)
-{
-    INST(instance);
-    (void)continuousStates; (void)nContinuousStates;
-    return NO_ME(fmi3GetContinuousStates);
-}
-
-fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
-                                             size_t nContinuousStates)
-{
-    INST(instance);
-    (void)nominals; (void)nContinuousStates;
-    return NO_ME(fmi3GetNominalsOfContinuousStates);
-}
-
-fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)
-{
-    INST(instance);
-    (void)nEventIndicators;
-    return NO_ME(fmi3GetNumberOfEventIndicators);
-}
-
-fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates)
-{
-    INST(instance);
-    (void)nContinuousStates;
-    return NO_ME(fmi3GetNumberOfContinuousStates);
-}
-
-fmi3Status fmi3EnterStepMode(fmi3Instance instance)
-{
-    INST(instance);
-    return FAIL("fmi3EnterStepMode: no event mode (hasEventMode = false): the FMU is in "
-                "Step Mode after fmi3ExitInitializationMode");
-}
-
-fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference vr[],
-                                    size_t nvr, const fmi3Int32 orders[],
-                                    fmi3Float64 values[], size_t nValues)
-{
-    INST(instance);
-    (void)vr; (void)nvr; (void)orders; (void)values; (void)nValues;
-    return FAIL("output derivatives are not supported (maxOutputDerivativeOrder = 0)");
-}
+STUB(fmi3EnterStepMode, (fmi3Instance instance), (void)0,
+     "fmi3EnterStepMode: no event mode (hasEventMode = false): the FMU is in Step Mode "
+     "after fmi3ExitInitializationMode")
+STUB(fmi3GetOutputDerivatives,
+     (fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+      const fmi3Int32 orders[], fmi3Float64 values[], size_t nValues),
+     ((void)vr, (void)nvr, (void)orders, (void)values, (void)nValues),
+     "output derivatives are not supported (maxOutputDerivativeOrder = 0)")
 
 /* ---------------------------------------------------------------------------------- */
 /* co-simulation                                                                      */
@@ -680,10 +571,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     return st(rc);
 }
 
-fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
-                                      fmi3Float64 activationTime)
-{
-    INST(instance);
-    (void)clockReference; (void)activationTime;
-    return FAIL("fmi3ActivateModelPartition: Scheduled Execution is not supported");
-}
+STUB(fmi3ActivateModelPartition,
+     (fmi3Instance instance, fmi3ValueReference clockReference, fmi3Float64 activationTime),
+     ((void)clockReference, (void)activationTime),
+     "fmi3ActivateModelPartition: Scheduled Execution is not supported")
