@@ -161,11 +161,10 @@ static int run_any(int argc, char **argv)
     char path[4096], line[8192];
     lib_t lib;
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c;
     fmi2ValueReference vin[MAXV], vout[MAXV];
-    double t_end, h, u[MAXV + 1], y[MAXV];
-    size_t nin, nout, i;
-    long nsteps, k;
+    double t_end, h, u[MAXV + 1];
+    size_t nin, nout;
+    long nsteps;
     FILE *f;
     if (argc != 10) {
         fprintf(stderr, "usage: %s --run <fmu dir> <model> <guid> <t_end> <h> <in.csv> "
@@ -180,21 +179,39 @@ static int run_any(int argc, char **argv)
     f = fopen(argv[7], "r");
     if (!f || !fgets(line, sizeof line, f)) {   /* the header */
         fprintf(stderr, "cannot read %s\n", argv[7]);
+        if (f) fclose(f);
         return 2;
     }
     snprintf(path, sizeof path, "%s/" BINARY_OF, argv[2], argv[3]);
     {
         api_t api;
         int rc;
-        if (!(c = open_fmu(path, argv[4], t_end, &cb, &lib, &api, &rc))) return rc;
-        if (api.exit_(c) != fmi2OK) return 3;
+        fmi2Component c;
+        double y[MAXV];
+        size_t i;
+        long k;
+        /* the input file is closed on every way out (exit statuses as before) */
+        if (!(c = open_fmu(path, argv[4], t_end, &cb, &lib, &api, &rc))) {
+            fclose(f);
+            return rc;
+        }
+        if (api.exit_(c) != fmi2OK) {
+            fclose(f);
+            return 3;
+        }
         for (k = 0; k <= nsteps; k++) {
             double t = (double)k * h;
             if (k > 0) {
                 fmi2Status st = api.step(c, (double)(k - 1) * h, h, fmi2True);
-                if (st != fmi2OK && st != fmi2Warning) return 4;
+                if (st != fmi2OK && st != fmi2Warning) {
+                    fclose(f);
+                    return 4;
+                }
             }
-            if (api.getr(c, vout, nout, y) != fmi2OK) return 4;
+            if (api.getr(c, vout, nout, y) != fmi2OK) {
+                fclose(f);
+                return 4;
+            }
             printf("%.17g", t);
             for (i = 0; i < nout; i++) printf(",%.17g", y[i]);
             printf("\n");
@@ -203,9 +220,13 @@ static int run_any(int argc, char **argv)
             for (i = 0; i <= nin; i++)
                 if (fscanf(f, i ? ",%lf" : "%lf", &u[i]) != 1) {
                     fprintf(stderr, "%s: row %ld is short\n", argv[7], k + 1);
+                    fclose(f);
                     return 2;
                 }
-            if (nin && api.setr(c, vin, nin, u + 1) != fmi2OK) return 4;
+            if (nin && api.setr(c, vin, nin, u + 1) != fmi2OK) {
+                fclose(f);
+                return 4;
+            }
         }
         api.term(c);
         api.freei(c);
@@ -220,15 +241,12 @@ int main(int argc, char **argv)
     char path[4096];
     lib_t lib;
     double t_end, h, psidot0, *u = NULL;
-    long nsteps, k, nu = 0;
+    long nsteps, nu = 0;
     int quiet;
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c;
-    double t0, t1;
     const fmi2ValueReference vr_out[3] = {TW_VR_psi, TW_VR_W_slip, TW_VR_P_slip};
     const fmi2ValueReference vr_in[3] = {TW_VR_v_hitch_x, TW_VR_v_hitch_y, TW_VR_a_hitch_y};
     fmi2ValueReference vr_pd = TW_VR_psidot0;
-    double y[3];
     if (argc > 1 && strcmp(argv[1], "--run") == 0) return run_any(argc, argv);
     if (argc < 5) {
         fprintf(stderr, "usage: %s <fmu dir> <t_end> <h> <psidot0> [inputs.csv|-] [quiet]\n",
@@ -260,6 +278,9 @@ int main(int argc, char **argv)
     {
         api_t api;
         int rc;
+        fmi2Component c;
+        double t0, t1, y[3];
+        long k;
         if (!(c = open_fmu(path, TW_GUID, t_end, &cb, &lib, &api, &rc))) return rc;
         if (api.setr(c, &vr_pd, 1, &psidot0) != fmi2OK) return 3;
         if (api.exit_(c) != fmi2OK) return 3;

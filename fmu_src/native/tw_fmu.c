@@ -343,11 +343,13 @@ size_t twf_q_size(const twf *c) { return c->model->array ? (size_t)c->nq : 0; }
 
 void twf_q(const twf *c, double *q)
 {
-    size_t j, m = twf_q_size(c);
-    if (c->core)
+    size_t m = twf_q_size(c);
+    if (c->core) {
         c->model->q(c->core, q, m);
-    else
+    } else {
+        size_t j;
         for (j = 0; j < m; j++) q[j] = 0.0;
+    }
 }
 
 int twf_check_structural(twf *c, unsigned vr, double x, const char *fn)
@@ -483,7 +485,7 @@ static u64 checksum(const unsigned char *s, size_t total)
 static void write_state(const twf *c, unsigned char *s, size_t nst)
 {
     const twf_model *m = c->model;
-    size_t total = state_bytes(m, nst), j;
+    size_t total = state_bytes(m, nst);
     int i;
     memset(s, 0, total);
     memcpy(s + OFF_MAGIC, MAGIC(m), 8);
@@ -506,6 +508,7 @@ static void write_state(const twf *c, unsigned char *s, size_t nst)
     memcpy(s + PAY_ERR(m), c->err, TWF_MSG);
     if (c->core) {
         const double *st = m->state(c->core);
+        size_t j;
         for (j = 0; j < nst; j++) put_f64(s + PAY_CORE(m) + 8u * j, st[j]);
     }
     put_u64(s + OFF_SUM, checksum(s, total));
@@ -644,7 +647,7 @@ int twf_set_state(twf *c, const void *state, const char *fn)
 {
     const twf_model *m = c->model;
     const unsigned char *s = (const unsigned char *)state;
-    size_t total = own_size(c, state), nst, j;
+    size_t total = own_size(c, state), nst;
     char why[TWF_MSG], str[TWF_NSTR][TWF_STR];
     double val[TWF_MAXVARS], *buf = NULL;
     void *core = NULL, *fresh = NULL;
@@ -672,6 +675,7 @@ int twf_set_state(twf *c, const void *state, const char *fn)
     }
     if (has_core) {
         double t0 = get_f64(s + PAY_T0);
+        size_t j;
         if (c->core && m->state_size(c->core) == nst
             && get_u64(s + OFF_FINGER)
                    == fingerprint(c, c->val, (const char(*)[TWF_STR])c->str)) {

@@ -32,7 +32,7 @@ static const char *str_allowed(unsigned vr)
 static int build(const double *val, char str[TWF_NSTR][TWF_STR], double t0, void **out,
                  char *err)
 {
-    int n, sliding;
+    int sliding;
     double dt;
     tw_params p;
     tw_core *core;
@@ -61,7 +61,7 @@ static int build(const double *val, char str[TWF_NSTR][TWF_STR], double t0, void
          * v_min, else the speed at the start (twcore.h tw_rule_n) */
         double vm = val[TW_VR_v_min] > 0.0 ? val[TW_VR_v_min]
                                            : tw_speed(val[TW_VR_v_hitch_x], val[TW_VR_v_hitch_y]);
-        n = (int)val[TW_VR_n];   /* in the table's range of n: checked by tw_fmu.c */
+        int n = (int)val[TW_VR_n];   /* in the table's range of n: checked by tw_fmu.c */
         if (n > 0 && n < 10) {
             snprintf(err, TWF_MSG, "parameter 'n' = %d is out of range: n (number of mesh "
                      "points) must be 0 (chosen by the rule) or an integer in [10, 5000]", n);

@@ -199,16 +199,15 @@ static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, do
     const double *restrict pd = r->pd, *restrict Dq = r->Dq, *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
     double ks = k * sig * sig / h;
-    double sw = 0.0, sd = 0.0, qh = 0.0, tq = 0.0, des = 0.0, dprev = 0.0, e;
+    double sw = 0.0, sd = 0.0, qh = 0.0, tq = 0.0, des = 0.0, dprev = 0.0;
     double qp = q[r0], q0p = q0[r0];
     /* the differences to the node before carried in registers; at i = r0 they are exact
      * zeros (x - x), so the first node adds +0 to des, as the loop that skipped it */
     for (i = r0; i <= r1; i++) {
-        double dli = q0[i] - q[i], a1 = q[i] - qp, a0 = q0[i] - q0p;
+        double dli = q0[i] - q[i], a1 = q[i] - qp, a0 = q0[i] - q0p, e = dli - dprev;
         sw += W[i] * pd[i] * fabs(dli);
         sd -= W[i] * b * Dq[i] * dli;
         qh += W[i] * dli * dli;
-        e = dli - dprev;
         tq += e * e;
         dprev = dli;
         des += a1 * a1 - a0 * a0;
@@ -301,7 +300,7 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
 int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, double *Wsl_o,
                      double *Wjv_o, double *dEs_o)
 {
-    int n = r->n, i, j, jj, nw, it = 0, nsolve = 0;
+    int n = r->n, j, jj, nw, it = 0, nsolve = 0;
     double *q = r->q;
     const double *par = r->par, *W = r->W, *Dq = r->Dq;
     double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG];
@@ -309,8 +308,8 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
     double Wsl = 0.0, Wjv = 0.0, dEs = 0.0;
     nw = detect(r, tiny, prevbuf);   /* onset of sliding, (21) > (18) */
     while (nw > 0 && it < maxit) {
+        int i = 0;
         it++;
-        i = 0;
         while (i < n) {
             int r0, r1, dd = 0, rejected = 0, skip_solve = 0;
             if (!r->A[i]) {

@@ -27,7 +27,7 @@ static double accuracy_dt(double wn, double a, double speed, double acc)
 /* the rule's mesh from omega_n (eq. (8)) and a (tw_rule_n; the driver's monitor) */
 int twi_rule_n(double wn, double a, double speed, double acc)
 {
-    double V, f, m, theta;
+    double V, f, m;
     if (!(isfinite(wn) && wn > 0.0 && acc > 0.0 && isfinite(speed))) return 0;
     speed = fabs(speed);
     V = speed / (2.0 * a * wn);
@@ -35,10 +35,10 @@ int twi_rule_n(double wn, double a, double speed, double acc)
     if (f < 1.0) f = 1.0;
     m = TW_ACC_MESH * (TW_ACC_DEFAULT / acc) * f;
     if (V > 0.0) {
+        double theta = speed * accuracy_dt(wn, a, speed, acc) / (2.0 * a);
         /* the transport's Courant number theta (n - 1) at least min(1, V/4): at V >> 1 the
          * interpolation error of a transported sliding front accumulates over the 1/theta
          * steps of a transit */
-        theta = speed * accuracy_dt(wn, a, speed, acc) / (2.0 * a);
         if (TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta > m)
             m = TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta;
     }

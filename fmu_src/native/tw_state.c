@@ -43,7 +43,7 @@ int tw_check_state(const tw_core *c, const double *st, char *err, size_t errlen)
         "hitch_dir", "diff", "v_prev_x", "v_prev_y", "t_prev", "a_est_x", "a_est_y",
         "warned"};
     const double *S = st + TW_ST_Y + 2 + c->n;
-    double dt = st[TW_ST_DT], cfl = st[TW_ST_CFL], tc = st[TW_ST_TCOMM], tg, tol;
+    double dt = st[TW_ST_DT], cfl = st[TW_ST_CFL], tc = st[TW_ST_TCOMM];
     size_t j;
     int i;
     for (i = 0; i < TW_ST_ACC; i++)
@@ -81,8 +81,7 @@ int tw_check_state(const tw_core *c, const double *st, char *err, size_t errlen)
         /* an instance: its grid time against the communication time; the estimator's
          * control block and the companion */
         const double *ct = st + c->nbase;
-        tg = grid_time(st);
-        tol = 1e-9 * (fabs(tc) > 1.0 ? fabs(tc) : 1.0);
+        double tg = grid_time(st), tol = 1e-9 * (fabs(tc) > 1.0 ? fabs(tc) : 1.0);
         if (!(tg >= tc - tol && tg <= tc + dt + tol))
             return state_field_error(err, errlen, "t_base + i dt", tg,
                                      "the grid time, within one step dt after t_comm");

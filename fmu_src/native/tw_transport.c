@@ -217,7 +217,7 @@ TW_HOT static int transport_interior(int n, int i0, int i1, int off,
         int j = stencil_index(sx, hi), up = j == i + off + 1, ok = up | (j == i + off), b;
         /* c = q[j .. j + 3] where ok */
         b = arrival(sp, xi, xdp, sx, j, up ? p[1] : p[0], up ? p[2] : p[1],
-                    up ? p[3] : p[2], up ? p[4] : p[3], qn + i) | !ok;
+                    up ? p[3] : p[2], up ? p[4] : p[3], qn + i) | (!ok);
         bad[i] = b;
         nbad += b;
     }
@@ -264,7 +264,6 @@ static void transport_range(const tw_core *c, const double *q, double *qn,
     lo = i0 > -off ? i0 : -off;
     hi = i1 < n - 4 - off ? i1 : n - 4 - off;
     if (hi - lo < 4) {
-        lo = hi = i1;
         nb = transport_gather(n, i0, i1, c->x, q, qn, bad, s);
     } else {
         nb = transport_interior(n, lo, hi, off, c->x, q, qn, bad, s);

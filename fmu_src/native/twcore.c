@@ -516,14 +516,14 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
     st[TW_ST_E0] = stored_energy_s(c, y[1], y + 2, &qs);
     /* initial outputs: the right-hand side at the initial state */
     r = twi_moment(c, y[0], y[1], y + 2, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
-    twi_fill_outputs(st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, y + 2, qs.qa, r, r.Pv, 0.0, 0.0,
-                 0.0, st[TW_ST_E0], a_hitch_x, a_hitch_y);
+    twi_fill_outputs(st + TW_ST_OUT, c->par, n, y[0], y[1], r.omdot, y + 2, qs.qa, r, r.Pv,
+                     0.0, 0.0, 0.0, st[TW_ST_E0], a_hitch_x, a_hitch_y);
     tw_driver_reset(c, t0);
     stats_start(c);
     if (c->comp) {
         /* the companion from the same initial state (q sampled on its mesh, linear) */
         tw_core *k = c->comp;
-        double *kq, kdt;
+        double kdt;
         int rc;
         double *ct = ctrl_of(c);
         ct[TW_CT_ACC] = c->acc; ct[TW_CT_ON] = c->est_on; ct[TW_CT_WARNED] = 0.0;
@@ -534,7 +534,7 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
         if (rc != TW_OK) return rc;
         if (q0) {
             tw_qstat kqs;
-            kq = k->st + TW_ST_Y + 2;
+            double *kq = k->st + TW_ST_Y + 2;
             for (j = 0; j < k->n; j++) {
                 double pos = (k->x[j] - c->x[0]) / c->par[TW_H], th;
                 int i0 = (int)pos;
@@ -547,10 +547,10 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
             kqs = q_stats(k, kq);
             k->st[TW_ST_E0] = stored_energy_s(k, psidot0, kq, &kqs);
             r = twi_moment(k, psi0, psidot0, kq, &kqs, v_hitch_x, v_hitch_y, a_hitch_x,
-                       a_hitch_y);
+                           a_hitch_y);
             twi_fill_outputs(k->st + TW_ST_OUT, k->par, k->n, psi0, psidot0, r.omdot, kq,
-                         kqs.qa, r, r.Pv, 0.0, 0.0, 0.0, k->st[TW_ST_E0], a_hitch_x,
-                         a_hitch_y);
+                             kqs.qa, r, r.Pv, 0.0, 0.0, 0.0, k->st[TW_ST_E0], a_hitch_x,
+                             a_hitch_y);
             stats_start(k);
         }
     }
