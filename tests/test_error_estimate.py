@@ -37,7 +37,7 @@ def rule_n(p, speed, acc=0.02):
 @pytest.mark.parametrize("name", list(POINTS))
 def test_rule_choice_at_each_envelope_set(name):
     """The library's n and dt at every envelope set are the documented rule's (a wrong
-    coefficient in twcore.c moves one of them); exact for n."""
+    coefficient in twcore.h or tw_rule.c moves one of them); exact for n."""
     p = _params(name)
     r = simulate(p, SolverOptions(), t_end=0.01, keep_solver=True)
     assert r.solver.n == rule_n(p, p.v)

@@ -8,8 +8,10 @@
  * fmi3Functions.c; this file maps the fmi2 calls to it.  No physics here.  Compile with
  * the FMI 2.0 headers on the include path (fmpy ships them in its c-code folder):
  *     cc -std=c99 -O2 -ffp-contract=off -fPIC -shared -I<fmi2 headers> \
- *        fmi2Functions.c tw_fmu.c tw_model.c twcore.c -o TowedWheelNative.so -lm
- *  (TowingVehicleNative: tv_model.c tvcore.c in place of tw_model.c twcore.c)
+ *        fmi2Functions.c tw_fmu.c tw_model.c twcore.c tw_rule.c tw_state.c tw_step.c \
+ *        tw_transport.c tw_relax.c -o TowedWheelNative.so -lm
+ *  (TowingVehicleNative: tv_model.c tvcore.c in place of tw_model.c and the core's files
+ *  twcore.c ... tw_relax.c)
  *
  * Status semantics (the same as TowedWheel.fmu and the FMI 3.0 FMU):
  *   - a bad input (NaN, inf, out of range) makes doStep return fmi2Discard with a logged

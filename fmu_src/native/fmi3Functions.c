@@ -17,8 +17,10 @@
  * functions answer fmi3Error with a message (the instantiation functions NULL).
  * Compile with the FMI 3.0 headers on the include path (fmpy's c-code folder):
  *     cc -std=c99 -O2 -ffp-contract=off -fPIC -shared -I<fmi3 headers> \
- *        fmi3Functions.c tw_fmu.c tw_model.c twcore.c -o TowedWheelNative.so -lm
- *  (TowingVehicleNative: tv_model.c tvcore.c in place of tw_model.c twcore.c)
+ *        fmi3Functions.c tw_fmu.c tw_model.c twcore.c tw_rule.c tw_state.c tw_step.c \
+ *        tw_transport.c tw_relax.c -o TowedWheelNative.so -lm
+ *  (TowingVehicleNative: tv_model.c tvcore.c in place of tw_model.c and the core's files
+ *  twcore.c ... tw_relax.c)
  */
 #include <stdio.h>
 #include <stdlib.h>

@@ -2,7 +2,7 @@
  * (tw_fmu.h; the model behind twf_model: tw_model.c, tv_model.c).
  *
  * C99, no globals, no allocation but in the model's build (the core, built outside
- * doStep) and in the FMU-state functions; no physics (twcore.c, tvcore.c).
+ * doStep) and in the FMU-state functions; no physics (the cores: twcore.h, tvcore.h).
  */
 #include "tw_fmu.h"
 

@@ -4,7 +4,7 @@
  * core's build from the values (scheme, sliding rule, step rule, energy tolerance), the
  * driver's doStep and outputs, the mesh size n, the array output q of FMI 3.0 on its own
  * grid of nq points and the checks of a core's state against the values.
- * No physics (twcore.c).
+ * No physics (the core: twcore.h).
  */
 #include <math.h>
 #include <stdio.h>

@@ -7,8 +7,8 @@ Not part of the default suite (it runs the suite once per mutation; minutes each
 For each hand-written mutation in ``mutations.toml`` it copies the files git tracks into
 a scratch folder, applies the one textual change (which must match exactly once, else
 the mutation list is stale and the run stops with an error), compiles the C core there
-(fmu_src/native/twcore.c, with setup.py's flags), and runs the README's test command there with ``-x``
-(stop at the first failure).  A mutation is *killed* when the suite fails; the first
+(the files of setup.py's CORE_SOURCES in fmu_src/native, with setup.py's flags), and runs
+the README's test command there with ``-x`` (stop at the first failure).  A mutation is *killed* when the suite fails; the first
 failing test is reported as its killer.  A survivor exits with status 1.
 
 The scratch copy is imported through PYTHONPATH (it wins over the editable install),
@@ -67,15 +67,27 @@ def apply(dest: Path, mut: dict) -> None:
     path.write_text(text.replace(mut["old"], mut["new"]))
 
 
+def _core_sources(setup_py: Path) -> list[str]:
+    """The core's C files as setup.py lists them (CORE_SOURCES; tests/test_native_fmu.py
+    checks that list against towedwheel.fmu_build's)."""
+    import ast
+    for node in ast.walk(ast.parse(setup_py.read_text())):
+        if isinstance(node, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == "CORE_SOURCES" for t in node.targets):
+            return list(ast.literal_eval(node.value))
+    raise SystemExit(f"{setup_py}: no CORE_SOURCES list")
+
+
 def build_native(dest: Path, env: dict) -> None:
     """Compile the C core in the copy (what setup.py's build_ext does at pip install, with
     the same flags), so that the package in the copy loads the mutated core."""
-    src = dest / "fmu_src" / "native" / "twcore.c"
-    if not src.exists():
+    native = dest / "fmu_src" / "native"
+    if not (native / "twcore.c").exists():
         return
+    srcs = [str(native / f) for f in _core_sources(dest / "setup.py")]
     out = dest / "fmu_src" / "towedwheel" / "_native" / "libtwcore.so"
     cmd = [os.environ.get("CC", "gcc"), "-std=c99", "-O2", "-Wall", "-Wextra",
-           "-ffp-contract=off", "-shared", "-fPIC", f"-I{src.parent}", str(src), "-o",
+           "-ffp-contract=off", "-shared", "-fPIC", f"-I{native}", *srcs, "-o",
            str(out), "-lm"]
     subprocess.run(cmd, cwd=dest, env=env, check=True, capture_output=True)
 
