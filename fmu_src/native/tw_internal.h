@@ -9,7 +9,7 @@
  *   tw_state.c     the state array's views and the checks of a restored state;
  *   tw_step.c      the tyre forces and outputs (moment, fill_outputs), the fast step, the
  *                  grid step and the batch run;
- *   tw_transport.c the semi-Lagrangian transport of q (sl_transport);
+ *   tw_transport.c the semi-Lagrangian transport of q (twi_sl_transport);
  *   tw_relax.c     the direct sliding relaxation, eqs. (20)-(21).
  * The hot helpers stay within their hot caller's unit (static; the transport's and the
  * relaxation's loops in their own files, the tyre forces with the step) or are static
@@ -74,7 +74,7 @@ struct tw_core {
     /* m_data: work */
     double cache[11];
     double *qn, *Dq, *q0, *di, *rr, *sgn;
-    double *ip0, *ipI;            /* inverse pivots of the relaxation's runs (pivots()) */
+    double *ip0, *ipI;            /* inverse pivots of the relaxation's runs (twi_pivots) */
     double dgL;                   /* the L edge row's diagonal */
     /* time scales (tw_time_scales): omega_n of eq. (8), the damping rate 2 zeta omega_n
      * of eq. (9), the rigid-body step's stability bound; the monitor's tolerance */
@@ -145,7 +145,7 @@ typedef struct {
  * speed-range check) */
 TWI int twi_rule_n(double wn, double a, double speed, double acc);
 
-/* tw_transport.c: the transport of q over one step (sl_transport) */
+/* tw_transport.c: the transport of q over one step */
 TWI void twi_sl_transport(const tw_core *c, const double *q, double *qn, double u,
                           double cc, double om, double dt, int skip0, int skip1,
                           tw_qstat *qs);

@@ -98,7 +98,7 @@ static double edge_then_char(double qe0, double r, double De, double tau, double
 }
 
 
-/* The step's constants of the transport (sl_transport) */
+/* The step's constants of the transport (twi_sl_transport) */
 typedef struct {
     double l, sig, a, h, ih, ct, st, ict, Fr, Fi, u, cc, om, dt, xdL, xdR;
 } tr_step;

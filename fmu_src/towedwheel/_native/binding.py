@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "eq8_S", "NOUT", "NY", "NSNAP",
+__all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "eq8_S", "NOUT", "NY",
+           "NSNAP",
            "ST_TBASE", "ST_I", "ST_DT", "ST_NSTEPS", "ST_STATUS", "ST_E0", "ST_TCOMM", "ST_CFL",
            "ST_DTMAX", "ST_VDT", "ST_HDIR", "IPSIREL", "ST_DIFF", "ST_VPX", "ST_VPY",
            "ST_TPREV", "ST_AEX", "ST_AEY", "ST_WARNED", "WARNING",
