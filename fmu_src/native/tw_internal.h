@@ -7,7 +7,7 @@
  *   tw_rule.c      the step rule and the mesh-and-step rule (tw_default_dt, tw_stable_dt,
  *                  tw_check_step, tw_rule_n, the step following the speed);
  *   tw_state.c     the state array's views and the checks of a restored state;
- *   tw_step.c      the tyre forces and outputs (moment, fill_outputs), the fast step, the
+ *   tw_step.c      the tyre forces and outputs (moment, fill_outputs_sc), the fast step, the
  *                  grid step and the batch run;
  *   tw_transport.c the semi-Lagrangian transport of q (twi_sl_transport);
  *   tw_relax.c     the direct sliding relaxation, eqs. (20)-(21).

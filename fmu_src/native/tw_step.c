@@ -1,6 +1,6 @@
 /* tw_step.c: the fast step of towedwheel's `fast` scheme.  The tyre forces and powers
  * of eq. (1') with the closed-form tails (5) (moment), the stored energy and the per-step
- * outputs (fill_outputs), one step (fast_step: the transport of tw_transport.c, the
+ * outputs (fill_outputs_sc), one step (fast_step: the transport of tw_transport.c, the
  * Hermite predictor-corrector of the rigid body, the energy accumulators with Simpson's
  * rule for the edge flux, then the relaxation of tw_relax.c), the splitting, the grid
  * step (tw_grid_step) and the batch run (tw_run).  Equations: fmu_src/native/README.md.
@@ -101,17 +101,9 @@ static void fill_outputs_sc(double *out, const double *par, int n, double psi, d
     out[13] = P_str; out[14] = E; out[15] = qa; out[16] = omdot;
 }
 
-static void fill_outputs(double *out, const double *par, int n, double psi, double om,
-                         double omdot, const double *q, double qa, tw_rhs r, double P_visc,
-                         double P_slip, double P_str, double slide_frac, double E,
-                         double a_hitch_x, double a_hitch_y)
-{
-    fill_outputs_sc(out, par, n, psi, sin(psi), cos(psi), om, omdot, q, qa, r, P_visc,
-                    P_slip, P_str, slide_frac, E, a_hitch_x, a_hitch_y);
-}
-
-
-/* the tyre forces and the outputs for the units that start a state (twcore.c) */
+/* the tyre forces and the outputs at psi, for the units that start a state (twcore.c
+ * tw_core_start; the step passes the sin and cos of psi it has, moment_sc and
+ * fill_outputs_sc) */
 tw_rhs twi_moment(const tw_core *c, double psi, double om, const double *q,
                   const tw_qstat *qs, double v_hitch_x, double v_hitch_y, double a_hitch_x,
                   double a_hitch_y)
@@ -124,8 +116,8 @@ void twi_fill_outputs(double *out, const double *par, int n, double psi, double 
                       double P_slip, double P_str, double slide_frac, double E,
                       double a_hitch_x, double a_hitch_y)
 {
-    fill_outputs(out, par, n, psi, om, omdot, q, qa, r, P_visc, P_slip, P_str, slide_frac, E,
-                 a_hitch_x, a_hitch_y);
+    fill_outputs_sc(out, par, n, psi, sin(psi), cos(psi), om, omdot, q, qa, r, P_visc,
+                    P_slip, P_str, slide_frac, E, a_hitch_x, a_hitch_y);
 }
 
 /* Sliding relaxation after a step (if enabled), then the per-step outputs. */

@@ -20,7 +20,6 @@
 #include "tw_vars.h"
 
 #include <math.h>
-#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
