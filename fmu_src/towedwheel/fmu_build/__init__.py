@@ -25,8 +25,9 @@ TowedWheel.fmu:
    ``ModelStructure/InitialUnknowns`` for the outputs (``fmpy validate`` needs them).
 
 TowedWheelNative.fmu (``build_native``): regenerate ``native/tw_vars.h`` from the same
-variable table (in the source tree), compile ``native/{fmi2Functions,tw_fmu,tw_model}.c`` and the core's files
-(``CORE_SOURCES``: ``twcore.c``, ``tw_rule.c``, ...) with gcc against the FMI headers of the installed fmpy (``c-code/``), write the
+variable table (in the source tree), compile ``native/{fmi2Functions,tw_fmu,tw_model}.c``
+and the core's files (``CORE_SOURCES``: ``twcore.c``, ``tw_rule.c``, ...) with gcc
+against the FMI headers of the installed fmpy (``c-code/``), write the
 modelDescription.xml from the table (the same post-processing), and zip it with
 ``binaries/linux64``, ``binaries/win64`` (cross-compiled with mingw-w64,
 ``x86_64-w64-mingw32-gcc``, where it is installed; a note on stderr where not) and
