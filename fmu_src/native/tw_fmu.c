@@ -2,7 +2,7 @@
  * (tw_fmu.h; the model behind twf_model: tw_model.c, tv_model.c).
  *
  * C99, no globals, no allocation but in the model's build (the core, built outside
- * doStep) and in the FMU-state functions; no physics (twcore.c, tvcore.c).
+ * doStep) and in the FMU-state functions; no physics (the cores: twcore.h, tvcore.h).
  */
 #include "tw_fmu.h"
 
@@ -155,13 +155,6 @@ int twf_enter_initialization(twf *c, const char *fn)
     return TWF_OK;
 }
 
-static int in_range(const tw_var *v, double x)
-{
-    int lo = v->lo_open ? (x > v->lo) : (x >= v->lo);
-    int hi = v->hi_open ? (x < v->hi) : (x <= v->hi);
-    return lo && hi;
-}
-
 /* the core for the values val, str, t0: every numeric parameter of the table in its
  * range, then the model's build; TWF_OK, or TWF_ERROR with the reason in err */
 static int build_core(const twf_model *m, const double *val, char str[TWF_NSTR][TWF_STR],
@@ -172,18 +165,8 @@ static int build_core(const twf_model *m, const double *val, char str[TWF_NSTR][
     *out = NULL;
     for (i = 0; i < m->nvars; i++) {
         const tw_var *v = &m->vars[i];
-        double x = val[i];
         if (v->causality != 'p' || v->type == 'S' || v->type == 'B') continue;
-        if (!isfinite(x)) {
-            snprintf(err, TWF_MSG, "parameter '%s' = %g is not finite: %s must be in %s",
-                     v->name, x, v->what, v->range);
-            return TWF_ERROR;
-        }
-        if (!in_range(v, x)) {
-            snprintf(err, TWF_MSG, "parameter '%s' = %g is out of range: %s must be in %s",
-                     v->name, x, v->what, v->range);
-            return TWF_ERROR;
-        }
+        if (!twf_check_value(v, val[i], "parameter", err, TWF_MSG)) return TWF_ERROR;
     }
     return m->build(val, str, t0, out, err);
 }
@@ -360,11 +343,13 @@ size_t twf_q_size(const twf *c) { return c->model->array ? (size_t)c->nq : 0; }
 
 void twf_q(const twf *c, double *q)
 {
-    size_t j, m = twf_q_size(c);
-    if (c->core)
+    size_t m = twf_q_size(c);
+    if (c->core) {
         c->model->q(c->core, q, m);
-    else
+    } else {
+        size_t j;
         for (j = 0; j < m; j++) q[j] = 0.0;
+    }
 }
 
 int twf_check_structural(twf *c, unsigned vr, double x, const char *fn)
@@ -378,7 +363,7 @@ int twf_check_structural(twf *c, unsigned vr, double x, const char *fn)
         return TWF_OK;
     }
     v = &c->model->vars[vr];
-    if (!(in_range(v, x) && floor(x) == x))
+    if (!(twf_in_range(v, x) && floor(x) == x))
         return ERR(c, "%s: structural parameter '%s' = %.17g is out of range: it must be an "
                    "integer in %s; value unchanged", fn, v->name, x, v->range);
     return TWF_OK;
@@ -500,7 +485,7 @@ static u64 checksum(const unsigned char *s, size_t total)
 static void write_state(const twf *c, unsigned char *s, size_t nst)
 {
     const twf_model *m = c->model;
-    size_t total = state_bytes(m, nst), j;
+    size_t total = state_bytes(m, nst);
     int i;
     memset(s, 0, total);
     memcpy(s + OFF_MAGIC, MAGIC(m), 8);
@@ -523,6 +508,7 @@ static void write_state(const twf *c, unsigned char *s, size_t nst)
     memcpy(s + PAY_ERR(m), c->err, TWF_MSG);
     if (c->core) {
         const double *st = m->state(c->core);
+        size_t j;
         for (j = 0; j < nst; j++) put_f64(s + PAY_CORE(m) + 8u * j, st[j]);
     }
     put_u64(s + OFF_SUM, checksum(s, total));
@@ -661,7 +647,7 @@ int twf_set_state(twf *c, const void *state, const char *fn)
 {
     const twf_model *m = c->model;
     const unsigned char *s = (const unsigned char *)state;
-    size_t total = own_size(c, state), nst, j;
+    size_t total = own_size(c, state), nst;
     char why[TWF_MSG], str[TWF_NSTR][TWF_STR];
     double val[TWF_MAXVARS], *buf = NULL;
     void *core = NULL, *fresh = NULL;
@@ -689,6 +675,7 @@ int twf_set_state(twf *c, const void *state, const char *fn)
     }
     if (has_core) {
         double t0 = get_f64(s + PAY_T0);
+        size_t j;
         if (c->core && m->state_size(c->core) == nst
             && get_u64(s + OFF_FINGER)
                    == fingerprint(c, c->val, (const char(*)[TWF_STR])c->str)) {

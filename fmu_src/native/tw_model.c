@@ -4,7 +4,7 @@
  * core's build from the values (scheme, sliding rule, step rule, energy tolerance), the
  * driver's doStep and outputs, the mesh size n, the array output q of FMI 3.0 on its own
  * grid of nq points and the checks of a core's state against the values.
- * No physics (twcore.c).
+ * No physics (the core: twcore.h).
  */
 #include <math.h>
 #include <stdio.h>
@@ -32,7 +32,7 @@ static const char *str_allowed(unsigned vr)
 static int build(const double *val, char str[TWF_NSTR][TWF_STR], double t0, void **out,
                  char *err)
 {
-    int n, sliding;
+    int sliding;
     double dt;
     tw_params p;
     tw_core *core;
@@ -61,7 +61,7 @@ static int build(const double *val, char str[TWF_NSTR][TWF_STR], double t0, void
          * v_min, else the speed at the start (twcore.h tw_rule_n) */
         double vm = val[TW_VR_v_min] > 0.0 ? val[TW_VR_v_min]
                                            : tw_speed(val[TW_VR_v_hitch_x], val[TW_VR_v_hitch_y]);
-        n = (int)val[TW_VR_n];   /* in the table's range of n: checked by tw_fmu.c */
+        int n = (int)val[TW_VR_n];   /* in the table's range of n: checked by tw_fmu.c */
         if (n > 0 && n < 10) {
             snprintf(err, TWF_MSG, "parameter 'n' = %d is out of range: n (number of mesh "
                      "points) must be 0 (chosen by the rule) or an integer in [10, 5000]", n);
@@ -153,18 +153,11 @@ static unsigned long core_n(const void *core)
     return (unsigned long)tw_n((const tw_core *)core);
 }
 
-static int in_range(const tw_var *v, double x)
-{
-    int lo = v->lo_open ? (x > v->lo) : (x >= v->lo);
-    int hi = v->hi_open ? (x < v->hi) : (x <= v->hi);
-    return lo && hi;
-}
-
 #define WHY(...) (snprintf(why, TWF_MSG, __VA_ARGS__), TWF_ERROR)
 
 static int check_header(unsigned long n, unsigned long long nst, char *why)
 {
-    if (!in_range(&TW_VARS[TW_VR_n], (double)n))
+    if (!twf_in_range(&TW_VARS[TW_VR_n], (double)n))
         return WHY("header field n = %lu is out of range %s", n, TW_VARS[TW_VR_n].range);
     if (nst != (unsigned long long)TW_STATE_SIZE(n))
         return WHY("header field nst = %llu does not match n = %lu (layout %d: %lu)", nst,
@@ -178,7 +171,7 @@ static int check_values(const double *val, int has_core, unsigned long n, int fm
     (void)fmi3;   /* the same checks for both FMI versions */
     if (has_core && val[TW_VR_n] != 0.0 && val[TW_VR_n] != (double)n)
         return WHY("header n = %lu, parameter n = %g", n, val[TW_VR_n]);
-    if (!(in_range(&TW_VARS[TW_VR_n], val[TW_VR_n])))
+    if (!(twf_in_range(&TW_VARS[TW_VR_n], val[TW_VR_n])))
         return WHY("parameter n = %g is out of range %s", val[TW_VR_n],
                    TW_VARS[TW_VR_n].range);
     return TWF_OK;
