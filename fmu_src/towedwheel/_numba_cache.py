@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import Any
 
 __all__ = ["install"]
 
@@ -42,27 +43,27 @@ def install(package_name: str, package_dir: str) -> None:
     pkg_dir = os.path.abspath(package_dir)
 
     class BundleCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
-        def __init__(self, py_func, py_file):
+        def __init__(self, py_func: Any, py_file: str) -> None:
             self._py_file = py_file
             self._lineno = py_func.__code__.co_firstlineno
             rel = os.path.relpath(os.path.dirname(os.path.abspath(py_file)), pkg_dir)
             self._cache_path = str(_root() / package_name / rel)
 
-        def get_cache_path(self):
+        def get_cache_path(self) -> str:
             return self._cache_path
 
-        def get_source_stamp(self):
+        def get_source_stamp(self) -> str:
             with open(self._py_file, "rb") as fh:
                 return hashlib.sha1(fh.read()).hexdigest()
 
         @classmethod
-        def from_function(cls, py_func, py_file):
+        def from_function(cls, py_func: Any, py_file: str) -> Any:
             path = os.path.abspath(py_file)
             if not (os.path.exists(path) and path.startswith(pkg_dir + os.sep)):
                 return None
             self = cls(py_func, py_file)
             try:
-                self.ensure_cache_path()
+                self.ensure_cache_path()  # type: ignore[no-untyped-call]  # numba's
             except OSError:
                 return None
             return self

@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from collections.abc import Iterable
 from typing import Any
 
 from .errors import ParameterError
@@ -21,8 +22,6 @@ from .errors import ParameterError
 __all__ = ["ParameterError", "Range", "positive", "nonnegative", "param", "describe_fields",
            "check_value", "check_number", "validate", "field_map", "close_names", "check_integer",
            "check_boolean", "Partial"]
-
-
 
 
 @dataclass(frozen=True)
@@ -60,7 +59,7 @@ def nonnegative(hi: float = math.inf) -> Range:
 
 
 def param(unit: str, description: str, rng: Range, default: float | None = None, *,
-          symbol: str | None = None):
+          symbol: str | None = None) -> Any:
     """A parameter field with unit, description and valid range in its metadata."""
     md = {"unit": unit, "description": description, "range": rng, "symbol": symbol}
     if default is None:
@@ -68,7 +67,7 @@ def param(unit: str, description: str, rng: Range, default: float | None = None,
     return field(default=default, metadata=md)
 
 
-def describe_fields(cls) -> list[dict[str, Any]]:
+def describe_fields(cls: Any) -> list[dict[str, Any]]:
     """Name, unit, description, range and default of every field of a parameter class."""
     return [{"name": f.name, "unit": f.metadata.get("unit", ""),
              "description": f.metadata.get("description", ""),
@@ -77,7 +76,7 @@ def describe_fields(cls) -> list[dict[str, Any]]:
             for f in dataclasses.fields(cls)]
 
 
-def check_value(cls_name: str, f: dataclasses.Field, value: Any) -> float:
+def check_value(cls_name: str, f: dataclasses.Field[Any], value: Any) -> Any:
     md = f.metadata
     if "range" not in md:  # a non-numeric field: booleans may come as 0/1 or true/false
         if isinstance(f.default, bool):
@@ -105,17 +104,17 @@ def check_number(kind: str, name: str, what: str, value: Any, rng: Range) -> flo
             raise ParameterError(
                 f"{kind} '{name}' = {value!r} is not a number: {what} must be a real "
                 f"number in {rng}") from None
-    value = float(value)
-    if not math.isfinite(value):
+    x = float(value)
+    if not math.isfinite(x):
         raise ParameterError(
-            f"{kind} '{name}' = {value} is not finite: {what} must be in {rng}")
-    if not rng.contains(value):
+            f"{kind} '{name}' = {x} is not finite: {what} must be in {rng}")
+    if not rng.contains(x):
         raise ParameterError(
-            f"{kind} '{name}' = {value:g} is out of range: {what} must be in {rng}")
-    return value
+            f"{kind} '{name}' = {x:g} is out of range: {what} must be in {rng}")
+    return x
 
 
-def validate(obj) -> None:
+def validate(obj: Any) -> None:
     """Check every field of a parameter dataclass against its metadata range.
 
     Called from ``__post_init__``; coerces ints to floats in place.
@@ -127,18 +126,18 @@ def validate(obj) -> None:
         object.__setattr__(obj, f.name, v)
 
 
-def field_map(cls) -> dict[str, dataclasses.Field]:
+def field_map(cls: Any) -> dict[str, dataclasses.Field[Any]]:
     cls = getattr(cls, "cls", cls)  # Partial wraps a dataclass
     return {f.name: f for f in dataclasses.fields(cls)}
 
 
-def close_names(name: str, names) -> str:
+def close_names(name: str, names: Iterable[str]) -> str:
     import difflib
     close = difflib.get_close_matches(name, list(names), n=1)
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
-def check_integer(obj, name: str, kind: str = "setting") -> None:
+def check_integer(obj: Any, name: str, kind: str = "setting") -> None:
     """An integer-valued field of a frozen dataclass: a whole number, stored as int."""
     val = getattr(obj, name)
     if val != int(val):
@@ -148,7 +147,7 @@ def check_integer(obj, name: str, kind: str = "setting") -> None:
     object.__setattr__(obj, name, int(val))
 
 
-def check_boolean(obj, name: str) -> None:
+def check_boolean(obj: Any, name: str) -> None:
     """A Boolean setting: true or false, nothing else."""
     val = getattr(obj, name)
     if not isinstance(val, bool):
@@ -159,9 +158,9 @@ def check_boolean(obj, name: str) -> None:
 class Partial:
     """Field lookup of ``cls`` without constructing it (for validated partial overrides)."""
 
-    def __init__(self, cls):
+    def __init__(self, cls: type) -> None:
         self.cls = cls
         self.__name__ = cls.__name__
 
-    def __call__(self, **kwargs):
+    def __call__(self, **kwargs: Any) -> dict[str, Any]:
         return kwargs

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
+from typing import Any
 
 __all__ = ["process_mapper"]
 
@@ -24,13 +26,13 @@ def _init_worker() -> None:
 
 
 @contextmanager
-def process_mapper(workers: int | None):
+def process_mapper(workers: int | None) -> Iterator[Callable[..., Iterator[Any]]]:
     """``with process_mapper(n) as m: m(fn, items)``; n <= 1 gives the builtin map."""
     if not workers or workers <= 1:
         yield map
         return
     with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker) as ex:
-        def m(fn, items):
+        def m(fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
             items = list(items)
             chunk = max(1, len(items) // (8 * workers))
             return ex.map(fn, items, chunksize=chunk)

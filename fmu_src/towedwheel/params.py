@@ -27,11 +27,15 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping, TypeVar
 
 from .errors import ParameterError
 from .fields import (Range, check_value, close_names,
                      describe_fields, field_map, nonnegative, param, positive, validate)
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
 
 try:  # Python >= 3.11
     import tomllib
@@ -123,7 +127,11 @@ class DimensionlessParams:
         return stiffness_integral_dimless(self.L, self.Sigma)
 
 
-def stiffness_integral(a, l, sigma):
+#: a number or a numpy array (the formulas below serve both)
+_F = TypeVar("_F", float, "NDArray[np.float64]")
+
+
+def stiffness_integral(a: _F, l: _F, sigma: _F) -> _F:
     """S = a (l^2 + a^2/3) + sigma (l^2 + a^2 + a sigma), the bracket in eqs. (8), (9), m^3
     (numbers or numpy arrays).  The one home of this formula in Python; the C core's
     (twcore) is checked against it by a test.
@@ -134,7 +142,7 @@ def stiffness_integral(a, l, sigma):
     return a * (l * l + a * a / 3.0) + sigma * (l * l + a * a + a * sigma)
 
 
-def stiffness_integral_dimless(L, Sigma):
+def stiffness_integral_dimless(L: _F, Sigma: _F) -> _F:
     """N = S / a^3 = L^2 + 1/3 + Sigma (L^2 + 1 + Sigma) (eq. (8) in the units of a; the
     denominator in (12), (14)); numbers or numpy arrays."""
     return L * L + 1.0 / 3.0 + Sigma * (L * L + 1.0 + Sigma)
@@ -188,9 +196,9 @@ def from_dimensionless(d: DimensionlessParams, base: TowedWheelParams) -> TowedW
 
 # -- files and overrides ---------------------------------------------------------------
 
-def params_from_mapping(values: Mapping[str, Any], cls=TowedWheelParams, *,
+def params_from_mapping(values: Mapping[str, Any], cls: type[Any] = TowedWheelParams, *,
                         source: str = "parameters", require_units: bool = True,
-                        base=None):
+                        base: Any = None) -> Any:
     """Build ``cls`` from {name: {value=..., unit=...}} (files) or {name: value}.
 
     Unknown keys, wrong units and out-of-range values raise ParameterError naming them.
@@ -235,7 +243,8 @@ def params_from_mapping(values: Mapping[str, Any], cls=TowedWheelParams, *,
     return cls(**kwargs)
 
 
-def load_params(path: str | Path, cls=TowedWheelParams, _seen: tuple = ()):
+def load_params(path: str | Path, cls: type[Any] = TowedWheelParams,
+                _seen: tuple[str, ...] = ()) -> Any:
     """Read a parameter file (TOML, SI units, ``[parameters]`` table).
 
     Format::
@@ -282,7 +291,7 @@ def load_params(path: str | Path, cls=TowedWheelParams, _seen: tuple = ()):
     return params_from_mapping(data["parameters"], cls, source=f"'{path}'", base=base)
 
 
-def read_toml(path: Path, what: str) -> dict:
+def read_toml(path: Path, what: str) -> dict[str, Any]:
     """A TOML file as a dict; a missing, unreadable or invalid file is a ParameterError
     that names it (``what``: "parameter file", "scenario file")."""
     try:
@@ -311,7 +320,7 @@ def parse_override(text: str) -> tuple[str, float]:
     return name, value
 
 
-def apply_overrides(p, overrides: Mapping[str, Any] | list[str]):
+def apply_overrides(p: Any, overrides: Mapping[str, Any] | list[str]) -> Any:
     """A copy of ``p`` with ``{name: value}`` or ``["name=value", ...]`` applied and validated."""
     if not isinstance(overrides, Mapping):
         overrides = dict(parse_override(t) for t in overrides)
@@ -327,7 +336,7 @@ def apply_overrides(p, overrides: Mapping[str, Any] | list[str]):
     return type(p)(**merged)
 
 
-def dump_params_toml(p, title: str = "") -> str:
+def dump_params_toml(p: Any, title: str = "") -> str:
     """A parameter file for ``p``, with units and descriptions from the field metadata."""
     lines = []
     if title:

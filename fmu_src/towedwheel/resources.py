@@ -23,8 +23,9 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
-from .fields import ParameterError
+from .errors import ParameterError
 
 __all__ = ["PKG", "source_root", "fmu_sources", "scenario_dir", "params_dir", "dist_dir",
            "bundled_params", "params_meta", "params_file", "input_file", "output_file",
@@ -84,7 +85,7 @@ def bundled_params() -> dict[str, Path]:
     return {f.stem: f for f in sorted(params_dir().glob("*.toml"))}
 
 
-def params_meta(path: str | Path) -> dict:
+def params_meta(path: str | Path) -> dict[str, Any]:
     """The ``[meta]`` table of a parameter file (title, source), {} when it has none."""
     from .params import read_toml
     meta = read_toml(Path(path), "parameter file").get("meta", {})

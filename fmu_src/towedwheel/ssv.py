@@ -78,8 +78,8 @@ def parameter_values(ps: ET.Element) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for p in ps.iter(q("ssv", "Parameter")):
         val = list(p)[0]
-        kind, raw = val.tag.split("}")[1], val.get("value")
-        out[p.get("name")] = (float(raw) if kind == "Real" else int(raw)
+        kind, raw = val.tag.split("}")[1], val.get("value", "")
+        out[p.get("name", "")] = (float(raw) if kind == "Real" else int(raw)
                               if kind == "Integer" else raw.lower() == "true"
                               if kind == "Boolean" else raw)
     return out

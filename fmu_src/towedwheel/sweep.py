@@ -63,7 +63,7 @@ def code_version() -> str:
     return _CODE_VERSION[0]
 
 
-def task_key(prefix: str, **kw) -> str:
+def task_key(prefix: str, **kw: Any) -> str:
     """A stable file-name key for a task from its arguments and ``code_version()``.
 
     Callers whose tasks run an FMU pass its GUID among ``kw`` (a rebuilt FMU is other
@@ -72,7 +72,7 @@ def task_key(prefix: str, **kw) -> str:
     return f"{prefix}-{hashlib.sha1(blob).hexdigest()[:12]}"
 
 
-def _load(cache: Path | None, key: str):
+def _load(cache: Path | None, key: str) -> Any:
     if cache is None:
         return None
     f = cache / f"{key}.json"
@@ -84,7 +84,7 @@ def _load(cache: Path | None, key: str):
     return None
 
 
-def _store(cache: Path | None, key: str, value) -> None:
+def _store(cache: Path | None, key: str, value: Any) -> None:
     if cache is None:
         return
     cache.mkdir(parents=True, exist_ok=True)
@@ -98,7 +98,7 @@ def _worker_setup() -> None:  # pragma: no cover - runs in workers
         os.environ[var] = "1"
 
 
-def run_tasks(tasks: Iterable[tuple[str, Callable, dict]], *, cache_dir: str | Path | None = None,
+def run_tasks(tasks: Iterable[tuple[str, Callable[..., Any], dict[str, Any]]], *, cache_dir: str | Path | None = None,
               options: SweepOptions | None = None, desc: str = "sweep") -> dict[str, Any]:
     """Run the tasks, return {key: result}; cached results are reused (resume)."""
     from tqdm.auto import tqdm
@@ -153,7 +153,7 @@ def run_tasks(tasks: Iterable[tuple[str, Callable, dict]], *, cache_dir: str | P
         bar.close()
 
 
-def _apply_chunk(fn, items):
+def _apply_chunk(fn: Callable[[Any], Any], items: list[Any]) -> list[Any]:
     return [fn(x) for x in items]
 
 
@@ -167,10 +167,10 @@ class dask_mapper:
     def __init__(self, options: SweepOptions | None = None, desc: str = "grid"):
         self.opts = options or SweepOptions()
         self.desc = desc
-        self.client = None
-        self.cluster = None
+        self.client: Any = None        # dask.distributed.Client
+        self.cluster: Any = None       # dask.distributed.LocalCluster
 
-    def __enter__(self):
+    def __enter__(self) -> Callable[..., Any]:
         if self.opts.serial:
             return map
         from dask.distributed import Client, LocalCluster
@@ -185,7 +185,7 @@ class dask_mapper:
         self.client.run(_worker_setup)
         return self.map
 
-    def map(self, fn, items):
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list[Any]:
         from dask.distributed import as_completed
         from tqdm.auto import tqdm
 
@@ -198,14 +198,13 @@ class dask_mapper:
                   leave=False) as bar:
             for f in as_completed(futs):
                 bar.update(len(chunks[futs.index(f)]))
-        out = []
+        out: list[Any] = []
         for f in futs:
             out.extend(f.result())
         return out
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         if self.client is not None:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
-        return False
