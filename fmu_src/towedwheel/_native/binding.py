@@ -19,8 +19,10 @@ from __future__ import annotations
 import ctypes as C
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "NOUT", "NY", "NSNAP",
            "ST_TBASE", "ST_I", "ST_DT", "ST_NSTEPS", "ST_STATUS", "ST_E0", "ST_TCOMM", "ST_CFL",
@@ -37,6 +39,8 @@ from .layout import (DISCARD, ERROR, IPSIREL, NE, NOUT, NPROF, NSNAP, NY,  # noq
                      ST_YOUT)
 
 _EXT = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+Arr = npt.NDArray[np.float64]
+
 LIB_PATH = Path(__file__).resolve().parent / f"libtwcore{_EXT}"
 
 _P = C.c_void_p
@@ -104,18 +108,18 @@ def _load() -> C.CDLL:
 lib = _load()
 
 
-def _ptr(a: np.ndarray) -> int:
+def _ptr(a: npt.NDArray[Any]) -> int:
     return a.ctypes.data
 
 
 class _Owner:
     """Owns one C instance (tw_core) and frees it."""
 
-    def __init__(self, handle):
-        self.handle = handle
+    def __init__(self, handle: int) -> None:
+        self.handle: int | None = handle
         self._free = lib.tw_core_free    # kept for __del__ at interpreter exit
 
-    def __del__(self):
+    def __del__(self) -> None:
         h, self.handle = self.handle, None
         if h:
             self._free(h)
@@ -125,21 +129,23 @@ class _Memory:
     """The owner of a numpy view of C memory: keeps the instance (and so the memory)
     alive as long as any view of it exists."""
 
-    def __init__(self, owner, address: int, n: int):
+    def __init__(self, owner: _Owner, address: int, n: int) -> None:
         self.owner = owner
         self.__array_interface__ = {"data": (address, False), "shape": (n,),
                                     "typestr": "<f8", "version": 3}
 
 
-def _view(owner, pointer, n: int) -> np.ndarray:
+def _view(owner: _Owner, pointer: Any, n: int) -> Arr:
     address = C.cast(pointer, C.c_void_p).value
+    if not address:
+        raise MemoryError("the compiled core returned no memory for a state view")
     return np.asarray(_Memory(owner, address, n))
 
 
 class Core:
     """One C instance (tw_core) and numpy views of its state."""
 
-    def __init__(self, params, n: int, sliding: int):
+    def __init__(self, params: Any, n: int, sliding: int) -> None:
         p = TwParams(*(float(getattr(params, f)) for f, _ in TwParams._fields_))
         err = C.create_string_buffer(1024)
         # sliding: twcore.h TW_SLIDING_*, 0 off, 1 the paper's rule, 2 the kinetic rule
@@ -172,7 +178,7 @@ class Core:
     def message(self) -> str:
         return (lib.tw_message(self._h) or b"").decode(errors="replace")
 
-    def set_accuracy(self, acc, estimate, auto_mesh, v_mesh) -> None:
+    def set_accuracy(self, acc: float, estimate: bool, auto_mesh: bool, v_mesh: float) -> None:
         if lib.tw_set_accuracy(self._h, acc, 1 if estimate else 0, 1 if auto_mesh else 0,
                                v_mesh) != OK:
             from ..params import ParameterError
@@ -189,16 +195,17 @@ class Core:
     # the hitch velocity along the ground X and Y axes and its accelerations along Y and X.
     # The core and the FMUs take them as (v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y) =
     # (v, w, vdot, wdot); this binding is the one place where the order changes.
-    def start(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
+    def start(self, t0: float, psi0: float, psidot0: float, q0: Arr | None, v: float,
+              w: float, wdot: float, vdot: float, dt: float) -> None:
         qp = None if q0 is None else _ptr(np.ascontiguousarray(q0, dtype=float))
         if lib.tw_core_start(self._h, t0, psi0, psidot0, qp, v, w, vdot, wdot, dt) != OK:
             from ..params import ParameterError
             raise ParameterError(self.message())
 
-    def default_dt(self, v, cfl, dt_max) -> float:
-        return lib.tw_default_dt(self._h, v, cfl, dt_max)
+    def default_dt(self, v: float, cfl: float, dt_max: float) -> float:
+        return float(lib.tw_default_dt(self._h, v, cfl, dt_max))
 
-    def check_step(self, speed, dt_fixed, cfl, dt_max) -> None:
+    def check_step(self, speed: float, dt_fixed: float, cfl: float, dt_max: float) -> None:
         """ParameterError with the core's message if the step setting is unstable or needs
         more than MAX_STEPS_PER_S internal steps per simulated second at ``speed``."""
         buf = C.create_string_buffer(1024)
@@ -206,13 +213,13 @@ class Core:
             from ..params import ParameterError
             raise ParameterError(buf.value.decode(errors="replace"))
 
-    def time_scales(self) -> dict:
+    def time_scales(self) -> dict[str, float]:
         """omega_n (rad/s, eq. (8)), the damping rate 2 zeta omega_n (1/s), dt_stab (s)."""
         out = [_D() for _ in range(3)]
         lib.tw_time_scales(self._h, *[C.byref(x) for x in out])
         return dict(zip(("omega_n", "damping_rate", "dt_stab"), (x.value for x in out)))
 
-    def set_energy_tolerance(self, tol) -> None:
+    def set_energy_tolerance(self, tol: float) -> None:
         lib.tw_set_energy_tolerance(self._h, tol)
 
     def energy_error(self) -> tuple[float, float, float]:
@@ -221,27 +228,28 @@ class Core:
         e = lib.tw_energy_error(self._h, C.byref(d), C.byref(s))
         return e, d.value, s.value
 
-    def set_step_rule(self, cfl, dt_max) -> None:
+    def set_step_rule(self, cfl: float, dt_max: float) -> None:
         if lib.tw_set_step_rule(self._h, cfl, dt_max) != OK:
             from ..params import ParameterError
             raise ParameterError(self.message())
 
     @staticmethod
-    def speed(v_hitch_x, v_hitch_y) -> float:
-        return lib.tw_speed(v_hitch_x, v_hitch_y)
+    def speed(v_hitch_x: float, v_hitch_y: float) -> float:
+        return float(lib.tw_speed(v_hitch_x, v_hitch_y))
 
-    def follow_speed(self, speed) -> bool:
+    def follow_speed(self, speed: float) -> bool:
         return bool(lib.tw_follow_speed(self._h, speed))
 
-    def grid_step(self, v, w, wdot, vdot) -> int:
+    def grid_step(self, v: float, w: float, wdot: float, vdot: float) -> int:
         """One grid step (tw_grid_step: the step follows the speed, the counters, the
         run's statistics, the error estimator's companion); OK or ERROR (non-finite)."""
-        return lib.tw_grid_step(self._h, v, w, vdot, wdot)
+        return int(lib.tw_grid_step(self._h, v, w, vdot, wdot))
 
-    def step_impl(self, v, w, wdot, vdot, dt) -> int:
-        return lib.tw_step_impl(self._h, v, w, vdot, wdot, dt)
+    def step_impl(self, v: float, w: float, wdot: float, vdot: float, dt: float) -> int:
+        return int(lib.tw_step_impl(self._h, v, w, vdot, wdot, dt))
 
-    def run(self, nsteps, every, rec, v, w, wdot, vdot):
+    def run(self, nsteps: int, every: int, rec: Arr, v: float, w: float, wdot: float,
+            vdot: float) -> tuple[int, int]:
         if rec.dtype != np.float64 or not rec.flags.c_contiguous or rec.shape[1:] != (NOUT,) \
                 or rec.shape[0] < nsteps // every:
             raise ValueError(f"rec must be a C-contiguous float64 array of shape "
@@ -252,22 +260,23 @@ class Core:
         return int(done), int(nrel.value)
 
     def stored_energy(self) -> float:
-        return lib.tw_stored_energy(self._h)
+        return float(lib.tw_stored_energy(self._h))
 
     def state_changed(self) -> None:
         lib.tw_state_changed(self._h)
 
-    def driver_reset(self, t_comm) -> None:
+    def driver_reset(self, t_comm: float) -> None:
         lib.tw_driver_reset(self._h, t_comm)
 
     def driver_differentiate(self, on: bool) -> None:
         lib.tw_driver_differentiate(self._h, 1 if on else 0)
 
-    def driver_do_step(self, t, h, v, w, wdot, vdot) -> int:
-        return lib.tw_driver_do_step(self._h, t, h, v, w, vdot, wdot)
+    def driver_do_step(self, t: float, h: float, v: float, w: float, wdot: float,
+                       vdot: float) -> int:
+        return int(lib.tw_driver_do_step(self._h, t, h, v, w, vdot, wdot))
 
 
-def rule_n(params, speed: float, accuracy: float) -> int:
+def rule_n(params: Any, speed: float, accuracy: float) -> int:
     """The mesh of the mesh-and-step rule (twcore.h tw_rule_n) for the parameters, the
     slowest hitch speed the mesh must serve (m/s) and the accuracy asked for."""
     p = TwParams(*(float(getattr(params, f)) for f, _ in TwParams._fields_))
@@ -279,7 +288,7 @@ def rule_n(params, speed: float, accuracy: float) -> int:
     return int(n)
 
 
-def snapshot(buf, t, out, acc, q, x) -> None:
+def snapshot(buf: Arr, t: float, out: Arr, acc: Arr, q: Arr, x: Arr) -> None:
     """buf = [t, outputs, works, E, q at the profile points] (twcore.c tw_snapshot)."""
     q = np.ascontiguousarray(q, dtype=float)
     x = np.ascontiguousarray(x, dtype=float)
@@ -288,15 +297,17 @@ def snapshot(buf, t, out, acc, q, x) -> None:
     lib.tw_snapshot(_ptr(buf), t, _ptr(out), _ptr(acc), _ptr(q), q.shape[0], _ptr(x))
 
 
-def hermite(y, s0, s1, t) -> None:
+def hermite(y: Arr, s0: Arr, s1: Arr, t: float) -> None:
     lib.tw_hermite(_ptr(y), _ptr(s0), _ptr(s1), t)
 
 
-def relax_direct(q, Dq, W, pcr, pd, par, tiny, maxit):
+def relax_direct(q: Arr, Dq: Arr, W: Arr, pcr: Arr, pd: Arr, par: Arr, tiny: float,
+                 maxit: int) -> tuple[float, float, float, int, Arr, Arr, Arr]:
     """The direct sliding relaxation on q (in place), for tests: returns
     (W_slip, W_jumpvisc, dE_string, solves, A, S, sgn)."""
     n = q.shape[0]
-    f = lambda a: np.ascontiguousarray(a, dtype=float)
+    def f(a: Arr) -> Arr:
+        return np.ascontiguousarray(a, dtype=float)
     Dq, W, pcr, pd, par = f(Dq), f(W), f(pcr), f(pd), f(par)
     A = np.zeros(n, np.uint8)
     dirty = np.zeros(n, np.uint8)

@@ -8,6 +8,7 @@ import math
 from typing import Any, Callable
 
 import numpy as np
+import numpy.typing as npt
 
 from .._native import layout as _L
 from ..errors import SolverFailure
@@ -18,6 +19,7 @@ from .options import SolverOptions, check_inputs
 __all__ = ["NonlinearSolver", "Input", "STAB_SAFETY", "MAX_STEPS_PER_S", "no_estimate"]
 
 Input = float | Callable[[float], float]
+Arr = npt.NDArray[np.float64]
 
 # the step rule's bounds (twcore.h): work per simulated second, safety on stability
 STAB_SAFETY, MAX_STEPS_PER_S = _L.STAB_SAFETY, _L.MAX_STEPS_PER_S
@@ -39,11 +41,24 @@ class NonlinearSolver:
     """Base class: state, inputs, status, counters, ``advance`` and state roll-back."""
 
     name = "base"
+    # the state and the counters, set by each scheme's _init_state (the fast scheme keeps
+    # them in the C core's state array)
+    y: Arr           # psi, psidot, q (n)
+    out: Arr         # the outputs of the last step, OUTPUT_NAMES
+    acc: Arr         # accumulated works W_tow, W_visc, W_slip, W_edge, W_string (J)
+    w_S: Arr         # 0 sticking, 1 sliding (kinetic rule: direction +-1)
+    i: int           # step counter since t_base
+    t_base: float    # s
+    dt: float        # s
+    v_dt: float      # the speed the step was chosen for (m/s)
+    E0: float        # stored energy at the start (J)
+    nsteps: int
+    status: str      # 'running' or 'failed'
 
     def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None, *,
                  t0: float = 0.0, psi0: float = 0.0, psidot0: float = 0.0,
-                 q0: np.ndarray | None = None, v: Input | None = None, w: Input = 0.0,
-                 wdot: Input = 0.0, vdot: Input = 0.0):
+                 q0: Arr | None = None, v: Input | None = None, w: Input = 0.0,
+                 wdot: Input = 0.0, vdot: Input = 0.0) -> None:
         if options is None:
             options = SolverOptions(scheme=self.name)
         self.params = params
@@ -89,8 +104,15 @@ class NonlinearSolver:
         ``None`` values with a note where the scheme or the options have none."""
         return no_estimate(f"the {self.name} scheme has no error estimator")
 
-    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
+    def _init_state(self, t0: float, psi0: float, psidot0: float, q0: Arr | None, v: float,
+                    w: float, wdot: float, vdot: float, dt: float) -> None:
         """State arrays y, acc, out, the counters, E0 and the initial outputs."""
+        raise NotImplementedError
+
+    def _run_batch(self, nsteps: int, every: int, rec: Arr, v: float, w: float, wdot: float,
+                   vdot: float) -> int:
+        """``nsteps`` steps in compiled code, every ``every``-th recorded in ``rec``; the
+        steps done (negative: failed at that step)."""
         raise NotImplementedError
 
     def _stored_energy(self) -> float:
@@ -128,7 +150,9 @@ class NonlinearSolver:
 
     def _work(self) -> None:
         n = self.n
-        z = lambda: np.zeros(n)
+
+        def z() -> Arr:
+            return np.zeros(n)
         self.w_qt, self.w_Dq, self.w_xd, self.w_d = z(), z(), z(), z()
         self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr = (
             z(), z(), z(), z(), z(), z())
@@ -163,10 +187,11 @@ class NonlinearSolver:
         for k, f in new.items():
             setattr(self, f"{k}_fun", f)
 
-    def step(self, v: float | None = None, w: float | None = None,
-             wdot: float | None = None, vdot: float = 0.0) -> None:
-        """Advance by one step dt; inputs default to the input functions at t.  Raises
-        SolverFailure (the solver is then failed) if the state becomes non-finite."""
+    def step(self, v: float | None = None, w: float = 0.0, wdot: float = 0.0,
+             vdot: float = 0.0) -> None:
+        """Advance by one step dt with the inputs given, or (v = None) the input functions
+        at t.  Raises SolverFailure (the solver is then failed) if the state becomes
+        non-finite."""
         self._check_running()
         if v is None:
             v, w, wdot, vdot = self.inputs_at(self.t)

@@ -4,33 +4,33 @@ estimator's companion; see ``towedwheel.nonlinear.solver`` for the interface."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 from .._native import layout as _L
 from ..params import ParameterError, TowedWheelParams
-from .base import NonlinearSolver, no_estimate
+from .base import Arr, NonlinearSolver, no_estimate
 from .options import SolverOptions, check_solver_params
 
 __all__ = ["FastScheme"]
 
 
-def _state_field(idx: int, kind=float, doc: str = ""):
+def _state_field(idx: int, kind: Callable[[float], Any] = float, doc: str = "") -> Any:
     """A solver attribute stored in the C core's state array (see twcore.h)."""
-    def get(self):
+    def get(self: FastScheme) -> Any:
         return kind(self.core.st[idx])
 
-    def set(self, val):
+    def set(self: FastScheme, val: float) -> None:
         self.core.st[idx] = float(val)
     return property(get, set, doc=doc)
 
 
-def _get_status(self):
+def _get_status(self: FastScheme) -> str:
     return "running" if self.core.st[_L.ST_STATUS] == 0.0 else "failed"
 
 
-def _set_status(self, val):
+def _set_status(self: FastScheme, val: str) -> None:
     if val not in ("running", "failed"):
         raise ParameterError(f"solver status {val!r} is not valid: 'running' or 'failed'")
     self.core.st[_L.ST_STATUS] = 0.0 if val == "running" else 1.0
@@ -46,7 +46,7 @@ class FastScheme(NonlinearSolver):
     name = "fast"
 
     def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None,
-                 **kwargs):
+                 **kwargs: Any) -> None:
         if options is None:
             options = SolverOptions(scheme=self.name)
         check_solver_params(params)
@@ -81,7 +81,8 @@ class FastScheme(NonlinearSolver):
         o = self.options
         self.core.check_step(v, o.dt, o.cfl, o.dt_max)
 
-    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
+    def _init_state(self, t0: float, psi0: float, psidot0: float, q0: Arr | None, v: float,
+                    w: float, wdot: float, vdot: float, dt: float) -> None:
         c = self.core
         c.set_energy_tolerance(self.options.energy_tolerance)
         c.start(t0, psi0, psidot0, q0, v, w, wdot, vdot, dt)
@@ -92,7 +93,7 @@ class FastScheme(NonlinearSolver):
     def _stored_energy(self) -> float:
         return float(self.core.stored_energy())
 
-    def _step_impl(self, v, w, wdot, vdot, dt):
+    def _step_impl(self, v: float, w: float, wdot: float, vdot: float, dt: float) -> None:
         self.nrelax += self.core.step_impl(v, w, wdot, vdot, dt)
         self.nfev += 3
 
@@ -116,7 +117,8 @@ class FastScheme(NonlinearSolver):
         self._refuse_costly_speed(self._speed(v, w))
         return self.core.grid_step(v, w, wdot, vdot) == _L.OK
 
-    def _run_batch(self, nsteps, every, rec, v, w, wdot, vdot):
+    def _run_batch(self, nsteps: int, every: int, rec: Arr, v: float, w: float, wdot: float,
+                   vdot: float) -> int:
         # the core advances the step counters of the steps it took (tw_run)
         done, nrel = self.core.run(nsteps, every, rec, v, w, wdot, vdot)
         self.nrelax += nrel

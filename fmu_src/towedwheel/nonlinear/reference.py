@@ -5,27 +5,28 @@ of the tests; see ``towedwheel.nonlinear.solver`` for the interface."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from ..params import ParameterError, damping_rate, natural_frequency
-from .base import MAX_STEPS_PER_S, STAB_SAFETY, NonlinearSolver
+from .base import MAX_STEPS_PER_S, STAB_SAFETY, Arr, NonlinearSolver
 from .model import OUTPUT_NAMES
 
 __all__ = ["ReferenceScheme", "MAX_RELAX_PER_S"]
 
-K = None    # the reference scheme's numba kernels, imported on first use
+K: Any = None    # the reference scheme's numba kernels, imported on first use
 MAX_RELAX_PER_S = 1e10     # explicit relaxation sub-steps of the reference scheme
 
 
-def _reference_kernels():
+def _reference_kernels() -> Any:
     """The numba kernels of the reference scheme (numba is needed only for it)."""
     import os
     import sys
     pkg = __name__.split(".")[0]
     if pkg != "towedwheel":   # a copy bundled in an FMU: keep its numba cache per user
         from .. import _numba_cache
-        _numba_cache.install(pkg, os.path.dirname(sys.modules[pkg].__file__))
+        _numba_cache.install(pkg, os.path.dirname(sys.modules[pkg].__file__ or ""))
     try:
         from . import _kernels
     except ImportError as exc:
@@ -60,7 +61,7 @@ class ReferenceScheme(NonlinearSolver):
             wn, cd = natural_frequency(self.params), damping_rate(self.params)
             lam = np.roots([1.0, cd, wn * wn]).astype(complex)
 
-            def stable(dt):
+            def stable(dt: float) -> bool:
                 z = lam * dt
                 return bool(np.all(np.abs(1 + z + z * z / 2 + z ** 3 / 6) <= 1 + 1e-13))
             lo, hi = 0.0, 4.0 / (wn + cd)
@@ -99,7 +100,8 @@ class ReferenceScheme(NonlinearSolver):
                 f"(h/sigma)^2) would need more than {MAX_RELAX_PER_S:g} sub-steps per "
                 f"simulated second: use scheme = 'fast'")
 
-    def _init_state(self, t0, psi0, psidot0, q0, v, w, wdot, vdot, dt) -> None:
+    def _init_state(self, t0: float, psi0: float, psidot0: float, q0: Arr | None, v: float,
+                    w: float, wdot: float, vdot: float, dt: float) -> None:
         global K
         if K is None:
             K = _reference_kernels()
@@ -146,7 +148,7 @@ class ReferenceScheme(NonlinearSolver):
         ds_stab = 1.8 / lam          # forward Euler needs ds < 2 b / lambda_max(H/W)
         return min(dt / self.options.relax_substeps, ds_stab)
 
-    def _step_impl(self, v, w, wdot, vdot, dt):
+    def _step_impl(self, v: float, w: float, wdot: float, vdot: float, dt: float) -> None:
         m = self.mesh
         ds = self._relax_ds(dt) if self.options.sliding else 0.0
         nsub = K.step_reference(
@@ -158,7 +160,8 @@ class ReferenceScheme(NonlinearSolver):
         self.nrelax += nsub
         self.nfev += len(self.rk_a) + 1
 
-    def _run_batch(self, nsteps, every, rec, v, w, wdot, vdot):
+    def _run_batch(self, nsteps: int, every: int, rec: Arr, v: float, w: float, wdot: float,
+                   vdot: float) -> int:
         m = self.mesh
         ds = self._relax_ds(self.dt) if self.options.sliding else 0.0
         done, nsub = K.run_reference(
@@ -168,9 +171,9 @@ class ReferenceScheme(NonlinearSolver):
             self.w_ak, self.w_fa, self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S,
             self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr,
             self.n + 1, self.w_cache, self.w_bw)
-        self.nrelax += nsub
-        self.i += abs(done)
-        self.nsteps += abs(done)
-        return done
+        self.nrelax += int(nsub)
+        self.i += abs(int(done))
+        self.nsteps += abs(int(done))
+        return int(done)
 
 

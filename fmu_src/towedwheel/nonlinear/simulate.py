@@ -22,7 +22,8 @@ from .._native import layout as _L
 from ..params import ParameterError, TowedWheelParams, natural_frequency
 from .model import OUTPUT_NAMES
 from .options import SolverOptions
-from .solver import NonlinearSolver, make_solver
+from .base import NonlinearSolver
+from .solver import make_solver
 
 
 @dataclass
@@ -41,7 +42,7 @@ class SimulationResult:
         return self.time if name == "time" else self.outputs[name]
 
 
-def _extrema(t: np.ndarray, y: np.ndarray):
+def _extrema(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Times and values of the local extrema of y (parabolic refinement)."""
     if len(y) < 3:
         return np.array([]), np.array([])
@@ -59,7 +60,8 @@ def _extrema(t: np.ndarray, y: np.ndarray):
     return np.array(ts), np.array(vs)
 
 
-def fit_envelope(t: np.ndarray, psi: np.ndarray, t_start: float, t_stop: float):
+def fit_envelope(t: np.ndarray, psi: np.ndarray, t_start: float,
+                 t_stop: float) -> tuple[float | None, float | None, float]:
     """(growth rate 1/s, frequency Hz, R^2) of psi on [t_start, t_stop] from its extrema:
     log|extremum| regressed on time; frequency from the mean half-period."""
     sel = (t >= t_start) & (t <= t_stop)
@@ -139,7 +141,7 @@ def growth_rate_note(t: np.ndarray, psi: np.ndarray, t_skip: float = 2.0
     return float(coef[0]), None
 
 
-def amplitude_spectrum(t: np.ndarray, y: np.ndarray):
+def amplitude_spectrum(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One-sided amplitude spectrum (Hann window) of y: (f in Hz, |Y| in the unit of y;
     a sine of amplitude A shows a peak of height A)."""
     dt = (t[-1] - t[0]) / (len(t) - 1)
@@ -183,7 +185,7 @@ def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, fl
     dissipated = energy["W_visc"] + energy["W_slip"]
     freq, freq_note = window_frequency(time, out["psi"], window)
     rate, rate_note = growth_rate_note(time, out["psi"])
-    summ = {
+    summ: dict[str, Any] = {
         "amplitude_rad": float(0.5 * (psi.max() - psi.min())),
         "frequency_hz": freq,
         "q_max_m": float(np.max(out["q_absmax"][sel])),
@@ -239,7 +241,7 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     nsteps = int(round(t_end / dt))
     if abs(nsteps * dt - t_end) > 1e-9 * t_end:
         nsteps = int(math.ceil(t_end / dt))
-    every = options.record_every
+    every = int(options.record_every)
     nrec = nsteps // every
     rec = np.zeros((nrec + 1, len(OUTPUT_NAMES)))
     rec[0] = solver.out

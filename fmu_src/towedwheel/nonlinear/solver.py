@@ -31,6 +31,8 @@ grid there (t_base = t, i = 0); a step set by ``options.dt`` stays fixed.
 
 from __future__ import annotations
 
+from typing import Any
+
 from ..params import TowedWheelParams
 from .base import NonlinearSolver
 from .fast import FastScheme
@@ -39,11 +41,11 @@ from .reference import ReferenceScheme
 
 __all__ = ["SCHEME_CLASSES", "make_solver"]
 
-SCHEME_CLASSES = {"fast": FastScheme, "reference": ReferenceScheme}
+SCHEME_CLASSES: dict[str, type[NonlinearSolver]] = {"fast": FastScheme, "reference": ReferenceScheme}
 
 
 def make_solver(params: TowedWheelParams, options: SolverOptions | None = None,
-                **kwargs) -> NonlinearSolver:
+                **kwargs: Any) -> NonlinearSolver:
     """The solver of ``options.scheme`` (default 'fast')."""
     options = options or SolverOptions()
     return SCHEME_CLASSES[options.scheme](params, options, **kwargs)
