@@ -28,6 +28,8 @@ installed there (untested, no Windows machine).
 
 from __future__ import annotations
 
+from typing import Any
+
 import ctypes
 import os
 import sys
@@ -156,7 +158,7 @@ def guard_process_exit(resources: str | None, model_identifier: str) -> str | No
 _MODES_BEFORE_INIT = ("instantiated", "initialization")
 
 
-def modules(pkg: str, *names: str) -> list:
+def modules(pkg: str, *names: str) -> list[Any]:
     """The modules ``pkg.name`` of the package a slave bundles (its name is unique to the
     build: ``towedwheel.fmu_build``)."""
     import importlib
@@ -232,7 +234,7 @@ class StatusSlave(Fmi2Slave):
     def _by_causality(self, causality):
         return [v.name for v in self.vars.values() if v.causality == causality]
 
-    def _values(self) -> dict:
+    def _values(self) -> dict[str, Any]:
         """Every input and parameter by name (outputs are computed)."""
         return {v.name: getattr(self, v.name) for v in self.vars.values()
                 if v.causality != Fmi2Causality.output}
@@ -342,7 +344,7 @@ class StatusSlave(Fmi2Slave):
         self._mode = "terminated"
 
     # -- FMU state: the variables, the life-cycle mode and the model's own state ---------
-    def _fingerprint(self, values: dict) -> str | None:
+    def _fingerprint(self, values: dict[str, Any]) -> str | None:
         """16 hex digits of SHA-256 over every parameter's name and value (None if one
         is missing): what defines the instance (mesh, scheme, rules, step settings and
         the physical parameters)."""

@@ -15,6 +15,8 @@ INPUTS maps each FMU input to the solver's argument name.
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 from dataclasses import dataclass
 
@@ -208,7 +210,7 @@ def by_name() -> dict[str, FmuVar]:
 _PHYS = [d["name"] for d in describe_fields(TowedWheelParams)]
 
 
-def build_params(values: dict) -> TowedWheelParams:
+def build_params(values: dict[str, Any]) -> TowedWheelParams:
     """TowedWheelParams from the FMU's variable values (every input and parameter checked
     against its declared range first, ``check_ranges``); its speed v is the hitch speed
     |V| at initialisation (the inputs carry the motion)."""
@@ -218,7 +220,7 @@ def build_params(values: dict) -> TowedWheelParams:
     return TowedWheelParams(**{k: vals[k] for k in _PHYS})
 
 
-def check_ranges(values: dict) -> None:
+def check_ranges(values: dict[str, Any]) -> None:
     """ParameterError naming the variable and its declared range if the value of an FMU
     input or Real parameter is not a finite number in it (the declared min/max are
     exactly what initialisation accepts, as the native FMU's build)."""
@@ -231,7 +233,7 @@ def check_ranges(values: dict) -> None:
         check_number(kind, var.name, what, values[var.name], var.range)
 
 
-def check_fmu_inputs(values: dict) -> None:
+def check_fmu_inputs(values: dict[str, Any]) -> None:
     """ParameterError naming the FMU input and its range if an input value is bad."""
     from .fields import check_number
     table = by_name()
@@ -240,12 +242,12 @@ def check_fmu_inputs(values: dict) -> None:
         check_number("input", name, f"{name} ({var.unit})", values[name], var.range)
 
 
-def solver_inputs(values: dict) -> dict:
+def solver_inputs(values: dict[str, Any]) -> dict[str, Any]:
     """The solver's input arguments (v, w, vdot, wdot) from the FMU's input values."""
     return {arg: float(values[name]) for name, arg in INPUTS.items()}
 
 
-def build_options(values: dict) -> SolverOptions:
+def build_options(values: dict[str, Any]) -> SolverOptions:
     names = [d["name"] for d in describe_fields(SolverOptions) if d["name"] != "record_every"]
     values = dict(values)
     values["error_estimate"] = bool(values["error_estimate"])

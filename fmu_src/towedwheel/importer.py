@@ -7,6 +7,8 @@ scenarios (``towedwheel.scenarios.fmu_runner``).
 
 from __future__ import annotations
 
+from typing import Any
+
 import os
 import sys
 import tempfile
@@ -65,7 +67,7 @@ class FmuLog:
         return FmuError(f"{self.name}: {exc} [{label}]: {said}")
 
 
-_KEEP: list = []
+_KEEP: list[Any] = []
 
 
 def restore_fmpy_logger() -> None:

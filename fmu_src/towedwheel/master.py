@@ -14,6 +14,8 @@ Inputs are held over each step (zero-order hold), so the splitting error is O(h)
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 from pathlib import Path
 
@@ -202,7 +204,7 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
 
 
 class _Slave:
-    def __init__(self, name: str, fmu: Path, start: float, initial: dict):
+    def __init__(self, name: str, fmu: Path, start: float, initial: dict[str, Any]):
         from fmpy.fmi2 import FMU2Slave
         from fmpy.model_description import read_model_description
 

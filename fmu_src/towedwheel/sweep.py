@@ -164,7 +164,7 @@ class dask_mapper:
     results come back in order. ``serial=True`` gives the builtin map.
     """
 
-    def __init__(self, options: SweepOptions | None = None, desc: str = "grid"):
+    def __init__(self, options: SweepOptions | None = None, desc: str = "grid") -> None:
         self.opts = options or SweepOptions()
         self.desc = desc
         self.client: Any = None        # dask.distributed.Client

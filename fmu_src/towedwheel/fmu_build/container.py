@@ -17,6 +17,8 @@ and initialises the car before the trailer, which gets the car's initial hitch s
 
 from __future__ import annotations
 
+from typing import Any
+
 import json
 import shutil
 import subprocess
@@ -33,7 +35,7 @@ OUTPUTS = {"trailer": ("psi", "psidot", "F_hitch_x", "F_hitch_y", "P_tow", "W_sl
            "car": ("X", "Y", "psi_c", "U", "X_hitch", "Y_hitch")}
 
 
-def container_description(system) -> dict:
+def container_description(system) -> dict[str, Any]:
     """The toolbox's JSON description of the container of ``system`` (a
     SystemStructure), its FMUs named ``<component>.fmu``."""
     return {"name": f"{CONTAINER_ID}.fmu", "step_size": system.base_step,

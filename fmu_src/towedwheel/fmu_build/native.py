@@ -6,6 +6,8 @@ TowedWheel.fmu's variables."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import shutil
 import sys
 import tempfile
@@ -342,7 +344,7 @@ def check_vars_header(path: Path = VARS_HEADER, text: str | None = None) -> None
         raise BuildError(f"{path} does not match this package's variable table")
 
 
-def _wheel_spec(fmi: int) -> dict:
+def _wheel_spec(fmi: int) -> dict[str, Any]:
     """What zip_native needs of TowedWheelNative (FMI ``fmi``)."""
     sources = NATIVE_SOURCES if fmi == 2 else NATIVE3_SOURCES
     md = (native_model_description(native_guid()) if fmi == 2
@@ -350,7 +352,7 @@ def _wheel_spec(fmi: int) -> dict:
     return {"id": NATIVE_ID, "sources": sources, "headers": NATIVE_HEADERS, "md": md}
 
 
-def zip_native(fmu: Path, fmi: int, cc: str, spec: dict | None = None) -> Path:
+def zip_native(fmu: Path, fmi: int, cc: str, spec: dict[str, Any] | None = None) -> Path:
     """Compile (linux here; win64 with mingw-w64 where installed) and zip the native FMU
     of FMI version ``fmi`` (2 or 3) into ``fmu``; ``spec``: the model's identifier,
     C sources, headers and model description (default: TowedWheelNative's)."""

@@ -8,6 +8,8 @@ in any FMI importer with it (``towedwheel.fmu_build.build_ssp``)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import re
 from pathlib import Path
 
@@ -52,7 +54,7 @@ def _check_header() -> None:
     check_vars_header(VEHICLE_VARS_HEADER, vehicle_vars_header())
 
 
-def _spec(fmi: int) -> dict:
+def _spec(fmi: int) -> dict[str, Any]:
     from ..vehicle.fmu_variables import VEHICLE_VARIABLES
     if fmi == 2:
         md = native_model_description(vehicle_guid(), VEHICLE_VARIABLES, VEHICLE_NATIVE_ID,

@@ -31,6 +31,8 @@ which is eq. (14) term by term (docs/linear_analysis.md).
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 from dataclasses import dataclass
 
@@ -53,7 +55,7 @@ def phi(z, kmax: int = 3):
     """
     z = np.asarray(z, dtype=complex)
     small = np.abs(z) <= 1.0
-    out: list = [None] * kmax
+    out: list[Any] = [None] * kmax
     if small.all():
         acc = np.full(z.shape, 1.0 / _FACT[17 + kmax], dtype=complex)
         for j in range(16, -1, -1):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Iterable
+from typing import Any, Callable, Iterable
 
 import numpy as np
 
@@ -73,8 +73,8 @@ class ChartVL:
     zeta: float
     B: float
     L_log: float
-    V_range: tuple
-    L_range: tuple
+    V_range: tuple[Any, ...]
+    L_range: tuple[Any, ...]
     hopf: HopfPoints
     hopf_undamped: HopfPoints | None
     sn_V: np.ndarray
@@ -84,14 +84,14 @@ class ChartVL:
     grid_V: np.ndarray
     grid_L: np.ndarray
     counts: np.ndarray                # shape (len(grid_L), len(grid_V))
-    labels: list = field(default_factory=list)
-    marks: dict = field(default_factory=dict)
+    labels: list[Any] = field(default_factory=list)
+    marks: dict[str, Any] = field(default_factory=dict)
 
 
 def chart_VL(Sigma: float, zeta: float = 0.0, B: float = 0.0, *, omega_max: float = 8 * math.pi,
              V_range=(0.0, 0.6), L_range=(-1.0, 100.0), L_log: float = 5.0,
              n_grid=(72, 60), mapper=None, n_omega: int = 1600, n_L: int = 700,
-             marks: dict | None = None, asymptotes_omega_max: float | None = None) -> ChartVL:
+             marks: dict[str, Any] | None = None, asymptotes_omega_max: float | None = None) -> ChartVL:
     """Boundaries, asymptotes and domain counts of one (V, L) chart (the asymptotes drawn
     up to ``asymptotes_omega_max``, default ``omega_max``)."""
     hopf = hopf_points_VL(Sigma, zeta, B, omega_max=omega_max, L_range=L_range,
@@ -132,14 +132,14 @@ class ChartVl:
     """A stability chart of a rig in the dimensional (v, l) plane (Fig. 8a)."""
 
     base: TowedWheelParams
-    v_range: tuple
-    l_range: tuple
-    hopf: dict
+    v_range: tuple[Any, ...]
+    l_range: tuple[Any, ...]
+    hopf: dict[str, Any]
     estimate: dict                    # eq. (17) lines: v_lo(l), v_hi(l), l_min
     grid_v: np.ndarray
     grid_l: np.ndarray
     counts: np.ndarray
-    labels: list = field(default_factory=list)
+    labels: list[Any] = field(default_factory=list)
 
 
 def chart_vl(base: TowedWheelParams, *, v_range=(0.0, 1.2), l_range=(0.01, 1.0),
@@ -169,7 +169,7 @@ def chart_vl(base: TowedWheelParams, *, v_range=(0.0, 1.2), l_range=(0.01, 1.0),
                    labels=label_domains(counts))
 
 
-# Figure presets: name -> list of chart_VL keyword sets (one per panel)
+# Figure presets: name -> list[Any] of chart_VL keyword sets (one per panel)
 PRESETS: dict[str, list[dict]] = {
     # fig2: the paper scans omega <= 8 pi; its narrower islands at V < 0.04 cross at
     # higher frequencies (island j near V = 1/(2 j pi) at omega ~ 2 j pi) and would show

@@ -27,6 +27,8 @@ depend on l and V = v/(2 a omega_n(l)); the same scan is done at each l.
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 from dataclasses import dataclass
 
@@ -182,7 +184,7 @@ def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 
 
 
 def hopf_points_along_omega(L: float, Sigma: float, zeta: float, B: float, *,
-                            omega_max: float = 60.0, n_omega: int = 6000) -> tuple:
+                            omega_max: float = 60.0, n_omega: int = 6000) -> tuple[Any, ...]:
     """(omega, V) of all Hopf crossings at fixed L, Sigma, zeta, B (omega in (0, omega_max])."""
     om = np.linspace(omega_max / n_omega, omega_max, n_omega)[None, :]
 
@@ -295,7 +297,7 @@ def dimensionless_along_l(base: TowedWheelParams, l) -> dict[str, np.ndarray]:
 
 
 def hopf_points_vl(base: TowedWheelParams, *, l_range=(0.01, 1.0), v_max: float = 1.5,
-                   omega_max: float = 60.0, n_l: int = 500, n_omega: int = 4000) -> dict:
+                   omega_max: float = 60.0, n_l: int = 500, n_omega: int = 4000) -> dict[str, Any]:
     """Hopf boundary points in the dimensional (v, l) plane of the rig ``base`` (Fig. 8a).
 
     Returns arrays v (m/s), l (m), omega (dimensionless) and f (Hz).

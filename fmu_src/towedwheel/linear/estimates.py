@@ -10,6 +10,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 
 from ..params import TowedWheelParams, natural_frequency
@@ -25,19 +27,19 @@ def vcr_brush(j: int) -> float:
     return 1.0 / (2.0 * j * math.pi)
 
 
-def island_estimate_dimensionless(Sigma: float) -> dict:
+def island_estimate_dimensionless(Sigma: float) -> dict[str, Any]:
     """Eq. (17) in dimensionless form: L > 1 + Sigma, 1/(2 pi) <= V <= 1/pi."""
     return {"L_min": 1.0 + Sigma, "V_lo": 1.0 / (2.0 * math.pi), "V_hi": 1.0 / math.pi}
 
 
-def island_estimate(p: TowedWheelParams) -> dict:
+def island_estimate(p: TowedWheelParams) -> dict[str, Any]:
     """Eq. (17): l > a + sigma and a omega_n/pi <= v <= 2 a omega_n/pi (omega_n at p.l)."""
     wn = natural_frequency(p)
     return {"l_min": p.a + p.sigma, "v_lo": p.a * wn / math.pi, "v_hi": 2 * p.a * wn / math.pi,
             "omega_n": wn}
 
 
-def island_estimate_eq23(p: TowedWheelParams) -> dict:
+def island_estimate_eq23(p: TowedWheelParams) -> dict[str, Any]:
     """Eq. (23): l > a + sigma and 2 a f_n <= v <= 4 a f_n, f_n in Hz."""
     fn = natural_frequency(p) / (2.0 * math.pi)
     return {"l_min": p.a + p.sigma, "v_lo": 2 * p.a * fn, "v_hi": 4 * p.a * fn, "f_n": fn}

@@ -45,7 +45,7 @@ __all__ = ["RootOnContourError", "RootResult", "root_radius", "count_roots_right
 class RootOnContourError(ArithmeticError):
     """A characteristic root lies on the counting contour (a stability boundary)."""
 
-    def __init__(self, msg: str, where: complex):
+    def __init__(self, msg: str, where: complex) -> None:
         super().__init__(msg)
         self.where = where
 

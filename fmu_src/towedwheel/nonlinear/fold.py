@@ -38,6 +38,8 @@ by f = f_inf + C h^p with the observed order p.
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 import time
 from dataclasses import dataclass
@@ -92,7 +94,7 @@ class FoldOptions:
         check_integer(self, "maxit")
 
 
-def fold_fit(amplitudes, values, kind: str = "min") -> dict:
+def fold_fit(amplitudes, values, kind: str = "min") -> dict[str, Any]:
     """The fold fit: the vertex of the least-squares parabola value(amplitude).
 
     Returns {"amplitude", "value", "rms", "stderr", "inside"}: the vertex, the rms of
@@ -131,7 +133,7 @@ class AmplitudeSolver:
     """Periodic orbits at a prescribed psi at the section: G(psi_0, q, T; p) = 0 solved for
     (q, T, p) by chord iterations (module docstring) with m steps per period."""
 
-    def __init__(self, prob: ShootingProblem, m: int, options: FoldOptions | None = None):
+    def __init__(self, prob: ShootingProblem, m: int, options: FoldOptions | None = None) -> None:
         self.prob = prob
         self.m = int(m)
         self.opt = options or FoldOptions()
@@ -206,7 +208,7 @@ class AmplitudeSolver:
                             f"{best[2] if best else math.nan:.3g})")
 
 
-def _summary(prob: ShootingProblem, z: np.ndarray, p: float, m: int, res: float) -> dict:
+def _summary(prob: ShootingProblem, z: np.ndarray, p: float, m: int, res: float) -> dict[str, Any]:
     """Amplitude and mean slip power of the orbit from one recorded period."""
     n = prob.n
     T = float(z[n + 1])
@@ -217,7 +219,7 @@ def _summary(prob: ShootingProblem, z: np.ndarray, p: float, m: int, res: float)
             "mean_slip_power_w": W / T, "residual": float(res), "steps_per_period": int(m)}
 
 
-def _predict(done: list, psi0: float):
+def _predict(done: list[Any], psi0: float):
     """(z, p) at psi0 from the solved (psi, z, p) nearest to it: linear in psi through
     the two nearest (z, p) if there are two, else the nearest scaled."""
     d = sorted(done, key=lambda r: abs(r[0] - psi0))
@@ -229,7 +231,7 @@ def _predict(done: list, psi0: float):
 
 
 def locate_fold(prob: ShootingProblem, guesses, *, options: FoldOptions | None = None,
-                kind: str = "min", multipliers: bool = True) -> dict:
+                kind: str = "min", multipliers: bool = True) -> dict[str, Any]:
     """The fold of the branch near ``guesses`` = [(z, p), ...] (orbits near the turning
     point, at least one; with three or more their parabola centres the window).
 
@@ -262,13 +264,13 @@ def locate_fold(prob: ShootingProblem, guesses, *, options: FoldOptions | None =
     raise err
 
 
-def _locate_fold(prob, guesses, psi_c, opt, kind, multipliers, t0) -> dict:
+def _locate_fold(prob, guesses, psi_c, opt, kind, multipliers, t0) -> dict[str, Any]:
     """locate_fold with the window centred at psi_c."""
     n = prob.n
     g0 = min(guesses, key=lambda g: abs(g[0][0] - psi_c))
     m = prob.shooter(g0[1]).steps_for(g0[0][n + 1], prob.v(g0[1]))
     solver = AmplitudeSolver(prob, m, opt)
-    done: list = [(g[0][0], g[0], g[1]) for g in guesses]
+    done: list[Any] = [(g[0][0], g[0], g[1]) for g in guesses]
     solved: dict[float, tuple] = {}
     jumped: list[dict] = []
     fit = None
@@ -343,7 +345,7 @@ def _locate_fold(prob, guesses, psi_c, opt, kind, multipliers, t0) -> dict:
 
 
 def branch_to_end(prob: ShootingProblem, z: np.ndarray, p: float, *,
-                  options: FoldOptions | None = None, max_points: int = 60) -> dict:
+                  options: FoldOptions | None = None, max_points: int = 60) -> dict[str, Any]:
     """The branch from the orbit (z, p) toward vanishing amplitude: psi at the section
     reduced by ``end_ratio`` per step (solved at that psi, m re-chosen per step as in a
     simulation), until v changes by less than ``end_v_tol`` over two steps (the linear
@@ -398,7 +400,7 @@ def remesh(z: np.ndarray, n_from: int, n_to: int) -> np.ndarray:
     return np.concatenate([[z[0]], qn, [z[n_from + 1]]])
 
 
-def fold_in_mesh(base: TowedWheelParams, fold: dict, meshes, *, parameter: str = "v",
+def fold_in_mesh(base: TowedWheelParams, fold: dict[str, Any], meshes, *, parameter: str = "v",
                  options: FoldOptions | None = None, solver_options: SolverOptions | None = None,
                  progress=None) -> list[dict]:
     """The fold at every n of ``meshes``, each started from the fold orbit of the nearest
@@ -455,7 +457,7 @@ def _best_order(h, f, w, lo, hi):
 
 
 def extrapolate_in_mesh(ns, values, *, stderr=None, formal_order: float = 1.0,
-                        min_order: float = 0.3, max_order: float = 4.0) -> dict:
+                        min_order: float = 0.3, max_order: float = 4.0) -> dict[str, Any]:
     """The mesh limit of ``values`` computed at the meshes ``ns`` (h = 1/(n - 1)).
 
     Model f = f_inf + C h^p.  The observed order p: least squares over all meshes
@@ -527,7 +529,7 @@ def fold_from_branch(ps: np.ndarray, amps: np.ndarray, kind: str) -> float | Non
 
 def fold_by_bisection(base: TowedWheelParams, *, n: int = 100, v_lo: float = 0.30,
                       v_hi: float = 0.42, v_start: float = 0.40, t_hold: float = 300.0,
-                      tol: float = 5e-4, t_settle: float = 60.0) -> dict:
+                      tol: float = 5e-4, t_settle: float = 60.0) -> dict[str, Any]:
     """The fold speed by simulation, independent of the shooting: the settled large orbit
     at v_start is carried to a trial speed and held t_hold s; it survives if the psi
     amplitude of the last 10 s is above half its start value.  Bisection between v_lo

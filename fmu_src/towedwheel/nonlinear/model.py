@@ -57,7 +57,7 @@ UNITS = dict(psi="rad", psidot="rad/s", q_L="m", q_R="m", F_y="N", M_z="N m",
 class Mesh:
     """Uniform mesh x_i = -a + i h, i = 0..n-1, trapezoidal weights."""
 
-    def __init__(self, p: TowedWheelParams, n: int):
+    def __init__(self, p: TowedWheelParams, n: int) -> None:
         check_solver_params(p)
         self.n = n
         self.x = np.linspace(-p.a, p.a, n)

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -76,7 +76,7 @@ class PeriodicOrbit:
     stable: bool
     residual: float             # max |G| scaled by the amplitude (psi) and q scale
     iterations: int
-    psi_t: np.ndarray = field(repr=False, default=None)   # psi at the m + 1 grid points
+    psi_t: np.ndarray | None = field(repr=False, default=None)   # psi at the m + 1 grid points
 
     @property
     def v(self) -> float:
@@ -103,7 +103,7 @@ class Shooter:
     v held (w = wdot = 0); returns the final state, the psi samples and W_slip.
     """
 
-    def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None):
+    def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None) -> None:
         from .._native import binding  # the compiled core (ImportError if not built)
         options = options or periodic_options()
         if options.scheme != "fast":
@@ -133,7 +133,8 @@ class Shooter:
         return max(8, int(math.ceil(T / self.default_dt(v) - 1e-9)))
 
     def period(self, psi: float, psidot: float, q: np.ndarray, T: float, m: int,
-               v: float, record: bool = False):
+               v: float, record: bool = False
+               ) -> tuple[np.ndarray, np.ndarray | None, float]:
         c = self.core
         c.start(0.0, psi, psidot, q, v, 0.0, 0.0, 0.0, T / m)
         if self.S is not None:
@@ -155,7 +156,7 @@ class Shooter:
 class ShootingProblem:
     """G(z; p) with z = (psi, q, T) and the parameter p (name ``par``), FD Jacobians."""
 
-    def __init__(self, base: TowedWheelParams, options: SolverOptions, par: str = "v"):
+    def __init__(self, base: TowedWheelParams, options: SolverOptions, par: str = "v") -> None:
         if par not in base.__dataclass_fields__:
             raise ParameterError(f"parameter {par!r} is not a parameter of the towed wheel: "
                                  f"one of {', '.join(base.__dataclass_fields__)}")
@@ -184,7 +185,7 @@ class ShootingProblem:
     def v(self, p: float) -> float:
         return float(p) if self.par == "v" else float(self.base.v)
 
-    def residual(self, z: np.ndarray, p: float, m: int):
+    def residual(self, z: np.ndarray, p: float, m: int) -> np.ndarray:
         n = self.n
         sh = self.shooter(p)
         y, _, _ = sh.period(z[0], 0.0, z[1:n + 1], z[n + 1], m, self.v(p))
@@ -194,7 +195,8 @@ class ShootingProblem:
         G[2:] = y[2:] - z[1:n + 1]
         return G
 
-    def jacobians(self, z: np.ndarray, p: float, m: int, with_p: bool):
+    def jacobians(self, z: np.ndarray, p: float, m: int, with_p: bool
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
         """G, dG/dz (n+2 x n+2), dG/dp (or None), the monodromy matrix (n+2 x n+2)."""
         n = self.n
         sh = self.shooter(p)
@@ -209,7 +211,7 @@ class ShootingProblem:
         eps_x = np.concatenate([[self.eps * amp, self.eps * amp * 2 * math.pi / T],
                                 np.full(n, self.eps * qs)])
 
-        def column(fun, eps):
+        def column(fun: Callable[[float], np.ndarray], eps: float) -> np.ndarray:
             """Two-sided differences: central where the two sides agree; where a
             stick/slip switch lies in one of the two intervals (the map jumps there,
             module docstring) the side of the smaller norm, which is the smooth one."""
@@ -217,14 +219,14 @@ class ShootingProblem:
             df, db = (yf - y0) / eps, (y0 - yb) / eps
             nf, nb = np.linalg.norm(df / sx), np.linalg.norm(db / sx)
             if np.linalg.norm((df - db) / sx) <= 0.05 * (nf + nb) + 1e-12:
-                return 0.5 * (df + db)
+                return np.asarray(0.5 * (df + db))
             self.one_sided += 1
-            return df if nf < nb else db
+            return np.asarray(df if nf < nb else db)
 
         sx = np.concatenate([[amp, amp * 2 * math.pi / T], np.full(n, qs)])
         Mono = np.empty((n + 2, n + 2))
         for j in range(n + 2):
-            def fun(e, j=j):
+            def fun(e: float, j: int = j) -> np.ndarray:
                 x = x0.copy()
                 x[j] += e
                 return sh.period(x[0], x[1], x[2:], T, m, v)[0]
@@ -267,9 +269,10 @@ class ShootingProblem:
                 x[j] += f * e
                 d.append((sh.period(x[0], x[1], x[2:], T, m, v)[0] - y0) / (f * e))
             best, pair = math.inf, (0, 1)
+            dist: float
             for a in range(4):
                 for b in range(a + 1, 4):
-                    dist = np.linalg.norm((d[a] - d[b]) / sx)
+                    dist = float(np.linalg.norm((d[a] - d[b]) / sx))
                     if dist < best:
                         best, pair = dist, (a, b)
             Mono[:, j] = 0.5 * (d[pair[0]] + d[pair[1]])
@@ -327,7 +330,9 @@ def finish_orbit(prob: ShootingProblem, z: np.ndarray, p: float, m: int, Mono: n
 
 def orbit_guess_from_simulation(params: TowedWheelParams, options: SolverOptions | None = None,
                                 *, psidot0: float = -2.0, t_settle: float = 60.0,
-                                psi0: float = 0.0, q0=None, min_amplitude: float = 1e-4):
+                                psi0: float = 0.0, q0: np.ndarray | None = None,
+                                min_amplitude: float = 1e-4
+                                ) -> tuple[float, np.ndarray, float]:
     """(psi, q, T) at a maximum of psi after t_settle s of simulation: the start of
     Newton's method on a stable orbit (or near an unstable one, for short t_settle).
 
@@ -339,7 +344,8 @@ def orbit_guess_from_simulation(params: TowedWheelParams, options: SolverOptions
     if nset > 0:
         s.run(nset)
     # step until two maxima of psi (psidot from + to -): the later state and the period
-    tmax, states = [], []
+    tmax: list[float] = []
+    states: list[np.ndarray] = []
     prev = s.y[1]
     t_lim = s.t + 20.0
     while len(tmax) < 3 and s.t < t_lim:
@@ -373,7 +379,8 @@ FLOOR = 2e-3
 
 
 def _newton(prob: ShootingProblem, z: np.ndarray, p: float, m: int, tol: float, maxit: int,
-            arclength=None):
+            arclength: tuple[np.ndarray, float, np.ndarray, float, np.ndarray] | None = None
+            ) -> tuple[np.ndarray, float, np.ndarray, float, int]:
     """Newton on G(z; p) = 0 (p fixed), or, with ``arclength`` = (t_z, t_p, X_pred, w),
     on [G; t . W (X - X_pred)] = 0 with (z, p) both unknown.  Returns z, p, Mono, res, its."""
     n = prob.n
@@ -426,7 +433,8 @@ def _newton(prob: ShootingProblem, z: np.ndarray, p: float, m: int, tol: float, 
 
 
 def find_orbit(params: TowedWheelParams, options: SolverOptions | None = None, *,
-               guess=None, tol: float = 1e-9, maxit: int = 12, **sim) -> PeriodicOrbit:
+               guess: tuple[float, np.ndarray, float] | None = None, tol: float = 1e-9,
+               maxit: int = 12, **sim: Any) -> PeriodicOrbit:
     """The periodic orbit at ``params`` by shooting from ``guess`` = (psi, q, T), or from
     a simulation (``orbit_guess_from_simulation(**sim)``) if no guess is given."""
     options = options or periodic_options()
@@ -453,7 +461,8 @@ def continue_branch(start: PeriodicOrbit, *, parameter: str = "v", p_min: float 
                     ds_min: float = 1e-3, ds_max: float = 0.3, max_points: int = 60,
                     stop_amplitude: float = 0.0, tol: float = 1e-8, maxit: int = 10,
                     p_scale: float | None = None, amp_scale: float = 5e-3, options: SolverOptions | None = None,
-                    callback=None) -> list[ContinuationPoint]:
+                    callback: Callable[[ContinuationPoint], None] | None = None
+                    ) -> list[ContinuationPoint]:
     """Pseudo-arclength continuation of the orbit ``start`` in ``parameter``.
 
     Unknowns X = (psi, q, T, p), scaled by ``amp_scale`` (rad; q by the start orbit's
@@ -478,6 +487,7 @@ def continue_branch(start: PeriodicOrbit, *, parameter: str = "v", p_min: float 
     # tangent at the start: null vector of [J, Gp]
     m = start.m
     G, J, Gp, _ = prob.jacobians(z, p0, m, with_p=True)
+    assert Gp is not None      # with_p=True
     A = np.hstack([J, Gp[:, None]]) / w[None, :]
     _, _, Vt = np.linalg.svd(A)
     t = Vt[-1] / w                  # back to unscaled coordinates

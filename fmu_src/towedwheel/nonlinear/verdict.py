@@ -55,7 +55,7 @@ def richardson_limit(q1: float, q2: float, q3: float) -> float:
     return q3 + d2 / (2.0 ** p - 1.0)
 
 
-def converged(p: TowedWheelParams, init: dict, t_end: float, n: int, dt: float,
+def converged(p: TowedWheelParams, init: dict[str, Any], t_end: float, n: int, dt: float,
               sliding: bool = True, measure=None) -> dict[str, float]:
     """Richardson limits of the quantities ``measure(result)`` (default ``quantities``)
     from (n, dt), (2n - 1, dt/2), (4n - 3, dt/4); the finest run's values under
@@ -83,7 +83,7 @@ def _rel(a: float, b: float, floor: float) -> float:
     return abs(a - b) / s if s > 0 else 0.0
 
 
-def true_errors(q: dict, ref: dict, fref: float) -> dict[str, float]:
+def true_errors(q: dict[str, Any], ref: dict[str, Any], fref: float) -> dict[str, float]:
     """Relative errors of a run's quantities against the converged ones (the floors of
     twcore.c tw_error_estimate)."""
     return {"psi_max": _rel(q["psi_max"], ref["psi_max"], 1e-6),
@@ -93,7 +93,7 @@ def true_errors(q: dict, ref: dict, fref: float) -> dict[str, float]:
             "P_slip": _rel(q["P_slip"], ref["P_slip"], 0.05 * ref["P_diss"])}
 
 
-def check_set(p: TowedWheelParams, init: dict, t_end: float, accuracy: float = 0.02,
+def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float, accuracy: float = 0.02,
               options: SolverOptions | None = None) -> dict[str, Any]:
     """One set: the default run (or ``options``), its estimate, its true error, the
     category (CATEGORIES)."""

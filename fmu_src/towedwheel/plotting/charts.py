@@ -42,7 +42,7 @@ def set_linlog_yaxis(ax, L_log: float, L_range) -> None:
     ax.axhline(L_log, color="0.85", lw=0.6, zorder=0)
 
 
-def _labels(ax, labels, xs, ys, min_px: float = 16.0):
+def _labels(ax, labels, xs, ys, min_px: float = 16.0) -> None:
     """The circled counts; a label closer than ``min_px`` (display pixels, after the
     axes' scales are set) to one already drawn is left out, so that the counts of
     narrow domains crowding together (fig2 near L = 1-2) do not overlap."""
@@ -57,8 +57,8 @@ def _labels(ax, labels, xs, ys, min_px: float = 16.0):
                     zorder=6)
 
 
-def _legend(ax, *, undamped=False, sn=False, asymptotes=None, L1=False, est=False,
-            l1_label="L = 1 + Sigma", rig=None, marks=()):
+def _legend(ax, *, undamped: bool=False, sn: bool=False, asymptotes=None, L1: bool=False, est: bool=False,
+            l1_label: str="L = 1 + Sigma", rig=None, marks=()) -> None:
     """One legend entry per line type drawn, the shading and the circled counts."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -86,7 +86,7 @@ def _legend(ax, *, undamped=False, sn=False, asymptotes=None, L1=False, est=Fals
     ax.legend(handles=h, fontsize=6.5, loc="upper right", framealpha=0.9)
 
 
-def boundary_shading(xs, us, stable, bx, bu, x_range, u_range, n=(640, 560), width=2):
+def boundary_shading(xs, us, stable, bx, bu, x_range, u_range, n=(640, 560), width: int=2):
     """Stable/unstable on a fine raster whose domains follow the boundary points.
 
     ``stable`` is the certified grid (rows: ``us``, columns: ``xs``); ``bx``, ``bu`` the

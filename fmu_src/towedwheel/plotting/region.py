@@ -11,6 +11,8 @@ speed range at l = 0.3 m.  ``curve`` is the content of fold_curve.json.
 
 from __future__ import annotations
 
+from typing import Any
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -31,7 +33,7 @@ def _rows(curve):
     return par, pts
 
 
-def plot_region(curve: dict, ax=None, chart=None, title: str | None = None):
+def plot_region(curve: dict[str, Any], ax=None, chart=None, title: str | None = None):
     """The region plot (module docstring); returns the axes."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch

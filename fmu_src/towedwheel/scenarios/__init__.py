@@ -99,7 +99,7 @@ def scenario_file(name: str) -> Path:
 
 def run_scenario(name: str, out: str | Path | None = None,
                  settings: Mapping[str, Any] | None = None,
-                 sweep: SweepOptions | None = None, fmu: str | Path | None = None) -> dict:
+                 sweep: SweepOptions | None = None, fmu: str | Path | None = None) -> dict[str, Any]:
     """Run a scenario by name (or path); returns and writes its summary.json."""
     spec = load_scenario(scenario_file(name), settings)
     out = Path(out) if out else Path("out") / spec.name

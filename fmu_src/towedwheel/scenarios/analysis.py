@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..nonlinear.simulate import amplitude_spectrum as spectrum
@@ -10,7 +12,7 @@ from ..nonlinear.simulate import window_frequency
 __all__ = ["window_summary", "spectrum"]
 
 
-def window_summary(t: np.ndarray, r: dict, window: float) -> dict:
+def window_summary(t: np.ndarray, r: dict[str, Any], window: float) -> dict[str, Any]:
     """amplitude (half peak-to-peak of psi), spectral peak (null with a note when the
     window holds no oscillation or only round-off), q_max, mean powers (docs/outputs.md)."""
     sel = t >= t[-1] - window - 1e-12

@@ -23,6 +23,8 @@ No physics here beyond that bookkeeping; the figure is drawn by ``draw_fig8c``.
 
 from __future__ import annotations
 
+from typing import Any
+
 import csv
 import json
 import math
@@ -83,7 +85,7 @@ class RigBifurcationSettings:
             raise ParameterError(f"setting 'v_to' = {self.v_to:g} must differ from v_from")
 
 
-def rolling_stability(base: TowedWheelParams, parameter: str, values) -> dict:
+def rolling_stability(base: TowedWheelParams, parameter: str, values) -> dict[str, Any]:
     """Rightmost root of (14) and the number of unstable roots along the parameter."""
     from ..linear.roots import rightmost
     values = np.asarray(values, dtype=float)
@@ -158,7 +160,7 @@ def hopf_with_sliding(base: TowedWheelParams, parameter: str, lo: float, hi: flo
     return out
 
 
-def criticality(end: dict, rolling_unstable: bool) -> str:
+def criticality(end: dict[str, Any], rolling_unstable: bool) -> str:
     """A branch end near a Hopf point: a stable orbit where rolling is unstable is born
     in a supercritical bifurcation, an unstable orbit where rolling is stable in a
     subcritical one."""
@@ -195,7 +197,7 @@ def _refine_fold_and_end(main, parameter, opts, kind, passed, to_end, fold_optio
     return fold_info, end
 
 
-def _fold_from_below(base, opts, main, v_min, progress=None) -> list:
+def _fold_from_below(base, opts, main, v_min, progress=None) -> list[Any]:
     """Where the continuation from above stopped short of the fold (its steps halved to
     the minimum where the return map is rough, Newton stalling at ~1e-3: measured at
     l = 0.25 m near the amplitude's maximum of 0.020 rad), the fold approached from below:
@@ -228,7 +230,7 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
                    p_to: float = 0.30, n: int = 100, ds: float = 0.1, ds_max: float = 0.4,
                    max_points: int = 80, stop_amplitude: float = 5e-4,
                    t_settle: float = 100.0, psidot0: float = -0.5, progress=None,
-                   fold_options=None, to_end: bool = True) -> dict:
+                   fold_options=None, to_end: bool = True) -> dict[str, Any]:
     """The branch of periodic orbits (module docstring).  Returns the content of
     branch.json: parameter, hopf_v, fold_v (the fold fit of ``nonlinear.fold`` at fixed
     amplitudes around the turning point; ``fold``: its details), points (each a
@@ -318,7 +320,7 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
             "points": rows, "wall_s": time.perf_counter() - t0}
 
 
-def write_branch(out: Path, branch: dict, sweeps: dict | None = None) -> dict:
+def write_branch(out: Path, branch: dict[str, Any], sweeps: dict[str, Any] | None = None) -> dict[str, Any]:
     """branch.json, branch.csv and fig8c.png in ``out``; returns the summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -353,7 +355,7 @@ def _runs(x, flag):
     return out
 
 
-def draw_fig8c(path: Path, branch: dict, sweeps: dict | None = None) -> None:
+def draw_fig8c(path: Path, branch: dict[str, Any], sweeps: dict[str, Any] | None = None) -> None:
     """Fig. 8c: amplitude (top) and mean slip power (bottom) of the orbits against the
     parameter; stable solid, unstable dashed; rolling (amplitude 0) solid where (14) has
     no unstable root, dashed where it has; the linear island shaded; sweep results as
@@ -442,7 +444,7 @@ def draw_fig8c(path: Path, branch: dict, sweeps: dict | None = None) -> None:
 
 def true_sweeps(base: TowedWheelParams, vs, *, fmu=None, t_per_speed: float = 120.0,
                 h: float = 0.01, window: float = 20.0, kick_w: float = 1e-3,
-                n: int = 100, sweep=None, cache: Path | None = None) -> dict:
+                n: int = 100, sweep=None, cache: Path | None = None) -> dict[str, Any]:
     """The two state-carrying FMU sweeps of issue 12: down from the stable orbit at the
     top of the linear island (large disturbance at the highest speed inside it), up from
     stable rolling at the lowest speed (tiny disturbance, a tiny hitch kick ``kick_w`` at
@@ -480,7 +482,7 @@ def true_sweeps(base: TowedWheelParams, vs, *, fmu=None, t_per_speed: float = 12
     return out
 
 
-def compare(branch: dict, sw: dict, amp_threshold: float) -> dict:
+def compare(branch: dict[str, Any], sw: dict[str, Any], amp_threshold: float) -> dict[str, Any]:
     """What the sweeps say against the branch: where the down-sweep leaves the orbit
     (should be just below the fold: the last speed on the orbit at or above it) and
     where the up-sweep leaves rolling (the first speed inside the island)."""
@@ -498,7 +500,7 @@ def compare(branch: dict, sw: dict, amp_threshold: float) -> dict:
             "linear_island_m_s": list(sw["island"]) if sw.get("island") else None}
 
 
-def run(p: TowedWheelParams, s, out: Path, fmu=None, sweep=None) -> dict:
+def run(p: TowedWheelParams, s, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
     """Scenario rig_bifurcation: the continuation, the true sweeps, Fig. 8c."""
     base = p.replace(l=s.l)
     branch = compute_branch(base, p_from=s.v_from, p_to=s.v_to, n=s.n,

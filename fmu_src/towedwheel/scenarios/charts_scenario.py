@@ -6,6 +6,8 @@ Writes one PNG per panel and the data of every panel as CSV.
 
 from __future__ import annotations
 
+from typing import Any
+
 import csv
 import math
 from dataclasses import dataclass
@@ -45,7 +47,7 @@ def _csv(path: Path, header, rows) -> None:
 
 
 def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu=None,
-        sweep: SweepOptions | None = None) -> dict:
+        sweep: SweepOptions | None = None) -> dict[str, Any]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -19,6 +19,8 @@ Writes ``envelope.json`` and ``envelope.md`` (the table of docs/envelope.md).
 
 from __future__ import annotations
 
+from typing import Any
+
 import json
 import math
 import sys
@@ -85,7 +87,7 @@ def _window(r, window: float) -> tuple[float, float]:
     return float(0.5 * (psi.max() - psi.min())), float(np.mean(r.outputs["P_slip"][sel]))
 
 
-def check_point(name: str, s: EnvelopeSettings | None = None) -> dict:
+def check_point(name: str, s: EnvelopeSettings | None = None) -> dict[str, Any]:
     """The envelope's row of one set (module docstring)."""
     s = s or EnvelopeSettings()
     pt, p = POINTS[name], envelope_params(name)
@@ -157,7 +159,7 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(p: TowedWheelParams, s: EnvelopeSettings, out: Path, fmu=None, sweep=None) -> dict:
+def run(p: TowedWheelParams, s: EnvelopeSettings, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for k, name in enumerate(POINTS):

@@ -8,6 +8,8 @@ times; plots both and their difference.
 
 from __future__ import annotations
 
+from typing import Any
+
 import csv
 import time
 from dataclasses import dataclass
@@ -41,7 +43,7 @@ class FmuVsNativeSettings:
         validate(self)
 
 
-def run(p: TowedWheelParams, s: FmuVsNativeSettings, out: Path, fmu=None, sweep=None) -> dict:
+def run(p: TowedWheelParams, s: FmuVsNativeSettings, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     t0 = time.perf_counter()

@@ -9,6 +9,8 @@ sweep) from hitch displacement to caster angle and to lateral hitch force.
 
 from __future__ import annotations
 
+from typing import Any
+
 import csv
 import math
 from dataclasses import dataclass
@@ -92,7 +94,7 @@ def _peak(f, mag):
     return float(f[j] + d * (f[j + 1] - f[j])), float(np.exp(b - 0.25 * (a - c) * d))
 
 
-def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu=None, sweep=None) -> dict:
+def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     t = np.round(np.arange(0.0, s.t_end + s.h / 2, s.h), 12)

@@ -8,6 +8,8 @@ frequencies, q_max, mean micro-slip power) with the paper's statements checked.
 
 from __future__ import annotations
 
+from typing import Any
+
 import csv
 import math
 import sys
@@ -53,14 +55,14 @@ COLS = ["time", "psi", "psidot", "q_L", "q_R", "F_y", "M_z", "F_hitch_x", "F_hit
         "slide_frac", "P_tow", "P_visc", "P_slip", "E_stored", "q_absmax", "W_slip"]
 
 
-def _write(path: Path, r: dict, cols) -> None:
+def _write(path: Path, r: dict[str, Any], cols) -> None:
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(cols)
         w.writerows(zip(*[r[c] for c in cols]))
 
 
-def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=None) -> dict:
+def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     runs = {}
@@ -119,7 +121,7 @@ def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=
     return summary
 
 
-def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings, t_star: float) -> dict:
+def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings, t_star: float) -> dict[str, Any]:
     """q(x) on the whole mesh and the sliding nodes at t* (the native solver, the same
     code the FMU runs; the FMU itself exposes q at 11 points only)."""
     from ..nonlinear.options import SolverOptions

@@ -21,6 +21,8 @@ supercritically; ``coexistence_v_range`` is [fold, lower Hopf point with sliding
 
 from __future__ import annotations
 
+from typing import Any
+
 import csv
 import json
 import math
@@ -100,7 +102,7 @@ def island(base: TowedWheelParams, v_max: float) -> tuple[float, float] | None:
     return None
 
 
-def _mesh_limit(folds: list[dict]) -> dict:
+def _mesh_limit(folds: list[dict]) -> dict[str, Any]:
     from ..nonlinear.fold import MeshConvergenceError, extrapolate_in_mesh
     ok = [f for f in folds if "fold_v" in f]
     try:
@@ -111,8 +113,8 @@ def _mesh_limit(folds: list[dict]) -> dict:
                 "n": [f["n"] for f in ok], "values": [f["fold_v"] for f in ok]}
 
 
-def region_point(params: dict, parameter: str, value: float, n: int, meshes: list,
-                 v_max: float = 1.6, max_points: int = 80) -> dict:
+def region_point(params: dict[str, Any], parameter: str, value: float, n: int, meshes: list[Any],
+                 v_max: float = 1.6, max_points: int = 80) -> dict[str, Any]:
     """One point of the fold curve (module docstring): a JSON-able dict."""
     from ..nonlinear.fold import fold_in_mesh
     from ..nonlinear.periodic import ShootingError
@@ -201,7 +203,7 @@ def check_values(base: TowedWheelParams, parameter: str, values) -> None:
 
 def fold_curve(base: TowedWheelParams, parameter: str, values, *, n: int = PERIODIC_N,
                meshes=(), v_max: float = 1.6, max_points: int = 80,
-               sweep: SweepOptions | None = None, cache: Path | None = None) -> dict:
+               sweep: SweepOptions | None = None, cache: Path | None = None) -> dict[str, Any]:
     """The fold curve: ``region_point`` at every value of ``parameter`` (Dask tasks)."""
     values = [float(x) for x in values]
     check_values(base, parameter, values)
@@ -234,7 +236,7 @@ def _cell(x):
     return f"{x:.6g}" if isinstance(x, float) else str(x)
 
 
-def write_fold_curve(out: Path, curve: dict, chart=None) -> dict:
+def write_fold_curve(out: Path, curve: dict[str, Any], chart=None) -> dict[str, Any]:
     """fold_curve.json, fold_curve.csv and fold_curve.png in ``out``; returns a summary."""
     import matplotlib
     matplotlib.use("Agg")
@@ -270,7 +272,7 @@ def write_fold_curve(out: Path, curve: dict, chart=None) -> dict:
         for p in curve["points"]], "wall_s": curve.get("wall_s")}
 
 
-def region_chart(base: TowedWheelParams, curve: dict, grid=(60, 50), sweep=None,
+def region_chart(base: TowedWheelParams, curve: dict[str, Any], grid=(60, 50), sweep=None,
                  v_max: float | None = None):
     """The Fig. 8a chart behind the region plot, over the curve's range of l."""
     from ..linear.charts import chart_vl
@@ -286,7 +288,7 @@ def region_chart(base: TowedWheelParams, curve: dict, grid=(60, 50), sweep=None,
 
 
 def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path, fmu=None,
-        sweep: SweepOptions | None = None) -> dict:
+        sweep: SweepOptions | None = None) -> dict[str, Any]:
     """Scenario micro_shimmy_region: the fold curve over l, fold_curve.{json,csv,png}."""
     ls = np.linspace(s.l_from, s.l_to, int(s.points)) if s.points > 1 else [s.l_from]
     curve = fold_curve(p, "l", ls, n=int(s.n), meshes=s.meshes, v_max=s.v_max,

@@ -15,6 +15,8 @@ slip power.
 
 from __future__ import annotations
 
+from typing import Any
+
 import base64
 import csv
 import json
@@ -80,8 +82,8 @@ def speeds(s: RigSweepSettings) -> np.ndarray:
     return np.linspace(s.v_min, s.v_max, s.n_speeds)
 
 
-def single_run(fmu_dir: str, params: dict, v: float, psidot0: float, t_end: float, h: float,
-               window: float) -> dict:
+def single_run(fmu_dir: str, params: dict[str, Any], v: float, psidot0: float, t_end: float, h: float,
+               window: float) -> dict[str, Any]:
     """One FMU run at constant speed; the summary of its last window."""
     p = TowedWheelParams(**dict(params, v=v))
     r = run_fmu(fmu_dir, p, t_end=t_end, h=h, psidot0=psidot0, outputs=list(_OUT))
@@ -90,9 +92,9 @@ def single_run(fmu_dir: str, params: dict, v: float, psidot0: float, t_end: floa
     return out
 
 
-def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end: float,
+def sequential_sweep(fmu_dir: str, params: dict[str, Any], vs: list[Any], psidot0: float, t_end: float,
                      h: float, window: float, cache_dir: str | None = None,
-                     kick_w: float = 0.0, n: int | None = None) -> list:
+                     kick_w: float = 0.0, n: int | None = None) -> list[Any]:
     """Speeds in the given order in one FMU instance, the state carried from speed to speed.
 
     ``kick_w`` (m/s): a lateral hitch velocity w held over the first communication step
@@ -181,7 +183,7 @@ def sequential_sweep(fmu_dir: str, params: dict, vs: list, psidot0: float, t_end
 
 
 def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
-        sweep: SweepOptions | None = None) -> dict:
+        sweep: SweepOptions | None = None) -> dict[str, Any]:
     from ..linear.sweeps import rightmost_along_v
 
     out.mkdir(parents=True, exist_ok=True)

@@ -21,6 +21,8 @@ FMU of its own.
 
 from __future__ import annotations
 
+from typing import Any
+
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -89,8 +91,8 @@ def trailer_value(system, name: str) -> float:
     raise KeyError(f"the trailer FMU has no variable '{name}'")
 
 
-def hitch_energy_check(r: dict, m: float, l_c: float,
-                       velocity=("car.v_hitch_x", "car.v_hitch_y")) -> dict:
+def hitch_energy_check(r: dict[str, Any], m: float, l_c: float,
+                       velocity=("car.v_hitch_x", "car.v_hitch_y")) -> dict[str, Any]:
     """Hitch work against W_tow + dG, docs/vehicle_cosim.md; ``velocity`` names the
     recorded columns of the hitch velocity in the ground frame (recorded at every
     communication point of a Jacobi run).
@@ -131,13 +133,13 @@ def hitch_energy_check(r: dict, m: float, l_c: float,
             "trailer_residual_j": W_recv - W_tow - dG_held}
 
 
-def masters_psi_diff(a: dict, b: dict) -> np.ndarray:
+def masters_psi_diff(a: dict[str, Any], b: dict[str, Any]) -> np.ndarray:
     """|psi_a - psi_b| of the trailer in two masters' records (over the common length)."""
     n = min(a["trailer.psi"].size, b["trailer.psi"].size)
     return np.abs(a["trailer.psi"][:n] - b["trailer.psi"][:n])
 
 
-def write_record_csv(path: Path, r: dict, record: dict) -> None:
+def write_record_csv(path: Path, r: dict[str, Any], record: dict[str, Any]) -> None:
     """A master's record as CSV: time, then ``instance.variable`` columns."""
     with path.open("w", newline="") as fh:
         wr = csv.writer(fh)
@@ -147,7 +149,7 @@ def write_record_csv(path: Path, r: dict, record: dict) -> None:
 
 
 def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
-        sweep=None, car_fmu=None) -> dict:
+        sweep=None, car_fmu=None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     results = {}
     summary = {"scenario": "vehicle_lane_change", "runs": {}}

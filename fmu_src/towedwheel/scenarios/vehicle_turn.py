@@ -22,6 +22,8 @@ the vehicle moves (U > 1 mm/s).
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -91,7 +93,7 @@ def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu=None,
 
 
 def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu=None, sweep=None,
-        car_fmu=None) -> dict:
+        car_fmu=None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     system = system_for(p, s, fmu, car_fmu)
     r = run_master(system, s.t_end, record=RECORD)

@@ -21,7 +21,7 @@
 from __future__ import annotations
 
 import math
-from typing import Callable, Iterable
+from typing import Any, Callable, Iterable
 
 import numpy as np
 from numpy.polynomial import polynomial as P
@@ -248,7 +248,7 @@ def stability_changes_along_V(model: str, L: float, S: float, z: float, B: float
     return out
 
 
-def _bisect_change(model, L, S, z, B, extra, lo, hi, c0, c1, rtol) -> dict:
+def _bisect_change(model, L, S, z, B, extra, lo, hi, c0, c1, rtol) -> dict[str, Any]:
     s_lo = c0 == 0
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)

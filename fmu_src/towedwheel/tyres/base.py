@@ -134,7 +134,7 @@ class Tyre:
     needs_sigma: bool = False         # built on the leading-edge relaxation q' = -q/sigma
     char_parts = None                 # staticmethod (V, L, S, z, B) -> (p, r), or None
 
-    def __init__(self, wheel: TowedWheelParams, extra: Any = None):
+    def __init__(self, wheel: TowedWheelParams, extra: Any = None) -> None:
         # every model checks the wheel it is given before mapping it (sigma > 0 where
         # needed, v > 0 always): the error names the model
         check_tyre_model_inputs(wheel, self.applies_as, needs_sigma=self.needs_sigma)

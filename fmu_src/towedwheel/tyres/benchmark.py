@@ -48,7 +48,7 @@ __all__ = ["BenchmarkConfig", "NativeTyre", "run", "markdown", "write_outputs"]
 class NativeTyre:
     """One reference model as a back-end of ``pipeline.row`` (module header)."""
 
-    identity: dict = {}   # nothing beyond model and label (read only)
+    identity: dict[str, Any] = {}   # nothing beyond model and label (read only)
 
     def __init__(self, model: str, cfg: BenchmarkConfig, mapper=None, shared=None):
         self.model, self.label, self.cfg, self.mapper = model, MODELS[model].label, cfg, mapper
@@ -56,7 +56,7 @@ class NativeTyre:
         self.shared = {} if shared is None else shared
         self.chart: dict[str, Any] = {}
 
-    def point(self, p, d) -> dict:
+    def point(self, p, d) -> dict[str, Any]:
         cfg = self.cfg
         tyre = MODELS[self.model](p, cfg.extra)  # applicability (ParameterError)
         t0 = time.perf_counter()
@@ -73,10 +73,10 @@ class NativeTyre:
                 "C_alpha_rel_string": cornering_stiffness(tyre.wheel) / cornering_stiffness(p),
                 **_mode_check(self.model, p, cfg, lr.rightmost)}
 
-    def speeds(self, p, d) -> dict:
+    def speeds(self, p, d) -> dict[str, Any]:
         return _speeds(self.model, p, d, self.cfg)
 
-    def island(self, p, d, row) -> dict:
+    def island(self, p, d, row) -> dict[str, Any]:
         cfg, model = self.cfg, self.model
         refine = cfg.point_refine if model in analysis.POINT_MODELS else 1
         gV, gL = _grid(cfg, refine)
@@ -87,12 +87,12 @@ class NativeTyre:
         self.chart = {"gV": gV, "gL": gL, "counts": counts, "hopf": hopf}
         return {**_island(model, d, counts, gV, gL, cfg), "n_hopf_points": len(hopf["V"])}
 
-    def nonlinear(self, p, row) -> dict:
+    def nonlinear(self, p, row) -> dict[str, Any]:
         if self.model == "stretched_string":   # the reference's probe serves the set
             self.shared["v"] = probe_speed(row)
         return _nonlinear(self.model, p, self.shared.get("v", p.v), self.cfg)
 
-    def charts(self, p, d) -> dict:
+    def charts(self, p, d) -> dict[str, Any]:
         return {**self.chart, "along_v": _along_v(self.model, p, d, self.cfg),
                 "vl": _vl_counts(self.model, p, self.cfg, self.mapper)}
 
@@ -109,7 +109,7 @@ def run(param_files=None, cfg: BenchmarkConfig | None = None,
     def tyres(set_name, p):
         d = to_dimensionless(p)
         ch = charts[set_name] = {"d": d, "p": p, "models": {}}
-        shared: dict = {}
+        shared: dict[str, Any] = {}
         for model in order:
             tyre = NativeTyre(model, cfg, mapper, shared)
             yield tyre
@@ -132,7 +132,7 @@ def _grid(cfg: BenchmarkConfig, refine: int = 1):
     return gV, gL
 
 
-def _mode_check(model, p, cfg, lam_dimless) -> dict:
+def _mode_check(model, p, cfg, lam_dimless) -> dict[str, Any]:
     """The model's own simulation at p (linear regime) against its rightmost root."""
     tyre = MODELS[model](p, cfg.extra)
     scale = p.v / (2.0 * p.a)
@@ -153,7 +153,7 @@ def _mode_check(model, p, cfg, lam_dimless) -> dict:
     return out
 
 
-def _speeds(model, p, d, cfg) -> dict:
+def _speeds(model, p, d, cfg) -> dict[str, Any]:
     """Stability changes along v at the set's l: speeds, ranges, crossing frequencies."""
     wn = natural_frequency(p)
     vfac = 2.0 * p.a * wn
@@ -168,7 +168,7 @@ def _speeds(model, p, d, cfg) -> dict:
             "speed_sweep_max_m_s": float(Vg[-1] * vfac)}
 
 
-def _island(model, d, counts, gV, gL, cfg) -> dict:
+def _island(model, d, counts, gV, gL, cfg) -> dict[str, Any]:
     """Does the model find an unstable domain with L > 1 + Sigma?"""
     Lmin = 1.0 + d.Sigma
     above = gL > Lmin
@@ -194,7 +194,7 @@ def _island(model, d, counts, gV, gL, cfg) -> dict:
             if (~above).any() else 0.0}
 
 
-def _hopf_points(model, d, cfg) -> dict:
+def _hopf_points(model, d, cfg) -> dict[str, Any]:
     """Hopf points of the (V, L) chart: D-subdivision of eq. (14) for the exact string,
     closed form (Routh-Hurwitz) or D-subdivision along n_L_hopf lines of L otherwise."""
     if model == "stretched_string":
@@ -217,7 +217,7 @@ def _hopf_points(model, d, cfg) -> dict:
     return {"V": V, "L": L}
 
 
-def _along_v(model, p, d, cfg) -> dict:
+def _along_v(model, p, d, cfg) -> dict[str, Any]:
     """Real part (1/s) and frequency (Hz) of the rightmost root against v at the set's l."""
     wn = natural_frequency(p)
     v = np.linspace(cfg.v_sweep_max / cfg.n_v_plot, cfg.v_sweep_max, cfg.n_v_plot)
@@ -237,7 +237,7 @@ def _along_v(model, p, d, cfg) -> dict:
     return {"v": v, "re_per_s": np.array(re), "f_hz": np.array(f), "missing": missing}
 
 
-def _vl_counts(model, p, cfg, mapper) -> dict:
+def _vl_counts(model, p, cfg, mapper) -> dict[str, Any]:
     """Certified counts in the dimensional (v, l) plane of the set's wheel (Fig. 8a)."""
     nv, nl = cfg.vl_grid
     gv = np.linspace(cfg.v_sweep_max / nv, cfg.v_sweep_max, nv) - 0.5 * cfg.v_sweep_max / nv
@@ -251,7 +251,7 @@ def _vl_counts(model, p, cfg, mapper) -> dict:
     return {"v": gv, "l": gl, "counts": counts}
 
 
-def _nonlinear(model, p, v_probe, cfg) -> dict:
+def _nonlinear(model, p, v_probe, cfg) -> dict[str, Any]:
     """TMeasy from psidot(0) = -2 rad/s at the probe speed and at a short caster
     l = (a + sigma)/2 < a + sigma (its own shimmy domain); the nonlinear string with and
     without sliding; for the linear force laws nothing to measure."""

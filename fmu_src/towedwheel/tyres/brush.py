@@ -28,6 +28,8 @@ string's linear simulation with sigma = 0 and k_b, b_b.
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 
 from ..params import DimensionlessParams, TowedWheelParams, stiffness_integral_dimless
@@ -47,7 +49,7 @@ def brush_point(d: DimensionlessParams, kappa: float = 1.0) -> DimensionlessPara
     return DimensionlessParams(**brush_point_raw(d.V, d.L, d.Sigma, d.zeta, d.B, kappa))
 
 
-def brush_point_raw(V, L, S, z, B, kappa: float = 1.0) -> dict:
+def brush_point_raw(V, L, S, z, B, kappa: float = 1.0) -> dict[str, Any]:
     N = stiffness_integral_dimless(L, S)
     Nb = kappa * (L * L + 1.0 / 3.0)
     r = math.sqrt(N / Nb)
@@ -60,7 +62,7 @@ class Brush(StretchedString):
     label = "brush (Sigma = 0, delayed; k_b = k)"
     applies_as = "brush"
 
-    def __init__(self, wheel: TowedWheelParams, extra=None):
+    def __init__(self, wheel: TowedWheelParams, extra=None) -> None:
         # the check (v > 0) runs on the bristles' wheel, which keeps the towing speed
         kappa = self.kappa(wheel.sigma / wheel.a)
         super().__init__(wheel.replace(sigma=0.0, k=kappa * wheel.k, b=kappa * wheel.b),

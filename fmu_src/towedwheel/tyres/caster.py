@@ -23,6 +23,8 @@ with a kick, with whether the kick decays.
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 import time
 from dataclasses import dataclass, field
@@ -38,7 +40,7 @@ __all__ = ["simulate", "SimResult", "fit_mode", "limit_cycle", "settled", "kinem
            "comm_step", "simulate_fmu"]
 
 
-def kinematics(X, p: TowedWheelParams, v: float) -> dict:
+def kinematics(X, p: TowedWheelParams, v: float) -> dict[str, Any]:
     """Tyre inputs from caster states X[..., 0] = psi, X[..., 1] = psi' (vectorised)."""
     X = np.asarray(X, dtype=float)
     psi, om = X[..., 0], X[..., 1]
@@ -50,7 +52,7 @@ def kinematics(X, p: TowedWheelParams, v: float) -> dict:
 class _Past:
     """Delayed states of the caster + tyre, exact at whole steps, Hermite at half steps."""
 
-    def __init__(self, X, Xd, steps, h, p, v):
+    def __init__(self, X, Xd, steps, h, p, v) -> None:
         self.X, self.Xd, self.steps, self.h, self.p, self.v = X, Xd, steps, h, p, v
         self.n = 0
         self.theta = 0.0
@@ -96,7 +98,7 @@ class SimResult:
     P_slip: np.ndarray
     h: float
     steps_per_delay: int
-    info: dict = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
 
 
 def simulate(tyre: Tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0,
@@ -158,7 +160,7 @@ def simulate(tyre: Tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0
                      M_z=rec[:, 3], P_slip=rec[:, 4], h=h, steps_per_delay=steps_per_delay)
 
 
-def fit_mode(t, y, t_start: float | None = None) -> dict:
+def fit_mode(t, y, t_start: float | None = None) -> dict[str, Any]:
     """Growth rate (1/s) and frequency (Hz) of the dominant oscillatory mode of y(t).
 
     Uses the samples with t >= t_start (default: the second half).
@@ -203,7 +205,7 @@ def fit_mode(t, y, t_start: float | None = None) -> dict:
             "relative_rms_residual": float(rms)}
 
 
-def limit_cycle(r: SimResult, window: float) -> dict:
+def limit_cycle(r: SimResult, window: float) -> dict[str, Any]:
     """Amplitude (rad), frequency (Hz) and mean slip power (W) over the last ``window`` s."""
     sel = r.t >= r.t[-1] - window
     psi = r.psi[sel]
@@ -221,7 +223,7 @@ def limit_cycle(r: SimResult, window: float) -> dict:
     return out
 
 
-def settled(r: SimResult, t_end: float) -> dict:
+def settled(r: SimResult, t_end: float) -> dict[str, Any]:
     """``limit_cycle`` over the last w = min(5 s, t_end/4) of a run of ``t_end`` s from a
     kick, with its initial amplitude (largest |psi| over the first w) and whether it
     decays (the final amplitude below 1e-3 of the initial one)."""
@@ -248,7 +250,7 @@ def comm_step(p: TowedWheelParams, hp: TyreHarnessParams) -> tuple[float, int]:
 
 
 def simulate_fmu(tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0,
-                 psidot0: float = 1e-5, hp: TyreHarnessParams | None = None) -> dict:
+                 psidot0: float = 1e-5, hp: TyreHarnessParams | None = None) -> dict[str, Any]:
     """The caster wheel with a tyre FMU (``tyre``: ``harness.FmuTyre``, with ``open``,
     ``outputs``, ``step``, ``close``) from (psi0, psidot0).
 

@@ -46,7 +46,7 @@ class LinearResult:
 class QuasiPolynomial:
     """P(lambda) = p(lambda) + r(lambda) e^-lambda (ascending real coefficients)."""
 
-    def __init__(self, p, r=None):
+    def __init__(self, p, r=None) -> None:
         p = np.trim_zeros(np.asarray(p, dtype=float), "b")
         r = np.zeros(1) if r is None else np.asarray(r, dtype=float)
         r = np.trim_zeros(r, "b")
@@ -179,7 +179,7 @@ class StringCharacteristic:
 
     is_polynomial = False
 
-    def __init__(self, d: DimensionlessParams):
+    def __init__(self, d: DimensionlessParams) -> None:
         self.d = d
 
     def __call__(self, lam):

@@ -27,6 +27,8 @@ JSON-serialisable copy of everything (roll-back, fmi2Get/SetFMUstate).
 
 from __future__ import annotations
 
+from typing import Any
+
 import bisect
 import math
 
@@ -91,7 +93,7 @@ class _History:
     def _times(self, lags) -> np.ndarray:
         return self.t_c - np.asarray(lags, dtype=float) * self.h
 
-    def kin(self, lags) -> dict:
+    def kin(self, lags) -> dict[str, Any]:
         st = self.s
         s = self._times(lags)
         if s.size == 1:
@@ -301,7 +303,7 @@ class TyreStepper:
             g.truncate(n)
         self.pre_kin = mark[6]
 
-    def get_state(self) -> dict:
+    def get_state(self) -> dict[str, Any]:
         return {"t": self.t, "n_steps": self.n_steps, "z": self.z.tolist(),
                 "pre_kin": self.pre_kin.tolist(),
                 "K": self.K.view.tolist(), "TK": self.TK.view.tolist(),
@@ -309,7 +311,7 @@ class TyreStepper:
                 "D0": self.D0.view.tolist(), "D1": self.D1.view.tolist(),
                 "last": [self.last.F_y, self.last.M_z, dict(self.last.contact)]}
 
-    def set_state(self, st: dict) -> None:
+    def set_state(self, st: dict[str, Any]) -> None:
         self.t = float(st["t"])
         self.n_steps = int(st["n_steps"])
         self.z = np.asarray(st["z"], dtype=float).reshape(self.nz)
@@ -335,7 +337,7 @@ def check_inputs(kin: Kinematics) -> None:
                            f"wheel rolling forward (u > 0)")
 
 
-def make_stepper(values: dict, t0: float = 0.0) -> TyreStepper:
+def make_stepper(values: dict[str, Any], t0: float = 0.0) -> TyreStepper:
     """A stepper from FMU-style parameter values (validated in ``towedwheel.params``).
 
     ``values``: 'model', 'n_delay', the TYRE_WHEEL_FIELDS and the TyreModelParams fields;

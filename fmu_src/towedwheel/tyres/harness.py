@@ -80,7 +80,7 @@ class HarnessError(RuntimeError):
 class FmuTyre:
     """A tyre FMU driven through fmpy's FMU2Slave; one instance per run (``open``)."""
 
-    def __init__(self, fmu: str | Path, start: dict | None = None):
+    def __init__(self, fmu: str | Path, start: dict[str, Any] | None = None):
         from fmpy.model_description import read_model_description
 
         self.path = Path(fmu)
@@ -183,7 +183,7 @@ class FmuTyre:
             self.fmu = None
 
 
-def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams) -> dict:
+def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams) -> dict[str, Any]:
     """Growth rate (1/s) and frequency (Hz) of the caster with the tyre FMU at ``p``."""
     r = simulate_fmu(tyre, p, hp.t_end, psidot0=hp.psidot0, hp=hp)
     mode = "oscillatory"
@@ -281,7 +281,7 @@ class FmuBackend:
         self.identity = {"source": "fmu", "fmu": str(tyre.path),
                          "fmu_start_values": dict(tyre.start)}
 
-    def point(self, p, d) -> dict:
+    def point(self, p, d) -> dict[str, Any]:
         hp = self.hp
         g = growth(self.tyre, p, hp)
         return {"n_unstable": None, "growth_rate_per_s": g["growth_rate_per_s"],
@@ -292,12 +292,12 @@ class FmuBackend:
                             "v_tol_m_s": hp.v_tol, "n_scan": hp.n_scan,
                             "scheme": "midpoint-input predictor-corrector, 2nd order"}}
 
-    def speeds(self, p, d) -> dict:
+    def speeds(self, p, d) -> dict[str, Any]:
         hp = self.hp
         return _scan(self.tyre, p, hp, np.linspace(hp.v_max / hp.n_scan, hp.v_max, hp.n_scan),
                      self.progress)
 
-    def island(self, p, d, row) -> dict:
+    def island(self, p, d, row) -> dict[str, Any]:
         """Unstable runs with L = l/a > 1 + Sigma: the speed scan when the set's caster
         is long, else up to the first unstable run on the probe lines."""
         hp, probes, hits = self.hp, [], []
@@ -325,7 +325,7 @@ class FmuBackend:
         return {"finds_long_caster_island": bool(hits),
                 "island_V_range": [min(Vs), max(Vs)] if Vs else None, "island_probes": probes}
 
-    def nonlinear(self, p, row) -> dict:
+    def nonlinear(self, p, row) -> dict[str, Any]:
         hp = self.hp
         if hp.nonlinear_t_end <= 0:
             return {"defined": False, "reason": "not run (nonlinear_t_end = 0)"}
@@ -353,7 +353,7 @@ def benchmark_row(tyre: FmuTyre, p: TowedWheelParams, set_name: str,
 
 
 def run(fmu: str | Path, param_files: dict[str, Any] | None = None,
-        hp: TyreHarnessParams | None = None, start: dict | None = None,
+        hp: TyreHarnessParams | None = None, start: dict[str, Any] | None = None,
         progress=None) -> list[dict]:
     """Rows of the tyre FMU at every parameter set (default Table 1 and Table 2)."""
     backend = FmuBackend(FmuTyre(fmu, start), hp, progress)

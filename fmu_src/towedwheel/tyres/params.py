@@ -5,6 +5,8 @@ FMU's options, and the settings of the benchmark's two back-ends (the native mod
 
 from __future__ import annotations
 
+from typing import Any
+
 import dataclasses
 from dataclasses import dataclass, field
 
@@ -118,7 +120,7 @@ class BenchmarkConfig:
                  n_v_sweep: int = 300, nonlinear_t_end: float = 20.0,
                  string_nonlinear_t_end: float = 60.0, workers: int = 1, n_v_plot: int = 80,
                  vl_grid=(32, 24), l_max: float = 1.0,
-                 models: list[str] | None = None, extra: TyreModelParams | None = None):
+                 models: list[str] | None = None, extra: TyreModelParams | None = None) -> None:
         self.n_V, self.n_L, self.point_refine = n_V, n_L, point_refine
         self.V_max, self.L_range, self.L_log = V_max, tuple(L_range), L_log
         self.n_L_hopf, self.n_V_line = n_L_hopf, n_V_line
@@ -136,7 +138,7 @@ class BenchmarkConfig:
                                  f"{', '.join(TYRE_MODEL_NAMES)}")
         self.extra = extra or TyreModelParams()
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(self).items()
                 if k != "extra"} | {"extra": vars(self.extra)}
 

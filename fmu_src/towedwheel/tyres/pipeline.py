@@ -68,7 +68,7 @@ def row(tyre, p: TowedWheelParams, set_name: str, params_file: str = "") -> dict
     return r
 
 
-def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict | None = None,
+def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict[str, Any] | None = None,
         progress=None) -> list[dict]:
     """The rows of every parameter set (default Table 1 and Table 2); ``tyres(name, p)``
     yields the back-ends of a set in the order of their rows."""
@@ -83,7 +83,7 @@ def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict | 
     return rows
 
 
-def probe_speed(r: dict) -> float:
+def probe_speed(r: dict[str, Any]) -> float:
     """Towing speed of the nonlinear run: the set's v if the tyre is unstable there (the
     certified count where the back-end has one, else the sign of the growth rate), else
     the middle of its first unstable speed range, else the set's v."""
@@ -229,7 +229,7 @@ _COLORS = {"stretched_string": "k", "brush": "tab:purple", "brush_matched": "tab
            "pacejka_relaxation": "tab:blue", "tmeasy": "tab:orange"}
 
 
-def plot_overlays(charts: dict, out: Path, cfg) -> list[Path]:
+def plot_overlays(charts: dict[str, Any], out: Path, cfg) -> list[Path]:
     """overlay_<set>.png: every model's Hopf boundary on the string's (V, L) chart, and
     dimensional_<set>.png (``_plot_dimensional``), from the native back-end's charts."""
     import matplotlib
@@ -328,7 +328,7 @@ def jsonable(x):
     return str(x) if isinstance(x, Path) else x
 
 
-def write_outputs(rows, charts, out: Path, cfg, wall_s: float) -> dict:
+def write_outputs(rows, charts, out: Path, cfg, wall_s: float) -> dict[str, Any]:
     """benchmark.json (the rows), benchmark.md (the table) and, with the native back-end's
     ``charts``, the PNGs and benchmark_config.json; ``cfg``: the back-end's settings
     (``BenchmarkConfig``; ``TyreHarnessParams`` with ``charts`` None)."""

@@ -50,7 +50,7 @@ class StretchedString(Tyre):
     n_states = 1
     delay = "distributed"
 
-    def __init__(self, wheel: TowedWheelParams, extra=None):
+    def __init__(self, wheel: TowedWheelParams, extra=None) -> None:
         super().__init__(wheel, extra)
         self._w = None   # Simpson weights over the patch, made for the run's history
 

@@ -67,7 +67,7 @@ class TMeasy(Tyre):
     n_states = 1
     nonlinear = True
 
-    def __init__(self, wheel: TowedWheelParams, extra: TyreModelParams | None = None):
+    def __init__(self, wheel: TowedWheelParams, extra: TyreModelParams | None = None) -> None:
         extra = extra if extra is not None else TyreModelParams()
         super().__init__(wheel, extra)
         c = self.const

@@ -75,7 +75,7 @@ def lane_path(X, c: CarParams):
     return Y, dY, ddY
 
 
-def steady_state_cornering(c: CarParams, delta: float) -> dict:
+def steady_state_cornering(c: CarParams, delta: float) -> dict[str, Any]:
     """Closed form of the linear model's steady cornering (no trailer force).
 
     r = U delta/(L + K U^2) with the understeer gradient K = (m/L)(b/C_f - a/C_r);
@@ -91,7 +91,7 @@ def steady_state_cornering(c: CarParams, delta: float) -> dict:
 class BicycleCar:
     """The car, stepped with held inputs (delta, trailer force); exact LTI steps."""
 
-    def __init__(self, c: CarParams, t0: float = 0.0):
+    def __init__(self, c: CarParams, t0: float = 0.0) -> None:
         self.c = c
         m, I, a, b, Cf, Cr, U = c.m_car, c.I_z, c.a_f, c.b_r, c.C_f, c.C_r, c.U
         d = b + c.d_hitch
@@ -160,7 +160,7 @@ class BicycleCar:
         self.out = self._outputs(F_hx, F_hy)
         self.W_hitch += 0.5 * h * (P_before + self.out["P_hitch"])
 
-    def _outputs(self, F_hx: float, F_hy: float) -> dict:
+    def _outputs(self, F_hx: float, F_hy: float) -> dict[str, Any]:
         c = self.c
         vy, r, ps, Y = self.s
         sdot = self.A @ self.s + self.B @ self.u

@@ -111,7 +111,7 @@ def magic_formula(alpha, C_alpha: float, mu: float, F_z: float, C: float, E: flo
 class PlanarCar:
     """The vehicle of the module docstring; ``step(h, delta, a_cmd, F_hitch_x, F_hitch_y)``."""
 
-    def __init__(self, c: PlanarCarParams, t0: float = 0.0):
+    def __init__(self, c: PlanarCarParams, t0: float = 0.0) -> None:
         self.c = c
         L = c.a_f + c.b_r
         # the damper's decay rate times the sub-step: RK4 is stable to 2.78, accurate to ~1
