@@ -38,7 +38,7 @@ by f = f_inf + C h^p with the observed order p.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import math
 import time
@@ -94,7 +94,7 @@ class FoldOptions:
         check_integer(self, "maxit")
 
 
-def fold_fit(amplitudes, values, kind: str = "min") -> dict[str, Any]:
+def fold_fit(amplitudes: Any, values: Any, kind: str = "min") -> dict[str, Any]:
     """The fold fit: the vertex of the least-squares parabola value(amplitude).
 
     Returns {"amplitude", "value", "rms", "stderr", "inside"}: the vertex, the rms of
@@ -139,19 +139,20 @@ class AmplitudeSolver:
         self.opt = options or FoldOptions()
         self.lu = None
         self.jacobians = 0
-        self.periods0 = sum(s.runs for s in prob._shooters.values())
+        self.periods0 = prob.periods_run
 
     @property
     def periods(self) -> int:
-        return sum(s.runs for s in self.prob._shooters.values()) - self.periods0
+        return self.prob.periods_run - self.periods0
 
     def _jacobian(self, z: np.ndarray, p: float) -> None:
         from scipy.linalg import lu_factor
         _, J, Gp, _ = self.prob.jacobians(z, p, self.m, with_p=True)
+        assert Gp is not None      # with_p=True
         self.lu = lu_factor(np.hstack([J[:, 1:], Gp[:, None]]))
         self.jacobians += 1
 
-    def solve(self, z: np.ndarray, p: float, psi0: float):
+    def solve(self, z: np.ndarray, p: float, psi0: float) -> tuple[np.ndarray, float, float, int]:
         """(z, p, scaled residual, iterations) of the orbit with psi = psi0 at the section,
         from the guess (z, p).  Raises ShootingError if it does not converge to the
         tolerance or to the map's non-smooth floor (periodic.FLOOR)."""
@@ -219,7 +220,7 @@ def _summary(prob: ShootingProblem, z: np.ndarray, p: float, m: int, res: float)
             "mean_slip_power_w": W / T, "residual": float(res), "steps_per_period": int(m)}
 
 
-def _predict(done: list[Any], psi0: float):
+def _predict(done: list[Any], psi0: float) -> tuple[np.ndarray, float]:
     """(z, p) at psi0 from the solved (psi, z, p) nearest to it: linear in psi through
     the two nearest (z, p) if there are two, else the nearest scaled."""
     d = sorted(done, key=lambda r: abs(r[0] - psi0))
@@ -230,7 +231,8 @@ def _predict(done: list[Any], psi0: float):
     return z1 + f * (z2 - z1), p1 + f * (p2 - p1)
 
 
-def locate_fold(prob: ShootingProblem, guesses, *, options: FoldOptions | None = None,
+def locate_fold(prob: ShootingProblem, guesses: list[tuple[np.ndarray, float]], *,
+                options: FoldOptions | None = None,
                 kind: str = "min", multipliers: bool = True) -> dict[str, Any]:
     """The fold of the branch near ``guesses`` = [(z, p), ...] (orbits near the turning
     point, at least one; with three or more their parabola centres the window).
@@ -255,25 +257,27 @@ def locate_fold(prob: ShootingProblem, guesses, *, options: FoldOptions | None =
     # fold (l = 0.4 m, n = 150: from 0.556 to 0.485 m/s, fold at 0.482) the parabola
     # through its three points misplaces the window and every solve in it failed
     tries.append(([extreme], extreme[0][0]))
-    err = None
+    err: Exception | None = None
     for gs, psi_c in tries:
         try:
             return _locate_fold(prob, gs, psi_c, opt, kind, multipliers, t0)
         except (ShootingError, ParameterError) as exc:
             err = exc
+    assert err is not None      # tries holds at least the extreme guess
     raise err
 
 
-def _locate_fold(prob, guesses, psi_c, opt, kind, multipliers, t0) -> dict[str, Any]:
+def _locate_fold(prob: ShootingProblem, guesses: list[tuple[np.ndarray, float]], psi_c: float,
+                 opt: FoldOptions, kind: str, multipliers: bool, t0: float) -> dict[str, Any]:
     """locate_fold with the window centred at psi_c."""
     n = prob.n
     g0 = min(guesses, key=lambda g: abs(g[0][0] - psi_c))
     m = prob.shooter(g0[1]).steps_for(g0[0][n + 1], prob.v(g0[1]))
     solver = AmplitudeSolver(prob, m, opt)
     done: list[Any] = [(g[0][0], g[0], g[1]) for g in guesses]
-    solved: dict[float, tuple] = {}
-    jumped: list[dict] = []
-    fit = None
+    solved: dict[float, tuple[Any, ...]] = {}
+    jumped: list[dict[str, Any]] = []
+    fit: dict[str, Any] = {}
     for _ in range(3):                  # the window, recentred on the vertex if needed
         k = int(opt.points)
         targets = psi_c * (1.0 + opt.window * np.linspace(-1.0, 1.0, k))
@@ -400,9 +404,11 @@ def remesh(z: np.ndarray, n_from: int, n_to: int) -> np.ndarray:
     return np.concatenate([[z[0]], qn, [z[n_from + 1]]])
 
 
-def fold_in_mesh(base: TowedWheelParams, fold: dict[str, Any], meshes, *, parameter: str = "v",
+def fold_in_mesh(base: TowedWheelParams, fold: dict[str, Any], meshes: Any, *,
+                 parameter: str = "v",
                  options: FoldOptions | None = None, solver_options: SolverOptions | None = None,
-                 progress=None) -> list[dict]:
+                 progress: Callable[[dict[str, Any]], None] | None = None
+                 ) -> list[dict[str, Any]]:
     """The fold at every n of ``meshes``, each started from the fold orbit of the nearest
     mesh done before (``fold`` from locate_fold at fold["n"]; its orbit is carried by
     ``remesh``).  Returns one locate_fold result per mesh (no multipliers), by n."""
@@ -427,7 +433,8 @@ class MeshConvergenceError(ValueError):
     """The values do not show a convergent sequence under mesh refinement."""
 
 
-def _fit_limit(h, f, w, p):
+def _fit_limit(h: np.ndarray, f: np.ndarray, w: np.ndarray, p: float
+               ) -> tuple[float, float, float, float]:
     """Weighted least squares of f = f_inf + C h^p at fixed p: (f_inf, C, chi^2, se of
     f_inf from the weights)."""
     A = np.vstack([np.ones_like(h), h ** p]).T
@@ -440,7 +447,7 @@ def _fit_limit(h, f, w, p):
     return float(c[0]), float(c[1]), chi2, float(math.sqrt(max(cov[0, 0], 0.0)))
 
 
-def _best_order(h, f, w, lo, hi):
+def _best_order(h: np.ndarray, f: np.ndarray, w: np.ndarray, lo: float, hi: float) -> float:
     """The order p in [lo, hi] of least chi^2 (a scan, then golden section)."""
     ps = np.linspace(lo, hi, 161)
     chi = [_fit_limit(h, f, w, p)[2] for p in ps]
@@ -453,10 +460,10 @@ def _best_order(h, f, w, lo, hi):
             b = d
         else:
             a = c
-    return 0.5 * (a + b)
+    return float(0.5 * (a + b))
 
 
-def extrapolate_in_mesh(ns, values, *, stderr=None, formal_order: float = 1.0,
+def extrapolate_in_mesh(ns: Any, values: Any, *, stderr: Any = None, formal_order: float = 1.0,
                         min_order: float = 0.3, max_order: float = 4.0) -> dict[str, Any]:
     """The mesh limit of ``values`` computed at the meshes ``ns`` (h = 1/(n - 1)).
 
@@ -545,7 +552,7 @@ def fold_by_bisection(base: TowedWheelParams, *, n: int = 100, v_lo: float = 0.3
     st = s0.get_state()
     trials = []
 
-    def survives(v):
+    def survives(v: float) -> bool:
         s = make_solver(base.replace(v=v_start), opts)
         s.set_state(st)
         s.set_inputs(v=v)
@@ -553,7 +560,7 @@ def fold_by_bisection(base: TowedWheelParams, *, n: int = 100, v_lo: float = 0.3
         r = s.run(int(round(10.0 / s.dt)))
         a = 0.5 * (r[:, 0].max() - r[:, 0].min())
         trials.append((v, a))
-        return a > 0.5 * a0
+        return bool(a > 0.5 * a0)
 
     lo, hi = v_lo, v_hi
     if survives(lo) or not survives(hi):

@@ -168,6 +168,11 @@ class ShootingProblem:
         self.eps = 1e-6          # relative step of the finite differences
         self.one_sided = 0       # columns where a stick/slip switch forced one side
 
+    @property
+    def periods_run(self) -> int:
+        """Periods integrated by the shooters held now (a work counter)."""
+        return sum(s.runs for s in self._shooters.values())
+
     def shooter(self, p: float) -> Shooter:
         """A C instance for the parameter value p (v is an input: one instance)."""
         key = 0.0 if self.par == "v" else float(p)
@@ -296,8 +301,10 @@ def residual_norm(G: np.ndarray, z: np.ndarray, n: int) -> float:
                      np.max(np.abs(G[2:])) / qs))
 
 
-def finish_orbit(prob: ShootingProblem, z: np.ndarray, p: float, m: int, Mono: np.ndarray, res: float,
-            its: int) -> PeriodicOrbit:
+def finish_orbit(prob: ShootingProblem, z: np.ndarray, p: float, m: int,
+                 Mono: np.ndarray | None, res: float, its: int) -> PeriodicOrbit:
+    """The orbit's record from its solved z: amplitude, slip power, the Floquet
+    multipliers (from ``Mono``, or computed here when it is None)."""
     n = prob.n
     sh = prob.shooter(p)
     v = prob.v(p)

@@ -16,14 +16,14 @@ the realistic sets of the issue.  Used by ``benchmarks/study_verdict.py`` and
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 from ..params import (ParameterError, TowedWheelParams, natural_frequency, stiffness_integral,
                       to_dimensionless)
 from .options import SolverOptions
-from .simulate import simulate
+from .simulate import SimulationResult, simulate
 
 __all__ = ["CATEGORIES", "QUANTITIES", "quantities", "converged", "check_set", "random_set"]
 
@@ -32,7 +32,7 @@ CATEGORIES = ("accurate, silent", "inaccurate, warned", "accurate, warned (false
 QUANTITIES = ("psi_max", "psi_rms", "F_max", "F_rms", "P_slip")
 
 
-def quantities(r) -> dict[str, float]:
+def quantities(r: SimulationResult) -> dict[str, float]:
     """The estimate's quantities of a run (right-point sums over the recorded steps, as
     the core's statistics)."""
     t = r.time
@@ -52,21 +52,23 @@ def richardson_limit(q1: float, q2: float, q3: float) -> float:
     if d1 == 0.0 or d2 == 0.0 or d1 * d2 < 0.0:
         return q3
     p = min(max(math.log2(abs(d1 / d2)), 0.5), 3.0)
-    return q3 + d2 / (2.0 ** p - 1.0)
+    return float(q3 + d2 / (2.0 ** p - 1.0))
 
 
 def converged(p: TowedWheelParams, init: dict[str, Any], t_end: float, n: int, dt: float,
-              sliding: bool = True, measure=None) -> dict[str, float]:
+              sliding: bool = True,
+              measure: Callable[[SimulationResult], dict[str, float]] | None = None
+              ) -> dict[str, Any]:
     """Richardson limits of the quantities ``measure(result)`` (default ``quantities``)
     from (n, dt), (2n - 1, dt/2), (4n - 3, dt/4); the finest run's values under
     ``"finest"``."""
     measure = measure or quantities
-    levels = []
+    levels: list[dict[str, float]] = []
     for k in range(3):
         o = SolverOptions(n=(n - 1) * 2 ** k + 1, dt=dt / 2 ** k, error_estimate=False,
                           sliding=sliding)
         levels.append(measure(simulate(p, o, t_end=t_end, initial=init)))
-    out = {q: richardson_limit(*(lv[q] for lv in levels)) for q in levels[0]}
+    out: dict[str, Any] = {q: richardson_limit(*(lv[q] for lv in levels)) for q in levels[0]}
     # the limit's uncertainty: its distance from the finest run (at least the last
     # difference where the differences change sign)
     out["uncertainty"] = {q: max(abs(out[q] - levels[2][q]), abs(levels[2][q] - levels[1][q])
@@ -109,10 +111,11 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float, accuracy:
                    true_error=0.0, worst="-", realtime_factor=0.0)
         return row
     est = r.summary["error_estimate"]["max"]
+    assert r.solver is not None       # keep_solver=True
     n, dt = r.solver.n, r.solver.dt
     ref = converged(p, init, t_end, n, dt, sliding=o.sliding)
     errs = true_errors(quantities(r), ref, p.mu_s * p.F_z)
-    worst = max(errs, key=errs.get)
+    worst = max(errs, key=lambda k: errs[k])
     accurate = errs[worst] <= o.accuracy
     warned = bool(r.summary["accuracy_warning"])
     cat = (CATEGORIES[0] if accurate and not warned else CATEGORIES[1] if warned and not
@@ -124,11 +127,11 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float, accuracy:
     return row
 
 
-def random_set(rng: np.random.Generator) -> tuple[TowedWheelParams, dict, float]:
+def random_set(rng: np.random.Generator) -> tuple[TowedWheelParams, dict[str, float], float]:
     """A realistic set of the issue's ranges (log-uniform where a range spans decades),
     its disturbance (psi(0) = 0.05 rad) and run length (25 natural periods, at most 20
     s)."""
-    def logu(lo, hi):
+    def logu(lo: float, hi: float) -> float:
         return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
     a = logu(0.005, 0.15)
     sigma = a * rng.uniform(1.0, 8.0)
