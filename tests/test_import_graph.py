@@ -26,6 +26,7 @@ LAYER_NAMES = ("ground", "models", "co-simulation and FMUs", "scenarios and stud
 LAYERS = {
     # ground: parameters, their files and validation; resources; executors
     "towedwheel": 0, "towedwheel.params": 0, "towedwheel.fields": 0, "towedwheel.errors": 0,
+    "towedwheel.numeric": 0,
     "towedwheel.resources": 0,
     "towedwheel._numba_cache": 0, "towedwheel.parallel": 0, "towedwheel.sweep": 0,
     "towedwheel.ssv": 0,

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..numeric import ComplexArray, NumOrArray
 from ..params import DimensionlessParams, stiffness_integral_dimless
 
 __all__ = ["Coefficients", "coefficients", "phi", "D", "dD", "D_and_dD",
@@ -46,7 +47,7 @@ __all__ = ["Coefficients", "coefficients", "phi", "D", "dD", "D_and_dD",
 _FACT = np.array([math.factorial(j) for j in range(40)], dtype=float)
 
 
-def phi(z, kmax: int = 3):
+def phi(z: NumOrArray, kmax: int = 3) -> list[ComplexArray]:
     """phi_1..phi_kmax of ``z`` (phi_k(z) = sum_j z^j/(j+k)!), vectorised, no cancellation.
 
     For |z| <= 1 a Taylor series gives phi_kmax and the stable upward recurrence
@@ -116,11 +117,12 @@ def coefficients(p: DimensionlessParams) -> Coefficients:
         s_plus=1.0 + L + S, s_minus=sm)
 
 
-def _as_coef(p) -> Coefficients:
+def _as_coef(p: Coefficients | DimensionlessParams) -> Coefficients:
     return p if isinstance(p, Coefficients) else coefficients(p)
 
 
-def D_and_dD(lam, p, derivative: bool = True):
+def D_and_dD(lam: NumOrArray, p: Coefficients | DimensionlessParams,
+             derivative: bool = True) -> tuple[NumOrArray, NumOrArray | None]:
     """D(lambda) of eq. (14) and dD/dlambda, vectorised over ``lam``."""
     c = _as_coef(p)
     lam = np.asarray(lam, dtype=complex)
@@ -143,23 +145,23 @@ def D_and_dD(lam, p, derivative: bool = True):
     return Dv, dDv
 
 
-def D(lam, p):
+def D(lam: NumOrArray, p: Coefficients | DimensionlessParams) -> NumOrArray:
     """The characteristic function, eq. (14); D(0) is its continuous extension (15)."""
     return D_and_dD(lam, p, derivative=False)[0]
 
 
-def dD(lam, p):
+def dD(lam: NumOrArray, p: Coefficients | DimensionlessParams) -> NumOrArray:
     return D_and_dD(lam, p)[1]
 
 
-def D0(p) -> float:
+def D0(p: Coefficients | DimensionlessParams) -> float:
     """D(0), eq. (15): the saddle-node (static) stability boundary is D0 = 0."""
     c = _as_coef(p)
     return (2.0 - 2.0 * c.L * c.s_minus * (c.Sigma + 1.0) / c.N
             - 8.0 * c.zeta * c.V * (c.Sigma + 1.0) ** 2 / c.NB)
 
 
-def quasi_polynomial(p) -> tuple[np.ndarray, np.ndarray]:
+def quasi_polynomial(p: Coefficients | DimensionlessParams) -> tuple[np.ndarray, np.ndarray]:
     """(p, r), ascending coefficients with lambda^2 D(lambda) = p(lambda) + r(lambda) e^-lambda.
 
     deg p = 5 (4 when Sigma = 0) exceeds deg r <= 3: a retarded quasi-polynomial with
@@ -185,7 +187,7 @@ def quasi_polynomial(p) -> tuple[np.ndarray, np.ndarray]:
     return pc, rc
 
 
-def D_limit_L_inf(lam, Sigma: float, V: float, zeta: float = 0.0):
+def D_limit_L_inf(lam: NumOrArray, Sigma: float, V: float, zeta: float = 0.0) -> NumOrArray:
     """lim_{L->inf} D(lambda): the asymptotes of the Hopf boundaries for long casters.
 
     kappa (A + g) -> (Sigma (1 + E) + 2 phi1(-lambda))/(1 + Sigma) and the damping

@@ -28,7 +28,7 @@ __all__ = ["ChartVL", "chart_VL", "count_grid", "label_domains", "ChartVl", "cha
            "PRESETS"]
 
 
-def _count_one(args) -> int:
+def _count_one(args: tuple[float, float, float, float, float]) -> int:
     V, L, S, z, B = args
     try:
         return n_unstable(DimensionlessParams(V=V, L=L, Sigma=S, zeta=z, B=B))
@@ -36,14 +36,15 @@ def _count_one(args) -> int:
         return -1
 
 
-def count_grid(points: Iterable[tuple], mapper: Callable | None = None) -> np.ndarray:
+def count_grid(points: Iterable[tuple[float, float, float, float, float]],
+               mapper: Callable[[Callable[[Any], Any], list[Any]], Iterable[Any]] | None = None) -> np.ndarray:
     """n_unstable at each (V, L, Sigma, zeta, B); ``mapper`` may parallelise (map-like)."""
     pts = list(points)
     m = map if mapper is None else mapper
     return np.array(list(m(_count_one, pts)), dtype=int)
 
 
-def label_domains(counts: np.ndarray, min_cells: int = 4):
+def label_domains(counts: np.ndarray, min_cells: int = 4) -> list[tuple[int, int, int]]:
     """For each connected domain of equal count: (i, j, count) of its most interior cell."""
     from scipy import ndimage
 
@@ -89,8 +90,10 @@ class ChartVL:
 
 
 def chart_VL(Sigma: float, zeta: float = 0.0, B: float = 0.0, *, omega_max: float = 8 * math.pi,
-             V_range=(0.0, 0.6), L_range=(-1.0, 100.0), L_log: float = 5.0,
-             n_grid=(72, 60), mapper=None, n_omega: int = 1600, n_L: int = 700,
+             V_range: tuple[float, float] = (0.0, 0.6),
+             L_range: tuple[float, float] = (-1.0, 100.0), L_log: float = 5.0,
+             n_grid: tuple[int, int] = (72, 60), mapper: Callable[[Callable[[Any], Any], list[Any]], Iterable[Any]] | None = None,
+             n_omega: int = 1600, n_L: int = 700,
              marks: dict[str, Any] | None = None, asymptotes_omega_max: float | None = None) -> ChartVL:
     """Boundaries, asymptotes and domain counts of one (V, L) chart (the asymptotes drawn
     up to ``asymptotes_omega_max``, default ``omega_max``)."""
@@ -135,15 +138,16 @@ class ChartVl:
     v_range: tuple[Any, ...]
     l_range: tuple[Any, ...]
     hopf: dict[str, Any]
-    estimate: dict                    # eq. (17) lines: v_lo(l), v_hi(l), l_min
+    estimate: dict[str, Any]          # eq. (17) lines: v_lo(l), v_hi(l), l_min
     grid_v: np.ndarray
     grid_l: np.ndarray
     counts: np.ndarray
     labels: list[Any] = field(default_factory=list)
 
 
-def chart_vl(base: TowedWheelParams, *, v_range=(0.0, 1.2), l_range=(0.01, 1.0),
-             n_grid=(60, 50), mapper=None, omega_max: float = 60.0) -> ChartVl:
+def chart_vl(base: TowedWheelParams, *, v_range: tuple[float, float] = (0.0, 1.2),
+             l_range: tuple[float, float] = (0.01, 1.0), n_grid: tuple[int, int] = (60, 50),
+             mapper: Callable[[Callable[[Any], Any], list[Any]], Iterable[Any]] | None = None, omega_max: float = 60.0) -> ChartVl:
     """Fig. 8a: D-subdivision of the rig ``base`` in (v, l), with the eq. (17) asymptotes."""
     from .estimates import island_estimate
 
@@ -170,7 +174,7 @@ def chart_vl(base: TowedWheelParams, *, v_range=(0.0, 1.2), l_range=(0.01, 1.0),
 
 
 # Figure presets: name -> list[Any] of chart_VL keyword sets (one per panel)
-PRESETS: dict[str, list[dict]] = {
+PRESETS: dict[str, list[dict[str, Any]]] = {
     # fig2: the paper scans omega <= 8 pi; its narrower islands at V < 0.04 cross at
     # higher frequencies (island j near V = 1/(2 j pi) at omega ~ 2 j pi) and would show
     # only as certified cells without boundaries.  Scanned to 40 pi (j <= 20, V >= 0.008;

@@ -27,13 +27,14 @@ depend on l and V = v/(2 a omega_n(l)); the same scan is done at each l.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..numeric import NumOrArray
 from ..params import TowedWheelParams, stiffness_integral, stiffness_integral_dimless
 from .charfun import D_limit_L_inf, phi
 
@@ -42,7 +43,8 @@ __all__ = ["hopf_abc", "HopfPoints", "hopf_points_VL", "hopf_points_along_omega"
            "hopf_points_vl", "dimensionless_along_l"]
 
 
-def hopf_abc(omega, L, Sigma, zeta, B):
+def hopf_abc(omega: NumOrArray, L: NumOrArray, Sigma: NumOrArray, zeta: NumOrArray, B: NumOrArray
+             ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
     """(a, b, c) with D(i omega) = a V^2 + b V + c; all arguments broadcast."""
     omega = np.asarray(omega, dtype=float)
     L = np.asarray(L, dtype=float)
@@ -66,7 +68,7 @@ def hopf_abc(omega, L, Sigma, zeta, B):
     return a, b, c
 
 
-def _V_roots(a, b, c):
+def _V_roots(a: NumOrArray, b: NumOrArray, c: NumOrArray) -> tuple[NumOrArray, NumOrArray]:
     """The two roots of a V^2 + b V + c (b may be 0)."""
     disc = np.sqrt(b * b - 4.0 * a * c)
     return (-b + disc) / (2.0 * a), (-b - disc) / (2.0 * a)
@@ -84,7 +86,7 @@ class HopfPoints:
         return self.omega.size
 
     @staticmethod
-    def concat(items) -> "HopfPoints":
+    def concat(items: list[HopfPoints]) -> HopfPoints:
         items = [h for h in items if len(h)]
         if not items:
             return HopfPoints(np.zeros(0), np.zeros(0), np.zeros(0))
@@ -93,7 +95,9 @@ class HopfPoints:
                           np.concatenate([h.L for h in items]))
 
 
-def scan_crossings(fun, x, other_shape_args, iters: int = 48, tol_im: float = 1e-7):
+def scan_crossings(fun: Callable[[NumOrArray, tuple[Any, ...] | None], tuple[NumOrArray, NumOrArray, NumOrArray]], x: np.ndarray, other_shape_args: Any, iters: int = 48,
+                   tol_im: float = 1e-7
+                   ) -> tuple[list[np.ndarray], list[np.ndarray], list[tuple[np.ndarray, ...]]]:
     """Brackets of Im V = 0 along the last axis of ``x``; ``fun(x, idx) -> (a, b, c)``.
 
     ``fun`` gets the scan coordinate and the index arrays of the other axes (so that it
@@ -101,7 +105,9 @@ def scan_crossings(fun, x, other_shape_args, iters: int = 48, tol_im: float = 1e
     axes) for every validated crossing.
     """
     a, b, c = fun(x, None)
-    out_x, out_V, out_idx = [], [], []
+    out_x: list[np.ndarray] = []
+    out_V: list[np.ndarray] = []
+    out_idx: list[tuple[np.ndarray, ...]] = []
     for branch in (0, 1):
         Vb = _V_roots(a, b, c)[branch]
         im = Vb.imag
@@ -135,20 +141,21 @@ def scan_crossings(fun, x, other_shape_args, iters: int = 48, tol_im: float = 1e
     return out_x, out_V, out_idx
 
 
-def L_to_u(L, L_log):
+def L_to_u(L: NumOrArray, L_log: float) -> NumOrArray:
     """Chart coordinate: linear up to L_log, logarithmic above (C1 at L_log)."""
     L = np.asarray(L, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(L <= L_log, L, L_log * (1.0 + np.log(np.maximum(L, L_log) / L_log)))
 
 
-def u_to_L(u, L_log):
+def u_to_L(u: NumOrArray, L_log: float) -> NumOrArray:
     u = np.asarray(u, dtype=float)
     return np.where(u <= L_log, u, L_log * np.exp(u / L_log - 1.0))
 
 
 def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 * math.pi,
-                   L_range=(-2.0, 100.0), V_max: float = 1.0, L_log: float = 5.0,
+                   L_range: tuple[float, float] = (-2.0, 100.0), V_max: float = 1.0,
+                   L_log: float = 5.0,
                    n_omega: int = 1600, n_L: int = 700) -> HopfPoints:
     """Hopf boundary points in the (V, L) plane for fixed Sigma, zeta, B.
 
@@ -160,7 +167,8 @@ def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 
     u = np.linspace(L_to_u(L_range[0], L_log), L_to_u(L_range[1], L_log), n_L)
     Ls = u_to_L(u, L_log)
 
-    def f_L(xL, fixed):  # scan L at fixed omega (axis 0 = omega)
+    def f_L(xL: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:  # L at fixed omega
         w = omegas[:, None] if fixed is None else omegas[fixed[0]]
         return hopf_abc(w, xL, Sigma, zeta, B)
 
@@ -171,7 +179,8 @@ def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 
     # scan omega at fixed L (axis 0 = L); a finer omega grid
     om2 = np.linspace(omega_max / (2 * n_omega), omega_max, 2 * n_omega)
 
-    def f_w(xw, fixed):
+    def f_w(xw: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         Lf = Ls[:, None] if fixed is None else Ls[fixed[0]]
         return hopf_abc(xw, Lf, Sigma, zeta, B)
 
@@ -188,7 +197,8 @@ def hopf_points_along_omega(L: float, Sigma: float, zeta: float, B: float, *,
     """(omega, V) of all Hopf crossings at fixed L, Sigma, zeta, B (omega in (0, omega_max])."""
     om = np.linspace(omega_max / n_omega, omega_max, n_omega)[None, :]
 
-    def f(xw, fixed):
+    def f(xw: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         return hopf_abc(xw, L, Sigma, zeta, B)
 
     xs, Vs, _ = scan_crossings(f, om, None)
@@ -198,7 +208,7 @@ def hopf_points_along_omega(L: float, Sigma: float, zeta: float, B: float, *,
     return w[order], V[order]
 
 
-def saddle_node_L(V, Sigma: float, zeta: float, B: float) -> list[np.ndarray]:
+def saddle_node_L(V: NumOrArray, Sigma: float, zeta: float, B: float) -> list[np.ndarray]:
     """Real L with D(0) = 0, eq. (15), for each V (a list of arrays).
 
     2 N N_B - 2 L (L-1-Sigma)(Sigma+1) N_B - 8 zeta V (Sigma+1)^2 N = 0 is a quartic in L.
@@ -233,7 +243,7 @@ def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *, omega_max: float 
 
     w = np.linspace(omega_max / n, omega_max, n)
 
-    def roots(wv):
+    def roots(wv: NumOrArray) -> tuple[NumOrArray, NumOrArray]:
         lam = 1j * np.asarray(wv, dtype=float)
         a = Sigma * lam ** 3 + 2.0 * lam ** 2
         E = np.exp(-lam)
@@ -243,7 +253,8 @@ def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *, omega_max: float 
                     - 2.0 * (Sigma * lam * (E + 1.0) - 2.0 * (E - 1.0)) / (1.0 + Sigma))
         return _V_roots(a, b, c)
 
-    Vc, Wc = [], []
+    Vl: list[float] = []
+    Wl: list[float] = []
     for branch in (0, 1):
         Vb = roots(w)[branch]
         im = np.abs(Vb.imag)
@@ -256,11 +267,11 @@ def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *, omega_max: float 
                                       options={"xatol": 1e-13})
                 Vx = roots(res.x)[branch]
                 if abs(Vx.imag) < tol and Vx.real > 0:
-                    Vc.append(float(Vx.real))
-                    Wc.append(float(res.x))
-    if not Vc:
+                    Vl.append(float(Vx.real))
+                    Wl.append(float(res.x))
+    if not Vl:
         return np.zeros(0), np.zeros(0)
-    Vc, Wc = np.array(Vc), np.array(Wc)
+    Vc, Wc = np.array(Vl), np.array(Wl)
     order = np.argsort(-Vc)
     Vc, Wc = Vc[order], Wc[order]
     keep = np.concatenate([[True], np.abs(np.diff(Vc)) > 1e-9])
@@ -270,7 +281,7 @@ def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *, omega_max: float 
     return Vc[keep], Wc[keep]
 
 
-def vcr_first_island(Sigmas) -> np.ndarray:
+def vcr_first_island(Sigmas: NumOrArray) -> np.ndarray:
     """V_cr(Sigma) of the first (j = 1) long-caster island, undamped (Fig. 3, lower).
 
     Tends to 1/(2 pi) as Sigma -> 0 and to 1/pi as Sigma -> infinity.
@@ -284,7 +295,7 @@ def vcr_first_island(Sigmas) -> np.ndarray:
 
 # -- dimensional (v, l) plane -------------------------------------------------------------
 
-def dimensionless_along_l(base: TowedWheelParams, l) -> dict[str, np.ndarray]:
+def dimensionless_along_l(base: TowedWheelParams, l: NumOrArray) -> dict[str, np.ndarray]:
     """L, Sigma, zeta, B and omega_n at caster lengths ``l`` for the rig ``base``."""
     l = np.atleast_1d(np.asarray(l, dtype=float))
     a, s = base.a, base.sigma
@@ -296,7 +307,8 @@ def dimensionless_along_l(base: TowedWheelParams, l) -> dict[str, np.ndarray]:
             "B": np.full_like(l, B), "omega_n": wn}
 
 
-def hopf_points_vl(base: TowedWheelParams, *, l_range=(0.01, 1.0), v_max: float = 1.5,
+def hopf_points_vl(base: TowedWheelParams, *, l_range: tuple[float, float] = (0.01, 1.0),
+                   v_max: float = 1.5,
                    omega_max: float = 60.0, n_l: int = 500, n_omega: int = 4000) -> dict[str, Any]:
     """Hopf boundary points in the dimensional (v, l) plane of the rig ``base`` (Fig. 8a).
 
@@ -306,7 +318,8 @@ def hopf_points_vl(base: TowedWheelParams, *, l_range=(0.01, 1.0), v_max: float 
     dl = dimensionless_along_l(base, ls)
     om = np.linspace(omega_max / n_omega, omega_max, n_omega)
 
-    def f(xw, fixed):
+    def f(xw: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         if fixed is None:
             sel = (slice(None), None)
             return hopf_abc(xw, dl["L"][sel], dl["Sigma"][sel], dl["zeta"][sel], dl["B"][sel])
@@ -324,7 +337,8 @@ def hopf_points_vl(base: TowedWheelParams, *, l_range=(0.01, 1.0), v_max: float 
     om2 = np.linspace(omega_max / (n_omega // 2), omega_max, n_omega // 2)
     ls2 = np.linspace(l_range[0], l_range[1], 4 * n_l)
 
-    def f2(xl, fixed):
+    def f2(xl: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         w2 = om2[:, None] if fixed is None else om2[fixed[0]]
         d2 = dimensionless_along_l(base, np.ravel(xl))
         shp = np.shape(xl)

@@ -31,10 +31,13 @@ Method (docs/linear_analysis.md gives the proofs):
 from __future__ import annotations
 
 import math
+from typing import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..numeric import NumOrArray
+from ..params import DimensionlessParams
 from .charfun import Coefficients, D_and_dD, coefficients, quasi_polynomial
 
 __all__ = ["RootOnContourError", "RootResult", "root_radius", "count_roots_right_of",
@@ -48,11 +51,12 @@ class RootOnContourError(ArithmeticError):
     def __init__(self, msg: str, where: complex) -> None:
         super().__init__(msg)
         self.where = where
+        self.on_axis = False     # the root lies on Re lambda = 0 (a stability boundary)
 
 
 # -- 1. bounds -------------------------------------------------------------------------
 
-def _bounds(c: Coefficients, shift: float):
+def _bounds(c: Coefficients, shift: float) -> tuple[float, float, float, float, float]:
     """Moduli bounds valid for Re lambda >= -shift: |E|, |A|, |A'|, |g|, |g'|."""
     eE = math.exp(shift)
     ep = math.exp(max(shift, 0.0))
@@ -79,7 +83,7 @@ def _rest_poly(c: Coefficients, shift: float) -> tuple[int, float, np.ndarray]:
     return 2, c.d2, np.array([const, lin])
 
 
-def root_radius(p, shift: float = 0.0) -> float:
+def root_radius(p: Coefficients | DimensionlessParams, shift: float = 0.0) -> float:
     """R such that D has no zero with Re lambda >= -shift and |lambda| >= R."""
     c = p if isinstance(p, Coefficients) else coefficients(p)
     m, dm, b = _rest_poly(c, shift)
@@ -98,7 +102,7 @@ def _D_scale(c: Coefficients, shift: float, rho: np.ndarray) -> np.ndarray:
     of D is below ROUND_REL times this (docs/linear_analysis.md, section 3)."""
     m, dm, b = _rest_poly(c, shift)
     rho = np.asarray(rho, dtype=float)
-    return abs(dm) * rho ** m + np.polynomial.polynomial.polyval(rho, b)
+    return np.asarray(abs(dm) * rho ** m + np.polynomial.polynomial.polyval(rho, b))
 
 
 # Relative rounding of an evaluated characteristic function against the sum of the
@@ -111,14 +115,19 @@ def _dD_bound(c: Coefficients, shift: float, rho: np.ndarray) -> np.ndarray:
     """Upper bound of |D'(lambda)| for Re lambda >= -shift, |lambda| <= rho."""
     eE, A, dA, g, dg = _bounds(c, shift)
     k, m_ = abs(c.kappa), abs(c.mu)
-    return (3.0 * abs(c.d3) * rho ** 2 + 2.0 * abs(c.d2) * rho + abs(c.d1)
+    return np.asarray(3.0 * abs(c.d3) * rho ** 2 + 2.0 * abs(c.d2) * rho + abs(c.d1)
             + k * (dA + dg) + m_ * (A + rho * dA + 2.0 * abs(c.s_plus) * eE))
 
 
 # -- 2. certified count ------------------------------------------------------------------
 
-def track_phase_fn(fun, dbound, shift: float, path, s_end: float, rho_of_s,
-                   n0: int = 48, max_points: int = 200_000, *, fscale):
+def track_phase_fn(fun: Callable[[NumOrArray], NumOrArray],
+                   dbound: Callable[[NumOrArray], NumOrArray], shift: float,
+                   path: Callable[[NumOrArray], NumOrArray], s_end: float,
+                   rho_of_s: Callable[[NumOrArray], NumOrArray], n0: int = 48,
+                   max_points: int = 200_000, *,
+                   fscale: Callable[[NumOrArray], NumOrArray]
+                   ) -> tuple[float, np.ndarray, np.ndarray]:
     """Certified total change of arg f along path(s), s in [0, s_end] (arclength).
 
     ``fun(z)`` evaluates f (vectorised); ``dbound(rho)`` bounds |f'| on
@@ -158,7 +167,7 @@ def track_phase_fn(fun, dbound, shift: float, path, s_end: float, rho_of_s,
     return float(dphi.sum()), Dv, s
 
 
-def count_roots_right_of(p, x0: float = 0.0) -> int:
+def count_roots_right_of(p: Coefficients | DimensionlessParams, x0: float = 0.0) -> int:
     """Certified number of roots of D with Re lambda > x0 (multiplicities counted).
 
     Contour: the upper half of the boundary of {Re lambda > x0, |lambda| < R}, R from
@@ -172,7 +181,10 @@ def count_roots_right_of(p, x0: float = 0.0) -> int:
                           fscale=lambda shift, rho: _D_scale(c, shift, rho))
 
 
-def count_roots_fn(fun, dbound, radius, x0: float = 0.0, *, fscale) -> int:
+def count_roots_fn(fun: Callable[[NumOrArray], NumOrArray],
+                   dbound: Callable[[float, NumOrArray], NumOrArray],
+                   radius: Callable[[float], float], x0: float = 0.0, *,
+                   fscale: Callable[[float, NumOrArray], NumOrArray]) -> int:
     """Certified number of zeros with Re z > x0 of any real-symmetric f (f(conj z) = conj f(z)).
 
     The machinery of ``count_roots_right_of`` for a general characteristic function:
@@ -196,7 +208,7 @@ def count_roots_fn(fun, dbound, radius, x0: float = 0.0, *, fscale) -> int:
     line_len = h
     total = arc_len + line_len
 
-    def path(s):
+    def path(s: NumOrArray) -> NumOrArray:
         s = np.asarray(s, dtype=float)
         on_arc = s <= arc_len
         th = np.where(on_arc, s / R, theta_top)
@@ -204,7 +216,7 @@ def count_roots_fn(fun, dbound, radius, x0: float = 0.0, *, fscale) -> int:
         z_line = x0 + 1j * (h - (s - arc_len))
         return np.where(on_arc, z_arc, z_line)
 
-    def rho(s):
+    def rho(s: NumOrArray) -> NumOrArray:
         s = np.asarray(s, dtype=float)
         return np.where(s <= arc_len, R, np.abs(path(s)))
 
@@ -217,14 +229,14 @@ def count_roots_fn(fun, dbound, radius, x0: float = 0.0, *, fscale) -> int:
     return int(nr)
 
 
-def n_unstable(p) -> int:
+def n_unstable(p: Coefficients | DimensionlessParams) -> int:
     """Number of characteristic roots with Re lambda > 0, conjugates counted separately."""
     return count_roots_right_of(p, 0.0)
 
 
 # -- 3. roots -------------------------------------------------------------------------------
 
-def _cheb(M: int):
+def _cheb(M: int) -> tuple[np.ndarray, np.ndarray]:
     """Chebyshev points x_j = cos(j pi/M) and differentiation matrix (Trefethen)."""
     x = np.cos(np.pi * np.arange(M + 1) / M)
     cc = np.ones(M + 1)
@@ -240,7 +252,7 @@ def _cheb(M: int):
 _CHEB_CACHE: dict[int, tuple[np.ndarray, list[np.ndarray]]] = {}
 
 
-def _cheb_interval(M: int):
+def _cheb_interval(M: int) -> tuple[np.ndarray, list[np.ndarray]]:
     """Nodes theta_j in [-1, 0] (theta_0 = 0, theta_M = -1) and D, D^2, D^3 on them."""
     if M not in _CHEB_CACHE:
         x, Dm = _cheb(M)
@@ -253,7 +265,7 @@ def _cheb_interval(M: int):
     return _CHEB_CACHE[M]
 
 
-def spectral_candidates(p, M: int) -> np.ndarray:
+def spectral_candidates(p: Coefficients | DimensionlessParams, M: int) -> np.ndarray:
     """Eigenvalues of a Chebyshev collocation of the DDE generator (size M + deg p).
 
     Unknowns u_j ~ e^{lambda theta_j} on [-1, 0] and w_k ~ lambda^k u_0; rows:
@@ -266,7 +278,7 @@ def spectral_candidates(p, M: int) -> np.ndarray:
     return spectral_candidates_qp(pc, rc, M)
 
 
-def spectral_candidates_qp(pc, rc, M: int) -> np.ndarray:
+def spectral_candidates_qp(pc: np.ndarray, rc: np.ndarray, M: int) -> np.ndarray:
     """The collocation of ``spectral_candidates`` for any retarded quasi-polynomial
     p(lambda) + r(lambda) e^-lambda (ascending coefficients, deg r < deg p, deg r <= 3)."""
     pc = np.asarray(pc, dtype=float)
@@ -306,7 +318,8 @@ def spectral_candidates_qp(pc, rc, M: int) -> np.ndarray:
     return np.linalg.eigvals(A)
 
 
-def newton(lam0, p, tol: float = 1e-13, maxiter: int = 40):
+def newton(lam0: NumOrArray, p: Coefficients | DimensionlessParams, tol: float = 1e-13,
+           maxiter: int = 40) -> tuple[np.ndarray, np.ndarray]:
     """Newton on D itself from each start; returns (roots, converged mask)."""
     c = p if isinstance(p, Coefficients) else coefficients(p)
     lam = np.array(lam0, dtype=complex, ndmin=1)
@@ -314,7 +327,8 @@ def newton(lam0, p, tol: float = 1e-13, maxiter: int = 40):
         return _newton(lam, c, tol, maxiter)
 
 
-def _newton(lam, c, tol, maxiter):
+def _newton(lam: np.ndarray, c: Coefficients, tol: float, maxiter: int
+            ) -> tuple[np.ndarray, np.ndarray]:
     active = np.arange(lam.size)
     for _ in range(maxiter):
         if active.size == 0:
@@ -357,7 +371,8 @@ class RootResult:
         return complex(r.real, abs(r.imag))
 
 
-def roots_in_region(p, x0: float = -1.0, M: int | None = None, max_tries: int = 6) -> RootResult:
+def roots_in_region(p: Coefficients | DimensionlessParams, x0: float = -1.0, M: int | None = None,
+                    max_tries: int = 6) -> RootResult:
     """All roots of D with Re lambda > x0 (certified complete), polished to ~1e-13.
 
     Raises RootOnContourError when a root sits on Re lambda = x0 or Re lambda = 0.
@@ -395,7 +410,7 @@ def roots_in_region(p, x0: float = -1.0, M: int | None = None, max_tries: int = 
     return RootResult(roots=good[order], x0=x0, n_unstable=nu, candidates=cand, M=M)
 
 
-def rightmost(p, x0: float | None = None, min_roots: int = 1) -> RootResult:
+def rightmost(p: Coefficients | DimensionlessParams, x0: float | None = None, min_roots: int = 1) -> RootResult:
     """The rightmost roots, certified: no root lies to the right of the returned ones.
 
     Searches Re lambda > x0, moving x0 left until at least ``min_roots`` roots with
