@@ -15,6 +15,8 @@ every model that reproduces the string's steady state (docs/tyre_models.md).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.polynomial import polynomial as P
 
@@ -23,7 +25,7 @@ from ..params import stiffness_integral_dimless
 __all__ = ["consts", "mass_part", "trail_point_parts", "pm", "pa"]
 
 
-def consts(V, L, S, z, B):
+def consts(V: float, L: float, S: float, z: float, B: float) -> dict[str, float]:
     N = stiffness_integral_dimless(L, S)
     NB = N + B
     beta = 2.0 * z * V * N / NB
@@ -32,12 +34,13 @@ def consts(V, L, S, z, B):
     return {"B": B, "N": N, "NB": NB, "beta": beta, "c": c, "m": m, "t": m / (c * c)}
 
 
-def mass_part(V, k):
+def mass_part(V: float, k: dict[str, float]) -> np.ndarray:
     """2 V^2 lambda^2 + (2 B beta / N) lambda, ascending coefficients."""
     return np.array([0.0, 2.0 * k["B"] * k["beta"] / k["N"], 2.0 * V * V])
 
 
-def trail_point_parts(V, L, k, d, t):
+def trail_point_parts(V: float, L: float, k: dict[str, float], d: np.ndarray, t: float
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """(p, 0): the caster equation of a single contact point with a relaxed deflection y
     and the moment of a trail, M_z = -t F_y (t in units of a), times d(lambda).
 
@@ -52,14 +55,14 @@ def trail_point_parts(V, L, k, d, t):
     return pa(pm(mass_part(V, k), d), (L + t) * Fh / k["N"]), np.zeros(1)
 
 
-def pm(*ps):
+def pm(*ps: Any) -> np.ndarray:
     out = np.array([1.0])
     for q in ps:
         out = P.polymul(out, np.atleast_1d(np.asarray(q, dtype=float)))
     return out
 
 
-def pa(*ps):
+def pa(*ps: Any) -> np.ndarray:
     out = np.array([0.0])
     for q in ps:
         out = P.polyadd(out, np.atleast_1d(np.asarray(q, dtype=float)))

@@ -50,12 +50,12 @@ F_y, M_z; the delay models' history lives inside the FMU.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from ..params import DimensionlessParams, TowedWheelParams
-from .charfun import QuasiPolynomial
+from .charfun import Characteristic, QuasiPolynomial
 from .params import check_tyre_model_inputs
 
 __all__ = ["Kinematics", "TyreOutputs", "Tyre", "KIN_FIELDS", "string_constants",
@@ -115,6 +115,18 @@ def string_constants(p: TowedWheelParams) -> dict[str, float]:
     }
 
 
+class History(Protocol):
+    """What a delay model reads of the past (the caster simulation's ``caster._Past``):
+    the steps per delay and, ``lags`` steps back, the kinematics and the tyre states
+    (with their rates)."""
+
+    steps: int
+
+    def kin(self, lags: np.ndarray) -> dict[str, Any]: ...
+
+    def z(self, lags: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
 class Tyre:
     """Base class of the reference tyre models.
 
@@ -132,7 +144,8 @@ class Tyre:
     nonlinear: bool = False           # has a nonlinear force law (amplitude defined)
     applies_as: str = "tyre"          # the model's name in the applicability errors
     needs_sigma: bool = False         # built on the leading-edge relaxation q' = -q/sigma
-    char_parts = None                 # staticmethod (V, L, S, z, B) -> (p, r), or None
+    # staticmethod (V, L, S, z, B) -> (p, r), or None
+    char_parts: Any = None
 
     def __init__(self, wheel: TowedWheelParams, extra: Any = None) -> None:
         # every model checks the wheel it is given before mapping it (sigma > 0 where
@@ -150,12 +163,13 @@ class Tyre:
         """The (largest) delay of the model at towing speed v (s): 2a/v, or None."""
         return 2.0 * self.wheel.a / v if self.delay else None
 
-    def rates(self, t: float, z: np.ndarray, kin: Kinematics, past=None):
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
+              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
         """(zdot, TyreOutputs) at time t; ``past`` gives delayed kinematics (delay models)."""
         raise NotImplementedError
 
     # -- linear stability on the caster wheel ---------------------------------------
-    def characteristic(self, d: DimensionlessParams):
+    def characteristic(self, d: DimensionlessParams) -> Characteristic:
         """The characteristic function of the caster wheel with this tyre at ``d``."""
         if self.char_parts is None:
             raise NotImplementedError

@@ -33,7 +33,7 @@ from typing import Any
 import math
 
 from ..params import DimensionlessParams, TowedWheelParams, stiffness_integral_dimless
-from .charfun import StringCharacteristic
+from .charfun import Characteristic, StringCharacteristic
 from .stretched_string import StretchedString
 
 __all__ = ["Brush", "BrushMatched", "brush_point", "brush_point_raw", "matched_kappa"]
@@ -49,7 +49,8 @@ def brush_point(d: DimensionlessParams, kappa: float = 1.0) -> DimensionlessPara
     return DimensionlessParams(**brush_point_raw(d.V, d.L, d.Sigma, d.zeta, d.B, kappa))
 
 
-def brush_point_raw(V, L, S, z, B, kappa: float = 1.0) -> dict[str, Any]:
+def brush_point_raw(V: float, L: float, S: float, z: float, B: float,
+                    kappa: float = 1.0) -> dict[str, Any]:
     N = stiffness_integral_dimless(L, S)
     Nb = kappa * (L * L + 1.0 / 3.0)
     r = math.sqrt(N / Nb)
@@ -62,7 +63,7 @@ class Brush(StretchedString):
     label = "brush (Sigma = 0, delayed; k_b = k)"
     applies_as = "brush"
 
-    def __init__(self, wheel: TowedWheelParams, extra=None) -> None:
+    def __init__(self, wheel: TowedWheelParams, extra: Any = None) -> None:
         # the check (v > 0) runs on the bristles' wheel, which keeps the towing speed
         kappa = self.kappa(wheel.sigma / wheel.a)
         super().__init__(wheel.replace(sigma=0.0, k=kappa * wheel.k, b=kappa * wheel.b),
@@ -73,7 +74,7 @@ class Brush(StretchedString):
     def kappa(Sigma: float) -> float:
         return 1.0
 
-    def characteristic(self, d: DimensionlessParams):
+    def characteristic(self, d: DimensionlessParams) -> Characteristic:
         return StringCharacteristic(brush_point(d, self.kappa(d.Sigma)))
 
 

@@ -24,12 +24,13 @@ from numpy.polynomial import polynomial as P
 
 from ..linear import roots as _roots
 from ..linear.roots import RootOnContourError
+from ..numeric import NumOrArray
 from ..params import DimensionlessParams
 
-__all__ = ["LinearResult", "QuasiPolynomial", "StringCharacteristic", "poly"]
+__all__ = ["LinearResult", "QuasiPolynomial", "StringCharacteristic", "Characteristic", "poly"]
 
 
-def poly(*c) -> np.ndarray:
+def poly(*c: float) -> np.ndarray:
     """Ascending coefficients as a float array."""
     return np.array(c, dtype=float)
 
@@ -46,7 +47,7 @@ class LinearResult:
 class QuasiPolynomial:
     """P(lambda) = p(lambda) + r(lambda) e^-lambda (ascending real coefficients)."""
 
-    def __init__(self, p, r=None) -> None:
+    def __init__(self, p: NumOrArray, r: NumOrArray | None = None) -> None:
         p = np.trim_zeros(np.asarray(p, dtype=float), "b")
         r = np.zeros(1) if r is None else np.asarray(r, dtype=float)
         r = np.trim_zeros(r, "b")
@@ -59,14 +60,14 @@ class QuasiPolynomial:
         self.is_polynomial = not np.any(r != 0)
 
     # values
-    def __call__(self, lam):
+    def __call__(self, lam: NumOrArray) -> NumOrArray:
         lam = np.asarray(lam, dtype=complex)
         out = P.polyval(lam, self.p)
         if not self.is_polynomial:
             out = out + P.polyval(lam, self.r) * np.exp(-lam)
         return out
 
-    def derivative(self, lam):
+    def derivative(self, lam: NumOrArray) -> NumOrArray:
         lam = np.asarray(lam, dtype=complex)
         out = P.polyval(lam, self.dp)
         if not self.is_polynomial:
@@ -87,7 +88,7 @@ class QuasiPolynomial:
         R = float(zr.max()) if zr.size and zr.max() > 0 else 1.0
         return 1.02 * R + 1e-3
 
-    def dbound(self, shift: float, rho):
+    def dbound(self, shift: float, rho: NumOrArray) -> NumOrArray:
         rho = np.asarray(rho, dtype=float)
         eE = math.exp(shift)
         out = P.polyval(rho, np.abs(self.dp)) if self.dp.size else np.zeros_like(rho)
@@ -95,7 +96,7 @@ class QuasiPolynomial:
             out = out + eE * (P.polyval(rho, np.abs(self.dr)) + P.polyval(rho, np.abs(self.r)))
         return out
 
-    def scale(self, shift: float, rho):
+    def scale(self, shift: float, rho: NumOrArray) -> NumOrArray:
         """Sum of the magnitudes of the terms for Re lambda >= -shift, |lambda| <= rho
         (bounds the rounding of the evaluation, ``roots.ROUND_REL``)."""
         rho = np.asarray(rho, dtype=float)
@@ -114,7 +115,8 @@ class QuasiPolynomial:
     def eigenvalues(self) -> np.ndarray:
         return np.roots(self.p[::-1])
 
-    def newton(self, z0, tol: float = 1e-13, maxiter: int = 50):
+    def newton(self, z0: NumOrArray, tol: float = 1e-13, maxiter: int = 50
+               ) -> tuple[np.ndarray, np.ndarray]:
         z = np.array(z0, dtype=complex, ndmin=1)
         with np.errstate(all="ignore"):
             for _ in range(maxiter):
@@ -182,7 +184,7 @@ class StringCharacteristic:
     def __init__(self, d: DimensionlessParams) -> None:
         self.d = d
 
-    def __call__(self, lam):
+    def __call__(self, lam: NumOrArray) -> NumOrArray:
         from ..linear.charfun import D
         return D(lam, self.d)
 
@@ -192,3 +194,7 @@ class StringCharacteristic:
     def analyse(self) -> LinearResult:
         res = _roots.rightmost(self.d)
         return LinearResult(res.rightmost, res.n_unstable, res.roots)
+
+
+#: what ``Tyre.characteristic`` returns: a quasi-polynomial, or eq. (14) itself
+Characteristic = QuasiPolynomial | StringCharacteristic

@@ -18,12 +18,12 @@ from __future__ import annotations
 import numpy as np
 
 from ._dimless import consts, trail_point_parts
-from .base import Kinematics, Tyre, TyreOutputs
+from .base import History, Kinematics, Tyre, TyreOutputs
 
 __all__ = ["PacejkaRelaxation", "char_parts"]
 
 
-def char_parts(V, L, S, z, B):
+def char_parts(V: float, L: float, S: float, z: float, B: float) -> tuple[np.ndarray, np.ndarray]:
     """(p, 0): characteristic polynomial times ((1 + Sigma) lambda + 2)."""
     k = consts(V, L, S, z, B)
     return trail_point_parts(V, L, k, np.array([2.0, k["c"]]), k["t"])
@@ -35,7 +35,8 @@ class PacejkaRelaxation(Tyre):
     n_states = 1
     char_parts = staticmethod(char_parts)
 
-    def rates(self, t, z, kin: Kinematics, past=None):
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
+              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
         c = self.const
         y = z[0]
         ydot = -(kin.u / c["sigma_alpha"]) * y - kin.v_y

@@ -114,12 +114,13 @@ class BenchmarkConfig:
     defaults: the whole run well under 5 min)."""
 
     def __init__(self, n_V: int = 40, n_L: int = 32, point_refine: int = 3,
-                 V_max: float = 1.0, L_range=(-1.0, 100.0), L_log: float = 10.0,
+                 V_max: float = 1.0, L_range: tuple[float, float] = (-1.0, 100.0),
+                 L_log: float = 10.0,
                  n_L_hopf: int = 120, n_V_line: int = 160, sim_t_end: float = 6.0,
                  v_sweep_max: float = 1.5,
                  n_v_sweep: int = 300, nonlinear_t_end: float = 20.0,
                  string_nonlinear_t_end: float = 60.0, workers: int = 1, n_v_plot: int = 80,
-                 vl_grid=(32, 24), l_max: float = 1.0,
+                 vl_grid: tuple[int, int] = (32, 24), l_max: float = 1.0,
                  models: list[str] | None = None, extra: TyreModelParams | None = None) -> None:
         self.n_V, self.n_L, self.point_refine = n_V, n_L, point_refine
         self.V_max, self.L_range, self.L_log = V_max, tuple(L_range), L_log
@@ -176,5 +177,5 @@ class TyreHarnessParams:
         for name in ("n_comm", "n_scan", "n_island"):
             check_integer(self, name, "option")
 
-    def replace(self, **changes) -> "TyreHarnessParams":
+    def replace(self, **changes: Any) -> TyreHarnessParams:
         return dataclasses.replace(self, **changes)

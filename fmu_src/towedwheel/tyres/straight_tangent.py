@@ -18,14 +18,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..numeric import NumOrArray
 from ..params import TowedWheelParams
 from ._dimless import consts, mass_part, pa, pm
-from .base import Kinematics, Tyre, TyreOutputs
+from .base import History, Kinematics, Tyre, TyreOutputs
 
 __all__ = ["StraightTangent", "line_contact_forces", "char_parts"]
 
 
-def line_contact_forces(p: TowedWheelParams, q1, q2, q1dot, q2dot, u):
+def line_contact_forces(p: TowedWheelParams, q1: NumOrArray, q2: NumOrArray, q1dot: NumOrArray, q2dot: NumOrArray,
+                        u: NumOrArray) -> tuple[NumOrArray, NumOrArray]:
     """F_y, M_z of a straight contact line q1 (x = a) .. q2 (x = -a) with the tails (5).
 
     F_y = k (a+sigma)(q1+q2) + b (a+sigma)(q1dot+q2dot)
@@ -41,7 +43,7 @@ def line_contact_forces(p: TowedWheelParams, q1, q2, q1dot, q2dot, u):
     return F, M
 
 
-def char_parts(V, L, S, z, B):
+def char_parts(V: float, L: float, S: float, z: float, B: float) -> tuple[np.ndarray, np.ndarray]:
     """(p, r): characteristic quasi-polynomial (r = 0) times (Sigma lambda + 2)."""
     k = consts(V, L, S, z, B)
     N, be, c, m = k["N"], k["beta"], k["c"], k["m"]
@@ -60,7 +62,8 @@ class StraightTangent(Tyre):
     n_states = 1
     char_parts = staticmethod(char_parts)
 
-    def rates(self, t, z, kin: Kinematics, past=None):
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
+              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
         p = self.wheel
         q1 = z[0]
         q1dot = -(kin.u / p.sigma) * q1 - (kin.v_y + p.a * kin.r)

@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from ..params import DimensionlessParams, TowedWheelParams
-from .base import Kinematics, Tyre, TyreOutputs
-from .charfun import StringCharacteristic
+from .base import History, Kinematics, Tyre, TyreOutputs
+from .charfun import Characteristic, StringCharacteristic
 
 __all__ = ["StretchedString", "nonlinear_available", "simulate_nonlinear", "simpson_weights"]
 
@@ -50,11 +50,14 @@ class StretchedString(Tyre):
     n_states = 1
     delay = "distributed"
 
-    def __init__(self, wheel: TowedWheelParams, extra=None) -> None:
+    def __init__(self, wheel: TowedWheelParams, extra: Any = None) -> None:
         super().__init__(wheel, extra)
         self._w = None   # Simpson weights over the patch, made for the run's history
 
-    def rates(self, t, z, kin: Kinematics, past=None):
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
+              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
+        if past is None:
+            raise TypeError(f"the {self.name} model has a delay: rates() needs its history")
         p = self.wheel
         a, s, k, b = p.a, p.sigma, p.k, p.b
         n = past.steps
@@ -83,7 +86,7 @@ class StretchedString(Tyre):
         Mb = b * (-(2.0 * a ** 3 / 3.0) * kin.r + (a + s) * s * lead - (a + s) * rear)
         return np.array([q1dot]), TyreOutputs(Fk + Fb, Mk + Mb, {"q_L": q1, "q_R": q2})
 
-    def characteristic(self, d: DimensionlessParams):
+    def characteristic(self, d: DimensionlessParams) -> Characteristic:
         return StringCharacteristic(d)
 
 

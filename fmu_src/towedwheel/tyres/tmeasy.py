@@ -29,16 +29,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..numeric import NumOrArray
 from ..params import DimensionlessParams, TowedWheelParams
 from ._dimless import consts, trail_point_parts
-from .base import Kinematics, Tyre, TyreOutputs
-from .charfun import QuasiPolynomial
+from .base import History, Kinematics, Tyre, TyreOutputs
+from .charfun import Characteristic, QuasiPolynomial
 from .params import TyreModelParams
 
 __all__ = ["TMeasy", "char_parts", "steady_force"]
 
 
-def steady_force(s, dF0: float, sM: float, FM: float, sS: float, FS: float):
+def steady_force(s: NumOrArray, dF0: float, sM: float, FM: float, sS: float, FS: float) -> NumOrArray:
     """Rill's steady-state force curve F^S(s), vectorised, odd in s."""
     s = np.asarray(s, dtype=float)
     x = np.abs(s)
@@ -53,7 +54,8 @@ def steady_force(s, dF0: float, sM: float, FM: float, sS: float, FS: float):
     return np.sign(s) * out
 
 
-def char_parts(V, L, S, z, B, n0_rel: float = 1.0):
+def char_parts(V: float, L: float, S: float, z: float, B: float, n0_rel: float = 1.0
+               ) -> tuple[np.ndarray, np.ndarray]:
     """(p, 0): linearised characteristic polynomial times (2 + (1 + Sigma + 2 beta) lambda)."""
     k = consts(V, L, S, z, B)
     return trail_point_parts(V, L, k, np.array([2.0, k["c"] + 2.0 * k["beta"]]),
@@ -80,14 +82,15 @@ class TMeasy(Tyre):
         self.s0 = extra.tm_s0_rel * self.sS
         self.vN = extra.tm_v_N
 
-    def force_curve(self, s):
+    def force_curve(self, s: NumOrArray) -> NumOrArray:
         return steady_force(s, self.dF0, self.sM, self.FM, self.sS, self.FS)
 
-    def trail(self, s):
+    def trail(self, s: NumOrArray) -> NumOrArray:
         x = np.abs(np.asarray(s, dtype=float))
         return np.where(x < self.s0, self.n0 * (1.0 - x / self.s0), 0.0)
 
-    def rates(self, t, z, kin: Kinematics, past=None):
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
+              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
         c = self.const
         y = z[0]
         vs = abs(kin.u) + self.vN
@@ -103,6 +106,6 @@ class TMeasy(Tyre):
         M = -float(self.trail(s)) * F
         return np.array([ydot]), TyreOutputs(F, M, {"y": y, "slip": s, "P_slip": -F * v_slip})
 
-    def characteristic(self, d: DimensionlessParams):
+    def characteristic(self, d: DimensionlessParams) -> Characteristic:
         return QuasiPolynomial(*char_parts(d.V, d.L, d.Sigma, d.zeta, d.B,
                                            self.extra.tm_n0_rel))

@@ -20,13 +20,13 @@ from __future__ import annotations
 import numpy as np
 
 from ._dimless import consts, mass_part, pa, pm
-from .base import Kinematics, Tyre, TyreOutputs
+from .base import History, Kinematics, Tyre, TyreOutputs
 from .straight_tangent import line_contact_forces
 
 __all__ = ["VonSchlippe", "char_parts"]
 
 
-def char_parts(V, L, S, z, B):
+def char_parts(V: float, L: float, S: float, z: float, B: float) -> tuple[np.ndarray, np.ndarray]:
     """(p, r) with (Sigma lambda + 2) x characteristic function = p + r e^-lambda."""
     k = consts(V, L, S, z, B)
     N, be, c, m = k["N"], k["beta"], k["c"], k["m"]
@@ -36,7 +36,7 @@ def char_parts(V, L, S, z, B):
     P2b = pa(P1, -(L - 1.0) * d)
     one_b = np.array([1.0, be])
 
-    def lf_m(Ssum, Ddiff):
+    def lf_m(Ssum: np.ndarray, Ddiff: np.ndarray) -> np.ndarray:
         return pa(pm(one_b, pa(c * L * Ssum, -m * Ddiff)), -2.0 * be * c * Ssum)
 
     p = pa(pm(mass_part(V, k), d), lf_m(pa(P1, P2a), pa(P1, -P2a)) / N)
@@ -52,7 +52,10 @@ class VonSchlippe(Tyre):
     delay = "discrete"
     char_parts = staticmethod(char_parts)
 
-    def rates(self, t, z, kin: Kinematics, past=None):
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
+              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
+        if past is None:
+            raise TypeError(f"the {self.name} model has a delay: rates() needs its history")
         p = self.wheel
         a = p.a
         q1 = z[0]
