@@ -29,13 +29,14 @@ from numpy.polynomial import polynomial as P
 from ..linear import roots as lroots
 from ..linear.dsubdivision import scan_crossings
 from ..linear.roots import RootOnContourError
+from ..numeric import NumOrArray
 from ..params import DimensionlessParams
 from . import brush as _brush
 from . import pacejka_relaxation as _pr
 from . import straight_tangent as _st
 from . import tmeasy as _tm
 from . import von_schlippe as _vs
-from .charfun import LinearResult, QuasiPolynomial, StringCharacteristic
+from .charfun import Characteristic, LinearResult, QuasiPolynomial, StringCharacteristic
 from .params import TyreModelParams
 
 __all__ = ["POINT_MODELS", "DELAY_MODELS", "characteristic", "n_unstable", "rightmost",
@@ -50,7 +51,7 @@ def _brush_kappa(model: str, S: float) -> float:
     return _brush.matched_kappa(S) if model == "brush_matched" else 1.0
 
 
-def _parts(model: str, extra: TyreModelParams | None = None) -> Callable:
+def _parts(model: str, extra: TyreModelParams | None = None) -> Callable[[float, float, float, float, float], tuple[np.ndarray, np.ndarray]]:
     if model == "straight_tangent":
         return _st.char_parts
     if model == "pacejka_relaxation":
@@ -63,7 +64,8 @@ def _parts(model: str, extra: TyreModelParams | None = None) -> Callable:
     raise KeyError(model)
 
 
-def characteristic(model: str, V, L, S, z, B, extra=None):
+def characteristic(model: str, V: float, L: float, S: float, z: float, B: float,
+                   extra: TyreModelParams | None = None) -> Characteristic:
     """The characteristic function of the caster wheel with ``model`` at (V, L, Sigma, zeta, B)."""
     if model == "stretched_string":
         return StringCharacteristic(DimensionlessParams(V=V, L=L, Sigma=S, zeta=z, B=B))
@@ -73,12 +75,15 @@ def characteristic(model: str, V, L, S, z, B, extra=None):
     return QuasiPolynomial(*_parts(model, extra)(V, L, S, z, B))
 
 
-def n_unstable(model: str, V, L, S, z, B, extra=None) -> int:
-    return characteristic(model, V, L, S, z, B, extra).count_right_of(0.0)
+def n_unstable(model: str, V: float, L: float, S: float, z: float, B: float,
+               extra: TyreModelParams | None = None) -> int:
+    return int(characteristic(model, V, L, S, z, B, extra).count_right_of(0.0))
 
 
-def rightmost(model: str, V, L, S, z, B, extra=None) -> LinearResult:
-    return characteristic(model, V, L, S, z, B, extra).analyse()
+def rightmost(model: str, V: float, L: float, S: float, z: float, B: float,
+              extra: TyreModelParams | None = None) -> LinearResult:
+    res: LinearResult = characteristic(model, V, L, S, z, B, extra).analyse()
+    return res
 
 
 def undamped_boundary_L(Sigma: float) -> float:
@@ -86,7 +91,8 @@ def undamped_boundary_L(Sigma: float) -> float:
     return 1.0 + Sigma
 
 
-def _V_polys(model, L, S, z, B, extra=None, deg: int = 4):
+def _V_polys(model: str, L: float, S: float, z: float, B: float, extra: TyreModelParams | None = None,
+             deg: int = 4) -> list[np.ndarray]:
     """a_j(V) as polynomials in V (exact fit: the a_j have degree <= 3 in V)."""
     Vs = np.linspace(0.0, 2.0, 2 * deg + 1)
     parts = _parts(model, extra)
@@ -97,8 +103,8 @@ def _V_polys(model, L, S, z, B, extra=None, deg: int = 4):
     return [P.polyfit(Vs, A[:, j], deg) for j in range(4)]
 
 
-def hopf_closed_form(model: str, L: float, S: float, z: float, B: float, extra=None,
-                     V_max: float = 10.0):
+def hopf_closed_form(model: str, L: float, S: float, z: float, B: float,
+                     extra: TyreModelParams | None = None, V_max: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
     """(V, omega) of the Hopf points at fixed L of a single-point model (Routh-Hurwitz).
 
     The characteristic polynomial a3 lambda^3 + a2 lambda^2 + a1 lambda + a0 has a pair
@@ -106,7 +112,7 @@ def hopf_closed_form(model: str, L: float, S: float, z: float, B: float, extra=N
     condition holds for no V > 0 (or for all V: the undamped line L = 1 + Sigma).
     """
     a0, a1, a2, a3 = _V_polys(model, L, S, z, B, extra)
-    h = P.polysub(P.polymul(a1, a2), P.polymul(a0, a3))
+    h: np.ndarray = P.polysub(P.polymul(a1, a2), P.polymul(a0, a3))
     scale = max(np.max(np.abs(P.polymul(a1, a2))), np.max(np.abs(P.polymul(a0, a3))), 1e-300)
     h = np.where(np.abs(h) < 1e-11 * scale, 0.0, h)
     h = np.trim_zeros(h, "b")
@@ -121,7 +127,8 @@ def hopf_closed_form(model: str, L: float, S: float, z: float, B: float, extra=N
 
 
 def hopf_dsubdivision(model: str, L: float, S: float, z: float, B: float, *,
-                      omega_max: float = 8 * math.pi, n_omega: int = 4000):
+                      omega_max: float = 8 * math.pi, n_omega: int = 4000
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """(V, omega) of the Hopf points at fixed L for the delay models (D(i w) quadratic in V)."""
     om = np.linspace(omega_max / n_omega, omega_max, n_omega)[None, :]
     if model == "stretched_string":
@@ -138,7 +145,8 @@ def hopf_dsubdivision(model: str, L: float, S: float, z: float, B: float, *,
     parts = _parts(model)
     pr = [parts(Vx, L, S, z, B) for Vx in (-1.0, 0.0, 1.0)]
 
-    def fun(xw, fixed):
+    def fun(xw: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         lam = 1j * np.asarray(xw, dtype=float)
         E = np.exp(-lam)
         f = [P.polyval(lam, p) + P.polyval(lam, r) * E for p, r in pr]
@@ -154,25 +162,27 @@ def hopf_dsubdivision(model: str, L: float, S: float, z: float, B: float, *,
     return V[o], w[o]
 
 
-def _safe_count(model, V, L, S, z, B, extra=None) -> int:
+def _safe_count(model: str, V: float, L: float, S: float, z: float, B: float,
+                extra: TyreModelParams | None = None) -> int:
     try:
         return n_unstable(model, V, L, S, z, B, extra)
     except RootOnContourError:
         return -1
 
 
-def _radius0(model, V, L, S, z, B, extra) -> float:
+def _radius0(model: str, V: float, L: float, S: float, z: float, B: float,
+             extra: TyreModelParams | None) -> float:
     """Root radius: no root with Re >= 0 and |lambda| >= R at V."""
     ch = characteristic(model, V, L, S, z, B, extra)
     if isinstance(ch, StringCharacteristic):
         return lroots.root_radius(ch.d, 0.0)
     if ch.is_polynomial:
         return float(np.max(np.abs(ch.eigenvalues()))) * 1.01 + 1e-3
-    return ch.radius(0.0)
+    return float(ch.radius(0.0))
 
 
 def crossing_candidates(model: str, L: float, S: float, z: float, B: float,
-                        V_lo: float, V_hi: float, extra=None,
+                        V_lo: float, V_hi: float, extra: TyreModelParams | None = None,
                         d_omega: float = 2e-3) -> np.ndarray:
     """Every V in [V_lo, V_hi] at which a characteristic root lies on the imaginary axis.
 
@@ -202,7 +212,7 @@ def crossing_candidates(model: str, L: float, S: float, z: float, B: float,
     return np.unique(V[(V >= V_lo) & (V <= V_hi)])
 
 
-def _value_at_zero(ch) -> float:
+def _value_at_zero(ch: Characteristic) -> float:
     """The characteristic function at lambda = 0 (eq. (15) for the string and brush)."""
     if isinstance(ch, StringCharacteristic):
         from ..linear.charfun import D0
@@ -211,7 +221,8 @@ def _value_at_zero(ch) -> float:
 
 
 def stability_changes_along_V(model: str, L: float, S: float, z: float, B: float, *,
-                              V_grid=None, extra=None, rtol: float = 1e-7) -> list[dict]:
+                              V_grid: Any = None, extra: TyreModelParams | None = None,
+                              rtol: float = 1e-7) -> list[dict[str, Any]]:
     """Stability boundaries along V at fixed L: [{'V', 'omega', 'from', 'to'}].
 
     The range is [V_grid[0], V_grid[-1]] (default (0.004, 1.2)).  Certified counts on
@@ -248,7 +259,9 @@ def stability_changes_along_V(model: str, L: float, S: float, z: float, B: float
     return out
 
 
-def _bisect_change(model, L, S, z, B, extra, lo, hi, c0, c1, rtol) -> dict[str, Any]:
+def _bisect_change(model: str, L: float, S: float, z: float, B: float,
+                   extra: TyreModelParams | None, lo: float, hi: float, c0: int, c1: int,
+                   rtol: float) -> dict[str, Any]:
     s_lo = c0 == 0
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
@@ -275,14 +288,15 @@ def _bisect_change(model, L, S, z, B, extra, lo, hi, c0, c1, rtol) -> dict[str, 
     return entry
 
 
-def _count_task(args) -> int:
+def _count_task(args: tuple[Any, ...]) -> int:
     model, V, L, S, z, B = args[:6]
     extra = args[6] if len(args) > 6 else None
     return _safe_count(model, V, L, S, z, B, extra)
 
 
 def count_grid(model: str, V: Iterable[float], L: Iterable[float], S: float, z: float,
-               B: float, mapper=None, extra=None) -> np.ndarray:
+               B: float, mapper: Callable[[Callable[[Any], int], list[Any]], Iterable[int]]
+               | None = None, extra: TyreModelParams | None = None) -> np.ndarray:
     """Certified counts, shape (len(L), len(V)); -1 where a root sits on the axis."""
     V = list(V)
     L = list(L)

@@ -33,14 +33,15 @@ import numpy as np
 
 from ..errors import SolverFailure
 from ..params import ParameterError, TowedWheelParams
-from .base import Kinematics, Tyre
+from ..numeric import NumOrArray
+from .base import Kinematics, Tyre, TyreOutputs
 from .params import TyreHarnessParams
 
 __all__ = ["simulate", "SimResult", "fit_mode", "limit_cycle", "settled", "kinematics",
            "comm_step", "simulate_fmu"]
 
 
-def kinematics(X, p: TowedWheelParams, v: float) -> dict[str, Any]:
+def kinematics(X: NumOrArray, p: TowedWheelParams, v: float) -> dict[str, Any]:
     """Tyre inputs from caster states X[..., 0] = psi, X[..., 1] = psi' (vectorised)."""
     X = np.asarray(X, dtype=float)
     psi, om = X[..., 0], X[..., 1]
@@ -52,12 +53,13 @@ def kinematics(X, p: TowedWheelParams, v: float) -> dict[str, Any]:
 class _Past:
     """Delayed states of the caster + tyre, exact at whole steps, Hermite at half steps."""
 
-    def __init__(self, X, Xd, steps, h, p, v) -> None:
+    def __init__(self, X: np.ndarray, Xd: np.ndarray, steps: int, h: float, p: TowedWheelParams,
+                 v: float) -> None:
         self.X, self.Xd, self.steps, self.h, self.p, self.v = X, Xd, steps, h, p, v
         self.n = 0
         self.theta = 0.0
 
-    def _state(self, lags):
+    def _state(self, lags: NumOrArray) -> tuple[np.ndarray, np.ndarray]:
         i0 = self.n - lags
         th = self.theta
         if th == 0.0:
@@ -71,7 +73,7 @@ class _Past:
         dm = 1.5 * (x1 - x0) / h - 0.25 * (d0 + d1)
         return xm, dm
 
-    def _get(self, idx):
+    def _get(self, idx: NumOrArray) -> tuple[np.ndarray, np.ndarray]:
         idx = np.asarray(idx)
         ok = idx >= 0
         j = np.where(ok, idx, 0)
@@ -79,11 +81,11 @@ class _Past:
         d = np.where(ok[:, None], self.Xd[j], 0.0)
         return x, d
 
-    def kin(self, lags):
+    def kin(self, lags: NumOrArray) -> dict[str, Any]:
         x, d = self._state(lags)
         return kinematics(x, self.p, self.v)
 
-    def z(self, lags):
+    def z(self, lags: NumOrArray) -> tuple[np.ndarray, np.ndarray]:
         x, d = self._state(lags)
         return x[:, 2:], d[:, 2:]
 
@@ -127,7 +129,7 @@ def simulate(tyre: Tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0
     rec = np.zeros((nrec, 5))
     ri = 0
 
-    def f(t, x, theta):
+    def f(t: float, x: np.ndarray, theta: float) -> tuple[np.ndarray, TyreOutputs]:
         past.theta = theta
         k = kinematics(x, p, v)
         kin = Kinematics(float(k["u"]), float(k["v_y"]), float(k["r"]), float(k["psi"]),
@@ -160,7 +162,7 @@ def simulate(tyre: Tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0
                      M_z=rec[:, 3], P_slip=rec[:, 4], h=h, steps_per_delay=steps_per_delay)
 
 
-def fit_mode(t, y, t_start: float | None = None) -> dict[str, Any]:
+def fit_mode(t: np.ndarray, y: np.ndarray, t_start: float | None = None) -> dict[str, Any]:
     """Growth rate (1/s) and frequency (Hz) of the dominant oscillatory mode of y(t).
 
     Uses the samples with t >= t_start (default: the second half).
@@ -190,9 +192,10 @@ def fit_mode(t, y, t_start: float | None = None) -> dict[str, Any]:
     tt = t - t[0]
     scale = np.max(np.abs(y)) or 1.0
 
-    def res(q):  # dominant oscillatory mode plus one real (slower-decaying) mode
+    def res(q: np.ndarray) -> np.ndarray:
+        # the dominant oscillatory mode plus one real (slower-decaying) mode
         sig, w, a, b, rho, c = q
-        return (np.exp(sig * tt) * (a * np.cos(w * tt) + b * np.sin(w * tt))
+        return np.asarray(np.exp(sig * tt) * (a * np.cos(w * tt) + b * np.sin(w * tt))
                 + c * np.exp(rho * tt) - y / scale)
 
     a0 = y[0] / scale
@@ -236,7 +239,7 @@ def settled(r: SimResult, t_end: float) -> dict[str, Any]:
 
 # -- the caster wheel with a tyre FMU (the benchmark's FMU back-end, harness.py) ------
 
-def _kin(x, p: TowedWheelParams) -> list[float]:
+def _kin(x: np.ndarray, p: TowedWheelParams) -> list[float]:
     psi, om = float(x[0]), float(x[1])
     sp, cp = math.sin(psi), math.cos(psi)
     return [p.v * cp, -p.v * sp - p.l * om, om, psi, -p.l * sp, -p.l * cp * om]
@@ -246,10 +249,10 @@ def comm_step(p: TowedWheelParams, hp: TyreHarnessParams) -> tuple[float, int]:
     """(h, steps per delay 2a/v) of the harness at the wheel ``p``."""
     tau = 2.0 * p.a / p.v
     m = max(1, math.ceil(tau / hp.n_comm / hp.h_max - 1e-12))
-    return tau / (hp.n_comm * m), hp.n_comm * m
+    return tau / (hp.n_comm * m), int(hp.n_comm * m)
 
 
-def simulate_fmu(tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0,
+def simulate_fmu(tyre: Any, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0,
                  psidot0: float = 1e-5, hp: TyreHarnessParams | None = None) -> dict[str, Any]:
     """The caster wheel with a tyre FMU (``tyre``: ``harness.FmuTyre``, with ``open``,
     ``outputs``, ``step``, ``close``) from (psi0, psidot0).
@@ -288,8 +291,8 @@ def simulate_fmu(tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0,
     rec = np.zeros((nsteps + 1, 6))
     x = np.array([psi0, psidot0])
 
-    def rk4(x, y0, dy):        # caster over one step, forcing y0 + (s/h) dy
-        def f(x, th):
+    def rk4(x: np.ndarray, y0: np.ndarray, dy: np.ndarray) -> np.ndarray:   # caster over one step, forcing y0 + (s/h) dy
+        def f(x: np.ndarray, th: float) -> np.ndarray:
             F = y0[0] + th * dy[0]
             M = y0[1] + th * dy[1]
             return np.array([x[1], (-bt * x[1] + M - l * F) / J])
@@ -297,7 +300,7 @@ def simulate_fmu(tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0,
         k2 = f(x + 0.5 * h * k1, 0.5)
         k3 = f(x + 0.5 * h * k2, 0.5)
         k4 = f(x + h * k3, 1.0)
-        return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return np.asarray(x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
 
     t0 = time.perf_counter()
     tyre.open(p)
