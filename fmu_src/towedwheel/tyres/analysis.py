@@ -273,7 +273,7 @@ def _bisect_change(model: str, L: float, S: float, z: float, B: float,
         else:
             hi = mid
     Vc = 0.5 * (lo + hi)
-    entry = {"V": Vc, "from": int(c0), "to": int(c1)}
+    entry: dict[str, Any] = {"V": Vc, "from": int(c0), "to": int(c1)}
     # the crossing root's frequency, from the unstable end of the final bracket (its root
     # lies within rtol of the axis, on the side where the count is certified > 0)
     V_unst = hi if s_lo else lo
