@@ -9,6 +9,7 @@ short and pushed casters L <= 1 stay readable).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -18,11 +19,17 @@ import numpy as np  # noqa: E402
 
 from ..linear.dsubdivision import L_to_u, u_to_L  # noqa: E402
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..linear.charts import ChartVl, ChartVL
+
 __all__ = ["plot_chart_VL", "plot_chart_vl", "plot_vcr", "plot_rightmost_vs_v",
            "set_linlog_yaxis", "save"]
 
 
-def set_linlog_yaxis(ax, L_log: float, L_range) -> None:
+def set_linlog_yaxis(ax: Axes, L_log: float, L_range: tuple[float, float]) -> None:
     """y axis linear up to L_log, logarithmic above (the map is C1 at L_log)."""
     ax.set_yscale("function", functions=(lambda y: L_to_u(y, L_log),
                                          lambda u: u_to_L(u, L_log)))
@@ -31,7 +38,7 @@ def set_linlog_yaxis(ax, L_log: float, L_range) -> None:
     span = L_to_u(L_range[1], L_log) - L_to_u(L_range[0], L_log)
     step = next(st for st in (1, 2, 5, 10, 20) if st >= span / 16.0)
     lo = math.ceil(L_range[0] / step) * step
-    ticks = [int(round(t)) for t in np.arange(lo, min(L_log, L_range[1]) + 1e-9, step)]
+    ticks: list[float] = [int(round(t)) for t in np.arange(lo, min(L_log, L_range[1]) + 1e-9, step)]
     if L_range[0] <= 1 <= min(L_log, L_range[1]) and 1 not in ticks and step <= 2:
         ticks.append(1)                      # L = 1: contact patch edge, worth a tick
     ticks += [t for t in (10, 20, 50, 100, 200, 500, 1000)
@@ -42,11 +49,12 @@ def set_linlog_yaxis(ax, L_log: float, L_range) -> None:
     ax.axhline(L_log, color="0.85", lw=0.6, zorder=0)
 
 
-def _labels(ax, labels, xs, ys, min_px: float = 16.0) -> None:
+def _labels(ax: Axes, labels: list[tuple[int, int, int]], xs: np.ndarray, ys: np.ndarray,
+            min_px: float = 16.0) -> None:
     """The circled counts; a label closer than ``min_px`` (display pixels, after the
     axes' scales are set) to one already drawn is left out, so that the counts of
     narrow domains crowding together (fig2 near L = 1-2) do not overlap."""
-    placed = []
+    placed: list[np.ndarray] = []
     for i, j, val in labels:
         pos = ax.transData.transform((xs[j], ys[i]))
         if any(np.hypot(*(pos - q)) < min_px for q in placed):
@@ -57,8 +65,9 @@ def _labels(ax, labels, xs, ys, min_px: float = 16.0) -> None:
                     zorder=6)
 
 
-def _legend(ax, *, undamped: bool=False, sn: bool=False, asymptotes=None, L1: bool=False, est: bool=False,
-            l1_label: str="L = 1 + Sigma", rig=None, marks=()) -> None:
+def _legend(ax: Axes, *, undamped: bool = False, sn: bool = False, asymptotes: Any = None,
+            L1: bool = False, est: bool = False, l1_label: str = "L = 1 + Sigma",
+            rig: Any = None, marks: Any = ()) -> None:
     """One legend entry per line type drawn, the shading and the circled counts."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -86,7 +95,10 @@ def _legend(ax, *, undamped: bool=False, sn: bool=False, asymptotes=None, L1: bo
     ax.legend(handles=h, fontsize=6.5, loc="upper right", framealpha=0.9)
 
 
-def boundary_shading(xs, us, stable, bx, bu, x_range, u_range, n=(640, 560), width: int=2):
+def boundary_shading(xs: np.ndarray, us: np.ndarray, stable: np.ndarray, bx: np.ndarray,
+                     bu: np.ndarray, x_range: tuple[float, float], u_range: tuple[float, float],
+                     n: tuple[int, int] = (640, 560), width: int = 2
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Stable/unstable on a fine raster whose domains follow the boundary points.
 
     ``stable`` is the certified grid (rows: ``us``, columns: ``xs``); ``bx``, ``bu`` the
@@ -148,7 +160,7 @@ def boundary_shading(xs, us, stable, bx, bu, x_range, u_range, n=(640, 560), wid
     return X, U, (val == 2).astype(float)
 
 
-def plot_chart_VL(ch, ax=None, title: str | None = None):
+def plot_chart_VL(ch: ChartVL, ax: Axes | None = None, title: str | None = None) -> Axes:
     """One (V, L) chart: shading from the certified counts, boundaries, asymptotes."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
@@ -195,7 +207,8 @@ def plot_chart_VL(ch, ax=None, title: str | None = None):
     return ax
 
 
-def plot_chart_vl(ch, ax=None, title: str | None = None, rig_l: float | None = 0.3):
+def plot_chart_vl(ch: ChartVl, ax: Axes | None = None, title: str | None = None,
+                  rig_l: float | None = 0.3) -> Axes:
     """Fig. 8a: the rig's chart in (v, l) with the eq. (17) asymptotes dashed and the
     caster length of the rig's sweeps (``rig_l``, m; None: not drawn)."""
     if ax is None:
@@ -228,7 +241,7 @@ def plot_chart_vl(ch, ax=None, title: str | None = None, rig_l: float | None = 0
     return ax
 
 
-def plot_vcr(Sigmas, Vcr, ax=None):
+def plot_vcr(Sigmas: Any, Vcr: Any, ax: Axes | None = None) -> Axes:
     """Fig. 3, lower panel: V_cr of the first long-caster island against Sigma.
 
     Sigma on a logarithmic axis; the value at Sigma = 0 (the brush limit) cannot sit on
@@ -256,7 +269,7 @@ def plot_vcr(Sigmas, Vcr, ax=None):
     return ax
 
 
-def plot_rightmost_vs_v(v, re, ax=None, unit: str = "1/s"):
+def plot_rightmost_vs_v(v: Any, re: Any, ax: Axes | None = None, unit: str = "1/s") -> Axes:
     """Fig. 8b: real part of the rightmost root against the towing speed."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 3))
@@ -267,7 +280,7 @@ def plot_rightmost_vs_v(v, re, ax=None, unit: str = "1/s"):
     return ax
 
 
-def save(fig, path) -> None:
+def save(fig: Figure, path: Any) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)

@@ -11,13 +11,19 @@ speed range at l = 0.3 m.  ``curve`` is the content of fold_curve.json.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+    from matplotlib.axes import Axes
+
+    from ..linear.charts import ChartVl
 
 __all__ = ["plot_region", "MEASURED_L03"]
 
@@ -26,14 +32,15 @@ __all__ = ["plot_region", "MEASURED_L03"]
 MEASURED_L03 = (0.25, 0.6)
 
 
-def _rows(curve):
+def _rows(curve: dict[str, Any]) -> tuple[str, list[dict[str, Any]]]:
     par = curve["parameter"]
     pts = sorted((p for p in curve["points"] if p.get("fold_v") is not None),
                  key=lambda p: p[par])
     return par, pts
 
 
-def plot_region(curve: dict[str, Any], ax=None, chart=None, title: str | None = None):
+def plot_region(curve: dict[str, Any], ax: Axes | None = None, chart: ChartVl | None = None,
+                title: str | None = None) -> Axes:
     """The region plot (module docstring); returns the axes."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -43,11 +50,12 @@ def plot_region(curve: dict[str, Any], ax=None, chart=None, title: str | None = 
         _, ax = plt.subplots(figsize=(7.5, 6.5))
     par, pts = _rows(curve)
     unit = {"l": "m", "sigma": "m", "a": "m"}.get(par, "SI")
-    handles = []
+    handles: list[Artist] = []
     if chart is not None and par == "l":
         plot_chart_vl(chart, ax)
         first = ax.get_legend()
-        first.set_title("linear chart, Fig. 8a (eq. (14))", prop={"size": 7})
+        assert first is not None          # plot_chart_vl draws its legend
+        first.set_title("linear chart, Fig. 8a (eq. (14))", prop={"size": 7})  # type: ignore[arg-type]  # matplotlib takes a dict
         ax.add_artist(first)
     else:
         allp = sorted(curve["points"], key=lambda p: p[par])

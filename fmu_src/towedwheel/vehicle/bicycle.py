@@ -38,7 +38,8 @@ import numpy as np
 from scipy.linalg import expm
 
 from ..params import ParameterError
-from .params import CarParams
+from ..numeric import NumOrArray
+from .params import CarParams, PlanarCarParams
 
 __all__ = ["BicycleCar", "lane_path", "OUTPUTS", "UNITS", "steady_state_cornering"]
 
@@ -49,7 +50,8 @@ UNITS = {"v": "m/s", "w": "m/s", "wdot": "m/s^2", "X": "m", "Y": "m", "psi_c": "
          "P_drive": "W", "a_y": "m/s^2"}
 
 
-def lane_path(X, c: CarParams):
+def lane_path(X: NumOrArray, c: CarParams | PlanarCarParams
+              ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
     """ISO-style double lane change: (Y, dY/dX, d2Y/dX2) of the reference path at X.
 
     Quintic transitions up by lane_offset over lane_change_length, a straight section
@@ -58,7 +60,7 @@ def lane_path(X, c: CarParams):
     X = np.asarray(X, dtype=float)
     Lc, Lh, x0, A = c.lane_change_length, c.lane_hold_length, c.lane_start, c.lane_offset
 
-    def q(s):
+    def q(s: NumOrArray) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         s = np.clip(s, 0.0, 1.0)
         return (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5, (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4),
                 (60 * s - 180 * s ** 2 + 120 * s ** 3))
@@ -124,9 +126,9 @@ class BicycleCar:
         kappa = float(ddY) / (1.0 + float(dY) ** 2) ** 1.5
         L = c.a_f + c.b_r
         K = c.m_car / L * (c.b_r / c.C_f - c.a_f / c.C_r)
-        return (L + K * c.U ** 2) * kappa  # steady-state inverse of the path curvature
+        return float((L + K * c.U ** 2) * kappa)  # steady-state inverse of the path curvature
 
-    def _phi(self, h: float):
+    def _phi(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         if h not in self._cache:
             n = 4
             M = np.zeros((n + 2, n + 2))
@@ -143,7 +145,8 @@ class BicycleCar:
         ps = self.s[2]
         return -(-math.sin(ps) * F_hx + math.cos(ps) * F_hy)
 
-    def step(self, h: float, delta_in: float = 0.0, F_hx: float = 0.0, F_hy: float = 0.0):
+    def step(self, h: float, delta_in: float = 0.0, F_hx: float = 0.0,
+             F_hy: float = 0.0) -> None:
         for name, val in (("delta", delta_in), ("F_hitch_x", F_hx), ("F_hitch_y", F_hy)):
             if not math.isfinite(float(val)):
                 raise ParameterError(f"input '{name}' = {val} is not finite: {name} must be a "

@@ -31,7 +31,7 @@ class _SingleTrack:
         validate(self)
         check_integer(self, "manoeuvre")
 
-    def replace(self, **changes: Any):
+    def replace(self, **changes: Any) -> Any:
         return dataclasses.replace(self, **changes)
 
 

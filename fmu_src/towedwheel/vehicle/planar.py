@@ -82,6 +82,7 @@ from typing import Any
 import numpy as np
 
 from ..params import ParameterError
+from ..numeric import NumOrArray
 from .bicycle import lane_path
 from .params import PlanarCarParams
 
@@ -100,7 +101,8 @@ UNITS = {"X": "m", "Y": "m", "psi_c": "rad", "U": "m/s", "V": "m/s", "r": "rad/s
 _IX, _IY, _IPSI, _IU, _IV, _IR, _IAF, _IAR = range(8)
 
 
-def magic_formula(alpha, C_alpha: float, mu: float, F_z: float, C: float, E: float):
+def magic_formula(alpha: NumOrArray, C_alpha: float, mu: float, F_z: float, C: float,
+                  E: float) -> NumOrArray:
     """Pacejka's lateral Magic Formula with peak D = mu F_z and slope B C D = C_alpha."""
     D = mu * F_z
     B = C_alpha / (C * D)
