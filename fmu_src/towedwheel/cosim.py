@@ -137,6 +137,9 @@ class CoSimDriver:
                  vdot: float) -> str | None:
         raise NotImplementedError
 
+    s_prev: np.ndarray      # the snapshots of the two grid points around t_comm
+    s_curr: np.ndarray
+    y: np.ndarray           # the outputs at t_comm (ALL_NAMES)
     t_comm: float           # the communication time (s)
     hitch_dir: float        # the direction psi_rel refers to (rad, ground frame)
     warned: bool            # the accuracy monitor has warned (once per run; in the state)

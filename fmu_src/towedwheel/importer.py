@@ -31,7 +31,7 @@ class FmuLog:
     def __init__(self, name: str = "FMU"):
         self.name = name
         self.messages: list[tuple[int, str]] = []
-        self._keep = []
+        self._keep: list[Any] = []     # the ctypes callbacks, alive while fmpy holds them
 
     def logger(self, env, instance, status, category, message):
         text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)

@@ -215,26 +215,39 @@ def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemSt
     if len(systems) != 1:
         raise ParameterError(f"{path}: expected one ssd:System, found {len(systems)}")
     sysel = systems[0]
-    sims, init = {}, {}
-    for c in sysel.find(_q("ssd", "Elements")):
+    sims: dict[str, Path] = {}
+    init: dict[str, dict[str, object]] = {}
+    elements = sysel.find(_q("ssd", "Elements"))
+    if elements is None:
+        raise ParameterError(f"{path}: the ssd:System has no ssd:Elements")
+    for c in elements:
         if c.tag != _q("ssd", "Component"):
             raise ParameterError(f"{path}: only ssd:Component elements are supported "
                                  f"(found {c.tag})")
-        comp = c.get("name")
-        sims[comp] = (dest / c.get("source")).resolve()
+        comp, source = c.get("name"), c.get("source")
+        if comp is None or source is None:
+            raise ParameterError(f"{path}: an ssd:Component without its name or source")
+        sims[comp] = (dest / source).resolve()
         init[comp] = parameter_values(c)
-    conns = []
+    conns: list[tuple[str, str, str, str]] = []
     cs = sysel.find(_q("ssd", "Connections"))
     for c in (cs if cs is not None else []):
-        conns.append((c.get("startElement"), c.get("startConnector"), c.get("endElement"),
-                      c.get("endConnector")))
+        ends = tuple(c.get(k, "") for k in ("startElement", "startConnector", "endElement",
+                                              "endConnector"))
+        if not all(ends):
+            raise ParameterError(f"{path}: an ssd:Connection without its four ends")
+        conns.append((ends[0], ends[1], ends[2], ends[3]))
     de = root.find(_q("ssd", "DefaultExperiment"))
     start = float(de.get("startTime", "0")) if de is not None else 0.0
     step = None
     if de is not None:
         for ann in de.iter(_q("ssc", "Annotation")):
             if ann.get("type") == _TW_ANNOTATION:
-                step = float(ann.find("BaseStepSize").get("value"))
+                bs = ann.find("BaseStepSize")
+                if bs is None or bs.get("value") is None:
+                    raise ParameterError(f"{path}: the annotation '{_TW_ANNOTATION}' has no "
+                                         f"BaseStepSize value")
+                step = float(bs.get("value", ""))
     if step is None:
         raise ParameterError(f"{path}: no communication step (annotation "
                              f"'{_TW_ANNOTATION}' of ssd:DefaultExperiment)")
