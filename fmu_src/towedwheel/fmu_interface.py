@@ -146,14 +146,14 @@ def _variables() -> list[FmuVar]:
         out.append(FmuVar(name, "Real", "output", "continuous", UNITS[name],
                           desc.get(name, name), 0.0))
     # (the driver's E, identical to the output E_stored, is not exposed twice)
-    for name, unit, d in (
+    for name, unit, text in (
             ("W_tow", "J", "work delivered through the hitch since the start"),
             ("W_visc", "J", "viscous dissipation since the start"),
             ("W_slip", "J", "micro-slip (friction) dissipation since the start"),
             ("W_edge", "J", "energy released at the patch edges since the start"),
             ("W_string", "J", "string strain energy taken up in sliding since the start"),
             ("E_dissipated", "J", "dissipated energy since the start: W_visc + W_slip")):
-        out.append(FmuVar(name, "Real", "output", "continuous", unit, d, 0.0))
+        out.append(FmuVar(name, "Real", "output", "continuous", unit, text, 0.0))
     from .cosim import PROFILE_NAMES, PROFILE_XI
     for name, xi in zip(PROFILE_NAMES, PROFILE_XI):
         out.append(FmuVar(name, "Real", "output", "continuous", "m",
@@ -239,6 +239,7 @@ def check_fmu_inputs(values: dict[str, Any]) -> None:
     table = by_name()
     for name in INPUTS:
         var = table[name]
+        assert var.range is not None      # every input declares its range
         check_number("input", name, f"{name} ({var.unit})", values[name], var.range)
 
 

@@ -146,8 +146,8 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
                       for c, iv in system.initial.items() for k, v in iv.items()}
             if values:
                 structure.add_parameter_set(SSP_PARAMETER_SET, values)
-            for a, o, b, i in system.connections:
-                structure.make_real_connection(f"{a}::{o}", f"{b}::{i}")
+            for a, o, b, port in system.connections:
+                structure.make_real_connection(f"{a}::{o}", f"{b}::{port}")
             sim = EcosSimulation(step_size=system.base_step, structure=structure)
         with sim:
             if not sim.init(start_time=system.start_time, parameter_set=SSP_PARAMETER_SET):
@@ -172,7 +172,7 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
 
 def _libcosim_child(system, t_end, record, path):  # pragma: no cover - child process
     out = run_libcosim(system, t_end, record=record)
-    np.savez(path, **out)
+    np.savez(path, **out)  # type: ignore[arg-type]  # numpy's stub reads the names as its flags
 
 
 def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
@@ -264,7 +264,7 @@ class _Slave:
 
 def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float | None = None,
                algorithm: str = "jacobi", record: dict[str, list[str]] | None = None,
-               initial_overrides: dict[str, dict] | None = None,
+               initial_overrides: dict[str, dict[str, Any]] | None = None,
                initial_transfer: bool = True) -> dict[str, np.ndarray]:
     """Run the system to ``t_end``; returns {"time": ..., "sim.var": ...} recorded each step.
 
@@ -274,18 +274,15 @@ def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float |
     """
     if not isinstance(system, SystemStructure):
         system = load_system(system)
+    # the overrides and the step go into the system here; the step is checked below
     system = with_overrides(system, initial_overrides, h)
-    initial_overrides = None
-    h = None
     if algorithm not in ("jacobi", "gauss-seidel"):
         raise ParameterError(f"algorithm '{algorithm}' is not valid: must be 'jacobi' or "
                              f"'gauss-seidel'")
-    h = system.base_step if h is None else float(h)
+    h = system.base_step
     if not (math.isfinite(h) and h > 0):
         raise ParameterError(f"communication step h = {h} must be finite and > 0")
     init = {k: dict(v) for k, v in system.initial.items()}
-    for k, v in (initial_overrides or {}).items():
-        init.setdefault(k, {}).update(v)
     slaves: dict[str, _Slave] = {}
     try:
         for name, path in system.simulators.items():
@@ -329,6 +326,6 @@ def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float |
     finally:
         for s in slaves.values():
             s.close()
-    for j, (s, v) in enumerate(rec_keys):
-        out[f"{s}.{v}"] = data[:, j]
+    for j, (sname, v) in enumerate(rec_keys):
+        out[f"{sname}.{v}"] = data[:, j]
     return out
