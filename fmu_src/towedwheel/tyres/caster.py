@@ -26,6 +26,7 @@ from __future__ import annotations
 from typing import Any
 
 import math
+from types import SimpleNamespace
 import time
 from dataclasses import dataclass, field
 
@@ -208,7 +209,7 @@ def fit_mode(t: np.ndarray, y: np.ndarray, t_start: float | None = None) -> dict
             "relative_rms_residual": float(rms)}
 
 
-def limit_cycle(r: SimResult, window: float) -> dict[str, Any]:
+def limit_cycle(r: SimResult | SimpleNamespace, window: float) -> dict[str, Any]:
     """Amplitude (rad), frequency (Hz) and mean slip power (W) over the last ``window`` s."""
     sel = r.t >= r.t[-1] - window
     psi = r.psi[sel]
@@ -226,7 +227,7 @@ def limit_cycle(r: SimResult, window: float) -> dict[str, Any]:
     return out
 
 
-def settled(r: SimResult, t_end: float) -> dict[str, Any]:
+def settled(r: SimResult | SimpleNamespace, t_end: float) -> dict[str, Any]:
     """``limit_cycle`` over the last w = min(5 s, t_end/4) of a run of ``t_end`` s from a
     kick, with its initial amplitude (largest |psi| over the first w) and whether it
     decays (the final amplitude below 1e-3 of the initial one)."""

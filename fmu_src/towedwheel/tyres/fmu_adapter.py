@@ -282,6 +282,7 @@ class TyreStepper:
         except Exception:
             self._restore(mark)
             raise
+        assert out is not None           # nsub >= 1 sub-steps ran
         self.z, self.t = z, self.t + h
         self.n_steps += 1
         self.last = out
@@ -354,4 +355,4 @@ def make_stepper(values: dict[str, Any], t0: float = 0.0) -> TyreStepper:
     tyre = MODELS[opts.model](wheel, extra)   # applicability checks raise ParameterError
     if not isinstance(tyre, Tyre):  # pragma: no cover
         raise ParameterError(f"model {opts.model!r} is not a tyre")
-    return TyreStepper(tyre, opts.n_delay, t0)
+    return TyreStepper(tyre, int(opts.n_delay), t0)

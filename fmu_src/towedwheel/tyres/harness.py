@@ -115,7 +115,7 @@ class FmuTyre:
         # the FMU's messages (warnings shown as they come); its callbacks live as long
         # as this object (an FMU may hold the pointer until it is unloaded)
         self.log = FmuLog("tyre FMU")
-        self.fmu = None
+        self.fmu: Any = None      # fmpy's FMU2Slave while open
 
     @property
     def model_label(self) -> str:
@@ -294,7 +294,7 @@ class FmuBackend:
 
     def speeds(self, p, d) -> dict[str, Any]:
         hp = self.hp
-        return _scan(self.tyre, p, hp, np.linspace(hp.v_max / hp.n_scan, hp.v_max, hp.n_scan),
+        return _scan(self.tyre, p, hp, np.linspace(hp.v_max / hp.n_scan, hp.v_max, int(hp.n_scan)),
                      self.progress)
 
     def island(self, p, d, row) -> dict[str, Any]:
@@ -309,7 +309,7 @@ class FmuBackend:
             for f in (1.5, 2.0, 3.0):
                 pl = p.replace(l=f * (p.a + p.sigma))
                 found = []
-                for v in np.linspace(hp.v_max / hp.n_island, hp.v_max, hp.n_island):
+                for v in np.linspace(hp.v_max / hp.n_island, hp.v_max, int(hp.n_island)):
                     g = growth(self.tyre, pl.replace(v=float(v)), hp)["growth_rate_per_s"]
                     if self.progress:
                         self.progress(f"  island probe l = {pl.l:.4g} m, v = {v:.4f}: "

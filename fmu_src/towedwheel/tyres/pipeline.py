@@ -75,7 +75,7 @@ def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict[st
     rows: list[dict] = []
     for set_name, path in (param_files or default_param_files()).items():
         given = isinstance(path, TowedWheelParams)
-        p = path if given else load_params(path)
+        p: TowedWheelParams = path if isinstance(path, TowedWheelParams) else load_params(path)
         for tyre in tyres(set_name, p):
             rows.append(row(tyre, p, set_name, "" if given else str(path)))
             if progress:
@@ -129,18 +129,19 @@ def _fmt_nl(r) -> tuple[str, str]:
     limit-cycle run (TMeasy also at its short caster; an FMU), or why there is none."""
     nl = r["nonlinear"]
     if "without_sliding" in nl:
-        amp, pw = [], []
+        amps: list[str] = []
+        pws: list[str] = []
         for key, lab in (("without_sliding", "no sliding"), ("with_sliding", "sliding")):
             e = nl[key]
             if not e.get("available"):
                 why = "skipped" if "skipped" in e.get("reason", "") else "not available"
-                amp.append(f"{lab}: {why}")
-                pw.append(f"{lab}: {why}")
+                amps.append(f"{lab}: {why}")
+                pws.append(f"{lab}: {why}")
             else:
-                amp.append(f"{lab}: {e['amplitude_rad']:.3g} (v = {nl['v_m_s']:.3f} m/s, "
-                           f"t = {e['t_end_s']:g} s)")
-                pw.append(f"{lab}: {e['mean_slip_power_w']:.3g}")
-        return "; ".join(amp), "; ".join(pw)
+                amps.append(f"{lab}: {e['amplitude_rad']:.3g} (v = {nl['v_m_s']:.3f} m/s, "
+                            f"t = {e['t_end_s']:g} s)")
+                pws.append(f"{lab}: {e['mean_slip_power_w']:.3g}")
+        return "; ".join(amps), "; ".join(pws)
     if not nl.get("defined", True):   # a linear force law (native), or no run (the harness)
         return ("-", "-") if r.get("source") == "fmu" else ("not defined (linear)", "not defined")
     amp = (f"{nl['amplitude_rad']:.3g} ({'decays to 0, ' if nl['decays'] else ''}"
