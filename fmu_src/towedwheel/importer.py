@@ -7,6 +7,8 @@ scenarios (``towedwheel.scenarios.fmu_runner``).
 
 from __future__ import annotations
 
+from typing import Any
+
 import os
 import sys
 import tempfile
@@ -29,7 +31,7 @@ class FmuLog:
     def __init__(self, name: str = "FMU"):
         self.name = name
         self.messages: list[tuple[int, str]] = []
-        self._keep = []
+        self._keep: list[Any] = []     # the ctypes callbacks, alive while fmpy holds them
 
     def logger(self, env, instance, status, category, message):
         text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
@@ -65,7 +67,7 @@ class FmuLog:
         return FmuError(f"{self.name}: {exc} [{label}]: {said}")
 
 
-_KEEP: list = []
+_KEEP: list[Any] = []
 
 
 def restore_fmpy_logger() -> None:

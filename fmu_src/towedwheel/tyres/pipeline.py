@@ -68,14 +68,14 @@ def row(tyre, p: TowedWheelParams, set_name: str, params_file: str = "") -> dict
     return r
 
 
-def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict | None = None,
+def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict[str, Any] | None = None,
         progress=None) -> list[dict]:
     """The rows of every parameter set (default Table 1 and Table 2); ``tyres(name, p)``
     yields the back-ends of a set in the order of their rows."""
     rows: list[dict] = []
     for set_name, path in (param_files or default_param_files()).items():
         given = isinstance(path, TowedWheelParams)
-        p = path if given else load_params(path)
+        p: TowedWheelParams = path if isinstance(path, TowedWheelParams) else load_params(path)
         for tyre in tyres(set_name, p):
             rows.append(row(tyre, p, set_name, "" if given else str(path)))
             if progress:
@@ -83,7 +83,7 @@ def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict | 
     return rows
 
 
-def probe_speed(r: dict) -> float:
+def probe_speed(r: dict[str, Any]) -> float:
     """Towing speed of the nonlinear run: the set's v if the tyre is unstable there (the
     certified count where the back-end has one, else the sign of the growth rate), else
     the middle of its first unstable speed range, else the set's v."""
@@ -129,18 +129,19 @@ def _fmt_nl(r) -> tuple[str, str]:
     limit-cycle run (TMeasy also at its short caster; an FMU), or why there is none."""
     nl = r["nonlinear"]
     if "without_sliding" in nl:
-        amp, pw = [], []
+        amps: list[str] = []
+        pws: list[str] = []
         for key, lab in (("without_sliding", "no sliding"), ("with_sliding", "sliding")):
             e = nl[key]
             if not e.get("available"):
                 why = "skipped" if "skipped" in e.get("reason", "") else "not available"
-                amp.append(f"{lab}: {why}")
-                pw.append(f"{lab}: {why}")
+                amps.append(f"{lab}: {why}")
+                pws.append(f"{lab}: {why}")
             else:
-                amp.append(f"{lab}: {e['amplitude_rad']:.3g} (v = {nl['v_m_s']:.3f} m/s, "
-                           f"t = {e['t_end_s']:g} s)")
-                pw.append(f"{lab}: {e['mean_slip_power_w']:.3g}")
-        return "; ".join(amp), "; ".join(pw)
+                amps.append(f"{lab}: {e['amplitude_rad']:.3g} (v = {nl['v_m_s']:.3f} m/s, "
+                            f"t = {e['t_end_s']:g} s)")
+                pws.append(f"{lab}: {e['mean_slip_power_w']:.3g}")
+        return "; ".join(amps), "; ".join(pws)
     if not nl.get("defined", True):   # a linear force law (native), or no run (the harness)
         return ("-", "-") if r.get("source") == "fmu" else ("not defined (linear)", "not defined")
     amp = (f"{nl['amplitude_rad']:.3g} ({'decays to 0, ' if nl['decays'] else ''}"
@@ -229,7 +230,7 @@ _COLORS = {"stretched_string": "k", "brush": "tab:purple", "brush_matched": "tab
            "pacejka_relaxation": "tab:blue", "tmeasy": "tab:orange"}
 
 
-def plot_overlays(charts: dict, out: Path, cfg) -> list[Path]:
+def plot_overlays(charts: dict[str, Any], out: Path, cfg) -> list[Path]:
     """overlay_<set>.png: every model's Hopf boundary on the string's (V, L) chart, and
     dimensional_<set>.png (``_plot_dimensional``), from the native back-end's charts."""
     import matplotlib
@@ -328,7 +329,7 @@ def jsonable(x):
     return str(x) if isinstance(x, Path) else x
 
 
-def write_outputs(rows, charts, out: Path, cfg, wall_s: float) -> dict:
+def write_outputs(rows, charts, out: Path, cfg, wall_s: float) -> dict[str, Any]:
     """benchmark.json (the rows), benchmark.md (the table) and, with the native back-end's
     ``charts``, the PNGs and benchmark_config.json; ``cfg``: the back-end's settings
     (``BenchmarkConfig``; ``TyreHarnessParams`` with ``charts`` None)."""

@@ -82,6 +82,7 @@ from typing import Any
 import numpy as np
 
 from ..params import ParameterError
+from ..numeric import NumOrArray
 from .bicycle import lane_path
 from .params import PlanarCarParams
 
@@ -100,7 +101,8 @@ UNITS = {"X": "m", "Y": "m", "psi_c": "rad", "U": "m/s", "V": "m/s", "r": "rad/s
 _IX, _IY, _IPSI, _IU, _IV, _IR, _IAF, _IAR = range(8)
 
 
-def magic_formula(alpha, C_alpha: float, mu: float, F_z: float, C: float, E: float):
+def magic_formula(alpha: NumOrArray, C_alpha: float, mu: float, F_z: float, C: float,
+                  E: float) -> NumOrArray:
     """Pacejka's lateral Magic Formula with peak D = mu F_z and slope B C D = C_alpha."""
     D = mu * F_z
     B = C_alpha / (C * D)
@@ -111,7 +113,7 @@ def magic_formula(alpha, C_alpha: float, mu: float, F_z: float, C: float, E: flo
 class PlanarCar:
     """The vehicle of the module docstring; ``step(h, delta, a_cmd, F_hitch_x, F_hitch_y)``."""
 
-    def __init__(self, c: PlanarCarParams, t0: float = 0.0):
+    def __init__(self, c: PlanarCarParams, t0: float = 0.0) -> None:
         self.c = c
         L = c.a_f + c.b_r
         # the damper's decay rate times the sub-step: RK4 is stable to 2.78, accurate to ~1
