@@ -1,6 +1,6 @@
 """Numba-compiled hot loops of the reference scheme (private).
 
-The fast scheme runs in the compiled C core (fmu_src/native/twcore.c); these kernels are
+The fast scheme runs in the compiled C core (fmu_src/native, twcore.h); these kernels are
 the paper's method kept as the independent oracle, and numba is imported only when the
 reference scheme is used.
 
@@ -34,8 +34,7 @@ def rhs(psi, om, q, v, w, wdot, vdot, x, W, par, order, qt, Dq, xd, d):
     wdot): its acceleration, ground frame X, Y.
     """
     n = q.shape[0]
-    l = par[0]; sig = par[1]; a = par[2]; J = par[3]; k = par[4]; b = par[5]
-    bt = par[6]; m = par[7]; lc = par[8]; h = par[9]
+    l = par[0]; sig = par[1]; k = par[4]; b = par[5]; h = par[9]
     sp = math.sin(psi); cp = math.cos(psi)
     u = v * sp - w * cp          # lateral (caster y) speed of the king pin, negated
     c = v * cp + w * sp          # longitudinal (caster x) speed of the king pin
@@ -71,10 +70,6 @@ def rhs(psi, om, q, v, w, wdot, vdot, x, W, par, order, qt, Dq, xd, d):
         else:
             d[i] = 0.0
         qt[i] = Dq[i] - xd[i] * d[i]
-    q0 = q[0]; qN = q[n - 1]
-    # tail velocities: material derivative of the imposed exponential tails (5)
-    wR = Dq[0] - xd[0] * (d[0] - q0 / sig)
-    wL = Dq[n - 1] - xd[n - 1] * (d[n - 1] + qN / sig)
     Fp = 0.0; Mp = 0.0; Mzp = 0.0; Pv = 0.0
     for i in range(n):
         f = k * q[i] + b * Dq[i]
@@ -82,6 +77,20 @@ def rhs(psi, om, q, v, w, wdot, vdot, x, W, par, order, qt, Dq, xd, d):
         Mp += W[i] * (l - x[i]) * f
         Mzp += W[i] * x[i] * f
         Pv += W[i] * b * Dq[i] * Dq[i]
+    return _assemble(Fp, Mp, Mzp, Pv, q[0], q[n - 1], xd[0], xd[n - 1], d[0], d[n - 1],
+                     Dq[0], Dq[n - 1], u, om, cp, sp, wdot, vdot, par)
+
+
+@njit(cache=True, inline='always')
+def _assemble(Fp, Mp, Mzp, Pv, q0, qN, xd0, xdN, d0, dN, Dq0, DqN, u, om, cp, sp, wdot,
+              vdot, par):
+    """The patch sums plus the tails (5): psiddot (eq. (1)), F_y, M_z and the powers of
+    the energy balance, from the edge values; shared by rhs() and moment()."""
+    l = par[0]; sig = par[1]; a = par[2]; J = par[3]; k = par[4]; b = par[5]
+    bt = par[6]; m = par[7]; lc = par[8]
+    # tail velocities: material derivative of the imposed exponential tails (5)
+    wR = Dq0 - xd0 * (d0 - q0 / sig)
+    wL = DqN - xdN * (dN + qN / sig)
     Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL)
     Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \
         + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)
@@ -90,11 +99,10 @@ def rhs(psi, om, q, v, w, wdot, vdot, x, W, par, order, qt, Dq, xd, d):
     omdot = (-bt * om - Mt + Mi) / J
     P_tow = u * Fy + Mi * om
     P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)
-    F_adv = 0.5 * k * (qN * qN * xd[n - 1] - q0 * q0 * xd[0]) \
-        - k * om * (qN ** 3 - q0 ** 3) / 6.0
-    P_edge = F_adv + k * sig * (q0 * xd[0] * d[0] + qN * xd[n - 1] * d[n - 1]) \
+    F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN ** 3 - q0 ** 3) / 6.0
+    P_edge = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN) \
         + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL) \
-        + b * sig * (wR * Dq[0] + wL * Dq[n - 1]) - 0.5 * b * sig * (wR * wR + wL * wL)
+        + b * sig * (wR * Dq0 + wL * DqN) - 0.5 * b * sig * (wR * wR + wL * wL)
     return omdot, Fy, Mz, P_tow, P_visc, P_edge
 
 
@@ -123,8 +131,7 @@ def moment(psi, om, q, v, w, wdot, vdot, x, W, par, order):
     """psiddot, F_y, M_z and the powers of rhs() without the field derivative (O(n)
     sums only; identical values)."""
     n = q.shape[0]
-    l = par[0]; sig = par[1]; a = par[2]; J = par[3]; k = par[4]; b = par[5]
-    bt = par[6]; m = par[7]; lc = par[8]; h = par[9]
+    l = par[0]; sig = par[1]; a = par[2]; k = par[4]; b = par[5]; h = par[9]
     sp = math.sin(psi); cp = math.cos(psi)
     u = v * sp - w * cp
     c = v * cp + w * sp
@@ -141,21 +148,8 @@ def moment(psi, om, q, v, w, wdot, vdot, x, W, par, order):
     xd0 = -c + q0 * om; xdN = -c + qN * om
     Dq0 = u + (l + a) * om; DqN = u + (l - a) * om
     d0, dN = _edge_d(q, xd0, xdN, sig, h, order)
-    wR = Dq0 - xd0 * (d0 - q0 / sig)
-    wL = DqN - xdN * (dN + qN / sig)
-    Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL)
-    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \
-        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)
-    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))
-    Mi = m * lc * (wdot * cp - vdot * sp)    # inertia moment m l_c (e_psi x a_A)
-    omdot = (-bt * om - Mt + Mi) / J
-    P_tow = u * Fy + Mi * om
-    P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)
-    F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN ** 3 - q0 ** 3) / 6.0
-    P_edge = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN) \
-        + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL) \
-        + b * sig * (wR * Dq0 + wL * DqN) - 0.5 * b * sig * (wR * wR + wL * wL)
-    return omdot, Fy, Mz, P_tow, P_visc, P_edge
+    return _assemble(Fp, Mp, Mzp, Pv, q0, qN, xd0, xdN, d0, dN, Dq0, DqN, u, om, cp, sp,
+                     wdot, vdot, par)
 
 
 @njit(cache=True)
@@ -219,7 +213,7 @@ def detect(q, Dq, W, pcr, pd, par, A, S, sgn, tiny, prev, kinetic):
     number.  A: moving now, S: has slid during this relaxation (1; under the kinetic rule
     its direction +-1), sgn: sign of the friction force on the tyre, sign(p_req).
     Kinetic rule: a node that slid in the step before (prev, +-1) and is pushed the same
-    way keeps sliding against p_d, eq. (19) (twcore.c slide_limit)."""
+    way keeps sliding against p_d, eq. (19) (tw_relax.c slide_limit)."""
     n = q.shape[0]
     k = par[4]; sig = par[1]; h = par[9]; b = par[5]
     ks = k * sig * sig / h
@@ -301,7 +295,7 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
             for i in range(n):
                 if dl[i] != 0.0:
                     # friction work and the fast dynamics' dissipation: slip; the rolling
-                    # kinematics' share of the viscous force, b Dq: viscous (twcore.c
+                    # kinematics' share of the viscous force, b Dq: viscous (tw_relax.c
                     # run_energy, docs/nonlinear_model.md)
                     sw += W[i] * pd[i] * abs(dl[i]) + b * W[i] * dl[i] * dl[i] / ds
                     sv += W[i] * b * Dq[i] * dl[i]

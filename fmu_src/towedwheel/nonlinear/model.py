@@ -27,7 +27,7 @@ import numpy as np
 from ..params import TowedWheelParams
 from .options import check_solver_params
 
-# Names of the per-step outputs, in the order of fill_outputs (fmu_src/native/twcore.c and,
+# Names of the per-step outputs, in the order of fill_outputs (fmu_src/native/tw_step.c and,
 # for the reference scheme, _kernels.py)
 OUTPUT_NAMES = (
     "psi",        # rad, caster angle

@@ -3,7 +3,7 @@
 References: the paper's Fig. 8c (the branch of micro-shimmy orbits of the rig between the
 supercritical Hopf point at ~0.75 m/s and the subcritical one at ~0.44 m/s, with a fold
 below the island); the model (1)-(3), (5), (18)-(22) as solved by the ``fast`` scheme of
-the compiled core (``fmu_src/native/twcore.c``).  Method: single shooting on a Poincare
+the compiled core (``fmu_src/native``, ``twcore.h``).  Method: single shooting on a Poincare
 section with Newton's method and a finite-difference Jacobian, and Keller's
 pseudo-arclength continuation (H. B. Keller, "Numerical solution of bifurcation and
 nonlinear eigenvalue problems", 1977; e.g. Seydel, "Practical Bifurcation and Stability
@@ -18,7 +18,7 @@ ceil(T / dt_default(v)) (Courant number at most the ``cfl`` setting, as the simu
 The sliding flags: under the paper's rule the relaxation (20)-(21) starts from scratch
 after every step, so Phi_T depends on (psi, psidot, q) alone.  Under the kinetic rule (the
 default) the directions S in which the nodes slid in the step before are state too (they
-set the friction limit of the next step, twcore.c ``slide_limit``): they are discrete, so
+set the friction limit of the next step, tw_relax.c ``slide_limit``): they are discrete, so
 they are not unknowns; each period starts from the S that the last base run of Newton's
 method ended with (a fixed-point iteration on S beside Newton on the continuous state;
 all the difference columns of one Jacobian use the same S).  Phi_T is continuous and
