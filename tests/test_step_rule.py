@@ -29,6 +29,7 @@ from _steprule import omega_damping, rule_dt, stable_dt
 from towedwheel._native import binding
 from towedwheel.nonlinear import make_solver, simulate
 from towedwheel.nonlinear.options import SolverOptions
+from towedwheel.params import SPEED_MAX
 from towedwheel.params import ParameterError, TowedWheelParams
 
 M = TowedWheelParams()
@@ -107,7 +108,7 @@ def test_stability_bound_is_the_discrete_models(name):
 def test_default_step_is_the_rule(name):
     p = SETS[name]
     o = SolverOptions()
-    for v in (0.0, 0.3 * p.v, p.v, 10 * p.v):
+    for v in (0.0, 0.3 * p.v, p.v, min(10 * p.v, SPEED_MAX)):   # the declared range
         s = make_solver(p.replace(v=v) if v > 0 else p, o, v=v)
         # 1e-9: the rule's two implementations (bisections, rounding)
         assert s.dt == pytest.approx(rule_dt(p, o, v, s.n), rel=1e-9), (name, v)
