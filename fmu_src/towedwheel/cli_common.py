@@ -9,6 +9,8 @@ parameter set is refused in one line that names it (exit 2) before any work star
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+from typing import Callable
 
 from . import resources
 from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, load_params,
@@ -29,9 +31,8 @@ class _PathAction(argparse.Action):
 
     noun = "file"
 
-    @staticmethod
-    def check(value: str, what: str):
-        raise NotImplementedError
+    #: the check of the path (``towedwheel.resources``): (text, what) -> Path
+    check: Callable[..., Path]
 
     def __call__(self, parser, namespace, values, option_string=None):
         what = option_string or self.noun

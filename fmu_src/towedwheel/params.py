@@ -203,7 +203,7 @@ def from_dimensionless(d: DimensionlessParams, base: TowedWheelParams) -> TowedW
 
 # -- files and overrides ---------------------------------------------------------------
 
-def params_from_mapping(values: Mapping[str, Any], cls: type[Any] = TowedWheelParams, *,
+def params_from_mapping(values: Mapping[str, Any], cls: Any = TowedWheelParams, *,
                         source: str = "parameters", require_units: bool = True,
                         base: Any = None) -> Any:
     """Build ``cls`` from {name: {value=..., unit=...}} (files) or {name: value}.

@@ -48,6 +48,14 @@ def _vehicle_table():
                         PlanarCarParams, UNITS)
 
 
+def _child(el: ET.Element, tag: str) -> ET.Element:
+    """The child ``tag`` of a model description element (pythonfmu always writes it)."""
+    c = el.find(tag)
+    if c is None:
+        raise BuildError(f"the model description has no {tag}")
+    return c
+
+
 def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     from ..fmu_interface import by_name
 
@@ -61,10 +69,10 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     else:
         table = _car_table()
     root = ET.fromstring(xml_bytes)
-    mv = root.find("ModelVariables")
+    mv = _child(root, "ModelVariables")
     units = []
     for sv in mv.findall("ScalarVariable"):
-        var = table.get(sv.get("name"))
+        var = table.get(sv.get("name", ""))
         if var is None:
             continue
         if var.description:
@@ -89,7 +97,7 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     idx = [i for i, c in enumerate(children) if c.tag == "CoSimulation"][0]
     root.insert(idx + 1, ud)
     # InitialUnknowns: every output (initial = calculated by default)
-    ms = root.find("ModelStructure")
+    ms = _child(root, "ModelStructure")
     for old in ms.findall("InitialUnknowns"):
         ms.remove(old)
     init = ET.SubElement(ms, "InitialUnknowns")

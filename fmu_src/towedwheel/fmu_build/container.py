@@ -59,8 +59,8 @@ def build_container(dest: Path, trailer: Path, car: Path) -> Path:
     system.simulators = {"car": Path(car), "trailer": Path(trailer)}
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="towedwheel_container_") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="towedwheel_container_") as tmpdir:
+        tmp = Path(tmpdir)
         for comp, fmu in system.simulators.items():
             shutil.copyfile(fmu, tmp / f"{comp}.fmu")
         desc = tmp / f"{CONTAINER_ID}.json"

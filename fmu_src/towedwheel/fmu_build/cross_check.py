@@ -88,7 +88,7 @@ def inputs(kind: str) -> np.ndarray:
     t = times()
     if kind == "wheel":
         from ..fmu_interface import by_name
-        v0 = float(by_name()["v_hitch_x"].start)
+        v0 = float(by_name()["v_hitch_x"].start)  # type: ignore[arg-type]  # a Real's start
         A, w = 0.05, math.pi
         cols = [np.full_like(t, v0), A * (1 - np.cos(w * t)), np.zeros_like(t),
                 A * w * np.sin(w * t)]

@@ -105,7 +105,10 @@ def vars_header() -> str:
 
 def native_guid() -> str:
     import re
-    return re.search(r'#define TW_GUID "([^"]+)"', vars_header()).group(1)
+    m = re.search(r'#define TW_GUID "([^"]+)"', vars_header())
+    if m is None:
+        raise BuildError(f"{VARS_HEADER} has no TW_GUID: regenerate it (python3 build_fmu.py)")
+    return m.group(1)
 
 
 def write_vars_header(path: Path = VARS_HEADER, text: str | None = None) -> bool:
@@ -292,7 +295,7 @@ def native_model_description_fmi3(guid: str, variables=None, model_id: str = NAT
             ET.SubElement(el, "Start", {"value": start})
         if v.causality == "output":
             outputs.append(vr)
-    if array_q:
+    if q_vr is not None and nq_vr is not None:     # array_q
         _q_output(mv, q_vr, nq_vr)
         outputs.append(q_vr)
     ms = ET.SubElement(root, "ModelStructure")
@@ -368,8 +371,8 @@ def zip_native(fmu: Path, fmi: int, cc: str, spec: dict[str, Any] | None = None)
     model_id, sources = spec["id"], spec["sources"]
     plat = _PLATFORMS[fmi]
     fmu.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="towedwheel_native_") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="towedwheel_native_") as tmpdir:
+        tmp = Path(tmpdir)
         files = {}
         if sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64"):
             so, warnings = compile_native(NATIVE, tmp / f"{model_id}.so", cc, sources)

@@ -71,8 +71,8 @@ def build(dest: Path, model: str = "TowedWheel") -> Path:
         _check_core_library()
     dest.mkdir(parents=True, exist_ok=True)
     bundle = f"{prefix}_{source_hash(slave)}"
-    with tempfile.TemporaryDirectory(prefix="towedwheel_fmu_") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="towedwheel_fmu_") as tmpdir:
+        tmp = Path(tmpdir)
         shutil.copytree(PKG, tmp / bundle, ignore=shutil.ignore_patterns(
             "__pycache__", "*.pyc", "*.nbi", "*.nbc", "_fmu_src", "_data"))
         text = slave.read_text()

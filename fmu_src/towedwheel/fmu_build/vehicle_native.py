@@ -13,6 +13,7 @@ from typing import Any
 import re
 from pathlib import Path
 
+from .common import BuildError
 from .native import (FMI3_SUBDIR, NATIVE, check_vars_header, zip_native,
                      native_model_description, native_model_description_fmi3, table_header,
                      write_vars_header)
@@ -42,7 +43,10 @@ def vehicle_vars_header() -> str:
 
 
 def vehicle_guid() -> str:
-    return re.search(r'#define TV_GUID "([^"]+)"', vehicle_vars_header()).group(1)
+    m = re.search(r'#define TV_GUID "([^"]+)"', vehicle_vars_header())
+    if m is None:
+        raise BuildError("tv_vars.h has no TV_GUID: regenerate it (python3 build_fmu.py)")
+    return m.group(1)
 
 
 def write_vehicle_vars_header(path: Path = VEHICLE_VARS_HEADER) -> bool:

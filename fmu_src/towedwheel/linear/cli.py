@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import csv
 import json
 import math
@@ -101,7 +103,7 @@ def cmd_roots(args) -> int:
     wall = time.perf_counter() - t0
     roots = [r for r in res.roots if r.imag >= -1e-12][: args.count]
     scale = dl.V  # dimensionless omega -> multiples of omega_n: omega V
-    out = {
+    out: dict[str, Any] = {
         "V": dl.V, "L": dl.L, "Sigma": dl.Sigma, "zeta": dl.zeta, "B": dl.B,
         "rightmost": [res.rightmost.real, res.rightmost.imag],
         "n_unstable": int(res.n_unstable),
@@ -223,20 +225,21 @@ def _chart(args, mapper) -> int:
         _check_positive("v-max", args.v_max)
         _check_positive("l-max", args.l_max)
         out.mkdir(parents=True, exist_ok=True)
-        kw = {"v_range": (0.0, args.v_max), "l_range": (0.01, args.l_max), "mapper": mapper}
+        kwl: dict[str, Any] = {"v_range": (0.0, args.v_max), "l_range": (0.01, args.l_max),
+                               "mapper": mapper}
         if args.progress:
             print("chart fig8a: Hopf curves and certified counts in the (v, l) plane",
                   file=sys.stderr, flush=True)
         if grid:
-            kw["n_grid"] = grid
-        ch = chart_vl(base, **kw)
+            kwl["n_grid"] = grid
+        chv = chart_vl(base, **kwl)
         _write_csv(out / "fig8a_hopf.csv", ["v_m_s", "l_m", "omega", "f_hz"],
-                   zip(ch.hopf["v"], ch.hopf["l"], ch.hopf["omega"], ch.hopf["f"]))
-        e = ch.estimate
+                   zip(chv.hopf["v"], chv.hopf["l"], chv.hopf["omega"], chv.hopf["f"]))
+        e = chv.estimate
         _write_csv(out / "fig8a_estimate_eq17.csv", ["l_m", "v_lo_m_s", "v_hi_m_s"],
                    zip(e["l"], e["v_lo"], e["v_hi"]))
         fig, ax = plt.subplots(figsize=(6, 6))
-        plot_chart_vl(ch, ax)
+        plot_chart_vl(chv, ax)
         save(fig, out / "fig8a.png")
         written.append(out / "fig8a.png")
     elif args.figure == "fig8b":

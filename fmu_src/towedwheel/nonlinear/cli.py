@@ -31,6 +31,7 @@ from ..cli_common import (PARAMS_HELP, OutputFolder, ParamsFile, add_progress_ar
 from ..params import ParameterError, TowedWheelParams, apply_overrides, load_params
 from .model import OUTPUT_NAMES, UNITS
 from .options import SCHEMES, SLIDING_RULES, SolverOptions
+from .simulate import SimulationResult
 
 _D = SolverOptions()      # the defaults: one per setting, the library's
 
@@ -141,7 +142,8 @@ def run(args) -> int:
     return 0
 
 
-def plot_result(res, path: str, params=None, window: float = 12.0) -> None:
+def plot_result(res: SimulationResult, path: str | Path, params: TowedWheelParams | None = None,
+                window: float = 12.0) -> None:
     """psi(t), q(x) at the end with the sliding nodes, and the amplitude spectrum of the
     last ``window`` seconds (same scales as the scenario's fig5.png)."""
     import matplotlib

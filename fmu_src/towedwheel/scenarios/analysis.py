@@ -18,7 +18,7 @@ def window_summary(t: np.ndarray, r: dict[str, Any], window: float) -> dict[str,
     sel = t >= t[-1] - window - 1e-12
     psi = r["psi"][sel]
     freq, note = window_frequency(t, r["psi"], window)
-    out = {
+    out: dict[str, Any] = {
         "amplitude_rad": float(0.5 * (psi.max() - psi.min())),
         "frequency_hz": freq,
         "q_max_m": float(np.max(np.abs(r["q_absmax"][sel]))) if "q_absmax" in r else None,

@@ -256,8 +256,9 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
     lo, hi = min(p_from, p_to), max(p_from, p_to)
     margin = 0.25 * (hi - lo)
     direction = 1.0 if p_to > p_from else -1.0
-    common = dict(parameter=parameter, ds=ds, ds_max=ds_max, stop_amplitude=stop_amplitude,
-                  options=opts, callback=progress)
+    common: dict[str, Any] = dict(parameter=parameter, ds=ds, ds_max=ds_max,
+                                  stop_amplitude=stop_amplitude, options=opts,
+                                  callback=progress)
     # toward the Hopf point the start is near (amplitude falls), then the main branch
     back = continue_branch(start, direction=-direction, p_min=lo - margin, p_max=hi + margin,
                            max_points=max_points // 4, **common)
@@ -266,8 +267,8 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
     # stopped after two steps) sets the threshold to half the start's amplitude
     main = continue_branch(start, direction=direction, p_min=lo, p_max=hi + margin,
                            max_points=max_points,
-                           **dict(common, stop_amplitude=min(stop_amplitude,
-                                                             0.5 * start.amplitude_rad)))
+                           **{**common, "stop_amplitude": min(stop_amplitude,
+                                                              0.5 * start.amplitude_rad)})
     kind = "min" if direction < 0 else "max"
     if (parameter == "v" and kind == "min" and fold_from_branch(
             np.array([c.p for c in main]), np.array([c.orbit.amplitude_rad for c in main]),

@@ -55,19 +55,20 @@ def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu=None,
     from ..plotting.charts import plot_chart_VL, plot_chart_vl, plot_vcr, save
 
     out.mkdir(parents=True, exist_ok=True)
-    grid = (s.grid_V, s.grid_L)
+    grid = (int(s.grid_V), int(s.grid_L))
     files = []
-    summary = {"scenario": "stability_charts", "panels": {}}
+    summary: dict[str, Any] = {"scenario": "stability_charts", "panels": {}}
     with dask_mapper(sweep, desc="chart grids") as mapper:
         for fig in ("fig2", "fig3", "fig4"):
             panels = PRESETS[fig]
             f, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6),
                                    squeeze=False)
+            kw: dict[str, Any]
             for i, kw in enumerate(panels):
                 # n_omega is set for the paper's omega <= 8 pi: the same spacing in omega
                 # for a preset that scans further (fig2)
                 n_om = int(round(s.n_omega * kw.get("omega_max", 8 * math.pi) / (8 * math.pi)))
-                ch = chart_VL(**dict(kw, n_grid=grid, n_omega=n_om), mapper=mapper)
+                ch = chart_VL(**dict(kw, n_grid=grid, n_omega=n_om), mapper=mapper)  # type: ignore[arg-type]  # a preset's keys are chart_VL's
                 stem = f"{fig}{'abcd'[i] if len(panels) > 1 else ''}"
                 _csv(out / f"{stem}_hopf.csv", ["omega", "V", "L"],
                      zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L))
@@ -89,11 +90,11 @@ def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu=None,
         plot_vcr(S, Vc, ax)
         save(f, out / "fig3_vcr.png")
         files.append("fig3_vcr.png")
-        ch = chart_vl(p, n_grid=grid, mapper=mapper)
+        chv = chart_vl(p, n_grid=grid, mapper=mapper)
         _csv(out / "fig8a_hopf.csv", ["v_m_s", "l_m", "omega", "f_hz"],
-             zip(ch.hopf["v"], ch.hopf["l"], ch.hopf["omega"], ch.hopf["f"]))
+             zip(chv.hopf["v"], chv.hopf["l"], chv.hopf["omega"], chv.hopf["f"]))
         f, ax = plt.subplots(figsize=(5.5, 5.5))
-        plot_chart_vl(ch, ax)
+        plot_chart_vl(chv, ax)
         save(f, out / "fig8a.png")
         files.append("fig8a.png")
     summary["figures"] = files

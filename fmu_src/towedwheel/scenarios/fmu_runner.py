@@ -9,6 +9,8 @@ start values from ``towedwheel.params.fmu_start_values``.
 
 from __future__ import annotations
 
+from typing import Any
+
 
 import numpy as np
 
@@ -54,7 +56,7 @@ def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
         said = "; ".join(m for st, m in log.messages if st >= 2) or "(no message)"
         raise FmuError(f"TowedWheel FMU: the run stopped at t = {t_last:g} s of {t_end:g} s: "
                        f"{said}")
-    out = {name: np.asarray(res[name]) for name in res.dtype.names}
+    out: dict[str, Any] = {name: np.asarray(res[name]) for name in res.dtype.names}
     # the FMU's accuracy monitor: its warning (once per run), for the summaries
     out["accuracy_warnings"] = [m for st, m in log.messages if st == 1
                                 and "energy_tolerance" in m]

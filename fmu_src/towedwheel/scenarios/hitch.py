@@ -100,8 +100,8 @@ def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu=None, sweep=None) 
     t = np.round(np.arange(0.0, s.t_end + s.h / 2, s.h), 12)
     cases = {"lane_change": lane_change(t, s.lane_offset, s.lane_duration),
              "sine_sweep": sine_sweep(t, s.sweep_amplitude, s.f_start, s.f_end, s.t_end)}
-    summary = {"scenario": "hitch_excitation", "runs": {}}
-    results = {}
+    summary: dict[str, Any] = {"scenario": "hitch_excitation", "runs": {}}
+    results: dict[Any, Any] = {}
     for man, (y, w, wd) in cases.items():
         for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
             inp = np.stack([t, np.full_like(t, v), w, wd], axis=1)

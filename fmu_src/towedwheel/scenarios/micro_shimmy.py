@@ -131,6 +131,7 @@ def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings, t_star: float) -
     for label, sliding in (("no_sliding", False), ("sliding", True)):
         res = simulate(p, SolverOptions(sliding=sliding), t_end=t_star,
                        initial=dict(psi0=s.psi0, psidot0=s.psidot0), keep_solver=True)
+        assert res.solver is not None       # keep_solver=True
         st = res.solver.get_state()
         out[label] = {"x": np.asarray(res.x), "q": np.asarray(st["q"]),
                       "slides": np.asarray(st["sliding"], dtype=bool),

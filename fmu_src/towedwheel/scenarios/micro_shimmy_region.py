@@ -121,7 +121,7 @@ def region_point(params: dict[str, Any], parameter: str, value: float, n: int, m
     from .bifurcation import compute_branch
     t0 = time.perf_counter()
     base = TowedWheelParams(**params).replace(**{parameter: float(value)})
-    out = {parameter: float(value), "n_run": int(n), "n": [int(n)], "fold_v": None,
+    out: dict[str, Any] = {parameter: float(value), "n_run": int(n), "n": [int(n)], "fold_v": None,
            "fold_v_converged": None, "fold_v_uncertainty": None, "hopf_v_linear": [],
            "hopf_v_sliding": [], "micro_shimmy_v_range": None, "coexistence_v_range": None,
            "max_amplitude_rad": None, "max_mean_slip_power_w": None}
@@ -284,7 +284,7 @@ def region_chart(base: TowedWheelParams, curve: dict[str, Any], grid=(60, 50), s
     v_hi = v_max or (1.1 * max(vs) if vs else 1.2)
     with dask_mapper(sweep, desc="Fig. 8a grid") as mapper:
         return chart_vl(base, v_range=(0.0, v_hi), l_range=(l_lo, l_hi),
-                        n_grid=tuple(int(g) for g in grid), mapper=mapper)
+                        n_grid=(int(grid[0]), int(grid[1])), mapper=mapper)
 
 
 def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path, fmu=None,

@@ -15,7 +15,7 @@ slip power.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import base64
 import csv
@@ -79,7 +79,7 @@ def linear_island(lin) -> tuple[float, float] | None:
 
 
 def speeds(s: RigSweepSettings) -> np.ndarray:
-    return np.linspace(s.v_min, s.v_max, s.n_speeds)
+    return np.linspace(s.v_min, s.v_max, int(s.n_speeds))
 
 
 def single_run(fmu_dir: str, params: dict[str, Any], v: float, psidot0: float, t_end: float, h: float,
@@ -197,11 +197,12 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
     from fmpy.model_description import read_model_description
     guid = read_model_description(fdir).guid
     cache = out / "cache"
-    tasks = []
+    tasks: list[tuple[str, Callable[..., Any], dict[str, Any]]] = []
     # the up-sweep starts on stable rolling at v_min (tiny disturbance, a tiny kick at
     # every speed); the down-sweep starts on the stable orbit at the top of the linear
     # island (large disturbance at the highest speed inside it) and carries it down
-    inside = vs[(vs >= linear_island(lin)[0]) & (vs <= linear_island(lin)[1])] if linear_island(lin) else vs
+    isl = linear_island(lin)
+    inside = vs[(vs >= isl[0]) & (vs <= isl[1])] if isl else vs
     v_top = float(inside.max()) if inside.size else float(vs.max())
     down_vs = vs[vs <= v_top][::-1]
     # longest tasks first (the two sequential sweeps, then the fast speeds), so that the

@@ -151,8 +151,8 @@ def write_record_csv(path: Path, r: dict[str, Any], record: dict[str, Any]) -> N
 def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
         sweep=None, car_fmu=None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
-    results = {}
-    summary = {"scenario": "vehicle_lane_change", "runs": {}}
+    results: dict[Any, Any] = {}
+    summary: dict[str, Any] = {"scenario": "vehicle_lane_change", "runs": {}}
     for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
         system = system_for(v, s, fmu, car_fmu)
         m, l_c = (trailer_value(system, k) for k in ("m", "l_c"))

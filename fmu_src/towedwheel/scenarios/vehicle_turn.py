@@ -80,9 +80,10 @@ def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu=None,
     car = ensure_fmu(car_fmu, "TowingVehicle").resolve()
     conns = [("car", n, "trailer", n) for n in _HITCH]
     conns += [("trailer", n, "car", n) for n in ("F_hitch_x", "F_hitch_y")]
-    tr = {k: float(v) for k, v in fmu_start_values(p.replace(v=s.U), psidot0=0.0).items()
+    tr: dict[str, object] = {k: float(v) for k, v in fmu_start_values(p.replace(v=s.U),
+                                                                       psidot0=0.0).items()
           if isinstance(v, (int, float)) and not isinstance(v, bool)}
-    init = {"car": {"manoeuvre": 1.0, "U0": s.U, "delta0": s.delta0,
+    init: dict[str, dict[str, object]] = {"car": {"manoeuvre": 1.0, "U0": s.U, "delta0": s.delta0,
                     "turn_angle": s.turn_angle, "turn_start": s.turn_start,
                     "brake_start": s.brake_start, "brake_decel": s.brake_decel,
                     "h_max": min(s.h, 1e-2), "v_low": s.v_low},
