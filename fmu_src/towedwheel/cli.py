@@ -13,6 +13,7 @@ import argparse
 import importlib
 import os
 import sys
+from typing import Any, NoReturn
 
 from . import __version__
 from .fmu_build import BuildError
@@ -20,6 +21,7 @@ from .importer import FmuError
 from .errors import SolverFailure
 from .params import ParameterError
 from .resources import MissingExtra
+
 
 # Modules that contribute sub-commands (each has ``register(subparsers)``).
 COMMAND_MODULES = [
@@ -44,11 +46,11 @@ class Parser(argparse.ArgumentParser):
     unless it reads as a plain negative number ('-2', '-0.5').
     """
 
-    def __init__(self, *args, **kwargs):
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
         kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
 
-    def error(self, message):
+    def error(self, message: str) -> NoReturn:
         """A usage error (a missing or unknown argument, a bad choice): one line on stderr
         that names it and where the usage is, exit status 2 (argparse's own: usage too)."""
         self.exit(2, f"{self.prog}: error: {message} ('{self.prog} --help': the usage)\n")

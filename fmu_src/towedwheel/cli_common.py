@@ -16,6 +16,8 @@ from . import resources
 from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, load_params,
                      to_dimensionless)
 from .fields import describe_fields
+from argparse import Namespace
+from types import TracebackType
 
 __all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "Overrides",
            "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",
@@ -34,7 +36,7 @@ class _PathAction(argparse.Action):
     #: the check of the path (``towedwheel.resources``): (text, what) -> Path
     check: Callable[..., Path]
 
-    def __call__(self, parser, namespace, values, option_string=None):
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
         what = option_string or self.noun
         setattr(namespace, self.dest, type(self).check(values, what))
 
@@ -206,19 +208,19 @@ def add_sweep_args(p: argparse.ArgumentParser) -> None:
     add_progress_arg(p, what="progress bar and 'still running' lines on stderr")
 
 
-def sweep_from_args(args):
+def sweep_from_args(args: Namespace):
     """The ``SweepOptions`` of ``add_sweep_args``' options."""
     from .sweep import SweepOptions
     return SweepOptions(workers=args.workers, scheduler=args.scheduler, serial=args.serial,
                         progress=args.progress)
 
 
-def params_from_args(args) -> TowedWheelParams:
+def params_from_args(args: Namespace) -> TowedWheelParams:
     base = load_params(args.params) if args.params else TowedWheelParams()
     return apply_overrides(base, args.set) if args.set else base
 
 
-def point_from_args(args) -> tuple[DimensionlessParams, TowedWheelParams | None]:
+def point_from_args(args: Namespace) -> tuple[DimensionlessParams, TowedWheelParams | None]:
     """The dimensionless point, and the dimensional one when --params/--set was given."""
     given = {d["name"]: getattr(args, d["name"]) for d in describe_fields(DimensionlessParams)
              if getattr(args, d["name"], None) is not None}
@@ -241,7 +243,7 @@ class heartbeat:
     Works beside progress bars (the lines go to stderr, flushed); ``quiet`` turns it off.
     """
 
-    def __init__(self, label: str, every: float = 10.0, quiet: bool = False):
+    def __init__(self, label: str, every: float = 10.0, quiet: bool = False) -> None:
         self.label, self.every, self.quiet = label, float(every), quiet
 
     def __enter__(self):
@@ -253,7 +255,7 @@ class heartbeat:
             return self
         self._say("started")
 
-        def beat():
+        def beat() -> None:
             while not self._stop.wait(self.every):
                 self._say(f"still running, {time.perf_counter() - self._t0:.0f} s")
         self._thread = threading.Thread(target=beat, daemon=True)
@@ -264,11 +266,11 @@ class heartbeat:
         import sys
         print(f"{self.label}: {what}", file=sys.stderr, flush=True)
 
-    def __exit__(self, exc_type, exc, tb):
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
         import time
         self._stop.set()
         if not self.quiet:
             self._thread.join()
             how = "done" if exc_type is None else "stopped"
             self._say(f"{how} after {time.perf_counter() - self._t0:.1f} s")
-        return False

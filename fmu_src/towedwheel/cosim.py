@@ -124,7 +124,7 @@ class CoSimDriver:
             cls = NativeDriver if getattr(solver, "core", None) is not None else PythonDriver
         return super().__new__(cls)
 
-    def __init__(self, solver, t0: float | None = None, differentiate_velocity: bool = False):
+    def __init__(self, solver, t0: float | None = None, differentiate_velocity: bool = False) -> None:
         self.solver = solver
         self.differentiate_velocity = bool(differentiate_velocity)
         self._start(float(solver.t if t0 is None else t0))
@@ -209,7 +209,7 @@ class CoSimDriver:
 class _CoreSlot:
     """A driver attribute stored in the compiled core's state array (twcore.h TW_ST_*)."""
 
-    def __init__(self, index: str, kind: type = float):
+    def __init__(self, index: str, kind: type = float) -> None:
         self.index, self.kind = index, kind
 
     def __get__(self, obj, owner=None):

@@ -200,13 +200,13 @@ class StatusSlave(Fmi2Slave):
 
     author = "towedwheel developers"
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self._verdict = 0
         self._mode = "instantiated"
-        self._error = None
+        self._error: str | None = None
         self._t0 = 0.0
-        self._t_last = None    # last successful communication time (None: not initialised)
+        self._t_last: float | None = None    # last successful communication time (None: not initialised)
         # pythonfmu 0.7.0's wrapper corrupts the heap at process exit unless its global
         # interpreter handle is reset first (module docstring)
         guard = guard_process_exit(self.resources, type(self).__name__)
@@ -262,27 +262,27 @@ class StatusSlave(Fmi2Slave):
                 return False
         return True
 
-    def _set(self, setter, kind, vrs, values):
+    def _set(self, setter, kind, vrs, values) -> None:
         if self._may_set(vrs, kind):
             try:
                 setter(vrs, values)
             except TypeError as exc:
                 self.refuse(f"fmi2Set{kind}: {exc}")
 
-    def set_real(self, vrs, values):
+    def set_real(self, vrs, values) -> None:
         self._set(super().set_real, "Real", vrs, values)
 
-    def set_integer(self, vrs, values):
+    def set_integer(self, vrs, values) -> None:
         self._set(super().set_integer, "Integer", vrs, values)
 
-    def set_boolean(self, vrs, values):
+    def set_boolean(self, vrs, values) -> None:
         self._set(super().set_boolean, "Boolean", vrs, values)
 
-    def set_string(self, vrs, values):
+    def set_string(self, vrs, values) -> None:
         self._set(super().set_string, "String", vrs, values)
 
     # -- life cycle ----------------------------------------------------------------------
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None) -> None:
         self._verdict = 0
         if self._mode != "instantiated":
             self.refuse(f"fmi2SetupExperiment called after fmi2EnterInitializationMode "
@@ -291,7 +291,7 @@ class StatusSlave(Fmi2Slave):
             return
         self._t0 = float(start_time)
 
-    def enter_initialization_mode(self):
+    def enter_initialization_mode(self) -> None:
         self._verdict = 0
         if self._mode != "instantiated":
             self.refuse(f"fmi2EnterInitializationMode called in mode {self._mode}; it "
@@ -299,7 +299,7 @@ class StatusSlave(Fmi2Slave):
             return
         self._mode = "initialization"
 
-    def exit_initialization_mode(self):
+    def exit_initialization_mode(self) -> None:
         self._verdict = 0
         if self._mode != "initialization":
             self.refuse(f"fmi2ExitInitializationMode called in mode {self._mode}; call "
@@ -316,7 +316,7 @@ class StatusSlave(Fmi2Slave):
         self._mode = "stepping"
         self._t_last = self._t0
 
-    def do_step(self, current_time, step_size):
+    def do_step(self, current_time, step_size) -> bool:
         self._verdict = 0
         if self._mode != "stepping":
             what = {"instantiated": "call fmi2EnterInitializationMode and "
@@ -339,7 +339,7 @@ class StatusSlave(Fmi2Slave):
         self._t_last = float(current_time) + float(step_size)   # the master's clock
         return True
 
-    def terminate(self):
+    def terminate(self) -> None:
         self._verdict = 0
         self._mode = "terminated"
 
@@ -437,13 +437,13 @@ class StatusSlave(Fmi2Slave):
     # -- the model's part of the FMU state (the default: one object with get/set_state) --
     _model_attr = "_model"
 
-    def _model_ready(self):
+    def _model_ready(self) -> bool:
         return getattr(self, self._model_attr) is not None
 
     def _model_state(self):
         return getattr(self, self._model_attr).get_state()
 
-    def _restore_model(self, state):
+    def _restore_model(self, state) -> None:
         if state is None:
             setattr(self, self._model_attr, None)
             return
@@ -452,17 +452,17 @@ class StatusSlave(Fmi2Slave):
         getattr(self, self._model_attr).set_state(state)
         self._after_restore()
 
-    def _after_restore(self):
+    def _after_restore(self) -> None:
         """After the model's state is restored (e.g. publish its outputs)."""
 
-    def _apply_state(self, state):
+    def _apply_state(self, state) -> None:
         for name, val in state["vars"].items():
             setattr(self, name, val)
         self._mode, self._error, self._t0 = state["mode"], state["error"], state["t0"]
         self._t_last = state["t_last"]
         self._restore_model(state["model"])
 
-    def _set_fmu_state(self, state):
+    def _set_fmu_state(self, state) -> None:
         self._verdict = 0
         why = self._incompatible(state)
         if why is None:

@@ -28,12 +28,12 @@ class FmuLog:
     (for ``FMU2Slave.instantiate``).  Warnings are printed to stderr as they come; every
     message of status warning or worse is kept for ``error()``."""
 
-    def __init__(self, name: str = "FMU"):
+    def __init__(self, name: str = "FMU") -> None:
         self.name = name
         self.messages: list[tuple[int, str]] = []
         self._keep: list[Any] = []     # the ctypes callbacks, alive while fmpy holds them
 
-    def logger(self, env, instance, status, category, message):
+    def logger(self, env, instance, status, category, message) -> None:
         text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
         text = text.replace("%%", "%")      # a format string without arguments
         status = int(status)

@@ -170,7 +170,7 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
     return out
 
 
-def _libcosim_child(system, t_end, record, path):  # pragma: no cover - child process
+def _libcosim_child(system, t_end, record, path) -> None:  # pragma: no cover - child process
     out = run_libcosim(system, t_end, record=record)
     np.savez(path, **out)  # type: ignore[arg-type]  # numpy's stub reads the names as its flags
 
@@ -204,7 +204,7 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
 
 
 class _Slave:
-    def __init__(self, name: str, fmu: Path, start: float, initial: dict[str, Any]):
+    def __init__(self, name: str, fmu: Path, start: float, initial: dict[str, Any]) -> None:
         from fmpy.fmi2 import FMU2Slave
         from fmpy.model_description import read_model_description
 
@@ -257,7 +257,7 @@ class _Slave:
     def get(self, names):
         return self.fmu.getReal([self.vr[n] for n in names])
 
-    def close(self):
+    def close(self) -> None:
         self.fmu.terminate()
         self.fmu.freeInstance()
 
@@ -298,11 +298,11 @@ def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float |
     rec_keys = [(s, v) for s, vs in record.items() for v in vs]
     data = np.zeros((n + 1, len(rec_keys)))
 
-    def sample(i):
+    def sample(i) -> None:
         for j, (s, v) in enumerate(rec_keys):
             data[i, j] = slaves[s].get([v])[0]
 
-    def transfer(targets=None):
+    def transfer(targets=None) -> None:
         for src, o, dst, inp in system.connections:
             if targets is None or dst in targets:
                 slaves[dst].set(inp, slaves[src].get([o])[0])

@@ -20,6 +20,7 @@ from pathlib import Path
 from . import resources
 from .cli_common import OutputFolder, ParamsFile
 from .params import ParameterError, fmu_start_values, load_params
+from argparse import Namespace
 
 __all__ = ["register", "export_values"]
 
@@ -79,7 +80,7 @@ def register(sub) -> None:
     e.set_defaults(func=cmd_export)
 
 
-def cmd_list(args) -> int:
+def cmd_list(args: Namespace) -> int:
     sets = resources.bundled_params()
     width = max(len(name) for name in sets)
     for name, path in sets.items():
@@ -91,7 +92,7 @@ def cmd_list(args) -> int:
     return 0
 
 
-def cmd_export(args) -> int:
+def cmd_export(args: Namespace) -> int:
     stem = args.name or Path(args.file).stem
     if not stem or Path(stem).name != stem:
         raise ParameterError(f"--name '{args.name}' is not valid: a file's stem, without "

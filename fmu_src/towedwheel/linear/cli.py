@@ -16,6 +16,7 @@ import numpy as np
 from ..cli_common import (OutputFolder, add_dimensionless_args, add_params_args,
                           add_progress_arg, point_from_args)
 from ..params import ParameterError
+from argparse import Namespace
 
 __all__ = ["register"]
 
@@ -85,12 +86,12 @@ def register(sub) -> None:
     v.set_defaults(func=cmd_vcr)
 
 
-def _check_positive(name, value, lo=0.0):
+def _check_positive(name, value, lo: float=0.0):
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > lo):
         raise ParameterError(f"--{name} = {value} is out of range: must be in ({lo:g}, inf)")
 
 
-def cmd_roots(args) -> int:
+def cmd_roots(args: Namespace) -> int:
     from .roots import RootOnContourError, rightmost
 
     dl, dim = point_from_args(args)
@@ -162,7 +163,7 @@ def _write_chart(ch, out: Path, stem: str) -> None:
     save(fig, out / f"{stem}.png")
 
 
-def cmd_chart(args) -> int:
+def cmd_chart(args: Namespace) -> int:
     from ..parallel import process_mapper
 
     if args.workers < 1:
@@ -171,7 +172,7 @@ def cmd_chart(args) -> int:
         return _chart(args, mapper)
 
 
-def _rig_params(args):
+def _rig_params(args: Namespace):
     """The dimensional charts' parameters: --params (default the rig of Table 2, as the
     paper's Figs. 8a, 8b) with --set applied."""
     from ..params import apply_overrides, load_params
@@ -180,7 +181,7 @@ def _rig_params(args):
     return apply_overrides(base, args.set) if args.set else base
 
 
-def _chart(args, mapper) -> int:
+def _chart(args: Namespace, mapper) -> int:
     from .charts import PRESETS, chart_VL, chart_vl
     from .sweeps import rightmost_along_v
 
@@ -265,7 +266,7 @@ def _chart(args, mapper) -> int:
     return 0
 
 
-def cmd_vcr(args) -> int:
+def cmd_vcr(args: Namespace) -> int:
     from .dsubdivision import vcr_first_island
 
     _check_positive("sigma-max", args.sigma_max)

@@ -32,6 +32,7 @@ from ..params import ParameterError, TowedWheelParams, apply_overrides, load_par
 from .model import OUTPUT_NAMES, UNITS
 from .options import SCHEMES, SLIDING_RULES, SolverOptions
 from .simulate import SimulationResult
+from argparse import Namespace
 
 _D = SolverOptions()      # the defaults: one per setting, the library's
 
@@ -83,7 +84,7 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: Namespace) -> int:
     from .simulate import simulate
     params = load_params(args.params)
     if args.set:

@@ -57,7 +57,7 @@ class _Kinds(Mapping):
     def __iter__(self):
         return iter(KINDS)
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(KINDS)
 
 

@@ -98,7 +98,7 @@ def rolling_stability(base: TowedWheelParams, parameter: str, values) -> dict[st
     return {"values": values, "re_per_s": np.array(re), "n_unstable": np.array(nu)}
 
 
-def linear_hopf_points(base, parameter, lo, hi, n_grid=161) -> list[float]:
+def linear_hopf_points(base, parameter, lo, hi, n_grid: int=161) -> list[float]:
     """Parameter values in [lo, hi] where the number of unstable roots of (14) changes
     (bisection on the real part of the rightmost root, to 1e-6 of the range)."""
     from ..linear.roots import rightmost

@@ -8,6 +8,7 @@ import json
 
 from ..cli_common import (InputFile, OutputFolder, add_settings_arg, add_sweep_args, heartbeat,
                           sweep_from_args)
+from argparse import Namespace
 
 __all__ = ["register"]
 
@@ -44,14 +45,14 @@ class _NoParameters(argparse.Action):
             f"scenario is --setting NAME=VALUE")
 
 
-def cmd_list(args) -> int:
+def cmd_list(args: Namespace) -> int:
     from . import list_scenarios
     for name, title in list_scenarios().items():
         print(f"{name:20s} {title}")
     return 0
 
 
-def cmd_run(args) -> int:
+def cmd_run(args: Namespace) -> int:
     from . import load_scenario, run_scenario, scenario_file
     from ..params import ParameterError
     settings = args.setting or {}

@@ -19,6 +19,7 @@ from ..cli_common import (OutputFolder, add_params_args, add_progress_arg, add_r
                           params_from_args)
 from ..nonlinear.options import PERIODIC_N
 from ..params import ParameterError
+from argparse import Namespace
 
 __all__ = ["register"]
 
@@ -48,7 +49,7 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: Namespace) -> int:
     from .bifurcation import compute_branch, write_branch
     for name, val in (("--from", args.p_from), ("--to", args.p_to)):
         if not math.isfinite(val):
@@ -60,7 +61,7 @@ def run(args) -> int:
         raise ParameterError(f"--max-points = {args.max_points} is out of range: [3, 10000]")
     base = params_from_args(args)
 
-    def progress(pt):
+    def progress(pt) -> None:
         o = pt.orbit
         print(f"  {args.parameter} = {pt.p:.5f}  amplitude {o.amplitude_rad:.5f} rad  "
               f"{'stable' if o.stable else 'unstable'}", file=sys.stderr, flush=True)

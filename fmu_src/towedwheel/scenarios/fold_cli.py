@@ -20,6 +20,7 @@ from ..cli_common import (OutputFolder, add_params_args, add_range_args, add_swe
                           heartbeat, params_from_args, sweep_from_args)
 from ..params import ParameterError
 from .micro_shimmy_region import MicroShimmyRegionSettings
+from argparse import Namespace
 
 #: the defaults are the scenario's settings (one default per setting)
 _S = MicroShimmyRegionSettings()
@@ -62,7 +63,7 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: Namespace) -> int:
     import numpy as np
 
     from .micro_shimmy_region import (check_values, fold_curve, parse_meshes, region_chart,

@@ -47,7 +47,7 @@ class HitchSettings:
         validate(self)
 
 
-def lane_change(t, Y, T, t0=1.0):
+def lane_change(t, Y, T, t0: float=1.0):
     """Quintic lane change of the hitch: offset Y over T seconds starting at t0."""
     s = np.clip((t - t0) / T, 0.0, 1.0)
     inside = (t > t0) & (t < t0 + T)
@@ -68,7 +68,7 @@ def sine_sweep(t, A, f0, f1, T):
     return y, w, wd
 
 
-def _frf(t, u, y, fmax, nseg=8):
+def _frf(t, u, y, fmax, nseg: int=8):
     """H1 = S_uy/S_uu with Welch averaging (Hann, 50 % overlap)."""
     from scipy.signal import csd, welch
 
@@ -136,7 +136,7 @@ def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu=None, sweep=None) 
     return summary
 
 
-def _figure(path, results, p, s):
+def _figure(path, results, p, s) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

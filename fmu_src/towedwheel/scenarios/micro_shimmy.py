@@ -139,7 +139,7 @@ def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings, t_star: float) -
     return out
 
 
-def _figure(path, runs, x, i_star, spec, fn, full, p, s):
+def _figure(path, runs, x, i_star, spec, fn, full, p, s) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -284,7 +284,7 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
     return summary
 
 
-def _figures(out, lin, A, summary):
+def _figures(out, lin, A, summary) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

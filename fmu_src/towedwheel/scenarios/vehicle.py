@@ -177,7 +177,7 @@ def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
     return summary
 
 
-def _figure(path, results, s, wheel):
+def _figure(path, results, s, wheel) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

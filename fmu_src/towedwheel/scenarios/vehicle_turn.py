@@ -127,7 +127,7 @@ def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu=None, sweep=
     return summary
 
 
-def _figure(path, results, p, s):
+def _figure(path, results, p, s) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -50,7 +50,7 @@ class NativeTyre:
 
     identity: dict[str, Any] = {}   # nothing beyond model and label (read only)
 
-    def __init__(self, model: str, cfg: BenchmarkConfig, mapper=None, shared=None):
+    def __init__(self, model: str, cfg: BenchmarkConfig, mapper=None, shared=None) -> None:
         self.model, self.label, self.cfg, self.mapper = model, MODELS[model].label, cfg, mapper
         # the set's probe speed of the nonlinear runs: the exact string's (run first)
         self.shared = {} if shared is None else shared

@@ -10,6 +10,7 @@ from ..cli_common import (PARAMS_HELP, InputFile, OutputFolder, ParamsFile, add_
                           add_set_arg, add_settings_arg)
 from ..params import ParameterError, apply_overrides
 from .params import BenchmarkConfig, TyreHarnessParams, TyreModelParams
+from argparse import Namespace
 
 __all__ = ["register"]
 
@@ -68,7 +69,7 @@ def register(sub) -> None:
 class _ParamsFiles(ParamsFile):
     """Repeatable ``--params FILE|NAME``: a list of checked paths."""
 
-    def __call__(self, parser, namespace, values, option_string=None):
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
         path = type(self).check(values, option_string or self.noun)
         setattr(namespace, self.dest, list(getattr(namespace, self.dest, None) or [])
                 + [path])
@@ -93,7 +94,7 @@ def _row_names(paths) -> dict:
     return files
 
 
-def cmd_benchmark(args) -> int:
+def cmd_benchmark(args: Namespace) -> int:
     from .benchmark import run
     from .pipeline import default_param_files, write_outputs
 
@@ -133,7 +134,7 @@ def _fmu_value(text: str):
     return t
 
 
-def _cmd_fmu(args, files) -> int:
+def _cmd_fmu(args: Namespace, files) -> int:
     from .harness import HarnessError, run
     from .pipeline import write_outputs
 

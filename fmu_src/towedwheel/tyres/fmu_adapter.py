@@ -51,7 +51,7 @@ class StepRejected(ValueError):
 class _Growing:
     """A row-growable float array (amortised O(1) append)."""
 
-    def __init__(self, width: int, cap: int = 256):
+    def __init__(self, width: int, cap: int = 256) -> None:
         self.a = np.zeros((cap, width))
         self.n = 0
 
@@ -84,7 +84,7 @@ def _lagrange4(tn: np.ndarray, yn: np.ndarray, s: np.ndarray) -> np.ndarray:
 class _History:
     """The ``past`` object the reference models read (see the module header)."""
 
-    def __init__(self, stepper: "TyreStepper"):
+    def __init__(self, stepper: "TyreStepper") -> None:
         self.s = stepper
         self.steps = stepper.n_delay
         self.h = stepper.h_d
@@ -199,7 +199,7 @@ class _History:
 class TyreStepper:
     """A ``Tyre`` with its state, clock and input history (see the module header)."""
 
-    def __init__(self, tyre: Tyre, n_delay: int = 40, t0: float = 0.0):
+    def __init__(self, tyre: Tyre, n_delay: int = 40, t0: float = 0.0) -> None:
         self.tyre = tyre
         self.nz = tyre.n_states
         self.n_delay = int(n_delay)

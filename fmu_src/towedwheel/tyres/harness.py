@@ -80,7 +80,7 @@ class HarnessError(RuntimeError):
 class FmuTyre:
     """A tyre FMU driven through fmpy's FMU2Slave; one instance per run (``open``)."""
 
-    def __init__(self, fmu: str | Path, start: dict[str, Any] | None = None):
+    def __init__(self, fmu: str | Path, start: dict[str, Any] | None = None) -> None:
         from fmpy.model_description import read_model_description
 
         self.path = Path(fmu)
@@ -124,7 +124,7 @@ class FmuTyre:
             m = self.vars["model"].start
         return f"{self.md.modelName}" + (f" (model = {m})" if m is not None else "")
 
-    def _set(self, name, value):
+    def _set(self, name, value) -> None:
         v = self.vars[name]
         f = self.fmu
         setter = {"Real": f.setReal, "Integer": f.setInteger, "Enumeration": f.setInteger,
@@ -275,7 +275,7 @@ def _scan(tyre, p, hp, speeds, log):
 class FmuBackend:
     """The tyre FMU as a back-end of ``pipeline.row`` (module header)."""
 
-    def __init__(self, tyre: FmuTyre, hp: TyreHarnessParams | None = None, progress=None):
+    def __init__(self, tyre: FmuTyre, hp: TyreHarnessParams | None = None, progress=None) -> None:
         self.tyre, self.hp, self.progress = tyre, hp or TyreHarnessParams(), progress
         self.model, self.label = tyre.model_label, f"FMU: {tyre.model_label}"
         self.identity = {"source": "fmu", "fmu": str(tyre.path),
