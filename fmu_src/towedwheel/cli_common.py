@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable, TYPE_CHECKING
 
 from . import resources
 from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, load_params,
@@ -18,6 +18,9 @@ from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, loa
 from .fields import describe_fields
 from argparse import Namespace
 from types import TracebackType
+
+if TYPE_CHECKING:
+    from .sweep import SweepOptions
 
 __all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "Overrides",
            "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",
@@ -36,7 +39,7 @@ class _PathAction(argparse.Action):
     #: the check of the path (``towedwheel.resources``): (text, what) -> Path
     check: Callable[..., Path]
 
-    def __call__(self, parser, namespace, values, option_string=None) -> None:
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None) -> None:
         what = option_string or self.noun
         setattr(namespace, self.dest, type(self).check(values, what))
 
@@ -73,7 +76,8 @@ class Overrides(argparse.Action):
     classes: tuple = ()
     elsewhere: tuple = ()        # (flag, classes) of the command's other NAME=VALUE flag
 
-    def __call__(self, parser, namespace, values, option_string=None):
+    def __call__(self, parser: Any, namespace: Any, values: Any,
+                 option_string: str | None = None) -> None:
         from .fields import check_value, close_names, field_map
         from .params import ParameterError
         flag = option_string or self.dest
@@ -118,7 +122,7 @@ def _word(text: str):
         return text
 
 
-def add_set_arg(p: argparse.ArgumentParser, classes=None, what: str | None = None,
+def add_set_arg(p: argparse.ArgumentParser, classes: Any = None, what: str | None = None,
                 elsewhere: tuple = ()) -> None:
     """``--set NAME=VALUE``: a physical parameter (SI units), repeatable; the fields of
     ``classes`` (default ``TowedWheelParams``)."""
@@ -131,7 +135,7 @@ def add_set_arg(p: argparse.ArgumentParser, classes=None, what: str | None = Non
                                      fields_help(c) for c in classes)))
 
 
-def add_settings_arg(p: argparse.ArgumentParser, classes, what: str,
+def add_settings_arg(p: argparse.ArgumentParser, classes: Any, what: str,
                      elsewhere: tuple = ()) -> None:
     """``--setting NAME=VALUE``: a setting of the command or scenario (not a physical
     parameter), repeatable; the fields of ``classes`` (or checked later when empty)."""
@@ -148,7 +152,7 @@ class _RawSettings(argparse.Action):
     """``--setting NAME=VALUE`` whose names depend on another argument (the scenario's
     kind): the form is checked here, the name and value by the caller before work."""
 
-    def __call__(self, parser, namespace, values, option_string=None):
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None):
         from .params import ParameterError
         name, eq, text = values.partition("=")
         if not eq or not name.strip():
@@ -179,7 +183,7 @@ PARAMS_HELP = ("parameter file (TOML, SI units) or the name of a bundled set, e.
                "table1_point_M ('towedwheel params list')")
 
 
-def fields_help(cls) -> str:
+def fields_help(cls: Any) -> str:
     return "; ".join(f"{d['name']} [{d['unit']}] {d['range']}" for d in describe_fields(cls))
 
 
@@ -208,7 +212,7 @@ def add_sweep_args(p: argparse.ArgumentParser) -> None:
     add_progress_arg(p, what="progress bar and 'still running' lines on stderr")
 
 
-def sweep_from_args(args: Namespace):
+def sweep_from_args(args: Namespace) -> SweepOptions:
     """The ``SweepOptions`` of ``add_sweep_args``' options."""
     from .sweep import SweepOptions
     return SweepOptions(workers=args.workers, scheduler=args.scheduler, serial=args.serial,
@@ -246,7 +250,7 @@ class heartbeat:
     def __init__(self, label: str, every: float = 10.0, quiet: bool = False) -> None:
         self.label, self.every, self.quiet = label, float(every), quiet
 
-    def __enter__(self):
+    def __enter__(self) -> heartbeat:
         import threading
         import time
         self._t0 = time.perf_counter()

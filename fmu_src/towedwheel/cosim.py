@@ -38,13 +38,16 @@ C snapshot and interpolation functions.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import numpy as np
 
 from .nonlinear.model import OUTPUT_NAMES
 from .nonlinear.options import check_inputs
 from .errors import ParameterError, SolverFailure
+
+if TYPE_CHECKING:
+    from .nonlinear.base import NonlinearSolver
 
 __all__ = ["CoSimDriver", "NativeDriver", "PythonDriver", "ENERGY_NAMES", "PROFILE_NAMES", "PROFILE_XI", "ALL_NAMES",
            "hermite_outputs", "native_zoh_run"]
@@ -119,12 +122,12 @@ class CoSimDriver:
     names = ALL_NAMES
     _index = {n: i for i, n in enumerate(ALL_NAMES)}
 
-    def __new__(cls, solver, *args: Any, **kwargs: Any) -> CoSimDriver:
+    def __new__(cls: Any, solver: NonlinearSolver, *args: Any, **kwargs: Any) -> CoSimDriver:
         if cls is CoSimDriver:
             cls = NativeDriver if getattr(solver, "core", None) is not None else PythonDriver
         return super().__new__(cls)
 
-    def __init__(self, solver, t0: float | None = None, differentiate_velocity: bool = False) -> None:
+    def __init__(self, solver: NonlinearSolver, t0: float | None = None, differentiate_velocity: bool = False) -> None:
         self.solver = solver
         self.differentiate_velocity = bool(differentiate_velocity)
         self._start(float(solver.t if t0 is None else t0))
@@ -232,25 +235,30 @@ class NativeDriver(CoSimDriver):
     hitch_dir = _CoreSlot("ST_HDIR")
     warned = _CoreSlot("ST_WARNED", bool)
 
+    @property
+    def core(self) -> Any:
+        """The solver's compiled core (``binding.Core``): the fast scheme's."""
+        return getattr(self.solver, "core")
+
     def _start(self, t_comm: float) -> None:
-        core = self.solver.core
+        core = self.core
         core.driver_reset(t_comm)
         core.driver_differentiate(self.differentiate_velocity)
         self.s_prev, self.s_curr, self.y = core.s_prev, core.s_curr, core.yout
 
     @property
     def diff_state(self) -> list[float]:
-        st, B = self.solver.core.st, _binding()
+        st, B = self.core.st, _binding()
         return [float(st[getattr(B, k)]) for k in _DIFF_SLOTS]
 
     @diff_state.setter
     def diff_state(self, vals: list[float]) -> None:
-        st, B = self.solver.core.st, _binding()
+        st, B = self.core.st, _binding()
         for k, x in zip(_DIFF_SLOTS, vals):
             st[getattr(B, k)] = float(x)
 
     def _do_step(self, t, h, v, w, wdot, vdot) -> str | None:
-        B, core = _binding(), self.solver.core
+        B, core = _binding(), self.core
         rc = core.driver_do_step(t, h, v, w, wdot, vdot)
         if rc == B.OK:
             return None
@@ -354,7 +362,7 @@ class PythonDriver(CoSimDriver):
         return None
 
 
-def native_zoh_run(solver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+def native_zoh_run(solver: NonlinearSolver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray:
     """Reference for FMU validation: the solver on its own grid with zero-order-hold inputs.
 
     ``inputs[j] = (v, w, wdot)`` or ``(v, w, wdot, vdot)`` holds on [t_comm[j],

@@ -76,7 +76,7 @@ _VARI = {"continuous": Fmi2Variability.continuous, "fixed": Fmi2Variability.fixe
 _GUARDED: dict[str, ctypes.CDLL] = {}
 
 
-def scalar_variable(var, getter=None):
+def scalar_variable(var: Any, getter: Any = None) -> Any:
     """The pythonfmu ScalarVariable of ``var`` (outputs get no variability attribute)."""
     kw = dict(causality=_CAUS[var.causality], description=var.description)
     if var.causality != "output":
@@ -86,7 +86,7 @@ def scalar_variable(var, getter=None):
     return _TYPES[var.type](var.name, **kw)
 
 
-def register_plain(slave, inputs, params_cls, outputs, descriptions, getter) -> list[dict]:
+def register_plain(slave: Any, inputs: Any, params_cls: Any, outputs: Any, descriptions: Any, getter: Any) -> list[dict]:
     """Register a vehicle-like slave's variables: Real ``inputs`` ((name, unit,
     description), start 0), the fields of the parameter dataclass ``params_cls`` (fixed
     parameters, their defaults as start values) and Real ``outputs`` read through
@@ -200,7 +200,7 @@ class StatusSlave(Fmi2Slave):
 
     author = "towedwheel developers"
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self._verdict = 0
         self._mode = "instantiated"
@@ -219,13 +219,13 @@ class StatusSlave(Fmi2Slave):
         self.log(f"{type(self).__name__}: {msg}", status)
         self._verdict = max(self._verdict, int(status.value))
 
-    def get_integer(self, vrs):
+    def get_integer(self, vrs: Any) -> list[int]:
         if len(vrs) == 1 and vrs[0] == STATUS_VR:
             v, self._verdict = self._verdict, 0
             return [v]
         return super().get_integer(vrs)
 
-    def get_real(self, vrs):
+    def get_real(self, vrs: Any) -> list[float]:
         if len(vrs) == 1 and vrs[0] == TIME_VR:
             return [math.nan if self._t_last is None else float(self._t_last)]
         return super().get_real(vrs)
@@ -269,20 +269,20 @@ class StatusSlave(Fmi2Slave):
             except TypeError as exc:
                 self.refuse(f"fmi2Set{kind}: {exc}")
 
-    def set_real(self, vrs, values) -> None:
+    def set_real(self, vrs: Any, values: Any) -> None:
         self._set(super().set_real, "Real", vrs, values)
 
-    def set_integer(self, vrs, values) -> None:
+    def set_integer(self, vrs: Any, values: Any) -> None:
         self._set(super().set_integer, "Integer", vrs, values)
 
-    def set_boolean(self, vrs, values) -> None:
+    def set_boolean(self, vrs: Any, values: Any) -> None:
         self._set(super().set_boolean, "Boolean", vrs, values)
 
-    def set_string(self, vrs, values) -> None:
+    def set_string(self, vrs: Any, values: Any) -> None:
         self._set(super().set_string, "String", vrs, values)
 
     # -- life cycle ----------------------------------------------------------------------
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None) -> None:
+    def setup_experiment(self, start_time: float, stop_time: float | None = None, tolerance: float | None = None) -> None:
         self._verdict = 0
         if self._mode != "instantiated":
             self.refuse(f"fmi2SetupExperiment called after fmi2EnterInitializationMode "
@@ -316,7 +316,7 @@ class StatusSlave(Fmi2Slave):
         self._mode = "stepping"
         self._t_last = self._t0
 
-    def do_step(self, current_time, step_size) -> bool:
+    def do_step(self, current_time: float, step_size: float) -> bool:
         self._verdict = 0
         if self._mode != "stepping":
             what = {"instantiated": "call fmi2EnterInitializationMode and "

@@ -48,7 +48,7 @@ class FmuVar:
     range: Range | None = None
 
     @property
-    def min(self):
+    def min(self) -> float | None:
         """The smallest value initialisation accepts (FMI's min is inclusive: an open
         lower end, such as k > 0, is declared as the next double above it)."""
         r = self.range
@@ -57,7 +57,7 @@ class FmuVar:
         return math.nextafter(r.lo, math.inf) if r.lo_open else r.lo
 
     @property
-    def max(self):
+    def max(self) -> float | None:
         """The largest value initialisation accepts (an open upper end likewise)."""
         r = self.range
         if r is None or math.isinf(r.hi):

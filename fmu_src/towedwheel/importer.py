@@ -33,7 +33,7 @@ class FmuLog:
         self.messages: list[tuple[int, str]] = []
         self._keep: list[Any] = []     # the ctypes callbacks, alive while fmpy holds them
 
-    def logger(self, env, instance, status, category, message) -> None:
+    def logger(self, env: Any, instance: Any, status: int, category: bytes, message: bytes) -> None:
         text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
         text = text.replace("%%", "%")      # a format string without arguments
         status = int(status)
@@ -42,7 +42,7 @@ class FmuLog:
         if status == 1:
             print(f"towedwheel: {self.name} warning: {text}", file=sys.stderr)
 
-    def callbacks(self):
+    def callbacks(self) -> Any:
         """fmi2CallbackFunctions around ``logger`` (fmpy's calloc/free)."""
         from fmpy import calloc, free
         from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
@@ -59,7 +59,7 @@ class FmuLog:
         self._keep.append(cb)  # the FMU holds the pointer while it lives
         return cb
 
-    def error(self, exc) -> FmuError:
+    def error(self, exc: BaseException) -> FmuError:
         """The FmuError for a failed call ``exc`` (fmpy's FMICallException)."""
         status = getattr(exc, "status", None)
         label = _STATUS[status] if isinstance(status, int) and 0 <= status < 6 else "failed"

@@ -234,7 +234,7 @@ class _Slave:
         except Exception as exc:  # fmpy's FMICallException: with the FMU's messages
             raise self.log.error(exc) from None
 
-    def do_step(self, t, h):
+    def do_step(self, t: float, h: float) -> None:
         from fmpy.fmi1 import FMICallException
         try:
             self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)

@@ -14,6 +14,8 @@ towing speed v to the start value of the input v_hitch_x (``params.fmu_start_val
 
 from __future__ import annotations
 
+from typing import Any
+
 import json
 from pathlib import Path
 
@@ -42,7 +44,7 @@ def export_values(path: str | Path, fmu: str = "TowedWheel",
     return fmu_start_values(path, psidot0=psidot0)
 
 
-def register(sub) -> None:
+def register(sub: Any) -> None:
     p = sub.add_parser("params", help="parameter files: the bundled sets (list), start "
                        "values for FMU importers (export)",
                        description="Parameter files (TOML, SI units): the bundled sets, "

@@ -41,6 +41,8 @@ q on the mesh as an array output, n a structural parameter), with
 
 from __future__ import annotations
 
+from typing import Any, Sequence
+
 import argparse
 import sys
 from pathlib import Path
@@ -150,7 +152,7 @@ EXTRAS = {
 }
 
 
-def add_arguments(ap) -> None:
+def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--out", "--dest", dest="out", default=None, metavar="DIR",
                     help=f"folder to write the FMUs to (default {resources.dist_dir()}: "
                          f"from a source tree its dist/, the folder of the README's quick "
@@ -215,14 +217,14 @@ def run(args: Namespace) -> int:
     return 0
 
 
-def register(sub) -> None:
+def register(sub: Any) -> None:
     p = sub.add_parser("build-fmu", help="build the FMUs (and the SSP archive)",
                        description=DESCRIPTION, epilog=EPILOG)
     add_arguments(p)
     p.set_defaults(func=run)
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """``python build_fmu.py``: the same as ``towedwheel build-fmu``."""
     ap = argparse.ArgumentParser(prog="build_fmu.py", description=DESCRIPTION, epilog=EPILOG)
     add_arguments(ap)

@@ -17,7 +17,7 @@ and initialises the car before the trailer, which gets the car's initial hitch s
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import json
 import shutil
@@ -28,6 +28,9 @@ from pathlib import Path
 from .. import resources
 from .common import BuildError
 
+if TYPE_CHECKING:
+    from ..system import SystemStructure
+
 __all__ = ["CONTAINER_ID", "OUTPUTS", "container_description", "build_container"]
 
 CONTAINER_ID = "TowedWheelSystem"
@@ -35,7 +38,7 @@ OUTPUTS = {"trailer": ("psi", "psidot", "F_hitch_x", "F_hitch_y", "P_tow", "W_sl
            "car": ("X", "Y", "psi_c", "U", "X_hitch", "Y_hitch")}
 
 
-def container_description(system) -> dict[str, Any]:
+def container_description(system: SystemStructure) -> dict[str, Any]:
     """The toolbox's JSON description of the container of ``system`` (a
     SystemStructure), its FMUs named ``<component>.fmu``."""
     return {"name": f"{CONTAINER_ID}.fmu", "step_size": system.base_step,

@@ -31,6 +31,8 @@ initialisation; velocity and acceleration a consistent pair):
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import math
 import shutil
 from dataclasses import dataclass
@@ -135,7 +137,7 @@ def _csv(path: Path, names, rows: np.ndarray) -> None:
                comments="")
 
 
-def entry_dirs(root: Path, version: str):
+def entry_dirs(root: Path, version: str) -> Iterator[tuple[XcModel, str, Path]]:
     """(XcModel, platform, folder) of every entry of the layout under ``root``."""
     for m in CROSS_CHECK_MODELS:
         for plat in m.platforms:

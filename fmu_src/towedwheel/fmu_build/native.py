@@ -54,8 +54,8 @@ def _c_num(x: float) -> str:
     return repr(float(x))
 
 
-def table_header(variables, prefix: str, model_id: str, file: str, source: str,
-                 yidx) -> str:
+def table_header(variables: Any, prefix: str, model_id: str, file: str, source: str,
+                 yidx: Any) -> str:
     """The C header ``file`` of a native FMU's variable table (names, value references =
     positions in ``variables``, ranges, defaults, descriptions, the GUID): the rows of
     ``twf_var.h``, ``{prefix}_VR_<name>`` defines, ``{prefix}_NVARS``, ``{prefix}_GUID``
@@ -176,7 +176,7 @@ _WHEEL_DESCRIPTION = ("Towed caster wheel with the exact stretched-string (delay
                       "fast scheme)")
 
 
-def native_model_description(guid: str, variables=None, model_id: str = NATIVE_ID,
+def native_model_description(guid: str, variables: Any = None, model_id: str = NATIVE_ID,
                              description: str = _WHEEL_DESCRIPTION,
                              sources: tuple[str, ...] = NATIVE_SOURCES,
                              postprocess_as: str = "TowedWheel", stop: str = "20.0") -> bytes:
@@ -227,7 +227,7 @@ def native_model_description(guid: str, variables=None, model_id: str = NATIVE_I
     return postprocess(xml, postprocess_as)
 
 
-def native_model_description_fmi3(guid: str, variables=None, model_id: str = NATIVE_ID,
+def native_model_description_fmi3(guid: str, variables: Any = None, model_id: str = NATIVE_ID,
                                   description: str = _WHEEL_DESCRIPTION,
                                   array_q: bool = True, stop: str = "20.0") -> bytes:
     """modelDescription.xml of a native FMU under FMI 3.0 (default TowedWheelNative): the

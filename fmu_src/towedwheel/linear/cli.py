@@ -44,7 +44,7 @@ def _fmt_default(x: float) -> str:
     return "8 pi" if x == 8 * math.pi else f"{x:g}"
 
 
-def register(sub) -> None:
+def register(sub: Any) -> None:
     p = sub.add_parser("roots", help="rightmost characteristic roots and n_unstable",
                        description="Rightmost roots of eq. (14) with the certified number "
                                    "of unstable roots. Give a dimensionless point "

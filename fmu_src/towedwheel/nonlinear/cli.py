@@ -19,6 +19,8 @@ parameters and the solver options that ran (``options``).  ``--plot``: DIR/resul
 
 from __future__ import annotations
 
+from typing import Any
+
 import dataclasses
 import json
 import math
@@ -40,7 +42,7 @@ _D = SolverOptions()      # the defaults: one per setting, the library's
 PROGRESS_STEPS = 200_000
 
 
-def register(subparsers) -> None:
+def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "simulate", help="simulate the nonlinear towed wheel (sections 2, 4, 5)",
         description="Simulate the towed wheel with the stretched-string tyre and partial "

@@ -23,7 +23,7 @@ No physics here beyond that bookkeeping; the figure is drawn by ``draw_fig8c``.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable, TYPE_CHECKING
 
 import csv
 import json
@@ -37,6 +37,10 @@ from ..nonlinear.fold import fold_by_bisection, fold_from_branch
 from ..nonlinear.options import PERIODIC_N, periodic_options
 from ..params import ParameterError, TowedWheelParams, to_dimensionless
 from ..fields import Range, check_integer, param, validate
+
+if TYPE_CHECKING:
+    from ..nonlinear.fold import FoldOptions
+    from ..sweep import SweepOptions
 
 __all__ = ["RigBifurcationSettings", "compute_branch", "write_branch", "draw_fig8c", "rolling_stability",
            "hopf_with_sliding", "tiny_growth_rate",
@@ -85,7 +89,7 @@ class RigBifurcationSettings:
             raise ParameterError(f"setting 'v_to' = {self.v_to:g} must differ from v_from")
 
 
-def rolling_stability(base: TowedWheelParams, parameter: str, values) -> dict[str, Any]:
+def rolling_stability(base: TowedWheelParams, parameter: str, values: Any) -> dict[str, Any]:
     """Rightmost root of (14) and the number of unstable roots along the parameter."""
     from ..linear.roots import rightmost
     values = np.asarray(values, dtype=float)
@@ -98,7 +102,7 @@ def rolling_stability(base: TowedWheelParams, parameter: str, values) -> dict[st
     return {"values": values, "re_per_s": np.array(re), "n_unstable": np.array(nu)}
 
 
-def linear_hopf_points(base, parameter, lo, hi, n_grid: int=161) -> list[float]:
+def linear_hopf_points(base: TowedWheelParams, parameter: str, lo: float, hi: float, n_grid: int=161) -> list[float]:
     """Parameter values in [lo, hi] where the number of unstable roots of (14) changes
     (bisection on the real part of the rightmost root, to 1e-6 of the range)."""
     from ..linear.roots import rightmost
@@ -106,7 +110,7 @@ def linear_hopf_points(base, parameter, lo, hi, n_grid: int=161) -> list[float]:
     st = rolling_stability(base, parameter, grid)
     out = []
 
-    def re_at(p):
+    def re_at(p: float) -> float:
         pt = base.replace(**{parameter: float(p)})
         return rightmost(to_dimensionless(pt)).rightmost.real
 
@@ -229,8 +233,8 @@ def _fold_from_below(base, opts, main, v_min, progress=None) -> list[Any]:
 def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: float = 0.70,
                    p_to: float = 0.30, n: int = 100, ds: float = 0.1, ds_max: float = 0.4,
                    max_points: int = 80, stop_amplitude: float = 5e-4,
-                   t_settle: float = 100.0, psidot0: float = -0.5, progress=None,
-                   fold_options=None, to_end: bool = True) -> dict[str, Any]:
+                   t_settle: float = 100.0, psidot0: float = -0.5, progress: Callable[..., Any] | None = None,
+                   fold_options: FoldOptions | None = None, to_end: bool = True) -> dict[str, Any]:
     """The branch of periodic orbits (module docstring).  Returns the content of
     branch.json: parameter, hopf_v, fold_v (the fold fit of ``nonlinear.fold`` at fixed
     amplitudes around the turning point; ``fold``: its details), points (each a
@@ -443,9 +447,9 @@ def draw_fig8c(path: Path, branch: dict[str, Any], sweeps: dict[str, Any] | None
     plt.close(fig)
 
 
-def true_sweeps(base: TowedWheelParams, vs, *, fmu=None, t_per_speed: float = 120.0,
+def true_sweeps(base: TowedWheelParams, vs: Any, *, fmu: str | Path | None = None, t_per_speed: float = 120.0,
                 h: float = 0.01, window: float = 20.0, kick_w: float = 1e-3,
-                n: int = 100, sweep=None, cache: Path | None = None) -> dict[str, Any]:
+                n: int = 100, sweep: SweepOptions | None = None, cache: Path | None = None) -> dict[str, Any]:
     """The two state-carrying FMU sweeps of issue 12: down from the stable orbit at the
     top of the linear island (large disturbance at the highest speed inside it), up from
     stable rolling at the lowest speed (tiny disturbance, a tiny hitch kick ``kick_w`` at
@@ -501,7 +505,7 @@ def compare(branch: dict[str, Any], sw: dict[str, Any], amp_threshold: float) ->
             "linear_island_m_s": list(sw["island"]) if sw.get("island") else None}
 
 
-def run(p: TowedWheelParams, s, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: Any, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     """Scenario rig_bifurcation: the continuation, the true sweeps, Fig. 8c."""
     base = p.replace(l=s.l)
     branch = compute_branch(base, p_from=s.v_from, p_to=s.v_to, n=s.n,

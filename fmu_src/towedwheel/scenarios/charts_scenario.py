@@ -46,7 +46,7 @@ def _csv(path: Path, header, rows) -> None:
         w.writerows(rows)
 
 
-def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu=None,
+def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu: str | Path | None = None,
         sweep: SweepOptions | None = None) -> dict[str, Any]:
     import matplotlib
     matplotlib.use("Agg")

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import argparse
 import json
 
@@ -13,7 +15,7 @@ from argparse import Namespace
 __all__ = ["register"]
 
 
-def register(sub) -> None:
+def register(sub: Any) -> None:
     p = sub.add_parser("scenario", help="run the paper's scenarios (FMU through fmpy)")
     ss = p.add_subparsers(dest="scenario_cmd", metavar="CMD")
     ss.required = True
@@ -37,7 +39,7 @@ class _NoParameters(argparse.Action):
     """``scenario run --set``: refused with the way to do it (the wheel's parameters are
     the scenario file's; a setting is ``--setting``)."""
 
-    def __call__(self, parser, namespace, values, option_string=None):
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None):
         from ..params import ParameterError
         raise ParameterError(
             f"--set {values}: scenario run takes no physical parameters (they are the "

@@ -10,6 +10,8 @@ mean_slip_power_w, stable, multipliers, ...), DIR/branch.csv and DIR/fig8c.png.
 
 from __future__ import annotations
 
+from typing import Any
+
 import json
 import math
 import sys
@@ -24,7 +26,7 @@ from argparse import Namespace
 __all__ = ["register"]
 
 
-def register(sub) -> None:
+def register(sub: Any) -> None:
     p = sub.add_parser(
         "continuation", help="periodic orbits by shooting and pseudo-arclength "
                              "continuation: the bifurcation diagram of Fig. 8c",

@@ -19,7 +19,7 @@ Writes ``envelope.json`` and ``envelope.md`` (the table of docs/envelope.md).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import json
 import math
@@ -37,6 +37,9 @@ from ..nonlinear.verdict import converged
 from ..params import TowedWheelParams, load_params, natural_frequency, to_dimensionless
 from ..fields import Range, param, validate
 from ..resources import params_dir
+
+if TYPE_CHECKING:
+    from ..sweep import SweepOptions
 
 __all__ = ["EnvelopeSettings", "POINTS", "run", "check_point", "markdown"]
 
@@ -159,7 +162,7 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(p: TowedWheelParams, s: EnvelopeSettings, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: EnvelopeSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for k, name in enumerate(POINTS):

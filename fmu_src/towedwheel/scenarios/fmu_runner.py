@@ -22,7 +22,7 @@ __all__ = ["run_fmu"]
 
 def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
             psi0: float = 0.0, psidot0: float = 0.0, sliding: bool = True,
-            inputs: np.ndarray | None = None, outputs=None, **options) -> dict[str, np.ndarray]:
+            inputs: np.ndarray | None = None, outputs: Any = None, **options: Any) -> dict[str, np.ndarray]:
     """One FMU run via fmpy.simulate_fmu; ``inputs`` columns: time, v_hitch_x,
     v_hitch_y, a_hitch_y (a_hitch_x = 0) or time, v_hitch_x, v_hitch_y, a_hitch_x,
     a_hitch_y."""

@@ -8,7 +8,7 @@ times; plots both and their difference.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import csv
 import time
@@ -25,6 +25,9 @@ from ..fields import Range, param, validate
 from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
 from ..importer import unzipped
+
+if TYPE_CHECKING:
+    from ..sweep import SweepOptions
 
 __all__ = ["FmuVsNativeSettings", "run"]
 
@@ -43,7 +46,7 @@ class FmuVsNativeSettings:
         validate(self)
 
 
-def run(p: TowedWheelParams, s: FmuVsNativeSettings, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: FmuVsNativeSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     t0 = time.perf_counter()

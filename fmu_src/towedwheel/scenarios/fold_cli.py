@@ -11,6 +11,8 @@ DIR/fold_curve.png (over the linear chart of Fig. 8a when the parameter is l).
 
 from __future__ import annotations
 
+from typing import Any
+
 import json
 import math
 import sys
@@ -28,7 +30,7 @@ _S = MicroShimmyRegionSettings()
 __all__ = ["register"]
 
 
-def register(sub) -> None:
+def register(sub: Any) -> None:
     p = sub.add_parser(
         "fold-curve", help="the fold of periodic orbits in (v, a second parameter): where "
                            "micro-shimmy exists (the nonlinear chart in (v, l))",

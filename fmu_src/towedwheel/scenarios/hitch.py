@@ -9,7 +9,7 @@ sweep) from hitch displacement to caster angle and to lateral hitch force.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import csv
 import math
@@ -23,6 +23,9 @@ from ..fields import Range, param, validate
 from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
 from ..importer import unzipped
+
+if TYPE_CHECKING:
+    from ..sweep import SweepOptions
 
 __all__ = ["HitchSettings", "run", "lane_change", "sine_sweep"]
 
@@ -47,7 +50,7 @@ class HitchSettings:
         validate(self)
 
 
-def lane_change(t, Y, T, t0: float=1.0):
+def lane_change(t: Any, Y: float, T: float, t0: float = 1.0) -> tuple[Any, Any, Any]:
     """Quintic lane change of the hitch: offset Y over T seconds starting at t0."""
     s = np.clip((t - t0) / T, 0.0, 1.0)
     inside = (t > t0) & (t < t0 + T)
@@ -57,7 +60,7 @@ def lane_change(t, Y, T, t0: float=1.0):
     return y, w, wd
 
 
-def sine_sweep(t, A, f0, f1, T):
+def sine_sweep(t: Any, A: float, f0: float, f1: float, T: float) -> tuple[Any, Any, Any]:
     """Linear sine sweep y = A sin(2 pi (f0 t + (f1 - f0) t^2/(2T)))."""
     k = (f1 - f0) / T
     ph = 2 * math.pi * (f0 * t + 0.5 * k * t * t)
@@ -94,7 +97,7 @@ def _peak(f, mag):
     return float(f[j] + d * (f[j + 1] - f[j])), float(np.exp(b - 0.25 * (a - c) * d))
 
 
-def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     t = np.round(np.arange(0.0, s.t_end + s.h / 2, s.h), 12)

@@ -8,7 +8,7 @@ frequencies, q_max, mean micro-slip power) with the paper's statements checked.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import csv
 import math
@@ -26,6 +26,9 @@ from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
 from ..importer import unzipped
 from .spec import check_window
+
+if TYPE_CHECKING:
+    from ..sweep import SweepOptions
 
 __all__ = ["MicroShimmySettings", "run"]
 
@@ -62,7 +65,7 @@ def _write(path: Path, r: dict[str, Any], cols) -> None:
         w.writerows(zip(*[r[c] for c in cols]))
 
 
-def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu=None, sweep=None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     runs = {}

@@ -21,7 +21,7 @@ supercritically; ``coexistence_v_range`` is [fold, lower Hopf point with sliding
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import csv
 import json
@@ -37,13 +37,16 @@ from ..params import ParameterError, TowedWheelParams
 from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, run_tasks, task_key
 
+if TYPE_CHECKING:
+    from ..linear.charts import ChartVl
+
 __all__ = ["MicroShimmyRegionSettings", "parse_meshes", "island", "region_point", "check_values",
            "fold_curve", "write_fold_curve", "run"]
 
 MESH_RANGE = Range(10, 2000)
 
 
-def parse_meshes(text, n: int | None = None) -> list[int]:
+def parse_meshes(text: str, n: int | None = None) -> list[int]:
     """"100,150,200" (or a list) -> [100, 150, 200], with ``n`` added; each in [10, 2000]."""
     items = text.replace(",", " ").split() if isinstance(text, str) else list(text)
     out = set()
@@ -189,7 +192,7 @@ def region_point(params: dict[str, Any], parameter: str, value: float, n: int, m
     return out
 
 
-def check_values(base: TowedWheelParams, parameter: str, values) -> None:
+def check_values(base: TowedWheelParams, parameter: str, values: Any) -> None:
     """ParameterError (one line: the parameter and its range) unless ``parameter`` is a
     parameter of the wheel other than v and every value lies in its range."""
     fields = base.__dataclass_fields__
@@ -201,8 +204,8 @@ def check_values(base: TowedWheelParams, parameter: str, values) -> None:
         base.replace(**{parameter: float(x)})
 
 
-def fold_curve(base: TowedWheelParams, parameter: str, values, *, n: int = PERIODIC_N,
-               meshes=(), v_max: float = 1.6, max_points: int = 80,
+def fold_curve(base: TowedWheelParams, parameter: str, values: Any, *, n: int = PERIODIC_N,
+               meshes: Any = (), v_max: float = 1.6, max_points: int = 80,
                sweep: SweepOptions | None = None, cache: Path | None = None) -> dict[str, Any]:
     """The fold curve: ``region_point`` at every value of ``parameter`` (Dask tasks)."""
     values = [float(x) for x in values]
@@ -236,7 +239,7 @@ def _cell(x):
     return f"{x:.6g}" if isinstance(x, float) else str(x)
 
 
-def write_fold_curve(out: Path, curve: dict[str, Any], chart=None) -> dict[str, Any]:
+def write_fold_curve(out: Path, curve: dict[str, Any], chart: Any = None) -> dict[str, Any]:
     """fold_curve.json, fold_curve.csv and fold_curve.png in ``out``; returns a summary."""
     import matplotlib
     matplotlib.use("Agg")
@@ -272,8 +275,9 @@ def write_fold_curve(out: Path, curve: dict[str, Any], chart=None) -> dict[str, 
         for p in curve["points"]], "wall_s": curve.get("wall_s")}
 
 
-def region_chart(base: TowedWheelParams, curve: dict[str, Any], grid=(60, 50), sweep=None,
-                 v_max: float | None = None):
+def region_chart(base: TowedWheelParams, curve: dict[str, Any], grid: Any = (60, 50),
+                 sweep: SweepOptions | None = None,
+                 v_max: float | None = None) -> ChartVl:
     """The Fig. 8a chart behind the region plot, over the curve's range of l."""
     from ..linear.charts import chart_vl
     from ..sweep import dask_mapper
@@ -287,7 +291,7 @@ def region_chart(base: TowedWheelParams, curve: dict[str, Any], grid=(60, 50), s
                         n_grid=(int(grid[0]), int(grid[1])), mapper=mapper)
 
 
-def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path, fmu=None,
+def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path, fmu: str | Path | None = None,
         sweep: SweepOptions | None = None) -> dict[str, Any]:
     """Scenario micro_shimmy_region: the fold curve over l, fold_curve.{json,csv,png}."""
     ls = np.linspace(s.l_from, s.l_to, int(s.points)) if s.points > 1 else [s.l_from]

@@ -72,7 +72,7 @@ class RigSweepSettings:
 _OUT = ("psi", "P_slip", "P_tow", "q_absmax")
 
 
-def linear_island(lin) -> tuple[float, float] | None:
+def linear_island(lin: dict[str, Any]) -> tuple[float, float] | None:
     """The speed range where (14) has unstable roots (the linear island)."""
     u = lin["v"][lin["n_unstable"] > 0]
     return (float(u.min()), float(u.max())) if u.size else None
@@ -182,7 +182,7 @@ def sequential_sweep(fmu_dir: str, params: dict[str, Any], vs: list[Any], psidot
     return results
 
 
-def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu=None,
+def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu: str | Path | None = None,
         sweep: SweepOptions | None = None) -> dict[str, Any]:
     from ..linear.sweeps import rightmost_along_v
 

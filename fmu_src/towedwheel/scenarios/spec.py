@@ -29,7 +29,7 @@ from ..fields import Partial, close_names
 __all__ = ["ScenarioSpec", "read_scenario", "check_window"]
 
 
-def check_window(s) -> None:
+def check_window(s: Any) -> None:
     """The final window of a run lies inside it: window <= t_end."""
     if s.window > s.t_end:
         raise ParameterError(

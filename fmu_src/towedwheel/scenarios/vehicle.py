@@ -21,7 +21,7 @@ FMU of its own.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import csv
 from dataclasses import dataclass, field
@@ -35,6 +35,10 @@ from ..params import TowedWheelParams
 from ..fields import Range, check_boolean, param, validate
 from ..resources import scenario_dir
 from ..fmu_build import ensure_fmu
+
+if TYPE_CHECKING:
+    from ..sweep import SweepOptions
+    from ..system import SystemStructure
 
 __all__ = ["VehicleLaneChangeSettings", "run", "RECORD", "system_for", "hitch_energy_check", "trailer_value"]
 
@@ -69,7 +73,8 @@ RECORD = {"car": ["X", "Y", "X_hitch", "Y_hitch", "psi_c", "U", "v_hitch_x", "v_
                       "W_slip"]}
 
 
-def system_for(v: float, s: VehicleLaneChangeSettings, fmu=None, car_fmu=None, h=None):
+def system_for(v: float, s: VehicleLaneChangeSettings, fmu: str | Path | None = None,
+               car_fmu: str | Path | None = None, h: float | None = None) -> SystemStructure:
     base = read_osp(scenario_dir() / "vehicle" / "OspSystemStructure.xml")
     base.simulators["trailer"] = ensure_fmu(fmu).resolve()
     base.simulators["car"] = ensure_fmu(car_fmu, "TowingVehicle").resolve()
@@ -77,12 +82,12 @@ def system_for(v: float, s: VehicleLaneChangeSettings, fmu=None, car_fmu=None, h
                                  "trailer": {"v_hitch_x": v}}, h if h is not None else s.h)
 
 
-def trailer_value(system, name: str) -> float:
+def trailer_value(system: SystemStructure, name: str) -> float:
     """The value the trailer FMU runs with: the system's initial value if it sets one,
     else the start value in the FMU's model description (never a default of our own)."""
     init = system.initial.get("trailer", {})
     if name in init:
-        return float(init[name])
+        return float(init[name])  # type: ignore[arg-type]  # a Real parameter's value
     from fmpy.model_description import read_model_description
     md = read_model_description(str(system.simulators["trailer"]))
     for var in md.modelVariables:
@@ -92,7 +97,7 @@ def trailer_value(system, name: str) -> float:
 
 
 def hitch_energy_check(r: dict[str, Any], m: float, l_c: float,
-                       velocity=("car.v_hitch_x", "car.v_hitch_y")) -> dict[str, Any]:
+                       velocity: Any = ("car.v_hitch_x", "car.v_hitch_y")) -> dict[str, Any]:
     """Hitch work against W_tow + dG, docs/vehicle_cosim.md; ``velocity`` names the
     recorded columns of the hitch velocity in the ground frame (recorded at every
     communication point of a Jacobi run).
@@ -148,15 +153,15 @@ def write_record_csv(path: Path, r: dict[str, Any], record: dict[str, Any]) -> N
         wr.writerows(zip(*[r[k] for k in keys]))
 
 
-def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu=None,
-        sweep=None, car_fmu=None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu: str | Path | None = None,
+        sweep: SweepOptions | None = None, car_fmu: str | Path | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     results: dict[Any, Any] = {}
     summary: dict[str, Any] = {"scenario": "vehicle_lane_change", "runs": {}}
     for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
         system = system_for(v, s, fmu, car_fmu)
         m, l_c = (trailer_value(system, k) for k in ("m", "l_c"))
-        wheel = {k: trailer_value(system, k) for k in ("l", "a", "sigma")}
+        wheel: dict[str, Any] = {k: trailer_value(system, k) for k in ("l", "a", "sigma")}
         wheel["v_low"] = system.initial.get("car", {}).get("v_low")
         t_end = s.t_end * s.v_inside / v          # the same path length at both speeds
         r = run_master(system, t_end, record=RECORD)

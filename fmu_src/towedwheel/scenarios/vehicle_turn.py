@@ -22,7 +22,7 @@ the vehicle moves (U > 1 mm/s).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import math
 from dataclasses import dataclass, field
@@ -37,6 +37,9 @@ from ..fields import Range, check_boolean, nonnegative, param, positive, validat
 from ..fmu_build import ensure_fmu
 from ..params import fmu_start_values
 from .vehicle import hitch_energy_check, masters_psi_diff, write_record_csv
+
+if TYPE_CHECKING:
+    from ..sweep import SweepOptions
 
 __all__ = ["VehicleTurnSettings", "run", "system_for", "RECORD"]
 
@@ -74,8 +77,8 @@ RECORD = {"car": ["X", "Y", "psi_c", "U", "v_hitch_x", "v_hitch_y", "a_hitch_x",
 _HITCH = ("v_hitch_x", "v_hitch_y", "a_hitch_x", "a_hitch_y")
 
 
-def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu=None,
-               car_fmu=None) -> SystemStructure:
+def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu: str | Path | None = None,
+               car_fmu: str | Path | None = None) -> SystemStructure:
     trailer = ensure_fmu(fmu).resolve()
     car = ensure_fmu(car_fmu, "TowingVehicle").resolve()
     conns = [("car", n, "trailer", n) for n in _HITCH]
@@ -93,8 +96,8 @@ def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu=None,
                            initial=init, connections=conns)
 
 
-def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu=None, sweep=None,
-        car_fmu=None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None,
+        car_fmu: str | Path | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     system = system_for(p, s, fmu, car_fmu)
     r = run_master(system, s.t_end, record=RECORD)

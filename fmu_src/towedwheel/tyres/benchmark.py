@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, Callable, TYPE_CHECKING
 
 import numpy as np
 
@@ -42,6 +42,10 @@ from .pipeline import markdown, probe_speed, unstable_ranges, write_outputs
 from .pipeline import run as run_rows
 from .stretched_string import simulate_nonlinear
 
+if TYPE_CHECKING:
+    from ..params import DimensionlessParams
+    from ..params import TowedWheelParams
+
 __all__ = ["BenchmarkConfig", "NativeTyre", "run", "markdown", "write_outputs"]
 
 
@@ -50,13 +54,13 @@ class NativeTyre:
 
     identity: dict[str, Any] = {}   # nothing beyond model and label (read only)
 
-    def __init__(self, model: str, cfg: BenchmarkConfig, mapper=None, shared=None) -> None:
+    def __init__(self, model: str, cfg: BenchmarkConfig, mapper: Callable[..., Any] | None = None, shared: Any = None) -> None:
         self.model, self.label, self.cfg, self.mapper = model, MODELS[model].label, cfg, mapper
         # the set's probe speed of the nonlinear runs: the exact string's (run first)
         self.shared = {} if shared is None else shared
         self.chart: dict[str, Any] = {}
 
-    def point(self, p, d) -> dict[str, Any]:
+    def point(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         cfg = self.cfg
         tyre = MODELS[self.model](p, cfg.extra)  # applicability (ParameterError)
         t0 = time.perf_counter()
@@ -73,10 +77,10 @@ class NativeTyre:
                 "C_alpha_rel_string": cornering_stiffness(tyre.wheel) / cornering_stiffness(p),
                 **_mode_check(self.model, p, cfg, lr.rightmost)}
 
-    def speeds(self, p, d) -> dict[str, Any]:
+    def speeds(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         return _speeds(self.model, p, d, self.cfg)
 
-    def island(self, p, d, row) -> dict[str, Any]:
+    def island(self, p: TowedWheelParams, d: DimensionlessParams, row: dict[str, Any]) -> dict[str, Any]:
         cfg, model = self.cfg, self.model
         refine = cfg.point_refine if model in analysis.POINT_MODELS else 1
         gV, gL = _grid(cfg, refine)
@@ -87,18 +91,18 @@ class NativeTyre:
         self.chart = {"gV": gV, "gL": gL, "counts": counts, "hopf": hopf}
         return {**_island(model, d, counts, gV, gL, cfg), "n_hopf_points": len(hopf["V"])}
 
-    def nonlinear(self, p, row) -> dict[str, Any]:
+    def nonlinear(self, p: TowedWheelParams, row: dict[str, Any]) -> dict[str, Any]:
         if self.model == "stretched_string":   # the reference's probe serves the set
             self.shared["v"] = probe_speed(row)
         return _nonlinear(self.model, p, self.shared.get("v", p.v), self.cfg)
 
-    def charts(self, p, d) -> dict[str, Any]:
+    def charts(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         return {**self.chart, "along_v": _along_v(self.model, p, d, self.cfg),
                 "vl": _vl_counts(self.model, p, self.cfg, self.mapper)}
 
 
-def run(param_files=None, cfg: BenchmarkConfig | None = None,
-        progress=None) -> tuple[list[dict], dict]:
+def run(param_files: Any = None, cfg: BenchmarkConfig | None = None,
+        progress: Callable[..., Any] | None = None) -> tuple[list[dict], dict]:
     """All rows (one per model and parameter set) and the chart data for the plots."""
     from ..sweep import SweepOptions, dask_mapper
 
@@ -106,7 +110,7 @@ def run(param_files=None, cfg: BenchmarkConfig | None = None,
     charts: dict[str, Any] = {}
     order = ["stretched_string"] + [m for m in cfg.models if m != "stretched_string"]
 
-    def tyres(set_name, p):
+    def tyres(set_name, p: TowedWheelParams):
         d = to_dimensionless(p)
         ch = charts[set_name] = {"d": d, "p": p, "models": {}}
         shared: dict[str, Any] = {}

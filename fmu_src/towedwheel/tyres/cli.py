@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import sys
 import time
 from pathlib import Path
@@ -17,7 +19,7 @@ __all__ = ["register"]
 _CFG = BenchmarkConfig()      # the defaults of the options below
 
 
-def register(sub) -> None:
+def register(sub: Any) -> None:
     b = sub.add_parser("benchmark-tyres", help="benchmark the reference tyre models on the "
                        "caster wheel (Tables 1-2, (V, L) charts, critical speeds)",
                        description="Run every reference tyre model (stretched string, brush, "
@@ -69,7 +71,7 @@ def register(sub) -> None:
 class _ParamsFiles(ParamsFile):
     """Repeatable ``--params FILE|NAME``: a list of checked paths."""
 
-    def __call__(self, parser, namespace, values, option_string=None) -> None:
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None) -> None:
         path = type(self).check(values, option_string or self.noun)
         setattr(namespace, self.dest, list(getattr(namespace, self.dest, None) or [])
                 + [path])

@@ -55,7 +55,7 @@ class _Growing:
         self.a = np.zeros((cap, width))
         self.n = 0
 
-    def append(self, row) -> None:
+    def append(self, row: Any) -> None:
         if self.n == self.a.shape[0]:
             self.a = np.concatenate([self.a, np.zeros_like(self.a)])
         self.a[self.n] = row

@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, Callable, TYPE_CHECKING
 
 import numpy as np
 
@@ -45,6 +45,9 @@ from .params import TyreHarnessParams
 from .pipeline import row as pipeline_row
 from .pipeline import run as run_rows
 from .pipeline import probe_speed, unstable_ranges
+
+if TYPE_CHECKING:
+    from ..params import DimensionlessParams
 
 __all__ = ["FmuTyre", "FmuBackend", "HarnessError", "simulate_fmu", "growth",
            "benchmark_row", "run", "INTERFACE_INPUTS", "INTERFACE_OUTPUTS"]
@@ -157,12 +160,12 @@ class FmuTyre:
             raise HarnessError(f"the tyre FMU refused its initialisation ({exc.function}, "
                                f"status {exc.status}): {msgs}") from None
 
-    def outputs(self, kin) -> list[float]:
+    def outputs(self, kin: list[float]) -> list[float]:
         """Set the inputs (a sequence in INTERFACE_INPUTS order), get the outputs."""
         self.fmu.setReal(self.vr_in, kin)
         return self.fmu.getReal(self.vr_out)
 
-    def step(self, t: float, h: float, kin) -> None:
+    def step(self, t: float, h: float, kin: list[float]) -> None:
         from fmpy.fmi1 import FMICallException
 
         self.fmu.setReal(self.vr_in, kin)
@@ -275,13 +278,13 @@ def _scan(tyre, p, hp, speeds, log):
 class FmuBackend:
     """The tyre FMU as a back-end of ``pipeline.row`` (module header)."""
 
-    def __init__(self, tyre: FmuTyre, hp: TyreHarnessParams | None = None, progress=None) -> None:
+    def __init__(self, tyre: FmuTyre, hp: TyreHarnessParams | None = None, progress: Callable[..., Any] | None = None) -> None:
         self.tyre, self.hp, self.progress = tyre, hp or TyreHarnessParams(), progress
         self.model, self.label = tyre.model_label, f"FMU: {tyre.model_label}"
         self.identity = {"source": "fmu", "fmu": str(tyre.path),
                          "fmu_start_values": dict(tyre.start)}
 
-    def point(self, p, d) -> dict[str, Any]:
+    def point(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         hp = self.hp
         g = growth(self.tyre, p, hp)
         return {"n_unstable": None, "growth_rate_per_s": g["growth_rate_per_s"],
@@ -292,12 +295,12 @@ class FmuBackend:
                             "v_tol_m_s": hp.v_tol, "n_scan": hp.n_scan,
                             "scheme": "midpoint-input predictor-corrector, 2nd order"}}
 
-    def speeds(self, p, d) -> dict[str, Any]:
+    def speeds(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         hp = self.hp
         return _scan(self.tyre, p, hp, np.linspace(hp.v_max / hp.n_scan, hp.v_max, int(hp.n_scan)),
                      self.progress)
 
-    def island(self, p, d, row) -> dict[str, Any]:
+    def island(self, p: TowedWheelParams, d: DimensionlessParams, row: dict[str, Any]) -> dict[str, Any]:
         """Unstable runs with L = l/a > 1 + Sigma: the speed scan when the set's caster
         is long, else up to the first unstable run on the probe lines."""
         hp, probes, hits = self.hp, [], []
@@ -325,7 +328,7 @@ class FmuBackend:
         return {"finds_long_caster_island": bool(hits),
                 "island_V_range": [min(Vs), max(Vs)] if Vs else None, "island_probes": probes}
 
-    def nonlinear(self, p, row) -> dict[str, Any]:
+    def nonlinear(self, p: TowedWheelParams, row: dict[str, Any]) -> dict[str, Any]:
         hp = self.hp
         if hp.nonlinear_t_end <= 0:
             return {"defined": False, "reason": "not run (nonlinear_t_end = 0)"}
@@ -347,14 +350,14 @@ class FmuBackend:
 
 def benchmark_row(tyre: FmuTyre, p: TowedWheelParams, set_name: str,
                   hp: TyreHarnessParams | None = None, params_file: str = "",
-                  progress=None) -> dict[str, Any]:
+                  progress: Callable[..., Any] | None = None) -> dict[str, Any]:
     """The benchmark row of the tyre FMU at the parameter set ``p`` (``pipeline.row``)."""
     return pipeline_row(FmuBackend(tyre, hp, progress), p, set_name, params_file)
 
 
 def run(fmu: str | Path, param_files: dict[str, Any] | None = None,
         hp: TyreHarnessParams | None = None, start: dict[str, Any] | None = None,
-        progress=None) -> list[dict]:
+        progress: Callable[..., Any] | None = None) -> list[dict]:
     """Rows of the tyre FMU at every parameter set (default Table 1 and Table 2)."""
     backend = FmuBackend(FmuTyre(fmu, start), hp, progress)
     return run_rows(lambda set_name, p: [backend], param_files, progress)

@@ -123,7 +123,8 @@ class BenchmarkConfig:
                  vl_grid: tuple[int, int] = (32, 24), l_max: float = 1.0,
                  models: list[str] | None = None, extra: TyreModelParams | None = None) -> None:
         self.n_V, self.n_L, self.point_refine = n_V, n_L, point_refine
-        self.V_max, self.L_range, self.L_log = V_max, tuple(L_range), L_log
+        self.V_max, self.L_log = V_max, L_log
+        self.L_range = (float(L_range[0]), float(L_range[1]))
         self.n_L_hopf, self.n_V_line = n_L_hopf, n_V_line
         self.sim_t_end, self.nonlinear_t_end = sim_t_end, nonlinear_t_end
         self.v_sweep_max, self.n_v_sweep = v_sweep_max, n_v_sweep

@@ -28,7 +28,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, TYPE_CHECKING
 
 import numpy as np
 
@@ -36,6 +36,9 @@ from ..params import (ParameterError, TowedWheelParams, load_params, natural_fre
                       to_dimensionless)
 from ..resources import params_dir
 from . import MODELS
+
+if TYPE_CHECKING:
+    from .params import BenchmarkConfig
 
 __all__ = ["default_param_files", "row", "run", "probe_speed", "unstable_ranges", "markdown",
            "jsonable", "write_outputs", "plot_overlays"]
@@ -52,7 +55,7 @@ def default_param_files() -> dict[str, Path]:
                          "under ./scenarios/params; give them with --params FILE|NAME")
 
 
-def row(tyre, p: TowedWheelParams, set_name: str, params_file: str = "") -> dict[str, Any]:
+def row(tyre: Any, p: TowedWheelParams, set_name: str, params_file: str = "") -> dict[str, Any]:
     """The row of the back-end ``tyre`` at the parameter set ``p`` (module header)."""
     t0 = time.perf_counter()
     d = to_dimensionless(p)
@@ -69,7 +72,7 @@ def row(tyre, p: TowedWheelParams, set_name: str, params_file: str = "") -> dict
 
 
 def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict[str, Any] | None = None,
-        progress=None) -> list[dict]:
+        progress: Callable[..., Any] | None = None) -> list[dict]:
     """The rows of every parameter set (default Table 1 and Table 2); ``tyres(name, p)``
     yields the back-ends of a set in the order of their rows."""
     rows: list[dict] = []
@@ -93,10 +96,12 @@ def probe_speed(r: dict[str, Any]) -> float:
     return 0.5 * (rng[0][0] + rng[0][1])
 
 
-def unstable_ranges(changes, unstable_first: bool, end: float) -> list[list[float]]:
+def unstable_ranges(changes: list[tuple[float, bool]], unstable_first: bool,
+                    end: float) -> list[list[float]]:
     """[[from, to], ...] along a line from its stability changes [(v, to_unstable)] in
     order: unstable from 0 if ``unstable_first``, up to ``end`` if unstable at the end."""
-    ranges, start = [], (0.0 if unstable_first else None)
+    ranges: list[list[float]] = []
+    start = 0.0 if unstable_first else None
     for v, to_unstable in changes:
         if to_unstable:
             start = v
@@ -230,7 +235,7 @@ _COLORS = {"stretched_string": "k", "brush": "tab:purple", "brush_matched": "tab
            "pacejka_relaxation": "tab:blue", "tmeasy": "tab:orange"}
 
 
-def plot_overlays(charts: dict[str, Any], out: Path, cfg) -> list[Path]:
+def plot_overlays(charts: dict[str, Any], out: Path, cfg: BenchmarkConfig) -> list[Path]:
     """overlay_<set>.png: every model's Hopf boundary on the string's (V, L) chart, and
     dimensional_<set>.png (``_plot_dimensional``), from the native back-end's charts."""
     import matplotlib
@@ -318,7 +323,7 @@ def _plot_dimensional(set_name, ch, plt, Line2D):
     return fig
 
 
-def jsonable(x):
+def jsonable(x: Any) -> Any:
     """x with numpy scalars and arrays as Python numbers and lists, paths as strings."""
     if isinstance(x, dict):
         return {k: jsonable(v) for k, v in x.items()}
@@ -329,7 +334,8 @@ def jsonable(x):
     return str(x) if isinstance(x, Path) else x
 
 
-def write_outputs(rows, charts, out: Path, cfg, wall_s: float) -> dict[str, Any]:
+def write_outputs(rows: list[dict[str, Any]], charts: dict[str, Any] | None, out: Path,
+                  cfg: BenchmarkConfig, wall_s: float) -> dict[str, Any]:
     """benchmark.json (the rows), benchmark.md (the table) and, with the native back-end's
     ``charts``, the PNGs and benchmark_config.json; ``cfg``: the back-end's settings
     (``BenchmarkConfig``; ``TyreHarnessParams`` with ``charts`` None)."""
