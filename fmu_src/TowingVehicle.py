@@ -25,9 +25,9 @@ _IN, _DESC = _vtable.INPUTS, _vtable.DESCRIPTIONS
 
 
 class TowingVehicle(_common.StatusSlave):
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=30.0, step_size=1e-3)
     description = ("Nonlinear planar single-track towing vehicle (Magic-Formula axles, any "
                    "heading, drive and brake) with a hitch behind the rear axle")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=30.0, step_size=1e-3)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

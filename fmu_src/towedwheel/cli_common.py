@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any, Callable, TYPE_CHECKING
+from typing import Any, Callable
 
 from . import resources
 from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, load_params,
@@ -19,8 +19,7 @@ from .fields import describe_fields
 from argparse import Namespace
 from types import TracebackType
 
-if TYPE_CHECKING:
-    from .sweep import SweepOptions
+from .sweep import SweepOptions
 
 __all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "Overrides",
            "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",

@@ -38,7 +38,7 @@ C snapshot and interpolation functions.
 from __future__ import annotations
 
 import math
-from typing import Any, TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
@@ -46,8 +46,7 @@ from .nonlinear.model import OUTPUT_NAMES
 from .nonlinear.options import check_inputs
 from .errors import ParameterError, SolverFailure
 
-if TYPE_CHECKING:
-    from .nonlinear.base import NonlinearSolver
+from .nonlinear.base import NonlinearSolver
 
 __all__ = ["CoSimDriver", "NativeDriver", "PythonDriver", "ENERGY_NAMES", "PROFILE_NAMES", "PROFILE_XI", "ALL_NAMES",
            "hermite_outputs", "native_zoh_run"]

@@ -282,28 +282,31 @@ class StatusSlave(Fmi2Slave):
         self._set(super().set_string, "String", vrs, values)
 
     # -- life cycle ----------------------------------------------------------------------
-    def setup_experiment(self, start_time: float, stop_time: float | None = None, tolerance: float | None = None) -> None:
+    def _call_in(self, mode: str, refusal: str) -> bool:
+        """An FMI call allowed in ``mode`` only: its verdict starts clear; in another mode
+        it is refused (fmi2Error, ``refusal`` logged) and False is returned."""
         self._verdict = 0
-        if self._mode != "instantiated":
-            self.refuse(f"fmi2SetupExperiment called after fmi2EnterInitializationMode "
-                        f"(mode: {self._mode}); call it right after fmi2Instantiate "
-                        f"(or fmi2Reset)")
-            return
-        self._t0 = float(start_time)
+        if self._mode != mode:
+            self.refuse(refusal)
+            return False
+        return True
+
+    def setup_experiment(self, start_time: float, stop_time: float | None = None,
+                         tolerance: float | None = None) -> None:
+        if self._call_in("instantiated", f"fmi2SetupExperiment called after "
+                         f"fmi2EnterInitializationMode (mode: {self._mode}); call it right "
+                         f"after fmi2Instantiate (or fmi2Reset)"):
+            self._t0 = float(start_time)
 
     def enter_initialization_mode(self) -> None:
-        self._verdict = 0
-        if self._mode != "instantiated":
-            self.refuse(f"fmi2EnterInitializationMode called in mode {self._mode}; it "
-                        f"follows fmi2Instantiate (or fmi2Reset) and fmi2SetupExperiment")
-            return
-        self._mode = "initialization"
+        if self._call_in("instantiated", f"fmi2EnterInitializationMode called in mode "
+                         f"{self._mode}; it follows fmi2Instantiate (or fmi2Reset) and "
+                         f"fmi2SetupExperiment"):
+            self._mode = "initialization"
 
     def exit_initialization_mode(self) -> None:
-        self._verdict = 0
-        if self._mode != "initialization":
-            self.refuse(f"fmi2ExitInitializationMode called in mode {self._mode}; call "
-                        f"fmi2EnterInitializationMode first")
+        if not self._call_in("initialization", f"fmi2ExitInitializationMode called in mode "
+                             f"{self._mode}; call fmi2EnterInitializationMode first"):
             return
         try:
             self._initialise()

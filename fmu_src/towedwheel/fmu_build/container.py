@@ -17,7 +17,7 @@ and initialises the car before the trailer, which gets the car's initial hitch s
 
 from __future__ import annotations
 
-from typing import Any, TYPE_CHECKING
+from typing import Any
 
 import json
 import shutil
@@ -28,8 +28,7 @@ from pathlib import Path
 from .. import resources
 from .common import BuildError
 
-if TYPE_CHECKING:
-    from ..system import SystemStructure
+from ..system import SystemStructure
 
 __all__ = ["CONTAINER_ID", "OUTPUTS", "container_description", "build_container"]
 

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import csv
+import json
+from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -9,7 +13,7 @@ import numpy as np
 from ..nonlinear.simulate import amplitude_spectrum as spectrum
 from ..nonlinear.simulate import window_frequency
 
-__all__ = ["window_summary", "spectrum"]
+__all__ = ["window_summary", "spectrum", "write_json_and_csv"]
 
 
 def window_summary(t: np.ndarray, r: dict[str, Any], window: float) -> dict[str, Any]:
@@ -33,3 +37,15 @@ def window_summary(t: np.ndarray, r: dict[str, Any], window: float) -> dict[str,
     if note:
         out["frequency_note"] = note   # why frequency_hz is null
     return out
+
+
+def write_json_and_csv(out: Path, stem: str, data: dict[str, Any], header: list[str],
+                       rows: Iterable[list[Any]]) -> None:
+    """``out/STEM.json`` (all of ``data``) and ``out/STEM.csv`` (``header``, ``rows``):
+    the scenarios' two result files, ``out`` made if missing."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{stem}.json").write_text(json.dumps(data, indent=1, default=float))
+    with (out / f"{stem}.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)

@@ -23,9 +23,8 @@ No physics here beyond that bookkeeping; the figure is drawn by ``draw_fig8c``.
 
 from __future__ import annotations
 
-from typing import Any, Callable, TYPE_CHECKING
+from typing import Any, Callable
 
-import csv
 import json
 import math
 from dataclasses import dataclass
@@ -33,14 +32,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .analysis import write_json_and_csv
 from ..nonlinear.fold import fold_by_bisection, fold_from_branch
 from ..nonlinear.options import PERIODIC_N, periodic_options
 from ..params import ParameterError, TowedWheelParams, to_dimensionless
 from ..fields import Range, check_integer, param, validate
 
-if TYPE_CHECKING:
-    from ..nonlinear.fold import FoldOptions
-    from ..sweep import SweepOptions
+from ..nonlinear.fold import FoldOptions
+from ..sweep import SweepOptions
 
 __all__ = ["RigBifurcationSettings", "compute_branch", "write_branch", "draw_fig8c", "rolling_stability",
            "hopf_with_sliding", "tiny_growth_rate",
@@ -328,16 +327,12 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
 def write_branch(out: Path, branch: dict[str, Any], sweeps: dict[str, Any] | None = None) -> dict[str, Any]:
     """branch.json, branch.csv and fig8c.png in ``out``; returns the summary."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "branch.json").write_text(json.dumps(branch, indent=1, default=float))
     par = branch["parameter"]
-    with (out / "branch.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow([par, "amplitude_rad", "period_s", "mean_slip_power_w", "stable",
-                    "max_multiplier_abs"])
-        for r in branch["points"]:
-            w.writerow([r[par], r["amplitude_rad"], r["period_s"], r["mean_slip_power_w"],
-                        int(r["stable"]), r["max_multiplier_abs"]])
+    write_json_and_csv(out, "branch", branch,
+                       [par, "amplitude_rad", "period_s", "mean_slip_power_w", "stable",
+                        "max_multiplier_abs"],
+                       ([r[par], r["amplitude_rad"], r["period_s"], r["mean_slip_power_w"],
+                         int(r["stable"]), r["max_multiplier_abs"]] for r in branch["points"]))
     draw_fig8c(out / "fig8c.png", branch, sweeps)
     end = branch.get("branch_end")
     return {"hopf_v": branch["hopf_v"], "fold_v": branch["fold_v"],

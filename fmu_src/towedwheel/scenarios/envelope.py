@@ -19,7 +19,7 @@ Writes ``envelope.json`` and ``envelope.md`` (the table of docs/envelope.md).
 
 from __future__ import annotations
 
-from typing import Any, TYPE_CHECKING
+from typing import Any
 
 import json
 import math
@@ -38,8 +38,7 @@ from ..params import TowedWheelParams, load_params, natural_frequency, to_dimens
 from ..fields import Range, param, validate
 from ..resources import params_dir
 
-if TYPE_CHECKING:
-    from ..sweep import SweepOptions
+from ..sweep import SweepOptions
 
 __all__ = ["EnvelopeSettings", "POINTS", "run", "check_point", "markdown"]
 

@@ -8,7 +8,7 @@ times; plots both and their difference.
 
 from __future__ import annotations
 
-from typing import Any, TYPE_CHECKING
+from typing import Any
 
 import csv
 import time
@@ -26,8 +26,7 @@ from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
 from ..importer import unzipped
 
-if TYPE_CHECKING:
-    from ..sweep import SweepOptions
+from ..sweep import SweepOptions
 
 __all__ = ["FmuVsNativeSettings", "run"]
 

@@ -9,7 +9,7 @@ sweep) from hitch displacement to caster angle and to lateral hitch force.
 
 from __future__ import annotations
 
-from typing import Any, TYPE_CHECKING
+from typing import Any
 
 import csv
 import math
@@ -24,8 +24,7 @@ from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
 from ..importer import unzipped
 
-if TYPE_CHECKING:
-    from ..sweep import SweepOptions
+from ..sweep import SweepOptions
 
 __all__ = ["HitchSettings", "run", "lane_change", "sine_sweep"]
 

@@ -8,7 +8,7 @@ frequencies, q_max, mean micro-slip power) with the paper's statements checked.
 
 from __future__ import annotations
 
-from typing import Any, TYPE_CHECKING
+from typing import Any
 
 import csv
 import math
@@ -27,8 +27,7 @@ from .fmu_runner import run_fmu
 from ..importer import unzipped
 from .spec import check_window
 
-if TYPE_CHECKING:
-    from ..sweep import SweepOptions
+from ..sweep import SweepOptions
 
 __all__ = ["MicroShimmySettings", "run"]
 

@@ -21,10 +21,8 @@ supercritically; ``coexistence_v_range`` is [fold, lower Hopf point with sliding
 
 from __future__ import annotations
 
-from typing import Any, TYPE_CHECKING
+from typing import Any
 
-import csv
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -32,13 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .analysis import write_json_and_csv
 from ..nonlinear.options import PERIODIC_N
 from ..params import ParameterError, TowedWheelParams
 from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, run_tasks, task_key
 
-if TYPE_CHECKING:
-    from ..linear.charts import ChartVl
+from ..linear.charts import ChartVl
 
 __all__ = ["MicroShimmyRegionSettings", "parse_meshes", "island", "region_point", "check_values",
            "fold_curve", "write_fold_curve", "run"]
@@ -247,16 +245,13 @@ def write_fold_curve(out: Path, curve: dict[str, Any], chart: Any = None) -> dic
 
     from ..plotting.region import plot_region
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "fold_curve.json").write_text(json.dumps(curve, indent=1, default=float))
     par = curve["parameter"]
-    with (out / "fold_curve.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow([par, *_CSV, "branch_end_v", "branch_end_amplitude_rad"])
-        for p in curve["points"]:
-            e = p.get("branch_end") or {}
-            w.writerow([_cell(p[par])] + [_cell(p.get(k)) for k in _CSV]
-                       + [_cell(e.get("v")), _cell(e.get("amplitude_rad"))])
+    ends = [p.get("branch_end") or {} for p in curve["points"]]
+    write_json_and_csv(out, "fold_curve", curve,
+                       [par, *_CSV, "branch_end_v", "branch_end_amplitude_rad"],
+                       ([_cell(p[par])] + [_cell(p.get(k)) for k in _CSV]
+                        + [_cell(e.get("v")), _cell(e.get("amplitude_rad"))]
+                        for p, e in zip(curve["points"], ends)))
     fig, ax = plt.subplots(figsize=(8.5, 7.0))
     pp = curve["params"]
     title = (f"Where micro-shimmy exists: the fold of periodic orbits in (v, {par})\n"

@@ -21,7 +21,7 @@ FMU of its own.
 
 from __future__ import annotations
 
-from typing import Any, TYPE_CHECKING
+from typing import Any
 
 import csv
 from dataclasses import dataclass, field
@@ -36,9 +36,8 @@ from ..fields import Range, check_boolean, param, validate
 from ..resources import scenario_dir
 from ..fmu_build import ensure_fmu
 
-if TYPE_CHECKING:
-    from ..sweep import SweepOptions
-    from ..system import SystemStructure
+from ..sweep import SweepOptions
+from ..system import SystemStructure
 
 __all__ = ["VehicleLaneChangeSettings", "run", "RECORD", "system_for", "hitch_energy_check", "trailer_value"]
 

@@ -22,7 +22,7 @@ the vehicle moves (U > 1 mm/s).
 
 from __future__ import annotations
 
-from typing import Any, TYPE_CHECKING
+from typing import Any
 
 import math
 from dataclasses import dataclass, field
@@ -38,8 +38,7 @@ from ..fmu_build import ensure_fmu
 from ..params import fmu_start_values
 from .vehicle import hitch_energy_check, masters_psi_diff, write_record_csv
 
-if TYPE_CHECKING:
-    from ..sweep import SweepOptions
+from ..sweep import SweepOptions
 
 __all__ = ["VehicleTurnSettings", "run", "system_for", "RECORD"]
 

@@ -127,6 +127,12 @@ class History(Protocol):
     def z(self, lags: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
 
+#: the ``past`` argument of ``Tyre.rates``: the history (delay models), or None
+Past = History | None
+#: what ``Tyre.rates`` returns: (zdot, the forces and the contact's outputs)
+Rates = tuple[np.ndarray, "TyreOutputs"]
+
+
 class Tyre:
     """Base class of the reference tyre models.
 
@@ -163,8 +169,7 @@ class Tyre:
         """The (largest) delay of the model at towing speed v (s): 2a/v, or None."""
         return 2.0 * self.wheel.a / v if self.delay else None
 
-    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
-              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics, past: Past = None) -> Rates:
         """(zdot, TyreOutputs) at time t; ``past`` gives delayed kinematics (delay models)."""
         raise NotImplementedError
 

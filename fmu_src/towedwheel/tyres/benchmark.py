@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Callable, TYPE_CHECKING
+from typing import Any, Callable
 
 import numpy as np
 
@@ -42,9 +42,8 @@ from .pipeline import markdown, probe_speed, unstable_ranges, write_outputs
 from .pipeline import run as run_rows
 from .stretched_string import simulate_nonlinear
 
-if TYPE_CHECKING:
-    from ..params import DimensionlessParams
-    from ..params import TowedWheelParams
+from ..params import DimensionlessParams
+from ..params import TowedWheelParams
 
 __all__ = ["BenchmarkConfig", "NativeTyre", "run", "markdown", "write_outputs"]
 

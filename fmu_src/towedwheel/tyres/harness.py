@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any, Callable, TYPE_CHECKING
+from typing import Any, Callable
 
 import numpy as np
 
@@ -46,8 +46,7 @@ from .pipeline import row as pipeline_row
 from .pipeline import run as run_rows
 from .pipeline import probe_speed, unstable_ranges
 
-if TYPE_CHECKING:
-    from ..params import DimensionlessParams
+from ..params import DimensionlessParams
 
 __all__ = ["FmuTyre", "FmuBackend", "HarnessError", "simulate_fmu", "growth",
            "benchmark_row", "run", "INTERFACE_INPUTS", "INTERFACE_OUTPUTS"]

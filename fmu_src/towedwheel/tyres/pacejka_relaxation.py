@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._dimless import consts, trail_point_parts
-from .base import History, Kinematics, Tyre, TyreOutputs
+from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 
 __all__ = ["PacejkaRelaxation", "char_parts"]
 
@@ -35,8 +35,7 @@ class PacejkaRelaxation(Tyre):
     n_states = 1
     char_parts = staticmethod(char_parts)
 
-    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
-              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics, past: Past = None) -> Rates:
         c = self.const
         y = z[0]
         ydot = -(kin.u / c["sigma_alpha"]) * y - kin.v_y

@@ -28,7 +28,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Any, Callable, Iterable, TYPE_CHECKING
+from typing import Any, Callable, Iterable
 
 import numpy as np
 
@@ -37,8 +37,7 @@ from ..params import (ParameterError, TowedWheelParams, load_params, natural_fre
 from ..resources import params_dir
 from . import MODELS
 
-if TYPE_CHECKING:
-    from .params import BenchmarkConfig
+from .params import BenchmarkConfig
 
 __all__ = ["default_param_files", "row", "run", "probe_speed", "unstable_ranges", "markdown",
            "jsonable", "write_outputs", "plot_overlays"]

@@ -21,7 +21,7 @@ import numpy as np
 from ..numeric import NumOrArray
 from ..params import TowedWheelParams
 from ._dimless import consts, mass_part, pa, pm
-from .base import History, Kinematics, Tyre, TyreOutputs
+from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 
 __all__ = ["StraightTangent", "line_contact_forces", "char_parts"]
 
@@ -62,8 +62,7 @@ class StraightTangent(Tyre):
     n_states = 1
     char_parts = staticmethod(char_parts)
 
-    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
-              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics, past: Past = None) -> Rates:
         p = self.wheel
         q1 = z[0]
         q1dot = -(kin.u / p.sigma) * q1 - (kin.v_y + p.a * kin.r)

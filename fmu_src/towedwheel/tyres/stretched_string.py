@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..params import DimensionlessParams, TowedWheelParams
-from .base import History, Kinematics, Tyre, TyreOutputs
+from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 from .charfun import Characteristic, StringCharacteristic
 
 __all__ = ["StretchedString", "nonlinear_available", "simulate_nonlinear", "simpson_weights"]
@@ -54,8 +54,7 @@ class StretchedString(Tyre):
         super().__init__(wheel, extra)
         self._w = None   # Simpson weights over the patch, made for the run's history
 
-    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
-              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics, past: Past = None) -> Rates:
         if past is None:
             raise TypeError(f"the {self.name} model has a delay: rates() needs its history")
         p = self.wheel

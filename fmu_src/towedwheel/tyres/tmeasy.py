@@ -32,7 +32,7 @@ import numpy as np
 from ..numeric import NumOrArray
 from ..params import DimensionlessParams, TowedWheelParams
 from ._dimless import consts, trail_point_parts
-from .base import History, Kinematics, Tyre, TyreOutputs
+from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 from .charfun import Characteristic, QuasiPolynomial
 from .params import TyreModelParams
 
@@ -89,8 +89,7 @@ class TMeasy(Tyre):
         x = np.abs(np.asarray(s, dtype=float))
         return np.where(x < self.s0, self.n0 * (1.0 - x / self.s0), 0.0)
 
-    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
-              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics, past: Past = None) -> Rates:
         c = self.const
         y = z[0]
         vs = abs(kin.u) + self.vN

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._dimless import consts, mass_part, pa, pm
-from .base import History, Kinematics, Tyre, TyreOutputs
+from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 from .straight_tangent import line_contact_forces
 
 __all__ = ["VonSchlippe", "char_parts"]
@@ -52,8 +52,7 @@ class VonSchlippe(Tyre):
     delay = "discrete"
     char_parts = staticmethod(char_parts)
 
-    def rates(self, t: float, z: np.ndarray, kin: Kinematics,
-              past: History | None = None) -> tuple[np.ndarray, TyreOutputs]:
+    def rates(self, t: float, z: np.ndarray, kin: Kinematics, past: Past = None) -> Rates:
         if past is None:
             raise TypeError(f"the {self.name} model has a delay: rates() needs its history")
         p = self.wheel
