@@ -6,19 +6,18 @@ Writes one PNG per panel and the data of every panel as CSV.
 
 from __future__ import annotations
 
-from typing import Any
-
 import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from ..fields import Range, check_integer, param, validate
 from ..linear.charts import PRESETS, chart_VL, chart_vl
 from ..linear.dsubdivision import vcr_first_island
 from ..params import TowedWheelParams
-from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, dask_mapper
 
 __all__ = ["ChartsSettings", "run"]
@@ -28,8 +27,9 @@ __all__ = ["ChartsSettings", "run"]
 class ChartsSettings:
     """stability_charts: Figs. 2, 3, 4 and 8a."""
 
-    grid_V: float = param("1", "root-count grid points along V (domain labels, shading)",
-                          Range(4, 1000), 72)
+    grid_V: float = param(
+        "1", "root-count grid points along V (domain labels, shading)", Range(4, 1000), 72
+    )
     grid_L: float = param("1", "root-count grid points along L", Range(4, 1000), 60)
     n_omega: float = param("1", "frequencies of the Hopf scan", Range(50, 100000), 1600)
 
@@ -46,9 +46,15 @@ def _csv(path: Path, header, rows) -> None:
         w.writerows(rows)
 
 
-def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu: str | Path | None = None,
-        sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(
+    p: TowedWheelParams,
+    s: ChartsSettings,
+    out: Path,
+    fmu: str | Path | None = None,
+    sweep: SweepOptions | None = None,
+) -> dict[str, Any]:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -61,26 +67,41 @@ def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu: str | Path | Non
     with dask_mapper(sweep, desc="chart grids") as mapper:
         for fig in ("fig2", "fig3", "fig4"):
             panels = PRESETS[fig]
-            f, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6),
-                                   squeeze=False)
+            f, axes = plt.subplots(
+                1, len(panels), figsize=(4.2 * len(panels), 4.6), squeeze=False
+            )
             kw: dict[str, Any]
             for i, kw in enumerate(panels):
                 # n_omega is set for the paper's omega <= 8 pi: the same spacing in omega
                 # for a preset that scans further (fig2)
-                n_om = int(round(s.n_omega * kw.get("omega_max", 8 * math.pi) / (8 * math.pi)))
+                n_om = int(
+                    round(s.n_omega * kw.get("omega_max", 8 * math.pi) / (8 * math.pi))
+                )
                 ch = chart_VL(**dict(kw, n_grid=grid, n_omega=n_om), mapper=mapper)  # type: ignore[arg-type]  # a preset's keys are chart_VL's
                 stem = f"{fig}{'abcd'[i] if len(panels) > 1 else ''}"
-                _csv(out / f"{stem}_hopf.csv", ["omega", "V", "L"],
-                     zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L))
-                _csv(out / f"{stem}_counts.csv", ["V", "L", "n_unstable"],
-                     [(V, L, ch.counts[a, b]) for a, L in enumerate(ch.grid_L)
-                      for b, V in enumerate(ch.grid_V)])
+                _csv(
+                    out / f"{stem}_hopf.csv",
+                    ["omega", "V", "L"],
+                    zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L),
+                )
+                _csv(
+                    out / f"{stem}_counts.csv",
+                    ["V", "L", "n_unstable"],
+                    [
+                        (V, L, ch.counts[a, b])
+                        for a, L in enumerate(ch.grid_L)
+                        for b, V in enumerate(ch.grid_V)
+                    ],
+                )
                 plot_chart_VL(ch, axes[0, i])
                 summary["panels"][stem] = {
-                    "Sigma": ch.Sigma, "zeta": ch.zeta, "B": ch.B,
+                    "Sigma": ch.Sigma,
+                    "zeta": ch.zeta,
+                    "B": ch.B,
                     "hopf_points": int(len(ch.hopf)),
                     "domain_counts": sorted({int(v) for _, _, v in ch.labels}),
-                    "asymptotes_V": [float(a) for a in ch.asymptotes_undamped]}
+                    "asymptotes_V": [float(a) for a in ch.asymptotes_undamped],
+                }
             save(f, out / f"{fig}.png")
             files.append(f"{fig}.png")
         S = np.concatenate([[0.0], np.geomspace(0.05, 50.0, 30)])
@@ -91,8 +112,11 @@ def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu: str | Path | Non
         save(f, out / "fig3_vcr.png")
         files.append("fig3_vcr.png")
         chv = chart_vl(p, n_grid=grid, mapper=mapper)
-        _csv(out / "fig8a_hopf.csv", ["v_m_s", "l_m", "omega", "f_hz"],
-             zip(chv.hopf["v"], chv.hopf["l"], chv.hopf["omega"], chv.hopf["f"]))
+        _csv(
+            out / "fig8a_hopf.csv",
+            ["v_m_s", "l_m", "omega", "f_hz"],
+            zip(chv.hopf["v"], chv.hopf["l"], chv.hopf["omega"], chv.hopf["f"]),
+        )
         f, ax = plt.subplots(figsize=(5.5, 5.5))
         plot_chart_vl(chv, ax)
         save(f, out / "fig8a.png")
