@@ -29,23 +29,14 @@ CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-ffp-contract=off"]
 # the core's C files and headers: those of towedwheel.fmu_build.native (CORE_SOURCES,
 # CORE_HEADERS; not imported here, setup.py runs before the package is importable;
 # tests/test_native_fmu.py checks that the lists agree)
-CORE_SOURCES = [
-    "twcore.c",
-    "tw_rule.c",
-    "tw_state.c",
-    "tw_step.c",
-    "tw_transport.c",
-    "tw_relax.c",
-]
+CORE_SOURCES = ["twcore.c", "tw_rule.c", "tw_state.c", "tw_step.c", "tw_transport.c",
+                "tw_relax.c"]
 CORE_HEADERS = ["twcore.h", "tw_internal.h", "tw_vars.h", "twf_var.h"]
 
 # (source folder, patterns, destination inside the package)
 SHIPPED = [
-    (
-        "fmu_src",
-        ["TowedWheel.py", "TowingCar.py", "TowingVehicle.py", "TyreModels.py"],
-        "_fmu_src",
-    ),
+    ("fmu_src", ["TowedWheel.py", "TowingCar.py", "TowingVehicle.py", "TyreModels.py"],
+     "_fmu_src"),
     ("fmu_src/native", ["*.c", "*.h", "README.md"], "_fmu_src/native"),
     ("fmu_src/shim", ["*.c"], "_fmu_src/shim"),
     ("scenarios", ["*.toml"], "_data/scenarios"),
@@ -61,11 +52,8 @@ class build_plain_lib(build_ext):
         return ext.export_symbols
 
     def get_ext_filename(self, ext_name):
-        suffix = (
-            ".dll"
-            if sys.platform == "win32"
-            else (".dylib" if sys.platform == "darwin" else ".so")
-        )
+        suffix = ".dll" if sys.platform == "win32" else (
+            ".dylib" if sys.platform == "darwin" else ".so")
         return os.path.join(*ext_name.split(".")) + suffix
 
 
@@ -86,15 +74,13 @@ class build_py_with_sources(build_py):
 
 
 setup(
-    ext_modules=[
-        Extension(
-            "towedwheel._native.libtwcore",
-            sources=[os.path.join(NATIVE, f) for f in CORE_SOURCES],
-            depends=[os.path.join(NATIVE, f) for f in CORE_HEADERS],
-            include_dirs=[NATIVE],
-            extra_compile_args=[] if sys.platform == "win32" else CFLAGS,
-            libraries=[] if sys.platform == "win32" else ["m"],
-        )
-    ],
+    ext_modules=[Extension(
+        "towedwheel._native.libtwcore",
+        sources=[os.path.join(NATIVE, f) for f in CORE_SOURCES],
+        depends=[os.path.join(NATIVE, f) for f in CORE_HEADERS],
+        include_dirs=[NATIVE],
+        extra_compile_args=[] if sys.platform == "win32" else CFLAGS,
+        libraries=[] if sys.platform == "win32" else ["m"],
+    )],
     cmdclass={"build_ext": build_plain_lib, "build_py": build_py_with_sources},
 )

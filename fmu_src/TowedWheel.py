@@ -24,19 +24,13 @@ _iface, _cosim, _nl = _common.modules(_PKG, "fmu_interface", "cosim", "nonlinear
 
 
 # the error-estimate outputs and their keys in the solver's error_estimate()
-_ERRORS = {
-    "error_max": "max",
-    "error_psi": "psi",
-    "error_F_y": "F_y",
-    "error_P_slip": "P_slip",
-}
+_ERRORS = {"error_max": "max", "error_psi": "psi", "error_F_y": "F_y",
+           "error_P_slip": "P_slip"}
 
 
 class TowedWheel(_common.StatusSlave):
-    description = (
-        "Towed caster wheel with the exact stretched-string (delayed) tyre "
-        "model and partial sliding in the contact patch"
-    )
+    description = ("Towed caster wheel with the exact stretched-string (delayed) tyre "
+                   "model and partial sliding in the contact patch")
     # with the default start values: the paper's Fig. 5 case (Table 1, point M, sliding,
     # psidot(0) = -2 rad/s); 20 s is the transient of Fig. 5 (a)
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=1e-3)
@@ -51,7 +45,7 @@ class TowedWheel(_common.StatusSlave):
                 setattr(self, var.name, var.start)
             else:
                 # outputs are read straight from the driver when the importer asks
-                getter = lambda n=var.name, i=index.get(var.name): self._output(n, i)
+                getter = (lambda n=var.name, i=index.get(var.name): self._output(n, i))
             self.register_variable(_common.scalar_variable(var, getter))
         self._ivisc = index["W_visc"]
         self._islip = index["W_slip"]
@@ -62,17 +56,10 @@ class TowedWheel(_common.StatusSlave):
         vals = self._values()
         params = _iface.build_params(vals)
         options = _iface.build_options(vals)
-        solver = _nl.make_solver(
-            params,
-            options,
-            t0=self._t0,
-            psi0=vals["psi0"],
-            psidot0=vals["psidot0"],
-            **_iface.solver_inputs(vals),
-        )
+        solver = _nl.make_solver(params, options, t0=self._t0, psi0=vals["psi0"],
+                                 psidot0=vals["psidot0"], **_iface.solver_inputs(vals))
         self._driver = _cosim.CoSimDriver(
-            solver, self._t0, differentiate_velocity=bool(vals["differentiate_velocity"])
-        )
+            solver, self._t0, differentiate_velocity=bool(vals["differentiate_velocity"]))
 
     def _output(self, name, i):
         d = self._driver
@@ -93,14 +80,8 @@ class TowedWheel(_common.StatusSlave):
         return float(d.y[i])
 
     def _step(self, t, h):
-        warning = self._driver.do_step(
-            t,
-            h,
-            v=self.v_hitch_x,
-            w=self.v_hitch_y,
-            wdot=self.a_hitch_y,
-            vdot=self.a_hitch_x,
-        )
+        warning = self._driver.do_step(t, h, v=self.v_hitch_x, w=self.v_hitch_y,
+                                       wdot=self.a_hitch_y, vdot=self.a_hitch_x)
         if warning:
             self.refuse(f"doStep(t = {t!r}, h = {h!r}): {warning}", _common.WARNING)
 

@@ -27,16 +27,14 @@ _PKG = "towedwheel"
 
 _common = importlib.import_module(_PKG + ".fmu_common")
 _vars, _adapter, _base = _common.modules(
-    _PKG, "tyres.fmu_variables", "tyres.fmu_adapter", "tyres.base"
-)
+    _PKG, "tyres.fmu_variables", "tyres.fmu_adapter", "tyres.base")
+
 
 
 class TyreModels(_common.StatusSlave):
-    description = (
-        "Reference tyre models of the caster-wheel benchmark (stretched string, "
-        "brush, von Schlippe-Dietrich, straight tangent, Pacejka relaxation, "
-        "TMeasy) behind one tyre interface; parameter 'model' selects one"
-    )
+    description = ("Reference tyre models of the caster-wheel benchmark (stretched string, "
+                   "brush, von Schlippe-Dietrich, straight tangent, Pacejka relaxation, "
+                   "TMeasy) behind one tyre interface; parameter 'model' selects one")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=1e-3)
 
     def __init__(self, **kwargs):
@@ -76,10 +74,8 @@ class TyreModels(_common.StatusSlave):
             try:
                 self._publish(self._stepper.outputs(self._kin()))
             except Exception as exc:  # noqa: BLE001
-                self.log(
-                    f"TyreModels: outputs not updated for the inputs set: {exc}",
-                    Fmi2Status.warning,
-                )
+                self.log(f"TyreModels: outputs not updated for the inputs set: {exc}",
+                         Fmi2Status.warning)
         return super().get_real(vrs)
 
     def _step(self, t, h):
@@ -92,11 +88,8 @@ class TyreModels(_common.StatusSlave):
         return self._stepper is not None
 
     def _model_state(self):
-        return {
-            "stepper": self._stepper.get_state(),
-            "dirty": self._dirty,
-            "outputs": [self.F_y, self.M_z, self.P_slip],
-        }
+        return {"stepper": self._stepper.get_state(), "dirty": self._dirty,
+                "outputs": [self.F_y, self.M_z, self.P_slip]}
 
     def _restore_model(self, state):
         if state is None:

@@ -18,23 +18,16 @@ the rooms below it (docs/architecture.md; tests/test_import_graph.py keeps it so
 
 from .errors import SolverFailure
 from .params import (
-    DimensionlessParams,
-    ParameterError,
-    TowedWheelParams,
-    from_dimensionless,
-    load_params,
-    to_dimensionless,
+                     DimensionlessParams,
+                     ParameterError,
+                     TowedWheelParams,
+                     from_dimensionless,
+                     load_params,
+                     to_dimensionless,
 )
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "DimensionlessParams",
-    "ParameterError",
-    "TowedWheelParams",
-    "from_dimensionless",
-    "load_params",
-    "to_dimensionless",
-    "SolverFailure",
-    "__version__",
-]
+__all__ = ["DimensionlessParams", "ParameterError", "TowedWheelParams",
+           "from_dimensionless", "load_params", "to_dimensionless", "SolverFailure",
+           "__version__"]

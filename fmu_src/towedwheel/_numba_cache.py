@@ -27,9 +27,7 @@ def _root() -> Path:
     env = os.environ.get("TOWEDWHEEL_NUMBA_CACHE")
     if env:
         return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(
-        os.path.expanduser("~"), ".cache"
-    )
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "towedwheel" / "numba"
 
 

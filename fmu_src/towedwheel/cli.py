@@ -59,14 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = Parser(
         prog="towedwheel",
         description="Towed wheel with the exact stretched-string tyre model: stability "
-        "analysis, nonlinear simulation, FMU.",
-    )
-    parser.add_argument(
-        "--version",
-        action="version",
-        version=f"towedwheel {__version__}",
-        help="print the version and exit",
-    )
+                    "analysis, nonlinear simulation, FMU.")
+    parser.add_argument("--version", action="version", version=f"towedwheel {__version__}",
+                        help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
@@ -97,10 +92,10 @@ def main(argv: list[str] | None = None) -> int:
     except BuildError as exc:
         print(f"towedwheel: build error: {exc}", file=sys.stderr)
         rc = 1
-    except MissingExtra as exc:  # an optional dependency not installed
+    except MissingExtra as exc:             # an optional dependency not installed
         print(f"towedwheel: error: {exc}", file=sys.stderr)
         rc = 1
-    except SolverFailure as exc:  # a run that became non-finite: said, no trace
+    except SolverFailure as exc:            # a run that became non-finite: said, no trace
         print(f"towedwheel: solver error: {exc}", file=sys.stderr)
         rc = 1
     return rc

@@ -25,26 +25,11 @@ from .params import (
 )
 from .sweep import SweepOptions
 
-__all__ = [
-    "ParamsFile",
-    "InputFile",
-    "OutputFile",
-    "OutputFolder",
-    "Overrides",
-    "PARAMS_HELP",
-    "add_params_args",
-    "add_set_arg",
-    "add_settings_arg",
-    "add_progress_arg",
-    "add_range_args",
-    "add_dimensionless_args",
-    "params_from_args",
-    "point_from_args",
-    "fields_help",
-    "heartbeat",
-    "add_sweep_args",
-    "sweep_from_args",
-]
+__all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "Overrides",
+           "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",
+           "add_progress_arg", "add_range_args", "add_dimensionless_args",
+           "params_from_args", "point_from_args", "fields_help", "heartbeat",
+           "add_sweep_args", "sweep_from_args"]
 
 
 class _PathAction(argparse.Action):
@@ -57,35 +42,29 @@ class _PathAction(argparse.Action):
     #: the check of the path (``towedwheel.resources``): (text, what) -> Path
     check: Callable[..., Path]
 
-    def __call__(
-        self, parser: Any, namespace: Any, values: Any, option_string: str | None = None
-    ) -> None:
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None) -> None:
         what = option_string or self.noun
         setattr(namespace, self.dest, type(self).check(values, what))
 
 
 class ParamsFile(_PathAction):
     """FILE|NAME: a parameter file, or a bundled set by its name (``params list``)."""
-
     noun = "parameter file"
     check = staticmethod(resources.params_file)
 
 
 class InputFile(_PathAction):
     """A file to read: it exists and is not a folder."""
-
     check = staticmethod(resources.input_file)
 
 
 class OutputFile(_PathAction):
     """A file to write: not a folder, in a place that can be written (folder made)."""
-
     check = staticmethod(resources.output_file)
 
 
 class OutputFolder(_PathAction):
     """A folder to write into: not a file, in a place that can be written (made)."""
-
     check = staticmethod(resources.output_folder)
 
 
@@ -98,14 +77,12 @@ class Overrides(argparse.Action):
     hint when a name belongs to it (``--set n=200`` in simulate: a solver setting)."""
 
     classes: tuple = ()
-    elsewhere: tuple = ()  # (flag, classes) of the command's other NAME=VALUE flag
+    elsewhere: tuple = ()        # (flag, classes) of the command's other NAME=VALUE flag
 
-    def __call__(
-        self, parser: Any, namespace: Any, values: Any, option_string: str | None = None
-    ) -> None:
+    def __call__(self, parser: Any, namespace: Any, values: Any,
+                 option_string: str | None = None) -> None:
         from .fields import check_value, close_names, field_map
         from .params import ParameterError
-
         flag = option_string or self.dest
         name, eq, text = values.partition("=")
         name, text = name.strip(), text.strip()
@@ -120,16 +97,14 @@ class Overrides(argparse.Action):
                 if any(name in field_map(c) for c in classes):
                     hint = f" ('{name}' is given with {other} {name}={text})"
             kind = "parameter" if flag == "--set" else "setting"
-            raise ParameterError(
-                f"{flag} {values}: unknown {kind} '{name}'{hint}; valid "
-                f"names: {', '.join(fields)}"
-            )
+            raise ParameterError(f"{flag} {values}: unknown {kind} '{name}'{hint}; valid "
+                                 f"names: {', '.join(fields)}")
         cls, f = fields[name]
         value = _word(text)
         try:
-            if "range" in f.metadata:  # a number in its range
+            if "range" in f.metadata:                  # a number in its range
                 value = check_value(cls.__name__, f, text)
-            elif isinstance(f.default, bool):  # true/false or 1/0
+            elif isinstance(f.default, bool):          # true/false or 1/0
                 value = check_value(cls.__name__, f, value)
             elif isinstance(f.default, str):
                 value = text
@@ -150,56 +125,38 @@ def _word(text: str):
         return text
 
 
-def add_set_arg(
-    p: argparse.ArgumentParser,
-    classes: Any = None,
-    what: str | None = None,
-    elsewhere: tuple = (),
-) -> None:
+def add_set_arg(p: argparse.ArgumentParser, classes: Any = None, what: str | None = None,
+                elsewhere: tuple = ()) -> None:
     """``--set NAME=VALUE``: a physical parameter (SI units), repeatable; the fields of
     ``classes`` (default ``TowedWheelParams``)."""
     classes = tuple(classes or (TowedWheelParams,))
-    action = type(
-        "SetParameter", (Overrides,), {"classes": classes, "elsewhere": tuple(elsewhere)}
-    )
-    p.add_argument(
-        "--set",
-        metavar="NAME=VALUE",
-        action=action,
-        default=None,
-        help=what
-        or (
-            "a physical parameter in SI units (repeatable), over "
-            "--params. Parameters: " + "; ".join(fields_help(c) for c in classes)
-        ),
-    )
+    action = type("SetParameter", (Overrides,), {"classes": classes,
+                                                 "elsewhere": tuple(elsewhere)})
+    p.add_argument("--set", metavar="NAME=VALUE", action=action, default=None,
+                   help=what or ("a physical parameter in SI units (repeatable), over "
+                                 "--params. Parameters: " + "; ".join(
+                                     fields_help(c) for c in classes)))
 
 
-def add_settings_arg(
-    p: argparse.ArgumentParser, classes: Any, what: str, elsewhere: tuple = ()
-) -> None:
+def add_settings_arg(p: argparse.ArgumentParser, classes: Any, what: str,
+                     elsewhere: tuple = ()) -> None:
     """``--setting NAME=VALUE``: a setting of the command or scenario (not a physical
     parameter), repeatable; the fields of ``classes`` (or checked later when empty)."""
     classes = tuple(classes)
-    action = type(
-        "SetSetting", (Overrides,), {"classes": classes, "elsewhere": tuple(elsewhere)}
-    )
+    action = type("SetSetting", (Overrides,), {"classes": classes,
+                                               "elsewhere": tuple(elsewhere)})
     if not classes:
         action = _RawSettings
-    p.add_argument(
-        "--setting", metavar="NAME=VALUE", action=action, default=None, help=what
-    )
+    p.add_argument("--setting", metavar="NAME=VALUE", action=action, default=None,
+                   help=what)
 
 
 class _RawSettings(argparse.Action):
     """``--setting NAME=VALUE`` whose names depend on another argument (the scenario's
     kind): the form is checked here, the name and value by the caller before work."""
 
-    def __call__(
-        self, parser: Any, namespace: Any, values: Any, option_string: str | None = None
-    ):
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None):
         from .params import ParameterError
-
         name, eq, text = values.partition("=")
         if not eq or not name.strip():
             raise ParameterError(f"{option_string} expects NAME=VALUE, got '{values}'")
@@ -208,73 +165,51 @@ class _RawSettings(argparse.Action):
         setattr(namespace, self.dest, given)
 
 
-def add_progress_arg(
-    p: argparse.ArgumentParser,
-    default: bool | None = True,
-    what: str = "progress on stderr: a bar or lines, and 'still running' " "lines",
-) -> None:
+def add_progress_arg(p: argparse.ArgumentParser, default: bool | None = True,
+                     what: str = "progress on stderr: a bar or lines, and 'still running' "
+                                 "lines") -> None:
     """``--progress/--no-progress`` (``args.progress``), one flag in every command that
     shows progress; ``default=None``: the command decides (``simulate``: long runs)."""
     dflt = {True: "on", False: "off", None: "on for long runs"}[default]
-    p.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=default,
-        help=f"{what} (default {dflt})",
-    )
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=default,
+                   help=f"{what} (default {dflt})")
 
 
 def add_range_args(p: argparse.ArgumentParser, first: str, second: str) -> None:
     """``--from A --to B`` of a sweep (``args.p_from``, ``args.p_to``), SI units."""
-    p.add_argument(
-        "--from", dest="p_from", type=float, required=True, metavar="A", help=first
-    )
+    p.add_argument("--from", dest="p_from", type=float, required=True, metavar="A",
+                   help=first)
     p.add_argument("--to", dest="p_to", type=float, required=True, metavar="B", help=second)
 
 
-PARAMS_HELP = (
-    "parameter file (TOML, SI units) or the name of a bundled set, e.g. "
-    "table1_point_M ('towedwheel params list')"
-)
+PARAMS_HELP = ("parameter file (TOML, SI units) or the name of a bundled set, e.g. "
+               "table1_point_M ('towedwheel params list')")
 
 
 def fields_help(cls: Any) -> str:
-    return "; ".join(
-        f"{d['name']} [{d['unit']}] {d['range']}" for d in describe_fields(cls)
-    )
+    return "; ".join(f"{d['name']} [{d['unit']}] {d['range']}" for d in describe_fields(cls))
 
 
 def add_params_args(p: argparse.ArgumentParser, required: bool = False) -> None:
-    p.add_argument(
-        "--params",
-        metavar="FILE|NAME",
-        required=required,
-        action=ParamsFile,
-        help=PARAMS_HELP,
-    )
+    p.add_argument("--params", metavar="FILE|NAME", required=required, action=ParamsFile,
+                   help=PARAMS_HELP)
     add_set_arg(p)
 
 
 def add_dimensionless_args(p: argparse.ArgumentParser) -> None:
     for d in describe_fields(DimensionlessParams):
-        p.add_argument(
-            f"--{d['name']}",
-            type=float,
-            default=None,
-            help=f"{d['description']}, range {d['range']} "
-            f"(default {d['default']:g}, point M)",
-        )
+        p.add_argument(f"--{d['name']}", type=float, default=None,
+                       help=f"{d['description']}, range {d['range']} "
+                            f"(default {d['default']:g}, point M)")
 
 
 def add_sweep_args(p: argparse.ArgumentParser) -> None:
     """--workers, --scheduler, --serial and --progress/--no-progress of a command that
     runs a Dask sweep (``towedwheel.sweep.SweepOptions``)."""
     from .sweep import SweepOptions
-
     w = SweepOptions().workers
-    p.add_argument(
-        "--workers", type=int, default=w, help=f"Dask LocalCluster workers (default {w})"
-    )
+    p.add_argument("--workers", type=int, default=w,
+                   help=f"Dask LocalCluster workers (default {w})")
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     p.add_argument("--serial", action="store_true", help="no Dask: run in this process")
     add_progress_arg(p, what="progress bar and 'still running' lines on stderr")
@@ -283,13 +218,8 @@ def add_sweep_args(p: argparse.ArgumentParser) -> None:
 def sweep_from_args(args: Namespace) -> SweepOptions:
     """The ``SweepOptions`` of ``add_sweep_args``' options."""
     from .sweep import SweepOptions
-
-    return SweepOptions(
-        workers=args.workers,
-        scheduler=args.scheduler,
-        serial=args.serial,
-        progress=args.progress,
-    )
+    return SweepOptions(workers=args.workers, scheduler=args.scheduler, serial=args.serial,
+                        progress=args.progress)
 
 
 def params_from_args(args: Namespace) -> TowedWheelParams:
@@ -299,26 +229,19 @@ def params_from_args(args: Namespace) -> TowedWheelParams:
 
 def point_from_args(args: Namespace) -> tuple[DimensionlessParams, TowedWheelParams | None]:
     """The dimensionless point, and the dimensional one when --params/--set was given."""
-    given = {
-        d["name"]: getattr(args, d["name"])
-        for d in describe_fields(DimensionlessParams)
-        if getattr(args, d["name"], None) is not None
-    }
+    given = {d["name"]: getattr(args, d["name"]) for d in describe_fields(DimensionlessParams)
+             if getattr(args, d["name"], None) is not None}
     if getattr(args, "params", None) or getattr(args, "set", None):
         if given:
             from .params import ParameterError
-
             raise ParameterError(
                 "give either --params/--set (dimensional) or --V/--L/--Sigma/--zeta/--B "
-                "(dimensionless), not both"
-            )
+                "(dimensionless), not both")
         p = params_from_args(args)
         return to_dimensionless(p), p
     from .params import params_from_mapping
-
-    return params_from_mapping(
-        given, DimensionlessParams, source="the command line", require_units=False
-    ), None
+    return params_from_mapping(given, DimensionlessParams, source="the command line",
+                               require_units=False), None
 
 
 class heartbeat:
@@ -333,7 +256,6 @@ class heartbeat:
     def __enter__(self) -> heartbeat:
         import threading
         import time
-
         self._t0 = time.perf_counter()
         self._stop = threading.Event()
         if self.quiet:
@@ -343,24 +265,17 @@ class heartbeat:
         def beat() -> None:
             while not self._stop.wait(self.every):
                 self._say(f"still running, {time.perf_counter() - self._t0:.0f} s")
-
         self._thread = threading.Thread(target=beat, daemon=True)
         self._thread.start()
         return self
 
     def _say(self, what: str) -> None:
         import sys
-
         print(f"{self.label}: {what}", file=sys.stderr, flush=True)
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
         import time
-
         self._stop.set()
         if not self.quiet:
             self._thread.join()

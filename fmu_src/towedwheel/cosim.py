@@ -47,17 +47,8 @@ from .nonlinear.base import NonlinearSolver
 from .nonlinear.model import OUTPUT_NAMES
 from .nonlinear.options import check_inputs
 
-__all__ = [
-    "CoSimDriver",
-    "NativeDriver",
-    "PythonDriver",
-    "ENERGY_NAMES",
-    "PROFILE_NAMES",
-    "PROFILE_XI",
-    "ALL_NAMES",
-    "hermite_outputs",
-    "native_zoh_run",
-]
+__all__ = ["CoSimDriver", "NativeDriver", "PythonDriver", "ENERGY_NAMES", "PROFILE_NAMES", "PROFILE_XI", "ALL_NAMES",
+           "hermite_outputs", "native_zoh_run"]
 
 ENERGY_NAMES = ("W_tow", "W_visc", "W_slip", "W_edge", "W_string", "E")
 # the deformation profile q(x) at x = xi a, xi = -1, -0.8, ..., 1 (R to L)
@@ -90,7 +81,6 @@ def hitch_direction(v: float, w: float, prev: float, v_hold: float | None = None
 
 def _binding():
     from ._native import binding
-
     return binding
 
 
@@ -106,12 +96,8 @@ def hermite_outputs(s0: np.ndarray, s1: np.ndarray, t: float) -> np.ndarray:
     """Outputs and energies at t between snapshots s0 (t0) and s1 (t1), t0 <= t <= t1:
     cubic Hermite for psi (with psidot) and psidot (with psiddot), linear otherwise."""
     y = np.empty(s0.size - 1)
-    _binding().hermite(
-        y,
-        np.ascontiguousarray(s0, dtype=float),
-        np.ascontiguousarray(s1, dtype=float),
-        float(t),
-    )
+    _binding().hermite(y, np.ascontiguousarray(s0, dtype=float),
+                       np.ascontiguousarray(s1, dtype=float), float(t))
     return y
 
 
@@ -134,21 +120,12 @@ class CoSimDriver:
     names = ALL_NAMES
     _index = {n: i for i, n in enumerate(ALL_NAMES)}
 
-    def __new__(
-        cls: Any, solver: NonlinearSolver, *args: Any, **kwargs: Any
-    ) -> CoSimDriver:
+    def __new__(cls: Any, solver: NonlinearSolver, *args: Any, **kwargs: Any) -> CoSimDriver:
         if cls is CoSimDriver:
-            cls = (
-                NativeDriver if getattr(solver, "core", None) is not None else PythonDriver
-            )
+            cls = NativeDriver if getattr(solver, "core", None) is not None else PythonDriver
         return super().__new__(cls)
 
-    def __init__(
-        self,
-        solver: NonlinearSolver,
-        t0: float | None = None,
-        differentiate_velocity: bool = False,
-    ) -> None:
+    def __init__(self, solver: NonlinearSolver, t0: float | None = None, differentiate_velocity: bool = False) -> None:
         self.solver = solver
         self.differentiate_velocity = bool(differentiate_velocity)
         self._start(float(solver.t if t0 is None else t0))
@@ -157,32 +134,24 @@ class CoSimDriver:
     def _start(self, t_comm: float) -> None:
         raise NotImplementedError
 
-    def _do_step(
-        self, t: float, h: float, v: float, w: float, wdot: float, vdot: float
-    ) -> str | None:
+    def _do_step(self, t: float, h: float, v: float, w: float, wdot: float,
+                 vdot: float) -> str | None:
         raise NotImplementedError
 
-    s_prev: np.ndarray  # the snapshots of the two grid points around t_comm
+    s_prev: np.ndarray      # the snapshots of the two grid points around t_comm
     s_curr: np.ndarray
-    y: np.ndarray  # the outputs at t_comm (ALL_NAMES)
-    t_comm: float  # the communication time (s)
-    hitch_dir: float  # the direction psi_rel refers to (rad, ground frame)
-    warned: bool  # the accuracy monitor has warned (once per run; in the state)
+    y: np.ndarray           # the outputs at t_comm (ALL_NAMES)
+    t_comm: float           # the communication time (s)
+    hitch_dir: float        # the direction psi_rel refers to (rad, ground frame)
+    warned: bool            # the accuracy monitor has warned (once per run; in the state)
     diff_state: list[float]  # differentiation: [mode (TW_ST_DIFF), v, w, t, ax, ay]
 
     # -- the public interface --------------------------------------------------------------
     def value(self, name: str) -> float:
         return float(self.y[self._index[name]])
 
-    def do_step(
-        self,
-        t: float,
-        h: float,
-        v: float,
-        w: float = 0.0,
-        wdot: float = 0.0,
-        vdot: float = 0.0,
-    ) -> str | None:
+    def do_step(self, t: float, h: float, v: float, w: float = 0.0, wdot: float = 0.0,
+                vdot: float = 0.0) -> str | None:
         """Advance the communication time from t to t + h with inputs held constant:
         the hitch velocity (v, w) and acceleration (vdot, wdot), ground frame.
 
@@ -196,10 +165,9 @@ class CoSimDriver:
         try:
             args = (float(t), float(h), float(v), float(w), float(wdot), float(vdot))
         except (TypeError, ValueError):
-            check_inputs(v, w, wdot, vdot)  # names the input that is not a number
-            raise ParameterError(
-                f"doStep time t = {t!r} and step h = {h!r} must be " f"numbers"
-            ) from None
+            check_inputs(v, w, wdot, vdot)     # names the input that is not a number
+            raise ParameterError(f"doStep time t = {t!r} and step h = {h!r} must be "
+                                 f"numbers") from None
         return self._do_step(*args)
 
     @property
@@ -208,36 +176,27 @@ class CoSimDriver:
         dissipated energy (the FMUs' output energy_residual; 0 while nothing is
         dissipated), from the interpolated energies (twcore.c tw_driver_energy_residual)."""
         i = self._index
-        W = [float(self.y[i[n]]) for n in ENERGY_NAMES]  # W_tow .. W_string, E
+        W = [float(self.y[i[n]]) for n in ENERGY_NAMES]     # W_tow .. W_string, E
         err = abs((W[5] - self.solver.E0) - (W[0] - W[1] - W[2] - W[3] - W[4]))
         D = W[1] + W[2]
         return err / D if D > 0.0 else 0.0
 
     def get_state(self) -> dict[str, Any]:
-        return {
-            "solver": self.solver.get_state(),
-            "t_comm": self.t_comm,
-            "s_prev": [float(x) for x in self.s_prev],
-            "s_curr": [float(x) for x in self.s_curr],
-            "y": [float(x) for x in self.y],
-            "hitch_dir": self.hitch_dir,
-            "diff": list(self.diff_state),
-            "warned": self.warned,
-        }
+        return {"solver": self.solver.get_state(), "t_comm": self.t_comm,
+                "s_prev": [float(x) for x in self.s_prev],
+                "s_curr": [float(x) for x in self.s_curr],
+                "y": [float(x) for x in self.y], "hitch_dir": self.hitch_dir,
+                "diff": list(self.diff_state), "warned": self.warned}
 
     def set_state(self, st: dict[str, Any]) -> None:
         """Restore a state from ``get_state`` (bitwise); written in place."""
         if len(st.get("diff", ())) != 6 or "hitch_dir" not in st:
-            raise ParameterError(
-                "driver state has no 'hitch_dir' and 6 'diff' values: it was "
-                "saved before issue 13's planar hitch; save it again"
-            )
+            raise ParameterError("driver state has no 'hitch_dir' and 6 'diff' values: it was "
+                                 "saved before issue 13's planar hitch; save it again")
         for key, arr in (("s_prev", self.s_prev), ("s_curr", self.s_curr), ("y", self.y)):
             if len(st[key]) != arr.size:
-                raise ParameterError(
-                    f"driver state '{key}' has {len(st[key])} values; "
-                    f"this driver has {arr.size}"
-                )
+                raise ParameterError(f"driver state '{key}' has {len(st[key])} values; "
+                                     f"this driver has {arr.size}")
         self.solver.set_state(st["solver"])
         self.t_comm = float(st["t_comm"])
         self.s_prev[:] = st["s_prev"]
@@ -316,14 +275,8 @@ class PythonDriver(CoSimDriver):
     def _start(self, t_comm: float) -> None:
         s = self.solver
         self.t_comm = t_comm
-        self.diff_state = [
-            1.0 if self.differentiate_velocity else 0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ]
+        self.diff_state = [1.0 if self.differentiate_velocity else 0.0, 0.0, 0.0, 0.0,
+                           0.0, 0.0]
         self.hitch_dir = hitch_direction(s.v_fun(t_comm), s.w_fun(t_comm), 0.0)
         self.s_prev = _snapshot(s)
         self.s_curr = self.s_prev.copy()
@@ -339,16 +292,13 @@ class PythonDriver(CoSimDriver):
         if not (math.isfinite(t) and abs(t - self.t_comm) <= max(tol, 1e-9 * h)):
             raise ParameterError(
                 f"doStep current time t = {t!r} does not match the FMU's time "
-                f"{self.t_comm!r} (set a saved state to go back in time)"
-            )
+                f"{self.t_comm!r} (set a saved state to go back in time)")
         s = self.solver
         if s.status != "running":
-            raise SolverFailure(
-                f"solver failed: the solver failed before (status "
-                f"{s.status}): set a saved state"
-            )
+            raise SolverFailure(f"solver failed: the solver failed before (status "
+                                f"{s.status}): set a saved state")
         d = self.diff_state
-        if d[0] != 0.0:  # as tw_driver_do_step
+        if d[0] != 0.0:      # as tw_driver_do_step
             dtc, ax, ay = t - d[3], d[4], d[5]
             take = d[0] == 1.0 or dtc > 0.0
             if d[0] == 2.0 and dtc > 0.0:
@@ -357,9 +307,9 @@ class PythonDriver(CoSimDriver):
             vdot, wdot = ax, ay
             if take:
                 self.diff_state = [2.0, v, w, float(t), ax, ay]
-        backup = self.get_state()  # kept if the step runs away (as the C driver)
+        backup = self.get_state()        # kept if the step runs away (as the C driver)
         self.hitch_dir = hitch_direction(v, w, self.hitch_dir)
-        t_end = float(t) + h  # the master's clock: no drift from summing h
+        t_end = float(t) + h   # the master's clock: no drift from summing h
         eps = 1e-12 * max(1.0, abs(t_end))
         while s.t < t_end - eps:
             try:
@@ -367,11 +317,9 @@ class PythonDriver(CoSimDriver):
             except SolverFailure:
                 tf = s.t
                 self.set_state(backup)
-                raise ParameterError(
-                    f"non-finite state in the nonlinear solver at t = "
-                    f"{tf:g} s (doStep from t = {t!r}, h = {h!r} not "
-                    f"taken; the state before it is kept)"
-                ) from None
+                raise ParameterError(f"non-finite state in the nonlinear solver at t = "
+                                     f"{tf:g} s (doStep from t = {t!r}, h = {h!r} not "
+                                     f"taken; the state before it is kept)") from None
             # reuse the two snapshot buffers (no allocation per step)
             self.s_prev, self.s_curr = self.s_curr, self.s_prev
             _snapshot(s, self.s_curr)
@@ -387,10 +335,8 @@ class PythonDriver(CoSimDriver):
         s = self.solver
         e = s.energy()
         err, D = abs(e["residual"]), e["W_visc"] + e["W_slip"]
-        scale = sum(
-            abs(e[k])
-            for k in ("E", "E0", "W_tow", "W_visc", "W_slip", "W_edge", "W_string")
-        )
+        scale = sum(abs(e[k]) for k in ("E", "E0", "W_tow", "W_visc", "W_slip", "W_edge",
+                                        "W_string"))
         inp = abs(e["E0"]) + abs(e["W_tow"])
         floor = 1e-9 * scale
         if err > floor and err > D and err > inp:
@@ -398,31 +344,23 @@ class PythonDriver(CoSimDriver):
             raise ParameterError(
                 f"runaway state at t = {s.t:g} s: the energy balance is off by {err:.3g} J, "
                 f"more than the energy dissipated ({D:.3g} J) and put in ({inp:.3g} J); "
-                f"doStep from t = {t!r}, h = {h!r} not taken, the state before it is kept"
-            )
+                f"doStep from t = {t!r}, h = {h!r} not taken, the state before it is kept")
         tol = s.options.energy_tolerance
         # not against less than TW_MONITOR_FLOOR of the tyre's energy at its friction
         # limit, (mu_s F_z)^2 / (2 c_y), c_y = 2 k (a + sigma) (twcore.h)
         p = s.params
-        ref = (
-            _binding().lib.tw_monitor_floor()
-            * (p.mu_s * p.F_z) ** 2
-            / (4.0 * p.k * (p.a + p.sigma))
-        )
+        ref = (_binding().lib.tw_monitor_floor() * (p.mu_s * p.F_z) ** 2
+               / (4.0 * p.k * (p.a + p.sigma)))
         if tol > 0.0 and not self.warned and err > tol * max(D, ref) + floor:
             self.warned = True
-            return (
-                f"energy residual {err:.3g} J at t = {s.t:g} s is "
-                f"{err / D if D > 0 else math.inf:.3g} of the dissipated energy "
-                f"{D:.3g} J, above energy_tolerance = {tol:g}: the results are less "
-                f"accurate than asked for; lower dt or cfl, or raise n (warned once)"
-            )
+            return (f"energy residual {err:.3g} J at t = {s.t:g} s is "
+                    f"{err / D if D > 0 else math.inf:.3g} of the dissipated energy "
+                    f"{D:.3g} J, above energy_tolerance = {tol:g}: the results are less "
+                    f"accurate than asked for; lower dt or cfl, or raise n (warned once)")
         return None
 
 
-def native_zoh_run(
-    solver: NonlinearSolver, t_comm: np.ndarray, inputs: np.ndarray
-) -> np.ndarray:
+def native_zoh_run(solver: NonlinearSolver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray:
     """Reference for FMU validation: the solver on its own grid with zero-order-hold inputs.
 
     ``inputs[j] = (v, w, wdot)`` or ``(v, w, wdot, vdot)`` holds on [t_comm[j],
@@ -445,18 +383,13 @@ def native_zoh_run(
         eps = 1e-12 * max(1.0, abs(t_end))
         while solver.t < t_end - eps:
             # the input held at the step's start time
-            while j + 1 < t_comm.size and t_comm[j + 1] <= solver.t + 1e-12 * max(
-                1.0, solver.t
-            ):
+            while j + 1 < t_comm.size and t_comm[j + 1] <= solver.t + 1e-12 * max(1.0, solver.t):
                 j += 1
             v, w, wdot, vdot = inputs[j]
             solver.step(float(v), float(w), float(wdot), float(vdot))
             s_prev, s_curr = s_curr, _snapshot(solver)
-        out[k] = (
-            s_curr[1:]
-            if abs(s_curr[0] - t_end) <= eps
-            else hermite_outputs(s_prev, s_curr, t_end)
-        )
+        out[k] = s_curr[1:] if abs(s_curr[0] - t_end) <= eps else hermite_outputs(
+            s_prev, s_curr, t_end)
         hdir = hitch_direction(inputs[k - 1, 0], inputs[k - 1, 1], hdir)
         out[k, _IPSIREL] = wrap_pi(out[k, 0] - hdir)
     return out

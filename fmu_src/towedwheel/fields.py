@@ -19,22 +19,9 @@ from typing import Any
 
 from .errors import ParameterError
 
-__all__ = [
-    "ParameterError",
-    "Range",
-    "positive",
-    "nonnegative",
-    "param",
-    "describe_fields",
-    "check_value",
-    "check_number",
-    "validate",
-    "field_map",
-    "close_names",
-    "check_integer",
-    "check_boolean",
-    "Partial",
-]
+__all__ = ["ParameterError", "Range", "positive", "nonnegative", "param", "describe_fields",
+           "check_value", "check_number", "validate", "field_map", "close_names", "check_integer",
+           "check_boolean", "Partial"]
 
 
 @dataclass(frozen=True)
@@ -71,14 +58,8 @@ def nonnegative(hi: float = math.inf) -> Range:
     return Range(0.0, hi)
 
 
-def param(
-    unit: str,
-    description: str,
-    rng: Range,
-    default: float | None = None,
-    *,
-    symbol: str | None = None,
-) -> Any:
+def param(unit: str, description: str, rng: Range, default: float | None = None, *,
+          symbol: str | None = None) -> Any:
     """A parameter field with unit, description and valid range in its metadata."""
     md = {"unit": unit, "description": description, "range": rng, "symbol": symbol}
     if default is None:
@@ -88,16 +69,11 @@ def param(
 
 def describe_fields(cls: Any) -> list[dict[str, Any]]:
     """Name, unit, description, range and default of every field of a parameter class."""
-    return [
-        {
-            "name": f.name,
-            "unit": f.metadata.get("unit", ""),
-            "description": f.metadata.get("description", ""),
-            "range": f.metadata.get("range", Range()),
-            "default": None if f.default is dataclasses.MISSING else f.default,
-        }
-        for f in dataclasses.fields(cls)
-    ]
+    return [{"name": f.name, "unit": f.metadata.get("unit", ""),
+             "description": f.metadata.get("description", ""),
+             "range": f.metadata.get("range", Range()),
+             "default": None if f.default is dataclasses.MISSING else f.default}
+            for f in dataclasses.fields(cls)]
 
 
 def check_value(cls_name: str, f: dataclasses.Field[Any], value: Any) -> Any:
@@ -110,10 +86,8 @@ def check_value(cls_name: str, f: dataclasses.Field[Any], value: Any) -> Any:
                 return bool(value)
             if isinstance(value, str) and value.lower() in ("true", "false"):
                 return value.lower() == "true"
-            raise ParameterError(
-                f"'{f.name}' = {value!r} is not valid: {f.name} "
-                f"({md.get('description', '')}) must be true or false"
-            )
+            raise ParameterError(f"'{f.name}' = {value!r} is not valid: {f.name} "
+                                 f"({md.get('description', '')}) must be true or false")
         return value
     unit = md.get("unit", "")
     what = f"{f.name} ({md.get('description', '')}, {unit})" if unit else f.name
@@ -129,17 +103,14 @@ def check_number(kind: str, name: str, what: str, value: Any, rng: Range) -> flo
         except (TypeError, ValueError):
             raise ParameterError(
                 f"{kind} '{name}' = {value!r} is not a number: {what} must be a real "
-                f"number in {rng}"
-            ) from None
+                f"number in {rng}") from None
     x = float(value)
     if not math.isfinite(x):
         raise ParameterError(
-            f"{kind} '{name}' = {x} is not finite: {what} must be in {rng}"
-        )
+            f"{kind} '{name}' = {x} is not finite: {what} must be in {rng}")
     if not rng.contains(x):
         raise ParameterError(
-            f"{kind} '{name}' = {x:g} is out of range: {what} must be in {rng}"
-        )
+            f"{kind} '{name}' = {x:g} is out of range: {what} must be in {rng}")
     return x
 
 
@@ -162,7 +133,6 @@ def field_map(cls: Any) -> dict[str, dataclasses.Field[Any]]:
 
 def close_names(name: str, names: Iterable[str]) -> str:
     import difflib
-
     close = difflib.get_close_matches(name, list(names), n=1)
     return f" (did you mean '{close[0]}'?)" if close else ""
 
@@ -173,8 +143,7 @@ def check_integer(obj: Any, name: str, kind: str = "setting") -> None:
     if val != int(val):
         raise ParameterError(
             f"{kind} '{name}' = {val:g} is not valid: {name} must be an integer in "
-            f"{field_map(type(obj))[name].metadata['range']}"
-        )
+            f"{field_map(type(obj))[name].metadata['range']}")
     object.__setattr__(obj, name, int(val))
 
 
@@ -182,9 +151,8 @@ def check_boolean(obj: Any, name: str) -> None:
     """A Boolean setting: true or false, nothing else."""
     val = getattr(obj, name)
     if not isinstance(val, bool):
-        raise ParameterError(
-            f"setting '{name}' = {val!r} is not valid: {name} must be true " f"or false"
-        )
+        raise ParameterError(f"setting '{name}' = {val!r} is not valid: {name} must be true "
+                             f"or false")
 
 
 class Partial:

@@ -48,17 +48,8 @@ from .errors import SolverFailure
 #: report the accuracy monitor's warning with it)
 WARNING = Fmi2Status.warning
 
-__all__ = [
-    "scalar_variable",
-    "guard_process_exit",
-    "binary_path",
-    "StatusSlave",
-    "STATUS_VR",
-    "TIME_VR",
-    "INNER_SUFFIX",
-    "STATE_FORMAT",
-    "STATE_VERSION",
-]
+__all__ = ["scalar_variable", "guard_process_exit", "binary_path", "StatusSlave",
+           "STATUS_VR", "TIME_VR", "INNER_SUFFIX", "STATE_FORMAT", "STATE_VERSION"]
 
 # Value references (outside every model description) through which the status adapter
 # fmu_src/shim/pythonfmu_status.c reads the slave's verdict (Integer) and its last
@@ -69,22 +60,15 @@ TIME_VR = STATUS_VR + 1
 # The serialised FMU state: a header line "TWSTATE <version> <model> <fingerprint>
 # <body bytes> <crc32>" and the JSON body (StatusSlave._fmu_state_to_bytes)
 STATE_FORMAT = "TWSTATE"
-STATE_VERSION = 2  # 1: pythonfmu's plain JSON, before issue 21 (not read)
+STATE_VERSION = 2     # 1: pythonfmu's plain JSON, before issue 21 (not read)
 # pythonfmu's wrapper is renamed <model><INNER_SUFFIX>.so when the adapter takes its place
 INNER_SUFFIX = "_pythonfmu"
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
-_CAUS = {
-    "input": Fmi2Causality.input,
-    "parameter": Fmi2Causality.parameter,
-    "output": Fmi2Causality.output,
-}
-_VARI = {
-    "continuous": Fmi2Variability.continuous,
-    "fixed": Fmi2Variability.fixed,
-    "tunable": Fmi2Variability.tunable,
-    "discrete": Fmi2Variability.discrete,
-}
+_CAUS = {"input": Fmi2Causality.input, "parameter": Fmi2Causality.parameter,
+         "output": Fmi2Causality.output}
+_VARI = {"continuous": Fmi2Variability.continuous, "fixed": Fmi2Variability.fixed,
+         "tunable": Fmi2Variability.tunable, "discrete": Fmi2Variability.discrete}
 
 # binaries already guarded in this process (resolved path -> the pinned library handle)
 _GUARDED: dict[str, ctypes.CDLL] = {}
@@ -100,38 +84,25 @@ def scalar_variable(var: Any, getter: Any = None) -> Any:
     return _TYPES[var.type](var.name, **kw)
 
 
-def register_plain(
-    slave: Any, inputs: Any, params_cls: Any, outputs: Any, descriptions: Any, getter: Any
-) -> list[dict]:
+def register_plain(slave: Any, inputs: Any, params_cls: Any, outputs: Any, descriptions: Any, getter: Any) -> list[dict]:
     """Register a vehicle-like slave's variables: Real ``inputs`` ((name, unit,
     description), start 0), the fields of the parameter dataclass ``params_cls`` (fixed
     parameters, their defaults as start values) and Real ``outputs`` read through
     ``getter(name)``.  Returns the parameter fields (``fields.describe_fields``)."""
     from .fields import describe_fields
-
     for name, _unit, desc in inputs:
         setattr(slave, name, 0.0)
         slave.register_variable(Real(name, causality=Fmi2Causality.input, description=desc))
     fields = describe_fields(params_cls)
     for d in fields:
         setattr(slave, d["name"], float(d["default"]))
-        slave.register_variable(
-            Real(
-                d["name"],
-                causality=Fmi2Causality.parameter,
-                variability=Fmi2Variability.fixed,
-                description=d["description"],
-            )
-        )
+        slave.register_variable(Real(d["name"], causality=Fmi2Causality.parameter,
+                                     variability=Fmi2Variability.fixed,
+                                     description=d["description"]))
     for name in outputs:
-        slave.register_variable(
-            Real(
-                name,
-                causality=Fmi2Causality.output,
-                description=descriptions[name],
-                getter=(lambda n=name: getter(n)),
-            )
-        )
+        slave.register_variable(Real(name, causality=Fmi2Causality.output,
+                                     description=descriptions[name],
+                                     getter=(lambda n=name: getter(n))))
     return fields
 
 
@@ -145,9 +116,9 @@ def binary_path(resources: str | None, model_identifier: str) -> Path | None:
         return None
     res = str(resources)
     if res.startswith("file://"):
-        res = res[len("file://") :]
+        res = res[len("file://"):]
     folder = Path(res).resolve().parent / "binaries" / "linux64"
-    inner = folder / f"{model_identifier}{INNER_SUFFIX}.so"  # behind the status adapter
+    inner = folder / f"{model_identifier}{INNER_SUFFIX}.so"   # behind the status adapter
     return inner if inner.is_file() else folder / f"{model_identifier}.so"
 
 
@@ -189,7 +160,6 @@ def modules(pkg: str, *names: str) -> list[Any]:
     """The modules ``pkg.name`` of the package a slave bundles (its name is unique to the
     build: ``towedwheel.fmu_build``)."""
     import importlib
-
     return [importlib.import_module(f"{pkg}.{n}") for n in names]
 
 
@@ -234,9 +204,7 @@ class StatusSlave(Fmi2Slave):
         self._mode = "instantiated"
         self._error: str | None = None
         self._t0 = 0.0
-        self._t_last: float | None = (
-            None  # last successful communication time (None: not initialised)
-        )
+        self._t_last: float | None = None    # last successful communication time (None: not initialised)
         # pythonfmu 0.7.0's wrapper corrupts the heap at process exit unless its global
         # interpreter handle is reset first (module docstring)
         guard = guard_process_exit(self.resources, type(self).__name__)
@@ -266,11 +234,8 @@ class StatusSlave(Fmi2Slave):
 
     def _values(self) -> dict[str, Any]:
         """Every input and parameter by name (outputs are computed)."""
-        return {
-            v.name: getattr(self, v.name)
-            for v in self.vars.values()
-            if v.causality != Fmi2Causality.output
-        }
+        return {v.name: getattr(self, v.name) for v in self.vars.values()
+                if v.causality != Fmi2Causality.output}
 
     def _may_set(self, vrs, kind: str) -> bool:
         self._verdict = 0
@@ -278,32 +243,20 @@ class StatusSlave(Fmi2Slave):
         if unknown:
             self.refuse(f"fmi2Set{kind}: unknown value reference(s) {unknown}")
             return False
-        outputs = [
-            self.vars[vr].name
-            for vr in vrs
-            if self.vars[vr].causality == Fmi2Causality.output
-        ]
+        outputs = [self.vars[vr].name for vr in vrs
+                   if self.vars[vr].causality == Fmi2Causality.output]
         if outputs:
-            self.refuse(
-                f"fmi2Set{kind}: {', '.join(outputs)} is an output and cannot be set"
-            )
+            self.refuse(f"fmi2Set{kind}: {', '.join(outputs)} is an output and cannot be set")
             return False
         if self._mode not in _MODES_BEFORE_INIT:
-            fixed = [
-                self.vars[vr]
-                for vr in vrs
-                if self.vars[vr].causality == Fmi2Causality.parameter
-                and self.vars[vr].variability != Fmi2Variability.tunable
-            ]
+            fixed = [self.vars[vr] for vr in vrs
+                     if self.vars[vr].causality == Fmi2Causality.parameter
+                     and self.vars[vr].variability != Fmi2Variability.tunable]
             if fixed:
-                names = ", ".join(
-                    f"{v.name} (now {getattr(self, v.name)!r})" for v in fixed
-                )
-                self.refuse(
-                    f"fmi2Set{kind} refused: {names}: a fixed parameter cannot be "
-                    f"set after initialisation ended; the value is unchanged. Set "
-                    f"it before fmi2ExitInitializationMode (after fmi2Reset)."
-                )
+                names = ", ".join(f"{v.name} (now {getattr(self, v.name)!r})" for v in fixed)
+                self.refuse(f"fmi2Set{kind} refused: {names}: a fixed parameter cannot be "
+                            f"set after initialisation ended; the value is unchanged. Set "
+                            f"it before fmi2ExitInitializationMode (after fmi2Reset).")
                 return False
         return True
 
@@ -336,35 +289,22 @@ class StatusSlave(Fmi2Slave):
             return False
         return True
 
-    def setup_experiment(
-        self,
-        start_time: float,
-        stop_time: float | None = None,
-        tolerance: float | None = None,
-    ) -> None:
-        if self._call_in(
-            "instantiated",
-            f"fmi2SetupExperiment called after "
-            f"fmi2EnterInitializationMode (mode: {self._mode}); call it right "
-            f"after fmi2Instantiate (or fmi2Reset)",
-        ):
+    def setup_experiment(self, start_time: float, stop_time: float | None = None,
+                         tolerance: float | None = None) -> None:
+        if self._call_in("instantiated", f"fmi2SetupExperiment called after "
+                         f"fmi2EnterInitializationMode (mode: {self._mode}); call it right "
+                         f"after fmi2Instantiate (or fmi2Reset)"):
             self._t0 = float(start_time)
 
     def enter_initialization_mode(self) -> None:
-        if self._call_in(
-            "instantiated",
-            f"fmi2EnterInitializationMode called in mode "
-            f"{self._mode}; it follows fmi2Instantiate (or fmi2Reset) and "
-            f"fmi2SetupExperiment",
-        ):
+        if self._call_in("instantiated", f"fmi2EnterInitializationMode called in mode "
+                         f"{self._mode}; it follows fmi2Instantiate (or fmi2Reset) and "
+                         f"fmi2SetupExperiment"):
             self._mode = "initialization"
 
     def exit_initialization_mode(self) -> None:
-        if not self._call_in(
-            "initialization",
-            f"fmi2ExitInitializationMode called in mode "
-            f"{self._mode}; call fmi2EnterInitializationMode first",
-        ):
+        if not self._call_in("initialization", f"fmi2ExitInitializationMode called in mode "
+                             f"{self._mode}; call fmi2EnterInitializationMode first"):
             return
         try:
             self._initialise()
@@ -380,28 +320,24 @@ class StatusSlave(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         self._verdict = 0
         if self._mode != "stepping":
-            what = {
-                "instantiated": "call fmi2EnterInitializationMode and "
-                "fmi2ExitInitializationMode first",
-                "initialization": "call fmi2ExitInitializationMode first",
-                "terminated": "the instance was terminated; call fmi2Reset first",
-                "error": f"initialisation failed ({self._error}); set valid parameters "
-                f"after fmi2Reset and initialise again",
-            }[self._mode]
+            what = {"instantiated": "call fmi2EnterInitializationMode and "
+                                    "fmi2ExitInitializationMode first",
+                    "initialization": "call fmi2ExitInitializationMode first",
+                    "terminated": "the instance was terminated; call fmi2Reset first",
+                    "error": f"initialisation failed ({self._error}); set valid parameters "
+                             f"after fmi2Reset and initialise again"}[self._mode]
             self.refuse(f"fmi2DoStep refused: {what}")
             return False
         try:
             self._step(float(current_time), float(step_size))
-        except SolverFailure as exc:  # the solver had failed before: only a saved state
-            self.refuse(f"doStep(t = {current_time}, h = {step_size}): {exc}")  # fmi2Error
+        except SolverFailure as exc:     # the solver had failed before: only a saved state
+            self.refuse(f"doStep(t = {current_time}, h = {step_size}): {exc}")   # fmi2Error
             return False
         except Exception as exc:  # noqa: BLE001 - a rejected input or step: fmi2Discard
-            self.refuse(
-                f"doStep(t = {current_time}, h = {step_size}) rejected: {exc}",
-                Fmi2Status.discard,
-            )
+            self.refuse(f"doStep(t = {current_time}, h = {step_size}) rejected: {exc}",
+                        Fmi2Status.discard)
             return False
-        self._t_last = float(current_time) + float(step_size)  # the master's clock
+        self._t_last = float(current_time) + float(step_size)   # the master's clock
         return True
 
     def terminate(self) -> None:
@@ -421,27 +357,18 @@ class StatusSlave(Fmi2Slave):
 
     def _get_fmu_state(self):
         vals = self._values()
-        return {
-            "format": STATE_FORMAT,
-            "version": STATE_VERSION,
-            "model_identifier": type(self).__name__,
-            "fingerprint": self._fingerprint(vals),
-            "vars": vals,
-            "mode": self._mode,
-            "error": self._error,
-            "t0": self._t0,
-            "t_last": self._t_last,
-            "model": self._model_state() if self._model_ready() else None,
-        }
+        return {"format": STATE_FORMAT, "version": STATE_VERSION,
+                "model_identifier": type(self).__name__, "fingerprint": self._fingerprint(vals),
+                "vars": vals, "mode": self._mode, "error": self._error, "t0": self._t0,
+                "t_last": self._t_last,
+                "model": self._model_state() if self._model_ready() else None}
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
         # called on the class by the wrapper (fmi2SerializedFMUstateSize, Serialize)
         body = json.dumps(state).encode("utf-8")
-        head = (
-            f"{STATE_FORMAT} {STATE_VERSION} {state.get('model_identifier')} "
-            f"{state.get('fingerprint')} {len(body)}"
-        ).encode("ascii")
+        head = (f"{STATE_FORMAT} {STATE_VERSION} {state.get('model_identifier')} "
+                f"{state.get('fingerprint')} {len(body)}").encode("ascii")
         return head + b" %08x\n" % zlib.crc32(head + b"\n" + body) + body
 
     @staticmethod
@@ -450,28 +377,21 @@ class StatusSlave(Fmi2Slave):
         # fmi2SetFMUstate refuses it with fmi2Error, naming the reason
         def invalid(why):
             return {"invalid": why}
-
         try:
             nl = state.index(b"\n")
             parts = state[:nl].decode("ascii").split(" ")
         except (ValueError, UnicodeDecodeError):
             return invalid("not a serialised FMU state of this project (no header line)")
         if len(parts) != 6 or parts[0] != STATE_FORMAT:
-            return invalid(
-                f"not a serialised FMU state of this project (no "
-                f"'{STATE_FORMAT}' header line)"
-            )
+            return invalid(f"not a serialised FMU state of this project (no "
+                           f"'{STATE_FORMAT}' header line)")
         if parts[1] != str(STATE_VERSION):
-            return invalid(
-                f"state format version {parts[1][:20]!r}, this FMU reads "
-                f"version {STATE_VERSION}"
-            )
-        body = state[nl + 1 :]
+            return invalid(f"state format version {parts[1][:20]!r}, this FMU reads "
+                           f"version {STATE_VERSION}")
+        body = state[nl + 1:]
         if not parts[4].isdigit() or int(parts[4]) != len(body):
-            return invalid(
-                f"the state says its body has {parts[4][:20]} bytes, it has "
-                f"{len(body)} (truncated or padded)"
-            )
+            return invalid(f"the state says its body has {parts[4][:20]} bytes, it has "
+                           f"{len(body)} (truncated or padded)")
         try:
             crc = int(parts[5], 16) if len(parts[5]) == 8 else -1
         except ValueError:
@@ -482,11 +402,8 @@ class StatusSlave(Fmi2Slave):
             obj = json.loads(body.decode("utf-8"))
         except (UnicodeDecodeError, ValueError) as exc:
             return invalid(f"not a serialised FMU state ({exc})")
-        if (
-            not isinstance(obj, dict)
-            or obj.get("model_identifier") != parts[2]
-            or str(obj.get("fingerprint")) != parts[3]
-        ):
+        if not isinstance(obj, dict) or obj.get("model_identifier") != parts[2] \
+                or str(obj.get("fingerprint")) != parts[3]:
             return invalid("the state's header does not match its body")
         return obj
 
@@ -495,53 +412,27 @@ class StatusSlave(Fmi2Slave):
             return "not an FMU state of this model"
         if "invalid" in state:
             return state["invalid"]
-        keys = (
-            "format",
-            "version",
-            "model_identifier",
-            "fingerprint",
-            "vars",
-            "mode",
-            "error",
-            "t0",
-            "t_last",
-            "model",
-        )
-        if (
-            any(k not in state for k in keys)
-            or state["model_identifier"] != type(self).__name__
-        ):
+        keys = ("format", "version", "model_identifier", "fingerprint", "vars", "mode",
+                "error", "t0", "t_last", "model")
+        if any(k not in state for k in keys) or state["model_identifier"] != type(self).__name__:
             return f"not an FMU state of {type(self).__name__} (this version)"
         if (state["format"], state["version"]) != (STATE_FORMAT, STATE_VERSION):
-            return (
-                f"state format {state['format']!r} version {state['version']!r}, this "
-                f"FMU reads {STATE_FORMAT!r} version {STATE_VERSION}"
-            )
-        if state["mode"] not in (
-            "instantiated",
-            "initialization",
-            "stepping",
-            "terminated",
-            "error",
-        ):
+            return (f"state format {state['format']!r} version {state['version']!r}, this "
+                    f"FMU reads {STATE_FORMAT!r} version {STATE_VERSION}")
+        if state["mode"] not in ("instantiated", "initialization", "stepping", "terminated",
+                                 "error"):
             return f"the state's life-cycle mode {state['mode']!r} is not valid"
         if self._fingerprint(state["vars"]) != state["fingerprint"]:
-            return (
-                "the state's fingerprint does not match its parameters (an edited "
-                "state, or one of another build)"
-            )
+            return ("the state's fingerprint does not match its parameters (an edited "
+                    "state, or one of another build)")
         if self._mode not in _MODES_BEFORE_INIT:
             sv = state["vars"]
-            diff = [
-                f"{n} (state {sv.get(n)!r}, instance {getattr(self, n)!r})"
-                for n in self._by_causality(Fmi2Causality.parameter)
-                if sv.get(n) != getattr(self, n)
-            ]
+            diff = [f"{n} (state {sv.get(n)!r}, instance {getattr(self, n)!r})"
+                    for n in self._by_causality(Fmi2Causality.parameter)
+                    if sv.get(n) != getattr(self, n)]
             if diff:
-                return (
-                    "the state belongs to an instance with other fixed parameters: "
-                    + ", ".join(diff)
-                )
+                return ("the state belongs to an instance with other fixed parameters: "
+                        + ", ".join(diff))
         return None
 
     # -- the model's part of the FMU state (the default: one object with get/set_state) --
@@ -586,6 +477,4 @@ class StatusSlave(Fmi2Slave):
                     self._apply_state(before)
                 except Exception as exc2:  # noqa: BLE001
                     self._mode, self._error = "error", f"state restore failed: {exc2}"
-        self.refuse(
-            f"fmi2SetFMUstate refused: {why}; the instance keeps its previous state"
-        )
+        self.refuse(f"fmi2SetFMUstate refused: {why}; the instance keeps its previous state")

@@ -23,34 +23,24 @@ from .fields import Range, describe_fields
 from .nonlinear.options import SIGMA_RANGE, SolverOptions
 from .params import SPEED_MAX, TowedWheelParams
 
-__all__ = [
-    "FmuVar",
-    "VARIABLES",
-    "INPUTS",
-    "by_name",
-    "build_params",
-    "build_options",
-    "check_fmu_inputs",
-    "solver_inputs",
-]
+__all__ = ["FmuVar", "VARIABLES", "INPUTS", "by_name", "build_params", "build_options",
+           "check_fmu_inputs", "solver_inputs"]
 
 # FMU input -> argument of the solver and of CoSimDriver.do_step
 INPUTS = {"v_hitch_x": "v", "v_hitch_y": "w", "a_hitch_x": "vdot", "a_hitch_y": "wdot"}
 
-_PAIR = (
-    "velocity and acceleration must be a consistent pair (a = dV/dt): the "
-    "acceleration enters only through the caster's inertia moment "
-    "m l_c (a_y cos psi - a_x sin psi), so a velocity sent without its acceleration "
-    "drops that moment"
-)
+_PAIR = ("velocity and acceleration must be a consistent pair (a = dV/dt): the "
+         "acceleration enters only through the caster's inertia moment "
+         "m l_c (a_y cos psi - a_x sin psi), so a velocity sent without its acceleration "
+         "drops that moment")
 
 
 @dataclass(frozen=True)
 class FmuVar:
     name: str
-    type: str  # "Real" | "Integer" | "Boolean" | "String"
-    causality: str  # "input" | "parameter" | "output"
-    variability: str  # "continuous" | "fixed" | "tunable" | "discrete"
+    type: str            # "Real" | "Integer" | "Boolean" | "String"
+    causality: str       # "input" | "parameter" | "output"
+    variability: str     # "continuous" | "fixed" | "tunable" | "discrete"
     unit: str
     description: str
     start: object
@@ -79,180 +69,61 @@ def _variables() -> list[FmuVar]:
     defaults = TowedWheelParams()
     fields = {d["name"]: d for d in describe_fields(TowedWheelParams)}
     # ranges: those of nonlinear.options.check_inputs (the solver's validation)
-    out.append(
-        FmuVar(
-            "v_hitch_x",
-            "Real",
-            "input",
-            "continuous",
-            "m/s",
-            "velocity of the king pin (hitch) along ground X (any sign; the "
-            "paper's straight towing: v_hitch = (v, 0))",
-            defaults.v,
-            Range(-SPEED_MAX, SPEED_MAX),
-        )
-    )
-    out.append(
-        FmuVar(
-            "v_hitch_y",
-            "Real",
-            "input",
-            "continuous",
-            "m/s",
-            "velocity of the king pin (hitch) along ground Y",
-            0.0,
-            Range(-SPEED_MAX, SPEED_MAX),
-        )
-    )
-    out.append(
-        FmuVar(
-            "a_hitch_x",
-            "Real",
-            "input",
-            "continuous",
-            "m/s^2",
-            "acceleration of the king pin along ground X, d v_hitch_x/dt; " + _PAIR,
-            0.0,
-            Range(-1e6, 1e6),
-        )
-    )
-    out.append(
-        FmuVar(
-            "a_hitch_y",
-            "Real",
-            "input",
-            "continuous",
-            "m/s^2",
-            "acceleration of the king pin along ground Y, d v_hitch_y/dt; " + _PAIR,
-            0.0,
-            Range(-1e6, 1e6),
-        )
-    )
+    out.append(FmuVar("v_hitch_x", "Real", "input", "continuous", "m/s",
+                      "velocity of the king pin (hitch) along ground X (any sign; the "
+                      "paper's straight towing: v_hitch = (v, 0))", defaults.v,
+                      Range(-SPEED_MAX, SPEED_MAX)))
+    out.append(FmuVar("v_hitch_y", "Real", "input", "continuous", "m/s",
+                      "velocity of the king pin (hitch) along ground Y", 0.0,
+                      Range(-SPEED_MAX, SPEED_MAX)))
+    out.append(FmuVar("a_hitch_x", "Real", "input", "continuous", "m/s^2",
+                      "acceleration of the king pin along ground X, d v_hitch_x/dt; "
+                      + _PAIR, 0.0, Range(-1e6, 1e6)))
+    out.append(FmuVar("a_hitch_y", "Real", "input", "continuous", "m/s^2",
+                      "acceleration of the king pin along ground Y, d v_hitch_y/dt; "
+                      + _PAIR, 0.0, Range(-1e6, 1e6)))
     for name, d in fields.items():
         if name == "v":
             continue
         # the range the nonlinear solver accepts (sigma > 0; the others as declared)
         rng = SIGMA_RANGE if name == "sigma" else d["range"]
-        out.append(
-            FmuVar(
-                name,
-                "Real",
-                "parameter",
-                "fixed",
-                d["unit"],
-                d["description"],
-                d["default"],
-                rng,
-            )
-        )
-    out.append(
-        FmuVar(
-            "psi0",
-            "Real",
-            "parameter",
-            "fixed",
-            "rad",
-            "initial caster angle psi(0), ground frame (from ground X, "
-            "counter-clockwise)",
-            0.0,
-            Range(-math.pi, math.pi),
-        )
-    )
+        out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"], d["description"],
+                          d["default"], rng))
+    out.append(FmuVar("psi0", "Real", "parameter", "fixed", "rad",
+                      "initial caster angle psi(0), ground frame (from ground X, "
+                      "counter-clockwise)", 0.0, Range(-math.pi, math.pi)))
     # default -2 rad/s: with the other defaults (Table 1, point M, sliding) the FMU's
     # default experiment is the paper's Fig. 5 case
-    out.append(
-        FmuVar(
-            "psidot0",
-            "Real",
-            "parameter",
-            "fixed",
-            "rad/s",
-            "initial caster angular velocity psidot(0) (default: the paper's "
-            "Fig. 5 disturbance)",
-            -2.0,
-            Range(-1e3, 1e3),
-        )
-    )
-    out.append(
-        FmuVar(
-            "differentiate_velocity",
-            "Boolean",
-            "parameter",
-            "fixed",
-            "",
-            "for masters that send no acceleration: true ignores a_hitch_x, "
-            "a_hitch_y and uses the difference quotient of the velocities held "
-            "over consecutive communication steps (lags by about one step; "
-            "0 at the first step); false (default): the accelerations as given",
-            False,
-        )
-    )
+    out.append(FmuVar("psidot0", "Real", "parameter", "fixed", "rad/s",
+                      "initial caster angular velocity psidot(0) (default: the paper's "
+                      "Fig. 5 disturbance)", -2.0, Range(-1e3, 1e3)))
+    out.append(FmuVar("differentiate_velocity", "Boolean", "parameter", "fixed", "",
+                      "for masters that send no acceleration: true ignores a_hitch_x, "
+                      "a_hitch_y and uses the difference quotient of the velocities held "
+                      "over consecutive communication steps (lags by about one step; "
+                      "0 at the first step); false (default): the accelerations as given",
+                      False))
     for d in describe_fields(SolverOptions):
         name = d["name"]
-        if name in (
-            "record_every",
-            "sliding_rule",
-            "energy_tolerance",
-            "accuracy",
-            "error_estimate",
-            "v_min",
-        ):
-            continue  # appended at the end (value references kept)
+        if name in ("record_every", "sliding_rule", "energy_tolerance", "accuracy",
+                    "error_estimate", "v_min"):
+            continue   # appended at the end (value references kept)
         if name == "n":
-            out.append(
-                FmuVar(
-                    "n",
-                    "Integer",
-                    "parameter",
-                    "fixed",
-                    "",
-                    d["description"],
-                    int(d["default"]),
-                    d["range"],
-                )
-            )
+            out.append(FmuVar("n", "Integer", "parameter", "fixed", "",
+                              d["description"], int(d["default"]), d["range"]))
         elif name == "scheme":
-            out.append(
-                FmuVar(
-                    "scheme",
-                    "String",
-                    "parameter",
-                    "fixed",
-                    "",
-                    d["description"],
-                    d["default"],
-                )
-            )
+            out.append(FmuVar("scheme", "String", "parameter", "fixed", "",
+                              d["description"], d["default"]))
         elif name == "sliding":
-            out.append(
-                FmuVar(
-                    "sliding",
-                    "Boolean",
-                    "parameter",
-                    "fixed",
-                    "",
-                    d["description"],
-                    bool(d["default"]),
-                )
-            )
+            out.append(FmuVar("sliding", "Boolean", "parameter", "fixed", "",
+                              d["description"], bool(d["default"])))
         else:
-            out.append(
-                FmuVar(
-                    name,
-                    "Real",
-                    "parameter",
-                    "fixed",
-                    d["unit"],
-                    d["description"],
-                    float(d["default"]),
-                    d["range"],
-                )
-            )
+            out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"],
+                              d["description"], float(d["default"]), d["range"]))
     from .nonlinear.model import OUTPUT_NAMES, UNITS
-
     desc = {
         "psi": "caster angle (yaw), ground frame: from ground X, counter-clockwise, "
-        "continuous (not wrapped)",
+               "continuous (not wrapped)",
         "psidot": "caster angular velocity",
         "q_L": "lateral tyre deformation at the leading edge L (x = +a)",
         "q_R": "lateral tyre deformation at the trailing edge R (x = -a)",
@@ -271,157 +142,60 @@ def _variables() -> list[FmuVar]:
         "psiddot": "caster angular acceleration",
     }
     for name in OUTPUT_NAMES:
-        out.append(
-            FmuVar(
-                name, "Real", "output", "continuous", UNITS[name], desc.get(name, name), 0.0
-            )
-        )
+        out.append(FmuVar(name, "Real", "output", "continuous", UNITS[name],
+                          desc.get(name, name), 0.0))
     # (the driver's E, identical to the output E_stored, is not exposed twice)
     for name, unit, text in (
-        ("W_tow", "J", "work delivered through the hitch since the start"),
-        ("W_visc", "J", "viscous dissipation since the start"),
-        ("W_slip", "J", "micro-slip (friction) dissipation since the start"),
-        ("W_edge", "J", "energy released at the patch edges since the start"),
-        ("W_string", "J", "string strain energy taken up in sliding since the start"),
-        ("E_dissipated", "J", "dissipated energy since the start: W_visc + W_slip"),
-    ):
+            ("W_tow", "J", "work delivered through the hitch since the start"),
+            ("W_visc", "J", "viscous dissipation since the start"),
+            ("W_slip", "J", "micro-slip (friction) dissipation since the start"),
+            ("W_edge", "J", "energy released at the patch edges since the start"),
+            ("W_string", "J", "string strain energy taken up in sliding since the start"),
+            ("E_dissipated", "J", "dissipated energy since the start: W_visc + W_slip")):
         out.append(FmuVar(name, "Real", "output", "continuous", unit, text, 0.0))
     from .cosim import PROFILE_NAMES, PROFILE_XI
-
     for name, xi in zip(PROFILE_NAMES, PROFILE_XI):
-        out.append(
-            FmuVar(
-                name,
-                "Real",
-                "output",
-                "continuous",
-                "m",
-                f"lateral tyre deformation q at x = {xi:+.1f} a",
-                0.0,
-            )
-        )
-    out.append(
-        FmuVar(
-            "psi_rel",
-            "Real",
-            "output",
-            "continuous",
-            "rad",
-            "caster angle relative to the direction of the hitch velocity, "
-            "psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at "
-            "standstill (hitch speed below 1 cm/s) relative to the last "
-            "direction of motion (ground X before any motion)",
-            0.0,
-        )
-    )
+        out.append(FmuVar(name, "Real", "output", "continuous", "m",
+                          f"lateral tyre deformation q at x = {xi:+.1f} a", 0.0))
+    out.append(FmuVar("psi_rel", "Real", "output", "continuous", "rad",
+                      "caster angle relative to the direction of the hitch velocity, "
+                      "psi - atan2(v_hitch_y, v_hitch_x) wrapped to (-pi, pi]; at "
+                      "standstill (hitch speed below 1 cm/s) relative to the last "
+                      "direction of motion (ground X before any motion)", 0.0))
     opts = {x["name"]: x for x in describe_fields(SolverOptions)}
     d = opts["sliding_rule"]
-    out.append(
-        FmuVar(
-            "sliding_rule",
-            "String",
-            "parameter",
-            "fixed",
-            "",
-            d["description"],
-            d["default"],
-        )
-    )
+    out.append(FmuVar("sliding_rule", "String", "parameter", "fixed", "", d["description"],
+                      d["default"]))
     d = opts["energy_tolerance"]
-    out.append(
-        FmuVar(
-            "energy_tolerance",
-            "Real",
-            "parameter",
-            "fixed",
-            d["unit"],
-            d["description"],
-            float(d["default"]),
-            d["range"],
-        )
-    )
-    out.append(
-        FmuVar(
-            "energy_residual",
-            "Real",
-            "output",
-            "continuous",
-            "1",
-            "accuracy monitor: |E - E0 - (W_tow - W_visc - W_slip - W_edge - "
-            "W_string)| / (W_visc + W_slip), the energy balance's closure error "
-            "relative to the dissipated energy (0 while nothing is dissipated)",
-            0.0,
-        )
-    )
+    out.append(FmuVar("energy_tolerance", "Real", "parameter", "fixed", d["unit"],
+                      d["description"], float(d["default"]), d["range"]))
+    out.append(FmuVar("energy_residual", "Real", "output", "continuous", "1",
+                      "accuracy monitor: |E - E0 - (W_tow - W_visc - W_slip - W_edge - "
+                      "W_string)| / (W_visc + W_slip), the energy balance's closure error "
+                      "relative to the dissipated energy (0 while nothing is dissipated)",
+                      0.0))
     # the mesh-and-step rule and the error estimate (issue 25; appended: value
     # references kept)
     for name in ("accuracy", "v_min"):
         d = opts[name]
-        out.append(
-            FmuVar(
-                name,
-                "Real",
-                "parameter",
-                "fixed",
-                d["unit"],
-                d["description"],
-                float(d["default"]),
-                d["range"],
-            )
-        )
+        out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"], d["description"],
+                          float(d["default"]), d["range"]))
     d = opts["error_estimate"]
-    out.append(
-        FmuVar(
-            "error_estimate",
-            "Boolean",
-            "parameter",
-            "fixed",
-            "",
-            d["description"],
-            bool(d["default"]),
-        )
-    )
-    for name, what in (
-        ("error_max", "the largest of error_psi, error_F_y, error_P_slip"),
-        ("error_psi", "of psi over the run (its largest |psi| and its rms)"),
-        ("error_F_y", "of the lateral tyre force over the run (largest and " "rms)"),
-        ("error_P_slip", "of the mean slip power over the run"),
-    ):
-        out.append(
-            FmuVar(
-                name,
-                "Real",
-                "output",
-                "continuous",
-                "1",
-                f"error estimate, relative, {what}: the companion on the mesh "
-                f"(n-1)/2+1 with twice the step against the run, first order "
-                f"(-1: no estimator)",
-                0.0,
-            )
-        )
-    out.append(
-        FmuVar(
-            "n_mesh",
-            "Real",
-            "output",
-            "continuous",
-            "1",
-            "mesh points in use (n, or the rule's choice when n = 0)",
-            0.0,
-        )
-    )
-    out.append(
-        FmuVar(
-            "dt_step",
-            "Real",
-            "output",
-            "continuous",
-            "s",
-            "internal time step in use (it follows the speed with dt = 0)",
-            0.0,
-        )
-    )
+    out.append(FmuVar("error_estimate", "Boolean", "parameter", "fixed", "",
+                      d["description"], bool(d["default"])))
+    for name, what in (("error_max", "the largest of error_psi, error_F_y, error_P_slip"),
+                       ("error_psi", "of psi over the run (its largest |psi| and its rms)"),
+                       ("error_F_y", "of the lateral tyre force over the run (largest and "
+                                     "rms)"),
+                       ("error_P_slip", "of the mean slip power over the run")):
+        out.append(FmuVar(name, "Real", "output", "continuous", "1",
+                          f"error estimate, relative, {what}: the companion on the mesh "
+                          f"(n-1)/2+1 with twice the step against the run, first order "
+                          f"(-1: no estimator)", 0.0))
+    out.append(FmuVar("n_mesh", "Real", "output", "continuous", "1",
+                      "mesh points in use (n, or the rule's choice when n = 0)", 0.0))
+    out.append(FmuVar("dt_step", "Real", "output", "continuous", "s",
+                      "internal time step in use (it follows the speed with dt = 0)", 0.0))
     return out
 
 
@@ -443,9 +217,8 @@ def build_params(values: dict[str, Any]) -> TowedWheelParams:
     (the native core, like the solver, checks the inputs one by one)."""
     check_ranges(values)
     vals = dict(values)
-    vals["v"] = min(
-        math.hypot(float(values["v_hitch_x"]), float(values["v_hitch_y"])), SPEED_MAX
-    )
+    vals["v"] = min(math.hypot(float(values["v_hitch_x"]), float(values["v_hitch_y"])),
+                    SPEED_MAX)
     return TowedWheelParams(**{k: vals[k] for k in _PHYS})
 
 
@@ -454,7 +227,6 @@ def check_ranges(values: dict[str, Any]) -> None:
     input or Real parameter is not a finite number in it (the declared min/max are
     exactly what initialisation accepts, as the native FMU's build)."""
     from .fields import check_number
-
     for var in VARIABLES:
         if var.range is None or var.causality == "output" or var.type != "Real":
             continue
@@ -466,11 +238,10 @@ def check_ranges(values: dict[str, Any]) -> None:
 def check_fmu_inputs(values: dict[str, Any]) -> None:
     """ParameterError naming the FMU input and its range if an input value is bad."""
     from .fields import check_number
-
     table = by_name()
     for name in INPUTS:
         var = table[name]
-        assert var.range is not None  # every input declares its range
+        assert var.range is not None      # every input declares its range
         check_number("input", name, f"{name} ({var.unit})", values[name], var.range)
 
 
@@ -480,9 +251,7 @@ def solver_inputs(values: dict[str, Any]) -> dict[str, Any]:
 
 
 def build_options(values: dict[str, Any]) -> SolverOptions:
-    names = [
-        d["name"] for d in describe_fields(SolverOptions) if d["name"] != "record_every"
-    ]
+    names = [d["name"] for d in describe_fields(SolverOptions) if d["name"] != "record_every"]
     values = dict(values)
     values["error_estimate"] = bool(values["error_estimate"])
     return SolverOptions(**{k: values[k] for k in names})

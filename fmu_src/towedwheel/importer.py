@@ -30,15 +30,11 @@ class FmuLog:
     def __init__(self, name: str = "FMU") -> None:
         self.name = name
         self.messages: list[tuple[int, str]] = []
-        self._keep: list[Any] = []  # the ctypes callbacks, alive while fmpy holds them
+        self._keep: list[Any] = []     # the ctypes callbacks, alive while fmpy holds them
 
-    def logger(
-        self, env: Any, instance: Any, status: int, category: bytes, message: bytes
-    ) -> None:
-        text = (
-            message.decode(errors="replace") if isinstance(message, bytes) else str(message)
-        )
-        text = text.replace("%%", "%")  # a format string without arguments
+    def logger(self, env: Any, instance: Any, status: int, category: bytes, message: bytes) -> None:
+        text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
+        text = text.replace("%%", "%")      # a format string without arguments
         status = int(status)
         if status >= 1:
             self.messages.append((status, text))
@@ -54,7 +50,6 @@ class FmuLog:
             fmi2CallbackFunctions,
             fmi2CallbackLoggerTYPE,
         )
-
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(self.logger)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
@@ -130,17 +125,15 @@ def unzipped(fmu: str | Path, warm: bool = True) -> str:
         tmp = Path(tempfile.mkdtemp(prefix=".unzip_", dir=fmu.parent))
         fmpy.extract(key, str(tmp))
         import shutil
-
         try:
             os.replace(tmp, target)
         except OSError:  # another process won the race
             shutil.rmtree(tmp, ignore_errors=True)
         for old in fmu.parent.glob(f".{fmu.stem}_*"):
             if old.is_dir() and old != target and len(old.name) == len(target.name):
-                shutil.rmtree(old, ignore_errors=True)  # a previous build's extraction
+                shutil.rmtree(old, ignore_errors=True)   # a previous build's extraction
     _UNZ[key] = str(target)
     if warm and fmu.stem == "TowedWheel":
-        fmpy.simulate_fmu(
-            str(target), stop_time=0.01, output_interval=0.005, output=["psi"]
-        )
+        fmpy.simulate_fmu(str(target), stop_time=0.01, output_interval=0.005,
+                          output=["psi"])
     return _UNZ[key]

@@ -27,13 +27,9 @@ from .system import SystemStructure, load_system, read_osp, with_overrides, writ
 __all__ = ["run_master", "run_libcosim", "run_libcosim_isolated", "run_ecos"]
 
 
-def run_libcosim(
-    system: SystemStructure | str | Path,
-    t_end: float,
-    *,
-    record: dict[str, list[str]] | None = None,
-    workdir: str | Path | None = None,
-) -> dict[str, np.ndarray]:
+def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
+                 record: dict[str, list[str]] | None = None,
+                 workdir: str | Path | None = None) -> dict[str, np.ndarray]:
     """Run the same system in OSP libcosim (libcosimpy); same output layout as run_master."""
     import tempfile
 
@@ -50,9 +46,8 @@ def run_libcosim(
     log_output_level(CosimLogLevel.ERROR)
     if ssp_path is not None:
         # libcosim reads the SSP archive itself; its step in integer nanoseconds
-        ex = CosimExecution.from_ssp_file(
-            str(ssp_path), step_size=int(round(system.base_step * 1e9))
-        )
+        ex = CosimExecution.from_ssp_file(str(ssp_path),
+                                          step_size=int(round(system.base_step * 1e9)))
     else:
         wd = Path(workdir or tempfile.mkdtemp(prefix="osp_"))
         osp = write_osp(system, wd / "OspSystemStructure.xml")
@@ -63,10 +58,8 @@ def run_libcosim(
         idx[nm] = info.index
     vrs = {}
     for nm, i in idx.items():
-        vrs[nm] = {
-            (v.name.decode() if isinstance(v.name, bytes) else v.name): v.reference
-            for v in ex.slave_variables(i)
-        }
+        vrs[nm] = {(v.name.decode() if isinstance(v.name, bytes) else v.name): v.reference
+                   for v in ex.slave_variables(i)}
     obs = CosimObserver.create_time_series(buffer_size=int(t_end / system.base_step) + 16)
     ex.add_observer(obs)
     record = record or {}
@@ -80,16 +73,11 @@ def run_libcosim(
         for v in vs:
             steps, tns, vals = _libcosim_samples(obs, idx[s], vrs[s][v], n)
             if not np.array_equal(steps, np.arange(n + 1)):
-                raise RuntimeError(
-                    f"libcosim recorded the steps {steps[:3]}..{steps[-3:]} "
-                    f"of {s}.{v}, not 0..{n}"
-                )
+                raise RuntimeError(f"libcosim recorded the steps {steps[:3]}..{steps[-3:]} "
+                                   f"of {s}.{v}, not 0..{n}")
             # the same times as run_master (start + k h); libcosim's own, in integer ns,
             # agree to 1 ns
-            if (
-                np.max(np.abs(tns * 1e-9 - (system.start_time + system.base_step * steps)))
-                > 1e-9
-            ):
+            if np.max(np.abs(tns * 1e-9 - (system.start_time + system.base_step * steps))) > 1e-9:
                 raise RuntimeError(f"libcosim's sample times of {s}.{v} are not k h")
             out[f"{s}.{v}"] = np.array(vals)
     out["time"] = system.start_time + system.base_step * np.arange(n + 1)
@@ -106,9 +94,8 @@ def _libcosim_samples(obs, slave: int, vr: int, n: int):
     got: dict[int, tuple[int, float]] = {}
     nxt = 0
     while nxt <= n:
-        tp, sp, vp = obs.time_series_real_samples(
-            slave, vr, from_step=nxt, sample_count=n + 2 - nxt
-        )
+        tp, sp, vp = obs.time_series_real_samples(slave, vr, from_step=nxt,
+                                                  sample_count=n + 2 - nxt)
         new = [(int(k), int(t), float(x)) for t, k, x in zip(tp, sp, vp) if int(k) >= nxt]
         if not new:
             break
@@ -116,19 +103,12 @@ def _libcosim_samples(obs, slave: int, vr: int, n: int):
             got[k] = (t, x)
         nxt = max(got) + 1
     steps = np.array(sorted(got), dtype=int)
-    return (
-        steps,
-        np.array([got[k][0] for k in steps], dtype=float),
-        np.array([got[k][1] for k in steps]),
-    )
+    return (steps, np.array([got[k][0] for k in steps], dtype=float),
+            np.array([got[k][1] for k in steps]))
 
 
-def run_ecos(
-    system: SystemStructure | str | Path,
-    t_end: float,
-    *,
-    record: dict[str, list[str]] | None = None,
-) -> dict[str, np.ndarray]:
+def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
+             record: dict[str, list[str]] | None = None) -> dict[str, np.ndarray]:
     """Run the same system in NTNU's ecos (ecospy, a third engine beside fmpy and
     libcosim; it reads FMI 1.0, 2.0 and 3.0); same output layout as run_master.
 
@@ -160,13 +140,9 @@ def run_ecos(
             structure = EcosSimulationStructure()
             for name, fmu in system.simulators.items():
                 structure.add_model(name, Path(fmu).resolve())
-            values = {
-                f"{c}::{k}": (
-                    float(v) if isinstance(v, int) and not isinstance(v, bool) else v
-                )
-                for c, iv in system.initial.items()
-                for k, v in iv.items()
-            }
+            values = {f"{c}::{k}": (float(v) if isinstance(v, int) and not isinstance(v, bool)
+                                    else v)
+                      for c, iv in system.initial.items() for k, v in iv.items()}
             if values:
                 structure.add_parameter_set(SSP_PARAMETER_SET, values)
             for a, o, b, port in system.connections:
@@ -174,9 +150,8 @@ def run_ecos(
             sim = EcosSimulation(step_size=system.base_step, structure=structure)
         with sim:
             if not sim.init(start_time=system.start_time, parameter_set=SSP_PARAMETER_SET):
-                raise RuntimeError(
-                    f"ecos could not initialise the system: " f"{EcosLib.get_last_error()}"
-                )
+                raise RuntimeError(f"ecos could not initialise the system: "
+                                   f"{EcosLib.get_last_error()}")
             data[0] = [sim.get_real(k) for k in keys]
             for i in range(n):
                 sim.step(1)
@@ -194,31 +169,22 @@ def run_ecos(
     return out
 
 
-def _libcosim_child(
-    system, t_end, record, path
-) -> None:  # pragma: no cover - child process
+def _libcosim_child(system, t_end, record, path) -> None:  # pragma: no cover - child process
     out = run_libcosim(system, t_end, record=record)
     np.savez(path, **out)  # type: ignore[arg-type]  # numpy's stub reads the names as its flags
 
 
-def run_libcosim_isolated(
-    system: SystemStructure | str | Path,
-    t_end: float,
-    *,
-    record: dict[str, list[str]] | None = None,
-    timeout: float = 900.0,
-) -> dict[str, np.ndarray]:
+def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
+                          record: dict[str, list[str]] | None = None, timeout: float = 900.0
+                          ) -> dict[str, np.ndarray]:
     """``run_libcosim`` in a spawned child process (keeps the importer's process safe)."""
     import multiprocessing as mp
     import tempfile
 
     if not isinstance(system, SystemStructure):
         # an SSP archive goes to the child as a path (libcosim loads it there)
-        system = (
-            str(Path(system).resolve())
-            if Path(system).suffix == ".ssp"
+        system = str(Path(system).resolve()) if Path(system).suffix == ".ssp" \
             else read_osp(system)
-        )
     path = Path(tempfile.mkdtemp(prefix="libcosim_")) / "result.npz"
     ctx = mp.get_context("spawn")
     p = ctx.Process(target=_libcosim_child, args=(system, t_end, record, str(path)))
@@ -228,10 +194,8 @@ def run_libcosim_isolated(
         p.kill()
         raise TimeoutError("libcosim run timed out")
     if p.exitcode != 0:
-        raise RuntimeError(
-            f"libcosim child process exited with status {p.exitcode}"
-            + ("" if path.exists() else " (no result written)")
-        )
+        raise RuntimeError(f"libcosim child process exited with status {p.exitcode}"
+                           + ("" if path.exists() else " (no result written)"))
     if not path.exists():
         raise RuntimeError("libcosim run failed (no result written)")
     with np.load(path) as d:
@@ -248,12 +212,9 @@ class _Slave:
         md = read_model_description(d)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.types = {v.name: v.type for v in md.modelVariables}
-        self.fmu = FMU2Slave(
-            guid=md.guid,
-            unzipDirectory=d,
-            modelIdentifier=md.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
+                             modelIdentifier=md.coSimulation.modelIdentifier,
+                             instanceName=name)
         try:
             # an FMU that cannot instantiate (a pythonfmu FMU whose module does not
             # import in this Python: fmi2Fatal and no instance) is an error naming the
@@ -274,7 +235,6 @@ class _Slave:
 
     def do_step(self, t: float, h: float) -> None:
         from fmpy.fmi1 import FMICallException
-
         try:
             self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         except FMICallException as exc:
@@ -301,16 +261,10 @@ class _Slave:
         self.fmu.freeInstance()
 
 
-def run_master(
-    system: SystemStructure | str | Path,
-    t_end: float,
-    *,
-    h: float | None = None,
-    algorithm: str = "jacobi",
-    record: dict[str, list[str]] | None = None,
-    initial_overrides: dict[str, dict[str, Any]] | None = None,
-    initial_transfer: bool = True,
-) -> dict[str, np.ndarray]:
+def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float | None = None,
+               algorithm: str = "jacobi", record: dict[str, list[str]] | None = None,
+               initial_overrides: dict[str, dict[str, Any]] | None = None,
+               initial_transfer: bool = True) -> dict[str, np.ndarray]:
     """Run the system to ``t_end``; returns {"time": ..., "sim.var": ...} recorded each step.
 
     ``initial_transfer``: pass the outputs computed at initialisation to the connected
@@ -322,9 +276,8 @@ def run_master(
     # the overrides and the step go into the system here; the step is checked below
     system = with_overrides(system, initial_overrides, h)
     if algorithm not in ("jacobi", "gauss-seidel"):
-        raise ParameterError(
-            f"algorithm '{algorithm}' is not valid: must be 'jacobi' or " f"'gauss-seidel'"
-        )
+        raise ParameterError(f"algorithm '{algorithm}' is not valid: must be 'jacobi' or "
+                             f"'gauss-seidel'")
     h = system.base_step
     if not (math.isfinite(h) and h > 0):
         raise ParameterError(f"communication step h = {h} must be finite and > 0")
@@ -334,7 +287,7 @@ def run_master(
         for name, path in system.simulators.items():
             slaves[name] = _Slave(name, path, system.start_time, init.get(name, {}))
     except BaseException:
-        for s in slaves.values():  # those that did instantiate: freed, never stepped
+        for s in slaves.values():      # those that did instantiate: freed, never stepped
             s.close()
         raise
     order = list(system.simulators)

@@ -20,7 +20,6 @@ def _init_worker() -> None:
         os.environ[var] = "1"
     try:
         from threadpoolctl import threadpool_limits
-
         threadpool_limits(1)
     except Exception:  # pragma: no cover - threadpoolctl is optional
         pass
@@ -33,10 +32,8 @@ def process_mapper(workers: int | None) -> Iterator[Callable[..., Iterator[Any]]
         yield map
         return
     with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker) as ex:
-
         def m(fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
             items = list(items)
             chunk = max(1, len(items) // (8 * workers))
             return ex.map(fn, items, chunksize=chunk)
-
         yield m

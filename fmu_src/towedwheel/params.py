@@ -52,22 +52,10 @@ except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib  # type: ignore[no-redef]
 
 __all__ = [
-    "ParameterError",
-    "TowedWheelParams",
-    "DimensionlessParams",
-    "to_dimensionless",
-    "from_dimensionless",
-    "natural_frequency",
-    "damping_rate",
-    "load_params",
-    "read_toml",
-    "params_from_mapping",
-    "dump_params_toml",
-    "apply_overrides",
-    "parse_override",
-    "fmu_start_values",
-    "stiffness_integral",
-    "stiffness_integral_dimless",
+    "ParameterError", "TowedWheelParams", "DimensionlessParams",
+    "to_dimensionless", "from_dimensionless", "natural_frequency", "damping_rate",
+    "load_params", "read_toml", "params_from_mapping", "dump_params_toml", "apply_overrides",
+    "parse_override", "fmu_start_values", "stiffness_integral", "stiffness_integral_dimless",
 ]
 
 
@@ -81,69 +69,40 @@ SPEED_MAX = 150.0
 class TowedWheelParams:
     """Dimensional parameters of the towed wheel (Figure 1, Tables 1 and 2), SI units."""
 
-    v: float = param(
-        "m/s",
-        "towing speed of the king pin (the hitch speed |V| of the "
-        f"FMUs' velocity inputs, each in [-{SPEED_MAX:g}, {SPEED_MAX:g}])",
-        Range(0.0, SPEED_MAX),
-        0.2978,
-    )
-    l: float = param(
-        "m",
-        "caster length, king pin to wheel centre (negative: pushed wheel)",
-        Range(-100.0, 100.0),
-        0.1975,
-    )
+    v: float = param("m/s", "towing speed of the king pin (the hitch speed |V| of the "
+                     f"FMUs' velocity inputs, each in [-{SPEED_MAX:g}, {SPEED_MAX:g}])",
+                     Range(0.0, SPEED_MAX), 0.2978)
+    l: float = param("m", "caster length, king pin to wheel centre (negative: pushed wheel)",
+                     Range(-100.0, 100.0), 0.1975)
     sigma: float = param("m", "relaxation length of the tyre", nonnegative(100.0), 0.079)
     a: float = param("m", "half length of the contact patch", Range(1e-4, 10.0), 0.0395)
-    J_A: float = param(
-        "kg m^2", "mass moment of inertia about the king pin axis", Range(1e-6, 1e6), 3.9742
-    )
-    k: float = param(
-        "N/m^2", "lateral tyre stiffness per unit length", Range(1.0, 1e10), 62.6e3
-    )
-    b: float = param(
-        "N s/m^2", "lateral tyre damping per unit length", nonnegative(1e6), 99.63
-    )
-    b_t: float = param(
-        "N m s/rad",
-        "torsional viscous damping at the king pin bearing",
-        nonnegative(1e4),
-        0.0,
-    )
+    J_A: float = param("kg m^2", "mass moment of inertia about the king pin axis",
+                       Range(1e-6, 1e6), 3.9742)
+    k: float = param("N/m^2", "lateral tyre stiffness per unit length", Range(1.0, 1e10),
+                     62.6e3)
+    b: float = param("N s/m^2", "lateral tyre damping per unit length", nonnegative(1e6), 99.63)
+    b_t: float = param("N m s/rad", "torsional viscous damping at the king pin bearing",
+                       nonnegative(1e4), 0.0)
     F_z: float = param("N", "normal load on the tyre", positive(1e7), 200.0)
     mu_s: float = param("1", "static coefficient of friction", positive(100.0), 1.0)
-    mu_d: float = param(
-        "1", "dynamic (sliding) coefficient of friction", positive(100.0), 0.7
-    )
-    m: float = param(
-        "kg",
-        "mass of the towed structure (caster and wheel); used only for " "hitch motion",
-        nonnegative(1e6),
-        10.0,
-    )
-    l_c: float = param(
-        "m",
-        "distance of the centre of mass from the king pin, along the "
-        "caster; used only for hitch motion",
-        Range(-100.0, 100.0),
-        0.1,
-    )
+    mu_d: float = param("1", "dynamic (sliding) coefficient of friction", positive(100.0), 0.7)
+    m: float = param("kg", "mass of the towed structure (caster and wheel); used only for "
+                     "hitch motion", nonnegative(1e6), 10.0)
+    l_c: float = param("m", "distance of the centre of mass from the king pin, along the "
+                       "caster; used only for hitch motion", Range(-100.0, 100.0), 0.1)
 
     def __post_init__(self) -> None:
         validate(self)
         if self.mu_d > self.mu_s:
             raise ParameterError(
                 f"parameter 'mu_d' = {self.mu_d:g} is out of range: mu_d (dynamic "
-                f"coefficient of friction, 1) must be in (0, mu_s] = (0, {self.mu_s:g}]"
-            )
-        if self.m * self.l_c**2 > self.J_A * (1.0 + 1e-12):
+                f"coefficient of friction, 1) must be in (0, mu_s] = (0, {self.mu_s:g}]")
+        if self.m * self.l_c ** 2 > self.J_A * (1.0 + 1e-12):
             raise ParameterError(
                 f"parameter 'm' = {self.m:g} is out of range: m (mass of the towed "
                 f"structure, kg) must be in [0, J_A/l_c^2] = [0, "
                 f"{self.J_A / self.l_c ** 2 if self.l_c else math.inf:g}] "
-                f"(parallel-axis theorem, J_A >= m l_c^2)"
-            )
+                f"(parallel-axis theorem, J_A >= m l_c^2)")
 
     # -- derived quantities ---------------------------------------------------------
     @property
@@ -167,13 +126,9 @@ class DimensionlessParams:
 
     V: float = param("1", "dimensionless towing speed v/(2 a omega_n)", positive(1e6), 0.3)
     L: float = param("1", "dimensionless caster length l/a", Range(-1e6, 1e6), 5.0)
-    Sigma: float = param(
-        "1", "dimensionless relaxation length sigma/a", nonnegative(1e6), 2.0
-    )
+    Sigma: float = param("1", "dimensionless relaxation length sigma/a", nonnegative(1e6), 2.0)
     zeta: float = param("1", "damping ratio, eq. (9)", nonnegative(1e3), 0.01)
-    B: float = param(
-        "1", "dimensionless torsional damping b_t/(2 a^3 b)", nonnegative(1e12), 0.0
-    )
+    B: float = param("1", "dimensionless torsional damping b_t/(2 a^3 b)", nonnegative(1e12), 0.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -227,20 +182,17 @@ def to_dimensionless(p: TowedWheelParams) -> DimensionlessParams:
         raise ParameterError(
             f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
             f"(0, {SPEED_MAX:g}] for the dimensionless parameters V = v/(2 a omega_n) of "
-            f"eq. (10)"
-        )
+            f"eq. (10)")
     if p.b == 0.0 and p.b_t > 0.0:
         raise ParameterError(
             "parameter 'b' = 0 is out of range: b (lateral tyre damping per unit length, "
-            "N s/m^2) must be in (0, 1e6] when b_t > 0, since B = b_t/(2 a^3 b), eq. (10)"
-        )
+            "N s/m^2) must be in (0, 1e6] when b_t > 0, since B = b_t/(2 a^3 b), eq. (10)")
     wn = natural_frequency(p)
     S = stiffness_integral(p.a, p.l, p.sigma)
     zeta = (2.0 * p.b / p.J_A * S + p.b_t / p.J_A) / (2.0 * wn)  # eq. (9)
-    B = p.b_t / (2.0 * p.a**3 * p.b) if p.b > 0 else 0.0
-    return DimensionlessParams(
-        V=p.v / (wn * 2.0 * p.a), L=p.l / p.a, Sigma=p.sigma / p.a, zeta=zeta, B=B
-    )
+    B = p.b_t / (2.0 * p.a ** 3 * p.b) if p.b > 0 else 0.0
+    return DimensionlessParams(V=p.v / (wn * 2.0 * p.a), L=p.l / p.a, Sigma=p.sigma / p.a,
+                               zeta=zeta, B=B)
 
 
 def from_dimensionless(d: DimensionlessParams, base: TowedWheelParams) -> TowedWheelParams:
@@ -253,22 +205,16 @@ def from_dimensionless(d: DimensionlessParams, base: TowedWheelParams) -> TowedW
     tmp = dataclasses.replace(base, l=d.L * a, sigma=d.Sigma * a, v=base.v)
     wn = natural_frequency(tmp)
     S = stiffness_integral(tmp.a, tmp.l, tmp.sigma)
-    b = 2.0 * wn * base.J_A * d.zeta / (2.0 * S + 2.0 * a**3 * d.B)
-    b_t = 2.0 * a**3 * b * d.B
+    b = 2.0 * wn * base.J_A * d.zeta / (2.0 * S + 2.0 * a ** 3 * d.B)
+    b_t = 2.0 * a ** 3 * b * d.B
     return dataclasses.replace(tmp, v=2.0 * a * wn * d.V, b=b, b_t=b_t)
 
 
 # -- files and overrides ---------------------------------------------------------------
 
-
-def params_from_mapping(
-    values: Mapping[str, Any],
-    cls: Any = TowedWheelParams,
-    *,
-    source: str = "parameters",
-    require_units: bool = True,
-    base: Any = None,
-) -> Any:
+def params_from_mapping(values: Mapping[str, Any], cls: Any = TowedWheelParams, *,
+                        source: str = "parameters", require_units: bool = True,
+                        base: Any = None) -> Any:
     """Build ``cls`` from {name: {value=..., unit=...}} (files) or {name: value}.
 
     Unknown keys, wrong units and out-of-range values raise ParameterError naming them.
@@ -284,32 +230,25 @@ def params_from_mapping(
         if key not in fields:
             raise ParameterError(
                 f"unknown parameter '{key}' in {source}{close_names(key, fields)}; valid "
-                f"names: {', '.join(fields)}"
-            )
+                f"names: {', '.join(fields)}")
         f = fields[key]
         unit = f.metadata.get("unit", "")
-        if (
-            require_units
-            and unit not in ("", "1")
-            and not (isinstance(raw, Mapping) and "unit" in raw)
-        ):
+        if (require_units and unit not in ("", "1")
+                and not (isinstance(raw, Mapping) and "unit" in raw)):
             shown = raw.get("value", "...") if isinstance(raw, Mapping) else raw
             raise ParameterError(
                 f"parameter '{key}' in {source} has no unit: {key} is in {unit} (SI); "
-                f'write {key} = {{ value = {shown}, unit = "{unit}" }}'
-            )
+                f"write {key} = {{ value = {shown}, unit = \"{unit}\" }}")
         if isinstance(raw, Mapping):
             extra = set(raw) - {"value", "unit", "description"}
             if extra or "value" not in raw:
                 raise ParameterError(
                     f"parameter '{key}' in {source} must be a number or a table "
-                    f'{{ value = ..., unit = "{unit}" }}; got keys {sorted(raw)}'
-                )
+                    f"{{ value = ..., unit = \"{unit}\" }}; got keys {sorted(raw)}")
             if "unit" in raw and str(raw["unit"]).replace(" ", "") != unit.replace(" ", ""):
                 raise ParameterError(
                     f"parameter '{key}' in {source} has unit '{raw['unit']}'; {key} must be "
-                    f"given in '{unit}' (SI), valid range {f.metadata['range']}"
-                )
+                    f"given in '{unit}' (SI), valid range {f.metadata['range']}")
             raw = raw["value"]
         kwargs[key] = raw
     # validate each named value before construction so errors name the file's key
@@ -320,9 +259,8 @@ def params_from_mapping(
     return cls(**kwargs)
 
 
-def load_params(
-    path: str | Path, cls: type[Any] = TowedWheelParams, _seen: tuple[str, ...] = ()
-) -> Any:
+def load_params(path: str | Path, cls: type[Any] = TowedWheelParams,
+                _seen: tuple[str, ...] = ()) -> Any:
     """Read a parameter file (TOML, SI units, ``[parameters]`` table).
 
     Format::
@@ -341,16 +279,14 @@ def load_params(
     if unknown:
         raise ParameterError(
             f"unknown table(s) or key(s) {sorted(unknown)} in parameter file '{path}'; "
-            f'expected [parameters], optionally base = "FILE.toml" and [meta]'
-        )
+            f"expected [parameters], optionally base = \"FILE.toml\" and [meta]")
     if "parameters" not in data:
         raise ParameterError(f"parameter file '{path}' has no [parameters] table")
     base = None
     if "base" in data:
         if not isinstance(data["base"], str):
-            raise ParameterError(
-                f"base in '{path}' must be a file name (a string), got " f"{data['base']!r}"
-            )
+            raise ParameterError(f"base in '{path}' must be a file name (a string), got "
+                                 f"{data['base']!r}")
         bpath = Path(data["base"])
         bpath = bpath if bpath.is_absolute() else path.parent / bpath
         key = str(bpath.resolve())
@@ -366,9 +302,8 @@ def load_params(
             what = ", ".join(f"{n} ({fields[n].metadata.get('unit', '')})" for n in missing)
             raise ParameterError(
                 f"parameter file '{path}' does not give {what}: give every parameter, or "
-                f'name the file the others come from, e.g. base = "table1_point_M.toml" '
-                f"(path relative to the file)"
-            )
+                f"name the file the others come from, e.g. base = \"table1_point_M.toml\" "
+                f"(path relative to the file)")
     return params_from_mapping(data["parameters"], cls, source=f"'{path}'", base=base)
 
 
@@ -410,12 +345,10 @@ def apply_overrides(p: Any, overrides: Mapping[str, Any] | list[str]) -> Any:
         if key not in fields:
             raise ParameterError(
                 f"unknown parameter '{key}'{close_names(key, fields)}; valid names: "
-                f"{', '.join(fields)}"
-            )
+                f"{', '.join(fields)}")
     merged = {f: getattr(p, f) for f in fields}
-    merged.update(
-        {k: check_value(type(p).__name__, fields[k], v) for k, v in overrides.items()}
-    )
+    merged.update({k: check_value(type(p).__name__, fields[k], v)
+                   for k, v in overrides.items()})
     return type(p)(**merged)
 
 
@@ -427,16 +360,15 @@ def dump_params_toml(p: Any, title: str = "") -> str:
     lines.append("[parameters]")
     for d in describe_fields(type(p)):
         val = getattr(p, d["name"])
-        lines.append(
-            f'{d["name"]} = {{ value = {val!r}, unit = "{d["unit"]}" }}'
-            f'  # {d["description"]}; range {d["range"]}'
-        )
+        lines.append(f'{d["name"]} = {{ value = {val!r}, unit = "{d["unit"]}" }}'
+                     f'  # {d["description"]}; range {d["range"]}')
     return "\n".join(lines) + "\n"
 
 
-def fmu_start_values(
-    source: str | Path | TowedWheelParams, *, psidot0: float | None = None, **extra: Any
-) -> dict[str, Any]:
+
+
+def fmu_start_values(source: str | Path | TowedWheelParams, *, psidot0: float | None = None,
+                     **extra: Any) -> dict[str, Any]:
     """Start values of the towed-wheel FMUs (TowedWheel, TowedWheelNative) from a
     parameter set or a parameter file: {FMU variable name: value}, SI.  The one place
     where parameters become FMU variables (the scenarios, ``params export``, the tests).
@@ -451,17 +383,13 @@ def fmu_start_values(
     start values by FMU variable name (the solver's options, ``psi0``), passed as given.
     """
     p = source if isinstance(source, TowedWheelParams) else load_params(source)
-    out: dict[str, Any] = {
-        ("v_hitch_x" if d["name"] == "v" else d["name"]): float(getattr(p, d["name"]))
-        for d in describe_fields(TowedWheelParams)
-    }
+    out: dict[str, Any] = {("v_hitch_x" if d["name"] == "v" else d["name"]):
+                           float(getattr(p, d["name"])) for d in describe_fields(TowedWheelParams)}
     if psidot0 is not None:
         f = float(psidot0)
         if not math.isfinite(f):
-            raise ParameterError(
-                f"start value 'psidot0' = {psidot0!r} is not finite: "
-                f"psidot0 (rad/s) must be a finite real number"
-            )
+            raise ParameterError(f"start value 'psidot0' = {psidot0!r} is not finite: "
+                                 f"psidot0 (rad/s) must be a finite real number")
         out["psidot0"] = f
     out.update(extra)
     return out

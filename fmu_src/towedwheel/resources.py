@@ -27,21 +27,9 @@ from typing import Any
 
 from .errors import ParameterError
 
-__all__ = [
-    "PKG",
-    "source_root",
-    "fmu_sources",
-    "scenario_dir",
-    "params_dir",
-    "dist_dir",
-    "bundled_params",
-    "params_meta",
-    "params_file",
-    "input_file",
-    "output_file",
-    "output_folder",
-    "MissingExtra",
-]
+__all__ = ["PKG", "source_root", "fmu_sources", "scenario_dir", "params_dir", "dist_dir",
+           "bundled_params", "params_meta", "params_file", "input_file", "output_file",
+           "output_folder", "MissingExtra"]
 
 PKG = Path(__file__).resolve().parent
 
@@ -92,7 +80,6 @@ class MissingExtra(ImportError):
 
 # -- the parameter sets shipped with the package ------------------------------------------
 
-
 def bundled_params() -> dict[str, Path]:
     """The bundled parameter sets: {name (the file's stem): file}, sorted by name."""
     return {f.stem: f for f in sorted(params_dir().glob("*.toml"))}
@@ -101,7 +88,6 @@ def bundled_params() -> dict[str, Path]:
 def params_meta(path: str | Path) -> dict[str, Any]:
     """The ``[meta]`` table of a parameter file (title, source), {} when it has none."""
     from .params import read_toml
-
     meta = read_toml(Path(path), "parameter file").get("meta", {})
     return meta if isinstance(meta, dict) else {}
 
@@ -114,22 +100,17 @@ def params_file(text: str | Path, what: str = "--params") -> Path:
     if path.is_file():
         return path
     if path.is_dir():
-        raise ParameterError(
-            f"{what} '{text}' is a folder: give a parameter file (TOML) "
-            f"or the name of a bundled set ('towedwheel params list')"
-        )
+        raise ParameterError(f"{what} '{text}' is a folder: give a parameter file (TOML) "
+                             f"or the name of a bundled set ('towedwheel params list')")
     sets = bundled_params()
     name = path.name[:-5] if path.name.endswith(".toml") else path.name
     if str(text) in (name, name + ".toml") and name in sets:
         return sets[name]
-    raise ParameterError(
-        f"{what} '{text}' does not exist, nor is it a bundled parameter "
-        f"set (one of {', '.join(sets)}; 'towedwheel params list')"
-    )
+    raise ParameterError(f"{what} '{text}' does not exist, nor is it a bundled parameter "
+                         f"set (one of {', '.join(sets)}; 'towedwheel params list')")
 
 
 # -- paths given by the user, checked before the work starts ------------------------------
-
 
 def input_file(text: str | Path, what: str) -> Path:
     """A file to read (option ``what``): it exists and is not a folder."""
@@ -148,14 +129,13 @@ def _writable_below(path: Path, what: str, text: str | Path) -> None:
         anc = anc.parent
     if not anc.is_dir():
         raise ParameterError(f"{what} '{text}': '{anc}' is a file, not a folder")
-    try:  # a probe: permissions alone mislead (root,
-        fd, probe = tempfile.mkstemp(dir=anc, prefix=".towedwheel-probe-")  # read-only
-        os.close(fd)  # mounts)
+    try:                                   # a probe: permissions alone mislead (root,
+        fd, probe = tempfile.mkstemp(dir=anc, prefix=".towedwheel-probe-")   # read-only
+        os.close(fd)                                                         # mounts)
         os.unlink(probe)
     except OSError as exc:
-        raise ParameterError(
-            f"{what} '{text}': cannot write in '{anc}' " f"({exc.strerror or exc})"
-        ) from None
+        raise ParameterError(f"{what} '{text}': cannot write in '{anc}' "
+                             f"({exc.strerror or exc})") from None
 
 
 def output_file(text: str | Path, what: str, parent_must_exist: bool = False) -> Path:

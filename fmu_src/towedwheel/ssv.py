@@ -18,16 +18,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = [
-    "NS",
-    "parameter_set",
-    "parameter_values",
-    "q",
-    "read_ssv",
-    "register_namespaces",
-    "typed_value",
-    "write_ssv",
-]
+__all__ = ["NS", "parameter_set", "parameter_values", "q", "read_ssv", "register_namespaces",
+           "typed_value", "write_ssv"]
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -58,17 +50,13 @@ def typed_value(parent: ET.Element, prefix: str, value: Any) -> None:
         ET.SubElement(parent, q(prefix, "String"), {"value": str(value)})
 
 
-def parameter_set(
-    values: Mapping[str, Any], name: str, parent: ET.Element | None = None
-) -> ET.Element:
+def parameter_set(values: Mapping[str, Any], name: str,
+                  parent: ET.Element | None = None) -> ET.Element:
     """The ``ssv:ParameterSet`` of ``values`` ({FMU variable name: value}), appended to
     ``parent`` if given."""
     attrs = {"version": "1.0", "name": name}
-    ps = (
-        ET.Element(q("ssv", "ParameterSet"), attrs)
-        if parent is None
-        else ET.SubElement(parent, q("ssv", "ParameterSet"), attrs)
-    )
+    ps = ET.Element(q("ssv", "ParameterSet"), attrs) if parent is None else \
+        ET.SubElement(parent, q("ssv", "ParameterSet"), attrs)
     params = ET.SubElement(ps, q("ssv", "Parameters"))
     for var, val in values.items():
         typed_value(ET.SubElement(params, q("ssv", "Parameter"), {"name": var}), "ssv", val)
@@ -91,15 +79,9 @@ def parameter_values(ps: ET.Element) -> dict[str, Any]:
     for p in ps.iter(q("ssv", "Parameter")):
         val = list(p)[0]
         kind, raw = val.tag.split("}")[1], val.get("value", "")
-        out[p.get("name", "")] = (
-            float(raw)
-            if kind == "Real"
-            else int(raw)
-            if kind == "Integer"
-            else raw.lower() == "true"
-            if kind == "Boolean"
-            else raw
-        )
+        out[p.get("name", "")] = (float(raw) if kind == "Real" else int(raw)
+                              if kind == "Integer" else raw.lower() == "true"
+                              if kind == "Boolean" else raw)
     return out
 
 

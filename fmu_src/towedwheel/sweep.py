@@ -36,10 +36,8 @@ class SweepOptions:
 
     def __post_init__(self) -> None:
         if not (isinstance(self.workers, int) and 1 <= self.workers <= 256):
-            raise ParameterError(
-                f"option 'workers' = {self.workers!r} is out of range: "
-                f"workers must be an integer in [1, 256]"
-            )
+            raise ParameterError(f"option 'workers' = {self.workers!r} is out of range: "
+                                 f"workers must be an integer in [1, 256]")
 
 
 _CODE_VERSION: list[str] = []
@@ -54,14 +52,10 @@ def code_version() -> str:
     """
     if not _CODE_VERSION:
         from . import __version__
-
         root = Path(__file__).resolve().parent
         h = hashlib.sha1(__version__.encode())
-        files = [
-            f
-            for f in root.rglob("*")
-            if f.suffix in (".py", ".so", ".dll", ".dylib") and "__pycache__" not in f.parts
-        ]
+        files = [f for f in root.rglob("*") if f.suffix in (".py", ".so", ".dll", ".dylib")
+                 and "__pycache__" not in f.parts]
         for f in sorted(files):
             h.update(f.relative_to(root).as_posix().encode())
             h.update(f.read_bytes())
@@ -104,13 +98,8 @@ def _worker_setup() -> None:  # pragma: no cover - runs in workers
         os.environ[var] = "1"
 
 
-def run_tasks(
-    tasks: Iterable[tuple[str, Callable[..., Any], dict[str, Any]]],
-    *,
-    cache_dir: str | Path | None = None,
-    options: SweepOptions | None = None,
-    desc: str = "sweep",
-) -> dict[str, Any]:
+def run_tasks(tasks: Iterable[tuple[str, Callable[..., Any], dict[str, Any]]], *, cache_dir: str | Path | None = None,
+              options: SweepOptions | None = None, desc: str = "sweep") -> dict[str, Any]:
     """Run the tasks, return {key: result}; cached results are reused (resume)."""
     from tqdm.auto import tqdm
 
@@ -128,13 +117,8 @@ def run_tasks(
             results[key] = got
         else:
             todo.append((key, fn, kw))
-    bar = tqdm(
-        total=len(tasks),
-        initial=len(tasks) - len(todo),
-        desc=desc,
-        disable=not opts.progress,
-        leave=False,
-    )
+    bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=desc,
+               disable=not opts.progress, leave=False)
     try:
         if opts.serial or not todo:
             for key, fn, kw in todo:
@@ -148,20 +132,13 @@ def run_tasks(
         if opts.scheduler:
             client = Client(opts.scheduler)
         else:
-            cluster = LocalCluster(
-                n_workers=opts.workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                silence_logs=40,
-            )
+            cluster = LocalCluster(n_workers=opts.workers, threads_per_worker=1,
+                                   processes=True, host="127.0.0.1", dashboard_address=None,
+                                   silence_logs=40)
             client = Client(cluster)
         try:
             client.run(_worker_setup)
-            futs = {
-                client.submit(fn, **kw, key=key, pure=False): key for key, fn, kw in todo
-            }
+            futs = {client.submit(fn, **kw, key=key, pure=False): key for key, fn, kw in todo}
             for fut in as_completed(futs):
                 key = futs[fut]
                 results[key] = fut.result()
@@ -190,8 +167,8 @@ class dask_mapper:
     def __init__(self, options: SweepOptions | None = None, desc: str = "grid") -> None:
         self.opts = options or SweepOptions()
         self.desc = desc
-        self.client: Any = None  # dask.distributed.Client
-        self.cluster: Any = None  # dask.distributed.LocalCluster
+        self.client: Any = None        # dask.distributed.Client
+        self.cluster: Any = None       # dask.distributed.LocalCluster
 
     def __enter__(self) -> Callable[..., Any]:
         if self.opts.serial:
@@ -201,14 +178,9 @@ class dask_mapper:
         if self.opts.scheduler:
             self.client = Client(self.opts.scheduler)
         else:
-            self.cluster = LocalCluster(
-                n_workers=self.opts.workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                silence_logs=40,
-            )
+            self.cluster = LocalCluster(n_workers=self.opts.workers, threads_per_worker=1,
+                                        processes=True, host="127.0.0.1",
+                                        dashboard_address=None, silence_logs=40)
             self.client = Client(self.cluster)
         self.client.run(_worker_setup)
         return self.map
@@ -218,15 +190,12 @@ class dask_mapper:
         from tqdm.auto import tqdm
 
         items = list(items)
-        nw = max(
-            1, len(self.client.scheduler_info().get("workers", {})) or self.opts.workers
-        )
+        nw = max(1, len(self.client.scheduler_info().get("workers", {})) or self.opts.workers)
         size = max(1, len(items) // (8 * nw))
-        chunks = [items[i : i + size] for i in range(0, len(items), size)]
+        chunks = [items[i:i + size] for i in range(0, len(items), size)]
         futs = [self.client.submit(_apply_chunk, fn, c, pure=False) for c in chunks]
-        with tqdm(
-            total=len(items), desc=self.desc, disable=not self.opts.progress, leave=False
-        ) as bar:
+        with tqdm(total=len(items), desc=self.desc, disable=not self.opts.progress,
+                  leave=False) as bar:
             for f in as_completed(futs):
                 bar.update(len(chunks[futs.index(f)]))
         out: list[Any] = []

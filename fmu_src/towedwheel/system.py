@@ -47,17 +47,8 @@ from .params import ParameterError
 from .ssv import parameter_set, parameter_values, register_namespaces
 from .ssv import q as _q
 
-__all__ = [
-    "SystemStructure",
-    "read_osp",
-    "write_osp",
-    "load_system",
-    "with_overrides",
-    "write_ssp",
-    "read_ssp",
-    "SSD_NAME",
-    "SSP_PARAMETER_SET",
-]
+__all__ = ["SystemStructure", "read_osp", "write_osp", "load_system", "with_overrides",
+           "write_ssp", "read_ssp", "SSD_NAME", "SSP_PARAMETER_SET"]
 
 _NS = "{http://opensimulationplatform.com/MSMI/OSPSystemStructure}"
 
@@ -66,7 +57,7 @@ _NS = "{http://opensimulationplatform.com/MSMI/OSPSystemStructure}"
 class SystemStructure:
     base_step: float
     start_time: float
-    simulators: dict[str, Path]  # name -> FMU path
+    simulators: dict[str, Path]                       # name -> FMU path
     initial: dict[str, dict[str, object]] = field(default_factory=dict)
     connections: list[tuple[str, str, str, str]] = field(default_factory=list)
     # (source simulator, output, target simulator, input)
@@ -87,32 +78,21 @@ def read_osp(path: str | Path) -> SystemStructure:
         sims[name] = (path.parent / s.get("source")).resolve()
         iv = {}
         ivs = find(s, "InitialValues")
-        for v in ivs if ivs is not None else []:
+        for v in (ivs if ivs is not None else []):
             val = list(v)[0]
             kind = val.tag.replace(_NS, "")
             raw = val.get("value")
-            iv[v.get("variable")] = (
-                float(raw)
-                if kind == "Real"
-                else int(raw)
-                if kind == "Integer"
-                else raw.lower() == "true"
-                if kind == "Boolean"
-                else raw
-            )
+            iv[v.get("variable")] = (float(raw) if kind == "Real" else int(raw)
+                                     if kind == "Integer" else raw.lower() == "true"
+                                     if kind == "Boolean" else raw)
         init[name] = iv
     conns = []
     cs = find(root, "Connections")
-    for c in cs if cs is not None else []:
+    for c in (cs if cs is not None else []):
         a, b = list(c)
         conns.append((a.get("simulator"), a.get("name"), b.get("simulator"), b.get("name")))
-    return SystemStructure(
-        base_step=base,
-        start_time=float(st.text) if st is not None else 0.0,
-        simulators=sims,
-        initial=init,
-        connections=conns,
-    )
+    return SystemStructure(base_step=base, start_time=float(st.text) if st is not None else 0.0,
+                           simulators=sims, initial=init, connections=conns)
 
 
 def load_system(path: str | Path) -> SystemStructure:
@@ -125,15 +105,14 @@ def load_system(path: str | Path) -> SystemStructure:
 def write_osp(system: SystemStructure, path: str | Path) -> Path:
     """Write ``system`` as an OSP system structure file (FMU paths absolute)."""
     path = Path(path)
-    root = ET.Element("OspSystemStructure", {"xmlns": _NS.strip("{}"), "version": "0.1"})
+    root = ET.Element("OspSystemStructure", {
+        "xmlns": _NS.strip("{}"), "version": "0.1"})
     ET.SubElement(root, "StartTime").text = repr(system.start_time)
     ET.SubElement(root, "BaseStepSize").text = repr(system.base_step)
     ET.SubElement(root, "Algorithm").text = "fixedStep"
     sims = ET.SubElement(root, "Simulators")
     for name, fmu in system.simulators.items():
-        s = ET.SubElement(
-            sims, "Simulator", {"name": name, "source": str(Path(fmu).resolve())}
-        )
+        s = ET.SubElement(sims, "Simulator", {"name": name, "source": str(Path(fmu).resolve())})
         ivs = ET.SubElement(s, "InitialValues")
         for var, val in system.initial.get(name, {}).items():
             iv = ET.SubElement(ivs, "InitialValue", {"variable": var})
@@ -152,21 +131,14 @@ def write_osp(system: SystemStructure, path: str | Path) -> Path:
     return path
 
 
-def with_overrides(
-    system: SystemStructure,
-    overrides: dict[str, dict] | None = None,
-    h: float | None = None,
-) -> SystemStructure:
+def with_overrides(system: SystemStructure, overrides: dict[str, dict] | None = None,
+                   h: float | None = None) -> SystemStructure:
     init = {k: dict(v) for k, v in system.initial.items()}
     for k, v in (overrides or {}).items():
         init.setdefault(k, {}).update(v)
-    return SystemStructure(
-        base_step=system.base_step if h is None else float(h),
-        start_time=system.start_time,
-        simulators=dict(system.simulators),
-        initial=init,
-        connections=list(system.connections),
-    )
+    return SystemStructure(base_step=system.base_step if h is None else float(h),
+                           start_time=system.start_time, simulators=dict(system.simulators),
+                           initial=init, connections=list(system.connections))
 
 
 SSD_NAME = "SystemStructure.ssd"
@@ -175,20 +147,13 @@ SSP_PARAMETER_SET = "initial_values"
 _TW_ANNOTATION = "org.towedwheel.experiment"
 
 
-def write_ssp(
-    system: SystemStructure,
-    path: str | Path,
-    *,
-    name: str = "towedwheel_system",
-    stop_time: float | None = None,
-) -> Path:
+def write_ssp(system: SystemStructure, path: str | Path, *, name: str = "towedwheel_system",
+              stop_time: float | None = None) -> Path:
     """Write ``system`` (its FMU files included) as the SSP 1.0 archive ``path``."""
     register_namespaces()
     path = Path(path)
-    root = ET.Element(
-        _q("ssd", "SystemStructureDescription"),
-        {"version": "1.0", "name": name, "generationTool": "towedwheel"},
-    )
+    root = ET.Element(_q("ssd", "SystemStructureDescription"),
+                      {"version": "1.0", "name": name, "generationTool": "towedwheel"})
     sysel = ET.SubElement(root, _q("ssd", "System"), {"name": name})
     kinds: dict[tuple[str, str], str] = {}
     for a, o, b, i in system.connections:
@@ -198,47 +163,30 @@ def write_ssp(
     for comp, fmu in system.simulators.items():
         if not Path(fmu).is_file():
             raise ParameterError(f"FMU of component '{comp}' not found: {fmu}")
-        c = ET.SubElement(
-            elements,
-            _q("ssd", "Component"),
-            {
-                "name": comp,
-                "type": "application/x-fmu-sharedlibrary",
-                "source": f"resources/{comp}.fmu",
-            },
-        )
+        c = ET.SubElement(elements, _q("ssd", "Component"), {
+            "name": comp, "type": "application/x-fmu-sharedlibrary",
+            "source": f"resources/{comp}.fmu"})
         conns = ET.SubElement(c, _q("ssd", "Connectors"))
         for (s, var), kind in kinds.items():
             if s == comp:
-                cn = ET.SubElement(
-                    conns, _q("ssd", "Connector"), {"name": var, "kind": kind}
-                )
+                cn = ET.SubElement(conns, _q("ssd", "Connector"), {"name": var, "kind": kind})
                 ET.SubElement(cn, _q("ssc", "Real"))
         init = system.initial.get(comp, {})
         if init:
-            pb = ET.SubElement(
-                ET.SubElement(c, _q("ssd", "ParameterBindings")),
-                _q("ssd", "ParameterBinding"),
-            )
-            parameter_set(
-                init, SSP_PARAMETER_SET, ET.SubElement(pb, _q("ssd", "ParameterValues"))
-            )
+            pb = ET.SubElement(ET.SubElement(c, _q("ssd", "ParameterBindings")),
+                               _q("ssd", "ParameterBinding"))
+            parameter_set(init, SSP_PARAMETER_SET,
+                          ET.SubElement(pb, _q("ssd", "ParameterValues")))
     cs = ET.SubElement(sysel, _q("ssd", "Connections"))
     for a, o, b, i in system.connections:
-        ET.SubElement(
-            cs,
-            _q("ssd", "Connection"),
-            {"startElement": a, "startConnector": o, "endElement": b, "endConnector": i},
-        )
+        ET.SubElement(cs, _q("ssd", "Connection"), {
+            "startElement": a, "startConnector": o, "endElement": b, "endConnector": i})
     de_attr = {"startTime": repr(float(system.start_time))}
     if stop_time is not None:
         de_attr["stopTime"] = repr(float(stop_time))
     de = ET.SubElement(root, _q("ssd", "DefaultExperiment"), de_attr)
-    ann = ET.SubElement(
-        ET.SubElement(de, _q("ssd", "Annotations")),
-        _q("ssc", "Annotation"),
-        {"type": _TW_ANNOTATION},
-    )
+    ann = ET.SubElement(ET.SubElement(de, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+                        {"type": _TW_ANNOTATION})
     ET.SubElement(ann, "BaseStepSize", {"value": repr(float(system.base_step))})
     ET.indent(root)
     xml = ET.tostring(root, encoding="utf-8", xml_declaration=True)
@@ -274,9 +222,8 @@ def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemSt
         raise ParameterError(f"{path}: the ssd:System has no ssd:Elements")
     for c in elements:
         if c.tag != _q("ssd", "Component"):
-            raise ParameterError(
-                f"{path}: only ssd:Component elements are supported " f"(found {c.tag})"
-            )
+            raise ParameterError(f"{path}: only ssd:Component elements are supported "
+                                 f"(found {c.tag})")
         comp, source = c.get("name"), c.get("source")
         if comp is None or source is None:
             raise ParameterError(f"{path}: an ssd:Component without its name or source")
@@ -284,11 +231,9 @@ def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemSt
         init[comp] = parameter_values(c)
     conns: list[tuple[str, str, str, str]] = []
     cs = sysel.find(_q("ssd", "Connections"))
-    for c in cs if cs is not None else []:
-        ends = tuple(
-            c.get(k, "")
-            for k in ("startElement", "startConnector", "endElement", "endConnector")
-        )
+    for c in (cs if cs is not None else []):
+        ends = tuple(c.get(k, "") for k in ("startElement", "startConnector", "endElement",
+                                              "endConnector"))
         if not all(ends):
             raise ParameterError(f"{path}: an ssd:Connection without its four ends")
         conns.append((ends[0], ends[1], ends[2], ends[3]))
@@ -300,16 +245,11 @@ def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemSt
             if ann.get("type") == _TW_ANNOTATION:
                 bs = ann.find("BaseStepSize")
                 if bs is None or bs.get("value") is None:
-                    raise ParameterError(
-                        f"{path}: the annotation '{_TW_ANNOTATION}' has no "
-                        f"BaseStepSize value"
-                    )
+                    raise ParameterError(f"{path}: the annotation '{_TW_ANNOTATION}' has no "
+                                         f"BaseStepSize value")
                 step = float(bs.get("value", ""))
     if step is None:
-        raise ParameterError(
-            f"{path}: no communication step (annotation "
-            f"'{_TW_ANNOTATION}' of ssd:DefaultExperiment)"
-        )
-    return SystemStructure(
-        base_step=step, start_time=start, simulators=sims, initial=init, connections=conns
-    )
+        raise ParameterError(f"{path}: no communication step (annotation "
+                             f"'{_TW_ANNOTATION}' of ssd:DefaultExperiment)")
+    return SystemStructure(base_step=step, start_time=start, simulators=sims, initial=init,
+                           connections=conns)

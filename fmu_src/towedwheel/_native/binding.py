@@ -25,46 +25,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = [
-    "Core",
-    "lib",
-    "snapshot",
-    "hermite",
-    "relax_direct",
-    "eq8_S",
-    "NOUT",
-    "NY",
-    "NSNAP",
-    "ST_TBASE",
-    "ST_I",
-    "ST_DT",
-    "ST_NSTEPS",
-    "ST_STATUS",
-    "ST_E0",
-    "ST_TCOMM",
-    "ST_CFL",
-    "ST_DTMAX",
-    "ST_VDT",
-    "ST_HDIR",
-    "IPSIREL",
-    "ST_DIFF",
-    "ST_VPX",
-    "ST_VPY",
-    "ST_TPREV",
-    "ST_AEX",
-    "ST_AEY",
-    "ST_WARNED",
-    "WARNING",
-    "ST_ACC",
-    "ST_OUT",
-    "ST_SPREV",
-    "ST_SCURR",
-    "ST_YOUT",
-    "ST_Y",
-    "OK",
-    "DISCARD",
-    "ERROR",
-]
+__all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "eq8_S", "NOUT", "NY",
+           "NSNAP",
+           "ST_TBASE", "ST_I", "ST_DT", "ST_NSTEPS", "ST_STATUS", "ST_E0", "ST_TCOMM", "ST_CFL",
+           "ST_DTMAX", "ST_VDT", "ST_HDIR", "IPSIREL", "ST_DIFF", "ST_VPX", "ST_VPY",
+           "ST_TPREV", "ST_AEX", "ST_AEY", "ST_WARNED", "WARNING",
+           "ST_ACC", "ST_OUT", "ST_SPREV", "ST_SCURR", "ST_YOUT", "ST_Y", "OK", "DISCARD",
+           "ERROR"]
 
 from .layout import (  # noqa: F401
     DISCARD,
@@ -117,24 +84,8 @@ _L = C.c_long
 
 class TwParams(C.Structure):
     """tw_params of twcore.h (TowedWheelParams without v)."""
-
-    _fields_ = [
-        (f, _D)
-        for f in (
-            "l",
-            "sigma",
-            "a",
-            "J_A",
-            "k",
-            "b",
-            "b_t",
-            "F_z",
-            "mu_s",
-            "mu_d",
-            "m",
-            "l_c",
-        )
-    ]
+    _fields_ = [(f, _D) for f in ("l", "sigma", "a", "J_A", "k", "b", "b_t", "F_z", "mu_s",
+                                  "mu_d", "m", "l_c")]
 
 
 def _load() -> C.CDLL:
@@ -142,8 +93,7 @@ def _load() -> C.CDLL:
         raise ImportError(
             f"towedwheel's compiled core {LIB_PATH.name} is missing in {LIB_PATH.parent}: "
             f"build it with 'python3 -m pip install -e .' (needs a C99 compiler, e.g. gcc) "
-            f"or, in a source tree, 'python3 setup.py build_ext --inplace'"
-        )
+            f"or, in a source tree, 'python3 setup.py build_ext --inplace'")
     L = C.CDLL(str(LIB_PATH))
     sig = {
         "tw_core_create": (_P, [C.POINTER(TwParams), _I, _I, C.c_char_p, C.c_size_t]),
@@ -201,7 +151,7 @@ class _Owner:
 
     def __init__(self, handle: int) -> None:
         self.handle: int | None = handle
-        self._free = lib.tw_core_free  # kept for __del__ at interpreter exit
+        self._free = lib.tw_core_free    # kept for __del__ at interpreter exit
 
     def __del__(self) -> None:
         h, self.handle = self.handle, None
@@ -215,12 +165,8 @@ class _Memory:
 
     def __init__(self, owner: _Owner, address: int, n: int) -> None:
         self.owner = owner
-        self.__array_interface__ = {
-            "data": (address, False),
-            "shape": (n,),
-            "typestr": "<f8",
-            "version": 3,
-        }
+        self.__array_interface__ = {"data": (address, False), "shape": (n,),
+                                    "typestr": "<f8", "version": 3}
 
 
 def _view(owner: _Owner, pointer: Any, n: int) -> Arr:
@@ -241,7 +187,6 @@ class Core:
         h = lib.tw_core_create(C.byref(p), int(n), int(sliding), err, len(err))
         if not h:
             from ..params import ParameterError
-
             raise ParameterError(err.value.decode())
         self._h = h
         # the owner of the C instance: freed when the Core and every view of its memory
@@ -250,36 +195,27 @@ class Core:
         self.n = int(n)
         size = lib.tw_state_size(h)
         if size != state_size(self.n):
-            raise ImportError(
-                f"{LIB_PATH.name} does not match this binding (state size "
-                f"{size}): rebuild it (python3 setup.py build_ext --inplace)"
-            )
+            raise ImportError(f"{LIB_PATH.name} does not match this binding (state size "
+                              f"{size}): rebuild it (python3 setup.py build_ext --inplace)")
         self.st = _view(self._owner, lib.tw_state(h), size)
         self.cache = _view(self._owner, lib.tw_cache(h), 11)
-        self.y = self.st[ST_Y : ST_Y + self.n + 2]
-        self.S = self.st[ST_Y + self.n + 2 : ST_Y + 2 * self.n + 2]
+        self.y = self.st[ST_Y:ST_Y + self.n + 2]
+        self.S = self.st[ST_Y + self.n + 2:ST_Y + 2 * self.n + 2]
         # the run's statistics, the estimator's control block and the companion's state
-        self.tail = self.st[ST_Y + 2 * self.n + 2 :]
-        self.acc = self.st[ST_ACC : ST_ACC + 5]
-        self.out = self.st[ST_OUT : ST_OUT + NOUT]
-        self.s_prev = self.st[ST_SPREV : ST_SPREV + NSNAP]
-        self.s_curr = self.st[ST_SCURR : ST_SCURR + NSNAP]
-        self.yout = self.st[ST_YOUT : ST_YOUT + NY]
+        self.tail = self.st[ST_Y + 2 * self.n + 2:]
+        self.acc = self.st[ST_ACC:ST_ACC + 5]
+        self.out = self.st[ST_OUT:ST_OUT + NOUT]
+        self.s_prev = self.st[ST_SPREV:ST_SPREV + NSNAP]
+        self.s_curr = self.st[ST_SCURR:ST_SCURR + NSNAP]
+        self.yout = self.st[ST_YOUT:ST_YOUT + NY]
 
     def message(self) -> str:
         return (lib.tw_message(self._h) or b"").decode(errors="replace")
 
-    def set_accuracy(
-        self, acc: float, estimate: bool, auto_mesh: bool, v_mesh: float
-    ) -> None:
-        if (
-            lib.tw_set_accuracy(
-                self._h, acc, 1 if estimate else 0, 1 if auto_mesh else 0, v_mesh
-            )
-            != OK
-        ):
+    def set_accuracy(self, acc: float, estimate: bool, auto_mesh: bool, v_mesh: float) -> None:
+        if lib.tw_set_accuracy(self._h, acc, 1 if estimate else 0, 1 if auto_mesh else 0,
+                               v_mesh) != OK:
             from ..params import ParameterError
-
             raise ParameterError(self.message())
 
     def error_estimate(self) -> tuple[float, tuple[float, float, float]]:
@@ -293,22 +229,11 @@ class Core:
     # the hitch velocity along the ground X and Y axes and its accelerations along Y and X.
     # The core and the FMUs take them as (v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y) =
     # (v, w, vdot, wdot); this binding is the one place where the order changes.
-    def start(
-        self,
-        t0: float,
-        psi0: float,
-        psidot0: float,
-        q0: Arr | None,
-        v: float,
-        w: float,
-        wdot: float,
-        vdot: float,
-        dt: float,
-    ) -> None:
+    def start(self, t0: float, psi0: float, psidot0: float, q0: Arr | None, v: float,
+              w: float, wdot: float, vdot: float, dt: float) -> None:
         qp = None if q0 is None else _ptr(np.ascontiguousarray(q0, dtype=float))
         if lib.tw_core_start(self._h, t0, psi0, psidot0, qp, v, w, vdot, wdot, dt) != OK:
             from ..params import ParameterError
-
             raise ParameterError(self.message())
 
     def default_dt(self, v: float, cfl: float, dt_max: float) -> float:
@@ -320,7 +245,6 @@ class Core:
         buf = C.create_string_buffer(1024)
         if lib.tw_check_step(self._h, speed, dt_fixed, cfl, dt_max, buf, 1024) != OK:
             from ..params import ParameterError
-
             raise ParameterError(buf.value.decode(errors="replace"))
 
     def time_scales(self) -> dict[str, float]:
@@ -341,7 +265,6 @@ class Core:
     def set_step_rule(self, cfl: float, dt_max: float) -> None:
         if lib.tw_set_step_rule(self._h, cfl, dt_max) != OK:
             from ..params import ParameterError
-
             raise ParameterError(self.message())
 
     @staticmethod
@@ -359,30 +282,15 @@ class Core:
     def step_impl(self, v: float, w: float, wdot: float, vdot: float, dt: float) -> int:
         return int(lib.tw_step_impl(self._h, v, w, vdot, wdot, dt))
 
-    def run(
-        self,
-        nsteps: int,
-        every: int,
-        rec: Arr,
-        v: float,
-        w: float,
-        wdot: float,
-        vdot: float,
-    ) -> tuple[int, int]:
-        if (
-            rec.dtype != np.float64
-            or not rec.flags.c_contiguous
-            or rec.shape[1:] != (NOUT,)
-            or rec.shape[0] < nsteps // every
-        ):
-            raise ValueError(
-                f"rec must be a C-contiguous float64 array of shape "
-                f"(>= {nsteps // every}, {NOUT})"
-            )
+    def run(self, nsteps: int, every: int, rec: Arr, v: float, w: float, wdot: float,
+            vdot: float) -> tuple[int, int]:
+        if rec.dtype != np.float64 or not rec.flags.c_contiguous or rec.shape[1:] != (NOUT,) \
+                or rec.shape[0] < nsteps // every:
+            raise ValueError(f"rec must be a C-contiguous float64 array of shape "
+                             f"(>= {nsteps // every}, {NOUT})")
         nrel = _L(0)
-        done = lib.tw_run(
-            self._h, nsteps, every, _ptr(rec), v, w, vdot, wdot, C.byref(nrel)
-        )
+        done = lib.tw_run(self._h, nsteps, every, _ptr(rec), v, w, vdot, wdot,
+                          C.byref(nrel))
         return int(done), int(nrel.value)
 
     def stored_energy(self) -> float:
@@ -397,9 +305,8 @@ class Core:
     def driver_differentiate(self, on: bool) -> None:
         lib.tw_driver_differentiate(self._h, 1 if on else 0)
 
-    def driver_do_step(
-        self, t: float, h: float, v: float, w: float, wdot: float, vdot: float
-    ) -> int:
+    def driver_do_step(self, t: float, h: float, v: float, w: float, wdot: float,
+                       vdot: float) -> int:
         return int(lib.tw_driver_do_step(self._h, t, h, v, w, vdot, wdot))
 
 
@@ -410,11 +317,8 @@ def rule_n(params: Any, speed: float, accuracy: float) -> int:
     n = lib.tw_rule_n(C.byref(p), float(speed), float(accuracy))
     if n <= 0:
         from ..params import ParameterError
-
-        raise ParameterError(
-            "parameters k, J_A, l, a, sigma give no finite natural "
-            "frequency omega_n (eq. (8)): the mesh-and-step rule needs one"
-        )
+        raise ParameterError("parameters k, J_A, l, a, sigma give no finite natural "
+                             "frequency omega_n (eq. (8)): the mesh-and-step rule needs one")
     return int(n)
 
 
@@ -438,43 +342,23 @@ def hermite(y: Arr, s0: Arr, s1: Arr, t: float) -> None:
     lib.tw_hermite(_ptr(y), _ptr(s0), _ptr(s1), t)
 
 
-def relax_direct(
-    q: Arr, Dq: Arr, W: Arr, pcr: Arr, pd: Arr, par: Arr, tiny: float, maxit: int
-) -> tuple[float, float, float, int, Arr, Arr, Arr]:
+def relax_direct(q: Arr, Dq: Arr, W: Arr, pcr: Arr, pd: Arr, par: Arr, tiny: float,
+                 maxit: int) -> tuple[float, float, float, int, Arr, Arr, Arr]:
     """The direct sliding relaxation on q (in place), for tests: returns
     (W_slip, W_jumpvisc, dE_string, solves, A, S, sgn)."""
     n = q.shape[0]
-
     def f(a: Arr) -> Arr:
         return np.ascontiguousarray(a, dtype=float)
-
     Dq, W, pcr, pd, par = f(Dq), f(W), f(pcr), f(pd), f(par)
     A = np.zeros(n, np.uint8)
     dirty = np.zeros(n, np.uint8)
     S, sgn = np.zeros(n), np.zeros(n)
     work = [np.zeros(n) for _ in range(5)]
     res = np.zeros(4)
-    lib.tw_relax_direct(
-        n,
-        _ptr(q),
-        _ptr(Dq),
-        _ptr(W),
-        _ptr(pcr),
-        _ptr(pd),
-        _ptr(par),
-        _ptr(A),
-        _ptr(S),
-        _ptr(sgn),
-        _ptr(work[0]),
-        _ptr(dirty),
-        _ptr(work[1]),
-        _ptr(work[2]),
-        _ptr(work[3]),
-        _ptr(work[4]),
-        tiny,
-        maxit,
-        _ptr(res),
-    )
+    lib.tw_relax_direct(n, _ptr(q), _ptr(Dq), _ptr(W), _ptr(pcr), _ptr(pd), _ptr(par),
+                        _ptr(A), _ptr(S), _ptr(sgn), _ptr(work[0]), _ptr(dirty),
+                        _ptr(work[1]), _ptr(work[2]), _ptr(work[3]), _ptr(work[4]),
+                        tiny, maxit, _ptr(res))
     if not np.isfinite(res).all():
         raise MemoryError("tw_relax_direct: out of memory for the reciprocal weights")
     return res[0], res[1], res[2], int(res[3]), A.astype(bool), S.astype(bool), sgn

@@ -92,7 +92,7 @@ def update_readme(fmu: Path, readme: Path | None = None) -> bool:
     i, j = text.find(README_START), text.find(README_END)
     if i < 0 or j < 0:
         return False
-    new = text[: i + len(README_START)] + "\n" + variables_table(fmu) + "\n" + text[j:]
+    new = text[:i + len(README_START)] + "\n" + variables_table(fmu) + "\n" + text[j:]
     readme.write_text(new)
     return new != text
 
@@ -110,29 +110,22 @@ def build_ssp(dest: Path, trailer: Path, car: Path) -> Path:
     that the archive runs without Python) and a default experiment of
     ``SSP_STOP_TIME``."""
     from ..system import read_osp, write_ssp
-
     system = read_osp(resources.scenario_dir() / "vehicle" / "OspSystemStructure.xml")
     system.simulators = {"car": Path(car).resolve(), "trailer": Path(trailer).resolve()}
-    return write_ssp(
-        system,
-        Path(dest) / "TowedWheelSystem.ssp",
-        name="TowedWheelSystem",
-        stop_time=SSP_STOP_TIME,
-    )
+    return write_ssp(system, Path(dest) / "TowedWheelSystem.ssp", name="TowedWheelSystem",
+                     stop_time=SSP_STOP_TIME)
+
+
 
 
 # -- built FMUs for run-time code ---------------------------------------------------------
 
-DEFAULT_MODEL = "TowedWheelNative"  # the faster FMU (compiled core, no Python inside)
+DEFAULT_MODEL = "TowedWheelNative"   # the faster FMU (compiled core, no Python inside)
 
 
 def _newest_source() -> float:
-    files = (
-        list(PKG.rglob("*.py"))
-        + list(SRC.glob("*.py"))
-        + list((SRC / "native").glob("*.[ch]"))
-        + list((SRC / "shim").glob("*.c"))
-    )
+    files = list(PKG.rglob("*.py")) + list(SRC.glob("*.py")) + \
+        list((SRC / "native").glob("*.[ch]")) + list((SRC / "shim").glob("*.c"))
     return max(f.stat().st_mtime for f in files)
 
 
@@ -149,18 +142,13 @@ def ensure_fmu(path: str | Path | None = None, model: str = DEFAULT_MODEL) -> Pa
             raise ParameterError(
                 f"FMU file '{path}' does not exist; build one with 'towedwheel build-fmu "
                 f"--out FOLDER' (writes FOLDER/{model}.fmu) or leave the option out to use "
-                f"{resources.dist_dir() / (model + '.fmu')} (built when missing)"
-            )
+                f"{resources.dist_dir() / (model + '.fmu')} (built when missing)")
         return fmu
     fmu = resources.dist_dir() / f"{model}.fmu"
     if not fmu.exists() or fmu.stat().st_mtime < _newest_source():
-        fmu = (
-            build_native(fmu.parent)
-            if model == NATIVE_ID
-            else build_vehicle_native(fmu.parent)
-            if model == VEHICLE_NATIVE_ID
-            else build(fmu.parent, model)
-        )
+        fmu = (build_native(fmu.parent) if model == NATIVE_ID
+               else build_vehicle_native(fmu.parent) if model == VEHICLE_NATIVE_ID
+               else build(fmu.parent, model))
     return fmu
 
 
@@ -169,72 +157,54 @@ def ensure_fmu(path: str | Path | None = None, model: str = DEFAULT_MODEL) -> Pa
 #: the optional products of the build and what each is
 EXTRAS = {
     "car": "also build TowingCar.fmu, the linear single-track towing car (constant speed, "
-    "small heading angles)",
+           "small heading angles)",
     "vehicle": "also build TowingVehicle.fmu, the nonlinear planar towing vehicle (any "
-    "heading, drive and brake, start from rest) of the vehicle_turn and "
-    "vehicle_lane_change scenarios",
+               "heading, drive and brake, start from rest) of the vehicle_turn and "
+               "vehicle_lane_change scenarios",
     "tyres": "also build TyreModels.fmu, the benchmark's reference tyre models behind the "
-    "caster-wheel tyre interface (towedwheel benchmark-tyres --fmu)",
+             "caster-wheel tyre interface (towedwheel benchmark-tyres --fmu)",
     "ssp": "also write TowedWheelSystem.ssp, the native vehicle and the towed wheel "
-    "(TowingVehicleNative.fmu, TowedWheelNative.fmu) coupled at the hitch as an SSP "
-    "1.0 archive that needs no Python (OSP libcosim and ecos load it)",
+           "(TowingVehicleNative.fmu, TowedWheelNative.fmu) coupled at the hitch as an SSP "
+           "1.0 archive that needs no Python (OSP libcosim and ecos load it)",
     "container": "also build TowedWheelSystem.fmu, the same two native FMUs coupled in one "
-    "container FMU (FMI 2.0) for importers without SSP (needs the FMU "
-    "Manipulation Toolbox: pip install fmu-manipulation-toolbox)",
+                 "container FMU (FMI 2.0) for importers without SSP (needs the FMU "
+                 "Manipulation Toolbox: pip install fmu-manipulation-toolbox)",
 }
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
-    ap.add_argument(
-        "--out",
-        "--dest",
-        dest="out",
-        default=None,
-        metavar="DIR",
-        help=f"folder to write the FMUs to (default {resources.dist_dir()}: "
-        f"from a source tree its dist/, the folder of the README's quick "
-        f"starts; from an installed wheel dist/ in the current folder; "
-        f"$TOWEDWHEEL_DIST overrides both)",
-    )
+    ap.add_argument("--out", "--dest", dest="out", default=None, metavar="DIR",
+                    help=f"folder to write the FMUs to (default {resources.dist_dir()}: "
+                         f"from a source tree its dist/, the folder of the README's quick "
+                         f"starts; from an installed wheel dist/ in the current folder; "
+                         f"$TOWEDWHEEL_DIST overrides both)")
     for flag, what in EXTRAS.items():
         ap.add_argument(f"--{flag}", action="store_true", help=what)
-    ap.add_argument(
-        "--cross-check",
-        dest="cross_check",
-        default=None,
-        metavar="DIR",
-        help="also write the FMUs in the FMI cross-check layout under DIR "
-        "(DIR/fmus/{2.0,3.0}/cs/{linux64,win64}/towedwheel/<version>/"
-        "<Model>/: the FMU, its input, reference and options files, a "
-        "log and a ReadMe; the references from the library, not the FMUs)",
-    )
-    ap.add_argument(
-        "--readme",
-        action="store_true",
-        help="for developers: also rewrite the FMU variable table in docs/fmu.md",
-    )
+    ap.add_argument("--cross-check", dest="cross_check", default=None, metavar="DIR",
+                    help="also write the FMUs in the FMI cross-check layout under DIR "
+                         "(DIR/fmus/{2.0,3.0}/cs/{linux64,win64}/towedwheel/<version>/"
+                         "<Model>/: the FMU, its input, reference and options files, a "
+                         "log and a ReadMe; the references from the library, not the FMUs)")
+    ap.add_argument("--readme", action="store_true",
+                    help="for developers: also rewrite the FMU variable table in docs/fmu.md")
 
 
-DESCRIPTION = (
-    "Build the towed wheel as co-simulation FMUs for fmpy, OSP libcosim, ecos "
-    "or any FMI importer: TowedWheelNative.fmu (FMI 2.0, the compiled core, no "
-    "Python needed), fmi3/TowedWheelNative.fmu (the same as FMI 3.0), "
-    "TowedWheel.fmu (pythonfmu, also runs the paper's reference scheme) and "
-    "the native towing vehicle TowingVehicleNative.fmu (FMI 2.0 and 3.0); "
-    "optionally the pythonfmu towing vehicles, the reference tyre models, the "
-    "coupled system as an SSP archive and the FMI cross-check layout."
-)
-EPILOG = (
-    "TowedWheel.fmu, TowingCar.fmu, TowingVehicle.fmu and TyreModels.fmu run in the "
-    "importer's Python (3.10 or newer, with numpy and scipy; numba only for the "
-    "reference scheme). Building needs pythonfmu, fmpy, the compiled core (pip "
-    "install) and a C compiler (cc, or $CC)."
-)
+DESCRIPTION = ("Build the towed wheel as co-simulation FMUs for fmpy, OSP libcosim, ecos "
+               "or any FMI importer: TowedWheelNative.fmu (FMI 2.0, the compiled core, no "
+               "Python needed), fmi3/TowedWheelNative.fmu (the same as FMI 3.0), "
+               "TowedWheel.fmu (pythonfmu, also runs the paper's reference scheme) and "
+               "the native towing vehicle TowingVehicleNative.fmu (FMI 2.0 and 3.0); "
+               "optionally the pythonfmu towing vehicles, the reference tyre models, the "
+               "coupled system as an SSP archive and the FMI cross-check layout.")
+EPILOG = ("TowedWheel.fmu, TowingCar.fmu, TowingVehicle.fmu and TyreModels.fmu run in the "
+          "importer's Python (3.10 or newer, with numpy and scipy; numba only for the "
+          "reference scheme). Building needs pythonfmu, fmpy, the compiled core (pip "
+          "install) and a C compiler (cc, or $CC).")
 
 
 def run(args: Namespace) -> int:
     dest = resources.output_folder(args.out or resources.dist_dir(), "--out")
-    if args.cross_check:  # checked before any work, as --out
+    if args.cross_check:                     # checked before any work, as --out
         resources.output_folder(args.cross_check, "--cross-check")
     fmu = build(dest)
     print(build_native(dest))
@@ -245,15 +215,8 @@ def run(args: Namespace) -> int:
     if args.readme:
         update_readme(fmu)
     print(fmu)
-    models = [
-        m
-        for m, flag in (
-            ("TowingCar", args.car),
-            ("TyreModels", args.tyres),
-            ("TowingVehicle", args.vehicle),
-        )
-        if flag
-    ]
+    models = [m for m, flag in (("TowingCar", args.car), ("TyreModels", args.tyres),
+                                ("TowingVehicle", args.vehicle)) if flag]
     built = {m: build(dest, m) for m in models}
     for path in built.values():
         print(path)
@@ -261,39 +224,29 @@ def run(args: Namespace) -> int:
         print(build_ssp(dest, dest / f"{NATIVE_ID}.fmu", car))
     if args.container:
         from .container import build_container
-
         print(build_container(dest, dest / f"{NATIVE_ID}.fmu", car))
     if args.cross_check:
         from .cross_check import write_cross_check
-
-        fmus = {
-            ("TowedWheelNative", "2.0"): dest / f"{NATIVE_ID}.fmu",
-            ("TowedWheelNative", "3.0"): dest / FMI3_SUBDIR / f"{NATIVE_ID}.fmu",
-            ("TowingVehicleNative", "2.0"): car,
-            ("TowingVehicleNative", "3.0"): dest / FMI3_SUBDIR / car.name,
-            ("TowedWheel", "2.0"): fmu,
-        }
+        fmus = {("TowedWheelNative", "2.0"): dest / f"{NATIVE_ID}.fmu",
+                ("TowedWheelNative", "3.0"): dest / FMI3_SUBDIR / f"{NATIVE_ID}.fmu",
+                ("TowingVehicleNative", "2.0"): car,
+                ("TowingVehicleNative", "3.0"): dest / FMI3_SUBDIR / car.name,
+                ("TowedWheel", "2.0"): fmu}
         for d in write_cross_check(Path(args.cross_check), fmus):
             print(d)
     return 0
 
 
 def register(sub: Any) -> None:
-    p = sub.add_parser(
-        "build-fmu",
-        help="build the FMUs (and the SSP archive)",
-        description=DESCRIPTION,
-        epilog=EPILOG,
-    )
+    p = sub.add_parser("build-fmu", help="build the FMUs (and the SSP archive)",
+                       description=DESCRIPTION, epilog=EPILOG)
     add_arguments(p)
     p.set_defaults(func=run)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python build_fmu.py``: the same as ``towedwheel build-fmu``."""
-    ap = argparse.ArgumentParser(
-        prog="build_fmu.py", description=DESCRIPTION, epilog=EPILOG
-    )
+    ap = argparse.ArgumentParser(prog="build_fmu.py", description=DESCRIPTION, epilog=EPILOG)
     add_arguments(ap)
     try:
         return run(ap.parse_args(argv))

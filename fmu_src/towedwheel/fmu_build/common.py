@@ -28,9 +28,8 @@ def _plain_table(inputs: dict[str, str], params_cls, units: dict[str, str]):
 
     t = {n: FmuVar(n, "Real", "input", "continuous", u, "", 0.0) for n, u in inputs.items()}
     for d in describe_fields(params_cls):
-        t[d["name"]] = FmuVar(
-            d["name"], "Real", "parameter", "fixed", d["unit"], "", d["default"], d["range"]
-        )
+        t[d["name"]] = FmuVar(d["name"], "Real", "parameter", "fixed", d["unit"], "",
+                              d["default"], d["range"])
     for name, unit in units.items():
         t[name] = FmuVar(name, "Real", "output", "continuous", unit, "", 0.0)
     return t
@@ -39,21 +38,14 @@ def _plain_table(inputs: dict[str, str], params_cls, units: dict[str, str]):
 def _car_table():
     from ..vehicle.bicycle import UNITS
     from ..vehicle.params import CarParams
-
-    return _plain_table(
-        {"delta": "rad", "F_hitch_x": "N", "F_hitch_y": "N"}, CarParams, UNITS
-    )
+    return _plain_table({"delta": "rad", "F_hitch_x": "N", "F_hitch_y": "N"}, CarParams, UNITS)
 
 
 def _vehicle_table():
     from ..vehicle.params import PlanarCarParams
     from ..vehicle.planar import UNITS
-
-    return _plain_table(
-        {"delta": "rad", "a_cmd": "m/s^2", "F_hitch_x": "N", "F_hitch_y": "N"},
-        PlanarCarParams,
-        UNITS,
-    )
+    return _plain_table({"delta": "rad", "a_cmd": "m/s^2", "F_hitch_x": "N", "F_hitch_y": "N"},
+                        PlanarCarParams, UNITS)
 
 
 def _child(el: ET.Element, tag: str) -> ET.Element:
@@ -71,7 +63,6 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
         table = by_name()
     elif model == "TyreModels":
         from ..tyres.fmu_variables import tyre_by_name
-
         table = tyre_by_name()
     elif model == "TowingVehicle":
         table = _vehicle_table()
@@ -95,13 +86,9 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
                 units.append(var.unit)
         if var.type in ("Real", "Integer"):
             if var.min is not None:
-                typ.set(
-                    "min", repr(int(var.min)) if var.type == "Integer" else repr(var.min)
-                )
+                typ.set("min", repr(int(var.min)) if var.type == "Integer" else repr(var.min))
             if var.max is not None:
-                typ.set(
-                    "max", repr(int(var.max)) if var.type == "Integer" else repr(var.max)
-                )
+                typ.set("max", repr(int(var.max)) if var.type == "Integer" else repr(var.max))
     # UnitDefinitions go right after the CoSimulation element
     ud = ET.Element("UnitDefinitions")
     for u in units:
@@ -122,9 +109,8 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
             el.text = None
         if el.tail is not None and not el.tail.strip():
             el.tail = None
-    return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(
-        indent="  ", encoding="UTF-8"
-    )
+    return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(indent="  ",
+                                                                        encoding="UTF-8")
 
 
 def variables_table(fmu: Path) -> str:
@@ -132,14 +118,10 @@ def variables_table(fmu: Path) -> str:
     from fmpy.model_description import read_model_description
 
     md = read_model_description(str(fmu))
-    rows = [
-        "| name | causality | type | unit | start | min | max | description |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
+    rows = ["| name | causality | type | unit | start | min | max | description |",
+            "|---|---|---|---|---|---|---|---|"]
     for v in md.modelVariables:
-        rows.append(
-            f"| `{v.name}` | {v.causality} | {v.type} | {v.unit or ''} | "
-            f"{'' if v.start is None else v.start} | {'' if v.min is None else v.min} | "
-            f"{'' if v.max is None else v.max} | {v.description or ''} |"
-        )
+        rows.append(f"| `{v.name}` | {v.causality} | {v.type} | {v.unit or ''} | "
+                    f"{'' if v.start is None else v.start} | {'' if v.min is None else v.min} | "
+                    f"{'' if v.max is None else v.max} | {v.description or ''} |")
     return "\n".join(rows)

@@ -31,42 +31,30 @@ from .common import BuildError
 __all__ = ["CONTAINER_ID", "OUTPUTS", "container_description", "build_container"]
 
 CONTAINER_ID = "TowedWheelSystem"
-OUTPUTS = {
-    "trailer": ("psi", "psidot", "F_hitch_x", "F_hitch_y", "P_tow", "W_slip"),
-    "car": ("X", "Y", "psi_c", "U", "X_hitch", "Y_hitch"),
-}
+OUTPUTS = {"trailer": ("psi", "psidot", "F_hitch_x", "F_hitch_y", "P_tow", "W_slip"),
+           "car": ("X", "Y", "psi_c", "U", "X_hitch", "Y_hitch")}
 
 
 def container_description(system: SystemStructure) -> dict[str, Any]:
     """The toolbox's JSON description of the container of ``system`` (a
     SystemStructure), its FMUs named ``<component>.fmu``."""
-    return {
-        "name": f"{CONTAINER_ID}.fmu",
-        "step_size": system.base_step,
-        "auto_link": False,
-        "auto_input": False,
-        "auto_output": False,
-        "auto_parameter": False,
-        "auto_local": False,
-        "fmu": [f"{c}.fmu" for c in system.simulators],
-        "link": [[f"{a}.fmu", o, f"{b}.fmu", i] for a, o, b, i in system.connections],
-        "output": [[f"{c}.fmu", v, f"{c}_{v}"] for c, vs in OUTPUTS.items() for v in vs],
-        "start": [
-            [f"{c}.fmu", k, v] for c, iv in system.initial.items() for k, v in iv.items()
-        ],
-    }
+    return {"name": f"{CONTAINER_ID}.fmu", "step_size": system.base_step,
+            "auto_link": False, "auto_input": False, "auto_output": False,
+            "auto_parameter": False, "auto_local": False,
+            "fmu": [f"{c}.fmu" for c in system.simulators],
+            "link": [[f"{a}.fmu", o, f"{b}.fmu", i] for a, o, b, i in system.connections],
+            "output": [[f"{c}.fmu", v, f"{c}_{v}"] for c, vs in OUTPUTS.items() for v in vs],
+            "start": [[f"{c}.fmu", k, v] for c, iv in system.initial.items()
+                      for k, v in iv.items()]}
 
 
 def build_container(dest: Path, trailer: Path, car: Path) -> Path:
     """Build ``dest/TowedWheelSystem.fmu`` from the two FMUs (``fmucontainer``)."""
     from ..system import read_osp
-
     exe = shutil.which("fmucontainer")
     if exe is None:
-        raise BuildError(
-            "fmucontainer not found: pip install fmu-manipulation-toolbox "
-            "(the container FMU is built by the FMU Manipulation Toolbox)"
-        )
+        raise BuildError("fmucontainer not found: pip install fmu-manipulation-toolbox "
+                         "(the container FMU is built by the FMU Manipulation Toolbox)")
     system = read_osp(resources.scenario_dir() / "vehicle" / "OspSystemStructure.xml")
     system.simulators = {"car": Path(car), "trailer": Path(trailer)}
     dest = Path(dest)
@@ -77,17 +65,11 @@ def build_container(dest: Path, trailer: Path, car: Path) -> Path:
             shutil.copyfile(fmu, tmp / f"{comp}.fmu")
         desc = tmp / f"{CONTAINER_ID}.json"
         desc.write_text(json.dumps(container_description(system), indent=1))
-        r = subprocess.run(
-            [exe, "-container", desc.name, "-fmu-directory", str(tmp)],
-            capture_output=True,
-            text=True,
-            cwd=tmp,
-        )
+        r = subprocess.run([exe, "-container", desc.name, "-fmu-directory", str(tmp)],
+                           capture_output=True, text=True, cwd=tmp)
         out = tmp / f"{CONTAINER_ID}.fmu"
         if r.returncode != 0 or not out.is_file():
-            raise BuildError(
-                f"fmucontainer failed (exit {r.returncode}):\n"
-                f"{(r.stdout + r.stderr)[-3000:]}"
-            )
+            raise BuildError(f"fmucontainer failed (exit {r.returncode}):\n"
+                             f"{(r.stdout + r.stderr)[-3000:]}")
         shutil.move(out, dest / out.name)
     return dest / f"{CONTAINER_ID}.fmu"

@@ -39,82 +39,41 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = [
-    "CROSS_CHECK_MODELS",
-    "XcModel",
-    "write_cross_check",
-    "entry_dirs",
-    "reference",
-    "inputs",
-]
+__all__ = ["CROSS_CHECK_MODELS", "XcModel", "write_cross_check", "entry_dirs",
+           "reference", "inputs"]
 
-T_END = 10.0  # s, StopTime
-STEP = 0.01  # s, the communication step (StepSize) and the output interval
-REL_TOL = 1e-4  # the .opt file's RelTol
+T_END = 10.0       # s, StopTime
+STEP = 0.01        # s, the communication step (StepSize) and the output interval
+REL_TOL = 1e-4     # the .opt file's RelTol
 
 
 @dataclass(frozen=True)
 class XcModel:
-    name: str  # model identifier = folder = FMU file name
-    fmi: str  # "2.0" or "3.0"
+    name: str                 # model identifier = folder = FMU file name
+    fmi: str                  # "2.0" or "3.0"
     platforms: tuple[str, ...]
-    kind: str  # "wheel" or "vehicle"
-    what: str  # one line for the ReadMe
+    kind: str                 # "wheel" or "vehicle"
+    what: str                 # one line for the ReadMe
 
 
 CROSS_CHECK_MODELS = (
-    XcModel(
-        "TowedWheelNative",
-        "2.0",
-        ("linux64", "win64"),
-        "wheel",
-        "towed caster wheel, exact stretched-string tyre with partial sliding (C)",
-    ),
-    XcModel(
-        "TowedWheelNative",
-        "3.0",
-        ("linux64", "win64"),
-        "wheel",
-        "the same under FMI 3.0 (q an array output on its own grid of nq points)",
-    ),
-    XcModel(
-        "TowingVehicleNative",
-        "2.0",
-        ("linux64", "win64"),
-        "vehicle",
-        "nonlinear planar towing vehicle, Magic-Formula axles (C)",
-    ),
-    XcModel(
-        "TowingVehicleNative",
-        "3.0",
-        ("linux64", "win64"),
-        "vehicle",
-        "the same under FMI 3.0",
-    ),
-    XcModel(
-        "TowedWheel",
-        "2.0",
-        ("linux64",),
-        "wheel",
-        "the towed wheel as a pythonfmu FMU (needs Python with numpy and scipy)",
-    ),
+    XcModel("TowedWheelNative", "2.0", ("linux64", "win64"), "wheel",
+            "towed caster wheel, exact stretched-string tyre with partial sliding (C)"),
+    XcModel("TowedWheelNative", "3.0", ("linux64", "win64"), "wheel",
+            "the same under FMI 3.0 (q an array output on its own grid of nq points)"),
+    XcModel("TowingVehicleNative", "2.0", ("linux64", "win64"), "vehicle",
+            "nonlinear planar towing vehicle, Magic-Formula axles (C)"),
+    XcModel("TowingVehicleNative", "3.0", ("linux64", "win64"), "vehicle",
+            "the same under FMI 3.0"),
+    XcModel("TowedWheel", "2.0", ("linux64",), "wheel",
+            "the towed wheel as a pythonfmu FMU (needs Python with numpy and scipy)"),
 )
 
 _WHEEL_IN = ("v_hitch_x", "v_hitch_y", "a_hitch_x", "a_hitch_y")
 _WHEEL_OUT = ("psi", "psidot", "F_hitch_x", "F_hitch_y", "q_L", "W_slip")
 _CAR_IN = ("delta", "a_cmd", "F_hitch_x", "F_hitch_y")
-_CAR_OUT = (
-    "X",
-    "Y",
-    "psi_c",
-    "U",
-    "V",
-    "r",
-    "v_hitch_x",
-    "v_hitch_y",
-    "a_hitch_x",
-    "a_hitch_y",
-)
+_CAR_OUT = ("X", "Y", "psi_c", "U", "V", "r", "v_hitch_x", "v_hitch_y", "a_hitch_x",
+            "a_hitch_y")
 
 
 def io_names(kind: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -130,22 +89,13 @@ def inputs(kind: str) -> np.ndarray:
     t = times()
     if kind == "wheel":
         from ..fmu_interface import by_name
-
         v0 = float(by_name()["v_hitch_x"].start)  # type: ignore[arg-type]  # a Real's start
         A, w = 0.05, math.pi
-        cols = [
-            np.full_like(t, v0),
-            A * (1 - np.cos(w * t)),
-            np.zeros_like(t),
-            A * w * np.sin(w * t),
-        ]
+        cols = [np.full_like(t, v0), A * (1 - np.cos(w * t)), np.zeros_like(t),
+                A * w * np.sin(w * t)]
     else:
-        cols = [
-            0.1 * np.sin(0.4 * math.pi * t),
-            0.3 * np.sin(0.3 * t),
-            -40.0 * (1 - np.cos(t)),
-            20.0 * np.sin(1.3 * t),
-        ]
+        cols = [0.1 * np.sin(0.4 * math.pi * t), 0.3 * np.sin(0.3 * t),
+                -40.0 * (1 - np.cos(t)), 20.0 * np.sin(1.3 * t)]
     return np.column_stack([t] + cols)
 
 
@@ -158,20 +108,12 @@ def reference(kind: str, u: np.ndarray) -> np.ndarray:
         from ..cosim import CoSimDriver
         from ..fmu_interface import VARIABLES, build_options, build_params, solver_inputs
         from ..nonlinear.solver import make_solver
-
         vals = {v.name: v.start for v in VARIABLES}
         vals.update(dict(zip(_WHEEL_IN, u[0, 1:])))
-        solver = make_solver(
-            build_params(vals),
-            build_options(vals),
-            t0=0.0,
-            psi0=vals["psi0"],
-            psidot0=vals["psidot0"],
-            **solver_inputs(vals),
-        )
-        d = CoSimDriver(
-            solver, 0.0, differentiate_velocity=bool(vals["differentiate_velocity"])
-        )
+        solver = make_solver(build_params(vals), build_options(vals), t0=0.0,
+                             psi0=vals["psi0"], psidot0=vals["psidot0"],
+                             **solver_inputs(vals))
+        d = CoSimDriver(solver, 0.0, differentiate_velocity=bool(vals["differentiate_velocity"]))
         idx = [CoSimDriver.names.index(n) for n in names]
         out[0] = d.y[idx]
         for k in range(len(t) - 1):
@@ -181,7 +123,6 @@ def reference(kind: str, u: np.ndarray) -> np.ndarray:
     else:
         from ..vehicle.params import PlanarCarParams
         from ..vehicle.planar import PlanarCar
-
         car = PlanarCar(PlanarCarParams(), 0.0)
         out[0] = [car.out[n] for n in names]
         for k in range(len(t) - 1):
@@ -191,37 +132,23 @@ def reference(kind: str, u: np.ndarray) -> np.ndarray:
 
 
 def _csv(path: Path, names, rows: np.ndarray) -> None:
-    np.savetxt(path, rows, delimiter=",", fmt="%.17g", header=",".join(names), comments="")
+    np.savetxt(path, rows, delimiter=",", fmt="%.17g", header=",".join(names),
+               comments="")
 
 
 def entry_dirs(root: Path, version: str) -> Iterator[tuple[XcModel, str, Path]]:
     """(XcModel, platform, folder) of every entry of the layout under ``root``."""
     for m in CROSS_CHECK_MODELS:
         for plat in m.platforms:
-            yield (
-                m,
-                plat,
-                (
-                    Path(root)
-                    / "fmus"
-                    / m.fmi
-                    / "cs"
-                    / plat
-                    / "towedwheel"
-                    / version
-                    / m.name
-                ),
-            )
+            yield m, plat, (Path(root) / "fmus" / m.fmi / "cs" / plat / "towedwheel"
+                            / version / m.name)
 
 
 def _readme(m: XcModel, plat: str, version: str) -> str:
     ins, outs = io_names(m.kind)
-    ref = (
-        "towedwheel.cosim.CoSimDriver over the compiled core (the solver the FMU " "wraps)"
-        if m.kind == "wheel"
-        else "towedwheel.vehicle.planar.PlanarCar (the "
-        "Python car; the C car is bitwise equal to it on Linux)"
-    )
+    ref = ("towedwheel.cosim.CoSimDriver over the compiled core (the solver the FMU "
+           "wraps)" if m.kind == "wheel" else "towedwheel.vehicle.planar.PlanarCar (the "
+           "Python car; the C car is bitwise equal to it on Linux)")
     return f"""# {m.name} (FMI {m.fmi}, co-simulation, {plat})
 
 towedwheel {version}: {m.what}.
@@ -246,7 +173,6 @@ def write_cross_check(root: Path, fmus: dict[tuple[str, str], Path]) -> list[Pat
     import fmpy
 
     from .. import __version__
-
     root = Path(root)
     done, cache = [], {}
     for m, plat, d in entry_dirs(root, __version__):
@@ -260,15 +186,13 @@ def write_cross_check(root: Path, fmus: dict[tuple[str, str], Path]) -> list[Pat
         _csv(d / f"{m.name}_in.csv", ("time",) + ins, u)
         _csv(d / f"{m.name}_ref.csv", ("time",) + outs, ref)
         (d / f"{m.name}_ref.opt").write_text(
-            f"StepSize,{STEP!r}\nStartTime,0.0\nStopTime,{T_END!r}\nRelTol,{REL_TOL!r}\n"
-        )
+            f"StepSize,{STEP!r}\nStartTime,0.0\nStopTime,{T_END!r}\nRelTol,{REL_TOL!r}\n")
         (d / f"{m.name}_cc.log").write_text(
             f"towedwheel {__version__} build-fmu --cross-check: {m.name} (FMI {m.fmi}, "
             f"{plat})\nreference: {'CoSimDriver' if m.kind == 'wheel' else 'PlanarCar'} "
             f"(towedwheel {__version__}, numpy {np.__version__}, fmpy {fmpy.__version__},"
             f" {pf.system()} {pf.machine()}), {len(u)} samples, step {STEP!r} s, inputs "
-            f"held over each step\n"
-        )
+            f"held over each step\n")
         (d / "ReadMe.md").write_text(_readme(m, plat, __version__))
         done.append(d)
     return done

@@ -22,12 +22,9 @@ CAR_SLAVE = SRC / "TowingCar.py"
 TYRE_SLAVE = SRC / "TyreModels.py"
 VEHICLE_SLAVE = SRC / "TowingVehicle.py"
 # slave file -> prefix of its bundled package name (unique per FMU and per build)
-SLAVES = {
-    "TowedWheel": (SLAVE, "towedwheel_fmu"),
-    "TowingCar": (CAR_SLAVE, "towingcar_fmu"),
-    "TyreModels": (TYRE_SLAVE, "tyremodels_fmu"),
-    "TowingVehicle": (VEHICLE_SLAVE, "towingvehicle_fmu"),
-}
+SLAVES = {"TowedWheel": (SLAVE, "towedwheel_fmu"), "TowingCar": (CAR_SLAVE, "towingcar_fmu"),
+          "TyreModels": (TYRE_SLAVE, "tyremodels_fmu"),
+          "TowingVehicle": (VEHICLE_SLAVE, "towingvehicle_fmu")}
 
 
 def source_hash(slave: Path = SLAVE) -> str:
@@ -36,16 +33,11 @@ def source_hash(slave: Path = SLAVE) -> str:
     parent and to the slaves' folder, so that the source tree and an installed wheel
     (whose slaves sit in ``towedwheel/_fmu_src``) give the same hash."""
     h = hashlib.sha1()
-    pkg = [
-        f
-        for f in sorted(PKG.rglob("*.py"))
-        if not {"_fmu_src", "_data"} & set(f.relative_to(PKG).parts)
-    ]
-    for f, base in (
-        [(f, PKG.parent) for f in pkg]
-        + [(f, SRC) for f in sorted((SRC / "native").glob("*.[ch]"))]
-        + [(slave, SRC)]
-    ):
+    pkg = [f for f in sorted(PKG.rglob("*.py"))
+           if not {"_fmu_src", "_data"} & set(f.relative_to(PKG).parts)]
+    for f, base in ([(f, PKG.parent) for f in pkg]
+                    + [(f, SRC) for f in sorted((SRC / "native").glob("*.[ch]"))]
+                    + [(slave, SRC)]):
         h.update(f.relative_to(base).as_posix().encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:10]
@@ -57,21 +49,16 @@ def _check_core_library() -> None:
     libs = sorted((PKG / "_native").glob("libtwcore.*"))
     how = "with 'python3 -m pip install -e .'"
     if not libs:
-        raise BuildError(
-            f"the compiled core {PKG / '_native'}/libtwcore.* is missing: "
-            f"build it {how}"
-        )
+        raise BuildError(f"the compiled core {PKG / '_native'}/libtwcore.* is missing: "
+                         f"build it {how}")
     if resources.source_root() is None:
-        return  # an installed wheel: the library was built from the shipped sources
-    newest_src = max(
-        (SRC / "native" / f).stat().st_mtime for f in CORE_SOURCES + CORE_HEADERS
-    )
+        return        # an installed wheel: the library was built from the shipped sources
+    newest_src = max((SRC / "native" / f).stat().st_mtime
+                     for f in CORE_SOURCES + CORE_HEADERS)
     if max(f.stat().st_mtime for f in libs) < newest_src:
-        raise BuildError(
-            f"the compiled core {libs[0]} is older than its sources "
-            f"fmu_src/native/{{{','.join(CORE_SOURCES + CORE_HEADERS)}}}: "
-            f"rebuild it {how}"
-        )
+        raise BuildError(f"the compiled core {libs[0]} is older than its sources "
+                         f"fmu_src/native/{{{','.join(CORE_SOURCES + CORE_HEADERS)}}}: "
+                         f"rebuild it {how}")
 
 
 def build(dest: Path, model: str = "TowedWheel") -> Path:
@@ -86,25 +73,14 @@ def build(dest: Path, model: str = "TowedWheel") -> Path:
     bundle = f"{prefix}_{source_hash(slave)}"
     with tempfile.TemporaryDirectory(prefix="towedwheel_fmu_") as tmpdir:
         tmp = Path(tmpdir)
-        shutil.copytree(
-            PKG,
-            tmp / bundle,
-            ignore=shutil.ignore_patterns(
-                "__pycache__", "*.pyc", "*.nbi", "*.nbc", "_fmu_src", "_data"
-            ),
-        )
+        shutil.copytree(PKG, tmp / bundle, ignore=shutil.ignore_patterns(
+            "__pycache__", "*.pyc", "*.nbi", "*.nbc", "_fmu_src", "_data"))
         text = slave.read_text()
         assert '_PKG = "towedwheel"' in text
-        (tmp / slave.name).write_text(
-            text.replace('_PKG = "towedwheel"', f'_PKG = "{bundle}"')
-        )
-        fmu = FmuBuilder.build_FMU(
-            tmp / slave.name,
-            dest=dest,
-            project_files=[tmp / bundle],
-            canGetAndSetFMUstate=True,
-            canSerializeFMUstate=True,
-        )
+        (tmp / slave.name).write_text(text.replace('_PKG = "towedwheel"', f'_PKG = "{bundle}"'))
+        fmu = FmuBuilder.build_FMU(tmp / slave.name, dest=dest,
+                                   project_files=[tmp / bundle],
+                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         # pythonfmu imported the slave and its bundled package from the temporary folder:
         # forget them, or an FMU loaded later in this process would find the stale
         # modules (whose folder is gone) instead of the FMU's own resources
@@ -113,10 +89,8 @@ def build(dest: Path, model: str = "TowedWheel") -> Path:
             del sys.modules[name]
         # rewrite modelDescription.xml
         fixed = tmp / "fixed.fmu"
-        with (
-            zipfile.ZipFile(fmu) as zin,
-            zipfile.ZipFile(fixed, "w", zipfile.ZIP_DEFLATED) as zout,
-        ):
+        with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(fixed, "w",
+                                                          zipfile.ZIP_DEFLATED) as zout:
             linux_bin = f"binaries/linux64/{model}.so"
             for item in zin.infolist():
                 data = zin.read(item.filename)
@@ -126,10 +100,7 @@ def build(dest: Path, model: str = "TowedWheel") -> Path:
                     # pythonfmu's wrapper moves aside; the status adapter takes its name
                     inner = item.filename[:-3] + STATUS_INNER_SUFFIX + ".so"
                     zi = zipfile.ZipInfo(inner, item.date_time)
-                    zi.external_attr, zi.compress_type = (
-                        item.external_attr,
-                        item.compress_type,
-                    )
+                    zi.external_attr, zi.compress_type = item.external_attr, item.compress_type
                     zout.writestr(zi, data)
                     data = compile_status_shim(model, tmp)
                 zout.writestr(item, data)
@@ -138,7 +109,7 @@ def build(dest: Path, model: str = "TowedWheel") -> Path:
 
 
 SHIM_SRC = SRC / "shim" / "pythonfmu_status.c"
-STATUS_INNER_SUFFIX = "_pythonfmu"  # = towedwheel.fmu_common.INNER_SUFFIX
+STATUS_INNER_SUFFIX = "_pythonfmu"   # = towedwheel.fmu_common.INNER_SUFFIX
 
 
 def compile_status_shim(model: str, tmp: Path) -> bytes:
@@ -160,31 +131,16 @@ def compile_status_shim(model: str, tmp: Path) -> bytes:
     headers = Path(fmpy.__file__).parent / "c-code"
     out = tmp / f"{model}_status.so"
     cc = shlex.split(os.environ.get("CC", "cc"))
-    cmd = cc + [
-        "-std=c99",
-        "-O2",
-        "-Wall",
-        "-Wextra",
-        "-shared",
-        "-fPIC",
-        f"-I{headers}",
-        f'-DSHIM_INNER="{model}{INNER_SUFFIX}.so"',
-        f"-DSHIM_STATUS_VR={STATUS_VR}u",
-        f"-DSHIM_TIME_VR={TIME_VR}u",
-        f'-DSHIM_MODEL="{model}"',
-        str(SHIM_SRC),
-        "-o",
-        str(out),
-        "-ldl",
-        "-lpthread",
-    ]
+    cmd = cc + ["-std=c99", "-O2", "-Wall", "-Wextra", "-shared", "-fPIC", f"-I{headers}",
+                f'-DSHIM_INNER="{model}{INNER_SUFFIX}.so"', f"-DSHIM_STATUS_VR={STATUS_VR}u",
+                f"-DSHIM_TIME_VR={TIME_VR}u", f'-DSHIM_MODEL="{model}"',
+                str(SHIM_SRC), "-o", str(out), "-ldl", "-lpthread"]
     try:
         r = subprocess.run(cmd, capture_output=True, text=True)
     except FileNotFoundError:
-        raise BuildError(
-            f"no C compiler '{cc[0]}' (set CC): needed for the FMI status "
-            f"adapter {SHIM_SRC.name}"
-        ) from None
+        raise BuildError(f"no C compiler '{cc[0]}' (set CC): needed for the FMI status "
+                         f"adapter {SHIM_SRC.name}") from None
     if r.returncode != 0:
-        raise BuildError(f"compiling {SHIM_SRC.name} failed:\n" f"{r.stderr}")
+        raise BuildError(f"compiling {SHIM_SRC.name} failed:\n"
+                         f"{r.stderr}")
     return out.read_bytes()

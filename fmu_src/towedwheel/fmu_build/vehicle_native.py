@@ -24,29 +24,18 @@ from .native import (
     zip_native,
 )
 
-__all__ = [
-    "VEHICLE_NATIVE_ID",
-    "VEHICLE_VARS_HEADER",
-    "VEHICLE_SOURCES",
-    "VEHICLE3_SOURCES",
-    "VEHICLE_HEADERS",
-    "vehicle_vars_header",
-    "vehicle_guid",
-    "write_vehicle_vars_header",
-    "build_vehicle_native",
-    "build_vehicle_native_fmi3",
-]
+__all__ = ["VEHICLE_NATIVE_ID", "VEHICLE_VARS_HEADER", "VEHICLE_SOURCES",
+           "VEHICLE3_SOURCES", "VEHICLE_HEADERS", "vehicle_vars_header", "vehicle_guid",
+           "write_vehicle_vars_header", "build_vehicle_native", "build_vehicle_native_fmi3"]
 
 VEHICLE_NATIVE_ID = "TowingVehicleNative"
 VEHICLE_VARS_HEADER = NATIVE / "tv_vars.h"
-VEHICLE_SOURCES = ("fmi2Functions.c", "tw_fmu.c", "tv_model.c", "tvcore.c")  # FMI 2.0
-VEHICLE3_SOURCES = ("fmi3Functions.c", "tw_fmu.c", "tv_model.c", "tvcore.c")  # FMI 3.0
+VEHICLE_SOURCES = ("fmi2Functions.c", "tw_fmu.c", "tv_model.c", "tvcore.c")     # FMI 2.0
+VEHICLE3_SOURCES = ("fmi3Functions.c", "tw_fmu.c", "tv_model.c", "tvcore.c")    # FMI 3.0
 VEHICLE_HEADERS = ("tvcore.h", "tv_vars.h", "tw_fmu.h", "twf_var.h")
-_DESCRIPTION = (
-    "Nonlinear planar single-track towing vehicle (Magic-Formula axles, any "
-    "heading, drive and brake) with a hitch behind the rear axle (compiled C)"
-)
-_STOP = "30.0"  # the default experiment: TowingVehicle.fmu's
+_DESCRIPTION = ("Nonlinear planar single-track towing vehicle (Magic-Formula axles, any "
+                "heading, drive and brake) with a hitch behind the rear axle (compiled C)")
+_STOP = "30.0"   # the default experiment: TowingVehicle.fmu's
 
 
 def vehicle_vars_header() -> str:
@@ -54,15 +43,9 @@ def vehicle_vars_header() -> str:
     VEHICLE_VARIABLES; an output's index in the core's outputs = planar.OUTPUTS)."""
     from ..vehicle.fmu_variables import VEHICLE_VARIABLES
     from ..vehicle.planar import OUTPUTS
-
-    return table_header(
-        VEHICLE_VARIABLES,
-        "TV",
-        VEHICLE_NATIVE_ID,
-        "tv_vars.h",
-        "towedwheel.vehicle.fmu_variables.VEHICLE_VARIABLES",
-        lambda n: OUTPUTS.index(n) if n in OUTPUTS else -1,
-    )
+    return table_header(VEHICLE_VARIABLES, "TV", VEHICLE_NATIVE_ID, "tv_vars.h",
+                        "towedwheel.vehicle.fmu_variables.VEHICLE_VARIABLES",
+                        lambda n: OUTPUTS.index(n) if n in OUTPUTS else -1)
 
 
 def vehicle_guid() -> str:
@@ -83,27 +66,14 @@ def _check_header() -> None:
 
 def _spec(fmi: int) -> dict[str, Any]:
     from ..vehicle.fmu_variables import VEHICLE_VARIABLES
-
     if fmi == 2:
-        md = native_model_description(
-            vehicle_guid(),
-            VEHICLE_VARIABLES,
-            VEHICLE_NATIVE_ID,
-            _DESCRIPTION,
-            VEHICLE_SOURCES,
-            "TowingVehicle",
-            _STOP,
-        )
+        md = native_model_description(vehicle_guid(), VEHICLE_VARIABLES, VEHICLE_NATIVE_ID,
+                                      _DESCRIPTION, VEHICLE_SOURCES, "TowingVehicle", _STOP)
     else:
-        md = native_model_description_fmi3(
-            vehicle_guid(), VEHICLE_VARIABLES, VEHICLE_NATIVE_ID, _DESCRIPTION, False, _STOP
-        )
-    return {
-        "id": VEHICLE_NATIVE_ID,
-        "headers": VEHICLE_HEADERS,
-        "md": md,
-        "sources": VEHICLE_SOURCES if fmi == 2 else VEHICLE3_SOURCES,
-    }
+        md = native_model_description_fmi3(vehicle_guid(), VEHICLE_VARIABLES,
+                                           VEHICLE_NATIVE_ID, _DESCRIPTION, False, _STOP)
+    return {"id": VEHICLE_NATIVE_ID, "headers": VEHICLE_HEADERS, "md": md,
+            "sources": VEHICLE_SOURCES if fmi == 2 else VEHICLE3_SOURCES}
 
 
 def build_vehicle_native(dest: Path, cc: str = "gcc") -> Path:
@@ -117,6 +87,5 @@ def build_vehicle_native_fmi3(dest: Path, cc: str = "gcc") -> Path:
     """Build dest/fmi3/TowingVehicleNative.fmu (FMI 3.0): binaries/x86_64-linux,
     binaries/x86_64-windows (mingw-w64, where installed), sources/."""
     _check_header()
-    return zip_native(
-        Path(dest) / FMI3_SUBDIR / f"{VEHICLE_NATIVE_ID}.fmu", 3, cc, _spec(3)
-    )
+    return zip_native(Path(dest) / FMI3_SUBDIR / f"{VEHICLE_NATIVE_ID}.fmu", 3, cc,
+                       _spec(3))

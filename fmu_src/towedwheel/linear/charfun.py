@@ -40,17 +40,8 @@ import numpy as np
 from ..numeric import ComplexArray, NumOrArray
 from ..params import DimensionlessParams, stiffness_integral_dimless
 
-__all__ = [
-    "Coefficients",
-    "coefficients",
-    "phi",
-    "D",
-    "dD",
-    "D_and_dD",
-    "quasi_polynomial",
-    "D0",
-    "D_limit_L_inf",
-]
+__all__ = ["Coefficients", "coefficients", "phi", "D", "dD", "D_and_dD",
+           "quasi_polynomial", "D0", "D_limit_L_inf"]
 
 _FACT = np.array([math.factorial(j) for j in range(40)], dtype=float)
 
@@ -106,7 +97,7 @@ class Coefficients:
     d2: float
     d1: float
     d0: float
-    s_plus: float  # 1 + L + Sigma
+    s_plus: float   # 1 + L + Sigma
     s_minus: float  # L - 1 - Sigma
 
 
@@ -116,31 +107,21 @@ def coefficients(p: DimensionlessParams) -> Coefficients:
     NB = N + B
     sm = L - 1.0 - S
     return Coefficients(
-        V=V,
-        L=L,
-        Sigma=S,
-        zeta=z,
-        B=B,
-        N=N,
-        NB=NB,
-        kappa=sm / N,
-        mu=2.0 * z * V * sm / NB,
+        V=V, L=L, Sigma=S, zeta=z, B=B, N=N, NB=NB,
+        kappa=sm / N, mu=2.0 * z * V * sm / NB,
         d3=V * V * S,
         d2=2.0 * V * V + 2.0 * z * V * S,
         d1=S + 4.0 * z * V - 4.0 * z * V * L * (S + 1.0) * S / NB,
         d0=2.0 - 8.0 * z * V * L * (S + 1.0) / NB,
-        s_plus=1.0 + L + S,
-        s_minus=sm,
-    )
+        s_plus=1.0 + L + S, s_minus=sm)
 
 
 def _as_coef(p: Coefficients | DimensionlessParams) -> Coefficients:
     return p if isinstance(p, Coefficients) else coefficients(p)
 
 
-def D_and_dD(
-    lam: NumOrArray, p: Coefficients | DimensionlessParams, derivative: bool = True
-) -> tuple[NumOrArray, NumOrArray | None]:
+def D_and_dD(lam: NumOrArray, p: Coefficients | DimensionlessParams,
+             derivative: bool = True) -> tuple[NumOrArray, NumOrArray | None]:
     """D(lambda) of eq. (14) and dD/dlambda, vectorised over ``lam``."""
     c = _as_coef(p)
     lam = np.asarray(lam, dtype=complex)
@@ -149,23 +130,17 @@ def D_and_dD(
     S, L = c.Sigma, c.L
     A = S * (c.s_plus * E + c.s_minus)
     g = 2.0 * (L + 1.0) * p1 - 4.0 * p2
-    Dv = (
-        ((c.d3 * lam + c.d2) * lam + c.d1) * lam
-        + c.d0
-        - c.kappa * (A + g)
-        - c.mu * (lam * A - 2.0 * (c.s_plus * E + (1.0 + S - L)))
-    )
+    Dv = (((c.d3 * lam + c.d2) * lam + c.d1) * lam + c.d0
+          - c.kappa * (A + g)
+          - c.mu * (lam * A - 2.0 * (c.s_plus * E + (1.0 + S - L))))
     if not derivative:
         return Dv, None
     dA = -S * c.s_plus * E
     # phi1' = phi1 - phi2, phi2' = phi2 - 2 phi3; d/dlam phi_k(-lam) = -phi_k'(-lam)
     dg = -2.0 * (L + 1.0) * (p1 - p2) + 4.0 * (p2 - 2.0 * p3)
-    dDv = (
-        (3.0 * c.d3 * lam + 2.0 * c.d2) * lam
-        + c.d1
-        - c.kappa * (dA + dg)
-        - c.mu * (A + lam * dA + 2.0 * c.s_plus * E)
-    )
+    dDv = ((3.0 * c.d3 * lam + 2.0 * c.d2) * lam + c.d1
+           - c.kappa * (dA + dg)
+           - c.mu * (A + lam * dA + 2.0 * c.s_plus * E))
     return Dv, dDv
 
 
@@ -181,16 +156,11 @@ def dD(lam: NumOrArray, p: Coefficients | DimensionlessParams) -> NumOrArray:
 def D0(p: Coefficients | DimensionlessParams) -> float:
     """D(0), eq. (15): the saddle-node (static) stability boundary is D0 = 0."""
     c = _as_coef(p)
-    return (
-        2.0
-        - 2.0 * c.L * c.s_minus * (c.Sigma + 1.0) / c.N
-        - 8.0 * c.zeta * c.V * (c.Sigma + 1.0) ** 2 / c.NB
-    )
+    return (2.0 - 2.0 * c.L * c.s_minus * (c.Sigma + 1.0) / c.N
+            - 8.0 * c.zeta * c.V * (c.Sigma + 1.0) ** 2 / c.NB)
 
 
-def quasi_polynomial(
-    p: Coefficients | DimensionlessParams,
-) -> tuple[np.ndarray, np.ndarray]:
+def quasi_polynomial(p: Coefficients | DimensionlessParams) -> tuple[np.ndarray, np.ndarray]:
     """(p, r), ascending coefficients with lambda^2 D(lambda) = p(lambda) + r(lambda) e^-lambda.
 
     deg p = 5 (4 when Sigma = 0) exceeds deg r <= 3: a retarded quasi-polynomial with
@@ -199,24 +169,20 @@ def quasi_polynomial(
     """
     c = _as_coef(p)
     S, L, k, m = c.Sigma, c.L, c.kappa, c.mu
-    pc = np.array(
-        [
-            -4.0 * k,
-            -2.0 * k * (L - 1.0),
-            c.d0 - k * S * c.s_minus + 2.0 * m * (1.0 + S - L),
-            c.d1 - m * S * c.s_minus,
-            c.d2,
-            c.d3,
-        ]
-    )
-    rc = np.array(
-        [
-            4.0 * k,
-            2.0 * k * (L + 1.0),
-            -k * S * c.s_plus + 2.0 * m * c.s_plus,
-            -m * S * c.s_plus,
-        ]
-    )
+    pc = np.array([
+        -4.0 * k,
+        -2.0 * k * (L - 1.0),
+        c.d0 - k * S * c.s_minus + 2.0 * m * (1.0 + S - L),
+        c.d1 - m * S * c.s_minus,
+        c.d2,
+        c.d3,
+    ])
+    rc = np.array([
+        4.0 * k,
+        2.0 * k * (L + 1.0),
+        -k * S * c.s_plus + 2.0 * m * c.s_plus,
+        -m * S * c.s_plus,
+    ])
     return pc, rc
 
 
@@ -231,11 +197,7 @@ def D_limit_L_inf(lam: NumOrArray, Sigma: float, V: float, zeta: float = 0.0) ->
     E = np.exp(-lam)
     p1 = phi(-lam, 1)[0]
     S = Sigma
-    return (
-        V * V * S * lam**3
-        + (2 * V * V + 2 * zeta * V * S) * lam**2
-        + (S + 4 * zeta * V) * lam
-        + 2.0
-        - (S * (1.0 + E) + 2.0 * p1) / (1.0 + S)
-        - 2.0 * zeta * V * (S * lam * (E + 1.0) - 2.0 * (E - 1.0)) / (1.0 + S)
-    )
+    return (V * V * S * lam ** 3 + (2 * V * V + 2 * zeta * V * S) * lam ** 2
+            + (S + 4 * zeta * V) * lam + 2.0
+            - (S * (1.0 + E) + 2.0 * p1) / (1.0 + S)
+            - 2.0 * zeta * V * (S * lam * (E + 1.0) - 2.0 * (E - 1.0)) / (1.0 + S))

@@ -27,28 +27,18 @@ __all__ = ["register"]
 
 #: the chart command's numeric options: flag, default, what
 _CHART_NUMBERS = [
-    (
-        "Sigma",
-        2.0,
-        "custom chart: relaxation length / half contact length, sigma/a " "(2: point M)",
-    ),
+    ("Sigma", 2.0, "custom chart: relaxation length / half contact length, sigma/a "
+                   "(2: point M)"),
     ("zeta", 0.01, "custom chart: damping ratio of the tyre, eq. (9)"),
     ("B", 0.0, "custom chart: torsional damping b_t/(2 a^3 b)"),
     ("V-max", 1.0, "largest dimensionless speed V = v/(2 a omega_n) on the chart"),
-    (
-        "L-min",
-        -1.0,
-        "smallest dimensionless caster length L = l/a (negative: pushed " "wheel)",
-    ),
+    ("L-min", -1.0, "smallest dimensionless caster length L = l/a (negative: pushed "
+                    "wheel)"),
     ("L-max", 300.0, "largest dimensionless caster length L = l/a"),
     ("L-log", 10.0, "logarithmic L axis above this value"),
-    (
-        "omega-max",
-        8 * math.pi,
-        "largest dimensionless frequency scanned for Hopf "
-        "boundaries (imaginary part of lambda, time scaled by "
-        "v/(2a))",
-    ),
+    ("omega-max", 8 * math.pi, "largest dimensionless frequency scanned for Hopf "
+                               "boundaries (imaginary part of lambda, time scaled by "
+                               "v/(2a))"),
     ("v-max", 1.2, "fig8a/8b: largest v [m/s]"),
     ("l-max", 1.0, "fig8a: largest l [m]"),
 ]
@@ -59,95 +49,50 @@ def _fmt_default(x: float) -> str:
 
 
 def register(sub: Any) -> None:
-    p = sub.add_parser(
-        "roots",
-        help="rightmost characteristic roots and n_unstable",
-        description="Rightmost roots of eq. (14) with the certified number "
-        "of unstable roots. Give a dimensionless point "
-        "(--V --L --Sigma --zeta --B) or a dimensional one "
-        "(--params FILE [--set NAME=VALUE ...]).",
-    )
+    p = sub.add_parser("roots", help="rightmost characteristic roots and n_unstable",
+                       description="Rightmost roots of eq. (14) with the certified number "
+                                   "of unstable roots. Give a dimensionless point "
+                                   "(--V --L --Sigma --zeta --B) or a dimensional one "
+                                   "(--params FILE [--set NAME=VALUE ...]).")
     add_dimensionless_args(p)
     add_params_args(p)
-    p.add_argument(
-        "--count", type=int, default=6, help="how many roots to print (default 6)"
-    )
+    p.add_argument("--count", type=int, default=6, help="how many roots to print (default 6)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_roots)
 
-    c = sub.add_parser(
-        "chart",
-        help="stability charts (Figs. 2, 3, 4, 8a, 8b)",
-        description="Draw a stability chart as PNG and write its boundary "
-        "curves and domain counts as CSV.",
-    )
-    c.add_argument(
-        "--figure",
-        default="custom",
-        choices=["fig2", "fig3", "fig4", "fig8a", "fig8b", "custom"],
-        help="paper figure preset, or custom (uses --Sigma --zeta --B)",
-    )
+    c = sub.add_parser("chart", help="stability charts (Figs. 2, 3, 4, 8a, 8b)",
+                       description="Draw a stability chart as PNG and write its boundary "
+                                   "curves and domain counts as CSV.")
+    c.add_argument("--figure", default="custom",
+                   choices=["fig2", "fig3", "fig4", "fig8a", "fig8b", "custom"],
+                   help="paper figure preset, or custom (uses --Sigma --zeta --B)")
     for flag, default, what in _CHART_NUMBERS:
-        c.add_argument(
-            f"--{flag}",
-            type=float,
-            default=default,
-            help=f"{what} (default {_fmt_default(default)})",
-        )
-    c.add_argument(
-        "--grid",
-        type=int,
-        nargs=2,
-        default=None,
-        metavar=("NV", "NL"),
-        help="grid of certified root counts for the domain labels",
-    )
-    c.add_argument(
-        "--workers",
-        type=int,
-        default=1,
-        help="worker processes for the grid of root counts (default 1)",
-    )
+        c.add_argument(f"--{flag}", type=float, default=default,
+                       help=f"{what} (default {_fmt_default(default)})")
+    c.add_argument("--grid", type=int, nargs=2, default=None, metavar=("NV", "NL"),
+                   help="grid of certified root counts for the domain labels")
+    c.add_argument("--workers", type=int, default=1,
+                   help="worker processes for the grid of root counts (default 1)")
     add_params_args(c)
-    c.add_argument(
-        "--out",
-        default="out/charts",
-        metavar="DIR",
-        action=OutputFolder,
-        help="output folder (default out/charts)",
-    )
+    c.add_argument("--out", default="out/charts", metavar="DIR", action=OutputFolder,
+                   help="output folder (default out/charts)")
     add_progress_arg(c, what="a line on stderr per panel or chart")
     c.set_defaults(func=cmd_chart)
 
     v = sub.add_parser("vcr", help="V_cr(Sigma) of the first long-caster island (Fig. 3)")
-    v.add_argument(
-        "--sigma-max",
-        type=float,
-        default=20.0,
-        help="largest Sigma = sigma/a of the curve (default 20)",
-    )
-    v.add_argument(
-        "--n",
-        type=int,
-        default=40,
-        help="number of Sigma values, 0 and n - 1 geometrically spaced up to "
-        "--sigma-max (default 40, at least 2)",
-    )
-    v.add_argument(
-        "--out",
-        default=None,
-        metavar="DIR",
-        action=OutputFolder,
-        help="output folder for vcr.png and vcr.csv (default: none, print only)",
-    )
+    v.add_argument("--sigma-max", type=float, default=20.0,
+                   help="largest Sigma = sigma/a of the curve (default 20)")
+    v.add_argument("--n", type=int, default=40,
+                   help="number of Sigma values, 0 and n - 1 geometrically spaced up to "
+                        "--sigma-max (default 40, at least 2)")
+    v.add_argument("--out", default=None, metavar="DIR", action=OutputFolder,
+                   help="output folder for vcr.png and vcr.csv (default: none, print only)")
     v.set_defaults(func=cmd_vcr)
 
 
-def _check_positive(name, value, lo: float = 0.0):
+def _check_positive(name, value, lo: float=0.0):
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > lo):
-        raise ParameterError(
-            f"--{name} = {value} is out of range: must be in ({lo:g}, inf)"
-        )
+        raise ParameterError(f"--{name} = {value} is out of range: must be in ({lo:g}, inf)")
 
 
 def cmd_roots(args: Namespace) -> int:
@@ -164,11 +109,7 @@ def cmd_roots(args: Namespace) -> int:
     roots = [r for r in res.roots if r.imag >= -1e-12][: args.count]
     scale = dl.V  # dimensionless omega -> multiples of omega_n: omega V
     out: dict[str, Any] = {
-        "V": dl.V,
-        "L": dl.L,
-        "Sigma": dl.Sigma,
-        "zeta": dl.zeta,
-        "B": dl.B,
+        "V": dl.V, "L": dl.L, "Sigma": dl.Sigma, "zeta": dl.zeta, "B": dl.B,
         "rightmost": [res.rightmost.real, res.rightmost.imag],
         "n_unstable": int(res.n_unstable),
         "roots": [[float(r.real), float(abs(r.imag))] for r in roots],
@@ -186,10 +127,8 @@ def cmd_roots(args: Namespace) -> int:
     if args.json:
         print(json.dumps(out))
         return 0
-    print(
-        f"point: V = {dl.V:.6g}, L = {dl.L:.6g}, Sigma = {dl.Sigma:.6g}, "
-        f"zeta = {dl.zeta:.6g}, B = {dl.B:.6g}"
-    )
+    print(f"point: V = {dl.V:.6g}, L = {dl.L:.6g}, Sigma = {dl.Sigma:.6g}, "
+          f"zeta = {dl.zeta:.6g}, B = {dl.B:.6g}")
     print(f"n_unstable = {res.n_unstable} (certified; conjugate pairs count 2)")
     hdr = "  Re lambda        Im lambda (omega)   omega/omega_n"
     if dim is not None:
@@ -198,10 +137,8 @@ def cmd_roots(args: Namespace) -> int:
     for i, r in enumerate(roots):
         line = f"  {r.real:+.10f}  {abs(r.imag):.10f}      {abs(r.imag) * scale:.6f}"
         if dim is not None:
-            line += (
-                f"       {out['growth_rate_per_s'][i]:+.5f}      "
-                f"{out['frequency_hz'][i]:.5f}"
-            )
+            line += (f"       {out['growth_rate_per_s'][i]:+.5f}      "
+                     f"{out['frequency_hz'][i]:.5f}")
         print(line)
     print(f"(all roots with {out['region']}; lambda dimensionless, time scaled by v/(2a))")
     return 0
@@ -219,24 +156,13 @@ def _write_chart(ch, out: Path, stem: str) -> None:
 
     from ..plotting.charts import plot_chart_VL, save
 
-    _write_csv(
-        out / f"{stem}_hopf.csv",
-        ["omega", "V", "L"],
-        zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L),
-    )
+    _write_csv(out / f"{stem}_hopf.csv", ["omega", "V", "L"],
+               zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L))
     _write_csv(out / f"{stem}_saddle_node.csv", ["V", "L"], zip(ch.sn_V, ch.sn_L))
-    _write_csv(
-        out / f"{stem}_counts.csv",
-        ["V", "L", "n_unstable"],
-        [
-            (V, L, ch.counts[i, j])
-            for i, L in enumerate(ch.grid_L)
-            for j, V in enumerate(ch.grid_V)
-        ],
-    )
-    _write_csv(
-        out / f"{stem}_asymptotes.csv", ["V_cr"], [[v] for v in ch.asymptotes_undamped]
-    )
+    _write_csv(out / f"{stem}_counts.csv", ["V", "L", "n_unstable"],
+               [(V, L, ch.counts[i, j]) for i, L in enumerate(ch.grid_L)
+                for j, V in enumerate(ch.grid_V)])
+    _write_csv(out / f"{stem}_asymptotes.csv", ["V_cr"], [[v] for v in ch.asymptotes_undamped])
     fig, ax = plt.subplots(figsize=(6, 6))
     plot_chart_VL(ch, ax)
     save(fig, out / f"{stem}.png")
@@ -246,9 +172,7 @@ def cmd_chart(args: Namespace) -> int:
     from ..parallel import process_mapper
 
     if args.workers < 1:
-        raise ParameterError(
-            f"--workers = {args.workers} is out of range: must be in [1, inf)"
-        )
+        raise ParameterError(f"--workers = {args.workers} is out of range: must be in [1, inf)")
     with process_mapper(args.workers) as mapper:
         return _chart(args, mapper)
 
@@ -258,7 +182,6 @@ def _rig_params(args: Namespace):
     paper's Figs. 8a, 8b) with --set applied."""
     from ..params import apply_overrides, load_params
     from ..resources import params_dir
-
     base = load_params(args.params or params_dir() / "table2_rig.toml")
     return apply_overrides(base, args.set) if args.set else base
 
@@ -267,36 +190,25 @@ def _chart(args: Namespace, mapper) -> int:
     from .charts import PRESETS, chart_VL, chart_vl
     from .sweeps import rightmost_along_v
 
-    out = Path(args.out)  # made once the arguments are checked
+    out = Path(args.out)            # made once the arguments are checked
     grid = tuple(args.grid) if args.grid else None
     written = []
     if args.figure in ("fig2", "fig3", "fig4", "custom"):
         if args.params or args.set:
-            raise ParameterError(
-                f"--params and --set apply to the dimensional charts "
-                f"fig8a and fig8b, not to --figure {args.figure} "
-                f"(dimensionless: --Sigma, --zeta, --B)"
-            )
+            raise ParameterError(f"--params and --set apply to the dimensional charts "
+                                 f"fig8a and fig8b, not to --figure {args.figure} "
+                                 f"(dimensionless: --Sigma, --zeta, --B)")
         if args.figure == "custom":
             from ..params import DimensionlessParams
-
             DimensionlessParams(V=1.0, L=1.0, Sigma=args.Sigma, zeta=args.zeta, B=args.B)
             _check_positive("V-max", args.V_max)
             _check_positive("omega-max", args.omega_max)
             _check_positive("L-log", args.L_log)
             if not args.L_max > args.L_min:
                 raise ParameterError("--L-max must be larger than --L-min")
-            panels = [
-                dict(
-                    Sigma=args.Sigma,
-                    zeta=args.zeta,
-                    B=args.B,
-                    omega_max=args.omega_max,
-                    V_range=(0.0, args.V_max),
-                    L_range=(args.L_min, args.L_max),
-                    L_log=args.L_log,
-                )
-            ]
+            panels = [dict(Sigma=args.Sigma, zeta=args.zeta, B=args.B,
+                           omega_max=args.omega_max, V_range=(0.0, args.V_max),
+                           L_range=(args.L_min, args.L_max), L_log=args.L_log)]
         else:
             panels = PRESETS[args.figure]
         out.mkdir(parents=True, exist_ok=True)
@@ -305,12 +217,9 @@ def _chart(args: Namespace, mapper) -> int:
                 kw = dict(kw, n_grid=grid)
             # progress on stderr: a panel takes 10-35 s (Hopf scans and certified counts)
             if args.progress:
-                print(
-                    f"chart {args.figure}: panel {i + 1}/{len(panels)} (Sigma = "
-                    f"{kw['Sigma']:g}, zeta = {kw['zeta']:g}, B = {kw['B']:g})",
-                    file=sys.stderr,
-                    flush=True,
-                )
+                print(f"chart {args.figure}: panel {i + 1}/{len(panels)} (Sigma = "
+                      f"{kw['Sigma']:g}, zeta = {kw['zeta']:g}, B = {kw['B']:g})",
+                      file=sys.stderr, flush=True)
             ch = chart_VL(**kw, mapper=mapper)
             stem = f"{args.figure}_{chr(ord('a') + i)}" if len(panels) > 1 else args.figure
             _write_chart(ch, out, stem)
@@ -319,36 +228,23 @@ def _chart(args: Namespace, mapper) -> int:
         import matplotlib.pyplot as plt
 
         from ..plotting.charts import plot_chart_vl, save
-
         base = _rig_params(args)
         _check_positive("v-max", args.v_max)
         _check_positive("l-max", args.l_max)
         out.mkdir(parents=True, exist_ok=True)
-        kwl: dict[str, Any] = {
-            "v_range": (0.0, args.v_max),
-            "l_range": (0.01, args.l_max),
-            "mapper": mapper,
-        }
+        kwl: dict[str, Any] = {"v_range": (0.0, args.v_max), "l_range": (0.01, args.l_max),
+                               "mapper": mapper}
         if args.progress:
-            print(
-                "chart fig8a: Hopf curves and certified counts in the (v, l) plane",
-                file=sys.stderr,
-                flush=True,
-            )
+            print("chart fig8a: Hopf curves and certified counts in the (v, l) plane",
+                  file=sys.stderr, flush=True)
         if grid:
             kwl["n_grid"] = grid
         chv = chart_vl(base, **kwl)
-        _write_csv(
-            out / "fig8a_hopf.csv",
-            ["v_m_s", "l_m", "omega", "f_hz"],
-            zip(chv.hopf["v"], chv.hopf["l"], chv.hopf["omega"], chv.hopf["f"]),
-        )
+        _write_csv(out / "fig8a_hopf.csv", ["v_m_s", "l_m", "omega", "f_hz"],
+                   zip(chv.hopf["v"], chv.hopf["l"], chv.hopf["omega"], chv.hopf["f"]))
         e = chv.estimate
-        _write_csv(
-            out / "fig8a_estimate_eq17.csv",
-            ["l_m", "v_lo_m_s", "v_hi_m_s"],
-            zip(e["l"], e["v_lo"], e["v_hi"]),
-        )
+        _write_csv(out / "fig8a_estimate_eq17.csv", ["l_m", "v_lo_m_s", "v_hi_m_s"],
+                   zip(e["l"], e["v_lo"], e["v_hi"]))
         fig, ax = plt.subplots(figsize=(6, 6))
         plot_chart_vl(chv, ax)
         save(fig, out / "fig8a.png")
@@ -357,24 +253,19 @@ def _chart(args: Namespace, mapper) -> int:
         import matplotlib.pyplot as plt
 
         from ..plotting.charts import plot_rightmost_vs_v, save
-
         base = _rig_params(args)
         _check_positive("v-max", args.v_max)
         out.mkdir(parents=True, exist_ok=True)
         v = np.linspace(args.v_max / 120, args.v_max, 120)
         r = rightmost_along_v(base, v)
-        _write_csv(
-            out / "fig8b_rightmost.csv",
-            ["v_m_s", "re_lambda", "im_lambda", "re_per_s", "f_hz", "n_unstable"],
-            zip(r["v"], r["re"], r["im"], r["re_per_s"], r["f_hz"], r["n_unstable"]),
-        )
+        _write_csv(out / "fig8b_rightmost.csv",
+                   ["v_m_s", "re_lambda", "im_lambda", "re_per_s", "f_hz", "n_unstable"],
+                   zip(r["v"], r["re"], r["im"], r["re_per_s"], r["f_hz"], r["n_unstable"]))
         fig, ax = plt.subplots(figsize=(6, 3.5))
         plot_rightmost_vs_v(r["v"], r["re_per_s"], ax)
-        ax.set_title(
-            f"rightmost root at l = {base.l:g} m (a = {base.a:g} m, sigma = "
-            f"{base.sigma:g} m, k = {base.k:g} N/m^2, J_A = {base.J_A:g} kg m^2)",
-            fontsize=8,
-        )
+        ax.set_title(f"rightmost root at l = {base.l:g} m (a = {base.a:g} m, sigma = "
+                     f"{base.sigma:g} m, k = {base.k:g} N/m^2, J_A = {base.J_A:g} kg m^2)",
+                     fontsize=8)
         save(fig, out / "fig8b.png")
         written.append(out / "fig8b.png")
     for w in written:
@@ -393,15 +284,12 @@ def cmd_vcr(args: Namespace) -> int:
     print("Sigma      V_cr")
     for s, vv in zip(S, V):
         print(f"{s:8.4f}  {vv:.6f}")
-    print(
-        f"(limits: 1/(2 pi) = {1 / (2 * math.pi):.6f} at Sigma = 0, 1/pi = "
-        f"{1 / math.pi:.6f} as Sigma -> inf)"
-    )
+    print(f"(limits: 1/(2 pi) = {1 / (2 * math.pi):.6f} at Sigma = 0, 1/pi = "
+          f"{1 / math.pi:.6f} as Sigma -> inf)")
     if args.out:
         import matplotlib.pyplot as plt
 
         from ..plotting.charts import plot_vcr, save
-
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         _write_csv(out / "vcr.csv", ["Sigma", "V_cr"], zip(S, V))

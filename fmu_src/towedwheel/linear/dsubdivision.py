@@ -37,22 +37,13 @@ from ..numeric import NumOrArray
 from ..params import TowedWheelParams, stiffness_integral, stiffness_integral_dimless
 from .charfun import D_limit_L_inf, phi
 
-__all__ = [
-    "hopf_abc",
-    "HopfPoints",
-    "hopf_points_VL",
-    "hopf_points_along_omega",
-    "saddle_node_L",
-    "long_caster_asymptotes",
-    "vcr_first_island",
-    "hopf_points_vl",
-    "dimensionless_along_l",
-]
+__all__ = ["hopf_abc", "HopfPoints", "hopf_points_VL", "hopf_points_along_omega",
+           "saddle_node_L", "long_caster_asymptotes", "vcr_first_island",
+           "hopf_points_vl", "dimensionless_along_l"]
 
 
-def hopf_abc(
-    omega: NumOrArray, L: NumOrArray, Sigma: NumOrArray, zeta: NumOrArray, B: NumOrArray
-) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
+def hopf_abc(omega: NumOrArray, L: NumOrArray, Sigma: NumOrArray, zeta: NumOrArray, B: NumOrArray
+             ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
     """(a, b, c) with D(i omega) = a V^2 + b V + c; all arguments broadcast."""
     omega = np.asarray(omega, dtype=float)
     L = np.asarray(L, dtype=float)
@@ -68,13 +59,9 @@ def hopf_abc(
     sm = L - 1.0 - S
     A = S * (sp * E + sm)
     g = 2.0 * (L + 1.0) * p1 - 4.0 * p2
-    a = S * lam**3 + 2.0 * lam**2
-    b = z * (
-        2.0 * S * lam**2
-        + 4.0 * lam
-        - 4.0 * L * (S + 1.0) * (S * lam + 2.0) / NB
-        - 2.0 * sm / NB * (lam * A - 2.0 * (sp * E + (1.0 + S - L)))
-    )
+    a = S * lam ** 3 + 2.0 * lam ** 2
+    b = z * (2.0 * S * lam ** 2 + 4.0 * lam - 4.0 * L * (S + 1.0) * (S * lam + 2.0) / NB
+             - 2.0 * sm / NB * (lam * A - 2.0 * (sp * E + (1.0 + S - L))))
     c = S * lam + 2.0 - sm / N * (A + g)
     a = np.broadcast_to(a, np.broadcast(a, b, c).shape)
     return a, b, c
@@ -102,22 +89,14 @@ class HopfPoints:
         items = [h for h in items if len(h)]
         if not items:
             return HopfPoints(np.zeros(0), np.zeros(0), np.zeros(0))
-        return HopfPoints(
-            np.concatenate([h.omega for h in items]),
-            np.concatenate([h.V for h in items]),
-            np.concatenate([h.L for h in items]),
-        )
+        return HopfPoints(np.concatenate([h.omega for h in items]),
+                          np.concatenate([h.V for h in items]),
+                          np.concatenate([h.L for h in items]))
 
 
-def scan_crossings(
-    fun: Callable[
-        [NumOrArray, tuple[Any, ...] | None], tuple[NumOrArray, NumOrArray, NumOrArray]
-    ],
-    x: np.ndarray,
-    other_shape_args: Any,
-    iters: int = 48,
-    tol_im: float = 1e-7,
-) -> tuple[list[np.ndarray], list[np.ndarray], list[tuple[np.ndarray, ...]]]:
+def scan_crossings(fun: Callable[[NumOrArray, tuple[Any, ...] | None], tuple[NumOrArray, NumOrArray, NumOrArray]], x: np.ndarray, other_shape_args: Any, iters: int = 48,
+                   tol_im: float = 1e-7
+                   ) -> tuple[list[np.ndarray], list[np.ndarray], list[tuple[np.ndarray, ...]]]:
     """Brackets of Im V = 0 along the last axis of ``x``; ``fun(x, idx) -> (a, b, c)``.
 
     ``fun`` gets the scan coordinate and the index arrays of the other axes (so that it
@@ -132,11 +111,8 @@ def scan_crossings(
         Vb = _V_roots(a, b, c)[branch]
         im = Vb.imag
         sgn = np.sign(im)
-        cross = (
-            (sgn[..., :-1] * sgn[..., 1:] < 0)
-            & (Vb.real[..., :-1] > 0)
-            & (Vb.real[..., 1:] > 0)
-        )
+        cross = (sgn[..., :-1] * sgn[..., 1:] < 0) & (Vb.real[..., :-1] > 0) & (
+            Vb.real[..., 1:] > 0)
         # exact zeros on the grid
         zero = (im[..., :-1] == 0) & (Vb.real[..., :-1] > 0)
         idx = np.nonzero(cross | zero)
@@ -176,18 +152,10 @@ def u_to_L(u: NumOrArray, L_log: float) -> NumOrArray:
     return np.where(u <= L_log, u, L_log * np.exp(u / L_log - 1.0))
 
 
-def hopf_points_VL(
-    Sigma: float,
-    zeta: float,
-    B: float,
-    *,
-    omega_max: float = 8 * math.pi,
-    L_range: tuple[float, float] = (-2.0, 100.0),
-    V_max: float = 1.0,
-    L_log: float = 5.0,
-    n_omega: int = 1600,
-    n_L: int = 700,
-) -> HopfPoints:
+def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 * math.pi,
+                   L_range: tuple[float, float] = (-2.0, 100.0), V_max: float = 1.0,
+                   L_log: float = 5.0,
+                   n_omega: int = 1600, n_L: int = 700) -> HopfPoints:
     """Hopf boundary points in the (V, L) plane for fixed Sigma, zeta, B.
 
     Two scans: L at each of ``n_omega`` frequencies in (0, omega_max], and omega at each
@@ -198,9 +166,8 @@ def hopf_points_VL(
     u = np.linspace(L_to_u(L_range[0], L_log), L_to_u(L_range[1], L_log), n_L)
     Ls = u_to_L(u, L_log)
 
-    def f_L(
-        xL: NumOrArray, fixed: tuple[Any, ...] | None
-    ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:  # L at fixed omega
+    def f_L(xL: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:  # L at fixed omega
         w = omegas[:, None] if fixed is None else omegas[fixed[0]]
         return hopf_abc(w, xL, Sigma, zeta, B)
 
@@ -211,9 +178,8 @@ def hopf_points_VL(
     # scan omega at fixed L (axis 0 = L); a finer omega grid
     om2 = np.linspace(omega_max / (2 * n_omega), omega_max, 2 * n_omega)
 
-    def f_w(
-        xw: NumOrArray, fixed: tuple[Any, ...] | None
-    ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
+    def f_w(xw: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         Lf = Ls[:, None] if fixed is None else Ls[fixed[0]]
         return hopf_abc(xw, Lf, Sigma, zeta, B)
 
@@ -225,21 +191,13 @@ def hopf_points_VL(
     return HopfPoints(h.omega[keep], h.V[keep], h.L[keep])
 
 
-def hopf_points_along_omega(
-    L: float,
-    Sigma: float,
-    zeta: float,
-    B: float,
-    *,
-    omega_max: float = 60.0,
-    n_omega: int = 6000,
-) -> tuple[Any, ...]:
+def hopf_points_along_omega(L: float, Sigma: float, zeta: float, B: float, *,
+                            omega_max: float = 60.0, n_omega: int = 6000) -> tuple[Any, ...]:
     """(omega, V) of all Hopf crossings at fixed L, Sigma, zeta, B (omega in (0, omega_max])."""
     om = np.linspace(omega_max / n_omega, omega_max, n_omega)[None, :]
 
-    def f(
-        xw: NumOrArray, fixed: tuple[Any, ...] | None
-    ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
+    def f(xw: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         return hopf_abc(xw, L, Sigma, zeta, B)
 
     xs, Vs, _ = scan_crossings(f, om, None)
@@ -256,16 +214,13 @@ def saddle_node_L(V: NumOrArray, Sigma: float, zeta: float, B: float) -> list[np
     For zeta = 0 the root is L_SN = -(1/3 + Sigma + Sigma^2)/(1+Sigma)^2 (-1/3 at Sigma = 0).
     """
     S = Sigma
-    Npoly = np.array([1.0 + S, 0.0, 1.0 / 3.0 + S + S * S])  # N(L), descending
+    Npoly = np.array([1.0 + S, 0.0, 1.0 / 3.0 + S + S * S])          # N(L), descending
     NBpoly = Npoly + np.array([0.0, 0.0, B])
-    Lterm = np.array([1.0, -(1.0 + S), 0.0]) * 2.0 * (S + 1.0)  # 2 L (L-1-S)(S+1)
+    Lterm = np.array([1.0, -(1.0 + S), 0.0]) * 2.0 * (S + 1.0)          # 2 L (L-1-S)(S+1)
     out = []
     for Vi in np.atleast_1d(V):
-        poly = (
-            2.0 * np.polymul(Npoly, NBpoly)
-            - np.polymul(Lterm, NBpoly)
-            - np.concatenate([[0.0, 0.0], 8.0 * zeta * Vi * (S + 1.0) ** 2 * Npoly])
-        )
+        poly = (2.0 * np.polymul(Npoly, NBpoly) - np.polymul(Lterm, NBpoly)
+                - np.concatenate([[0.0, 0.0], 8.0 * zeta * Vi * (S + 1.0) ** 2 * Npoly]))
         poly = np.trim_zeros(poly, "f")
         r = np.roots(poly) if poly.size > 1 else np.zeros(0)
         rr = r[np.abs(r.imag) < 1e-9 * (1.0 + np.abs(r))].real
@@ -273,14 +228,8 @@ def saddle_node_L(V: NumOrArray, Sigma: float, zeta: float, B: float) -> list[np
     return out
 
 
-def long_caster_asymptotes(
-    Sigma: float,
-    zeta: float = 0.0,
-    *,
-    omega_max: float = 8 * math.pi,
-    n: int = 8000,
-    tol: float = 1e-6,
-) -> tuple[np.ndarray, np.ndarray]:
+def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *, omega_max: float = 8 * math.pi,
+                           n: int = 8000, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """(V_cr, omega) of the Hopf asymptotes for L -> infinity.
 
     On the limit function D_inf (``charfun.D_limit_L_inf``) a root V of the quadratic in
@@ -295,15 +244,12 @@ def long_caster_asymptotes(
 
     def roots(wv: NumOrArray) -> tuple[NumOrArray, NumOrArray]:
         lam = 1j * np.asarray(wv, dtype=float)
-        a = Sigma * lam**3 + 2.0 * lam**2
+        a = Sigma * lam ** 3 + 2.0 * lam ** 2
         E = np.exp(-lam)
         p1 = phi(-lam, 1)[0]
         c = Sigma * lam + 2.0 - (Sigma * (1.0 + E) + 2.0 * p1) / (1.0 + Sigma)
-        b = zeta * (
-            2.0 * Sigma * lam**2
-            + 4.0 * lam
-            - 2.0 * (Sigma * lam * (E + 1.0) - 2.0 * (E - 1.0)) / (1.0 + Sigma)
-        )
+        b = zeta * (2.0 * Sigma * lam ** 2 + 4.0 * lam
+                    - 2.0 * (Sigma * lam * (E + 1.0) - 2.0 * (E - 1.0)) / (1.0 + Sigma))
         return _V_roots(a, b, c)
 
     Vl: list[float] = []
@@ -315,12 +261,9 @@ def long_caster_asymptotes(
             if Vb.real[i] <= 0:
                 continue
             if im[i] <= im[i - 1] and im[i] <= im[i + 1]:
-                res = minimize_scalar(
-                    lambda x: abs(roots(x)[branch].imag),
-                    bounds=(w[i - 1], w[i + 1]),
-                    method="bounded",
-                    options={"xatol": 1e-13},
-                )
+                res = minimize_scalar(lambda x: abs(roots(x)[branch].imag),
+                                      bounds=(w[i - 1], w[i + 1]), method="bounded",
+                                      options={"xatol": 1e-13})
                 Vx = roots(res.x)[branch]
                 if abs(Vx.imag) < tol and Vx.real > 0:
                     Vl.append(float(Vx.real))
@@ -351,33 +294,21 @@ def vcr_first_island(Sigmas: NumOrArray) -> np.ndarray:
 
 # -- dimensional (v, l) plane -------------------------------------------------------------
 
-
 def dimensionless_along_l(base: TowedWheelParams, l: NumOrArray) -> dict[str, np.ndarray]:
     """L, Sigma, zeta, B and omega_n at caster lengths ``l`` for the rig ``base``."""
     l = np.atleast_1d(np.asarray(l, dtype=float))
     a, s = base.a, base.sigma
-    S = stiffness_integral(a, l, s)  # eq. (8)
+    S = stiffness_integral(a, l, s)     # eq. (8)
     wn = np.sqrt(2.0 * base.k / base.J_A * S)
     zeta = (2.0 * base.b / base.J_A * S + base.b_t / base.J_A) / (2.0 * wn)
-    B = base.b_t / (2.0 * a**3 * base.b) if base.b > 0 else 0.0
-    return {
-        "L": l / a,
-        "Sigma": np.full_like(l, s / a),
-        "zeta": zeta,
-        "B": np.full_like(l, B),
-        "omega_n": wn,
-    }
+    B = base.b_t / (2.0 * a ** 3 * base.b) if base.b > 0 else 0.0
+    return {"L": l / a, "Sigma": np.full_like(l, s / a), "zeta": zeta,
+            "B": np.full_like(l, B), "omega_n": wn}
 
 
-def hopf_points_vl(
-    base: TowedWheelParams,
-    *,
-    l_range: tuple[float, float] = (0.01, 1.0),
-    v_max: float = 1.5,
-    omega_max: float = 60.0,
-    n_l: int = 500,
-    n_omega: int = 4000,
-) -> dict[str, Any]:
+def hopf_points_vl(base: TowedWheelParams, *, l_range: tuple[float, float] = (0.01, 1.0),
+                   v_max: float = 1.5,
+                   omega_max: float = 60.0, n_l: int = 500, n_omega: int = 4000) -> dict[str, Any]:
     """Hopf boundary points in the dimensional (v, l) plane of the rig ``base`` (Fig. 8a).
 
     Returns arrays v (m/s), l (m), omega (dimensionless) and f (Hz).
@@ -386,14 +317,11 @@ def hopf_points_vl(
     dl = dimensionless_along_l(base, ls)
     om = np.linspace(omega_max / n_omega, omega_max, n_omega)
 
-    def f(
-        xw: NumOrArray, fixed: tuple[Any, ...] | None
-    ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
+    def f(xw: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         if fixed is None:
             sel = (slice(None), None)
-            return hopf_abc(
-                xw, dl["L"][sel], dl["Sigma"][sel], dl["zeta"][sel], dl["B"][sel]
-            )
+            return hopf_abc(xw, dl["L"][sel], dl["Sigma"][sel], dl["zeta"][sel], dl["B"][sel])
         i = fixed[0]
         return hopf_abc(xw, dl["L"][i], dl["Sigma"][i], dl["zeta"][i], dl["B"][i])
 
@@ -408,19 +336,13 @@ def hopf_points_vl(
     om2 = np.linspace(omega_max / (n_omega // 2), omega_max, n_omega // 2)
     ls2 = np.linspace(l_range[0], l_range[1], 4 * n_l)
 
-    def f2(
-        xl: NumOrArray, fixed: tuple[Any, ...] | None
-    ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
+    def f2(xl: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         w2 = om2[:, None] if fixed is None else om2[fixed[0]]
         d2 = dimensionless_along_l(base, np.ravel(xl))
         shp = np.shape(xl)
-        return hopf_abc(
-            w2,
-            d2["L"].reshape(shp),
-            d2["Sigma"].reshape(shp),
-            d2["zeta"].reshape(shp),
-            d2["B"].reshape(shp),
-        )
+        return hopf_abc(w2, d2["L"].reshape(shp), d2["Sigma"].reshape(shp),
+                        d2["zeta"].reshape(shp), d2["B"].reshape(shp))
 
     XL = np.broadcast_to(ls2[None, :], (om2.size, ls2.size)).copy()
     xs2, Vs2, idx2 = scan_crossings(f2, XL, None)
@@ -431,9 +353,5 @@ def hopf_points_vl(
     wn = dimensionless_along_l(base, l_pts)["omega_n"]
     v = V * 2.0 * base.a * wn
     keep = v <= v_max
-    return {
-        "v": v[keep],
-        "l": l_pts[keep],
-        "omega": w[keep],
-        "f": (w * V * wn / (2 * math.pi))[keep],
-    }
+    return {"v": v[keep], "l": l_pts[keep], "omega": w[keep],
+            "f": (w * V * wn / (2 * math.pi))[keep]}

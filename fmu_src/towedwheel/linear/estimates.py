@@ -15,13 +15,8 @@ from typing import Any
 
 from ..params import TowedWheelParams, natural_frequency
 
-__all__ = [
-    "vcr_brush",
-    "island_estimate",
-    "island_estimate_eq23",
-    "island_estimate_dimensionless",
-    "L_saddle_node_undamped",
-]
+__all__ = ["vcr_brush", "island_estimate", "island_estimate_eq23",
+           "island_estimate_dimensionless", "L_saddle_node_undamped"]
 
 
 def vcr_brush(j: int) -> float:
@@ -39,12 +34,8 @@ def island_estimate_dimensionless(Sigma: float) -> dict[str, Any]:
 def island_estimate(p: TowedWheelParams) -> dict[str, Any]:
     """Eq. (17): l > a + sigma and a omega_n/pi <= v <= 2 a omega_n/pi (omega_n at p.l)."""
     wn = natural_frequency(p)
-    return {
-        "l_min": p.a + p.sigma,
-        "v_lo": p.a * wn / math.pi,
-        "v_hi": 2 * p.a * wn / math.pi,
-        "omega_n": wn,
-    }
+    return {"l_min": p.a + p.sigma, "v_lo": p.a * wn / math.pi, "v_hi": 2 * p.a * wn / math.pi,
+            "omega_n": wn}
 
 
 def island_estimate_eq23(p: TowedWheelParams) -> dict[str, Any]:

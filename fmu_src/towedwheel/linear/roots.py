@@ -40,19 +40,9 @@ from ..numeric import NumOrArray
 from ..params import DimensionlessParams
 from .charfun import Coefficients, D_and_dD, coefficients, quasi_polynomial
 
-__all__ = [
-    "RootOnContourError",
-    "RootResult",
-    "root_radius",
-    "count_roots_right_of",
-    "n_unstable",
-    "roots_in_region",
-    "rightmost",
-    "newton",
-    "count_roots_fn",
-    "track_phase_fn",
-    "spectral_candidates_qp",
-]
+__all__ = ["RootOnContourError", "RootResult", "root_radius", "count_roots_right_of",
+           "n_unstable", "roots_in_region", "rightmost", "newton", "count_roots_fn",
+           "track_phase_fn", "spectral_candidates_qp"]
 
 
 class RootOnContourError(ArithmeticError):
@@ -61,11 +51,10 @@ class RootOnContourError(ArithmeticError):
     def __init__(self, msg: str, where: complex) -> None:
         super().__init__(msg)
         self.where = where
-        self.on_axis = False  # the root lies on Re lambda = 0 (a stability boundary)
+        self.on_axis = False     # the root lies on Re lambda = 0 (a stability boundary)
 
 
 # -- 1. bounds -------------------------------------------------------------------------
-
 
 def _bounds(c: Coefficients, shift: float) -> tuple[float, float, float, float, float]:
     """Moduli bounds valid for Re lambda >= -shift: |E|, |A|, |A'|, |g|, |g'|."""
@@ -86,9 +75,8 @@ def _rest_poly(c: Coefficients, shift: float) -> tuple[int, float, np.ndarray]:
     """
     eE, A, dA, g, dg = _bounds(c, shift)
     k, m_ = abs(c.kappa), abs(c.mu)
-    const = (
-        abs(c.d0) + k * (A + g) + 2.0 * m_ * (abs(c.s_plus) * eE + abs(1.0 + c.Sigma - c.L))
-    )
+    const = (abs(c.d0) + k * (A + g)
+             + 2.0 * m_ * (abs(c.s_plus) * eE + abs(1.0 + c.Sigma - c.L)))
     lin = abs(c.d1) + m_ * A
     if c.d3 > 0.0:
         return 3, c.d3, np.array([const, lin, abs(c.d2)])
@@ -114,7 +102,7 @@ def _D_scale(c: Coefficients, shift: float, rho: np.ndarray) -> np.ndarray:
     of D is below ROUND_REL times this (docs/linear_analysis.md, section 3)."""
     m, dm, b = _rest_poly(c, shift)
     rho = np.asarray(rho, dtype=float)
-    return np.asarray(abs(dm) * rho**m + np.polynomial.polynomial.polyval(rho, b))
+    return np.asarray(abs(dm) * rho ** m + np.polynomial.polynomial.polyval(rho, b))
 
 
 # Relative rounding of an evaluated characteristic function against the sum of the
@@ -127,30 +115,19 @@ def _dD_bound(c: Coefficients, shift: float, rho: np.ndarray) -> np.ndarray:
     """Upper bound of |D'(lambda)| for Re lambda >= -shift, |lambda| <= rho."""
     eE, A, dA, g, dg = _bounds(c, shift)
     k, m_ = abs(c.kappa), abs(c.mu)
-    return np.asarray(
-        3.0 * abs(c.d3) * rho**2
-        + 2.0 * abs(c.d2) * rho
-        + abs(c.d1)
-        + k * (dA + dg)
-        + m_ * (A + rho * dA + 2.0 * abs(c.s_plus) * eE)
-    )
+    return np.asarray(3.0 * abs(c.d3) * rho ** 2 + 2.0 * abs(c.d2) * rho + abs(c.d1)
+            + k * (dA + dg) + m_ * (A + rho * dA + 2.0 * abs(c.s_plus) * eE))
 
 
 # -- 2. certified count ------------------------------------------------------------------
 
-
-def track_phase_fn(
-    fun: Callable[[NumOrArray], NumOrArray],
-    dbound: Callable[[NumOrArray], NumOrArray],
-    shift: float,
-    path: Callable[[NumOrArray], NumOrArray],
-    s_end: float,
-    rho_of_s: Callable[[NumOrArray], NumOrArray],
-    n0: int = 48,
-    max_points: int = 200_000,
-    *,
-    fscale: Callable[[NumOrArray], NumOrArray],
-) -> tuple[float, np.ndarray, np.ndarray]:
+def track_phase_fn(fun: Callable[[NumOrArray], NumOrArray],
+                   dbound: Callable[[NumOrArray], NumOrArray], shift: float,
+                   path: Callable[[NumOrArray], NumOrArray], s_end: float,
+                   rho_of_s: Callable[[NumOrArray], NumOrArray], n0: int = 48,
+                   max_points: int = 200_000, *,
+                   fscale: Callable[[NumOrArray], NumOrArray]
+                   ) -> tuple[float, np.ndarray, np.ndarray]:
     """Certified total change of arg f along path(s), s in [0, s_end] (arclength).
 
     ``fun(z)`` evaluates f (vectorised); ``dbound(rho)`` bounds |f'| on
@@ -178,9 +155,7 @@ def track_phase_fn(
             raise RootOnContourError(
                 f"a characteristic root lies on or next to the line Re lambda = {-shift:g} "
                 f"near lambda = {where:.6g}: the parameter point is on a stability boundary "
-                f"(within rounding)",
-                where,
-            )
+                f"(within rounding)", where)
         mids = 0.5 * (s[:-1][bad] + s[1:][bad])
         Dm = fun(path(mids))
         idx = np.flatnonzero(bad) + 1
@@ -200,23 +175,16 @@ def count_roots_right_of(p: Coefficients | DimensionlessParams, x0: float = 0.0)
     RootOnContourError if a root lies on Re lambda = x0 (within rounding).
     """
     c = p if isinstance(p, Coefficients) else coefficients(p)
-    return count_roots_fn(
-        lambda z: D_and_dD(z, c, derivative=False)[0],
-        lambda shift, rho: _dD_bound(c, shift, rho),
-        lambda shift: root_radius(c, shift),
-        x0,
-        fscale=lambda shift, rho: _D_scale(c, shift, rho),
-    )
+    return count_roots_fn(lambda z: D_and_dD(z, c, derivative=False)[0],
+                          lambda shift, rho: _dD_bound(c, shift, rho),
+                          lambda shift: root_radius(c, shift), x0,
+                          fscale=lambda shift, rho: _D_scale(c, shift, rho))
 
 
-def count_roots_fn(
-    fun: Callable[[NumOrArray], NumOrArray],
-    dbound: Callable[[float, NumOrArray], NumOrArray],
-    radius: Callable[[float], float],
-    x0: float = 0.0,
-    *,
-    fscale: Callable[[float, NumOrArray], NumOrArray],
-) -> int:
+def count_roots_fn(fun: Callable[[NumOrArray], NumOrArray],
+                   dbound: Callable[[float, NumOrArray], NumOrArray],
+                   radius: Callable[[float], float], x0: float = 0.0, *,
+                   fscale: Callable[[float, NumOrArray], NumOrArray]) -> int:
     """Certified number of zeros with Re z > x0 of any real-symmetric f (f(conj z) = conj f(z)).
 
     The machinery of ``count_roots_right_of`` for a general characteristic function:
@@ -252,15 +220,8 @@ def count_roots_fn(
         s = np.asarray(s, dtype=float)
         return np.where(s <= arc_len, R, np.abs(path(s)))
 
-    dphase, _, _ = track_phase_fn(
-        fun,
-        lambda r: dbound(shift, r),
-        shift,
-        path,
-        total,
-        rho,
-        fscale=lambda r: fscale(shift, r),
-    )
+    dphase, _, _ = track_phase_fn(fun, lambda r: dbound(shift, r), shift, path, total, rho,
+                                  fscale=lambda r: fscale(shift, r))
     n = dphase / math.pi
     nr = round(n)
     if abs(n - nr) > 1e-6:  # pragma: no cover - would mean a bug in the bounds
@@ -274,7 +235,6 @@ def n_unstable(p: Coefficients | DimensionlessParams) -> int:
 
 
 # -- 3. roots -------------------------------------------------------------------------------
-
 
 def _cheb(M: int) -> tuple[np.ndarray, np.ndarray]:
     """Chebyshev points x_j = cos(j pi/M) and differentiation matrix (Trefethen)."""
@@ -332,17 +292,17 @@ def spectral_candidates_qp(pc: np.ndarray, rc: np.ndarray, M: int) -> np.ndarray
     if n == 1:  # w_0 = u_0 only: the DDE row replaces the row of u_0
         size = M + 1
         A = np.zeros((size, size))
-        A[1 : M + 1, : M + 1] = pw[1][1:, :]
+        A[1:M + 1, :M + 1] = pw[1][1:, :]
         row = np.zeros(size)
         row[0] -= pc[0] / pc[1]
         for j, rj in enumerate(rc):
             if rj != 0.0:
-                row[: M + 1] -= rj / pc[1] * pw[j][M, :]
+                row[:M + 1] -= rj / pc[1] * pw[j][M, :]
         A[0, :] = row
         return np.linalg.eigvals(A)
     size = (M + 1) + (n - 1)
     A = np.zeros((size, size))
-    A[1 : M + 1, : M + 1] = pw[1][1:, :]
+    A[1:M + 1, :M + 1] = pw[1][1:, :]
     # w_0 = u_0 (index 0), w_k at index M + k for k = 1..n-1
     widx = [0] + [M + k for k in range(1, n)]
     for k in range(n - 1):
@@ -353,17 +313,13 @@ def spectral_candidates_qp(pc: np.ndarray, rc: np.ndarray, M: int) -> np.ndarray
         row[widx[k]] -= pc[k] / pc[n]
     for j, rj in enumerate(rc):
         if rj != 0.0:
-            row[: M + 1] -= rj / pc[n] * pw[j][M, :]
+            row[:M + 1] -= rj / pc[n] * pw[j][M, :]
     A[last, :] = row
     return np.linalg.eigvals(A)
 
 
-def newton(
-    lam0: NumOrArray,
-    p: Coefficients | DimensionlessParams,
-    tol: float = 1e-13,
-    maxiter: int = 40,
-) -> tuple[np.ndarray, np.ndarray]:
+def newton(lam0: NumOrArray, p: Coefficients | DimensionlessParams, tol: float = 1e-13,
+           maxiter: int = 40) -> tuple[np.ndarray, np.ndarray]:
     """Newton on D itself from each start; returns (roots, converged mask)."""
     c = p if isinstance(p, Coefficients) else coefficients(p)
     lam = np.array(lam0, dtype=complex, ndmin=1)
@@ -371,9 +327,8 @@ def newton(
         return _newton(lam, c, tol, maxiter)
 
 
-def _newton(
-    lam: np.ndarray, c: Coefficients, tol: float, maxiter: int
-) -> tuple[np.ndarray, np.ndarray]:
+def _newton(lam: np.ndarray, c: Coefficients, tol: float, maxiter: int
+            ) -> tuple[np.ndarray, np.ndarray]:
     active = np.arange(lam.size)
     for _ in range(maxiter):
         if active.size == 0:
@@ -403,11 +358,11 @@ def _dedup(z: np.ndarray, tol: float = 1e-7) -> np.ndarray:
 class RootResult:
     """Roots of D in {Re lambda > x0}: complete, each polished by Newton on D."""
 
-    roots: np.ndarray  # sorted by decreasing real part, conjugates both listed
-    x0: float  # the region searched is Re lambda > x0
-    n_unstable: int  # certified count of roots with Re lambda > 0
+    roots: np.ndarray              # sorted by decreasing real part, conjugates both listed
+    x0: float                      # the region searched is Re lambda > x0
+    n_unstable: int                # certified count of roots with Re lambda > 0
     candidates: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
-    M: int = 0  # collocation size used
+    M: int = 0                     # collocation size used
 
     @property
     def rightmost(self) -> complex:
@@ -416,12 +371,8 @@ class RootResult:
         return complex(r.real, abs(r.imag))
 
 
-def roots_in_region(
-    p: Coefficients | DimensionlessParams,
-    x0: float = -1.0,
-    M: int | None = None,
-    max_tries: int = 6,
-) -> RootResult:
+def roots_in_region(p: Coefficients | DimensionlessParams, x0: float = -1.0, M: int | None = None,
+                    max_tries: int = 6) -> RootResult:
     """All roots of D with Re lambda > x0 (certified complete), polished to ~1e-13.
 
     Raises RootOnContourError when a root sits on Re lambda = x0 or Re lambda = 0.
@@ -443,8 +394,7 @@ def roots_in_region(
     if good.size != target:
         raise RuntimeError(
             f"found {good.size} roots right of Re = {x0} but the argument principle "
-            f"counts {target}"
-        )
+            f"counts {target}")
     # The list is certified complete in Re > x0, and Newton fixes each real part to
     # ~1e-13, so the signs give n_unstable unless a root sits on the imaginary axis;
     # then (or for x0 >= 0) the certified count on Re = 0 decides (it raises there).
@@ -454,15 +404,13 @@ def roots_in_region(
         try:
             nu = count_roots_right_of(c, 0.0)
         except RootOnContourError as exc:
-            exc.on_axis = True  # the point itself is on a stability boundary
+            exc.on_axis = True      # the point itself is on a stability boundary
             raise
     order = np.lexsort((-good.imag, -good.real))
     return RootResult(roots=good[order], x0=x0, n_unstable=nu, candidates=cand, M=M)
 
 
-def rightmost(
-    p: Coefficients | DimensionlessParams, x0: float | None = None, min_roots: int = 1
-) -> RootResult:
+def rightmost(p: Coefficients | DimensionlessParams, x0: float | None = None, min_roots: int = 1) -> RootResult:
     """The rightmost roots, certified: no root lies to the right of the returned ones.
 
     Searches Re lambda > x0, moving x0 left until at least ``min_roots`` roots with
@@ -476,7 +424,7 @@ def rightmost(
             res = roots_in_region(c, x)
         except RootOnContourError as exc:
             if getattr(exc, "on_axis", False):
-                raise  # moving the search region cannot help: say so
+                raise               # moving the search region cannot help: say so
             x -= 0.137
             continue
         if np.sum(res.roots.imag >= 0) >= min_roots:

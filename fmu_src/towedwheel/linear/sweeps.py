@@ -31,11 +31,5 @@ def rightmost_along_v(base: TowedWheelParams, v: NumOrArray) -> dict[str, np.nda
         nu.append(res.n_unstable)
     re, im = np.array(re_l), np.array(im_l)
     scale = v / (2.0 * base.a)
-    return {
-        "v": v,
-        "re": re,
-        "im": im,
-        "re_per_s": re * scale,
-        "f_hz": im * scale / (2.0 * math.pi),
-        "n_unstable": np.array(nu),
-    }
+    return {"v": v, "re": re, "im": im, "re_per_s": re * scale,
+            "f_hz": im * scale / (2.0 * math.pi), "n_unstable": np.array(nu)}

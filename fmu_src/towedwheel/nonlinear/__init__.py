@@ -11,14 +11,5 @@ from .reference import ReferenceScheme
 from .simulate import SimulationResult, simulate, summarize
 from .solver import make_solver
 
-__all__ = [
-    "OUTPUT_NAMES",
-    "UNITS",
-    "FastScheme",
-    "NonlinearSolver",
-    "ReferenceScheme",
-    "make_solver",
-    "SimulationResult",
-    "simulate",
-    "summarize",
-]
+__all__ = ["OUTPUT_NAMES", "UNITS", "FastScheme", "NonlinearSolver", "ReferenceScheme",
+           "make_solver", "SimulationResult", "simulate", "summarize"]

@@ -34,41 +34,35 @@ def rhs(psi, om, q, v, w, wdot, vdot, x, W, par, order, qt, Dq, xd, d):
     wdot): its acceleration, ground frame X, Y.
     """
     n = q.shape[0]
-    l = par[0]
-    sig = par[1]
-    k = par[4]
-    b = par[5]
-    h = par[9]
-    sp = math.sin(psi)
-    cp = math.cos(psi)
-    u = v * sp - w * cp  # lateral (caster y) speed of the king pin, negated
-    c = v * cp + w * sp  # longitudinal (caster x) speed of the king pin
+    l = par[0]; sig = par[1]; k = par[4]; b = par[5]; h = par[9]
+    sp = math.sin(psi); cp = math.cos(psi)
+    u = v * sp - w * cp          # lateral (caster y) speed of the king pin, negated
+    c = v * cp + w * sp          # longitudinal (caster x) speed of the king pin
     for i in range(n):
-        xd[i] = -c + q[i] * om  # eq. (3)
-        Dq[i] = u + (l - x[i]) * om  # eq. (2): material derivative
-    inv6h = 1.0 / (6.0 * h)
-    inv2h = 1.0 / (2.0 * h)
+        xd[i] = -c + q[i] * om                    # eq. (3)
+        Dq[i] = u + (l - x[i]) * om               # eq. (2): material derivative
+    inv6h = 1.0 / (6.0 * h); inv2h = 1.0 / (2.0 * h)
     for i in range(n):
-        if xd[i] < 0.0:  # material moves towards R: information from +x
+        if xd[i] < 0.0:            # material moves towards R: information from +x
             if i == n - 1:
-                d[i] = -q[i] / sig  # no kink at the inflow edge L
+                d[i] = -q[i] / sig                # no kink at the inflow edge L
             elif order == 3 and i >= 1 and i <= n - 3:
                 d[i] = (-2.0 * q[i - 1] - 3.0 * q[i] + 6.0 * q[i + 1] - q[i + 2]) * inv6h
             elif i <= n - 3:
                 d[i] = (-3.0 * q[i] + 4.0 * q[i + 1] - q[i + 2]) * inv2h
-            else:  # i == n-2
+            else:                   # i == n-2
                 if xd[n - 1] < 0.0:
                     d[i] = 2.0 * (q[n - 1] - q[n - 2]) / h + q[n - 1] / sig
                 else:
                     d[i] = (q[n - 1] - q[n - 2]) / h
-        elif xd[i] > 0.0:  # material moves towards L: information from -x
+        elif xd[i] > 0.0:          # material moves towards L: information from -x
             if i == 0:
-                d[i] = q[0] / sig  # no kink at the inflow edge R
+                d[i] = q[0] / sig                 # no kink at the inflow edge R
             elif order == 3 and i >= 2 and i <= n - 2:
                 d[i] = (q[i - 2] - 6.0 * q[i - 1] + 3.0 * q[i] + 2.0 * q[i + 1]) * inv6h
             elif i >= 2:
                 d[i] = (3.0 * q[i] - 4.0 * q[i - 1] + q[i - 2]) * inv2h
-            else:  # i == 1
+            else:                   # i == 1
                 if xd[0] > 0.0:
                     d[i] = 2.0 * (q[1] - q[0]) / h - q[0] / sig
                 else:
@@ -76,81 +70,43 @@ def rhs(psi, om, q, v, w, wdot, vdot, x, W, par, order, qt, Dq, xd, d):
         else:
             d[i] = 0.0
         qt[i] = Dq[i] - xd[i] * d[i]
-    Fp = 0.0
-    Mp = 0.0
-    Mzp = 0.0
-    Pv = 0.0
+    Fp = 0.0; Mp = 0.0; Mzp = 0.0; Pv = 0.0
     for i in range(n):
         f = k * q[i] + b * Dq[i]
         Fp += W[i] * f
         Mp += W[i] * (l - x[i]) * f
         Mzp += W[i] * x[i] * f
         Pv += W[i] * b * Dq[i] * Dq[i]
-    return _assemble(
-        Fp,
-        Mp,
-        Mzp,
-        Pv,
-        q[0],
-        q[n - 1],
-        xd[0],
-        xd[n - 1],
-        d[0],
-        d[n - 1],
-        Dq[0],
-        Dq[n - 1],
-        u,
-        om,
-        cp,
-        sp,
-        wdot,
-        vdot,
-        par,
-    )
+    return _assemble(Fp, Mp, Mzp, Pv, q[0], q[n - 1], xd[0], xd[n - 1], d[0], d[n - 1],
+                     Dq[0], Dq[n - 1], u, om, cp, sp, wdot, vdot, par)
 
 
-@njit(cache=True, inline="always")
-def _assemble(
-    Fp, Mp, Mzp, Pv, q0, qN, xd0, xdN, d0, dN, Dq0, DqN, u, om, cp, sp, wdot, vdot, par
-):
+@njit(cache=True, inline='always')
+def _assemble(Fp, Mp, Mzp, Pv, q0, qN, xd0, xdN, d0, dN, Dq0, DqN, u, om, cp, sp, wdot,
+              vdot, par):
     """The patch sums plus the tails (5): psiddot (eq. (1)), F_y, M_z and the powers of
     the energy balance, from the edge values; shared by rhs() and moment()."""
-    l = par[0]
-    sig = par[1]
-    a = par[2]
-    J = par[3]
-    k = par[4]
-    b = par[5]
-    bt = par[6]
-    m = par[7]
-    lc = par[8]
+    l = par[0]; sig = par[1]; a = par[2]; J = par[3]; k = par[4]; b = par[5]
+    bt = par[6]; m = par[7]; lc = par[8]
     # tail velocities: material derivative of the imposed exponential tails (5)
     wR = Dq0 - xd0 * (d0 - q0 / sig)
     wL = DqN - xdN * (dN + qN / sig)
     Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL)
-    Mt = (
-        Mp
-        + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN)
+    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN) \
         + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL)
-    )
     Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR))
-    Mi = m * lc * (wdot * cp - vdot * sp)  # inertia moment m l_c (e_psi x a_A)
+    Mi = m * lc * (wdot * cp - vdot * sp)    # inertia moment m l_c (e_psi x a_A)
     omdot = (-bt * om - Mt + Mi) / J
     P_tow = u * Fy + Mi * om
     P_visc = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL)
-    F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN**3 - q0**3) / 6.0
-    P_edge = (
-        F_adv
-        + k * sig * (q0 * xd0 * d0 + qN * xdN * dN)
-        + k * sig * sig * om * (q0 - qN)
-        + b * sig * sig * om * (wR - wL)
-        + b * sig * (wR * Dq0 + wL * DqN)
-        - 0.5 * b * sig * (wR * wR + wL * wL)
-    )
+    F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN ** 3 - q0 ** 3) / 6.0
+    P_edge = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN) \
+        + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL) \
+        + b * sig * (wR * Dq0 + wL * DqN) - 0.5 * b * sig * (wR * wR + wL * wL)
     return omdot, Fy, Mz, P_tow, P_visc, P_edge
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def _edge_d(q, xd0, xdN, sig, h, order):
     """Upwind dq/dx at R and L as used by rhs (no-kink value at an inflow edge)."""
     n = q.shape[0]
@@ -159,21 +115,14 @@ def _edge_d(q, xd0, xdN, sig, h, order):
     elif order == 2:
         d0 = (-3.0 * q[0] + 4.0 * q[1] - q[2]) / (2.0 * h)
     else:
-        d0 = (-25.0 * q[0] + 48.0 * q[1] - 36.0 * q[2] + 16.0 * q[3] - 3.0 * q[4]) / (
-            12.0 * h
-        )
+        d0 = (-25.0 * q[0] + 48.0 * q[1] - 36.0 * q[2] + 16.0 * q[3] - 3.0 * q[4]) / (12.0 * h)
     if xdN < 0.0:
         dN = -q[n - 1] / sig
     elif order == 2:
         dN = (3.0 * q[n - 1] - 4.0 * q[n - 2] + q[n - 3]) / (2.0 * h)
     else:
-        dN = (
-            25.0 * q[n - 1]
-            - 48.0 * q[n - 2]
-            + 36.0 * q[n - 3]
-            - 16.0 * q[n - 4]
-            + 3.0 * q[n - 5]
-        ) / (12.0 * h)
+        dN = (25.0 * q[n - 1] - 48.0 * q[n - 2] + 36.0 * q[n - 3] - 16.0 * q[n - 4]
+              + 3.0 * q[n - 5]) / (12.0 * h)
     return d0, dN
 
 
@@ -182,20 +131,11 @@ def moment(psi, om, q, v, w, wdot, vdot, x, W, par, order):
     """psiddot, F_y, M_z and the powers of rhs() without the field derivative (O(n)
     sums only; identical values)."""
     n = q.shape[0]
-    l = par[0]
-    sig = par[1]
-    a = par[2]
-    k = par[4]
-    b = par[5]
-    h = par[9]
-    sp = math.sin(psi)
-    cp = math.cos(psi)
+    l = par[0]; sig = par[1]; a = par[2]; k = par[4]; b = par[5]; h = par[9]
+    sp = math.sin(psi); cp = math.cos(psi)
     u = v * sp - w * cp
     c = v * cp + w * sp
-    Fp = 0.0
-    Mp = 0.0
-    Mzp = 0.0
-    Pv = 0.0
+    Fp = 0.0; Mp = 0.0; Mzp = 0.0; Pv = 0.0
     for i in range(n):
         Dqi = u + (l - x[i]) * om
         f = k * q[i] + b * Dqi
@@ -204,25 +144,19 @@ def moment(psi, om, q, v, w, wdot, vdot, x, W, par, order):
         Mp += (l - x[i]) * wf
         Mzp += x[i] * wf
         Pv += W[i] * b * Dqi * Dqi
-    q0 = q[0]
-    qN = q[n - 1]
-    xd0 = -c + q0 * om
-    xdN = -c + qN * om
-    Dq0 = u + (l + a) * om
-    DqN = u + (l - a) * om
+    q0 = q[0]; qN = q[n - 1]
+    xd0 = -c + q0 * om; xdN = -c + qN * om
+    Dq0 = u + (l + a) * om; DqN = u + (l - a) * om
     d0, dN = _edge_d(q, xd0, xdN, sig, h, order)
-    return _assemble(
-        Fp, Mp, Mzp, Pv, q0, qN, xd0, xdN, d0, dN, Dq0, DqN, u, om, cp, sp, wdot, vdot, par
-    )
+    return _assemble(Fp, Mp, Mzp, Pv, q0, qN, xd0, xdN, d0, dN, Dq0, DqN, u, om, cp, sp,
+                     wdot, vdot, par)
 
 
 @njit(cache=True)
 def stored_energy(om, q, W, par):
     """E = J_A psidot^2/2 + k/2 int_patch q^2 + k sigma/2 (q_R^2 + q_L^2)."""
     n = q.shape[0]
-    k = par[4]
-    sig = par[1]
-    J = par[3]
+    k = par[4]; sig = par[1]; J = par[3]
     s = 0.0
     for i in range(n):
         s += W[i] * q[i] * q[i]
@@ -233,9 +167,7 @@ def stored_energy(om, q, W, par):
 def string_energy(q, par):
     """k sigma^2/2 int_patch q'^2 (discrete), the string part of the sliding potential."""
     n = q.shape[0]
-    k = par[4]
-    sig = par[1]
-    h = par[9]
+    k = par[4]; sig = par[1]; h = par[9]
     s = 0.0
     for i in range(n - 1):
         dq = q[i + 1] - q[i]
@@ -243,13 +175,11 @@ def string_energy(q, par):
     return 0.5 * k * sig * sig * s / h
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline='always')
 def grad_pi(q, i, W, par):
     """d Pi/d q_i of Pi = foundation + tails + string energy (discrete)."""
     n = q.shape[0]
-    k = par[4]
-    sig = par[1]
-    h = par[9]
+    k = par[4]; sig = par[1]; h = par[9]
     ks = k * sig * sig / h
     g = k * W[i] * q[i]
     if i == 0:
@@ -265,9 +195,7 @@ def grad_pi(q, i, W, par):
 def quad_H(dl, W, par):
     """dl^T H dl with H the Hessian of Pi."""
     n = dl.shape[0]
-    k = par[4]
-    sig = par[1]
-    h = par[9]
+    k = par[4]; sig = par[1]; h = par[9]
     s = 0.0
     for i in range(n):
         s += k * W[i] * dl[i] * dl[i]
@@ -287,10 +215,7 @@ def detect(q, Dq, W, pcr, pd, par, A, S, sgn, tiny, prev, kinetic):
     Kinetic rule: a node that slid in the step before (prev, +-1) and is pushed the same
     way keeps sliding against p_d, eq. (19) (tw_relax.c slide_limit)."""
     n = q.shape[0]
-    k = par[4]
-    sig = par[1]
-    h = par[9]
-    b = par[5]
+    k = par[4]; sig = par[1]; h = par[9]; b = par[5]
     ks = k * sig * sig / h
     new = 0
     for i in range(n):
@@ -315,26 +240,8 @@ def detect(q, Dq, W, pcr, pd, par, A, S, sgn, tiny, prev, kinetic):
 
 
 @njit(cache=True)
-def relax_explicit(
-    q,
-    Dq,
-    W,
-    pcr,
-    pd,
-    par,
-    A,
-    S,
-    sgn,
-    dl,
-    ds,
-    tol,
-    pscale,
-    tiny,
-    maxit,
-    maxsub,
-    prev,
-    kinetic,
-):
+def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny, maxit,
+                   maxsub, prev, kinetic):
     """Sliding relaxation by explicit (forward Euler) steps of eq. (20) in fast time.
 
     The paper's method: psi, psidot frozen; on the sliding nodes b dq/ds = g - p_d
@@ -344,19 +251,14 @@ def relax_explicit(
     Pi^m - Pi^{m+1} = sum b W dl^2/ds + sum W b Dq dl - 1/2 dl^T H dl + sum W p_d |dl|.
     Returns (W_slip, W_jumpvisc, dE_string, substeps)."""
     n = q.shape[0]
-    b = par[5]
-    k = par[4]
-    sig = par[1]
-    h = par[9]
+    b = par[5]; k = par[4]; sig = par[1]; h = par[9]
     ks = k * sig * sig / h
     ksig = k * sig
     kW = k * W
-    Wsl = 0.0
-    Wjv = 0.0
-    dEs = 0.0
+    Wsl = 0.0; Wjv = 0.0; dEs = 0.0
     nsub = 0
     for i in range(n):
-        prev[i] = S[i]  # the sliding directions of the step before (kinetic rule)
+        prev[i] = S[i]       # the sliding directions of the step before (kinetic rule)
         A[i] = False
         S[i] = 0.0
         sgn[i] = 0.0
@@ -389,8 +291,7 @@ def relax_explicit(
             if res < tol * pscale:
                 break
             nsub += 1
-            sw = 0.0
-            sv = 0.0
+            sw = 0.0; sv = 0.0
             for i in range(n):
                 if dl[i] != 0.0:
                     # friction work and the fast dynamics' dissipation: slip; the rolling
@@ -407,32 +308,11 @@ def relax_explicit(
 
 
 @njit(cache=True)
-def fill_outputs(
-    out,
-    psi,
-    om,
-    omdot,
-    q,
-    Fy,
-    Mz,
-    P_tow,
-    P_visc,
-    P_edge,
-    P_slip,
-    P_str,
-    slide_frac,
-    E,
-    v,
-    w,
-    wdot,
-    vdot,
-    par,
-):
+def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, P_str,
+                 slide_frac, E, v, w, wdot, vdot, par):
     n = q.shape[0]
-    m = par[7]
-    lc = par[8]
-    sp = math.sin(psi)
-    cp = math.cos(psi)
+    m = par[7]; lc = par[8]
+    sp = math.sin(psi); cp = math.cos(psi)
     qa = 0.0
     for i in range(n):
         aq = abs(q[i])
@@ -441,103 +321,33 @@ def fill_outputs(
     # force of the hitch on the towed structure, ground frame: m a_G + tyre force
     FAX = m * (vdot + lc * omdot * sp + lc * om * om * cp) + Fy * sp
     FAY = m * (wdot - lc * omdot * cp + lc * om * om * sp) - Fy * cp
-    out[0] = psi
-    out[1] = om
-    out[2] = q[n - 1]
-    out[3] = q[0]
-    out[4] = Fy
-    out[5] = Mz
-    out[6] = FAX
-    out[7] = FAY
-    out[8] = slide_frac
-    out[9] = P_tow
-    out[10] = P_visc
-    out[11] = P_slip
-    out[12] = P_edge
-    out[13] = P_str
-    out[14] = E
-    out[15] = qa
-    out[16] = omdot
+    out[0] = psi; out[1] = om; out[2] = q[n - 1]; out[3] = q[0]
+    out[4] = Fy; out[5] = Mz; out[6] = FAX; out[7] = FAY; out[8] = slide_frac
+    out[9] = P_tow; out[10] = P_visc; out[11] = P_slip; out[12] = P_edge
+    out[13] = P_str; out[14] = E; out[15] = qa; out[16] = omdot
 
 
 @njit(cache=True)
-def _jump_and_outputs(
-    y,
-    acc,
-    out,
-    v,
-    w,
-    wdot,
-    vdot,
-    dt,
-    x,
-    W,
-    pcr,
-    pd,
-    par,
-    sliding,
-    explicit,
-    tol,
-    pscale,
-    ds,
-    maxsub,
-    order,
-    qt,
-    Dq,
-    xd,
-    d,
-    S,
-    sgn,
-    q0,
-    dl,
-    lo,
-    di,
-    up,
-    rr,
-    maxit,
-    cache,
-    bw,
-):
+def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding, explicit,
+                      tol, pscale, ds, maxsub, order, qt, Dq, xd, d, S, sgn, q0, dl, lo,
+                      di, up, rr, maxit, cache, bw):
     """Sliding relaxation after a step (if enabled), then the per-step outputs.
     bw: boolean work array of length 2n."""
     n = y.shape[0] - 2
     q = y[2:]
-    Wsl = 0.0
-    Wjv = 0.0
-    dEs = 0.0
-    nsub = 0
+    Wsl = 0.0; Wjv = 0.0; dEs = 0.0; nsub = 0
     if sliding:
         Aw = bw[:n]
-        sp = math.sin(y[0])
-        cp = math.cos(y[0])
+        sp = math.sin(y[0]); cp = math.cos(y[0])
         u = v * sp - w * cp
         for j in range(n):
-            Dq[j] = u + (par[0] - x[j]) * y[1]  # sticking material derivative
+            Dq[j] = u + (par[0] - x[j]) * y[1]     # sticking material derivative
         # the reference's explicit relaxation (the fast scheme's direct one is in C)
         # sliding: 1 the paper's rule, 2 the kinetic rule (q0: work for the directions)
-        Wsl, Wjv, dEs, nsub = relax_explicit(
-            q,
-            Dq,
-            W,
-            pcr,
-            pd,
-            par,
-            Aw,
-            S,
-            sgn,
-            dl,
-            ds,
-            tol,
-            pscale,
-            1e-9 * pscale,
-            maxit,
-            maxsub,
-            q0,
-            sliding == 2,
-        )
-        acc[1] += Wjv
-        acc[2] += Wsl
-        acc[4] += dEs
+        Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, Aw, S, sgn, dl, ds,
+                                             tol, pscale, 1e-9 * pscale, maxit, maxsub,
+                                             q0, sliding == 2)
+        acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
     jumped = False
     if sliding:
         for j in range(n):
@@ -546,27 +356,13 @@ def _jump_and_outputs(
                 break
     if cache[0] == 2.0 and not jumped:
         # unchanged state: the values the step computed at its end
-        omdot = cache[4]
-        Fy = cache[5]
-        Mz = cache[6]
-        Pt = cache[7]
-        Pv = cache[8]
+        omdot = cache[4]; Fy = cache[5]; Mz = cache[6]; Pt = cache[7]; Pv = cache[8]
         Pe = cache[9]
     else:
-        omdot, Fy, Mz, Pt, Pv, Pe = moment(
-            y[0], y[1], q, v, w, wdot, vdot, x, W, par, order
-        )
+        omdot, Fy, Mz, Pt, Pv, Pe = moment(y[0], y[1], q, v, w, wdot, vdot, x, W, par, order)
     # cache for the next step (fast scheme): right-hand side at the state after the step
-    cache[0] = 1.0
-    cache[1] = v
-    cache[2] = w
-    cache[3] = wdot
-    cache[10] = vdot
-    cache[4] = omdot
-    cache[5] = Fy
-    cache[6] = Mz
-    cache[7] = Pt
-    cache[8] = Pv
+    cache[0] = 1.0; cache[1] = v; cache[2] = w; cache[3] = wdot; cache[10] = vdot
+    cache[4] = omdot; cache[5] = Fy; cache[6] = Mz; cache[7] = Pt; cache[8] = Pv
     cache[9] = Pe
     sf = 0.0
     if sliding:
@@ -574,73 +370,15 @@ def _jump_and_outputs(
             if S[j] != 0.0:
                 sf += W[j]
         sf /= 2.0 * par[2]
-    fill_outputs(
-        out,
-        y[0],
-        y[1],
-        omdot,
-        q,
-        Fy,
-        Mz,
-        Pt,
-        Pv + Wjv / dt,
-        Pe,
-        Wsl / dt,
-        dEs / dt,
-        sf,
-        stored_energy(y[1], q, W, par),
-        v,
-        w,
-        wdot,
-        vdot,
-        par,
-    )
+    fill_outputs(out, y[0], y[1], omdot, q, Fy, Mz, Pt, Pv + Wjv / dt, Pe, Wsl / dt,
+                 dEs / dt, sf, stored_energy(y[1], q, W, par), v, w, wdot, vdot, par)
     return nsub
 
 
 @njit(cache=True)
-def step_reference(
-    y,
-    acc,
-    out,
-    v,
-    w,
-    wdot,
-    vdot,
-    dt,
-    x,
-    W,
-    pcr,
-    pd,
-    par,
-    sliding,
-    tol,
-    pscale,
-    ds,
-    maxsub,
-    rk_a,
-    rk_b,
-    y0,
-    yk,
-    f,
-    ak,
-    fa,
-    qt,
-    Dq,
-    xd,
-    d,
-    S,
-    sgn,
-    q0,
-    dl,
-    lo,
-    di,
-    up,
-    rr,
-    maxit,
-    cache,
-    bw,
-):
+def step_reference(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding,
+                   tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
+                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache, bw):
     """One step of the reference scheme (section 4 of the paper).
 
     Explicit Runge-Kutta in Shu-Osher form u_{s+1} = rk_a[s] u_0 + rk_b[s] (u_s +
@@ -655,157 +393,37 @@ def step_reference(
     for j in range(3):
         ak[j] = 0.0
     for s in range(rk_a.shape[0]):
-        omdot, Fy, Mz, Pt, Pv, Pe = rhs(
-            yk[0], yk[1], yk[2:], v, w, wdot, vdot, x, W, par, 2, qt, Dq, xd, d
-        )
-        f[0] = yk[1]
-        f[1] = omdot
+        omdot, Fy, Mz, Pt, Pv, Pe = rhs(yk[0], yk[1], yk[2:], v, w, wdot, vdot, x, W, par, 2,
+                                        qt, Dq, xd, d)
+        f[0] = yk[1]; f[1] = omdot
         for j in range(n):
             f[j + 2] = qt[j]
-        fa[0] = Pt
-        fa[1] = Pv
-        fa[2] = Pe
+        fa[0] = Pt; fa[1] = Pv; fa[2] = Pe
         for j in range(n + 2):
             yk[j] = rk_a[s] * y0[j] + rk_b[s] * (yk[j] + dt * f[j])
         for j in range(3):
             ak[j] = rk_b[s] * (ak[j] + dt * fa[j])
     for j in range(n + 2):
         y[j] = yk[j]
-    acc[0] += ak[0]
-    acc[1] += ak[1]
-    acc[3] += ak[2]
-    return _jump_and_outputs(
-        y,
-        acc,
-        out,
-        v,
-        w,
-        wdot,
-        vdot,
-        dt,
-        x,
-        W,
-        pcr,
-        pd,
-        par,
-        sliding,
-        True,
-        tol,
-        pscale,
-        ds,
-        maxsub,
-        2,
-        qt,
-        Dq,
-        xd,
-        d,
-        S,
-        sgn,
-        q0,
-        dl,
-        lo,
-        di,
-        up,
-        rr,
-        maxit,
-        cache,
-        bw,
-    )
+    acc[0] += ak[0]; acc[1] += ak[1]; acc[3] += ak[2]
+    return _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding,
+                             True, tol, pscale, ds, maxsub, 2, qt, Dq, xd, d, S, sgn, q0,
+                             dl, lo, di, up, rr, maxit, cache, bw)
 
 
 @njit(cache=True)
-def run_reference(
-    nsteps,
-    every,
-    rec,
-    y,
-    acc,
-    out,
-    v,
-    w,
-    wdot,
-    vdot,
-    dt,
-    x,
-    W,
-    pcr,
-    pd,
-    par,
-    sliding,
-    tol,
-    pscale,
-    ds,
-    maxsub,
-    rk_a,
-    rk_b,
-    y0,
-    yk,
-    f,
-    ak,
-    fa,
-    qt,
-    Dq,
-    xd,
-    d,
-    S,
-    sgn,
-    q0,
-    dl,
-    lo,
-    di,
-    up,
-    rr,
-    maxit,
-    cache,
-    bw,
-):
+def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par,
+                  sliding, tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
+                  qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache, bw):
     """nsteps reference steps with constant inputs; every k-th output row into rec.
     Stops early (returning the steps done, negated) on a non-finite state."""
     nsub = 0
     r = 0
     for s in range(nsteps):
-        nsub += step_reference(
-            y,
-            acc,
-            out,
-            v,
-            w,
-            wdot,
-            vdot,
-            dt,
-            x,
-            W,
-            pcr,
-            pd,
-            par,
-            sliding,
-            tol,
-            pscale,
-            ds,
-            maxsub,
-            rk_a,
-            rk_b,
-            y0,
-            yk,
-            f,
-            ak,
-            fa,
-            qt,
-            Dq,
-            xd,
-            d,
-            S,
-            sgn,
-            q0,
-            dl,
-            lo,
-            di,
-            up,
-            rr,
-            maxit,
-            cache,
-            bw,
-        )
+        nsub += step_reference(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding,
+                               tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
+                               qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit,
+                               cache, bw)
         if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
             return -(s + 1), nsub
         if (s + 1) % every == 0:
@@ -813,3 +431,4 @@ def run_reference(
                 rec[r, j] = out[j]
             r += 1
     return nsteps, nsub
+

@@ -43,32 +43,22 @@ class NonlinearSolver:
     name = "base"
     # the state and the counters, set by each scheme's _init_state (the fast scheme keeps
     # them in the C core's state array)
-    y: Arr  # psi, psidot, q (n)
-    out: Arr  # the outputs of the last step, OUTPUT_NAMES
-    acc: Arr  # accumulated works W_tow, W_visc, W_slip, W_edge, W_string (J)
-    w_S: Arr  # 0 sticking, 1 sliding (kinetic rule: direction +-1)
-    i: int  # step counter since t_base
-    t_base: float  # s
-    dt: float  # s
-    v_dt: float  # the speed the step was chosen for (m/s)
-    E0: float  # stored energy at the start (J)
+    y: Arr           # psi, psidot, q (n)
+    out: Arr         # the outputs of the last step, OUTPUT_NAMES
+    acc: Arr         # accumulated works W_tow, W_visc, W_slip, W_edge, W_string (J)
+    w_S: Arr         # 0 sticking, 1 sliding (kinetic rule: direction +-1)
+    i: int           # step counter since t_base
+    t_base: float    # s
+    dt: float        # s
+    v_dt: float      # the speed the step was chosen for (m/s)
+    E0: float        # stored energy at the start (J)
     nsteps: int
-    status: str  # 'running' or 'failed'
+    status: str      # 'running' or 'failed'
 
-    def __init__(
-        self,
-        params: TowedWheelParams,
-        options: SolverOptions | None = None,
-        *,
-        t0: float = 0.0,
-        psi0: float = 0.0,
-        psidot0: float = 0.0,
-        q0: Arr | None = None,
-        v: Input | None = None,
-        w: Input = 0.0,
-        wdot: Input = 0.0,
-        vdot: Input = 0.0,
-    ) -> None:
+    def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None, *,
+                 t0: float = 0.0, psi0: float = 0.0, psidot0: float = 0.0,
+                 q0: Arr | None = None, v: Input | None = None, w: Input = 0.0,
+                 wdot: Input = 0.0, vdot: Input = 0.0) -> None:
         if options is None:
             options = SolverOptions(scheme=self.name)
         self.params = params
@@ -79,10 +69,8 @@ class NonlinearSolver:
         self.vdot_fun = _as_callable(vdot)
         for nm, val in (("psi0", psi0), ("psidot0", psidot0)):
             if not math.isfinite(float(val)):
-                raise ParameterError(
-                    f"initial value '{nm}' = {val} is not finite: "
-                    f"{nm} must be a finite real number"
-                )
+                raise ParameterError(f"initial value '{nm}' = {val} is not finite: "
+                                     f"{nm} must be a finite real number")
         v_init, w_init, wdot_init, vdot_init = self.inputs_at(t0)
         # the mesh: as given, or the rule's for the slowest speed it must serve (v_min,
         # else the start speed; twcore.h tw_rule_n)
@@ -90,36 +78,22 @@ class NonlinearSolver:
         self.v_mesh = options.v_min if options.v_min > 0 else math.hypot(v_init, w_init)
         if options.n:
             n = int(options.n)
-        else:  # one rule for the library, the CLI and the FMUs: the C core's
+        else:     # one rule for the library, the CLI and the FMUs: the C core's
             from .._native import binding
-
             n = binding.rule_n(params, self.v_mesh, options.accuracy)
         self.n = n
         self.mesh = Mesh(params, n)
         self._setup(n)
         self._check_step(self._speed(v_init, w_init))
-        dt = (
-            self._default_dt(self._speed(v_init, w_init))
-            if options.dt == 0.0
-            else options.dt
-        )
+        dt = self._default_dt(self._speed(v_init, w_init)) if options.dt == 0.0 else options.dt
         if q0 is not None:
             q0 = np.asarray(q0, dtype=float)
             if q0.shape != (n,) or not np.all(np.isfinite(q0)):
                 raise ParameterError(f"initial value 'q0' must be {n} finite numbers")
-        self.nrelax = 0  # relaxation solves (fast) or explicit sub-steps (reference)
+        self.nrelax = 0      # relaxation solves (fast) or explicit sub-steps (reference)
         self.nfev = 0
-        self._init_state(
-            float(t0),
-            float(psi0),
-            float(psidot0),
-            q0,
-            v_init,
-            w_init,
-            wdot_init,
-            vdot_init,
-            float(dt),
-        )
+        self._init_state(float(t0), float(psi0), float(psidot0), q0, v_init, w_init,
+                         wdot_init, vdot_init, float(dt))
 
     # -- scheme hooks ----------------------------------------------------------------
     def _setup(self, n: int) -> None:
@@ -130,31 +104,13 @@ class NonlinearSolver:
         ``None`` values with a note where the scheme or the options have none."""
         return no_estimate(f"the {self.name} scheme has no error estimator")
 
-    def _init_state(
-        self,
-        t0: float,
-        psi0: float,
-        psidot0: float,
-        q0: Arr | None,
-        v: float,
-        w: float,
-        wdot: float,
-        vdot: float,
-        dt: float,
-    ) -> None:
+    def _init_state(self, t0: float, psi0: float, psidot0: float, q0: Arr | None, v: float,
+                    w: float, wdot: float, vdot: float, dt: float) -> None:
         """State arrays y, acc, out, the counters, E0 and the initial outputs."""
         raise NotImplementedError
 
-    def _run_batch(
-        self,
-        nsteps: int,
-        every: int,
-        rec: Arr,
-        v: float,
-        w: float,
-        wdot: float,
-        vdot: float,
-    ) -> int:
+    def _run_batch(self, nsteps: int, every: int, rec: Arr, v: float, w: float, wdot: float,
+                   vdot: float) -> int:
         """``nsteps`` steps in compiled code, every ``every``-th recorded in ``rec``; the
         steps done (negative: failed at that step)."""
         raise NotImplementedError
@@ -197,22 +153,15 @@ class NonlinearSolver:
 
         def z() -> Arr:
             return np.zeros(n)
-
         self.w_qt, self.w_Dq, self.w_xd, self.w_d = z(), z(), z(), z()
         self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr = (
-            z(),
-            z(),
-            z(),
-            z(),
-            z(),
-            z(),
-        )
-        self.w_S = np.zeros(n)  # 0 sticking, 1 sliding (kinetic rule: direction +-1)
+            z(), z(), z(), z(), z(), z())
+        self.w_S = np.zeros(n)   # 0 sticking, 1 sliding (kinetic rule: direction +-1)
         self.w_sgn = z()
         # right-hand side at the current state (valid flag, inputs, values); derived
         # data, recomputed after set_state
         self.w_cache = np.zeros(11)
-        self.w_bw = np.zeros(2 * n, dtype=np.bool_)  # relaxation flags (work)
+        self.w_bw = np.zeros(2 * n, dtype=np.bool_)    # relaxation flags (work)
 
     # -- public interface ---------------------------------------------------------------
     @property
@@ -225,32 +174,21 @@ class NonlinearSolver:
         check_inputs(v, w, wdot, vdot)
         return float(v), float(w), float(wdot), float(vdot)
 
-    def set_inputs(
-        self,
-        v: Input | None = None,
-        w: Input | None = None,
-        wdot: Input | None = None,
-        vdot: Input | None = None,
-    ) -> None:
+    def set_inputs(self, v: Input | None = None, w: Input | None = None,
+                   wdot: Input | None = None, vdot: Input | None = None) -> None:
         """Replace input functions (a number holds; a callable of t varies): those given,
         validated at the current time before any is changed."""
-        new = {
-            k: _as_callable(u)
-            for k, u in (("v", v), ("w", w), ("wdot", wdot), ("vdot", vdot))
-            if u is not None
-        }
+        new = {k: _as_callable(u) for k, u in (("v", v), ("w", w), ("wdot", wdot),
+                                                ("vdot", vdot)) if u is not None}
         t = self.t
-        vals = [
-            new[k](t) if k in new else getattr(self, f"{k}_fun")(t)
-            for k in ("v", "w", "wdot", "vdot")
-        ]
+        vals = [new[k](t) if k in new else getattr(self, f"{k}_fun")(t)
+                for k in ("v", "w", "wdot", "vdot")]
         check_inputs(*vals)
         for k, f in new.items():
             setattr(self, f"{k}_fun", f)
 
-    def step(
-        self, v: float | None = None, w: float = 0.0, wdot: float = 0.0, vdot: float = 0.0
-    ) -> None:
+    def step(self, v: float | None = None, w: float = 0.0, wdot: float = 0.0,
+             vdot: float = 0.0) -> None:
         """Advance by one step dt with the inputs given, or (v = None) the input functions
         at t.  Raises SolverFailure (the solver is then failed) if the state becomes
         non-finite."""
@@ -261,16 +199,13 @@ class NonlinearSolver:
             check_inputs(v, w, wdot, vdot)
         if not self._grid_step(float(v), float(w), float(wdot), float(vdot)):
             self.status = "failed"
-            raise SolverFailure(
-                f"non-finite state in the nonlinear solver at t = " f"{self.t:g} s"
-            )
+            raise SolverFailure(f"non-finite state in the nonlinear solver at t = "
+                                f"{self.t:g} s")
 
     def _check_running(self) -> None:
         if self.status != "running":
-            raise SolverFailure(
-                f"attempt to step on a {self.status} solver: restore a "
-                f"saved state (set_state) first"
-            )
+            raise SolverFailure(f"attempt to step on a {self.status} solver: restore a "
+                                f"saved state (set_state) first")
 
     def _grid_step(self, v: float, w: float, wdot: float, vdot: float) -> bool:
         """One step on the grid (the step following the speed) and its counters; False
@@ -281,9 +216,8 @@ class NonlinearSolver:
         self.nsteps += 1
         return bool(np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.out)))
 
-    def advance(
-        self, h: float, v: float, w: float = 0.0, wdot: float = 0.0, vdot: float = 0.0
-    ) -> None:
+    def advance(self, h: float, v: float, w: float = 0.0, wdot: float = 0.0,
+                vdot: float = 0.0) -> None:
         """Advance by exactly h with inputs held constant (the FMU's doStep).
 
         Uses ceil(h/dt) equal sub-steps; the time grid restarts at the end of the
@@ -304,9 +238,8 @@ class NonlinearSolver:
             self.nsteps += 1
             if not (np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.out))):
                 self.status = "failed"
-                raise SolverFailure(
-                    f"non-finite state in the nonlinear solver at t = " f"{self.t:g} s"
-                )
+                raise SolverFailure(f"non-finite state in the nonlinear solver at t = "
+                                    f"{self.t:g} s")
         self.t_base = t_end
         self.i = 0
 
@@ -324,8 +257,7 @@ class NonlinearSolver:
         if done < 0:
             self.status = "failed"
             raise SolverFailure(
-                f"non-finite state in the nonlinear solver at t = {self.t:g} s"
-            )
+                f"non-finite state in the nonlinear solver at t = {self.t:g} s")
         return rec
 
     @property
@@ -349,51 +281,34 @@ class NonlinearSolver:
         E = self._stored_energy()
         Wt, Wv, Ws, We, Wst = (float(a) for a in self.acc)
         res = (E - self.E0) - (Wt - Wv - Ws - We - Wst)
-        return dict(
-            E=E,
-            E0=self.E0,
-            W_tow=Wt,
-            W_visc=Wv,
-            W_slip=Ws,
-            W_edge=We,
-            W_string=Wst,
-            residual=res,
-        )
+        return dict(E=E, E0=self.E0, W_tow=Wt, W_visc=Wv, W_slip=Ws, W_edge=We,
+                    W_string=Wst, residual=res)
 
     def get_state(self) -> dict[str, Any]:
         """The whole state as a plain JSON-able dict (exact float round-trip)."""
         return {
-            "scheme": self.name,
-            "n": self.n,
-            "psi": float(self.y[0]),
-            "psidot": float(self.y[1]),
+            "scheme": self.name, "n": self.n,
+            "psi": float(self.y[0]), "psidot": float(self.y[1]),
             "q": [float(v) for v in self.y[2:]],
             # 0 sticking; 1 sliding (or its direction +-1 under the kinetic rule)
             "sliding": [float(s) for s in self.w_S],
-            "step": int(self.i),
-            "t_base": float(self.t_base),
-            "dt": float(self.dt),
+            "step": int(self.i), "t_base": float(self.t_base), "dt": float(self.dt),
             "v_dt": float(self.v_dt),
-            "acc": [float(a) for a in self.acc],
-            "E0": float(self.E0),
+            "acc": [float(a) for a in self.acc], "E0": float(self.E0),
             "out": [float(o) for o in self.out],
-            "nsteps": int(self.nsteps),
-            "status": self.status,
+            "nsteps": int(self.nsteps), "status": self.status,
         }
 
     def set_state(self, st: dict[str, Any]) -> None:
         """Restore a state from ``get_state`` (bitwise)."""
         if "v_dt" not in st:
-            raise ParameterError(
-                "state has no 'v_dt' (the speed its step was chosen for): "
-                "it was saved before the step followed the speed; save "
-                "it again with this version"
-            )
+            raise ParameterError("state has no 'v_dt' (the speed its step was chosen for): "
+                                 "it was saved before the step followed the speed; save "
+                                 "it again with this version")
         if st.get("scheme") != self.name or int(st.get("n", -1)) != self.n:
             raise ParameterError(
                 f"state is for scheme {st.get('scheme')!r} with n = {st.get('n')}; this "
-                f"solver is {self.name!r} with n = {self.n}"
-            )
+                f"solver is {self.name!r} with n = {self.n}")
         self.y[0] = st["psi"]
         self.y[1] = st["psidot"]
         self.y[2:] = np.asarray(st["q"], dtype=float)
@@ -408,3 +323,5 @@ class NonlinearSolver:
         self.nsteps = int(st["nsteps"])
         self.status = st["status"]
         self.w_cache[:] = 0.0
+
+

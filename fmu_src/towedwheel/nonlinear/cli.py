@@ -41,7 +41,7 @@ from .model import OUTPUT_NAMES, UNITS
 from .options import SCHEMES, SLIDING_RULES, SolverOptions
 from .simulate import SimulationResult
 
-_D = SolverOptions()  # the defaults: one per setting, the library's
+_D = SolverOptions()      # the defaults: one per setting, the library's
 
 # runs expected to take longer than this many steps show a progress bar
 PROGRESS_STEPS = 200_000
@@ -49,112 +49,56 @@ PROGRESS_STEPS = 200_000
 
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
-        "simulate",
-        help="simulate the nonlinear towed wheel (sections 2, 4, 5)",
+        "simulate", help="simulate the nonlinear towed wheel (sections 2, 4, 5)",
         description="Simulate the towed wheel with the stretched-string tyre and partial "
-        "sliding; write the time series (DIR/result.csv) and a summary "
-        "(DIR/summary.json) into --out DIR.",
-    )
-    p.add_argument(
-        "--params", required=True, metavar="FILE|NAME", action=ParamsFile, help=PARAMS_HELP
-    )
+                    "sliding; write the time series (DIR/result.csv) and a summary "
+                    "(DIR/summary.json) into --out DIR.")
+    p.add_argument("--params", required=True, metavar="FILE|NAME", action=ParamsFile,
+                   help=PARAMS_HELP)
     add_set_arg(p, elsewhere=(("--setting", (SolverOptions,)),))
-    add_settings_arg(
-        p,
-        (SolverOptions,),
-        "a setting of the solver by name (repeatable), "
-        "over the flags: " + ", ".join(SolverOptions.__dataclass_fields__),
-        elsewhere=(("--set", (TowedWheelParams,)),),
-    )
-    p.add_argument(
-        "--no-sliding",
-        action="store_true",
-        help="switch partial sliding off (pure rolling, mu_s -> infinity)",
-    )
-    p.add_argument(
-        "--scheme",
-        choices=SCHEMES,
-        default=_D.scheme,
-        help=f"time-stepping scheme (default: {_D.scheme})",
-    )
-    p.add_argument(
-        "--sliding-rule",
-        choices=SLIDING_RULES,
-        default=_D.sliding_rule,
-        help=f"when a node slides (default: {_D.sliding_rule}; "
-        f"docs/nonlinear_model.md)",
-    )
-    p.add_argument(
-        "--t-end", type=float, required=True, metavar="T", help="simulated time, s"
-    )
-    p.add_argument(
-        "--psidot0",
-        type=float,
-        default=-2.0,
-        metavar="X",
-        help="initial caster angular velocity, rad/s (default -2, Fig. 5)",
-    )
-    p.add_argument(
-        "--psi0",
-        type=float,
-        default=0.0,
-        metavar="X",
-        help="initial caster angle, rad (default 0)",
-    )
-    p.add_argument(
-        "--n",
-        type=int,
-        default=_D.n,
-        help=f"mesh points (default {_D.n}: chosen by the mesh-and-step rule from "
-        f"--accuracy)",
-    )
-    p.add_argument(
-        "--accuracy",
-        type=float,
-        default=_D.accuracy,
-        help=f"relative accuracy asked for (default {_D.accuracy:g}): it chooses "
-        f"n and dt where they are 0, and the error estimate warns above it",
-    )
-    p.add_argument(
-        "--dt",
-        type=float,
-        default=_D.dt,
-        help="fixed internal time step, s (default 0: the step rule)",
-    )
-    p.add_argument(
-        "--out",
-        required=True,
-        metavar="DIR",
-        action=OutputFolder,
-        help="output folder: result.csv (a time column, s, and one column per "
-        "output, SI) and summary.json (amplitude, frequency, energy "
-        "residual, the parameters and solver options that ran); the "
-        "summary is also printed as one line",
-    )
-    p.add_argument(
-        "--plot",
-        action="store_true",
-        help="also plot psi(t), q(x), spectrum: DIR/result.png",
-    )
+    add_settings_arg(p, (SolverOptions,), "a setting of the solver by name (repeatable), "
+                     "over the flags: " + ", ".join(SolverOptions.__dataclass_fields__),
+                     elsewhere=(("--set", (TowedWheelParams,)),))
+    p.add_argument("--no-sliding", action="store_true",
+                   help="switch partial sliding off (pure rolling, mu_s -> infinity)")
+    p.add_argument("--scheme", choices=SCHEMES, default=_D.scheme,
+                   help=f"time-stepping scheme (default: {_D.scheme})")
+    p.add_argument("--sliding-rule", choices=SLIDING_RULES, default=_D.sliding_rule,
+                   help=f"when a node slides (default: {_D.sliding_rule}; "
+                        f"docs/nonlinear_model.md)")
+    p.add_argument("--t-end", type=float, required=True, metavar="T",
+                   help="simulated time, s")
+    p.add_argument("--psidot0", type=float, default=-2.0, metavar="X",
+                   help="initial caster angular velocity, rad/s (default -2, Fig. 5)")
+    p.add_argument("--psi0", type=float, default=0.0, metavar="X",
+                   help="initial caster angle, rad (default 0)")
+    p.add_argument("--n", type=int, default=_D.n,
+                   help=f"mesh points (default {_D.n}: chosen by the mesh-and-step rule from "
+                        f"--accuracy)")
+    p.add_argument("--accuracy", type=float, default=_D.accuracy,
+                   help=f"relative accuracy asked for (default {_D.accuracy:g}): it chooses "
+                        f"n and dt where they are 0, and the error estimate warns above it")
+    p.add_argument("--dt", type=float, default=_D.dt,
+                   help="fixed internal time step, s (default 0: the step rule)")
+    p.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
+                   help="output folder: result.csv (a time column, s, and one column per "
+                        "output, SI) and summary.json (amplitude, frequency, energy "
+                        "residual, the parameters and solver options that ran); the "
+                        "summary is also printed as one line")
+    p.add_argument("--plot", action="store_true",
+                   help="also plot psi(t), q(x), spectrum: DIR/result.png")
     add_progress_arg(p, default=None, what="progress bar on stderr")
     p.set_defaults(func=run)
 
 
 def run(args: Namespace) -> int:
     from .simulate import simulate
-
     params = load_params(args.params)
     if args.set:
         params = apply_overrides(params, args.set)
-    opts = SolverOptions(
-        n=args.n,
-        scheme=args.scheme,
-        sliding=not args.no_sliding,
-        dt=args.dt,
-        sliding_rule=args.sliding_rule,
-        accuracy=args.accuracy,
-    )
-    if args.setting:  # --setting cfl=0.5 etc.: over the flags
+    opts = SolverOptions(n=args.n, scheme=args.scheme, sliding=not args.no_sliding,
+                         dt=args.dt, sliding_rule=args.sliding_rule, accuracy=args.accuracy)
+    if args.setting:                     # --setting cfl=0.5 etc.: over the flags
         opts = apply_overrides(opts, args.setting)
     for name in ("t_end", "psidot0", "psi0"):
         val = getattr(args, name)
@@ -163,122 +107,73 @@ def run(args: Namespace) -> int:
     progress = args.progress
     if progress is None:
         from .solver import make_solver
-
         dt = make_solver(params, opts).dt
         progress = args.t_end / dt > PROGRESS_STEPS or (
-            opts.scheme == "reference" and opts.sliding and args.t_end > 2.0
-        )
-    res = simulate(
-        params,
-        opts,
-        t_end=args.t_end,
-        initial=dict(psi0=args.psi0, psidot0=args.psidot0),
-        progress=progress,
-        keep_solver=bool(args.plot),
-    )
+            opts.scheme == "reference" and opts.sliding and args.t_end > 2.0)
+    res = simulate(params, opts, t_end=args.t_end,
+                   initial=dict(psi0=args.psi0, psidot0=args.psidot0), progress=progress,
+                   keep_solver=bool(args.plot))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     cols = ["time"] + list(OUTPUT_NAMES)
     data = np.column_stack([res.time] + [res.outputs[c] for c in OUTPUT_NAMES])
-    np.savetxt(
-        out / "result.csv",
-        data,
-        delimiter=",",
-        header=",".join(cols),
-        comments="",
-        fmt="%.10g",
-    )
+    np.savetxt(out / "result.csv", data, delimiter=",", header=",".join(cols), comments="",
+               fmt="%.10g")
     summ = dict(res.summary)
     summ["units"] = {"time": "s", **UNITS}
     summ["params"] = {k: getattr(params, k) for k in params.__dataclass_fields__}
-    summ["options"] = dataclasses.asdict(opts)  # the solver options that ran
+    summ["options"] = dataclasses.asdict(opts)      # the solver options that ran
     (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
     if args.plot:
         plot_result(res, out / "result.png", params)
     s = res.summary
     est = s["error_estimate"]
-    est_txt = (
-        f"error estimate {est['max']:.3g}"
-        if est["max"] is not None
-        else f"no error estimate ({est['note']})"
-    )
-    print(
-        f"amplitude {s['amplitude_rad']:.6g} rad, frequency {s['frequency_hz']} Hz, "
-        f"q_max {s['q_max_m']:.4g} m, {est_txt} (accuracy {s['accuracy']:g}), energy "
-        f"residual {s['energy_residual']}, n = {s['n']}"
-        f"{' (the rule)' if s['n_chosen'] else ''}, dt = {s['dt_s']:.4g} s, wall "
-        f"{s['wall_s']:.3g} s ({s['realtime_factor']:.4g} x real time)"
-    )
+    est_txt = (f"error estimate {est['max']:.3g}" if est["max"] is not None
+               else f"no error estimate ({est['note']})")
+    print(f"amplitude {s['amplitude_rad']:.6g} rad, frequency {s['frequency_hz']} Hz, "
+          f"q_max {s['q_max_m']:.4g} m, {est_txt} (accuracy {s['accuracy']:g}), energy "
+          f"residual {s['energy_residual']}, n = {s['n']}"
+          f"{' (the rule)' if s['n_chosen'] else ''}, dt = {s['dt_s']:.4g} s, wall "
+          f"{s['wall_s']:.3g} s ({s['realtime_factor']:.4g} x real time)")
     if s["accuracy_warning"]:
         import sys
-
-        res_bad = (
-            s["energy_residual"] is not None
-            and s["energy_residual"] > s["energy_tolerance"] > 0
-        )
-        why = (
-            f"the error estimate {est['max']:.3g} exceeds accuracy = {s['accuracy']:g}"
-            if est["max"] is not None and est["max"] > s["accuracy"]
-            else ""
-        )
+        res_bad = (s["energy_residual"] is not None
+                   and s["energy_residual"] > s["energy_tolerance"] > 0)
+        why = (f"the error estimate {est['max']:.3g} exceeds accuracy = {s['accuracy']:g}"
+               if est["max"] is not None and est["max"] > s["accuracy"] else "")
         if res_bad:
             why += (" and " if why else "") + (
                 f"the energy residual {s['energy_residual']:.3g} exceeds energy_tolerance = "
-                f"{s['energy_tolerance']:g} of the dissipated energy"
-            )
-        print(
-            f"towedwheel: warning: {why}: the results are less accurate than asked for "
-            f"(set n = 0 and dt = 0 for the rule, or raise n, lower dt)",
-            file=sys.stderr,
-        )
+                f"{s['energy_tolerance']:g} of the dissipated energy")
+        print(f"towedwheel: warning: {why}: the results are less accurate than asked for "
+              f"(set n = 0 and dt = 0 for the rule, or raise n, lower dt)", file=sys.stderr)
     return 0
 
 
-def plot_result(
-    res: SimulationResult,
-    path: str | Path,
-    params: TowedWheelParams | None = None,
-    window: float = 12.0,
-) -> None:
+def plot_result(res: SimulationResult, path: str | Path, params: TowedWheelParams | None = None,
+                window: float = 12.0) -> None:
     """psi(t), q(x) at the end with the sliding nodes, and the amplitude spectrum of the
     last ``window`` seconds (same scales as the scenario's fig5.png)."""
     import matplotlib
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from .simulate import amplitude_spectrum, window_frequency
-
     fig, ax = plt.subplots(3, 1, figsize=(7, 8.5))
     t_end = float(res.time[-1])
     t0 = max(float(res.time[0]), t_end - window)
     ax[0].plot(res.time, res["psi"], "k-", lw=0.6, label="psi(t)")
-    ax[0].axvspan(
-        t0, t_end, color="0.9", zorder=0, label=f"last {t_end - t0:g} s: spectrum"
-    )
-    ax[0].set_xlabel("t [s]")
-    ax[0].set_ylabel("psi [rad]")
+    ax[0].axvspan(t0, t_end, color="0.9", zorder=0, label=f"last {t_end - t0:g} s: spectrum")
+    ax[0].set_xlabel("t [s]"); ax[0].set_ylabel("psi [rad]")
     ax[0].legend(fontsize=7, loc="lower right")
-    ax[1].plot(
-        res.x * 1e3,
-        res.q_final * 1e3,
-        "-",
-        color="tab:blue",
-        label=f"q(x, t = {t_end:g} s)",
-    )
+    ax[1].plot(res.x * 1e3, res.q_final * 1e3, "-", color="tab:blue",
+               label=f"q(x, t = {t_end:g} s)")
     if res.solver is not None:
         slides = np.asarray(res.solver.get_state()["sliding"], dtype=bool)
         if slides.any():
-            ax[1].plot(
-                res.x[slides] * 1e3,
-                res.q_final[slides] * 1e3,
-                "s",
-                ms=3,
-                color="tab:red",
-                label="sliding nodes",
-            )
-    ax[1].set_xlabel("x [mm] (R at -a, L at +a)")
-    ax[1].set_ylabel("q [mm]")
+            ax[1].plot(res.x[slides] * 1e3, res.q_final[slides] * 1e3, "s", ms=3,
+                       color="tab:red", label="sliding nodes")
+    ax[1].set_xlabel("x [mm] (R at -a, L at +a)"); ax[1].set_ylabel("q [mm]")
     ax[1].legend(fontsize=7)
     sel = res.time >= t0
     f, amp = amplitude_spectrum(res.time[sel], res["psi"][sel])
@@ -290,23 +185,15 @@ def plot_result(
     if fn:
         ax[2].axvline(fn, color="0.5", ls="--", lw=0.8, label=f"f_n = {fn:.2f} Hz, eq. (8)")
     ax[2].set_xlim(0, 6 * fn if fn else 10.0)
-    ax[2].set_xlabel("f [Hz]")
-    ax[2].set_ylabel("amplitude of psi [rad]")
-    ax[2].set_title(
-        f"spectrum of the last {t_end - t0:g} s (Hann window)"
-        + ("" if fp else f": {note}"),
-        fontsize=8,
-    )
+    ax[2].set_xlabel("f [Hz]"); ax[2].set_ylabel("amplitude of psi [rad]")
+    ax[2].set_title(f"spectrum of the last {t_end - t0:g} s (Hann window)"
+                    + ("" if fp else f": {note}"), fontsize=8)
     ax[2].legend(fontsize=7)
     if params is not None:
         from ..params import to_dimensionless
-
         d = to_dimensionless(params)
-        fig.suptitle(
-            f"V = {d.V:.3g}, L = {d.L:.3g}, Sigma = {d.Sigma:.3g}, "
-            f"zeta = {d.zeta:.3g}, B = {d.B:.3g}; v = {params.v:g} m/s",
-            fontsize=9,
-        )
+        fig.suptitle(f"V = {d.V:.3g}, L = {d.L:.3g}, Sigma = {d.Sigma:.3g}, "
+                     f"zeta = {d.zeta:.3g}, B = {d.B:.3g}; v = {params.v:g} m/s", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

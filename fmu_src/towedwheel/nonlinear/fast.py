@@ -18,13 +18,11 @@ __all__ = ["FastScheme"]
 
 def _state_field(idx: int, kind: Callable[[float], Any] = float, doc: str = "") -> Any:
     """A solver attribute stored in the C core's state array (see twcore.h)."""
-
     def get(self: FastScheme) -> Any:
         return kind(self.core.st[idx])
 
     def set(self: FastScheme, val: float) -> None:
         self.core.st[idx] = float(val)
-
     return property(get, set, doc=doc)
 
 
@@ -47,9 +45,8 @@ class FastScheme(NonlinearSolver):
 
     name = "fast"
 
-    def __init__(
-        self, params: TowedWheelParams, options: SolverOptions | None = None, **kwargs: Any
-    ) -> None:
+    def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None,
+                 **kwargs: Any) -> None:
         if options is None:
             options = SolverOptions(scheme=self.name)
         check_solver_params(params)
@@ -57,7 +54,6 @@ class FastScheme(NonlinearSolver):
 
     def _setup(self, n: int) -> None:
         from .._native import binding  # the compiled core: ImportError if not built
-
         o = self.options
         self.core = binding.Core(self.params, n, o.sliding_mode)
         self.core.set_accuracy(o.accuracy, o.error_estimate, self.auto_mesh, self.v_mesh)
@@ -75,9 +71,7 @@ class FastScheme(NonlinearSolver):
     dt = _state_field(_L.ST_DT, float, "grid step, s")
     nsteps = _state_field(_L.ST_NSTEPS, int, "steps taken")
     E0 = _state_field(_L.ST_E0, float, "stored energy at the start, J")
-    v_dt = _state_field(
-        _L.ST_VDT, float, "the speed |V| the current dt was chosen for, m/s"
-    )
+    v_dt = _state_field(_L.ST_VDT, float, "the speed |V| the current dt was chosen for, m/s")
     status = property(_get_status, _set_status)
 
     def _default_dt(self, v: float) -> float:
@@ -87,22 +81,12 @@ class FastScheme(NonlinearSolver):
         o = self.options
         self.core.check_step(v, o.dt, o.cfl, o.dt_max)
 
-    def _init_state(
-        self,
-        t0: float,
-        psi0: float,
-        psidot0: float,
-        q0: Arr | None,
-        v: float,
-        w: float,
-        wdot: float,
-        vdot: float,
-        dt: float,
-    ) -> None:
+    def _init_state(self, t0: float, psi0: float, psidot0: float, q0: Arr | None, v: float,
+                    w: float, wdot: float, vdot: float, dt: float) -> None:
         c = self.core
         c.set_energy_tolerance(self.options.energy_tolerance)
         c.start(t0, psi0, psidot0, q0, v, w, wdot, vdot, dt)
-        if self.options.dt == 0.0:  # the default step follows the speed (in the core)
+        if self.options.dt == 0.0:    # the default step follows the speed (in the core)
             c.set_step_rule(self.options.cfl, self.options.dt_max)
         self.y, self.acc, self.out, self.w_S, self.w_cache = c.y, c.acc, c.out, c.S, c.cache
 
@@ -133,20 +117,12 @@ class FastScheme(NonlinearSolver):
         self._refuse_costly_speed(self._speed(v, w))
         return self.core.grid_step(v, w, wdot, vdot) == _L.OK
 
-    def _run_batch(
-        self,
-        nsteps: int,
-        every: int,
-        rec: Arr,
-        v: float,
-        w: float,
-        wdot: float,
-        vdot: float,
-    ) -> int:
+    def _run_batch(self, nsteps: int, every: int, rec: Arr, v: float, w: float, wdot: float,
+                   vdot: float) -> int:
         # the core advances the step counters of the steps it took (tw_run)
         done, nrel = self.core.run(nsteps, every, rec, v, w, wdot, vdot)
         self.nrelax += nrel
-        if done < 0:  # the failed step counts as taken
+        if done < 0:          # the failed step counts as taken
             self.i += 1
             self.nsteps += 1
         return done
@@ -160,11 +136,11 @@ class FastScheme(NonlinearSolver):
     def set_state(self, st: dict[str, Any]) -> None:
         tail = st.get("estimator")
         if tail is None or len(tail) != len(self.core.tail):
-            raise ParameterError(
-                f"state has no estimator part of {len(self.core.tail)} "
-                f"values (statistics, companion): saved by another version "
-                f"or for another n; save it again with this version"
-            )
+            raise ParameterError(f"state has no estimator part of {len(self.core.tail)} "
+                                 f"values (statistics, companion): saved by another version "
+                                 f"or for another n; save it again with this version")
         super().set_state(st)
         self.core.tail[:] = np.asarray(tail, dtype=float)
         self.core.state_changed()
+
+

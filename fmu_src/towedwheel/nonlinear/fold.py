@@ -51,80 +51,41 @@ from ..params import ParameterError, TowedWheelParams
 from .options import SolverOptions, periodic_options
 from .periodic import FLOOR, ShootingError, ShootingProblem, finish_orbit, residual_norm
 
-__all__ = [
-    "FoldOptions",
-    "fold_fit",
-    "AmplitudeSolver",
-    "locate_fold",
-    "branch_to_end",
-    "remesh",
-    "fold_in_mesh",
-    "extrapolate_in_mesh",
-    "MeshConvergenceError",
-    "fold_from_branch",
-    "fold_by_bisection",
-]
+__all__ = ["FoldOptions", "fold_fit", "AmplitudeSolver", "locate_fold", "branch_to_end",
+           "remesh", "fold_in_mesh", "extrapolate_in_mesh", "MeshConvergenceError",
+           "fold_from_branch", "fold_by_bisection"]
 
 
 @dataclass(frozen=True)
 class FoldOptions:
     """How the fold and the branch end are located (module docstring)."""
 
-    window: float = param(
-        "1",
-        "half width of the fold fit's amplitude window, relative "
-        "to the amplitude at the fold",
-        Range(0.01, 0.5),
-        0.12,
-    )
+    window: float = param("1", "half width of the fold fit's amplitude window, relative "
+                          "to the amplitude at the fold", Range(0.01, 0.5), 0.12)
     points: float = param("1", "amplitudes of the fold fit", Range(3, 41), 11)
-    tol: float = param(
-        "1", "scaled residual at which a solve has converged", Range(1e-14, 1e-3), 1e-9
-    )
-    maxit: float = param(
-        "1", "chord iterations per solve (one period each)", Range(2, 1000), 100
-    )
-    stall: float = param(
-        "1",
-        "scaled residual below which a solve whose residual no "
-        "longer falls is accepted without a fresh Jacobian (the map's "
-        "non-smooth floor)",
-        Range(0.0, 1e-3),
-        1e-6,
-    )
-    fit_residual: float = param(
-        "1",
-        "largest scaled residual of an orbit in the fold fit "
-        "(orbits stalled above it at the map's floor are left out: "
-        "v is off by about the residual times 1 m/s, measured)",
-        Range(1e-14, 1e-2),
-        1e-6,
-    )
-    jump: float = param(
-        "1",
-        "largest relative change of the parameter from its prediction "
-        "in one solve of the fold fit; a larger one went to another sheet "
-        "at the same amplitude (measured at l = 0.4 m, n = 150: from the "
-        "fold at 0.482 m/s to the stable side at 0.62 m/s) and is left out",
-        Range(1e-4, 1.0),
-        0.03,
-    )
-    end_ratio: float = param(
-        "1",
-        "ratio of successive amplitudes on the way to the branch " "end",
-        Range(0.05, 0.95),
-        0.63,
-    )
-    end_amplitude: float = param(
-        "rad", "smallest amplitude of the branch end", Range(1e-12, 1e-2), 1e-6
-    )
-    end_v_tol: float = param(
-        "m/s",
-        "the branch end is reached when v changes by less than "
-        "this over two amplitude steps (the linear regime)",
-        Range(0.0, 1.0),
-        1e-6,
-    )
+    tol: float = param("1", "scaled residual at which a solve has converged",
+                       Range(1e-14, 1e-3), 1e-9)
+    maxit: float = param("1", "chord iterations per solve (one period each)",
+                         Range(2, 1000), 100)
+    stall: float = param("1", "scaled residual below which a solve whose residual no "
+                         "longer falls is accepted without a fresh Jacobian (the map's "
+                         "non-smooth floor)", Range(0.0, 1e-3), 1e-6)
+    fit_residual: float = param("1", "largest scaled residual of an orbit in the fold fit "
+                                "(orbits stalled above it at the map's floor are left out: "
+                                "v is off by about the residual times 1 m/s, measured)",
+                                Range(1e-14, 1e-2), 1e-6)
+    jump: float = param("1", "largest relative change of the parameter from its prediction "
+                        "in one solve of the fold fit; a larger one went to another sheet "
+                        "at the same amplitude (measured at l = 0.4 m, n = 150: from the "
+                        "fold at 0.482 m/s to the stable side at 0.62 m/s) and is left out",
+                        Range(1e-4, 1.0), 0.03)
+    end_ratio: float = param("1", "ratio of successive amplitudes on the way to the branch "
+                             "end", Range(0.05, 0.95), 0.63)
+    end_amplitude: float = param("rad", "smallest amplitude of the branch end",
+                                 Range(1e-12, 1e-2), 1e-6)
+    end_v_tol: float = param("m/s", "the branch end is reached when v changes by less than "
+                             "this over two amplitude steps (the linear regime)",
+                             Range(0.0, 1.0), 1e-6)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -142,24 +103,17 @@ def fold_fit(amplitudes: Any, values: Any, kind: str = "min") -> dict[str, Any]:
     (no minimum for ``kind`` 'min', no maximum for 'max')."""
     x = np.asarray(amplitudes, dtype=float)
     y = np.asarray(values, dtype=float)
-    if (
-        x.size < 3
-        or x.size != y.size
-        or not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)))
-    ):
-        raise ParameterError(
-            f"the fold fit needs at least three finite (amplitude, value) "
-            f"pairs, got {x.size}"
-        )
+    if x.size < 3 or x.size != y.size or not (np.all(np.isfinite(x))
+                                              and np.all(np.isfinite(y))):
+        raise ParameterError(f"the fold fit needs at least three finite (amplitude, value) "
+                             f"pairs, got {x.size}")
     x0, sx = float(np.mean(x)), float(np.ptp(x)) or 1.0
     u = (x - x0) / sx
     A = np.vstack([np.ones_like(u), u, u * u]).T
     c, *_ = np.linalg.lstsq(A, y, rcond=None)
     if (c[2] <= 0 and kind == "min") or (c[2] >= 0 and kind == "max"):
-        raise ParameterError(
-            f"the fold fit's parabola has no {'minimum' if kind == 'min' else 'maximum'}"
-            f" (curvature {c[2]:.3g}): the points do not bracket a turning point"
-        )
+        raise ParameterError(f"the fold fit's parabola has no {'minimum' if kind == 'min' else 'maximum'}"
+                             f" (curvature {c[2]:.3g}): the points do not bracket a turning point")
     uv = -c[1] / (2 * c[2])
     yv = float(c[0] + c[1] * uv + c[2] * uv * uv)
     r = y - A @ c
@@ -170,22 +124,15 @@ def fold_fit(amplitudes: Any, values: Any, kind: str = "min") -> dict[str, Any]:
         s2 = float(r @ r) / dof
         g = np.array([1.0, uv, uv * uv])
         stderr = float(math.sqrt(max(s2 * g @ np.linalg.inv(A.T @ A) @ g, 0.0)))
-    return {
-        "amplitude": float(x0 + uv * sx),
-        "value": yv,
-        "rms": rms,
-        "stderr": stderr,
-        "inside": bool(u.min() <= uv <= u.max()),
-    }
+    return {"amplitude": float(x0 + uv * sx), "value": yv, "rms": rms, "stderr": stderr,
+            "inside": bool(u.min() <= uv <= u.max())}
 
 
 class AmplitudeSolver:
     """Periodic orbits at a prescribed psi at the section: G(psi_0, q, T; p) = 0 solved for
     (q, T, p) by chord iterations (module docstring) with m steps per period."""
 
-    def __init__(
-        self, prob: ShootingProblem, m: int, options: FoldOptions | None = None
-    ) -> None:
+    def __init__(self, prob: ShootingProblem, m: int, options: FoldOptions | None = None) -> None:
         self.prob = prob
         self.m = int(m)
         self.opt = options or FoldOptions()
@@ -199,20 +146,16 @@ class AmplitudeSolver:
 
     def _jacobian(self, z: np.ndarray, p: float) -> None:
         from scipy.linalg import lu_factor
-
         _, J, Gp, _ = self.prob.jacobians(z, p, self.m, with_p=True)
-        assert Gp is not None  # with_p=True
+        assert Gp is not None      # with_p=True
         self.lu = lu_factor(np.hstack([J[:, 1:], Gp[:, None]]))
         self.jacobians += 1
 
-    def solve(
-        self, z: np.ndarray, p: float, psi0: float
-    ) -> tuple[np.ndarray, float, float, int]:
+    def solve(self, z: np.ndarray, p: float, psi0: float) -> tuple[np.ndarray, float, float, int]:
         """(z, p, scaled residual, iterations) of the orbit with psi = psi0 at the section,
         from the guess (z, p).  Raises ShootingError if it does not converge to the
         tolerance or to the map's non-smooth floor (periodic.FLOOR)."""
         from scipy.linalg import lu_solve
-
         n = self.prob.n
         z = np.array(z, dtype=float)
         z[0] = psi0
@@ -225,13 +168,11 @@ class AmplitudeSolver:
                 sh = self.prob.shooter(p)
                 G = self.prob.residual(z, p, self.m)
             except (ShootingError, ParameterError, SolverFailure):
-                break  # the iterate left the model's valid inputs
-            sh.S = sh.S_end.copy()  # the sliding directions: fixed point beside
+                break                       # the iterate left the model's valid inputs
+            sh.S = sh.S_end.copy()          # the sliding directions: fixed point beside
             res = residual_norm(G, z, n)
-            if not math.isfinite(res) or (
-                best is not None and res > 1e3 * max(best[2], 1e-8)
-            ):
-                break  # diverging
+            if not math.isfinite(res) or (best is not None and res > 1e3 * max(best[2], 1e-8)):
+                break                       # diverging
             if best is None or res < best[2]:
                 best = (z.copy(), p, res, it)
             if res < self.opt.tol:
@@ -241,11 +182,11 @@ class AmplitudeSolver:
             slow = slow + 1 if res > 0.8 * last else 0
             if slow >= 3:
                 if best[2] < self.opt.stall:
-                    return best  # at the map's non-smooth floor
+                    return best                 # at the map's non-smooth floor
                 if refreshed >= 2:
                     break
                 try:
-                    self._jacobian(z, p)  # the contraction is slow: a fresh Jacobian
+                    self._jacobian(z, p)   # the contraction is slow: a fresh Jacobian
                 except (ShootingError, ParameterError, SolverFailure):
                     break
                 refreshed += 1
@@ -258,36 +199,24 @@ class AmplitudeSolver:
                 lam = 0.2 * z[n + 1] / abs(d[n])
             if abs(d[n + 1]) > 0.05 * max(abs(p), 1e-3):
                 lam = min(lam, 0.05 * max(abs(p), 1e-3) / abs(d[n + 1]))
-            z[1:] += lam * d[: n + 1]
+            z[1:] += lam * d[:n + 1]
             p += lam * d[n + 1]
         if best is not None and best[2] < FLOOR:
             return best
-        raise ShootingError(
-            f"no orbit with psi = {psi0:.4g} rad at the section near "
-            f"{self.prob.par} = {p:.6g} (scaled residual "
-            f"{best[2] if best else math.nan:.3g})"
-        )
+        raise ShootingError(f"no orbit with psi = {psi0:.4g} rad at the section near "
+                            f"{self.prob.par} = {p:.6g} (scaled residual "
+                            f"{best[2] if best else math.nan:.3g})")
 
 
-def _summary(
-    prob: ShootingProblem, z: np.ndarray, p: float, m: int, res: float
-) -> dict[str, Any]:
+def _summary(prob: ShootingProblem, z: np.ndarray, p: float, m: int, res: float) -> dict[str, Any]:
     """Amplitude and mean slip power of the orbit from one recorded period."""
     n = prob.n
     T = float(z[n + 1])
-    _, psi_t, W = prob.shooter(p).period(
-        z[0], 0.0, z[1 : n + 1], T, m, prob.v(p), record=True
-    )
+    _, psi_t, W = prob.shooter(p).period(z[0], 0.0, z[1:n + 1], T, m, prob.v(p), record=True)
     psi_all = np.concatenate([[z[0]], psi_t])
-    return {
-        prob.par: float(p),
-        "psi0_rad": float(z[0]),
-        "amplitude_rad": 0.5 * float(psi_all.max() - psi_all.min()),
-        "period_s": T,
-        "mean_slip_power_w": W / T,
-        "residual": float(res),
-        "steps_per_period": int(m),
-    }
+    return {prob.par: float(p), "psi0_rad": float(z[0]),
+            "amplitude_rad": 0.5 * float(psi_all.max() - psi_all.min()), "period_s": T,
+            "mean_slip_power_w": W / T, "residual": float(res), "steps_per_period": int(m)}
 
 
 def _predict(done: list[Any], psi0: float) -> tuple[np.ndarray, float]:
@@ -301,14 +230,9 @@ def _predict(done: list[Any], psi0: float) -> tuple[np.ndarray, float]:
     return z1 + f * (z2 - z1), p1 + f * (p2 - p1)
 
 
-def locate_fold(
-    prob: ShootingProblem,
-    guesses: list[tuple[np.ndarray, float]],
-    *,
-    options: FoldOptions | None = None,
-    kind: str = "min",
-    multipliers: bool = True,
-) -> dict[str, Any]:
+def locate_fold(prob: ShootingProblem, guesses: list[tuple[np.ndarray, float]], *,
+                options: FoldOptions | None = None,
+                kind: str = "min", multipliers: bool = True) -> dict[str, Any]:
     """The fold of the branch near ``guesses`` = [(z, p), ...] (orbits near the turning
     point, at least one; with three or more their parabola centres the window).
 
@@ -338,19 +262,12 @@ def locate_fold(
             return _locate_fold(prob, gs, psi_c, opt, kind, multipliers, t0)
         except (ShootingError, ParameterError) as exc:
             err = exc
-    assert err is not None  # tries holds at least the extreme guess
+    assert err is not None      # tries holds at least the extreme guess
     raise err
 
 
-def _locate_fold(
-    prob: ShootingProblem,
-    guesses: list[tuple[np.ndarray, float]],
-    psi_c: float,
-    opt: FoldOptions,
-    kind: str,
-    multipliers: bool,
-    t0: float,
-) -> dict[str, Any]:
+def _locate_fold(prob: ShootingProblem, guesses: list[tuple[np.ndarray, float]], psi_c: float,
+                 opt: FoldOptions, kind: str, multipliers: bool, t0: float) -> dict[str, Any]:
     """locate_fold with the window centred at psi_c."""
     n = prob.n
     g0 = min(guesses, key=lambda g: abs(g[0][0] - psi_c))
@@ -360,7 +277,7 @@ def _locate_fold(
     solved: dict[float, tuple[Any, ...]] = {}
     jumped: list[dict[str, Any]] = []
     fit: dict[str, Any] = {}
-    for _ in range(3):  # the window, recentred on the vertex if needed
+    for _ in range(3):                  # the window, recentred on the vertex if needed
         k = int(opt.points)
         targets = psi_c * (1.0 + opt.window * np.linspace(-1.0, 1.0, k))
         order = sorted(targets, key=lambda a: abs(a - psi_c))
@@ -370,9 +287,7 @@ def _locate_fold(
             # predicted from the solved orbits once there are two (the continuation's
             # guesses near the fold may sit at the map's floor, 1e-3, and close together
             # in psi: a line through them points far off)
-            zg, pg = _predict(
-                done[len(guesses) :] if len(done) - len(guesses) >= 2 else done, a
-            )
+            zg, pg = _predict(done[len(guesses):] if len(done) - len(guesses) >= 2 else done, a)
             try:
                 z, p, res, its = solver.solve(zg, pg, a)
             except (ShootingError, ParameterError):
@@ -382,47 +297,29 @@ def _locate_fold(
                 continue
             solved[float(a)] = (z, p, res)
             done.append((a, z, p))
-        near = {
-            a: s for a, s in solved.items() if abs(a - psi_c) <= opt.window * psi_c * 1.0001
-        }
+        near = {a: s for a, s in solved.items()
+                if abs(a - psi_c) <= opt.window * psi_c * 1.0001}
         good = {a: s for a, s in near.items() if s[2] <= opt.fit_residual}
         if len(good) >= max(3, len(near) // 2):
             near = good
         if len(near) < 3:
-            raise ShootingError(
-                f"the fold fit near {prob.par} = {g0[1]:.5g} found only "
-                f"{len(near)} orbits in its window"
-            )
+            raise ShootingError(f"the fold fit near {prob.par} = {g0[1]:.5g} found only "
+                                f"{len(near)} orbits in its window")
         a_s = np.array(sorted(near))
         fit = fold_fit(a_s, [near[a][1] for a in a_s], kind)
         if abs(fit["amplitude"] - psi_c) <= 0.5 * opt.window * psi_c:
             break
         psi_c = fit["amplitude"]
     a_s = np.array(sorted(near))
-    out = {
-        "fold_v": fit["value"],
-        "parameter": prob.par,
-        "n": n,
-        "psi_fold_rad": fit["amplitude"],
-        "fit_rms": fit["rms"],
-        "fit_stderr": fit["stderr"],
-        "steps_per_period": m,
-        "window": opt.window,
-        "points": [
-            {
-                "psi0_rad": float(a),
-                prob.par: float(near[a][1]),
-                "residual": float(near[a][2]),
-            }
-            for a in a_s
-        ],
-        "left_out": [
-            {"psi0_rad": float(a), prob.par: float(s[1]), "residual": float(s[2])}
-            for a, s in sorted(solved.items())
-            if a not in near and abs(a - psi_c) <= opt.window * psi_c * 1.0001
-        ],
-        "jumped": jumped,
-    }
+    out = {"fold_v": fit["value"], "parameter": prob.par, "n": n, "psi_fold_rad": fit["amplitude"],
+           "fit_rms": fit["rms"], "fit_stderr": fit["stderr"], "steps_per_period": m,
+           "window": opt.window,
+           "points": [{"psi0_rad": float(a), prob.par: float(near[a][1]),
+                       "residual": float(near[a][2])} for a in a_s],
+           "left_out": [{"psi0_rad": float(a), prob.par: float(s[1]), "residual": float(s[2])}
+                        for a, s in sorted(solved.items()) if a not in near
+                        and abs(a - psi_c) <= opt.window * psi_c * 1.0001],
+           "jumped": jumped}
     if multipliers:
         out["floquet"] = []
         i_v = int(np.argmin(np.abs(a_s - fit["amplitude"])))
@@ -436,37 +333,22 @@ def _locate_fold(
             # pair 1 +- sqrt(eps) (real or complex); their product passes 1 there
             allmu = np.append(mu, o.trivial_multiplier)
             two = allmu[np.argsort(np.abs(allmu - 1.0))[:2]]
-            out["floquet"].append(
-                {
-                    "psi0_rad": float(a_s[i]),
-                    prob.par: float(p),
-                    "amplitude_rad": o.amplitude_rad,
-                    "stable": o.stable,
-                    "critical": [float(crit.real), float(crit.imag)],
-                    "largest_abs": float(np.max(np.abs(mu))),
-                    "pair_product": float(np.real(np.prod(two))),
-                    "shift": [
-                        float(o.trivial_multiplier.real),
-                        float(o.trivial_multiplier.imag),
-                    ],
-                }
-            )
-    out.update(
-        jacobians=solver.jacobians, periods=solver.periods, wall_s=time.perf_counter() - t0
-    )
+            out["floquet"].append({"psi0_rad": float(a_s[i]), prob.par: float(p),
+                                   "amplitude_rad": o.amplitude_rad, "stable": o.stable,
+                                   "critical": [float(crit.real), float(crit.imag)],
+                                   "largest_abs": float(np.max(np.abs(mu))),
+                                   "pair_product": float(np.real(np.prod(two))),
+                                   "shift": [float(o.trivial_multiplier.real),
+                                             float(o.trivial_multiplier.imag)]})
+    out.update(jacobians=solver.jacobians, periods=solver.periods,
+               wall_s=time.perf_counter() - t0)
     z, p, _ = near[a_s[int(np.argmin(np.abs(a_s - fit["amplitude"])))]]
-    out["orbit"] = {"z": [float(x) for x in z], prob.par: float(p)}  # nearest the vertex
+    out["orbit"] = {"z": [float(x) for x in z], prob.par: float(p)}   # nearest the vertex
     return out
 
 
-def branch_to_end(
-    prob: ShootingProblem,
-    z: np.ndarray,
-    p: float,
-    *,
-    options: FoldOptions | None = None,
-    max_points: int = 60,
-) -> dict[str, Any]:
+def branch_to_end(prob: ShootingProblem, z: np.ndarray, p: float, *,
+                  options: FoldOptions | None = None, max_points: int = 60) -> dict[str, Any]:
     """The branch from the orbit (z, p) toward vanishing amplitude: psi at the section
     reduced by ``end_ratio`` per step (solved at that psi, m re-chosen per step as in a
     simulation), until v changes by less than ``end_v_tol`` over two steps (the linear
@@ -489,7 +371,7 @@ def branch_to_end(
             reason = "end_amplitude"
             break
         (a1, z1, p1) = done[-1]
-        zg = z1 * (a / a1)  # q and psi scale with the amplitude
+        zg = z1 * (a / a1)                  # q and psi scale with the amplitude
         zg[n + 1] = z1[n + 1]
         pg = p1
         if len(done) > 1:
@@ -504,46 +386,32 @@ def branch_to_end(
             break
         done.append((a, zn, pn))
         pts.append(_summary(prob, zn, pn, solver.m, res))
-        if (
-            len(pts) >= 3
-            and abs(pts[-1][prob.par] - pts[-2][prob.par]) < opt.end_v_tol
-            and abs(pts[-2][prob.par] - pts[-3][prob.par]) < opt.end_v_tol
-        ):
+        if (len(pts) >= 3 and abs(pts[-1][prob.par] - pts[-2][prob.par]) < opt.end_v_tol
+                and abs(pts[-2][prob.par] - pts[-3][prob.par]) < opt.end_v_tol):
             reason = "linear regime"
             break
-    return {
-        "points": pts,
-        "end": pts[-1],
-        "reason": reason,
-        "jacobians": solver.jacobians,
-        "periods": solver.periods,
-    }
+    return {"points": pts, "end": pts[-1], "reason": reason,
+            "jacobians": solver.jacobians, "periods": solver.periods}
 
 
 def remesh(z: np.ndarray, n_from: int, n_to: int) -> np.ndarray:
     """z = (psi, q, T) of an orbit on n_from nodes carried to n_to nodes (q linearly
     interpolated along the contact patch [-a, a]; psi and T kept)."""
-    q = np.asarray(z[1 : n_from + 1], dtype=float)
+    q = np.asarray(z[1:n_from + 1], dtype=float)
     xs = np.linspace(-1.0, 1.0, n_from)
     qn = np.interp(np.linspace(-1.0, 1.0, n_to), xs, q)
     return np.concatenate([[z[0]], qn, [z[n_from + 1]]])
 
 
-def fold_in_mesh(
-    base: TowedWheelParams,
-    fold: dict[str, Any],
-    meshes: Any,
-    *,
-    parameter: str = "v",
-    options: FoldOptions | None = None,
-    solver_options: SolverOptions | None = None,
-    progress: Callable[[dict[str, Any]], None] | None = None,
-) -> list[dict[str, Any]]:
+def fold_in_mesh(base: TowedWheelParams, fold: dict[str, Any], meshes: Any, *,
+                 parameter: str = "v",
+                 options: FoldOptions | None = None, solver_options: SolverOptions | None = None,
+                 progress: Callable[[dict[str, Any]], None] | None = None
+                 ) -> list[dict[str, Any]]:
     """The fold at every n of ``meshes``, each started from the fold orbit of the nearest
     mesh done before (``fold`` from locate_fold at fold["n"]; its orbit is carried by
     ``remesh``).  Returns one locate_fold result per mesh (no multipliers), by n."""
     import dataclasses
-
     so = solver_options or periodic_options()
     have = {int(fold["n"]): fold}
     for nn in sorted(int(k) for k in meshes):
@@ -551,29 +419,24 @@ def fold_in_mesh(
             continue
         src = have[min(have, key=lambda k: abs(k - nn))]
         z0, p0 = np.array(src["orbit"]["z"]), float(src["orbit"][parameter])
-        prob = ShootingProblem(
-            base.replace(**{parameter: float(p0)}), dataclasses.replace(so, n=nn), parameter
-        )
-        have[nn] = locate_fold(
-            prob, [(remesh(z0, int(src["n"]), nn), p0)], options=options, multipliers=False
-        )
+        prob = ShootingProblem(base.replace(**{parameter: float(p0)}),
+                        dataclasses.replace(so, n=nn), parameter)
+        have[nn] = locate_fold(prob, [(remesh(z0, int(src["n"]), nn), p0)], options=options,
+                               multipliers=False)
         if progress is not None:
             progress(have[nn])
-    return [
-        have[k] for k in sorted(have) if k in {int(x) for x in meshes} | {int(fold["n"])}
-    ]
+    return [have[k] for k in sorted(have) if k in {int(x) for x in meshes} | {int(fold["n"])}]
 
 
 class MeshConvergenceError(ValueError):
     """The values do not show a convergent sequence under mesh refinement."""
 
 
-def _fit_limit(
-    h: np.ndarray, f: np.ndarray, w: np.ndarray, p: float
-) -> tuple[float, float, float, float]:
+def _fit_limit(h: np.ndarray, f: np.ndarray, w: np.ndarray, p: float
+               ) -> tuple[float, float, float, float]:
     """Weighted least squares of f = f_inf + C h^p at fixed p: (f_inf, C, chi^2, se of
     f_inf from the weights)."""
-    A = np.vstack([np.ones_like(h), h**p]).T
+    A = np.vstack([np.ones_like(h), h ** p]).T
     Aw = A * w[:, None]
     c, *_ = np.linalg.lstsq(Aw, f * w, rcond=None)
     r = (f - A @ c) * w
@@ -599,15 +462,8 @@ def _best_order(h: np.ndarray, f: np.ndarray, w: np.ndarray, lo: float, hi: floa
     return float(0.5 * (a + b))
 
 
-def extrapolate_in_mesh(
-    ns: Any,
-    values: Any,
-    *,
-    stderr: Any = None,
-    formal_order: float = 1.0,
-    min_order: float = 0.3,
-    max_order: float = 4.0,
-) -> dict[str, Any]:
+def extrapolate_in_mesh(ns: Any, values: Any, *, stderr: Any = None, formal_order: float = 1.0,
+                        min_order: float = 0.3, max_order: float = 4.0) -> dict[str, Any]:
     """The mesh limit of ``values`` computed at the meshes ``ns`` (h = 1/(n - 1)).
 
     Model f = f_inf + C h^p.  The observed order p: least squares over all meshes
@@ -627,10 +483,8 @@ def extrapolate_in_mesh(
     ns, f = ns[idx], f[idx]
     se = None if stderr is None else np.asarray(stderr, dtype=float)[idx]
     if ns.size < 3 or len(set(ns.tolist())) != ns.size:
-        raise MeshConvergenceError(
-            f"the mesh limit needs at least three different meshes, "
-            f"got n = {ns.astype(int).tolist()}"
-        )
+        raise MeshConvergenceError(f"the mesh limit needs at least three different meshes, "
+                                   f"got n = {ns.astype(int).tolist()}")
     if not (np.all(np.isfinite(f)) and np.all(ns >= 2)):
         raise MeshConvergenceError(f"non-finite values or meshes below 2: {f.tolist()}")
     h = 1.0 / (ns - 1.0)
@@ -639,39 +493,28 @@ def extrapolate_in_mesh(
         raise MeshConvergenceError(
             f"the values do not converge monotonically under refinement (differences "
             f"{', '.join(f'{x:.3g}' for x in d)} at n = {ns.astype(int).tolist()}): no "
-            f"extrapolation"
-        )
+            f"extrapolation")
     if se is not None and np.all(se > 0):
         w = 1.0 / se
     else:
         w = np.ones_like(f) / max(float(np.ptp(f)), 1e-300)
     p = _best_order(h, f, w, 0.5 * min_order, 2.0 * max_order)
     if not min_order <= p <= max_order:
-        raise MeshConvergenceError(
-            f"observed order {p:.3g} outside [{min_order}, "
-            f"{max_order}]: not in the asymptotic range"
-        )
+        raise MeshConvergenceError(f"observed order {p:.3g} outside [{min_order}, "
+                                   f"{max_order}]: not in the asymptotic range")
     lim, C, chi2, se_lim = _fit_limit(h, f, w, p)
     others = {"formal_order": _fit_limit(h, f, w, formal_order)[0]}
     if ns.size >= 4:
         others["without_coarsest"] = _fit_limit(h[1:], f[1:], w[1:], p)[0]
     spread = max(abs(v - lim) for v in others.values())
     stat = se_lim if se is not None else 0.0
-    return {
-        "limit": float(lim),
-        "uncertainty": float(max(spread, stat)),
-        "order": float(p),
-        "spread": float(spread),
-        "stat": float(stat),
-        "C": float(C),
-        "others": {k: float(v) for k, v in others.items()},
-        "n": ns.astype(int).tolist(),
-        "values": f.tolist(),
-    }
+    return {"limit": float(lim), "uncertainty": float(max(spread, stat)), "order": float(p),
+            "spread": float(spread), "stat": float(stat), "C": float(C),
+            "others": {k: float(v) for k, v in others.items()},
+            "n": ns.astype(int).tolist(), "values": f.tolist()}
 
 
 # -- the coarse fold of a continuation, and the fold by simulation (an independent check)
-
 
 def fold_from_branch(ps: np.ndarray, amps: np.ndarray, kind: str) -> float | None:
     """The coarse fold of a continuation: the fold fit (``fold_fit``, the least-squares
@@ -690,17 +533,9 @@ def fold_from_branch(ps: np.ndarray, amps: np.ndarray, kind: str) -> float | Non
     return f["value"] if f["inside"] else float(ps[i])
 
 
-def fold_by_bisection(
-    base: TowedWheelParams,
-    *,
-    n: int = 100,
-    v_lo: float = 0.30,
-    v_hi: float = 0.42,
-    v_start: float = 0.40,
-    t_hold: float = 300.0,
-    tol: float = 5e-4,
-    t_settle: float = 60.0,
-) -> dict[str, Any]:
+def fold_by_bisection(base: TowedWheelParams, *, n: int = 100, v_lo: float = 0.30,
+                      v_hi: float = 0.42, v_start: float = 0.40, t_hold: float = 300.0,
+                      tol: float = 5e-4, t_settle: float = 60.0) -> dict[str, Any]:
     """The fold speed by simulation, independent of the shooting: the settled large orbit
     at v_start is carried to a trial speed and held t_hold s; it survives if the psi
     amplitude of the last 10 s is above half its start value.  Bisection between v_lo
@@ -708,7 +543,6 @@ def fold_by_bisection(
     time that grows like (v_fold - v)^(-1/2), so a finite t_hold puts the estimate
     below the fold by an amount that shrinks with t_hold (compare two t_hold)."""
     from . import make_solver
-
     opts = periodic_options(n)
     s0 = make_solver(base.replace(v=v_start), opts, psidot0=-0.5)
     s0.run(int(round(t_settle / s0.dt)))
@@ -729,20 +563,13 @@ def fold_by_bisection(
 
     lo, hi = v_lo, v_hi
     if survives(lo) or not survives(hi):
-        raise ParameterError(
-            f"the fold is not bracketed by [{v_lo}, {v_hi}] m/s " f"(trials {trials})"
-        )
+        raise ParameterError(f"the fold is not bracketed by [{v_lo}, {v_hi}] m/s "
+                             f"(trials {trials})")
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
         if survives(mid):
             hi = mid
         else:
             lo = mid
-    return {
-        "fold_v": 0.5 * (lo + hi),
-        "bracket": [lo, hi],
-        "n": n,
-        "t_hold": t_hold,
-        "start_amplitude_rad": a0,
-        "trials": trials,
-    }
+    return {"fold_v": 0.5 * (lo + hi), "bracket": [lo, hi], "n": n, "t_hold": t_hold,
+            "start_amplitude_rad": a0, "trials": trials}

@@ -30,43 +30,28 @@ from .options import check_solver_params
 # Names of the per-step outputs, in the order of fill_outputs (fmu_src/native/tw_step.c and,
 # for the reference scheme, _kernels.py)
 OUTPUT_NAMES = (
-    "psi",  # rad, caster angle
-    "psidot",  # rad/s
-    "q_L",  # m, deformation at the leading edge L (x = +a)
-    "q_R",  # m, deformation at the trailing edge R (x = -a)
-    "F_y",  # N, lateral tyre force on the wheel (caster y axis), tails included
-    "M_z",  # N m, aligning moment of the tyre force about the wheel centre
+    "psi",        # rad, caster angle
+    "psidot",     # rad/s
+    "q_L",        # m, deformation at the leading edge L (x = +a)
+    "q_R",        # m, deformation at the trailing edge R (x = -a)
+    "F_y",        # N, lateral tyre force on the wheel (caster y axis), tails included
+    "M_z",        # N m, aligning moment of the tyre force about the wheel centre
     "F_hitch_x",  # N, force of the king pin on the towed structure, towing direction
     "F_hitch_y",  # N, same, ground lateral direction
-    "slide_frac",  # 1, fraction of the patch length relaxed by sliding in the step
-    "P_tow",  # W, power delivered through the hitch (pin-translating frame)
-    "P_visc",  # W, viscous dissipation (b_t, b in patch and tails, sliding jumps)
-    "P_slip",  # W, friction (micro-slip) dissipation
-    "P_edge",  # W, energy released at the patch edges (imposed tail shapes)
-    "P_string",  # W, energy taken up by the string strain during sliding relaxation
-    "E_stored",  # J, kinetic + foundation elastic energy (patch and tails)
-    "q_absmax",  # m, largest |q| on the patch
-    "psiddot",  # rad/s^2
+    "slide_frac", # 1, fraction of the patch length relaxed by sliding in the step
+    "P_tow",      # W, power delivered through the hitch (pin-translating frame)
+    "P_visc",     # W, viscous dissipation (b_t, b in patch and tails, sliding jumps)
+    "P_slip",     # W, friction (micro-slip) dissipation
+    "P_edge",     # W, energy released at the patch edges (imposed tail shapes)
+    "P_string",   # W, energy taken up by the string strain during sliding relaxation
+    "E_stored",   # J, kinetic + foundation elastic energy (patch and tails)
+    "q_absmax",   # m, largest |q| on the patch
+    "psiddot",    # rad/s^2
 )
-UNITS = dict(
-    psi="rad",
-    psidot="rad/s",
-    q_L="m",
-    q_R="m",
-    F_y="N",
-    M_z="N m",
-    F_hitch_x="N",
-    F_hitch_y="N",
-    slide_frac="1",
-    P_tow="W",
-    P_visc="W",
-    P_slip="W",
-    P_edge="W",
-    P_string="W",
-    E_stored="J",
-    q_absmax="m",
-    psiddot="rad/s^2",
-)
+UNITS = dict(psi="rad", psidot="rad/s", q_L="m", q_R="m", F_y="N", M_z="N m",
+             F_hitch_x="N", F_hitch_y="N", slide_frac="1", P_tow="W", P_visc="W",
+             P_slip="W", P_edge="W", P_string="W", E_stored="J", q_absmax="m",
+             psiddot="rad/s^2")
 
 
 class Mesh:
@@ -81,10 +66,8 @@ class Mesh:
         self.W[0] = self.W[-1] = 0.5 * self.h
         shape = 1.0 - (self.x / p.a) ** 2
         shape[0] = shape[-1] = 0.0
-        self.pcr = 0.75 * p.mu_s * p.F_z / p.a * shape  # eq. (18)
-        self.pd = 0.75 * p.mu_d * p.F_z / p.a * shape  # eq. (19)
+        self.pcr = 0.75 * p.mu_s * p.F_z / p.a * shape   # eq. (18)
+        self.pd = 0.75 * p.mu_d * p.F_z / p.a * shape    # eq. (19)
         self.pscale = 0.75 * p.mu_s * p.F_z / p.a
-        self.par = np.array(
-            [p.l, p.sigma, p.a, p.J_A, p.k, p.b, p.b_t, p.m, p.l_c, self.h],
-            dtype=np.float64,
-        )
+        self.par = np.array([p.l, p.sigma, p.a, p.J_A, p.k, p.b, p.b_t, p.m, p.l_c,
+                             self.h], dtype=np.float64)

@@ -13,19 +13,8 @@ from typing import Any
 from ..fields import Range, check_integer, check_number, param, validate
 from ..params import SPEED_MAX, ParameterError, TowedWheelParams
 
-__all__ = [
-    "SCHEMES",
-    "SLIDING_RULES",
-    "DEFAULT_N",
-    "PERIODIC_N",
-    "PERIODIC_ACCURACY",
-    "DEFAULT_ACCURACY",
-    "periodic_options",
-    "SIGMA_RANGE",
-    "SolverOptions",
-    "check_solver_params",
-    "check_inputs",
-]
+__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "SolverOptions",
+           "check_solver_params", "check_inputs"]
 
 
 SCHEMES = ("fast", "reference")
@@ -66,131 +55,70 @@ class SolverOptions:
     accuracy monitor's bound on the energy residual (relative to the dissipated energy).
     """
 
-    n: float = param(
-        "1",
-        "number of mesh points on the contact patch [-a, a] (0: chosen "
-        "by the mesh-and-step rule from accuracy; else at least 10)",
-        Range(0.0, 5000.0),
-        DEFAULT_N,
-    )
-    scheme: str = field(
-        default="fast",
-        metadata={
-            "description": "time-stepping scheme: 'fast' (default) or 'reference' (paper)"
-        },
-    )
-    sliding: bool = field(
-        default=True,
-        metadata={"description": "partial sliding in the contact patch, eqs. (18)-(22)"},
-    )
-    sliding_rule: str = field(
-        default="kinetic",
-        metadata={
-            "description": "when a node slides: 'kinetic' (default: a node that slid in the "
-            "step before keeps sliding while its required force p_req exceeds "
-            "p_d in the same direction, the others slide when it exceeds p_cr), "
-            "'paper' (every node starts a step sticking and slides when p_req "
-            "exceeds p_cr, the paper's section 4; it converges to another limit "
-            "as dt -> 0: docs/nonlinear_model.md)"
-        },
-    )
-    dt: float = param(
-        "s",
-        "fixed internal time step (0: the step rule); refused above the "
-        "scheme's stability bound",
-        Range(0.0, 0.1),
-        0.0,
-    )
-    dt_max: float = param(
-        "s",
-        "largest internal time step of the step rule (used when v " "is small or zero)",
-        Range(1e-6, 1.0),
-        5e-3,
-    )
-    cfl: float = param(
-        "1",
-        "Courant number of the fast scheme's step rule w.r.t. the "
-        "towing speed (it grows as V/3 above V = 3, eq. (10))",
-        Range(0.05, 4.0),
-        1.0,
-    )
-    relax_tol: float = param(
-        "1",
-        "reference scheme: relative force residual that ends the "
-        "explicit sliding relaxation",
-        Range(1e-12, 1e-1),
-        1e-6,
-    )
-    relax_substeps: float = param(
-        "1",
-        "reference scheme: ratio of the main step to the "
-        "explicit relaxation step (the paper's 1000)",
-        Range(1.0, 1e9),
-        1000,
-    )
-    record_every: float = param(
-        "1", "keep every k-th step in the time series", Range(1, 1e9), 1
-    )
-    energy_tolerance: float = param(
-        "1",
-        "accuracy monitor: largest energy residual, as a "
-        "fraction of the dissipated energy, before a warning "
-        "(0: no monitor)",
-        Range(0.0, 1.0),
-        ENERGY_TOLERANCE,
-    )
-    accuracy: float = param(
-        "1",
-        "relative accuracy asked for: amplitude, forces and mean "
-        "slip power within it of the converged solution; sets the "
-        "mesh (n = 0) and the step (dt = 0), and the error estimate "
-        "warns above it",
-        Range(1e-3, 0.5),
-        DEFAULT_ACCURACY,
-    )
-    error_estimate: bool = field(
-        default=True,
-        metadata={
-            "description": "run the error estimator beside the solution: a companion on the "
-            "mesh (n-1)/2+1 with twice the step (about 1/4 of the cost); its "
-            "estimate is reported and warns above accuracy (needs n >= 21)"
-        },
-    )
-    v_min: float = param(
-        "m/s",
-        "the slowest hitch speed the chosen mesh (n = 0) must serve "
-        "(0: the speed at the start); slower, the error estimator warns "
-        "once",
-        Range(0.0, SPEED_MAX),
-        0.0,
-    )
+    n: float = param("1", "number of mesh points on the contact patch [-a, a] (0: chosen "
+                     "by the mesh-and-step rule from accuracy; else at least 10)",
+                     Range(0.0, 5000.0), DEFAULT_N)
+    scheme: str = field(default="fast", metadata={
+        "description": "time-stepping scheme: 'fast' (default) or 'reference' (paper)"})
+    sliding: bool = field(default=True, metadata={
+        "description": "partial sliding in the contact patch, eqs. (18)-(22)"})
+    sliding_rule: str = field(default="kinetic", metadata={
+        "description": "when a node slides: 'kinetic' (default: a node that slid in the "
+                       "step before keeps sliding while its required force p_req exceeds "
+                       "p_d in the same direction, the others slide when it exceeds p_cr), "
+                       "'paper' (every node starts a step sticking and slides when p_req "
+                       "exceeds p_cr, the paper's section 4; it converges to another limit "
+                       "as dt -> 0: docs/nonlinear_model.md)"})
+    dt: float = param("s", "fixed internal time step (0: the step rule); refused above the "
+                      "scheme's stability bound", Range(0.0, 0.1), 0.0)
+    dt_max: float = param("s", "largest internal time step of the step rule (used when v "
+                          "is small or zero)", Range(1e-6, 1.0), 5e-3)
+    cfl: float = param("1", "Courant number of the fast scheme's step rule w.r.t. the "
+                       "towing speed (it grows as V/3 above V = 3, eq. (10))",
+                       Range(0.05, 4.0), 1.0)
+    relax_tol: float = param("1", "reference scheme: relative force residual that ends the "
+                             "explicit sliding relaxation", Range(1e-12, 1e-1), 1e-6)
+    relax_substeps: float = param("1", "reference scheme: ratio of the main step to the "
+                                  "explicit relaxation step (the paper's 1000)",
+                                  Range(1.0, 1e9), 1000)
+    record_every: float = param("1", "keep every k-th step in the time series", Range(1, 1e9), 1)
+    energy_tolerance: float = param("1", "accuracy monitor: largest energy residual, as a "
+                                    "fraction of the dissipated energy, before a warning "
+                                    "(0: no monitor)", Range(0.0, 1.0), ENERGY_TOLERANCE)
+    accuracy: float = param("1", "relative accuracy asked for: amplitude, forces and mean "
+                            "slip power within it of the converged solution; sets the "
+                            "mesh (n = 0) and the step (dt = 0), and the error estimate "
+                            "warns above it", Range(1e-3, 0.5), DEFAULT_ACCURACY)
+    error_estimate: bool = field(default=True, metadata={
+        "description": "run the error estimator beside the solution: a companion on the "
+                       "mesh (n-1)/2+1 with twice the step (about 1/4 of the cost); its "
+                       "estimate is reported and warns above accuracy (needs n >= 21)"})
+    v_min: float = param("m/s", "the slowest hitch speed the chosen mesh (n = 0) must serve "
+                         "(0: the speed at the start); slower, the error estimator warns "
+                         "once", Range(0.0, SPEED_MAX), 0.0)
 
     def __post_init__(self) -> None:
         validate(self)
         if self.scheme not in SCHEMES:
             raise ParameterError(
                 f"option 'scheme' = {self.scheme!r} is not valid: scheme must be one of "
-                f"{', '.join(repr(s) for s in SCHEMES)}"
-            )
+                f"{', '.join(repr(s) for s in SCHEMES)}")
         if self.sliding_rule not in SLIDING_RULES:
             raise ParameterError(
                 f"option 'sliding_rule' = {self.sliding_rule!r} is not valid: sliding_rule "
-                f"must be one of {', '.join(repr(s) for s in SLIDING_RULES)}"
-            )
+                f"must be one of {', '.join(repr(s) for s in SLIDING_RULES)}")
         for name in ("sliding", "error_estimate"):
             val = getattr(self, name)
             if not isinstance(val, bool):
-                raise ParameterError(
-                    f"option '{name}' = {val!r} is not valid: {name} must "
-                    f"be True or False"
-                )
+                raise ParameterError(f"option '{name}' = {val!r} is not valid: {name} must "
+                                     f"be True or False")
         for name in ("n", "record_every"):
             check_integer(self, name, "option")
         if 0 < self.n < 10:
             raise ParameterError(
                 f"option 'n' = {self.n:g} is out of range: n (number of mesh points) must "
-                f"be 0 (chosen by the rule) or an integer in [10, 5000]"
-            )
+                f"be 0 (chosen by the rule) or an integer in [10, 5000]")
+
 
     @property
     def sliding_mode(self) -> int:
@@ -221,29 +149,18 @@ def check_solver_params(p: TowedWheelParams) -> None:
         raise ParameterError(
             f"parameter 'sigma' = {p.sigma:g} is out of range: sigma (relaxation length of "
             f"the tyre, m) must be in {SIGMA_RANGE} for the nonlinear solver (the tails (5) "
-            f"and the no-kink conditions need sigma > 0)"
-        )
+            f"and the no-kink conditions need sigma > 0)")
 
 
 _INPUT_RANGES = {
     # the hitch (king pin) velocity and acceleration, ground frame (any heading, any sign)
     # (each velocity component in the one speed range, params.SPEED_MAX)
-    "v": (
-        "hitch velocity along ground X (FMU input v_hitch_x), m/s",
-        Range(-SPEED_MAX, SPEED_MAX),
-    ),
-    "w": (
-        "hitch velocity along ground Y (FMU input v_hitch_y), m/s",
-        Range(-SPEED_MAX, SPEED_MAX),
-    ),
-    "wdot": (
-        "hitch acceleration along ground Y (FMU input a_hitch_y), m/s^2",
-        Range(-1e6, 1e6),
-    ),
-    "vdot": (
-        "hitch acceleration along ground X (FMU input a_hitch_x), m/s^2",
-        Range(-1e6, 1e6),
-    ),
+    "v": ("hitch velocity along ground X (FMU input v_hitch_x), m/s",
+          Range(-SPEED_MAX, SPEED_MAX)),
+    "w": ("hitch velocity along ground Y (FMU input v_hitch_y), m/s",
+          Range(-SPEED_MAX, SPEED_MAX)),
+    "wdot": ("hitch acceleration along ground Y (FMU input a_hitch_y), m/s^2", Range(-1e6, 1e6)),
+    "vdot": ("hitch acceleration along ground X (FMU input a_hitch_x), m/s^2", Range(-1e6, 1e6)),
 }
 
 

@@ -28,15 +28,15 @@ from .solver import make_solver
 
 @dataclass
 class SimulationResult:
-    time: np.ndarray  # s
-    outputs: dict[str, np.ndarray]  # OUTPUT_NAMES -> arrays aligned with time
+    time: np.ndarray                      # s
+    outputs: dict[str, np.ndarray]        # OUTPUT_NAMES -> arrays aligned with time
     energy: dict[str, float]
     summary: dict[str, Any]
     q_final: np.ndarray
     x: np.ndarray
     solver: NonlinearSolver | None = field(default=None, repr=False)
-    q_time: np.ndarray | None = None  # times of the recorded fields (q_every > 0)
-    q_field: np.ndarray | None = None  # q(x_i, t_j), shape (len(q_time), n)
+    q_time: np.ndarray | None = None      # times of the recorded fields (q_every > 0)
+    q_field: np.ndarray | None = None     # q(x_i, t_j), shape (len(q_time), n)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.time if name == "time" else self.outputs[name]
@@ -60,9 +60,8 @@ def _extrema(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.array(ts), np.array(vs)
 
 
-def fit_envelope(
-    t: np.ndarray, psi: np.ndarray, t_start: float, t_stop: float
-) -> tuple[float | None, float | None, float]:
+def fit_envelope(t: np.ndarray, psi: np.ndarray, t_start: float,
+                 t_stop: float) -> tuple[float | None, float | None, float]:
     """(growth rate 1/s, frequency Hz, R^2) of psi on [t_start, t_stop] from its extrema:
     log|extremum| regressed on time; frequency from the mean half-period."""
     sel = (t >= t_start) & (t <= t_stop)
@@ -96,11 +95,7 @@ def spectral_peak(t: np.ndarray, y: np.ndarray) -> float | None:
     if spec[j] == 0.0:
         return None
     if 0 < j < len(spec) - 1:
-        a, b, c = (
-            np.log(spec[j - 1] + 1e-300),
-            np.log(spec[j]),
-            np.log(spec[j + 1] + 1e-300),
-        )
+        a, b, c = np.log(spec[j - 1] + 1e-300), np.log(spec[j]), np.log(spec[j + 1] + 1e-300)
         den = a - 2 * b + c
         s = 0.5 * (a - c) / den if den != 0 else 0.0
     else:
@@ -114,9 +109,8 @@ def growth_rate(t: np.ndarray, psi: np.ndarray, t_skip: float = 2.0) -> float | 
     return growth_rate_note(t, psi, t_skip)[0]
 
 
-def growth_rate_note(
-    t: np.ndarray, psi: np.ndarray, t_skip: float = 2.0
-) -> tuple[float | None, str | None]:
+def growth_rate_note(t: np.ndarray, psi: np.ndarray, t_skip: float = 2.0
+                     ) -> tuple[float | None, str | None]:
     """(rate 1/s, None) of the exponentially growing envelope, or (None, the reason).
 
     Uses the extrema after ``t_skip`` up to the first one above 30 % of the largest;
@@ -125,19 +119,16 @@ def growth_rate_note(
     sel = te >= t_skip
     te, ve = te[sel], np.abs(ve[sel])
     if len(te) < 6:
-        return None, (
-            f"fewer than 6 extrema of psi after t = {t_skip:g} s: no oscillation " f"to fit"
-        )
+        return None, (f"fewer than 6 extrema of psi after t = {t_skip:g} s: no oscillation "
+                      f"to fit")
     jmax = int(np.argmax(ve))
     stop = np.argmax(ve >= 0.3 * ve[jmax]) if jmax < len(ve) - 1 else len(ve) - 1
     stop = max(stop, 0)
-    te, ve = te[: stop + 1], ve[: stop + 1]
+    te, ve = te[:stop + 1], ve[:stop + 1]
     if len(te) < 6 or np.any(ve <= 0):
-        return None, (
-            "no exponential growth phase: the envelope reaches 30 % of its "
-            "largest value within 6 extrema (already large at the start, or "
-            "decaying)"
-        )
+        return None, ("no exponential growth phase: the envelope reaches 30 % of its "
+                      "largest value within 6 extrema (already large at the start, or "
+                      "decaying)")
     lg = np.log(ve)
     A = np.vstack([te, np.ones_like(te)]).T
     coef, *_ = np.linalg.lstsq(A, lg, rcond=None)
@@ -166,9 +157,8 @@ def amplitude_spectrum(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.nda
 DECAYED = 1e-8
 
 
-def window_frequency(
-    t: np.ndarray, psi: np.ndarray, window: float
-) -> tuple[float | None, str | None]:
+def window_frequency(t: np.ndarray, psi: np.ndarray, window: float
+                     ) -> tuple[float | None, str | None]:
     """(spectral peak Hz of psi in the last ``window`` s, None), or (None, the reason).
 
     None when the window holds fewer than two periods of oscillation (fewer than 4
@@ -179,10 +169,8 @@ def window_frequency(
     amp = 0.5 * float(np.ptp(pw)) if len(pw) else 0.0
     peak = float(np.max(np.abs(psi))) if len(psi) else 0.0
     if not amp > DECAYED * peak:
-        return None, (
-            f"decayed: the amplitude in the window, {amp:.3g} rad, is below "
-            f"{DECAYED:g} of the run's largest |psi|, {peak:.3g} rad"
-        )
+        return None, (f"decayed: the amplitude in the window, {amp:.3g} rad, is below "
+                      f"{DECAYED:g} of the run's largest |psi|, {peak:.3g} rad")
     te, _ = _extrema(tw, pw)
     if len(te) < 4:
         return None, "fewer than two periods of oscillation in the window"
@@ -190,14 +178,8 @@ def window_frequency(
     return (f, None) if f is not None else (None, "no spectral peak in the window")
 
 
-def summarize(
-    time: np.ndarray,
-    out: dict[str, np.ndarray],
-    energy: dict[str, float],
-    wall_s: float,
-    t_span: float,
-    window: float = 12.0,
-) -> dict[str, Any]:
+def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, float],
+              wall_s: float, t_span: float, window: float = 12.0) -> dict[str, Any]:
     sel = time >= time[-1] - window
     psi = out["psi"][sel]
     dissipated = energy["W_visc"] + energy["W_slip"]
@@ -210,9 +192,8 @@ def summarize(
         "growth_rate_per_s": rate,
         "mean_slip_power_w": float(np.mean(out["P_slip"][sel])),
         # docs/outputs.md: |energy_J.residual| / (W_visc + W_slip), dimensionless
-        "energy_residual": (
-            float(abs(energy["residual"]) / dissipated) if dissipated > 0 else None
-        ),
+        "energy_residual": (float(abs(energy["residual"]) / dissipated)
+                            if dissipated > 0 else None),
         "wall_s": float(wall_s),
         "realtime_factor": float(t_span / wall_s) if wall_s > 0 else None,
         "window_s": float(min(window, time[-1] - time[0])),
@@ -227,18 +208,11 @@ def summarize(
     return summ
 
 
-def simulate(
-    params: TowedWheelParams,
-    options: SolverOptions | None = None,
-    t_end: float = 60.0,
-    inputs: dict[str, Any] | None = None,
-    initial: dict[str, Any] | None = None,
-    *,
-    progress: bool = False,
-    chunk_s: float = 1.0,
-    keep_solver: bool = False,
-    q_every: int = 0,
-) -> SimulationResult:
+def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
+             t_end: float = 60.0, inputs: dict[str, Any] | None = None,
+             initial: dict[str, Any] | None = None, *, progress: bool = False,
+             chunk_s: float = 1.0, keep_solver: bool = False,
+             q_every: int = 0) -> SimulationResult:
     """Simulate from t = 0 to t_end (s).
 
     inputs: {'v': float | callable(t), 'w': ..., 'wdot': ..., 'vdot': ...}: the hitch
@@ -255,21 +229,14 @@ def simulate(
         raise ParameterError(f"unknown input(s) {sorted(unknown)}; valid: v, w, wdot, vdot")
     unknown = set(initial) - {"psi0", "psidot0", "q0"}
     if unknown:
-        raise ParameterError(
-            f"unknown initial value(s) {sorted(unknown)}; valid: psi0, " f"psidot0, q0"
-        )
+        raise ParameterError(f"unknown initial value(s) {sorted(unknown)}; valid: psi0, "
+                             f"psidot0, q0")
     if not (math.isfinite(t_end) and t_end > 0):
         raise ParameterError(f"t_end = {t_end} must be a finite positive time (s)")
     wall0 = _time.perf_counter()
-    solver = make_solver(
-        params,
-        options,
-        v=inputs.get("v"),
-        w=inputs.get("w", 0.0),
-        wdot=inputs.get("wdot", 0.0),
-        vdot=inputs.get("vdot", 0.0),
-        **initial,
-    )
+    solver = make_solver(params, options, v=inputs.get("v"), w=inputs.get("w", 0.0),
+                         wdot=inputs.get("wdot", 0.0), vdot=inputs.get("vdot", 0.0),
+                         **initial)
     dt = solver.dt
     nsteps = int(round(t_end / dt))
     if abs(nsteps * dt - t_end) > 1e-9 * t_end:
@@ -282,10 +249,8 @@ def simulate(
     bar = None
     if progress:
         from tqdm import tqdm
-
-        bar = tqdm(
-            total=nsteps, unit="step", desc=f"simulate ({options.scheme})", leave=False
-        )
+        bar = tqdm(total=nsteps, unit="step", desc=f"simulate ({options.scheme})",
+                   leave=False)
     r = 1
     done = 0
     q_t, q_f = [], []
@@ -293,23 +258,20 @@ def simulate(
         q_t.append(0.0)
         q_f.append(solver.q)
     if const:
-        per = max(
-            every,
-            int(round((chunk_s if progress else 10.0 * chunk_s) / dt)) // every * every,
-        )
+        per = max(every, int(round((chunk_s if progress else 10.0 * chunk_s) / dt))
+                  // every * every)
         if q_every:
             per = int(q_every)
             if per % every:
-                raise ParameterError(
-                    f"q_every = {q_every} must be a multiple of " f"record_every = {every}"
-                )
+                raise ParameterError(f"q_every = {q_every} must be a multiple of "
+                                     f"record_every = {every}")
         while done < nsteps:
             k = min(per, nsteps - done)
             k -= k % every if k >= every else 0
             if k == 0:
                 k = nsteps - done
             buf = solver.run(k, every)
-            rec[r : r + len(buf)] = buf
+            rec[r:r + len(buf)] = buf
             r += len(buf)
             done += k
             if q_every:
@@ -322,8 +284,8 @@ def simulate(
         # step), so the steps run to t_end and every record keeps the time it was taken
         rows, times = [rec[0].copy()], [solver.t]
         k = 0
-        while solver.t < t_end - 1e-9 * t_end:  # as nsteps above: ceil(t_end/dt)
-            solver.step()  # SolverFailure if the state becomes non-finite
+        while solver.t < t_end - 1e-9 * t_end:      # as nsteps above: ceil(t_end/dt)
+            solver.step()       # SolverFailure if the state becomes non-finite
             k += 1
             if k % every == 0:
                 rows.append(solver.out.copy())
@@ -345,17 +307,9 @@ def simulate(
     energy = solver.energy()
     t_span = nsteps * dt if const else float(time[-1] - time[0])
     summ = summarize(time, out, energy, wall, t_span)
-    summ.update(
-        scheme=options.scheme,
-        n=solver.n,
-        n_chosen=solver.auto_mesh,
-        sliding=options.sliding,
-        sliding_rule=options.sliding_rule,
-        cfl=options.cfl,
-        dt_s=dt,
-        steps=nsteps,
-        t_end_s=t_span,
-    )
+    summ.update(scheme=options.scheme, n=solver.n, n_chosen=solver.auto_mesh,
+                sliding=options.sliding, sliding_rule=options.sliding_rule, cfl=options.cfl,
+                dt_s=dt, steps=nsteps, t_end_s=t_span)
     # the accuracy monitor's flag (as the FMUs' warning): the error estimate above the
     # accuracy asked for, or the energy residual above its tolerance
     tol = options.energy_tolerance
@@ -365,26 +319,15 @@ def simulate(
     summ["error_estimate"] = est
     summ["accuracy_warning"] = bool(
         (tol > 0 and summ["energy_residual"] is not None and summ["energy_residual"] > tol)
-        or (
-            est["max"] is not None
-            and est["max"] > options.accuracy
+        or (est["max"] is not None and est["max"] > options.accuracy
             # judged after EST_SETTLE natural periods, as the FMUs' monitor (twcore.c)
-            and t_span >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)
-        )
-    )
+            and t_span >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)))
     if t_span < _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params):
         summ["error_estimate"]["note"] = (
             f"the run is shorter than {_L.EST_SETTLE:g} natural periods: the estimate is "
-            f"reported, not judged"
-        )
-    return SimulationResult(
-        time=time,
-        outputs=out,
-        energy=energy,
-        summary=summ,
-        q_final=solver.q,
-        x=solver.mesh.x.copy(),
-        solver=solver if keep_solver else None,
-        q_time=np.array(q_t) if q_every else None,
-        q_field=np.array(q_f) if q_every else None,
-    )
+            f"reported, not judged")
+    return SimulationResult(time=time, outputs=out, energy=energy, summary=summ,
+                            q_final=solver.q, x=solver.mesh.x.copy(),
+                            solver=solver if keep_solver else None,
+                            q_time=np.array(q_t) if q_every else None,
+                            q_field=np.array(q_f) if q_every else None)

@@ -41,15 +41,11 @@ from .reference import ReferenceScheme
 
 __all__ = ["SCHEME_CLASSES", "make_solver"]
 
-SCHEME_CLASSES: dict[str, type[NonlinearSolver]] = {
-    "fast": FastScheme,
-    "reference": ReferenceScheme,
-}
+SCHEME_CLASSES: dict[str, type[NonlinearSolver]] = {"fast": FastScheme, "reference": ReferenceScheme}
 
 
-def make_solver(
-    params: TowedWheelParams, options: SolverOptions | None = None, **kwargs: Any
-) -> NonlinearSolver:
+def make_solver(params: TowedWheelParams, options: SolverOptions | None = None,
+                **kwargs: Any) -> NonlinearSolver:
     """The solver of ``options.scheme`` (default 'fast')."""
     options = options or SolverOptions()
     return SCHEME_CLASSES[options.scheme](params, options, **kwargs)

@@ -32,13 +32,8 @@ from .simulate import SimulationResult, simulate
 
 __all__ = ["CATEGORIES", "QUANTITIES", "quantities", "converged", "check_set", "random_set"]
 
-CATEGORIES = (
-    "accurate, silent",
-    "inaccurate, warned",
-    "accurate, warned (false alarm)",
-    "inaccurate, silent (miss)",
-    "refused",
-)
+CATEGORIES = ("accurate, silent", "inaccurate, warned", "accurate, warned (false alarm)",
+              "inaccurate, silent (miss)", "refused")
 QUANTITIES = ("psi_max", "psi_rms", "F_max", "F_rms", "P_slip")
 
 
@@ -49,14 +44,12 @@ def quantities(r: SimulationResult) -> dict[str, float]:
     dt = np.diff(t)
     psi, F = r.outputs["psi"], r.outputs["F_y"]
     T = float(t[-1] - t[0])
-    return {
-        "psi_max": float(np.abs(psi).max()),
-        "psi_rms": float(math.sqrt(np.sum(dt * psi[1:] ** 2) / T)),
-        "F_max": float(np.abs(F).max()),
-        "F_rms": float(math.sqrt(np.sum(dt * F[1:] ** 2) / T)),
-        "P_slip": float(r.energy["W_slip"] / T),
-        "P_diss": float((r.energy["W_slip"] + r.energy["W_visc"]) / T),
-    }
+    return {"psi_max": float(np.abs(psi).max()),
+            "psi_rms": float(math.sqrt(np.sum(dt * psi[1:] ** 2) / T)),
+            "F_max": float(np.abs(F).max()),
+            "F_rms": float(math.sqrt(np.sum(dt * F[1:] ** 2) / T)),
+            "P_slip": float(r.energy["W_slip"] / T),
+            "P_diss": float((r.energy["W_slip"] + r.energy["W_visc"]) / T)}
 
 
 def richardson_limit(q1: float, q2: float, q3: float) -> float:
@@ -64,42 +57,28 @@ def richardson_limit(q1: float, q2: float, q3: float) -> float:
     if d1 == 0.0 or d2 == 0.0 or d1 * d2 < 0.0:
         return q3
     p = min(max(math.log2(abs(d1 / d2)), 0.5), 3.0)
-    return float(q3 + d2 / (2.0**p - 1.0))
+    return float(q3 + d2 / (2.0 ** p - 1.0))
 
 
-def converged(
-    p: TowedWheelParams,
-    init: dict[str, Any],
-    t_end: float,
-    n: int,
-    dt: float,
-    sliding: bool = True,
-    measure: Callable[[SimulationResult], dict[str, float]] | None = None,
-) -> dict[str, Any]:
+def converged(p: TowedWheelParams, init: dict[str, Any], t_end: float, n: int, dt: float,
+              sliding: bool = True,
+              measure: Callable[[SimulationResult], dict[str, float]] | None = None
+              ) -> dict[str, Any]:
     """Richardson limits of the quantities ``measure(result)`` (default ``quantities``)
     from (n, dt), (2n - 1, dt/2), (4n - 3, dt/4); the finest run's values under
     ``"finest"``."""
     measure = measure or quantities
     levels: list[dict[str, float]] = []
     for k in range(3):
-        o = SolverOptions(
-            n=(n - 1) * 2**k + 1, dt=dt / 2**k, error_estimate=False, sliding=sliding
-        )
+        o = SolverOptions(n=(n - 1) * 2 ** k + 1, dt=dt / 2 ** k, error_estimate=False,
+                          sliding=sliding)
         levels.append(measure(simulate(p, o, t_end=t_end, initial=init)))
-    out: dict[str, Any] = {
-        q: richardson_limit(*(lv[q] for lv in levels)) for q in levels[0]
-    }
+    out: dict[str, Any] = {q: richardson_limit(*(lv[q] for lv in levels)) for q in levels[0]}
     # the limit's uncertainty: its distance from the finest run (at least the last
     # difference where the differences change sign)
-    out["uncertainty"] = {
-        q: max(
-            abs(out[q] - levels[2][q]),
-            abs(levels[2][q] - levels[1][q])
-            if (levels[1][q] - levels[0][q]) * (levels[2][q] - levels[1][q]) < 0
-            else 0.0,
-        )
-        for q in levels[0]
-    }
+    out["uncertainty"] = {q: max(abs(out[q] - levels[2][q]), abs(levels[2][q] - levels[1][q])
+                                 if (levels[1][q] - levels[0][q]) * (levels[2][q] - levels[1][q])
+                                 < 0 else 0.0) for q in levels[0]}
     out["finest"] = levels[-1]
     if "P_diss" in out:
         out["P_diss"] = levels[-1]["P_diss"]
@@ -114,90 +93,51 @@ def _rel(a: float, b: float, floor: float) -> float:
 def true_errors(q: dict[str, Any], ref: dict[str, Any], fref: float) -> dict[str, float]:
     """Relative errors of a run's quantities against the converged ones (the floors of
     twcore.c tw_error_estimate)."""
-    return {
-        "psi_max": _rel(q["psi_max"], ref["psi_max"], 1e-6),
-        "psi_rms": _rel(q["psi_rms"], ref["psi_rms"], 1e-6),
-        "F_max": _rel(q["F_max"], ref["F_max"], 1e-6 * fref),
-        "F_rms": _rel(q["F_rms"], ref["F_rms"], 1e-6 * fref),
-        "P_slip": _rel(q["P_slip"], ref["P_slip"], 0.05 * ref["P_diss"]),
-    }
+    return {"psi_max": _rel(q["psi_max"], ref["psi_max"], 1e-6),
+            "psi_rms": _rel(q["psi_rms"], ref["psi_rms"], 1e-6),
+            "F_max": _rel(q["F_max"], ref["F_max"], 1e-6 * fref),
+            "F_rms": _rel(q["F_rms"], ref["F_rms"], 1e-6 * fref),
+            "P_slip": _rel(q["P_slip"], ref["P_slip"], 0.05 * ref["P_diss"])}
 
 
-def check_set(
-    p: TowedWheelParams,
-    init: dict[str, Any],
-    t_end: float,
-    accuracy: float = 0.02,
-    options: SolverOptions | None = None,
-) -> dict[str, Any]:
+def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float, accuracy: float = 0.02,
+              options: SolverOptions | None = None) -> dict[str, Any]:
     """One set: the default run (or ``options``), its estimate, its true error, the
     category (CATEGORIES)."""
     d = to_dimensionless(p)
-    row: dict[str, Any] = {
-        "params": {k: float(v) for k, v in p.__dict__.items()},
-        "V": d.V,
-        "L": d.L,
-        "Sigma": d.Sigma,
-        "init": init,
-        "t_end": t_end,
-    }
+    row: dict[str, Any] = {"params": {k: float(v) for k, v in p.__dict__.items()},
+                           "V": d.V, "L": d.L, "Sigma": d.Sigma, "init": init,
+                           "t_end": t_end}
     o = options or SolverOptions(accuracy=accuracy)
     try:
         r = simulate(p, o, t_end=t_end, initial=init, keep_solver=True)
     except ParameterError as e:
-        row.update(
-            category="refused",
-            message=str(e),
-            n=0,
-            dt=0.0,
-            estimate=0.0,
-            true_error=0.0,
-            worst="-",
-            realtime_factor=0.0,
-        )
+        row.update(category="refused", message=str(e), n=0, dt=0.0, estimate=0.0,
+                   true_error=0.0, worst="-", realtime_factor=0.0)
         return row
     est = r.summary["error_estimate"]["max"]
-    assert r.solver is not None  # keep_solver=True
+    assert r.solver is not None       # keep_solver=True
     n, dt = r.solver.n, r.solver.dt
     ref = converged(p, init, t_end, n, dt, sliding=o.sliding)
     errs = true_errors(quantities(r), ref, p.mu_s * p.F_z)
     worst = max(errs, key=lambda k: errs[k])
     accurate = errs[worst] <= o.accuracy
     warned = bool(r.summary["accuracy_warning"])
-    cat = (
-        CATEGORIES[0]
-        if accurate and not warned
-        else CATEGORIES[1]
-        if warned and not accurate
-        else CATEGORIES[2]
-        if warned
-        else CATEGORIES[3]
-    )
-    row.update(
-        n=n,
-        dt=dt,
-        estimate=-1.0 if est is None else est,
-        true_error=errs[worst],
-        errors=errs,
-        worst=worst,
-        category=cat,
-        warned=warned,
-        energy_residual=r.summary["energy_residual"],
-        realtime_factor=r.summary["realtime_factor"],
-    )
+    cat = (CATEGORIES[0] if accurate and not warned else CATEGORIES[1] if warned and not
+           accurate else CATEGORIES[2] if warned else CATEGORIES[3])
+    row.update(n=n, dt=dt, estimate=-1.0 if est is None else est, true_error=errs[worst],
+               errors=errs, worst=worst, category=cat, warned=warned,
+               energy_residual=r.summary["energy_residual"],
+               realtime_factor=r.summary["realtime_factor"])
     return row
 
 
-def random_set(
-    rng: np.random.Generator,
-) -> tuple[TowedWheelParams, dict[str, float], float]:
+def random_set(rng: np.random.Generator) -> tuple[TowedWheelParams, dict[str, float], float]:
     """A realistic set of the issue's ranges (log-uniform where a range spans decades),
     its disturbance (psi(0) = 0.05 rad) and run length (25 natural periods, at most 20
     s)."""
-
     def logu(lo: float, hi: float) -> float:
         return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
-
     a = logu(0.005, 0.15)
     sigma = a * rng.uniform(1.0, 8.0)
     l = logu(0.02, 5.0)
@@ -205,22 +145,9 @@ def random_set(
     F_z = logu(50.0, 3e4)
     f_n = logu(1.0, 30.0)
     v = logu(0.2, 40.0)
-    S = stiffness_integral(a, l, sigma)  # eq. (8)
+    S = stiffness_integral(a, l, sigma)    # eq. (8)
     J_A = 2.0 * k * S / (2.0 * math.pi * f_n) ** 2
-    p = TowedWheelParams(
-        v=v,
-        l=l,
-        sigma=sigma,
-        a=a,
-        J_A=J_A,
-        k=k,
-        b=1.6e-3 * k,
-        b_t=0.0,
-        F_z=F_z,
-        mu_s=1.0,
-        mu_d=0.7,
-        m=1.0,
-        l_c=0.5 * l,
-    )
+    p = TowedWheelParams(v=v, l=l, sigma=sigma, a=a, J_A=J_A, k=k, b=1.6e-3 * k, b_t=0.0,
+                         F_z=F_z, mu_s=1.0, mu_d=0.7, m=1.0, l_c=0.5 * l)
     t_end = min(20.0, 25.0 * 2.0 * math.pi / natural_frequency(p))
     return p, {"psi0": 0.05, "psidot0": 0.0}, t_end

@@ -21,16 +21,9 @@ from ..resources import scenario_dir
 from ..sweep import SweepOptions
 from .spec import ScenarioSpec, read_scenario
 
-__all__ = [
-    "scenario_dir",
-    "scenario_file",
-    "list_scenarios",
-    "load_scenario",
-    "run_scenario",
-    "KINDS",
-    "SCENARIO_KINDS",
-    "ScenarioSpec",
-]
+__all__ = ["scenario_dir", "scenario_file", "list_scenarios", "load_scenario",
+           "run_scenario", "KINDS",
+           "SCENARIO_KINDS", "ScenarioSpec"]
 
 #: scenario kind -> (module of this package, its settings class); the module's ``run``
 #: runs it
@@ -50,7 +43,6 @@ KINDS = {
 
 def _module(kind: str):
     import importlib
-
     return importlib.import_module(f"{__name__}.{KINDS[kind][0]}")
 
 
@@ -72,9 +64,8 @@ class _Kinds(Mapping):
 SCENARIO_KINDS = _Kinds()
 
 
-def load_scenario(
-    path: str | Path, settings_overrides: Mapping[str, Any] | None = None
-) -> ScenarioSpec:
+def load_scenario(path: str | Path, settings_overrides: Mapping[str, Any] | None = None
+                  ) -> ScenarioSpec:
     """Read and validate a scenario file; ``settings_overrides`` ({name: value}) win."""
     return read_scenario(path, SCENARIO_KINDS, settings_overrides)
 
@@ -93,41 +84,31 @@ def scenario_file(name: str) -> Path:
     p = Path(name)
     if p.suffix == ".toml" or len(p.parts) > 1:
         if not p.is_file():
-            raise ParameterError(
-                f"scenario file '{name}' does not exist"
-                if not p.exists()
-                else f"scenario file '{name}' is not a file"
-            )
+            raise ParameterError(f"scenario file '{name}' does not exist" if not p.exists()
+                                 else f"scenario file '{name}' is not a file")
         return p
     f = scenario_dir() / f"{name}.toml"
     if not f.exists():
         import difflib
-
         names = [g.stem for g in scenario_dir().glob("*.toml")]
         close = difflib.get_close_matches(name, names, n=1)
         hint = f" (did you mean '{close[0]}'?)" if close else ""
-        raise ParameterError(
-            f"unknown scenario '{name}'{hint}; available: {', '.join(names)}"
-        )
+        raise ParameterError(f"unknown scenario '{name}'{hint}; available: {', '.join(names)}")
     return f
 
 
-def run_scenario(
-    name: str,
-    out: str | Path | None = None,
-    settings: Mapping[str, Any] | None = None,
-    sweep: SweepOptions | None = None,
-    fmu: str | Path | None = None,
-) -> dict[str, Any]:
+def run_scenario(name: str, out: str | Path | None = None,
+                 settings: Mapping[str, Any] | None = None,
+                 sweep: SweepOptions | None = None, fmu: str | Path | None = None) -> dict[str, Any]:
     """Run a scenario by name (or path); returns and writes its summary.json."""
     spec = load_scenario(scenario_file(name), settings)
     out = Path(out) if out else Path("out") / spec.name
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    summary = _module(spec.kind).run(spec.params, spec.settings, out, fmu=fmu, sweep=sweep)
+    summary = _module(spec.kind).run(spec.params, spec.settings, out, fmu=fmu,
+                                     sweep=sweep)
     summary["wall_s"] = time.perf_counter() - t0
-    summary["settings"] = {
-        k: getattr(spec.settings, k) for k in spec.settings.__dataclass_fields__
-    }
+    summary["settings"] = {k: getattr(spec.settings, k)
+                           for k in spec.settings.__dataclass_fields__}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     return summary

@@ -30,19 +30,17 @@ def window_summary(t: np.ndarray, r: dict[str, Any], window: float) -> dict[str,
         "mean_tow_power_w": float(np.mean(r["P_tow"][sel])) if "P_tow" in r else None,
         # the accuracy monitor (docs/outputs.md): the energy residual at the end, and
         # whether the FMU warned that it exceeded its energy_tolerance
-        "energy_residual": (
-            float(r["energy_residual"][-1]) if "energy_residual" in r else None
-        ),
+        "energy_residual": (float(r["energy_residual"][-1]) if "energy_residual" in r
+                            else None),
         "accuracy_warning": bool(r.get("accuracy_warnings")),
     }
     if note:
-        out["frequency_note"] = note  # why frequency_hz is null
+        out["frequency_note"] = note   # why frequency_hz is null
     return out
 
 
-def write_json_and_csv(
-    out: Path, stem: str, data: dict[str, Any], header: list[str], rows: Iterable[list[Any]]
-) -> None:
+def write_json_and_csv(out: Path, stem: str, data: dict[str, Any], header: list[str],
+                       rows: Iterable[list[Any]]) -> None:
     """``out/STEM.json`` (all of ``data``) and ``out/STEM.csv`` (``header``, ``rows``):
     the scenarios' two result files, ``out`` made if missing."""
     out.mkdir(parents=True, exist_ok=True)

@@ -27,9 +27,8 @@ __all__ = ["ChartsSettings", "run"]
 class ChartsSettings:
     """stability_charts: Figs. 2, 3, 4 and 8a."""
 
-    grid_V: float = param(
-        "1", "root-count grid points along V (domain labels, shading)", Range(4, 1000), 72
-    )
+    grid_V: float = param("1", "root-count grid points along V (domain labels, shading)",
+                          Range(4, 1000), 72)
     grid_L: float = param("1", "root-count grid points along L", Range(4, 1000), 60)
     n_omega: float = param("1", "frequencies of the Hopf scan", Range(50, 100000), 1600)
 
@@ -46,15 +45,9 @@ def _csv(path: Path, header, rows) -> None:
         w.writerows(rows)
 
 
-def run(
-    p: TowedWheelParams,
-    s: ChartsSettings,
-    out: Path,
-    fmu: str | Path | None = None,
-    sweep: SweepOptions | None = None,
-) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu: str | Path | None = None,
+        sweep: SweepOptions | None = None) -> dict[str, Any]:
     import matplotlib
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -67,41 +60,26 @@ def run(
     with dask_mapper(sweep, desc="chart grids") as mapper:
         for fig in ("fig2", "fig3", "fig4"):
             panels = PRESETS[fig]
-            f, axes = plt.subplots(
-                1, len(panels), figsize=(4.2 * len(panels), 4.6), squeeze=False
-            )
+            f, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6),
+                                   squeeze=False)
             kw: dict[str, Any]
             for i, kw in enumerate(panels):
                 # n_omega is set for the paper's omega <= 8 pi: the same spacing in omega
                 # for a preset that scans further (fig2)
-                n_om = int(
-                    round(s.n_omega * kw.get("omega_max", 8 * math.pi) / (8 * math.pi))
-                )
+                n_om = int(round(s.n_omega * kw.get("omega_max", 8 * math.pi) / (8 * math.pi)))
                 ch = chart_VL(**dict(kw, n_grid=grid, n_omega=n_om), mapper=mapper)  # type: ignore[arg-type]  # a preset's keys are chart_VL's
                 stem = f"{fig}{'abcd'[i] if len(panels) > 1 else ''}"
-                _csv(
-                    out / f"{stem}_hopf.csv",
-                    ["omega", "V", "L"],
-                    zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L),
-                )
-                _csv(
-                    out / f"{stem}_counts.csv",
-                    ["V", "L", "n_unstable"],
-                    [
-                        (V, L, ch.counts[a, b])
-                        for a, L in enumerate(ch.grid_L)
-                        for b, V in enumerate(ch.grid_V)
-                    ],
-                )
+                _csv(out / f"{stem}_hopf.csv", ["omega", "V", "L"],
+                     zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L))
+                _csv(out / f"{stem}_counts.csv", ["V", "L", "n_unstable"],
+                     [(V, L, ch.counts[a, b]) for a, L in enumerate(ch.grid_L)
+                      for b, V in enumerate(ch.grid_V)])
                 plot_chart_VL(ch, axes[0, i])
                 summary["panels"][stem] = {
-                    "Sigma": ch.Sigma,
-                    "zeta": ch.zeta,
-                    "B": ch.B,
+                    "Sigma": ch.Sigma, "zeta": ch.zeta, "B": ch.B,
                     "hopf_points": int(len(ch.hopf)),
                     "domain_counts": sorted({int(v) for _, _, v in ch.labels}),
-                    "asymptotes_V": [float(a) for a in ch.asymptotes_undamped],
-                }
+                    "asymptotes_V": [float(a) for a in ch.asymptotes_undamped]}
             save(f, out / f"{fig}.png")
             files.append(f"{fig}.png")
         S = np.concatenate([[0.0], np.geomspace(0.05, 50.0, 30)])
@@ -112,11 +90,8 @@ def run(
         save(f, out / "fig3_vcr.png")
         files.append("fig3_vcr.png")
         chv = chart_vl(p, n_grid=grid, mapper=mapper)
-        _csv(
-            out / "fig8a_hopf.csv",
-            ["v_m_s", "l_m", "omega", "f_hz"],
-            zip(chv.hopf["v"], chv.hopf["l"], chv.hopf["omega"], chv.hopf["f"]),
-        )
+        _csv(out / "fig8a_hopf.csv", ["v_m_s", "l_m", "omega", "f_hz"],
+             zip(chv.hopf["v"], chv.hopf["l"], chv.hopf["omega"], chv.hopf["f"]))
         f, ax = plt.subplots(figsize=(5.5, 5.5))
         plot_chart_vl(chv, ax)
         save(f, out / "fig8a.png")

@@ -28,26 +28,13 @@ def register(sub: Any) -> None:
     ls.set_defaults(func=cmd_list)
     r = ss.add_parser("run", help="run one scenario")
     r.add_argument("name", help="scenario name (see 'scenario list') or a .toml file")
-    r.add_argument(
-        "--out",
-        default=None,
-        metavar="DIR",
-        action=OutputFolder,
-        help="output folder (default out/NAME)",
-    )
-    add_settings_arg(
-        r,
-        (),
-        "a setting of the scenario, over its file's [settings] (SI "
-        "units; repeatable); the names: the scenario file",
-    )
-    r.add_argument(
-        "--fmu",
-        default=None,
-        action=InputFile,
-        help="towed-wheel FMU to use: dist/TowedWheelNative.fmu (default, built "
-        "if missing) or dist/TowedWheel.fmu (pythonfmu)",
-    )
+    r.add_argument("--out", default=None, metavar="DIR", action=OutputFolder,
+                   help="output folder (default out/NAME)")
+    add_settings_arg(r, (), "a setting of the scenario, over its file's [settings] (SI "
+                            "units; repeatable); the names: the scenario file")
+    r.add_argument("--fmu", default=None, action=InputFile,
+                   help="towed-wheel FMU to use: dist/TowedWheelNative.fmu (default, built "
+                        "if missing) or dist/TowedWheel.fmu (pythonfmu)")
     r.add_argument("--set", action=_NoParameters, help=argparse.SUPPRESS)
     add_sweep_args(r)
     r.set_defaults(func=cmd_run)
@@ -57,21 +44,16 @@ class _NoParameters(argparse.Action):
     """``scenario run --set``: refused with the way to do it (the wheel's parameters are
     the scenario file's; a setting is ``--setting``)."""
 
-    def __call__(
-        self, parser: Any, namespace: Any, values: Any, option_string: str | None = None
-    ):
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None):
         from ..params import ParameterError
-
         raise ParameterError(
             f"--set {values}: scenario run takes no physical parameters (they are the "
             f"scenario file's: [scenario] params and [overrides]); a setting of the "
-            f"scenario is --setting NAME=VALUE"
-        )
+            f"scenario is --setting NAME=VALUE")
 
 
 def cmd_list(args: Namespace) -> int:
     from . import list_scenarios
-
     for name, title in list_scenarios().items():
         print(f"{name:20s} {title}")
     return 0
@@ -80,9 +62,8 @@ def cmd_list(args: Namespace) -> int:
 def cmd_run(args: Namespace) -> int:
     from ..params import ParameterError
     from . import load_scenario, run_scenario, scenario_file
-
     settings = args.setting or {}
-    path = scenario_file(args.name)  # a bad name or setting: said first
+    path = scenario_file(args.name)                     # a bad name or setting: said first
     spec = load_scenario(path)
     try:
         load_scenario(path, settings)
@@ -90,8 +71,7 @@ def cmd_run(args: Namespace) -> int:
         raise ParameterError(f"--setting of scenario '{spec.name}': {exc}") from None
     sweep = sweep_from_args(args)
     with heartbeat(f"scenario {args.name}", quiet=not args.progress):
-        summary = run_scenario(
-            args.name, args.out, settings=settings, sweep=sweep, fmu=args.fmu
-        )
+        summary = run_scenario(args.name, args.out, settings=settings, sweep=sweep,
+                               fmu=args.fmu)
     print(json.dumps(summary, indent=2, default=float))
     return 0

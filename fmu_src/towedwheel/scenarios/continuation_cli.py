@@ -32,81 +32,49 @@ __all__ = ["register"]
 
 def register(sub: Any) -> None:
     p = sub.add_parser(
-        "continuation",
-        help="periodic orbits by shooting and pseudo-arclength "
-        "continuation: the bifurcation diagram of Fig. 8c",
+        "continuation", help="periodic orbits by shooting and pseudo-arclength "
+                             "continuation: the bifurcation diagram of Fig. 8c",
         description="Start on the stable small orbit at --from (found by simulation), "
-        "follow the branch of periodic orbits toward --to through the fold "
-        "and back along the unstable branch; write branch.json, branch.csv "
-        "and fig8c.png into --out.",
-    )
+                    "follow the branch of periodic orbits toward --to through the fold "
+                    "and back along the unstable branch; write branch.json, branch.csv "
+                    "and fig8c.png into --out.")
     add_params_args(p, required=True)
-    add_range_args(
-        p,
-        "start value of the continuation parameter (SI; a speed in m/s for "
-        "the default --parameter v), where a stable orbit exists",
-        "the other end of the parameter range (SI)",
-    )
-    p.add_argument(
-        "--parameter",
-        default="v",
-        metavar="NAME",
-        help="the continuation parameter (any parameter by name, e.g. l for a "
-        "(v, l) picture; default v)",
-    )
-    p.add_argument(
-        "--n",
-        type=int,
-        default=PERIODIC_N,
-        help=f"mesh points (default {PERIODIC_N}, the solver's)",
-    )
-    p.add_argument(
-        "--max-points",
-        type=int,
-        default=80,
-        help="largest number of continuation points (default 80)",
-    )
-    p.add_argument(
-        "--out", required=True, metavar="DIR", action=OutputFolder, help="output folder"
-    )
+    add_range_args(p, "start value of the continuation parameter (SI; a speed in m/s for "
+                      "the default --parameter v), where a stable orbit exists",
+                   "the other end of the parameter range (SI)")
+    p.add_argument("--parameter", default="v", metavar="NAME",
+                   help="the continuation parameter (any parameter by name, e.g. l for a "
+                        "(v, l) picture; default v)")
+    p.add_argument("--n", type=int, default=PERIODIC_N,
+                   help=f"mesh points (default {PERIODIC_N}, the solver's)")
+    p.add_argument("--max-points", type=int, default=80,
+                   help="largest number of continuation points (default 80)")
+    p.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
+                   help="output folder")
     add_progress_arg(p, what="a line on stderr per continuation point")
     p.set_defaults(func=run)
 
 
 def run(args: Namespace) -> int:
     from .bifurcation import compute_branch, write_branch
-
     for name, val in (("--from", args.p_from), ("--to", args.p_to)):
         if not math.isfinite(val):
             raise ParameterError(f"{name} = {val} must be a finite number")
     if not 10 <= args.n <= 2000:
-        raise ParameterError(
-            f"--n = {args.n} is out of range: mesh points must be in " f"[10, 2000]"
-        )
+        raise ParameterError(f"--n = {args.n} is out of range: mesh points must be in "
+                             f"[10, 2000]")
     if not 3 <= args.max_points <= 10000:
-        raise ParameterError(
-            f"--max-points = {args.max_points} is out of range: [3, 10000]"
-        )
+        raise ParameterError(f"--max-points = {args.max_points} is out of range: [3, 10000]")
     base = params_from_args(args)
 
     def progress(pt) -> None:
         o = pt.orbit
-        print(
-            f"  {args.parameter} = {pt.p:.5f}  amplitude {o.amplitude_rad:.5f} rad  "
-            f"{'stable' if o.stable else 'unstable'}",
-            file=sys.stderr,
-            flush=True,
-        )
+        print(f"  {args.parameter} = {pt.p:.5f}  amplitude {o.amplitude_rad:.5f} rad  "
+              f"{'stable' if o.stable else 'unstable'}", file=sys.stderr, flush=True)
 
-    branch = compute_branch(
-        base,
-        parameter=args.parameter,
-        p_from=args.p_from,
-        p_to=args.p_to,
-        n=args.n,
-        max_points=args.max_points,
-        progress=progress if args.progress else None,
-    )
+    branch = compute_branch(base, parameter=args.parameter, p_from=args.p_from,
+                            p_to=args.p_to, n=args.n, max_points=args.max_points,
+                            progress=progress if args.progress else None)
     summary = write_branch(Path(args.out), branch)
     print(json.dumps(summary, default=float))
     return 0

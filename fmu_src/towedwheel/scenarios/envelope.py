@@ -45,7 +45,6 @@ __all__ = ["EnvelopeSettings", "POINTS", "run", "check_point", "markdown"]
 class EnvelopePoint:
     """One set of the envelope: its file, the disturbance of the sliding run, the run and
     window lengths (s), the fit window of the small-disturbance run (s)."""
-
     file: str
     psi0: float
     psidot0: float
@@ -60,20 +59,18 @@ POINTS = {
     "rig_0.6": EnvelopePoint("table2_rig.toml", 0.0, -0.5, 20.0, 5.0, (4.0, 20.0)),
     "caravan": EnvelopePoint("caravan_25ms.toml", 0.02, 0.0, 4.0, 4.0, (0.5, 5.0)),
     "nose_gear": EnvelopePoint("nose_gear_20ms.toml", 0.0, 2.0, 1.0, 1.0, (0.05, 0.5)),
-    "wheelchair_castor": EnvelopePoint(
-        "wheelchair_castor_2ms.toml", 0.0, -5.0, 2.0, 0.5, (0.2, 1.0)
-    ),
+    "wheelchair_castor": EnvelopePoint("wheelchair_castor_2ms.toml", 0.0, -5.0, 2.0, 0.5,
+                                       (0.2, 1.0)),
 }
-_SPEED = {"rig_0.6": 0.6}  # the rig at the top of its island (Fig. 8b)
+_SPEED = {"rig_0.6": 0.6}          # the rig at the top of its island (Fig. 8b)
 
 
 @dataclass(frozen=True)
 class EnvelopeSettings:
     """envelope: the model beyond the paper's two points."""
 
-    psidot_small: float = param(
-        "rad/s", "disturbance of the linear check (no sliding)", Range(1e-8, 1e-2), 1e-4
-    )
+    psidot_small: float = param("rad/s", "disturbance of the linear check (no sliding)",
+                                Range(1e-8, 1e-2), 1e-4)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -98,12 +95,8 @@ def check_point(name: str, s: EnvelopeSettings | None = None) -> dict[str, Any]:
     lam = rightmost(d).rightmost
     scale = p.v / (2.0 * p.a)
     rate, freq = lam.real * scale, abs(lam.imag) * scale / (2.0 * math.pi)
-    lin = simulate(
-        p,
-        SolverOptions(sliding=False),
-        t_end=pt.fit[1],
-        initial={"psidot0": s.psidot_small},
-    )
+    lin = simulate(p, SolverOptions(sliding=False), t_end=pt.fit[1],
+                   initial={"psidot0": s.psidot_small})
     g, f, r2 = fit_envelope(lin.time, lin.outputs["psi"], *pt.fit)
     o = SolverOptions()
     init = {"psi0": pt.psi0, "psidot0": pt.psidot0}
@@ -113,73 +106,45 @@ def check_point(name: str, s: EnvelopeSettings | None = None) -> dict[str, Any]:
     dt, n = base.summary["dt_s"], base.summary["n"]
     # the converged values: Richardson from the default run's (n, dt) refined by 2 and 4
     # in the mesh and the step together (towedwheel.nonlinear.verdict)
-    ref = converged(
-        p,
-        init,
-        pt.t_end,
-        n,
-        dt,
-        measure=lambda r: dict(zip(("amplitude", "slip_power"), _window(r, pt.window))),
-    )
+    ref = converged(p, init, pt.t_end, n, dt,
+                    measure=lambda r: dict(zip(("amplitude", "slip_power"),
+                                               _window(r, pt.window))))
     a0, p0 = _window(base, pt.window)
     a1, p1 = ref["amplitude"], ref["slip_power"]
     est = base.summary["error_estimate"]
     return {
-        "set": name,
-        "file": pt.file,
-        "v_m_s": p.v,
-        "dimensionless": {"V": d.V, "L": d.L, "Sigma": d.Sigma, "zeta": d.zeta, "B": d.B},
+        "set": name, "file": pt.file, "v_m_s": p.v, "dimensionless": {
+            "V": d.V, "L": d.L, "Sigma": d.Sigma, "zeta": d.zeta, "B": d.B},
         "omega_n_rad_s": natural_frequency(p),
         "linear": {"growth_rate_per_s": rate, "frequency_hz": freq},
-        "nonlinear_small": {
-            "growth_rate_per_s": g,
-            "frequency_hz": f,
-            "fit_r2": r2,
-            "fit_window_s": list(pt.fit),
-        },
+        "nonlinear_small": {"growth_rate_per_s": g, "frequency_hz": f, "fit_r2": r2,
+                            "fit_window_s": list(pt.fit)},
         "growth_rate_rel_error": abs(g - rate) / abs(rate) if g is not None else None,
         "frequency_rel_error": abs(f - freq) / freq if f is not None else None,
-        "sliding": {
-            "psi0_rad": pt.psi0,
-            "psidot0_rad_s": pt.psidot0,
-            "t_end_s": pt.t_end,
-            "window_s": pt.window,
-            "amplitude_rad": a0,
-            "mean_slip_power_w": p0,
-            "converged_amplitude_rad": a1,
-            "converged_mean_slip_power_w": p1,
-            "converged_uncertainty": {
-                "amplitude_rel": ref["uncertainty"]["amplitude"] / abs(a1),
-                "slip_power_rel": ref["uncertainty"]["slip_power"] / abs(p1),
-            },
-            "energy_residual": base.summary["energy_residual"],
-            "error_estimate": est["max"],
-            "accuracy_warning": base.summary["accuracy_warning"],
-            "n": n,
-            "dt_s": dt,
-            "courant": dt * p.v / (2.0 * p.a / (n - 1)),
-            "realtime_factor": pt.t_end / wall,
-        },
+        "sliding": {"psi0_rad": pt.psi0, "psidot0_rad_s": pt.psidot0, "t_end_s": pt.t_end,
+                    "window_s": pt.window, "amplitude_rad": a0, "mean_slip_power_w": p0,
+                    "converged_amplitude_rad": a1, "converged_mean_slip_power_w": p1,
+                    "converged_uncertainty": {
+                        "amplitude_rel": ref["uncertainty"]["amplitude"] / abs(a1),
+                        "slip_power_rel": ref["uncertainty"]["slip_power"] / abs(p1)},
+                    "energy_residual": base.summary["energy_residual"],
+                    "error_estimate": est["max"], "accuracy_warning":
+                        base.summary["accuracy_warning"],
+                    "n": n, "dt_s": dt, "courant": dt * p.v / (2.0 * p.a / (n - 1)),
+                    "realtime_factor": pt.t_end / wall},
         "amplitude_rel_diff": a0 / a1 - 1.0,
         "slip_power_rel_diff": p0 / p1 - 1.0 if p1 else None,
     }
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = [
-        "| set | v [m/s] | V | L | Sigma | zeta | growth (14) / fit [1/s] | "
-        "f (14) / fit [Hz] | n | dt [s] | Courant | amplitude [rad] | vs converged | "
-        "slip power [W] | vs converged | error estimate | energy residual | "
-        "x real time |",
-        "|" + "---|" * 18,
-    ]
+    lines = ["| set | v [m/s] | V | L | Sigma | zeta | growth (14) / fit [1/s] | "
+             "f (14) / fit [Hz] | n | dt [s] | Courant | amplitude [rad] | vs converged | "
+             "slip power [W] | vs converged | error estimate | energy residual | "
+             "x real time |",
+             "|" + "---|" * 18]
     for r in rows:
-        dm, lin, nl, sl = (
-            r["dimensionless"],
-            r["linear"],
-            r["nonlinear_small"],
-            r["sliding"],
-        )
+        dm, lin, nl, sl = r["dimensionless"], r["linear"], r["nonlinear_small"], r["sliding"]
         sp = r["slip_power_rel_diff"]
         lines.append(
             f"| {r['set']} | {r['v_m_s']:g} | {dm['V']:.3g} | {dm['L']:.3g} | "
@@ -190,18 +155,11 @@ def markdown(rows: list[dict]) -> str:
             f"{sl['mean_slip_power_w']:.4g} | "
             f"{'-' if sp is None else f'{100 * sp:+.2f} %'} | "
             f"{sl['error_estimate']:.3g} | {sl['energy_residual']:.2e} | "
-            f"{sl['realtime_factor']:.0f} |"
-        )
+            f"{sl['realtime_factor']:.0f} |")
     return "\n".join(lines) + "\n"
 
 
-def run(
-    p: TowedWheelParams,
-    s: EnvelopeSettings,
-    out: Path,
-    fmu: str | Path | None = None,
-    sweep: SweepOptions | None = None,
-) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: EnvelopeSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for k, name in enumerate(POINTS):

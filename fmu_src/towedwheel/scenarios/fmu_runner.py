@@ -19,19 +19,9 @@ from ..params import TowedWheelParams, fmu_start_values
 __all__ = ["run_fmu"]
 
 
-def run_fmu(
-    fmu_dir: str,
-    p: TowedWheelParams,
-    *,
-    t_end: float,
-    h: float,
-    psi0: float = 0.0,
-    psidot0: float = 0.0,
-    sliding: bool = True,
-    inputs: np.ndarray | None = None,
-    outputs: Any = None,
-    **options: Any,
-) -> dict[str, np.ndarray]:
+def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
+            psi0: float = 0.0, psidot0: float = 0.0, sliding: bool = True,
+            inputs: np.ndarray | None = None, outputs: Any = None, **options: Any) -> dict[str, np.ndarray]:
     """One FMU run via fmpy.simulate_fmu; ``inputs`` columns: time, v_hitch_x,
     v_hitch_y, a_hitch_y (a_hitch_x = 0) or time, v_hitch_x, v_hitch_y, a_hitch_x,
     a_hitch_y."""
@@ -47,15 +37,8 @@ def run_fmu(
 
     log = FmuLog("TowedWheel FMU")
     try:
-        res = fmpy.simulate_fmu(
-            fmu_dir,
-            stop_time=t_end,
-            output_interval=h,
-            start_values=sv,
-            input=sig,
-            output=outputs,
-            logger=log.logger,
-        )
+        res = fmpy.simulate_fmu(fmu_dir, stop_time=t_end, output_interval=h, start_values=sv,
+                                input=sig, output=outputs, logger=log.logger)
     except FMICallException as exc:
         raise log.error(exc) from None
     except Exception as exc:  # noqa: BLE001
@@ -65,18 +48,15 @@ def run_fmu(
             raise log.error(exc) from None
         raise
     finally:
-        restore_fmpy_logger()  # fmpy's proxy would keep pointing at log.logger
+        restore_fmpy_logger()      # fmpy's proxy would keep pointing at log.logger
     t_last = float(res["time"][-1]) if len(res) else float("nan")
     if not t_last >= t_end - 0.5 * h:
         # fmpy ends a run quietly when doStep answers fmi2Discard: say so, with the reason
         said = "; ".join(m for st, m in log.messages if st >= 2) or "(no message)"
-        raise FmuError(
-            f"TowedWheel FMU: the run stopped at t = {t_last:g} s of {t_end:g} s: "
-            f"{said}"
-        )
+        raise FmuError(f"TowedWheel FMU: the run stopped at t = {t_last:g} s of {t_end:g} s: "
+                       f"{said}")
     out: dict[str, Any] = {name: np.asarray(res[name]) for name in res.dtype.names}
     # the FMU's accuracy monitor: its warning (once per run), for the summaries
-    out["accuracy_warnings"] = [
-        m for st, m in log.messages if st == 1 and "energy_tolerance" in m
-    ]
+    out["accuracy_warnings"] = [m for st, m in log.messages if st == 1
+                                and "energy_tolerance" in m]
     return out

@@ -35,35 +35,20 @@ class FmuVsNativeSettings:
 
     t_end: float = param("s", "simulated time", Range(0.1, 1e4), 20.0)
     h: float = param("s", "communication step", Range(1e-5, 1.0), 1e-3)
-    psidot0: float = param(
-        "rad/s", "initial caster angular velocity", Range(-100.0, 100.0), -2.0
-    )
-    tolerance: float = param(
-        "rad", "largest allowed |psi_FMU - psi_native|", Range(0.0, 1.0), 1e-9
-    )
+    psidot0: float = param("rad/s", "initial caster angular velocity", Range(-100.0, 100.0), -2.0)
+    tolerance: float = param("rad", "largest allowed |psi_FMU - psi_native|", Range(0.0, 1.0),
+                             1e-9)
 
     def __post_init__(self) -> None:
         validate(self)
 
 
-def run(
-    p: TowedWheelParams,
-    s: FmuVsNativeSettings,
-    out: Path,
-    fmu: str | Path | None = None,
-    sweep: SweepOptions | None = None,
-) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: FmuVsNativeSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     t0 = time.perf_counter()
-    r = run_fmu(
-        fdir,
-        p,
-        t_end=s.t_end,
-        h=s.h,
-        psidot0=s.psidot0,
-        outputs=["psi", "psidot", "W_slip", "P_slip"],
-    )
+    r = run_fmu(fdir, p, t_end=s.t_end, h=s.h, psidot0=s.psidot0,
+                outputs=["psi", "psidot", "W_slip", "P_slip"])
     wall_fmu = time.perf_counter() - t0
     t = r["time"]
     t0 = time.perf_counter()
@@ -76,24 +61,16 @@ def run(
         w = csv.writer(fh)
         w.writerow(["time", "psi_fmu", "psi_native", "difference"])
         w.writerows(zip(t, r["psi"], psi_n, d))
-    summary = {
-        "scenario": "fmu_vs_native",
-        "t_end_s": s.t_end,
-        "h_s": s.h,
-        "max_abs_diff_psi_rad": float(np.max(np.abs(d))),
-        "max_abs_diff_W_slip_j": float(
-            np.max(np.abs(r["W_slip"] - ref[:, ALL_NAMES.index("W_slip")]))
-        ),
-        "tolerance_rad": s.tolerance,
-        "agree": bool(np.max(np.abs(d)) <= s.tolerance),
-        "wall_fmu_s": wall_fmu,
-        "wall_native_s": wall_nat,
-    }
+    summary = {"scenario": "fmu_vs_native", "t_end_s": s.t_end, "h_s": s.h,
+               "max_abs_diff_psi_rad": float(np.max(np.abs(d))),
+               "max_abs_diff_W_slip_j": float(np.max(np.abs(
+                   r["W_slip"] - ref[:, ALL_NAMES.index("W_slip")]))),
+               "tolerance_rad": s.tolerance,
+               "agree": bool(np.max(np.abs(d)) <= s.tolerance),
+               "wall_fmu_s": wall_fmu, "wall_native_s": wall_nat}
     import matplotlib
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
     fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     ax[0].plot(t, r["psi"], "k-", lw=1.2, label="FMU (fmpy)")
     ax[0].plot(t, psi_n, "--", color="tab:orange", lw=0.8, label="native")
@@ -102,9 +79,7 @@ def run(
     ax[1].plot(t, d, "k-", lw=0.6)
     ax[1].set_ylabel("FMU - native [rad]")
     ax[1].set_xlabel("t [s]")
-    ax[1].set_title(
-        f"max |difference| = {summary['max_abs_diff_psi_rad']:.2e} rad", fontsize=9
-    )
+    ax[1].set_title(f"max |difference| = {summary['max_abs_diff_psi_rad']:.2e} rad", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "fmu_vs_native.png", dpi=110)
     plt.close(fig)

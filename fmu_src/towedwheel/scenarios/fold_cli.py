@@ -38,68 +38,35 @@ __all__ = ["register"]
 
 def register(sub: Any) -> None:
     p = sub.add_parser(
-        "fold-curve",
-        help="the fold of periodic orbits in (v, a second parameter): where "
-        "micro-shimmy exists (the nonlinear chart in (v, l))",
+        "fold-curve", help="the fold of periodic orbits in (v, a second parameter): where "
+                           "micro-shimmy exists (the nonlinear chart in (v, l))",
         description="At each value of --parameter: the branch of periodic orbits in v from "
-        "the stable orbit near the top of the linear island of (14), through "
-        "the fold to the unstable branch's end; the fold at --n and at the "
-        "--meshes, and its mesh limit.  One task per value on a Dask cluster.",
-    )
+                    "the stable orbit near the top of the linear island of (14), through "
+                    "the fold to the unstable branch's end; the fold at --n and at the "
+                    "--meshes, and its mesh limit.  One task per value on a Dask cluster.")
     add_params_args(p, required=True)
-    p.add_argument(
-        "--parameter",
-        default="l",
-        metavar="NAME",
-        help="the second parameter by name (default l, the caster length)",
-    )
-    add_range_args(
-        p, "first value of the parameter (SI)", "last value of the parameter (SI)"
-    )
-    p.add_argument(
-        "--points",
-        type=int,
-        required=True,
-        metavar="N",
-        help="number of values, evenly spaced from A to B",
-    )
-    p.add_argument(
-        "--n",
-        type=int,
-        default=int(_S.n),
-        help=f"mesh points of the branches (default {int(_S.n)}, the solver's)",
-    )
-    p.add_argument(
-        "--meshes",
-        default=_S.meshes,
-        help=f"meshes of the fold's mesh limit, comma separated (default "
-        f"{_S.meshes}; --n is added)",
-    )
-    p.add_argument(
-        "--max-points",
-        type=int,
-        default=int(_S.max_points),
-        help=f"largest number of continuation points per branch (default "
-        f"{int(_S.max_points)})",
-    )
-    p.add_argument(
-        "--v-max",
-        type=float,
-        default=_S.v_max,
-        help=f"highest speed of the island search by (14), m/s (default " f"{_S.v_max:g})",
-    )
-    p.add_argument(
-        "--chart-grid",
-        type=int,
-        nargs=2,
-        default=(int(_S.chart_grid_v), int(_S.chart_grid_l)),
-        metavar=("NV", "NL"),
-        help=f"root-count grid of the Fig. 8a background (default "
-        f"{int(_S.chart_grid_v)} {int(_S.chart_grid_l)})",
-    )
-    p.add_argument(
-        "--out", required=True, metavar="DIR", action=OutputFolder, help="output folder"
-    )
+    p.add_argument("--parameter", default="l", metavar="NAME",
+                   help="the second parameter by name (default l, the caster length)")
+    add_range_args(p, "first value of the parameter (SI)", "last value of the parameter (SI)")
+    p.add_argument("--points", type=int, required=True, metavar="N",
+                   help="number of values, evenly spaced from A to B")
+    p.add_argument("--n", type=int, default=int(_S.n),
+                   help=f"mesh points of the branches (default {int(_S.n)}, the solver's)")
+    p.add_argument("--meshes", default=_S.meshes,
+                   help=f"meshes of the fold's mesh limit, comma separated (default "
+                        f"{_S.meshes}; --n is added)")
+    p.add_argument("--max-points", type=int, default=int(_S.max_points),
+                   help=f"largest number of continuation points per branch (default "
+                        f"{int(_S.max_points)})")
+    p.add_argument("--v-max", type=float, default=_S.v_max,
+                   help=f"highest speed of the island search by (14), m/s (default "
+                        f"{_S.v_max:g})")
+    p.add_argument("--chart-grid", type=int, nargs=2,
+                   default=(int(_S.chart_grid_v), int(_S.chart_grid_l)), metavar=("NV", "NL"),
+                   help=f"root-count grid of the Fig. 8a background (default "
+                        f"{int(_S.chart_grid_v)} {int(_S.chart_grid_l)})")
+    p.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
+                   help="output folder")
     add_sweep_args(p)
     p.set_defaults(func=run)
 
@@ -114,53 +81,34 @@ def run(args: Namespace) -> int:
         region_chart,
         write_fold_curve,
     )
-
-    for name, val in (
-        ("--from", args.p_from),
-        ("--to", args.p_to),
-        ("--v-max", args.v_max),
-    ):
+    for name, val in (("--from", args.p_from), ("--to", args.p_to), ("--v-max", args.v_max)):
         if not math.isfinite(val):
             raise ParameterError(f"{name} = {val} must be a finite number")
     if not 2 <= args.points <= 200:
         raise ParameterError(f"--points = {args.points} is out of range: [2, 200]")
     if not 10 <= args.n <= 2000:
-        raise ParameterError(
-            f"--n = {args.n} is out of range: mesh points must be in " f"[10, 2000]"
-        )
+        raise ParameterError(f"--n = {args.n} is out of range: mesh points must be in "
+                             f"[10, 2000]")
     if not 3 <= args.max_points <= 10000:
-        raise ParameterError(
-            f"--max-points = {args.max_points} is out of range: [3, 10000]"
-        )
+        raise ParameterError(f"--max-points = {args.max_points} is out of range: [3, 10000]")
     if not 0.01 <= args.v_max <= 100:
         raise ParameterError(f"--v-max = {args.v_max} is out of range: [0.01, 100] m/s")
     if not all(4 <= g <= 1000 for g in args.chart_grid):
-        raise ParameterError(
-            f"--chart-grid = {args.chart_grid} is out of range: each in " f"[4, 1000]"
-        )
+        raise ParameterError(f"--chart-grid = {args.chart_grid} is out of range: each in "
+                             f"[4, 1000]")
     meshes = parse_meshes(args.meshes, args.n)
     base = params_from_args(args)
     check_values(base, args.parameter, (args.p_from, args.p_to))
     if not args.p_from < args.p_to:
-        raise ParameterError(
-            f"--from = {args.p_from:g} and --to = {args.p_to:g} of "
-            f"--parameter {args.parameter!r}: --from must be below --to"
-        )
+        raise ParameterError(f"--from = {args.p_from:g} and --to = {args.p_to:g} of "
+                             f"--parameter {args.parameter!r}: --from must be below --to")
     sweep = sweep_from_args(args)
     values = np.linspace(args.p_from, args.p_to, args.points)
     out = Path(args.out)
     with heartbeat("fold-curve", quiet=not args.progress):
-        curve = fold_curve(
-            base,
-            args.parameter,
-            values,
-            n=args.n,
-            meshes=meshes,
-            v_max=args.v_max,
-            max_points=args.max_points,
-            sweep=sweep,
-            cache=out / "cache",
-        )
+        curve = fold_curve(base, args.parameter, values, n=args.n, meshes=meshes,
+                           v_max=args.v_max, max_points=args.max_points, sweep=sweep,
+                           cache=out / "cache")
         chart = None
         if args.parameter == "l":
             chart = region_chart(base, curve, args.chart_grid, sweep)

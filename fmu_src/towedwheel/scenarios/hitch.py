@@ -31,21 +31,13 @@ __all__ = ["HitchSettings", "run", "lane_change", "sine_sweep"]
 class HitchSettings:
     """hitch_excitation: lane change and sine sweep of the hitch."""
 
-    v_inside: float = param(
-        "m/s", "towing speed inside the unstable island", Range(0.001, 100.0), 0.6
-    )
-    v_outside: float = param(
-        "m/s", "towing speed outside the island", Range(0.001, 100.0), 0.3
-    )
-    lane_offset: float = param(
-        "m", "lateral offset of the lane change", Range(-10.0, 10.0), 0.05
-    )
-    lane_duration: float = param(
-        "s", "duration of the lane change", Range(0.01, 100.0), 1.0
-    )
-    sweep_amplitude: float = param(
-        "m", "lateral amplitude of the sine sweep", Range(0.0, 1.0), 0.002
-    )
+    v_inside: float = param("m/s", "towing speed inside the unstable island", Range(0.001, 100.0),
+                            0.6)
+    v_outside: float = param("m/s", "towing speed outside the island", Range(0.001, 100.0), 0.3)
+    lane_offset: float = param("m", "lateral offset of the lane change", Range(-10.0, 10.0), 0.05)
+    lane_duration: float = param("s", "duration of the lane change", Range(0.01, 100.0), 1.0)
+    sweep_amplitude: float = param("m", "lateral amplitude of the sine sweep", Range(0.0, 1.0),
+                                   0.002)
     f_start: float = param("Hz", "sine sweep start frequency", Range(0.01, 100.0), 0.5)
     f_end: float = param("Hz", "sine sweep end frequency", Range(0.01, 100.0), 8.0)
     t_end: float = param("s", "simulated time of each run", Range(1.0, 1e4), 40.0)
@@ -59,9 +51,9 @@ def lane_change(t: Any, Y: float, T: float, t0: float = 1.0) -> tuple[Any, Any, 
     """Quintic lane change of the hitch: offset Y over T seconds starting at t0."""
     s = np.clip((t - t0) / T, 0.0, 1.0)
     inside = (t > t0) & (t < t0 + T)
-    y = Y * (10 * s**3 - 15 * s**4 + 6 * s**5)
-    w = np.where(inside, Y * (30 * s**2 - 60 * s**3 + 30 * s**4) / T, 0.0)
-    wd = np.where(inside, Y * (60 * s - 180 * s**2 + 120 * s**3) / T**2, 0.0)
+    y = Y * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
+    w = np.where(inside, Y * (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / T, 0.0)
+    wd = np.where(inside, Y * (60 * s - 180 * s ** 2 + 120 * s ** 3) / T ** 2, 0.0)
     return y, w, wd
 
 
@@ -76,7 +68,7 @@ def sine_sweep(t: Any, A: float, f0: float, f1: float, T: float) -> tuple[Any, A
     return y, w, wd
 
 
-def _frf(t, u, y, fmax, nseg: int = 8):
+def _frf(t, u, y, fmax, nseg: int=8):
     """H1 = S_uy/S_uu with Welch averaging (Hann, 50 % overlap)."""
     from scipy.signal import csd, welch
 
@@ -102,33 +94,19 @@ def _peak(f, mag):
     return float(f[j] + d * (f[j + 1] - f[j])), float(np.exp(b - 0.25 * (a - c) * d))
 
 
-def run(
-    p: TowedWheelParams,
-    s: HitchSettings,
-    out: Path,
-    fmu: str | Path | None = None,
-    sweep: SweepOptions | None = None,
-) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     t = np.round(np.arange(0.0, s.t_end + s.h / 2, s.h), 12)
-    cases = {
-        "lane_change": lane_change(t, s.lane_offset, s.lane_duration),
-        "sine_sweep": sine_sweep(t, s.sweep_amplitude, s.f_start, s.f_end, s.t_end),
-    }
+    cases = {"lane_change": lane_change(t, s.lane_offset, s.lane_duration),
+             "sine_sweep": sine_sweep(t, s.sweep_amplitude, s.f_start, s.f_end, s.t_end)}
     summary: dict[str, Any] = {"scenario": "hitch_excitation", "runs": {}}
     results: dict[Any, Any] = {}
     for man, (y, w, wd) in cases.items():
         for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
             inp = np.stack([t, np.full_like(t, v), w, wd], axis=1)
-            r = run_fmu(
-                fdir,
-                p.replace(v=v),
-                t_end=s.t_end,
-                h=s.h,
-                inputs=inp,
-                outputs=["psi", "F_hitch_y", "F_hitch_x", "P_slip", "P_tow"],
-            )
+            r = run_fmu(fdir, p.replace(v=v), t_end=s.t_end, h=s.h, inputs=inp,
+                        outputs=["psi", "F_hitch_y", "F_hitch_x", "P_slip", "P_tow"])
             r["y_hitch"] = np.interp(r["time"], t, y)
             results[(man, where)] = r
             name = f"{man}_{where}"
@@ -137,35 +115,18 @@ def run(
                 cols = ["time", "y_hitch", "psi", "F_hitch_y", "F_hitch_x", "P_slip"]
                 wr.writerow(cols)
                 wr.writerows(zip(*[r[c] for c in cols]))
-            entry = {
-                "v_m_s": v,
-                "max_abs_psi_rad": float(np.max(np.abs(r["psi"]))),
-                "max_abs_hitch_force_y_n": float(np.max(np.abs(r["F_hitch_y"]))),
-                "mean_slip_power_w": float(np.mean(r["P_slip"])),
-            }
+            entry = {"v_m_s": v, "max_abs_psi_rad": float(np.max(np.abs(r["psi"]))),
+                     "max_abs_hitch_force_y_n": float(np.max(np.abs(r["F_hitch_y"]))),
+                     "mean_slip_power_w": float(np.mean(r["P_slip"]))}
             if man == "sine_sweep":
                 f, Hpsi = _frf(r["time"], r["y_hitch"], r["psi"], s.f_end)
                 _, HF = _frf(r["time"], r["y_hitch"], r["F_hitch_y"], s.f_end)
                 with (out / f"frf_{where}.csv").open("w", newline="") as fh:
                     wr = csv.writer(fh)
-                    wr.writerow(
-                        [
-                            "f_hz",
-                            "abs_psi_per_m",
-                            "phase_psi_deg",
-                            "abs_Fy_N_per_m",
-                            "phase_Fy_deg",
-                        ]
-                    )
-                    wr.writerows(
-                        zip(
-                            f,
-                            np.abs(Hpsi),
-                            np.degrees(np.angle(Hpsi)),
-                            np.abs(HF),
-                            np.degrees(np.angle(HF)),
-                        )
-                    )
+                    wr.writerow(["f_hz", "abs_psi_per_m", "phase_psi_deg", "abs_Fy_N_per_m",
+                                 "phase_Fy_deg"])
+                    wr.writerows(zip(f, np.abs(Hpsi), np.degrees(np.angle(Hpsi)), np.abs(HF),
+                                     np.degrees(np.angle(HF))))
                 results[("frf", where)] = (f, Hpsi, HF)
                 fpk, apk = _peak(f, np.abs(Hpsi))
                 entry["frf_peak_hz"] = fpk
@@ -177,7 +138,6 @@ def run(
 
 def _figure(path, results, p, s) -> None:
     import matplotlib
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -189,12 +149,10 @@ def _figure(path, results, p, s) -> None:
             r = results[(man, where)]
             ax[0, j].plot(r["time"], r["psi"], lw=0.7, label=lab[where])
             ax[1, j].plot(r["time"], r["F_hitch_y"], lw=0.7, label=lab[where])
-        what = (
-            f"hitch lane change, {s.lane_offset:g} m in {s.lane_duration:g} s"
-            if man == "lane_change"
-            else f"hitch sine sweep, {s.sweep_amplitude * 1e3:g} mm, "
-            f"{s.f_start:g}-{s.f_end:g} Hz"
-        )
+        what = (f"hitch lane change, {s.lane_offset:g} m in {s.lane_duration:g} s"
+                if man == "lane_change" else
+                f"hitch sine sweep, {s.sweep_amplitude * 1e3:g} mm, "
+                f"{s.f_start:g}-{s.f_end:g} Hz")
         ax[0, j].set_title(f"({'ab'[j]}) {what}", fontsize=9)
         ax[0, j].set_ylabel("psi [rad]")
         ax[1, j].set_ylabel("F_hitch_y [N]")
@@ -203,9 +161,8 @@ def _figure(path, results, p, s) -> None:
         ax[1, j].legend(fontsize=7)
     for where in ("inside", "outside"):
         f, Hpsi, HF = results[("frf", where)]
-        short = f"{where}, v = {speed[where]:g} m/s" + (
-            " (self-oscillating)" if where == "inside" else ""
-        )
+        short = (f"{where}, v = {speed[where]:g} m/s"
+                 + (" (self-oscillating)" if where == "inside" else ""))
         ax[2, 0].semilogy(f, np.abs(Hpsi), label=short)
         ax[2, 1].semilogy(f, np.abs(HF), label=short)
     for a in ax[2]:
@@ -217,12 +174,9 @@ def _figure(path, results, p, s) -> None:
     for a, loc in zip(ax[2], ("lower left", "upper right")):
         a.set_xlabel("f [Hz]")
         a.legend(fontsize=7, loc=loc, framealpha=0.9)
-    fig.suptitle(
-        "Hitch motion at the Table 1 wheel: inside the linear island the wheel "
-        "oscillates by itself (micro-shimmy), so the ratio there mixes the "
-        "response with the self-excited motion",
-        fontsize=9,
-    )
+    fig.suptitle("Hitch motion at the Table 1 wheel: inside the linear island the wheel "
+                 "oscillates by itself (micro-shimmy), so the ratio there mixes the "
+                 "response with the self-excited motion", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

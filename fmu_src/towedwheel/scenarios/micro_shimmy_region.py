@@ -36,37 +36,25 @@ from ..params import ParameterError, TowedWheelParams
 from ..sweep import SweepOptions, run_tasks, task_key
 from .analysis import write_json_and_csv
 
-__all__ = [
-    "MicroShimmyRegionSettings",
-    "parse_meshes",
-    "island",
-    "region_point",
-    "check_values",
-    "fold_curve",
-    "write_fold_curve",
-    "run",
-]
+__all__ = ["MicroShimmyRegionSettings", "parse_meshes", "island", "region_point", "check_values",
+           "fold_curve", "write_fold_curve", "run"]
 
 MESH_RANGE = Range(10, 2000)
 
 
 def parse_meshes(text: str, n: int | None = None) -> list[int]:
-    """ "100,150,200" (or a list) -> [100, 150, 200], with ``n`` added; each in [10, 2000]."""
+    """"100,150,200" (or a list) -> [100, 150, 200], with ``n`` added; each in [10, 2000]."""
     items = text.replace(",", " ").split() if isinstance(text, str) else list(text)
     out = set()
     for it in items:
         try:
             k = float(it)
         except (TypeError, ValueError):
-            raise ParameterError(
-                f"setting 'meshes' = {text!r} is not valid: meshes must be "
-                f"integers in {MESH_RANGE}, e.g. '100,150,200'"
-            ) from None
+            raise ParameterError(f"setting 'meshes' = {text!r} is not valid: meshes must be "
+                                 f"integers in {MESH_RANGE}, e.g. '100,150,200'") from None
         if not (k == int(k) and MESH_RANGE.contains(k)):
-            raise ParameterError(
-                f"setting 'meshes' = {text!r} is out of range: every mesh "
-                f"must be an integer in {MESH_RANGE}"
-            )
+            raise ParameterError(f"setting 'meshes' = {text!r} is out of range: every mesh "
+                                 f"must be an integer in {MESH_RANGE}")
         out.add(int(k))
     if n is not None:
         out.add(int(n))
@@ -81,24 +69,16 @@ class MicroShimmyRegionSettings:
     l_to: float = param("m", "largest caster length", Range(0.01, 10.0), 0.6)
     points: float = param("1", "caster lengths (evenly spaced)", Range(1, 200), 9)
     n: float = param("1", "mesh points of the branch (the run's n)", MESH_RANGE, PERIODIC_N)
-    meshes: str = field(
-        default="100,150,200,300",
-        metadata={
-            "description": "meshes of the fold's mesh limit (comma separated; n is added)"
-        },
-    )
-    v_max: float = param(
-        "m/s", "highest speed of the island search by (14)", Range(0.01, 100.0), 1.6
-    )
-    max_points: float = param(
-        "1", "largest number of continuation points per branch", Range(3, 10000), 80
-    )
-    chart_grid_v: float = param(
-        "1", "root-count grid of the Fig. 8a background along v", Range(4, 1000), 60
-    )
-    chart_grid_l: float = param(
-        "1", "root-count grid of the Fig. 8a background along l", Range(4, 1000), 50
-    )
+    meshes: str = field(default="100,150,200,300", metadata={
+        "description": "meshes of the fold's mesh limit (comma separated; n is added)"})
+    v_max: float = param("m/s", "highest speed of the island search by (14)",
+                         Range(0.01, 100.0), 1.6)
+    max_points: float = param("1", "largest number of continuation points per branch",
+                              Range(3, 10000), 80)
+    chart_grid_v: float = param("1", "root-count grid of the Fig. 8a background along v",
+                                Range(4, 1000), 60)
+    chart_grid_l: float = param("1", "root-count grid of the Fig. 8a background along l",
+                                Range(4, 1000), 50)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -106,16 +86,13 @@ class MicroShimmyRegionSettings:
             check_integer(self, name)
         parse_meshes(self.meshes)
         if not self.l_to >= self.l_from:
-            raise ParameterError(
-                f"setting 'l_to' = {self.l_to:g} is out of range: it must "
-                f"be in [l_from, 10] = [{self.l_from:g}, 10]"
-            )
+            raise ParameterError(f"setting 'l_to' = {self.l_to:g} is out of range: it must "
+                                 f"be in [l_from, 10] = [{self.l_from:g}, 10]")
 
 
 def island(base: TowedWheelParams, v_max: float) -> tuple[float, float] | None:
     """The first bounded speed range in (0, v_max] where (14) has unstable roots."""
     from .bifurcation import linear_hopf_points, rolling_stability
-
     v_lo = 0.01 * v_max
     edges = linear_hopf_points(base, "v", v_lo, v_max)
     for a, b in zip(edges, edges[1:]):
@@ -126,54 +103,27 @@ def island(base: TowedWheelParams, v_max: float) -> tuple[float, float] | None:
 
 def _mesh_limit(folds: list[dict]) -> dict[str, Any]:
     from ..nonlinear.fold import MeshConvergenceError, extrapolate_in_mesh
-
     ok = [f for f in folds if "fold_v" in f]
     try:
-        return extrapolate_in_mesh(
-            [f["n"] for f in ok],
-            [f["fold_v"] for f in ok],
-            stderr=[max(f["fit_stderr"], 1e-6) for f in ok],
-        )
+        return extrapolate_in_mesh([f["n"] for f in ok], [f["fold_v"] for f in ok],
+                                   stderr=[max(f["fit_stderr"], 1e-6) for f in ok])
     except MeshConvergenceError as exc:
-        return {
-            "limit": None,
-            "uncertainty": None,
-            "error": str(exc),
-            "n": [f["n"] for f in ok],
-            "values": [f["fold_v"] for f in ok],
-        }
+        return {"limit": None, "uncertainty": None, "error": str(exc),
+                "n": [f["n"] for f in ok], "values": [f["fold_v"] for f in ok]}
 
 
-def region_point(
-    params: dict[str, Any],
-    parameter: str,
-    value: float,
-    n: int,
-    meshes: list[Any],
-    v_max: float = 1.6,
-    max_points: int = 80,
-) -> dict[str, Any]:
+def region_point(params: dict[str, Any], parameter: str, value: float, n: int, meshes: list[Any],
+                 v_max: float = 1.6, max_points: int = 80) -> dict[str, Any]:
     """One point of the fold curve (module docstring): a JSON-able dict."""
     from ..nonlinear.fold import fold_in_mesh
     from ..nonlinear.periodic import ShootingError
     from .bifurcation import compute_branch
-
     t0 = time.perf_counter()
     base = TowedWheelParams(**params).replace(**{parameter: float(value)})
-    out: dict[str, Any] = {
-        parameter: float(value),
-        "n_run": int(n),
-        "n": [int(n)],
-        "fold_v": None,
-        "fold_v_converged": None,
-        "fold_v_uncertainty": None,
-        "hopf_v_linear": [],
-        "hopf_v_sliding": [],
-        "micro_shimmy_v_range": None,
-        "coexistence_v_range": None,
-        "max_amplitude_rad": None,
-        "max_mean_slip_power_w": None,
-    }
+    out: dict[str, Any] = {parameter: float(value), "n_run": int(n), "n": [int(n)], "fold_v": None,
+           "fold_v_converged": None, "fold_v_uncertainty": None, "hopf_v_linear": [],
+           "hopf_v_sliding": [], "micro_shimmy_v_range": None, "coexistence_v_range": None,
+           "max_amplitude_rad": None, "max_mean_slip_power_w": None}
     isl = island(base, v_max)
     if isl is None:
         out["note"] = f"no linear island of (14) in (0, {v_max:g}] m/s: no start orbit"
@@ -181,13 +131,8 @@ def region_point(
         return out
     lo, hi = isl
     try:
-        br = compute_branch(
-            base,
-            p_from=lo + 0.85 * (hi - lo),
-            p_to=0.6 * lo,
-            n=int(n),
-            max_points=int(max_points),
-        )
+        br = compute_branch(base, p_from=lo + 0.85 * (hi - lo), p_to=0.6 * lo, n=int(n),
+                            max_points=int(max_points))
     except (ShootingError, ParameterError) as exc:
         out["note"] = f"no branch: {exc}"
         out["wall_s"] = time.perf_counter() - t0
@@ -200,29 +145,22 @@ def region_point(
     if stable:
         out["max_amplitude_rad"] = max(r["amplitude_rad"] for r in stable)
         out["max_mean_slip_power_w"] = max(r["mean_slip_power_w"] for r in stable)
-    out["branch"] = [
-        [r["v"], r["amplitude_rad"], r["mean_slip_power_w"], int(r["stable"])] for r in rows
-    ]
+    out["branch"] = [[r["v"], r["amplitude_rad"], r["mean_slip_power_w"], int(r["stable"])]
+                     for r in rows]
     out["branch_ends"] = hv["branch_ends"]
     end = br.get("branch_end")
     if end:
-        out["branch_end"] = dict(
-            end["end"],
-            reason=end["reason"],
-            hopf_with_sliding=end.get("hopf_with_sliding"),
-            distance_to_hopf=end.get("distance_to_hopf"),
-        )
+        out["branch_end"] = dict(end["end"], reason=end["reason"],
+                                 hopf_with_sliding=end.get("hopf_with_sliding"),
+                                 distance_to_hopf=end.get("distance_to_hopf"))
     fold = br.get("fold") or {}
     if "fold_v" not in fold:
         out["note"] = fold.get("error", "the branch passed no fold in the range")
         out["wall_s"] = time.perf_counter() - t0
         return out
     out["fold_v"] = fold["fold_v"]
-    out["fold"] = {
-        k: fold[k]
-        for k in ("psi_fold_rad", "fit_rms", "fit_stderr", "floquet", "steps_per_period")
-        if k in fold
-    }
+    out["fold"] = {k: fold[k] for k in ("psi_fold_rad", "fit_rms", "fit_stderr", "floquet",
+                                        "steps_per_period") if k in fold}
     folds = [fold]
     try:
         folds = fold_in_mesh(base, fold, meshes)
@@ -243,9 +181,7 @@ def region_point(
         up = min(out["hopf_v_sliding"], key=lambda h: abs(h - start["v"]))
     if up is not None:
         out["micro_shimmy_v_range"] = [out["fold_v"], float(up)]
-    below = [
-        h for h in out["hopf_v_sliding"] if h > out["fold_v"] and (up is None or h < up)
-    ]
+    below = [h for h in out["hopf_v_sliding"] if h > out["fold_v"] and (up is None or h < up)]
     if below:
         out["coexistence_v_range"] = [out["fold_v"], float(min(below))]
     out["wall_s"] = time.perf_counter() - t0
@@ -258,26 +194,15 @@ def check_values(base: TowedWheelParams, parameter: str, values: Any) -> None:
     fields = base.__dataclass_fields__
     if parameter not in fields or parameter == "v":
         names = [k for k in fields if k != "v"]
-        raise ParameterError(
-            f"--parameter {parameter!r} is not valid: the second parameter "
-            f"must be one of {', '.join(names)}"
-        )
-    for x in values:  # each value through the parameter's own range
+        raise ParameterError(f"--parameter {parameter!r} is not valid: the second parameter "
+                             f"must be one of {', '.join(names)}")
+    for x in values:                    # each value through the parameter's own range
         base.replace(**{parameter: float(x)})
 
 
-def fold_curve(
-    base: TowedWheelParams,
-    parameter: str,
-    values: Any,
-    *,
-    n: int = PERIODIC_N,
-    meshes: Any = (),
-    v_max: float = 1.6,
-    max_points: int = 80,
-    sweep: SweepOptions | None = None,
-    cache: Path | None = None,
-) -> dict[str, Any]:
+def fold_curve(base: TowedWheelParams, parameter: str, values: Any, *, n: int = PERIODIC_N,
+               meshes: Any = (), v_max: float = 1.6, max_points: int = 80,
+               sweep: SweepOptions | None = None, cache: Path | None = None) -> dict[str, Any]:
     """The fold curve: ``region_point`` at every value of ``parameter`` (Dask tasks)."""
     values = [float(x) for x in values]
     check_values(base, parameter, values)
@@ -285,42 +210,21 @@ def fold_curve(
     params = {k: float(getattr(base, k)) for k in base.__dataclass_fields__}
     tasks = []
     for x in values:
-        kw = dict(
-            params=params,
-            parameter=parameter,
-            value=x,
-            n=int(n),
-            meshes=ms,
-            v_max=float(v_max),
-            max_points=int(max_points),
-        )
+        kw = dict(params=params, parameter=parameter, value=x, n=int(n), meshes=ms,
+                  v_max=float(v_max), max_points=int(max_points))
         tasks.append((task_key(f"region-{parameter}-{x:.6g}", **kw), region_point, kw))
     t0 = time.perf_counter()
     res = run_tasks(tasks, cache_dir=cache, options=sweep, desc="fold curve")
     pts = sorted(res.values(), key=lambda p: p[parameter])
-    return {
-        "parameter": parameter,
-        "n_run": int(n),
-        "meshes": ms,
-        "points": pts,
-        "params": {k: v for k, v in params.items() if k != parameter},
-        "wall_s": time.perf_counter() - t0,
-        "task_wall_s": [p.get("wall_s") for p in pts],
-    }
+    return {"parameter": parameter, "n_run": int(n), "meshes": ms, "points": pts,
+            "params": {k: v for k, v in params.items() if k != parameter},
+            "wall_s": time.perf_counter() - t0,
+            "task_wall_s": [p.get("wall_s") for p in pts]}
 
 
-_CSV = (
-    "fold_v",
-    "fold_v_converged",
-    "fold_v_uncertainty",
-    "hopf_v_linear",
-    "hopf_v_sliding",
-    "micro_shimmy_v_range",
-    "coexistence_v_range",
-    "max_amplitude_rad",
-    "max_mean_slip_power_w",
-    "n",
-)
+_CSV = ("fold_v", "fold_v_converged", "fold_v_uncertainty", "hopf_v_linear",
+        "hopf_v_sliding", "micro_shimmy_v_range", "coexistence_v_range",
+        "max_amplitude_rad", "max_mean_slip_power_w", "n")
 
 
 def _cell(x):
@@ -334,121 +238,63 @@ def _cell(x):
 def write_fold_curve(out: Path, curve: dict[str, Any], chart: Any = None) -> dict[str, Any]:
     """fold_curve.json, fold_curve.csv and fold_curve.png in ``out``; returns a summary."""
     import matplotlib
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from ..plotting.region import plot_region
-
     out = Path(out)
     par = curve["parameter"]
     ends = [p.get("branch_end") or {} for p in curve["points"]]
-    write_json_and_csv(
-        out,
-        "fold_curve",
-        curve,
-        [par, *_CSV, "branch_end_v", "branch_end_amplitude_rad"],
-        (
-            [_cell(p[par])]
-            + [_cell(p.get(k)) for k in _CSV]
-            + [_cell(e.get("v")), _cell(e.get("amplitude_rad"))]
-            for p, e in zip(curve["points"], ends)
-        ),
-    )
+    write_json_and_csv(out, "fold_curve", curve,
+                       [par, *_CSV, "branch_end_v", "branch_end_amplitude_rad"],
+                       ([_cell(p[par])] + [_cell(p.get(k)) for k in _CSV]
+                        + [_cell(e.get("v")), _cell(e.get("amplitude_rad"))]
+                        for p, e in zip(curve["points"], ends)))
     fig, ax = plt.subplots(figsize=(8.5, 7.0))
     pp = curve["params"]
-    title = (
-        f"Where micro-shimmy exists: the fold of periodic orbits in (v, {par})\n"
-        f"rig of Table 2 (a = {pp['a']:g} m, sigma = {pp['sigma']:g} m, k = "
-        f"{pp['k']:g} N/m^2, F_z = {pp['F_z']:g} N, mu_s = {pp['mu_s']:g}, mu_d = "
-        f"{pp['mu_d']:g}), kinetic sliding rule\nbranches at n = {curve['n_run']}, "
-        f"mesh limit from n = {', '.join(str(k) for k in curve['meshes'])}"
-    )
+    title = (f"Where micro-shimmy exists: the fold of periodic orbits in (v, {par})\n"
+             f"rig of Table 2 (a = {pp['a']:g} m, sigma = {pp['sigma']:g} m, k = "
+             f"{pp['k']:g} N/m^2, F_z = {pp['F_z']:g} N, mu_s = {pp['mu_s']:g}, mu_d = "
+             f"{pp['mu_d']:g}), kinetic sliding rule\nbranches at n = {curve['n_run']}, "
+             f"mesh limit from n = {', '.join(str(k) for k in curve['meshes'])}")
     plot_region(curve, ax, chart=chart, title=title)
     fig.tight_layout()
     fig.savefig(out / "fold_curve.png", dpi=130)
     plt.close(fig)
-    return {
-        "parameter": par,
-        "points": [
-            {
-                par: p[par],
-                **{
-                    k: p.get(k)
-                    for k in (
-                        "fold_v",
-                        "fold_v_converged",
-                        "fold_v_uncertainty",
-                        "hopf_v_sliding",
-                        "micro_shimmy_v_range",
-                    )
-                },
-            }
-            for p in curve["points"]
-        ],
-        "wall_s": curve.get("wall_s"),
-    }
+    return {"parameter": par, "points": [
+        {par: p[par], **{k: p.get(k) for k in ("fold_v", "fold_v_converged",
+                                                 "fold_v_uncertainty", "hopf_v_sliding",
+                                                 "micro_shimmy_v_range")}}
+        for p in curve["points"]], "wall_s": curve.get("wall_s")}
 
 
-def region_chart(
-    base: TowedWheelParams,
-    curve: dict[str, Any],
-    grid: Any = (60, 50),
-    sweep: SweepOptions | None = None,
-    v_max: float | None = None,
-) -> ChartVl:
+def region_chart(base: TowedWheelParams, curve: dict[str, Any], grid: Any = (60, 50),
+                 sweep: SweepOptions | None = None,
+                 v_max: float | None = None) -> ChartVl:
     """The Fig. 8a chart behind the region plot, over the curve's range of l."""
     from ..linear.charts import chart_vl
     from ..sweep import dask_mapper
-
     ls = [p["l"] for p in curve["points"]]
     vs = [x for p in curve["points"] for x in (p.get("micro_shimmy_v_range") or [])]
     vs += [x for p in curve["points"] for x in p.get("hopf_v_linear") or []]
     l_lo, l_hi = max(0.01, min(ls) - 0.1), max(ls) + 0.1
     v_hi = v_max or (1.1 * max(vs) if vs else 1.2)
     with dask_mapper(sweep, desc="Fig. 8a grid") as mapper:
-        return chart_vl(
-            base,
-            v_range=(0.0, v_hi),
-            l_range=(l_lo, l_hi),
-            n_grid=(int(grid[0]), int(grid[1])),
-            mapper=mapper,
-        )
+        return chart_vl(base, v_range=(0.0, v_hi), l_range=(l_lo, l_hi),
+                        n_grid=(int(grid[0]), int(grid[1])), mapper=mapper)
 
 
-def run(
-    p: TowedWheelParams,
-    s: MicroShimmyRegionSettings,
-    out: Path,
-    fmu: str | Path | None = None,
-    sweep: SweepOptions | None = None,
-) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path, fmu: str | Path | None = None,
+        sweep: SweepOptions | None = None) -> dict[str, Any]:
     """Scenario micro_shimmy_region: the fold curve over l, fold_curve.{json,csv,png}."""
     ls = np.linspace(s.l_from, s.l_to, int(s.points)) if s.points > 1 else [s.l_from]
-    curve = fold_curve(
-        p,
-        "l",
-        ls,
-        n=int(s.n),
-        meshes=s.meshes,
-        v_max=s.v_max,
-        max_points=int(s.max_points),
-        sweep=sweep,
-        cache=Path(out) / "cache",
-    )
+    curve = fold_curve(p, "l", ls, n=int(s.n), meshes=s.meshes, v_max=s.v_max,
+                       max_points=int(s.max_points), sweep=sweep, cache=Path(out) / "cache")
     chart = region_chart(p, curve, (s.chart_grid_v, s.chart_grid_l), sweep)
     summary = write_fold_curve(out, curve, chart)
     at = [q for q in curve["points"] if math.isclose(q["l"], 0.3, abs_tol=1e-9)]
     if at:
-        summary["at_l_0.3"] = {
-            k: at[0].get(k)
-            for k in (
-                "fold_v",
-                "fold_v_converged",
-                "fold_v_uncertainty",
-                "micro_shimmy_v_range",
-                "coexistence_v_range",
-                "branch_end",
-            )
-        }
+        summary["at_l_0.3"] = {k: at[0].get(k) for k in (
+            "fold_v", "fold_v_converged", "fold_v_uncertainty", "micro_shimmy_v_range",
+            "coexistence_v_range", "branch_end")}
     return summary

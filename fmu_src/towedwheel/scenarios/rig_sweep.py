@@ -46,25 +46,17 @@ class RigSweepSettings:
     n_speeds: float = param("1", "number of speeds", Range(2, 1000), 40)
     t_end: float = param("s", "simulated time at each speed", Range(1.0, 1e5), 120.0)
     h: float = param("s", "communication step", Range(1e-4, 1.0), 1e-2)
-    window: float = param(
-        "s", "final window for amplitude and mean slip power", Range(0.1, 1e5), 20.0
-    )
-    psidot_small: float = param(
-        "rad/s", "tiny initial disturbance psidot(0)", Range(-100.0, 100.0), -1e-4
-    )
-    psidot_large: float = param(
-        "rad/s", "large initial disturbance psidot(0)", Range(-100.0, 100.0), -0.5
-    )
-    amp_threshold: float = param(
-        "rad", "amplitude above which a run counts as oscillating", Range(0.0, 1.0), 1e-4
-    )
-    kick_w: float = param(
-        "m/s",
-        "up-sweep: lateral hitch velocity held over the first "
-        "communication step of every speed (a tiny kick; 0: none)",
-        Range(0.0, 1.0),
-        1e-3,
-    )
+    window: float = param("s", "final window for amplitude and mean slip power",
+                          Range(0.1, 1e5), 20.0)
+    psidot_small: float = param("rad/s", "tiny initial disturbance psidot(0)",
+                                Range(-100.0, 100.0), -1e-4)
+    psidot_large: float = param("rad/s", "large initial disturbance psidot(0)",
+                                Range(-100.0, 100.0), -0.5)
+    amp_threshold: float = param("rad", "amplitude above which a run counts as oscillating",
+                                 Range(0.0, 1.0), 1e-4)
+    kick_w: float = param("m/s", "up-sweep: lateral hitch velocity held over the first "
+                          "communication step of every speed (a tiny kick; 0: none)",
+                          Range(0.0, 1.0), 1e-3)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -73,9 +65,7 @@ class RigSweepSettings:
         if not self.v_max > self.v_min:
             raise ParameterError(
                 f"setting 'v_max' = {self.v_max:g} is out of range: v_max (highest towing "
-                f"speed, m/s) must be in (v_min, 100] = ({self.v_min:g}, 100]"
-            )
-
+                f"speed, m/s) must be in (v_min, 100] = ({self.v_min:g}, 100]")
 
 _OUT = ("psi", "P_slip", "P_tow", "q_absmax")
 
@@ -90,15 +80,8 @@ def speeds(s: RigSweepSettings) -> np.ndarray:
     return np.linspace(s.v_min, s.v_max, int(s.n_speeds))
 
 
-def single_run(
-    fmu_dir: str,
-    params: dict[str, Any],
-    v: float,
-    psidot0: float,
-    t_end: float,
-    h: float,
-    window: float,
-) -> dict[str, Any]:
+def single_run(fmu_dir: str, params: dict[str, Any], v: float, psidot0: float, t_end: float, h: float,
+               window: float) -> dict[str, Any]:
     """One FMU run at constant speed; the summary of its last window."""
     p = TowedWheelParams(**dict(params, v=v))
     r = run_fmu(fmu_dir, p, t_end=t_end, h=h, psidot0=psidot0, outputs=list(_OUT))
@@ -107,18 +90,9 @@ def single_run(
     return out
 
 
-def sequential_sweep(
-    fmu_dir: str,
-    params: dict[str, Any],
-    vs: list[Any],
-    psidot0: float,
-    t_end: float,
-    h: float,
-    window: float,
-    cache_dir: str | None = None,
-    kick_w: float = 0.0,
-    n: int | None = None,
-) -> list[Any]:
+def sequential_sweep(fmu_dir: str, params: dict[str, Any], vs: list[Any], psidot0: float, t_end: float,
+                     h: float, window: float, cache_dir: str | None = None,
+                     kick_w: float = 0.0, n: int | None = None) -> list[Any]:
     """Speeds in the given order in one FMU instance, the state carried from speed to speed.
 
     ``kick_w`` (m/s): a lateral hitch velocity w held over the first communication step
@@ -136,13 +110,9 @@ def sequential_sweep(
     md = read_model_description(fmu_dir)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     types = {v.name: v.type for v in md.modelVariables}
-    fmu = FMU2Slave(
-        guid=md.guid,
-        unzipDirectory=fmu_dir,
-        modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName="sweep",
-    )
-    log = FmuLog("TowedWheel FMU (sweep)")  # its messages; warnings go to stderr
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=fmu_dir,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="sweep")
+    log = FmuLog("TowedWheel FMU (sweep)")     # its messages; warnings go to stderr
     fmu.instantiate(callbacks=log.callbacks())
     p = TowedWheelParams(**dict(params, v=vs[0]))
     fmu.setupExperiment(startTime=0.0)
@@ -150,7 +120,7 @@ def sequential_sweep(
     for name, val in fmu_start_values(p, psidot0=psidot0).items():
         if types.get(name) == "Real":
             fmu.setReal([vr[name]], [float(val)])
-    if n is not None:  # mesh points (the FMU's default otherwise)
+    if n is not None:      # mesh points (the FMU's default otherwise)
         if types.get("n") == "Integer":
             fmu.setInteger([vr["n"]], [int(n)])
         else:
@@ -185,12 +155,9 @@ def sequential_sweep(
                 # step 0 and at 0 over step 1, the acceleration the mean over each step
                 # of that velocity's change, +kick_w/h then -kick_w/h (what the FMU's
                 # differentiate_velocity would compute from the velocities)
-                fmu.setReal(
-                    [vr["v_hitch_y"], vr["a_hitch_y"]],
-                    [float(kick_w), float(kick_w) / h]
-                    if i == 0
-                    else [0.0, -float(kick_w) / h],
-                )
+                fmu.setReal([vr["v_hitch_y"], vr["a_hitch_y"]],
+                            [float(kick_w), float(kick_w) / h] if i == 0
+                            else [0.0, -float(kick_w) / h])
             elif kick_w and i == 2:
                 fmu.setReal([vr["a_hitch_y"]], [0.0])
             fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
@@ -207,20 +174,14 @@ def sequential_sweep(
             blob = base64.b64encode(bytes(fmu.serializeFMUstate(st))).decode()
             fmu.freeFMUstate(st)
             (cache / f"speed{k:04d}.json").write_text(
-                json.dumps({"state": blob, "results": results, "t": t})
-            )
+                json.dumps({"state": blob, "results": results, "t": t}))
     fmu.terminate()
     fmu.freeInstance()
     return results
 
 
-def run(
-    p: TowedWheelParams,
-    s: RigSweepSettings,
-    out: Path,
-    fmu: str | Path | None = None,
-    sweep: SweepOptions | None = None,
-) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu: str | Path | None = None,
+        sweep: SweepOptions | None = None) -> dict[str, Any]:
     from ..linear.sweeps import rightmost_along_v
 
     out.mkdir(parents=True, exist_ok=True)
@@ -232,7 +193,6 @@ def run(
     common = dict(fmu_dir=fdir, params=params, t_end=s.t_end, h=s.h, window=s.window)
     # the cache keys name the FMU by its GUID (the extraction folder is not part of them)
     from fmpy.model_description import read_model_description
-
     guid = read_model_description(fdir).guid
     cache = out / "cache"
     tasks: list[tuple[str, Callable[..., Any], dict[str, Any]]] = []
@@ -245,24 +205,18 @@ def run(
     down_vs = vs[vs <= v_top][::-1]
     # longest tasks first (the two sequential sweeps, then the fast speeds), so that the
     # workers finish together
-    for tag, order, pd, kick in (
-        ("up", vs, s.psidot_small, s.kick_w),
-        ("down", down_vs, s.psidot_large, 0.0),
-    ):
-        kw = dict(
-            common, vs=[float(v) for v in order], psidot0=float(pd), kick_w=float(kick)
-        )
-        key = task_key(
-            f"sweep-{tag}", fmu_guid=guid, **{k: kw[k] for k in kw if k != "fmu_dir"}
-        )
+    for tag, order, pd, kick in (("up", vs, s.psidot_small, s.kick_w),
+                                 ("down", down_vs, s.psidot_large, 0.0)):
+        kw = dict(common, vs=[float(v) for v in order], psidot0=float(pd), kick_w=float(kick))
+        key = task_key(f"sweep-{tag}", fmu_guid=guid,
+                       **{k: kw[k] for k in kw if k != "fmu_dir"})
         kw["cache_dir"] = str(cache / key)
         tasks.append((key, sequential_sweep, kw))
     for v in vs[::-1]:
         for tag, pd in (("small", s.psidot_small), ("large", s.psidot_large)):
             kw = dict(common, v=float(v), psidot0=float(pd))
-            key = task_key(
-                f"run-{tag}", fmu_guid=guid, **{k: kw[k] for k in kw if k != "fmu_dir"}
-            )
+            key = task_key(f"run-{tag}", fmu_guid=guid,
+                           **{k: kw[k] for k in kw if k != "fmu_dir"})
             tasks.append((key, single_run, kw))
     res = run_tasks(tasks, cache_dir=cache, options=sweep, desc="rig speed sweep")
     small, large = {}, {}
@@ -279,32 +233,14 @@ def run(
     rows = []
     for v in vs:
         v = float(v)
-        rows.append(
-            [
-                v,
-                small[v]["amplitude_rad"],
-                large[v]["amplitude_rad"],
-                up_by_v[v]["amplitude_rad"],
-                down_by_v.get(v, nan)["amplitude_rad"],
-                small[v]["mean_slip_power_w"],
-                large[v]["mean_slip_power_w"],
-                up_by_v[v]["mean_slip_power_w"],
-                down_by_v.get(v, nan)["mean_slip_power_w"],
-                large[v]["frequency_hz"],
-            ]
-        )
-    hdr = [
-        "v_m_s",
-        "amp_small_rad",
-        "amp_large_rad",
-        "amp_up_rad",
-        "amp_down_rad",
-        "slip_small_w",
-        "slip_large_w",
-        "slip_up_w",
-        "slip_down_w",
-        "freq_large_hz",
-    ]
+        rows.append([v, small[v]["amplitude_rad"], large[v]["amplitude_rad"],
+                     up_by_v[v]["amplitude_rad"], down_by_v.get(v, nan)["amplitude_rad"],
+                     small[v]["mean_slip_power_w"], large[v]["mean_slip_power_w"],
+                     up_by_v[v]["mean_slip_power_w"],
+                     down_by_v.get(v, nan)["mean_slip_power_w"],
+                     large[v]["frequency_hz"]])
+    hdr = ["v_m_s", "amp_small_rad", "amp_large_rad", "amp_up_rad", "amp_down_rad",
+           "slip_small_w", "slip_large_w", "slip_up_w", "slip_down_w", "freq_large_hz"]
     with (out / "bifurcation.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(hdr)
@@ -316,7 +252,7 @@ def run(
     # the numeric columns (freq_large_hz may be null: a decayed run has no frequency;
     # the CSV leaves that cell empty, docs/outputs.md); a speed a sweep did not reach is nan
     A = np.array([r[:9] for r in rows], dtype=float)
-    osc = np.fmax(A[:, 2], A[:, 4]) > s.amp_threshold
+    osc = (np.fmax(A[:, 2], A[:, 4]) > s.amp_threshold)
     unstable_v = lin["v"][lin["n_unstable"] > 0]
     # hysteresis: the down-sweep still on the orbit where the up-sweep is still rolling
     down_osc = np.nan_to_num(A[:, 4], nan=0.0) > s.amp_threshold
@@ -325,25 +261,19 @@ def run(
     down_on = vs[down_osc]
     slip = np.nanmax(A[:, 5:9], axis=1)
     summary = {
-        "scenario": "rig_speed_sweep",
-        "l_m": s.l,
-        "speeds_m_s": [float(v) for v in vs],
+        "scenario": "rig_speed_sweep", "l_m": s.l, "speeds_m_s": [float(v) for v in vs],
         "t_end_s": s.t_end,
-        "linear_island_m_s": (
-            [float(unstable_v.min()), float(unstable_v.max())] if unstable_v.size else None
-        ),
-        "stable_periodic_range_m_s": (
-            [float(vs[osc].min()), float(vs[osc].max())] if osc.any() else None
-        ),
-        "periodic_below_island": bool(
-            unstable_v.size and osc.any() and vs[osc].min() < unstable_v.min()
-        ),
+        "linear_island_m_s": ([float(unstable_v.min()), float(unstable_v.max())]
+                              if unstable_v.size else None),
+        "stable_periodic_range_m_s": ([float(vs[osc].min()), float(vs[osc].max())]
+                                      if osc.any() else None),
+        "periodic_below_island": bool(unstable_v.size and osc.any()
+                                      and vs[osc].min() < unstable_v.min()),
         "peak_slip_power_speed_m_s": float(vs[int(np.argmax(slip))]),
         "peak_slip_power_w": float(np.max(slip)),
         "hysteresis": bool(both.any()),
-        "coexistence_range_m_s": (
-            [float(vs[both].min()), float(vs[both].max())] if both.any() else None
-        ),
+        "coexistence_range_m_s": ([float(vs[both].min()), float(vs[both].max())]
+                                  if both.any() else None),
         "down_sweep_start_m_s": v_top,
         "down_sweep_lowest_orbit_m_s": float(down_on.min()) if down_on.size else None,
         "up_sweep_first_orbit_m_s": float(vs[up_osc].min()) if up_osc.any() else None,
@@ -354,7 +284,6 @@ def run(
 
 def _figures(out, lin, A, summary) -> None:
     import matplotlib
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -366,11 +295,10 @@ def _figures(out, lin, A, summary) -> None:
     v = A[:, 0]
     # markers told apart: sizes, fills and colours differ, so that none hides another
     for j, lab, m, ms, fill, col in (
-        (1, "single run, tiny disturbance", "o", 9, "none", "tab:gray"),
-        (2, "single run, large disturbance", "s", 4, "tab:blue", "tab:blue"),
-        (3, "up-sweep from rolling (state carried)", "^", 7, "none", "tab:purple"),
-        (4, "down-sweep from the orbit (state carried)", "v", 7, "none", "tab:green"),
-    ):
+            (1, "single run, tiny disturbance", "o", 9, "none", "tab:gray"),
+            (2, "single run, large disturbance", "s", 4, "tab:blue", "tab:blue"),
+            (3, "up-sweep from rolling (state carried)", "^", 7, "none", "tab:purple"),
+            (4, "down-sweep from the orbit (state carried)", "v", 7, "none", "tab:green")):
         ax[1].plot(v, A[:, j], m, ms=ms, mfc=fill, mec=col, color=col, label=lab)
     isl = summary["linear_island_m_s"]
     for a in ax:
@@ -383,15 +311,10 @@ def _figures(out, lin, A, summary) -> None:
         ax[2].plot(v, A[:, j], ".-", label=lab)
     ax[2].set_ylabel("mean micro-slip power [W]")
     ax[2].set_xlabel("v [m/s]")
-    ax[2].set_title(
-        "(d-e) micro-slip dissipation: rolling resistance and heating", fontsize=9
-    )
+    ax[2].set_title("(d-e) micro-slip dissipation: rolling resistance and heating", fontsize=9)
     ax[2].legend(fontsize=8)
-    fig.suptitle(
-        f"rig of Table 2, l = {summary['l_m']:g} m, sliding on; "
-        f"{summary['t_end_s']:g} s per speed",
-        fontsize=10,
-    )
+    fig.suptitle(f"rig of Table 2, l = {summary['l_m']:g} m, sliding on; "
+                 f"{summary['t_end_s']:g} s per speed", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / "fig8bcde.png", dpi=110)
     plt.close(fig)

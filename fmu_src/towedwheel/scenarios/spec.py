@@ -40,8 +40,7 @@ def check_window(s: Any) -> None:
     if s.window > s.t_end:
         raise ParameterError(
             f"setting 'window' = {s.window:g} is out of range: window (final window, s) "
-            f"must be in (0, t_end] = (0, {s.t_end:g}]"
-        )
+            f"must be in (0, t_end] = (0, {s.t_end:g}]")
 
 
 @dataclass(frozen=True)
@@ -56,57 +55,39 @@ class ScenarioSpec:
     path: Path | None = None
 
 
-def read_scenario(
-    path: str | Path,
-    kinds: Mapping[str, type],
-    settings_overrides: Mapping[str, Any] | None = None,
-) -> ScenarioSpec:
+def read_scenario(path: str | Path, kinds: Mapping[str, type],
+                  settings_overrides: Mapping[str, Any] | None = None) -> ScenarioSpec:
     """Read and validate a scenario file; ``kinds`` maps each kind to its settings class;
     ``settings_overrides`` ({name: value}) win."""
     path = Path(path)
     data = read_toml(path, "scenario file")
     unknown = set(data) - {"scenario", "settings", "overrides"}
     if unknown:
-        raise ParameterError(
-            f"unknown table(s) {sorted(unknown)} in scenario file '{path}'; "
-            f"expected [scenario], [settings], [overrides]"
-        )
+        raise ParameterError(f"unknown table(s) {sorted(unknown)} in scenario file '{path}'; "
+                             f"expected [scenario], [settings], [overrides]")
     head = data.get("scenario", {})
     bad = set(head) - {"kind", "title", "params"}
     if bad:
         key = sorted(bad)[0]
-        raise ParameterError(
-            f"unknown key '{key}' in [scenario] of '{path}'"
-            f"{close_names(key, ['kind', 'title', 'params'])}; valid keys: "
-            f"kind, title, params"
-        )
+        raise ParameterError(f"unknown key '{key}' in [scenario] of '{path}'"
+                             f"{close_names(key, ['kind', 'title', 'params'])}; valid keys: "
+                             f"kind, title, params")
     kind = head.get("kind")
     if kind not in kinds:
-        raise ParameterError(
-            f"scenario 'kind' = {kind!r} in '{path}' is not valid: kind must "
-            f"be one of {', '.join(kinds)}"
-        )
+        raise ParameterError(f"scenario 'kind' = {kind!r} in '{path}' is not valid: kind must "
+                             f"be one of {', '.join(kinds)}")
     pfile = head.get("params")
     params = TowedWheelParams()
     if pfile is not None:
-        params = load_params(
-            (path.parent / pfile) if not Path(pfile).is_absolute() else pfile
-        )
+        params = load_params((path.parent / pfile) if not Path(pfile).is_absolute() else pfile)
     if "overrides" in data:
-        over = params_from_mapping(
-            data["overrides"], Partial(TowedWheelParams), source=f"[overrides] of '{path}'"
-        )
+        over = params_from_mapping(data["overrides"], Partial(TowedWheelParams),
+                                   source=f"[overrides] of '{path}'")
         params = apply_overrides(params, over)
     cls = kinds[kind]
     values = dict(data.get("settings", {}))
     settings = params_from_mapping(values, cls, source=f"[settings] of '{path}'")
     if settings_overrides:
         settings = apply_overrides(settings, dict(settings_overrides))
-    return ScenarioSpec(
-        name=path.stem,
-        kind=kind,
-        title=str(head.get("title", path.stem)),
-        params=params,
-        settings=settings,
-        path=path,
-    )
+    return ScenarioSpec(name=path.stem, kind=kind, title=str(head.get("title", path.stem)),
+                        params=params, settings=settings, path=path)

@@ -36,14 +36,7 @@ from ..resources import scenario_dir
 from ..sweep import SweepOptions
 from ..system import SystemStructure, read_osp, with_overrides
 
-__all__ = [
-    "VehicleLaneChangeSettings",
-    "run",
-    "RECORD",
-    "system_for",
-    "hitch_energy_check",
-    "trailer_value",
-]
+__all__ = ["VehicleLaneChangeSettings", "run", "RECORD", "system_for", "hitch_energy_check", "trailer_value"]
 
 
 @dataclass(frozen=True)
@@ -53,77 +46,36 @@ class VehicleLaneChangeSettings:
     wheel, both masters; the speed, the offset and the communication step override the
     description's values."""
 
-    v_inside: float = param(
-        "m/s",
-        "speed inside the towed wheel's unstable island (the " "vehicle's held speed U0)",
-        Range(0.01, 100.0),
-        0.6,
-    )
+    v_inside: float = param("m/s", "speed inside the towed wheel's unstable island (the "
+                            "vehicle's held speed U0)",
+                            Range(0.01, 100.0), 0.6)
     v_outside: float = param("m/s", "speed outside the island", Range(0.01, 100.0), 0.3)
-    t_end: float = param(
-        "s",
-        "simulated time at v_inside; the run at v_outside lasts "
-        "t_end v_inside/v_outside, so that both cover the same path",
-        Range(0.1, 1e4),
-        20.0,
-    )
+    t_end: float = param("s", "simulated time at v_inside; the run at v_outside lasts "
+                         "t_end v_inside/v_outside, so that both cover the same path",
+                         Range(0.1, 1e4), 20.0)
     h: float = param("s", "communication step of both masters", Range(1e-5, 0.1), 1e-3)
-    lane_offset: float = param(
-        "m", "lateral offset of the double lane change", Range(-20.0, 20.0), 0.3
-    )
-    libcosim: bool = field(
-        default=True,
-        metadata={"description": "also run the system in OSP libcosim (libcosimpy)"},
-    )
+    lane_offset: float = param("m", "lateral offset of the double lane change",
+                               Range(-20.0, 20.0), 0.3)
+    libcosim: bool = field(default=True, metadata={
+        "description": "also run the system in OSP libcosim (libcosimpy)"})
 
     def __post_init__(self) -> None:
         validate(self)
         check_boolean(self, "libcosim")
 
-
-RECORD = {
-    "car": [
-        "X",
-        "Y",
-        "X_hitch",
-        "Y_hitch",
-        "psi_c",
-        "U",
-        "v_hitch_x",
-        "v_hitch_y",
-        "a_hitch_x",
-        "a_hitch_y",
-        "P_hitch",
-        "delta_applied",
-    ],
-    "trailer": [
-        "psi",
-        "psidot",
-        "F_hitch_x",
-        "F_hitch_y",
-        "P_slip",
-        "P_tow",
-        "W_tow",
-        "W_slip",
-    ],
-}
+RECORD = {"car": ["X", "Y", "X_hitch", "Y_hitch", "psi_c", "U", "v_hitch_x", "v_hitch_y",
+                  "a_hitch_x", "a_hitch_y", "P_hitch", "delta_applied"],
+          "trailer": ["psi", "psidot", "F_hitch_x", "F_hitch_y", "P_slip", "P_tow", "W_tow",
+                      "W_slip"]}
 
 
-def system_for(
-    v: float,
-    s: VehicleLaneChangeSettings,
-    fmu: str | Path | None = None,
-    car_fmu: str | Path | None = None,
-    h: float | None = None,
-) -> SystemStructure:
+def system_for(v: float, s: VehicleLaneChangeSettings, fmu: str | Path | None = None,
+               car_fmu: str | Path | None = None, h: float | None = None) -> SystemStructure:
     base = read_osp(scenario_dir() / "vehicle" / "OspSystemStructure.xml")
     base.simulators["trailer"] = ensure_fmu(fmu).resolve()
     base.simulators["car"] = ensure_fmu(car_fmu, "TowingVehicle").resolve()
-    return with_overrides(
-        base,
-        {"car": {"U0": v, "lane_offset": s.lane_offset}, "trailer": {"v_hitch_x": v}},
-        h if h is not None else s.h,
-    )
+    return with_overrides(base, {"car": {"U0": v, "lane_offset": s.lane_offset},
+                                 "trailer": {"v_hitch_x": v}}, h if h is not None else s.h)
 
 
 def trailer_value(system: SystemStructure, name: str) -> float:
@@ -133,7 +85,6 @@ def trailer_value(system: SystemStructure, name: str) -> float:
     if name in init:
         return float(init[name])  # type: ignore[arg-type]  # a Real parameter's value
     from fmpy.model_description import read_model_description
-
     md = read_model_description(str(system.simulators["trailer"]))
     for var in md.modelVariables:
         if var.name == name:
@@ -141,12 +92,8 @@ def trailer_value(system: SystemStructure, name: str) -> float:
     raise KeyError(f"the trailer FMU has no variable '{name}'")
 
 
-def hitch_energy_check(
-    r: dict[str, Any],
-    m: float,
-    l_c: float,
-    velocity: Any = ("car.v_hitch_x", "car.v_hitch_y"),
-) -> dict[str, Any]:
+def hitch_energy_check(r: dict[str, Any], m: float, l_c: float,
+                       velocity: Any = ("car.v_hitch_x", "car.v_hitch_y")) -> dict[str, Any]:
     """Hitch work against W_tow + dG, docs/vehicle_cosim.md; ``velocity`` names the
     recorded columns of the hitch velocity in the ground frame (recorded at every
     communication point of a Jacobi run).
@@ -165,34 +112,26 @@ def hitch_energy_check(
     dt = np.diff(t)
     P = Fx * v + Fy * w
     W_hitch = float(np.sum(0.5 * (P[1:] + P[:-1]) * dt))
-    W_deliv = float(
-        np.sum((Fx[:-1] * (v[1:] + v[:-1]) + Fy[:-1] * (w[1:] + w[:-1])) * 0.5 * dt)
-    )
-    W_recv = float(
-        np.sum(((Fx[1:] + Fx[:-1]) * v[:-1] + (Fy[1:] + Fy[:-1]) * w[:-1]) * 0.5 * dt)
-    )
+    W_deliv = float(np.sum((Fx[:-1] * (v[1:] + v[:-1]) + Fy[:-1] * (w[1:] + w[:-1]))
+                           * 0.5 * dt))
+    W_recv = float(np.sum(((Fx[1:] + Fx[:-1]) * v[:-1] + (Fy[1:] + Fy[:-1]) * w[:-1])
+                          * 0.5 * dt))
     psi, om = r["trailer.psi"], r["trailer.psidot"]
 
-    def G(k, j):  # velocity sample k, trailer state j
-        return 0.5 * m * (v[k] ** 2 + w[k] ** 2) - m * l_c * om[j] * (
-            -v[k] * np.sin(psi[j]) + w[k] * np.cos(psi[j])
-        )
+    def G(k, j):       # velocity sample k, trailer state j
+        return (0.5 * m * (v[k] ** 2 + w[k] ** 2)
+                - m * l_c * om[j] * (-v[k] * np.sin(psi[j]) + w[k] * np.cos(psi[j])))
 
     W_tow = float(r["trailer.W_tow"][-1] - r["trailer.W_tow"][0])
     dG = float(G(-1, -1) - G(0, 0))
     dG_held = float(G(-2, -1) - G(0, 0)) if t.size > 1 else dG
     scale = float(np.sum(np.abs(P[1:]) * dt)) or 1.0
-    return {
-        "W_hitch_j": W_hitch,
-        "W_tow_j": W_tow,
-        "delta_G_j": dG,
-        "residual_j": W_hitch - W_tow - dG,
-        "relative_residual": (W_hitch - W_tow - dG) / scale,
-        "W_delivered_j": W_deliv,
-        "W_received_j": W_recv,
-        "splitting_j": W_deliv - W_recv,
-        "trailer_residual_j": W_recv - W_tow - dG_held,
-    }
+    return {"W_hitch_j": W_hitch, "W_tow_j": W_tow, "delta_G_j": dG,
+            "residual_j": W_hitch - W_tow - dG,
+            "relative_residual": (W_hitch - W_tow - dG) / scale,
+            "W_delivered_j": W_deliv, "W_received_j": W_recv,
+            "splitting_j": W_deliv - W_recv,
+            "trailer_residual_j": W_recv - W_tow - dG_held}
 
 
 def masters_psi_diff(a: dict[str, Any], b: dict[str, Any]) -> np.ndarray:
@@ -210,14 +149,8 @@ def write_record_csv(path: Path, r: dict[str, Any], record: dict[str, Any]) -> N
         wr.writerows(zip(*[r[k] for k in keys]))
 
 
-def run(
-    p: TowedWheelParams,
-    s: VehicleLaneChangeSettings,
-    out: Path,
-    fmu: str | Path | None = None,
-    sweep: SweepOptions | None = None,
-    car_fmu: str | Path | None = None,
-) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu: str | Path | None = None,
+        sweep: SweepOptions | None = None, car_fmu: str | Path | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     results: dict[Any, Any] = {}
     summary: dict[str, Any] = {"scenario": "vehicle_lane_change", "runs": {}}
@@ -226,18 +159,15 @@ def run(
         m, l_c = (trailer_value(system, k) for k in ("m", "l_c"))
         wheel: dict[str, Any] = {k: trailer_value(system, k) for k in ("l", "a", "sigma")}
         wheel["v_low"] = system.initial.get("car", {}).get("v_low")
-        t_end = s.t_end * s.v_inside / v  # the same path length at both speeds
+        t_end = s.t_end * s.v_inside / v          # the same path length at both speeds
         r = run_master(system, t_end, record=RECORD)
         results[(where, "fmpy")] = r
-        entry = {
-            "v_m_s": v,
-            "t_end_s": t_end,
-            "max_abs_Y_hitch_m": float(np.max(np.abs(r["car.Y_hitch"]))),
-            "max_abs_psi_rad": float(np.max(np.abs(r["trailer.psi"]))),
-            "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
-            "mean_slip_power_w": float(np.mean(r["trailer.P_slip"])),
-            "energy": hitch_energy_check(r, m, l_c),
-        }
+        entry = {"v_m_s": v, "t_end_s": t_end,
+                 "max_abs_Y_hitch_m": float(np.max(np.abs(r["car.Y_hitch"]))),
+                 "max_abs_psi_rad": float(np.max(np.abs(r["trailer.psi"]))),
+                 "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
+                 "mean_slip_power_w": float(np.mean(r["trailer.P_slip"])),
+                 "energy": hitch_energy_check(r, m, l_c)}
         if s.libcosim:
             lc = run_libcosim_isolated(system, t_end, record=RECORD)
             results[(where, "libcosim")] = lc
@@ -250,7 +180,6 @@ def run(
 
 def _figure(path, results, s, wheel) -> None:
     import matplotlib
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -259,28 +188,16 @@ def _figure(path, results, s, wheel) -> None:
 
     fig, ax = plt.subplots(4, 1, figsize=(8.5, 12.5))
     colour = {"inside": "tab:blue", "outside": "tab:green"}
-    dark = {"inside": "navy", "outside": "darkgreen"}  # libcosim, dashed on top
+    dark = {"inside": "navy", "outside": "darkgreen"}      # libcosim, dashed on top
     for (where, master), r in results.items():
         v = r["car.U"][0]
         col = colour[where]
         if master == "fmpy":
             wide = dict(lw=1.6) if where == "inside" else dict(lw=3.0, alpha=0.45)
-            ax[0].plot(
-                r["car.X"],
-                r["car.Y"],
-                "-",
-                color=col,
-                **wide,
-                label=f"vehicle CG, {where} the island (v = {v:.2g} m/s)",
-            )
-            ax[0].plot(
-                r["car.X_hitch"],
-                r["car.Y_hitch"],
-                ":",
-                color=col,
-                **wide,
-                label=f"hitch, {where} the island (v = {v:.2g} m/s)",
-            )
+            ax[0].plot(r["car.X"], r["car.Y"], "-", color=col, **wide,
+                       label=f"vehicle CG, {where} the island (v = {v:.2g} m/s)")
+            ax[0].plot(r["car.X_hitch"], r["car.Y_hitch"], ":", color=col, **wide,
+                       label=f"hitch, {where} the island (v = {v:.2g} m/s)")
             style = dict(ls="-", lw=1.6, color=col)
         else:
             style = dict(ls="--", lw=0.9, color=dark[where])
@@ -288,33 +205,20 @@ def _figure(path, results, s, wheel) -> None:
         ax[1].plot(r["time"], r["trailer.psi"], label=lab, **style)
         ax[2].plot(r["time"], r["trailer.F_hitch_y"], label=lab, **style)
         ax[3].plot(r["time"], r["trailer.P_slip"], label=lab, **style)
-    car = PlanarCarParams(lane_offset=s.lane_offset)  # the description keeps its geometry
+    car = PlanarCarParams(lane_offset=s.lane_offset)     # the description keeps its geometry
     Xs = np.linspace(0.0, max(r["car.X"][-1] for r in results.values()), 600)
     # the steering's reference path over the CG's path length s; the rear axle (b_r
     # behind the CG, path length ~ s) follows it, at X = s - b_r
-    ax[0].plot(
-        Xs - car.b_r,
-        lane_path(Xs, car)[0],
-        "k--",
-        lw=0.8,
-        label="reference path of the steering, as the rear axle follows it",
-    )
+    ax[0].plot(Xs - car.b_r, lane_path(Xs, car)[0], "k--", lw=0.8,
+               label="reference path of the steering, as the rear axle follows it")
     ax[0].set_xlabel("X [m]")
     ax[0].set_ylabel("Y [m]")
-    ax[0].set_title(
-        "paths of the vehicle's CG and of the hitch (both speeds nearly " "coincide)",
-        fontsize=9,
-    )
-    ax[0].text(
-        0.01,
-        0.03,
-        "Steering: the feed-forward of the path's curvature (no path "
-        "feedback); at this walking speed\nthe vehicle moves kinematically, its CG "
-        "runs outside the path by about b psi_c (b = 1.5 m).",
-        transform=ax[0].transAxes,
-        fontsize=7,
-        va="bottom",
-    )
+    ax[0].set_title("paths of the vehicle's CG and of the hitch (both speeds nearly "
+                    "coincide)", fontsize=9)
+    ax[0].text(0.01, 0.03, "Steering: the feed-forward of the path's curvature (no path "
+               "feedback); at this walking speed\nthe vehicle moves kinematically, its CG "
+               "runs outside the path by about b psi_c (b = 1.5 m).",
+               transform=ax[0].transAxes, fontsize=7, va="bottom")
     # room below the paths for the note and above them for the legend
     lo = min(float(np.min(r["car.Y"])) for r in results.values())
     hi = max(float(np.max(r["car.Y"])) for r in results.values())
@@ -327,14 +231,12 @@ def _figure(path, results, s, wheel) -> None:
     ax[0].legend(fontsize=7, loc="upper right")
     for a in ax[1:]:
         a.legend(fontsize=7)
-    fig.suptitle(
-        f"vehicle_lane_change: {s.lane_offset:g} m double lane change, "
-        f"TowingVehicle (planar, Magic-Formula axles)\n+ towed wheel l = "
-        f"{wheel['l']:g} m, a = {wheel['a']:g} m, sigma = {wheel['sigma']:g} m "
-        f"(Table 2 rig), h = {s.h:g} s"
-        + (f", vehicle's v_low = {wheel['v_low']:g} m/s" if wheel["v_low"] else ""),
-        fontsize=9,
-    )
+    fig.suptitle(f"vehicle_lane_change: {s.lane_offset:g} m double lane change, "
+                 f"TowingVehicle (planar, Magic-Formula axles)\n+ towed wheel l = "
+                 f"{wheel['l']:g} m, a = {wheel['a']:g} m, sigma = {wheel['sigma']:g} m "
+                 f"(Table 2 rig), h = {s.h:g} s"
+                 + (f", vehicle's v_low = {wheel['v_low']:g} m/s" if wheel["v_low"] else ""),
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -45,128 +45,72 @@ class VehicleTurnSettings:
     """vehicle_turn: the towed wheel behind the nonlinear planar vehicle, a turn then a
     braking stop, in both masters."""
 
-    U: float = param(
-        "m/s",
-        "the vehicle's speed (at the scenario's parameter point)",
-        Range(0.01, 50.0),
-        0.2978,
-    )
+    U: float = param("m/s", "the vehicle's speed (at the scenario's parameter point)",
+                     Range(0.01, 50.0), 0.2978)
     delta0: float = param("rad", "steering angle of the turn", Range(-0.6, 0.6), 0.6)
-    turn_angle: float = param(
-        "rad", "heading change of the turn", Range(-7.0, 7.0), math.pi / 2
-    )
+    turn_angle: float = param("rad", "heading change of the turn", Range(-7.0, 7.0),
+                              math.pi / 2)
     turn_start: float = param("m", "path length before the turn", nonnegative(1e4), 0.3)
-    brake_start: float = param(
-        "s", "time at which braking to a stop starts", nonnegative(1e5), 26.0
-    )
+    brake_start: float = param("s", "time at which braking to a stop starts",
+                               nonnegative(1e5), 26.0)
     brake_decel: float = param("m/s^2", "braking deceleration", positive(20.0), 0.2)
     t_end: float = param("s", "simulated time", Range(0.1, 1e4), 30.0)
     h: float = param("s", "communication step of both masters", Range(1e-5, 0.1), 1e-2)
-    v_low: float = param(
-        "m/s",
-        "the vehicle's v_low: its axles' low-speed damping acts below "
-        "this speed (1 m/s: at the walking speed of the turn, "
-        "docs/vehicle_cosim.md)",
-        positive(10.0),
-        1.0,
-    )
-    libcosim: bool = field(
-        default=True,
-        metadata={"description": "also run the system in OSP libcosim (libcosimpy)"},
-    )
+    v_low: float = param("m/s", "the vehicle's v_low: its axles' low-speed damping acts below "
+                         "this speed (1 m/s: at the walking speed of the turn, "
+                         "docs/vehicle_cosim.md)", positive(10.0), 1.0)
+    libcosim: bool = field(default=True, metadata={
+        "description": "also run the system in OSP libcosim (libcosimpy)"})
 
     def __post_init__(self) -> None:
         validate(self)
         check_boolean(self, "libcosim")
 
-
-RECORD = {
-    "car": ["X", "Y", "psi_c", "U", "v_hitch_x", "v_hitch_y", "a_hitch_x", "a_hitch_y"],
-    "trailer": [
-        "psi",
-        "psidot",
-        "psi_rel",
-        "F_hitch_x",
-        "F_hitch_y",
-        "P_slip",
-        "W_tow",
-        "W_slip",
-    ],
-}
+RECORD = {"car": ["X", "Y", "psi_c", "U", "v_hitch_x", "v_hitch_y", "a_hitch_x",
+                  "a_hitch_y"],
+          "trailer": ["psi", "psidot", "psi_rel", "F_hitch_x", "F_hitch_y", "P_slip",
+                      "W_tow", "W_slip"]}
 _HITCH = ("v_hitch_x", "v_hitch_y", "a_hitch_x", "a_hitch_y")
 
 
-def system_for(
-    p: TowedWheelParams,
-    s: VehicleTurnSettings,
-    fmu: str | Path | None = None,
-    car_fmu: str | Path | None = None,
-) -> SystemStructure:
+def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu: str | Path | None = None,
+               car_fmu: str | Path | None = None) -> SystemStructure:
     trailer = ensure_fmu(fmu).resolve()
     car = ensure_fmu(car_fmu, "TowingVehicle").resolve()
     conns = [("car", n, "trailer", n) for n in _HITCH]
     conns += [("trailer", n, "car", n) for n in ("F_hitch_x", "F_hitch_y")]
-    tr: dict[str, object] = {
-        k: float(v)
-        for k, v in fmu_start_values(p.replace(v=s.U), psidot0=0.0).items()
-        if isinstance(v, (int, float)) and not isinstance(v, bool)
-    }
-    init: dict[str, dict[str, object]] = {
-        "car": {
-            "manoeuvre": 1.0,
-            "U0": s.U,
-            "delta0": s.delta0,
-            "turn_angle": s.turn_angle,
-            "turn_start": s.turn_start,
-            "brake_start": s.brake_start,
-            "brake_decel": s.brake_decel,
-            "h_max": min(s.h, 1e-2),
-            "v_low": s.v_low,
-        },
-        "trailer": tr,
-    }
-    return SystemStructure(
-        base_step=s.h,
-        start_time=0.0,
-        simulators={"car": car, "trailer": trailer},
-        initial=init,
-        connections=conns,
-    )
+    tr: dict[str, object] = {k: float(v) for k, v in fmu_start_values(p.replace(v=s.U),
+                                                                       psidot0=0.0).items()
+          if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    init: dict[str, dict[str, object]] = {"car": {"manoeuvre": 1.0, "U0": s.U, "delta0": s.delta0,
+                    "turn_angle": s.turn_angle, "turn_start": s.turn_start,
+                    "brake_start": s.brake_start, "brake_decel": s.brake_decel,
+                    "h_max": min(s.h, 1e-2), "v_low": s.v_low},
+            "trailer": tr}
+    return SystemStructure(base_step=s.h, start_time=0.0,
+                           simulators={"car": car, "trailer": trailer},
+                           initial=init, connections=conns)
 
 
-def run(
-    p: TowedWheelParams,
-    s: VehicleTurnSettings,
-    out: Path,
-    fmu: str | Path | None = None,
-    sweep: SweepOptions | None = None,
-    car_fmu: str | Path | None = None,
-) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None,
+        car_fmu: str | Path | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     system = system_for(p, s, fmu, car_fmu)
     r = run_master(system, s.t_end, record=RECORD)
     results = {"fmpy": r}
     t = r["time"]
     moving = r["car.U"] > 1e-3
-    summary = {
-        "scenario": "vehicle_turn",
-        "U_m_s": s.U,
-        "final_heading_rad": float(r["car.psi_c"][-1]),
-        "final_caster_psi_rad": float(r["trailer.psi"][-1]),
-        "max_abs_psi_rel_moving_rad": float(np.max(np.abs(r["trailer.psi_rel"][moving])))
-        if moving.any()
-        else None,
-        "stop_time_s": (
-            float(t[np.argmax(~moving & (t > s.brake_start))])
-            if np.any(~moving & (t > s.brake_start))
-            else None
-        ),
-        "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
-        "W_slip_j": float(r["trailer.W_slip"][-1]),
-        "energy": hitch_energy_check(
-            r, p.m, p.l_c, velocity=("car.v_hitch_x", "car.v_hitch_y")
-        ),
-    }
+    summary = {"scenario": "vehicle_turn", "U_m_s": s.U,
+               "final_heading_rad": float(r["car.psi_c"][-1]),
+               "final_caster_psi_rad": float(r["trailer.psi"][-1]),
+               "max_abs_psi_rel_moving_rad": float(np.max(np.abs(
+                   r["trailer.psi_rel"][moving]))) if moving.any() else None,
+               "stop_time_s": (float(t[np.argmax(~moving & (t > s.brake_start))])
+                               if np.any(~moving & (t > s.brake_start)) else None),
+               "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
+               "W_slip_j": float(r["trailer.W_slip"][-1]),
+               "energy": hitch_energy_check(r, p.m, p.l_c,
+                                            velocity=("car.v_hitch_x", "car.v_hitch_y"))}
     if s.libcosim:
         lc = run_libcosim_isolated(system, s.t_end, record=RECORD)
         results["libcosim"] = lc
@@ -184,36 +128,23 @@ def run(
 
 def _figure(path, results, p, s) -> None:
     import matplotlib
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from ..vehicle.params import PlanarCarParams
 
     r = results["fmpy"]
-    car = PlanarCarParams()  # the scenario keeps the vehicle's geometry defaults
+    car = PlanarCarParams()           # the scenario keeps the vehicle's geometry defaults
     fig, ax = plt.subplots(2, 2, figsize=(11, 8.5))
     a = ax[0, 0]
     a.plot(r["car.X"], r["car.Y"], "-", color="tab:blue", label="vehicle CG")
     # the hitch path from the hitch velocity (the vehicle's own geometry is in its FMU)
     t = r["time"]
-    hx = np.concatenate(
-        [
-            [0.0],
-            np.cumsum(
-                0.5 * (r["car.v_hitch_x"][1:] + r["car.v_hitch_x"][:-1]) * np.diff(t)
-            ),
-        ]
-    )
-    hy = np.concatenate(
-        [
-            [0.0],
-            np.cumsum(
-                0.5 * (r["car.v_hitch_y"][1:] + r["car.v_hitch_y"][:-1]) * np.diff(t)
-            ),
-        ]
-    )
-    x0 = r["car.X"][0] - (car.b_r + car.d_hitch)  # the hitch, behind the CG at t = 0
+    hx = np.concatenate([[0.0], np.cumsum(0.5 * (r["car.v_hitch_x"][1:] +
+                                                 r["car.v_hitch_x"][:-1]) * np.diff(t))])
+    hy = np.concatenate([[0.0], np.cumsum(0.5 * (r["car.v_hitch_y"][1:] +
+                                                 r["car.v_hitch_y"][:-1]) * np.diff(t))])
+    x0 = r["car.X"][0] - (car.b_r + car.d_hitch)    # the hitch, behind the CG at t = 0
     a.plot(x0 + hx, hy, ":", color="tab:red", label="hitch (integrated hitch velocity)")
     a.set_aspect("equal", adjustable="datalim")
     a.set_xlabel("X [m]")
@@ -223,32 +154,17 @@ def _figure(path, results, p, s) -> None:
     a = ax[0, 1]
     a.plot(t, r["car.psi_c"], "-", color="tab:blue", label="vehicle heading psi_c")
     a.plot(t, r["trailer.psi"], "-", color="k", lw=0.8, label="caster yaw psi (ground)")
-    a.plot(
-        t,
-        r["trailer.psi_rel"],
-        "-",
-        color="tab:orange",
-        lw=0.8,
-        label="caster angle psi_rel (to the hitch velocity; held below 1 cm/s)",
-    )
+    a.plot(t, r["trailer.psi_rel"], "-", color="tab:orange", lw=0.8,
+           label="caster angle psi_rel (to the hitch velocity; held below 1 cm/s)")
     if "libcosim" in results:
-        a.plot(
-            results["libcosim"]["time"],
-            results["libcosim"]["trailer.psi"],
-            "--",
-            color="0.5",
-            lw=0.8,
-            label="caster yaw psi, libcosim",
-        )
+        a.plot(results["libcosim"]["time"], results["libcosim"]["trailer.psi"], "--",
+               color="0.5", lw=0.8, label="caster yaw psi, libcosim")
     a.axvline(s.brake_start, color="0.6", ls=":", lw=0.8)
     a.set_xlabel("t [s]")
     a.set_ylabel("angle [rad]")
-    a.set_title(
-        "angles (dotted: braking starts); after the stop the hitch sways at a "
-        "few mm/s\nwith the caster's decaying oscillation: psi_rel keeps the last "
-        "direction of motion",
-        fontsize=8,
-    )
+    a.set_title("angles (dotted: braking starts); after the stop the hitch sways at a "
+                "few mm/s\nwith the caster's decaying oscillation: psi_rel keeps the last "
+                "direction of motion", fontsize=8)
     a.legend(fontsize=7)
     a = ax[1, 0]
     a.plot(t, r["trailer.F_hitch_x"], "-", lw=0.8, label="F_hitch_x")
@@ -260,14 +176,11 @@ def _figure(path, results, p, s) -> None:
     a.plot(t, r["trailer.P_slip"], "-", lw=0.8, color="tab:purple")
     a.set_xlabel("t [s]")
     a.set_ylabel("micro-slip power P_slip [W]")
-    fig.suptitle(
-        f"vehicle_turn: {math.degrees(s.turn_angle):.0f} deg turn at U = "
-        f"{s.U:g} m/s (steering {s.delta0:g} rad), braking {s.brake_decel:g} "
-        f"m/s^2 from {s.brake_start:g} s, vehicle's v_low = {s.v_low:g} m/s;\n"
-        f"towed wheel l = {p.l:g} m, "
-        f"a = {p.a:g} m, sigma = {p.sigma:g} m, sliding on",
-        fontsize=9,
-    )
+    fig.suptitle(f"vehicle_turn: {math.degrees(s.turn_angle):.0f} deg turn at U = "
+                 f"{s.U:g} m/s (steering {s.delta0:g} rad), braking {s.brake_decel:g} "
+                 f"m/s^2 from {s.brake_start:g} s, vehicle's v_low = {s.v_low:g} m/s;\n"
+                 f"towed wheel l = {p.l:g} m, "
+                 f"a = {p.a:g} m, sigma = {p.sigma:g} m, sliding on", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

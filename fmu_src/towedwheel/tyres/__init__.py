@@ -21,30 +21,10 @@ from .tmeasy import TMeasy
 from .von_schlippe import VonSchlippe
 
 #: benchmark order: the reference first
-MODELS = {
-    cls.name: cls
-    for cls in (
-        StretchedString,
-        Brush,
-        BrushMatched,
-        VonSchlippe,
-        StraightTangent,
-        PacejkaRelaxation,
-        TMeasy,
-    )
-}
+MODELS = {cls.name: cls for cls in (StretchedString, Brush, BrushMatched, VonSchlippe,
+                                     StraightTangent, PacejkaRelaxation, TMeasy)}
 
-__all__ = [
-    "Kinematics",
-    "Tyre",
-    "TyreOutputs",
-    "MODELS",
-    "StretchedString",
-    "Brush",
-    "BrushMatched",
-    "VonSchlippe",
-    "StraightTangent",
-    "PacejkaRelaxation",
-    "TMeasy",
-    "nonlinear_available",
-]
+__all__ = ["Kinematics", "Tyre", "TyreOutputs", "MODELS", "StretchedString", "Brush",
+           "BrushMatched",
+           "VonSchlippe", "StraightTangent", "PacejkaRelaxation", "TMeasy",
+           "nonlinear_available"]

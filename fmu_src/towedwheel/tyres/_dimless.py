@@ -39,9 +39,8 @@ def mass_part(V: float, k: dict[str, float]) -> np.ndarray:
     return np.array([0.0, 2.0 * k["B"] * k["beta"] / k["N"], 2.0 * V * V])
 
 
-def trail_point_parts(
-    V: float, L: float, k: dict[str, float], d: np.ndarray, t: float
-) -> tuple[np.ndarray, np.ndarray]:
+def trail_point_parts(V: float, L: float, k: dict[str, float], d: np.ndarray, t: float
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """(p, 0): the caster equation of a single contact point with a relaxed deflection y
     and the moment of a trail, M_z = -t F_y (t in units of a), times d(lambda).
 

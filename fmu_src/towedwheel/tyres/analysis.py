@@ -39,19 +39,9 @@ from . import von_schlippe as _vs
 from .charfun import Characteristic, LinearResult, QuasiPolynomial, StringCharacteristic
 from .params import TyreModelParams
 
-__all__ = [
-    "POINT_MODELS",
-    "DELAY_MODELS",
-    "characteristic",
-    "n_unstable",
-    "rightmost",
-    "hopf_closed_form",
-    "undamped_boundary_L",
-    "hopf_dsubdivision",
-    "stability_changes_along_V",
-    "crossing_candidates",
-    "count_grid",
-]
+__all__ = ["POINT_MODELS", "DELAY_MODELS", "characteristic", "n_unstable", "rightmost",
+           "hopf_closed_form", "undamped_boundary_L", "hopf_dsubdivision",
+           "stability_changes_along_V", "crossing_candidates", "count_grid"]
 
 POINT_MODELS = ("straight_tangent", "pacejka_relaxation", "tmeasy")
 DELAY_MODELS = ("stretched_string", "brush", "brush_matched", "von_schlippe")
@@ -61,9 +51,7 @@ def _brush_kappa(model: str, S: float) -> float:
     return _brush.matched_kappa(S) if model == "brush_matched" else 1.0
 
 
-def _parts(
-    model: str, extra: TyreModelParams | None = None
-) -> Callable[[float, float, float, float, float], tuple[np.ndarray, np.ndarray]]:
+def _parts(model: str, extra: TyreModelParams | None = None) -> Callable[[float, float, float, float, float], tuple[np.ndarray, np.ndarray]]:
     if model == "straight_tangent":
         return _st.char_parts
     if model == "pacejka_relaxation":
@@ -76,48 +64,24 @@ def _parts(
     raise KeyError(model)
 
 
-def characteristic(
-    model: str,
-    V: float,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    extra: TyreModelParams | None = None,
-) -> Characteristic:
+def characteristic(model: str, V: float, L: float, S: float, z: float, B: float,
+                   extra: TyreModelParams | None = None) -> Characteristic:
     """The characteristic function of the caster wheel with ``model`` at (V, L, Sigma, zeta, B)."""
     if model == "stretched_string":
         return StringCharacteristic(DimensionlessParams(V=V, L=L, Sigma=S, zeta=z, B=B))
     if model in ("brush", "brush_matched"):
-        return StringCharacteristic(
-            DimensionlessParams(
-                **_brush.brush_point_raw(V, L, S, z, B, _brush_kappa(model, S))
-            )
-        )
+        return StringCharacteristic(DimensionlessParams(
+            **_brush.brush_point_raw(V, L, S, z, B, _brush_kappa(model, S))))
     return QuasiPolynomial(*_parts(model, extra)(V, L, S, z, B))
 
 
-def n_unstable(
-    model: str,
-    V: float,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    extra: TyreModelParams | None = None,
-) -> int:
+def n_unstable(model: str, V: float, L: float, S: float, z: float, B: float,
+               extra: TyreModelParams | None = None) -> int:
     return int(characteristic(model, V, L, S, z, B, extra).count_right_of(0.0))
 
 
-def rightmost(
-    model: str,
-    V: float,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    extra: TyreModelParams | None = None,
-) -> LinearResult:
+def rightmost(model: str, V: float, L: float, S: float, z: float, B: float,
+              extra: TyreModelParams | None = None) -> LinearResult:
     res: LinearResult = characteristic(model, V, L, S, z, B, extra).analyse()
     return res
 
@@ -127,34 +91,20 @@ def undamped_boundary_L(Sigma: float) -> float:
     return 1.0 + Sigma
 
 
-def _V_polys(
-    model: str,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    extra: TyreModelParams | None = None,
-    deg: int = 4,
-) -> list[np.ndarray]:
+def _V_polys(model: str, L: float, S: float, z: float, B: float, extra: TyreModelParams | None = None,
+             deg: int = 4) -> list[np.ndarray]:
     """a_j(V) as polynomials in V (exact fit: the a_j have degree <= 3 in V)."""
     Vs = np.linspace(0.0, 2.0, 2 * deg + 1)
     parts = _parts(model, extra)
     A = np.zeros((Vs.size, 4))
     for i, V in enumerate(Vs):
         p, _ = parts(V, L, S, z, B)
-        A[i, : p.size] = p
+        A[i, :p.size] = p
     return [P.polyfit(Vs, A[:, j], deg) for j in range(4)]
 
 
-def hopf_closed_form(
-    model: str,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    extra: TyreModelParams | None = None,
-    V_max: float = 10.0,
-) -> tuple[np.ndarray, np.ndarray]:
+def hopf_closed_form(model: str, L: float, S: float, z: float, B: float,
+                     extra: TyreModelParams | None = None, V_max: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
     """(V, omega) of the Hopf points at fixed L of a single-point model (Routh-Hurwitz).
 
     The characteristic polynomial a3 lambda^3 + a2 lambda^2 + a1 lambda + a0 has a pair
@@ -163,9 +113,7 @@ def hopf_closed_form(
     """
     a0, a1, a2, a3 = _V_polys(model, L, S, z, B, extra)
     h: np.ndarray = P.polysub(P.polymul(a1, a2), P.polymul(a0, a3))
-    scale = max(
-        np.max(np.abs(P.polymul(a1, a2))), np.max(np.abs(P.polymul(a0, a3))), 1e-300
-    )
+    scale = max(np.max(np.abs(P.polymul(a1, a2))), np.max(np.abs(P.polymul(a0, a3))), 1e-300)
     h = np.where(np.abs(h) < 1e-11 * scale, 0.0, h)
     h = np.trim_zeros(h, "b")
     if h.size <= 1:
@@ -178,38 +126,27 @@ def hopf_closed_form(
     return np.sort(r[keep]), np.sqrt(w2[keep])[np.argsort(r[keep])]
 
 
-def hopf_dsubdivision(
-    model: str,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    *,
-    omega_max: float = 8 * math.pi,
-    n_omega: int = 4000,
-) -> tuple[np.ndarray, np.ndarray]:
+def hopf_dsubdivision(model: str, L: float, S: float, z: float, B: float, *,
+                      omega_max: float = 8 * math.pi, n_omega: int = 4000
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """(V, omega) of the Hopf points at fixed L for the delay models (D(i w) quadratic in V)."""
     om = np.linspace(omega_max / n_omega, omega_max, n_omega)[None, :]
     if model == "stretched_string":
         from ..linear.dsubdivision import hopf_points_along_omega
-
         w, V = hopf_points_along_omega(L, S, z, B, omega_max=omega_max, n_omega=n_omega)
         return V, w
     if model in ("brush", "brush_matched"):
         from ..linear.dsubdivision import hopf_points_along_omega
-
         # zeta_b and V_b / V do not depend on V: the brush's Hopf points map linearly
         bp = _brush.brush_point_raw(1.0, L, S, z, B, _brush_kappa(model, S))
-        w, Vb = hopf_points_along_omega(
-            L, 0.0, bp["zeta"], bp["B"], omega_max=omega_max, n_omega=n_omega
-        )
+        w, Vb = hopf_points_along_omega(L, 0.0, bp["zeta"], bp["B"], omega_max=omega_max,
+                                        n_omega=n_omega)
         return Vb / bp["V"], w
     parts = _parts(model)
     pr = [parts(Vx, L, S, z, B) for Vx in (-1.0, 0.0, 1.0)]
 
-    def fun(
-        xw: NumOrArray, fixed: tuple[Any, ...] | None
-    ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
+    def fun(xw: NumOrArray, fixed: tuple[Any, ...] | None
+            ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         lam = 1j * np.asarray(xw, dtype=float)
         E = np.exp(-lam)
         f = [P.polyval(lam, p) + P.polyval(lam, r) * E for p, r in pr]
@@ -225,30 +162,16 @@ def hopf_dsubdivision(
     return V[o], w[o]
 
 
-def _safe_count(
-    model: str,
-    V: float,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    extra: TyreModelParams | None = None,
-) -> int:
+def _safe_count(model: str, V: float, L: float, S: float, z: float, B: float,
+                extra: TyreModelParams | None = None) -> int:
     try:
         return n_unstable(model, V, L, S, z, B, extra)
     except RootOnContourError:
         return -1
 
 
-def _radius0(
-    model: str,
-    V: float,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    extra: TyreModelParams | None,
-) -> float:
+def _radius0(model: str, V: float, L: float, S: float, z: float, B: float,
+             extra: TyreModelParams | None) -> float:
     """Root radius: no root with Re >= 0 and |lambda| >= R at V."""
     ch = characteristic(model, V, L, S, z, B, extra)
     if isinstance(ch, StringCharacteristic):
@@ -258,17 +181,9 @@ def _radius0(
     return float(ch.radius(0.0))
 
 
-def crossing_candidates(
-    model: str,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    V_lo: float,
-    V_hi: float,
-    extra: TyreModelParams | None = None,
-    d_omega: float = 2e-3,
-) -> np.ndarray:
+def crossing_candidates(model: str, L: float, S: float, z: float, B: float,
+                        V_lo: float, V_hi: float, extra: TyreModelParams | None = None,
+                        d_omega: float = 2e-3) -> np.ndarray:
     """Every V in [V_lo, V_hi] at which a characteristic root lies on the imaginary axis.
 
     Hopf points: the single-point models' Routh-Hurwitz condition in closed form; the
@@ -285,16 +200,12 @@ def crossing_candidates(
     else:
         Vs = np.geomspace(V_lo, V_hi, 24)
         om_max = 1.1 * max(_radius0(model, float(V), L, S, z, B, extra) for V in Vs)
-        Vh, _ = hopf_dsubdivision(
-            model, L, S, z, B, omega_max=om_max, n_omega=int(math.ceil(om_max / d_omega))
-        )
+        Vh, _ = hopf_dsubdivision(model, L, S, z, B, omega_max=om_max,
+                                  n_omega=int(math.ceil(om_max / d_omega)))
     # lambda = 0 is a root where the characteristic function at 0, a quadratic in V, is 0
     Vq = np.array([V_lo, 0.5 * (V_lo + V_hi), V_hi])
-    c = np.polyfit(
-        Vq,
-        [_value_at_zero(characteristic(model, float(Vx), L, S, z, B, extra)) for Vx in Vq],
-        2,
-    )
+    c = np.polyfit(Vq, [_value_at_zero(characteristic(model, float(Vx), L, S, z, B, extra))
+                        for Vx in Vq], 2)
     r0 = np.roots(c) if np.any(c != 0) else np.zeros(0)
     r0 = r0[np.abs(r0.imag) < 1e-12 * (1 + np.abs(r0))].real
     V = np.concatenate([np.asarray(Vh, dtype=float), r0])
@@ -305,22 +216,13 @@ def _value_at_zero(ch: Characteristic) -> float:
     """The characteristic function at lambda = 0 (eq. (15) for the string and brush)."""
     if isinstance(ch, StringCharacteristic):
         from ..linear.charfun import D0
-
         return float(D0(ch.d))
     return float(ch.p[0] + ch.r[0])
 
 
-def stability_changes_along_V(
-    model: str,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    *,
-    V_grid: Any = None,
-    extra: TyreModelParams | None = None,
-    rtol: float = 1e-7,
-) -> list[dict[str, Any]]:
+def stability_changes_along_V(model: str, L: float, S: float, z: float, B: float, *,
+                              V_grid: Any = None, extra: TyreModelParams | None = None,
+                              rtol: float = 1e-7) -> list[dict[str, Any]]:
     """Stability boundaries along V at fixed L: [{'V', 'omega', 'from', 'to'}].
 
     The range is [V_grid[0], V_grid[-1]] (default (0.004, 1.2)).  Certified counts on
@@ -352,27 +254,14 @@ def stability_changes_along_V(
         c0, c1 = counts[i], counts[i + 1]
         if c0 < 0 or c1 < 0 or (c0 == 0) == (c1 == 0):
             continue
-        out.append(
-            _bisect_change(
-                model, L, S, z, B, extra, float(Vs[i]), float(Vs[i + 1]), c0, c1, rtol
-            )
-        )
+        out.append(_bisect_change(model, L, S, z, B, extra, float(Vs[i]), float(Vs[i + 1]),
+                                  c0, c1, rtol))
     return out
 
 
-def _bisect_change(
-    model: str,
-    L: float,
-    S: float,
-    z: float,
-    B: float,
-    extra: TyreModelParams | None,
-    lo: float,
-    hi: float,
-    c0: int,
-    c1: int,
-    rtol: float,
-) -> dict[str, Any]:
+def _bisect_change(model: str, L: float, S: float, z: float, B: float,
+                   extra: TyreModelParams | None, lo: float, hi: float, c0: int, c1: int,
+                   rtol: float) -> dict[str, Any]:
     s_lo = c0 == 0
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
@@ -389,9 +278,8 @@ def _bisect_change(
     # lies within rtol of the axis, on the side where the count is certified > 0)
     V_unst = hi if s_lo else lo
     try:
-        entry["omega"] = float(
-            abs(rightmost(model, V_unst, L, S, z, B, extra).rightmost.imag)
-        )
+        entry["omega"] = float(abs(rightmost(model, V_unst, L, S, z, B, extra)
+                                   .rightmost.imag))
     except (RootOnContourError, RuntimeError) as exc:
         # the root is within rounding of the axis even there: the crossing speed stands,
         # its frequency is not known; say why
@@ -406,16 +294,9 @@ def _count_task(args: tuple[Any, ...]) -> int:
     return _safe_count(model, V, L, S, z, B, extra)
 
 
-def count_grid(
-    model: str,
-    V: Iterable[float],
-    L: Iterable[float],
-    S: float,
-    z: float,
-    B: float,
-    mapper: Callable[[Callable[[Any], int], list[Any]], Iterable[int]] | None = None,
-    extra: TyreModelParams | None = None,
-) -> np.ndarray:
+def count_grid(model: str, V: Iterable[float], L: Iterable[float], S: float, z: float,
+               B: float, mapper: Callable[[Callable[[Any], int], list[Any]], Iterable[int]]
+               | None = None, extra: TyreModelParams | None = None) -> np.ndarray:
     """Certified counts, shape (len(L), len(V)); -1 where a root sits on the axis."""
     V = list(V)
     L = list(L)

@@ -58,16 +58,8 @@ from ..params import DimensionlessParams, TowedWheelParams
 from .charfun import Characteristic, QuasiPolynomial
 from .params import check_tyre_model_inputs
 
-__all__ = [
-    "Kinematics",
-    "TyreOutputs",
-    "Tyre",
-    "KIN_FIELDS",
-    "string_constants",
-    "cornering_stiffness",
-    "aligning_stiffness",
-    "pneumatic_trail",
-]
+__all__ = ["Kinematics", "TyreOutputs", "Tyre", "KIN_FIELDS", "string_constants",
+           "cornering_stiffness", "aligning_stiffness", "pneumatic_trail"]
 
 KIN_FIELDS = ("u", "v_y", "r", "psi", "y_c", "ydot_c")
 
@@ -113,13 +105,13 @@ def string_constants(p: TowedWheelParams) -> dict[str, float]:
     """The mapped constants shared by the reference models (docs/tyre_models.md)."""
     a, s = p.a, p.sigma
     return {
-        "C_alpha": cornering_stiffness(p),  # N/rad
-        "C_M": aligning_stiffness(p),  # N m/rad
-        "t_p": pneumatic_trail(p),  # m
-        "c_y": 2.0 * p.k * (a + s),  # N/m, lateral stiffness (uniform q)
-        "d_y": 2.0 * p.b * (a + s),  # N s/m, lateral damping
-        "sigma_alpha": a + s,  # m, relaxation length of the point models
-        "m_a": a * a / 3.0 + a * s + s * s,  # m^2, moment factor of a straight contact line
+        "C_alpha": cornering_stiffness(p),        # N/rad
+        "C_M": aligning_stiffness(p),             # N m/rad
+        "t_p": pneumatic_trail(p),                # m
+        "c_y": 2.0 * p.k * (a + s),               # N/m, lateral stiffness (uniform q)
+        "d_y": 2.0 * p.b * (a + s),               # N s/m, lateral damping
+        "sigma_alpha": a + s,                     # m, relaxation length of the point models
+        "m_a": a * a / 3.0 + a * s + s * s,       # m^2, moment factor of a straight contact line
     }
 
 
@@ -154,10 +146,10 @@ class Tyre:
     name: str = "tyre"
     label: str = "tyre"
     n_states: int = 0
-    delay: str | None = None  # None: ODE model; otherwise it needs the history
-    nonlinear: bool = False  # has a nonlinear force law (amplitude defined)
-    applies_as: str = "tyre"  # the model's name in the applicability errors
-    needs_sigma: bool = False  # built on the leading-edge relaxation q' = -q/sigma
+    delay: str | None = None          # None: ODE model; otherwise it needs the history
+    nonlinear: bool = False           # has a nonlinear force law (amplitude defined)
+    applies_as: str = "tyre"          # the model's name in the applicability errors
+    needs_sigma: bool = False         # built on the leading-edge relaxation q' = -q/sigma
     # staticmethod (V, L, S, z, B) -> (p, r), or None
     char_parts: Any = None
 

@@ -48,19 +48,13 @@ def brush_point(d: DimensionlessParams, kappa: float = 1.0) -> DimensionlessPara
     return DimensionlessParams(**brush_point_raw(d.V, d.L, d.Sigma, d.zeta, d.B, kappa))
 
 
-def brush_point_raw(
-    V: float, L: float, S: float, z: float, B: float, kappa: float = 1.0
-) -> dict[str, Any]:
+def brush_point_raw(V: float, L: float, S: float, z: float, B: float,
+                    kappa: float = 1.0) -> dict[str, Any]:
     N = stiffness_integral_dimless(L, S)
     Nb = kappa * (L * L + 1.0 / 3.0)
     r = math.sqrt(N / Nb)
-    return {
-        "V": V * r,
-        "L": L,
-        "Sigma": 0.0,
-        "zeta": z * (Nb + B) / (N + B) * r,
-        "B": B / kappa,
-    }
+    return {"V": V * r, "L": L, "Sigma": 0.0, "zeta": z * (Nb + B) / (N + B) * r,
+            "B": B / kappa}
 
 
 class Brush(StretchedString):
@@ -71,9 +65,8 @@ class Brush(StretchedString):
     def __init__(self, wheel: TowedWheelParams, extra: Any = None) -> None:
         # the check (v > 0) runs on the bristles' wheel, which keeps the towing speed
         kappa = self.kappa(wheel.sigma / wheel.a)
-        super().__init__(
-            wheel.replace(sigma=0.0, k=kappa * wheel.k, b=kappa * wheel.b), extra
-        )
+        super().__init__(wheel.replace(sigma=0.0, k=kappa * wheel.k, b=kappa * wheel.b),
+                         extra)
         self.const = dict(self.const)
 
     @staticmethod

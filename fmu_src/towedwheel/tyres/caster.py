@@ -37,16 +37,8 @@ from ..params import ParameterError, TowedWheelParams
 from .base import Kinematics, Tyre, TyreOutputs
 from .params import TyreHarnessParams
 
-__all__ = [
-    "simulate",
-    "SimResult",
-    "fit_mode",
-    "limit_cycle",
-    "settled",
-    "kinematics",
-    "comm_step",
-    "simulate_fmu",
-]
+__all__ = ["simulate", "SimResult", "fit_mode", "limit_cycle", "settled", "kinematics",
+           "comm_step", "simulate_fmu"]
 
 
 def kinematics(X: NumOrArray, p: TowedWheelParams, v: float) -> dict[str, Any]:
@@ -54,28 +46,15 @@ def kinematics(X: NumOrArray, p: TowedWheelParams, v: float) -> dict[str, Any]:
     X = np.asarray(X, dtype=float)
     psi, om = X[..., 0], X[..., 1]
     sp, cp = np.sin(psi), np.cos(psi)
-    return {
-        "u": v * cp,
-        "v_y": -v * sp - p.l * om,
-        "r": om,
-        "psi": psi,
-        "y_c": -p.l * sp,
-        "ydot_c": -p.l * cp * om,
-    }
+    return {"u": v * cp, "v_y": -v * sp - p.l * om, "r": om, "psi": psi,
+            "y_c": -p.l * sp, "ydot_c": -p.l * cp * om}
 
 
 class _Past:
     """Delayed states of the caster + tyre, exact at whole steps, Hermite at half steps."""
 
-    def __init__(
-        self,
-        X: np.ndarray,
-        Xd: np.ndarray,
-        steps: int,
-        h: float,
-        p: TowedWheelParams,
-        v: float,
-    ) -> None:
+    def __init__(self, X: np.ndarray, Xd: np.ndarray, steps: int, h: float, p: TowedWheelParams,
+                 v: float) -> None:
         self.X, self.Xd, self.steps, self.h, self.p, self.v = X, Xd, steps, h, p, v
         self.n = 0
         self.theta = 0.0
@@ -124,16 +103,9 @@ class SimResult:
     info: dict[str, Any] = field(default_factory=dict)
 
 
-def simulate(
-    tyre: Tyre,
-    p: TowedWheelParams,
-    t_end: float,
-    *,
-    psi0: float = 0.0,
-    psidot0: float = -2.0,
-    steps_per_delay: int = 40,
-    record_every: int = 1,
-) -> SimResult:
+def simulate(tyre: Tyre, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0,
+             psidot0: float = -2.0, steps_per_delay: int = 40,
+             record_every: int = 1) -> SimResult:
     """Integrate the caster wheel with ``tyre`` from steady rolling plus (psi0, psidot0).
 
     ``p`` gives the wheel (v, l, J_A, b_t); the step is h = (2a/v)/steps_per_delay
@@ -160,14 +132,8 @@ def simulate(
     def f(t: float, x: np.ndarray, theta: float) -> tuple[np.ndarray, TyreOutputs]:
         past.theta = theta
         k = kinematics(x, p, v)
-        kin = Kinematics(
-            float(k["u"]),
-            float(k["v_y"]),
-            float(k["r"]),
-            float(k["psi"]),
-            float(k["y_c"]),
-            float(k["ydot_c"]),
-        )
+        kin = Kinematics(float(k["u"]), float(k["v_y"]), float(k["r"]), float(k["psi"]),
+                         float(k["y_c"]), float(k["ydot_c"]))
         zdot, out = tyre.rates(t, x[2:], kin, past)
         dx = np.empty(nX)
         dx[0] = x[1]
@@ -192,16 +158,8 @@ def simulate(
             raise SolverFailure(f"simulation of {tyre.name} diverged at t = {t:g} s")
     rec = rec[:ri]
     idx = np.arange(0, nsteps, record_every)[:ri]
-    return SimResult(
-        t=rec[:, 0],
-        psi=rec[:, 1],
-        psidot=X[idx, 1],
-        F_y=rec[:, 2],
-        M_z=rec[:, 3],
-        P_slip=rec[:, 4],
-        h=h,
-        steps_per_delay=steps_per_delay,
-    )
+    return SimResult(t=rec[:, 0], psi=rec[:, 1], psidot=X[idx, 1], F_y=rec[:, 2],
+                     M_z=rec[:, 3], P_slip=rec[:, 4], h=h, steps_per_delay=steps_per_delay)
 
 
 def fit_mode(t: np.ndarray, y: np.ndarray, t_start: float | None = None) -> dict[str, Any]:
@@ -237,29 +195,17 @@ def fit_mode(t: np.ndarray, y: np.ndarray, t_start: float | None = None) -> dict
     def res(q: np.ndarray) -> np.ndarray:
         # the dominant oscillatory mode plus one real (slower-decaying) mode
         sig, w, a, b, rho, c = q
-        return np.asarray(
-            np.exp(sig * tt) * (a * np.cos(w * tt) + b * np.sin(w * tt))
-            + c * np.exp(rho * tt)
-            - y / scale
-        )
+        return np.asarray(np.exp(sig * tt) * (a * np.cos(w * tt) + b * np.sin(w * tt))
+                + c * np.exp(rho * tt) - y / scale)
 
     a0 = y[0] / scale
     with np.errstate(over="ignore", invalid="ignore"):
-        sol = least_squares(
-            res,
-            [sig0, w0, a0, 0.0, 2.0 * sig0 - abs(w0) * 0.1, 0.0],
-            x_scale="jac",
-            xtol=1e-15,
-            ftol=1e-15,
-            gtol=1e-15,
-        )
+        sol = least_squares(res, [sig0, w0, a0, 0.0, 2.0 * sig0 - abs(w0) * 0.1, 0.0],
+                            x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15)
     sig, w = sol.x[0], abs(sol.x[1])
-    rms = math.sqrt(np.mean(sol.fun**2)) / (math.sqrt(np.mean((y / scale) ** 2)) or 1.0)
-    return {
-        "growth_rate": float(sig),
-        "frequency_hz": float(w / (2 * math.pi)),
-        "relative_rms_residual": float(rms),
-    }
+    rms = math.sqrt(np.mean(sol.fun ** 2)) / (math.sqrt(np.mean((y / scale) ** 2)) or 1.0)
+    return {"growth_rate": float(sig), "frequency_hz": float(w / (2 * math.pi)),
+            "relative_rms_residual": float(rms)}
 
 
 def limit_cycle(r: SimResult | SimpleNamespace, window: float) -> dict[str, Any]:
@@ -271,18 +217,12 @@ def limit_cycle(r: SimResult | SimpleNamespace, window: float) -> dict[str, Any]
     y = psi - psi.mean()
     zc = np.flatnonzero(np.sign(y[:-1]) * np.sign(y[1:]) < 0)
     f = (0.5 * (zc.size - 1) / (t[zc[-1]] - t[zc[0]])) if zc.size >= 3 else None
-    out = {
-        "amplitude_rad": float(amp),
-        "frequency_hz": f,
-        "mean_slip_power_w": float(np.mean(r.P_slip[sel])),
-        "window_s": float(window),
-    }
+    out = {"amplitude_rad": float(amp), "frequency_hz": f,
+           "mean_slip_power_w": float(np.mean(r.P_slip[sel])), "window_s": float(window)}
     if f is None:
         # not a silent gap: say why there is no frequency
-        out["frequency_note"] = (
-            f"no frequency: {zc.size} crossings of the mean in the "
-            f"last {window:g} s (fewer than one period)"
-        )
+        out["frequency_note"] = (f"no frequency: {zc.size} crossings of the mean in the "
+                                 f"last {window:g} s (fewer than one period)")
     return out
 
 
@@ -299,7 +239,6 @@ def settled(r: SimResult | SimpleNamespace, t_end: float) -> dict[str, Any]:
 
 # -- the caster wheel with a tyre FMU (the benchmark's FMU back-end, harness.py) ------
 
-
 def _kin(x: np.ndarray, p: TowedWheelParams) -> list[float]:
     psi, om = float(x[0]), float(x[1])
     sp, cp = math.sin(psi), math.cos(psi)
@@ -313,15 +252,8 @@ def comm_step(p: TowedWheelParams, hp: TyreHarnessParams) -> tuple[float, int]:
     return tau / (hp.n_comm * m), int(hp.n_comm * m)
 
 
-def simulate_fmu(
-    tyre: Any,
-    p: TowedWheelParams,
-    t_end: float,
-    *,
-    psi0: float = 0.0,
-    psidot0: float = 1e-5,
-    hp: TyreHarnessParams | None = None,
-) -> dict[str, Any]:
+def simulate_fmu(tyre: Any, p: TowedWheelParams, t_end: float, *, psi0: float = 0.0,
+                 psidot0: float = 1e-5, hp: TyreHarnessParams | None = None) -> dict[str, Any]:
     """The caster wheel with a tyre FMU (``tyre``: ``harness.FmuTyre``, with ``open``,
     ``outputs``, ``step``, ``close``) from (psi0, psidot0).
 
@@ -352,23 +284,18 @@ def simulate_fmu(
     """
     hp = hp or TyreHarnessParams()
     if not p.v > 0.0:
-        raise ParameterError(
-            f"parameter 'v' = {p.v:g}: the harness needs a towing speed > 0"
-        )
+        raise ParameterError(f"parameter 'v' = {p.v:g}: the harness needs a towing speed > 0")
     h, n_delay = comm_step(p, hp)
     nsteps = int(math.ceil(t_end / h - 1e-9))
     J, bt, l = p.J_A, p.b_t, p.l
     rec = np.zeros((nsteps + 1, 6))
     x = np.array([psi0, psidot0])
 
-    def rk4(
-        x: np.ndarray, y0: np.ndarray, dy: np.ndarray
-    ) -> np.ndarray:  # caster over one step, forcing y0 + (s/h) dy
+    def rk4(x: np.ndarray, y0: np.ndarray, dy: np.ndarray) -> np.ndarray:   # caster over one step, forcing y0 + (s/h) dy
         def f(x: np.ndarray, th: float) -> np.ndarray:
             F = y0[0] + th * dy[0]
             M = y0[1] + th * dy[1]
             return np.array([x[1], (-bt * x[1] + M - l * F) / J])
-
         k1 = f(x, 0.0)
         k2 = f(x + 0.5 * h * k1, 0.5)
         k3 = f(x + 0.5 * h * k2, 0.5)
@@ -384,27 +311,18 @@ def simulate_fmu(
         rec[0] = (0.0, x[0], x[1], y[0], y[1], P)
         for n in range(nsteps):
             t = n * h
-            xp = rk4(x, y[:2], (y - y_prev)[:2])  # 1. predictor
-            tyre.step(t, h, _kin(0.5 * (x + xp), p))  # 2. tyre, midpoint inputs
-            ys = np.asarray(tyre.outputs(_kin(xp, p)))  # 3. feedthrough at x*
-            x = rk4(x, y[:2], (ys - y)[:2])  # 4. corrector
+            xp = rk4(x, y[:2], (y - y_prev)[:2])                    # 1. predictor
+            tyre.step(t, h, _kin(0.5 * (x + xp), p))                # 2. tyre, midpoint inputs
+            ys = np.asarray(tyre.outputs(_kin(xp, p)))              # 3. feedthrough at x*
+            x = rk4(x, y[:2], (ys - y)[:2])                         # 4. corrector
             y_prev = y
             y = np.asarray(tyre.outputs(_kin(x, p)))
             if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-                raise SolverFailure(
-                    f"caster run with the tyre FMU diverged at t = " f"{t + h:g} s"
-                )
+                raise SolverFailure(f"caster run with the tyre FMU diverged at t = "
+                                         f"{t + h:g} s")
             rec[n + 1] = ((n + 1) * h, x[0], x[1], y[0], y[1], y[2] if y.size > 2 else 0.0)
     finally:
         tyre.close()
-    return {
-        "t": rec[:, 0],
-        "psi": rec[:, 1],
-        "psidot": rec[:, 2],
-        "F_y": rec[:, 3],
-        "M_z": rec[:, 4],
-        "P_slip": rec[:, 5],
-        "h": h,
-        "steps_per_delay": n_delay,
-        "wall_s": time.perf_counter() - t0,
-    }
+    return {"t": rec[:, 0], "psi": rec[:, 1], "psidot": rec[:, 2], "F_y": rec[:, 3],
+            "M_z": rec[:, 4], "P_slip": rec[:, 5], "h": h, "steps_per_delay": n_delay,
+            "wall_s": time.perf_counter() - t0}

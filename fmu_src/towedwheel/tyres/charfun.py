@@ -27,13 +27,7 @@ from ..linear.roots import RootOnContourError
 from ..numeric import NumOrArray
 from ..params import DimensionlessParams
 
-__all__ = [
-    "LinearResult",
-    "QuasiPolynomial",
-    "StringCharacteristic",
-    "Characteristic",
-    "poly",
-]
+__all__ = ["LinearResult", "QuasiPolynomial", "StringCharacteristic", "Characteristic", "poly"]
 
 
 def poly(*c: float) -> np.ndarray:
@@ -87,7 +81,7 @@ class QuasiPolynomial:
         eE = math.exp(shift)
         b = np.abs(self.p[:m]).copy()
         rr = np.abs(self.r) * eE
-        b[: rr.size] += rr
+        b[:rr.size] += rr
         poly_desc = np.concatenate([-b, [abs(self.p[m])]])[::-1]
         z = np.roots(poly_desc)
         zr = z[np.abs(z.imag) < 1e-9 * (1 + np.abs(z))].real
@@ -99,9 +93,7 @@ class QuasiPolynomial:
         eE = math.exp(shift)
         out = P.polyval(rho, np.abs(self.dp)) if self.dp.size else np.zeros_like(rho)
         if not self.is_polynomial:
-            out = out + eE * (
-                P.polyval(rho, np.abs(self.dr)) + P.polyval(rho, np.abs(self.r))
-            )
+            out = out + eE * (P.polyval(rho, np.abs(self.dr)) + P.polyval(rho, np.abs(self.r)))
         return out
 
     def scale(self, shift: float, rho: NumOrArray) -> NumOrArray:
@@ -123,9 +115,8 @@ class QuasiPolynomial:
     def eigenvalues(self) -> np.ndarray:
         return np.roots(self.p[::-1])
 
-    def newton(
-        self, z0: NumOrArray, tol: float = 1e-13, maxiter: int = 50
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def newton(self, z0: NumOrArray, tol: float = 1e-13, maxiter: int = 50
+               ) -> tuple[np.ndarray, np.ndarray]:
         z = np.array(z0, dtype=complex, ndmin=1)
         with np.errstate(all="ignore"):
             for _ in range(maxiter):
@@ -157,10 +148,8 @@ class QuasiPolynomial:
                 break
             M = int(M * 1.5) + 4
         if good.size != target:
-            raise RuntimeError(
-                f"found {good.size} roots right of {x0}, the argument "
-                f"principle counts {target}"
-            )
+            raise RuntimeError(f"found {good.size} roots right of {x0}, the argument "
+                               f"principle counts {target}")
         return good[np.lexsort((-good.imag, -good.real))]
 
     def analyse(self) -> LinearResult:
@@ -169,9 +158,7 @@ class QuasiPolynomial:
             order = np.lexsort((-z.imag, -z.real))
             z = z[order]
             top = z[0]
-            return LinearResult(
-                complex(top.real, abs(top.imag)), int(np.sum(z.real > 0)), z
-            )
+            return LinearResult(complex(top.real, abs(top.imag)), int(np.sum(z.real > 0)), z)
         x = -0.5
         for _ in range(30):
             try:
@@ -180,11 +167,9 @@ class QuasiPolynomial:
                 x -= 0.137
                 continue
             if z.size:
-                nu = (
-                    int(np.sum(z.real > 0))
-                    if np.all(np.abs(z.real) > 1e-9 * (1 + np.abs(z)))
-                    else self.count_right_of(0.0)
-                )
+                nu = (int(np.sum(z.real > 0))
+                      if np.all(np.abs(z.real) > 1e-9 * (1 + np.abs(z)))
+                      else self.count_right_of(0.0))
                 top = z[0]
                 return LinearResult(complex(top.real, abs(top.imag)), nu, z)
             x = 1.5 * x - 0.5
@@ -201,7 +186,6 @@ class StringCharacteristic:
 
     def __call__(self, lam: NumOrArray) -> NumOrArray:
         from ..linear.charfun import D
-
         return D(lam, self.d)
 
     def count_right_of(self, x0: float = 0.0) -> int:

@@ -22,95 +22,54 @@ from .params import BenchmarkConfig, TyreHarnessParams, TyreModelParams
 
 __all__ = ["register"]
 
-_CFG = BenchmarkConfig()  # the defaults of the options below
+_CFG = BenchmarkConfig()      # the defaults of the options below
 
 
 def register(sub: Any) -> None:
-    b = sub.add_parser(
-        "benchmark-tyres",
-        help="benchmark the reference tyre models on the "
-        "caster wheel (Tables 1-2, (V, L) charts, critical speeds)",
-        description="Run every reference tyre model (stretched string, brush, "
-        "von Schlippe-Dietrich, straight tangent, Pacejka "
-        "relaxation, TMeasy) on the caster wheel at Table 1 and "
-        "Table 2 and over the (V, L) plane; write benchmark.md, "
-        "benchmark.json and overlay_<set>.png to --out.",
-    )
-    b.add_argument(
-        "--out", required=True, metavar="DIR", action=OutputFolder, help="output folder"
-    )
-    b.add_argument(
-        "--params",
-        metavar="FILE|NAME",
-        action=_ParamsFiles,
-        default=None,
-        help=PARAMS_HELP + "; repeatable: one row per set, named by the file's "
-        "stem (default table1 = table1_point_M and table2 = table2_rig)",
-    )
+    b = sub.add_parser("benchmark-tyres", help="benchmark the reference tyre models on the "
+                       "caster wheel (Tables 1-2, (V, L) charts, critical speeds)",
+                       description="Run every reference tyre model (stretched string, brush, "
+                                   "von Schlippe-Dietrich, straight tangent, Pacejka "
+                                   "relaxation, TMeasy) on the caster wheel at Table 1 and "
+                                   "Table 2 and over the (V, L) plane; write benchmark.md, "
+                                   "benchmark.json and overlay_<set>.png to --out.")
+    b.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
+                   help="output folder")
+    b.add_argument("--params", metavar="FILE|NAME", action=_ParamsFiles, default=None,
+                   help=PARAMS_HELP + "; repeatable: one row per set, named by the file's "
+                        "stem (default table1 = table1_point_M and table2 = table2_rig)")
     b.add_argument("--models", nargs="+", default=None, help="subset of the models")
-    b.add_argument(
-        "--grid",
-        type=int,
-        nargs=2,
-        default=(_CFG.n_V, _CFG.n_L),
-        metavar=("NV", "NL"),
-        help=f"(V, L) grid of certified counts (default " f"{_CFG.n_V} {_CFG.n_L})",
-    )
-    b.add_argument(
-        "--workers",
-        type=int,
-        default=_CFG.workers,
-        help="Dask LocalCluster workers for the grids (default 1: in this "
-        "process; 2 on a 2-core machine about halves the grids' time)",
-    )
-    add_set_arg(
-        b,
-        (TyreModelParams,),
-        "a physical parameter of the reference tyre models (TyreModelParams: "
-        "TMeasy's curve), e.g. tm_sM_rel=0.5; repeatable",
-        elsewhere=(("--setting", (TyreHarnessParams,)),),
-    )
-    b.add_argument(
-        "--string-nonlinear-t-end",
-        type=float,
-        default=_CFG.string_nonlinear_t_end,
-        metavar="S",
-        help="simulated time of the nonlinear stretched string (with and "
-        "without sliding), s; its summary is that of the last 12 s, which "
-        "lie on the settled orbit from 60 s on (default 60); 0 skips it",
-    )
-    b.add_argument(
-        "--fmu",
-        metavar="PATH",
-        default=None,
-        action=InputFile,
-        help="benchmark a tyre given as an FMU (FMI 2.0 co-simulation) with the "
-        "caster-wheel tyre interface (inputs u, v_y, r, psi, y_c, ydot_c; "
-        "outputs F_y, M_z; docs/tyre_models.md) in the caster-wheel harness "
-        "under fmpy, instead of the native models",
-    )
-    b.add_argument(
-        "--fmu-model",
-        metavar="NAME",
-        default=None,
-        help="with --fmu: value of the FMU's String parameter 'model' (the "
-        "TyreModels FMU: stretched_string, brush, von_schlippe, "
-        "straight_tangent, pacejka_relaxation, tmeasy)",
-    )
-    b.add_argument(
-        "--start",
-        metavar="NAME=VALUE",
-        action="append",
-        default=[],
-        help="with --fmu: the start value of another variable of the FMU " "(repeatable)",
-    )
-    add_settings_arg(
-        b,
-        (TyreHarnessParams,),
-        "with --fmu: a setting of the harness (TyreHarnessParams), e.g. "
-        "n_comm=40, n_scan=12, v_tol=1e-3, nonlinear_t_end=20; repeatable",
-        elsewhere=(("--set", (TyreModelParams,)),),
-    )
+    b.add_argument("--grid", type=int, nargs=2, default=(_CFG.n_V, _CFG.n_L),
+                   metavar=("NV", "NL"), help=f"(V, L) grid of certified counts (default "
+                                              f"{_CFG.n_V} {_CFG.n_L})")
+    b.add_argument("--workers", type=int, default=_CFG.workers,
+                   help="Dask LocalCluster workers for the grids (default 1: in this "
+                        "process; 2 on a 2-core machine about halves the grids' time)")
+    add_set_arg(b, (TyreModelParams,),
+                "a physical parameter of the reference tyre models (TyreModelParams: "
+                "TMeasy's curve), e.g. tm_sM_rel=0.5; repeatable",
+                elsewhere=(("--setting", (TyreHarnessParams,)),))
+    b.add_argument("--string-nonlinear-t-end", type=float,
+                   default=_CFG.string_nonlinear_t_end, metavar="S",
+                   help="simulated time of the nonlinear stretched string (with and "
+                        "without sliding), s; its summary is that of the last 12 s, which "
+                        "lie on the settled orbit from 60 s on (default 60); 0 skips it")
+    b.add_argument("--fmu", metavar="PATH", default=None, action=InputFile,
+                   help="benchmark a tyre given as an FMU (FMI 2.0 co-simulation) with the "
+                        "caster-wheel tyre interface (inputs u, v_y, r, psi, y_c, ydot_c; "
+                        "outputs F_y, M_z; docs/tyre_models.md) in the caster-wheel harness "
+                        "under fmpy, instead of the native models")
+    b.add_argument("--fmu-model", metavar="NAME", default=None,
+                   help="with --fmu: value of the FMU's String parameter 'model' (the "
+                        "TyreModels FMU: stretched_string, brush, von_schlippe, "
+                        "straight_tangent, pacejka_relaxation, tmeasy)")
+    b.add_argument("--start", metavar="NAME=VALUE", action="append", default=[],
+                   help="with --fmu: the start value of another variable of the FMU "
+                        "(repeatable)")
+    add_settings_arg(b, (TyreHarnessParams,),
+                     "with --fmu: a setting of the harness (TyreHarnessParams), e.g. "
+                     "n_comm=40, n_scan=12, v_tol=1e-3, nonlinear_t_end=20; repeatable",
+                     elsewhere=(("--set", (TyreModelParams,)),))
     add_progress_arg(b, what="progress messages on stderr")
     b.set_defaults(func=cmd_benchmark)
 
@@ -118,13 +77,10 @@ def register(sub: Any) -> None:
 class _ParamsFiles(ParamsFile):
     """Repeatable ``--params FILE|NAME``: a list of checked paths."""
 
-    def __call__(
-        self, parser: Any, namespace: Any, values: Any, option_string: str | None = None
-    ) -> None:
+    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None) -> None:
         path = type(self).check(values, option_string or self.noun)
-        setattr(
-            namespace, self.dest, list(getattr(namespace, self.dest, None) or []) + [path]
-        )
+        setattr(namespace, self.dest, list(getattr(namespace, self.dest, None) or [])
+                + [path])
 
 
 def _row_names(paths) -> dict:
@@ -132,7 +88,6 @@ def _row_names(paths) -> dict:
     (the names the benchmark's rig rows and outputs use), so that giving them is as
     leaving them out."""
     from .pipeline import default_param_files
-
     try:
         short = {f.name: k for k, f in default_param_files().items()}
     except ParameterError:
@@ -141,10 +96,8 @@ def _row_names(paths) -> dict:
     for path in paths:
         name = short.get(path.name, path.stem)
         if name in files:
-            raise ParameterError(
-                f"--params {path}: a second set named '{name}' (each row "
-                f"is named by its file's stem)"
-            )
+            raise ParameterError(f"--params {path}: a second set named '{name}' (each row "
+                                 f"is named by its file's stem)")
         files[name] = path
     return files
 
@@ -158,31 +111,22 @@ def cmd_benchmark(args: Namespace) -> int:
         flag = "--setting" if args.setting else "--start" if args.start else "--fmu-model"
         raise ParameterError(f"{flag} applies to a tyre FMU: give it with --fmu PATH")
     if args.fmu and args.set:
-        raise ParameterError(
-            "--set sets the reference models' parameters "
-            "(TyreModelParams); a tyre FMU's are --start NAME=VALUE"
-        )
+        raise ParameterError("--set sets the reference models' parameters "
+                             "(TyreModelParams); a tyre FMU's are --start NAME=VALUE")
     if args.fmu:
         return _cmd_fmu(args, files)
     extra = apply_overrides(TyreModelParams(), args.set) if args.set else None
-    cfg = BenchmarkConfig(
-        n_V=args.grid[0],
-        n_L=args.grid[1],
-        workers=args.workers,
-        models=args.models,
-        extra=extra,
-        string_nonlinear_t_end=args.string_nonlinear_t_end,
-    )
+    cfg = BenchmarkConfig(n_V=args.grid[0], n_L=args.grid[1], workers=args.workers,
+                          models=args.models, extra=extra,
+                          string_nonlinear_t_end=args.string_nonlinear_t_end)
     t0 = time.perf_counter()
     prog = None if not args.progress else (lambda s: print(s, file=sys.stderr, flush=True))
     rows, charts = run(files, cfg, progress=prog)
     wall = time.perf_counter() - t0
     paths = write_outputs(rows, charts, Path(args.out), cfg, wall)
     print(Path(paths["markdown"]).read_text())
-    print(
-        f"wrote {paths['json']}, {paths['markdown']}, "
-        + ", ".join(str(p) for p in paths["png"])
-    )
+    print(f"wrote {paths['json']}, {paths['markdown']}, "
+          + ", ".join(str(p) for p in paths["png"]))
     return 0
 
 

@@ -62,7 +62,7 @@ class _Growing:
 
     @property
     def view(self) -> np.ndarray:
-        return self.a[: self.n]
+        return self.a[:self.n]
 
     def truncate(self, n: int) -> None:
         self.n = n
@@ -105,7 +105,7 @@ class _History:
         m = ~pre
         if m.any():
             sm = s[m]
-            if T.size < 4:  # too few samples: hold the nearest one
+            if T.size < 4:      # too few samples: hold the nearest one
                 i = np.clip(np.searchsorted(T, sm) - 1, 0, T.size - 1)
                 out[m] = K[i]
             else:
@@ -117,7 +117,7 @@ class _History:
     def _kin1(self, s: float):
         """kin at one time s (the scalar path of ``kin``, same formulas)."""
         st = self.s
-        T = st.TK.a[: st.TK.n, 0]
+        T = st.TK.a[:st.TK.n, 0]
         n = T.size
         if n == 0 or s < T[0]:
             return st.pre_kin
@@ -134,7 +134,7 @@ class _History:
 
     def _z1(self, s: float):
         st = self.s
-        TB = st.TB.a[: st.TB.n, 0]
+        TB = st.TB.a[:st.TB.n, 0]
         if s <= TB[0]:
             return st.z0.copy(), np.zeros(st.nz)
         nseg = TB.size - 1
@@ -143,21 +143,13 @@ class _History:
             t0, t1 = TB[j], TB[j + 1]
             hh = t1 - t0
             th = (s - t0) / hh
-            z0, z1 = st.Z.a[j, : st.nz], st.Z.a[j + 1, : st.nz]
-            d0, d1 = st.D0.a[j, : st.nz], st.D1.a[j, : st.nz]
+            z0, z1 = st.Z.a[j, :st.nz], st.Z.a[j + 1, :st.nz]
+            d0, d1 = st.D0.a[j, :st.nz], st.D1.a[j, :st.nz]
             t2, t3 = th * th, th * th * th
-            x = (
-                (2 * t3 - 3 * t2 + 1) * z0
-                + (t3 - 2 * t2 + th) * hh * d0
-                + (-2 * t3 + 3 * t2) * z1
-                + (t3 - t2) * hh * d1
-            )
-            d = (
-                (6 * t2 - 6 * th) / hh * z0
-                + (3 * t2 - 4 * th + 1) * d0
-                + (-6 * t2 + 6 * th) / hh * z1
-                + (3 * t2 - 2 * th) * d1
-            )
+            x = ((2 * t3 - 3 * t2 + 1) * z0 + (t3 - 2 * t2 + th) * hh * d0
+                 + (-2 * t3 + 3 * t2) * z1 + (t3 - t2) * hh * d1)
+            d = ((6 * t2 - 6 * th) / hh * z0 + (3 * t2 - 4 * th + 1) * d0
+                 + (-6 * t2 + 6 * th) / hh * z1 + (3 * t2 - 2 * th) * d1)
             return x, d
         z_now, d_now = st._cur
         return z_now + (s - st._cur_t) * d_now, np.array(d_now, dtype=float)
@@ -175,7 +167,7 @@ class _History:
         Z = st.Z.view
         pre = s <= TB[0]
         x[pre] = st.z0
-        nseg = TB.size - 1  # stored steps (segments between boundaries)
+        nseg = TB.size - 1              # stored steps (segments between boundaries)
         inside = ~pre & (s <= TB[-1]) if nseg > 0 else np.zeros(s.size, bool)
         if inside.any():
             si = s[inside]
@@ -185,18 +177,18 @@ class _History:
             th = ((si - t0) / (t1 - t0))[:, None]
             z0, z1 = Z[j], Z[j + 1]
             d0, d1 = st.D0.view[j], st.D1.view[j]
-            h00 = 2 * th**3 - 3 * th**2 + 1
-            h10 = th**3 - 2 * th**2 + th
-            h01 = -2 * th**3 + 3 * th**2
-            h11 = th**3 - th**2
+            h00 = 2 * th ** 3 - 3 * th ** 2 + 1
+            h10 = th ** 3 - 2 * th ** 2 + th
+            h01 = -2 * th ** 3 + 3 * th ** 2
+            h11 = th ** 3 - th ** 2
             x[inside] = h00 * z0 + h10 * hh * d0 + h01 * z1 + h11 * hh * d1
-            g00 = (6 * th**2 - 6 * th) / hh
-            g10 = 3 * th**2 - 4 * th + 1
-            g01 = (-6 * th**2 + 6 * th) / hh
-            g11 = 3 * th**2 - 2 * th
+            g00 = (6 * th ** 2 - 6 * th) / hh
+            g10 = 3 * th ** 2 - 4 * th + 1
+            g01 = (-6 * th ** 2 + 6 * th) / hh
+            g11 = 3 * th ** 2 - 2 * th
             d[inside] = g00 * z0 + g10 * d0 + g01 * z1 + g11 * d1
         ahead = ~pre & ~inside
-        if ahead.any():  # inside the running step: extrapolate (first order)
+        if ahead.any():                 # inside the running step: extrapolate (first order)
             z_now, d_now = st._cur
             x[ahead] = z_now + (s[ahead] - st._cur_t)[:, None] * d_now
             d[ahead] = d_now
@@ -216,12 +208,12 @@ class TyreStepper:
         self.z = np.asarray(tyre.initial_state(), dtype=float).copy()
         self.z0 = self.z.copy()
         self.pre_kin = np.zeros(6)
-        self.K = _Growing(6)  # held inputs of every step (midpoint samples)
+        self.K = _Growing(6)            # held inputs of every step (midpoint samples)
         self.TK = _Growing(1)
-        self.TB = _Growing(1)  # (sub)step boundaries
+        self.TB = _Growing(1)           # (sub)step boundaries
         self.Z = _Growing(max(self.nz, 1))
-        self.D0 = _Growing(max(self.nz, 1))  # rate at the start of each segment
-        self.D1 = _Growing(max(self.nz, 1))  # rate at its end (same held inputs)
+        self.D0 = _Growing(max(self.nz, 1))   # rate at the start of each segment
+        self.D1 = _Growing(max(self.nz, 1))   # rate at its end (same held inputs)
         self.TB.append([self.t])
         self.Z.append(self._pad(self.z))
         self.n_steps = 0
@@ -266,9 +258,7 @@ class TyreStepper:
         self.TK.append([self.t + 0.5 * h])
         self.K.append([getattr(kin, f) for f in KIN_FIELDS])
         try:
-            nsub = (
-                1 if not math.isfinite(self.h_d) else max(1, math.ceil(h / self.h_d - 1e-9))
-            )
+            nsub = 1 if not math.isfinite(self.h_d) else max(1, math.ceil(h / self.h_d - 1e-9))
             hs = h / nsub
             z, tc = self.z.copy(), self.t
             out = None
@@ -279,12 +269,8 @@ class TyreStepper:
                 k4, _o = self._rates_cur(tc + hs, z + hs * k3, kin, z, k1, tc)
                 z1 = z + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
                 d1, out = self._rates_cur(tc + hs, z1, kin, z, k1, tc)
-                if not (
-                    np.all(np.isfinite(z1))
-                    and np.all(np.isfinite(d1))
-                    and math.isfinite(out.F_y)
-                    and math.isfinite(out.M_z)
-                ):
+                if not (np.all(np.isfinite(z1)) and np.all(np.isfinite(d1))
+                        and math.isfinite(out.F_y) and math.isfinite(out.M_z)):
                     raise StepRejected(f"non-finite tyre state at t = {tc + hs:g} s")
                 self.D0.append(self._pad(np.asarray(k1, float)))
                 self.D1.append(self._pad(np.asarray(d1, float)))
@@ -295,7 +281,7 @@ class TyreStepper:
         except Exception:
             self._restore(mark)
             raise
-        assert out is not None  # nsub >= 1 sub-steps ran
+        assert out is not None           # nsub >= 1 sub-steps ran
         self.z, self.t = z, self.t + h
         self.n_steps += 1
         self.last = out
@@ -309,15 +295,8 @@ class TyreStepper:
 
     # -- transactions and FMU state ----------------------------------------------------
     def _mark(self):
-        return (
-            self.K.n,
-            self.TK.n,
-            self.TB.n,
-            self.Z.n,
-            self.D0.n,
-            self.D1.n,
-            self.pre_kin.copy(),
-        )
+        return (self.K.n, self.TK.n, self.TB.n, self.Z.n, self.D0.n, self.D1.n,
+                self.pre_kin.copy())
 
     def _restore(self, mark) -> None:
         for g, n in zip((self.K, self.TK, self.TB, self.Z, self.D0, self.D1), mark[:6]):
@@ -325,19 +304,12 @@ class TyreStepper:
         self.pre_kin = mark[6]
 
     def get_state(self) -> dict[str, Any]:
-        return {
-            "t": self.t,
-            "n_steps": self.n_steps,
-            "z": self.z.tolist(),
-            "pre_kin": self.pre_kin.tolist(),
-            "K": self.K.view.tolist(),
-            "TK": self.TK.view.tolist(),
-            "TB": self.TB.view.tolist(),
-            "Z": self.Z.view.tolist(),
-            "D0": self.D0.view.tolist(),
-            "D1": self.D1.view.tolist(),
-            "last": [self.last.F_y, self.last.M_z, dict(self.last.contact)],
-        }
+        return {"t": self.t, "n_steps": self.n_steps, "z": self.z.tolist(),
+                "pre_kin": self.pre_kin.tolist(),
+                "K": self.K.view.tolist(), "TK": self.TK.view.tolist(),
+                "TB": self.TB.view.tolist(), "Z": self.Z.view.tolist(),
+                "D0": self.D0.view.tolist(), "D1": self.D1.view.tolist(),
+                "last": [self.last.F_y, self.last.M_z, dict(self.last.contact)]}
 
     def set_state(self, st: dict[str, Any]) -> None:
         self.t = float(st["t"])
@@ -348,7 +320,7 @@ class TyreStepper:
             g = getattr(self, name)
             rows = np.asarray(st[name], dtype=float).reshape(-1, g.a.shape[1])
             g.a = np.zeros((max(256, 2 * rows.shape[0]), g.a.shape[1]))
-            g.a[: rows.shape[0]] = rows
+            g.a[:rows.shape[0]] = rows
             g.n = rows.shape[0]
         F, M, c = st["last"]
         self.last = TyreOutputs(float(F), float(M), {k: float(v) for k, v in c.items()})
@@ -361,10 +333,8 @@ def check_inputs(kin: Kinematics) -> None:
     if bad:
         raise StepRejected(f"non-finite input(s) {', '.join(bad)}")
     if not kin.u > 0.0:
-        raise StepRejected(
-            f"input u = {kin.u:g} m/s: the reference tyre models need a "
-            f"wheel rolling forward (u > 0)"
-        )
+        raise StepRejected(f"input u = {kin.u:g} m/s: the reference tyre models need a "
+                           f"wheel rolling forward (u > 0)")
 
 
 def make_stepper(values: dict[str, Any], t0: float = 0.0) -> TyreStepper:
@@ -379,14 +349,9 @@ def make_stepper(values: dict[str, Any], t0: float = 0.0) -> TyreStepper:
 
     opts = TyreFmuOptions(**{k: values[k] for k in ("model", "n_delay") if k in values})
     wheel = TowedWheelParams(**{k: values[k] for k in TYRE_WHEEL_FIELDS if k in values})
-    extra = TyreModelParams(
-        **{
-            f.name: values[f.name]
-            for f in dataclasses.fields(TyreModelParams)
-            if f.name in values
-        }
-    )
-    tyre = MODELS[opts.model](wheel, extra)  # applicability checks raise ParameterError
+    extra = TyreModelParams(**{f.name: values[f.name] for f in dataclasses.fields(TyreModelParams)
+                               if f.name in values})
+    tyre = MODELS[opts.model](wheel, extra)   # applicability checks raise ParameterError
     if not isinstance(tyre, Tyre):  # pragma: no cover
         raise ParameterError(f"model {opts.model!r} is not a tyre")
     return TyreStepper(tyre, int(opts.n_delay), t0)

@@ -19,14 +19,8 @@ from .params import TYRE_MODEL_NAMES, TyreFmuOptions, TyreModelParams
 
 __all__ = ["TYRE_VARIABLES", "INPUT_UNITS", "OUTPUT_UNITS", "tyre_by_name"]
 
-INPUT_UNITS = {
-    "u": "m/s",
-    "v_y": "m/s",
-    "r": "rad/s",
-    "psi": "rad",
-    "y_c": "m",
-    "ydot_c": "m/s",
-}
+INPUT_UNITS = {"u": "m/s", "v_y": "m/s", "r": "rad/s", "psi": "rad", "y_c": "m",
+               "ydot_c": "m/s"}
 _INPUT_DESC = {
     "u": "forward speed of the wheel centre along the wheel's x axis (> 0)",
     "v_y": "lateral velocity of the wheel centre along the wheel's y axis (left)",
@@ -48,87 +42,29 @@ def _variables() -> list[FmuVar]:
     wd = TowedWheelParams()
     fields = {d["name"]: d for d in describe_fields(TowedWheelParams)}
     for name in KIN_FIELDS:
-        out.append(
-            FmuVar(
-                name,
-                "Real",
-                "input",
-                "continuous",
-                INPUT_UNITS[name],
-                _INPUT_DESC[name],
-                wd.v if name == "u" else 0.0,
-            )
-        )
+        out.append(FmuVar(name, "Real", "input", "continuous", INPUT_UNITS[name],
+                          _INPUT_DESC[name], wd.v if name == "u" else 0.0))
     opts = {d["name"]: d for d in describe_fields(TyreFmuOptions)}
-    out.append(
-        FmuVar(
-            "model",
-            "String",
-            "parameter",
-            "fixed",
-            "",
-            "reference tyre model: " + " | ".join(TYRE_MODEL_NAMES),
-            TyreFmuOptions().model,
-        )
-    )
+    out.append(FmuVar("model", "String", "parameter", "fixed", "",
+                      "reference tyre model: " + " | ".join(TYRE_MODEL_NAMES),
+                      TyreFmuOptions().model))
     d = opts["n_delay"]
-    out.append(
-        FmuVar(
-            "n_delay",
-            "Integer",
-            "parameter",
-            "fixed",
-            "",
-            d["description"],
-            int(d["default"]),
-            d["range"],
-        )
-    )
+    out.append(FmuVar("n_delay", "Integer", "parameter", "fixed", "", d["description"],
+                      int(d["default"]), d["range"]))
     for name in TYRE_WHEEL_FIELDS:
         d = fields[name]
         desc = d["description"]
         if name == "v":
-            desc = (
-                "nominal rolling speed of the wheel: the delay 2a/v of the delay models "
-                "(the harness sets the towing speed)"
-            )
-        out.append(
-            FmuVar(
-                name,
-                "Real",
-                "parameter",
-                "fixed",
-                d["unit"],
-                desc,
-                d["default"],
-                d["range"],
-            )
-        )
+            desc = ("nominal rolling speed of the wheel: the delay 2a/v of the delay models "
+                    "(the harness sets the towing speed)")
+        out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"], desc, d["default"],
+                          d["range"]))
     for d in describe_fields(TyreModelParams):
-        out.append(
-            FmuVar(
-                d["name"],
-                "Real",
-                "parameter",
-                "fixed",
-                d["unit"],
-                d["description"],
-                d["default"],
-                d["range"],
-            )
-        )
+        out.append(FmuVar(d["name"], "Real", "parameter", "fixed", d["unit"],
+                          d["description"], d["default"], d["range"]))
     for name in ("F_y", "M_z", "P_slip"):
-        out.append(
-            FmuVar(
-                name,
-                "Real",
-                "output",
-                "continuous",
-                OUTPUT_UNITS[name],
-                _OUTPUT_DESC[name],
-                0.0,
-            )
-        )
+        out.append(FmuVar(name, "Real", "output", "continuous", OUTPUT_UNITS[name],
+                          _OUTPUT_DESC[name], 0.0))
     return out
 
 

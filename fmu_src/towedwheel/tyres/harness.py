@@ -46,20 +46,12 @@ from .pipeline import probe_speed, unstable_ranges
 from .pipeline import row as pipeline_row
 from .pipeline import run as run_rows
 
-__all__ = [
-    "FmuTyre",
-    "FmuBackend",
-    "HarnessError",
-    "simulate_fmu",
-    "growth",
-    "benchmark_row",
-    "run",
-    "INTERFACE_INPUTS",
-    "INTERFACE_OUTPUTS",
-]
+__all__ = ["FmuTyre", "FmuBackend", "HarnessError", "simulate_fmu", "growth",
+           "benchmark_row", "run", "INTERFACE_INPUTS", "INTERFACE_OUTPUTS"]
 
 INTERFACE_INPUTS = KIN_FIELDS
 INTERFACE_OUTPUTS = ("F_y", "M_z")
+
 
 
 def _as_type(name: str, kind: str, value):
@@ -70,21 +62,15 @@ def _as_type(name: str, kind: str, value):
             return text in ("true", "1", "1.0")
         if kind == "Real" and not isinstance(value, bool):
             return float(value)
-        if (
-            kind in ("Integer", "Enumeration")
-            and not isinstance(value, bool)
-            and float(value) == int(float(value))
-            and abs(float(value)) < 2**31
-        ):
+        if kind in ("Integer", "Enumeration") and not isinstance(value, bool) \
+                and float(value) == int(float(value)) and abs(float(value)) < 2**31:
             return int(float(value))
         if kind not in ("Real", "Integer", "Enumeration", "Boolean"):
             return str(value)
     except (TypeError, ValueError, OverflowError):
         pass
-    raise ParameterError(
-        f"start value of the tyre FMU's variable '{name}' = {value!r} is "
-        f"not a valid {kind}"
-    )
+    raise ParameterError(f"start value of the tyre FMU's variable '{name}' = {value!r} is "
+                         f"not a valid {kind}")
 
 
 class HarnessError(RuntimeError):
@@ -100,9 +86,7 @@ class FmuTyre:
         self.path = Path(fmu)
         if not self.path.exists():
             raise ParameterError(f"tyre FMU '{fmu}' does not exist")
-        self.dir = (
-            unzipped(self.path, warm=False) if self.path.is_file() else str(self.path)
-        )
+        self.dir = unzipped(self.path, warm=False) if self.path.is_file() else str(self.path)
         self.md = md = read_model_description(self.dir)
         if md.coSimulation is None:
             raise ParameterError(f"'{fmu}' is not a co-simulation FMU")
@@ -111,33 +95,27 @@ class FmuTyre:
         def has(name, causality):
             return name in self.vars and self.vars[name].causality == causality
 
-        missing = [n for n in INTERFACE_INPUTS if not has(n, "input")] + [
-            n for n in INTERFACE_OUTPUTS if not has(n, "output")
-        ]
+        missing = ([n for n in INTERFACE_INPUTS if not has(n, "input")]
+                   + [n for n in INTERFACE_OUTPUTS if not has(n, "output")])
         if missing:
             raise ParameterError(
                 f"tyre FMU '{fmu}' lacks the caster-wheel tyre interface: "
                 f"{', '.join(missing)} missing (inputs {', '.join(INTERFACE_INPUTS)}; outputs "
-                f"{', '.join(INTERFACE_OUTPUTS)}; docs/tyre_models.md)"
-            )
+                f"{', '.join(INTERFACE_OUTPUTS)}; docs/tyre_models.md)")
         self.start = dict(start or {})
         unknown = [k for k in self.start if k not in self.vars]
         if unknown:
-            raise ParameterError(
-                f"tyre FMU '{fmu}' has no variable(s) {', '.join(unknown)}"
-            )
+            raise ParameterError(f"tyre FMU '{fmu}' has no variable(s) {', '.join(unknown)}")
         # each start value as its variable's type, checked here: a wrong one is an error
         # naming the variable before any FMU is instantiated, not a traceback in a run
         self.start = {k: _as_type(k, self.vars[k].type, v) for k, v in self.start.items()}
-        self.out_names = list(INTERFACE_OUTPUTS) + (
-            ["P_slip"] if has("P_slip", "output") else []
-        )
+        self.out_names = list(INTERFACE_OUTPUTS) + (["P_slip"] if has("P_slip", "output") else [])
         self.vr_in = [self.vars[n].valueReference for n in INTERFACE_INPUTS]
         self.vr_out = [self.vars[n].valueReference for n in self.out_names]
         # the FMU's messages (warnings shown as they come); its callbacks live as long
         # as this object (an FMU may hold the pointer until it is unloaded)
         self.log = FmuLog("tyre FMU")
-        self.fmu: Any = None  # fmpy's FMU2Slave while open
+        self.fmu: Any = None      # fmpy's FMU2Slave while open
 
     @property
     def model_label(self) -> str:
@@ -149,12 +127,8 @@ class FmuTyre:
     def _set(self, name, value) -> None:
         v = self.vars[name]
         f = self.fmu
-        setter = {
-            "Real": f.setReal,
-            "Integer": f.setInteger,
-            "Enumeration": f.setInteger,
-            "Boolean": f.setBoolean,
-        }.get(v.type, f.setString)
+        setter = {"Real": f.setReal, "Integer": f.setInteger, "Enumeration": f.setInteger,
+                  "Boolean": f.setBoolean}.get(v.type, f.setString)
         setter([v.valueReference], [_as_type(name, v.type, value)])
 
     def open(self, p: TowedWheelParams, t0: float = 0.0) -> None:
@@ -163,12 +137,9 @@ class FmuTyre:
         from fmpy.fmi2 import FMU2Slave
 
         self.close()
-        self.fmu = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=self.dir,
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName="tyre",
-        )
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName="tyre")
         try:
             self.fmu.instantiate(callbacks=self.log.callbacks(), loggingOn=True)
             self.fmu.setupExperiment(startTime=t0)
@@ -183,10 +154,8 @@ class FmuTyre:
         except FMICallException as exc:
             # a start value or parameter the FMU refuses: its own message, one line
             msgs = "; ".join(m for _, m in self.log.messages[-3:]) or "no message"
-            raise HarnessError(
-                f"the tyre FMU refused its initialisation ({exc.function}, "
-                f"status {exc.status}): {msgs}"
-            ) from None
+            raise HarnessError(f"the tyre FMU refused its initialisation ({exc.function}, "
+                               f"status {exc.status}): {msgs}") from None
 
     def outputs(self, kin: list[float]) -> list[float]:
         """Set the inputs (a sequence in INTERFACE_INPUTS order), get the outputs."""
@@ -201,10 +170,8 @@ class FmuTyre:
             self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         except FMICallException as exc:
             msgs = "; ".join(m for _, m in self.log.messages[-3:])
-            raise HarnessError(
-                f"the tyre FMU refused doStep(t = {t:g}, h = {h:g}) "
-                f"(status {exc.status}): {msgs}"
-            ) from None
+            raise HarnessError(f"the tyre FMU refused doStep(t = {t:g}, h = {h:g}) "
+                               f"(status {exc.status}): {msgs}") from None
 
     def close(self) -> None:
         if self.fmu is not None:
@@ -227,16 +194,8 @@ def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams) -> dict[st
     except ValueError as exc:
         g, f, res = _real_mode(r["t"], r["psi"], exc)
         mode = "real"
-    return {
-        "v": p.v,
-        "l": p.l,
-        "growth_rate_per_s": g,
-        "frequency_hz": f,
-        "relative_rms_residual": res,
-        "mode": mode,
-        "h": r["h"],
-        "wall_s": r["wall_s"],
-    }
+    return {"v": p.v, "l": p.l, "growth_rate_per_s": g, "frequency_hz": f,
+            "relative_rms_residual": res, "mode": mode, "h": r["h"], "wall_s": r["wall_s"]}
 
 
 def _real_mode(t, psi, why) -> tuple[float, float, float]:
@@ -250,19 +209,15 @@ def _real_mode(t, psi, why) -> tuple[float, float, float]:
     sel = t >= 0.5 * t[-1]
     ts, ys = t[sel], psi[sel]
     if ys.size < 8 or not (np.all(ys > 0) or np.all(ys < 0)):
-        raise HarnessError(
-            f"no growth rate: the oscillatory mode fit failed ({why}) and "
-            f"psi changes sign in the window, so the dominant root is not "
-            f"real; run longer (t_end) to cover at least two periods"
-        )
+        raise HarnessError(f"no growth rate: the oscillatory mode fit failed ({why}) and "
+                           f"psi changes sign in the window, so the dominant root is not "
+                           f"real; run longer (t_end) to cover at least two periods")
     c = np.polyfit(ts, np.log(np.abs(ys)), 1)
     fit = np.exp(np.polyval(c, ts))
-    res = float(np.sqrt(np.mean((np.abs(ys) - fit) ** 2)) / np.sqrt(np.mean(ys**2)))
+    res = float(np.sqrt(np.mean((np.abs(ys) - fit) ** 2)) / np.sqrt(np.mean(ys ** 2)))
     if res > 1e-2:
-        raise HarnessError(
-            f"no growth rate: no oscillation in the window and log|psi| is "
-            f"not linear (relative rms residual {res:.2g} > 1e-2)"
-        )
+        raise HarnessError(f"no growth rate: no oscillation in the window and log|psi| is "
+                           f"not linear (relative rms residual {res:.2g} > 1e-2)")
     return float(c[0]), 0.0, res
 
 
@@ -300,10 +255,8 @@ def _scan(tyre, p, hp, speeds, log):
         g = growth(tyre, p.replace(v=float(v)), hp)
         cache[float(v)] = g
         if log:
-            log(
-                f"  l = {p.l:.4g} m, v = {v:.4f} m/s: growth {g['growth_rate_per_s']:+.4g} 1/s,"
-                f" f {g['frequency_hz']:.3g} Hz ({g['wall_s']:.1f} s)"
-            )
+            log(f"  l = {p.l:.4g} m, v = {v:.4f} m/s: growth {g['growth_rate_per_s']:+.4g} 1/s,"
+                f" f {g['frequency_hz']:.3g} Hz ({g['wall_s']:.1f} s)")
         return g
 
     gs = [fn(v)["growth_rate_per_s"] for v in speeds]
@@ -312,81 +265,46 @@ def _scan(tyre, p, hp, speeds, log):
         if (gs[i] > 0) != (gs[i + 1] > 0):
             vc, last = _crossing(fn, speeds[i], gs[i], speeds[i + 1], gs[i + 1], hp.v_tol)
             changes.append((vc, gs[i] <= 0))
-            freqs.append(
-                last["frequency_hz"] if last else cache[float(speeds[i])]["frequency_hz"]
-            )
-    return {
-        "critical_speeds_m_s": [v for v, _ in changes],
-        "crossing_frequencies_hz": freqs,
-        "unstable_speed_ranges_m_s": unstable_ranges(changes, gs[0] > 0, float(speeds[-1])),
-        "speed_sweep_max_m_s": float(speeds[-1]),
-        "scan": [cache[float(v)] for v in speeds],
-    }
+            freqs.append(last["frequency_hz"] if last else
+                         cache[float(speeds[i])]["frequency_hz"])
+    return {"critical_speeds_m_s": [v for v, _ in changes], "crossing_frequencies_hz": freqs,
+            "unstable_speed_ranges_m_s": unstable_ranges(changes, gs[0] > 0, float(speeds[-1])),
+            "speed_sweep_max_m_s": float(speeds[-1]), "scan": [cache[float(v)] for v in speeds]}
 
 
 class FmuBackend:
     """The tyre FMU as a back-end of ``pipeline.row`` (module header)."""
 
-    def __init__(
-        self,
-        tyre: FmuTyre,
-        hp: TyreHarnessParams | None = None,
-        progress: Callable[..., Any] | None = None,
-    ) -> None:
+    def __init__(self, tyre: FmuTyre, hp: TyreHarnessParams | None = None, progress: Callable[..., Any] | None = None) -> None:
         self.tyre, self.hp, self.progress = tyre, hp or TyreHarnessParams(), progress
         self.model, self.label = tyre.model_label, f"FMU: {tyre.model_label}"
-        self.identity = {
-            "source": "fmu",
-            "fmu": str(tyre.path),
-            "fmu_start_values": dict(tyre.start),
-        }
+        self.identity = {"source": "fmu", "fmu": str(tyre.path),
+                         "fmu_start_values": dict(tyre.start)}
 
     def point(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         hp = self.hp
         g = growth(self.tyre, p, hp)
-        return {
-            "n_unstable": None,
-            "growth_rate_per_s": g["growth_rate_per_s"],
-            "frequency_hz": g["frequency_hz"],
-            "point_fit_relative_rms_residual": g["relative_rms_residual"],
-            "harness": {
-                "n_comm": hp.n_comm,
-                "h_max_s": hp.h_max,
-                "h_at_point_s": g["h"],
-                "t_end_s": hp.t_end,
-                "psidot0_rad_s": hp.psidot0,
-                "v_tol_m_s": hp.v_tol,
-                "n_scan": hp.n_scan,
-                "scheme": "midpoint-input predictor-corrector, 2nd order",
-            },
-        }
+        return {"n_unstable": None, "growth_rate_per_s": g["growth_rate_per_s"],
+                "frequency_hz": g["frequency_hz"],
+                "point_fit_relative_rms_residual": g["relative_rms_residual"],
+                "harness": {"n_comm": hp.n_comm, "h_max_s": hp.h_max, "h_at_point_s": g["h"],
+                            "t_end_s": hp.t_end, "psidot0_rad_s": hp.psidot0,
+                            "v_tol_m_s": hp.v_tol, "n_scan": hp.n_scan,
+                            "scheme": "midpoint-input predictor-corrector, 2nd order"}}
 
     def speeds(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         hp = self.hp
-        return _scan(
-            self.tyre,
-            p,
-            hp,
-            np.linspace(hp.v_max / hp.n_scan, hp.v_max, int(hp.n_scan)),
-            self.progress,
-        )
+        return _scan(self.tyre, p, hp, np.linspace(hp.v_max / hp.n_scan, hp.v_max, int(hp.n_scan)),
+                     self.progress)
 
-    def island(
-        self, p: TowedWheelParams, d: DimensionlessParams, row: dict[str, Any]
-    ) -> dict[str, Any]:
+    def island(self, p: TowedWheelParams, d: DimensionlessParams, row: dict[str, Any]) -> dict[str, Any]:
         """Unstable runs with L = l/a > 1 + Sigma: the speed scan when the set's caster
         is long, else up to the first unstable run on the probe lines."""
         hp, probes, hits = self.hp, [], []
         if d.L > 1.0 + d.Sigma:
             hits = [(p.l, v) for rr in row["unstable_speed_ranges_m_s"] for v in rr]
-            probes.append(
-                {
-                    "l_m": p.l,
-                    "L": d.L,
-                    "source": "speed scan at the set's l",
-                    "unstable_speed_ranges_m_s": row["unstable_speed_ranges_m_s"],
-                }
-            )
+            probes.append({"l_m": p.l, "L": d.L, "source": "speed scan at the set's l",
+                           "unstable_speed_ranges_m_s": row["unstable_speed_ranges_m_s"]})
         if not hits and hp.n_island > 0:
             for f in (1.5, 2.0, 3.0):
                 pl = p.replace(l=f * (p.a + p.sigma))
@@ -394,10 +312,8 @@ class FmuBackend:
                 for v in np.linspace(hp.v_max / hp.n_island, hp.v_max, int(hp.n_island)):
                     g = growth(self.tyre, pl.replace(v=float(v)), hp)["growth_rate_per_s"]
                     if self.progress:
-                        self.progress(
-                            f"  island probe l = {pl.l:.4g} m, v = {v:.4f}: "
-                            f"{g:+.4g} 1/s"
-                        )
+                        self.progress(f"  island probe l = {pl.l:.4g} m, v = {v:.4f}: "
+                                      f"{g:+.4g} 1/s")
                     found.append([float(v), g])
                     if g > 0:
                         hits.append((pl.l, float(v)))
@@ -406,11 +322,8 @@ class FmuBackend:
                 if hits:
                     break
         Vs = [to_dimensionless(p.replace(l=lh, v=vh)).V for lh, vh in hits if vh > 0]
-        return {
-            "finds_long_caster_island": bool(hits),
-            "island_V_range": [min(Vs), max(Vs)] if Vs else None,
-            "island_probes": probes,
-        }
+        return {"finds_long_caster_island": bool(hits),
+                "island_V_range": [min(Vs), max(Vs)] if Vs else None, "island_probes": probes}
 
     def nonlinear(self, p: TowedWheelParams, row: dict[str, Any]) -> dict[str, Any]:
         hp = self.hp
@@ -418,9 +331,7 @@ class FmuBackend:
             return {"defined": False, "reason": "not run (nonlinear_t_end = 0)"}
         v = hp.nonlinear_v if hp.nonlinear_v > 0 else probe_speed(row)
         try:
-            r = simulate_fmu(
-                self.tyre, p.replace(v=v), hp.nonlinear_t_end, psidot0=-2.0, hp=hp
-            )
+            r = simulate_fmu(self.tyre, p.replace(v=v), hp.nonlinear_t_end, psidot0=-2.0, hp=hp)
         except (HarnessError, SolverFailure) as exc:
             return {"defined": False, "reason": str(exc), "v_m_s": v}
         lc = settled(SimpleNamespace(**r), hp.nonlinear_t_end)
@@ -428,36 +339,22 @@ class FmuBackend:
         w = lc["window_s"]
         prev = r["psi"][(r["t"] >= r["t"][-1] - 2 * w) & (r["t"] < r["t"][-1] - w)]
         prev_amp = 0.5 * float(prev.max() - prev.min()) if prev.size else math.nan
-        lc.update(
-            v_m_s=v,
-            psidot0_rad_s=-2.0,
-            t_end_s=hp.nonlinear_t_end,
-            bounded=bool(lc["amplitude_rad"] <= 1.05 * prev_amp) if prev.size else None,
-            has_slip_power="P_slip" in self.tyre.out_names,
-            defined=True,
-        )
+        lc.update(v_m_s=v, psidot0_rad_s=-2.0, t_end_s=hp.nonlinear_t_end,
+                  bounded=bool(lc["amplitude_rad"] <= 1.05 * prev_amp) if prev.size else None,
+                  has_slip_power="P_slip" in self.tyre.out_names, defined=True)
         return lc
 
 
-def benchmark_row(
-    tyre: FmuTyre,
-    p: TowedWheelParams,
-    set_name: str,
-    hp: TyreHarnessParams | None = None,
-    params_file: str = "",
-    progress: Callable[..., Any] | None = None,
-) -> dict[str, Any]:
+def benchmark_row(tyre: FmuTyre, p: TowedWheelParams, set_name: str,
+                  hp: TyreHarnessParams | None = None, params_file: str = "",
+                  progress: Callable[..., Any] | None = None) -> dict[str, Any]:
     """The benchmark row of the tyre FMU at the parameter set ``p`` (``pipeline.row``)."""
     return pipeline_row(FmuBackend(tyre, hp, progress), p, set_name, params_file)
 
 
-def run(
-    fmu: str | Path,
-    param_files: dict[str, Any] | None = None,
-    hp: TyreHarnessParams | None = None,
-    start: dict[str, Any] | None = None,
-    progress: Callable[..., Any] | None = None,
-) -> list[dict]:
+def run(fmu: str | Path, param_files: dict[str, Any] | None = None,
+        hp: TyreHarnessParams | None = None, start: dict[str, Any] | None = None,
+        progress: Callable[..., Any] | None = None) -> list[dict]:
     """Rows of the tyre FMU at every parameter set (default Table 1 and Table 2)."""
     backend = FmuBackend(FmuTyre(fmu, start), hp, progress)
     return run_rows(lambda set_name, p: [backend], param_files, progress)

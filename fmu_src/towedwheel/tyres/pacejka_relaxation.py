@@ -23,9 +23,7 @@ from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 __all__ = ["PacejkaRelaxation", "char_parts"]
 
 
-def char_parts(
-    V: float, L: float, S: float, z: float, B: float
-) -> tuple[np.ndarray, np.ndarray]:
+def char_parts(V: float, L: float, S: float, z: float, B: float) -> tuple[np.ndarray, np.ndarray]:
     """(p, 0): characteristic polynomial times ((1 + Sigma) lambda + 2)."""
     k = consts(V, L, S, z, B)
     return trail_point_parts(V, L, k, np.array([2.0, k["c"]]), k["t"])
@@ -42,6 +40,5 @@ class PacejkaRelaxation(Tyre):
         y = z[0]
         ydot = -(kin.u / c["sigma_alpha"]) * y - kin.v_y
         F = c["c_y"] * y + c["d_y"] * ydot
-        return np.array([ydot]), TyreOutputs(
-            F, -c["t_p"] * F, {"y": y, "alpha_transient": y / c["sigma_alpha"]}
-        )
+        return np.array([ydot]), TyreOutputs(F, -c["t_p"] * F,
+                                             {"y": y, "alpha_transient": y / c["sigma_alpha"]})

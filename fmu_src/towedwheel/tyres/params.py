@@ -12,14 +12,8 @@ from typing import Any
 from ..fields import Range, check_integer, field_map, nonnegative, param, positive, validate
 from ..params import SPEED_MAX, ParameterError, TowedWheelParams
 
-__all__ = [
-    "TyreModelParams",
-    "check_tyre_model_inputs",
-    "TYRE_MODEL_NAMES",
-    "TyreFmuOptions",
-    "BenchmarkConfig",
-    "TyreHarnessParams",
-]
+__all__ = ["TyreModelParams", "check_tyre_model_inputs", "TYRE_MODEL_NAMES",
+           "TyreFmuOptions", "BenchmarkConfig", "TyreHarnessParams"]
 
 
 @dataclass(frozen=True)
@@ -42,34 +36,16 @@ class TyreModelParams:
       linear analysis assumes 0).
     """
 
-    tm_sM_rel: float = param(
-        "1",
-        "TMeasy: slip at the force maximum / brush full-sliding "
-        "slip 3 mu_s F_z / C_alpha",
-        positive(100.0),
-        1.0,
-    )
-    tm_sS_rel: float = param(
-        "1",
-        "TMeasy: slip of full sliding / slip at the maximum",
-        Range(1.0, 1000.0, lo_open=True),
-        2.0,
-    )
-    tm_n0_rel: float = param(
-        "1",
-        "TMeasy: pneumatic trail at zero slip / stretched-string " "trail t_p",
-        nonnegative(10.0),
-        1.0,
-    )
-    tm_s0_rel: float = param(
-        "1",
-        "TMeasy: slip where the trail vanishes / slip of full " "sliding",
-        positive(100.0),
-        1.0,
-    )
-    tm_v_N: float = param(
-        "m/s", "TMeasy: regularising speed in the slip denominator", nonnegative(10.0), 0.0
-    )
+    tm_sM_rel: float = param("1", "TMeasy: slip at the force maximum / brush full-sliding "
+                             "slip 3 mu_s F_z / C_alpha", positive(100.0), 1.0)
+    tm_sS_rel: float = param("1", "TMeasy: slip of full sliding / slip at the maximum",
+                             Range(1.0, 1000.0, lo_open=True), 2.0)
+    tm_n0_rel: float = param("1", "TMeasy: pneumatic trail at zero slip / stretched-string "
+                             "trail t_p", nonnegative(10.0), 1.0)
+    tm_s0_rel: float = param("1", "TMeasy: slip where the trail vanishes / slip of full "
+                             "sliding", positive(100.0), 1.0)
+    tm_v_N: float = param("m/s", "TMeasy: regularising speed in the slip denominator",
+                          nonnegative(10.0), 0.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -78,9 +54,9 @@ class TyreModelParams:
         return dataclasses.replace(self, **changes)
 
 
-def check_tyre_model_inputs(
-    p: TowedWheelParams, model: str, needs_sigma: bool, needs_speed: bool = True
-) -> None:
+
+def check_tyre_model_inputs(p: TowedWheelParams, model: str, needs_sigma: bool,
+                            needs_speed: bool = True) -> None:
     """Applicability of a reference tyre model to the wheel ``p`` (``towedwheel.tyres``).
 
     Models built on the leading-edge relaxation q' = -q/sigma (von Schlippe, straight
@@ -90,25 +66,19 @@ def check_tyre_model_inputs(
     if needs_sigma and not p.sigma > 0.0:
         raise ParameterError(
             f"parameter 'sigma' = {p.sigma:g} is out of range: sigma (relaxation length of "
-            f"the tyre, m) must be in (0, 100] for the {model} tyre model"
-        )
+            f"the tyre, m) must be in (0, 100] for the {model} tyre model")
     if needs_speed and not p.v > 0.0:
         raise ParameterError(
             f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
-            f"(0, {SPEED_MAX:g}] for the {model} tyre model"
-        )
+            f"(0, {SPEED_MAX:g}] for the {model} tyre model")
+
 
 
 #: reference tyre models the TyreModels FMU can run (``towedwheel.tyres.MODELS``)
-TYRE_MODEL_NAMES = (
-    "stretched_string",
-    "brush",
-    "brush_matched",
-    "von_schlippe",
-    "straight_tangent",
-    "pacejka_relaxation",
-    "tmeasy",
-)
+TYRE_MODEL_NAMES = ("stretched_string", "brush", "brush_matched", "von_schlippe",
+                    "straight_tangent",
+                    "pacejka_relaxation", "tmeasy")
+
 
 
 @dataclass(frozen=True)
@@ -117,60 +87,39 @@ class TyreFmuOptions:
     parameters: the model selection and the lag unit of the delay models' input history
     (``towedwheel.tyres.fmu_adapter``)."""
 
-    model: str = field(
-        default="pacejka_relaxation",
-        metadata={"description": "reference tyre model: " + " | ".join(TYRE_MODEL_NAMES)},
-    )
-    n_delay: float = param(
-        "1",
-        "steps per delay 2a/v of the delay models' history (lag unit "
-        "2a/(v n_delay); keep the communication step at most that long; "
-        "even)",
-        Range(2.0, 10000.0),
-        40,
-    )
+    model: str = field(default="pacejka_relaxation", metadata={
+        "description": "reference tyre model: " + " | ".join(TYRE_MODEL_NAMES)})
+    n_delay: float = param("1", "steps per delay 2a/v of the delay models' history (lag unit "
+                           "2a/(v n_delay); keep the communication step at most that long; "
+                           "even)", Range(2.0, 10000.0), 40)
 
     def __post_init__(self) -> None:
         validate(self)
         if not isinstance(self.model, str) or self.model not in TYRE_MODEL_NAMES:
             raise ParameterError(
                 f"parameter 'model' = {self.model!r} is not valid: model must be one of "
-                f"{', '.join(repr(m) for m in TYRE_MODEL_NAMES)}"
-            )
+                f"{', '.join(repr(m) for m in TYRE_MODEL_NAMES)}")
         if self.n_delay != int(self.n_delay) or int(self.n_delay) % 2:
             raise ParameterError(
                 f"parameter 'n_delay' = {self.n_delay:g} is not valid: n_delay must be an "
-                f"even integer in {field_map(TyreFmuOptions)['n_delay'].metadata['range']}"
-            )
+                f"even integer in {field_map(TyreFmuOptions)['n_delay'].metadata['range']}")
         object.__setattr__(self, "n_delay", int(self.n_delay))
+
 
 
 class BenchmarkConfig:
     """Resolution and ranges of the native benchmark (``towedwheel.tyres.benchmark``;
     defaults: the whole run well under 5 min)."""
 
-    def __init__(
-        self,
-        n_V: int = 40,
-        n_L: int = 32,
-        point_refine: int = 3,
-        V_max: float = 1.0,
-        L_range: tuple[float, float] = (-1.0, 100.0),
-        L_log: float = 10.0,
-        n_L_hopf: int = 120,
-        n_V_line: int = 160,
-        sim_t_end: float = 6.0,
-        v_sweep_max: float = 1.5,
-        n_v_sweep: int = 300,
-        nonlinear_t_end: float = 20.0,
-        string_nonlinear_t_end: float = 60.0,
-        workers: int = 1,
-        n_v_plot: int = 80,
-        vl_grid: tuple[int, int] = (32, 24),
-        l_max: float = 1.0,
-        models: list[str] | None = None,
-        extra: TyreModelParams | None = None,
-    ) -> None:
+    def __init__(self, n_V: int = 40, n_L: int = 32, point_refine: int = 3,
+                 V_max: float = 1.0, L_range: tuple[float, float] = (-1.0, 100.0),
+                 L_log: float = 10.0,
+                 n_L_hopf: int = 120, n_V_line: int = 160, sim_t_end: float = 6.0,
+                 v_sweep_max: float = 1.5,
+                 n_v_sweep: int = 300, nonlinear_t_end: float = 20.0,
+                 string_nonlinear_t_end: float = 60.0, workers: int = 1, n_v_plot: int = 80,
+                 vl_grid: tuple[int, int] = (32, 24), l_max: float = 1.0,
+                 models: list[str] | None = None, extra: TyreModelParams | None = None) -> None:
         self.n_V, self.n_L, self.point_refine = n_V, n_L, point_refine
         self.V_max, self.L_log = V_max, L_log
         self.L_range = (float(L_range[0]), float(L_range[1]))
@@ -185,18 +134,14 @@ class BenchmarkConfig:
         self.models = list(models or TYRE_MODEL_NAMES)
         unknown = set(self.models) - set(TYRE_MODEL_NAMES)
         if unknown:
-            raise ParameterError(
-                f"unknown tyre model(s) {sorted(unknown)}; valid: "
-                f"{', '.join(TYRE_MODEL_NAMES)}"
-            )
+            raise ParameterError(f"unknown tyre model(s) {sorted(unknown)}; valid: "
+                                 f"{', '.join(TYRE_MODEL_NAMES)}")
         self.extra = extra or TyreModelParams()
 
     def as_dict(self) -> dict[str, Any]:
-        return {
-            k: (list(v) if isinstance(v, tuple) else v)
-            for k, v in vars(self).items()
-            if k != "extra"
-        } | {"extra": vars(self.extra)}
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(self).items()
+                if k != "extra"} | {"extra": vars(self.extra)}
+
 
 
 @dataclass(frozen=True)
@@ -208,41 +153,24 @@ class TyreHarnessParams:
     whole number of steps per delay 2a/v.
     """
 
-    n_comm: float = param(
-        "1", "communication steps per delay 2a/v", Range(4.0, 10000.0), 40
-    )
+    n_comm: float = param("1", "communication steps per delay 2a/v", Range(4.0, 10000.0), 40)
     h_max: float = param("s", "largest communication step", positive(1.0), 2.5e-3)
-    t_end: float = param(
-        "s",
-        "simulated time of one growth-rate run (fit over the second " "half)",
-        positive(1e4),
-        6.0,
-    )
-    psidot0: float = param(
-        "rad/s", "initial caster rate of the linear-regime runs", Range(-10.0, 10.0), 1e-5
-    )
-    v_max: float = param(
-        "m/s", "largest towing speed of the speed scan", positive(SPEED_MAX), 1.5
-    )
-    n_scan: float = param(
-        "1", "speeds of the scan (v_max/n_scan .. v_max)", Range(2, 1000), 12
-    )
-    v_tol: float = param(
-        "m/s", "bisection tolerance of the critical speeds", positive(1.0), 1e-3
-    )
-    n_island: float = param(
-        "1", "speeds probed on each long-caster line L = f (1 + Sigma)", Range(0, 1000), 6
-    )
-    nonlinear_t_end: float = param(
-        "s", "simulated time of the limit-cycle run (0: none)", nonnegative(1e4), 0.0
-    )
-    nonlinear_v: float = param(
-        "m/s",
-        "towing speed of the limit-cycle run (0: the set's v if "
-        "unstable there, else the middle of the first unstable range)",
-        nonnegative(1000.0),
-        0.0,
-    )
+    t_end: float = param("s", "simulated time of one growth-rate run (fit over the second "
+                         "half)", positive(1e4), 6.0)
+    psidot0: float = param("rad/s", "initial caster rate of the linear-regime runs",
+                           Range(-10.0, 10.0), 1e-5)
+    v_max: float = param("m/s", "largest towing speed of the speed scan", positive(SPEED_MAX),
+                         1.5)
+    n_scan: float = param("1", "speeds of the scan (v_max/n_scan .. v_max)", Range(2, 1000), 12)
+    v_tol: float = param("m/s", "bisection tolerance of the critical speeds", positive(1.0),
+                         1e-3)
+    n_island: float = param("1", "speeds probed on each long-caster line L = f (1 + Sigma)",
+                            Range(0, 1000), 6)
+    nonlinear_t_end: float = param("s", "simulated time of the limit-cycle run (0: none)",
+                                   nonnegative(1e4), 0.0)
+    nonlinear_v: float = param("m/s", "towing speed of the limit-cycle run (0: the set's v if "
+                               "unstable there, else the middle of the first unstable range)",
+                               nonnegative(1000.0), 0.0)
 
     def __post_init__(self) -> None:
         validate(self)

@@ -43,17 +43,8 @@ from ..resources import params_dir
 from . import MODELS
 from .params import BenchmarkConfig
 
-__all__ = [
-    "default_param_files",
-    "row",
-    "run",
-    "probe_speed",
-    "unstable_ranges",
-    "markdown",
-    "jsonable",
-    "write_outputs",
-    "plot_overlays",
-]
+__all__ = ["default_param_files", "row", "run", "probe_speed", "unstable_ranges", "markdown",
+           "jsonable", "write_outputs", "plot_overlays"]
 
 
 def default_param_files() -> dict[str, Path]:
@@ -63,29 +54,18 @@ def default_param_files() -> dict[str, Path]:
     for d in (Path.cwd() / "scenarios" / "params", params_dir()):
         if all((d / n).is_file() for n in names.values()):
             return {k: d / n for k, n in names.items()}
-    raise ParameterError(
-        "parameter files table1_point_M.toml / table2_rig.toml not found "
-        "under ./scenarios/params; give them with --params FILE|NAME"
-    )
+    raise ParameterError("parameter files table1_point_M.toml / table2_rig.toml not found "
+                         "under ./scenarios/params; give them with --params FILE|NAME")
 
 
-def row(
-    tyre: Any, p: TowedWheelParams, set_name: str, params_file: str = ""
-) -> dict[str, Any]:
+def row(tyre: Any, p: TowedWheelParams, set_name: str, params_file: str = "") -> dict[str, Any]:
     """The row of the back-end ``tyre`` at the parameter set ``p`` (module header)."""
     t0 = time.perf_counter()
     d = to_dimensionless(p)
-    r = {
-        "model": tyre.model,
-        "label": tyre.label,
-        **tyre.identity,
-        "params": set_name,
-        "params_file": params_file,
-        "dimensionless": {"V": d.V, "L": d.L, "Sigma": d.Sigma, "zeta": d.zeta, "B": d.B},
-        "v_m_s": p.v,
-        "l_m": p.l,
-        "omega_n_rad_s": natural_frequency(p),
-    }
+    r = {"model": tyre.model, "label": tyre.label, **tyre.identity, "params": set_name,
+         "params_file": params_file,
+         "dimensionless": {"V": d.V, "L": d.L, "Sigma": d.Sigma, "zeta": d.zeta, "B": d.B},
+         "v_m_s": p.v, "l_m": p.l, "omega_n_rad_s": natural_frequency(p)}
     r.update(tyre.point(p, d))
     r.update(tyre.speeds(p, d))
     r.update(tyre.island(p, d, r))
@@ -94,19 +74,14 @@ def row(
     return r
 
 
-def run(
-    tyres: Callable[[str, TowedWheelParams], Iterable],
-    param_files: dict[str, Any] | None = None,
-    progress: Callable[..., Any] | None = None,
-) -> list[dict]:
+def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict[str, Any] | None = None,
+        progress: Callable[..., Any] | None = None) -> list[dict]:
     """The rows of every parameter set (default Table 1 and Table 2); ``tyres(name, p)``
     yields the back-ends of a set in the order of their rows."""
     rows: list[dict] = []
     for set_name, path in (param_files or default_param_files()).items():
         given = isinstance(path, TowedWheelParams)
-        p: TowedWheelParams = (
-            path if isinstance(path, TowedWheelParams) else load_params(path)
-        )
+        p: TowedWheelParams = path if isinstance(path, TowedWheelParams) else load_params(path)
         for tyre in tyres(set_name, p):
             rows.append(row(tyre, p, set_name, "" if given else str(path)))
             if progress:
@@ -124,9 +99,8 @@ def probe_speed(r: dict[str, Any]) -> float:
     return 0.5 * (rng[0][0] + rng[0][1])
 
 
-def unstable_ranges(
-    changes: list[tuple[float, bool]], unstable_first: bool, end: float
-) -> list[list[float]]:
+def unstable_ranges(changes: list[tuple[float, bool]], unstable_first: bool,
+                    end: float) -> list[list[float]]:
     """[[from, to], ...] along a line from its stability changes [(v, to_unstable)] in
     order: unstable from 0 if ``unstable_first``, up to ``end`` if unstable at the end."""
     ranges: list[list[float]] = []
@@ -143,7 +117,6 @@ def unstable_ranges(
 
 
 # -- the table ----------------------------------------------------------------------------
-
 
 def _fmt_ranges(ranges) -> str:
     return ", ".join(f"{a:.3f}-{b:.3f}" for a, b in ranges)
@@ -173,84 +146,54 @@ def _fmt_nl(r) -> tuple[str, str]:
                 amps.append(f"{lab}: {why}")
                 pws.append(f"{lab}: {why}")
             else:
-                amps.append(
-                    f"{lab}: {e['amplitude_rad']:.3g} (v = {nl['v_m_s']:.3f} m/s, "
-                    f"t = {e['t_end_s']:g} s)"
-                )
+                amps.append(f"{lab}: {e['amplitude_rad']:.3g} (v = {nl['v_m_s']:.3f} m/s, "
+                            f"t = {e['t_end_s']:g} s)")
                 pws.append(f"{lab}: {e['mean_slip_power_w']:.3g}")
         return "; ".join(amps), "; ".join(pws)
-    if not nl.get("defined", True):  # a linear force law (native), or no run (the harness)
-        return (
-            ("-", "-")
-            if r.get("source") == "fmu"
-            else ("not defined (linear)", "not defined")
-        )
-    amp = (
-        f"{nl['amplitude_rad']:.3g} ({'decays to 0, ' if nl['decays'] else ''}"
-        f"v = {nl['v_m_s']:.3f} m/s, psidot0 = {nl['psidot0_rad_s']:g} rad/s, "
-        f"t = {nl['t_end_s']:g} s)"
-    )
-    pw = (
-        f"{nl['mean_slip_power_w']:.3g}"
-        if nl.get("has_slip_power", True)
-        else "no P_slip output"
-    )
+    if not nl.get("defined", True):   # a linear force law (native), or no run (the harness)
+        return ("-", "-") if r.get("source") == "fmu" else ("not defined (linear)", "not defined")
+    amp = (f"{nl['amplitude_rad']:.3g} ({'decays to 0, ' if nl['decays'] else ''}"
+           f"v = {nl['v_m_s']:.3f} m/s, psidot0 = {nl['psidot0_rad_s']:g} rad/s, "
+           f"t = {nl['t_end_s']:g} s)")
+    pw = (f"{nl['mean_slip_power_w']:.3g}" if nl.get("has_slip_power", True)
+          else "no P_slip output")
     sc = nl.get("short_caster")
     if sc:
-        amp += (
-            f"; short caster l = {sc['l_m']:.4g} m (n_unstable {sc['n_unstable']}): "
-            f"{sc['amplitude_rad']:.3g} "
-            + (
-                f"({sc['frequency_note']})"
-                if sc["frequency_hz"] is None
-                else f"at {sc['frequency_hz']:.3g} Hz"
-            )
-        )
+        amp += (f"; short caster l = {sc['l_m']:.4g} m (n_unstable {sc['n_unstable']}): "
+                f"{sc['amplitude_rad']:.3g} " + (f"({sc['frequency_note']})"
+                                                 if sc["frequency_hz"] is None
+                                                 else f"at {sc['frequency_hz']:.3g} Hz"))
         pw += f"; short caster: {sc['mean_slip_power_w']:.3g}"
     return amp, pw
 
 
-_TITLE = {
-    False: "# Tyre-model benchmark on the caster wheel",
-    True: "# Tyre-FMU benchmark on the caster wheel (harness)",
-}
-_INTRO = {
-    False: "Unstable speed ranges at the set's caster length l (certified root "
-    "counts); island: an unstable domain with L > 1 + Sigma in the (V, L) "
-    "chart at the set's Sigma, zeta, B. Growth rate and frequency of the "
-    "rightmost root at the set's point; 'sim err' = relative error of the "
-    "model's own simulation against it.",
-    True: "Growth rate and frequency at the set's point fitted from the harness run; "
-    "unstable speed ranges at the set's l from sign changes of the fitted "
-    "growth rate (bisection); island: an unstable run with L = l/a > 1 + Sigma. "
-    "n_unst., sim err and the (V, L) fractions need the model's roots: '-'.",
-}
+_TITLE = {False: "# Tyre-model benchmark on the caster wheel",
+          True: "# Tyre-FMU benchmark on the caster wheel (harness)"}
+_INTRO = {False: "Unstable speed ranges at the set's caster length l (certified root "
+                 "counts); island: an unstable domain with L > 1 + Sigma in the (V, L) "
+                 "chart at the set's Sigma, zeta, B. Growth rate and frequency of the "
+                 "rightmost root at the set's point; 'sim err' = relative error of the "
+                 "model's own simulation against it.",
+          True: "Growth rate and frequency at the set's point fitted from the harness run; "
+                "unstable speed ranges at the set's l from sign changes of the fitted "
+                "growth rate (bisection); island: an unstable run with L = l/a > 1 + Sigma. "
+                "n_unst., sim err and the (V, L) fractions need the model's roots: '-'."}
 
 
 def markdown(rows: list[dict]) -> str:
     """The table of the rows of either back-end; '-' where a back-end cannot measure."""
     fmu = {r.get("source") == "fmu" for r in rows} or {False}
-    lines = [_TITLE[fmu == {True}], ""] + [
-        s for k in (False, True) if k in fmu for s in (_INTRO[k], "")
-    ]
-    hdr = (
-        "| set | model | n_unst. | growth [1/s] | f [Hz] | sim err growth / f | "
-        "unstable v at l [m/s] | crossing f [Hz] | long-caster island | island V range | "
-        "unstable fraction below / above 1+Sigma | amplitude [rad] | slip power [W] |"
-    )
+    lines = [_TITLE[fmu == {True}], ""] + [s for k in (False, True) if k in fmu
+                                           for s in (_INTRO[k], "")]
+    hdr = ("| set | model | n_unst. | growth [1/s] | f [Hz] | sim err growth / f | "
+           "unstable v at l [m/s] | crossing f [Hz] | long-caster island | island V range | "
+           "unstable fraction below / above 1+Sigma | amplitude [rad] | slip power [W] |")
     lines += [hdr, "|" + "---|" * (hdr.count("|") - 1)]
     for r in rows:
-        n, ge, fe = (
-            r.get("n_unstable"),
-            r.get("growth_rel_error"),
-            r.get("frequency_rel_error"),
-        )
+        n, ge, fe = r.get("n_unstable"), r.get("growth_rel_error"), r.get("frequency_rel_error")
         err = "-" if ge is None else f"{ge:.1e} / " + ("-" if fe is None else f"{fe:.1e}")
-        frac = (
-            f"{r['unstable_fraction_below']:.2f} / {r['unstable_fraction_above']:.2f}"
-            if "unstable_fraction_below" in r
-            else "-"
-        )
+        frac = (f"{r['unstable_fraction_below']:.2f} / {r['unstable_fraction_above']:.2f}"
+                if "unstable_fraction_below" in r else "-")
         isl = r["island_V_range"]
         amp, pw = _fmt_nl(r)
         lines.append(
@@ -258,71 +201,47 @@ def markdown(rows: list[dict]) -> str:
             f"{'-' if n is None else n} | {r['growth_rate_per_s']:.4g} | "
             f"{r['frequency_hz']:.4g} | {err} | {_fmt_speeds(r)} | {_fmt_freqs(r) or '-'} | "
             f"{'yes' if r['finds_long_caster_island'] else 'no'} | "
-            f"{_fmt_ranges([isl]) if isl else '-'} | {frac} | {amp} | {pw} |"
-        )
+            f"{_fmt_ranges([isl]) if isl else '-'} | {frac} | {amp} | {pw} |")
     # the statement the issue asks for, about the reference models (an FMU's island is
     # probed by runs, not charted: its row above says what it found)
     rig = [r for r in rows if r["params"] == "table2" and r.get("source") != "fmu"]
     if rig:
         d = rig[0]["dimensionless"]
-        lines += [
-            "",
-            f"## Long-caster island at the rig (Table 2, l = {rig[0]['l_m']:.3g} m, "
-            f"L = {d['L']:.3g} > 1 + Sigma = {1 + d['Sigma']:.3g})",
-            "",
-        ]
+        lines += ["", f"## Long-caster island at the rig (Table 2, l = {rig[0]['l_m']:.3g} m, "
+                  f"L = {d['L']:.3g} > 1 + Sigma = {1 + d['Sigma']:.3g})", ""]
         for r in sorted(rig, key=lambda r: not r["unstable_speed_ranges_m_s"]):
             rel = r.get("C_alpha_rel_string", 1.0)
-            head = f"- {r['label']}" + (
-                ""
-                if abs(rel - 1.0) < 1e-9
-                else f" [not comparable as printed: its C_alpha is "
-                f"{100 * rel:.1f} % of the string's]"
-            )
-            chart = "island in the (V, L) chart: " + (
-                "yes" if r["finds_long_caster_island"] else "no"
-            )
+            head = f"- {r['label']}" + ("" if abs(rel - 1.0) < 1e-9 else
+                                        f" [not comparable as printed: its C_alpha is "
+                                        f"{100 * rel:.1f} % of the string's]")
+            chart = ("island in the (V, L) chart: "
+                     + ("yes" if r["finds_long_caster_island"] else "no"))
             if r["unstable_speed_ranges_m_s"]:
-                lines.append(
-                    f"{head}: predicts a long-caster instability, unstable for v in "
-                    f"{_fmt_speeds(r)} m/s (crossing frequencies {_fmt_freqs(r)} Hz); "
-                    f"{chart}"
-                )
+                lines.append(f"{head}: predicts a long-caster instability, unstable for v in "
+                             f"{_fmt_speeds(r)} m/s (crossing frequencies {_fmt_freqs(r)} Hz); "
+                             f"{chart}")
             else:
-                lines.append(
-                    f"{head}: does not predict it (stable for all v <= "
-                    f"{r['speed_sweep_max_m_s']:.2f} m/s at this l); {chart}"
-                )
-        lines += [
-            "",
-            "The paper (Fig. 8b, exact string) gives 0.44-0.75 m/s.",
-            "",
-            "Mapping: every model has the string's cornering stiffness "
-            "C_alpha = 2 k (a + sigma)^2 except `brush` (the string's bristles, "
-            "sigma = 0: C_alpha = 2 k a^2); `brush_matched` is the brush with its "
-            "bristles scaled to the string's C_alpha (docs/tyre_models.md).",
-        ]
+                lines.append(f"{head}: does not predict it (stable for all v <= "
+                             f"{r['speed_sweep_max_m_s']:.2f} m/s at this l); {chart}")
+        lines += ["", "The paper (Fig. 8b, exact string) gives 0.44-0.75 m/s.", "",
+                  "Mapping: every model has the string's cornering stiffness "
+                  "C_alpha = 2 k (a + sigma)^2 except `brush` (the string's bristles, "
+                  "sigma = 0: C_alpha = 2 k a^2); `brush_matched` is the brush with its "
+                  "bristles scaled to the string's C_alpha (docs/tyre_models.md)."]
     return "\n".join(lines) + "\n"
 
 
 # -- the files ----------------------------------------------------------------------------
 
-_COLORS = {
-    "stretched_string": "k",
-    "brush": "tab:purple",
-    "brush_matched": "tab:pink",
-    "von_schlippe": "tab:red",
-    "straight_tangent": "tab:green",
-    "pacejka_relaxation": "tab:blue",
-    "tmeasy": "tab:orange",
-}
+_COLORS = {"stretched_string": "k", "brush": "tab:purple", "brush_matched": "tab:pink",
+           "von_schlippe": "tab:red", "straight_tangent": "tab:green",
+           "pacejka_relaxation": "tab:blue", "tmeasy": "tab:orange"}
 
 
 def plot_overlays(charts: dict[str, Any], out: Path, cfg: BenchmarkConfig) -> list[Path]:
     """overlay_<set>.png: every model's Hopf boundary on the string's (V, L) chart, and
     dimensional_<set>.png (``_plot_dimensional``), from the native back-end's charts."""
     import matplotlib
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
@@ -348,46 +267,24 @@ def plot_overlays(charts: dict[str, Any], out: Path, cfg: BenchmarkConfig) -> li
             else:
                 ind = (m["counts"] > 0).astype(float)
                 if ind.min() < ind.max():
-                    ax.contour(
-                        m["gV"], m["gL"], ind, levels=[0.5], colors=[col], linewidths=1.0
-                    )
-            handles.append(
-                Line2D(
-                    [],
-                    [],
-                    color=col,
-                    marker=".",
-                    ls="none",
-                    ms=8,
-                    label=MODELS[model].label,
-                )
-            )
+                    ax.contour(m["gV"], m["gL"], ind, levels=[0.5], colors=[col],
+                               linewidths=1.0)
+            handles.append(Line2D([], [], color=col, marker=".", ls="none", ms=8,
+                                  label=MODELS[model].label))
         ax.axhline(1 + d.Sigma, ls="--", color="0.4", lw=0.8)
         ax.plot([d.V], [d.L], "x", color="tab:red", ms=8, mew=2)
-        ax.annotate(
-            f"{set_name} point",
-            (d.V, d.L),
-            xytext=(5, 5),
-            textcoords="offset points",
-            color="tab:red",
-            fontsize=8,
-        )
+        ax.annotate(f"{set_name} point", (d.V, d.L), xytext=(5, 5), textcoords="offset points",
+                    color="tab:red", fontsize=8)
         set_linlog_yaxis(ax, cfg.L_log, cfg.L_range)
         ax.set_xlim(0, cfg.V_max)
         ax.set_xlabel("V")
         ax.set_ylabel("L")
-        ax.set_title(
-            f"{set_name}: Sigma = {d.Sigma:.3g}, zeta = {d.zeta:.3g}, B = {d.B:.3g}\n"
-            f"grey: stable (exact string, certified counts on the grid); dots: each "
-            f"model's Hopf boundary; dashed: L = 1 + Sigma",
-            fontsize=8,
-        )
+        ax.set_title(f"{set_name}: Sigma = {d.Sigma:.3g}, zeta = {d.zeta:.3g}, B = {d.B:.3g}\n"
+                     f"grey: stable (exact string, certified counts on the grid); dots: each "
+                     f"model's Hopf boundary; dashed: L = 1 + Sigma", fontsize=8)
         ax.legend(handles=handles, fontsize=7, loc="upper right")
         save(fig, out / f"overlay_{set_name}.png")
-        save(
-            _plot_dimensional(set_name, ch, plt, Line2D),
-            out / f"dimensional_{set_name}.png",
-        )
+        save(_plot_dimensional(set_name, ch, plt, Line2D), out / f"dimensional_{set_name}.png")
         paths += [out / f"overlay_{set_name}.png", out / f"dimensional_{set_name}.png"]
     return paths
 
@@ -400,26 +297,15 @@ def _plot_dimensional(set_name, ch, plt, Line2D):
     ex = ch["models"].get("stretched_string")
     if ex is not None:
         vl = ex["vl"]
-        ax1.contourf(
-            vl["v"],
-            vl["l"],
-            (vl["counts"] == 0).astype(float),
-            levels=[0.5, 1.5],
-            colors=["0.88"],
-        )
+        ax1.contourf(vl["v"], vl["l"], (vl["counts"] == 0).astype(float), levels=[0.5, 1.5],
+                     colors=["0.88"])
     for model, m in ch["models"].items():
         col = _COLORS.get(model, "0.3")
         vl = m["vl"]
         ind = (vl["counts"] > 0).astype(float)
         if ind.min() < ind.max():
-            ax1.contour(
-                vl["v"],
-                vl["l"],
-                ind,
-                levels=[0.5],
-                colors=[col],
-                linewidths=1.6 if model == "stretched_string" else 1.0,
-            )
+            ax1.contour(vl["v"], vl["l"], ind, levels=[0.5], colors=[col],
+                        linewidths=1.6 if model == "stretched_string" else 1.0)
         av = m["along_v"]
         ax2.plot(av["v"], av["re_per_s"], "-", color=col, lw=1.2)
         handles.append(Line2D([], [], color=col, label=MODELS[model].label))
@@ -427,11 +313,8 @@ def _plot_dimensional(set_name, ch, plt, Line2D):
     ax1.axhline(p.l, ls=":", color="tab:red", lw=0.8)
     ax1.set_xlabel("v [m/s]")
     ax1.set_ylabel("l [m]")
-    ax1.set_title(
-        f"{set_name}: stability boundaries in (v, l); grey: stable (exact string); "
-        f"dashed l = a + sigma, dotted l = {p.l:g} m",
-        fontsize=8,
-    )
+    ax1.set_title(f"{set_name}: stability boundaries in (v, l); grey: stable (exact string); "
+                  f"dashed l = a + sigma, dotted l = {p.l:g} m", fontsize=8)
     ax1.legend(handles=handles, fontsize=7, loc="upper right")
     ax2.axhline(0.0, color="0.5", lw=0.6)
     ax2.set_xlabel("v [m/s]")
@@ -454,31 +337,19 @@ def jsonable(x: Any) -> Any:
     return str(x) if isinstance(x, Path) else x
 
 
-def write_outputs(
-    rows: list[dict[str, Any]],
-    charts: dict[str, Any] | None,
-    out: Path,
-    cfg: BenchmarkConfig,
-    wall_s: float,
-) -> dict[str, Any]:
+def write_outputs(rows: list[dict[str, Any]], charts: dict[str, Any] | None, out: Path,
+                  cfg: BenchmarkConfig, wall_s: float) -> dict[str, Any]:
     """benchmark.json (the rows), benchmark.md (the table) and, with the native back-end's
     ``charts``, the PNGs and benchmark_config.json; ``cfg``: the back-end's settings
     (``BenchmarkConfig``; ``TyreHarnessParams`` with ``charts`` None)."""
     out.mkdir(parents=True, exist_ok=True)
-    paths: dict[str, Any] = {
-        "json": out / "benchmark.json",
-        "markdown": out / "benchmark.md",
-    }
+    paths: dict[str, Any] = {"json": out / "benchmark.json", "markdown": out / "benchmark.md"}
     paths["json"].write_text(json.dumps(jsonable(rows), indent=1))
-    foot = (
-        f"Harness: {wall_s:.1f} s wall; settings {vars(cfg)}."
-        if charts is None
-        else f"Whole benchmark: {wall_s:.1f} s wall, {cfg.workers} worker(s)."
-    )
+    foot = (f"Harness: {wall_s:.1f} s wall; settings {vars(cfg)}." if charts is None else
+            f"Whole benchmark: {wall_s:.1f} s wall, {cfg.workers} worker(s).")
     paths["markdown"].write_text(markdown(rows) + f"\n{foot}\n")
     if charts is not None:
         paths["png"] = plot_overlays(charts, out, cfg)
-        (out / "benchmark_config.json").write_text(
-            json.dumps(jsonable(cfg.as_dict()), indent=1)
-        )
+        (out / "benchmark_config.json").write_text(json.dumps(jsonable(cfg.as_dict()),
+                                                              indent=1))
     return paths

@@ -26,14 +26,8 @@ from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 __all__ = ["StraightTangent", "line_contact_forces", "char_parts"]
 
 
-def line_contact_forces(
-    p: TowedWheelParams,
-    q1: NumOrArray,
-    q2: NumOrArray,
-    q1dot: NumOrArray,
-    q2dot: NumOrArray,
-    u: NumOrArray,
-) -> tuple[NumOrArray, NumOrArray]:
+def line_contact_forces(p: TowedWheelParams, q1: NumOrArray, q2: NumOrArray, q1dot: NumOrArray, q2dot: NumOrArray,
+                        u: NumOrArray) -> tuple[NumOrArray, NumOrArray]:
     """F_y, M_z of a straight contact line q1 (x = a) .. q2 (x = -a) with the tails (5).
 
     F_y = k (a+sigma)(q1+q2) + b (a+sigma)(q1dot+q2dot)
@@ -49,14 +43,12 @@ def line_contact_forces(
     return F, M
 
 
-def char_parts(
-    V: float, L: float, S: float, z: float, B: float
-) -> tuple[np.ndarray, np.ndarray]:
+def char_parts(V: float, L: float, S: float, z: float, B: float) -> tuple[np.ndarray, np.ndarray]:
     """(p, r): characteristic quasi-polynomial (r = 0) times (Sigma lambda + 2)."""
     k = consts(V, L, S, z, B)
     N, be, c, m = k["N"], k["beta"], k["c"], k["m"]
     d = np.array([2.0, S])
-    u1 = np.array([2.0, L - 1.0])  # (Q1/Sigma) (Sigma lambda + 2)
+    u1 = np.array([2.0, L - 1.0])              # (Q1/Sigma) (Sigma lambda + 2)
     one_b = np.array([1.0, be])
     lf_m = pa(pm(one_b, u1, [2.0 * c * c * L + 2.0 * m]), pm(u1, [-4.0 * be * c * c]))
     return pa(pm(mass_part(V, k), d), lf_m / N), np.zeros(1)

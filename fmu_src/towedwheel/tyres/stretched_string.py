@@ -30,12 +30,7 @@ from ..params import DimensionlessParams, TowedWheelParams
 from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 from .charfun import Characteristic, StringCharacteristic
 
-__all__ = [
-    "StretchedString",
-    "nonlinear_available",
-    "simulate_nonlinear",
-    "simpson_weights",
-]
+__all__ = ["StretchedString", "nonlinear_available", "simulate_nonlinear", "simpson_weights"]
 
 
 def simpson_weights(n: int) -> np.ndarray:
@@ -57,7 +52,7 @@ class StretchedString(Tyre):
 
     def __init__(self, wheel: TowedWheelParams, extra: Any = None) -> None:
         super().__init__(wheel, extra)
-        self._w = None  # Simpson weights over the patch, made for the run's history
+        self._w = None   # Simpson weights over the patch, made for the run's history
 
     def rates(self, t: float, z: np.ndarray, kin: Kinematics, past: Past = None) -> Rates:
         if past is None:
@@ -79,20 +74,15 @@ class StretchedString(Tyre):
         Y[1:] = dk["y_c"] + a * dk["psi"] + (zz[:, 0] if s > 0 else 0.0)
         q = Y - kin.y_c - x * kin.psi
         q2 = q[-1]
-        q2dot = (
-            dk["ydot_c"][-1]
-            + a * dk["r"][-1]
-            + (zd[-1, 0] if s > 0 else 0.0)
-            - kin.ydot_c
-            + a * kin.r
-        )
+        q2dot = (dk["ydot_c"][-1] + a * dk["r"][-1] + (zd[-1, 0] if s > 0 else 0.0)
+                 - kin.ydot_c + a * kin.r)
         ts = a * s + s * s
         Fk = k * (w @ q + s * q1 + s * q2)
         Mk = k * (w @ (x * q) + ts * q1 - ts * q2)
         lead = -(kin.v_y + a * kin.r)
         rear = s * q2dot - kin.u * q2
         Fb = b * (-2.0 * a * kin.v_y + s * lead + rear)
-        Mb = b * (-(2.0 * a**3 / 3.0) * kin.r + (a + s) * s * lead - (a + s) * rear)
+        Mb = b * (-(2.0 * a ** 3 / 3.0) * kin.r + (a + s) * s * lead - (a + s) * rear)
         return np.array([q1dot]), TyreOutputs(Fk + Fb, Mk + Mb, {"q_L": q1, "q_R": q2})
 
     def characteristic(self, d: DimensionlessParams) -> Characteristic:
@@ -100,7 +90,6 @@ class StretchedString(Tyre):
 
 
 # -- nonlinear solver (towedwheel.nonlinear, merged separately) ---------------------------
-
 
 def nonlinear_available() -> bool:
     """True if ``towedwheel.nonlinear`` (the nonlinear stretched-string solver) is installed."""
@@ -110,9 +99,8 @@ def nonlinear_available() -> bool:
         return False
 
 
-def simulate_nonlinear(
-    p: TowedWheelParams, sliding: bool, t_end: float = 60.0, psidot0: float = -2.0
-) -> dict[str, Any]:
+def simulate_nonlinear(p: TowedWheelParams, sliding: bool, t_end: float = 60.0,
+                       psidot0: float = -2.0) -> dict[str, Any]:
     """Amplitude, frequency and slip power of the nonlinear string (paper, section 4).
 
     Returns {'available': False, 'reason': ...} when the solver is not installed.
@@ -125,11 +113,7 @@ def simulate_nonlinear(
     opts = opts_cls(sliding=sliding) if opts_cls is not None else None
     res = nl.simulate(p, opts, t_end=t_end, initial={"psidot0": psidot0})
     sm = res.summary
-    return {
-        "available": True,
-        "amplitude_rad": sm.get("amplitude_rad"),
-        "frequency_hz": sm.get("frequency_hz"),
-        "mean_slip_power_w": sm.get("mean_slip_power_w"),
-        "t_end_s": t_end,
-        "wall_s": sm.get("wall_s"),
-    }
+    return {"available": True, "amplitude_rad": sm.get("amplitude_rad"),
+            "frequency_hz": sm.get("frequency_hz"),
+            "mean_slip_power_w": sm.get("mean_slip_power_w"), "t_end_s": t_end,
+            "wall_s": sm.get("wall_s")}

@@ -39,9 +39,7 @@ from .params import TyreModelParams
 __all__ = ["TMeasy", "char_parts", "steady_force"]
 
 
-def steady_force(
-    s: NumOrArray, dF0: float, sM: float, FM: float, sS: float, FS: float
-) -> NumOrArray:
+def steady_force(s: NumOrArray, dF0: float, sM: float, FM: float, sS: float, FS: float) -> NumOrArray:
     """Rill's steady-state force curve F^S(s), vectorised, odd in s."""
     s = np.asarray(s, dtype=float)
     x = np.abs(s)
@@ -56,14 +54,12 @@ def steady_force(
     return np.sign(s) * out
 
 
-def char_parts(
-    V: float, L: float, S: float, z: float, B: float, n0_rel: float = 1.0
-) -> tuple[np.ndarray, np.ndarray]:
+def char_parts(V: float, L: float, S: float, z: float, B: float, n0_rel: float = 1.0
+               ) -> tuple[np.ndarray, np.ndarray]:
     """(p, 0): linearised characteristic polynomial times (2 + (1 + Sigma + 2 beta) lambda)."""
     k = consts(V, L, S, z, B)
-    return trail_point_parts(
-        V, L, k, np.array([2.0, k["c"] + 2.0 * k["beta"]]), k["t"] * n0_rel
-    )
+    return trail_point_parts(V, L, k, np.array([2.0, k["c"] + 2.0 * k["beta"]]),
+                             k["t"] * n0_rel)
 
 
 class TMeasy(Tyre):
@@ -73,9 +69,7 @@ class TMeasy(Tyre):
     n_states = 1
     nonlinear = True
 
-    def __init__(
-        self, wheel: TowedWheelParams, extra: TyreModelParams | None = None
-    ) -> None:
+    def __init__(self, wheel: TowedWheelParams, extra: TyreModelParams | None = None) -> None:
         extra = extra if extra is not None else TyreModelParams()
         super().__init__(wheel, extra)
         c = self.const
@@ -109,11 +103,8 @@ class TMeasy(Tyre):
         v_slip = kin.v_y + ydot
         s = -v_slip / vs
         M = -float(self.trail(s)) * F
-        return np.array([ydot]), TyreOutputs(
-            F, M, {"y": y, "slip": s, "P_slip": -F * v_slip}
-        )
+        return np.array([ydot]), TyreOutputs(F, M, {"y": y, "slip": s, "P_slip": -F * v_slip})
 
     def characteristic(self, d: DimensionlessParams) -> Characteristic:
-        return QuasiPolynomial(
-            *char_parts(d.V, d.L, d.Sigma, d.zeta, d.B, self.extra.tm_n0_rel)
-        )
+        return QuasiPolynomial(*char_parts(d.V, d.L, d.Sigma, d.zeta, d.B,
+                                           self.extra.tm_n0_rel))

@@ -26,15 +26,13 @@ from .straight_tangent import line_contact_forces
 __all__ = ["VonSchlippe", "char_parts"]
 
 
-def char_parts(
-    V: float, L: float, S: float, z: float, B: float
-) -> tuple[np.ndarray, np.ndarray]:
+def char_parts(V: float, L: float, S: float, z: float, B: float) -> tuple[np.ndarray, np.ndarray]:
     """(p, r) with (Sigma lambda + 2) x characteristic function = p + r e^-lambda."""
     k = consts(V, L, S, z, B)
     N, be, c, m = k["N"], k["beta"], k["c"], k["m"]
     d = np.array([2.0, S])
-    P1 = S * np.array([2.0, L - 1.0])  # Q1 (Sigma lambda + 2)
-    P2a = (L + 1.0) * d  # Q2 (Sigma lambda + 2) = P2a + E P2b
+    P1 = S * np.array([2.0, L - 1.0])          # Q1 (Sigma lambda + 2)
+    P2a = (L + 1.0) * d                         # Q2 (Sigma lambda + 2) = P2a + E P2b
     P2b = pa(P1, -(L - 1.0) * d)
     one_b = np.array([1.0, be])
 

@@ -43,41 +43,15 @@ from .params import CarParams, PlanarCarParams
 
 __all__ = ["BicycleCar", "lane_path", "OUTPUTS", "UNITS", "steady_state_cornering"]
 
-OUTPUTS = (
-    "v",
-    "w",
-    "wdot",
-    "X",
-    "Y",
-    "psi_c",
-    "r",
-    "v_y",
-    "delta_applied",
-    "Y_hitch",
-    "P_hitch",
-    "P_drive",
-    "a_y",
-)
-UNITS = {
-    "v": "m/s",
-    "w": "m/s",
-    "wdot": "m/s^2",
-    "X": "m",
-    "Y": "m",
-    "psi_c": "rad",
-    "r": "rad/s",
-    "v_y": "m/s",
-    "delta_applied": "rad",
-    "Y_hitch": "m",
-    "P_hitch": "W",
-    "P_drive": "W",
-    "a_y": "m/s^2",
-}
+OUTPUTS = ("v", "w", "wdot", "X", "Y", "psi_c", "r", "v_y", "delta_applied", "Y_hitch", "P_hitch",
+           "P_drive", "a_y")
+UNITS = {"v": "m/s", "w": "m/s", "wdot": "m/s^2", "X": "m", "Y": "m", "psi_c": "rad",
+         "r": "rad/s", "v_y": "m/s", "delta_applied": "rad", "Y_hitch": "m", "P_hitch": "W",
+         "P_drive": "W", "a_y": "m/s^2"}
 
 
-def lane_path(
-    X: NumOrArray, c: CarParams | PlanarCarParams
-) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
+def lane_path(X: NumOrArray, c: CarParams | PlanarCarParams
+              ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
     """ISO-style double lane change: (Y, dY/dX, d2Y/dX2) of the reference path at X.
 
     Quintic transitions up by lane_offset over lane_change_length, a straight section
@@ -88,11 +62,8 @@ def lane_path(
 
     def q(s: NumOrArray) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
         s = np.clip(s, 0.0, 1.0)
-        return (
-            10 * s**3 - 15 * s**4 + 6 * s**5,
-            (30 * s**2 - 60 * s**3 + 30 * s**4),
-            (60 * s - 180 * s**2 + 120 * s**3),
-        )
+        return (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5, (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4),
+                (60 * s - 180 * s ** 2 + 120 * s ** 3))
 
     s1 = (X - x0) / Lc
     s2 = (X - x0 - Lc - Lh) / Lc
@@ -102,7 +73,7 @@ def lane_path(
     in2 = (s2 > 0) & (s2 < 1)
     Y = A * (y1 - y2)
     dY = A / Lc * (np.where(in1, d1, 0.0) - np.where(in2, d2, 0.0))
-    ddY = A / Lc**2 * (np.where(in1, dd1, 0.0) - np.where(in2, dd2, 0.0))
+    ddY = A / Lc ** 2 * (np.where(in1, dd1, 0.0) - np.where(in2, dd2, 0.0))
     return Y, dY, ddY
 
 
@@ -114,8 +85,8 @@ def steady_state_cornering(c: CarParams, delta: float) -> dict[str, Any]:
     """
     L = c.a_f + c.b_r
     K = c.m_car / L * (c.b_r / c.C_f - c.a_f / c.C_r)
-    r = c.U * delta / (L + K * c.U**2)
-    vy = c.b_r * r - c.m_car * c.U**2 * c.a_f * r / (L * c.C_r)
+    r = c.U * delta / (L + K * c.U ** 2)
+    vy = c.b_r * r - c.m_car * c.U ** 2 * c.a_f * r / (L * c.C_r)
     return {"r": r, "v_y": vy, "a_y": c.U * r, "K_us": K}
 
 
@@ -128,19 +99,11 @@ class BicycleCar:
         d = b + c.d_hitch
         self.d = d
         # s = [v_y, r, psi_c, Y];  u = [delta, F_hy (car frame, on the car)]
-        self.A = np.array(
-            [
-                [-(Cf + Cr) / (m * U), (b * Cr - a * Cf) / (m * U) - U, 0.0, 0.0],
-                [
-                    (b * Cr - a * Cf) / (I * U),
-                    -(a * a * Cf + b * b * Cr) / (I * U),
-                    0.0,
-                    0.0,
-                ],
-                [0.0, 1.0, 0.0, 0.0],
-                [1.0, 0.0, U, 0.0],
-            ]
-        )
+        self.A = np.array([
+            [-(Cf + Cr) / (m * U), (b * Cr - a * Cf) / (m * U) - U, 0.0, 0.0],
+            [(b * Cr - a * Cf) / (I * U), -(a * a * Cf + b * b * Cr) / (I * U), 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [1.0, 0.0, U, 0.0]])
         self.B = np.array([[Cf / m, 1.0 / m], [a * Cf / I, -d / I], [0.0, 0.0], [0.0, 0.0]])
         self.s = np.zeros(4)
         self.t = float(t0)
@@ -163,7 +126,7 @@ class BicycleCar:
         kappa = float(ddY) / (1.0 + float(dY) ** 2) ** 1.5
         L = c.a_f + c.b_r
         K = c.m_car / L * (c.b_r / c.C_f - c.a_f / c.C_r)
-        return float((L + K * c.U**2) * kappa)  # steady-state inverse of the path curvature
+        return float((L + K * c.U ** 2) * kappa)  # steady-state inverse of the path curvature
 
     def _phi(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         if h not in self._cache:
@@ -182,15 +145,12 @@ class BicycleCar:
         ps = self.s[2]
         return -(-math.sin(ps) * F_hx + math.cos(ps) * F_hy)
 
-    def step(
-        self, h: float, delta_in: float = 0.0, F_hx: float = 0.0, F_hy: float = 0.0
-    ) -> None:
+    def step(self, h: float, delta_in: float = 0.0, F_hx: float = 0.0,
+             F_hy: float = 0.0) -> None:
         for name, val in (("delta", delta_in), ("F_hitch_x", F_hx), ("F_hitch_y", F_hy)):
             if not math.isfinite(float(val)):
-                raise ParameterError(
-                    f"input '{name}' = {val} is not finite: {name} must be a "
-                    f"finite real number"
-                )
+                raise ParameterError(f"input '{name}' = {val} is not finite: {name} must be a "
+                                     f"finite real number")
         if not (math.isfinite(h) and h > 0):
             raise ParameterError(f"communication step h = {h} must be finite and > 0")
         self.delta = self.steering(self.t, delta_in)
@@ -215,33 +175,14 @@ class BicycleCar:
         w = U * ps + vy - d * r
         wdot = U * r + sdot[0] - d * sdot[1]
         P_hitch = F_hx * v + F_hy * w  # power the car delivers to the trailer at the hitch
-        return {
-            "v": v,
-            "w": w,
-            "wdot": wdot,
-            "X": self.X,
-            "Y": Y,
-            "psi_c": ps,
-            "r": r,
-            "v_y": vy,
-            "delta_applied": self.delta,
-            "Y_hitch": Y - d * ps,
-            "P_hitch": P_hitch,
-            "P_drive": F_hx * U,
-            "a_y": sdot[0] + U * r,
-        }
+        return {"v": v, "w": w, "wdot": wdot, "X": self.X, "Y": Y, "psi_c": ps, "r": r,
+                "v_y": vy, "delta_applied": self.delta, "Y_hitch": Y - d * ps, "P_hitch": P_hitch,
+                "P_drive": F_hx * U, "a_y": sdot[0] + U * r}
 
     def get_state(self) -> dict[str, Any]:
-        return {
-            "s": [float(x) for x in self.s],
-            "t": self.t,
-            "t0": self.t0,
-            "X": self.X,
-            "u": [float(x) for x in self.u],
-            "delta": self.delta,
-            "W_hitch": self.W_hitch,
-            "out": {k: float(v) for k, v in self.out.items()},
-        }
+        return {"s": [float(x) for x in self.s], "t": self.t, "t0": self.t0, "X": self.X,
+                "u": [float(x) for x in self.u], "delta": self.delta, "W_hitch": self.W_hitch,
+                "out": {k: float(v) for k, v in self.out.items()}}
 
     def set_state(self, st: dict[str, Any]) -> None:
         self.s = np.array(st["s"], dtype=float)

@@ -18,74 +18,44 @@ from .planar import OUTPUTS, UNITS
 
 __all__ = ["INPUTS", "DESCRIPTIONS", "VEHICLE_VARIABLES", "VEHICLE_ID", "VEHICLE_NATIVE_ID"]
 
-VEHICLE_ID = "TowingVehicle"  # pythonfmu
-VEHICLE_NATIVE_ID = "TowingVehicleNative"  # C
+VEHICLE_ID = "TowingVehicle"                 # pythonfmu
+VEHICLE_NATIVE_ID = "TowingVehicleNative"    # C
 
 #: (name, unit, description), start 0
-INPUTS = (
-    ("delta", "rad", "steering angle (manoeuvre 0), positive to the left"),
-    ("a_cmd", "m/s^2", "drive (> 0) or brake (< 0) demand (manoeuvre 0)"),
-    (
-        "F_hitch_x",
-        "N",
-        "TowedWheel's F_hitch_x: force of the king pin on the towed "
-        "structure along X (the vehicle receives its negative)",
-    ),
-    (
-        "F_hitch_y",
-        "N",
-        "TowedWheel's F_hitch_y: force of the king pin on the towed "
-        "structure along Y (the vehicle receives its negative)",
-    ),
-)
+INPUTS = (("delta", "rad", "steering angle (manoeuvre 0), positive to the left"),
+          ("a_cmd", "m/s^2", "drive (> 0) or brake (< 0) demand (manoeuvre 0)"),
+          ("F_hitch_x", "N", "TowedWheel's F_hitch_x: force of the king pin on the towed "
+                             "structure along X (the vehicle receives its negative)"),
+          ("F_hitch_y", "N", "TowedWheel's F_hitch_y: force of the king pin on the towed "
+                             "structure along Y (the vehicle receives its negative)"))
 
 DESCRIPTIONS = {
-    "X": "position of the centre of mass along X",
-    "Y": "position of the centre of " "mass along Y",
-    "psi_c": "heading of the vehicle (any angle)",
+    "X": "position of the centre of mass along X", "Y": "position of the centre of "
+    "mass along Y", "psi_c": "heading of the vehicle (any angle)",
     "U": "forward speed of the centre of mass (vehicle frame)",
-    "V": "lateral speed of the centre of mass (vehicle frame)",
-    "r": "yaw rate",
+    "V": "lateral speed of the centre of mass (vehicle frame)", "r": "yaw rate",
     "X_hitch": "position of the hitch point along X",
     "Y_hitch": "position of the hitch point along Y",
     "v_hitch_x": "hitch velocity along the ground X axis",
     "v_hitch_y": "hitch velocity along the ground Y axis",
-    "a_hitch_x": "hitch acceleration along X",
-    "a_hitch_y": "hitch acceleration along Y",
+    "a_hitch_x": "hitch acceleration along X", "a_hitch_y": "hitch acceleration along Y",
     "v": "= v_hitch_x (alias, the linear TowingCar's name)",
     "w": "= v_hitch_y (alias, the linear TowingCar's name)",
     "wdot": "= a_hitch_y (alias, the linear TowingCar's name)",
-    "delta_applied": "steering angle applied",
-    "a_cmd_applied": "drive/brake demand applied",
-    "F_yf": "lateral force of the front axle",
-    "F_yr": "lateral force of the rear axle",
+    "delta_applied": "steering angle applied", "a_cmd_applied": "drive/brake demand applied",
+    "F_yf": "lateral force of the front axle", "F_yr": "lateral force of the rear axle",
     "P_hitch": "power the vehicle delivers to the trailer through the hitch",
-    "P_drive": "drive (> 0) or brake (< 0) power",
-}
+    "P_drive": "drive (> 0) or brake (< 0) power"}
 
 
 def _variables() -> list[FmuVar]:
-    out = [
-        FmuVar(name, "Real", "input", "continuous", unit, desc, 0.0)
-        for name, unit, desc in INPUTS
-    ]
+    out = [FmuVar(name, "Real", "input", "continuous", unit, desc, 0.0)
+           for name, unit, desc in INPUTS]
     for d in describe_fields(PlanarCarParams):
-        out.append(
-            FmuVar(
-                d["name"],
-                "Real",
-                "parameter",
-                "fixed",
-                d["unit"],
-                d["description"],
-                float(d["default"]),
-                d["range"],
-            )
-        )
-    out += [
-        FmuVar(name, "Real", "output", "continuous", UNITS[name], DESCRIPTIONS[name], 0.0)
-        for name in OUTPUTS
-    ]
+        out.append(FmuVar(d["name"], "Real", "parameter", "fixed", d["unit"],
+                          d["description"], float(d["default"]), d["range"]))
+    out += [FmuVar(name, "Real", "output", "continuous", UNITS[name], DESCRIPTIONS[name],
+                   0.0) for name in OUTPUTS]
     return out
 
 

@@ -20,15 +20,11 @@ class _SingleTrack:
 
     m_car: float = param("kg", "mass of the car", positive(1e5), 1300.0)
     I_z: float = param("kg m^2", "yaw moment of inertia of the car", positive(1e6), 2000.0)
-    a_f: float = param(
-        "m", "distance from the centre of mass to the front axle", positive(10.0), 1.1
-    )
-    b_r: float = param(
-        "m", "distance from the centre of mass to the rear axle", positive(10.0), 1.5
-    )
-    C_f: float = param(
-        "N/rad", "cornering stiffness of the front axle", positive(1e7), 80e3
-    )
+    a_f: float = param("m", "distance from the centre of mass to the front axle",
+                       positive(10.0), 1.1)
+    b_r: float = param("m", "distance from the centre of mass to the rear axle",
+                       positive(10.0), 1.5)
+    C_f: float = param("N/rad", "cornering stiffness of the front axle", positive(1e7), 80e3)
     C_r: float = param("N/rad", "cornering stiffness of the rear axle", positive(1e7), 90e3)
 
     def __post_init__(self) -> None:
@@ -49,32 +45,20 @@ class CarParams(_SingleTrack):
     constant steering angle ``delta0``.
     """
 
-    d_hitch: float = param(
-        "m", "distance from the rear axle back to the hitch point", nonnegative(10.0), 0.9
-    )
-    U: float = param(
-        "m/s", "forward speed of the car (held by its drive)", positive(100.0), 0.6
-    )
-    manoeuvre: float = param(
-        "1",
-        "0: steering from input delta; 1: double lane change; "
-        "2: constant steering delta0",
-        Range(0, 2),
-        1,
-    )
+    d_hitch: float = param("m", "distance from the rear axle back to the hitch point",
+                           nonnegative(10.0), 0.9)
+    U: float = param("m/s", "forward speed of the car (held by its drive)", positive(100.0), 0.6)
+    manoeuvre: float = param("1", "0: steering from input delta; 1: double lane change; "
+                             "2: constant steering delta0", Range(0, 2), 1)
     delta0: float = param("rad", "steering angle of manoeuvre 2", Range(-0.6, 0.6), 0.0)
-    lane_offset: float = param(
-        "m", "lateral offset of the double lane change", Range(-20.0, 20.0), 0.5
-    )
-    lane_change_length: float = param(
-        "m", "path length of each lane change", positive(1000.0), 3.0
-    )
-    lane_hold_length: float = param(
-        "m", "path length driven in the offset lane", nonnegative(1000.0), 2.0
-    )
-    lane_start: float = param(
-        "m", "path length before the first lane change", nonnegative(1000.0), 1.0
-    )
+    lane_offset: float = param("m", "lateral offset of the double lane change", Range(-20.0, 20.0),
+                               0.5)
+    lane_change_length: float = param("m", "path length of each lane change", positive(1000.0),
+                                      3.0)
+    lane_hold_length: float = param("m", "path length driven in the offset lane",
+                                    nonnegative(1000.0), 2.0)
+    lane_start: float = param("m", "path length before the first lane change",
+                              nonnegative(1000.0), 1.0)
 
 
 @dataclass(frozen=True)
@@ -89,84 +73,42 @@ class PlanarCarParams(_SingleTrack):
     3 = the double lane change (``lane_*``) at the speed U0 held by the drive.
     """
 
-    mu: float = param(
-        "1",
-        "friction coefficient of the axles (peak lateral force mu F_z)",
-        positive(5.0),
-        0.9,
-    )
+    mu: float = param("1", "friction coefficient of the axles (peak lateral force mu F_z)",
+                      positive(5.0), 0.9)
     mf_C: float = param("1", "Magic Formula shape factor C", Range(1.0, 2.0), 1.3)
     mf_E: float = param("1", "Magic Formula curvature factor E", Range(-10.0, 1.0), 0.0)
-    sigma_alpha: float = param(
-        "m", "relaxation length of the axles' slip angles", positive(10.0), 0.5
-    )
-    c_vlow: float = param(
-        "N s/m",
-        "low-speed damping of each axle's lateral slip velocity "
-        "at standstill (faded out by |U| = v_low; 0: none)",
-        nonnegative(1e6),
-        2.0e4,
-    )
-    v_low: float = param(
-        "m/s", "forward speed above which the low-speed damping is off", positive(10.0), 0.1
-    )
-    d_hitch: float = param(
-        "m", "distance from the rear axle back to the hitch point", nonnegative(10.0), 0.9
-    )
-    U0: float = param(
-        "m/s", "initial forward speed (0: start from rest)", nonnegative(100.0), 0.6
-    )
+    sigma_alpha: float = param("m", "relaxation length of the axles' slip angles",
+                               positive(10.0), 0.5)
+    c_vlow: float = param("N s/m", "low-speed damping of each axle's lateral slip velocity "
+                          "at standstill (faded out by |U| = v_low; 0: none)", nonnegative(1e6),
+                          2.0e4)
+    v_low: float = param("m/s", "forward speed above which the low-speed damping is off",
+                         positive(10.0), 0.1)
+    d_hitch: float = param("m", "distance from the rear axle back to the hitch point",
+                           nonnegative(10.0), 0.9)
+    U0: float = param("m/s", "initial forward speed (0: start from rest)", nonnegative(100.0), 0.6)
     X0: float = param("m", "initial X of the centre of mass", Range(-1e6, 1e6), 0.0)
     Y0: float = param("m", "initial Y of the centre of mass", Range(-1e6, 1e6), 0.0)
     psi_c0: float = param("rad", "initial heading (any angle)", Range(-100.0, 100.0), 0.0)
-    manoeuvre: float = param(
-        "1",
-        "0: steering and drive from the inputs; 1: turn, then braking "
-        "stop; 2: constant delta0 and a_cmd0; 3: double lane change at "
-        "the held speed U0",
-        Range(0, 3),
-        0,
-    )
-    delta0: float = param(
-        "rad", "steering angle of manoeuvres 1 and 2", Range(-0.6, 0.6), 0.2
-    )
-    a_cmd0: float = param(
-        "m/s^2", "drive (> 0) or brake (< 0) demand of manoeuvre 2", Range(-20.0, 20.0), 0.0
-    )
-    turn_start: float = param(
-        "m", "manoeuvre 1: path length before the turn", nonnegative(1e4), 1.0
-    )
-    turn_angle: float = param(
-        "rad", "manoeuvre 1: heading change of the turn", Range(-7.0, 7.0), math.pi / 2
-    )
-    brake_start: float = param(
-        "s", "manoeuvre 1: time at which braking to a stop starts", nonnegative(1e5), 30.0
-    )
-    brake_decel: float = param(
-        "m/s^2", "manoeuvre 1: braking deceleration", nonnegative(20.0), 0.2
-    )
-    lane_offset: float = param(
-        "m",
-        "manoeuvre 3: lateral offset of the double lane change",
-        Range(-20.0, 20.0),
-        0.3,
-    )
-    lane_change_length: float = param(
-        "m", "manoeuvre 3: path length of each lane change", positive(1000.0), 3.0
-    )
-    lane_hold_length: float = param(
-        "m", "manoeuvre 3: path length driven in the offset lane", nonnegative(1000.0), 2.0
-    )
-    lane_start: float = param(
-        "m",
-        "manoeuvre 3: path length before the first lane change",
-        nonnegative(1000.0),
-        1.0,
-    )
-    k_speed: float = param(
-        "1/s",
-        "manoeuvre 3: rate of the speed hold, U' = k_speed (U0 - U)",
-        positive(100.0),
-        5.0,
-    )
+    manoeuvre: float = param("1", "0: steering and drive from the inputs; 1: turn, then braking "
+                             "stop; 2: constant delta0 and a_cmd0; 3: double lane change at "
+                             "the held speed U0", Range(0, 3), 0)
+    delta0: float = param("rad", "steering angle of manoeuvres 1 and 2", Range(-0.6, 0.6), 0.2)
+    a_cmd0: float = param("m/s^2", "drive (> 0) or brake (< 0) demand of manoeuvre 2",
+                          Range(-20.0, 20.0), 0.0)
+    turn_start: float = param("m", "manoeuvre 1: path length before the turn", nonnegative(1e4), 1.0)
+    turn_angle: float = param("rad", "manoeuvre 1: heading change of the turn",
+                              Range(-7.0, 7.0), math.pi / 2)
+    brake_start: float = param("s", "manoeuvre 1: time at which braking to a stop starts",
+                               nonnegative(1e5), 30.0)
+    brake_decel: float = param("m/s^2", "manoeuvre 1: braking deceleration", nonnegative(20.0), 0.2)
+    lane_offset: float = param("m", "manoeuvre 3: lateral offset of the double lane change",
+                               Range(-20.0, 20.0), 0.3)
+    lane_change_length: float = param("m", "manoeuvre 3: path length of each lane change",
+                                      positive(1000.0), 3.0)
+    lane_hold_length: float = param("m", "manoeuvre 3: path length driven in the offset lane",
+                                    nonnegative(1000.0), 2.0)
+    lane_start: float = param("m", "manoeuvre 3: path length before the first lane change",
+                              nonnegative(1000.0), 1.0)
+    k_speed: float = param("1/s", "manoeuvre 3: rate of the speed hold, U' = k_speed (U0 - U)", positive(100.0), 5.0)
     h_max: float = param("s", "largest integration sub-step (RK4)", Range(1e-6, 0.1), 1e-3)

@@ -89,59 +89,20 @@ from .params import PlanarCarParams
 __all__ = ["PlanarCar", "OUTPUTS", "UNITS", "magic_formula", "G"]
 
 G = 9.81
-OUTPUTS = (
-    "X",
-    "Y",
-    "psi_c",
-    "U",
-    "V",
-    "r",
-    "X_hitch",
-    "Y_hitch",
-    "v_hitch_x",
-    "v_hitch_y",
-    "a_hitch_x",
-    "a_hitch_y",
-    "v",
-    "w",
-    "wdot",
-    "delta_applied",
-    "a_cmd_applied",
-    "F_yf",
-    "F_yr",
-    "P_hitch",
-    "P_drive",
-)
-UNITS = {
-    "X": "m",
-    "Y": "m",
-    "psi_c": "rad",
-    "U": "m/s",
-    "V": "m/s",
-    "r": "rad/s",
-    "X_hitch": "m",
-    "Y_hitch": "m",
-    "v_hitch_x": "m/s",
-    "v_hitch_y": "m/s",
-    "a_hitch_x": "m/s^2",
-    "a_hitch_y": "m/s^2",
-    "v": "m/s",
-    "w": "m/s",
-    "wdot": "m/s^2",
-    "delta_applied": "rad",
-    "a_cmd_applied": "m/s^2",
-    "F_yf": "N",
-    "F_yr": "N",
-    "P_hitch": "W",
-    "P_drive": "W",
-}
+OUTPUTS = ("X", "Y", "psi_c", "U", "V", "r", "X_hitch", "Y_hitch", "v_hitch_x", "v_hitch_y", "a_hitch_x",
+           "a_hitch_y", "v", "w", "wdot", "delta_applied", "a_cmd_applied", "F_yf", "F_yr",
+           "P_hitch", "P_drive")
+UNITS = {"X": "m", "Y": "m", "psi_c": "rad", "U": "m/s", "V": "m/s", "r": "rad/s",
+         "X_hitch": "m", "Y_hitch": "m",
+         "v_hitch_x": "m/s", "v_hitch_y": "m/s", "a_hitch_x": "m/s^2", "a_hitch_y": "m/s^2",
+         "v": "m/s", "w": "m/s", "wdot": "m/s^2", "delta_applied": "rad",
+         "a_cmd_applied": "m/s^2", "F_yf": "N", "F_yr": "N", "P_hitch": "W", "P_drive": "W"}
 
 _IX, _IY, _IPSI, _IU, _IV, _IR, _IAF, _IAR = range(8)
 
 
-def magic_formula(
-    alpha: NumOrArray, C_alpha: float, mu: float, F_z: float, C: float, E: float
-) -> NumOrArray:
+def magic_formula(alpha: NumOrArray, C_alpha: float, mu: float, F_z: float, C: float,
+                  E: float) -> NumOrArray:
     """Pacejka's lateral Magic Formula with peak D = mu F_z and slope B C D = C_alpha."""
     D = mu * F_z
     B = C_alpha / (C * D)
@@ -161,22 +122,21 @@ class PlanarCar:
             raise ParameterError(
                 f"c_vlow = {c.c_vlow:g} N s/m is too stiff for h_max = {c.h_max:g} s: "
                 f"h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) = {stiff:.3g} must be <= 1 "
-                f"(lower c_vlow or h_max)"
-            )
+                f"(lower c_vlow or h_max)")
         self.Fzf = c.m_car * G * c.b_r / L
         self.Fzr = c.m_car * G * c.a_f / L
         self.s = np.zeros(8)
         self.s[_IX], self.s[_IY], self.s[_IPSI], self.s[_IU] = c.X0, c.Y0, c.psi_c0, c.U0
         self.t0 = float(t0)
-        self.k = 0  # communication steps taken
+        self.k = 0                 # communication steps taken
         # the clock t = t_base + i dt with an integer sub-step counter i (rebased when
         # the sub-step dt changes): no accumulated round-off, and the native car
         # (native/tvcore.c) keeps the same clock
         self.t_base, self.i, self.dt = float(t0), 0, 0.0
         self.t = float(t0)
-        self.turned = 0.0  # heading turned so far in manoeuvre 1 (rad)
-        self.phase = 0  # manoeuvre 1: 0 straight, 1 turning, 2 straight, 3 brake
-        self.dist = 0.0  # path length of the CG (m)
+        self.turned = 0.0          # heading turned so far in manoeuvre 1 (rad)
+        self.phase = 0             # manoeuvre 1: 0 straight, 1 turning, 2 straight, 3 brake
+        self.dist = 0.0            # path length of the CG (m)
         self.out: dict[str, float] = {}
         self._update_outputs(0.0, 0.0, 0.0, 0.0)
 
@@ -196,7 +156,7 @@ class PlanarCar:
             L = c.a_f + c.b_r
             K = c.m_car / L * (c.b_r / c.C_f - c.a_f / c.C_r)
             U = self.s[_IU]
-            return (L + K * U * U) * kappa, 0.0  # the drive: in rates (speed hold)
+            return (L + K * U * U) * kappa, 0.0    # the drive: in rates (speed hold)
         # manoeuvre 1: turn by turn_angle, then brake to a stop
         if self.phase == 0:
             return 0.0, 0.0
@@ -224,14 +184,13 @@ class PlanarCar:
             return 0.0
         return 0.5 * c.c_vlow * (1.0 + math.cos(math.pi * abs(U) / c.v_low))
 
-    def rates(
-        self, s: np.ndarray, delta: float, a_cmd: float, Fhx_g: float, Fhy_g: float
-    ) -> tuple[np.ndarray, dict[str, float]]:
+    def rates(self, s: np.ndarray, delta: float, a_cmd: float, Fhx_g: float,
+              Fhy_g: float) -> tuple[np.ndarray, dict[str, float]]:
         """ds/dt and the forces, inputs held (hitch forces: TowedWheel's, ground frame)."""
         c = self.c
         psi, U, V, r, af, ar = s[_IPSI], s[_IU], s[_IV], s[_IR], s[_IAF], s[_IAR]
         if a_cmd <= 0.0 and U < 0.0:
-            U = 0.0  # an RK stage past the stop: braking does not reverse
+            U = 0.0                # an RK stage past the stop: braking does not reverse
         cp, sp = math.cos(psi), math.sin(psi)
         cd, sd = math.cos(delta), math.sin(delta)
         # the trailer's force on the car, in the car frame
@@ -255,7 +214,7 @@ class PlanarCar:
         FX = Fx - Fyf * sd + Fhx
         dU = FX / c.m_car + V * r
         if U <= 0.0 and a_cmd <= 0.0 and dU <= 0.0:
-            dU = 0.0  # braking holds the car at rest; it does not reverse
+            dU = 0.0               # braking holds the car at rest; it does not reverse
         dV = (Fyf * cd + Fyr + Fhy) / c.m_car - U * r
         dr = (c.a_f * Fyf * cd - c.b_r * Fyr - d * Fhy) / c.I_z
         daf = (-vf - abs(uf) * af) / c.sigma_alpha
@@ -265,29 +224,18 @@ class PlanarCar:
         ds = np.array([dX, dY, r, dU, dV, dr, daf, dar])
         return ds, {"F_yf": Fyf, "F_yr": Fyr, "F_x": Fx}
 
-    def step(
-        self,
-        h: float,
-        delta: float = 0.0,
-        a_cmd: float = 0.0,
-        F_hitch_x: float = 0.0,
-        F_hitch_y: float = 0.0,
-    ) -> None:
+    def step(self, h: float, delta: float = 0.0, a_cmd: float = 0.0, F_hitch_x: float = 0.0,
+             F_hitch_y: float = 0.0) -> None:
         """Advance by h (s) with the inputs held (RK4, sub-steps <= h_max)."""
-        for name, val in (
-            ("delta", delta),
-            ("a_cmd", a_cmd),
-            ("F_hitch_x", F_hitch_x),
-            ("F_hitch_y", F_hitch_y),
-            ("h", h),
-        ):
+        for name, val in (("delta", delta), ("a_cmd", a_cmd), ("F_hitch_x", F_hitch_x),
+                          ("F_hitch_y", F_hitch_y), ("h", h)):
             if not math.isfinite(val):
                 raise ParameterError(f"input '{name}' = {val} is not finite")
         if not h > 0.0:
             raise ParameterError(f"communication step h = {h} must be > 0")
         m = max(1, int(math.ceil(h / self.c.h_max - 1e-9)))
         dt = h / m
-        if dt != self.dt:  # a new sub-step: rebase the clock
+        if dt != self.dt:          # a new sub-step: rebase the clock
             self.t_base, self.i, self.dt = self.t_base + self.i * self.dt, 0, dt
         for _ in range(m):
             self._advance_phase()
@@ -299,7 +247,7 @@ class PlanarCar:
             k4, _ = self.rates(s0 + dt * k3, dl, ac, F_hitch_x, F_hitch_y)
             s1 = s0 + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
             if s1[_IU] < 0.0 and ac <= 0.0:
-                s1[_IU] = 0.0  # the stop: no reverse by braking
+                s1[_IU] = 0.0      # the stop: no reverse by braking
             self.turned += s1[_IPSI] - s0[_IPSI]
             # sqrt(dx^2 + dy^2), not math.hypot: the C library's hypot and Python's differ
             # in the last bit, sqrt is exactly rounded in both
@@ -311,9 +259,7 @@ class PlanarCar:
         self.k += 1
         self._update_outputs(dl, ac, F_hitch_x, F_hitch_y)
 
-    def _update_outputs(
-        self, delta: float, a_cmd: float, Fhx_g: float, Fhy_g: float
-    ) -> None:
+    def _update_outputs(self, delta: float, a_cmd: float, Fhx_g: float, Fhy_g: float) -> None:
         c = self.c
         s = self.s
         ds, f = self.rates(s, delta, a_cmd, Fhx_g, Fhy_g)
@@ -327,56 +273,27 @@ class PlanarCar:
         agy = ds[_IU] * sp + ds[_IV] * cp + r * (U * cp - V * sp)
         ax = agx + ds[_IR] * d * sp + r * r * d * cp
         ay = agy - ds[_IR] * d * cp + r * r * d * sp
-        self.out = {
-            "X": s[_IX],
-            "Y": s[_IY],
-            "psi_c": psi,
-            "U": U,
-            "V": V,
-            "r": r,
-            "X_hitch": s[_IX] - d * cp,
-            "Y_hitch": s[_IY] - d * sp,
-            "v_hitch_x": vx,
-            "v_hitch_y": vy,
-            "a_hitch_x": ax,
-            "a_hitch_y": ay,
-            "v": vx,
-            "w": vy,
-            "wdot": ay,
-            "delta_applied": delta,
-            "a_cmd_applied": f["F_x"] / c.m_car,
-            "F_yf": f["F_yf"],
-            "F_yr": f["F_yr"],
-            # the trailer's force on the car is -F_hitch: the car does work
-            # F_hitch . v_P on the trailer
-            "P_hitch": Fhx_g * vx + Fhy_g * vy,
-            "P_drive": f["F_x"] * U,
-        }
+        self.out = {"X": s[_IX], "Y": s[_IY], "psi_c": psi, "U": U, "V": V, "r": r,
+                    "X_hitch": s[_IX] - d * cp, "Y_hitch": s[_IY] - d * sp,
+                    "v_hitch_x": vx, "v_hitch_y": vy, "a_hitch_x": ax, "a_hitch_y": ay,
+                    "v": vx, "w": vy, "wdot": ay, "delta_applied": delta,
+                    "a_cmd_applied": f["F_x"] / c.m_car, "F_yf": f["F_yf"], "F_yr": f["F_yr"],
+                    # the trailer's force on the car is -F_hitch: the car does work
+                    # F_hitch . v_P on the trailer
+                    "P_hitch": Fhx_g * vx + Fhy_g * vy,
+                    "P_drive": f["F_x"] * U}
         self.out = {k: float(v) for k, v in self.out.items()}
 
     # -- state ----------------------------------------------------------------------
     def get_state(self) -> dict[str, Any]:
-        return {
-            "s": [float(x) for x in self.s],
-            "t": self.t,
-            "t0": self.t0,
-            "k": self.k,
-            "t_base": self.t_base,
-            "i": self.i,
-            "dt": self.dt,
-            "turned": self.turned,
-            "phase": self.phase,
-            "dist": self.dist,
-            "out": dict(self.out),
-        }
+        return {"s": [float(x) for x in self.s], "t": self.t, "t0": self.t0, "k": self.k,
+                "t_base": self.t_base, "i": self.i, "dt": self.dt,
+                "turned": self.turned, "phase": self.phase, "dist": self.dist,
+                "out": dict(self.out)}
 
     def set_state(self, st: dict[str, Any]) -> None:
         self.s = np.array(st["s"], dtype=float)
         self.t, self.t0, self.k = float(st["t"]), float(st["t0"]), int(st["k"])
         self.t_base, self.i, self.dt = float(st["t_base"]), int(st["i"]), float(st["dt"])
-        self.turned, self.phase, self.dist = (
-            float(st["turned"]),
-            int(st["phase"]),
-            float(st["dist"]),
-        )
+        self.turned, self.phase, self.dist = float(st["turned"]), int(st["phase"]), float(st["dist"])
         self.out = dict(st["out"])
