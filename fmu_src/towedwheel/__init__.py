@@ -17,14 +17,8 @@ the rooms below it (docs/architecture.md; tests/test_import_graph.py keeps it so
 """
 
 from .errors import SolverFailure
-from .params import (
-                     DimensionlessParams,
-                     ParameterError,
-                     TowedWheelParams,
-                     from_dimensionless,
-                     load_params,
-                     to_dimensionless,
-)
+from .params import (DimensionlessParams, ParameterError, TowedWheelParams,
+                     from_dimensionless, load_params, to_dimensionless)
 
 __version__ = "0.1.0"
 

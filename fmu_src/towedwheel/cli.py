@@ -16,11 +16,12 @@ import sys
 from typing import Any, NoReturn
 
 from . import __version__
-from .errors import SolverFailure
 from .fmu_build import BuildError
 from .importer import FmuError
+from .errors import SolverFailure
 from .params import ParameterError
 from .resources import MissingExtra
+
 
 # Modules that contribute sub-commands (each has ``register(subparsers)``).
 COMMAND_MODULES = [

@@ -9,23 +9,21 @@ parameter set is refused in one line that names it (exit 2) before any work star
 from __future__ import annotations
 
 import argparse
-from argparse import Namespace
+import math
 from pathlib import Path
-from types import TracebackType
 from typing import Any, Callable
+from argparse import Namespace
+from types import TracebackType
 
 from . import resources
+from .params import (DimensionlessParams, TowedWheelParams, apply_overrides, load_params,
+                     to_dimensionless)
 from .fields import describe_fields
-from .params import (
-    DimensionlessParams,
-    TowedWheelParams,
-    apply_overrides,
-    load_params,
-    to_dimensionless,
-)
+
+from .errors import ParameterError
 from .sweep import SweepOptions
 
-__all__ = ["ParamsFile", "InputFile", "OutputFile", "OutputFolder", "Overrides",
+__all__ = ["check_flags", "ParamsFile", "InputFile", "OutputFile", "OutputFolder", "Overrides",
            "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",
            "add_progress_arg", "add_range_args", "add_dimensionless_args",
            "params_from_args", "point_from_args", "fields_help", "heartbeat",
@@ -173,6 +171,25 @@ def add_progress_arg(p: argparse.ArgumentParser, default: bool | None = True,
     dflt = {True: "on", False: "off", None: "on for long runs"}[default]
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=default,
                    help=f"{what} (default {dflt})")
+
+
+def check_flags(args: Namespace, finite: tuple[str, ...] = (),
+                ranges: tuple[tuple[str, float, float, str], ...] = ()) -> None:
+    """The numeric flags' values checked before any work: ``finite`` names flags whose
+    values must be finite numbers; ``ranges`` gives (flag, lo, hi, what): lo <= value <= hi
+    (for a flag with several values, each of them).  A ParameterError names the flag, its
+    value and the range."""
+    def value(flag: str) -> Any:          # --from/--to keep p_from/p_to (add_range_args)
+        name = {"--from": "p_from", "--to": "p_to"}.get(flag, flag.lstrip("-"))
+        return getattr(args, name.replace("-", "_"))
+    for flag in finite:
+        if not math.isfinite(value(flag)):
+            raise ParameterError(f"{flag} = {value(flag)} must be a finite number")
+    for flag, lo, hi, what in ranges:
+        v = value(flag)
+        if not all(lo <= x <= hi for x in (v if isinstance(v, (list, tuple)) else [v])):
+            raise ParameterError(f"{flag} = {v} is out of range: "
+                                 f"{what + ' must be in ' if what else ''}[{lo:g}, {hi:g}]")
 
 
 def add_range_args(p: argparse.ArgumentParser, first: str, second: str) -> None:

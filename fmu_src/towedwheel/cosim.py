@@ -42,10 +42,11 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParameterError, SolverFailure
-from .nonlinear.base import NonlinearSolver
 from .nonlinear.model import OUTPUT_NAMES
 from .nonlinear.options import check_inputs
+from .errors import ParameterError, SolverFailure
+
+from .nonlinear.base import NonlinearSolver
 
 __all__ = ["CoSimDriver", "NativeDriver", "PythonDriver", "ENERGY_NAMES", "PROFILE_NAMES", "PROFILE_XI", "ALL_NAMES",
            "hermite_outputs", "native_zoh_run"]

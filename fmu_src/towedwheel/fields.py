@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Iterable
 from dataclasses import dataclass, field
+from collections.abc import Iterable
 from typing import Any
 
 from .errors import ParameterError

@@ -29,14 +29,15 @@ installed there (untested, no Windows machine).
 from __future__ import annotations
 
 import ctypes
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
 import hashlib
 import json
 import math
-import os
-import sys
 import zlib
-from pathlib import Path
-from typing import Any
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability

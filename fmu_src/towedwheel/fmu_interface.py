@@ -19,9 +19,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from .fields import Range, describe_fields
 from .nonlinear.options import SIGMA_RANGE, SolverOptions
 from .params import SPEED_MAX, TowedWheelParams
+from .fields import Range, describe_fields
 
 __all__ = ["FmuVar", "VARIABLES", "INPUTS", "by_name", "build_params", "build_options",
            "check_fmu_inputs", "solver_inputs"]

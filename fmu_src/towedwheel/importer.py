@@ -44,12 +44,8 @@ class FmuLog:
     def callbacks(self) -> Any:
         """fmi2CallbackFunctions around ``logger`` (fmpy's calloc/free)."""
         from fmpy import calloc, free
-        from fmpy.fmi2 import (
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(self.logger)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)

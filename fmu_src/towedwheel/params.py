@@ -30,17 +30,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, TypeVar
 
 from .errors import ParameterError
-from .fields import (
-    Range,
-    check_value,
-    close_names,
-    describe_fields,
-    field_map,
-    nonnegative,
-    param,
-    positive,
-    validate,
-)
+from .fields import (Range, check_value, close_names,
+                     describe_fields, field_map, nonnegative, param, positive, validate)
 
 if TYPE_CHECKING:
     import numpy as np

@@ -14,8 +14,8 @@ the FMUs' variables.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
 from pathlib import Path
+from collections.abc import Mapping
 from typing import Any
 
 __all__ = ["NS", "parameter_set", "parameter_values", "q", "read_ssv", "register_namespaces",

@@ -33,43 +33,12 @@ __all__ = ["Core", "lib", "snapshot", "hermite", "relax_direct", "eq8_S", "NOUT"
            "ST_ACC", "ST_OUT", "ST_SPREV", "ST_SCURR", "ST_YOUT", "ST_Y", "OK", "DISCARD",
            "ERROR"]
 
-from .layout import (  # noqa: F401
-    DISCARD,
-    ERROR,
-    IPSIREL,
-    NE,
-    NOUT,
-    NPROF,
-    NSNAP,
-    NY,
-    OK,
-    ST_ACC,
-    ST_AEX,
-    ST_AEY,
-    ST_CFL,
-    ST_DIFF,
-    ST_DT,
-    ST_DTMAX,
-    ST_E0,
-    ST_HDIR,
-    ST_I,
-    ST_NSTEPS,
-    ST_OUT,
-    ST_SCURR,
-    ST_SPREV,
-    ST_STATUS,
-    ST_TBASE,
-    ST_TCOMM,
-    ST_TPREV,
-    ST_VDT,
-    ST_VPX,
-    ST_VPY,
-    ST_WARNED,
-    ST_Y,
-    ST_YOUT,
-    WARNING,
-    state_size,
-)
+from .layout import (DISCARD, ERROR, IPSIREL, NE, NOUT, NPROF, NSNAP, NY,  # noqa: F401
+                     OK, ST_ACC, ST_AEX, ST_AEY, ST_CFL, ST_DIFF, ST_DT, ST_DTMAX, ST_E0,
+                     ST_WARNED, WARNING,
+                     ST_HDIR, ST_I, ST_NSTEPS, ST_TPREV, ST_VPX, ST_VPY,
+                     ST_OUT, ST_SCURR, ST_SPREV, ST_STATUS, ST_TBASE, ST_TCOMM, ST_VDT, ST_Y, state_size,
+                     ST_YOUT)
 
 _EXT = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
 Arr = npt.NDArray[np.float64]

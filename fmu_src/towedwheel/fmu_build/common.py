@@ -23,8 +23,8 @@ class BuildError(RuntimeError):
 def _plain_table(inputs: dict[str, str], params_cls, units: dict[str, str]):
     """Variable table of a vehicle-like FMU: Real inputs {name: unit}, the fields of the
     parameter dataclass, Real outputs {name: unit}."""
-    from ..fields import describe_fields
     from ..fmu_interface import FmuVar
+    from ..fields import describe_fields
 
     t = {n: FmuVar(n, "Real", "input", "continuous", u, "", 0.0) for n, u in inputs.items()}
     for d in describe_fields(params_cls):

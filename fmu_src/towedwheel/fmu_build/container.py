@@ -25,8 +25,9 @@ from pathlib import Path
 from typing import Any
 
 from .. import resources
-from ..system import SystemStructure
 from .common import BuildError
+
+from ..system import SystemStructure
 
 __all__ = ["CONTAINER_ID", "OUTPUTS", "container_description", "build_container"]
 

@@ -168,11 +168,9 @@ Built with `towedwheel build-fmu --cross-check DIR` (source: the towedwheel repo
 def write_cross_check(root: Path, fmus: dict[tuple[str, str], Path]) -> list[Path]:
     """Write the layout under ``root`` from the built FMUs ``fmus[(name, fmi)]``; returns
     the entry folders."""
-    import platform as pf
-
-    import fmpy
-
     from .. import __version__
+    import fmpy
+    import platform as pf
     root = Path(root)
     done, cache = [], {}
     for m, plat, d in entry_dirs(root, __version__):

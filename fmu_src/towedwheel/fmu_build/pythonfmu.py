@@ -124,7 +124,6 @@ def compile_status_shim(model: str, tmp: Path) -> bytes:
     import subprocess
 
     import fmpy
-
     from ..fmu_common import INNER_SUFFIX, STATUS_VR, TIME_VR
 
     assert INNER_SUFFIX == STATUS_INNER_SUFFIX

@@ -13,16 +13,9 @@ from pathlib import Path
 from typing import Any
 
 from .common import BuildError
-from .native import (
-    FMI3_SUBDIR,
-    NATIVE,
-    check_vars_header,
-    native_model_description,
-    native_model_description_fmi3,
-    table_header,
-    write_vars_header,
-    zip_native,
-)
+from .native import (FMI3_SUBDIR, NATIVE, check_vars_header, zip_native,
+                     native_model_description, native_model_description_fmi3, table_header,
+                     write_vars_header)
 
 __all__ = ["VEHICLE_NATIVE_ID", "VEHICLE_VARS_HEADER", "VEHICLE_SOURCES",
            "VEHICLE3_SOURCES", "VEHICLE_HEADERS", "vehicle_vars_header", "vehicle_guid",

@@ -8,16 +8,10 @@
 - ``estimates``: eqs. (16), (17), (23).
 """
 
-from .charfun import D0, D, dD
+from .charfun import D, D0, dD
 from .estimates import island_estimate, island_estimate_eq23, vcr_brush
-from .roots import (
-                    RootOnContourError,
-                    RootResult,
-                    count_roots_right_of,
-                    n_unstable,
-                    rightmost,
-                    roots_in_region,
-)
+from .roots import (RootOnContourError, RootResult, count_roots_right_of, n_unstable,
+                    rightmost, roots_in_region)
 from .sweeps import rightmost_along_v
 
 __all__ = ["D", "D0", "dD", "RootOnContourError", "RootResult", "count_roots_right_of",

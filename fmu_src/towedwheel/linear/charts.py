@@ -19,16 +19,9 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from ..params import DimensionlessParams, TowedWheelParams
-from .dsubdivision import (
-    HopfPoints,
-    L_to_u,
-    dimensionless_along_l,
-    hopf_points_VL,
-    hopf_points_vl,
-    long_caster_asymptotes,
-    saddle_node_L,
-    u_to_L,
-)
+from .dsubdivision import (HopfPoints, L_to_u, u_to_L, dimensionless_along_l,
+                           hopf_points_VL, hopf_points_vl, long_caster_asymptotes,
+                           saddle_node_L)
 from .roots import RootOnContourError, n_unstable
 
 __all__ = ["ChartVL", "chart_VL", "count_grid", "label_domains", "ChartVl", "chart_vl",

@@ -13,13 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from ..cli_common import (
-    OutputFolder,
-    add_dimensionless_args,
-    add_params_args,
-    add_progress_arg,
-    point_from_args,
-)
+from ..cli_common import (OutputFolder, add_dimensionless_args, add_params_args,
+                          add_progress_arg, point_from_args)
 from ..params import ParameterError
 
 __all__ = ["register"]
@@ -152,9 +147,8 @@ def _write_csv(path: Path, header, rows) -> None:
 
 
 def _write_chart(ch, out: Path, stem: str) -> None:
-    import matplotlib.pyplot as plt
-
     from ..plotting.charts import plot_chart_VL, save
+    import matplotlib.pyplot as plt
 
     _write_csv(out / f"{stem}_hopf.csv", ["omega", "V", "L"],
                zip(ch.hopf.omega, ch.hopf.V, ch.hopf.L))
@@ -225,9 +219,8 @@ def _chart(args: Namespace, mapper) -> int:
             _write_chart(ch, out, stem)
             written.append(out / f"{stem}.png")
     elif args.figure == "fig8a":
-        import matplotlib.pyplot as plt
-
         from ..plotting.charts import plot_chart_vl, save
+        import matplotlib.pyplot as plt
         base = _rig_params(args)
         _check_positive("v-max", args.v_max)
         _check_positive("l-max", args.l_max)
@@ -250,9 +243,8 @@ def _chart(args: Namespace, mapper) -> int:
         save(fig, out / "fig8a.png")
         written.append(out / "fig8a.png")
     elif args.figure == "fig8b":
-        import matplotlib.pyplot as plt
-
         from ..plotting.charts import plot_rightmost_vs_v, save
+        import matplotlib.pyplot as plt
         base = _rig_params(args)
         _check_positive("v-max", args.v_max)
         out.mkdir(parents=True, exist_ok=True)
@@ -287,9 +279,8 @@ def cmd_vcr(args: Namespace) -> int:
     print(f"(limits: 1/(2 pi) = {1 / (2 * math.pi):.6f} at Sigma = 0, 1/pi = "
           f"{1 / math.pi:.6f} as Sigma -> inf)")
     if args.out:
-        import matplotlib.pyplot as plt
-
         from ..plotting.charts import plot_vcr, save
+        import matplotlib.pyplot as plt
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         _write_csv(out / "vcr.csv", ["Sigma", "V_cr"], zip(S, V))

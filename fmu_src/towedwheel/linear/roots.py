@@ -31,8 +31,8 @@ Method (docs/linear_analysis.md gives the proofs):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from ..numeric import NumOrArray
 from ..params import TowedWheelParams, to_dimensionless
+from ..numeric import NumOrArray
 from .roots import rightmost
 
 __all__ = ["rightmost_along_v"]

@@ -4,12 +4,12 @@ See ``model`` (equations, sign conventions), ``solver`` (the interface: ``base``
 ``simulate`` (convenience driver and summary) and docs/nonlinear_model.md.
 """
 
+from .model import OUTPUT_NAMES, UNITS
 from .base import NonlinearSolver
 from .fast import FastScheme
-from .model import OUTPUT_NAMES, UNITS
 from .reference import ReferenceScheme
-from .simulate import SimulationResult, simulate, summarize
 from .solver import make_solver
+from .simulate import SimulationResult, simulate, summarize
 
 __all__ = ["OUTPUT_NAMES", "UNITS", "FastScheme", "NonlinearSolver", "ReferenceScheme",
            "make_solver", "SimulationResult", "simulate", "summarize"]

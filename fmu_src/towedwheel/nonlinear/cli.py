@@ -28,14 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from ..cli_common import (
-    PARAMS_HELP,
-    OutputFolder,
-    ParamsFile,
-    add_progress_arg,
-    add_set_arg,
-    add_settings_arg,
-)
+from ..cli_common import (PARAMS_HELP, OutputFolder, ParamsFile, add_progress_arg, add_set_arg,
+                          add_settings_arg)
 from ..params import ParameterError, TowedWheelParams, apply_overrides, load_params
 from .model import OUTPUT_NAMES, UNITS
 from .options import SCHEMES, SLIDING_RULES, SolverOptions

@@ -46,10 +46,10 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import SolverFailure
-from ..fields import Range, check_integer, param, validate
 from ..params import ParameterError, TowedWheelParams
+from ..fields import Range, check_integer, param, validate
 from .options import SolverOptions, periodic_options
-from .periodic import FLOOR, ShootingError, ShootingProblem, finish_orbit, residual_norm
+from .periodic import FLOOR, ShootingError, finish_orbit, ShootingProblem, residual_norm
 
 __all__ = ["FoldOptions", "fold_fit", "AmplitudeSolver", "locate_fold", "branch_to_end",
            "remesh", "fold_in_mesh", "extrapolate_in_mesh", "MeshConvergenceError",

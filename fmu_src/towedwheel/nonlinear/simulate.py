@@ -20,9 +20,9 @@ import numpy as np
 
 from .._native import layout as _L
 from ..params import ParameterError, TowedWheelParams, natural_frequency
-from .base import NonlinearSolver
 from .model import OUTPUT_NAMES
 from .options import SolverOptions
+from .base import NonlinearSolver
 from .solver import make_solver
 
 

@@ -20,13 +20,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..params import (
-    ParameterError,
-    TowedWheelParams,
-    natural_frequency,
-    stiffness_integral,
-    to_dimensionless,
-)
+from ..params import (ParameterError, TowedWheelParams, natural_frequency, stiffness_integral,
+                      to_dimensionless)
 from .options import SolverOptions
 from .simulate import SimulationResult, simulate
 

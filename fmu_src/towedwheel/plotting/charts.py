@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from ..linear.charts import ChartVL, ChartVl
+    from ..linear.charts import ChartVl, ChartVL
 
 __all__ = ["plot_chart_VL", "plot_chart_vl", "plot_vcr", "plot_rightmost_vs_v",
            "set_linlog_yaxis", "save"]

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Mapping
 from pathlib import Path
+from collections.abc import Mapping
 from typing import Any
 
 from ..params import ParameterError

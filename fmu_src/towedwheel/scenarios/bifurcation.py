@@ -31,12 +31,14 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..fields import Range, check_integer, param, validate
-from ..nonlinear.fold import FoldOptions, fold_by_bisection, fold_from_branch
+from .analysis import write_json_and_csv
+from ..nonlinear.fold import fold_by_bisection, fold_from_branch
 from ..nonlinear.options import PERIODIC_N, periodic_options
 from ..params import ParameterError, TowedWheelParams, to_dimensionless
+from ..fields import Range, check_integer, param, validate
+
+from ..nonlinear.fold import FoldOptions
 from ..sweep import SweepOptions
-from .analysis import write_json_and_csv
 
 __all__ = ["RigBifurcationSettings", "compute_branch", "write_branch", "draw_fig8c", "rolling_stability",
            "hopf_with_sliding", "tiny_growth_rate",
@@ -448,10 +450,10 @@ def true_sweeps(base: TowedWheelParams, vs: Any, *, fmu: str | Path | None = Non
     every speed).  Returns {"down": [...], "up": [...], "island": (lo, hi)}."""
     from fmpy.model_description import read_model_description
 
-    from ..fmu_build import ensure_fmu
-    from ..importer import unzipped
     from ..linear.sweeps import rightmost_along_v
     from ..sweep import run_tasks, task_key
+    from ..fmu_build import ensure_fmu
+    from ..importer import unzipped
     from .rig_sweep import linear_island, sequential_sweep
     vs = np.asarray(vs, dtype=float)
     lin = rightmost_along_v(base, np.linspace(vs.min(), vs.max(), 200))

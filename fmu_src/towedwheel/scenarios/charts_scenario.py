@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from ..fields import Range, check_integer, param, validate
 from ..linear.charts import PRESETS, chart_VL, chart_vl
 from ..linear.dsubdivision import vcr_first_island
 from ..params import TowedWheelParams
+from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, dask_mapper
 
 __all__ = ["ChartsSettings", "run"]

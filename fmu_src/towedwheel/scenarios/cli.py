@@ -8,14 +8,8 @@ import json
 from argparse import Namespace
 from typing import Any
 
-from ..cli_common import (
-    InputFile,
-    OutputFolder,
-    add_settings_arg,
-    add_sweep_args,
-    heartbeat,
-    sweep_from_args,
-)
+from ..cli_common import (InputFile, OutputFolder, add_settings_arg, add_sweep_args, heartbeat,
+                          sweep_from_args)
 
 __all__ = ["register"]
 
@@ -60,8 +54,8 @@ def cmd_list(args: Namespace) -> int:
 
 
 def cmd_run(args: Namespace) -> int:
-    from ..params import ParameterError
     from . import load_scenario, run_scenario, scenario_file
+    from ..params import ParameterError
     settings = args.setting or {}
     path = scenario_file(args.name)                     # a bad name or setting: said first
     spec = load_scenario(path)

@@ -11,33 +11,26 @@ mean_slip_power_w, stable, multipliers, ...), DIR/branch.csv and DIR/fig8c.png.
 from __future__ import annotations
 
 import json
-import math
 import sys
 from argparse import Namespace
 from pathlib import Path
 from typing import Any
 
-from ..cli_common import (
-    OutputFolder,
-    add_params_args,
-    add_progress_arg,
-    add_range_args,
-    params_from_args,
-)
+from ..cli_common import (check_flags, OutputFolder, add_params_args, add_progress_arg, add_range_args,
+                          params_from_args)
 from ..nonlinear.options import PERIODIC_N
-from ..params import ParameterError
 
 __all__ = ["register"]
 
+HELP = ("periodic orbits by shooting and pseudo-arclength continuation: the bifurcation "
+        "diagram of Fig. 8c")
+DESCRIPTION = ("Start on the stable small orbit at --from (found by simulation), follow the "
+               "branch of periodic orbits toward --to through the fold and back along the "
+               "unstable branch; write branch.json, branch.csv and fig8c.png into --out.")
+
 
 def register(sub: Any) -> None:
-    p = sub.add_parser(
-        "continuation", help="periodic orbits by shooting and pseudo-arclength "
-                             "continuation: the bifurcation diagram of Fig. 8c",
-        description="Start on the stable small orbit at --from (found by simulation), "
-                    "follow the branch of periodic orbits toward --to through the fold "
-                    "and back along the unstable branch; write branch.json, branch.csv "
-                    "and fig8c.png into --out.")
+    p = sub.add_parser("continuation", help=HELP, description=DESCRIPTION)
     add_params_args(p, required=True)
     add_range_args(p, "start value of the continuation parameter (SI; a speed in m/s for "
                       "the default --parameter v), where a stable orbit exists",
@@ -57,14 +50,8 @@ def register(sub: Any) -> None:
 
 def run(args: Namespace) -> int:
     from .bifurcation import compute_branch, write_branch
-    for name, val in (("--from", args.p_from), ("--to", args.p_to)):
-        if not math.isfinite(val):
-            raise ParameterError(f"{name} = {val} must be a finite number")
-    if not 10 <= args.n <= 2000:
-        raise ParameterError(f"--n = {args.n} is out of range: mesh points must be in "
-                             f"[10, 2000]")
-    if not 3 <= args.max_points <= 10000:
-        raise ParameterError(f"--max-points = {args.max_points} is out of range: [3, 10000]")
+    check_flags(args, finite=("--from", "--to"),
+                ranges=(("--n", 10, 2000, "mesh points"), ("--max-points", 3, 10000, "")))
     base = params_from_args(args)
 
     def progress(pt) -> None:

@@ -29,13 +29,14 @@ from typing import Any
 
 import numpy as np
 
-from ..fields import Range, param, validate
 from ..linear.roots import rightmost
 from ..nonlinear.options import SolverOptions
 from ..nonlinear.simulate import fit_envelope, simulate
 from ..nonlinear.verdict import converged
 from ..params import TowedWheelParams, load_params, natural_frequency, to_dimensionless
+from ..fields import Range, param, validate
 from ..resources import params_dir
+
 from ..sweep import SweepOptions
 
 __all__ = ["EnvelopeSettings", "POINTS", "run", "check_point", "markdown"]

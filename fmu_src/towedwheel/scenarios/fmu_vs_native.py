@@ -17,14 +17,15 @@ from typing import Any
 import numpy as np
 
 from ..cosim import ALL_NAMES, native_zoh_run
-from ..fields import Range, param, validate
-from ..fmu_build import ensure_fmu
-from ..importer import unzipped
 from ..nonlinear.options import SolverOptions
 from ..nonlinear.solver import make_solver
 from ..params import TowedWheelParams
-from ..sweep import SweepOptions
+from ..fields import Range, param, validate
+from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
+from ..importer import unzipped
+
+from ..sweep import SweepOptions
 
 __all__ = ["FmuVsNativeSettings", "run"]
 

@@ -12,21 +12,13 @@ DIR/fold_curve.png (over the linear chart of Fig. 8a when the parameter is l).
 from __future__ import annotations
 
 import json
-import math
 import sys
 from argparse import Namespace
 from pathlib import Path
 from typing import Any
 
-from ..cli_common import (
-    OutputFolder,
-    add_params_args,
-    add_range_args,
-    add_sweep_args,
-    heartbeat,
-    params_from_args,
-    sweep_from_args,
-)
+from ..cli_common import (check_flags, OutputFolder, add_params_args, add_range_args, add_sweep_args,
+                          heartbeat, params_from_args, sweep_from_args)
 from ..params import ParameterError
 from .micro_shimmy_region import MicroShimmyRegionSettings
 
@@ -74,28 +66,12 @@ def register(sub: Any) -> None:
 def run(args: Namespace) -> int:
     import numpy as np
 
-    from .micro_shimmy_region import (
-        check_values,
-        fold_curve,
-        parse_meshes,
-        region_chart,
-        write_fold_curve,
-    )
-    for name, val in (("--from", args.p_from), ("--to", args.p_to), ("--v-max", args.v_max)):
-        if not math.isfinite(val):
-            raise ParameterError(f"{name} = {val} must be a finite number")
-    if not 2 <= args.points <= 200:
-        raise ParameterError(f"--points = {args.points} is out of range: [2, 200]")
-    if not 10 <= args.n <= 2000:
-        raise ParameterError(f"--n = {args.n} is out of range: mesh points must be in "
-                             f"[10, 2000]")
-    if not 3 <= args.max_points <= 10000:
-        raise ParameterError(f"--max-points = {args.max_points} is out of range: [3, 10000]")
-    if not 0.01 <= args.v_max <= 100:
-        raise ParameterError(f"--v-max = {args.v_max} is out of range: [0.01, 100] m/s")
-    if not all(4 <= g <= 1000 for g in args.chart_grid):
-        raise ParameterError(f"--chart-grid = {args.chart_grid} is out of range: each in "
-                             f"[4, 1000]")
+    from .micro_shimmy_region import (check_values, fold_curve, parse_meshes, region_chart,
+                                      write_fold_curve)
+    check_flags(args, finite=("--from", "--to", "--v-max"),
+                ranges=(("--points", 2, 200, ""), ("--n", 10, 2000, "mesh points"),
+                        ("--max-points", 3, 10000, ""), ("--v-max", 0.01, 100, "m/s"),
+                        ("--chart-grid", 4, 1000, "each")))
     meshes = parse_meshes(args.meshes, args.n)
     base = params_from_args(args)
     check_values(base, args.parameter, (args.p_from, args.p_to))

@@ -17,12 +17,13 @@ from typing import Any
 
 import numpy as np
 
+from ..params import TowedWheelParams
 from ..fields import Range, param, validate
 from ..fmu_build import ensure_fmu
-from ..importer import unzipped
-from ..params import TowedWheelParams
-from ..sweep import SweepOptions
 from .fmu_runner import run_fmu
+from ..importer import unzipped
+
+from ..sweep import SweepOptions
 
 __all__ = ["HitchSettings", "run", "lane_change", "sine_sweep"]
 

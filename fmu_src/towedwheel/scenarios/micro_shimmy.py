@@ -18,14 +18,15 @@ from typing import Any
 import numpy as np
 
 from ..cosim import PROFILE_NAMES, PROFILE_XI
-from ..fields import Range, param, validate
-from ..fmu_build import ensure_fmu
-from ..importer import unzipped
 from ..params import ParameterError, TowedWheelParams
-from ..sweep import SweepOptions
+from ..fields import Range, param, validate
 from .analysis import spectrum, window_summary
+from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
+from ..importer import unzipped
 from .spec import check_window
+
+from ..sweep import SweepOptions
 
 __all__ = ["MicroShimmySettings", "run"]
 
@@ -44,6 +45,7 @@ class MicroShimmySettings:
                           Range(0.1, 1e5), 12.0)
 
     def __post_init__(self) -> None:
+        # the ranges, then the window inside the run and the snapshot time within it
         validate(self)
         check_window(self)
         if self.t_star > self.t_end:

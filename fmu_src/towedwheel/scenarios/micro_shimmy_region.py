@@ -29,12 +29,13 @@ from typing import Any
 
 import numpy as np
 
-from ..fields import Range, check_integer, param, validate
-from ..linear.charts import ChartVl
+from .analysis import write_json_and_csv
 from ..nonlinear.options import PERIODIC_N
 from ..params import ParameterError, TowedWheelParams
+from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, run_tasks, task_key
-from .analysis import write_json_and_csv
+
+from ..linear.charts import ChartVl
 
 __all__ = ["MicroShimmyRegionSettings", "parse_meshes", "island", "region_point", "check_values",
            "fold_curve", "write_fold_curve", "run"]

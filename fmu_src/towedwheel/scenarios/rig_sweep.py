@@ -24,13 +24,14 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..params import ParameterError, TowedWheelParams
 from ..fields import Range, check_integer, param, validate
-from ..fmu_build import ensure_fmu
-from ..importer import FmuLog, unzipped
-from ..params import ParameterError, TowedWheelParams, fmu_start_values
 from ..sweep import SweepOptions, run_tasks, task_key
 from .analysis import window_summary
+from ..importer import FmuLog, unzipped
+from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
+from ..params import fmu_start_values
 from .spec import check_window
 
 __all__ = ["RigSweepSettings", "run", "single_run", "sequential_sweep", "speeds"]

@@ -22,15 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+from ..params import (ParameterError, TowedWheelParams, apply_overrides, load_params,
+                      params_from_mapping, read_toml)
 from ..fields import Partial, close_names
-from ..params import (
-    ParameterError,
-    TowedWheelParams,
-    apply_overrides,
-    load_params,
-    params_from_mapping,
-    read_toml,
-)
 
 __all__ = ["ScenarioSpec", "read_scenario", "check_window"]
 

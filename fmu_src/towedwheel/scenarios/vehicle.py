@@ -28,13 +28,15 @@ from typing import Any
 
 import numpy as np
 
-from ..fields import Range, check_boolean, param, validate
-from ..fmu_build import ensure_fmu
 from ..master import run_libcosim_isolated, run_master
+from ..system import read_osp, with_overrides
 from ..params import TowedWheelParams
+from ..fields import Range, check_boolean, param, validate
 from ..resources import scenario_dir
+from ..fmu_build import ensure_fmu
+
 from ..sweep import SweepOptions
-from ..system import SystemStructure, read_osp, with_overrides
+from ..system import SystemStructure
 
 __all__ = ["VehicleLaneChangeSettings", "run", "RECORD", "system_for", "hitch_energy_check", "trailer_value"]
 

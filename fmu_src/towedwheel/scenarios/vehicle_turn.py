@@ -29,13 +29,15 @@ from typing import Any
 
 import numpy as np
 
+from ..master import run_libcosim_isolated, run_master
+from ..system import SystemStructure
+from ..params import TowedWheelParams
 from ..fields import Range, check_boolean, nonnegative, param, positive, validate
 from ..fmu_build import ensure_fmu
-from ..master import run_libcosim_isolated, run_master
-from ..params import TowedWheelParams, fmu_start_values
-from ..sweep import SweepOptions
-from ..system import SystemStructure
+from ..params import fmu_start_values
 from .vehicle import hitch_energy_check, masters_psi_diff, write_record_csv
+
+from ..sweep import SweepOptions
 
 __all__ = ["VehicleTurnSettings", "run", "system_for", "RECORD"]
 

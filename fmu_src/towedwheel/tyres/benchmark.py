@@ -31,21 +31,19 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..linear.dsubdivision import L_to_u, dimensionless_along_l, hopf_points_VL, u_to_L
+from ..linear.dsubdivision import L_to_u, u_to_L, dimensionless_along_l, hopf_points_VL
 from ..linear.roots import RootOnContourError
-from ..params import (
-    DimensionlessParams,
-    TowedWheelParams,
-    natural_frequency,
-    to_dimensionless,
-)
+from ..params import natural_frequency, to_dimensionless
 from . import MODELS, analysis
 from .base import cornering_stiffness
-from .caster import fit_mode, limit_cycle, settled, simulate
+from .caster import fit_mode, limit_cycle, simulate, settled
 from .params import BenchmarkConfig
 from .pipeline import markdown, probe_speed, unstable_ranges, write_outputs
 from .pipeline import run as run_rows
 from .stretched_string import simulate_nonlinear
+
+from ..params import DimensionlessParams
+from ..params import TowedWheelParams
 
 __all__ = ["BenchmarkConfig", "NativeTyre", "run", "markdown", "write_outputs"]
 

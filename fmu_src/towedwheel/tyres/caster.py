@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import SolverFailure
-from ..numeric import NumOrArray
 from ..params import ParameterError, TowedWheelParams
+from ..numeric import NumOrArray
 from .base import Kinematics, Tyre, TyreOutputs
 from .params import TyreHarnessParams
 

@@ -8,21 +8,21 @@ from argparse import Namespace
 from pathlib import Path
 from typing import Any
 
-from ..cli_common import (
-    PARAMS_HELP,
-    InputFile,
-    OutputFolder,
-    ParamsFile,
-    add_progress_arg,
-    add_set_arg,
-    add_settings_arg,
-)
+from ..cli_common import (PARAMS_HELP, InputFile, OutputFolder, ParamsFile, add_progress_arg,
+                          add_set_arg, add_settings_arg)
 from ..params import ParameterError, apply_overrides
 from .params import BenchmarkConfig, TyreHarnessParams, TyreModelParams
 
 __all__ = ["register"]
 
 _CFG = BenchmarkConfig()      # the defaults of the options below
+
+
+#: the help of the two NAME=VALUE flags (physical parameters; the harness's settings)
+_SET_HELP = ("a physical parameter of the reference tyre models (TyreModelParams: TMeasy's "
+             "curve), e.g. tm_sM_rel=0.5; repeatable")
+_SETTING_HELP = ("with --fmu: a setting of the harness (TyreHarnessParams), e.g. n_comm=40, "
+                 "n_scan=12, v_tol=1e-3, nonlinear_t_end=20; repeatable")
 
 
 def register(sub: Any) -> None:
@@ -45,10 +45,7 @@ def register(sub: Any) -> None:
     b.add_argument("--workers", type=int, default=_CFG.workers,
                    help="Dask LocalCluster workers for the grids (default 1: in this "
                         "process; 2 on a 2-core machine about halves the grids' time)")
-    add_set_arg(b, (TyreModelParams,),
-                "a physical parameter of the reference tyre models (TyreModelParams: "
-                "TMeasy's curve), e.g. tm_sM_rel=0.5; repeatable",
-                elsewhere=(("--setting", (TyreHarnessParams,)),))
+    add_set_arg(b, (TyreModelParams,), _SET_HELP, elsewhere=(("--setting", (TyreHarnessParams,)),))
     b.add_argument("--string-nonlinear-t-end", type=float,
                    default=_CFG.string_nonlinear_t_end, metavar="S",
                    help="simulated time of the nonlinear stretched string (with and "
@@ -66,9 +63,7 @@ def register(sub: Any) -> None:
     b.add_argument("--start", metavar="NAME=VALUE", action="append", default=[],
                    help="with --fmu: the start value of another variable of the FMU "
                         "(repeatable)")
-    add_settings_arg(b, (TyreHarnessParams,),
-                     "with --fmu: a setting of the harness (TyreHarnessParams), e.g. "
-                     "n_comm=40, n_scan=12, v_tol=1e-3, nonlinear_t_end=20; repeatable",
+    add_settings_arg(b, (TyreHarnessParams,), _SETTING_HELP,
                      elsewhere=(("--set", (TyreModelParams,)),))
     add_progress_arg(b, what="progress messages on stderr")
     b.set_defaults(func=cmd_benchmark)

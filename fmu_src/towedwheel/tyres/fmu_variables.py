@@ -10,9 +10,9 @@ selection, the lag unit of the delay models, the tyre fields of ``TowedWheelPara
 
 from __future__ import annotations
 
-from ..fields import describe_fields
 from ..fmu_interface import FmuVar
 from ..params import TowedWheelParams
+from ..fields import describe_fields
 from .base import KIN_FIELDS
 from .fmu_adapter import TYRE_WHEEL_FIELDS
 from .params import TYRE_MODEL_NAMES, TyreFmuOptions, TyreModelParams

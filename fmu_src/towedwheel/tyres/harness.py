@@ -38,13 +38,15 @@ import numpy as np
 
 from ..errors import SolverFailure
 from ..importer import FmuLog, unzipped
-from ..params import DimensionlessParams, ParameterError, TowedWheelParams, to_dimensionless
+from ..params import ParameterError, TowedWheelParams, to_dimensionless
 from .base import KIN_FIELDS
 from .caster import comm_step, fit_mode, settled, simulate_fmu  # noqa: F401
 from .params import TyreHarnessParams
-from .pipeline import probe_speed, unstable_ranges
 from .pipeline import row as pipeline_row
 from .pipeline import run as run_rows
+from .pipeline import probe_speed, unstable_ranges
+
+from ..params import DimensionlessParams
 
 __all__ = ["FmuTyre", "FmuBackend", "HarnessError", "simulate_fmu", "growth",
            "benchmark_row", "run", "INTERFACE_INPUTS", "INTERFACE_OUTPUTS"]

@@ -9,8 +9,9 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..fields import Range, check_integer, field_map, nonnegative, param, positive, validate
 from ..params import SPEED_MAX, ParameterError, TowedWheelParams
+from ..fields import (Range, check_integer, field_map, nonnegative, param, positive,
+                      validate)
 
 __all__ = ["TyreModelParams", "check_tyre_model_inputs", "TYRE_MODEL_NAMES",
            "TyreFmuOptions", "BenchmarkConfig", "TyreHarnessParams"]

@@ -32,15 +32,11 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from ..params import (
-    ParameterError,
-    TowedWheelParams,
-    load_params,
-    natural_frequency,
-    to_dimensionless,
-)
+from ..params import (ParameterError, TowedWheelParams, load_params, natural_frequency,
+                      to_dimensionless)
 from ..resources import params_dir
 from . import MODELS
+
 from .params import BenchmarkConfig
 
 __all__ = ["default_param_files", "row", "run", "probe_speed", "unstable_ranges", "markdown",

@@ -37,8 +37,8 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm
 
-from ..numeric import NumOrArray
 from ..params import ParameterError
+from ..numeric import NumOrArray
 from .params import CarParams, PlanarCarParams
 
 __all__ = ["BicycleCar", "lane_path", "OUTPUTS", "UNITS", "steady_state_cornering"]

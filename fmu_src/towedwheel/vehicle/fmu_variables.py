@@ -11,8 +11,8 @@ acceleration in the ground frame connect to TowedWheel's inputs of the same name
 
 from __future__ import annotations
 
-from ..fields import describe_fields
 from ..fmu_interface import FmuVar
+from ..fields import describe_fields
 from .params import PlanarCarParams
 from .planar import OUTPUTS, UNITS
 

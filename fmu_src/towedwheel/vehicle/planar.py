@@ -81,8 +81,8 @@ from typing import Any
 
 import numpy as np
 
-from ..numeric import NumOrArray
 from ..params import ParameterError
+from ..numeric import NumOrArray
 from .bicycle import lane_path
 from .params import PlanarCarParams
 
