@@ -37,15 +37,14 @@ class MicroShimmySettings:
 
     t_end: float = param("s", "simulated time", Range(1.0, 1e5), 60.0)
     h: float = param("s", "communication step of the FMU run", Range(1e-5, 1.0), 1e-3)
-    psi0: float = param("rad", "initial caster angle", Range(-1.0, 1.0), 0.0)
-    psidot0: float = param("rad/s", "initial caster angular velocity", Range(-100.0, 100.0), -2.0)
     t_star: float = param("s", "time of the deformation snapshot q*(x) (<= t_end)",
                           Range(0.0, 1e5), 59.0)
     window: float = param("s", "final window for amplitudes, spectra and mean powers",
                           Range(0.1, 1e5), 12.0)
+    psi0: float = param("rad", "initial caster angle", Range(-1.0, 1.0), 0.0)
+    psidot0: float = param("rad/s", "initial caster angular velocity", Range(-100.0, 100.0), -2.0)
 
     def __post_init__(self) -> None:
-        # the ranges, then the window inside the run and the snapshot time within it
         validate(self)
         check_window(self)
         if self.t_star > self.t_end:
