@@ -40,7 +40,8 @@ class _PathAction(argparse.Action):
     #: the check of the path (``towedwheel.resources``): (text, what) -> Path
     check: Callable[..., Path]
 
-    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None) -> None:
+    def __call__(self, parser: Any, namespace: Any, values: Any,
+                 option_string: str | None = None) -> None:
         what = option_string or self.noun
         setattr(namespace, self.dest, type(self).check(values, what))
 
@@ -153,7 +154,8 @@ class _RawSettings(argparse.Action):
     """``--setting NAME=VALUE`` whose names depend on another argument (the scenario's
     kind): the form is checked here, the name and value by the caller before work."""
 
-    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None):
+    def __call__(self, parser: Any, namespace: Any, values: Any,
+                 option_string: str | None = None):
         from .params import ParameterError
         name, eq, text = values.partition("=")
         if not eq or not name.strip():

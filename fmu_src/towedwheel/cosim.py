@@ -121,12 +121,14 @@ class CoSimDriver:
     names = ALL_NAMES
     _index = {n: i for i, n in enumerate(ALL_NAMES)}
 
-    def __new__(cls: Any, solver: NonlinearSolver, *args: Any, **kwargs: Any) -> CoSimDriver:
+    def __new__(cls: Any, solver: NonlinearSolver, *args: Any,
+                **kwargs: Any) -> CoSimDriver:
         if cls is CoSimDriver:
             cls = NativeDriver if getattr(solver, "core", None) is not None else PythonDriver
         return super().__new__(cls)
 
-    def __init__(self, solver: NonlinearSolver, t0: float | None = None, differentiate_velocity: bool = False) -> None:
+    def __init__(self, solver: NonlinearSolver, t0: float | None = None,
+                 differentiate_velocity: bool = False) -> None:
         self.solver = solver
         self.differentiate_velocity = bool(differentiate_velocity)
         self._start(float(solver.t if t0 is None else t0))
@@ -361,7 +363,8 @@ class PythonDriver(CoSimDriver):
         return None
 
 
-def native_zoh_run(solver: NonlinearSolver, t_comm: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+def native_zoh_run(solver: NonlinearSolver, t_comm: np.ndarray,
+                   inputs: np.ndarray) -> np.ndarray:
     """Reference for FMU validation: the solver on its own grid with zero-order-hold inputs.
 
     ``inputs[j] = (v, w, wdot)`` or ``(v, w, wdot, vdot)`` holds on [t_comm[j],

@@ -85,7 +85,8 @@ def scalar_variable(var: Any, getter: Any = None) -> Any:
     return _TYPES[var.type](var.name, **kw)
 
 
-def register_plain(slave: Any, inputs: Any, params_cls: Any, outputs: Any, descriptions: Any, getter: Any) -> list[dict]:
+def register_plain(slave: Any, inputs: Any, params_cls: Any, outputs: Any,
+                   descriptions: Any, getter: Any) -> list[dict]:
     """Register a vehicle-like slave's variables: Real ``inputs`` ((name, unit,
     description), start 0), the fields of the parameter dataclass ``params_cls`` (fixed
     parameters, their defaults as start values) and Real ``outputs`` read through

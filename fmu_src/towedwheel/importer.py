@@ -32,7 +32,8 @@ class FmuLog:
         self.messages: list[tuple[int, str]] = []
         self._keep: list[Any] = []     # the ctypes callbacks, alive while fmpy holds them
 
-    def logger(self, env: Any, instance: Any, status: int, category: bytes, message: bytes) -> None:
+    def logger(self, env: Any, instance: Any, status: int, category: bytes,
+               message: bytes) -> None:
         text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
         text = text.replace("%%", "%")      # a format string without arguments
         status = int(status)

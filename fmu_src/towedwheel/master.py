@@ -169,7 +169,8 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
     return out
 
 
-def _libcosim_child(system, t_end, record, path) -> None:  # pragma: no cover - child process
+def _libcosim_child(system, t_end, record,
+                    path) -> None:  # pragma: no cover - child process
     out = run_libcosim(system, t_end, record=record)
     np.savez(path, **out)  # type: ignore[arg-type]  # numpy's stub reads the names as its flags
 
@@ -261,7 +262,8 @@ class _Slave:
         self.fmu.freeInstance()
 
 
-def run_master(system: SystemStructure | str | Path, t_end: float, *, h: float | None = None,
+def run_master(system: SystemStructure | str | Path, t_end: float, *,
+               h: float | None = None,
                algorithm: str = "jacobi", record: dict[str, list[str]] | None = None,
                initial_overrides: dict[str, dict[str, Any]] | None = None,
                initial_transfer: bool = True) -> dict[str, np.ndarray]:

@@ -98,7 +98,8 @@ def _worker_setup() -> None:  # pragma: no cover - runs in workers
         os.environ[var] = "1"
 
 
-def run_tasks(tasks: Iterable[tuple[str, Callable[..., Any], dict[str, Any]]], *, cache_dir: str | Path | None = None,
+def run_tasks(tasks: Iterable[tuple[str, Callable[..., Any], dict[str, Any]]], *,
+              cache_dir: str | Path | None = None,
               options: SweepOptions | None = None, desc: str = "sweep") -> dict[str, Any]:
     """Run the tasks, return {key: result}; cached results are reused (resume)."""
     from tqdm.auto import tqdm

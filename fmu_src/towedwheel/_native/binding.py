@@ -181,7 +181,8 @@ class Core:
     def message(self) -> str:
         return (lib.tw_message(self._h) or b"").decode(errors="replace")
 
-    def set_accuracy(self, acc: float, estimate: bool, auto_mesh: bool, v_mesh: float) -> None:
+    def set_accuracy(self, acc: float, estimate: bool, auto_mesh: bool,
+                     v_mesh: float) -> None:
         if lib.tw_set_accuracy(self._h, acc, 1 if estimate else 0, 1 if auto_mesh else 0,
                                v_mesh) != OK:
             from ..params import ParameterError

@@ -226,7 +226,8 @@ def native_model_description(guid: str, variables: Any = None, model_id: str = N
     return postprocess(xml, postprocess_as)
 
 
-def native_model_description_fmi3(guid: str, variables: Any = None, model_id: str = NATIVE_ID,
+def native_model_description_fmi3(guid: str, variables: Any = None,
+                                  model_id: str = NATIVE_ID,
                                   description: str = _WHEEL_DESCRIPTION,
                                   array_q: bool = True, stop: str = "20.0") -> bytes:
     """modelDescription.xml of a native FMU under FMI 3.0 (default TowedWheelNative): the

@@ -89,7 +89,8 @@ class ChartVL:
     marks: dict[str, Any] = field(default_factory=dict)
 
 
-def chart_VL(Sigma: float, zeta: float = 0.0, B: float = 0.0, *, omega_max: float = 8 * math.pi,
+def chart_VL(Sigma: float, zeta: float = 0.0, B: float = 0.0, *,
+             omega_max: float = 8 * math.pi,
              V_range: tuple[float, float] = (0.0, 0.6),
              L_range: tuple[float, float] = (-1.0, 100.0), L_log: float = 5.0,
              n_grid: tuple[int, int] = (72, 60), mapper: Callable[[Callable[[Any], Any], list[Any]], Iterable[Any]] | None = None,

@@ -42,7 +42,8 @@ __all__ = ["hopf_abc", "HopfPoints", "hopf_points_VL", "hopf_points_along_omega"
            "hopf_points_vl", "dimensionless_along_l"]
 
 
-def hopf_abc(omega: NumOrArray, L: NumOrArray, Sigma: NumOrArray, zeta: NumOrArray, B: NumOrArray
+def hopf_abc(omega: NumOrArray, L: NumOrArray, Sigma: NumOrArray, zeta: NumOrArray,
+             B: NumOrArray
              ) -> tuple[NumOrArray, NumOrArray, NumOrArray]:
     """(a, b, c) with D(i omega) = a V^2 + b V + c; all arguments broadcast."""
     omega = np.asarray(omega, dtype=float)
@@ -94,7 +95,8 @@ class HopfPoints:
                           np.concatenate([h.L for h in items]))
 
 
-def scan_crossings(fun: Callable[[NumOrArray, tuple[Any, ...] | None], tuple[NumOrArray, NumOrArray, NumOrArray]], x: np.ndarray, other_shape_args: Any, iters: int = 48,
+def scan_crossings(fun: Callable[[NumOrArray, tuple[Any, ...] | None], tuple[NumOrArray, NumOrArray, NumOrArray]],
+                   x: np.ndarray, other_shape_args: Any, iters: int = 48,
                    tol_im: float = 1e-7
                    ) -> tuple[list[np.ndarray], list[np.ndarray], list[tuple[np.ndarray, ...]]]:
     """Brackets of Im V = 0 along the last axis of ``x``; ``fun(x, idx) -> (a, b, c)``.
@@ -228,7 +230,8 @@ def saddle_node_L(V: NumOrArray, Sigma: float, zeta: float, B: float) -> list[np
     return out
 
 
-def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *, omega_max: float = 8 * math.pi,
+def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *,
+                           omega_max: float = 8 * math.pi,
                            n: int = 8000, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """(V_cr, omega) of the Hopf asymptotes for L -> infinity.
 

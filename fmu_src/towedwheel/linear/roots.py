@@ -371,7 +371,8 @@ class RootResult:
         return complex(r.real, abs(r.imag))
 
 
-def roots_in_region(p: Coefficients | DimensionlessParams, x0: float = -1.0, M: int | None = None,
+def roots_in_region(p: Coefficients | DimensionlessParams, x0: float = -1.0,
+                    M: int | None = None,
                     max_tries: int = 6) -> RootResult:
     """All roots of D with Re lambda > x0 (certified complete), polished to ~1e-13.
 
@@ -410,7 +411,8 @@ def roots_in_region(p: Coefficients | DimensionlessParams, x0: float = -1.0, M: 
     return RootResult(roots=good[order], x0=x0, n_unstable=nu, candidates=cand, M=M)
 
 
-def rightmost(p: Coefficients | DimensionlessParams, x0: float | None = None, min_roots: int = 1) -> RootResult:
+def rightmost(p: Coefficients | DimensionlessParams, x0: float | None = None,
+              min_roots: int = 1) -> RootResult:
     """The rightmost roots, certified: no root lies to the right of the returned ones.
 
     Searches Re lambda > x0, moving x0 left until at least ``min_roots`` roots with

@@ -328,7 +328,8 @@ def fill_outputs(out, psi, om, omdot, q, Fy, Mz, P_tow, P_visc, P_edge, P_slip, 
 
 
 @njit(cache=True)
-def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding, explicit,
+def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding,
+                      explicit,
                       tol, pscale, ds, maxsub, order, qt, Dq, xd, d, S, sgn, q0, dl, lo,
                       di, up, rr, maxit, cache, bw):
     """Sliding relaxation after a step (if enabled), then the per-step outputs.

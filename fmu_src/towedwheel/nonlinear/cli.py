@@ -144,7 +144,8 @@ def run(args: Namespace) -> int:
     return 0
 
 
-def plot_result(res: SimulationResult, path: str | Path, params: TowedWheelParams | None = None,
+def plot_result(res: SimulationResult, path: str | Path,
+                params: TowedWheelParams | None = None,
                 window: float = 12.0) -> None:
     """psi(t), q(x) at the end with the sliding nodes, and the amplitude spectrum of the
     last ``window`` seconds (same scales as the scenario's fig5.png)."""

@@ -132,7 +132,8 @@ class AmplitudeSolver:
     """Periodic orbits at a prescribed psi at the section: G(psi_0, q, T; p) = 0 solved for
     (q, T, p) by chord iterations (module docstring) with m steps per period."""
 
-    def __init__(self, prob: ShootingProblem, m: int, options: FoldOptions | None = None) -> None:
+    def __init__(self, prob: ShootingProblem, m: int,
+                 options: FoldOptions | None = None) -> None:
         self.prob = prob
         self.m = int(m)
         self.opt = options or FoldOptions()
@@ -151,7 +152,8 @@ class AmplitudeSolver:
         self.lu = lu_factor(np.hstack([J[:, 1:], Gp[:, None]]))
         self.jacobians += 1
 
-    def solve(self, z: np.ndarray, p: float, psi0: float) -> tuple[np.ndarray, float, float, int]:
+    def solve(self, z: np.ndarray, p: float,
+              psi0: float) -> tuple[np.ndarray, float, float, int]:
         """(z, p, scaled residual, iterations) of the orbit with psi = psi0 at the section,
         from the guess (z, p).  Raises ShootingError if it does not converge to the
         tolerance or to the map's non-smooth floor (periodic.FLOOR)."""
@@ -208,7 +210,8 @@ class AmplitudeSolver:
                             f"{best[2] if best else math.nan:.3g})")
 
 
-def _summary(prob: ShootingProblem, z: np.ndarray, p: float, m: int, res: float) -> dict[str, Any]:
+def _summary(prob: ShootingProblem, z: np.ndarray, p: float, m: int,
+             res: float) -> dict[str, Any]:
     """Amplitude and mean slip power of the orbit from one recorded period."""
     n = prob.n
     T = float(z[n + 1])
@@ -266,7 +269,8 @@ def locate_fold(prob: ShootingProblem, guesses: list[tuple[np.ndarray, float]], 
     raise err
 
 
-def _locate_fold(prob: ShootingProblem, guesses: list[tuple[np.ndarray, float]], psi_c: float,
+def _locate_fold(prob: ShootingProblem, guesses: list[tuple[np.ndarray, float]],
+                 psi_c: float,
                  opt: FoldOptions, kind: str, multipliers: bool, t0: float) -> dict[str, Any]:
     """locate_fold with the window centred at psi_c."""
     n = prob.n
@@ -462,7 +466,8 @@ def _best_order(h: np.ndarray, f: np.ndarray, w: np.ndarray, lo: float, hi: floa
     return float(0.5 * (a + b))
 
 
-def extrapolate_in_mesh(ns: Any, values: Any, *, stderr: Any = None, formal_order: float = 1.0,
+def extrapolate_in_mesh(ns: Any, values: Any, *, stderr: Any = None,
+                        formal_order: float = 1.0,
                         min_order: float = 0.3, max_order: float = 4.0) -> dict[str, Any]:
     """The mesh limit of ``values`` computed at the meshes ``ns`` (h = 1/(n - 1)).
 

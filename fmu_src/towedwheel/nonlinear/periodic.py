@@ -103,7 +103,8 @@ class Shooter:
     v held (w = wdot = 0); returns the final state, the psi samples and W_slip.
     """
 
-    def __init__(self, params: TowedWheelParams, options: SolverOptions | None = None) -> None:
+    def __init__(self, params: TowedWheelParams,
+                 options: SolverOptions | None = None) -> None:
         from .._native import binding  # the compiled core (ImportError if not built)
         options = options or periodic_options()
         if options.scheme != "fast":
@@ -156,7 +157,8 @@ class Shooter:
 class ShootingProblem:
     """G(z; p) with z = (psi, q, T) and the parameter p (name ``par``), FD Jacobians."""
 
-    def __init__(self, base: TowedWheelParams, options: SolverOptions, par: str = "v") -> None:
+    def __init__(self, base: TowedWheelParams, options: SolverOptions,
+                 par: str = "v") -> None:
         if par not in base.__dataclass_fields__:
             raise ParameterError(f"parameter {par!r} is not a parameter of the towed wheel: "
                                  f"one of {', '.join(base.__dataclass_fields__)}")
@@ -335,7 +337,8 @@ def finish_orbit(prob: ShootingProblem, z: np.ndarray, p: float, m: int,
                          residual=res, iterations=its, psi_t=psi_all)
 
 
-def orbit_guess_from_simulation(params: TowedWheelParams, options: SolverOptions | None = None,
+def orbit_guess_from_simulation(params: TowedWheelParams,
+                                options: SolverOptions | None = None,
                                 *, psidot0: float = -2.0, t_settle: float = 60.0,
                                 psi0: float = 0.0, q0: np.ndarray | None = None,
                                 min_amplitude: float = 1e-4

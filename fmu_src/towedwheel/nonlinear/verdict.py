@@ -95,7 +95,8 @@ def true_errors(q: dict[str, Any], ref: dict[str, Any], fref: float) -> dict[str
             "P_slip": _rel(q["P_slip"], ref["P_slip"], 0.05 * ref["P_diss"])}
 
 
-def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float, accuracy: float = 0.02,
+def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
+              accuracy: float = 0.02,
               options: SolverOptions | None = None) -> dict[str, Any]:
     """One set: the default run (or ``options``), its estimate, its true error, the
     category (CATEGORIES)."""

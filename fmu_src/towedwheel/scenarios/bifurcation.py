@@ -87,7 +87,8 @@ class RigBifurcationSettings:
             raise ParameterError(f"setting 'v_to' = {self.v_to:g} must differ from v_from")
 
 
-def rolling_stability(base: TowedWheelParams, parameter: str, values: Any) -> dict[str, Any]:
+def rolling_stability(base: TowedWheelParams, parameter: str,
+                      values: Any) -> dict[str, Any]:
     """Rightmost root of (14) and the number of unstable roots along the parameter."""
     from ..linear.roots import rightmost
     values = np.asarray(values, dtype=float)
@@ -100,7 +101,8 @@ def rolling_stability(base: TowedWheelParams, parameter: str, values: Any) -> di
     return {"values": values, "re_per_s": np.array(re), "n_unstable": np.array(nu)}
 
 
-def linear_hopf_points(base: TowedWheelParams, parameter: str, lo: float, hi: float, n_grid: int=161) -> list[float]:
+def linear_hopf_points(base: TowedWheelParams, parameter: str, lo: float, hi: float,
+                       n_grid: int=161) -> list[float]:
     """Parameter values in [lo, hi] where the number of unstable roots of (14) changes
     (bisection on the real part of the rightmost root, to 1e-6 of the range)."""
     from ..linear.roots import rightmost
@@ -323,7 +325,8 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
             "points": rows, "wall_s": time.perf_counter() - t0}
 
 
-def write_branch(out: Path, branch: dict[str, Any], sweeps: dict[str, Any] | None = None) -> dict[str, Any]:
+def write_branch(out: Path, branch: dict[str, Any],
+                 sweeps: dict[str, Any] | None = None) -> dict[str, Any]:
     """branch.json, branch.csv and fig8c.png in ``out``; returns the summary."""
     out = Path(out)
     par = branch["parameter"]
@@ -354,7 +357,8 @@ def _runs(x, flag):
     return out
 
 
-def draw_fig8c(path: Path, branch: dict[str, Any], sweeps: dict[str, Any] | None = None) -> None:
+def draw_fig8c(path: Path, branch: dict[str, Any],
+               sweeps: dict[str, Any] | None = None) -> None:
     """Fig. 8c: amplitude (top) and mean slip power (bottom) of the orbits against the
     parameter; stable solid, unstable dashed; rolling (amplitude 0) solid where (14) has
     no unstable root, dashed where it has; the linear island shaded; sweep results as
@@ -441,7 +445,8 @@ def draw_fig8c(path: Path, branch: dict[str, Any], sweeps: dict[str, Any] | None
     plt.close(fig)
 
 
-def true_sweeps(base: TowedWheelParams, vs: Any, *, fmu: str | Path | None = None, t_per_speed: float = 120.0,
+def true_sweeps(base: TowedWheelParams, vs: Any, *, fmu: str | Path | None = None,
+                t_per_speed: float = 120.0,
                 h: float = 0.01, window: float = 20.0, kick_w: float = 1e-3,
                 n: int = 100, sweep: SweepOptions | None = None, cache: Path | None = None) -> dict[str, Any]:
     """The two state-carrying FMU sweeps of issue 12: down from the stable orbit at the
@@ -481,7 +486,8 @@ def true_sweeps(base: TowedWheelParams, vs: Any, *, fmu: str | Path | None = Non
     return out
 
 
-def compare(branch: dict[str, Any], sw: dict[str, Any], amp_threshold: float) -> dict[str, Any]:
+def compare(branch: dict[str, Any], sw: dict[str, Any],
+            amp_threshold: float) -> dict[str, Any]:
     """What the sweeps say against the branch: where the down-sweep leaves the orbit
     (should be just below the fold: the last speed on the orbit at or above it) and
     where the up-sweep leaves rolling (the first speed inside the island)."""
@@ -499,7 +505,8 @@ def compare(branch: dict[str, Any], sw: dict[str, Any], amp_threshold: float) ->
             "linear_island_m_s": list(sw["island"]) if sw.get("island") else None}
 
 
-def run(p: TowedWheelParams, s: Any, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: Any, out: Path, fmu: str | Path | None = None,
+        sweep: SweepOptions | None = None) -> dict[str, Any]:
     """Scenario rig_bifurcation: the continuation, the true sweeps, Fig. 8c."""
     base = p.replace(l=s.l)
     branch = compute_branch(base, p_from=s.v_from, p_to=s.v_to, n=s.n,

@@ -38,7 +38,8 @@ class _NoParameters(argparse.Action):
     """``scenario run --set``: refused with the way to do it (the wheel's parameters are
     the scenario file's; a setting is ``--setting``)."""
 
-    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None):
+    def __call__(self, parser: Any, namespace: Any, values: Any,
+                 option_string: str | None = None):
         from ..params import ParameterError
         raise ParameterError(
             f"--set {values}: scenario run takes no physical parameters (they are the "

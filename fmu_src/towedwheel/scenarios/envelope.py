@@ -160,7 +160,8 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(p: TowedWheelParams, s: EnvelopeSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: EnvelopeSettings, out: Path, fmu: str | Path | None = None,
+        sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for k, name in enumerate(POINTS):

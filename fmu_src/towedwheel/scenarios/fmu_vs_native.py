@@ -44,7 +44,8 @@ class FmuVsNativeSettings:
         validate(self)
 
 
-def run(p: TowedWheelParams, s: FmuVsNativeSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: FmuVsNativeSettings, out: Path,
+        fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     t0 = time.perf_counter()

@@ -95,7 +95,8 @@ def _peak(f, mag):
     return float(f[j] + d * (f[j + 1] - f[j])), float(np.exp(b - 0.25 * (a - c) * d))
 
 
-def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu: str | Path | None = None,
+        sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     t = np.round(np.arange(0.0, s.t_end + s.h / 2, s.h), 12)

@@ -63,7 +63,8 @@ def _write(path: Path, r: dict[str, Any], cols) -> None:
         w.writerows(zip(*[r[c] for c in cols]))
 
 
-def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path,
+        fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     fdir = unzipped(ensure_fmu(fmu))
     runs = {}
@@ -122,7 +123,8 @@ def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path, fmu: str | Path 
     return summary
 
 
-def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings, t_star: float) -> dict[str, Any]:
+def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings,
+                   t_star: float) -> dict[str, Any]:
     """q(x) on the whole mesh and the sliding nodes at t* (the native solver, the same
     code the FMU runs; the FMU itself exposes q at 11 points only)."""
     from ..nonlinear.options import SolverOptions

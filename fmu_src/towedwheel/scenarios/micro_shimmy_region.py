@@ -113,7 +113,8 @@ def _mesh_limit(folds: list[dict]) -> dict[str, Any]:
                 "n": [f["n"] for f in ok], "values": [f["fold_v"] for f in ok]}
 
 
-def region_point(params: dict[str, Any], parameter: str, value: float, n: int, meshes: list[Any],
+def region_point(params: dict[str, Any], parameter: str, value: float, n: int,
+                 meshes: list[Any],
                  v_max: float = 1.6, max_points: int = 80) -> dict[str, Any]:
     """One point of the fold curve (module docstring): a JSON-able dict."""
     from ..nonlinear.fold import fold_in_mesh
@@ -285,7 +286,8 @@ def region_chart(base: TowedWheelParams, curve: dict[str, Any], grid: Any = (60,
                         n_grid=(int(grid[0]), int(grid[1])), mapper=mapper)
 
 
-def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path, fmu: str | Path | None = None,
+def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path,
+        fmu: str | Path | None = None,
         sweep: SweepOptions | None = None) -> dict[str, Any]:
     """Scenario micro_shimmy_region: the fold curve over l, fold_curve.{json,csv,png}."""
     ls = np.linspace(s.l_from, s.l_to, int(s.points)) if s.points > 1 else [s.l_from]

@@ -81,7 +81,8 @@ def speeds(s: RigSweepSettings) -> np.ndarray:
     return np.linspace(s.v_min, s.v_max, int(s.n_speeds))
 
 
-def single_run(fmu_dir: str, params: dict[str, Any], v: float, psidot0: float, t_end: float, h: float,
+def single_run(fmu_dir: str, params: dict[str, Any], v: float, psidot0: float, t_end: float,
+               h: float,
                window: float) -> dict[str, Any]:
     """One FMU run at constant speed; the summary of its last window."""
     p = TowedWheelParams(**dict(params, v=v))
@@ -91,7 +92,8 @@ def single_run(fmu_dir: str, params: dict[str, Any], v: float, psidot0: float, t
     return out
 
 
-def sequential_sweep(fmu_dir: str, params: dict[str, Any], vs: list[Any], psidot0: float, t_end: float,
+def sequential_sweep(fmu_dir: str, params: dict[str, Any], vs: list[Any], psidot0: float,
+                     t_end: float,
                      h: float, window: float, cache_dir: str | None = None,
                      kick_w: float = 0.0, n: int | None = None) -> list[Any]:
     """Speeds in the given order in one FMU instance, the state carried from speed to speed.

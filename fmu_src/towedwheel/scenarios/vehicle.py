@@ -151,7 +151,8 @@ def write_record_csv(path: Path, r: dict[str, Any], record: dict[str, Any]) -> N
         wr.writerows(zip(*[r[k] for k in keys]))
 
 
-def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path, fmu: str | Path | None = None,
+def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path,
+        fmu: str | Path | None = None,
         sweep: SweepOptions | None = None, car_fmu: str | Path | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     results: dict[Any, Any] = {}

@@ -94,7 +94,8 @@ def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu: str | Path | No
                            initial=init, connections=conns)
 
 
-def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path, fmu: str | Path | None = None, sweep: SweepOptions | None = None,
+def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path,
+        fmu: str | Path | None = None, sweep: SweepOptions | None = None,
         car_fmu: str | Path | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     system = system_for(p, s, fmu, car_fmu)

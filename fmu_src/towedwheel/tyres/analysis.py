@@ -51,7 +51,8 @@ def _brush_kappa(model: str, S: float) -> float:
     return _brush.matched_kappa(S) if model == "brush_matched" else 1.0
 
 
-def _parts(model: str, extra: TyreModelParams | None = None) -> Callable[[float, float, float, float, float], tuple[np.ndarray, np.ndarray]]:
+def _parts(model: str,
+           extra: TyreModelParams | None = None) -> Callable[[float, float, float, float, float], tuple[np.ndarray, np.ndarray]]:
     if model == "straight_tangent":
         return _st.char_parts
     if model == "pacejka_relaxation":
@@ -91,7 +92,8 @@ def undamped_boundary_L(Sigma: float) -> float:
     return 1.0 + Sigma
 
 
-def _V_polys(model: str, L: float, S: float, z: float, B: float, extra: TyreModelParams | None = None,
+def _V_polys(model: str, L: float, S: float, z: float, B: float,
+             extra: TyreModelParams | None = None,
              deg: int = 4) -> list[np.ndarray]:
     """a_j(V) as polynomials in V (exact fit: the a_j have degree <= 3 in V)."""
     Vs = np.linspace(0.0, 2.0, 2 * deg + 1)

@@ -53,7 +53,8 @@ class NativeTyre:
 
     identity: dict[str, Any] = {}   # nothing beyond model and label (read only)
 
-    def __init__(self, model: str, cfg: BenchmarkConfig, mapper: Callable[..., Any] | None = None, shared: Any = None) -> None:
+    def __init__(self, model: str, cfg: BenchmarkConfig,
+                 mapper: Callable[..., Any] | None = None, shared: Any = None) -> None:
         self.model, self.label, self.cfg, self.mapper = model, MODELS[model].label, cfg, mapper
         # the set's probe speed of the nonlinear runs: the exact string's (run first)
         self.shared = {} if shared is None else shared
@@ -79,7 +80,8 @@ class NativeTyre:
     def speeds(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         return _speeds(self.model, p, d, self.cfg)
 
-    def island(self, p: TowedWheelParams, d: DimensionlessParams, row: dict[str, Any]) -> dict[str, Any]:
+    def island(self, p: TowedWheelParams, d: DimensionlessParams,
+               row: dict[str, Any]) -> dict[str, Any]:
         cfg, model = self.cfg, self.model
         refine = cfg.point_refine if model in analysis.POINT_MODELS else 1
         gV, gL = _grid(cfg, refine)

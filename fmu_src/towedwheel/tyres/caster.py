@@ -53,7 +53,8 @@ def kinematics(X: NumOrArray, p: TowedWheelParams, v: float) -> dict[str, Any]:
 class _Past:
     """Delayed states of the caster + tyre, exact at whole steps, Hermite at half steps."""
 
-    def __init__(self, X: np.ndarray, Xd: np.ndarray, steps: int, h: float, p: TowedWheelParams,
+    def __init__(self, X: np.ndarray, Xd: np.ndarray, steps: int, h: float,
+                 p: TowedWheelParams,
                  v: float) -> None:
         self.X, self.Xd, self.steps, self.h, self.p, self.v = X, Xd, steps, h, p, v
         self.n = 0
@@ -291,7 +292,8 @@ def simulate_fmu(tyre: Any, p: TowedWheelParams, t_end: float, *, psi0: float = 
     rec = np.zeros((nsteps + 1, 6))
     x = np.array([psi0, psidot0])
 
-    def rk4(x: np.ndarray, y0: np.ndarray, dy: np.ndarray) -> np.ndarray:   # caster over one step, forcing y0 + (s/h) dy
+    def rk4(x: np.ndarray, y0: np.ndarray,
+            dy: np.ndarray) -> np.ndarray:   # caster over one step, forcing y0 + (s/h) dy
         def f(x: np.ndarray, th: float) -> np.ndarray:
             F = y0[0] + th * dy[0]
             M = y0[1] + th * dy[1]

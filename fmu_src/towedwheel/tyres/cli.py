@@ -72,7 +72,8 @@ def register(sub: Any) -> None:
 class _ParamsFiles(ParamsFile):
     """Repeatable ``--params FILE|NAME``: a list of checked paths."""
 
-    def __call__(self, parser: Any, namespace: Any, values: Any, option_string: str | None = None) -> None:
+    def __call__(self, parser: Any, namespace: Any, values: Any,
+                 option_string: str | None = None) -> None:
         path = type(self).check(values, option_string or self.noun)
         setattr(namespace, self.dest, list(getattr(namespace, self.dest, None) or [])
                 + [path])

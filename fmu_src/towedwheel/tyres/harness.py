@@ -277,7 +277,8 @@ def _scan(tyre, p, hp, speeds, log):
 class FmuBackend:
     """The tyre FMU as a back-end of ``pipeline.row`` (module header)."""
 
-    def __init__(self, tyre: FmuTyre, hp: TyreHarnessParams | None = None, progress: Callable[..., Any] | None = None) -> None:
+    def __init__(self, tyre: FmuTyre, hp: TyreHarnessParams | None = None,
+                 progress: Callable[..., Any] | None = None) -> None:
         self.tyre, self.hp, self.progress = tyre, hp or TyreHarnessParams(), progress
         self.model, self.label = tyre.model_label, f"FMU: {tyre.model_label}"
         self.identity = {"source": "fmu", "fmu": str(tyre.path),
@@ -299,7 +300,8 @@ class FmuBackend:
         return _scan(self.tyre, p, hp, np.linspace(hp.v_max / hp.n_scan, hp.v_max, int(hp.n_scan)),
                      self.progress)
 
-    def island(self, p: TowedWheelParams, d: DimensionlessParams, row: dict[str, Any]) -> dict[str, Any]:
+    def island(self, p: TowedWheelParams, d: DimensionlessParams,
+               row: dict[str, Any]) -> dict[str, Any]:
         """Unstable runs with L = l/a > 1 + Sigma: the speed scan when the set's caster
         is long, else up to the first unstable run on the probe lines."""
         hp, probes, hits = self.hp, [], []

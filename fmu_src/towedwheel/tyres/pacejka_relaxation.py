@@ -23,7 +23,8 @@ from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 __all__ = ["PacejkaRelaxation", "char_parts"]
 
 
-def char_parts(V: float, L: float, S: float, z: float, B: float) -> tuple[np.ndarray, np.ndarray]:
+def char_parts(V: float, L: float, S: float, z: float,
+               B: float) -> tuple[np.ndarray, np.ndarray]:
     """(p, 0): characteristic polynomial times ((1 + Sigma) lambda + 2)."""
     k = consts(V, L, S, z, B)
     return trail_point_parts(V, L, k, np.array([2.0, k["c"]]), k["t"])

@@ -54,7 +54,8 @@ def default_param_files() -> dict[str, Path]:
                          "under ./scenarios/params; give them with --params FILE|NAME")
 
 
-def row(tyre: Any, p: TowedWheelParams, set_name: str, params_file: str = "") -> dict[str, Any]:
+def row(tyre: Any, p: TowedWheelParams, set_name: str,
+        params_file: str = "") -> dict[str, Any]:
     """The row of the back-end ``tyre`` at the parameter set ``p`` (module header)."""
     t0 = time.perf_counter()
     d = to_dimensionless(p)
@@ -70,7 +71,8 @@ def row(tyre: Any, p: TowedWheelParams, set_name: str, params_file: str = "") ->
     return r
 
 
-def run(tyres: Callable[[str, TowedWheelParams], Iterable], param_files: dict[str, Any] | None = None,
+def run(tyres: Callable[[str, TowedWheelParams], Iterable],
+        param_files: dict[str, Any] | None = None,
         progress: Callable[..., Any] | None = None) -> list[dict]:
     """The rows of every parameter set (default Table 1 and Table 2); ``tyres(name, p)``
     yields the back-ends of a set in the order of their rows."""

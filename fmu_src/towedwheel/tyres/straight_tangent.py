@@ -26,7 +26,8 @@ from .base import Kinematics, Past, Rates, Tyre, TyreOutputs
 __all__ = ["StraightTangent", "line_contact_forces", "char_parts"]
 
 
-def line_contact_forces(p: TowedWheelParams, q1: NumOrArray, q2: NumOrArray, q1dot: NumOrArray, q2dot: NumOrArray,
+def line_contact_forces(p: TowedWheelParams, q1: NumOrArray, q2: NumOrArray,
+                        q1dot: NumOrArray, q2dot: NumOrArray,
                         u: NumOrArray) -> tuple[NumOrArray, NumOrArray]:
     """F_y, M_z of a straight contact line q1 (x = a) .. q2 (x = -a) with the tails (5).
 
@@ -43,7 +44,8 @@ def line_contact_forces(p: TowedWheelParams, q1: NumOrArray, q2: NumOrArray, q1d
     return F, M
 
 
-def char_parts(V: float, L: float, S: float, z: float, B: float) -> tuple[np.ndarray, np.ndarray]:
+def char_parts(V: float, L: float, S: float, z: float,
+               B: float) -> tuple[np.ndarray, np.ndarray]:
     """(p, r): characteristic quasi-polynomial (r = 0) times (Sigma lambda + 2)."""
     k = consts(V, L, S, z, B)
     N, be, c, m = k["N"], k["beta"], k["c"], k["m"]

@@ -39,7 +39,8 @@ from .params import TyreModelParams
 __all__ = ["TMeasy", "char_parts", "steady_force"]
 
 
-def steady_force(s: NumOrArray, dF0: float, sM: float, FM: float, sS: float, FS: float) -> NumOrArray:
+def steady_force(s: NumOrArray, dF0: float, sM: float, FM: float, sS: float,
+                 FS: float) -> NumOrArray:
     """Rill's steady-state force curve F^S(s), vectorised, odd in s."""
     s = np.asarray(s, dtype=float)
     x = np.abs(s)
@@ -69,7 +70,8 @@ class TMeasy(Tyre):
     n_states = 1
     nonlinear = True
 
-    def __init__(self, wheel: TowedWheelParams, extra: TyreModelParams | None = None) -> None:
+    def __init__(self, wheel: TowedWheelParams,
+                 extra: TyreModelParams | None = None) -> None:
         extra = extra if extra is not None else TyreModelParams()
         super().__init__(wheel, extra)
         c = self.const

@@ -26,7 +26,8 @@ from .straight_tangent import line_contact_forces
 __all__ = ["VonSchlippe", "char_parts"]
 
 
-def char_parts(V: float, L: float, S: float, z: float, B: float) -> tuple[np.ndarray, np.ndarray]:
+def char_parts(V: float, L: float, S: float, z: float,
+               B: float) -> tuple[np.ndarray, np.ndarray]:
     """(p, r) with (Sigma lambda + 2) x characteristic function = p + r e^-lambda."""
     k = consts(V, L, S, z, B)
     N, be, c, m = k["N"], k["beta"], k["c"], k["m"]

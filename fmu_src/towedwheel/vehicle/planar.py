@@ -259,7 +259,8 @@ class PlanarCar:
         self.k += 1
         self._update_outputs(dl, ac, F_hitch_x, F_hitch_y)
 
-    def _update_outputs(self, delta: float, a_cmd: float, Fhx_g: float, Fhy_g: float) -> None:
+    def _update_outputs(self, delta: float, a_cmd: float, Fhx_g: float,
+                        Fhy_g: float) -> None:
         c = self.c
         s = self.s
         ds, f = self.rates(s, delta, a_cmd, Fhx_g, Fhy_g)
