@@ -74,7 +74,7 @@ with EcosSimulationStructure() as ss:
         sim.terminate()
 """
 
-CYCLES_CHILD = """\
+CYCLES_CHILD = (HERE / "_child_start.py").read_text() + """
 import sys
 from fmpy import extract
 from fmpy.fmi2 import FMU2Slave
@@ -86,10 +86,7 @@ mid = md.coSimulation.modelIdentifier
 refs = []
 for i in range(n):
     s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=mid, instanceName=f"c{i}")
-    s.instantiate()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
-    s.exitInitializationMode()
+    start(s)
     s.doStep(0.0, 1e-3)
     s.terminate()
     refs.append(sys.getrefcount(sys.modules[mid].__dict__))

@@ -30,7 +30,7 @@ ROOT = HERE.parent
 FMUS = ("TowedWheel", "TowedWheelNative", "fmi3/TowedWheelNative", "TowingCar",
         "TowingVehicle", "TyreModels")
 
-CHILD = r"""
+CHILD = (HERE / "_child_start.py").read_text() + r"""
 import gc, json, os, sys, tracemalloc
 from fmpy import extract
 from fmpy.model_description import read_model_description
@@ -51,15 +51,7 @@ def rss():
 
 def cycle(i):
     s = Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=mid, instanceName=f"c{i}")
-    if fmi3:
-        s.instantiate(logMessage=lambda *a: None)
-        s.enterInitializationMode(startTime=0.0)
-        s.exitInitializationMode()
-    else:
-        s.instantiate()
-        s.setupExperiment(startTime=0.0)
-        s.enterInitializationMode()
-        s.exitInitializationMode()
+    start(s, fmi3)
     s.doStep(0.0, 1e-3)
     s.terminate()
     s.freeInstance()

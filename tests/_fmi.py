@@ -7,6 +7,23 @@ from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYP
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 
 
+def fmu_fixtures(model, path_name, dir_name):
+    """Two session fixtures of a test module (``a, b = fmu_fixtures(...)`` at its top
+    level): ``path_name``, the .fmu file of ``model`` built once per session (a str),
+    and ``dir_name``, the folder it was extracted to (conftest's ``built``)."""
+    import pytest
+
+    @pytest.fixture(scope="session", name=path_name)
+    def path(built):
+        return str(built.fmu(model))
+
+    @pytest.fixture(scope="session", name=dir_name)
+    def folder(built):
+        return built.dir(model)
+
+    return path, folder
+
+
 class Logger:
     """Collects the FMU's log messages (status, text)."""
 
@@ -28,18 +45,19 @@ class Logger:
         return any(st == status and all(n in m for n in needles) for st, m in self.messages)
 
 
+# the setter and the conversion of each declared type; any other (Real, Float64) is a
+# float through setReal (FMI 2.0) or setFloat64 (FMI 3.0)
+_SETTERS = {"Boolean": ("setBoolean", bool), "Integer": ("setInteger", int),
+            "String": ("setString", str), "UInt64": ("setUInt64", int)}
+
+
 def set_values(fmu, vr, types, values):
-    """Set {name: value} through the setter of each variable's declared type."""
+    """Set {name: value} through the setter of each variable's declared type (an
+    FMU2Slave or an FMU3Slave)."""
+    real = "setFloat64" if hasattr(fmu, "setFloat64") else "setReal"
     for k, val in values.items():
-        t = types[k]
-        if t == "Boolean":
-            fmu.setBoolean([vr[k]], [bool(val)])
-        elif t == "Integer":
-            fmu.setInteger([vr[k]], [int(val)])
-        elif t == "String":
-            fmu.setString([vr[k]], [str(val)])
-        else:
-            fmu.setReal([vr[k]], [float(val)])
+        setter, conv = _SETTERS.get(types[k], (real, float))
+        getattr(fmu, setter)([vr[k]], [conv(val)])
 
 
 def slave(d, name="fmu", logger=None, start=None, init=True, enter=True):
@@ -71,6 +89,37 @@ def initialise(fmu, vr, start=None, exit=True):
     set_values(fmu, vr, fmu._types, start or {})
     if exit:
         fmu.exitInitializationMode()
+
+
+def assert_init_error(fmu, log, needle):
+    """A bad start value: exitInitializationMode returns fmi2Error (status 3, never
+    fatal) with a message of status 3 naming ``needle`` in ``log`` (a Logger), and a
+    doStep of the uninitialised instance is an error too; then the instance is freed."""
+    import pytest
+    from fmpy.fmi1 import FMICallException
+    with pytest.raises(FMICallException) as e:
+        fmu.exitInitializationMode()
+    assert e.value.status == 3                                  # fmi2Error, never fatal
+    assert any(st == 3 and needle in m for st, m in log.messages), log.messages
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(0.0, 1e-3)
+    assert e.value.status == 3                                  # not initialised: error
+    close(fmu)
+
+
+def assert_valid(fmu_path):
+    """fmpy's validation of the .fmu file finds no problem, both through the API and on
+    the command line (`fmpy validate`); returns its model description."""
+    import subprocess
+    import sys
+
+    from fmpy.model_description import read_model_description
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(str(fmu_path)) == []
+    r = subprocess.run([sys.executable, "-m", "fmpy", "validate", str(fmu_path)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "No problems found" in r.stdout     # `fmpy validate`
+    return read_model_description(str(fmu_path))
 
 
 def run_steps(fmu, vr, t0, t1, h, names=("psi", "psidot", "W_slip", "q_L")):
@@ -146,13 +195,5 @@ def slave3(d, name="fmu3", logger=None, start=None, n=None, init=True, nq=None):
 
 
 def set_values3(fmu, vr, values):
-    for k, val in values.items():
-        t = fmu._types[k]
-        if t == "Boolean":
-            fmu.setBoolean([vr[k]], [bool(val)])
-        elif t == "String":
-            fmu.setString([vr[k]], [str(val)])
-        elif t == "UInt64":
-            fmu.setUInt64([vr[k]], [int(val)])
-        else:
-            fmu.setFloat64([vr[k]], [float(val)])
+    """set_values for an FMU3Slave made by slave3 (its declared types in fmu._types)."""
+    set_values(fmu, vr, fmu._types, values)

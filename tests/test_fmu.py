@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
-from _fmi import Logger  # noqa: E402,F401
-from fmpy.model_description import read_model_description  # noqa: E402
+from _fmi import Logger, assert_valid, fmu_fixtures  # noqa: E402,F401
 from towedwheel.cosim import ENERGY_NAMES, native_zoh_run  # noqa: E402
 from towedwheel.nonlinear.model import OUTPUT_NAMES  # noqa: E402
 from towedwheel.nonlinear.options import SolverOptions  # noqa: E402
@@ -24,24 +23,11 @@ ROOT = Path(__file__).resolve().parents[1]
 COLS = OUTPUT_NAMES + ENERGY_NAMES
 
 
-@pytest.fixture(scope="session")
-def fmu_path(built):
-    return str(built.fmu("TowedWheel"))
-
-
-@pytest.fixture(scope="session")
-def unzipped(built):
-    return built.dir("TowedWheel")
+fmu_path, unzipped = fmu_fixtures("TowedWheel", "fmu_path", "unzipped")
 
 
 def test_validate(fmu_path):
-    from fmpy.validation import validate_fmu
-    assert validate_fmu(fmu_path) == []
-    import subprocess
-    r = subprocess.run([sys.executable, "-m", "fmpy", "validate", fmu_path],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0 and "No problems found" in r.stdout     # `fmpy validate`
-    md = read_model_description(fmu_path)
+    md = assert_valid(fmu_path)
     units = {v.name: v.unit for v in md.modelVariables}
     assert units["v_hitch_x"] == "m/s" and units["k"] == "N/m^2" and units["P_slip"] == "W"
     k = [v for v in md.modelVariables if v.name == "k"][0]

@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
-from _fmi import Logger, close, initialise, run_steps, set_values, slave  # noqa: E402
+from _fmi import (Logger, assert_init_error, close, initialise, run_steps,  # noqa: E402
+                  set_values, slave)
 from fmpy.fmi1 import FMICallException  # noqa: E402
 
 from towedwheel.params import TowedWheelParams  # noqa: E402
@@ -167,15 +168,7 @@ def test_bad_parameter_is_error_at_exit_initialization(fmu_dir, start, needle):
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     set_values(fmu, vr, fmu._types, start)
-    with pytest.raises(FMICallException) as e:
-        fmu.exitInitializationMode()
-    assert e.value.status == 3                                  # fmi2Error, never fatal
-    assert any(s == 3 and needle in m for s, m in log.messages), log.messages
-    with pytest.raises(FMICallException) as e:
-        fmu.doStep(0.0, 1e-3)
-    assert e.value.status == 3                                  # not initialised: error
-    fmu.terminate()
-    fmu.freeInstance()
+    assert_init_error(fmu, log, needle)
     ok, vr = slave(fmu_dir, "ok", start={"psidot0": -2.0})      # the importer survives
     ok.doStep(0.0, 1e-3)
     assert math.isfinite(ok.getReal([vr["psi"]])[0])

@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
+from _fmi import (Logger, assert_init_error, assert_valid, fmu_fixtures,  # noqa: E402
+                  set_values)
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.model_description import read_model_description  # noqa: E402
 from towedwheel.params import (ParameterError, TowedWheelParams, load_params,  # noqa: E402
@@ -36,23 +38,11 @@ TABLE2 = ROOT / "scenarios" / "params" / "table2_rig.toml"
 IN = ["u", "v_y", "r", "psi", "y_c", "ydot_c"]
 
 
-@pytest.fixture(scope="session")
-def tyre_fmu(built):
-    return str(built.fmu("TyreModels"))
-
-
-@pytest.fixture(scope="session")
-def tyre_dir(built):
-    return built.dir("TyreModels")
+tyre_fmu, tyre_dir = fmu_fixtures("TyreModels", "tyre_fmu", "tyre_dir")
 
 
 def test_validate(tyre_fmu):
-    from fmpy.validation import validate_fmu
-    assert validate_fmu(tyre_fmu) == []
-    r = subprocess.run([sys.executable, "-m", "fmpy", "validate", tyre_fmu],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0 and "No problems found" in r.stdout     # `fmpy validate`
-    md = read_model_description(tyre_fmu)
+    md = assert_valid(tyre_fmu)
     v = {x.name: x for x in md.modelVariables}
     assert [n for n in v if v[n].causality == "input"] == IN
     assert {n for n in v if v[n].causality == "output"} == {"F_y", "M_z", "P_slip"}
@@ -65,30 +55,6 @@ def test_validate(tyre_fmu):
     assert md.coSimulation.modelIdentifier == "TyreModels"
 
 
-class Logger:
-    """Collects the FMU's log messages (status, text); fmpy's calloc/free (no logger
-    proxy: it has one process-wide slot, see towedwheel.scenarios.fmu_runner.FmuLog)."""
-
-    def __init__(self):
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
-        self.messages = []
-
-        def log(env, instance, status, category, message):
-            self.messages.append((status, message.decode(errors="replace")))
-
-        self._log = log
-        self.cb = fmi2CallbackFunctions()
-        self.cb.logger = fmi2CallbackLoggerTYPE(log)
-        self.cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-
-
 def _slave(d, start=None, logger=None, name="tyre", init=True):
     from fmpy.fmi2 import FMU2Slave
     md = read_model_description(d)
@@ -99,13 +65,7 @@ def _slave(d, start=None, logger=None, name="tyre", init=True):
     fmu.instantiate(callbacks=None if logger is None else logger.cb, loggingOn=True)
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
-    for k, val in (start or {}).items():
-        if typ[k] == "String":
-            fmu.setString([vr[k]], [val])
-        elif typ[k] == "Integer":
-            fmu.setInteger([vr[k]], [int(val)])
-        else:
-            fmu.setReal([vr[k]], [float(val)])
+    set_values(fmu, vr, typ, start or {})
     if init:
         fmu.exitInitializationMode()
     return fmu, vr
@@ -165,15 +125,7 @@ def test_steady_cornering_and_state_rollback(tyre_dir, model):
 def test_bad_parameters_error_at_initialisation(tyre_dir, start, needle):
     log = Logger()
     fmu, vr = _slave(tyre_dir, start, log, init=False)
-    with pytest.raises(FMICallException) as e:
-        fmu.exitInitializationMode()
-    assert e.value.status == 3                                  # fmi2Error, never fatal
-    assert any(st == 3 and needle in m for st, m in log.messages), log.messages
-    with pytest.raises(FMICallException) as e:
-        fmu.doStep(0.0, 1e-3)
-    assert e.value.status == 3                                  # not initialised: error
-    fmu.terminate()
-    fmu.freeInstance()
+    assert_init_error(fmu, log, needle)
     ok, vr = _slave(tyre_dir, {"model": "tmeasy"}, name="ok")  # the importer goes on
     ok.doStep(0.0, 1e-3)
     assert math.isfinite(ok.getReal([vr["F_y"]])[0])
