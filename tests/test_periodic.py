@@ -41,10 +41,18 @@ def _maxima(solver, t_run):
     return np.array(ts), np.array(vals)
 
 
-def test_orbit_at_the_rig_is_the_period_of_a_long_simulation():
+@pytest.fixture(scope="module")
+def orbit_06():
+    """The orbit at v = 0.6 m/s (inside the island: one attracting orbit), n = 100, found
+    once for the two tests that check it against simulations (neither changes it)."""
+    return find_orbit(RIG.replace(v=0.6), periodic_options(100), psidot0=0.05,
+                      t_settle=30.0)
+
+
+def test_orbit_at_the_rig_is_the_period_of_a_long_simulation(orbit_06):
     """v = 0.6 m/s (inside the island: one attracting orbit), n = 100."""
     p = RIG.replace(v=0.6)
-    o = find_orbit(p, periodic_options(100), psidot0=0.05, t_settle=30.0)
+    o = orbit_06
     # a long simulation: 150 s, then the last 20 s
     s = make_solver(p, periodic_options(100), psidot0=0.05)
     s.run(int(round(130.0 / s.dt)))
@@ -71,11 +79,11 @@ def test_orbit_at_the_rig_is_the_period_of_a_long_simulation():
     assert o.residual < 1e-4
 
 
-def test_largest_floquet_multiplier_is_the_simulated_rate_of_approach():
+def test_largest_floquet_multiplier_is_the_simulated_rate_of_approach(orbit_06):
     """The orbit at 0.6 m/s perturbed (psi at the section + 5 %): the deviation of the
     psi maxima from the orbit's falls per period by the largest multiplier."""
     p = RIG.replace(v=0.6)
-    o = find_orbit(p, periodic_options(100), psidot0=0.05, t_settle=30.0)
+    o = orbit_06
     mu = float(np.max(np.abs(o.multipliers)))
     # the map's own step T/m, so that the simulation iterates the same map
     s = make_solver(p, periodic_options(100, dt=o.period_s / o.m), psi0=1.05 * o.psi0,
@@ -187,7 +195,7 @@ def test_cli_continuation_bad_input_names_it(tmp_path, args, needle):
 
 
 @pytest.mark.fmu
-def test_true_sweeps_show_the_hysteresis_of_the_branch(tmp_path):
+def test_true_sweeps_show_the_hysteresis_of_the_branch(built):
     """TowedWheelNative through fmpy, n = 100, four speeds: the down-sweep (from the
     orbit at the top of the island) stays on the orbit down to the fold, the up-sweep
     (from rolling, a tiny hitch kick per speed) stays rolling up to the island; the
@@ -198,8 +206,7 @@ def test_true_sweeps_show_the_hysteresis_of_the_branch(tmp_path):
     from towedwheel.scenarios.bifurcation import compare, true_sweeps
     from towedwheel.sweep import SweepOptions
 
-    import towedwheel.fmu_build as builder
-    fmu = builder.build_native(tmp_path)
+    fmu = built.fmu("TowedWheelNative")      # the session's build (build_native)
     base = RIG.replace(l=0.3)
     vs = [0.34, 0.40, 0.46, 0.52]
     sw = true_sweeps(base, vs, fmu=fmu, t_per_speed=60.0, window=10.0, kick_w=1e-3,

@@ -19,8 +19,13 @@ M_POINT = P(V=0.3, L=5, Sigma=2, zeta=0.01, B=0)
 
 @functools.lru_cache(maxsize=None)
 def _leggauss(n):
-    # the nodes of a 4000-point rule take seconds (an eigenvalue problem): once per session
-    return np.polynomial.legendre.leggauss(n)
+    # the nodes and weights of the n-point Gauss-Legendre rule, once per session: scipy's
+    # roots_legendre (Golub-Welsch on the banded Jacobi matrix, 0.5 s for n = 4000) rather
+    # than numpy's leggauss (a dense companion-matrix eigenvalue problem, 15 s); the two
+    # agree to 2e-16 in the nodes and 6e-13 in the weights, far inside the 1e-3 to which
+    # contour_count must be an integer
+    from scipy.special import roots_legendre
+    return roots_legendre(n)
 
 
 def contour_count(p, x0, R, n=4000):
