@@ -78,10 +78,24 @@ def test_archive_holds_no_python(archive):
                 assert any(n.startswith("binaries/linux64/") for n in names), comp
 
 
+@pytest.fixture(scope="module")
+def master_run(archive):
+    """The archive's run by the project's master (run_master), the reference of both
+    engines: computed once, on first use (a skipped engine test does not compute it)."""
+    cache = {}
+
+    def get():
+        if not cache:
+            from towedwheel.master import run_master
+            cache["ref"] = run_master(archive, T_END, record={
+                "trailer": ["psi", "F_hitch_x", "F_hitch_y"], "car": ["Y"]})
+        return cache["ref"]
+    return get
+
+
 @pytest.mark.parametrize("engine", ["ecos", "libcosim"])
 def test_engine_from_a_fresh_venv_runs_the_archive(engine, engine_python, archive,
-                                                    tmp_path):
-    from towedwheel.master import run_master
+                                                    master_run, tmp_path):
     if engine == "ecos":
         require(Path("/usr/lib/x86_64-linux-gnu/libtbb.so.12").exists()
                 or subprocess.run(["sh", "-c", "ldconfig -p | grep -q libtbb.so.12"]).returncode
@@ -98,8 +112,7 @@ def test_engine_from_a_fresh_venv_runs_the_archive(engine, engine_python, archiv
                        env=_clean_env(), timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     got = np.load(out)
-    ref = run_master(archive, T_END, record={"trailer": ["psi", "F_hitch_x", "F_hitch_y"],
-                                             "car": ["Y"]})
+    ref = master_run()
     assert np.array_equal(got["time"].size, ref["time"].size)
     for nm in NAMES:
         d = float(np.max(np.abs(got[nm] - ref[nm])))
