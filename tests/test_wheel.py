@@ -58,18 +58,28 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
     env.update(XDG_CACHE_HOME=str(tmp_path / "cache"), MPLBACKEND="Agg",
                PIP_DISABLE_PIP_VERSION_CHECK="1")
     wheels = tmp_path / "wheels"          # (the build back-end from pip's cache or PyPI)
-    _run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w",
-          str(wheels)], tmp_path, env)
+    # the wheel builds while the venv is made (two independent processes, on two cores)
+    wheel_cmd = [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w",
+                 str(wheels)]
+    building = subprocess.Popen(wheel_cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+    try:
+        venv = tmp_path / "venv"
+        # without pip of its own (ensurepip's copy took 5 s): the running environment's
+        # pip installs into it below, run by the venv's interpreter (``pip --python``)
+        _run([_base_python(), "-m", "venv", "--without-pip", str(venv)], tmp_path, env)
+        py = venv / "bin" / "python"
+        r = _run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                 tmp_path, env)
+        (Path(r.stdout.strip()) / "_towedwheel_test_deps.pth").write_text(
+            "\n".join(_site_dirs()) + "\n")
+    finally:
+        out, err = building.communicate(timeout=600)
+    assert building.returncode == 0, f"{wheel_cmd}: {out[-2000:]}\n{err[-4000:]}"
     (whl,) = wheels.glob("towedwheel-*.whl")
-    venv = tmp_path / "venv"
-    _run([_base_python(), "-m", "venv", str(venv)], tmp_path, env)
-    py = venv / "bin" / "python"
-    r = _run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-             tmp_path, env)
-    (Path(r.stdout.strip()) / "_towedwheel_test_deps.pth").write_text(
-        "\n".join(_site_dirs()) + "\n")
     # with its dependencies, from the running environment only: nothing fetched
-    _run([str(py), "-m", "pip", "install", "-q", "--no-index", str(whl)], tmp_path, env)
+    _run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-index",
+          str(whl)], tmp_path, env)
     work = tmp_path / "work"
     work.mkdir()
     r = _run([str(py), "-c", "import towedwheel; print(towedwheel.__file__)"], work, env)
