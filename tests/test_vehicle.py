@@ -24,6 +24,12 @@ def fmus(built):
     return tuple(str(built.fmu(m)) for m in ("TowedWheel", "TowingVehicle", "TowingCar"))
 
 
+@pytest.fixture(scope="module")
+def native_fmus(built):
+    """The compiled trailer and towing vehicle (conftest's TowedWheelNative and CAR)."""
+    return tuple(str(built.fmu(m)) for m in ("TowedWheelNative", "TowingVehicleNative"))
+
+
 def test_car_steady_cornering_closed_form_native():
     c = CarParams(U=20.0, manoeuvre=2, delta0=0.02)
     car = BicycleCar(c)
@@ -80,15 +86,20 @@ def test_two_masters_agree(fmus):
     assert 0 < d < 0.02 * np.max(np.abs(jac["trailer.psi"]))
 
 
-def test_convergence_with_communication_step(fmus):
+def test_convergence_with_communication_step(fmus, native_fmus):
     """psi(t) converges as the communication step shrinks; the order is about 1 (Jacobi,
     zero-order hold).  Measured against h = 62.5 us (trailer dt = 62.5 us):
     max |psi - psi_ref| = 4.1e-4, 2.4e-4, 1.6e-4, 7.3e-5, 3.1e-5 rad at h = 4, 2, 1, 0.5,
     0.25 ms, orders 0.77, 0.62, 1.10, 1.22: pre-asymptotic above 1 ms, so the test takes
-    the last three."""
+    the last three.
+
+    The reference run (48000 steps) uses the compiled trailer and vehicle
+    (TowedWheelNative, TowingVehicleNative) in the same master: measured, its psi(t) is
+    bitwise the one of the Python FMUs (max |difference| = 0.0 over the 3 s), in 3.5 s
+    instead of 14 s.  The runs whose convergence is tested are the Python FMUs'."""
     T = 3.0
     rec = {"trailer": ["psi"]}
-    ref = run_master(_system(fmus, h=6.25e-5, dt=6.25e-5), T, record=rec)
+    ref = run_master(_system(native_fmus, h=6.25e-5, dt=6.25e-5), T, record=rec)
     errs = []
     hs = (1e-3, 5e-4, 2.5e-4)
     for h in hs:
