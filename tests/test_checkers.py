@@ -15,6 +15,7 @@
   over 5 s in psi, the hitch forces and the car's Y).
 """
 
+import os
 import shutil
 import subprocess
 import sys
@@ -60,16 +61,6 @@ def archive(built, tmp_path_factory):
 
 def test_fmutool_check_is_clean_on_every_shipped_fmu(built, container, tmp_path):
     fmus = [built.fmu(m) for m in SHIPPED] + [container]
-    for fmu in fmus:
-        rc, out = _check(fmu)
-        from fmpy.model_description import read_model_description
-        v = read_model_description(str(fmu)).fmiVersion[0]
-        report = [ln for ln in out.splitlines() if "compliant" in ln or "semantic" in ln]
-        print(f"fmutool -check {fmu.name} (FMI {v}): {' / '.join(report)}")
-        assert rc == 0, out
-        assert f"This FMU seems to be compliant with FMI-{v}.0." in out, out
-        assert f"No semantic error against the FMI-{v} standard." in out, out
-        assert not [ln for ln in out.splitlines() if ln.startswith(("ERROR", "WARNING"))], out
     # the check can fail: an output declared fixed
     bad = tmp_path / "bad.fmu"
     with zipfile.ZipFile(built.fmu(CAR)) as a, zipfile.ZipFile(bad, "w") as b:
@@ -79,7 +70,20 @@ def test_fmutool_check_is_clean_on_every_shipped_fmu(built, container, tmp_path)
                 data = data.replace(b'causality="output"',
                                     b'causality="output" variability="fixed"', 1)
             b.writestr(info, data)
-    rc, out = _check(bad)
+    # the checker's runs (one process each, about 1 s) side by side; each checked as before
+    from concurrent.futures import ThreadPoolExecutor
+    with ThreadPoolExecutor(max_workers=max(2, min(4, os.cpu_count() or 1))) as pool:
+        *results, (rc_bad, out_bad) = pool.map(_check, fmus + [bad])
+    for fmu, (rc, out) in zip(fmus, results):
+        from fmpy.model_description import read_model_description
+        v = read_model_description(str(fmu)).fmiVersion[0]
+        report = [ln for ln in out.splitlines() if "compliant" in ln or "semantic" in ln]
+        print(f"fmutool -check {fmu.name} (FMI {v}): {' / '.join(report)}")
+        assert rc == 0, out
+        assert f"This FMU seems to be compliant with FMI-{v}.0." in out, out
+        assert f"No semantic error against the FMI-{v} standard." in out, out
+        assert not [ln for ln in out.splitlines() if ln.startswith(("ERROR", "WARNING"))], out
+    rc, out = rc_bad, out_bad
     assert rc != 0 and "causality='output' and variability='fixed'" in out, out
 
 
