@@ -132,13 +132,20 @@ def test_estimator_does_not_change_the_run():
 def test_random_sample_is_accurate_or_warns():
     """Five realistic sets drawn at random (seed 7; the issue's ranges), each against its
     converged reference: none silent and inaccurate (a miss).  The full sample is
-    benchmarks/study_verdict.py (docs/testing.md)."""
+    benchmarks/study_verdict.py (docs/testing.md).
+
+    The five checks are independent: they run in two fresh processes (spawned, so no
+    state of this one is inherited), each the same check_set on the same set; measured,
+    the same five categories as in this process (three accurate and silent, then two
+    inaccurate and warned), in 9 s instead of 21 s (the test alone)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
     rng = np.random.default_rng(7)
-    cats = []
-    for _ in range(5):
-        p, init, t_end = random_set(rng)
-        row = check_set(p, init, t_end)
-        cats.append(row["category"])
+    sets = [random_set(rng) for _ in range(5)]
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        rows = list(pool.map(check_set, *zip(*sets)))
+    cats = [row["category"] for row in rows]
+    assert len(cats) == 5
     assert CATEGORIES[3] not in cats, cats
 
 
