@@ -77,8 +77,49 @@ def test_references_are_for_the_defaults():
 
 def run(name: str, level: int = 1) -> dict:
     if (name, level) not in _RUNS:
-        _RUNS[name, level] = run_case(name, level)
+        future = _PENDING.pop((name, level), None)
+        _RUNS[name, level] = future.result() if future else run_case(name, level)
     return _RUNS[name, level]
+
+
+_PENDING: dict = {}     # (case, level) -> a future of run_case, from _prefetch
+
+
+def _runs_of(item) -> set:
+    """The (case, level) runs a test of this module asks run() for."""
+    params = getattr(item, "callspec", None)
+    params = params.params if params else {}
+    if item.originalname == "test_paper_bounds_at_M":
+        return {("M", 1), ("M_no_sliding", 1)}
+    if "case" in params and item.originalname.startswith(("test_default_mesh",
+                                                          "test_error_falls")):
+        return {(params["case"], 1)} | ({(params["case"], params["level"])}
+                                        if "level" in params else set())
+    return set()
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _prefetch(request):
+    """The runs the selected tests need, started at once in two spawned processes (no
+    state of this one inherited), longest first; run() takes each from its future.  The
+    same run_case on the same inputs (deterministic: the stored references hold to
+    1e-6 and below); measured, the whole module takes 20.5 s instead of 36.8 s."""
+    needed = set().union(*(_runs_of(i) for i in request.session.items
+                           if i.module is request.module)) - set(_RUNS)
+    if len(needed) < 2:
+        yield
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        # the refined runs first (level 4: 21 s; level 2: 7 s and 1.6 s), then the
+        # defaults by their cost (the rig's 2.6 s each, M's below 1 s)
+        for key in sorted(needed, key=lambda k: (-k[1], not k[0].startswith("rig"), k)):
+            _PENDING[key] = pool.submit(run_case, *key)
+        yield
+        for f in _PENDING.values():
+            f.cancel()
+        _PENDING.clear()
 
 
 # -- 1. stored references at the default mesh ------------------------------------------
