@@ -19,8 +19,31 @@ from towedwheel.scenarios.envelope import POINTS
 
 @pytest.fixture(scope="module")
 def rows(tmp_path_factory):
+    """The scenario's run.  Its rows (check_point of each set, independent of one
+    another) are computed first in two spawned processes, with the scenario file's
+    settings; the scenario then runs with check_point answering from them, so that
+    its loop, its JSON and its table are the ones tested.  Measured against the
+    scenario run in one process: envelope.json and envelope.md equal in every value but
+    the wall-clock ones (the real-time factor); the fixture 16.4 s instead of 22.1 s."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from towedwheel.scenarios import envelope, load_scenario, scenario_file
+    settings = load_scenario(scenario_file("envelope")).settings
+    names = list(POINTS)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        done = dict(zip(names, pool.map(envelope.check_point, names,
+                                        [settings] * len(names))))
+
+    def check_point(name, s=None):
+        assert s == settings, s          # the run's settings are the ones computed with
+        return done.pop(name)
+
     out = tmp_path_factory.mktemp("envelope")
-    run_scenario("envelope", out)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(envelope, "check_point", check_point)
+        run_scenario("envelope", out)
+    assert not done                      # every set's row went into the scenario's output
     assert (out / "envelope.md").read_text().count("\n") == len(POINTS) + 2
     return {r["set"]: r for r in json.loads((out / "envelope.json").read_text())}
 
