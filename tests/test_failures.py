@@ -128,3 +128,16 @@ def test_stiffness_integral_is_eq8_in_both_units():
         d = to_dimensionless(p)
         assert stiffness_integral_dimless(d.L, d.Sigma) == pytest.approx(S / a ** 3, rel=1e-14)
         assert d.N == stiffness_integral_dimless(d.L, d.Sigma)
+
+
+def test_a_python_driver_copies_as_its_back_end():
+    """copy and pickle make the instance of its own class (CoSimDriver.__new__ without a
+    solver): a deep copy of a reference-scheme driver runs on bitwise as the original."""
+    import copy
+    d = CoSimDriver(_solver("reference"), 0.0)
+    d.do_step(0.0, 0.01, M.v)
+    c = copy.deepcopy(d)
+    assert type(c) is PythonDriver and c.t_comm == d.t_comm
+    d.do_step(0.01, 0.01, M.v)
+    c.do_step(0.01, 0.01, M.v)
+    np.testing.assert_array_equal(c.y, d.y)

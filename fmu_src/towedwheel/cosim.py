@@ -121,8 +121,9 @@ class CoSimDriver:
     names = ALL_NAMES
     _index = {n: i for i, n in enumerate(ALL_NAMES)}
 
-    def __new__(cls: Any, solver: NonlinearSolver, *args: Any,
+    def __new__(cls: Any, solver: NonlinearSolver | None = None, *args: Any,
                 **kwargs: Any) -> CoSimDriver:
+        # (solver None: copy and pickle make the instance of its own class, a back-end)
         if cls is CoSimDriver:
             cls = NativeDriver if getattr(solver, "core", None) is not None else PythonDriver
         return super().__new__(cls)
