@@ -169,9 +169,7 @@ def build_all(tmp: Path) -> dict[str, Path]:
     dirs["null_py"] = tmp / "unz_nullpy"
     fmpy.extract(str(null_fmu), str(dirs["null_py"]))
     exe = tmp / "host"
-    subprocess.run(["gcc", "-std=c99", "-O2", f"-I{builder.fmi_include_dir()}",
-                    f"-I{builder.NATIVE}", str(builder.NATIVE / "host.c"), "-o", str(exe),
-                    "-ldl"], check=True)
+    subprocess.run(builder.host_command(exe), check=True)
     dirs["host"] = exe
     return dirs
 

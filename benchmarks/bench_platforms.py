@@ -72,10 +72,8 @@ def main(argv=None) -> int:
         tmp = Path(tmp)
         d = tmp / "fmu"
         fmpy.extract(str(f2), str(d))
-        inc = [f"-I{builder.fmi_include_dir()}", f"-I{builder.NATIVE}"]
         host = tmp / "host"
-        subprocess.run(["gcc", "-std=c99", "-O2", *inc, str(builder.NATIVE / "host.c"), "-o",
-                        str(host), "-ldl"], check=True)
+        subprocess.run(builder.host_command(host), check=True)
         env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
         args_h = [str(args.t_end), "0.001", "-2.0", "-", "quiet"]
         hb = best(lambda: _host([str(host), str(d), *args_h], env))
@@ -83,9 +81,7 @@ def main(argv=None) -> int:
         if shutil.which(builder.MINGW64) and shutil.which("wine") and \
                 (d / "binaries" / "win64").is_dir():
             exe = tmp / "host.exe"
-            subprocess.run([builder.MINGW64, "-std=c99", "-O2", "-D__USE_MINGW_ANSI_STDIO=1",
-                            *inc, str(builder.NATIVE / "host.c"), "-o", str(exe), "-static"],
-                           check=True)
+            subprocess.run(builder.host_command(exe, builder.MINGW64), check=True)
             wenv = dict(os.environ, WINEPREFIX=str(tmp / "wine"), WINEDEBUG="-all",
                         WINEDLLOVERRIDES="mscoree,mshtml=")
             wd = "Z:" + str(d.resolve()).replace("/", "\\")

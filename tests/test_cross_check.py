@@ -110,10 +110,8 @@ def test_win64_entries_under_wine_through_the_c_host(layout, tmp_path_factory):
     root, dirs = layout
     tmp = tmp_path_factory.mktemp("xc_wine")
     exe = tmp / "host.exe"
-    r = subprocess.run([builder.MINGW64, "-std=c99", "-O2", "-Wall", "-Wextra",
-                        "-D__USE_MINGW_ANSI_STDIO=1", f"-I{builder.fmi_include_dir()}",
-                        f"-I{builder.NATIVE}", str(builder.NATIVE / "host.c"), "-o",
-                        str(exe), "-static"], capture_output=True, text=True)
+    r = subprocess.run(builder.host_command(exe, builder.MINGW64), capture_output=True,
+                       text=True)
     assert r.returncode == 0 and not r.stderr.strip(), r.stderr
     env = dict(os.environ, WINEPREFIX=str(tmp / "prefix"), WINEDEBUG="-all",
                WINEDLLOVERRIDES="mscoree,mshtml=")

@@ -47,10 +47,7 @@ def native_dir(built):
 def host_exe(tmp_path_factory):
     """The C host (fmu_src/native/host.c), compiled here."""
     exe = tmp_path_factory.mktemp("host") / "host"
-    r = subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra",
-                        f"-I{builder.fmi_include_dir()}", f"-I{builder.NATIVE}",
-                        str(builder.NATIVE / "host.c"), "-o", str(exe), "-ldl"],
-                       capture_output=True, text=True)
+    r = subprocess.run(builder.host_command(exe), capture_output=True, text=True)
     assert r.returncode == 0 and not r.stderr.strip(), r.stderr
     return exe
 

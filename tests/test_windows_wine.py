@@ -33,12 +33,9 @@ pytestmark = pytest.mark.fmu
 TOL = {"psi": 1e-12, "W_slip": 1e-10, "P_slip": 1e-8}
 
 
-def _compile_host(cc, out, flags=(), libs=()):
+def _compile_host(cc, out):
     import towedwheel.fmu_build as builder
-    r = subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", *flags,
-                        f"-I{builder.fmi_include_dir()}", f"-I{builder.NATIVE}",
-                        str(builder.NATIVE / "host.c"), "-o", str(out), *libs],
-                       capture_output=True, text=True)
+    r = subprocess.run(builder.host_command(out, cc), capture_output=True, text=True)
     assert r.returncode == 0 and not r.stderr.strip(), r.stderr
     return out
 
@@ -64,11 +61,10 @@ def wine(tmp_path_factory):
 def hosts(tmp_path_factory):
     import towedwheel.fmu_build as builder
     d = tmp_path_factory.mktemp("hosts")
-    linux = _compile_host("gcc", d / "host", libs=("-ldl",))
+    linux = _compile_host("gcc", d / "host")
     win = None
     if shutil.which(builder.MINGW64):
-        win = _compile_host(builder.MINGW64, d / "host.exe",
-                            ("-D__USE_MINGW_ANSI_STDIO=1", "-static"))
+        win = _compile_host(builder.MINGW64, d / "host.exe")
     return linux, win
 
 

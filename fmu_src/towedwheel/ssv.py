@@ -19,7 +19,7 @@ from collections.abc import Mapping
 from typing import Any
 
 __all__ = ["NS", "parameter_set", "parameter_values", "q", "read_ssv", "register_namespaces",
-           "typed_value", "write_ssv"]
+           "read_typed_value", "typed_value", "write_ssv"]
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -73,15 +73,20 @@ def write_ssv(path: str | Path, values: Mapping[str, Any], name: str) -> Path:
     return path
 
 
+def read_typed_value(val: ET.Element) -> Any:
+    """The value of a typed element (``Real``, ``Integer``, ``Boolean``, else a string)
+    of an ssv:Parameter or an OSP InitialValue: its tag, without the namespace, names the
+    type."""
+    kind, raw = val.tag.rsplit("}", 1)[-1], val.get("value", "")
+    return (float(raw) if kind == "Real" else int(raw) if kind == "Integer"
+            else raw.lower() == "true" if kind == "Boolean" else raw)
+
+
 def parameter_values(ps: ET.Element) -> dict[str, Any]:
     """{name: value} of an ``ssv:ParameterSet`` (or any element holding ssv:Parameter)."""
     out: dict[str, Any] = {}
     for p in ps.iter(q("ssv", "Parameter")):
-        val = list(p)[0]
-        kind, raw = val.tag.split("}")[1], val.get("value", "")
-        out[p.get("name", "")] = (float(raw) if kind == "Real" else int(raw)
-                              if kind == "Integer" else raw.lower() == "true"
-                              if kind == "Boolean" else raw)
+        out[p.get("name", "")] = read_typed_value(list(p)[0])
     return out
 
 

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .params import ParameterError
-from .ssv import parameter_set, parameter_values, register_namespaces
+from .ssv import parameter_set, parameter_values, read_typed_value, register_namespaces
 from .ssv import q as _q
 
 __all__ = ["SystemStructure", "read_osp", "write_osp", "load_system", "with_overrides",
@@ -79,12 +79,7 @@ def read_osp(path: str | Path) -> SystemStructure:
         iv = {}
         ivs = find(s, "InitialValues")
         for v in (ivs if ivs is not None else []):
-            val = list(v)[0]
-            kind = val.tag.replace(_NS, "")
-            raw = val.get("value")
-            iv[v.get("variable")] = (float(raw) if kind == "Real" else int(raw)
-                                     if kind == "Integer" else raw.lower() == "true"
-                                     if kind == "Boolean" else raw)
+            iv[v.get("variable")] = read_typed_value(list(v)[0])
         init[name] = iv
     conns = []
     cs = find(root, "Connections")

@@ -53,7 +53,7 @@ from .common import PKG, SRC, BuildError, postprocess, variables_table  # noqa: 
 from .native import (CORE_HEADERS, CORE_SOURCES, FMI3_SUBDIR, MINGW64,  # noqa: F401
                      NATIVE, NATIVE3_SOURCES, NATIVE_CFLAGS, NATIVE_HEADERS, NATIVE_ID, NATIVE_SOURCES, VARS_HEADER,
                      build_description, build_native, build_native_fmi3, compile_native,
-                     fmi_include_dir, native_guid, native_model_description,
+                     fmi_include_dir, host_command, native_guid, native_model_description,
                      native_model_description_fmi3, vars_header, write_vars_header)
 from .pythonfmu import SLAVES, build, compile_status_shim, source_hash  # noqa: F401
 from .vehicle_native import (VEHICLE_NATIVE_ID, build_vehicle_native,  # noqa: F401

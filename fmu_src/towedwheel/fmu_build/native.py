@@ -150,6 +150,18 @@ def fmi_include_dir() -> Path:
 MINGW64 = "x86_64-w64-mingw32-gcc"   # the mingw-w64 cross compiler, if installed
 
 
+def host_command(out: Path, cc: str = "gcc") -> list[str]:
+    """The command that compiles the C host (``native/host.c``, docs/fmi.md) into ``out``
+    with ``cc``: gcc links libdl (the host opens the FMU's shared library); the mingw-w64
+    cross compiler links statically, so that the .exe runs under Wine without the
+    toolchain's DLLs, with MinGW's C99 printf."""
+    win = cc == MINGW64
+    return [cc, "-std=c99", "-O2", "-Wall", "-Wextra",
+            *(["-D__USE_MINGW_ANSI_STDIO=1"] if win else []),
+            f"-I{fmi_include_dir()}", f"-I{NATIVE}", str(NATIVE / "host.c"), "-o", str(out),
+            "-static" if win else "-ldl"]
+
+
 def compile_native(src_dir: Path, out: Path, cc: str = "gcc",
                    sources: tuple[str, ...] = NATIVE_SOURCES,
                    extra: tuple[str, ...] = ()) -> tuple[Path, str]:
