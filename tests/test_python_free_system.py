@@ -161,10 +161,11 @@ def test_masters_report_a_pythonfmu_fmu_that_cannot_import(broken_car, built, mo
     # the vehicle scenario's runner (its fmpy master)
     from towedwheel.params import load_params
     from towedwheel.scenarios import vehicle_turn
+    from towedwheel.scenarios.spec import RunContext
     p = load_params(ROOT / "scenarios" / "params" / "table1_point_M.toml")
     s = vehicle_turn.VehicleTurnSettings(t_end=1.0, libcosim=False)
     with pytest.raises(FmuError, match=_FAILED):
-        vehicle_turn.run(p, s, tmp_path / "turn", car_fmu=broken_car)
+        vehicle_turn.run(p, s, tmp_path / "turn", RunContext(car_fmu=broken_car))
     assert steps == []                                  # nothing of the system stepped
     # the single-FMU runner of the trailer scenarios (fmpy.simulate_fmu)
     from towedwheel.scenarios.fmu_runner import run_fmu

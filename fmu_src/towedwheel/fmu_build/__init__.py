@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from argparse import Namespace
 from pathlib import Path
 from typing import Any, Sequence
@@ -183,12 +184,17 @@ def run(args: Namespace) -> int:
     dest = resources.output_folder(args.out or resources.dist_dir(), "--out")
     if args.cross_check:                     # checked before any work, as --out
         resources.output_folder(args.cross_check, "--cross-check")
-    fmu = build(dest)
-    print(build_native(dest))
-    print(build_native_fmi3(dest))
-    car = build_vehicle_native(dest)
-    print(car)
-    print(build_vehicle_native_fmi3(dest))
+    # the four native FMUs side by side (their compilers are processes; each writes a file
+    # of its own), the pythonfmu FMU meanwhile; printed in a fixed order
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        natives = [pool.submit(f, dest) for f in (build_native, build_native_fmi3,
+                                                 build_vehicle_native,
+                                                 build_vehicle_native_fmi3)]
+        fmu = build(dest)
+        paths = [f.result() for f in natives]
+    for path in paths:
+        print(path)
+    car = paths[2]
     if args.readme:
         update_readme(fmu)
     print(fmu)

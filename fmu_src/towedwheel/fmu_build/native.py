@@ -10,6 +10,7 @@ import shutil
 import sys
 import tempfile
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 from xml.dom.minidom import parseString
@@ -385,20 +386,24 @@ def zip_native(fmu: Path, fmi: int, cc: str, spec: dict[str, Any] | None = None)
     fmu.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="towedwheel_native_") as tmpdir:
         tmp = Path(tmpdir)
-        files = {}
+        # the binaries: (zip name, output, compiler), compiled side by side (each compiler
+        # a process of its own; the build's time is theirs)
+        jobs = []
         if sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64"):
-            so, warnings = compile_native(NATIVE, tmp / f"{model_id}.so", cc, sources)
-            if warnings.strip():
-                print(warnings, file=sys.stderr)
-            files[f"binaries/{plat['linux']}/{model_id}.so"] = so.read_bytes()
+            jobs.append((f"binaries/{plat['linux']}/{model_id}.so", tmp / f"{model_id}.so", cc))
         if shutil.which(MINGW64):
-            dll, warnings = compile_native(NATIVE, tmp / f"{model_id}.dll", MINGW64, sources)
-            if warnings.strip():
-                print(warnings, file=sys.stderr)
-            files[f"binaries/{plat['win']}/{model_id}.dll"] = dll.read_bytes()
+            jobs.append((f"binaries/{plat['win']}/{model_id}.dll", tmp / f"{model_id}.dll",
+                         MINGW64))
         else:
             print(f"build_fmu: no {MINGW64} (mingw-w64): {fmu} has no Windows binary",
                   file=sys.stderr)
+        with ThreadPoolExecutor(max_workers=max(1, len(jobs))) as pool:
+            done = list(pool.map(lambda j: compile_native(NATIVE, j[1], j[2], sources), jobs))
+        files = {}
+        for (name, _, _), (lib, warnings) in zip(jobs, done):
+            if warnings.strip():
+                print(warnings, file=sys.stderr)
+            files[name] = lib.read_bytes()
         files["modelDescription.xml"] = spec["md"]
         for f in sources + spec["headers"]:
             files[f"sources/{f}"] = (NATIVE / f).read_bytes()

@@ -19,7 +19,7 @@ from typing import Any
 from ..params import ParameterError
 from ..resources import scenario_dir
 from ..sweep import SweepOptions
-from .spec import ScenarioSpec, read_scenario
+from .spec import RunContext, ScenarioSpec, read_scenario
 
 __all__ = ["scenario_dir", "scenario_file", "list_scenarios", "load_scenario",
            "run_scenario", "KINDS",
@@ -105,8 +105,8 @@ def run_scenario(name: str, out: str | Path | None = None,
     out = Path(out) if out else Path("out") / spec.name
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    summary = _module(spec.kind).run(spec.params, spec.settings, out, fmu=fmu,
-                                     sweep=sweep)
+    summary = _module(spec.kind).run(spec.params, spec.settings, out,
+                                     RunContext(fmu=fmu, sweep=sweep))
     summary["wall_s"] = time.perf_counter() - t0
     summary["settings"] = {k: getattr(spec.settings, k)
                            for k in spec.settings.__dataclass_fields__}

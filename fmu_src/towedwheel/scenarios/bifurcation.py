@@ -35,6 +35,7 @@ from .analysis import write_json_and_csv
 from ..nonlinear.fold import fold_by_bisection, fold_from_branch
 from ..nonlinear.options import PERIODIC_N, periodic_options
 from ..params import ParameterError, TowedWheelParams, to_dimensionless
+from .spec import RunContext
 from ..fields import Range, check_integer, param, validate
 
 from ..nonlinear.fold import FoldOptions
@@ -505,8 +506,8 @@ def compare(branch: dict[str, Any], sw: dict[str, Any],
             "linear_island_m_s": list(sw["island"]) if sw.get("island") else None}
 
 
-def run(p: TowedWheelParams, s: Any, out: Path, fmu: str | Path | None = None,
-        sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: Any, out: Path,
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     """Scenario rig_bifurcation: the continuation, the true sweeps, Fig. 8c."""
     base = p.replace(l=s.l)
     branch = compute_branch(base, p_from=s.v_from, p_to=s.v_to, n=s.n,
@@ -514,8 +515,8 @@ def run(p: TowedWheelParams, s: Any, out: Path, fmu: str | Path | None = None,
     sw = None
     if s.sweep_n_speeds > 0:
         vs = np.linspace(s.sweep_v_min, s.sweep_v_max, s.sweep_n_speeds)
-        sw = true_sweeps(base, vs, fmu=fmu, t_per_speed=s.t_per_speed, h=s.h,
-                         window=s.window, kick_w=s.kick_w, n=s.n, sweep=sweep,
+        sw = true_sweeps(base, vs, fmu=ctx.fmu, t_per_speed=s.t_per_speed, h=s.h,
+                         window=s.window, kick_w=s.kick_w, n=s.n, sweep=ctx.sweep,
                          cache=Path(out) / "cache")
     summary = write_branch(out, branch, sw)
     if sw is not None:

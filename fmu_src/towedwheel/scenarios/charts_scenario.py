@@ -17,8 +17,9 @@ import numpy as np
 from ..linear.charts import PRESETS, chart_VL, chart_vl
 from ..linear.dsubdivision import vcr_first_island
 from ..params import TowedWheelParams
+from .spec import RunContext
 from ..fields import Range, check_integer, param, validate
-from ..sweep import SweepOptions, dask_mapper
+from ..sweep import dask_mapper
 
 __all__ = ["ChartsSettings", "run"]
 
@@ -45,8 +46,8 @@ def _csv(path: Path, header, rows) -> None:
         w.writerows(rows)
 
 
-def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu: str | Path | None = None,
-        sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: ChartsSettings, out: Path,
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -57,7 +58,7 @@ def run(p: TowedWheelParams, s: ChartsSettings, out: Path, fmu: str | Path | Non
     grid = (int(s.grid_V), int(s.grid_L))
     files = []
     summary: dict[str, Any] = {"scenario": "stability_charts", "panels": {}}
-    with dask_mapper(sweep, desc="chart grids") as mapper:
+    with dask_mapper(ctx.sweep, desc="chart grids") as mapper:
         for fig in ("fig2", "fig3", "fig4"):
             panels = PRESETS[fig]
             f, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6),

@@ -34,10 +34,10 @@ from ..nonlinear.options import SolverOptions
 from ..nonlinear.simulate import fit_envelope, simulate
 from ..nonlinear.verdict import converged
 from ..params import TowedWheelParams, load_params, natural_frequency, to_dimensionless
+from .spec import RunContext
 from ..fields import Range, param, validate
 from ..resources import params_dir
 
-from ..sweep import SweepOptions
 
 __all__ = ["EnvelopeSettings", "POINTS", "run", "check_point", "markdown"]
 
@@ -160,8 +160,8 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(p: TowedWheelParams, s: EnvelopeSettings, out: Path, fmu: str | Path | None = None,
-        sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: EnvelopeSettings, out: Path,
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for k, name in enumerate(POINTS):

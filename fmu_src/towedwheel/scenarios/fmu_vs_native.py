@@ -20,12 +20,12 @@ from ..cosim import ALL_NAMES, native_zoh_run
 from ..nonlinear.options import SolverOptions
 from ..nonlinear.solver import make_solver
 from ..params import TowedWheelParams
+from .spec import RunContext
 from ..fields import Range, param, validate
 from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
 from ..importer import unzipped
 
-from ..sweep import SweepOptions
 
 __all__ = ["FmuVsNativeSettings", "run"]
 
@@ -45,9 +45,9 @@ class FmuVsNativeSettings:
 
 
 def run(p: TowedWheelParams, s: FmuVsNativeSettings, out: Path,
-        fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
-    fdir = unzipped(ensure_fmu(fmu))
+    fdir = unzipped(ensure_fmu(ctx.fmu))
     t0 = time.perf_counter()
     r = run_fmu(fdir, p, t_end=s.t_end, h=s.h, psidot0=s.psidot0,
                 outputs=["psi", "psidot", "W_slip", "P_slip"])

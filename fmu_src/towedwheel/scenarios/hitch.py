@@ -18,12 +18,12 @@ from typing import Any
 import numpy as np
 
 from ..params import TowedWheelParams
+from .spec import RunContext
 from ..fields import Range, param, validate
 from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
 from ..importer import unzipped
 
-from ..sweep import SweepOptions
 
 __all__ = ["HitchSettings", "run", "lane_change", "sine_sweep"]
 
@@ -95,10 +95,10 @@ def _peak(f, mag):
     return float(f[j] + d * (f[j + 1] - f[j])), float(np.exp(b - 0.25 * (a - c) * d))
 
 
-def run(p: TowedWheelParams, s: HitchSettings, out: Path, fmu: str | Path | None = None,
-        sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: HitchSettings, out: Path,
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
-    fdir = unzipped(ensure_fmu(fmu))
+    fdir = unzipped(ensure_fmu(ctx.fmu))
     t = np.round(np.arange(0.0, s.t_end + s.h / 2, s.h), 12)
     cases = {"lane_change": lane_change(t, s.lane_offset, s.lane_duration),
              "sine_sweep": sine_sweep(t, s.sweep_amplitude, s.f_start, s.f_end, s.t_end)}

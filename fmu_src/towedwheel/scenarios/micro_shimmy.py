@@ -19,6 +19,7 @@ import numpy as np
 
 from ..cosim import PROFILE_NAMES, PROFILE_XI
 from ..params import ParameterError, TowedWheelParams
+from .spec import RunContext
 from ..fields import Range, param, validate
 from .analysis import spectrum, window_summary
 from ..fmu_build import ensure_fmu
@@ -26,7 +27,6 @@ from .fmu_runner import run_fmu
 from ..importer import unzipped
 from .spec import check_window
 
-from ..sweep import SweepOptions
 
 __all__ = ["MicroShimmySettings", "run"]
 
@@ -64,9 +64,9 @@ def _write(path: Path, r: dict[str, Any], cols) -> None:
 
 
 def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path,
-        fmu: str | Path | None = None, sweep: SweepOptions | None = None) -> dict[str, Any]:
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
-    fdir = unzipped(ensure_fmu(fmu))
+    fdir = unzipped(ensure_fmu(ctx.fmu))
     runs = {}
     for k, (label, sliding) in enumerate((("no_sliding", False), ("sliding", True))):
         # progress on stderr: each run is a few seconds, the whole scenario ~30 s

@@ -32,6 +32,7 @@ import numpy as np
 from .analysis import write_json_and_csv
 from ..nonlinear.options import PERIODIC_N
 from ..params import ParameterError, TowedWheelParams
+from .spec import RunContext
 from ..fields import Range, check_integer, param, validate
 from ..sweep import SweepOptions, run_tasks, task_key
 
@@ -287,13 +288,12 @@ def region_chart(base: TowedWheelParams, curve: dict[str, Any], grid: Any = (60,
 
 
 def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path,
-        fmu: str | Path | None = None,
-        sweep: SweepOptions | None = None) -> dict[str, Any]:
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     """Scenario micro_shimmy_region: the fold curve over l, fold_curve.{json,csv,png}."""
     ls = np.linspace(s.l_from, s.l_to, int(s.points)) if s.points > 1 else [s.l_from]
     curve = fold_curve(p, "l", ls, n=int(s.n), meshes=s.meshes, v_max=s.v_max,
-                       max_points=int(s.max_points), sweep=sweep, cache=Path(out) / "cache")
-    chart = region_chart(p, curve, (s.chart_grid_v, s.chart_grid_l), sweep)
+                       max_points=int(s.max_points), sweep=ctx.sweep, cache=Path(out) / "cache")
+    chart = region_chart(p, curve, (s.chart_grid_v, s.chart_grid_l), ctx.sweep)
     summary = write_fold_curve(out, curve, chart)
     at = [q for q in curve["points"] if math.isclose(q["l"], 0.3, abs_tol=1e-9)]
     if at:

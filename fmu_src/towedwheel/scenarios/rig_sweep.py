@@ -25,8 +25,9 @@ from typing import Any, Callable
 import numpy as np
 
 from ..params import ParameterError, TowedWheelParams
+from .spec import RunContext
 from ..fields import Range, check_integer, param, validate
-from ..sweep import SweepOptions, run_tasks, task_key
+from ..sweep import run_tasks, task_key
 from .analysis import window_summary
 from ..importer import FmuLog, unzipped
 from ..fmu_build import ensure_fmu
@@ -183,13 +184,13 @@ def sequential_sweep(fmu_dir: str, params: dict[str, Any], vs: list[Any], psidot
     return results
 
 
-def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu: str | Path | None = None,
-        sweep: SweepOptions | None = None) -> dict[str, Any]:
+def run(p: TowedWheelParams, s: RigSweepSettings, out: Path,
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     from ..linear.sweeps import rightmost_along_v
 
     out.mkdir(parents=True, exist_ok=True)
     base = p.replace(l=s.l)
-    fdir = unzipped(ensure_fmu(fmu))
+    fdir = unzipped(ensure_fmu(ctx.fmu))
     vs = speeds(s)
     lin = rightmost_along_v(base, np.linspace(s.v_min, s.v_max, 200))
     params = {k: getattr(base, k) for k in base.__dataclass_fields__ if k != "v"}
@@ -221,7 +222,7 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path, fmu: str | Path | N
             key = task_key(f"run-{tag}", fmu_guid=guid,
                            **{k: kw[k] for k in kw if k != "fmu_dir"})
             tasks.append((key, single_run, kw))
-    res = run_tasks(tasks, cache_dir=cache, options=sweep, desc="rig speed sweep")
+    res = run_tasks(tasks, cache_dir=cache, options=ctx.sweep, desc="rig speed sweep")
     small, large = {}, {}
     for key, r in res.items():
         if key.startswith("run-small"):

@@ -25,8 +25,21 @@ from typing import Any, Mapping
 from ..params import (ParameterError, TowedWheelParams, apply_overrides, load_params,
                       params_from_mapping, read_toml)
 from ..fields import Partial, close_names
+from ..sweep import SweepOptions
 
-__all__ = ["ScenarioSpec", "read_scenario", "check_window"]
+__all__ = ["RunContext", "ScenarioSpec", "read_scenario", "check_window"]
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """What a scenario's ``run(p, s, out, ctx)`` takes beside its parameters, settings and
+    output folder: the FMUs it runs (None: the ones built from this tree,
+    ``fmu_build.ensure_fmu``; ``car_fmu`` only for the vehicle scenarios) and how its
+    independent runs are spread (``sweep``: the Dask options, None for the defaults)."""
+
+    fmu: str | Path | None = None
+    car_fmu: str | Path | None = None
+    sweep: SweepOptions | None = None
 
 
 def check_window(s: Any) -> None:

@@ -31,11 +31,11 @@ import numpy as np
 from ..master import run_libcosim_isolated, run_master
 from ..system import read_osp, with_overrides
 from ..params import TowedWheelParams
+from .spec import RunContext
 from ..fields import Range, check_boolean, param, validate
 from ..resources import scenario_dir
 from ..fmu_build import ensure_fmu
 
-from ..sweep import SweepOptions
 from ..system import SystemStructure
 
 __all__ = ["VehicleLaneChangeSettings", "run", "RECORD", "system_for", "hitch_energy_check", "trailer_value"]
@@ -152,13 +152,12 @@ def write_record_csv(path: Path, r: dict[str, Any], record: dict[str, Any]) -> N
 
 
 def run(p: TowedWheelParams, s: VehicleLaneChangeSettings, out: Path,
-        fmu: str | Path | None = None,
-        sweep: SweepOptions | None = None, car_fmu: str | Path | None = None) -> dict[str, Any]:
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     results: dict[Any, Any] = {}
     summary: dict[str, Any] = {"scenario": "vehicle_lane_change", "runs": {}}
     for where, v in (("inside", s.v_inside), ("outside", s.v_outside)):
-        system = system_for(v, s, fmu, car_fmu)
+        system = system_for(v, s, ctx.fmu, ctx.car_fmu)
         m, l_c = (trailer_value(system, k) for k in ("m", "l_c"))
         wheel: dict[str, Any] = {k: trailer_value(system, k) for k in ("l", "a", "sigma")}
         wheel["v_low"] = system.initial.get("car", {}).get("v_low")

@@ -32,12 +32,12 @@ import numpy as np
 from ..master import run_libcosim_isolated, run_master
 from ..system import SystemStructure
 from ..params import TowedWheelParams
+from .spec import RunContext
 from ..fields import Range, check_boolean, nonnegative, param, positive, validate
 from ..fmu_build import ensure_fmu
 from ..params import fmu_start_values
 from .vehicle import hitch_energy_check, masters_psi_diff, write_record_csv
 
-from ..sweep import SweepOptions
 
 __all__ = ["VehicleTurnSettings", "run", "system_for", "RECORD"]
 
@@ -95,10 +95,9 @@ def system_for(p: TowedWheelParams, s: VehicleTurnSettings, fmu: str | Path | No
 
 
 def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path,
-        fmu: str | Path | None = None, sweep: SweepOptions | None = None,
-        car_fmu: str | Path | None = None) -> dict[str, Any]:
+        ctx: RunContext = RunContext()) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
-    system = system_for(p, s, fmu, car_fmu)
+    system = system_for(p, s, ctx.fmu, ctx.car_fmu)
     r = run_master(system, s.t_end, record=RECORD)
     results = {"fmpy": r}
     t = r["time"]
