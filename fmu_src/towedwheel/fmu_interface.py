@@ -63,6 +63,16 @@ class FmuVar:
             return None
         return math.nextafter(r.hi, -math.inf) if r.hi_open else r.hi
 
+    @classmethod
+    def real_parameter(cls, d: dict[str, Any], description: str | None = None,
+                       range: Range | None = None) -> FmuVar:
+        """The fixed Real parameter of a declared field (``d``: its entry in
+        ``fields.describe_fields``): its name, unit, description, default and range;
+        ``description`` or ``range`` replace the field's."""
+        return cls(d["name"], "Real", "parameter", "fixed", d["unit"],
+                   d["description"] if description is None else description,
+                   float(d["default"]), d["range"] if range is None else range)
+
 
 def _variables() -> list[FmuVar]:
     out: list[FmuVar] = []
@@ -87,8 +97,7 @@ def _variables() -> list[FmuVar]:
             continue
         # the range the nonlinear solver accepts (sigma > 0; the others as declared)
         rng = SIGMA_RANGE if name == "sigma" else d["range"]
-        out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"], d["description"],
-                          d["default"], rng))
+        out.append(FmuVar.real_parameter(d, range=rng))
     out.append(FmuVar("psi0", "Real", "parameter", "fixed", "rad",
                       "initial caster angle psi(0), ground frame (from ground X, "
                       "counter-clockwise)", 0.0, Range(-math.pi, math.pi)))
@@ -118,8 +127,7 @@ def _variables() -> list[FmuVar]:
             out.append(FmuVar("sliding", "Boolean", "parameter", "fixed", "",
                               d["description"], bool(d["default"])))
         else:
-            out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"],
-                              d["description"], float(d["default"]), d["range"]))
+            out.append(FmuVar.real_parameter(d))
     from .nonlinear.model import OUTPUT_NAMES, UNITS
     desc = {
         "psi": "caster angle (yaw), ground frame: from ground X, counter-clockwise, "
@@ -167,8 +175,7 @@ def _variables() -> list[FmuVar]:
     out.append(FmuVar("sliding_rule", "String", "parameter", "fixed", "", d["description"],
                       d["default"]))
     d = opts["energy_tolerance"]
-    out.append(FmuVar("energy_tolerance", "Real", "parameter", "fixed", d["unit"],
-                      d["description"], float(d["default"]), d["range"]))
+    out.append(FmuVar.real_parameter(d))
     out.append(FmuVar("energy_residual", "Real", "output", "continuous", "1",
                       "accuracy monitor: |E - E0 - (W_tow - W_visc - W_slip - W_edge - "
                       "W_string)| / (W_visc + W_slip), the energy balance's closure error "
@@ -178,8 +185,7 @@ def _variables() -> list[FmuVar]:
     # references kept)
     for name in ("accuracy", "v_min"):
         d = opts[name]
-        out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"], d["description"],
-                          float(d["default"]), d["range"]))
+        out.append(FmuVar.real_parameter(d))
     d = opts["error_estimate"]
     out.append(FmuVar("error_estimate", "Boolean", "parameter", "fixed", "",
                       d["description"], bool(d["default"])))

@@ -57,11 +57,9 @@ def _variables() -> list[FmuVar]:
         if name == "v":
             desc = ("nominal rolling speed of the wheel: the delay 2a/v of the delay models "
                     "(the harness sets the towing speed)")
-        out.append(FmuVar(name, "Real", "parameter", "fixed", d["unit"], desc, d["default"],
-                          d["range"]))
+        out.append(FmuVar.real_parameter(d, description=desc))
     for d in describe_fields(TyreModelParams):
-        out.append(FmuVar(d["name"], "Real", "parameter", "fixed", d["unit"],
-                          d["description"], d["default"], d["range"]))
+        out.append(FmuVar.real_parameter(d))
     for name in ("F_y", "M_z", "P_slip"):
         out.append(FmuVar(name, "Real", "output", "continuous", OUTPUT_UNITS[name],
                           _OUTPUT_DESC[name], 0.0))

@@ -52,8 +52,7 @@ def _variables() -> list[FmuVar]:
     out = [FmuVar(name, "Real", "input", "continuous", unit, desc, 0.0)
            for name, unit, desc in INPUTS]
     for d in describe_fields(PlanarCarParams):
-        out.append(FmuVar(d["name"], "Real", "parameter", "fixed", d["unit"],
-                          d["description"], float(d["default"]), d["range"]))
+        out.append(FmuVar.real_parameter(d))
     out += [FmuVar(name, "Real", "output", "continuous", UNITS[name], DESCRIPTIONS[name],
                    0.0) for name in OUTPUTS]
     return out
