@@ -158,7 +158,7 @@ static double transport_node(const tw_core *c, const double *q, const tr_step *s
  * into *qn; returns 1 if the node is not on the common path (departure point outside
  * the patch, entry through an inflow edge). */
 static inline int arrival(const tr_step *restrict sp, double xi, double xdp, double sx,
-                          int j, double c0, double c1, double c2, double c3,
+                          double j, double c0, double c1, double c2, double c3,
                           double *restrict qn)
 {
     const tr_step s = *sp;
@@ -209,19 +209,27 @@ TW_HOT static int transport_interior(int n, int i0, int i1, int off,
                                      const tr_step *sp)
 {
     double hi = n - 3.0;
-    int i, nbad = 0;
+    int i;
+    long long nbad = 0;
     for (i = i0; i < i1; i++) {
         double xi = x[i], xdp = xi + (sp->cc - q[i] * sp->om) * sp->dt;
-        double sx = (xdp + sp->a) * sp->ih;
+        double sx = (xdp + sp->a) * sp->ih, sc = sx > 1.0 ? sx : 1.0, base = i + off;
         const double *p = q + i + off;
-        int j = stencil_index(sx, hi), up = j == i + off + 1, ok = up | (j == i + off), b;
+        long long up, ok, b;
+        /* j = (int)sc - 1 (stencil_index) is base or base + 1 exactly when
+         * base + 1 <= sc < base + 3, and base + 1 when sc >= base + 2: compared in
+         * double, so that the masks have the lanes of the doubles (no conversion, no
+         * narrowing); j in double is exact (a small integer) */
+        sc = sc < hi ? sc : hi;
+        up = sc >= base + 2.0;
+        ok = (sc >= base + 1.0) & (sc < base + 3.0);
         /* c = q[j .. j + 3] where ok */
-        b = arrival(sp, xi, xdp, sx, j, up ? p[1] : p[0], up ? p[2] : p[1],
-                    up ? p[3] : p[2], up ? p[4] : p[3], qn + i) | (!ok);
-        bad[i] = b;
+        b = arrival(sp, xi, xdp, sx, up ? base + 1.0 : base, up ? p[1] : p[0],
+                    up ? p[2] : p[1], up ? p[3] : p[2], up ? p[4] : p[3], qn + i) | (!ok);
+        bad[i] = b ? 1.0 : 0.0;
         nbad += b;
     }
-    return nbad;
+    return (int)nbad;
 }
 
 /* transport_interior with each node's stencil loaded from q[j] (a gather): for the steps
@@ -237,7 +245,8 @@ TW_HOT static int transport_gather(int n, int i0, int i1, const double *restrict
         double xi = x[i], xdp = xi + (sp->cc - q[i] * sp->om) * sp->dt;
         double sx = (xdp + sp->a) * sp->ih;
         int j = stencil_index(sx, hi);
-        int b = arrival(sp, xi, xdp, sx, j, q[j], q[j + 1], q[j + 2], q[j + 3], qn + i);
+        int b = arrival(sp, xi, xdp, sx, (double)j, q[j], q[j + 1], q[j + 2], q[j + 3],
+                        qn + i);
         bad[i] = b;
         nbad += b;
     }
