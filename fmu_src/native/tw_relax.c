@@ -118,13 +118,16 @@ TW_HOT static int detect_interior(int n, const double *restrict q,
                                   unsigned char *restrict A, unsigned char *restrict dirty,
                                   int kin, double tiny, double k, double ks, double b)
 {
-    int i, nw = 0;
+    /* the flags and the count in 64-bit integers: the lanes of the doubles in the
+     * vector loop (no narrowing but the byte stores) */
+    long long nw = 0, kl = kin;
+    int i;
     for (i = 1; i < n - 1; i++) {
         double g = k * W[i] * q[i] + ks * (2.0 * q[i] - q[i - 1] - q[i + 1]);
         double preq = g * iW[i] + b * Dq[i], old = S[i], sg = preq > 0.0 ? 1.0 : -1.0;
-        int keep = kin & (old != 0.0) & ((old > 0.0) == (preq > 0.0));
+        long long keep = kl & (old != 0.0) & ((old > 0.0) == (preq > 0.0));
         double lim = keep ? pd[i] : pcr[i];
-        int act = fabs(preq) > lim + tiny;
+        long long act = fabs(preq) > lim + tiny;
         prev[i] = old;
         sgn[i] = act ? sg : 0.0;
         S[i] = act ? (kin ? sg : 1.0) : 0.0;
@@ -132,7 +135,7 @@ TW_HOT static int detect_interior(int n, const double *restrict q,
         dirty[i] = (unsigned char)act;
         nw += act;
     }
-    return nw;
+    return (int)nw;
 }
 
 static int detect(relax_ws *r, double tiny, double *prevbuf)
@@ -155,6 +158,14 @@ static int detect(relax_ws *r, double tiny, double *prevbuf)
     return nw;
 }
 
+/* the right-hand side of row i of a run's system: W (sgn p_d - b Dq) */
+static inline double run_rhs(const double *restrict W, const double *restrict sgn,
+                             const double *restrict pd, const double *restrict Dq, double b,
+                             int i)
+{
+    return W[i] * (sgn[i] * pd[i] - b * Dq[i]);
+}
+
 /* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
  * r0..r1 with its sticking neighbours fixed and the tails' no-kink terms at R, L; di
  * keeps the inverse pivots and rr the eliminated right-hand side (grow_right).  Returns 1
@@ -166,21 +177,33 @@ static int solve_run(relax_ws *r, int r0, int r1)
     double *restrict q0 = r->q0;
     const double *restrict W = r->W, *restrict sgn = r->sgn, *restrict pd = r->pd;
     const double *restrict Dq = r->Dq, *par = r->par;
-    double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
-    double ks = k * sig * sig / h, ip = 0.0, rp = 0.0, qn;
+    /* the rows' inverse pivots from the table of the run's start (inv_pivot): piv[i] */
+    const double *restrict piv = r0 == 0 ? r->ip0 : r->ipI - r0;
+    double b = par[TW_B], ks = r->ks, ip, rp, qn, rhs_i;
     int bad;
     /* The elimination and the back substitution are recurrences: the previous row's
      * value is carried in a register (rp, qn), not reloaded from the array just stored
-     * (a store-to-load forwarding on the critical path each row); same operations. */
+     * (a store-to-load forwarding on the critical path each row); same operations.  The
+     * first and the last row (the sticking neighbours' terms, the L edge row's pivot)
+     * outside the loop, so that the rows between have no branch. */
     for (i = r0; i <= r1; i++) q0[i] = q[i];
-    for (i = r0; i <= r1; i++) {
-        double rhs_i = W[i] * (sgn[i] * pd[i] - b * Dq[i]);
-        if (i == r0 && i > 0) rhs_i += ks * q[i - 1];
-        if (i == r1 && i < n - 1) rhs_i += ks * q[i + 1];
-        if (i > r0) rhs_i += ks * ip * rp;   /* row i - (-ks / pivot) row i-1 */
-        ip = inv_pivot(r, r0, i, ip, ks);
-        di[i] = ip;
+    rhs_i = run_rhs(W, sgn, pd, Dq, b, r0);
+    if (r0 > 0) rhs_i += ks * q[r0 - 1];
+    if (r0 == r1 && r1 < n - 1) rhs_i += ks * q[r1 + 1];
+    di[r0] = ip = inv_pivot(r, r0, r0, 0.0, ks);
+    rr[r0] = rp = rhs_i;
+    for (i = r0 + 1; i < r1; i++) {
+        rhs_i = run_rhs(W, sgn, pd, Dq, b, i);
+        rhs_i += ks * ip * rp;   /* row i - (-ks / pivot) row i-1 */
+        di[i] = ip = piv[i];
         rr[i] = rp = rhs_i;
+    }
+    if (r1 > r0) {
+        rhs_i = run_rhs(W, sgn, pd, Dq, b, r1);
+        if (r1 < n - 1) rhs_i += ks * q[r1 + 1];
+        rhs_i += ks * ip * rp;
+        di[r1] = inv_pivot(r, r0, r1, ip, ks);
+        rr[r1] = rhs_i;
     }
     q[r1] = qn = rr[r1] * di[r1];
     bad = (q0[r1] - qn) * sgn[r1] < 0.0;
@@ -306,6 +329,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
     double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG];
     double ks = k * sig * sig / par[TW_H];
     double Wsl = 0.0, Wjv = 0.0, dEs = 0.0;
+    r->ks = ks;
     nw = detect(r, tiny, prevbuf);   /* onset of sliding, (21) > (18) */
     while (nw > 0 && it < maxit) {
         int i = 0;
@@ -317,15 +341,12 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                 continue;
             }
             r0 = i;
-            while (i < n && r->A[i]) {
-                if (r->dirty[i]) dd = 1;
-                i++;
-            }
+            while (i < n && r->A[i]) dd |= r->dirty[i++];
             r1 = i - 1;
             if (!dd) continue;
             for (;;) {   /* solve the run, let it grow, solve again */
                 int bad = 0, grown = 0;
-                for (jj = r0; jj <= r1; jj++) r->dirty[jj] = 0;
+                memset(r->dirty + r0, 0, (size_t)(r1 - r0 + 1));
                 if (!skip_solve) {
                     bad = solve_run(r, r0, r1);
                     nsolve++;
@@ -364,7 +385,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                     if (fabs(pq) > slide_limit(r, j, pq) + tiny) {
                         double sj = pq > 0.0 ? 1.0 : -1.0;
                         int same = !grown, grew = 0;
-                        for (jj = r0; jj <= r1; jj++)
+                        for (jj = r0; jj <= r1 && same; jj++)
                             if (r->sgn[jj] != sj) same = 0;
                         if (same) {
                             /* growth in one sliding direction: continue the elimination

@@ -120,6 +120,14 @@ void twi_fill_outputs(double *out, const double *par, int n, double psi, double 
                     P_slip, P_str, slide_frac, E, a_hitch_x, a_hitch_y);
 }
 
+/* the rolling kinematics Dq = u + (l - x) psidot of the relaxation (vectorised) */
+TW_HOT static void fill_dq(int n, double *restrict Dq, const double *restrict x, double u,
+                           double l, double om)
+{
+    int j;
+    for (j = 0; j < n; j++) Dq[j] = u + (l - x[j]) * om;
+}
+
 /* Sliding relaxation after a step (if enabled), then the per-step outputs. */
 static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
                             double a_hitch_x, double a_hitch_y,
@@ -133,9 +141,7 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
     if (c->sliding && part != 2) {
         relax_ws ws;
         double u = v_hitch_x * sp - v_hitch_y * cp;
-        double l = c->par[TW_L], om = y[1], *restrict Dq = c->Dq;
-        const double *restrict x = c->x;
-        for (j = 0; j < n; j++) Dq[j] = u + (l - x[j]) * om;
+        fill_dq(n, c->Dq, c->x, u, c->par[TW_L], y[1]);
         ws.prev = c->kinetic ? c->prev : NULL;   /* filled by detect */
         ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.iW = c->iW; ws.pcr = c->pcr; ws.pd = c->pd;
         ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
