@@ -170,7 +170,7 @@ static inline double run_rhs(const double *restrict W, const double *restrict sg
  * r0..r1 with its sticking neighbours fixed and the tails' no-kink terms at R, L; di
  * keeps the inverse pivots and rr the eliminated right-hand side (grow_right).  Returns 1
  * if a node of the run moved against its friction force (sgn). */
-static int solve_run(relax_ws *r, int r0, int r1)
+TW_HOT static int solve_run(relax_ws *r, int r0, int r1)
 {
     int n = r->n, i;
     double *restrict q = r->q, *restrict di = r->di, *restrict rr = r->rr;
@@ -215,7 +215,7 @@ static int solve_run(relax_ws *r, int r0, int r1)
 }
 
 /* Energies of the accepted solve of run r0..r1: W_slip, W_jumpvisc, dE_string */
-static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, double *dEs)
+TW_HOT static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, double *dEs)
 {
     int n = r->n, i;
     const double *restrict q = r->q, *restrict q0 = r->q0, *restrict W = r->W;
