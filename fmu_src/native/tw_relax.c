@@ -131,10 +131,11 @@ TW_HOT static int detect_interior(int n, const double *restrict q,
         prev[i] = old;
         sgn[i] = act ? sg : 0.0;
         S[i] = act ? (kin ? sg : 1.0) : 0.0;
-        A[i] = (unsigned char)act;
-        dirty[i] = (unsigned char)act;
         nw += act;
     }
+    /* the byte marks in a loop of their own: in the loop above they would make it 32
+     * nodes wide (most of a mesh in its remainder loops) */
+    for (i = 1; i < n - 1; i++) A[i] = dirty[i] = (unsigned char)(sgn[i] != 0.0);
     return (int)nw;
 }
 

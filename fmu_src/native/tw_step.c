@@ -167,8 +167,8 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
                 S0 += wq;
                 S1 += x[j] * wq;
                 S2 += wq * q[j];
-                if (aq > qa) qa = aq;
-                if (S[j] != 0.0) sf += W[j];
+                qa = aq > qa ? aq : qa;
+                sf += S[j] != 0.0 ? W[j] : 0.0;   /* sf + 0 = sf: no branch */
             }
             qs.S0 = S0; qs.S1 = S1; qs.S2 = S2; qs.qa = qa;
             sf /= 2.0 * c->par[TW_A];
