@@ -18,7 +18,7 @@
  * 4th-order one-sided edge derivatives (no-kink value at an inflow edge).  The patch
  * integrals are linear in q (the moments S0, S1 of tw_qstat) and in Dq = u + (l - x)
  * psidot (the moments of the weights, fixed by the mesh), so no loop over the mesh. */
-static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om, const double *q,
+TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om, const double *q,
                         const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
                         double a_hitch_x, double a_hitch_y)
 {
