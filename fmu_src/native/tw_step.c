@@ -128,6 +128,26 @@ TW_HOT static void fill_dq(int n, double *restrict Dq, const double *restrict x,
     for (j = 0; j < n; j++) Dq[j] = u + (l - x[j]) * om;
 }
 
+/* The patch moments after a jump (q_stats' sums) and the sum of W over the sliding
+ * nodes, in one pass (a hot loop: built as the others, TW_HOT) */
+TW_HOT static double jump_moments(int n, const double *restrict W, const double *restrict x,
+                                  const double *restrict q, const double *restrict S,
+                                  tw_qstat *qs)
+{
+    double S0 = 0.0, S1 = 0.0, S2 = 0.0, qa = 0.0, sf = 0.0;
+    int j;
+    for (j = 0; j < n; j++) {
+        double wq = W[j] * q[j], aq = fabs(q[j]);
+        S0 += wq;
+        S1 += x[j] * wq;
+        S2 += wq * q[j];
+        qa = aq > qa ? aq : qa;
+        sf += S[j] != 0.0 ? W[j] : 0.0;   /* sf + 0 = sf: no branch */
+    }
+    qs->S0 = S0; qs->S1 = S1; qs->S2 = S2; qs->qa = qa;
+    return sf;
+}
+
 /* Sliding relaxation after a step (if enabled), then the per-step outputs. */
 static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
                             double a_hitch_x, double a_hitch_y,
@@ -159,18 +179,7 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
         r.Pv = cache[8]; r.Pe = cache[9];
     } else {
         if (jumped) {
-            /* the patch moments after the jump and the sliding fraction, one pass */
-            const double *restrict W = c->W, *restrict x = c->x;
-            double S0 = 0.0, S1 = 0.0, S2 = 0.0, qa = 0.0;
-            for (j = 0; j < n; j++) {
-                double wq = W[j] * q[j], aq = fabs(q[j]);
-                S0 += wq;
-                S1 += x[j] * wq;
-                S2 += wq * q[j];
-                qa = aq > qa ? aq : qa;
-                sf += S[j] != 0.0 ? W[j] : 0.0;   /* sf + 0 = sf: no branch */
-            }
-            qs.S0 = S0; qs.S1 = S1; qs.S2 = S2; qs.qa = qa;
+            sf = jump_moments(n, c->W, c->x, q, S, &qs);
             sf /= 2.0 * c->par[TW_A];
         }
         r = moment_sc(c, sp, cp, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);

@@ -290,6 +290,13 @@ static void transport_range(const tw_core *c, const double *q, double *qn,
             }
 }
 
+/* the patch moments of the transported q (q_stats, built as the hot loops are: a pass
+ * over the nodes each step whose encoding counts) */
+TW_HOT static void transport_stats(const tw_core *c, const double *qn, tw_qstat *qs)
+{
+    *qs = q_stats(c, qn);
+}
+
 /* Transport of q over one step along the exact characteristics with u, c, om held at
  * their mid-step values: a sticking point moves by a rigid rotation, in complex form
  * Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
@@ -340,6 +347,6 @@ void twi_sl_transport(const tw_core *c, const double *restrict q, double *restri
     } else {
         transport_range(c, q, qn, &s, 0, n);
     }
-    if (qs) *qs = q_stats(c, qn);
+    if (qs) transport_stats(c, qn, qs);
 }
 
