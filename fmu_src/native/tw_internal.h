@@ -139,7 +139,6 @@ typedef struct {
     double *S, *sgn, *q0, *di, *rr;
     const double *ip0, *ipI;   /* inverse pivots of runs from node 0 / an interior node */
     double dgL;                /* diagonal of the L edge row */
-    double ks;                 /* k sigma^2 / h, the string's coupling (twi_relax_direct) */
 } relax_ws;
 
 /* tw_rule.c: the mesh of the rule from omega_n (eq. (8)) and a (tw_rule_n; the driver's

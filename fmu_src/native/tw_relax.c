@@ -170,8 +170,8 @@ static inline double run_rhs(const double *restrict W, const double *restrict sg
 /* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
  * r0..r1 with its sticking neighbours fixed and the tails' no-kink terms at R, L; di
  * keeps the inverse pivots and rr the eliminated right-hand side (grow_right).  Returns 1
- * if a node of the run moved against its friction force (sgn). */
-TW_HOT static int solve_run(relax_ws *r, int r0, int r1)
+ * if a node of the run moved against its friction force (sgn).  ks = k sigma^2 / h. */
+TW_HOT static int solve_run(relax_ws *r, int r0, int r1, double ks)
 {
     int n = r->n, i;
     double *restrict q = r->q, *restrict di = r->di, *restrict rr = r->rr;
@@ -180,7 +180,7 @@ TW_HOT static int solve_run(relax_ws *r, int r0, int r1)
     const double *restrict Dq = r->Dq, *par = r->par;
     /* the rows' inverse pivots from the table of the run's start (inv_pivot): piv[i] */
     const double *restrict piv = r0 == 0 ? r->ip0 : r->ipI - r0;
-    double b = par[TW_B], ks = r->ks, ip, rp, qn, rhs_i;
+    double b = par[TW_B], ip, rp, qn, rhs_i;
     int bad;
     /* The elimination and the back substitution are recurrences: the previous row's
      * value is carried in a register (rp, qn), not reloaded from the array just stored
@@ -330,7 +330,6 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
     double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG];
     double ks = k * sig * sig / par[TW_H];
     double Wsl = 0.0, Wjv = 0.0, dEs = 0.0;
-    r->ks = ks;
     nw = detect(r, tiny, prevbuf);   /* onset of sliding, (21) > (18) */
     while (nw > 0 && it < maxit) {
         int i = 0;
@@ -349,7 +348,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                 int bad = 0, grown = 0;
                 memset(r->dirty + r0, 0, (size_t)(r1 - r0 + 1));
                 if (!skip_solve) {
-                    bad = solve_run(r, r0, r1);
+                    bad = solve_run(r, r0, r1, ks);
                     nsolve++;
                 }
                 if (bad) {
