@@ -245,8 +245,7 @@ TW_HOT static int transport_gather(int n, int i0, int i1, const double *restrict
         double xi = x[i], xdp = xi + (sp->cc - q[i] * sp->om) * sp->dt;
         double sx = (xdp + sp->a) * sp->ih;
         int j = stencil_index(sx, hi);
-        int b = arrival(sp, xi, xdp, sx, (double)j, q[j], q[j + 1], q[j + 2], q[j + 3],
-                        qn + i);
+        int b = arrival(sp, xi, xdp, sx, j, q[j], q[j + 1], q[j + 2], q[j + 3], qn + i);
         bad[i] = b;
         nbad += b;
     }
