@@ -11,8 +11,10 @@ state and the works must be equal byte for byte (tolerance 0: the same IEEE oper
 no FMA in either build).
 
 The cases reach each path: point M with the kinetic and the paper's rule, and without
-sliding over 30 s (the swing grows until the departure offsets spread over more than two
-nodes: the gather path and many fix-ups); a Courant number of 2.5; the rig; the castor;
+sliding over 30 s (the swing grows); without sliding after a kick of -20 rad/s (the
+departure offsets spread over more than two nodes: the gather path, about 400 of its
+15000 steps, and the fix-ups; the growing swing of 30 s no longer reaches it, measured
+when the mutation c_gather_stencil survived); a Courant number of 2.5; the rig; the castor;
 a hitch with a lateral velocity and acceleration (the caster turned, q psidot large);
 the coarsest mesh (n = 10, the scalar path for most nodes).
 """
@@ -38,6 +40,8 @@ CASES = {
     "M_paper_n50": ("table1_point_M.toml", None, 50, 1, 1.0, -2.0, 20.0, 0.0, 0.0, 0.0),
     "M_no_sliding_growing": ("table1_point_M.toml", None, 150, 0, 1.0, -2.0, 30.0, 0.0,
                              0.0, 0.0),
+    "M_no_sliding_kick20": ("table1_point_M.toml", None, 150, 0, 1.0, -20.0, 5.0, 0.0,
+                            0.0, 0.0),
     "M_courant_2.5": ("table1_point_M.toml", None, 150, 2, 2.5, -2.0, 10.0, 0.0, 0.0, 0.0),
     "M_n10": ("table1_point_M.toml", None, 10, 2, 1.0, -2.0, 10.0, 0.0, 0.0, 0.0),
     "M_lateral_hitch": ("table1_point_M.toml", None, 150, 2, 1.0, 0.0, 5.0, 0.05, 0.0, 0.2),
