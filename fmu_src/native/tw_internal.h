@@ -27,14 +27,18 @@
 
 #define SIXTH (1.0 / 6.0)
 
-/* The hot loops (the transport's interior, the relaxation's detection): with GCC >= 12
- * on an x86-64 glibc target, built twice, for the x86-64 baseline and for x86-64-v3
- * (AVX2), chosen at load time (target_clones, an ifunc: the binaries stay portable), and
- * vectorised (-O3 for these loops only).  No FMA in either: fp-contract stays off
- * (restated because an optimize attribute starts from the command line's options), and
- * vectorisation changes no result (no reassociation: the loops' only reductions are
- * integer counts), so every build of the core rounds the same way.  Other compilers and
- * targets (mingw-w64, macOS, musl, clang): plain C.  -DTW_NO_CLONES: plain C too. */
+/* The hot loops (the transport's interior and its patch moments, the relaxation's
+ * detection, its runs' solves and energies, the patch moments after a jump, moment_sc):
+ * with GCC >= 12 on an x86-64 glibc target, built twice, for the x86-64 baseline and for
+ * x86-64-v3 (AVX2), chosen at load time (target_clones, an ifunc: the binaries stay
+ * portable), and vectorised where they can be (-O3 for these functions only; the scalar
+ * ones gain the v3 encoding, fewer instructions).  No FMA in either: fp-contract stays
+ * off (restated because an optimize attribute starts from the command line's options),
+ * and vectorisation changes no result (no reassociation: the vector loops' only
+ * reductions are integer counts; a floating-point sum, such as the patch moments, stays
+ * an ordered scalar sum without -fassociative-math), so every build of the core rounds
+ * the same way.  Other compilers and targets (mingw-w64, macOS, musl, clang): plain C.
+ * -DTW_NO_CLONES: plain C too. */
 #if defined(__GNUC__) && __GNUC__ >= 12 && !defined(__clang__) && defined(__x86_64__) \
     && defined(__ELF__) && defined(__GLIBC__) && !defined(TW_NO_CLONES)
 #define TW_HOT __attribute__((target_clones("default", "arch=x86-64-v3"), \

@@ -201,8 +201,8 @@ static inline int stencil_index(double sx, double hi)
  * the node's own stencil.  The caller keeps 0 <= i + off and i + off + 4 < n.
  * bad[i] = 1 marks a node not on the common path or whose j is neither (its qn is not
  * valid: the caller redoes it with transport_node); returns their number.  The stencil
- * index is clamped in double before the conversion, so a NaN or huge departure point
- * (a diverging state) never reaches (int) (undefined behaviour). */
+ * index is never converted to int here (the selection compares in double), so a NaN or
+ * huge departure point (a diverging state) is only marked. */
 TW_HOT static int transport_interior(int n, int i0, int i1, int off,
                                      const double *restrict x, const double *restrict q,
                                      double *restrict qn, double *restrict bad,
