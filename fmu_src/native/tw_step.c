@@ -18,7 +18,7 @@
  * 4th-order one-sided edge derivatives (no-kink value at an inflow edge).  The patch
  * integrals are linear in q (the moments S0, S1 of tw_qstat) and in Dq = u + (l - x)
  * psidot (the moments of the weights, fixed by the mesh), so no loop over the mesh. */
-static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om, const double *q,
+TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om, const double *q,
                         const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
                         double a_hitch_x, double a_hitch_y)
 {
@@ -120,6 +120,34 @@ void twi_fill_outputs(double *out, const double *par, int n, double psi, double 
                     P_slip, P_str, slide_frac, E, a_hitch_x, a_hitch_y);
 }
 
+/* the rolling kinematics Dq = u + (l - x) psidot of the relaxation (vectorised) */
+TW_HOT static void fill_dq(int n, double *restrict Dq, const double *restrict x, double u,
+                           double l, double om)
+{
+    int j;
+    for (j = 0; j < n; j++) Dq[j] = u + (l - x[j]) * om;
+}
+
+/* The patch moments after a jump (q_stats' sums) and the sum of W over the sliding
+ * nodes, in one pass (a hot loop: built as the others, TW_HOT) */
+TW_HOT static double jump_moments(int n, const double *restrict W, const double *restrict x,
+                                  const double *restrict q, const double *restrict S,
+                                  tw_qstat *qs)
+{
+    double S0 = 0.0, S1 = 0.0, S2 = 0.0, qa = 0.0, sf = 0.0;
+    int j;
+    for (j = 0; j < n; j++) {
+        double wq = W[j] * q[j], aq = fabs(q[j]);
+        S0 += wq;
+        S1 += x[j] * wq;
+        S2 += wq * q[j];
+        qa = aq > qa ? aq : qa;
+        sf += S[j] != 0.0 ? W[j] : 0.0;   /* sf + 0 = sf: no branch */
+    }
+    qs->S0 = S0; qs->S1 = S1; qs->S2 = S2; qs->qa = qa;
+    return sf;
+}
+
 /* Sliding relaxation after a step (if enabled), then the per-step outputs. */
 static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
                             double a_hitch_x, double a_hitch_y,
@@ -133,9 +161,7 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
     if (c->sliding && part != 2) {
         relax_ws ws;
         double u = v_hitch_x * sp - v_hitch_y * cp;
-        double l = c->par[TW_L], om = y[1], *restrict Dq = c->Dq;
-        const double *restrict x = c->x;
-        for (j = 0; j < n; j++) Dq[j] = u + (l - x[j]) * om;
+        fill_dq(n, c->Dq, c->x, u, c->par[TW_L], y[1]);
         ws.prev = c->kinetic ? c->prev : NULL;   /* filled by detect */
         ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.iW = c->iW; ws.pcr = c->pcr; ws.pd = c->pd;
         ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
@@ -153,18 +179,7 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
         r.Pv = cache[8]; r.Pe = cache[9];
     } else {
         if (jumped) {
-            /* the patch moments after the jump and the sliding fraction, one pass */
-            const double *restrict W = c->W, *restrict x = c->x;
-            double S0 = 0.0, S1 = 0.0, S2 = 0.0, qa = 0.0;
-            for (j = 0; j < n; j++) {
-                double wq = W[j] * q[j], aq = fabs(q[j]);
-                S0 += wq;
-                S1 += x[j] * wq;
-                S2 += wq * q[j];
-                if (aq > qa) qa = aq;
-                if (S[j] != 0.0) sf += W[j];
-            }
-            qs.S0 = S0; qs.S1 = S1; qs.S2 = S2; qs.qa = qa;
+            sf = jump_moments(n, c->W, c->x, q, S, &qs);
             sf /= 2.0 * c->par[TW_A];
         }
         r = moment_sc(c, sp, cp, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);

@@ -158,7 +158,7 @@ static double transport_node(const tw_core *c, const double *q, const tr_step *s
  * into *qn; returns 1 if the node is not on the common path (departure point outside
  * the patch, entry through an inflow edge). */
 static inline int arrival(const tr_step *restrict sp, double xi, double xdp, double sx,
-                          int j, double c0, double c1, double c2, double c3,
+                          double j, double c0, double c1, double c2, double c3,
                           double *restrict qn)
 {
     const tr_step s = *sp;
@@ -201,27 +201,35 @@ static inline int stencil_index(double sx, double hi)
  * the node's own stencil.  The caller keeps 0 <= i + off and i + off + 4 < n.
  * bad[i] = 1 marks a node not on the common path or whose j is neither (its qn is not
  * valid: the caller redoes it with transport_node); returns their number.  The stencil
- * index is clamped in double before the conversion, so a NaN or huge departure point
- * (a diverging state) never reaches (int) (undefined behaviour). */
+ * index is never converted to int here (the selection compares in double), so a NaN or
+ * huge departure point (a diverging state) is only marked. */
 TW_HOT static int transport_interior(int n, int i0, int i1, int off,
                                      const double *restrict x, const double *restrict q,
                                      double *restrict qn, double *restrict bad,
                                      const tr_step *sp)
 {
     double hi = n - 3.0;
-    int i, nbad = 0;
+    int i;
+    long long nbad = 0;
     for (i = i0; i < i1; i++) {
         double xi = x[i], xdp = xi + (sp->cc - q[i] * sp->om) * sp->dt;
-        double sx = (xdp + sp->a) * sp->ih;
+        double sx = (xdp + sp->a) * sp->ih, sc = sx > 1.0 ? sx : 1.0, base = i + off;
         const double *p = q + i + off;
-        int j = stencil_index(sx, hi), up = j == i + off + 1, ok = up | (j == i + off), b;
+        long long up, ok, b;
+        /* j = (int)sc - 1 (stencil_index) is base or base + 1 exactly when
+         * base + 1 <= sc < base + 3, and base + 1 when sc >= base + 2: compared in
+         * double, so that the masks have the lanes of the doubles (no conversion, no
+         * narrowing); j in double is exact (a small integer) */
+        sc = sc < hi ? sc : hi;
+        up = sc >= base + 2.0;
+        ok = (sc >= base + 1.0) & (sc < base + 3.0);
         /* c = q[j .. j + 3] where ok */
-        b = arrival(sp, xi, xdp, sx, j, up ? p[1] : p[0], up ? p[2] : p[1],
-                    up ? p[3] : p[2], up ? p[4] : p[3], qn + i) | (!ok);
-        bad[i] = b;
+        b = arrival(sp, xi, xdp, sx, up ? base + 1.0 : base, up ? p[1] : p[0],
+                    up ? p[2] : p[1], up ? p[3] : p[2], up ? p[4] : p[3], qn + i) | (!ok);
+        bad[i] = b ? 1.0 : 0.0;
         nbad += b;
     }
-    return nbad;
+    return (int)nbad;
 }
 
 /* transport_interior with each node's stencil loaded from q[j] (a gather): for the steps
@@ -281,6 +289,13 @@ static void transport_range(const tw_core *c, const double *q, double *qn,
             }
 }
 
+/* the patch moments of the transported q (q_stats, built as the hot loops are: a pass
+ * over the nodes each step whose encoding counts) */
+TW_HOT static void transport_stats(const tw_core *c, const double *qn, tw_qstat *qs)
+{
+    *qs = q_stats(c, qn);
+}
+
 /* Transport of q over one step along the exact characteristics with u, c, om held at
  * their mid-step values: a sticking point moves by a rigid rotation, in complex form
  * Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
@@ -331,6 +346,6 @@ void twi_sl_transport(const tw_core *c, const double *restrict q, double *restri
     } else {
         transport_range(c, q, qn, &s, 0, n);
     }
-    if (qs) *qs = q_stats(c, qn);
+    if (qs) transport_stats(c, qn, qs);
 }
 
