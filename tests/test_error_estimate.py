@@ -212,16 +212,34 @@ def _stats(st, n):
     return st[o:o + L.NSTAT]
 
 
-@pytest.mark.parametrize("name", ["point_M", "nose_gear"])
-def test_estimate_is_the_documented_formula(name):
+def low_order_factor(V):
+    """docs/nonlinear_model.md, "The error estimate": the patch transit's share of the
+    step error, V / (V + V_T) with V_T = 2 * 30 / (2 pi) (where the rule's two terms
+    meet), counted twice."""
+    return 1.0 + V / (V + 2.0 * 30.0 / (2.0 * math.pi))
+
+
+# point M at V = 0.3 (factor 1.03), the nose gear at V = 4.44 (1.32), the caravan at
+# V = 12 (1.56) and sped up to V = 40 (1.81)
+@pytest.mark.parametrize("name,V", [("point_M", None), ("nose_gear", None),
+                                    ("caravan", None), ("caravan", 40.0)])
+def test_estimate_is_the_documented_formula(name, V):
     # (the slip power's floor, 5 % of the dissipated power, binds in none of the envelope
     # sets: slip is 73-96 % of the dissipation there)
     """The estimate recomputed here from the run's and the companion's states (twcore.h
-    layout) by the formula of docs/nonlinear_model.md: e = |Q_c - Q_f| / (r - 1) /
-    max(|Q_f|, floor); the companion on (n - 1)/2 + 1 nodes at twice the step; the
-    statistics the documented sums.  Exact to 1e-12 (the same sums, other rounding)."""
+    layout) by the formula of docs/nonlinear_model.md: e = K(V) |Q_c - Q_f| / (r - 1) /
+    max(|Q_f|, floor) with the low-order allowance K(V) = 1 + V/(V + V_T); the companion
+    on (n - 1)/2 + 1 nodes at twice the step; the statistics the documented sums.  Exact
+    to 1e-12 (the same sums, other rounding)."""
     from towedwheel._native import layout as L
-    r = _run(name)
+    pt, p = POINTS[name], envelope_params(name)
+    if V is not None:
+        p = p.replace(v=V * 2 * p.a * natural_frequency(p))
+    r = simulate(p, SolverOptions(), t_end=pt.t_end,
+                 initial={"psi0": pt.psi0, "psidot0": pt.psidot0}, keep_solver=True)
+    K = low_order_factor(p.v / (2 * p.a * natural_frequency(p)))
+    assert K == pytest.approx({"point_M": 1.030, "nose_gear": 1.317, "caravan": 1.557 if V
+                               is None else 1.807}[name], abs=1e-3)
     s = r.solver
     st = s.core.st
     n = s.n
@@ -238,7 +256,6 @@ def test_estimate_is_the_documented_formula(name):
     assert f[2] == pytest.approx(np.sum(dts * q["psi"][1:] ** 2), rel=1e-9)
     assert f[4] == pytest.approx(np.sum(dts * q["F_y"][1:] ** 2), rel=1e-9)
     rr = (n - 1) / (nc - 1)
-    p = envelope_params(name)
 
     def rel(a, b, floor):
         return abs(a - b) / max(abs(b), floor)
@@ -251,7 +268,7 @@ def test_estimate_is_the_documented_formula(name):
     eS = rel(Pg, Pf, 0.05 * Df)
     est = s.error_estimate()
     for key, val in (("psi", ep), ("F_y", eF), ("P_slip", eS)):
-        assert est[key] == pytest.approx(val / (rr - 1), rel=1e-12), key
+        assert est[key] == pytest.approx(K * val / (rr - 1), rel=1e-12), key
 
 
 def test_estimate_warning_is_given_once():

@@ -344,6 +344,24 @@ void twi_comp_follow(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
     }
 }
 
+/* The estimate's allowance for an order below one (docs/nonlinear_model.md, "The error
+ * estimate").  The rule's model of the step's error (twcore.h TW_ACC_*): a part from the
+ * caster's period, TW_ACC_PERIOD omega_n dt / (2 pi), first order (the companion's
+ * difference estimates it), and a part from the patch transit, theta / TW_ACC_TRANSIT
+ * with theta = v dt/(2a) = V omega_n dt, whose order between a run and its companion was
+ * observed as low as 0.7 at V >> 1 (pre-asymptotic: the companion's slip per step
+ * saturates).  The transit's share of the error is V / (V + V_T), V_T = TW_ACC_TRANSIT
+ * TW_ACC_PERIOD / (2 pi) = 9.55 (where the rule's two terms meet), at any dt; that share
+ * is multiplied by TW_EST_LOW_ORDER (2: order log2(3/2)).  V from the hitch speed the
+ * current step was chosen for. */
+static double est_low_order(const tw_core *c)
+{
+    double vt = TW_ACC_TRANSIT * TW_ACC_PERIOD / TW_2PI;
+    double V = c->st[TW_ST_VDT] / (2.0 * c->par[TW_A] * c->omega_n);
+    if (!(V > 0.0)) return 1.0;
+    return 1.0 + (TW_EST_LOW_ORDER - 1.0) * V / (V + vt);
+}
+
 /* |a - b| / max(|b|, floor) */
 static double rel(double a, double b, double floor)
 {
@@ -370,9 +388,11 @@ double tw_error_estimate(const tw_core *c, double *e)
         return 0.0;
     }
     /* first order in the mesh and the step refined together by r (2 for odd n): the
-     * error of the run is (Q_companion - Q_run) / (r - 1) */
+     * error of the run is (Q_companion - Q_run) / (r - 1), at V >> 1 times
+     * est_low_order */
     r = (double)(c->n - 1) / (double)(k->n - 1);
     d = r - 1.0;
+    d /= est_low_order(c);
     ep = rel(g[TW_STAT_PSIMAX], f[TW_STAT_PSIMAX], 1e-6);
     {
         double e2 = rel(sqrt(g[TW_STAT_PSI2] / Tg), sqrt(f[TW_STAT_PSI2] / Tf), 1e-6);

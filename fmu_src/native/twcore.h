@@ -98,6 +98,9 @@ enum { TW_CT_ACC = 0, TW_CT_ON, TW_CT_WARNED, TW_CT_AUTO, TW_CT_VMESH, TW_CT_RWA
  * the same model on the mesh (n - 1)/2 + 1 (every other node for odd n) with twice the
  * step, advanced beside the run; none below TW_COMP_MIN_N nodes */
 #define TW_COMP_MIN_N 21
+/* the estimate's factor on the patch transit's share of the step error (twcore.c
+ * est_low_order): that share's order may be as low as log2(3/2) */
+#define TW_EST_LOW_ORDER 2.0
 /* the estimate is judged (the warning) once the run has lasted this many natural periods */
 #define TW_EST_SETTLE 10.0
 #define TW_COMP_N(n) ((n) >= TW_COMP_MIN_N ? ((n) - 1) / 2 + 1 : 0)
