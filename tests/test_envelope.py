@@ -76,7 +76,8 @@ def test_sliding_run_at_the_defaults_within_2_percent_of_the_converged_value(row
     assert abs(r["amplitude_rel_diff"]) < 0.02 + unc["amplitude_rel"]
     assert abs(r["slip_power_rel_diff"]) < 0.02 + unc["slip_power_rel"]
     assert r["sliding"]["mean_slip_power_w"] > 0              # the runs do slide
-    # the error estimate is below the accuracy and silent (measured 0.64 .. 0.88 %)
+    # the error estimate is below the accuracy and silent (measured 0.55 .. 1.06 %; the
+    # caravan's the largest, with its low-order allowance K(V = 12) = 1.56)
     assert 0.0 < r["sliding"]["error_estimate"] < 0.02
     assert r["sliding"]["accuracy_warning"] is False
     # the monitor's default tolerance (measured 1e-6 .. 8.5e-4)

@@ -74,7 +74,7 @@ def _run(name, **opts):
 @pytest.mark.parametrize("name", list(POINTS))
 def test_default_runs_are_silent(name):
     """Every envelope set at the defaults: an estimate below the accuracy (measured
-    0.4-1.0 %), no warning, and an energy residual far below its tolerance."""
+    0.55-1.06 %), no warning, and an energy residual far below its tolerance."""
     r = _run(name)
     est = r.summary["error_estimate"]
     assert 0.0 < est["max"] < 0.02
