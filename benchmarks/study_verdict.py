@@ -1,7 +1,7 @@
 """The verdict on random realistic sets (issue 25, item 4): accurate, or it warns.
 
     python benchmarks/study_verdict.py [--count 30] [--seed 1] [--accuracy 0.02]
-                                       [--out FILE.json]
+                                       [--reference-step 1] [--out FILE.json]
 
 Draws ``--count`` parameter sets (``towedwheel.nonlinear.verdict.random_set``: v 0.2-40
 m/s, l 0.02-5 m, a 0.005-0.15 m, sigma 1-8 a, k 1e4-1e8 N/m^2, F_z 50-3e4 N, caster
@@ -38,6 +38,9 @@ def main(argv=None) -> int:
     ap.add_argument("--count", type=int, default=30)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--accuracy", type=float, default=0.02)
+    ap.add_argument("--reference-step", type=float, default=1.0,
+                    help="the reference's coarsest step as a fraction of the run's (0.5: "
+                         "one level further converged, twice the cost)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     rng = np.random.default_rng(a.seed)
@@ -48,7 +51,7 @@ def main(argv=None) -> int:
     for k in range(a.count):
         p, init, t_end = random_set(rng)
         t0 = time.perf_counter()
-        r = check_set(p, init, t_end, accuracy=a.accuracy)
+        r = check_set(p, init, t_end, accuracy=a.accuracy, reference_step=a.reference_step)
         r["wall_s"] = time.perf_counter() - t0
         rows.append(r)
         print(f"| {k} | {r['V']:.3g} | {r['L']:.3g} | {r['Sigma']:.3g} | {r['n']} | "

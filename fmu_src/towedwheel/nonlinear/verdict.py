@@ -97,9 +97,13 @@ def true_errors(q: dict[str, Any], ref: dict[str, Any], fref: float) -> dict[str
 
 def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
               accuracy: float = 0.02,
-              options: SolverOptions | None = None) -> dict[str, Any]:
+              options: SolverOptions | None = None,
+              reference_step: float = 1.0) -> dict[str, Any]:
     """One set: the default run (or ``options``), its estimate, its true error, the
-    category (CATEGORIES)."""
+    category (CATEGORIES).  The converged reference's coarsest level has the run's n and
+    ``reference_step`` times its dt (0.5: a reference one level further converged, at
+    twice the cost; at V >> 1 the default's coarsest level can be outside the asymptotic
+    range, docs/testing.md)."""
     d = to_dimensionless(p)
     row: dict[str, Any] = {"params": {k: float(v) for k, v in p.__dict__.items()},
                            "V": d.V, "L": d.L, "Sigma": d.Sigma, "init": init,
@@ -114,7 +118,7 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
     est = r.summary["error_estimate"]["max"]
     assert r.solver is not None       # keep_solver=True
     n, dt = r.solver.n, r.solver.dt
-    ref = converged(p, init, t_end, n, dt, sliding=o.sliding)
+    ref = converged(p, init, t_end, n, dt * reference_step, sliding=o.sliding)
     errs = true_errors(quantities(r), ref, p.mu_s * p.F_z)
     worst = max(errs, key=lambda k: errs[k])
     accurate = errs[worst] <= o.accuracy
