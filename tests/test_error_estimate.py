@@ -149,6 +149,47 @@ def test_random_sample_is_accurate_or_warns():
     assert CATEGORIES[3] not in cats, cats
 
 
+def test_low_order_allowance_warns_where_the_first_order_estimate_missed():
+    """benchmarks/study_verdict.py --seed 5, set #3 (V = 67; the caster grows from 0.05 to
+    0.27 rad): the default run is 3.3-3.5 % above its converged slip power (docs/
+    testing.md), and the slip power converges in dt with an observed order of 0.46-0.88.
+    The first-order estimate was 1.84 % (silent, a miss); with K(V = 67) = 1.88 it is
+    3.45 % and the run warns.  One default run (the converged reference is the study's,
+    20 s)."""
+    from towedwheel.params import TowedWheelParams, to_dimensionless
+    p = TowedWheelParams(v=22.98705072216671, l=0.028510994349524643,
+                         sigma=0.09009523613780232, a=0.012587426249615404,
+                         J_A=11.275471164546186, k=5208661.471507722, b=8333.858354412356,
+                         b_t=0.0, F_z=13067.95002686906, mu_s=1.0, mu_d=0.7, m=1.0,
+                         l_c=0.014255497174762322)
+    r = simulate(p, SolverOptions(), t_end=11.53886211064031,
+                 initial={"psi0": 0.05, "psidot0": 0.0})
+    est = r.summary["error_estimate"]["max"]
+    K = low_order_factor(to_dimensionless(p).V)
+    assert K == pytest.approx(1.875, abs=1e-3)
+    assert est / K == pytest.approx(0.0184, abs=5e-4) and est / K < 0.02  # first order
+    assert est == pytest.approx(0.0345, abs=1e-3)
+    assert r.summary["accuracy_warning"] is True
+
+
+def test_verdict_reference_step(monkeypatch):
+    """check_set(reference_step=0.5) starts the converged reference's levels at the run's
+    n and half its step (study_verdict.py --reference-step)."""
+    from towedwheel.nonlinear import verdict
+    seen = []
+
+    def fake(p, init, t_end, n, dt, sliding=True, measure=None):
+        seen.append((n, dt))
+        raise RuntimeError("stop")
+    monkeypatch.setattr(verdict, "converged", fake)
+    pt, p = POINTS["caravan"], envelope_params("caravan")
+    for step in (1.0, 0.5):
+        with pytest.raises(RuntimeError, match="stop"):
+            verdict.check_set(p, {"psi0": pt.psi0}, 0.05, reference_step=step)
+    assert seen[0][0] == seen[1][0] == 49
+    assert seen[1][1] == 0.5 * seen[0][1] == pytest.approx(0.5 * 2.24e-4, rel=1e-9)
+
+
 # -- the FMU ---------------------------------------------------------------------------
 
 def test_native_fmu_reports_the_library_estimate(built):
