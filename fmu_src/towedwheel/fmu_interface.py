@@ -190,7 +190,8 @@ def _variables() -> list[FmuVar]:
                        ("error_P_slip", "of the mean slip power over the run")):
         out.append(FmuVar(name, "Real", "output", "continuous", "1",
                           f"error estimate, relative, {what}: the companion on the mesh "
-                          f"(n-1)/2+1 with twice the step against the run, first order "
+                          f"(n-1)/2+1 with twice the step against the run, first order, "
+                          f"times 1 + V/(V + 9.55) for the patch transit's lower order "
                           f"(-1: no estimator)", 0.0))
     out.append(FmuVar("n_mesh", "Real", "output", "continuous", "1",
                       "mesh points in use (n, or the rule's choice when n = 0)", 0.0))
