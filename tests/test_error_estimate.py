@@ -74,7 +74,7 @@ def _run(name, **opts):
 @pytest.mark.parametrize("name", list(POINTS))
 def test_default_runs_are_silent(name):
     """Every envelope set at the defaults: an estimate below the accuracy (measured
-    0.4-1.0 %), no warning, and an energy residual far below its tolerance."""
+    0.55-1.06 %), no warning, and an energy residual far below its tolerance."""
     r = _run(name)
     est = r.summary["error_estimate"]
     assert 0.0 < est["max"] < 0.02
@@ -149,6 +149,47 @@ def test_random_sample_is_accurate_or_warns():
     assert CATEGORIES[3] not in cats, cats
 
 
+def test_low_order_allowance_warns_where_the_first_order_estimate_missed():
+    """benchmarks/study_verdict.py --seed 5, set #3 (V = 67; the caster grows from 0.05 to
+    0.27 rad): the default run is 3.3-3.5 % above its converged slip power (docs/
+    testing.md), and the slip power converges in dt with an observed order of 0.46-0.88.
+    The first-order estimate was 1.84 % (silent, a miss); with K(V = 67) = 1.88 it is
+    3.45 % and the run warns.  One default run (the converged reference is the study's,
+    20 s)."""
+    from towedwheel.params import TowedWheelParams, to_dimensionless
+    p = TowedWheelParams(v=22.98705072216671, l=0.028510994349524643,
+                         sigma=0.09009523613780232, a=0.012587426249615404,
+                         J_A=11.275471164546186, k=5208661.471507722, b=8333.858354412356,
+                         b_t=0.0, F_z=13067.95002686906, mu_s=1.0, mu_d=0.7, m=1.0,
+                         l_c=0.014255497174762322)
+    r = simulate(p, SolverOptions(), t_end=11.53886211064031,
+                 initial={"psi0": 0.05, "psidot0": 0.0})
+    est = r.summary["error_estimate"]["max"]
+    K = low_order_factor(to_dimensionless(p).V)
+    assert K == pytest.approx(1.875, abs=1e-3)
+    assert est / K == pytest.approx(0.0184, abs=5e-4) and est / K < 0.02  # first order
+    assert est == pytest.approx(0.0345, abs=1e-3)
+    assert r.summary["accuracy_warning"] is True
+
+
+def test_verdict_reference_step(monkeypatch):
+    """check_set(reference_step=0.5) starts the converged reference's levels at the run's
+    n and half its step (study_verdict.py --reference-step)."""
+    from towedwheel.nonlinear import verdict
+    seen = []
+
+    def fake(p, init, t_end, n, dt, sliding=True, measure=None):
+        seen.append((n, dt))
+        raise RuntimeError("stop")
+    monkeypatch.setattr(verdict, "converged", fake)
+    pt, p = POINTS["caravan"], envelope_params("caravan")
+    for step in (1.0, 0.5):
+        with pytest.raises(RuntimeError, match="stop"):
+            verdict.check_set(p, {"psi0": pt.psi0}, 0.05, reference_step=step)
+    assert seen[0][0] == seen[1][0] == 49
+    assert seen[1][1] == 0.5 * seen[0][1] == pytest.approx(0.5 * 2.24e-4, rel=1e-9)
+
+
 # -- the FMU ---------------------------------------------------------------------------
 
 def test_native_fmu_reports_the_library_estimate(built):
@@ -212,16 +253,34 @@ def _stats(st, n):
     return st[o:o + L.NSTAT]
 
 
-@pytest.mark.parametrize("name", ["point_M", "nose_gear"])
-def test_estimate_is_the_documented_formula(name):
+def low_order_factor(V):
+    """docs/nonlinear_model.md, "The error estimate": the patch transit's share of the
+    step error, V / (V + V_T) with V_T = 2 * 30 / (2 pi) (where the rule's two terms
+    meet), counted twice."""
+    return 1.0 + V / (V + 2.0 * 30.0 / (2.0 * math.pi))
+
+
+# point M at V = 0.3 (factor 1.03), the nose gear at V = 4.44 (1.32), the caravan at
+# V = 12 (1.56) and sped up to V = 40 (1.81)
+@pytest.mark.parametrize("name,V", [("point_M", None), ("nose_gear", None),
+                                    ("caravan", None), ("caravan", 40.0)])
+def test_estimate_is_the_documented_formula(name, V):
     # (the slip power's floor, 5 % of the dissipated power, binds in none of the envelope
     # sets: slip is 73-96 % of the dissipation there)
     """The estimate recomputed here from the run's and the companion's states (twcore.h
-    layout) by the formula of docs/nonlinear_model.md: e = |Q_c - Q_f| / (r - 1) /
-    max(|Q_f|, floor); the companion on (n - 1)/2 + 1 nodes at twice the step; the
-    statistics the documented sums.  Exact to 1e-12 (the same sums, other rounding)."""
+    layout) by the formula of docs/nonlinear_model.md: e = K(V) |Q_c - Q_f| / (r - 1) /
+    max(|Q_f|, floor) with the low-order allowance K(V) = 1 + V/(V + V_T); the companion
+    on (n - 1)/2 + 1 nodes at twice the step; the statistics the documented sums.  Exact
+    to 1e-12 (the same sums, other rounding)."""
     from towedwheel._native import layout as L
-    r = _run(name)
+    pt, p = POINTS[name], envelope_params(name)
+    if V is not None:
+        p = p.replace(v=V * 2 * p.a * natural_frequency(p))
+    r = simulate(p, SolverOptions(), t_end=pt.t_end,
+                 initial={"psi0": pt.psi0, "psidot0": pt.psidot0}, keep_solver=True)
+    K = low_order_factor(p.v / (2 * p.a * natural_frequency(p)))
+    assert K == pytest.approx({"point_M": 1.030, "nose_gear": 1.317, "caravan": 1.557 if V
+                               is None else 1.807}[name], abs=1e-3)
     s = r.solver
     st = s.core.st
     n = s.n
@@ -238,7 +297,6 @@ def test_estimate_is_the_documented_formula(name):
     assert f[2] == pytest.approx(np.sum(dts * q["psi"][1:] ** 2), rel=1e-9)
     assert f[4] == pytest.approx(np.sum(dts * q["F_y"][1:] ** 2), rel=1e-9)
     rr = (n - 1) / (nc - 1)
-    p = envelope_params(name)
 
     def rel(a, b, floor):
         return abs(a - b) / max(abs(b), floor)
@@ -251,7 +309,7 @@ def test_estimate_is_the_documented_formula(name):
     eS = rel(Pg, Pf, 0.05 * Df)
     est = s.error_estimate()
     for key, val in (("psi", ep), ("F_y", eF), ("P_slip", eS)):
-        assert est[key] == pytest.approx(val / (rr - 1), rel=1e-12), key
+        assert est[key] == pytest.approx(K * val / (rr - 1), rel=1e-12), key
 
 
 def test_estimate_warning_is_given_once():
