@@ -149,6 +149,26 @@ def test_random_sample_is_accurate_or_warns():
     assert CATEGORIES[3] not in cats, cats
 
 
+def test_random_sets_are_valid_draws_of_the_declared_ranges():
+    """random_set draws again where the parameters' checks refuse a draw (J_A below
+    m l_c^2, or above its range), so that no seed stops the sample (seeds 2, 3, 4, 11
+    and 14 did, with a ParameterError); every set lies in the ranges of the docstring,
+    its J_A gives the drawn caster frequency (1-30 Hz) and the caster's own inertia
+    m l_c^2 fits inside J_A."""
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        for _ in range(10):
+            p, init, t_end = random_set(rng)
+            assert 0.005 <= p.a <= 0.15 and p.a <= p.sigma <= 8.0 * p.a
+            assert 0.02 <= p.l <= 5.0 and 1e4 <= p.k <= 1e8 and 50.0 <= p.F_z <= 3e4
+            assert 0.2 <= p.v <= 40.0 and p.b == pytest.approx(1.6e-3 * p.k, rel=1e-12)
+            f_n = natural_frequency(p) / (2.0 * math.pi)
+            assert 1.0 * (1 - 1e-9) <= f_n <= 30.0 * (1 + 1e-9)
+            assert p.m * p.l_c ** 2 <= p.J_A
+            assert init == {"psi0": 0.05, "psidot0": 0.0}
+            assert t_end == pytest.approx(min(20.0, 25.0 / f_n), rel=1e-12)
+
+
 def test_low_order_allowance_warns_where_the_first_order_estimate_missed():
     """benchmarks/study_verdict.py --seed 5, set #3 (V = 67; the caster grows from 0.05 to
     0.27 rad): the default run is 3.3-3.5 % above its converged slip power (docs/

@@ -135,19 +135,29 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
 def random_set(rng: np.random.Generator) -> tuple[TowedWheelParams, dict[str, float], float]:
     """A realistic set of the issue's ranges (log-uniform where a range spans decades),
     its disturbance (psi(0) = 0.05 rad) and run length (25 natural periods, at most 20
-    s)."""
+    s).  A draw that the parameters' own checks refuse (J_A, set by the caster frequency,
+    below m l_c^2 or above its range) is drawn again: the sample covers the sets the
+    library accepts, and a seed whose draws are all valid gives the same sets as
+    before."""
     def logu(lo: float, hi: float) -> float:
         return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
-    a = logu(0.005, 0.15)
-    sigma = a * rng.uniform(1.0, 8.0)
-    l = logu(0.02, 5.0)
-    k = logu(1e4, 1e8)
-    F_z = logu(50.0, 3e4)
-    f_n = logu(1.0, 30.0)
-    v = logu(0.2, 40.0)
-    S = stiffness_integral(a, l, sigma)    # eq. (8)
-    J_A = 2.0 * k * S / (2.0 * math.pi * f_n) ** 2
-    p = TowedWheelParams(v=v, l=l, sigma=sigma, a=a, J_A=J_A, k=k, b=1.6e-3 * k, b_t=0.0,
-                         F_z=F_z, mu_s=1.0, mu_d=0.7, m=1.0, l_c=0.5 * l)
+    for _ in range(1000):
+        a = logu(0.005, 0.15)
+        sigma = a * rng.uniform(1.0, 8.0)
+        l = logu(0.02, 5.0)
+        k = logu(1e4, 1e8)
+        F_z = logu(50.0, 3e4)
+        f_n = logu(1.0, 30.0)
+        v = logu(0.2, 40.0)
+        S = stiffness_integral(a, l, sigma)    # eq. (8)
+        J_A = 2.0 * k * S / (2.0 * math.pi * f_n) ** 2
+        try:
+            p = TowedWheelParams(v=v, l=l, sigma=sigma, a=a, J_A=J_A, k=k, b=1.6e-3 * k,
+                                 b_t=0.0, F_z=F_z, mu_s=1.0, mu_d=0.7, m=1.0, l_c=0.5 * l)
+        except ParameterError:
+            continue
+        break
+    else:   # pragma: no cover (about one draw in five is refused)
+        raise RuntimeError("random_set: no valid set in 1000 draws")
     t_end = min(20.0, 25.0 * 2.0 * math.pi / natural_frequency(p))
     return p, {"psi0": 0.05, "psidot0": 0.0}, t_end
