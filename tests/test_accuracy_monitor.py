@@ -79,6 +79,21 @@ def test_energy_residual_output_is_the_energy_balance_of_the_outputs(fmu_dir):
     close(fmu)
 
 
+def test_summary_energy_residual_is_the_balance_over_the_dissipated_energy():
+    """The library summary's energy_residual (docs/outputs.md): |E - E0 - (W_tow - W_visc
+    - W_slip - W_edge - W_string)| / (W_visc + W_slip), from the summary's own energy_J,
+    on a sliding run at M, where W_slip is 40 times W_visc (so the scale cannot drop it).
+    rel 1e-12 on the ratio, 1e-9 J on the closure (rounding of the sums)."""
+    e = simulate(M, SolverOptions(n=60), t_end=0.5, initial={"psidot0": -2.0}).summary
+    w = e["energy_J"]
+    assert w["W_slip"] > 10.0 * w["W_visc"] > 0.0                 # a sliding run
+    closure = (w["E"] - w["E0"]) - (w["W_tow"] - w["W_visc"] - w["W_slip"] - w["W_edge"]
+                                     - w["W_string"])
+    assert abs(closure) == pytest.approx(abs(w["residual"]), abs=1e-9)
+    assert e["energy_residual"] == pytest.approx(abs(w["residual"])
+                                                 / (w["W_visc"] + w["W_slip"]), rel=1e-12)
+
+
 def test_library_and_cli_summaries_carry_the_flag(tmp_path):
     tight = simulate(M, SolverOptions(energy_tolerance=1e-9), t_end=1.0,
                      initial={"psidot0": -2.0}).summary

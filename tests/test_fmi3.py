@@ -286,3 +286,35 @@ def test_ecos_runs_the_fmi3_fmu(fmu3, dir3):
     d = float(np.max(np.abs(e["tw.psi"] - r["psi"])))
     print("ecos vs fmpy, FMI 3.0 FMU, 5 s: max |delta psi|", d)
     assert d < 1e-12 and r["W_slip"][-1] > 1.0
+
+
+def test_do_step_flags_and_last_successful_time(dir3):
+    """fmi3DoStep's returned arguments (FMI 3.0, 4.2.1): after a good step
+    terminateSimulation false and lastSuccessfulTime = t + h; after a rejected input
+    (fmi3Discard) terminateSimulation true (the FMI 2.0 FMU's fmi2Terminated) and
+    lastSuccessfulTime the end of the last good step, t; a good step clears the flag.
+    eventHandlingNeeded and earlyReturn stay false (no events, no early return).  The
+    raw call, since fmpy's doStep raises on fmi3Discard and loses the arguments."""
+    from ctypes import byref
+
+    from fmpy.fmi3 import fmi3Boolean, fmi3Float64
+    fmu, vr = slave3(dir3, logger=Logger3(), start={"psidot0": -2.0})
+
+    def step(t, h):
+        ev, term, early, last = fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()
+        try:
+            fmu.fmi3DoStep(fmu.component, t, h, fmi3Boolean(True), byref(ev), byref(term),
+                           byref(early), byref(last))
+            s = 0
+        except FMICallException as e:
+            s = e.status
+        return s, bool(ev.value), bool(term.value), bool(early.value), last.value
+
+    for k in range(5):
+        assert step(k * 1e-3, 1e-3) == (0, False, False, False, (k + 1) * 1e-3)
+    fmu.setFloat64([vr["v_hitch_x"]], [math.nan])
+    assert step(5e-3, 1e-3) == (DISCARD, False, True, False, 5e-3)
+    fmu.setFloat64([vr["v_hitch_x"]], [0.2978])
+    assert step(5e-3, 1e-3) == (0, False, False, False, 6e-3)
+    fmu.terminate()
+    fmu.freeInstance()

@@ -107,3 +107,35 @@ def test_fmpy_simulate_stops_at_a_rejected_input(built, model):
     fmu.freeInstance()
     assert log.has(DISCARD, "'v_hitch_x'"), log.messages
     assert 2e-3 <= r["time"][-1] <= 4e-3 and len(r) < 10
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel"])
+def test_terminated_only_after_a_discard_and_cleared_by_a_set_state(built, model):
+    """fmi2Terminated is the flag of a *rejected* step (FMI 2.0, 4.2.3: the slave asks the
+    master to stop): a warning (a completed step, less accurate than asked: here the
+    accuracy monitor with energy_tolerance = 1e-9) leaves it false; a rejected input
+    leaves the state as it was (psi, W_slip and the last successful time bitwise) and
+    sets it; fmi2SetFMUstate to a state before the rejection clears it (as a good step)."""
+    log = Logger()
+    fmu, vr = slave(built.dir(model), model, logger=log,
+                    start={"psidot0": -2.0, "energy_tolerance": 1e-9})
+    st = []
+    for k in range(300):   # the raw call: fmpy's doStep drops a warning status
+        st.append(fmu.fmi2DoStep(fmu.component, k * 1e-2, 1e-2, 1))
+        if st[-1] == 1:
+            break
+    assert st[-1] == 1 and set(st) <= {0, 1}, st          # fmi2Warning: the step done
+    assert fmu.getBooleanStatus(fmi2Terminated) is False
+    t = len(st) * 1e-2
+    saved = fmu.getFMUstate()
+    before = fmu.getReal([vr["psi"], vr["W_slip"]])
+    fmu.setReal([vr["v_hitch_x"]], [math.inf])
+    assert status(fmu.doStep, t, 1e-2)[0] == DISCARD
+    assert fmu.getBooleanStatus(fmi2Terminated) is True
+    assert fmu.getReal([vr["psi"], vr["W_slip"]]) == before     # the state unchanged
+    assert fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(t, rel=1e-12)
+    fmu.setFMUstate(saved)
+    assert fmu.getBooleanStatus(fmi2Terminated) is False
+    fmu.freeFMUstate(saved)
+    fmu.terminate()
+    fmu.freeInstance()

@@ -44,6 +44,29 @@ def test_fold_fit_is_the_vertex_of_the_least_squares_parabola():
         fold_fit(A[:2], v[:2])
 
 
+def test_fold_fit_standard_error_is_numpys_covariance_of_the_vertex_value():
+    """The vertex value's standard error against numpy.polyfit's covariance (scaled by
+    the residuals' sum of squares over n - 3 degrees of freedom, its own formula),
+    propagated to the value at the vertex x_v: the gradient of p(x_v) in the coefficients
+    is (x_v^2, x_v, 1), the x_v term vanishing there (p'(x_v) = 0).  The stderr of a
+    fitted value does not depend on fold_fit's centring and scaling of x.  rel 1e-6: the
+    two least-squares solutions differ by rounding (the uncentred Vandermonde matrix in
+    metres has a condition number near 1e6)."""
+    A = 0.016 * (1 + 0.12 * np.linspace(-1, 1, 11))
+    rng = np.random.default_rng(7)
+    v = 0.36 + 300 * (A - 0.016) ** 2 + 2e-4 * rng.standard_normal(A.size)
+    f = fold_fit(A, v)
+    c, C = np.polyfit(A, v, 2, cov=True)
+    xv = -c[1] / (2.0 * c[0])
+    g = np.array([xv * xv, xv, 1.0])
+    assert f["amplitude"] == pytest.approx(xv, rel=1e-9)
+    assert f["value"] == pytest.approx(np.polyval(c, xv), rel=1e-9)
+    assert f["stderr"] == pytest.approx(float(np.sqrt(g @ C @ g)), rel=1e-6)
+    # and the rms of the residuals: sqrt(RSS/n)
+    assert f["rms"] == pytest.approx(float(np.sqrt(np.mean((v - np.polyval(c, A)) ** 2))),
+                                     rel=1e-6)
+
+
 def test_mesh_limit_of_a_known_sequence():
     """f = 0.35 + 1.5 h + C2 h^2, h = 1/(n - 1): exact first order is extrapolated to
     round-off; with the second-order term the stated uncertainty covers the error."""

@@ -25,7 +25,7 @@ from towedwheel.cosim import ALL_NAMES, PROFILE_NAMES, PROFILE_XI, native_zoh_ru
 from towedwheel.nonlinear.model import OUTPUT_NAMES
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.solver import make_solver
-from towedwheel.params import TowedWheelParams
+from towedwheel.params import TowedWheelParams, stiffness_integral
 
 M = TowedWheelParams()          # point M (Table 1), m = 10 kg, l_c = 0.1 m
 OUT = {name: j for j, name in enumerate(OUTPUT_NAMES)}
@@ -112,12 +112,20 @@ CASES = {   # (scheme, sliding, n, steps): the reference's explicit relaxation i
     "fast": ("fast", False, 60, 400), "fast_sliding": ("fast", True, 60, 400),
     "reference": ("reference", False, 30, 400),
     "reference_sliding": ("reference", True, 30, 400),
+    # a torsional damper b_t at the king pin: its power b_t psidot^2 is part of P_visc
+    # (and of P_tow's balance), which point M (b_t = 0) cannot see
+    "fast_torsion": ("fast", True, 60, 400),
 }
+#: the parameter set of a case (point M unless named here); b_t = 2 b S doubles the
+#: damping rate of eq. (9) (S the bracket of eq. (8))
+CASE_PARAMS = {"fast_torsion":
+               TowedWheelParams(b_t=2.0 * M.b * stiffness_integral(M.a, M.l, M.sigma))}
 
 
 @pytest.fixture(scope="module", params=list(CASES))
 def recorded(request):
-    return request.param, run_recorded(*CASES[request.param])
+    return request.param, run_recorded(*CASES[request.param],
+                                       p=CASE_PARAMS.get(request.param, M))
 
 
 def test_outputs_recomputed_from_the_state(recorded):
@@ -127,11 +135,12 @@ def test_outputs_recomputed_from_the_state(recorded):
     different order (measured 2e-11 at most, P_edge, whose terms cancel)."""
     case, r = recorded
     scheme, sliding, n, _ = CASES[case]
-    x = np.linspace(-M.a, M.a, n)
-    assert np.allclose(r["x"], x, rtol=0.0, atol=1e-15 * M.a)
+    p = CASE_PARAMS.get(case, M)
+    x = np.linspace(-p.a, p.a, n)
+    assert np.allclose(r["x"], x, rtol=0.0, atol=1e-15 * p.a)
     order = 2 if scheme == "reference" else 4
     jumped = np.any(r["S"] != 0.0, axis=1)
-    ind = [independent_outputs(M, x, y[0], y[1], y[2:], *u, order)
+    ind = [independent_outputs(p, x, y[0], y[1], y[2:], *u, order)
            for y, u in zip(r["y"], r["u"])]
     for name in ("psi", "psidot", "q_L", "q_R", "F_y", "M_z", "F_hitch_x", "F_hitch_y",
                  "P_tow", "P_visc", "P_edge", "E_stored", "q_absmax", "psiddot"):
@@ -146,7 +155,7 @@ def test_outputs_recomputed_from_the_state(recorded):
     tyre = np.array([d["M_tyre_identity"] for d in ind])
     assert np.max(np.abs(tyre)) < 1e-9 * np.max(np.abs(r["out"][:, OUT["M_z"]])) + 1e-9
     # slide_frac: the share of the patch length (trapezoidal weights) of the sliding nodes
-    frac = np.array([np.trapezoid((S != 0.0).astype(float), x) / (2.0 * M.a) for S in r["S"]])
+    frac = np.array([np.trapezoid((S != 0.0).astype(float), x) / (2.0 * p.a) for S in r["S"]])
     assert np.allclose(r["out"][:, OUT["slide_frac"]], frac, rtol=0.0, atol=1e-14)
     if sliding:
         assert jumped.sum() > 50 and np.max(frac) > 0.5      # the run slid

@@ -63,6 +63,26 @@ def test_micro_shimmy_M(fmu, tmp_path):
         assert abs(s[case]["frequency_hz"] / fn - 1) < 0.1     # peaks near f_n = 2 Hz
     assert s["sliding"]["frequency_hz"] < s["no_sliding"]["frequency_hz"]
     assert s["sliding"]["mean_slip_power_w"] > 0
+    # which column is which in the written files: spectra.csv's columns against the
+    # runs' amplitudes (a Hann-windowed sine of amplitude A peaks at A, minus at most
+    # 1.4 dB of scalloping: within 20 %; the no-sliding orbit is 30 times the sliding
+    # one, so a swap cannot pass), at the runs' frequencies (within one bin)
+    spec = np.genfromtxt(tmp_path / "spectra.csv", delimiter=",", names=True)
+    df = spec["f_hz"][1] - spec["f_hz"][0]
+    for case in ("sliding", "no_sliding"):
+        col = spec[f"psi_amp_{case}_rad"]
+        assert np.max(col) == pytest.approx(s[case]["amplitude_rad"], rel=0.2), case
+        assert abs(spec["f_hz"][np.argmax(col)] - s[case]["frequency_hz"]) <= df, case
+    # deformation_t_star.csv: its edge rows (x = -a, +a) are q_R, q_L of each run's
+    # time series at t_star (the same FMU outputs, written twice: equal to print
+    # precision, 1e-12 m)
+    q = np.genfromtxt(tmp_path / "deformation_t_star.csv", delimiter=",", names=True)
+    for case in ("sliding", "no_sliding"):
+        ts = np.genfromtxt(tmp_path / f"micro_shimmy_{case}.csv", delimiter=",", names=True)
+        i = int(np.argmin(np.abs(ts["time"] - s["t_star_s"])))
+        assert q["x_m"][0] < 0.0 < q["x_m"][-1]
+        assert q[f"q_{case}_m"][0] == pytest.approx(ts["q_R"][i], abs=1e-12), case
+        assert q[f"q_{case}_m"][-1] == pytest.approx(ts["q_L"][i], abs=1e-12), case
 
 
 def test_rig_speed_sweep_on_local_dask_cluster(fmu, tmp_path):

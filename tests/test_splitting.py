@@ -75,3 +75,21 @@ def test_strang_converges_to_lie_limit(refine):
     sf = rec[:, OUTPUT_NAMES.index("slide_frac")]
     assert sf.max() > 0.1
     assert np.all(rec[sf > 0, OUTPUT_NAMES.index("P_slip")] >= 0.0)
+
+
+def test_strang_sliding_fraction_is_the_share_of_the_sliding_nodes():
+    """Under Strang the sliding fraction of a step is that of the step's relaxation: the
+    patch share (trapezoidal weights, as docs/nonlinear_model.md) of the nodes whose
+    sliding flag is set, whichever the direction (S = +1 or -1), recomputed from the
+    flags after each step; 1e-14: the same sum of the weights in another order."""
+    f = _solver(1)
+    x = f.mesh.x
+    got, want, signs = [], [], set()
+    for _ in range(int(0.6 / f.dt)):      # a period of the caster at f_n = 2 Hz
+        f.step(M.v, 0.0, 0.0, 0.0)
+        S = np.array(f.w_S, float)
+        signs |= set(np.sign(S[S != 0.0]).tolist())
+        got.append(f.out[OUTPUT_NAMES.index("slide_frac")])
+        want.append(np.trapezoid((S != 0.0).astype(float), x) / (2.0 * M.a))
+    assert signs == {-1.0, 1.0} and max(want) > 0.1           # it slid both ways
+    assert np.allclose(got, want, rtol=0.0, atol=1e-14)
