@@ -91,3 +91,28 @@ def test_dimensional_charts_default_to_the_rig(table2_path):
     assert _rig_params(args) == load_params(table2_path)
     args = build_parser().parse_args(["chart", "--figure", "fig8b", "--set", "l=0.25"])
     assert _rig_params(args) == load_params(table2_path).replace(l=0.25)
+
+
+def test_roots_json_dimensional_units(capsys, table2_path):
+    """The dimensional fields of `roots --json` from the dimensionless roots by the time
+    scale of eq. (10), T = 2a/v, written out here from the parameter file: growth rate
+    Re lambda v/(2a) in 1/s, frequency Im lambda v/(2a)/(2 pi) in Hz, omega/omega_n the
+    frequency over f_n, and omega_n of eq. (8) by hand.  rel 1e-12: the same products in
+    another order."""
+    import math
+
+    from towedwheel.params import load_params
+    p = load_params(table2_path)
+    assert main(["roots", "--params", str(table2_path), "--set", "v=0.6", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    ts = 0.6 / (2.0 * p.a)
+    wn = math.sqrt(2.0 * p.k / p.J_A * (p.a * (p.l ** 2 + p.a ** 2 / 3.0)
+                                        + p.sigma * (p.l ** 2 + p.a ** 2 + p.a * p.sigma)))
+    assert out["omega_n_rad_s"] == pytest.approx(wn, rel=1e-12)
+    assert out["f_n_hz"] == pytest.approx(wn / (2.0 * math.pi), rel=1e-12)
+    assert len(out["roots"]) >= 2
+    for (re, im), g, f, r in zip(out["roots"], out["growth_rate_per_s"],
+                                 out["frequency_hz"], out["omega_over_omega_n"]):
+        assert g == pytest.approx(re * ts, rel=1e-12, abs=1e-300)
+        assert f == pytest.approx(im * ts / (2.0 * math.pi), rel=1e-12, abs=1e-300)
+        assert r == pytest.approx(2.0 * math.pi * f / wn, rel=1e-12, abs=1e-300)

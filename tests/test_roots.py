@@ -140,3 +140,32 @@ def test_rightmost_certified_nothing_further_right():
     res = rightmost(P(V=0.6, L=20, Sigma=2, zeta=0.01, B=0))
     assert count_roots_right_of(P(V=0.6, L=20, Sigma=2, zeta=0.01, B=0),
                                 res.rightmost.real + 1e-6) == 0
+
+
+@pytest.mark.parametrize("p", [
+    M_POINT, P(V=0.05, L=2, Sigma=0, zeta=0, B=0), P(V=0.5, L=0.5, Sigma=2, zeta=0.05, B=1.0),
+    P(V=0.3, L=-0.8, Sigma=2, zeta=0.01, B=0), P(V=2.0, L=8.0, Sigma=4.0, zeta=0.2, B=3.0),
+])
+@pytest.mark.parametrize("shift", [0.0, 0.7])
+def test_bounds_of_the_certified_count_hold_where_they_are_used(p, shift):
+    """The count is certified only if its bounds are bounds: on {Re lambda >= -shift,
+    |lambda| <= rho}, |D'| <= _dD_bound (the sampling step of the phase tracking) and
+    |D| <= _D_scale (the rounding allowance), checked at 20000 random points with rho
+    from 0.01 to 3 root radii, D' the analytic derivative (test_charfun checks it by
+    differences).  A factor 1 + 1e-12 for the rounding of the bound's evaluation; at
+    large |lambda| D' tends to 3 d3 lambda^2, so a bound with a smaller leading term
+    fails there."""
+    from towedwheel.linear.charfun import coefficients
+    from towedwheel.linear.roots import _D_scale, _dD_bound
+    c = coefficients(p)
+    rng = np.random.default_rng(3)
+    R = root_radius(c, shift)
+    rho = R * np.exp(rng.uniform(math.log(0.01 / R), math.log(3.0), 20000))
+    # a point of modulus rho in the half plane Re lambda >= -shift (angles +-theta_max)
+    th_max = np.where(rho > shift, np.pi / 2 + np.arcsin(np.minimum(shift / rho, 1.0)),
+                      np.pi)
+    lam = rho * np.exp(1j * rng.uniform(-1.0, 1.0, rho.size) * th_max)
+    assert np.all(lam.real >= -shift - 1e-12 * rho)
+    Dv, dDv = D_and_dD(lam, c)
+    assert np.all(np.abs(dDv) <= _dD_bound(c, shift, rho) * (1.0 + 1e-12))
+    assert np.all(np.abs(Dv) <= _D_scale(c, shift, rho) * (1.0 + 1e-12))
