@@ -121,3 +121,47 @@ def test_pythonfmu_header_line(built):
     assert json.loads(body)["fingerprint"] == fp and len(fp) == 16
     fmu.freeFMUstate(st)
     close(fmu)
+
+
+def _resign(b: bytes) -> bytes:
+    """The native state with its FNV-1a 64 checksum (at byte 80, over every byte with
+    that field zero: tw_fmu.c, checksum) recomputed: an edit the checksum cannot see."""
+    h = 14695981039346656037
+    for x in b[:80] + bytes(8) + b[88:]:
+        h = ((h ^ x) * 1099511628211) % 2 ** 64
+    return b[:80] + struct.pack("<Q", h) + b[88:]
+
+
+def test_resigned_state_with_disagreeing_fields_refused(built):
+    """A re-signed native state (a valid checksum) whose core fields disagree with each
+    other is refused (fmi2Error, the field named, the instance's state kept): the step
+    count nsteps below the grid index i, and a grid time t_base + i dt 1.5 steps after
+    the communication time t_comm (the driver leaves it within one step, tw_state.c).
+    The core's state follows the header (88 bytes), t0, the values (nvars doubles), the
+    strings (nstr x strlen bytes) and the message (msglen bytes), the sizes in the
+    header; its fields: t_base, i, dt, nsteps, status, E0, t_comm, ... (twcore.h)."""
+    log = Logger()
+    fmu, vr = slave(built.dir("TowedWheelNative"), logger=log, start={"psidot0": -2.0})
+    run_steps(fmu, vr, 0.0, 0.05, 1e-3)
+    keep = fmu.getFMUstate()
+    blob = bytes(fmu.serializeFMUstate(keep))
+    nvars, nstr, strlen, msglen = struct.unpack_from("<IIII", blob, 60)
+    core = 88 + 8 + 8 * nvars + nstr * strlen + msglen
+    t_base, i, dt, nsteps, _, _, t_comm = struct.unpack_from("<7d", blob, core)
+    assert i >= 1 and nsteps >= i and 0 < dt and t_base + i * dt <= t_comm + dt
+    assert _restore(fmu, _resign(blob)) == 0                 # re-signing alone: accepted
+
+    def edit(k, x):
+        return _resign(blob[:core + 8 * k] + struct.pack("<d", x) + blob[core + 8 * k + 8:])
+
+    for what, bad, needle in (
+            ("nsteps < i", edit(3, i - 1.0), "'nsteps'"),
+            ("grid time 1.5 dt after t_comm", edit(0, t_comm + 1.5 * dt - i * dt),
+             "'t_base + i dt'")):
+        n = len(log.messages)
+        assert _restore(fmu, bad) == ERROR, what
+        assert any(st == ERROR and needle in m for st, m in log.messages[n:]), (what,
+                                                                               log.messages[n:])
+        assert bytes(fmu.serializeFMUstate(fmu.getFMUstate())) == blob, what
+    fmu.freeFMUstate(keep)
+    close(fmu)
