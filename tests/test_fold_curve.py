@@ -123,6 +123,12 @@ def test_unstable_branch_ends_at_the_hopf_point_with_sliding():
     assert abs(end["v"] - hopf[0]) < 1e-4
     vs = [r["v"] for r in e["points"]]
     assert all(b >= a - 1e-6 for a, b in zip(vs, vs[1:]))
+    # each point's amplitude, half the peak-to-peak of psi over its recorded period, is
+    # the psi prescribed at the section (psidot = 0: an extremum of psi; the orbit is
+    # symmetric under psi -> -psi): 2e-3, the period's sampling of the other extremum
+    # (measured 3.4e-4 at most)
+    for r in e["points"]:
+        assert r["amplitude_rad"] == pytest.approx(abs(r["psi0_rad"]), rel=2e-3), r
 
 
 def _cli(*args):
