@@ -115,11 +115,12 @@ CASES = {   # (scheme, sliding, n, steps): the reference's explicit relaxation i
     # a torsional damper b_t at the king pin: its power b_t psidot^2 is part of P_visc
     # (and of P_tow's balance), which point M (b_t = 0) cannot see
     "fast_torsion": ("fast", True, 60, 400),
+    "reference_torsion": ("reference", False, 30, 400),
 }
 #: the parameter set of a case (point M unless named here); b_t = 2 b S doubles the
 #: damping rate of eq. (9) (S the bracket of eq. (8))
-CASE_PARAMS = {"fast_torsion":
-               TowedWheelParams(b_t=2.0 * M.b * stiffness_integral(M.a, M.l, M.sigma))}
+TORSION = TowedWheelParams(b_t=2.0 * M.b * stiffness_integral(M.a, M.l, M.sigma))
+CASE_PARAMS = {"fast_torsion": TORSION, "reference_torsion": TORSION}
 
 
 @pytest.fixture(scope="module", params=list(CASES))
