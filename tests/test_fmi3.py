@@ -310,11 +310,16 @@ def test_do_step_flags_and_last_successful_time(dir3):
             s = e.status
         return s, bool(ev.value), bool(term.value), bool(early.value), last.value
 
+    def check(got, status, terminate, t_last):
+        # the flags exactly; the time to rounding (t + h summed in another order)
+        assert got[:4] == (status, False, terminate, False), got
+        assert got[4] == pytest.approx(t_last, rel=1e-12, abs=0.0), got
+
     for k in range(5):
-        assert step(k * 1e-3, 1e-3) == (0, False, False, False, (k + 1) * 1e-3)
+        check(step(k * 1e-3, 1e-3), 0, False, (k + 1) * 1e-3)
     fmu.setFloat64([vr["v_hitch_x"]], [math.nan])
-    assert step(5e-3, 1e-3) == (DISCARD, False, True, False, 5e-3)
+    check(step(5e-3, 1e-3), DISCARD, True, 5e-3)
     fmu.setFloat64([vr["v_hitch_x"]], [0.2978])
-    assert step(5e-3, 1e-3) == (0, False, False, False, 6e-3)
+    check(step(5e-3, 1e-3), 0, False, 6e-3)
     fmu.terminate()
     fmu.freeInstance()
