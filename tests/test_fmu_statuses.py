@@ -115,7 +115,8 @@ def test_terminated_only_after_a_discard_and_cleared_by_a_set_state(built, model
     master to stop): a warning (a completed step, less accurate than asked: here the
     accuracy monitor with energy_tolerance = 1e-9) leaves it false; a rejected input
     leaves the state as it was (psi, W_slip and the last successful time bitwise) and
-    sets it; fmi2SetFMUstate to a state before the rejection clears it (as a good step)."""
+    sets it; fmi2SetFMUstate to a state before the rejection clears it (as a good step),
+    and so does fmi2Reset."""
     log = Logger()
     fmu, vr = slave(built.dir(model), model, logger=log,
                     start={"psidot0": -2.0, "energy_tolerance": 1e-9})
@@ -137,5 +138,11 @@ def test_terminated_only_after_a_discard_and_cleared_by_a_set_state(built, model
     fmu.setFMUstate(saved)
     assert fmu.getBooleanStatus(fmi2Terminated) is False
     fmu.freeFMUstate(saved)
-    fmu.terminate()
+    # and fmi2Reset clears it (the instance as instantiated: nothing was discarded); the
+    # state set above restored the good input
+    fmu.setReal([vr["v_hitch_x"]], [math.inf])
+    assert status(fmu.doStep, t, 1e-2)[0] == DISCARD
+    assert fmu.getBooleanStatus(fmi2Terminated) is True
+    fmu.reset()
+    assert fmu.getBooleanStatus(fmi2Terminated) is False
     fmu.freeInstance()
