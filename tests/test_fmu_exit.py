@@ -82,10 +82,14 @@ def test_native_fmus_plain_fmpy_and_ecos_scripts_exit_0(fmus, model):
 
 def test_pythonfmu_instances_do_not_grow_the_heap(fmus):
     """100 instantiate/initialise/step/free cycles of TowedWheel.fmu after 30 of warm-up:
-    the Python heap (tracemalloc) grows by less than 256 B per cycle and sys.path not at
+    the Python heap (tracemalloc) grows by less than 1 KiB per cycle and sys.path not at
     all (before the status adapter reused the wrapper's instances: 9.85 KiB per cycle and
     one sys.path entry per instantiation; the full 1000 cycles, with the RSS:
-    benchmarks/memory_per_instance.py)."""
+    benchmarks/memory_per_instance.py).  The bound: measured 195-322 B per cycle over
+    nine runs of this test's measurement (eighth session, the tree of the session's
+    start and its end alike), of it about 240 B at the slave's side and the rest fmpy's
+    ctypes function pointers, collected late; the former bound of 256 B failed a CI run
+    at 271 B.  1 KiB stays ten times below the regression it guards against."""
     r = memory.measure(fmus["TowedWheel"], 100, warmup=30, trace=True, timeout=600)
-    assert r["py_per_cycle"] < 256, r
+    assert r["py_per_cycle"] < 1024, r
     assert r["sys_path"] < 20, r
