@@ -191,10 +191,9 @@ def run(args: Namespace) -> int:
                                                  build_vehicle_native,
                                                  build_vehicle_native_fmi3)]
         fmu = build(dest)
-        paths = [f.result() for f in natives]
-    for path in paths:
+        wheel, wheel3, car, car3 = (f.result() for f in natives)
+    for path in (wheel, wheel3, car, car3):
         print(path)
-    car = paths[2]
     if args.readme:
         update_readme(fmu)
     print(fmu)
