@@ -1,7 +1,7 @@
 """The verdict on random realistic sets (issue 25, item 4): accurate, or it warns.
 
     python benchmarks/study_verdict.py [--count 30] [--seed 1] [--accuracy 0.02]
-                                       [--reference-step 1] [--out FILE.json]
+                                       [--reference-step 1] [--refine 0] [--out FILE.json]
 
 Draws ``--count`` parameter sets (``towedwheel.nonlinear.verdict.random_set``: v 0.2-40
 m/s, l 0.02-5 m, a 0.005-0.15 m, sigma 1-8 a, k 1e4-1e8 N/m^2, F_z 50-3e4 N, caster
@@ -15,7 +15,8 @@ the mesh and the step together, starting at the default run's n and dt), and cla
 - warned but accurate (a false alarm);
 - silent but inaccurate (a miss: the estimate failed).
 
-Prints the table and the counts; ``--out`` writes the raw rows.  Minutes: the converged
+``--refine K``: each run is ``simulate(refine=K)`` (re-runs at a finer step while it
+warns) and is judged at its last run's n and dt.  Prints the table and the counts; ``--out`` writes the raw rows.  Minutes: the converged
 references cost 21 default runs each.  Not a test (tests/test_error_estimate.py runs a
 small sample of its own).
 """
@@ -31,6 +32,7 @@ import time
 import numpy as np
 
 from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set
+from towedwheel.params import ParameterError
 
 
 def main(argv=None) -> int:
@@ -41,6 +43,9 @@ def main(argv=None) -> int:
     ap.add_argument("--reference-step", type=float, default=1.0,
                     help="the reference's coarsest step as a fraction of the run's (0.5: "
                          "one level further converged, twice the cost)")
+    ap.add_argument("--refine", type=int, default=0,
+                    help="simulate(refine=K): re-runs at a finer step while the run warns "
+                         "(the verdict is of the last run)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     rng = np.random.default_rng(a.seed)
@@ -51,12 +56,21 @@ def main(argv=None) -> int:
     for k in range(a.count):
         p, init, t_end = random_set(rng)
         t0 = time.perf_counter()
-        r = check_set(p, init, t_end, accuracy=a.accuracy, reference_step=a.reference_step)
+        try:
+            r = check_set(p, init, t_end, accuracy=a.accuracy,
+                          reference_step=a.reference_step, refine=a.refine)
+        except ParameterError as e:
+            # the run was accepted; its converged reference (dt/4) is beyond the work
+            # bound (a refined run at the 1e-6 s floor): no verdict for this set
+            print(f"| {k} | | | | | | | | | no reference: {e} | |", flush=True)
+            continue
         r["wall_s"] = time.perf_counter() - t0
         rows.append(r)
+        runs = f" ({r['runs']} runs)" if r.get("runs", 1) > 1 else ""
         print(f"| {k} | {r['V']:.3g} | {r['L']:.3g} | {r['Sigma']:.3g} | {r['n']} | "
               f"{r['dt']:.3g} | {r['estimate']:.3g} | {r['true_error']:.3g} | "
-              f"{r['worst']} | {r['category']} | {r['realtime_factor']:.0f} |", flush=True)
+              f"{r['worst']} | {r['category']}{runs} | {r['realtime_factor']:.0f} |",
+              flush=True)
     counts = {c: sum(r["category"] == c for r in rows) for c in CATEGORIES}
     print("\n" + ", ".join(f"{c}: {v}" for c, v in counts.items()))
     if a.out:

@@ -208,6 +208,7 @@ CASES = [
     ("simulate", "usage", ["simulate", "--params", "{t2}", "--out", "{tmp}/o"],
      ["required", "--t-end"]),
     ("simulate", "usage", SIM + ["--scheme", "slow"], ["--scheme", "invalid choice", "slow"]),
+    ("simulate", "out of range", SIM + ["--refine", "7"], ["--refine = 7", "[0, 6]"]),
     # params export and list
     ("params export", "missing file", ["params", "export", "{tmp}/missing.toml", "--format",
                                        "json", "--out", "{tmp}/o"],

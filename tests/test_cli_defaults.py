@@ -7,12 +7,14 @@ cannot appear unnoticed."""
 from __future__ import annotations
 
 import argparse
+import inspect
 
 import pytest
 
 from towedwheel.cli import build_parser
 from towedwheel.fmu_interface import by_name
 from towedwheel.nonlinear.options import SolverOptions
+from towedwheel.nonlinear.simulate import simulate
 from towedwheel.scenarios.bifurcation import RigBifurcationSettings
 from towedwheel.scenarios.micro_shimmy_region import MicroShimmyRegionSettings
 from towedwheel.sweep import SweepOptions
@@ -28,6 +30,7 @@ LIBRARY = {
     ("simulate", "n"): _S.n,
     ("simulate", "dt"): _S.dt,
     ("simulate", "accuracy"): _S.accuracy,
+    ("simulate", "refine"): inspect.signature(simulate).parameters["refine"].default,
     ("simulate", "psidot0"): _F["psidot0"].start,      # the FMUs' initial caster rate
     ("simulate", "psi0"): _F["psi0"].start,
     ("continuation", "n"): _R.n,

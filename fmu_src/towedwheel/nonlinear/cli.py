@@ -79,6 +79,12 @@ def register(subparsers: Any) -> None:
                         "output, SI) and summary.json (amplitude, frequency, energy "
                         "residual, the parameters and solver options that ran); the "
                         "summary is also printed as one line")
+    p.add_argument("--refine", type=int, default=0, metavar="K",
+                   help="while the run warns (the error estimate above --accuracy, or "
+                        "the energy residual above its tolerance), run it again at a finer "
+                        "step (or mesh), at most K times, K in [0, 6] (default 0: one "
+                        "run); the summary lists every run (docs/nonlinear_model.md, "
+                        "refinement)")
     p.add_argument("--plot", action="store_true",
                    help="also plot psi(t), q(x), spectrum: DIR/result.png")
     add_progress_arg(p, default=None, what="progress bar on stderr")
@@ -98,6 +104,11 @@ def run(args: Namespace) -> int:
         val = getattr(args, name)
         if not math.isfinite(val):
             raise ParameterError(f"--{name.replace('_', '-')} = {val} must be finite")
+    from .simulate import REFINE_MAX
+    if not 0 <= args.refine <= REFINE_MAX:          # before any work
+        raise ParameterError(f"--refine = {args.refine} is out of range: K (the most "
+                             f"re-runs at a finer step) must be an integer in [0, "
+                             f"{REFINE_MAX}]")
     progress = args.progress
     if progress is None:
         from .solver import make_solver
@@ -106,7 +117,7 @@ def run(args: Namespace) -> int:
             opts.scheme == "reference" and opts.sliding and args.t_end > 2.0)
     res = simulate(params, opts, t_end=args.t_end,
                    initial=dict(psi0=args.psi0, psidot0=args.psidot0), progress=progress,
-                   keep_solver=bool(args.plot))
+                   keep_solver=bool(args.plot), refine=args.refine)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     cols = ["time"] + list(OUTPUT_NAMES)
@@ -116,7 +127,10 @@ def run(args: Namespace) -> int:
     summ = dict(res.summary)
     summ["units"] = {"time": "s", **UNITS}
     summ["params"] = {k: getattr(params, k) for k in params.__dataclass_fields__}
-    summ["options"] = dataclasses.asdict(opts)      # the solver options that ran
+    ran = opts
+    if len(summ.get("refinements", [])) > 1:        # the last run's mesh and step
+        ran = opts.replace(n=summ["n"], dt=summ["dt_s"])
+    summ["options"] = dataclasses.asdict(ran)       # the solver options that ran
     (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
     if args.plot:
         plot_result(res, out / "result.png", params)
@@ -128,9 +142,21 @@ def run(args: Namespace) -> int:
           f"q_max {s['q_max_m']:.4g} m, {est_txt} (accuracy {s['accuracy']:g}), energy "
           f"residual {s['energy_residual']}, n = {s['n']}"
           f"{' (the rule)' if s['n_chosen'] else ''}, dt = {s['dt_s']:.4g} s, wall "
-          f"{s['wall_s']:.3g} s ({s['realtime_factor']:.4g} x real time)")
+          f"{s['wall_s']:.3g} s ({s['realtime_factor']:.4g} x real time)"
+          + (f"; {len(s['refinements'])} runs (refine), {s['wall_total_s']:.3g} s in all"
+             if len(s.get("refinements", [])) > 1 else ""))
+    import sys
+    for i, run_ in enumerate(s.get("refinements", [])[:-1]):
+        nxt = s["refinements"][i + 1]
+        est_i = run_["error_estimate"]
+        print(f"towedwheel: refine: run {i + 1} (n = {run_['n']}, dt = {run_['dt_s']:.4g} s) "
+              f"warned (error estimate "
+              f"{'none' if est_i is None else format(est_i, '.3g')}, energy residual "
+              f"{run_['energy_residual']:.3g}); run {i + 2} at n = {nxt['n']}, dt = "
+              f"{nxt['dt_s']:.4g} s", file=sys.stderr)
+    if s.get("refine_note"):
+        print(f"towedwheel: refine: {s['refine_note']}", file=sys.stderr)
     if s["accuracy_warning"]:
-        import sys
         res_bad = (s["energy_residual"] is not None
                    and s["energy_residual"] > s["energy_tolerance"] > 0)
         why = (f"the error estimate {est['max']:.3g} exceeds accuracy = {s['accuracy']:g}"

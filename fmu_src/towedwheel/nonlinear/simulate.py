@@ -208,11 +208,43 @@ def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, fl
     return summ
 
 
+#: the most re-runs ``simulate(refine=...)`` takes (each at least halves the step)
+REFINE_MAX = 6
+
+
+def check_refine(refine: Any) -> None:
+    """ParameterError unless ``refine`` is an integer in [0, REFINE_MAX]."""
+    if (isinstance(refine, bool) or not isinstance(refine, (int, np.integer))
+            or not 0 <= refine <= REFINE_MAX):
+        raise ParameterError(f"refine = {refine!r} is out of range: refine (the most "
+                             f"re-runs at a finer step) must be an integer in [0, "
+                             f"{REFINE_MAX}]")
+
+
+def _refine_factor(estimate: float | None, accuracy: float) -> float:
+    """The step factor of a re-run: the error estimate is first order in the step
+    (docs/nonlinear_model.md, the error estimate), so ``accuracy / estimate`` would just
+    meet the accuracy; half of it, for the margin an estimate needs where the observed
+    order is below one (docs/nonlinear_model.md: 0.5-0.9 at V >> 1, and 0.6 at M between
+    six and 2.6 times the rule's step); at least a halving, at most 1/8 per re-run.
+    Without an estimate (the energy residual warned alone: also first order) a halving."""
+    if estimate is None or not estimate > 0.0:
+        return 0.5
+    return min(0.5, max(0.125, 0.5 * accuracy / estimate))
+
+
+def _run_record(res: SimulationResult) -> dict[str, Any]:
+    s = res.summary
+    return {"n": s["n"], "dt_s": s["dt_s"], "error_estimate": s["error_estimate"]["max"],
+            "energy_residual": s["energy_residual"], "accuracy_warning": s["accuracy_warning"],
+            "wall_s": s["wall_s"]}
+
+
 def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
              t_end: float = 60.0, inputs: dict[str, Any] | None = None,
              initial: dict[str, Any] | None = None, *, progress: bool = False,
              chunk_s: float = 1.0, keep_solver: bool = False,
-             q_every: int = 0) -> SimulationResult:
+             q_every: int = 0, refine: int = 0) -> SimulationResult:
     """Simulate from t = 0 to t_end (s).
 
     inputs: {'v': float | callable(t), 'w': ..., 'wdot': ..., 'vdot': ...}: the hitch
@@ -220,8 +252,76 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     params.v, no other hitch motion).  initial: {'psi0', 'psidot0', 'q0'} (default zero).  With
     constant inputs the steps run in compiled chunks; callables are sampled per step.
     q_every > 0 also records the whole deformation q(x) every q_every steps.
+
+    refine = K > 0 (constant inputs): while the run warns (``accuracy_warning``: the
+    error estimate above ``accuracy`` or the energy residual above its tolerance), run
+    it again from the start with a finer fixed step, at most K times.  The factor comes
+    from the estimate's first order (``_refine_factor``); where a re-run lowered the
+    estimate by less than 1.5x, the next re-run refines the other one: the mesh (n - 1
+    doubled, the step kept) instead of the step, or back.  The step stops at the work
+    bound (1e6 steps per simulated second).  The result is the last run; ``summary["refinements"]`` lists
+    every run (n, dt, estimate, residual, warning, wall time), ``summary["wall_total_s"]``
+    their wall time, and
+    ``summary["refine_note"]`` says why it stopped where it still warns (K reached, the
+    work bound, no estimate).  docs/nonlinear_model.md, "Refinement".
     """
+    check_refine(refine)
+    if refine and any(callable((inputs or {}).get(k)) for k in ("v", "w", "wdot", "vdot")):
+        raise ParameterError("refine = %d needs constant inputs: with time-varying inputs "
+                             "the step follows the speed and a re-run's fixed step would "
+                             "not; lower accuracy instead" % refine)
     options = options or SolverOptions()
+    kw = dict(t_end=t_end, inputs=inputs, initial=initial, progress=progress,
+              chunk_s=chunk_s, keep_solver=keep_solver, q_every=q_every)
+    res = _simulate_once(params, options, **kw)      # type: ignore[arg-type]
+    if not refine:
+        return res
+    runs = [_run_record(res)]
+    note = None
+    opts = options
+    kind = "step"         # what the next re-run refines: the step, or the mesh
+    dt_floor = 1.0 / _L.MAX_STEPS_PER_S      # the work bound (docs: the step rule)
+    while res.summary["accuracy_warning"]:
+        if len(runs) > refine:
+            note = f"refine = {refine} re-runs made; the last still warns"
+            break
+        est = res.summary["error_estimate"]["max"]
+        n, dt = int(res.summary["n"]), float(res.summary["dt_s"])
+        prev = runs[-2]["error_estimate"] if len(runs) >= 2 else None
+        if est is not None and prev is not None and est > prev / 1.5:
+            # the last re-run did not lower the estimate by 1.5x: the other one limits it
+            # (a finer mesh at the same step: the semi-Lagrangian transport takes any
+            # Courant number)
+            kind = "mesh" if kind == "step" else "step"
+        if kind == "mesh":
+            n = 2 * (n - 1) + 1
+        else:
+            if dt <= dt_floor * (1.0 + 1e-12):
+                note = (f"stopped before re-run {len(runs)}: the step dt = {dt:.4g} s is "
+                        f"at the work bound of {_L.MAX_STEPS_PER_S:g} steps per simulated "
+                        f"second; the last run still warns")
+                break
+            dt = max(dt * _refine_factor(est, opts.accuracy), dt_floor)
+        try:
+            opts = opts.replace(n=n, dt=dt)
+            nxt = _simulate_once(params, opts, **kw)      # type: ignore[arg-type]
+        except ParameterError as e:
+            note = f"stopped before re-run {len(runs)} (n = {n}, dt = {dt:.4g} s): {e}"
+            break
+        res = nxt
+        runs.append(_run_record(res))
+    res.summary["refinements"] = runs
+    res.summary["wall_total_s"] = float(sum(r["wall_s"] for r in runs))
+    if note is not None:
+        res.summary["refine_note"] = note
+    return res
+
+
+def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: float,
+                   inputs: dict[str, Any] | None, initial: dict[str, Any] | None,
+                   progress: bool, chunk_s: float, keep_solver: bool,
+                   q_every: int) -> SimulationResult:
+    """One run of ``simulate`` (its docstring)."""
     inputs = dict(inputs or {})
     initial = dict(initial or {})
     unknown = set(inputs) - {"v", "w", "wdot", "vdot"}

@@ -98,19 +98,20 @@ def true_errors(q: dict[str, Any], ref: dict[str, Any], fref: float) -> dict[str
 def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
               accuracy: float = 0.02,
               options: SolverOptions | None = None,
-              reference_step: float = 1.0) -> dict[str, Any]:
+              reference_step: float = 1.0, refine: int = 0) -> dict[str, Any]:
     """One set: the default run (or ``options``), its estimate, its true error, the
     category (CATEGORIES).  The converged reference's coarsest level has the run's n and
     ``reference_step`` times its dt (0.5: a reference one level further converged, at
     twice the cost; at V >> 1 the default's coarsest level can be outside the asymptotic
-    range, docs/testing.md)."""
+    range, docs/testing.md).  ``refine``: the run is ``simulate(refine=...)``'s, judged
+    at the n and dt of its last run."""
     d = to_dimensionless(p)
     row: dict[str, Any] = {"params": {k: float(v) for k, v in p.__dict__.items()},
                            "V": d.V, "L": d.L, "Sigma": d.Sigma, "init": init,
                            "t_end": t_end}
     o = options or SolverOptions(accuracy=accuracy)
     try:
-        r = simulate(p, o, t_end=t_end, initial=init, keep_solver=True)
+        r = simulate(p, o, t_end=t_end, initial=init, keep_solver=True, refine=refine)
     except ParameterError as e:
         row.update(category="refused", message=str(e), n=0, dt=0.0, estimate=0.0,
                    true_error=0.0, worst="-", realtime_factor=0.0)
@@ -128,7 +129,8 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
     row.update(n=n, dt=dt, estimate=-1.0 if est is None else est, true_error=errs[worst],
                errors=errs, worst=worst, category=cat, warned=warned,
                energy_residual=r.summary["energy_residual"],
-               realtime_factor=r.summary["realtime_factor"])
+               realtime_factor=r.summary["realtime_factor"],
+               runs=len(r.summary.get("refinements", [None])))
     return row
 
 
