@@ -259,11 +259,11 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     from the estimate's first order (``_refine_factor``); where a re-run lowered the
     estimate by less than 1.5x, the next re-run refines the other one: the mesh (n - 1
     doubled, the step kept) instead of the step, or back.  The step stops at the work
-    bound (1e6 steps per simulated second).  The result is the last run; ``summary["refinements"]`` lists
-    every run (n, dt, estimate, residual, warning, wall time), ``summary["wall_total_s"]``
-    their wall time, and
-    ``summary["refine_note"]`` says why it stopped where it still warns (K reached, the
-    work bound, no estimate).  docs/nonlinear_model.md, "Refinement".
+    bound (1e6 steps per simulated second).  The result is the last run;
+    ``summary["refinements"]`` lists every run (n, dt, estimate, residual, warning, wall
+    time), ``summary["wall_total_s"]`` their wall time, and ``summary["refine_note"]``
+    says why it stopped where the last run still warns (K re-runs made, the work bound,
+    a re-run refused).  docs/nonlinear_model.md, "Refinement".
     """
     check_refine(refine)
     if refine and any(callable((inputs or {}).get(k)) for k in ("v", "w", "wdot", "vdot")):
@@ -271,9 +271,11 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
                              "the step follows the speed and a re-run's fixed step would "
                              "not; lower accuracy instead" % refine)
     options = options or SolverOptions()
-    kw = dict(t_end=t_end, inputs=inputs, initial=initial, progress=progress,
-              chunk_s=chunk_s, keep_solver=keep_solver, q_every=q_every)
-    res = _simulate_once(params, options, **kw)      # type: ignore[arg-type]
+
+    def once(o: SolverOptions) -> SimulationResult:
+        return _simulate_once(params, o, t_end, inputs, initial, progress, chunk_s,
+                              keep_solver, q_every)
+    res = once(options)
     if not refine:
         return res
     runs = [_run_record(res)]
@@ -304,7 +306,7 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
             dt = max(dt * _refine_factor(est, opts.accuracy), dt_floor)
         try:
             opts = opts.replace(n=n, dt=dt)
-            nxt = _simulate_once(params, opts, **kw)      # type: ignore[arg-type]
+            nxt = once(opts)
         except ParameterError as e:
             note = f"stopped before re-run {len(runs)} (n = {n}, dt = {dt:.4g} s): {e}"
             break
