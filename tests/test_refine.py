@@ -32,7 +32,7 @@ class _Scripted:
         self.estimate, self.refuse_below, self.calls = estimate, refuse_below, []
         self.residual_warns = residual_warns
 
-    def __call__(self, params, options, **kw):
+    def __call__(self, params, options, *args):
         n = int(options.n) or 97
         dt = options.dt or 1e-3
         if dt < self.refuse_below:
