@@ -149,10 +149,17 @@ typedef struct {
  * speed-range check) */
 TWI int twi_rule_n(double wn, double a, double speed, double acc);
 
-/* tw_transport.c: the transport of q over one step */
+/* tw_transport.c: the transport of q over one step (all nodes, twi_sl_transport; or the
+ * step's constants once, twi_sl_setup, and some nodes, twi_sl_nodes) */
+typedef struct {
+    double l, sig, a, h, ih, ct, st, ict, Fr, Fi, u, cc, om, dt, xdL, xdR;
+} tr_step;
 TWI void twi_sl_transport(const tw_core *c, const double *q, double *qn, double u,
-                          double cc, double om, double dt, int skip0, int skip1,
-                          tw_qstat *qs);
+                          double cc, double om, double dt, tw_qstat *qs);
+TWI void twi_sl_setup(const tw_core *c, const double *q, double u, double cc, double om,
+                      double dt, tr_step *s);
+TWI void twi_sl_nodes(const tw_core *c, const double *q, double *qn, const tr_step *s,
+                      int i0, int i1);
 
 /* tw_relax.c: the runs' inverse pivots (at creation) and the relaxation after a step */
 TWI void twi_pivots(int n, const double *W, const double *par, double *ip0, double *ipI,

@@ -14,6 +14,60 @@
 /* ---------------------------------------------------------------------------------- */
 /* tyre forces, energy, outputs                                                       */
 
+/* The tyre's edge terms of eq. (1') and of the powers at R and L: the edge values, their
+ * speeds xdot = -c + q om and rolling kinematics Dq, the 4th-order one-sided edge
+ * derivatives (the no-kink value at an inflow edge: then only q_e is read) and the tail
+ * dampings w_R, w_L (moment_sc, moment_omdot, edge_power: the same operations). */
+typedef struct { double q0, qN, xd0, xdN, Dq0, DqN, d0, dN, wR, wL; } tw_edges;
+
+static inline tw_edges edge_terms(const double *par, int n, double u, double cc, double om,
+                                  const double *q)
+{
+    tw_edges e;
+    double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], h = par[TW_H];
+    e.q0 = q[0]; e.qN = q[n - 1];
+    e.xd0 = -cc + e.q0 * om; e.xdN = -cc + e.qN * om;
+    e.Dq0 = u + (l + a) * om; e.DqN = u + (l - a) * om;
+    if (e.xd0 > 0.0)
+        e.d0 = q[0] / sig;
+    else
+        e.d0 = (-25.0 * q[0] + 48.0 * q[1] - 36.0 * q[2] + 16.0 * q[3] - 3.0 * q[4]) / (12.0 * h);
+    if (e.xdN < 0.0)
+        e.dN = -q[n - 1] / sig;
+    else
+        e.dN = (25.0 * q[n - 1] - 48.0 * q[n - 2] + 36.0 * q[n - 3] - 16.0 * q[n - 4]
+              + 3.0 * q[n - 5]) / (12.0 * h);
+    e.wR = e.Dq0 - e.xd0 * (e.d0 - e.q0 / sig);
+    e.wL = e.DqN - e.xdN * (e.dN + e.qN / sig);
+    return e;
+}
+
+/* the edge energy flux P_edge of the edge terms at the rate om */
+static inline double edge_flux(const double *par, double om, const tw_edges *e)
+{
+    double sig = par[TW_SIG], k = par[TW_K], b = par[TW_B];
+    double q0 = e->q0, qN = e->qN, xd0 = e->xd0, xdN = e->xdN, wR = e->wR, wL = e->wL;
+    double F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0)
+        - k * om * (qN * qN * qN - q0 * q0 * q0) / 6.0;
+    return F_adv + k * sig * (q0 * xd0 * e->d0 + qN * xdN * e->dN)
+        + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL)
+        + b * sig * (wR * e->Dq0 + wL * e->DqN) - 0.5 * b * sig * (wR * wR + wL * wL);
+}
+
+/* psiddot (eq. (1')) of the patch moments, the edge terms and the inertia moment Mi */
+static inline double omdot_of(const tw_core *c, double om, const tw_qstat *qs, double Dm,
+                              double Mi, const tw_edges *e)
+{
+    const double *par = c->par;
+    double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], J = par[TW_J], k = par[TW_K];
+    double b = par[TW_B], bt = par[TW_BT];
+    double mw0 = c->mw0, db = l - c->xb, mwv = c->mwv;
+    double Mp = k * (l * qs->S0 - qs->S1) + b * (mw0 * db * Dm + mwv * om);
+    double Mt = Mp + k * sig * ((l + a + sig) * e->q0 + (l - a - sig) * e->qN)
+        + b * sig * ((l + a + sig) * e->wR + (l - a - sig) * e->wL);
+    return (-bt * om - Mt + Mi) / J;
+}
+
 /* psiddot (eq. (1')), F_y, M_z and the powers, with the closed-form tails (5) and the
  * 4th-order one-sided edge derivatives (no-kink value at an inflow edge).  The patch
  * integrals are linear in q (the moments S0, S1 of tw_qstat) and in Dq = u + (l - x)
@@ -25,8 +79,8 @@ TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om
     tw_rhs r;
     const double *par = c->par;
     int n = c->n;
-    double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], J = par[TW_J], k = par[TW_K];
-    double b = par[TW_B], bt = par[TW_BT], m = par[TW_M], lc = par[TW_LC], h = par[TW_H];
+    double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], k = par[TW_K];
+    double b = par[TW_B], bt = par[TW_BT], m = par[TW_M], lc = par[TW_LC];
     double u = v_hitch_x * sp - v_hitch_y * cp, cc = v_hitch_x * cp + v_hitch_y * sp;
     /* inertia moment of the accelerated hitch about A: m l_c (e_psi x a_A), e_psi the
      * caster axis (docs/planar_hitch.md) */
@@ -35,38 +89,33 @@ TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om
     /* sum W Dq = mw0 (u + db om); sum W (l-x) Dq, sum W x Dq; sum W Dq^2 (>= 0) */
     double Dm = u + db * om;
     double Fp = k * qs->S0 + b * mw0 * Dm;
-    double Mp = k * (l * qs->S0 - qs->S1) + b * (mw0 * db * Dm + mwv * om);
     double Mzp = k * qs->S1 + b * (mw0 * xb * Dm - mwv * om);
     double Pv = b * (mw0 * Dm * Dm + mwv * om * om);
-    double q0, qN, xd0, xdN, Dq0, DqN, d0, dN, wR, wL, Fy, Mt, Mz, F_adv;
-    q0 = q[0]; qN = q[n - 1];
-    xd0 = -cc + q0 * om; xdN = -cc + qN * om;
-    Dq0 = u + (l + a) * om; DqN = u + (l - a) * om;
-    if (xd0 > 0.0)
-        d0 = q[0] / sig;
-    else
-        d0 = (-25.0 * q[0] + 48.0 * q[1] - 36.0 * q[2] + 16.0 * q[3] - 3.0 * q[4]) / (12.0 * h);
-    if (xdN < 0.0)
-        dN = -q[n - 1] / sig;
-    else
-        dN = (25.0 * q[n - 1] - 48.0 * q[n - 2] + 36.0 * q[n - 3] - 16.0 * q[n - 4]
-              + 3.0 * q[n - 5]) / (12.0 * h);
-    wR = Dq0 - xd0 * (d0 - q0 / sig);
-    wL = DqN - xdN * (dN + qN / sig);
-    Fy = Fp + k * sig * (q0 + qN) + b * sig * (wR + wL);
-    Mt = Mp + k * sig * ((l + a + sig) * q0 + (l - a - sig) * qN)
-        + b * sig * ((l + a + sig) * wR + (l - a - sig) * wL);
-    Mz = Mzp + sig * (a + sig) * (k * (qN - q0) + b * (wL - wR));
-    r.omdot = (-bt * om - Mt + Mi) / J;
+    double Fy, Mz;
+    tw_edges e = edge_terms(par, n, u, cc, om, q);
+    Fy = Fp + k * sig * (e.q0 + e.qN) + b * sig * (e.wR + e.wL);
+    Mz = Mzp + sig * (a + sig) * (k * (e.qN - e.q0) + b * (e.wL - e.wR));
+    r.omdot = omdot_of(c, om, qs, Dm, Mi, &e);
     r.Fy = Fy;
     r.Mz = Mz;
     r.Pt = u * Fy + Mi * om;
-    r.Pv = bt * om * om + Pv + 0.5 * b * sig * (wR * wR + wL * wL);
-    F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0) - k * om * (qN * qN * qN - q0 * q0 * q0) / 6.0;
-    r.Pe = F_adv + k * sig * (q0 * xd0 * d0 + qN * xdN * dN)
-        + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL)
-        + b * sig * (wR * Dq0 + wL * DqN) - 0.5 * b * sig * (wR * wR + wL * wL);
+    r.Pv = bt * om * om + Pv + 0.5 * b * sig * (e.wR * e.wR + e.wL * e.wL);
+    r.Pe = edge_flux(par, om, &e);
     return r;
+}
+
+/* psiddot alone (moment_sc's, the same operations): the predictor-corrector's a1 */
+TW_HOT static double moment_omdot(const tw_core *c, double sp, double cp, double om,
+                                  const double *q, const tw_qstat *qs, double v_hitch_x,
+                                  double v_hitch_y, double a_hitch_x, double a_hitch_y)
+{
+    const double *par = c->par;
+    double l = par[TW_L], m = par[TW_M], lc = par[TW_LC];
+    double u = v_hitch_x * sp - v_hitch_y * cp, cc = v_hitch_x * cp + v_hitch_y * sp;
+    double Mi = m * lc * (a_hitch_y * cp - a_hitch_x * sp);
+    double Dm = u + (l - c->xb) * om;
+    tw_edges e = edge_terms(par, c->n, u, cc, om, q);
+    return omdot_of(c, om, qs, Dm, Mi, &e);
 }
 
 /* moment at psi (sin and cos of psi here; the step passes those it has, moment_sc) */
@@ -215,26 +264,38 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
  * residual (measured: Simpson on P_edge alone took it from 2.5e-4 to 1.45e-4 at M and
  * from 4.3e-4 to 1.9e-4 at the rig, Simpson on P_tow or P_visc changed nothing).  The
  * mid-step state: psi, psidot from the step's cubic Hermite (psi, psidot, psiddot at
- * both ends), q at the EDGE_NODES nodes at each edge by a half-step transport with the
- * kinematics frozen at the quarter step; P_edge reads only those (moment's one-sided
- * edge derivatives), so the patch moments passed are unused. */
-#define EDGE_NODES 5
+ * both ends), q at the nodes next to each edge by a half-step transport with the
+ * kinematics frozen at the quarter step.  P_edge reads only q at R and L and, at an edge
+ * whose derivative is one-sided (not an inflow edge: edge_terms), the 4 nodes next to it:
+ * the transport takes q_R and q_L first and then only the nodes read. */
 static double edge_flux_mid(tw_core *c, const double *q, double psi, double om, double a0,
                             double psip, double omp, double a1, double v_hitch_x,
-                            double v_hitch_y, double a_hitch_x, double a_hitch_y, double dt)
+                            double v_hitch_y, double dt)
 {
     int n = c->n;
-    double sq, cq, psq, omq, psh, omh;
-    tw_qstat none = {0.0, 0.0, 0.0, 0.0};
+    double sq, cq, psq, omq, psh, omh, sh, ch, u, cc, *qm = c->q0;
+    tr_step s;
     /* cubic Hermite of psi on the step at s = 1/4, 1/2; psidot from psiddot linear */
     psq = (27.0 * psi + 5.0 * psip) / 32.0 + dt * (9.0 * om - 3.0 * omp) / 64.0;
     psh = 0.5 * (psi + psip) + 0.125 * dt * (om - omp);
     omq = om + 0.25 * dt * a0 + 0.03125 * dt * (a1 - a0);
     omh = om + 0.5 * dt * a0 + 0.125 * dt * (a1 - a0);
     sq = sin(psq); cq = cos(psq);
-    twi_sl_transport(c, q, c->q0, v_hitch_x * sq - v_hitch_y * cq, v_hitch_x * cq + v_hitch_y * sq,
-                 omq, 0.5 * dt, EDGE_NODES, n - EDGE_NODES, NULL);
-    return moment(c, psh, omh, c->q0, &none, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y).Pe;
+    twi_sl_setup(c, q, v_hitch_x * sq - v_hitch_y * cq, v_hitch_x * cq + v_hitch_y * sq, omq,
+                 0.5 * dt, &s);
+    twi_sl_nodes(c, q, qm, &s, 0, 1);
+    twi_sl_nodes(c, q, qm, &s, n - 1, n);
+    /* the edge speeds at mid-step as edge_terms has them: where the derivative is
+     * one-sided (xdot_R <= 0, xdot_L >= 0, or NaN), the 4 nodes next to the edge */
+    sh = sin(psh); ch = cos(psh);
+    u = v_hitch_x * sh - v_hitch_y * ch;
+    cc = v_hitch_x * ch + v_hitch_y * sh;
+    if (!(-cc + qm[0] * omh > 0.0)) twi_sl_nodes(c, q, qm, &s, 1, 5);
+    if (!(-cc + qm[n - 1] * omh < 0.0)) twi_sl_nodes(c, q, qm, &s, n - 5, n - 1);
+    {
+        tw_edges e = edge_terms(c->par, n, u, cc, omh, qm);
+        return edge_flux(c->par, omh, &e);
+    }
 }
 
 /* One step of the fast scheme: semi-Lagrangian transport of q along the exact
@@ -266,17 +327,16 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
     for (ps = 0; ps < c->passes; ps++) {
         double sp = sin(psim), cp = cos(psim);
         twi_sl_transport(c, q, c->qn, v_hitch_x * sp - v_hitch_y * cp,
-                     v_hitch_x * cp + v_hitch_y * sp, omm, dt, n, n, &qs);
-        r = moment(c, psip, omp, c->qn, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
-        a1 = r.omdot;
+                     v_hitch_x * cp + v_hitch_y * sp, omm, dt, &qs);
+        a1 = moment_omdot(c, sin(psip), cos(psip), omp, c->qn, &qs, v_hitch_x, v_hitch_y,
+                          a_hitch_x, a_hitch_y);
         /* corrector (Hermite quadrature for psi, trapezoid for psidot) */
         omp = om + 0.5 * dt * (a0 + a1);
         psip = psi + dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1);
         psim = psi + 0.5 * dt * om + dt * dt * (a0 / 8.0 + (a1 - a0) / 48.0);
         omm = om + 0.5 * dt * a0 + dt * (a1 - a0) / 8.0;
     }
-    Pem = edge_flux_mid(c, q, psi, om, a0, psip, omp, a1, v_hitch_x, v_hitch_y, a_hitch_x,
-                        a_hitch_y, dt);
+    Pem = edge_flux_mid(c, q, psi, om, a0, psip, omp, a1, v_hitch_x, v_hitch_y, dt);
     y[0] = psip; y[1] = omp;
     memcpy(q, c->qn, (size_t)n * sizeof *q);
     /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this

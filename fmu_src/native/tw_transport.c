@@ -98,10 +98,6 @@ static double edge_then_char(double qe0, double r, double De, double tau, double
 }
 
 
-/* The step's constants of the transport (twi_sl_transport) */
-typedef struct {
-    double l, sig, a, h, ih, ct, st, ict, Fr, Fi, u, cc, om, dt, xdL, xdR;
-} tr_step;
 
 /* One node of the transport, every case (the departure point outside the patch: the
  * tails; a characteristic entering through an inflow edge: edge_then_char). */
@@ -296,25 +292,16 @@ TW_HOT static void transport_stats(const tw_core *c, const double *qn, tw_qstat 
     *qs = q_stats(c, qn);
 }
 
-/* Transport of q over one step along the exact characteristics with u, c, om held at
- * their mid-step values: a sticking point moves by a rigid rotation, in complex form
- * Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
- * phi = (1 - e^{-i theta})/(i theta).  The departure point by one Newton step on
- * Re Z_arrival(x_d) = x_i - l (the last step applied to the arrival value to first
- * order); characteristics from beyond an inflow edge start on the edge-value ODE.
- * The nodes skip0 <= i < skip1 are left out (n, n: none; the edge energy flux's
- * mid-step state needs only the nodes near the edges, tw_step_impl).
- *
- * Speed (issue 25): every node goes through transport_interior (branch-free,
- * vectorised; bitwise the values of transport_node) and the few it marks (next to an
- * inflow edge, departure points beyond an edge) are redone by transport_node, so the
- * result never depends on the split.  qs (if not NULL)
- * receives the patch moments of qn (q_stats, the same sums in the same order). */
-void twi_sl_transport(const tw_core *c, const double *restrict q, double *restrict qn,
-                      double u, double cc, double om, double dt, int skip0, int skip1,
-                      tw_qstat *qs)
+/* The step's constants of the transport of q over dt with u, c, om held at their
+ * mid-step values (twi_sl_transport; the edge energy flux's mid-step state sets them up
+ * once and transports only the nodes it reads, twi_sl_nodes): the rigid rotation by
+ * theta = om dt, Z(t+dt) = e^{-i theta} Z(t) + (-c + i u) dt phi,
+ * phi = (1 - e^{-i theta})/(i theta), and the edge speeds xdot = -c + q om at mid-step
+ * (q_e advanced by half a step). */
+void twi_sl_setup(const tw_core *c, const double *q, double u, double cc, double om,
+                  double dt, tr_step *sp)
 {
-    int n = c->n, i;
+    int n = c->n;
     const double *par = c->par;
     tr_step s;
     double phr, phi, xdL, xdR;
@@ -326,26 +313,58 @@ void twi_sl_transport(const tw_core *c, const double *restrict q, double *restri
     s.Fi = dt * (-cc * phi + u * phr);
     s.ih = 1.0 / s.h;
     s.ict = 1.0 / s.ct;
-    /* edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step) */
     xdL = -cc + q[n - 1] * om;
     xdR = -cc + q[0] * om;
     s.xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (s.l - s.a) * om + xdL * q[n - 1] / s.sig)) * om;
     s.xdR = -cc + (q[0] + 0.5 * dt * (u + (s.l + s.a) * om - xdR * q[0] / s.sig)) * om;
+    *sp = s;
+}
+
+/* The nodes i0 <= i < i1 of the transport set up by twi_sl_setup, into qn[i0..i1-1]: a
+ * few (fewer than 4) one by one, more through transport_range (the vectorised interior;
+ * bitwise the values of transport_node either way). */
+void twi_sl_nodes(const tw_core *c, const double *restrict q, double *restrict qn,
+                  const tr_step *s, int i0, int i1)
+{
+    int i;
+#ifdef TW_REFERENCE_PATHS
+    /* a test build (tests/test_kernel_paths.py): every node on the general path */
+    if (1) {
+#else
+    if (c->n < 8 || i1 - i0 < 4) {
+#endif
+        for (i = i0; i < i1; i++) qn[i] = transport_node(c, q, s, i);
+    } else {
+        transport_range(c, q, qn, s, i0, i1);
+    }
+}
+
+/* Transport of q over one step along the exact characteristics with u, c, om held at
+ * their mid-step values (twi_sl_setup): a sticking point moves by a rigid rotation.
+ * The departure point by one Newton step on Re Z_arrival(x_d) = x_i - l (the last step
+ * applied to the arrival value to first order); characteristics from beyond an inflow
+ * edge start on the edge-value ODE.
+ *
+ * Speed (issue 25): every node goes through transport_interior (branch-free,
+ * vectorised; bitwise the values of transport_node) and the few it marks (next to an
+ * inflow edge, departure points beyond an edge) are redone by transport_node, so the
+ * result never depends on the split.  qs (if not NULL)
+ * receives the patch moments of qn (q_stats, the same sums in the same order). */
+void twi_sl_transport(const tw_core *c, const double *restrict q, double *restrict qn,
+                      double u, double cc, double om, double dt, tw_qstat *qs)
+{
+    int n = c->n, i;
+    tr_step s;
+    twi_sl_setup(c, q, u, cc, om, dt, &s);
 #ifdef TW_REFERENCE_PATHS
     /* a test build (tests/test_kernel_paths.py): every node on the general path */
     if (1) {
 #else
     if (n < 8) {
 #endif
-        for (i = 0; i < n; i++)
-            if (i < skip0 || i >= skip1) qn[i] = transport_node(c, q, &s, i);
-    } else if (skip0 < skip1) {
-        /* the edge nodes (edge_flux_mid): too few for a vector loop */
-        for (i = 0; i < skip0; i++) qn[i] = transport_node(c, q, &s, i);
-        for (i = skip1; i < n; i++) qn[i] = transport_node(c, q, &s, i);
+        for (i = 0; i < n; i++) qn[i] = transport_node(c, q, &s, i);
     } else {
         transport_range(c, q, qn, &s, 0, n);
     }
     if (qs) transport_stats(c, qn, qs);
 }
-
