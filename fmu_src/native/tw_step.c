@@ -283,14 +283,13 @@ static double edge_flux_mid(tw_core *c, const double *q, double psi, double om, 
     sq = sin(psq); cq = cos(psq);
     twi_sl_setup(c, q, v_hitch_x * sq - v_hitch_y * cq, v_hitch_x * cq + v_hitch_y * sq, omq,
                  0.5 * dt, &s);
-    twi_sl_nodes(c, q, qm, &s, 0, 1);
+    twi_sl_nodes(c, q, qm, &s, 0, 5);
     twi_sl_nodes(c, q, qm, &s, n - 1, n);
     /* the edge speeds at mid-step as edge_terms has them: where the derivative is
-     * one-sided (xdot_R <= 0, xdot_L >= 0, or NaN), the 4 nodes next to the edge */
+     * one-sided (xdot_L >= 0, or NaN), the 4 nodes next to L */
     sh = sin(psh); ch = cos(psh);
     u = v_hitch_x * sh - v_hitch_y * ch;
     cc = v_hitch_x * ch + v_hitch_y * sh;
-    if (!(-cc + qm[0] * omh > 0.0)) twi_sl_nodes(c, q, qm, &s, 1, 5);
     if (!(-cc + qm[n - 1] * omh < 0.0)) twi_sl_nodes(c, q, qm, &s, n - 5, n - 1);
     {
         tw_edges e = edge_terms(c->par, n, u, cc, omh, qm);

@@ -335,7 +335,14 @@ void twi_sl_nodes(const tw_core *c, const double *restrict q, double *restrict q
 #endif
         for (i = i0; i < i1; i++) qn[i] = transport_node(c, q, s, i);
     } else {
-        transport_range(c, q, qn, s, i0, i1);
+        /* each node's stencil from q[j] (a gather), the marked nodes redone */
+        double *bad = c->sgn;
+        int nb = transport_gather(c->n, i0, i1, c->x, q, qn, bad, s);
+        for (i = i1 - 1; i >= i0 && nb > 0; i--)
+            if (bad[i] != 0.0) {
+                qn[i] = transport_node(c, q, s, i);
+                nb--;
+            }
     }
 }
 
