@@ -194,7 +194,8 @@ static inline int stencil_index(double sx, double hi)
  * contiguous q[i + off .. i + off + 4] and the four of them selected by j = i + off or
  * i + off + 1 (off fixed for the step, transport_range): a gather of four values per node is
  * slower than the whole cubic on some x86 cores, and selection keeps the result that of
- * the node's own stencil.  The caller keeps 0 <= i + off and i + off + 4 < n.
+ * the node's own stencil.  The caller keeps q[i + off .. i + off + 4] readable (within
+ * q but for one double beyond either end, never selected: transport_range's pad).
  * bad[i] = 1 marks a node not on the common path or whose j is neither (its qn is not
  * valid: the caller redoes it with transport_node); returns their number.  The stencil
  * index is never converted to int here (the selection compares in double), so a NaN or
@@ -253,9 +254,13 @@ TW_HOT static int transport_gather(int n, int i0, int i1, const double *restrict
  * transport_node for the nodes they mark.  The step's stencil offset: node i departs
  * from about i + d, d = c dt / h (the Courant number; the q psidot part of the speed moves
  * it by much less than a node), so j - i is floor(d) - 1 or, with d near an integer, its
- * neighbour: off = floor(d - 1/2) - 1 covers both. */
+ * neighbour: off = floor(d - 1/2) - 1 covers both.  pad: q has a double before q[0]
+ * and one after q[n-1] that may be read (the state's q: psidot before it, the sliding
+ * flags after it), so that the interior also takes the node -off - 1 (base -1: its
+ * stencil is q[0..3], never q[-1], since sc >= 1) and the node n - 4 - off (base n - 4:
+ * q[n-4..n-1], never q[n], since sc <= n - 3): two nodes fewer one by one. */
 static void transport_range(const tw_core *c, const double *q, double *qn,
-                            const tr_step *s, int i0, int i1)
+                            const tr_step *s, int i0, int i1, int pad)
 {
     /* work: the marks as doubles (one per double lane: byte marks made the vector loop
      * 32 nodes wide, most of a short mesh then in its remainder loops); sgn is set
@@ -265,8 +270,8 @@ static void transport_range(const tw_core *c, const double *q, double *qn,
     double d = s->cc * s->dt * s->ih;
     d = d > n ? n : (d < -n ? -n : d);   /* (NaN: off = 0 below) */
     off = d == d ? (int)floor(d - 0.5) - 1 : 0;
-    lo = i0 > -off ? i0 : -off;
-    hi = i1 < n - 4 - off ? i1 : n - 4 - off;
+    lo = i0 > -off - pad ? i0 : -off - pad;
+    hi = i1 < n - 4 - off + pad ? i1 : n - 4 - off + pad;
     if (hi - lo < 4) {
         nb = transport_gather(n, i0, i1, c->x, q, qn, bad, s);
     } else {
@@ -371,7 +376,8 @@ void twi_sl_transport(const tw_core *c, const double *restrict q, double *restri
 #endif
         for (i = 0; i < n; i++) qn[i] = transport_node(c, q, &s, i);
     } else {
-        transport_range(c, q, qn, &s, 0, n);
+        /* the state's q: a double readable before and after it (transport_range) */
+        transport_range(c, q, qn, &s, 0, n, q == c->st + TW_ST_Y + 2);
     }
     if (qs) transport_stats(c, qn, qs);
 }
