@@ -191,7 +191,10 @@ TW_HOT static double jump_moments(int n, const double *restrict W, const double 
         S1 += x[j] * wq;
         S2 += wq * q[j];
         qa = aq > qa ? aq : qa;
-        sf += S[j] != 0.0 ? W[j] : 0.0;   /* sf + 0 = sf: no branch */
+        /* the relaxation leaves S in {0, 1, -1}: |S| W is W or +0 and sf + 0 = sf, so
+         * this is the sum of W over the sliding nodes, with no branch on S (the select
+         * S != 0 ? W : 0 was compiled to one, mispredicted at every end of a run) */
+        sf += fabs(S[j]) * W[j];
     }
     qs->S0 = S0; qs->S1 = S1; qs->S2 = S2; qs->qa = qa;
     return sf;
