@@ -80,6 +80,7 @@ struct tw_core {
     double *qn, *Dq, *q0, *di, *rr, *sgn;
     double *ip0, *ipI;            /* inverse pivots of the relaxation's runs (twi_pivots) */
     double dgL;                   /* the L edge row's diagonal */
+    double ks;                    /* the relaxation's k sigma^2 / h */
     /* time scales (tw_time_scales): omega_n of eq. (8), the damping rate 2 zeta omega_n
      * of eq. (9), the rigid-body step's stability bound; the monitor's tolerance */
     double omega_n, cdamp, dt_stab, etol, efloor;
@@ -143,6 +144,7 @@ typedef struct {
     double *S, *sgn, *q0, *di, *rr;
     const double *ip0, *ipI;   /* inverse pivots of runs from node 0 / an interior node */
     double dgL;                /* diagonal of the L edge row */
+    double ks;                 /* k sigma^2 / h (twi_pivots) */
 } relax_ws;
 
 /* tw_rule.c: the mesh of the rule from omega_n (eq. (8)) and a (tw_rule_n; the driver's
@@ -163,7 +165,7 @@ TWI void twi_sl_nodes(const tw_core *c, const double *q, double *qn, const tr_st
 
 /* tw_relax.c: the runs' inverse pivots (at creation) and the relaxation after a step */
 TWI void twi_pivots(int n, const double *W, const double *par, double *ip0, double *ipI,
-                    double *dgL);
+                    double *dgL, double *ks);
 TWI int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf,
                          double *Wsl_o, double *Wjv_o, double *dEs_o);
 

@@ -24,7 +24,6 @@ static int next_set(const unsigned char *f, int i, int n)
     return i;
 }
 
-
 /* The runs' tridiagonal matrices H_run = k W + k sigma e_edge + ks (2 I - shifts): the
  * off-diagonal is -ks everywhere and the diagonal depends only on the node (k h + 2 ks
  * inside the uniform mesh, k W_0 + k sigma + ks at R, dgL at L), so the pivots of the
@@ -32,7 +31,7 @@ static int next_set(const unsigned char *f, int i, int n)
  * row's offset: ip0[i] (run from node 0), ipI[j] (run from an interior node, row r0 + j)
  * are their inverses, computed once (no division in the relaxation but the L row's). */
 void twi_pivots(int n, const double *W, const double *par, double *ip0, double *ipI,
-                double *dgL)
+                double *dgL, double *ks_o)
 {
     double k = par[TW_K], sig = par[TW_SIG], ks = k * sig * sig / par[TW_H];
     double D = k * W[1] + 2.0 * ks, ks2 = ks * ks;
@@ -44,6 +43,7 @@ void twi_pivots(int n, const double *W, const double *par, double *ip0, double *
         ipI[i] = 1.0 / (D - ks2 * ipI[i - 1]);
     }
     *dgL = k * W[n - 1] + k * sig + ks;
+    *ks_o = ks;
 }
 
 /* inverse pivot of row i of the run starting at r0; ipp: that of row i - 1 */
@@ -143,8 +143,7 @@ static int detect(relax_ws *r, double tiny, double *prevbuf)
 {
     int n = r->n, nw;
     const double *par = r->par;
-    double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
-    double ks = k * sig * sig / h;
+    double k = par[TW_K], sig = par[TW_SIG], b = par[TW_B], ks = r->ks;
     double *prev = r->prev ? prevbuf : NULL;
 #ifdef TW_REFERENCE_PATHS
     /* a test build (tests/test_kernel_paths.py): every node through detect_node */
@@ -221,8 +220,7 @@ TW_HOT static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *
     int n = r->n, i;
     const double *restrict q = r->q, *restrict q0 = r->q0, *restrict W = r->W;
     const double *restrict pd = r->pd, *restrict Dq = r->Dq, *par = r->par;
-    double k = par[TW_K], sig = par[TW_SIG], h = par[TW_H], b = par[TW_B];
-    double ks = k * sig * sig / h;
+    double k = par[TW_K], sig = par[TW_SIG], b = par[TW_B], ks = r->ks;
     double sw = 0.0, sd = 0.0, qh = 0.0, tq = 0.0, des = 0.0, dprev = 0.0;
     double qp = q[r0], q0p = q0[r0];
     /* the differences to the node before carried in registers; at i = r0 they are exact
@@ -327,8 +325,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
     int n = r->n, j, jj, nw, it = 0, nsolve = 0;
     double *q = r->q;
     const double *par = r->par, *W = r->W, *Dq = r->Dq;
-    double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG];
-    double ks = k * sig * sig / par[TW_H];
+    double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG], ks = r->ks;
     double Wsl = 0.0, Wjv = 0.0, dEs = 0.0;
     nw = detect(r, tiny, prevbuf);   /* onset of sliding, (21) > (18) */
     while (nw > 0 && it < maxit) {
@@ -439,7 +436,7 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
         return;
     }
     for (i = 0; i < n; i++) iW[i] = 1.0 / W[i];
-    twi_pivots(n, W, par, iW + n, iW + 2 * n, &r.dgL);
+    twi_pivots(n, W, par, iW + n, iW + 2 * n, &r.dgL, &r.ks);
     r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.iW = iW; r.pcr = pcr; r.pd = pd; r.par = par;
     r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.di = di; r.rr = rr;
     r.ip0 = iW + n; r.ipI = iW + 2 * n; r.prev = NULL;

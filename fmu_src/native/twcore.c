@@ -182,7 +182,7 @@ static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ex
     c->par[TW_J] = p->J_A; c->par[TW_K] = p->k; c->par[TW_B] = p->b;
     c->par[TW_BT] = p->b_t; c->par[TW_M] = p->m; c->par[TW_LC] = p->l_c;
     c->par[TW_H] = h;
-    twi_pivots(n, c->W, c->par, c->ip0, c->ipI, &c->dgL);
+    twi_pivots(n, c->W, c->par, c->ip0, c->ipI, &c->dgL, &c->ks);
     {
         /* eq. (8): omega_n^2 = (2k/J_A) S; eq. (9): 2 zeta omega_n = (2 b S + b_t)/J_A */
         double S = tw_eq8_S(p);
