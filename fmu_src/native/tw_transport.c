@@ -203,7 +203,7 @@ static inline int stencil_index(double sx, double hi)
 TW_HOT static int transport_interior(int n, int i0, int i1, int off,
                                      const double *restrict x, const double *restrict q,
                                      double *restrict qn, double *restrict bad,
-                                     const tr_step *sp)
+                                     const tr_step *restrict sp)
 {
     double hi = n - 3.0;
     int i;
@@ -234,7 +234,7 @@ TW_HOT static int transport_interior(int n, int i0, int i1, int off,
  * q psidot comparable to c) */
 TW_HOT static int transport_gather(int n, int i0, int i1, const double *restrict x,
                                    const double *restrict q, double *restrict qn,
-                                   double *restrict bad, const tr_step *sp)
+                                   double *restrict bad, const tr_step *restrict sp)
 {
     double hi = n - 3.0;
     int i, nbad = 0;
