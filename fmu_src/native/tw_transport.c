@@ -98,10 +98,6 @@ static double edge_then_char(double qe0, double r, double De, double tau, double
 }
 
 
-/* The step's constants of the transport (twi_sl_transport) */
-typedef struct {
-    double l, sig, a, h, ih, ct, st, ict, Fr, Fi, u, cc, om, dt, xdL, xdR;
-} tr_step;
 
 /* One node of the transport, every case (the departure point outside the patch: the
  * tails; a characteristic entering through an inflow edge: edge_then_char). */
@@ -198,7 +194,8 @@ static inline int stencil_index(double sx, double hi)
  * contiguous q[i + off .. i + off + 4] and the four of them selected by j = i + off or
  * i + off + 1 (off fixed for the step, transport_range): a gather of four values per node is
  * slower than the whole cubic on some x86 cores, and selection keeps the result that of
- * the node's own stencil.  The caller keeps 0 <= i + off and i + off + 4 < n.
+ * the node's own stencil.  The caller keeps q[i + off .. i + off + 4] readable (within
+ * q but for one double beyond either end, never selected: transport_range's pad).
  * bad[i] = 1 marks a node not on the common path or whose j is neither (its qn is not
  * valid: the caller redoes it with transport_node); returns their number.  The stencil
  * index is never converted to int here (the selection compares in double), so a NaN or
@@ -206,7 +203,7 @@ static inline int stencil_index(double sx, double hi)
 TW_HOT static int transport_interior(int n, int i0, int i1, int off,
                                      const double *restrict x, const double *restrict q,
                                      double *restrict qn, double *restrict bad,
-                                     const tr_step *sp)
+                                     const tr_step *restrict sp)
 {
     double hi = n - 3.0;
     int i;
@@ -237,7 +234,7 @@ TW_HOT static int transport_interior(int n, int i0, int i1, int off,
  * q psidot comparable to c) */
 TW_HOT static int transport_gather(int n, int i0, int i1, const double *restrict x,
                                    const double *restrict q, double *restrict qn,
-                                   double *restrict bad, const tr_step *sp)
+                                   double *restrict bad, const tr_step *restrict sp)
 {
     double hi = n - 3.0;
     int i, nbad = 0;
@@ -257,9 +254,13 @@ TW_HOT static int transport_gather(int n, int i0, int i1, const double *restrict
  * transport_node for the nodes they mark.  The step's stencil offset: node i departs
  * from about i + d, d = c dt / h (the Courant number; the q psidot part of the speed moves
  * it by much less than a node), so j - i is floor(d) - 1 or, with d near an integer, its
- * neighbour: off = floor(d - 1/2) - 1 covers both. */
+ * neighbour: off = floor(d - 1/2) - 1 covers both.  pad: q has a double before q[0]
+ * and one after q[n-1] that may be read (the state's q: psidot before it, the sliding
+ * flags after it), so that the interior also takes the node -off - 1 (base -1: its
+ * stencil is q[0..3], never q[-1], since sc >= 1) and the node n - 4 - off (base n - 4:
+ * q[n-4..n-1], never q[n], since sc <= n - 3): two nodes fewer one by one. */
 static void transport_range(const tw_core *c, const double *q, double *qn,
-                            const tr_step *s, int i0, int i1)
+                            const tr_step *s, int i0, int i1, int pad)
 {
     /* work: the marks as doubles (one per double lane: byte marks made the vector loop
      * 32 nodes wide, most of a short mesh then in its remainder loops); sgn is set
@@ -269,8 +270,8 @@ static void transport_range(const tw_core *c, const double *q, double *qn,
     double d = s->cc * s->dt * s->ih;
     d = d > n ? n : (d < -n ? -n : d);   /* (NaN: off = 0 below) */
     off = d == d ? (int)floor(d - 0.5) - 1 : 0;
-    lo = i0 > -off ? i0 : -off;
-    hi = i1 < n - 4 - off ? i1 : n - 4 - off;
+    lo = i0 > -off - pad ? i0 : -off - pad;
+    hi = i1 < n - 4 - off + pad ? i1 : n - 4 - off + pad;
     if (hi - lo < 4) {
         nb = transport_gather(n, i0, i1, c->x, q, qn, bad, s);
     } else {
@@ -296,25 +297,16 @@ TW_HOT static void transport_stats(const tw_core *c, const double *qn, tw_qstat 
     *qs = q_stats(c, qn);
 }
 
-/* Transport of q over one step along the exact characteristics with u, c, om held at
- * their mid-step values: a sticking point moves by a rigid rotation, in complex form
- * Z = (x - l) + i q: Z(t+dt) = e^{-i om dt} Z(t) + (-c + i u) dt phi,
- * phi = (1 - e^{-i theta})/(i theta).  The departure point by one Newton step on
- * Re Z_arrival(x_d) = x_i - l (the last step applied to the arrival value to first
- * order); characteristics from beyond an inflow edge start on the edge-value ODE.
- * The nodes skip0 <= i < skip1 are left out (n, n: none; the edge energy flux's
- * mid-step state needs only the nodes near the edges, tw_step_impl).
- *
- * Speed (issue 25): every node goes through transport_interior (branch-free,
- * vectorised; bitwise the values of transport_node) and the few it marks (next to an
- * inflow edge, departure points beyond an edge) are redone by transport_node, so the
- * result never depends on the split.  qs (if not NULL)
- * receives the patch moments of qn (q_stats, the same sums in the same order). */
-void twi_sl_transport(const tw_core *c, const double *restrict q, double *restrict qn,
-                      double u, double cc, double om, double dt, int skip0, int skip1,
-                      tw_qstat *qs)
+/* The step's constants of the transport of q over dt with u, c, om held at their
+ * mid-step values (twi_sl_transport; the edge energy flux's mid-step state sets them up
+ * once and transports only the nodes it reads, twi_sl_nodes): the rigid rotation by
+ * theta = om dt, Z(t+dt) = e^{-i theta} Z(t) + (-c + i u) dt phi,
+ * phi = (1 - e^{-i theta})/(i theta), and the edge speeds xdot = -c + q om at mid-step
+ * (q_e advanced by half a step). */
+void twi_sl_setup(const tw_core *c, const double *q, double u, double cc, double om,
+                  double dt, tr_step *sp)
 {
-    int n = c->n, i;
+    int n = c->n;
     const double *par = c->par;
     tr_step s;
     double phr, phi, xdL, xdR;
@@ -326,26 +318,66 @@ void twi_sl_transport(const tw_core *c, const double *restrict q, double *restri
     s.Fi = dt * (-cc * phi + u * phr);
     s.ih = 1.0 / s.h;
     s.ict = 1.0 / s.ct;
-    /* edge speeds xdot = -c + q om at mid-step (q_e advanced by half a step) */
     xdL = -cc + q[n - 1] * om;
     xdR = -cc + q[0] * om;
     s.xdL = -cc + (q[n - 1] + 0.5 * dt * (u + (s.l - s.a) * om + xdL * q[n - 1] / s.sig)) * om;
     s.xdR = -cc + (q[0] + 0.5 * dt * (u + (s.l + s.a) * om - xdR * q[0] / s.sig)) * om;
+    *sp = s;
+}
+
+/* The nodes i0 <= i < i1 of the transport set up by twi_sl_setup, into qn[i0..i1-1]: a
+ * few (fewer than 4) one by one, more through transport_range (the vectorised interior;
+ * bitwise the values of transport_node either way). */
+void twi_sl_nodes(const tw_core *c, const double *restrict q, double *restrict qn,
+                  const tr_step *s, int i0, int i1)
+{
+    int i;
+#ifdef TW_REFERENCE_PATHS
+    /* a test build (tests/test_kernel_paths.py): every node on the general path */
+    if (1) {
+#else
+    if (c->n < 8 || i1 - i0 < 4) {
+#endif
+        for (i = i0; i < i1; i++) qn[i] = transport_node(c, q, s, i);
+    } else {
+        /* each node's stencil from q[j] (a gather), the marked nodes redone */
+        double *bad = c->sgn;
+        int nb = transport_gather(c->n, i0, i1, c->x, q, qn, bad, s);
+        for (i = i1 - 1; i >= i0 && nb > 0; i--)
+            if (bad[i] != 0.0) {
+                qn[i] = transport_node(c, q, s, i);
+                nb--;
+            }
+    }
+}
+
+/* Transport of q over one step along the exact characteristics with u, c, om held at
+ * their mid-step values (twi_sl_setup): a sticking point moves by a rigid rotation.
+ * The departure point by one Newton step on Re Z_arrival(x_d) = x_i - l (the last step
+ * applied to the arrival value to first order); characteristics from beyond an inflow
+ * edge start on the edge-value ODE.
+ *
+ * Speed (issue 25): every node goes through transport_interior (branch-free,
+ * vectorised; bitwise the values of transport_node) and the few it marks (next to an
+ * inflow edge, departure points beyond an edge) are redone by transport_node, so the
+ * result never depends on the split.  qs (if not NULL)
+ * receives the patch moments of qn (q_stats, the same sums in the same order). */
+void twi_sl_transport(const tw_core *c, const double *restrict q, double *restrict qn,
+                      double u, double cc, double om, double dt, tw_qstat *qs)
+{
+    int n = c->n, i;
+    tr_step s;
+    twi_sl_setup(c, q, u, cc, om, dt, &s);
 #ifdef TW_REFERENCE_PATHS
     /* a test build (tests/test_kernel_paths.py): every node on the general path */
     if (1) {
 #else
     if (n < 8) {
 #endif
-        for (i = 0; i < n; i++)
-            if (i < skip0 || i >= skip1) qn[i] = transport_node(c, q, &s, i);
-    } else if (skip0 < skip1) {
-        /* the edge nodes (edge_flux_mid): too few for a vector loop */
-        for (i = 0; i < skip0; i++) qn[i] = transport_node(c, q, &s, i);
-        for (i = skip1; i < n; i++) qn[i] = transport_node(c, q, &s, i);
+        for (i = 0; i < n; i++) qn[i] = transport_node(c, q, &s, i);
     } else {
-        transport_range(c, q, qn, &s, 0, n);
+        /* the state's q: a double readable before and after it (transport_range) */
+        transport_range(c, q, qn, &s, 0, n, q == c->st + TW_ST_Y + 2);
     }
     if (qs) transport_stats(c, qn, qs);
 }
-
