@@ -54,6 +54,14 @@ static inline double edge_flux(const double *par, double om, const tw_edges *e)
         + b * sig * (wR * e->Dq0 + wL * e->DqN) - 0.5 * b * sig * (wR * wR + wL * wL);
 }
 
+/* the inertia moment of the accelerated hitch about A: m l_c (e_psi x a_A), e_psi the
+ * caster axis (docs/planar_hitch.md); sp, cp the sine and cosine of psi */
+static inline double hitch_inertia(const double *par, double sp, double cp, double a_hitch_x,
+                                   double a_hitch_y)
+{
+    return par[TW_M] * par[TW_LC] * (a_hitch_y * cp - a_hitch_x * sp);
+}
+
 /* psiddot (eq. (1')) of the patch moments, the edge terms and the inertia moment Mi */
 static inline double omdot_of(const tw_core *c, double om, const tw_qstat *qs, double Dm,
                               double Mi, const tw_edges *e)
@@ -80,11 +88,9 @@ TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om
     const double *par = c->par;
     int n = c->n;
     double l = par[TW_L], sig = par[TW_SIG], a = par[TW_A], k = par[TW_K];
-    double b = par[TW_B], bt = par[TW_BT], m = par[TW_M], lc = par[TW_LC];
+    double b = par[TW_B], bt = par[TW_BT];
     double u = v_hitch_x * sp - v_hitch_y * cp, cc = v_hitch_x * cp + v_hitch_y * sp;
-    /* inertia moment of the accelerated hitch about A: m l_c (e_psi x a_A), e_psi the
-     * caster axis (docs/planar_hitch.md) */
-    double Mi = m * lc * (a_hitch_y * cp - a_hitch_x * sp);
+    double Mi = hitch_inertia(par, sp, cp, a_hitch_x, a_hitch_y);
     double mw0 = c->mw0, xb = c->xb, db = l - xb, mwv = c->mwv;
     /* sum W Dq = mw0 (u + db om); sum W (l-x) Dq, sum W x Dq; sum W Dq^2 (>= 0) */
     double Dm = u + db * om;
@@ -110,9 +116,9 @@ TW_HOT static double moment_omdot(const tw_core *c, double sp, double cp, double
                                   double v_hitch_y, double a_hitch_x, double a_hitch_y)
 {
     const double *par = c->par;
-    double l = par[TW_L], m = par[TW_M], lc = par[TW_LC];
+    double l = par[TW_L];
     double u = v_hitch_x * sp - v_hitch_y * cp, cc = v_hitch_x * cp + v_hitch_y * sp;
-    double Mi = m * lc * (a_hitch_y * cp - a_hitch_x * sp);
+    double Mi = hitch_inertia(par, sp, cp, a_hitch_x, a_hitch_y);
     double Dm = u + (l - c->xb) * om;
     tw_edges e = edge_terms(par, c->n, u, cc, om, q);
     return omdot_of(c, om, qs, Dm, Mi, &e);
