@@ -16,8 +16,10 @@ the mesh and the step together, starting at the default run's n and dt), and cla
 - silent but inaccurate (a miss: the estimate failed).
 
 ``--refine K``: each run is ``simulate(refine=K)`` (re-runs at a finer step while it
-warns) and is judged at its last run's n and dt.  Prints the table and the counts; ``--out`` writes the raw rows.  Minutes: the converged
-references cost 21 default runs each.  Not a test (tests/test_error_estimate.py runs a
+warns) and is judged at its last run's n and dt; a set whose reference would need a step
+below the work bound is listed as "no reference".  Prints the table and the counts;
+``--out`` writes the raw rows.  Minutes: the converged references cost 21 default runs
+each.  Not a test (tests/test_error_estimate.py runs a
 small sample of its own).
 """
 

@@ -148,12 +148,12 @@ def run(args: Namespace) -> int:
     import sys
     for i, run_ in enumerate(s.get("refinements", [])[:-1]):
         nxt = s["refinements"][i + 1]
-        est_i = run_["error_estimate"]
+        est_i, res_i = run_["error_estimate"], run_["energy_residual"]
         print(f"towedwheel: refine: run {i + 1} (n = {run_['n']}, dt = {run_['dt_s']:.4g} s) "
               f"warned (error estimate "
               f"{'none' if est_i is None else format(est_i, '.3g')}, energy residual "
-              f"{run_['energy_residual']:.3g}); run {i + 2} at n = {nxt['n']}, dt = "
-              f"{nxt['dt_s']:.4g} s", file=sys.stderr)
+              f"{'none' if res_i is None else format(res_i, '.3g')}); run {i + 2} at n = "
+              f"{nxt['n']}, dt = {nxt['dt_s']:.4g} s", file=sys.stderr)
     if s.get("refine_note"):
         print(f"towedwheel: refine: {s['refine_note']}", file=sys.stderr)
     if s["accuracy_warning"]:
