@@ -1,6 +1,7 @@
 """The fast step's kernel against a lower-bound micro-kernel (issue 25, item 2).
 
-    PYTHONPATH=fmu_src python benchmarks/bench_kernel.py [--reps 5] [--baseline-src DIR]
+    PYTHONPATH=fmu_src python benchmarks/bench_kernel.py [--reps 5] [--rounds 3]
+        [--baseline-src DIR]
 
 ns per node and step of the compiled core (``libtwcore``, as built by setup.py: -O2,
 x86-64 baseline, -ffp-contract=off) at point M (Table 1,
@@ -18,7 +19,8 @@ here with -O3 -march=native -ffp-contract=off and timed in the same run; the rat
 core's ns per node and step over the bound's at the same n.
 
 --baseline-src DIR: also time the core of another tree (``DIR`` = its fmu_src, with its
-libtwcore built) in a subprocess of this run, for a before/after in one run.
+libtwcore built) in a subprocess of this run, for a before/after in one run; the two trees
+are timed in turns (``--rounds``, the order alternating) and each keeps its best.
 
 Targets (issue 25): with sliding at n = 150 at most 3x the bound; the per-step overhead
 at most 200 ns.
@@ -134,6 +136,8 @@ def table(tag: str, res: dict, bnd: dict) -> None:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="the trees are timed in turns, in this many rounds")
     ap.add_argument("--baseline-src", default=None,
                     help="fmu_src folder of another tree (its libtwcore built)")
     args = ap.parse_args(argv)
@@ -141,9 +145,22 @@ def main(argv=None):
     if args.baseline_src:
         runs.insert(0, ("baseline", str(Path(args.baseline_src).resolve())))
     bnd = bound(args.reps)
-    res = {tag: measure(src, args.reps) for tag, src in runs}
-    print("ns per node and step at point M (best of %d), the fit time/step = a + b n; "
-          "/bound: ratio to the micro-kernel at the same n" % args.reps)
+    # the trees in turns (rounds of a few repetitions each, the order alternating), the
+    # best of all rounds: a drift of the machine (a job starting or ending, the clock)
+    # then reaches both trees alike instead of the one timed last
+    rounds = min(args.rounds, args.reps)
+    per = -(-args.reps // rounds)
+    res: dict = {}
+    for k in range(rounds):
+        for tag, src in (runs if k % 2 == 0 else runs[::-1]):
+            got = measure(src, per)
+            old = res.setdefault(tag, got)
+            for key, val in got.items():
+                if key != "file":
+                    old[key] = min(old[key], val)
+    print("ns per node and step at point M (best of %d, in %d rounds of the trees in "
+          "turns), the fit time/step = a + b n; /bound: ratio to the micro-kernel at the "
+          "same n" % (per * rounds, rounds))
     print("bound (bench_kernel_bound.c, -O3 -march=native): "
           + ", ".join(f"n = {n}: {bnd[n][1]:.2f} ({bnd[n][0]:.2f} transport)" for n in NS))
     for tag, _ in runs:
