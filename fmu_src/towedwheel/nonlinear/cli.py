@@ -104,11 +104,8 @@ def run(args: Namespace) -> int:
         val = getattr(args, name)
         if not math.isfinite(val):
             raise ParameterError(f"--{name.replace('_', '-')} = {val} must be finite")
-    from .simulate import REFINE_MAX
-    if not 0 <= args.refine <= REFINE_MAX:          # before any work
-        raise ParameterError(f"--refine = {args.refine} is out of range: K (the most "
-                             f"re-runs at a finer step) must be an integer in [0, "
-                             f"{REFINE_MAX}]")
+    from .simulate import check_refine
+    check_refine(args.refine, "--refine")            # before any work
     progress = args.progress
     if progress is None:
         from .solver import make_solver

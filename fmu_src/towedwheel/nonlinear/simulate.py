@@ -212,11 +212,12 @@ def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, fl
 REFINE_MAX = 6
 
 
-def check_refine(refine: Any) -> None:
-    """ParameterError unless ``refine`` is an integer in [0, REFINE_MAX]."""
+def check_refine(refine: Any, name: str = "refine") -> None:
+    """ParameterError, naming ``name`` (the CLI: its flag), unless ``refine`` is an
+    integer in [0, REFINE_MAX]."""
     if (isinstance(refine, bool) or not isinstance(refine, (int, np.integer))
             or not 0 <= refine <= REFINE_MAX):
-        raise ParameterError(f"refine = {refine!r} is out of range: refine (the most "
+        raise ParameterError(f"{name} = {refine!r} is out of range: refine (the most "
                              f"re-runs at a finer step) must be an integer in [0, "
                              f"{REFINE_MAX}]")
 
