@@ -77,6 +77,8 @@ struct tw_core {
     size_t nst;
     /* m_data: work */
     double cache[11];
+    double sc_psi, sc_s, sc_c;    /* sin, cos of psi = sc_psi at the last step's end */
+    int sc_ok;
     double *qn, *Dq, *q0, *di, *rr, *sgn;
     double *ip0, *ipI;            /* inverse pivots of the relaxation's runs (twi_pivots) */
     double dgL;                   /* the L edge row's diagonal */
@@ -103,19 +105,88 @@ typedef struct { double omdot, Fy, Mz, Pt, Pv, Pe; } tw_rhs;
  * weights W): S0 = sum W q, S1 = sum W x q, S2 = sum W q^2, and qa = max |q|. */
 typedef struct { double S0, S1, S2, qa; } tw_qstat;
 
+/* Four partial sums, node i into lane i mod 4, added as (l0 + l1) + (l2 + l3) at the end:
+ * an ordered scalar sum is one add per node on the critical path (the latency of an add,
+ * about 4 cycles: a whole pass of n nodes was latency-bound); four lanes are four
+ * independent chains, one vector of four doubles (GCC's vector extension: one AVX2
+ * register in the x86-64-v3 build, two SSE2 registers in the baseline one; plain C with
+ * the same lanes elsewhere).  The order is written out here, not left to the compiler
+ * (no -fassociative-math), so every build of the core still rounds the same way. */
+#define TW_LANES 4
+#if defined(__GNUC__)
+typedef double tw_v4 __attribute__((vector_size(32)));
+typedef long long tw_v4i __attribute__((vector_size(32)));
+#define TW_V4(p, i) (*(const tw_v4u *)((p) + (i)))
+typedef double tw_v4u __attribute__((vector_size(32), aligned(8)));
+#endif
+
+static inline double lanes_sum(const double *l)
+{
+    return (l[0] + l[1]) + (l[2] + l[3]);
+}
+
+/* inlined into each caller, so that the hot ones build it for their target (TW_HOT) */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline tw_qstat q_stats_of(int n, const double *restrict W, const double *restrict x,
+                                  const double *restrict q, const double *restrict S,
+                                  double *restrict sf_out)
+{
+    /* S (may be NULL, then sf_out is not written): also *sf_out = sum W |S|, the sum of W
+     * over the sliding nodes (S in {0, 1, -1} after a relaxation: |S| W is W or +0) */
+    tw_qstat s;
+    double s0[TW_LANES] = {0.0}, s1[TW_LANES] = {0.0}, s2[TW_LANES] = {0.0};
+    double qa[TW_LANES] = {0.0}, sf[TW_LANES] = {0.0};
+    int i = 0, j;
+#if defined(__GNUC__)
+    {
+        tw_v4 v0 = {0.0, 0.0, 0.0, 0.0}, v1 = v0, v2 = v0, va = v0, vf = v0;
+        const tw_v4i absm = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL,
+                             0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+        for (; i + TW_LANES <= n; i += TW_LANES) {
+            tw_v4 qq = TW_V4(q, i), ww = TW_V4(W, i), wq = ww * qq;
+            tw_v4 aq = (tw_v4)((tw_v4i)qq & absm);
+            tw_v4i gt = aq > va;
+            v0 += wq;
+            v1 += TW_V4(x, i) * wq;
+            v2 += wq * qq;
+            va = (tw_v4)(((tw_v4i)aq & gt) | ((tw_v4i)va & ~gt));
+            if (S) vf += (tw_v4)((tw_v4i)TW_V4(S, i) & absm) * ww;
+        }
+        for (j = 0; j < TW_LANES; j++) {
+            s0[j] = v0[j]; s1[j] = v1[j]; s2[j] = v2[j]; qa[j] = va[j]; sf[j] = vf[j];
+        }
+    }
+#else
+    for (; i + TW_LANES <= n; i += TW_LANES)
+        for (j = 0; j < TW_LANES; j++) {
+            double wq = W[i + j] * q[i + j], aq = fabs(q[i + j]);
+            s0[j] += wq;
+            s1[j] += x[i + j] * wq;
+            s2[j] += wq * q[i + j];
+            qa[j] = aq > qa[j] ? aq : qa[j];
+            if (S) sf[j] += fabs(S[i + j]) * W[i + j];
+        }
+#endif
+    for (j = 0; i < n; i++, j++) {
+        double wq = W[i] * q[i], aq = fabs(q[i]);
+        s0[j] += wq;
+        s1[j] += x[i] * wq;
+        s2[j] += wq * q[i];
+        qa[j] = aq > qa[j] ? aq : qa[j];
+        if (S) sf[j] += fabs(S[i]) * W[i];
+    }
+    s.S0 = lanes_sum(s0); s.S1 = lanes_sum(s1); s.S2 = lanes_sum(s2);
+    s.qa = qa[0];
+    for (j = 1; j < TW_LANES; j++) s.qa = qa[j] > s.qa ? qa[j] : s.qa;
+    if (S) *sf_out = lanes_sum(sf);
+    return s;
+}
+
 static inline tw_qstat q_stats(const tw_core *c, const double *q)
 {
-    tw_qstat s = {0.0, 0.0, 0.0, 0.0};
-    const double *W = c->W, *x = c->x;
-    int i;
-    for (i = 0; i < c->n; i++) {
-        double wq = W[i] * q[i], aq = fabs(q[i]);
-        s.S0 += wq;
-        s.S1 += x[i] * wq;
-        s.S2 += wq * q[i];
-        if (aq > s.qa) s.qa = aq;
-    }
-    return s;
+    return q_stats_of(c->n, c->W, c->x, q, NULL, NULL);
 }
 
 /* E = J_A psidot^2/2 + k/2 int_patch q^2 + k sigma/2 (q_R^2 + q_L^2) */
@@ -125,6 +196,35 @@ static inline double stored_energy_s(const tw_core *c, double om, const double *
     double k = c->par[TW_K];
     return 0.5 * c->par[TW_J] * om * om + 0.5 * k * qs->S2
         + 0.5 * k * c->par[TW_SIG] * (q[0] * q[0] + q[c->n - 1] * q[c->n - 1]);
+}
+
+/* sin and cos of a small angle d by their Taylor series: |d| <= TW_SMALL_ANGLE, the
+ * series to d^9 and d^10, truncation below 1e-22 (a libm sin or cos costs about 15 ns,
+ * the step takes several near psi) */
+#define TW_SMALL_ANGLE 0.05
+static inline void small_sincos(double d, double *s, double *c)
+{
+    double d2 = d * d;
+    *s = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0
+             - d2 / 362880.0))));
+    *c = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0
+             - d2 / 3628800.0))));
+}
+
+/* sin and cos of ang = psi + d from s0 = sin psi, c0 = cos psi: the angle sum with the
+ * series of d where d is small, libm otherwise */
+static inline void near_sincos(double s0, double c0, double d, double ang, double *s,
+                               double *c)
+{
+    if (fabs(d) <= TW_SMALL_ANGLE) {
+        double sd, cd;
+        small_sincos(d, &sd, &cd);
+        *s = s0 * cd + c0 * sd;
+        *c = c0 * cd - s0 * sd;
+    } else {
+        *s = sin(ang);
+        *c = cos(ang);
+    }
 }
 
 /* the grid time t = t_base + i dt of a state array */

@@ -208,37 +208,69 @@ TW_HOT static int solve_run(relax_ws *r, int r0, int r1, double ks)
     q[r1] = qn = rr[r1] * di[r1];
     bad = (q0[r1] - qn) * sgn[r1] < 0.0;
     for (i = r1 - 1; i >= r0; i--) {
-        q[i] = qn = (rr[i] + ks * qn) * di[i];
+        q[i] = qn = rr[i] * di[i] + ks * di[i] * qn;
         bad |= (q0[i] - qn) * sgn[i] < 0.0;
     }
     return bad;
 }
 
-/* Energies of the accepted solve of run r0..r1: W_slip, W_jumpvisc, dE_string */
+/* Energies of the accepted solve of run r0..r1: W_slip, W_jumpvisc, dE_string.  The
+ * sums over the run in the four lanes of tw_internal.h (q_stats_of: independent chains,
+ * the order written out, the same in every build); the differences to the node before
+ * loaded from q, q0 (not carried), so that the lanes are independent. */
 TW_HOT static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *Wjv, double *dEs)
 {
-    int n = r->n, i;
+    int n = r->n, i, j;
     const double *restrict q = r->q, *restrict q0 = r->q0, *restrict W = r->W;
     const double *restrict pd = r->pd, *restrict Dq = r->Dq, *par = r->par;
     double k = par[TW_K], sig = par[TW_SIG], b = par[TW_B], ks = r->ks;
-    double sw = 0.0, sd = 0.0, qh = 0.0, tq = 0.0, des = 0.0, dprev = 0.0;
-    double qp = q[r0], q0p = q0[r0];
-    /* the differences to the node before carried in registers; at i = r0 they are exact
-     * zeros (x - x), so the first node adds +0 to des, as the loop that skipped it */
-    for (i = r0; i <= r1; i++) {
-        double dli = q0[i] - q[i], a1 = q[i] - qp, a0 = q0[i] - q0p, e = dli - dprev;
-        sw += W[i] * pd[i] * fabs(dli);
-        sd -= W[i] * b * Dq[i] * dli;
-        qh += W[i] * dli * dli;
-        tq += e * e;
-        dprev = dli;
-        des += a1 * a1 - a0 * a0;
-        qp = q[i];
-        q0p = q0[i];
+    double sw[TW_LANES] = {0.0}, sd[TW_LANES] = {0.0}, qh[TW_LANES] = {0.0};
+    double tq[TW_LANES] = {0.0}, de[TW_LANES] = {0.0};
+    double sws, sds, qhs, tqs, des, dprev;
+    /* the first node: no difference to the node before within the run */
+    {
+        double dli = q0[r0] - q[r0];
+        sw[0] = W[r0] * pd[r0] * fabs(dli);
+        sd[0] = -(W[r0] * b * Dq[r0] * dli);
+        qh[0] = W[r0] * dli * dli;
+        tq[0] = dli * dli;
     }
+    i = r0 + 1;
+#if defined(__GNUC__)
+    {
+        tw_v4 vw = {0.0, 0.0, 0.0, 0.0}, vd = vw, vh = vw, vt = vw, ve = vw;
+        const tw_v4i absm = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL,
+                             0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+        for (; i + TW_LANES <= r1 + 1; i += TW_LANES) {
+            tw_v4 qi = TW_V4(q, i), q0i = TW_V4(q0, i), qm = TW_V4(q, i - 1);
+            tw_v4 q0m = TW_V4(q0, i - 1), ww = TW_V4(W, i);
+            tw_v4 dli = q0i - qi, e = dli - (q0m - qm), a1 = qi - qm, a0 = q0i - q0m;
+            vw += ww * TW_V4(pd, i) * (tw_v4)((tw_v4i)dli & absm);
+            vd -= ww * b * TW_V4(Dq, i) * dli;
+            vh += ww * dli * dli;
+            vt += e * e;
+            ve += a1 * a1 - a0 * a0;
+        }
+        for (j = 0; j < TW_LANES; j++) {
+            sw[j] += vw[j]; sd[j] += vd[j]; qh[j] += vh[j]; tq[j] += vt[j]; de[j] += ve[j];
+        }
+    }
+#endif
+    for (j = 0; i <= r1; i++, j = (j + 1) % TW_LANES) {
+        double dli = q0[i] - q[i], e = dli - (q0[i - 1] - q[i - 1]);
+        double a1 = q[i] - q[i - 1], a0 = q0[i] - q0[i - 1];
+        sw[j] += W[i] * pd[i] * fabs(dli);
+        sd[j] -= W[i] * b * Dq[i] * dli;
+        qh[j] += W[i] * dli * dli;
+        tq[j] += e * e;
+        de[j] += a1 * a1 - a0 * a0;
+    }
+    sws = lanes_sum(sw); sds = lanes_sum(sd); qhs = lanes_sum(qh);
+    tqs = lanes_sum(tq); des = lanes_sum(de);
+    dprev = q0[r1] - q[r1];
     if (r1 < n - 1) {
         double a1 = q[r1 + 1] - q[r1], a0 = q[r1 + 1] - q0[r1];
-        tq += dprev * dprev;   /* edge (r1, r1+1) */
+        tqs += dprev * dprev;   /* edge (r1, r1+1) */
         des += a1 * a1 - a0 * a0;
     }
     if (r0 > 0) {
@@ -246,23 +278,23 @@ TW_HOT static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *
         des += a1 * a1 - a0 * a0;
     } else {
         double d0 = q0[0] - q[0];
-        tq -= d0 * d0;           /* no edge (-1, 0) */
+        tqs -= d0 * d0;           /* no edge (-1, 0) */
     }
-    qh = k * qh + ks * tq;
+    qhs = k * qhs + ks * tqs;
     if (r0 == 0) {
         double d0 = q0[0] - q[0];
-        qh += k * sig * d0 * d0;
+        qhs += k * sig * d0 * d0;
     }
     if (r1 == n - 1) {
         double dN = q0[n - 1] - q[n - 1];
-        qh += k * sig * dN * dN;
+        qhs += k * sig * dN * dN;
     }
     /* the jump's loss 1/2 D^T H D beyond the friction work is dissipated by the sliding
      * too (the work of the driving force above p_d on the slip, which the fast dynamics
      * (20) turns into heat at the contact): slip; only the rolling-kinematics share of the
      * viscous force, b Dq, stays viscous (docs/nonlinear_model.md, energy split) */
-    *Wsl += sw + 0.5 * qh;
-    *Wjv += sd;
+    *Wsl += sws + 0.5 * qhs;
+    *Wjv += sds;
     *dEs += 0.5 * ks * des;
 }
 
@@ -272,7 +304,7 @@ TW_HOT static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *
  * function of the M-matrix is positive, so this equals solving node by node). Returns
  * the new end of the run after back substitution (r1 if no node could be added). */
 static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, double sig,
-                      double ks, double b, double tiny)
+                      double ks, double b, double tiny, int *refused)
 {
     int n = r->n, jj, cur = r1;
     double *q = r->q, *q0 = r->q0, *di = r->di, *rr = r->rr;
@@ -291,6 +323,7 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
         qj = rr[j] * di[j];
         if ((q[j] - qj) * sj < 0.0) {
             rr[cur] = rr_cur;                   /* j would move against friction: undo */
+            *refused = cur == r1;
             break;
         }
         r->A[j] = 1; r->S[j] = slide_flag(r, sj); r->sgn[j] = sj;
@@ -309,9 +342,124 @@ static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, d
     if (cur > r1) {
         double qn;   /* carried in a register, as in solve_run */
         q[cur] = qn = rr[cur] * di[cur];
-        for (jj = cur - 1; jj >= r0; jj--) q[jj] = qn = (rr[jj] + ks * qn) * di[jj];
+        for (jj = cur - 1; jj >= r0; jj--) q[jj] = qn = rr[jj] * di[jj] + ks * di[jj] * qn;
     }
     return cur;
+}
+
+/* inverse pivot of row i of run r0..r1 eliminated from its right end (grow_left);
+ * ipp: that of row i + 1.  The mesh is uniform and W_0 = W_{n-1}, so the pivots of a run
+ * eliminated from L (or from an interior node) leftwards are those of a run eliminated
+ * from R (or an interior node) rightwards: ip0, ipI read from r1; the R row has the edge
+ * diagonal dgL = k W_0 + k sigma + ks. */
+static double inv_pivot_back(const relax_ws *r, int r1, int i, double ipp, double ks)
+{
+    if (i == 0)
+        return 1.0 / (i < r1 ? r->dgL - ks * ks * ipp : r->dgL);
+    return r1 == r->n - 1 ? r->ip0[r1 - i] : r->ipI[r1 - i];
+}
+
+/* The forward elimination of solve_run's system, but from the run's right end r1 down to
+ * r0 (no substitution: the run's values are those of its accepted solve), so that the run
+ * can grow to the left one row at a time (grow_left).  di, rr as in solve_run. */
+TW_HOT static void eliminate_back(relax_ws *r, int r0, int r1, double ks)
+{
+    int n = r->n, i;
+    const double *q = r->q, *W = r->W, *sgn = r->sgn, *pd = r->pd, *Dq = r->Dq;
+    double *di = r->di, *rr = r->rr, b = r->par[TW_B], ip, rp, rhs_i;
+    rhs_i = run_rhs(W, sgn, pd, Dq, b, r1);
+    if (r1 < n - 1) rhs_i += ks * q[r1 + 1];
+    if (r0 == r1 && r0 > 0) rhs_i += ks * q[r0 - 1];
+    di[r1] = ip = inv_pivot_back(r, r1, r1, 0.0, ks);
+    rr[r1] = rp = rhs_i;
+    for (i = r1 - 1; i >= r0; i--) {
+        rhs_i = run_rhs(W, sgn, pd, Dq, b, i);
+        if (i == r0 && r0 > 0) rhs_i += ks * q[r0 - 1];
+        rhs_i += ks * ip * rp;
+        di[i] = ip = inv_pivot_back(r, r1, i, ip, ks);
+        rr[i] = rp = rhs_i;
+    }
+}
+
+/* solve_run for a run eliminated from its right end (eliminate_back, then the
+ * substitution from r0 up): the runs that end at L, which grow to the left (grow_left
+ * then continues their elimination).  Returns 1 if a node moved against its friction
+ * force, as solve_run. */
+TW_HOT static int solve_run_back(relax_ws *r, int r0, int r1, double ks)
+{
+    int i, bad;
+    double *restrict q = r->q, *restrict q0 = r->q0;
+    const double *restrict di = r->di, *restrict rr = r->rr, *restrict sgn = r->sgn;
+    double qn;
+    for (i = r0; i <= r1; i++) q0[i] = q[i];
+    eliminate_back(r, r0, r1, ks);
+    q[r0] = qn = rr[r0] * di[r0];
+    bad = (q0[r0] - qn) * sgn[r0] < 0.0;
+    for (i = r0 + 1; i <= r1; i++) {
+        q[i] = qn = rr[i] * di[i] + ks * di[i] * qn;
+        bad |= (q0[i] - qn) * sgn[i] < 0.0;
+    }
+    return bad;
+}
+
+/* grow_right's mirror image: grow the committed run r0..r1 (eliminated from its right end
+ * by eliminate_back) by node j = r0 - 1 and the following nodes to the left, one
+ * elimination row each, while the joining node slides in the run's direction sj and moves
+ * consistently.  Returns the new start of the run after the substitution (r0 if no node
+ * could be added).  (Before, each node joining on the left re-solved the whole run: at
+ * n = 600 thirteen solves of the run a step.) */
+static int grow_left(relax_ws *r, int r0, int r1, int j, double sj, double k, double sig,
+                     double ks, double b, double tiny, int *refused)
+{
+    int jj, cur = r0;
+    double *q = r->q, *q0 = r->q0, *di = r->di, *rr = r->rr;
+    const double *W = r->W, *Dq = r->Dq, *pd = r->pd;
+    for (jj = r0; jj <= r1; jj++) q0[jj] = q[jj];
+    for (;;) {
+        double rhs_j, qj, g, preq, rr_cur = rr[cur];
+        int nx;
+        if (j > 0 && r->A[j - 1]) break;        /* j would merge two runs */
+        q0[j] = q[j];
+        rr[cur] -= ks * q[j];                   /* row cur: node j becomes an unknown */
+        rhs_j = W[j] * (sj * pd[j] - b * Dq[j]);
+        if (j > 0) rhs_j += ks * q[j - 1];
+        di[j] = inv_pivot_back(r, r1, j, di[cur], ks);
+        rr[j] = rhs_j + ks * di[cur] * rr[cur];
+        qj = rr[j] * di[j];
+        if ((q[j] - qj) * sj < 0.0) {
+            rr[cur] = rr_cur;                   /* j would move against friction: undo */
+            *refused = cur == r0;
+            break;
+        }
+        r->A[j] = 1; r->S[j] = slide_flag(r, sj); r->sgn[j] = sj;
+        cur = j;
+        nx = j - 1;
+        if (nx < 0) break;
+        if (nx == 0)
+            g = k * W[0] * q[0] + k * sig * q[0] + ks * (q[0] - qj);
+        else
+            g = k * W[nx] * q[nx] + ks * (2.0 * q[nx] - qj - q[nx - 1]);
+        preq = g * r->iW[nx] + b * Dq[nx];
+        if (!(fabs(preq) > slide_limit(r, nx, preq) + tiny)) break;
+        if ((preq > 0.0 ? 1.0 : -1.0) != sj) break;
+        j = nx;
+    }
+    if (cur < r0) {
+        double qn;   /* carried in a register, as in solve_run */
+        q[cur] = qn = rr[cur] * di[cur];
+        for (jj = cur + 1; jj <= r1; jj++) q[jj] = qn = rr[jj] * di[jj] + ks * di[jj] * qn;
+    }
+    return cur;
+}
+
+/* 1 if every node of the run r0..r1 slides in direction sj (no early exit: a loop
+ * without a branch, vectorised) */
+TW_HOT static int same_sign(const double *restrict sgn, int r0, int r1, double sj)
+{
+    long long d = 0;
+    int i;
+    for (i = r0; i <= r1; i++) d |= sgn[i] != sj;
+    return !d;
 }
 
 /* Sliding relaxation, eq. (20) to its fast equilibrium, solved directly: moving nodes
@@ -333,6 +481,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
         it++;
         while (i < n) {
             int r0, r1, dd = 0, rejected = 0, skip_solve = 0;
+            int back = 0;   /* di, rr hold eliminate_back's rows (not grow_right's) */
             if (!r->A[i]) {
                 i = next_set(r->A, i, n);
                 continue;
@@ -345,7 +494,10 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                 int bad = 0, grown = 0;
                 memset(r->dirty + r0, 0, (size_t)(r1 - r0 + 1));
                 if (!skip_solve) {
-                    bad = solve_run(r, r0, r1, ks);
+                    /* a run that ends at L is eliminated from there: it grows to the
+                     * left (grow_left), every other run from its left end */
+                    back = r1 == n - 1 && r0 > 0;
+                    bad = back ? solve_run_back(r, r0, r1, ks) : solve_run(r, r0, r1, ks);
                     nsolve++;
                 }
                 if (bad) {
@@ -368,12 +520,38 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                 if (j >= 0 && !r->A[j]) {
                     double pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
                     if (fabs(pq) > slide_limit(r, j, pq) + tiny) {
+                        double sj = pq > 0.0 ? 1.0 : -1.0;
+                        int same = same_sign(r->sgn, r0, r1, sj), grew = 0, refused = 0;
+                        if (same && !(j > 0 && r->A[j - 1])) {
+                            /* growth to the left in one sliding direction: eliminate the
+                             * committed run from its right end, then a row per node */
+                            int r0n;
+                            if (!back) eliminate_back(r, r0, r1, ks);
+                            r0n = grow_left(r, r0, r1, j, sj, k, sig, ks, b, tiny, &refused);
+                            back = 1;
+                            if (r0n < r0) {
+                                run_energy(r, r0n, r1, &Wsl, &Wjv, &dEs);
+                                nsolve++;
+                                r0 = r0n;
+                                skip_solve = 1;
+                                grew = 1;
+                            }
+                        }
+                        if (grew) {
+                            if (nsolve > maxit) break;
+                            continue;
+                        }
+                        /* refused: with the run solved, j would move against its friction
+                         * force, so it sticks (joining it would solve the run with it,
+                         * reject it and solve the run again without it) */
+                        if (!refused) {
                         r->A[j] = 1;
                         r->sgn[j] = pq > 0.0 ? 1.0 : -1.0;
                         r->S[j] = slide_flag(r, r->sgn[j]);
                         grown = 1;
                         r0 = j;
                         while (r0 > 0 && r->A[r0 - 1]) r0--;
+                        }
                     }
                 }
                 j = r1 + 1;
@@ -381,13 +559,13 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                     double pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
                     if (fabs(pq) > slide_limit(r, j, pq) + tiny) {
                         double sj = pq > 0.0 ? 1.0 : -1.0;
-                        int same = !grown, grew = 0;
-                        for (jj = r0; jj <= r1 && same; jj++)
-                            if (r->sgn[jj] != sj) same = 0;
-                        if (same) {
+                        int same = !grown && same_sign(r->sgn, r0, r1, sj), grew = 0;
+                        int refused = 0;
+                        if (same && !back) {
                             /* growth in one sliding direction: continue the elimination
                              * of the committed solve */
-                            int r1n = grow_right(r, r0, r1, j, sj, k, sig, ks, b, tiny);
+                            int r1n = grow_right(r, r0, r1, j, sj, k, sig, ks, b, tiny,
+                                                 &refused);
                             if (r1n > r1) {
                                 run_energy(r, r0, r1n, &Wsl, &Wjv, &dEs);
                                 nsolve++;
@@ -400,11 +578,13 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                             if (nsolve > maxit) break;
                             continue;
                         }
-                        r->A[j] = 1; r->S[j] = slide_flag(r, sj);
-                        r->sgn[j] = sj;
-                        grown = 1;
-                        r1 = j;
-                        while (r1 < n - 1 && r->A[r1 + 1]) r1++;
+                        if (!refused) {   /* as on the left */
+                            r->A[j] = 1; r->S[j] = slide_flag(r, sj);
+                            r->sgn[j] = sj;
+                            grown = 1;
+                            r1 = j;
+                            while (r1 < n - 1 && r->A[r1 + 1]) r1++;
+                        }
                     }
                 }
                 if (!grown || nsolve > maxit) break;

@@ -184,25 +184,15 @@ TW_HOT static void fill_dq(int n, double *restrict Dq, const double *restrict x,
 }
 
 /* The patch moments after a jump (q_stats' sums) and the sum of W over the sliding
- * nodes, in one pass (a hot loop: built as the others, TW_HOT) */
+ * nodes, in one pass (a hot loop: built as the others, TW_HOT).  The relaxation leaves S
+ * in {0, 1, -1}, so sum W |S| is the sum of W over the sliding nodes with no branch on S
+ * (the select S != 0 ? W : 0 was compiled to one, mispredicted at every end of a run). */
 TW_HOT static double jump_moments(int n, const double *restrict W, const double *restrict x,
                                   const double *restrict q, const double *restrict S,
                                   tw_qstat *qs)
 {
-    double S0 = 0.0, S1 = 0.0, S2 = 0.0, qa = 0.0, sf = 0.0;
-    int j;
-    for (j = 0; j < n; j++) {
-        double wq = W[j] * q[j], aq = fabs(q[j]);
-        S0 += wq;
-        S1 += x[j] * wq;
-        S2 += wq * q[j];
-        qa = aq > qa ? aq : qa;
-        /* the relaxation leaves S in {0, 1, -1}: |S| W is W or +0 and sf + 0 = sf, so
-         * this is the sum of W over the sliding nodes, with no branch on S (the select
-         * S != 0 ? W : 0 was compiled to one, mispredicted at every end of a run) */
-        sf += fabs(S[j]) * W[j];
-    }
-    qs->S0 = S0; qs->S1 = S1; qs->S2 = S2; qs->qa = qa;
+    double sf = 0.0;
+    *qs = q_stats_of(n, W, x, q, S, &sf);
     return sf;
 }
 
@@ -277,26 +267,27 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
  * kinematics frozen at the quarter step.  P_edge reads only q at R and L and, at an edge
  * whose derivative is one-sided (not an inflow edge: edge_terms), the 4 nodes next to it:
  * the transport takes q_R and q_L first and then only the nodes read. */
-static double edge_flux_mid(tw_core *c, const double *q, double psi, double om, double a0,
-                            double psip, double omp, double a1, double v_hitch_x,
-                            double v_hitch_y, double dt)
+static double edge_flux_mid(tw_core *c, const double *q, double psi, double s0, double c0,
+                            double om, double a0, double psip, double omp, double a1,
+                            double v_hitch_x, double v_hitch_y, double dt)
 {
     int n = c->n;
-    double sq, cq, psq, omq, psh, omh, sh, ch, u, cc, *qm = c->q0;
+    double sq, cq, dq, omq, dh, omh, sh, ch, u, cc, *qm = c->q0, dp = psip - psi;
     tr_step s;
-    /* cubic Hermite of psi on the step at s = 1/4, 1/2; psidot from psiddot linear */
-    psq = (27.0 * psi + 5.0 * psip) / 32.0 + dt * (9.0 * om - 3.0 * omp) / 64.0;
-    psh = 0.5 * (psi + psip) + 0.125 * dt * (om - omp);
+    /* cubic Hermite of psi on the step at s = 1/4, 1/2 (as increments from psi, for
+     * near_sincos); psidot from psiddot linear */
+    dq = 5.0 * dp / 32.0 + dt * (9.0 * om - 3.0 * omp) / 64.0;
+    dh = 0.5 * dp + 0.125 * dt * (om - omp);
     omq = om + 0.25 * dt * a0 + 0.03125 * dt * (a1 - a0);
     omh = om + 0.5 * dt * a0 + 0.125 * dt * (a1 - a0);
-    sq = sin(psq); cq = cos(psq);
+    near_sincos(s0, c0, dq, psi + dq, &sq, &cq);
     twi_sl_setup(c, q, v_hitch_x * sq - v_hitch_y * cq, v_hitch_x * cq + v_hitch_y * sq, omq,
                  0.5 * dt, &s);
     twi_sl_nodes(c, q, qm, &s, 0, 5);
     twi_sl_nodes(c, q, qm, &s, n - 1, n);
     /* the edge speeds at mid-step as edge_terms has them: where the derivative is
      * one-sided (xdot_L >= 0, or NaN), the 4 nodes next to L */
-    sh = sin(psh); ch = cos(psh);
+    near_sincos(s0, c0, dh, psi + dh, &sh, &ch);
     u = v_hitch_x * sh - v_hitch_y * ch;
     cc = v_hitch_x * ch + v_hitch_y * sh;
     if (!(-cc + qm[n - 1] * omh < 0.0)) twi_sl_nodes(c, q, qm, &s, n - 5, n - 1);
@@ -315,7 +306,8 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
     int n = c->n, ps;
     double *y = c->st + TW_ST_Y, *q = y + 2, *acc = c->st + TW_ST_ACC, *cache = c->cache;
     const double *cf = c->cf;
-    double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, psim, omm, a1 = 0.0, Pem;
+    double psi = y[0], om = y[1], a0, Pt0, Pv0, Pe0, psip, omp, dp, dm, omm, a1 = 0.0, Pem;
+    double s0, c0;
     double spn, cpn;
     tw_rhs r;
     tw_qstat qs;
@@ -327,29 +319,40 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
         r = moment(c, psi, om, q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
         a0 = r.omdot; Pt0 = r.Pt; Pv0 = r.Pv; Pe0 = r.Pe;
     }
-    /* predictor (Taylor) and mid-step values */
-    psip = psi + dt * om + cf[0] * dt * dt * a0;
+    /* sin and cos of psi: those of the last step's end (libm's, of this psi), else libm;
+     * the angles within the step from them (near_sincos) */
+    if (c->sc_ok && c->sc_psi == psi) {
+        s0 = c->sc_s; c0 = c->sc_c;
+    } else {
+        s0 = sin(psi); c0 = cos(psi);
+    }
+    /* predictor (Taylor) and mid-step values, psi's as increments dp, dm */
+    dp = dt * om + cf[0] * dt * dt * a0;
     omp = om + dt * a0;
-    psim = psi + 0.5 * dt * om + cf[1] * dt * dt * a0;
+    dm = 0.5 * dt * om + cf[1] * dt * dt * a0;
     omm = om + 0.5 * dt * a0;
     for (ps = 0; ps < c->passes; ps++) {
-        double sp = sin(psim), cp = cos(psim);
+        double sp, cp, spp, cpp;
+        near_sincos(s0, c0, dm, psi + dm, &sp, &cp);
         twi_sl_transport(c, q, c->qn, v_hitch_x * sp - v_hitch_y * cp,
                      v_hitch_x * cp + v_hitch_y * sp, omm, dt, &qs);
-        a1 = moment_omdot(c, sin(psip), cos(psip), omp, c->qn, &qs, v_hitch_x, v_hitch_y,
+        near_sincos(s0, c0, dp, psi + dp, &spp, &cpp);
+        a1 = moment_omdot(c, spp, cpp, omp, c->qn, &qs, v_hitch_x, v_hitch_y,
                           a_hitch_x, a_hitch_y);
         /* corrector (Hermite quadrature for psi, trapezoid for psidot) */
         omp = om + 0.5 * dt * (a0 + a1);
-        psip = psi + dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1);
-        psim = psi + 0.5 * dt * om + dt * dt * (a0 / 8.0 + (a1 - a0) / 48.0);
+        dp = dt * om + dt * dt * (cf[2] * a0 + cf[3] * a1);
+        dm = 0.5 * dt * om + dt * dt * (a0 / 8.0 + (a1 - a0) / 48.0);
         omm = om + 0.5 * dt * a0 + dt * (a1 - a0) / 8.0;
     }
-    Pem = edge_flux_mid(c, q, psi, om, a0, psip, omp, a1, v_hitch_x, v_hitch_y, dt);
+    psip = psi + dp;
+    Pem = edge_flux_mid(c, q, psi, s0, c0, om, a0, psip, omp, a1, v_hitch_x, v_hitch_y, dt);
     y[0] = psip; y[1] = omp;
     memcpy(q, c->qn, (size_t)n * sizeof *q);
     /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
      * moment, the relaxation's Dq, the moment after a jump and the outputs) */
     spn = sin(y[0]); cpn = cos(y[0]);
+    c->sc_psi = y[0]; c->sc_s = spn; c->sc_c = cpn; c->sc_ok = 1;
     r = moment_sc(c, spn, cpn, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
     cache[0] = 2.0;
     cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt; cache[8] = r.Pv;

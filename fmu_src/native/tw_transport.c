@@ -294,7 +294,7 @@ static void transport_range(const tw_core *c, const double *q, double *qn,
  * over the nodes each step whose encoding counts) */
 TW_HOT static void transport_stats(const tw_core *c, const double *qn, tw_qstat *qs)
 {
-    *qs = q_stats(c, qn);
+    *qs = q_stats_of(c->n, c->W, c->x, qn, NULL, NULL);
 }
 
 /* The step's constants of the transport of q over dt with u, c, om held at their
@@ -312,7 +312,11 @@ void twi_sl_setup(const tw_core *c, const double *q, double u, double cc, double
     double phr, phi, xdL, xdR;
     s.l = par[TW_L]; s.sig = par[TW_SIG]; s.a = par[TW_A]; s.h = par[TW_H];
     s.u = u; s.cc = cc; s.om = om; s.dt = dt;
-    s.ct = cos(om * dt); s.st = sin(om * dt);
+    if (fabs(om * dt) <= TW_SMALL_ANGLE)
+        small_sincos(om * dt, &s.st, &s.ct);
+    else {
+        s.ct = cos(om * dt); s.st = sin(om * dt);
+    }
     rotation_phi(om * dt, s.ct, s.st, &phr, &phi);
     s.Fr = dt * (-cc * phr - u * phi);
     s.Fi = dt * (-cc * phi + u * phr);
