@@ -50,7 +50,7 @@
 #define TW_MSG 1024
 
 /* the functions the units share: not exported from the library (ELF: hidden) */
-#if defined(__GNUC__) && !defined(_WIN32)
+#if defined(__GNUC__) && !defined(_WIN32) && !defined(TW_NO_VEC)
 #define TWI __attribute__((visibility("hidden")))
 #else
 #define TWI
@@ -113,7 +113,14 @@ typedef struct { double S0, S1, S2, qa; } tw_qstat;
  * the same lanes elsewhere).  The order is written out here, not left to the compiler
  * (no -fassociative-math), so every build of the core still rounds the same way. */
 #define TW_LANES 4
-#if defined(__GNUC__)
+/* GCC's vector extension where GCC (or clang) builds for a target that aligns the stack
+ * as a vector local needs (not mingw-w64's Win64); the plain loops give the same lanes */
+#if defined(__GNUC__) && !defined(_WIN32) && !defined(TW_NO_VEC)
+#define TW_VEC 1
+#else
+#define TW_VEC 0
+#endif
+#if TW_VEC
 typedef double tw_v4 __attribute__((vector_size(32)));
 typedef long long tw_v4i __attribute__((vector_size(32)));
 #define TW_V4(p, i) (*(const tw_v4u *)((p) + (i)))
@@ -139,7 +146,7 @@ static inline tw_qstat q_stats_of(int n, const double *restrict W, const double 
     double s0[TW_LANES] = {0.0}, s1[TW_LANES] = {0.0}, s2[TW_LANES] = {0.0};
     double qa[TW_LANES] = {0.0}, sf[TW_LANES] = {0.0};
     int i = 0, j;
-#if defined(__GNUC__)
+#if TW_VEC
     {
         tw_v4 v0 = {0.0, 0.0, 0.0, 0.0}, v1 = v0, v2 = v0, va = v0, vf = v0;
         const tw_v4i absm = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL,

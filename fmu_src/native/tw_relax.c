@@ -236,9 +236,12 @@ TW_HOT static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *
         tq[0] = dli * dli;
     }
     i = r0 + 1;
-#if defined(__GNUC__)
+#if TW_VEC
     {
-        tw_v4 vw = {0.0, 0.0, 0.0, 0.0}, vd = vw, vh = vw, vt = vw, ve = vw;
+        /* the lanes start from the first node's terms, as in the plain loop below */
+        tw_v4 vw = {sw[0], 0.0, 0.0, 0.0}, vd = {sd[0], 0.0, 0.0, 0.0};
+        tw_v4 vh = {qh[0], 0.0, 0.0, 0.0}, vt = {tq[0], 0.0, 0.0, 0.0};
+        tw_v4 ve = {0.0, 0.0, 0.0, 0.0};
         const tw_v4i absm = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL,
                              0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
         for (; i + TW_LANES <= r1 + 1; i += TW_LANES) {
@@ -252,7 +255,7 @@ TW_HOT static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *
             ve += a1 * a1 - a0 * a0;
         }
         for (j = 0; j < TW_LANES; j++) {
-            sw[j] += vw[j]; sd[j] += vd[j]; qh[j] += vh[j]; tq[j] += vt[j]; de[j] += ve[j];
+            sw[j] = vw[j]; sd[j] = vd[j]; qh[j] = vh[j]; tq[j] = vt[j]; de[j] = ve[j];
         }
     }
 #endif
