@@ -6,7 +6,10 @@ per node, ``transport_gather`` when the offsets spread, the fix-ups through
 written to perform the operations of the general per-node code in the same order.  Here
 the core built as shipped (x86-64 dispatch, vectorised) and the core built with
 ``-DTW_REFERENCE_PATHS`` (every node on the general path, no vector loop) run the same
-cases through the C harness ``tests/c/kernel_paths.c``; every step's outputs, the final
+cases through the C harness ``tests/c/kernel_paths.c``.  The reference build is also
+plain C (``-DTW_NO_VEC -DTW_NO_CLONES``): the sums over the nodes in four lanes
+(``TW_LANES``, tw_internal.h), written with GCC's vector extension in the shipped build and
+as plain loops in the other, must agree too.  Every step's outputs, the final
 state and the works must be equal byte for byte (tolerance 0: the same IEEE operations,
 no FMA in either build).
 
@@ -56,7 +59,8 @@ def harnesses(tmp_path_factory):
     require(gcc, "gcc (the two builds of the core)")
     out = tmp_path_factory.mktemp("kernel_paths")
     exes = {}
-    for tag, extra in (("shipped", []), ("reference", ["-DTW_REFERENCE_PATHS"])):
+    for tag, extra in (("shipped", []),
+                       ("reference", ["-DTW_REFERENCE_PATHS", "-DTW_NO_VEC", "-DTW_NO_CLONES"])):
         exe = out / f"kernel_paths_{tag}"
         flags = [f for f in builder.NATIVE_CFLAGS if f != "-fPIC"]
         r = subprocess.run([gcc, *flags, *extra, "-I", str(builder.NATIVE),
@@ -89,3 +93,32 @@ def test_vectorised_paths_bitwise_equal_to_general_path(harnesses, name):
     # at least the final state and a few hundred steps of outputs were written
     assert len(a) > 8 * 17 * 200
     assert a == b
+
+
+def test_near_sincos_is_libm_to_rounding():
+    """The step's sin and cos near psi (the series of a small increment d and the angle
+    sum, ``near_sincos``; libm beyond |d| = 0.05) against libm's of psi + d.  Tolerance
+    2e-16 plus the rounding of the argument psi + d (half an ulp of it times the
+    derivative, at most 1): the series is truncated below 1e-22; a term less in it is an
+    error of about 3e-9 at |d| = 0.05, a wrong sign in the angle sum one of order d."""
+    import ctypes
+    import math
+
+    import numpy as np
+
+    from towedwheel._native import binding
+
+    f = binding.lib.tw_near_sincos
+    f.restype = None
+    f.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_double),
+                  ctypes.POINTER(ctypes.c_double)]
+    s, c = ctypes.c_double(), ctypes.c_double()
+    worst = 0.0
+    for psi in np.linspace(-3.2, 3.2, 41):
+        for d in np.concatenate([np.linspace(-0.05, 0.05, 41), [-0.3, -0.0501, 0.0501, 0.7]]):
+            f(float(psi), float(d), ctypes.byref(s), ctypes.byref(c))
+            arg = float(psi) + float(d)
+            tol = 2e-16 + 0.5 * math.ulp(arg)
+            err = max(abs(s.value - math.sin(arg)), abs(c.value - math.cos(arg)))
+            worst = max(worst, err / tol)
+    assert worst <= 1.0, worst

@@ -34,11 +34,11 @@
  * portable), and vectorised where they can be (-O3 for these functions only; the scalar
  * ones gain the v3 encoding, fewer instructions).  No FMA in either: fp-contract stays
  * off (restated because an optimize attribute starts from the command line's options),
- * and vectorisation changes no result (no reassociation: the vector loops' only
- * reductions are integer counts; a floating-point sum, such as the patch moments, stays
- * an ordered scalar sum without -fassociative-math), so every build of the core rounds
- * the same way.  Other compilers and targets (mingw-w64, macOS, musl, clang): plain C.
- * -DTW_NO_CLONES: plain C too. */
+ * and vectorisation changes no result (no reassociation by the compiler: no
+ * -fassociative-math; a floating-point sum over the nodes, such as the patch moments, is
+ * written out in four lanes in a fixed order, TW_LANES below, the same in the vector and
+ * the plain loops), so every build of the core rounds the same way.  Other compilers and
+ * targets (mingw-w64, macOS, musl, clang): plain C.  -DTW_NO_CLONES: plain C too. */
 #if defined(__GNUC__) && __GNUC__ >= 12 && !defined(__clang__) && defined(__x86_64__) \
     && defined(__ELF__) && defined(__GLIBC__) && !defined(TW_NO_CLONES)
 #define TW_HOT __attribute__((target_clones("default", "arch=x86-64-v3"), \

@@ -1,8 +1,10 @@
 /* tw_relax.c: the direct sliding relaxation, eqs. (18)-(21) (twi_relax_direct; the
  * test entry point tw_relax_direct): the detection of the sliding nodes (detect, the
  * vectorised detect_interior), the tridiagonal solve of each moving run with the
- * precomputed inverse pivots (twi_pivots, solve_run, grow_right) and each solve's
- * energies (run_energy).  Equations: fmu_src/native/README.md ("Partial sliding").
+ * precomputed inverse pivots (twi_pivots, solve_run, grow_right; a run that ends at L, or
+ * grows to the left, eliminated from its right end: solve_run_back, eliminate_back,
+ * grow_left) and each solve's energies (run_energy).  Equations: fmu_src/native/README.md
+ * ("Partial sliding").
  */
 #include "tw_internal.h"
 
@@ -183,9 +185,11 @@ TW_HOT static int solve_run(relax_ws *r, int r0, int r1, double ks)
     int bad;
     /* The elimination and the back substitution are recurrences: the previous row's
      * value is carried in a register (rp, qn), not reloaded from the array just stored
-     * (a store-to-load forwarding on the critical path each row); same operations.  The
-     * first and the last row (the sticking neighbours' terms, the L edge row's pivot)
-     * outside the loop, so that the rows between have no branch. */
+     * (a store-to-load forwarding on the critical path each row).  The substitution as
+     * q_i = rr_i di_i + (ks di_i) q_{i+1}: one product and one sum on the critical path
+     * (it was (rr_i + ks q_{i+1}) di_i, two products and a sum).  The first and the last
+     * row (the sticking neighbours' terms, the L edge row's pivot) outside the loop, so
+     * that the rows between have no branch. */
     for (i = r0; i <= r1; i++) q0[i] = q[i];
     rhs_i = run_rhs(W, sgn, pd, Dq, b, r0);
     if (r0 > 0) rhs_i += ks * q[r0 - 1];

@@ -451,3 +451,7 @@ long tw_run(tw_core *c, long nsteps, long every, double *rec, double v_hitch_x,
     return nsteps;
 }
 
+void tw_near_sincos(double psi, double d, double *s, double *c)
+{
+    near_sincos(sin(psi), cos(psi), d, psi + d, s, c);
+}
