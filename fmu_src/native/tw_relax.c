@@ -1,9 +1,9 @@
 /* tw_relax.c: the direct sliding relaxation, eqs. (18)-(21) (twi_relax_direct; the
  * test entry point tw_relax_direct): the detection of the sliding nodes (detect, the
  * vectorised detect_interior), the tridiagonal solve of each moving run with the
- * precomputed inverse pivots (twi_pivots, solve_run, grow_right; a run that ends at L, or
+ * precomputed inverse pivots (twi_pivots, solve_run, grow, to the right; a run that ends at L, or
  * grows to the left, eliminated from its right end: solve_run_back, eliminate_back,
- * grow_left) and each solve's energies (run_energy).  Equations: fmu_src/native/README.md
+ * grow, to the left) and each solve's energies (run_energy).  Equations: fmu_src/native/README.md
  * ("Partial sliding").
  */
 #include "tw_internal.h"
@@ -170,7 +170,7 @@ static inline double run_rhs(const double *restrict W, const double *restrict sg
 
 /* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
  * r0..r1 with its sticking neighbours fixed and the tails' no-kink terms at R, L; di
- * keeps the inverse pivots and rr the eliminated right-hand side (grow_right).  Returns 1
+ * keeps the inverse pivots and rr the eliminated right-hand side (grow, to the right).  Returns 1
  * if a node of the run moved against its friction force (sgn).  ks = k sigma^2 / h. */
 TW_HOT static int solve_run(relax_ws *r, int r0, int r1, double ks)
 {
@@ -305,56 +305,7 @@ TW_HOT static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *
     *dEs += 0.5 * ks * des;
 }
 
-/* Grow the committed run r0..r1 (forward elimination still in di, rr) by node
- * j = r1 + 1 and the following nodes, one elimination row each, while the joining node
- * slides in the run's direction sj and moves consistently (the Dirichlet Green's
- * function of the M-matrix is positive, so this equals solving node by node). Returns
- * the new end of the run after back substitution (r1 if no node could be added). */
-static int grow_right(relax_ws *r, int r0, int r1, int j, double sj, double k, double sig,
-                      double ks, double b, double tiny, int *refused)
-{
-    int n = r->n, jj, cur = r1;
-    double *q = r->q, *q0 = r->q0, *di = r->di, *rr = r->rr;
-    const double *W = r->W, *Dq = r->Dq, *pd = r->pd;
-    for (jj = r0; jj <= r1; jj++) q0[jj] = q[jj];
-    for (;;) {
-        double rhs_j, qj, g, preq, rr_cur = rr[cur];
-        int nx;
-        if (j + 1 < n && r->A[j + 1]) break;   /* j would merge two runs */
-        q0[j] = q[j];
-        rr[cur] -= ks * q[j];                   /* row cur: node j becomes an unknown */
-        rhs_j = W[j] * (sj * pd[j] - b * Dq[j]);
-        if (j < n - 1) rhs_j += ks * q[j + 1];
-        di[j] = inv_pivot(r, r0, j, di[cur], ks);
-        rr[j] = rhs_j + ks * di[cur] * rr[cur];
-        qj = rr[j] * di[j];
-        if ((q[j] - qj) * sj < 0.0) {
-            rr[cur] = rr_cur;                   /* j would move against friction: undo */
-            *refused = cur == r1;
-            break;
-        }
-        r->A[j] = 1; r->S[j] = slide_flag(r, sj); r->sgn[j] = sj;
-        cur = j;
-        nx = j + 1;
-        if (nx >= n) break;
-        if (nx == n - 1)
-            g = k * W[nx] * q[nx] + k * sig * q[nx] + ks * (q[nx] - qj);
-        else
-            g = k * W[nx] * q[nx] + ks * (2.0 * q[nx] - qj - q[nx + 1]);
-        preq = g * r->iW[nx] + b * Dq[nx];
-        if (!(fabs(preq) > slide_limit(r, nx, preq) + tiny)) break;
-        if ((preq > 0.0 ? 1.0 : -1.0) != sj) break;
-        j = nx;
-    }
-    if (cur > r1) {
-        double qn;   /* carried in a register, as in solve_run */
-        q[cur] = qn = rr[cur] * di[cur];
-        for (jj = cur - 1; jj >= r0; jj--) q[jj] = qn = rr[jj] * di[jj] + ks * di[jj] * qn;
-    }
-    return cur;
-}
-
-/* inverse pivot of row i of run r0..r1 eliminated from its right end (grow_left);
+/* inverse pivot of row i of run r0..r1 eliminated from its right end (grow, to the left);
  * ipp: that of row i + 1.  The mesh is uniform and W_0 = W_{n-1}, so the pivots of a run
  * eliminated from L (or from an interior node) leftwards are those of a run eliminated
  * from R (or an interior node) rightwards: ip0, ipI read from r1; the R row has the edge
@@ -368,7 +319,7 @@ static double inv_pivot_back(const relax_ws *r, int r1, int i, double ipp, doubl
 
 /* The forward elimination of solve_run's system, but from the run's right end r1 down to
  * r0 (no substitution: the run's values are those of its accepted solve), so that the run
- * can grow to the left one row at a time (grow_left).  di, rr as in solve_run. */
+ * can grow to the left one row at a time (grow, to the left).  di, rr as in solve_run. */
 TW_HOT static void eliminate_back(relax_ws *r, int r0, int r1, double ks)
 {
     int n = r->n, i;
@@ -389,7 +340,7 @@ TW_HOT static void eliminate_back(relax_ws *r, int r0, int r1, double ks)
 }
 
 /* solve_run for a run eliminated from its right end (eliminate_back, then the
- * substitution from r0 up): the runs that end at L, which grow to the left (grow_left
+ * substitution from r0 up): the runs that end at L, which grow to the left (grow, to the left
  * then continues their elimination).  Returns 1 if a node moved against its friction
  * force, as solve_run. */
 TW_HOT static int solve_run_back(relax_ws *r, int r0, int r1, double ks)
@@ -409,52 +360,60 @@ TW_HOT static int solve_run_back(relax_ws *r, int r0, int r1, double ks)
     return bad;
 }
 
-/* grow_right's mirror image: grow the committed run r0..r1 (eliminated from its right end
- * by eliminate_back) by node j = r0 - 1 and the following nodes to the left, one
- * elimination row each, while the joining node slides in the run's direction sj and moves
- * consistently.  Returns the new start of the run after the substitution (r0 if no node
- * could be added).  (Before, each node joining on the left re-solved the whole run: at
- * n = 600 thirteen solves of the run a step.) */
-static int grow_left(relax_ws *r, int r0, int r1, int j, double sj, double k, double sig,
-                     double ks, double b, double tiny, int *refused)
+/* Grow the committed run r0..r1 by node j and the following nodes in direction dir, one
+ * elimination row each, while the joining node slides in the run's direction sj and
+ * moves consistently (the Dirichlet Green's function of the M-matrix is positive, so
+ * this equals solving node by node).  dir = +1: j = r1 + 1 onwards, the run's forward
+ * elimination (solve_run) still in di, rr; dir = -1: j = r0 - 1 onwards, the run
+ * eliminated from its right end (eliminate_back, solve_run_back).  (Before the left
+ * growth, each node joining on the left re-solved the whole run: at n = 600 thirteen
+ * solves of the run a step.)  Returns the run's new end in direction dir after the
+ * substitution (r1 or r0 if no node could be added); *refused: the first node would
+ * move against its friction force. */
+static int grow(relax_ws *r, int r0, int r1, int j, int dir, double sj, double k,
+                double sig, double ks, double b, double tiny, int *refused)
 {
-    int jj, cur = r0;
+    int n = r->n, jj, end = dir > 0 ? r1 : r0, cur = end, edge = dir > 0 ? n - 1 : 0;
     double *q = r->q, *q0 = r->q0, *di = r->di, *rr = r->rr;
     const double *W = r->W, *Dq = r->Dq, *pd = r->pd;
     for (jj = r0; jj <= r1; jj++) q0[jj] = q[jj];
     for (;;) {
         double rhs_j, qj, g, preq, rr_cur = rr[cur];
         int nx;
-        if (j > 0 && r->A[j - 1]) break;        /* j would merge two runs */
+        if (j != edge && r->A[j + dir]) break;  /* j would merge two runs */
         q0[j] = q[j];
         rr[cur] -= ks * q[j];                   /* row cur: node j becomes an unknown */
         rhs_j = W[j] * (sj * pd[j] - b * Dq[j]);
-        if (j > 0) rhs_j += ks * q[j - 1];
-        di[j] = inv_pivot_back(r, r1, j, di[cur], ks);
+        if (j != edge) rhs_j += ks * q[j + dir];
+        di[j] = dir > 0 ? inv_pivot(r, r0, j, di[cur], ks)
+                        : inv_pivot_back(r, r1, j, di[cur], ks);
         rr[j] = rhs_j + ks * di[cur] * rr[cur];
         qj = rr[j] * di[j];
         if ((q[j] - qj) * sj < 0.0) {
             rr[cur] = rr_cur;                   /* j would move against friction: undo */
-            *refused = cur == r0;
+            *refused = cur == end;
             break;
         }
         r->A[j] = 1; r->S[j] = slide_flag(r, sj); r->sgn[j] = sj;
         cur = j;
-        nx = j - 1;
-        if (nx < 0) break;
-        if (nx == 0)
-            g = k * W[0] * q[0] + k * sig * q[0] + ks * (q[0] - qj);
+        if (j == edge) break;
+        nx = j + dir;
+        if (nx == edge)
+            g = k * W[nx] * q[nx] + k * sig * q[nx] + ks * (q[nx] - qj);
         else
-            g = k * W[nx] * q[nx] + ks * (2.0 * q[nx] - qj - q[nx - 1]);
+            g = k * W[nx] * q[nx] + ks * (2.0 * q[nx] - qj - q[nx + dir]);
         preq = g * r->iW[nx] + b * Dq[nx];
         if (!(fabs(preq) > slide_limit(r, nx, preq) + tiny)) break;
         if ((preq > 0.0 ? 1.0 : -1.0) != sj) break;
         j = nx;
     }
-    if (cur < r0) {
+    if (cur != end) {
         double qn;   /* carried in a register, as in solve_run */
         q[cur] = qn = rr[cur] * di[cur];
-        for (jj = cur + 1; jj <= r1; jj++) q[jj] = qn = rr[jj] * di[jj] + ks * di[jj] * qn;
+        if (dir > 0)
+            for (jj = cur - 1; jj >= r0; jj--) q[jj] = qn = rr[jj] * di[jj] + ks * di[jj] * qn;
+        else
+            for (jj = cur + 1; jj <= r1; jj++) q[jj] = qn = rr[jj] * di[jj] + ks * di[jj] * qn;
     }
     return cur;
 }
@@ -488,7 +447,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
         it++;
         while (i < n) {
             int r0, r1, dd = 0, rejected = 0, skip_solve = 0;
-            int back = 0;   /* di, rr hold eliminate_back's rows (not grow_right's) */
+            int back = 0;   /* di, rr hold eliminate_back's rows (not grow, to the right's) */
             if (!r->A[i]) {
                 i = next_set(r->A, i, n);
                 continue;
@@ -502,7 +461,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                 memset(r->dirty + r0, 0, (size_t)(r1 - r0 + 1));
                 if (!skip_solve) {
                     /* a run that ends at L is eliminated from there: it grows to the
-                     * left (grow_left), every other run from its left end */
+                     * left (grow, to the left), every other run from its left end */
                     back = r1 == n - 1 && r0 > 0;
                     bad = back ? solve_run_back(r, r0, r1, ks) : solve_run(r, r0, r1, ks);
                     nsolve++;
@@ -534,7 +493,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                              * committed run from its right end, then a row per node */
                             int r0n;
                             if (!back) eliminate_back(r, r0, r1, ks);
-                            r0n = grow_left(r, r0, r1, j, sj, k, sig, ks, b, tiny, &refused);
+                            r0n = grow(r, r0, r1, j, -1, sj, k, sig, ks, b, tiny, &refused);
                             back = 1;
                             if (r0n < r0) {
                                 run_energy(r, r0n, r1, &Wsl, &Wjv, &dEs);
@@ -552,12 +511,12 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                          * force, so it sticks (joining it would solve the run with it,
                          * reject it and solve the run again without it) */
                         if (!refused) {
-                        r->A[j] = 1;
-                        r->sgn[j] = pq > 0.0 ? 1.0 : -1.0;
-                        r->S[j] = slide_flag(r, r->sgn[j]);
-                        grown = 1;
-                        r0 = j;
-                        while (r0 > 0 && r->A[r0 - 1]) r0--;
+                            r->A[j] = 1;
+                            r->sgn[j] = sj;
+                            r->S[j] = slide_flag(r, sj);
+                            grown = 1;
+                            r0 = j;
+                            while (r0 > 0 && r->A[r0 - 1]) r0--;
                         }
                     }
                 }
@@ -571,8 +530,8 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                         if (same && !back) {
                             /* growth in one sliding direction: continue the elimination
                              * of the committed solve */
-                            int r1n = grow_right(r, r0, r1, j, sj, k, sig, ks, b, tiny,
-                                                 &refused);
+                            int r1n = grow(r, r0, r1, j, 1, sj, k, sig, ks, b, tiny,
+                                           &refused);
                             if (r1n > r1) {
                                 run_energy(r, r0, r1n, &Wsl, &Wjv, &dEs);
                                 nsolve++;
