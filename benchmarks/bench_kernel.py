@@ -121,16 +121,20 @@ def fit(ns, t):
 
 def table(tag: str, res: dict, bnd: dict) -> None:
     print(f"\n{tag}  ({res['file']})")
+    # also the time per step itself: with sliding the relaxation's cost per node falls
+    # with n (a run's bookkeeping is per run), and the fit's a then says little
     print(f"{'sliding':<9}" + "".join(f"{'n = ' + str(n):>12}" for n in NS)
           + f"{'a [ns/step]':>14}{'b [ns/node]':>13}" + "".join(
-              f"{'/bound ' + str(n):>12}" for n in NS))
+              f"{'/bound ' + str(n):>12}" for n in NS)
+          + "".join(f"{'step ' + str(n) + ' [ns]':>16}" for n in NS))
     for sl in (0, 1):
         t = [res[f"{sl},{n}"] for n in NS]
         a, b = fit(NS, t)
         per = [ti / n for ti, n in zip(t, NS)]
         print(f"{str(bool(sl)):<9}" + "".join(f"{x:>12.2f}" for x in per)
               + f"{a:>14.0f}{b:>13.2f}"
-              + "".join(f"{x / bnd[n][1]:>12.2f}" for x, n in zip(per, NS)))
+              + "".join(f"{x / bnd[n][1]:>12.2f}" for x, n in zip(per, NS))
+              + "".join(f"{ti:>16.0f}" for ti in t))
 
 
 def main(argv=None):
