@@ -195,6 +195,7 @@ def test_direct_relaxation_properties(shape, n):
     from towedwheel.nonlinear.model import Mesh
     m = Mesh(M, n)
     pi = lambda q: K.stored_energy(0.0, q, m.W, m.par) + K.string_energy(q, m.par)
+    solves = 0
     for seed in range(10):
         rng = np.random.default_rng(seed)
         if shape == "wave":
@@ -207,6 +208,7 @@ def test_direct_relaxation_properties(shape, n):
         Wsl, Wjv, dEs, nsolve, A, S, sgn = binding.relax_direct(
             q1, Dq, m.W, m.pcr, m.pd, m.par, 1e-9 * m.pscale, n + 1)
         assert nsolve <= n, (seed, nsolve)                  # finished, not at the cap
+        solves += int(nsolve)
         preq = np.array([K.grad_pi(q1, i, m.W, m.par) / m.W[i] for i in range(n)]) + M.b * Dq
         assert abs(pi(q) - pi(q1) - (Wjv + Wsl)) < 1e-12 * max(1.0, pi(q))  # energy identity
         assert abs(dEs - (K.string_energy(q1, m.par) - K.string_energy(q, m.par))) < 1e-14
@@ -218,6 +220,13 @@ def test_direct_relaxation_properties(shape, n):
         # measured at 3 of these 40 profiles, at most 2.2e-5 m (the relaxation before the
         # kernel's fourth round the same, to the last digits; docs/nonlinear_model.md)
         assert np.all((q - q1)[moving] * sgn[moving] >= -3e-5)     # m
+    # the work (a count, not a time): solves and growth steps over the ten profiles, at
+    # most 1.5 times the measured (wave / ramp: 51 / 45 at n = 30, 52 / 66 at n = 100);
+    # the relaxation before the left growth (a full solve for each node joining on the
+    # left) took 104 / 101 and 281 / 307
+    measured = {("wave", 30): 51, ("ramp_to_L", 30): 45, ("wave", 100): 52,
+                ("ramp_to_L", 100): 66}
+    assert solves <= 1.5 * measured[shape, n], solves
 
 
 # -- summary: no frequency of noise, reasons for null values (issue 10) ------------------
