@@ -50,7 +50,7 @@
 #define TW_MSG 1024
 
 /* the functions the units share: not exported from the library (ELF: hidden) */
-#if defined(__GNUC__) && !defined(_WIN32) && !defined(TW_NO_VEC)
+#if defined(__GNUC__) && !defined(_WIN32)
 #define TWI __attribute__((visibility("hidden")))
 #else
 #define TWI
@@ -123,8 +123,9 @@ typedef struct { double S0, S1, S2, qa; } tw_qstat;
 #if TW_VEC
 typedef double tw_v4 __attribute__((vector_size(32)));
 typedef long long tw_v4i __attribute__((vector_size(32)));
-#define TW_V4(p, i) (*(const tw_v4u *)((p) + (i)))
+/* the four doubles at p + i, p only 8-byte aligned */
 typedef double tw_v4u __attribute__((vector_size(32), aligned(8)));
+#define TW_V4(p, i) (*(const tw_v4u *)((p) + (i)))
 #endif
 
 static inline double lanes_sum(const double *l)
@@ -134,9 +135,11 @@ static inline double lanes_sum(const double *l)
 
 /* inlined into each caller, so that the hot ones build it for their target (TW_HOT) */
 #if defined(__GNUC__)
-__attribute__((always_inline))
+#define TW_INLINE __attribute__((always_inline)) static inline
+#else
+#define TW_INLINE static inline
 #endif
-static inline tw_qstat q_stats_of(int n, const double *restrict W, const double *restrict x,
+TW_INLINE tw_qstat q_stats_of(int n, const double *restrict W, const double *restrict x,
                                   const double *restrict q, const double *restrict S,
                                   double *restrict sf_out)
 {
@@ -191,7 +194,7 @@ static inline tw_qstat q_stats_of(int n, const double *restrict W, const double 
     return s;
 }
 
-static inline tw_qstat q_stats(const tw_core *c, const double *q)
+TW_INLINE tw_qstat q_stats(const tw_core *c, const double *q)
 {
     return q_stats_of(c->n, c->W, c->x, q, NULL, NULL);
 }

@@ -1,10 +1,10 @@
 /* tw_relax.c: the direct sliding relaxation, eqs. (18)-(21) (twi_relax_direct; the
  * test entry point tw_relax_direct): the detection of the sliding nodes (detect, the
  * vectorised detect_interior), the tridiagonal solve of each moving run with the
- * precomputed inverse pivots (twi_pivots, solve_run, grow, to the right; a run that ends at L, or
- * grows to the left, eliminated from its right end: solve_run_back, eliminate_back,
- * grow, to the left) and each solve's energies (run_energy).  Equations: fmu_src/native/README.md
- * ("Partial sliding").
+ * precomputed inverse pivots (twi_pivots, solve_run; a run that ends at L, or grows to the
+ * left, eliminated from its right end: eliminate_back, solve_run_back), its growth one row
+ * at a time (grow) and each solve's energies (run_energy).  Equations:
+ * fmu_src/native/README.md ("Partial sliding").
  */
 #include "tw_internal.h"
 
@@ -170,7 +170,7 @@ static inline double run_rhs(const double *restrict W, const double *restrict sg
 
 /* Tridiagonal solve (Thomas, with the precomputed inverse pivots) of the moving run
  * r0..r1 with its sticking neighbours fixed and the tails' no-kink terms at R, L; di
- * keeps the inverse pivots and rr the eliminated right-hand side (grow, to the right).  Returns 1
+ * keeps the inverse pivots and rr the eliminated right-hand side (grow).  Returns 1
  * if a node of the run moved against its friction force (sgn).  ks = k sigma^2 / h. */
 TW_HOT static int solve_run(relax_ws *r, int r0, int r1, double ks)
 {
@@ -305,7 +305,7 @@ TW_HOT static void run_energy(relax_ws *r, int r0, int r1, double *Wsl, double *
     *dEs += 0.5 * ks * des;
 }
 
-/* inverse pivot of row i of run r0..r1 eliminated from its right end (grow, to the left);
+/* inverse pivot of row i of run r0..r1 eliminated from its right end (eliminate_back);
  * ipp: that of row i + 1.  The mesh is uniform and W_0 = W_{n-1}, so the pivots of a run
  * eliminated from L (or from an interior node) leftwards are those of a run eliminated
  * from R (or an interior node) rightwards: ip0, ipI read from r1; the R row has the edge
@@ -319,7 +319,7 @@ static double inv_pivot_back(const relax_ws *r, int r1, int i, double ipp, doubl
 
 /* The forward elimination of solve_run's system, but from the run's right end r1 down to
  * r0 (no substitution: the run's values are those of its accepted solve), so that the run
- * can grow to the left one row at a time (grow, to the left).  di, rr as in solve_run. */
+ * can grow to the left one row at a time (grow).  di, rr as in solve_run. */
 TW_HOT static void eliminate_back(relax_ws *r, int r0, int r1, double ks)
 {
     int n = r->n, i;
@@ -340,8 +340,8 @@ TW_HOT static void eliminate_back(relax_ws *r, int r0, int r1, double ks)
 }
 
 /* solve_run for a run eliminated from its right end (eliminate_back, then the
- * substitution from r0 up): the runs that end at L, which grow to the left (grow, to the left
- * then continues their elimination).  Returns 1 if a node moved against its friction
+ * substitution from r0 up): the runs that end at L, which grow to the left (grow then
+ * continues their elimination).  Returns 1 if a node moved against its friction
  * force, as solve_run. */
 TW_HOT static int solve_run_back(relax_ws *r, int r0, int r1, double ks)
 {
@@ -447,7 +447,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
         it++;
         while (i < n) {
             int r0, r1, dd = 0, rejected = 0, skip_solve = 0;
-            int back = 0;   /* di, rr hold eliminate_back's rows (not grow, to the right's) */
+            int back = 0;   /* di, rr hold eliminate_back's rows, not solve_run's */
             if (!r->A[i]) {
                 i = next_set(r->A, i, n);
                 continue;
@@ -460,8 +460,8 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                 int bad = 0, grown = 0;
                 memset(r->dirty + r0, 0, (size_t)(r1 - r0 + 1));
                 if (!skip_solve) {
-                    /* a run that ends at L is eliminated from there: it grows to the
-                     * left (grow, to the left), every other run from its left end */
+                    /* a run that ends at L is eliminated from there (it grows to the
+                     * left), every other run from its left end */
                     back = r1 == n - 1 && r0 > 0;
                     bad = back ? solve_run_back(r, r0, r1, ks) : solve_run(r, r0, r1, ks);
                     nsolve++;

@@ -294,7 +294,7 @@ static void transport_range(const tw_core *c, const double *q, double *qn,
  * over the nodes each step whose encoding counts) */
 TW_HOT static void transport_stats(const tw_core *c, const double *qn, tw_qstat *qs)
 {
-    *qs = q_stats_of(c->n, c->W, c->x, qn, NULL, NULL);
+    *qs = q_stats(c, qn);
 }
 
 /* The step's constants of the transport of q over dt with u, c, om held at their

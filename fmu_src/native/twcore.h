@@ -285,11 +285,12 @@ TW_API void tw_snapshot(double *buf, double t, const double *out, const double *
                         const double *q, int n, const double *x);
 TW_API void tw_hermite(double *y, const double *s0, const double *s1, double t);
 
-/* The direct sliding relaxation on given arrays (for tests); res = (W_slip, W_jumpvisc,
- * dE_string, solves). A, S, dirty: n bytes; q0, lo, di, up, rr: n doubles of work. */
 /* test entry point: sin and cos of psi + d as the step takes them near psi (the series of
  * a small d and the angle sum, tw_internal.h near_sincos; libm for |d| > 0.05) */
 TW_API void tw_near_sincos(double psi, double d, double *s, double *c);
+
+/* The direct sliding relaxation on given arrays (for tests); res = (W_slip, W_jumpvisc,
+ * dE_string, solves). A, S, dirty: n bytes; q0, lo, di, up, rr: n doubles of work. */
 TW_API void tw_relax_direct(int n, double *q, const double *Dq, const double *W,
                             const double *pcr, const double *pd, const double *par,
                             unsigned char *A, double *S, double *sgn, double *q0,
