@@ -368,10 +368,9 @@ TW_HOT static int solve_run_back(relax_ws *r, int r0, int r1, double ks)
  * eliminated from its right end (eliminate_back, solve_run_back).  (Before the left
  * growth, each node joining on the left re-solved the whole run: at n = 600 thirteen
  * solves of the run a step.)  Returns the run's new end in direction dir after the
- * substitution (r1 or r0 if no node could be added); *refused: the first node would
- * move against its friction force. */
+ * substitution (r1 or r0 if no node could be added). */
 static int grow(relax_ws *r, int r0, int r1, int j, int dir, double sj, double k,
-                double sig, double ks, double b, double tiny, int *refused)
+                double sig, double ks, double b, double tiny)
 {
     int n = r->n, jj, end = dir > 0 ? r1 : r0, cur = end, edge = dir > 0 ? n - 1 : 0;
     double *q = r->q, *q0 = r->q0, *di = r->di, *rr = r->rr;
@@ -391,7 +390,6 @@ static int grow(relax_ws *r, int r0, int r1, int j, int dir, double sj, double k
         qj = rr[j] * di[j];
         if ((q[j] - qj) * sj < 0.0) {
             rr[cur] = rr_cur;                   /* j would move against friction: undo */
-            *refused = cur == end;
             break;
         }
         r->A[j] = 1; r->S[j] = slide_flag(r, sj); r->sgn[j] = sj;
@@ -457,7 +455,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
             r1 = i - 1;
             if (!dd) continue;
             for (;;) {   /* solve the run, let it grow, solve again */
-                int bad = 0, grown = 0;
+                int bad = 0, grown = 0, dir, grew;
                 memset(r->dirty + r0, 0, (size_t)(r1 - r0 + 1));
                 if (!skip_solve) {
                     /* a run that ends at L is eliminated from there (it grows to the
@@ -481,77 +479,47 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                 }
                 if (!skip_solve) run_energy(r, r0, r1, &Wsl, &Wjv, &dEs);
                 skip_solve = 0;
-                /* neighbours of the run may now exceed p_cr: they join */
-                j = r0 - 1;
-                if (j >= 0 && !r->A[j]) {
-                    double pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
-                    if (fabs(pq) > slide_limit(r, j, pq) + tiny) {
-                        double sj = pq > 0.0 ? 1.0 : -1.0;
-                        int same = same_sign(r->sgn, r0, r1, sj), grew = 0, refused = 0;
-                        if (same && !(j > 0 && r->A[j - 1])) {
-                            /* growth to the left in one sliding direction: eliminate the
-                             * committed run from its right end, then a row per node */
-                            int r0n;
-                            if (!back) eliminate_back(r, r0, r1, ks);
-                            r0n = grow(r, r0, r1, j, -1, sj, k, sig, ks, b, tiny, &refused);
-                            back = 1;
-                            if (r0n < r0) {
-                                run_energy(r, r0n, r1, &Wsl, &Wjv, &dEs);
-                                nsolve++;
-                                r0 = r0n;
-                                skip_solve = 1;
-                                grew = 1;
-                            }
-                        }
-                        if (grew) {
-                            if (nsolve > maxit) break;
+                /* neighbours of the run may now exceed p_cr: they join, on the left
+                 * (dir = -1), then on the right.  In the run's one sliding direction the
+                 * run grows a row at a time (grow: on the left from an elimination from
+                 * its right end, on the right from solve_run's); otherwise, or where
+                 * the first row cannot be added, the node joins and the run is solved
+                 * again. */
+                for (dir = -1, grew = 0; dir <= 1 && !grew; dir += 2) {
+                    int end = dir < 0 ? r0 : r1, ne;
+                    double pq, sj;
+                    j = end + dir;
+                    if (j < 0 || j >= n || r->A[j]) continue;
+                    pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
+                    if (!(fabs(pq) > slide_limit(r, j, pq) + tiny)) continue;
+                    sj = pq > 0.0 ? 1.0 : -1.0;
+                    if (!grown && same_sign(r->sgn, r0, r1, sj)
+                        && (dir < 0 ? !(j > 0 && r->A[j - 1]) : !back)) {
+                        if (dir < 0 && !back) eliminate_back(r, r0, r1, ks);
+                        if (dir < 0) back = 1;
+                        ne = grow(r, r0, r1, j, dir, sj, k, sig, ks, b, tiny);
+                        if (ne != end) {
+                            if (dir < 0) r0 = ne; else r1 = ne;
+                            run_energy(r, r0, r1, &Wsl, &Wjv, &dEs);
+                            nsolve++;
+                            skip_solve = 1;
+                            grew = 1;
                             continue;
                         }
-                        /* refused: with the run solved, j would move against its friction
-                         * force, so it sticks (joining it would solve the run with it,
-                         * reject it and solve the run again without it) */
-                        if (!refused) {
-                            r->A[j] = 1;
-                            r->sgn[j] = sj;
-                            r->S[j] = slide_flag(r, sj);
-                            grown = 1;
-                            r0 = j;
-                            while (r0 > 0 && r->A[r0 - 1]) r0--;
-                        }
+                    }
+                    r->A[j] = 1; r->sgn[j] = sj; r->S[j] = slide_flag(r, sj);
+                    grown = 1;
+                    if (dir < 0) {
+                        r0 = j;
+                        while (r0 > 0 && r->A[r0 - 1]) r0--;
+                    } else {
+                        r1 = j;
+                        while (r1 < n - 1 && r->A[r1 + 1]) r1++;
                     }
                 }
-                j = r1 + 1;
-                if (j < n && !r->A[j]) {
-                    double pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
-                    if (fabs(pq) > slide_limit(r, j, pq) + tiny) {
-                        double sj = pq > 0.0 ? 1.0 : -1.0;
-                        int same = !grown && same_sign(r->sgn, r0, r1, sj), grew = 0;
-                        int refused = 0;
-                        if (same && !back) {
-                            /* growth in one sliding direction: continue the elimination
-                             * of the committed solve */
-                            int r1n = grow(r, r0, r1, j, 1, sj, k, sig, ks, b, tiny,
-                                           &refused);
-                            if (r1n > r1) {
-                                run_energy(r, r0, r1n, &Wsl, &Wjv, &dEs);
-                                nsolve++;
-                                r1 = r1n;
-                                skip_solve = 1;
-                                grew = 1;
-                            }
-                        }
-                        if (grew) {
-                            if (nsolve > maxit) break;
-                            continue;
-                        }
-                        if (!refused) {   /* as on the left */
-                            r->A[j] = 1; r->S[j] = slide_flag(r, sj);
-                            r->sgn[j] = sj;
-                            grown = 1;
-                            r1 = j;
-                            while (r1 < n - 1 && r->A[r1 + 1]) r1++;
-                        }
-                    }
+                if (grew) {
+                    if (nsolve > maxit) break;
+                    continue;
                 }
                 if (!grown || nsolve > maxit) break;
             }
