@@ -221,6 +221,18 @@ static inline void small_sincos(double d, double *s, double *c)
              - d2 / 3628800.0))));
 }
 
+/* sin and cos of an angle th: the series where |th| <= TW_SMALL_ANGLE, libm otherwise
+ * (the rotation by om dt of the transport and of an inflow edge's characteristic) */
+static inline void angle_sincos(double th, double *s, double *c)
+{
+    if (fabs(th) <= TW_SMALL_ANGLE) {
+        small_sincos(th, s, c);
+    } else {
+        *s = sin(th);
+        *c = cos(th);
+    }
+}
+
 /* sin and cos of ang = psi + d from s0 = sin psi, c0 = cos psi: the angle sum with the
  * series of d where d is small, libm otherwise */
 static inline void near_sincos(double s0, double c0, double d, double ang, double *s,

@@ -85,13 +85,7 @@ static double edge_then_char(double qe0, double r, double De, double tau, double
     s = dt - tau;
     if (s <= 0.0) return qe;
     th = om * s;
-    if (fabs(th) < 0.02) {
-        double t2 = th * th;
-        ct = 1.0 - t2 * (0.5 - t2 * (1.0 / 24.0 - t2 / 720.0));
-        st = th * (1.0 - t2 * (SIXTH - t2 * (1.0 / 120.0 - t2 / 5040.0)));
-    } else {
-        ct = cos(th); st = sin(th);
-    }
+    angle_sincos(th, &st, &ct);
     rotation_phi(th, ct, st, &phr, &phi);
     Fi = s * (-c * phi + u * phr);
     return -st * Xe + ct * qe + Fi;
@@ -312,11 +306,7 @@ void twi_sl_setup(const tw_core *c, const double *q, double u, double cc, double
     double phr, phi, xdL, xdR;
     s.l = par[TW_L]; s.sig = par[TW_SIG]; s.a = par[TW_A]; s.h = par[TW_H];
     s.u = u; s.cc = cc; s.om = om; s.dt = dt;
-    if (fabs(om * dt) <= TW_SMALL_ANGLE)
-        small_sincos(om * dt, &s.st, &s.ct);
-    else {
-        s.ct = cos(om * dt); s.st = sin(om * dt);
-    }
+    angle_sincos(om * dt, &s.st, &s.ct);
     rotation_phi(om * dt, s.ct, s.st, &phr, &phi);
     s.Fr = dt * (-cc * phr - u * phi);
     s.Fi = dt * (-cc * phi + u * phr);
