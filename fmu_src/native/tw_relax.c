@@ -486,7 +486,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                  * the first row cannot be added, the node joins and the run is solved
                  * again. */
                 for (dir = -1, grew = 0; dir <= 1 && !grew; dir += 2) {
-                    int end = dir < 0 ? r0 : r1, ne;
+                    int end = dir < 0 ? r0 : r1;
                     double pq, sj;
                     j = end + dir;
                     if (j < 0 || j >= n || r->A[j]) continue;
@@ -495,6 +495,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                     sj = pq > 0.0 ? 1.0 : -1.0;
                     if (!grown && same_sign(r->sgn, r0, r1, sj)
                         && (dir < 0 ? !(j > 0 && r->A[j - 1]) : !back)) {
+                        int ne;
                         if (dir < 0 && !back) eliminate_back(r, r0, r1, ks);
                         if (dir < 0) back = 1;
                         ne = grow(r, r0, r1, j, dir, sj, k, sig, ks, b, tiny);
