@@ -81,21 +81,77 @@ def fit_envelope(t: np.ndarray, psi: np.ndarray, t_start: float,
     return float(coef[0]), float(freq), float(r2)
 
 
+# the most fine bins _padded_peak sums directly: a bin costs two passes over the window
+# (measured at N = 17857: 55 bins 3 ms, the padded rfft 15 ms); more bins (a spectrum
+# without a dominant peak) take the padded transform itself
+_PEAK_BINS = 96
+
+
+def _padded_peak(yy: np.ndarray, nfft: int) -> tuple[int, np.ndarray]:
+    """(j, |X| at j-1, j, j+1, NaN where not defined) for the largest |X_j|, j >= 1, of
+    X = rfft(yy, nfft) with nfft >= 16 len(yy), without that transform (its cost is
+    memory-bound: 120 ms for the castor's 2 s window).
+
+    An rfft 4x coarser (nc = nfft/4 >= 4 N points, N = len(yy)) finds the candidates, and
+    the fine bins around them are summed directly.  Why no bin is missed: X(w) is
+    e^(-i w (N-1)/2) times a trigonometric polynomial in w/2 of degree N - 1, so by
+    Bernstein's inequality |X| changes by at most (N - 1)/2 |X|_max per radian, at most
+    pi/8 of |X|_max over half a coarse spacing (pi/nc).  The coarse sample nearest to the
+    largest fine bin j* is therefore at least 1 - pi/8 = 0.607 of |X(j*)|, which is at
+    least the largest coarse value: every coarse sample above 0.6 of it is a candidate,
+    and the fine bins within 2 of it (j* is within 2 of its nearest coarse sample) and
+    one more on each side (the parabola's neighbours) are evaluated."""
+    n_y, half = len(yy), nfft // 2
+    coarse = np.abs(np.fft.rfft(yy, nfft // 4))
+    coarse[0] = 0.0
+    cand = np.flatnonzero(coarse >= 0.6 * coarse.max())
+    # the fine intervals [4c - 3, 4c + 3] of the candidates, merged where they touch
+    runs: list[list[int]] = []
+    for c in cand:
+        lo, hi = max(0, 4 * int(c) - 3), min(half, 4 * int(c) + 3)
+        if runs and lo <= runs[-1][1] + 1:
+            runs[-1][1] = hi
+        else:
+            runs.append([lo, hi])
+    if sum(hi - lo + 1 for lo, hi in runs) > _PEAK_BINS:
+        # a spectrum without one dominant peak (noise): the padded transform itself
+        spec = np.abs(np.fft.rfft(yy, nfft))
+        spec[0] = 0.0
+        j = int(np.argmax(spec))
+        return j, np.array([spec[j + d] if 0 <= j + d <= half else np.nan
+                            for d in (-1, 0, 1)])
+    m = np.arange(n_y)
+    step = np.exp(-2j * np.pi / nfft * m)
+    idx, val = [], []
+    for lo, hi in runs:
+        # X_j = sum yy_m e^(-2 pi i j m / nfft), j = lo ... hi, the phasors by recurrence
+        term = yy * np.exp(-2j * np.pi * lo / nfft * m)
+        for j in range(lo, hi + 1):
+            idx.append(j)
+            val.append(abs(term.sum()) if j > 0 else 0.0)
+            term *= step
+    k = int(np.argmax(val))
+    j = idx[k]
+    # bin 0 (the mean, removed) counts as 0, as in the padded transform
+    nb = [0.0 if j + d == 0 else val[k + d] if 0 <= k + d < len(idx) and idx[k + d] == j + d
+          else np.nan for d in (-1, 0, 1)]
+    return j, np.array(nb)
+
+
 def spectral_peak(t: np.ndarray, y: np.ndarray) -> float | None:
     """Frequency (Hz) of the largest spectral peak of y (Hann window, zero padding x16,
-    parabolic interpolation of the log magnitude)."""
+    parabolic interpolation of the log magnitude; the padded transform's bins near the
+    peak only, ``_padded_peak``)."""
     if len(t) < 16:
         return None
     dt = (t[-1] - t[0]) / (len(t) - 1)
     yy = (y - np.mean(y)) * np.hanning(len(y))
     nfft = 1 << int(math.ceil(math.log2(16 * len(y))))
-    spec = np.abs(np.fft.rfft(yy, nfft))
-    spec[0] = 0.0
-    j = int(np.argmax(spec))
-    if spec[j] == 0.0:
+    j, (sa, sb, sc) = _padded_peak(yy, nfft)
+    if sb == 0.0:
         return None
-    if 0 < j < len(spec) - 1:
-        a, b, c = np.log(spec[j - 1] + 1e-300), np.log(spec[j]), np.log(spec[j + 1] + 1e-300)
+    if 0 < j < nfft // 2:
+        a, b, c = np.log(sa + 1e-300), np.log(sb), np.log(sc + 1e-300)
         den = a - 2 * b + c
         s = 0.5 * (a - c) / den if den != 0 else 0.0
     else:
@@ -320,6 +376,11 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     return res
 
 
+# rows of outputs per call of the core in simulate(): 1024 x 17 doubles (139 kB) stay in
+# the cache for their transpose; the call's own cost (about 10 us) is then below 1 %
+_RUN_BLOCK = 1024
+
+
 def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: float,
                    inputs: dict[str, Any] | None, initial: dict[str, Any] | None,
                    progress: bool, chunk_s: float, keep_solver: bool,
@@ -346,8 +407,12 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
         nsteps = int(math.ceil(t_end / dt))
     every = int(options.record_every)
     nrec = nsteps // every
-    rec = np.zeros((nrec + 1, len(OUTPUT_NAMES)))
-    rec[0] = solver.out
+    nout = len(OUTPUT_NAMES)
+    # the outputs by column (each a contiguous array), filled block by block: the core
+    # writes its rows into a block small enough for the cache, whose transpose is then
+    # cheap (a transpose of the whole record, or a strided copy per column, cost 10x more)
+    cols = np.empty((nout, nrec + 1))
+    cols[:, 0] = solver.out
     const = not any(callable(inputs.get(k)) for k in ("v", "w", "wdot", "vdot"))
     bar = None
     if progress:
@@ -368,14 +433,20 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
             if per % every:
                 raise ParameterError(f"q_every = {q_every} must be a multiple of "
                                      f"record_every = {every}")
+        block = np.empty((_RUN_BLOCK, nout))
         while done < nsteps:
             k = min(per, nsteps - done)
             k -= k % every if k >= every else 0
             if k == 0:
                 k = nsteps - done
-            buf = solver.run(k, every)
-            rec[r:r + len(buf)] = buf
-            r += len(buf)
+            left = k
+            while left > 0:
+                kb = min(left, _RUN_BLOCK * every)    # a multiple of every but the last
+                m = kb // every
+                solver.run(kb, every, rec=block)
+                cols[:, r:r + m] = block[:m].T
+                r += m
+                left -= kb
             done += k
             if q_every:
                 q_t.append(done * dt)
@@ -385,7 +456,7 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
     else:
         # time-varying inputs: the step follows the speed (dt may change from step to
         # step), so the steps run to t_end and every record keeps the time it was taken
-        rows, times = [rec[0].copy()], [solver.t]
+        rows, times = [cols[:, 0].copy()], [solver.t]
         k = 0
         while solver.t < t_end - 1e-9 * t_end:      # as nsteps above: ceil(t_end/dt)
             solver.step()       # SolverFailure if the state becomes non-finite
@@ -399,14 +470,13 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
             if bar is not None and k % 1000 == 0:
                 bar.update(1000)
         nsteps = k
-        rec = np.array(rows)
+        cols = np.array(rows).T.copy()
         r = len(rows)
     if bar is not None:
         bar.close()
     wall = _time.perf_counter() - wall0
-    rec = rec[:r]
     time = np.arange(r) * dt * every if const else np.array(times)
-    out = {name: rec[:, j].copy() for j, name in enumerate(OUTPUT_NAMES)}
+    out = {name: cols[j, :r] for j, name in enumerate(OUTPUT_NAMES)}
     energy = solver.energy()
     t_span = nsteps * dt if const else float(time[-1] - time[0])
     summ = summarize(time, out, energy, wall, t_span)
