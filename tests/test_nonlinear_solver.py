@@ -205,9 +205,9 @@ def test_direct_relaxation_properties(shape, n):
                 m.x / M.a - rng.uniform(-0.5, 0.8), 0, None) ** rng.uniform(1, 3)
         Dq = 0.05 * rng.standard_normal() * (1 + m.x)
         q1 = q.copy()
-        Wsl, Wjv, dEs, nsolve, A, S, sgn = binding.relax_direct(
+        Wsl, Wjv, dEs, nsolve, A, S, sgn, capped = binding.relax_direct(
             q1, Dq, m.W, m.pcr, m.pd, m.par, 1e-9 * m.pscale, n + 1)
-        assert nsolve <= n, (seed, nsolve)                  # finished, not at the cap
+        assert nsolve <= n and not capped, (seed, nsolve)   # finished, not at the cap
         solves += int(nsolve)
         preq = np.array([K.grad_pi(q1, i, m.W, m.par) / m.W[i] for i in range(n)]) + M.b * Dq
         assert abs(pi(q) - pi(q1) - (Wjv + Wsl)) < 1e-12 * max(1.0, pi(q))  # energy identity
@@ -227,6 +227,46 @@ def test_direct_relaxation_properties(shape, n):
     measured = {("wave", 30): 51, ("ramp_to_L", 30): 45, ("wave", 100): 52,
                 ("ramp_to_L", 100): 66}
     assert solves <= 1.5 * measured[shape, n], solves
+
+
+@pytest.mark.parametrize("n", [30, 100])
+def test_direct_relaxation_says_when_it_stopped_at_its_cap(n):
+    """The flag ``capped`` (tw_relax.c: the iteration cut at its cap, nsolve >= maxit, and
+    q not its fixed point) is
+    set exactly when the result is not the friction equilibrium: a moving node off sign
+    p_d, or a node that did not slide above p_cr (to 1e-9 of the force scale, as the
+    relaxation's own onset test).  Waves with noise at each node, with the production cap
+    n + 1 and with caps of 1 to 10 sweeps (which cut smooth profiles too, some at their
+    fixed point by chance).  With the cap n + 1, 0 and 1e-6 m of noise finish; from
+    1e-5 m the active-set iteration cycles on most (measured: 11 of 20 at 1e-5 m, 20 of
+    20 at 1e-4 m over n = 30 and 100), whatever the cap (1e-4 m on 40 waves: 37, 36, 36
+    capped at n = 30 with caps of n + 1, 4n + 4, 50n sweeps; 40, 40, 40 at n = 100).
+    The run's count and warning of them: tests/test_accuracy_monitor.py."""
+    from towedwheel._native import binding
+    from towedwheel.nonlinear import _kernels as K
+    from towedwheel.nonlinear.model import Mesh
+    m = Mesh(M, n)
+    tiny = 1e-9 * m.pscale                                        # N/m
+    count = {}
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        noise = (0.0, 1e-6, 1e-5, 1e-4)[seed % 4]                 # m
+        q = 0.003 * np.sin(40 * m.x + seed) + noise * rng.standard_normal(n)
+        Dq = 0.05 * rng.standard_normal() * (1 + m.x)
+        for cap in (1, 3, 10, n + 1):
+            q1 = q.copy()
+            *_, A, S, sgn, capped = binding.relax_direct(q1, Dq, m.W, m.pcr, m.pd, m.par,
+                                                         tiny, cap)
+            preq = (np.array([K.grad_pi(q1, i, m.W, m.par) / m.W[i] for i in range(n)])
+                    + M.b * Dq)
+            off = bool(np.any(np.abs(preq[A] - sgn[A] * m.pd[A]) > tiny)
+                       or np.any(np.abs(preq[~S]) > m.pcr[~S] + tiny))
+            assert capped == off, (seed, noise, cap, capped, off)
+            count[noise, cap, capped] = count.get((noise, cap, capped), 0) + 1
+    assert count.get((0.0, n + 1, True), 0) == 0 and count.get((1e-6, n + 1, True), 0) == 0
+    assert count.get((1e-4, n + 1, True), 0) == 10                # every rough one
+    assert count.get((0.0, 1, True), 0) > 0                       # a smooth one cut
+    assert sum(v for (_, c, k), v in count.items() if c == 1 and not k) > 0  # cut, fixed
 
 
 # -- summary: no frequency of noise, reasons for null values (issue 10) ------------------

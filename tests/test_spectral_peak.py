@@ -77,10 +77,14 @@ def test_spectral_peak_equals_the_padded_transform():
     assert worst < 1e-9
 
 
-def test_spectral_peak_without_a_peak_and_too_short():
+def test_spectral_peak_without_a_peak_too_short_or_not_finite():
     t = np.arange(100) * 0.01
     assert S.spectral_peak(t, np.full(100, 2.5)) is None      # constant: no peak
     assert S.spectral_peak(t[:15], np.sin(t[:15])) is None     # fewer than 16 samples
+    y = np.sin(t)
+    y[7] = np.nan
+    with pytest.raises(ValueError, match="1 non-finite sample"):  # not a silent NaN
+        S.spectral_peak(t, y)
 
 
 def test_both_paths_are_taken():

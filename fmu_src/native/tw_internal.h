@@ -88,6 +88,10 @@ struct tw_core {
     double omega_n, cdamp, dt_stab, etol, efloor;
     unsigned char *A, *dirty;
     double *backup;               /* work: the state before a doStep (restored on discard) */
+    /* work: relaxations that stopped at their cap since the start (tw_core_start), not
+     * part of the state; the driver's warning about them given (once per instance) */
+    long ncap, ncap_backup;       /* ncap_backup: before a doStep, as backup */
+    int cap_warned;
     /* the error estimator (issue 25): the accuracy asked for, on/off, the mesh chosen by
      * the rule for the slowest speed v_mesh; the companion core, whose state lives inside
      * this core's state array (not owned); F_ref = mu_s F_z, the force scale */
@@ -267,6 +271,8 @@ typedef struct {
     const double *ip0, *ipI;   /* inverse pivots of runs from node 0 / an interior node */
     double dgL;                /* diagonal of the L edge row */
     double ks;                 /* k sigma^2 / h (twi_pivots) */
+    int capped;                /* out: 1 if the relaxation stopped at its cap (maxit)
+                                * before its fixed point, else 0 */
 } relax_ws;
 
 /* tw_rule.c: the mesh of the rule from omega_n (eq. (8)) and a (tw_rule_n; the driver's

@@ -426,6 +426,26 @@ TW_HOT static int same_sign(const double *restrict sgn, int r0, int r1, double s
     return !d;
 }
 
+/* Is q the relaxation's fixed point?  Every moving node at its friction force (p_req =
+ * sign p_d: a run solved), and no node that has not slid beyond its limit (the onset
+ * test of detect; a node that slid and was stopped, moving against its friction force,
+ * sticks whatever its force).  Taken only where the iteration was cut at its cap (one pass of preq_at): a
+ * cut can leave a run grown and not solved again, or a node that should join unseen, but
+ * also, by chance, the fixed point itself. */
+static int at_fixed_point(const relax_ws *r, double tiny)
+{
+    int n = r->n, j;
+    const double *par = r->par;
+    double k = par[TW_K], sig = par[TW_SIG], b = par[TW_B];
+    for (j = 0; j < n; j++) {
+        double pq = preq_at(r->q, n, j, r->W, r->iW, r->Dq, k, sig, r->ks, b);
+        if (r->A[j] ? fabs(pq - r->sgn[j] * r->pd[j]) > tiny
+                    : r->S[j] == 0.0 && fabs(pq) > slide_limit(r, j, pq) + tiny)
+            return 0;
+    }
+    return 1;
+}
+
 /* Sliding relaxation, eq. (20) to its fast equilibrium, solved directly: moving nodes
  * satisfy k(q - sigma^2 q'') + b Dq = sign p_d (a tridiagonal solve per contiguous
  * run); a node whose solution moves against its friction force sticks and its run is
@@ -528,6 +548,10 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
         }
         nw = next_set(r->dirty, 0, n) < n;   /* a dirty node left: another sweep */
     }
+    /* cut at the cap and not at the fixed point.  A cut: a dirty node left after maxit
+     * sweeps (every sweep with a dirty node solves at least once: nsolve >= maxit), or a
+     * run's loop broken by the solve count above maxit */
+    r->capped = nsolve >= maxit && !at_fixed_point(r, tiny);
     *Wsl_o = Wsl; *Wjv_o = Wjv; *dEs_o = dEs;
     return nsolve;
 }
@@ -546,7 +570,7 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
     for (i = 2; i < n - 1; i++)
         if (W[i] != W[1]) uniform = 0;
     if (!iW || !uniform) {
-        res[0] = res[1] = res[2] = res[3] = NAN;
+        res[0] = res[1] = res[2] = res[3] = res[4] = NAN;
         free(iW);
         return;
     }
@@ -554,8 +578,9 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
     twi_pivots(n, W, par, iW + n, iW + 2 * n, &r.dgL, &r.ks);
     r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.iW = iW; r.pcr = pcr; r.pd = pd; r.par = par;
     r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.di = di; r.rr = rr;
-    r.ip0 = iW + n; r.ipI = iW + 2 * n; r.prev = NULL;
+    r.ip0 = iW + n; r.ipI = iW + 2 * n; r.prev = NULL; r.capped = 0;
     res[3] = twi_relax_direct(&r, tiny, maxit, iW + 3 * n, &res[0], &res[1], &res[2]);
+    res[4] = r.capped;
     free(iW);
 }
 

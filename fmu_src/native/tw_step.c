@@ -214,8 +214,9 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
         ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.iW = c->iW; ws.pcr = c->pcr; ws.pd = c->pd;
         ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
         ws.q0 = c->q0; ws.di = c->di; ws.rr = c->rr;
-        ws.ip0 = c->ip0; ws.ipI = c->ipI; ws.dgL = c->dgL; ws.ks = c->ks;
+        ws.ip0 = c->ip0; ws.ipI = c->ipI; ws.dgL = c->dgL; ws.ks = c->ks; ws.capped = 0;
         nsub = twi_relax_direct(&ws, 1e-9 * c->pscale, c->maxit, c->prev, &Wsl, &Wjv, &dEs);
+        c->ncap += ws.capped;
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs;
         /* a node slid (a flag S set) exactly when a run was solved: the flags are
          * cleared at the start and set only on activation, which solves its run */

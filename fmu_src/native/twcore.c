@@ -225,6 +225,7 @@ void tw_core_free(tw_core *c)
 }
 
 int tw_n(const tw_core *c) { return c->n; }
+long tw_relax_capped(const tw_core *c) { return c->ncap; }
 const char *tw_message(const tw_core *c) { return c->msg; }
 
 void tw_set_energy_tolerance(tw_core *c, double tol) { c->etol = tol; }
@@ -510,6 +511,7 @@ int tw_core_start(tw_core *c, double t0, double psi0, double psidot0, const doub
     tw_qstat qs;
     memset(st, 0, c->nst * sizeof(double));
     memset(c->cache, 0, sizeof c->cache);
+    c->ncap = 0;
     if (!isfinite(psi0) || !isfinite(psidot0)) {
         snprintf(c->msg, TW_MSG, "initial value '%s' = %g is not finite: %s must be a "
                  "finite real number", isfinite(psi0) ? "psidot0" : "psi0",
@@ -596,12 +598,25 @@ static int monitor(tw_core *c, double t, double h, double speed)
     if (err > floor && err > D && err > input) {
         double tf = grid_time(st);
         memcpy(st, c->backup, c->nst * sizeof(double));
+        c->ncap = c->ncap_backup;
         tw_state_changed(c);
         snprintf(c->msg, TW_MSG, "runaway state at t = %g s: the energy balance is off by "
                  "%.3g J, more than the energy dissipated (%.3g J) and put in (%.3g J); "
                  "doStep from t = %.17g, h = %.17g not taken, the state before it is kept",
                  tf, err, D, input, t, h);
         return TW_DISCARD;
+    }
+    if (c->ncap > 0 && !c->cap_warned) {
+        /* the relaxation left nodes beyond their friction limits (tw_relax.c: a profile
+         * rough from node to node makes the active-set iteration cycle) */
+        c->cap_warned = 1;
+        snprintf(c->msg, TW_MSG, "the sliding relaxation stopped at its cap (%d sweeps, n + "
+                 "1) before the friction equilibrium in %ld step(s) by t = %g s: nodes are "
+                 "left beyond their friction limits there (a deformation rough from node to "
+                 "node, as from a q0 or a set state, makes the direct relaxation cycle); "
+                 "the results near those steps are not the model's (warned once)",
+                 c->maxit, c->ncap, grid_time(st));
+        return TW_WARNING;
     }
     if (c->comp && c->est_on) {
         /* the error estimate against the accuracy asked for; then the speed range the
@@ -692,6 +707,7 @@ int tw_driver_do_step(tw_core *c, double t, double h, double v_hitch_x, double v
         }
     }
     memcpy(c->backup, st, c->nst * sizeof(double));   /* restored if the step fails */
+    c->ncap_backup = c->ncap;
     /* psi_rel is relative to the velocity held over this step (the last defined
      * direction at standstill) */
     if (st[TW_ST_DIFF] != 0.0) {
@@ -722,6 +738,7 @@ int tw_driver_do_step(tw_core *c, double t, double h, double v_hitch_x, double v
             /* a non-finite state: the step is not taken, the state before it is kept */
             double tf = grid_time(st);
             memcpy(st, c->backup, c->nst * sizeof(double));
+            c->ncap = c->ncap_backup;
             tw_state_changed(c);
             snprintf(c->msg, TW_MSG, "non-finite state in the nonlinear solver at t = %g s "
                      "(doStep from t = %.17g, h = %.17g not taken; the state before it is "

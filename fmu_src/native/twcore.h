@@ -271,6 +271,10 @@ TW_API double *tw_state(tw_core *c);         /* the state array */
 TW_API size_t tw_state_size(const tw_core *c); /* its length (doubles) */
 TW_API double *tw_cache(tw_core *c);         /* 11 doubles, cache[0] = 0: invalid */
 TW_API double tw_stored_energy(const tw_core *c);
+/* the steps whose sliding relaxation stopped at its cap (n + 1 sweeps) before the friction
+ * equilibrium, since tw_core_start (the run's, not its companion's; work, not state: the
+ * driver warns once per instance) */
+TW_API long tw_relax_capped(const tw_core *c);
 /* after a state was written into tw_state(): drop derived data */
 TW_API void tw_state_changed(tw_core *c);
 /* Is st (TW_STATE_SIZE(tw_n(c)) doubles, e.g. a restored FMU state) a state this core
@@ -290,7 +294,8 @@ TW_API void tw_hermite(double *y, const double *s0, const double *s1, double t);
 TW_API void tw_near_sincos(double psi, double d, double *s, double *c);
 
 /* The direct sliding relaxation on given arrays (for tests); res = (W_slip, W_jumpvisc,
- * dE_string, solves). A, S, dirty: n bytes; q0, lo, di, up, rr: n doubles of work. */
+ * dE_string, solves, capped: 1 if it stopped at its cap maxit before its fixed point).
+ * A, S, dirty: n bytes; q0, lo, di, up, rr: n doubles of work. */
 TW_API void tw_relax_direct(int n, double *q, const double *Dq, const double *W,
                             const double *pcr, const double *pd, const double *par,
                             unsigned char *A, double *S, double *sgn, double *q0,

@@ -92,6 +92,7 @@ def _load() -> C.CDLL:
         "tw_state_size": (C.c_size_t, [_P]),
         "tw_cache": (C.POINTER(_D), [_P]),
         "tw_stored_energy": (_D, [_P]),
+        "tw_relax_capped": (_L, [_P]),
         "tw_state_changed": (None, [_P]),
         "tw_snapshot": (None, [_P, _D, _P, _P, _P, _I, _P]),
         "tw_hermite": (None, [_P, _P, _P, _D]),
@@ -266,6 +267,11 @@ class Core:
     def stored_energy(self) -> float:
         return float(lib.tw_stored_energy(self._h))
 
+    def relax_capped(self) -> int:
+        """Steps whose sliding relaxation stopped at its cap since the start
+        (tw_relax_capped)."""
+        return int(lib.tw_relax_capped(self._h))
+
     def state_changed(self) -> None:
         lib.tw_state_changed(self._h)
 
@@ -313,9 +319,10 @@ def hermite(y: Arr, s0: Arr, s1: Arr, t: float) -> None:
 
 
 def relax_direct(q: Arr, Dq: Arr, W: Arr, pcr: Arr, pd: Arr, par: Arr, tiny: float,
-                 maxit: int) -> tuple[float, float, float, int, Arr, Arr, Arr]:
+                 maxit: int) -> tuple[float, float, float, int, Arr, Arr, Arr, bool]:
     """The direct sliding relaxation on q (in place), for tests: returns
-    (W_slip, W_jumpvisc, dE_string, solves, A, S, sgn)."""
+    (W_slip, W_jumpvisc, dE_string, solves, A, S, sgn, capped: it stopped at the cap
+    maxit before its fixed point)."""
     n = q.shape[0]
     def f(a: Arr) -> Arr:
         return np.ascontiguousarray(a, dtype=float)
@@ -324,11 +331,12 @@ def relax_direct(q: Arr, Dq: Arr, W: Arr, pcr: Arr, pd: Arr, par: Arr, tiny: flo
     dirty = np.zeros(n, np.uint8)
     S, sgn = np.zeros(n), np.zeros(n)
     work = [np.zeros(n) for _ in range(5)]
-    res = np.zeros(4)
+    res = np.zeros(5)
     lib.tw_relax_direct(n, _ptr(q), _ptr(Dq), _ptr(W), _ptr(pcr), _ptr(pd), _ptr(par),
                         _ptr(A), _ptr(S), _ptr(sgn), _ptr(work[0]), _ptr(dirty),
                         _ptr(work[1]), _ptr(work[2]), _ptr(work[3]), _ptr(work[4]),
                         tiny, maxit, _ptr(res))
     if not np.isfinite(res).all():
         raise MemoryError("tw_relax_direct: out of memory for the reciprocal weights")
-    return res[0], res[1], res[2], int(res[3]), A.astype(bool), S.astype(bool), sgn
+    return (float(res[0]), float(res[1]), float(res[2]), int(res[3]), A.astype(bool),
+            S.astype(bool), sgn, bool(res[4]))

@@ -104,6 +104,11 @@ class NonlinearSolver:
         ``None`` values with a note where the scheme or the options have none."""
         return no_estimate(f"the {self.name} scheme has no error estimator")
 
+    def relaxation_capped(self) -> tuple[int | None, str | None]:
+        """(steps whose sliding relaxation stopped at its cap before the friction
+        equilibrium, None), or (None, why the scheme does not count them)."""
+        return None, f"the {self.name} scheme does not count its relaxation's caps"
+
     def _init_state(self, t0: float, psi0: float, psidot0: float, q0: Arr | None, v: float,
                     w: float, wdot: float, vdot: float, dt: float) -> None:
         """State arrays y, acc, out, the counters, E0 and the initial outputs."""

@@ -162,8 +162,12 @@ def run(args: Namespace) -> int:
             why += (" and " if why else "") + (
                 f"the energy residual {s['energy_residual']:.3g} exceeds energy_tolerance = "
                 f"{s['energy_tolerance']:g} of the dissipated energy")
-        print(f"towedwheel: warning: {why}: the results are less accurate than asked for "
-              f"(set n = 0 and dt = 0 for the rule, or raise n, lower dt)", file=sys.stderr)
+        if why:
+            print(f"towedwheel: warning: {why}: the results are less accurate than asked "
+                  f"for (set n = 0 and dt = 0 for the rule, or raise n, lower dt)",
+                  file=sys.stderr)
+        if s.get("relaxation_capped"):
+            print(f"towedwheel: warning: {s['relaxation_capped_note']}", file=sys.stderr)
     return 0
 
 

@@ -66,6 +66,9 @@ class FastScheme(NonlinearSolver):
         worst, (ep, eF, eS) = self.core.error_estimate()
         return {"max": worst, "psi": ep, "F_y": eF, "P_slip": eS}
 
+    def relaxation_capped(self) -> tuple[int | None, str | None]:
+        return self.core.relax_capped(), None
+
     i = _state_field(_L.ST_I, int, "step counter since t_base")
     t_base = _state_field(_L.ST_TBASE, float, "start of the time grid, s")
     dt = _state_field(_L.ST_DT, float, "grid step, s")

@@ -113,7 +113,7 @@ def _padded_peak(yy: np.ndarray, nfft: int) -> tuple[int, np.ndarray]:
             runs[-1][1] = hi
         else:
             runs.append([lo, hi])
-    if sum(hi - lo + 1 for lo, hi in runs) > _PEAK_BINS:
+    if not runs or sum(hi - lo + 1 for lo, hi in runs) > _PEAK_BINS:
         # a spectrum without one dominant peak (noise): the padded transform itself
         spec = np.abs(np.fft.rfft(yy, nfft))
         spec[0] = 0.0
@@ -144,6 +144,9 @@ def spectral_peak(t: np.ndarray, y: np.ndarray) -> float | None:
     peak only, ``_padded_peak``)."""
     if len(t) < 16:
         return None
+    if not np.all(np.isfinite(y)):
+        raise ValueError(f"spectral_peak: y has {int(np.sum(~np.isfinite(y)))} non-finite "
+                         f"sample(s): a spectrum needs finite values")
     dt = (t[-1] - t[0]) / (len(t) - 1)
     yy = (y - np.mean(y)) * np.hanning(len(y))
     nfft = 1 << int(math.ceil(math.log2(16 * len(y))))
@@ -290,6 +293,16 @@ def _refine_factor(estimate: float | None, accuracy: float) -> float:
     return min(0.5, max(0.125, 0.5 * accuracy / estimate))
 
 
+def _estimate_or_residual_warns(summ: dict[str, Any], params: TowedWheelParams) -> bool:
+    """The energy residual above its tolerance, or the error estimate above the accuracy
+    asked for (judged after EST_SETTLE natural periods, as the FMUs' monitor: twcore.c)."""
+    tol, est = summ["energy_tolerance"], summ["error_estimate"]["max"]
+    settled = summ["t_end_s"] >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)
+    return bool((tol > 0 and summ["energy_residual"] is not None
+                 and summ["energy_residual"] > tol)
+                or (est is not None and est > summ["accuracy"] and settled))
+
+
 def _run_record(res: SimulationResult) -> dict[str, Any]:
     s = res.summary
     return {"n": s["n"], "dt_s": s["dt_s"], "error_estimate": s["error_estimate"]["max"],
@@ -341,6 +354,10 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     kind = "step"         # what the next re-run refines: the step, or the mesh
     dt_floor = 1.0 / _L.MAX_STEPS_PER_S      # the work bound (docs: the step rule)
     while res.summary["accuracy_warning"]:
+        if not _estimate_or_residual_warns(res.summary, params):
+            note = ("not re-run: the run warns because its sliding relaxation stopped at "
+                    "its cap (relaxation_capped_note), which a finer step does not mend")
+            break
         if len(runs) > refine:
             note = f"refine = {refine} re-runs made; the last still warns"
             break
@@ -484,17 +501,24 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
                 sliding=options.sliding, sliding_rule=options.sliding_rule, cfl=options.cfl,
                 dt_s=dt, steps=nsteps, t_end_s=t_span)
     # the accuracy monitor's flag (as the FMUs' warning): the error estimate above the
-    # accuracy asked for, or the energy residual above its tolerance
-    tol = options.energy_tolerance
-    est = solver.error_estimate()
-    summ["energy_tolerance"] = tol
+    # accuracy asked for, the energy residual above its tolerance, or a sliding
+    # relaxation stopped at its cap
+    summ["energy_tolerance"] = options.energy_tolerance
     summ["accuracy"] = options.accuracy
-    summ["error_estimate"] = est
-    summ["accuracy_warning"] = bool(
-        (tol > 0 and summ["energy_residual"] is not None and summ["energy_residual"] > tol)
-        or (est["max"] is not None and est["max"] > options.accuracy
-            # judged after EST_SETTLE natural periods, as the FMUs' monitor (twcore.c)
-            and t_span >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)))
+    summ["error_estimate"] = solver.error_estimate()
+    capped, capped_note = solver.relaxation_capped() if options.sliding else (0, None)
+    summ["relaxation_capped"] = capped
+    if capped:
+        capped_note = (f"the sliding relaxation stopped at its cap (n + 1 = {solver.n + 1} "
+                       f"sweeps) before the friction equilibrium in {capped} step(s): "
+                       f"nodes are left beyond their friction limits there (a deformation "
+                       f"rough from node to node, as from a q0, makes the direct "
+                       f"relaxation cycle); the results near those steps are not the "
+                       f"model's")
+    if capped_note:
+        summ["relaxation_capped_note"] = capped_note
+    summ["accuracy_warning"] = bool(_estimate_or_residual_warns(summ, params)
+                                    or (capped or 0) > 0)
     if t_span < _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params):
         summ["error_estimate"]["note"] = (
             f"the run is shorter than {_L.EST_SETTLE:g} natural periods: the estimate is "
