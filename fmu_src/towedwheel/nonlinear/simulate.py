@@ -354,7 +354,8 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     kind = "step"         # what the next re-run refines: the step, or the mesh
     dt_floor = 1.0 / _L.MAX_STEPS_PER_S      # the work bound (docs: the step rule)
     while res.summary["accuracy_warning"]:
-        if not _estimate_or_residual_warns(res.summary, params):
+        if res.summary.get("relaxation_capped") and not _estimate_or_residual_warns(
+                res.summary, params):
             note = ("not re-run: the run warns because its sliding relaxation stopped at "
                     "its cap (relaxation_capped_note), which a finer step does not mend")
             break
