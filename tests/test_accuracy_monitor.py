@@ -165,84 +165,94 @@ def test_no_false_alarm_at_the_start_of_a_run():
 
 
 # -- the sliding relaxation at its cap (eleventh session) -------------------------------
-def _rough_q0(n: int, seed: int = 0) -> np.ndarray:
-    """A deformation rough from node to node: a wave with 0.1 mm of noise at each node
-    (the direct relaxation cycles on it: tests/test_nonlinear_solver.py)."""
-    x = np.linspace(-M.a, M.a, n)
-    return 0.003 * np.sin(40 * x) + 1e-4 * np.random.default_rng(seed).standard_normal(n)
+CAP = 1      # tw_set_relax_cap: one sweep and one solve, which cuts most relaxations of
+             # the kicked run at M (its relaxations take 5 or so solves)
+
+
+def _capped_core(n: int = 41, cap: int = CAP):
+    c = binding.Core(M, n, 2)
+    c.set_relax_cap(cap)
+    c.start(0.0, 0.0, -2.0, None, M.v, 0.0, 0.0, 0.0, c.default_dt(M.v, 1.0, 5e-3))
+    c.set_step_rule(1.0, 5e-3)
+    c.driver_reset(0.0)
+    return c
 
 
 def test_relaxation_at_its_cap_warns_once_in_the_driver():
     """Both FMUs step through the core's driver (tw_driver_do_step, whose warnings they
-    pass on as fmi2Warning: the tests above); a relaxation stopped at its cap answers
-    TW_WARNING once, with the count and the cap in the message.  Started from a rough
-    deformation (an FMU gets one from a set state), smooth starts never warn."""
+    pass on as fmi2Warning: the tests above); a relaxation stopped at its cap with nodes
+    beyond their friction limits answers TW_WARNING once, with the count and the cap in
+    the message.  The transport's states finish within the default cap (n + 1): a cap of
+    one solve (tw_set_relax_cap, a test entry) cuts them."""
     n = 41
-    c = binding.Core(M, n, 2)
-    c.start(0.0, 0.0, -2.0, _rough_q0(n), M.v, 0.0, 0.0, 0.0, c.default_dt(M.v, 1.0, 5e-3))
-    c.set_step_rule(1.0, 5e-3)
-    c.driver_reset(0.0)
+    c = _capped_core(n)
     st = [c.driver_do_step(0.01 * i, 0.01, M.v, 0.0, 0.0, 0.0) for i in range(20)]
     assert st.count(binding.WARNING) == 1 and st[0] == binding.WARNING, st
     assert set(st[1:]) == {binding.OK}
     capped = c.relax_capped()
     assert capped >= 1
     assert c.relax_capped() == capped         # the count, not changed by reading it
-    c2 = _core_after_a_step()
+    c2 = _core_after_a_step()                 # the default cap: none
     for i in range(1, 20):
         assert c2.driver_do_step(0.01 * i, 0.01, M.v, 0.0, 0.0, 0.0) == binding.OK
     assert c2.relax_capped() == 0
-    # the message of the warning (the first doStep's): a fresh core, one doStep
-    c3 = binding.Core(M, n, 2)
-    c3.start(0.0, 0.0, -2.0, _rough_q0(n), M.v, 0.0, 0.0, 0.0, c3.default_dt(M.v, 1.0, 5e-3))
-    c3.set_step_rule(1.0, 5e-3)
-    c3.driver_reset(0.0)
+    c3 = _capped_core(n)                      # the message of the first doStep's warning
     assert c3.driver_do_step(0.0, 0.01, M.v, 0.0, 0.0, 0.0) == binding.WARNING
     msg = c3.message()
-    assert f"cap ({n + 1} sweeps, n + 1)" in msg and "warned once" in msg
+    assert f"cap of {CAP} sweeps" in msg and "warned once" in msg
     assert f"in {c3.relax_capped()} step(s)" in msg
+    with pytest.raises(ValueError, match="maxit = 0 is not valid"):
+        c3.set_relax_cap(0)
 
 
 def test_discarded_step_takes_back_its_capped_relaxations():
     """A doStep not taken (the state before it kept) does not count the caps of its
-    steps: a rough start whose first steps stop at the cap, then (psidot = 1e9 rad/s) a
-    non-finite state at the fourth grid step; and a runaway energy balance (an edge flux
-    no physics gives), found by the monitor after all the doStep's steps.  (Measured
-    with the take-back removed: 1 cap left counted in each.)"""
-    n = 41
-
-    def rough_core():
-        c = binding.Core(M, n, 2)
-        c.start(0.0, 0.0, -2.0, _rough_q0(n), M.v, 0.0, 0.0, 0.0,
-                c.default_dt(M.v, 1.0, 5e-3))
-        c.set_step_rule(1.0, 5e-3)
-        c.driver_reset(0.0)
-        return c
-    c = rough_core()
+    steps: steps whose relaxation is cut, then (psidot = 1e9 rad/s) a non-finite state a
+    few grid steps on; and a runaway energy balance (an edge flux no physics gives), found
+    by the monitor after all the doStep's steps.  (Measured with the take-back removed:
+    caps left counted in each.)"""
+    c = _capped_core()
     c.y[1] = 1e9
     assert c.driver_do_step(0.0, 1.0, M.v, 0.0, 0.0, 0.0) == binding.DISCARD
     assert "non-finite state" in c.message() and c.relax_capped() == 0
-    c = rough_core()
+    c = _capped_core()
     c.acc[3] += 1e6
     assert c.driver_do_step(0.0, 0.01, M.v, 0.0, 0.0, 0.0) == binding.DISCARD
     assert "runaway state" in c.message() and c.relax_capped() == 0
 
 
-def test_summary_counts_capped_relaxations_and_refine_does_not_rerun_for_them():
+def _rough_q0(n: int, seed: int = 0) -> np.ndarray:
+    """A deformation rough from node to node: a wave with 0.1 mm of noise at each node."""
+    x = np.linspace(-M.a, M.a, n)
+    return 0.003 * np.sin(40 * x) + 1e-4 * np.random.default_rng(seed).standard_normal(n)
+
+
+def test_summary_counts_capped_relaxations_and_refine_does_not_rerun_for_them(monkeypatch):
+    from towedwheel.nonlinear import fast
+    # a rough start finishes within the default cap (the stopped nodes do not join again
+    # once a relaxation has taken maxit / 4 solves: tw_relax.c TW_REJOIN_AFTER)
     rough = simulate(M, SolverOptions(), t_end=1.0,
                      initial={"psidot0": -2.0, "q0": _rough_q0(97)}).summary
-    assert rough["n"] == 97 and rough["relaxation_capped"] >= 1
-    assert rough["accuracy_warning"] is True
-    assert "stopped at its cap (n + 1 = 98 sweeps)" in rough["relaxation_capped_note"]
-    # 1 s: shorter than EST_SETTLE natural periods, the estimate not judged; the residual
-    # is below its tolerance: the cap alone warns, and a finer step would not mend it
-    assert rough["energy_residual"] < rough["energy_tolerance"]
+    assert rough["relaxation_capped"] == 0 and "relaxation_capped_note" not in rough
     ok = simulate(M, SolverOptions(), t_end=1.0, initial={"psidot0": -2.0}).summary
-    assert ok["relaxation_capped"] == 0 and "relaxation_capped_note" not in ok
-    assert ok["accuracy_warning"] is False
+    assert ok["relaxation_capped"] == 0 and ok["accuracy_warning"] is False
+    setup = fast.FastScheme._setup
+
+    def capped_setup(self, n):
+        setup(self, n)
+        self.core.set_relax_cap(CAP)
+    monkeypatch.setattr(fast.FastScheme, "_setup", capped_setup)
+    cut = simulate(M, SolverOptions(), t_end=1.0, initial={"psidot0": -2.0}).summary
+    assert cut["n"] == 97 and cut["relaxation_capped"] >= 1
+    assert cut["accuracy_warning"] is True
+    assert f"in {cut['relaxation_capped']} step(s)" in cut["relaxation_capped_note"]
+    # 1 s: shorter than EST_SETTLE natural periods, the estimate not judged; the residual
+    # below its tolerance: the cap alone warns, and a finer step would not mend it
+    assert cut["energy_residual"] < cut["energy_tolerance"]
     ref = simulate(M, SolverOptions(), t_end=1.0, refine=2,
-                   initial={"psidot0": -2.0, "q0": _rough_q0(97)}).summary
+                   initial={"psidot0": -2.0}).summary
     assert len(ref["refinements"]) == 1 and "not re-run" in ref["refine_note"]
+    monkeypatch.undo()
     nosl = simulate(M, SolverOptions(sliding=False), t_end=0.2).summary
     assert nosl["relaxation_capped"] == 0
     refs = simulate(M, SolverOptions(scheme="reference", n=30), t_end=0.02).summary

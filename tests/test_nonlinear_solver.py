@@ -230,24 +230,30 @@ def test_direct_relaxation_properties(shape, n):
 
 
 @pytest.mark.parametrize("n", [30, 100])
-def test_direct_relaxation_says_when_it_stopped_at_its_cap(n):
-    """The flag ``capped`` (tw_relax.c: the iteration cut at its cap, nsolve >= maxit, and
-    q not its fixed point) is
-    set exactly when the result is not the friction equilibrium: a moving node off sign
-    p_d, or a node that did not slide above p_cr (to 1e-9 of the force scale, as the
-    relaxation's own onset test).  Waves with noise at each node, with the production cap
-    n + 1 and with caps of 1 to 10 sweeps (which cut smooth profiles too, some at their
-    fixed point by chance).  With the cap n + 1, 0 and 1e-6 m of noise finish; from
-    1e-5 m the active-set iteration cycles on most (measured: 11 of 20 at 1e-5 m, 20 of
-    20 at 1e-4 m over n = 30 and 100), whatever the cap (1e-4 m on 40 waves: 37, 36, 36
-    capped at n = 30 with caps of n + 1, 4n + 4, 50n sweeps; 40, 40, 40 at n = 100).
-    The run's count and warning of them: tests/test_accuracy_monitor.py."""
+def test_direct_relaxation_finishes_rough_profiles_and_says_when_it_is_cut(n):
+    """Waves with noise at each node (0, 1e-6, 1e-5, 1e-4 m), with the production cap
+    n + 1 and with caps of 1 to 10 solves.
+
+    - The flag ``capped`` (tw_relax.c: the iteration cut at its cap, nsolve >= maxit, and
+      q not its fixed point) is set exactly when the result is not the friction
+      equilibrium: a moving node off sign p_d, or a node that did not slide above p_cr
+      (to 1e-9 of the force scale, as the relaxation's own onset test).  Small caps cut
+      the noisy profiles, some at their fixed point by chance.
+    - With the cap n + 1 every profile finishes at its fixed point.  Before the rule that
+      a node stopped (moving against its friction force) does not join again once the
+      relaxation has taken maxit / 4 solves (TW_REJOIN_AFTER), the active set cycled on
+      the rough ones, and no cap helped: with 1e-4 m, 37 / 36 / 36 of 40 waves capped at
+      n = 30 with caps of n + 1, 4n + 4, 50n sweeps, 40 / 40 / 40 at n = 100; with 1e-5 m
+      11 of 20 over both meshes.  Now (measured): at most 25 solves at n = 30, 78 at
+      n = 100 for the rough ones.  The run's count and warning of caps:
+      tests/test_accuracy_monitor.py."""
     from towedwheel._native import binding
     from towedwheel.nonlinear import _kernels as K
     from towedwheel.nonlinear.model import Mesh
     m = Mesh(M, n)
     tiny = 1e-9 * m.pscale                                        # N/m
-    count = {}
+    count: dict = {}
+    worst = cut_fixed = 0
     for seed in range(40):
         rng = np.random.default_rng(seed)
         noise = (0.0, 1e-6, 1e-5, 1e-4)[seed % 4]                 # m
@@ -255,18 +261,23 @@ def test_direct_relaxation_says_when_it_stopped_at_its_cap(n):
         Dq = 0.05 * rng.standard_normal() * (1 + m.x)
         for cap in (1, 3, 10, n + 1):
             q1 = q.copy()
-            *_, A, S, sgn, capped = binding.relax_direct(q1, Dq, m.W, m.pcr, m.pd, m.par,
-                                                         tiny, cap)
+            *_, nsolve, A, S, sgn, capped = binding.relax_direct(
+                q1, Dq, m.W, m.pcr, m.pd, m.par, tiny, cap)
             preq = (np.array([K.grad_pi(q1, i, m.W, m.par) / m.W[i] for i in range(n)])
                     + M.b * Dq)
             off = bool(np.any(np.abs(preq[A] - sgn[A] * m.pd[A]) > tiny)
                        or np.any(np.abs(preq[~S]) > m.pcr[~S] + tiny))
             assert capped == off, (seed, noise, cap, capped, off)
             count[noise, cap, capped] = count.get((noise, cap, capped), 0) + 1
-    assert count.get((0.0, n + 1, True), 0) == 0 and count.get((1e-6, n + 1, True), 0) == 0
-    assert count.get((1e-4, n + 1, True), 0) == 10                # every rough one
-    assert count.get((0.0, 1, True), 0) > 0                       # a smooth one cut
-    assert sum(v for (_, c, k), v in count.items() if c == 1 and not k) > 0  # cut, fixed
+            cut_fixed += nsolve >= cap and not capped      # cut, at its fixed point
+            if cap == n + 1 and noise >= 1e-5:
+                worst = max(worst, nsolve)
+    for noise in (0.0, 1e-6, 1e-5, 1e-4):
+        assert count.get((noise, n + 1, True), 0) == 0, noise      # all finish
+    assert sum(v for (_, c, k), v in count.items() if c < n + 1 and k) > 0  # some cut
+    assert cut_fixed > 0
+    # the work (a count): at most 1.5x the measured solves of the rough ones
+    assert worst <= 1.5 * {30: 25, 100: 78}[n], worst
 
 
 # -- summary: no frequency of noise, reasons for null values (issue 10) ------------------

@@ -87,6 +87,7 @@ struct tw_core {
      * of eq. (9), the rigid-body step's stability bound; the monitor's tolerance */
     double omega_n, cdamp, dt_stab, etol, efloor;
     unsigned char *A, *dirty;
+    unsigned char *nrej;          /* work: times each node was stopped in a relaxation */
     double *backup;               /* work: the state before a doStep (restored on discard) */
     /* work: relaxations that stopped at their cap since the start (tw_core_start), not
      * part of the state; the driver's warning about them given (once per instance) */
@@ -267,6 +268,8 @@ typedef struct {
     const double *prev;   /* kinetic rule: direction each node slid in the step before
                            * (+-1, 0 sticking); NULL: the paper's rule */
     unsigned char *A, *dirty;
+    unsigned char *nrej;       /* times each node was stopped (moving against its friction
+                                * force) in this relaxation: all 0 at its start and end */
     double *S, *sgn, *q0, *di, *rr;
     const double *ip0, *ipI;   /* inverse pivots of runs from node 0 / an interior node */
     double dgL;                /* diagonal of the L edge row */

@@ -13,6 +13,18 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* Once a relaxation has taken more than maxit / TW_REJOIN_AFTER solves, a node it has
+ * stopped (its solve would move it against its friction force) does not join again.  On a
+ * deformation rough from node to node a node can be pushed beyond its limit while
+ * sticking and move against its friction force while sliding with its neighbours, and the
+ * active set cycled between the two until the cap (docs/nonlinear_model.md, "Where it
+ * does not finish").  It then sticks, as a stopped node does where the iteration ends.
+ * Below that many solves nothing changes: the relaxations of the transported states take
+ * 5 or so. */
+#ifndef TW_REJOIN_AFTER
+#define TW_REJOIN_AFTER 4
+#endif
+
 /* the first i <= j < n with f[j] != 0 (n if none), eight flags at a time */
 static int next_set(const unsigned char *f, int i, int n)
 {
@@ -454,7 +466,7 @@ static int at_fixed_point(const relax_ws *r, double tiny)
 int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, double *Wsl_o,
                      double *Wjv_o, double *dEs_o)
 {
-    int n = r->n, j, jj, nw, it = 0, nsolve = 0;
+    int n = r->n, j, jj, nw, it = 0, nsolve = 0, anyrej = 0;
     double *q = r->q;
     const double *par = r->par, *W = r->W, *Dq = r->Dq;
     double b = par[TW_B], k = par[TW_K], sig = par[TW_SIG], ks = r->ks;
@@ -488,9 +500,11 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                     /* nodes that would move against their friction force stick; the
                      * remaining pieces are solved again in the next sweep */
                     for (jj = r0; jj <= r1; jj++) {
-                        if ((r->q0[jj] - q[jj]) * r->sgn[jj] < 0.0)
+                        if ((r->q0[jj] - q[jj]) * r->sgn[jj] < 0.0) {
                             r->A[jj] = 0;
-                        else
+                            if (r->nrej[jj] < 255) r->nrej[jj]++;
+                            anyrej = 1;
+                        } else
                             r->dirty[jj] = 1;
                         q[jj] = r->q0[jj];
                     }
@@ -510,6 +524,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
                     double pq, sj;
                     j = end + dir;
                     if (j < 0 || j >= n || r->A[j]) continue;
+                    if (r->nrej[j] && nsolve > maxit / TW_REJOIN_AFTER) continue;
                     pq = preq_at(q, n, j, W, r->iW, Dq, k, sig, ks, b);
                     if (!(fabs(pq) > slide_limit(r, j, pq) + tiny)) continue;
                     sj = pq > 0.0 ? 1.0 : -1.0;
@@ -552,6 +567,7 @@ int twi_relax_direct(relax_ws *r, double tiny, int maxit, double *prevbuf, doubl
      * sweeps (every sweep with a dirty node solves at least once: nsolve >= maxit), or a
      * run's loop broken by the solve count above maxit */
     r->capped = nsolve >= maxit && !at_fixed_point(r, tiny);
+    if (anyrej) memset(r->nrej, 0, (size_t)n);
     *Wsl_o = Wsl; *Wjv_o = Wjv; *dEs_o = dEs;
     return nsolve;
 }
@@ -566,21 +582,22 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
     /* a test entry point, not on the stepping path: the reciprocal weights and the
      * pivots are made here; lo and up (work of an earlier version) are not needed */
     double *iW = (double *)malloc(4 * (size_t)n * sizeof(double));
+    unsigned char *nrej = (unsigned char *)calloc((size_t)n, 1);
     (void)lo; (void)up;
     for (i = 2; i < n - 1; i++)
         if (W[i] != W[1]) uniform = 0;
-    if (!iW || !uniform) {
+    if (!iW || !nrej || !uniform) {
         res[0] = res[1] = res[2] = res[3] = res[4] = NAN;
-        free(iW);
+        free(iW); free(nrej);
         return;
     }
     for (i = 0; i < n; i++) iW[i] = 1.0 / W[i];
     twi_pivots(n, W, par, iW + n, iW + 2 * n, &r.dgL, &r.ks);
     r.n = n; r.q = q; r.Dq = Dq; r.W = W; r.iW = iW; r.pcr = pcr; r.pd = pd; r.par = par;
     r.A = A; r.dirty = dirty; r.S = S; r.sgn = sgn; r.q0 = q0; r.di = di; r.rr = rr;
-    r.ip0 = iW + n; r.ipI = iW + 2 * n; r.prev = NULL; r.capped = 0;
+    r.ip0 = iW + n; r.ipI = iW + 2 * n; r.prev = NULL; r.capped = 0; r.nrej = nrej;
     res[3] = twi_relax_direct(&r, tiny, maxit, iW + 3 * n, &res[0], &res[1], &res[2]);
     res[4] = r.capped;
-    free(iW);
+    free(iW); free(nrej);
 }
 

@@ -212,7 +212,7 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
         fill_dq(n, c->Dq, c->x, u, c->par[TW_L], y[1]);
         ws.prev = c->kinetic ? c->prev : NULL;   /* filled by detect */
         ws.n = n; ws.q = q; ws.Dq = c->Dq; ws.W = c->W; ws.iW = c->iW; ws.pcr = c->pcr; ws.pd = c->pd;
-        ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.S = S; ws.sgn = c->sgn;
+        ws.par = c->par; ws.A = c->A; ws.dirty = c->dirty; ws.nrej = c->nrej; ws.S = S; ws.sgn = c->sgn;
         ws.q0 = c->q0; ws.di = c->di; ws.rr = c->rr;
         ws.ip0 = c->ip0; ws.ipI = c->ipI; ws.dgL = c->dgL; ws.ks = c->ks; ws.capped = 0;
         nsub = twi_relax_direct(&ws, 1e-9 * c->pscale, c->maxit, c->prev, &Wsl, &Wjv, &dEs);

@@ -142,8 +142,9 @@ static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ex
     c->backup = (double *)calloc(c->nst, sizeof(double));
     c->A = (unsigned char *)calloc((size_t)n, 1);
     c->dirty = (unsigned char *)calloc((size_t)n, 1);
+    c->nrej = (unsigned char *)calloc((size_t)n, 1);
     if (!(c->x && c->W && c->iW && c->prev && c->pcr && c->pd && c->st && c->qn && c->Dq && c->q0 && c->ip0 &&
-          c->di && c->ipI && c->rr && c->sgn && c->A && c->dirty && c->backup)) {
+          c->di && c->ipI && c->rr && c->sgn && c->A && c->dirty && c->nrej && c->backup)) {
         tw_core_free(c);
         if (err) snprintf(err, errlen, "out of memory creating the towedwheel core");
         return NULL;
@@ -220,12 +221,23 @@ void tw_core_free(tw_core *c)
     if (c->owns_st) free(c->st);
     free(c->x); free(c->W); free(c->pcr); free(c->pd); free(c->qn);
     free(c->Dq); free(c->iW); free(c->prev); free(c->q0); free(c->ip0); free(c->di); free(c->ipI); free(c->rr);
-    free(c->sgn); free(c->A); free(c->dirty); free(c->backup);
+    free(c->sgn); free(c->A); free(c->dirty); free(c->nrej); free(c->backup);
     free(c);
 }
 
 int tw_n(const tw_core *c) { return c->n; }
 long tw_relax_capped(const tw_core *c) { return c->ncap; }
+
+int tw_set_relax_cap(tw_core *c, int maxit)
+{
+    if (maxit < 1) {
+        snprintf(c->msg, TW_MSG, "relaxation cap maxit = %d is not valid: an integer >= 1 "
+                 "(n + 1 = %d by default)", maxit, c->n + 1);
+        return TW_ERROR;
+    }
+    c->maxit = maxit;
+    return TW_OK;
+}
 const char *tw_message(const tw_core *c) { return c->msg; }
 
 void tw_set_energy_tolerance(tw_core *c, double tol) { c->etol = tol; }
@@ -610,12 +622,10 @@ static int monitor(tw_core *c, double t, double h, double speed)
         /* the relaxation left nodes beyond their friction limits (tw_relax.c: a profile
          * rough from node to node makes the active-set iteration cycle) */
         c->cap_warned = 1;
-        snprintf(c->msg, TW_MSG, "the sliding relaxation stopped at its cap (%d sweeps, n + "
-                 "1) before the friction equilibrium in %ld step(s) by t = %g s: nodes are "
-                 "left beyond their friction limits there (a deformation rough from node to "
-                 "node, as from a q0 or a set state, makes the direct relaxation cycle); "
-                 "the results near those steps are not the model's (warned once)",
-                 c->maxit, c->ncap, grid_time(st));
+        snprintf(c->msg, TW_MSG, "the sliding relaxation stopped at its cap of %d sweeps "
+                 "before the friction equilibrium in %ld step(s) by t = %g s: nodes are left "
+                 "beyond their friction limits there; the results near those steps are not "
+                 "the model's (warned once)", c->maxit, c->ncap, grid_time(st));
         return TW_WARNING;
     }
     if (c->comp && c->est_on) {

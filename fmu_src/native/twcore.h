@@ -275,6 +275,10 @@ TW_API double tw_stored_energy(const tw_core *c);
  * equilibrium, since tw_core_start (the run's, not its companion's; work, not state: the
  * driver warns once per instance) */
 TW_API long tw_relax_capped(const tw_core *c);
+/* test entry: the relaxation's cap (sweeps and solves; n + 1 from tw_core_create), maxit
+ * >= 1; TW_ERROR with a message otherwise.  A small cap cuts the relaxations of smooth
+ * states too: tests/test_accuracy_monitor.py drives the cap's flag, count and warning */
+TW_API int tw_set_relax_cap(tw_core *c, int maxit);
 /* after a state was written into tw_state(): drop derived data */
 TW_API void tw_state_changed(tw_core *c);
 /* Is st (TW_STATE_SIZE(tw_n(c)) doubles, e.g. a restored FMU state) a state this core

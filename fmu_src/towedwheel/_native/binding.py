@@ -93,6 +93,7 @@ def _load() -> C.CDLL:
         "tw_cache": (C.POINTER(_D), [_P]),
         "tw_stored_energy": (_D, [_P]),
         "tw_relax_capped": (_L, [_P]),
+        "tw_set_relax_cap": (_I, [_P, _I]),
         "tw_state_changed": (None, [_P]),
         "tw_snapshot": (None, [_P, _D, _P, _P, _P, _I, _P]),
         "tw_hermite": (None, [_P, _P, _P, _D]),
@@ -266,6 +267,11 @@ class Core:
 
     def stored_energy(self) -> float:
         return float(lib.tw_stored_energy(self._h))
+
+    def set_relax_cap(self, maxit: int) -> None:
+        """The relaxation's cap (tw_set_relax_cap; a test entry): ValueError if < 1."""
+        if lib.tw_set_relax_cap(self._h, int(maxit)) != OK:
+            raise ValueError(self.message())
 
     def relax_capped(self) -> int:
         """Steps whose sliding relaxation stopped at its cap since the start

@@ -510,12 +510,10 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
     capped, capped_note = solver.relaxation_capped() if options.sliding else (0, None)
     summ["relaxation_capped"] = capped
     if capped:
-        capped_note = (f"the sliding relaxation stopped at its cap (n + 1 = {solver.n + 1} "
-                       f"sweeps) before the friction equilibrium in {capped} step(s): "
-                       f"nodes are left beyond their friction limits there (a deformation "
-                       f"rough from node to node, as from a q0, makes the direct "
-                       f"relaxation cycle); the results near those steps are not the "
-                       f"model's")
+        capped_note = (f"the sliding relaxation stopped at its cap (n + 1 sweeps) before "
+                       f"the friction equilibrium in {capped} step(s): nodes are left "
+                       f"beyond their friction limits there; the results near those steps "
+                       f"are not the model's")
     if capped_note:
         summ["relaxation_capped_note"] = capped_note
     summ["accuracy_warning"] = bool(_estimate_or_residual_warns(summ, params)
