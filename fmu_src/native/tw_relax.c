@@ -20,7 +20,7 @@
  * active set cycled between the two until the cap (docs/nonlinear_model.md, "Where it
  * does not finish").  It then sticks, as a stopped node does where the iteration ends.
  * Below that many solves nothing changes: the relaxations of the transported states take
- * 5 or so. */
+ * 5 or so (more only where sliding is gross). */
 #ifndef TW_REJOIN_AFTER
 #define TW_REJOIN_AFTER 4
 #endif
