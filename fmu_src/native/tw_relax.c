@@ -17,8 +17,8 @@
  * stopped (its solve would move it against its friction force) does not join again.  On a
  * deformation rough from node to node a node can be pushed beyond its limit while
  * sticking and move against its friction force while sliding with its neighbours, and the
- * active set cycled between the two until the cap (docs/nonlinear_model.md, "Where it
- * does not finish").  It then sticks, as a stopped node does where the iteration ends.
+ * active set cycled between the two until the cap (docs/nonlinear_model.md section 5,
+ * "Rough profiles").  It then sticks, as a stopped node does where the iteration ends.
  * Below that many solves nothing changes: the relaxations of the transported states take
  * 5 or so (more only where sliding is gross). */
 #ifndef TW_REJOIN_AFTER
@@ -441,9 +441,9 @@ TW_HOT static int same_sign(const double *restrict sgn, int r0, int r1, double s
 /* Is q the relaxation's fixed point?  Every moving node at its friction force (p_req =
  * sign p_d: a run solved), and no node that has not slid beyond its limit (the onset
  * test of detect; a node that slid and was stopped, moving against its friction force,
- * sticks whatever its force).  Taken only where the iteration was cut at its cap (one pass of preq_at): a
- * cut can leave a run grown and not solved again, or a node that should join unseen, but
- * also, by chance, the fixed point itself. */
+ * sticks whatever its force).  Taken only where the iteration was cut at its cap (one
+ * pass of preq_at): a cut can leave a run grown and not solved again, or a node that
+ * should join unseen, but also, by chance, the fixed point itself. */
 static int at_fixed_point(const relax_ws *r, double tiny)
 {
     int n = r->n, j;
