@@ -293,14 +293,20 @@ def _refine_factor(estimate: float | None, accuracy: float) -> float:
     return min(0.5, max(0.125, 0.5 * accuracy / estimate))
 
 
+def _settled(t_span: float, params: TowedWheelParams) -> bool:
+    """The run has lasted EST_SETTLE natural periods: its estimate is judged (as the
+    FMUs' monitor: twcore.c)."""
+    return t_span >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)
+
+
 def _estimate_or_residual_warns(summ: dict[str, Any], params: TowedWheelParams) -> bool:
     """The energy residual above its tolerance, or the error estimate above the accuracy
-    asked for (judged after EST_SETTLE natural periods, as the FMUs' monitor: twcore.c)."""
+    asked for (judged once the run has settled, ``_settled``)."""
     tol, est = summ["energy_tolerance"], summ["error_estimate"]["max"]
-    settled = summ["t_end_s"] >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)
     return bool((tol > 0 and summ["energy_residual"] is not None
                  and summ["energy_residual"] > tol)
-                or (est is not None and est > summ["accuracy"] and settled))
+                or (est is not None and est > summ["accuracy"]
+                    and _settled(summ["t_end_s"], params)))
 
 
 def _run_record(res: SimulationResult) -> dict[str, Any]:
@@ -518,7 +524,7 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
         summ["relaxation_capped_note"] = capped_note
     summ["accuracy_warning"] = bool(_estimate_or_residual_warns(summ, params)
                                     or (capped or 0) > 0)
-    if t_span < _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params):
+    if not _settled(t_span, params):
         summ["error_estimate"]["note"] = (
             f"the run is shorter than {_L.EST_SETTLE:g} natural periods: the estimate is "
             f"reported, not judged")
