@@ -21,9 +21,9 @@ fmpy = pytest.importorskip("fmpy")
 from _fmi import Logger, close, slave  # noqa: E402
 
 from towedwheel._native import binding  # noqa: E402
-from towedwheel.nonlinear import simulate  # noqa: E402
+from towedwheel.nonlinear import make_solver, simulate  # noqa: E402
 from towedwheel.nonlinear.options import SolverOptions  # noqa: E402
-from towedwheel.params import TowedWheelParams  # noqa: E402
+from towedwheel.params import ParameterError, TowedWheelParams  # noqa: E402
 
 pytestmark = pytest.mark.fmu
 M = TowedWheelParams()
@@ -255,6 +255,65 @@ def test_summary_counts_capped_relaxations_and_refine_does_not_rerun_for_them(mo
     monkeypatch.undo()
     nosl = simulate(M, SolverOptions(sliding=False), t_end=0.2).summary
     assert nosl["relaxation_capped"] == 0
-    refs = simulate(M, SolverOptions(scheme="reference", n=30), t_end=0.02).summary
-    assert refs["relaxation_capped"] is None and "does not count" in refs[
-        "relaxation_capped_note"]
+    refs = simulate(M, SolverOptions(scheme="reference", n=30), t_end=0.02,
+                    initial={"psidot0": -2.0}).summary
+    assert refs["relaxation_capped"] == 0 and "relaxation_capped_note" not in refs
+    assert refs["accuracy_warning"] is False
+
+
+def test_reference_scheme_counts_relaxations_cut_at_its_sub_step_cap(monkeypatch):
+    """The reference's explicit relaxation (the oracle) says when it ran out of
+    sub-steps (max_substeps) before its force residual fell below relax_tol: counted per
+    step, the same through step() and run(), in the summary with its own cap named."""
+    from towedwheel.nonlinear import reference
+    o = SolverOptions(scheme="reference", n=30)
+    a = make_solver(M, o, psidot0=-2.0)
+    a.run(40, every=40)
+    # the kick slides nodes in every step, and the explicit relaxation takes many
+    # sub-steps: a normal run reaches none of its caps
+    assert a.relaxation_capped() == (0, None) and a.nrelax > 40 * 3
+    b = make_solver(M, o, psidot0=-2.0)
+    b.max_substeps = 3          # every step's relaxation is cut after 3 sub-steps
+    b.run(40, every=40)
+    c = make_solver(M, o, psidot0=-2.0)
+    c.max_substeps = 3
+    for _ in range(40):
+        c.step()
+    assert b.relaxation_capped() == c.relaxation_capped() == (40, None)
+    assert b.nrelax == c.nrelax == 40 * 3
+    # a cap that a step's relaxation never reaches is not counted (the residual test
+    # ends it first): the largest sub-step count of one step as the cap
+    d = make_solver(M, o, psidot0=-2.0)
+    per_step = []
+    for _ in range(40):
+        k = d.nrelax
+        d.step()
+        per_step.append(d.nrelax - k)
+    e = make_solver(M, o, psidot0=-2.0)
+    e.max_substeps = max(per_step) + 1
+    e.run(40, every=40)
+    assert e.relaxation_capped() == (0, None) and e.nrelax == d.nrelax
+    # the Python driver of the reference scheme (the C driver's monitor): a doStep whose
+    # relaxations were cut warns once, with the count; a doStep not taken takes its count
+    # back
+    from towedwheel.cosim import CoSimDriver
+    f = make_solver(M, o, psidot0=-2.0)
+    f.max_substeps = 3
+    d = CoSimDriver(f)
+    warns = [d.do_step(0.005 * i, 0.005, M.v) for i in range(4)]
+    assert warns[0] is not None and warns[1:] == [None] * 3, warns
+    assert "cap of 3 explicit sub-steps" in warns[0] and "(warned once)" in warns[0]
+    assert f"in {round(0.005 / f.dt)} step(s)" in warns[0]
+    n_cut = f.ncap
+    assert n_cut == f.nsteps
+    f.y[1] = 1e9                               # the next step diverges: not taken
+    with pytest.raises(ParameterError, match="non-finite"):
+        d.do_step(0.02, 0.005, M.v)
+    assert f.ncap == n_cut
+    g = make_solver(M, o, psidot0=-2.0)        # the default cap: no warning
+    dg = CoSimDriver(g)
+    assert [dg.do_step(0.005 * i, 0.005, M.v) for i in range(2)] == [None, None]
+    monkeypatch.setattr(reference.ReferenceScheme, "max_substeps", 3)
+    cut = simulate(M, o, t_end=0.02, initial={"psidot0": -2.0}).summary
+    assert cut["relaxation_capped"] == cut["steps"] and cut["accuracy_warning"] is True
+    assert "(3 explicit sub-steps)" in cut["relaxation_capped_note"]

@@ -287,6 +287,7 @@ class PythonDriver(CoSimDriver):
         self.y = self.s_curr[1:].copy()
         self.y[_IPSIREL] = wrap_pi(self.y[0] - self.hitch_dir)
         self.warned = False
+        self.cap_warned = False
 
     def _do_step(self, t, h, v, w, wdot, vdot) -> str | None:
         check_inputs(v, w, wdot, vdot)
@@ -312,6 +313,7 @@ class PythonDriver(CoSimDriver):
             if take:
                 self.diff_state = [2.0, v, w, float(t), ax, ay]
         backup = self.get_state()        # kept if the step runs away (as the C driver)
+        ncap = s.ncap                    # a doStep not taken takes its caps' count back
         self.hitch_dir = hitch_direction(v, w, self.hitch_dir)
         t_end = float(t) + h   # the master's clock: no drift from summing h
         eps = 1e-12 * max(1.0, abs(t_end))
@@ -321,6 +323,7 @@ class PythonDriver(CoSimDriver):
             except SolverFailure:
                 tf = s.t
                 self.set_state(backup)
+                s.ncap = ncap
                 raise ParameterError(f"non-finite state in the nonlinear solver at t = "
                                      f"{tf:g} s (doStep from t = {t!r}, h = {h!r} not "
                                      f"taken; the state before it is kept)") from None
@@ -330,12 +333,13 @@ class PythonDriver(CoSimDriver):
         self.t_comm = t_end
         _binding().hermite(self.y, self.s_prev, self.s_curr, t_end)
         self.y[_IPSIREL] = wrap_pi(self.y[0] - self.hitch_dir)
-        return self._monitor(t, h, backup)
+        return self._monitor(t, h, backup, ncap)
 
-    def _monitor(self, t, h, backup) -> str | None:
+    def _monitor(self, t, h, backup, ncap) -> str | None:
         """The C driver's accuracy monitor (twcore.c ``monitor``) for a Python-stepped
-        solver: a runaway step is undone (ParameterError), an energy residual above the
-        tolerance warns once."""
+        solver: a runaway step is undone (ParameterError; ``ncap``, the count of capped
+        relaxations before it, restored), a relaxation cut at its cap warns once, an energy
+        residual above the tolerance warns once."""
         s = self.solver
         e = s.energy()
         err, D = abs(e["residual"]), e["W_visc"] + e["W_slip"]
@@ -345,10 +349,19 @@ class PythonDriver(CoSimDriver):
         floor = 1e-9 * scale
         if err > floor and err > D and err > inp:
             self.set_state(backup)
+            s.ncap = ncap
             raise ParameterError(
                 f"runaway state at t = {s.t:g} s: the energy balance is off by {err:.3g} J, "
                 f"more than the energy dissipated ({D:.3g} J) and put in ({inp:.3g} J); "
                 f"doStep from t = {t!r}, h = {h!r} not taken, the state before it is kept")
+        if s.ncap > 0 and not self.cap_warned:
+            # as the C driver: once per instance (work, not state)
+            self.cap_warned = True
+            cap = getattr(s, "max_substeps", 0)
+            return (f"the sliding relaxation stopped at its cap of {cap} explicit "
+                    f"sub-steps before the friction equilibrium in {s.ncap} step(s) by t = "
+                    f"{s.t:g} s: nodes are left beyond their friction limits there; the "
+                    f"results near those steps are not the model's (warned once)")
         tol = s.options.energy_tolerance
         # not against less than TW_MONITOR_FLOOR of the tyre's energy at its friction
         # limit, (mu_s F_z)^2 / (2 c_y), c_y = 2 k (a + sigma) (twcore.h)

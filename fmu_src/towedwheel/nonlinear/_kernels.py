@@ -249,7 +249,9 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
     until no node moves by more than the force residual tol * pscale; then nodes
     with |p_req| > p_cr join and the relaxation continues.  Per sub-step
     Pi^m - Pi^{m+1} = sum b W dl^2/ds + sum W b Dq dl - 1/2 dl^T H dl + sum W p_d |dl|.
-    Returns (W_slip, W_jumpvisc, dE_string, substeps)."""
+    Returns (W_slip, W_jumpvisc, dE_string, substeps, capped): capped is 1 where the
+    sub-steps ran out (maxsub) before the force residual fell below tol, i.e. the
+    relaxation was cut before its friction equilibrium (0 otherwise)."""
     n = q.shape[0]
     b = par[5]; k = par[4]; sig = par[1]; h = par[9]
     ks = k * sig * sig / h
@@ -263,12 +265,15 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
         S[i] = 0.0
         sgn[i] = 0.0
     it = 0
+    capped = 0
     Es0 = string_energy(q, par)
     while it < maxit:
         new = detect(q, Dq, W, pcr, pd, par, A, S, sgn, tiny, prev, kinetic)
         if new == 0:
             break
         it += 1
+        # cut at the sub-step cap unless the residual test below ends this round
+        capped = 1
         while nsub < maxsub:
             res = 0.0
             for i in range(n):
@@ -289,6 +294,7 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
                             res = r
                         dl[i] = ds * gg / (b * W[i])
             if res < tol * pscale:
+                capped = 0
                 break
             nsub += 1
             sw = 0.0; sv = 0.0
@@ -304,7 +310,7 @@ def relax_explicit(q, Dq, W, pcr, pd, par, A, S, sgn, dl, ds, tol, pscale, tiny,
             for i in range(n):
                 q[i] += dl[i]
     dEs = string_energy(q, par) - Es0
-    return Wsl, Wjv, dEs, nsub
+    return Wsl, Wjv, dEs, nsub, capped
 
 
 @njit(cache=True)
@@ -336,7 +342,7 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sli
     bw: boolean work array of length 2n."""
     n = y.shape[0] - 2
     q = y[2:]
-    Wsl = 0.0; Wjv = 0.0; dEs = 0.0; nsub = 0
+    Wsl = 0.0; Wjv = 0.0; dEs = 0.0; nsub = 0; capped = 0
     if sliding:
         Aw = bw[:n]
         sp = math.sin(y[0]); cp = math.cos(y[0])
@@ -345,7 +351,8 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sli
             Dq[j] = u + (par[0] - x[j]) * y[1]     # sticking material derivative
         # the reference's explicit relaxation (the fast scheme's direct one is in C)
         # sliding: 1 the paper's rule, 2 the kinetic rule (q0: work for the directions)
-        Wsl, Wjv, dEs, nsub = relax_explicit(q, Dq, W, pcr, pd, par, Aw, S, sgn, dl, ds,
+        Wsl, Wjv, dEs, nsub, capped = relax_explicit(q, Dq, W, pcr, pd, par, Aw, S, sgn, dl,
+                                                     ds,
                                              tol, pscale, 1e-9 * pscale, maxit, maxsub,
                                              q0, sliding == 2)
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
@@ -373,7 +380,7 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sli
         sf /= 2.0 * par[2]
     fill_outputs(out, y[0], y[1], omdot, q, Fy, Mz, Pt, Pv + Wjv / dt, Pe, Wsl / dt,
                  dEs / dt, sf, stored_energy(y[1], q, W, par), v, w, wdot, vdot, par)
-    return nsub
+    return nsub, capped
 
 
 @njit(cache=True)
@@ -385,7 +392,8 @@ def step_reference(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, slidin
     Explicit Runge-Kutta in Shu-Osher form u_{s+1} = rk_a[s] u_0 + rk_b[s] (u_s +
     dt f(u_s)) (SSP-RK3 by default) of the method of lines with 2nd-order upwind
     differences; the energy accumulators are integrated as extra ODE components; then
-    the explicit sliding relaxation.  Returns the number of relaxation sub-steps."""
+    the explicit sliding relaxation.  Returns the number of relaxation sub-steps and 1
+    where the relaxation was cut at its sub-step cap (relax_explicit), else 0."""
     n = y.shape[0] - 2
     cache[0] = 0.0
     for j in range(n + 2):
@@ -417,19 +425,23 @@ def run_reference(nsteps, every, rec, y, acc, out, v, w, wdot, vdot, dt, x, W, p
                   sliding, tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
                   qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit, cache, bw):
     """nsteps reference steps with constant inputs; every k-th output row into rec.
-    Stops early (returning the steps done, negated) on a non-finite state."""
+    Returns (steps done, relaxation sub-steps, steps whose relaxation was cut at its
+    cap); stops early (the steps done negated) on a non-finite state."""
     nsub = 0
+    ncap = 0
     r = 0
     for s in range(nsteps):
-        nsub += step_reference(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sliding,
-                               tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f, ak, fa,
-                               qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr, maxit,
-                               cache, bw)
+        ns, cut = step_reference(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par,
+                                 sliding, tol, pscale, ds, maxsub, rk_a, rk_b, y0, yk, f,
+                                 ak, fa, qt, Dq, xd, d, S, sgn, q0, dl, lo, di, up, rr,
+                                 maxit, cache, bw)
+        nsub += ns
+        ncap += cut
         if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(out[14])):
-            return -(s + 1), nsub
+            return -(s + 1), nsub, ncap
         if (s + 1) % every == 0:
             for j in range(NOUT):
                 rec[r, j] = out[j]
             r += 1
-    return nsteps, nsub
+    return nsteps, nsub, ncap
 

@@ -91,6 +91,7 @@ class NonlinearSolver:
             if q0.shape != (n,) or not np.all(np.isfinite(q0)):
                 raise ParameterError(f"initial value 'q0' must be {n} finite numbers")
         self.nrelax = 0      # relaxation solves (fast) or explicit sub-steps (reference)
+        self.ncap = 0        # reference: steps whose relaxation was cut at its cap
         self.nfev = 0
         self._init_state(float(t0), float(psi0), float(psidot0), q0, v_init, w_init,
                          wdot_init, vdot_init, float(dt))

@@ -46,6 +46,11 @@ class ReferenceScheme(NonlinearSolver):
     courant_divisor = 20.0     # dt = 2a/(20 v (n-1)), the paper's empirical formula
     max_substeps = 10**8       # guard on the explicit relaxation of one step
 
+    def relaxation_capped(self) -> tuple[int | None, str | None]:
+        """(steps whose explicit relaxation ran out of sub-steps, max_substeps, before
+        its force residual fell below relax_tol; None)."""
+        return self.ncap, None
+
     def _default_dt(self, v: float) -> float:
         h = self.mesh.h
         cap = min(self.options.dt_max, STAB_SAFETY * self._dt_stab())
@@ -151,20 +156,21 @@ class ReferenceScheme(NonlinearSolver):
     def _step_impl(self, v: float, w: float, wdot: float, vdot: float, dt: float) -> None:
         m = self.mesh
         ds = self._relax_ds(dt) if self.options.sliding else 0.0
-        nsub = K.step_reference(
+        nsub, cut = K.step_reference(
             self.y, self.acc, self.out, v, w, wdot, vdot, dt, m.x, m.W, m.pcr, m.pd, m.par,
             self.options.sliding_mode, self.options.relax_tol, m.pscale, ds, self.max_substeps,
             self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f, self.w_ak, self.w_fa,
             self.w_qt, self.w_Dq, self.w_xd, self.w_d, self.w_S, self.w_sgn, self.w_q0,
             self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr, self.n + 1, self.w_cache, self.w_bw)
         self.nrelax += nsub
+        self.ncap += cut
         self.nfev += len(self.rk_a) + 1
 
     def _run_batch(self, nsteps: int, every: int, rec: Arr, v: float, w: float, wdot: float,
                    vdot: float) -> int:
         m = self.mesh
         ds = self._relax_ds(self.dt) if self.options.sliding else 0.0
-        done, nsub = K.run_reference(
+        done, nsub, ncap = K.run_reference(
             nsteps, every, rec, self.y, self.acc, self.out, v, w, wdot, vdot, self.dt, m.x, m.W,
             m.pcr, m.pd, m.par, self.options.sliding_mode, self.options.relax_tol, m.pscale, ds,
             self.max_substeps, self.rk_a, self.rk_b, self.w_y0, self.w_yk, self.w_f,
@@ -172,6 +178,7 @@ class ReferenceScheme(NonlinearSolver):
             self.w_sgn, self.w_q0, self.w_dl, self.w_lo, self.w_di, self.w_up, self.w_rr,
             self.n + 1, self.w_cache, self.w_bw)
         self.nrelax += int(nsub)
+        self.ncap += int(ncap)
         self.i += abs(int(done))
         self.nsteps += abs(int(done))
         return int(done)
