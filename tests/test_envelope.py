@@ -66,11 +66,11 @@ def test_linear_analysis_against_the_solver_without_sliding(rows, name):
 @pytest.mark.parametrize("name", sorted(POINTS))
 def test_sliding_run_at_the_defaults_within_2_percent_of_the_converged_value(rows, name):
     """The default run (the mesh-and-step rule) against the Richardson limit of the mesh
-    and step refined by 2 and 4 together.  Measured: amplitude -1.29 .. +0.14 %, slip
-    power -2.87 .. +0.06 %; the rig's slip power is the one outside 2 %, and its
-    reference is uncertain by 1.9 % (the three levels do not converge monotonically:
-    the stick-slip decisions jitter at the 1 % level): band 2 % plus the reference's
-    uncertainty."""
+    and step refined by 2 and 4 together.  Measured (twelfth session): amplitude -0.59 ..
+    +0.17 %, slip power -1.61 .. +0.30 %; the rig's reference is uncertain by 0.74 % in
+    slip power (its three levels do not converge monotonically: the stick-slip decisions
+    jitter at the 1 % level; the reference is then its finest level, richardson_limit):
+    band 2 % plus the reference's uncertainty."""
     r = rows[name]
     unc = r["sliding"]["converged_uncertainty"]
     assert abs(r["amplitude_rel_diff"]) < 0.02 + unc["amplitude_rel"]

@@ -369,3 +369,27 @@ def test_speed_ramp_from_standstill_to_30_m_s():
     est = s.error_estimate()
     assert math.isfinite(est["max"]) and est["max"] >= 0.0
     assert all(math.isfinite(d.value(nm)) for nm in ("psi", "F_hitch_x", "W_slip"))
+
+
+def test_richardson_limit_of_the_verdicts_reference():
+    """The converged reference of the verdict and of the envelope scenario
+    (verdict.richardson_limit, limit_uncertainty) on sequences whose limits are known in
+    closed form; to rounding (1e-12 relative)."""
+    from towedwheel.nonlinear.verdict import limit_uncertainty, richardson_limit
+    L, C = 0.0754, 0.013
+    for p in (0.5, 1.0, 2.0, 3.0):       # q_k = L + C 2^(-p k): exact within the clamps
+        q = [L + C * 2.0 ** (-p * k) for k in range(3)]
+        assert richardson_limit(*q) == pytest.approx(L, rel=1e-12, abs=1e-15)
+        assert limit_uncertainty(*q) == pytest.approx(abs(L - q[2]), rel=1e-9)
+    q = [L + C * 2.0 ** (-4.0 * k) for k in range(3)]      # order 4: clamped at 3
+    assert richardson_limit(*q) == pytest.approx(q[2] + (q[2] - q[1]) / 7.0, rel=1e-12)
+    q = [L + C * 1.2 ** (-k) for k in range(3)]            # order 0.26: clamped at 0.5
+    assert richardson_limit(*q) == pytest.approx(
+        q[2] + (q[2] - q[1]) / (math.sqrt(2.0) - 1.0), rel=1e-12)
+    # not converging monotonically: no extrapolation, the last difference the uncertainty
+    for q, u in (([1.0, 1.01, 1.03], 0.02),     # the differences grow
+                 ([1.0, 1.01, 1.02], 0.01),     # they do not shrink
+                 ([1.0, 1.02, 1.01], 0.01),     # they change sign
+                 ([1.0, 1.0, 1.01], 0.01)):     # the first is zero
+        assert richardson_limit(*q) == q[2]
+        assert limit_uncertainty(*q) == pytest.approx(u, rel=1e-9)

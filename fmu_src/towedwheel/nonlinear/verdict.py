@@ -48,11 +48,29 @@ def quantities(r: SimulationResult) -> dict[str, float]:
 
 
 def richardson_limit(q1: float, q2: float, q3: float) -> float:
+    """The limit of three levels refined by 2 (q3 the finest), with the observed order
+    log2(d1/d2) clamped to [0.5, 3].  Only a sequence that converges monotonically is
+    extrapolated: where the differences change sign or do not shrink (|d2| >= |d1|:
+    the coarse levels are outside the asymptotic range, and an order clamped at 0.5
+    would extrapolate 2.4 d2 beyond the finest level, the farther the less the sequence
+    converges), the limit is the finest level itself (its uncertainty, ``converged``,
+    the last difference)."""
     d1, d2 = q2 - q1, q3 - q2
-    if d1 == 0.0 or d2 == 0.0 or d1 * d2 < 0.0:
+    if d1 == 0.0 or d2 == 0.0 or d1 * d2 < 0.0 or abs(d2) >= abs(d1):
         return q3
     p = min(max(math.log2(abs(d1 / d2)), 0.5), 3.0)
     return float(q3 + d2 / (2.0 ** p - 1.0))
+
+
+def limit_uncertainty(q1: float, q2: float, q3: float) -> float:
+    """The uncertainty of ``richardson_limit``: its distance from the finest level, and
+    at least the last difference where the sequence does not converge monotonically
+    (the differences change sign or do not shrink)."""
+    d1, d2 = q2 - q1, q3 - q2
+    u = abs(richardson_limit(q1, q2, q3) - q3)
+    if d1 * d2 < 0.0 or abs(d2) >= abs(d1):
+        u = max(u, abs(d2))
+    return u
 
 
 def converged(p: TowedWheelParams, init: dict[str, Any], t_end: float, n: int, dt: float,
@@ -69,11 +87,7 @@ def converged(p: TowedWheelParams, init: dict[str, Any], t_end: float, n: int, d
                           sliding=sliding)
         levels.append(measure(simulate(p, o, t_end=t_end, initial=init)))
     out: dict[str, Any] = {q: richardson_limit(*(lv[q] for lv in levels)) for q in levels[0]}
-    # the limit's uncertainty: its distance from the finest run (at least the last
-    # difference where the differences change sign)
-    out["uncertainty"] = {q: max(abs(out[q] - levels[2][q]), abs(levels[2][q] - levels[1][q])
-                                 if (levels[1][q] - levels[0][q]) * (levels[2][q] - levels[1][q])
-                                 < 0 else 0.0) for q in levels[0]}
+    out["uncertainty"] = {q: limit_uncertainty(*(lv[q] for lv in levels)) for q in levels[0]}
     out["finest"] = levels[-1]
     if "P_diss" in out:
         out["P_diss"] = levels[-1]["P_diss"]
