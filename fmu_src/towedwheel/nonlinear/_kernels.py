@@ -351,10 +351,9 @@ def _jump_and_outputs(y, acc, out, v, w, wdot, vdot, dt, x, W, pcr, pd, par, sli
             Dq[j] = u + (par[0] - x[j]) * y[1]     # sticking material derivative
         # the reference's explicit relaxation (the fast scheme's direct one is in C)
         # sliding: 1 the paper's rule, 2 the kinetic rule (q0: work for the directions)
-        Wsl, Wjv, dEs, nsub, capped = relax_explicit(q, Dq, W, pcr, pd, par, Aw, S, sgn, dl,
-                                                     ds,
-                                             tol, pscale, 1e-9 * pscale, maxit, maxsub,
-                                             q0, sliding == 2)
+        Wsl, Wjv, dEs, nsub, capped = relax_explicit(
+            q, Dq, W, pcr, pd, par, Aw, S, sgn, dl, ds, tol, pscale, 1e-9 * pscale, maxit,
+            maxsub, q0, sliding == 2)
         acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs
     jumped = False
     if sliding:
