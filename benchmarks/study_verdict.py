@@ -1,7 +1,8 @@
 """The verdict on random realistic sets (issue 25, item 4): accurate, or it warns.
 
     python benchmarks/study_verdict.py [--count 30] [--seed 1] [--accuracy 0.02]
-                                       [--reference-step 1] [--refine 0] [--out FILE.json]
+                                       [--reference-step 1] [--refine 0] [--hitch-sway 0]
+                                       [--out FILE.json]
 
 Draws ``--count`` parameter sets (``towedwheel.nonlinear.verdict.random_set``: v 0.2-40
 m/s, l 0.02-5 m, a 0.005-0.15 m, sigma 1-8 a, k 1e4-1e8 N/m^2, F_z 50-3e4 N, caster
@@ -14,6 +15,10 @@ the mesh and the step together, starting at the default run's n and dt), and cla
 - warned and inaccurate (as it should be);
 - warned but accurate (a false alarm);
 - silent but inaccurate (a miss: the estimate failed).
+
+``--hitch-sway A``: each set starts at rest (psi = 0) and its hitch sways laterally,
+w(t) = A v sin(0.8 omega_n t) (``verdict.hitch_sway``; the run and its reference alike):
+the estimate under hitch motion, the FMUs' other input.
 
 ``--refine K``: each run is ``simulate(refine=K)`` (re-runs at a finer step while it
 warns) and is judged at its last run's n and dt; a set whose reference would need a step
@@ -33,7 +38,7 @@ import time
 
 import numpy as np
 
-from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set
+from towedwheel.nonlinear.verdict import CATEGORIES, check_set, hitch_sway, random_set
 from towedwheel.params import ParameterError
 
 
@@ -48,6 +53,10 @@ def main(argv=None) -> int:
     ap.add_argument("--refine", type=int, default=0,
                     help="simulate(refine=K): re-runs at a finer step while the run warns "
                          "(the verdict is of the last run)")
+    ap.add_argument("--hitch-sway", type=float, default=0.0,
+                    help="instead of the disturbance psi(0) = 0.05 rad, a lateral hitch sway "
+                         "from rest: w(t) = A v sin(0.8 omega_n t), A this fraction "
+                         "(verdict.hitch_sway; 0: off)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     rng = np.random.default_rng(a.seed)
@@ -57,10 +66,13 @@ def main(argv=None) -> int:
     print("|" + "---|" * 11)
     for k in range(a.count):
         p, init, t_end = random_set(rng)
+        inputs = None
+        if a.hitch_sway:
+            init, inputs = {"psi0": 0.0, "psidot0": 0.0}, hitch_sway(p, a.hitch_sway)
         t0 = time.perf_counter()
         try:
             r = check_set(p, init, t_end, accuracy=a.accuracy,
-                          reference_step=a.reference_step, refine=a.refine)
+                          reference_step=a.reference_step, refine=a.refine, inputs=inputs)
         except ParameterError as e:
             # the run was accepted; its converged reference (dt/4) is beyond the work
             # bound (a refined run at the 1e-6 s floor): no verdict for this set

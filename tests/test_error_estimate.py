@@ -198,8 +198,8 @@ def test_verdict_reference_step(monkeypatch):
     from towedwheel.nonlinear import verdict
     seen = []
 
-    def fake(p, init, t_end, n, dt, sliding=True, measure=None):
-        seen.append((n, dt))
+    def fake(p, init, t_end, n, dt, sliding=True, measure=None, inputs=None):
+        seen.append((n, dt, inputs))
         raise RuntimeError("stop")
     monkeypatch.setattr(verdict, "converged", fake)
     pt, p = POINTS["caravan"], envelope_params("caravan")
@@ -208,6 +208,11 @@ def test_verdict_reference_step(monkeypatch):
             verdict.check_set(p, {"psi0": pt.psi0}, 0.05, reference_step=step)
     assert seen[0][0] == seen[1][0] == 49
     assert seen[1][1] == 0.5 * seen[0][1] == pytest.approx(0.5 * 2.24e-4, rel=1e-9)
+    # the run's hitch inputs go to its reference
+    sway = verdict.hitch_sway(p, 0.02)
+    with pytest.raises(RuntimeError, match="stop"):
+        verdict.check_set(p, {"psi0": 0.0}, 0.05, inputs=sway)
+    assert seen[0][2] is None and seen[2][2] is sway
 
 
 # -- the FMU ---------------------------------------------------------------------------
@@ -393,3 +398,27 @@ def test_richardson_limit_of_the_verdicts_reference():
                  ([1.0, 1.0, 1.01], 0.01)):     # the first is zero
         assert richardson_limit(*q) == q[2]
         assert limit_uncertainty(*q) == pytest.approx(u, rel=1e-9)
+
+
+def test_verdict_under_hitch_motion():
+    """The FMUs' other input: the caravan from rest with its hitch swaying laterally near
+    resonance (verdict.hitch_sway, 2 % of v, 4 s; the run and its converged reference
+    alike).  Measured: accurate and silent, true error 0.49 % (slip power), estimate
+    0.39 %; band: the category, the true error below 1 %, the estimate within a factor 3
+    of it (first order: the estimate is the error to leading order)."""
+    from towedwheel.nonlinear.verdict import hitch_sway
+    p = envelope_params("caravan")
+    sway = hitch_sway(p, 0.02)
+    # the inputs agree with each other: wdot the derivative of w (central differences,
+    # h = 1e-5 s: truncation 1e-9 relative), amplitude 2 % of v at 0.8 omega_n
+    w8 = 0.8 * natural_frequency(p)
+    for t in (0.0, 0.37, 1.9):
+        fd = (sway["w"](t + 1e-5) - sway["w"](t - 1e-5)) / 2e-5
+        assert fd == pytest.approx(sway["wdot"](t), rel=1e-7, abs=1e-9 * p.v * w8)
+    assert sway["w"](math.pi / (2 * w8)) == pytest.approx(0.02 * p.v, rel=1e-12)
+    row = check_set(p, {"psi0": 0.0, "psidot0": 0.0}, 4.0, inputs=sway)
+    assert row["category"] == CATEGORIES[0], row
+    assert row["true_error"] < 0.01
+    assert 1.0 / 3.0 <= row["estimate"] / row["true_error"] <= 3.0
+    # the sway is the only excitation: without it the caster stays at rest
+    assert row["errors"]["psi_max"] < 0.005

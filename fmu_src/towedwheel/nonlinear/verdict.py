@@ -75,17 +75,17 @@ def limit_uncertainty(q1: float, q2: float, q3: float) -> float:
 
 def converged(p: TowedWheelParams, init: dict[str, Any], t_end: float, n: int, dt: float,
               sliding: bool = True,
-              measure: Callable[[SimulationResult], dict[str, float]] | None = None
-              ) -> dict[str, Any]:
+              measure: Callable[[SimulationResult], dict[str, float]] | None = None,
+              inputs: dict[str, Any] | None = None) -> dict[str, Any]:
     """Richardson limits of the quantities ``measure(result)`` (default ``quantities``)
-    from (n, dt), (2n - 1, dt/2), (4n - 3, dt/4); the finest run's values under
-    ``"finest"``."""
+    from (n, dt), (2n - 1, dt/2), (4n - 3, dt/4), with the hitch ``inputs`` of
+    ``simulate``; the finest run's values under ``"finest"``."""
     measure = measure or quantities
     levels: list[dict[str, float]] = []
     for k in range(3):
         o = SolverOptions(n=(n - 1) * 2 ** k + 1, dt=dt / 2 ** k, error_estimate=False,
                           sliding=sliding)
-        levels.append(measure(simulate(p, o, t_end=t_end, initial=init)))
+        levels.append(measure(simulate(p, o, t_end=t_end, inputs=inputs, initial=init)))
     out: dict[str, Any] = {q: richardson_limit(*(lv[q] for lv in levels)) for q in levels[0]}
     out["uncertainty"] = {q: limit_uncertainty(*(lv[q] for lv in levels)) for q in levels[0]}
     out["finest"] = levels[-1]
@@ -112,20 +112,23 @@ def true_errors(q: dict[str, Any], ref: dict[str, Any], fref: float) -> dict[str
 def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
               accuracy: float = 0.02,
               options: SolverOptions | None = None,
-              reference_step: float = 1.0, refine: int = 0) -> dict[str, Any]:
+              reference_step: float = 1.0, refine: int = 0,
+              inputs: dict[str, Any] | None = None) -> dict[str, Any]:
     """One set: the default run (or ``options``), its estimate, its true error, the
     category (CATEGORIES).  The converged reference's coarsest level has the run's n and
     ``reference_step`` times its dt (0.5: a reference one level further converged, at
     twice the cost; at V >> 1 the default's coarsest level can be outside the asymptotic
     range, docs/testing.md).  ``refine``: the run is ``simulate(refine=...)``'s, judged
-    at the n and dt of its last run."""
+    at the n and dt of its last run.  ``inputs``: the hitch motion of ``simulate`` (the
+    run and its reference alike; e.g. ``hitch_sway``)."""
     d = to_dimensionless(p)
     row: dict[str, Any] = {"params": {k: float(v) for k, v in p.__dict__.items()},
                            "V": d.V, "L": d.L, "Sigma": d.Sigma, "init": init,
                            "t_end": t_end}
     o = options or SolverOptions(accuracy=accuracy)
     try:
-        r = simulate(p, o, t_end=t_end, initial=init, keep_solver=True, refine=refine)
+        r = simulate(p, o, t_end=t_end, inputs=inputs, initial=init, keep_solver=True,
+                     refine=refine)
     except ParameterError as e:
         row.update(category="refused", message=str(e), n=0, dt=0.0, estimate=0.0,
                    true_error=0.0, worst="-", realtime_factor=0.0)
@@ -133,7 +136,8 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
     est = r.summary["error_estimate"]["max"]
     assert r.solver is not None       # keep_solver=True
     n, dt = r.solver.n, r.solver.dt
-    ref = converged(p, init, t_end, n, dt * reference_step, sliding=o.sliding)
+    ref = converged(p, init, t_end, n, dt * reference_step, sliding=o.sliding,
+                    inputs=inputs)
     errs = true_errors(quantities(r), ref, p.mu_s * p.F_z)
     worst = max(errs, key=lambda k: errs[k])
     accurate = errs[worst] <= o.accuracy
@@ -146,6 +150,14 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
                realtime_factor=r.summary["realtime_factor"],
                runs=len(r.summary.get("refinements", [None])))
     return row
+
+
+def hitch_sway(p: TowedWheelParams, amplitude: float) -> dict[str, Any]:
+    """The hitch inputs of a lateral sway near resonance: the hitch's lateral velocity
+    w(t) = amplitude v sin(0.8 omega_n t) (m/s) and its rate wdot (m/s^2), omega_n of eq.
+    (8); the towing speed v of the set."""
+    A, w = amplitude * p.v, 0.8 * natural_frequency(p)
+    return {"w": lambda t: A * math.sin(w * t), "wdot": lambda t: A * w * math.cos(w * t)}
 
 
 def random_set(rng: np.random.Generator) -> tuple[TowedWheelParams, dict[str, float], float]:
