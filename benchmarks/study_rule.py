@@ -42,13 +42,15 @@ def metrics(r, window: float) -> dict:
 
 
 def richardson(q1: float, q2: float, q3: float) -> tuple[float, float]:
-    """Limit and observed order from three levels refined by 2 (q3 the finest)."""
+    """Limit and observed order from three levels refined by 2 (q3 the finest): the
+    verdict's limit (towedwheel.nonlinear.verdict.richardson_limit: levels that do not
+    converge monotonically are not extrapolated), the order log2(d1/d2) where they do
+    (nan otherwise).  Until the twelfth session this study clamped the order to [0.3, 4]
+    and extrapolated growing differences too (the rig's table: docs/nonlinear_model.md)."""
+    from towedwheel.nonlinear.verdict import richardson_limit
     d1, d2 = q2 - q1, q3 - q2
-    if d1 == 0.0 or d2 == 0.0 or d1 * d2 < 0.0:
-        return q3, float("nan")
-    p = math.log2(abs(d1 / d2))
-    p = min(max(p, 0.3), 4.0)
-    return q3 + d2 / (2.0 ** p - 1.0), p
+    mono = d1 != 0.0 and d2 != 0.0 and d1 * d2 > 0.0 and abs(d2) < abs(d1)
+    return richardson_limit(q1, q2, q3), math.log2(abs(d1 / d2)) if mono else float("nan")
 
 
 def study(name: str, levels: int) -> dict:
