@@ -47,10 +47,10 @@ def richardson(q1: float, q2: float, q3: float) -> tuple[float, float]:
     converge monotonically are not extrapolated), the order log2(d1/d2) where they do
     (nan otherwise).  Until the twelfth session this study clamped the order to [0.3, 4]
     and extrapolated growing differences too (the rig's table: docs/nonlinear_model.md)."""
-    from towedwheel.nonlinear.verdict import richardson_limit
+    from towedwheel.nonlinear.verdict import converges_monotonically, richardson_limit
     d1, d2 = q2 - q1, q3 - q2
-    mono = d1 != 0.0 and d2 != 0.0 and d1 * d2 > 0.0 and abs(d2) < abs(d1)
-    return richardson_limit(q1, q2, q3), math.log2(abs(d1 / d2)) if mono else float("nan")
+    order = math.log2(abs(d1 / d2)) if converges_monotonically(d1, d2) else float("nan")
+    return richardson_limit(q1, q2, q3), order
 
 
 def study(name: str, levels: int) -> dict:

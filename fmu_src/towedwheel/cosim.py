@@ -357,9 +357,8 @@ class PythonDriver(CoSimDriver):
         if s.ncap > 0 and not self.cap_warned:
             # as the C driver: once per instance (work, not state)
             self.cap_warned = True
-            cap = getattr(s, "max_substeps", 0)
-            return (f"the sliding relaxation stopped at its cap of {cap} explicit "
-                    f"sub-steps before the friction equilibrium in {s.ncap} step(s) by t = "
+            return (f"the sliding relaxation stopped at its cap of {s.relaxation_cap} "
+                    f"before the friction equilibrium in {s.ncap} step(s) by t = "
                     f"{s.t:g} s: nodes are left beyond their friction limits there; the "
                     f"results near those steps are not the model's (warned once)")
         tol = s.options.energy_tolerance

@@ -110,6 +110,11 @@ class NonlinearSolver:
         equilibrium, None), or (None, why the scheme does not count them)."""
         return None, f"the {self.name} scheme does not count its relaxation's caps"
 
+    @property
+    def relaxation_cap(self) -> str:
+        """The sliding relaxation's cap, in words (the messages about a cut)."""
+        return "its cap"
+
     def _init_state(self, t0: float, psi0: float, psidot0: float, q0: Arr | None, v: float,
                     w: float, wdot: float, vdot: float, dt: float) -> None:
         """State arrays y, acc, out, the counters, E0 and the initial outputs."""

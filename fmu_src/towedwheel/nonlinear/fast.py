@@ -69,6 +69,10 @@ class FastScheme(NonlinearSolver):
     def relaxation_capped(self) -> tuple[int | None, str | None]:
         return self.core.relax_capped(), None
 
+    @property
+    def relaxation_cap(self) -> str:
+        return "n + 1 sweeps"
+
     i = _state_field(_L.ST_I, int, "step counter since t_base")
     t_base = _state_field(_L.ST_TBASE, float, "start of the time grid, s")
     dt = _state_field(_L.ST_DT, float, "grid step, s")

@@ -51,6 +51,10 @@ class ReferenceScheme(NonlinearSolver):
         its force residual fell below relax_tol; None)."""
         return self.ncap, None
 
+    @property
+    def relaxation_cap(self) -> str:
+        return f"{self.max_substeps} explicit sub-steps"
+
     def _default_dt(self, v: float) -> float:
         h = self.mesh.h
         cap = min(self.options.dt_max, STAB_SAFETY * self._dt_stab())

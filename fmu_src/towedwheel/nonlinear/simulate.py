@@ -516,12 +516,10 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
     capped, capped_note = solver.relaxation_capped() if options.sliding else (0, None)
     summ["relaxation_capped"] = capped
     if capped:
-        cap = ("n + 1 sweeps" if options.scheme == "fast" else
-               f"{getattr(solver, 'max_substeps', 0)} explicit sub-steps")
-        capped_note = (f"the sliding relaxation stopped at its cap ({cap}) before "
-                       f"the friction equilibrium in {capped} step(s): nodes are left "
-                       f"beyond their friction limits there; the results near those steps "
-                       f"are not the model's")
+        capped_note = (f"the sliding relaxation stopped at its cap ({solver.relaxation_cap}) "
+                       f"before the friction equilibrium in {capped} step(s): nodes are "
+                       f"left beyond their friction limits there; the results near those "
+                       f"steps are not the model's")
     if capped_note:
         summ["relaxation_capped_note"] = capped_note
     summ["accuracy_warning"] = bool(_estimate_or_residual_warns(summ, params)

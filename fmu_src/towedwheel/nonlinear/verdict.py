@@ -47,6 +47,12 @@ def quantities(r: SimulationResult) -> dict[str, float]:
             "P_diss": float((r.energy["W_slip"] + r.energy["W_visc"]) / T)}
 
 
+def converges_monotonically(d1: float, d2: float) -> bool:
+    """Do two successive differences of levels refined by 2 (d1 the coarser) shrink with
+    one sign?  Only such levels are extrapolated (``richardson_limit``)."""
+    return d1 != 0.0 and d2 != 0.0 and d1 * d2 > 0.0 and abs(d2) < abs(d1)
+
+
 def richardson_limit(q1: float, q2: float, q3: float) -> float:
     """The limit of three levels refined by 2 (q3 the finest), with the observed order
     log2(d1/d2) clamped to [0.5, 3].  Only a sequence that converges monotonically is
@@ -56,7 +62,7 @@ def richardson_limit(q1: float, q2: float, q3: float) -> float:
     converges), the limit is the finest level itself (its uncertainty, ``converged``,
     the last difference)."""
     d1, d2 = q2 - q1, q3 - q2
-    if d1 == 0.0 or d2 == 0.0 or d1 * d2 < 0.0 or abs(d2) >= abs(d1):
+    if not converges_monotonically(d1, d2):
         return q3
     p = min(max(math.log2(abs(d1 / d2)), 0.5), 3.0)
     return float(q3 + d2 / (2.0 ** p - 1.0))
@@ -66,10 +72,9 @@ def limit_uncertainty(q1: float, q2: float, q3: float) -> float:
     """The uncertainty of ``richardson_limit``: its distance from the finest level, and
     at least the last difference where the sequence does not converge monotonically
     (the differences change sign or do not shrink)."""
-    d1, d2 = q2 - q1, q3 - q2
     u = abs(richardson_limit(q1, q2, q3) - q3)
-    if d1 * d2 < 0.0 or abs(d2) >= abs(d1):
-        u = max(u, abs(d2))
+    if not converges_monotonically(q2 - q1, q3 - q2):
+        u = max(u, abs(q3 - q2))
     return u
 
 
