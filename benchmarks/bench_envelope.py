@@ -12,7 +12,14 @@ run: the same run without the estimator (the estimate's cost), and the former de
 slack, no estimator).  Wall time of ``simulate()`` (set-up, steps, recording of every
 step), best of ``--repeat``; the real-time factor is the simulated time over it.
 Targets of issue 25: M >= 1000x, the rig >= 500x, the caravan and the nose gear >= 300x,
-the castor >= 100x.  Run on a quiet machine: a second job on the 2-core machine halves
+the castor >= 100x.  The last columns say whether a kernel could reach the target at the
+rule's n and dt at all: the x real time these runs would have if every node and step cost
+what the lower-bound micro-kernel of ``bench_kernel.py`` costs (compiled and timed in
+this run at the run's and the companion's n, -O3 -march=native) and every step 200 ns more
+(issue 25's per-step target), the companion with its half mesh and half the steps
+included; and the same with the kernel at issue 25's kernel targets (3x the bound per
+node, 200 ns per step).  Where the ceiling is below the target, only fewer nodes or
+steps (the rule, a higher-order scheme) can meet it, not the kernel.  Run on a quiet machine: a second job on the 2-core machine halves
 the numbers.  The accuracy of the default runs against converged values is the envelope
 scenario's (docs/envelope.md).
 """
@@ -27,8 +34,16 @@ import time
 
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.simulate import simulate
+from towedwheel._native.layout import comp_n as _comp_n
 from towedwheel.params import ParameterError
 from towedwheel.scenarios.envelope import POINTS, envelope_params
+
+from bench_kernel import bound
+
+# issue 25's per-step overhead target [ns]: the ceiling's fixed cost per step
+STEP_NS = 200.0
+# ... and its per-node target: at most this many times the bound
+KERNEL_X = 3.0
 
 TARGET = {"point_M": 1000.0, "rig_0.6": 500.0, "caravan": 300.0, "nose_gear": 300.0,
           "wheelchair_castor": 100.0}
@@ -44,6 +59,22 @@ def best_wall(p, opts, pt, repeat: int) -> tuple[float, dict]:
     return best, summary
 
 
+def comp_n(summary: dict) -> int:
+    """the companion's mesh of a run (0: no companion)"""
+    return _comp_n(summary["n"])
+
+
+def ceiling(t_end: float, dt: float, n: int, n_comp: int, bnd: dict,
+            factor: float = 1.0) -> float:
+    """x real time at ``factor`` times the bound's cost per node and step plus STEP_NS per
+    step, the companion (n_comp nodes, twice the step; none if n_comp == 0) included"""
+    steps = t_end / dt
+    ns = steps * (factor * n * bnd[n][1] + STEP_NS)
+    if n_comp:
+        ns += 0.5 * steps * (factor * n_comp * bnd[n_comp][1] + STEP_NS)
+    return t_end / (ns * 1e-9)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=3)
@@ -52,8 +83,10 @@ def main(argv=None) -> int:
     # warm-up: the library's first call loads the core
     simulate(envelope_params("point_M"), SolverOptions(n=20), t_end=0.01)
     rows = ["| set | v [m/s] | n | dt [s] | x real time | without the estimate | "
-            "estimate's cost | former defaults (n = 150) | vs former | target | met |",
-            "|" + "---|" * 11]
+            "estimate's cost | former defaults (n = 150) | vs former | target | met | "
+            "ceiling at the bound | target within it | at the kernel's targets |",
+            "|" + "---|" * 14]
+    found = []
     for name, pt in POINTS.items():
         p = envelope_params(name)
         o = SolverOptions()
@@ -65,13 +98,24 @@ def main(argv=None) -> int:
             base, ratio = f"{pt.t_end / wall1:.0f}", f"{wall1 / wall:.2f}"
         except ParameterError as e:
             base, ratio = f"refused ({str(e)[:60]}...)", "-"
+        found.append((name, p, pt, s, wall, wall0, base, ratio))
+    # the bound at every run's and companion's mesh, timed after the runs (one compile)
+    summaries = [row[3] for row in found]
+    meshes = sorted({s["n"] for s in summaries} | {comp_n(s) for s in summaries} - {0})
+    bnd = bound(a.repeat, meshes)
+    for name, p, pt, s, wall, wall0, base, ratio in found:
         rt = pt.t_end / wall
         target = TARGET[name]
+        top = ceiling(pt.t_end, s["dt_s"], s["n"], comp_n(s), bnd)
         rows.append(f"| {name} | {p.v:g} | {s['n']} | {s['dt_s']:.3g} | {rt:.0f} | "
                     f"{pt.t_end / wall0:.0f} | {wall / wall0:.2f}x | {base} | {ratio} | "
-                    f"{target:.0f} | {'yes' if rt >= target else 'no'} |")
+                    f"{target:.0f} | {'yes' if rt >= target else 'no'} | {top:.0f} | "
+                    f"{'yes' if top >= target else 'no'} | "
+                    f"{ceiling(pt.t_end, s['dt_s'], s['n'], comp_n(s), bnd, KERNEL_X):.0f} |")
     load = os.getloadavg()[0]
-    text = "\n".join(rows) + f"\n\n(load average at the end: {load:.2f})\n"
+    text = ("\n".join(rows) + "\n\nThe bound's ns per node and step (with its clamp; -O3 "
+            "-march=native): " + ", ".join(f"n = {m}: {bnd[m][1]:.2f}" for m in meshes)
+            + f"; per step {STEP_NS:.0f} ns.\n\n(load average at the end: {load:.2f})\n")
     print(text)
     if a.out:
         with open(a.out, "w") as f:

@@ -16,7 +16,10 @@ Rows (all measured in this run; the machine may be shared: read the ratios):
 
 Targets of issue 11: TowedWheelNative via fmpy at 1 ms with 3 outputs at least 4 times
 faster than TowedWheel.fmu and at least 200 times real time; in the C host within 1.3 times
-the native batch run; instantiation under 0.1 s cold.
+the native batch run; instantiation under 0.1 s cold.  Target of issue 25: TowedWheelNative
+via fmpy at 1 ms (3 outputs) within 1.15 times fmpy's own floor (the empty C FMU) plus the
+native batch run, i.e. the FMU adds at most 15 % to what fmpy and the core cost apart; the
+last table prints that ratio at both steps.
 
     python benchmarks/bench_fmu.py [--t-end 20] [--reps 3] [--old-fmu PATH]
 
@@ -259,6 +262,17 @@ def main():
             if old is not None and "fmpy" in name:
                 vs += f" {old / w:13.2f}"
             print(f"{name:38s} {ms:>6s} {w:9.4f} {T / w:12.0f} {w / tb:8.2f} {vs}")
+        print("\nThe FMU's own overhead (issue 25): TowedWheelNative via fmpy, 3 outputs, "
+              "against fmpy's floor (empty C FMU) plus the native batch run")
+        print(f"{'h [ms]':>6s} {'FMU [s]':>9s} {'floor + batch [s]':>18s} {'ratio':>7s} "
+              f"{'target':>7s} {'met':>4s}")
+        for h in (1e-3, 1e-2):
+            ms = f"{h * 1e3:g}"
+            w = by[("TowedWheelNative, fmpy, 3 outputs", ms)]
+            fb = by[("floor: empty C FMU, fmpy", ms)] + tb
+            target = "1.15" if h == 1e-3 else "-"
+            met = ("yes" if w / fb <= 1.15 else "no") if h == 1e-3 else "-"
+            print(f"{ms:>6s} {w:9.4f} {fb:18.4f} {w / fb:7.3f} {target:>7s} {met:>4s}")
         print("\nInstantiation, cold (fresh process: load, instantiate, initialise, first "
               f"doStep; import fmpy excluded), best of {reps}")
         for key, label in (("native", "TowedWheelNative"), ("pythonfmu", "TowedWheel.fmu")):

@@ -88,8 +88,9 @@ def measure(src: str, reps: int) -> dict:
     return json.loads(r.stdout.splitlines()[-1])
 
 
-def bound(reps: int) -> dict:
-    """ns per node and step of the micro-kernel: {n: (transport, total)}."""
+def bound(reps: int, ns=NS) -> dict:
+    """ns per node and step of the micro-kernel at the meshes ``ns``: {n: (transport,
+    total)}."""
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
         raise SystemExit("bench_kernel: no C compiler (gcc/cc) for the bound micro-kernel")
@@ -100,7 +101,7 @@ def bound(reps: int) -> dict:
                        check=True)
         best: dict = {}
         for _ in range(max(1, reps // 2)):
-            r = subprocess.run([str(exe), *map(str, NS)], capture_output=True, text=True,
+            r = subprocess.run([str(exe), *map(str, ns)], capture_output=True, text=True,
                                check=True)
             for line in r.stdout.splitlines():
                 n, tr, tot, _ = line.split()
