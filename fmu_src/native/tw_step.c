@@ -7,6 +7,7 @@
  */
 #include "tw_internal.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -393,15 +394,17 @@ int tw_set_splitting(tw_core *c, int splitting)
 
 int tw_splitting(const tw_core *c) { return c->splitting; }
 
-static int finite_state(const tw_core *c)
+/* psi, psidot, q and the outputs all finite (isfinite of each: |v| <= DBL_MAX fails for
+ * NaN and +-inf).  Branch-free, an OR of the comparisons, so that the loop vectorises:
+ * it runs after every grid step (an early exit per value cost about 8 instructions per
+ * value, some 4 % of a driver's step at n = 97). */
+TW_HOT static int finite_state(const tw_core *c)
 {
     const double *y = c->st + TW_ST_Y, *out = c->st + TW_ST_OUT;
-    int j;
-    for (j = 0; j < c->n + 2; j++)
-        if (!isfinite(y[j])) return 0;
-    for (j = 0; j < TW_NOUT; j++)
-        if (!isfinite(out[j])) return 0;
-    return 1;
+    int j, bad = 0;
+    for (j = 0; j < c->n + 2; j++) bad |= !(fabs(y[j]) <= DBL_MAX);
+    for (j = 0; j < TW_NOUT; j++) bad |= !(fabs(out[j]) <= DBL_MAX);
+    return !bad;
 }
 
 int tw_grid_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_x,

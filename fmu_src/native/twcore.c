@@ -755,8 +755,17 @@ int tw_driver_do_step(tw_core *c, double t, double h, double v_hitch_x, double v
                      "kept)", tf, t, h);
             return TW_DISCARD;
         }
-        memcpy(st + TW_ST_SPREV, st + TW_ST_SCURR, TW_NSNAP * sizeof(double));
-        snap_current(c, st + TW_ST_SCURR);
+        /* tw_hermite reads the snapshots of the last two grid points only, so the ones
+         * further from t_end are not taken (a snapshot is about 2 % of a step at n = 97).
+         * The step is fixed within a doStep (its inputs are: tw_follow_speed changes it
+         * at the first grid step only), so the grid point before the last is within one
+         * step of t_end - eps (up to the rounding of t_base + i dt, far below eps); at
+         * the doStep's end SPREV and SCURR are what snapshotting every grid point
+         * gives. */
+        if (grid_time(st) + st[TW_ST_DT] >= t_end - 2.0 * eps) {
+            memcpy(st + TW_ST_SPREV, st + TW_ST_SCURR, TW_NSNAP * sizeof(double));
+            snap_current(c, st + TW_ST_SCURR);
+        }
     }
     st[TW_ST_TCOMM] = t_end;
     tw_hermite(st + TW_ST_YOUT, st + TW_ST_SPREV, st + TW_ST_SCURR, t_end);
