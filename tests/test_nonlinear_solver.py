@@ -229,6 +229,22 @@ def test_direct_relaxation_properties(shape, n):
     assert solves <= 1.5 * measured[shape, n], solves
 
 
+def test_direct_relaxation_entry_refuses_a_non_uniform_mesh_by_name():
+    """The test entry tw_relax_direct builds its pivots for a uniform mesh: weights of
+    another mesh are refused as such (ValueError naming W), not reported as out of
+    memory, and q is left as it was."""
+    from towedwheel._native import binding
+    from towedwheel.nonlinear.model import Mesh
+    m = Mesh(M, 30)
+    W = m.W.copy()
+    W[7] *= 1.01
+    q = 0.003 * np.sin(40 * m.x)
+    q1 = q.copy()
+    with pytest.raises(ValueError, match="uniform mesh"):
+        binding.relax_direct(q1, np.zeros(30), W, m.pcr, m.pd, m.par, 1e-9 * m.pscale, 31)
+    assert np.array_equal(q1, q)
+
+
 @pytest.mark.parametrize("n", [30, 100])
 def test_direct_relaxation_finishes_rough_profiles_and_says_when_it_is_cut(n):
     """Waves with noise at each node (0, 1e-6, 1e-5, 1e-4 m), with the production cap

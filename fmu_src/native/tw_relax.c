@@ -587,7 +587,10 @@ void tw_relax_direct(int n, double *q, const double *Dq, const double *W, const 
     for (i = 2; i < n - 1; i++)
         if (W[i] != W[1]) uniform = 0;
     if (!iW || !nrej || !uniform) {
-        res[0] = res[1] = res[2] = res[3] = res[4] = NAN;
+        /* res[4] tells the two apart: -1 a non-uniform mesh (the pivots assume the
+         * uniform one), NaN out of memory */
+        res[0] = res[1] = res[2] = res[3] = NAN;
+        res[4] = uniform ? NAN : -1.0;
         free(iW); free(nrej);
         return;
     }

@@ -342,6 +342,9 @@ def relax_direct(q: Arr, Dq: Arr, W: Arr, pcr: Arr, pd: Arr, par: Arr, tiny: flo
                         _ptr(A), _ptr(S), _ptr(sgn), _ptr(work[0]), _ptr(dirty),
                         _ptr(work[1]), _ptr(work[2]), _ptr(work[3]), _ptr(work[4]),
                         tiny, maxit, _ptr(res))
+    if res[4] == -1.0:
+        raise ValueError("tw_relax_direct: W must be the weights of a uniform mesh (W[1] = "
+                         "... = W[n-2]): the relaxation's pivots assume one")
     if not np.isfinite(res).all():
         raise MemoryError("tw_relax_direct: out of memory for the reciprocal weights")
     return (float(res[0]), float(res[1]), float(res[2]), int(res[3]), A.astype(bool),
