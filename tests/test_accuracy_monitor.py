@@ -136,6 +136,19 @@ def test_non_finite_step_is_discarded_and_the_state_kept():
     assert np.array_equal(c.st, before, equal_nan=True)
 
 
+def test_a_finite_but_absurd_deformation_is_a_non_finite_step():
+    """A deformation that is finite but absurd (1e160 m at one node): the step's moment
+    overflows the caster's state (psi NaN after one grid step; measured from 1e150 m
+    up), so the doStep is a non-finite state: discarded, the state kept, as for an
+    infinite one."""
+    c = _core_after_a_step()
+    c.y[5] = 1e160
+    before = c.st.copy()
+    assert c.driver_do_step(0.01, 0.01, M.v, 0.0, 0.0, 0.0) == binding.DISCARD
+    assert "non-finite state" in c.message() and "not taken" in c.message()
+    assert np.array_equal(c.st, before)
+
+
 def test_no_false_alarm_at_the_start_of_a_run():
     """Started from rest into a hitch sway (the README's quick start: the rig, psidot0 =
     0), the first steps dissipate next to nothing (1e-9 J), so the residual's ratio to it
