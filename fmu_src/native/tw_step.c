@@ -348,7 +348,8 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
         omm = om + 0.5 * dt * a0 + dt * (a1 - a0) / 8.0;
     }
     psip = psi + dp;
-    Pem = edge_flux_mid(c, q, psi, s0, c0, om, a0, psip, omp, a1, v_hitch_x, v_hitch_y, dt);
+    Pem = c->edge_work ? edge_flux_mid(c, q, psi, s0, c0, om, a0, psip, omp, a1, v_hitch_x,
+                                       v_hitch_y, dt) : 0.0;
     y[0] = psip; y[1] = omp;
     memcpy(q, c->qn, (size_t)n * sizeof *q);
     /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
@@ -361,7 +362,7 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
     cache[9] = r.Pe;
     acc[0] += 0.5 * dt * (Pt0 + r.Pt);
     acc[1] += 0.5 * dt * (Pv0 + r.Pv);
-    acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson: edge_flux_mid */
+    if (c->edge_work) acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson */
     return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs, spn, cpn,
                             part);
 }
