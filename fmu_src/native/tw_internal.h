@@ -67,8 +67,9 @@ struct tw_core {
     double par[TW_NPAR];
     double pscale;
     int passes, maxit;
-    int edge_work;                /* 1: the step books the edge flux's work W_edge (Simpson,
-                                   * edge_flux_mid); 0 in the estimator's companion, whose
+    int books;                    /* 1: the step books the works W_tow, W_visc, W_edge (with
+                                   * Simpson's mid-step edge flux, edge_flux_mid) and
+                                   * W_string; 0 in the estimator's companion, whose
                                    * estimate reads psi, F_y and W_slip only */
     double cf[4];                 /* Hermite predictor-corrector coefficients */
     double *x, *W, *pcr, *pd;     /* mesh, trapezoidal weights, eqs. (18), (19) */

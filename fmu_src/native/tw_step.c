@@ -218,7 +218,8 @@ static int jump_and_outputs(tw_core *c, double v_hitch_x, double v_hitch_y,
         ws.ip0 = c->ip0; ws.ipI = c->ipI; ws.dgL = c->dgL; ws.ks = c->ks; ws.capped = 0;
         nsub = twi_relax_direct(&ws, 1e-9 * c->pscale, c->maxit, c->prev, &Wsl, &Wjv, &dEs);
         c->ncap += ws.capped;
-        acc[1] += Wjv; acc[2] += Wsl; acc[4] += dEs;
+        acc[2] += Wsl;
+        if (c->books) { acc[1] += Wjv; acc[4] += dEs; }
         /* a node slid (a flag S set) exactly when a run was solved: the flags are
          * cleared at the start and set only on activation, which solves its run */
         jumped = nsub > 0;
@@ -348,21 +349,28 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
         omm = om + 0.5 * dt * a0 + dt * (a1 - a0) / 8.0;
     }
     psip = psi + dp;
-    Pem = c->edge_work ? edge_flux_mid(c, q, psi, s0, c0, om, a0, psip, omp, a1, v_hitch_x,
-                                       v_hitch_y, dt) : 0.0;
+    Pem = c->books ? edge_flux_mid(c, q, psi, s0, c0, om, a0, psip, omp, a1, v_hitch_x,
+                                   v_hitch_y, dt) : 0.0;
     y[0] = psip; y[1] = omp;
     memcpy(q, c->qn, (size_t)n * sizeof *q);
     /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
      * moment, the relaxation's Dq, the moment after a jump and the outputs) */
     spn = sin(y[0]); cpn = cos(y[0]);
     c->sc_psi = y[0]; c->sc_s = spn; c->sc_c = cpn; c->sc_ok = 1;
-    r = moment_sc(c, spn, cpn, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
-    cache[0] = 2.0;
-    cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt; cache[8] = r.Pv;
-    cache[9] = r.Pe;
-    acc[0] += 0.5 * dt * (Pt0 + r.Pt);
-    acc[1] += 0.5 * dt * (Pv0 + r.Pv);
-    if (c->edge_work) acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson */
+    if (c->books) {
+        r = moment_sc(c, spn, cpn, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+        cache[0] = 2.0;
+        cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt;
+        cache[8] = r.Pv; cache[9] = r.Pe;
+        acc[0] += 0.5 * dt * (Pt0 + r.Pt);
+        acc[1] += 0.5 * dt * (Pv0 + r.Pv);
+        acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson: edge_flux_mid */
+    } else {
+        /* the companion: the moment before the relaxation serves only the works it does
+         * not book; jump_and_outputs takes the moment after the step (the same operations
+         * on the same state where nothing slid) */
+        cache[0] = 0.0;
+    }
     return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs, spn, cpn,
                             part);
 }

@@ -197,7 +197,7 @@ static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ex
     c->efloor = TW_MONITOR_FLOOR * (p->mu_s * p->F_z) * (p->mu_s * p->F_z)
                 / (4.0 * p->k * (p->a + p->sigma));
     c->passes = 1;         /* transport passes */
-    c->edge_work = 1;
+    c->books = 1;
     c->maxit = n + 1;      /* relaxation guard */
     c->cf[0] = 0.5; c->cf[1] = 0.125; c->cf[2] = 1.0 / 3.0; c->cf[3] = 1.0 / 6.0;
     c->acc = TW_ACC_DEFAULT;
@@ -210,10 +210,11 @@ static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ex
             tw_core_free(c);
             return NULL;
         }
-        /* the companion's W_edge is read by nothing (tw_error_estimate: psi, F_y, W_slip;
-         * the monitor: the run's balance), and its mid-step edge transport is about a
-         * twentieth of a step at n = 49: not booked */
-        c->comp->edge_work = 0;
+        /* the companion's works but W_slip are read by nothing (tw_error_estimate: psi,
+         * F_y, W_slip; the monitor: the run's balance); their bookkeeping (the mid-step
+         * edge transport, a moment before each relaxation) is about a twelfth of a step
+         * at n = 49: not done */
+        c->comp->books = 0;
         /* the estimator stays off until tw_set_accuracy turns it on */
     }
     return c;
