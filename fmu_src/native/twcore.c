@@ -212,8 +212,8 @@ static tw_core *core_alloc(const tw_params *p, int n, int sliding, double *st_ex
         }
         /* the companion's works but W_slip are read by nothing (tw_error_estimate: psi,
          * F_y, W_slip; the monitor: the run's balance); their bookkeeping (the mid-step
-         * edge transport, a moment before each relaxation) is about a twelfth of a step
-         * at n = 49: not done */
+         * edge transport, a moment before each relaxation) was a fifth of the companion's
+         * instructions at n = 49 and a tenth at n = 97: not done */
         c->comp->books = 0;
         /* the estimator stays off until tw_set_accuracy turns it on */
     }
