@@ -19,8 +19,8 @@ this run at the run's and the companion's n, -O3 -march=native) and every step 2
 (issue 25's per-step target), the companion with its half mesh and half the steps
 included; and the same with the kernel at issue 25's kernel targets (3x the bound per
 node, 200 ns per step).  Where the ceiling is below the target, only fewer nodes or
-steps (the rule, a higher-order scheme) can meet it, not the kernel.  Run on a quiet machine: a second job on the 2-core machine halves
-the numbers.  The accuracy of the default runs against converged values is the envelope
+steps (the rule, a higher-order scheme) can meet it, not the kernel.  Run on a quiet
+machine: a second job on the 2-core machine halves the numbers.  The accuracy of the default runs against converged values is the envelope
 scenario's (docs/envelope.md).
 """
 
@@ -34,7 +34,7 @@ import time
 
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.simulate import simulate
-from towedwheel._native.layout import comp_n as _comp_n
+from towedwheel._native.layout import comp_n
 from towedwheel.params import ParameterError
 from towedwheel.scenarios.envelope import POINTS, envelope_params
 
@@ -57,11 +57,6 @@ def best_wall(p, opts, pt, repeat: int) -> tuple[float, dict]:
         best = min(best, time.perf_counter() - t0)
         summary = r.summary
     return best, summary
-
-
-def comp_n(summary: dict) -> int:
-    """the companion's mesh of a run (0: no companion)"""
-    return _comp_n(summary["n"])
 
 
 def ceiling(t_end: float, dt: float, n: int, n_comp: int, bnd: dict,
@@ -101,17 +96,18 @@ def main(argv=None) -> int:
         found.append((name, p, pt, s, wall, wall0, base, ratio))
     # the bound at every run's and companion's mesh, timed after the runs (one compile)
     summaries = [row[3] for row in found]
-    meshes = sorted({s["n"] for s in summaries} | {comp_n(s) for s in summaries} - {0})
+    meshes = sorted({s["n"] for s in summaries} | {comp_n(s["n"]) for s in summaries} - {0})
     bnd = bound(a.repeat, meshes)
     for name, p, pt, s, wall, wall0, base, ratio in found:
         rt = pt.t_end / wall
         target = TARGET[name]
-        top = ceiling(pt.t_end, s["dt_s"], s["n"], comp_n(s), bnd)
+        top = ceiling(pt.t_end, s["dt_s"], s["n"], comp_n(s["n"]), bnd)
+        top3 = ceiling(pt.t_end, s["dt_s"], s["n"], comp_n(s["n"]), bnd, KERNEL_X)
         rows.append(f"| {name} | {p.v:g} | {s['n']} | {s['dt_s']:.3g} | {rt:.0f} | "
                     f"{pt.t_end / wall0:.0f} | {wall / wall0:.2f}x | {base} | {ratio} | "
                     f"{target:.0f} | {'yes' if rt >= target else 'no'} | {top:.0f} | "
                     f"{'yes' if top >= target else 'no'} | "
-                    f"{ceiling(pt.t_end, s['dt_s'], s['n'], comp_n(s), bnd, KERNEL_X):.0f} |")
+                    f"{top3:.0f} |")
     load = os.getloadavg()[0]
     text = ("\n".join(rows) + "\n\nThe bound's ns per node and step (with its clamp; -O3 "
             "-march=native): " + ", ".join(f"n = {m}: {bnd[m][1]:.2f}" for m in meshes)
