@@ -45,6 +45,12 @@ FIRST = ["tests/test_pinned_physics.py", "tests/test_nonlinear_fig5.py",
          "tests/test_readme_claims.py"]
 
 
+# The list's own check (every mutation's text occurs once) fails in every mutated copy,
+# since the mutation removed its own text: run there, it would "kill" each mutation that
+# the suite lets through up to it (alphabetically about half of it) and hide survivors.
+LIST_TEST = "tests/test_mutation_list.py"
+
+
 def tracked_files() -> list[str]:
     out = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT,
                          capture_output=True, text=True, check=True).stdout
@@ -105,7 +111,8 @@ def run_one(mut: dict, timeout: float) -> dict:
         for tests in ([mut["tests"]] if "tests" in mut else [FIRST, ["tests"]]):
             try:
                 r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
-                                    "no:cacheprovider", *tests], cwd=dest, env=env,
+                                    "no:cacheprovider", f"--ignore={LIST_TEST}", *tests],
+                                   cwd=dest, env=env,
                                    capture_output=True, text=True, timeout=timeout)
                 rc, out = r.returncode, r.stdout + r.stderr
             except subprocess.TimeoutExpired as exc:
