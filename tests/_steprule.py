@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from towedwheel.params import natural_frequency
+
 
 def amplification(omega: float, c: float, dt: float) -> np.ndarray:
     """The fast scheme's rigid-body step on psi'' = -omega^2 psi - c psi' as a matrix on
@@ -40,18 +42,45 @@ def omega_damping(p) -> tuple[float, float]:
     return math.sqrt(2 * p.k * S / p.J_A), (2 * p.b * S + p.b_t) / p.J_A
 
 
-def rule_dt(p, opts, v: float, n: int | None = None) -> float:
-    """min(dt_max, T_n/120, T_n acc/30, dt_stab/2, cfl g(V) h/v, 2 acc 2a/v), g(V) =
-    min(max(1, V/3), 4), on the mesh n (default opts.n; the solver's own when the rule
-    chose it): docs/nonlinear_model.md, the step rule and the mesh-and-step rule."""
+def rule_terms(p, opts, v: float, n: int | None = None) -> dict[str, float]:
+    """The terms of the step rule (``rule_dt`` is their least), by name: dt_max, the
+    caster's period T_n/120, the accuracy's period term T_n acc/30, half the rigid-body
+    step's stability bound, and with v > 0 the transport's Courant term cfl g(V) h/v
+    (``courant`` where g(V) = min(max(1, V/3), 4) is below its cap, ``courant_capped``
+    at the cap 4) and the accuracy's transit term 2 acc 2a/v; on the mesh n (default
+    opts.n; the solver's own when the rule chose it): docs/nonlinear_model.md, the step
+    rule and the mesh-and-step rule."""
     n = n or opts.n
     w, c = omega_damping(p)
     T = 2 * math.pi / w
     wmin = 1.000001 / 1e6     # the accuracy's terms yield to the work bound (1e6 steps/s)
-    d = min(opts.dt_max, T / 120, max(T * opts.accuracy / 30, wmin), 0.5 * stable_dt(w, c))
+    t = {"dt_max": opts.dt_max, "period": T / 120,
+         "accuracy_period": max(T * opts.accuracy / 30, wmin),
+         "stability": 0.5 * stable_dt(w, c)}
     if v > 0:
         V = v / (2 * p.a * w)
         g = min(max(1.0, V / 3.0), 4.0)
-        d = min(d, opts.cfl * g * (2 * p.a / (n - 1)) / v,
-                max(2 * opts.accuracy * 2 * p.a / v, wmin))
-    return d
+        t["courant_capped" if V / 3.0 >= 4.0 else "courant"] = (
+            opts.cfl * g * (2 * p.a / (n - 1)) / v)
+        t["accuracy_transit"] = max(2 * opts.accuracy * 2 * p.a / v, wmin)
+    return t
+
+
+def rule_dt(p, opts, v: float, n: int | None = None) -> float:
+    """min(dt_max, T_n/120, T_n acc/30, dt_stab/2, cfl g(V) h/v, 2 acc 2a/v), g(V) =
+    min(max(1, V/3), 4): the least of ``rule_terms``."""
+    return min(rule_terms(p, opts, v, n).values())
+
+
+def rule_n(p, speed, acc=0.02):
+    """docs/nonlinear_model.md: n - 1 = max(48 (0.02/acc) clamp(2/V, 1, 2),
+    min(1, V/4)/theta), odd, in [21, 2001]."""
+    wn = natural_frequency(p)
+    V = speed / (2 * p.a * wn)
+    m = 48 * (0.02 / acc) * min(max(2 / V, 1), 2) if V > 0 else 96 * (0.02 / acc)
+    if V > 0:
+        dt = min(2 * math.pi / wn * acc / 30, 2 * acc * 2 * p.a / speed)
+        m = max(m, min(1, V / 4) / (speed * dt / (2 * p.a)))
+    k = math.ceil(min(max(m, 20), 2000))
+    k += k % 2
+    return min(k, 2000) + 1

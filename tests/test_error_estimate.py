@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from _steprule import rule_dt
+from _steprule import rule_dt, rule_n
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.simulate import simulate
 from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set
@@ -18,21 +18,7 @@ from towedwheel.params import natural_frequency
 from towedwheel.scenarios.envelope import POINTS, envelope_params
 
 
-# -- the rule, implemented again from its documented formula ------------------------------
-
-def rule_n(p, speed, acc=0.02):
-    """docs/nonlinear_model.md: n - 1 = max(48 (0.02/acc) clamp(2/V, 1, 2),
-    min(1, V/4)/theta), odd, in [21, 2001]."""
-    wn = natural_frequency(p)
-    V = speed / (2 * p.a * wn)
-    m = 48 * (0.02 / acc) * min(max(2 / V, 1), 2) if V > 0 else 96 * (0.02 / acc)
-    if V > 0:
-        dt = min(2 * math.pi / wn * acc / 30, 2 * acc * 2 * p.a / speed)
-        m = max(m, min(1, V / 4) / (speed * dt / (2 * p.a)))
-    k = math.ceil(min(max(m, 20), 2000))
-    k += k % 2
-    return min(k, 2000) + 1
-
+# -- the rule, implemented again from its documented formula (tests/_steprule.py) -------
 
 @pytest.mark.parametrize("name", list(POINTS))
 def test_rule_choice_at_each_envelope_set(name):

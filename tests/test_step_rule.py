@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 import pytest
-from _steprule import omega_damping, rule_dt, stable_dt
+from _steprule import omega_damping, rule_dt, rule_n, rule_terms, stable_dt
 
 from towedwheel._native import binding
 from towedwheel.nonlinear import make_solver, simulate
@@ -112,6 +112,36 @@ def test_default_step_is_the_rule(name):
         s = make_solver(p.replace(v=v) if v > 0 else p, o, v=v)
         # 1e-9: the rule's two implementations (bisections, rounding)
         assert s.dt == pytest.approx(rule_dt(p, o, v, s.n), rel=1e-9), (name, v)
+
+
+def test_every_term_of_the_rule_binds_somewhere_and_is_the_cores():
+    """Each of the rule's terms (tests/_steprule.py ``rule_terms``: dt_max, T_n/120, the
+    accuracy's period and transit terms, half the stability bound, the Courant term below
+    and at the cap of g(V)) is the least one somewhere on a grid of the sets above, the
+    options (accuracy, cfl, dt_max) and speeds over the declared range, and there the
+    core's step is the independent implementation's: a term the core drops, or a changed
+    cap or coefficient, is off by a factor there (the defaults alone bind three terms).
+    The mesh the rule chose is ``rule_n``'s (exact), its floor of 21 nodes included
+    (it binds at accuracy 0.5)."""
+    import collections
+    import itertools
+    bound: collections.Counter = collections.Counter()
+    floor = 0
+    for (name, p), acc, cfl, dt_max in itertools.product(
+            SETS.items(), (0.02, 0.1, 0.5), (0.25, 1.0, 4.0), (1.0, 1e-4)):
+        o = SolverOptions(accuracy=acc, cfl=cfl, dt_max=dt_max)
+        for v in (0.0, 0.3 * p.v, p.v, min(10 * p.v, SPEED_MAX), SPEED_MAX):
+            s = make_solver(p.replace(v=v) if v > 0 else p, o, v=v)
+            assert s.n == rule_n(p, v, acc), (name, acc, v)
+            floor += s.n == 21
+            t = rule_terms(p, o, v, s.n)
+            least = min(t, key=t.get)
+            bound[least] += 1
+            # 1e-9: the rule's two implementations (bisections, rounding; measured 4e-13)
+            assert s.dt == pytest.approx(t[least], rel=1e-9), (name, acc, cfl, dt_max, v)
+    assert set(bound) == {"dt_max", "period", "accuracy_period", "stability", "courant",
+                          "courant_capped", "accuracy_transit"}, bound
+    assert floor > 0
 
 
 def test_point_M_and_the_rig_take_the_accuracy_step():
