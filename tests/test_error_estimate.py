@@ -304,6 +304,8 @@ def test_estimate_is_the_documented_formula(name, V):
     q = r.outputs
     dts = np.diff(r.time)
     assert f[0] == pytest.approx(r.time[-1], rel=1e-10)      # a sum of the steps
+    # the companion advanced to the run's time, within half its step (twi_comp_follow)
+    assert abs(g[0] - f[0]) <= 0.5 * kst[L.ST_DT] * (1 + 1e-9)
     assert f[1] == np.abs(q["psi"]).max() and f[3] == np.abs(q["F_y"]).max()
     assert f[2] == pytest.approx(np.sum(dts * q["psi"][1:] ** 2), rel=1e-9)
     assert f[4] == pytest.approx(np.sum(dts * q["F_y"][1:] ** 2), rel=1e-9)
@@ -321,6 +323,37 @@ def test_estimate_is_the_documented_formula(name, V):
     est = s.error_estimate()
     for key, val in (("psi", ep), ("F_y", eF), ("P_slip", eS)):
         assert est[key] == pytest.approx(K * val / (rr - 1), rel=1e-12), key
+
+
+def test_a_diverged_companion_says_nothing_is_converged():
+    """A companion that fails (a non-finite state) while the run goes on: the estimate is
+    infinite (not a number read from its last statistics), and the driver warns once,
+    naming the companion, after the settling time (twcore.c tw_error_estimate, the
+    monitor).  The companion's psi is made NaN inside the run's state array, where the
+    companion's state lives."""
+    import math
+    from towedwheel._native import layout as L
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    p = envelope_params("caravan")
+    s = make_solver(p, SolverOptions(), psi0=0.02)
+    k0 = L.base_size(s.n) + L.NCTRL           # the companion's state in the run's
+    s.run(200, every=200)
+    s.core.st[k0 + L.ST_Y] = math.nan
+    s.run(10, every=10)
+    assert s.error_estimate() == {"max": math.inf, "psi": math.inf, "F_y": math.inf,
+                                  "P_slip": math.inf}
+    assert math.isfinite(s.core.st[L.ST_Y]) and s.core.st[k0 + L.ST_STATUS] == 1.0
+    s = make_solver(p, SolverOptions(), psi0=0.02)
+    d = CoSimDriver(s)
+    settle = 10 * 2 * math.pi / natural_frequency(p)      # TW_EST_SETTLE periods
+    msgs = []
+    for k in range(int(1.2 * settle / 0.01)):
+        if k == 10:
+            s.core.st[k0 + L.ST_Y] = math.nan
+        if m := d.do_step(0.01 * k, 0.01, v=p.v):
+            msgs.append(m)
+    assert len(msgs) == 1 and "companion run" in msgs[0] and "diverged" in msgs[0], msgs
 
 
 def test_estimate_warning_is_given_once():
