@@ -40,7 +40,9 @@ MUTATIONS = tomllib.loads((Path(__file__).resolve().parent / "mutations.toml").r
 
 # The pinned-physics files run first, on their own: a mutation they kill stops there.
 # A mutation they do not kill then meets the whole default suite (the verdict is the
-# default suite's either way; the reported killer is the first failure).
+# default suite's either way; the reported killer is the first failure).  A mutation's
+# optional `first` (a list of test files) replaces them: the files most likely to kill
+# it, so that a kill does not wait for the suite's alphabetical order.
 FIRST = ["tests/test_pinned_physics.py", "tests/test_nonlinear_fig5.py",
          "tests/test_readme_claims.py"]
 
@@ -108,7 +110,8 @@ def run_one(mut: dict, timeout: float) -> dict:
         build_native(dest, env)
         t0 = time.perf_counter()
         rc, out = "not run", ""
-        for tests in ([mut["tests"]] if "tests" in mut else [FIRST, ["tests"]]):
+        for tests in ([mut["tests"]] if "tests" in mut else [mut.get("first", FIRST),
+                                                               ["tests"]]):
             try:
                 r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
                                     "no:cacheprovider", f"--ignore={LIST_TEST}", *tests],
