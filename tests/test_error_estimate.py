@@ -356,6 +356,21 @@ def test_a_diverged_companion_says_nothing_is_converged():
     assert len(msgs) == 1 and "companion run" in msgs[0] and "diverged" in msgs[0], msgs
 
 
+def test_the_library_judges_the_estimate_after_ten_natural_periods():
+    """A forced coarse run at M (n = 25, dt = T_n/50; its estimate 11 % in psi from the
+    start): shorter than TW_EST_SETTLE = 10 natural periods (7 and 9.9) the estimate is
+    reported with a note and not judged; from 10.1 periods on it warns (simulate's
+    _settled, as the FMUs' monitor).  The energy residual's check is off here."""
+    p = envelope_params("point_M")
+    T = 2 * math.pi / natural_frequency(p)
+    for k, warns in ((7.0, False), (9.9, False), (10.1, True)):
+        r = simulate(p, SolverOptions(n=25, dt=T / 50, energy_tolerance=0.0), t_end=k * T,
+                     initial={"psidot0": -2.0})
+        est = r.summary["error_estimate"]
+        assert est["max"] > 0.05 and r.summary["accuracy_warning"] is warns, k
+        assert ("note" in est) is not warns, k
+
+
 def test_estimate_warning_is_given_once():
     """A coarse run through the driver (M, n = 25, dt = T_n/50): one estimate warning in
     40 s, not one per doStep."""

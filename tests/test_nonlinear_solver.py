@@ -157,6 +157,32 @@ def test_cli_parameter_error_exit_code(tmp_path, table1_path, capsys):
     assert "'v'" in capsys.readouterr().err
 
 
+def test_summary_is_the_recorded_outputs_over_its_window():
+    """The summary's window numbers are the recorded outputs' over the last 12 s (or the
+    whole run where it is shorter, which window_s then says): the amplitude (half the
+    peak-to-peak psi), q_max_m (largest q_absmax), mean_slip_power_w (the mean of P_slip);
+    energy_residual = |residual| / (W_visc + W_slip).  Exact (the same operations).  The
+    caravan's caster decays from psi = 0.02 rad to rest within 8 s, so over 20 s the
+    window's values differ from the whole run's by orders of magnitude."""
+    from towedwheel.scenarios.envelope import envelope_params
+    p = envelope_params("caravan")
+    for t_end in (20.0, 3.0):
+        r = simulate(p, SolverOptions(), t_end=t_end, initial={"psi0": 0.02})
+        s, o = r.summary, r.outputs
+        sel = r.time >= r.time[-1] - 12.0
+        assert s["window_s"] == min(12.0, r.time[-1] - r.time[0])
+        assert s["amplitude_rad"] == 0.5 * (o["psi"][sel].max() - o["psi"][sel].min())
+        assert s["q_max_m"] == np.max(o["q_absmax"][sel])
+        assert s["mean_slip_power_w"] == np.mean(o["P_slip"][sel])
+        e = s["energy_J"]
+        assert s["energy_residual"] == abs(e["residual"]) / (e["W_visc"] + e["W_slip"])
+        if t_end == 20.0:
+            assert s["q_max_m"] < 1e-6 * np.max(o["q_absmax"])
+            assert s["mean_slip_power_w"] < 1e-6 * np.mean(o["P_slip"])
+        else:
+            assert s["window_s"] < 3.1
+
+
 def test_mean_hitch_power_equals_towing_power_on_periodic_orbit():
     """F_hitch . v_A and P_tow differ by a time derivative: equal means over periods."""
     r = simulate(M, SolverOptions(sliding=False), t_end=40.0, initial=dict(psidot0=-2.0))
