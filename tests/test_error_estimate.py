@@ -325,6 +325,31 @@ def test_estimate_is_the_documented_formula(name, V):
         assert est[key] == pytest.approx(K * val / (rr - 1), rel=1e-12), key
 
 
+def test_the_slip_power_estimate_is_floored_at_5_percent_of_the_dissipation():
+    """Where the slip power is a sliver of the dissipation its relative error is measured
+    against 5 % of the mean dissipated power (twcore.c tw_error_estimate): the caravan
+    crawling at 0.05 m/s with its king pin damped (b_t = 1e4 N m s/rad) after a kick of
+    0.002 rad/s dissipates 3.5 % of its energy by slip, so the floor binds (the envelope
+    sets, 73-96 % slip, never reach it).  Recomputed from the two states to 1e-12."""
+    from towedwheel._native import layout as L
+    p = envelope_params("caravan").replace(v=0.05, b_t=1e4)
+    T = 2 * math.pi / natural_frequency(p)
+    r = simulate(p, SolverOptions(), t_end=12 * T, initial={"psidot0": 0.002},
+                 keep_solver=True)
+    s = r.solver
+    n, nc = s.n, L.comp_n(s.n)
+    st = s.core.st
+    k0 = L.base_size(n) + L.NCTRL
+    kst = st[k0:k0 + L.base_size(nc)]
+    f, g = _stats(st, n), _stats(kst, nc)
+    af, ag = st[L.ST_ACC:L.ST_ACC + 5], kst[L.ST_ACC:L.ST_ACC + 5]
+    Pf, Pg, Df = af[2] / f[0], ag[2] / g[0], (af[1] + af[2]) / f[0]
+    assert 0 < Pf < 0.05 * Df                                  # the floor binds
+    K = low_order_factor(p.v / (2 * p.a * natural_frequency(p)))
+    expect = K * abs(Pg - Pf) / (0.05 * Df) / ((n - 1) / (nc - 1) - 1)
+    assert s.error_estimate()["P_slip"] == pytest.approx(expect, rel=1e-12)
+
+
 def test_a_diverged_companion_says_nothing_is_converged():
     """A companion that fails (a non-finite state) while the run goes on: the estimate is
     infinite (not a number read from its last statistics), and the driver warns once,
