@@ -54,6 +54,22 @@ def test_json_rows(small_run):
         assert p.stat().st_size > 10_000
 
 
+def test_mode_check_errors_are_the_rows_own_numbers(small_run):
+    """Each row's check of the model's own simulation against its rightmost root: the
+    relative errors are |simulated - linear| / |linear| of the rate and of the angular
+    frequency from the row's own numbers (1e-12: the same operations, the frequency in
+    Hz converted back), and both simulations and roots are in the row."""
+    rows = small_run[0]
+    for r in rows:
+        g, gs = r["growth_rate_per_s"], r["sim_growth_rate_per_s"]
+        assert r["growth_rel_error"] == pytest.approx(abs(gs - g) / abs(g), rel=1e-12)
+        f, fs = r["frequency_hz"], r["sim_frequency_hz"]
+        if r["frequency_rel_error"] is not None:
+            assert r["frequency_rel_error"] == pytest.approx(abs(fs - f) / abs(f), rel=1e-9)
+        else:
+            assert fs == 0.0
+
+
 def test_exact_string_rig_speeds_are_the_papers(small_run):
     rows = small_run[0]
     r = next(r for r in rows if r["model"] == "stretched_string" and r["params"] == "table2")
