@@ -396,6 +396,48 @@ def test_the_library_judges_the_estimate_after_ten_natural_periods():
         assert ("note" in est) is not warns, k
 
 
+def test_the_driver_does_not_judge_a_start_up_transient():
+    """The rig from rest into a hitch sway (verdict.hitch_sway, 2 % of v) through the
+    compiled driver at 1 ms: the estimate of the run's means so far is 15 % after the
+    first doStep and about 1 % from two natural periods on; the monitor judges it only
+    from TW_EST_SETTLE = 10 periods on, so 12 periods pass silent (a monitor judging
+    from the start would warn at once)."""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    from towedwheel.nonlinear.verdict import hitch_sway
+    p = envelope_params("rig_0.6")
+    T = 2 * math.pi / natural_frequency(p)
+    inp = hitch_sway(p, 0.02)
+    s = make_solver(p, SolverOptions())
+    d = CoSimDriver(s)
+    h, msgs, first = 1e-3, [], None
+    for k in range(int(12 * T / h)):
+        t = k * h
+        if m := d.do_step(t, h, v=p.v, w=inp["w"](t), wdot=inp["wdot"](t)):
+            msgs.append(m)
+        if first is None:
+            first = s.error_estimate()["max"]
+    assert first > 0.05 and s.error_estimate()["max"] < 0.02
+    assert msgs == []
+
+
+def test_the_statistics_start_from_the_initial_state():
+    """The run's and the companion's statistics start at t = 0 from the initial state:
+    the largest |psi| and |F_y| are those of the initial outputs (a caster started at
+    psi = 0.05 rad has a viscous patch force at once), the sums zero (twcore.c
+    stats_start; a peak at t = 0 is in 20 of 34 random sets whose peak comes before a
+    drop, docs/testing.md).  Exact."""
+    from towedwheel._native import layout as L
+    from towedwheel.nonlinear.solver import make_solver
+    s = make_solver(envelope_params("caravan"), SolverOptions(), psi0=0.05)
+    out = s.outputs()
+    assert abs(out["F_y"]) > 0.0
+    st, n, nc = s.core.st, s.n, L.comp_n(s.n)
+    k0 = L.base_size(n) + L.NCTRL
+    for stats in (_stats(st, n), _stats(st[k0:k0 + L.base_size(nc)], nc)):
+        assert list(stats) == [0.0, 0.05, 0.0, abs(out["F_y"]), 0.0]
+
+
 def test_estimate_warning_is_given_once():
     """A coarse run through the driver (M, n = 25, dt = T_n/50): one estimate warning in
     40 s, not one per doStep."""
