@@ -70,6 +70,31 @@ def test_mode_check_errors_are_the_rows_own_numbers(small_run):
             assert fs == 0.0
 
 
+def test_chart_cells_are_sampled_at_their_centres_and_split_at_1_plus_sigma():
+    """The benchmark's (V, L) chart: n_V x n_L cells, each sampled at its centre (V at
+    (j + 1/2) V_max / n_V; L at the centre of equal cells in the chart coordinate u,
+    linear up to L_log and logarithmic above); the island is counted in the cells above
+    L = 1 + Sigma only: a count that is unstable exactly below that line has no unstable
+    fraction above it.  Exact (the same operations) but for the u round trip (1e-12)."""
+    from towedwheel.linear.dsubdivision import L_to_u
+    from towedwheel.tyres.benchmark import _grid, _island
+    cfg = BenchmarkConfig(n_V=14, n_L=60)
+    gV, gL = _grid(cfg)
+    assert np.allclose(gV, (np.arange(14) + 0.5) * cfg.V_max / 14, rtol=1e-14, atol=0)
+    u0, u1 = (float(L_to_u(x, cfg.L_log)) for x in cfg.L_range)
+    assert np.allclose(L_to_u(gL, cfg.L_log), u0 + (np.arange(60) + 0.5) * (u1 - u0) / 60,
+                       rtol=1e-12, atol=1e-12)
+    d = to_dimensionless(load_params(
+        __import__("pathlib").Path(__file__).resolve().parents[1] / "scenarios" / "params"
+        / "table1_point_M.toml"))
+    counts = np.zeros((gL.size, gV.size), dtype=int)
+    counts[gL <= 1.0 + d.Sigma, :] = 1
+    # cells just below the line (within half of 1 + Sigma) are there to be told apart
+    assert ((gL > 0.5 * (1.0 + d.Sigma)) & (gL <= 1.0 + d.Sigma)).sum() >= 2
+    isl = _island(analysis.POINT_MODELS[0], d, counts, gV, gL, cfg)
+    assert isl["unstable_fraction_above"] == 0.0 and isl["unstable_fraction_below"] == 1.0
+
+
 def test_exact_string_rig_speeds_are_the_papers(small_run):
     rows = small_run[0]
     r = next(r for r in rows if r["model"] == "stretched_string" and r["params"] == "table2")
