@@ -223,3 +223,42 @@ def test_brush_point_is_the_wheel_with_sigma_zero(table2_path):
     want = to_dimensionless(p.replace(sigma=0.0))
     for f in ("V", "L", "Sigma", "zeta", "B"):
         assert abs(getattr(got, f) - getattr(want, f)) <= 1e-12 * (1 + abs(getattr(want, f)))
+
+
+@pytest.mark.parametrize("model", ["von_schlippe", "stretched_string"])   # states that move
+def test_fmu_adapters_delayed_states_one_at_a_time_are_the_vectors(model, table2_path):
+    """The tyre FMU adapter's history (tyres/fmu_adapter.py ``_History``) read one time at
+    a time (the scalar paths ``_z1``, ``_kin1``, taken by the models' single lags) equals
+    the vectorised read at the same times: before the start (the steady state), inside
+    the stored steps (the cubic Hermite of the state and its rate, the Lagrange cubic of
+    the inputs) and ahead of them within the running step (first-order extrapolation
+    from the step's start).  40 communication steps of 0.37 delay sub-steps with varying
+    kinematics; 1e-12 of the values' scale (the same formulas, numpy's powers)."""
+    from towedwheel.tyres.fmu_adapter import TyreStepper
+    p = load_params(table2_path).replace(v=0.6)
+    st = TyreStepper(MODELS[model](p), n_delay=10)
+    h = 0.37 * st.h_d
+    for k in range(40):
+        t = k * h
+        st.do_step(st.t, h, Kinematics(u=0.6, v_y=0.01 * math.sin(7 * t),
+                                       r=0.2 * math.cos(5 * t), psi=0.01 * math.sin(5 * t)))
+    past = st._past
+    past.t_c = st.t
+    # a running step from half a step back, with a rate of its own (its extrapolation)
+    st._cur, st._cur_t = (st.z, np.linspace(0.1, 0.3, st.nz)), st.t - 0.5 * h
+    lags = np.concatenate([np.linspace(-0.9, 0.0, 7),        # ahead: the running step
+                           np.linspace(0.05, 12.0, 31),      # inside the history
+                           np.linspace(60.0, 70.0, 3)])      # before the start
+    X, D = past.z(lags)
+    K = past.kin(lags)
+    inside = (lags > 0.0) & (lags < 12.5)
+    assert np.all(np.abs(D[inside]) > 0) and np.all(np.abs(D[lags < 0]) > 0)
+    sx, sd = np.max(np.abs(X)), np.max(np.abs(D))
+    for i, lag in enumerate(lags):
+        x1, d1 = past.z([lag])
+        assert np.max(np.abs(x1[0] - X[i])) <= 1e-12 * sx, lag
+        assert np.max(np.abs(d1[0] - D[i])) <= 1e-12 * sd, lag
+        k1 = past.kin([lag])
+        for f in K:
+            assert abs(k1[f][0] - K[f][i]) <= 1e-12 * max(1.0, np.max(np.abs(K[f]))), (f, lag)
+
