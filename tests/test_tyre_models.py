@@ -262,3 +262,33 @@ def test_fmu_adapters_delayed_states_one_at_a_time_are_the_vectors(model, table2
         for f in K:
             assert abs(k1[f][0] - K[f][i]) <= 1e-12 * max(1.0, np.max(np.abs(K[f]))), (f, lag)
 
+
+
+def test_caster_delayed_states_at_half_steps_are_exact_for_a_cubic(table2_path):
+    """The caster's history (tyres/caster.py ``_Past``) at a half step between stored
+    steps is the cubic Hermite of the two ends' states and rates: exact for a cubic in
+    time, its value and its rate (the RK4 stages at t + h/2 read these; a wrong weight
+    makes the scheme lower order).  At whole steps the stored values; before the start,
+    zero.  1e-12 of the scale (rounding)."""
+    from towedwheel.tyres.caster import _Past
+    p = load_params(table2_path)
+    h, N = 0.01, 30
+    t = h * np.arange(N)
+    c = np.array([[0.3, -1.0, 2.0, 5.0], [-0.2, 0.7, -3.0, 4.0], [1.0, 0.1, 0.5, -6.0]])
+
+    def cubic(s):       # three state components, each a cubic in time
+        return np.stack([k[0] + s * (k[1] + s * (k[2] + s * k[3])) for k in c], axis=-1)
+
+    def rate(s):
+        return np.stack([k[1] + s * (2 * k[2] + s * 3 * k[3]) for k in c], axis=-1)
+    past = _Past(cubic(t), rate(t), 10, h, p, p.v)
+    past.n = 20
+    lags = np.array([0, 3, 7, 19, 22])
+    for theta, s_off in ((0.5, 0.5), (0.0, 0.0), (1.0, 1.0)):
+        past.theta = theta
+        x, d = past._state(lags)
+        s = h * (past.n - lags + s_off)
+        ok = (past.n - lags) >= 0
+        assert np.allclose(x[ok], cubic(s[ok]), rtol=0, atol=1e-12)
+        assert np.allclose(d[ok], rate(s[ok]), rtol=0, atol=1e-12)
+        assert np.all(x[~ok] == 0.0) and np.all(d[~ok] == 0.0)
