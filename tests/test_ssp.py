@@ -138,3 +138,15 @@ def test_bad_archives_are_errors(tmp_path):
         z.writestr("readme.txt", "no system here")
     with pytest.raises(ParameterError, match="no SystemStructure.ssd"):
         read_ssp(bad)
+
+
+def test_ssv_values_keep_their_types(tmp_path):
+    """An SSV parameter set (towedwheel.ssv) keeps each value's type and value: a Boolean,
+    an Integer (an FMU's Integer or Enumeration variable; not a float), a Real to the
+    last bit (repr), a String; bool before int (a bool is an int in Python)."""
+    from towedwheel.ssv import read_ssv, write_ssv
+    values = {"flag": True, "off": False, "n": 97, "big": -2 ** 40, "v": 0.1 + 0.2,
+              "tiny": 5e-324, "name": "trailer <1>"}
+    back = read_ssv(write_ssv(tmp_path / "p.ssv", values, "set"))
+    assert back == values
+    assert {k: type(v) for k, v in back.items()} == {k: type(v) for k, v in values.items()}
