@@ -160,6 +160,61 @@ def test_interrupted_sweep_resumes(fmu, tmp_path):
     assert (tmp_path / "bifurcation.csv").read_bytes() == first_csv
 
 
+def test_rig_sweep_columns_are_the_runs_they_name(fmu, tmp_path):
+    """bifurcation.csv's columns against the runs they name (docs/outputs.md): the
+    down-sweep starts at the highest speed inside the linear island (0.7 m/s on the grid
+    0.6, 0.7, 0.8 m/s; the island ends at 0.75 m/s) from the large disturbance without
+    a kick, so its first speed is the single large-disturbance run there, and it goes
+    down (0.8 m/s, above its start, is empty: nan); the up-sweep goes up from v_min with
+    the tiny disturbance and the kick.  Each sweep column is also the sequential sweep
+    run here directly with the speeds in the stated order (bitwise: the same calls)."""
+    from towedwheel.fmu_build import ensure_fmu
+    from towedwheel.importer import unzipped
+    from towedwheel.scenarios.rig_sweep import sequential_sweep, single_run
+    settings = dict(v_min=0.6, v_max=0.8, n_speeds=3, t_end=3.0, window=1.0)
+    s = run_scenario("rig_speed_sweep", tmp_path, settings=settings, fmu=fmu,
+                     sweep=SweepOptions(serial=True, progress=False))
+    assert s["down_sweep_start_m_s"] == pytest.approx(0.7)
+    rows = np.genfromtxt(tmp_path / "bifurcation.csv", delimiter=",", names=True)
+    at = {round(float(v), 6): i for i, v in enumerate(rows["v_m_s"])}
+    assert sorted(at) == [0.6, 0.7, 0.8]
+    spec = load_scenario(scenario_dir() / "rig_speed_sweep.toml", settings)
+    st = spec.settings
+    base = spec.params.replace(l=st.l)
+    params = {k: getattr(base, k) for k in base.__dataclass_fields__ if k != "v"}
+    fdir = unzipped(ensure_fmu(fmu))
+    common = dict(t_end=st.t_end, h=st.h, window=st.window)
+    # the down-sweep: nan above its start, its first speed the single large run
+    for col in ("amp_down_rad", "slip_down_w"):
+        assert np.isnan(rows[col][at[0.8]]), col
+    # 1e-9 relative: the sweep's communication points are sums t += h, the single run's
+    # are i h; they differ in the last bits, and over 3 s of the orbit the outputs by
+    # round-off (measured 3.6e-15 in the amplitude, 1.3e-12 in the slip power)
+    same = dict(rel=1e-9, abs=0.0)
+    large = single_run(fdir, params, 0.7, st.psidot_large, **common)
+    assert rows["amp_down_rad"][at[0.7]] == pytest.approx(large["amplitude_rad"], **same)
+    assert rows["amp_large_rad"][at[0.7]] == large["amplitude_rad"]
+    assert rows["slip_down_w"][at[0.7]] == pytest.approx(large["mean_slip_power_w"], **same)
+    assert rows["slip_large_w"][at[0.7]] == large["mean_slip_power_w"]
+    assert rows["freq_large_hz"][at[0.7]] == large["frequency_hz"]
+    small = single_run(fdir, params, 0.6, st.psidot_small, **common)
+    assert rows["amp_small_rad"][at[0.6]] == small["amplitude_rad"]
+    assert rows["slip_small_w"][at[0.6]] == small["mean_slip_power_w"]
+    # each sweep column is its sweep, in its order
+    down = sequential_sweep(fdir, params, [0.7, 0.6], st.psidot_large, kick_w=0.0, **common)
+    up = sequential_sweep(fdir, params, [0.6, 0.7, 0.8], st.psidot_small,
+                          kick_w=st.kick_w, **common)
+    for tag, res in (("down", down), ("up", up)):
+        for r in res:
+            i = at[round(r["v"], 6)]
+            assert rows[f"amp_{tag}_rad"][i] == r["amplitude_rad"], (tag, r["v"])
+            assert rows[f"slip_{tag}_w"][i] == r["mean_slip_power_w"], (tag, r["v"])
+    # the carried state matters: the down-sweep's second speed is not a fresh run there
+    # (else a sweep that restarted at every speed would pass)
+    fresh = single_run(fdir, params, 0.6, st.psidot_large, **common)
+    assert rows["amp_down_rad"][at[0.6]] != pytest.approx(fresh["amplitude_rad"], rel=1e-6)
+
+
 def test_cache_key_names_code_and_fmu():
     """A cached result is tied to the code version and to the FMU (its GUID)."""
     from towedwheel import sweep
