@@ -276,6 +276,72 @@ def test_hitch_excitation(fmu, tmp_path):
     assert 0.8 * f_lin < s["runs"]["sine_sweep_outside"]["frf_peak_hz"] < f_lin
     lc = s["runs"]["lane_change_outside"]
     assert lc["max_abs_psi_rad"] > 0 and lc["max_abs_hitch_force_y_n"] > 0
+    _check_hitch_files(tmp_path, s)
+
+
+def _check_hitch_files(out: Path, s: dict) -> None:
+    """The hitch_excitation files against what they name: each run's y_hitch is the
+    closed-form manoeuvre at its times, its summary the CSV's own maxima and mean, and the
+    FRF files are H1 = S_uy / S_uu (Welch, Hann, 50 % overlap) of the run's y_hitch and
+    psi, F_hitch_y, recomputed here with scipy from the CSV (1e-9: the CSV's 17 digits)."""
+    from scipy.signal import csd, welch
+    from towedwheel.scenarios.hitch import HitchSettings, lane_change, sine_sweep
+    st = HitchSettings()
+    for man in ("lane_change", "sine_sweep"):
+        for where in ("inside", "outside"):
+            r = np.genfromtxt(out / f"{man}_{where}.csv", delimiter=",", names=True)
+            t = r["time"]
+            y = (lane_change(t, st.lane_offset, st.lane_duration)[0] if man == "lane_change"
+                 else sine_sweep(t, st.sweep_amplitude, st.f_start, st.f_end, st.t_end)[0])
+            assert np.max(np.abs(r["y_hitch"] - y)) <= 1e-12, (man, where)
+            e = s["runs"][f"{man}_{where}"]
+            assert e["max_abs_psi_rad"] == pytest.approx(np.max(np.abs(r["psi"])), rel=1e-12)
+            assert e["max_abs_hitch_force_y_n"] == pytest.approx(
+                np.max(np.abs(r["F_hitch_y"])), rel=1e-12)
+            assert e["mean_slip_power_w"] == pytest.approx(np.mean(r["P_slip"]), rel=1e-9)
+            if man != "sine_sweep":
+                continue
+            fs = 1.0 / (t[1] - t[0])
+            nper = max(256, len(t) // 8)
+            f, Suu = welch(r["y_hitch"], fs=fs, nperseg=nper)
+            frf = np.genfromtxt(out / f"frf_{where}.csv", delimiter=",", names=True)
+            sel = (f > 0) & (f <= st.f_end)
+            assert np.allclose(frf["f_hz"], f[sel], rtol=1e-12, atol=0)
+            for col, sig in (("psi", "psi"), ("Fy", "F_hitch_y")):
+                H = csd(r["y_hitch"], r[sig], fs=fs, nperseg=nper)[1][sel] / Suu[sel]
+                unit = "per_m" if col == "psi" else "N_per_m"
+                assert np.allclose(frf[f"abs_{col}_{unit}"], np.abs(H), rtol=1e-9, atol=0), col
+                dphi = np.angle(np.exp(1j * np.radians(frf[f"phase_{col}_deg"])) / H)
+                assert np.max(np.abs(dphi)) <= 1e-9, col
+
+
+@pytest.mark.parametrize("man", ["lane_change", "sine_sweep"])
+def test_hitch_manoeuvres_are_consistent(man):
+    """The hitch inputs of hitch_excitation: the velocity w is dy/dt and the acceleration
+    wd is dw/dt (central differences on a 1e-4 s grid; band 1e-3 of each signal's peak:
+    the lane change's jerk jumps at its ends, where the difference is off by about h
+    times the jerk, 2e-4 of the peak acceleration; elsewhere below 1e-6), and the manoeuvres' ends: the lane
+    change holds 0 before t0 and the offset after t0 + T; the sweep's instantaneous
+    frequency runs linearly from f_start at 0 to f_end at T (the zero crossings' spacing)."""
+    from towedwheel.scenarios.hitch import lane_change, sine_sweep
+    t = np.arange(0.0, 4.0 + 1e-9, 1e-4)
+    if man == "lane_change":
+        y, w, wd = lane_change(t, 0.05, 1.3, t0=1.0)
+        assert np.all(y[t <= 1.0] == 0.0) and np.allclose(y[t >= 2.3], 0.05, rtol=1e-12)
+    else:
+        y, w, wd = sine_sweep(t, 0.002, 0.5, 8.0, 4.0)
+        # the phase is quadratic in t, so between two zero crossings (a phase step of pi)
+        # 1 / (2 dz) is exactly the instantaneous frequency f0 + (f1 - f0) t / T at their
+        # midpoint; crossings interpolated linearly on the grid (error ~1e-6 relative)
+        i = np.flatnonzero((y[:-1] > 0) != (y[1:] > 0))[1:]
+        z = t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
+        f_mid = 0.5 + 7.5 / 4.0 * 0.5 * (z[1:] + z[:-1])
+        assert np.allclose(1.0 / (2.0 * np.diff(z)), f_mid, rtol=1e-4, atol=0)
+        assert z[0] < 0.6 and z[-1] > 3.9          # the line checked over the sweep
+    for f, df in ((y, w), (w, wd)):
+        fd = np.gradient(f, t)
+        inner = slice(2, -2)
+        assert np.max(np.abs(fd[inner] - df[inner])) <= 1e-3 * np.max(np.abs(df)), man
 
 
 def test_fmu_vs_native(fmu, tmp_path):
