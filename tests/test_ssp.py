@@ -49,6 +49,18 @@ def test_archive_layout_and_round_trip(archive):
                                                          "a_hitch_x", "a_hitch_y")} | {
         ("trailer", n, "car", n) for n in ("F_hitch_x", "F_hitch_y")}
     assert back.initial["car"]["manoeuvre"] == 3.0 and back.initial["trailer"]["l"] == 0.3
+    # each component's connectors: one per connected variable, its kind the variable's
+    # causality in that FMU's own modelDescription.xml (read by fmpy)
+    from fmpy.model_description import read_model_description
+    causality = {comp: {v.name: v.causality for v in read_model_description(str(f)).modelVariables}
+                 for comp, f in (("trailer", native), ("car", car))}
+    seen = set()
+    for c in root.iter(f"{{{NS['ssd']}}}Component"):
+        for cn in c.iter(f"{{{NS['ssd']}}}Connector"):
+            comp, var = c.get("name"), cn.get("name")
+            assert cn.get("kind") == causality[comp][var], (comp, var)
+            seen.add((comp, var))
+    assert seen == {(a, o) for a, o, _, _ in conns} | {(b, i) for _, _, b, i in conns}
     # a default experiment with a stop time (the standard allows none; pyssp-standard
     # needs one: tests/test_checkers.py)
     de = root.find(f"{{{NS['ssd']}}}DefaultExperiment")
@@ -57,6 +69,23 @@ def test_archive_layout_and_round_trip(archive):
     from towedwheel.system import SSP_PARAMETER_SET
     names = {ps.get("name") for ps in root.iter(f"{{{NS['ssv']}}}ParameterSet")}
     assert names == {SSP_PARAMETER_SET}
+
+
+def test_start_time_and_step_survive_both_files(archive, tmp_path):
+    """A system's start time and communication step written to an OSP file and to an SSP
+    archive are read back as written (a start time other than the shipped 0)."""
+    from towedwheel.system import SystemStructure, read_osp, read_ssp, write_osp, write_ssp
+    _, native, car = archive
+    system = SystemStructure(base_step=2.5e-3, start_time=1.25,
+                             simulators={"trailer": Path(native), "car": Path(car)},
+                             initial={"trailer": {"l": 0.3}},
+                             connections=[("car", "v_hitch_y", "trailer", "v_hitch_y")])
+    osp = read_osp(write_osp(system, tmp_path / "OspSystemStructure.xml"))
+    ssp = read_ssp(write_ssp(system, tmp_path / "s.ssp", stop_time=3.0))
+    for back in (osp, ssp):
+        assert (back.start_time, back.base_step) == (1.25, 2.5e-3)
+        assert back.connections == system.connections
+        assert back.initial["trailer"] == {"l": 0.3}
 
 
 def test_libcosim_and_fmpy_master_run_the_archive(archive):
