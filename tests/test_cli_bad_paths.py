@@ -76,6 +76,11 @@ CASES = [
      ["--set", "NAME=VALUE", "'v'"]),
     ("roots", "out of range", ["roots", "--V", "0.3", "--L", "5", "--zeta=-1"], ["'zeta'"]),
     ("roots", "usage", ["roots", "--count"], ["--count", "expected one argument"]),
+    # a point given twice, dimensional and dimensionless: which one was meant is unknown
+    ("roots", "two points", ["roots", "--params", "{t2}", "--L", "1"],
+     ["--params/--set", "--V/--L", "not both"]),
+    ("roots", "two points", ["roots", "--set", "v=0.5", "--V", "0.3"],
+     ["--params/--set", "--V/--L", "not both"]),
     # chart
     ("chart", "file for a folder", ["chart", "--figure", "fig2", "--out", "{file}"],
      ["--out", "is a file"]),
@@ -149,6 +154,11 @@ CASES = [
      ["unknown parameter 'nosuch'"]),
     ("fold-curve", "out of range", FOLD + ["--set", "v=500"], ["--set v=500", "[0, 150]"]),
     ("fold-curve", "out of range", FOLD + ["--points", "1"], ["--points", "out of range"]),
+    # a flag with two values: each checked (the second alone out of range, then the first)
+    ("fold-curve", "out of range", FOLD + ["--chart-grid", "16", "2"],
+     ["--chart-grid", "out of range", "[4, 1000]"]),
+    ("fold-curve", "out of range", FOLD + ["--chart-grid", "2", "16"],
+     ["--chart-grid", "out of range", "[4, 1000]"]),
     ("fold-curve", "bad value", ["fold-curve", "--params", "{t2}", "--parameter", "l",
                                  "--from", "0.3", "--to", "0.2", "--points", "3", "--out",
                                  "{tmp}/o"], ["--from", "--to", "below"]),
