@@ -182,6 +182,21 @@ def test_fold_curve_output_at_two_caster_lengths(curve):
     assert 0.34 < f3 < 0.40 and f4 > f3 + 0.08
     rows = list(csv.reader((out / "fold_curve.csv").open()))
     assert rows[0][:2] == ["l", "fold_v"] and len(rows) == 3
+    # every cell is its point's value in fold_curve.json (lists joined by ';', None
+    # empty, numbers to 6 significant digits, integers whole: docs/outputs.md)
+    def cell(x):
+        if x is None:
+            return ""
+        if isinstance(x, list):
+            return ";".join(cell(y) for y in x)
+        return f"{x:.6g}" if isinstance(x, float) else str(x)
+    for row, p in zip(rows[1:], c["points"]):
+        got = dict(zip(rows[0], row))
+        for k in rows[0][:-2]:
+            assert got[k] == cell(p.get(k)), k
+        end = p.get("branch_end") or {}
+        assert got["branch_end_v"] == cell(end.get("v"))
+        assert got["branch_end_amplitude_rad"] == cell(end.get("amplitude_rad"))
     png = out / "fold_curve.png"
     import matplotlib.image as mpimg
     img = mpimg.imread(str(png))

@@ -180,6 +180,21 @@ def test_cli_continuation_writes_branch_csv_and_figure(tmp_path):
     assert [round(h, 3) for h in b["hopf_v"]["linear_eq14"]] == [0.437]
     rows = (tmp_path / "branch.csv").read_text().splitlines()
     assert rows[0].startswith("v,amplitude_rad") and len(rows) == len(b["points"]) + 1
+    # each row is its point in branch.json, column by column, to the last digit
+    import csv
+    with (tmp_path / "branch.csv").open() as fh:
+        for row, pt in zip(csv.DictReader(fh), b["points"], strict=True):
+            assert set(row) == {"v", "amplitude_rad", "period_s", "mean_slip_power_w",
+                                "stable", "max_multiplier_abs"}
+            for k in ("v", "amplitude_rad", "period_s", "mean_slip_power_w",
+                      "max_multiplier_abs"):
+                assert float(row[k]) == pt[k], k
+            assert int(row["stable"]) == int(pt["stable"])
+            # the largest multiplier's modulus: the first of the stored ones (sorted by
+            # modulus), and below 1 exactly when the orbit is stable
+            assert pt["max_multiplier_abs"] == pytest.approx(np.hypot(*pt["multipliers"][0]),
+                                                             rel=1e-15)
+            assert pt["stable"] == (pt["max_multiplier_abs"] < 1.0)
     assert (tmp_path / "fig8c.png").stat().st_size > 10_000
 
 
