@@ -239,6 +239,43 @@ def test_stability_charts(fmu, tmp_path):
     assert (tmp_path / "fig4b_hopf.csv").stat().st_size > 1000
     assert s["panels"]["fig2"]["asymptotes_V"][0] == pytest.approx(1 / (2 * np.pi), rel=1e-6)
     assert s["vcr_sigma_50"] == pytest.approx(1 / np.pi, rel=0.03)
+    _check_chart_files(tmp_path, s)
+
+
+def _check_chart_files(out: Path, s: dict) -> None:
+    """The stability charts' CSVs are what they name, against eq. (14) itself: every Hopf
+    point (omega, V, L) of each panel, with the panel's Sigma, zeta, B, is a root
+    D(i omega) = 0 (|D| below 1e-10 of |D| at 1.01 omega; measured at most 4e-12), and
+    so is every (v, l, omega) of Fig. 8a at the rig's dimensionless point, with f_hz =
+    omega v / (2 a) / (2 pi); each counts cell is n_unstable of its (V, L) (a sample of
+    cells); V_cr(Sigma) starts at 1/(2 pi) for Sigma = 0 (the limit of eq. (16), to the
+    scan's 1e-4) and rises to the summary's value at Sigma = 50."""
+    from towedwheel.linear.charfun import D
+    from towedwheel.linear.roots import n_unstable
+    from towedwheel.params import DimensionlessParams, load_params, to_dimensionless
+
+    def root_ratio(om, p):
+        return abs(D(1j * om, p)) / abs(D(1j * om * 1.01, p))
+    for stem, pan in s["panels"].items():
+        h = np.genfromtxt(out / f"{stem}_hopf.csv", delimiter=",", names=True)
+        assert len(h) == pan["hopf_points"], stem
+        for om, V, L in list(zip(h["omega"], h["V"], h["L"]))[::25]:
+            p = DimensionlessParams(V=V, L=L, Sigma=pan["Sigma"], zeta=pan["zeta"], B=pan["B"])
+            assert root_ratio(om, p) < 1e-10, (stem, om, V, L)
+        c = np.genfromtxt(out / f"{stem}_counts.csv", delimiter=",", names=True)
+        for V, L, n in list(zip(c["V"], c["L"], c["n_unstable"]))[3::17]:
+            p = DimensionlessParams(V=V, L=L, Sigma=pan["Sigma"], zeta=pan["zeta"], B=pan["B"])
+            assert n == n_unstable(p), (stem, V, L)
+    base = load_params(ROOT / "scenarios" / "params" / "table2_rig.toml")
+    h = np.genfromtxt(out / "fig8a_hopf.csv", delimiter=",", names=True)
+    for v, l, om, f in list(zip(h["v_m_s"], h["l_m"], h["omega"], h["f_hz"]))[::20]:
+        p = base.replace(v=float(v), l=float(l))
+        assert root_ratio(om, to_dimensionless(p)) < 1e-10, (v, l, om)
+        assert f == pytest.approx(om * v / (2 * p.a) / (2 * np.pi), rel=1e-12)
+    vc = np.genfromtxt(out / "fig3_vcr.csv", delimiter=",", names=True)
+    assert vc["Sigma"][0] == 0.0 and vc["Sigma"][-1] == pytest.approx(50.0, rel=1e-12)
+    assert vc["V_cr"][0] == pytest.approx(1 / (2 * np.pi), abs=1e-4)
+    assert vc["V_cr"][-1] == s["vcr_sigma_50"] and np.all(np.diff(vc["V_cr"]) > 0)
 
 
 # FRF peak of the shipped hitch_excitation settings (40 s sweep 0.5-8 Hz, 2 mm, h = 2 ms),
