@@ -61,6 +61,12 @@ def test_linear_analysis_against_the_solver_without_sliding(rows, name):
     # 3.1e-5)
     assert r["growth_rate_rel_error"] < 2e-3
     assert r["frequency_rel_error"] < 2e-4
+    # the errors are relative to the linear analysis's values (eq. (14) the reference),
+    # from the row's own numbers (1e-12: round-off)
+    lin, fit = r["linear"], r["nonlinear_small"]
+    for k, err in (("growth_rate_per_s", "growth_rate_rel_error"),
+                   ("frequency_hz", "frequency_rel_error")):
+        assert r[err] == pytest.approx(abs(fit[k] - lin[k]) / abs(lin[k]), rel=1e-12), k
 
 
 @pytest.mark.parametrize("name", sorted(POINTS))

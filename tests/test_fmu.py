@@ -116,3 +116,24 @@ def test_fmu_runs_without_numba(fmu_path):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stderr[-2000:]
+
+
+@pytest.mark.parametrize("model", ["TowedWheel", "TowedWheelNative"])
+def test_the_start_speed_is_the_hitch_speed_in_any_direction(built, model):
+    """The mesh and the step at initialisation follow the hitch speed |V| =
+    hypot(v_hitch_x, v_hitch_y) whatever its direction (docs/fmu.md): a hitch moving
+    at 20 m/s along X, at 45 degrees and along -Y gives the same n_mesh and dt_step in
+    both FMUs, those of the rule at 20 m/s (tests/_steprule.py; at point M's wheel and
+    20 m/s the step is set by the patch transit, so the speed shows in it)."""
+    from _fmi import close, slave
+    from _steprule import rule_dt, rule_n
+    p = TowedWheelParams(v=20.0)
+    expect_n = rule_n(p, 20.0)
+    expect_dt = rule_dt(p, SolverOptions(), 20.0, expect_n)
+    got = []
+    for vx, vy in ((20.0, 0.0), (12.0, 16.0), (0.0, -20.0)):
+        fmu, vr = slave(built.dir(model), start={"v_hitch_x": vx, "v_hitch_y": vy})
+        got.append(tuple(fmu.getReal([vr["n_mesh"], vr["dt_step"]])))
+        close(fmu)
+    assert got[0][0] == expect_n and got[0][1] == pytest.approx(expect_dt, rel=1e-12)
+    assert got[1] == got[0] and got[2] == got[0], got
