@@ -178,3 +178,23 @@ def test_state_saved_without_the_step_rule_is_a_clear_error():
     del st["v_dt"]
     with pytest.raises(ParameterError, match="v_dt"):
         s.set_state(st)
+
+
+@pytest.mark.parametrize("scheme", ["fast", "reference"])
+def test_the_step_follows_the_hitch_speed_in_any_direction(scheme):
+    """The speed that chooses the step is |V| = hypot(v, w), the hitch's speed whatever
+    its direction: a hitch at 20 m/s along X, at 36.9 degrees (12, 16) and along -Y gets
+    the same step at the start and after a step, each scheme its own rule's (the
+    reference scheme's rule is its explicit sub-steps'; at 20 m/s the patch transit sets
+    both, so a wrong speed shows)."""
+    p = TowedWheelParams(v=20.0)
+    dts = []
+    for v, w in ((20.0, 0.0), (12.0, 16.0), (0.0, -20.0)):
+        s = make_solver(p, SolverOptions(scheme=scheme), v=v, w=w)
+        start = s.dt
+        s.step(v, w)
+        dts.append((start, s.dt))
+    assert dts[0][0] == dts[0][1]
+    assert dts[1] == dts[0] and dts[2] == dts[0], dts
+    if scheme == "fast":
+        assert dts[0][0] == pytest.approx(rule_dt(p, SolverOptions(), 20.0, s.n), rel=1e-12)
