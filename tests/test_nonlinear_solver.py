@@ -37,8 +37,12 @@ def test_time_is_step_counter_times_dt_and_advance_is_exact():
         s.step()
     assert s.t == 7 * s.dt                                  # t = t0 + i dt exactly
     t0 = s.t
+    k0 = s.nsteps
     s.advance(0.01, M.v)
     assert s.t == t0 + 0.01                                 # exact interval
+    # in equal sub-steps no longer than the rule's step, as few as that allows
+    m = s.nsteps - k0
+    assert 0.01 / m <= s.dt * (1 + 1e-12) and (m == 1 or 0.01 / (m - 1) > s.dt), (m, s.dt)
     s.advance(0.0123, M.v, 0.0, 0.0)
     assert abs(s.t - (t0 + 0.0223)) < 1e-15
 
