@@ -177,6 +177,31 @@ def test_no_false_alarm_at_the_start_of_a_run():
     assert ref > 1e-3                         # J: the floor, against residuals of 1e-11 J
 
 
+def test_python_drivers_monitor_measures_against_its_floor(monkeypatch):
+    """The reference scheme's driver (cosim.PythonDriver._monitor, the C driver's
+    monitor in Python) warns when the residual exceeds energy_tolerance times the larger
+    of the dissipated energy D and the floor (TW_MONITOR_FLOOR of the tyre's energy at
+    its friction limit), not D alone: with D a hundredth of the floor, a residual of half
+    the floored threshold is silent and one of twice it warns, once.  The energies are
+    set (the solver's energy() replaced), the rest is the driver's."""
+    from towedwheel.cosim import CoSimDriver
+    s = make_solver(M, SolverOptions(scheme="reference", n=21), psidot0=-2.0)
+    d = CoSimDriver(s, 0.0)
+    ref = binding.lib.tw_monitor_floor() * (M.mu_s * M.F_z) ** 2 / (4.0 * M.k * (M.a + M.sigma))
+    tol = s.options.energy_tolerance
+    D = 0.01 * ref
+
+    def energy(err):
+        return dict(E=1.0 + err, E0=1.0, W_tow=0.0, W_visc=D, W_slip=0.0, W_edge=0.0,
+                    W_string=0.0, residual=err)
+    for err, warns in ((0.5 * tol * ref, False), (2.0 * tol * ref, True),
+                       (4.0 * tol * ref, False)):           # the last: warned once
+        monkeypatch.setattr(s, "energy", lambda err=err: energy(err))
+        msg = d._monitor(0.0, 1e-3, None, 0)
+        assert (msg is not None) == warns, (err / (tol * ref), msg)
+    assert 0.5 * tol * ref > 10 * tol * D      # D alone would have warned at the first
+
+
 # -- the sliding relaxation at its cap (eleventh session) -------------------------------
 CAP = 1      # tw_set_relax_cap: one sweep and one solve, which cuts most relaxations of
              # the kicked run at M (its relaxations take 5 or so solves)

@@ -216,3 +216,23 @@ def test_a_speed_change_keeps_the_clock(scheme):
     assert s.dt != dt0 and s.t == t5 + s.dt, (t5, dt0, s.t, s.dt)
     s.step(30.0)
     assert s.t == t5 + 2 * s.dt
+
+
+@pytest.mark.parametrize("scheme", ["fast", "reference"])
+def test_the_state_records_the_speed_its_step_was_chosen_for(scheme):
+    """get_state()['v_dt'] is the hitch speed the current step was chosen for (not the
+    step): after a change to 30 m/s it is 30, and a restored state carries it on (the
+    next step at that speed keeps the step and the clock: t = t_base + i dt)."""
+    p = TowedWheelParams(v=20.0)
+    s = make_solver(p, SolverOptions(scheme=scheme, n=41), psidot0=-2.0)
+    s.step(20.0)
+    assert s.get_state()["v_dt"] == 20.0
+    s.step(30.0)
+    st = s.get_state()
+    assert st["v_dt"] == 30.0 and st["dt"] == s.dt
+    r = make_solver(p, SolverOptions(scheme=scheme, n=41), psidot0=-2.0)
+    r.set_state(st)
+    assert r.v_dt == 30.0 and r.dt == s.dt and r.t == s.t
+    s.step(30.0)
+    r.step(30.0)
+    assert r.t == s.t and np.array_equal(r.y, s.y)
