@@ -177,7 +177,7 @@ def test_native_fmu_equals_native_solver_ramp_lane_change(native_dir):
     h = 1e-3
     t = np.round(np.arange(0.0, T_END + h / 2, h), 12)
     u = ramp_lane_change(t)
-    r = fmpy_run(native_dir, t, u, ["psi", "W_slip", "F_hitch_y", "q_p05"])
+    r = fmpy_run(native_dir, t, u, ["psi", "W_slip", "F_hitch_y", "q_p05", "psi_rel"])
     assert np.allclose(r["time"], t, atol=1e-12) and r.size == t.size
     ref = native_solver_run(t, u)
     err = np.max(np.abs(r["psi"] - ref[:, ALL_NAMES.index("psi")]))
@@ -185,7 +185,9 @@ def test_native_fmu_equals_native_solver_ramp_lane_change(native_dir):
     # points (k h summed), which moves the ramp's values by an ulp or so; the C host
     # below, given the inputs exactly, is bitwise equal to the solver
     assert err < 1e-12
-    for name, tol in (("W_slip", 1e-11), ("F_hitch_y", 1e-9), ("q_p05", 1e-14)):
+    # psi_rel (rad) against the direction of the input held over the step just taken
+    for name, tol in (("W_slip", 1e-11), ("F_hitch_y", 1e-9), ("q_p05", 1e-14),
+                      ("psi_rel", 1e-12)):
         # J, N, m: the same rounding noise carried to outputs of larger magnitude
         assert np.max(np.abs(r[name] - ref[:, ALL_NAMES.index(name)])) < tol, name
     assert np.max(ref[:, ALL_NAMES.index("W_slip")]) > 1.0     # sliding happened (J)

@@ -233,3 +233,27 @@ def test_differentiating_driver_rolls_back_bitwise():
     first = run()
     d.set_state(st)
     assert run() == first
+
+
+def test_the_drivers_differentiate_the_velocities_alike():
+    """differentiate_velocity in the reference scheme's Python driver is the C driver's
+    (twcore.c tw_driver_do_step): the given accelerations ignored, the difference
+    quotients (V_k - V_{k-1}) / (t_k - t_{k-1}) of x and y in their own slots, 0 at the
+    first step; the two drivers' differentiation states equal after the same doSteps."""
+    M = TowedWheelParams()
+    seq = [(0.30, 0.00), (0.32, 0.01), (0.35, 0.03)]
+    h, states = 0.01, {}
+    for scheme in ("fast", "reference"):
+        s = make_solver(M, SolverOptions(scheme=scheme, n=21), v=0.30, psidot0=0.0)
+        d = CoSimDriver(s, 0.0, differentiate_velocity=True)
+        got = []
+        for k, (v, w) in enumerate(seq):
+            d.do_step(k * h, h, v, w, 123.0, -456.0)       # accelerations ignored
+            got.append(list(d.diff_state))
+        states[scheme] = got
+    assert states["fast"] == states["reference"], states
+    last = states["fast"][-1]
+    assert last[1:4] == [0.35, 0.03, 2 * h]                 # the sample: v, w, its time
+    assert last[4] == pytest.approx((0.35 - 0.32) / h, rel=1e-12)     # x: a_hitch_x
+    assert last[5] == pytest.approx((0.03 - 0.01) / h, rel=1e-12)     # y: a_hitch_y
+    assert states["fast"][0][4:] == [0.0, 0.0]                        # none at the first
