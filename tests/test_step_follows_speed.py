@@ -27,6 +27,25 @@ def _ramp(t):
     return 0.1 if t < 0.2 else min(1.0, 0.1 + 0.5 * (t - 0.2))
 
 
+@pytest.mark.parametrize("scheme", ["fast", "reference"])
+def test_a_speed_change_keeps_the_clock(scheme):
+    """When the speed changes the step, the grid restarts where it stands: the step after
+    the change ends one new step after the time before it (t = t_base + i dt with
+    t_base moved to the change), and the clock runs on from there.  At 20 and 30 m/s the
+    patch transit sets the step, so it changes with the speed.  First in this file: with
+    a broken clock the loops of the tests below never reach their end."""
+    p = TowedWheelParams(v=20.0)
+    s = make_solver(p, SolverOptions(scheme=scheme, n=41), psidot0=-2.0)
+    for _ in range(5):
+        s.step(20.0)
+    t5, dt0 = s.t, s.dt
+    assert t5 == pytest.approx(5 * dt0, rel=1e-15)
+    s.step(30.0)
+    assert s.dt != dt0 and s.t == t5 + s.dt, (t5, dt0, s.t, s.dt)
+    s.step(30.0)
+    assert s.t == t5 + 2 * s.dt
+
+
 @pytest.mark.parametrize("scheme,cfl", [("fast", 1.0), ("fast", 2.0), ("reference", None)])
 def test_courant_number_of_a_ramp_never_above_the_setting(scheme, cfl):
     # accuracy 0.3: the accuracy terms of the rule slack (T_n/100, 0.6 2a/v), so that
@@ -198,24 +217,6 @@ def test_the_step_follows_the_hitch_speed_in_any_direction(scheme):
     assert dts[1] == dts[0] and dts[2] == dts[0], dts
     if scheme == "fast":
         assert dts[0][0] == pytest.approx(rule_dt(p, SolverOptions(), 20.0, s.n), rel=1e-12)
-
-
-@pytest.mark.parametrize("scheme", ["fast", "reference"])
-def test_a_speed_change_keeps_the_clock(scheme):
-    """When the speed changes the step, the grid restarts where it stands: the step after
-    the change ends one new step after the time before it (t = t_base + i dt with
-    t_base moved to the change), and the clock runs on from there.  At 20 and 30 m/s the
-    patch transit sets the step, so it changes with the speed."""
-    p = TowedWheelParams(v=20.0)
-    s = make_solver(p, SolverOptions(scheme=scheme, n=41), psidot0=-2.0)
-    for _ in range(5):
-        s.step(20.0)
-    t5, dt0 = s.t, s.dt
-    assert t5 == pytest.approx(5 * dt0, rel=1e-15)
-    s.step(30.0)
-    assert s.dt != dt0 and s.t == t5 + s.dt, (t5, dt0, s.t, s.dt)
-    s.step(30.0)
-    assert s.t == t5 + 2 * s.dt
 
 
 @pytest.mark.parametrize("scheme", ["fast", "reference"])
