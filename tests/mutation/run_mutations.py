@@ -9,7 +9,8 @@ a scratch folder, applies the one textual change (which must match exactly once,
 the mutation list is stale and the run stops with an error), compiles the C core there
 (the files of setup.py's CORE_SOURCES in fmu_src/native, with setup.py's flags), and runs
 the README's test command there with ``-x`` (stop at the first failure).  A mutation is *killed* when the suite fails; the first
-failing test is reported as its killer.  A survivor exits with status 1.
+failing test is reported as its killer.  A run cut by --timeout is no verdict (reported
+as timed out, never as killed).  A survivor or a timeout exits with status 1.
 
 The scratch copy is imported through PYTHONPATH (it wins over the editable install),
 so the installed package is never touched.
@@ -125,8 +126,11 @@ def run_one(mut: dict, timeout: float) -> dict:
         wall = time.perf_counter() - t0
     killer = re.findall(r"^FAILED (\S+)", out, flags=re.M)
     err = re.findall(r"^ERROR (\S+)", out, flags=re.M)
+    # a run that timed out is no verdict: the suite neither failed nor passed (a hang
+    # under the mutation, or a slow machine); reported apart, never counted as killed
     return dict(id=mut["id"], what=mut["what"], file=mut["file"], rc=rc,
-                killed=rc != 0, killer=(killer or err or [f"rc={rc}"])[0], wall_s=wall)
+                killed=rc not in (0, "timeout"), timed_out=rc == "timeout",
+                killer=(killer or err or [f"rc={rc}"])[0], wall_s=wall)
 
 
 def main() -> int:
@@ -147,21 +151,26 @@ def main() -> int:
     for m in muts:
         r = run_one(m, a.timeout)
         rows.append(r)
-        print(f"{r['id']:22s} {'killed' if r['killed'] else 'SURVIVED':8s} "
+        verdict = "killed" if r["killed"] else "TIMEOUT" if r["timed_out"] else "SURVIVED"
+        print(f"{r['id']:22s} {verdict:8s} "
               f"{r['wall_s']:7.1f} s  {r['killer']}", flush=True)
     lines = ["| id | mutation | file | killed by | s |", "|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| `{r['id']}` | {r['what']} | `{r['file']}` | "
-                     f"{'`' + r['killer'] + '`' if r['killed'] else '**survived**'} | "
+                     f"{'`' + r['killer'] + '`' if r['killed'] else '**timed out**' if r['timed_out'] else '**survived**'} | "
                      f"{r['wall_s']:.0f} |")
     table = "\n".join(lines)
     print("\n" + table)
     if a.report:
         Path(a.report).write_text(table + "\n")
-    survivors = [r["id"] for r in rows if not r["killed"]]
+    survivors = [r["id"] for r in rows if not r["killed"] and not r["timed_out"]]
+    timed_out = [r["id"] for r in rows if r["timed_out"]]
     if survivors:
         print(f"\nsurvivors: {', '.join(survivors)}")
-    return 1 if survivors else 0
+    if timed_out:
+        print(f"\ntimed out (no verdict: run again with a longer --timeout, or a test "
+              f"hangs under the mutation): {', '.join(timed_out)}")
+    return 1 if survivors or timed_out else 0
 
 
 if __name__ == "__main__":
