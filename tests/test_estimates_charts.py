@@ -76,6 +76,50 @@ def test_fig8a_chart_small(table2_path):
     assert ch.counts.max() >= 2
 
 
+def test_fig8a_counts_are_the_rigs_own_root_counts(table2_path):
+    """Each cell of the (v, l) chart counts the unstable roots of the rig at that cell's
+    v and l: recomputed here from the dimensional parameters (to_dimensionless of the rig
+    with v and l replaced, V = v/(2 a omega_n) and the rest), cell by cell; exact (integer
+    counts), cells on a boundary (-1) skipped."""
+    from towedwheel.linear.roots import RootOnContourError, n_unstable
+    from towedwheel.params import to_dimensionless
+    p = load_params(table2_path)
+    ch = chart_vl(p, v_range=(0.0, 1.0), l_range=(0.05, 0.6), n_grid=(8, 5))
+    assert ch.counts.shape == (5, 8)
+    checked = 0
+    for i, l in enumerate(ch.grid_l):
+        for j, v in enumerate(ch.grid_v):
+            if ch.counts[i, j] < 0:
+                continue
+            try:
+                n = n_unstable(to_dimensionless(p.replace(v=float(v), l=float(l))))
+            except RootOnContourError:
+                continue
+            assert ch.counts[i, j] == n, (v, l)
+            checked += 1
+    assert checked >= 35 and ch.counts.max() >= 2
+
+
+def test_a_grid_point_on_the_saddle_node_line_is_marked_minus_one():
+    """The documented rule of the charts (module header): a grid point that falls on a
+    boundary gets -1, not a count.  On the saddle-node line (eq. (15): lambda = 0 is a
+    root, L = -1/3 for Sigma = 0, brentq of D(0) otherwise) the certified count meets a
+    root on its contour; 1 % on either side of the line the counts are 1 and 2 (a real
+    root crosses: they differ by one)."""
+    from scipy.optimize import brentq
+
+    from towedwheel.linear.charfun import D0
+    from towedwheel.linear.charts import count_grid
+    from towedwheel.params import DimensionlessParams as P
+    for S, z in ((0.0, 0.0), (2.0, 0.01)):
+        L = brentq(lambda L: D0(P(V=0.3, L=L, Sigma=S, zeta=z, B=0.0)), -0.999, -1e-6,
+                   xtol=1e-15)
+        on, above, below = count_grid([(0.3, L, S, z, 0.0), (0.3, 0.99 * L, S, z, 0.0),
+                                       (0.3, 1.01 * L, S, z, 0.0)])
+        assert on == -1, (S, z, L)
+        assert abs(int(above) - int(below)) == 1
+
+
 def test_shading_follows_the_boundary_not_the_grid():
     """A disc of instability on a 20 x 20 grid with its boundary points: the raster
     shading errs only along the boundary's pixel band, the nearest-grid shading along a

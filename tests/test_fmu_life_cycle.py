@@ -84,6 +84,27 @@ def test_serialised_state_continues_in_another_process(fmu_dir, tmp_path):
     assert np.array_equal(here, there)                          # bitwise, across processes
 
 
+def test_native_fmu_refuses_the_guid_of_another_build(built):
+    """fmi2Instantiate with a GUID other than the binary's (a modelDescription.xml and a
+    binary from different builds) returns no instance, logging why (FMI 2.0: the
+    importer passes the GUID of the description it read; the FMU must check it); the
+    description's own GUID instantiates."""
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.model_description import read_model_description
+    d = built.dir("TowedWheelNative")
+    md = read_model_description(d)
+    other = "{00000000-0000-0000-0000-000000000000}"
+    assert md.guid != other
+    log = Logger()
+    fmu = FMU2Slave(guid=other, unzipDirectory=d,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="other")
+    with pytest.raises(Exception, match="[Ii]nstantiate"):
+        fmu.instantiate(callbacks=log.cb, loggingOn=True)
+    assert any("GUID" in m and other in m for _, m in log.messages), log.messages
+    ok, _ = slave(d, init=False, enter=False)
+    ok.freeInstance()
+
+
 def test_several_instances_and_reset(fmu_dir):
     f1, vr = slave(fmu_dir, "one", start={"psidot0": -2.0})
     f2, _ = slave(fmu_dir, "two", start={"psidot0": -1.0, "sliding": False})

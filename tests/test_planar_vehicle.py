@@ -174,3 +174,16 @@ def test_low_speed_damping_stops_the_standstill_sway():
         PlanarCar(PlanarCarParams(c_vlow=1e6, h_max=1e-2))   # RK4 cannot resolve it
     with pytest.raises(ParameterError, match="c_vlow"):
         PlanarCarParams(c_vlow=-1.0)
+
+
+def test_a_manoeuvre_is_one_of_the_numbered_ones():
+    """Both towing vehicles' manoeuvre selects a numbered manoeuvre (0, 1, 2 and, for the
+    planar vehicle, 3): a value between two (1.5) names none and is refused with a message
+    naming the parameter; a whole number given as a float (2.0) is the manoeuvre 2, held
+    as an int."""
+    from towedwheel.vehicle.params import CarParams
+    for cls in (CarParams, PlanarCarParams):
+        with pytest.raises(ParameterError, match="'manoeuvre' = 1.5 .* integer"):
+            cls(manoeuvre=1.5)
+        c = cls(manoeuvre=2.0)
+        assert c.manoeuvre == 2 and isinstance(c.manoeuvre, int)

@@ -169,3 +169,24 @@ def test_bounds_of_the_certified_count_hold_where_they_are_used(p, shift):
     Dv, dDv = D_and_dD(lam, c)
     assert np.all(np.abs(dDv) <= _dD_bound(c, shift, rho) * (1.0 + 1e-12))
     assert np.all(np.abs(Dv) <= _D_scale(c, shift, rho) * (1.0 + 1e-12))
+
+
+def test_rightmost_along_v_in_physical_units(table2_path):
+    """Fig. 8b's rightmost root against the towing speed (linear.sweeps.rightmost_along_v)
+    in 1/s and Hz: at point M and at the rig, at speeds inside and outside their
+    islands, against the root of eq. (14) in dimensional form found by Newton's method
+    from the natural frequency (tests/_char14.py, an independent implementation; there
+    it is the rightmost root).  1e-9 relative: both converge to rounding (measured
+    agreement 1e-14); n_unstable is 2 exactly where the growth rate is positive."""
+    from _char14 import root_near_natural
+
+    from towedwheel.linear.sweeps import rightmost_along_v
+    from towedwheel.params import TowedWheelParams
+    for p in (TowedWheelParams(), load_params(table2_path)):
+        vs = [0.3, 0.6, 0.9]
+        r = rightmost_along_v(p, vs)
+        for i, v in enumerate(vs):
+            rate, f = root_near_natural(p.replace(v=v))
+            assert r["re_per_s"][i] == pytest.approx(rate, rel=1e-9), (p, v)
+            assert r["f_hz"][i] == pytest.approx(f, rel=1e-9), (p, v)
+            assert r["n_unstable"][i] == (2 if rate > 0 else 0)

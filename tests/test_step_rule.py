@@ -235,3 +235,39 @@ def test_eq8_S_of_the_core_is_the_python_helpers():
     S = binding.eq8_S(M)
     assert ts["omega_n"] == math.sqrt(2.0 * M.k / M.J_A * S)
     assert ts["damping_rate"] == (2.0 * M.b * S + M.b_t) / M.J_A
+
+
+@pytest.mark.parametrize("v", [0.3, 2.0, 1e-3])
+def test_reference_scheme_default_step_is_the_papers(v):
+    """The reference scheme's default step is the paper's empirical formula
+    dt = 2a/(20 v (n - 1)) (section 4), capped by the option dt_max: computed here from a,
+    v and n alone (not from the solver's mesh or its attributes).  At M with n = 41 the
+    caster's stability cap (about 0.14 s) never binds; at 1 mm/s the formula's 0.099 s is
+    above the default dt_max = 5 ms, which then is the step; a smaller dt_max caps it at
+    every speed.  1e-12 relative: the same few operations in another order."""
+    n = 41
+    paper = 2.0 * M.a / (20.0 * v * (n - 1))
+    for dt_max in (SolverOptions().dt_max, 1e-5):
+        s = make_solver(M.replace(v=v), SolverOptions(scheme="reference", n=n,
+                                                      dt_max=dt_max))
+        assert s.dt == pytest.approx(min(paper, dt_max), rel=1e-12), (v, dt_max)
+
+
+def test_reference_scheme_steps_are_third_order_in_time():
+    """The reference scheme's time stepping is SSP-RK3 (Shu and Osher; section 4): on the
+    semi-discrete model (fixed mesh n = 20, no sliding, so the right-hand side is smooth)
+    halving a fixed dt divides the error at t = 0.02 s by 2^3.  The error of each run
+    against one with dt/32 of the finest (whose own error is 1/32^3 of it); the ratios
+    measured 8.0 and 8.1; a second-order stage set (the mutation
+    py_ref_rk3_third_stage_half) gives about 4.  Asserted > 6.5: clear of both."""
+    T = 0.02
+
+    def run(dt):
+        s = make_solver(M, SolverOptions(scheme="reference", n=20, dt=dt, sliding=False),
+                        psidot0=-2.0)
+        s.run(int(round(T / dt)))
+        return s.y.copy()
+    ref = run(T / 3200)
+    err = [np.max(np.abs(run(T / k) - ref)) for k in (25, 50, 100)]
+    ratios = [err[i] / err[i + 1] for i in range(2)]
+    assert min(ratios) > 6.5, (err, ratios)

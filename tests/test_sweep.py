@@ -40,3 +40,21 @@ def test_task_keys_stable_and_distinct():
 def test_options_validated():
     with pytest.raises(ParameterError, match="'workers'"):
         SweepOptions(workers=0)
+
+
+def test_a_result_cached_by_other_code_is_recomputed(tmp_path, monkeypatch):
+    """The cache key holds the code version (sweep.code_version): a sweep re-run after a
+    code change recomputes instead of reusing the old code's numbers.  Here the code
+    version is set to two values in turn; the same task gets two keys, and a result
+    cached under the old key (poisoned, y = -1) is not what the new run returns."""
+    from towedwheel import sweep
+    opts = SweepOptions(serial=True, progress=False)
+    monkeypatch.setattr(sweep, "_CODE_VERSION", ["0.0+old"])
+    k_old = task_key("sq", x=3)
+    run_tasks([(k_old, square, {"x": 3})], cache_dir=tmp_path, options=opts)
+    (tmp_path / f"{k_old}.json").write_text(json.dumps({"x": 3, "y": -1}))
+    monkeypatch.setattr(sweep, "_CODE_VERSION", ["0.0+new"])
+    k_new = task_key("sq", x=3)
+    assert k_new != k_old
+    assert run_tasks([(k_new, square, {"x": 3})], cache_dir=tmp_path,
+                     options=opts)[k_new]["y"] == 9

@@ -216,3 +216,38 @@ def test_matched_brush_has_the_strings_cornering_stiffness(table2_path):
     assert [round(x, 3) for x in rm[-1]] == [0.542, 0.683]
     rb = _speeds("brush", p, d, BenchmarkConfig())["unstable_speed_ranges_m_s"]
     assert [round(x, 3) for x in rb[0]] == [0.127, 0.159]
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_unstable_ranges_and_probe_speed_of_a_known_growth_curve(sign):
+    """pipeline.unstable_ranges and probe_speed on a growth rate with known roots,
+    g(v) = -sign (v - 0.2)(v - 0.5)(v - 0.9) on (0, 1.2]: unstable from v = 0 (sign 1)
+    or up to the end of the line (sign -1).  The ranges from the stability changes
+    (v, to_unstable) must be where g > 0 on a fine grid (0.001 m/s: its spacing); the
+    nonlinear run's speed, the set's v (0.3 or 0.7 m/s) being stable, is the middle of the first
+    unstable range (equidistant from its ends; 1e-12: rounding), where g > 0; a set's v that is
+    unstable is kept."""
+    from towedwheel.tyres.pipeline import probe_speed, unstable_ranges
+
+    def g(v):
+        return -sign * (v - 0.2) * (v - 0.5) * (v - 0.9)
+    roots, end = (0.2, 0.5, 0.9), 1.2
+    changes = [(r, bool(g(r + 1e-9) > 0)) for r in roots]
+    ranges = unstable_ranges(changes, bool(g(1e-9) > 0), end)
+    grid = np.arange(0.0005, end, 0.001)
+    inside = np.zeros(grid.size, bool)
+    for lo, hi in ranges:
+        inside |= (grid > lo) & (grid < hi)
+    assert np.array_equal(inside, g(grid) > 0), ranges
+    v_set = 0.3 if sign > 0 else 0.7      # stable there: g(0.3) < 0 (sign 1), g(0.7) < 0
+    assert g(v_set) < 0
+    for n in (0, None):
+        r = {"n_unstable": n, "growth_rate_per_s": g(v_set), "v_m_s": v_set,
+             "unstable_speed_ranges_m_s": ranges}
+        v = probe_speed(r)
+        lo, hi = ranges[0]
+        assert g(v) > 0 and v - lo == pytest.approx(hi - v, rel=1e-12), (v, ranges)
+    assert probe_speed({"n_unstable": 1, "growth_rate_per_s": -1.0, "v_m_s": 0.25,
+                        "unstable_speed_ranges_m_s": ranges}) == 0.25
+    assert probe_speed({"n_unstable": None, "growth_rate_per_s": 0.1, "v_m_s": 0.25,
+                        "unstable_speed_ranges_m_s": ranges}) == 0.25

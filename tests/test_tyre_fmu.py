@@ -306,3 +306,66 @@ def test_start_values_take_their_variables_types():
                     ("Integer", float("nan")), ("Integer", 1e300), ("Boolean", "maybe")):
         with pytest.raises(ParameterError, match=f"'x' = .* is not a valid {kind}"):
             _as_type("x", kind, v)
+
+
+def _synthetic_growth(monkeypatch, g_of):
+    """Replace the harness's FMU runs (harness.growth) by a known growth rate g_of(p)
+    (1/s), recording every wheel it is asked about: the harness's logic alone, fast."""
+    from towedwheel.tyres import harness
+    asked = []
+
+    def fake(tyre, p, hp):
+        asked.append(p)
+        return {"v": p.v, "l": p.l, "growth_rate_per_s": g_of(p), "frequency_hz": 1.0,
+                "relative_rms_residual": 0.0, "mode": "oscillatory", "h": 1e-3,
+                "wall_s": 0.0}
+    monkeypatch.setattr(harness, "growth", fake)
+    return harness, asked
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_harness_speed_scan_finds_the_ranges_of_a_known_growth_curve(monkeypatch, sign):
+    """The speed scan (harness._scan: sign changes on the scan, refined by regula falsi)
+    on g(v) = -sign (v - 0.33)(v - 0.71)(v - 1.27) 1/s: the critical speeds are the roots
+    to v_tol, the unstable ranges are where g > 0 (unstable from 0 for sign 1, up to the
+    scan's end for sign -1), checked on a fine grid away from the roots (by 2 v_tol)."""
+    roots = (0.33, 0.71, 1.27)
+
+    def g(v):
+        return -sign * (v - roots[0]) * (v - roots[1]) * (v - roots[2])
+    harness, _ = _synthetic_growth(monkeypatch, lambda p: g(p.v))
+    p = load_params(TABLE2)
+    hp = TyreHarnessParams()
+    res = harness.FmuBackend(_FakeTyre(), hp).speeds(p, to_dimensionless(p))
+    assert res["critical_speeds_m_s"] == pytest.approx(list(roots), abs=hp.v_tol)
+    end = res["speed_sweep_max_m_s"]
+    grid = np.linspace(1e-3, end, 3000)
+    far = np.min(np.abs(grid[:, None] - np.array(roots)[None, :]), axis=1) > 2 * hp.v_tol
+    inside = np.zeros(grid.size, bool)
+    for lo, hi in res["unstable_speed_ranges_m_s"]:
+        inside |= (grid >= lo) & (grid <= hi)
+    assert np.array_equal(inside[far], (g(grid) > 0)[far]), res["unstable_speed_ranges_m_s"]
+
+
+def test_harness_island_probes_lie_beyond_one_plus_sigma(monkeypatch):
+    """The long-caster island (FmuBackend.island): with the set's own caster short, the
+    probe lines must have L = l/a > 1 + Sigma (docs: l = f (a + sigma), f = 1.5, 2, 3).
+    A tyre unstable only on short casters (g > 0 for l < a + sigma) has no island: the
+    harness must report none, and every wheel it ran had l > a + sigma."""
+    p = load_params(TABLE2)
+    p = p.replace(l=0.5 * (p.a + p.sigma))
+    harness, asked = _synthetic_growth(
+        monkeypatch, lambda q: 1.0 if q.l < q.a + q.sigma else -1.0)
+    d = to_dimensionless(p)
+    assert d.L < 1 + d.Sigma
+    row = {"unstable_speed_ranges_m_s": [[0.1, 0.4]]}
+    res = harness.FmuBackend(_FakeTyre(), TyreHarnessParams()).island(p, d, row)
+    assert asked and all(q.l > q.a + q.sigma for q in asked), [q.l for q in asked]
+    assert res["finds_long_caster_island"] is False and res["island_V_range"] is None
+
+
+class _FakeTyre:
+    """What FmuBackend reads of a tyre besides the runs (the runs are replaced)."""
+    model_label = "synthetic"
+    path = Path("synthetic.fmu")
+    start: dict = {}

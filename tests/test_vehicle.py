@@ -132,6 +132,43 @@ def test_hitch_energy_bookkeeping(fmus):
     assert 0.15 < split[1] / split[0] < 0.35
 
 
+def test_hitch_energy_check_on_a_record_with_closed_forms():
+    """hitch_energy_check's numbers on a synthetic record whose works have closed forms:
+    the hitch velocity and the force both linear in t, V = (1 + 2t, 0.5 - t) m/s,
+    F = (2 - t, 1 + 3t) N, sampled every 0.1 s over 1 s.  What the vehicle delivers (it
+    holds F_k over step k while its hitch moves by the exact displacement of V) and what
+    the trailer receives (it holds V_k, the force's exact integral over the step) from
+    these closed forms; G from the kinematics of the structure's centre of mass, l_c
+    behind the hitch: its kinetic energy m |V - l_c psidot e_y|^2/2 less the rotational
+    part m l_c^2 psidot^2/2 that E_stored holds.  1e-12 relative: sums of ten terms."""
+    t = np.linspace(0.0, 1.0, 11)
+    psi, om = 0.3 * np.sin(2 * t), 0.6 * np.cos(2 * t)
+    W_tow = 0.25 * t
+    r = {"time": t, "car.v_hitch_x": 1 + 2 * t, "car.v_hitch_y": 0.5 - t,
+         "trailer.F_hitch_x": 2 - t, "trailer.F_hitch_y": 1 + 3 * t,
+         "trailer.psi": psi, "trailer.psidot": om, "trailer.W_tow": W_tow}
+    m, l_c = 7.0, 0.4
+    X, Y = t + t ** 2, 0.5 * t - 0.5 * t ** 2                  # the hitch's displacement
+    Ix, Iy = 2 * t - 0.5 * t ** 2, t + 1.5 * t ** 2             # the force's integral
+    vx, vy, Fx, Fy = (r[k] for k in ("car.v_hitch_x", "car.v_hitch_y", "trailer.F_hitch_x",
+                                     "trailer.F_hitch_y"))
+    delivered = np.sum(Fx[:-1] * np.diff(X) + Fy[:-1] * np.diff(Y))
+    received = np.sum(vx[:-1] * np.diff(Ix) + vy[:-1] * np.diff(Iy))
+
+    def G(k):
+        cx = vx[k] + l_c * om[k] * np.sin(psi[k])             # V - l_c psidot e_y
+        cy = vy[k] - l_c * om[k] * np.cos(psi[k])
+        return 0.5 * m * (cx ** 2 + cy ** 2) - 0.5 * m * l_c ** 2 * om[k] ** 2
+    e = hitch_energy_check(r, m, l_c)
+    assert e["W_delivered_j"] == pytest.approx(delivered, rel=1e-12)
+    assert e["W_received_j"] == pytest.approx(received, rel=1e-12)
+    assert e["splitting_j"] == pytest.approx(delivered - received, rel=1e-12)
+    assert e["delta_G_j"] == pytest.approx(G(-1) - G(0), rel=1e-12)
+    assert e["W_tow_j"] == pytest.approx(0.25, rel=1e-12)
+    assert e["residual_j"] == pytest.approx(e["W_hitch_j"] - 0.25 - (G(-1) - G(0)),
+                                            rel=1e-12)
+
+
 def test_vehicle_lane_change_scenario(fmus, tmp_path):
     s = run_scenario("vehicle_lane_change", tmp_path, settings={"t_end": 4.0}, fmu=fmus[0])
     for where in ("inside", "outside"):
