@@ -59,16 +59,20 @@ def test_batch_run_equals_single_steps():
 def test_core_run_refuses_a_record_buffer_that_is_too_short():
     """The compiled core's batch run (binding.Core.run, tw_run) writes one row of outputs
     every ``every`` steps, nsteps // every rows: a buffer one row short is a ValueError
-    before the C code is called (it would write past the buffer's end); a buffer of the
-    right size is filled, its last row the outputs after the last step (exact: a copy)."""
+    before the C code is called (it would write past the buffer's end), nothing written;
+    a buffer of the right size is filled, its last row the outputs after the last step
+    (exact: a copy)."""
     from towedwheel._native import binding
     c = binding.Core(M, 40, 2)
     x = np.linspace(-M.a, M.a, 40)
     c.start(0.0, 0.01, -2.0, (M.l - x) * 0.01, M.v, 0.0, 0.0, 0.0, 1e-4)
     nsteps, every = 30, 3
+    # the short buffer a view of a longer array: a write past its end lands in memory
+    # this test owns (and is seen there), not in the heap's bookkeeping
+    room = np.zeros((nsteps // every + 1, binding.NOUT))
     with pytest.raises(ValueError, match="rec must be"):
-        c.run(nsteps, every, np.zeros((nsteps // every - 1, binding.NOUT)), M.v, 0.0, 0.0,
-              0.0)
+        c.run(nsteps, every, room[:nsteps // every - 1], M.v, 0.0, 0.0, 0.0)
+    assert not room.any()                   # refused before anything was written
     rec = np.full((nsteps // every, binding.NOUT), np.nan)
     done, _ = c.run(nsteps, every, rec, M.v, 0.0, 0.0, 0.0)
     assert done == nsteps and np.isfinite(rec).all()
