@@ -62,7 +62,7 @@ def _load() -> C.CDLL:
         raise ImportError(
             f"towedwheel's compiled core {LIB_PATH.name} is missing in {LIB_PATH.parent}: "
             f"build it with 'python3 -m pip install -e .' (needs a C99 compiler, e.g. gcc) "
-            f"or, in a source tree, 'python3 setup.py build_ext --inplace'")
+            f"or, in a source tree, 'python3 setup.py build_ext --inplace' (setuptools >= 77)")
     L = C.CDLL(str(LIB_PATH))
     sig = {
         "tw_core_create": (_P, [C.POINTER(TwParams), _I, _I, C.c_char_p, C.c_size_t]),
@@ -167,7 +167,8 @@ class Core:
         size = lib.tw_state_size(h)
         if size != state_size(self.n):
             raise ImportError(f"{LIB_PATH.name} does not match this binding (state size "
-                              f"{size}): rebuild it (python3 setup.py build_ext --inplace)")
+                              f"{size}): rebuild it (python3 -m pip install -e ., or "
+                              f"python3 setup.py build_ext --inplace with setuptools >= 77)")
         self.st = _view(self._owner, lib.tw_state(h), size)
         self.cache = _view(self._owner, lib.tw_cache(h), 11)
         self.y = self.st[ST_Y:ST_Y + self.n + 2]
