@@ -4,6 +4,12 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# under pytest-xdist (the README's test command: one worker per CPU) each worker keeps
+# to one BLAS thread, so that two workers do not run four threads on two cores; set
+# before numpy is first imported in the worker (a plain run keeps numpy's default)
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = ROOT / "scenarios" / "params"
