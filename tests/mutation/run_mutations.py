@@ -8,8 +8,9 @@ For each hand-written mutation in ``mutations.toml`` it copies the files git tra
 a scratch folder, applies the one textual change (which must match exactly once, else
 the mutation list is stale and the run stops with an error), compiles the C core there
 (the files of setup.py's CORE_SOURCES in fmu_src/native, with setup.py's flags), and runs
-the README's test command there with ``-x`` (stop at the first failure).  A mutation is *killed* when the suite fails; the first
-failing test is reported as its killer.  A run cut by --timeout is no verdict (reported
+the default suite there with ``-x`` (stop at the first failure), in one process (the
+README's command spreads the same tests over the CPUs).  A mutation is *killed* when
+the suite fails; the first failing test is reported as its killer.  A run cut by --timeout is no verdict (reported
 as timed out, never as killed).  A survivor or a timeout exits with status 1.
 
 The scratch copy is imported through PYTHONPATH (it wins over the editable install),
