@@ -366,5 +366,21 @@ def test_reference_scheme_without_numba_names_the_extra(tmp_path):
     assert "Traceback" not in r.stderr and not (tmp_path / "r.csv").exists()
 
 
+def test_a_missing_path_is_not_taken_for_a_bundled_set(tmp_path, monkeypatch):
+    """A bundled set is named by its bare name, ``table2_rig`` or ``table2_rig.toml``
+    (resources.params_file's docstring); a path in a folder that does not exist is a
+    missing file even when its file name is a bundled set's: refused, naming the path,
+    never silently replaced by the shipped file."""
+    from towedwheel.errors import ParameterError
+    from towedwheel.resources import bundled_params, params_file
+    monkeypatch.chdir(tmp_path)
+    sets = bundled_params()
+    assert params_file("table2_rig") == params_file("table2_rig.toml") == sets["table2_rig"]
+    for text in (str(tmp_path / "nowhere" / "table2_rig.toml"), "nowhere/table2_rig"):
+        with pytest.raises(ParameterError, match="does not exist") as e:
+            params_file(text)
+        assert text in str(e.value)
+
+
 if __name__ == "__main__":
     print(markdown_table())

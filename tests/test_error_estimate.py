@@ -523,3 +523,20 @@ def test_verdict_under_hitch_motion():
     assert 1.0 / 3.0 <= row["estimate"] / row["true_error"] <= 3.0
     # the sway is the only excitation: without it the caster stays at rest
     assert row["errors"]["psi_max"] < 0.005
+
+
+def test_smallest_mesh_with_a_companion_has_an_estimate():
+    """The error estimator's companion needs n >= 21 (SolverOptions.error_estimate's
+    'needs n >= 21', twcore.h TW_COMP_MIN_N): on n = 21, the smallest such mesh, the
+    solver reports an estimate (a finite number; 1 s of a run, too short to be judged,
+    but there), on n = 20 none, and says why."""
+    p = envelope_params("point_M")
+    for n, has in ((21, True), (20, False)):
+        r = simulate(p, SolverOptions(n=n), t_end=1.0, initial={"psidot0": -2.0},
+                     keep_solver=True)
+        est = r.solver.error_estimate()
+        assert (est["max"] is not None) == has, (n, est)
+        if has:
+            assert math.isfinite(est["max"]) and est["max"] >= 0.0
+        else:
+            assert "no companion" in est["note"]

@@ -323,3 +323,28 @@ def test_do_step_flags_and_last_successful_time(dir3):
     check(step(5e-3, 1e-3), 0, False, 6e-3)
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_structural_parameter_nq_declared_range(dir3):
+    """nq takes every value of the range its modelDescription declares, both ends
+    included, and refuses one beyond either end (FMI 3.0, 2.4.7.4: min and max bound the
+    values a variable may be set to): the binary's bounds (tw_fmu.h TWF_NQ_MIN/MAX) are
+    the declared ones.  Integers: exact, no tolerance."""
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+    nq = ET.parse(Path(dir3) / "modelDescription.xml").getroot().find(
+        ".//UInt64[@name='nq']")
+    lo, hi = int(nq.get("min")), int(nq.get("max"))
+    for val, ok in ((lo, True), (hi, True), (lo - 1, False), (hi + 1, False)):
+        log = Logger3()
+        fmu, vr = slave3(dir3, logger=log, init=False)
+        fmu.enterConfigurationMode()
+        if ok:
+            fmu.setUInt64([vr["nq"]], [val])
+            fmu.exitConfigurationMode()
+            assert fmu.getUInt64([vr["nq"]]) == [val]
+        else:
+            with pytest.raises(FMICallException) as e:
+                fmu.setUInt64([vr["nq"]], [val])
+            assert e.value.status == ERROR and log.has(ERROR, f"'nq' = {val} is out of range")
+        fmu.freeInstance()

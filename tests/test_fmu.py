@@ -137,3 +137,21 @@ def test_the_start_speed_is_the_hitch_speed_in_any_direction(built, model):
         close(fmu)
     assert got[0][0] == expect_n and got[0][1] == pytest.approx(expect_dt, rel=1e-12)
     assert got[1] == got[0] and got[2] == got[0], got
+
+
+def test_fmu_log_keeps_warnings_and_reports_only_failures(capsys):
+    """FmuLog (towedwheel.importer): every message of status warning (1) or worse is
+    kept, a warning is also printed to stderr as it comes (the runs' accuracy warnings,
+    fmu_runner's ``accuracy_warnings``, are read from the kept ones), an OK message (0)
+    is not kept, and ``error()`` quotes only discard and worse (status >= 2); the FMU's
+    doubled '%' (a format string without arguments) comes back single.  Exact strings."""
+    from towedwheel.importer import FmuLog
+    log = FmuLog("TowedWheel")
+    for st, msg in ((0, b"ok"), (1, b"less accurate than asked: 5%% energy_tolerance"),
+                    (2, b"input v rejected")):
+        log.logger(None, None, st, b"cat", msg)
+    assert log.messages == [(1, "less accurate than asked: 5% energy_tolerance"),
+                            (2, "input v rejected")]
+    assert "towedwheel: TowedWheel warning: less accurate than asked" in capsys.readouterr().err
+    assert str(log.error(RuntimeError("doStep failed"))) == \
+        "TowedWheel: doStep failed [failed]: input v rejected"

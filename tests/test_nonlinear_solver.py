@@ -371,3 +371,33 @@ def test_growth_rate_null_comes_with_a_reason():
     assert note is None and abs(rate - 0.1) < 2e-3  # extrema-based fit of e^{0.1 t}
     rate, note = growth_rate_note(t, np.exp(-0.1 * t) * np.sin(2 * np.pi * 2.0 * t))
     assert rate is None and note
+
+
+def test_mesh_bound_is_ten_points():
+    """n is 0 (the rule) or an integer in [10, 5000] (SolverOptions' documented range):
+    the bound n = 10 itself is accepted and steps, the next integer below it, n = 9, is
+    refused with a message naming n (as test_declared_ranges does for the declared
+    ranges; integers, so no tolerance)."""
+    s = make_solver(M, SolverOptions(n=10), psidot0=-2.0)
+    s.advance(0.01, M.v)
+    assert s.n == 10 and np.all(np.isfinite(s.y))
+    with pytest.raises(ParameterError, match="'n' = 9 is out of range"):
+        SolverOptions(n=9)
+
+
+def test_set_state_refuses_an_estimator_part_of_another_length():
+    """A state whose estimator part (the run's statistics and the companion's state) is
+    not this solver's length, as one saved for another n or by another version, is
+    refused with a ParameterError that says which part, and the solver is left as it was
+    (bitwise: the fast scheme's set_state checks before it sets anything)."""
+    s = make_solver(M, SolverOptions(n=40), psidot0=-2.0)
+    for _ in range(50):
+        s.step()
+    st = json.loads(json.dumps(s.get_state()))
+    for _ in range(30):
+        s.step()
+    y1, t1 = s.y.copy(), s.t
+    for tail in (st["estimator"][:-1], st["estimator"] + [0.0]):
+        with pytest.raises(ParameterError, match="estimator part"):
+            s.set_state(dict(st, estimator=tail))
+        assert np.array_equal(s.y, y1) and s.t == t1

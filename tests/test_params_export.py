@@ -127,3 +127,15 @@ def test_exported_start_values_run_the_files_model(built, tmp_path):
     ref = native_zoh_run(s, t, u)[:, ALL_NAMES.index("psi")]
     assert np.max(np.abs(ref)) > 1e-3
     assert np.max(np.abs(res["psi"] - ref)) < 1e-13          # rad: fmpy's clock rounding
+
+
+def test_tyre_fmu_export_refuses_psidot0():
+    """``--psidot0`` is a start value of the towed-wheel FMUs (the caster's initial rate);
+    the TyreModels FMU has no caster, so asking for it with ``--fmu TyreModels`` is
+    refused with a message naming it, not silently dropped; without it the export is the
+    tyre FMU's parameters alone (no psidot0 key)."""
+    from towedwheel.params_cli import export_values
+    src = ROOT / "scenarios/params/table2_rig.toml"
+    assert "psidot0" not in export_values(src, "TyreModels")
+    with pytest.raises(ParameterError, match="psidot0.*no caster"):
+        export_values(src, "TyreModels", psidot0=-2.0)

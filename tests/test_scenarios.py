@@ -382,8 +382,13 @@ def test_hitch_manoeuvres_are_consistent(man):
 
 
 def test_fmu_vs_native(fmu, tmp_path):
+    """The FMU through fmpy against the native solver: the same core on the same time
+    grid, so psi agrees to 1e-9 rad (the scenario's own tolerance) and so does the slip
+    work W_slip, output for output (to 1e-9 J: bitwise in practice; W_slip reaches 12 J
+    in these 3 s, and another column, P_slip up to 54 W, is tens of units off)."""
     s = run_scenario("fmu_vs_native", tmp_path, settings=dict(t_end=3.0), fmu=fmu)
     assert s["agree"] and s["max_abs_diff_psi_rad"] < 1e-9
+    assert s["max_abs_diff_W_slip_j"] < 1e-9
     assert not_blank(tmp_path / "fmu_vs_native.png")
 
 

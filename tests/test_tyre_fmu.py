@@ -308,6 +308,22 @@ def test_start_values_take_their_variables_types():
             _as_type("x", kind, v)
 
 
+def test_cli_start_text_keeps_its_literal():
+    """``--start NAME=VALUE`` text (tyres.cli._fmu_value): the type follows the literal,
+    'true'/'false' a bool, an integer literal an int, a decimal one a float, anything
+    else the text itself; so through the harness's conversion to the variable's type
+    (_as_type) a String variable gets the digits as typed ('3' stays '3', not '3.0') and
+    an Integer its integer.  Exact values and types."""
+    from towedwheel.tyres.cli import _fmu_value
+    from towedwheel.tyres.harness import _as_type
+    assert type(_fmu_value("3")) is int and type(_fmu_value("2.5")) is float
+    assert _fmu_value(" TRUE ") is True and _fmu_value("brush") == "brush"
+    for text, kind, want in (("3", "String", "3"), ("3", "Integer", 3), ("2.5", "Real", 2.5),
+                             ("brush", "String", "brush"), ("false", "Boolean", False)):
+        got = _as_type("x", kind, _fmu_value(text))
+        assert got == want and type(got) is type(want), (text, kind, got)
+
+
 def _synthetic_growth(monkeypatch, g_of):
     """Replace the harness's FMU runs (harness.growth) by a known growth rate g_of(p)
     (1/s), recording every wheel it is asked about: the harness's logic alone, fast."""
