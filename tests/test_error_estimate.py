@@ -540,3 +540,7 @@ def test_smallest_mesh_with_a_companion_has_an_estimate():
             assert math.isfinite(est["max"]) and est["max"] >= 0.0
         else:
             assert "no companion" in est["note"]
+        # the summary says the same: a short run's estimate is 'not judged' where there
+        # is one; where there is none, its note says why (not that it is not judged)
+        note = r.summary["error_estimate"]["note"]
+        assert ("not judged" in note) == has and ("no companion" in note) == (not has), note

@@ -524,7 +524,9 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
         summ["relaxation_capped_note"] = capped_note
     summ["accuracy_warning"] = bool(_estimate_or_residual_warns(summ, params)
                                     or (capped or 0) > 0)
-    if not _settled(t_span, params):
+    # a short run's estimate is reported, not judged; where there is no estimate (no
+    # companion below its smallest mesh, the estimate switched off) its own note says why
+    if not _settled(t_span, params) and summ["error_estimate"]["max"] is not None:
         summ["error_estimate"]["note"] = (
             f"the run is shorter than {_L.EST_SETTLE:g} natural periods: the estimate is "
             f"reported, not judged")
