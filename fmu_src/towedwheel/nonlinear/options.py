@@ -10,9 +10,8 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..fields import check_number
+from ..fields import Range, check_integer, check_number, param, validate
 from ..params import SPEED_MAX, ParameterError, TowedWheelParams
-from ..fields import Range, check_integer, param, validate
 
 __all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "SolverOptions",
            "check_solver_params", "check_inputs"]
