@@ -10,8 +10,9 @@ the mutation list is stale and the run stops with an error), compiles the C core
 (the files of setup.py's CORE_SOURCES in fmu_src/native, with setup.py's flags), and runs
 the default suite there with ``-x`` (stop at the first failure), in one process (the
 README's command spreads the same tests over the CPUs).  A mutation is *killed* when
-the suite fails; the first failing test is reported as its killer.  A run cut by --timeout is no verdict (reported
-as timed out, never as killed).  A survivor or a timeout exits with status 1.
+the suite fails; the first failing test is reported as its killer.  A run cut by
+--timeout is no verdict (reported as timed out, never as killed).  A survivor or a
+timeout exits with status 1.
 
 The scratch copy is imported through PYTHONPATH (it wins over the editable install),
 so the installed package is never touched.
@@ -129,8 +130,8 @@ def run_one(mut: dict, timeout: float) -> dict:
     err = re.findall(r"^ERROR (\S+)", out, flags=re.M)
     # a run that timed out is no verdict: the suite neither failed nor passed (a hang
     # under the mutation, or a slow machine); reported apart, never counted as killed
-    return dict(id=mut["id"], what=mut["what"], file=mut["file"], rc=rc,
-                killed=rc not in (0, "timeout"), timed_out=rc == "timeout",
+    verdict = "TIMEOUT" if rc == "timeout" else "SURVIVED" if rc == 0 else "killed"
+    return dict(id=mut["id"], what=mut["what"], file=mut["file"], rc=rc, verdict=verdict,
                 killer=(killer or err or [f"rc={rc}"])[0], wall_s=wall)
 
 
@@ -152,20 +153,20 @@ def main() -> int:
     for m in muts:
         r = run_one(m, a.timeout)
         rows.append(r)
-        verdict = "killed" if r["killed"] else "TIMEOUT" if r["timed_out"] else "SURVIVED"
-        print(f"{r['id']:22s} {verdict:8s} "
+        print(f"{r['id']:22s} {r['verdict']:8s} "
               f"{r['wall_s']:7.1f} s  {r['killer']}", flush=True)
+    cell = {"killed": None, "SURVIVED": "**survived**", "TIMEOUT": "**timed out**"}
     lines = ["| id | mutation | file | killed by | s |", "|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| `{r['id']}` | {r['what']} | `{r['file']}` | "
-                     f"{'`' + r['killer'] + '`' if r['killed'] else '**timed out**' if r['timed_out'] else '**survived**'} | "
+                     f"{cell[r['verdict']] or '`' + r['killer'] + '`'} | "
                      f"{r['wall_s']:.0f} |")
     table = "\n".join(lines)
     print("\n" + table)
     if a.report:
         Path(a.report).write_text(table + "\n")
-    survivors = [r["id"] for r in rows if not r["killed"] and not r["timed_out"]]
-    timed_out = [r["id"] for r in rows if r["timed_out"]]
+    survivors = [r["id"] for r in rows if r["verdict"] == "SURVIVED"]
+    timed_out = [r["id"] for r in rows if r["verdict"] == "TIMEOUT"]
     if survivors:
         print(f"\nsurvivors: {', '.join(survivors)}")
     if timed_out:
