@@ -383,13 +383,73 @@ def test_hitch_manoeuvres_are_consistent(man):
 
 def test_fmu_vs_native(fmu, tmp_path):
     """The FMU through fmpy against the native solver: the same core on the same time
-    grid, so psi agrees to 1e-9 rad (the scenario's own tolerance) and so does the slip
-    work W_slip, output for output (to 1e-9 J: bitwise in practice; W_slip reaches 12 J
-    in these 3 s, and another column, P_slip up to 54 W, is tens of units off)."""
+    grid, so every one of the FMU's outputs agrees with the native run's (psi, the
+    forces, the powers, the works, the profile, psi_rel, E_dissipated and
+    energy_residual at every communication point; the error estimate, n_mesh and dt_step
+    at the end), to 1e-9 of its scale (the scenario's own tolerance): bitwise in practice
+    (0.0 measured).  W_slip reaches 12 J in these 3 s, and another column, P_slip up to
+    54 W, is tens of units off, so a column taken for another fails."""
+    import fmpy
+    from towedwheel.importer import unzipped
     s = run_scenario("fmu_vs_native", tmp_path, settings=dict(t_end=3.0), fmu=fmu)
-    assert s["agree"] and s["max_abs_diff_psi_rad"] < 1e-9
-    assert s["max_abs_diff_W_slip_j"] < 1e-9
+    assert s["agree"] and s["max_abs_diff_psi_rad"] < 1e-9 and s["disagree"] == []
+    assert s["max_abs_diff_W_slip_j"] < 1e-9 and s["max_relative_diff"] < 1e-9
+    md = fmpy.read_model_description(unzipped(fmu))
+    outputs = {v.name for v in md.modelVariables if v.causality == "output"}
+    rows = (tmp_path / "fmu_vs_native_outputs.csv").read_text().splitlines()[1:]
+    assert {r.split(",")[0] for r in rows} == outputs       # every output, none twice
+    assert s["outputs_compared"] == len(rows) == len(outputs) == 42
+    scale = {r.split(",")[0]: float(r.split(",")[2]) for r in rows}
+    # the scales are the native run's: psi's first swing, the estimate's last value
+    assert 0.29 < scale["psi"] < 0.31 and scale["n_mesh"] == 97.0
+    assert 0.0 < scale["error_max"] < 0.02 and scale["W_slip"] > 1.0
     assert not_blank(tmp_path / "fmu_vs_native.png")
+
+
+@pytest.mark.parametrize("name,factor", [("F_y", 1.0 + 1e-7), ("error_P_slip", 1.0 + 1e-7),
+                                         ("energy_residual", 1.0 + 1e-6)])
+def test_fmu_vs_native_names_an_output_off_by_a_wrong_coefficient(fmu, tmp_path,
+                                                                   monkeypatch, name, factor):
+    """The scenario's judgement end to end: one FMU output scaled by a factor 1e-7 (or
+    1e-6) off, as a wrong coefficient in the FMU would make it, and the scenario no
+    longer agrees and names that output, and only that one."""
+    from towedwheel.scenarios import fmu_vs_native
+    real = fmu_vs_native.run_fmu
+
+    def off(*a, **k):
+        r = real(*a, **k)
+        r[name] = r[name] * factor
+        return r
+    monkeypatch.setattr(fmu_vs_native, "run_fmu", off)
+    s = run_scenario("fmu_vs_native", tmp_path, settings=dict(t_end=1.0), fmu=fmu)
+    assert not s["agree"] and s["disagree"] == [name] and s["worst_output"] == name
+
+
+def test_fmu_vs_native_compare_judges_each_output_on_its_own_scale():
+    """compare(): relative to each output's largest |native| value (1e-9 of 0.3 rad for
+    psi, of 5000 N for a force); a zero column must stay zero; a NaN never agrees; a
+    final value is compared with the FMU's last row."""
+    from towedwheel.scenarios.fmu_vs_native import compare
+    t = np.linspace(0.0, 1.0, 11)
+    native = {"psi": 0.3 * np.sin(0.5 * np.pi * t), "F_y": 5000.0 * np.cos(t), "P_string": 0.0 * t,
+              "n_mesh": np.float64(97.0)}
+    fmu = {k: np.array(v, dtype=float) * np.ones_like(t) for k, v in native.items()}
+    fmu["n_mesh"] = np.r_[np.zeros(10), 97.0]     # only the last row counts
+    c = compare(fmu, native, 1e-9)
+    assert c["agree"] and c["outputs_compared"] == 4 and c["max_relative_diff"] == 0.0
+    fmu["F_y"] = fmu["F_y"] + 4e-6             # 4e-6 N: 8e-10 of 5000 N, within 1e-9
+    fmu["psi"] = fmu["psi"] + 4e-10            # 4e-10 rad: 1.5e-9 of 0.3 rad, beyond
+    c = compare(fmu, native, 1e-9)
+    assert c["disagree"] == ["psi"] and c["worst_output"] == "psi"
+    assert c["outputs"]["psi"]["relative_diff"] == pytest.approx(4e-10 / 0.3, rel=1e-3)
+    assert c["outputs"]["F_y"]["agree"]
+    fmu["psi"] = native["psi"].copy()
+    fmu["P_string"] = fmu["P_string"] + 1e-300     # a zero column: any difference fails
+    fmu["n_mesh"] = np.r_[np.zeros(10), 49.0]
+    assert compare(fmu, native, 1e-9)["disagree"] == ["P_string", "n_mesh"]
+    fmu["P_string"] = 0.0 * t
+    fmu["n_mesh"] = np.r_[np.zeros(10), np.nan]
+    assert compare(fmu, native, 1e-9)["disagree"] == ["n_mesh"]
 
 
 @pytest.mark.parametrize("text,needle", [

@@ -309,17 +309,20 @@ def test_start_values_take_their_variables_types():
 
 
 def test_cli_start_text_keeps_its_literal():
-    """``--start NAME=VALUE`` text (tyres.cli._fmu_value): the type follows the literal,
-    'true'/'false' a bool, an integer literal an int, a decimal one a float, anything
-    else the text itself; so through the harness's conversion to the variable's type
-    (_as_type) a String variable gets the digits as typed ('3' stays '3', not '3.0') and
-    an Integer its integer.  Exact values and types."""
+    """``--start NAME=VALUE`` text (tyres.cli._fmu_value) is passed on as text, stripped,
+    and converted only to the FMU variable's declared type (harness._as_type): a String
+    variable gets the characters as typed ('1e3' stays '1e3', not '1000.0'; '3' not
+    '3.0'; 'TRUE' not 'True'), a Real, an Integer or a Boolean its value.  Exact values
+    and types."""
     from towedwheel.tyres.cli import _fmu_value
     from towedwheel.tyres.harness import _as_type
-    assert type(_fmu_value("3")) is int and type(_fmu_value("2.5")) is float
-    assert _fmu_value(" TRUE ") is True and _fmu_value("brush") == "brush"
-    for text, kind, want in (("3", "String", "3"), ("3", "Integer", 3), ("2.5", "Real", 2.5),
-                             ("brush", "String", "brush"), ("false", "Boolean", False)):
+    assert _fmu_value(" 1e3 ") == "1e3" and _fmu_value("brush") == "brush"
+    for text, kind, want in (("3", "String", "3"), ("1e3", "String", "1e3"),
+                             ("2.50", "String", "2.50"), ("TRUE", "String", "TRUE"),
+                             ("3", "Integer", 3), ("1e3", "Integer", 1000),
+                             ("2.5", "Real", 2.5), ("1e3", "Real", 1000.0),
+                             ("brush", "String", "brush"), ("false", "Boolean", False),
+                             (" TRUE ", "Boolean", True)):
         got = _as_type("x", kind, _fmu_value(text))
         assert got == want and type(got) is type(want), (text, kind, got)
 

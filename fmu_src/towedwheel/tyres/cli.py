@@ -126,16 +126,12 @@ def cmd_benchmark(args: Namespace) -> int:
     return 0
 
 
-def _fmu_value(text: str):
-    t = text.strip()
-    if t.lower() in ("true", "false"):
-        return t.lower() == "true"
-    for conv in (int, float):
-        try:
-            return conv(t)
-        except ValueError:
-            pass
-    return t
+def _fmu_value(text: str) -> str:
+    """The text of ``--start NAME=VALUE``, stripped and not converted: the harness
+    converts it to the FMU variable's declared type (harness._as_type), so a String
+    variable gets the text as typed ('1e3' stays '1e3', '3' stays '3') and a Real, an
+    Integer or a Boolean its value."""
+    return text.strip()
 
 
 def _cmd_fmu(args: Namespace, files) -> int:
