@@ -135,3 +135,28 @@ def test_set_and_setting_are_checked_while_parsing():
     b = build_parser().parse_args(["scenario", "run", "micro_shimmy_M", "--setting",
                                    "t_end=3", "--setting", "meshes=100,150"])
     assert b.setting == {"t_end": 3.0, "meshes": "100,150"}   # checked before the run
+
+
+def _set_help(cmd):
+    for path, a in _walk(build_parser()):
+        if path == ("towedwheel", cmd) and "--set" in a.option_strings:
+            return " ".join(a.help.split())
+    raise AssertionError(f"{cmd} has no --set")
+
+
+@pytest.mark.parametrize("cmd", ["simulate", "continuation", "fold-curve"])
+def test_set_help_names_the_sigma_range_the_solver_accepts(cmd, tmp_path, capsys):
+    """The help of --set in a command that runs the nonlinear solver names the sigma it
+    accepts, [1e-06, 100] (the tails (5) need sigma > 0), not the parameter file's
+    [0, 100]; the linear analysis (roots) keeps [0, 100].  The bound is the refusal's:
+    sigma = 1e-6 runs, 9e-7 is refused naming sigma (simulate, 1 ms simulated)."""
+    assert "sigma [m] [1e-06, 100];" in _set_help(cmd)
+    assert "sigma [m] [0, 100];" in _set_help("roots")
+    if cmd != "simulate":
+        return
+    base = ["simulate", "--params", str(TABLE1), "--t-end", "0.001", "--out"]
+    assert main(base + [str(tmp_path / "a"), "--set", "sigma=1e-6"]) == 0
+    capsys.readouterr()
+    assert main(base + [str(tmp_path / "b"), "--set", "sigma=9e-7"]) == 2
+    err = capsys.readouterr().err
+    assert "'sigma' = 9e-07 is out of range" in err and "[1e-06, 100]" in err

@@ -125,16 +125,18 @@ def _word(text: str):
 
 
 def add_set_arg(p: argparse.ArgumentParser, classes: Any = None, what: str | None = None,
-                elsewhere: tuple = ()) -> None:
+                elsewhere: tuple = (), ranges: dict[str, Any] | None = None) -> None:
     """``--set NAME=VALUE``: a physical parameter (SI units), repeatable; the fields of
-    ``classes`` (default ``TowedWheelParams``)."""
+    ``classes`` (default ``TowedWheelParams``).  ``ranges``: the ranges the command's own
+    room narrows (the help then names those it accepts, e.g. the nonlinear solver's
+    sigma > 0)."""
     classes = tuple(classes or (TowedWheelParams,))
     action = type("SetParameter", (Overrides,), {"classes": classes,
                                                  "elsewhere": tuple(elsewhere)})
     p.add_argument("--set", metavar="NAME=VALUE", action=action, default=None,
                    help=what or ("a physical parameter in SI units (repeatable), over "
                                  "--params. Parameters: " + "; ".join(
-                                     fields_help(c) for c in classes)))
+                                     fields_help(c, ranges) for c in classes)))
 
 
 def add_settings_arg(p: argparse.ArgumentParser, classes: Any, what: str,
@@ -205,14 +207,20 @@ PARAMS_HELP = ("parameter file (TOML, SI units) or the name of a bundled set, e.
                "table1_point_M ('towedwheel params list')")
 
 
-def fields_help(cls: Any) -> str:
-    return "; ".join(f"{d['name']} [{d['unit']}] {d['range']}" for d in describe_fields(cls))
+def fields_help(cls: Any, ranges: dict[str, Any] | None = None) -> str:
+    """Each field of ``cls`` as 'name [unit] range', the range from ``ranges`` where it
+    names the field (a command that accepts less than the parameter file does)."""
+    ranges = ranges or {}
+    return "; ".join(f"{d['name']} [{d['unit']}] {ranges.get(d['name'], d['range'])}"
+                     for d in describe_fields(cls))
 
 
-def add_params_args(p: argparse.ArgumentParser, required: bool = False) -> None:
+def add_params_args(p: argparse.ArgumentParser, required: bool = False,
+                    ranges: dict[str, Any] | None = None) -> None:
+    """``--params FILE|NAME`` and ``--set NAME=VALUE`` (``ranges``: add_set_arg)."""
     p.add_argument("--params", metavar="FILE|NAME", required=required, action=ParamsFile,
                    help=PARAMS_HELP)
-    add_set_arg(p)
+    add_set_arg(p, ranges=ranges)
 
 
 def add_dimensionless_args(p: argparse.ArgumentParser) -> None:

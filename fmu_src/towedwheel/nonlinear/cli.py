@@ -32,7 +32,7 @@ from ..cli_common import (PARAMS_HELP, OutputFolder, ParamsFile, add_progress_ar
                           add_settings_arg)
 from ..params import ParameterError, TowedWheelParams, apply_overrides, load_params
 from .model import OUTPUT_NAMES, UNITS
-from .options import SCHEMES, SLIDING_RULES, SolverOptions
+from .options import SCHEMES, SIGMA_RANGE, SLIDING_RULES, SolverOptions
 from .simulate import SimulationResult
 
 _D = SolverOptions()      # the defaults: one per setting, the library's
@@ -49,7 +49,7 @@ def register(subparsers: Any) -> None:
                     "(DIR/summary.json) into --out DIR.")
     p.add_argument("--params", required=True, metavar="FILE|NAME", action=ParamsFile,
                    help=PARAMS_HELP)
-    add_set_arg(p, elsewhere=(("--setting", (SolverOptions,)),))
+    add_set_arg(p, elsewhere=(("--setting", (SolverOptions,)),), ranges={"sigma": SIGMA_RANGE})
     add_settings_arg(p, (SolverOptions,), "a setting of the solver by name (repeatable), "
                      "over the flags: " + ", ".join(SolverOptions.__dataclass_fields__),
                      elsewhere=(("--set", (TowedWheelParams,)),))

@@ -18,7 +18,7 @@ from typing import Any
 
 from ..cli_common import (check_flags, OutputFolder, add_params_args, add_progress_arg, add_range_args,
                           params_from_args)
-from ..nonlinear.options import PERIODIC_N
+from ..nonlinear.options import PERIODIC_N, SIGMA_RANGE
 
 __all__ = ["register"]
 
@@ -31,7 +31,7 @@ DESCRIPTION = ("Start on the stable small orbit at --from (found by simulation),
 
 def register(sub: Any) -> None:
     p = sub.add_parser("continuation", help=HELP, description=DESCRIPTION)
-    add_params_args(p, required=True)
+    add_params_args(p, required=True, ranges={"sigma": SIGMA_RANGE})
     add_range_args(p, "start value of the continuation parameter (SI; a speed in m/s for "
                       "the default --parameter v), where a stable orbit exists",
                    "the other end of the parameter range (SI)")

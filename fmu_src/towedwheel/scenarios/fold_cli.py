@@ -19,6 +19,7 @@ from typing import Any
 
 from ..cli_common import (check_flags, OutputFolder, add_params_args, add_range_args, add_sweep_args,
                           heartbeat, params_from_args, sweep_from_args)
+from ..nonlinear.options import SIGMA_RANGE
 from ..params import ParameterError
 from .micro_shimmy_region import MicroShimmyRegionSettings
 
@@ -36,7 +37,7 @@ def register(sub: Any) -> None:
                     "the stable orbit near the top of the linear island of (14), through "
                     "the fold to the unstable branch's end; the fold at --n and at the "
                     "--meshes, and its mesh limit.  One task per value on a Dask cluster.")
-    add_params_args(p, required=True)
+    add_params_args(p, required=True, ranges={"sigma": SIGMA_RANGE})
     p.add_argument("--parameter", default="l", metavar="NAME",
                    help="the second parameter by name (default l, the caster length)")
     add_range_args(p, "first value of the parameter (SI)", "last value of the parameter (SI)")
