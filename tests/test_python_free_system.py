@@ -107,9 +107,11 @@ def test_engine_from_a_fresh_venv_runs_the_archive(engine, engine_python, archiv
                            cwd=tmp_path, env=_clean_env())
         assert r.returncode != 0, f"{mod} is importable in the fresh venv"
     out = tmp_path / "result.npz"
+    # TMPDIR in the test's folder: ecos extracts the archive there and leaves it
+    # (ecospy 0.7.2), as a user's own script would
     r = subprocess.run([str(py), str(DRIVER), engine, str(archive), str(T_END), "0.001",
                         str(out), *NAMES], capture_output=True, text=True, cwd=tmp_path,
-                       env=_clean_env(), timeout=600)
+                       env=dict(_clean_env(), TMPDIR=str(tmp_path)), timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     got = np.load(out)
     ref = master_run()

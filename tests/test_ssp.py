@@ -34,7 +34,7 @@ def test_archive_layout_and_round_trip(archive):
                                         "resources/trailer.fmu"]
         assert z.read("resources/trailer.fmu") == Path(native).read_bytes()
     osp = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
-    back = read_ssp(ssp)
+    back = read_ssp(ssp, extract_to=ssp.parent / "extracted")
     assert back.initial == osp.initial and back.connections == osp.connections
     assert back.base_step == osp.base_step and back.start_time == osp.start_time
     # the SSD names the four hitch signals and the force back, and the vehicle's and the
@@ -155,6 +155,47 @@ def test_ecos_runs_the_archive_with_its_parameters(archive):
     osp = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
     osp.simulators = {"car": Path(car), "trailer": Path(native)}
     assert np.array_equal(run_ecos(osp, 5.0, record=rec)["trailer.psi"], e["trailer.psi"])
+
+
+def test_the_runs_leave_the_temporary_folder_as_they_found_it(archive, tmp_path,
+                                                               monkeypatch):
+    """Every master, on the archive and on a SystemStructure, removes what it put in the
+    temporary folder: run_master's and run_ecos's extraction of the archive, run_libcosim's
+    OSP file, run_libcosim_isolated's result file, ecos's own extraction (ecospy 0.7.2
+    leaves TMPDIR/ecos_ssp_<uuid>; run_ecos points TMPDIR into a folder of its own and
+    removes it) and TMPDIR itself restored.  Before, each run left 0.5-2 MB behind.  The
+    temporary folder (Python's and TMPDIR for the C++ engines) is a fresh folder here, so
+    anything left in it is this test's."""
+    import tempfile
+    from _tools import require_module
+    from towedwheel.master import run_ecos, run_libcosim, run_libcosim_isolated, run_master
+    from towedwheel.system import read_osp
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setenv("TMPDIR", str(tmp))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    ssp, native, car = archive
+    osp = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
+    osp.simulators = {"car": Path(car), "trailer": Path(native)}
+    rec = {"trailer": ["psi"]}
+    runs = {"run_master(ssp)": lambda: run_master(ssp, 0.01, record=rec),
+            "run_libcosim(ssp)": lambda: run_libcosim(ssp, 0.01, record=rec),
+            "run_libcosim(system)": lambda: run_libcosim(osp, 0.01, record=rec),
+            "run_libcosim_isolated(system)": lambda: run_libcosim_isolated(osp, 0.01,
+                                                                           record=rec)}
+    try:
+        require_module("ecospy", "ecospy 0.7.2 (NTNU's ecos; needs libtbb12)")
+        runs["run_ecos(ssp)"] = lambda: run_ecos(ssp, 0.01, record=rec)
+        runs["run_ecos(system)"] = lambda: run_ecos(osp, 0.01, record=rec)
+    except pytest.skip.Exception:
+        pass
+    for name, run in runs.items():
+        out = run()
+        assert out["trailer.psi"].size == 11, name
+        assert sorted(p.name for p in tmp.iterdir()) == [], name
+        assert tempfile.gettempdir() == str(tmp)
+    import os
+    assert os.environ["TMPDIR"] == str(tmp)
 
 
 def test_bad_archives_are_errors(tmp_path):

@@ -15,14 +15,15 @@ Inputs are held over each step (zero-order hold), so the splitting error is O(h)
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
 from .importer import FmuLog, unzipped
 from .params import ParameterError
-from .system import SystemStructure, load_system, read_osp, with_overrides, write_osp
+from .system import SystemStructure, opened_system, read_osp, with_overrides, write_osp
 
 __all__ = ["run_master", "run_libcosim", "run_libcosim_isolated", "run_ecos"]
 
@@ -33,25 +34,32 @@ def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
     """Run the same system in OSP libcosim (libcosimpy); same output layout as run_master."""
     import tempfile
 
-    from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
 
     ssp_path = None
-    if not isinstance(system, SystemStructure):
-        if Path(system).suffix == ".ssp":
-            ssp_path = Path(system).resolve()
-        system = load_system(system)
+    if not isinstance(system, SystemStructure) and Path(system).suffix == ".ssp":
+        ssp_path = Path(system).resolve()
     log_output_level(CosimLogLevel.ERROR)
-    if ssp_path is not None:
-        # libcosim reads the SSP archive itself; its step in integer nanoseconds
-        ex = CosimExecution.from_ssp_file(str(ssp_path),
-                                          step_size=int(round(system.base_step * 1e9)))
-    else:
-        wd = Path(workdir or tempfile.mkdtemp(prefix="osp_"))
-        osp = write_osp(system, wd / "OspSystemStructure.xml")
-        ex = CosimExecution.from_osp_config_file(str(osp))
+    # the OSP file written for a SystemStructure: into workdir if given (kept), else a
+    # temporary folder removed after the run (it used to stay, one per run)
+    with opened_system(system) as system, tempfile.TemporaryDirectory(prefix="osp_") as tmp:
+        if ssp_path is not None:
+            # libcosim reads the SSP archive itself; its step in integer nanoseconds
+            ex = CosimExecution.from_ssp_file(str(ssp_path),
+                                              step_size=int(round(system.base_step * 1e9)))
+        else:
+            osp = write_osp(system, Path(workdir or tmp) / "OspSystemStructure.xml")
+            ex = CosimExecution.from_osp_config_file(str(osp))
+        return _run_execution(ex, system, t_end, record)
+
+
+def _run_execution(ex: Any, system: SystemStructure, t_end: float,
+                   record: dict[str, list[str]] | None) -> dict[str, np.ndarray]:
+    """run_libcosim's run of the execution ``ex`` of ``system`` and its samples."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimObserver import CosimObserver
+
     idx = {}
     for info in ex.slave_infos():
         nm = info.name.decode() if isinstance(info.name, bytes) else info.name
@@ -118,16 +126,48 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
     simulation structure with the same parameter set and connections.  ecos passes
     the initial outputs on before the first step (as run_master's initial_transfer) and
     steps every FMU from t to t + h (Jacobi); its clock is the sum of the steps."""
+    from ecospy import EcosLib
+
+    ssp_path = None
+    if not isinstance(system, SystemStructure) and Path(system).suffix == ".ssp":
+        ssp_path = Path(system).resolve()
+    EcosLib.set_log_level("warn")
+    # ecos extracts an archive into TMPDIR/ecos_ssp_<uuid> and leaves it there (ecospy
+    # 0.7.2; 0.5 MB a run): TMPDIR points into a folder of our own for the run, removed
+    # with it
+    with opened_system(system) as system, _private_tmpdir("towedwheel_ecos_"):
+        return _run_ecos(system, ssp_path, t_end, record)
+
+
+@contextmanager
+def _private_tmpdir(prefix: str) -> Iterator[str]:
+    """TMPDIR (the C and C++ libraries' temporary folder) set to a new folder for the
+    block, then restored and the folder removed with whatever was left in it."""
+    import os
+    import shutil
+    import tempfile
+
+    d = tempfile.mkdtemp(prefix=prefix)
+    old = os.environ.get("TMPDIR")
+    os.environ["TMPDIR"] = d
+    try:
+        yield d
+    finally:
+        if old is None:
+            del os.environ["TMPDIR"]
+        else:
+            os.environ["TMPDIR"] = old
+        shutil.rmtree(d, ignore_errors=True)
+
+
+def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
+              record: dict[str, list[str]] | None) -> dict[str, np.ndarray]:
+    """run_ecos's run: the archive at ssp_path if given, else ``system`` as an ecos
+    simulation structure."""
     from ecospy import EcosLib, EcosSimulation, EcosSimulationStructure
 
     from .system import SSP_PARAMETER_SET
 
-    ssp_path = None
-    if not isinstance(system, SystemStructure):
-        if Path(system).suffix == ".ssp":
-            ssp_path = Path(system).resolve()
-        system = load_system(system)
-    EcosLib.set_log_level("warn")
     record = record or {}
     keys = [f"{s}::{v}" for s, vs in record.items() for v in vs]
     n = int(round((t_end - system.start_time) / system.base_step))
@@ -186,21 +226,25 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
         # an SSP archive goes to the child as a path (libcosim loads it there)
         system = str(Path(system).resolve()) if Path(system).suffix == ".ssp" \
             else read_osp(system)
-    path = Path(tempfile.mkdtemp(prefix="libcosim_")) / "result.npz"
-    ctx = mp.get_context("spawn")
-    p = ctx.Process(target=_libcosim_child, args=(system, t_end, record, str(path)))
-    p.start()
-    p.join(timeout)
-    if p.is_alive():
-        p.kill()
-        raise TimeoutError("libcosim run timed out")
-    if p.exitcode != 0:
-        raise RuntimeError(f"libcosim child process exited with status {p.exitcode}"
-                           + ("" if path.exists() else " (no result written)"))
-    if not path.exists():
-        raise RuntimeError("libcosim run failed (no result written)")
-    with np.load(path) as d:
-        return {k: d[k] for k in d.files}
+    # the child's result file in a temporary folder, removed after it is read (it used to
+    # stay: 1.3 MB a run)
+    with tempfile.TemporaryDirectory(prefix="libcosim_") as tmp:
+        path = Path(tmp) / "result.npz"
+        ctx = mp.get_context("spawn")
+        p = ctx.Process(target=_libcosim_child, args=(system, t_end, record, str(path)))
+        p.start()
+        p.join(timeout)
+        if p.is_alive():
+            p.kill()
+            p.join()
+            raise TimeoutError("libcosim run timed out")
+        if p.exitcode != 0:
+            raise RuntimeError(f"libcosim child process exited with status {p.exitcode}"
+                               + ("" if path.exists() else " (no result written)"))
+        if not path.exists():
+            raise RuntimeError("libcosim run failed (no result written)")
+        with np.load(path) as d:
+            return {k: d[k] for k in d.files}
 
 
 class _Slave:
@@ -273,8 +317,16 @@ def run_master(system: SystemStructure | str | Path, t_end: float, *,
     inputs before the first step. libcosim's fixedStep algorithm does not (the first step
     runs with the inputs' start values); ``initial_transfer=False`` reproduces it.
     """
-    if not isinstance(system, SystemStructure):
-        system = load_system(system)
+    with opened_system(system) as system:
+        return _run_master(system, t_end, h, algorithm, record, initial_overrides,
+                           initial_transfer)
+
+
+def _run_master(system: SystemStructure, t_end: float, h: float | None, algorithm: str,
+                record: dict[str, list[str]] | None,
+                initial_overrides: dict[str, dict[str, Any]] | None,
+                initial_transfer: bool) -> dict[str, np.ndarray]:
+    """run_master's run of ``system`` (its FMUs in place for the call)."""
     # the overrides and the step go into the system here; the step is checked below
     system = with_overrides(system, initial_overrides, h)
     if algorithm not in ("jacobi", "gauss-seidel"):

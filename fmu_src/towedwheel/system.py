@@ -40,14 +40,16 @@ import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Iterator
 
 from .params import ParameterError
 from .ssv import parameter_set, parameter_values, read_typed_value, register_namespaces
 from .ssv import q as _q
 
-__all__ = ["SystemStructure", "read_osp", "write_osp", "load_system", "with_overrides",
+__all__ = ["SystemStructure", "read_osp", "write_osp", "load_system", "opened_system", "with_overrides",
            "write_ssp", "read_ssp", "SSD_NAME", "SSP_PARAMETER_SET"]
 
 _NS = "{http://opensimulationplatform.com/MSMI/OSPSystemStructure}"
@@ -91,10 +93,27 @@ def read_osp(path: str | Path) -> SystemStructure:
 
 
 def load_system(path: str | Path) -> SystemStructure:
-    """The system of an OSP system structure file or of an SSP archive (``.ssp``)."""
+    """The system of an OSP system structure file or of an SSP archive (``.ssp``; its
+    FMUs extracted to a new temporary folder that the caller owns: ``opened_system``
+    removes it after use)."""
     if Path(path).suffix == ".ssp":
         return read_ssp(path)
     return read_osp(path)
+
+
+@contextmanager
+def opened_system(system: SystemStructure | str | Path) -> Iterator[SystemStructure]:
+    """``system`` as a SystemStructure for the duration of the ``with`` block: a
+    SystemStructure as it is, an OSP file read, an SSP archive extracted into a temporary
+    folder that is removed when the block ends (the masters run the system inside it; a
+    run used to leave 2 MB of extracted FMUs in the temporary folder per archive)."""
+    if isinstance(system, SystemStructure):
+        yield system
+    elif Path(system).suffix == ".ssp":
+        with tempfile.TemporaryDirectory(prefix="towedwheel_ssp_") as d:
+            yield read_ssp(system, extract_to=d)
+    else:
+        yield read_osp(system)
 
 
 def write_osp(system: SystemStructure, path: str | Path) -> Path:
