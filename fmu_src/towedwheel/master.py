@@ -125,7 +125,11 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
     when told its name); a SystemStructure or an OSP file is handed over as an ecos
     simulation structure with the same parameter set and connections.  ecos passes
     the initial outputs on before the first step (as run_master's initial_transfer) and
-    steps every FMU from t to t + h (Jacobi); its clock is the sum of the steps."""
+    steps every FMU from t to t + h (Jacobi); its clock is the sum of the steps.
+
+    For the run the process's TMPDIR names a folder of its own (ecos leaves its extraction
+    of an archive there), removed afterwards: a library that other threads of the process
+    run at the same time would see that TMPDIR too."""
     from ecospy import EcosLib
 
     ssp_path = None
