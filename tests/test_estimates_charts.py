@@ -145,3 +145,24 @@ def test_shading_follows_the_boundary_not_the_grid():
                                   n=(400, 400))
     err2 = np.mean((val2 > 0.5) != truth)
     assert err2 < 0.3 * err_grid, (err2, err_grid)   # the gap costs only near the gap
+
+
+def test_chart_VL_draws_the_line_where_the_islands_start():
+    """The (V, L) chart's dotted line is L = 1 + Sigma (the caster longer than the patch
+    and its tails: where the long-caster islands start), at the chart's own Sigma: L = 3
+    for Sigma = 2, exact (a coordinate passed through).  A coarse chart (6 x 8 grid, 100
+    frequencies): the line does not depend on the counts."""
+    import matplotlib.pyplot as plt
+
+    from towedwheel.plotting.charts import plot_chart_VL
+    ch = chart_VL(Sigma=2.0, zeta=0.0, B=0.0, V_range=(0.0, 0.6), L_range=(-1.0, 20.0),
+                  L_log=5.0, n_grid=(8, 6), n_omega=100, n_L=60)
+    fig, ax = plt.subplots()
+    try:
+        plot_chart_VL(ch, ax)
+        dotted = [ln for ln in ax.lines if ln.get_linestyle() == ":"]
+        assert len(dotted) == 1 and list(dotted[0].get_ydata()) == [3.0, 3.0]
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert "L = 1 + Sigma" in labels
+    finally:
+        plt.close(fig)

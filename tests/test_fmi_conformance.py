@@ -316,6 +316,14 @@ def test_scenario_runner_reports_fmu_errors(dirs):
         run_fmu(dirs["TowedWheel"], TowedWheelParams(), t_end=0.01, h=1e-3, inputs=inputs)
     msg = str(e.value)
     assert "stopped at t = 0.003 s of 0.01 s" in msg and "'v_hitch_x'" in msg and "[-150, 150]" in msg
+    # the last step alone rejected (the input out of range from t = 9 ms: the step from
+    # 9 ms to 10 ms): a run one communication step short is reported too, not taken for
+    # a complete one
+    inputs = np.array([[0.0, 0.3, 0.0, 0.0], [0.0085, 0.3, 0.0, 0.0],
+                       [0.009, -300.0, 0.0, 0.0], [0.01, -300.0, 0.0, 0.0]])
+    with pytest.raises(FmuError) as e:
+        run_fmu(dirs["TowedWheel"], TowedWheelParams(), t_end=0.01, h=1e-3, inputs=inputs)
+    assert "stopped at t = 0.009 s of 0.01 s" in str(e.value)
     with pytest.raises(FmuError) as e:
         run_fmu(dirs["TowedWheel"], TowedWheelParams(), t_end=0.01, h=1e-3, dt=-1.0)
     assert "status 3" in str(e.value) and "'dt'" in str(e.value)

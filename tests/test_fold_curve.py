@@ -203,6 +203,32 @@ def test_fold_curve_output_at_two_caster_lengths(curve):
     assert png.stat().st_size > 30_000 and float(np.std(img[..., :3])) > 0.02
 
 
+
+def test_region_plot_draws_the_fold_in_v_against_the_parameter():
+    """plot_region on a curve of two caster lengths (values made up, no chart): the fold
+    is the line of circles at x = fold_v, y = l; the region where micro-shimmy exists
+    spans its v range at each l; the paper's measured range is the line at l = 0.3 m.
+    Exact: the points' values passed through."""
+    import matplotlib.pyplot as plt
+
+    from towedwheel.plotting.region import MEASURED_L03, plot_region
+    pts = [{"l": 0.4, "fold_v": 0.49, "micro_shimmy_v_range": [0.49, 0.62],
+            "hopf_v_linear": [0.52, 0.70], "n_run": 40},
+           {"l": 0.3, "fold_v": 0.37, "micro_shimmy_v_range": [0.37, 0.55],
+            "hopf_v_linear": [0.41, 0.60], "n_run": 40}]
+    fig, ax = plt.subplots()
+    try:
+        plot_region({"parameter": "l", "points": pts}, ax)
+        fold = [ln for ln in ax.lines if ln.get_marker() == "o"]
+        assert len(fold) == 1                                   # sorted by l
+        assert list(fold[0].get_xdata()) == [0.37, 0.49]
+        assert list(fold[0].get_ydata()) == [0.3, 0.4]
+        meas = [ln for ln in ax.lines if list(ln.get_ydata()) == [0.3, 0.3]]
+        assert meas and all(list(ln.get_xdata()) == list(MEASURED_L03) for ln in meas)
+        assert ax.get_xlabel().startswith("towing speed v") and ax.get_ylabel() == "l [m]"
+    finally:
+        plt.close(fig)
+
 @pytest.mark.parametrize("args,needle", [
     (["--parameter", "v"], "--parameter 'v'"),
     (["--parameter", "speed"], "speed"),

@@ -229,6 +229,9 @@ def test_c_host_equals_native_solver_and_fmpy(host_exe, native_dir, tmp_path):
     # numbers, not (k + 1) h); the same communication times for the solver
     k = np.arange(t.size - 1)
     ref = native_solver_run(np.concatenate([[0.0], k * h + h]), u)[1:]
+    # its first column: the time reached after step k, (k + 1) h (printed with %.17g:
+    # the same double)
+    assert np.array_equal(out[:, 0], (k + 1) * h)
     assert np.array_equal(out[:, 1], ref[:, ALL_NAMES.index("psi")])      # same bits
     assert np.array_equal(out[:, 2], ref[:, ALL_NAMES.index("W_slip")])
     r = fmpy_run(native_dir, t, u, ["psi", "W_slip", "P_slip"])
@@ -239,6 +242,23 @@ def test_c_host_equals_native_solver_and_fmpy(host_exe, native_dir, tmp_path):
     rc = fmpy.simulate_fmu(str(native_dir), stop_time=5.0, output_interval=h,
                            start_values={"psidot0": -2.0}, output=["psi"])
     assert np.max(np.abs(c[:, 1] - rc["psi"][1:])) < 1e-13     # rad: psidot * ulp(t)
+
+
+def test_c_host_refuses_an_inputs_file_one_row_short(host_exe, native_dir, tmp_path):
+    """10 steps need 10 input rows: 9 rows are refused before the FMU is loaded (exit 2,
+    the counts named, nothing printed), not run with a row read past the file's end."""
+    u = np.tile([0.2978, 0.0, 0.0], (9, 1))
+    csv = tmp_path / "short.csv"
+    np.savetxt(csv, u, delimiter=",", fmt="%.17g")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    r = subprocess.run([str(host_exe), str(native_dir), "0.01", "0.001", "-2.0", str(csv)],
+                       capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 2 and "9 input rows, 10 needed" in r.stderr, r.stderr
+    assert r.stdout == ""
+    np.savetxt(csv, np.tile([0.2978, 0.0, 0.0], (10, 1)), delimiter=",", fmt="%.17g")
+    r = subprocess.run([str(host_exe), str(native_dir), "0.01", "0.001", "-2.0", str(csv)],
+                       capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 0 and len(r.stdout.splitlines()) == 10, r.stderr
 
 
 def test_rebuilt_from_sources_gives_same_results(native_fmu, native_dir, tmp_path):

@@ -452,6 +452,42 @@ def test_fmu_vs_native_compare_judges_each_output_on_its_own_scale():
     assert compare(fmu, native, 1e-9)["disagree"] == ["n_mesh"]
 
 
+
+def test_window_summary_reads_the_final_window_and_the_last_residual():
+    """window_summary on made-up series (10 s at 10 ms): a transient of q_absmax = 0.09 m
+    before the window and 0.02 m in it, an energy residual that grows from 0 to 1e-3; a
+    2 Hz psi of 0.01 rad.  q_max is the window's (0.02 m), the energy residual the last
+    sample's, the mean powers the window's, the amplitude half psi's peak-to-peak there
+    (exact up to the sine's sampling: 1e-12)."""
+    from towedwheel.scenarios.analysis import window_summary
+    t = np.round(np.arange(0.0, 10.0 + 5e-3, 1e-2), 12)
+    late = t >= 6.0 - 1e-12
+    r = {"psi": 0.01 * np.sin(2 * np.pi * 2.0 * t + 0.3),
+         "q_absmax": np.where(late, 0.02, 0.09), "P_slip": np.where(late, 0.5, 3.0),
+         "P_tow": np.where(late, 0.7, 4.0), "energy_residual": 1e-4 * t,
+         "accuracy_warnings": []}
+    s = window_summary(t, r, 4.0)
+    assert s["q_max_m"] == 0.02
+    assert s["energy_residual"] == pytest.approx(1e-3, rel=1e-12)
+    assert s["mean_slip_power_w"] == 0.5 and s["mean_tow_power_w"] == 0.7
+    sel = r["psi"][late]
+    assert s["amplitude_rad"] == pytest.approx(0.5 * (sel.max() - sel.min()), rel=1e-12)
+    assert s["frequency_hz"] == pytest.approx(2.0, rel=0.05) and not s["accuracy_warning"]
+    r["accuracy_warnings"] = ["energy_tolerance exceeded"]
+    assert window_summary(t, r, 4.0)["accuracy_warning"] is True
+
+
+def test_final_window_may_be_the_whole_run():
+    """check_window: window in (0, t_end], the whole run included (its message says so);
+    a window beyond t_end refused by name."""
+    from towedwheel.scenarios.micro_shimmy import MicroShimmySettings
+    from towedwheel.scenarios.rig_sweep import RigSweepSettings
+    assert MicroShimmySettings(t_end=5.0, t_star=5.0, window=5.0).window == 5.0
+    assert RigSweepSettings(t_end=5.0, window=5.0).window == 5.0
+    for cls, kw in ((MicroShimmySettings, {"t_star": 5.0}), (RigSweepSettings, {})):
+        with pytest.raises(ParameterError, match=r"'window' = 5\.5 .*\(0, 5\]"):
+            cls(t_end=5.0, window=5.5, **kw)
+
 @pytest.mark.parametrize("text,needle", [
     ('[scenario]\nkind = "micro_shimmy"\n[settings]\nt_endd = { value = 1, unit = "s" }\n',
      "unknown parameter 't_endd'"),

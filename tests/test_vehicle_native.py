@@ -152,10 +152,13 @@ def test_bad_parameter_is_error_naming_it(built, start, needle):
         close(fmu)
 
 
-def test_outputs_before_initialisation_are_the_initial_vehicle(built):
-    """As TowingVehicle.fmu: a master transferring values in initialisation mode hands
-    the trailer the vehicle's initial hitch speed."""
-    fmu, vr = _car(built, start={"U0": 0.7, "psi_c0": 0.3}, init=False)
+@pytest.mark.parametrize("model", [CAR, "TowingVehicle"])
+def test_outputs_before_initialisation_are_the_initial_vehicle(built, model):
+    """Both vehicle FMUs (the native and the pythonfmu TowingVehicle.fmu): a master
+    transferring values in initialisation mode hands the trailer the vehicle's initial
+    hitch speed (every output the Python car's at t = 0, exact)."""
+    fmu, vr = slave(built.dir(model), name="car", start={"U0": 0.7, "psi_c0": 0.3},
+                    init=False)
     try:
         want = PlanarCar(PlanarCarParams(U0=0.7, psi_c0=0.3)).out
         got = fmu.getReal([vr[o] for o in OUTPUTS])
@@ -185,6 +188,35 @@ def test_saved_state_continues_bitwise_and_foreign_state_is_refused(built):
         assert fmu.getReal([vr[o] for o in OUTPUTS]) == run[1]          # state kept
     finally:
         close(fmu, other)
+
+
+def test_vehicle_variables_units_agree_with_their_quantities_and_the_wheel():
+    """The one table of the vehicle FMUs' variables (both FMUs are built from it): an
+    input has the unit of the same quantity elsewhere in the table (a_cmd that of the
+    parameter a_cmd0 and the output a_cmd_applied, m/s^2; delta that of delta0 and
+    delta_applied, rad), the hitch-force inputs that of TowedWheel's outputs they are
+    connected to (N), the hitch outputs that of TowedWheel's inputs (exact strings)."""
+    from towedwheel.fmu_interface import by_name
+    from towedwheel.vehicle.fmu_variables import VEHICLE_VARIABLES
+    unit = {v.name: v.unit for v in VEHICLE_VARIABLES}
+    assert unit["a_cmd"] == unit["a_cmd0"] == unit["a_cmd_applied"] == "m/s^2"
+    assert unit["delta"] == unit["delta0"] == unit["delta_applied"] == "rad"
+    wheel = by_name()
+    for n in ("F_hitch_x", "F_hitch_y", "v_hitch_x", "v_hitch_y", "a_hitch_x", "a_hitch_y"):
+        assert unit[n] == wheel[n].unit, n
+
+
+def test_default_experiment_is_the_pythonfmu_vehicles(built):
+    """TowingVehicleNative.fmu (FMI 2.0 and 3.0) declares TowingVehicle.fmu's default
+    experiment: 0 to 30 s (the turn and its braking stop), the same step."""
+    from fmpy.model_description import read_model_description
+
+    def de(model):
+        d = read_model_description(str(built.fmu(model))).defaultExperiment
+        return float(d.startTime), float(d.stopTime), float(d.stepSize)
+    want = de("TowingVehicle")
+    assert want[:2] == (0.0, 30.0)
+    assert de(CAR) == want and de(CAR3) == want
 
 
 def test_vars_header_is_current_and_sources_compile_clean(tmp_path):

@@ -179,3 +179,31 @@ def test_vehicle_turn_scenario(tmp_path):
     assert abs(s["energy"]["relative_residual"]) < 0.035
     assert s["stop_time_s"] is not None and 6.0 < s["stop_time_s"] < 8.0
     assert (tmp_path / "vehicle_turn.png").stat().st_size > 10_000
+    # the summary's moving/stopped split is U > 1 mm/s (module docstring), read back from
+    # the run's own CSV (written with repr: the same doubles): the stop time is the
+    # first sample after brake_start with U <= 1 mm/s.  Braking at 0.3 m/s^2 the speed
+    # falls 3 mm/s per 10 ms step, so a split at 1 cm/s would put the stop two or three
+    # samples earlier, at a speed above 1 mm/s
+    import csv
+    with (tmp_path / "vehicle_turn.csv").open() as fh:
+        rows = list(csv.reader(fh))
+    col = {k: np.array([float(r[i]) for r in rows[1:]]) for i, k in enumerate(rows[0])}
+    t, U = col["time"], col["car.U"]
+    k = int(np.flatnonzero(t == s["stop_time_s"])[0])
+    print("U at the stop time and the sample before", U[k], U[k - 1])
+    assert U[k] <= 1e-3 < U[k - 1] and t[k - 1] > settings["brake_start"]
+    moving = U > 1e-3
+    assert s["max_abs_psi_rel_moving_rad"] == np.max(np.abs(col["trailer.psi_rel"][moving]))
+
+
+def test_vehicle_turn_system_caps_the_vehicles_internal_step(built):
+    """system_for: the vehicle's internal step h_max is the communication step, at most
+    10 ms (the car's axle dynamics are integrated at that step whatever the masters'
+    step; exact: a setting passed through)."""
+    from towedwheel.params import load_params
+    from towedwheel.scenarios.vehicle_turn import VehicleTurnSettings, system_for
+    p = load_params(ROOT / "scenarios" / "params" / "table1_point_M.toml")
+    fmus = (built.fmu("TowedWheelNative"), built.fmu("TowingVehicle"))
+    for h, want in ((0.05, 1e-2), (1e-2, 1e-2), (2e-3, 2e-3)):
+        system = system_for(p, VehicleTurnSettings(h=h), *fmus)
+        assert system.base_step == h and system.initial["car"]["h_max"] == want, h
