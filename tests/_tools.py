@@ -27,3 +27,25 @@ def require_module(name: str, what: str | None = None):
         return importlib.import_module(name)
     except ImportError as exc:
         require(False, f"{what or name} ({exc})")
+
+
+def committed_text(path) -> "str | None":
+    """The text of ``path`` as committed (``git show HEAD:path``), or None where there is
+    no git checkout, no git or the file is not tracked (a scratch copy of the tree, as the
+    mutation runner's).  A build in a source tree rewrites the generated headers
+    (tw_vars.h, tv_vars.h) from the variable tables, so the file on disk alone cannot tell
+    a stale committed header from a current one once a build has run."""
+    import shutil
+    import subprocess
+    from pathlib import Path
+    path = Path(path).resolve()
+    if shutil.which("git") is None:
+        return None
+    top = subprocess.run(["git", "-C", str(path.parent), "rev-parse", "--show-toplevel"],
+                         capture_output=True, text=True)
+    if top.returncode != 0:
+        return None
+    rel = path.relative_to(Path(top.stdout.strip()).resolve()).as_posix()
+    r = subprocess.run(["git", "-C", top.stdout.strip(), "show", f"HEAD:{rel}"],
+                       capture_output=True, text=True)
+    return r.stdout if r.returncode == 0 else None

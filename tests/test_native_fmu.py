@@ -94,9 +94,16 @@ def test_sliding_rule_parameter_is_the_solvers(native_dir, rule):
 
 
 def test_vars_header_is_current():
-    """tw_vars.h is generated from towedwheel.fmu_interface.VARIABLES (no drift)."""
+    """tw_vars.h is generated from towedwheel.fmu_interface.VARIABLES (no drift), on disk
+    and as committed: a build in the source tree rewrites the file, so once one has run
+    only the committed text can show a header left stale in the repository (an installed
+    package then refuses to build its FMUs: check_vars_header)."""
+    from _tools import committed_text
     assert builder.VARS_HEADER.read_text() == builder.vars_header(), \
         "fmu_src/native/tw_vars.h is stale: run python build_fmu.py"
+    head = committed_text(builder.VARS_HEADER)
+    assert head is None or head == builder.vars_header(), \
+        "the committed fmu_src/native/tw_vars.h is stale: commit the regenerated file"
 
 
 def test_validate_and_same_variables_as_pythonfmu(native_fmu, built):

@@ -220,8 +220,14 @@ def test_default_experiment_is_the_pythonfmu_vehicles(built):
 
 
 def test_vars_header_is_current_and_sources_compile_clean(tmp_path):
+    """tv_vars.h is the vehicle's variable table, on disk and as committed (a build in
+    the source tree rewrites it: test_native_fmu.test_vars_header_is_current)."""
+    from _tools import committed_text
     assert vehicle_native.VEHICLE_VARS_HEADER.read_text() == \
         vehicle_native.vehicle_vars_header()
+    head = committed_text(vehicle_native.VEHICLE_VARS_HEADER)
+    assert head is None or head == vehicle_native.vehicle_vars_header(), \
+        "the committed fmu_src/native/tv_vars.h is stale: commit the regenerated file"
     from towedwheel.fmu_build import native
     for sources in (vehicle_native.VEHICLE_SOURCES, vehicle_native.VEHICLE3_SOURCES):
         r = subprocess.run(["gcc", "-std=c99", "-pedantic", "-Wall", "-Wextra",
