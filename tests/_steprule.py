@@ -73,11 +73,13 @@ def rule_dt(p, opts, v: float, n: int | None = None) -> float:
 
 
 def rule_n(p, speed, acc=0.02):
-    """docs/nonlinear_model.md: n - 1 = max(48 (0.02/acc) clamp(2/V, 1, 2),
-    min(1, V/4)/theta), odd, in [21, 2001]."""
+    """docs/nonlinear_model.md: n - 1 = max(48 (0.02/min(acc, 0.02)) clamp(2/V, 1, 2),
+    min(1, V/4)/theta), odd, in [49, 2001] (the mesh term never coarser than at the
+    default accuracy)."""
     wn = natural_frequency(p)
     V = speed / (2 * p.a * wn)
-    m = 48 * (0.02 / acc) * min(max(2 / V, 1), 2) if V > 0 else 96 * (0.02 / acc)
+    am = min(acc, 0.02)
+    m = 48 * (0.02 / am) * min(max(2 / V, 1), 2) if V > 0 else 96 * (0.02 / am)
     if V > 0:
         dt = min(2 * math.pi / wn * acc / 30, 2 * acc * 2 * p.a / speed)
         m = max(m, min(1, V / 4) / (speed * dt / (2 * p.a)))

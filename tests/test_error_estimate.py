@@ -49,6 +49,38 @@ def test_rule_follows_accuracy_and_speed():
     assert r.solver.n == 61 and r.summary["n_chosen"] is False
 
 
+def test_a_coarser_accuracy_coarsens_the_step_not_the_mesh():
+    """Above the default accuracy the rule keeps the default's mesh and coarsens the step
+    alone: point M at accuracy 0.1 runs on n = 97 with the period's step T_n acc/30 (5x
+    the default's), silent, and its amplitude and mean slip power over the envelope's
+    window are within the 10 % asked for of the converged values (Richardson from that
+    n and dt, refined by 2 and 4; measured -1.46 % and -3.97 %).  The mesh used to follow
+    the accuracy down to 21 nodes, where the run's slip power was 21 % off and the
+    estimate (a companion of 11 nodes, outside the asymptotic range) said 6 %: silent."""
+    from towedwheel.nonlinear.verdict import converged
+    from towedwheel.scenarios.envelope import _window
+    pt, p = POINTS["point_M"], envelope_params("point_M")
+    assert rule_n(p, p.v, 0.1) == rule_n(p, p.v, 0.5) == rule_n(p, p.v) == 97
+    assert rule_n(p, p.v, 0.01) == 193                      # below the default: finer
+    r = _run("point_M", accuracy=0.1)
+    d = _run("point_M")
+    assert r.solver.n == 97
+    assert r.solver.dt == pytest.approx(5.0 * d.solver.dt, rel=1e-12)
+    assert not r.summary["accuracy_warning"] and r.summary["error_estimate"]["max"] < 0.1
+    init = {"psi0": pt.psi0, "psidot0": pt.psidot0}
+    ref = converged(p, init, pt.t_end, r.solver.n, r.solver.dt,
+                    measure=lambda x: dict(zip(("amplitude", "slip_power"),
+                                               _window(x, pt.window))))
+    amp, ps = _window(r, pt.window)
+    # within the 0.1 asked for, and within bands that a coarser mesh or step would break:
+    # measured -1.46 % and -3.97 %, the step's first-order error at 300 steps per period
+    # (docs/nonlinear_model.md, point M at n = 97: -1.21 / -0.88 % in amplitude and
+    # -4.01 / -2.72 % in slip power at 200 / 400 steps per period); the reference's own
+    # uncertainty is below 0.5 %
+    assert abs(amp / ref["amplitude"] - 1.0) < 0.03
+    assert abs(ps / ref["slip_power"] - 1.0) < 0.05
+
+
 # -- the estimate -----------------------------------------------------------------------
 
 def _run(name, **opts):

@@ -121,8 +121,9 @@ def test_every_term_of_the_rule_binds_somewhere_and_is_the_cores():
     options (accuracy, cfl, dt_max) and speeds over the declared range, and there the
     core's step is the independent implementation's: a term the core drops, or a changed
     cap or coefficient, is off by a factor there (the defaults alone bind three terms).
-    The mesh the rule chose is ``rule_n``'s (exact), its floor of 21 nodes included
-    (it binds at accuracy 0.5)."""
+    The mesh the rule chose is ``rule_n``'s (exact), never below the default accuracy's
+    49 nodes (its mesh term does not coarsen above the default accuracy: the error
+    estimate is validated on those meshes), which binds at accuracies 0.1 and 0.5."""
     import collections
     import itertools
     bound: collections.Counter = collections.Counter()
@@ -133,7 +134,8 @@ def test_every_term_of_the_rule_binds_somewhere_and_is_the_cores():
         for v in (0.0, 0.3 * p.v, p.v, min(10 * p.v, SPEED_MAX), SPEED_MAX):
             s = make_solver(p.replace(v=v) if v > 0 else p, o, v=v)
             assert s.n == rule_n(p, v, acc), (name, acc, v)
-            floor += s.n == 21
+            assert s.n >= 49, (name, acc, v, s.n)
+            floor += s.n == 49 and acc > 0.02
             t = rule_terms(p, o, v, s.n)
             least = min(t, key=t.get)
             bound[least] += 1

@@ -33,7 +33,12 @@ int twi_rule_n(double wn, double a, double speed, double acc)
     V = speed / (2.0 * a * wn);
     f = V > 1.0 ? 2.0 / V : 2.0;                 /* clamp(2/V, 1, 2) */
     if (f < 1.0) f = 1.0;
-    m = TW_ACC_MESH * (TW_ACC_DEFAULT / acc) * f;
+    /* the mesh term refines below the default accuracy and never coarsens above it: the
+     * error estimate's verdict was validated on the default's meshes (n >= 49, the
+     * companion >= 25; docs/testing.md, the random sets); on coarser meshes its companion
+     * is outside the asymptotic range (point M at accuracy 0.1 on 21 nodes: the slip
+     * power 21 % off, the estimate 6 %).  A coarser accuracy coarsens the step alone. */
+    m = TW_ACC_MESH * (TW_ACC_DEFAULT / (acc < TW_ACC_DEFAULT ? acc : TW_ACC_DEFAULT)) * f;
     if (V > 0.0) {
         double theta = speed * accuracy_dt(wn, a, speed, acc) / (2.0 * a);
         /* the transport's Courant number theta (n - 1) at least min(1, V/4): at V >> 1 the
@@ -42,8 +47,7 @@ int twi_rule_n(double wn, double a, double speed, double acc)
         if (TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta > m)
             m = TW_ACC_COURANT * (V < 4.0 ? V / 4.0 : 1.0) / theta;
     }
-    if (m > TW_RULE_N_MAX - 1) m = TW_RULE_N_MAX - 1;
-    if (m < TW_COMP_MIN_N - 1) m = TW_COMP_MIN_N - 1;
+    if (m > TW_RULE_N_MAX - 1) m = TW_RULE_N_MAX - 1;   /* (m >= TW_ACC_MESH: no floor) */
     {
         int k = (int)ceil(m);
         if (k % 2) k++;                           /* odd n: the companion takes every other node */

@@ -130,8 +130,10 @@ enum { TW_OK = 0, TW_DISCARD = 1, TW_ERROR = 2, TW_WARNING = 3 };
  * obeys dt <= T_n acc / TW_ACC_PERIOD (the sliding relaxation's splitting is first order
  * in dt against the caster's period) and dt <= TW_ACC_TRANSIT acc 2a/v (first order in the
  * fraction of the patch a particle crosses in a step, which limits at V >> 1); the mesh
- * (n = 0: chosen) has n - 1 = TW_ACC_MESH (0.02/acc) clamp(2/V, 1, 2) intervals, at
- * least TW_ACC_COURANT min(1, V/4)/theta (theta = v dt/(2a)), odd n, in [21, 2001].  The
+ * (n = 0: chosen) has n - 1 = TW_ACC_MESH (0.02/min(acc, 0.02)) clamp(2/V, 1, 2)
+ * intervals (never coarser than at the default accuracy: the error estimate is validated
+ * there), at least TW_ACC_COURANT min(1, V/4)/theta (theta = v dt/(2a)), odd n, in
+ * [49, 2001].  The
  * default accuracy TW_ACC_DEFAULT: amplitude and mean slip power within 2 %. */
 #define TW_ACC_DEFAULT 0.02
 #define TW_ACC_PERIOD 30.0
