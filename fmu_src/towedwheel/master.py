@@ -43,7 +43,8 @@ def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
     log_output_level(CosimLogLevel.ERROR)
     # the OSP file written for a SystemStructure: into workdir if given (kept), else a
     # temporary folder removed after the run (it used to stay, one per run)
-    with opened_system(system) as system, tempfile.TemporaryDirectory(prefix="osp_") as tmp:
+    with opened_system(system) as system, \
+            tempfile.TemporaryDirectory(prefix="osp_", ignore_cleanup_errors=True) as tmp:
         if ssp_path is not None:
             # libcosim reads the SSP archive itself; its step in integer nanoseconds
             ex = CosimExecution.from_ssp_file(str(ssp_path),
@@ -232,7 +233,7 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
             else read_osp(system)
     # the child's result file in a temporary folder, removed after it is read (it used to
     # stay: 1.3 MB a run)
-    with tempfile.TemporaryDirectory(prefix="libcosim_") as tmp:
+    with tempfile.TemporaryDirectory(prefix="libcosim_", ignore_cleanup_errors=True) as tmp:
         path = Path(tmp) / "result.npz"
         ctx = mp.get_context("spawn")
         p = ctx.Process(target=_libcosim_child, args=(system, t_end, record, str(path)))

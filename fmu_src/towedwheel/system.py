@@ -110,7 +110,10 @@ def opened_system(system: SystemStructure | str | Path) -> Iterator[SystemStruct
     if isinstance(system, SystemStructure):
         yield system
     elif Path(system).suffix == ".ssp":
-        with tempfile.TemporaryDirectory(prefix="towedwheel_ssp_") as d:
+        # a loaded FMU binary cannot be removed on Windows: the folder is then left, not
+        # an error after the run (ignore_cleanup_errors)
+        with tempfile.TemporaryDirectory(prefix="towedwheel_ssp_",
+                                         ignore_cleanup_errors=True) as d:
             yield read_ssp(system, extract_to=d)
     else:
         yield read_osp(system)
