@@ -48,7 +48,7 @@ from .errors import ParameterError, SolverFailure
 
 from .nonlinear.base import NonlinearSolver
 
-__all__ = ["CoSimDriver", "NativeDriver", "PythonDriver", "ENERGY_NAMES", "PROFILE_NAMES", "PROFILE_XI", "ALL_NAMES",
+__all__ = ["CoSimDriver", "NativeDriver", "PythonDriver", "energy_residual_of", "ENERGY_NAMES", "PROFILE_NAMES", "PROFILE_XI", "ALL_NAMES",
            "hermite_outputs", "native_zoh_run"]
 
 ENERGY_NAMES = ("W_tow", "W_visc", "W_slip", "W_edge", "W_string", "E")
@@ -57,6 +57,18 @@ PROFILE_XI = np.linspace(-1.0, 1.0, 11)
 PROFILE_NAMES = tuple(f"q_p{i:02d}" for i in range(PROFILE_XI.size))
 ALL_NAMES = OUTPUT_NAMES + ENERGY_NAMES + PROFILE_NAMES + ("psi_rel",)
 _IPSIREL = len(ALL_NAMES) - 1
+
+
+def energy_residual_of(W: Any, E0: float) -> Any:
+    """|E - E0 - (W_tow - W_visc - W_slip - W_edge - W_string)| / (W_visc + W_slip), 0
+    while nothing is dissipated, of W = (W_tow, W_visc, W_slip, W_edge, W_string, E) in
+    the order of ENERGY_NAMES: the FMUs' output energy_residual (twcore.c
+    tw_driver_energy_residual, the same operations in the same order, so the same bits),
+    of scalars or of arrays (a run's columns)."""
+    W_tow, W_visc, W_slip, W_edge, W_string, E = W
+    err = np.abs((E - E0) - (W_tow - W_visc - W_slip - W_edge - W_string))
+    D = W_visc + W_slip
+    return np.where(D > 0.0, err / np.where(D > 0.0, D, 1.0), 0.0)
 
 
 def wrap_pi(x: float) -> float:
@@ -181,9 +193,7 @@ class CoSimDriver:
         dissipated), from the interpolated energies (twcore.c tw_driver_energy_residual)."""
         i = self._index
         W = [float(self.y[i[n]]) for n in ENERGY_NAMES]     # W_tow .. W_string, E
-        err = abs((W[5] - self.solver.E0) - (W[0] - W[1] - W[2] - W[3] - W[4]))
-        D = W[1] + W[2]
-        return err / D if D > 0.0 else 0.0
+        return float(energy_residual_of(W, self.solver.E0))
 
     def get_state(self) -> dict[str, Any]:
         return {"solver": self.solver.get_state(), "t_comm": self.t_comm,

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ..cosim import ALL_NAMES, native_zoh_run
+from ..cosim import ALL_NAMES, ENERGY_NAMES, energy_residual_of, native_zoh_run
 from ..nonlinear.options import SolverOptions
 from ..nonlinear.solver import make_solver
 from ..params import TowedWheelParams, to_dimensionless
@@ -71,10 +71,7 @@ def _native_columns(ref: np.ndarray, E0: float) -> dict[str, np.ndarray]:
     col = {name: ref[:, i] for i, name in enumerate(ALL_NAMES)}
     cols = {_FMU_NAME.get(name, name): c for name, c in col.items()}
     cols["E_dissipated"] = col["W_visc"] + col["W_slip"]
-    err = np.abs((col["E"] - E0) - (col["W_tow"] - col["W_visc"] - col["W_slip"]
-                                    - col["W_edge"] - col["W_string"]))
-    D = col["W_visc"] + col["W_slip"]
-    cols["energy_residual"] = np.where(D > 0.0, err / np.where(D > 0.0, D, 1.0), 0.0)
+    cols["energy_residual"] = energy_residual_of([col[n] for n in ENERGY_NAMES], E0)
     return cols
 
 
