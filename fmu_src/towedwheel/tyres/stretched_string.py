@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import math
 from typing import Any
 
 import numpy as np
@@ -77,8 +78,11 @@ class StretchedString(Tyre):
         q2dot = (dk["ydot_c"][-1] + a * dk["r"][-1] + (zd[-1, 0] if s > 0 else 0.0)
                  - kin.ydot_c + a * kin.r)
         ts = a * s + s * s
-        Fk = k * (w @ q + s * q1 + s * q2)
-        Mk = k * (w @ (x * q) + ts * q1 - ts * q2)
+        # the quadrature sums correctly rounded (math.fsum), not w @ q: BLAS's dot product
+        # sums in an order of its kernel for the CPU (AVX-512 on some machines), so the
+        # model's outputs would differ in the last bits from one machine to another
+        Fk = k * (math.fsum(w * q) + s * q1 + s * q2)
+        Mk = k * (math.fsum(w * (x * q)) + ts * q1 - ts * q2)
         lead = -(kin.v_y + a * kin.r)
         rear = s * q2dot - kin.u * q2
         Fb = b * (-2.0 * a * kin.v_y + s * lead + rear)

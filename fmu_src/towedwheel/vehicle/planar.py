@@ -103,11 +103,23 @@ _IX, _IY, _IPSI, _IU, _IV, _IR, _IAF, _IAR = range(8)
 
 def magic_formula(alpha: NumOrArray, C_alpha: float, mu: float, F_z: float, C: float,
                   E: float) -> NumOrArray:
-    """Pacejka's lateral Magic Formula with peak D = mu F_z and slope B C D = C_alpha."""
+    """Pacejka's lateral Magic Formula with peak D = mu F_z and slope B C D = C_alpha.
+
+    Evaluated with the C library's sin and atan (Python's math), as the native car
+    (fmu_src/native/tvcore.c) does, so that the two cars agree to the bit on every CPU:
+    numpy's sin and arctan use their own vector implementations where the CPU has
+    AVX-512, which differ from the C library's in the last bit."""
     D = mu * F_z
     B = C_alpha / (C * D)
-    Ba = B * np.asarray(alpha)
-    return D * np.sin(C * np.arctan(Ba - E * (Ba - np.arctan(Ba))))
+
+    def one(a: float) -> float:
+        Ba = B * a
+        return D * math.sin(C * math.atan(Ba - E * (Ba - math.atan(Ba))))
+
+    if np.ndim(alpha) == 0:
+        return one(float(alpha))
+    arr = np.asarray(alpha, dtype=float)
+    return np.array([one(float(a)) for a in arr.ravel()]).reshape(arr.shape)
 
 
 class PlanarCar:
