@@ -29,10 +29,12 @@
 
 /* The hot loops (the transport's interior and its patch moments, the relaxation's
  * detection, its runs' solves and energies, the patch moments after a jump, moment_sc):
- * with GCC >= 12 on an x86-64 glibc target, built twice, for the x86-64 baseline and for
- * x86-64-v3 (AVX2), chosen at load time (target_clones, an ifunc: the binaries stay
- * portable), and vectorised where they can be (-O3 for these functions only; the scalar
- * ones gain the v3 encoding, fewer instructions).  No FMA in either: fp-contract stays
+ * with GCC >= 12 on an x86-64 glibc target, built three times, for the x86-64 baseline,
+ * x86-64-v3 (AVX2) and x86-64-v4 (AVX-512: on a Zen 5 core 11 % less time per step with
+ * sliding at n = 150 than the v3 clone, bench_kernel.py), chosen at load time
+ * (target_clones, an ifunc: the binaries stay portable), and vectorised where they can be
+ * (-O3 for these functions only; the scalar ones gain the VEX/EVEX three-operand
+ * encoding, fewer instructions).  No FMA in any: fp-contract stays
  * off (restated because an optimize attribute starts from the command line's options),
  * and vectorisation changes no result (no reassociation by the compiler: no
  * -fassociative-math; a floating-point sum over the nodes, such as the patch moments, is
@@ -41,7 +43,7 @@
  * targets (mingw-w64, macOS, musl, clang): plain C.  -DTW_NO_CLONES: plain C too. */
 #if defined(__GNUC__) && __GNUC__ >= 12 && !defined(__clang__) && defined(__x86_64__) \
     && defined(__ELF__) && defined(__GLIBC__) && !defined(TW_NO_CLONES)
-#define TW_HOT __attribute__((target_clones("default", "arch=x86-64-v3"), \
+#define TW_HOT __attribute__((target_clones("default", "arch=x86-64-v3", "arch=x86-64-v4"), \
                               optimize("O3", "fp-contract=off")))
 #else
 #define TW_HOT
