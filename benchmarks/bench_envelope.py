@@ -109,7 +109,7 @@ def main(argv=None) -> int:
                     f"{'yes' if top >= target else 'no'} | "
                     f"{top3:.0f} |")
     load = os.getloadavg()[0]
-    text = ("\n".join(rows) + "\n\nThe bound's ns per node and step (with its clamp; -O3 "
+    text = (_common.machine() + "\n\n" + "\n".join(rows) + "\n\nThe bound's ns per node and step (with its clamp; -O3 "
             "-march=native): " + ", ".join(f"n = {m}: {bnd[m][1]:.2f}" for m in meshes)
             + f"; per step {STEP_NS:.0f} ns.\n\n(load average at the end: {load:.2f})\n")
     print(text)

@@ -163,6 +163,7 @@ def main(argv=None):
             for key, val in got.items():
                 if key != "file":
                     old[key] = min(old[key], val)
+    print(_common.machine())
     print("ns per node and step at point M (best of %d, in %d rounds of the trees in "
           "turns), the fit time/step = a + b n; /bound: ratio to the micro-kernel at the "
           "same n" % (per * rounds, rounds))
