@@ -15,7 +15,8 @@ evaluations, the call), b the cost per node.
 
 The bound: ``benchmarks/bench_kernel_bound.c`` (the same cubic and departure correction,
 the stencil offset fixed once per step, a friction clamp, the patch moments), compiled
-here with -O3 -march=native -ffp-contract=off and timed in the same run; the ratio is the
+here with -O3 -march=native -ffp-contract=off and timed in the same run, in each
+round beside the trees (the best of all rounds); the ratio is the
 core's ns per node and step over the bound's at the same n.
 
 --baseline-src DIR: also time the core of another tree (``DIR`` = its fmu_src, with its
@@ -149,14 +150,18 @@ def main(argv=None):
     runs = [("this tree", str(HERE.parent / "fmu_src"))]
     if args.baseline_src:
         runs.insert(0, ("baseline", str(Path(args.baseline_src).resolve())))
-    bnd = bound(args.reps)
-    # the trees in turns (rounds of a few repetitions each, the order alternating), the
-    # best of all rounds: a drift of the machine (a job starting or ending, the clock)
-    # then reaches both trees alike instead of the one timed last
+    # the trees and the bound in turns (rounds of a few repetitions each, the order
+    # alternating), the best of all rounds: a drift of the machine (a job starting or
+    # ending, the clock; this kind of machine moved every figure by up to 40 % within a
+    # few minutes) then reaches the trees and the bound alike instead of the one timed last
     rounds = min(args.rounds, args.reps)
     per = -(-args.reps // rounds)
     res: dict = {}
+    bnd: dict = {}
     for k in range(rounds):
+        for n, (tr, tot) in bound(2 * per).items():
+            old_b = bnd.get(n, (1e30, 1e30))
+            bnd[n] = (min(old_b[0], tr), min(old_b[1], tot))
         for tag, src in (runs if k % 2 == 0 else runs[::-1]):
             got = measure(src, per)
             old = res.setdefault(tag, got)
@@ -164,8 +169,8 @@ def main(argv=None):
                 if key != "file":
                     old[key] = min(old[key], val)
     print(_common.machine())
-    print("ns per node and step at point M (best of %d, in %d rounds of the trees in "
-          "turns), the fit time/step = a + b n; /bound: ratio to the micro-kernel at the "
+    print("ns per node and step at point M (best of %d, in %d rounds of the trees and "
+          "the bound in turns), the fit time/step = a + b n; /bound: ratio to the micro-kernel at the "
           "same n" % (per * rounds, rounds))
     print("bound (bench_kernel_bound.c, -O3 -march=native): "
           + ", ".join(f"n = {n}: {bnd[n][1]:.2f} ({bnd[n][0]:.2f} transport)" for n in NS))
