@@ -481,6 +481,55 @@ def test_estimate_warning_is_given_once():
                                 psidot0=-2.0))
     msgs = [m for k in range(400) if (m := d.do_step(0.1 * k, 0.1, v=p.v))]
     assert len(msgs) == 1 and "error estimate" in msgs[0], msgs
+    # n and dt set by the user: the general remedy, not the rule's
+    assert "set n = 0 and dt = 0 (the rule)" in msgs[0] and "chosen by the rule" not in msgs[0]
+
+
+# a random set of the verdict's sample (study_verdict.py --seed 41, #12; V = 5.67, the
+# slip power 3 % of the dissipation): the rule's run warns, its error first order in dt
+SEED41_12 = dict(v=12.96, l=0.1478, sigma=0.3726, a=0.08313, J_A=301.7, k=1.175e6,
+                 b=1879.0, b_t=0.0, F_z=202.0, mu_s=1.0, mu_d=0.7, m=1.0, l_c=0.0739)
+
+
+def test_a_rule_run_that_warns_names_a_step_that_meets_the_accuracy():
+    """Where n and dt are the rule's, the warning names the step that would meet the
+    accuracy at first order in the step (dt acc / estimate), and a run at that step does:
+    its estimate within [0.5, 1.5] x the accuracy (the estimate at the warning is of the
+    run so far, and the order is not exactly one).  The CLI gives the same remedy from
+    the run's last estimate, and --refine; with a step of the user's, lower --dt."""
+    import re
+
+    from towedwheel.cli import main
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    from towedwheel.params import TowedWheelParams
+    p = TowedWheelParams(**SEED41_12)
+    d = CoSimDriver(make_solver(p, SolverOptions(energy_tolerance=0.0), psi0=0.05))
+    dt0 = d.solver.dt
+    msgs = [m for k in range(114) if (m := d.do_step(0.1 * k, 0.1, v=p.v))]
+    assert len(msgs) == 1 and "chosen by the rule" in msgs[0], msgs
+    est = float(re.search(r"error estimate ([0-9.e+-]+) of", msgs[0]).group(1))
+    dt_fo = float(re.search(r"a dt of about ([0-9.e+-]+) s would meet", msgs[0]).group(1))
+    assert dt_fo == pytest.approx(dt0 * 0.02 / est, rel=0.03)   # printed to 2 digits
+    r = simulate(p, SolverOptions(dt=dt_fo), t_end=11.4, initial={"psi0": 0.05})
+    assert 0.5 * 0.02 <= r.summary["error_estimate"]["max"] <= 1.5 * 0.02
+
+    def cli_warning(*extra):
+        import contextlib
+        import io
+        import tempfile
+        err = io.StringIO()
+        with tempfile.TemporaryDirectory() as out, contextlib.redirect_stderr(err):
+            main(["simulate", "--params", "table1_point_M", *sum(
+                (["--set", f"{k}={v}"] for k, v in SEED41_12.items()), []),
+                "--t-end", "11.4", "--psi0", "0.05", "--psidot0", "0", "--out", out,
+                "--no-progress", *extra])
+        return [ln for ln in err.getvalue().splitlines() if "warning" in ln]
+
+    w = cli_warning()
+    assert len(w) == 1 and "re-run with --refine 4" in w[0] and "a dt of about" in w[0], w
+    w = cli_warning("--dt", "1e-4")
+    assert len(w) == 1 and "lower --dt (at first order" in w[0], w
 
 
 def test_speed_ramp_from_standstill_to_30_m_s():

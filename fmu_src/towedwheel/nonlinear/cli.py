@@ -163,9 +163,22 @@ def run(args: Namespace) -> int:
                 f"the energy residual {s['energy_residual']:.3g} exceeds energy_tolerance = "
                 f"{s['energy_tolerance']:g} of the dissipated energy")
         if why:
+            est_bad = est["max"] is not None and est["max"] > s["accuracy"]
+            # the splitting's error is first order in the step (docs/nonlinear_model.md,
+            # section 5): the step that would meet the accuracy at that order
+            dt_fo = (f"at first order in the step, a dt of about "
+                     f"{s['dt_s'] * s['accuracy'] / est['max']:.2g} s would do"
+                     if est_bad else "")
+            if s["n_chosen"] and opts.dt == 0.0:
+                hint = (f"{'raise --refine' if args.refine else 're-run with --refine 4'}"
+                        f", which refines the step (or the mesh) until the estimate is "
+                        f"within the accuracy, or set --dt"
+                        + (f" ({dt_fo})" if dt_fo else ""))
+            else:
+                hint = ("lower --dt" + (f" ({dt_fo})" if dt_fo else "")
+                        + " or raise --n; or leave n and dt to the rule (0) with --refine 4")
             print(f"towedwheel: warning: {why}: the results are less accurate than asked "
-                  f"for (set n = 0 and dt = 0 for the rule, or raise n, lower dt)",
-                  file=sys.stderr)
+                  f"for; {hint}", file=sys.stderr)
         if s.get("relaxation_capped"):
             print(f"towedwheel: warning: {s['relaxation_capped_note']}", file=sys.stderr)
     return 0
