@@ -355,3 +355,88 @@ def test_reference_scheme_counts_relaxations_cut_at_its_sub_step_cap(monkeypatch
     cut = simulate(M, o, t_end=0.02, initial={"psidot0": -2.0}).summary
     assert cut["relaxation_capped"] == cut["steps"] and cut["accuracy_warning"] is True
     assert "(3 explicit sub-steps)" in cut["relaxation_capped_note"]
+
+
+# -- beyond the friction limit (docs/nonlinear_model.md, "Beyond the friction limit") ---
+# two random sets of the verdict's sample (study_verdict.py --seed 41: #3 and #0), each
+# from psi(0) = 0.05 rad: at #3 the tails' damping carries |F_y| to about 100 mu_s F_z,
+# at #0 to 1.40 mu_s F_z (near the limit: a wrong threshold fails here)
+FAR = TowedWheelParams(v=23.18, l=0.0521, sigma=0.235, a=0.0364, J_A=26.61, k=5.09e7,
+                       b=81440.0, b_t=0.0, F_z=464.4, mu_s=1.0, mu_d=0.7, m=1.0,
+                       l_c=0.02605)
+NEAR = TowedWheelParams(v=3.005, l=0.0401, sigma=0.8182, a=0.1283, J_A=9690.0, k=2.032e7,
+                        b=32510.0, b_t=0.0, F_z=11420.0, mu_s=1.0, mu_d=0.7, m=1.0,
+                        l_c=0.02005)
+
+
+def _driver_messages(p, steps, h, **opts):
+    from towedwheel.cosim import CoSimDriver
+    d = CoSimDriver(make_solver(p, SolverOptions(**opts), psi0=0.05))
+    return [m for k in range(steps) if (m := d.do_step(h * k, h, v=p.v))]
+
+
+@pytest.mark.parametrize("p, ratio", [(FAR, (90.0, 120.0)), (NEAR, (1.3, 1.5))])
+def test_beyond_the_friction_limit_the_model_says_so_once(p, ratio):
+    """With sliding the ground holds at most mu_s F_z; a run whose |F_y| exceeds it (the
+    tails' damping of eq. (1)) warns once through the driver (the FMUs' path), with the
+    largest |F_y|, and the library's summary says so; the ratio's band is this set's
+    measured value (110 and 1.40) within the rounding of the parameters above."""
+    lim = p.mu_s * p.F_z
+    r = simulate(p, SolverOptions(), t_end=0.05, initial={"psi0": 0.05})
+    s = r.summary
+    assert s["friction_exceeded"] is True
+    assert ratio[0] < s["F_y_max_N"] / lim < ratio[1]
+    assert s["F_y_max_N"] == float(np.abs(r.outputs["F_y"]).max())
+    assert "above the friction limit mu_s F_z" in s["friction_note"]
+    msgs = _driver_messages(p, 5, 0.01, energy_tolerance=0.0)
+    fz = [m for m in msgs if "friction limit" in m]
+    assert len(fz) == 1 and "warned once" in fz[0], msgs
+    assert f"{lim:.4g} N" in fz[0]
+
+
+def test_within_the_friction_limit_or_without_sliding_nothing_is_said():
+    """Point M at the defaults peaks at 0.74 mu_s F_z (the envelope's five sets at
+    0.16-0.74): no friction warning.  Without sliding no friction limit applies: the far
+    set exceeds mu_s F_z a hundredfold and nothing is said about it."""
+    r = simulate(M, SolverOptions(), t_end=20.0, initial={"psidot0": -2.0})
+    assert r.summary["friction_exceeded"] is False
+    assert 0.5 < r.summary["F_y_max_N"] / (M.mu_s * M.F_z) < 1.0
+    r = simulate(FAR, SolverOptions(sliding=False), t_end=0.05, initial={"psi0": 0.05})
+    assert r.summary["friction_exceeded"] is False and "friction_note" not in r.summary
+    assert r.summary["F_y_max_N"] > 10 * FAR.mu_s * FAR.F_z
+    msgs = _driver_messages(FAR, 5, 0.01, sliding=False, energy_tolerance=0.0)
+    assert not [m for m in msgs if "friction limit" in m], msgs
+
+
+def test_the_python_driver_warns_beyond_the_friction_limit_as_the_core():
+    """The reference scheme through the Python driver (the C monitor mirrored) at the near
+    set: its initial |F_y| is 0.81 mu_s F_z, the first doStep takes it to 1.40 (the fast
+    scheme's 1.40 too): the same warning, once, with the largest |F_y| of the steps."""
+    from towedwheel.cosim import PythonDriver
+    lim = NEAR.mu_s * NEAR.F_z
+    d = PythonDriver(make_solver(NEAR, SolverOptions(scheme="reference", n=21,
+                                                     energy_tolerance=0.0), psi0=0.05))
+    assert 0.7 < d.f_max / lim < 0.9
+    msgs = [d.do_step(0.001 * k, 0.001, v=NEAR.v) for k in range(3)]
+    assert msgs[1:] == [None, None] and "friction limit" in msgs[0], msgs
+    assert "warned once" in msgs[0] and f"{lim:.4g} N" in msgs[0]
+    assert 1.3 < d.f_max / lim < 1.5
+
+
+def test_the_cli_prints_the_friction_warning(tmp_path):
+    """The CLI's summary line is followed by the friction-limit warning (stderr) and the
+    summary file carries the flag and the note."""
+    import contextlib
+    import io
+    import json
+
+    from towedwheel.cli import main
+    err = io.StringIO()
+    sets = sum((["--set", f"{k}={getattr(FAR, k)}"] for k in FAR.__dataclass_fields__), [])
+    with contextlib.redirect_stderr(err):
+        main(["simulate", "--params", "table1_point_M", *sets, "--t-end", "0.05",
+              "--psi0", "0.05", "--psidot0", "0", "--out", str(tmp_path), "--no-progress"])
+    lines = [ln for ln in err.getvalue().splitlines() if "friction limit" in ln]
+    assert len(lines) == 1 and lines[0].startswith("towedwheel: warning: the lateral force")
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["friction_exceeded"] is True and s["friction_note"] in lines[0]

@@ -506,7 +506,9 @@ def test_a_rule_run_that_warns_names_a_step_that_meets_the_accuracy():
     p = TowedWheelParams(**SEED41_12)
     d = CoSimDriver(make_solver(p, SolverOptions(energy_tolerance=0.0), psi0=0.05))
     dt0 = d.solver.dt
-    msgs = [m for k in range(114) if (m := d.do_step(0.1 * k, 0.1, v=p.v))]
+    # (this set also exceeds the friction limit, 5.5 mu_s F_z: that warning apart)
+    msgs = [m for k in range(114) if (m := d.do_step(0.1 * k, 0.1, v=p.v))
+            and "error estimate" in m]
     assert len(msgs) == 1 and "chosen by the rule" in msgs[0], msgs
     est = float(re.search(r"error estimate ([0-9.e+-]+) of", msgs[0]).group(1))
     dt_fo = float(re.search(r"a dt of about ([0-9.e+-]+) s would meet", msgs[0]).group(1))
@@ -524,7 +526,8 @@ def test_a_rule_run_that_warns_names_a_step_that_meets_the_accuracy():
                 (["--set", f"{k}={v}"] for k, v in SEED41_12.items()), []),
                 "--t-end", "11.4", "--psi0", "0.05", "--psidot0", "0", "--out", out,
                 "--no-progress", *extra])
-        return [ln for ln in err.getvalue().splitlines() if "warning" in ln]
+        return [ln for ln in err.getvalue().splitlines()
+                if "warning" in ln and "error estimate" in ln]
 
     w = cli_warning()
     assert len(w) == 1 and "re-run with --refine 4" in w[0] and "a dt of about" in w[0], w

@@ -99,6 +99,9 @@ struct tw_core {
      * part of the state; the driver's warning about them given (once per instance) */
     long ncap, ncap_backup;       /* ncap_backup: before a doStep, as backup */
     int cap_warned;
+    /* work: the warning that |F_y| exceeded the friction limit mu_s F_z given (once per
+     * instance; monitor in twcore.c) */
+    int fz_warned;
     /* the error estimator (issue 25): the accuracy asked for, on/off, the mesh chosen by
      * the rule for the slowest speed v_mesh; the companion core, whose state lives inside
      * this core's state array (not owned); F_ref = mu_s F_z, the force scale */

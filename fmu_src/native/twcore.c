@@ -691,6 +691,21 @@ static int monitor(tw_core *c, double t, double h, double speed)
             }
         }
     }
+    if (c->sliding && !c->fz_warned && cstats_of(c)[TW_STAT_FMAX] > c->fref * (1.0 + 1e-9)) {
+        /* the ground holds at most mu_s F_z (the static limits (18) over the patch; the
+         * edges, where p_cr = 0, slide and carry no point force): what F_y carries beyond
+         * it is the tails' damping of eq. (1), b sigma (w_R + w_L) over the shapes (5) at
+         * the edges' rolling rates, which no friction limits (docs/nonlinear_model.md
+         * section 2, "Beyond the friction limit") */
+        c->fz_warned = 1;
+        snprintf(c->msg, TW_MSG, "the lateral force |F_y| reached %.4g N by t = %g s, above "
+                 "the friction limit mu_s F_z = %.4g N that the contact patch can hold: the "
+                 "excess is the damping of the tails in eq. (1), b sigma (w_R + w_L) at the "
+                 "edges' rolling rates, which no friction limits (a fast slip with strong "
+                 "damping, b = %g N s/m^2); the model is outside its range here (warned "
+                 "once)", cstats_of(c)[TW_STAT_FMAX], grid_time(st), c->fref, c->par[TW_B]);
+        return TW_WARNING;
+    }
     if (c->etol > 0.0 && st[TW_ST_WARNED] == 0.0
         && err > c->etol * (D > c->efloor ? D : c->efloor) + floor) {
         st[TW_ST_WARNED] = 1.0;

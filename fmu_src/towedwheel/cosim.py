@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from .nonlinear.model import OUTPUT_NAMES
+from .nonlinear.model import OUTPUT_NAMES, friction_exceeded, friction_note
 from .nonlinear.options import check_inputs
 from .errors import ParameterError, SolverFailure
 
@@ -57,6 +57,7 @@ PROFILE_XI = np.linspace(-1.0, 1.0, 11)
 PROFILE_NAMES = tuple(f"q_p{i:02d}" for i in range(PROFILE_XI.size))
 ALL_NAMES = OUTPUT_NAMES + ENERGY_NAMES + PROFILE_NAMES + ("psi_rel",)
 _IPSIREL = len(ALL_NAMES) - 1
+_IFY = OUTPUT_NAMES.index("F_y")
 
 
 def energy_residual_of(W: Any, E0: float) -> Any:
@@ -298,6 +299,10 @@ class PythonDriver(CoSimDriver):
         self.y[_IPSIREL] = wrap_pi(self.y[0] - self.hitch_dir)
         self.warned = False
         self.cap_warned = False
+        # the largest |F_y| so far (as the core's statistics, from the initial state) and
+        # the friction limit's warning (once per instance, as cap_warned)
+        self.f_max = abs(float(s.out[_IFY]))
+        self.fz_warned = False
 
     def _do_step(self, t, h, v, w, wdot, vdot) -> str | None:
         check_inputs(v, w, wdot, vdot)
@@ -340,6 +345,7 @@ class PythonDriver(CoSimDriver):
             # reuse the two snapshot buffers (no allocation per step)
             self.s_prev, self.s_curr = self.s_curr, self.s_prev
             _snapshot(s, self.s_curr)
+            self.f_max = max(self.f_max, abs(float(s.out[_IFY])))
         self.t_comm = t_end
         _binding().hermite(self.y, self.s_prev, self.s_curr, t_end)
         self.y[_IPSIREL] = wrap_pi(self.y[0] - self.hitch_dir)
@@ -371,6 +377,10 @@ class PythonDriver(CoSimDriver):
                     f"before the friction equilibrium in {s.ncap} step(s) by t = "
                     f"{s.t:g} s: nodes are left beyond their friction limits there; the "
                     f"results near those steps are not the model's (warned once)")
+        if s.options.sliding and not self.fz_warned and friction_exceeded(self.f_max,
+                                                                           s.params):
+            self.fz_warned = True
+            return friction_note(self.f_max, s.t, s.params) + " (warned once)"
         tol = s.options.energy_tolerance
         # not against less than TW_MONITOR_FLOOR of the tyre's energy at its friction
         # limit, (mu_s F_z)^2 / (2 c_y), c_y = 2 k (a + sigma) (twcore.h)

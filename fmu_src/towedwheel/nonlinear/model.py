@@ -54,6 +54,25 @@ UNITS = dict(psi="rad", psidot="rad/s", q_L="m", q_R="m", F_y="N", M_z="N m",
              psiddot="rad/s^2")
 
 
+
+def friction_exceeded(F_max: float, p: TowedWheelParams) -> bool:
+    """Has the largest |F_y| exceeded the friction limit mu_s F_z that the contact patch
+    can hold (the static limits (18) over the patch)?  What F_y carries beyond it is the
+    tails' damping of eq. (1), which no friction limits (docs/nonlinear_model.md section
+    2, "Beyond the friction limit"; the C monitor, twcore.c, warns on the same test)."""
+    return F_max > p.mu_s * p.F_z * (1.0 + 1e-9)
+
+
+def friction_note(F_max: float, t: float, p: TowedWheelParams) -> str:
+    """The warning of ``friction_exceeded`` (the C monitor's text): |F_y| reached F_max by
+    t (s)."""
+    return (f"the lateral force |F_y| reached {F_max:.4g} N by t = {t:g} s, above the "
+            f"friction limit mu_s F_z = {p.mu_s * p.F_z:.4g} N that the contact patch can "
+            f"hold: the excess is the damping of the tails in eq. (1), b sigma (w_R + w_L) "
+            f"at the edges' rolling rates, which no friction limits (a fast slip with "
+            f"strong damping, b = {p.b:g} N s/m^2); the model is outside its range here")
+
+
 class Mesh:
     """Uniform mesh x_i = -a + i h, i = 0..n-1, trapezoidal weights."""
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from .._native import layout as _L
 from ..params import ParameterError, TowedWheelParams, natural_frequency
-from .model import OUTPUT_NAMES
+from .model import OUTPUT_NAMES, friction_exceeded, friction_note
 from .options import SolverOptions
 from .base import NonlinearSolver
 from .solver import make_solver
@@ -524,6 +524,16 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
         summ["relaxation_capped_note"] = capped_note
     summ["accuracy_warning"] = bool(_estimate_or_residual_warns(summ, params)
                                     or (capped or 0) > 0)
+    # beyond the friction limit (as the FMUs' warning): the largest recorded |F_y| (every
+    # step at the default record_every = 1) above mu_s F_z, with sliding
+    F_abs = np.abs(out["F_y"])
+    f_max = float(F_abs.max()) if F_abs.size else 0.0
+    summ["F_y_max_N"] = f_max
+    summ["friction_exceeded"] = bool(options.sliding and friction_exceeded(f_max, params))
+    if summ["friction_exceeded"]:
+        first = int(np.argmax(F_abs > params.mu_s * params.F_z * (1.0 + 1e-9)))
+        summ["friction_note"] = friction_note(f_max, float(time[-1]), params) + (
+            f" (first above the limit at t = {float(time[first]):g} s)")
     # a short run's estimate is reported, not judged; where there is no estimate (no
     # companion below its smallest mesh, the estimate switched off) its own note says why
     if not _settled(t_span, params) and summ["error_estimate"]["max"] is not None:
