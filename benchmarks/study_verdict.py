@@ -23,7 +23,9 @@ the estimate under hitch motion, the FMUs' other input.
 ``--refine K``: each run is ``simulate(refine=K)`` (re-runs at a finer step while it
 warns) and is judged at its last run's n and dt; a set whose reference would need a step
 below the work bound is listed as "no reference".  Prints the table and the counts;
-``--out`` writes the raw rows.  Minutes: the converged references cost 21 default runs
+``--out`` writes the raw rows.  The last column: the run's largest |F_y| over the
+friction limit mu_s F_z ("beyond": the model is outside its range there, whatever the
+verdict; docs/nonlinear_model.md, "Beyond the friction limit").  Minutes: the converged references cost 21 default runs
 each.  Not a test (tests/test_error_estimate.py runs a
 small sample of its own).
 """
@@ -62,8 +64,8 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(a.seed)
     rows = []
     print("| # | V | L | Sigma | n | dt [s] | estimate | true error | worst quantity | "
-          "verdict | x real time |")
-    print("|" + "---|" * 11)
+          "verdict | x real time | max abs F_y / (mu_s F_z) |")
+    print("|" + "---|" * 12)
     for k in range(a.count):
         p, init, t_end = random_set(rng)
         inputs = None
@@ -76,17 +78,20 @@ def main(argv=None) -> int:
         except ParameterError as e:
             # the run was accepted; its converged reference (dt/4) is beyond the work
             # bound (a refined run at the 1e-6 s floor): no verdict for this set
-            print(f"| {k} | | | | | | | | | no reference: {e} | |", flush=True)
+            print(f"| {k} | | | | | | | | | no reference: {e} | | |", flush=True)
             continue
         r["wall_s"] = time.perf_counter() - t0
         rows.append(r)
         runs = f" ({r['runs']} runs)" if r.get("runs", 1) > 1 else ""
         print(f"| {k} | {r['V']:.3g} | {r['L']:.3g} | {r['Sigma']:.3g} | {r['n']} | "
               f"{r['dt']:.3g} | {r['estimate']:.3g} | {r['true_error']:.3g} | "
-              f"{r['worst']} | {r['category']}{runs} | {r['realtime_factor']:.0f} |",
-              flush=True)
+              f"{r['worst']} | {r['category']}{runs} | {r['realtime_factor']:.0f} | "
+              f"{r.get('friction_ratio', 0.0):.3g}"
+              f"{' (beyond)' if r.get('friction_exceeded') else ''} |", flush=True)
     counts = {c: sum(r["category"] == c for r in rows) for c in CATEGORIES}
-    print("\n" + ", ".join(f"{c}: {v}" for c, v in counts.items()))
+    print("\n" + ", ".join(f"{c}: {v}" for c, v in counts.items())
+          + f"; beyond the friction limit: {sum(bool(r.get('friction_exceeded')) for r in rows)}"
+          f" of {len(rows)}")
     if a.out:
         with open(a.out, "w") as f:
             json.dump({"rows": rows, "counts": counts}, f, indent=1, default=float)

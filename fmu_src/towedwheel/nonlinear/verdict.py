@@ -153,7 +153,11 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
                errors=errs, worst=worst, category=cat, warned=warned,
                energy_residual=r.summary["energy_residual"],
                realtime_factor=r.summary["realtime_factor"],
-               runs=len(r.summary.get("refinements", [None])))
+               runs=len(r.summary.get("refinements", [None])),
+               # the largest |F_y| against the friction limit (beyond 1: the model is
+               # outside its range, whatever the verdict; docs/nonlinear_model.md)
+               friction_ratio=r.summary["F_y_max_N"] / (p.mu_s * p.F_z),
+               friction_exceeded=bool(r.summary["friction_exceeded"]))
     return row
 
 
