@@ -492,11 +492,12 @@ SEED41_12 = dict(v=12.96, l=0.1478, sigma=0.3726, a=0.08313, J_A=301.7, k=1.175e
 
 
 def test_a_rule_run_that_warns_names_a_step_that_meets_the_accuracy():
-    """Where n and dt are the rule's, the warning names the step that would meet the
-    accuracy at first order in the step (dt acc / estimate), and a run at that step does:
-    its estimate within [0.5, 1.5] x the accuracy (the estimate at the warning is of the
-    run so far, and the order is not exactly one).  The CLI gives the same remedy from
-    the run's last estimate, and --refine; with a step of the user's, lower --dt."""
+    """Where n and dt are the rule's, the warning names the step that brings the estimate
+    to half the accuracy at first order in the step (dt acc / (2 estimate)), and a run at
+    that step does: its estimate within [0.25, 0.75] x the accuracy (the estimate at the
+    warning is of the run so far, and the order is not exactly one).  The CLI gives the
+    same remedy from the run's last estimate, and --refine; with a step of the user's,
+    lower --dt."""
     import re
 
     from towedwheel.cli import main
@@ -511,10 +512,11 @@ def test_a_rule_run_that_warns_names_a_step_that_meets_the_accuracy():
             and "error estimate" in m]
     assert len(msgs) == 1 and "chosen by the rule" in msgs[0], msgs
     est = float(re.search(r"error estimate ([0-9.e+-]+) of", msgs[0]).group(1))
-    dt_fo = float(re.search(r"a dt of about ([0-9.e+-]+) s would meet", msgs[0]).group(1))
-    assert dt_fo == pytest.approx(dt0 * 0.02 / est, rel=0.03)   # printed to 2 digits
+    dt_fo = float(re.search(r"dt = ([0-9.e+-]+) s would bring the estimate to half",
+                            msgs[0]).group(1))
+    assert dt_fo == pytest.approx(0.5 * dt0 * 0.02 / est, rel=0.03)   # printed to 2 digits
     r = simulate(p, SolverOptions(dt=dt_fo), t_end=11.4, initial={"psi0": 0.05})
-    assert 0.5 * 0.02 <= r.summary["error_estimate"]["max"] <= 1.5 * 0.02
+    assert 0.25 * 0.02 <= r.summary["error_estimate"]["max"] <= 0.75 * 0.02
 
     def cli_warning(*extra):
         import contextlib
@@ -530,7 +532,7 @@ def test_a_rule_run_that_warns_names_a_step_that_meets_the_accuracy():
                 if "warning" in ln and "error estimate" in ln]
 
     w = cli_warning()
-    assert len(w) == 1 and "re-run with --refine 4" in w[0] and "a dt of about" in w[0], w
+    assert len(w) == 1 and "re-run with --refine 4" in w[0] and "half the accuracy" in w[0], w
     w = cli_warning("--dt", "1e-4")
     assert len(w) == 1 and "lower --dt (at first order" in w[0], w
 

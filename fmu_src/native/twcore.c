@@ -656,18 +656,19 @@ static int monitor(tw_core *c, double t, double h, double speed)
             else if (c->auto_mesh && st[TW_ST_CFL] > 0.0)
                 /* n and dt are the rule's already: the remedy is a finer step (the
                  * splitting's error is first order in it: docs/nonlinear_model.md,
-                 * section 5), so name the step that would meet the accuracy at that
-                 * order; the mesh's error is rarely the larger (it did not move the slip
-                 * power at V > 1) */
+                 * section 5), so name the step that brings the estimate to half the
+                 * accuracy at that order (half: a margin, and not the run's own step where
+                 * the estimate is just above the accuracy); the mesh's error is rarely the
+                 * larger (it did not move the slip power at V > 1) */
                 snprintf(c->msg, TW_MSG, "error estimate %.3g of %s at t = %g s is above "
                          "accuracy = %g (estimates: psi %.3g, F_y %.3g, slip power %.3g; n "
                          "= %d and dt = %.3g s chosen by the rule): the results are less "
-                         "accurate than asked for; at first order in the step, a dt of about "
-                         "%.2g s would meet the accuracy (set dt, or lower accuracy: the rule's "
-                         "step follows it), or find n and dt offline with the CLI's "
-                         "--refine (warned once)", worst, what[w], grid_time(st), c->acc,
-                         e[0], e[1], e[2], c->n, st[TW_ST_DT],
-                         st[TW_ST_DT] * c->acc / worst);
+                         "accurate than asked for; at first order in the step, dt = %.2g s "
+                         "would bring the estimate to half the accuracy (set dt, or lower "
+                         "accuracy: the rule's step follows it), or find n and dt offline "
+                         "with the CLI's --refine (warned once)", worst, what[w],
+                         grid_time(st), c->acc, e[0], e[1], e[2], c->n, st[TW_ST_DT],
+                         0.5 * st[TW_ST_DT] * c->acc / worst);
             else
                 snprintf(c->msg, TW_MSG, "error estimate %.3g of %s at t = %g s is above "
                          "accuracy = %g (estimates: psi %.3g, F_y %.3g, slip power %.3g; n "

@@ -165,10 +165,11 @@ def run(args: Namespace) -> int:
         if why:
             est_bad = est["max"] is not None and est["max"] > s["accuracy"]
             # the splitting's error is first order in the step (docs/nonlinear_model.md,
-            # section 5): the step that would meet the accuracy at that order
-            dt_fo = (f"at first order in the step, a dt of about "
-                     f"{s['dt_s'] * s['accuracy'] / est['max']:.2g} s would do"
-                     if est_bad else "")
+            # section 5): the step that brings the estimate to half the accuracy at that
+            # order (as the core's warning)
+            dt_fo = (f"at first order in the step, dt = "
+                     f"{0.5 * s['dt_s'] * s['accuracy'] / est['max']:.2g} s would bring the "
+                     f"estimate to half the accuracy" if est_bad else "")
             if s["n_chosen"] and opts.dt == 0.0:
                 hint = (f"{'raise --refine' if args.refine else 're-run with --refine 4'}"
                         f", which refines the step (or the mesh) until the estimate is "
