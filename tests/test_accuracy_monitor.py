@@ -440,3 +440,18 @@ def test_the_cli_prints_the_friction_warning(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("towedwheel: warning: the lateral force")
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["friction_exceeded"] is True and s["friction_note"] in lines[0]
+
+
+def test_the_fmus_warn_beyond_the_friction_limit_once(fmu_dir):
+    """Both FMUs (the core's driver): fmi2Warning once with the friction-limit message,
+    then fmi2OK; the other monitors off or not yet judging (energy_tolerance 0; the
+    estimate is judged after ten natural periods, 0.2 s here)."""
+    log = Logger()
+    start = {k: getattr(FAR, k) for k in FAR.__dataclass_fields__ if k != "v"}
+    start.update(v_hitch_x=FAR.v, psi0=0.05, energy_tolerance=0.0)
+    fmu, vr = slave(fmu_dir, logger=log, start=start)
+    st, _ = _statuses(fmu, vr, 5, 1e-3)
+    assert st[0] == 1 and set(st[1:]) == {0}, st          # fmi2Warning, then fmi2OK
+    warns = [m for s, m in log.messages if s == 1]
+    assert len(warns) == 1 and "above the friction limit mu_s F_z = 464.4 N" in warns[0]
+    close(fmu)
