@@ -348,3 +348,19 @@ def test_structural_parameter_nq_declared_range(dir3):
                 fmu.setUInt64([vr["nq"]], [val])
             assert e.value.status == ERROR and log.has(ERROR, f"'nq' = {val} is out of range")
         fmu.freeInstance()
+
+
+def test_the_friction_limit_warning_as_fmi2(dir3):
+    """A run beyond the friction limit (tests/test_accuracy_monitor.py's far set): one
+    fmi3Warning with the message, the steps go on (fmi3OK after it)."""
+    from _sets import FAR
+    log = Logger3()
+    start = {k: getattr(FAR, k) for k in FAR.__dataclass_fields__ if k != "v"}
+    start.update(v_hitch_x=FAR.v, psi0=0.05, energy_tolerance=0.0)
+    fmu, vr = slave3(dir3, logger=log, start=start)
+    for k in range(5):
+        fmu.doStep(k * 1e-3, 1e-3)
+    warns = [m for st, m in log.messages if st == 1]
+    assert len(warns) == 1 and "above the friction limit mu_s F_z" in warns[0], warns
+    fmu.terminate()
+    fmu.freeInstance()
