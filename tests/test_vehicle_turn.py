@@ -194,6 +194,9 @@ def test_vehicle_turn_scenario(tmp_path):
     assert U[k] <= 1e-3 < U[k - 1] and t[k - 1] > settings["brake_start"]
     moving = U > 1e-3
     assert s["max_abs_psi_rel_moving_rad"] == np.max(np.abs(col["trailer.psi_rel"][moving]))
+    # the trailer's error estimate at the end: the FMU's output error_max, last sample
+    # (the same double through the CSV's repr); an estimate ran (not -1)
+    assert s["trailer_error_estimate"] == col["trailer.error_max"][-1] > 0.0
 
 
 def test_vehicle_turn_system_caps_the_vehicles_internal_step(built):

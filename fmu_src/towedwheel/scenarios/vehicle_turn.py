@@ -71,7 +71,7 @@ class VehicleTurnSettings:
 RECORD = {"car": ["X", "Y", "psi_c", "U", "v_hitch_x", "v_hitch_y", "a_hitch_x",
                   "a_hitch_y"],
           "trailer": ["psi", "psidot", "psi_rel", "F_hitch_x", "F_hitch_y", "P_slip",
-                      "W_tow", "W_slip"]}
+                      "W_tow", "W_slip", "error_max"]}
 _HITCH = ("v_hitch_x", "v_hitch_y", "a_hitch_x", "a_hitch_y")
 
 
@@ -111,6 +111,9 @@ def run(p: TowedWheelParams, s: VehicleTurnSettings, out: Path,
                                if np.any(~moving & (t > s.brake_start)) else None),
                "max_abs_hitch_force_y_n": float(np.max(np.abs(r["trailer.F_hitch_y"]))),
                "W_slip_j": float(r["trailer.W_slip"][-1]),
+               # the trailer FMU's error estimate at the end (its warning, if any, is
+               # logged once when the estimate first exceeds its accuracy)
+               "trailer_error_estimate": float(r["trailer.error_max"][-1]),
                "energy": hitch_energy_check(r, p.m, p.l_c,
                                             velocity=("car.v_hitch_x", "car.v_hitch_y"))}
     if s.libcosim:
