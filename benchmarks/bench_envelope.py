@@ -10,7 +10,8 @@ running beside it (its cost is part of the figure).  Baselines measured in the s
 run: the same run without the estimator (the estimate's cost), and the former defaults
 (n = 150, the step rule of issue 18: accuracy 0.3 leaves the rule's accuracy terms
 slack, no estimator).  Wall time of ``simulate()`` (set-up, steps, recording of every
-step), best of ``--repeat``; the real-time factor is the simulated time over it.
+step), best of ``--repeat`` rounds in which the three are timed in turns; the real-time
+factor is the simulated time over it.
 Targets of issue 25: M >= 1000x, the rig >= 500x, the caravan and the nose gear >= 300x,
 the castor >= 100x.  The last columns say whether a kernel could reach the target at the
 rule's n and dt at all: the x real time these runs would have if every node and step cost
@@ -81,18 +82,40 @@ def main(argv=None) -> int:
             "estimate's cost | former defaults (n = 150) | vs former | target | met | "
             "ceiling at the bound | target within it | at the kernel's targets |",
             "|" + "---|" * 14]
+    # every set's three configurations timed in turns, --repeat rounds of one run each,
+    # the best of the rounds: a drift of the machine (this kind moved the figures by up
+    # to 70 % within minutes) then reaches the three alike, and their ratios hold
+    configs = {}
+    for name, pt in POINTS.items():
+        o = SolverOptions()
+        configs[name] = [o, o.replace(error_estimate=False),
+                         o.replace(n=150, accuracy=0.3, error_estimate=False)]
+    best: dict = {}
+    refused: dict = {}
+    for _ in range(a.repeat):
+        for name, pt in POINTS.items():
+            p = envelope_params(name)
+            for j, o in enumerate(configs[name]):
+                if (name, j) in refused:
+                    continue
+                try:
+                    w, summ = best_wall(p, o, pt, 1)
+                except ParameterError as e:
+                    refused[(name, j)] = str(e)
+                    continue
+                old = best.get((name, j))
+                if old is None or w < old[0]:
+                    best[(name, j)] = (w, summ if j == 0 else {})
     found = []
     for name, pt in POINTS.items():
         p = envelope_params(name)
-        o = SolverOptions()
-        wall, s = best_wall(p, o, pt, a.repeat)
-        wall0, _ = best_wall(p, o.replace(error_estimate=False), pt, a.repeat)
-        try:
-            wall1, _ = best_wall(p, o.replace(n=150, accuracy=0.3, error_estimate=False),
-                                 pt, a.repeat)
+        wall, s = best[(name, 0)]
+        wall0 = best[(name, 1)][0]
+        if (name, 2) in refused:
+            base, ratio = f"refused ({refused[(name, 2)][:60]}...)", "-"
+        else:
+            wall1 = best[(name, 2)][0]
             base, ratio = f"{pt.t_end / wall1:.0f}", f"{wall1 / wall:.2f}"
-        except ParameterError as e:
-            base, ratio = f"refused ({str(e)[:60]}...)", "-"
         found.append((name, p, pt, s, wall, wall0, base, ratio))
     # the bound at every run's and companion's mesh, timed after the runs (one compile)
     summaries = [row[3] for row in found]
