@@ -55,12 +55,18 @@ UNITS = dict(psi="rad", psidot="rad/s", q_L="m", q_R="m", F_y="N", M_z="N m",
 
 
 
+def friction_limit(p: TowedWheelParams) -> float:
+    """The largest |F_y| the contact patch can hold, mu_s F_z (N), with the relative
+    margin 1e-9 of the C monitor's test (twcore.c) for round-off."""
+    return p.mu_s * p.F_z * (1.0 + 1e-9)
+
+
 def friction_exceeded(F_max: float, p: TowedWheelParams) -> bool:
     """Has the largest |F_y| exceeded the friction limit mu_s F_z that the contact patch
     can hold (the static limits (18) over the patch)?  What F_y carries beyond it is the
     tails' damping of eq. (1), which no friction limits (docs/nonlinear_model.md section
     2, "Beyond the friction limit"; the C monitor, twcore.c, warns on the same test)."""
-    return F_max > p.mu_s * p.F_z * (1.0 + 1e-9)
+    return F_max > friction_limit(p)
 
 
 def friction_note(F_max: float, t: float, p: TowedWheelParams) -> str:

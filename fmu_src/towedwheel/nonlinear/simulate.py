@@ -20,7 +20,7 @@ import numpy as np
 
 from .._native import layout as _L
 from ..params import ParameterError, TowedWheelParams, natural_frequency
-from .model import OUTPUT_NAMES, friction_exceeded, friction_note
+from .model import OUTPUT_NAMES, friction_exceeded, friction_limit, friction_note
 from .options import SolverOptions
 from .base import NonlinearSolver
 from .solver import make_solver
@@ -531,7 +531,7 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
     summ["F_y_max_N"] = f_max
     summ["friction_exceeded"] = bool(options.sliding and friction_exceeded(f_max, params))
     if summ["friction_exceeded"]:
-        first = int(np.argmax(F_abs > params.mu_s * params.F_z * (1.0 + 1e-9)))
+        first = int(np.argmax(F_abs > friction_limit(params)))
         summ["friction_note"] = friction_note(f_max, float(time[-1]), params) + (
             f" (first above the limit at t = {float(time[first]):g} s)")
     # a short run's estimate is reported, not judged; where there is no estimate (no

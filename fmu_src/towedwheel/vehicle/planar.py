@@ -107,8 +107,8 @@ def magic_formula(alpha: NumOrArray, C_alpha: float, mu: float, F_z: float, C: f
 
     Evaluated with the C library's sin and atan (Python's math), as the native car
     (fmu_src/native/tvcore.c) does, so that the two cars agree to the bit on every CPU:
-    numpy's sin and arctan use their own vector implementations where the CPU has
-    AVX-512, which differ from the C library's in the last bit."""
+    numpy's arctan (and exp, power, ...) uses its own vector implementation where the
+    CPU has AVX-512, which differs from the C library's in the last bit."""
     D = mu * F_z
     B = C_alpha / (C * D)
 
