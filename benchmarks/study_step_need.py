@@ -3,6 +3,7 @@ are out of reach of the rule's step).
 
     python benchmarks/study_step_need.py --regime low  [--count 24] [--seed 101] [--jobs 1]
     python benchmarks/study_step_need.py --regime high [--count 16] [--seed 102] [--jobs 1]
+    python benchmarks/study_step_need.py --regime envelope
 
 Draws realistic sets (``towedwheel.nonlinear.verdict.random_set``, the verdict's ranges and
 disturbance) and keeps those of one regime:
@@ -15,6 +16,12 @@ disturbance) and keeps those of one regime:
 - ``high``: V >= 3.  Each runs at n = 49 (the rule's mesh there) with theta = v dt/(2a) =
   0.16, 0.08, 0.04 (the rule's term 2 acc) and 0.02 (dt at most T_n/120, as the rule),
   against ``verdict.converged`` from n = 49 at theta = 0.01.
+
+- ``envelope``: point M, the rig and the castor (``towedwheel.scenarios.envelope``: their
+  disturbances, run lengths and windows) at n = 25, 49, 97, 193 and 150, 300, 600, 1500
+  steps per natural period: amplitude (half the window's peak-to-peak psi) and mean slip
+  power against ``verdict.converged`` from n = 97 at 3000 steps per period, and the
+  run's estimate (the rule's mesh at V <= 1 against a coarser one).
 
 For each set and level: the true error (the largest relative error of the verdict's
 quantities, ``verdict.true_errors``; P_slip against at least 5 % of the dissipated power)
@@ -76,14 +83,41 @@ def one(job):
     return row
 
 
+def envelope() -> None:
+    """The (n, steps per period) grid at the envelope's sets with V < 1."""
+    from towedwheel.scenarios.envelope import POINTS, _window, envelope_params
+    print("| set | n | " + " | ".join(f"{N} steps per T_n" for N in LOW) + " |")
+    print("|---" * (2 + len(LOW)) + "|")
+    for name in ("point_M", "rig_0.6", "wheelchair_castor"):
+        pt, p = POINTS[name], envelope_params(name)
+        init = {"psi0": pt.psi0, "psidot0": pt.psidot0}
+
+        def meas(r, w=pt.window):
+            return dict(zip(("amp", "P"), _window(r, w)))
+        ref = vd.converged(p, init, pt.t_end, 97, _dt("low", p, 3000.0), measure=meas)
+        for n in (25, 49, 97, 193):
+            cells = []
+            for N in LOW:
+                r = simulate(p, SolverOptions(n=n, dt=_dt("low", p, N)), t_end=pt.t_end,
+                             initial=init)
+                m = meas(r)
+                cells.append(f"{(m['amp'] / ref['amp'] - 1) * 100:+.2f} / "
+                             f"{(m['P'] / ref['P'] - 1) * 100:+.2f} % e "
+                             f"{r.summary['error_estimate']['max'] * 100:.2f} %")
+            print(f"| {name} | {n} | " + " | ".join(cells) + " |", flush=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--regime", choices=("low", "high"), default="low")
+    ap.add_argument("--regime", choices=("low", "high", "envelope"), default="low")
     ap.add_argument("--count", type=int, default=24)
     ap.add_argument("--seed", type=int, default=101)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", default="")
     a = ap.parse_args(argv)
+    if a.regime == "envelope":
+        envelope()
+        return 0
     rng = np.random.default_rng(a.seed)
     jobs, draw = [], 0
     while len(jobs) < a.count:
