@@ -384,6 +384,20 @@ def test_beyond_the_friction_limit_the_model_says_so_once(p, ratio):
     fz = [m for m in msgs if "friction limit" in m]
     assert len(fz) == 1 and "warned once" in fz[0], msgs
     assert f"{lim:.4g} N" in fz[0]
+    import re
+    F = np.abs(r.outputs["F_y"])
+    # the |F_y| it reports is the largest of the run up to its time: simulate's steps are
+    # the driver's (the rule's step at the same constant speed); 5e-4: printed to 4
+    # digits; 1e-5: the time printed to 6
+    t_w = float(re.search(r"by t = ([0-9.e+-]+) s", fz[0]).group(1))
+    reached = float(re.search(r"reached ([0-9.e+-]+) N", fz[0]).group(1))
+    assert reached == pytest.approx(F[r.time <= t_w * (1 + 1e-5)].max(), rel=5e-4), fz[0]
+    # the note's first crossing: the first recorded |F_y| above the limit, none before it
+    # (the near set crosses 0.4 ms in and peaks at 1.4 ms; the far one starts above it)
+    t1 = float(re.search(r"first above the limit at t = ([0-9.e+-]+) s",
+                         s["friction_note"]).group(1))
+    j = int(np.argmin(np.abs(r.time - t1)))
+    assert F[j] > lim * (1 + 1e-9) and np.all(F[:j] <= lim * (1 + 1e-9)), s["friction_note"]
 
 
 def test_within_the_friction_limit_or_without_sliding_nothing_is_said():

@@ -259,6 +259,21 @@ def test_native_fmu_reports_the_library_estimate(built):
     assert 0.0 < res["error_max"][-1] < 0.02
 
 
+@pytest.mark.parametrize("start", [{"v_min": 0.3}, {"accuracy": 0.01}])
+def test_native_fmu_mesh_is_the_rules_for_v_min_and_accuracy(built, start):
+    """n = 0: TowedWheelNative.fmu's mesh is the rule's (tests/_steprule.py) for the slowest
+    speed declared in v_min and for the accuracy asked for, as the library's: point M
+    started at 3 m/s (the start speed's mesh at the default accuracy: 61 nodes), v_min =
+    0.3 m/s asks for 97, accuracy = 0.01 for 121.  Exact (an integer)."""
+    import fmpy
+    from towedwheel.params import TowedWheelParams
+    p = TowedWheelParams().replace(v=3.0)
+    res = fmpy.simulate_fmu(str(built.fmu()), stop_time=0.01, output_interval=0.01,
+                            start_values={"v_hitch_x": 3.0, **start}, output=["n_mesh"])
+    expect = rule_n(p, start.get("v_min", 3.0), start.get("accuracy", 0.02))
+    assert res["n_mesh"][-1] == expect != rule_n(p, 3.0)
+
+
 def test_speed_below_the_mesh_range_warns_once():
     """The mesh chosen at 3 m/s at M (V = 3: 61 nodes, the Courant floor binding); the
     hitch slows to 0.3 m/s (V = 0.3: the rule asks for 97): one warning naming the speed
@@ -284,6 +299,10 @@ def test_speed_below_the_mesh_range_warns_once():
     assert s.n == rule_n(p, 3.0) == 61
     slow = [m for m in msgs if "below the speed range" in m]
     assert len(slow) == 1 and "0.3 m/s" in slow[0] and "v_min" in slow[0]
+    # its numbers: the run's mesh and the speed it was chosen for (the start's: v_min not
+    # declared), and the mesh the rule asks for at the slow speed (tests/_steprule.py)
+    assert "(n = 61 from v_min = 3 m/s;" in slow[0], slow
+    assert f"the rule asks for n = {rule_n(p, 0.3)} here" in slow[0], slow
     s, msgs = drive(SolverOptions(v_min=0.3))
     assert s.n == 97 and not [m for m in msgs if "below the speed range" in m]
 
@@ -485,6 +504,43 @@ def test_estimate_warning_is_given_once():
     assert "set n = 0 and dt = 0 (the rule)" in msgs[0] and "chosen by the rule" not in msgs[0]
 
 
+def test_a_fixed_step_on_the_rules_mesh_gets_the_general_remedy():
+    """The rule's mesh (n = 0) with a step of the user's (M, dt = T_n/50, 30x the rule's):
+    the estimate warns, with the general remedy, not the rule run's ('n and dt chosen by
+    the rule', a step to set): dt is not the rule's, so that text would be wrong."""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    p = envelope_params("point_M")
+    T = 2 * math.pi / natural_frequency(p)
+    s = make_solver(p, SolverOptions(dt=T / 50, energy_tolerance=0.0), psidot0=-2.0)
+    assert s.n == rule_n(p, p.v) and s.dt == T / 50
+    d = CoSimDriver(s)
+    # 12 natural periods: judged from 10 on (TW_EST_SETTLE)
+    msgs = [m for k in range(int(12 * T / 0.1)) if (m := d.do_step(0.1 * k, 0.1, v=p.v))]
+    assert len(msgs) == 1 and "error estimate" in msgs[0], msgs
+    assert "set n = 0 and dt = 0 (the rule)" in msgs[0] and "chosen by the rule" not in msgs[0]
+
+
+def test_the_companion_starts_from_the_runs_initial_deformation():
+    """A run started from a deformation q0: its companion starts from q0 at its own nodes,
+    every other node of the run's odd mesh (twcore.c tw_core_start), so that the two
+    runs the estimate compares start from one state.  1e-12 of max |q0|: the companion's
+    node positions against the run's (linear interpolation at coinciding nodes; measured
+    1e-18 m)."""
+    from towedwheel._native import layout as L
+    from towedwheel.nonlinear.solver import make_solver
+    p = envelope_params("caravan")
+    n = rule_n(p, p.v)
+    x = np.linspace(-p.a, p.a, n)
+    q0 = 1e-3 * (1 - (x / p.a) ** 2) * (1 + x / p.a)      # m, zero at the edges, skewed
+    s = make_solver(p, SolverOptions(), q0=q0)
+    nc = L.comp_n(n)
+    assert s.n == n and (n - 1) == 2 * (nc - 1)
+    k0 = L.base_size(n) + L.NCTRL
+    kq = s.core.st[k0 + L.ST_Y + 2:k0 + L.ST_Y + 2 + nc]
+    assert np.allclose(kq, q0[::2], rtol=0, atol=1e-12 * np.abs(q0).max())
+
+
 # a random set of the verdict's sample (study_verdict.py --seed 41, #12; V = 5.67, the
 # slip power 3 % of the dissipation): the rule's run warns, its error first order in dt
 SEED41_12 = dict(v=12.96, l=0.1478, sigma=0.3726, a=0.08313, J_A=301.7, k=1.175e6,
@@ -515,6 +571,14 @@ def test_a_rule_run_that_warns_names_a_step_that_meets_the_accuracy():
     dt_fo = float(re.search(r"dt = ([0-9.e+-]+) s would bring the estimate to half",
                             msgs[0]).group(1))
     assert dt_fo == pytest.approx(0.5 * dt0 * 0.02 / est, rel=0.03)   # printed to 2 digits
+    # it names the quantity whose estimate is the largest of the three it lists (here the
+    # slip power: a third of the psi and F_y ones would not lead); exact, the same prints
+    m = re.search(r"error estimate ([0-9.e+-]+) of (.+?) at t = .*\(estimates: psi "
+                  r"([0-9.e+-]+), F_y ([0-9.e+-]+), slip power ([0-9.e+-]+);", msgs[0])
+    three = [float(m.group(k)) for k in (3, 4, 5)]
+    assert float(m.group(1)) == max(three)
+    assert m.group(2) == ("psi", "the lateral force F_y",
+                          "the mean slip power")[int(np.argmax(three))], msgs[0]
     r = simulate(p, SolverOptions(dt=dt_fo), t_end=11.4, initial={"psi0": 0.05})
     assert 0.25 * 0.02 <= r.summary["error_estimate"]["max"] <= 0.75 * 0.02
 
@@ -533,6 +597,12 @@ def test_a_rule_run_that_warns_names_a_step_that_meets_the_accuracy():
 
     w = cli_warning()
     assert len(w) == 1 and "re-run with --refine 4" in w[0] and "half the accuracy" in w[0], w
+    # the CLI's step is the core's formula on the whole run's estimate: dt acc / (2 est)
+    # with the rule's dt (the CLI's run is dt0's: the same set, start and rule); 5 %: the
+    # step printed to 2 digits (half a unit of the second), the estimate to 3
+    est_cli = float(re.search(r"the error estimate ([0-9.e+-]+) exceeds", w[0]).group(1))
+    dt_cli = float(re.search(r"dt = ([0-9.e+-]+) s would bring", w[0]).group(1))
+    assert dt_cli == pytest.approx(0.5 * dt0 * 0.02 / est_cli, rel=0.05), w
     w = cli_warning("--dt", "1e-4")
     assert len(w) == 1 and "lower --dt (at first order" in w[0], w
 
