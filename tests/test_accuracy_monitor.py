@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -384,7 +385,6 @@ def test_beyond_the_friction_limit_the_model_says_so_once(p, ratio):
     fz = [m for m in msgs if "friction limit" in m]
     assert len(fz) == 1 and "warned once" in fz[0], msgs
     assert f"{lim:.4g} N" in fz[0]
-    import re
     F = np.abs(r.outputs["F_y"])
     # the |F_y| it reports is the largest of the run up to its time: simulate's steps are
     # the driver's (the rule's step at the same constant speed); 5e-4: printed to 4
