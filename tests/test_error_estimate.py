@@ -13,7 +13,7 @@ import pytest
 from _steprule import rule_dt, rule_n
 from towedwheel.nonlinear.options import SolverOptions
 from towedwheel.nonlinear.simulate import simulate
-from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set
+from towedwheel.nonlinear.verdict import CATEGORIES, check_set, random_set, true_errors
 from towedwheel.params import natural_frequency
 from towedwheel.scenarios.envelope import POINTS, envelope_params
 
@@ -700,3 +700,23 @@ def test_smallest_mesh_with_a_companion_has_an_estimate():
         # is one; where there is none, its note says why (not that it is not judged)
         note = r.summary["error_estimate"]["note"]
         assert ("not judged" in note) == has and ("no companion" in note) == (not has), note
+
+
+def test_true_errors_use_the_estimators_floors():
+    """verdict.true_errors: |q - ref| / max(|ref|, floor) with the floors of twcore.c
+    tw_error_estimate: 1e-6 rad for psi, 1e-6 mu_s F_z for F_y, and 5 % of the
+    reference's mean dissipated power for the slip power.  Hand-computed values; to
+    rounding (1e-12 relative)."""
+    ref = {"psi_max": 0.0, "psi_rms": 0.1, "F_max": 0.0, "F_rms": 50.0, "P_slip": 0.01,
+           "P_diss": 1.0}
+    q = {"psi_max": 2e-6, "psi_rms": 0.103, "F_max": 1e-3, "F_rms": 49.0, "P_slip": 0.02}
+    e = true_errors(q, ref, fref=200.0)
+    assert e["psi_max"] == pytest.approx(2.0, rel=1e-12)       # 2e-6 / 1e-6
+    assert e["psi_rms"] == pytest.approx(0.03, rel=1e-12)      # |ref| above the floor
+    assert e["F_max"] == pytest.approx(1e-3 / 2e-4, rel=1e-12)  # floor 1e-6 x 200 N
+    assert e["F_rms"] == pytest.approx(0.02, rel=1e-12)
+    # the slip power a sliver (1 %) of the dissipation: against 5 % of it, 0.05 W, not
+    # against itself (which would call a 0.01 W difference 100 %)
+    assert e["P_slip"] == pytest.approx(0.01 / 0.05, rel=1e-12)
+    ref["P_slip"] = 0.5                                          # above the floor: itself
+    assert true_errors(q, ref, 200.0)["P_slip"] == pytest.approx(0.48 / 0.5, rel=1e-12)

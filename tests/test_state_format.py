@@ -165,3 +165,76 @@ def test_resigned_state_with_disagreeing_fields_refused(built):
         assert bytes(fmu.serializeFMUstate(fmu.getFMUstate())) == blob, what
     fmu.freeFMUstate(keep)
     close(fmu)
+
+
+def test_resigned_state_with_another_cores_n_is_refused_naming_n(built):
+    """A re-signed native state whose header and core are another instance's (n = 61)
+    grafted onto this one's parameters (n = 41; the fingerprint theirs, the sizes
+    consistent) is refused for its n (tw_model.c, check_values: the header's n against
+    the parameter n), not later for its size: the message names both n.  The layout of
+    the header: tw_fmu.c (total at byte 16, nst at 40, n at 48, the core after the
+    payload t0, the values, the strings and the message)."""
+    log = Logger()
+    d = built.dir("TowedWheelNative")
+    blobs = {}
+    for n in (41, 61):
+        f, vr = slave(d, f"n{n}", logger=log, start={"psidot0": -2.0, "n": n})
+        run_steps(f, vr, 0.0, 0.02, 1e-3)
+        s = f.getFMUstate()
+        blobs[n] = bytes(f.serializeFMUstate(s))
+        f.freeFMUstate(s)
+        if n == 61:
+            close(f)
+        else:
+            fmu = f
+    a, b = blobs[41], blobs[61]
+    nvars, nstr, strlen, msglen = struct.unpack_from("<IIII", a, 60)
+    core = 88 + 8 + 8 * nvars + nstr * strlen + msglen
+    assert struct.unpack_from("<I", a, 48)[0] == 41 and struct.unpack_from("<I", b, 48)[0] == 61
+    g = bytearray(a[:core] + b[core:])
+    struct.pack_into("<Q", g, 16, len(g))
+    struct.pack_into("<Q", g, 40, struct.unpack_from("<Q", b, 40)[0])
+    struct.pack_into("<I", g, 48, 61)
+    keep = fmu.getFMUstate()
+    before = bytes(fmu.serializeFMUstate(keep))
+    k = len(log.messages)
+    assert _restore(fmu, _resign(bytes(g))) == ERROR
+    assert any(st == ERROR and "header n = 61, parameter n = 41" in m
+               for st, m in log.messages[k:]), log.messages[k:]
+    assert bytes(fmu.serializeFMUstate(fmu.getFMUstate())) == before       # state kept
+    fmu.freeFMUstate(keep)
+    close(fmu)
+
+
+def test_resigned_state_with_its_companion_left_behind_is_refused(built):
+    """A re-signed native state whose error-estimator companion is 1.5 of its steps
+    behind the run's grid time is refused, naming that field (tw_state.c: the driver
+    leaves the companion within half its step of the run, and a restored one within
+    one step).  The core's layout (twcore.h): the instance's own state of
+    TW_BASE_SIZE(n) = Y + 2n + 7 doubles (Y = TW_ST_Y, t_base, i and dt its first three),
+    the estimator's control block (6), then the companion's state of
+    TW_BASE_SIZE((n - 1)/2 + 1); so nst = 2 Y + 144 at n = 41 gives Y."""
+    log = Logger()
+    fmu, vr = slave(built.dir("TowedWheelNative"), logger=log,
+                    start={"psidot0": -2.0, "n": 41})
+    run_steps(fmu, vr, 0.0, 0.05, 1e-3)
+    keep = fmu.getFMUstate()
+    blob = bytes(fmu.serializeFMUstate(keep))
+    nvars, nstr, strlen, msglen = struct.unpack_from("<IIII", blob, 60)
+    core = 88 + 8 + 8 * nvars + nstr * strlen + msglen
+    nst = struct.unpack_from("<Q", blob, 40)[0]
+    Y = (nst - 144) // 2
+    assert 2 * Y + 144 == nst and len(blob) == core + 8 * nst
+    kc = core + 8 * (Y + 2 * 41 + 7 + 6)             # the companion's t_base
+    t_base, i, dt = struct.unpack_from("<3d", blob, core)
+    kt, ki, kdt = struct.unpack_from("<3d", blob, kc)
+    tg = t_base + i * dt
+    assert kdt in (dt, 2 * dt) and abs(kt + ki * kdt - tg) <= 0.5 * kdt * (1 + 1e-9)
+    bad = _resign(blob[:kc] + struct.pack("<d", tg - 1.5 * kdt - ki * kdt) + blob[kc + 8:])
+    n = len(log.messages)
+    assert _restore(fmu, bad) == ERROR
+    assert any(st == ERROR and "'companion grid time'" in m for st, m in log.messages[n:]), \
+        log.messages[n:]
+    assert bytes(fmu.serializeFMUstate(fmu.getFMUstate())) == blob     # state kept
+    fmu.freeFMUstate(keep)
+    close(fmu)
