@@ -112,3 +112,26 @@ def test_the_rule_picks_mesh_and_step_by_V(rows):
         assert min(theta, 0.04) == pytest.approx(0.04 if name == "caravan" else theta)
         assert sl["dt_s"] == pytest.approx(min(T / 1500, sl["dt_s"] * 0.04 / theta),
                                            rel=1e-12)
+
+
+def test_the_table_writes_each_runs_values_under_their_headers(rows):
+    """envelope.md (markdown): every cell under its header, read back against the row's
+    own values and an identity between them: the amplitude and the slip power are the
+    default run's (not the converged ones), and each "vs converged" cell is 100 (run /
+    converged - 1) of the values beside it and in the row."""
+    from towedwheel.scenarios.envelope import markdown
+    lines = markdown(list(rows.values())).splitlines()
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    ia, ip = head.index("amplitude [rad]"), head.index("slip power [W]")
+    assert head[ia + 1] == head[ip + 1] == "vs converged"
+    for line in lines[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        sl = rows[cells[0]]["sliding"]
+        for i, run, conv in ((ia, sl["amplitude_rad"], sl["converged_amplitude_rad"]),
+                             (ip, sl["mean_slip_power_w"],
+                              sl["converged_mean_slip_power_w"])):
+            # 5e-4 relative: the cell's 4 significant digits
+            assert float(cells[i]) == pytest.approx(run, rel=5e-4), (cells[0], head[i])
+            # 0.006: the percentage's 2 decimals (0.005) and the 4 digits of the values
+            assert float(cells[i + 1].rstrip(" %")) == pytest.approx(
+                100.0 * (run / conv - 1.0), abs=0.006), (cells[0], head[i])

@@ -364,3 +364,32 @@ def test_the_friction_limit_warning_as_fmi2(dir3):
     assert len(warns) == 1 and "above the friction limit mu_s F_z" in warns[0], warns
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_do_step_flags_after_a_warning(dir3):
+    """fmi3DoStep after a completed step that warns (fmi3Warning: the friction limit, the
+    far set of tests/test_accuracy_monitor.py): the step is taken, so lastSuccessfulTime
+    is its end t + h (FMI 3.0, 4.2.1: the time up to which the FMU computed), and a
+    warning is no event, no early return and no request to stop (this FMU has no event
+    mode): eventHandlingNeeded, earlyReturn and terminateSimulation false at every step,
+    the warning's included.  The raw call, as in the test above."""
+    from ctypes import byref
+
+    from _sets import FAR
+    from fmpy.fmi3 import fmi3Boolean, fmi3Float64
+    start = {k: getattr(FAR, k) for k in FAR.__dataclass_fields__ if k != "v"}
+    start.update(v_hitch_x=FAR.v, psi0=0.05, energy_tolerance=0.0)
+    fmu, vr = slave3(dir3, logger=Logger3(), start=start)
+    statuses = []
+    for k in range(5):
+        ev, term, early, last = fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()
+        s = fmu.fmi3DoStep(fmu.component, k * 1e-3, 1e-3, fmi3Boolean(True), byref(ev),
+                           byref(term), byref(early), byref(last))
+        statuses.append(s)
+        # the flags exactly; the time to rounding (t + h summed in another order)
+        assert (bool(ev.value), bool(term.value), bool(early.value)) == (
+            False, False, False), (k, s)
+        assert last.value == pytest.approx((k + 1) * 1e-3, rel=1e-12, abs=0.0), (k, s)
+    assert statuses.count(1) == 1 and set(statuses) == {0, 1}, statuses   # one warning
+    fmu.terminate()
+    fmu.freeInstance()

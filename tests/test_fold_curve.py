@@ -259,3 +259,20 @@ def test_micro_shimmy_region_scenario_file_and_bad_settings():
         load_scenario(ROOT / "scenarios" / "micro_shimmy_region.toml", {"meshes": "a,b"})
     with pytest.raises(ParameterError, match="l_to"):
         load_scenario(ROOT / "scenarios" / "micro_shimmy_region.toml", {"l_to": 0.1})
+
+
+def test_mesh_limit_standard_error_is_the_intercepts():
+    """The fit's standard error of the limit (``stat``) is the intercept's of the weighted
+    straight line f = f_inf + C h^p: with equal stated errors s and values on the line
+    (p = 1, no scatter to widen it), s^2 sum(h^2) / (N sum(h^2) - (sum h)^2), the
+    textbook variance of a regression intercept (not the slope's, N s^2 / (N sum(h^2) -
+    (sum h)^2))."""
+    ns = np.array([100, 150, 200, 300, 400])
+    h = 1.0 / (ns - 1)
+    s = 3e-4
+    r = extrapolate_in_mesh(ns, 0.35 + 1.5 * h, stderr=np.full(ns.size, s))
+    N, S1, S2 = ns.size, float(h.sum()), float((h * h).sum())
+    se = s * np.sqrt(S2 / (N * S2 - S1 * S1))
+    # 1e-3: the fitted order is 1 to the golden search's 1e-3 (the test above), and the
+    # intercept's error moves with it by less than that; the slope's is ~100x larger
+    assert r["stat"] == pytest.approx(se, rel=1e-3)

@@ -325,3 +325,26 @@ def test_every_fmu_output_is_the_drivers(built, model):
                        atol=1e-15)
     wrap = (g["psi"] - np.arctan2(u[:-1, 1], u[:-1, 0]) + np.pi) % (2 * np.pi) - np.pi
     assert np.allclose(g["psi_rel"], wrap, rtol=0.0, atol=1e-12)
+
+
+def test_viscous_power_carries_the_jumps_viscous_work(recorded):
+    """P_visc on the steps with a sliding jump (which the test above skips): W_visc grows
+    over a step by the viscous power of the sticking motion, integrated (the trapezoid
+    of the independent P_visc at the step's ends, the formula above), plus the jump's
+    viscous work, which P_visc reports as (P_visc - the sticking P_visc) dt.  So
+    dW_visc - trapezoid - (P_visc - sticking) dt is the trapezoid's error alone: 2e-5 J
+    per step (measured 1.6e-6 J at most, the integrator's quadrature against the
+    trapezoid), where the jumps' viscous works reach 1.6e-3 J in a step."""
+    case, r = recorded
+    scheme, sliding, n, _ = CASES[case]
+    p = CASE_PARAMS.get(case, M)
+    x = np.linspace(-p.a, p.a, n)
+    order = 2 if scheme == "reference" else 4
+    stick = np.array([independent_outputs(p, x, y[0], y[1], y[2:], *u, order)["P_visc"]
+                      for y, u in zip(r["y"], r["u"])])
+    dt = r["dt"][1:]
+    jump = (r["out"][1:, OUT["P_visc"]] - stick[1:]) * dt
+    res = np.diff(r["acc"][:, 1]) - 0.5 * dt * (stick[:-1] + stick[1:]) - jump
+    assert np.max(np.abs(res)) < 2e-5, (case, np.max(np.abs(res)))
+    if sliding:
+        assert np.max(np.abs(jump)) > 1e-4, case       # the jumps did viscous work

@@ -237,3 +237,25 @@ def test_the_state_records_the_speed_its_step_was_chosen_for(scheme):
     s.step(30.0)
     r.step(30.0)
     assert r.t == s.t and np.array_equal(r.y, s.y)
+
+
+def test_a_speed_rise_beyond_the_work_bound_is_discarded_and_the_run_goes_on():
+    """The C driver with the step following the speed (cfl = 1e-3, so that a speed
+    within the inputs' range needs a rule step below 1/MAX_STEPS_PER_S = 1e-6 s): a doStep
+    whose hitch speed would need more steps per simulated second than the bound is
+    rejected, TW_DISCARD (1, twcore.h: fmi2Discard, the input's fault, the instance
+    stays usable; not TW_ERROR, 2),
+    with the reason; nothing is stepped, so the same doStep at the old speed, from the
+    same time, is then accepted (0).  Statuses exact."""
+    from towedwheel._native import binding
+    cfl, dt_max = 1e-3, 5e-3
+    c = binding.Core(M, 41, 1)
+    c.start(0.0, 0.0, -2.0, None, M.v, 0.0, 0.0, 0.0, c.default_dt(M.v, cfl, dt_max))
+    c.set_step_rule(cfl, dt_max)
+    c.driver_reset(0.0)
+    fast = 40.0
+    assert c.default_dt(M.v, cfl, dt_max) > 1e-6 > c.default_dt(fast, cfl, dt_max)
+    assert c.driver_do_step(0.0, 1e-4, M.v, 0.0, 0.0, 0.0) == 0
+    assert c.driver_do_step(1e-4, 1e-4, fast, 0.0, 0.0, 0.0) == 1, c.message()
+    assert "rejected" in c.message() and "bound" in c.message(), c.message()
+    assert c.driver_do_step(1e-4, 1e-4, M.v, 0.0, 0.0, 0.0) == 0, c.message()
