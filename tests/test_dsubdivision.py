@@ -94,3 +94,18 @@ def test_dimensional_chart_points_are_on_boundary(table2_path):
         lo = n_unstable(to_dimensionless(base.replace(v=float(vi) * (1 - 1e-4))))
         hi = n_unstable(to_dimensionless(base.replace(v=float(vi) * (1 + 1e-4))))
         assert abs(lo - hi) == 2
+
+
+def test_vl_hopf_points_are_roots_with_their_frequency_in_hz(table2_path):
+    """Fig. 8a's Hopf points (hopf_points_vl, a coarse scan of the rig of Table 2): each
+    (v, l, omega) is a root D(i omega) = 0 of eq. (14) at the rig with that v and l
+    (|D| below 1e-8 of |D| at 1.01 omega: a bisected crossing; measured at most 5e-14),
+    and its f is the root's frequency in Hz, omega v/(2a)/(2 pi) (a dimensional
+    exponent is lambda v/(2a)); rel 1e-12: the same product in another order."""
+    base = load_params(table2_path)
+    h = hopf_points_vl(base, l_range=(0.1, 0.6), n_l=12, n_omega=600)
+    assert h["v"].size >= 5
+    for v, l, om, f in zip(h["v"], h["l"], h["omega"], h["f"]):
+        d = to_dimensionless(base.replace(v=float(v), l=float(l)))
+        assert abs(D(1j * om, d)) < 1e-8 * abs(D(1j * om * 1.01, d)), (v, l, om)
+        assert f == pytest.approx(om * v / (2 * base.a) / (2 * np.pi), rel=1e-12)

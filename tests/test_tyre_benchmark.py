@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from towedwheel.cli import main
+from towedwheel.linear.roots import n_unstable as linear_n_unstable
+from towedwheel.linear.roots import rightmost as linear_rightmost
 from towedwheel.params import load_params, to_dimensionless
-from towedwheel.tyres import analysis
+from towedwheel.tyres import analysis, benchmark
 from towedwheel.tyres.benchmark import BenchmarkConfig, markdown, run, write_outputs
 
 
@@ -251,3 +253,27 @@ def test_unstable_ranges_and_probe_speed_of_a_known_growth_curve(sign):
                         "unstable_speed_ranges_m_s": ranges}) == 0.25
     assert probe_speed({"n_unstable": None, "growth_rate_per_s": 0.1, "v_m_s": 0.25,
                         "unstable_speed_ranges_m_s": ranges}) == 0.25
+
+
+def test_chart_data_of_the_exact_string_are_eq14_at_each_v_and_l(table2_path):
+    """The benchmark's chart data of the exact string (``_along_v``, ``_vl_counts``)
+    against eq. (14) itself (towedwheel.linear, not the tyre models' characteristic
+    functions), each point at the rig with its own v and l (to_dimensionless): along v,
+    the rightmost root's Re in 1/s and Im in Hz (lambda v/(2a), over 2 pi); in the (v, l)
+    plane each cell's count is n_unstable there.  rel 1e-9: both polish the same root of
+    the same function to ~1e-13; the counts are certified integers.  The grid's l from
+    0.1 to 0.6 m crosses the rig's island, so that the counts vary with l."""
+    p = load_params(table2_path)
+    cfg = BenchmarkConfig(n_v_plot=4, vl_grid=(6, 5), v_sweep_max=1.5, l_max=0.6)
+    d = to_dimensionless(p)
+    a = benchmark._along_v("stretched_string", p, d, cfg)
+    assert not a["missing"]
+    for v, re_, f in zip(a["v"], a["re_per_s"], a["f_hz"]):
+        lam = linear_rightmost(to_dimensionless(p.replace(v=float(v)))).rightmost
+        assert re_ == pytest.approx(lam.real * v / (2 * p.a), rel=1e-9, abs=1e-12), v
+        assert f == pytest.approx(lam.imag * v / (2 * p.a) / (2 * np.pi), rel=1e-9), v
+    vl = benchmark._vl_counts("stretched_string", p, cfg, None)
+    want = np.array([[linear_n_unstable(to_dimensionless(p.replace(v=float(v), l=float(l))))
+                      for v in vl["v"]] for l in vl["l"]])
+    assert len(set(want.ravel())) > 1        # the grid sees more than one domain
+    assert np.array_equal(vl["counts"], want), (vl["counts"], want)
