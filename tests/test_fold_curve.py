@@ -276,3 +276,22 @@ def test_mesh_limit_standard_error_is_the_intercepts():
     # 1e-3: the fitted order is 1 to the golden search's 1e-3 (the test above), and the
     # intercept's error moves with it by less than that; the slope's is ~100x larger
     assert r["stat"] == pytest.approx(se, rel=1e-3)
+
+
+def test_fold_floquet_critical_multiplier_is_the_one_at_plus_one(curve):
+    """At the fold the branch's orbits change stability through a multiplier at +1 (a
+    saddle-node of cycles): with the shift's trivial multiplier it forms a Jordan block
+    at +1, which the map's non-smoothness splits into a pair 1 +- sqrt(eps)
+    (docs/bifurcation.md section 9).  So for the orbit nearest the vertex, the
+    ``critical`` multiplier (the one nearest +1 besides the shift's) is within 0.1 of +1
+    (measured 0.032-0.039 at n = 40; a multiplier of the damped tyre is far from it), and
+    it and the shift's are the two nearest +1: their product is the reported
+    ``pair_product`` (the same two numbers multiplied: 1e-12)."""
+    _, c = curve
+    for p in c["points"]:
+        fl = p["fold"]["floquet"]
+        psi_v = p["fold"]["psi_fold_rad"]
+        v = min(fl, key=lambda f: abs(f["psi0_rad"] - psi_v))     # nearest the vertex
+        crit, shift = complex(*v["critical"]), complex(*v["shift"])
+        assert abs(crit - 1.0) < 0.1, (p["l"], v)
+        assert (crit * shift).real == pytest.approx(v["pair_product"], rel=1e-12), (p["l"], v)
