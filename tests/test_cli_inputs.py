@@ -8,11 +8,14 @@ from pathlib import Path
 
 import pytest
 
-from towedwheel import __version__
+from towedwheel import SolverFailure, __version__
 from towedwheel.cli import build_parser, main
+from towedwheel.nonlinear.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE1 = ROOT / "scenarios" / "params" / "table1_point_M.toml"
+# the module of simulate() (its package's attribute of that name is the function)
+SIMULATE_MODULE = sys.modules[simulate.__module__]
 
 
 def _walk(parser, path=("towedwheel",)):
@@ -160,3 +163,17 @@ def test_set_help_names_the_sigma_range_the_solver_accepts(cmd, tmp_path, capsys
     assert main(base + [str(tmp_path / "b"), "--set", "sigma=9e-7"]) == 2
     err = capsys.readouterr().err
     assert "'sigma' = 9e-07 is out of range" in err and "[1e-06, 100]" in err
+
+
+def test_a_solver_failure_is_one_line_and_exit_1(monkeypatch, capsys, tmp_path):
+    """A run whose state became non-finite (SolverFailure) is said in one line on stderr
+    with exit status 1 (docs/architecture.md, "Failures"): not 2, the status of a refused
+    argument or parameter, since nothing the user gave was wrong."""
+    def fail(*args, **kwargs):
+        raise SolverFailure("non-finite state at t = 0.1 s")
+    monkeypatch.setattr(SIMULATE_MODULE, "simulate", fail)
+    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.2", "--out",
+               str(tmp_path), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert err.startswith("towedwheel: solver error:") and len(err.strip().splitlines()) == 1

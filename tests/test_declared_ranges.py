@@ -17,8 +17,10 @@ import pytest
 fmpy = pytest.importorskip("fmpy")
 from _fmi import Logger, close, run_steps, slave  # noqa: E402
 
-from towedwheel.fmu_interface import VARIABLES  # noqa: E402
+from towedwheel.fmu_interface import (VARIABLES, build_options, build_params,  # noqa: E402
+                                       solver_inputs)
 from towedwheel.nonlinear import make_solver  # noqa: E402
+from towedwheel.nonlinear.model import OUTPUT_NAMES  # noqa: E402
 from towedwheel.nonlinear.options import SolverOptions  # noqa: E402
 from towedwheel.params import ParameterError, TowedWheelParams  # noqa: E402
 
@@ -120,3 +122,33 @@ def test_one_speed_range_everywhere():
     with pytest.raises(ParameterError, match="'v'.*-150, 150"):
         make_solver(TowedWheelParams(), SolverOptions(n=40), v=-150.5)
     assert main(["roots", "--params", "table2_rig", "--set", "v=150.5"]) == 2
+
+
+def _fmu_start_values() -> dict:
+    """Every FMU input and parameter at its declared start value."""
+    return {v.name: v.start for v in VARIABLES if v.causality != "output"}
+
+
+@pytest.mark.parametrize("vx,vy", [(0.0, 0.3), (-0.2, 0.3), (120.0, -120.0)])
+def test_fmu_parameter_v_is_the_hitch_speed_at_initialisation(vx, vy):
+    """build_params: the parameter v is the hitch speed |V| = hypot(v_hitch_x, v_hitch_y)
+    at initialisation, at most SPEED_MAX (150 m/s; each input is within +-150, their
+    norm may not be): a hitch moving along ground Y or backwards has the speed of its
+    velocity vector.  rel 1e-15: math.hypot is correctly rounded to within an ulp."""
+    vals = dict(_fmu_start_values(), v_hitch_x=vx, v_hitch_y=vy)
+    assert build_params(vals).v == pytest.approx(min(math.hypot(vx, vy), 150.0), rel=1e-15)
+
+
+def test_fmu_accelerations_reach_the_solver_as_named():
+    """The FMU inputs become the solver's inputs by their meaning: a_hitch_x is
+    d v_hitch_x/dt (the solver's vdot), a_hitch_y is d v_hitch_y/dt (wdot).  From rest
+    (psi0 = 0 along the hitch velocity, psidot0 = 0, q = 0: no tyre force, no damping),
+    psiddot(0) is the hitch inertia moment's alone, m l_c (a_y cos psi - a_x sin psi)/J_A
+    = m l_c a_y / J_A (rel 1e-12: one division and two products; swapped it is 4 times
+    that here)."""
+    vals = dict(_fmu_start_values(), a_hitch_x=2.0, a_hitch_y=0.5, psi0=0.0, psidot0=0.0)
+    p = build_params(vals)
+    s = make_solver(p, build_options(vals), psi0=0.0, psidot0=0.0, **solver_inputs(vals))
+    assert solver_inputs(vals)["vdot"] == 2.0 and solver_inputs(vals)["wdot"] == 0.5
+    psiddot = float(s.out[OUTPUT_NAMES.index("psiddot")])
+    assert psiddot == pytest.approx(p.m * p.l_c * 0.5 / p.J_A, rel=1e-12)

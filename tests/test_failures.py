@@ -141,3 +141,17 @@ def test_a_python_driver_copies_as_its_back_end():
     d.do_step(0.01, 0.01, M.v)
     c.do_step(0.01, 0.01, M.v)
     np.testing.assert_array_equal(c.y, d.y)
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_driver_zero_step_is_taken_and_changes_nothing(scheme):
+    """h = 0 is a valid communication step (FMI 2.0 allows it; the driver's check: finite
+    and >= 0): it takes no grid step, so the communication time, the solver's time and
+    every output stay bitwise as they were (exact: the same snapshots interpolated at the
+    same time)."""
+    d = CoSimDriver(_solver(scheme))
+    d.do_step(0.0, 0.01, M.v)
+    t_solver, y = d.solver.t, [float(x) for x in d.y]
+    assert d.do_step(0.01, 0.0, M.v) is None
+    assert (d.t_comm, d.solver.t) == (0.01, t_solver)
+    assert [float(x) for x in d.y] == y

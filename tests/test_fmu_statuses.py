@@ -9,7 +9,9 @@ give is fmi2Discard with a message (FMI 2.0, fmi2GetStatus: "If a status is requ
 which cannot be retrieved by the slave it returns fmi2Discard"); fmi2Error before.
 """
 
+import importlib.util
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,9 +21,11 @@ from _fmi import Logger, slave  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import (fmi2DoStepStatus, fmi2LastSuccessfulTime,  # noqa: E402
                        fmi2PendingStatus, fmi2Terminated)
+from towedwheel.fmu_common import STATUS_VR  # noqa: E402
 
 pytestmark = pytest.mark.fmu
-OK, DISCARD = 0, 2
+OK, DISCARD, ERROR = 0, 2, 3
+ROOT = Path(__file__).resolve().parents[1]
 MODELS = ["TowedWheelNative", "TowedWheel", "TowingCar", "TowingVehicle", "TyreModels"]
 
 
@@ -146,3 +150,35 @@ def test_terminated_only_after_a_discard_and_cleared_by_a_set_state(built, model
     fmu.reset()
     assert fmu.getBooleanStatus(fmi2Terminated) is False
     fmu.freeInstance()
+
+
+def _in_process_towed_wheel():
+    """The pythonfmu slave class TowedWheel (fmu_src/TowedWheel.py) of this tree, imported
+    in this process (no FMU build: the slave's own methods, behind the status adapter)."""
+    spec = importlib.util.spec_from_file_location("_towedwheel_slave_under_test",
+                                                  ROOT / "fmu_src" / "TowedWheel.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    sl = mod.TowedWheel(instance_name="in_process")
+    sl.setup_experiment(0.0)
+    sl.enter_initialization_mode()
+    sl.exit_initialization_mode()
+    return sl
+
+
+def test_pythonfmu_do_step_discard_for_a_rejected_input_error_for_a_failed_solver():
+    """StatusSlave.do_step, the pythonfmu slaves' doStep (docs/architecture.md,
+    "Failures"): a rejected input answers fmi2Discard (the state is kept: the importer may
+    restore one and go on), a solver that had failed before answers fmi2Error (only a
+    saved state helps); the verdict is read through STATUS_VR, as the status adapter
+    reads it, and is cleared by the read."""
+    sl = _in_process_towed_wheel()
+    assert sl.do_step(0.0, 0.01) and sl.get_integer([STATUS_VR]) == [OK]
+    good = sl.v_hitch_x
+    sl.v_hitch_x = math.nan
+    assert not sl.do_step(0.01, 0.01)
+    assert sl.get_integer([STATUS_VR]) == [DISCARD]
+    sl.v_hitch_x = good
+    sl._driver.solver.status = "failed"
+    assert not sl.do_step(0.01, 0.01)
+    assert sl.get_integer([STATUS_VR]) == [ERROR]

@@ -163,3 +163,33 @@ def test_dimensionless_value_may_be_bare(tmp_path):
     f.write_text(f'base = "{(PARAMS_DIR / "table1_point_M.toml").as_posix()}"\n'
                  f'[parameters]\nmu_d = 0.5\n')
     assert load_params(f).mu_d == 0.5
+
+
+@pytest.mark.parametrize("l_c", [0.1, -0.25])
+def test_parallel_axis_bound_is_J_A_over_l_c_squared(l_c):
+    """J_A >= m l_c^2 (the parallel-axis theorem): the largest mass is J_A/l_c^2 for either
+    sign of l_c, and the message names that bound.  1 % either side of the bound (far
+    beyond the check's 1e-12 slack); the bound in the message as the code's %g prints it."""
+    J_A = 3.9742
+    m_max = J_A / l_c ** 2                   # 397.42 kg (l_c = 0.1), 63.59 kg (l_c = -0.25)
+    assert TowedWheelParams(J_A=J_A, l_c=l_c, m=0.99 * m_max).m == 0.99 * m_max
+    with pytest.raises(ParameterError) as e:
+        TowedWheelParams(J_A=J_A, l_c=l_c, m=1.01 * m_max)
+    assert "'m'" in str(e.value) and f"[0, {m_max:g}]" in str(e.value)
+
+
+def test_from_dimensionless_realises_the_point_not_the_base():
+    """from_dimensionless(d, base) is the inverse of to_dimensionless for a point d far from
+    the base's (Table 2's L, Sigma, zeta, B on Table 1's a, J_A, k): eqs. (8)-(10) applied
+    to the result give d back (rel 1e-12: a few roundings of eqs. (8)-(10)), with l = L a
+    and sigma = Sigma a and the base's a, J_A, k, F_z, mu kept exactly."""
+    base = TowedWheelParams()                     # Table 1, point M: L = 5, Sigma = 2
+    d = DimensionlessParams(V=0.45, L=7.6, Sigma=3.29, zeta=0.007, B=260.0)
+    q = from_dimensionless(d, base)
+    back = to_dimensionless(q)
+    for name in ("V", "L", "Sigma", "zeta", "B"):
+        assert getattr(back, name) == pytest.approx(getattr(d, name), rel=1e-12), name
+    assert q.l == pytest.approx(7.6 * base.a, rel=1e-15)          # one product
+    assert q.sigma == pytest.approx(3.29 * base.a, rel=1e-15)
+    assert (q.a, q.J_A, q.k, q.F_z, q.mu_s, q.mu_d) == (base.a, base.J_A, base.k, base.F_z,
+                                                        base.mu_s, base.mu_d)

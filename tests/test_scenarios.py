@@ -2,14 +2,17 @@
 against the paper where it gives numbers; scenario-file validation; Dask and resume."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from towedwheel.params import ParameterError
+from towedwheel.params import ParameterError, TowedWheelParams
 from towedwheel.scenarios import list_scenarios, load_scenario, run_scenario, scenario_dir
+from towedwheel.scenarios.fmu_runner import run_fmu
+from towedwheel.scenarios.fmu_vs_native import compare
 from towedwheel.sweep import SweepOptions
 
 pytestmark = pytest.mark.fmu
@@ -522,3 +525,26 @@ def test_cli_bad_scenario_exit_2():
     r = subprocess.run([sys.executable, "-m", "towedwheel", "scenario", "run", "micro_shimmy_M",
                         "--setting", "h=-1"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "'h'" in r.stderr
+
+
+def test_fmu_vs_native_compare_a_zero_column_missed_is_infinitely_off():
+    """compare(): an output that is zero throughout the native run has no scale; any
+    |FMU - native| > 0 there is infinitely many times it, so its relative difference is
+    inf and it is the worst output, ahead of a finite miss (psi off by 1e-3 of 0.3 rad:
+    relative 3.3e-3)."""
+    t = np.linspace(0.0, 1.0, 11)
+    native = {"psi": 0.3 * np.sin(0.5 * np.pi * t), "P_string": 0.0 * t}
+    fmu = {"psi": native["psi"] + 1e-3, "P_string": 0.0 * t + 1e-12}
+    c = compare(fmu, native, 1e-9)
+    assert c["outputs"]["P_string"]["relative_diff"] == math.inf
+    assert c["worst_output"] == "P_string" and c["max_relative_diff"] == math.inf
+    assert c["disagree"] == ["psi", "P_string"]
+
+
+def test_run_fmu_starts_at_the_given_psi0(built):
+    """run_fmu(psi0=..., psidot0=...): the FMU's first row is the initial state, psi(0) =
+    psi0 and psidot(0) = psidot0 (start values returned as given: rel 1e-15)."""
+    r = run_fmu(built.dir("TowedWheelNative"), TowedWheelParams(), t_end=0.02, h=0.01,
+                psi0=0.05, psidot0=-0.1)
+    assert r["psi"][0] == pytest.approx(0.05, rel=1e-15)
+    assert r["psidot"][0] == pytest.approx(-0.1, rel=1e-15)
