@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 import zipfile
+from ctypes import byref
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,8 @@ import pytest
 fmpy = pytest.importorskip("fmpy")
 from _fmi import Logger, close, initialise, ramp_lane_change, run_steps, slave  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackLoggerTYPE, fmi2False,  # noqa: E402
+                       fmi2ModelExchange)
 from fmpy.model_description import read_model_description  # noqa: E402
 from towedwheel.cosim import ALL_NAMES, native_zoh_run  # noqa: E402
 from towedwheel.nonlinear.options import SolverOptions  # noqa: E402
@@ -506,3 +509,146 @@ def test_planar_inputs_and_differentiate_velocity(native_dir):
         assert np.max(np.abs(r["psi_rel"][1:] - ref[:, 1])) < 1e-9
         rel[frame] = r["psi_rel"]
     assert np.max(np.abs(rel[2.3] - rel[0.0])) < 1e-9
+
+
+# -- the FMI API layer (round mut19f of the mutation check) ----------------------------
+
+def _category_log(log):
+    """Replace ``log``'s logger callback by one that also keeps the category: a list of
+    (status, category, message), kept alive with ``log``."""
+    seen = []
+
+    def cb(env, instance, status, category, message):
+        seen.append((status, category.decode(), message.decode(errors="replace")))
+
+    log.cb.logger = fmi2CallbackLoggerTYPE(cb)
+    log._cb_alive = log.cb.logger
+    return seen
+
+
+def test_messages_are_logged_under_their_statuses_category(native_dir):
+    """FMI 2.0 (2.1.5, the logger; the standardised categories): an fmi2Error's message
+    goes to logStatusError and an fmi2Discard's to logStatusDiscard, categories the
+    modelDescription declares."""
+    md = read_model_description(str(native_dir))
+    declared = {c.name for c in md.logCategories}
+    log = Logger()
+    seen = _category_log(log)
+    fmu, vr = slave(native_dir, logger=log, start={"psidot0": -2.0})
+    with pytest.raises(FMICallException):
+        fmu.setReal([vr["k"]], [1.0])                 # a fixed parameter: fmi2Error
+    fmu.setReal([vr["v_hitch_x"]], [math.nan])
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, 1e-3)                         # a NaN input: fmi2Discard
+    close(fmu)
+    errors = [c for st, c, _ in seen if st == 3]
+    discards = [c for st, c, _ in seen if st == 2]
+    assert errors and set(errors) == {"logStatusError"}, seen      # the Error's category
+    assert discards and set(discards) == {"logStatusDiscard"}, seen  # the Discard's
+    assert {"logStatusError", "logStatusDiscard"} <= declared, declared  # both declared
+
+
+def test_enter_initialisation_in_step_mode_is_error(native_dir):
+    """FMI 2.0 state machine (4.2.4): fmi2EnterInitializationMode only in the state
+    Instantiated; in Step Mode it is fmi2Error, and the parameters stay fixed."""
+    log = Logger()
+    fmu, vr = slave(native_dir, logger=log, start={"psidot0": -2.0})
+    with pytest.raises(FMICallException) as e:
+        fmu.enterInitializationMode()
+    assert e.value.status == 3                                   # out of order: error
+    assert "allowed only after" in log.messages[-1][1]           # logged, saying why
+    with pytest.raises(FMICallException):
+        fmu.setReal([vr["k"]], [1.0])                            # still Step Mode
+    fmu.doStep(0.0, 1e-3)                                        # and still usable
+    close(fmu)
+
+
+def test_first_value_reference_past_the_table_is_error(native_dir):
+    """A value reference the modelDescription does not declare is fmi2Error (FMI 2.0,
+    2.1.7): the first one past the largest declared, for each getter and setter."""
+    md = read_model_description(str(native_dir))
+    past = max(v.valueReference for v in md.modelVariables) + 1
+    assert past not in {v.valueReference for v in md.modelVariables}   # undeclared
+    log = Logger()
+    fmu, vr = slave(native_dir, logger=log, init=False, enter=False)
+    for call in (lambda: fmu.getReal([past]), lambda: fmu.getInteger([past]),
+                 lambda: fmu.getBoolean([past]), lambda: fmu.setReal([past], [0.0])):
+        with pytest.raises(FMICallException) as e:
+            call()
+        assert e.value.status == 3                               # unknown vr: error
+        assert f"value reference {past} does not exist" in log.messages[-1][1]
+    fmu.freeInstance()
+
+
+def test_directional_derivative_is_error(native_dir):
+    """providesDirectionalDerivative is false: fmi2GetDirectionalDerivative must not
+    pretend to answer (FMI 2.0, 4.2.1: only with the capability); fmi2Error, logged."""
+    md = read_model_description(str(native_dir))
+    assert not md.coSimulation.providesDirectionalDerivative      # not declared
+    log = Logger()
+    fmu, vr = slave(native_dir, logger=log, start={"psidot0": -2.0})
+    with pytest.raises(FMICallException) as e:
+        fmu.getDirectionalDerivative([vr["psi"]], [vr["v_hitch_x"]], [1.0])
+    assert e.value.status == 3                                   # unsupported: error
+    assert "directional derivatives are not supported" in log.messages[-1][1]
+    close(fmu)
+
+
+def test_model_exchange_instantiation_refused(native_dir):
+    """The modelDescription declares co-simulation only: fmi2Instantiate with
+    fmi2ModelExchange returns NULL (FMI 2.0, 2.1.5) with a logged error."""
+    md = read_model_description(str(native_dir))
+    assert md.modelExchange is None                               # not declared
+    log = Logger()
+    lib = FMU2Slave(guid=md.guid, unzipDirectory=str(native_dir),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="me")
+    comp = lib.fmi2Instantiate(b"me", fmi2ModelExchange, md.guid.encode(),
+                               (native_dir / "resources").as_uri().encode(),
+                               byref(log.cb), fmi2False, fmi2False)
+    assert comp is None                                           # NULL: refused
+    assert log.has(3, "co-simulation")                           # said why
+    lib.freeLibrary()
+
+
+def test_reset_gives_the_start_values_back(native_dir):
+    """fmi2Reset puts the FMU in the state after fmi2Instantiate (FMI 2.0, 2.1.6): the
+    parameters and inputs set before it read their modelDescription start values."""
+    md = read_model_description(str(native_dir))
+    start = {v.name: float(v.start) for v in md.modelVariables
+             if v.name in ("k", "psidot0", "v_hitch_x")}
+    fmu, vr = slave(native_dir, start={"k": 2 * start["k"], "psidot0": -2.0,
+                                        "v_hitch_x": 1.5 * start["v_hitch_x"]})
+    fmu.doStep(0.0, 1e-3)
+    fmu.reset()
+    for name, x in start.items():
+        assert fmu.getReal([vr[name]])[0] == x, name             # the start value again
+    initialise(fmu, vr)
+    fmu.doStep(0.0, 1e-3)                                        # usable after the reset
+    close(fmu)
+
+
+@pytest.mark.parametrize("n", [0, 50])
+def test_calculated_n_mesh_is_the_mesh_in_use(native_dir, n):
+    """n_mesh: n when set, else the rule's choice (modelDescription: "mesh points in
+    use"), a mesh of n's declared range [10, 5000]."""
+    fmu, vr = slave(native_dir, start={"n": n, "psidot0": -2.0})
+    got = fmu.getReal([vr["n_mesh"]])[0]
+    close(fmu)
+    if n:
+        assert got == n                                          # as set
+    else:
+        assert 10 <= got <= 5000 and got == int(got)             # a mesh the rule chose
+
+
+def test_calculated_dt_step_is_the_fixed_dt(native_dir):
+    """dt_step is the internal step in use: with a fixed dt, that dt (identity), not the
+    step rule's dt_max; with the rule (dt = 0), at most dt_max."""
+    fmu, vr = slave(native_dir, start={"dt": 2e-4, "psidot0": -2.0})
+    fmu.doStep(0.0, 1e-3)
+    assert fmu.getReal([vr["dt_step"]])[0] == 2e-4               # the fixed step
+    close(fmu)
+    fmu, vr = slave(native_dir, start={"psidot0": -2.0})
+    fmu.doStep(0.0, 1e-3)
+    dt, dt_max = fmu.getReal([vr["dt_step"], vr["dt_max"]])
+    close(fmu)
+    assert 0.0 < dt <= dt_max                                    # the rule's bound
