@@ -86,7 +86,7 @@ def main(argv=None) -> int:
     # the best of the rounds: a drift of the machine (this kind moved the figures by up
     # to 70 % within minutes) then reaches the three alike, and their ratios hold
     configs = {}
-    for name, pt in POINTS.items():
+    for name in POINTS:
         o = SolverOptions()
         configs[name] = [o, o.replace(error_estimate=False),
                          o.replace(n=150, accuracy=0.3, error_estimate=False)]

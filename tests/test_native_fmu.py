@@ -19,6 +19,7 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 from _fmi import Logger, close, initialise, ramp_lane_change, run_steps, slave  # noqa: E402
+from _steprule import rule_n  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackLoggerTYPE, fmi2False,  # noqa: E402
                        fmi2ModelExchange)
@@ -630,14 +631,13 @@ def test_reset_gives_the_start_values_back(native_dir):
 @pytest.mark.parametrize("n", [0, 50])
 def test_calculated_n_mesh_is_the_mesh_in_use(native_dir, n):
     """n_mesh: n when set, else the rule's choice (modelDescription: "mesh points in
-    use"), a mesh of n's declared range [10, 5000]."""
+    use"): at the default parameters and start speed, the n of the rule's independent
+    transcription (tests/_steprule.py).  Exact (integers)."""
     fmu, vr = slave(native_dir, start={"n": n, "psidot0": -2.0})
     got = fmu.getReal([vr["n_mesh"]])[0]
     close(fmu)
-    if n:
-        assert got == n                                          # as set
-    else:
-        assert 10 <= got <= 5000 and got == int(got)             # a mesh the rule chose
+    p = TowedWheelParams()
+    assert got == (n if n else rule_n(p, p.v))                   # as set, or the rule's
 
 
 def test_calculated_dt_step_is_the_fixed_dt(native_dir):

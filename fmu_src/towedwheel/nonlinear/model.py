@@ -54,7 +54,6 @@ UNITS = dict(psi="rad", psidot="rad/s", q_L="m", q_R="m", F_y="N", M_z="N m",
              psiddot="rad/s^2")
 
 
-
 def friction_limit(p: TowedWheelParams) -> float:
     """The largest |F_y| the contact patch can hold, mu_s F_z (N), with the relative
     margin 1e-9 of the C monitor's test (twcore.c) for round-off."""
