@@ -177,3 +177,72 @@ def test_a_solver_failure_is_one_line_and_exit_1(monkeypatch, capsys, tmp_path):
     err = capsys.readouterr().err
     assert rc == 1
     assert err.startswith("towedwheel: solver error:") and len(err.strip().splitlines()) == 1
+
+
+# -- the initial caster state and the record's length (twentieth session) ---------------
+# Found by trying the CLI as a user: --psi0 1e300 ran silently with psi constant (the
+# step's increments lost in rounding; "amplitude 0 rad"), --psidot0 1e10 ended in a
+# non-finite state, and --t-end 1e12 crashed with numpy's MemoryError (362 PiB).
+
+@pytest.mark.parametrize("name,bad,edge,rng", [("psi0", 3.1416, -3.141592653589793,
+                                                  "[-3.14159, 3.14159]"),
+                                                 ("psidot0", -1000.5, 1000.0,
+                                                  "[-1000, 1000]")])
+def test_initial_state_outside_its_range_is_refused_naming_it(name, bad, edge, rng,
+                                                              tmp_path, capsys):
+    """psi0 and psidot0 have the FMUs' declared ranges in the library and the CLI (one
+    range per setting): a value just outside is refused naming it and the range, exit 2;
+    the range's end runs (1 ms simulated)."""
+    from towedwheel.fmu_interface import by_name
+    from towedwheel.nonlinear.options import INITIAL_RANGES
+    from towedwheel.params import ParameterError, load_params
+    decl = by_name()[name]
+    assert (decl.range.lo, decl.range.hi) == (INITIAL_RANGES[name][1].lo,
+                                              INITIAL_RANGES[name][1].hi)
+    with pytest.raises(ParameterError, match=rf"'{name}' = .* is out of range: {name} .*"
+                       + rng.replace("[", r"\[").replace("]", r"\]")):
+        simulate(load_params(TABLE1), t_end=0.001, initial={name: bad})
+    flag = "--" + name
+    base = ["simulate", "--params", str(TABLE1), "--t-end", "0.001", "--no-progress",
+            "--out"]
+    assert main(base + [str(tmp_path / "a"), f"{flag}={bad}"]) == 2
+    err = capsys.readouterr().err
+    assert f"'{name}'" in err and rng in err and len(err.strip().splitlines()) == 1
+    assert main(base + [str(tmp_path / "b"), f"{flag}={edge}"]) == 0
+
+
+def test_a_record_too_long_is_refused_before_the_run_with_the_record_every_that_fits():
+    """check_record: the record's bytes are 8 (outputs + 1) per kept row (the time column
+    and the outputs) plus 8 n per q(x) frame; at MAX_RECORD_BYTES a run is accepted, one
+    row more is refused, naming t_end, record_every and the smallest record_every that
+    fits, which then passes (exact integer arithmetic: no tolerance)."""
+    import re
+
+    from towedwheel.nonlinear.simulate import MAX_RECORD_BYTES, check_record
+    from towedwheel.params import ParameterError
+    nout = 17
+    rows = MAX_RECORD_BYTES // (8 * (nout + 1))
+    check_record(1.0, 1e-4, rows - 1, 1, nout, 97, 0)          # rows = nsteps + 1
+    with pytest.raises(ParameterError, match="t_end = 1 s is too long to record"):
+        check_record(1.0, 1e-4, rows, 1, nout, 97, 0)
+    # the q(x) frames count too: 8 n bytes per frame
+    with pytest.raises(ParameterError, match="q_every = 1"):
+        check_record(1.0, 1e-4, rows // 2, 1, nout, 97, 1)
+    nsteps = 3 * 10**15                                     # t_end = 1e12 s at M
+    with pytest.raises(ParameterError) as e:
+        check_record(1e12, 3.333e-4, nsteps, 1, nout, 97, 0)
+    k = int(re.search(r"record_every >= (\d+)", str(e.value)).group(1))
+    assert "--setting record_every=K" in str(e.value)
+    check_record(1e12, 3.333e-4, nsteps, k, nout, 97, 0)      # the advice fits
+    with pytest.raises(ParameterError):
+        check_record(1e12, 3.333e-4, nsteps, k // 2, nout, 97, 0)
+
+
+def test_cli_refuses_a_run_whose_record_would_not_fit(tmp_path, capsys):
+    """--t-end 1e12 at point M: one line naming t_end and record_every, exit 2, before
+    any step (no MemoryError traceback)."""
+    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "1e12", "--no-progress",
+               "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "t_end = 1e+12 s is too long to record" in err
+    assert "record_every >=" in err and len(err.strip().splitlines()) == 1

@@ -44,7 +44,9 @@ def _run_rotated(theta, sliding, t_end=3.0, h=0.01, psi0_rel=0.05):
         return vl, vt, al, at
 
     vl, vt, al, at = body(0.0)
-    solver = make_solver(M, SolverOptions(sliding=sliding, n=60), psi0=theta + psi0_rel,
+    # psi0 in its range [-pi, pi] (the FMUs' and the library's): theta + psi0_rel wrapped
+    solver = make_solver(M, SolverOptions(sliding=sliding, n=60),
+                         psi0=math.remainder(theta + psi0_rel, 2.0 * math.pi),
                          psidot0=-2.0 if sliding else -0.5, v=c * vl - s * vt,
                          w=s * vl + c * vt, vdot=c * al - s * at, wdot=s * al + c * at)
     d = CoSimDriver(solver)

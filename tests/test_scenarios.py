@@ -1,6 +1,7 @@
 """Scenarios: short versions of each, through the CLI's functions; outputs checked
 against the paper where it gives numbers; scenario-file validation; Dask and resume."""
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -490,6 +491,38 @@ def test_final_window_may_be_the_whole_run():
     for cls, kw in ((MicroShimmySettings, {"t_star": 5.0}), (RigSweepSettings, {})):
         with pytest.raises(ParameterError, match=r"'window' = 5\.5 .*\(0, 5\]"):
             cls(t_end=5.0, window=5.5, **kw)
+
+@pytest.mark.parametrize("kind,t_name", [("micro_shimmy", "t_end"),
+                                          ("rig_speed_sweep", "t_end"),
+                                          ("rig_bifurcation", "t_per_speed"),
+                                          ("hitch_excitation", "t_end"),
+                                          ("fmu_vs_native", "t_end"),
+                                          ("vehicle_lane_change", "t_end"),
+                                          ("vehicle_turn", "t_end")])
+def test_a_run_of_too_many_communication_points_is_refused(kind, t_name):
+    """check_points (twentieth session; t_end = 1e5 s at h = 1e-5 s, each in its range,
+    started a micro_shimmy run of 1e10 points): every scenario kind whose runs step an FMU
+    refuses t / h above MAX_COMM_POINTS, naming both settings and the h that fits, and
+    accepts that h (the range's ends chosen so that the product alone decides)."""
+    import re
+
+    from towedwheel.scenarios import SCENARIO_KINDS
+    from towedwheel.scenarios.spec import MAX_COMM_POINTS
+    cls = SCENARIO_KINDS[kind]
+    h_lo = {f.name: f for f in dataclasses.fields(cls)}["h"].metadata["range"].lo
+    extra = {"t_star": 0.0, "window": 1.0} if kind == "micro_shimmy" else (
+        {"window": 1.0} if kind in ("rig_speed_sweep", "rig_bifurcation") else {})
+    if kind == "vehicle_lane_change":     # the longer run, at v_outside, counts
+        extra = {"v_inside": 0.3, "v_outside": 0.3}
+    t = MAX_COMM_POINTS * h_lo * 1.5
+    with pytest.raises(ParameterError, match=rf"'{t_name}' = .* and 'h' = .* out of range "
+                       r"together.*raise h to at least") as e:
+        cls(**{t_name: t, "h": h_lo}, **extra)
+    h_fit = float(re.search(r"at least (\S+) s", str(e.value)).group(1))
+    assert h_fit == pytest.approx(1.5 * h_lo, rel=1e-2)     # %.3g in the message
+    cls(**{t_name: t, "h": h_fit * 1.001}, **extra)
+    cls(**{t_name: MAX_COMM_POINTS * h_lo, "h": h_lo}, **extra)   # the limit itself
+
 
 @pytest.mark.parametrize("text,needle", [
     ('[scenario]\nkind = "micro_shimmy"\n[settings]\nt_endd = { value = 1, unit = "s" }\n',

@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from .nonlinear.options import SIGMA_RANGE, SolverOptions
+from .nonlinear.options import INITIAL_RANGES, SIGMA_RANGE, SolverOptions
 from .params import SPEED_MAX, TowedWheelParams
 from .fields import Range, describe_fields
 
@@ -100,12 +100,12 @@ def _variables() -> list[FmuVar]:
         out.append(FmuVar.real_parameter(d, range=rng))
     out.append(FmuVar("psi0", "Real", "parameter", "fixed", "rad",
                       "initial caster angle psi(0), ground frame (from ground X, "
-                      "counter-clockwise)", 0.0, Range(-math.pi, math.pi)))
+                      "counter-clockwise)", 0.0, INITIAL_RANGES["psi0"][1]))
     # default -2 rad/s: with the other defaults (Table 1, point M, sliding) the FMU's
     # default experiment is the paper's Fig. 5 case
     out.append(FmuVar("psidot0", "Real", "parameter", "fixed", "rad/s",
                       "initial caster angular velocity psidot(0) (default: the paper's "
-                      "Fig. 5 disturbance)", -2.0, Range(-1e3, 1e3)))
+                      "Fig. 5 disturbance)", -2.0, INITIAL_RANGES["psidot0"][1]))
     out.append(FmuVar("differentiate_velocity", "Boolean", "parameter", "fixed", "",
                       "for masters that send no acceleration: true ignores a_hitch_x, "
                       "a_hitch_y and uses the difference quotient of the velocities held "

@@ -14,7 +14,7 @@ from .._native import layout as _L
 from ..errors import SolverFailure
 from ..params import ParameterError, TowedWheelParams
 from .model import OUTPUT_NAMES, Mesh
-from .options import SolverOptions, check_inputs
+from .options import SolverOptions, check_initial, check_inputs
 
 __all__ = ["NonlinearSolver", "Input", "STAB_SAFETY", "MAX_STEPS_PER_S", "no_estimate"]
 
@@ -67,10 +67,7 @@ class NonlinearSolver:
         self.w_fun = _as_callable(w)
         self.wdot_fun = _as_callable(wdot)
         self.vdot_fun = _as_callable(vdot)
-        for nm, val in (("psi0", psi0), ("psidot0", psidot0)):
-            if not math.isfinite(float(val)):
-                raise ParameterError(f"initial value '{nm}' = {val} is not finite: "
-                                     f"{nm} must be a finite real number")
+        check_initial(psi0, psidot0)
         v_init, w_init, wdot_init, vdot_init = self.inputs_at(t0)
         # the mesh: as given, or the rule's for the slowest speed it must serve (v_min,
         # else the start speed; twcore.h tw_rule_n)

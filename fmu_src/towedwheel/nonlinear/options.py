@@ -7,13 +7,14 @@ the CLI take their defaults from ``SolverOptions``: one default per setting.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..fields import Range, check_integer, check_number, param, validate
 from ..params import SPEED_MAX, ParameterError, TowedWheelParams
 
-__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "SolverOptions",
+__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "INITIAL_RANGES", "check_initial", "SolverOptions",
            "check_solver_params", "check_inputs"]
 
 
@@ -134,6 +135,23 @@ class SolverOptions:
 #: the nonlinear solver's range of sigma (the linear analysis also takes sigma = 0): the
 #: tails (5) and the no-kink conditions need sigma > 0 (the FMUs declare this range)
 SIGMA_RANGE = Range(1e-6, 100.0)
+
+#: the initial caster state's ranges (the FMUs declare the same for psi0 and psidot0):
+#: psi0 in the ground frame, any heading once (beyond it a large angle swallows the
+#: step's increments in rounding: psi0 = 1e300 ran with psi constant), psidot0 far above
+#: any caster's shimmy rate (10 Hz at 0.5 rad is 31 rad/s)
+INITIAL_RANGES = {
+    "psi0": ("initial caster angle psi(0), ground frame, rad", Range(-math.pi, math.pi)),
+    "psidot0": ("initial caster angular velocity psidot(0), rad/s", Range(-1e3, 1e3)),
+}
+
+
+def check_initial(psi0: float, psidot0: float) -> None:
+    """Validate the initial caster state; a ParameterError names the value and its
+    range (INITIAL_RANGES, the FMUs' declared ranges of psi0 and psidot0)."""
+    for name, val in (("psi0", psi0), ("psidot0", psidot0)):
+        desc, rng = INITIAL_RANGES[name]
+        check_number("initial value", name, f"{name} ({desc})", val, rng)
 
 
 def periodic_options(n: int = PERIODIC_N, **changes: Any) -> SolverOptions:

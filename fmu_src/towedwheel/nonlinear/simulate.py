@@ -400,6 +400,32 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     return res
 
 
+#: the most memory the record of one simulate() run may take, bytes (the outputs, the
+#: time column and the q(x) frames): a longer t_end is refused before the run, naming
+#: the record_every that fits (an unchecked t_end = 1e12 s at M asked numpy for 362 PiB)
+MAX_RECORD_BYTES = 2 * 2**30
+
+
+def check_record(t_end: float, dt: float, nsteps: int, every: int, nout: int, n: int,
+                 q_every: int) -> None:
+    """ParameterError when the record of nsteps steps (every every-th kept, nout outputs
+    and the time, plus q(x) of n nodes every q_every steps) exceeds MAX_RECORD_BYTES."""
+    rows = nsteps // every + 1
+    nbytes = 8.0 * (nout + 1) * rows
+    if q_every:
+        nbytes += 8.0 * n * (nsteps // q_every + 1)
+    if nbytes <= MAX_RECORD_BYTES:
+        return
+    # the smallest k with nsteps // k + 1 rows within the limit (q(x) frames aside)
+    need = nsteps // (MAX_RECORD_BYTES // (8 * (nout + 1))) + 1
+    raise ParameterError(
+        f"t_end = {t_end:g} s is too long to record: {nsteps:.4g} steps of dt = {dt:.4g} s "
+        f"with record_every = {every}" + (f" and q_every = {q_every}" if q_every else "")
+        + f" keep {nbytes / 2**30:.3g} GiB, above the record's limit of "
+        f"{MAX_RECORD_BYTES / 2**30:g} GiB: keep every k-th step with record_every >= "
+        f"{max(need, every + 1)} (--setting record_every=K), or shorten t_end")
+
+
 # rows of outputs per call of the core in simulate(): 1024 x 17 doubles (139 kB) stay in
 # the cache for their transpose; the call's own cost (about 10 us) is then below 1 %
 _RUN_BLOCK = 1024
@@ -432,6 +458,7 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
     every = int(options.record_every)
     nrec = nsteps // every
     nout = len(OUTPUT_NAMES)
+    check_record(t_end, dt, nsteps, every, nout, solver.n, int(q_every))
     # the outputs by column (each a contiguous array), filled block by block: the core
     # writes its rows into a block small enough for the cache, whose transpose is then
     # cheap (a transpose of the whole record, or a strided copy per column, cost 10x more)

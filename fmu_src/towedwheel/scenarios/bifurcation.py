@@ -35,7 +35,7 @@ from .analysis import write_json_and_csv
 from ..nonlinear.fold import fold_by_bisection, fold_from_branch
 from ..nonlinear.options import PERIODIC_N, periodic_options
 from ..params import ParameterError, TowedWheelParams, to_dimensionless
-from .spec import RunContext
+from .spec import RunContext, check_points
 from ..fields import Range, check_integer, param, validate
 
 from ..nonlinear.fold import FoldOptions
@@ -73,6 +73,7 @@ class RigBifurcationSettings:
 
     def __post_init__(self) -> None:
         validate(self)
+        check_points(self, "t_per_speed")
         check_integer(self, "n")
         check_integer(self, "max_points")
         check_integer(self, "sweep_n_speeds")

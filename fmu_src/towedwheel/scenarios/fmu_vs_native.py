@@ -35,7 +35,7 @@ from ..cosim import ALL_NAMES, ENERGY_NAMES, energy_residual_of, native_zoh_run
 from ..nonlinear.options import SolverOptions
 from ..nonlinear.solver import make_solver
 from ..params import TowedWheelParams, to_dimensionless
-from .spec import RunContext
+from .spec import RunContext, check_points
 from ..fields import Range, param, validate
 from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
@@ -57,6 +57,7 @@ class FmuVsNativeSettings:
 
     def __post_init__(self) -> None:
         validate(self)
+        check_points(self)
 
 
 #: the FMU's name of a driver output where the two differ (the driver's E is the stored

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..params import TowedWheelParams
-from .spec import RunContext
+from .spec import RunContext, check_points
 from ..fields import Range, param, validate
 from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
@@ -46,6 +46,7 @@ class HitchSettings:
 
     def __post_init__(self) -> None:
         validate(self)
+        check_points(self)
 
 
 def lane_change(t: Any, Y: float, T: float, t0: float = 1.0) -> tuple[Any, Any, Any]:

@@ -25,7 +25,7 @@ from .analysis import spectrum, window_summary
 from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
 from ..importer import unzipped
-from .spec import check_window
+from .spec import check_points, check_window
 
 
 __all__ = ["MicroShimmySettings", "run"]
@@ -47,6 +47,7 @@ class MicroShimmySettings:
     def __post_init__(self) -> None:
         validate(self)
         check_window(self)
+        check_points(self)
         if self.t_star > self.t_end:
             raise ParameterError(
                 f"setting 't_star' = {self.t_star:g} is out of range: t_star (time of the "

@@ -33,7 +33,7 @@ from ..importer import FmuLog, unzipped
 from ..fmu_build import ensure_fmu
 from .fmu_runner import run_fmu
 from ..params import fmu_start_values
-from .spec import check_window
+from .spec import check_points, check_window
 
 __all__ = ["RigSweepSettings", "run", "single_run", "sequential_sweep", "speeds"]
 
@@ -63,6 +63,7 @@ class RigSweepSettings:
     def __post_init__(self) -> None:
         validate(self)
         check_window(self)
+        check_points(self)
         check_integer(self, "n_speeds")
         if not self.v_max > self.v_min:
             raise ParameterError(

@@ -42,6 +42,26 @@ class RunContext:
     sweep: SweepOptions | None = None
 
 
+#: the most communication points of one FMU run in a scenario: each keeps a row of
+#: outputs (about 16 doubles), so 1e7 points are about 1.3 GB; the settings' ranges alone
+#: allowed t_end = 1e5 s at h = 1e-5 s, 1e10 points (hours of stepping, then no memory)
+MAX_COMM_POINTS = 10**7
+
+
+def check_points(s: Any, t_name: str = "t_end", t_value: float | None = None) -> None:
+    """One run's communication points, t / h (t the setting ``t_name``, or ``t_value``
+    where a run lasts longer than it), at most MAX_COMM_POINTS; else a ParameterError
+    naming both settings and the smallest h that fits."""
+    t = getattr(s, t_name) if t_value is None else t_value
+    if t / s.h <= MAX_COMM_POINTS:
+        return
+    raise ParameterError(
+        f"settings '{t_name}' = {getattr(s, t_name):g} s and 'h' = {s.h:g} s are out of "
+        f"range together: a run of {t:g} s has {t / s.h:.3g} communication points, at "
+        f"most {MAX_COMM_POINTS:.0e} (each keeps a row of outputs): raise h to at least "
+        f"{t / MAX_COMM_POINTS:.3g} s or shorten {t_name}")
+
+
 def check_window(s: Any) -> None:
     """The final window of a run lies inside it: window <= t_end."""
     if s.window > s.t_end:

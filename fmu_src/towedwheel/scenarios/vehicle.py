@@ -31,7 +31,7 @@ import numpy as np
 from ..master import run_libcosim_isolated, run_master
 from ..system import read_osp, with_overrides
 from ..params import TowedWheelParams
-from .spec import RunContext
+from .spec import RunContext, check_points
 from ..fields import Range, check_boolean, param, validate
 from ..resources import scenario_dir
 from ..fmu_build import ensure_fmu
@@ -64,6 +64,8 @@ class VehicleLaneChangeSettings:
     def __post_init__(self) -> None:
         validate(self)
         check_boolean(self, "libcosim")
+        # the run at v_outside lasts t_end v_inside / v_outside
+        check_points(self, t_value=self.t_end * max(1.0, self.v_inside / self.v_outside))
 
 RECORD = {"car": ["X", "Y", "X_hitch", "Y_hitch", "psi_c", "U", "v_hitch_x", "v_hitch_y",
                   "a_hitch_x", "a_hitch_y", "P_hitch", "delta_applied"],

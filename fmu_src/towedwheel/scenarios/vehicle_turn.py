@@ -32,7 +32,7 @@ import numpy as np
 from ..master import run_libcosim_isolated, run_master
 from ..system import SystemStructure
 from ..params import TowedWheelParams
-from .spec import RunContext
+from .spec import RunContext, check_points
 from ..fields import Range, check_boolean, nonnegative, param, positive, validate
 from ..fmu_build import ensure_fmu
 from ..params import fmu_start_values
@@ -67,6 +67,7 @@ class VehicleTurnSettings:
     def __post_init__(self) -> None:
         validate(self)
         check_boolean(self, "libcosim")
+        check_points(self)
 
 RECORD = {"car": ["X", "Y", "psi_c", "U", "v_hitch_x", "v_hitch_y", "a_hitch_x",
                   "a_hitch_y"],
