@@ -246,3 +246,20 @@ def test_cli_refuses_a_run_whose_record_would_not_fit(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "t_end = 1e+12 s is too long to record" in err
     assert "record_every >=" in err and len(err.strip().splitlines()) == 1
+
+
+def test_no_orbit_found_is_one_line_and_exit_1(monkeypatch, capsys, tmp_path):
+    """continuation from a speed where the motion decays (ShootingError; it escaped as a
+    traceback before the twentieth session): one line, 'solver error', exit 1, as a
+    SolverFailure (nothing the user gave was out of range)."""
+    from towedwheel.errors import ShootingError
+    from towedwheel.nonlinear import periodic
+
+    def decayed(*args, **kwargs):
+        raise ShootingError("the motion at 0.0 m/s has decayed to 7.1e-06 rad")
+    monkeypatch.setattr(periodic, "find_orbit", decayed)
+    rc = main(["continuation", "--params", "table2_rig", "--from", "0", "--to", "0.3",
+               "--out", str(tmp_path / "o"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 1 and err.startswith("towedwheel: solver error: the motion at 0.0 m/s")
+    assert len(err.strip().splitlines()) == 1

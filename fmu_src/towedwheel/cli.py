@@ -18,7 +18,7 @@ from typing import Any, NoReturn
 from . import __version__
 from .fmu_build import BuildError
 from .importer import FmuError
-from .errors import SolverFailure
+from .errors import ShootingError, SolverFailure
 from .params import ParameterError
 from .resources import MissingExtra
 
@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     except MissingExtra as exc:             # an optional dependency not installed
         print(f"towedwheel: error: {exc}", file=sys.stderr)
         rc = 1
-    except SolverFailure as exc:            # a run that became non-finite: said, no trace
+    except (SolverFailure, ShootingError) as exc:   # a run that failed: said, no trace
         print(f"towedwheel: solver error: {exc}", file=sys.stderr)
         rc = 1
     return rc

@@ -9,13 +9,17 @@
   The co-simulation driver never leaves its solver failed on a doStep it did not take: it
   restores the state before the call and raises ``ParameterError`` (fmi2Discard).
 
+- ``ShootingError`` (a ``RuntimeError``): a periodic orbit was not found (Newton's method
+  on the return map did not converge, or the motion to start from decayed); the
+  continuation and the fold say so in one line (exit status 1), like a SolverFailure.
+
 Warnings are not failures: they are returned (the driver's ``do_step``) or logged
 (fmi2Warning) and the run goes on.
 """
 
 from __future__ import annotations
 
-__all__ = ["ParameterError", "SolverFailure"]
+__all__ = ["ParameterError", "ShootingError", "SolverFailure"]
 
 
 class ParameterError(ValueError):
@@ -27,3 +31,7 @@ class ParameterError(ValueError):
 
 class SolverFailure(FloatingPointError):
     """The solver's state became non-finite; the solver is failed (``status``)."""
+
+
+class ShootingError(RuntimeError):
+    """Newton's method on the return map did not converge (message says how far)."""

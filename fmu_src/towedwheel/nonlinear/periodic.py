@@ -48,15 +48,12 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..errors import ShootingError
 from ..params import ParameterError, TowedWheelParams
 from .options import SolverOptions, check_solver_params, periodic_options
 
 __all__ = ["PeriodicOrbit", "Shooter", "orbit_guess_from_simulation", "find_orbit",
            "ContinuationPoint", "continue_branch", "ShootingError"]
-
-
-class ShootingError(RuntimeError):
-    """Newton's method on the return map did not converge (message says how far)."""
 
 
 @dataclass

@@ -252,6 +252,11 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
     if not (math.isfinite(p_from) and math.isfinite(p_to) and p_from != p_to):
         raise ParameterError(f"the continuation range from {p_from} to {p_to} must be two "
                              f"different finite numbers")
+    for flag, x in (("--from", p_from), ("--to", p_to)):   # both ends in the range
+        try:
+            base.replace(**{parameter: float(x)})
+        except ParameterError as exc:
+            raise ParameterError(f"{flag} = {x:g}: {exc}") from None
     t0 = time.perf_counter()
     opts = periodic_options(n)
     start_p = base.replace(**{parameter: float(p_from)})
