@@ -1,6 +1,7 @@
 """The command line refuses what it should and accepts what it should (issue 10, item 3)."""
 
 import argparse
+import re
 import json
 import subprocess
 import sys
@@ -263,3 +264,22 @@ def test_no_orbit_found_is_one_line_and_exit_1(monkeypatch, capsys, tmp_path):
     err = capsys.readouterr().err
     assert rc == 1 and err.startswith("towedwheel: solver error: the motion at 0.0 m/s")
     assert len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("kwargs,needle", [
+    (dict(q_every=-3), "q_every = -3 must be an integer >= 0"),     # looped for ever
+    (dict(q_every=2.5), "q_every = 2.5 must be an integer"),
+    (dict(chunk_s=float("nan")), "chunk_s = nan must be a finite positive"),   # crashed
+    (dict(chunk_s=0.0), "chunk_s = 0.0 must be a finite positive"),
+    (dict(t_end="1"), "t_end = '1' must be a finite positive time"),          # TypeError
+    (dict(inputs={"v": "abc"}), "input 'v' = 'abc' is not a number"),        # ValueError
+    (dict(inputs={"w": None}), "input 'w' = None is not a number"),
+])
+def test_simulate_keywords_are_checked_naming_them(kwargs, needle):
+    """simulate()'s own keywords (twentieth session, tried as a library user): each bad
+    value is a ParameterError naming it, before any step; none hangs or crashes."""
+    from towedwheel.params import ParameterError, load_params
+    kw = dict(t_end=0.01)
+    kw.update(kwargs)
+    with pytest.raises(ParameterError, match=re.escape(needle)):
+        simulate(load_params(TABLE1), **kw)

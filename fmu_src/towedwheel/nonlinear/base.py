@@ -30,10 +30,16 @@ def no_estimate(note: str) -> dict[str, Any]:
     return {"max": None, "psi": None, "F_y": None, "P_slip": None, "note": note}
 
 
-def _as_callable(u: Input) -> Callable[[float], float]:
+def _as_callable(u: Input, name: str = "input") -> Callable[[float], float]:
     if callable(u):
         return u
-    val = float(u)
+    try:
+        val = float(u)
+    except (TypeError, ValueError):
+        # a constant input that is not a number (check_inputs names the range later,
+        # for a number outside it)
+        raise ParameterError(f"input '{name}' = {u!r} is not a number: {name} must be a "
+                             f"real number or a function of t") from None
     return lambda t: val
 
 
@@ -63,10 +69,10 @@ class NonlinearSolver:
             options = SolverOptions(scheme=self.name)
         self.params = params
         self.options = options
-        self.v_fun = _as_callable(params.v if v is None else v)
-        self.w_fun = _as_callable(w)
-        self.wdot_fun = _as_callable(wdot)
-        self.vdot_fun = _as_callable(vdot)
+        self.v_fun = _as_callable(params.v if v is None else v, "v")
+        self.w_fun = _as_callable(w, "w")
+        self.wdot_fun = _as_callable(wdot, "wdot")
+        self.vdot_fun = _as_callable(vdot, "vdot")
         check_initial(psi0, psidot0)
         v_init, w_init, wdot_init, vdot_init = self.inputs_at(t0)
         # the mesh: as given, or the rule's for the slowest speed it must serve (v_min,

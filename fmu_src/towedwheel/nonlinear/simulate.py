@@ -445,8 +445,17 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
     if unknown:
         raise ParameterError(f"unknown initial value(s) {sorted(unknown)}; valid: psi0, "
                              f"psidot0, q0")
-    if not (math.isfinite(t_end) and t_end > 0):
-        raise ParameterError(f"t_end = {t_end} must be a finite positive time (s)")
+    if isinstance(t_end, bool) or not isinstance(t_end, (int, float)) or not (
+            math.isfinite(t_end) and t_end > 0):
+        raise ParameterError(f"t_end = {t_end!r} must be a finite positive time (s)")
+    # the keywords of simulate() (q_every = -3 looped for ever; chunk_s = nan crashed)
+    if isinstance(q_every, bool) or not isinstance(q_every, (int, np.integer)) or q_every < 0:
+        raise ParameterError(f"q_every = {q_every!r} must be an integer >= 0 (0: no q(x) "
+                             f"frames; k: q(x) every k-th step)")
+    if isinstance(chunk_s, bool) or not isinstance(chunk_s, (int, float)) or not (
+            math.isfinite(chunk_s) and chunk_s > 0):
+        raise ParameterError(f"chunk_s = {chunk_s!r} must be a finite positive time (s): "
+                             f"the simulated time per compiled chunk")
     wall0 = _time.perf_counter()
     solver = make_solver(params, options, v=inputs.get("v"), w=inputs.get("w", 0.0),
                          wdot=inputs.get("wdot", 0.0), vdot=inputs.get("vdot", 0.0),
