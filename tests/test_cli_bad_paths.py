@@ -47,7 +47,8 @@ def _unwritable(tmp_path: Path) -> Path | None:
 
 
 # The commands' good arguments, that each case spoils once: {tmp} = an empty folder,
-# {file} = an existing file, {ro} = an unwritable folder, {t2} = Table 2's file.  The
+# {file} = an existing file, {fmu} / {zip} = a zip with / without a modelDescription.xml,
+# {ro} = an unwritable folder, {t2} = Table 2's file.  The
 # simulations are 1e4 s long: they would take minutes, so a refusal is seen at once.
 SIM = ["simulate", "--params", "{t2}", "--t-end", "1e4", "--out", "{tmp}/o"]
 CONT = ["continuation", "--params", "{t2}", "--from", "0.7", "--to", "0.3", "--out",
@@ -116,6 +117,8 @@ CASES = [
     ("scenario run", "missing file", ["scenario", "run", "fmu_vs_native", "--fmu",
                                       "{tmp}/missing.fmu", "--out", "{tmp}/o"],
      ["--fmu", "missing.fmu", "does not exist"]),
+    ("scenario run", "not an FMU", ["scenario", "run", "fmu_vs_native", "--fmu", "{file}",
+                                    "--out", "{tmp}/o"], ["--fmu", "is not an FMU"]),
     ("scenario run", "folder for a file", ["scenario", "run", "fmu_vs_native", "--fmu",
                                            "{tmp}", "--out", "{tmp}/o"],
      ["--fmu", "is a folder"]),
@@ -195,7 +198,11 @@ CASES = [
     ("benchmark-tyres", "a setting where none applies", BENCH + ["--setting", "n_comm=40"],
      ["--setting", "--fmu"]),
     ("benchmark-tyres", "a parameter where none applies", BENCH + [
-        "--fmu", "{file}", "--set", "tm_sM_rel=0.5"], ["--set", "--start"]),
+        "--fmu", "{fmu}", "--set", "tm_sM_rel=0.5"], ["--set", "--start"]),
+    ("benchmark-tyres", "not an FMU", BENCH + ["--fmu", "{file}"],
+     ["--fmu", "is not an FMU: not a zip archive"]),
+    ("benchmark-tyres", "not an FMU", BENCH + ["--fmu", "{zip}"],
+     ["--fmu", "is not an FMU", "no modelDescription.xml"]),
     ("benchmark-tyres", "usage", BENCH + ["--quiet"], ["unrecognized arguments", "--quiet"]),
     # simulate
     ("simulate", "missing file", ["simulate", "--params", "{tmp}/missing.toml", "--t-end",
@@ -269,6 +276,7 @@ COMMANDS = ["roots", "chart", "vcr", "scenario run", "continuation", "fold-curve
 def markdown_table() -> str:
     """The bad-argument table of docs/cli.md, from CASES."""
     rows = ["| command | bad argument | arguments (`{tmp}` an empty folder, `{file}` a file, "
+            "`{fmu}` a zip with a modelDescription.xml, `{zip}` a zip without one, "
             "`{ro}` a read-only folder, `{t2}` Table 2's file) | the one line names |",
             "|---|---|---|---|"]
     for cmd, kind, argv, words in CASES:
@@ -301,8 +309,13 @@ def test_bad_argument_is_one_line_exit_2_before_any_work(argv, words, tmp_path, 
         pytest.skip("no unwritable folder here")
     empty = tmp_path / "empty"
     empty.mkdir()
-    argv = [a.format(tmp=empty, file=tmp_path / "a_file.txt", ro=ro, t2=TABLE2)
-            for a in argv]
+    import zipfile
+    for name, members in (("a.fmu", ("modelDescription.xml",)), ("a.zip", ("a.txt",))):
+        with zipfile.ZipFile(tmp_path / name, "w") as z:     # {fmu}: opens as an FMU
+            for m in members:
+                z.writestr(m, "<fmiModelDescription/>\n")
+    argv = [a.format(tmp=empty, file=tmp_path / "a_file.txt", ro=ro, t2=TABLE2,
+                     fmu=tmp_path / "a.fmu", zip=tmp_path / "a.zip") for a in argv]
     try:
         rc = main(argv)
     except SystemExit as exc:                    # argparse's usage errors

@@ -155,3 +155,22 @@ def test_driver_zero_step_is_taken_and_changes_nothing(scheme):
     assert d.do_step(0.01, 0.0, M.v) is None
     assert (d.t_comm, d.solver.t) == (0.01, t_solver)
     assert [float(x) for x in d.y] == y
+
+
+def test_unzipped_refuses_what_is_not_an_fmu_and_leaves_nothing_beside_it(tmp_path):
+    """importer.unzipped (every fmpy run of an FMU file): a text file and a zip without
+    modelDescription.xml are FmuErrors that say so, and no .unzip_* folder is left next
+    to them (a text file once left one per call, and a BadZipFile traceback)."""
+    import zipfile
+
+    from towedwheel.importer import FmuError, unzipped
+    txt = tmp_path / "notes.fmu"
+    txt.write_text("not a zip\n")
+    with pytest.raises(FmuError, match="is not an FMU: not a zip archive"):
+        unzipped(txt)
+    z = tmp_path / "other.fmu"
+    with zipfile.ZipFile(z, "w") as f:
+        f.writestr("readme.txt", "x")
+    with pytest.raises(FmuError, match="no modelDescription.xml"):
+        unzipped(z)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.fmu", "other.fmu"]

@@ -23,7 +23,7 @@ from .fields import describe_fields
 from .errors import ParameterError
 from .sweep import SweepOptions
 
-__all__ = ["check_flags", "ParamsFile", "InputFile", "OutputFile", "OutputFolder", "Overrides",
+__all__ = ["check_flags", "ParamsFile", "InputFile", "InputFmu", "OutputFile", "OutputFolder", "Overrides",
            "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",
            "add_progress_arg", "add_range_args", "add_dimensionless_args",
            "params_from_args", "point_from_args", "fields_help", "heartbeat",
@@ -55,6 +55,12 @@ class ParamsFile(_PathAction):
 class InputFile(_PathAction):
     """A file to read: it exists and is not a folder."""
     check = staticmethod(resources.input_file)
+
+
+class InputFmu(_PathAction):
+    """An FMU to read: a file that is a zip archive with modelDescription.xml."""
+    noun = "FMU"
+    check = staticmethod(resources.fmu_file)
 
 
 class OutputFile(_PathAction):

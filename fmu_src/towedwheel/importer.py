@@ -112,16 +112,32 @@ def unzipped(fmu: str | Path, warm: bool = True) -> str:
 
     import fmpy
 
+    import zipfile
+
     fmu = Path(fmu).resolve()
     key = str(fmu)
     if key in _UNZ and os.path.isdir(_UNZ[key]):
         return _UNZ[key]
+    # an FMU is a zip archive with a modelDescription.xml at its root: anything else is
+    # said before a folder is made beside it (a text file once left an empty .unzip_*
+    # folder and a BadZipFile traceback)
+    if not zipfile.is_zipfile(fmu):
+        raise FmuError(f"'{fmu}' is not an FMU: not a zip archive (an FMU is a zip with "
+                       f"modelDescription.xml at its root)")
+    with zipfile.ZipFile(fmu) as z:
+        if "modelDescription.xml" not in z.namelist():
+            raise FmuError(f"'{fmu}' is not an FMU: the zip archive has no "
+                           f"modelDescription.xml at its root")
     digest = hashlib.sha1(fmu.read_bytes()).hexdigest()[:12]
     target = fmu.parent / f".{fmu.stem}_{digest}"
     if not (target / "modelDescription.xml").exists():
-        tmp = Path(tempfile.mkdtemp(prefix=".unzip_", dir=fmu.parent))
-        fmpy.extract(key, str(tmp))
         import shutil
+        tmp = Path(tempfile.mkdtemp(prefix=".unzip_", dir=fmu.parent))
+        try:
+            fmpy.extract(key, str(tmp))
+        except Exception as exc:   # a damaged archive: no half-extracted folder left
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise FmuError(f"'{fmu}' cannot be extracted: {exc}") from exc
         try:
             os.replace(tmp, target)
         except OSError:  # another process won the race

@@ -122,6 +122,21 @@ def input_file(text: str | Path, what: str) -> Path:
     return path
 
 
+def fmu_file(text: str | Path, what: str) -> Path:
+    """An FMU to read (option ``what``): a file that is a zip archive with
+    modelDescription.xml at its root."""
+    import zipfile
+    path = input_file(text, what)
+    if not zipfile.is_zipfile(path):
+        raise ParameterError(f"{what} '{text}' is not an FMU: not a zip archive (an FMU "
+                             f"is a zip with modelDescription.xml at its root)")
+    with zipfile.ZipFile(path) as z:
+        if "modelDescription.xml" not in z.namelist():
+            raise ParameterError(f"{what} '{text}' is not an FMU: the zip archive has no "
+                                 f"modelDescription.xml at its root")
+    return path
+
+
 def _writable_below(path: Path, what: str, text: str | Path) -> None:
     """The nearest existing folder at or above ``path`` is a folder we may write in."""
     anc = path

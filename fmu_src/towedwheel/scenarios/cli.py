@@ -8,7 +8,7 @@ import json
 from argparse import Namespace
 from typing import Any
 
-from ..cli_common import (InputFile, OutputFolder, add_settings_arg, add_sweep_args, heartbeat,
+from ..cli_common import (InputFmu, OutputFolder, add_settings_arg, add_sweep_args, heartbeat,
                           sweep_from_args)
 
 __all__ = ["register"]
@@ -26,7 +26,7 @@ def register(sub: Any) -> None:
                    help="output folder (default out/NAME)")
     add_settings_arg(r, (), "a setting of the scenario, over its file's [settings] (SI "
                             "units; repeatable); the names: the scenario file")
-    r.add_argument("--fmu", default=None, action=InputFile,
+    r.add_argument("--fmu", default=None, action=InputFmu,
                    help="towed-wheel FMU to use: dist/TowedWheelNative.fmu (default, built "
                         "if missing) or dist/TowedWheel.fmu (pythonfmu)")
     r.add_argument("--set", action=_NoParameters, help=argparse.SUPPRESS)

@@ -8,7 +8,7 @@ from argparse import Namespace
 from pathlib import Path
 from typing import Any
 
-from ..cli_common import (PARAMS_HELP, InputFile, OutputFolder, ParamsFile, add_progress_arg,
+from ..cli_common import (PARAMS_HELP, InputFmu, OutputFolder, ParamsFile, add_progress_arg,
                           add_set_arg, add_settings_arg)
 from ..params import ParameterError, apply_overrides
 from .params import BenchmarkConfig, TyreHarnessParams, TyreModelParams
@@ -51,7 +51,7 @@ def register(sub: Any) -> None:
                    help="simulated time of the nonlinear stretched string (with and "
                         "without sliding), s; its summary is that of the last 12 s, which "
                         "lie on the settled orbit from 60 s on (default 60); 0 skips it")
-    b.add_argument("--fmu", metavar="PATH", default=None, action=InputFile,
+    b.add_argument("--fmu", metavar="PATH", default=None, action=InputFmu,
                    help="benchmark a tyre given as an FMU (FMI 2.0 co-simulation) with the "
                         "caster-wheel tyre interface (inputs u, v_y, r, psi, y_c, ydot_c; "
                         "outputs F_y, M_z; docs/tyre_models.md) in the caster-wheel harness "
