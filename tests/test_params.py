@@ -86,6 +86,10 @@ def test_dimensionless_ranges():
     ('sigmaa = { value = 0.1, unit = "m" }', r"unknown parameter 'sigmaa'.*did you mean 'sigma'"),
     ('k = { value = 62.6, unit = "kN/m^2" }', r"'k'.*'N/m\^2'"),          # wrong unit
     ('J_A = { value = -1.0, unit = "kg m^2" }', r"'J_A'"),                # out of range
+    # twentieth session: a Boolean read as 1 m and quoted text as a number, silently
+    ('l = { value = true, unit = "m" }', r"'l' = True is not a number.*\[-100, 100\]"),
+    ('l = { value = "0.1975", unit = "m" }', r"'l' .* is the text '0.1975', not a number"),
+    ('mu_s = true', r"'mu_s' = True is not a number"),                 # dimensionless
 ])
 def test_bad_entry_in_file_names_the_key(tmp_path, line, needle):
     f = tmp_path / "bad.toml"

@@ -97,7 +97,12 @@ def check_value(cls_name: str, f: dataclasses.Field[Any], value: Any) -> Any:
 def check_number(kind: str, name: str, what: str, value: Any, rng: Range) -> float:
     """``value`` as a finite float in ``rng``, else a ParameterError naming the ``kind``
     ("parameter", "input") ``name``, described as ``what``, and the range."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool):
+        # true/false is never a number here (a parameter file's `value = true` read as
+        # l = 1 m, silently)
+        raise ParameterError(f"{kind} '{name}' = {value!r} is not a number: {what} must be "
+                             f"a real number in {rng}")
+    if not isinstance(value, (int, float)):
         try:
             value = float(value)
         except (TypeError, ValueError):

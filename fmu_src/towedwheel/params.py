@@ -241,6 +241,12 @@ def params_from_mapping(values: Mapping[str, Any], cls: Any = TowedWheelParams, 
                     f"parameter '{key}' in {source} has unit '{raw['unit']}'; {key} must be "
                     f"given in '{unit}' (SI), valid range {f.metadata['range']}")
             raw = raw["value"]
+        if require_units and isinstance(raw, str) and "range" in f.metadata:
+            # a file's number in quotes is text: said, not converted (TOML has numbers)
+            raise ParameterError(
+                f"parameter '{key}' in {source} is the text {raw!r}, not a number: write "
+                f"{key} = {{ value = {raw.strip()}, unit = \"{unit}\" }} (no quotes), "
+                f"valid range {f.metadata['range']}")
         kwargs[key] = raw
     # validate each named value before construction so errors name the file's key
     for key, raw in kwargs.items():
