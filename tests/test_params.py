@@ -1,6 +1,7 @@
 """Parameters: Tables 1 and 2 reproduce the printed dimensionless values; bad input."""
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -193,3 +194,24 @@ def test_from_dimensionless_realises_the_point_not_the_base():
     assert q.sigma == pytest.approx(3.29 * base.a, rel=1e-15)
     assert (q.a, q.J_A, q.k, q.F_z, q.mu_s, q.mu_d) == (base.a, base.J_A, base.k, base.F_z,
                                                         base.mu_s, base.mu_d)
+
+
+@pytest.mark.parametrize("lo_open, hi_open, text", [
+    (False, False, "[0, 2]"), (True, False, "(0, 2]"), (False, True, "[0, 2)"),
+    (True, True, "(0, 2)")])
+def test_range_open_ends_are_excluded(lo_open, hi_open, text):
+    """fields.Range: an open end is not in the interval, a closed one is, whichever end
+    (the interval's definition; the message prints the brackets accordingly).  The
+    interior and the outside for contrast; a number checked against it by check_number
+    is refused at an open end with the range in the message."""
+    from towedwheel.fields import Range, check_number
+    r = Range(0.0, 2.0, lo_open=lo_open, hi_open=hi_open)
+    assert str(r) == text
+    assert r.contains(1.0) and not r.contains(-1e-9) and not r.contains(2.0 + 1e-9)
+    assert r.contains(0.0) is (not lo_open) and r.contains(2.0) is (not hi_open)
+    for end, is_open in ((0.0, lo_open), (2.0, hi_open)):
+        if is_open:
+            with pytest.raises(ParameterError, match=re.escape(text)):
+                check_number("parameter", "x", "x", end, r)
+        else:
+            assert check_number("parameter", "x", "x", end, r) == end

@@ -159,6 +159,51 @@ def test_decayed_simulation_is_no_orbit():
                                     t_settle=20.0)
 
 
+def test_orbit_guess_is_at_a_maximum_of_psi():
+    """The simulated start of Newton's method lies on the section the module documents:
+    a maximum of psi (psidot = 0, psiddot < 0).  An oscillation about rolling (psi = 0)
+    has its maxima at psi > 0, and one step of the scheme from (psi, 0, q) lowers psi
+    and makes psidot negative (a minimum would do the opposite).  v = 0.6 m/s (inside
+    the island: the disturbance grows), n = 50, 10 s: a few tenths of a second."""
+    p = RIG.replace(v=0.6)
+    opts = periodic_options(50)
+    psi, q, T = orbit_guess_from_simulation(p, opts, psidot0=0.05, t_settle=10.0)
+    assert psi > 0.0 and T > 0.0
+    s = make_solver(p, opts, psi0=psi, psidot0=0.0, q0=q)
+    s.step()
+    # the sign of psiddot at the section: one step moves psidot by ~dt psiddot (measured
+    # -6.5e-3 rad/s against |psi| = 5.4e-3 rad); psi then falls at second order
+    assert s.y[1] < 0.0 and s.y[0] < psi
+
+
+def test_rolling_growth_rate_in_physical_units():
+    """bifurcation.rolling_stability's growth rate of rolling (1/s) at the rig: against
+    the root of eq. (14) in dimensional form found by Newton's method from the natural
+    frequency (tests/_char14.py, an independent implementation; time scaled by 2a/v),
+    inside and outside the island (0.44-0.75 m/s, Fig. 8b).  1e-9 relative: both
+    converge to rounding (measured 1e-15); n_unstable is 2 exactly where it grows."""
+    from _char14 import root_near_natural
+
+    from towedwheel.scenarios.bifurcation import rolling_stability
+    vs = [0.3, 0.6, 0.9]
+    st = rolling_stability(RIG, "v", vs)
+    for i, v in enumerate(vs):
+        rate, _ = root_near_natural(RIG.replace(v=v))
+        assert st["re_per_s"][i] == pytest.approx(rate, rel=1e-9), v
+        assert st["n_unstable"][i] == (2 if rate > 0 else 0), v
+
+
+@pytest.mark.parametrize("stable, rolling_unstable, expected", [
+    (True, True, "supercritical"), (False, False, "subcritical"),
+    (True, False, "undetermined"), (False, True, "undetermined")])
+def test_criticality_of_a_branch_end(stable, rolling_unstable, expected):
+    """docs/bifurcation.md ("Criticality"): at a supercritical Hopf point a stable small orbit is born
+    where rolling has lost stability; at a subcritical one an unstable orbit exists
+    where rolling is still stable; the other two combinations say nothing."""
+    from towedwheel.scenarios.bifurcation import criticality
+    assert criticality({"stable": stable}, rolling_unstable) == expected
+
+
 def _cli(*args):
     return subprocess.run([sys.executable, "-m", "towedwheel", *args], capture_output=True,
                           text=True, cwd=ROOT)

@@ -277,3 +277,26 @@ def test_chart_data_of_the_exact_string_are_eq14_at_each_v_and_l(table2_path):
                       for v in vl["v"]] for l in vl["l"]])
     assert len(set(want.ravel())) > 1        # the grid sees more than one domain
     assert np.array_equal(vl["counts"], want), (vl["counts"], want)
+
+
+def test_limit_cycle_of_a_known_sinusoid():
+    """caster.limit_cycle (the nonlinear columns of the benchmark and the harness) on
+    psi = 0.02 + 0.013 sin(2 pi 1.7 t + 0.3), P_slip = 4 + cos(2 pi 1.7 t) over the last
+    5 s of 20 s sampled at 1 ms: amplitude 0.013 rad (half the peak-to-peak), 1.7 Hz
+    (two crossings of the mean per period), mean slip power 4 W.  Tolerances: 1e-5 rad,
+    the sampled peak (at most 0.013 (1 - cos(2 pi 1.7 * 5e-4)) = 1e-6; measured 6e-10);
+    1e-3 relative, the crossing times rounded to the sample before (1 ms over 8 periods;
+    measured 2.5e-5); 2e-3 W, the cosine's mean over the window (8.5 periods from
+    t = 15 s: 0 exactly, plus the rectangle rule's rounding; measured 0)."""
+    from types import SimpleNamespace
+
+    from towedwheel.tyres.caster import limit_cycle
+    t = np.arange(0.0, 20.0 + 5e-4, 1e-3)
+    w = 2 * np.pi * 1.7
+    r = SimpleNamespace(t=t, psi=0.02 + 0.013 * np.sin(w * t + 0.3),
+                        P_slip=4.0 + np.cos(w * t))
+    lc = limit_cycle(r, window=5.0)
+    assert lc["amplitude_rad"] == pytest.approx(0.013, abs=1e-5)
+    assert lc["frequency_hz"] == pytest.approx(1.7, rel=1e-3)
+    assert lc["mean_slip_power_w"] == pytest.approx(4.0, abs=2e-3)
+    assert lc["window_s"] == 5.0

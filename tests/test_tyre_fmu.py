@@ -383,6 +383,51 @@ def test_harness_island_probes_lie_beyond_one_plus_sigma(monkeypatch):
     assert res["finds_long_caster_island"] is False and res["island_V_range"] is None
 
 
+def test_harness_speed_scan_grid_is_the_documented_one(monkeypatch):
+    """The speed scan runs n_scan speeds v_max/n_scan, 2 v_max/n_scan, .., v_max
+    (TyreHarnessParams.n_scan: "speeds of the scan (v_max/n_scan .. v_max)"): with a
+    growth rate negative everywhere (no crossing to refine) the wheels asked about are
+    exactly those, at the set's l, and the sweep's end is v_max.  1e-12 relative:
+    rounding of the grid."""
+    p = load_params(TABLE2)
+    harness, asked = _synthetic_growth(monkeypatch, lambda q: -1.0)
+    for n_scan, v_max in ((12, 1.5), (5, 0.8)):
+        asked.clear()
+        hp = TyreHarnessParams(n_scan=n_scan, v_max=v_max)
+        res = harness.FmuBackend(_FakeTyre(), hp).speeds(p, to_dimensionless(p))
+        expected = v_max * np.arange(1, n_scan + 1) / n_scan
+        assert [q.v for q in asked] == pytest.approx(list(expected), rel=1e-12)
+        assert all(q.l == p.l for q in asked)
+        assert len(res["scan"]) == n_scan and res["speed_sweep_max_m_s"] == v_max
+        assert res["unstable_speed_ranges_m_s"] == [] and res["critical_speeds_m_s"] == []
+
+
+def test_harness_passes_every_wheel_parameter_to_the_fmu(tyre_fmu):
+    """FmuTyre.open sets every Real parameter of the tyre FMU named like a
+    TowedWheelParams field from the run's parameter set (the harness's header): with
+    each of them moved off the FMU's start value (F_z, the normal load, among them),
+    the FMU reads back the set's values exactly (a double passed through)."""
+    tyre = FmuTyre(tyre_fmu)
+    names = [n for n, v in tyre.vars.items() if v.causality == "parameter"
+             and v.type == "Real" and n in TowedWheelParams.__dataclass_fields__]
+    assert "F_z" in names and "k" in names
+    p = load_params(TABLE2)
+    moved = {}
+    for n in names:
+        start = float(tyre.vars[n].start)
+        val = float(getattr(p, n))
+        moved[n] = val if val != start else val * 1.1
+    moved["mu_s"], moved["mu_d"] = 1.05 * p.mu_s, 0.95 * p.mu_d   # keeps mu_d <= mu_s
+    p = p.replace(**moved)
+    assert all(getattr(p, n) != float(tyre.vars[n].start) for n in names)
+    tyre.open(p)
+    try:
+        got = tyre.fmu.getReal([tyre.vars[n].valueReference for n in names])
+    finally:
+        tyre.close()
+    assert dict(zip(names, got)) == {n: float(getattr(p, n)) for n in names}
+
+
 class _FakeTyre:
     """What FmuBackend reads of a tyre besides the runs (the runs are replaced)."""
     model_label = "synthetic"
