@@ -139,3 +139,19 @@ def test_win64_entries_under_wine_through_the_c_host(layout, tmp_path_factory):
         _close(got, ref, f"Wine host {name}")
         ran += 1
     assert ran == 2
+
+
+def test_wheel_inputs_are_a_velocity_and_its_derivative():
+    """The wheel's _in.csv (the module docstring: "velocity and acceleration a consistent
+    pair"): a_hitch_y is d/dt of v_hitch_y = A (1 - cos w t), i.e. A w sin w t, and
+    a_hitch_x = 0 the derivative of the constant v_hitch_x; checked by central
+    differences of the rows.  5e-5 m/s^2: twice the differences' truncation error
+    A w^3 STEP^2/6 = 2.6e-5 (A = 0.05 m/s, w = pi rad/s, STEP = 0.01 s); a pair off by
+    the factor w would be up to A (w - 1) = 0.11 m/s^2 off."""
+    from towedwheel.fmu_build.cross_check import STEP, inputs
+    u = inputs("wheel")                       # time, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y
+    assert np.allclose(np.diff(u[:, 0]), STEP, rtol=0, atol=1e-12)
+    dv = (u[2:, 2] - u[:-2, 2]) / (2 * STEP)
+    assert np.max(np.abs(dv - u[1:-1, 4])) < 5e-5
+    assert np.ptp(u[:, 1]) == 0.0 and np.all(u[:, 3] == 0.0)
+    assert np.max(np.abs(u[:, 4])) > 0.1                  # the sway moves (A w = 0.16 m/s^2)

@@ -139,6 +139,21 @@ def test_the_start_speed_is_the_hitch_speed_in_any_direction(built, model):
     assert got[1] == got[0] and got[2] == got[0], got
 
 
+def test_fmu_log_prints_only_warnings(capsys):
+    """FmuLog prints a warning (status 1) to stderr as it comes (its docstring: the
+    runs' accuracy warnings); a discard, an error or a fatal message is kept, not printed
+    (the error raised for the failed call quotes it, once): stderr is the one warning's
+    line, exactly."""
+    from towedwheel.importer import FmuLog
+    log = FmuLog("TowingVehicleNative")
+    for st, msg in ((2, b"input 'F_hitch_y' = nan is not finite"), (3, b"failed"),
+                    (4, b"fatal"), (1, b"less accurate than asked")):
+        log.logger(None, None, st, b"cat", msg)
+    assert capsys.readouterr().err == \
+        "towedwheel: TowingVehicleNative warning: less accurate than asked\n"
+    assert [st for st, _ in log.messages] == [2, 3, 4, 1]
+
+
 def test_fmu_log_keeps_warnings_and_reports_only_failures(capsys):
     """FmuLog (towedwheel.importer): every message of status warning (1) or worse is
     kept, a warning is also printed to stderr as it comes (the runs' accuracy warnings,

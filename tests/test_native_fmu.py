@@ -272,6 +272,34 @@ def test_c_host_refuses_an_inputs_file_one_row_short(host_exe, native_dir, tmp_p
     assert r.returncode == 0 and len(r.stdout.splitlines()) == 10, r.stderr
 
 
+def test_c_host_reaches_t_end_when_t_end_over_h_rounds_below_the_count(host_exe, native_dir):
+    """t_end = 0.3 s in steps of h = 0.1 s is 3 steps (the usage: from t = 0 to t_end),
+    although the double 0.3/0.1 is 2.9999999999999996: 3 rows, the last at 3 h (the
+    host prints (k + 1) h: 0.30000000000000004, within 1e-15 s of t_end)."""
+    assert 0.3 / 0.1 < 3.0                                  # the case that tells
+    out = _host(host_exe, native_dir, 0.3, 0.1, -2.0)
+    assert out.shape == (3, 4)
+    assert abs(out[-1, 0] - 0.3) <= 1e-15
+
+
+def test_c_host_stops_with_status_4_at_a_refused_step(host_exe, native_dir, tmp_path):
+    """doStep with v_hitch_x = -2000 m/s at the 11th step (outside its range [-150,
+    150]): fmi2Discard, and the host stops with exit status 4 (a step or a get that
+    failed; 2 is the arguments or the binary, 3 the FMU's set-up), the FMU's message on
+    stderr, the 10 good rows printed (the Linux host; the win64 one:
+    tests/test_windows_wine.py)."""
+    u = np.tile([0.2978, 0.0, 0.0], (20, 1))
+    u[10, 0] = -2000.0
+    csv = tmp_path / "bad.csv"
+    np.savetxt(csv, u, delimiter=",", fmt="%.17g")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    r = subprocess.run([str(host_exe), str(native_dir), "0.02", "0.001", "-2.0", str(csv)],
+                       capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 4, (r.returncode, r.stderr[-1500:])
+    assert "status 2" in r.stderr and "'v_hitch_x'" in r.stderr
+    assert len(r.stdout.splitlines()) == 10
+
+
 def test_rebuilt_from_sources_gives_same_results(native_fmu, native_dir, tmp_path):
     """Unzip, delete the binary, compile sources/ with gcc, run: the same numbers."""
     d = tmp_path / "rebuilt"

@@ -64,6 +64,63 @@ def test_osp_file_round_trip(tmp_path):
     assert t.connections == s.connections and t.initial == s.initial
 
 
+def test_with_overrides_updates_a_components_values_and_keeps_the_rest():
+    """with_overrides on the system file: an override changes the one value named and
+    adds a new one; the component's other initial values, the other component's and the
+    system they come from are as they were (exact: nothing computed)."""
+    s = read_osp(ROOT / "scenarios" / "vehicle" / "OspSystemStructure.xml")
+    assert len(s.initial["car"]) >= 2 and "U0" in s.initial["car"]
+    before = {k: dict(v) for k, v in s.initial.items()}
+    o = with_overrides(s, {"car": {"U0": 1.25, "Y0": 0.5}})
+    assert o.initial["car"] == {**before["car"], "U0": 1.25, "Y0": 0.5}
+    assert o.initial["trailer"] == before["trailer"]
+    assert s.initial == before                                 # the input not modified
+
+
+class _RecordingSlave:
+    """A stand-in for master._Slave: records the doStep calls, outputs 0."""
+
+    calls: list = []
+
+    def __init__(self, name, fmu, start, initial):
+        self.name = name
+
+    def do_step(self, t, h):
+        _RecordingSlave.calls.append((self.name, t, h))
+
+    def set(self, name, value):
+        pass
+
+    def get(self, names):
+        return [0.0] * len(names)
+
+    def close(self):
+        pass
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_run_master_steps_from_the_start_time_to_t_end(monkeypatch, algorithm):
+    """A system from t0 = 2 s with h = 0.1 s run to t_end = 2.3 s (the double
+    (2.3 - 2)/0.1 is 2.9999999999999982): 3 steps; every FMU's step i has the
+    communication point t0 + i h (FMI 2.0: currentCommunicationPoint is the master's
+    time, the end of the previous step) and the step h; the times recorded t0 + i h,
+    i = 0..3.  1e-12 s: the rounding of t0 + i h (4e-16)."""
+    import towedwheel.master as master
+    from towedwheel.system import SystemStructure
+    monkeypatch.setattr(master, "_Slave", _RecordingSlave)
+    monkeypatch.setattr(_RecordingSlave, "calls", [])
+    assert (2.3 - 2.0) / 0.1 < 3.0                             # the case that tells
+    s = SystemStructure(base_step=0.1, start_time=2.0,
+                        simulators={"car": Path("car.fmu"), "trailer": Path("trailer.fmu")},
+                        connections=[("car", "v_hitch_x", "trailer", "v_hitch_x")])
+    r = run_master(s, 2.3, algorithm=algorithm)
+    assert r["time"] == pytest.approx([2.0, 2.1, 2.2, 2.3], abs=1e-12)
+    calls = _RecordingSlave.calls
+    assert [(n, h) for n, _, h in calls] == [("car", 0.1), ("trailer", 0.1)] * 3
+    assert [t for _, t, _ in calls] == pytest.approx([2.0, 2.0, 2.1, 2.1, 2.2, 2.2],
+                                                      abs=1e-12)
+
+
 def _system(fmus, v=0.6, h=1e-3, **trailer):
     s = VehicleLaneChangeSettings()
     sysm = system_for(v, s, fmu=fmus[0], car_fmu=fmus[1], h=h)

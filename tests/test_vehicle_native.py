@@ -10,6 +10,10 @@
 - Statuses: a non-finite input is Discard with the state unchanged; a bad parameter is
   Error at initialisation with a message naming it and its range; a saved state
   continues bitwise; another model's state is refused.
+- The car's own checks, clock and sub-steps: the damper's stability bound with the
+  longer axle arm, h <= 0 refused as by PlanarCar, the clock the sum of the steps when
+  the step changes, sub-steps of at most h_max, manoeuvre 1's braking brake_start after
+  the start time.
 - tv_vars.h is the table's (towedwheel.vehicle.fmu_variables), and the sources compile
   -Wall -Wextra -pedantic clean.
 """
@@ -113,8 +117,8 @@ def test_fmi3_car_is_the_python_car(coupled, built):
     assert np.array_equal(got, py), name
 
 
-def _car(built, start=None, init=True):
-    return slave(built.dir(CAR), name="car", start=start, init=init)
+def _car(built, start=None, init=True, enter=True):
+    return slave(built.dir(CAR), name="car", start=start, init=init, enter=enter)
 
 
 def test_rejected_input_is_discard_with_state_unchanged(built):
@@ -235,3 +239,142 @@ def test_vars_header_is_current_and_sources_compile_clean(tmp_path):
                             f"-I{native.NATIVE}", *[str(native.NATIVE / f) for f in sources]],
                            capture_output=True, text=True)
         assert r.returncode == 0 and r.stderr.strip() == "", r.stderr
+
+
+# -- the car's checks, clock and sub-steps (round mut20a) ------------------------------
+
+@pytest.mark.parametrize("a_f, b_r", [(1.1, 1.5), (1.5, 1.1)])
+def test_damper_stability_bound_uses_the_longer_axle_arm(built, a_f, b_r):
+    """The low-speed damper's bound (planar.py's module docstring, PlanarCar.__init__):
+    h_max c_vlow (1/m_car + max(a_f, b_r)^2/I_z) <= 1, the longer arm's yaw mode the
+    stiffest.  c_vlow 2 % above the bound of the hand formula is refused (fmi2Error,
+    the message), 2 % below it initialises; either axle the longer.  2 %: clear of the
+    rounding of the bound (1e-16), well inside the 38 % between the longer and the
+    shorter arm's bounds (the shorter would let 1.02 times the bound through)."""
+    m, I_z, h_max = 1300.0, 2000.0, 1e-3
+    bound = 1.0 / (h_max * (1.0 / m + max(a_f, b_r) ** 2 / I_z))      # N s/m, 5.28e5
+    shorter = 1.0 / (h_max * (1.0 / m + min(a_f, b_r) ** 2 / I_z))
+    assert shorter > 1.3 * bound                                       # a test that tells
+    base = {"m_car": m, "I_z": I_z, "h_max": h_max, "a_f": a_f, "b_r": b_r}
+    fmu, vr = _car(built, start=dict(base, c_vlow=1.02 * bound), init=False)
+    try:
+        with pytest.raises(FMICallException) as e:
+            fmu.exitInitializationMode()
+        assert e.value.status == 3                                      # fmi2Error
+        assert fmu._log.has(3, "too stiff for h_max"), fmu._log.messages
+    finally:
+        close(fmu)
+    fmu, vr = _car(built, start=dict(base, c_vlow=0.98 * bound))        # initialises
+    close(fmu)
+
+
+@pytest.mark.parametrize("h", [0.0, -0.01])
+def test_a_zero_or_negative_step_is_discard_as_in_the_python_car(built, h):
+    """A communication step h <= 0 is a rejected input: PlanarCar.step refuses it
+    (ParameterError, "h = ... must be > 0") and the FMU answers fmi2Discard with that
+    message, its outputs unchanged; the next step h > 0 goes on."""
+    from towedwheel.params import ParameterError
+    with pytest.raises(ParameterError, match="must be > 0"):
+        PlanarCar(PlanarCarParams(U0=1.0)).step(h)
+    fmu, vr = _car(built, start={"U0": 1.0})
+    try:
+        fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+        before = fmu.getReal([vr[o] for o in OUTPUTS])
+        with pytest.raises(FMICallException) as e:
+            fmu.doStep(currentCommunicationPoint=0.01, communicationStepSize=h)
+        assert e.value.status == 2                                      # fmi2Discard
+        assert fmu._log.has(2, f"communication step h = {h:g} must be > 0"), \
+            fmu._log.messages
+        assert fmu.getReal([vr[o] for o in OUTPUTS]) == before
+        fmu.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+    finally:
+        close(fmu)
+
+
+# steps of 0.01 s (10 sub-steps of h_max = 1e-3), 0.0025 s (3 sub-steps of 8.3e-4 s:
+# a new sub-step, the clock rebased) and 0.02 s (20 of 1e-3 again)
+_STEPS = [0.01] * 10 + [0.0025] * 4 + [0.02] * 2
+
+
+def test_clock_is_the_sum_of_the_steps_when_the_step_changes(built):
+    """The car's clock (tvcore.h: t = t_base + i dt, rebased when the sub-step changes)
+    is the master's, the sum of the communication steps: fmi2LastSuccessfulTime (FMI
+    2.0: the end of the last step) and fmi3DoStep's lastSuccessfulTime after every step.
+    1e-12 s: the sums' rounding (1e-17) and the rebased clock's; a clock that counts
+    the previous sub-steps again would be 0.08 s off."""
+    from fmpy.fmi2 import fmi2LastSuccessfulTime
+    want = np.cumsum(_STEPS)
+    fmu, _ = _car(built, start={"U0": 1.0})
+    fmu3, _ = slave3(built.dir(CAR3), start={"U0": 1.0})
+    try:
+        t = 0.0
+        for k, h in enumerate(_STEPS):
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            last3 = fmu3.doStep(currentCommunicationPoint=t, communicationStepSize=h)[3]
+            t += h
+            assert fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(
+                want[k], abs=1e-12), k
+            assert last3 == pytest.approx(want[k], abs=1e-12), k
+    finally:
+        close(fmu, fmu3)
+
+
+def test_variable_communication_step_is_declared(built):
+    """The car takes a new communication step at any doStep (the clock test above), so
+    its modelDescriptions, FMI 2.0 and 3.0 (written by the wheel's functions, as the
+    wheel's), declare canHandleVariableCommunicationStepSize (an importer may otherwise
+    refuse to vary the step)."""
+    from fmpy.model_description import read_model_description
+    for model in (CAR, CAR3):
+        cs = read_model_description(str(built.fmu(model))).coSimulation
+        assert cs.canHandleVariableCommunicationStepSize is True, model
+
+
+def test_a_step_is_split_into_sub_steps_of_at_most_h_max(built):
+    """A communication step h = 1.5 h_max is taken as 2 RK4 sub-steps of 0.75 h_max
+    (the smallest count with sub-steps <= h_max): 40 steps of 1.5 h_max give the
+    outputs of 80 steps of 0.75 h_max (one sub-step each), bitwise (the same
+    arithmetic: 1.5e-3/2 is the double 7.5e-4; manoeuvre 2's inputs are constant).  One
+    sub-step of 1.5 h_max would differ (RK4's error)."""
+    start = {"manoeuvre": 2.0, "delta0": 0.2, "a_cmd0": 0.3, "U0": 1.0, "h_max": 1e-3}
+    assert 1.5e-3 / 2 == 7.5e-4
+    a, _ = _car(built, start=start)
+    b, vr = _car(built, start=start)
+    try:
+        for k in range(40):
+            a.doStep(currentCommunicationPoint=k * 1.5e-3, communicationStepSize=1.5e-3)
+        for k in range(80):
+            b.doStep(currentCommunicationPoint=k * 7.5e-4, communicationStepSize=7.5e-4)
+        got, want = (f.getReal([vr[o] for o in OUTPUTS]) for f in (a, b))
+        assert got == want
+        assert want[OUTPUTS.index("r")] > 0.01                          # it turned (rad/s)
+    finally:
+        close(a, b)
+
+
+def test_braking_starts_brake_start_after_the_start_time(built):
+    """Manoeuvre 1 from a start time t0 = 10 s (fmi2SetupExperiment): the turn (0.02 rad
+    from path length 0, done at 0.26 s), then braking (a_cmd_applied = -brake_decel)
+    from brake_start = 2 s after the start on, as PlanarCar (t - t0 >= brake_start): the
+    first step that brakes is the one ending at t0 + 2.01 s (its sub-steps from
+    t0 + 2 s on brake), the same step as from t0 = 0; at the absolute time 2 s the car
+    would brake as soon as the turn is done."""
+    start = {"manoeuvre": 1.0, "turn_start": 0.0, "turn_angle": 0.02, "U0": 1.0,
+             "brake_start": 2.0, "brake_decel": 0.5}
+    first = {}
+    for t0 in (0.0, 10.0):
+        fmu, vr = _car(built, init=False, enter=False)
+        try:
+            fmu.setupExperiment(startTime=t0)
+            fmu.enterInitializationMode()
+            for k, v in start.items():
+                fmu.setReal([vr[k]], [v])
+            fmu.exitInitializationMode()
+            for k in range(250):
+                fmu.doStep(currentCommunicationPoint=t0 + k * 0.01, communicationStepSize=0.01)
+                if fmu.getReal([vr["a_cmd_applied"]])[0] == -0.5:
+                    first[t0] = k
+                    break
+        finally:
+            close(fmu)
+    assert first == {0.0: 200, 10.0: 200}, first
