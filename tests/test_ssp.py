@@ -220,3 +220,20 @@ def test_ssv_values_keep_their_types(tmp_path):
     back = read_ssv(write_ssv(tmp_path / "p.ssv", values, "set"))
     assert back == values
     assert {k: type(v) for k, v in back.items()} == {k: type(v) for k, v in values.items()}
+
+
+def test_ssv_booleans_are_read_as_xs_boolean():
+    """ssv:Boolean/@value is an xs:boolean (SSP 1.0's SystemStructureParameterValues.xsd):
+    true, false, 1 and 0 (another tool's value="1" was read as False before the twentieth
+    session); anything else is refused naming the value, not read as False."""
+    import xml.etree.ElementTree as ET
+
+    from towedwheel.params import ParameterError
+    from towedwheel.ssv import read_typed_value
+    ns = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
+    for raw, want in (("true", True), ("1", True), ("false", False), ("0", False),
+                      (" 1 ", True)):
+        assert read_typed_value(ET.Element(ns + "Boolean", {"value": raw})) is want, raw
+    for raw in ("yes", "", "2"):
+        with pytest.raises(ParameterError, match="not an xs:boolean"):
+            read_typed_value(ET.Element(ns + "Boolean", {"value": raw}))

@@ -18,6 +18,8 @@ from pathlib import Path
 from collections.abc import Mapping
 from typing import Any
 
+from .errors import ParameterError
+
 __all__ = ["NS", "parameter_set", "parameter_values", "q", "read_ssv", "register_namespaces",
            "read_typed_value", "typed_value", "write_ssv"]
 
@@ -78,8 +80,17 @@ def read_typed_value(val: ET.Element) -> Any:
     of an ssv:Parameter or an OSP InitialValue: its tag, without the namespace, names the
     type."""
     kind, raw = val.tag.rsplit("}", 1)[-1], val.get("value", "")
-    return (float(raw) if kind == "Real" else int(raw) if kind == "Integer"
-            else raw.lower() == "true" if kind == "Boolean" else raw)
+    if kind == "Boolean":
+        # xs:boolean (SSP's ssv:Boolean/@value, OSP's Boolean): true, false, 1 or 0
+        # (another tool's value="1" was read as False)
+        word = raw.strip()
+        if word in ("true", "1"):
+            return True
+        if word in ("false", "0"):
+            return False
+        raise ParameterError(f"Boolean value {raw!r} is not an xs:boolean: true, false, "
+                             f"1 or 0")
+    return float(raw) if kind == "Real" else int(raw) if kind == "Integer" else raw
 
 
 def parameter_values(ps: ET.Element) -> dict[str, Any]:

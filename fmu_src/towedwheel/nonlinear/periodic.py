@@ -303,7 +303,9 @@ def residual_norm(G: np.ndarray, z: np.ndarray, n: int) -> float:
 def finish_orbit(prob: ShootingProblem, z: np.ndarray, p: float, m: int,
                  Mono: np.ndarray | None, res: float, its: int) -> PeriodicOrbit:
     """The orbit's record from its solved z: amplitude, slip power, the Floquet
-    multipliers (from ``Mono``, or computed here when it is None)."""
+    multipliers of the monodromy matrix computed here at z.  ``Mono`` (Newton's last
+    Jacobian, taken at the iterate before z) is not used: the multipliers decide
+    stability and must be those of the solved orbit."""
     n = prob.n
     sh = prob.shooter(p)
     v = prob.v(p)
