@@ -190,3 +190,25 @@ def test_rightmost_along_v_in_physical_units(table2_path):
             assert r["re_per_s"][i] == pytest.approx(rate, rel=1e-9), (p, v)
             assert r["f_hz"][i] == pytest.approx(f, rel=1e-9), (p, v)
             assert r["n_unstable"][i] == (2 if rate > 0 else 0)
+
+
+def test_a_listing_beyond_the_collocation_cap_is_an_error_with_the_certified_count(
+        monkeypatch, capsys):
+    """roots_in_region stops at M_MAX (twentieth session: at V = 2e-4, L = -0.85 the
+    growing collocation ran for minutes, at V = 8260 a RuntimeError escaped as a
+    traceback): a RootListError naming the point, the count and M_MAX; the command
+    says it in one line, exit 1, with n_unstable from the argument principle (point M:
+    2, Fig. 2's one unstable pair).  The cap lowered to 10 so that point M, which needs
+    M = 16 and more, meets it at once."""
+    from towedwheel.cli import main
+    from towedwheel.errors import RootListError
+    from towedwheel.linear import roots as R
+    monkeypatch.setattr(R, "M_MAX", 10)
+    pm = P(V=0.3, L=5.0, Sigma=2.0, zeta=0.01, B=0.0)
+    with pytest.raises(RootListError, match=r"V = 0\.3, L = 5, .*counts \d+ right of .*"
+                       r"M_MAX = 10"):
+        R.roots_in_region(pm, -1.0)
+    rc = main(["roots", "--V", "0.3", "--L", "5", "--Sigma", "2", "--zeta", "0.01"])
+    err = capsys.readouterr().err
+    assert rc == 1 and len(err.strip().splitlines()) == 1
+    assert err.startswith("towedwheel: roots: ") and "n_unstable = 2 (certified" in err

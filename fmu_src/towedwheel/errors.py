@@ -12,6 +12,8 @@
 - ``ShootingError`` (a ``RuntimeError``): a periodic orbit was not found (Newton's method
   on the return map did not converge, or the motion to start from decayed); the
   continuation and the fold say so in one line (exit status 1), like a SolverFailure.
+- ``RootListError`` (a ``RuntimeError``): the roots of (14) at a point could not all be
+  listed (the certified count stands; very small or very large V): one line, exit 1.
 
 Warnings are not failures: they are returned (the driver's ``do_step``) or logged
 (fmi2Warning) and the run goes on.
@@ -19,7 +21,7 @@ Warnings are not failures: they are returned (the driver's ``do_step``) or logge
 
 from __future__ import annotations
 
-__all__ = ["ParameterError", "ShootingError", "SolverFailure"]
+__all__ = ["ParameterError", "RootListError", "ShootingError", "SolverFailure"]
 
 
 class ParameterError(ValueError):
@@ -35,3 +37,9 @@ class SolverFailure(FloatingPointError):
 
 class ShootingError(RuntimeError):
     """Newton's method on the return map did not converge (message says how far)."""
+
+
+class RootListError(RuntimeError):
+    """The roots in a region of (14) could not all be found (the certified count stands):
+    the collocation would exceed its largest size, or Newton's method left some unfound.
+    The message names the point, the count and why."""

@@ -91,7 +91,8 @@ def _check_positive(name, value, lo: float=0.0):
 
 
 def cmd_roots(args: Namespace) -> int:
-    from .roots import RootOnContourError, rightmost
+    from ..errors import RootListError
+    from .roots import RootOnContourError, n_unstable, rightmost
 
     dl, dim = point_from_args(args)
     t0 = time.perf_counter()
@@ -100,6 +101,14 @@ def cmd_roots(args: Namespace) -> int:
     except RootOnContourError as exc:
         print(f"towedwheel: {exc}", file=sys.stderr)
         return 3
+    except RootListError as exc:
+        # the listing failed; the certified count of unstable roots is still known
+        try:
+            nu = f"n_unstable = {n_unstable(dl)} (certified by the argument principle)"
+        except RootOnContourError:
+            nu = "n_unstable not certified (a root on the imaginary axis)"
+        print(f"towedwheel: roots: {exc}; {nu}", file=sys.stderr)
+        return 1
     wall = time.perf_counter() - t0
     roots = [r for r in res.roots if r.imag >= -1e-12][: args.count]
     scale = dl.V  # dimensionless omega -> multiples of omega_n: omega V

@@ -37,10 +37,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..numeric import NumOrArray
+from ..errors import RootListError
 from ..params import DimensionlessParams
 from .charfun import Coefficients, D_and_dD, coefficients, quasi_polynomial
 
-__all__ = ["RootOnContourError", "RootResult", "root_radius", "count_roots_right_of",
+__all__ = ["RootOnContourError", "RootListError", "M_MAX", "RootResult", "root_radius", "count_roots_right_of",
            "n_unstable", "roots_in_region", "rightmost", "newton", "count_roots_fn",
            "track_phase_fn", "spectral_candidates_qp"]
 
@@ -52,6 +53,16 @@ class RootOnContourError(ArithmeticError):
         super().__init__(msg)
         self.where = where
         self.on_axis = False     # the root lies on Re lambda = 0 (a stability boundary)
+
+
+#: the largest collocation size of the spectral candidates: at M = 2057 a listing takes
+#: about 6 s (V = 3e-4); the next size of the growth, 3089, took minutes with the
+#: retries (V = 2e-4, L = -0.85), the roots then lying out to |lambda| ~ 5000
+M_MAX = 2100
+
+
+def _point(c: Coefficients) -> str:
+    return f"V = {c.V:g}, L = {c.L:g}, Sigma = {c.Sigma:g}, zeta = {c.zeta:g}, B = {c.B:g}"
 
 
 # -- 1. bounds -------------------------------------------------------------------------
@@ -383,7 +394,11 @@ def roots_in_region(p: Coefficients | DimensionlessParams, x0: float = -1.0,
     R = root_radius(c, -x0)
     if M is None:
         M = int(min(400, max(16, math.ceil(0.55 * R) + 12)))
+    good = np.zeros(0, dtype=complex)
+    cand = good
     for _ in range(max_tries):
+        if M > M_MAX:
+            break
         cand = spectral_candidates(c, M)
         # far-left eigenvalues of the discretisation are inaccurate and irrelevant
         near = cand[(cand.real > x0 - 1.0) & (np.abs(cand) < 1.5 * R + 2.0)]
@@ -393,9 +408,14 @@ def roots_in_region(p: Coefficients | DimensionlessParams, x0: float = -1.0,
             break
         M = int(M * 1.5) + 4
     if good.size != target:
-        raise RuntimeError(
-            f"found {good.size} roots right of Re = {x0} but the argument principle "
-            f"counts {target}")
+        why = (f"the collocation would need more than M_MAX = {M_MAX} points (the roots "
+               f"lie out to |lambda| = {R:.3g})" if M > M_MAX else
+               f"Newton's method from the spectral candidates (M = {M}) found {good.size}")
+        raise RootListError(
+            f"the roots of (14) at {_point(c)} could not all be listed: the argument "
+            f"principle counts {target} right of Re lambda = {x0:g}, but {why}; the "
+            f"point lies beyond the range where the listing works (very small or very "
+            f"large V)")
     # The list is certified complete in Re > x0, and Newton fixes each real part to
     # ~1e-13, so the signs give n_unstable unless a root sits on the imaginary axis;
     # then (or for x0 >= 0) the certified count on Re = 0 decides (it raises there).
@@ -432,4 +452,5 @@ def rightmost(p: Coefficients | DimensionlessParams, x0: float | None = None,
         if np.sum(res.roots.imag >= 0) >= min_roots:
             return res
         x = 1.5 * x - 0.5
-    raise RuntimeError("no characteristic root found")  # pragma: no cover
+    raise RootListError(f"no characteristic root of (14) found at {_point(c)} right of "
+                        f"Re lambda = {x:.3g} (40 regions searched)")
