@@ -15,7 +15,7 @@ from towedwheel import ParameterError, SolverFailure, TowedWheelParams
 from towedwheel.cosim import CoSimDriver, NativeDriver, PythonDriver
 from towedwheel.nonlinear import make_solver
 from towedwheel.nonlinear.options import SolverOptions
-from towedwheel.params import (fmu_start_values, natural_frequency, stiffness_integral,
+from towedwheel.params import (fmu_start_values, load_params, natural_frequency, stiffness_integral,
                                stiffness_integral_dimless, to_dimensionless)
 
 M = TowedWheelParams()
@@ -174,3 +174,22 @@ def test_unzipped_refuses_what_is_not_an_fmu_and_leaves_nothing_beside_it(tmp_pa
     with pytest.raises(FmuError, match="no modelDescription.xml"):
         unzipped(z)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.fmu", "other.fmu"]
+
+
+# a set far outside realistic ones (b/k = 930 s, at standstill; drawn over the declared
+# ranges in the twentieth session): with sliding it diverges at the rule's step (5 ms)
+_DIVERGES = dict(v=0.0, l=0.07904, sigma=0.0002073, a=0.001329, J_A=6.672, k=10.04,
+                 b=9333.0, b_t=71.54, F_z=812.8, mu_s=11.6, mu_d=4.696, m=0.0, l_c=-0.06186)
+
+
+def test_a_diverging_run_names_its_mesh_and_step_and_what_may_help(table1_path):
+    """A SolverFailure says where (t), at which mesh and step, and that a smaller fixed
+    dt may help: on the set above the rule's run fails within 0.05 s naming n = 97 and
+    dt = 0.005 s, and the advice holds (dt = 1 ms runs the same 0.05 s, finite)."""
+    from towedwheel.nonlinear.simulate import simulate
+    p = load_params(table1_path).replace(**_DIVERGES)
+    with pytest.raises(SolverFailure, match=r"at t = .* s \(n = 97, dt = 0\.005 s\): the "
+                       r"step does not resolve this parameter set; a smaller fixed dt"):
+        simulate(p, t_end=0.05, initial={"psidot0": -0.5})
+    r = simulate(p, SolverOptions(dt=1e-3), t_end=0.05, initial={"psidot0": -0.5})
+    assert all(np.all(np.isfinite(v)) for v in r.outputs.values())

@@ -431,8 +431,10 @@ int tw_grid_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hitch_
     st[TW_ST_NSTEPS] += 1.0;
     if (!finite_state(c)) {
         st[TW_ST_STATUS] = 1.0;
-        snprintf(c->msg, TW_MSG, "non-finite state in the nonlinear solver at t = %g s",
-                 grid_time(st));
+        snprintf(c->msg, TW_MSG, "non-finite state in the nonlinear solver at t = %g s "
+                 "(n = %d, dt = %.4g s): the step does not resolve this parameter set; a "
+                 "smaller fixed dt (the setting dt) may, else the set lies outside the "
+                 "model's range", grid_time(st), c->n, st[TW_ST_DT]);
         return TW_ERROR;
     }
     twi_stats_update(c, st[TW_ST_DT]);

@@ -789,7 +789,9 @@ int tw_driver_do_step(tw_core *c, double t, double h, double v_hitch_x, double v
             tw_state_changed(c);
             snprintf(c->msg, TW_MSG, "non-finite state in the nonlinear solver at t = %g s "
                      "(doStep from t = %.17g, h = %.17g not taken; the state before it is "
-                     "kept)", tf, t, h);
+                     "kept; n = %d, dt = %.4g s: the step does not resolve this parameter "
+                     "set; a smaller fixed dt may, else the set lies outside the model's "
+                     "range)", tf, t, h, c->n, st[TW_ST_DT]);
             return TW_DISCARD;
         }
         /* tw_hermite reads the snapshots of the last two grid points only, so the ones

@@ -213,8 +213,16 @@ class NonlinearSolver:
             check_inputs(v, w, wdot, vdot)
         if not self._grid_step(float(v), float(w), float(wdot), float(vdot)):
             self.status = "failed"
-            raise SolverFailure(f"non-finite state in the nonlinear solver at t = "
-                                f"{self.t:g} s")
+            raise SolverFailure(self._failure_message())
+
+    def _failure_message(self) -> str:
+        """The one line of a SolverFailure: where, at which mesh and step, and what may
+        help (measured: sets far outside realistic ones, e.g. b/k = 930 s at standstill
+        with sliding, diverge at the rule's step and run at a tenth of it)."""
+        return (f"non-finite state in the nonlinear solver at t = {self.t:g} s (n = "
+                f"{self.n}, dt = {self.dt:.4g} s): the step does not resolve this parameter "
+                f"set; a smaller fixed dt (the setting dt) may, else the set lies outside the "
+                f"model's range")
 
     def _check_running(self) -> None:
         if self.status != "running":
@@ -252,8 +260,7 @@ class NonlinearSolver:
             self.nsteps += 1
             if not (np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.out))):
                 self.status = "failed"
-                raise SolverFailure(f"non-finite state in the nonlinear solver at t = "
-                                    f"{self.t:g} s")
+                raise SolverFailure(self._failure_message())
         self.t_base = t_end
         self.i = 0
 
@@ -270,8 +277,7 @@ class NonlinearSolver:
         done = self._run_batch(int(nsteps), int(every), rec, v, w, wdot, vdot)
         if done < 0:
             self.status = "failed"
-            raise SolverFailure(
-                f"non-finite state in the nonlinear solver at t = {self.t:g} s")
+            raise SolverFailure(self._failure_message())
         return rec
 
     @property
