@@ -218,7 +218,7 @@ class NonlinearSolver:
     def _failure_message(self) -> str:
         """The one line of a SolverFailure: where, at which mesh and step, and what may
         help (measured: sets far outside realistic ones, e.g. b/k = 930 s at standstill
-        with sliding, diverge at the rule's step and run at a tenth of it)."""
+        with sliding, diverge at the rule's step and run at a fifth of it)."""
         return (f"non-finite state in the nonlinear solver at t = {self.t:g} s (n = "
                 f"{self.n}, dt = {self.dt:.4g} s): the step does not resolve this parameter "
                 f"set; a smaller fixed dt (the setting dt) may, else the set lies outside the "
