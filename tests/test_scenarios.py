@@ -522,6 +522,13 @@ def test_a_run_of_too_many_communication_points_is_refused(kind, t_name):
     assert h_fit == pytest.approx(1.5 * h_lo, rel=1e-2)     # %.3g in the message
     cls(**{t_name: t, "h": h_fit * 1.001}, **extra)
     cls(**{t_name: MAX_COMM_POINTS * h_lo, "h": h_lo}, **extra)   # the limit itself
+    if kind == "vehicle_lane_change":
+        # the run at v_outside lasts t_end v_inside / v_outside: at twice the speed
+        # inside, half the points of t_end alone are the limit
+        fast = {"v_inside": 0.6, "v_outside": 0.3}
+        cls(t_end=0.5 * MAX_COMM_POINTS * h_lo, h=h_lo, **fast)
+        with pytest.raises(ParameterError, match="a run of .* communication points"):
+            cls(t_end=0.75 * MAX_COMM_POINTS * h_lo, h=h_lo, **fast)
 
 
 @pytest.mark.parametrize("text,needle", [
