@@ -237,6 +237,13 @@ def test_a_record_too_long_is_refused_before_the_run_with_the_record_every_that_
     check_record(1e12, 3.333e-4, nsteps, k, nout, 97, 0)      # the advice fits
     with pytest.raises(ParameterError):
         check_record(1e12, 3.333e-4, nsteps, k // 2, nout, 97, 0)
+    # a step count that is a multiple of the rows that fit: the row of t = 0 makes the
+    # advice one more than the quotient (3 would keep rows + 1)
+    with pytest.raises(ParameterError, match=r"record_every >= 4 "):
+        check_record(1.0, 1e-4, 3 * rows, 1, nout, 97, 0)
+    check_record(1.0, 1e-4, 3 * rows, 4, nout, 97, 0)
+    with pytest.raises(ParameterError):
+        check_record(1.0, 1e-4, 3 * rows, 3, nout, 97, 0)
 
 
 def test_cli_refuses_a_run_whose_record_would_not_fit(tmp_path, capsys):
