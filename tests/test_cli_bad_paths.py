@@ -82,6 +82,9 @@ CASES = [
      ["--params/--set", "--V/--L", "not both"]),
     ("roots", "two points", ["roots", "--set", "v=0.5", "--V", "0.3"],
      ["--params/--set", "--V/--L", "not both"]),
+    # probe20d: --count 0 printed no roots, -3 all but the last 3, 300 listed for
+    # minutes and blamed the point
+    ("roots", "out of range", ["roots", "--count", "0"], ["--count = 0", "[1, 50]"]),
     # chart
     ("chart", "file for a folder", ["chart", "--figure", "fig2", "--out", "{file}"],
      ["--out", "is a file"]),
@@ -102,11 +105,27 @@ CASES = [
      ["--set", "fig8a", "--figure fig2"]),
     ("chart", "usage", ["chart", "--figure", "fig9", "--out", "{tmp}/o"],
      ["--figure", "invalid choice", "fig9"]),
+    # probe20d: a grid of 0 was a ZeroDivisionError, an infinite L_max ran 4 s and named
+    # 'L' = nan, fig8a took a v_max above the speed range, --workers had no top
+    ("chart", "out of range", ["chart", "--figure", "custom", "--grid", "0", "0", "--out",
+                               "{tmp}/o"], ["--grid = (0, 0)", "[1, 1000]"]),
+    ("chart", "out of range", ["chart", "--figure", "custom", "--L-max", "inf", "--out",
+                               "{tmp}/o"], ["'L_max' = inf", "not finite"]),
+    ("chart", "out of range", ["chart", "--figure", "fig8a", "--v-max", "1000", "--out",
+                               "{tmp}/o"], ["'v_max' = 1000", "(0, 150]"]),
+    ("chart", "out of range", ["chart", "--figure", "fig2", "--workers", "257", "--out",
+                               "{tmp}/o"], ["--workers = 257", "[1, 256]"]),
     # vcr
     ("vcr", "file for a folder", ["vcr", "--out", "{file}"], ["--out", "is a file"]),
     ("vcr", "unwritable place", ["vcr", "--out", "{ro}/v"], ["--out", "cannot write in"]),
     ("vcr", "out of range", ["vcr", "--n", "1", "--out", "{tmp}/o"], ["--n", "out of range"]),
     ("vcr", "bad value", ["vcr", "--sigma-max", "abc"], ["--sigma-max", "invalid float"]),
+    # probe20d: --sigma-max 0.01 ran the spacing backwards from 0.05, 1e300 printed a
+    # V_cr of 1e299, --n 1e8 ran for ever, --out '' wrote into the current folder
+    ("vcr", "out of range", ["vcr", "--sigma-max", "0.01"], ["--sigma-max = 0.01",
+                                                             "[0.05, 1e+06]"]),
+    ("vcr", "out of range", ["vcr", "--n", "100000000"], ["--n = 100000000", "[2, 1000]"]),
+    ("vcr", "empty path", ["vcr", "--out", ""], ["--out ''", "empty"]),
     # scenario run
     ("scenario run", "unknown name", ["scenario", "run", "micro_shimmy_Q"],
      ["unknown scenario", "micro_shimmy_Q", "micro_shimmy_M"]),
@@ -128,6 +147,30 @@ CASES = [
      ["--setting", "'t_end'", "not a number"]),
     ("scenario run", "out of range", SCEN + ["--setting", "t_end=0"],
      ["--setting", "'t_end'", "out of range"]),
+    # probe20d: t_star = 0 wrote four files, then failed on "t_end = 0.0"; a sweep at
+    # 100 Hz with h = 0.1 s was aliased silently; a lane change past t_end never ran;
+    # l_from = l_to with 3 points was a ValueError traceback; a scheduler address
+    # without a port a traceback, '' a LocalCluster, with --serial ignored
+    ("scenario run", "out of range", SCEN + ["--setting", "t_star=0"],
+     ["'t_star' = 0", "[h, t_end]"]),
+    ("scenario run", "out of range together", ["scenario", "run", "hitch_excitation",
+                                               "--out", "{tmp}/o", "--setting", "f_end=100",
+                                               "--setting", "h=0.1"],
+     ["'f_end' = 100 Hz", "'h' = 0.1 s", "1/(8 h)"]),
+    ("scenario run", "out of range together", ["scenario", "run", "hitch_excitation",
+                                               "--out", "{tmp}/o", "--setting",
+                                               "lane_duration=100"],
+     ["'lane_duration' = 100 s", "'t_end' = 40 s", "at least 101 s"]),
+    ("scenario run", "out of range", ["scenario", "run", "micro_shimmy_region", "--out",
+                                      "{tmp}/o", "--setting", "l_from=0.2", "--setting",
+                                      "l_to=0.2", "--setting", "points=3"],
+     ["'l_to' = 0.2", "points = 3", "(0.2, 10]"]),
+    ("scenario run", "bad value", ["scenario", "run", "rig_speed_sweep", "--out", "{tmp}/o",
+                                   "--scheduler", "garbage"],
+     ["'scheduler' = 'garbage'", "HOST:PORT"]),
+    ("scenario run", "bad value", ["scenario", "run", "rig_speed_sweep", "--out", "{tmp}/o",
+                                   "--scheduler", "127.0.0.1:8786", "--serial"],
+     ["'scheduler'", "'serial'", "one of them"]),
     ("scenario run", "out of range together", ["scenario", "run", "micro_shimmy_M", "--out",
                                                 "{tmp}/o", "--setting", "t_end=1e5",
                                                 "--setting", "h=1e-5"],
@@ -172,6 +215,8 @@ CASES = [
     ("fold-curve", "bad value", ["fold-curve", "--params", "{t2}", "--parameter", "l",
                                  "--from", "0.3", "--to", "0.2", "--points", "3", "--out",
                                  "{tmp}/o"], ["--from", "--to", "below"]),
+    ("fold-curve", "bad value", FOLD + ["--scheduler", ""], ["'scheduler' = ''",
+                                                             "HOST:PORT"]),
     ("fold-curve", "usage", FOLD + ["--no-progres"], ["unrecognized arguments",
                                                       "--no-progres"]),
     # benchmark-tyres
@@ -203,6 +248,14 @@ CASES = [
      ["--fmu", "is not an FMU: not a zip archive"]),
     ("benchmark-tyres", "not an FMU", BENCH + ["--fmu", "{zip}"],
      ["--fmu", "is not an FMU", "no modelDescription.xml"]),
+    # probe20d: a grid of 0 was a ZeroDivisionError; --workers -5 ran, reported as
+    # '-5 worker(s)'; a NaN time of the nonlinear string was taken
+    ("benchmark-tyres", "out of range", BENCH + ["--grid", "0", "0"],
+     ["grid (n_V, n_L) = (0, 0)", "[1, 1000]"]),
+    ("benchmark-tyres", "out of range", BENCH + ["--workers=-5"],
+     ["'workers' = -5", "[1, 256]"]),
+    ("benchmark-tyres", "bad value", BENCH + ["--string-nonlinear-t-end", "nan"],
+     ["'string_nonlinear_t_end' = nan", "[0, 10000]"]),
     ("benchmark-tyres", "usage", BENCH + ["--quiet"], ["unrecognized arguments", "--quiet"]),
     # simulate
     ("simulate", "missing file", ["simulate", "--params", "{tmp}/missing.toml", "--t-end",
@@ -239,6 +292,8 @@ CASES = [
     ("simulate", "too long to record", ["simulate", "--params", "{t2}", "--t-end", "1e6",
                                         "--out", "{tmp}/o"],
      ["t_end = 1e+06 s", "record_every >="]),
+    ("simulate", "empty path", ["simulate", "--params", "{t2}", "--t-end", "1", "--out",
+                                ""], ["--out ''", "empty"]),
     # params export and list
     ("params export", "missing file", ["params", "export", "{tmp}/missing.toml", "--format",
                                        "json", "--out", "{tmp}/o"],
@@ -252,6 +307,13 @@ CASES = [
      ["--out", "cannot write in"]),
     ("params export", "bad value", EXPORT + ["--name", "a/b"], ["--name", "a/b"]),
     ("params export", "bad value", EXPORT + ["--psidot0", "abc"], ["--psidot0", "abc"]),
+    # probe20d: a psidot0 of 1e9 was written (the FMUs refuse it), --name '' fell back to
+    # the stem, a name of 300 characters was an OSError traceback (201: one
+    # byte too many)
+    ("params export", "out of range", EXPORT + ["--psidot0", "1e9"],
+     ["'psidot0' = 1e+09", "[-1000, 1000]"]),
+    ("params export", "bad value", EXPORT + ["--name", ""], ["--name ''", "1 to 200 bytes"]),
+    ("params export", "bad value", EXPORT + ["--name", "a" * 201], ["--name", "200 bytes"]),
     ("params export", "usage", ["params", "export", "{t2}", "--format", "xml", "--out",
                                 "{tmp}/o"], ["--format", "invalid choice", "xml"]),
     ("params list", "usage", ["params", "list", "--all"], ["unrecognized arguments", "--all"]),
@@ -263,6 +325,7 @@ CASES = [
      ["--out", "cannot write in"]),
     ("build-fmu", "file for a folder", ["build-fmu", "--out", "{tmp}/d", "--cross-check",
                                         "{file}"], ["--cross-check", "is a file"]),
+    ("build-fmu", "empty path", ["build-fmu", "--out", ""], ["--out ''", "empty"]),
     ("build-fmu", "usage", ["build-fmu", "--fmi4"], ["unrecognized arguments", "--fmi4"]),
     # no command
     ("(none)", "usage", ["simulat"], ["invalid choice", "simulat"]),

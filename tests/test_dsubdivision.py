@@ -109,3 +109,22 @@ def test_vl_hopf_points_are_roots_with_their_frequency_in_hz(table2_path):
         d = to_dimensionless(base.replace(v=float(v), l=float(l)))
         assert abs(D(1j * om, d)) < 1e-8 * abs(D(1j * om * 1.01, d)), (v, l, om)
         assert f == pytest.approx(om * v / (2 * base.a) / (2 * np.pi), rel=1e-12)
+
+
+def test_vcr_refuses_sigma_beyond_its_range():
+    """probe20d: ``vcr --sigma-max 1e300`` printed a V_cr of 1e299 (the quadratic
+    overflowed), --sigma-max 0.01 spaced the curve backwards from 0.05 and --n 1e8 ran
+    for ever; each Sigma is in [0, 1e6], the curve's in [0.05, 1e6], n in [2, 1000]."""
+    from towedwheel.linear.dsubdivision import vcr_first_island, vcr_sigmas
+    from towedwheel.params import ParameterError
+    with pytest.raises(ParameterError, match=r"'Sigma' = 1e\+300 is out of range"):
+        vcr_first_island([1e300])
+    with pytest.raises(ParameterError, match="'Sigma' = nan is not finite"):
+        vcr_first_island([float("nan")])
+    with pytest.raises(ParameterError, match=r"'sigma_max' = 0.01 .* \[0.05, 1e\+06\]"):
+        vcr_sigmas(0.01, 4)
+    with pytest.raises(ParameterError, match=r"'n' = 100000000 .* \[2, 1000\]"):
+        vcr_sigmas(20.0, 100_000_000)
+    S = vcr_sigmas(1e6, 3)
+    assert list(S) == [0.0, 0.05, 1e6]
+    assert vcr_first_island(S)[-1] == pytest.approx(1 / math.pi, rel=1e-5)

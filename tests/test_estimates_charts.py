@@ -166,3 +166,31 @@ def test_chart_VL_draws_the_line_where_the_islands_start():
         assert "L = 1 + Sigma" in labels
     finally:
         plt.close(fig)
+
+
+@pytest.mark.parametrize("kw, needle", [
+    (dict(n_grid=(0, 0)), r"n_grid = \(0, 0\) .* \[1, 1000\]"),
+    (dict(n_grid=(-1, 5)), r"n_grid = \(-1, 5\)"),
+    (dict(L_range=(-1.0, math.inf)), "'L_max' = inf is not finite"),
+    (dict(L_range=(-1e300, 10.0)), r"'L_min' = -1e\+300 is out of range"),
+    (dict(L_range=(5.0, 5.0)), "L_max must be larger than L_min"),
+    (dict(V_range=(0.0, math.nan)), "'V_max' = nan is not finite"),
+    (dict(omega_max=1e5), r"'omega_max' = 100000 is out of range: .* \(0, 10000\]"),
+    (dict(L_log=0.0), "'L_log' = 0 is out of range"),
+])
+def test_chart_VL_refuses_axes_and_grids_out_of_range_before_work(kw, needle):
+    """probe20d: a grid of 0 was a ZeroDivisionError, -1 a numpy ValueError; an infinite
+    L_max ran four seconds and was refused as 'L' = nan, L_min = -1e300 ran 43 s."""
+    from towedwheel.params import ParameterError
+    with pytest.raises(ParameterError, match=needle):
+        chart_VL(2.0, 0.01, **kw)
+
+
+def test_chart_vl_refuses_a_speed_above_the_range(table2_path):
+    """probe20d: fig8a and fig8b took --v-max above the speed range (150 m/s)."""
+    from towedwheel.params import ParameterError
+    p = load_params(table2_path)
+    with pytest.raises(ParameterError, match=r"'v_max' = 1000 is out of range: .* \(0, 150\]"):
+        chart_vl(p, v_range=(0.0, 1000.0))
+    with pytest.raises(ParameterError, match=r"'l_max' = 0.001 is out of range"):
+        chart_vl(p, l_range=(0.01, 0.001))

@@ -295,3 +295,19 @@ def test_fold_floquet_critical_multiplier_is_the_one_at_plus_one(curve):
         crit, shift = complex(*v["critical"]), complex(*v["shift"])
         assert abs(crit - 1.0) < 0.1, (p["l"], v)
         assert (crit * shift).real == pytest.approx(v["pair_product"], rel=1e-12), (p["l"], v)
+
+
+def test_fold_curve_refuses_repeated_values_before_any_task(tmp_path):
+    """probe20d: micro_shimmy_region with l_from = l_to and points = 3 gave three equal
+    caster lengths, and run_tasks' ValueError ('task keys must be unique') escaped as a
+    traceback; the settings refuse it too (l_to in (l_from, 10] for points > 1)."""
+    from towedwheel.scenarios.micro_shimmy_region import (MicroShimmyRegionSettings,
+                                                          fold_curve)
+    from towedwheel.sweep import SweepOptions
+    with pytest.raises(ParameterError, match="values of 'l' must differ .* 0.2, 0.2"):
+        fold_curve(RIG, "l", [0.2, 0.2, 0.3], sweep=SweepOptions(serial=True),
+                   cache=tmp_path)
+    assert not any(tmp_path.iterdir())
+    with pytest.raises(ParameterError, match=r"'l_to' = 0.2 .* points = 3 .* \(0.2, 10\]"):
+        MicroShimmyRegionSettings(l_from=0.2, l_to=0.2, points=3)
+    assert MicroShimmyRegionSettings(l_from=0.2, l_to=0.2, points=1).points == 1

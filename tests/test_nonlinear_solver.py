@@ -401,3 +401,21 @@ def test_set_state_refuses_an_estimator_part_of_another_length():
         with pytest.raises(ParameterError, match="estimator part"):
             s.set_state(dict(st, estimator=tail))
         assert np.array_equal(s.y, y1) and s.t == t1
+
+
+@pytest.mark.parametrize("kw, needle", [
+    (dict(params="table1_point_M"), "params = 'table1_point_M' is not valid: a "
+                                    "TowedWheelParams"),
+    (dict(options={"n": 50}), "options = {'n': 50} is not valid: a SolverOptions"),
+    (dict(inputs=[1, 2]), r"inputs = \[1, 2\] is not valid: a dict"),
+    (dict(initial=[0.1]), r"initial = \[0.1\] is not valid: a dict"),
+    (dict(progress="yes"), "progress = 'yes' is not valid: True or False"),
+    (dict(keep_solver="no"), "keep_solver = 'no' is not valid: True or False"),
+])
+def test_simulate_refuses_arguments_of_the_wrong_type(kw, needle):
+    """probe20d: a parameter file's name for params and a dict for options were
+    AttributeErrors deep in the solver ('str' object has no attribute 'sigma'), a list
+    for inputs a TypeError of dict(); each now one ParameterError naming the argument."""
+    args = dict(params=M, t_end=0.01) | kw
+    with pytest.raises(ParameterError, match=needle):
+        simulate(args.pop("params"), **args)

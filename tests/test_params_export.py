@@ -139,3 +139,19 @@ def test_tyre_fmu_export_refuses_psidot0():
     assert "psidot0" not in export_values(src, "TyreModels")
     with pytest.raises(ParameterError, match="psidot0.*no caster"):
         export_values(src, "TyreModels", psidot0=-2.0)
+
+
+def test_psidot0_has_the_fmus_range():
+    """probe20d: ``params export --psidot0 1e9`` wrote a start value that the FMUs refuse
+    (their declared psidot0 range is INITIAL_RANGES', [-1000, 1000] rad/s, the solver's
+    too); the ends are kept."""
+    from towedwheel.nonlinear.options import INITIAL_RANGES as SOLVER_RANGES
+    from towedwheel.params import INITIAL_RANGES
+    assert SOLVER_RANGES is INITIAL_RANGES                 # one range, defined once
+    p = TowedWheelParams()
+    with pytest.raises(ParameterError, match=r"'psidot0' = 1e\+09 is out of range: .* "
+                                             r"\[-1000, 1000\]"):
+        fmu_start_values(p, psidot0=1e9)
+    with pytest.raises(ParameterError, match="'psidot0' = True is not a number"):
+        fmu_start_values(p, psidot0=True)
+    assert fmu_start_values(p, psidot0=-1000.0)["psidot0"] == -1000.0

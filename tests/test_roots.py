@@ -212,3 +212,15 @@ def test_a_listing_beyond_the_collocation_cap_is_an_error_with_the_certified_cou
     err = capsys.readouterr().err
     assert rc == 1 and len(err.strip().splitlines()) == 1
     assert err.startswith("towedwheel: roots: ") and "n_unstable = 2 (certified" in err
+
+
+@pytest.mark.parametrize("bad", [0, -3, 51, 2.0, True])
+def test_rightmost_refuses_a_root_count_out_of_range(bad):
+    """probe20d: ``roots --count 0`` printed no roots and -3 all but the last three
+    (roots[:-3]); 100 moved the region to 8127 roots and listed for minutes before
+    failing and blaming the point.  min_roots is an integer in [1, MAX_ROOTS]."""
+    from towedwheel.linear.roots import MAX_ROOTS
+    from towedwheel.params import ParameterError
+    with pytest.raises(ParameterError, match=rf"min_roots = .* \[1, {MAX_ROOTS}\]"):
+        rightmost(P(), min_roots=bad)
+    assert np.sum(rightmost(P(), min_roots=MAX_ROOTS).roots.imag >= 0) >= MAX_ROOTS

@@ -510,7 +510,7 @@ def test_a_run_of_too_many_communication_points_is_refused(kind, t_name):
     from towedwheel.scenarios.spec import MAX_COMM_POINTS
     cls = SCENARIO_KINDS[kind]
     h_lo = {f.name: f for f in dataclasses.fields(cls)}["h"].metadata["range"].lo
-    extra = {"t_star": 0.0, "window": 1.0} if kind == "micro_shimmy" else (
+    extra = {"t_star": 1.0, "window": 1.0} if kind == "micro_shimmy" else (
         {"window": 1.0} if kind in ("rig_speed_sweep", "rig_bifurcation") else {})
     if kind == "vehicle_lane_change":     # the longer run, at v_outside, counts
         extra = {"v_inside": 0.3, "v_outside": 0.3}

@@ -58,3 +58,55 @@ def test_a_result_cached_by_other_code_is_recomputed(tmp_path, monkeypatch):
     assert k_new != k_old
     assert run_tasks([(k_new, square, {"x": 3})], cache_dir=tmp_path,
                      options=opts)[k_new]["y"] == 9
+
+
+@pytest.mark.parametrize("address", ["garbage", "", "tcp://h:x", "tcp://h:0", "h:65536",
+                                     "tcp://h:8786/x", 8786])
+def test_a_scheduler_address_that_cannot_be_dialled_is_refused(address):
+    """probe20d: 'garbage' was a ValueError traceback from dask ('missing port number'),
+    '' ran a LocalCluster silently; a [PROTOCOL://]HOST:PORT is kept."""
+    with pytest.raises(ParameterError, match="option 'scheduler' = .*HOST:PORT"):
+        SweepOptions(scheduler=address)
+    for ok in ("tcp://127.0.0.1:8786", "localhost:8786", "tcp://[::1]:8786"):
+        assert SweepOptions(scheduler=ok).scheduler == ok
+
+
+def test_a_scheduler_with_serial_is_refused():
+    """probe20d: --scheduler ADDRESS --serial ran serially and ignored the address."""
+    with pytest.raises(ParameterError, match="'scheduler' .* and 'serial': give one"):
+        SweepOptions(scheduler="127.0.0.1:8786", serial=True)
+
+
+def test_a_scheduler_that_does_not_answer_is_one_line_exit_1(tmp_path, monkeypatch, capsys):
+    """probe20d: a scheduler address nobody listens on was an OSError traceback after
+    30 s; now a SchedulerError, one line and exit 1 from the CLI, after
+    CONNECT_TIMEOUT_S (1 s here)."""
+    from towedwheel import sweep
+    from towedwheel.cli import main
+    from towedwheel.errors import SchedulerError
+    monkeypatch.setattr(sweep, "CONNECT_TIMEOUT_S", 1.0)
+    opts = SweepOptions(scheduler="tcp://127.0.0.1:1", progress=False)
+    with pytest.raises(SchedulerError, match=r"no Dask scheduler answered at --scheduler "
+                                             r"tcp://127.0.0.1:1 within 1 s"):
+        run_tasks([("a", square, {"x": 2})], options=opts)
+    with pytest.raises(SchedulerError):
+        with dask_mapper(opts):
+            pass
+    rc = main(["fold-curve", "--params", "table2_rig", "--parameter", "l", "--from", "0.2",
+               "--to", "0.3", "--points", "2", "--out", str(tmp_path / "o"),
+               "--scheduler", "tcp://127.0.0.1:1", "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1 and len(err) == 1, err
+    assert err[0].startswith("towedwheel: sweep error: no Dask scheduler answered")
+
+
+def test_process_mapper_refuses_workers_out_of_range():
+    """probe20d: process_mapper(0) and (-5) ran in this process silently; 10**5 would
+    have forked that many processes at once."""
+    from towedwheel.parallel import MAX_WORKERS, process_mapper
+    for bad in (0, -5, MAX_WORKERS + 1, 2.0, True):
+        with pytest.raises(ParameterError, match="option 'workers' = .* \\[1, 256\\]"):
+            with process_mapper(bad):
+                pass
+    with process_mapper(1) as m:
+        assert list(m(abs, [-1])) == [1]

@@ -300,3 +300,21 @@ def test_limit_cycle_of_a_known_sinusoid():
     assert lc["frequency_hz"] == pytest.approx(1.7, rel=1e-3)
     assert lc["mean_slip_power_w"] == pytest.approx(4.0, abs=2e-3)
     assert lc["window_s"] == 5.0
+
+
+@pytest.mark.parametrize("kw, needle", [
+    (dict(n_V=0, n_L=0), r"grid \(n_V, n_L\) = \(0, 0\) .* \[1, 1000\]"),
+    (dict(n_V=-1), r"grid \(n_V, n_L\) = \(-1, 32\)"),
+    (dict(vl_grid=(0, 5)), r"vl_grid = \(0, 5\)"),
+    (dict(workers=0), r"'workers' = 0 .* \[1, 256\]"),
+    (dict(workers=-5), r"'workers' = -5"),
+    (dict(string_nonlinear_t_end=float("nan")), "'string_nonlinear_t_end' = nan is not "
+                                                "finite"),
+    (dict(string_nonlinear_t_end=-5.0), "'string_nonlinear_t_end' = -5 is out of range"),
+])
+def test_benchmark_config_refuses_grids_workers_and_times_out_of_range(kw, needle):
+    """probe20d: a grid of 0 was a ZeroDivisionError, --workers -5 ran and the report
+    said '-5 worker(s)', a NaN or negative time of the nonlinear string was taken."""
+    from towedwheel.params import ParameterError
+    with pytest.raises(ParameterError, match=needle):
+        BenchmarkConfig(**kw)

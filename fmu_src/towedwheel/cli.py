@@ -18,7 +18,7 @@ from typing import Any, NoReturn
 from . import __version__
 from .fmu_build import BuildError
 from .importer import FmuError
-from .errors import RootListError, ShootingError, SolverFailure
+from .errors import RootListError, SchedulerError, ShootingError, SolverFailure
 from .params import ParameterError
 from .resources import MissingExtra
 
@@ -101,6 +101,9 @@ def main(argv: list[str] | None = None) -> int:
         rc = 1
     except RootListError as exc:            # the linear analysis could not list the roots
         print(f"towedwheel: analysis error: {exc}", file=sys.stderr)
+        rc = 1
+    except SchedulerError as exc:           # --scheduler ADDRESS did not answer
+        print(f"towedwheel: sweep error: {exc}", file=sys.stderr)
         rc = 1
     return rc
 

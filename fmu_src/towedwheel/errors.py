@@ -14,6 +14,8 @@
   continuation and the fold say so in one line (exit status 1), like a SolverFailure.
 - ``RootListError`` (a ``RuntimeError``): the roots of (14) at a point could not all be
   listed (the certified count stands; very small or very large V): one line, exit 1.
+- ``SchedulerError`` (a ``RuntimeError``): the Dask scheduler given by its address did
+  not answer (``towedwheel.sweep``): one line, exit 1.
 
 Warnings are not failures: they are returned (the driver's ``do_step``) or logged
 (fmi2Warning) and the run goes on.
@@ -21,7 +23,8 @@ Warnings are not failures: they are returned (the driver's ``do_step``) or logge
 
 from __future__ import annotations
 
-__all__ = ["ParameterError", "RootListError", "ShootingError", "SolverFailure"]
+__all__ = ["ParameterError", "RootListError", "SchedulerError", "ShootingError",
+           "SolverFailure"]
 
 
 class ParameterError(ValueError):
@@ -43,3 +46,7 @@ class RootListError(RuntimeError):
     """The roots in a region of (14) could not all be found (the certified count stands):
     the collocation would exceed its largest size, or Newton's method left some unfound.
     The message names the point, the count and why."""
+
+
+class SchedulerError(RuntimeError):
+    """The Dask scheduler of ``--scheduler ADDRESS`` did not answer (message: where)."""

@@ -12,7 +12,11 @@ from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["process_mapper"]
+__all__ = ["process_mapper", "MAX_WORKERS"]
+
+#: the most worker processes of a grid (the Dask sweeps' SweepOptions has the same
+#: bound); a fork pool starts them all at once
+MAX_WORKERS = 256
 
 
 def _init_worker() -> None:
@@ -27,7 +31,14 @@ def _init_worker() -> None:
 
 @contextmanager
 def process_mapper(workers: int | None) -> Iterator[Callable[..., Iterator[Any]]]:
-    """``with process_mapper(n) as m: m(fn, items)``; n <= 1 gives the builtin map."""
+    """``with process_mapper(n) as m: m(fn, items)``; n = 1 (or None) gives the builtin
+    map; n an integer in [1, MAX_WORKERS], else a ParameterError (0 or -5 once ran in
+    this process silently, 10**5 would have forked that many)."""
+    from .errors import ParameterError
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or not 1 <= workers <= MAX_WORKERS):
+        raise ParameterError(f"option 'workers' = {workers!r} is out of range: workers "
+                             f"must be an integer in [1, {MAX_WORKERS}]")
     if not workers or workers <= 1:
         yield map
         return

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, TypeVar
 
 from .errors import ParameterError
-from .fields import (Range, check_value, close_names,
+from .fields import (Range, check_number, check_value, close_names,
                      describe_fields, field_map, nonnegative, param, positive, validate)
 
 if TYPE_CHECKING:
@@ -46,7 +46,7 @@ __all__ = [
     "ParameterError", "TowedWheelParams", "DimensionlessParams",
     "to_dimensionless", "from_dimensionless", "natural_frequency", "damping_rate",
     "load_params", "read_toml", "params_from_mapping", "dump_params_toml", "apply_overrides",
-    "parse_override", "fmu_start_values", "stiffness_integral", "stiffness_integral_dimless",
+    "parse_override", "fmu_start_values", "SPEED_MAX", "INITIAL_RANGES", "stiffness_integral", "stiffness_integral_dimless",
 ]
 
 
@@ -54,6 +54,15 @@ __all__ = [
 #: ([0, SPEED_MAX]), the FMUs' hitch velocity inputs and the solver's input check (each
 #: in [-SPEED_MAX, SPEED_MAX]); realistic: an aircraft lands at under 100 m/s
 SPEED_MAX = 150.0
+
+#: the initial caster state's ranges (the FMUs declare the same for psi0 and psidot0):
+#: psi0 in the ground frame, any heading once (beyond it a large angle swallows the
+#: step's increments in rounding: psi0 = 1e300 ran with psi constant), psidot0 far above
+#: any caster's shimmy rate (10 Hz at 0.5 rad is 31 rad/s)
+INITIAL_RANGES = {
+    "psi0": ("initial caster angle psi(0), ground frame, rad", Range(-math.pi, math.pi)),
+    "psidot0": ("initial caster angular velocity psidot(0), rad/s", Range(-1e3, 1e3)),
+}
 
 
 @dataclass(frozen=True)
@@ -383,10 +392,10 @@ def fmu_start_values(source: str | Path | TowedWheelParams, *, psidot0: float | 
     out: dict[str, Any] = {("v_hitch_x" if d["name"] == "v" else d["name"]):
                            float(getattr(p, d["name"])) for d in describe_fields(TowedWheelParams)}
     if psidot0 is not None:
-        f = float(psidot0)
-        if not math.isfinite(f):
-            raise ParameterError(f"start value 'psidot0' = {psidot0!r} is not finite: "
-                                 f"psidot0 (rad/s) must be a finite real number")
-        out["psidot0"] = f
+        # the FMUs' declared range (INITIAL_RANGES; 1e9 was written, and refused only by
+        # the FMU that read it)
+        desc, rng = INITIAL_RANGES["psidot0"]
+        out["psidot0"] = check_number("start value", "psidot0", f"psidot0 ({desc})",
+                                      psidot0, rng)
     out.update(extra)
     return out

@@ -27,6 +27,9 @@ __all__ = ["register", "export_values"]
 
 FMUS = ("TowedWheel", "TowedWheelNative", "TyreModels")
 
+#: the longest --name, in bytes (UTF-8): the file name STEM.json within 255 bytes
+MAX_NAME_BYTES = 200
+
 
 def export_values(path: str | Path, fmu: str = "TowedWheel",
                   psidot0: float | None = None) -> dict[str, float]:
@@ -94,10 +97,14 @@ def cmd_list(args: Namespace) -> int:
 
 
 def cmd_export(args: Namespace) -> int:
-    stem = args.name or Path(args.file).stem
-    if not stem or Path(stem).name != stem:
-        raise ParameterError(f"--name '{args.name}' is not valid: a file's stem, without "
-                             f"a folder")
+    stem = Path(args.file).stem if args.name is None else args.name
+    # a file's stem: not empty ('' once fell back to the file's stem silently), no folder,
+    # printable, short enough for the file system's 255 bytes (300 characters were an
+    # OSError traceback)
+    if (not stem or Path(stem).name != stem or stem in (".", "..")
+            or not stem.isprintable() or len(stem.encode()) > MAX_NAME_BYTES):
+        raise ParameterError(f"--name {args.name!r} is not valid: a file's stem, without "
+                             f"a folder, printable, 1 to {MAX_NAME_BYTES} bytes")
     values = export_values(args.file, args.fmu, args.psidot0)
     out = resources.output_file(Path(args.out) / f"{stem}.{args.format}", "--out")
     Path(args.out).mkdir(parents=True, exist_ok=True)

@@ -96,6 +96,7 @@ def params_file(text: str | Path, what: str = "--params") -> Path:
     """A parameter file named by the user (option ``what``): a path to a TOML file, or
     the name of a bundled set (``table2_rig``, ``table2_rig.toml``; ``bundled_params``).
     A path that exists wins over a bundled name; a folder, or neither, is refused."""
+    _not_empty(text, what)
     path = Path(text)
     if path.is_file():
         return path
@@ -112,8 +113,16 @@ def params_file(text: str | Path, what: str = "--params") -> Path:
 
 # -- paths given by the user, checked before the work starts ------------------------------
 
+def _not_empty(text: str | Path, what: str) -> None:
+    """An empty path is refused: Path('') is the current folder ('--out ""', an unset
+    shell variable, wrote into it; 'build-fmu --out ""' fell back to dist/)."""
+    if isinstance(text, str) and not text.strip():
+        raise ParameterError(f"{what} {text!r} is empty: give a path")
+
+
 def input_file(text: str | Path, what: str) -> Path:
     """A file to read (option ``what``): it exists and is not a folder."""
+    _not_empty(text, what)
     path = Path(text)
     if path.is_dir():
         raise ParameterError(f"{what} '{text}' is a folder, not a file")
@@ -156,6 +165,7 @@ def _writable_below(path: Path, what: str, text: str | Path) -> None:
 def output_file(text: str | Path, what: str, parent_must_exist: bool = False) -> Path:
     """A file to write (option ``what``): not a folder, in a place we may write to
     (its folder is made when missing, unless ``parent_must_exist``)."""
+    _not_empty(text, what)
     path = Path(text)
     if path.is_dir():
         raise ParameterError(f"{what} '{text}' is a folder, not a file: give a file name")
@@ -168,6 +178,7 @@ def output_file(text: str | Path, what: str, parent_must_exist: bool = False) ->
 def output_folder(text: str | Path, what: str) -> Path:
     """A folder to write into (option ``what``): not a file, in a place we may write to
     (made when missing)."""
+    _not_empty(text, what)
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise ParameterError(f"{what} '{text}' is a file: give a folder")

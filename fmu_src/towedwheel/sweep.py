@@ -18,10 +18,12 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
+from .errors import SchedulerError
 from .params import ParameterError
 
 __all__ = ["SweepOptions", "run_tasks", "task_key", "code_version", "dask_mapper"]
@@ -38,6 +40,40 @@ class SweepOptions:
         if not (isinstance(self.workers, int) and 1 <= self.workers <= 256):
             raise ParameterError(f"option 'workers' = {self.workers!r} is out of range: "
                                  f"workers must be an integer in [1, 256]")
+        if self.scheduler is not None:
+            # an address dask can dial ('garbage' was a ValueError traceback, '' ran a
+            # LocalCluster silently); with serial, which of the two was meant is unknown
+            if not (isinstance(self.scheduler, str) and _ADDRESS.match(self.scheduler)):
+                raise ParameterError(f"option 'scheduler' = {self.scheduler!r} is not "
+                                     f"valid: the address of a running Dask scheduler, "
+                                     f"[tcp://]HOST:PORT (PORT in [1, 65535])")
+            if self.serial:
+                raise ParameterError(f"option 'scheduler' = {self.scheduler!r} and "
+                                     f"'serial': give one of them (serial runs in this "
+                                     f"process)")
+
+
+#: a Dask scheduler's address: [PROTOCOL://]HOST:PORT
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss|ucx)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)"
+                      r":(?:[1-9][0-9]{0,3}|[1-5][0-9]{4}|6[0-4][0-9]{3}|65[0-4][0-9]{2}"
+                      r"|655[0-2][0-9]|6553[0-5])$")
+
+#: how long a client waits for the scheduler of ``--scheduler`` to answer, s
+CONNECT_TIMEOUT_S = 10.0
+
+
+def _client(address: str) -> Any:
+    """A dask Client of the running scheduler at ``address``; a SchedulerError (one
+    line, exit 1) when none answers in CONNECT_TIMEOUT_S (it was an OSError traceback
+    after 30 s)."""
+    from dask.distributed import Client
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError) as exc:
+        raise SchedulerError(f"no Dask scheduler answered at --scheduler {address} within "
+                             f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: "
+                             f"{str(exc).splitlines()[0] if str(exc) else 'no answer'})"
+                             ) from None
 
 
 _CODE_VERSION: list[str] = []
@@ -131,7 +167,7 @@ def run_tasks(tasks: Iterable[tuple[str, Callable[..., Any], dict[str, Any]]], *
 
         cluster = None
         if opts.scheduler:
-            client = Client(opts.scheduler)
+            client = _client(opts.scheduler)
         else:
             cluster = LocalCluster(n_workers=opts.workers, threads_per_worker=1,
                                    processes=True, host="127.0.0.1", dashboard_address=None,
@@ -177,7 +213,7 @@ class dask_mapper:
         from dask.distributed import Client, LocalCluster
 
         if self.opts.scheduler:
-            self.client = Client(self.opts.scheduler)
+            self.client = _client(self.opts.scheduler)
         else:
             self.cluster = LocalCluster(n_workers=self.opts.workers, threads_per_worker=1,
                                         processes=True, host="127.0.0.1",

@@ -181,8 +181,9 @@ EPILOG = ("TowedWheel.fmu, TowingCar.fmu, TowingVehicle.fmu and TyreModels.fmu r
 
 
 def run(args: Namespace) -> int:
-    dest = resources.output_folder(args.out or resources.dist_dir(), "--out")
-    if args.cross_check:                     # checked before any work, as --out
+    dest = resources.output_folder(resources.dist_dir() if args.out is None else args.out,
+                                   "--out")
+    if args.cross_check is not None:         # checked before any work, as --out
         resources.output_folder(args.cross_check, "--cross-check")
     # the four native FMUs side by side (their compilers are processes; each writes a file
     # of its own), the pythonfmu FMU meanwhile; printed in a fixed order

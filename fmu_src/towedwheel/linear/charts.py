@@ -18,14 +18,68 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from ..params import DimensionlessParams, TowedWheelParams
+from ..errors import ParameterError
+from ..fields import Range, check_number, field_map
+from ..params import SPEED_MAX, DimensionlessParams, TowedWheelParams
 from .dsubdivision import (HopfPoints, L_to_u, u_to_L, dimensionless_along_l,
                            hopf_points_VL, hopf_points_vl, long_caster_asymptotes,
                            saddle_node_L)
 from .roots import RootOnContourError, n_unstable
 
 __all__ = ["ChartVL", "chart_VL", "count_grid", "label_domains", "ChartVl", "chart_vl",
-           "PRESETS"]
+           "PRESETS", "GRID_RANGE", "OMEGA_MAX_RANGE", "check_grid", "check_chart_VL",
+           "check_chart_vl"]
+
+#: cells of a chart's grid of certified root counts along each axis (a chart of
+#: 1000 x 1000 counts takes hours; 0 divided by zero, a negative count was a traceback)
+GRID_RANGE = Range(1, 1000)
+#: the largest dimensionless frequency scanned for Hopf boundaries (the presets scan up
+#: to 40 pi)
+OMEGA_MAX_RANGE = Range(0.0, 1e4, lo_open=True)
+
+
+def check_grid(n_grid: Any, name: str = "n_grid") -> tuple[int, int]:
+    """A chart's grid (NV, NL): two integers, each in GRID_RANGE; else a ParameterError."""
+    ok = (isinstance(n_grid, (tuple, list)) and len(n_grid) == 2
+          and all(isinstance(k, (int, np.integer)) and not isinstance(k, bool)
+                  and GRID_RANGE.contains(float(k)) for k in n_grid))
+    if not ok:
+        raise ParameterError(f"{name} = {n_grid!r} is out of range: the grid of certified "
+                             f"root counts must be two integers (NV, NL), each in "
+                             f"{GRID_RANGE}")
+    return int(n_grid[0]), int(n_grid[1])
+
+
+def check_chart_VL(V_max: float, L_range: tuple[float, float], L_log: float,
+                   omega_max: float, n_grid: Any = (72, 60)) -> None:
+    """The axes and grids of a (V, L) chart, before any work: V_max and L in the ranges
+    of DimensionlessParams (V > 0, |L| <= 1e6), L_min < L_max, L_log > 0, omega_max in
+    OMEGA_MAX_RANGE; a ParameterError names the value and its range."""
+    dl = field_map(DimensionlessParams)
+    check_number("chart value", "V_max", "the largest V of the chart", V_max,
+                 dl["V"].metadata["range"])
+    for name, val in (("L_min", L_range[0]), ("L_max", L_range[1])):
+        check_number("chart value", name, "a caster length L = l/a of the chart", val,
+                     dl["L"].metadata["range"])
+    if not L_range[1] > L_range[0]:
+        raise ParameterError(f"chart values 'L_min' = {L_range[0]:g} and 'L_max' = "
+                             f"{L_range[1]:g}: L_max must be larger than L_min")
+    check_number("chart value", "L_log", "the L above which the axis is logarithmic",
+                 L_log, Range(0.0, dl["L"].metadata["range"].hi, lo_open=True))
+    check_number("chart value", "omega_max", "the largest frequency scanned", omega_max,
+                 OMEGA_MAX_RANGE)
+    check_grid(n_grid)
+
+
+def check_chart_vl(v_max: float, l_range: tuple[float, float], n_grid: Any = (60, 50)) -> None:
+    """The axes and grid of a dimensional (v, l) chart: v_max in (0, SPEED_MAX], l_max
+    above l_min and within the caster lengths of TowedWheelParams."""
+    check_number("chart value", "v_max", "the largest v of the chart, m/s", v_max,
+                 Range(0.0, SPEED_MAX, lo_open=True))
+    lr = field_map(TowedWheelParams)["l"].metadata["range"]
+    check_number("chart value", "l_max", "the largest l of the chart, m", l_range[1],
+                 Range(l_range[0], lr.hi, lo_open=True))
+    check_grid(n_grid)
 
 
 def _count_one(args: tuple[float, float, float, float, float]) -> int:
@@ -98,6 +152,7 @@ def chart_VL(Sigma: float, zeta: float = 0.0, B: float = 0.0, *,
              marks: dict[str, Any] | None = None, asymptotes_omega_max: float | None = None) -> ChartVL:
     """Boundaries, asymptotes and domain counts of one (V, L) chart (the asymptotes drawn
     up to ``asymptotes_omega_max``, default ``omega_max``)."""
+    check_chart_VL(V_range[1], L_range, L_log, omega_max, n_grid)
     hopf = hopf_points_VL(Sigma, zeta, B, omega_max=omega_max, L_range=L_range,
                           V_max=V_range[1], L_log=L_log, n_omega=n_omega, n_L=n_L)
     und = None
@@ -150,6 +205,7 @@ def chart_vl(base: TowedWheelParams, *, v_range: tuple[float, float] = (0.0, 1.2
              l_range: tuple[float, float] = (0.01, 1.0), n_grid: tuple[int, int] = (60, 50),
              mapper: Callable[[Callable[[Any], Any], list[Any]], Iterable[Any]] | None = None, omega_max: float = 60.0) -> ChartVl:
     """Fig. 8a: D-subdivision of the rig ``base`` in (v, l), with the eq. (17) asymptotes."""
+    check_chart_vl(v_range[1], l_range, n_grid)
     from .estimates import island_estimate
 
     hopf = hopf_points_vl(base, l_range=l_range, v_max=v_range[1], omega_max=omega_max)

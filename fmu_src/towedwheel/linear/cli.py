@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..cli_common import (OutputFolder, add_dimensionless_args, add_params_args,
-                          add_progress_arg, point_from_args)
+                          add_progress_arg, check_flags, point_from_args)
 from ..params import ParameterError
 
 __all__ = ["register"]
@@ -51,7 +51,8 @@ def register(sub: Any) -> None:
                                    "(--params FILE [--set NAME=VALUE ...]).")
     add_dimensionless_args(p)
     add_params_args(p)
-    p.add_argument("--count", type=int, default=6, help="how many roots to print (default 6)")
+    p.add_argument("--count", type=int, default=6,
+                   help="how many roots to print, 1 to 50 (default 6)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_roots)
 
@@ -65,9 +66,10 @@ def register(sub: Any) -> None:
         c.add_argument(f"--{flag}", type=float, default=default,
                        help=f"{what} (default {_fmt_default(default)})")
     c.add_argument("--grid", type=int, nargs=2, default=None, metavar=("NV", "NL"),
-                   help="grid of certified root counts for the domain labels")
+                   help="grid of certified root counts for the domain labels, each 1 to "
+                        "1000")
     c.add_argument("--workers", type=int, default=1,
-                   help="worker processes for the grid of root counts (default 1)")
+                   help="worker processes for the grid of root counts, 1 to 256 (default 1)")
     add_params_args(c)
     c.add_argument("--out", default="out/charts", metavar="DIR", action=OutputFolder,
                    help="output folder (default out/charts)")
@@ -76,24 +78,21 @@ def register(sub: Any) -> None:
 
     v = sub.add_parser("vcr", help="V_cr(Sigma) of the first long-caster island (Fig. 3)")
     v.add_argument("--sigma-max", type=float, default=20.0,
-                   help="largest Sigma = sigma/a of the curve (default 20)")
+                   help="largest Sigma = sigma/a of the curve, in [0.05, 1e6] (default 20)")
     v.add_argument("--n", type=int, default=40,
-                   help="number of Sigma values, 0 and n - 1 geometrically spaced up to "
-                        "--sigma-max (default 40, at least 2)")
+                   help="number of Sigma values, 0 and n - 1 geometrically spaced from "
+                        "0.05 up to --sigma-max (default 40, in [2, 1000])")
     v.add_argument("--out", default=None, metavar="DIR", action=OutputFolder,
                    help="output folder for vcr.png and vcr.csv (default: none, print only)")
     v.set_defaults(func=cmd_vcr)
-
-
-def _check_positive(name, value, lo: float=0.0):
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > lo):
-        raise ParameterError(f"--{name} = {value} is out of range: must be in ({lo:g}, inf)")
 
 
 def cmd_roots(args: Namespace) -> int:
     from ..errors import RootListError
     from .roots import RootOnContourError, n_unstable, rightmost
 
+    from .roots import MAX_ROOTS
+    check_flags(args, ranges=(("--count", 1, MAX_ROOTS, "the number of roots"),))
     dl, dim = point_from_args(args)
     t0 = time.perf_counter()
     try:
@@ -174,8 +173,8 @@ def _write_chart(ch, out: Path, stem: str) -> None:
 def cmd_chart(args: Namespace) -> int:
     from ..parallel import process_mapper
 
-    if args.workers < 1:
-        raise ParameterError(f"--workers = {args.workers} is out of range: must be in [1, inf)")
+    from ..parallel import MAX_WORKERS
+    check_flags(args, ranges=(("--workers", 1, MAX_WORKERS, "worker processes"),))
     with process_mapper(args.workers) as mapper:
         return _chart(args, mapper)
 
@@ -193,8 +192,9 @@ def _chart(args: Namespace, mapper) -> int:
     from .charts import PRESETS, chart_VL, chart_vl
     from .sweeps import rightmost_along_v
 
+    from .charts import check_chart_VL, check_chart_vl, check_grid
     out = Path(args.out)            # made once the arguments are checked
-    grid = tuple(args.grid) if args.grid else None
+    grid = check_grid(tuple(args.grid), "--grid") if args.grid else None
     written = []
     if args.figure in ("fig2", "fig3", "fig4", "custom"):
         if args.params or args.set:
@@ -204,11 +204,8 @@ def _chart(args: Namespace, mapper) -> int:
         if args.figure == "custom":
             from ..params import DimensionlessParams
             DimensionlessParams(V=1.0, L=1.0, Sigma=args.Sigma, zeta=args.zeta, B=args.B)
-            _check_positive("V-max", args.V_max)
-            _check_positive("omega-max", args.omega_max)
-            _check_positive("L-log", args.L_log)
-            if not args.L_max > args.L_min:
-                raise ParameterError("--L-max must be larger than --L-min")
+            check_chart_VL(args.V_max, (args.L_min, args.L_max), args.L_log,
+                           args.omega_max)
             panels = [dict(Sigma=args.Sigma, zeta=args.zeta, B=args.B,
                            omega_max=args.omega_max, V_range=(0.0, args.V_max),
                            L_range=(args.L_min, args.L_max), L_log=args.L_log)]
@@ -231,8 +228,7 @@ def _chart(args: Namespace, mapper) -> int:
         from ..plotting.charts import plot_chart_vl, save
         import matplotlib.pyplot as plt
         base = _rig_params(args)
-        _check_positive("v-max", args.v_max)
-        _check_positive("l-max", args.l_max)
+        check_chart_vl(args.v_max, (0.01, args.l_max))
         out.mkdir(parents=True, exist_ok=True)
         kwl: dict[str, Any] = {"v_range": (0.0, args.v_max), "l_range": (0.01, args.l_max),
                                "mapper": mapper}
@@ -255,7 +251,7 @@ def _chart(args: Namespace, mapper) -> int:
         from ..plotting.charts import plot_rightmost_vs_v, save
         import matplotlib.pyplot as plt
         base = _rig_params(args)
-        _check_positive("v-max", args.v_max)
+        check_chart_vl(args.v_max, (0.01, 1.0))
         out.mkdir(parents=True, exist_ok=True)
         v = np.linspace(args.v_max / 120, args.v_max, 120)
         r = rightmost_along_v(base, v)
@@ -275,12 +271,12 @@ def _chart(args: Namespace, mapper) -> int:
 
 
 def cmd_vcr(args: Namespace) -> int:
-    from .dsubdivision import vcr_first_island
+    from .dsubdivision import VCR_MAX_POINTS, VCR_SIGMA_MIN, vcr_first_island, vcr_sigmas
 
-    _check_positive("sigma-max", args.sigma_max)
-    if args.n < 2:
-        raise ParameterError(f"--n = {args.n} is out of range: must be in [2, inf)")
-    S = np.concatenate([[0.0], np.geomspace(0.05, args.sigma_max, args.n - 1)])
+    check_flags(args, finite=("--sigma-max",),
+                ranges=(("--sigma-max", VCR_SIGMA_MIN, 1e6, "the largest Sigma"),
+                        ("--n", 2, VCR_MAX_POINTS, "the number of Sigma values")))
+    S = vcr_sigmas(args.sigma_max, args.n)
     V = vcr_first_island(S)
     print("Sigma      V_cr")
     for s, vv in zip(S, V):

@@ -34,10 +34,13 @@ from typing import Any, Callable
 import numpy as np
 
 from ..numeric import NumOrArray
-from ..params import TowedWheelParams, stiffness_integral, stiffness_integral_dimless
+from ..errors import ParameterError
+from ..fields import Range, check_number, field_map
+from ..params import (DimensionlessParams, TowedWheelParams, stiffness_integral,
+                      stiffness_integral_dimless)
 from .charfun import D_limit_L_inf, phi
 
-__all__ = ["hopf_abc", "HopfPoints", "hopf_points_VL", "hopf_points_along_omega",
+__all__ = ["VCR_SIGMA_MIN", "VCR_MAX_POINTS", "vcr_sigmas", "hopf_abc", "HopfPoints", "hopf_points_VL", "hopf_points_along_omega",
            "saddle_node_L", "long_caster_asymptotes", "vcr_first_island",
            "hopf_points_vl", "dimensionless_along_l"]
 
@@ -283,13 +286,37 @@ def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *,
     return Vc[keep], Wc[keep]
 
 
+#: the curve V_cr(Sigma) (``vcr_sigmas``): its first Sigma after 0, and its most values
+#: (each about 25 ms; 1e8 of them ran for ever)
+VCR_SIGMA_MIN = 0.05
+VCR_MAX_POINTS = 1000
+
+
+def vcr_sigmas(sigma_max: float, n: int) -> np.ndarray:
+    """The Sigma values of the curve V_cr(Sigma): 0, then n - 1 geometrically spaced from
+    VCR_SIGMA_MIN to ``sigma_max`` (in [VCR_SIGMA_MIN, 1e6], the range of Sigma; below,
+    the spacing ran backwards from 0.05), n in [2, VCR_MAX_POINTS]."""
+    hi = field_map(DimensionlessParams)["Sigma"].metadata["range"].hi
+    check_number("value", "sigma_max", "the largest Sigma of the curve", sigma_max,
+                 Range(VCR_SIGMA_MIN, hi))
+    if (isinstance(n, bool) or not isinstance(n, (int, np.integer))
+            or not 2 <= n <= VCR_MAX_POINTS):
+        raise ParameterError(f"value 'n' = {n!r} is out of range: the number of Sigma "
+                             f"values must be an integer in [2, {VCR_MAX_POINTS}]")
+    return np.concatenate([[0.0], np.geomspace(VCR_SIGMA_MIN, sigma_max, n - 1)])
+
+
 def vcr_first_island(Sigmas: NumOrArray) -> np.ndarray:
     """V_cr(Sigma) of the first (j = 1) long-caster island, undamped (Fig. 3, lower).
 
-    Tends to 1/(2 pi) as Sigma -> 0 and to 1/pi as Sigma -> infinity.
+    Tends to 1/(2 pi) as Sigma -> 0 and to 1/pi as Sigma -> infinity.  Each Sigma in the
+    range of DimensionlessParams ([0, 1e6]; at 1e300 the quadratic overflowed into a
+    V_cr of 1e299, silently).
     """
+    rng = field_map(DimensionlessParams)["Sigma"].metadata["range"]
     out = []
     for S in np.atleast_1d(Sigmas):
+        check_number("value", "Sigma", "Sigma = sigma/a", S, rng)
         Vc, _ = long_caster_asymptotes(float(S), 0.0, omega_max=2.2 * math.pi, n=3000)
         out.append(Vc[0] if Vc.size else np.nan)
     return np.array(out)

@@ -38,10 +38,10 @@ import numpy as np
 
 from ..numeric import NumOrArray
 from ..errors import RootListError
-from ..params import DimensionlessParams
+from ..params import DimensionlessParams, ParameterError
 from .charfun import Coefficients, D_and_dD, coefficients, quasi_polynomial
 
-__all__ = ["RootOnContourError", "RootListError", "M_MAX", "RootResult", "root_radius", "count_roots_right_of",
+__all__ = ["RootOnContourError", "RootListError", "M_MAX", "MAX_ROOTS", "RootResult", "root_radius", "count_roots_right_of",
            "n_unstable", "roots_in_region", "rightmost", "newton", "count_roots_fn",
            "track_phase_fn", "spectral_candidates_qp"]
 
@@ -59,6 +59,11 @@ class RootOnContourError(ArithmeticError):
 #: about 6 s (V = 3e-4); the next size of the growth, 3089, took minutes with the
 #: retries (V = 2e-4, L = -0.85), the roots then lying out to |lambda| ~ 5000
 M_MAX = 2100
+
+#: the most rightmost roots (Im >= 0) that ``rightmost`` is asked for (``min_roots``,
+#: ``towedwheel roots --count``): at point M 50 list in 0.3 s; 100 moved the region to
+#: Re lambda > -24.6 with 8127 roots, beyond M_MAX (a listing of minutes that then fails)
+MAX_ROOTS = 50
 
 
 def _point(c: Coefficients) -> str:
@@ -439,6 +444,10 @@ def rightmost(p: Coefficients | DimensionlessParams, x0: float | None = None,
     Im >= 0 are found; ``result.rightmost`` is the rightmost root (Im >= 0) and
     ``result.roots`` the complete list in the final region.
     """
+    if (isinstance(min_roots, bool) or not isinstance(min_roots, (int, np.integer))
+            or not 1 <= min_roots <= MAX_ROOTS):
+        raise ParameterError(f"min_roots = {min_roots!r} is out of range: the number of "
+                             f"roots asked for must be an integer in [1, {MAX_ROOTS}]")
     c = p if isinstance(p, Coefficients) else coefficients(p)
     x = -0.5 if x0 is None else x0
     for _ in range(40):

@@ -7,14 +7,14 @@ the CLI take their defaults from ``SolverOptions``: one default per setting.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..fields import Range, check_integer, check_number, param, validate
-from ..params import SPEED_MAX, ParameterError, TowedWheelParams
+# INITIAL_RANGES: defined with the parameters (params.fmu_start_values checks psidot0)
+from ..params import INITIAL_RANGES, SPEED_MAX, ParameterError, TowedWheelParams
 
-__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "INITIAL_RANGES", "check_initial", "SolverOptions",
+__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "INITIAL_RANGES", "check_initial", "check_simulate_arguments", "SolverOptions",
            "check_solver_params", "check_inputs"]
 
 
@@ -136,16 +136,6 @@ class SolverOptions:
 #: tails (5) and the no-kink conditions need sigma > 0 (the FMUs declare this range)
 SIGMA_RANGE = Range(1e-6, 100.0)
 
-#: the initial caster state's ranges (the FMUs declare the same for psi0 and psidot0):
-#: psi0 in the ground frame, any heading once (beyond it a large angle swallows the
-#: step's increments in rounding: psi0 = 1e300 ran with psi constant), psidot0 far above
-#: any caster's shimmy rate (10 Hz at 0.5 rad is 31 rad/s)
-INITIAL_RANGES = {
-    "psi0": ("initial caster angle psi(0), ground frame, rad", Range(-math.pi, math.pi)),
-    "psidot0": ("initial caster angular velocity psidot(0), rad/s", Range(-1e3, 1e3)),
-}
-
-
 def check_initial(psi0: float, psidot0: float) -> None:
     """Validate the initial caster state; a ParameterError names the value and its
     range (INITIAL_RANGES, the FMUs' declared ranges of psi0 and psidot0)."""
@@ -192,3 +182,24 @@ def check_inputs(v: float, w: float = 0.0, wdot: float = 0.0, vdot: float = 0.0)
     for name, val in (("v", v), ("w", w), ("wdot", wdot), ("vdot", vdot)):
         desc, rng = _INPUT_RANGES[name]
         check_number("input", name, f"{name} ({desc})", val, rng)
+
+
+def check_simulate_arguments(params: Any, options: Any, inputs: Any, initial: Any,
+                             progress: Any, keep_solver: Any) -> None:
+    """simulate()'s arguments of the wrong type, refused in one line that names them (a
+    parameter file's path for ``params`` or a dict for ``options`` were AttributeErrors
+    deep in the solver, a list for ``inputs`` a TypeError of dict())."""
+    from collections.abc import Mapping
+    if not isinstance(params, TowedWheelParams):
+        raise ParameterError(f"params = {params!r:.60} is not valid: a TowedWheelParams "
+                             f"(load_params(path) reads a parameter file)")
+    if options is not None and not isinstance(options, SolverOptions):
+        raise ParameterError(f"options = {options!r:.60} is not valid: a SolverOptions or "
+                             f"None (SolverOptions(**settings) from a dict)")
+    for name, val in (("inputs", inputs), ("initial", initial)):
+        if val is not None and not isinstance(val, Mapping):
+            raise ParameterError(f"{name} = {val!r:.60} is not valid: a dict by name or "
+                                 f"None")
+    for name, val in (("progress", progress), ("keep_solver", keep_solver)):
+        if not (isinstance(val, bool) or type(val).__name__ == "bool_"):   # numpy's too
+            raise ParameterError(f"{name} = {val!r:.60} is not valid: True or False")

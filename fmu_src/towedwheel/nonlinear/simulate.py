@@ -21,7 +21,7 @@ import numpy as np
 from .._native import layout as _L
 from ..params import ParameterError, TowedWheelParams, natural_frequency
 from .model import OUTPUT_NAMES, friction_exceeded, friction_limit, friction_note
-from .options import SolverOptions
+from .options import SolverOptions, check_simulate_arguments
 from .base import NonlinearSolver
 from .solver import make_solver
 
@@ -341,6 +341,7 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     says why it stopped where the last run still warns (K re-runs made, the work bound,
     a re-run refused).  docs/nonlinear_model.md, "Refinement".
     """
+    check_simulate_arguments(params, options, inputs, initial, progress, keep_solver)
     check_refine(refine)
     if refine and any(callable((inputs or {}).get(k)) for k in ("v", "w", "wdot", "vdot")):
         raise ParameterError("refine = %d needs constant inputs: with time-varying inputs "

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..params import TowedWheelParams
+from ..params import ParameterError, TowedWheelParams
 from .spec import RunContext, check_points
 from ..fields import Range, param, validate
 from ..fmu_build import ensure_fmu
@@ -26,6 +26,11 @@ from ..importer import unzipped
 
 
 __all__ = ["HitchSettings", "run", "lane_change", "sine_sweep"]
+
+
+#: the start of the lane change (s) and the sweep's fewest communication points per period
+LANE_START = 1.0
+POINTS_PER_PERIOD = 8
 
 
 @dataclass(frozen=True)
@@ -47,9 +52,28 @@ class HitchSettings:
     def __post_init__(self) -> None:
         validate(self)
         check_points(self)
+        # the sweep's highest frequency has at least POINTS_PER_PERIOD communication
+        # points per period (f_end = 100 Hz at h = 0.1 s was aliased to nonsense, silently)
+        f_top = 1.0 / (POINTS_PER_PERIOD * self.h)
+        for name in ("f_start", "f_end"):
+            if getattr(self, name) > f_top:
+                raise ParameterError(
+                    f"setting '{name}' = {getattr(self, name):g} Hz is out of range "
+                    f"together with 'h' = {self.h:g} s: a sweep frequency must be at most "
+                    f"1/({POINTS_PER_PERIOD} h) = {f_top:.4g} Hz ({POINTS_PER_PERIOD} "
+                    f"communication points per period); lower it or h")
+        # the lane change starts at LANE_START s and ends inside the run (at t_end = 1 s
+        # the run ended as it began, with no lane change)
+        if LANE_START + self.lane_duration > self.t_end:
+            raise ParameterError(
+                f"setting 'lane_duration' = {self.lane_duration:g} s is out of range "
+                f"together with 't_end' = {self.t_end:g} s: the lane change starts at "
+                f"{LANE_START:g} s and must end by t_end (lane_duration at most t_end - "
+                f"{LANE_START:g} s, or t_end at least "
+                f"{LANE_START + self.lane_duration:g} s)")
 
 
-def lane_change(t: Any, Y: float, T: float, t0: float = 1.0) -> tuple[Any, Any, Any]:
+def lane_change(t: Any, Y: float, T: float, t0: float = LANE_START) -> tuple[Any, Any, Any]:
     """Quintic lane change of the hitch: offset Y over T seconds starting at t0."""
     s = np.clip((t - t0) / T, 0.0, 1.0)
     inside = (t > t0) & (t < t0 + T)

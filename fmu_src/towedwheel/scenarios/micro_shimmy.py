@@ -37,7 +37,7 @@ class MicroShimmySettings:
 
     t_end: float = param("s", "simulated time", Range(1.0, 1e5), 60.0)
     h: float = param("s", "communication step of the FMU run", Range(1e-5, 1.0), 1e-3)
-    t_star: float = param("s", "time of the deformation snapshot q*(x) (<= t_end)",
+    t_star: float = param("s", "time of the deformation snapshot q*(x) (in [h, t_end])",
                           Range(0.0, 1e5), 59.0)
     window: float = param("s", "final window for amplitudes, spectra and mean powers",
                           Range(0.1, 1e5), 12.0)
@@ -48,10 +48,14 @@ class MicroShimmySettings:
         validate(self)
         check_window(self)
         check_points(self)
-        if self.t_star > self.t_end:
+        # at least one communication step: the snapshot is the nearest communication
+        # point, and the solver's run to it needs a positive time (t_star = 0 wrote four
+        # files, then failed on "t_end = 0.0")
+        if not self.h <= self.t_star <= self.t_end:
             raise ParameterError(
                 f"setting 't_star' = {self.t_star:g} is out of range: t_star (time of the "
-                f"deformation snapshot, s) must be in [0, t_end] = [0, {self.t_end:g}]")
+                f"deformation snapshot, s) must be in [h, t_end] = [{self.h:g}, "
+                f"{self.t_end:g}]")
 
 COLS = ["time", "psi", "psidot", "q_L", "q_R", "F_y", "M_z", "F_hitch_x", "F_hitch_y",
         "slide_frac", "P_tow", "P_visc", "P_slip", "E_stored", "q_absmax", "W_slip"]

@@ -90,6 +90,10 @@ class MicroShimmyRegionSettings:
         if not self.l_to >= self.l_from:
             raise ParameterError(f"setting 'l_to' = {self.l_to:g} is out of range: it must "
                                  f"be in [l_from, 10] = [{self.l_from:g}, 10]")
+        if self.points > 1 and not self.l_to > self.l_from:
+            raise ParameterError(f"setting 'l_to' = {self.l_to:g} is out of range: with "
+                                 f"points = {self.points} it must be in (l_from, 10] = "
+                                 f"({self.l_from:g}, 10] (points = 1: l_from alone)")
 
 
 def island(base: TowedWheelParams, v_max: float) -> tuple[float, float] | None:
@@ -209,6 +213,11 @@ def fold_curve(base: TowedWheelParams, parameter: str, values: Any, *, n: int = 
     """The fold curve: ``region_point`` at every value of ``parameter`` (Dask tasks)."""
     values = [float(x) for x in values]
     check_values(base, parameter, values)
+    if len(set(values)) != len(values):
+        # one task per value (l_from = l_to with points = 3 was a ValueError traceback)
+        raise ParameterError(f"the values of {parameter!r} must differ from each other, "
+                             f"got {', '.join(f'{x:g}' for x in values)} (a range from A to "
+                             f"B with A < B, or one point)")
     ms = parse_meshes(meshes, n)
     params = {k: float(getattr(base, k)) for k in base.__dataclass_fields__}
     tasks = []

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..params import SPEED_MAX, ParameterError, TowedWheelParams
-from ..fields import (Range, check_integer, field_map, nonnegative, param, positive,
+from ..fields import (Range, check_integer, check_number, field_map, nonnegative, param, positive,
                       validate)
 
 __all__ = ["TyreModelParams", "check_tyre_model_inputs", "TYRE_MODEL_NAMES",
@@ -138,6 +138,23 @@ class BenchmarkConfig:
             raise ParameterError(f"unknown tyre model(s) {sorted(unknown)}; valid: "
                                  f"{', '.join(TYRE_MODEL_NAMES)}")
         self.extra = extra or TyreModelParams()
+        self._check()
+
+    def _check(self) -> None:
+        """The grids, the workers and the nonlinear run's time, before any work (a grid
+        of 0 was a ZeroDivisionError, --workers -5 ran and was reported as '-5 worker(s)',
+        a NaN or negative string_nonlinear_t_end was taken)."""
+        from ..linear.charts import check_grid
+        from ..parallel import MAX_WORKERS
+        check_grid((self.n_V, self.n_L), "grid (n_V, n_L)")
+        check_grid(self.vl_grid, "vl_grid")
+        if (isinstance(self.workers, bool) or not isinstance(self.workers, int)
+                or not 1 <= self.workers <= MAX_WORKERS):
+            raise ParameterError(f"option 'workers' = {self.workers!r} is out of range: "
+                                 f"workers must be an integer in [1, {MAX_WORKERS}]")
+        check_number("option", "string_nonlinear_t_end", "the simulated time of the "
+                     "nonlinear stretched string (0: none), s", self.string_nonlinear_t_end,
+                     Range(0.0, 1e4))
 
     def as_dict(self) -> dict[str, Any]:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(self).items()
