@@ -256,6 +256,17 @@ CASES = [
      ["'workers' = -5", "[1, 256]"]),
     ("benchmark-tyres", "bad value", BENCH + ["--string-nonlinear-t-end", "nan"],
      ["'string_nonlinear_t_end' = nan", "[0, 10000]"]),
+    # probe20d: the harness's nonlinear_v took 1000 m/s and refused it after 35 s of
+    # runs; h_max = 1e-300 was numpy's "Maximum allowed dimension exceeded"; '--start =1'
+    # said "has no variable(s) " (an empty name)
+    ("benchmark-tyres", "out of range", BENCH + ["--fmu", "{fmu}", "--setting",
+                                                 "nonlinear_v=1000"],
+     ["--setting nonlinear_v=1000", "'nonlinear_v'", "[0, 150]"]),
+    ("benchmark-tyres", "out of range", BENCH + ["--fmu", "{fmu}", "--setting",
+                                                 "h_max=1e-300"],
+     ["--setting h_max=1e-300", "'h_max'", "[1e-06, 1]"]),
+    ("benchmark-tyres", "not NAME=VALUE", BENCH + ["--fmu", "{fmu}", "--start", "=1"],
+     ["--start", "NAME=VALUE", "'=1'"]),
     ("benchmark-tyres", "usage", BENCH + ["--quiet"], ["unrecognized arguments", "--quiet"]),
     # simulate
     ("simulate", "missing file", ["simulate", "--params", "{tmp}/missing.toml", "--t-end",

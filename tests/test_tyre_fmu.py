@@ -6,6 +6,7 @@ caster-wheel simulation through fmpy (0.3-1.5 s each).
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -433,3 +434,18 @@ class _FakeTyre:
     model_label = "synthetic"
     path = Path("synthetic.fmu")
     start: dict = {}
+
+
+def test_a_harness_run_of_too_many_steps_is_refused_before_it_starts():
+    """probe20d: ``--setting h_max=1e-300`` asked for 1e303 rows and numpy's
+    "Maximum allowed dimension exceeded" escaped as a traceback; h_max is now at least
+    1e-6 s, and a run of more than MAX_HARNESS_STEPS steps (h_max = 1e-6 s over
+    nonlinear_t_end = 1e4 s) is refused before the tyre is touched."""
+    from towedwheel.params import TowedWheelParams
+    from towedwheel.tyres.caster import MAX_HARNESS_STEPS, simulate_fmu
+    with pytest.raises(ParameterError, match=r"'h_max' = 1e-300 .* \[1e-06, 1\]"):
+        TyreHarnessParams(h_max=1e-300)
+    hp = TyreHarnessParams(h_max=1e-6)
+    with pytest.raises(ParameterError, match=r"'h_max' = 1e-06 s and a run of 10000 s .* "
+                                             r"at most " + re.escape(f"{MAX_HARNESS_STEPS:.0e}")):
+        simulate_fmu(None, TowedWheelParams(), 1e4, hp=hp)

@@ -246,6 +246,11 @@ def _kin(x: np.ndarray, p: TowedWheelParams) -> list[float]:
     return [p.v * cp, -p.v * sp - p.l * om, om, psi, -p.l * sp, -p.l * cp * om]
 
 
+#: the most communication steps of one harness run (each keeps a row of 6 doubles:
+#: 480 MB), as the scenarios' MAX_COMM_POINTS
+MAX_HARNESS_STEPS = 10_000_000
+
+
 def comm_step(p: TowedWheelParams, hp: TyreHarnessParams) -> tuple[float, int]:
     """(h, steps per delay 2a/v) of the harness at the wheel ``p``."""
     tau = 2.0 * p.a / p.v
@@ -288,6 +293,14 @@ def simulate_fmu(tyre: Any, p: TowedWheelParams, t_end: float, *, psi0: float = 
         raise ParameterError(f"parameter 'v' = {p.v:g}: the harness needs a towing speed > 0")
     h, n_delay = comm_step(p, hp)
     nsteps = int(math.ceil(t_end / h - 1e-9))
+    if nsteps > MAX_HARNESS_STEPS:
+        # h_max = 1e-300 asked for 1e303 rows: numpy's "Maximum allowed dimension
+        # exceeded" escaped as a traceback
+        raise ParameterError(
+            f"settings 'h_max' = {hp.h_max:g} s and a run of {t_end:g} s are out of range "
+            f"together: the communication step h = {h:.3g} s at v = {p.v:g} m/s gives "
+            f"{nsteps:.3g} steps, at most {MAX_HARNESS_STEPS:.0e} (a row each): raise h_max "
+            f"(or lower n_comm), or shorten the run")
     J, bt, l = p.J_A, p.b_t, p.l
     rec = np.zeros((nsteps + 1, 6))
     x = np.array([psi0, psidot0])

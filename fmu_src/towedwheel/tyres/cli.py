@@ -143,6 +143,8 @@ def _cmd_fmu(args: Namespace, files) -> int:
         if "=" not in item:
             raise ParameterError(f"--start expects NAME=VALUE, got '{item}'")
         k, _, v = item.partition("=")
+        if not k.strip():            # '=1' was "has no variable(s) " (an empty name)
+            raise ParameterError(f"--start expects NAME=VALUE, got '{item}'")
         start[k.strip()] = _fmu_value(v)
     if args.fmu_model:
         start["model"] = args.fmu_model
@@ -152,7 +154,7 @@ def _cmd_fmu(args: Namespace, files) -> int:
     try:
         rows = run(Path(args.fmu), files, hp, start, progress=prog)
     except HarnessError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"towedwheel: harness error: {exc}", file=sys.stderr)
         return 1
     wall = time.perf_counter() - t0
     paths = write_outputs(rows, None, Path(args.out), hp, wall)

@@ -172,7 +172,7 @@ class TyreHarnessParams:
     """
 
     n_comm: float = param("1", "communication steps per delay 2a/v", Range(4.0, 10000.0), 40)
-    h_max: float = param("s", "largest communication step", positive(1.0), 2.5e-3)
+    h_max: float = param("s", "largest communication step", Range(1e-6, 1.0), 2.5e-3)
     t_end: float = param("s", "simulated time of one growth-rate run (fit over the second "
                          "half)", positive(1e4), 6.0)
     psidot0: float = param("rad/s", "initial caster rate of the linear-regime runs",
@@ -188,7 +188,7 @@ class TyreHarnessParams:
                                    nonnegative(1e4), 0.0)
     nonlinear_v: float = param("m/s", "towing speed of the limit-cycle run (0: the set's v if "
                                "unstable there, else the middle of the first unstable range)",
-                               nonnegative(1000.0), 0.0)
+                               nonnegative(SPEED_MAX), 0.0)
 
     def __post_init__(self) -> None:
         validate(self)
