@@ -182,3 +182,30 @@ def test_pythonfmu_do_step_discard_for_a_rejected_input_error_for_a_failed_solve
     sl._driver.solver.status = "failed"
     assert not sl.do_step(0.01, 0.01)
     assert sl.get_integer([STATUS_VR]) == [ERROR]
+
+
+@pytest.mark.parametrize("model", MODELS + ["TowingVehicleNative"])
+@pytest.mark.parametrize("t", [math.nan, 5.0, 0.0])
+def test_a_step_from_another_time_is_discard_in_every_fmu(built, model, t):
+    """doStep's currentCommunicationPoint must be the FMU's time, the end of the last
+    step (1e-9 relative): NaN, a jump ahead or a repeated step is fmi2Discard naming both
+    times, the state and outputs kept, and the step from the right time goes on, in
+    every FMU alike (the pythonfmu slaves: towedwheel.fmu_common.StatusSlave.do_step;
+    the native ones: tw_fmu.c).  Found by probing (session probe20c): TowingCar,
+    TowingVehicle and TowingVehicleNative ignored t and stepped on with fmi2OK."""
+    fmu, vr = slave(built.dir(model), model)
+    outs = [v for v, r in sorted(vr.items(), key=lambda kv: kv[1])
+            if v in ("psi", "F_y", "M_z", "X", "Y", "r", "w")]
+    try:
+        for k in range(2):
+            fmu.doStep(k * 1e-3, 1e-3)
+        before = fmu.getReal([vr[o] for o in outs])
+        assert status(fmu.doStep, t, 1e-3)[0] == DISCARD
+        assert fmu._log.has(DISCARD, "does not match the FMU's time"), fmu._log.messages
+        assert fmu.getBooleanStatus(fmi2Terminated) is True
+        assert fmu.getReal([vr[o] for o in outs]) == before
+        fmu.doStep(2e-3, 1e-3)
+        assert fmu.getBooleanStatus(fmi2Terminated) is False
+    finally:
+        fmu.terminate()
+        fmu.freeInstance()

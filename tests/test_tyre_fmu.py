@@ -433,3 +433,48 @@ class _FakeTyre:
     model_label = "synthetic"
     path = Path("synthetic.fmu")
     start: dict = {}
+
+
+@pytest.mark.parametrize("model", ["pacejka_relaxation", "von_schlippe", "straight_tangent"])
+def test_feedthrough_outputs_never_non_finite(tyre_dir, model):
+    """Direct feedthrough (fmi2GetReal after fmi2SetReal of an input) with finite inputs
+    whose outputs overflow (v_y = 1e308, u = 1e308): the outputs keep their last finite
+    values and a warning names the output and every input; the doStep with those inputs
+    is fmi2Discard, the outputs still the last finite ones.  Found by probing (session
+    probe20c): before, fmi2GetReal returned -inf, inf or NaN with fmi2OK, and they stayed
+    after the discarded step."""
+    for name in ("v_y", "u"):
+        log = Logger()
+        fmu, vr = _slave(tyre_dir, {"model": model}, log)
+        fmu.doStep(0.0, 1e-3)
+        out = [vr["F_y"], vr["M_z"], vr["P_slip"]]
+        before = fmu.getReal(out)
+        fmu.setReal([vr[name]], [1e308])
+        assert fmu.getReal(out) == before
+        assert log.has(1, "outputs not updated", "not finite for the inputs",
+                       f"{name} = 1e+308"), log.messages
+        with pytest.raises(FMICallException) as e:
+            fmu.doStep(1e-3, 1e-3)
+        assert e.value.status == 2                                  # fmi2Discard
+        assert fmu.getReal(out) == before and all(math.isfinite(x) for x in before)
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def test_declared_range_of_v_is_what_initialisation_accepts(tyre_dir):
+    """The nominal rolling speed v: every reference model refuses v = 0 (the delay
+    2a/v), so modelDescription.xml declares (0, 150] (min 5e-324, the next double above
+    0); v = 0 is fmi2Error naming the range; the declared min and max initialise.  Found
+    by probing (session probe20c): before, the FMU declared min 0 (the towed wheel's
+    [0, 150]) and refused it at initialisation."""
+    md = read_model_description(tyre_dir)
+    v = next(x for x in md.modelVariables if x.name == "v")
+    assert float(v.min) == 5e-324 and float(v.max) == 150.0
+    log = Logger()
+    fmu, vr = _slave(tyre_dir, {"v": 0.0}, log, init=False)
+    assert_init_error(fmu, log, "parameter 'v' = 0 is out of range")
+    assert any("(0, 150]" in m for _, m in log.messages), log.messages
+    for x in (float(v.min), float(v.max)):
+        fmu, vr = _slave(tyre_dir, {"v": x, "model": "brush"})
+        fmu.terminate()
+        fmu.freeInstance()

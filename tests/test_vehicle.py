@@ -251,3 +251,36 @@ def test_trailer_inertia_comes_from_the_system_or_the_fmu(fmus):
     assert trailer_value(bare, "l_c") == TowedWheelParams().l_c
     with pytest.raises(KeyError, match="no variable 'l_cc'"):
         trailer_value(bare, "l_cc")
+
+
+def test_car_fmu_refuses_a_step_with_a_non_finite_result(built):
+    """TowingCar.fmu (the linear car, stepped exactly by the matrix exponential): a step
+    whose result is not finite (h = 1e300 s) is fmi2Discard with a message naming h and
+    the inputs, the state and outputs kept, and the run goes on.  Found by probing
+    (session probe20c): before, the step answered OK with the outputs NaN; BicycleCar
+    the same (StepRejected)."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _fmi import close, slave
+    from fmpy.fmi1 import FMICallException
+    from towedwheel.errors import StepRejected
+    fmu, vr = slave(built.dir("TowingCar"), "car")
+    outs = [vr[k] for k in ("X", "Y", "psi_c", "r", "w", "wdot", "P_hitch")]
+    try:
+        fmu.doStep(0.0, 0.01)
+        before = fmu.getReal(outs)
+        with pytest.raises(FMICallException) as e:
+            fmu.doStep(0.01, 1e300)
+        assert e.value.status == 2                                      # fmi2Discard
+        assert fmu._log.has(2, "non-finite car state after the step h = 1e+300 s",
+                            "the state before it is kept"), fmu._log.messages
+        assert fmu.getReal(outs) == before
+        fmu.doStep(0.01, 0.01)
+    finally:
+        close(fmu)
+    car = BicycleCar(CarParams())
+    car.step(0.01)
+    st = car.get_state()
+    with pytest.raises(StepRejected, match="non-finite car state"):
+        car.step(1e300)
+    assert car.get_state() == st

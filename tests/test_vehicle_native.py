@@ -378,3 +378,108 @@ def test_braking_starts_brake_start_after_the_start_time(built):
         finally:
             close(fmu)
     assert first == {0.0: 200, 10.0: 200}, first
+
+
+def _step3(fmu, t, h):
+    """fmi3DoStep's status (0 OK, 2 Discard, ...) through fmpy's FMU3Slave."""
+    try:
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        return 0
+    except FMICallException as e:
+        return e.status
+
+
+def _vehicle(built, model, start=None):
+    if model == CAR3:
+        return slave3(built.dir(CAR3), start=start)
+    return slave(built.dir(model), name="car", start=start)
+
+
+def _get(fmu, vr):
+    get = fmu.getFloat64 if hasattr(fmu, "getFloat64") else fmu.getReal
+    return get([vr[o] for o in OUTPUTS])
+
+
+def _set(fmu, vr, name, x):
+    (fmu.setFloat64 if hasattr(fmu, "setFloat64") else fmu.setReal)([vr[name]], [x])
+
+
+@pytest.mark.parametrize("model", [CAR, CAR3, "TowingVehicle"])
+def test_a_runaway_step_is_discard_with_the_state_kept(built, model):
+    """A finite hitch force far beyond the tyres' grip (F_hitch_y = 1e10 N) makes the car
+    run away within a few steps: the step whose state or outputs are not finite is
+    fmi2Discard with a message naming the inputs, the state before it kept (the outputs
+    finite and unchanged), and the run goes on at that time with a sane force.  Found by
+    probing (session probe20c): before, every step answered OK and the outputs turned
+    NaN after 3 steps (native FMI 2.0 and 3.0 and the pythonfmu TowingVehicle alike)."""
+    fmu, vr = _vehicle(built, model)
+    try:
+        t, h = 0.0, 0.01
+        assert _step3(fmu, t, h) == 0
+        t += h
+        _set(fmu, vr, "F_hitch_y", 1e10)
+        for _ in range(20):
+            before = _get(fmu, vr)
+            st = _step3(fmu, t, h)
+            if st != 0:
+                break
+            t += h
+        assert st == 2, st                                            # fmi2Discard
+        assert fmu._log.has(2, "non-finite vehicle state", "F_hitch_y = 1e+10",
+                            "the state before it is kept"), fmu._log.messages
+        after = _get(fmu, vr)
+        assert after == before and all(math.isfinite(x) for x in after)
+        _set(fmu, vr, "F_hitch_y", 0.0)
+        assert _step3(fmu, t, h) == 0                                 # goes on
+    finally:
+        close(fmu)
+    car = PlanarCar(PlanarCarParams(), 0.0)                           # the library alike
+    car.step(0.01, 0.0, 0.0, 0.0, 1e10)
+    from towedwheel.errors import StepRejected
+    with pytest.raises(StepRejected, match="non-finite vehicle state"):
+        for _ in range(20):
+            car.step(0.01, 0.0, 0.0, 0.0, 1e10)
+    assert all(math.isfinite(x) for x in car.out.values())
+
+
+@pytest.mark.parametrize("model", [CAR, CAR3, "TowingVehicle"])
+@pytest.mark.parametrize("h", [1e300, 10001.0])
+def test_a_step_of_too_many_sub_steps_is_discard(built, model, h):
+    """A communication step of more than 1e7 sub-steps of h_max is refused (fmi2Discard,
+    the message names h, the count, h_max and the longest h), at once, the state kept.
+    Found by probing: before, h = 1e300 was undefined behaviour in the native car
+    ((long) of 1e303 sub-steps: one giant step, OK, X = 6e299) and looped for ever in
+    the Python car; h = 1e6 ran 1e9 sub-steps."""
+    fmu, vr = _vehicle(built, model)
+    try:
+        assert _step3(fmu, 0.0, 0.01) == 0
+        before = _get(fmu, vr)
+        assert _step3(fmu, 0.01, h) == 2                              # fmi2Discard
+        assert fmu._log.has(2, f"communication step h = {h:g} s needs",
+                            "sub-steps of at most h_max = 0.001 s",
+                            "at most 1e+07 in one doStep, h in (0, 10000] s"), \
+            fmu._log.messages
+        assert _get(fmu, vr) == before
+        assert _step3(fmu, 0.01, 0.01) == 0
+    finally:
+        close(fmu)
+
+
+@pytest.mark.parametrize("model", [CAR, CAR3])
+@pytest.mark.parametrize("t", [math.nan, 5.0, 0.0])
+def test_a_step_from_another_time_is_discard(built, model, t):
+    """doStep's currentCommunicationPoint must be the car's time (the end of the last
+    step, within 1e-9 relative, as the wheel's): NaN, a jump ahead or a repeated step is
+    fmi2Discard naming both times, the state kept.  Found by probing: before, the car
+    ignored t and stepped on (FMI 2.0 and 3.0; the pythonfmu vehicles: test_fmu_statuses)."""
+    fmu, vr = _vehicle(built, model)
+    try:
+        assert _step3(fmu, 0.0, 0.01) == 0
+        before = _get(fmu, vr)
+        assert _step3(fmu, t, 0.01) == 2                              # fmi2Discard
+        assert fmu._log.has(2, f"doStep current time t = {t:.17g} does not match the "
+                            "FMU's time 0.01"), fmu._log.messages
+        assert _get(fmu, vr) == before
+        assert _step3(fmu, 0.01, 0.01) == 0
+    finally:
+        close(fmu)

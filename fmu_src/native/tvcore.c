@@ -256,7 +256,8 @@ int tv_do_step(tv_core *c, double h, double delta, double a_cmd, double F_hitch_
 {
     static const char *const names[5] = {"delta", "a_cmd", "F_hitch_x", "F_hitch_y", "h"};
     const double in[5] = {delta, a_cmd, F_hitch_x, F_hitch_y, h};
-    double *st = c->st, *s = st + TV_ST_S, dt, dl = 0.0, ac = 0.0;
+    double *st = c->st, *s = st + TV_ST_S, dt, ms, dl = 0.0, ac = 0.0;
+    double before[TV_STATE_SIZE];
     long m, j;
     int i, n;
     for (i = 0; i < 5; i++)
@@ -268,8 +269,20 @@ int tv_do_step(tv_core *c, double h, double delta, double a_cmd, double F_hitch_
         snprintf(c->msg, sizeof c->msg, "communication step h = %g must be > 0", h);
         return TV_DISCARD;
     }
-    m = (long)ceil(h / P(c, h_max) - 1e-9);
+    /* the sub-step count as a double first: (long) of a count beyond LONG_MAX (h = 1e300)
+     * was undefined behaviour (one giant step), and a count of 1e9 a doStep that did not
+     * return for minutes */
+    ms = ceil(h / P(c, h_max) - 1e-9);
+    if (!(ms <= TV_MAX_SUBSTEPS)) {
+        snprintf(c->msg, sizeof c->msg, "communication step h = %g s needs %.3g sub-steps "
+                 "of at most h_max = %g s: at most %.0e in one doStep, h in (0, %g] s; take "
+                 "shorter communication steps", h, ms, P(c, h_max), TV_MAX_SUBSTEPS,
+                 TV_MAX_SUBSTEPS * P(c, h_max));
+        return TV_DISCARD;
+    }
+    m = (long)ms;
     if (m < 1) m = 1;
+    memcpy(before, st, sizeof before);   /* restored if the step runs away */
     dt = h / (double)m;
     if (dt != st[TV_ST_DT]) {   /* a new sub-step: rebase the clock */
         st[TV_ST_TBASE] = clock_now(st);
@@ -298,6 +311,17 @@ int tv_do_step(tv_core *c, double h, double delta, double a_cmd, double F_hitch_
     }
     st[TV_ST_K] += 1.0;
     update_outputs(c, dl, ac, F_hitch_x, F_hitch_y);
+    for (i = 0; i < TV_STATE_SIZE; i++)
+        if (!isfinite(st[i])) {
+            /* a runaway (a hitch force far beyond the tyres' grip, ...): before, the
+             * outputs turned NaN with the step answered OK */
+            double tf = clock_now(st);
+            memcpy(st, before, sizeof before);
+            snprintf(c->msg, sizeof c->msg, "non-finite vehicle state at t = %g s (inputs "
+                     "delta = %g, a_cmd = %g, F_hitch_x = %g, F_hitch_y = %g): the step is "
+                     "not taken, the state before it is kept", tf, delta, a_cmd, F_hitch_x, F_hitch_y);
+            return TV_DISCARD;
+        }
     return TV_OK;
 }
 

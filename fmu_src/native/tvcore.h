@@ -89,8 +89,11 @@ TV_API void tv_core_free(tv_core *c);
  * TV_ERROR with the reason as tv_core_create. */
 TV_API int tv_initial_outputs(const tv_params *p, double t0, double out[TV_NOUT], char *err,
                               size_t errlen);
+/* the most sub-steps of one doStep (planar.MAX_SUBSTEPS): h <= TV_MAX_SUBSTEPS h_max */
+#define TV_MAX_SUBSTEPS 1e7
 /* One communication step of length h with the inputs held (PlanarCar.step): TV_OK, or
- * TV_DISCARD with the state unchanged and a message (a non-finite input, h <= 0). */
+ * TV_DISCARD with the state unchanged and a message (a non-finite input, h <= 0, h of
+ * more than TV_MAX_SUBSTEPS sub-steps, a step whose state or outputs are not finite). */
 TV_API int tv_do_step(tv_core *c, double h, double delta, double a_cmd, double F_hitch_x,
                       double F_hitch_y);
 TV_API const char *tv_message(const tv_core *c);

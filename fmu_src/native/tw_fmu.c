@@ -201,6 +201,19 @@ int twf_do_step(twf *c, double t, double h)
                    "%sExitInitializationMode first", c->api, c->api, c->api);
     }
     if (!c->core) return ERR(c, "not initialised: %s", c->err);
+    {
+        /* the master's time must be the FMU's (every model: before, the vehicle ignored
+         * t and stepped from a NaN or a wrong time); the tolerance is the wheel core's */
+        double tc = c->model->time(c->core), tol = 1e-9 * (fabs(tc) > 1.0 ? fabs(tc) : 1.0);
+        if (isfinite(h) && tol < 1e-9 * h) tol = 1e-9 * h;
+        if (!(isfinite(t) && fabs(t - tc) <= tol)) {
+            c->discarded = 1;
+            return twf_msg(c, TWF_DISCARD, "%s: doStep(t = %.17g, h = %.17g) rejected: "
+                           "doStep current time t = %.17g does not match the FMU's time "
+                           "%.17g (set a saved state to go back in time)", c->model->id, t,
+                           h, t, tc);
+        }
+    }
     rc = c->model->do_step(c->core, c->val, t, h);
     c->discarded = rc == TWF_DISCARD;
     if (rc == TWF_OK) return TWF_OK;

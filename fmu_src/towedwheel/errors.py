@@ -21,7 +21,7 @@ Warnings are not failures: they are returned (the driver's ``do_step``) or logge
 
 from __future__ import annotations
 
-__all__ = ["ParameterError", "RootListError", "ShootingError", "SolverFailure"]
+__all__ = ["ParameterError", "RootListError", "ShootingError", "SolverFailure", "StepRejected"]
 
 
 class ParameterError(ValueError):
@@ -33,6 +33,11 @@ class ParameterError(ValueError):
 
 class SolverFailure(FloatingPointError):
     """The solver's state became non-finite; the solver is failed (``status``)."""
+
+
+class StepRejected(ValueError):
+    """A vehicle's communication step refused (too many sub-steps, a non-finite result);
+    the vehicle's state is unchanged (its FMUs answer fmi2Discard)."""
 
 
 class ShootingError(RuntimeError):

@@ -330,8 +330,17 @@ class StatusSlave(Fmi2Slave):
                              f"after fmi2Reset and initialise again"}[self._mode]
             self.refuse(f"fmi2DoStep refused: {what}")
             return False
+        t, h, tc = float(current_time), float(step_size), float(self._t_last or 0.0)
+        tol = max(1e-9 * max(1.0, abs(tc)), 1e-9 * h if math.isfinite(h) else 0.0)
+        if not (math.isfinite(t) and abs(t - tc) <= tol):
+            # every slave (the wheel core's check, tw_fmu.c's): before, the vehicles
+            # ignored t and stepped from a NaN or a wrong time
+            self.refuse(f"doStep(t = {current_time}, h = {step_size}) rejected: doStep "
+                        f"current time t = {t!r} does not match the FMU's time {tc!r} (set "
+                        f"a saved state to go back in time)", Fmi2Status.discard)
+            return False
         try:
-            self._step(float(current_time), float(step_size))
+            self._step(t, h)
         except SolverFailure as exc:     # the solver had failed before: only a saved state
             self.refuse(f"doStep(t = {current_time}, h = {step_size}): {exc}")   # fmi2Error
             return False

@@ -236,7 +236,16 @@ class TyreStepper:
         if self.n_steps == 0:
             self.pre_kin[0] = kin.u
         self._cur, self._cur_t = (self.z, np.zeros(self.nz)), self.t
-        _, out = self._rates(self.t, self.z, kin)
+        with np.errstate(all="ignore"):
+            _, out = self._rates(self.t, self.z, kin)
+        bad = [name for name, x in (("F_y", out.F_y), ("M_z", out.M_z),
+                                    ("P_slip", out.contact.get("P_slip", 0.0)))
+               if not math.isfinite(float(x))]
+        if bad:    # before: the NaN or inf went out through fmi2GetReal with fmi2OK
+            raise StepRejected(
+                f"output(s) {', '.join(bad)} not finite for the inputs "
+                + ", ".join(f"{f} = {getattr(kin, f):g}" for f in KIN_FIELDS)
+                + " (finite outputs need inputs of a rolling wheel's size)")
         return out
 
     # -- one communication step -----------------------------------------------------------

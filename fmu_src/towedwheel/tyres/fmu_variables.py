@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from ..fmu_interface import FmuVar
 from ..params import TowedWheelParams
-from ..fields import describe_fields
+from ..fields import describe_fields, positive
 from .base import KIN_FIELDS
 from .fmu_adapter import TYRE_WHEEL_FIELDS
 from .params import TYRE_MODEL_NAMES, TyreFmuOptions, TyreModelParams
@@ -57,7 +57,11 @@ def _variables() -> list[FmuVar]:
         if name == "v":
             desc = ("nominal rolling speed of the wheel: the delay 2a/v of the delay models "
                     "(the harness sets the towing speed)")
-        out.append(FmuVar.real_parameter(d, description=desc))
+        # v: every reference model refuses v = 0 (the delay 2a/v), so the declared range
+        # is (0, v_max] (min 5e-324), not the towed wheel's [0, v_max] (before the
+        # probe20c session modelDescription.xml declared min 0, refused at initialisation)
+        rng = positive(d["range"].hi) if name == "v" else None
+        out.append(FmuVar.real_parameter(d, description=desc, range=rng))
     for d in describe_fields(TyreModelParams):
         out.append(FmuVar.real_parameter(d))
     for name in ("F_y", "M_z", "P_slip"):

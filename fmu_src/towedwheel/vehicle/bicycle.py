@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm
 
+from ..errors import StepRejected
 from ..params import ParameterError
 from ..numeric import NumOrArray
 from .params import CarParams, PlanarCarParams
@@ -153,15 +154,25 @@ class BicycleCar:
                                      f"finite real number")
         if not (math.isfinite(h) and h > 0):
             raise ParameterError(f"communication step h = {h} must be finite and > 0")
+        before = self.get_state()   # restored if the step runs away
         self.delta = self.steering(self.t, delta_in)
         self.u = np.array([self.delta, self._force_car_frame(F_hx, F_hy)])
         P_before = self.out["P_hitch"]
-        Phi, Gam = self._phi(h)
-        self.s = Phi @ self.s + Gam @ self.u
-        self.t += h
-        self.X = self.c.U * (self.t - self.t0)
-        self.out = self._outputs(F_hx, F_hy)
-        self.W_hitch += 0.5 * h * (P_before + self.out["P_hitch"])
+        with np.errstate(all="ignore"):
+            Phi, Gam = self._phi(h)
+            self.s = Phi @ self.s + Gam @ self.u
+            self.t += h
+            self.X = self.c.U * (self.t - self.t0)
+            self.out = self._outputs(F_hx, F_hy)
+            self.W_hitch += 0.5 * h * (P_before + self.out["P_hitch"])
+        flat = [*self.s, self.t, self.X, self.W_hitch, *self.out.values()]
+        if not all(math.isfinite(float(x)) for x in flat):
+            # before: h = 1e300 (or a huge hitch force) answered OK with NaN outputs
+            self.set_state(before)
+            raise StepRejected(
+                f"non-finite car state after the step h = {h:g} s (inputs delta = "
+                f"{delta_in:g}, F_hitch_x = {F_hx:g}, F_hitch_y = {F_hy:g}): the step is "
+                f"not taken, the state before it is kept")
 
     def _outputs(self, F_hx: float, F_hy: float) -> dict[str, Any]:
         c = self.c

@@ -81,14 +81,19 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import StepRejected
 from ..params import ParameterError
 from ..numeric import NumOrArray
 from .bicycle import lane_path
 from .params import PlanarCarParams
 
-__all__ = ["PlanarCar", "OUTPUTS", "UNITS", "magic_formula", "G"]
+__all__ = ["PlanarCar", "OUTPUTS", "UNITS", "magic_formula", "G", "MAX_SUBSTEPS",
+           "StepRejected"]
 
 G = 9.81
+#: the most RK4 sub-steps of one communication step (tvcore.h: TV_MAX_SUBSTEPS)
+MAX_SUBSTEPS = 10_000_000
+
 OUTPUTS = ("X", "Y", "psi_c", "U", "V", "r", "X_hitch", "Y_hitch", "v_hitch_x", "v_hitch_y", "a_hitch_x",
            "a_hitch_y", "v", "w", "wdot", "delta_applied", "a_cmd_applied", "F_yf", "F_yr",
            "P_hitch", "P_drive")
@@ -245,10 +250,22 @@ class PlanarCar:
                 raise ParameterError(f"input '{name}' = {val} is not finite")
         if not h > 0.0:
             raise ParameterError(f"communication step h = {h} must be > 0")
-        m = max(1, int(math.ceil(h / self.c.h_max - 1e-9)))
+        ms = math.ceil(h / self.c.h_max - 1e-9)
+        if ms > MAX_SUBSTEPS:      # before: h = 1e300 looped for ever
+            raise StepRejected(
+                f"communication step h = {h:g} s needs {ms:.3g} sub-steps of at most "
+                f"h_max = {self.c.h_max:g} s: at most {MAX_SUBSTEPS:.0e} in one doStep, h in "
+                f"(0, {MAX_SUBSTEPS * self.c.h_max:g}] s; take shorter communication steps")
+        m = max(1, int(ms))
+        before = self.get_state()  # restored if the step runs away
         dt = h / m
         if dt != self.dt:          # a new sub-step: rebase the clock
             self.t_base, self.i, self.dt = self.t_base + self.i * self.dt, 0, dt
+        with np.errstate(all="ignore"):      # a runaway is refused below, not warned
+            self._sub_steps(m, dt, delta, a_cmd, F_hitch_x, F_hitch_y, before)
+
+    def _sub_steps(self, m: int, dt: float, delta: float, a_cmd: float, F_hitch_x: float,
+                   F_hitch_y: float, before: dict[str, Any]) -> None:
         for _ in range(m):
             self._advance_phase()
             dl, ac = self._controls(delta, a_cmd)
@@ -270,6 +287,16 @@ class PlanarCar:
             self.t = self.t_base + self.i * self.dt
         self.k += 1
         self._update_outputs(dl, ac, F_hitch_x, F_hitch_y)
+        flat = [*self.s, self.t_base, self.dt, self.turned, self.dist, *self.out.values()]
+        if not all(math.isfinite(x) for x in flat):
+            # a runaway (a hitch force far beyond the tyres' grip, ...): before, the
+            # outputs turned NaN with the step answered OK
+            tf = self.t
+            self.set_state(before)
+            raise StepRejected(
+                f"non-finite vehicle state at t = {tf:g} s (inputs delta = {delta:g}, "
+                f"a_cmd = {a_cmd:g}, F_hitch_x = {F_hitch_x:g}, F_hitch_y = {F_hitch_y:g}): "
+                f"the step is not taken, the state before it is kept")
 
     def _update_outputs(self, delta: float, a_cmd: float, Fhx_g: float,
                         Fhy_g: float) -> None:
