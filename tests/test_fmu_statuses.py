@@ -96,6 +96,27 @@ def test_discarded_step_then_terminated_and_last_time(built, model):
 
 
 @pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel"])
+def test_a_step_of_too_many_internal_steps_is_discard_with_the_state_kept(built, model):
+    """A communication step beyond TW_MAX_STEPS_PER_DOSTEP = 1e9 internal steps (h =
+    1e300 at point M never returned before the twentieth session): fmi2Discard naming h,
+    the step count and the longest h, the state as before (psi, the time); the run then
+    goes on with an ordinary step."""
+    log = Logger()
+    fmu, vr = slave(built.dir(model), model, start={"psidot0": -2.0}, logger=log)
+    fmu.doStep(0.0, 1e-3)
+    psi = fmu.getReal([vr["psi"]])
+    assert status(fmu.doStep, 1e-3, 1e300)[0] == DISCARD
+    assert log.has(DISCARD, "communication step h = 1e+300 s needs"), log.messages
+    assert log.has(DISCARD, "at most 1e+09 in one doStep"), log.messages
+    assert fmu.getReal([vr["psi"]]) == psi
+    assert fmu.getRealStatus(fmi2LastSuccessfulTime) == 1e-3
+    fmu.doStep(1e-3, 1e-2)                     # the state is whole: the run goes on
+    assert fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(1.1e-2, abs=1e-15)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel"])
 def test_fmpy_simulate_stops_at_a_rejected_input(built, model):
     """fmpy.simulate_fmu with an input out of range from t = 3 ms: the run ends at the
     last successful time (before: the native FMU answered fmi2Terminated = false and

@@ -753,6 +753,15 @@ int tw_driver_do_step(tw_core *c, double t, double h, double v_hitch_x, double v
             return TW_DISCARD;
         }
     }
+    if (!(h / st[TW_ST_DT] <= TW_MAX_STEPS_PER_DOSTEP)) {
+        /* the steps at the step in use (one that follows the speed is at least
+         * 1/TW_MAX_STEPS_PER_S, so the bound holds within that factor) */
+        snprintf(c->msg, TW_MSG, "communication step h = %g s needs %.3g internal steps of "
+                 "dt = %g s: at most %.0e in one doStep, h in [0, %g] s; take shorter "
+                 "communication steps", h, h / st[TW_ST_DT], st[TW_ST_DT],
+                 TW_MAX_STEPS_PER_DOSTEP, TW_MAX_STEPS_PER_DOSTEP * st[TW_ST_DT]);
+        return TW_DISCARD;
+    }
     memcpy(c->backup, st, c->nst * sizeof(double));   /* restored if the step fails */
     c->ncap_backup = c->ncap;
     /* psi_rel is relative to the velocity held over this step (the last defined

@@ -144,6 +144,10 @@ enum { TW_OK = 0, TW_DISCARD = 1, TW_ERROR = 2, TW_WARNING = 3 };
 #define TW_V_COURANT 3.0
 #define TW_COURANT_GROWTH 4.0
 #define TW_MAX_STEPS_PER_S 1e6
+/* The most internal steps of one doStep (about half an hour of work at 2 us a step): a
+ * longer communication step is fmi2Discard, the state unchanged (h = 1e300 at point M
+ * asked for 3e303 steps and never returned). */
+#define TW_MAX_STEPS_PER_DOSTEP 1e9
 /* accuracy monitor: the residual is measured against the dissipated energy, but not
  * against less than this fraction of the tyre's energy at its friction limit,
  * (mu_s F_z)^2 / (2 c_y), c_y = 2 k (a + sigma): early in a run, when next to nothing is

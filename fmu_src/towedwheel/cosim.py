@@ -44,6 +44,7 @@ import numpy as np
 
 from .nonlinear.model import OUTPUT_NAMES, friction_exceeded, friction_note
 from .nonlinear.options import check_inputs
+from ._native import layout as _L
 from .errors import ParameterError, SolverFailure
 
 from .nonlinear.base import NonlinearSolver
@@ -317,6 +318,11 @@ class PythonDriver(CoSimDriver):
         if s.status != "running":
             raise SolverFailure(f"solver failed: the solver failed before (status "
                                 f"{s.status}): set a saved state")
+        if not h / s.dt <= _L.MAX_STEPS_PER_DOSTEP:      # as tw_driver_do_step
+            raise ParameterError(
+                f"communication step h = {h:g} s needs {h / s.dt:.3g} internal steps of "
+                f"dt = {s.dt:g} s: at most {_L.MAX_STEPS_PER_DOSTEP:.0e} in one doStep, h in "
+                f"[0, {_L.MAX_STEPS_PER_DOSTEP * s.dt:g}] s; take shorter communication steps")
         d = self.diff_state
         if d[0] != 0.0:      # as tw_driver_do_step
             dtc, ax, ay = t - d[3], d[4], d[5]

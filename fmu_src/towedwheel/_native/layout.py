@@ -33,3 +33,4 @@ def state_size(n: int) -> int:
 OK, DISCARD, ERROR, WARNING = 0, 1, 2, 3   # TW_OK, TW_DISCARD, TW_ERROR, TW_WARNING
 # the step rule's constants (twcore.h)
 STEPS_PER_PERIOD, STAB_SAFETY, V_COURANT, COURANT_GROWTH, MAX_STEPS_PER_S = 120.0, 0.5, 3.0, 4.0, 1e6
+MAX_STEPS_PER_DOSTEP = 1e9   # twcore.h TW_MAX_STEPS_PER_DOSTEP
