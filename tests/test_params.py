@@ -219,3 +219,12 @@ def test_range_open_ends_are_excluded(lo_open, hi_open, text):
                 check_number("parameter", "x", "x", end, r)
         else:
             assert check_number("parameter", "x", "x", end, r) == end
+
+
+def test_wrong_types_are_parameter_errors_naming_what_is_expected():
+    """load_params(5) (a TypeError of Path() before the twentieth session) and
+    to_dimensionless("x") (an AttributeError): one ParameterError that says what to give."""
+    with pytest.raises(ParameterError, match="is not a path"):
+        load_params(5)
+    with pytest.raises(ParameterError, match="is not a TowedWheelParams"):
+        to_dimensionless("x")

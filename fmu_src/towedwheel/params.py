@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, TypeVar
@@ -178,6 +179,10 @@ def to_dimensionless(p: TowedWheelParams) -> DimensionlessParams:
 
     Needs v > 0 (V is proportional to v) and b > 0 when b_t > 0 (B = b_t/(2 a^3 b)).
     """
+    if not isinstance(p, TowedWheelParams):
+        # to_dimensionless("x") was an AttributeError
+        raise ParameterError(f"{p!r:.60} is not a TowedWheelParams: load_params(path) "
+                             f"reads a parameter file")
     if not p.v > 0.0:
         raise ParameterError(
             f"parameter 'v' = {p.v:g} is out of range: v (towing speed, m/s) must be in "
@@ -279,6 +284,10 @@ def load_params(path: str | Path, cls: type[Any] = TowedWheelParams,
     Without ``base`` the file must give every parameter; a missing one is an error that
     names it.  ``base`` is a path relative to the file; bases may chain (no cycles).
     """
+    if not isinstance(path, (str, os.PathLike)):
+        # load_params(5) was a TypeError of Path()
+        raise ParameterError(f"parameter file {path!r} is not a path: give the file's "
+                             f"path as a str or Path")
     path = Path(path)
     data = read_toml(path, "parameter file")
     unknown = set(data) - {"parameters", "meta", "base"}
