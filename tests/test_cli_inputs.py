@@ -269,7 +269,8 @@ def test_no_orbit_found_is_one_line_and_exit_1(monkeypatch, capsys, tmp_path):
     rc = main(["continuation", "--params", "table2_rig", "--from", "0", "--to", "0.3",
                "--out", str(tmp_path / "o"), "--no-progress"])
     err = capsys.readouterr().err
-    assert rc == 1 and err.startswith("towedwheel: solver error: the motion at 0.0 m/s")
+    assert rc == 1 and err.startswith("towedwheel: solver error: no orbit to start the "
+                                      "continuation from at v = 0 (--from): the motion at")
     assert len(err.strip().splitlines()) == 1
 
 

@@ -245,7 +245,7 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
     vanishing amplitude, ``nonlinear.fold.branch_to_end``) and run statistics."""
     import time
 
-    from ..nonlinear.periodic import continue_branch, find_orbit
+    from ..nonlinear.periodic import ShootingError, continue_branch, find_orbit
     if parameter not in base.__dataclass_fields__:
         raise ParameterError(f"--parameter {parameter!r} is not a parameter of the towed "
                              f"wheel: one of {', '.join(base.__dataclass_fields__)}")
@@ -260,7 +260,12 @@ def compute_branch(base: TowedWheelParams, *, parameter: str = "v", p_from: floa
     t0 = time.perf_counter()
     opts = periodic_options(n)
     start_p = base.replace(**{parameter: float(p_from)})
-    start = find_orbit(start_p, opts, psidot0=psidot0, t_settle=t_settle)
+    try:
+        start = find_orbit(start_p, opts, psidot0=psidot0, t_settle=t_settle)
+    except ShootingError as exc:
+        # the start's own message names the speed only ("at 0.145 m/s" for --parameter F_z)
+        raise ShootingError(f"no orbit to start the continuation from at {parameter} = "
+                            f"{p_from:g} (--from): {exc}") from None
     if not start.stable:
         raise ParameterError(f"the orbit found by simulation at {parameter} = {p_from} is "
                              f"not stable: start the continuation on the stable branch")
