@@ -237,3 +237,100 @@ def test_ssv_booleans_are_read_as_xs_boolean():
     for raw in ("yes", "", "2"):
         with pytest.raises(ParameterError, match="not an xs:boolean"):
             read_typed_value(ET.Element(ns + "Boolean", {"value": raw}))
+
+
+def _variant(archive_path, tmp_path, name, edit):
+    """A copy of the archive with its SystemStructure.ssd passed through ``edit``."""
+    out = tmp_path / f"{name}.ssp"
+    with zipfile.ZipFile(archive_path) as zi, zipfile.ZipFile(out, "w") as zo:
+        for it in zi.infolist():
+            data = zi.read(it)
+            if it.filename == "SystemStructure.ssd":
+                new = edit(data.decode())
+                assert new != data.decode(), name           # the edit took
+                data = new.encode()
+            zo.writestr(it, data)
+    return out
+
+
+_M = '<ssv:Parameter name="m">\n                    <ssv:Real value="10.0" />'
+
+
+def test_bad_values_of_an_archive_are_errors_naming_them(archive, tmp_path):
+    """A parameter value, a time or a connection of an archive that cannot be read is a
+    ParameterError naming it (before the twentieth session a bare ValueError of float()
+    or int(), an IndexError for a parameter without its typed value, a KeyError in the
+    run for a connection to a component that is not there)."""
+    import re
+
+    from towedwheel.params import ParameterError
+    from towedwheel.system import read_ssp
+    ssp = archive[0]
+    cases = {
+        "m_abc": (lambda s: s.replace(_M, _M.replace("10.0", "abc")),
+                  "ssv:Parameter 'm': Real value 'abc' is not a number"),
+        "m_empty": (lambda s: s.replace(_M, _M.replace(' value="10.0"', "")),
+                    "'m': Real value '' is not a number"),
+        "int_x": (lambda s: s.replace(_M, _M.replace('Real value="10.0"',
+                                                      'Integer value="x"')),
+                  "'m': Integer value 'x' is not an integer"),
+        "no_value": (lambda s: s.replace(_M, '<ssv:Parameter name="m">'),
+                     "ssv:Parameter 'm' must have a name and one typed value"),
+        "step_abc": (lambda s: re.sub(r'<BaseStepSize value="[^"]*"',
+                                      '<BaseStepSize value="abc"', s),
+                     "BaseStepSize 'abc' is not a number"),
+        "start_x": (lambda s: s.replace('startTime="0.0"', 'startTime="x"'),
+                    "startTime 'x' is not a number"),
+        "lorry": (lambda s: s.replace('endElement="car"', 'endElement="lorry"', 1),
+                  "names component 'lorry', not in the system"),
+    }
+    for name, (edit, msg) in cases.items():
+        with pytest.raises(ParameterError, match=re.escape(msg)):
+            read_ssp(_variant(ssp, tmp_path, name, edit), extract_to=tmp_path / name)
+
+
+def test_every_engine_refuses_a_bad_run_naming_the_value(archive):
+    """t_end before the start, NaN, infinite or not a number, a step longer than twice
+    the run, a record of a variable or component that does not exist: a ParameterError
+    naming the value from run_master, run_libcosim and run_ecos, before anything runs
+    (before the twentieth session numpy's "negative dimensions", "cannot convert float
+    NaN to integer", libcosimpy's AssertionError, ecos's ZeroDivisionError or KeyError;
+    h = 1e300 ran no step and returned the initial sample)."""
+    from towedwheel.master import run_ecos, run_libcosim, run_master
+    from towedwheel.params import ParameterError
+    from towedwheel.system import opened_system, with_overrides
+    ssp = archive[0]
+    with opened_system(ssp) as s:
+        huge = with_overrides(s, None, 1e300)
+        for run in (run_master, run_libcosim, run_ecos):
+            for t_end in (-1.0, float("nan"), float("inf"), "2"):
+                with pytest.raises(ParameterError, match=r"t_end = .* is out of range"):
+                    run(s, t_end, record=REC)
+            with pytest.raises(ParameterError, match=r"t_end = 0.01 is out of range"):
+                run(huge, 0.01, record=REC)
+            with pytest.raises(ParameterError, match="variable 'nope' does not exist in "
+                                                     "component 'trailer'"):
+                run(s, 0.01, record={"trailer": ["nope"]})
+            with pytest.raises(ParameterError, match="component 'Nope' is not in the system"):
+                run(s, 0.01, record={"Nope": ["psi"]})
+
+
+def test_an_initial_value_an_fmu_refuses_is_an_error_in_every_engine(archive, tmp_path):
+    """A trailer mass of -10 kg in the archive: an FmuError naming it from every engine
+    (before the twentieth session ecos ran on, the trailer refusing every step, and
+    returned psi = 0 and F_hitch = 0; libcosim aborted its process, which
+    run_libcosim_isolated reported as "exited with status -6"); a value for a variable
+    the FMU does not have is a ParameterError (libcosim and ecos ignored it)."""
+    from towedwheel.importer import FmuError
+    from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
+    from towedwheel.params import ParameterError
+    ssp = archive[0]
+    neg = _variant(ssp, tmp_path, "m_neg", lambda s: s.replace(_M, _M.replace("10.0", "-10")))
+    bogus = _variant(ssp, tmp_path, "bogus", lambda s: s.replace(
+        _M, '<ssv:Parameter name="bogus"><ssv:Real value="1" /></ssv:Parameter>' + _M))
+    for run in (run_master, run_ecos, run_libcosim_isolated):
+        with pytest.raises(FmuError, match=r"trailer FMU: .*'m' = -10 is out of range"):
+            run(neg, 0.01, record=REC)
+        with pytest.raises(ParameterError, match="variable 'bogus' does not exist in "
+                                                 "component 'trailer'"):
+            run(bogus, 0.01, record=REC)

@@ -284,3 +284,33 @@ def test_car_fmu_refuses_a_step_with_a_non_finite_result(built):
     with pytest.raises(StepRejected, match="non-finite car state"):
         car.step(1e300)
     assert car.get_state() == st
+
+
+def test_run_master_refuses_a_run_without_a_step_and_unknown_components(monkeypatch):
+    """t_end before the start (or less than half a step after it), a step of 1e300 s, an
+    override or a connection naming a component the system does not have: a
+    ParameterError naming it, nothing instantiated (before the twentieth session a
+    numpy ValueError, a run of no step returning the initial sample, overrides of an
+    unknown component ignored, a KeyError in the first transfer)."""
+    import towedwheel.master as master
+    from towedwheel.params import ParameterError
+    from towedwheel.system import SystemStructure
+    monkeypatch.setattr(master, "_Slave", _RecordingSlave)
+    monkeypatch.setattr(_RecordingSlave, "calls", [])
+    sims = {"car": Path("car.fmu"), "trailer": Path("trailer.fmu")}
+    s = SystemStructure(base_step=0.1, start_time=2.0, simulators=sims)
+    for t_end in (1.0, 2.04, float("nan")):
+        with pytest.raises(ParameterError, match=r"t_end = .* is out of range: .*"
+                                                 r"\[2.05, 10000002.0\]"):
+            run_master(s, t_end)
+    with pytest.raises(ParameterError, match=r"t_end = 3.0 is out of range"):
+        run_master(with_overrides(s, None, 1e300), 3.0)
+    with pytest.raises(ParameterError, match="initial_overrides: component 'lorry' is not "
+                                             "in the system"):
+        run_master(s, 3.0, initial_overrides={"lorry": {"m": 1.0}})
+    bad = SystemStructure(base_step=0.1, start_time=2.0, simulators=sims,
+                          connections=[("car", "v_hitch_x", "lorry", "v_hitch_x")])
+    with pytest.raises(ParameterError, match=r"connection car.v_hitch_x -> lorry.v_hitch_x: "
+                                             r"component 'lorry' is not in the system"):
+        run_master(bad, 3.0)
+    assert _RecordingSlave.calls == []

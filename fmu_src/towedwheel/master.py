@@ -28,6 +28,97 @@ from .system import SystemStructure, opened_system, read_osp, with_overrides, wr
 __all__ = ["run_master", "run_libcosim", "run_libcosim_isolated", "run_ecos"]
 
 
+#: the most communication steps a run takes (its records are (n + 1) x k doubles)
+MAX_STEPS = 10 ** 8
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+
+
+def _steps(system: SystemStructure, t_end: Any) -> int:
+    """The number of communication steps of a run of ``system`` to ``t_end``: the span
+    over h rounded to the nearest step (the last communication point is the nearest to
+    t_end, as ``time`` shows), checked: h finite and > 0, the start time finite, t_end a
+    finite number at least half a step after the start, at most MAX_STEPS steps (before
+    the twentieth session a t_end before the start, a NaN or infinite t_end, a step of
+    0 for ecos or a step of 1e-300 were tracebacks of numpy or of the engines, and a
+    step longer than twice the span ran nothing and returned the initial sample)."""
+    h, t0 = system.base_step, system.start_time
+    if not (_is_number(h) and math.isfinite(h) and h > 0):
+        raise ParameterError(f"communication step h = {h!r} must be finite and > 0")
+    if not (_is_number(t0) and math.isfinite(t0)):
+        raise ParameterError(f"start time = {t0!r} must be a finite number of seconds")
+    lo = t0 + h / 2
+    if not (_is_number(t_end) and math.isfinite(t_end) and t_end >= lo):
+        raise ParameterError(f"t_end = {t_end!r} is out of range: must be a finite number "
+                             f"of seconds in [start + h/2, start + {MAX_STEPS:.0e} h] = "
+                             f"[{lo!r}, {t0 + MAX_STEPS * h!r}] (start = {t0!r} s, "
+                             f"h = {h!r} s)")
+    q = (t_end - t0) / h
+    if not q < MAX_STEPS + 0.5:
+        raise ParameterError(f"t_end = {t_end!r} is out of range: {q:.3g} communication steps "
+                             f"of h = {h!r} s, at most {MAX_STEPS:.0e} (t_end in [{lo!r}, "
+                             f"{t0 + MAX_STEPS * h!r}])")
+    return int(round(q))
+
+
+def _check_names(system: SystemStructure, record: dict[str, list[str]] | None,
+                 variables: dict[str, set[str]] | None = None,
+                 overrides: dict[str, dict[str, Any]] | None = None) -> None:
+    """Every component named by a connection, ``record`` or ``overrides`` is one of the
+    system's, and (with ``variables``, {component: its FMU's variable names}) every
+    variable exists: a ParameterError naming it, before a step (before the twentieth
+    session a KeyError, or overrides of an unknown component silently ignored)."""
+    comps = list(system.simulators)
+
+    def comp(c: str, what: str) -> None:
+        if c not in system.simulators:
+            raise ParameterError(f"{what}: component '{c}' is not in the system "
+                                 f"(components: {', '.join(comps)})")
+
+    def var(c: str, v: str, what: str) -> None:
+        if variables is not None and c in variables and v not in variables[c]:
+            raise ParameterError(f"{what}: variable '{v}' does not exist in component "
+                                 f"'{c}'")
+
+    for a, o, b, i in system.connections:
+        what = f"connection {a}.{o} -> {b}.{i}"
+        comp(a, what)
+        comp(b, what)
+        var(a, o, what)
+        var(b, i, what)
+    for c, vs in (record or {}).items():
+        comp(c, "record")
+        for v in vs:
+            var(c, v, "record")
+    for c in (overrides or {}):
+        comp(c, "initial_overrides")
+
+
+def _initialises(system: SystemStructure) -> None:
+    """Each FMI 2.0 component instantiated in fmpy with its initial values, through
+    initialisation, then freed: an FmuError naming the component and what the FMU said
+    (or a ParameterError for a value of a variable the FMU does not have), before the
+    engine runs.  An FMU's error at initialisation aborts libcosim's process
+    (libcosimpy 0.0.6: "terminate called after throwing an instance of 'cosim::error'")
+    and ecos ignores it (ecospy 0.7.2: init() returns True, the FMU refuses every step
+    and its outputs stay at their start values: before the twentieth session run_ecos
+    returned psi = 0 and F_hitch = 0 for a trailer mass of -10 kg, and ignored a value
+    for a variable that does not exist, as libcosim did)."""
+    from fmpy.model_description import read_model_description
+    for name, path in system.simulators.items():
+        if read_model_description(str(path)).fmiVersion.startswith("2."):
+            _Slave(name, path, system.start_time, system.initial.get(name, {})).close()
+
+
+def _fmu_variables(system: SystemStructure) -> dict[str, set[str]]:
+    """{component: the variable names of its FMU's model description}."""
+    from fmpy.model_description import read_model_description
+    return {c: {v.name for v in read_model_description(str(f)).modelVariables}
+            for c, f in system.simulators.items()}
+
+
 def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
                  record: dict[str, list[str]] | None = None,
                  workdir: str | Path | None = None) -> dict[str, np.ndarray]:
@@ -45,6 +136,9 @@ def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
     # temporary folder removed after the run (it used to stay, one per run)
     with opened_system(system) as system, \
             tempfile.TemporaryDirectory(prefix="osp_", ignore_cleanup_errors=True) as tmp:
+        _steps(system, t_end)
+        _check_names(system, record, _fmu_variables(system))
+        _initialises(system)
         if ssp_path is not None:
             # libcosim reads the SSP archive itself; its step in integer nanoseconds
             ex = CosimExecution.from_ssp_file(str(ssp_path),
@@ -69,13 +163,13 @@ def _run_execution(ex: Any, system: SystemStructure, t_end: float,
     for nm, i in idx.items():
         vrs[nm] = {(v.name.decode() if isinstance(v.name, bytes) else v.name): v.reference
                    for v in ex.slave_variables(i)}
-    obs = CosimObserver.create_time_series(buffer_size=int(t_end / system.base_step) + 16)
+    n = _steps(system, t_end)
+    obs = CosimObserver.create_time_series(buffer_size=n + 16)
     ex.add_observer(obs)
     record = record or {}
     for s, vs in record.items():
         for v in vs:
             obs.start_time_series(idx[s], vrs[s][v], CosimVariableType.REAL)
-    n = int(round((t_end - system.start_time) / system.base_step))
     ex.simulate_until(target_time=int(round(t_end * 1e9)))
     out = {}
     for s, vs in record.items():
@@ -173,9 +267,11 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
 
     from .system import SSP_PARAMETER_SET
 
+    n = _steps(system, t_end)
+    _check_names(system, record, _fmu_variables(system))
+    _initialises(system)
     record = record or {}
     keys = [f"{s}::{v}" for s, vs in record.items() for v in vs]
-    n = int(round((t_end - system.start_time) / system.base_step))
     data = np.zeros((n + 1, len(keys)))
     structure = None
     try:
@@ -227,6 +323,12 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
     import multiprocessing as mp
     import tempfile
 
+    # the run checked here (a bad t_end, step, record, connection or initial value is the
+    # caller's ParameterError or FmuError, not a child that exits with status 1 or -6)
+    with opened_system(system) as checked:
+        _steps(checked, t_end)
+        _check_names(checked, record, _fmu_variables(checked))
+        _initialises(checked)
     if not isinstance(system, SystemStructure):
         # an SSP archive goes to the child as a path (libcosim loads it there)
         system = str(Path(system).resolve()) if Path(system).suffix == ".ssp" \
@@ -272,16 +374,24 @@ class _Slave:
             self.fmu.instantiate(callbacks=self.log.callbacks())
         except Exception as exc:  # noqa: BLE001 - fmpy raises a bare Exception here
             raise self.log.error(exc) from None
+        self.name = name
         try:
             self.fmu.setupExperiment(startTime=start)
             self.fmu.enterInitializationMode()
             for k, v in initial.items():
                 self.set(k, v)
             self.fmu.exitInitializationMode()
-        except ParameterError:
+        except BaseException as exc:
+            # the instance is freed (it was left allocated before the twentieth session)
+            try:
+                self.fmu.freeInstance()
+            except Exception:  # noqa: BLE001 - the first error is the one to report
+                pass
+            if isinstance(exc, (ParameterError, KeyboardInterrupt, SystemExit)):
+                raise
+            if isinstance(exc, Exception):  # fmpy's FMICallException: the FMU's messages
+                raise self.log.error(exc) from None
             raise
-        except Exception as exc:  # fmpy's FMICallException: with the FMU's messages
-            raise self.log.error(exc) from None
 
     def do_step(self, t: float, h: float) -> None:
         from fmpy.fmi1 import FMICallException
@@ -292,8 +402,12 @@ class _Slave:
 
     def set(self, name, value):
         if name not in self.vr:
-            raise ParameterError(f"variable '{name}' does not exist in this FMU")
+            raise ParameterError(f"variable '{name}' does not exist in component "
+                                 f"'{self.name}'")
         t = self.types[name]
+        if t in ("Real", "Integer") and not _is_number(value):
+            raise ParameterError(f"{self.name}.{name} = {value!r} is not a number "
+                                 f"({t} variable)")
         if t == "Real":
             self.fmu.setReal([self.vr[name]], [float(value)])
         elif t == "Integer":
@@ -338,8 +452,8 @@ def _run_master(system: SystemStructure, t_end: float, h: float | None, algorith
         raise ParameterError(f"algorithm '{algorithm}' is not valid: must be 'jacobi' or "
                              f"'gauss-seidel'")
     h = system.base_step
-    if not (math.isfinite(h) and h > 0):
-        raise ParameterError(f"communication step h = {h} must be finite and > 0")
+    n = _steps(system, t_end)
+    _check_names(system, record, overrides=initial_overrides)
     init = {k: dict(v) for k, v in system.initial.items()}
     slaves: dict[str, _Slave] = {}
     try:
@@ -349,9 +463,17 @@ def _run_master(system: SystemStructure, t_end: float, h: float | None, algorith
         for s in slaves.values():      # those that did instantiate: freed, never stepped
             s.close()
         raise
+    try:
+        # the FMUs' variables (a slave without its table, as the tests' stand-ins: not
+        # checked)
+        _check_names(system, record, {c: set(sl.vr) for c, sl in slaves.items()
+                                      if hasattr(sl, "vr")})
+    except ParameterError:
+        for s in slaves.values():
+            s.close()
+        raise
     order = list(system.simulators)
     record = record or {}
-    n = int(round((t_end - system.start_time) / h))
     out = {"time": system.start_time + h * np.arange(n + 1)}
     rec_keys = [(s, v) for s, vs in record.items() for v in vs]
     data = np.zeros((n + 1, len(rec_keys)))

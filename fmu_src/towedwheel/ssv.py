@@ -90,14 +90,30 @@ def read_typed_value(val: ET.Element) -> Any:
             return False
         raise ParameterError(f"Boolean value {raw!r} is not an xs:boolean: true, false, "
                              f"1 or 0")
-    return float(raw) if kind == "Real" else int(raw) if kind == "Integer" else raw
+    if kind in ("Real", "Integer"):
+        # a value that is not a number is refused naming it (before the twentieth session
+        # a bare ValueError of float() or int())
+        try:
+            return float(raw) if kind == "Real" else int(raw)
+        except ValueError:
+            raise ParameterError(f"{kind} value {raw!r} is not " +
+                                 ("a number" if kind == "Real" else "an integer")) from None
+    return raw
 
 
 def parameter_values(ps: ET.Element) -> dict[str, Any]:
     """{name: value} of an ``ssv:ParameterSet`` (or any element holding ssv:Parameter)."""
     out: dict[str, Any] = {}
     for p in ps.iter(q("ssv", "Parameter")):
-        out[p.get("name", "")] = read_typed_value(list(p)[0])
+        name = p.get("name", "")
+        if not name or len(p) != 1:
+            raise ParameterError(f"ssv:Parameter {name!r} must have a name and one typed "
+                                 f"value (ssv:Real, ssv:Integer, ssv:Boolean, ssv:String), "
+                                 f"found {len(p)} elements")
+        try:
+            out[name] = read_typed_value(p[0])
+        except ParameterError as exc:
+            raise ParameterError(f"ssv:Parameter '{name}': {exc}") from None
     return out
 
 

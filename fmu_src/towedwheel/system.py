@@ -65,6 +65,15 @@ class SystemStructure:
     # (source simulator, output, target simulator, input)
 
 
+def _seconds(raw: str | None, what: str, where: Path) -> float:
+    """A time of the system's file, a float; otherwise a ParameterError naming it
+    (before the twentieth session a bare ValueError of float())."""
+    try:
+        return float(raw if raw is not None else "")
+    except ValueError:
+        raise ParameterError(f"{where}: {what} {raw!r} is not a number") from None
+
+
 def read_osp(path: str | Path) -> SystemStructure:
     path = Path(path)
     root = ET.parse(path).getroot()
@@ -72,7 +81,10 @@ def read_osp(path: str | Path) -> SystemStructure:
     def find(el, tag):
         return el.find(_NS + tag)
 
-    base = float(find(root, "BaseStepSize").text)
+    bs = find(root, "BaseStepSize")
+    if bs is None:
+        raise ParameterError(f"{path}: no BaseStepSize")
+    base = _seconds(bs.text, "BaseStepSize", path)
     st = find(root, "StartTime")
     sims, init = {}, {}
     for s in find(root, "Simulators"):
@@ -88,7 +100,9 @@ def read_osp(path: str | Path) -> SystemStructure:
     for c in (cs if cs is not None else []):
         a, b = list(c)
         conns.append((a.get("simulator"), a.get("name"), b.get("simulator"), b.get("name")))
-    return SystemStructure(base_step=base, start_time=float(st.text) if st is not None else 0.0,
+    return SystemStructure(base_step=base,
+                           start_time=_seconds(st.text, "StartTime", path) if st is not None
+                           else 0.0,
                            simulators=sims, initial=init, connections=conns)
 
 
@@ -253,9 +267,14 @@ def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemSt
                                               "endConnector"))
         if not all(ends):
             raise ParameterError(f"{path}: an ssd:Connection without its four ends")
+        for comp in (ends[0], ends[2]):
+            if comp not in sims:
+                raise ParameterError(f"{path}: the ssd:Connection {ends[0]}.{ends[1]} -> "
+                                     f"{ends[2]}.{ends[3]} names component '{comp}', not "
+                                     f"in the system (components: {', '.join(sims)})")
         conns.append((ends[0], ends[1], ends[2], ends[3]))
     de = root.find(_q("ssd", "DefaultExperiment"))
-    start = float(de.get("startTime", "0")) if de is not None else 0.0
+    start = _seconds(de.get("startTime", "0"), "startTime", path) if de is not None else 0.0
     step = None
     if de is not None:
         for ann in de.iter(_q("ssc", "Annotation")):
@@ -264,7 +283,7 @@ def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemSt
                 if bs is None or bs.get("value") is None:
                     raise ParameterError(f"{path}: the annotation '{_TW_ANNOTATION}' has no "
                                          f"BaseStepSize value")
-                step = float(bs.get("value", ""))
+                step = _seconds(bs.get("value"), "BaseStepSize", path)
     if step is None:
         raise ParameterError(f"{path}: no communication step (annotation "
                              f"'{_TW_ANNOTATION}' of ssd:DefaultExperiment)")
