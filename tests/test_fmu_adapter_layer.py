@@ -146,10 +146,14 @@ def test_tyre_stepper_delayed_inputs_of_a_ramp_are_the_ramp():
 @pytest.mark.parametrize("model", ["von_schlippe", "stretched_string"])
 def test_tyre_stepper_initial_state_set_is_a_fresh_stepper(model):
     """Identity: the state of a fresh stepper, set into one that has stepped, makes it
-    that fresh stepper: the same steps give bitwise the same forces and states."""
+    that fresh stepper: the same steps give bitwise the same forces and states (40 steps
+    of half a delay sub-step: the delayed inputs reach back past the start, to the
+    steady-rolling samples the first step lays down)."""
     from towedwheel.tyres.base import Kinematics
-    kin = [Kinematics(u=0.6, v_y=0.01 * math.sin(0.3 * k), r=0.05 * math.cos(0.2 * k))
-           for k in range(12)]
+    kin = [Kinematics(u=0.6, v_y=0.01 * math.sin(0.3 * k), r=0.05 * math.cos(0.2 * k),
+                      psi=0.02 * math.sin(0.3 * k + 0.4), y_c=0.002 * math.cos(0.2 * k),
+                      ydot_c=0.004 * math.sin(0.2 * k))
+           for k in range(40)]         # 20 delays: the steady-rolling samples are read
     fresh, used = _stepper(model), _stepper(model)
     s0 = used.get_state()
     h = 0.5 * fresh.h_d
