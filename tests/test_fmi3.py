@@ -165,7 +165,9 @@ def test_structural_parameter_nq(dir3):
     fmu.doStep(0.0, 1e-3)
     assert len(fmu.getFloat64([vr["q"], vr["psi"]], nValues=13)) == 13
     with pytest.raises(FMICallException):
-        fmu.enterConfigurationMode()                       # n is fixed after that
+        fmu.enterConfigurationMode()                       # nq is fixed after that
+    # the message names the structural parameters (before: "n", which is not one)
+    assert log.has(ERROR, "structural parameters are fixed")
     fmu.terminate()
     fmu.freeInstance()
 

@@ -300,6 +300,94 @@ def test_c_host_stops_with_status_4_at_a_refused_step(host_exe, native_dir, tmp_
     assert len(r.stdout.splitlines()) == 10
 
 
+def _host_rc(host_exe, args, stdout=subprocess.PIPE):
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    r = subprocess.run([str(host_exe), *map(str, args)], stdout=stdout,
+                       stderr=subprocess.PIPE, text=True, timeout=60, env=env)
+    return r.returncode, r.stderr
+
+
+@pytest.mark.parametrize("t_end,h,psidot0,says", [
+    ("abc", "0.001", "-2", "t_end = 'abc' is not a number in (0, 1000000000]"),
+    ("-1", "0.001", "-2", "t_end = '-1'"),
+    ("nan", "0.001", "-2", "t_end = 'nan'"),
+    ("1e300", "0.001", "-2", "t_end = '1e300'"),
+    ("0.01", "0", "-2", "h = '0' is not a number in (0, 0.01]"),
+    ("0.01", "-0.001", "-2", "h = '-0.001'"),
+    ("0.01", "nan", "-2", "h = 'nan'"),
+    ("0.01", "1", "-2", "h = '1'"),
+    ("1e9", "1e-3", "-2", "steps: at most 1000000000"),
+    ("0.01", "0.001", "abc", "psidot0 = 'abc' is not a finite number"),
+    ("0.01", "0.001", "nan", "psidot0 = 'nan'"),
+])
+def test_c_host_refuses_bad_numbers(host_exe, native_dir, tmp_path, t_end, h, psidot0, says):
+    """t_end, h, psidot0 not numbers, out of their ranges, or too many steps: exit 2 and
+    a one-line error naming the value and its range (before: atof read 'abc' as 0 and
+    the host exited 0 having run no step, or ran psidot0 = 0; t_end = 1e9 with an
+    inputs file was a segfault, malloc of 1e12 rows unchecked)."""
+    csv = tmp_path / "u.csv"
+    np.savetxt(csv, np.tile([0.2978, 0.0, 0.0], (10, 1)), delimiter=",", fmt="%.17g")
+    rc, err = _host_rc(host_exe, [native_dir, t_end, h, psidot0, csv])
+    assert rc == 2 and says in err and len(err.splitlines()) == 1, (rc, err)
+
+
+@pytest.mark.parametrize("rows,says", [
+    (["0.2978,0,0,5"] * 10, "line 1 '0.2978,0,0,5' is not 3 comma-separated numbers"),
+    (["0.2978,abc,0"] * 10, "line 1 '0.2978,abc,0' is not 3"),
+    (["0.2978,0,0"] * 9 + ["0.2978,0,0x"], "line 10 '0.2978,0,0x'"),
+    (["v,w,a"] + ["0.2978,0,0"] * 10, "line 1 'v,w,a'"),
+    ([], "0 input rows, 10 needed"),
+])
+def test_c_host_refuses_a_malformed_inputs_file(host_exe, native_dir, tmp_path, rows, says):
+    """Every row of inputs.csv exactly three numbers: a fourth column, text, a header
+    are exit 2 naming the line (before: a last row's trailing text or column was read as
+    its numbers and the host ran on)."""
+    csv = tmp_path / "u.csv"
+    csv.write_text("".join(r + "\n" for r in rows))
+    rc, err = _host_rc(host_exe, [native_dir, "0.01", "0.001", "-2.0", csv])
+    assert rc == 2 and says in err, (rc, err)
+
+
+def test_c_host_refuses_extra_arguments_and_reports_a_failed_output(host_exe, native_dir):
+    """A 6th argument other than 'quiet', or a 7th: usage, exit 2 (before: ignored); the
+    output not written (a full disk, /dev/full): exit 5 (before: 0)."""
+    for extra in (["-", "loud"], ["-", "quiet", "more"]):
+        rc, err = _host_rc(host_exe, [native_dir, "0.01", "0.001", "-2", *extra])
+        assert rc == 2 and "usage" in err, (rc, err)
+    if os.path.exists("/dev/full"):
+        with open("/dev/full", "w") as full:
+            rc, err = _host_rc(host_exe, [native_dir, "0.01", "0.001", "-2"], stdout=full)
+        assert rc == 5 and "writing the output" in err, (rc, err)
+
+
+def test_c_host_run_refuses_bad_value_references_and_rows(host_exe, native_dir, tmp_path):
+    """host --run: value references not a list of integers (text, a trailing comma, more
+    than 64) exit 2 naming them (before: 'abc' was no output, silently); the rows' t must
+    be k h: rows unsorted or repeated are exit 2 naming the line (before: t ignored)."""
+    from fmpy.model_description import read_model_description
+    md = read_model_description(str(native_dir))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    t = np.round(np.arange(11) * 1e-3, 12)
+    good = np.column_stack([t, np.full(t.size, 0.2978)])
+    csv = tmp_path / "in.csv"
+
+    def run(rows, vin, vout):
+        np.savetxt(csv, rows, delimiter=",", fmt="%.17g", header="time,v_hitch_x",
+                   comments="")
+        return _host_rc(host_exe, ["--run", native_dir, "TowedWheelNative", md.guid,
+                                   "0.01", "0.001", csv, vin, vout])
+    vin, vout = str(vr["v_hitch_x"]), str(vr["psi"])
+    assert run(good, vin, vout)[0] == 0
+    for bad_in, bad_out, says in (("abc", vout, "<input vrs> = 'abc'"),
+                                  (vin, vout + ",", "<output vrs> = "),
+                                  (vin, ",".join([vout] * 65), "at most 64")):
+        rc, err = run(good, bad_in, bad_out)
+        assert rc == 2 and says in err, (rc, err)
+    for rows in (good[[0, 1, 3, 2, 4, 5, 6, 7, 8, 9, 10]], good[[0, 1, 1, 2, 3, 4, 5, 6, 7, 8, 9]]):
+        rc, err = run(rows, vin, vout)
+        assert rc == 2 and "line 4 has t = " in err and "step 2 is at t = 0.002" in err, err
+
+
 def test_rebuilt_from_sources_gives_same_results(native_fmu, native_dir, tmp_path):
     """Unzip, delete the binary, compile sources/ with gcc, run: the same numbers."""
     d = tmp_path / "rebuilt"

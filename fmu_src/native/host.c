@@ -11,8 +11,11 @@
  *        -I fmu_src/native host.c -o host.exe -static       (Windows; runs under Wine)
  *     ./host <unzipped FMU dir> <t_end> <h> <psidot0> [inputs.csv|-] [quiet]
  *
+ * t_end in (0, 1e9] s, h in (0, t_end], at most 1e9 steps, psidot0 a finite number (its
+ * range the FMU's); anything else a one-line error naming it, exit status 2.
  * inputs.csv: one line "v_hitch_x,v_hitch_y,a_hitch_y" per communication step (held over
- * [t_k, t_k + h); a_hitch_x stays 0);
+ * [t_k, t_k + h); a_hitch_x stays 0; blank lines skipped, any other line not of three
+ * numbers an error naming it);
  * "-": the defaults.  "quiet": no CSV, only the timing (the outputs are still read).
  *
  * Any native FMU of the project (the FMI cross-check runs, towedwheel.fmu_build.cross_check):
@@ -21,9 +24,13 @@
  * with the parameters at their defaults; in.csv: a header line, then "t,u_1,..,u_m" at
  * t = k h for k = 0 .. (the inputs of the comma-separated value references <input vrs>,
  * set at t_k and held over the step); prints "t,y_1,..,y_n" (the outputs <output vrs>)
- * at t = 0 and after every step.
+ * at t = 0 and after every step; a row whose t is not k h (within 1e-9 relative: rows
+ * unsorted, repeated or missing) is an error naming it.
+ * Exit statuses: 0 done, 2 the arguments, the input file or the binary, 3 the FMU's
+ * set-up, 4 a step or a get that failed, 5 the output could not be written (stdout).
  */
 #define _POSIX_C_SOURCE 200809L
+#include <float.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -117,17 +124,127 @@ static int load_api(lib_t lib, api_t *a)
     return 0;
 }
 
-/* "1,2,3" -> vr[0..], the count (at most max) */
-static size_t parse_vrs(const char *s, fmi2ValueReference *vr, size_t max)
+/* "1,2,3" -> vr[0..]: the count, or -1 with a one-line error (a value that is not a
+ * decimal value reference, an empty item, more than max) */
+static long parse_vrs(const char *what, const char *s, fmi2ValueReference *vr, size_t max)
 {
     size_t n = 0;
+    const char *p = s;
     char *end;
-    while (*s && n < max) {
-        vr[n++] = (fmi2ValueReference)strtoul(s, &end, 10);
-        if (end == s) return 0;
-        s = *end == ',' ? end + 1 : end;
+    if (!*p) return 0;
+    for (;;) {
+        unsigned long v;
+        if (*p < '0' || *p > '9' || n == max) break;
+        v = strtoul(p, &end, 10);
+        if (v > 0xffffffffUL) break;
+        vr[n++] = (fmi2ValueReference)v;
+        if (*end == '\0') return (long)n;
+        if (*end != ',') break;
+        p = end + 1;
     }
-    return n;
+    fprintf(stderr, "%s = '%s' is not a list of at most %lu comma-separated value "
+            "references (decimal integers in [0, 4294967295])\n", what, s,
+            (unsigned long)max);
+    return -1;
+}
+
+/* s in full a number (strtod) in [lo, hi] (lo excluded where lo_open): 0 and *out, or
+ * -1 with a one-line error naming the value and the range (NaN is in no range) */
+static int parse_num(const char *what, const char *s, double lo, int lo_open, double hi,
+                     double *out)
+{
+    char *end;
+    double v = strtod(s, &end);
+    if (end == s || *end != '\0' || !(lo_open ? v > lo : v >= lo) || !(v <= hi)) {
+        if (lo == -DBL_MAX && hi == DBL_MAX)
+            fprintf(stderr, "%s = '%s' is not a finite number\n", what, s);
+        else
+            fprintf(stderr, "%s = '%s' is not a number in %c%.17g, %.17g]\n", what, s,
+                    lo_open ? '(' : '[', lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+#define ABS(x) ((x) < 0 ? -(x) : (x))
+#define MAX_STEPS 1000000000L   /* fits a 32-bit long (Windows) */
+
+/* t_end in (0, 1e9] s, h in (0, t_end], the steps round(t_end/h) in [1, MAX_STEPS]:
+ * 0 and *nsteps, or -1 with a one-line error */
+static int parse_times(const char *s_end, const char *s_h, double *t_end, double *h,
+                       long *nsteps)
+{
+    double k;
+    if (parse_num("t_end", s_end, 0.0, 1, 1e9, t_end) != 0) return -1;
+    if (parse_num("h", s_h, 0.0, 1, *t_end, h) != 0) return -1;
+    k = *t_end / *h + 0.5;
+    if (!(k < (double)MAX_STEPS + 1.0)) {
+        fprintf(stderr, "t_end/h = %.17g/%.17g = %.6g steps: at most %ld\n", *t_end, *h,
+                k - 0.5, MAX_STEPS);
+        return -1;
+    }
+    *nsteps = (long)k;
+    return 0;
+}
+
+/* a CSV line: exactly n comma-separated numbers (blanks around them allowed): 1; a
+ * blank line: 0; anything else: -1 */
+static int parse_row(const char *line, double *u, size_t n)
+{
+    const char *p = line;
+    char *end;
+    size_t i;
+    while (*p == ' ' || *p == '\t') p++;
+    if (*p == '\n' || *p == '\r' || *p == '\0') return 0;
+    for (i = 0; i < n; i++) {
+        u[i] = strtod(p, &end);
+        if (end == p) return -1;
+        p = end;
+        while (*p == ' ' || *p == '\t') p++;
+        if (i + 1 < n) {
+            if (*p != ',') return -1;
+            p++;
+        }
+    }
+    while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n') p++;
+    return *p == '\0' ? 1 : -1;
+}
+
+/* the next non-blank row of f into u[0..n): 1, 0 at the end of the file, -1 with a
+ * one-line error naming the file, the row (1-based line number) and what is wrong */
+static int read_row(FILE *f, const char *name, long *line_no, double *u, size_t n)
+{
+    char line[8192];
+    while (fgets(line, sizeof line, f)) {
+        int r;
+        size_t len = strlen(line);
+        ++*line_no;
+        if (len == sizeof line - 1 && line[len - 1] != '\n') {
+            fprintf(stderr, "%s: line %ld is longer than %lu characters\n", name, *line_no,
+                    (unsigned long)(sizeof line - 2));
+            return -1;
+        }
+        r = parse_row(line, u, n);
+        if (r == 0) continue;
+        if (r < 0) {
+            line[strcspn(line, "\r\n")] = '\0';
+            fprintf(stderr, "%s: line %ld '%.200s' is not %lu comma-separated numbers\n",
+                    name, *line_no, line, (unsigned long)n);
+        }
+        return r;
+    }
+    return 0;
+}
+
+/* stdout written in full (a full disk, a closed pipe): 0, else 5 with a message */
+static int check_stdout(void)
+{
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        fprintf(stderr, "writing the output (stdout) failed\n");
+        return 5;
+    }
+    return 0;
 }
 
 #define MAXV 64
@@ -163,19 +280,16 @@ static int run_any(int argc, char **argv)
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
     fmi2ValueReference vin[MAXV], vout[MAXV];
     double t_end, h, u[MAXV + 1];
-    size_t nin, nout;
-    long nsteps;
+    long nin, nout, nsteps, line_no = 1;
     FILE *f;
     if (argc != 10) {
         fprintf(stderr, "usage: %s --run <fmu dir> <model> <guid> <t_end> <h> <in.csv> "
                 "<input vrs> <output vrs>\n", argv[0]);
         return 2;
     }
-    t_end = atof(argv[5]);
-    h = atof(argv[6]);
-    nsteps = (long)(t_end / h + 0.5);
-    nin = parse_vrs(argv[8], vin, MAXV);
-    nout = parse_vrs(argv[9], vout, MAXV);
+    if (parse_times(argv[5], argv[6], &t_end, &h, &nsteps) != 0) return 2;
+    if ((nin = parse_vrs("<input vrs>", argv[8], vin, MAXV)) < 0) return 2;
+    if ((nout = parse_vrs("<output vrs>", argv[9], vout, MAXV)) < 0) return 2;
     f = fopen(argv[7], "r");
     if (!f || !fgets(line, sizeof line, f)) {   /* the header */
         fprintf(stderr, "cannot read %s\n", argv[7]);
@@ -188,8 +302,7 @@ static int run_any(int argc, char **argv)
         int rc;
         fmi2Component c;
         double y[MAXV];
-        size_t i;
-        long k;
+        long i, k;
         /* the input file is closed on every way out (exit statuses as before) */
         if (!(c = open_fmu(path, argv[4], t_end, &cb, &lib, &api, &rc))) {
             fclose(f);
@@ -208,7 +321,7 @@ static int run_any(int argc, char **argv)
                     return 4;
                 }
             }
-            if (api.getr(c, vout, nout, y) != fmi2OK) {
+            if (api.getr(c, vout, (size_t)nout, y) != fmi2OK) {
                 fclose(f);
                 return 4;
             }
@@ -217,13 +330,20 @@ static int run_any(int argc, char **argv)
             printf("\n");
             if (k == nsteps) break;
             /* the inputs at t_k, held over the step */
-            for (i = 0; i <= nin; i++)
-                if (fscanf(f, i ? ",%lf" : "%lf", &u[i]) != 1) {
-                    fprintf(stderr, "%s: row %ld is short\n", argv[7], k + 1);
-                    fclose(f);
-                    return 2;
-                }
-            if (nin && api.setr(c, vin, nin, u + 1) != fmi2OK) {
+            /* the inputs at t_k, held over the step: a row "t_k,u_1,..,u_m" */
+            i = read_row(f, argv[7], &line_no, u, (size_t)nin + 1);
+            if (i == 0)
+                fprintf(stderr, "%s: %ld input rows, %ld needed\n", argv[7], k, nsteps);
+            else if (i > 0 && !(ABS(u[0] - t) <= 1e-9 * (t > 1.0 ? t : 1.0))) {
+                fprintf(stderr, "%s: line %ld has t = %.17g, the row of step %ld is at t = "
+                        "%.17g (k h, within 1e-9 relative)\n", argv[7], line_no, u[0], k, t);
+                i = -1;
+            }
+            if (i <= 0) {
+                fclose(f);
+                return 2;
+            }
+            if (nin && api.setr(c, vin, (size_t)nin, u + 1) != fmi2OK) {
                 fclose(f);
                 return 4;
             }
@@ -233,7 +353,7 @@ static int run_any(int argc, char **argv)
     }
     fclose(f);
     lib_close(lib);
-    return 0;
+    return check_stdout();
 }
 
 int main(int argc, char **argv)
@@ -253,24 +373,48 @@ int main(int argc, char **argv)
                 argv[0]);
         return 2;
     }
-    t_end = atof(argv[2]);
-    h = atof(argv[3]);
-    psidot0 = atof(argv[4]);
-    quiet = argc > 6 && strcmp(argv[6], "quiet") == 0;
-    nsteps = (long)(t_end / h + 0.5);
+    if (argc > 7 || (argc == 7 && strcmp(argv[6], "quiet") != 0)) {
+        fprintf(stderr, "usage: %s <fmu dir> <t_end> <h> <psidot0> [inputs.csv|-] [quiet]"
+                " (%s)\n", argv[0], argc > 7 ? "too many arguments"
+                                                : "the 6th argument can only be 'quiet'");
+        return 2;
+    }
+    if (parse_times(argv[2], argv[3], &t_end, &h, &nsteps) != 0) return 2;
+    /* finite here; its range is the FMU's (fmi2Error at initialisation, exit status 3) */
+    if (parse_num("psidot0", argv[4], -DBL_MAX, 0, DBL_MAX, &psidot0) != 0) return 2;
+    quiet = argc == 7;
     if (argc > 5 && strcmp(argv[5], "-") != 0) {
         FILE *f = fopen(argv[5], "r");
+        long cap = 0, line_no = 0;
+        int r = 1;
         if (!f) {
             fprintf(stderr, "cannot open %s\n", argv[5]);
             return 2;
         }
-        u = (double *)malloc(3 * sizeof(double) * (size_t)nsteps);
-        while (nu < nsteps && fscanf(f, "%lf,%lf,%lf", &u[3 * nu], &u[3 * nu + 1],
-                                     &u[3 * nu + 2]) == 3)
+        /* grown with the rows read (not nsteps rows up front: a huge t_end/h) */
+        while (nu < nsteps) {
+            if (nu == cap) {
+                double *g;
+                cap = cap ? (cap < nsteps / 2 ? 2 * cap : nsteps)
+                          : (nsteps < 1024 ? nsteps : 1024);
+                if (!(g = (double *)realloc(u, 3 * sizeof(double) * (size_t)cap))) {
+                    fprintf(stderr, "%s: no memory for %ld input rows\n", argv[5], cap);
+                    r = -1;
+                    break;
+                }
+                u = g;
+            }
+            if ((r = read_row(f, argv[5], &line_no, &u[3 * nu], 3)) <= 0) break;
             nu++;
+        }
         fclose(f);
+        if (r < 0) {
+            free(u);
+            return 2;
+        }
         if (nu != nsteps) {
             fprintf(stderr, "%s: %ld input rows, %ld needed\n", argv[5], nu, nsteps);
+            free(u);
             return 2;
         }
     }
@@ -301,5 +445,5 @@ int main(int argc, char **argv)
     }
     lib_close(lib);
     free(u);
-    return 0;
+    return check_stdout();
 }

@@ -131,7 +131,8 @@ int twf_enter_configuration(twf *c)
                    "(nothing to configure)", c->api);
     if (c->phase != TWF_INSTANTIATED)
         return ERR(c, "%sEnterConfigurationMode is allowed only after %sInstantiate or "
-                   "%sReset (the structural parameter n is fixed: no Reconfiguration Mode)",
+                   "%sReset (the structural parameters are fixed after that: no "
+                   "Reconfiguration Mode)",
                    c->api, c->api, c->api);
     c->phase = TWF_CONFIGURATION;
     return TWF_OK;
