@@ -279,7 +279,7 @@ static int run_any(int argc, char **argv)
     lib_t lib;
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
     fmi2ValueReference vin[MAXV], vout[MAXV];
-    double t_end, h, u[MAXV + 1];
+    double t_end, h;
     long nin, nout, nsteps, line_no = 1;
     FILE *f;
     if (argc != 10) {
@@ -301,7 +301,7 @@ static int run_any(int argc, char **argv)
         api_t api;
         int rc;
         fmi2Component c;
-        double y[MAXV];
+        double y[MAXV], u[MAXV + 1];
         long i, k;
         /* the input file is closed on every way out (exit statuses as before) */
         if (!(c = open_fmu(path, argv[4], t_end, &cb, &lib, &api, &rc))) {
@@ -329,7 +329,6 @@ static int run_any(int argc, char **argv)
             for (i = 0; i < nout; i++) printf(",%.17g", y[i]);
             printf("\n");
             if (k == nsteps) break;
-            /* the inputs at t_k, held over the step */
             /* the inputs at t_k, held over the step: a row "t_k,u_1,..,u_m" */
             i = read_row(f, argv[7], &line_no, u, (size_t)nin + 1);
             if (i == 0)
