@@ -112,7 +112,7 @@ def unzipped(fmu: str | Path, warm: bool = True) -> str:
 
     import fmpy
 
-    import zipfile
+    from .resources import not_an_fmu
 
     fmu = Path(fmu).resolve()
     key = str(fmu)
@@ -121,13 +121,9 @@ def unzipped(fmu: str | Path, warm: bool = True) -> str:
     # an FMU is a zip archive with a modelDescription.xml at its root: anything else is
     # said before a folder is made beside it (a text file once left an empty .unzip_*
     # folder and a BadZipFile traceback)
-    if not zipfile.is_zipfile(fmu):
-        raise FmuError(f"'{fmu}' is not an FMU: not a zip archive (an FMU is a zip with "
-                       f"modelDescription.xml at its root)")
-    with zipfile.ZipFile(fmu) as z:
-        if "modelDescription.xml" not in z.namelist():
-            raise FmuError(f"'{fmu}' is not an FMU: the zip archive has no "
-                           f"modelDescription.xml at its root")
+    why = not_an_fmu(fmu)
+    if why is not None:
+        raise FmuError(f"'{fmu}' is not an FMU: {why}")
     digest = hashlib.sha1(fmu.read_bytes()).hexdigest()[:12]
     target = fmu.parent / f".{fmu.stem}_{digest}"
     if not (target / "modelDescription.xml").exists():

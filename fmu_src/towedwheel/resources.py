@@ -131,18 +131,26 @@ def input_file(text: str | Path, what: str) -> Path:
     return path
 
 
+def not_an_fmu(path: str | Path) -> str | None:
+    """Why the file ``path`` is not an FMU (a zip archive with modelDescription.xml at its
+    root), or None if it is one; the callers raise their own error with it."""
+    import zipfile
+    if not zipfile.is_zipfile(path):
+        return ("not a zip archive (an FMU is a zip with modelDescription.xml at its "
+                "root)")
+    with zipfile.ZipFile(path) as z:
+        if "modelDescription.xml" not in z.namelist():
+            return "the zip archive has no modelDescription.xml at its root"
+    return None
+
+
 def fmu_file(text: str | Path, what: str) -> Path:
     """An FMU to read (option ``what``): a file that is a zip archive with
     modelDescription.xml at its root."""
-    import zipfile
     path = input_file(text, what)
-    if not zipfile.is_zipfile(path):
-        raise ParameterError(f"{what} '{text}' is not an FMU: not a zip archive (an FMU "
-                             f"is a zip with modelDescription.xml at its root)")
-    with zipfile.ZipFile(path) as z:
-        if "modelDescription.xml" not in z.namelist():
-            raise ParameterError(f"{what} '{text}' is not an FMU: the zip archive has no "
-                                 f"modelDescription.xml at its root")
+    why = not_an_fmu(path)
+    if why is not None:
+        raise ParameterError(f"{what} '{text}' is not an FMU: {why}")
     return path
 
 
