@@ -452,13 +452,16 @@ def test_a_harness_run_of_too_many_steps_is_refused_before_it_starts():
 
 
 @pytest.mark.parametrize("model", ["pacejka_relaxation", "von_schlippe", "straight_tangent"])
-def test_feedthrough_outputs_never_non_finite(tyre_dir, model):
+def test_feedthrough_outputs_never_non_finite(tyre_dir, model, recwarn):
     """Direct feedthrough (fmi2GetReal after fmi2SetReal of an input) with finite inputs
     whose outputs overflow (v_y = 1e308, u = 1e308): the outputs keep their last finite
     values and a warning names the output and every input; the doStep with those inputs
     is fmi2Discard, the outputs still the last finite ones.  Found by probing (session
     probe20c): before, fmi2GetReal returned -inf, inf or NaN with fmi2OK, and they stayed
-    after the discarded step."""
+    after the discarded step.  Nothing reaches the importer's stderr: the FMU checks its
+    results itself, so numpy's overflow warnings (15 of them before the twenty-first
+    session, from the discarded step's sub-steps) fail the test (recorded, not raised:
+    an exception inside the FMU would itself be turned into the discard)."""
     for name in ("v_y", "u"):
         log = Logger()
         fmu, vr = _slave(tyre_dir, {"model": model}, log)
@@ -475,6 +478,8 @@ def test_feedthrough_outputs_never_non_finite(tyre_dir, model):
         assert fmu.getReal(out) == before and all(math.isfinite(x) for x in before)
         fmu.terminate()
         fmu.freeInstance()
+    noise = [str(w.message) for w in recwarn if issubclass(w.category, RuntimeWarning)]
+    assert not noise, noise
 
 
 def test_declared_range_of_v_is_what_initialisation_accepts(tyre_dir):

@@ -271,22 +271,25 @@ class TyreStepper:
             hs = h / nsub
             z, tc = self.z.copy(), self.t
             out = None
-            for _ in range(nsub):
-                k1, _o = self._rates_cur(tc, z, kin, z)
-                k2, _o = self._rates_cur(tc + 0.5 * hs, z + 0.5 * hs * k1, kin, z, k1, tc)
-                k3, _o = self._rates_cur(tc + 0.5 * hs, z + 0.5 * hs * k2, kin, z, k1, tc)
-                k4, _o = self._rates_cur(tc + hs, z + hs * k3, kin, z, k1, tc)
-                z1 = z + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-                d1, out = self._rates_cur(tc + hs, z1, kin, z, k1, tc)
-                if not (np.all(np.isfinite(z1)) and np.all(np.isfinite(d1))
-                        and math.isfinite(out.F_y) and math.isfinite(out.M_z)):
-                    raise StepRejected(f"non-finite tyre state at t = {tc + hs:g} s")
-                self.D0.append(self._pad(np.asarray(k1, float)))
-                self.D1.append(self._pad(np.asarray(d1, float)))
-                tc += hs
-                self.TB.append([tc])
-                self.Z.append(self._pad(z1))
-                z = z1
+            # the sub-steps check their results (StepRejected below): numpy's overflow
+            # warnings on huge finite inputs would only be noise on the importer's stderr
+            with np.errstate(all="ignore"):
+                for _ in range(nsub):
+                    k1, _o = self._rates_cur(tc, z, kin, z)
+                    k2, _o = self._rates_cur(tc + 0.5 * hs, z + 0.5 * hs * k1, kin, z, k1, tc)
+                    k3, _o = self._rates_cur(tc + 0.5 * hs, z + 0.5 * hs * k2, kin, z, k1, tc)
+                    k4, _o = self._rates_cur(tc + hs, z + hs * k3, kin, z, k1, tc)
+                    z1 = z + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                    d1, out = self._rates_cur(tc + hs, z1, kin, z, k1, tc)
+                    if not (np.all(np.isfinite(z1)) and np.all(np.isfinite(d1))
+                            and math.isfinite(out.F_y) and math.isfinite(out.M_z)):
+                        raise StepRejected(f"non-finite tyre state at t = {tc + hs:g} s")
+                    self.D0.append(self._pad(np.asarray(k1, float)))
+                    self.D1.append(self._pad(np.asarray(d1, float)))
+                    tc += hs
+                    self.TB.append([tc])
+                    self.Z.append(self._pad(z1))
+                    z = z1
         except Exception:
             self._restore(mark)
             raise
