@@ -230,3 +230,50 @@ def test_a_step_from_another_time_is_discard_in_every_fmu(built, model, t):
     finally:
         fmu.terminate()
         fmu.freeInstance()
+
+
+VEHICLES = ["TowingCar", "TowingVehicle", "TowingVehicleNative"]
+
+
+@pytest.mark.parametrize("model", VEHICLES)
+def test_vehicle_inputs_declared_ranges_are_what_do_step_accepts(built, model):
+    """The vehicles' inputs delta (the road wheels' steering angle) and a_cmd declare the
+    ranges of the parameters delta0 and a_cmd0 ([-0.6, 0.6] rad, [-20, 20] m/s^2) in
+    modelDescription.xml, and a doStep with the bound itself is fmi2OK, with the next
+    double beyond it (or 30: degrees sent by mistake) fmi2Discard naming the input and
+    the range, the outputs kept.  Before the twenty-first session the inputs declared no
+    range and delta = 30 rad stepped on with fmi2OK (sin and cos wrap it into another
+    steering angle); the parameters delta0, a_cmd0 had these ranges."""
+    from fmpy import read_model_description
+    md = read_model_description(str(built.dir(model)))
+    decl = {v.name: (v.min, v.max) for v in md.modelVariables if v.causality == "input"}
+    bounds = {"delta": (-0.6, 0.6), "a_cmd": (-20.0, 20.0)}
+    names = [n for n in bounds if n in decl]
+    assert names == (["delta"] if model == "TowingCar" else ["delta", "a_cmd"])
+    for n in names:
+        assert tuple(float(x) for x in decl[n]) == bounds[n]
+    assert decl["F_hitch_y"] == (None, None)           # any finite force
+    fmu, vr = slave(built.dir(model), model)
+    outs = [vr[o] for o in ("Y_hitch", "delta_applied") if o in vr]
+    t = 0.0
+    try:
+        for n in names:
+            for edge in bounds[n]:
+                beyond = math.nextafter(edge, math.copysign(math.inf, edge))
+                for bad in (beyond, 30.0 if edge > 0 else -30.0):
+                    fmu.setReal([vr[n]], [0.0])
+                    fmu.doStep(t, 1e-3)
+                    t += 1e-3
+                    before = fmu.getReal(outs)
+                    fmu.setReal([vr[n]], [bad])
+                    assert status(fmu.doStep, t, 1e-3)[0] == DISCARD, (n, bad)
+                    assert fmu._log.has(DISCARD, f"input '{n}' = {bad:g} is out of range",
+                                        f"must be in [{bounds[n][0]:g}, {bounds[n][1]:g}]"), \
+                        fmu._log.messages
+                    assert fmu.getReal(outs) == before
+                fmu.setReal([vr[n]], [edge])
+                fmu.doStep(t, 1e-3)                    # the bound itself: fmi2OK
+                t += 1e-3
+    finally:
+        fmu.terminate()
+        fmu.freeInstance()

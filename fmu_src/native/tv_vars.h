@@ -64,11 +64,11 @@
 #define TV_VR_P_drive 54
 
 #define TV_NVARS 55
-#define TV_GUID "{8bef9d5f-9aeb-5e37-8b6d-f2521cd74759}"
+#define TV_GUID "{db04bcd0-aa77-5b01-b2dd-e601955824df}"
 
 static const tw_var TV_VARS[TV_NVARS] = {
-    {"delta", 0, 'R', 'i', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "rad", "steering angle (manoeuvre 0), positive to the left", "delta (steering angle (manoeuvre 0), positive to the left, rad)", "(-inf, inf)"},
-    {"a_cmd", 1, 'R', 'i', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "m/s^2", "drive (> 0) or brake (< 0) demand (manoeuvre 0)", "a_cmd (drive (> 0) or brake (< 0) demand (manoeuvre 0), m/s^2)", "(-inf, inf)"},
+    {"delta", 0, 'R', 'i', -0.6, 0.6, 0, 0, 0.0, 0, -1, "rad", "steering angle (manoeuvre 0), positive to the left", "delta (steering angle (manoeuvre 0), positive to the left, rad)", "[-0.6, 0.6]"},
+    {"a_cmd", 1, 'R', 'i', -20.0, 20.0, 0, 0, 0.0, 0, -1, "m/s^2", "drive (> 0) or brake (< 0) demand (manoeuvre 0)", "a_cmd (drive (> 0) or brake (< 0) demand (manoeuvre 0), m/s^2)", "[-20, 20]"},
     {"F_hitch_x", 2, 'R', 'i', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "N", "TowedWheel's F_hitch_x: force of the king pin on the towed structure along X (the vehicle receives its negative)", "F_hitch_x (TowedWheel's F_hitch_x: force of the king pin on the towed structure along X (the vehicle receives its negative), N)", "(-inf, inf)"},
     {"F_hitch_y", 3, 'R', 'i', (-HUGE_VAL), HUGE_VAL, 0, 0, 0.0, 0, -1, "N", "TowedWheel's F_hitch_y: force of the king pin on the towed structure along Y (the vehicle receives its negative)", "F_hitch_y (TowedWheel's F_hitch_y: force of the king pin on the towed structure along Y (the vehicle receives its negative), N)", "(-inf, inf)"},
     {"m_car", 4, 'R', 'p', 0.0, 100000.0, 1, 0, 1300.0, 0, -1, "kg", "mass of the car", "m_car (mass of the car, kg)", "(0, 100000]"},

@@ -3,6 +3,7 @@
  * of planar.py, so that both round alike (compile with -ffp-contract=off: no fused
  * multiply-adds). */
 #include "tvcore.h"
+#include "tv_vars.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -254,17 +255,21 @@ void tv_core_free(tv_core *c) { free(c); }
 int tv_do_step(tv_core *c, double h, double delta, double a_cmd, double F_hitch_x,
                double F_hitch_y)
 {
-    static const char *const names[5] = {"delta", "a_cmd", "F_hitch_x", "F_hitch_y", "h"};
-    const double in[5] = {delta, a_cmd, F_hitch_x, F_hitch_y, h};
+    /* the inputs against their rows of the generated table (finite, in the declared
+     * range: the words of towedwheel.vehicle.params.check_vehicle_inputs) */
+    static const int vr[4] = {TV_VR_delta, TV_VR_a_cmd, TV_VR_F_hitch_x, TV_VR_F_hitch_y};
+    const double in[4] = {delta, a_cmd, F_hitch_x, F_hitch_y};
     double *st = c->st, *s = st + TV_ST_S, dt, ms, dl = 0.0, ac = 0.0;
     double before[TV_STATE_SIZE];
     long m, j;
     int i, n;
-    for (i = 0; i < 5; i++)
-        if (!isfinite(in[i])) {
-            snprintf(c->msg, sizeof c->msg, "input '%s' = %g is not finite", names[i], in[i]);
+    for (i = 0; i < 4; i++)
+        if (!twf_check_value(&TV_VARS[vr[i]], in[i], "input", c->msg, sizeof c->msg))
             return TV_DISCARD;
-        }
+    if (!isfinite(h)) {
+        snprintf(c->msg, sizeof c->msg, "input 'h' = %g is not finite", h);
+        return TV_DISCARD;
+    }
     if (!(h > 0.0)) {
         snprintf(c->msg, sizeof c->msg, "communication step h = %g must be > 0", h);
         return TV_DISCARD;

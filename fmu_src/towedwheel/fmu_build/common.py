@@ -26,7 +26,10 @@ def _plain_table(inputs: dict[str, str], params_cls, units: dict[str, str]):
     from ..fmu_interface import FmuVar
     from ..fields import describe_fields
 
-    t = {n: FmuVar(n, "Real", "input", "continuous", u, "", 0.0) for n, u in inputs.items()}
+    from ..vehicle.params import VEHICLE_INPUTS
+    rng = {name: r for name, _u, _d, r in VEHICLE_INPUTS}
+    t = {n: FmuVar(n, "Real", "input", "continuous", u, "", 0.0, rng[n])
+         for n, u in inputs.items()}
     for d in describe_fields(params_cls):
         t[d["name"]] = FmuVar(d["name"], "Real", "parameter", "fixed", d["unit"], "",
                               d["default"], d["range"])

@@ -40,7 +40,7 @@ from scipy.linalg import expm
 from ..errors import StepRejected
 from ..params import ParameterError
 from ..numeric import NumOrArray
-from .params import CarParams, PlanarCarParams
+from .params import CarParams, PlanarCarParams, check_vehicle_inputs
 
 __all__ = ["BicycleCar", "lane_path", "OUTPUTS", "UNITS", "steady_state_cornering"]
 
@@ -148,10 +148,7 @@ class BicycleCar:
 
     def step(self, h: float, delta_in: float = 0.0, F_hx: float = 0.0,
              F_hy: float = 0.0) -> None:
-        for name, val in (("delta", delta_in), ("F_hitch_x", F_hx), ("F_hitch_y", F_hy)):
-            if not math.isfinite(float(val)):
-                raise ParameterError(f"input '{name}' = {val} is not finite: {name} must be a "
-                                     f"finite real number")
+        check_vehicle_inputs(delta=delta_in, F_hitch_x=F_hx, F_hitch_y=F_hy)
         if not (math.isfinite(h) and h > 0):
             raise ParameterError(f"communication step h = {h} must be finite and > 0")
         before = self.get_state()   # restored if the step runs away

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from ..fmu_interface import FmuVar
 from ..fields import describe_fields
-from .params import PlanarCarParams
+from .params import VEHICLE_INPUTS, PlanarCarParams
 from .planar import OUTPUTS, UNITS
 
 __all__ = ["INPUTS", "DESCRIPTIONS", "VEHICLE_VARIABLES", "VEHICLE_ID", "VEHICLE_NATIVE_ID"]
@@ -21,13 +21,9 @@ __all__ = ["INPUTS", "DESCRIPTIONS", "VEHICLE_VARIABLES", "VEHICLE_ID", "VEHICLE
 VEHICLE_ID = "TowingVehicle"                 # pythonfmu
 VEHICLE_NATIVE_ID = "TowingVehicleNative"    # C
 
-#: (name, unit, description), start 0
-INPUTS = (("delta", "rad", "steering angle (manoeuvre 0), positive to the left"),
-          ("a_cmd", "m/s^2", "drive (> 0) or brake (< 0) demand (manoeuvre 0)"),
-          ("F_hitch_x", "N", "TowedWheel's F_hitch_x: force of the king pin on the towed "
-                             "structure along X (the vehicle receives its negative)"),
-          ("F_hitch_y", "N", "TowedWheel's F_hitch_y: force of the king pin on the towed "
-                             "structure along Y (the vehicle receives its negative)"))
+#: (name, unit, description), start 0 (their ranges: params.VEHICLE_INPUTS)
+INPUTS = tuple((name, unit, desc) for name, unit, desc, _rng in VEHICLE_INPUTS)
+_RANGES = {name: rng for name, _unit, _desc, rng in VEHICLE_INPUTS}
 
 DESCRIPTIONS = {
     "X": "position of the centre of mass along X", "Y": "position of the centre of "
@@ -49,7 +45,7 @@ DESCRIPTIONS = {
 
 
 def _variables() -> list[FmuVar]:
-    out = [FmuVar(name, "Real", "input", "continuous", unit, desc, 0.0)
+    out = [FmuVar(name, "Real", "input", "continuous", unit, desc, 0.0, _RANGES[name])
            for name, unit, desc in INPUTS]
     for d in describe_fields(PlanarCarParams):
         out.append(FmuVar.real_parameter(d))

@@ -9,9 +9,35 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..fields import Range, check_integer, nonnegative, param, positive, validate
+from ..fields import (Range, check_integer, check_number, nonnegative, param, positive,
+                      validate)
 
-__all__ = ["CarParams", "PlanarCarParams"]
+__all__ = ["CarParams", "PlanarCarParams", "VEHICLE_INPUTS", "check_vehicle_inputs"]
+
+#: The vehicles' inputs, (name, unit, description, range), in the FMUs' order (the linear
+#: car has no a_cmd).  The FMUs declare the ranges (min, max) and a doStep with an input
+#: outside is fmi2Discard naming it.  delta, the road wheels' steering angle: the range of
+#: the parameter delta0 (a car's lock is about 0.6 rad), so that a steering-wheel angle or
+#: degrees sent by mistake are refused instead of wrapped by sin and cos into another
+#: steering angle; a_cmd: the range of a_cmd0 (about 2 g); the hitch forces: any finite
+#: value (a force beyond the model makes the step run away, refused on its own).
+VEHICLE_INPUTS = (
+    ("delta", "rad", "steering angle (manoeuvre 0), positive to the left", Range(-0.6, 0.6)),
+    ("a_cmd", "m/s^2", "drive (> 0) or brake (< 0) demand (manoeuvre 0)", Range(-20.0, 20.0)),
+    ("F_hitch_x", "N", "TowedWheel's F_hitch_x: force of the king pin on the towed "
+                       "structure along X (the vehicle receives its negative)", Range()),
+    ("F_hitch_y", "N", "TowedWheel's F_hitch_y: force of the king pin on the towed "
+                       "structure along Y (the vehicle receives its negative)", Range()))
+
+
+def check_vehicle_inputs(**values: float) -> None:
+    """Each input (by name) finite and in its range of VEHICLE_INPUTS, else a
+    ParameterError naming it, its description and unit and the range (the words of the
+    native vehicle's table, tv_vars.h)."""
+    rows = {name: (unit, desc, rng) for name, unit, desc, rng in VEHICLE_INPUTS}
+    for name, val in values.items():
+        unit, desc, rng = rows[name]
+        check_number("input", name, f"{name} ({desc}, {unit})", val, rng)
 
 
 @dataclass(frozen=True)

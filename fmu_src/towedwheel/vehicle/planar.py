@@ -85,7 +85,7 @@ from ..errors import StepRejected
 from ..params import ParameterError
 from ..numeric import NumOrArray
 from .bicycle import lane_path
-from .params import PlanarCarParams
+from .params import PlanarCarParams, check_vehicle_inputs
 
 __all__ = ["PlanarCar", "OUTPUTS", "UNITS", "magic_formula", "G", "MAX_SUBSTEPS",
            "StepRejected"]
@@ -244,10 +244,9 @@ class PlanarCar:
     def step(self, h: float, delta: float = 0.0, a_cmd: float = 0.0, F_hitch_x: float = 0.0,
              F_hitch_y: float = 0.0) -> None:
         """Advance by h (s) with the inputs held (RK4, sub-steps <= h_max)."""
-        for name, val in (("delta", delta), ("a_cmd", a_cmd), ("F_hitch_x", F_hitch_x),
-                          ("F_hitch_y", F_hitch_y), ("h", h)):
-            if not math.isfinite(val):
-                raise ParameterError(f"input '{name}' = {val} is not finite")
+        check_vehicle_inputs(delta=delta, a_cmd=a_cmd, F_hitch_x=F_hitch_x, F_hitch_y=F_hitch_y)
+        if not math.isfinite(h):
+            raise ParameterError(f"input 'h' = {h} is not finite")
         if not h > 0.0:
             raise ParameterError(f"communication step h = {h} must be > 0")
         ms = math.ceil(h / self.c.h_max - 1e-9)
