@@ -483,3 +483,44 @@ def test_a_step_from_another_time_is_discard(built, model, t):
         assert _step3(fmu, 0.01, 0.01) == 0
     finally:
         close(fmu)
+
+
+def test_the_sub_step_follows_the_slip_angles_relaxation_rate(built):
+    """The sub-step is h_max, or sigma_alpha/|U| where that is shorter (|U| taken at most
+    100 m/s), so that RK4 stays accurate and stable on the slip angles' relaxation rate
+    |U|/sigma_alpha (its real stability limit: h rate <= 2.79).  At sigma_alpha = 8 mm and
+    30 m/s (rate 3750 1/s, h_max = 1 ms: h rate = 3.75) the car, steered at 0.02 rad,
+    agrees over 0.5 s with a run at h_max = 25 us (itself within 1e-11 of one at 12.5 us)
+    to 2e-6 relative in r, F_yf, V and Y (measured: 5.5e-8, 7.8e-8, 1.6e-7, 6.6e-7: the
+    fast mode resolved at h rate = 1, the band three times the largest); the C car gives
+    the same bits.  Before the
+    twenty-first session the slip angles grew for 0.5 s with fmi2OK and every step after
+    was discarded as non-finite.  At the defaults (sigma_alpha = 0.5 m) the sub-step is
+    h_max at every speed of the range of U0 (1/rate >= 5 ms)."""
+    def run(**kw):
+        car = PlanarCar(PlanarCarParams(sigma_alpha=0.008, U0=30.0, manoeuvre=2,
+                                        delta0=0.02, **kw), 0.0)
+        for _ in range(50):
+            car.step(0.01)
+        return car
+    car, ref = run(), run(h_max=2.5e-5)
+    assert car.sub_step_max() == pytest.approx(0.008 / abs(car.s[3]), rel=1e-15)
+    for k in ("r", "F_yf", "V", "Y"):
+        assert car.out[k] == pytest.approx(ref.out[k], rel=2e-6), k
+    for U0 in (0.0, 0.6, 30.0, 100.0):
+        assert PlanarCar(PlanarCarParams(U0=U0), 0.0).sub_step_max() == 1e-3
+    fast = PlanarCar(PlanarCarParams(sigma_alpha=0.008, U0=100.0), 0.0)
+    fast.s[3] = 1e5                     # a state running away: not followed beyond 100 m/s
+    assert fast.sub_step_max() == pytest.approx(0.008 / 100.0, rel=1e-15)
+    start = {"sigma_alpha": 0.008, "U0": 30.0, "manoeuvre": 2, "delta0": 0.02}
+    for model in (CAR, CAR3):
+        fmu, vr = slave(built.dir(model), name="car", start=start) if model == CAR else \
+            slave3(built.dir(model), name="car", start=start)
+        get = fmu.getFloat64 if model == CAR3 else fmu.getReal
+        try:
+            for i in range(50):
+                fmu.doStep(i * 0.01, 0.01)
+            assert get([vr[k] for k in ("r", "F_yf", "V", "Y")]) == \
+                [car.out[k] for k in ("r", "F_yf", "V", "Y")], model
+        finally:
+            close(fmu)

@@ -252,6 +252,16 @@ int tv_initial_outputs(const tv_params *p, double t0, double out[TV_NOUT], char 
 
 void tv_core_free(tv_core *c) { free(c); }
 
+/* The largest RK4 sub-step of the next doStep (planar.PlanarCar.sub_step_max, the same
+ * operations): h_max, or 1/lambda where the slip angles' relaxation rate lambda =
+ * min(|U|, TV_U_RATE_MAX)/sigma_alpha exceeds 1/h_max. */
+static double sub_step_max(const tv_core *c)
+{
+    double U = fabs(c->st[TV_ST_S + TV_U]);
+    double lam = (U < TV_U_RATE_MAX ? U : TV_U_RATE_MAX) / P(c, sigma_alpha);
+    return lam * P(c, h_max) <= 1.0 ? P(c, h_max) : 1.0 / lam;
+}
+
 int tv_do_step(tv_core *c, double h, double delta, double a_cmd, double F_hitch_x,
                double F_hitch_y)
 {
@@ -259,7 +269,7 @@ int tv_do_step(tv_core *c, double h, double delta, double a_cmd, double F_hitch_
      * range: the words of towedwheel.vehicle.params.check_vehicle_inputs) */
     static const int vr[4] = {TV_VR_delta, TV_VR_a_cmd, TV_VR_F_hitch_x, TV_VR_F_hitch_y};
     const double in[4] = {delta, a_cmd, F_hitch_x, F_hitch_y};
-    double *st = c->st, *s = st + TV_ST_S, dt, ms, dl = 0.0, ac = 0.0;
+    double *st = c->st, *s = st + TV_ST_S, dt, ms, hs, dl = 0.0, ac = 0.0;
     double before[TV_STATE_SIZE];
     long m, j;
     int i, n;
@@ -277,12 +287,18 @@ int tv_do_step(tv_core *c, double h, double delta, double a_cmd, double F_hitch_
     /* the sub-step count as a double first: (long) of a count beyond LONG_MAX (h = 1e300)
      * was undefined behaviour (one giant step), and a count of 1e9 a doStep that did not
      * return for minutes */
-    ms = ceil(h / P(c, h_max) - 1e-9);
+    hs = sub_step_max(c);
+    ms = ceil(h / hs - 1e-9);
     if (!(ms <= TV_MAX_SUBSTEPS)) {
+        char lim[96];
+        if (hs == P(c, h_max))
+            snprintf(lim, sizeof lim, "h_max = %g s", hs);
+        else
+            snprintf(lim, sizeof lim, "sigma_alpha/|U| = %g s (below h_max = %g s)", hs,
+                     P(c, h_max));
         snprintf(c->msg, sizeof c->msg, "communication step h = %g s needs %.3g sub-steps "
-                 "of at most h_max = %g s: at most %.0e in one doStep, h in (0, %g] s; take "
-                 "shorter communication steps", h, ms, P(c, h_max), TV_MAX_SUBSTEPS,
-                 TV_MAX_SUBSTEPS * P(c, h_max));
+                 "of at most %s: at most %.0e in one doStep, h in (0, %g] s; take shorter "
+                 "communication steps", h, ms, lim, TV_MAX_SUBSTEPS, TV_MAX_SUBSTEPS * hs);
         return TV_DISCARD;
     }
     m = (long)ms;

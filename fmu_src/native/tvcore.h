@@ -91,6 +91,8 @@ TV_API int tv_initial_outputs(const tv_params *p, double t0, double out[TV_NOUT]
                               size_t errlen);
 /* the most sub-steps of one doStep (planar.MAX_SUBSTEPS): h <= TV_MAX_SUBSTEPS h_max */
 #define TV_MAX_SUBSTEPS 1e7
+/* the largest forward speed the sub-step follows (planar.U_RATE_MAX, m/s) */
+#define TV_U_RATE_MAX 100.0
 /* One communication step of length h with the inputs held (PlanarCar.step): TV_OK, or
  * TV_DISCARD with the state unchanged and a message (a non-finite input, h <= 0, h of
  * more than TV_MAX_SUBSTEPS sub-steps, a step whose state or outputs are not finite). */

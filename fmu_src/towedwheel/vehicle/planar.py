@@ -93,6 +93,9 @@ __all__ = ["PlanarCar", "OUTPUTS", "UNITS", "magic_formula", "G", "MAX_SUBSTEPS"
 G = 9.81
 #: the most RK4 sub-steps of one communication step (tvcore.h: TV_MAX_SUBSTEPS)
 MAX_SUBSTEPS = 10_000_000
+#: the largest forward speed the sub-step follows (PlanarCar.sub_step_max: the top of the
+#: range of U0; tvcore.h: TV_U_RATE_MAX), m/s
+U_RATE_MAX = 100.0
 
 OUTPUTS = ("X", "Y", "psi_c", "U", "V", "r", "X_hitch", "Y_hitch", "v_hitch_x", "v_hitch_y", "a_hitch_x",
            "a_hitch_y", "v", "w", "wdot", "delta_applied", "a_cmd_applied", "F_yf", "F_yr",
@@ -201,6 +204,21 @@ class PlanarCar:
             return 0.0
         return 0.5 * c.c_vlow * (1.0 + math.cos(math.pi * abs(U) / c.v_low))
 
+    def sub_step_max(self) -> float:
+        """The largest RK4 sub-step of the next doStep: h_max, or 1/lambda where the slip
+        angles' relaxation rate lambda = |U|/sigma_alpha (|U| at the doStep's start, taken
+        at most U_RATE_MAX: the speeds of the declared range of U0; a state running away
+        is not chased, it is refused as non-finite) exceeds 1/h_max.  h lambda <= 1 keeps
+        RK4 accurate on that mode and stable (its limit on the real axis is 2.79) if the
+        speed grows within the doStep by up to 2.7 times.  At the defaults it never binds
+        (1/lambda = 5 ms at 100 m/s).  Before the twenty-first session the sub-step was
+        h_max alone: sigma_alpha = 8 mm at 30 m/s ran 0.5 s of growing slip angles with
+        fmi2OK, then discarded every step as non-finite.  (The low-speed damping's rate
+        is checked against h_max at construction.)  tvcore.c: the same operations."""
+        c = self.c
+        lam = min(abs(self.s[_IU]), U_RATE_MAX) / c.sigma_alpha
+        return c.h_max if lam * c.h_max <= 1.0 else 1.0 / lam
+
     def rates(self, s: np.ndarray, delta: float, a_cmd: float, Fhx_g: float,
               Fhy_g: float) -> tuple[np.ndarray, dict[str, float]]:
         """ds/dt and the forces, inputs held (hitch forces: TowedWheel's, ground frame)."""
@@ -249,12 +267,15 @@ class PlanarCar:
             raise ParameterError(f"input 'h' = {h} is not finite")
         if not h > 0.0:
             raise ParameterError(f"communication step h = {h} must be > 0")
-        ms = math.ceil(h / self.c.h_max - 1e-9)
+        hs = self.sub_step_max()
+        ms = math.ceil(h / hs - 1e-9)
         if ms > MAX_SUBSTEPS:      # before: h = 1e300 looped for ever
             raise StepRejected(
                 f"communication step h = {h:g} s needs {ms:.3g} sub-steps of at most "
-                f"h_max = {self.c.h_max:g} s: at most {MAX_SUBSTEPS:.0e} in one doStep, h in "
-                f"(0, {MAX_SUBSTEPS * self.c.h_max:g}] s; take shorter communication steps")
+                + (f"h_max = {hs:g} s" if hs == self.c.h_max else
+                   f"sigma_alpha/|U| = {hs:g} s (below h_max = {self.c.h_max:g} s)")
+                + f": at most {MAX_SUBSTEPS:.0e} in one doStep, h in "
+                f"(0, {MAX_SUBSTEPS * hs:g}] s; take shorter communication steps")
         m = max(1, int(ms))
         before = self.get_state()  # restored if the step runs away
         dt = h / m
