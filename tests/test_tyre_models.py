@@ -292,3 +292,47 @@ def test_caster_delayed_states_at_half_steps_are_exact_for_a_cubic(table2_path):
         assert np.allclose(x[ok], cubic(s[ok]), rtol=0, atol=1e-12)
         assert np.allclose(d[ok], rate(s[ok]), rtol=0, atol=1e-12)
         assert np.all(x[~ok] == 0.0) and np.all(d[~ok] == 0.0)
+
+
+# a pushed caster with von Schlippe's tyre (Sigma, zeta of point M, B = 0): certified
+# counts 2 at V = 0.05, 0 at 0.0925, 1 from 0.0964 on (measured: 0.2, 0.5, 1.0); the odd
+# change between 0.0925 and 0.0964 is a real root crossing lambda = 0 (a complex pair
+# changes the count by two)
+PUSHED = ("von_schlippe", -0.7, 2.0, 0.01, 0.0)
+
+
+def test_crossing_candidates_include_a_static_divergence_of_a_delay_model():
+    """crossing_candidates lists every V at which a root lies on the imaginary axis, the
+    static ones (lambda = 0: D(0) = p(0) + r(0) e^0 = 0, the delayed part included) too:
+    for the pushed caster one candidate lies between 0.0925 and 0.0964, and the
+    certified counts (the argument principle, independent of the candidates) are 0 just
+    below it and 1 just above (1e-5 of V: the root is then ~1e-5 off the axis, beyond the
+    count's tolerance of a root on the contour)."""
+    m, L, S, z, B = PUSHED
+    assert (analysis.n_unstable(m, 0.0925, L, S, z, B),
+            analysis.n_unstable(m, 0.0964, L, S, z, B)) == (0, 1)
+    cand = analysis.crossing_candidates(m, L, S, z, B, 0.004, 1.2)
+    inside = [float(c) for c in cand if 0.0925 < c < 0.0964]
+    assert inside, cand
+    V0 = inside[-1]
+    assert (analysis.n_unstable(m, V0 * (1 - 1e-5), L, S, z, B),
+            analysis.n_unstable(m, V0 * (1 + 1e-5), L, S, z, B)) == (0, 1)
+
+
+def test_stability_changes_along_V_agree_with_the_certified_counts_between_them():
+    """stability_changes_along_V for the pushed caster: between consecutive reported
+    changes (and before the first, after the last) the certified count at the interval's
+    middle is zero or not as the changes say, and the last change is to unstable: the
+    static divergence just above the stable window (0.0923, 0.0926), omega 0 (a real
+    root).  Before the twenty-first session the count beside that candidate was -1 (a
+    root within the contour's tolerance of the axis) on the window's side, the pair of
+    certified counts 0 and 1 around it was never compared, and the line was reported
+    stable for all V > 0.0923 although the count is 1 there."""
+    m, L, S, z, B = PUSHED
+    ch = analysis.stability_changes_along_V(m, L, S, z, B)
+    assert [(c["from"] > 0, c["to"] > 0) for c in ch] == [(True, False), (False, True)], ch
+    assert 0.0925 < ch[-1]["V"] < 0.0964 and ch[-1]["omega"] == pytest.approx(0.0, abs=1e-6)
+    edges = [0.004] + [c["V"] for c in ch] + [1.2]
+    sides = [ch[0]["from"] > 0] + [c["to"] > 0 for c in ch]
+    for a, b, unstable in zip(edges, edges[1:], sides):
+        assert (analysis.n_unstable(m, 0.5 * (a + b), L, S, z, B) > 0) == unstable, (a, b)

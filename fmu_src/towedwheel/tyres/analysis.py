@@ -251,13 +251,16 @@ def stability_changes_along_V(model: str, L: float, S: float, z: float, B: float
         pts += [cand - eps, cand + eps]
     Vs = np.unique(np.clip(np.concatenate(pts), V_lo, V_hi))
     counts = [_safe_count(model, float(V), L, S, z, B, extra) for V in Vs]
+    # consecutive certified counts: a point whose count is not certified (-1, a root
+    # within the contour's tolerance of the axis: beside a candidate) is passed over, not
+    # a break in the line (before the twenty-first session a change with such a point
+    # on one side of its candidate was never compared, so it was missed)
+    cert = [(float(V), c) for V, c in zip(Vs, counts) if c >= 0]
     out = []
-    for i in range(len(Vs) - 1):
-        c0, c1 = counts[i], counts[i + 1]
-        if c0 < 0 or c1 < 0 or (c0 == 0) == (c1 == 0):
+    for (V0, c0), (V1, c1) in zip(cert, cert[1:]):
+        if (c0 == 0) == (c1 == 0):
             continue
-        out.append(_bisect_change(model, L, S, z, B, extra, float(Vs[i]), float(Vs[i + 1]),
-                                  c0, c1, rtol))
+        out.append(_bisect_change(model, L, S, z, B, extra, V0, V1, c0, c1, rtol))
     return out
 
 
