@@ -395,3 +395,67 @@ def test_do_step_flags_after_a_warning(dir3):
     assert statuses.count(1) == 1 and set(statuses) == {0, 1}, statuses   # one warning
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_event_mode_used_is_refused_by_an_fmu_without_event_mode(dir3):
+    """FMI 3.0, fmi3InstantiateCoSimulation: eventModeUsed = fmi3True is allowed only
+    if the FMU declares hasEventMode = true; this FMU declares false, so instantiating
+    with eventModeUsed = true fails (NULL: fmpy's "Failed to instantiate FMU") with a
+    message saying why, and with eventModeUsed = false the same FMU instantiates."""
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    from fmpy.fmi3 import FMU3Slave
+    cs = ET.parse(Path(dir3) / "modelDescription.xml").getroot().find("CoSimulation")
+    assert cs.get("hasEventMode") == "false"
+    md = read_model_description(dir3)
+    log = Logger3()
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=dir3,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ev")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        fmu.instantiate(loggingOn=True, eventModeUsed=True, logMessage=log)
+    assert log.has(ERROR, "event mode is not supported")
+    fmu.instantiate(loggingOn=True, eventModeUsed=False, logMessage=log)
+    fmu.freeInstance()
+
+
+def test_a_refused_set_uint64_changes_nothing(dir3):
+    """fmi3SetUInt64 of nq twice, the second value out of its range [2, 5000]: fmi3Error,
+    and the first value is not set either (fmi3Functions.c: every value checked before
+    any is written, so that a rejected call changes nothing): nq keeps its declared
+    start.  Integers: exact."""
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+    start = int(ET.parse(Path(dir3) / "modelDescription.xml").getroot().find(
+        ".//UInt64[@name='nq']").get("start"))
+    assert start != 12
+    log = Logger3()
+    fmu, vr = slave3(dir3, logger=log, init=False)
+    fmu.enterConfigurationMode()
+    with pytest.raises(FMICallException) as e:
+        fmu.setUInt64([vr["nq"], vr["nq"]], [12, 1])
+    assert e.value.status == ERROR and log.has(ERROR, "'nq' = 1 is out of range")
+    fmu.exitConfigurationMode()
+    assert fmu.getUInt64([vr["nq"]]) == [start]
+    assert len(fmu.getFloat64([vr["q"]], nValues=start)) == start
+    fmu.freeInstance()
+
+
+def test_set_string_with_more_values_than_variables_is_an_error(dir3):
+    """FMI 3.0 (2.2.6.2, getting and setting values): nValues is the number of values in
+    the array, the sum of the variables' sizes (a String variable: one value each); a
+    call with nValues = 2 for one variable is fmi3Error and sets nothing.  The raw call,
+    since fmpy's setString passes nValues = len(values)."""
+    from fmpy.fmi3 import fmi3String, fmi3ValueReference
+    log = Logger3()
+    fmu, vr = slave3(dir3, logger=log, init=False)
+    before = fmu.getString([vr["sliding_rule"]])
+    other = b"kinetic" if before[0] != "kinetic" else b"paper"
+    vrs = (fmi3ValueReference * 1)(vr["sliding_rule"])
+    vals = (fmi3String * 2)(other, other)
+    with pytest.raises(FMICallException) as e:
+        fmu.fmi3SetString(fmu.component, vrs, 1, vals, 2)
+    assert e.value.status == ERROR and log.has(ERROR, "nValues = 2")
+    assert fmu.getString([vr["sliding_rule"]]) == before
+    fmu.freeInstance()
+

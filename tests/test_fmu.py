@@ -170,3 +170,14 @@ def test_fmu_log_keeps_warnings_and_reports_only_failures(capsys):
     assert "towedwheel: TowedWheel warning: less accurate than asked" in capsys.readouterr().err
     assert str(log.error(RuntimeError("doStep failed"))) == \
         "TowedWheel: doStep failed [failed]: input v rejected"
+
+
+def test_source_hash_covers_each_fmus_slave():
+    """source_hash hashes what an FMU bundles: the package, the core's C sources and the
+    FMU's slave file (its docstring), so that a changed slave gets a new bundle name.
+    The four pythonfmu FMUs share the package and the core and differ only in their
+    slaves: their hashes differ pairwise (10 hex digits each)."""
+    from towedwheel.fmu_build.pythonfmu import SLAVES, source_hash
+    hashes = {model: source_hash(slave) for model, (slave, _) in SLAVES.items()}
+    assert all(len(h) == 10 and int(h, 16) >= 0 for h in hashes.values())
+    assert len(set(hashes.values())) == len(SLAVES) == 4, hashes

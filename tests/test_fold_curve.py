@@ -311,3 +311,15 @@ def test_fold_curve_refuses_repeated_values_before_any_task(tmp_path):
     with pytest.raises(ParameterError, match=r"'l_to' = 0.2 .* points = 3 .* \(0.2, 10\]"):
         MicroShimmyRegionSettings(l_from=0.2, l_to=0.2, points=3)
     assert MicroShimmyRegionSettings(l_from=0.2, l_to=0.2, points=1).points == 1
+
+
+@pytest.mark.parametrize("text", ["100.5", "100,150.25"])
+def test_meshes_are_whole_numbers_of_points(text):
+    """A mesh is a number of points: a mesh of 100.5 is refused naming the setting (not
+    taken as 100); whole numbers written with a decimal point are meshes, and the run's
+    n is added."""
+    from towedwheel.scenarios.micro_shimmy_region import parse_meshes
+    with pytest.raises(ParameterError, match=r"setting 'meshes' = .* every mesh must be "
+                                             r"an integer"):
+        parse_meshes(text)
+    assert parse_meshes("150.0,100", 40) == [40, 100, 150]

@@ -116,3 +116,20 @@ def test_roots_json_dimensional_units(capsys, table2_path):
         assert g == pytest.approx(re * ts, rel=1e-12, abs=1e-300)
         assert f == pytest.approx(im * ts / (2.0 * math.pi), rel=1e-12, abs=1e-300)
         assert r == pytest.approx(2.0 * math.pi * f / wn, rel=1e-12, abs=1e-300)
+
+
+def test_roots_listing_keeps_a_real_rightmost_root(capsys):
+    """A pushed wheel (V = 0.3, L = -0.7, Sigma = 2, zeta = 0.01, B = 0): its rightmost
+    root is real (the static divergence).  The listing holds the roots of the upper half
+    plane with the real axis: the first is the rightmost, and its roots with Re > 0 (a
+    complex one counted twice, with its conjugate; a real one once) are the certified
+    n_unstable of the argument principle.  1e-12: the listing's own threshold of a real
+    root's imaginary part."""
+    assert main(["roots", "--V", "0.3", "--L", "-0.7", "--Sigma", "2", "--zeta", "0.01",
+                 "--B", "0", "--count", "6", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    re, im = out["rightmost"]
+    assert re > 0 and abs(im) <= 1e-12
+    assert out["roots"][0] == [re, abs(im)]
+    unstable = sum(1 if w <= 1e-12 else 2 for r, w in out["roots"] if r > 0)
+    assert unstable == out["n_unstable"] == 1

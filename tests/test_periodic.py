@@ -322,3 +322,22 @@ def test_hopf_points_with_sliding_approach_eq14_with_n():
     # 2e-4 m/s: Brent's tolerance; the shift at n = 100 is 3.4e-3 m/s
     assert h[100][0] < h[200][0] < lin[0] + 2e-4
     assert lin[0] - h[200][0] < 0.6 * (lin[0] - h[100][0])
+
+
+def test_compare_of_made_up_sweeps():
+    """compare() on made-up sweeps over 0.34-0.58 m/s (amplitude 0.02 rad on the orbit,
+    0 rolling; threshold 1e-3 rad): the down-sweep is on the orbit from 0.58 down to
+    0.40, the up-sweep rolls up to 0.46 and is on the orbit from 0.52.  By hand: the
+    down-sweep's lowest orbit 0.40, the up-sweep's first orbit the lowest speed at which
+    it is on the orbit, 0.52 (not its highest, 0.58), hysteresis where the down-sweep is
+    on the orbit and the up-sweep rolls: 0.40 and 0.46.  Exact: nothing computed."""
+    from towedwheel.scenarios.bifurcation import compare
+    orbit = {0.34: (0.0, 0.0), 0.40: (0.02, 0.0), 0.46: (0.02, 0.0), 0.52: (0.02, 0.02),
+             0.58: (0.02, 0.02)}
+    sw = {"island": (0.47, 0.8),
+          "down": [{"v": v, "amplitude_rad": a[0]} for v, a in sorted(orbit.items())[::-1]],
+          "up": [{"v": v, "amplitude_rad": a[1]} for v, a in orbit.items()]}
+    assert compare({"fold_v": 0.37}, sw, amp_threshold=1e-3) == {
+        "down_sweep_lowest_orbit_m_s": 0.40, "up_sweep_first_orbit_m_s": 0.52,
+        "hysteresis": True, "coexistence_range_m_s": [0.40, 0.46], "fold_v": 0.37,
+        "linear_island_m_s": [0.47, 0.8]}

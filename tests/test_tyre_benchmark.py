@@ -318,3 +318,20 @@ def test_benchmark_config_refuses_grids_workers_and_times_out_of_range(kw, needl
     from towedwheel.params import ParameterError
     with pytest.raises(ParameterError, match=needle):
         BenchmarkConfig(**kw)
+
+
+def test_cli_refuses_two_params_files_of_one_name(tmp_path, capsys, table1_path):
+    """Each row is named by its --params file's stem: two files of the same stem (in two
+    folders) would be two sets of one name, the second's rows replacing the first's.
+    Refused in one line naming it (exit 2), before any work (no benchmark.json)."""
+    import shutil
+    for d in ("a", "b"):
+        (tmp_path / d).mkdir()
+        shutil.copy(table1_path, tmp_path / d / "x.toml")
+    rc = main(["benchmark-tyres", "--out", str(tmp_path / "o"),
+               "--params", str(tmp_path / "a" / "x.toml"),
+               "--params", str(tmp_path / "b" / "x.toml"), "--models", "pacejka_relaxation",
+               "--grid", "2", "2", "--no-progress", "--string-nonlinear-t-end", "0"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "a second set named 'x'" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o" / "benchmark.json").exists()

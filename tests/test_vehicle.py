@@ -314,3 +314,22 @@ def test_run_master_refuses_a_run_without_a_step_and_unknown_components(monkeypa
                                              r"component 'lorry' is not in the system"):
         run_master(bad, 3.0)
     assert _RecordingSlave.calls == []
+
+
+def test_run_master_refuses_a_connection_from_a_variable_the_fmu_lacks(built):
+    """A connection whose source is a variable the FMU does not have (two
+    TowedWheelNative instances, "a.nope" -> "b.v_hitch_y"): a ParameterError naming the
+    connection, the variable and the component, raised by the check of the names against
+    the FMUs' model descriptions before the first transfer (not fmpy's KeyError there);
+    the destination checked alike."""
+    from towedwheel.params import ParameterError
+    from towedwheel.system import SystemStructure
+    fmu = built.fmu("TowedWheelNative")
+    for conn, c, v in ((("a", "nope", "b", "v_hitch_y"), "a", "nope"),
+                       (("a", "psi", "b", "nope"), "b", "nope")):
+        s = SystemStructure(base_step=1e-3, start_time=0.0, simulators={"a": fmu, "b": fmu},
+                            connections=[conn])
+        with pytest.raises(ParameterError, match=(
+                rf"connection {conn[0]}.{conn[1]} -> {conn[2]}.{conn[3]}: variable '{v}' "
+                rf"does not exist in component '{c}'")):
+            run_master(s, 2e-3)
