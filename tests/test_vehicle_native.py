@@ -524,3 +524,53 @@ def test_the_sub_step_follows_the_slip_angles_relaxation_rate(built):
                 [car.out[k] for k in ("r", "F_yf", "V", "Y")], model
         finally:
             close(fmu)
+
+
+def _random_car(seed):
+    """A vehicle drawn at random over realistic ranges (log-uniform where a range spans
+    decades; each manoeuvre; from rest or moving), its communication step and inputs."""
+    rng = np.random.default_rng(seed)
+
+    def logu(lo, hi):
+        return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+    kw = dict(m_car=logu(300, 4e4), a_f=rng.uniform(0.5, 3), b_r=rng.uniform(0.5, 3),
+              C_f=logu(2e4, 1e6), C_r=logu(2e4, 1e6), mu=rng.uniform(0.2, 1.2),
+              mf_C=rng.uniform(1.1, 1.9), mf_E=rng.uniform(-2, 0.9),
+              sigma_alpha=logu(0.005, 2.0), U0=float(rng.choice([0.0, logu(0.1, 40.0)])),
+              manoeuvre=seed % 4, delta0=rng.uniform(-0.3, 0.3), a_cmd0=rng.uniform(-5, 5),
+              d_hitch=rng.uniform(0, 3), psi_c0=rng.uniform(-3, 3),
+              brake_start=rng.uniform(0, 5), brake_decel=rng.uniform(0, 8),
+              turn_start=rng.uniform(0, 10), lane_offset=rng.uniform(-2, 2),
+              h_max=logu(1e-4, 5e-3))
+    kw["I_z"] = kw["m_car"] * kw["a_f"] * kw["b_r"] * rng.uniform(0.8, 1.2)
+    h = logu(1e-3, 5e-2)
+    fx, fy, w = rng.uniform(-2000, 2000), rng.uniform(-2000, 2000), rng.uniform(0.5, 5)
+
+    def inputs(t):     # delta, a_cmd, F_hitch_x, F_hitch_y
+        return [0.2 * math.sin(w * t), 2.0 * math.cos(0.5 * w * t), fx * math.sin(w * t),
+                fy * math.cos(w * t)]
+    return kw, h, inputs
+
+
+@pytest.mark.parametrize("seed", range(400, 412))
+def test_native_car_is_the_python_car_on_random_sets(built, seed):
+    """Every output after every step, bitwise, on vehicles drawn at random (each of the four
+    manoeuvres three times, short relaxation lengths where the sub-step follows the slip
+    angles, random communication steps and time-varying inputs): the C car keeps
+    planar.py's operations (module docstring), so tolerance 0 on any set, not only the
+    lane change and the turn above.  Written in the twenty-first session: 35 sets agreed
+    before it was committed."""
+    kw, h, inputs = _random_car(seed)
+    car = PlanarCar(PlanarCarParams(**kw), 0.0)
+    fmu, vr = slave(built.dir(CAR), name="car", start=kw)
+    ivr = [vr[k] for k in ("delta", "a_cmd", "F_hitch_x", "F_hitch_y")]
+    ovr = [vr[k] for k in OUTPUTS]
+    try:
+        for i in range(int(min(300, 5.0 / h))):
+            u = inputs(i * h)
+            car.step(h, *u)
+            fmu.setReal(ivr, u)
+            fmu.doStep(i * h, h)
+            assert fmu.getReal(ovr) == [car.out[k] for k in OUTPUTS], (i, kw)
+    finally:
+        close(fmu)
