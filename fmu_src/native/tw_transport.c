@@ -319,30 +319,17 @@ void twi_sl_setup(const tw_core *c, const double *q, double u, double cc, double
     *sp = s;
 }
 
-/* The nodes i0 <= i < i1 of the transport set up by twi_sl_setup, into qn[i0..i1-1]: a
- * few (fewer than 4) one by one, more through transport_range (the vectorised interior;
- * bitwise the values of transport_node either way). */
+/* The nodes i0 <= i < i1 of the transport set up by twi_sl_setup, into qn[i0..i1-1], one
+ * by one (transport_node).  Its callers (the edge flux's mid-step state, edge_flux_mid)
+ * take at most 5 nodes at an edge: the vectorised gather it used before cost as much a
+ * step at n = 50 as the whole interior transport of 44 nodes (perf, Zen 5: its set-up
+ * and masked gathers), twice the nodes one by one.  Bitwise the same values either way
+ * (transport_gather's are transport_node's). */
 void twi_sl_nodes(const tw_core *c, const double *restrict q, double *restrict qn,
                   const tr_step *s, int i0, int i1)
 {
     int i;
-#ifdef TW_REFERENCE_PATHS
-    /* a test build (tests/test_kernel_paths.py): every node on the general path */
-    if (1) {
-#else
-    if (c->n < 8 || i1 - i0 < 4) {
-#endif
-        for (i = i0; i < i1; i++) qn[i] = transport_node(c, q, s, i);
-    } else {
-        /* each node's stencil from q[j] (a gather), the marked nodes redone */
-        double *bad = c->sgn;
-        int nb = transport_gather(c->n, i0, i1, c->x, q, qn, bad, s);
-        for (i = i1 - 1; i >= i0 && nb > 0; i--)
-            if (bad[i] != 0.0) {
-                qn[i] = transport_node(c, q, s, i);
-                nb--;
-            }
-    }
+    for (i = i0; i < i1; i++) qn[i] = transport_node(c, q, s, i);
 }
 
 /* Transport of q over one step along the exact characteristics with u, c, om held at
