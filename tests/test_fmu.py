@@ -181,3 +181,69 @@ def test_source_hash_covers_each_fmus_slave():
     hashes = {model: source_hash(slave) for model, (slave, _) in SLAVES.items()}
     assert all(len(h) == 10 and int(h, 16) >= 0 for h in hashes.values())
     assert len(set(hashes.values())) == len(SLAVES) == 4, hashes
+
+
+@pytest.mark.parametrize("newest", ["pkg/a.py", "src/TowedWheel.py", "src/native/twcore.c",
+                                    "src/native/twcore.h", "src/shim/pythonfmu_status.c"])
+def test_ensure_fmu_rebuilds_an_fmu_older_than_any_of_its_sources(tmp_path, monkeypatch,
+                                                                  newest):
+    """ensure_fmu rebuilds <dist>/<model>.fmu when any file it is made of is newer: the
+    package's and the slaves' Python files, the C wrappers and core (native/*.c, *.h: the
+    native FMUs are nothing else) and the status shim (shim/*.c).  A made-up tree with
+    modification times set by os.utime (exact), the build replaced by a recorder: an FMU
+    of time 350 is rebuilt when one file has time 400 (the others 100), and used as it
+    is when that file goes back to 300."""
+    import os
+
+    import towedwheel.fmu_build as fb
+    files = ["pkg/a.py", "src/TowedWheel.py", "src/native/twcore.c", "src/native/twcore.h",
+             "src/shim/pythonfmu_status.c"]
+    for f in files:
+        (tmp_path / f).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / f).write_text("")
+        t = 400 if f == newest else 100
+        os.utime(tmp_path / f, (t, t))
+    dist = tmp_path / "dist"
+    dist.mkdir()
+    fmu = dist / f"{fb.NATIVE_ID}.fmu"
+    fmu.write_text("")
+    os.utime(fmu, (350, 350))
+    monkeypatch.setattr(fb, "PKG", tmp_path / "pkg")
+    monkeypatch.setattr(fb, "SRC", tmp_path / "src")
+    monkeypatch.setenv("TOWEDWHEEL_DIST", str(dist))
+    calls = []
+    monkeypatch.setattr(fb, "build_native", lambda d: calls.append(d) or d / fmu.name)
+    assert fb._newest_source() == 400
+    assert fb.ensure_fmu() == fmu and calls == [dist]              # older: rebuilt
+    os.utime(tmp_path / newest, (300, 300))
+    assert fb.ensure_fmu() == fmu and calls == [dist]              # newer: taken as is
+
+
+def test_the_bundled_core_must_be_newer_than_each_core_source_and_header(tmp_path,
+                                                                         monkeypatch):
+    """TowedWheel.fmu bundles _native/libtwcore.so: the build refuses a library older than
+    any of the core's files, each .c of CORE_SOURCES and each header of CORE_HEADERS (an
+    edited header, twcore.h's layout or tw_vars.h's table, changes the compiled code as
+    much as a .c), with a BuildError saying to rebuild; a library newer than all is
+    taken.  Made-up files with modification times set by os.utime (exact)."""
+    import os
+
+    from towedwheel.fmu_build import pythonfmu as pf
+    from towedwheel.fmu_build.common import BuildError
+    (tmp_path / "pkg" / "_native").mkdir(parents=True)
+    (tmp_path / "src" / "native").mkdir(parents=True)
+    lib = tmp_path / "pkg" / "_native" / "libtwcore.so"
+    lib.write_text("")
+    os.utime(lib, (200, 200))
+    for f in pf.CORE_SOURCES + pf.CORE_HEADERS:
+        (tmp_path / "src" / "native" / f).write_text("")
+        os.utime(tmp_path / "src" / "native" / f, (100, 100))
+    monkeypatch.setattr(pf, "PKG", tmp_path / "pkg")
+    monkeypatch.setattr(pf, "SRC", tmp_path / "src")
+    pf._check_core_library()                                       # newer than all
+    for f in (pf.CORE_SOURCES[0], pf.CORE_HEADERS[0], pf.CORE_HEADERS[-1]):
+        os.utime(tmp_path / "src" / "native" / f, (300, 300))
+        with pytest.raises(BuildError, match="is older than its sources"):
+            pf._check_core_library()
+        os.utime(tmp_path / "src" / "native" / f, (100, 100))
+    pf._check_core_library()

@@ -229,6 +229,30 @@ def test_region_plot_draws_the_fold_in_v_against_the_parameter():
     finally:
         plt.close(fig)
 
+
+def test_region_plot_draws_the_folds_uncertainty_along_v():
+    """plot_region: the fold in the mesh limit is a square at (fold_v_converged, l) with
+    its uncertainty, a speed, as a horizontal error bar from v - u to v + u at that l (no
+    vertical bar).  Values made up; exact: the points' values passed through."""
+    import matplotlib.pyplot as plt
+    from matplotlib.container import ErrorbarContainer
+
+    from towedwheel.plotting.region import plot_region
+    pts = [{"l": 0.4, "fold_v": 0.49, "micro_shimmy_v_range": [0.49, 0.62],
+            "fold_v_converged": 0.5, "fold_v_uncertainty": 0.25, "n_run": 40},
+           {"l": 0.3, "fold_v": 0.37, "micro_shimmy_v_range": [0.37, 0.55],
+            "fold_v_converged": 0.375, "fold_v_uncertainty": 0.125, "n_run": 40}]
+    fig, ax = plt.subplots()
+    try:
+        plot_region({"parameter": "l", "points": pts}, ax)
+        bars = [c for c in ax.containers if isinstance(c, ErrorbarContainer)]
+        assert len(bars) == 1 and bars[0].has_xerr and not bars[0].has_yerr
+        segs = [s.tolist() for s in bars[0].lines[2][0].get_segments()]
+        assert segs == [[[0.25, 0.3], [0.5, 0.3]], [[0.25, 0.4], [0.75, 0.4]]]
+    finally:
+        plt.close(fig)
+
+
 @pytest.mark.parametrize("args,needle", [
     (["--parameter", "v"], "--parameter 'v'"),
     (["--parameter", "speed"], "speed"),

@@ -768,3 +768,41 @@ def test_calculated_dt_step_is_the_fixed_dt(native_dir):
     dt, dt_max = fmu.getReal([vr["dt_step"], vr["dt_max"]])
     close(fmu)
     assert 0.0 < dt <= dt_max                                    # the rule's bound
+
+
+def test_a_string_that_fills_the_buffer_is_refused_the_value_kept(native_dir):
+    """fmi2SetString keeps a String parameter in a buffer of TWF_STR = 64 bytes, its
+    terminating NUL included (tw_fmu.h): 63 characters are the longest it keeps whole.
+    63 characters are taken (fmi2OK, read back whole); 64 are fmi2Error with a message
+    and the value before kept (FMI 2.0, 2.1.7: the value reads back as it was set),
+    instead of cut to 63 characters with fmi2OK."""
+    log = Logger()
+    fmu, vr = slave(native_dir, logger=log, init=False, enter=False)
+    s63, s64 = "f" * 63, "g" * 64
+    fmu.setString([vr["scheme"]], [s63])
+    assert fmu.getString([vr["scheme"]]) == [s63.encode()]
+    with pytest.raises(FMICallException) as e:
+        fmu.setString([vr["scheme"]], [s64])
+    assert e.value.status == 3                                   # fmi2Error
+    assert log.has(3, "'scheme'", "too long"), log.messages
+    assert fmu.getString([vr["scheme"]]) == [s63.encode()]       # unchanged
+    fmu.freeInstance()
+
+
+def test_a_percent_sign_reaches_the_fmi2_logger_doubled(native_dir):
+    """FMI 2.0 (2.1.5): fmi2CallbackLogger takes printf-style arguments after its message,
+    so the message is a format string; this FMU passes none, so a '%' of the text goes out
+    as '%%' (a host that formats the message prints the text; fmpy, which does not, shows
+    '%%').  A scheme named '5%d' is refused at initialisation with its value quoted: the
+    message holds '5%%d', and formatting it printf-style without arguments (Python's %
+    with ()) gives the text '5%d' back."""
+    log = Logger()
+    fmu, vr = slave(native_dir, logger=log, init=False)
+    fmu.setString([vr["scheme"]], ["5%d"])
+    with pytest.raises(FMICallException) as e:
+        fmu.exitInitializationMode()
+    assert e.value.status == 3
+    msgs = [m for st, m in log.messages if st == 3 and "scheme" in m]
+    assert msgs and all("'5%%d'" in m for m in msgs), log.messages
+    assert "parameter 'scheme' = '5%d'" in msgs[0] % ()
+    fmu.freeInstance()

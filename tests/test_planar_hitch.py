@@ -259,3 +259,17 @@ def test_the_drivers_differentiate_the_velocities_alike():
     assert last[4] == pytest.approx((0.35 - 0.32) / h, rel=1e-12)     # x: a_hitch_x
     assert last[5] == pytest.approx((0.03 - 0.01) / h, rel=1e-12)     # y: a_hitch_y
     assert states["fast"][0][4:] == [0.0, 0.0]                        # none at the first
+
+
+def test_wrap_pi_maps_minus_pi_to_pi():
+    """cosim.wrap_pi wraps to (-pi, pi], as twcore.c's wrap_pi (psi_rel of both FMUs): the
+    range's one open end is -pi, so -pi (the double nearest) becomes +pi, and +pi stays;
+    the doubles beside them stay (they are inside); other angles move by whole turns
+    (hand: 3pi/2 -> -pi/2, -3pi/2 -> pi/2, to 1 ulp of 2pi).  Exact where exact."""
+    assert wrap_pi(-math.pi) == math.pi
+    assert wrap_pi(math.pi) == math.pi
+    inside = math.nextafter(-math.pi, 0.0)
+    assert wrap_pi(inside) == inside
+    assert wrap_pi(1.5 * math.pi) == pytest.approx(-0.5 * math.pi, abs=1e-15)
+    assert wrap_pi(-1.5 * math.pi) == pytest.approx(0.5 * math.pi, abs=1e-15)
+    assert wrap_pi(0.0) == 0.0

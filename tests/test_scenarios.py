@@ -588,3 +588,17 @@ def test_run_fmu_starts_at_the_given_psi0(built):
                 psi0=0.05, psidot0=-0.1)
     assert r["psi"][0] == pytest.approx(0.05, rel=1e-15)
     assert r["psidot"][0] == pytest.approx(-0.1, rel=1e-15)
+
+
+def test_scenario_file_takes_a_toml_file_of_the_current_folder(tmp_path, monkeypatch):
+    """scenario_file: a name ending in .toml is a file, also without a folder part
+    ('mine.toml' in the current folder; 'towedwheel scenario run mine.toml'), and one
+    that is missing is named as a missing file; a bundled scenario's name has neither a
+    suffix nor a folder part."""
+    from towedwheel.scenarios import scenario_file
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine.toml").write_text("")
+    assert scenario_file("mine.toml") == Path("mine.toml")
+    with pytest.raises(ParameterError, match="scenario file 'gone.toml' does not exist"):
+        scenario_file("gone.toml")
+    assert scenario_file("envelope") == scenario_dir() / "envelope.toml"

@@ -524,3 +524,54 @@ def test_the_sub_step_follows_the_slip_angles_relaxation_rate(built):
                 [car.out[k] for k in ("r", "F_yf", "V", "Y")], model
         finally:
             close(fmu)
+
+
+def test_the_sub_step_takes_the_speed_at_most_100_m_s_in_both_cars(built):
+    """Above U_RATE_MAX = 100 m/s (the top of U0's range) the sub-step stays
+    sigma_alpha/100 m/s, in planar.py and tvcore.c alike: a car at U0 = 100 m/s with a
+    drive of a_cmd0 = 20 m/s^2 (manoeuvre 2) reaches 120 m/s in 1 s (hand: 100 + 20 * 1,
+    to 1e-3 relative: the tyres' drag at delta0 = 0.002 rad); at sigma_alpha = 0.05 m the
+    sub-step is 0.05/100 = 0.5 ms all along (not 0.05/120), and the C car gives the
+    Python car's bits (tolerance 0: the same operations).  The rate 120/0.05 at that
+    sub-step is h rate = 1.2, inside RK4's real stability limit 2.79."""
+    start = {"sigma_alpha": 0.05, "U0": 100.0, "manoeuvre": 2, "delta0": 0.002,
+             "a_cmd0": 20.0}
+    car = PlanarCar(PlanarCarParams(**start), 0.0)
+    for _ in range(100):
+        car.step(0.01)
+    assert car.out["U"] == pytest.approx(120.0, rel=1e-3)
+    assert car.sub_step_max() == 0.05 / 100.0
+    names = ("U", "r", "F_yf", "F_yr", "V", "Y")
+    for model in (CAR, CAR3):
+        fmu, vr = slave(built.dir(model), name="car", start=start) if model == CAR else \
+            slave3(built.dir(model), name="car", start=start)
+        get = fmu.getFloat64 if model == CAR3 else fmu.getReal
+        try:
+            for i in range(100):
+                fmu.doStep(i * 0.01, 0.01)
+            assert get([vr[k] for k in names]) == [car.out[k] for k in names], model
+        finally:
+            close(fmu)
+
+
+@pytest.mark.parametrize("model", [CAR, CAR3, "TowingVehicle"])
+def test_a_step_of_too_many_sub_steps_names_the_longest_step_taken(built, model):
+    """Where sigma_alpha/|U| binds the sub-step, a doStep of more than 1e7 sub-steps is
+    fmi2Discard naming that sub-step and the longest h it takes, 1e7 sigma_alpha/|U|:
+    at sigma_alpha = 8 mm and U0 = 30 m/s, 1e7 * 0.008/30 = 2666.67 s (hand), not 1e7
+    h_max = 1e4 s (a step of 1e4 s is refused, so naming it would ask for a refused
+    step); h = 1e4 s needs 1e4 * 30/0.008 = 3.75e7 sub-steps.  The Python car raises the
+    same words."""
+    start = {"sigma_alpha": 0.008, "U0": 30.0}
+    words = ("needs 3.75e+07 sub-steps", "sigma_alpha/|U| = 0.000266667 s (below h_max = "
+             "0.001 s)", "h in (0, 2666.67] s")
+    from towedwheel.errors import StepRejected
+    with pytest.raises(StepRejected) as e:
+        PlanarCar(PlanarCarParams(**start), 0.0).step(1e4)
+    assert all(w in str(e.value) for w in words), str(e.value)
+    fmu, vr = _vehicle(built, model, start)
+    try:
+        assert _step3(fmu, 0.0, 1e4) == 2                              # fmi2Discard
+        assert fmu._log.has(2, *words), fmu._log.messages
+    finally:
+        close(fmu)
