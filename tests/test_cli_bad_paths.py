@@ -115,6 +115,20 @@ CASES = [
                                "{tmp}/o"], ["'v_max' = 1000", "(0, 150]"]),
     ("chart", "out of range", ["chart", "--figure", "fig2", "--workers", "257", "--out",
                                "{tmp}/o"], ["--workers = 257", "[1, 256]"]),
+    # probe21b: an option the figure does not use was ignored without a word (--Sigma 1
+    # with the fig2 preset drew Sigma = 0; --grid with fig8b, which has no grid)
+    ("chart", "an option where none applies", ["chart", "--figure", "fig2", "--Sigma", "1",
+                                               "--out", "{tmp}/o"],
+     ["--Sigma", "--figure custom", "not to --figure fig2"]),
+    ("chart", "an option where none applies", ["chart", "--figure", "fig8a", "--V-max",
+                                               "0.5", "--out", "{tmp}/o"],
+     ["--V-max", "--figure custom", "not to --figure fig8a"]),
+    ("chart", "an option where none applies", ["chart", "--figure", "fig8b", "--grid", "8",
+                                               "8", "--out", "{tmp}/o"],
+     ["--grid", "not to --figure fig8b"]),
+    ("chart", "an option where none applies", ["chart", "--figure", "custom", "--v-max",
+                                               "1", "--out", "{tmp}/o"],
+     ["--v-max", "fig8a, fig8b", "not to --figure custom"]),
     # vcr
     ("vcr", "file for a folder", ["vcr", "--out", "{file}"], ["--out", "is a file"]),
     ("vcr", "unwritable place", ["vcr", "--out", "{ro}/v"], ["--out", "cannot write in"]),
@@ -244,6 +258,16 @@ CASES = [
      ["--setting", "--fmu"]),
     ("benchmark-tyres", "a parameter where none applies", BENCH + [
         "--fmu", "{fmu}", "--set", "tm_sM_rel=0.5"], ["--set", "--start"]),
+    # probe21b: the native models' options were ignored with --fmu without a word
+    ("benchmark-tyres", "an option where none applies", BENCH + [
+        "--fmu", "{fmu}", "--models", "brush"], ["--models", "--fmu-model"]),
+    ("benchmark-tyres", "an option where none applies", BENCH + [
+        "--fmu", "{fmu}", "--grid", "8", "8"], ["--grid", "not to --fmu"]),
+    ("benchmark-tyres", "an option where none applies", BENCH + [
+        "--fmu", "{fmu}", "--workers", "2"], ["--workers", "not to --fmu"]),
+    ("benchmark-tyres", "an option where none applies", BENCH + [
+        "--fmu", "{fmu}", "--string-nonlinear-t-end", "10"],
+     ["--string-nonlinear-t-end", "--setting nonlinear_t_end"]),
     ("benchmark-tyres", "not an FMU", BENCH + ["--fmu", "{file}"],
      ["--fmu", "is not an FMU: not a zip archive"]),
     ("benchmark-tyres", "not an FMU", BENCH + ["--fmu", "{zip}"],

@@ -67,6 +67,30 @@ def test_chart_custom_writes_png_and_csv(tmp_path):
     assert rows[0] == "omega,V,L" and len(rows) > 100
 
 
+@pytest.mark.parametrize("figure, extra, flag", [
+    ("fig2", ["--Sigma", "2"], "--Sigma"),          # at its default value: still refused
+    ("fig3", ["--L-max", "50"], "--L-max"),
+    ("fig4", ["--l-max", "0.5"], "--l-max"),
+    ("fig8a", ["--omega-max", "10"], "--omega-max"),
+    ("fig8b", ["--workers", "1"], "--workers"),
+    ("fig8b", ["--l-max", "2"], "--l-max"),
+    ("custom", ["--v-max", "1.2"], "--v-max"),
+])
+def test_chart_refuses_an_option_the_figure_does_not_use(tmp_path, capsys, figure, extra,
+                                                         flag):
+    """probe21b: each preset fixes its point and view, fig8b has no grid and no workers:
+    such an option was ignored without a word (--figure fig2 --Sigma 1 drew Sigma = 0).
+    Now one line naming the option and the figures it applies to, exit 2, nothing
+    written."""
+    out = tmp_path / "o"
+    assert main(["chart", "--figure", figure, *extra, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"towedwheel: error: {flag} applies to "
+                                               "--figure ")
+    assert f"not to --figure {figure}" in err[0]
+    assert not out.exists()
+
+
 def test_chart_fig8b(tmp_path, table2_path):
     assert main(["chart", "--figure", "fig8b", "--params", str(table2_path), "--v-max", "1.0",
                  "--out", str(tmp_path)]) == 0

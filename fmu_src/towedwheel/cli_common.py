@@ -27,7 +27,7 @@ __all__ = ["check_flags", "ParamsFile", "InputFile", "InputFmu", "OutputFile", "
            "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",
            "add_progress_arg", "add_range_args", "add_dimensionless_args",
            "params_from_args", "point_from_args", "fields_help", "heartbeat",
-           "add_sweep_args", "sweep_from_args"]
+           "add_sweep_args", "sweep_from_args", "Given", "refuse_given"]
 
 
 class _PathAction(argparse.Action):
@@ -171,6 +171,27 @@ class _RawSettings(argparse.Action):
         given = dict(getattr(namespace, self.dest, None) or {})
         given[name.strip()] = _word(text.strip())
         setattr(namespace, self.dest, given)
+
+
+class Given(argparse._StoreAction):
+    """``store``, and the option's dest recorded in ``namespace._given``: so that a
+    command can tell an option given (even at its default value) from one left out, and
+    refuse one that does not apply (``refuse_given``)."""
+
+    def __call__(self, parser: Any, namespace: Any, values: Any,
+                 option_string: str | None = None) -> None:
+        super().__call__(parser, namespace, values, option_string)
+        namespace._given = set(getattr(namespace, "_given", ())) | {self.dest}
+
+
+def refuse_given(args: Namespace, flags: tuple[str, ...], why: str) -> None:
+    """A ParameterError naming the first of ``flags`` (taken with ``action=Given``) that
+    was given, with ``why`` (where it applies): a flag that would do nothing is refused,
+    never silently ignored."""
+    given = getattr(args, "_given", set())
+    for flag in flags:
+        if flag.lstrip("-").replace("-", "_") in given:
+            raise ParameterError(f"{flag} {why}")
 
 
 def add_progress_arg(p: argparse.ArgumentParser, default: bool | None = True,

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from ..cli_common import (OutputFolder, add_dimensionless_args, add_params_args,
-                          add_progress_arg, check_flags, point_from_args)
+from ..cli_common import (Given, OutputFolder, add_dimensionless_args, add_params_args,
+                          add_progress_arg, check_flags, point_from_args, refuse_given)
 from ..params import ParameterError
 
 __all__ = ["register"]
@@ -63,13 +63,15 @@ def register(sub: Any) -> None:
                    choices=["fig2", "fig3", "fig4", "fig8a", "fig8b", "custom"],
                    help="paper figure preset, or custom (uses --Sigma --zeta --B)")
     for flag, default, what in _CHART_NUMBERS:
-        c.add_argument(f"--{flag}", type=float, default=default,
+        c.add_argument(f"--{flag}", type=float, default=default, action=Given,
                        help=f"{what} (default {_fmt_default(default)})")
     c.add_argument("--grid", type=int, nargs=2, default=None, metavar=("NV", "NL"),
+                   action=Given,
                    help="grid of certified root counts for the domain labels, each 1 to "
                         "1000")
-    c.add_argument("--workers", type=int, default=1,
-                   help="worker processes for the grid of root counts, 1 to 256 (default 1)")
+    c.add_argument("--workers", type=int, default=1, action=Given,
+                   help="worker processes for the grid of root counts, 1 to 256 (default 1;"
+                        " not fig8b)")
     add_params_args(c)
     c.add_argument("--out", default="out/charts", metavar="DIR", action=OutputFolder,
                    help="output folder (default out/charts)")
@@ -175,6 +177,7 @@ def cmd_chart(args: Namespace) -> int:
 
     from ..parallel import MAX_WORKERS
     check_flags(args, ranges=(("--workers", 1, MAX_WORKERS, "worker processes"),))
+    _refuse_unused(args)
     with process_mapper(args.workers) as mapper:
         return _chart(args, mapper)
 
@@ -186,6 +189,31 @@ def _rig_params(args: Namespace):
     from ..resources import params_dir
     base = load_params(args.params or params_dir() / "table2_rig.toml")
     return apply_overrides(base, args.set) if args.set else base
+
+
+#: the options that each --figure uses (beyond --out, --progress; --params and --set:
+#: fig8a and fig8b); any other of _CHART_NUMBERS, --grid, --workers given is refused
+_CUSTOM = ("--Sigma", "--zeta", "--B", "--V-max", "--L-min", "--L-max", "--L-log",
+           "--omega-max")
+_FIGURE_USES = {
+    "custom": (*_CUSTOM, "--grid", "--workers"),
+    "fig2": ("--grid", "--workers"), "fig3": ("--grid", "--workers"),
+    "fig4": ("--grid", "--workers"),
+    "fig8a": ("--v-max", "--l-max", "--grid", "--workers"),
+    "fig8b": ("--v-max",),
+}
+
+
+def _refuse_unused(args: Namespace) -> None:
+    """An option that the figure does not use is refused in one line naming the figures
+    it applies to (a preset's Sigma, zeta, B and view are the paper's: --Sigma with
+    --figure fig2 once drew Sigma = 0 without a word)."""
+    uses = _FIGURE_USES[args.figure]
+    for flag in (*_CUSTOM, "--v-max", "--l-max", "--grid", "--workers"):
+        if flag not in uses:
+            where = [f for f, u in _FIGURE_USES.items() if flag in u]
+            refuse_given(args, (flag,), f"applies to --figure {', '.join(where)}, not to "
+                                        f"--figure {args.figure}")
 
 
 def _chart(args: Namespace, mapper) -> int:

@@ -8,8 +8,8 @@ from argparse import Namespace
 from pathlib import Path
 from typing import Any
 
-from ..cli_common import (PARAMS_HELP, InputFmu, OutputFolder, ParamsFile, add_progress_arg,
-                          add_set_arg, add_settings_arg)
+from ..cli_common import (PARAMS_HELP, Given, InputFmu, OutputFolder, ParamsFile,
+                          add_progress_arg, add_set_arg, add_settings_arg, refuse_given)
 from ..params import ParameterError, apply_overrides
 from .params import BenchmarkConfig, TyreHarnessParams, TyreModelParams
 
@@ -38,17 +38,18 @@ def register(sub: Any) -> None:
     b.add_argument("--params", metavar="FILE|NAME", action=_ParamsFiles, default=None,
                    help=PARAMS_HELP + "; repeatable: one row per set, named by the file's "
                         "stem (default table1 = table1_point_M and table2 = table2_rig)")
-    b.add_argument("--models", nargs="+", default=None, help="subset of the models")
-    b.add_argument("--grid", type=int, nargs=2, default=(_CFG.n_V, _CFG.n_L),
+    b.add_argument("--models", nargs="+", default=None, action=Given,
+                   help="subset of the models (not with --fmu)")
+    b.add_argument("--grid", type=int, nargs=2, default=(_CFG.n_V, _CFG.n_L), action=Given,
                    metavar=("NV", "NL"), help=f"(V, L) grid of certified counts (default "
-                                              f"{_CFG.n_V} {_CFG.n_L})")
-    b.add_argument("--workers", type=int, default=_CFG.workers,
-                   help="Dask LocalCluster workers for the grids (default 1: in this "
+                                              f"{_CFG.n_V} {_CFG.n_L}; not with --fmu)")
+    b.add_argument("--workers", type=int, default=_CFG.workers, action=Given,
+                   help="not with --fmu: Dask LocalCluster workers for the grids (default 1: in this "
                         "process; 2 on a 2-core machine about halves the grids' time)")
     add_set_arg(b, (TyreModelParams,), _SET_HELP, elsewhere=(("--setting", (TyreHarnessParams,)),))
-    b.add_argument("--string-nonlinear-t-end", type=float,
+    b.add_argument("--string-nonlinear-t-end", type=float, action=Given,
                    default=_CFG.string_nonlinear_t_end, metavar="S",
-                   help="simulated time of the nonlinear stretched string (with and "
+                   help="not with --fmu (there: --setting nonlinear_t_end=S): simulated time of the nonlinear stretched string (with and "
                         "without sliding), s; its summary is that of the last 12 s, which "
                         "lie on the settled orbit from 60 s on (default 60); 0 skips it")
     b.add_argument("--fmu", metavar="PATH", default=None, action=InputFmu,
@@ -110,6 +111,16 @@ def cmd_benchmark(args: Namespace) -> int:
         raise ParameterError("--set sets the reference models' parameters "
                              "(TyreModelParams); a tyre FMU's are --start NAME=VALUE")
     if args.fmu:
+        # the native models' options do nothing to a tyre FMU's run: refused, not ignored
+        refuse_given(args, ("--models",), "selects native models; a tyre FMU runs its own "
+                                          "model (--fmu-model NAME for the TyreModels FMU)")
+        for flag in ("--grid", "--workers"):
+            refuse_given(args, (flag,), "applies to the native models' (V, L) charts, not "
+                                        "to --fmu (the harness's settings: --setting "
+                                        "NAME=VALUE)")
+        refuse_given(args, ("--string-nonlinear-t-end",),
+                     "applies to the native stretched string; with --fmu the harness's "
+                     "limit-cycle run is --setting nonlinear_t_end=S")
         return _cmd_fmu(args, files)
     extra = apply_overrides(TyreModelParams(), args.set) if args.set else None
     cfg = BenchmarkConfig(n_V=args.grid[0], n_L=args.grid[1], workers=args.workers,
