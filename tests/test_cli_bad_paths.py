@@ -191,6 +191,16 @@ CASES = [
      ["'t_end' = 100000 s", "'h' = 1e-05 s", "together", "at least 0.01 s"]),
     ("scenario run", "a parameter for a setting", SCEN + ["--set", "v=1"],
      ["--set v=1", "--setting NAME=VALUE"]),
+    # probe21b: --fmu for a scenario without an FMU, --workers/--serial for one without
+    # a Dask sweep were ignored without a word
+    ("scenario run", "an option where none applies", ["scenario", "run", "stability_charts",
+                                                      "--fmu", "{fmu}", "--out", "{tmp}/o"],
+     ["--fmu", "'stability_charts'", "runs no towed-wheel FMU", "micro_shimmy_M"]),
+    ("scenario run", "an option where none applies", SCEN + ["--workers", "2"],
+     ["--workers", "'micro_shimmy_M'", "runs no Dask sweep", "rig_speed_sweep"]),
+    ("scenario run", "an option where none applies", ["scenario", "run", "fmu_vs_native",
+                                                      "--serial", "--out", "{tmp}/o"],
+     ["--serial", "'fmu_vs_native'", "runs no Dask sweep"]),
     ("scenario list", "usage", ["scenario", "list", "--all"],
      ["unrecognized arguments", "--all"]),
     # continuation

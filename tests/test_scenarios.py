@@ -37,6 +37,20 @@ def test_list_has_all_five():
             "fmu_vs_native"} <= names
 
 
+def test_fmu_and_sweep_options_where_a_scenario_uses_them():
+    """probe21b: `scenario run` refuses --fmu for a kind that runs no FMU and
+    --workers/--scheduler/--serial for one without a Dask sweep (they were ignored without
+    a word); USES_FMU and USES_SWEEP are what the kinds' modules read from their
+    RunContext."""
+    import importlib
+    import inspect
+    from towedwheel.scenarios import KINDS, USES_FMU, USES_SWEEP
+    for kind, (mod, _) in KINDS.items():
+        src = inspect.getsource(importlib.import_module(f"towedwheel.scenarios.{mod}"))
+        assert ("ctx.fmu" in src) == (kind in USES_FMU), kind
+        assert ("ctx.sweep" in src) == (kind in USES_SWEEP), kind
+
+
 def test_micro_shimmy_M(fmu, tmp_path):
     """Fig. 5 at M: amplitude bounds of the paper, peaks near f_n, sliding lower."""
     s = run_scenario("micro_shimmy_M", tmp_path, fmu=fmu)

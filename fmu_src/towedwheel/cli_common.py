@@ -262,7 +262,7 @@ def add_sweep_args(p: argparse.ArgumentParser) -> None:
     runs a Dask sweep (``towedwheel.sweep.SweepOptions``)."""
     from .sweep import SweepOptions
     w = SweepOptions().workers
-    p.add_argument("--workers", type=int, default=w,
+    p.add_argument("--workers", type=int, default=w, action=Given,
                    help=f"Dask LocalCluster workers (default {w})")
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     p.add_argument("--serial", action="store_true", help="no Dask: run in this process")

@@ -41,6 +41,16 @@ KINDS = {
 }
 
 
+#: the kinds that run a towed-wheel FMU (``--fmu`` of ``scenario run``) and those that
+#: run a Dask sweep (``--workers``, ``--scheduler``, ``--serial``); the CLI refuses these
+#: options for the others, which would ignore them
+USES_FMU = frozenset({"micro_shimmy", "rig_speed_sweep", "rig_bifurcation",
+                      "hitch_excitation", "fmu_vs_native", "vehicle_lane_change",
+                      "vehicle_turn"})
+USES_SWEEP = frozenset({"rig_speed_sweep", "rig_bifurcation", "stability_charts",
+                        "micro_shimmy_region"})
+
+
 def _module(kind: str):
     import importlib
     return importlib.import_module(f"{__name__}.{KINDS[kind][0]}")

@@ -54,6 +54,29 @@ def cmd_list(args: Namespace) -> int:
     return 0
 
 
+def _refuse_unused(args: Namespace, spec: Any) -> None:
+    """--fmu for a scenario that runs no FMU, --workers/--scheduler/--serial for one
+    without a Dask sweep: one line naming the option and the scenarios it applies to
+    (they were ignored without a word)."""
+    from . import USES_FMU, USES_SWEEP, list_scenarios, load_scenario, scenario_file
+    from ..params import ParameterError
+
+    def names(kinds: frozenset[str]) -> str:
+        return ", ".join(n for n in list_scenarios()
+                         if load_scenario(scenario_file(n)).kind in kinds)
+    if args.fmu and spec.kind not in USES_FMU:
+        raise ParameterError(f"--fmu: scenario '{spec.name}' runs no towed-wheel FMU "
+                             f"(--fmu applies to {names(USES_FMU)})")
+    if spec.kind not in USES_SWEEP:
+        given = getattr(args, "_given", set())
+        for flag, on in (("--workers", "workers" in given),
+                         ("--scheduler", args.scheduler is not None),
+                         ("--serial", args.serial)):
+            if on:
+                raise ParameterError(f"{flag}: scenario '{spec.name}' runs no Dask sweep "
+                                     f"({flag} applies to {names(USES_SWEEP)})")
+
+
 def cmd_run(args: Namespace) -> int:
     from . import load_scenario, run_scenario, scenario_file
     from ..params import ParameterError
@@ -64,6 +87,7 @@ def cmd_run(args: Namespace) -> int:
         load_scenario(path, settings)
     except ParameterError as exc:
         raise ParameterError(f"--setting of scenario '{spec.name}': {exc}") from None
+    _refuse_unused(args, spec)
     sweep = sweep_from_args(args)
     with heartbeat(f"scenario {args.name}", quiet=not args.progress):
         summary = run_scenario(args.name, args.out, settings=settings, sweep=sweep,
