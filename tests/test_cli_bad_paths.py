@@ -241,6 +241,14 @@ CASES = [
                                  "{tmp}/o"], ["--from", "--to", "below"]),
     ("fold-curve", "bad value", FOLD + ["--scheduler", ""], ["'scheduler' = ''",
                                                              "HOST:PORT"]),
+    # probe21b: the Fig. 8a background is drawn for --parameter l only: its grid was
+    # ignored for another parameter
+    ("fold-curve", "an option where none applies", ["fold-curve", "--params", "{t2}",
+                                                    "--parameter", "sigma", "--from", "0.1",
+                                                    "--to", "0.2", "--points", "2",
+                                                    "--chart-grid", "8", "8", "--out",
+                                                    "{tmp}/o"],
+     ["--chart-grid", "--parameter l", "not to --parameter sigma"]),
     ("fold-curve", "usage", FOLD + ["--no-progres"], ["unrecognized arguments",
                                                       "--no-progres"]),
     # benchmark-tyres
@@ -327,6 +335,10 @@ CASES = [
     ("simulate", "out of range", SIM + ["--setting", "n=5"], ["'n'"]),
     ("simulate", "bad value", ["simulate", "--params", "{t2}", "--t-end", "nan", "--out",
                                "{tmp}/o"], ["--t-end", "nan"]),
+    # probe21b: without sliding the sliding rule was taken and did nothing
+    ("simulate", "an option where none applies", SIM + ["--no-sliding", "--sliding-rule",
+                                                        "paper"],
+     ["--sliding-rule", "--no-sliding"]),
     ("simulate", "usage", ["simulate", "--params", "{t2}", "--out", "{tmp}/o"],
      ["required", "--t-end"]),
     ("simulate", "usage", SIM + ["--scheme", "slow"], ["--scheme", "invalid choice", "slow"]),

@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from ..cli_common import (PARAMS_HELP, OutputFolder, ParamsFile, add_progress_arg, add_set_arg,
-                          add_settings_arg)
+from ..cli_common import (PARAMS_HELP, Given, OutputFolder, ParamsFile, add_progress_arg,
+                          add_set_arg, add_settings_arg, refuse_given)
 from ..params import ParameterError, TowedWheelParams, apply_overrides, load_params
 from .model import OUTPUT_NAMES, UNITS
 from .options import SCHEMES, SIGMA_RANGE, SLIDING_RULES, SolverOptions
@@ -58,7 +58,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--scheme", choices=SCHEMES, default=_D.scheme,
                    help=f"time-stepping scheme (default: {_D.scheme})")
     p.add_argument("--sliding-rule", choices=SLIDING_RULES, default=_D.sliding_rule,
-                   help=f"when a node slides (default: {_D.sliding_rule}; "
+                   action=Given,
+                   help=f"when a node slides, not with --no-sliding (default: "
+                        f"{_D.sliding_rule}; "
                         f"docs/nonlinear_model.md)")
     p.add_argument("--t-end", type=float, required=True, metavar="T",
                    help="simulated time, s")
@@ -93,6 +95,9 @@ def register(subparsers: Any) -> None:
 
 def run(args: Namespace) -> int:
     from .simulate import simulate
+    if args.no_sliding:                  # nothing slides: the rule would do nothing
+        refuse_given(args, ("--sliding-rule",), "applies with sliding; --no-sliding "
+                                                "switches sliding off")
     params = load_params(args.params)
     if args.set:
         params = apply_overrides(params, args.set)

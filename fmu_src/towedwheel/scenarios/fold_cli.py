@@ -17,8 +17,9 @@ from argparse import Namespace
 from pathlib import Path
 from typing import Any
 
-from ..cli_common import (check_flags, OutputFolder, add_params_args, add_range_args, add_sweep_args,
-                          heartbeat, params_from_args, sweep_from_args)
+from ..cli_common import (Given, check_flags, OutputFolder, add_params_args, add_range_args,
+                          add_sweep_args, heartbeat, params_from_args, refuse_given,
+                          sweep_from_args)
 from ..nonlinear.options import SIGMA_RANGE
 from ..params import ParameterError
 from .micro_shimmy_region import MicroShimmyRegionSettings
@@ -54,10 +55,10 @@ def register(sub: Any) -> None:
     p.add_argument("--v-max", type=float, default=_S.v_max,
                    help=f"highest speed of the island search by (14), m/s (default "
                         f"{_S.v_max:g})")
-    p.add_argument("--chart-grid", type=int, nargs=2,
+    p.add_argument("--chart-grid", type=int, nargs=2, action=Given,
                    default=(int(_S.chart_grid_v), int(_S.chart_grid_l)), metavar=("NV", "NL"),
-                   help=f"root-count grid of the Fig. 8a background (default "
-                        f"{int(_S.chart_grid_v)} {int(_S.chart_grid_l)})")
+                   help=f"root-count grid of the Fig. 8a background, with --parameter l "
+                        f"(default {int(_S.chart_grid_v)} {int(_S.chart_grid_l)})")
     p.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
                    help="output folder")
     add_sweep_args(p)
@@ -73,6 +74,10 @@ def run(args: Namespace) -> int:
                 ranges=(("--points", 2, 200, ""), ("--n", 10, 2000, "mesh points"),
                         ("--max-points", 3, 10000, ""), ("--v-max", 0.01, 100, "m/s"),
                         ("--chart-grid", 4, 1000, "each")))
+    if args.parameter != "l":          # no Fig. 8a background: the grid would do nothing
+        refuse_given(args, ("--chart-grid",), f"applies to --parameter l (the Fig. 8a "
+                                              f"background in (v, l)), not to --parameter "
+                                              f"{args.parameter}")
     meshes = parse_meshes(args.meshes, args.n)
     base = params_from_args(args)
     check_values(base, args.parameter, (args.p_from, args.p_to))
