@@ -99,6 +99,21 @@ def test_chart_fig8b(tmp_path, table2_path):
     assert 0.43 <= min(unstable) <= 0.46 and 0.73 <= max(unstable) <= 0.76
 
 
+def test_chart_fig8b_title_gives_the_point_and_fits(tmp_path, table2_path, monkeypatch):
+    """probe21b: fig8b.png's title ran past the right edge (cut after 'J_A = 3.6132 kg
+    m^2') and left b and b_t out; now every parameter of (14), inside the figure."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    assert main(["chart", "--figure", "fig8b", "--params", str(table2_path), "--v-max", "1.0",
+                 "--no-progress", "--out", str(tmp_path)]) == 0
+    (saved,) = figs
+    title = saved.fig.axes[0].title.get_text()
+    for part in ("l = 0.3 m", "a = 0.0395 m", "sigma = 0.13 m", "k = 62600 N/m^2",
+                 "b = 19 N s/m^2", "J_A = 3.6132 kg m^2", "b_t = 0.61 N m s/rad"):
+        assert part in title, (part, title)
+    assert saved.inside, saved.outside
+
+
 def test_vcr(capsys):
     assert main(["vcr", "--sigma-max", "50", "--n", "6"]) == 0
     out = capsys.readouterr().out

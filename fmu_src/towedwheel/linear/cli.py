@@ -288,9 +288,11 @@ def _chart(args: Namespace, mapper) -> int:
                    zip(r["v"], r["re"], r["im"], r["re_per_s"], r["f_hz"], r["n_unstable"]))
         fig, ax = plt.subplots(figsize=(6, 3.5))
         plot_rightmost_vs_v(r["v"], r["re_per_s"], ax)
-        ax.set_title(f"rightmost root at l = {base.l:g} m (a = {base.a:g} m, sigma = "
-                     f"{base.sigma:g} m, k = {base.k:g} N/m^2, J_A = {base.J_A:g} kg m^2)",
-                     fontsize=8)
+        # every parameter of (14) on two lines: on one the title ran past the figure's
+        # right edge (cut after J_A) and left b and b_t out
+        ax.set_title(f"rightmost root at l = {base.l:g} m: a = {base.a:g} m, sigma = "
+                     f"{base.sigma:g} m, k = {base.k:g} N/m^2,\nb = {base.b:g} N s/m^2, "
+                     f"J_A = {base.J_A:g} kg m^2, b_t = {base.b_t:g} N m s/rad", fontsize=8)
         save(fig, out / "fig8b.png")
         written.append(out / "fig8b.png")
     for w in written:
