@@ -120,6 +120,19 @@ def test_vcr(capsys):
     assert "V_cr" in out and "0.159155" in out
 
 
+def test_vcr_png_title_gives_the_point(tmp_path, monkeypatch):
+    """probe21b: vcr.png had no title: nothing said that the curve is the undamped
+    long-caster limit (L -> inf, zeta = 0; B drops out). Now its title says so."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    assert main(["vcr", "--n", "4", "--out", str(tmp_path)]) == 0
+    (saved,) = figs
+    title = saved.fig.axes[0].title.get_text()
+    assert "L -> inf" in title and "zeta = 0" in title and "B" in title
+    assert saved.inside, saved.outside
+    assert saved.fig.axes[0].get_legend() is not None
+
+
 def test_dimensional_charts_default_to_the_rig(table2_path):
     """fig8a and fig8b are the paper's rig charts: without --params they use Table 2
     (they used point M's wheel, titled a rig chart), --set applies to it."""

@@ -319,7 +319,7 @@ def cmd_vcr(args: Namespace) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         _write_csv(out / "vcr.csv", ["Sigma", "V_cr"], zip(S, V))
-        fig, ax = plt.subplots(figsize=(5, 3))
+        fig, ax = plt.subplots(figsize=(5, 3.8))
         plot_vcr(S, V, ax)
         save(fig, out / "vcr.png")
         print(out / "vcr.png")

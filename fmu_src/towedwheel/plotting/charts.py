@@ -247,7 +247,7 @@ def plot_vcr(Sigmas: Any, Vcr: Any, ax: Axes | None = None) -> Axes:
     Sigma on a logarithmic axis; the value at Sigma = 0 (the brush limit) cannot sit on
     it and is drawn as a marker at the left edge, labelled as such."""
     if ax is None:
-        _, ax = plt.subplots(figsize=(5, 3))
+        _, ax = plt.subplots(figsize=(5, 3.8))
     S = np.asarray(Sigmas, dtype=float)
     V = np.asarray(Vcr, dtype=float)
     pos = S > 0
@@ -265,7 +265,10 @@ def plot_vcr(Sigmas: Any, Vcr: Any, ax: Axes | None = None) -> Axes:
     ax.set_ylim(lo, max(hi, 1.04 / math.pi))   # keep the 1/pi line inside the frame
     ax.set_xlabel("Sigma = sigma/a (log scale)")
     ax.set_ylabel("V_cr = v_cr/(2 a omega_n)")
-    ax.legend(fontsize=7)
+    # the point of the curve: the undamped long-caster limit (B drops out there)
+    ax.set_title("first long-caster island: L -> inf, zeta = 0 (B drops out)", fontsize=9)
+    # below the axes: inside, it hid the 1/pi line (upper left) or the 1/(2 pi) one
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2)
     return ax
 
 

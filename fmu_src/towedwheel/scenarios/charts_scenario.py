@@ -86,7 +86,7 @@ def run(p: TowedWheelParams, s: ChartsSettings, out: Path,
         S = np.concatenate([[0.0], np.geomspace(0.05, 50.0, 30)])
         Vc = vcr_first_island(S)
         _csv(out / "fig3_vcr.csv", ["Sigma", "V_cr"], zip(S, Vc))
-        f, ax = plt.subplots(figsize=(5, 3))
+        f, ax = plt.subplots(figsize=(5, 3.8))
         plot_vcr(S, Vc, ax)
         save(f, out / "fig3_vcr.png")
         files.append("fig3_vcr.png")
