@@ -103,6 +103,23 @@ def test_micro_shimmy_M(fmu, tmp_path):
         assert q[f"q_{case}_m"][-1] == pytest.approx(ts["q_L"][i], abs=1e-12), case
 
 
+def test_fig5_states_the_runs_sliding_amplitude(fmu, tmp_path, monkeypatch):
+    """probe21b: fig5.png's note said "the motion is a micro-shimmy (below 0.016 rad)"
+    whatever the run: a 14 s run at 0.035 rad said so too. Now it gives the run's own
+    amplitude (the summary's) beside the paper's bound; every text inside the figure."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    s = run_scenario("micro_shimmy_M", tmp_path, fmu=fmu,
+                     settings={"t_end": 6.0, "t_star": 5.0, "window": 4.0})
+    (saved,) = [f for f in figs if f.path.endswith("fig5.png")]
+    note = " ".join(t.get_text() for ax in saved.fig.axes for t in ax.texts)
+    amp = s["sliding"]["amplitude_rad"]
+    assert amp > 0.016                          # not settled: above the paper's bound
+    assert f"amplitude in the last 4 s is {amp:.3g} rad" in note, note
+    assert "micro-shimmy (below 0.016 rad)" not in note
+    assert saved.inside, saved.outside
+
+
 def test_rig_speed_sweep_on_local_dask_cluster(fmu, tmp_path):
     """Short sweep on a LocalCluster (loopback, 2 workers): the linear island, periodic
     micro-shimmy below it from the large disturbance or the down-sweep, slip-power peak."""

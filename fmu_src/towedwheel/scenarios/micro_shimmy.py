@@ -124,7 +124,8 @@ def run(p: TowedWheelParams, s: MicroShimmySettings, out: Path,
                                    < summ["no_sliding"]["frequency_hz"]),
         },
     }
-    _figure(out / "fig5.png", runs, x, i_star, spec, fn, full, p, s)
+    _figure(out / "fig5.png", runs, x, i_star, spec, fn, full, p, s,
+            summ["sliding"]["amplitude_rad"])
     return summary
 
 
@@ -147,7 +148,7 @@ def _full_state_at(p: TowedWheelParams, s: MicroShimmySettings,
     return out
 
 
-def _figure(path, runs, x, i_star, spec, fn, full, p, s) -> None:
+def _figure(path, runs, x, i_star, spec, fn, full, p, s, amp_sliding: float) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -205,8 +206,11 @@ def _figure(path, runs, x, i_star, spec, fn, full, p, s) -> None:
                   "the string model has no force limit.\n"
                   "With sliding the friction limit\n"
                   "(mu_s, mu_d, F_z) caps the force, the\n"
-                  f"edges slide, |q*| <= {qmax['sliding']:.1f} mm, and the motion\n"
-                  "is a micro-shimmy (below 0.016 rad).\n\n"
+                  f"edges slide, |q*| <= {qmax['sliding']:.1f} mm, and the\n"
+                  # the run's amplitude, not the paper's claim: a short run that has not
+                  # settled was labelled 'below 0.016 rad' at 0.035 rad
+                  f"amplitude in the last {s.window:g} s is {amp_sliding:.3g} rad\n"
+                  f"(the paper's micro-shimmy: below 0.016 rad).\n\n"
                   "The whole-mesh curve is the solver state\n"
                   "at its grid step just after t*; the FMU\n"
                   "outputs are interpolated to t* itself.",
