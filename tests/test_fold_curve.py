@@ -311,3 +311,49 @@ def test_fold_curve_refuses_repeated_values_before_any_task(tmp_path):
     with pytest.raises(ParameterError, match=r"'l_to' = 0.2 .* points = 3 .* \(0.2, 10\]"):
         MicroShimmyRegionSettings(l_from=0.2, l_to=0.2, points=3)
     assert MicroShimmyRegionSettings(l_from=0.2, l_to=0.2, points=1).points == 1
+
+
+def _curve(parameter, params, values, converged=None):
+    """A fold_curve.json as write_fold_curve reads it (synthetic values: the figure's
+    words are what is tested)."""
+    pts = []
+    for i, x in enumerate(values):
+        f = 0.37 + 0.05 * i
+        pts.append({parameter: float(x), "fold_v": f, "fold_v_converged": converged,
+                    "fold_v_uncertainty": None if converged is None else 0.002,
+                    "hopf_v_linear": [f + 0.06, f + 0.38], "hopf_v_sliding": [f + 0.05, f + 0.37],
+                    "micro_shimmy_v_range": [f, f + 0.37], "coexistence_v_range": [f, f + 0.05],
+                    "n_run": 60})
+    return {"parameter": parameter, "n_run": 60, "meshes": [60, 80],
+            "params": {k: float(getattr(params, k)) for k in params.__dataclass_fields__
+                       if k != parameter}, "points": pts}
+
+
+def test_fold_curve_png_names_the_set_axis_and_mesh_limit_as_they_are(tmp_path, monkeypatch):
+    """probe21b: fold_curve.png said "rig of Table 2" and drew the paper's measured range
+    at l = 0.3 m for every --params, labelled the axis "[SI]" for a parameter such as b_t,
+    and said "mesh limit from n = 60, 80" where no mesh limit was found (two meshes)."""
+    from _figures import saved_figures
+    from towedwheel.scenarios.micro_shimmy_region import write_fold_curve
+    figs = saved_figures(monkeypatch)
+
+    def drawn(curve, name):
+        out = tmp_path / name
+        out.mkdir()
+        write_fold_curve(out, curve)
+        ax = figs[-1].fig.axes[0]
+        return ax.get_title(), [t.get_text() for t in ax.get_legend().get_texts()], ax
+
+    title, legend, ax = drawn(_curve("l", RIG, [0.3, 0.35]), "rig")
+    assert "rig of Table 2 (a = 0.0395 m" in title and "no mesh limit found" in title
+    assert "mesh limit from" not in title
+    assert any(t.startswith("measured at l = 0.3 m (paper)") for t in legend)
+    assert ax.get_ylabel() == "l [m]" and figs[-1].inside, figs[-1].outside
+    title, legend, _ = drawn(_curve("l", RIG, [0.3, 0.35], converged=0.371), "limit")
+    assert "mesh limit from n = 60, 80" in title
+    caravan = load_params(ROOT / "scenarios" / "params" / "caravan_25ms.toml")
+    title, legend, _ = drawn(_curve("l", caravan, [0.3, 0.35]), "caravan")
+    assert "Table 2" not in title and f"a = {caravan.a:g} m" in title
+    assert not any("measured" in t for t in legend)
+    _, _, ax = drawn(_curve("b_t", RIG, [0.5, 0.7]), "b_t")
+    assert ax.get_ylabel() == "b_t [N m s/rad]"

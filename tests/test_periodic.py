@@ -322,3 +322,44 @@ def test_hopf_points_with_sliding_approach_eq14_with_n():
     # 2e-4 m/s: Brent's tolerance; the shift at n = 100 is 3.4e-3 m/s
     assert h[100][0] < h[200][0] < lin[0] + 2e-4
     assert lin[0] - h[200][0] < 0.6 * (lin[0] - h[100][0])
+
+
+def _branch(parameter, params, ps, hopf):
+    """A branch.json as draw_fig8c reads it: a stable orbit shrinking to the Hopf points,
+    the parameter's values ``ps`` (synthetic amplitudes; the figure is what is tested)."""
+    ps = np.asarray(ps, dtype=float)
+    amp = 0.01 * np.sin(np.linspace(0.2, 3.0, ps.size))
+    return {"parameter": parameter, "n": 60, "sliding_rule": "kinetic",
+            "p_from": float(ps[0]), "p_to": float(ps[-1]),
+            "params": {k: float(getattr(params, k)) for k in params.__dataclass_fields__
+                       if k != parameter},
+            "points": [{parameter: float(p), "amplitude_rad": float(a),
+                        "mean_slip_power_w": float(10 * a), "stable": True}
+                       for p, a in zip(ps, amp)],
+            "hopf_v": {"linear_eq14": hopf, "with_sliding": hopf}, "fold_v": None}
+
+
+def test_fig8c_axis_title_and_island_as_read(tmp_path, monkeypatch):
+    """probe21b: fig8c.png said "rig of Table 2" for every --params, labelled an axis
+    "[SI]" for a parameter other than v and l, and shaded the linear island only as far
+    as its speed grid reached (0.734 m/s for --from 0.7: the island ends at 0.756)."""
+    from _figures import saved_figures
+    from towedwheel.scenarios.bifurcation import draw_fig8c
+    figs = saved_figures(monkeypatch)
+    draw_fig8c(tmp_path / "a.png", _branch("v", RIG, np.linspace(0.713, 0.41, 12),
+                                           [0.4368, 0.7563]))
+    fig = figs[-1].fig
+    ax = fig.axes[0]
+    assert "rig of Table 2, l = 0.3 m" in ax.title.get_text()
+    spans = [p for p in ax.patches if p.get_label() == "linear island (14)"]
+    x1 = max(ax.transData.inverted().transform(p.get_window_extent())[:, 0].max()
+             for p in spans)
+    assert x1 == pytest.approx(0.7563, abs=0.005)        # the island's edge, one grid step
+    caravan = load_params(ROOT / "scenarios" / "params" / "caravan_25ms.toml")
+    draw_fig8c(tmp_path / "b.png", _branch("sigma", caravan, np.linspace(0.3, 0.2, 8), []))
+    fig = figs[-1].fig
+    title = fig.axes[0].title.get_text()
+    assert "Table 2" not in title and f"a = {caravan.a:g} m" in title, title
+    assert fig.axes[1].get_xlabel() == "sigma [m]"
+    draw_fig8c(tmp_path / "c.png", _branch("mu_s", RIG, np.linspace(1.5, 1.2, 8), []))
+    assert figs[-1].fig.axes[1].get_xlabel() == "mu_s"          # dimensionless

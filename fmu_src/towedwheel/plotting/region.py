@@ -48,8 +48,8 @@ def plot_region(curve: dict[str, Any], ax: Axes | None = None, chart: ChartVl | 
     from .charts import plot_chart_vl
     if ax is None:
         _, ax = plt.subplots(figsize=(7.5, 6.5))
+    from ..params import axis_label, set_label
     par, pts = _rows(curve)
-    unit = {"l": "m", "sigma": "m", "a": "m"}.get(par, "SI")
     handles: list[Artist] = []
     if chart is not None and par == "l":
         plot_chart_vl(chart, ax)
@@ -103,7 +103,9 @@ def plot_region(curve: dict[str, Any], ax: Axes | None = None, chart: ChartVl | 
             ax.plot(hx, hy, "x", color="tab:red", ms=6, mew=1.5, zorder=6)
             handles.append(Line2D([], [], color="tab:red", marker="x", ls="none", mew=1.5,
                                   label=f"Hopf points with sliding, n = {n_run}"))
-    if par == "l":
+    # the paper's measurement belongs to its rig only (it was drawn for every --params)
+    if par == "l" and set_label(curve.get("params") or {}, ignore=("v", "l")) == \
+            "rig of Table 2":
         lo, hi = MEASURED_L03
         ax.plot([lo, hi], [0.3, 0.3], "-", color="tab:orange", lw=4, alpha=0.9,
                 solid_capstyle="butt", zorder=7)
@@ -112,7 +114,7 @@ def plot_region(curve: dict[str, Any], ax: Axes | None = None, chart: ChartVl | 
                               label=f"measured at l = 0.3 m (paper): {lo:g}-{hi:g} m/s"))
     ax.legend(handles=handles, fontsize=7, loc="upper left", framealpha=0.92)
     ax.set_xlabel("towing speed v [m/s]")
-    ax.set_ylabel(f"{par} [{unit}]")
+    ax.set_ylabel(axis_label(par))          # "[SI]" stood there for most parameters
     if title:
         ax.set_title(title, fontsize=9)
     return ax

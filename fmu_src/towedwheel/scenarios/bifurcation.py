@@ -379,8 +379,9 @@ def draw_fig8c(path: Path, branch: dict[str, Any],
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..params import axis_label, set_label, unit_of
     par = branch["parameter"]
-    unit = {"v": "m/s", "l": "m"}.get(par, "SI")
+    unit = unit_of(par)                 # "[SI]" stood on the axis of any other than v, l
     pts = branch["points"]
     p = np.array([r[par] for r in pts])
     A = np.array([r["amplitude_rad"] for r in pts])
@@ -388,11 +389,16 @@ def draw_fig8c(path: Path, branch: dict[str, Any],
     st = [r["stable"] for r in pts]
     base = TowedWheelParams(**{k: v for k, v in branch["params"].items()},
                             **{par: float(p[0])})
-    lo = min(p.min(), branch["p_from"], branch["p_to"])
-    hi = max(p.max(), branch["p_from"], branch["p_to"])
+    # the rolling line and the island's shading reach the Hopf points drawn (the shading
+    # once stopped at the grid's end, short of the island's edge at 0.756 m/s)
+    hv = branch.get("hopf_v") or {}
+    edges = [*(hv.get("linear_eq14") or []), *(hv.get("with_sliding") or [])]
+    lo = min(p.min(), branch["p_from"], branch["p_to"], *edges)
+    hi = max(p.max(), branch["p_from"], branch["p_to"], *edges)
     grid = np.linspace(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo), 121)
     roll = rolling_stability(base, par, grid)
-    fig, ax = plt.subplots(2, 1, figsize=(8, 7.5), sharex=True)
+    # wide: the legend outside the axes took half of 8 in, the axes were squeezed
+    fig, ax = plt.subplots(2, 1, figsize=(11.5, 7.5), sharex=True)
     lab_done = set()
     for a, y, ylab in ((ax[0], A, "amplitude of psi [rad]"),
                        (ax[1], Ps, "mean micro-slip power [W]")):
@@ -441,16 +447,26 @@ def draw_fig8c(path: Path, branch: dict[str, Any],
     if fold is not None:
         for a in ax:
             a.axvline(fold, color="0.4", lw=0.8, ls=":")
-        ax[0].annotate(f"fold {fold:.3f} {unit}", (fold, A.max() * 0.5), fontsize=8,
+        ax[0].annotate(f"fold {fold:.3g}" + ("" if unit == "1" else f" {unit}"),
+                       (fold, A.max() * 0.5), fontsize=8,
                        xytext=(4, 0), textcoords="offset points")
     # outside the axes: inside, it would cover the branch somewhere
     ax[0].legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    ax[1].set_xlabel(f"{par} [{unit}]")
+    ax[1].set_xlabel(axis_label(par))
     pp = branch["params"]
     fixed = ", ".join(f"{k} = {pp[k]:g} {u}" for k, u in (("l", "m"), ("v", "m/s"))
                       if k in pp)
+    # the set by its name in the paper, else its values (it said "rig of Table 2" for
+    # every --params)
+    which = set_label(pp, ignore=("v", "l"))
+    if which is None:
+        which = ", ".join(f"{k} = {pp[k]:g}" + ("" if unit_of(k) == "1" else f" {unit_of(k)}")
+                          for k in ("a", "sigma", "k", "b", "J_A", "b_t", "F_z", "mu_s",
+                                    "mu_d") if k in pp) + "\n"
+    else:
+        which += ", "
     ax[0].set_title(f"Fig. 8c by continuation of periodic orbits (shooting, n = {branch['n']})"
-                    f"\nrig of Table 2, {fixed}, sliding on "
+                    f"\n{which}{fixed}, sliding on "
                     f"({branch.get('sliding_rule', 'paper')} rule)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120, bbox_inches="tight")   # the legend outside the axes

@@ -263,12 +263,22 @@ def write_fold_curve(out: Path, curve: dict[str, Any], chart: Any = None) -> dic
                         + [_cell(e.get("v")), _cell(e.get("amplitude_rad"))]
                         for p, e in zip(curve["points"], ends)))
     fig, ax = plt.subplots(figsize=(8.5, 7.0))
+    from ..params import set_label
     pp = curve["params"]
+    # the set by its name in the paper only when it is that set (it said "rig of Table 2"
+    # for every --params); the mesh limit named only where one was found (it needs three
+    # meshes: with two the title still said "mesh limit from n = 60, 80")
+    which = set_label(pp, ignore=("v", "l", par)) or "parameters"
+    meshes = ", ".join(str(k) for k in curve["meshes"])
+    limit = (f"mesh limit from n = {meshes}" if any(
+        p.get("fold_v_converged") is not None for p in curve["points"])
+        else f"no mesh limit found (n = {meshes}; why: mesh_limit.error in "
+             f"fold_curve.json)")
     title = (f"Where micro-shimmy exists: the fold of periodic orbits in (v, {par})\n"
-             f"rig of Table 2 (a = {pp['a']:g} m, sigma = {pp['sigma']:g} m, k = "
+             f"{which} (a = {pp['a']:g} m, sigma = {pp['sigma']:g} m, k = "
              f"{pp['k']:g} N/m^2, F_z = {pp['F_z']:g} N, mu_s = {pp['mu_s']:g}, mu_d = "
              f"{pp['mu_d']:g}), kinetic sliding rule\nbranches at n = {curve['n_run']}, "
-             f"mesh limit from n = {', '.join(str(k) for k in curve['meshes'])}")
+             f"{limit}")
     plot_region(curve, ax, chart=chart, title=title)
     fig.tight_layout()
     fig.savefig(out / "fold_curve.png", dpi=130)
