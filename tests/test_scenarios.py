@@ -250,6 +250,31 @@ def test_rig_sweep_columns_are_the_runs_they_name(fmu, tmp_path):
     assert rows["amp_down_rad"][at[0.6]] != pytest.approx(fresh["amplitude_rad"], rel=1e-6)
 
 
+def test_fig8bcde_draws_each_run_in_one_colour(tmp_path, monkeypatch):
+    """probe21b: panel (d-e) of fig8bcde.png took matplotlib's colour cycle, so the
+    down-sweep was orange there and the up-sweep green, the colour of (c)'s down-sweep.
+    Now each run has the colour (and marker) of (c) in both panels."""
+    from _figures import saved_figures
+    from matplotlib.colors import to_hex
+    from towedwheel.scenarios.rig_sweep import _figures
+    figs = saved_figures(monkeypatch)
+    v = np.linspace(0.1, 1.0, 4)
+    A = np.column_stack([v] + [np.full(4, 1e-3 * (k + 1)) for k in range(9)])
+    _figures(tmp_path, {"v": v, "re_per_s": -v}, A,
+             {"linear_island_m_s": [0.44, 0.76], "l_m": 0.3, "t_end_s": 30.0})
+    ax_c, ax_de = figs[-1].fig.axes[1], figs[-1].fig.axes[2]
+
+    def colours(ax):
+        return {ln.get_label(): (to_hex(ln.get_color()), ln.get_marker())
+                for ln in ax.get_lines() if not ln.get_label().startswith("_")}
+    c, de = colours(ax_c), colours(ax_de)
+    for short, long in (("large disturbance", "single run, large disturbance"),
+                        ("down-sweep", "down-sweep from the orbit (state carried)"),
+                        ("up-sweep", "up-sweep from rolling (state carried)")):
+        assert de[short] == c[long], (short, de[short], c[long])
+    assert len({col for col, _ in de.values()}) == 3
+
+
 def test_cache_key_names_code_and_fmu():
     """A cached result is tied to the code version and to the FMU (its GUID)."""
     from towedwheel import sweep

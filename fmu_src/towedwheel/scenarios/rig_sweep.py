@@ -287,6 +287,15 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path,
     return summary
 
 
+#: the runs of bifurcation.csv as drawn: (amplitude column, label, marker, size, fill,
+#: colour); the slip-power column of each is 4 further on
+_RUN_STYLE = (
+    (1, "single run, tiny disturbance", "o", 9, "none", "tab:gray"),
+    (2, "single run, large disturbance", "s", 4, "tab:blue", "tab:blue"),
+    (3, "up-sweep from rolling (state carried)", "^", 7, "none", "tab:purple"),
+    (4, "down-sweep from the orbit (state carried)", "v", 7, "none", "tab:green"))
+
+
 def _figures(out, lin, A, summary) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -299,11 +308,7 @@ def _figures(out, lin, A, summary) -> None:
     ax[0].set_title("(b) rightmost characteristic root", fontsize=9)
     v = A[:, 0]
     # markers told apart: sizes, fills and colours differ, so that none hides another
-    for j, lab, m, ms, fill, col in (
-            (1, "single run, tiny disturbance", "o", 9, "none", "tab:gray"),
-            (2, "single run, large disturbance", "s", 4, "tab:blue", "tab:blue"),
-            (3, "up-sweep from rolling (state carried)", "^", 7, "none", "tab:purple"),
-            (4, "down-sweep from the orbit (state carried)", "v", 7, "none", "tab:green")):
+    for j, lab, m, ms, fill, col in _RUN_STYLE:
         ax[1].plot(v, A[:, j], m, ms=ms, mfc=fill, mec=col, color=col, label=lab)
     isl = summary["linear_island_m_s"]
     for a in ax:
@@ -312,8 +317,13 @@ def _figures(out, lin, A, summary) -> None:
     ax[1].set_ylabel("amplitude of psi [rad]")
     ax[1].set_title("(c) bifurcation diagram (island shaded)", fontsize=9)
     ax[1].legend(fontsize=8)
+    # each run in (d-e) as in (c): its colour and marker (the default colour cycle gave
+    # the down-sweep orange and the up-sweep the green of (c)'s down-sweep)
+    style = {j: (m, fill, col) for j, _, m, _, fill, col in _RUN_STYLE}
     for j, lab in ((6, "large disturbance"), (8, "down-sweep"), (7, "up-sweep")):
-        ax[2].plot(v, A[:, j], ".-", label=lab)
+        m, fill, col = style[j - 4]           # slip column j: amplitude column j - 4
+        ax[2].plot(v, A[:, j], "-", marker=m, ms=5, mfc=fill, mec=col, color=col, lw=1.2,
+                   label=lab)
     ax[2].set_ylabel("mean micro-slip power [W]")
     ax[2].set_xlabel("v [m/s]")
     ax[2].set_title("(d-e) micro-slip dissipation: rolling resistance and heating", fontsize=9)
