@@ -290,12 +290,27 @@ def test_cache_key_names_code_and_fmu():
     assert sweep.code_version().startswith(__import__("towedwheel").__version__ + "+")
 
 
-def test_stability_charts(fmu, tmp_path):
+def test_stability_charts(fmu, tmp_path, monkeypatch):
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
     settings = dict(grid_V=10, grid_L=8, n_omega=200)
     s = run_scenario("stability_charts", tmp_path, settings=settings, fmu=fmu,
                      sweep=SweepOptions(serial=True, progress=False))
     for f in ("fig2.png", "fig3.png", "fig4.png", "fig3_vcr.png", "fig8a.png"):
         assert not_blank(tmp_path / f), f
+    # probe21b: in the four-panel figures each panel's legend ran over its L tick labels;
+    # now one legend below the panels, clear of every axes, with every entry once
+    for saved in figs:
+        if saved.path.endswith(("fig3.png", "fig4.png")):
+            f = saved.fig
+            assert all(ax.get_legend() is None for ax in f.axes)
+            (leg,) = f.legends
+            texts = [t.get_text() for t in leg.get_texts()]
+            assert len(texts) == len(set(texts)) and "Hopf boundary" in texts
+            box = leg.get_window_extent()
+            for ax in f.axes:
+                assert box.y1 <= ax.get_tightbbox().y0 + 1, saved.path
+            assert saved.inside, saved.outside
     assert (tmp_path / "fig4b_hopf.csv").stat().st_size > 1000
     assert s["panels"]["fig2"]["asymptotes_V"][0] == pytest.approx(1 / (2 * np.pi), rel=1e-6)
     assert s["vcr_sigma_50"] == pytest.approx(1 / np.pi, rel=0.03)

@@ -46,6 +46,26 @@ def _csv(path: Path, header, rows) -> None:
         w.writerows(rows)
 
 
+def _one_legend(f: Any, path: Path) -> None:
+    """A row of panels with one legend below them, the entries of every panel's legend
+    once: each panel's own, on a 4.2 in wide panel, ran over its L tick labels (100 and
+    200 hidden) and over the islands' tops."""
+    import matplotlib.pyplot as plt
+    handles: dict[str, Any] = {}
+    for ax in f.axes:
+        leg = ax.get_legend()
+        if leg is None:
+            continue
+        for h, t in zip(leg.legend_handles, leg.get_texts()):
+            handles.setdefault(t.get_text(), h)
+        leg.remove()
+    f.legend(list(handles.values()), list(handles), loc="lower center", ncol=4,
+             fontsize=8, frameon=False)
+    f.tight_layout(rect=(0.0, 0.1, 1.0, 1.0))      # the legend's row below the panels
+    f.savefig(path, dpi=130)
+    plt.close(f)
+
+
 def run(p: TowedWheelParams, s: ChartsSettings, out: Path,
         ctx: RunContext = RunContext()) -> dict[str, Any]:
     import matplotlib
@@ -81,7 +101,10 @@ def run(p: TowedWheelParams, s: ChartsSettings, out: Path,
                     "hopf_points": int(len(ch.hopf)),
                     "domain_counts": sorted({int(v) for _, _, v in ch.labels}),
                     "asymptotes_V": [float(a) for a in ch.asymptotes_undamped]}
-            save(f, out / f"{fig}.png")
+            if len(panels) > 1:
+                _one_legend(f, out / f"{fig}.png")
+            else:
+                save(f, out / f"{fig}.png")
             files.append(f"{fig}.png")
         S = np.concatenate([[0.0], np.geomspace(0.05, 50.0, 30)])
         Vc = vcr_first_island(S)
