@@ -114,6 +114,26 @@ def test_chart_fig8b_title_gives_the_point_and_fits(tmp_path, table2_path, monke
     assert saved.inside, saved.outside
 
 
+@pytest.mark.parametrize("argv", [
+    ["--figure", "custom", "--V-max", "0.5", "--L-max", "20", "--grid", "4", "4"],
+    ["--figure", "fig8b", "--v-max", "1.0"],
+])
+def test_chart_files_are_the_ones_docs_cli_names(tmp_path, argv):
+    """probe21b: docs/cli.md said every chart writes FIGURE_hopf.csv and FIGURE_counts.csv
+    ("omega, V, L"); fig8b writes fig8b_rightmost.csv alone and fig8a no counts. Every
+    file written and every column of its header is named in docs/cli.md now."""
+    from pathlib import Path
+    assert main(["chart", *argv, "--no-progress", "--out", str(tmp_path)]) == 0
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    para = doc[doc.index("`chart` writes"):doc.index("Its values are checked")]
+    fig = argv[1]
+    for f in sorted(tmp_path.glob("*.csv")):
+        generic = "*" + f.name[len(fig):]
+        assert f"`{f.name}`" in para or f"`{generic}`" in para, f.name
+        for col in f.read_text().splitlines()[0].split(","):
+            assert f"`{col}`" in para, (f.name, col)
+
+
 def test_vcr(capsys):
     assert main(["vcr", "--sigma-max", "50", "--n", "6"]) == 0
     out = capsys.readouterr().out

@@ -175,6 +175,29 @@ def test_cli_simulate_writes_csv_and_summary(tmp_path, table1_path):
     assert fig.stat().st_size > 0
 
 
+def test_simulate_summary_keys_are_in_docs_outputs(tmp_path, table1_path):
+    """probe21b: summary.json held keys that docs/outputs.md's table for `simulate --out`
+    did not list (scheme, sliding, sliding_rule, cfl, t_end_s): every top-level key, and
+    its note keys (<name>_note), is a row of that table now; result.csv's header is
+    summary.json's `units`, every column with its unit."""
+    import re
+    from pathlib import Path
+    from towedwheel.cli import main
+    assert main(["simulate", "--params", str(table1_path), "--t-end", "1", "--out",
+                 str(tmp_path), "--no-progress"]) == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "outputs.md").read_text()
+    table = doc[doc.index("## `towedwheel simulate --out DIR`"):
+                doc.index("## `towedwheel scenario run NAME`")]
+    documented = {k for row in table.splitlines() if row.startswith("| `")
+                  for k in re.findall(r"`([A-Za-z_0-9]+)`", row.split("|")[1])}
+    missing = [k for k in s if k not in documented
+               and not (k.endswith("_note") and f"`{k}`" in table)]
+    assert not missing, f"summary.json keys not in docs/outputs.md: {missing}"
+    header = (tmp_path / "result.csv").read_text().splitlines()[0].split(",")
+    assert header == list(s["units"])
+
+
 def test_cli_parameter_error_exit_code(tmp_path, table1_path, capsys):
     from towedwheel.cli import main
     pytest.importorskip("towedwheel.linear.cli")

@@ -659,3 +659,26 @@ def test_run_fmu_starts_at_the_given_psi0(built):
                 psi0=0.05, psidot0=-0.1)
     assert r["psi"][0] == pytest.approx(0.05, rel=1e-15)
     assert r["psidot"][0] == pytest.approx(-0.1, rel=1e-15)
+
+
+_SUFFIXES = ("_m", "_s", "_hz", "_rad", "_w", "_j", "_per_s", "_m_s", "_n", "_deg")
+
+
+@pytest.mark.parametrize("name, settings", [
+    ("fmu_vs_native", {"t_end": 1.0}),
+    ("hitch_excitation", {"t_end": 4.0, "f_end": 2.0}),
+    ("micro_shimmy_M", {"t_end": 3.0, "t_star": 2.0, "window": 2.0}),
+])
+def test_scenario_csv_columns_have_their_units_in_docs_outputs(fmu, tmp_path, name,
+                                                               settings):
+    """probe21b: the scenarios' time series (psi, F_hitch_y, y_hitch, difference, ...)
+    had no unit in their header nor in docs/outputs.md. Every column of every CSV file
+    is now either named with a unit suffix or named in docs/outputs.md's CSV section."""
+    run_scenario(name, tmp_path, fmu=fmu, settings=settings)
+    doc = (ROOT / "docs" / "outputs.md").read_text()
+    sec = doc[doc.index("## The CSV files"):doc.index("## FMU outputs")]
+    files = sorted(tmp_path.glob("*.csv"))
+    assert files
+    for f in files:
+        for col in f.read_text().splitlines()[0].split(","):
+            assert col.endswith(_SUFFIXES) or f"`{col}`" in sec, (f.name, col)
