@@ -155,6 +155,15 @@ def test_cli_benchmark_tyres(tmp_path, capsys):
     data = json.loads((tmp_path / "benchmark.json").read_text())
     assert [r["model"] for r in data] == ["stretched_string", "pacejka_relaxation"] * 2
     assert (tmp_path / "overlay_table2.png").is_file()
+    # probe21b: docs/cli.md's --out table named benchmark.md, benchmark.json and
+    # overlay_SET.png; dimensional_SET.png and benchmark_config.json are written too
+    import re
+    from pathlib import Path
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    (row,) = [r for r in doc.splitlines() if r.startswith("| `benchmark-tyres` |")]
+    named = set(re.findall(r"`([A-Za-z_.0-9]+)`", row.split("|")[2].replace("SET", "table1")))
+    named |= {n.replace("table1", "table2") for n in named}
+    assert {f.name for f in tmp_path.iterdir()} == named
     assert main(["benchmark-tyres", "--out", str(tmp_path), "--set", "tm_sS_rel=0.5"]) == 2
     assert "tm_sS_rel" in capsys.readouterr().err
 

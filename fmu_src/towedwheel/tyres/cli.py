@@ -32,7 +32,9 @@ def register(sub: Any) -> None:
                                    "von Schlippe-Dietrich, straight tangent, Pacejka "
                                    "relaxation, TMeasy) on the caster wheel at Table 1 and "
                                    "Table 2 and over the (V, L) plane; write benchmark.md, "
-                                   "benchmark.json and overlay_<set>.png to --out.")
+                                   "benchmark.json, overlay_<set>.png, dimensional_<set>.png "
+                                   "and benchmark_config.json to --out (with --fmu: "
+                                   "benchmark.md and benchmark.json).")
     b.add_argument("--out", required=True, metavar="DIR", action=OutputFolder,
                    help="output folder")
     b.add_argument("--params", metavar="FILE|NAME", action=_ParamsFiles, default=None,
