@@ -314,3 +314,35 @@ def test_run_master_refuses_a_run_without_a_step_and_unknown_components(monkeypa
                                              r"component 'lorry' is not in the system"):
         run_master(bad, 3.0)
     assert _RecordingSlave.calls == []
+
+
+def test_lane_change_figure_note_and_legend_clear_of_the_paths(tmp_path, monkeypatch):
+    """probe21b: the note under the paths of vehicle_lane_change.png sat on the hitch's
+    dotted paths (the room below was taken from the CG's path alone; the hitch dips below
+    it as the vehicle turns), and the legend above them covered the top of the CG's path.
+    Neither box now holds a point of any path drawn."""
+    from _figures import saved_figures
+    from towedwheel.scenarios.vehicle import _figure
+    figs = saved_figures(monkeypatch)
+    t = np.linspace(0.0, 6.0, 400)
+    results = {}
+    for where, U in (("inside", 0.6), ("outside", 0.3)):
+        X = U * t
+        Y = 0.3 / (1.0 + np.exp(-(X - 2.0) * 4.0))
+        results[(where, "fmpy")] = {
+            "time": t, "car.U": np.full_like(t, U), "car.X": X, "car.Y": Y,
+            "car.X_hitch": X - 2.4, "car.Y_hitch": Y - 0.12 * np.sin(np.pi * X / 3.6) ** 2,
+            "trailer.psi": 0.1 * np.sin(t), "trailer.F_hitch_y": np.sin(t),
+            "trailer.P_slip": np.abs(np.sin(t))}
+    _figure(tmp_path / "v.png", results, VehicleLaneChangeSettings(),
+            {"l": 0.3, "a": 0.0395, "sigma": 0.13, "v_low": 1.0})
+    (saved,) = figs
+    ax = saved.fig.axes[0]
+    (note,) = ax.texts
+    for box in (note.get_window_extent(), ax.get_legend().get_window_extent()):
+        for line in ax.get_lines():
+            xy = ax.transData.transform(np.column_stack(line.get_data()))
+            inside = ((xy[:, 0] >= box.x0) & (xy[:, 0] <= box.x1)
+                      & (xy[:, 1] >= box.y0) & (xy[:, 1] <= box.y1))
+            assert not inside.any(), line.get_label()
+    assert saved.inside, saved.outside

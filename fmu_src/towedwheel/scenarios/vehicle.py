@@ -223,10 +223,12 @@ def _figure(path, results, s, wheel) -> None:
                "feedback); at this walking speed\nthe vehicle moves kinematically, its CG "
                "runs outside the path by about b psi_c (b = 1.5 m).",
                transform=ax[0].transAxes, fontsize=7, va="bottom")
-    # room below the paths for the note and above them for the legend
-    lo = min(float(np.min(r["car.Y"])) for r in results.values())
-    hi = max(float(np.max(r["car.Y"])) for r in results.values())
-    ax[0].set_ylim(lo - 0.3 * (hi - lo), hi + 0.35 * (hi - lo))
+    # room below the paths for the note and above them for the legend: the hitch's paths
+    # too (from the CG's alone, the hitch's dip ran through the note)
+    lo = min(float(np.min(r[k])) for r in results.values() for k in ("car.Y", "car.Y_hitch"))
+    hi = max(float(np.max(r[k])) for r in results.values() for k in ("car.Y", "car.Y_hitch"))
+    # (0.3 below and 0.35 above once: the legend's five rows covered the top of the paths)
+    ax[0].set_ylim(lo - 0.45 * (hi - lo), hi + 0.85 * (hi - lo))
     ax[1].set_ylabel("caster angle psi [rad] (ground frame)")
     ax[2].set_ylabel("hitch force F_hitch_y [N] (ground frame)")
     ax[3].set_ylabel("micro-slip power P_slip [W]")
