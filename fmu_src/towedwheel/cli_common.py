@@ -188,7 +188,7 @@ def refuse_given(args: Namespace, flags: tuple[str, ...], why: str) -> None:
     """A ParameterError naming the first of ``flags`` (taken with ``action=Given``) that
     was given, with ``why`` (where it applies): a flag that would do nothing is refused,
     never silently ignored."""
-    given = getattr(args, "_given", set())
+    given: set[str] = getattr(args, "_given", set())
     for flag in flags:
         if flag.lstrip("-").replace("-", "_") in given:
             raise ParameterError(f"{flag} {why}")

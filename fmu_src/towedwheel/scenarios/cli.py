@@ -68,7 +68,7 @@ def _refuse_unused(args: Namespace, spec: Any) -> None:
         raise ParameterError(f"--fmu: scenario '{spec.name}' runs no towed-wheel FMU "
                              f"(--fmu applies to {names(USES_FMU)})")
     if spec.kind not in USES_SWEEP:
-        given = getattr(args, "_given", set())
+        given: set[str] = getattr(args, "_given", set())
         for flag, on in (("--workers", "workers" in given),
                          ("--scheduler", args.scheduler is not None),
                          ("--serial", args.serial)):
