@@ -134,6 +134,24 @@ def test_chart_files_are_the_ones_docs_cli_names(tmp_path, argv):
             assert f"`{col}`" in para, (f.name, col)
 
 
+def test_chart_counts_lie_inside_the_frame(tmp_path, monkeypatch):
+    """probe21b: fig8a.png's circled count on the grid's first row (l = 0.01 m, the axis'
+    edge) was cut in half by the frame. Every circled count is inside the axes now."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    assert main(["chart", "--figure", "fig8a", "--grid", "8", "8", "--no-progress",
+                 "--out", str(tmp_path)]) == 0
+    (saved,) = figs
+    ax = saved.fig.axes[0]
+    frame = ax.get_window_extent()
+    counts = [t for t in ax.texts if t.get_text().isdigit()]
+    assert counts
+    for t in counts:
+        b = t.get_window_extent()            # the digit (its circle: a few px more)
+        assert (frame.x0 <= b.x0 and b.x1 <= frame.x1 and frame.y0 <= b.y0
+                and b.y1 <= frame.y1), (t.get_text(), t.xy)
+
+
 def test_vcr(capsys):
     assert main(["vcr", "--sigma-max", "50", "--n", "6"]) == 0
     out = capsys.readouterr().out

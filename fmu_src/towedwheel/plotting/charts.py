@@ -55,12 +55,19 @@ def _labels(ax: Axes, labels: list[tuple[int, int, int]], xs: np.ndarray, ys: np
     axes' scales are set) to one already drawn is left out, so that the counts of
     narrow domains crowding together (fig2 near L = 1-2) do not overlap."""
     placed: list[np.ndarray] = []
+    box = ax.get_window_extent()
+    inward = 9.0        # display pixels: a circled count is about 16 px wide
     for i, j, val in labels:
         pos = ax.transData.transform((xs[j], ys[i]))
+        # a count on the grid's edge row or column moved inside the frame (fig8a's first
+        # row is l = l_min, the axis' edge: its circle was cut in half)
+        pos = np.array([min(max(pos[0], box.x0 + inward), box.x1 - inward),
+                        min(max(pos[1], box.y0 + inward), box.y1 - inward)])
         if any(np.hypot(*(pos - q)) < min_px for q in placed):
             continue
         placed.append(pos)
-        ax.annotate(str(val), (xs[j], ys[i]), ha="center", va="center", fontsize=8,
+        x, y = ax.transData.inverted().transform(pos)
+        ax.annotate(str(val), (x, y), ha="center", va="center", fontsize=8,
                     bbox=dict(boxstyle="circle,pad=0.25", fc="white", ec="k", lw=0.6),
                     zorder=6)
 
