@@ -99,6 +99,20 @@ def test_chart_fig8b(tmp_path, table2_path):
     assert 0.43 <= min(unstable) <= 0.46 and 0.73 <= max(unstable) <= 0.76
 
 
+@pytest.mark.parametrize("figure, extra", [("fig8b", []), ("custom", ["--grid", "4", "4",
+                                                                     "--L-max", "20"])])
+def test_chart_progress_line_per_chart(tmp_path, capsys, figure, extra):
+    """probe21b: --progress (the default) promises 'a line on stderr per panel or chart';
+    fig8b printed none. Each figure's chart says what it computes, once; --no-progress
+    silences it."""
+    assert main(["chart", "--figure", figure, *extra, "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(f"chart {figure}: "), err
+    assert main(["chart", "--figure", figure, *extra, "--no-progress", "--out",
+                 str(tmp_path)]) == 0
+    assert capsys.readouterr().err == ""
+
+
 def test_chart_fig8b_title_gives_the_point_and_fits(tmp_path, table2_path, monkeypatch):
     """probe21b: fig8b.png's title ran past the right edge (cut after 'J_A = 3.6132 kg
     m^2') and left b and b_t out; now every parameter of (14), inside the figure."""

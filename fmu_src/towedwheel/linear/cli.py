@@ -281,6 +281,9 @@ def _chart(args: Namespace, mapper) -> int:
         base = _rig_params(args)
         check_chart_vl(args.v_max, (0.01, 1.0))
         out.mkdir(parents=True, exist_ok=True)
+        if args.progress:           # its line as every chart's (fig8b once printed none)
+            print(f"chart fig8b: rightmost root of (14) at 120 speeds up to {args.v_max:g} "
+                  f"m/s", file=sys.stderr, flush=True)
         v = np.linspace(args.v_max / 120, args.v_max, 120)
         r = rightmost_along_v(base, v)
         _write_csv(out / "fig8b_rightmost.csv",
