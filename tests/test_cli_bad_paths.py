@@ -129,6 +129,12 @@ CASES = [
     ("chart", "an option where none applies", ["chart", "--figure", "custom", "--v-max",
                                                "1", "--out", "{tmp}/o"],
      ["--v-max", "fig8a, fig8b", "not to --figure custom"]),
+    ("chart", "a parameter the chart sets itself", ["chart", "--figure", "fig8a", "--set",
+                                                     "l=0.3", "--out", "{tmp}/o"],
+     ["--set l=0.3", "fig8a's y axis is l", "would do nothing"]),
+    ("chart", "a parameter the chart sets itself", ["chart", "--figure", "fig8b", "--set",
+                                                     "v=0.3", "--out", "{tmp}/o"],
+     ["--set v=0.3", "fig8b's x axis is v"]),
     # vcr
     ("vcr", "file for a folder", ["vcr", "--out", "{file}"], ["--out", "is a file"]),
     ("vcr", "unwritable place", ["vcr", "--out", "{ro}/v"], ["--out", "cannot write in"]),
@@ -218,6 +224,9 @@ CASES = [
     ("continuation", "bad value", ["continuation", "--params", "{t2}", "--from", "nan",
                                    "--to", "0.3", "--out", "{tmp}/o"], ["--from", "nan"]),
     ("continuation", "out of range", CONT + ["--n", "5"], ["--n", "out of range"]),
+    # probe21b: --set of the continuation parameter was overwritten by --from
+    ("continuation", "a parameter the command sets itself", CONT + ["--set", "v=0.5"],
+     ["--set v=0.5", "continuation parameter", "--from and --to"]),
     ("continuation", "usage", ["continuation", "--params", "{t2}", "--v-from", "0.7",
                                "--to", "0.3", "--out", "{tmp}/o"],
      ["required", "--from"]),
@@ -249,6 +258,10 @@ CASES = [
                                                     "--chart-grid", "8", "8", "--out",
                                                     "{tmp}/o"],
      ["--chart-grid", "--parameter l", "not to --parameter sigma"]),
+    ("fold-curve", "a parameter the command sets itself", FOLD + ["--set", "v=0.5"],
+     ["--set v=0.5", "continued in v"]),
+    ("fold-curve", "a parameter the command sets itself", FOLD + ["--set", "l=0.5"],
+     ["--set l=0.5", "l is --parameter", "--points"]),
     ("fold-curve", "usage", FOLD + ["--no-progres"], ["unrecognized arguments",
                                                       "--no-progres"]),
     # benchmark-tyres

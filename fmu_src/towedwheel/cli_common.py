@@ -27,7 +27,7 @@ __all__ = ["check_flags", "ParamsFile", "InputFile", "InputFmu", "OutputFile", "
            "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",
            "add_progress_arg", "add_range_args", "add_dimensionless_args",
            "params_from_args", "point_from_args", "fields_help", "heartbeat",
-           "add_sweep_args", "sweep_from_args", "Given", "refuse_given"]
+           "add_sweep_args", "sweep_from_args", "Given", "refuse_given", "refuse_set_of"]
 
 
 class _PathAction(argparse.Action):
@@ -192,6 +192,15 @@ def refuse_given(args: Namespace, flags: tuple[str, ...], why: str) -> None:
     for flag in flags:
         if flag.lstrip("-").replace("-", "_") in given:
             raise ParameterError(f"{flag} {why}")
+
+
+def refuse_set_of(args: Namespace, names: dict[str, str]) -> None:
+    """``--set NAME=VALUE`` of a parameter that the command sets itself ({NAME: what sets
+    it}): refused in one line (continuation --set v=0.5 once started at --from anyway)."""
+    for name, value in (getattr(args, "set", None) or {}).items():
+        if name in names:
+            raise ParameterError(f"--set {name}={value:g}: {names[name]}, so --set {name} "
+                                 f"would do nothing")
 
 
 def add_progress_arg(p: argparse.ArgumentParser, default: bool | None = True,

@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from ..cli_common import (Given, OutputFolder, add_dimensionless_args, add_params_args,
-                          add_progress_arg, check_flags, point_from_args, refuse_given)
+                          add_progress_arg, check_flags, point_from_args, refuse_given,
+                          refuse_set_of)
 from ..params import ParameterError
 
 __all__ = ["register"]
@@ -208,6 +209,11 @@ def _refuse_unused(args: Namespace) -> None:
     """An option that the figure does not use is refused in one line naming the figures
     it applies to (a preset's Sigma, zeta, B and view are the paper's: --Sigma with
     --figure fig2 once drew Sigma = 0 without a word)."""
+    if args.figure == "fig8a":        # the chart's own axes
+        refuse_set_of(args, {"v": "fig8a's x axis is v (--v-max)",
+                             "l": "fig8a's y axis is l (--l-max)"})
+    elif args.figure == "fig8b":
+        refuse_set_of(args, {"v": "fig8b's x axis is v (--v-max)"})
     uses = _FIGURE_USES[args.figure]
     for flag in (*_CUSTOM, "--v-max", "--l-max", "--grid", "--workers"):
         if flag not in uses:

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..cli_common import (check_flags, OutputFolder, add_params_args, add_progress_arg, add_range_args,
-                          params_from_args)
+                          params_from_args, refuse_set_of)
 from ..nonlinear.options import PERIODIC_N, SIGMA_RANGE
 
 __all__ = ["register"]
@@ -52,6 +52,8 @@ def run(args: Namespace) -> int:
     from .bifurcation import compute_branch, write_branch
     check_flags(args, finite=("--from", "--to"),
                 ranges=(("--n", 10, 2000, "mesh points"), ("--max-points", 3, 10000, "")))
+    refuse_set_of(args, {args.parameter: f"{args.parameter} is the continuation parameter "
+                                         f"(--parameter), its range --from and --to"})
     base = params_from_args(args)
 
     def progress(pt) -> None:

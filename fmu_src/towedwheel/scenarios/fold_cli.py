@@ -19,7 +19,7 @@ from typing import Any
 
 from ..cli_common import (Given, check_flags, OutputFolder, add_params_args, add_range_args,
                           add_sweep_args, heartbeat, params_from_args, refuse_given,
-                          sweep_from_args)
+                          refuse_set_of, sweep_from_args)
 from ..nonlinear.options import SIGMA_RANGE
 from ..params import ParameterError
 from .micro_shimmy_region import MicroShimmyRegionSettings
@@ -79,6 +79,10 @@ def run(args: Namespace) -> int:
                                               f"background in (v, l)), not to --parameter "
                                               f"{args.parameter}")
     meshes = parse_meshes(args.meshes, args.n)
+    refuse_set_of(args, {"v": "every branch is continued in v from the linear island of "
+                              "(14)",
+                         args.parameter: f"{args.parameter} is --parameter, its values "
+                                         f"--from, --to and --points"})
     base = params_from_args(args)
     check_values(base, args.parameter, (args.p_from, args.p_to))
     if not args.p_from < args.p_to:
