@@ -160,10 +160,23 @@ def test_chart_counts_lie_inside_the_frame(tmp_path, monkeypatch):
     frame = ax.get_window_extent()
     counts = [t for t in ax.texts if t.get_text().isdigit()]
     assert counts
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "l = 0.3 m: the rig's speed sweeps (Figs. 8b-e)" in legend      # the rig's
     for t in counts:
         b = t.get_window_extent()            # the digit (its circle: a few px more)
         assert (frame.x0 <= b.x0 and b.x1 <= frame.x1 and frame.y0 <= b.y0
                 and b.y1 <= frame.y1), (t.get_text(), t.xy)
+
+
+def test_fig8a_draws_the_rigs_sweep_line_for_the_rig_only(tmp_path, monkeypatch):
+    """probe21b: fig8a.png drew "l = 0.3 m: the rig's speed sweeps (Figs. 8b-e)" for every
+    --params (a caravan's chart too); now for the rig of Table 2 only."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    assert main(["chart", "--figure", "fig8a", "--params", "caravan_25ms", "--grid", "4",
+                 "4", "--no-progress", "--out", str(tmp_path)]) == 0
+    legend = [t.get_text() for t in figs[0].fig.axes[0].get_legend().get_texts()]
+    assert not any("speed sweeps" in t for t in legend), legend
 
 
 def test_vcr(capsys):

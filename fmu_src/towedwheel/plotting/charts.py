@@ -233,7 +233,12 @@ def plot_chart_vl(ch: ChartVl, ax: Axes | None = None, title: str | None = None,
     ax.set_xlim(*ch.v_range)
     ax.set_ylim(*ch.l_range)
     rig = None
-    if rig_l is not None and ch.l_range[0] <= rig_l <= ch.l_range[1]:
+    from ..params import set_label
+    # the sweeps' line belongs to the paper's rig (it was drawn for every --params)
+    b0 = ch.base
+    is_rig = set_label({k: getattr(b0, k) for k in b0.__dataclass_fields__},
+                       ignore=("v", "l")) == "rig of Table 2"
+    if rig_l is not None and is_rig and ch.l_range[0] <= rig_l <= ch.l_range[1]:
         ax.axhline(rig_l, ls="-.", color="tab:purple", lw=1.0, zorder=5)
         rig = f"l = {rig_l:g} m: the rig's speed sweeps (Figs. 8b-e)"
     _labels(ax, ch.labels, ch.grid_v, ch.grid_l)
