@@ -363,3 +363,13 @@ def test_fig8c_axis_title_and_island_as_read(tmp_path, monkeypatch):
     assert fig.axes[1].get_xlabel() == "sigma [m]"
     draw_fig8c(tmp_path / "c.png", _branch("mu_s", RIG, np.linspace(1.5, 1.2, 8), []))
     assert figs[-1].fig.axes[1].get_xlabel() == "mu_s"          # dimensionless
+    # the rolling line reaches the sweeps' speeds too (it stopped short of an up-sweep
+    # marker at 0.8 m/s)
+    sweep = {"v": 0.8, "amplitude_rad": 0.0, "mean_slip_power_w": 0.0}
+    draw_fig8c(tmp_path / "d.png", _branch("v", RIG, np.linspace(0.713, 0.41, 12),
+                                           [0.4368, 0.7563]),
+               {"down": [dict(sweep, v=0.3)], "up": [sweep], "t_per_speed": 20.0})
+    ax = figs[-1].fig.axes[0]
+    rolling = [ln for ln in ax.get_lines() if ln.get_color() == "k"
+               and ln.get_linestyle() in ("-", "--") and not np.any(ln.get_ydata())]
+    assert max(ln.get_xdata().max() for ln in rolling) >= 0.8

@@ -389,10 +389,12 @@ def draw_fig8c(path: Path, branch: dict[str, Any],
     st = [r["stable"] for r in pts]
     base = TowedWheelParams(**{k: v for k, v in branch["params"].items()},
                             **{par: float(p[0])})
-    # the rolling line and the island's shading reach the Hopf points drawn (the shading
-    # once stopped at the grid's end, short of the island's edge at 0.756 m/s)
+    # the rolling line and the island's shading reach the Hopf points and the sweeps drawn
+    # (the shading once stopped at the grid's end, short of the island's edge at 0.756 m/s)
     hv = branch.get("hopf_v") or {}
-    edges = [*(hv.get("linear_eq14") or []), *(hv.get("with_sliding") or [])]
+    edges = [*(hv.get("linear_eq14") or []), *(hv.get("with_sliding") or []),
+             *(r["v"] for key in ("down", "up") for r in (sweeps or {}).get(key) or []
+               if par == "v")]
     lo = min(p.min(), branch["p_from"], branch["p_to"], *edges)
     hi = max(p.max(), branch["p_from"], branch["p_to"], *edges)
     grid = np.linspace(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo), 121)
