@@ -48,7 +48,6 @@ __all__ = [
     "to_dimensionless", "from_dimensionless", "natural_frequency", "damping_rate",
     "load_params", "read_toml", "params_from_mapping", "dump_params_toml", "apply_overrides",
     "parse_override", "fmu_start_values", "SPEED_MAX", "INITIAL_RANGES", "stiffness_integral", "stiffness_integral_dimless",
-    "unit_of", "axis_label", "set_label",
 ]
 
 
@@ -146,39 +145,6 @@ class DimensionlessParams:
 
 #: a number or a numpy array (the formulas below serve both)
 _F = TypeVar("_F", float, "NDArray[np.float64]")
-
-
-def unit_of(name: str) -> str:
-    """The SI unit of the parameter ``name`` (a field of TowedWheelParams), "1" when it is
-    dimensionless: for an axis label ("sigma [m]"; "[SI]" once stood there)."""
-    return field_map(TowedWheelParams)[name].metadata.get("unit", "1") or "1"
-
-
-def axis_label(name: str) -> str:
-    """``name [unit]``, or the bare name of a dimensionless parameter (mu_s)."""
-    u = unit_of(name)
-    return name if u == "1" else f"{name} [{u}]"
-
-
-#: the bundled sets that a figure names by what they are in the paper
-_PAPER_SETS = {"table2_rig": "rig of Table 2", "table1_point_M": "point M of Table 1"}
-
-
-def set_label(values: Mapping[str, float], ignore: tuple[str, ...] = ()) -> str | None:
-    """"rig of Table 2" or "point M of Table 1" when ``values`` (parameter: value) are that
-    set's, the parameters in ``ignore`` (those a figure varies or states) aside; None for
-    any other set, whose values the figure must then give itself (a title once said "rig
-    of Table 2" for every --params)."""
-    from .resources import params_dir
-    for stem, label in _PAPER_SETS.items():
-        try:
-            ref = load_params(params_dir() / f"{stem}.toml")
-        except (OSError, ParameterError):
-            continue
-        if all(math.isclose(float(v), float(getattr(ref, k)), rel_tol=1e-12, abs_tol=0.0)
-               for k, v in values.items() if k not in ignore and hasattr(ref, k)):
-            return label
-    return None
 
 
 def stiffness_integral(a: _F, l: _F, sigma: _F) -> _F:

@@ -233,7 +233,7 @@ def plot_chart_vl(ch: ChartVl, ax: Axes | None = None, title: str | None = None,
     ax.set_xlim(*ch.v_range)
     ax.set_ylim(*ch.l_range)
     rig = None
-    from ..params import set_label
+    from .labels import set_label
     # the sweeps' line belongs to the paper's rig (it was drawn for every --params)
     b0 = ch.base
     is_rig = set_label({k: getattr(b0, k) for k in b0.__dataclass_fields__},

@@ -48,7 +48,7 @@ def plot_region(curve: dict[str, Any], ax: Axes | None = None, chart: ChartVl | 
     from .charts import plot_chart_vl
     if ax is None:
         _, ax = plt.subplots(figsize=(7.5, 6.5))
-    from ..params import axis_label, set_label
+    from .labels import axis_label, set_label
     par, pts = _rows(curve)
     handles: list[Artist] = []
     if chart is not None and par == "l":

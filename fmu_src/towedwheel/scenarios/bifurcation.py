@@ -379,7 +379,7 @@ def draw_fig8c(path: Path, branch: dict[str, Any],
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..params import axis_label, set_label, unit_of
+    from ..plotting.labels import axis_label, set_label, unit_of
     par = branch["parameter"]
     unit = unit_of(par)                 # "[SI]" stood on the axis of any other than v, l
     pts = branch["points"]

@@ -263,7 +263,7 @@ def write_fold_curve(out: Path, curve: dict[str, Any], chart: Any = None) -> dic
                         + [_cell(e.get("v")), _cell(e.get("amplitude_rad"))]
                         for p, e in zip(curve["points"], ends)))
     fig, ax = plt.subplots(figsize=(8.5, 7.0))
-    from ..params import set_label
+    from ..plotting.labels import set_label
     pp = curve["params"]
     # the set by its name in the paper only when it is that set (it said "rig of Table 2"
     # for every --params); the mesh limit named only where one was found (it needs three
