@@ -661,6 +661,21 @@ def test_run_fmu_starts_at_the_given_psi0(built):
     assert r["psidot"][0] == pytest.approx(-0.1, rel=1e-15)
 
 
+def test_hitch_excitation_figure_fits(fmu, tmp_path, monkeypatch):
+    """probe21b: hitch_excitation.png's one-line title was as wide as the figure: at
+    100 dpi it ran past both edges; the top row's time axes had no label. Two lines now,
+    with the wheel's l, a, sigma, and every axis labelled."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    run_scenario("hitch_excitation", tmp_path, fmu=fmu, settings={"t_end": 4.0,
+                                                                  "f_end": 2.0})
+    (saved,) = figs
+    assert saved.inside, saved.outside
+    assert "l = 0.1975 m" in saved.fig._suptitle.get_text()
+    for ax in saved.fig.axes:                 # every axis labelled (the top row's t too)
+        assert ax.get_xlabel() and ax.get_ylabel(), ax.get_title()
+
+
 _SUFFIXES = ("_m", "_s", "_hz", "_rad", "_w", "_j", "_per_s", "_m_s", "_n", "_deg")
 
 

@@ -183,6 +183,7 @@ def _figure(path, results, p, s) -> None:
         ax[0, j].set_title(f"({'ab'[j]}) {what}", fontsize=9)
         ax[0, j].set_ylabel("psi [rad]")
         ax[1, j].set_ylabel("F_hitch_y [N]")
+        ax[0, j].set_xlabel("t [s]")     # the top row's time axis had no label
         ax[1, j].set_xlabel("t [s]")
         ax[0, j].legend(fontsize=7)
         ax[1, j].legend(fontsize=7)
@@ -201,7 +202,10 @@ def _figure(path, results, p, s) -> None:
     for a, loc in zip(ax[2], ("lower left", "upper right")):
         a.set_xlabel("f [Hz]")
         a.legend(fontsize=7, loc=loc, framealpha=0.9)
-    fig.suptitle("Hitch motion at the Table 1 wheel: inside the linear island the wheel "
+    # two lines: on one it was as wide as the figure (cut at its edges at 100 dpi), and
+    # the wheel's values beside the table's name
+    fig.suptitle(f"Hitch motion at the Table 1 wheel (l = {p.l:g} m, a = {p.a:g} m, sigma = "
+                 f"{p.sigma:g} m, h = {s.h:g} s): inside the linear island the wheel\n"
                  "oscillates by itself (micro-shimmy), so the ratio there mixes the "
                  "response with the self-excited motion", fontsize=9)
     fig.tight_layout()
