@@ -115,6 +115,26 @@ CASES = [
                                "{tmp}/o"], ["'v_max' = 1000", "(0, 150]"]),
     ("chart", "out of range", ["chart", "--figure", "fig2", "--workers", "257", "--out",
                                "{tmp}/o"], ["--workers = 257", "[1, 256]"]),
+    # probe21b: an option the figure does not use was ignored without a word (--Sigma 1
+    # with the fig2 preset drew Sigma = 0; --grid with fig8b, which has no grid)
+    ("chart", "an option where none applies", ["chart", "--figure", "fig2", "--Sigma", "1",
+                                               "--out", "{tmp}/o"],
+     ["--Sigma", "--figure custom", "not to --figure fig2"]),
+    ("chart", "an option where none applies", ["chart", "--figure", "fig8a", "--V-max",
+                                               "0.5", "--out", "{tmp}/o"],
+     ["--V-max", "--figure custom", "not to --figure fig8a"]),
+    ("chart", "an option where none applies", ["chart", "--figure", "fig8b", "--grid", "8",
+                                               "8", "--out", "{tmp}/o"],
+     ["--grid", "not to --figure fig8b"]),
+    ("chart", "an option where none applies", ["chart", "--figure", "custom", "--v-max",
+                                               "1", "--out", "{tmp}/o"],
+     ["--v-max", "fig8a, fig8b", "not to --figure custom"]),
+    ("chart", "a parameter the chart sets itself", ["chart", "--figure", "fig8a", "--set",
+                                                     "l=0.3", "--out", "{tmp}/o"],
+     ["--set l=0.3", "fig8a's y axis is l", "would do nothing"]),
+    ("chart", "a parameter the chart sets itself", ["chart", "--figure", "fig8b", "--set",
+                                                     "v=0.3", "--out", "{tmp}/o"],
+     ["--set v=0.3", "fig8b's x axis is v"]),
     # vcr
     ("vcr", "file for a folder", ["vcr", "--out", "{file}"], ["--out", "is a file"]),
     ("vcr", "unwritable place", ["vcr", "--out", "{ro}/v"], ["--out", "cannot write in"]),
@@ -177,6 +197,16 @@ CASES = [
      ["'t_end' = 100000 s", "'h' = 1e-05 s", "together", "at least 0.01 s"]),
     ("scenario run", "a parameter for a setting", SCEN + ["--set", "v=1"],
      ["--set v=1", "--setting NAME=VALUE"]),
+    # probe21b: --fmu for a scenario without an FMU, --workers/--serial for one without
+    # a Dask sweep were ignored without a word
+    ("scenario run", "an option where none applies", ["scenario", "run", "stability_charts",
+                                                      "--fmu", "{fmu}", "--out", "{tmp}/o"],
+     ["--fmu", "'stability_charts'", "runs no towed-wheel FMU", "micro_shimmy_M"]),
+    ("scenario run", "an option where none applies", SCEN + ["--workers", "2"],
+     ["--workers", "'micro_shimmy_M'", "runs no Dask sweep", "rig_speed_sweep"]),
+    ("scenario run", "an option where none applies", ["scenario", "run", "fmu_vs_native",
+                                                      "--serial", "--out", "{tmp}/o"],
+     ["--serial", "'fmu_vs_native'", "runs no Dask sweep"]),
     ("scenario list", "usage", ["scenario", "list", "--all"],
      ["unrecognized arguments", "--all"]),
     # continuation
@@ -194,6 +224,9 @@ CASES = [
     ("continuation", "bad value", ["continuation", "--params", "{t2}", "--from", "nan",
                                    "--to", "0.3", "--out", "{tmp}/o"], ["--from", "nan"]),
     ("continuation", "out of range", CONT + ["--n", "5"], ["--n", "out of range"]),
+    # probe21b: --set of the continuation parameter was overwritten by --from
+    ("continuation", "a parameter the command sets itself", CONT + ["--set", "v=0.5"],
+     ["--set v=0.5", "continuation parameter", "--from and --to"]),
     ("continuation", "usage", ["continuation", "--params", "{t2}", "--v-from", "0.7",
                                "--to", "0.3", "--out", "{tmp}/o"],
      ["required", "--from"]),
@@ -217,6 +250,18 @@ CASES = [
                                  "{tmp}/o"], ["--from", "--to", "below"]),
     ("fold-curve", "bad value", FOLD + ["--scheduler", ""], ["'scheduler' = ''",
                                                              "HOST:PORT"]),
+    # probe21b: the Fig. 8a background is drawn for --parameter l only: its grid was
+    # ignored for another parameter
+    ("fold-curve", "an option where none applies", ["fold-curve", "--params", "{t2}",
+                                                    "--parameter", "sigma", "--from", "0.1",
+                                                    "--to", "0.2", "--points", "2",
+                                                    "--chart-grid", "8", "8", "--out",
+                                                    "{tmp}/o"],
+     ["--chart-grid", "--parameter l", "not to --parameter sigma"]),
+    ("fold-curve", "a parameter the command sets itself", FOLD + ["--set", "v=0.5"],
+     ["--set v=0.5", "continued in v"]),
+    ("fold-curve", "a parameter the command sets itself", FOLD + ["--set", "l=0.5"],
+     ["--set l=0.5", "l is --parameter", "--points"]),
     ("fold-curve", "usage", FOLD + ["--no-progres"], ["unrecognized arguments",
                                                       "--no-progres"]),
     # benchmark-tyres
@@ -244,6 +289,16 @@ CASES = [
      ["--setting", "--fmu"]),
     ("benchmark-tyres", "a parameter where none applies", BENCH + [
         "--fmu", "{fmu}", "--set", "tm_sM_rel=0.5"], ["--set", "--start"]),
+    # probe21b: the native models' options were ignored with --fmu without a word
+    ("benchmark-tyres", "an option where none applies", BENCH + [
+        "--fmu", "{fmu}", "--models", "brush"], ["--models", "--fmu-model"]),
+    ("benchmark-tyres", "an option where none applies", BENCH + [
+        "--fmu", "{fmu}", "--grid", "8", "8"], ["--grid", "not to --fmu"]),
+    ("benchmark-tyres", "an option where none applies", BENCH + [
+        "--fmu", "{fmu}", "--workers", "2"], ["--workers", "not to --fmu"]),
+    ("benchmark-tyres", "an option where none applies", BENCH + [
+        "--fmu", "{fmu}", "--string-nonlinear-t-end", "10"],
+     ["--string-nonlinear-t-end", "--setting nonlinear_t_end"]),
     ("benchmark-tyres", "not an FMU", BENCH + ["--fmu", "{file}"],
      ["--fmu", "is not an FMU: not a zip archive"]),
     ("benchmark-tyres", "not an FMU", BENCH + ["--fmu", "{zip}"],
@@ -293,6 +348,10 @@ CASES = [
     ("simulate", "out of range", SIM + ["--setting", "n=5"], ["'n'"]),
     ("simulate", "bad value", ["simulate", "--params", "{t2}", "--t-end", "nan", "--out",
                                "{tmp}/o"], ["--t-end", "nan"]),
+    # probe21b: without sliding the sliding rule was taken and did nothing
+    ("simulate", "an option where none applies", SIM + ["--no-sliding", "--sliding-rule",
+                                                        "paper"],
+     ["--sliding-rule", "--no-sliding"]),
     ("simulate", "usage", ["simulate", "--params", "{t2}", "--out", "{tmp}/o"],
      ["required", "--t-end"]),
     ("simulate", "usage", SIM + ["--scheme", "slow"], ["--scheme", "invalid choice", "slow"]),

@@ -67,6 +67,30 @@ def test_chart_custom_writes_png_and_csv(tmp_path):
     assert rows[0] == "omega,V,L" and len(rows) > 100
 
 
+@pytest.mark.parametrize("figure, extra, flag", [
+    ("fig2", ["--Sigma", "2"], "--Sigma"),          # at its default value: still refused
+    ("fig3", ["--L-max", "50"], "--L-max"),
+    ("fig4", ["--l-max", "0.5"], "--l-max"),
+    ("fig8a", ["--omega-max", "10"], "--omega-max"),
+    ("fig8b", ["--workers", "1"], "--workers"),
+    ("fig8b", ["--l-max", "2"], "--l-max"),
+    ("custom", ["--v-max", "1.2"], "--v-max"),
+])
+def test_chart_refuses_an_option_the_figure_does_not_use(tmp_path, capsys, figure, extra,
+                                                         flag):
+    """probe21b: each preset fixes its point and view, fig8b has no grid and no workers:
+    such an option was ignored without a word (--figure fig2 --Sigma 1 drew Sigma = 0).
+    Now one line naming the option and the figures it applies to, exit 2, nothing
+    written."""
+    out = tmp_path / "o"
+    assert main(["chart", "--figure", figure, *extra, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"towedwheel: error: {flag} applies to "
+                                               "--figure ")
+    assert f"not to --figure {figure}" in err[0]
+    assert not out.exists()
+
+
 def test_chart_fig8b(tmp_path, table2_path):
     assert main(["chart", "--figure", "fig8b", "--params", str(table2_path), "--v-max", "1.0",
                  "--out", str(tmp_path)]) == 0
@@ -75,10 +99,103 @@ def test_chart_fig8b(tmp_path, table2_path):
     assert 0.43 <= min(unstable) <= 0.46 and 0.73 <= max(unstable) <= 0.76
 
 
+@pytest.mark.parametrize("figure, extra", [("fig8b", []), ("custom", ["--grid", "4", "4",
+                                                                     "--L-max", "20"])])
+def test_chart_progress_line_per_chart(tmp_path, capsys, figure, extra):
+    """probe21b: --progress (the default) promises 'a line on stderr per panel or chart';
+    fig8b printed none. Each figure's chart says what it computes, once; --no-progress
+    silences it."""
+    assert main(["chart", "--figure", figure, *extra, "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(f"chart {figure}: "), err
+    assert main(["chart", "--figure", figure, *extra, "--no-progress", "--out",
+                 str(tmp_path)]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_chart_fig8b_title_gives_the_point_and_fits(tmp_path, table2_path, monkeypatch):
+    """probe21b: fig8b.png's title ran past the right edge (cut after 'J_A = 3.6132 kg
+    m^2') and left b and b_t out; now every parameter of (14), inside the figure."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    assert main(["chart", "--figure", "fig8b", "--params", str(table2_path), "--v-max", "1.0",
+                 "--no-progress", "--out", str(tmp_path)]) == 0
+    (saved,) = figs
+    title = saved.fig.axes[0].title.get_text()
+    for part in ("l = 0.3 m", "a = 0.0395 m", "sigma = 0.13 m", "k = 62600 N/m^2",
+                 "b = 19 N s/m^2", "J_A = 3.6132 kg m^2", "b_t = 0.61 N m s/rad"):
+        assert part in title, (part, title)
+    assert saved.inside, saved.outside
+
+
+@pytest.mark.parametrize("argv", [
+    ["--figure", "custom", "--V-max", "0.5", "--L-max", "20", "--grid", "4", "4"],
+    ["--figure", "fig8b", "--v-max", "1.0"],
+])
+def test_chart_files_are_the_ones_docs_cli_names(tmp_path, argv):
+    """probe21b: docs/cli.md said every chart writes FIGURE_hopf.csv and FIGURE_counts.csv
+    ("omega, V, L"); fig8b writes fig8b_rightmost.csv alone and fig8a no counts. Every
+    file written and every column of its header is named in docs/cli.md now."""
+    from pathlib import Path
+    assert main(["chart", *argv, "--no-progress", "--out", str(tmp_path)]) == 0
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    para = doc[doc.index("`chart` writes"):doc.index("Its values are checked")]
+    fig = argv[1]
+    for f in sorted(tmp_path.glob("*.csv")):
+        generic = "*" + f.name[len(fig):]
+        assert f"`{f.name}`" in para or f"`{generic}`" in para, f.name
+        for col in f.read_text().splitlines()[0].split(","):
+            assert f"`{col}`" in para, (f.name, col)
+
+
+def test_chart_counts_lie_inside_the_frame(tmp_path, monkeypatch):
+    """probe21b: fig8a.png's circled count on the grid's first row (l = 0.01 m, the axis'
+    edge) was cut in half by the frame. Every circled count is inside the axes now."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    assert main(["chart", "--figure", "fig8a", "--grid", "8", "8", "--no-progress",
+                 "--out", str(tmp_path)]) == 0
+    (saved,) = figs
+    ax = saved.fig.axes[0]
+    frame = ax.get_window_extent()
+    counts = [t for t in ax.texts if t.get_text().isdigit()]
+    assert counts
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "l = 0.3 m: the rig's speed sweeps (Figs. 8b-e)" in legend      # the rig's
+    for t in counts:
+        b = t.get_window_extent()            # the digit (its circle: a few px more)
+        assert (frame.x0 <= b.x0 and b.x1 <= frame.x1 and frame.y0 <= b.y0
+                and b.y1 <= frame.y1), (t.get_text(), t.xy)
+
+
+def test_fig8a_draws_the_rigs_sweep_line_for_the_rig_only(tmp_path, monkeypatch):
+    """probe21b: fig8a.png drew "l = 0.3 m: the rig's speed sweeps (Figs. 8b-e)" for every
+    --params (a caravan's chart too); now for the rig of Table 2 only."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    assert main(["chart", "--figure", "fig8a", "--params", "caravan_25ms", "--grid", "4",
+                 "4", "--no-progress", "--out", str(tmp_path)]) == 0
+    legend = [t.get_text() for t in figs[0].fig.axes[0].get_legend().get_texts()]
+    assert not any("speed sweeps" in t for t in legend), legend
+
+
 def test_vcr(capsys):
     assert main(["vcr", "--sigma-max", "50", "--n", "6"]) == 0
     out = capsys.readouterr().out
     assert "V_cr" in out and "0.159155" in out
+
+
+def test_vcr_png_title_gives_the_point(tmp_path, monkeypatch):
+    """probe21b: vcr.png had no title: nothing said that the curve is the undamped
+    long-caster limit (L -> inf, zeta = 0; B drops out). Now its title says so."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    assert main(["vcr", "--n", "4", "--out", str(tmp_path)]) == 0
+    (saved,) = figs
+    title = saved.fig.axes[0].title.get_text()
+    assert "L -> inf" in title and "zeta = 0" in title and "B" in title
+    assert saved.inside, saved.outside
+    assert saved.fig.axes[0].get_legend() is not None
 
 
 def test_dimensional_charts_default_to_the_rig(table2_path):

@@ -341,3 +341,54 @@ def test_compare_of_made_up_sweeps():
         "down_sweep_lowest_orbit_m_s": 0.40, "up_sweep_first_orbit_m_s": 0.52,
         "hysteresis": True, "coexistence_range_m_s": [0.40, 0.46], "fold_v": 0.37,
         "linear_island_m_s": [0.47, 0.8]}
+
+
+def _branch(parameter, params, ps, hopf):
+    """A branch.json as draw_fig8c reads it: a stable orbit shrinking to the Hopf points,
+    the parameter's values ``ps`` (synthetic amplitudes; the figure is what is tested)."""
+    ps = np.asarray(ps, dtype=float)
+    amp = 0.01 * np.sin(np.linspace(0.2, 3.0, ps.size))
+    return {"parameter": parameter, "n": 60, "sliding_rule": "kinetic",
+            "p_from": float(ps[0]), "p_to": float(ps[-1]),
+            "params": {k: float(getattr(params, k)) for k in params.__dataclass_fields__
+                       if k != parameter},
+            "points": [{parameter: float(p), "amplitude_rad": float(a),
+                        "mean_slip_power_w": float(10 * a), "stable": True}
+                       for p, a in zip(ps, amp)],
+            "hopf_v": {"linear_eq14": hopf, "with_sliding": hopf}, "fold_v": None}
+
+
+def test_fig8c_axis_title_and_island_as_read(tmp_path, monkeypatch):
+    """probe21b: fig8c.png said "rig of Table 2" for every --params, labelled an axis
+    "[SI]" for a parameter other than v and l, and shaded the linear island only as far
+    as its speed grid reached (0.734 m/s for --from 0.7: the island ends at 0.756)."""
+    from _figures import saved_figures
+    from towedwheel.scenarios.bifurcation import draw_fig8c
+    figs = saved_figures(monkeypatch)
+    draw_fig8c(tmp_path / "a.png", _branch("v", RIG, np.linspace(0.713, 0.41, 12),
+                                           [0.4368, 0.7563]))
+    fig = figs[-1].fig
+    ax = fig.axes[0]
+    assert "rig of Table 2, l = 0.3 m" in ax.title.get_text()
+    spans = [p for p in ax.patches if p.get_label() == "linear island (14)"]
+    x1 = max(ax.transData.inverted().transform(p.get_window_extent())[:, 0].max()
+             for p in spans)
+    assert x1 == pytest.approx(0.7563, abs=0.005)        # the island's edge, one grid step
+    caravan = load_params(ROOT / "scenarios" / "params" / "caravan_25ms.toml")
+    draw_fig8c(tmp_path / "b.png", _branch("sigma", caravan, np.linspace(0.3, 0.2, 8), []))
+    fig = figs[-1].fig
+    title = fig.axes[0].title.get_text()
+    assert "Table 2" not in title and f"a = {caravan.a:g} m" in title, title
+    assert fig.axes[1].get_xlabel() == "sigma [m]"
+    draw_fig8c(tmp_path / "c.png", _branch("mu_s", RIG, np.linspace(1.5, 1.2, 8), []))
+    assert figs[-1].fig.axes[1].get_xlabel() == "mu_s"          # dimensionless
+    # the rolling line reaches the sweeps' speeds too (it stopped short of an up-sweep
+    # marker at 0.8 m/s)
+    sweep = {"v": 0.8, "amplitude_rad": 0.0, "mean_slip_power_w": 0.0}
+    draw_fig8c(tmp_path / "d.png", _branch("v", RIG, np.linspace(0.713, 0.41, 12),
+                                           [0.4368, 0.7563]),
+               {"down": [dict(sweep, v=0.3)], "up": [sweep], "t_per_speed": 20.0})
+    ax = figs[-1].fig.axes[0]
+    rolling = [ln for ln in ax.get_lines() if ln.get_color() == "k"
+               and ln.get_linestyle() in ("-", "--") and not np.any(ln.get_ydata())]
+    assert max(ln.get_xdata().max() for ln in rolling) >= 0.8

@@ -37,6 +37,20 @@ def test_list_has_all_five():
             "fmu_vs_native"} <= names
 
 
+def test_fmu_and_sweep_options_where_a_scenario_uses_them():
+    """probe21b: `scenario run` refuses --fmu for a kind that runs no FMU and
+    --workers/--scheduler/--serial for one without a Dask sweep (they were ignored without
+    a word); USES_FMU and USES_SWEEP are what the kinds' modules read from their
+    RunContext."""
+    import importlib
+    import inspect
+    from towedwheel.scenarios import KINDS, USES_FMU, USES_SWEEP
+    for kind, (mod, _) in KINDS.items():
+        src = inspect.getsource(importlib.import_module(f"towedwheel.scenarios.{mod}"))
+        assert ("ctx.fmu" in src) == (kind in USES_FMU), kind
+        assert ("ctx.sweep" in src) == (kind in USES_SWEEP), kind
+
+
 def test_micro_shimmy_M(fmu, tmp_path):
     """Fig. 5 at M: amplitude bounds of the paper, peaks near f_n, sliding lower."""
     s = run_scenario("micro_shimmy_M", tmp_path, fmu=fmu)
@@ -87,6 +101,23 @@ def test_micro_shimmy_M(fmu, tmp_path):
         assert q["x_m"][0] < 0.0 < q["x_m"][-1]
         assert q[f"q_{case}_m"][0] == pytest.approx(ts["q_R"][i], abs=1e-12), case
         assert q[f"q_{case}_m"][-1] == pytest.approx(ts["q_L"][i], abs=1e-12), case
+
+
+def test_fig5_states_the_runs_sliding_amplitude(fmu, tmp_path, monkeypatch):
+    """probe21b: fig5.png's note said "the motion is a micro-shimmy (below 0.016 rad)"
+    whatever the run: a 14 s run at 0.035 rad said so too. Now it gives the run's own
+    amplitude (the summary's) beside the paper's bound; every text inside the figure."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    s = run_scenario("micro_shimmy_M", tmp_path, fmu=fmu,
+                     settings={"t_end": 6.0, "t_star": 5.0, "window": 4.0})
+    (saved,) = [f for f in figs if f.path.endswith("fig5.png")]
+    note = " ".join(t.get_text() for ax in saved.fig.axes for t in ax.texts)
+    amp = s["sliding"]["amplitude_rad"]
+    assert amp > 0.016                          # not settled: above the paper's bound
+    assert f"amplitude in the last 4 s is {amp:.3g} rad" in note, note
+    assert "micro-shimmy (below 0.016 rad)" not in note
+    assert saved.inside, saved.outside
 
 
 def test_rig_speed_sweep_on_local_dask_cluster(fmu, tmp_path):
@@ -219,6 +250,31 @@ def test_rig_sweep_columns_are_the_runs_they_name(fmu, tmp_path):
     assert rows["amp_down_rad"][at[0.6]] != pytest.approx(fresh["amplitude_rad"], rel=1e-6)
 
 
+def test_fig8bcde_draws_each_run_in_one_colour(tmp_path, monkeypatch):
+    """probe21b: panel (d-e) of fig8bcde.png took matplotlib's colour cycle, so the
+    down-sweep was orange there and the up-sweep green, the colour of (c)'s down-sweep.
+    Now each run has the colour (and marker) of (c) in both panels."""
+    from _figures import saved_figures
+    from matplotlib.colors import to_hex
+    from towedwheel.scenarios.rig_sweep import _figures
+    figs = saved_figures(monkeypatch)
+    v = np.linspace(0.1, 1.0, 4)
+    A = np.column_stack([v] + [np.full(4, 1e-3 * (k + 1)) for k in range(9)])
+    _figures(tmp_path, {"v": v, "re_per_s": -v}, A,
+             {"linear_island_m_s": [0.44, 0.76], "l_m": 0.3, "t_end_s": 30.0})
+    ax_c, ax_de = figs[-1].fig.axes[1], figs[-1].fig.axes[2]
+
+    def colours(ax):
+        return {ln.get_label(): (to_hex(ln.get_color()), ln.get_marker())
+                for ln in ax.get_lines() if not ln.get_label().startswith("_")}
+    c, de = colours(ax_c), colours(ax_de)
+    for short, long in (("large disturbance", "single run, large disturbance"),
+                        ("down-sweep", "down-sweep from the orbit (state carried)"),
+                        ("up-sweep", "up-sweep from rolling (state carried)")):
+        assert de[short] == c[long], (short, de[short], c[long])
+    assert len({col for col, _ in de.values()}) == 3
+
+
 def test_cache_key_names_code_and_fmu():
     """A cached result is tied to the code version and to the FMU (its GUID)."""
     from towedwheel import sweep
@@ -234,12 +290,27 @@ def test_cache_key_names_code_and_fmu():
     assert sweep.code_version().startswith(__import__("towedwheel").__version__ + "+")
 
 
-def test_stability_charts(fmu, tmp_path):
+def test_stability_charts(fmu, tmp_path, monkeypatch):
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
     settings = dict(grid_V=10, grid_L=8, n_omega=200)
     s = run_scenario("stability_charts", tmp_path, settings=settings, fmu=fmu,
                      sweep=SweepOptions(serial=True, progress=False))
     for f in ("fig2.png", "fig3.png", "fig4.png", "fig3_vcr.png", "fig8a.png"):
         assert not_blank(tmp_path / f), f
+    # probe21b: in the four-panel figures each panel's legend ran over its L tick labels;
+    # now one legend below the panels, clear of every axes, with every entry once
+    for saved in figs:
+        if saved.path.endswith(("fig3.png", "fig4.png")):
+            f = saved.fig
+            assert all(ax.get_legend() is None for ax in f.axes)
+            (leg,) = f.legends
+            texts = [t.get_text() for t in leg.get_texts()]
+            assert len(texts) == len(set(texts)) and "Hopf boundary" in texts
+            box = leg.get_window_extent()
+            for ax in f.axes:
+                assert box.y1 <= ax.get_tightbbox().y0 + 1, saved.path
+            assert saved.inside, saved.outside
     assert (tmp_path / "fig4b_hopf.csv").stat().st_size > 1000
     assert s["panels"]["fig2"]["asymptotes_V"][0] == pytest.approx(1 / (2 * np.pi), rel=1e-6)
     assert s["vcr_sigma_50"] == pytest.approx(1 / np.pi, rel=0.03)
@@ -602,3 +673,41 @@ def test_scenario_file_takes_a_toml_file_of_the_current_folder(tmp_path, monkeyp
     with pytest.raises(ParameterError, match="scenario file 'gone.toml' does not exist"):
         scenario_file("gone.toml")
     assert scenario_file("envelope") == scenario_dir() / "envelope.toml"
+
+
+def test_hitch_excitation_figure_fits(fmu, tmp_path, monkeypatch):
+    """probe21b: hitch_excitation.png's one-line title was as wide as the figure: at
+    100 dpi it ran past both edges; the top row's time axes had no label. Two lines now,
+    with the wheel's l, a, sigma, and every axis labelled."""
+    from _figures import saved_figures
+    figs = saved_figures(monkeypatch)
+    run_scenario("hitch_excitation", tmp_path, fmu=fmu, settings={"t_end": 4.0,
+                                                                  "f_end": 2.0})
+    (saved,) = figs
+    assert saved.inside, saved.outside
+    assert "l = 0.1975 m" in saved.fig._suptitle.get_text()
+    for ax in saved.fig.axes:                 # every axis labelled (the top row's t too)
+        assert ax.get_xlabel() and ax.get_ylabel(), ax.get_title()
+
+
+_SUFFIXES = ("_m", "_s", "_hz", "_rad", "_w", "_j", "_per_s", "_m_s", "_n", "_deg")
+
+
+@pytest.mark.parametrize("name, settings", [
+    ("fmu_vs_native", {"t_end": 1.0}),
+    ("hitch_excitation", {"t_end": 4.0, "f_end": 2.0}),
+    ("micro_shimmy_M", {"t_end": 3.0, "t_star": 2.0, "window": 2.0}),
+])
+def test_scenario_csv_columns_have_their_units_in_docs_outputs(fmu, tmp_path, name,
+                                                               settings):
+    """probe21b: the scenarios' time series (psi, F_hitch_y, y_hitch, difference, ...)
+    had no unit in their header nor in docs/outputs.md. Every column of every CSV file
+    is now either named with a unit suffix or named in docs/outputs.md's CSV section."""
+    run_scenario(name, tmp_path, fmu=fmu, settings=settings)
+    doc = (ROOT / "docs" / "outputs.md").read_text()
+    sec = doc[doc.index("## The CSV files"):doc.index("## FMU outputs")]
+    files = sorted(tmp_path.glob("*.csv"))
+    assert files
+    for f in files:
+        for col in f.read_text().splitlines()[0].split(","):
+            assert col.endswith(_SUFFIXES) or f"`{col}`" in sec, (f.name, col)

@@ -27,7 +27,7 @@ __all__ = ["check_flags", "ParamsFile", "InputFile", "InputFmu", "OutputFile", "
            "PARAMS_HELP", "add_params_args", "add_set_arg", "add_settings_arg",
            "add_progress_arg", "add_range_args", "add_dimensionless_args",
            "params_from_args", "point_from_args", "fields_help", "heartbeat",
-           "add_sweep_args", "sweep_from_args"]
+           "add_sweep_args", "sweep_from_args", "Given", "refuse_given", "refuse_set_of"]
 
 
 class _PathAction(argparse.Action):
@@ -173,6 +173,36 @@ class _RawSettings(argparse.Action):
         setattr(namespace, self.dest, given)
 
 
+class Given(argparse._StoreAction):
+    """``store``, and the option's dest recorded in ``namespace._given``: so that a
+    command can tell an option given (even at its default value) from one left out, and
+    refuse one that does not apply (``refuse_given``)."""
+
+    def __call__(self, parser: Any, namespace: Any, values: Any,
+                 option_string: str | None = None) -> None:
+        super().__call__(parser, namespace, values, option_string)
+        namespace._given = set(getattr(namespace, "_given", ())) | {self.dest}
+
+
+def refuse_given(args: Namespace, flags: tuple[str, ...], why: str) -> None:
+    """A ParameterError naming the first of ``flags`` (taken with ``action=Given``) that
+    was given, with ``why`` (where it applies): a flag that would do nothing is refused,
+    never silently ignored."""
+    given: set[str] = getattr(args, "_given", set())
+    for flag in flags:
+        if flag.lstrip("-").replace("-", "_") in given:
+            raise ParameterError(f"{flag} {why}")
+
+
+def refuse_set_of(args: Namespace, names: dict[str, str]) -> None:
+    """``--set NAME=VALUE`` of a parameter that the command sets itself ({NAME: what sets
+    it}): refused in one line (continuation --set v=0.5 once started at --from anyway)."""
+    for name, value in (getattr(args, "set", None) or {}).items():
+        if name in names:
+            raise ParameterError(f"--set {name}={value:g}: {names[name]}, so --set {name} "
+                                 f"would do nothing")
+
+
 def add_progress_arg(p: argparse.ArgumentParser, default: bool | None = True,
                      what: str = "progress on stderr: a bar or lines, and 'still running' "
                                  "lines") -> None:
@@ -241,7 +271,7 @@ def add_sweep_args(p: argparse.ArgumentParser) -> None:
     runs a Dask sweep (``towedwheel.sweep.SweepOptions``)."""
     from .sweep import SweepOptions
     w = SweepOptions().workers
-    p.add_argument("--workers", type=int, default=w,
+    p.add_argument("--workers", type=int, default=w, action=Given,
                    help=f"Dask LocalCluster workers (default {w})")
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     p.add_argument("--serial", action="store_true", help="no Dask: run in this process")

@@ -13,8 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ..cli_common import (OutputFolder, add_dimensionless_args, add_params_args,
-                          add_progress_arg, check_flags, point_from_args)
+from ..cli_common import (Given, OutputFolder, add_dimensionless_args, add_params_args,
+                          add_progress_arg, check_flags, point_from_args, refuse_given,
+                          refuse_set_of)
 from ..params import ParameterError
 
 __all__ = ["register"]
@@ -63,13 +64,15 @@ def register(sub: Any) -> None:
                    choices=["fig2", "fig3", "fig4", "fig8a", "fig8b", "custom"],
                    help="paper figure preset, or custom (uses --Sigma --zeta --B)")
     for flag, default, what in _CHART_NUMBERS:
-        c.add_argument(f"--{flag}", type=float, default=default,
+        c.add_argument(f"--{flag}", type=float, default=default, action=Given,
                        help=f"{what} (default {_fmt_default(default)})")
     c.add_argument("--grid", type=int, nargs=2, default=None, metavar=("NV", "NL"),
+                   action=Given,
                    help="grid of certified root counts for the domain labels, each 1 to "
                         "1000")
-    c.add_argument("--workers", type=int, default=1,
-                   help="worker processes for the grid of root counts, 1 to 256 (default 1)")
+    c.add_argument("--workers", type=int, default=1, action=Given,
+                   help="worker processes for the grid of root counts, 1 to 256 (default 1;"
+                        " not fig8b)")
     add_params_args(c)
     c.add_argument("--out", default="out/charts", metavar="DIR", action=OutputFolder,
                    help="output folder (default out/charts)")
@@ -175,6 +178,7 @@ def cmd_chart(args: Namespace) -> int:
 
     from ..parallel import MAX_WORKERS
     check_flags(args, ranges=(("--workers", 1, MAX_WORKERS, "worker processes"),))
+    _refuse_unused(args)
     with process_mapper(args.workers) as mapper:
         return _chart(args, mapper)
 
@@ -186,6 +190,36 @@ def _rig_params(args: Namespace):
     from ..resources import params_dir
     base = load_params(args.params or params_dir() / "table2_rig.toml")
     return apply_overrides(base, args.set) if args.set else base
+
+
+#: the options that each --figure uses (beyond --out, --progress; --params and --set:
+#: fig8a and fig8b); any other of _CHART_NUMBERS, --grid, --workers given is refused
+_CUSTOM = ("--Sigma", "--zeta", "--B", "--V-max", "--L-min", "--L-max", "--L-log",
+           "--omega-max")
+_FIGURE_USES = {
+    "custom": (*_CUSTOM, "--grid", "--workers"),
+    "fig2": ("--grid", "--workers"), "fig3": ("--grid", "--workers"),
+    "fig4": ("--grid", "--workers"),
+    "fig8a": ("--v-max", "--l-max", "--grid", "--workers"),
+    "fig8b": ("--v-max",),
+}
+
+
+def _refuse_unused(args: Namespace) -> None:
+    """An option that the figure does not use is refused in one line naming the figures
+    it applies to (a preset's Sigma, zeta, B and view are the paper's: --Sigma with
+    --figure fig2 once drew Sigma = 0 without a word)."""
+    if args.figure == "fig8a":        # the chart's own axes
+        refuse_set_of(args, {"v": "fig8a's x axis is v (--v-max)",
+                             "l": "fig8a's y axis is l (--l-max)"})
+    elif args.figure == "fig8b":
+        refuse_set_of(args, {"v": "fig8b's x axis is v (--v-max)"})
+    uses = _FIGURE_USES[args.figure]
+    for flag in (*_CUSTOM, "--v-max", "--l-max", "--grid", "--workers"):
+        if flag not in uses:
+            where = [f for f, u in _FIGURE_USES.items() if flag in u]
+            refuse_given(args, (flag,), f"applies to --figure {', '.join(where)}, not to "
+                                        f"--figure {args.figure}")
 
 
 def _chart(args: Namespace, mapper) -> int:
@@ -253,6 +287,9 @@ def _chart(args: Namespace, mapper) -> int:
         base = _rig_params(args)
         check_chart_vl(args.v_max, (0.01, 1.0))
         out.mkdir(parents=True, exist_ok=True)
+        if args.progress:           # its line as every chart's (fig8b once printed none)
+            print(f"chart fig8b: rightmost root of (14) at 120 speeds up to {args.v_max:g} "
+                  f"m/s", file=sys.stderr, flush=True)
         v = np.linspace(args.v_max / 120, args.v_max, 120)
         r = rightmost_along_v(base, v)
         _write_csv(out / "fig8b_rightmost.csv",
@@ -260,9 +297,11 @@ def _chart(args: Namespace, mapper) -> int:
                    zip(r["v"], r["re"], r["im"], r["re_per_s"], r["f_hz"], r["n_unstable"]))
         fig, ax = plt.subplots(figsize=(6, 3.5))
         plot_rightmost_vs_v(r["v"], r["re_per_s"], ax)
-        ax.set_title(f"rightmost root at l = {base.l:g} m (a = {base.a:g} m, sigma = "
-                     f"{base.sigma:g} m, k = {base.k:g} N/m^2, J_A = {base.J_A:g} kg m^2)",
-                     fontsize=8)
+        # every parameter of (14) on two lines: on one the title ran past the figure's
+        # right edge (cut after J_A) and left b and b_t out
+        ax.set_title(f"rightmost root at l = {base.l:g} m: a = {base.a:g} m, sigma = "
+                     f"{base.sigma:g} m, k = {base.k:g} N/m^2,\nb = {base.b:g} N s/m^2, "
+                     f"J_A = {base.J_A:g} kg m^2, b_t = {base.b_t:g} N m s/rad", fontsize=8)
         save(fig, out / "fig8b.png")
         written.append(out / "fig8b.png")
     for w in written:
@@ -289,7 +328,7 @@ def cmd_vcr(args: Namespace) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         _write_csv(out / "vcr.csv", ["Sigma", "V_cr"], zip(S, V))
-        fig, ax = plt.subplots(figsize=(5, 3))
+        fig, ax = plt.subplots(figsize=(5, 3.8))
         plot_vcr(S, V, ax)
         save(fig, out / "vcr.png")
         print(out / "vcr.png")

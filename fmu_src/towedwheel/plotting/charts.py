@@ -55,12 +55,19 @@ def _labels(ax: Axes, labels: list[tuple[int, int, int]], xs: np.ndarray, ys: np
     axes' scales are set) to one already drawn is left out, so that the counts of
     narrow domains crowding together (fig2 near L = 1-2) do not overlap."""
     placed: list[np.ndarray] = []
+    box = ax.get_window_extent()
+    inward = 9.0        # display pixels: a circled count is about 16 px wide
     for i, j, val in labels:
         pos = ax.transData.transform((xs[j], ys[i]))
+        # a count on the grid's edge row or column moved inside the frame (fig8a's first
+        # row is l = l_min, the axis' edge: its circle was cut in half)
+        pos = np.array([min(max(pos[0], box.x0 + inward), box.x1 - inward),
+                        min(max(pos[1], box.y0 + inward), box.y1 - inward)])
         if any(np.hypot(*(pos - q)) < min_px for q in placed):
             continue
         placed.append(pos)
-        ax.annotate(str(val), (xs[j], ys[i]), ha="center", va="center", fontsize=8,
+        x, y = ax.transData.inverted().transform(pos)
+        ax.annotate(str(val), (x, y), ha="center", va="center", fontsize=8,
                     bbox=dict(boxstyle="circle,pad=0.25", fc="white", ec="k", lw=0.6),
                     zorder=6)
 
@@ -226,7 +233,12 @@ def plot_chart_vl(ch: ChartVl, ax: Axes | None = None, title: str | None = None,
     ax.set_xlim(*ch.v_range)
     ax.set_ylim(*ch.l_range)
     rig = None
-    if rig_l is not None and ch.l_range[0] <= rig_l <= ch.l_range[1]:
+    from .labels import set_label
+    # the sweeps' line belongs to the paper's rig (it was drawn for every --params)
+    b0 = ch.base
+    is_rig = set_label({k: getattr(b0, k) for k in b0.__dataclass_fields__},
+                       ignore=("v", "l")) == "rig of Table 2"
+    if rig_l is not None and is_rig and ch.l_range[0] <= rig_l <= ch.l_range[1]:
         ax.axhline(rig_l, ls="-.", color="tab:purple", lw=1.0, zorder=5)
         rig = f"l = {rig_l:g} m: the rig's speed sweeps (Figs. 8b-e)"
     _labels(ax, ch.labels, ch.grid_v, ch.grid_l)
@@ -247,7 +259,7 @@ def plot_vcr(Sigmas: Any, Vcr: Any, ax: Axes | None = None) -> Axes:
     Sigma on a logarithmic axis; the value at Sigma = 0 (the brush limit) cannot sit on
     it and is drawn as a marker at the left edge, labelled as such."""
     if ax is None:
-        _, ax = plt.subplots(figsize=(5, 3))
+        _, ax = plt.subplots(figsize=(5, 3.8))
     S = np.asarray(Sigmas, dtype=float)
     V = np.asarray(Vcr, dtype=float)
     pos = S > 0
@@ -265,7 +277,10 @@ def plot_vcr(Sigmas: Any, Vcr: Any, ax: Axes | None = None) -> Axes:
     ax.set_ylim(lo, max(hi, 1.04 / math.pi))   # keep the 1/pi line inside the frame
     ax.set_xlabel("Sigma = sigma/a (log scale)")
     ax.set_ylabel("V_cr = v_cr/(2 a omega_n)")
-    ax.legend(fontsize=7)
+    # the point of the curve: the undamped long-caster limit (B drops out there)
+    ax.set_title("first long-caster island: L -> inf, zeta = 0 (B drops out)", fontsize=9)
+    # below the axes: inside, it hid the 1/pi line (upper left) or the 1/(2 pi) one
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2)
     return ax
 
 
