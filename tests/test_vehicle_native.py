@@ -513,15 +513,20 @@ def test_the_sub_step_follows_the_slip_angles_relaxation_rate(built):
     fast.s[3] = 1e5                     # a state running away: not followed beyond 100 m/s
     assert fast.sub_step_max() == pytest.approx(0.008 / 100.0, rel=1e-15)
     start = {"sigma_alpha": 0.008, "U0": 30.0, "manoeuvre": 2, "delta0": 0.02}
+    _c_car_is_the_python_car(built, start, 50, car, ("r", "F_yf", "V", "Y"))
+
+
+def _c_car_is_the_python_car(built, start, steps, car, names):
+    """The C car (FMI 2.0 and 3.0) from ``start``, ``steps`` doSteps of 0.01 s: the
+    outputs ``names`` bitwise the Python car's ``car`` after as many steps."""
     for model in (CAR, CAR3):
         fmu, vr = slave(built.dir(model), name="car", start=start) if model == CAR else \
             slave3(built.dir(model), name="car", start=start)
         get = fmu.getFloat64 if model == CAR3 else fmu.getReal
         try:
-            for i in range(50):
+            for i in range(steps):
                 fmu.doStep(i * 0.01, 0.01)
-            assert get([vr[k] for k in ("r", "F_yf", "V", "Y")]) == \
-                [car.out[k] for k in ("r", "F_yf", "V", "Y")], model
+            assert get([vr[k] for k in names]) == [car.out[k] for k in names], model
         finally:
             close(fmu)
 
@@ -591,17 +596,7 @@ def test_the_sub_step_takes_the_speed_at_most_100_m_s_in_both_cars(built):
         car.step(0.01)
     assert car.out["U"] == pytest.approx(120.0, rel=1e-3)
     assert car.sub_step_max() == 0.05 / 100.0
-    names = ("U", "r", "F_yf", "F_yr", "V", "Y")
-    for model in (CAR, CAR3):
-        fmu, vr = slave(built.dir(model), name="car", start=start) if model == CAR else \
-            slave3(built.dir(model), name="car", start=start)
-        get = fmu.getFloat64 if model == CAR3 else fmu.getReal
-        try:
-            for i in range(100):
-                fmu.doStep(i * 0.01, 0.01)
-            assert get([vr[k] for k in names]) == [car.out[k] for k in names], model
-        finally:
-            close(fmu)
+    _c_car_is_the_python_car(built, start, 100, car, ("U", "r", "F_yf", "F_yr", "V", "Y"))
 
 
 @pytest.mark.parametrize("model", [CAR, CAR3, "TowingVehicle"])
