@@ -806,3 +806,47 @@ def test_a_percent_sign_reaches_the_fmi2_logger_doubled(native_dir):
     assert msgs and all("'5%%d'" in m for m in msgs), log.messages
     assert "parameter 'scheme' = '5%d'" in msgs[0] % ()
     fmu.freeInstance()
+
+
+def test_instances_stepped_in_parallel_threads_give_the_sequential_bits(native_dir, built):
+    """Co-simulation masters step their FMUs in parallel threads (libcosim does): the
+    native FMUs keep no global state (fmu_src/native/README.md), so four instances, three
+    towed wheels of different parameters and mesh and a native car, stepped at once in
+    four threads (ctypes releases the GIL in each FMI call) give bitwise the outputs of
+    the same runs one after the other, in three repetitions.  Written in the
+    twenty-first session (the property was promised, not tested)."""
+    import threading
+    wheel = ["psi", "F_hitch_y", "W_slip", "error_max"]
+    cases = [("a", native_dir, {"psidot0": -2.0}, wheel),
+             ("b", native_dir, {"psidot0": 1.0, "l": 0.3}, wheel),
+             ("c", built.dir("TowingVehicleNative"), {"manoeuvre": 3, "U0": 0.6},
+              ["X", "Y", "r", "U"]),
+             ("d", native_dir, {"psidot0": -2.0, "n": 61}, wheel)]
+
+    def run(d, start, names, out, key):
+        fmu, vr = slave(d, name=key, start=start)
+        rows, h = [], 0.01
+        try:
+            for i in range(300):
+                if names is wheel:           # a hitch sway, a consistent pair
+                    fmu.setReal([vr["v_hitch_y"], vr["a_hitch_y"]],
+                                [0.02 * math.sin(3 * i * h), 0.06 * math.cos(3 * i * h)])
+                fmu.doStep(i * h, h)
+                rows.append(fmu.getReal([vr[n] for n in names]))
+        finally:
+            close(fmu)
+        out[key] = np.array(rows)
+    alone: dict = {}
+    for key, d, start, names in cases:
+        run(d, start, names, alone, key)
+    for _ in range(3):
+        together: dict = {}
+        threads = [threading.Thread(target=run, args=(d, start, names, together, key))
+                   for key, d, start, names in cases]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        assert set(together) == set(alone)
+        for key in alone:
+            assert np.array_equal(alone[key], together[key]), key
