@@ -334,3 +334,49 @@ def test_an_initial_value_an_fmu_refuses_is_an_error_in_every_engine(archive, tm
         with pytest.raises(ParameterError, match="variable 'bogus' does not exist in "
                                                  "component 'trailer'"):
             run(bogus, 0.01, record=REC)
+
+
+def test_an_external_ssv_binding_is_applied_by_every_engine(archive, tmp_path):
+    """An archive whose trailer is parameterised by an external .ssv (SSP 1.0's
+    ``ssd:ParameterBinding source=...``), as `towedwheel params export --format ssv`
+    writes it (its set named after the file, not SSP_PARAMETER_SET): every engine runs
+    the trailer with the file's values.  Before the twenty-first session libcosim
+    applied the file while the fmpy master (read_ssp) and ecos (which applies only the
+    set it is told by name) ran the trailer at the FMU's defaults, l = 0.1975 m instead
+    of the file's 0.05 m, psi 0.05 rad apart at 2 s, without a word."""
+    import re
+
+    from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
+    from towedwheel.params_cli import export_values
+    from towedwheel.ssv import write_ssv
+    from towedwheel.system import parameter_set_names, read_ssp
+    values = export_values(ROOT / "scenarios" / "params" / "wheelchair_castor_2ms.toml")
+    values["psidot0"] = 0.0
+    ssv = write_ssv(tmp_path / "castor.ssv", values, "wheelchair_castor_2ms")
+
+    def external(s):
+        i = s.index('<ssd:Component name="trailer"')
+        return s[:i] + re.sub(r"<ssd:ParameterBindings>.*?</ssd:ParameterBindings>",
+                              '<ssd:ParameterBindings><ssd:ParameterBinding '
+                              'source="resources/castor.ssv"/></ssd:ParameterBindings>',
+                              s[i:], count=1, flags=re.S)
+    ext = _variant(archive[0], tmp_path, "external", external)
+    with zipfile.ZipFile(ext, "a") as z:
+        z.write(ssv, "resources/castor.ssv")
+    assert parameter_set_names(ext) == ["initial_values", "wheelchair_castor_2ms"]
+    assert read_ssp(ext, extract_to=tmp_path / "x").initial["trailer"] == values
+    rec = {"trailer": ["l", "J_A", "psidot0", "psi"]}
+    runs = {run.__name__: run(ext, 0.5, record=rec)
+            for run in (run_master, run_ecos, run_libcosim_isolated)}
+    for name, r in runs.items():
+        for var in ("l", "J_A", "psidot0"):
+            assert r[f"trailer.{var}"][-1] == values[var], (name, var)
+    # and the same trajectory (the documented 1e-9 between the engines)
+    for name in ("run_ecos", "run_libcosim_isolated"):
+        assert np.abs(runs[name]["trailer.psi"] - runs["run_master"]["trailer.psi"]).max() \
+            < 1e-9, name
+    # a binding whose file the archive does not hold: a ParameterError naming it
+    from towedwheel.params import ParameterError
+    missing = _variant(archive[0], tmp_path, "missing", external)
+    with pytest.raises(ParameterError, match="names 'resources/castor.ssv', not a file"):
+        run_master(missing, 0.01, record=REC)

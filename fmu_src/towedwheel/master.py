@@ -217,7 +217,9 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
 
     An ``.ssp`` archive is loaded by ecos itself, with the archive's parameter set
     ``SSP_PARAMETER_SET`` applied at initialisation (ecos applies a parameter set only
-    when told its name); a SystemStructure or an OSP file is handed over as an ecos
+    when told its name; an archive with a set of another name, inline or an external
+    ``.ssv``, is run as the structure ``read_ssp`` reads, every set applied); a
+    SystemStructure or an OSP file is handed over as an ecos
     simulation structure with the same parameter set and connections.  ecos passes
     the initial outputs on before the first step (as run_master's initial_transfer) and
     steps every FMU from t to t + h (Jacobi); its clock is the sum of the steps.
@@ -234,6 +236,14 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
     # ecos extracts an archive into TMPDIR/ecos_ssp_<uuid> and leaves it there (ecospy
     # 0.7.2; 0.5 MB a run): TMPDIR points into a folder of our own for the run, removed
     # with it
+    if ssp_path is not None:
+        from .system import SSP_PARAMETER_SET, parameter_set_names
+        if any(n != SSP_PARAMETER_SET for n in parameter_set_names(ssp_path)):
+            # ecos applies only the set named SSP_PARAMETER_SET: an archive with a set
+            # under another name (an external .ssv of `towedwheel params export`) goes
+            # over as a structure with every value (before the twenty-first session
+            # ecos ran that component at its defaults, silently)
+            ssp_path = None
     with opened_system(system) as system, _private_tmpdir("towedwheel_ecos_"):
         return _run_ecos(system, ssp_path, t_end, record)
 

@@ -50,7 +50,7 @@ from .ssv import parameter_set, parameter_values, read_typed_value, register_nam
 from .ssv import q as _q
 
 __all__ = ["SystemStructure", "read_osp", "write_osp", "load_system", "opened_system", "with_overrides",
-           "write_ssp", "read_ssp", "SSD_NAME", "SSP_PARAMETER_SET"]
+           "write_ssp", "read_ssp", "parameter_set_names", "SSD_NAME", "SSP_PARAMETER_SET"]
 
 _NS = "{http://opensimulationplatform.com/MSMI/OSPSystemStructure}"
 
@@ -230,6 +230,49 @@ def write_ssp(system: SystemStructure, path: str | Path, *, name: str = "towedwh
     return path
 
 
+def _bindings(c: ET.Element, dest: Path, path: Path) -> Iterator[ET.Element]:
+    """The ``ssv:ParameterSet`` elements of the component ``c``'s parameter bindings, in
+    their order: inline (``ssd:ParameterValues``) or an external ``.ssv`` file named by
+    the binding's ``source`` (relative to the archive's root, where the .ssd lies; SSP
+    1.0).  Before the twenty-first session an external binding was ignored: the fmpy
+    master ran that component at its FMU's defaults while libcosim applied the file."""
+    for pb in c.iter(_q("ssd", "ParameterBinding")):
+        source = pb.get("source")
+        if source is None:
+            yield pb
+            continue
+        f = (dest / source.removeprefix("./")).resolve()
+        if not f.is_relative_to(dest.resolve()) or not f.is_file():
+            raise ParameterError(f"{path}: the parameter binding of component "
+                                 f"'{c.get('name')}' names '{source}', not a file of the "
+                                 f"archive")
+        yield ET.parse(f).getroot()
+
+
+def _component_values(c: ET.Element, dest: Path, path: Path) -> dict[str, object]:
+    """{name: value} of the component ``c``'s parameter bindings (a later binding's value
+    replaces an earlier one's)."""
+    out: dict[str, object] = {}
+    for ps in _bindings(c, dest, path):
+        out.update(parameter_values(ps))
+    return out
+
+
+def parameter_set_names(path: str | Path) -> list[str]:
+    """The names of the archive's parameter sets, inline and external, in file order
+    (ecos applies only the set it is told by name: ``master.run_ecos`` checks them)."""
+    with tempfile.TemporaryDirectory(prefix="ssp_") as tmp:
+        dest = Path(tmp)
+        with zipfile.ZipFile(path) as z:
+            z.extractall(dest)
+        root = ET.parse(dest / SSD_NAME).getroot()
+        return [ps.get("name", "")
+                for c in root.iter(_q("ssd", "Component"))
+                for b in _bindings(c, dest, Path(path))
+                for ps in ([b] if b.tag == _q("ssv", "ParameterSet")
+                           else b.iter(_q("ssv", "ParameterSet")))]
+
+
 def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemStructure:
     """The system of an SSP archive written by ``write_ssp`` (FMUs extracted to
     ``extract_to``, default a new temporary folder); unsupported content is an error."""
@@ -259,7 +302,7 @@ def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemSt
         if comp is None or source is None:
             raise ParameterError(f"{path}: an ssd:Component without its name or source")
         sims[comp] = (dest / source).resolve()
-        init[comp] = parameter_values(c)
+        init[comp] = _component_values(c, dest, path)
     conns: list[tuple[str, str, str, str]] = []
     cs = sysel.find(_q("ssd", "Connections"))
     for c in (cs if cs is not None else []):
