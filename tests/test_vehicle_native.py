@@ -223,6 +223,24 @@ def test_default_experiment_is_the_pythonfmu_vehicles(built):
     assert de(CAR) == want and de(CAR3) == want
 
 
+def test_every_variable_has_the_tables_description_in_both_fmi_versions(built):
+    """Every variable of TowingVehicleNative.fmu, FMI 2.0 and 3.0, carries the
+    description of the one table (towedwheel.vehicle.fmu_variables), as the wheel's
+    FMUs do: an importer's tool shows what delta, a_cmd, v_hitch_x ... are.  Before the
+    twenty-first session the FMI 2.0 vehicle's modelDescription.xml had no description
+    for any of its 55 variables (its FMI 3.0 twin had them)."""
+    from fmpy.model_description import read_model_description
+
+    from towedwheel.vehicle.fmu_variables import VEHICLE_VARIABLES
+    want = {v.name: v.description for v in VEHICLE_VARIABLES}
+    assert all(want.values())
+    for model in (CAR, CAR3):
+        got = {v.name: v.description for v in
+               read_model_description(str(built.fmu(model))).modelVariables
+               if v.name != "time"}
+        assert got == want, model
+
+
 def test_vars_header_is_current_and_sources_compile_clean(tmp_path):
     """tv_vars.h is the vehicle's variable table, on disk and as committed (a build in
     the source tree rewrites it: test_native_fmu.test_vars_header_is_current)."""

@@ -217,6 +217,11 @@ def native_model_description(guid: str, variables: Any = None, model_id: str = N
         attrs = {"name": v.name, "valueReference": str(vr), "causality": v.causality}
         if v.causality != "output":
             attrs["variability"] = v.variability
+        if v.description:
+            # the table's description (postprocess adds it only for the tables it knows
+            # with descriptions: before the twenty-first session TowingVehicleNative.fmu's
+            # FMI 2.0 variables had none, its FMI 3.0 twin's had them)
+            attrs["description"] = v.description
         sv = ET.SubElement(mv, "ScalarVariable", attrs)
         t = {}
         if v.causality != "output":
