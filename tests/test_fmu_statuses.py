@@ -267,7 +267,10 @@ def test_vehicle_inputs_declared_ranges_are_what_do_step_accepts(built, model):
                     before = fmu.getReal(outs)
                     fmu.setReal([vr[n]], [bad])
                     assert status(fmu.doStep, t, 1e-3)[0] == DISCARD, (n, bad)
-                    assert fmu._log.has(DISCARD, f"input '{n}' = {bad:g} is out of range",
+                    # the value as it is (one ulp beyond the bound is not printed as
+                    # the bound: the shortest text that reads back to it)
+                    shown = f"{bad:g}" if float(f"{bad:g}") == bad else repr(bad)
+                    assert fmu._log.has(DISCARD, f"input '{n}' = {shown} is out of range",
                                         f"must be in [{bounds[n][0]:g}, {bounds[n][1]:g}]"), \
                         fmu._log.messages
                     assert fmu.getReal(outs) == before

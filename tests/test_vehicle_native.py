@@ -138,6 +138,38 @@ def test_rejected_input_is_discard_with_state_unchanged(built):
         close(fmu)
 
 
+@pytest.mark.parametrize("name, value", [("delta", math.nextafter(0.6, 1.0)),
+                                         ("delta", math.nextafter(-0.6, -1.0)),
+                                         ("a_cmd", math.nextafter(20.0, 21.0))])
+def test_an_input_just_outside_its_range_is_named_with_its_own_value(built, name, value):
+    """An input one ulp beyond its bound (what fmpy's linear input interpolation makes of
+    a delta held at 0.6 rad: 0.6000000000000001) is Discard, and the message prints the
+    value so that it reads back to itself, in the native and the Python car alike; the
+    bound itself is accepted (the range is closed).  Before the twenty-first session the
+    message said "input 'delta' = 0.6 is out of range: ... must be in [-0.6, 0.6]"."""
+    import re
+
+    from towedwheel.params import ParameterError
+    bound = round(value, 1)
+    fmu, vr = _car(built)
+    try:
+        fmu.setReal([vr[name]], [bound])
+        fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)   # accepted
+        fmu.setReal([vr[name]], [value])
+        with pytest.raises(FMICallException) as e:
+            fmu.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01)
+        assert e.value.status == 2                                      # fmi2Discard
+        text = [m for st, m in fmu._log.messages if st == 2][-1]
+    finally:
+        close(fmu)
+    got = re.search(rf"input '{name}' = (\S+) is out of range", text)
+    assert got and float(got.group(1)) == value, text
+    car = PlanarCar(PlanarCarParams())
+    with pytest.raises(ParameterError) as pe:
+        car.step(0.01, **{name: value})
+    assert f"input '{name}' = {got.group(1)} is out of range" in str(pe.value)
+
+
 @pytest.mark.parametrize("start, needle", [
     ({"m_car": -1.0}, "parameter 'm_car' = -1 is out of range"),
     ({"manoeuvre": 1.5}, "parameter 'manoeuvre' = 1.5 must be an integer"),

@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 typedef struct {
     const char *name;
@@ -34,6 +35,19 @@ static inline int twf_in_range(const tw_var *v, double x)
     return lo && hi;
 }
 
+/* x as %g if that reads back to x, else with the fewest more digits that do (at most
+ * 17): towedwheel.fields.format_value, the same text.  A value just outside its range
+ * (0.6000000000000001 of an importer's input interpolation against [-0.6, 0.6]) is
+ * printed as it is, not as the bound: before the twenty-first session "'delta' = 0.6 is
+ * out of range: ... must be in [-0.6, 0.6]". */
+static inline void twf_format_value(char *buf, size_t n, double x)
+{
+    for (int p = 6; p <= 17; ++p) {
+        snprintf(buf, n, "%.*g", p, x);
+        if (strtod(buf, NULL) == x) return;
+    }
+}
+
 /* x finite and in the row's range: 1; else 0 and, if err is given, the message in the
  * words of towedwheel.params ("<kind> 'k' = 0 is out of range: k (lateral tyre stiffness
  * per unit length, N/m^2) must be in [1, 1e+10]"; kind "parameter" or "input").  The one
@@ -45,9 +59,12 @@ static inline int twf_check_value(const tw_var *v, double x, const char *kind, c
     const char *why = !isfinite(x) ? "is not finite" : !twf_in_range(v, x)
                       ? "is out of range" : NULL;
     if (!why) return 1;
-    if (err)
-        snprintf(err, errlen, "%s '%s' = %g %s: %s must be in %s", kind, v->name, x, why,
+    if (err) {
+        char xs[32];
+        twf_format_value(xs, sizeof xs, x);
+        snprintf(err, errlen, "%s '%s' = %s %s: %s must be in %s", kind, v->name, xs, why,
                  v->what, v->range);
+    }
     return 0;
 }
 

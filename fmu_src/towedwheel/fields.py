@@ -19,7 +19,7 @@ from typing import Any
 
 from .errors import ParameterError
 
-__all__ = ["ParameterError", "Range", "positive", "nonnegative", "param", "describe_fields",
+__all__ = ["ParameterError", "format_value", "Range", "positive", "nonnegative", "param", "describe_fields",
            "check_value", "check_number", "validate", "field_map", "close_names", "check_integer",
            "check_boolean", "Partial"]
 
@@ -94,6 +94,19 @@ def check_value(cls_name: str, f: dataclasses.Field[Any], value: Any) -> Any:
     return check_number("parameter", f.name, what, value, md.get("range", Range()))
 
 
+def format_value(x: float) -> str:
+    """``x`` as ``%g`` if that reads back to ``x``, else with the fewest more significant
+    digits that do (at most 17; the native FMUs' twf_format_value, the same text): a
+    value just outside its range is printed as it is, not as the bound (before the
+    twenty-first session "'delta' = 0.6 is out of range: ... must be in [-0.6, 0.6]" for
+    0.6000000000000001)."""
+    for p in range(6, 18):
+        s = f"{x:.{p}g}"
+        if float(s) == x:
+            return s
+    return repr(x)
+
+
 def check_number(kind: str, name: str, what: str, value: Any, rng: Range) -> float:
     """``value`` as a finite float in ``rng``, else a ParameterError naming the ``kind``
     ("parameter", "input") ``name``, described as ``what``, and the range."""
@@ -115,7 +128,7 @@ def check_number(kind: str, name: str, what: str, value: Any, rng: Range) -> flo
             f"{kind} '{name}' = {x} is not finite: {what} must be in {rng}")
     if not rng.contains(x):
         raise ParameterError(
-            f"{kind} '{name}' = {x:g} is out of range: {what} must be in {rng}")
+            f"{kind} '{name}' = {format_value(x)} is out of range: {what} must be in {rng}")
     return x
 
 
