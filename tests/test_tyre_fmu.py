@@ -499,3 +499,54 @@ def test_declared_range_of_v_is_what_initialisation_accepts(tyre_dir):
         fmu, vr = _slave(tyre_dir, {"v": x, "model": "brush"})
         fmu.terminate()
         fmu.freeInstance()
+
+
+@pytest.mark.parametrize("model", ["stretched_string", "brush", "brush_matched",
+                                   "von_schlippe", "straight_tangent",
+                                   "pacejka_relaxation", "tmeasy"])
+def test_every_model_keeps_the_documented_signs_in_steady_cornering(tyre_dir, model):
+    """The README's convention (Quick start 3) for every model of the FMU: steady
+    cornering at slip angle alpha = -v_y/u > 0 gives F_y > 0 and M_z < 0, and -alpha the
+    opposite (odd in alpha); the brushes' cornering stiffness is their closed form,
+    2 k a^2 (brush) and 2 k (a + sigma)^2 (brush_matched, the string's)."""
+    v, h, n = 0.5, 2e-3, 1500                                   # 3 s >> sigma/v, 2a/v
+    p = TowedWheelParams(b=0.0, v=v)
+    got = {}
+    for alpha in (1e-3, -1e-3):
+        fmu, vr = _slave(tyre_dir, {"model": model, "v": v, "b": 0.0})
+        vy = -v * alpha
+        try:
+            for i in range(n):
+                fmu.setReal([vr[x] for x in IN], [v, vy, 0.0, 0.0, vy * (i + 0.5) * h, vy])
+                fmu.doStep(i * h, h)
+            fmu.setReal([vr["y_c"]], [vy * n * h])
+            got[alpha] = fmu.getReal([vr["F_y"], vr["M_z"]])
+        finally:
+            fmu.terminate()
+            fmu.freeInstance()
+    (F, M), (Fn, Mn) = got[1e-3], got[-1e-3]
+    assert F > 0.0 and M < 0.0, (F, M)
+    assert Fn == pytest.approx(-F, rel=1e-6) and Mn == pytest.approx(-M, rel=1e-6)
+    closed = {"brush": 2 * p.k * p.a ** 2, "brush_matched": 2 * p.k * (p.a + p.sigma) ** 2}
+    if model in closed:
+        assert F == pytest.approx(closed[model] * 1e-3, rel=2e-3)
+
+
+def test_a_failed_growth_fit_names_the_point_and_the_setting(monkeypatch):
+    """A harness run whose psi neither oscillates twice in the window nor keeps one sign
+    (what the brush at Table 1, l = 0.1975 m, v = 0.375 m/s gives with the default
+    t_end = 6 s) is a HarnessError that names the wheel's l and v, the run's t_end and
+    the CLI's setting to change it.  Before the twenty-first session it said only "run
+    longer (t_end)", and benchmark-tyres printed it without the point."""
+    from towedwheel.tyres import harness
+    t = np.linspace(0.0, 6.0, 2401)
+
+    def one_period(tyre, p, t_end, psidot0, hp):
+        return {"t": t, "psi": 1e-3 * np.sin(2 * math.pi * 0.25 * t), "h": 2.5e-3,
+                "wall_s": 0.0}
+    monkeypatch.setattr(harness, "simulate_fmu", one_period)
+    p = load_params(ROOT / "scenarios" / "params" / "table1_point_M.toml").replace(v=0.375)
+    with pytest.raises(harness.HarnessError,
+                       match=r"at l = 0\.1975 m, v = 0\.375 m/s, t_end = 6 s \(the CLI's "
+                             r"--setting t_end=S\): no growth rate: .*run longer"):
+        growth(None, p, TyreHarnessParams())

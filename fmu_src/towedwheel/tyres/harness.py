@@ -194,7 +194,13 @@ def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams) -> dict[st
         g, f = fm["growth_rate"], fm["frequency_hz"]
         res = fm["relative_rms_residual"]
     except ValueError as exc:
-        g, f, res = _real_mode(r["t"], r["psi"], exc)
+        try:
+            g, f, res = _real_mode(r["t"], r["psi"], exc)
+        except HarnessError as why:
+            # where and with what run (before the twenty-first session the message named
+            # neither the point nor the setting: "run longer (t_end)")
+            raise HarnessError(f"at l = {p.l:g} m, v = {p.v:g} m/s, t_end = {hp.t_end:g} s "
+                               f"(the CLI's --setting t_end=S): {why}") from None
         mode = "real"
     return {"v": p.v, "l": p.l, "growth_rate_per_s": g, "frequency_hz": f,
             "relative_rms_residual": res, "mode": mode, "h": r["h"], "wall_s": r["wall_s"]}
