@@ -380,3 +380,19 @@ def test_an_external_ssv_binding_is_applied_by_every_engine(archive, tmp_path):
     missing = _variant(archive[0], tmp_path, "missing", external)
     with pytest.raises(ParameterError, match="names 'resources/castor.ssv', not a file"):
         run_master(missing, 0.01, record=REC)
+
+
+@pytest.mark.parametrize("t_end, n", [(0.02049, 20), (0.0206, 21)])
+def test_every_engine_ends_at_the_communication_point_nearest_to_t_end(archive, t_end, n):
+    """The runners' documented rule (docs/vehicle_cosim.md: the run ends at the
+    communication point nearest to t_end, as its time shows), the archive's h = 1 ms:
+    n steps, the last time start + n h, in every engine, the same samples.  Before the
+    twenty-first session run_ecos compared its clock with t_end itself and raised
+    "RuntimeError: ecos ended at t = 1.0000000000000007, not 1.00049" for a run that had
+    ended where the others end."""
+    from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
+    ssp = archive[0]
+    runs = [run(ssp, t_end, record=REC) for run in (run_master, run_ecos, run_libcosim_isolated)]
+    for r in runs:
+        assert r["time"].size == n + 1 and r["time"][-1] == pytest.approx(n * 1e-3, abs=1e-15)
+        assert np.abs(r["trailer.psi"] - runs[0]["trailer.psi"]).max() < 1e-9

@@ -312,8 +312,13 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
     finally:
         if structure is not None:
             structure.free()
-    if abs(t_ecos - t_end) > 1e-9 * max(1.0, abs(t_end)):
-        raise RuntimeError(f"ecos ended at t = {t_ecos!r}, not {t_end!r}")
+    # against the last communication point, start + n h (the one nearest to t_end): before
+    # the twenty-first session against t_end, so a t_end between two points (1.00049 s
+    # at h = 1 ms) was a RuntimeError of a run that had ended where the others end
+    t_last = system.start_time + n * system.base_step
+    if abs(t_ecos - t_last) > 1e-9 * max(1.0, abs(t_last)):
+        raise RuntimeError(f"ecos ended at t = {t_ecos!r}, not at the last communication "
+                           f"point {t_last!r}")
     out = {"time": system.start_time + system.base_step * np.arange(n + 1)}
     for j, k in enumerate(keys):
         out[k.replace("::", ".")] = data[:, j]
