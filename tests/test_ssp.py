@@ -108,7 +108,7 @@ def test_libcosim_and_fmpy_master_run_the_archive(archive):
     assert lc_ssp["trailer.psi"].size == m_ssp["trailer.psi"].size == 2001
     d = np.max(np.abs(lc_ssp["trailer.psi"] - m_ssp["trailer.psi"]))
     print("libcosim vs fmpy master on the archive: max |delta psi|", d)
-    assert d < 1e-12      # the same Jacobi scheme: round-off (measured 4.0e-16 rad)
+    assert d < 1e-12      # the same Jacobi scheme: round-off (measured 6.3e-16 rad)
     assert np.max(np.abs(m_ssp["trailer.psi"])) > 1e-4          # the lane change moved it
 
 
