@@ -19,9 +19,9 @@ from typing import Any
 
 from .errors import ParameterError
 
-__all__ = ["ParameterError", "format_value", "Range", "positive", "nonnegative", "param", "describe_fields",
-           "check_value", "check_number", "validate", "field_map", "close_names", "check_integer",
-           "check_boolean", "Partial"]
+__all__ = ["ParameterError", "format_value", "Range", "positive", "nonnegative", "param",
+           "describe_fields", "check_value", "check_number", "validate", "field_map",
+           "close_names", "check_integer", "check_boolean", "Partial"]
 
 
 @dataclass(frozen=True)
