@@ -393,3 +393,20 @@ def test_fold_curve_png_names_the_set_axis_and_mesh_limit_as_they_are(tmp_path, 
     assert not any("measured" in t for t in legend)
     _, _, ax = drawn(_curve("b_t", RIG, [0.5, 0.7]), "b_t")
     assert ax.get_ylabel() == "b_t [N m s/rad]"
+
+
+def test_set_label_names_a_bundled_set_at_its_values_only():
+    """mut21d: a figure names the set "rig of Table 2" or "point M of Table 1" only when
+    the values are that file's (to rounding, rel 1e-12): a rig with b_t 0.5 % off (0.61 ->
+    0.61305 N m s/rad) is another set, whose values the figure gives; the parameters a
+    figure varies (ignore) aside."""
+    from towedwheel.plotting.labels import set_label
+    rig = {k: float(getattr(RIG, k)) for k in RIG.__dataclass_fields__}
+    m = load_params(ROOT / "scenarios" / "params" / "table1_point_M.toml")
+    assert set_label(rig) == "rig of Table 2"
+    assert set_label({k: float(getattr(m, k)) for k in m.__dataclass_fields__}) == \
+        "point M of Table 1"
+    assert set_label(dict(rig, b_t=rig["b_t"] * 1.005)) is None
+    assert set_label(dict(rig, mu_s=rig["mu_s"] * 0.995)) is None
+    assert set_label(dict(rig, l=0.2)) is None
+    assert set_label(dict(rig, l=0.2), ignore=("v", "l")) == "rig of Table 2"

@@ -250,3 +250,73 @@ def test_roots_listing_keeps_a_real_rightmost_root(capsys):
     assert out["roots"][0] == [re, abs(im)]
     unstable = sum(1 if w <= 1e-12 else 2 for r, w in out["roots"] if r > 0)
     assert unstable == out["n_unstable"] == 1
+
+
+def test_given_records_every_option_taken(tmp_path, capsys):
+    """mut21d: cli_common.Given records each option given, not only the last one: --Sigma
+    before --grid with the fig2 preset is refused as when it comes alone (docs/cli.md: the
+    presets fig2, fig3, fig4 take none of custom's point and view; --grid they take)."""
+    import argparse
+    from towedwheel.cli_common import Given
+    p = argparse.ArgumentParser()
+    p.add_argument("--first", type=float, action=Given)
+    p.add_argument("--second-one", type=float, action=Given)
+    p.add_argument("--third", type=float, action=Given)
+    assert p.parse_args(["--first", "1", "--second-one", "2"])._given == {"first",
+                                                                           "second_one"}
+    assert not hasattr(p.parse_args([]), "_given")
+    out = tmp_path / "o"
+    assert main(["chart", "--figure", "fig2", "--Sigma", "1", "--grid", "4", "4",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["towedwheel: error: --Sigma applies to --figure custom, not to --figure "
+                   "fig2"]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("flag, extra", [("--grid", ["4", "4"]), ("--workers", ["2"])])
+def test_chart_fig8b_refusal_names_every_figure_with_a_grid(tmp_path, capsys, flag, extra):
+    """mut21d: docs/cli.md: fig8b has no grid of counts (no --grid, no --workers); every
+    other figure has one (custom, the presets fig2, fig3, fig4 and fig8a take --grid and
+    --workers). fig8b's refusal names those five figures, in the choices' order."""
+    out = tmp_path / "o"
+    assert main(["chart", "--figure", "fig8b", flag, *extra, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"towedwheel: error: {flag} applies to --figure custom, fig2, fig3, fig4, "
+                   f"fig8a, not to --figure fig8b"]
+
+
+def test_chart_fig8a_refuses_set_of_its_speed_axis(tmp_path, capsys):
+    """mut21d: docs/cli.md: --set of a parameter the command sets itself is refused:
+    chart fig8a's v and l (its axes). The test of the bad arguments sets l; v too."""
+    out = tmp_path / "o"
+    assert main(["chart", "--figure", "fig8a", "--grid", "4", "4", "--set", "v=0.5",
+                 "--no-progress", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["towedwheel: error: --set v=0.5: fig8a's x axis is v (--v-max), so --set "
+                   "v would do nothing"]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("i, j", [(0, 0), (0, 7), (7, 0), (7, 7), (7, 3), (3, 7)])
+def test_a_count_on_any_edge_of_the_grid_lies_inside_the_frame(i, j):
+    """mut21d: a circled count on the grid's edge row or column is drawn inside the frame
+    (probe21b moved fig8a's bottom row, l = l_min, inside): every edge and corner, the top
+    row (l = l_max) and the right column (v = v_max) too. One count on an 8 x 8 grid whose
+    ends are the axes' limits: its digit's box lies within the axes' box."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from towedwheel.plotting.charts import _labels
+    fig, ax = plt.subplots(figsize=(4.0, 3.0))
+    xs, ys = np.linspace(0.1, 1.0, 8), np.linspace(0.01, 1.0, 8)
+    ax.set_xlim(xs[0], xs[-1])
+    ax.set_ylim(ys[0], ys[-1])
+    _labels(ax, [(i, j, 3)], xs, ys)
+    fig.canvas.draw()
+    (t,) = ax.texts
+    frame, b = ax.get_window_extent(), t.get_window_extent()
+    plt.close(fig)
+    assert (frame.x0 <= b.x0 and b.x1 <= frame.x1 and frame.y0 <= b.y0
+            and b.y1 <= frame.y1), (i, j, b, frame)

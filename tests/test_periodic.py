@@ -392,3 +392,34 @@ def test_fig8c_axis_title_and_island_as_read(tmp_path, monkeypatch):
     rolling = [ln for ln in ax.get_lines() if ln.get_color() == "k"
                and ln.get_linestyle() in ("-", "--") and not np.any(ln.get_ydata())]
     assert max(ln.get_xdata().max() for ln in rolling) >= 0.8
+
+
+def test_cli_continuation_refuses_set_of_its_parameter_whichever_it_is(tmp_path):
+    """mut21d: docs/cli.md: `--set` of continuation's `--parameter` is refused (its range
+    is --from, --to), whichever parameter that is: l here (the bad-argument table has the
+    default v only)."""
+    r = _cli("continuation", "--params", "scenarios/params/table2_rig.toml", "--parameter",
+             "l", "--from", "0.3", "--to", "0.28", "--n", "10", "--max-points", "3",
+             "--set", "l=0.25", "--no-progress", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.strip().splitlines() == [
+        "towedwheel: error: --set l=0.25: l is the continuation parameter (--parameter), "
+        "its range --from and --to, so --set l would do nothing"]
+    assert not (tmp_path / "o").exists()
+
+
+def test_fig8c_title_gives_each_value_in_its_own_unit(tmp_path, monkeypatch):
+    """mut21d: fig8c.png's title for a set other than the paper's gives its values, each
+    in the unit of the paper's Table 2 (a, sigma m; k N/m^2; b N s/m^2; J_A kg m^2; b_t
+    N m s/rad; F_z N; mu_s, mu_d bare), not in the continuation parameter's unit."""
+    from _figures import saved_figures
+    from towedwheel.scenarios.bifurcation import draw_fig8c
+    figs = saved_figures(monkeypatch)
+    caravan = load_params(ROOT / "scenarios" / "params" / "caravan_25ms.toml")
+    draw_fig8c(tmp_path / "b.png", _branch("sigma", caravan, np.linspace(0.3, 0.2, 8), []))
+    title = figs[-1].fig.axes[0].title.get_text()
+    c = caravan
+    for part in (f"a = {c.a:g} m,", f"k = {c.k:g} N/m^2,", f"b = {c.b:g} N s/m^2,",
+                 f"J_A = {c.J_A:g} kg m^2,", f"b_t = {c.b_t:g} N m s/rad,",
+                 f"F_z = {c.F_z:g} N,", f"mu_s = {c.mu_s:g},", f"mu_d = {c.mu_d:g}\n"):
+        assert part in title, (part, title)

@@ -711,3 +711,49 @@ def test_scenario_csv_columns_have_their_units_in_docs_outputs(fmu, tmp_path, na
     for f in files:
         for col in f.read_text().splitlines()[0].split(","):
             assert col.endswith(_SUFFIXES) or f"`{col}`" in sec, (f.name, col)
+
+
+@pytest.mark.parametrize("flag", [["--workers", "2"], ["--scheduler", "127.0.0.1:8786"],
+                                  ["--serial"]])
+def test_scenario_run_refuses_sweep_options_naming_the_sweep_scenarios(fmu, tmp_path,
+                                                                       capsys, flag):
+    """mut21d: docs/cli.md ("Scenarios"): --workers, --scheduler and --serial apply to
+    the scenarios with a Dask sweep (rig_speed_sweep, rig_bifurcation, stability_charts,
+    micro_shimmy_region); given to another each is refused in one line naming those,
+    exit 2. --scheduler too (the bad-argument table has --workers and --serial), and the
+    names are those four, not the scenarios that run an FMU."""
+    from towedwheel.cli import main
+    out = tmp_path / "o"
+    rc = main(["scenario", "run", "micro_shimmy_M", *flag, "--fmu", str(fmu), "--setting",
+               "t_end=3", "--setting", "t_star=2", "--setting", "window=2", "--no-progress",
+               "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    head = (f"towedwheel: error: {flag[0]}: scenario 'micro_shimmy_M' runs no Dask sweep "
+            f"({flag[0]} applies to ")
+    assert err[0].startswith(head) and err[0].endswith(")"), err[0]
+    named = set(err[0][len(head):-1].split(", "))
+    assert named == {"rig_speed_sweep", "rig_bifurcation", "stability_charts",
+                     "micro_shimmy_region"}
+    assert not out.exists()
+
+
+def test_fig8bcde_slip_panel_draws_the_slip_columns(tmp_path, monkeypatch):
+    """mut21d: panel (d-e) of fig8bcde.png is the mean micro-slip power of the large
+    disturbance, the down-sweep and the up-sweep: bifurcation.csv's columns slip_large_w,
+    slip_down_w and slip_up_w (6, 8, 7 of v_m_s, amp_small_rad, amp_large_rad, amp_up_rad,
+    amp_down_rad, slip_small_w, slip_large_w, slip_up_w, slip_down_w), not the runs'
+    amplitudes. Each column a different constant here, so each line is told by its values
+    exactly."""
+    from _figures import saved_figures
+    from towedwheel.scenarios.rig_sweep import _figures
+    figs = saved_figures(monkeypatch)
+    v = np.linspace(0.1, 1.0, 4)
+    A = np.column_stack([v] + [np.full(4, float(k)) for k in range(1, 10)])
+    _figures(tmp_path, {"v": v, "re_per_s": -v}, A,
+             {"linear_island_m_s": [0.44, 0.76], "l_m": 0.3, "t_end_s": 30.0})
+    ax_de = figs[-1].fig.axes[2]
+    drawn = {ln.get_label(): list(ln.get_ydata()) for ln in ax_de.get_lines()
+             if not ln.get_label().startswith("_")}
+    assert drawn == {"large disturbance": [6.0] * 4, "down-sweep": [8.0] * 4,
+                     "up-sweep": [7.0] * 4}
