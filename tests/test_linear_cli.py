@@ -91,6 +91,24 @@ def test_chart_refuses_an_option_the_figure_does_not_use(tmp_path, capsys, figur
     assert not out.exists()
 
 
+@pytest.mark.parametrize("figure", ["fig2", "fig3", "fig4", "custom"])
+def test_chart_params_on_a_dimensionless_chart_names_what_that_chart_takes(tmp_path, capsys,
+                                                                           figure):
+    """--set (or --params) with a (V, L) chart: one line, exit 2, nothing written, and the
+    way to another point that this chart takes: --Sigma, --zeta, --B for custom; for a
+    preset (which refuses them: test above) --figure custom.  Noticed by the mut21d
+    helper: the message offered --Sigma, --zeta, --B to fig2, fig3 and fig4 as well."""
+    out = tmp_path / "o"
+    assert main(["chart", "--figure", figure, "--set", "l=0.3", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"not to --figure {figure}" in err[0], err
+    if figure == "custom":
+        assert err[0].endswith("(dimensionless: --Sigma, --zeta, --B)"), err[0]
+    else:
+        assert "--figure custom with --Sigma, --zeta, --B" in err[0], err[0]
+    assert not out.exists()
+
+
 def test_chart_fig8b(tmp_path, table2_path):
     assert main(["chart", "--figure", "fig8b", "--params", str(table2_path), "--v-max", "1.0",
                  "--out", str(tmp_path)]) == 0

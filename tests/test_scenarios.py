@@ -250,6 +250,37 @@ def test_rig_sweep_columns_are_the_runs_they_name(fmu, tmp_path):
     assert rows["amp_down_rad"][at[0.6]] != pytest.approx(fresh["amplitude_rad"], rel=1e-6)
 
 
+def _rig_values():
+    """The rig of Table 2's parameters but v (the rig_speed_sweep figure's set)."""
+    from towedwheel.params import load_params
+    from towedwheel.resources import params_dir
+    p = load_params(params_dir() / "table2_rig.toml")
+    return {k: getattr(p, k) for k in p.__dataclass_fields__ if k != "v"}
+
+
+_RIG = _rig_values()
+
+
+def test_fig8bcde_title_names_the_rig_only_when_it_is_the_rig(tmp_path, monkeypatch):
+    """fig8bcde.png's title said "rig of Table 2" for a scenario file of any set (left by
+    the reader's probe, fixed in the same session): the rig's values give its name (l
+    aside: the figure states it), any other set its values with their units."""
+    from _figures import saved_figures
+    from towedwheel.scenarios.rig_sweep import _figures
+    figs = saved_figures(monkeypatch)
+    v = np.linspace(0.1, 1.0, 4)
+    A = np.column_stack([v] + [np.full(4, 1e-3 * (k + 1)) for k in range(9)])
+    summary = {"linear_island_m_s": [0.44, 0.76], "l_m": 0.3, "t_end_s": 30.0}
+    _figures(tmp_path, {"v": v, "re_per_s": -v}, A, summary, dict(_RIG, l=0.5))
+    title = figs[-1].fig._suptitle.get_text()
+    assert title.startswith("rig of Table 2, l = 0.3 m"), title
+    other = dict(_RIG, F_z=2.0 * _RIG["F_z"])
+    _figures(tmp_path, {"v": v, "re_per_s": -v}, A, summary, other)
+    title = figs[-1].fig._suptitle.get_text()
+    assert "Table 2" not in title and f"F_z = {other['F_z']:g} N" in title, title
+    assert f"a = {_RIG['a']:g} m" in title and figs[-1].inside, (title, figs[-1].outside)
+
+
 def test_fig8bcde_draws_each_run_in_one_colour(tmp_path, monkeypatch):
     """probe21b: panel (d-e) of fig8bcde.png took matplotlib's colour cycle, so the
     down-sweep was orange there and the up-sweep green, the colour of (c)'s down-sweep.
@@ -261,7 +292,7 @@ def test_fig8bcde_draws_each_run_in_one_colour(tmp_path, monkeypatch):
     v = np.linspace(0.1, 1.0, 4)
     A = np.column_stack([v] + [np.full(4, 1e-3 * (k + 1)) for k in range(9)])
     _figures(tmp_path, {"v": v, "re_per_s": -v}, A,
-             {"linear_island_m_s": [0.44, 0.76], "l_m": 0.3, "t_end_s": 30.0})
+             {"linear_island_m_s": [0.44, 0.76], "l_m": 0.3, "t_end_s": 30.0}, _RIG)
     ax_c, ax_de = figs[-1].fig.axes[1], figs[-1].fig.axes[2]
 
     def colours(ax):
@@ -751,7 +782,7 @@ def test_fig8bcde_slip_panel_draws_the_slip_columns(tmp_path, monkeypatch):
     v = np.linspace(0.1, 1.0, 4)
     A = np.column_stack([v] + [np.full(4, float(k)) for k in range(1, 10)])
     _figures(tmp_path, {"v": v, "re_per_s": -v}, A,
-             {"linear_island_m_s": [0.44, 0.76], "l_m": 0.3, "t_end_s": 30.0})
+             {"linear_island_m_s": [0.44, 0.76], "l_m": 0.3, "t_end_s": 30.0}, _RIG)
     ax_de = figs[-1].fig.axes[2]
     drawn = {ln.get_label(): list(ln.get_ydata()) for ln in ax_de.get_lines()
              if not ln.get_label().startswith("_")}

@@ -232,9 +232,13 @@ def _chart(args: Namespace, mapper) -> int:
     written = []
     if args.figure in ("fig2", "fig3", "fig4", "custom"):
         if args.params or args.set:
+            # the dimensionless options are the custom chart's only (a preset refuses
+            # them: the message named them for fig2, fig3 and fig4 too)
+            hint = ("dimensionless: --Sigma, --zeta, --B" if args.figure == "custom" else
+                    "the paper's points; another point: --figure custom with --Sigma, "
+                    "--zeta, --B")
             raise ParameterError(f"--params and --set apply to the dimensional charts "
-                                 f"fig8a and fig8b, not to --figure {args.figure} "
-                                 f"(dimensionless: --Sigma, --zeta, --B)")
+                                 f"fig8a and fig8b, not to --figure {args.figure} ({hint})")
         if args.figure == "custom":
             from ..params import DimensionlessParams
             DimensionlessParams(V=1.0, L=1.0, Sigma=args.Sigma, zeta=args.zeta, B=args.B)

@@ -283,7 +283,7 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path,
         "down_sweep_lowest_orbit_m_s": float(down_on.min()) if down_on.size else None,
         "up_sweep_first_orbit_m_s": float(vs[up_osc].min()) if up_osc.any() else None,
     }
-    _figures(out, lin, A, summary)
+    _figures(out, lin, A, summary, params)
     return summary
 
 
@@ -296,7 +296,7 @@ _RUN_STYLE = (
     (4, "down-sweep from the orbit (state carried)", "v", 7, "none", "tab:green"))
 
 
-def _figures(out, lin, A, summary) -> None:
+def _figures(out, lin, A, summary, params) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -328,7 +328,18 @@ def _figures(out, lin, A, summary) -> None:
     ax[2].set_xlabel("v [m/s]")
     ax[2].set_title("(d-e) micro-slip dissipation: rolling resistance and heating", fontsize=9)
     ax[2].legend(fontsize=8)
-    fig.suptitle(f"rig of Table 2, l = {summary['l_m']:g} m, sliding on; "
+    # the set by its name in the paper, else its values (it said "rig of Table 2" for a
+    # scenario file of any other set)
+    from ..plotting.labels import set_label, unit_of
+    which = set_label(params, ignore=("v", "l"))
+    if which is None:
+        items = [f"{k} = {params[k]:g}" + ("" if unit_of(k) == "1" else f" {unit_of(k)}")
+                 for k in ("a", "sigma", "k", "b", "J_A", "F_z") if k in params]
+        # the values on lines of their own, three a line (the figure's 7 in at 10 pt)
+        which = "".join(", ".join(items[i:i + 3]) + "\n" for i in range(0, len(items), 3))
+    else:
+        which += ", "
+    fig.suptitle(f"{which}l = {summary['l_m']:g} m, sliding on; "
                  f"{summary['t_end_s']:g} s per speed", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / "fig8bcde.png", dpi=110)
