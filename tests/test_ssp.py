@@ -396,3 +396,60 @@ def test_every_engine_ends_at_the_communication_point_nearest_to_t_end(archive, 
     for r in runs:
         assert r["time"].size == n + 1 and r["time"][-1] == pytest.approx(n * 1e-3, abs=1e-15)
         assert np.abs(r["trailer.psi"] - runs[0]["trailer.psi"]).max() < 1e-9
+
+
+@pytest.mark.parametrize("external_last", [True, False])
+def test_a_components_bindings_are_applied_in_their_order(archive, tmp_path, external_last):
+    """SSP 1.0 (ssd:ParameterBindings): a component's bindings are applied in the order
+    they are listed, a later binding's value replacing an earlier one's.  The trailer's
+    inline set (l = 0.3 m, the archive's) and an external .ssv with l = 0.05 m and
+    J_A = 0.123 kg m^2: with the file second, l and J_A are the file's; with the file
+    first, the inline set's values win (l = 0.3 m); every other name the inline set's
+    either way."""
+    import re
+
+    from towedwheel.ssv import write_ssv
+    from towedwheel.system import read_ssp
+    inline = read_ssp(archive[0], extract_to=tmp_path / "base").initial["trailer"]
+    assert inline["l"] == 0.3
+    ssv = write_ssv(tmp_path / "over.ssv", {"l": 0.05, "J_A": 0.123}, "over")
+    ext = '<ssd:ParameterBinding source="resources/over.ssv"/>'
+
+    def add(s):
+        i = s.index('<ssd:Component name="trailer"')
+        m = re.compile(r"<ssd:ParameterBindings>(.*?)</ssd:ParameterBindings>", re.S)
+        body = m.search(s, i).group(1)
+        new = body + ext if external_last else ext + body
+        return s[:i] + m.sub(lambda _: f"<ssd:ParameterBindings>{new}"
+                             f"</ssd:ParameterBindings>", s[i:], count=1)
+    two = _variant(archive[0], tmp_path, f"two_{external_last}", add)
+    with zipfile.ZipFile(two, "a") as z:
+        z.write(ssv, "resources/over.ssv")
+    got = read_ssp(two, extract_to=tmp_path / "x").initial["trailer"]
+    want = dict(inline, **{"l": 0.05, "J_A": 0.123}) if external_last else \
+        dict({"l": 0.05, "J_A": 0.123}, **inline)
+    assert got == want
+    assert got["l"] == (0.05 if external_last else 0.3)
+
+
+def test_an_external_binding_outside_the_archive_is_an_error(archive, tmp_path):
+    """An external binding's source is a file of the archive (SSP 1.0: relative to the
+    archive's root): source="../outside.ssv" is a ParameterError naming it, even when a
+    file of that name lies next to the extraction folder (it is not read)."""
+    import re
+
+    from towedwheel.params import ParameterError
+    from towedwheel.ssv import write_ssv
+    from towedwheel.system import read_ssp
+    write_ssv(tmp_path / "outside.ssv", {"l": 0.05}, "outside")
+
+    def external(s):
+        i = s.index('<ssd:Component name="trailer"')
+        return s[:i] + re.sub(r"<ssd:ParameterBindings>.*?</ssd:ParameterBindings>",
+                              '<ssd:ParameterBindings><ssd:ParameterBinding '
+                              'source="../outside.ssv"/></ssd:ParameterBindings>',
+                              s[i:], count=1, flags=re.S)
+    out = _variant(archive[0], tmp_path, "outside", external)
+    with pytest.raises(ParameterError, match=r"names '\.\./outside\.ssv', not a file of "
+                                             r"the archive"):
+        read_ssp(out, extract_to=tmp_path / "x")
