@@ -400,12 +400,13 @@ def test_every_engine_ends_at_the_communication_point_nearest_to_t_end(archive, 
 
 @pytest.mark.parametrize("external_last", [True, False])
 def test_a_components_bindings_are_applied_in_their_order(archive, tmp_path, external_last):
-    """SSP 1.0 (ssd:ParameterBindings): a component's bindings are applied in the order
-    they are listed, a later binding's value replacing an earlier one's.  The trailer's
-    inline set (l = 0.3 m, the archive's) and an external .ssv with l = 0.05 m and
-    J_A = 0.123 kg m^2: with the file second, l and J_A are the file's; with the file
-    first, the inline set's values win (l = 0.3 m); every other name the inline set's
-    either way."""
+    """SSP 1.0 (SystemStructureDescription.xsd, ssd:ParameterBindings, as pyssp-standard
+    ships it): "parameter values in ParameterBinding sources appearing at a succeeding
+    position in the element order taking priority over prior sources at the same
+    hierarchy level".  The trailer's inline set (l = 0.3 m, the archive's) and an
+    external .ssv with l = 0.05 m and J_A = 0.123 kg m^2: with the file second, l and J_A
+    are the file's; with the file first, the inline set's values win (l = 0.3 m); every
+    other name the inline set's either way."""
     import re
 
     from towedwheel.ssv import write_ssv
