@@ -454,3 +454,32 @@ def test_an_external_binding_outside_the_archive_is_an_error(archive, tmp_path):
     with pytest.raises(ParameterError, match=r"names '\.\./outside\.ssv', not a file of "
                                              r"the archive"):
         read_ssp(out, extract_to=tmp_path / "x")
+
+
+@pytest.mark.parametrize("what", ["system", "prefix", "mapping"])
+def test_bindings_read_ssp_cannot_apply_are_refused(archive, tmp_path, what):
+    """The SSP 1.0 bindings read_ssp does not read, refused by name instead of ignored
+    (noticed by the mut21e helper: the trailer then ran at the values of the other
+    bindings or the FMU's defaults): the system's own ssd:ParameterBindings (which rank
+    above a component's), a binding's prefix and its ssd:ParameterMapping (both rename
+    the set's parameters)."""
+    from towedwheel.params import ParameterError
+    from towedwheel.system import read_ssp
+
+    def edit(s):
+        if what == "system":
+            i = s.index("<ssd:Connections")
+            return (s[:i] + '<ssd:ParameterBindings><ssd:ParameterBinding source="x.ssv"/>'
+                    '</ssd:ParameterBindings>' + s[i:])
+        i = s.index('<ssd:Component name="trailer"')
+        j = s.index("<ssd:ParameterBinding", s.index("<ssd:ParameterBindings", i) + 23)
+        k = j + len("<ssd:ParameterBinding")     # the binding's own tag, not the list's
+        if what == "prefix":
+            return s[:k] + ' prefix="trailer."' + s[k:]
+        close = s.index("</ssd:ParameterBinding>", j)
+        return s[:close] + "<ssd:ParameterMapping/>" + s[close:]
+    out = _variant(archive[0], tmp_path, what, edit)
+    needle = ("of the ssd:System itself are not supported" if what == "system" else
+              "component 'trailer' has a prefix or an ssd:ParameterMapping: not supported")
+    with pytest.raises(ParameterError, match=needle):
+        read_ssp(out, extract_to=tmp_path / "x")

@@ -237,6 +237,12 @@ def _bindings(c: ET.Element, dest: Path, path: Path) -> Iterator[ET.Element]:
     1.0).  Before the twenty-first session an external binding was ignored: the fmpy
     master ran that component at its FMU's defaults while libcosim applied the file."""
     for pb in c.iter(_q("ssd", "ParameterBinding")):
+        # a prefix or a mapping renames the set's parameters (SSP 1.0): not read here, so
+        # refused rather than applied under the wrong names (they were ignored)
+        if pb.get("prefix") or pb.find(_q("ssd", "ParameterMapping")) is not None:
+            raise ParameterError(f"{path}: the parameter binding of component "
+                                 f"'{c.get('name')}' has a prefix or an ssd:ParameterMapping:"
+                                 f" not supported (bind the FMU's variable names directly)")
         source = pb.get("source")
         if source is None:
             yield pb
@@ -275,7 +281,9 @@ def parameter_set_names(path: str | Path) -> list[str]:
 
 def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemStructure:
     """The system of an SSP archive written by ``write_ssp`` (FMUs extracted to
-    ``extract_to``, default a new temporary folder); unsupported content is an error."""
+    ``extract_to``, default a new temporary folder); unsupported content is an error
+    (elements other than components, the system's own parameter bindings, a binding's
+    prefix or parameter mapping)."""
     path = Path(path)
     if not path.is_file():
         raise ParameterError(f"SSP archive '{path}' does not exist")
@@ -289,6 +297,11 @@ def read_ssp(path: str | Path, extract_to: str | Path | None = None) -> SystemSt
     if len(systems) != 1:
         raise ParameterError(f"{path}: expected one ssd:System, found {len(systems)}")
     sysel = systems[0]
+    if sysel.find(_q("ssd", "ParameterBindings")) is not None:
+        # the system's own bindings take priority over its components' (SSP 1.0): not
+        # read here, so refused (they were ignored without a word)
+        raise ParameterError(f"{path}: ssd:ParameterBindings of the ssd:System itself are "
+                             f"not supported: bind each component's parameters")
     sims: dict[str, Path] = {}
     init: dict[str, dict[str, object]] = {}
     elements = sysel.find(_q("ssd", "Elements"))
