@@ -239,6 +239,20 @@ def test_ssv_booleans_are_read_as_xs_boolean():
             read_typed_value(ET.Element(ns + "Boolean", {"value": raw}))
 
 
+def _trailer_bound_to(source):
+    """An edit for _variant: the trailer's parameter bindings replaced by one external
+    binding to ``source``."""
+    import re
+
+    def edit(s):
+        i = s.index('<ssd:Component name="trailer"')
+        return s[:i] + re.sub(r"<ssd:ParameterBindings>.*?</ssd:ParameterBindings>",
+                              f'<ssd:ParameterBindings><ssd:ParameterBinding '
+                              f'source="{source}"/></ssd:ParameterBindings>',
+                              s[i:], count=1, flags=re.S)
+    return edit
+
+
 def _variant(archive_path, tmp_path, name, edit):
     """A copy of the archive with its SystemStructure.ssd passed through ``edit``."""
     out = tmp_path / f"{name}.ssp"
@@ -344,8 +358,6 @@ def test_an_external_ssv_binding_is_applied_by_every_engine(archive, tmp_path):
     applied the file while the fmpy master (read_ssp) and ecos (which applies only the
     set it is told by name) ran the trailer at the FMU's defaults, l = 0.1975 m instead
     of the file's 0.05 m, psi 0.05 rad apart at 2 s, without a word."""
-    import re
-
     from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
     from towedwheel.params_cli import export_values
     from towedwheel.ssv import write_ssv
@@ -353,14 +365,7 @@ def test_an_external_ssv_binding_is_applied_by_every_engine(archive, tmp_path):
     values = export_values(ROOT / "scenarios" / "params" / "wheelchair_castor_2ms.toml")
     values["psidot0"] = 0.0
     ssv = write_ssv(tmp_path / "castor.ssv", values, "wheelchair_castor_2ms")
-
-    def external(s):
-        i = s.index('<ssd:Component name="trailer"')
-        return s[:i] + re.sub(r"<ssd:ParameterBindings>.*?</ssd:ParameterBindings>",
-                              '<ssd:ParameterBindings><ssd:ParameterBinding '
-                              'source="resources/castor.ssv"/></ssd:ParameterBindings>',
-                              s[i:], count=1, flags=re.S)
-    ext = _variant(archive[0], tmp_path, "external", external)
+    ext = _variant(archive[0], tmp_path, "external", _trailer_bound_to("resources/castor.ssv"))
     with zipfile.ZipFile(ext, "a") as z:
         z.write(ssv, "resources/castor.ssv")
     assert parameter_set_names(ext) == ["initial_values", "wheelchair_castor_2ms"]
@@ -377,7 +382,7 @@ def test_an_external_ssv_binding_is_applied_by_every_engine(archive, tmp_path):
             < 1e-9, name
     # a binding whose file the archive does not hold: a ParameterError naming it
     from towedwheel.params import ParameterError
-    missing = _variant(archive[0], tmp_path, "missing", external)
+    missing = _variant(archive[0], tmp_path, "missing", _trailer_bound_to("resources/castor.ssv"))
     with pytest.raises(ParameterError, match="names 'resources/castor.ssv', not a file"):
         run_master(missing, 0.01, record=REC)
 
@@ -437,20 +442,12 @@ def test_an_external_binding_outside_the_archive_is_an_error(archive, tmp_path):
     """An external binding's source is a file of the archive (SSP 1.0: relative to the
     archive's root): source="../outside.ssv" is a ParameterError naming it, even when a
     file of that name lies next to the extraction folder (it is not read)."""
-    import re
-
     from towedwheel.params import ParameterError
     from towedwheel.ssv import write_ssv
     from towedwheel.system import read_ssp
     write_ssv(tmp_path / "outside.ssv", {"l": 0.05}, "outside")
 
-    def external(s):
-        i = s.index('<ssd:Component name="trailer"')
-        return s[:i] + re.sub(r"<ssd:ParameterBindings>.*?</ssd:ParameterBindings>",
-                              '<ssd:ParameterBindings><ssd:ParameterBinding '
-                              'source="../outside.ssv"/></ssd:ParameterBindings>',
-                              s[i:], count=1, flags=re.S)
-    out = _variant(archive[0], tmp_path, "outside", external)
+    out = _variant(archive[0], tmp_path, "outside", _trailer_bound_to("../outside.ssv"))
     with pytest.raises(ParameterError, match=r"names '\.\./outside\.ssv', not a file of "
                                              r"the archive"):
         read_ssp(out, extract_to=tmp_path / "x")
