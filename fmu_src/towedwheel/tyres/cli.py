@@ -46,14 +46,16 @@ def register(sub: Any) -> None:
                    metavar=("NV", "NL"), help=f"(V, L) grid of certified counts (default "
                                               f"{_CFG.n_V} {_CFG.n_L}; not with --fmu)")
     b.add_argument("--workers", type=int, default=_CFG.workers, action=Given,
-                   help="not with --fmu: Dask LocalCluster workers for the grids (default 1: in this "
-                        "process; 2 on a 2-core machine about halves the grids' time)")
+                   help="not with --fmu: Dask LocalCluster workers for the grids "
+                        "(default 1: in this process; 2 on a 2-core machine about halves "
+                        "the grids' time)")
     add_set_arg(b, (TyreModelParams,), _SET_HELP, elsewhere=(("--setting", (TyreHarnessParams,)),))
     b.add_argument("--string-nonlinear-t-end", type=float, action=Given,
                    default=_CFG.string_nonlinear_t_end, metavar="S",
-                   help="not with --fmu (there: --setting nonlinear_t_end=S): simulated time of the nonlinear stretched string (with and "
-                        "without sliding), s; its summary is that of the last 12 s, which "
-                        "lie on the settled orbit from 60 s on (default 60); 0 skips it")
+                   help="not with --fmu (there: --setting nonlinear_t_end=S): simulated "
+                        "time of the nonlinear stretched string (with and without "
+                        "sliding), s; its summary is that of the last 12 s, which lie on "
+                        "the settled orbit from 60 s on (default 60); 0 skips it")
     b.add_argument("--fmu", metavar="PATH", default=None, action=InputFmu,
                    help="benchmark a tyre given as an FMU (FMI 2.0 co-simulation) with the "
                         "caster-wheel tyre interface (inputs u, v_y, r, psi, y_c, ydot_c; "
