@@ -452,34 +452,83 @@ def test_a_harness_run_of_too_many_steps_is_refused_before_it_starts():
 
 
 @pytest.mark.parametrize("model", ["pacejka_relaxation", "von_schlippe", "straight_tangent"])
-def test_feedthrough_outputs_never_non_finite(tyre_dir, model, recwarn):
-    """Direct feedthrough (fmi2GetReal after fmi2SetReal of an input) with finite inputs
-    whose outputs overflow (v_y = 1e308, u = 1e308): the outputs keep their last finite
-    values and a warning names the output and every input; the doStep with those inputs
-    is fmi2Discard, the outputs still the last finite ones.  Found by probing (session
-    probe20c): before, fmi2GetReal returned -inf, inf or NaN with fmi2OK, and they stayed
-    after the discarded step.  Nothing reaches the importer's stderr: the FMU checks its
-    results itself, so numpy's overflow warnings (15 of them before the twenty-first
-    session, from the discarded step's sub-steps) fail the test (recorded, not raised:
-    an exception inside the FMU would itself be turned into the discard)."""
-    for name in ("v_y", "u"):
+def test_inputs_outside_their_declared_range_are_refused_naming_them(tyre_dir, model, recwarn):
+    """Every kinematic input has a declared range (modelDescription.xml's min/max, the
+    adapter's INPUT_RANGES: speeds within +-150 m/s as the towed wheel's hitch
+    velocities, u > 0, the yaw rate within +-1000 rad/s as its psidot0; heading and
+    position any finite value).  Direct feedthrough (fmi2GetReal after fmi2SetReal) with
+    an input outside keeps the outputs' last values and warns naming the input and its
+    range; the doStep is fmi2Discard, the outputs still the last ones, and a step with
+    the inputs back in range continues.  Found in the twenty-first session's notes: the
+    inputs had no range, so v_y = 1e308 was stepped into overflowing outputs (then
+    refused as non-finite; km/h or deg/s sent by mistake were stepped silently).
+    Nothing reaches the importer's stderr (numpy warnings fail the test)."""
+    md = read_model_description(tyre_dir)
+    declared = {x.name: (x.min, x.max) for x in md.modelVariables if x.causality == "input"}
+    assert declared == {"u": ("5e-324", "150.0"), "v_y": ("-150.0", "150.0"),
+                        "r": ("-1000.0", "1000.0"), "psi": (None, None),
+                        "y_c": (None, None), "ydot_c": ("-150.0", "150.0")}, declared
+    cases = (("v_y", 1e308, r"\[-150, 150\]"), ("u", 150.5, r"\(0, 150\]"),
+             ("u", 0.0, r"\(0, 150\].*rolling forward"), ("r", -1000.5, r"\[-1000, 1000\]"),
+             ("ydot_c", 151.0, r"\[-150, 150\]"))
+    for name, bad, rng in cases:
         log = Logger()
         fmu, vr = _slave(tyre_dir, {"model": model}, log)
         fmu.doStep(0.0, 1e-3)
         out = [vr["F_y"], vr["M_z"], vr["P_slip"]]
         before = fmu.getReal(out)
-        fmu.setReal([vr[name]], [1e308])
+        good = fmu.getReal([vr[name]])[0]
+        fmu.setReal([vr[name]], [bad])
         assert fmu.getReal(out) == before
-        assert log.has(1, "outputs not updated", "not finite for the inputs",
-                       f"{name} = 1e+308"), log.messages
+        msg = f"input '{name}' = {re.escape(f'{bad:g}')} is out of range: {name} \\[.*\\] must be in " + rng
+        assert any(lvl == 1 and "outputs not updated" in m and re.search(msg, m)
+                   for lvl, m in log.messages), (msg, log.messages)
         with pytest.raises(FMICallException) as e:
             fmu.doStep(1e-3, 1e-3)
         assert e.value.status == 2                                  # fmi2Discard
         assert fmu.getReal(out) == before and all(math.isfinite(x) for x in before)
+        assert any(re.search(msg, m) for _, m in log.messages), log.messages
+        fmu.setReal([vr[name]], [good])
+        fmu.doStep(1e-3, 1e-3)                                      # the state was kept
         fmu.terminate()
         fmu.freeInstance()
+    for name, lo, hi in (("u", 5e-324, 150.0), ("v_y", -150.0, 150.0), ("r", -1e3, 1e3)):
+        for x in (lo, hi):                                # the declared ends are accepted
+            fmu, vr = _slave(tyre_dir, {"model": model})
+            fmu.setReal([vr[name]], [x])
+            if x >= 1e-3 or name != "u":
+                fmu.doStep(0.0, 1e-3)
+            fmu.terminate()
+            fmu.freeInstance()
     noise = [str(w.message) for w in recwarn if issubclass(w.category, RuntimeWarning)]
     assert not noise, noise
+
+
+def test_non_finite_outputs_of_a_model_are_refused_not_published():
+    """The guard behind the ranges: a tyre whose force comes out non-finite for inputs in
+    range (a model fault) makes ``outputs`` and ``do_step`` raise StepRejected naming the
+    output and the inputs, the stepper's state unchanged (probe20c found fmi2GetReal
+    returning inf with fmi2OK before the guard)."""
+    from towedwheel.tyres.base import Kinematics, TyreOutputs
+    from towedwheel.tyres.fmu_adapter import StepRejected, make_stepper
+    st = make_stepper({"model": "straight_tangent"})
+    kin = Kinematics(0.3, -1e-3, 0.0)
+    st.do_step(0.0, 1e-3, kin)
+    z0, t0 = st.z.copy(), st.t
+    rates = st.tyre.rates
+
+    def broken(t, z, k, past):
+        zd, out = rates(t, z, k, past)
+        return zd, TyreOutputs(F_y=math.inf, M_z=out.M_z, contact=out.contact)
+    st.tyre.rates = broken
+    with pytest.raises(StepRejected, match=r"output\(s\) F_y not finite for the inputs "
+                                           r"u = 0\.3, v_y = -0\.001"):
+        st.outputs(kin)
+    with pytest.raises(StepRejected, match="non-finite tyre state"):
+        st.do_step(t0, 1e-3, kin)
+    assert st.t == t0 and np.array_equal(st.z, z0)
+    st.tyre.rates = rates
+    st.do_step(t0, 1e-3, kin)                        # continues from the kept state
 
 
 def test_declared_range_of_v_is_what_initialisation_accepts(tyre_dir):

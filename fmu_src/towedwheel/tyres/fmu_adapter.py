@@ -33,14 +33,35 @@ from typing import Any
 
 import numpy as np
 
-from ..params import ParameterError, TowedWheelParams
+from ..fields import Range, check_number, positive
+from ..params import INITIAL_RANGES, SPEED_MAX, ParameterError, TowedWheelParams
 from .base import KIN_FIELDS, Kinematics, Tyre, TyreOutputs
 from .params import TyreFmuOptions, TyreModelParams
 
-__all__ = ["TyreStepper", "StepRejected", "make_stepper", "TYRE_WHEEL_FIELDS"]
+__all__ = ["TyreStepper", "StepRejected", "make_stepper", "TYRE_WHEEL_FIELDS", "INPUT_RANGES",
+           "INPUT_UNITS", "check_inputs"]
 
 #: TowedWheelParams fields a tyre uses (v: nominal rolling speed, sets the delay 2a/v)
 TYRE_WHEEL_FIELDS = ("v", "sigma", "a", "k", "b", "F_z", "mu_s", "mu_d")
+
+
+#: The kinematic inputs' ranges (the FMU declares them as min/max; a doStep with an input
+#: outside is fmi2Discard naming it).  Speeds as the towed wheel's hitch velocities
+#: (|.| <= SPEED_MAX; u > 0: every reference model needs a wheel rolling forward), the yaw
+#: rate as the towed wheel's psidot0 (far above any caster's shimmy rate): so that a value
+#: in the wrong unit (km/h, deg/s) or a runaway importer is refused instead of stepped.
+#: The heading and the lateral position: any finite value (a vehicle's heading grows
+#: lap by lap, its position with the road).
+INPUT_UNITS = {"u": "m/s", "v_y": "m/s", "r": "rad/s", "psi": "rad", "y_c": "m",
+               "ydot_c": "m/s"}
+INPUT_RANGES: dict[str, Range] = {
+    "u": positive(SPEED_MAX),
+    "v_y": Range(-SPEED_MAX, SPEED_MAX),
+    "r": INITIAL_RANGES["psidot0"][1],
+    "psi": Range(),
+    "y_c": Range(),
+    "ydot_c": Range(-SPEED_MAX, SPEED_MAX),
+}
 
 
 class StepRejected(ValueError):
@@ -339,14 +360,17 @@ class TyreStepper:
 
 
 def check_inputs(kin: Kinematics) -> None:
-    """Reject inputs no reference model can take (non-finite, not rolling forward)."""
-    vals = [getattr(kin, f) for f in KIN_FIELDS]
-    bad = [f for f, x in zip(KIN_FIELDS, vals) if not math.isfinite(x)]
-    if bad:
-        raise StepRejected(f"non-finite input(s) {', '.join(bad)}")
-    if not kin.u > 0.0:
-        raise StepRejected(f"input u = {kin.u:g} m/s: the reference tyre models need a "
-                           f"wheel rolling forward (u > 0)")
+    """Reject inputs no reference model can take: non-finite, or outside INPUT_RANGES
+    (u > 0: a wheel rolling forward), with a StepRejected naming the input and its range."""
+    for f in KIN_FIELDS:
+        try:
+            check_number("input", f, f"{f} [{INPUT_UNITS[f]}]", getattr(kin, f),
+                         INPUT_RANGES[f])
+        except ParameterError as exc:
+            if f == "u" and math.isfinite(kin.u) and kin.u <= 0.0:
+                raise StepRejected(f"{exc} (the reference tyre models need a wheel rolling "
+                                   f"forward)") from None
+            raise StepRejected(str(exc)) from None
 
 
 def make_stepper(values: dict[str, Any], t0: float = 0.0) -> TyreStepper:

@@ -14,13 +14,11 @@ from ..fmu_interface import FmuVar
 from ..params import TowedWheelParams
 from ..fields import describe_fields, positive
 from .base import KIN_FIELDS
-from .fmu_adapter import TYRE_WHEEL_FIELDS
+from .fmu_adapter import INPUT_RANGES, INPUT_UNITS, TYRE_WHEEL_FIELDS
 from .params import TYRE_MODEL_NAMES, TyreFmuOptions, TyreModelParams
 
 __all__ = ["TYRE_VARIABLES", "INPUT_UNITS", "OUTPUT_UNITS", "tyre_by_name"]
 
-INPUT_UNITS = {"u": "m/s", "v_y": "m/s", "r": "rad/s", "psi": "rad", "y_c": "m",
-               "ydot_c": "m/s"}
 _INPUT_DESC = {
     "u": "forward speed of the wheel centre along the wheel's x axis (> 0)",
     "v_y": "lateral velocity of the wheel centre along the wheel's y axis (left)",
@@ -43,7 +41,8 @@ def _variables() -> list[FmuVar]:
     fields = {d["name"]: d for d in describe_fields(TowedWheelParams)}
     for name in KIN_FIELDS:
         out.append(FmuVar(name, "Real", "input", "continuous", INPUT_UNITS[name],
-                          _INPUT_DESC[name], wd.v if name == "u" else 0.0))
+                          _INPUT_DESC[name], wd.v if name == "u" else 0.0,
+                          INPUT_RANGES[name]))
     opts = {d["name"]: d for d in describe_fields(TyreFmuOptions)}
     out.append(FmuVar("model", "String", "parameter", "fixed", "",
                       "reference tyre model: " + " | ".join(TYRE_MODEL_NAMES),
