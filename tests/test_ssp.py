@@ -480,3 +480,51 @@ def test_bindings_read_ssp_cannot_apply_are_refused(archive, tmp_path, what):
               "component 'trailer' has a prefix or an ssd:ParameterMapping: not supported")
     with pytest.raises(ParameterError, match=needle):
         read_ssp(out, extract_to=tmp_path / "x")
+
+
+# a trailer far outside realistic sets (b/k = 930 s, tests/test_failures.py): at standstill
+# its second doStep of 10 ms is refused, fmi2Discard (non-finite state at the rule's step)
+_DIVERGES = dict(l=0.07904, sigma=0.0002073, a=0.001329, J_A=6.672, k=10.04, b=9333.0,
+                 b_t=71.54, F_z=812.8, mu_s=11.6, mu_d=4.696, m=0.0, l_c=-0.06186,
+                 v_hitch_x=0.0, psidot0=-0.5)
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheelNative3"])
+def test_a_step_an_fmu_refuses_mid_run_is_an_error_in_every_engine(built, model, capfd):
+    """An FMU that discards a doStep in the run: an FmuError naming the component from
+    every engine (fmpy's master with the FMU's message; ecos with it too, read from its
+    debug log; libcosim, which reads FMI 2.0 only, with the time it stopped and its own
+    words); the FMU's warning before it reaches stderr in ecos as in fmpy's master.
+    Before the twenty-second session ecos went on stepping, the FMU refusing every step,
+    and run_ecos returned psi frozen at 5.5e5 rad for 0.2 s without a word (ecos logs an
+    FMU's statuses only at its debug level); run_libcosim raised "libcosim recorded the
+    steps [0 1 2]..[0 1 2] of tw.psi", run_libcosim_isolated "child process exited with
+    status 1"."""
+    from towedwheel.importer import FmuError
+    from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
+    from towedwheel.system import SystemStructure
+    system = SystemStructure(base_step=1e-2, start_time=0.0,
+                             simulators={"tw": Path(built.fmu(model))},
+                             initial={"tw": dict(_DIVERGES)})
+    said = (r"tw FMU: .*\[discard\]: TowedWheelNative: doStep\(t = 0\.02, h = 0\.01\) "
+            r"rejected: non-finite state")
+    runs = [run_ecos] + ([run_master] if model == "TowedWheelNative" else [])
+    for run in runs:
+        capfd.readouterr()
+        with pytest.raises(FmuError, match=said):
+            run(system, 0.2, record={"tw": ["psi"]})
+        err = capfd.readouterr().err
+        assert "towedwheel: tw FMU warning: TowedWheelNative: doStep(t = 0.01, h = 0.01): " \
+               "the lateral force |F_y| reached" in err, (run.__name__, err)
+    if model == "TowedWheelNative":
+        with pytest.raises(FmuError, match=r"libcosim stopped at t = 0\.02 s of t_end = 0\.2 "
+                                           r"s: Simulation error: tw: Step not complete"):
+            run_libcosim_isolated(system, 0.2, record={"tw": ["psi"]})
+    # a good run of the same FMU in ecos prints nothing of ecos's debug log
+    good = SystemStructure(base_step=1e-3, start_time=0.0,
+                           simulators={"tw": Path(built.fmu(model))},
+                           initial={"tw": {"psidot0": -2.0}})
+    capfd.readouterr()
+    r = run_ecos(good, 0.05, record={"tw": ["psi"]})
+    out = capfd.readouterr()
+    assert r["tw.psi"].size == 51 and "[ecos]" not in out.out + out.err, out

@@ -134,8 +134,10 @@ def test_bad_parameters_error_at_initialisation(tyre_dir, start, needle):
     ok.freeInstance()
 
 
-@pytest.mark.parametrize("name,value,needle", [("v_y", math.nan, "v_y"), ("u", 0.0, "u = 0"),
-                                               ("psi", math.inf, "psi"), ("u", -1.0, "u = -1")])
+@pytest.mark.parametrize("name,value,needle", [("v_y", math.nan, "'v_y' = nan is not finite"),
+                                               ("u", 0.0, "'u' = 0 is out of range"),
+                                               ("psi", math.inf, "'psi' = inf is not finite"),
+                                               ("u", -1.0, "'u' = -1 is out of range")])
 def test_bad_input_discarded_state_untouched(tyre_dir, name, value, needle):
     log = Logger()
     fmu, vr = _slave(tyre_dir, {"model": "von_schlippe", "v": 0.5}, log)

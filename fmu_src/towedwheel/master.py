@@ -15,13 +15,14 @@ Inputs are held over each step (zero-order hold), so the splitting error is O(h)
 from __future__ import annotations
 
 import math
+import re
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
 import numpy as np
 
-from .importer import FmuLog, unzipped
+from .importer import FmuError, FmuLog, unzipped
 from .params import ParameterError
 from .system import SystemStructure, opened_system, read_osp, with_overrides, write_osp
 
@@ -170,7 +171,15 @@ def _run_execution(ex: Any, system: SystemStructure, t_end: float,
     for s, vs in record.items():
         for v in vs:
             obs.start_time_series(idx[s], vrs[s][v], CosimVariableType.REAL)
-    ex.simulate_until(target_time=int(round(t_end * 1e9)))
+    if not ex.simulate_until(target_time=int(round(t_end * 1e9))):
+        # a component's doStep failed (fmi2Discard or worse): libcosim stops there and
+        # says only which component (before the twenty-second session the samples' count
+        # was the error: "libcosim recorded the steps [0 1 2]..[0 1 2]")
+        from libcosimpy._internal import get_last_error_message
+        t_stop = ex.status().current_time * 1e-9
+        raise FmuError(f"libcosim stopped at t = {t_stop:.9g} s of t_end = {t_end:.9g} s: "
+                       f"{get_last_error_message().strip()} (libcosim does not pass on the "
+                       f"FMU's message; run_master names it)")
     out = {}
     for s, vs in record.items():
         for v in vs:
@@ -222,7 +231,9 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
     SystemStructure or an OSP file is handed over as an ecos
     simulation structure with the same parameter set and connections.  ecos passes
     the initial outputs on before the first step (as run_master's initial_transfer) and
-    steps every FMU from t to t + h (Jacobi); its clock is the sum of the steps.
+    steps every FMU from t to t + h (Jacobi); its clock is the sum of the steps.  A doStep
+    an FMU refuses is an FmuError naming the component and the FMU's message, read from
+    ecos's debug log (_c_stdout_captured: ecos itself goes on stepping).
 
     For the run the process's TMPDIR names a folder of its own (ecos leaves its extraction
     of an archive there), removed afterwards: a library that other threads of the process
@@ -246,6 +257,78 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
             ssp_path = None
     with opened_system(system) as system, _private_tmpdir("towedwheel_ecos_"):
         return _run_ecos(system, ssp_path, t_end, record)
+
+
+@contextmanager
+def _c_stdout_captured() -> Iterator[list[str]]:
+    """The process's C-level stdout (file descriptor 1) into a temporary file for the
+    block; its text is in the yielded list afterwards.  ecos (ecospy 0.7.2) logs an
+    FMU's messages, its fmi2Discard and fmi2Error among them, only there and only at its
+    debug level; ecospy has no log callback and its step returns the time either way.
+    Whatever else the process printed to fd 1 in the block (another thread, fmi4c's
+    notes) is in the text too: the caller passes it on."""
+    import ctypes
+    import os
+    import sys
+    import tempfile
+
+    libc = ctypes.CDLL(None)
+    text: list[str] = []
+    sys.stdout.flush()
+    libc.fflush(None)
+    saved = os.dup(1)
+    with tempfile.TemporaryFile() as f:
+        os.dup2(f.fileno(), 1)
+        try:
+            yield text
+        finally:
+            sys.stdout.flush()
+            libc.fflush(None)
+            os.dup2(saved, 1)
+            os.close(saved)
+            f.seek(0)
+            text.append(f.read().decode(errors="replace"))
+
+
+# ecos's log line of an FMU's message: "[time] [ecos] [debug] [<FMU path (FMI 2.0) or
+# instance name (FMI 3.0)>] fmi2Discard <message>" (FMI 3.0: "Discard <message>")
+_ECOS_FMU_LINE = re.compile(r"^\[[^\]]*\] \[ecos\] \[debug\] \[(?P<who>[^\]]*)\] "
+                            r"(?:fmi2)?(?P<status>OK|Warning|Discard|Error|Fatal|Pending) "
+                            r"(?P<msg>.*)$")
+_ECOS_LINE = re.compile(r"^\[[^\]]*\] \[ecos\] \[debug\] ")
+
+
+def _ecos_messages(text: str, system: SystemStructure) -> None:
+    """Act on ecos's captured debug log (_c_stdout_captured): an FMU's warning printed
+    to stderr as run_master prints it, a discard, error or fatal status (ecos goes on
+    stepping: the FMU refuses every later step and its outputs stay where it stopped) an
+    FmuError naming the component and the FMU's message, the first of them; lines that
+    are not ecos's debug log passed on to stdout."""
+    import sys
+
+    by_path: dict[str, list[str]] = {}
+    for name, fmu in system.simulators.items():
+        by_path.setdefault(str(Path(fmu).resolve()), []).append(name)
+    failed = None
+    other = []
+    for line in text.splitlines():
+        m = _ECOS_FMU_LINE.match(line)
+        if m is None:
+            if line.strip() and not _ECOS_LINE.match(line):
+                other.append(line)
+            continue
+        who = m["who"]
+        comp = " or ".join(by_path.get(who, [who]))
+        status = m["status"].lower()
+        if status == "warning":
+            print(f"towedwheel: {comp} FMU warning: {m['msg']}", file=sys.stderr)
+        elif status in ("discard", "error", "fatal") and failed is None:
+            failed = f"{comp} FMU: a doStep failed in ecos [{status}]: {m['msg']}"
+    if other:
+        print("\n".join(other))
+    if failed is not None:
+        raise FmuError(failed + " (ecos goes on stepping after a failed step: the run "
+                                "is refused)")
 
 
 @contextmanager
@@ -299,7 +382,9 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
             for a, o, b, port in system.connections:
                 structure.make_real_connection(f"{a}::{o}", f"{b}::{port}")
             sim = EcosSimulation(step_size=system.base_step, structure=structure)
-        with sim:
+        # the FMUs' statuses: only in ecos's debug log (_c_stdout_captured)
+        EcosLib.set_log_level("debug")
+        with sim, _c_stdout_captured() as log:
             if not sim.init(start_time=system.start_time, parameter_set=SSP_PARAMETER_SET):
                 raise RuntimeError(f"ecos could not initialise the system: "
                                    f"{EcosLib.get_last_error()}")
@@ -310,8 +395,10 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
             t_ecos = sim.get_time()
             sim.terminate()
     finally:
+        EcosLib.set_log_level("warn")
         if structure is not None:
             structure.free()
+    _ecos_messages(log[0] if log else "", system)
     # against the last communication point, start + n h (the one nearest to t_end): before
     # the twenty-first session against t_end, so a t_end between two points (1.00049 s
     # at h = 1 ms) was a RuntimeError of a run that had ended where the others end
@@ -327,7 +414,13 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
 
 def _libcosim_child(system, t_end, record,
                     path) -> None:  # pragma: no cover - child process
-    out = run_libcosim(system, t_end, record=record)
+    try:
+        out = run_libcosim(system, t_end, record=record)
+    except Exception as exc:
+        # the parent raises it again: before the twenty-second session it said only
+        # "child process exited with status 1"
+        Path(path + ".err").write_text(f"{type(exc).__name__}\n{exc}")
+        raise SystemExit(1) from None
     np.savez(path, **out)  # type: ignore[arg-type]  # numpy's stub reads the names as its flags
 
 
@@ -360,6 +453,12 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
             p.kill()
             p.join()
             raise TimeoutError("libcosim run timed out")
+        err = Path(str(path) + ".err")
+        if err.exists():
+            kind, _, said = err.read_text().partition("\n")
+            raise (FmuError if kind == "FmuError" else RuntimeError)(
+                f"libcosim child process: {said}" if kind == "FmuError"
+                else f"libcosim child process: {kind}: {said}")
         if p.exitcode != 0:
             raise RuntimeError(f"libcosim child process exited with status {p.exitcode}"
                                + ("" if path.exists() else " (no result written)"))
