@@ -528,3 +528,36 @@ def test_a_step_an_fmu_refuses_mid_run_is_an_error_in_every_engine(built, model,
     r = run_ecos(good, 0.05, record={"tw": ["psi"]})
     out = capfd.readouterr()
     assert r["tw.psi"].size == 51 and "[ecos]" not in out.out + out.err, out
+
+
+def test_run_libcosim_isolated_works_from_a_script_without_a_main_guard(built, tmp_path):
+    """A user's script that calls run_libcosim_isolated at its top level (no ``if
+    __name__ == "__main__":``), run as ``python script.py`` from a folder of its own: it
+    ends with status 0 and the result, the same as run_master's.  Before the
+    twenty-second session the child was multiprocessing's "spawn", which imports the
+    caller's main module again: the script re-ran in the child and failed with "libcosim
+    child process exited with status 1 (no result written)"."""
+    import subprocess
+    import sys
+
+    import towedwheel
+    fmu = built.fmu("TowedWheelNative")
+    script = tmp_path / "my_run.py"
+    script.write_text(
+        "from pathlib import Path\n"
+        "from towedwheel.master import run_libcosim_isolated, run_master\n"
+        "from towedwheel.system import SystemStructure\n"
+        f"s = SystemStructure(base_step=1e-3, start_time=0.0, simulators={{'tw': Path({str(fmu)!r})}},\n"
+        "                    initial={'tw': {'psidot0': -2.0}})\n"
+        "r = run_libcosim_isolated(s, 0.05, record={'tw': ['psi']})\n"
+        "m = run_master(s, 0.05, record={'tw': ['psi']})\n"
+        "print('RESULT', r['tw.psi'].size, abs(r['tw.psi'] - m['tw.psi']).max())\n")
+    env = dict(__import__("os").environ)
+    env["PYTHONPATH"] = str(Path(towedwheel.__file__).resolve().parents[1])
+    p = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    line = next(x for x in p.stdout.splitlines() if x.startswith("RESULT"))
+    _, size, diff = line.split()
+    # 51 samples (0.05 s at 1 ms); libcosim and fmpy's master: the documented 1e-9 rad
+    assert int(size) == 51 and float(diff) < 1e-9, line

@@ -424,11 +424,28 @@ def _libcosim_child(system, t_end, record,
     np.savez(path, **out)  # type: ignore[arg-type]  # numpy's stub reads the names as its flags
 
 
+def _libcosim_main(job: str) -> None:  # pragma: no cover - child process
+    """The child's entry (run_libcosim_isolated): its arguments from the pickle ``job``."""
+    import pickle
+    with open(job, "rb") as f:
+        system, t_end, record, path = pickle.load(f)
+    _libcosim_child(system, t_end, record, path)
+
+
 def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
                           record: dict[str, list[str]] | None = None, timeout: float = 900.0
                           ) -> dict[str, np.ndarray]:
-    """``run_libcosim`` in a spawned child process (keeps the importer's process safe)."""
-    import multiprocessing as mp
+    """``run_libcosim`` in a child process (keeps the importer's process safe: libcosim
+    aborts its process on some errors).  The child is a fresh interpreter that imports
+    this package only (``python -c``), not the caller's script: a script that calls this
+    at its top level, without ``if __name__ == "__main__":``, works (before the
+    twenty-second session the child was multiprocessing's "spawn", which runs the
+    caller's main module again, and such a script failed with "child process exited
+    with status 1")."""
+    import os
+    import pickle
+    import subprocess
+    import sys
     import tempfile
 
     # the run checked here (a bad t_end, step, record, connection or initial value is the
@@ -441,26 +458,33 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
         # an SSP archive goes to the child as a path (libcosim loads it there)
         system = str(Path(system).resolve()) if Path(system).suffix == ".ssp" \
             else read_osp(system)
-    # the child's result file in a temporary folder, removed after it is read (it used to
-    # stay: 1.3 MB a run)
+    # this package as the caller imported it (its name and the folder it sits in)
+    top = __name__.split(".")[0]
+    root = str(Path(sys.modules[top].__file__ or "").resolve().parents[1])
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([root] + ([env["PYTHONPATH"]]
+                                                  if env.get("PYTHONPATH") else []))
+    # the child's job and result files in a temporary folder, removed after it is read
+    # (it used to stay: 1.3 MB a run)
     with tempfile.TemporaryDirectory(prefix="libcosim_", ignore_cleanup_errors=True) as tmp:
         path = Path(tmp) / "result.npz"
-        ctx = mp.get_context("spawn")
-        p = ctx.Process(target=_libcosim_child, args=(system, t_end, record, str(path)))
-        p.start()
-        p.join(timeout)
-        if p.is_alive():
-            p.kill()
-            p.join()
-            raise TimeoutError("libcosim run timed out")
+        job = Path(tmp) / "job.pickle"
+        job.write_bytes(pickle.dumps((system, t_end, record, str(path))))
+        code = (f"import sys; from {__name__} import _libcosim_main; "
+                f"_libcosim_main(sys.argv[1])")
+        try:
+            p = subprocess.run([sys.executable, "-c", code, str(job)], env=env,
+                               timeout=timeout, check=False)
+        except subprocess.TimeoutExpired:
+            raise TimeoutError(f"libcosim run timed out after {timeout:g} s") from None
         err = Path(str(path) + ".err")
         if err.exists():
             kind, _, said = err.read_text().partition("\n")
             raise (FmuError if kind == "FmuError" else RuntimeError)(
                 f"libcosim child process: {said}" if kind == "FmuError"
                 else f"libcosim child process: {kind}: {said}")
-        if p.exitcode != 0:
-            raise RuntimeError(f"libcosim child process exited with status {p.exitcode}"
+        if p.returncode != 0:
+            raise RuntimeError(f"libcosim child process exited with status {p.returncode}"
                                + ("" if path.exists() else " (no result written)"))
         if not path.exists():
             raise RuntimeError("libcosim run failed (no result written)")
