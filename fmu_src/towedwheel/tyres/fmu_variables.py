@@ -31,7 +31,8 @@ OUTPUT_UNITS = {"F_y": "N", "M_z": "N m", "P_slip": "W"}
 _OUTPUT_DESC = {
     "F_y": "lateral force of the ground, through the tyre, on the wheel, along y",
     "M_z": "moment of the tyre force about the vertical through the wheel centre",
-    "P_slip": "slip power -F_y (v_y + dy/dt) where the model defines it (TMeasy), else 0",
+    "P_slip": ("slip power -F_y (v_y + dy/dt), y the tyre's lateral deflection (TMeasy's "
+               "state, not the input y_c), where the model defines it (TMeasy), else 0"),
 }
 
 
