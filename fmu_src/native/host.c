@@ -15,7 +15,8 @@
  * range the FMU's); anything else a one-line error naming it, exit status 2.
  * inputs.csv: one line "v_hitch_x,v_hitch_y,a_hitch_y" per communication step (held over
  * [t_k, t_k + h); a_hitch_x stays 0; blank lines skipped, any other line not of three
- * numbers an error naming it);
+ * numbers an error naming it; rows beyond the round(t_end/h) steps are not read, as
+ * fmpy's input table beyond stop_time);
  * "-": the defaults.  "quiet": no CSV, only the timing (the outputs are still read).
  *
  * Any native FMU of the project (the FMI cross-check runs, towedwheel.fmu_build.cross_check):
@@ -25,7 +26,8 @@
  * t = k h for k = 0 .. (the inputs of the comma-separated value references <input vrs>,
  * set at t_k and held over the step); prints "t,y_1,..,y_n" (the outputs <output vrs>)
  * at t = 0 and after every step; a row whose t is not k h (within 1e-9 relative: rows
- * unsorted, repeated or missing) is an error naming it.
+ * unsorted, repeated or missing) is an error naming it; rows after the last step's are
+ * not read.
  * Exit statuses: 0 done, 2 the arguments, the input file or the binary, 3 the FMU's
  * set-up, 4 a step or a get that failed, 5 the output could not be written (stdout).
  */
