@@ -15,13 +15,12 @@ Inputs are held over each step (zero-order hold), so the splitting error is O(h)
 from __future__ import annotations
 
 import math
-import re
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
+from .engine_logs import c_stdout_captured, ecos_messages, private_tmpdir
 from .importer import FmuError, FmuLog, unzipped
 from .params import ParameterError
 from .system import SystemStructure, opened_system, read_osp, with_overrides, write_osp
@@ -233,7 +232,7 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
     the initial outputs on before the first step (as run_master's initial_transfer) and
     steps every FMU from t to t + h (Jacobi); its clock is the sum of the steps.  A doStep
     an FMU refuses is an FmuError naming the component and the FMU's message, read from
-    ecos's debug log (_c_stdout_captured: ecos itself goes on stepping).
+    ecos's debug log (engine_logs.c_stdout_captured: ecos itself goes on stepping).
 
     For the run the process's TMPDIR names a folder of its own (ecos leaves its extraction
     of an archive there), removed afterwards: a library that other threads of the process
@@ -255,101 +254,8 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
             # over as a structure with every value (before the twenty-first session
             # ecos ran that component at its defaults, silently)
             ssp_path = None
-    with opened_system(system) as system, _private_tmpdir("towedwheel_ecos_"):
+    with opened_system(system) as system, private_tmpdir("towedwheel_ecos_"):
         return _run_ecos(system, ssp_path, t_end, record)
-
-
-@contextmanager
-def _c_stdout_captured() -> Iterator[list[str]]:
-    """The process's C-level stdout (file descriptor 1) into a temporary file for the
-    block; its text is in the yielded list afterwards.  ecos (ecospy 0.7.2) logs an
-    FMU's messages, its fmi2Discard and fmi2Error among them, only there and only at its
-    debug level; ecospy has no log callback and its step returns the time either way.
-    Whatever else the process printed to fd 1 in the block (another thread, fmi4c's
-    notes) is in the text too: the caller passes it on."""
-    import ctypes
-    import os
-    import sys
-    import tempfile
-
-    libc = ctypes.CDLL(None)
-    text: list[str] = []
-    sys.stdout.flush()
-    libc.fflush(None)
-    saved = os.dup(1)
-    with tempfile.TemporaryFile() as f:
-        os.dup2(f.fileno(), 1)
-        try:
-            yield text
-        finally:
-            sys.stdout.flush()
-            libc.fflush(None)
-            os.dup2(saved, 1)
-            os.close(saved)
-            f.seek(0)
-            text.append(f.read().decode(errors="replace"))
-
-
-# ecos's log line of an FMU's message: "[time] [ecos] [debug] [<FMU path (FMI 2.0) or
-# instance name (FMI 3.0)>] fmi2Discard <message>" (FMI 3.0: "Discard <message>")
-_ECOS_FMU_LINE = re.compile(r"^\[[^\]]*\] \[ecos\] \[debug\] \[(?P<who>[^\]]*)\] "
-                            r"(?:fmi2)?(?P<status>OK|Warning|Discard|Error|Fatal|Pending) "
-                            r"(?P<msg>.*)$")
-_ECOS_LINE = re.compile(r"^\[[^\]]*\] \[ecos\] \[debug\] ")
-
-
-def _ecos_messages(text: str, system: SystemStructure) -> None:
-    """Act on ecos's captured debug log (_c_stdout_captured): an FMU's warning printed
-    to stderr as run_master prints it, a discard, error or fatal status (ecos goes on
-    stepping: the FMU refuses every later step and its outputs stay where it stopped) an
-    FmuError naming the component and the FMU's message, the first of them; lines that
-    are not ecos's debug log passed on to stdout."""
-    import sys
-
-    by_path: dict[str, list[str]] = {}
-    for name, fmu in system.simulators.items():
-        by_path.setdefault(str(Path(fmu).resolve()), []).append(name)
-    failed = None
-    other = []
-    for line in text.splitlines():
-        m = _ECOS_FMU_LINE.match(line)
-        if m is None:
-            if line.strip() and not _ECOS_LINE.match(line):
-                other.append(line)
-            continue
-        who = m["who"]
-        comp = " or ".join(by_path.get(who, [who]))
-        status = m["status"].lower()
-        if status == "warning":
-            print(f"towedwheel: {comp} FMU warning: {m['msg']}", file=sys.stderr)
-        elif status in ("discard", "error", "fatal") and failed is None:
-            failed = f"{comp} FMU: a doStep failed in ecos [{status}]: {m['msg']}"
-    if other:
-        print("\n".join(other))
-    if failed is not None:
-        raise FmuError(failed + " (ecos goes on stepping after a failed step: the run "
-                                "is refused)")
-
-
-@contextmanager
-def _private_tmpdir(prefix: str) -> Iterator[str]:
-    """TMPDIR (the C and C++ libraries' temporary folder) set to a new folder for the
-    block, then restored and the folder removed with whatever was left in it."""
-    import os
-    import shutil
-    import tempfile
-
-    d = tempfile.mkdtemp(prefix=prefix)
-    old = os.environ.get("TMPDIR")
-    os.environ["TMPDIR"] = d
-    try:
-        yield d
-    finally:
-        if old is None:
-            del os.environ["TMPDIR"]
-        else:
-            os.environ["TMPDIR"] = old
-        shutil.rmtree(d, ignore_errors=True)
 
 
 def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
@@ -382,9 +288,9 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
             for a, o, b, port in system.connections:
                 structure.make_real_connection(f"{a}::{o}", f"{b}::{port}")
             sim = EcosSimulation(step_size=system.base_step, structure=structure)
-        # the FMUs' statuses: only in ecos's debug log (_c_stdout_captured)
+        # the FMUs' statuses: only in ecos's debug log (engine_logs)
         EcosLib.set_log_level("debug")
-        with sim, _c_stdout_captured() as log:
+        with sim, c_stdout_captured() as log:
             if not sim.init(start_time=system.start_time, parameter_set=SSP_PARAMETER_SET):
                 raise RuntimeError(f"ecos could not initialise the system: "
                                    f"{EcosLib.get_last_error()}")
@@ -398,7 +304,7 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
         EcosLib.set_log_level("warn")
         if structure is not None:
             structure.free()
-    _ecos_messages(log[0] if log else "", system)
+    ecos_messages(log[0] if log else "", system)
     # against the last communication point, start + n h (the one nearest to t_end): before
     # the twenty-first session against t_end, so a t_end between two points (1.00049 s
     # at h = 1 ms) was a RuntimeError of a run that had ended where the others end
