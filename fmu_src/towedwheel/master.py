@@ -273,6 +273,7 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
     keys = [f"{s}::{v}" for s, vs in record.items() for v in vs]
     data = np.zeros((n + 1, len(keys)))
     structure = None
+    log: list[str] = []
     try:
         if ssp_path is not None:
             sim = EcosSimulation(step_size=system.base_step, ssp_path=str(ssp_path))
@@ -300,6 +301,11 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
                 data[i + 1] = [sim.get_real(k) for k in keys]
             t_ecos = sim.get_time()
             sim.terminate()
+    except Exception:
+        # the FMUs' words first, where the run failed in ecos (its own error says less)
+        if log:
+            ecos_messages(log[0], system)
+        raise
     finally:
         EcosLib.set_log_level("warn")
         if structure is not None:
