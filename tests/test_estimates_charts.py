@@ -194,3 +194,34 @@ def test_chart_vl_refuses_a_speed_above_the_range(table2_path):
         chart_vl(p, v_range=(0.0, 1000.0))
     with pytest.raises(ParameterError, match=r"'l_max' = 0.001 is out of range"):
         chart_vl(p, l_range=(0.01, 0.001))
+
+
+@pytest.mark.parametrize("bad", [math.nan, 1.5, 0, -2, True, "1"])
+def test_vcr_brush_takes_the_index_of_an_asymptote(bad):
+    """probe22a: vcr_brush(nan) returned nan and vcr_brush(1.5) a V_cr of no island."""
+    from towedwheel.linear.estimates import vcr_brush
+    from towedwheel.params import ParameterError
+    with pytest.raises(ParameterError, match=r"j = .* integer in \[1, inf\)"):
+        vcr_brush(bad)
+    assert vcr_brush(3) == 1.0 / (6.0 * math.pi)     # exact: the same expression
+
+
+@pytest.mark.parametrize("bad", [-1.0, math.nan, 2e6])
+def test_the_closed_forms_in_Sigma_refuse_a_Sigma_out_of_range(bad):
+    """probe22a: L_saddle_node_undamped(-1) was a ZeroDivisionError, nan a silent nan in
+    both it and island_estimate_dimensionless."""
+    from towedwheel.linear.estimates import (L_saddle_node_undamped,
+                                             island_estimate_dimensionless)
+    from towedwheel.params import ParameterError
+    for fn in (L_saddle_node_undamped, island_estimate_dimensionless):
+        with pytest.raises(ParameterError, match=r"'Sigma' .* \[0, 1e\+06\]"):
+            fn(bad)
+
+
+def test_the_dimensional_estimates_name_a_wrong_argument():
+    """probe22a: island_estimate("x") was an AttributeError on 'k'."""
+    from towedwheel.linear.estimates import island_estimate, island_estimate_eq23
+    from towedwheel.params import ParameterError
+    for fn in (island_estimate, island_estimate_eq23):
+        with pytest.raises(ParameterError, match="is not a TowedWheelParams"):
+            fn("x")

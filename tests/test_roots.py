@@ -224,3 +224,47 @@ def test_rightmost_refuses_a_root_count_out_of_range(bad):
     with pytest.raises(ParameterError, match=rf"min_roots = .* \[1, {MAX_ROOTS}\]"):
         rightmost(P(), min_roots=bad)
     assert np.sum(rightmost(P(), min_roots=MAX_ROOTS).roots.imag >= 0) >= MAX_ROOTS
+
+
+@pytest.mark.parametrize("fn", [count_roots_right_of, roots_in_region,
+                                lambda p, x0: rightmost(p, x0)])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, -1e9, "0", True])
+def test_the_left_edge_x0_of_a_region_is_checked(fn, bad):
+    """probe22a: x0 = nan was a LinAlgError, -1e9 an OverflowError in the bounds, and
+    roots_in_region(p, inf) returned an empty list called complete (then
+    ``.rightmost`` an IndexError).  x0 is a finite number in [X0_MIN, inf)."""
+    from towedwheel.params import ParameterError
+    with pytest.raises(ParameterError, match=r"x0 = .* \[-700, inf\)"):
+        fn(M_POINT, bad)
+
+
+@pytest.mark.parametrize("x0", [0.5, 1.0, 2.0, 50.0])
+def test_rightmost_from_a_region_right_of_every_root_finds_the_rightmost(x0):
+    """probe22a: from x0 >= 1 the next region 1.5 x0 - 0.5 was not to the left (x0 = 1
+    stayed at 1, x0 = 2 went right): 'no characteristic root found' at point M, whose
+    rightmost root is at Re 0.0313.  A region at x0 >= 0 without enough roots restarts
+    at the default -0.5."""
+    res = rightmost(M_POINT, x0)
+    # 1e-9: the root is Newton-polished to ~1e-13, the same root from any region
+    assert abs(res.rightmost - rightmost(M_POINT).rightmost) < 1e-9
+    assert res.rightmost.real > 0.03
+
+
+def test_a_line_far_left_is_not_called_a_stability_boundary():
+    """probe22a: count_roots_right_of(p, -40) at a point with no root near Re = -40
+    said 'the parameter point is on a stability boundary': this far left the terms of D
+    grow like e^40 and rounding hides its sign.  Only Re lambda = 0 is a boundary."""
+    p = P(V=0.2, L=3, Sigma=1, zeta=0.02, B=0.5)
+    with pytest.raises(RootOnContourError) as e:
+        count_roots_right_of(p, -40.0)
+    assert "stability boundary" not in str(e.value) and "further right" in str(e.value)
+    with pytest.raises(RootOnContourError, match="on a stability boundary"):
+        n_unstable(P(V=0.3, L=3.0, Sigma=2.0, zeta=0.0, B=0))   # L = 1 + Sigma, undamped
+
+
+@pytest.mark.parametrize("bad", ["x", None, load_params])
+def test_a_point_that_is_not_dimensionless_params_is_named(bad):
+    """probe22a: n_unstable("x") was an AttributeError on 'V'."""
+    from towedwheel.params import ParameterError
+    with pytest.raises(ParameterError, match="is not a DimensionlessParams"):
+        n_unstable(bad)

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..numeric import ComplexArray, NumOrArray
-from ..params import DimensionlessParams, stiffness_integral_dimless
+from ..params import DimensionlessParams, ParameterError, stiffness_integral_dimless
 
 __all__ = ["Coefficients", "coefficients", "phi", "D", "dD", "D_and_dD",
            "quasi_polynomial", "D0", "D_limit_L_inf"]
@@ -102,6 +102,11 @@ class Coefficients:
 
 
 def coefficients(p: DimensionlessParams) -> Coefficients:
+    if not isinstance(p, DimensionlessParams):
+        # n_unstable("x") or a TowedWheelParams was an AttributeError on 'V'
+        raise ParameterError(f"{p!r:.60} is not a DimensionlessParams: give "
+                             f"DimensionlessParams(V=..., L=..., Sigma=..., zeta=..., B=...) "
+                             f"or to_dimensionless(params) of a TowedWheelParams")
     V, L, S, z, B = p.V, p.L, p.Sigma, p.zeta, p.B
     N = stiffness_integral_dimless(L, S)
     NB = N + B

@@ -41,7 +41,7 @@ from ..errors import RootListError
 from ..params import DimensionlessParams, ParameterError
 from .charfun import Coefficients, D_and_dD, coefficients, quasi_polynomial
 
-__all__ = ["RootOnContourError", "RootListError", "M_MAX", "MAX_ROOTS", "RootResult", "root_radius", "count_roots_right_of",
+__all__ = ["RootOnContourError", "RootListError", "M_MAX", "MAX_ROOTS", "X0_MIN", "RootResult", "root_radius", "count_roots_right_of",
            "n_unstable", "roots_in_region", "rightmost", "newton", "count_roots_fn",
            "track_phase_fn", "spectral_candidates_qp"]
 
@@ -168,10 +168,17 @@ def track_phase_fn(fun: Callable[[NumOrArray], NumOrArray],
         if s.size > max_points or h[bad].min() < 1e-14 * max(1.0, s_end):
             i = int(np.flatnonzero(bad)[np.argmin(a[:-1][bad])])
             where = complex(path(np.array([s[i]]))[0])
+            # Only the line Re lambda = 0 is a stability boundary: on a line further left
+            # the terms of f grow like e^{-x0} and their rounding can hide its sign
+            # (point M fails from x0 = -27 on) without any root there.
+            why = ("the parameter point is on a stability boundary (within rounding)"
+                   if shift == 0.0 else
+                   f"a root lies there (within rounding), or, this far left, the terms of "
+                   f"the function grow like e^{shift:.3g} and their rounding hides its sign; "
+                   f"a line further right (Re lambda > -20) can be counted")
             raise RootOnContourError(
                 f"a characteristic root lies on or next to the line Re lambda = {-shift:g} "
-                f"near lambda = {where:.6g}: the parameter point is on a stability boundary "
-                f"(within rounding)", where)
+                f"near lambda = {where:.6g}: {why}", where)
         mids = 0.5 * (s[:-1][bad] + s[1:][bad])
         Dm = fun(path(mids))
         idx = np.flatnonzero(bad) + 1
@@ -183,13 +190,33 @@ def track_phase_fn(fun: Callable[[NumOrArray], NumOrArray],
     return float(dphi.sum()), Dv, s
 
 
+#: the leftmost line Re lambda = x0 accepted: e^{-x0} of the bounds overflows at 709.8
+X0_MIN = -700.0
+
+
+def _check_x0(x0: object) -> float:
+    """x0 as a float, refused in one line when it is not a finite number >= X0_MIN."""
+    # nan was a LinAlgError, -1e9 an OverflowError, inf an empty 'complete' list
+    if isinstance(x0, bool) or not isinstance(x0, (int, float, np.integer, np.floating)):
+        raise ParameterError(f"x0 = {x0!r:.40} is not a number: the left edge of the "
+                             f"region Re lambda > x0 is a real number in [{X0_MIN:g}, inf)")
+    x = float(x0)
+    if not (math.isfinite(x) and x >= X0_MIN):
+        raise ParameterError(f"x0 = {x:g} is out of range: the left edge of the region "
+                             f"Re lambda > x0 is a finite number in [{X0_MIN:g}, inf)")
+    return x
+
+
 def count_roots_right_of(p: Coefficients | DimensionlessParams, x0: float = 0.0) -> int:
     """Certified number of roots of D with Re lambda > x0 (multiplicities counted).
 
     Contour: the upper half of the boundary of {Re lambda > x0, |lambda| < R}, R from
-    ``root_radius``; conjugate symmetry gives the lower half.  Raises
-    RootOnContourError if a root lies on Re lambda = x0 (within rounding).
+    ``root_radius``; conjugate symmetry gives the lower half.  x0 is a finite number in
+    [X0_MIN, inf) (ParameterError otherwise).  Raises RootOnContourError if a root lies
+    on Re lambda = x0 (within rounding), or if x0 lies so far left (about -20 to -30,
+    depending on the point) that rounding hides the sign of D there.
     """
+    x0 = _check_x0(x0)
     c = p if isinstance(p, Coefficients) else coefficients(p)
     return count_roots_fn(lambda z: D_and_dD(z, c, derivative=False)[0],
                           lambda shift, rho: _dD_bound(c, shift, rho),
@@ -392,8 +419,10 @@ def roots_in_region(p: Coefficients | DimensionlessParams, x0: float = -1.0,
                     max_tries: int = 6) -> RootResult:
     """All roots of D with Re lambda > x0 (certified complete), polished to ~1e-13.
 
-    Raises RootOnContourError when a root sits on Re lambda = x0 or Re lambda = 0.
+    x0 is a finite number in [X0_MIN, inf) (ParameterError otherwise).  Raises
+    RootOnContourError when a root sits on Re lambda = x0 or Re lambda = 0.
     """
+    x0 = _check_x0(x0)
     c = p if isinstance(p, Coefficients) else coefficients(p)
     target = count_roots_right_of(c, x0)
     R = root_radius(c, -x0)
@@ -440,7 +469,8 @@ def rightmost(p: Coefficients | DimensionlessParams, x0: float | None = None,
               min_roots: int = 1) -> RootResult:
     """The rightmost roots, certified: no root lies to the right of the returned ones.
 
-    Searches Re lambda > x0, moving x0 left until at least ``min_roots`` roots with
+    Searches Re lambda > x0 (default -0.5; a finite number in [X0_MIN, inf), a region
+    with too few roots restarting at -0.5 when x0 >= 0), moving x0 left until at least ``min_roots`` roots with
     Im >= 0 are found; ``result.rightmost`` is the rightmost root (Im >= 0) and
     ``result.roots`` the complete list in the final region.
     """
@@ -449,7 +479,7 @@ def rightmost(p: Coefficients | DimensionlessParams, x0: float | None = None,
         raise ParameterError(f"min_roots = {min_roots!r} is out of range: the number of "
                              f"roots asked for must be an integer in [1, {MAX_ROOTS}]")
     c = p if isinstance(p, Coefficients) else coefficients(p)
-    x = -0.5 if x0 is None else x0
+    x = -0.5 if x0 is None else _check_x0(x0)
     for _ in range(40):
         try:
             res = roots_in_region(c, x)
@@ -460,6 +490,8 @@ def rightmost(p: Coefficients | DimensionlessParams, x0: float | None = None,
             continue
         if np.sum(res.roots.imag >= 0) >= min_roots:
             return res
-        x = 1.5 * x - 0.5
+        # 1.5 x - 0.5 moves left only for x < 1: from x0 = 1 it stayed at 1 and from
+        # x0 = 2 went right, 40 times, to 'no root found'; x0 >= 0 restarts at -0.5
+        x = 1.5 * x - 0.5 if x < 0.0 else -0.5
     raise RootListError(f"no characteristic root of (14) found at {_point(c)} right of "
                         f"Re lambda = {x:.3g} (40 regions searched)")
