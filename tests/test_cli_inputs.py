@@ -77,6 +77,22 @@ def test_simulate_writes_its_folder(tmp_path, capsys):
     assert "amplitude" in capsys.readouterr().out                    # summary printed
 
 
+def test_simulate_summary_line_says_why_a_value_is_missing(tmp_path, capsys):
+    """probe22a: a run at rest printed "frequency None Hz" and "energy residual None",
+    and a moving one the residual to 17 digits: the line now says why a value is null
+    (the summary's note) and rounds like its other numbers."""
+    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.2", "--psidot0=0",
+               "--no-progress", "--out", str(tmp_path / "rest")])
+    line = capsys.readouterr().out
+    assert rc == 0 and "None" not in line
+    assert "no frequency (decayed" in line and "no energy residual (nothing dissipated" in line
+    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.2", "--no-progress",
+               "--out", str(tmp_path / "kick")])
+    line = capsys.readouterr().out
+    m = re.search(r"energy residual (\S+),", line)
+    assert rc == 0 and m and len(m.group(1)) <= 9          # %.3g: at most 'd.dde-NN'
+
+
 def test_simulate_summary_records_the_solver_options(tmp_path):
     """Two runs that differ only in the sliding rule or the Courant number write
     different options (issue 26): the summary holds the options that ran."""

@@ -140,9 +140,16 @@ def run(args: Namespace) -> int:
     est = s["error_estimate"]
     est_txt = (f"error estimate {est['max']:.3g}" if est["max"] is not None
                else f"no error estimate ({est['note']})")
-    print(f"amplitude {s['amplitude_rad']:.6g} rad, frequency {s['frequency_hz']} Hz, "
-          f"q_max {s['q_max_m']:.4g} m, {est_txt} (accuracy {s['accuracy']:g}), energy "
-          f"residual {s['energy_residual']}, n = {s['n']}"
+    # frequency_hz and energy_residual are null with a note (docs/outputs.md): printed
+    # raw they read "frequency None Hz" and "energy residual 1.0644983713982251e-05"
+    freq_txt = (f"frequency {s['frequency_hz']:.6g} Hz" if s["frequency_hz"] is not None
+                else f"no frequency ({s.get('frequency_note', 'none')})")
+    res_txt = (f"energy residual {s['energy_residual']:.3g}"
+               if s["energy_residual"] is not None
+               else f"no energy residual ({s.get('energy_residual_note', 'none')})")
+    print(f"amplitude {s['amplitude_rad']:.6g} rad, {freq_txt}, "
+          f"q_max {s['q_max_m']:.4g} m, {est_txt} (accuracy {s['accuracy']:g}), "
+          f"{res_txt}, n = {s['n']}"
           f"{' (the rule)' if s['n_chosen'] else ''}, dt = {s['dt_s']:.4g} s, wall "
           f"{s['wall_s']:.3g} s ({s['realtime_factor']:.4g} x real time)"
           + (f"; {len(s['refinements'])} runs (refine), {s['wall_total_s']:.3g} s in all"
