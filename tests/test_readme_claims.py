@@ -107,3 +107,18 @@ def test_quick_start_snippet_prints_what_the_readme_says(tmp_path, built):
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == printed
     assert "WARNING" not in r.stdout + r.stderr
+
+
+def test_the_docs_point_to_the_variable_table_where_it_is():
+    """probe22a: docs/outputs.md sent result.csv's units to "README, variable table" and
+    docs/fmi.md called the table the README's; the README has no variable table of the
+    towed wheel (only the tyre interface's): ``build_fmu.py --readme`` writes it into
+    docs/fmu.md, between its markers."""
+    from towedwheel.fmu_build import README_START
+    assert README_START not in README
+    assert README_START in (ROOT / "docs" / "fmu.md").read_text()
+    for doc in sorted((ROOT / "docs").glob("*.md")):
+        text = " ".join(doc.read_text().split())
+        for wrong in ("README, variable table", "README's variable table",
+                      "README variable table"):
+            assert wrong not in text, f"{doc.name}: '{wrong}'"
