@@ -338,3 +338,22 @@ def test_a_count_on_any_edge_of_the_grid_lies_inside_the_frame(i, j):
     plt.close(fig)
     assert (frame.x0 <= b.x0 and b.x1 <= frame.x1 and frame.y0 <= b.y0
             and b.y1 <= frame.y1), (i, j, b, frame)
+
+
+def test_roots_exit_statuses_are_the_ones_docs_cli_gives(capsys):
+    """probe22a: `roots` at a point on a stability boundary exits with status 3, which
+    docs/cli.md did not give ("reported as such"); it gives 3, 1 and 2 now, each
+    checked here against the command."""
+    import re
+    from pathlib import Path
+    doc = " ".join((Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+                   .split())
+    para = doc[doc.index("How the count is certified"):doc.index("`chart` writes")]
+    m = re.search(r"`(--L [^`]+)`: L = 1 \+ Sigma undamped\) is reported as such in one "
+                  r"line, exit status (\d)", para)
+    assert m, "docs/cli.md: the boundary point and its exit status"
+    assert main(["roots", *m.group(1).split()]) == int(m.group(2)) == 3
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "stability boundary" in err
+    # exit 1 of a refused listing: test_roots.py, test_a_listing_beyond_the_collocation_cap
+    assert "exit status 1" in para and "exit status 2" in para
