@@ -2,8 +2,10 @@
 against the paper where it gives numbers; scenario-file validation; Dask and resume."""
 
 import dataclasses
+import fnmatch
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -742,6 +744,26 @@ def test_scenario_csv_columns_have_their_units_in_docs_outputs(fmu, tmp_path, na
     for f in files:
         for col in f.read_text().splitlines()[0].split(","):
             assert col.endswith(_SUFFIXES) or f"`{col}`" in sec, (f.name, col)
+    # probe22a: micro_shimmy_M wrote deformation_t_star_full.csv, which docs/cli.md's
+    # table did not name; every file a scenario writes is named in its row now
+    row = _scenario_row(name)
+    names = re.findall(r"`([^`]+\.(?:csv|png|json|md))`", row.split(" | ")[-1])
+    for f in tmp_path.iterdir():
+        if f.is_file() and f.name != "summary.json":
+            assert any(fnmatch.fnmatch(f.name, pat) for pat in names), (name, f.name)
+
+
+def _scenario_row(name):
+    doc = (ROOT / "docs" / "cli.md").read_text()
+    rows = [r for r in doc.splitlines() if r.startswith(f"| `{name}` |")]
+    assert len(rows) == 1, f"docs/cli.md: the scenario table's row of {name}"
+    return rows[0]
+
+
+def test_every_scenario_has_its_row_in_docs_cli():
+    """probe22a: the scenario `envelope` had no row in docs/cli.md's scenario table."""
+    for name in list_scenarios():
+        _scenario_row(name)
 
 
 @pytest.mark.parametrize("flag", [["--workers", "2"], ["--scheduler", "127.0.0.1:8786"],
