@@ -3,6 +3,7 @@
 import argparse
 import re
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -307,3 +308,13 @@ def test_simulate_keywords_are_checked_naming_them(kwargs, needle):
     kw.update(kwargs)
     with pytest.raises(ParameterError, match=re.escape(needle)):
         simulate(load_params(TABLE1), **kw)
+
+
+@pytest.mark.parametrize("bad", ["x", [0.0, "y"], [0.0] * 3, [math.nan] * 97, {"a": 1}])
+def test_simulate_names_a_bad_initial_deformation(bad):
+    """probe22a: simulate(initial={"q0": "x"}) was numpy's bare ValueError "could not
+    convert string to float: 'x'"; every bad q0 names it and its size (97 nodes: the
+    rule's mesh at point M)."""
+    from towedwheel.params import ParameterError, load_params
+    with pytest.raises(ParameterError, match=r"'q0' must be 97 finite numbers"):
+        simulate(load_params(TABLE1), t_end=0.001, initial={"q0": bad})

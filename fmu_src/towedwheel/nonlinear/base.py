@@ -90,9 +90,14 @@ class NonlinearSolver:
         self._check_step(self._speed(v_init, w_init))
         dt = self._default_dt(self._speed(v_init, w_init)) if options.dt == 0.0 else options.dt
         if q0 is not None:
-            q0 = np.asarray(q0, dtype=float)
-            if q0.shape != (n,) or not np.all(np.isfinite(q0)):
-                raise ParameterError(f"initial value 'q0' must be {n} finite numbers")
+            try:
+                q0 = np.asarray(q0, dtype=float)
+            except (TypeError, ValueError):
+                # q0 = "x" was numpy's bare "could not convert string to float: 'x'"
+                q0 = None
+            if q0 is None or q0.shape != (n,) or not np.all(np.isfinite(q0)):
+                raise ParameterError(f"initial value 'q0' must be {n} finite numbers "
+                                     f"(m, the deformation at the {n} mesh nodes)")
         self.nrelax = 0      # relaxation solves (fast) or explicit sub-steps (reference)
         self.ncap = 0        # reference: steps whose relaxation was cut at its cap
         self.nfev = 0
