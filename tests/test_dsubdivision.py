@@ -13,6 +13,8 @@ from towedwheel.linear.estimates import L_saddle_node_undamped, vcr_brush
 from towedwheel.linear.roots import n_unstable, rightmost
 from towedwheel.params import DimensionlessParams as P
 from towedwheel.params import load_params, to_dimensionless
+from towedwheel.linear import dsubdivision as ds
+from towedwheel.linear.sweeps import rightmost_along_v
 
 
 def test_brush_asymptotes_eq16():
@@ -128,3 +130,38 @@ def test_vcr_refuses_sigma_beyond_its_range():
     S = vcr_sigmas(1e6, 3)
     assert list(S) == [0.0, 0.05, 1e6]
     assert vcr_first_island(S)[-1] == pytest.approx(1 / math.pi, rel=1e-5)
+
+
+def _rig():
+    from towedwheel.params import load_params
+    from towedwheel.resources import params_dir
+    return load_params(params_dir() / "table2_rig.toml")
+
+
+@pytest.mark.parametrize("call, needle", [
+    (lambda: ds.hopf_points_VL(-1.0, 0.0, 0.0, n_omega=50, n_L=50), r"'Sigma' = -1 .*\[0, 1e\+06\]"),
+    (lambda: ds.hopf_points_VL(1.0, math.nan, 0.0, n_omega=50, n_L=50), r"'zeta' = nan is not finite"),
+    (lambda: ds.hopf_points_VL(1.0, 0.0, 0.0, n_omega=0, n_L=50), r"'n_omega' = 0 .*\[2, 1e\+07\]"),
+    (lambda: ds.hopf_points_VL(1.0, 0.0, 0.0, omega_max=-1.0), r"'omega_max' = -1 .*\(0, 10000\]"),
+    (lambda: ds.hopf_points_VL(1.0, 0.0, 0.0, L_range=(5.0, 1.0)), r"L_max must be larger"),
+    (lambda: ds.long_caster_asymptotes(math.nan), r"'Sigma' = nan is not finite"),
+    (lambda: ds.long_caster_asymptotes(-1.0), r"'Sigma' = -1 .*\[0, 1e\+06\]"),
+    (lambda: ds.long_caster_asymptotes(1.0, -1.0), r"'zeta' = -1 .*\[0, 1000\]"),
+    (lambda: ds.long_caster_asymptotes(1.0, n=1), r"'n' = 1 .*\[2, 1e\+07\]"),
+    (lambda: ds.saddle_node_L(np.array([math.nan]), 1.0, 0.01, 0.0), r"'V' = nan is not finite"),
+    (lambda: ds.saddle_node_L(np.array([0.3]), -1.0, 0.01, 0.0), r"'Sigma' = -1"),
+    (lambda: ds.hopf_points_along_omega(math.nan, 1.0, 0.0, 0.0), r"'L' = nan is not finite"),
+    (lambda: ds.dimensionless_along_l(_rig(), np.array([-200.0])), r"'l' = -200 .*\[-100, 100\]"),
+    (lambda: ds.dimensionless_along_l("x", np.array([0.3])), r"not a TowedWheelParams"),
+    (lambda: ds.hopf_points_vl(_rig(), l_range=(0.5, 0.1)), r"l_max must be larger"),
+    (lambda: rightmost_along_v("x", np.array([0.5])), r"not a TowedWheelParams"),
+])
+def test_the_d_subdivision_functions_check_their_arguments(call, needle):
+    """probe22a: these computed on whatever came: Sigma = -1 gave Hopf points (and L_SN
+    lines), zeta = nan and Sigma = nan an empty list, omega_max = -1 a point at
+    omega = -1, n_omega = 0 a ZeroDivisionError, V = nan a LinAlgError, l = -200 m
+    (outside [-100, 100]) a chart, a reversed l_range points, a str base an
+    AttributeError.  Each argument is checked against its one range before any work."""
+    from towedwheel.params import ParameterError
+    with pytest.raises(ParameterError, match=needle):
+        call()

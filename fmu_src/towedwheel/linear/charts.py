@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..fields import Range, check_number, field_map
 from ..params import SPEED_MAX, DimensionlessParams, TowedWheelParams
-from .dsubdivision import (HopfPoints, L_to_u, u_to_L, dimensionless_along_l,
+from .dsubdivision import (OMEGA_MAX_RANGE, HopfPoints, L_to_u, u_to_L, dimensionless_along_l,
                            hopf_points_VL, hopf_points_vl, long_caster_asymptotes,
                            saddle_node_L)
 from .roots import RootOnContourError, n_unstable
@@ -33,9 +33,6 @@ __all__ = ["ChartVL", "chart_VL", "count_grid", "label_domains", "ChartVl", "cha
 #: cells of a chart's grid of certified root counts along each axis (a chart of
 #: 1000 x 1000 counts takes hours; 0 divided by zero, a negative count was a traceback)
 GRID_RANGE = Range(1, 1000)
-#: the largest dimensionless frequency scanned for Hopf boundaries (the presets scan up
-#: to 40 pi)
-OMEGA_MAX_RANGE = Range(0.0, 1e4, lo_open=True)
 
 
 def check_grid(n_grid: Any, name: str = "n_grid") -> tuple[int, int]:

@@ -36,13 +36,57 @@ import numpy as np
 from ..numeric import NumOrArray
 from ..errors import ParameterError
 from ..fields import Range, check_number, field_map
-from ..params import (DimensionlessParams, TowedWheelParams, stiffness_integral,
+from ..params import (SPEED_MAX, DimensionlessParams, TowedWheelParams, stiffness_integral,
                       stiffness_integral_dimless)
 from .charfun import D_limit_L_inf, phi
 
-__all__ = ["VCR_SIGMA_MIN", "VCR_MAX_POINTS", "vcr_sigmas", "hopf_abc", "HopfPoints", "hopf_points_VL", "hopf_points_along_omega",
+__all__ = ["VCR_SIGMA_MIN", "VCR_MAX_POINTS", "OMEGA_MAX_RANGE", "SCAN_RANGE", "vcr_sigmas", "hopf_abc", "HopfPoints", "hopf_points_VL", "hopf_points_along_omega",
            "saddle_node_L", "long_caster_asymptotes", "vcr_first_island",
            "hopf_points_vl", "dimensionless_along_l"]
+
+# -- the arguments' ranges ------------------------------------------------------------------
+# probe22a: these functions computed on whatever came: Sigma = -1 gave Hopf points,
+# zeta = nan and omega_max = -1 an empty or a negative-frequency list, n_omega = 0 a
+# ZeroDivisionError, V = nan a LinAlgError, a reversed l_range points; each argument is
+# now checked against its one range (the fields of DimensionlessParams, TowedWheelParams).
+
+#: the largest dimensionless frequency scanned for Hopf boundaries (``charts`` too; the
+#: presets scan up to 40 pi)
+OMEGA_MAX_RANGE = Range(0.0, 1e4, lo_open=True)
+#: the samples of a scan (n_omega, n_L, n_l, n): the defaults are 500 to 8000, the tyre
+#: benchmark's 1-D scans up to ~1.5e5
+SCAN_RANGE = Range(2, 10_000_000)
+
+
+def _check_point(**values: float) -> None:
+    """Sigma, zeta, B (and L) in the ranges of DimensionlessParams' fields."""
+    fm = field_map(DimensionlessParams)
+    for name, v in values.items():
+        md = fm[name].metadata
+        check_number("parameter", name, f"{name} ({md['description']})", v, md["range"])
+
+
+def _check_scan(omega_max: float, rng: Range = OMEGA_MAX_RANGE, **counts: int) -> None:
+    check_number("value", "omega_max", "the largest dimensionless frequency scanned",
+                 omega_max, rng)
+    for name, n in counts.items():
+        if (isinstance(n, bool) or not isinstance(n, (int, np.integer))
+                or not SCAN_RANGE.contains(float(n))):
+            raise ParameterError(f"value '{name}' = {n!r} is out of range: the number of "
+                                 f"samples of the scan must be an integer in {SCAN_RANGE}")
+
+
+def _check_base(base: object) -> None:
+    if not isinstance(base, TowedWheelParams):
+        raise ParameterError(f"base = {base!r:.60} is not a TowedWheelParams: "
+                             f"load_params(path) reads a parameter file")
+
+
+def _check_l(values: Any, name: str = "l") -> None:
+    rng = field_map(TowedWheelParams)["l"].metadata["range"]
+    for v in np.atleast_1d(np.asarray(values, dtype=object)).ravel():
+        check_number("parameter", name, "the caster length l, m", v, rng)
+
 
 
 def hopf_abc(omega: NumOrArray, L: NumOrArray, Sigma: NumOrArray, zeta: NumOrArray,
@@ -167,6 +211,15 @@ def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 
     of ``n_L`` caster lengths (grid uniform in the chart coordinate: linear below
     ``L_log``, logarithmic above).
     """
+    _check_point(Sigma=Sigma, zeta=zeta, B=B, L=L_range[0])
+    _check_point(L=L_range[1])
+    if not L_range[1] > L_range[0]:
+        raise ParameterError(f"values 'L_range' = {tuple(L_range)!r}: L_max must be "
+                             f"larger than L_min")
+    _check_point(V=V_max)
+    check_number("value", "L_log", "the L above which the axis is logarithmic", L_log,
+                 Range(0.0, 1e6, lo_open=True))
+    _check_scan(omega_max, n_omega=n_omega, n_L=n_L)
     omegas = np.linspace(omega_max / n_omega, omega_max, n_omega)
     u = np.linspace(L_to_u(L_range[0], L_log), L_to_u(L_range[1], L_log), n_L)
     Ls = u_to_L(u, L_log)
@@ -199,6 +252,9 @@ def hopf_points_VL(Sigma: float, zeta: float, B: float, *, omega_max: float = 8 
 def hopf_points_along_omega(L: float, Sigma: float, zeta: float, B: float, *,
                             omega_max: float = 60.0, n_omega: int = 6000) -> tuple[Any, ...]:
     """(omega, V) of all Hopf crossings at fixed L, Sigma, zeta, B (omega in (0, omega_max])."""
+    _check_point(L=L, Sigma=Sigma, zeta=zeta, B=B)
+    # the tyre benchmark scans up to its root radius, 1.1/V and more: any finite bound
+    _check_scan(omega_max, Range(0.0, math.inf, lo_open=True), n_omega=n_omega)
     om = np.linspace(omega_max / n_omega, omega_max, n_omega)[None, :]
 
     def f(xw: NumOrArray, fixed: tuple[Any, ...] | None
@@ -218,6 +274,10 @@ def saddle_node_L(V: NumOrArray, Sigma: float, zeta: float, B: float) -> list[np
     2 N N_B - 2 L (L-1-Sigma)(Sigma+1) N_B - 8 zeta V (Sigma+1)^2 N = 0 is a quartic in L.
     For zeta = 0 the root is L_SN = -(1/3 + Sigma + Sigma^2)/(1+Sigma)^2 (-1/3 at Sigma = 0).
     """
+    _check_point(Sigma=Sigma, zeta=zeta, B=B)
+    for Vi in np.atleast_1d(np.asarray(V, dtype=object)).ravel():
+        # V = 0 is the static limit, where D(0) = 0 is still the boundary
+        check_number("parameter", "V", "the dimensionless speed V", Vi, Range(0.0, 1e6))
     S = Sigma
     Npoly = np.array([1.0 + S, 0.0, 1.0 / 3.0 + S + S * S])          # N(L), descending
     NBpoly = Npoly + np.array([0.0, 0.0, B])
@@ -246,6 +306,10 @@ def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *,
     """
     from scipy.optimize import minimize_scalar
 
+    _check_point(Sigma=Sigma, zeta=zeta)
+    _check_scan(omega_max, n=n)
+    check_number("value", "tol", "the largest |Im V| of a touching zero", tol,
+                 Range(0.0, 1.0, lo_open=True))
     w = np.linspace(omega_max / n, omega_max, n)
 
     def roots(wv: NumOrArray) -> tuple[NumOrArray, NumOrArray]:
@@ -326,6 +390,8 @@ def vcr_first_island(Sigmas: NumOrArray) -> np.ndarray:
 
 def dimensionless_along_l(base: TowedWheelParams, l: NumOrArray) -> dict[str, np.ndarray]:
     """L, Sigma, zeta, B and omega_n at caster lengths ``l`` for the rig ``base``."""
+    _check_base(base)
+    _check_l(l)
     l = np.atleast_1d(np.asarray(l, dtype=float))
     a, s = base.a, base.sigma
     S = stiffness_integral(a, l, s)     # eq. (8)
@@ -343,6 +409,15 @@ def hopf_points_vl(base: TowedWheelParams, *, l_range: tuple[float, float] = (0.
 
     Returns arrays v (m/s), l (m), omega (dimensionless) and f (Hz).
     """
+    _check_base(base)
+    _check_l(l_range[0], "l_min")
+    _check_l(l_range[1], "l_max")
+    if not l_range[1] > l_range[0]:
+        raise ParameterError(f"values 'l_range' = {tuple(l_range)!r} m: l_max must be "
+                             f"larger than l_min")
+    check_number("value", "v_max", "the largest v, m/s", v_max,
+                 Range(0.0, SPEED_MAX, lo_open=True))
+    _check_scan(omega_max, n_l=n_l, n_omega=n_omega)
     ls = np.linspace(l_range[0], l_range[1], n_l)
     dl = dimensionless_along_l(base, ls)
     om = np.linspace(omega_max / n_omega, omega_max, n_omega)

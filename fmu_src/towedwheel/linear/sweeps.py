@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..params import TowedWheelParams, to_dimensionless
+from ..params import ParameterError, TowedWheelParams, to_dimensionless
 from ..numeric import NumOrArray
 from .roots import rightmost
 
@@ -19,6 +19,10 @@ def rightmost_along_v(base: TowedWheelParams, v: NumOrArray) -> dict[str, np.nda
     Returns v (m/s), the dimensionless rightmost root (re, im), its dimensional real
     part ``re_per_s`` = Re(lambda) v/(2a) (1/s), its frequency ``f_hz`` and n_unstable.
     """
+    if not isinstance(base, TowedWheelParams):
+        # rightmost_along_v("x", v) was "str.replace() takes no keyword arguments"
+        raise ParameterError(f"base = {base!r:.60} is not a TowedWheelParams: "
+                             f"load_params(path) reads a parameter file")
     v = np.atleast_1d(np.asarray(v, dtype=float))
     re_l: list[float] = []
     im_l: list[float] = []
