@@ -228,3 +228,26 @@ def test_wrong_types_are_parameter_errors_naming_what_is_expected():
         load_params(5)
     with pytest.raises(ParameterError, match="is not a TowedWheelParams"):
         to_dimensionless("x")
+
+
+def test_load_params_of_a_bundled_name_says_how_to_read_the_set(tmp_path, monkeypatch):
+    """probe22a: the CLI takes --params table2_rig; load_params("table2_rig") said only
+    "'table2_rig' does not exist".  It names the bundled set and the call that reads it
+    (a file of that name in the current folder still wins, as in the CLI)."""
+    from towedwheel.resources import bundled_params
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ParameterError, match=r"'table2_rig' is the name of a bundled set: "
+                                             r"load_params\(resources.bundled_params\(\)"):
+        load_params("table2_rig")
+    assert load_params(bundled_params()["table2_rig"]).l == 0.3
+    with pytest.raises(ParameterError, match=r"'table9' does not exist$"):
+        load_params("table9")
+
+
+def test_from_dimensionless_names_a_wrong_argument(table2_path):
+    """probe22a: from_dimensionless(d, "x") was an AttributeError on 'a'."""
+    p = load_params(table2_path)
+    with pytest.raises(ParameterError, match="base = 'x' is not a TowedWheelParams"):
+        from_dimensionless(to_dimensionless(p), "x")
+    with pytest.raises(ParameterError, match="d = 'x' is not a DimensionlessParams"):
+        from_dimensionless("x", p)

@@ -206,6 +206,12 @@ def from_dimensionless(d: DimensionlessParams, base: TowedWheelParams) -> TowedW
     Inverts eqs. (8)-(10): l = L a, sigma = Sigma a, v = 2 a omega_n V, and b, b_t from
     zeta and B (zeta = b (2 S + 2 a^3 B) / (2 omega_n J_A) with S of eq. (8)).
     """
+    # from_dimensionless(d, "x") was an AttributeError on 'a'
+    if not isinstance(d, DimensionlessParams):
+        raise ParameterError(f"d = {d!r:.60} is not a DimensionlessParams")
+    if not isinstance(base, TowedWheelParams):
+        raise ParameterError(f"base = {base!r:.60} is not a TowedWheelParams: "
+                             f"load_params(path) reads a parameter file")
     a = base.a
     tmp = dataclasses.replace(base, l=d.L * a, sigma=d.Sigma * a, v=base.v)
     wn = natural_frequency(tmp)
@@ -289,6 +295,14 @@ def load_params(path: str | Path, cls: type[Any] = TowedWheelParams,
         raise ParameterError(f"parameter file {path!r} is not a path: give the file's "
                              f"path as a str or Path")
     path = Path(path)
+    if not path.exists() and not path.suffix and len(path.parts) == 1:
+        from .resources import bundled_params
+        if path.name in bundled_params():
+            # the CLI takes a bundled set's name (--params table2_rig); here it read as a
+            # missing file "'table2_rig' does not exist", without the way to the set
+            raise ParameterError(
+                f"parameter file '{path}' does not exist; '{path}' is the name of a "
+                f"bundled set: load_params(resources.bundled_params()['{path}']) reads it")
     data = read_toml(path, "parameter file")
     unknown = set(data) - {"parameters", "meta", "base"}
     if unknown:
