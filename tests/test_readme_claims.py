@@ -118,6 +118,8 @@ def test_the_docs_point_to_the_variable_table_where_it_is():
     assert README_START not in README
     assert README_START in (ROOT / "docs" / "fmu.md").read_text()
     for doc in sorted((ROOT / "docs").glob("*.md")):
+        if doc.name == "testing.md":        # the record of what was found quotes them
+            continue
         text = " ".join(doc.read_text().split())
         for wrong in ("README, variable table", "README's variable table",
                       "README variable table"):
