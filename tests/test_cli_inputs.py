@@ -3,6 +3,7 @@
 import argparse
 import re
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -75,6 +76,22 @@ def test_simulate_writes_its_folder(tmp_path, capsys):
     assert rc == 0
     assert sorted(p.name for p in out.iterdir()) == ["result.csv", "summary.json"]
     assert "amplitude" in capsys.readouterr().out                    # summary printed
+
+
+def test_simulate_summary_line_says_why_a_value_is_missing(tmp_path, capsys):
+    """probe22a: a run at rest printed "frequency None Hz" and "energy residual None",
+    and a moving one the residual to 17 digits: the line now says why a value is null
+    (the summary's note) and rounds like its other numbers."""
+    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.2", "--psidot0=0",
+               "--no-progress", "--out", str(tmp_path / "rest")])
+    line = capsys.readouterr().out
+    assert rc == 0 and "None" not in line
+    assert "no frequency (decayed" in line and "no energy residual (nothing dissipated" in line
+    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.2", "--no-progress",
+               "--out", str(tmp_path / "kick")])
+    line = capsys.readouterr().out
+    m = re.search(r"energy residual (\S+),", line)
+    assert rc == 0 and m and len(m.group(1)) <= 9          # %.3g: at most 'd.dde-NN'
 
 
 def test_simulate_summary_records_the_solver_options(tmp_path):
@@ -291,3 +308,13 @@ def test_simulate_keywords_are_checked_naming_them(kwargs, needle):
     kw.update(kwargs)
     with pytest.raises(ParameterError, match=re.escape(needle)):
         simulate(load_params(TABLE1), **kw)
+
+
+@pytest.mark.parametrize("bad", ["x", [0.0, "y"], [0.0] * 3, [math.nan] * 97, {"a": 1}])
+def test_simulate_names_a_bad_initial_deformation(bad):
+    """probe22a: simulate(initial={"q0": "x"}) was numpy's bare ValueError "could not
+    convert string to float: 'x'"; every bad q0 names it and its size (97 nodes: the
+    rule's mesh at point M)."""
+    from towedwheel.params import ParameterError, load_params
+    with pytest.raises(ParameterError, match=r"'q0' must be 97 finite numbers"):
+        simulate(load_params(TABLE1), t_end=0.001, initial={"q0": bad})
