@@ -230,18 +230,23 @@ def test_wrong_types_are_parameter_errors_naming_what_is_expected():
         to_dimensionless("x")
 
 
-def test_load_params_of_a_bundled_name_says_how_to_read_the_set(tmp_path, monkeypatch):
-    """probe22a: the CLI takes --params table2_rig; load_params("table2_rig") said only
-    "'table2_rig' does not exist".  It names the bundled set and the call that reads it
-    (a file of that name in the current folder still wins, as in the CLI)."""
+def test_load_params_of_a_bundled_name_reads_the_set(tmp_path, monkeypatch):
+    """The CLI takes --params table2_rig (resources.params_file); load_params takes the
+    same name, with or without .toml, and reads the bundled set; a file of that name in
+    the current folder wins, as in the CLI; a name that is neither is the missing file.
+    probe22a found load_params("table2_rig") saying only "'table2_rig' does not exist"."""
+    import shutil
+
     from towedwheel.resources import bundled_params
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(ParameterError, match=r"'table2_rig' is the name of a bundled set: "
-                                             r"load_params\(resources.bundled_params\(\)"):
-        load_params("table2_rig")
-    assert load_params(bundled_params()["table2_rig"]).l == 0.3
+    rig = load_params(bundled_params()["table2_rig"])
+    assert load_params("table2_rig") == rig and load_params("table2_rig.toml") == rig
+    assert rig.l == 0.3
     with pytest.raises(ParameterError, match=r"'table9' does not exist$"):
         load_params("table9")
+    # a file of that name here wins (Table 1's values under the rig's name)
+    shutil.copy(bundled_params()["table1_point_M"], tmp_path / "table2_rig.toml")
+    assert load_params("table2_rig.toml") == load_params(bundled_params()["table1_point_M"])
 
 
 def test_from_dimensionless_names_a_wrong_argument(table2_path):

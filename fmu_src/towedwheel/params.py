@@ -289,20 +289,24 @@ def load_params(path: str | Path, cls: type[Any] = TowedWheelParams,
 
     Without ``base`` the file must give every parameter; a missing one is an error that
     names it.  ``base`` is a path relative to the file; bases may chain (no cycles).
+    ``path`` may also be the name of a bundled set (``"table2_rig"``, ``"table2_rig.toml"``;
+    ``towedwheel params list``), as the CLI's ``--params`` takes it: a file of that name
+    in the current folder wins.
     """
     if not isinstance(path, (str, os.PathLike)):
         # load_params(5) was a TypeError of Path()
         raise ParameterError(f"parameter file {path!r} is not a path: give the file's "
                              f"path as a str or Path")
     path = Path(path)
-    if not path.exists() and not path.suffix and len(path.parts) == 1:
+    if not path.exists() and len(path.parts) == 1:
         from .resources import bundled_params
-        if path.name in bundled_params():
-            # the CLI takes a bundled set's name (--params table2_rig); here it read as a
-            # missing file "'table2_rig' does not exist", without the way to the set
-            raise ParameterError(
-                f"parameter file '{path}' does not exist; '{path}' is the name of a "
-                f"bundled set: load_params(resources.bundled_params()['{path}']) reads it")
+        sets = bundled_params()
+        name = path.name[:-5] if path.name.endswith(".toml") else path.name
+        if name in sets:
+            # the name of a bundled set reads it, as the CLI's --params does (the rule of
+            # resources.params_file: a file of that name in the current folder wins);
+            # before the twenty-second session "'table2_rig' does not exist"
+            path = sets[name]
     data = read_toml(path, "parameter file")
     unknown = set(data) - {"parameters", "meta", "base"}
     if unknown:
