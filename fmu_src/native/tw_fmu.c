@@ -202,6 +202,14 @@ int twf_do_step(twf *c, double t, double h)
                    "%sExitInitializationMode first", c->api, c->api, c->api);
     }
     if (!c->core) return ERR(c, "not initialised: %s", c->err);
+    if (h == 0.0) {
+        /* FMI 3.0 (fmi3DoStep): "communicationStepSize must be > 0.0"; the wheel's core
+         * takes h = 0 as a step of nothing, so before the probe22b session the wheel
+         * answered OK where the vehicle answered Discard: now every model alike */
+        c->discarded = 1;
+        return twf_msg(c, TWF_DISCARD, "%s: doStep(t = %.17g, h = 0) rejected: "
+                       "communication step h = 0 must be > 0", c->model->id, t);
+    }
     {
         /* the master's time must be the FMU's (every model: before, the vehicle ignored
          * t and stepped from a NaN or a wrong time); the tolerance is the wheel core's */

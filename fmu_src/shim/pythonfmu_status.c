@@ -404,9 +404,23 @@ SETTER(fmi2Integer, Integer)
 SETTER(fmi2Boolean, Boolean)
 SETTER(fmi2String, String)
 
+static fmi2Status shim_log(Shim *s, fmi2Status st, const char *msg);
+
+/* A NULL argument of the FMU-state functions is fmi2Error with a message, as in
+ * TowedWheelNative: pythonfmu's wrapper passes a NULL state on to Python (fmi2Fatal,
+ * "NULL object passed to Py_BuildValue") and dereferences a NULL FMUstate pointer in
+ * fmi2FreeFMUstate (a segfault of the importer); found by the probe22b session. */
+static fmi2Status no_state(Shim *s, const char *fn, const char *what)
+{
+    char msg[256];
+    snprintf(msg, sizeof msg, "%s: %s: %s is NULL; nothing done", SHIM_MODEL, fn, what);
+    return shim_log(s, fmi2Error, msg);
+}
+
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
 {
     CHECK(c);
+    if (!state) return no_state(SHIM(c), "fmi2GetFMUstate", "the FMUstate pointer");
     return in.GetFMUstate(SHIM(c)->inner, state);
 }
 
@@ -414,6 +428,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
 {
     fmi2Status st;
     CHECK(c);
+    if (!state) return no_state(SHIM(c), "fmi2SetFMUstate", "the FMU state");
     st = verdict(SHIM(c), in.SetFMUstate(SHIM(c)->inner, state));
     if (st == fmi2OK) SHIM(c)->discarded = 0;
     return st;
@@ -422,26 +437,48 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
 {
     CHECK(c);
+    if (!state) return no_state(SHIM(c), "fmi2FreeFMUstate", "the FMUstate pointer");
+    if (!*state) return fmi2OK;   /* FMI 2.0: a NULL state is ignored */
     return in.FreeFMUstate(SHIM(c)->inner, state);
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
 {
     CHECK(c);
+    if (!state) return no_state(SHIM(c), "fmi2SerializedFMUstateSize", "the FMU state");
+    if (!size) return no_state(SHIM(c), "fmi2SerializedFMUstateSize", "the size pointer");
     return in.SerializedFMUstateSize(SHIM(c)->inner, state, size);
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[],
                                  size_t size)
 {
+    size_t need = 0;
+    fmi2Status st;
+    char msg[256];
     CHECK(c);
-    return in.SerializeFMUstate(SHIM(c)->inner, state, bytes, size);
+    if (!state) return no_state(SHIM(c), "fmi2SerializeFMUstate", "the FMU state");
+    if (!bytes) return no_state(SHIM(c), "fmi2SerializeFMUstate", "the buffer");
+    /* pythonfmu's wrapper copies `size` bytes whatever the state's length: a shorter
+     * buffer got a silently truncated state (fmi2OK), a longer one bytes read past the
+     * state's end; so the buffer is checked here and the state's own size copied */
+    st = in.SerializedFMUstateSize(SHIM(c)->inner, state, &need);
+    if (st >= fmi2Error) return st;
+    if (size < need) {
+        snprintf(msg, sizeof msg, "%s: fmi2SerializeFMUstate: buffer of %lu bytes is too "
+                 "small (%lu needed: fmi2SerializedFMUstateSize); nothing written",
+                 SHIM_MODEL, (unsigned long)size, (unsigned long)need);
+        return shim_log(SHIM(c), fmi2Error, msg);
+    }
+    return in.SerializeFMUstate(SHIM(c)->inner, state, bytes, need);
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
                                    fmi2FMUstate *state)
 {
     CHECK(c);
+    if (!bytes) return no_state(SHIM(c), "fmi2DeSerializeFMUstate", "the buffer");
+    if (!state) return no_state(SHIM(c), "fmi2DeSerializeFMUstate", "the FMUstate pointer");
     return verdict(SHIM(c), in.DeSerializeFMUstate(SHIM(c)->inner, bytes, size, state));
 }
 

@@ -1,0 +1,144 @@
+"""Call sequences an FMI importer makes, against the standard's text (probe22b session).
+
+Each test is one sequence the probe22b session ran against every FMU and found answered
+against the standard or the project's status rules (docs/fmi.md, section 3): a
+communication step of zero, the FMU-state functions given NULL or a buffer of the wrong
+size.  Calls that could crash the process run in a subprocess of their own.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from _fmi import Logger3, close, slave, slave3  # noqa: E402
+from conftest import FMI3  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+
+pytestmark = pytest.mark.fmu
+OK, DISCARD, ERROR = 0, 2, 3
+TESTS = Path(__file__).resolve().parent
+OUTS = ("psi", "psidot", "W_slip", "q_L")
+
+
+def _status(call, *args):
+    try:
+        call(*args)
+    except FMICallException as e:
+        return e.status
+    return OK
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel", "TowingVehicleNative"])
+def test_a_zero_communication_step_is_discard_with_the_state_kept(built, model):
+    """FMI 3.0, fmi3DoStep: "communicationStepSize must be > 0.0" (FMI 2.0's reference
+    FMUs refuse it too).  Before the probe22b session the towed-wheel FMUs answered OK
+    (their driver takes h = 0 as a step of nothing) where the vehicles answered Discard:
+    now every FMU answers Discard with a message, and the run goes on bitwise as if the
+    call had not been made."""
+    names = OUTS if model != "TowingVehicleNative" else ("X", "Y", "psi_c", "U")
+    runs = []
+    for zero in (False, True):
+        fmu, vr = slave(built.dir(model), model)
+        fmu.doStep(0.0, 1e-3)
+        if zero:
+            before = fmu.getReal([vr[k] for k in names])
+            assert _status(fmu.doStep, 1e-3, 0.0) == DISCARD
+            assert fmu._log.has(DISCARD, "h = 0 must be > 0"), fmu._log.messages
+            assert fmu.getReal([vr[k] for k in names]) == before     # exact: unchanged
+        for i in range(1, 20):
+            fmu.doStep(i * 1e-3, 1e-3)
+        runs.append(fmu.getReal([vr[k] for k in names]))
+        close(fmu)
+    assert runs[0] == runs[1]          # bitwise: the refused call changed nothing
+
+
+def test_a_zero_communication_step_is_discard_in_fmi3(built):
+    """The FMI 3.0 TowedWheelNative: the standard's own words (fmi3DoStep,
+    "communicationStepSize must be > 0.0"); fmi3Discard, logged, outputs unchanged."""
+    log = Logger3()
+    fmu, vr = slave3(built.dir(FMI3), logger=log)
+    fmu.doStep(0.0, 1e-3)
+    before = fmu.getFloat64([vr[k] for k in OUTS])
+    with pytest.raises(FMICallException) as e:
+        fmu.doStep(1e-3, 0.0)
+    assert e.value.status == DISCARD and log.has(DISCARD, "h = 0 must be > 0")
+    assert fmu.getFloat64([vr[k] for k in OUTS]) == before          # exact: unchanged
+    fmu.doStep(1e-3, 1e-3)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+_NULLS = textwrap.dedent("""
+    import ctypes, json, sys
+    sys.path.insert(0, sys.argv[2])
+    from _fmi import slave
+    fmu, vr = slave(sys.argv[1], sys.argv[3])
+    fmu.doStep(0.0, 1e-3)
+    dll, c, out = fmu.dll, fmu.component, {}
+    size = ctypes.c_size_t()
+    buf = (ctypes.c_char * 64)()
+    out["set"] = dll.fmi2SetFMUstate(c, None)
+    out["size"] = dll.fmi2SerializedFMUstateSize(c, None, ctypes.byref(size))
+    out["serialize"] = dll.fmi2SerializeFMUstate(c, None, buf, 64)
+    out["free"] = dll.fmi2FreeFMUstate(c, None)
+    out["get"] = dll.fmi2GetFMUstate(c, None)
+    out["messages"] = fmu._log.messages
+    fmu.doStep(1e-3, 1e-3)            # the instance still steps
+    out["psi"] = fmu.getReal([vr["psi"]])[0]
+    print(json.dumps(out))
+""")
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel", "TyreModels"])
+def test_null_fmu_state_arguments_are_errors_not_fatal(built, model):
+    """fmi2SetFMUstate, fmi2SerializedFMUstateSize, fmi2SerializeFMUstate given a NULL
+    state, fmi2FreeFMUstate and fmi2GetFMUstate a NULL FMUstate pointer: fmi2Error with
+    a message naming the function, the instance unharmed (project rule: never fatal).
+    Before the probe22b session the pythonfmu FMUs answered fmi2Fatal (pythonfmu's
+    wrapper handed the NULL to Python) and fmi2FreeFMUstate(NULL) was a segfault of the
+    importer (the status adapter now checks the arguments); the native FMUs answered
+    fmi2Error already."""
+    r = subprocess.run([sys.executable, "-c", _NULLS, built.dir(model), str(TESTS), model],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]           # no segfault (-11 before)
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    for call in ("set", "size", "serialize", "free", "get"):
+        assert out[call] == ERROR, (call, out)
+    assert not any(st == 4 for st, _ in out["messages"]), out["messages"]   # never fatal
+    assert len([m for st, m in out["messages"] if st == ERROR]) >= 5, out["messages"]
+    assert out["psi"] == out["psi"]                                    # finite, not NaN
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel"])
+def test_serialising_into_a_short_buffer_is_an_error_and_a_long_one_gets_the_state(
+        built, model):
+    """FMI 2.0, fmi2SerializeFMUstate: "size" is the buffer's, the state's own size given
+    by fmi2SerializedFMUstateSize.  A buffer one byte short: fmi2Error with a message
+    naming both sizes (before the probe22b session TowedWheel.fmu answered fmi2OK with a
+    silently truncated state: pythonfmu's wrapper copies `size` bytes whatever the
+    state's length); a longer buffer: the state in its first bytes, which deserialise to
+    the same state (before, pythonfmu's wrapper read past the state's end to fill it)."""
+    import ctypes
+    fmu, vr = slave(built.dir(model), model)
+    fmu.doStep(0.0, 1e-3)
+    st = fmu.getFMUstate()
+    dll, c = fmu.dll, fmu.component
+    size = ctypes.c_size_t()
+    assert dll.fmi2SerializedFMUstateSize(c, st, ctypes.byref(size)) == OK
+    n = size.value
+    short = (ctypes.c_char * (n - 1))()
+    assert dll.fmi2SerializeFMUstate(c, st, short, n - 1) == ERROR
+    assert fmu._log.has(ERROR, "too small", str(n - 1), str(n)), fmu._log.messages
+    long_ = (ctypes.c_char * (n + 64))(*([b"\x00"] * (n + 64)))
+    assert dll.fmi2SerializeFMUstate(c, st, long_, n + 64) == OK
+    assert bytes(long_)[:n] == bytes(fmu.serializeFMUstate(st))    # exact: the same bytes
+    assert bytes(long_)[n:] == b"\x00" * 64                        # nothing written after
+    fmu.freeFMUstate(st)
+    close(fmu)
