@@ -20,6 +20,7 @@ from pathlib import Path
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 from setuptools.command.build_py import build_py
+from setuptools.command.bdist_wheel import bdist_wheel
 
 HERE = Path(__file__).resolve().parent
 NATIVE = os.path.join("fmu_src", "native")
@@ -73,6 +74,19 @@ class build_py_with_sources(build_py):
                     shutil.copy2(f, target)
 
 
+class bdist_wheel_any_python(bdist_wheel):
+    """bdist_wheel tagged py3-none-<platform>: the compiled core is a plain C library
+    loaded with ctypes (no Python C API), so one wheel serves every Python 3 of its
+    platform.  setuptools tags a package with an extension for the building interpreter
+    (cp311-cp311-linux_x86_64), and before the probe22b session pip refused the wheel in
+    any other Python ("not a supported wheel on this platform"; the README: Python 3.10
+    or newer, "in any venv; the file travels")."""
+
+    def get_tag(self):
+        _, _, plat = super().get_tag()
+        return "py3", "none", plat
+
+
 setup(
     ext_modules=[Extension(
         "towedwheel._native.libtwcore",
@@ -82,5 +96,6 @@ setup(
         extra_compile_args=[] if sys.platform == "win32" else CFLAGS,
         libraries=[] if sys.platform == "win32" else ["m"],
     )],
-    cmdclass={"build_ext": build_plain_lib, "build_py": build_py_with_sources},
+    cmdclass={"build_ext": build_plain_lib, "build_py": build_py_with_sources,
+              "bdist_wheel": bdist_wheel_any_python},
 )

@@ -77,6 +77,15 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
         out, err = building.communicate(timeout=600)
     assert building.returncode == 0, f"{wheel_cmd}: {out[-2000:]}\n{err[-4000:]}"
     (whl,) = wheels.glob("towedwheel-*.whl")
+    # one wheel for every Python 3 of the platform (the core is a ctypes library, no
+    # Python C API): tagged py3-none, and pip takes it for the oldest and a newer Python
+    # than the one that built it (before the probe22b session: cp311-cp311, refused by
+    # every other Python); a dry run, nothing fetched
+    assert "-py3-none-" in whl.name, whl.name
+    for version in ("3.10", "3.13"):
+        _run([sys.executable, "-m", "pip", "install", "--dry-run", "-q", "--no-index",
+              "--no-deps", "--only-binary=:all:", "--python-version", version, "--target",
+              str(tmp_path / f"dry{version}"), str(whl)], tmp_path, env)
     # with its dependencies, from the running environment only: nothing fetched
     _run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-index",
           str(whl)], tmp_path, env)
