@@ -38,6 +38,7 @@ CORE_HEADERS = ["twcore.h", "tw_internal.h", "tw_vars.h", "twf_var.h"]
 SHIPPED = [
     ("fmu_src", ["TowedWheel.py", "TowingCar.py", "TowingVehicle.py", "TyreModels.py"],
      "_fmu_src"),
+    (".", ["LICENSE"], "_fmu_src"),       # into the FMUs' documentation/licenses/
     ("fmu_src/native", ["*.c", "*.h", "README.md"], "_fmu_src/native"),
     ("fmu_src/shim", ["*.c"], "_fmu_src/shim"),
     ("scenarios", ["*.toml"], "_data/scenarios"),

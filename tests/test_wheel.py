@@ -101,6 +101,10 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
     r = _run(tw + ["build-fmu"], work, env)
     assert {p.name for p in (work / "dist").glob("*.fmu")} >= {"TowedWheel.fmu",
                                                                "TowedWheelNative.fmu"}
+    # the licence the native FMU carries (documentation/licenses/) came with the wheel
+    import zipfile
+    with zipfile.ZipFile(work / "dist" / "TowedWheelNative.fmu") as z:
+        assert z.read("documentation/licenses/license.txt") == (ROOT / "LICENSE").read_bytes()
     r = _run(tw + ["scenario", "list"], work, env)
     names = {line.split()[0] for line in r.stdout.splitlines() if line.strip()}
     shipped = {p.stem for p in (ROOT / "scenarios").glob("*.toml")}

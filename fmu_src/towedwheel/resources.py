@@ -27,7 +27,7 @@ from typing import Any
 
 from .errors import ParameterError
 
-__all__ = ["PKG", "source_root", "fmu_sources", "scenario_dir", "params_dir", "dist_dir",
+__all__ = ["PKG", "source_root", "fmu_sources", "license_file", "scenario_dir", "params_dir", "dist_dir",
            "bundled_params", "params_meta", "params_file", "input_file", "output_file",
            "output_folder", "MissingExtra"]
 
@@ -47,6 +47,14 @@ def fmu_sources() -> Path:
     its FMI wrappers) and ``shim/`` (the status adapter)."""
     root = source_root()
     return PKG.parent if root is not None else PKG / "_fmu_src"
+
+
+def license_file() -> Path:
+    """The project's licence text (``LICENSE``), which the FMUs carry in
+    ``documentation/licenses/``: the project's file in the source tree, its copy under
+    ``_fmu_src/`` in a wheel."""
+    root = source_root()
+    return root / "LICENSE" if root is not None else PKG / "_fmu_src" / "LICENSE"
 
 
 def scenario_dir() -> Path:

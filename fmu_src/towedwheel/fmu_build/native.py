@@ -380,6 +380,48 @@ def _wheel_spec(fmi: int) -> dict[str, Any]:
     return {"id": NATIVE_ID, "sources": sources, "headers": NATIVE_HEADERS, "md": md}
 
 
+def documentation(md: bytes) -> dict[str, bytes]:
+    """The FMU's ``documentation/`` entry point and licence (FMI 2.0.4 and 3.0, "FMU
+    Distribution": ``documentation/index.html``, the entry point of the documentation;
+    ``documentation/licenses/license.{txt,html}``, the entry point of the licence
+    information).  Before the probe22b session the folder held README.md alone."""
+    import html
+    root = ET.fromstring(md)
+    name = html.escape(root.get("modelName", ""))
+    desc = html.escape(root.get("description", ""))
+    version = html.escape(root.get("fmiVersion", ""))
+    rows = "\n".join(
+        "<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in (
+            v.get("name", ""), v.get("causality", "local"), _unit_of(v),
+            v.get("description", ""))) + "</tr>" for v in _variables(root))
+    page = (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title>"
+            f"</head><body>\n<h1>{name} (FMI {version} co-simulation)</h1>\n<p>{desc}</p>\n"
+            f"<p>The C core, its files and how to build it from <code>sources/</code>: "
+            f"<a href=\"README.md\">README.md</a>. Licence: "
+            f"<a href=\"licenses/license.txt\">licenses/license.txt</a>.</p>\n"
+            f"<table>\n<tr><th>variable</th><th>causality</th><th>unit</th>"
+            f"<th>description</th></tr>\n{rows}\n</table>\n</body></html>\n")
+    lic = resources.license_file()
+    if not lic.is_file():
+        raise BuildError(f"the licence file {lic} is missing: the FMU carries it in "
+                         f"documentation/licenses/ (reinstall the package)")
+    return {"documentation/index.html": page.encode("utf-8"),
+            "documentation/licenses/license.txt": lic.read_bytes()}
+
+
+def _variables(root: ET.Element) -> list[ET.Element]:
+    """The model variables of an FMI 2.0 (ScalarVariable) or 3.0 (typed) description."""
+    mv = root.find("ModelVariables")
+    return [] if mv is None else list(mv)
+
+
+def _unit_of(v: ET.Element) -> str:
+    """A variable's unit: FMI 3.0's attribute, or FMI 2.0's on the type element."""
+    if v.get("unit"):
+        return v.get("unit", "")
+    return next((t.get("unit", "") for t in v if t.get("unit")), "")
+
+
 def zip_native(fmu: Path, fmi: int, cc: str, spec: dict[str, Any] | None = None) -> Path:
     """Compile (linux here; win64 with mingw-w64 where installed) and zip the native FMU
     of FMI version ``fmi`` (2 or 3) into ``fmu``; ``spec``: the model's identifier,
@@ -415,6 +457,7 @@ def zip_native(fmu: Path, fmi: int, cc: str, spec: dict[str, Any] | None = None)
         files["sources/buildDescription.xml"] = build_description(sources, model_id)
         files["documentation/README.md"] = (NATIVE / "README.md").read_bytes() \
             if (NATIVE / "README.md").exists() else b""
+        files.update(documentation(spec["md"]))
         tmp_fmu = tmp / fmu.name
         with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as z:
             for name, data in files.items():
