@@ -142,3 +142,46 @@ def test_serialising_into_a_short_buffer_is_an_error_and_a_long_one_gets_the_sta
     assert bytes(long_)[n:] == b"\x00" * 64                        # nothing written after
     fmu.freeFMUstate(st)
     close(fmu)
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel", "TowingVehicleNative",
+                                   "TowingCar", "TyreModels"])
+def test_declared_output_dependencies_are_what_the_fmu_computes(built, model):
+    """FMI 2.0, ModelStructure/Outputs: an Unknown without ``dependencies`` depends on
+    every input; ``dependencies=""`` on none.  Measured after a step: every input set to
+    another value, no output of the wheel, the vehicles or the car changes before the
+    next doStep (exact comparison: the same bits), so they declare dependencies="" (before
+    the probe22b session they declared nothing, and a master saw an algebraic loop
+    between the vehicle and the wheel); TyreModels's forces follow its inputs at once and
+    it declares nothing (depends on every input)."""
+    from fmpy.model_description import read_model_description
+    md = read_model_description(built.dir(model))
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    inputs = [v for v in md.modelVariables if v.causality == "input"]
+    fmu, vr = slave(built.dir(model), model)
+    fmu.doStep(0.0, 1e-3)
+    before = fmu.getReal([v.valueReference for v in outputs])
+    fmu.setReal([v.valueReference for v in inputs], [0.5 + 0.1 * i for i in range(len(inputs))])
+    after = fmu.getReal([v.valueReference for v in outputs])
+    close(fmu)
+    moved = {v.name for v, x, y in zip(outputs, before, after) if x != y}
+    declared = {v.name: [d.name for d in md.outputs[i].dependencies]
+                if md.outputs[i].dependencies is not None else None
+                for i, v in enumerate(outputs)}
+    if model == "TyreModels":
+        assert moved and all(declared[n] is None for n in moved), (moved, declared)
+    else:
+        assert moved == set(), moved
+        assert all(d == [] for d in declared.values()), declared
+
+
+def test_fmi3_outputs_declare_no_dependency(built):
+    """The FMI 3.0 TowedWheelNative declares every output (q too) dependencies="" as its
+    FMI 2.0 twin, whose outputs were measured above (FMI 3.0 forbids a get after a set
+    without a doStep between, so the FMI 3.0 FMU cannot be measured)."""
+    import zipfile
+    from xml.etree import ElementTree as ET
+    with zipfile.ZipFile(built.fmu(FMI3)) as z:
+        ms = ET.fromstring(z.read("modelDescription.xml")).find("ModelStructure")
+    outputs = ms.findall("Output")
+    assert outputs and all(o.get("dependencies") == "" for o in outputs)

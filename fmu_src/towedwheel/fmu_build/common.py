@@ -59,6 +59,15 @@ def _child(el: ET.Element, tag: str) -> ET.Element:
     return c
 
 
+# The models no output of which depends on an input at a communication point: every
+# output is the step's end, computed in doStep from the inputs held over the step, so
+# Outputs declare dependencies="" (FMI 2.0: an absent list means "depends on every
+# input", the algebraic loop a master sees between the vehicle and the wheel).  Measured
+# by tests/test_fmi_call_sequences.py (probe22b): an input set after a step changes no
+# output before the next doStep.  Not TyreModels: its forces follow its inputs at once.
+NO_FEEDTHROUGH = ("TowedWheel", "TowingCar", "TowingVehicle")
+
+
 def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     from ..fmu_interface import by_name
 
@@ -101,6 +110,9 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     root.insert(idx + 1, ud)
     # InitialUnknowns: every output (initial = calculated by default)
     ms = _child(root, "ModelStructure")
+    if model in NO_FEEDTHROUGH:
+        for unknown in _child(ms, "Outputs").findall("Unknown"):
+            unknown.set("dependencies", "")
     for old in ms.findall("InitialUnknowns"):
         ms.remove(old)
     init = ET.SubElement(ms, "InitialUnknowns")

@@ -317,8 +317,8 @@ def native_model_description_fmi3(guid: str, variables: Any = None,
         _q_output(mv, q_vr, nq_vr)
         outputs.append(q_vr)
     ms = ET.SubElement(root, "ModelStructure")
-    for vr in outputs:
-        ET.SubElement(ms, "Output", {"valueReference": str(vr)})
+    for vr in outputs:     # no output depends on an input at once (common.NO_FEEDTHROUGH)
+        ET.SubElement(ms, "Output", {"valueReference": str(vr), "dependencies": ""})
     for vr in outputs:
         ET.SubElement(ms, "InitialUnknown", {"valueReference": str(vr)})
     return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(indent="  ",
