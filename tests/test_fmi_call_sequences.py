@@ -116,6 +116,49 @@ def test_null_fmu_state_arguments_are_errors_not_fatal(built, model):
     assert out["psi"] == out["psi"]                                    # finite, not NaN
 
 
+_GETTERS = textwrap.dedent("""
+    import ctypes, json, sys
+    sys.path.insert(0, sys.argv[2])
+    from _fmi import slave
+    fmu, vr = slave(sys.argv[1], sys.argv[3])
+    dll, c, out = fmu.dll, fmu.component, {}
+    ref = (ctypes.c_uint * 1)(9999)
+    other = (ctypes.c_uint * 1)([vr[k] for k in vr if fmu._types[k] != "Real"][0])
+    out["real"] = dll.fmi2GetReal(c, ref, 1, (ctypes.c_double * 1)())
+    out["integer"] = dll.fmi2GetInteger(c, ref, 1, (ctypes.c_int * 1)())
+    out["boolean"] = dll.fmi2GetBoolean(c, ref, 1, (ctypes.c_int * 1)())
+    out["string"] = dll.fmi2GetString(c, ref, 1, (ctypes.c_char_p * 1)())
+    out["set"] = dll.fmi2SetReal(c, ref, 1, (ctypes.c_double * 1)(1.0))
+    out["wrong type"] = dll.fmi2GetReal(c, other, 1, (ctypes.c_double * 1)())
+    out["messages"] = fmu._log.messages
+    out["step"] = dll.fmi2DoStep(c, ctypes.c_double(0.0), ctypes.c_double(1e-3), 1)
+    out["ok"] = dll.fmi2GetReal(c, (ctypes.c_uint * 1)(vr[sys.argv[4]]), 1,
+                                (ctypes.c_double * 1)())
+    print(json.dumps(out))
+""")
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel", "TyreModels"])
+def test_an_unknown_value_reference_is_an_error_in_every_getter(built, model):
+    """fmi2Get{Real,Integer,Boolean,String} of a value reference the FMU does not have,
+    fmi2SetReal of it and fmi2GetReal of a variable of another type: fmi2Error with a message naming it,
+    and the instance goes on (doStep, a valid get: fmi2OK).  Before the probe22b session
+    the pythonfmu FMUs' getters answered fmi2Fatal (pythonfmu's own getters raise) and a
+    later call of the same instance crashed the importer (a segfault); the setters and
+    the native FMUs answered fmi2Error already."""
+    output = "F_y" if model == "TyreModels" else "psi"
+    r = subprocess.run([sys.executable, "-c", _GETTERS, built.dir(model), str(TESTS), model,
+                        output], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    for call in ("real", "integer", "boolean", "string", "set", "wrong type"):
+        assert out[call] == ERROR, (call, out)
+    assert out["step"] == OK and out["ok"] == OK, out
+    errors = [m for st, m in out["messages"] if st == ERROR]
+    assert len([m for m in errors if "9999" in m]) >= 5, out["messages"]
+    assert not any(st == 4 for st, _ in out["messages"]), out["messages"]   # never fatal
+
+
 @pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel"])
 def test_serialising_into_a_short_buffer_is_an_error_and_a_long_one_gets_the_state(
         built, model):
@@ -161,7 +204,8 @@ def test_declared_output_dependencies_are_what_the_fmu_computes(built, model):
     fmu, vr = slave(built.dir(model), model)
     fmu.doStep(0.0, 1e-3)
     before = fmu.getReal([v.valueReference for v in outputs])
-    fmu.setReal([v.valueReference for v in inputs], [0.5 + 0.1 * i for i in range(len(inputs))])
+    fmu.setReal([v.valueReference for v in inputs],
+                [0.5 + 0.1 * i for i in range(len(inputs))])     # in every input's range
     after = fmu.getReal([v.valueReference for v in outputs])
     close(fmu)
     moved = {v.name for v, x, y in zip(outputs, before, after) if x != y}

@@ -9,9 +9,9 @@
  * What: build_fmu.py installs this file, compiled, as binaries/linux64/<model>.so and
  * pythonfmu's wrapper beside it as <model>_pythonfmu.so (SHIM_INNER).  Every fmi2
  * function is forwarded.  After the calls at which the slave may refuse (setup,
- * initialisation, doStep answered with fmi2Discard, set*, setFMUstate, deserialise),
- * the adapter asks the slave for its verdict through fmi2GetInteger on a value
- * reference outside the model description (SHIM_STATUS_VR; the Python side is
+ * initialisation, doStep answered with fmi2Discard, get* and set*, setFMUstate,
+ * deserialise), the adapter asks the slave for its verdict through fmi2GetInteger on a
+ * value reference outside the model description (SHIM_STATUS_VR; the Python side is
  * towedwheel.fmu_common.StatusSlave, which reads and clears it) and returns the worse
  * of the wrapper's status and the verdict.  Messages: the wrapper is instantiated with
  * debug logging on and this adapter forwards to the importer's logger every message of
@@ -381,12 +381,15 @@ fmi2Status fmi2Reset(fmi2Component c)
     return in.Reset(SHIM(c)->inner);
 }
 
+/* the getters ask for the verdict too: an unknown value reference or one of another
+ * type is the slave's fmi2Error (StatusSlave._get; pythonfmu's wrapper alone answered
+ * fmi2Fatal, probe22b session) */
 #define GETTER(T, N)                                                                    \
     fmi2Status fmi2Get##N(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,    \
                           T value[])                                                    \
     {                                                                                   \
         CHECK(c);                                                                       \
-        return in.Get##N(SHIM(c)->inner, vr, nvr, value);                               \
+        return verdict(SHIM(c), in.Get##N(SHIM(c)->inner, vr, nvr, value));             \
     }
 #define SETTER(T, N)                                                                    \
     fmi2Status fmi2Set##N(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,    \

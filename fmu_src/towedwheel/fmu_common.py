@@ -223,12 +223,40 @@ class StatusSlave(Fmi2Slave):
         if len(vrs) == 1 and vrs[0] == STATUS_VR:
             v, self._verdict = self._verdict, 0
             return [v]
-        return super().get_integer(vrs)
+        return self._get(super().get_integer, Integer, vrs, 0)
 
     def get_real(self, vrs: Any) -> list[float]:
         if len(vrs) == 1 and vrs[0] == TIME_VR:
             return [math.nan if self._t_last is None else float(self._t_last)]
-        return super().get_real(vrs)
+        return self._get(super().get_real, Real, vrs, math.nan)
+
+    def get_boolean(self, vrs: Any) -> list[bool]:
+        return self._get(super().get_boolean, Boolean, vrs, False)
+
+    def get_string(self, vrs: Any) -> list[str]:
+        return self._get(super().get_string, String, vrs, "")
+
+    def _get(self, getter: Any, kind: type, vrs: Any, empty: Any) -> list[Any]:
+        """A getter that refuses (fmi2Error, logged; ``empty`` for every value) an unknown
+        value reference or one of another type: pythonfmu's own getters raise, which its
+        wrapper answered with fmi2Fatal, and a later call of the instance could then
+        crash the importer (a segfault, found by the probe22b session)."""
+        self._verdict = 0
+        what = kind.__name__
+        unknown = [vr for vr in vrs if vr not in self.vars]
+        other = [f"{self.vars[vr].name} (value reference {vr}) is a "
+                 f"{type(self.vars[vr]).__name__}" for vr in vrs
+                 if vr in self.vars and not isinstance(self.vars[vr], kind)]
+        if unknown or other:
+            why = (f"unknown value reference(s) {unknown}" if unknown
+                   else f"{', '.join(other)}, not a {what}: use its own getter")
+            self.refuse(f"fmi2Get{what}: {why}")
+            return [empty] * len(vrs)
+        try:
+            return list(getter(vrs))
+        except Exception as exc:  # noqa: BLE001 - never let an exception reach FMI
+            self.refuse(f"fmi2Get{what}: {type(exc).__name__}: {exc}")
+            return [empty] * len(vrs)
 
     # -- variables ---------------------------------------------------------------------
     def _by_causality(self, causality):
