@@ -9,6 +9,7 @@ size.  Calls that could crash the process run in a subprocess of their own.
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 import textwrap
@@ -49,8 +50,10 @@ def test_a_zero_communication_step_is_discard_with_the_state_kept(built, model):
         fmu.doStep(0.0, 1e-3)
         if zero:
             before = fmu.getReal([vr[k] for k in names])
-            assert _status(fmu.doStep, 1e-3, 0.0) == DISCARD
-            assert fmu._log.has(DISCARD, "h = 0 must be > 0"), fmu._log.messages
+            for h in (0.0, -1e-3, math.nan):       # one rule, one message (the vehicles')
+                assert _status(fmu.doStep, 1e-3, h) == DISCARD
+                assert fmu._log.has(DISCARD, f"h = {h:g} must be > 0 and finite"), \
+                    fmu._log.messages
             assert fmu.getReal([vr[k] for k in names]) == before     # exact: unchanged
         for i in range(1, 20):
             fmu.doStep(i * 1e-3, 1e-3)
@@ -68,7 +71,7 @@ def test_a_zero_communication_step_is_discard_in_fmi3(built):
     before = fmu.getFloat64([vr[k] for k in OUTS])
     with pytest.raises(FMICallException) as e:
         fmu.doStep(1e-3, 0.0)
-    assert e.value.status == DISCARD and log.has(DISCARD, "h = 0 must be > 0")
+    assert e.value.status == DISCARD and log.has(DISCARD, "h = 0 must be > 0 and finite")
     assert fmu.getFloat64([vr[k] for k in OUTS]) == before          # exact: unchanged
     fmu.doStep(1e-3, 1e-3)
     fmu.terminate()

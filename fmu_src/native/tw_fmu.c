@@ -202,13 +202,15 @@ int twf_do_step(twf *c, double t, double h)
                    "%sExitInitializationMode first", c->api, c->api, c->api);
     }
     if (!c->core) return ERR(c, "not initialised: %s", c->err);
-    if (h == 0.0) {
+    if (!(h > 0.0 && isfinite(h))) {
         /* FMI 3.0 (fmi3DoStep): "communicationStepSize must be > 0.0"; the wheel's core
-         * takes h = 0 as a step of nothing, so before the probe22b session the wheel
-         * answered OK where the vehicle answered Discard: now every model alike */
+         * takes h = 0 as a step of nothing (and its message for h < 0 says ">= 0"), so
+         * before the probe22b session the wheel answered OK where the vehicle answered
+         * Discard: now every model alike, one message */
         c->discarded = 1;
-        return twf_msg(c, TWF_DISCARD, "%s: doStep(t = %.17g, h = 0) rejected: "
-                       "communication step h = 0 must be > 0", c->model->id, t);
+        return twf_msg(c, TWF_DISCARD, "%s: doStep(t = %.17g, h = %.17g) rejected: "
+                       "communication step h = %g must be > 0 and finite", c->model->id,
+                       t, h, h);
     }
     {
         /* the master's time must be the FMU's (every model: before, the vehicle ignored

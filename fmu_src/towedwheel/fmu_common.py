@@ -359,12 +359,14 @@ class StatusSlave(Fmi2Slave):
             self.refuse(f"fmi2DoStep refused: {what}")
             return False
         t, h, tc = float(current_time), float(step_size), float(self._t_last or 0.0)
-        if h == 0.0:
+        if not (h > 0.0 and math.isfinite(h)):
             # FMI 3.0 (fmi3DoStep): "communicationStepSize must be > 0.0"; the wheel's
             # driver takes h = 0 as a step of nothing (fmi2OK before the probe22b session,
-            # where the vehicles and TyreModels answered fmi2Discard): every slave alike
+            # where the vehicles and TyreModels answered fmi2Discard): every slave alike,
+            # the native FMUs' message (tw_fmu.c)
             self.refuse(f"doStep(t = {current_time}, h = {step_size}) rejected: "
-                        f"communication step h = 0 must be > 0", Fmi2Status.discard)
+                        f"communication step h = {h:g} must be > 0 and finite",
+                        Fmi2Status.discard)
             return False
         tol = max(1e-9 * max(1.0, abs(tc)), 1e-9 * h if math.isfinite(h) else 0.0)
         if not (math.isfinite(t) and abs(t - tc) <= tol):
