@@ -149,3 +149,13 @@ def test_one_version():
     assert importlib.metadata.version("towedwheel") == towedwheel.__version__
     cff = re.search(r"^version:\s*(\S+)", (root / "CITATION.cff").read_text(), re.M)
     assert cff and cff.group(1) == towedwheel.__version__
+
+
+def test_the_package_summary_names_what_it_ships():
+    """The summary pip and the package index show (pyproject's description) names the
+    FMI versions of the FMUs the package builds: before the probe22b session it said
+    "FMI 2.0 FMU" while the package builds FMI 2.0 and 3.0 FMUs and an SSP archive."""
+    import tomllib
+    summary = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["description"]
+    assert "FMI 2.0 and 3.0" in summary and "SSP" in summary, summary
+    assert "\n" not in summary and len(summary) < 200, summary   # one line (Summary field)
