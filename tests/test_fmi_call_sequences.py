@@ -19,7 +19,7 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 from _fmi import Logger3, close, slave, slave3  # noqa: E402
-from conftest import FMI3  # noqa: E402
+from conftest import CAR3, FMI3  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 
 pytestmark = pytest.mark.fmu
@@ -232,3 +232,40 @@ def test_fmi3_outputs_declare_no_dependency(built):
         ms = ET.fromstring(z.read("modelDescription.xml")).find("ModelStructure")
     outputs = ms.findall("Output")
     assert outputs and all(o.get("dependencies") == "" for o in outputs)
+
+
+@pytest.mark.parametrize("model", [FMI3, CAR3])
+def test_fmi3_variable_dependencies_agree_with_the_model_description(built, model):
+    """fmi3GetNumberOfVariableDependencies and fmi3GetVariableDependencies after
+    initialisation: every output (the array q too) 0 dependencies, fmi3OK, as the model
+    description's dependencies=""; an input or parameter, or an output before
+    fmi3ExitInitializationMode (an initial unknown, which depends on every input and
+    parameter), fmi3Error with a message; asking for more than 0 dependencies fmi3Error.
+    Before the probe22b session both answered fmi3Error ("modelDescription.xml gives
+    none") for every variable."""
+    import ctypes
+
+    from fmpy.model_description import read_model_description
+    d = built.dir(model)
+    md = read_model_description(d)
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    others = [v.valueReference for v in md.modelVariables
+              if v.causality in ("input", "parameter")][:3]
+    log = Logger3()
+    fmu, vr = slave3(d, logger=log, init=False)
+    dll, c, n = fmu.dll, fmu.component, ctypes.c_size_t(99)
+    assert dll.fmi3GetNumberOfVariableDependencies(c, outputs[0], ctypes.byref(n)) == ERROR
+    assert log.has(ERROR, "initial unknown")
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    for ref in outputs:
+        n.value = 99
+        assert dll.fmi3GetNumberOfVariableDependencies(c, ref, ctypes.byref(n)) == OK, ref
+        assert n.value == 0, ref
+        assert dll.fmi3GetVariableDependencies(c, ref, None, None, None, None, 0) == OK
+    assert dll.fmi3GetVariableDependencies(c, outputs[0], None, None, None, None, 1) == ERROR
+    for ref in others:
+        assert dll.fmi3GetNumberOfVariableDependencies(c, ref, ctypes.byref(n)) == ERROR
+        assert log.has(ERROR, f"value reference {ref} is not an output")
+    fmu.terminate()
+    fmu.freeInstance()

@@ -380,19 +380,65 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], si
     return st(twf_access(&c->m, vr, nvr, '-', "fmi3SetClock", 0));
 }
 
-STUB(fmi3GetNumberOfVariableDependencies,
-     (fmi3Instance instance, fmi3ValueReference valueReference, size_t *nDependencies),
-     ((void)valueReference, (void)nDependencies),
-     "fmi3GetNumberOfVariableDependencies: no dependency information (modelDescription.xml "
-     "gives none)")
-STUB(fmi3GetVariableDependencies,
-     (fmi3Instance instance, fmi3ValueReference dependent,
-      size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
-      size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[],
-      size_t nDependencies),
-     ((void)dependent, (void)elementIndicesOfDependent, (void)independents,
-      (void)elementIndicesOfIndependents, (void)dependencyKinds, (void)nDependencies),
-     "fmi3GetVariableDependencies: no dependency information")
+/* Dependencies, as modelDescription.xml declares them (dependencies=""): no output (q
+ * too) depends on an input at a communication point, each is the step's end computed
+ * from the inputs held over the step; after initialisation every output has none.
+ * Before it the outputs are initial unknowns, which depend on the inputs and parameters
+ * set in Initialization Mode (their InitialUnknown lists none: every one), so the
+ * functions refuse to answer there.  Before the probe22b session both answered
+ * fmi3Error "modelDescription.xml gives none" whatever the variable. */
+static const char *no_dependencies(const twf *m, fmi3ValueReference vr)
+{
+    int output = (m->model->array && vr == twf_vr_array(m))
+                 || (vr < (unsigned)m->model->nvars && m->model->vars[vr].causality == 'o');
+    if (!output)
+        return "is not an output (the model description lists dependencies of outputs "
+               "only)";
+    if (m->phase != TWF_STEP && m->phase != TWF_TERMINATED)
+        return "is an initial unknown before fmi3ExitInitializationMode: it depends on "
+               "every input and parameter (InitialUnknown); after it, on none";
+    return NULL;
+}
+
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance,
+                                               fmi3ValueReference valueReference,
+                                               size_t *nDependencies)
+{
+    const char *why;
+    INST(instance);
+    if (!nDependencies)
+        return FAIL("fmi3GetNumberOfVariableDependencies: nDependencies is NULL");
+    why = no_dependencies(&c->m, valueReference);
+    if (why)
+        return FAIL("fmi3GetNumberOfVariableDependencies: value reference %u %s",
+                    (unsigned)valueReference, why);
+    *nDependencies = 0;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
+                                       size_t elementIndicesOfDependent[],
+                                       fmi3ValueReference independents[],
+                                       size_t elementIndicesOfIndependents[],
+                                       fmi3DependencyKind dependencyKinds[],
+                                       size_t nDependencies)
+{
+    const char *why;
+    INST(instance);
+    (void)elementIndicesOfDependent;   /* nothing to write: no dependency */
+    (void)independents;
+    (void)elementIndicesOfIndependents;
+    (void)dependencyKinds;
+    why = no_dependencies(&c->m, dependent);
+    if (why)
+        return FAIL("fmi3GetVariableDependencies: value reference %u %s",
+                    (unsigned)dependent, why);
+    if (nDependencies != 0)
+        return FAIL("fmi3GetVariableDependencies: value reference %u has no dependency, "
+                    "%lu asked (fmi3GetNumberOfVariableDependencies)", (unsigned)dependent,
+                    (unsigned long)nDependencies);
+    return fmi3OK;
+}
 
 /* ---------------------------------------------------------------------------------- */
 /* FMU state (tw_fmu.c: version, fingerprint, checksum; the same bytes as FMI 2.0's)  */
