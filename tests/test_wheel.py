@@ -77,6 +77,15 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
         out, err = building.communicate(timeout=600)
     assert building.returncode == 0, f"{wheel_cmd}: {out[-2000:]}\n{err[-4000:]}"
     (whl,) = wheels.glob("towedwheel-*.whl")
+    # one wheel for every Python 3 of the platform (the core is a ctypes library, no
+    # Python C API): tagged py3-none, and pip takes it for the oldest and a newer Python
+    # than the one that built it (before the probe22b session: cp311-cp311, refused by
+    # every other Python); a dry run, nothing fetched
+    assert "-py3-none-" in whl.name, whl.name
+    for version in ("3.10", "3.13"):
+        _run([sys.executable, "-m", "pip", "install", "--dry-run", "-q", "--no-index",
+              "--no-deps", "--only-binary=:all:", "--python-version", version, "--target",
+              str(tmp_path / f"dry{version}"), str(whl)], tmp_path, env)
     # with its dependencies, from the running environment only: nothing fetched
     _run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-index",
           str(whl)], tmp_path, env)
@@ -92,6 +101,10 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
     r = _run(tw + ["build-fmu"], work, env)
     assert {p.name for p in (work / "dist").glob("*.fmu")} >= {"TowedWheel.fmu",
                                                                "TowedWheelNative.fmu"}
+    # the licence the native FMU carries (documentation/licenses/) came with the wheel
+    import zipfile
+    with zipfile.ZipFile(work / "dist" / "TowedWheelNative.fmu") as z:
+        assert z.read("documentation/licenses/license.txt") == (ROOT / "LICENSE").read_bytes()
     r = _run(tw + ["scenario", "list"], work, env)
     names = {line.split()[0] for line in r.stdout.splitlines() if line.strip()}
     shipped = {p.stem for p in (ROOT / "scenarios").glob("*.toml")}
@@ -136,3 +149,13 @@ def test_one_version():
     assert importlib.metadata.version("towedwheel") == towedwheel.__version__
     cff = re.search(r"^version:\s*(\S+)", (root / "CITATION.cff").read_text(), re.M)
     assert cff and cff.group(1) == towedwheel.__version__
+
+
+def test_the_package_summary_names_what_it_ships():
+    """The summary pip and the package index show (pyproject's description) names the
+    FMI versions of the FMUs the package builds: before the probe22b session it said
+    "FMI 2.0 FMU" while the package builds FMI 2.0 and 3.0 FMUs and an SSP archive."""
+    import tomllib
+    summary = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["description"]
+    assert "FMI 2.0 and 3.0" in summary and "SSP" in summary, summary
+    assert "\n" not in summary and len(summary) < 200, summary   # one line (Summary field)
