@@ -164,6 +164,10 @@ def test_cli_benchmark_tyres(tmp_path, capsys):
     named = set(re.findall(r"`([A-Za-z_.0-9]+)`", row.split("|")[2].replace("SET", "table1")))
     named |= {n.replace("table1", "table2") for n in named}
     assert {f.name for f in tmp_path.iterdir()} == named
+    # the "wrote ..." line names every file written (probe22a: benchmark_config.json was
+    # left out of it)
+    (wrote,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith("wrote ")]
+    assert {Path(w).name for w in wrote[len("wrote "):].split(", ")} == named, wrote
     assert main(["benchmark-tyres", "--out", str(tmp_path), "--set", "tm_sS_rel=0.5"]) == 2
     assert "tm_sS_rel" in capsys.readouterr().err
 

@@ -136,7 +136,9 @@ def cmd_benchmark(args: Namespace) -> int:
     wall = time.perf_counter() - t0
     paths = write_outputs(rows, charts, Path(args.out), cfg, wall)
     print(Path(paths["markdown"]).read_text())
-    print(f"wrote {paths['json']}, {paths['markdown']}, "
+    # every file written (benchmark_config.json was left out of this line before the
+    # twenty-second session)
+    print(f"wrote {paths['json']}, {paths['markdown']}, {paths['config']}, "
           + ", ".join(str(p) for p in paths["png"]))
     return 0
 

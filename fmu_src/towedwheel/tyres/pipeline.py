@@ -348,6 +348,6 @@ def write_outputs(rows: list[dict[str, Any]], charts: dict[str, Any] | None, out
     paths["markdown"].write_text(markdown(rows) + f"\n{foot}\n")
     if charts is not None:
         paths["png"] = plot_overlays(charts, out, cfg)
-        (out / "benchmark_config.json").write_text(json.dumps(jsonable(cfg.as_dict()),
-                                                              indent=1))
+        paths["config"] = out / "benchmark_config.json"
+        paths["config"].write_text(json.dumps(jsonable(cfg.as_dict()), indent=1))
     return paths
