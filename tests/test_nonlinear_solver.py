@@ -383,8 +383,10 @@ def test_window_frequency_null_for_decayed_run_with_reason():
     dead = np.exp(-1.0 * t) * np.sin(2 * np.pi * f0 * t)   # e^-48 ~ 1e-21 in the window
     f, note = window_frequency(t, dead, 12.0)
     assert f is None and note.startswith("decayed") and f"{DECAYED:g}" in note
+    # a run that never moved (psi = 0 throughout) did not decay: it says so (probe22a
+    # found it called "decayed")
     f, note = window_frequency(t, np.zeros_like(t), 12.0)
-    assert f is None and note.startswith("decayed")
+    assert f is None and note == "no oscillation: psi is 0 throughout the run"
 
 
 def test_growth_rate_null_comes_with_a_reason():

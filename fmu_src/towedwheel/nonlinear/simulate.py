@@ -227,6 +227,10 @@ def window_frequency(t: np.ndarray, psi: np.ndarray, window: float
     tw, pw = t[sel], psi[sel]
     amp = 0.5 * float(np.ptp(pw)) if len(pw) else 0.0
     peak = float(np.max(np.abs(psi))) if len(psi) else 0.0
+    if not peak > 0.0:
+        # psi = 0 throughout (no disturbance, no hitch motion): nothing decayed (probe22a
+        # found this run's note saying "decayed")
+        return None, "no oscillation: psi is 0 throughout the run"
     if not amp > DECAYED * peak:
         return None, (f"decayed: the amplitude in the window, {amp:.3g} rad, is below "
                       f"{DECAYED:g} of the run's largest |psi|, {peak:.3g} rad")
