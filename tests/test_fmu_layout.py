@@ -9,6 +9,7 @@ platform folders (FMI 2.0: ``linux64``, ``win64``; FMI 3.0: ``x86_64-linux``,
 
 from __future__ import annotations
 
+import re
 import zipfile
 from html.parser import HTMLParser
 from pathlib import Path
@@ -78,3 +79,47 @@ def test_binaries_in_the_standards_platform_folders(built, model):
     for name in binaries:
         _, platform, file = name.split("/")
         assert platform in allowed and file == ident + allowed[platform], name
+
+
+# SI base units of every unit the FMUs declare, written out by hand (FMI 2.0 section
+# 2.2.2 and FMI 3.0 2.4.3: BaseUnit gives the exponents of kg, m, s, A, K, mol, cd, rad)
+_BASE = {"1": {}, "1/s": {"s": -1}, "J": {"kg": 1, "m": 2, "s": -2},
+         "N": {"kg": 1, "m": 1, "s": -2}, "N m": {"kg": 1, "m": 2, "s": -2},
+         "N m s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+         "N s/m": {"kg": 1, "s": -1}, "N s/m^2": {"kg": 1, "m": -1, "s": -1},
+         "N/m^2": {"kg": 1, "m": -1, "s": -2}, "N/rad": {"kg": 1, "m": 1, "s": -2, "rad": -1},
+         "W": {"kg": 1, "m": 2, "s": -3}, "kg": {"kg": 1}, "kg m^2": {"kg": 1, "m": 2},
+         "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s^2": {"m": 1, "s": -2},
+         "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "rad/s^2": {"rad": 1, "s": -2},
+         "s": {"s": 1}}
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", FMI3, CAR, CAR3, "TowedWheel",
+                                   "TowingCar", "TowingVehicle", "TyreModels"])
+def test_every_unit_has_its_si_base_unit(built, model):
+    """Every Unit of UnitDefinitions carries its BaseUnit (an importer converts and
+    checks connected variables by it; before the twenty-second session the units had
+    names only, found by probe22b), with the exponents of the table above, and every
+    unit a variable uses is defined."""
+    root = ET.fromstring(zipfile.ZipFile(built.fmu(model)).read("modelDescription.xml"))
+    got = {}
+    for u in root.findall("./UnitDefinitions/Unit"):
+        b = u.find("BaseUnit")
+        assert b is not None, (model, u.get("name"))
+        got[u.get("name")] = {k: int(v) for k, v in b.attrib.items()}
+    for name, exps in got.items():
+        assert exps == _BASE[name], (model, name, exps)
+    used = {el.get("unit") for el in root.iter() if el.get("unit")}
+    assert used <= set(got), (model, used - set(got))
+
+
+def test_a_unit_outside_the_atoms_is_a_build_error():
+    """base_unit parses only products of its atoms with integer powers: a unit it does
+    not know (km/h) or a power that is not an integer stops the build instead of getting
+    a wrong BaseUnit."""
+    from towedwheel.fmu_build.common import BuildError, base_unit
+    assert base_unit("N m s/rad") == {"kg": 1, "m": 2, "s": -1, "rad": -1}
+    assert base_unit("kg m^2/s^2") == base_unit("J")
+    for bad in ("km/h", "m^0.5", "deg/s"):
+        with pytest.raises(BuildError, match=re.escape(repr(bad))):
+            base_unit(bad)

@@ -10,7 +10,8 @@ from xml.etree import ElementTree as ET
 
 from .. import resources
 
-__all__ = ["SRC", "PKG", "BuildError", "postprocess", "variables_table"]
+__all__ = ["SRC", "PKG", "BuildError", "postprocess", "variables_table", "base_unit",
+           "unit_element"]
 
 SRC = resources.fmu_sources()
 PKG = resources.PKG
@@ -49,6 +50,41 @@ def _vehicle_table():
     from ..vehicle.planar import UNITS
     return _plain_table({"delta": "rad", "a_cmd": "m/s^2", "F_hitch_x": "N", "F_hitch_y": "N"},
                         PlanarCarParams, UNITS)
+
+
+#: the SI base units of the atoms the FMUs' units are written in (FMI 2.0 and 3.0
+#: BaseUnit: exponents of kg, m, s, A, K, mol, cd and rad)
+_ATOMS = {"kg": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1},
+          "N": {"kg": 1, "m": 1, "s": -2}, "J": {"kg": 1, "m": 2, "s": -2},
+          "W": {"kg": 1, "m": 2, "s": -3}, "1": {}}
+_BASE_ORDER = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def base_unit(unit: str) -> dict[str, int]:
+    """The SI base-unit exponents of a unit as the FMUs write it: products of atoms
+    (``_ATOMS``) with integer powers, one ``/`` before the denominator ("N m s/rad" ->
+    kg 1, m 2, s -1, rad -1; "1/s" -> s -1).  A unit of another atom is a BuildError
+    (the table is extended, not guessed), so that every declared unit gets its
+    BaseUnit: an importer converts and checks connected variables by it (FMI 2.0,
+    2.2.2; before the twenty-second session the units had names only)."""
+    num, _, den = unit.partition("/")
+    out: dict[str, int] = {}
+    for sign, part in ((1, num), (-1, den)):
+        for tok in part.split():
+            atom, _, power = tok.partition("^")
+            if atom not in _ATOMS or (power and not power.lstrip("-").isdigit()):
+                raise BuildError(f"unit {unit!r}: '{tok}' is not a product of "
+                                 f"{', '.join(_ATOMS)} with integer powers")
+            for base, e in _ATOMS[atom].items():
+                out[base] = out.get(base, 0) + sign * e * (int(power) if power else 1)
+    return {b: out[b] for b in _BASE_ORDER if out.get(b)}
+
+
+def unit_element(parent: ET.Element, unit: str) -> ET.Element:
+    """``<Unit name=...><BaseUnit .../></Unit>`` under ``parent`` (UnitDefinitions)."""
+    el = ET.SubElement(parent, "Unit", {"name": unit})
+    ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in base_unit(unit).items()})
+    return el
 
 
 def _child(el: ET.Element, tag: str) -> ET.Element:
@@ -104,7 +140,7 @@ def postprocess(xml_bytes: bytes, model: str = "TowedWheel") -> bytes:
     # UnitDefinitions go right after the CoSimulation element
     ud = ET.Element("UnitDefinitions")
     for u in units:
-        ET.SubElement(ud, "Unit", {"name": u})
+        unit_element(ud, u)
     children = list(root)
     idx = [i for i, c in enumerate(children) if c.tag == "CoSimulation"][0]
     root.insert(idx + 1, ud)

@@ -17,7 +17,7 @@ from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 from .. import resources
-from .common import SRC, BuildError, postprocess
+from .common import SRC, BuildError, postprocess, unit_element
 
 __all__ = ["NATIVE", "VARS_HEADER", "NATIVE_ID", "CORE_SOURCES", "CORE_HEADERS",
            "NATIVE_SOURCES", "NATIVE3_SOURCES",
@@ -278,7 +278,7 @@ def native_model_description_fmi3(guid: str, variables: Any = None,
             units.append(v.unit)
     ud = ET.SubElement(root, "UnitDefinitions")
     for u in units:
-        ET.SubElement(ud, "Unit", {"name": u})
+        unit_element(ud, u)
     _log_categories_and_experiment(root, "fmi3", stop)
     mv = ET.SubElement(root, "ModelVariables")
     ET.SubElement(mv, "Float64", {"name": "time", "valueReference": str(time_vr),
@@ -286,7 +286,7 @@ def native_model_description_fmi3(guid: str, variables: Any = None,
                                   "unit": "s", "description": "simulation time (the "
                                   "FMU's communication time)"})
     if "s" not in units:
-        ET.SubElement(ud, "Unit", {"name": "s"})
+        unit_element(ud, "s")
     outputs = []
     for vr, v in enumerate(VARIABLES):
         tag = {"Real": "Float64", "Integer": "UInt64"}.get(v.type, v.type)
