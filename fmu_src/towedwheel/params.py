@@ -46,7 +46,7 @@ except ModuleNotFoundError:  # pragma: no cover
 __all__ = [
     "ParameterError", "TowedWheelParams", "DimensionlessParams",
     "to_dimensionless", "from_dimensionless", "natural_frequency", "damping_rate",
-    "load_params", "read_toml", "params_from_mapping", "dump_params_toml", "apply_overrides",
+    "load_params", "params_meta", "read_toml", "params_from_mapping", "dump_params_toml", "apply_overrides",
     "parse_override", "fmu_start_values", "SPEED_MAX", "INITIAL_RANGES", "stiffness_integral", "stiffness_integral_dimless",
 ]
 
@@ -274,6 +274,12 @@ def params_from_mapping(values: Mapping[str, Any], cls: Any = TowedWheelParams, 
     if base is not None:
         return apply_overrides(base, kwargs)
     return cls(**kwargs)
+
+
+def params_meta(path: str | Path) -> dict[str, Any]:
+    """The ``[meta]`` table of a parameter file (title, source), {} when it has none."""
+    meta = read_toml(Path(path), "parameter file").get("meta", {})
+    return meta if isinstance(meta, dict) else {}
 
 
 def load_params(path: str | Path, cls: type[Any] = TowedWheelParams,

@@ -21,7 +21,7 @@ from typing import Any
 
 from . import resources
 from .cli_common import OutputFolder, ParamsFile
-from .params import ParameterError, fmu_start_values, load_params
+from .params import ParameterError, fmu_start_values, load_params, params_meta
 
 __all__ = ["register", "export_values"]
 
@@ -88,7 +88,7 @@ def cmd_list(args: Namespace) -> int:
     sets = resources.bundled_params()
     width = max(len(name) for name in sets)
     for name, path in sets.items():
-        meta = resources.params_meta(path)
+        meta = params_meta(path)
         print(f"{name:{width}s}  {meta.get('title', '')}")
         if meta.get("source"):
             print(f"{'':{width}s}  source: {meta['source']}")

@@ -23,12 +23,11 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
 
 from .errors import ParameterError
 
 __all__ = ["PKG", "source_root", "fmu_sources", "license_file", "scenario_dir", "params_dir", "dist_dir",
-           "bundled_params", "params_meta", "params_file", "input_file", "output_file",
+           "bundled_params", "params_file", "input_file", "output_file",
            "output_folder", "MissingExtra"]
 
 PKG = Path(__file__).resolve().parent
@@ -91,13 +90,6 @@ class MissingExtra(ImportError):
 def bundled_params() -> dict[str, Path]:
     """The bundled parameter sets: {name (the file's stem): file}, sorted by name."""
     return {f.stem: f for f in sorted(params_dir().glob("*.toml"))}
-
-
-def params_meta(path: str | Path) -> dict[str, Any]:
-    """The ``[meta]`` table of a parameter file (title, source), {} when it has none."""
-    from .params import read_toml
-    meta = read_toml(Path(path), "parameter file").get("meta", {})
-    return meta if isinstance(meta, dict) else {}
 
 
 def params_file(text: str | Path, what: str = "--params") -> Path:
