@@ -17,10 +17,15 @@ from towedwheel.linear import dsubdivision as ds
 from towedwheel.linear.sweeps import rightmost_along_v
 
 
-def test_brush_asymptotes_eq16():
-    Vc, w = long_caster_asymptotes(0.0, 0.0, omega_max=7 * math.pi)
-    assert Vc.size == 3
-    for j in (1, 2, 3):
+@pytest.mark.parametrize("omega_max, count", [(7 * math.pi, 3), (8 * math.pi, 4),
+                                               (6 * math.pi, 3)])
+def test_brush_asymptotes_eq16(omega_max, count):
+    """Eq. (16): V_cr = 1/(2 j pi) at omega = 2 j pi, every j with 2 j pi <= omega_max:
+    an asymptote at omega_max itself is found (probe22a: Fig. 2, scanned to 8 pi, had no
+    j = 4 line: a touching zero on the scan's last point was never a local minimum)."""
+    Vc, w = long_caster_asymptotes(0.0, 0.0, omega_max=omega_max)
+    assert Vc.size == count
+    for j in range(1, count + 1):
         assert Vc[j - 1] == pytest.approx(vcr_brush(j), rel=1e-7)   # V_cr = 1/(2 j pi)
         assert w[j - 1] == pytest.approx(2 * j * math.pi, rel=1e-6)
 

@@ -296,7 +296,7 @@ def saddle_node_L(V: NumOrArray, Sigma: float, zeta: float, B: float) -> list[np
 def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *,
                            omega_max: float = 8 * math.pi,
                            n: int = 8000, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-    """(V_cr, omega) of the Hopf asymptotes for L -> infinity.
+    """(V_cr, omega) of the Hopf asymptotes for L -> infinity, omega in (0, omega_max].
 
     On the limit function D_inf (``charfun.D_limit_L_inf``) a root V of the quadratic in
     V is real either at a sign change of Im V (a crossing) or at a touching zero: for
@@ -310,7 +310,10 @@ def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *,
     _check_scan(omega_max, n=n)
     check_number("value", "tol", "the largest |Im V| of a touching zero", tol,
                  Range(0.0, 1.0, lo_open=True))
-    w = np.linspace(omega_max / n, omega_max, n)
+    # the grid runs two spacings past omega_max, so that an asymptote at omega_max
+    # itself (fig2's j = 4 at 8 pi) is a local minimum inside it: on the grid's last
+    # point it was never found; roots up to omega_max (1 + 1e-6) are kept
+    w = np.linspace(omega_max / n, omega_max * (n + 2) / n, n + 2)
 
     def roots(wv: NumOrArray) -> tuple[NumOrArray, NumOrArray]:
         lam = 1j * np.asarray(wv, dtype=float)
@@ -327,7 +330,7 @@ def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *,
     for branch in (0, 1):
         Vb = roots(w)[branch]
         im = np.abs(Vb.imag)
-        for i in range(1, n - 1):
+        for i in range(1, n + 1):
             if Vb.real[i] <= 0:
                 continue
             if im[i] <= im[i - 1] and im[i] <= im[i + 1]:
@@ -335,7 +338,8 @@ def long_caster_asymptotes(Sigma: float, zeta: float = 0.0, *,
                                       bounds=(w[i - 1], w[i + 1]), method="bounded",
                                       options={"xatol": 1e-13})
                 Vx = roots(res.x)[branch]
-                if abs(Vx.imag) < tol and Vx.real > 0:
+                if (abs(Vx.imag) < tol and Vx.real > 0
+                        and res.x <= omega_max * (1.0 + 1e-6)):
                     Vl.append(float(Vx.real))
                     Wl.append(float(res.x))
     if not Vl:
