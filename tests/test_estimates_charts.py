@@ -58,6 +58,24 @@ def test_label_domains():
     assert c[i, j] == 2
 
 
+def test_boundary_cells_are_not_a_domain():
+    """mut22a: a grid point with a root on the contour gets -1 (``_count_one``: on a
+    boundary, no certified count); a band of such cells is a boundary, not a domain
+    whose number is circled.  Two domains (0 left, 2 right) split by a band of -1 two
+    cells wide (40 cells, far above min_cells): exactly one label each, none for -1,
+    each at a cell of its own count farthest from the others (the band's middle is
+    column 5, the most interior cells of the domains are columns 2 and 7-8)."""
+    c = np.zeros((20, 10), dtype=int)
+    c[:, 4:6] = -1
+    c[:, 6:] = 2
+    labs = label_domains(c)
+    assert sorted(v for _, _, v in labs) == [0, 2]          # exact: one label per domain
+    for i, j, v in labs:
+        assert c[i, j] == v
+    assert {j for _, j, v in labs if v == 0} <= {1, 2} and {j for _, j, v in labs
+                                                            if v == 2} <= {7, 8}
+
+
 def test_fig4_panel_counts_M_inside_island():
     ch = chart_VL(Sigma=2.0, zeta=0.01, B=0.0, V_range=(0.0, 1.0), L_range=(-1.0, 50.0),
                   L_log=10.0, n_grid=(25, 20), n_omega=400, n_L=200, marks={"M": (0.3, 5.0)})

@@ -268,3 +268,67 @@ def test_a_point_that_is_not_dimensionless_params_is_named(bad):
     from towedwheel.params import ParameterError
     with pytest.raises(ParameterError, match="is not a DimensionlessParams"):
         n_unstable(bad)
+
+
+def test_rightmost_at_a_point_on_a_stability_boundary_says_so():
+    """mut22a: rightmost cannot move its region past a root on Re lambda = 0 (every
+    region's n_unstable meets it): roots_in_region flags the error on_axis and
+    rightmost raises it at once.  Unflagged, rightmost moved x0 40 times and said 'no
+    characteristic root found'.  Closed form: zeta = 0, L = 1 + Sigma gives
+    D = (V^2 lambda^2 + 1)(Sigma lambda + 2), roots +-i/V; 1e-3 as in
+    test_root_on_axis_is_reported (the contour's sampling locates the root)."""
+    p = P(V=0.3, L=3.0, Sigma=2.0, zeta=0.0, B=0)
+    with pytest.raises(RootOnContourError, match="on a stability boundary") as e:
+        rightmost(p)
+    assert e.value.on_axis
+    assert abs(abs(e.value.where.imag) - 1 / 0.3) < 1e-3 and abs(e.value.where.real) < 1e-3
+
+
+@pytest.mark.parametrize("x0", [-40.0, -0.5])
+def test_a_root_on_the_counting_line_names_that_line(x0, monkeypatch):
+    """mut22a: the error of a count that cannot be certified names the line it counts
+    right of, Re lambda = x0 (the contour is built at -shift = x0; the message had the
+    wrong sign in a mutation).  At x0 = -40 rounding hides the sign of D (test above);
+    at x0 = -0.5 the tracking's refinement is cut to force the failure there."""
+    from towedwheel.linear import roots as R
+    p = P(V=0.2, L=3, Sigma=1, zeta=0.02, B=0.5)
+    if x0 > -20:
+        monkeypatch.setattr(R, "ROUND_REL", 1e3)        # every step 'uncertified'
+    with pytest.raises(RootOnContourError) as e:
+        count_roots_right_of(p, x0)
+    assert f"line Re lambda = {x0:g} " in str(e.value)
+    assert e.value.where.real == pytest.approx(x0) or abs(e.value.where) > abs(x0)
+
+
+def test_each_derivative_bound_of_the_terms_holds_and_is_attained():
+    """mut22a: _bounds gives |A'| <= dA and |g'| <= dg on Re lambda >= -shift, the parts
+    of _dD_bound (the certified step of the phase tracking).  g(lambda) =
+    2 (L+1) phi_1(-lambda) - 4 phi_2(-lambda) with phi_k(z) = sum_j z^j/(j+k)!, so
+    |g'| <= (L+1) e^max(shift,0) + 4/6 e^max(shift,0), attained at lambda = 0 for L = -1,
+    shift = 0 (4 phi_2'(0) = 4/3! = 2/3): a bound below it (1/3) fails there, which the
+    sampled total bound of the test above does not see (its other terms leave slack).
+    A' = -Sigma s_plus e^-lambda, |A'| = dA on Re lambda = -shift.  g' from the series
+    (60 terms, |lambda| <= 4: cancellation below 1e-14), independent of charfun.phi;
+    1e-12 relative for rounding."""
+    from math import factorial
+
+    from towedwheel.linear.charfun import coefficients
+    from towedwheel.linear.roots import _bounds
+
+    def dphi(z, k):   # d/dz phi_k(z) = sum_{j >= 1} j z^(j-1)/(j+k)!
+        return sum(j * z ** (j - 1) / factorial(j + k) for j in range(1, 60))
+
+    rng = np.random.default_rng(7)
+    for L, S, shift in ((-1.0, 2.0, 0.0), (-1.0, 0.5, 0.7), (3.0, 2.0, 0.0), (-4.0, 1.0, 0.3)):
+        c = coefficients(P(V=0.3, L=L, Sigma=S, zeta=0.01, B=0))
+        _, _, dA, _, dg = _bounds(c, shift)
+        lam = np.concatenate([[0.0, -shift + 0j, -shift + 2j],
+                              rng.uniform(-shift, 4.0, 400) + 1j * rng.uniform(-4, 4, 400)])
+        lam = lam[(lam.real >= -shift) & (np.abs(lam) <= 4.0)]
+        dg_true = np.abs(-2.0 * (L + 1.0) * dphi(-lam, 1) + 4.0 * dphi(-lam, 2))
+        assert np.all(dg_true <= dg * (1.0 + 1e-12)), (L, S, shift)
+        dA_true = np.abs(S * c.s_plus * np.exp(-lam))
+        assert np.all(dA_true <= dA * (1.0 + 1e-12)), (L, S, shift)
+        if L == -1.0 and shift == 0.0:
+            assert dg_true[0] == pytest.approx(dg, rel=1e-12)      # attained at 0: 2/3
+        assert dA_true[1] == pytest.approx(dA, rel=1e-12)          # attained on the line

@@ -336,3 +336,44 @@ def test_stability_changes_along_V_agree_with_the_certified_counts_between_them(
     sides = [ch[0]["from"] > 0] + [c["to"] > 0 for c in ch]
     for a, b, unstable in zip(edges, edges[1:], sides):
         assert (analysis.n_unstable(m, 0.5 * (a + b), L, S, z, B) > 0) == unstable, (a, b)
+
+
+@pytest.mark.parametrize("x0", [-3.0, -1.0, 0.0])
+def test_quasi_polynomial_roots_against_lambert_w(x0):
+    """mut22a: the tyre models' root machinery (charfun.QuasiPolynomial: root radius,
+    certified count, listing) on a quasi-polynomial with roots in closed form:
+    lambda + a + b e^-lambda = 0 is mu e^mu = -b e^a with mu = lambda + a, so the roots
+    are W_k(-b e^a) - a over the branches k of Lambert's W (a = 1, b = 2: one pair near
+    -0.09 +- 2i, the others going left like ln(2/(2 pi k))).  The radius for
+    Re lambda >= x0 (-shift) must hold every such root (it needs the factor e^shift of
+    |e^-lambda|: without it the count at x0 = -3 missed 12 of 14 roots); the count is the
+    number of branches with Re > x0 (exact) and the listing those roots (1e-10: Newton
+    to ~1e-13, scipy's lambertw to rounding).  Branches |k| <= 30 reach Re ~ -4.3."""
+    from scipy.special import lambertw
+
+    from towedwheel.tyres.charfun import QuasiPolynomial
+    a, b = 1.0, 2.0
+    w = np.array([lambertw(-b * math.exp(a), k) - a for k in range(-30, 31)])
+    assert np.all(np.abs(w + a + b * np.exp(-w)) < 1e-12 * (1 + np.abs(w)))
+    right = w[w.real > x0]
+    q = QuasiPolynomial([a, 1.0], [b])
+    assert np.all(np.abs(w[w.real >= x0]) < q.radius(-x0))
+    assert q.count_right_of(x0) == right.size
+    got = q.roots_in_region(x0)
+    assert got.size == right.size
+    for r in right:
+        assert np.min(np.abs(got - r)) < 1e-10 * (1 + abs(r))
+
+
+@pytest.mark.parametrize("p, r", [([1.0, 1.0], [0.0, 2.0]), ([1.0, 1.0], [1.0, 0.0, 1.0]),
+                                  ([2.0, 0.0, 1.0], [0.0, 0.0, 0.5])])
+def test_a_neutral_or_advanced_quasi_polynomial_is_refused(p, r):
+    """mut22a: the root machinery needs a retarded quasi-polynomial (deg r < deg p: then
+    D ~ p's leading term far out and the root radius exists); with deg r >= deg p
+    (neutral, e.g. lambda + 1 + 2 lambda e^-lambda) infinitely many roots lie in a
+    vertical strip, or (advanced) go to the right: no radius exists and the count would
+    be wrong; refused.  With deg p raised to deg r + 1 (retarded) it is taken."""
+    from towedwheel.tyres.charfun import QuasiPolynomial
+    with pytest.raises(ValueError, match="neutral or advanced"):
+        QuasiPolynomial(p, r)
+    QuasiPolynomial(p + [0.0] * (len(r) - len(p)) + [1.0], r)      # retarded
