@@ -410,3 +410,28 @@ def test_set_label_names_a_bundled_set_at_its_values_only():
     assert set_label(dict(rig, mu_s=rig["mu_s"] * 0.995)) is None
     assert set_label(dict(rig, l=0.2)) is None
     assert set_label(dict(rig, l=0.2), ignore=("v", "l")) == "rig of Table 2"
+
+
+def test_region_mesh_limit_takes_each_folds_standard_error():
+    """mut22a: micro_shimmy_region's mesh limit passes each fold's fit standard error to
+    extrapolate_in_mesh (floored at 1e-6, which only keeps the weights finite): with
+    folds on the line f = 0.35 + 1.5 h (h = 1/(n - 1), no scatter) and equal stated
+    errors s, the fit's error of the limit (``stat``, the uncertainty when it exceeds the
+    spread of the other limits) is the textbook intercept error s sqrt(S2/(N S2 - S1^2))
+    (1e-3: the fitted order is 1 to the golden search's tolerance, as in
+    test_mesh_limit_standard_error_is_the_intercepts); a fold without fold_v is left
+    out, and a zero stated error becomes the floor's 1e-6 (the same closed form)."""
+    from towedwheel.scenarios.micro_shimmy_region import _mesh_limit
+    ns = np.array([100, 150, 200, 300, 400])
+    h = 1.0 / (ns - 1)
+    N, S1, S2 = ns.size, float(h.sum()), float((h * h).sum())
+    for s, floor in ((3e-4, 3e-4), (0.0, 1e-6)):
+        folds = [{"n": int(n), "fold_v": 0.35 + 1.5 * hh, "fit_stderr": s}
+                 for n, hh in zip(ns, h)] + [{"n": 60, "error": "no fold"}]
+        lim = _mesh_limit(folds)
+        assert lim["n"] == ns.tolist()
+        assert lim["limit"] == pytest.approx(0.35, abs=1e-9)
+        se = floor * np.sqrt(S2 / (N * S2 - S1 * S1))
+        assert lim["stat"] == pytest.approx(se, rel=1e-3), s
+        if s > 0:
+            assert lim["uncertainty"] == pytest.approx(se, rel=1e-3)

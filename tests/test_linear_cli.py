@@ -357,3 +357,62 @@ def test_roots_exit_statuses_are_the_ones_docs_cli_gives(capsys):
     assert len(err.strip().splitlines()) == 1 and "stability boundary" in err
     # exit 1 of a refused listing: test_roots.py, test_a_listing_beyond_the_collocation_cap
     assert "exit status 1" in para and "exit status 2" in para
+
+
+def _rows(path):
+    import csv
+    with path.open() as fh:
+        r = list(csv.reader(fh))
+    return r[0], [[float(x) for x in row] for row in r[1:]]
+
+
+def test_chart_fig8a_files_hold_what_their_headers_say(tmp_path, table2_path):
+    """mut22a: fig8a_hopf.csv (v_m_s, l_m, omega, f_hz) and fig8a_estimate_eq17.csv
+    (l_m, v_lo_m_s, v_hi_m_s) checked by value, not only by header.  Each Hopf row is a
+    root of (14) on the imaginary axis at its own point: D(i omega) = 0 at
+    to_dimensionless(rig at v, l) (charfun's D, not the D-subdivision's quadratic in V
+    that found it), to 1e-6 of the sum of the moduli of D's terms (_D_scale; the
+    crossing is kept when |Im V| < 1e-7 (1 + |V|)); its f_hz is the dimensional frequency
+    omega v/(2a)/(2 pi) (1e-12: one product).  Each estimate row is eq. (17) at its l:
+    v_lo = a omega_n(l)/pi, v_hi = 2 v_lo (1e-12)."""
+    import math
+
+    import numpy as np
+
+    from towedwheel.linear.charfun import D, coefficients
+    from towedwheel.linear.roots import _D_scale
+    from towedwheel.params import load_params, natural_frequency, to_dimensionless
+    base = load_params(table2_path)
+    assert main(["chart", "--figure", "fig8a", "--params", str(table2_path), "--grid", "4",
+                 "4", "--v-max", "1.0", "--l-max", "0.6", "--no-progress", "--out",
+                 str(tmp_path)]) == 0
+    head, rows = _rows(tmp_path / "fig8a_hopf.csv")
+    assert head == ["v_m_s", "l_m", "omega", "f_hz"] and len(rows) > 50
+    for v, l, w, f in rows[:: max(1, len(rows) // 40)]:
+        d = to_dimensionless(base.replace(v=v, l=l))
+        c = coefficients(d)
+        assert abs(D(1j * w, d)) < 1e-6 * float(_D_scale(c, 0.0, np.array(w))), (v, l, w)
+        assert f == pytest.approx(w * v / (2 * base.a) / (2 * math.pi), rel=1e-12)
+    head, rows = _rows(tmp_path / "fig8a_estimate_eq17.csv")
+    assert head == ["l_m", "v_lo_m_s", "v_hi_m_s"] and rows
+    for l, lo, hi in rows:
+        wn = natural_frequency(base.replace(l=l))
+        assert lo == pytest.approx(base.a * wn / math.pi, rel=1e-12)
+        assert hi == pytest.approx(2 * lo, rel=1e-12)
+
+
+def test_chart_counts_file_holds_the_certified_count_at_each_point(tmp_path):
+    """mut22a: FIGURE_counts.csv (V, L, n_unstable) checked by value: each row's V and L
+    lie on the chart (0 < V <= V_max, L_min <= L <= L_max) and its n_unstable is the
+    certified count at (V, L) recomputed (exact: the same argument principle, an
+    integer), so a row with V and L swapped or a count of another cell fails."""
+    from towedwheel.linear.roots import n_unstable
+    from towedwheel.params import DimensionlessParams as P
+    assert main(["chart", "--figure", "custom", "--Sigma", "2", "--zeta", "0.01", "--V-max",
+                 "0.5", "--L-max", "20", "--grid", "4", "4", "--no-progress", "--out",
+                 str(tmp_path)]) == 0
+    head, rows = _rows(tmp_path / "custom_counts.csv")
+    assert head == ["V", "L", "n_unstable"] and len(rows) == 16
+    for V, L, n in rows:
+        assert 0 < V <= 0.5 and -1.0 <= L <= 20.0, (V, L)
+        assert n == n_unstable(P(V=V, L=L, Sigma=2.0, zeta=0.01, B=0.0)), (V, L)
