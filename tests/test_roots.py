@@ -304,9 +304,10 @@ def test_each_derivative_bound_of_the_terms_holds_and_is_attained():
     """mut22a: _bounds gives |A'| <= dA and |g'| <= dg on Re lambda >= -shift, the parts
     of _dD_bound (the certified step of the phase tracking).  g(lambda) =
     2 (L+1) phi_1(-lambda) - 4 phi_2(-lambda) with phi_k(z) = sum_j z^j/(j+k)!, so
-    |g'| <= (L+1) e^max(shift,0) + 4/6 e^max(shift,0), attained at lambda = 0 for L = -1,
-    shift = 0 (4 phi_2'(0) = 4/3! = 2/3): a bound below it (1/3) fails there, which the
-    sampled total bound of the test above does not see (its other terms leave slack).
+    |g'| <= (|L+1| + 4/6) e^max(shift,0) (|phi_1'| <= 1/2, |phi_2'| <= 1/6), attained
+    at lambda = 0 for L = -1, shift = 0 (4 phi_2'(0) = 4/3! = 2/3): a bound below it
+    (1/3) fails there, which the sampled total bound of the test above does not see (its
+    other terms leave slack).
     A' = -Sigma s_plus e^-lambda, |A'| = dA on Re lambda = -shift.  g' from the series
     (60 terms, |lambda| <= 4: cancellation below 1e-14), independent of charfun.phi;
     1e-12 relative for rounding."""

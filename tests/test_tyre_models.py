@@ -348,7 +348,7 @@ def test_quasi_polynomial_roots_against_lambert_w(x0):
     Re lambda >= x0 (-shift) must hold every such root (it needs the factor e^shift of
     |e^-lambda|: without it the count at x0 = -3 missed 12 of 14 roots); the count is the
     number of branches with Re > x0 (exact) and the listing those roots (1e-10: Newton
-    to ~1e-13, scipy's lambertw to rounding).  Branches |k| <= 30 reach Re ~ -4.3."""
+    to ~1e-13, scipy's lambertw to rounding).  Branches |k| <= 30 reach Re ~ -4.5."""
     from scipy.special import lambertw
 
     from towedwheel.tyres.charfun import QuasiPolynomial
