@@ -42,7 +42,7 @@ def test_a_zero_communication_step_is_discard_with_the_state_kept(built, model):
     FMUs refuse it too).  Before the probe22b session the towed-wheel FMUs answered OK
     (their driver takes h = 0 as a step of nothing) where the vehicles answered Discard:
     now every FMU answers Discard with a message, and the run goes on bitwise as if the
-    call had not been made."""
+    call had not been made.  h = inf likewise (the message's "and finite"; mut22b)."""
     names = OUTS if model != "TowingVehicleNative" else ("X", "Y", "psi_c", "U")
     runs = []
     for zero in (False, True):
@@ -50,7 +50,8 @@ def test_a_zero_communication_step_is_discard_with_the_state_kept(built, model):
         fmu.doStep(0.0, 1e-3)
         if zero:
             before = fmu.getReal([vr[k] for k in names])
-            for h in (0.0, -1e-3, math.nan):       # one rule, one message (the vehicles')
+            # one rule, one message (the vehicles'); h = inf too: "> 0 and finite"
+            for h in (0.0, -1e-3, math.nan, math.inf):
                 assert _status(fmu.doStep, 1e-3, h) == DISCARD
                 assert fmu._log.has(DISCARD, f"h = {h:g} must be > 0 and finite"), \
                     fmu._log.messages
@@ -92,6 +93,11 @@ _NULLS = textwrap.dedent("""
     out["serialize"] = dll.fmi2SerializeFMUstate(c, None, buf, 64)
     out["free"] = dll.fmi2FreeFMUstate(c, None)
     out["get"] = dll.fmi2GetFMUstate(c, None)
+    out["deserialize"] = dll.fmi2DeSerializeFMUstate(c, buf, 64, None)
+    out["deserialize bytes"] = dll.fmi2DeSerializeFMUstate(c, None, 64,
+                                                           ctypes.byref(ctypes.c_void_p()))
+    null = ctypes.c_void_p()          # FMI 2.0: "If a null pointer is provided, the call
+    out["free null state"] = dll.fmi2FreeFMUstate(c, ctypes.byref(null))   # is ignored"
     out["messages"] = fmu._log.messages
     fmu.doStep(1e-3, 1e-3)            # the instance still steps
     out["psi"] = fmu.getReal([vr["psi"]])[0]
@@ -107,15 +113,19 @@ def test_null_fmu_state_arguments_are_errors_not_fatal(built, model):
     Before the probe22b session the pythonfmu FMUs answered fmi2Fatal (pythonfmu's
     wrapper handed the NULL to Python) and fmi2FreeFMUstate(NULL) was a segfault of the
     importer (the status adapter now checks the arguments); the native FMUs answered
-    fmi2Error already."""
+    fmi2Error already.  fmi2DeSerializeFMUstate given a NULL buffer or FMUstate pointer:
+    fmi2Error too; fmi2FreeFMUstate of a pointer to a NULL state: fmi2OK, nothing done
+    (FMI 2.0: "If a null pointer is provided, the call is ignored"; mut22b)."""
     r = subprocess.run([sys.executable, "-c", _NULLS, built.dir(model), str(TESTS), model],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]           # no segfault (-11 before)
     out = json.loads(r.stdout.strip().splitlines()[-1])
-    for call in ("set", "size", "serialize", "free", "get"):
+    for call in ("set", "size", "serialize", "free", "get", "deserialize",
+                 "deserialize bytes"):
         assert out[call] == ERROR, (call, out)
+    assert out["free null state"] == OK, out
     assert not any(st == 4 for st, _ in out["messages"]), out["messages"]   # never fatal
-    assert len([m for st, m in out["messages"] if st == ERROR]) >= 5, out["messages"]
+    assert len([m for st, m in out["messages"] if st == ERROR]) >= 7, out["messages"]
     assert out["psi"] == out["psi"]                                    # finite, not NaN
 
 
@@ -126,7 +136,8 @@ _GETTERS = textwrap.dedent("""
     fmu, vr = slave(sys.argv[1], sys.argv[3])
     dll, c, out = fmu.dll, fmu.component, {}
     ref = (ctypes.c_uint * 1)(9999)
-    other = (ctypes.c_uint * 1)([vr[k] for k in vr if fmu._types[k] != "Real"][0])
+    out["other"] = [k for k in vr if fmu._types[k] != "Real"][0]
+    other = (ctypes.c_uint * 1)(vr[out["other"]])
     out["real"] = dll.fmi2GetReal(c, ref, 1, (ctypes.c_double * 1)())
     out["integer"] = dll.fmi2GetInteger(c, ref, 1, (ctypes.c_int * 1)())
     out["boolean"] = dll.fmi2GetBoolean(c, ref, 1, (ctypes.c_int * 1)())
@@ -144,7 +155,8 @@ _GETTERS = textwrap.dedent("""
 @pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel", "TyreModels"])
 def test_an_unknown_value_reference_is_an_error_in_every_getter(built, model):
     """fmi2Get{Real,Integer,Boolean,String} of a value reference the FMU does not have,
-    fmi2SetReal of it and fmi2GetReal of a variable of another type: fmi2Error with a message naming it,
+    fmi2SetReal of it and fmi2GetReal of a variable of another type: fmi2Error with a
+    message naming it (the variable of another type by its name, mut22b),
     and the instance goes on (doStep, a valid get: fmi2OK).  Before the probe22b session
     the pythonfmu FMUs' getters answered fmi2Fatal (pythonfmu's own getters raise) and a
     later call of the same instance crashed the importer (a segfault); the setters and
@@ -159,6 +171,11 @@ def test_an_unknown_value_reference_is_an_error_in_every_getter(built, model):
     assert out["step"] == OK and out["ok"] == OK, out
     errors = [m for st, m in out["messages"] if st == ERROR]
     assert len([m for m in errors if "9999" in m]) >= 5, out["messages"]
+    # the wrong type's message names the variable (its name, not only its value
+    # reference) and the type asked for, in every FMU (the native ones' words and
+    # fmu_common's differ)
+    assert any(out["other"] in m and "fmi2GetReal" in m and "not" in m
+               for m in errors if "9999" not in m), out["messages"]
     assert not any(st == 4 for st, _ in out["messages"]), out["messages"]   # never fatal
 
 
@@ -240,7 +257,8 @@ def test_fmi3_variable_dependencies_agree_with_the_model_description(built, mode
     initialisation: every output (the array q too) 0 dependencies, fmi3OK, as the model
     description's dependencies=""; an input or parameter, or an output before
     fmi3ExitInitializationMode (an initial unknown, which depends on every input and
-    parameter), fmi3Error with a message; asking for more than 0 dependencies fmi3Error.
+    parameter), fmi3Error with a message; asking for more than 0 dependencies fmi3Error;
+    after fmi3Terminate the outputs' answer is that after initialisation (mut22b).
     Before the probe22b session both answered fmi3Error ("modelDescription.xml gives
     none") for every variable."""
     import ctypes
@@ -268,4 +286,10 @@ def test_fmi3_variable_dependencies_agree_with_the_model_description(built, mode
         assert dll.fmi3GetNumberOfVariableDependencies(c, ref, ctypes.byref(n)) == ERROR
         assert log.has(ERROR, f"value reference {ref} is not an output")
     fmu.terminate()
+    # Terminated: the outputs keep their last values and still depend on nothing
+    for ref in outputs:
+        n.value = 99
+        assert dll.fmi3GetNumberOfVariableDependencies(c, ref, ctypes.byref(n)) == OK, ref
+        assert n.value == 0, ref
+        assert dll.fmi3GetVariableDependencies(c, ref, None, None, None, None, 0) == OK
     fmu.freeInstance()

@@ -64,6 +64,50 @@ def test_the_documentation_has_its_entry_point_and_the_licence(built, model):
     assert {f"documentation/{link}" for link in cells.links} <= names, cells.links
 
 
+class _Rows(HTMLParser):
+    """The table rows of a page, each the list of its cells' text ("" for an empty
+    cell)."""
+
+    def __init__(self):
+        super().__init__()
+        self.rows, self._cell = [], None
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "tr":
+            self.rows.append([])
+        elif tag in ("td", "th"):
+            self._cell = ""
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell += data
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th") and self._cell is not None:
+            self.rows[-1].append(self._cell)
+            self._cell = None
+
+
+@pytest.mark.parametrize("model", NATIVE)
+def test_the_documentations_table_is_the_model_descriptions_variables(built, model):
+    """documentation/index.html's table, row by row, against modelDescription.xml read by
+    fmpy (the reference: its own parser of both FMI versions): the variable's name,
+    causality, unit (FMI 2.0: on the Real element; FMI 3.0: the variable's attribute)
+    and description, in the description's order (mut22b: the columns were unchecked)."""
+    from fmpy.model_description import read_model_description
+    with zipfile.ZipFile(built.fmu(model)) as z:
+        page = z.read("documentation/index.html").decode("utf-8")
+    md = read_model_description(str(built.fmu(model)))
+    rows = _Rows()
+    rows.feed(page)
+    assert rows.rows[0] == ["variable", "causality", "unit", "description"], rows.rows[0]
+    want = [[v.name, v.causality, v.unit or "", v.description or ""]
+            for v in md.modelVariables]
+    assert rows.rows[1:] == want
+    # the table is not empty of what it documents: units and descriptions are there
+    assert sum(1 for r in want if r[2]) >= 5 and sum(1 for r in want if r[3]) >= 5, want
+
+
 @pytest.mark.parametrize("model", NATIVE)
 def test_binaries_in_the_standards_platform_folders(built, model):
     """Every file under binaries/ is <platform>/<modelIdentifier>.{so,dll} with a

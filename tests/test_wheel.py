@@ -82,6 +82,12 @@ def test_wheel_in_a_fresh_venv_outside_the_tree(tmp_path):
     # than the one that built it (before the probe22b session: cp311-cp311, refused by
     # every other Python); a dry run, nothing fetched
     assert "-py3-none-" in whl.name, whl.name
+    # and for this platform only: the core is a compiled library (a py3-none-any wheel
+    # installs on every platform and fails at import with no core); the tag is the
+    # interpreter's platform as PEP 425 spells it (sysconfig's, '-' and '.' as '_')
+    import sysconfig
+    plat = sysconfig.get_platform().replace("-", "_").replace(".", "_")
+    assert whl.name.endswith(f"-py3-none-{plat}.whl"), (whl.name, plat)
     for version in ("3.10", "3.13"):
         _run([sys.executable, "-m", "pip", "install", "--dry-run", "-q", "--no-index",
               "--no-deps", "--only-binary=:all:", "--python-version", version, "--target",
