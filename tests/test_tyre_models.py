@@ -377,3 +377,42 @@ def test_a_neutral_or_advanced_quasi_polynomial_is_refused(p, r):
     with pytest.raises(ValueError, match="neutral or advanced"):
         QuasiPolynomial(p, r)
     QuasiPolynomial(p + [0.0] * (len(r) - len(p)) + [1.0], r)      # retarded
+
+
+@pytest.mark.parametrize("method", ["count_right_of", "roots_in_region"])
+@pytest.mark.parametrize("q", [([1.0, 1.0], [2.0]), ([2.0, 3.0, 1.0], None)],
+                         ids=["retarded", "polynomial"])
+@pytest.mark.parametrize("bad", [math.inf, math.nan, -math.inf, -1e9, -800.0, "0", True])
+def test_the_tyre_root_machinery_checks_the_left_edge_x0(bad, q, method):
+    """probe22c: QuasiPolynomial took x0 unchecked while eq. (14)'s roots got
+    ``_check_x0`` (probe22a): inf counted 0 roots and listed an empty 'complete' list,
+    nan was a LinAlgError (a polynomial: 0 roots), -1e9 an OverflowError.  The same rule
+    now: x0 a finite number in [X0_MIN, inf), refused in one ParameterError naming it."""
+    from towedwheel.params import ParameterError
+    from towedwheel.tyres.charfun import QuasiPolynomial
+    with pytest.raises(ParameterError, match=r"x0 = .* \[-700, inf\)"):
+        getattr(QuasiPolynomial(*q), method)(bad)
+
+
+def test_the_tyre_listing_stops_at_the_collocation_cap(monkeypatch):
+    """probe22c: QuasiPolynomial.roots_in_region grew its collocation size M by 1.5x six
+    times without ``linear.roots.M_MAX`` (eq. (14)'s cap: past it a listing runs for
+    minutes and then fails).  The candidates are emptied so that the listing must grow M,
+    and the cap lowered to 30 (the first M is 20): no collocation above the cap is built,
+    and the RootListError names the count and M_MAX."""
+    from towedwheel.errors import RootListError
+    from towedwheel.linear import roots as R
+    from towedwheel.tyres.charfun import QuasiPolynomial
+    sizes = []
+
+    def no_candidates(p, r, M):
+        sizes.append(M)
+        return np.zeros(0, dtype=complex)
+
+    monkeypatch.setattr(R, "M_MAX", 30)
+    monkeypatch.setattr(R, "spectral_candidates_qp", no_candidates)
+    q = QuasiPolynomial([1.0, 1.0], [2.0])
+    with pytest.raises(RootListError, match=r"counts \d+ right of Re lambda = -1, .*"
+                       r"M_MAX = 30"):
+        q.roots_in_region(-1.0)
+    assert sizes and max(sizes) <= 30

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.polynomial import polynomial as P
 
 from ..linear import roots as _roots
+from ..errors import RootListError
 from ..linear.roots import RootOnContourError
 from ..numeric import NumOrArray
 from ..params import DimensionlessParams
@@ -107,6 +108,11 @@ class QuasiPolynomial:
 
     # roots
     def count_right_of(self, x0: float = 0.0) -> int:
+        """Certified number of roots with Re lambda > x0, a finite number in
+        [X0_MIN, inf) (``linear.roots``' rule: ParameterError otherwise)."""
+        # the same check as eq. (14)'s: inf counted 0, nan was a LinAlgError, -1e9 an
+        # OverflowError (e^-x0 of the bounds); a polynomial took nan as 'no root'
+        x0 = _roots._check_x0(x0)
         if self.is_polynomial:
             z = self.eigenvalues()
             return int(np.sum(z.real > x0))
@@ -130,7 +136,13 @@ class QuasiPolynomial:
         return z, ok
 
     def roots_in_region(self, x0: float = -1.0) -> np.ndarray:
-        """All roots with Re > x0 (certified complete against the argument principle)."""
+        """All roots with Re > x0 (certified complete against the argument principle).
+
+        x0 as ``count_right_of``; the collocation grows to ``linear.roots.M_MAX`` at most,
+        beyond it (or when Newton leaves roots unfound) a RootListError names the count.
+        """
+        # inf gave an empty list called complete, nan a LinAlgError (as eq. (14)'s did)
+        x0 = _roots._check_x0(x0)
         if self.is_polynomial:
             z = self.eigenvalues()
             z = z[z.real > x0]
@@ -140,6 +152,9 @@ class QuasiPolynomial:
         M = int(min(400, max(20, math.ceil(0.6 * R) + 16)))
         good = np.zeros(0, dtype=complex)
         for _ in range(6):
+            # the cap of eq. (14)'s listing: past it a listing takes minutes, then fails
+            if M > _roots.M_MAX:
+                break
             cand = _roots.spectral_candidates_qp(self.p, self.r, M)
             near = cand[(cand.real > x0 - 1.0) & (np.abs(cand) < 1.5 * R + 2.0)]
             z, ok = self.newton(near)
@@ -148,8 +163,13 @@ class QuasiPolynomial:
                 break
             M = int(M * 1.5) + 4
         if good.size != target:
-            raise RuntimeError(f"found {good.size} roots right of {x0}, the argument "
-                               f"principle counts {target}")
+            why = (f"the collocation would need more than M_MAX = {_roots.M_MAX} points "
+                   f"(the roots lie out to |lambda| = {R:.3g})" if M > _roots.M_MAX else
+                   f"Newton's method from the spectral candidates (M = {M}) found "
+                   f"{good.size}")
+            raise RootListError(f"the roots of the quasi-polynomial could not all be "
+                                f"listed: the argument principle counts {target} right "
+                                f"of Re lambda = {x0:g}, but {why}")
         return good[np.lexsort((-good.imag, -good.real))]
 
     def analyse(self) -> LinearResult:
