@@ -810,3 +810,49 @@ def test_fig8bcde_slip_panel_draws_the_slip_columns(tmp_path, monkeypatch):
              if not ln.get_label().startswith("_")}
     assert drawn == {"large disturbance": [6.0] * 4, "down-sweep": [8.0] * 4,
                      "up-sweep": [7.0] * 4}
+
+
+def test_a_sweep_reports_the_accuracy_monitor_of_each_speed(built):
+    """probe22c: the state-carrying sweeps (rig_speed_sweep's, rig_bifurcation's
+    sweeps.json) kept no FMU output energy_residual (null at every speed, though the FMU
+    has it) and no warning (accuracy_warning false at every speed), and run_fmu counted
+    only the energy residual's warning: at the rig of Table 2 (l = 0.3 m) at 0.1 m/s the
+    FMU warns at 2.65 s that the error estimate of the slip power (0.55) is above
+    accuracy, and the window block said accuracy_warning false.  Now each speed's block
+    has the FMU's energy_residual (finite) and its accuracy warnings: the first speed's,
+    not the second's (the FMU warns once per instance)."""
+    from towedwheel.importer import unzipped
+    from towedwheel.params import load_params
+    from towedwheel.scenarios.rig_sweep import sequential_sweep
+    p = load_params(ROOT / "scenarios/params/table2_rig.toml").replace(l=0.3)
+    params = {k: getattr(p, k) for k in p.__dataclass_fields__ if k != "v"}
+    d = unzipped(built.fmu(), warm=False)
+    res = sequential_sweep(d, params, [0.1, 0.2], psidot0=-1e-4, t_end=3.0, h=0.01,
+                           window=1.0, kick_w=1e-3)
+    assert [r["accuracy_warning"] for r in res] == [True, False]
+    assert all(isinstance(r["energy_residual"], float)
+               and math.isfinite(r["energy_residual"]) for r in res)
+
+
+def test_every_accuracy_warning_of_the_core_is_one():
+    """probe22c: the scenarios' accuracy_warning is any of the accuracy monitor's
+    warnings (twcore.c's texts: error estimate above accuracy, energy residual above
+    energy_tolerance, the companion diverged, the relaxation at its cap, a speed below
+    v_min's mesh), not only the energy residual's; the friction-limit warning (the
+    model's range) and a message of another status are not."""
+    from towedwheel.scenarios.fmu_runner import accuracy_warnings
+    core = ["error estimate 0.545 of the mean slip power at t = 2.66 s is above accuracy "
+            "= 0.02 (...): the results are less accurate than asked for (warned once)",
+            "energy residual 1e-3 J at t = 5 s is 0.01 of the dissipated energy 0.1 J, "
+            "above energy_tolerance = 0.005: the results are less accurate than asked "
+            "for; lower dt or cfl, or raise n (warned once)",
+            "error estimate: the companion run (n = 300, dt = 1e-5 s) diverged at t = 1 s "
+            "while this run (n = 150) did not: the results are not converged",
+            "the sliding relaxation stopped at its cap of 151 sweeps before the friction "
+            "equilibrium in 3 step(s) by t = 2 s",
+            "the hitch speed 0.05 m/s at t = 1 s is below the speed range the mesh was "
+            "chosen for (...): the results may be less accurate than asked for"]
+    other = [(1, "the lateral force |F_y| reached 3 N by t = 1 s, above the friction "
+                 "limit mu_s F_z = 2 N that the contact patch can hold"),
+             (3, core[0])]
+    assert accuracy_warnings([(1, m) for m in core] + other) == core

@@ -17,7 +17,19 @@ import numpy as np
 from ..importer import FmuError, FmuLog, restore_fmpy_logger
 from ..params import TowedWheelParams, fmu_start_values
 
-__all__ = ["run_fmu"]
+__all__ = ["run_fmu", "accuracy_warnings"]
+
+#: what the accuracy monitor's warnings say (twcore.c): the error estimate above
+#: accuracy, the companion run diverged, the relaxation at its cap, a speed below v_min's
+#: mesh, the energy residual above energy_tolerance; the friction-limit warning is not
+#: one (the model's range, not the solution's accuracy)
+_ACCURACY_MARKERS = ("above accuracy", "above energy_tolerance", "results are not converged",
+                     "relaxation stopped at its cap", "less accurate than asked")
+
+
+def accuracy_warnings(messages: list[tuple[int, str]]) -> list[str]:
+    """The accuracy monitor's warnings among an FMU's (status, text) messages."""
+    return [m for st, m in messages if st == 1 and any(k in m for k in _ACCURACY_MARKERS)]
 
 
 def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
@@ -58,6 +70,7 @@ def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
                        f"{said}")
     out: dict[str, Any] = {name: np.asarray(res[name]) for name in res.dtype.names}
     # the FMU's accuracy monitor: its warning (once per run), for the summaries
-    out["accuracy_warnings"] = [m for st, m in log.messages if st == 1
-                                and "energy_tolerance" in m]
+    # (only the energy residual's warning was counted: a run whose error estimate
+    # exceeded accuracy said accuracy_warning false)
+    out["accuracy_warnings"] = accuracy_warnings(log.messages)
     return out

@@ -31,7 +31,7 @@ from ..sweep import run_tasks, task_key
 from .analysis import window_summary
 from ..importer import FmuLog, unzipped
 from ..fmu_build import ensure_fmu
-from .fmu_runner import run_fmu
+from .fmu_runner import accuracy_warnings, run_fmu
 from ..params import fmu_start_values
 from .spec import check_points, check_window
 
@@ -147,12 +147,16 @@ def sequential_sweep(fmu_dir: str, params: dict[str, Any], vs: list[Any], psidot
                 t = saved["t"]
                 start = k + 1
                 break
-    ids = [vr[n] for n in _OUT]
+    # the accuracy monitor's output too (the window block's energy_residual; it was null
+    # for every speed of a sweep), when the FMU has it
+    names = list(_OUT) + [x for x in ("energy_residual",) if x in vr]
+    ids = [vr[n] for n in names]
     n = int(round(t_end / h))
     for k in range(start, len(vs)):
         fmu.setReal([vr["v_hitch_x"]], [float(vs[k])])
-        rows = np.empty((n, len(_OUT)))
+        rows = np.empty((n, len(names)))
         times = np.empty(n)
+        logged = len(log.messages)
         for i in range(n):
             if kick_w and i < 2:
                 # the kick as a consistent pair (docs/bifurcation.md, section 4): the
@@ -169,7 +173,11 @@ def sequential_sweep(fmu_dir: str, params: dict[str, Any], vs: list[Any], psidot
             t = t + h
             times[i] = t
             rows[i] = fmu.getReal(ids)
-        r = {name: rows[:, j] for j, name in enumerate(_OUT)}
+        r: dict[str, Any] = {name: rows[:, j] for j, name in enumerate(names)}
+        # the warnings logged at this speed (accuracy_warning was false at every speed:
+        # the sweep kept none); the FMU warns once per instance, so in a sweep at the
+        # speed where a warning first fires
+        r["accuracy_warnings"] = accuracy_warnings(log.messages[logged:])
         summ = window_summary(times, r, window)
         summ.update(v=float(vs[k]))
         results.append(summ)
