@@ -435,3 +435,24 @@ def test_region_mesh_limit_takes_each_folds_standard_error():
         assert lim["stat"] == pytest.approx(se, rel=1e-3), s
         if s > 0:
             assert lim["uncertainty"] == pytest.approx(se, rel=1e-3)
+
+
+def test_a_null_fold_in_the_summary_says_why(tmp_path):
+    """probe22c: micro_shimmy_region's summary.json gave fold_v_converged null at
+    l = 0.4 m (meshes 100, 150, 200: observed order 0.175, refused) without a word; the
+    reason was only in fold_curve.json's mesh_limit.error (docs/outputs.md: every null has
+    a note).  Now the summary's point carries fold_v_converged_note (the refusal's text),
+    and a point without a fold its note; a converged point has no note."""
+    from towedwheel.scenarios.micro_shimmy_region import write_fold_curve
+    curve = _curve("l", RIG, [0.3, 0.35, 0.4])
+    why = "observed order 0.175 outside [0.3, 4.0]: not in the asymptotic range"
+    curve["points"][0].update(fold_v_converged=0.356, fold_v_uncertainty=7e-4)
+    curve["points"][1]["mesh_limit"] = {"limit": None, "uncertainty": None, "error": why}
+    curve["points"][2].update(fold_v=None, micro_shimmy_v_range=None,
+                              coexistence_v_range=None,
+                              note="the branch passed no fold in the range")
+    pts = write_fold_curve(tmp_path, curve)["points"]
+    assert "fold_v_converged_note" not in pts[0] and "note" not in pts[0]
+    assert pts[1]["fold_v_converged"] is None and pts[1]["fold_v_converged_note"] == why
+    assert pts[2]["note"] == "the branch passed no fold in the range"
+    assert pts[2]["fold_v_converged_note"] == pts[2]["note"]

@@ -286,8 +286,24 @@ def write_fold_curve(out: Path, curve: dict[str, Any], chart: Any = None) -> dic
     return {"parameter": par, "points": [
         {par: p[par], **{k: p.get(k) for k in ("fold_v", "fold_v_converged",
                                                  "fold_v_uncertainty", "hopf_v_sliding",
-                                                 "micro_shimmy_v_range")}}
+                                                 "micro_shimmy_v_range")}, **null_notes(p)}
         for p in curve["points"]], "wall_s": curve.get("wall_s")}
+
+
+def null_notes(p: dict[str, Any]) -> dict[str, str]:
+    """Why a point's fold or mesh limit is null (docs/outputs.md: a null has its note):
+    ``note`` (no island, branch or fold) and ``fold_v_converged_note`` (the mesh limit
+    refused, ``mesh_limit.error``); the summary gave the nulls without a word, the reason
+    only in fold_curve.json."""
+    out: dict[str, str] = {}
+    if p.get("note"):
+        out["note"] = str(p["note"])
+    if p.get("fold_v_converged") is None:
+        why = ((p.get("mesh_limit") or {}).get("error") or p.get("mesh_note")
+               or p.get("note"))
+        if why:
+            out["fold_v_converged_note"] = str(why)
+    return out
 
 
 def region_chart(base: TowedWheelParams, curve: dict[str, Any], grid: Any = (60, 50),
@@ -316,7 +332,7 @@ def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path,
     summary = write_fold_curve(out, curve, chart)
     at = [q for q in curve["points"] if math.isclose(q["l"], 0.3, abs_tol=1e-9)]
     if at:
-        summary["at_l_0.3"] = {k: at[0].get(k) for k in (
+        summary["at_l_0.3"] = {**{k: at[0].get(k) for k in (
             "fold_v", "fold_v_converged", "fold_v_uncertainty", "micro_shimmy_v_range",
-            "coexistence_v_range", "branch_end")}
+            "coexistence_v_range", "branch_end")}, **null_notes(at[0])}
     return summary
