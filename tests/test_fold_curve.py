@@ -456,3 +456,18 @@ def test_a_null_fold_in_the_summary_says_why(tmp_path):
     assert pts[1]["fold_v_converged"] is None and pts[1]["fold_v_converged_note"] == why
     assert pts[2]["note"] == "the branch passed no fold in the range"
     assert pts[2]["fold_v_converged_note"] == pts[2]["note"]
+
+
+def test_the_summary_at_l_0_3_has_the_keys_of_every_point(tmp_path):
+    """docs/outputs.md: micro_shimmy_region's ``at_l_0.3`` holds "the same" keys as the
+    points and coexistence_v_range, branch_end; probe22c found hopf_v_sliding missing.
+    Its values are the l = 0.3 point's; no block where 0.3 m is not a grid value."""
+    from towedwheel.scenarios.micro_shimmy_region import at_l_03, write_fold_curve
+    curve = _curve("l", RIG, [0.3, 0.35, 0.4])
+    pt = write_fold_curve(tmp_path, curve)["points"][0]
+    at = at_l_03(curve)
+    assert at is not None and set(at) == set(pt) - {"l"} | {"coexistence_v_range",
+                                                             "branch_end"}
+    assert all(at[k] == pt[k] for k in pt if k != "l")
+    assert at["hopf_v_sliding"] == curve["points"][0]["hopf_v_sliding"]
+    assert at_l_03(_curve("l", RIG, [0.35, 0.4])) is None

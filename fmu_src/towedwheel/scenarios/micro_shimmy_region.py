@@ -284,9 +284,7 @@ def write_fold_curve(out: Path, curve: dict[str, Any], chart: Any = None) -> dic
     fig.savefig(out / "fold_curve.png", dpi=130)
     plt.close(fig)
     return {"parameter": par, "points": [
-        {par: p[par], **{k: p.get(k) for k in ("fold_v", "fold_v_converged",
-                                                 "fold_v_uncertainty", "hopf_v_sliding",
-                                                 "micro_shimmy_v_range")}, **null_notes(p)}
+        {par: p[par], **{k: p.get(k) for k in POINT_KEYS}, **null_notes(p)}
         for p in curve["points"]], "wall_s": curve.get("wall_s")}
 
 
@@ -330,9 +328,24 @@ def run(p: TowedWheelParams, s: MicroShimmyRegionSettings, out: Path,
                        max_points=int(s.max_points), sweep=ctx.sweep, cache=Path(out) / "cache")
     chart = region_chart(p, curve, (s.chart_grid_v, s.chart_grid_l), ctx.sweep)
     summary = write_fold_curve(out, curve, chart)
-    at = [q for q in curve["points"] if math.isclose(q["l"], 0.3, abs_tol=1e-9)]
-    if at:
-        summary["at_l_0.3"] = {**{k: at[0].get(k) for k in (
-            "fold_v", "fold_v_converged", "fold_v_uncertainty", "micro_shimmy_v_range",
-            "coexistence_v_range", "branch_end")}, **null_notes(at[0])}
+    at = at_l_03(curve)
+    if at is not None:
+        summary["at_l_0.3"] = at
     return summary
+
+
+#: the keys of a point of the summary (write_fold_curve), then those at_l_03 adds
+POINT_KEYS = ("fold_v", "fold_v_converged", "fold_v_uncertainty", "hopf_v_sliding",
+              "micro_shimmy_v_range")
+
+
+def at_l_03(curve: dict[str, Any]) -> dict[str, Any] | None:
+    """The summary's ``at_l_0.3`` block: the point at l = 0.3 m (the rig's, Fig. 8) when
+    it is a grid value, with the keys of every point (docs/outputs.md: "the same",
+    hopf_v_sliding was left out before the twenty-second session) and
+    coexistence_v_range, branch_end and the notes of a null."""
+    at = [q for q in curve["points"] if math.isclose(q["l"], 0.3, abs_tol=1e-9)]
+    if not at:
+        return None
+    return {**{k: at[0].get(k) for k in POINT_KEYS + ("coexistence_v_range", "branch_end")},
+            **null_notes(at[0])}
