@@ -86,12 +86,21 @@ def test_simulate_summary_line_says_why_a_value_is_missing(tmp_path, capsys):
                "--no-progress", "--out", str(tmp_path / "rest")])
     line = capsys.readouterr().out
     assert rc == 0 and "None" not in line
-    assert "no frequency (decayed" in line and "no energy residual (nothing dissipated" in line
+    # psi = 0 throughout: 'no oscillation' (window_frequency's note since probe22a found
+    # this run called 'decayed'; the twenty-second session changed the note, not this test)
+    assert ("no frequency (no oscillation: psi is 0 throughout the run)" in line
+            and "no energy residual (nothing dissipated" in line), line
     rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.2", "--no-progress",
                "--out", str(tmp_path / "kick")])
     line = capsys.readouterr().out
     m = re.search(r"energy residual (\S+),", line)
     assert rc == 0 and m and len(m.group(1)) <= 9          # %.3g: at most 'd.dde-NN'
+    # the printed residual is the summary's to its 3 significant digits (rounding to 3
+    # digits moves a value by at most half a unit of the third: 5e-3 relative; a fixed
+    # 3 decimals printed this run's ~1e-5 as 0.000)
+    summ = json.loads((tmp_path / "kick" / "summary.json").read_text())
+    assert summ["energy_residual"] > 0
+    assert float(m.group(1)) == pytest.approx(summ["energy_residual"], rel=5e-3)
 
 
 def test_simulate_summary_records_the_solver_options(tmp_path):

@@ -47,6 +47,18 @@ def test_vcr_sigma_tends_to_one_over_pi():
     assert Vc[-1] == pytest.approx(1 / math.pi, rel=0.01)   # -> 1/pi
 
 
+@pytest.mark.parametrize("Sigma, zeta, B", [(0.0, 0.05, 0.0), (2.0, 0.05, 1.0),
+                                           (0.5, 1.0, 0.3)])
+def test_saddle_node_at_rest_is_the_undamped_line(Sigma, zeta, B):
+    """V = 0, the static limit, is in saddle_node_L's range: there the damping term
+    8 zeta V (Sigma+1)^2 N of the quartic vanishes, what is left is N_B (2 N - 2 L (L-1-Sigma)
+    (Sigma+1)) with N_B > 0 for B >= 0, so the one real root is the undamped L_SN of
+    eq. (15) for every zeta and B.  Closed form; rel 1e-10: np.roots of a quartic with
+    a double complex pair, the real root simple."""
+    (L,) = saddle_node_L([0.0], Sigma, zeta, B)
+    assert L.size == 1 and L[0] == pytest.approx(L_saddle_node_undamped(Sigma), rel=1e-10)
+
+
 def test_saddle_node_closed_form():
     for S in (0.0, 1.0, 2.0):
         L = saddle_node_L([0.3], S, 0.0, 0.0)[0]
@@ -153,12 +165,16 @@ def _rig():
     (lambda: ds.long_caster_asymptotes(-1.0), r"'Sigma' = -1 .*\[0, 1e\+06\]"),
     (lambda: ds.long_caster_asymptotes(1.0, -1.0), r"'zeta' = -1 .*\[0, 1000\]"),
     (lambda: ds.long_caster_asymptotes(1.0, n=1), r"'n' = 1 .*\[2, 1e\+07\]"),
+    # tol = 0: no touching zero has |Im V| < 0, the asymptotes an empty list, silently
+    (lambda: ds.long_caster_asymptotes(0.0, tol=0.0), r"'tol' = 0 is out of range"),
     (lambda: ds.saddle_node_L(np.array([math.nan]), 1.0, 0.01, 0.0), r"'V' = nan is not finite"),
     (lambda: ds.saddle_node_L(np.array([0.3]), -1.0, 0.01, 0.0), r"'Sigma' = -1"),
     (lambda: ds.hopf_points_along_omega(math.nan, 1.0, 0.0, 0.0), r"'L' = nan is not finite"),
     (lambda: ds.dimensionless_along_l(_rig(), np.array([-200.0])), r"'l' = -200 .*\[-100, 100\]"),
     (lambda: ds.dimensionless_along_l("x", np.array([0.3])), r"not a TowedWheelParams"),
     (lambda: ds.hopf_points_vl(_rig(), l_range=(0.5, 0.1)), r"l_max must be larger"),
+    # l_max = l_min: a chart of one caster length, no range
+    (lambda: ds.hopf_points_vl(_rig(), l_range=(0.3, 0.3)), r"l_max must be larger"),
     (lambda: rightmost_along_v("x", np.array([0.5])), r"not a TowedWheelParams"),
 ])
 def test_the_d_subdivision_functions_check_their_arguments(call, needle):

@@ -164,6 +164,10 @@ def test_a_unit_outside_the_atoms_is_a_build_error():
     from towedwheel.fmu_build.common import BuildError, base_unit
     assert base_unit("N m s/rad") == {"kg": 1, "m": 2, "s": -1, "rad": -1}
     assert base_unit("kg m^2/s^2") == base_unit("J")
+    # negative integer powers are integer powers: the same unit as its denominator form
+    assert base_unit("s^-1") == base_unit("1/s") == {"s": -1}
+    assert base_unit("N m^-2") == base_unit("N/m^2") == {"kg": 1, "m": -1, "s": -2}
+    assert base_unit("rad s^-2") == base_unit("rad/s^2")
     for bad in ("km/h", "m^0.5", "deg/s"):
         with pytest.raises(BuildError, match=re.escape(repr(bad))):
             base_unit(bad)

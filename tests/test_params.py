@@ -249,6 +249,24 @@ def test_load_params_of_a_bundled_name_reads_the_set(tmp_path, monkeypatch):
     assert load_params("table2_rig.toml") == load_params(bundled_params()["table1_point_M"])
 
 
+def test_params_meta_is_the_files_meta_table(tmp_path):
+    """params_meta (``towedwheel params list``'s title and source) is the file's [meta]
+    table, read here with tomllib: the same dict for every bundled set; {} for a file
+    without [meta]."""
+    import tomllib
+
+    from towedwheel.params import params_meta
+    from towedwheel.resources import bundled_params
+    sets = bundled_params()
+    for name, path in sets.items():
+        with open(path, "rb") as f:
+            assert params_meta(path) == tomllib.load(f).get("meta", {}), name
+    assert "Table 2" in params_meta(sets["table2_rig"])["title"]
+    bare = tmp_path / "bare.toml"
+    bare.write_text('[parameters]\nv = { value = 0.3, unit = "m/s" }\n')
+    assert params_meta(bare) == {}
+
+
 def test_from_dimensionless_names_a_wrong_argument(table2_path):
     """probe22a: from_dimensionless(d, "x") was an AttributeError on 'a'."""
     p = load_params(table2_path)
