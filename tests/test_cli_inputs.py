@@ -86,10 +86,8 @@ def test_simulate_summary_line_says_why_a_value_is_missing(tmp_path, capsys):
                "--no-progress", "--out", str(tmp_path / "rest")])
     line = capsys.readouterr().out
     assert rc == 0 and "None" not in line
-    # psi = 0 throughout: 'no oscillation' (window_frequency's note since probe22a found
-    # this run called 'decayed'; the twenty-second session changed the note, not this test)
     assert ("no frequency (no oscillation: psi is 0 throughout the run)" in line
-            and "no energy residual (nothing dissipated" in line), line
+            and "no energy residual (nothing dissipated" in line)
     rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.2", "--no-progress",
                "--out", str(tmp_path / "kick")])
     line = capsys.readouterr().out
