@@ -93,6 +93,12 @@ def test_simulate_summary_line_says_why_a_value_is_missing(tmp_path, capsys):
     line = capsys.readouterr().out
     m = re.search(r"energy residual (\S+),", line)
     assert rc == 0 and m and len(m.group(1)) <= 9          # %.3g: at most 'd.dde-NN'
+    # the printed residual is the summary's to its 3 significant digits (rounding to 3
+    # digits moves a value by at most half a unit of the third: 5e-3 relative; a fixed
+    # 3 decimals printed this run's ~1e-5 as 0.000)
+    summ = json.loads((tmp_path / "kick" / "summary.json").read_text())
+    assert summ["energy_residual"] > 0
+    assert float(m.group(1)) == pytest.approx(summ["energy_residual"], rel=5e-3)
 
 
 def test_simulate_summary_records_the_solver_options(tmp_path):
