@@ -340,7 +340,33 @@ def test_compare_of_made_up_sweeps():
     assert compare({"fold_v": 0.37}, sw, amp_threshold=1e-3) == {
         "down_sweep_lowest_orbit_m_s": 0.40, "up_sweep_first_orbit_m_s": 0.52,
         "hysteresis": True, "coexistence_range_m_s": [0.40, 0.46], "fold_v": 0.37,
-        "linear_island_m_s": [0.47, 0.8]}
+        "linear_island_m_s": [0.47, 0.8], "unsettled_m_s": []}
+    # the up-sweep at 0.46 still growing (+30 % between its window's halves, below the
+    # threshold) and the down-sweep at 0.40 still decaying (-10 %, above it): their
+    # verdicts a longer run could turn, listed with a note; a decaying roll (0.34) or a
+    # growing orbit (0.52) keeps its verdict, not listed
+    change = {("up", 0.46): 0.3, ("down", 0.40): -0.1, ("up", 0.34): -0.5,
+              ("up", 0.52): 0.2}
+    for tag in ("up", "down"):
+        for r in sw[tag]:
+            r["amplitude_change"] = change.get((tag, r["v"]), 0.0)
+    c = compare({"fold_v": 0.37}, sw, amp_threshold=1e-3)
+    assert c["unsettled_m_s"] == [0.40, 0.46] and "at 2 speed(s)" in c["unsettled_note"]
+
+
+def test_amplitude_change_is_the_windows_halves():
+    """analysis.amplitude_change: a sine of amplitude A e^(s t) over a window of 8 s has
+    (a2 - a1)/a2 = 1 - e^(-4 s) between its halves (the half peak-to-peak of each half,
+    to the sampling's resolution: 1e-3 relative at 2 Hz sampled every 0.5 ms); a steady
+    sine 0, a decaying one negative, a constant 0."""
+    from towedwheel.scenarios.analysis import amplitude_change
+    t = np.arange(0.0, 20.0, 5e-4)
+    for s_rate in (0.05, 0.0, -0.05):
+        psi = 0.01 * np.exp(s_rate * t) * np.sin(2 * np.pi * 2.0 * t)
+        got = amplitude_change(t, psi, 8.0)
+        want = (1 - math.exp(-4 * s_rate)) if s_rate >= 0 else -(1 - math.exp(4 * s_rate))
+        assert got == pytest.approx(want, abs=1e-3), (s_rate, got, want)
+    assert amplitude_change(t, np.full_like(t, 0.3), 8.0) == 0.0
 
 
 def _branch(parameter, params, ps, hopf):

@@ -139,6 +139,10 @@ def test_rig_speed_sweep_on_local_dask_cluster(fmu, tmp_path):
     # defaults (0.282 W); on the former n = 150 and its coarser step the fold was at
     # 0.366 m/s and the run decayed (0.167 W): asserted as half the peak or more
     assert s["peak_slip_power_speed_m_s"] == pytest.approx(0.48)
+    # the speeds a longer t_end could turn are grid speeds, with their note exactly when
+    # there are any (analysis.unsettled_speeds; the rule itself: test_periodic.py)
+    assert set(s["unsettled_m_s"]) <= set(s["speeds_m_s"])
+    assert ("unsettled_note" in s) == bool(s["unsettled_m_s"])
     rows = np.genfromtxt(tmp_path / "bifurcation.csv", delimiter=",", names=True)
     slip = dict(zip(np.round(rows["v_m_s"], 6), rows["slip_large_w"]))
     assert slip[0.6] < 0.6 * slip[0.48] and slip[0.36] > 0.5 * slip[0.48]

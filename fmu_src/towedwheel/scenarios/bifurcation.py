@@ -31,7 +31,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .analysis import write_json_and_csv
+from .analysis import SETTLED_CHANGE, unsettled_speeds, write_json_and_csv
 from ..nonlinear.fold import fold_by_bisection, fold_from_branch
 from ..nonlinear.options import PERIODIC_N, periodic_options
 from ..params import ParameterError, TowedWheelParams, to_dimensionless
@@ -527,12 +527,21 @@ def compare(branch: dict[str, Any], sw: dict[str, Any],
     u_on = [r["v"] for r in up if r["amplitude_rad"] > amp_threshold]
     up_roll = {r["v"] for r in up if r["amplitude_rad"] <= amp_threshold}
     both = sorted(v for v in d_on if v in up_roll)
-    return {"down_sweep_lowest_orbit_m_s": min(d_on) if d_on else None,
-            "up_sweep_first_orbit_m_s": min(u_on) if u_on else None,
-            "hysteresis": bool(both),
-            "coexistence_range_m_s": [both[0], both[-1]] if both else None,
-            "fold_v": branch.get("fold_v"),
-            "linear_island_m_s": list(sw["island"]) if sw.get("island") else None}
+    unsettled = unsettled_speeds(down + up, amp_threshold)
+    out = {"down_sweep_lowest_orbit_m_s": min(d_on) if d_on else None,
+           "up_sweep_first_orbit_m_s": min(u_on) if u_on else None,
+           "hysteresis": bool(both),
+           "coexistence_range_m_s": [both[0], both[-1]] if both else None,
+           "fold_v": branch.get("fold_v"),
+           "linear_island_m_s": list(sw["island"]) if sw.get("island") else None,
+           # the speeds whose verdict a longer run could turn (analysis.unsettled_speeds)
+           "unsettled_m_s": unsettled}
+    if unsettled:
+        out["unsettled_note"] = (
+            f"at {len(unsettled)} speed(s) a sweep's amplitude still changes by more than "
+            f"{SETTLED_CHANGE:.0%} between the halves of its window: the speeds above "
+            f"that rest on them may move with a longer time per speed")
+    return out
 
 
 def run(p: TowedWheelParams, s: Any, out: Path,

@@ -28,7 +28,7 @@ from ..params import ParameterError, TowedWheelParams
 from .spec import RunContext
 from ..fields import Range, check_integer, param, validate
 from ..sweep import run_tasks, task_key
-from .analysis import window_summary
+from .analysis import SETTLED_CHANGE, unsettled_speeds, window_summary
 from ..importer import FmuLog, unzipped
 from ..fmu_build import ensure_fmu
 from .fmu_runner import accuracy_warnings, run_fmu
@@ -273,6 +273,9 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path,
     both = down_osc & ~up_osc
     down_on = vs[down_osc]
     slip = np.nanmax(A[:, 5:9], axis=1)
+    unsettled = unsettled_speeds(
+        [r for rs in (small.values(), large.values(), up, down) for r in rs],
+        s.amp_threshold)
     summary = {
         "scenario": "rig_speed_sweep", "l_m": s.l, "speeds_m_s": [float(v) for v in vs],
         "t_end_s": s.t_end,
@@ -290,7 +293,17 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path,
         "down_sweep_start_m_s": v_top,
         "down_sweep_lowest_orbit_m_s": float(down_on.min()) if down_on.size else None,
         "up_sweep_first_orbit_m_s": float(vs[up_osc].min()) if up_osc.any() else None,
+        # the speeds whose verdict (orbit or rolling) a longer t_end could turn, in any
+        # of the four runs (probe22c: at 40 s per speed the up-sweep was still growing
+        # inside the island and up_sweep_first_orbit_m_s was read from it, silently)
+        "unsettled_m_s": unsettled,
     }
+    if unsettled:
+        summary["unsettled_note"] = (
+            f"at {len(unsettled)} speed(s) a run's amplitude still changes "
+            f"by more than {SETTLED_CHANGE:.0%} between the halves of its window (t_end = "
+            f"{s.t_end:g} s per speed): the ranges and speeds above that rest on them may "
+            f"move with a longer t_end")
     _figures(out, lin, A, summary, params)
     return summary
 
