@@ -143,6 +143,14 @@ def test_rig_speed_sweep_on_local_dask_cluster(fmu, tmp_path):
     # there are any (analysis.unsettled_speeds; the rule itself: test_periodic.py)
     assert set(s["unsettled_m_s"]) <= set(s["speeds_m_s"])
     assert ("unsettled_note" in s) == bool(s["unsettled_m_s"])
+    # the accuracy flags of the runs reach the summary: the speeds of the cached runs'
+    # window blocks that warned (probe22c: no flag reached it)
+    blocks = []
+    for f in (tmp_path / "cache").glob("*.json"):
+        r = json.loads(f.read_text())
+        blocks += r if isinstance(r, list) else [r]
+    warned = sorted({b["v"] for b in blocks if isinstance(b, dict) and b.get("accuracy_warning")})
+    assert s["accuracy_warning_m_s"] == warned
     rows = np.genfromtxt(tmp_path / "bifurcation.csv", delimiter=",", names=True)
     slip = dict(zip(np.round(rows["v_m_s"], 6), rows["slip_large_w"]))
     assert slip[0.6] < 0.6 * slip[0.48] and slip[0.36] > 0.5 * slip[0.48]

@@ -273,9 +273,8 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path,
     both = down_osc & ~up_osc
     down_on = vs[down_osc]
     slip = np.nanmax(A[:, 5:9], axis=1)
-    unsettled = unsettled_speeds(
-        [r for rs in (small.values(), large.values(), up, down) for r in rs],
-        s.amp_threshold)
+    every = [r for rs in (small.values(), large.values(), up, down) for r in rs]
+    unsettled = unsettled_speeds(every, s.amp_threshold)
     summary = {
         "scenario": "rig_speed_sweep", "l_m": s.l, "speeds_m_s": [float(v) for v in vs],
         "t_end_s": s.t_end,
@@ -297,6 +296,10 @@ def run(p: TowedWheelParams, s: RigSweepSettings, out: Path,
         # of the four runs (probe22c: at 40 s per speed the up-sweep was still growing
         # inside the island and up_sweep_first_orbit_m_s was read from it, silently)
         "unsettled_m_s": unsettled,
+        # the speeds where a run's FMU warned of its accuracy (the window blocks'
+        # accuracy_warning; no flag reached this summary before, probe22c)
+        "accuracy_warning_m_s": sorted({float(r["v"]) for r in every
+                                        if r.get("accuracy_warning")}),
     }
     if unsettled:
         summary["unsettled_note"] = (
