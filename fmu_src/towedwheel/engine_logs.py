@@ -14,7 +14,7 @@ from __future__ import annotations
 import re
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterator
 
 from .importer import FmuError
 from .system import SystemStructure
@@ -35,10 +35,17 @@ def c_stdout_captured() -> Iterator[list[str]]:
     import sys
     import tempfile
 
-    libc = ctypes.CDLL(None)
+    try:
+        # the C library's stdio buffers flushed around the switch (POSIX: the process's
+        # own symbols); where there is none to load by that name (Windows) the switch
+        # goes without it, and a line still buffered there may land on either side
+        libc: Any = ctypes.CDLL(None)
+    except (OSError, TypeError):
+        libc = None
     text: list[str] = []
     sys.stdout.flush()
-    libc.fflush(None)
+    if libc is not None:
+        libc.fflush(None)
     saved = os.dup(1)
     with tempfile.TemporaryFile() as f:
         os.dup2(f.fileno(), 1)
@@ -46,7 +53,8 @@ def c_stdout_captured() -> Iterator[list[str]]:
             yield text
         finally:
             sys.stdout.flush()
-            libc.fflush(None)
+            if libc is not None:
+                libc.fflush(None)
             os.dup2(saved, 1)
             os.close(saved)
             f.seek(0)
