@@ -54,6 +54,80 @@ __all__ = ["FmuTyre", "FmuBackend", "HarnessError", "simulate_fmu", "growth",
 INTERFACE_INPUTS = KIN_FIELDS
 INTERFACE_OUTPUTS = ("F_y", "M_z")
 
+#: the SI unit of each interface variable: (its usual spellings, its exponents in SI
+#: base units (kg, m, s, rad)).  A declared unit must be one of these, or a unit whose
+#: BaseUnit has these exponents with factor 1 and offset 0: the harness sends and reads
+#: SI values and converts nothing, so a tyre declaring psi in deg or u in km/h would
+#: otherwise be run with the wrong numbers without a word (probe22d).
+INTERFACE_UNITS: dict[str, tuple[tuple[str, ...], tuple[int, int, int, int]]] = {
+    "u": (("m/s", "m.s-1"), (0, 1, -1, 0)),
+    "v_y": (("m/s", "m.s-1"), (0, 1, -1, 0)),
+    "r": (("rad/s", "rad.s-1"), (0, 0, -1, 1)),
+    "psi": (("rad",), (0, 0, 0, 1)),
+    "y_c": (("m",), (0, 1, 0, 0)),
+    "ydot_c": (("m/s", "m.s-1"), (0, 1, -1, 0)),
+    "F_y": (("N", "kg.m.s-2"), (1, 1, -2, 0)),
+    "M_z": (("N.m", "N m", "Nm", "N*m", "N·m"), (1, 2, -2, 0)),
+    "P_slip": (("W", "N.m/s", "kg.m2.s-3"), (1, 2, -3, 0)),
+}
+
+#: fmi2Status names (the status numbers fmpy's FMICallException carries)
+_STATUS = {1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal",
+           5: "fmi2Pending"}
+
+#: the largest |psi| (rad) of a growth-rate run: beyond it the run is no longer the
+#: small-disturbance (linear) response that ``fit_mode`` assumes (a tyre that saturates
+#: into a limit cycle gave growth ~ 0 at a point whose linear growth is +5.9 1/s, and a
+#: tyre with F_y of the opposite sign flips the wheel round; probe22d).  0.1 rad: the
+#: caster's own kinematics (sin psi) are then 0.2 % off linear, a kick of the default
+#: psidot0 = 1e-5 rad/s (psi ~ 1e-6 rad) has grown 1e5-fold.
+LINEAR_PSI_MAX = 0.1
+
+
+def _unit_problem(md, v) -> str | None:
+    """Why the declared unit of the interface variable ``v`` is not its SI one, or None."""
+    names, exps = INTERFACE_UNITS[v.name]
+    unit = getattr(v, "unit", None)
+    if unit is None and getattr(v, "declaredType", None) is not None:
+        unit = getattr(v.declaredType, "unit", None)
+    if not unit or unit in names:
+        return None
+    for u in getattr(md, "unitDefinitions", None) or []:
+        b = u.baseUnit
+        if u.name == unit and b is not None and (b.kg, b.m, b.s, b.rad) == exps \
+                and b.factor == 1.0 and b.offset == 0.0 and not (b.A or b.K or b.mol or b.cd):
+            return None
+    return f"{v.name} has unit '{unit}', the interface's is {names[0]}"
+
+
+def _interface_problems(md, vars_: dict) -> list[str]:
+    """What is wrong with the tyre FMU's interface variables: each missing one (with a
+    variable whose name differs only in case or '_', or whose causality or type is
+    wrong, named), each of a type other than Real, each with a non-SI unit."""
+    out = []
+    want = [(n, "input") for n in INTERFACE_INPUTS] + [(n, "output") for n in INTERFACE_OUTPUTS]
+    if "P_slip" in vars_ and vars_["P_slip"].causality == "output":
+        want.append(("P_slip", "output"))
+
+    def key(name):
+        return name.replace("_", "").lower()
+
+    for name, causality in want:
+        v = vars_.get(name)
+        if v is None:
+            like = [w.name for w in vars_.values() if key(w.name) == key(name)]
+            out.append(f"{name} missing" + (f" (the FMU has {', '.join(like)}; names are "
+                                             f"matched exactly)" if like else ""))
+        elif v.causality != causality:
+            out.append(f"{name} is {v.causality or 'local'}, not {causality}")
+        elif v.type != "Real":
+            out.append(f"{name} is {v.type}, not Real")
+        else:
+            why = _unit_problem(md, v)
+            if why:
+                out.append(why)
+    return out
+
 
 
 def _as_type(name: str, kind: str, value):
@@ -89,7 +163,20 @@ class FmuTyre:
         if not self.path.exists():
             raise ParameterError(f"tyre FMU '{fmu}' does not exist")
         self.dir = unzipped(self.path, warm=False) if self.path.is_file() else str(self.path)
-        self.md = md = read_model_description(self.dir)
+        from fmpy.model_description import ValidationError
+        try:
+            self.md = md = read_model_description(self.dir)
+        except ValidationError as exc:
+            # fmpy's schema check: a traceback before probe22d; its first problem, one line
+            first = exc.problems[0] if exc.problems else "no detail"
+            more = f" (and {len(exc.problems) - 1} more)" if len(exc.problems) > 1 else ""
+            raise ParameterError(f"tyre FMU '{fmu}': modelDescription.xml is not valid "
+                                 f"FMI: {first}{more}") from None
+        if md.fmiVersion != "2.0":
+            # an FMI 1.0 or 3.0 FMU passed the interface check and then failed inside
+            # fmpy's FMU2Slave (probe22d)
+            raise ParameterError(f"tyre FMU '{fmu}' is FMI {md.fmiVersion}; the harness runs "
+                                 f"FMI 2.0 co-simulation FMUs")
         if md.coSimulation is None:
             raise ParameterError(f"'{fmu}' is not a co-simulation FMU")
         self.vars = {v.name: v for v in md.modelVariables}
@@ -97,13 +184,13 @@ class FmuTyre:
         def has(name, causality):
             return name in self.vars and self.vars[name].causality == causality
 
-        missing = ([n for n in INTERFACE_INPUTS if not has(n, "input")]
-                   + [n for n in INTERFACE_OUTPUTS if not has(n, "output")])
-        if missing:
+        problems = _interface_problems(md, self.vars)
+        if problems:
             raise ParameterError(
                 f"tyre FMU '{fmu}' lacks the caster-wheel tyre interface: "
-                f"{', '.join(missing)} missing (inputs {', '.join(INTERFACE_INPUTS)}; outputs "
-                f"{', '.join(INTERFACE_OUTPUTS)}; docs/tyre_models.md)")
+                f"{'; '.join(problems)} (inputs {', '.join(INTERFACE_INPUTS)}; outputs "
+                f"{', '.join(INTERFACE_OUTPUTS)}, optional P_slip; all Real, SI: m/s, rad/s, "
+                f"rad, m, N, N.m, W; docs/tyre_models.md)")
         self.start = dict(start or {})
         unknown = [k for k in self.start if k not in self.vars]
         if unknown:
@@ -118,6 +205,7 @@ class FmuTyre:
         # as this object (an FMU may hold the pointer until it is unloaded)
         self.log = FmuLog("tyre FMU")
         self.fmu: Any = None      # fmpy's FMU2Slave while open
+        self.t = 0.0              # the time the FMU has reached (for messages)
 
     @property
     def model_label(self) -> str:
@@ -139,6 +227,7 @@ class FmuTyre:
         from fmpy.fmi2 import FMU2Slave
 
         self.close()
+        self.t = t0
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName="tyre")
@@ -161,19 +250,44 @@ class FmuTyre:
 
     def outputs(self, kin: list[float]) -> list[float]:
         """Set the inputs (a sequence in INTERFACE_INPUTS order), get the outputs."""
-        self.fmu.setReal(self.vr_in, kin)
-        return self.fmu.getReal(self.vr_out)
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            self.fmu.setReal(self.vr_in, kin)
+            y = self.fmu.getReal(self.vr_out)
+        except FMICallException as exc:
+            # an FMU failing in fmi2SetReal/fmi2GetReal was fmpy's traceback (probe22d)
+            raise HarnessError(f"the tyre FMU refused {exc.function} after t = {self.t:g} s "
+                               f"({_STATUS.get(exc.status, str(exc.status))}): "
+                               f"{self._messages()}") from None
+        if not all(math.isfinite(c) for c in y):
+            # the tyre's own output, not the caster: before probe22d a NaN F_y was
+            # "caster run with the tyre FMU diverged"
+            bad = ", ".join(f"{n} = {c!r}" for n, c in zip(self.out_names, y)
+                            if not math.isfinite(c))
+            ins = ", ".join(f"{n} = {c:.6g}" for n, c in zip(INTERFACE_INPUTS, kin))
+            raise HarnessError(f"the tyre FMU returned {bad} after t = {self.t:g} s, "
+                               f"inputs {ins} (outputs must be finite)")
+        return y
 
     def step(self, t: float, h: float, kin: list[float]) -> None:
         from fmpy.fmi1 import FMICallException
 
-        self.fmu.setReal(self.vr_in, kin)
         try:
+            self.fmu.setReal(self.vr_in, kin)
             self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         except FMICallException as exc:
-            msgs = "; ".join(m for _, m in self.log.messages[-3:])
-            raise HarnessError(f"the tyre FMU refused doStep(t = {t:g}, h = {h:g}) "
-                               f"(status {exc.status}): {msgs}") from None
+            status = _STATUS.get(exc.status, str(exc.status))
+            what = "doStep" if exc.function == "fmi2DoStep" else exc.function
+            raise HarnessError(f"the tyre FMU refused {what}(t = {t:g}, h = {h:g}) "
+                               f"({status}): {self._messages()}") from None
+        self.t = t + h
+
+    def _messages(self) -> str:
+        """The FMU's last three log messages, on one line (a Python slave's traceback
+        spans lines)."""
+        msgs = "; ".join(" ".join(str(m).split()) for _, m in self.log.messages[-3:])
+        return msgs or "no message"
 
     def close(self) -> None:
         if self.fmu is not None:
@@ -188,6 +302,16 @@ class FmuTyre:
 def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams) -> dict[str, Any]:
     """Growth rate (1/s) and frequency (Hz) of the caster with the tyre FMU at ``p``."""
     r = simulate_fmu(tyre, p, hp.t_end, psidot0=hp.psidot0, hp=hp)
+    big = float(np.max(np.abs(r["psi"])))
+    if not big <= LINEAR_PSI_MAX:
+        # a fit of a run beyond small angles is not the linear growth rate (module
+        # constant); refused, not written into the row
+        raise HarnessError(
+            f"at l = {p.l:g} m, v = {p.v:g} m/s: the growth-rate run left the linear regime "
+            f"(|psi| reached {big:.3g} rad > {LINEAR_PSI_MAX:g} rad from psidot0 = "
+            f"{hp.psidot0:g} rad/s in t_end = {hp.t_end:g} s): the caster grows too fast "
+            f"for the fit or the tyre's F_y has the opposite sign to the interface's "
+            f"(alpha = -v_y/u > 0 gives F_y > 0); lower --setting psidot0 or t_end")
     mode = "oscillatory"
     try:
         fm = fit_mode(r["t"], r["psi"])

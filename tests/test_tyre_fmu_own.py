@@ -1,0 +1,257 @@
+"""The harness with tyre FMUs of one's own (probe22d): what it accepts and refuses.
+
+No FMU is built here: the interface checks read a modelDescription.xml written into a
+tmp_path folder (``FmuTyre`` takes an unzipped FMU folder), the run-time checks drive
+``FmuTyre`` with a stand-in for fmpy's FMU2Slave, and the growth-rate checks run the
+harness's caster (``simulate_fmu``) with a tyre in Python behind the same open /
+outputs / step / close calls.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("fmpy")
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from towedwheel.params import ParameterError, TowedWheelParams  # noqa: E402
+from towedwheel.tyres.harness import FmuTyre, HarnessError, growth  # noqa: E402
+from towedwheel.tyres.params import TyreHarnessParams  # noqa: E402
+
+pytestmark = pytest.mark.fmu
+
+SI = {"u": "m/s", "v_y": "m/s", "r": "rad/s", "psi": "rad", "y_c": "m", "ydot_c": "m/s",
+      "F_y": "N", "M_z": "N.m", "P_slip": "W"}
+INPUTS = ["u", "v_y", "r", "psi", "y_c", "ydot_c"]
+
+
+def _xml(tmp_path, variables=None, version="2.0", units=None, extra=""):
+    """A folder with a valid FMI 2.0 co-simulation modelDescription.xml of ``variables``
+    ((name, causality, type, unit or None), default the interface with its SI units)."""
+    if variables is None:
+        variables = ([(n, "input", "Real", SI[n]) for n in INPUTS]
+                     + [(n, "output", "Real", SI[n]) for n in ("F_y", "M_z", "P_slip")])
+    rows, outs = [], []
+    for i, (name, causality, kind, unit) in enumerate(variables, start=1):
+        attrs = f' unit="{unit}"' if unit else ""
+        start = ' start="0"' if causality == "input" else ""
+        discrete = ' variability="discrete"' if kind != "Real" else ""
+        rows.append(f'<ScalarVariable name="{name}" valueReference="{i}" '
+                    f'causality="{causality}"{discrete}><{kind}{attrs}{start}/>'
+                    f'</ScalarVariable>')
+        if causality == "output":
+            outs.append(f'<Unknown index="{i}"/>')
+    # every unit used is defined (fmpy's validation), ``units`` {name: BaseUnit element}
+    used = sorted({u for *_, u in variables if u})
+    unit_defs = ("<UnitDefinitions>" + "".join(f'<Unit name="{u}">{(units or {}).get(u, "")}'
+                                               f'</Unit>' for u in used)
+                 + "</UnitDefinitions>") if used else ""
+    text = (f'<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion='
+            f'"{version}" modelName="Own" guid="{{0}}"><CoSimulation modelIdentifier="Own"/>'
+            f'{unit_defs}{extra}<ModelVariables>{"".join(rows)}</ModelVariables>'
+            f'<ModelStructure><Outputs>{"".join(outs)}</Outputs></ModelStructure>'
+            f'</fmiModelDescription>')
+    (tmp_path / "modelDescription.xml").write_text(text)
+    return tmp_path
+
+
+def _swap(target, change):
+    """The interface variables with ``target``'s (name, causality, type, unit) changed."""
+    out = []
+    for n in INPUTS + ["F_y", "M_z", "P_slip"]:
+        row = {"name": n, "causality": "input" if n in INPUTS else "output", "kind": "Real",
+               "unit": SI[n]}
+        if n == target:
+            row.update(change)
+        out.append(tuple(row.values()))
+    return out
+
+
+def test_the_interface_with_its_si_units_is_accepted(tmp_path):
+    t = FmuTyre(_xml(tmp_path))
+    assert t.out_names == ["F_y", "M_z", "P_slip"]
+
+
+def test_a_unit_defined_as_si_base_units_with_factor_one_is_accepted(tmp_path):
+    """A unit of another name whose BaseUnit is rad/s with factor 1 is the SI one."""
+    units = {"rps": '<BaseUnit s="-1" rad="1"/>'}
+    FmuTyre(_xml(tmp_path, _swap("r", {"unit": "rps"}), units=units))
+
+
+@pytest.mark.parametrize("name, change, needle", [
+    # another unit: the harness sends SI and converts nothing (before: run silently)
+    ("psi", {"unit": "deg"}, "psi has unit 'deg', the interface's is rad"),
+    ("u", {"unit": "km/h"}, "u has unit 'km/h', the interface's is m/s"),
+    ("M_z", {"unit": "kN.m"}, "M_z has unit 'kN.m', the interface's is N.m"),
+    ("P_slip", {"unit": "kW"}, "P_slip has unit 'kW', the interface's is W"),
+    # another case or spelling: named (before: only "F_y missing")
+    ("F_y", {"name": "Fy"}, "F_y missing (the FMU has Fy; names are matched exactly)"),
+    ("v_y", {"name": "V_Y"}, "v_y missing (the FMU has V_Y; names are matched exactly)"),
+    # the right name with the wrong causality or type (before: "missing", or accepted)
+    ("F_y", {"causality": "local"}, "F_y is local, not output"),
+    ("r", {"kind": "Integer", "unit": None}, "r is Integer, not Real"),
+])
+def test_an_interface_variable_of_another_unit_name_or_type_is_named(tmp_path, name,
+                                                                     change, needle):
+    with pytest.raises(ParameterError) as e:
+        FmuTyre(_xml(tmp_path, _swap(name, change)))
+    msg = str(e.value)
+    assert needle in msg and "\n" not in msg, msg
+    assert "all Real, SI: m/s, rad/s, rad, m, N, N.m, W" in msg   # what it expects
+
+
+def test_a_scaled_base_unit_is_not_si(tmp_path):
+    """A unit whose BaseUnit has the right exponents but factor pi/180 is deg."""
+    units = {"grad": '<BaseUnit rad="1" factor="0.017453292519943295"/>'}
+    with pytest.raises(ParameterError, match="psi has unit 'grad', the interface's is rad"):
+        FmuTyre(_xml(tmp_path, _swap("psi", {"unit": "grad"}), units=units))
+
+
+def test_an_invalid_model_description_is_one_line(tmp_path):
+    """fmpy's schema error was a traceback (ValidationError) out of benchmark-tyres."""
+    with pytest.raises(ParameterError) as e:
+        FmuTyre(_xml(tmp_path, extra="<Bogus/>"))
+    msg = str(e.value)
+    assert "modelDescription.xml is not valid FMI" in msg and "Bogus" in msg, msg
+    assert "\n" not in msg, msg
+
+
+def test_an_fmi3_fmu_is_refused_naming_its_version(tmp_path):
+    """An FMI 3.0 FMU passed the interface check and failed inside fmpy's FMU2Slave."""
+    (tmp_path / "modelDescription.xml").write_text(
+        '<?xml version="1.0" encoding="UTF-8"?>\n<fmiModelDescription fmiVersion="3.0" '
+        'modelName="Own3" instantiationToken="{0}"><CoSimulation modelIdentifier="Own3"/>'
+        '<ModelVariables><Float64 name="time" valueReference="0" causality="independent" '
+        'variability="continuous"/>'
+        + "".join(f'<Float64 name="{n}" valueReference="{i}" causality="input" start="0"/>'
+                  for i, n in enumerate(INPUTS, start=1))
+        + '<Float64 name="F_y" valueReference="7" causality="output"/>'
+          '<Float64 name="M_z" valueReference="8" causality="output"/></ModelVariables>'
+          '<ModelStructure><Output valueReference="7"/><Output valueReference="8"/>'
+          '</ModelStructure></fmiModelDescription>')
+    with pytest.raises(ParameterError,
+                       match=r"is FMI 3\.0; the harness runs FMI 2\.0 co-simulation FMUs"):
+        FmuTyre(tmp_path)
+
+
+class _Slave:
+    """fmpy's FMU2Slave as far as ``FmuTyre.outputs`` / ``step`` use it."""
+
+    def __init__(self, y=(1.0, 2.0, 3.0), fail=None, status=3):
+        self.y, self.fail, self.status = list(y), fail, status
+
+    def _maybe(self, fn):
+        if self.fail == fn:
+            raise FMICallException(fn, self.status)
+
+    def setReal(self, vr, values):          # noqa: N802 - fmpy's name
+        self._maybe("fmi2SetReal")
+
+    def getReal(self, vr):                  # noqa: N802
+        self._maybe("fmi2GetReal")
+        return self.y
+
+    def doStep(self, **kw):                 # noqa: N802
+        self._maybe("fmi2DoStep")
+
+
+KIN = [0.3, -1e-3, 0.0, 0.0, 0.0, -1e-3]
+
+
+def test_a_non_finite_output_is_the_tyres_not_a_diverged_caster(tmp_path):
+    """A NaN F_y was "caster run with the tyre FMU diverged" (a SolverFailure)."""
+    t = FmuTyre(_xml(tmp_path))
+    t.fmu, t.t = _Slave(y=(math.nan, 0.0, 0.0)), 0.25
+    with pytest.raises(HarnessError) as e:
+        t.outputs(KIN)
+    msg = str(e.value)
+    assert "returned F_y = nan after t = 0.25 s" in msg and "u = 0.3" in msg, msg
+
+
+@pytest.mark.parametrize("fail, status, needle", [
+    ("fmi2GetReal", 4, "refused fmi2GetReal after t = 0 s (fmi2Fatal)"),   # was a traceback
+    ("fmi2SetReal", 3, "refused fmi2SetReal after t = 0 s (fmi2Error)"),   # was a traceback
+])
+def test_an_fmu_failing_to_set_or_get_is_a_harness_error(tmp_path, fail, status, needle):
+    t = FmuTyre(_xml(tmp_path))
+    t.fmu = _Slave(fail=fail, status=status)
+    with pytest.raises(HarnessError, match=needle.replace("(", r"\(").replace(")", r"\)")):
+        t.outputs(KIN)
+
+
+@pytest.mark.parametrize("status, name", [(2, "fmi2Discard"), (3, "fmi2Error"),
+                                          (4, "fmi2Fatal")])
+def test_a_refused_step_names_the_status_and_keeps_one_line(tmp_path, status, name):
+    """The status was a bare number ("status 2"); a Python slave's multi-line message
+    is joined onto one line."""
+    t = FmuTyre(_xml(tmp_path))
+    t.fmu = _Slave(fail="fmi2DoStep", status=status)
+    t.log.messages.append((status, "Fatal py exception\nRuntimeError('no')"))
+    with pytest.raises(HarnessError) as e:
+        t.step(0.5, 0.01, KIN)
+    msg = str(e.value)
+    assert f"refused doStep(t = 0.5, h = 0.01) ({name})" in msg, msg
+    assert "Fatal py exception RuntimeError('no')" in msg and "\n" not in msg, msg
+
+
+class _PointTyre:
+    """A linear point tyre F_y = s C alpha, alpha = -v_y/u, M_z = 0, behind the calls
+    ``simulate_fmu`` makes; s = -1 is the opposite sign convention."""
+
+    def __init__(self, C, sign=1.0):
+        self.C, self.sign, self.kin = C, sign, None
+        self.out_names = ["F_y", "M_z"]
+
+    def open(self, p):
+        pass
+
+    def outputs(self, kin):
+        return [-self.sign * self.C * kin[1] / kin[0], 0.0]
+
+    def step(self, t, h, kin):
+        pass
+
+    def close(self):
+        pass
+
+
+P1 = TowedWheelParams()      # the library's default wheel: Table 1 (l = 0.1975 m, b_t = 0)
+
+
+def test_the_linear_point_tyre_gives_its_closed_form_growth_rate():
+    """J psi'' + (b_t + C l^2/v) psi' + l C psi = 0 (F_y = C (psi + l psi'/v) linearised):
+    at C = 100 N the roots are -1.648 +- 1.501i 1/s at Table 1's v = 0.2978 m/s."""
+    p, C = P1, 100.0
+    c = (p.b_t + C * p.l ** 2 / p.v) / p.J_A
+    w = math.sqrt(p.l * C / p.J_A - 0.25 * c * c)
+    g = growth(_PointTyre(C), p, TyreHarnessParams(t_end=20.0, h_max=0.01, n_comm=20))
+    # the harness's splitting error omega^4 h^3/8 = 6e-7 1/s at h = 6.6 ms: 1e-4 relative
+    # is the fit's margin, still 1e4 below the sign-flipped tyre's difference
+    assert g["growth_rate_per_s"] == pytest.approx(-0.5 * c, rel=1e-4)
+    assert g["frequency_hz"] == pytest.approx(w / (2 * math.pi), rel=1e-4)
+
+
+def test_a_tyre_of_the_opposite_sign_is_refused_not_told_to_run_longer():
+    """F_y = -C alpha makes the caster diverge and flip round (psi -> pi): the fit
+    failed with "run longer (t_end)", advice that cannot help; now the run is refused
+    as having left the linear regime, naming the sign convention."""
+    with pytest.raises(HarnessError) as e:
+        growth(_PointTyre(100.0, sign=-1.0), P1,
+               TyreHarnessParams(t_end=20.0, h_max=0.01, n_comm=20))
+    msg = str(e.value)
+    assert "left the linear regime" in msg and "opposite sign" in msg, msg
+    assert "run longer" not in msg, msg
+
+
+def test_a_fit_beyond_small_angles_is_refused(monkeypatch):
+    """A run whose psi reaches 0.5 rad (beyond LINEAR_PSI_MAX = 0.1 rad) is not fitted:
+    a decaying oscillation there would otherwise be reported as the linear growth."""
+    from towedwheel.tyres import harness
+    t = np.linspace(0.0, 6.0, 2401)
+
+    def big(tyre, p, t_end, psidot0, hp):
+        return {"t": t, "psi": 0.5 * np.exp(-0.1 * t) * np.sin(2 * math.pi * t),
+                "h": 2.5e-3, "wall_s": 0.0}
+    monkeypatch.setattr(harness, "simulate_fmu", big)
+    with pytest.raises(HarnessError, match=r"\|psi\| reached 0\.488 rad > 0\.1 rad"):
+        growth(None, P1, TyreHarnessParams())
