@@ -6,6 +6,10 @@ The tyre FMU (FMI 2.0 co-simulation) must have the caster-wheel tyre interface
     inputs   u [m/s], v_y [m/s], r [rad/s], psi [rad], y_c [m], ydot_c [m/s]  (Real)
     outputs  F_y [N], M_z [N m]; optional P_slip [W]                              (Real)
 
+checked before anything runs (``_interface_problems``: each missing, of another causality,
+type or declared unit than its SI one, one line naming them), FMI 2.0 only; at run time a
+non-finite output or a refused FMI call is a ``HarnessError`` naming the tyre's time.
+
 Parameters of the FMU named like ``TowedWheelParams`` fields (k, b, a, sigma, F_z, mu_s,
 mu_d, v, ...) are set from the parameter set, v being the towing speed of each run (the
 nominal rolling speed, constant in the benchmark); anything else keeps its start value
