@@ -541,5 +541,21 @@ def test_a_missing_path_is_not_taken_for_a_bundled_set(tmp_path, monkeypatch):
         assert text in str(e.value)
 
 
+@pytest.mark.parametrize("text", ["", "   ", "\t"])
+def test_an_empty_or_blank_path_is_refused_by_every_path_check(tmp_path, monkeypatch, text):
+    """mut22d: resources' checks of a path a user names (params_file, input_file,
+    output_file, output_folder) refuse an empty path and one of blanks alike: '   ' is
+    no name a user means (an unset shell variable in quotes with spaces; Path('   ') is a
+    file or folder named three blanks in the current folder, which output_folder made and
+    wrote into).  One ParameterError naming the option and 'empty', nothing made."""
+    from towedwheel.errors import ParameterError
+    from towedwheel.resources import input_file, output_file, output_folder, params_file
+    monkeypatch.chdir(tmp_path)
+    for check in (params_file, input_file, output_file, output_folder):
+        with pytest.raises(ParameterError, match=r"^--opt .* is empty: give a path$"):
+            check(text, "--opt")
+    assert list(tmp_path.iterdir()) == []
+
+
 if __name__ == "__main__":
     print(markdown_table())

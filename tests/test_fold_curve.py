@@ -471,3 +471,24 @@ def test_the_summary_at_l_0_3_has_the_keys_of_every_point(tmp_path):
     assert all(at[k] == pt[k] for k in pt if k != "l")
     assert at["hopf_v_sliding"] == curve["points"][0]["hopf_v_sliding"]
     assert at_l_03(_curve("l", RIG, [0.35, 0.4])) is None
+
+
+def test_a_fold_whose_other_meshes_failed_says_why_in_the_summary(tmp_path):
+    """mut22d: when the fold at the other meshes fails (region_point's mesh_note, 'fold at
+    the other meshes failed: ...'), the mesh limit has the run's mesh alone and refuses
+    (_mesh_limit's own refusal on one fold: 'needs at least three different meshes').
+    null_notes took mesh_limit.error first, which is always there then, so the summary's
+    fold_v_converged_note said only that and never why the meshes were missing (its
+    mesh_note branch was dead).  Now the note is the failure, then the refusal, in the
+    point and in at_l_0.3; exact strings (the note is the two texts joined)."""
+    from towedwheel.scenarios.micro_shimmy_region import _mesh_limit, at_l_03, write_fold_curve
+    curve = _curve("l", RIG, [0.3, 0.35])
+    fail = "fold at the other meshes failed: the shooting did not converge at n = 80"
+    lim = _mesh_limit([{"n": 60, "fold_v": 0.37, "fit_stderr": 1e-4}])
+    assert lim["limit"] is None and "at least three different meshes" in lim["error"]
+    curve["points"][0].update(mesh_note=fail, mesh_limit=lim)
+    pt = write_fold_curve(tmp_path, curve)["points"][0]
+    assert pt["fold_v_converged"] is None
+    assert pt["fold_v_converged_note"] == f"{fail}; {lim['error']}"
+    at = at_l_03(curve)
+    assert at is not None and at["fold_v_converged_note"] == pt["fold_v_converged_note"]

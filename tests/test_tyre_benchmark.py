@@ -348,3 +348,49 @@ def test_cli_refuses_two_params_files_of_one_name(tmp_path, capsys, table1_path)
     err = capsys.readouterr().err
     assert rc == 2 and "a second set named 'x'" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o" / "benchmark.json").exists()
+
+
+def test_the_brush_rows_c_alpha_share_is_in_percent(small_run, table2_path):
+    """mut22d: the rig's statement says of the brush row '[not comparable as printed: its
+    C_alpha is X % of the string's]'.  The brush is the string's bristles without the
+    tails (sigma = 0, the table's mapping note): C_alpha = 2 k a^2 against the string's
+    2 k (a + sigma)^2, so X = 100 (a / (a + sigma))^2 = 5.4 at the rig of Table 2 (a =
+    0.0395 m, sigma = 0.130 m); printed to one decimal (0.05: its rounding)."""
+    rows, out, _, _ = small_run
+    md = (out / "benchmark.md").read_text()
+    r = next(r for r in rows if r["params"] == "table2" and r["model"] == "brush")
+    line = next(ln for ln in md.splitlines() if ln.startswith(f"- {r['label']}"))
+    got = float(re.search(r"its C_alpha is (\d+\.\d) % of the string's", line).group(1))
+    p = load_params(table2_path)
+    assert got == pytest.approx(100.0 * (p.a / (p.a + p.sigma)) ** 2, abs=0.05)
+
+
+def test_a_line_unstable_throughout_is_one_range_to_its_end():
+    """mut22d: unstable_ranges of a line with no stability change: unstable from v = 0
+    (unstable_first) to the end of the sweep, one range [0, end] (the docstring: 'unstable
+    from 0 if unstable_first, up to end if unstable at the end'); stable throughout, none.
+    Exact (no arithmetic)."""
+    from towedwheel.tyres.pipeline import unstable_ranges
+    assert unstable_ranges([], True, 1.2) == [[0.0, 1.2]]
+    assert unstable_ranges([], False, 1.2) == []
+    assert unstable_ranges([(0.4, False), (0.7, True)], True, 1.2) == [[0.0, 0.4],
+                                                                        [0.7, 1.2]]
+
+
+@pytest.mark.parametrize("ratio, decays", [(5e-3, False), (5e-4, True)])
+def test_settled_decays_below_a_thousandth_of_the_kick(ratio, decays):
+    """mut22d: caster.settled says a kicked run 'decays' when its final amplitude (the
+    last w = min(5 s, t_end/4)) is below 1e-3 of its initial one (largest |psi| over the
+    first w).  A made-up run psi = A(t) sin(2 pi 2 t) sampled at 1 ms over 40 s (w = 5 s),
+    A = 0.1 rad up to 20 s and 0.1 ratio after: the initial amplitude is 0.1 (a crest at
+    t = 0.125 s, a sample), the final one 0.1 ratio (1e-9: the crests are samples), so
+    5e-3 of the kick does not decay and 5e-4 does."""
+    from types import SimpleNamespace
+
+    from towedwheel.tyres.caster import settled
+    t = np.arange(0, 40001) * 1e-3
+    psi = np.where(t <= 20.0, 0.1, 0.1 * ratio) * np.sin(2 * np.pi * 2.0 * t)
+    lc = settled(SimpleNamespace(t=t, psi=psi, P_slip=np.zeros_like(t)), 40.0)
+    assert lc["initial_amplitude_rad"] == pytest.approx(0.1, rel=1e-9)
+    assert lc["amplitude_rad"] == pytest.approx(0.1 * ratio, rel=1e-9)
+    assert lc["decays"] is decays

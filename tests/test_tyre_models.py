@@ -416,3 +416,32 @@ def test_the_tyre_listing_stops_at_the_collocation_cap(monkeypatch):
                        r"M_MAX = 30"):
         q.roots_in_region(-1.0)
     assert sizes and max(sizes) <= 30
+
+
+def test_the_tyre_listing_builds_a_collocation_of_exactly_m_max(monkeypatch, table2_path):
+    """mut22d: the cap is on sizes above M_MAX, as in eq. (14)'s listing
+    (linear.roots.roots_in_region: 'if M > M_MAX: break', so M = M_MAX itself is built).
+    With no candidates the tyre listing's sizes are 20, then 1.5 M + 4 = 34, 55, ...; with
+    M_MAX = 34 the sizes built are 20 and 34 (exact integers), none above, and eq. (14)'s
+    listing started at M = 34 builds that one too."""
+    from towedwheel.errors import RootListError
+    from towedwheel.linear import roots as R
+    from towedwheel.params import to_dimensionless
+    from towedwheel.tyres.charfun import QuasiPolynomial
+    sizes: list[int] = []
+
+    def no_candidates(p, *args):
+        sizes.append(args[-1])
+        return np.zeros(0, dtype=complex)
+
+    monkeypatch.setattr(R, "M_MAX", 34)
+    monkeypatch.setattr(R, "spectral_candidates_qp", no_candidates)
+    monkeypatch.setattr(R, "spectral_candidates", no_candidates)
+    with pytest.raises(RootListError, match="M_MAX = 34"):
+        QuasiPolynomial([1.0, 1.0], [2.0]).roots_in_region(-1.0)
+    assert sizes == [20, 34]
+    sizes.clear()
+    d = to_dimensionless(load_params(table2_path))        # 3 roots right of -1
+    with pytest.raises(RootListError):
+        R.roots_in_region(d, -1.0, M=34)
+    assert sizes == [34]

@@ -291,14 +291,18 @@ def write_fold_curve(out: Path, curve: dict[str, Any], chart: Any = None) -> dic
 def null_notes(p: dict[str, Any]) -> dict[str, str]:
     """Why a point's fold or mesh limit is null (docs/outputs.md: a null has its note):
     ``note`` (no island, branch or fold) and ``fold_v_converged_note`` (the mesh limit
-    refused, ``mesh_limit.error``); the summary gave the nulls without a word, the reason
-    only in fold_curve.json."""
+    refused: ``mesh_note``, the fold at the other meshes failed, then ``mesh_limit.error``);
+    the summary gave the nulls without a word, the reason only in fold_curve.json."""
     out: dict[str, str] = {}
     if p.get("note"):
         out["note"] = str(p["note"])
     if p.get("fold_v_converged") is None:
-        why = ((p.get("mesh_limit") or {}).get("error") or p.get("mesh_note")
-               or p.get("note"))
+        # the other meshes' failure first: it is why the limit had the run's mesh alone
+        # (mesh_limit.error was taken first, and it is always there then: the note said
+        # 'needs at least three different meshes' and never why; noticed by mut22d)
+        why = "; ".join(str(x) for x in (p.get("mesh_note"),
+                                         (p.get("mesh_limit") or {}).get("error")) if x)
+        why = why or str(p.get("note") or "")
         if why:
             out["fold_v_converged_note"] = str(why)
     return out
