@@ -541,7 +541,7 @@ def test_a_missing_path_is_not_taken_for_a_bundled_set(tmp_path, monkeypatch):
         assert text in str(e.value)
 
 
-@pytest.mark.parametrize("text", ["", "   ", "\t"])
+@pytest.mark.parametrize("text", ["", "   ", "\t"], ids=["empty", "blanks", "tab"])
 def test_an_empty_or_blank_path_is_refused_by_every_path_check(tmp_path, monkeypatch, text):
     """mut22d: resources' checks of a path a user names (params_file, input_file,
     output_file, output_folder) refuse an empty path and one of blanks alike: '   ' is
