@@ -117,3 +117,37 @@ def test_private_tmpdir_restores_tmpdir_as_it_was(tmp_path, monkeypatch, before)
         assert "TMPDIR" not in os.environ
     else:
         assert os.environ["TMPDIR"] == str(tmp_path)
+
+
+def test_c_stdout_captured_takes_the_c_librarys_buffered_lines(capfd):
+    """A C printf inside the block is in the captured text: fd 1 is a file there, so the
+    C library buffers the line, and it must be flushed before fd 1 is switched back (else
+    it is written later, outside the capture)."""
+    import ctypes
+    import sys
+
+    from towedwheel.engine_logs import c_stdout_captured
+    if sys.platform == "win32":
+        pytest.skip("CDLL(None) is POSIX")
+    libc = ctypes.CDLL(None)
+    with c_stdout_captured() as log:
+        libc.printf(b"from C %d\n", 7)
+        os.write(1, b"from fd 1\n")
+    libc.fflush(None)
+    assert "from C 7" in log[0] and "from fd 1" in log[0], log
+    assert "from C 7" not in capfd.readouterr().out
+
+
+def test_c_stdout_captured_without_a_c_library_to_load(monkeypatch):
+    """Where ctypes.CDLL(None) fails (Windows: TypeError, no name to load; elsewhere
+    OSError) the switch of fd 1 goes without the fflush instead of failing."""
+    import ctypes
+
+    from towedwheel.engine_logs import c_stdout_captured
+    for exc in (TypeError, OSError):
+        def no_libc(name, *a, exc=exc, **k):
+            raise exc("no C library by that name")
+        monkeypatch.setattr(ctypes, "CDLL", no_libc)
+        with c_stdout_captured() as log:
+            os.write(1, b"still captured\n")
+        assert "still captured" in log[0], (exc, log)

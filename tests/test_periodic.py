@@ -449,3 +449,25 @@ def test_fig8c_title_gives_each_value_in_its_own_unit(tmp_path, monkeypatch):
                  f"J_A = {c.J_A:g} kg m^2,", f"b_t = {c.b_t:g} N m s/rad,",
                  f"F_z = {c.F_z:g} N,", f"mu_s = {c.mu_s:g},", f"mu_d = {c.mu_d:g}\n"):
         assert part in title, (part, title)
+
+
+def test_unsettled_speeds_at_the_rules_edges():
+    """analysis.unsettled_speeds at its edges (docs/outputs.md: growing by more than 5 %
+    between the window's halves at or below amp_threshold, or decaying by more than that
+    above it).  A change of +-4 % is settled, +-6 % is not; a run exactly at the
+    threshold rolls (compare's and rig_sweep's verdict is amp > threshold for the orbit),
+    so a growing one there is listed and a decaying one is not."""
+    from towedwheel.scenarios.analysis import SETTLED_CHANGE, unsettled_speeds
+    assert SETTLED_CHANGE == pytest.approx(0.05)         # the documented 5 %
+    th = 1e-3
+
+    def rec(v, amp, ch):
+        return {"v": v, "amplitude_rad": amp, "amplitude_change": ch}
+    records = [rec(0.30, 0.5 * th, 0.04), rec(0.31, 0.5 * th, 0.06),     # rolling
+               rec(0.32, 20 * th, -0.04), rec(0.33, 20 * th, -0.06),     # on the orbit
+               rec(0.34, 0.5 * th, -0.5), rec(0.35, 20 * th, 0.5),       # keep verdicts
+               rec(0.36, th, 0.3), rec(0.37, th, -0.3),                  # at the threshold
+               {"v": 0.38, "amplitude_rad": 0.5 * th}]                   # an older cache
+    assert unsettled_speeds(records, th) == [0.31, 0.33, 0.36]
+    # a speed listed by two runs (an up- and a down-sweep) is listed once
+    assert unsettled_speeds(records + [rec(0.31, 20 * th, -0.2)], th) == [0.31, 0.33, 0.36]

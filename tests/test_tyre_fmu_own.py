@@ -255,3 +255,111 @@ def test_a_fit_beyond_small_angles_is_refused(monkeypatch):
     monkeypatch.setattr(harness, "simulate_fmu", big)
     with pytest.raises(HarnessError, match=r"\|psi\| reached 0\.488 rad > 0\.1 rad"):
         growth(None, P1, TyreHarnessParams())
+
+
+# The interface's SI dimensions (kg, m, s, rad), written from the physics, not from the
+# harness's table (mut22e): speeds m/s, the yaw rate rad/s, an angle, a length, a force
+# (kg m s^-2), a moment (kg m^2 s^-2) and a power (kg m^2 s^-3).
+SI_DIMENSIONS = {"u": (0, 1, -1, 0), "v_y": (0, 1, -1, 0), "r": (0, 0, -1, 1),
+                 "psi": (0, 0, 0, 1), "y_c": (0, 1, 0, 0), "ydot_c": (0, 1, -1, 0),
+                 "F_y": (1, 1, -2, 0), "M_z": (1, 2, -2, 0), "P_slip": (1, 2, -3, 0)}
+
+
+def _base_unit(exps, **more):
+    attrs = {k: e for k, e in zip(("kg", "m", "s", "rad"), exps) if e}
+    attrs.update(more)
+    return "<BaseUnit " + " ".join(f'{k}="{e}"' for k, e in attrs.items()) + "/>"
+
+
+@pytest.mark.parametrize("name", sorted(SI_DIMENSIONS))
+def test_a_unit_of_its_own_name_is_judged_by_its_dimension(tmp_path, name):
+    """Each interface variable in a unit named 'mine' is accepted when its BaseUnit is the
+    variable's SI dimension with factor 1 (the harness converts nothing, so it is SI), and
+    refused when one exponent is off (P_slip in J, r in Hz, a force in kg m/s ...)."""
+    exps = SI_DIMENSIONS[name]
+    ok = tmp_path / "ok"
+    ok.mkdir()
+    FmuTyre(_xml(ok, _swap(name, {"unit": "mine"}), units={"mine": _base_unit(exps)}))
+    for i in range(4):
+        wrong = list(exps)
+        wrong[i] += 1
+        d = tmp_path / f"wrong{i}"
+        d.mkdir()
+        with pytest.raises(ParameterError, match=f"{name} has unit 'mine'"):
+            FmuTyre(_xml(d, _swap(name, {"unit": "mine"}),
+                         units={"mine": _base_unit(wrong)}))
+
+
+@pytest.mark.parametrize("more", [{"offset": "1"}, {"offset": "-273.15"}, {"K": "1"},
+                                  {"A": "1"}, {"mol": "1"}, {"cd": "-1"}])
+def test_a_unit_with_an_offset_or_another_base_unit_is_not_si(tmp_path, more):
+    """The right kg, m, s, rad exponents with factor 1 are not enough: an offset shifts
+    the value (the harness would send SI numbers into it), and a unit with a kelvin,
+    ampere, mole or candela exponent is another quantity."""
+    units = {"mine": _base_unit(SI_DIMENSIONS["psi"], **more)}
+    with pytest.raises(ParameterError, match="psi has unit 'mine', the interface's is rad"):
+        FmuTyre(_xml(tmp_path, _swap("psi", {"unit": "mine"}), units=units))
+
+
+def _with_declared_type(folder, unit, factor):
+    """The interface with psi's unit given by its declaredType 'Angle' (a TypeDefinition
+    in ``unit``, whose BaseUnit is rad with ``factor``), not on the variable."""
+    _xml(folder, _swap("psi", {"unit": None}))
+    md = folder / "modelDescription.xml"
+    text = md.read_text()
+    text = text.replace("</UnitDefinitions>",
+                        f'<Unit name="{unit}"><BaseUnit rad="1" factor="{factor}"/></Unit>'
+                        f'</UnitDefinitions><TypeDefinitions><SimpleType name="Angle">'
+                        f'<Real unit="{unit}"/></SimpleType></TypeDefinitions>')
+    old = '<ScalarVariable name="psi" valueReference="4" causality="input"><Real start="0"/>'
+    assert old in text
+    text = text.replace(old, old.replace("<Real ", '<Real declaredType="Angle" '))
+    md.write_text(text)
+    return folder
+
+
+def test_the_unit_of_a_declared_type_is_checked(tmp_path):
+    """psi of a type in deg (factor pi/180) is refused like psi in deg; of a type in an
+    SI angle of another name (factor 1) accepted."""
+    (tmp_path / "deg").mkdir()
+    (tmp_path / "si").mkdir()
+    with pytest.raises(ParameterError, match="psi has unit 'deg', the interface's is rad"):
+        FmuTyre(_with_declared_type(tmp_path / "deg", "deg", math.pi / 180))
+    FmuTyre(_with_declared_type(tmp_path / "si", "radian", 1.0))
+
+
+def test_a_unit_is_judged_by_its_own_definition_not_another(tmp_path):
+    """psi in deg is refused even when the FMU also defines an SI angle ('radian', used by
+    a local variable): only the definition of the declared unit's name counts."""
+    variables = _swap("psi", {"unit": "deg"}) + [("angle", "local", "Real", "radian")]
+    units = {"deg": '<BaseUnit rad="1" factor="0.017453292519943295"/>',
+             "radian": '<BaseUnit rad="1"/>'}
+    with pytest.raises(ParameterError, match="psi has unit 'deg', the interface's is rad"):
+        FmuTyre(_xml(tmp_path, variables, units=units))
+
+
+def test_a_tyre_without_p_slip_is_accepted(tmp_path):
+    """P_slip is optional (docs/tyre_models.md): the interface without it is accepted
+    and reads F_y, M_z only; a P_slip that is not an output is not the interface's."""
+    rows = [r for r in _swap("u", {}) if r[0] != "P_slip"]
+    t = FmuTyre(_xml(tmp_path, rows))
+    assert t.out_names == ["F_y", "M_z"]
+    (tmp_path / "local").mkdir()
+    t = FmuTyre(_xml(tmp_path / "local", rows + [("P_slip", "local", "Real", "W")]))
+    assert t.out_names == ["F_y", "M_z"]
+
+
+def test_a_fit_beyond_small_angles_is_refused_on_either_side(monkeypatch):
+    """|psi| is what leaves the linear regime: a run whose positive side stays at 0.05 rad
+    but whose negative side reaches -0.5 e^(-0.1 * 0.75) = -0.464 rad (the first trough of
+    the sine, at t = 0.75 s, a sample) is refused."""
+    from towedwheel.tyres import harness
+    t = np.linspace(0.0, 6.0, 2401)
+
+    def big(tyre, p, t_end, psidot0, hp):
+        psi = 0.5 * np.exp(-0.1 * t) * np.sin(2 * math.pi * t)
+        return {"t": t, "psi": np.minimum(psi, 0.05), "h": 2.5e-3, "wall_s": 0.0}
+    monkeypatch.setattr(harness, "simulate_fmu", big)
+    with pytest.raises(HarnessError, match=r"\|psi\| reached 0\.464 rad > 0\.1 rad"):
+        growth(None, P1, TyreHarnessParams())
+    assert f"{0.5 * math.exp(-0.075):.3g}" == "0.464"
