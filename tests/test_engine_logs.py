@@ -119,23 +119,32 @@ def test_private_tmpdir_restores_tmpdir_as_it_was(tmp_path, monkeypatch, before)
         assert os.environ["TMPDIR"] == str(tmp_path)
 
 
-def test_c_stdout_captured_takes_the_c_librarys_buffered_lines(capfd):
+def test_c_stdout_captured_takes_the_c_librarys_buffered_lines():
     """A C printf inside the block is in the captured text: fd 1 is a file there, so the
     C library buffers the line, and it must be flushed before fd 1 is switched back (else
-    it is written later, outside the capture)."""
-    import ctypes
+    it is written later, outside the capture, here at the process's exit).  Run in a
+    child process without PYTHONUNBUFFERED (which makes Python set the C library's stdout
+    unbuffered, and the flush invisible): a run's usual buffered stdout."""
+    import subprocess
     import sys
 
-    from towedwheel.engine_logs import c_stdout_captured
+    import towedwheel
     if sys.platform == "win32":
         pytest.skip("CDLL(None) is POSIX")
-    libc = ctypes.CDLL(None)
-    with c_stdout_captured() as log:
-        libc.printf(b"from C %d\n", 7)
-        os.write(1, b"from fd 1\n")
-    libc.fflush(None)
-    assert "from C 7" in log[0] and "from fd 1" in log[0], log
-    assert "from C 7" not in capfd.readouterr().out
+    code = ("import ctypes, os, sys\n"
+            "from towedwheel.engine_logs import c_stdout_captured\n"
+            "libc = ctypes.CDLL(None)\n"
+            "with c_stdout_captured() as log:\n"
+            "    libc.printf(b'from C %d\\n', 7)\n"
+            "    os.write(1, b'from fd 1\\n')\n"
+            "sys.stderr.write(repr(log[0]))\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(Path(towedwheel.__file__).resolve().parents[1]), env.get("PYTHONPATH", "")])
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                       text=True, timeout=60, check=True)
+    assert "from C 7" in r.stderr and "from fd 1" in r.stderr, r.stderr
+    assert "from C 7" not in r.stdout, r.stdout
 
 
 def test_c_stdout_captured_without_a_c_library_to_load(monkeypatch):
