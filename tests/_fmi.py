@@ -51,6 +51,17 @@ _SETTERS = {"Boolean": ("setBoolean", bool), "Integer": ("setInteger", int),
             "String": ("setString", str), "UInt64": ("setUInt64", int)}
 
 
+def call_status(call, *args):
+    """The fmi2Status of ``call(*args)`` (an fmpy FMU method): 0 where it returned, else
+    the status of fmpy's FMICallException (the tests of statuses compare numbers)."""
+    from fmpy.fmi1 import FMICallException
+    try:
+        call(*args)
+    except FMICallException as e:
+        return e.status
+    return 0
+
+
 def set_values(fmu, vr, types, values):
     """Set {name: value} through the setter of each variable's declared type (an
     FMU2Slave or an FMU3Slave)."""

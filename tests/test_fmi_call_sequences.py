@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
-from _fmi import Logger3, close, slave, slave3  # noqa: E402
+from _fmi import Logger3, call_status, close, slave, slave3  # noqa: E402
 from conftest import CAR3, FMI3  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 
@@ -27,13 +27,6 @@ OK, DISCARD, ERROR = 0, 2, 3
 TESTS = Path(__file__).resolve().parent
 OUTS = ("psi", "psidot", "W_slip", "q_L")
 
-
-def _status(call, *args):
-    try:
-        call(*args)
-    except FMICallException as e:
-        return e.status
-    return OK
 
 
 @pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel", "TowingVehicleNative"])
@@ -52,7 +45,7 @@ def test_a_zero_communication_step_is_discard_with_the_state_kept(built, model):
             before = fmu.getReal([vr[k] for k in names])
             # one rule, one message (the vehicles'); h = inf too: "> 0 and finite"
             for h in (0.0, -1e-3, math.nan, math.inf):
-                assert _status(fmu.doStep, 1e-3, h) == DISCARD
+                assert call_status(fmu.doStep, 1e-3, h) == DISCARD
                 assert fmu._log.has(DISCARD, f"h = {h:g} must be > 0 and finite"), \
                     fmu._log.messages
             assert fmu.getReal([vr[k] for k in names]) == before     # exact: unchanged
@@ -276,20 +269,20 @@ def test_fmi3_variable_dependencies_agree_with_the_model_description(built, mode
     assert log.has(ERROR, "initial unknown")
     fmu.enterInitializationMode(startTime=0.0)
     fmu.exitInitializationMode()
-    for ref in outputs:
-        n.value = 99
-        assert dll.fmi3GetNumberOfVariableDependencies(c, ref, ctypes.byref(n)) == OK, ref
-        assert n.value == 0, ref
-        assert dll.fmi3GetVariableDependencies(c, ref, None, None, None, None, 0) == OK
+
+    def none_of_the_outputs_depends():
+        for ref in outputs:
+            n.value = 99
+            assert dll.fmi3GetNumberOfVariableDependencies(c, ref, ctypes.byref(n)) == OK, ref
+            assert n.value == 0, ref
+            assert dll.fmi3GetVariableDependencies(c, ref, None, None, None, None, 0) == OK
+
+    none_of_the_outputs_depends()
     assert dll.fmi3GetVariableDependencies(c, outputs[0], None, None, None, None, 1) == ERROR
     for ref in others:
         assert dll.fmi3GetNumberOfVariableDependencies(c, ref, ctypes.byref(n)) == ERROR
         assert log.has(ERROR, f"value reference {ref} is not an output")
     fmu.terminate()
     # Terminated: the outputs keep their last values and still depend on nothing
-    for ref in outputs:
-        n.value = 99
-        assert dll.fmi3GetNumberOfVariableDependencies(c, ref, ctypes.byref(n)) == OK, ref
-        assert n.value == 0, ref
-        assert dll.fmi3GetVariableDependencies(c, ref, None, None, None, None, 0) == OK
+    none_of_the_outputs_depends()
     fmu.freeInstance()

@@ -15,21 +15,13 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
-from _fmi import Logger, close, initialise, slave  # noqa: E402
-from fmpy.fmi1 import FMICallException  # noqa: E402
+from _fmi import Logger, call_status, close, initialise, slave  # noqa: E402
 from fmpy.fmi2 import fmi2LastSuccessfulTime  # noqa: E402
 
 pytestmark = pytest.mark.fmu
 OK, DISCARD, ERROR = 0, 2, 3
 MODELS = ["TowedWheelNative", "TowedWheel"]
 
-
-def _status(call, *args):
-    try:
-        call(*args)
-    except FMICallException as e:
-        return e.status
-    return OK
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -42,7 +34,7 @@ def test_the_clock_starts_at_setup_experiments_start_time(built, model):
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
     h = 2.0 ** -10
-    assert _status(fmu.doStep, 2.5, h) == OK, fmu._log.messages
+    assert call_status(fmu.doStep, 2.5, h) == OK, fmu._log.messages
     assert fmu.getRealStatus(fmi2LastSuccessfulTime) == 2.5 + h
     close(fmu)
 
@@ -55,7 +47,7 @@ def test_a_discard_is_the_answer_of_its_own_call_only(built, model):
     fmu.doStep(0.0, 1e-3)
     blob = fmu.serializeFMUstate(fmu.getFMUstate())
     fmu.setReal([vr["v_hitch_x"]], [math.nan])
-    assert _status(fmu.doStep, 1e-3, 1e-3) == DISCARD
+    assert call_status(fmu.doStep, 1e-3, 1e-3) == DISCARD
     st = fmu.deSerializeFMUstate(blob)            # raises on anything worse than warning
     fmu.setFMUstate(st)
     fmu.freeFMUstate(st)
@@ -71,7 +63,7 @@ def test_do_step_after_terminate_is_an_error(built, model):
     fmu, vr = slave(built.dir(model), model, logger=log)
     fmu.doStep(0.0, 1e-3)
     fmu.terminate()
-    assert _status(fmu.doStep, 1e-3, 1e-3) == ERROR
+    assert call_status(fmu.doStep, 1e-3, 1e-3) == ERROR
     fmu.freeInstance()
 
 
@@ -82,14 +74,14 @@ def test_a_failed_initialisations_state_keeps_its_reason(built):
     log = Logger()
     fmu, vr = slave(built.dir("TowedWheel"), "TowedWheel", logger=log, init=False)
     fmu.setReal([vr["k"]], [-1.0])
-    assert _status(fmu.exitInitializationMode) == ERROR
+    assert call_status(fmu.exitInitializationMode) == ERROR
     blob = fmu.serializeFMUstate(fmu.getFMUstate())
     fmu.reset()
     st = fmu.deSerializeFMUstate(blob)
     fmu.setFMUstate(st)
     fmu.freeFMUstate(st)
     n = len(log.messages)
-    assert _status(fmu.doStep, 0.0, 1e-3) == ERROR
+    assert call_status(fmu.doStep, 0.0, 1e-3) == ERROR
     refusal = [m for _, m in log.messages[n:] if "fmi2DoStep refused" in m]
     assert refusal and "'k'" in refusal[0] and "None" not in refusal[0], log.messages[n:]
     fmu.freeInstance()
@@ -107,7 +99,7 @@ def test_a_terminated_instance_refuses_a_state_of_other_parameters(built):
     fmu.reset()
     initialise(fmu, vr, {"psidot0": -2.0, "k": 1.5 * fmu.getReal([vr["k"]])[0]})
     fmu.terminate()
-    assert _status(fmu.setFMUstate, st) == ERROR
+    assert call_status(fmu.setFMUstate, st) == ERROR
     assert log.has(ERROR, "other fixed parameters", "k (state"), log.messages
     fmu.freeFMUstate(st)
     fmu.freeInstance()
