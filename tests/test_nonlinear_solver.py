@@ -10,7 +10,7 @@ from towedwheel.nonlinear import cli as nlcli
 from towedwheel.nonlinear import make_solver, simulate
 from towedwheel.nonlinear.model import OUTPUT_NAMES
 from towedwheel.nonlinear.options import SolverOptions
-from towedwheel.params import ParameterError, TowedWheelParams
+from towedwheel.params import ParameterError, TowedWheelParams, load_params
 
 M = TowedWheelParams()
 
@@ -152,6 +152,42 @@ def test_energy_balance_with_hitch_motion(sliding):
     e = res.energy
     assert abs(e["residual"]) < 1e-3 * (e["W_visc"] + e["W_slip"])   # < 1e-3 of dissipation
 
+
+
+def test_energy_balance_closes_at_a_small_amplitude_where_only_the_edges_slide():
+    """The rig (Table 2) at 0.1 m/s from psi(0) = 1e-5 rad at rest, 1 s: only the two edge
+    nodes slide (p_cr = 0 there), every step, and the relaxation leaves a kink at each.
+    P_edge's tail term must take q' from the transport's cubic at the outflow edge (the
+    rate at which the tails' energy k sigma q_e^2/2 changes in the scheme): with the
+    forces' 4th-order slope the balance missed 8.1 % of the towing work at every mesh and
+    step (n = 97 ... 385, dt down to dt/16: -2.07e-11 ... -2.24e-11 J of 2.56e-10 J).
+    Measured now: 1.7e-3, 7.1e-4 of W_tow (the rule's n and dt; dt/4), so the bands, 5e-3
+    and 2.5e-3, are 3x above the measurements and 16x and 32x below the defect.  Linear
+    in the amplitude squared: the same fractions at any smaller psi(0)."""
+    p = load_params("table2_rig").replace(v=0.1)
+    fractions = []
+    for div in (1, 4):
+        base = make_solver(p, SolverOptions(error_estimate=False), psi0=1e-5, psidot0=0.0)
+        s = make_solver(p, SolverOptions(n=base.n, dt=base.dt / div, error_estimate=False),
+                        psi0=1e-5, psidot0=0.0)
+        k = int(round(1.0 / s.dt))
+        s.run(k, every=k)
+        e = s.energy()
+        assert np.max(np.abs(s.out[8])) > 0.0       # slide_frac: the edges slide
+        fractions.append(abs(e["residual"]) / e["W_tow"])
+    assert fractions[0] < 5e-3 and fractions[1] < 2.5e-3, fractions
+
+
+def test_energy_balance_of_the_castor_without_sliding_is_within_the_tolerance():
+    """The wheelchair castor at its defaults without sliding, the envelope's kick
+    (psidot(0) = -5 rad/s, 2 s): an accurate run (estimate 2.3e-3) whose residual was
+    1.27e-2 with the 4th-order edge slope in P_edge, above the tolerance 5e-3: a false
+    alarm.  Measured with the transport's slope: 1.26e-4; the band 1e-3 is 8x above it
+    and 13x below the defect."""
+    p = load_params("wheelchair_castor_2ms")
+    r = simulate(p, SolverOptions(sliding=False), t_end=2.0, initial={"psidot0": -5.0})
+    assert r.summary["energy_residual"] < 1e-3
+    assert not r.summary["accuracy_warning"]
 
 def test_cli_simulate_writes_csv_and_summary(tmp_path, table1_path):
     parser = argparse.ArgumentParser()

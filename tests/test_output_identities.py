@@ -8,7 +8,10 @@ solver's state (psi, psidot, q on the mesh, the sliding flags) and the step's in
 the formulas of docs/nonlinear_model.md, written again with numpy: the patch integrals
 by ``numpy.trapezoid``, the one-sided edge derivatives by the derivative at the edge of
 the polynomial through the edge nodes (quadratic for the reference scheme's 2nd order,
-quartic for the fast scheme's 4th order), the hitch force by finite differences of the
+quartic for the fast scheme's 4th order; in P_edge's tail term the slope of the scheme's
+transport at the edge: the cubic through the four edge nodes, which the fast scheme's
+semi-Lagrangian transport interpolates there, docs/nonlinear_model.md section 6), the
+hitch force by finite differences of the
 centre of mass' position.  The integrator's own identities (the Taylor predictor /
 Hermite corrector of psi, the trapezoidal energy accumulators, the jump energies per
 step) tie psidot, psiddot and the accumulated works to the outputs.  Finally both FMUs'
@@ -50,7 +53,10 @@ def edge_derivatives(x, q, order, sig, xd_R, xd_L):
 
 
 def independent_outputs(p, x, psi, om, q, v, w, wdot, vdot, order):
-    """The outputs of docs/nonlinear_model.md sections 1, 2 and 6 from the state."""
+    """The outputs of docs/nonlinear_model.md sections 1, 2 and 6 from the state.  order:
+    the one-sided edge derivative's (2 reference, 4 fast); the transport's slope in
+    P_edge's tail term is of order 2 (reference: its upwind difference) or 3 (fast: its
+    cubic)."""
     l, sig, a, J, k, b, bt, m, lc = p.l, p.sigma, p.a, p.J_A, p.k, p.b, p.b_t, p.m, p.l_c
     sp, cp = math.sin(psi), math.cos(psi)
     u, c = v * sp - w * cp, v * cp + w * sp
@@ -59,6 +65,7 @@ def independent_outputs(p, x, psi, om, q, v, w, wdot, vdot, order):
     qR, qL = q[0], q[-1]
     xd_R, xd_L = -c + qR * om, -c + qL * om       # (3') at the edges
     dR, dL = edge_derivatives(x, q, order, sig, xd_R, xd_L)
+    sR, sL = edge_derivatives(x, q, 2 if order == 2 else 3, sig, xd_R, xd_L)
     DqR, DqL = u + (l + a) * om, u + (l - a) * om
     wR = DqR - xd_R * (dR - qR / sig)             # material derivative of the tails
     wL = DqL - xd_L * (dL + qL / sig)
@@ -73,7 +80,7 @@ def independent_outputs(p, x, psi, om, q, v, w, wdot, vdot, order):
     a_C = np.array([vdot, wdot]) - lc * (psiddot * e_y - om * om * e_x)
     F_A = m * a_C - Fy * e_y                      # m a_C = F_A + F_y e_y
     P_edge = (0.5 * k * (qL ** 2 * xd_L - qR ** 2 * xd_R) - k * om * (qL ** 3 - qR ** 3) / 6.0
-              + k * sig * (qR * xd_R * dR + qL * xd_L * dL) + k * sig ** 2 * om * (qR - qL)
+              + k * sig * (qR * xd_R * sR + qL * xd_L * sL) + k * sig ** 2 * om * (qR - qL)
               + b * sig ** 2 * om * (wR - wL) + b * sig * (wR * DqR + wL * DqL)
               - 0.5 * b * sig * (wR ** 2 + wL ** 2))
     return {

@@ -43,14 +43,37 @@ static inline tw_edges edge_terms(const double *par, int n, double u, double cc,
     return e;
 }
 
-/* the edge energy flux P_edge of the edge terms at the rate om */
-static inline double edge_flux(const double *par, double om, const tw_edges *e)
+/* The slope at an outflow edge that the transport has: the derivative, at the edge node,
+ * of the cubic through the four nodes next to it, which tw_transport.c interpolates
+ * there (at an inflow edge the no-kink value of edge_terms, which the edge-value ODE
+ * uses).  The tails' energy k sigma q_e^2 / 2 is part of E and changes at the rate
+ * k sigma q_e dq_e/dt, dq_e/dt = Dq_e - xdot_e q'_e of the transport, so P_edge's tail
+ * term takes this q'_e.  The edge_terms' 4th-order slope (the forces' tail velocity) is
+ * the more accurate one on a smooth profile, but the relaxation leaves a kink at an edge
+ * node every step (p_cr = 0 there: the edge node always slides) and the two differ by
+ * the kink: with it, P_edge missed 8 % of the towing work at a small amplitude at any
+ * mesh and step (docs/nonlinear_model.md section 6, "The edge flux's slope"). */
+static inline void transport_slopes(int n, double h, const double *q, const tw_edges *e,
+                                    double *s0, double *sN)
+{
+    *s0 = e->xd0 > 0.0 ? e->d0
+        : (-11.0 * q[0] + 18.0 * q[1] - 9.0 * q[2] + 2.0 * q[3]) / (6.0 * h);
+    *sN = e->xdN < 0.0 ? e->dN
+        : (11.0 * q[n - 1] - 18.0 * q[n - 2] + 9.0 * q[n - 3] - 2.0 * q[n - 4]) / (6.0 * h);
+}
+
+/* the edge energy flux P_edge of the edge terms at the rate om (q: the nodes the edge
+ * terms were taken from, for the transport's slopes) */
+static inline double edge_flux(const double *par, int n, double om, const tw_edges *e,
+                               const double *q)
 {
     double sig = par[TW_SIG], k = par[TW_K], b = par[TW_B];
     double q0 = e->q0, qN = e->qN, xd0 = e->xd0, xdN = e->xdN, wR = e->wR, wL = e->wL;
     double F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0)
         - k * om * (qN * qN * qN - q0 * q0 * q0) / 6.0;
-    return F_adv + k * sig * (q0 * xd0 * e->d0 + qN * xdN * e->dN)
+    double s0, sN;
+    transport_slopes(n, par[TW_H], q, e, &s0, &sN);
+    return F_adv + k * sig * (q0 * xd0 * s0 + qN * xdN * sN)
         + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL)
         + b * sig * (wR * e->Dq0 + wL * e->DqN) - 0.5 * b * sig * (wR * wR + wL * wL);
 }
@@ -107,7 +130,7 @@ TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om
     r.Mz = Mz;
     r.Pt = u * Fy + Mi * om;
     r.Pv = bt * om * om + Pv + 0.5 * b * sig * (e.wR * e.wR + e.wL * e.wL);
-    r.Pe = edge_flux(par, om, &e);
+    r.Pe = edge_flux(par, n, om, &e, q);
     return r;
 }
 
@@ -296,7 +319,7 @@ static double edge_flux_mid(tw_core *c, const double *q, double psi, double s0, 
     if (!(-cc + qm[n - 1] * omh < 0.0)) twi_sl_nodes(c, q, qm, &s, n - 5, n - 1);
     {
         tw_edges e = edge_terms(c->par, n, u, cc, omh, qm);
-        return edge_flux(c->par, omh, &e);
+        return edge_flux(c->par, n, omh, &e, qm);
     }
 }
 

@@ -33,7 +33,8 @@ PERIODIC_N = 150
 PERIODIC_ACCURACY = 0.3
 #: the energy monitor's default tolerance: the residual is the second check, of the
 #: balance (the accuracy's verdict is the error estimate); a quarter of the default
-#: accuracy (point M without sliding, the README's first command, peaks at 1.0e-3)
+#: accuracy (point M without sliding, the README's first command, peaked at 1.0e-3; 2.3e-4
+#: since P_edge takes the transport's edge slope, docs/nonlinear_model.md section 6)
 ENERGY_TOLERANCE = 5e-3
 #: the default accuracy: amplitude and mean slip power within 2 % (twcore.h TW_ACC_DEFAULT)
 DEFAULT_ACCURACY = 0.02
