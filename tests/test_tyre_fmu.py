@@ -336,7 +336,7 @@ def _synthetic_growth(monkeypatch, g_of):
     from towedwheel.tyres import harness
     asked = []
 
-    def fake(tyre, p, hp):
+    def fake(tyre, p, hp, linear=None):
         asked.append(p)
         return {"v": p.v, "l": p.l, "growth_rate_per_s": g_of(p), "frequency_hz": 1.0,
                 "relative_rms_residual": 0.0, "mode": "oscillatory", "h": 1e-3,
@@ -601,3 +601,35 @@ def test_a_failed_growth_fit_names_the_point_and_the_setting(monkeypatch):
                        match=r"at l = 0\.1975 m, v = 0\.375 m/s, t_end = 6 s \(the CLI's "
                              r"--setting t_end=S\): no growth rate: .*run longer"):
         growth(None, p, TyreHarnessParams())
+
+
+@pytest.mark.parametrize("model", ["stretched_string", "brush", "brush_matched",
+                                   "von_schlippe", "straight_tangent",
+                                   "pacejka_relaxation", "tmeasy"])
+def test_the_harness_sign_check_passes_every_reference_model(tyre_fmu, model):
+    """The harness's upfront F_y check (harness.sign_check, probe23b: steady cornering at
+    psi = 1e-3 rad, rolled 5 (a + sigma)) passes each model of the TyreModels FMU at
+    Table 1 and Table 2, the delay and relaxation models' F_y having built up by then."""
+    from towedwheel.tyres.harness import SIGN_CHECK_PSI, sign_check
+    for name in ("table1_point_M.toml", "table2_rig.toml"):
+        p = load_params(ROOT / "scenarios" / "params" / name)
+        F = sign_check(FmuTyre(tyre_fmu, {"model": model}), p, TyreHarnessParams())
+        # the brush's own C_alpha is 2 k a^2 = 1/(1 + Sigma)^2 of the string's (0.11 at
+        # Table 1), the relaxation models' F_y after 5 (a + sigma) within e^-5 of steady:
+        # at least a tenth of the string's C_alpha alpha, and no more than it (+1 %)
+        C = cornering_stiffness(p) * math.tan(SIGN_CHECK_PSI)
+        assert 0.1 * C < F < 1.01 * C, (name, F, C)
+
+
+def test_the_linearity_check_is_silent_on_tmeasy(tyre_fmu):
+    """TMeasy, the reference model whose F_y curves at the smallest slip (its quadratic
+    term), deviates from a linear scaling by 1.1e-5 at the rig's point: well inside
+    LINEARITY_TOL = 1e-3, so its growth run is fitted (one extra run)."""
+    from towedwheel.tyres.harness import LINEARITY_TOL, LinearRange
+    lin = LinearRange()
+    g = growth(FmuTyre(tyre_fmu, {"model": "tmeasy"}), load_params(TABLE2),
+               TyreHarnessParams(), lin)
+    # the fit of the plain run, unchanged by the check (docs/tyre_models.md: -0.3590)
+    assert g["growth_rate_per_s"] == pytest.approx(-0.3590, abs=2e-4)
+    assert lin.summary["runs"] == 1
+    assert lin.summary["largest_deviation"] < 0.1 * LINEARITY_TOL

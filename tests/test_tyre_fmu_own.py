@@ -1,13 +1,15 @@
-"""The harness with tyre FMUs of one's own (probe22d): what it accepts and refuses.
+"""The harness with tyre FMUs of one's own (probe22d, probe23b): what it accepts and refuses.
 
-No FMU is built here: the interface checks read a modelDescription.xml written into a
-tmp_path folder (``FmuTyre`` takes an unzipped FMU folder), the run-time checks drive
-``FmuTyre`` with a stand-in for fmpy's FMU2Slave, and the growth-rate checks run the
-harness's caster (``simulate_fmu``) with a tyre in Python behind the same open /
-outputs / step / close calls.
+The interface checks read a modelDescription.xml written into a tmp_path folder
+(``FmuTyre`` takes an unzipped FMU folder), the run-time checks drive ``FmuTyre`` with a
+stand-in for fmpy's FMU2Slave, and the growth-rate checks run the harness's caster
+(``simulate_fmu``) with a tyre in Python behind the same open / outputs / step / close
+calls.  The linearity and sign checks (probe23b) run small pythonfmu tyre FMUs built
+into a tmp_path folder (``own_fmu``, 0.2 s each) through fmpy, as a user's would be.
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -363,3 +365,152 @@ def test_a_fit_beyond_small_angles_is_refused_on_either_side(monkeypatch):
     with pytest.raises(HarnessError, match=r"\|psi\| reached 0\.464 rad > 0\.1 rad"):
         growth(None, P1, TyreHarnessParams())
     assert f"{0.5 * math.exp(-0.075):.3g}" == "0.464"
+
+
+# -- the linearity and sign checks (probe23b), with small pythonfmu tyre FMUs -----------
+
+_SLAVE = '''
+import math
+import re
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+
+class {name}(Fmi2Slave):
+    """A probe tyre: the interface, parameters C (N), D (N m s), sigma (m)."""
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.u, self.v_y, self.r, self.psi, self.y_c, self.ydot_c = 1.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        for n in ("u", "v_y", "r", "psi", "y_c", "ydot_c"):
+            self.register_variable(Real(n, causality=Fmi2Causality.input))
+        self.F_y = self.M_z = self.F_state = 0.0
+        for n in ("F_y", "M_z"):
+            self.register_variable(Real(n, causality=Fmi2Causality.output))
+        self.C, self.D, self.sigma = 100.0, 0.0, 0.079
+        for n in ("C", "D", "sigma"):
+            self.register_variable(Real(n, causality=Fmi2Causality.parameter,
+                                        variability=Fmi2Variability.tunable))
+
+    def get_real(self, vrs):
+        {outputs}
+        return super().get_real(vrs)
+
+    def do_step(self, t, dt):
+        {step}
+        return True
+'''
+
+#: (outputs, do_step) of each probe tyre; each has its own class name, since a pythonfmu
+#: FMU's slave module stays imported in the process under that name
+_TYRES = {
+    # the linear point tyre F_y = C alpha, alpha = -v_y/u
+    "OwnPoint": ("self.F_y, self.M_z = -self.C * self.v_y / self.u, 0.0", "pass"),
+    # probe22d's saturating tyre: a negative yaw damping D r saturating at r ~ 0.01 rad/s
+    "OwnSat": ("self.F_y = -self.C * self.v_y / self.u; "
+               "self.M_z = self.D * 0.01 * math.tanh(self.r / 0.01)", "pass"),
+    # F_y of the opposite sign convention
+    "OwnFlip": ("self.F_y, self.M_z = self.C * self.v_y / self.u, 0.0", "pass"),
+    # a relaxation length: sigma dF/dx = C alpha - F, F_y = 0 at the start (builds up)
+    "OwnRelax": ("self.F_y, self.M_z = self.F_state, 0.0",
+                 "self.F_state += dt * self.u / self.sigma * "
+                 "(-self.C * self.v_y / self.u - self.F_state)"),
+}
+
+
+@pytest.fixture(scope="module")
+def own_fmu(tmp_path_factory):
+    """own_fmu(name): the probe tyre ``name`` of _TYRES built with pythonfmu (once)."""
+    pytest.importorskip("pythonfmu")
+    from pythonfmu.builder import FmuBuilder
+    built = {}
+
+    def get(name):
+        if name not in built:
+            d = tmp_path_factory.mktemp(name)
+            out, step = _TYRES[name]
+            script = d / f"{name}.py"
+            script.write_text(_SLAVE.format(name=name, outputs=out, step=step))
+            built[name] = FmuBuilder.build_FMU(script, dest=d)
+        return built[name]
+    return get
+
+
+HP20 = TyreHarnessParams(t_end=20.0, h_max=0.01, n_comm=20)     # probe22d's settings
+
+
+def _point(fmu, start, hp=HP20, p=P1):
+    from towedwheel.params import to_dimensionless
+    from towedwheel.tyres.harness import FmuBackend
+    return FmuBackend(FmuTyre(fmu, start), hp).point(p, to_dimensionless(p))
+
+
+def test_a_saturating_tyre_is_refused_not_fitted_as_a_limit_cycle(own_fmu):
+    """M_z = D 0.01 tanh(r/0.01), C = 100 N, D = 40 N m s: linear growth +5.9 1/s at
+    Table 1 (the root of J s^2 + (C l^2/v - D) s + l C), but the run settles into a limit
+    cycle of |psi| 1.9e-2 rad (< LINEAR_PSI_MAX) that was fitted as +0.0006 1/s, without
+    a word (probe22d).  Now the run from psidot0/10 does not scale to it (psi/0.1 is
+    about 10 x psi: a deviation of 9.5) and the point is refused, naming what to change."""
+    with pytest.raises(HarnessError) as e:
+        _point(own_fmu("OwnSat"), {"D": 40.0})
+    msg = str(e.value)
+    assert "at l = 0.1975 m, v = 0.2978 m/s" in msg and "not in the tyre's linear range" in msg
+    # the measured deviation (9.48: both runs at the same limit cycle), to 2 digits
+    assert re.search(r"differs by 9\.[3-6]\d* of its amplitude", msg), msg
+    assert "lower --setting psidot0 or t_end" in msg and "\n" not in msg, msg
+
+
+def test_the_linearity_check_passes_the_linear_point_tyre_at_one_extra_run(own_fmu):
+    """The linear point tyre is fitted as before (the closed form, -1.648 1/s at Table 1,
+    ``test_the_linear_point_tyre_gives_its_closed_form_growth_rate``), at the cost of one
+    extra run at the point; its deviation is rounding (1e-12)."""
+    row = _point(own_fmu("OwnPoint"), {"C": 100.0})
+    p, C = P1, 100.0
+    assert row["growth_rate_per_s"] == pytest.approx(-0.5 * (C * p.l ** 2 / p.v) / p.J_A,
+                                                     rel=1e-4)   # as the stand-in's test
+    lin = row["harness"]["linearity_check"]
+    assert lin["runs"] == 1 and lin["largest_deviation"] < 1e-9, lin
+
+
+def test_a_run_within_the_shown_linear_range_is_not_run_twice():
+    """The check's cost: a growth run whose amplitudes are within LINEAR_RANGE_MARGIN
+    of those already shown linear is not checked again (the same point: no extra run);
+    one that goes beyond (psidot0 x 3) is."""
+    from towedwheel.tyres.harness import LINEAR_RANGE_MARGIN, LinearRange
+    lin = LinearRange()
+    growth(_PointTyre(100.0), P1, HP20, lin)
+    growth(_PointTyre(100.0), P1, HP20, lin)
+    assert lin.summary["runs"] == 1
+    assert LINEAR_RANGE_MARGIN < 3.0
+    growth(_PointTyre(100.0), P1, HP20.replace(psidot0=3 * HP20.psidot0), lin)
+    assert lin.summary["runs"] == 2
+
+
+def test_a_tyre_of_the_opposite_sign_is_refused_before_any_growth_run(own_fmu, monkeypatch):
+    """F_y = -C alpha: refused by the upfront sign check in one line naming the
+    interface's convention, before any growth run (before probe23b: after a whole run
+    in which the caster flipped round, "left the linear regime ... or the tyre's F_y
+    has the opposite sign")."""
+    from towedwheel.tyres import harness
+
+    def no_run(*a, **kw):
+        raise AssertionError("a growth run was started")
+    monkeypatch.setattr(harness, "simulate_fmu", no_run)
+    with pytest.raises(HarnessError) as e:
+        _point(own_fmu("OwnFlip"), {})
+    msg = str(e.value)
+    assert "F_y has the opposite sign to the interface's convention" in msg, msg
+    assert "alpha = -v_y/u > 0 gives F_y = C_alpha alpha > 0" in msg, msg
+    # what it saw: F_y = -C tan(1e-3) = -0.1 N at the default C = 100 N
+    assert "gives F_y = -0.1 N" in msg and "\n" not in msg, msg
+
+
+def test_a_tyre_whose_force_builds_up_passes_the_sign_check(own_fmu):
+    """A tyre with relaxation length sigma (F_y = 0 at the start, C alpha after a few
+    sigma) passes: the check rolls 5 (a + sigma) = 0.59 m at Table 1 (7.5 sigma) before
+    it reads F_y; the point's growth run follows."""
+    from towedwheel.tyres.harness import SIGN_CHECK_PSI, sign_check
+    F = sign_check(FmuTyre(own_fmu("OwnRelax")), P1, HP20)
+    # C alpha (1 - e^(-7.5)) with a first-order (Euler) build-up at h = 6.6 ms: 0.1 %
+    assert F == pytest.approx(100.0 * math.tan(SIGN_CHECK_PSI), rel=2e-3)
+    row = _point(own_fmu("OwnRelax"), {})
+    assert row["harness"]["sign_check"]["F_y_N"] == pytest.approx(F)
