@@ -384,7 +384,10 @@ def sign_check(tyre: Any, p: TowedWheelParams, hp: TyreHarnessParams) -> float:
     convention is F_y = C_alpha alpha > 0 for alpha = -v_y/u > 0 (docs/tyre_models.md).
     Before probe23b a tyre of the opposite sign ran a whole growth run, in which the
     caster flipped round, before it was refused."""
-    h, _ = comm_step(p, hp)
+    # the step 2a/(v n_comm) without the cap h_max (which keeps the oscillation's
+    # splitting error small; a steady run has none): a whole number of steps per delay,
+    # the lag unit of delay models such as the TyreModels FMU's (its n_delay)
+    h = 2.0 * p.a / (p.v * hp.n_comm)
     dist = SIGN_CHECK_LENGTHS * (p.a + p.sigma)
     n = max(1, int(math.ceil(dist / p.v / h - 1e-9)))
     kin = _kin_of(SIGN_CHECK_PSI, p)
