@@ -614,11 +614,13 @@ def test_the_harness_sign_check_passes_every_reference_model(tyre_fmu, model):
     for name in ("table1_point_M.toml", "table2_rig.toml"):
         p = load_params(ROOT / "scenarios" / "params" / name)
         F = sign_check(FmuTyre(tyre_fmu, {"model": model}), p, TyreHarnessParams())
-        # the brush's own C_alpha is 2 k a^2 = 1/(1 + Sigma)^2 of the string's (0.11 at
-        # Table 1), the relaxation models' F_y after 5 (a + sigma) within e^-5 of steady:
-        # at least a tenth of the string's C_alpha alpha, and no more than it (+1 %)
-        C = cornering_stiffness(p) * math.tan(SIGN_CHECK_PSI)
-        assert 0.1 * C < F < 1.01 * C, (name, F, C)
+        # the model's own C_alpha alpha (the brush's C_alpha is 2 k a^2, 1/(1 + Sigma)^2
+        # of the string's): measured 0.07 % (string, von Schlippe) to 1.1 % (TMeasy, its
+        # curve at 1e-3 rad and its relaxation) below it; a relaxation length a + sigma
+        # leaves e^-5 = 0.7 % after 5 (a + sigma): 2 % below, 0.1 % above
+        C_a = 2 * p.k * p.a ** 2 if model == "brush" else cornering_stiffness(p)
+        C = C_a * math.tan(SIGN_CHECK_PSI)
+        assert 0.98 * C < F < 1.001 * C, (name, F, C)
 
 
 def test_the_linearity_check_is_silent_on_tmeasy(tyre_fmu):

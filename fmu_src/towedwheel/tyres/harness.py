@@ -18,6 +18,11 @@ or is set with ``start`` (``--fmu-set``); ``model`` is set with ``--fmu-model``.
 The caster wheel with the tyre FMU is integrated by ``caster.simulate_fmu`` (its
 predictor-corrector scheme and error estimate are documented there).
 
+Before any long run at a parameter set, ``sign_check`` refuses a tyre whose F_y has the
+opposite sign to the interface's in steady cornering; every growth-rate run is checked
+to be in the tyre's linear range (``LinearRange``: a run from a ten times smaller kick
+must scale to it; probe23b).
+
 The back-end (``FmuBackend``) measures the fields of ``pipeline.row`` that a simulation
 can: growth rate and frequency at the set's point (``caster.fit_mode`` over the second
 half of a linear-regime run from psidot(0) = ``psidot0``); the unstable speed ranges at
@@ -98,7 +103,7 @@ LINEAR_PSI_MAX = 0.1
 #: defaults: the TyreModels FMU's seven models at Table 1 and 2 deviate by 1e-14 to
 #: 1.1e-5 (TMeasy's curvature), the saturating tyre by 9.5; a check of the fitted
 #: envelope's rate over the window stays silent on it (the window is past the
-#: saturation) and varies by up to 9e-3 1/s on linear models (docs/testing.md).
+#: saturation) and varies by up to 7.6e-2 1/s on linear models (docs/testing.md).
 LINEARITY_KICK_SCALE = 0.1
 LINEARITY_TOL = 1e-3
 #: a run whose largest |psi| and |psidot| are within this factor of those of runs already
