@@ -99,11 +99,11 @@ LINEAR_PSI_MAX = 0.1
 #: LINEAR_PSI_MAX an amplitude cannot tell a small limit cycle from linear growth: the
 #: tyre F_y = -C v_y/u, M_z = D 0.01 tanh(r/0.01) (C = 100 N, D = 40 N m s: linear growth
 #: +5.9 1/s at Table 1) reaches |psi| 6e-3 rad in 1.5 s, settles at 1.9e-2 rad, and was
-#: fitted as growth +0.0006 1/s (probe22d).  Measured at the
-#: defaults: the TyreModels FMU's seven models at Table 1 and 2 deviate by 1e-14 to
-#: 1.1e-5 (TMeasy's curvature), the saturating tyre by 9.5; a check of the fitted
-#: envelope's rate over the window stays silent on it (the window is past the
-#: saturation) and varies by up to 7.6e-2 1/s on linear models (docs/testing.md).
+#: fitted as growth +0.0006 1/s (probe22d).  Measured at the defaults: the TyreModels
+#: FMU's seven models at Table 1 and 2 deviate by 1e-14 to 1.1e-5 (TMeasy's curvature),
+#: the saturating tyre by 9.5; a check of the fitted envelope's rate over the window
+#: stays silent on it (the window is past the saturation) and varies by up to 7.6e-2
+#: 1/s on linear models (docs/testing.md).
 LINEARITY_KICK_SCALE = 0.1
 LINEARITY_TOL = 1e-3
 #: a run whose largest |psi| and |psidot| are within this factor of those of runs already
@@ -392,6 +392,8 @@ def sign_check(tyre: Any, p: TowedWheelParams, hp: TyreHarnessParams) -> float:
     # the step 2a/(v n_comm) without the cap h_max (which keeps the oscillation's
     # splitting error small; a steady run has none): a whole number of steps per delay,
     # the lag unit of delay models such as the TyreModels FMU's (its n_delay)
+    if not p.v > 0.0:
+        raise ParameterError(f"parameter 'v' = {p.v:g}: the harness needs a towing speed > 0")
     h = 2.0 * p.a / (p.v * hp.n_comm)
     dist = SIGN_CHECK_LENGTHS * (p.a + p.sigma)
     n = max(1, int(math.ceil(dist / p.v / h - 1e-9)))
@@ -404,7 +406,8 @@ def sign_check(tyre: Any, p: TowedWheelParams, hp: TyreHarnessParams) -> float:
     finally:
         tyre.close()
     if F < 0.0:
-        ins = ", ".join(f"{n} = {c + 0.0:.4g}" for n, c in zip(INTERFACE_INPUTS, kin))
+        # (+ 0.0: ydot_c = -l cos psi * 0 is -0.0, printed "-0")
+        ins = ", ".join(f"{name} = {c + 0.0:.4g}" for name, c in zip(INTERFACE_INPUTS, kin))
         raise HarnessError(
             f"the tyre FMU's F_y has the opposite sign to the interface's convention "
             f"(steady cornering at slip angle alpha = -v_y/u > 0 gives F_y = C_alpha alpha "
