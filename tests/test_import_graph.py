@@ -46,6 +46,7 @@ LAYERS = {
     "towedwheel.scenarios": 3, "towedwheel.scenarios.micro_shimmy_region": 3,
     "towedwheel.tyres.benchmark": 3,
     "towedwheel.tyres.harness": 3, "towedwheel.tyres.pipeline": 3,
+    "towedwheel.tyres.harness_checks": 3,
     # the command line
     "towedwheel.cli": 4, "towedwheel.cli_common": 4, "towedwheel.__main__": 4,
     "towedwheel.linear.cli": 4, "towedwheel.nonlinear.cli": 4, "towedwheel.tyres.cli": 4,
