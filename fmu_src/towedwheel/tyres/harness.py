@@ -18,6 +18,11 @@ or is set with ``start`` (``--fmu-set``); ``model`` is set with ``--fmu-model``.
 The caster wheel with the tyre FMU is integrated by ``caster.simulate_fmu`` (its
 predictor-corrector scheme and error estimate are documented there).
 
+Before any long run at a parameter set, ``sign_check`` refuses a tyre whose F_y has the
+opposite sign to the interface's in steady cornering; every growth-rate run is checked
+to be in the tyre's linear range (``LinearRange``: a run from a ten times smaller kick
+must scale to it; probe23b; both in ``harness_checks``).
+
 The back-end (``FmuBackend``) measures the fields of ``pipeline.row`` that a simulation
 can: growth rate and frequency at the set's point (``caster.fit_mode`` over the second
 half of a linear-regime run from psidot(0) = ``psidot0``); the unstable speed ranges at
@@ -45,6 +50,9 @@ from ..importer import FmuLog, unzipped
 from ..params import ParameterError, TowedWheelParams, to_dimensionless
 from .base import KIN_FIELDS
 from .caster import comm_step, fit_mode, settled, simulate_fmu  # noqa: F401
+from .harness_checks import (LINEAR_RANGE_MARGIN, LINEARITY_KICK_SCALE, LINEARITY_TOL,
+                             SIGN_CHECK_LENGTHS, SIGN_CHECK_PSI, HarnessError, LinearRange,
+                             sign_check)
 from .params import TyreHarnessParams
 from .pipeline import row as pipeline_row
 from .pipeline import run as run_rows
@@ -53,6 +61,8 @@ from .pipeline import probe_speed, unstable_ranges
 from ..params import DimensionlessParams
 
 __all__ = ["FmuTyre", "FmuBackend", "HarnessError", "simulate_fmu", "growth",
+           "LinearRange", "sign_check", "LINEARITY_KICK_SCALE", "LINEARITY_TOL",
+           "LINEAR_RANGE_MARGIN", "SIGN_CHECK_PSI", "SIGN_CHECK_LENGTHS",
            "benchmark_row", "run", "INTERFACE_INPUTS", "INTERFACE_OUTPUTS"]
 
 INTERFACE_INPUTS = KIN_FIELDS
@@ -151,10 +161,6 @@ def _as_type(name: str, kind: str, value):
         pass
     raise ParameterError(f"start value of the tyre FMU's variable '{name}' = {value!r} is "
                          f"not a valid {kind}")
-
-
-class HarnessError(RuntimeError):
-    """The tyre FMU refused a step or does not have the interface."""
 
 
 class FmuTyre:
@@ -303,8 +309,10 @@ class FmuTyre:
             self.fmu = None
 
 
-def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams) -> dict[str, Any]:
-    """Growth rate (1/s) and frequency (Hz) of the caster with the tyre FMU at ``p``."""
+def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams,
+           linear: LinearRange | None = None) -> dict[str, Any]:
+    """Growth rate (1/s) and frequency (Hz) of the caster with the tyre FMU at ``p``;
+    with ``linear``, the run is checked to be in the tyre's linear range first."""
     r = simulate_fmu(tyre, p, hp.t_end, psidot0=hp.psidot0, hp=hp)
     big = float(np.max(np.abs(r["psi"])))
     if not big <= LINEAR_PSI_MAX:
@@ -316,6 +324,8 @@ def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams) -> dict[st
             f"{hp.psidot0:g} rad/s in t_end = {hp.t_end:g} s): the caster grows too fast "
             f"for the fit or the tyre's F_y has the opposite sign to the interface's "
             f"(alpha = -v_y/u > 0 gives F_y > 0); lower --setting psidot0 or t_end")
+    if linear is not None:
+        linear.check(tyre, p, hp, r)
     mode = "oscillatory"
     try:
         fm = fit_mode(r["t"], r["psi"])
@@ -383,12 +393,12 @@ def _crossing(fn, va, ga, vb, gb, tol):
     return float(v), last
 
 
-def _scan(tyre, p, hp, speeds, log):
+def _scan(tyre, p, hp, speeds, log, linear=None):
     """Growth along v at the wheel p's l: sign changes refined; ranges and crossings."""
     cache: dict[float, dict] = {}
 
     def fn(v):
-        g = growth(tyre, p.replace(v=float(v)), hp)
+        g = growth(tyre, p.replace(v=float(v)), hp, linear)
         cache[float(v)] = g
         if log:
             log(f"  l = {p.l:.4g} m, v = {v:.4f} m/s: growth {g['growth_rate_per_s']:+.4g} 1/s,"
@@ -417,22 +427,29 @@ class FmuBackend:
         self.model, self.label = tyre.model_label, f"FMU: {tyre.model_label}"
         self.identity = {"source": "fmu", "fmu": str(tyre.path),
                          "fmu_start_values": dict(tyre.start)}
+        self.linear = LinearRange()
 
     def point(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         hp = self.hp
-        g = growth(self.tyre, p, hp)
+        # before any long run: F_y's sign, then the linear range anew for this set
+        # (its parameters set the tyre's own, and with them its linear range)
+        F = sign_check(self.tyre, p, hp)
+        self.linear = LinearRange()
+        g = growth(self.tyre, p, hp, self.linear)
         return {"n_unstable": None, "growth_rate_per_s": g["growth_rate_per_s"],
                 "frequency_hz": g["frequency_hz"],
                 "point_fit_relative_rms_residual": g["relative_rms_residual"],
                 "harness": {"n_comm": hp.n_comm, "h_max_s": hp.h_max, "h_at_point_s": g["h"],
                             "t_end_s": hp.t_end, "psidot0_rad_s": hp.psidot0,
                             "v_tol_m_s": hp.v_tol, "n_scan": hp.n_scan,
-                            "scheme": "midpoint-input predictor-corrector, 2nd order"}}
+                            "scheme": "midpoint-input predictor-corrector, 2nd order",
+                            "sign_check": {"psi_rad": SIGN_CHECK_PSI, "F_y_N": F},
+                            "linearity_check": self.linear.summary}}
 
     def speeds(self, p: TowedWheelParams, d: DimensionlessParams) -> dict[str, Any]:
         hp = self.hp
         return _scan(self.tyre, p, hp, np.linspace(hp.v_max / hp.n_scan, hp.v_max, int(hp.n_scan)),
-                     self.progress)
+                     self.progress, self.linear)
 
     def island(self, p: TowedWheelParams, d: DimensionlessParams,
                row: dict[str, Any]) -> dict[str, Any]:
@@ -448,7 +465,8 @@ class FmuBackend:
                 pl = p.replace(l=f * (p.a + p.sigma))
                 found = []
                 for v in np.linspace(hp.v_max / hp.n_island, hp.v_max, int(hp.n_island)):
-                    g = growth(self.tyre, pl.replace(v=float(v)), hp)["growth_rate_per_s"]
+                    g = growth(self.tyre, pl.replace(v=float(v)), hp,
+                               self.linear)["growth_rate_per_s"]
                     if self.progress:
                         self.progress(f"  island probe l = {pl.l:.4g} m, v = {v:.4f}: "
                                       f"{g:+.4g} 1/s")
