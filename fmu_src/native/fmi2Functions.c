@@ -78,9 +78,8 @@ fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t
                                const fmi2String categories[])
 {
     INST(comp);
-    (void)nCategories; (void)categories;
-    c->m.logging = loggingOn ? 1 : 0;
-    return fmi2OK;
+    return st(twf_set_debug_logging(&c->m, loggingOn ? 1 : 0, nCategories,
+                                    (const char *const *)categories, "fmi2SetDebugLogging"));
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
@@ -143,7 +142,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
 fmi2Status fmi2Terminate(fmi2Component comp)
 {
     INST(comp);
-    return st(twf_terminate(&c->m));
+    return st(twf_terminate(&c->m, "fmi2Terminate"));
 }
 
 fmi2Status fmi2Reset(fmi2Component comp)

@@ -82,9 +82,8 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
                                size_t nCategories, const fmi3String categories[])
 {
     INST(instance);
-    (void)nCategories; (void)categories;
-    c->m.logging = loggingOn ? 1 : 0;
-    return fmi3OK;
+    return st(twf_set_debug_logging(&c->m, loggingOn ? 1 : 0, nCategories,
+                                    (const char *const *)categories, "fmi3SetDebugLogging"));
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
@@ -183,7 +182,7 @@ fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 fmi3Status fmi3Terminate(fmi3Instance instance)
 {
     INST(instance);
-    return st(twf_terminate(&c->m));
+    return st(twf_terminate(&c->m, "fmi3Terminate"));
 }
 
 fmi3Status fmi3Reset(fmi3Instance instance)

@@ -15,20 +15,68 @@
 /* ---------------------------------------------------------------------------------- */
 /* messages                                                                           */
 
+const char *const TWF_CATEGORIES[TWF_NCATEGORIES] = {"logStatusWarning", "logStatusDiscard",
+                                                     "logStatusError", "logAll"};
+
+/* the category bit of a message of this status (tw_fmu.h) */
+static unsigned category_of(int status)
+{
+    return status == TWF_ERROR     ? TWF_LOG_ERROR
+           : status == TWF_DISCARD ? TWF_LOG_DISCARD
+           : status == TWF_WARNING ? TWF_LOG_WARNING
+                                   : TWF_LOG_ALL;
+}
+
+static const char *category_name(unsigned bit)
+{
+    int i;
+    for (i = 0; i < TWF_NCATEGORIES; i++)
+        if (bit == 1u << i) return TWF_CATEGORIES[i];
+    return TWF_CATEGORIES[TWF_NCATEGORIES - 1];
+}
+
 int twf_msg(twf *c, int status, const char *fmt, ...)
 {
     char buf[2 * TWF_MSG];
-    const char *cat = status == TWF_ERROR     ? "logStatusError"
-                      : status == TWF_DISCARD ? "logStatusDiscard"
-                      : status == TWF_WARNING ? "logStatusWarning"
-                                              : "logAll";
+    unsigned bit = category_of(status);
     va_list ap;
-    if (!c->log || (status == TWF_OK && !c->logging)) return status;
+    /* FMI 2.0 (2.1.5) and 3.0 (logMessage): the logger "should only" / "must only be
+     * called for log categories that were enabled"; before the twenty-third session
+     * every message of Warning or worse was passed whatever the importer enabled */
+    if (!c->log || !(c->log_on & bit)) return status;
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
-    c->log(c->env, c->name, status, cat, buf);
+    c->log(c->env, c->name, status, category_name(bit), buf);
     return status;
+}
+
+int twf_set_debug_logging(twf *c, int on, size_t n, const char *const cats[], const char *fn)
+{
+    const unsigned all = (1u << TWF_NCATEGORIES) - 1u;
+    unsigned bits = 0;
+    size_t i;
+    int k;
+    if (n == 0) {        /* "If nCategories = 0, loggingOn applies to all log categories" */
+        c->log_on = on ? all : 0u;
+        return TWF_OK;
+    }
+    for (i = 0; i < n; i++) {
+        const char *name = cats ? cats[i] : NULL;
+        for (k = 0; k < TWF_NCATEGORIES && !(name && strcmp(name, TWF_CATEGORIES[k]) == 0); k++)
+            ;
+        if (k == TWF_NCATEGORIES)
+            /* every name checked before one is applied: a refused call changes nothing */
+            return twf_error(c, "%s: log category %s%s%s (categories[%lu]) is not one of this "
+                       "FMU's categories (modelDescription.xml, LogCategories): %s, %s, %s, "
+                       "%s; logging unchanged", fn, name ? "'" : "", name ? name : "NULL",
+                       name ? "'" : "", (unsigned long)i, TWF_CATEGORIES[0],
+                       TWF_CATEGORIES[1], TWF_CATEGORIES[2], TWF_CATEGORIES[3]);
+        /* logAll stands for every category (FMI 2.0, 2.2.4: "Log all messages") */
+        bits |= (1u << k) == TWF_LOG_ALL ? all : 1u << k;
+    }
+    c->log_on = on ? (c->log_on | bits) : (c->log_on & ~bits);
+    return TWF_OK;
 }
 
 int twf_error(twf *c, const char *fmt, ...)
@@ -79,7 +127,9 @@ void twf_init(twf *c, const twf_model *model, const char *api, int fmi3, const c
     c->env = env;
     c->alloc = alloc;
     c->dealloc = dealloc;
-    c->logging = logging;
+    /* loggingOn: every category; else the status categories (tw_fmu.h) */
+    c->log_on = logging ? (1u << TWF_NCATEGORIES) - 1u
+                        : TWF_LOG_WARNING | TWF_LOG_DISCARD | TWF_LOG_ERROR;
     snprintf(c->name, sizeof c->name, "%s", name ? name : "");
     set_defaults(c);
     c->phase = TWF_INSTANTIATED;
@@ -185,8 +235,21 @@ int twf_exit_initialization(twf *c, const char *fn)
     return TWF_OK;
 }
 
-int twf_terminate(twf *c)
+int twf_terminate(twf *c, const char *fn)
 {
+    /* FMI 2.0 (4.2.4, the co-simulation state machine): fmi2Terminate only in
+     * stepComplete or stepFailed; FMI 3.0: fmi3Terminate in the super state Initialized,
+     * and "a function call not allowed in the current state ... must return fmi3Error".
+     * After fmi2ExitInitializationMode whatever it answered (an importer's clean-up
+     * terminates an instance whose initialisation failed).  Before the twenty-third
+     * session a second call, or one before initialisation, answered OK. */
+    if (c->phase == TWF_TERMINATED)
+        return ERR(c, "%s: the instance is terminated already (call %sTerminate once; "
+                   "%sReset to simulate again)", fn, c->api, c->api);
+    if (c->phase != TWF_STEP)
+        return ERR(c, "%s before initialisation: allowed only after "
+                   "%sExitInitializationMode (nothing to terminate; %sFreeInstance frees "
+                   "the instance)", fn, c->api, c->api);
     c->phase = TWF_TERMINATED;
     return TWF_OK;
 }

@@ -129,6 +129,21 @@ typedef enum {
     TWF_TERMINATED = 4
 } twf_phase;
 
+/* The log categories, declared in modelDescription.xml in this order (towedwheel.
+ * fmu_build.native: LOG_CATEGORIES; tests/test_fmi_log_categories.py checks that the two
+ * agree).  A message is passed to the importer's logger only while its category is
+ * enabled: a Warning, Discard or Error message under logStatusWarning, logStatusDiscard
+ * or logStatusError, an information (OK) message under logAll; logAll in
+ * fmi2SetDebugLogging's list (or nCategories = 0) switches every category.  At
+ * instantiation loggingOn = true enables all of them, loggingOn = false the three status
+ * categories only: the reason of a status other than OK is still logged (FMI 3.0,
+ * logMessage: "If a function does not return fmi3OK, it must provide the reason by
+ * calling logMessage"; fmpy's simulate_fmu instantiates with loggingOn = false unless
+ * asked), until the importer turns them off with fmi2SetDebugLogging. */
+#define TWF_NCATEGORIES 4
+enum { TWF_LOG_WARNING = 1u, TWF_LOG_DISCARD = 2u, TWF_LOG_ERROR = 4u, TWF_LOG_ALL = 8u };
+extern const char *const TWF_CATEGORIES[TWF_NCATEGORIES];   /* by bit: warning .. all */
+
 /* the wrapper's logger: one finished message (status as above) */
 typedef void twf_logger(void *env, const char *instance, int status, const char *category,
                         const char *message);
@@ -144,7 +159,7 @@ typedef struct {
     twf_alloc *alloc;           /* FMU states (calloc and free if NULL) */
     twf_dealloc *dealloc;
     char name[256];
-    int logging;                /* debug logging: OK messages too */
+    unsigned log_on;            /* the enabled log categories (TWF_LOG_* bits) */
     const twf_model *model;
     /* the instance */
     twf_phase phase;
@@ -162,6 +177,11 @@ void twf_init(twf *c, const twf_model *model, const char *api, int fmi3, const c
               int logging);
 void twf_free(twf *c);           /* the core; the twf itself is the wrapper's */
 int twf_msg(twf *c, int status, const char *fmt, ...);   /* log; returns status */
+/* fmi2SetDebugLogging / fmi3SetDebugLogging: loggingOn for the n categories cats (n = 0:
+ * every category); an unknown category (or NULL) is TWF_ERROR naming it and the declared
+ * ones, nothing changed */
+int twf_set_debug_logging(twf *c, int on, size_t n, const char *const cats[],
+                          const char *fn);
 int twf_error(twf *c, const char *fmt, ...);   /* "<model>: ..." as TWF_ERROR */
 /* FMI 3.0's value references beyond the table: the array output and its structural
  * parameter nq (none: (unsigned)-1), and time */
@@ -179,7 +199,7 @@ int twf_enter_configuration(twf *c);
 int twf_exit_configuration(twf *c);
 int twf_enter_initialization(twf *c, const char *fn);
 int twf_exit_initialization(twf *c, const char *fn);
-int twf_terminate(twf *c);
+int twf_terminate(twf *c, const char *fn);   /* after ExitInitializationMode only */
 int twf_do_step(twf *c, double t, double h);
 /* the end of the last successful communication step; 0 before initialisation */
 int twf_last_successful_time(const twf *c, double *t);

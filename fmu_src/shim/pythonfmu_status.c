@@ -15,9 +15,15 @@
  * towedwheel.fmu_common.StatusSlave, which reads and clears it) and returns the worse
  * of the wrapper's status and the verdict.  Messages: the wrapper is instantiated with
  * debug logging on and this adapter forwards to the importer's logger every message of
- * status fmi2Warning or worse, and the others only while the importer has debug logging
- * on (loggingOn / fmi2SetDebugLogging; categories are not filtered).  A '%' in a
- * message is doubled (the logger's message argument is a format string).
+ * an enabled log category, under the category of its status (SHIM_CATEGORIES: those
+ * pythonfmu declares in modelDescription.xml; pythonfmu's wrapper gave its own messages
+ * the undeclared category ""): at instantiation loggingOn = true enables every category,
+ * loggingOn = false the status categories (the reason of a status other than OK is
+ * logged, as FMI 3.0 asks and as TowedWheelNative does: tw_fmu.h); fmi2SetDebugLogging
+ * switches the categories it lists (nCategories = 0: all; logAll: all) and refuses an
+ * unknown one with fmi2Error naming it and the declared ones (before the twenty-third
+ * session it switched only the OK messages and took any category with fmi2OK).  A '%' in
+ * a message is doubled (the logger's message argument is a format string).
  *
  * Status inquiries (fmi2GetStatus and the typed ones) are answered here, as
  * TowedWheelNative answers them (fmi2Functions.c): fmi2LastSuccessfulTime (the slave's
@@ -156,12 +162,42 @@ static int load_inner(void)
     return in.loaded == 1;
 }
 
+/* -- log categories: pythonfmu's (Fmi2Slave.log_categories, declared in every
+ * pythonfmu FMU's modelDescription.xml; tests/test_fmi_log_categories.py checks that the
+ * two agree), by bit; a message goes under the category of its status ---------------- */
+#define NCATS 5
+static const char *const SHIM_CATEGORIES[NCATS] = {"logStatusWarning", "logStatusDiscard",
+                                                   "logStatusError", "logStatusFatal",
+                                                   "logAll"};
+#define CAT_ALL (1u << (NCATS - 1))
+#define CATS_EVERY ((1u << NCATS) - 1u)
+#define CATS_STATUS (CATS_EVERY & ~CAT_ALL)
+
+static unsigned category_bit(fmi2Status st)
+{
+    switch (st) {
+    case fmi2Warning: return 1u << 0;
+    case fmi2Discard: return 1u << 1;
+    case fmi2Error: return 1u << 2;
+    case fmi2Fatal: return 1u << 3;
+    default: return CAT_ALL;       /* fmi2OK (and fmi2Pending, never answered) */
+    }
+}
+
+static const char *category_name(unsigned bit)
+{
+    int i;
+    for (i = 0; i < NCATS; i++)
+        if (bit == 1u << i) return SHIM_CATEGORIES[i];
+    return SHIM_CATEGORIES[NCATS - 1];
+}
+
 /* -- one instance ------------------------------------------------------------------- */
 typedef struct {
     fmi2Component inner;
     fmi2CallbackFunctions user;   /* the importer's callbacks */
     fmi2CallbackFunctions mine;   /* handed to the wrapper: its logger is shim_logger */
-    int debug;                    /* importer's debug logging switch */
+    unsigned log_on;              /* the enabled log categories (bits of SHIM_CATEGORIES) */
     int discarded;                /* the last doStep answered fmi2Discard */
     char *name;
     /* what a pooled instance must match to be reused */
@@ -201,10 +237,12 @@ static void shim_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
                         fmi2Status status, fmi2String category, fmi2String message, ...)
 {
     Shim *s = (Shim *)env;
+    unsigned bit = category_bit(status);
     if (!s || !s->user.logger)
         return;
-    if (!(status >= fmi2Warning || s->debug))
+    if (!(s->log_on & bit))
         return;
+    (void)category;       /* the status's own category: the wrapper's is "" (undeclared) */
     /* the message is the logger's format string: a '%' in the text is doubled, so an
      * importer that formats it and one that prints it as is both show the text */
     const char *m = message ? message : "";
@@ -219,8 +257,7 @@ static void shim_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
     }
     buf[k] = 0;
     (void)instanceName;   /* a pooled wrapper instance keeps its first name: use ours */
-    s->user.logger(s->user.componentEnvironment, s->name, status, category ? category : "",
-                   buf);
+    s->user.logger(s->user.componentEnvironment, s->name, status, category_name(bit), buf);
     free(buf);
 }
 
@@ -284,7 +321,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         s->mine = s->user;
         s->mine.logger = shim_logger;
         s->mine.componentEnvironment = s;
-        s->debug = loggingOn == fmi2True;
+        s->log_on = loggingOn == fmi2True ? CATS_EVERY : CATS_STATUS;
         s->discarded = 0;
         return s;
     }
@@ -296,7 +333,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     s->mine = s->user;
     s->mine.logger = shim_logger;
     s->mine.componentEnvironment = s;
-    s->debug = loggingOn == fmi2True;
+    s->log_on = loggingOn == fmi2True ? CATS_EVERY : CATS_STATUS;
     s->name = dup_str(instanceName);
     s->guid = dup_str(fmuGUID);
     s->resources = dup_str(fmuResourceLocation);
@@ -324,7 +361,7 @@ void fmi2FreeInstance(fmi2Component c)
     /* reset (a fresh Python slave: the model is released now) and keep it for reuse;
      * its messages go nowhere until then */
     s->user.logger = NULL;
-    s->debug = 0;
+    s->log_on = 0;
     if (in.Reset(s->inner) == fmi2OK) {
         pthread_mutex_lock(&pool_lock);
         if (pool.n < SHIM_POOL) {
@@ -337,13 +374,38 @@ void fmi2FreeInstance(fmi2Component c)
         shim_destroy(s);
 }
 
+static fmi2Status shim_log(Shim *s, fmi2Status st, const char *msg);
+
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[])
 {
+    Shim *s = SHIM(c);
+    unsigned bits = 0;
+    size_t i;
+    int k;
     CHECK(c);
-    (void)nCategories;
-    (void)categories;
-    SHIM(c)->debug = loggingOn == fmi2True;
+    if (nCategories == 0) {   /* "loggingOn applies to all log categories" (FMI 2.0, 2.1.5) */
+        s->log_on = loggingOn == fmi2True ? CATS_EVERY : 0u;
+        return fmi2OK;
+    }
+    for (i = 0; i < nCategories; i++) {
+        const char *name = categories ? categories[i] : NULL;
+        char msg[512];
+        for (k = 0; k < NCATS && !(name && strcmp(name, SHIM_CATEGORIES[k]) == 0); k++)
+            ;
+        if (k == NCATS) {     /* all checked before any is applied: nothing changes */
+            snprintf(msg, sizeof msg, "%s: fmi2SetDebugLogging: log category %s%.200s%s "
+                     "(categories[%lu]) is not one of this FMU's categories "
+                     "(modelDescription.xml, LogCategories): %s, %s, %s, %s, %s; logging "
+                     "unchanged", SHIM_MODEL, name ? "'" : "", name ? name : "NULL",
+                     name ? "'" : "", (unsigned long)i, SHIM_CATEGORIES[0],
+                     SHIM_CATEGORIES[1], SHIM_CATEGORIES[2], SHIM_CATEGORIES[3],
+                     SHIM_CATEGORIES[4]);
+            return shim_log(s, fmi2Error, msg);
+        }
+        bits |= (1u << k) == CAT_ALL ? CATS_EVERY : 1u << k;   /* logAll: every category */
+    }
+    s->log_on = loggingOn == fmi2True ? (s->log_on | bits) : (s->log_on & ~bits);
     return fmi2OK;
 }
 
@@ -406,8 +468,6 @@ SETTER(fmi2Real, Real)
 SETTER(fmi2Integer, Integer)
 SETTER(fmi2Boolean, Boolean)
 SETTER(fmi2String, String)
-
-static fmi2Status shim_log(Shim *s, fmi2Status st, const char *msg);
 
 /* A NULL argument of the FMU-state functions is fmi2Error with a message, as in
  * TowedWheelNative: pythonfmu's wrapper passes a NULL state on to Python (fmi2Fatal,
@@ -535,7 +595,7 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 
 static fmi2Status shim_log(Shim *s, fmi2Status st, const char *msg)
 {
-    shim_logger(s, s->name, st, st == fmi2Error ? "logStatusError" : "logStatusDiscard", msg);
+    shim_logger(s, s->name, st, category_name(category_bit(st)), msg);
     return st;
 }
 

@@ -389,8 +389,20 @@ class StatusSlave(Fmi2Slave):
         return True
 
     def terminate(self) -> None:
+        # FMI 2.0 (4.2.4): fmi2Terminate only after initialisation (stepComplete or
+        # stepFailed; here also after a failed fmi2ExitInitializationMode, which an
+        # importer's clean-up terminates), once; before the twenty-third session a second
+        # call, or one before initialisation, answered fmi2OK
         self._verdict = 0
-        self._mode = "terminated"
+        if self._mode == "terminated":
+            self.refuse("fmi2Terminate: the instance is terminated already (call "
+                        "fmi2Terminate once; fmi2Reset to simulate again)")
+        elif self._mode not in ("stepping", "error"):
+            self.refuse(f"fmi2Terminate before initialisation (mode: {self._mode}): allowed "
+                        f"only after fmi2ExitInitializationMode (nothing to terminate; "
+                        f"fmi2FreeInstance frees the instance)")
+        else:
+            self._mode = "terminated"
 
     # -- FMU state: the variables, the life-cycle mode and the model's own state ---------
     def _fingerprint(self, values: dict[str, Any]) -> str | None:

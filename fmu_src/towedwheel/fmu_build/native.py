@@ -19,7 +19,7 @@ from xml.etree import ElementTree as ET
 from .. import resources
 from .common import SRC, BuildError, postprocess, unit_element
 
-__all__ = ["NATIVE", "VARS_HEADER", "NATIVE_ID", "CORE_SOURCES", "CORE_HEADERS",
+__all__ = ["NATIVE", "VARS_HEADER", "LOG_CATEGORIES", "NATIVE_ID", "CORE_SOURCES", "CORE_HEADERS",
            "NATIVE_SOURCES", "NATIVE3_SOURCES",
            "NATIVE_HEADERS", "NATIVE_CFLAGS", "MINGW64", "FMI3_SUBDIR", "vars_header",
            "native_guid", "write_vars_header", "fmi_include_dir", "compile_native",
@@ -30,15 +30,23 @@ NATIVE = SRC / "native"
 VARS_HEADER = NATIVE / "tw_vars.h"
 
 
+#: the native FMUs' log categories, in the order of TWF_CATEGORIES in native/tw_fmu.c
+#: (which filters the messages by them: tw_fmu.h), with their descriptions ("{fmi}": the
+#: standard's prefix); logAll stands for every category (FMI 2.0, 2.2.4)
+LOG_CATEGORIES = (
+    ("logStatusWarning", "less accurate than asked ({fmi}Warning)"),
+    ("logStatusDiscard", "rejected inputs and runaway steps ({fmi}Discard)"),
+    ("logStatusError", "errors, calls out of order, refused values ({fmi}Error)"),
+    ("logAll", "every category; information messages ({fmi}OK)"))
+
+
 def _log_categories_and_experiment(root, fmi: str, stop: str = "20.0") -> None:
-    """The log categories (the statuses the FMU logs, ``fmi`` naming the standard's
-    prefix) and the default experiment (the wheel: Fig. 5 (b), 20 s, 1 ms), alike in both
-    standards' model descriptions."""
+    """The log categories (LOG_CATEGORIES, ``fmi`` naming the standard's prefix) and the
+    default experiment (the wheel: Fig. 5 (b), 20 s, 1 ms), alike in both standards'
+    model descriptions."""
     cats = ET.SubElement(root, "LogCategories")
-    for name, d in (("logStatusWarning", f"less accurate than asked ({fmi}Warning)"),
-                    ("logStatusDiscard", f"rejected inputs and runaway steps ({fmi}Discard)"),
-                    ("logStatusError", f"errors ({fmi}Error)")):
-        ET.SubElement(cats, "Category", {"name": name, "description": d})
+    for name, d in LOG_CATEGORIES:
+        ET.SubElement(cats, "Category", {"name": name, "description": d.format(fmi=fmi)})
     ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": stop,
                                               "stepSize": "0.001"})
 
