@@ -200,7 +200,9 @@ def test_outputs_before_initialisation_are_the_initial_vehicle(built, model):
         got = fmu.getReal([vr[o] for o in OUTPUTS])
         assert got == [want[o] for o in OUTPUTS]
     finally:
-        close(fmu)
+        # freed in Initialization Mode without fmi2Terminate: the state machine allows
+        # terminate only after initialisation (fmi2Error since the probe23a session)
+        fmu.freeInstance()
 
 
 def test_saved_state_continues_bitwise_and_foreign_state_is_refused(built):
