@@ -20,7 +20,11 @@
  *     fmi2Warning, once;
  *   - a bad parameter is fmi2Error at fmi2ExitInitializationMode (logged), and doStep
  *     then is fmi2Error; a fixed parameter set after initialisation is fmi2Error, value
- *     unchanged; a call out of order is fmi2Error naming what to call first;
+ *     unchanged; a call out of order is fmi2Error naming what to call first (also
+ *     fmi2Terminate a second time or before fmi2ExitInitializationMode);
+ *   - messages only under the log categories enabled (tw_fmu.h: loggingOn = false keeps
+ *     the status categories; fmi2SetDebugLogging switches those listed, an unknown one
+ *     is fmi2Error naming the declared ones);
  *   - fmi2SetFMUstate / fmi2DeSerializeFMUstate with a corrupted, truncated or foreign
  *     state (another n, other parameters, another build) is fmi2Error with a logged
  *     message, the previous state kept (the state's version, fingerprint and checksum:
