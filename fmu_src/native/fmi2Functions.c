@@ -20,7 +20,11 @@
  *     fmi2Warning, once;
  *   - a bad parameter is fmi2Error at fmi2ExitInitializationMode (logged), and doStep
  *     then is fmi2Error; a fixed parameter set after initialisation is fmi2Error, value
- *     unchanged; a call out of order is fmi2Error naming what to call first;
+ *     unchanged; a call out of order is fmi2Error naming what to call first (also
+ *     fmi2Terminate a second time or before fmi2ExitInitializationMode);
+ *   - messages only under the log categories enabled (tw_fmu.h: loggingOn = false keeps
+ *     the status categories; fmi2SetDebugLogging switches those listed, an unknown one
+ *     is fmi2Error naming the declared ones);
  *   - fmi2SetFMUstate / fmi2DeSerializeFMUstate with a corrupted, truncated or foreign
  *     state (another n, other parameters, another build) is fmi2Error with a logged
  *     message, the previous state kept (the state's version, fingerprint and checksum:
@@ -78,9 +82,8 @@ fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t
                                const fmi2String categories[])
 {
     INST(comp);
-    (void)nCategories; (void)categories;
-    c->m.logging = loggingOn ? 1 : 0;
-    return fmi2OK;
+    return st(twf_set_debug_logging(&c->m, loggingOn ? 1 : 0, nCategories,
+                                    (const char *const *)categories, "fmi2SetDebugLogging"));
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
@@ -143,7 +146,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
 fmi2Status fmi2Terminate(fmi2Component comp)
 {
     INST(comp);
-    return st(twf_terminate(&c->m));
+    return st(twf_terminate(&c->m, "fmi2Terminate"));
 }
 
 fmi2Status fmi2Reset(fmi2Component comp)
