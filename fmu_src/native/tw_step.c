@@ -62,17 +62,64 @@ static inline void transport_slopes(int n, double h, const double *q, const tw_e
         : (11.0 * q[n - 1] - 18.0 * q[n - 2] + 9.0 * q[n - 3] - 2.0 * q[n - 4]) / (6.0 * h);
 }
 
+/* the derivative (per node spacing) at t of the cubic through (0, c0) ... (3, c3) */
+static inline double cubic_der(double c0, double c1, double c2, double c3, double t)
+{
+    double d1 = c1 - c0, d2 = c2 - 2.0 * c1 + c0, d3 = c3 - 3.0 * (c2 - c1) - c0;
+    double A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
+    return d1 + (t - 0.5) * A + t * (t - 1.0) * d3 * SIXTH;
+}
+
+/* The transport's slope at an outflow edge within a step, for Simpson's nodes of W_edge
+ * (mid-step and end): the edge node's value tau into the step is the cubic of the step's
+ * START nodes q4 (q_0..q_3 at R, q_{n-1}..q_{n-4} at L) at the foot of its characteristic,
+ * |xdot| tau inside the patch, carried by the rigid rotation th (the psi increment) of a
+ * sticking point (tw_transport.c transport_node: (ct qp - st)/(ct + st qp)).  So the
+ * tails' energy k sigma q_e^2/2 changes at the rate with that slope, not with the slope
+ * of the cubic through the transported nodes: after a relaxation the edge node sits at a
+ * kink, the two differ at O(1) there, and with the transported nodes' slope the balance
+ * missed 4 % of the towing work at M at a small amplitude (only the edges sliding),
+ * converging only at first order in dt (docs/nonlinear_model.md section 6, "The slope
+ * within the step").  At tau = 0 this is transport_slopes'; on a smooth profile the two
+ * differ by O(h^3).  At an inflow edge the no-kink value, as transport_slopes. */
+static inline void foot_slopes(double h, const double *q4, const tw_edges *e, double tau,
+                               double th, double *s0, double *sN)
+{
+    double ct = cos(th), st = sin(th), g;
+    if (e->xd0 > 0.0) {
+        *s0 = e->d0;
+    } else {
+        g = cubic_der(q4[0], q4[1], q4[2], q4[3], -e->xd0 * tau / h) / h;
+        *s0 = (ct * g - st) / (ct + st * g);
+    }
+    if (e->xdN < 0.0) {
+        *sN = e->dN;
+    } else {
+        g = -cubic_der(q4[4], q4[5], q4[6], q4[7], e->xdN * tau / h) / h;
+        *sN = (ct * g - st) / (ct + st * g);
+    }
+}
+
+static inline double edge_flux_s(const double *par, double om, const tw_edges *e,
+                                 double s0, double sN);
+
 /* the edge energy flux P_edge of the edge terms at the rate om (q: the nodes the edge
  * terms were taken from, for the transport's slopes) */
 static inline double edge_flux(const double *par, int n, double om, const tw_edges *e,
                                const double *q)
 {
+    double s0, sN;
+    transport_slopes(n, par[TW_H], q, e, &s0, &sN);
+    return edge_flux_s(par, om, e, s0, sN);
+}
+
+static inline double edge_flux_s(const double *par, double om, const tw_edges *e,
+                                 double s0, double sN)
+{
     double sig = par[TW_SIG], k = par[TW_K], b = par[TW_B];
     double q0 = e->q0, qN = e->qN, xd0 = e->xd0, xdN = e->xdN, wR = e->wR, wL = e->wL;
     double F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0)
         - k * om * (qN * qN * qN - q0 * q0 * q0) / 6.0;
-    double s0, sN;
-    transport_slopes(n, par[TW_H], q, e, &s0, &sN);
     return F_adv + k * sig * (q0 * xd0 * s0 + qN * xdN * sN)
         + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL)
         + b * sig * (wR * e->Dq0 + wL * e->DqN) - 0.5 * b * sig * (wR * wR + wL * wL);
@@ -319,7 +366,10 @@ static double edge_flux_mid(tw_core *c, const double *q, double psi, double s0, 
     if (!(-cc + qm[n - 1] * omh < 0.0)) twi_sl_nodes(c, q, qm, &s, n - 5, n - 1);
     {
         tw_edges e = edge_terms(c->par, n, u, cc, omh, qm);
-        return edge_flux(c->par, n, omh, &e, qm);
+        double q4[8] = {q[0], q[1], q[2], q[3], q[n - 1], q[n - 2], q[n - 3], q[n - 4]};
+        double f0, fN;
+        foot_slopes(c->par[TW_H], q4, &e, 0.5 * dt, dh, &f0, &fN);
+        return edge_flux_s(c->par, omh, &e, f0, fN);
     }
 }
 
@@ -374,6 +424,7 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
     psip = psi + dp;
     Pem = c->books ? edge_flux_mid(c, q, psi, s0, c0, om, a0, psip, omp, a1, v_hitch_x,
                                    v_hitch_y, dt) : 0.0;
+    double q4[8] = {q[0], q[1], q[2], q[3], q[n - 1], q[n - 2], q[n - 3], q[n - 4]};
     y[0] = psip; y[1] = omp;
     memcpy(q, c->qn, (size_t)n * sizeof *q);
     /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
@@ -387,7 +438,14 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
         cache[8] = r.Pv; cache[9] = r.Pe;
         acc[0] += 0.5 * dt * (Pt0 + r.Pt);
         acc[1] += 0.5 * dt * (Pv0 + r.Pv);
-        acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson: edge_flux_mid */
+        {
+            double u1 = v_hitch_x * spn - v_hitch_y * cpn, c1 = v_hitch_x * cpn + v_hitch_y * spn;
+            tw_edges e1 = edge_terms(c->par, n, u1, c1, y[1], q);
+            double f0, fN, Pe1;
+            foot_slopes(c->par[TW_H], q4, &e1, dt, dp, &f0, &fN);
+            Pe1 = edge_flux_s(c->par, y[1], &e1, f0, fN);
+            acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + Pe1);   /* Simpson: edge_flux_mid */
+        }
     } else {
         /* the companion: the moment before the relaxation serves only the works it does
          * not book; jump_and_outputs takes the moment after the step (the same operations
