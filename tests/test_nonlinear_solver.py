@@ -480,3 +480,21 @@ def test_simulate_refuses_arguments_of_the_wrong_type(kw, needle):
     args = dict(params=M, t_end=0.01) | kw
     with pytest.raises(ParameterError, match=needle):
         simulate(args.pop("params"), **args)
+
+
+def test_energy_balance_converges_at_point_m_at_a_small_amplitude():
+    """Point M from psi(0) = 1e-4 rad, 1 s: only the two edge nodes slide at n = 97, and
+    after each relaxation the edge node sits at a kink.  Within the step the edge node's
+    value is the START nodes' cubic at its characteristic's foot, so W_edge's Simpson
+    nodes at mid-step and the end must take that cubic's slope there (rotated by the psi
+    increment), not the slope of the cubic through the transported nodes: with the
+    latter the residual was 4.1e-2 of W_tow at n = 97 and -4.3e-2 at n = 385 (the rule's
+    dt), not converging with the mesh.  Measured now: 3.1e-3 and 1.5e-4, so the bands,
+    1e-2 and 1e-3, are 3x and 7x above them and 4x and 43x below the defect."""
+    for n, band in ((97, 1e-2), (385, 1e-3)):
+        base = make_solver(M, SolverOptions(n=n, error_estimate=False), psi0=1e-4)
+        s = make_solver(M, SolverOptions(n=n, dt=base.dt, error_estimate=False), psi0=1e-4)
+        k = int(round(1.0 / s.dt))
+        s.run(k, every=k)
+        e = s.energy()
+        assert abs(e["residual"]) / e["W_tow"] < band, (n, e["residual"] / e["W_tow"])
