@@ -72,30 +72,42 @@ static inline double cubic_der(double c0, double c1, double c2, double c3, doubl
 
 /* The transport's slope at an outflow edge within a step, for Simpson's nodes of W_edge
  * (mid-step and end): the edge node's value tau into the step is the cubic of the step's
- * START nodes q4 (q_0..q_3 at R, q_{n-1}..q_{n-4} at L) at the foot of its characteristic,
- * |xdot| tau inside the patch, carried by the rigid rotation th (the psi increment) of a
- * sticking point (tw_transport.c transport_node: (ct qp - st)/(ct + st qp)).  So the
- * tails' energy k sigma q_e^2/2 changes at the rate with that slope, not with the slope
- * of the cubic through the transported nodes: after a relaxation the edge node sits at a
- * kink, the two differ at O(1) there, and with the transported nodes' slope the balance
- * missed 4 % of the towing work at M at a small amplitude (only the edges sliding),
- * converging only at first order in dt (docs/nonlinear_model.md section 6, "The slope
- * within the step").  At tau = 0 this is transport_slopes'; on a smooth profile the two
- * differ by O(h^3).  At an inflow edge the no-kink value, as transport_slopes. */
-static inline void foot_slopes(double h, const double *q4, const tw_edges *e, double tau,
-                               double th, double *s0, double *sN)
+ * START nodes qs at the foot of its characteristic, t = |xdot| tau / h cells inside the
+ * patch, on the transport's stencil there (tw_transport.c transport_node: nodes j..j+3,
+ * j = (int)t - 1 clamped to [0, n - 4], mirrored at L), carried by the rigid rotation th
+ * (the psi increment) of a sticking point ((ct g - st)/(ct + st g), g the cubic's slope).
+ * So the tails' energy k sigma q_e^2/2 changes at the rate with that slope, not with the
+ * slope of the cubic through the transported nodes: after a relaxation the edge node sits
+ * at a kink, the two differ at O(1) there, and with the transported nodes' slope the
+ * balance missed 4 % of the towing work at M at a small amplitude (only the edges
+ * sliding), converging only at first order in dt (docs/nonlinear_model.md section 6,
+ * "The slope within the step").  At tau = 0 this is transport_slopes'; on a smooth
+ * profile the two differ by O(h^3).  At an inflow edge the no-kink value, as
+ * transport_slopes. */
+/* the slope per cell of the transport's cubic at t cells inside the patch from R (dir =
+ * +1) or L (dir = -1), in the direction of x (a NaN t: the edge cell, no conversion) */
+static inline double foot_slope(int n, const double *qs, int dir, double t)
+{
+    int j = t >= 1.0 ? (int)(t < n - 3 ? t : n - 3) - 1 : 0;
+    if (dir > 0)
+        return cubic_der(qs[j], qs[j + 1], qs[j + 2], qs[j + 3], t - j);
+    return -cubic_der(qs[n - 1 - j], qs[n - 2 - j], qs[n - 3 - j], qs[n - 4 - j], t - j);
+}
+
+static inline void foot_slopes(int n, double h, const double *qs, const tw_edges *e,
+                               double tau, double th, double *s0, double *sN)
 {
     double ct = cos(th), st = sin(th), g;
     if (e->xd0 > 0.0) {
         *s0 = e->d0;
     } else {
-        g = cubic_der(q4[0], q4[1], q4[2], q4[3], -e->xd0 * tau / h) / h;
+        g = foot_slope(n, qs, 1, -e->xd0 * tau / h) / h;
         *s0 = (ct * g - st) / (ct + st * g);
     }
     if (e->xdN < 0.0) {
         *sN = e->dN;
     } else {
-        g = -cubic_der(q4[4], q4[5], q4[6], q4[7], e->xdN * tau / h) / h;
+        g = foot_slope(n, qs, -1, e->xdN * tau / h) / h;
         *sN = (ct * g - st) / (ct + st * g);
     }
 }
@@ -366,9 +378,8 @@ static double edge_flux_mid(tw_core *c, const double *q, double psi, double s0, 
     if (!(-cc + qm[n - 1] * omh < 0.0)) twi_sl_nodes(c, q, qm, &s, n - 5, n - 1);
     {
         tw_edges e = edge_terms(c->par, n, u, cc, omh, qm);
-        double q4[8] = {q[0], q[1], q[2], q[3], q[n - 1], q[n - 2], q[n - 3], q[n - 4]};
         double f0, fN;
-        foot_slopes(c->par[TW_H], q4, &e, 0.5 * dt, dh, &f0, &fN);
+        foot_slopes(n, c->par[TW_H], q, &e, 0.5 * dt, dh, &f0, &fN);
         return edge_flux_s(c->par, omh, &e, f0, fN);
     }
 }
@@ -424,7 +435,9 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
     psip = psi + dp;
     Pem = c->books ? edge_flux_mid(c, q, psi, s0, c0, om, a0, psip, omp, a1, v_hitch_x,
                                    v_hitch_y, dt) : 0.0;
-    double q4[8] = {q[0], q[1], q[2], q[3], q[n - 1], q[n - 2], q[n - 3], q[n - 4]};
+    /* the step's start nodes for the end's foot slopes (foot_slopes; c->q0 is the
+     * relaxation's scratch, free until jump_and_outputs) */
+    if (c->books) memcpy(c->q0, q, (size_t)n * sizeof *q);
     y[0] = psip; y[1] = omp;
     memcpy(q, c->qn, (size_t)n * sizeof *q);
     /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
@@ -442,7 +455,7 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
             double u1 = v_hitch_x * spn - v_hitch_y * cpn, c1 = v_hitch_x * cpn + v_hitch_y * spn;
             tw_edges e1 = edge_terms(c->par, n, u1, c1, y[1], q);
             double f0, fN, Pe1;
-            foot_slopes(c->par[TW_H], q4, &e1, dt, dp, &f0, &fN);
+            foot_slopes(n, c->par[TW_H], c->q0, &e1, dt, dp, &f0, &fN);
             Pe1 = edge_flux_s(c->par, y[1], &e1, f0, fN);
             acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + Pe1);   /* Simpson: edge_flux_mid */
         }
