@@ -498,3 +498,21 @@ def test_energy_balance_converges_at_point_m_at_a_small_amplitude():
         s.run(k, every=k)
         e = s.energy()
         assert abs(e["residual"]) / e["W_tow"] < band, (n, e["residual"] / e["W_tow"])
+
+
+def test_energy_balance_at_an_edge_courant_number_above_two():
+    """The caravan (25 m/s) from psi(0) = 1e-4 rad, 1 s, at n = 193 and the rule's dt:
+    the edge node's characteristic foot lies 4 cells inside the patch, where the
+    transport interpolates on the cubic of nodes 2..5 (tw_transport.c), so W_edge's
+    Simpson nodes must take the slope of that cubic, not of the one through the four
+    edge nodes (the foot slope's stencil, tw_step.c foot_slope).  Measured: residual
+    -3.3e-2 of the dissipation; 0.185 with the four edge nodes' cubic, 7.0e-2 with the
+    transported nodes' slope (before the foot slope).  The band 6e-2 is 1.8x above the
+    measurement and 3x below the four-node cubic's."""
+    p = load_params("caravan_25ms")
+    s = make_solver(p, SolverOptions(n=193, error_estimate=False), psi0=1e-4)
+    assert p.v * s.dt / s.mesh.h > 3.5          # the foot beyond two cells
+    k = int(round(1.0 / s.dt))
+    s.run(k, every=k)
+    e = s.energy()
+    assert abs(e["residual"]) / (e["W_visc"] + e["W_slip"]) < 6e-2, e
