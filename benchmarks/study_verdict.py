@@ -2,7 +2,7 @@
 
     python benchmarks/study_verdict.py [--count 30] [--seed 1] [--accuracy 0.02]
                                        [--reference-step 1] [--refine 0] [--hitch-sway 0]
-                                       [--out FILE.json]
+                                       [--psi0 X] [--out FILE.json]
 
 Draws ``--count`` parameter sets (``towedwheel.nonlinear.verdict.random_set``: v 0.2-40
 m/s, l 0.02-5 m, a 0.005-0.15 m, sigma 1-8 a, k 1e4-1e8 N/m^2, F_z 50-3e4 N, caster
@@ -59,6 +59,9 @@ def main(argv=None) -> int:
                     help="instead of the disturbance psi(0) = 0.05 rad, a lateral hitch sway "
                          "from rest: w(t) = A v sin(0.8 omega_n t), A this fraction "
                          "(verdict.hitch_sway; 0: off)")
+    ap.add_argument("--psi0", type=float, default=None,
+                    help="the disturbance psi(0) in rad instead of the sets' 0.05 (a small "
+                         "one: the sliding zones at the patch's edges narrower than a cell)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     rng = np.random.default_rng(a.seed)
@@ -69,6 +72,8 @@ def main(argv=None) -> int:
     for k in range(a.count):
         p, init, t_end = random_set(rng)
         inputs = None
+        if a.psi0 is not None:
+            init = dict(init, psi0=a.psi0)
         if a.hitch_sway:
             init, inputs = {"psi0": 0.0, "psidot0": 0.0}, hitch_sway(p, a.hitch_sway)
         t0 = time.perf_counter()

@@ -62,17 +62,77 @@ static inline void transport_slopes(int n, double h, const double *q, const tw_e
         : (11.0 * q[n - 1] - 18.0 * q[n - 2] + 9.0 * q[n - 3] - 2.0 * q[n - 4]) / (6.0 * h);
 }
 
+/* the derivative (per node spacing) at t of the cubic through (0, c0) ... (3, c3) */
+static inline double cubic_der(double c0, double c1, double c2, double c3, double t)
+{
+    double d1 = c1 - c0, d2 = c2 - 2.0 * c1 + c0, d3 = c3 - 3.0 * (c2 - c1) - c0;
+    double A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
+    return d1 + (t - 0.5) * A + t * (t - 1.0) * d3 * SIXTH;
+}
+
+/* The transport's slope at an outflow edge within a step, for Simpson's nodes of W_edge
+ * (mid-step and end): the edge node's value tau into the step is the cubic of the step's
+ * START nodes qs at the foot of its characteristic, t = |xdot| tau / h cells inside the
+ * patch, on the transport's stencil there (tw_transport.c transport_node: nodes j..j+3,
+ * j = (int)t - 1 clamped to [0, n - 4], mirrored at L), carried by the rigid rotation th
+ * (the psi increment) of a sticking point ((ct g - st)/(ct + st g), g the cubic's slope).
+ * So the tails' energy k sigma q_e^2/2 changes at the rate with that slope, not with the
+ * slope of the cubic through the transported nodes: after a relaxation the edge node sits
+ * at a kink, the two differ at O(1) there, and with the transported nodes' slope the
+ * balance missed 4 % of the towing work at M at a small amplitude (only the edges
+ * sliding), converging only at first order in dt (docs/nonlinear_model.md section 6,
+ * "The slope within the step").  At tau = 0 this is transport_slopes'; on a smooth
+ * profile the two differ by O(h^3).  At an inflow edge the no-kink value, as
+ * transport_slopes. */
+/* the slope per cell of the transport's cubic at t cells inside the patch from R (dir =
+ * +1) or L (dir = -1), in the direction of x (a NaN t: the edge cell, no conversion) */
+static inline double foot_slope(int n, const double *qs, int dir, double t)
+{
+    int j = t >= 1.0 ? (int)(t < n - 3 ? t : n - 3) - 1 : 0;
+    if (dir > 0)
+        return cubic_der(qs[j], qs[j + 1], qs[j + 2], qs[j + 3], t - j);
+    return -cubic_der(qs[n - 1 - j], qs[n - 2 - j], qs[n - 3 - j], qs[n - 4 - j], t - j);
+}
+
+static inline void foot_slopes(int n, double h, const double *qs, const tw_edges *e,
+                               double tau, double th, double *s0, double *sN)
+{
+    double ct, st, g;
+    angle_sincos(th, &st, &ct);   /* th is a step's psi increment: the series, not libm */
+    if (e->xd0 > 0.0) {
+        *s0 = e->d0;
+    } else {
+        g = foot_slope(n, qs, 1, -e->xd0 * tau / h) / h;
+        *s0 = (ct * g - st) / (ct + st * g);
+    }
+    if (e->xdN < 0.0) {
+        *sN = e->dN;
+    } else {
+        g = foot_slope(n, qs, -1, e->xdN * tau / h) / h;
+        *sN = (ct * g - st) / (ct + st * g);
+    }
+}
+
+static inline double edge_flux_s(const double *par, double om, const tw_edges *e,
+                                 double s0, double sN);
+
 /* the edge energy flux P_edge of the edge terms at the rate om (q: the nodes the edge
  * terms were taken from, for the transport's slopes) */
 static inline double edge_flux(const double *par, int n, double om, const tw_edges *e,
                                const double *q)
 {
+    double s0, sN;
+    transport_slopes(n, par[TW_H], q, e, &s0, &sN);
+    return edge_flux_s(par, om, e, s0, sN);
+}
+
+static inline double edge_flux_s(const double *par, double om, const tw_edges *e,
+                                 double s0, double sN)
+{
     double sig = par[TW_SIG], k = par[TW_K], b = par[TW_B];
     double q0 = e->q0, qN = e->qN, xd0 = e->xd0, xdN = e->xdN, wR = e->wR, wL = e->wL;
     double F_adv = 0.5 * k * (qN * qN * xdN - q0 * q0 * xd0)
         - k * om * (qN * qN * qN - q0 * q0 * q0) / 6.0;
-    double s0, sN;
-    transport_slopes(n, par[TW_H], q, e, &s0, &sN);
     return F_adv + k * sig * (q0 * xd0 * s0 + qN * xdN * sN)
         + k * sig * sig * om * (q0 - qN) + b * sig * sig * om * (wR - wL)
         + b * sig * (wR * e->Dq0 + wL * e->DqN) - 0.5 * b * sig * (wR * wR + wL * wL);
@@ -319,7 +379,9 @@ static double edge_flux_mid(tw_core *c, const double *q, double psi, double s0, 
     if (!(-cc + qm[n - 1] * omh < 0.0)) twi_sl_nodes(c, q, qm, &s, n - 5, n - 1);
     {
         tw_edges e = edge_terms(c->par, n, u, cc, omh, qm);
-        return edge_flux(c->par, n, omh, &e, qm);
+        double f0, fN;
+        foot_slopes(n, c->par[TW_H], q, &e, 0.5 * dt, dh, &f0, &fN);
+        return edge_flux_s(c->par, omh, &e, f0, fN);
     }
 }
 
@@ -374,6 +436,9 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
     psip = psi + dp;
     Pem = c->books ? edge_flux_mid(c, q, psi, s0, c0, om, a0, psip, omp, a1, v_hitch_x,
                                    v_hitch_y, dt) : 0.0;
+    /* the step's start nodes for the end's foot slopes (foot_slopes; c->q0 is the
+     * relaxation's scratch, free until jump_and_outputs) */
+    if (c->books) memcpy(c->q0, q, (size_t)n * sizeof *q);
     y[0] = psip; y[1] = omp;
     memcpy(q, c->qn, (size_t)n * sizeof *q);
     /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
@@ -387,7 +452,14 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
         cache[8] = r.Pv; cache[9] = r.Pe;
         acc[0] += 0.5 * dt * (Pt0 + r.Pt);
         acc[1] += 0.5 * dt * (Pv0 + r.Pv);
-        acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + r.Pe);   /* Simpson: edge_flux_mid */
+        {
+            double u1 = v_hitch_x * spn - v_hitch_y * cpn, c1 = v_hitch_x * cpn + v_hitch_y * spn;
+            tw_edges e1 = edge_terms(c->par, n, u1, c1, y[1], q);
+            double f0, fN, Pe1;
+            foot_slopes(n, c->par[TW_H], c->q0, &e1, dt, dp, &f0, &fN);
+            Pe1 = edge_flux_s(c->par, y[1], &e1, f0, fN);
+            acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + Pe1);   /* Simpson: edge_flux_mid */
+        }
     } else {
         /* the companion: the moment before the relaxation serves only the works it does
          * not book; jump_and_outputs takes the moment after the step (the same operations
