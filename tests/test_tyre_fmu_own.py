@@ -502,6 +502,13 @@ def test_a_tyre_of_the_opposite_sign_is_refused_before_any_growth_run(own_fmu, m
     assert "alpha = -v_y/u > 0 gives F_y = C_alpha alpha > 0" in msg, msg
     # what it saw: F_y = -C tan(1e-3) = -0.1 N at the default C = 100 N
     assert "gives F_y = -0.1 N" in msg and "\n" not in msg, msg
+    # (mut23a) the slip angle it names is alpha = -v_y/u = tan(psi) = +1e-3 rad, the
+    # convention's positive one; the distance rolled is 5 (a + sigma) = 0.5925 m at
+    # Table 1, rounded up to whole steps of v h = 2 a / n_comm (3.95 mm at n_comm = 20)
+    assert "at alpha = 0.001 rad (" in msg, msg
+    rolled = float(re.search(r"after rolling ([0-9.e+-]+) m at v", msg).group(1))
+    dist, vh = 5 * (P1.a + P1.sigma), 2 * P1.a / HP20.n_comm
+    assert dist - 1e-3 <= rolled <= dist + vh + 1e-3, (rolled, dist)   # 3 digits printed
 
 
 def test_a_tyre_whose_force_builds_up_passes_the_sign_check(own_fmu):
@@ -514,3 +521,145 @@ def test_a_tyre_whose_force_builds_up_passes_the_sign_check(own_fmu):
     assert F == pytest.approx(100.0 * math.tan(SIGN_CHECK_PSI), rel=2e-3)
     row = _point(own_fmu("OwnRelax"), {})
     assert row["harness"]["sign_check"]["F_y_N"] == pytest.approx(F)
+    # (mut23a) the row's record names the slip it was taken at: F_y = C tan(psi_rad)
+    rec = row["harness"]["sign_check"]
+    assert rec["F_y_N"] == pytest.approx(100.0 * math.tan(rec["psi_rad"]), rel=2e-3), rec
+
+
+# -- mut23a: the checks' contracts, with tyres in Python behind the calls the harness makes --
+
+class _SatYawTyre:
+    """The linear point tyre F_y = C alpha with a yaw moment M_z = D eps tanh(r / eps):
+    a negative yaw damping D (N m s) that saturates at |r| ~ eps rad/s (probe22d's
+    saturating tyre with its scale eps a parameter); eps = None is its linearisation
+    M_z = D r."""
+
+    out_names = ["F_y", "M_z"]
+
+    def __init__(self, C, D, eps):
+        self.C, self.D, self.eps = C, D, eps
+
+    def open(self, p):
+        pass
+
+    def outputs(self, kin):
+        r = kin[2]
+        M = self.D * r if self.eps is None else self.D * self.eps * math.tanh(r / self.eps)
+        return [-self.C * kin[1] / kin[0], M]
+
+    def step(self, t, h, kin):
+        pass
+
+    def close(self):
+        pass
+
+
+def test_a_run_whose_fit_is_off_its_linearisations_by_a_nonlinearity_is_refused():
+    """M_z = D eps tanh(r/eps) at Table 1 (C = 100 N, D = 40 N m s, eps = 0.1 rad/s; the
+    linearisation grows at +5.93 1/s, real roots) run for t_end = 1.4 s: |r| reaches
+    ~0.04 rad/s, where tanh has curved by ~5 %.  Fitted without the check, the run gives
+    a rate 0.30 % below that of its linearisation M_z = D r fitted at the same settings
+    (the same harness, so the fit's own bias from the slower root cancels), 30 x the
+    fit's margin on a linear tyre (1e-4, the point tyre's closed-form test).  The check
+    sees the 10 x smaller kick deviate by 2.2e-2 of the window's amplitude and refuses
+    the run; a tolerance loose enough to pass it (1e-1) would write the wrong rate."""
+    from towedwheel.tyres.harness import LINEARITY_TOL, LinearRange
+    hp = TyreHarnessParams(t_end=1.4, h_max=0.01, n_comm=20)
+    plain = growth(_SatYawTyre(100.0, 40.0, 0.1), P1, hp)["growth_rate_per_s"]
+    lin_rate = growth(_SatYawTyre(100.0, 40.0, None), P1, hp)["growth_rate_per_s"]
+    # the nonlinearity's effect on the fitted rate: measured -3.0e-3 relative
+    assert plain / lin_rate - 1.0 < -1e-3, (plain, lin_rate)
+    lin = LinearRange()
+    with pytest.raises(HarnessError, match="not in the tyre's linear range"):
+        growth(_SatYawTyre(100.0, 40.0, 0.1), P1, hp, lin)
+    # the deviation measured, 2.2e-2 (above the tolerance by more than 10 x)
+    assert lin.summary["largest_deviation"] > 10 * LINEARITY_TOL
+    assert 1.5e-2 < lin.summary["largest_deviation"] < 3e-2, lin.summary
+    # and its linearisation passes the same check at these settings: measured 3.8e-6, the
+    # caster's own kinematics (sin psi = psi (1 - psi^2/6): 1.1e-5 at |psi| 8.2e-3 rad)
+    lin = LinearRange()
+    growth(_SatYawTyre(100.0, 40.0, None), P1, hp, lin)
+    assert lin.psi ** 2 / 6 < 2e-5 and lin.summary["largest_deviation"] < 2e-5, lin.summary
+
+
+def test_the_shown_linear_range_is_the_union_of_both_amplitudes_of_checked_runs():
+    """LinearRange skips a run only when both its largest |psi| and |psidot| are within
+    LINEAR_RANGE_MARGIN of the largest shown linear (its docstring), and what it has shown
+    stays shown.  The check reads the run's |psidot| only as that amplitude, so the run
+    given here is the point tyre's real run with its psidot scaled (a run at another
+    speed of the same set can reach a larger |psidot| at a similar |psi|)."""
+    from towedwheel.tyres.harness import LINEAR_RANGE_MARGIN, LinearRange
+    from towedwheel.tyres.harness_checks import simulate_fmu
+    tyre = _PointTyre(100.0)
+    r = simulate_fmu(tyre, P1, HP20.t_end, psidot0=HP20.psidot0, hp=HP20)
+    psi, rate = float(np.max(np.abs(r["psi"]))), float(np.max(np.abs(r["psidot"])))
+    lin = LinearRange()
+    lin.check(tyre, P1, HP20, r)
+    assert lin.summary["runs"] == 1 and (lin.psi, lin.rate) == (psi, rate)
+    # a run from a 10 x smaller kick (|psi| psi/10) at 3 x the |psidot|: beyond the
+    # margin in |psidot|, so checked though its |psi| is well within it
+    hp10 = HP20.replace(psidot0=0.1 * HP20.psidot0)
+    r10 = simulate_fmu(tyre, P1, hp10.t_end, psidot0=hp10.psidot0, hp=hp10)
+    fast = dict(r10, psidot=1.5 * LINEAR_RANGE_MARGIN * rate / float(
+        np.max(np.abs(r10["psidot"]))) * r10["psidot"])
+    lin.check(tyre, P1, hp10, fast)
+    assert lin.summary["runs"] == 2
+    # shown now: |psi| up to psi (the first run's, not the smaller second's), |psidot|
+    # up to 3 rate (the second's): neither run needs checking again
+    assert lin.psi == psi and lin.rate == pytest.approx(1.5 * LINEAR_RANGE_MARGIN * rate)
+    lin.check(tyre, P1, HP20, r)
+    lin.check(tyre, P1, hp10, fast)
+    assert lin.summary["runs"] == 2
+
+
+class _FrictionYawTyre(_SatYawTyre):
+    """_SatYawTyre with its saturation scale from the parameter set, eps = 2 mu_s rad/s
+    (a yaw moment limited by friction; set at ``open``, as an FMU's parameters are from
+    the set), behind the calls ``FmuBackend`` makes."""
+
+    model_label, path, start = "friction-limited yaw moment (stand-in)", "stand-in", {}
+
+    def open(self, p):
+        self.eps = 2.0 * p.mu_s
+
+
+def test_each_parameter_set_is_checked_for_linearity_on_its_own():
+    """A set's verdict does not depend on the sets run before it (FmuBackend.point shows
+    the linear range anew per set: the set's parameters are the tyre's, and with them its
+    linear range).  At Table 1 with t_end = 1.4 s both sets grow at about +5.9 1/s to
+    |psi| ~ 8e-3 rad, |r| ~ 0.05 rad/s: at mu_s = 1 (eps = 2 rad/s) linear to 1e-4
+    (tanh's curvature (r/eps)^2/3 ~ 2e-4 at most), at mu_s = 0.05 (eps = 0.1 rad/s) the
+    run of ``test_a_run_whose_fit_is_off_its_linearisations_by_a_nonlinearity_is_refused``
+    (deviation 2.2e-2, its fit 0.3 % off the linearisation's), of smaller amplitudes than
+    the first set's.  It is refused whether it is the backend's first set or follows the
+    linear one."""
+    from towedwheel.params import to_dimensionless
+    from towedwheel.tyres.harness import LINEARITY_TOL, FmuBackend
+    hp = TyreHarnessParams(t_end=1.4, h_max=0.01, n_comm=20)
+    slides = P1.replace(mu_s=0.05, mu_d=0.035)
+    alone = FmuBackend(_FrictionYawTyre(100.0, 40.0, None), hp)
+    with pytest.raises(HarnessError, match="not in the tyre's linear range") as e_alone:
+        alone.point(slides, to_dimensionless(slides))
+    after = FmuBackend(_FrictionYawTyre(100.0, 40.0, None), hp)
+    row = after.point(P1, to_dimensionless(P1))
+    assert row["harness"]["linearity_check"]["largest_deviation"] < 0.1 * LINEARITY_TOL
+    with pytest.raises(HarnessError, match="not in the tyre's linear range") as e_after:
+        after.point(slides, to_dimensionless(slides))
+    assert str(e_after.value) == str(e_alone.value)
+
+
+def test_the_speed_scan_checks_its_runs_for_linearity():
+    """The unstable speed ranges come from growth runs along v (FmuBackend.speeds), each
+    checked as the point's: the saturating tyre (M_z = D 0.01 tanh(r/0.01), D = 40 N m s)
+    is unstable above v = C l^2 / D = 0.098 m/s (the linearisation's damping C l^2/v - D
+    changes sign) and saturates into its limit cycle there, so the scan's first speed,
+    0.75 m/s (linear growth +8.1 1/s), is refused, not fitted as ~0."""
+    from towedwheel.params import to_dimensionless
+    from towedwheel.tyres.harness import FmuBackend
+
+    class Sat(_SatYawTyre):
+        model_label, path, start = "saturating (stand-in)", "stand-in", {}
+    backend = FmuBackend(Sat(100.0, 40.0, 0.01), HP20.replace(n_scan=2, v_max=1.5))
+    with pytest.raises(HarnessError, match=r"v = 0\.75 m/s: the growth-rate run is not in "
+                                           r"the tyre's linear range"):
+        backend.speeds(P1, to_dimensionless(P1))
