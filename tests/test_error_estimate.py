@@ -360,6 +360,10 @@ def test_estimate_is_the_documented_formula(name, V):
     assert f[1] == np.abs(q["psi"]).max() and f[3] == np.abs(q["F_y"]).max()
     assert f[2] == pytest.approx(np.sum(dts * q["psi"][1:] ** 2), rel=1e-9)
     assert f[4] == pytest.approx(np.sum(dts * q["F_y"][1:] ** 2), rel=1e-9)
+    # the slip work of the steps in which only the edge nodes slid (slide_frac at most
+    # (W_0 + W_{n-1})/2a = 1/(n-1)), from the recorded outputs
+    edge = q["slide_frac"][1:] <= (1 + 1e-9) / (n - 1)
+    assert f[5] == pytest.approx(np.sum((dts * q["P_slip"][1:])[edge]), rel=1e-9, abs=1e-300)
     rr = (n - 1) / (nc - 1)
 
     def rel(a, b, floor):
@@ -372,8 +376,12 @@ def test_estimate_is_the_documented_formula(name, V):
     Pf, Pg, Df = af[2] / f[0], ag[2] / g[0], (af[1] + af[2]) / f[0]
     eS = rel(Pg, Pf, 0.05 * Df)
     est = s.error_estimate()
-    for key, val in (("psi", ep), ("F_y", eF), ("P_slip", eS)):
+    for key, val in (("psi", ep), ("F_y", eF)):
         assert est[key] == pytest.approx(K * val / (rr - 1), rel=1e-12), key
+    # the slip power's: at least the share the mesh does not resolve (twcore.c
+    # slip_unresolved; zero or below the companion's at these sets)
+    unres = (f[5] / f[0]) / max(abs(Pf), 0.05 * Df)
+    assert est["P_slip"] == pytest.approx(max(K * eS / (rr - 1), unres), rel=1e-12)
 
 
 def test_the_slip_power_estimate_is_floored_at_5_percent_of_the_dissipation():
@@ -486,7 +494,8 @@ def test_the_statistics_start_from_the_initial_state():
     st, n, nc = s.core.st, s.n, L.comp_n(s.n)
     k0 = L.base_size(n) + L.NCTRL
     for stats in (_stats(st, n), _stats(st[k0:k0 + L.base_size(nc)], nc)):
-        assert list(stats) == [0.0, 0.05, 0.0, abs(out["F_y"]), 0.0]
+        # T, largest |psi|, int psi^2, largest |F_y|, int F_y^2, the edge-only slip work
+        assert list(stats) == [0.0, 0.05, 0.0, abs(out["F_y"]), 0.0, 0.0]
 
 
 def test_estimate_warning_is_given_once():

@@ -316,6 +316,10 @@ void twi_stats_update(tw_core *c, double dt)
     sv[TW_STAT_PSI2] += dt * psi * psi;
     if (fabs(F) > sv[TW_STAT_FMAX]) sv[TW_STAT_FMAX] = fabs(F);
     sv[TW_STAT_F2] += dt * F * F;
+    /* a step whose relaxation moved only the edge nodes (slide_frac = (W_0 + W_{n-1})/2a
+     * = 1/(n-1) at most; a step without sliding adds P_slip = 0) */
+    if (c->st[TW_ST_OUT + 8] <= (1.0 + 1e-9) / (double)(c->n - 1))
+        sv[TW_STAT_WSE] += dt * c->st[TW_ST_OUT + 11];
 }
 
 static void stats_start(tw_core *c)
@@ -381,6 +385,28 @@ static double est_low_order(const tw_core *c)
     return 1.0 + (TW_EST_LOW_ORDER - 1.0) * V / (V + vt);
 }
 
+/* The share of the run's mean slip power that the mesh does not resolve: the slip of the
+ * steps in which only the edge nodes slid, against at least 5 % of the mean dissipated
+ * power (as the slip power's estimate).  p_cr = 0 at R and L, so the edge nodes slide
+ * whenever their force is not zero; where no interior node slides the true sliding
+ * zones there are narrower than a cell (their width grows with the amplitude), and the
+ * slip booked is the edge nodes' jump loss, of the order of the Courant number, which
+ * the companion, coarser in the mesh and the step together, repeats: the rig at 0.1 m/s
+ * from psi(0) = 3e-4 rad books 4.2e-8 J at the rule's n = 97, 3.8e-7 J converged, with a
+ * companion estimate of 1.5 % (docs/nonlinear_model.md, "Slip the mesh does not
+ * resolve").  The estimate of the slip power is at least this share. */
+static double slip_unresolved(const tw_core *c)
+{
+    const double *f = cstats_of(c), *af = c->st + TW_ST_ACC;
+    double T = f[TW_STAT_T], P, D, s;
+    if (!(T > 0.0)) return 0.0;
+    P = fabs(af[2] / T); D = (af[1] + af[2]) / T;
+    s = P > 0.05 * D ? P : 0.05 * D;
+    return s > 0.0 ? fabs(f[TW_STAT_WSE] / T) / s : 0.0;
+}
+
+double tw_slip_unresolved(const tw_core *c) { return slip_unresolved(c); }
+
 /* |a - b| / max(|b|, floor) */
 static double rel(double a, double b, double floor)
 {
@@ -427,6 +453,10 @@ double tw_error_estimate(const tw_core *c, double *e)
     Pf = af[2] / Tf; Pg = ag[2] / Tg; Df = (af[1] + af[2]) / Tf;
     eS = rel(Pg, Pf, 0.05 * Df);
     ep /= d; eF /= d; eS /= d;
+    {
+        double u = slip_unresolved(c);
+        if (u > eS) eS = u;
+    }
     if (e) { e[0] = ep; e[1] = eF; e[2] = eS; }
     worst = ep > eF ? ep : eF;
     return eS > worst ? eS : worst;
@@ -653,6 +683,16 @@ static int monitor(tw_core *c, double t, double h, double speed)
                          "the results are not converged; raise n or lower dt (warned "
                          "once)", c->comp->n, c->comp->st[TW_ST_DT],
                          grid_time(c->comp->st), c->n);
+            else if (w == 2 && e[2] == slip_unresolved(c))
+                /* the slip's estimate is the unresolved share: a finer step does not
+                 * help (it lowers the edge nodes' jump loss, not the zones' slip) */
+                snprintf(c->msg, TW_MSG, "error estimate %.3g of the mean slip power at t = "
+                         "%g s is above accuracy = %g: that share of it comes from steps in "
+                         "which only the patch's edge nodes slid, where the sliding zones "
+                         "at R and L are narrower than a mesh cell (n = %d) and the mesh "
+                         "does not resolve their slip; raise n (the slip power converges "
+                         "with the mesh, not the step; estimates: psi %.3g, F_y %.3g) "
+                         "(warned once)", worst, grid_time(st), c->acc, c->n, e[0], e[1]);
             else if (c->auto_mesh && st[TW_ST_CFL] > 0.0)
                 /* n and dt are the rule's already: the remedy is a finer step (the
                  * splitting's error is first order in it: docs/nonlinear_model.md,

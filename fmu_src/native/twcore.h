@@ -86,7 +86,11 @@ enum {
 };
 /* the run's statistics of a core (after S), read by the error estimator: elapsed time
  * (s), max |psi| (rad), int psi^2 dt (rad^2 s), max |F_y| (N), int F_y^2 dt (N^2 s) */
-enum { TW_STAT_T = 0, TW_STAT_PSIMAX, TW_STAT_PSI2, TW_STAT_FMAX, TW_STAT_F2, TW_NSTAT };
+/* TW_STAT_WSE: the slip work of the steps in which only the edge nodes slid (the
+ * relaxation moved no interior node): the sliding zones at R and L narrower than a mesh
+ * cell, whose slip the mesh does not resolve (twcore.c slip_unresolved) */
+enum { TW_STAT_T = 0, TW_STAT_PSIMAX, TW_STAT_PSI2, TW_STAT_FMAX, TW_STAT_F2, TW_STAT_WSE,
+       TW_NSTAT };
 #define TW_BASE_SIZE(n) ((size_t)TW_ST_Y + 2 * (size_t)(n) + 2 + TW_NSTAT)
 /* the estimator's control block (after the instance's own state): the accuracy asked
  * for, the estimator on (1) or off (0), its warning given (1), the mesh chosen by the
@@ -109,9 +113,10 @@ enum { TW_CT_ACC = 0, TW_CT_ON, TW_CT_WARNED, TW_CT_AUTO, TW_CT_VMESH, TW_CT_RWA
 /* Version of the layout above: a serialised FMU state records it and refuses a state of
  * another layout.  Bump it with every change of the layout (a field added, moved or
  * given another meaning), together with TW_STATE_SIZE and tw_check_state. */
-#define TW_STATE_LAYOUT 3   /* 1: as of issue 21's start; 2: TW_ST_WARNED (the accuracy
+#define TW_STATE_LAYOUT 4   /* 1: as of issue 21's start; 2: TW_ST_WARNED (the accuracy
                              * monitor, issue 18); 3: the run's statistics, the error
-                             * estimator's control block and companion (issue 25) */
+                             * estimator's control block and companion (issue 25); 4:
+                             * TW_STAT_WSE (the edge-only slip, twenty-third session) */
 
 /* statuses: TW_WARNING is a completed step whose result is less accurate than asked
  * (the driver's energy monitor) */
@@ -226,6 +231,10 @@ TW_API int tw_set_accuracy(tw_core *c, double acc, int estimate, int auto_mesh,
  * the lateral force F_y (largest and rms), e[2] the mean slip power, each relative;
  * returns their largest, or -1 without an estimator (off, or no companion). */
 TW_API double tw_error_estimate(const tw_core *c, double *e);
+/* The share of the run's mean slip power from the steps in which only the edge nodes
+ * slid (against at least 5 % of the mean dissipated power): the slip the mesh does not
+ * resolve.  tw_error_estimate's slip-power estimate is at least this share. */
+TW_API double tw_slip_unresolved(const tw_core *c);
 /* |E - E0 - (W_tow - W_visc - W_slip - W_edge - W_string)| at the current grid point (J);
  * *dissipated = W_visc + W_slip (J), *scale = the energy in play (J) */
 TW_API double tw_energy_error(const tw_core *c, double *dissipated, double *scale);

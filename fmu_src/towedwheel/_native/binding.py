@@ -102,6 +102,7 @@ def _load() -> C.CDLL:
         "tw_eq8_S": (_D, [C.POINTER(TwParams)]),
         "tw_set_accuracy": (_I, [_P, _D, _I, _I, _D]),
         "tw_error_estimate": (_D, [_P, C.POINTER(_D)]),
+        "tw_slip_unresolved": (_D, [_P]),
     }
     for name, (res, args) in sig.items():
         f = getattr(L, name)
@@ -197,6 +198,11 @@ class Core:
         e = (_D * 3)()
         worst = lib.tw_error_estimate(self._h, e)
         return worst, (e[0], e[1], e[2])
+
+    def slip_unresolved(self) -> float:
+        """The share of the mean slip power from steps in which only the edge nodes slid
+        (twcore.h tw_slip_unresolved): the slip the mesh does not resolve."""
+        return float(lib.tw_slip_unresolved(self._h))
 
     # The inputs, here as everywhere in Python, in the solver's order (v, w, wdot, vdot):
     # the hitch velocity along the ground X and Y axes and its accelerations along Y and X.

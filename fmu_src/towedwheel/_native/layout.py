@@ -14,7 +14,7 @@ ST_YOUT = ST_SCURR + NSNAP
 ST_Y = ST_YOUT + NY                  # psi, psidot, q[0..n-1], then the sliding flags S
 # then the run's statistics (T, max|psi|, int psi^2, max|F_y|, int F_y^2): a core's own
 # state; an instance then holds the error estimator's control block and its companion's
-NSTAT, NCTRL, COMP_MIN_N = 5, 6, 21
+NSTAT, NCTRL, COMP_MIN_N = 6, 6, 21
 EST_SETTLE = 10.0      # twcore.h TW_EST_SETTLE: natural periods before the estimate is judged
 
 

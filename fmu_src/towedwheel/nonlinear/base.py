@@ -113,6 +113,13 @@ class NonlinearSolver:
         ``None`` values with a note where the scheme or the options have none."""
         return no_estimate(f"the {self.name} scheme has no error estimator")
 
+    def slip_unresolved(self) -> float | None:
+        """The share of the run's mean slip power from steps in which only the patch's
+        edge nodes slid (the sliding zones there narrower than a mesh cell), or None where
+        the scheme does not keep it (docs/nonlinear_model.md, "Slip the mesh does not
+        resolve")."""
+        return None
+
     def relaxation_capped(self) -> tuple[int | None, str | None]:
         """(steps whose sliding relaxation stopped at its cap before the friction
         equilibrium, None), or (None, why the scheme does not count them)."""

@@ -182,7 +182,11 @@ def run(args: Namespace) -> int:
             dt_fo = (f"at first order in the step, dt = "
                      f"{0.5 * s['dt_s'] * s['accuracy'] / est['max']:.2g} s would bring the "
                      f"estimate to half the accuracy" if est_bad else "")
-            if s["n_chosen"] and opts.dt == 0.0:
+            if s.get("slip_unresolved_note"):
+                hint = (f"{s['slip_unresolved_note']}"
+                        + ("; --refine 4 refines the mesh first here" if s["n_chosen"]
+                           and opts.dt == 0.0 and not args.refine else ""))
+            elif s["n_chosen"] and opts.dt == 0.0:
                 hint = (f"{'raise --refine' if args.refine else 're-run with --refine 4'}"
                         f", which refines the step (or the mesh) until the estimate is "
                         f"within the accuracy, or set --dt"

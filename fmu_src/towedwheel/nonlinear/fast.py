@@ -66,6 +66,9 @@ class FastScheme(NonlinearSolver):
         worst, (ep, eF, eS) = self.core.error_estimate()
         return {"max": worst, "psi": ep, "F_y": eF, "P_slip": eS}
 
+    def slip_unresolved(self) -> float | None:
+        return self.core.slip_unresolved() if self.options.sliding else None
+
     def relaxation_capped(self) -> tuple[int | None, str | None]:
         return self.core.relax_capped(), None
 

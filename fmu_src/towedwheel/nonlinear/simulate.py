@@ -376,7 +376,11 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
         est = res.summary["error_estimate"]["max"]
         n, dt = int(res.summary["n"]), float(res.summary["dt_s"])
         prev = runs[-2]["error_estimate"] if len(runs) >= 2 else None
-        if est is not None and prev is not None and est > prev / 1.5:
+        if res.summary.get("slip_unresolved_note"):
+            # the slip of edge zones narrower than a cell: only a finer mesh resolves it (a
+            # finer step lowers the edge nodes' jump loss, further from the converged slip)
+            kind = "mesh"
+        elif est is not None and prev is not None and est > prev / 1.5:
             # the last re-run did not lower the estimate by 1.5x: the other one limits it
             # (a finer mesh at the same step: the semi-Lagrangian transport takes any
             # Courant number)
@@ -554,6 +558,18 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
     summ["energy_tolerance"] = options.energy_tolerance
     summ["accuracy"] = options.accuracy
     summ["error_estimate"] = solver.error_estimate()
+    # the slip the mesh does not resolve (the estimate's slip power is at least it): where
+    # it is the estimate, the remedy is the mesh, not the step
+    summ["slip_unresolved"] = solver.slip_unresolved()
+    est = summ["error_estimate"]
+    if (summ["slip_unresolved"] is not None and est["max"] is not None
+            and est["max"] > options.accuracy and est["P_slip"] == est["max"]
+            and est["P_slip"] == summ["slip_unresolved"]):
+        summ["slip_unresolved_note"] = (
+            f"a share {summ['slip_unresolved']:.3g} of the mean slip power comes from steps "
+            f"in which only the patch's edge nodes slid: the sliding zones at R and L are "
+            f"narrower than a mesh cell (n = {solver.n}) and the mesh does not resolve their "
+            f"slip; raise n (the slip power converges with the mesh, not the step)")
     capped, capped_note = solver.relaxation_capped() if options.sliding else (0, None)
     summ["relaxation_capped"] = capped
     if capped:
