@@ -729,3 +729,61 @@ def test_true_errors_use_the_estimators_floors():
     assert e["P_slip"] == pytest.approx(0.01 / 0.05, rel=1e-12)
     ref["P_slip"] = 0.5                                          # above the floor: itself
     assert true_errors(q, ref, 200.0)["P_slip"] == pytest.approx(0.48 / 0.5, rel=1e-12)
+
+
+def test_slip_the_mesh_does_not_resolve_is_in_the_estimate():
+    """The rig (Table 2) at 0.1 m/s from psi(0) = 3e-4 rad at rest, 3 s: only the two edge
+    nodes slide at the rule's mesh (n = 97; p_cr = 0 there), the true sliding zones being
+    narrower than a cell.  The slip booked is the edge nodes' jump loss, 4.2e-8 J, against
+    3.6e-7 J at 4x the mesh and 1/8 the step (measured; 3.8e-7 at 8x): the run's slip power
+    is off by a factor of 8.6, and the companion repeats it (its estimate 1.5 %).  The
+    slip's estimate is at least the share of the slip from steps in which only edge nodes
+    slid (twcore.c slip_unresolved): 1 here, exactly, and the summary's note names the
+    mesh as the remedy.  Band: the refined run must have at least 5x the slip work (the
+    claim), and from psi(0) = 0.05 rad, where the zones are wide, the share is 1.3e-7
+    (band 1e-4) and the estimate is the companion's (1.9 %)."""
+    p = envelope_params("rig_0.6").replace(v=0.1)
+    r = simulate(p, SolverOptions(), t_end=3.0, initial={"psi0": 3e-4, "psidot0": 0.0})
+    s, est = r.summary, r.summary["error_estimate"]
+    assert s["n"] == 97 and s["slip_unresolved"] == 1.0
+    assert est["P_slip"] == 1.0 and est["max"] == 1.0 and s["accuracy_warning"]
+    assert "raise n" in s["slip_unresolved_note"] and "n = 97" in s["slip_unresolved_note"]
+    from towedwheel.nonlinear.solver import make_solver
+    f = make_solver(p, SolverOptions(n=385, dt=s["dt_s"] / 8, error_estimate=False),
+                    psi0=3e-4, psidot0=0.0)
+    k = int(round(3.0 / f.dt))
+    f.run(k, every=k)
+    assert f.energy()["W_slip"] > 5 * r.energy["W_slip"]
+    big = simulate(p, SolverOptions(), t_end=3.0, initial={"psi0": 0.05, "psidot0": 0.0})
+    assert big.summary["slip_unresolved"] < 1e-4
+    assert "slip_unresolved_note" not in big.summary
+    assert 0.0 < big.summary["error_estimate"]["P_slip"] < 0.05
+
+
+def test_the_driver_names_the_mesh_where_the_slip_is_not_resolved():
+    """The same rig through the communication-point driver (as the FMUs), 40 s (12
+    natural periods: judged from 10 on): one warning, of the mean slip power, naming the
+    edge nodes and the mesh as the remedy, not a step to set."""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    p = envelope_params("rig_0.6").replace(v=0.1)
+    d = CoSimDriver(make_solver(p, SolverOptions(energy_tolerance=0.0), psi0=3e-4,
+                                psidot0=0.0, v=p.v))
+    msgs = [m for k in range(400) if (m := d.do_step(0.1 * k, 0.1, v=p.v))]
+    assert len(msgs) == 1, msgs
+    assert "of the mean slip power" in msgs[0] and "only the patch's edge nodes slid" in msgs[0]
+    assert "raise n" in msgs[0] and "dt = " not in msgs[0], msgs[0]
+
+
+def test_refine_turns_to_the_mesh_first_where_the_slip_is_not_resolved():
+    """simulate(refine=1) on that run: the re-run doubles the mesh at the same step (a
+    finer step at n = 97 would lower the edge nodes' jump loss, further from the
+    converged slip), and its slip work is 6.8x the first run's (measured; band 5x)."""
+    p = envelope_params("rig_0.6").replace(v=0.1)
+    r = simulate(p, SolverOptions(), t_end=3.0, initial={"psi0": 3e-4, "psidot0": 0.0},
+                 refine=1)
+    runs = r.summary["refinements"]
+    assert [x["n"] for x in runs] == [97, 193]
+    assert runs[1]["dt_s"] == runs[0]["dt_s"]
+    first = simulate(p, SolverOptions(), t_end=3.0, initial={"psi0": 3e-4, "psidot0": 0.0})
+    assert r.energy["W_slip"] > 5 * first.energy["W_slip"]
