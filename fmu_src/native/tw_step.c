@@ -164,9 +164,11 @@ static inline double omdot_of(const tw_core *c, double om, const tw_qstat *qs, d
  * 4th-order one-sided edge derivatives (no-kink value at an inflow edge).  The patch
  * integrals are linear in q (the moments S0, S1 of tw_qstat) and in Dq = u + (l - x)
  * psidot (the moments of the weights, fixed by the mesh), so no loop over the mesh. */
-TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om, const double *q,
-                        const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
-                        double a_hitch_x, double a_hitch_y)
+/* ep: the edge terms of this state if the caller has them (the step's end), else NULL */
+TW_HOT static tw_rhs moment_sc_e(const tw_core *c, double sp, double cp, double om,
+                                 const double *q, const tw_qstat *qs, double v_hitch_x,
+                                 double v_hitch_y, double a_hitch_x, double a_hitch_y,
+                                 const tw_edges *ep)
 {
     tw_rhs r;
     const double *par = c->par;
@@ -182,7 +184,7 @@ TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om
     double Mzp = k * qs->S1 + b * (mw0 * xb * Dm - mwv * om);
     double Pv = b * (mw0 * Dm * Dm + mwv * om * om);
     double Fy, Mz;
-    tw_edges e = edge_terms(par, n, u, cc, om, q);
+    tw_edges e = ep ? *ep : edge_terms(par, n, u, cc, om, q);
     Fy = Fp + k * sig * (e.q0 + e.qN) + b * sig * (e.wR + e.wL);
     Mz = Mzp + sig * (a + sig) * (k * (e.qN - e.q0) + b * (e.wL - e.wR));
     r.omdot = omdot_of(c, om, qs, Dm, Mi, &e);
@@ -192,6 +194,14 @@ TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om
     r.Pv = bt * om * om + Pv + 0.5 * b * sig * (e.wR * e.wR + e.wL * e.wL);
     r.Pe = edge_flux(par, n, om, &e, q);
     return r;
+}
+
+TW_HOT static tw_rhs moment_sc(const tw_core *c, double sp, double cp, double om, const double *q,
+                        const tw_qstat *qs, double v_hitch_x, double v_hitch_y,
+                        double a_hitch_x, double a_hitch_y)
+{
+    return moment_sc_e(c, sp, cp, om, q, qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y,
+                       NULL);
 }
 
 /* psiddot alone (moment_sc's, the same operations): the predictor-corrector's a1 */
@@ -436,34 +446,33 @@ static int fast_step(tw_core *c, double v_hitch_x, double v_hitch_y, double a_hi
     psip = psi + dp;
     Pem = c->books ? edge_flux_mid(c, q, psi, s0, c0, om, a0, psip, omp, a1, v_hitch_x,
                                    v_hitch_y, dt) : 0.0;
-    /* the step's start nodes for the end's foot slopes (foot_slopes; c->q0 is the
-     * relaxation's scratch, free until jump_and_outputs) */
-    if (c->books) memcpy(c->q0, q, (size_t)n * sizeof *q);
     y[0] = psip; y[1] = omp;
-    memcpy(q, c->qn, (size_t)n * sizeof *q);
-    /* qs: the stats of qn = q; sin, cos of the new psi once for the step's end (this
-     * moment, the relaxation's Dq, the moment after a jump and the outputs) */
+    /* sin, cos of the new psi once for the step's end (this moment, the relaxation's Dq,
+     * the moment after a jump and the outputs) */
     spn = sin(y[0]); cpn = cos(y[0]);
     c->sc_psi = y[0]; c->sc_s = spn; c->sc_c = cpn; c->sc_ok = 1;
     if (c->books) {
-        r = moment_sc(c, spn, cpn, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y);
+        /* the end's edge terms of the transported nodes qn, once (this moment's too), and
+         * its foot slopes from the step's start nodes, q before it takes qn (no copy) */
+        double u1 = v_hitch_x * spn - v_hitch_y * cpn, c1 = v_hitch_x * cpn + v_hitch_y * spn;
+        tw_edges e1 = edge_terms(c->par, n, u1, c1, y[1], c->qn);
+        double f0, fN, Pe1;
+        foot_slopes(n, c->par[TW_H], q, &e1, dt, dp, &f0, &fN);
+        Pe1 = edge_flux_s(c->par, y[1], &e1, f0, fN);
+        memcpy(q, c->qn, (size_t)n * sizeof *q);   /* qs: the stats of qn = q */
+        r = moment_sc_e(c, spn, cpn, y[1], q, &qs, v_hitch_x, v_hitch_y, a_hitch_x,
+                        a_hitch_y, &e1);
         cache[0] = 2.0;
         cache[4] = r.omdot; cache[5] = r.Fy; cache[6] = r.Mz; cache[7] = r.Pt;
         cache[8] = r.Pv; cache[9] = r.Pe;
         acc[0] += 0.5 * dt * (Pt0 + r.Pt);
         acc[1] += 0.5 * dt * (Pv0 + r.Pv);
-        {
-            double u1 = v_hitch_x * spn - v_hitch_y * cpn, c1 = v_hitch_x * cpn + v_hitch_y * spn;
-            tw_edges e1 = edge_terms(c->par, n, u1, c1, y[1], q);
-            double f0, fN, Pe1;
-            foot_slopes(n, c->par[TW_H], c->q0, &e1, dt, dp, &f0, &fN);
-            Pe1 = edge_flux_s(c->par, y[1], &e1, f0, fN);
-            acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + Pe1);   /* Simpson: edge_flux_mid */
-        }
+        acc[3] += dt / 6.0 * (Pe0 + 4.0 * Pem + Pe1);   /* Simpson: edge_flux_mid */
     } else {
         /* the companion: the moment before the relaxation serves only the works it does
          * not book; jump_and_outputs takes the moment after the step (the same operations
          * on the same state where nothing slid) */
+        memcpy(q, c->qn, (size_t)n * sizeof *q);
         cache[0] = 0.0;
     }
     return jump_and_outputs(c, v_hitch_x, v_hitch_y, a_hitch_x, a_hitch_y, dt, qs, spn, cpn,
