@@ -120,6 +120,19 @@ class NonlinearSolver:
         resolve")."""
         return None
 
+    def slip_unresolved_note(self, est: dict[str, Any], accuracy: float) -> str | None:
+        """Where the unresolved share is the estimate (``est``, error_estimate()'s) and
+        above ``accuracy``: the note naming the remedy, the mesh (a finer step lowers the
+        edge nodes' jump loss, not the zones' slip); else None."""
+        u = self.slip_unresolved()
+        if (u is None or est["max"] is None or not est["max"] > accuracy
+                or not est["P_slip"] == est["max"] == u):
+            return None
+        return (f"a share {u:.3g} of the mean slip power comes from steps in which only the "
+                f"patch's edge nodes slid: the sliding zones at R and L are narrower than a "
+                f"mesh cell (n = {self.n}) and the mesh does not resolve their slip; raise n "
+                f"(the slip power converges with the mesh, not the step)")
+
     def relaxation_capped(self) -> tuple[int | None, str | None]:
         """(steps whose sliding relaxation stopped at its cap before the friction
         equilibrium, None), or (None, why the scheme does not count them)."""

@@ -558,18 +558,11 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
     summ["energy_tolerance"] = options.energy_tolerance
     summ["accuracy"] = options.accuracy
     summ["error_estimate"] = solver.error_estimate()
-    # the slip the mesh does not resolve (the estimate's slip power is at least it): where
-    # it is the estimate, the remedy is the mesh, not the step
+    # the slip the mesh does not resolve (the estimate's slip power is at least it)
     summ["slip_unresolved"] = solver.slip_unresolved()
-    est = summ["error_estimate"]
-    if (summ["slip_unresolved"] is not None and est["max"] is not None
-            and est["max"] > options.accuracy and est["P_slip"] == est["max"]
-            and est["P_slip"] == summ["slip_unresolved"]):
-        summ["slip_unresolved_note"] = (
-            f"a share {summ['slip_unresolved']:.3g} of the mean slip power comes from steps "
-            f"in which only the patch's edge nodes slid: the sliding zones at R and L are "
-            f"narrower than a mesh cell (n = {solver.n}) and the mesh does not resolve their "
-            f"slip; raise n (the slip power converges with the mesh, not the step)")
+    note = solver.slip_unresolved_note(summ["error_estimate"], options.accuracy)
+    if note:
+        summ["slip_unresolved_note"] = note
     capped, capped_note = solver.relaxation_capped() if options.sliding else (0, None)
     summ["relaxation_capped"] = capped
     if capped:
