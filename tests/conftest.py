@@ -79,3 +79,17 @@ def _fmpy_logger_slot():
     restore_fmpy_logger()
     yield
     restore_fmpy_logger()
+
+
+@pytest.fixture(autouse=True)
+def _working_directory_kept():
+    """Each test starts in the folder the previous one started in: a test whose FMU fails
+    to load through fmpy outside the package's guard (towedwheel.importer.kept_cwd) would
+    leave the process in that FMU's binaries folder, and a later test's relative path
+    (scenarios/params/...) would name nothing (a fresh-clone CI run met it once, in
+    test_accuracy_monitor's CLI call, 2 of 1812 tests)."""
+    import os
+    cwd = os.getcwd()
+    yield
+    if os.getcwd() != cwd:
+        os.chdir(cwd)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -106,7 +107,8 @@ def test_library_and_cli_summaries_carry_the_flag(tmp_path):
     r = subprocess.run([sys.executable, "-m", "towedwheel", "simulate", "--params",
                         "scenarios/params/table1_point_M.toml", "--setting",
                         "energy_tolerance=1e-9", "--t-end", "1", "--out",
-                        str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
+                        str(tmp_path / "o")], capture_output=True, text=True, timeout=120,
+                       cwd=str(Path(__file__).resolve().parents[1]))
     assert r.returncode == 0 and "warning: the energy residual" in r.stderr
 
 

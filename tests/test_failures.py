@@ -193,3 +193,47 @@ def test_a_diverging_run_names_its_mesh_and_step_and_what_may_help(table1_path):
         simulate(p, t_end=0.05, initial={"psidot0": -0.5})
     r = simulate(p, SolverOptions(dt=1e-3), t_end=0.05, initial={"psidot0": -0.5})
     assert all(np.all(np.isfinite(v)) for v in r.outputs.values())
+
+
+def _broken_copy(built, tmp_path, model):
+    """An unzipped FMU of ``model`` whose Linux binary is not a shared library (a
+    download cut short): fmpy changes to the binary's folder to load it and, when the
+    load fails, raises without changing back (fmpy/fmi1.py _FMU.__init__)."""
+    import shutil
+    from pathlib import Path
+    d = tmp_path / f"broken_{model}"
+    shutil.copytree(built.dir(model), d)
+    for so in Path(d, "binaries").rglob("*.so"):
+        so.write_bytes(b"not an ELF file")
+    return str(d)
+
+
+def test_an_fmu_that_does_not_load_leaves_the_working_directory(built, tmp_path):
+    """Every place the package loads an FMU through fmpy keeps the importer's working
+    directory when the library does not load (towedwheel.importer.kept_cwd): fmpy's
+    FMU2Slave alone leaves the process in the FMU's binaries folder, where a relative
+    path then named another file (a CLI test in a later test of the same process found
+    no scenarios/params/... there).  The load fails (an exception naming the library)
+    and the directory is the one before, exactly."""
+    import os
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.model_description import read_model_description
+    from towedwheel.importer import fmu2_slave
+    from towedwheel.scenarios.fmu_runner import run_fmu
+    d = _broken_copy(built, tmp_path, "TowedWheelNative")
+    md = read_model_description(d)
+    kw = dict(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+              instanceName="x")
+    cwd = os.getcwd()
+    try:
+        with pytest.raises(Exception, match="shared library"):
+            FMU2Slave(**kw)
+        assert os.getcwd() != cwd          # fmpy's own: the defect being guarded against
+    finally:
+        os.chdir(cwd)
+    with pytest.raises(Exception, match="shared library"):
+        fmu2_slave(**kw)
+    assert os.getcwd() == cwd
+    with pytest.raises(Exception, match="shared library"):
+        run_fmu(d, M, t_end=0.1, h=0.01)
+    assert os.getcwd() == cwd

@@ -98,6 +98,29 @@ def restore_fmpy_logger() -> None:
 _UNZ: dict[str, str] = {}
 
 
+class kept_cwd:
+    """The working directory as it was, after the block (a context manager).  fmpy
+    changes to an FMU's binary folder to load its library and, when the load fails,
+    raises without changing back (fmpy/fmi1.py, ``_FMU.__init__``): the importer's
+    process was left in the unzipped FMU's folder, where a relative path names another
+    file (and which the next extraction may remove).  Every place that loads an FMU
+    through fmpy does it inside this block."""
+
+    def __enter__(self) -> None:
+        self.cwd = os.getcwd()
+
+    def __exit__(self, *exc: Any) -> None:
+        if os.getcwd() != self.cwd:
+            os.chdir(self.cwd)
+
+
+def fmu2_slave(**kwargs: Any) -> Any:
+    """fmpy's ``FMU2Slave(**kwargs)`` with the working directory kept (``kept_cwd``)."""
+    from fmpy.fmi2 import FMU2Slave
+    with kept_cwd():
+        return FMU2Slave(**kwargs)
+
+
 def unzipped(fmu: str | Path, warm: bool = True) -> str:
     """The FMU extracted into a folder beside it named by its content hash,
     ``.<name>_<hash>`` (e.g. ``dist/.TowedWheel_3f2a9c1b7d04``).
@@ -143,6 +166,7 @@ def unzipped(fmu: str | Path, warm: bool = True) -> str:
                 shutil.rmtree(old, ignore_errors=True)   # a previous build's extraction
     _UNZ[key] = str(target)
     if warm and fmu.stem == "TowedWheel":
-        fmpy.simulate_fmu(str(target), stop_time=0.01, output_interval=0.005,
-                          output=["psi"])
+        with kept_cwd():
+            fmpy.simulate_fmu(str(target), stop_time=0.01, output_interval=0.005,
+                              output=["psi"])
     return _UNZ[key]

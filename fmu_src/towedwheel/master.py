@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from .engine_logs import c_stdout_captured, ecos_messages, private_tmpdir
-from .importer import FmuError, FmuLog, unzipped
+from .importer import FmuError, FmuLog, fmu2_slave, unzipped
 from .params import ParameterError
 from .system import SystemStructure, opened_system, read_osp, with_overrides, write_osp
 
@@ -406,7 +406,6 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
 
 class _Slave:
     def __init__(self, name: str, fmu: Path, start: float, initial: dict[str, Any]) -> None:
-        from fmpy.fmi2 import FMU2Slave
         from fmpy.model_description import read_model_description
 
         d = unzipped(fmu, warm=False)
@@ -414,9 +413,9 @@ class _Slave:
         md = read_model_description(d)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.types = {v.name: v.type for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=d,
-                             modelIdentifier=md.coSimulation.modelIdentifier,
-                             instanceName=name)
+        self.fmu = fmu2_slave(guid=md.guid, unzipDirectory=d,
+                              modelIdentifier=md.coSimulation.modelIdentifier,
+                              instanceName=name)
         try:
             # an FMU that cannot instantiate (a pythonfmu FMU whose module does not
             # import in this Python: fmi2Fatal and no instance) is an error naming the

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..importer import FmuError, FmuLog, restore_fmpy_logger
+from ..importer import FmuError, FmuLog, kept_cwd, restore_fmpy_logger
 from ..params import TowedWheelParams, fmu_start_values
 
 __all__ = ["run_fmu", "accuracy_warnings"]
@@ -50,8 +50,10 @@ def run_fmu(fmu_dir: str, p: TowedWheelParams, *, t_end: float, h: float,
 
     log = FmuLog("TowedWheel FMU")
     try:
-        res = fmpy.simulate_fmu(fmu_dir, stop_time=t_end, output_interval=h, start_values=sv,
-                                input=sig, output=outputs, logger=log.logger)
+        with kept_cwd():
+            res = fmpy.simulate_fmu(fmu_dir, stop_time=t_end, output_interval=h,
+                                    start_values=sv, input=sig, output=outputs,
+                                    logger=log.logger)
     except FMICallException as exc:
         raise log.error(exc) from None
     except Exception as exc:  # noqa: BLE001

@@ -29,7 +29,7 @@ from .spec import RunContext
 from ..fields import Range, check_integer, param, validate
 from ..sweep import run_tasks, task_key
 from .analysis import SETTLED_CHANGE, unsettled_speeds, window_summary
-from ..importer import FmuLog, unzipped
+from ..importer import FmuLog, fmu2_slave, unzipped
 from ..fmu_build import ensure_fmu
 from .fmu_runner import accuracy_warnings, run_fmu
 from ..params import fmu_start_values
@@ -109,14 +109,13 @@ def sequential_sweep(fmu_dir: str, params: dict[str, Any], vs: list[Any], psidot
     After each speed the FMU state is serialised into ``cache_dir`` (with that speed's
     summary), so an interrupted sweep restarts from the last finished speed.
     """
-    from fmpy.fmi2 import FMU2Slave
     from fmpy.model_description import read_model_description
 
     md = read_model_description(fmu_dir)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     types = {v.name: v.type for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=fmu_dir,
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="sweep")
+    fmu = fmu2_slave(guid=md.guid, unzipDirectory=fmu_dir,
+                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="sweep")
     log = FmuLog("TowedWheel FMU (sweep)")     # its messages; warnings go to stderr
     fmu.instantiate(callbacks=log.callbacks())
     p = TowedWheelParams(**dict(params, v=vs[0]))

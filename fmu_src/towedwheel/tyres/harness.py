@@ -46,7 +46,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import SolverFailure
-from ..importer import FmuLog, unzipped
+from ..importer import FmuLog, fmu2_slave, unzipped
 from ..params import ParameterError, TowedWheelParams, to_dimensionless
 from .base import KIN_FIELDS
 from .caster import comm_step, fit_mode, settled, simulate_fmu  # noqa: F401
@@ -234,13 +234,12 @@ class FmuTyre:
     def open(self, p: TowedWheelParams, t0: float = 0.0) -> None:
         """Instantiate and initialise for one run with the wheel/tyre parameters ``p``."""
         from fmpy.fmi1 import FMICallException
-        from fmpy.fmi2 import FMU2Slave
 
         self.close()
         self.t = t0
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName="tyre")
+        self.fmu = fmu2_slave(guid=self.md.guid, unzipDirectory=self.dir,
+                              modelIdentifier=self.md.coSimulation.modelIdentifier,
+                              instanceName="tyre")
         try:
             self.fmu.instantiate(callbacks=self.log.callbacks(), loggingOn=True)
             self.fmu.setupExperiment(startTime=t0)
