@@ -787,3 +787,24 @@ def test_refine_turns_to_the_mesh_first_where_the_slip_is_not_resolved():
     assert runs[1]["dt_s"] == runs[0]["dt_s"]
     first = simulate(p, SolverOptions(), t_end=3.0, initial={"psi0": 3e-4, "psidot0": 0.0})
     assert r.energy["W_slip"] > 5 * first.energy["W_slip"]
+
+
+def test_refine_stays_on_the_mesh_until_the_unresolved_slip_is_resolved():
+    """simulate(refine=4), the CLI's advice for that run: the re-run at n = 193 estimates
+    0.73 (its companion is on n = 97, whose edge-only slip it repeats), less than 1.5x
+    below the first run's 1.0; the re-runs stay on the mesh (a step re-run there went
+    to 0.97 and the refinement ended warned at n = 769) and the last run, n = 1537 at the
+    rule's step, is silent and within the accuracy of the mesh-converged slip power
+    (measured 0.28 % against n = 3073 at the same step; 0.14 % against n = 1537 at dt/4)."""
+    p = envelope_params("rig_0.6").replace(v=0.1)
+    init = {"psi0": 3e-4, "psidot0": 0.0}
+    r = simulate(p, SolverOptions(), t_end=3.0, initial=init, refine=4)
+    runs = r.summary["refinements"]
+    assert [x["n"] for x in runs] == [97, 193, 385, 769, 1537], runs
+    assert {x["dt_s"] for x in runs} == {runs[0]["dt_s"]}, runs     # the mesh alone
+    assert not r.summary["accuracy_warning"], r.summary.get("refine_note")
+    ref = simulate(p, SolverOptions(n=3073, dt=runs[0]["dt_s"], error_estimate=False),
+                   t_end=3.0, initial=init)
+    W, D = ref.energy["W_slip"], ref.energy["W_slip"] + ref.energy["W_visc"]
+    # the accuracy asked for (0.02), on the estimator's floor of 5 % of the dissipation
+    assert abs(r.energy["W_slip"] - W) / max(W, 0.05 * D) < 0.02

@@ -363,6 +363,7 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     note = None
     opts = options
     kind = "step"         # what the next re-run refines: the step, or the mesh
+    noted = False         # the run before this one refined the mesh for unresolved slip
     dt_floor = 1.0 / _L.MAX_STEPS_PER_S      # the work bound (docs: the step rule)
     while res.summary["accuracy_warning"]:
         if res.summary.get("relaxation_capped") and not _estimate_or_residual_warns(
@@ -376,9 +377,18 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
         est = res.summary["error_estimate"]["max"]
         n, dt = int(res.summary["n"]), float(res.summary["dt_s"])
         prev = runs[-2]["error_estimate"] if len(runs) >= 2 else None
+        e_slip = res.summary["error_estimate"]["P_slip"]
+        after_noted, noted = noted, False
         if res.summary.get("slip_unresolved_note"):
             # the slip of edge zones narrower than a cell: only a finer mesh resolves it (a
             # finer step lowers the edge nodes' jump loss, further from the converged slip)
+            kind, noted = "mesh", True
+        elif (after_noted and est is not None and prev is not None and est < prev
+              and e_slip == est):
+            # the re-run after that: its companion is on the previous run's mesh, whose
+            # unresolved slip the companion's difference repeats; it falls with the mesh,
+            # not the step, however little (the rig at 0.1 m/s from psi(0) = 3e-4 rad: 1.0
+            # at n = 97, 0.73 at 193; the step refined then, 0.97; the mesh, 0.21)
             kind = "mesh"
         elif est is not None and prev is not None and est > prev / 1.5:
             # the last re-run did not lower the estimate by 1.5x: the other one limits it
