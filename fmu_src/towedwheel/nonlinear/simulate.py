@@ -377,7 +377,7 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
         est = res.summary["error_estimate"]["max"]
         n, dt = int(res.summary["n"]), float(res.summary["dt_s"])
         prev = runs[-2]["error_estimate"] if len(runs) >= 2 else None
-        e_slip = res.summary["error_estimate"]["P_slip"]
+        e_slip = res.summary["error_estimate"].get("P_slip")
         after_noted, noted = noted, False
         if res.summary.get("slip_unresolved_note"):
             # the slip of edge zones narrower than a cell: only a finer mesh resolves it (a
