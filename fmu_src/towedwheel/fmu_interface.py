@@ -194,11 +194,16 @@ def _variables() -> list[FmuVar]:
                        ("error_F_y", "of the lateral tyre force over the run (largest and "
                                      "rms)"),
                        ("error_P_slip", "of the mean slip power over the run")):
+        # the slip power's estimate is at least the unresolved share (twcore.c
+        # slip_unresolved; docs/nonlinear_model.md, "Slip the mesh does not resolve")
+        extra = (", and at least the share of the slip power from steps in which only "
+                 "the patch's edge nodes slid (slip the mesh does not resolve)"
+                 if name == "error_P_slip" else "")
         out.append(FmuVar(name, "Real", "output", "continuous", "1",
                           f"error estimate, relative, {what}: the companion on the mesh "
                           f"(n-1)/2+1 with twice the step against the run, first order, "
-                          f"times 1 + V/(V + 9.55) for the patch transit's lower order "
-                          f"(-1: no estimator)", 0.0))
+                          f"times 1 + V/(V + 9.55) for the patch transit's lower order"
+                          f"{extra} (-1: no estimator)", 0.0))
     out.append(FmuVar("n_mesh", "Real", "output", "continuous", "1",
                       "mesh points in use (n, or the rule's choice when n = 0)", 0.0))
     out.append(FmuVar("dt_step", "Real", "output", "continuous", "s",
