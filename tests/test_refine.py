@@ -14,7 +14,8 @@ import sys
 import numpy as np
 import pytest
 from towedwheel.nonlinear.options import SolverOptions
-from towedwheel.nonlinear.simulate import REFINE_MAX, simulate
+from towedwheel.nonlinear.options import REFINE_MAX
+from towedwheel.nonlinear.simulate import simulate
 from towedwheel.nonlinear.verdict import converged, quantities, true_errors
 from towedwheel.params import ParameterError
 from towedwheel.scenarios.envelope import POINTS, envelope_params

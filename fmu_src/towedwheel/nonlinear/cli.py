@@ -109,7 +109,7 @@ def run(args: Namespace) -> int:
         val = getattr(args, name)
         if not math.isfinite(val):
             raise ParameterError(f"--{name.replace('_', '-')} = {val} must be finite")
-    from .simulate import check_refine
+    from .options import check_refine
     check_refine(args.refine, "--refine")            # before any work
     progress = args.progress
     if progress is None:

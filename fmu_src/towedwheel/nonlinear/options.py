@@ -10,11 +10,13 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from ..fields import Range, check_integer, check_number, param, validate
 # INITIAL_RANGES: defined with the parameters (params.fmu_start_values checks psidot0)
 from ..params import INITIAL_RANGES, SPEED_MAX, ParameterError, TowedWheelParams
 
-__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "INITIAL_RANGES", "check_initial", "check_simulate_arguments", "SolverOptions",
+__all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "INITIAL_RANGES", "check_initial", "check_simulate_arguments", "SolverOptions", "REFINE_MAX", "check_refine",
            "check_solver_params", "check_inputs"]
 
 
@@ -204,3 +206,17 @@ def check_simulate_arguments(params: Any, options: Any, inputs: Any, initial: An
     for name, val in (("progress", progress), ("keep_solver", keep_solver)):
         if not (isinstance(val, bool) or type(val).__name__ == "bool_"):   # numpy's too
             raise ParameterError(f"{name} = {val!r:.60} is not valid: True or False")
+
+
+#: the most re-runs ``simulate(refine=...)`` takes (each at least halves the step)
+REFINE_MAX = 6
+
+
+def check_refine(refine: Any, name: str = "refine") -> None:
+    """ParameterError, naming ``name`` (the CLI: its flag), unless ``refine`` is an
+    integer in [0, REFINE_MAX]."""
+    if (isinstance(refine, bool) or not isinstance(refine, (int, np.integer))
+            or not 0 <= refine <= REFINE_MAX):
+        raise ParameterError(f"{name} = {refine!r} is out of range: refine (the most "
+                             f"re-runs at a finer step) must be an integer in [0, "
+                             f"{REFINE_MAX}]")

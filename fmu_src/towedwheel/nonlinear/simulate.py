@@ -21,7 +21,7 @@ import numpy as np
 from .._native import layout as _L
 from ..params import ParameterError, TowedWheelParams, natural_frequency
 from .model import OUTPUT_NAMES, friction_exceeded, friction_limit, friction_note
-from .options import SolverOptions, check_simulate_arguments
+from .options import SolverOptions, check_refine, check_simulate_arguments
 from .base import NonlinearSolver
 from .solver import make_solver
 
@@ -271,20 +271,6 @@ def summarize(time: np.ndarray, out: dict[str, np.ndarray], energy: dict[str, fl
     return summ
 
 
-#: the most re-runs ``simulate(refine=...)`` takes (each at least halves the step)
-REFINE_MAX = 6
-
-
-def check_refine(refine: Any, name: str = "refine") -> None:
-    """ParameterError, naming ``name`` (the CLI: its flag), unless ``refine`` is an
-    integer in [0, REFINE_MAX]."""
-    if (isinstance(refine, bool) or not isinstance(refine, (int, np.integer))
-            or not 0 <= refine <= REFINE_MAX):
-        raise ParameterError(f"{name} = {refine!r} is out of range: refine (the most "
-                             f"re-runs at a finer step) must be an integer in [0, "
-                             f"{REFINE_MAX}]")
-
-
 def _refine_factor(estimate: float | None, accuracy: float) -> float:
     """The step factor of a re-run: the error estimate is first order in the step
     (docs/nonlinear_model.md, the error estimate), so ``accuracy / estimate`` would just
@@ -363,6 +349,7 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     note = None
     opts = options
     kind = "step"         # what the next re-run refines: the step, or the mesh
+    noted = False         # the run before this one refined the mesh for unresolved slip
     dt_floor = 1.0 / _L.MAX_STEPS_PER_S      # the work bound (docs: the step rule)
     while res.summary["accuracy_warning"]:
         if res.summary.get("relaxation_capped") and not _estimate_or_residual_warns(
@@ -376,9 +363,18 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
         est = res.summary["error_estimate"]["max"]
         n, dt = int(res.summary["n"]), float(res.summary["dt_s"])
         prev = runs[-2]["error_estimate"] if len(runs) >= 2 else None
+        e_slip = res.summary["error_estimate"].get("P_slip")
+        after_noted, noted = noted, False
         if res.summary.get("slip_unresolved_note"):
             # the slip of edge zones narrower than a cell: only a finer mesh resolves it (a
             # finer step lowers the edge nodes' jump loss, further from the converged slip)
+            kind, noted = "mesh", True
+        elif (after_noted and est is not None and prev is not None and est < prev
+              and e_slip == est):
+            # the re-run after that: its companion is on the previous run's mesh, whose
+            # unresolved slip the companion's difference repeats; it falls with the mesh,
+            # not the step, however little (the rig at 0.1 m/s from psi(0) = 3e-4 rad: 1.0
+            # at n = 97, 0.73 at 193; the step refined then, 0.97; the mesh, 0.21)
             kind = "mesh"
         elif est is not None and prev is not None and est > prev / 1.5:
             # the last re-run did not lower the estimate by 1.5x: the other one limits it
