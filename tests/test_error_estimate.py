@@ -808,3 +808,34 @@ def test_refine_stays_on_the_mesh_until_the_unresolved_slip_is_resolved():
     W, D = ref.energy["W_slip"], ref.energy["W_slip"] + ref.energy["W_visc"]
     # the accuracy asked for (0.02), on the estimator's floor of 5 % of the dissipation
     assert abs(r.energy["W_slip"] - W) / max(W, 0.05 * D) < 0.02
+
+
+def test_unresolved_slip_names_the_mesh_when_another_estimate_is_larger():
+    """The nose gear (scenarios/params) from rest under a lateral hitch sway of 1e-3 of
+    its speed (verdict.hitch_sway), 12 natural periods: the force's estimate is the
+    largest (0.24) and the slip power's, 0.115, is the share the mesh does not resolve.
+    The error is the mesh's there (the largest |F_y| 14.0 / 15.1 / 15.1 N at n = 55, 109,
+    217: probe23d), so the summary's note and the driver's warning name the mesh first,
+    not only a finer step (before, the warning named dt = 3.1e-6 s, at which the run
+    still warned, 0.80).  Band on the mesh's effect: the largest |F_y| at n = 109 at
+    least 5 % above n = 55's (measured 7 %)."""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    from towedwheel.nonlinear.verdict import hitch_sway
+    from towedwheel.params import load_params
+    p = load_params("nose_gear_20ms")
+    T = 2 * math.pi / natural_frequency(p)
+    sway = hitch_sway(p, 1e-3)
+    r = simulate(p, SolverOptions(), t_end=12 * T, inputs=sway)
+    est = r.summary["error_estimate"]
+    assert est["F_y"] == est["max"] > est["P_slip"] == r.summary["slip_unresolved"] > 0.02
+    assert "raise n" in r.summary["slip_unresolved_note"]
+    fine = simulate(p, SolverOptions(n=2 * (r.summary["n"] - 1) + 1, dt=r.summary["dt_s"]),
+                    t_end=12 * T, inputs=sway)
+    assert fine.summary["F_y_max_N"] > 1.05 * r.summary["F_y_max_N"]
+    d = CoSimDriver(make_solver(p, SolverOptions(energy_tolerance=0.0), v=p.v))
+    h = T / 20
+    msgs = [m for k in range(240) if (m := d.do_step(k * h, h, v=p.v, w=sway["w"](k * h),
+                                                     wdot=sway["wdot"](k * h)))]
+    assert len(msgs) == 1, msgs
+    assert "of the lateral force F_y" in msgs[0] and "raise n first" in msgs[0], msgs[0]

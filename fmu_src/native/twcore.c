@@ -683,16 +683,20 @@ static int monitor(tw_core *c, double t, double h, double speed)
                          "the results are not converged; raise n or lower dt (warned "
                          "once)", c->comp->n, c->comp->st[TW_ST_DT],
                          grid_time(c->comp->st), c->n);
-            else if (w == 2 && e[2] == slip_unresolved(c))
-                /* the slip's estimate is the unresolved share: a finer step does not
-                 * help (it lowers the edge nodes' jump loss, not the zones' slip) */
-                snprintf(c->msg, TW_MSG, "error estimate %.3g of the mean slip power at t = "
-                         "%g s is above accuracy = %g: that share of it comes from steps in "
-                         "which only the patch's edge nodes slid, where the sliding zones "
-                         "at R and L are narrower than a mesh cell (n = %d) and the mesh "
-                         "does not resolve their slip; raise n (the slip power converges "
-                         "with the mesh, not the step; estimates: psi %.3g, F_y %.3g) "
-                         "(warned once)", worst, grid_time(st), c->acc, c->n, e[0], e[1]);
+            else if (e[2] > c->acc && e[2] == slip_unresolved(c))
+                /* the slip's estimate is the unresolved share, above the accuracy
+                 * (the largest estimate or not: at the nose gear under a small sway
+                 * the force's, 0.24 against 0.12, whose error was the mesh's too): a
+                 * finer step does not help (it lowers the edge nodes' jump loss, not
+                 * the zones' slip) */
+                snprintf(c->msg, TW_MSG, "error estimate %.3g of %s at t = %g s is above "
+                         "accuracy = %g: a share %.3g of the mean slip power comes from "
+                         "steps in which only the patch's edge nodes slid, where the "
+                         "sliding zones at R and L are narrower than a mesh cell (n = %d) "
+                         "and the mesh does not resolve their slip; raise n first (the "
+                         "slip power converges with the mesh, not the step; estimates: psi "
+                         "%.3g, F_y %.3g, slip power %.3g) (warned once)", worst, what[w],
+                         grid_time(st), c->acc, e[2], c->n, e[0], e[1], e[2]);
             else if (c->auto_mesh && st[TW_ST_CFL] > 0.0)
                 /* n and dt are the rule's already: the remedy is a finer step (the
                  * splitting's error is first order in it: docs/nonlinear_model.md,

@@ -121,12 +121,12 @@ class NonlinearSolver:
         return None
 
     def slip_unresolved_note(self, est: dict[str, Any], accuracy: float) -> str | None:
-        """Where the unresolved share is the estimate (``est``, error_estimate()'s) and
-        above ``accuracy``: the note naming the remedy, the mesh (a finer step lowers the
-        edge nodes' jump loss, not the zones' slip); else None."""
+        """Where the unresolved share is the slip power's estimate (``est``,
+        error_estimate()'s) and above ``accuracy`` (the largest estimate or not): the note
+        naming the remedy, the mesh first (a finer step lowers the edge nodes' jump loss,
+        not the zones' slip); else None."""
         u = self.slip_unresolved()
-        if (u is None or est["max"] is None or not est["max"] > accuracy
-                or not est["P_slip"] == est["max"] == u):
+        if u is None or est["P_slip"] is None or not (est["P_slip"] == u and u > accuracy):
             return None
         return (f"a share {u:.3g} of the mean slip power comes from steps in which only the "
                 f"patch's edge nodes slid: the sliding zones at R and L are narrower than a "
