@@ -767,12 +767,25 @@ def test_the_driver_names_the_mesh_where_the_slip_is_not_resolved():
     from towedwheel.cosim import CoSimDriver
     from towedwheel.nonlinear.solver import make_solver
     p = envelope_params("rig_0.6").replace(v=0.1)
-    d = CoSimDriver(make_solver(p, SolverOptions(energy_tolerance=0.0), psi0=3e-4,
-                                psidot0=0.0, v=p.v))
-    msgs = [m for k in range(400) if (m := d.do_step(0.1 * k, 0.1, v=p.v))]
+    import re
+    s = make_solver(p, SolverOptions(energy_tolerance=0.0), psi0=3e-4, psidot0=0.0, v=p.v)
+    d = CoSimDriver(s)
+    msgs, est = [], None
+    for k in range(400):
+        if m := d.do_step(0.1 * k, 0.1, v=p.v):
+            msgs.append(m)
+            est = s.error_estimate()     # at the warning's step (the communication point's)
     assert len(msgs) == 1, msgs
     assert "of the mean slip power" in msgs[0] and "only the patch's edge nodes slid" in msgs[0]
     assert "raise n" in msgs[0] and "dt = " not in msgs[0], msgs[0]
+    # the run's own mesh (the rule's, 97; its companion's is 49), and the other two
+    # estimates under their own names, as printed with %.3g (rel 5e-3: half a unit in the
+    # third digit; psi's and F_y's differ 100x here)
+    assert s.n == 97 and f"(n = {s.n})" in msgs[0], msgs[0]
+    got = re.search(r"estimates: psi ([0-9.e+-]+), F_y ([0-9.e+-]+)\)", msgs[0])
+    assert got, msgs[0]
+    assert float(got[1]) == pytest.approx(est["psi"], rel=5e-3)
+    assert float(got[2]) == pytest.approx(est["F_y"], rel=5e-3)
 
 
 def test_refine_turns_to_the_mesh_first_where_the_slip_is_not_resolved():
@@ -808,3 +821,43 @@ def test_refine_stays_on_the_mesh_until_the_unresolved_slip_is_resolved():
     W, D = ref.energy["W_slip"], ref.energy["W_slip"] + ref.energy["W_visc"]
     # the accuracy asked for (0.02), on the estimator's floor of 5 % of the dissipation
     assert abs(r.energy["W_slip"] - W) / max(W, 0.05 * D) < 0.02
+
+
+@pytest.mark.parametrize("psi0, b_t", [(3e-3, 0.61), (3e-4, 61.0)])
+def test_the_unresolved_share_is_recomputed_from_the_steps(psi0, b_t):
+    """twcore.c slip_unresolved against its definition, recomputed from the run's own
+    per-step outputs (docs/nonlinear_model.md, "Slip the mesh does not resolve"): the work
+    dt P_slip of the steps whose slide_frac is at most 1/(n-1) (only the two edge nodes
+    slid), over the run's time, against the mean slip power |W_slip|/T floored at 5 % of
+    the mean dissipated power (W_slip + W_visc)/T.  The rig at 0.1 m/s, 3 s: from psi(0) =
+    3e-3 rad interior nodes slide in most steps (a share of 8.5e-5, measured); at 100x the
+    castor damping from 3e-4 rad all the slip is edge-only but a sliver of the dissipation
+    (P = 0.61 x 5 % of D), so the share is P / (0.05 D), not 1.  Tolerance 1e-9 relative:
+    the same sums in another order (measured 1e-15).  The slip's estimate is at least the
+    share, and the note (base.slip_unresolved_note) is given only where the estimate is
+    the share and above the accuracy."""
+    from towedwheel.nonlinear.model import OUTPUT_NAMES
+    from towedwheel.nonlinear.solver import make_solver
+    p = envelope_params("rig_0.6").replace(v=0.1, b_t=b_t)
+    f = make_solver(p, SolverOptions(), psi0=psi0, psidot0=0.0)
+    k = int(round(3.0 / f.dt))
+    rows = f.run(k, every=1)
+    sf, ps = rows[:, OUTPUT_NAMES.index("slide_frac")], rows[:, OUTPUT_NAMES.index("P_slip")]
+    edge_only = sf <= (1.0 + 1e-9) / (f.n - 1)
+    assert 0 < edge_only.sum() and (sf[edge_only] > 0).any()     # the case is exercised
+    T, E = k * f.dt, f.energy()
+    P, D = abs(E["W_slip"]) / T, (E["W_slip"] + E["W_visc"]) / T
+    ref = f.dt * ps[edge_only].sum() / T / max(P, 0.05 * D)
+    u = f.slip_unresolved()
+    assert u == pytest.approx(ref, rel=1e-9)
+    est = f.error_estimate()
+    assert est["P_slip"] >= u and est["max"] >= est["P_slip"]
+    if b_t > 1.0:
+        # all the slip edge-only: the share is the slip power over the floor, in (0, 1)
+        assert P < 0.05 * D and u == pytest.approx(P / (0.05 * D), rel=1e-9)
+        assert est["P_slip"] == est["max"] == u and u > 0.02
+        assert f"n = {f.n}" in f.slip_unresolved_note(est, 0.02)
+        assert f.slip_unresolved_note(est, 1.01 * u) is None    # within the accuracy
+    else:
+        assert 0.0 < u < 1e-3 < est["max"]                      # the companion's estimate
+        assert f.slip_unresolved_note(est, 0.02) is None        # not the share: no note

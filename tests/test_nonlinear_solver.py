@@ -154,6 +154,24 @@ def test_energy_balance_with_hitch_motion(sliding):
 
 
 
+def test_energy_balance_with_hitch_motion_without_sliding_converges_with_the_mesh():
+    """The forced run of test_energy_balance_with_hitch_motion without sliding, at n =
+    200 and 400 (the rule's dt): within a step the outflow edge node's slope is the start
+    cubic's at the characteristic's foot rotated by the step's psi increment dp
+    (tw_step.c foot_slopes, W_edge's Simpson end node).  Measured: residual 2.9e-5 and
+    2.2e-5 of the dissipation; with the end's slope rotated by the mid-step increment
+    dm ~ dp/2, 2.0e-4 at both (not converging with the mesh).  The band 1e-4 is 3.4x and
+    4.5x above the measurements and 2x below that defect."""
+    A, f = 0.01, 1.5
+    om = 2 * math.pi * f
+    for n in (200, 400):
+        res = simulate(M, SolverOptions(sliding=False, n=n), t_end=10.0,
+                       inputs=dict(v=M.v, w=lambda t: A * om * math.cos(om * t),
+                                   wdot=lambda t: -A * om * om * math.sin(om * t)))
+        e = res.energy
+        assert abs(e["residual"]) < 1e-4 * (e["W_visc"] + e["W_slip"]), (n, e)
+
+
 def test_energy_balance_closes_at_a_small_amplitude_where_only_the_edges_slide():
     """The rig (Table 2) at 0.1 m/s from psi(0) = 1e-5 rad at rest, 1 s: only the two edge
     nodes slide (p_cr = 0 there), every step, and the relaxation leaves a kink at each.
