@@ -895,3 +895,23 @@ def test_the_unresolved_share_is_recomputed_from_the_steps(psi0, b_t):
     else:
         assert 0.0 < u < 1e-3 < est["max"]                      # the companion's estimate
         assert f.slip_unresolved_note(est, 0.02) is None        # not the share: no note
+
+
+def test_the_cli_names_the_mesh_where_the_slip_is_not_resolved(tmp_path):
+    """`towedwheel simulate` on the rig at 0.1 m/s from psi(0) = 3e-4 rad at rest, 3 s
+    (the rule's n = 97): the warning line carries the summary's note (raise n) and says
+    that --refine refines the mesh first here, not a step to set (before the note, the
+    CLI's hint was "set --dt", at which the slip power moves away from the converged)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    r = subprocess.run([sys.executable, "-m", "towedwheel", "simulate", "--params",
+                        "table2_rig", "--set", "v=0.1", "--psi0", "3e-4", "--psidot0", "0",
+                        "--t-end", "3", "--out", str(tmp_path / "o")], capture_output=True,
+                       text=True, timeout=120, cwd=str(Path(__file__).resolve().parents[1]))
+    assert r.returncode == 0, r.stderr
+    warn = [ln for ln in r.stderr.splitlines() if ln.startswith("towedwheel: warning")]
+    assert len(warn) == 1, r.stderr
+    assert "narrower than a mesh cell (n = 97)" in warn[0] and "raise n" in warn[0]
+    assert "--refine 4 refines the mesh first here" in warn[0]
+    assert "set --dt" not in warn[0] and "at first order in the step" not in warn[0]
