@@ -177,3 +177,30 @@ def test_cli_refine_records_every_run_and_the_options_that_ran(tmp_path):
     assert s["options"]["dt"] == runs[-1]["dt_s"] == s["dt_s"]
     assert "refine: run 1 (n = 97, dt = 0.002 s) warned" in p.stderr
     assert "2 runs (refine)" in p.stdout
+
+
+def test_after_unresolved_slip_a_larger_force_estimate_turns_to_the_step(monkeypatch):
+    """Scripted: the first run's slip estimate is the unresolved share (1.0, its note),
+    so the re-run doubles the mesh; that re-run's largest estimate is the force's (0.8,
+    the slip's 0.1), above the first's 1.0 / 1.5: the mesh did not pay for the force, so
+    the next re-run refines the step (the stay-on-the-mesh branch holds only while the
+    slip's estimate is the largest).  Exact runs."""
+    calls = []
+
+    def script(params, options, *args):
+        n, dt = int(options.n) or 97, options.dt or 1e-3
+        calls.append((n, dt))
+        first = len(calls) == 1
+        e = ({"max": 1.0, "psi": 0.0, "F_y": 0.1, "P_slip": 1.0} if first else
+             {"max": 0.8, "psi": 0.0, "F_y": 0.8, "P_slip": 0.1} if len(calls) == 2 else
+             {"max": 0.01, "psi": 0.0, "F_y": 0.01, "P_slip": 0.01})
+
+        class R:
+            summary = {"n": n, "dt_s": dt, "error_estimate": e, "energy_residual": 1e-5,
+                       "accuracy_warning": e["max"] > options.accuracy, "wall_s": 0.01}
+        if first:
+            R.summary["slip_unresolved_note"] = "raise n (scripted)"
+        return R()
+    _run(monkeypatch, script)
+    assert [c[0] for c in calls] == [97, 193, 193]
+    assert calls[2][1] < calls[1][1] == calls[0][1]
