@@ -27,6 +27,16 @@
 
 #define SIXTH (1.0 / 6.0)
 
+/* The derivative (per node spacing) at t of the cubic through (0, c0), (1, c1), (2, c2),
+ * (3, c3), in Newton's forward-difference form: the transport's interpolant
+ * (tw_transport.c cubic4) and the edge flux's transport slopes (tw_step.c foot_slope) */
+static inline double cubic4_der(double c0, double c1, double c2, double c3, double t)
+{
+    double d1 = c1 - c0, d2 = c2 - 2.0 * c1 + c0, d3 = c3 - 3.0 * (c2 - c1) - c0;
+    double A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
+    return d1 + (t - 0.5) * A + t * (t - 1.0) * d3 * SIXTH;
+}
+
 /* The hot loops (the transport's interior and its patch moments, the relaxation's
  * detection, its runs' solves and energies, the patch moments after a jump, moment_sc):
  * with GCC >= 12 on an x86-64 glibc target, built three times, for the x86-64 baseline,

@@ -62,14 +62,6 @@ static inline void transport_slopes(int n, double h, const double *q, const tw_e
         : (11.0 * q[n - 1] - 18.0 * q[n - 2] + 9.0 * q[n - 3] - 2.0 * q[n - 4]) / (6.0 * h);
 }
 
-/* the derivative (per node spacing) at t of the cubic through (0, c0) ... (3, c3) */
-static inline double cubic_der(double c0, double c1, double c2, double c3, double t)
-{
-    double d1 = c1 - c0, d2 = c2 - 2.0 * c1 + c0, d3 = c3 - 3.0 * (c2 - c1) - c0;
-    double A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
-    return d1 + (t - 0.5) * A + t * (t - 1.0) * d3 * SIXTH;
-}
-
 /* The transport's slope at an outflow edge within a step, for Simpson's nodes of W_edge
  * (mid-step and end): the edge node's value tau into the step is the cubic of the step's
  * START nodes qs at the foot of its characteristic, t = |xdot| tau / h cells inside the
@@ -90,8 +82,8 @@ static inline double foot_slope(int n, const double *qs, int dir, double t)
 {
     int j = t >= 1.0 ? (int)(t < n - 3 ? t : n - 3) - 1 : 0;
     if (dir > 0)
-        return cubic_der(qs[j], qs[j + 1], qs[j + 2], qs[j + 3], t - j);
-    return -cubic_der(qs[n - 1 - j], qs[n - 2 - j], qs[n - 3 - j], qs[n - 4 - j], t - j);
+        return cubic4_der(qs[j], qs[j + 1], qs[j + 2], qs[j + 3], t - j);
+    return -cubic4_der(qs[n - 1 - j], qs[n - 2 - j], qs[n - 3 - j], qs[n - 4 - j], t - j);
 }
 
 static inline void foot_slopes(int n, double h, const double *qs, const tw_edges *e,

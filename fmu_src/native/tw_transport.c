@@ -9,14 +9,15 @@
 #include <math.h>
 
 /* The cubic through (0, c0), (1, c1), (2, c2), (3, c3) and its derivative at t, in
- * Newton's forward-difference form (the Lagrange cubic, fewer operations). */
+ * Newton's forward-difference form (the Lagrange cubic, fewer operations; the
+ * derivative is tw_internal.h's cubic4_der, the same operations). */
 static inline void cubic4(double c0, double c1, double c2, double c3, double t,
                           double *val, double *der)
 {
     double d1 = c1 - c0, d2 = c2 - 2.0 * c1 + c0, d3 = c3 - 3.0 * (c2 - c1) - c0;
     double t1 = t - 1.0, A = d2 + (t - 2.0) * d3 * (1.0 / 3.0);
     *val = c0 + t * (d1 + 0.5 * t1 * A);
-    *der = d1 + (t - 0.5) * A + t * t1 * d3 * SIXTH;
+    *der = cubic4_der(c0, c1, c2, c3, t);
 }
 
 /* (q, dq/dx) at xq: cubic Lagrange inside the patch, the tails (5) outside */
