@@ -286,3 +286,152 @@ def test_fmi3_variable_dependencies_agree_with_the_model_description(built, mode
     # Terminated: the outputs keep their last values and still depend on nothing
     none_of_the_outputs_depends()
     fmu.freeInstance()
+
+
+# -- the co-simulation state machine (probe24b session) ---------------------------------
+
+def _state_bytes(fmu, fmi3):
+    """The instance's serialised FMU state: every value, the phase and the core's state
+    (tw_fmu.h), so equal bytes mean a refused call changed nothing."""
+    get = fmu.getFMUState if fmi3 else fmu.getFMUstate
+    ser = fmu.serializeFMUState if fmi3 else fmu.serializeFMUstate
+    free = fmu.freeFMUState if fmi3 else fmu.freeFMUstate
+    s = get()
+    b = bytes(ser(s))
+    free(s)
+    return b
+
+
+def _in_state(d, model, state):
+    """A native FMU instance brought to ``state`` (the FMI 2.0 table's names; FMI 3.0:
+    the same stations of its state machine) and the input it is driven by."""
+    fmi3 = model in (FMI3, CAR3)
+    inp = "v_hitch_x" if "Wheel" in model else "delta"
+    bad = {"l": 1e3} if "Wheel" in model else {"m_car": 1e7}      # beyond the range
+    fmu, vr = (slave3 if fmi3 else slave)(d, model, init=False, **({} if fmi3 else
+                                                                  {"enter": False}))
+    if state != "instantiated":
+        if fmi3:
+            fmu.enterInitializationMode(startTime=0.0)
+        else:
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+        if state == "error":
+            (fmu.setFloat64 if fmi3 else fmu.setReal)([vr[k] for k in bad], list(bad.values()))
+    if state in ("stepComplete", "stepFailed", "terminated"):
+        fmu.exitInitializationMode()
+        fmu.doStep(0.0, 1e-3)
+        if state == "stepFailed":
+            (fmu.setFloat64 if fmi3 else fmu.setReal)([vr[inp]], [math.nan])
+            assert call_status(fmu.doStep, 1e-3, 1e-3) == DISCARD
+        if state == "terminated":
+            fmu.terminate()
+    if state == "error":
+        assert call_status(fmu.exitInitializationMode) == ERROR
+    fmu._log.messages.clear()
+    return fmu, vr
+
+
+# (state, call) a call the standard does not allow there (FMI 2.0.4, 4.2.4's table;
+# FMI 3.0.2's state machine), the state's name in the message of each FMI version
+_OUT_OF_ORDER = [
+    ("instantiated", "exitInitializationMode"), ("instantiated", "terminate"),
+    ("instantiated", "doStep"), ("initializationMode", "setupExperiment"),
+    ("initializationMode", "enterInitializationMode"), ("initializationMode", "terminate"),
+    ("initializationMode", "doStep"), ("stepComplete", "setupExperiment"),
+    ("stepComplete", "enterInitializationMode"), ("stepComplete", "exitInitializationMode"),
+    ("stepComplete", "setParameter"), ("stepFailed", "exitInitializationMode"),
+    ("terminated", "terminate"), ("terminated", "doStep"), ("terminated", "setParameter"),
+    ("terminated", "enterInitializationMode"), ("error", "exitInitializationMode"),
+    ("error", "doStep"), ("error", "enterInitializationMode")]
+_NAMES3 = {"instantiated": "Instantiated", "initializationMode": "Initialization Mode",
+           "stepComplete": "Step Mode", "stepFailed": "Step Mode (the last step discarded)",
+           "terminated": "Terminated",
+           "error": "Step Mode after a failed fmi3ExitInitializationMode"}
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", FMI3, "TowingVehicleNative", CAR3])
+def test_a_call_out_of_order_is_an_error_naming_the_call_and_the_state(built, model):
+    """Every call the state machine does not allow in a state (the sweep of the probe24b
+    session: every call in every state, docs/testing.md section 1): fmi2Error (fmi3Error)
+    with a message naming the call and the state the instance is in, the instance's FMU
+    state bytewise unchanged, and it goes on: reset, initialised again, it steps.  Before
+    the probe24b session the messages named what to call first but not the state
+    ("fmi2ExitInitializationMode without fmi2EnterInitializationMode" in Step Mode, where
+    it had been called), and an error after a failed initialisation said only "not
+    initialised"."""
+    fmi3 = model in (FMI3, CAR3)
+    api = "fmi3" if fmi3 else "fmi2"
+    par = "n" if "Wheel" in model else "m_car"
+    for state, call in _OUT_OF_ORDER:
+        if fmi3 and call == "setupExperiment":
+            continue                                   # FMI 3.0 has none
+        fmu, vr = _in_state(built.dir(model), model, state)
+        before = _state_bytes(fmu, fmi3)
+        fmu._log.messages.clear()
+        t = 1e-3 if state in ("stepComplete", "stepFailed", "terminated") else 0.0
+        name, do = {
+            "exitInitializationMode": ("ExitInitializationMode", fmu.exitInitializationMode),
+            "terminate": ("Terminate", fmu.terminate),
+            "doStep": ("DoStep", lambda: fmu.doStep(t, 1e-3)),
+            "setupExperiment": ("SetupExperiment", lambda: fmu.setupExperiment(startTime=0.0)),
+            "enterInitializationMode": (
+                "EnterInitializationMode",
+                (lambda: fmu.enterInitializationMode(startTime=0.0)) if fmi3
+                else fmu.enterInitializationMode),
+            "setParameter": (("SetUInt64" if "Wheel" in model else "SetFloat64") if fmi3
+                             else ("SetInteger" if "Wheel" in model else "SetReal"),
+                             lambda: (getattr(fmu, ("setUInt64" if fmi3 else "setInteger")
+                                              if "Wheel" in model else
+                                              ("setFloat64" if fmi3 else "setReal")))(
+                                 [vr[par]], [80 if "Wheel" in model else 1500.0])),
+        }[call]
+        where = _NAMES3[state] if fmi3 else state
+        assert call_status(do) == ERROR, (state, call)
+        assert fmu._log.has(ERROR, f"{api}{name}", where), (state, call, fmu._log.messages)
+        assert _state_bytes(fmu, fmi3) == before, (state, call)     # exact: nothing changed
+        fmu.reset()                                    # and the instance is usable
+        if fmi3:
+            fmu.enterInitializationMode(startTime=0.0)
+        else:
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.doStep(0.0, 1e-3)
+        close(fmu)
+
+
+_NULL_INSTANCE = textwrap.dedent("""
+    import ctypes, json, subprocess, sys
+    so = sys.argv[1]
+    names = subprocess.run(["nm", "-D", "--defined-only", so], capture_output=True,
+                           text=True, check=True).stdout.split()
+    lib = ctypes.CDLL(so)
+    out = {}
+    for name in names:
+        if not name.startswith(("fmi2", "fmi3")) or "Instantiate" in name \\
+                or name in ("fmi2GetVersion", "fmi2GetTypesPlatform", "fmi3GetVersion"):
+            continue
+        f = getattr(lib, name)
+        f.restype = ctypes.c_int
+        # the instance NULL, every other argument 0 (a pointer NULL, a number 0): the
+        # call must not look at them
+        out[name] = f(None, *([ctypes.c_void_p(0)] * 9))
+    print(json.dumps(out))
+""")
+
+
+@pytest.mark.parametrize("model", ["TowedWheelNative", FMI3, "TowingVehicleNative", CAR3])
+def test_a_null_instance_is_an_error_in_every_function(built, model):
+    """A NULL instance pointer given to every exported function that takes one (the
+    probe24b sweep): fmi2Error / fmi3Error, no crash (fmi2FreeInstance(NULL): nothing);
+    in a subprocess of its own, so that a crash fails this test only.  Found right."""
+    import glob
+    so = glob.glob(f"{built.dir(model)}/binaries/*/*.so")[0]
+    r = subprocess.run([sys.executable, "-c", _NULL_INSTANCE, so], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0, r.stderr[-2000:]                     # no segfault
+    out = json.loads(r.stdout)
+    assert len(out) >= (70 if model in (FMI3, CAR3) else 30), sorted(out)
+    wrong = {k: v for k, v in out.items() if v != ERROR and "FreeInstance" not in k}
+    assert not wrong, wrong

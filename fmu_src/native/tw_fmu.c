@@ -91,6 +91,29 @@ int twf_error(twf *c, const char *fmt, ...)
 
 #define ERR twf_error
 
+/* The state the instance is in, in the words of its FMI version's state machine (FMI
+ * 2.0.4, 4.2.4: instantiated, initializationMode, stepComplete, stepFailed, terminated,
+ * error; FMI 3.0.2: Instantiated, Configuration Mode, Initialization Mode, Step Mode,
+ * Terminated), for the message of a call out of order: the brief of the probe24b
+ * session asks that it name the call and the state (before, it named what to call, not
+ * where the instance was: "fmi2ExitInitializationMode without
+ * fmi2EnterInitializationMode" in Step Mode, after the call it asked for). */
+const char *twf_state_name(const twf *c)
+{
+    switch (c->phase) {
+    case TWF_INSTANTIATED: return c->fmi3 ? "Instantiated" : "instantiated";
+    case TWF_CONFIGURATION: return "Configuration Mode";
+    case TWF_INITIALIZATION: return c->fmi3 ? "Initialization Mode" : "initializationMode";
+    case TWF_STEP:
+        if (!c->core)   /* fmi2ExitInitializationMode answered Error (a bad parameter) */
+            return c->fmi3 ? "Step Mode after a failed fmi3ExitInitializationMode"
+                           : "error (after a failed fmi2ExitInitializationMode)";
+        if (c->discarded) return c->fmi3 ? "Step Mode (the last step discarded)" : "stepFailed";
+        return c->fmi3 ? "Step Mode" : "stepComplete";
+    default: return c->fmi3 ? "Terminated" : "terminated";
+    }
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* instance and life cycle                                                            */
 
@@ -168,7 +191,8 @@ int twf_reset(twf *c)
 int twf_start_time(twf *c, double start, const char *fn)
 {
     if (c->phase != TWF_INSTANTIATED)
-        return ERR(c, "%s is allowed only after %sInstantiate or %sReset", fn, c->api, c->api);
+        return ERR(c, "%s in state %s: allowed only after %sInstantiate or %sReset", fn,
+                   twf_state_name(c), c->api, c->api);
     if (!isfinite(start)) return ERR(c, "start time %g is not finite", start);
     c->t0 = start;
     return TWF_OK;
@@ -180,10 +204,10 @@ int twf_enter_configuration(twf *c)
         return ERR(c, "%sEnterConfigurationMode: this FMU has no structural parameters "
                    "(nothing to configure)", c->api);
     if (c->phase != TWF_INSTANTIATED)
-        return ERR(c, "%sEnterConfigurationMode is allowed only after %sInstantiate or "
-                   "%sReset (the structural parameters are fixed after that: no "
-                   "Reconfiguration Mode)",
-                   c->api, c->api, c->api);
+        return ERR(c, "%sEnterConfigurationMode in state %s: allowed only after "
+                   "%sInstantiate or %sReset (the structural parameters are fixed after "
+                   "that: no Reconfiguration Mode)",
+                   c->api, twf_state_name(c), c->api, c->api);
     c->phase = TWF_CONFIGURATION;
     return TWF_OK;
 }
@@ -191,8 +215,8 @@ int twf_enter_configuration(twf *c)
 int twf_exit_configuration(twf *c)
 {
     if (c->phase != TWF_CONFIGURATION)
-        return ERR(c, "%sExitConfigurationMode without %sEnterConfigurationMode", c->api,
-                   c->api);
+        return ERR(c, "%sExitConfigurationMode in state %s: allowed only in Configuration "
+                   "Mode (after %sEnterConfigurationMode)", c->api, twf_state_name(c), c->api);
     c->phase = TWF_INSTANTIATED;
     return TWF_OK;
 }
@@ -200,7 +224,8 @@ int twf_exit_configuration(twf *c)
 int twf_enter_initialization(twf *c, const char *fn)
 {
     if (c->phase != TWF_INSTANTIATED)
-        return ERR(c, "%s is allowed only after %sInstantiate%s", fn, c->api,
+        return ERR(c, "%s in state %s: allowed only after %sInstantiate%s", fn,
+                   twf_state_name(c), c->api,
                    c->fmi3 ? " (or fmi3ExitConfigurationMode)" : " (or fmi2SetupExperiment)");
     c->phase = TWF_INITIALIZATION;
     return TWF_OK;
@@ -225,8 +250,8 @@ static int build_core(const twf_model *m, const double *val, char str[TWF_NSTR][
 int twf_exit_initialization(twf *c, const char *fn)
 {
     if (c->phase != TWF_INITIALIZATION)
-        return ERR(c, "%s without %sEnterInitializationMode: call "
-                   "%sEnterInitializationMode first", fn, c->api, c->api);
+        return ERR(c, "%s in state %s: allowed only in Initialization Mode (call "
+                   "%sEnterInitializationMode first)", fn, twf_state_name(c), c->api);
     c->phase = TWF_STEP;
     c->discarded = 0;
     twf_free(c);
@@ -244,12 +269,13 @@ int twf_terminate(twf *c, const char *fn)
      * terminates an instance whose initialisation failed).  Before the twenty-third
      * session a second call, or one before initialisation, answered OK. */
     if (c->phase == TWF_TERMINATED)
-        return ERR(c, "%s: the instance is terminated already (call %sTerminate once; "
-                   "%sReset to simulate again)", fn, c->api, c->api);
+        return ERR(c, "%s in state %s: the instance is terminated already (call "
+                   "%sTerminate once; %sReset to simulate again)", fn, twf_state_name(c),
+                   c->api, c->api);
     if (c->phase != TWF_STEP)
-        return ERR(c, "%s before initialisation: allowed only after "
+        return ERR(c, "%s before initialisation (state %s): allowed only after "
                    "%sExitInitializationMode (nothing to terminate; %sFreeInstance frees "
-                   "the instance)", fn, c->api, c->api);
+                   "the instance)", fn, twf_state_name(c), c->api, c->api);
     c->phase = TWF_TERMINATED;
     return TWF_OK;
 }
@@ -259,12 +285,15 @@ int twf_do_step(twf *c, double t, double h)
     int rc;
     if (c->phase != TWF_STEP) {
         if (c->phase == TWF_TERMINATED)
-            return ERR(c, "%sDoStep after %sTerminate: call %sReset and initialise again",
-                       c->api, c->api, c->api);
-        return ERR(c, "%sDoStep before initialisation: call %sEnterInitializationMode and "
-                   "%sExitInitializationMode first", c->api, c->api, c->api);
+            return ERR(c, "%sDoStep after %sTerminate (state %s): call %sReset and "
+                       "initialise again", c->api, c->api, twf_state_name(c), c->api);
+        return ERR(c, "%sDoStep before initialisation (state %s): call "
+                   "%sEnterInitializationMode and %sExitInitializationMode first", c->api,
+                   twf_state_name(c), c->api, c->api);
     }
-    if (!c->core) return ERR(c, "not initialised: %s", c->err);
+    if (!c->core)
+        return ERR(c, "%sDoStep in state %s: not initialised: %s", c->api, twf_state_name(c),
+                   c->err);
     if (!(h > 0.0 && isfinite(h))) {
         /* FMI 3.0 (fmi3DoStep): "communicationStepSize must be > 0.0"; the wheel's core
          * takes h = 0 as a step of nothing (and its message for h < 0 says ">= 0"), so
@@ -359,9 +388,10 @@ static int settable(twf *c, unsigned vr, const char *fn)
     const tw_var *v;
     if (vr == twf_vr_nq(c)) {
         if (c->phase != TWF_CONFIGURATION)
-            return ERR(c, "%s: 'nq' is a structural parameter (the size of q): set it in "
-                       "Configuration Mode (fmi3EnterConfigurationMode after "
-                       "fmi3Instantiate or fmi3Reset); value unchanged", fn);
+            return ERR(c, "%s in state %s: 'nq' is a structural parameter (the size of "
+                       "q): set it in Configuration Mode (fmi3EnterConfigurationMode after "
+                       "fmi3Instantiate or fmi3Reset); value unchanged", fn,
+                       twf_state_name(c));
         return TWF_OK;
     }
     if (vr >= (unsigned)c->model->nvars)
@@ -374,8 +404,9 @@ static int settable(twf *c, unsigned vr, const char *fn)
         return ERR(c, "%s: in Configuration Mode only the structural parameter 'nq' may be "
                    "set, not '%s'", fn, v->name);
     if (v->causality == 'p' && c->phase != TWF_INSTANTIATED && c->phase != TWF_INITIALIZATION)
-        return ERR(c, "%s: parameter '%s' is fixed: set it before %sExitInitializationMode "
-                   "(or call %sReset); value unchanged", fn, v->name, c->api, c->api);
+        return ERR(c, "%s in state %s: parameter '%s' is fixed: set it before "
+                   "%sExitInitializationMode (or call %sReset); value unchanged", fn,
+                   twf_state_name(c), v->name, c->api, c->api);
     return TWF_OK;
 }
 

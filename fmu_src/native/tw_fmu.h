@@ -183,6 +183,9 @@ int twf_msg(twf *c, int status, const char *fmt, ...);   /* log; returns status 
 int twf_set_debug_logging(twf *c, int on, size_t n, const char *const cats[],
                           const char *fn);
 int twf_error(twf *c, const char *fmt, ...);   /* "<model>: ..." as TWF_ERROR */
+/* the state the instance is in, named as its FMI version's state machine names it (for
+ * the message of a call out of order) */
+const char *twf_state_name(const twf *c);
 /* FMI 3.0's value references beyond the table: the array output and its structural
  * parameter nq (none: (unsigned)-1), and time */
 unsigned twf_vr_array(const twf *c);
