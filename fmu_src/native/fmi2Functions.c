@@ -20,7 +20,8 @@
  *     fmi2Warning, once;
  *   - a bad parameter is fmi2Error at fmi2ExitInitializationMode (logged), and doStep
  *     then is fmi2Error; a fixed parameter set after initialisation is fmi2Error, value
- *     unchanged; a call out of order is fmi2Error naming what to call first (also
+ *     unchanged; a call out of order is fmi2Error naming the call, the state the
+ *     instance is in (tw_fmu.c, twf_state_name) and what to call first (also
  *     fmi2Terminate a second time or before fmi2ExitInitializationMode);
  *   - messages only under the log categories enabled (tw_fmu.h: loggingOn = false keeps
  *     the status categories; fmi2SetDebugLogging switches those listed, an unknown one
