@@ -94,10 +94,9 @@ int twf_error(twf *c, const char *fmt, ...)
 /* The state the instance is in, in the words of its FMI version's state machine (FMI
  * 2.0.4, 4.2.4: instantiated, initializationMode, stepComplete, stepFailed, terminated,
  * error; FMI 3.0.2: Instantiated, Configuration Mode, Initialization Mode, Step Mode,
- * Terminated), for the message of a call out of order: the brief of the probe24b
- * session asks that it name the call and the state (before, it named what to call, not
- * where the instance was: "fmi2ExitInitializationMode without
- * fmi2EnterInitializationMode" in Step Mode, after the call it asked for). */
+ * Terminated), for the message of a call out of order, which names the call and the
+ * state: naming only what to call first misleads where that call was made already
+ * ("fmi2ExitInitializationMode without fmi2EnterInitializationMode" in Step Mode). */
 const char *twf_state_name(const twf *c)
 {
     switch (c->phase) {
