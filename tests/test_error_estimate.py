@@ -307,6 +307,47 @@ def test_speed_below_the_mesh_range_warns_once():
     assert s.n == 97 and not [m for m in msgs if "below the speed range" in m]
 
 
+def test_simulate_says_when_the_hitch_slows_below_the_mesh_range():
+    """simulate() with a time-varying speed says what the FMUs' monitor says: the caravan
+    (its mesh, 49 nodes, chosen at the start's 25 m/s) braking to 5 m/s (V = 2.4: the rule
+    asks for 61) has ``speed_range_note`` naming the speed, the mesh, the rule's n and
+    v_min, and ``accuracy_warning`` (the run, 2 s, is shorter than the 10 natural periods
+    that judge the estimate: the note is the only warning).  Declared with v_min = 5 m/s
+    the mesh is the rule's there and the run is silent.  (probe24a: the summary said
+    nothing, while the co-simulation driver on the same inputs warned once.)"""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    p = envelope_params("caravan")
+
+    def v(t):                   # 25 m/s, braked to 5 m/s over 1 s from t = 0.5 s
+        x = min(max((t - 0.5) / 1.0, 0.0), 1.0)
+        return p.v - 0.4 * p.v * (1.0 - math.cos(math.pi * x))
+
+    def vdot(t):
+        x = (t - 0.5) / 1.0
+        return -0.4 * p.v * math.pi * math.sin(math.pi * x) if 0.0 < x < 1.0 else 0.0
+    inputs = {"v": v, "vdot": vdot}
+    r = simulate(p, SolverOptions(), t_end=2.0, inputs=inputs, initial={"psi0": 0.02})
+    note = r.summary.get("speed_range_note")
+    assert r.summary["n"] == rule_n(p, p.v) == 49
+    assert note and "v_min" in note and r.summary["accuracy_warning"], r.summary
+    need = rule_n(p, 5.0)                       # 61: the slowest speed's mesh
+    assert "(n = 49 from v_min = 25 m/s;" in note, note
+    # the first step below the range: the rule asks for 51 there (exact integers)
+    assert "the rule asks for n = 51 here" in note and 51 <= need, note
+    # the driver (the FMUs' monitor) on the same inputs: one warning, the same numbers
+    d = CoSimDriver(make_solver(p, SolverOptions(), v=v, vdot=vdot, psi0=0.02), 0.0)
+    msgs = [m for k in range(200) if (m := d.do_step(0.01 * k, 0.01, v=v(0.01 * k),
+                                                     vdot=vdot(0.01 * k)))]
+    assert len(msgs) == 1 and "(n = 49 from v_min = 25 m/s;" in msgs[0], msgs
+    assert "the rule asks for n = 51 here" in msgs[0], msgs
+    # the remedy the note names: v_min declared, the mesh is the rule's for it, silent
+    r = simulate(p, SolverOptions(v_min=5.0), t_end=2.0, inputs=inputs,
+                 initial={"psi0": 0.02})
+    assert r.summary["n"] == need and "speed_range_note" not in r.summary
+    assert not r.summary["accuracy_warning"], r.summary
+
+
 def _stats(st, n):
     """The run's statistics in a core's state (twcore.h: after S): T, max|psi|, int
     psi^2, max|F_y|, int F_y^2."""

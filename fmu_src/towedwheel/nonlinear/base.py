@@ -103,6 +103,60 @@ class NonlinearSolver:
         self.nfev = 0
         self._init_state(float(t0), float(psi0), float(psidot0), q0, v_init, w_init,
                          wdot_init, vdot_init, float(dt))
+        self._range_setup()
+
+    # -- the speed range the mesh was chosen for ------------------------------------
+    def _range_setup(self) -> None:
+        """The speed below which the rule would ask for more nodes than the chosen mesh
+        has (the monitor's speed range, twcore.c ``monitor``: the FMUs warn once there).
+        Watched only where the FMUs' monitor watches it: a mesh chosen by the rule with
+        an error estimate beside the run.  ``twi_rule_n`` does not grow with the speed
+        (its terms clamp(2/V, 1, 2) and min(1, V/4)/theta fall or stay as V grows), so
+        the speeds that warn lie below a threshold, bisected once here: a step then costs
+        one comparison, not a rule call (4.5 us, a quarter of a step at n = 97)."""
+        #: (speed m/s, t s, the n the rule asks for there) at the first step below the
+        #: range, else None (``speed_range_note``)
+        self.speed_range: tuple[float, float, int] | None = None
+        self._v_warn = 0.0
+        if not (self.auto_mesh and self.error_estimate()["max"] is not None):
+            return
+        from .._native import binding
+
+        def need(speed: float) -> int:
+            return binding.rule_n(self.params, speed, self.options.accuracy)
+        if need(0.0) <= self.n:
+            return          # no speed asks for more nodes (97 at V <= 1 and acc 0.02)
+        lo, hi = 0.0, max(self.v_mesh, 1e-300)      # need(lo) > n >= need(hi)
+        if need(hi) > self.n:           # not the rule's mesh for v_mesh: watch every speed
+            self._v_warn = math.inf
+            return
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if need(mid) > self.n:
+                lo = mid
+            else:
+                hi = mid
+        self._v_warn = hi               # below it, each speed is confirmed by the rule
+
+    def _watch_speed(self, speed: float) -> None:
+        """Record the first step whose hitch speed is below the mesh's range."""
+        if speed < self._v_warn and self.speed_range is None:
+            from .._native import binding
+            n = binding.rule_n(self.params, speed, self.options.accuracy)
+            if n > self.n:
+                self.speed_range = (speed, self.t, n)
+
+    def speed_range_note(self) -> str | None:
+        """The monitor's speed-range warning (the FMUs' text) where a step was below the
+        speed range the mesh was chosen for, else None."""
+        if self.speed_range is None:
+            return None
+        speed, t, need = self.speed_range
+        return (f"the hitch speed {speed:g} m/s at t = {t:g} s is below the speed range the "
+                f"mesh was chosen for (n = {self.n} from v_min = {self.v_mesh:g} m/s; the "
+                f"rule asks for n = {need} here): the results may be less accurate than "
+                f"asked for (accuracy = {self.options.accuracy:g}); declare the slowest "
+                f"speed in v_min")
 
     # -- scheme hooks ----------------------------------------------------------------
     def _setup(self, n: int) -> None:
@@ -236,6 +290,7 @@ class NonlinearSolver:
             v, w, wdot, vdot = self.inputs_at(self.t)
         else:
             check_inputs(v, w, wdot, vdot)
+        self._watch_speed(self._speed(float(v), float(w)))
         if not self._grid_step(float(v), float(w), float(wdot), float(vdot)):
             self.status = "failed"
             raise SolverFailure(self._failure_message())
@@ -296,6 +351,7 @@ class NonlinearSolver:
         self._check_running()
         v, w, wdot, vdot = self.inputs_at(self.t)
         self._follow_speed(self._speed(v, w))
+        self._watch_speed(self._speed(v, w))
         if rec is None:
             rec = np.zeros((nsteps // every, len(OUTPUT_NAMES)))
         # the scheme's batch advances the step counters (the failed step counted too)

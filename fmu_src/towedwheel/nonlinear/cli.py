@@ -198,6 +198,8 @@ def run(args: Namespace) -> int:
                   f"for; {hint}", file=sys.stderr)
         if s.get("relaxation_capped"):
             print(f"towedwheel: warning: {s['relaxation_capped_note']}", file=sys.stderr)
+        if s.get("speed_range_note"):
+            print(f"towedwheel: warning: {s['speed_range_note']}", file=sys.stderr)
     if s.get("friction_exceeded"):
         print(f"towedwheel: warning: {s['friction_note']}", file=sys.stderr)
     return 0

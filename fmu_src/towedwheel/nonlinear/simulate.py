@@ -357,6 +357,12 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
             note = ("not re-run: the run warns because its sliding relaxation stopped at "
                     "its cap (relaxation_capped_note), which a finer step does not mend")
             break
+        if (res.summary.get("speed_range_note") and not res.summary.get("relaxation_capped")
+                and not _estimate_or_residual_warns(res.summary, params)):
+            note = ("not re-run: the run warns because the hitch was slower than the speed "
+                    "range its mesh was chosen for (speed_range_note); declare the slowest "
+                    "speed in v_min")
+            break
         if len(runs) > refine:
             note = f"refine = {refine} re-runs made; the last still warns"
             break
@@ -568,8 +574,14 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
                        f"steps are not the model's")
     if capped_note:
         summ["relaxation_capped_note"] = capped_note
+    # the hitch below the speed range the mesh was chosen for (the FMUs' monitor warns
+    # once there; a braking run at the caravan, 25 to 5 m/s, was silent here while the
+    # driver warned: probe24a)
+    range_note = solver.speed_range_note()
+    if range_note:
+        summ["speed_range_note"] = range_note
     summ["accuracy_warning"] = bool(_estimate_or_residual_warns(summ, params)
-                                    or (capped or 0) > 0)
+                                    or (capped or 0) > 0 or range_note is not None)
     # beyond the friction limit (as the FMUs' warning): the largest recorded |F_y| (every
     # step at the default record_every = 1) above mu_s F_z, with sliding
     F_abs = np.abs(out["F_y"])
