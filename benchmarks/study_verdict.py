@@ -2,7 +2,8 @@
 
     python benchmarks/study_verdict.py [--count 30] [--seed 1] [--accuracy 0.02]
                                        [--reference-step 1] [--refine 0] [--hitch-sway 0]
-                                       [--psi0 X] [--out FILE.json]
+                                       [--psi0 X] [--speed-profile accel|brake|stopgo]
+                                       [--declare-v-min] [--out FILE.json]
 
 Draws ``--count`` parameter sets (``towedwheel.nonlinear.verdict.random_set``: v 0.2-40
 m/s, l 0.02-5 m, a 0.005-0.15 m, sigma 1-8 a, k 1e4-1e8 N/m^2, F_z 50-3e4 N, caster
@@ -19,6 +20,15 @@ the mesh and the step together, starting at the default run's n and dt), and cla
 ``--hitch-sway A``: each set starts at rest (psi = 0) and its hitch sways laterally,
 w(t) = A v sin(0.8 omega_n t) (``verdict.hitch_sway``; the run and its reference alike):
 the estimate under hitch motion, the FMUs' other input.
+
+``--speed-profile P``: the towing speed varies in the run as a towing vehicle makes it
+(``verdict.speed_profile``: held until 0.2 t_end, then a cosine ramp over min(3 s, 0.3
+t_end): "accel" 0.3 v to v, "brake" v to 0.2 v, "stopgo" v to rest, held min(1 s, 0.1
+t_end), and back; the run and its reference alike, the reference's fixed step from the
+run's smallest).  ``--declare-v-min``: with it, v_min is the profile's slowest speed
+(``verdict.profile_v_min``), so the mesh is chosen for it.  The column "range" says
+whether the run's summary has ``speed_range_note`` (the hitch below the mesh's range;
+"alone": the only warning of the run).
 
 ``--refine K``: each run is ``simulate(refine=K)`` (re-runs at a finer step while it
 warns) and is judged at its last run's n and dt; a set whose reference would need a step
@@ -40,7 +50,9 @@ import time
 
 import numpy as np
 
-from towedwheel.nonlinear.verdict import CATEGORIES, check_set, hitch_sway, random_set
+from towedwheel.nonlinear.options import SolverOptions
+from towedwheel.nonlinear.verdict import (CATEGORIES, SPEED_PROFILES, check_set, hitch_sway,
+                                          profile_v_min, random_set, speed_profile)
 from towedwheel.params import ParameterError
 
 
@@ -62,13 +74,23 @@ def main(argv=None) -> int:
     ap.add_argument("--psi0", type=float, default=None,
                     help="the disturbance psi(0) in rad instead of the sets' 0.05 (a small "
                          "one: the sliding zones at the patch's edges narrower than a cell)")
+    ap.add_argument("--speed-profile", choices=SPEED_PROFILES, default=None,
+                    help="the towing speed varies in the run (verdict.speed_profile): accel "
+                         "0.3 v -> v, brake v -> 0.2 v, stopgo v -> 0 -> v")
+    ap.add_argument("--declare-v-min", action="store_true",
+                    help="with --speed-profile: declare the profile's slowest speed in v_min")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
+    if a.declare_v_min and not a.speed_profile:
+        ap.error("--declare-v-min needs --speed-profile (a constant speed is its own range)")
+    if a.speed_profile and (a.hitch_sway or a.refine):
+        ap.error("--speed-profile takes neither --hitch-sway nor --refine (a re-run needs "
+                 "constant inputs)")
     rng = np.random.default_rng(a.seed)
     rows = []
     print("| # | V | L | Sigma | n | dt [s] | estimate | true error | worst quantity | "
-          "verdict | x real time | max abs F_y / (mu_s F_z) |")
-    print("|" + "---|" * 12)
+          "verdict | x real time | max abs F_y / (mu_s F_z) | range |")
+    print("|" + "---|" * 13)
     for k in range(a.count):
         p, init, t_end = random_set(rng)
         inputs = None
@@ -76,14 +98,19 @@ def main(argv=None) -> int:
             init = dict(init, psi0=a.psi0)
         if a.hitch_sway:
             init, inputs = {"psi0": 0.0, "psidot0": 0.0}, hitch_sway(p, a.hitch_sway)
+        options = None
+        if a.speed_profile:
+            inputs = speed_profile(p, a.speed_profile, t_end)
+            options = SolverOptions(accuracy=a.accuracy, v_min=profile_v_min(
+                p, a.speed_profile) if a.declare_v_min else 0.0)
         t0 = time.perf_counter()
         try:
-            r = check_set(p, init, t_end, accuracy=a.accuracy,
+            r = check_set(p, init, t_end, accuracy=a.accuracy, options=options,
                           reference_step=a.reference_step, refine=a.refine, inputs=inputs)
         except ParameterError as e:
             # the run was accepted; its converged reference (dt/4) is beyond the work
             # bound (a refined run at the 1e-6 s floor): no verdict for this set
-            print(f"| {k} | | | | | | | | | no reference: {e} | | |", flush=True)
+            print(f"| {k} | | | | | | | | | no reference: {e} | | | |", flush=True)
             continue
         r["wall_s"] = time.perf_counter() - t0
         rows.append(r)
@@ -92,7 +119,8 @@ def main(argv=None) -> int:
               f"{r['dt']:.3g} | {r['estimate']:.3g} | {r['true_error']:.3g} | "
               f"{r['worst']} | {r['category']}{runs} | {r['realtime_factor']:.0f} | "
               f"{r.get('friction_ratio', 0.0):.3g}"
-              f"{' (beyond)' if r.get('friction_exceeded') else ''} |", flush=True)
+              f"{' (beyond)' if r.get('friction_exceeded') else ''} | "
+              f"{('below, alone' if r.get('range_only') else 'below') if r.get('speed_range') else ''} |", flush=True)
     counts = {c: sum(r["category"] == c for r in rows) for c in CATEGORIES}
     print("\n" + ", ".join(f"{c}: {v}" for c, v in counts.items())
           + f"; beyond the friction limit: {sum(bool(r.get('friction_exceeded')) for r in rows)}"

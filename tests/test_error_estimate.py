@@ -348,6 +348,25 @@ def test_simulate_says_when_the_hitch_slows_below_the_mesh_range():
     assert not r.summary["accuracy_warning"], r.summary
 
 
+def test_verdict_reference_under_a_braking_starts_from_the_smallest_step():
+    """check_set's converged reference under a varying towing speed starts from the run's
+    smallest step: the caravan braked from 25 to 5 m/s (verdict.speed_profile "brake")
+    steps 2.24e-4 s at 25 m/s and 2.81e-4 s at 5 m/s (the step follows the speed); its
+    reference's coarsest level must not be coarser than the run was anywhere (it took
+    the last, largest step: probe24a).  The judged step is the run's smallest (exact:
+    the recorded steps, record_every = 1, to 1e-12 of the time's round-off)."""
+    from towedwheel.nonlinear.verdict import speed_profile
+    p = envelope_params("caravan")
+    inputs = speed_profile(p, "brake", 2.5)
+    r = simulate(p, SolverOptions(), t_end=2.5, inputs=inputs, initial={"psi0": 0.02},
+                 keep_solver=True)
+    steps = np.diff(r.time)
+    assert steps.max() > 1.2 * steps.min()             # the step followed the speed
+    row = check_set(p, {"psi0": 0.02, "psidot0": 0.0}, 2.5, inputs=inputs)
+    assert row["dt"] == pytest.approx(steps.min(), rel=1e-12) and row["dt"] < r.solver.dt
+    assert row["category"] in CATEGORIES
+
+
 def _stats(st, n):
     """The run's statistics in a core's state (twcore.h: after S): T, max|psi|, int
     psi^2, max|F_y|, int F_y^2."""

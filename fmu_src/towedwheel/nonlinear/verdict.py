@@ -23,9 +23,10 @@ import numpy as np
 from ..params import (ParameterError, TowedWheelParams, natural_frequency, stiffness_integral,
                       to_dimensionless)
 from .options import SolverOptions
-from .simulate import SimulationResult, simulate
+from .simulate import SimulationResult, _estimate_or_residual_warns, simulate
 
-__all__ = ["CATEGORIES", "QUANTITIES", "quantities", "converged", "check_set", "random_set"]
+__all__ = ["CATEGORIES", "QUANTITIES", "SPEED_PROFILES", "quantities", "converged", "check_set",
+           "random_set", "speed_profile", "profile_v_min"]
 
 CATEGORIES = ("accurate, silent", "inaccurate, warned", "accurate, warned (false alarm)",
               "inaccurate, silent (miss)", "refused")
@@ -141,6 +142,10 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
     est = r.summary["error_estimate"]["max"]
     assert r.solver is not None       # keep_solver=True
     n, dt = r.solver.n, r.solver.dt
+    if inputs is not None and callable(inputs.get("v")) and len(r.time) > 1:
+        # the step followed a varying towing speed: the reference's fixed step starts
+        # from the run's smallest, not its last (a braking run ends on its largest step)
+        dt = min(dt, float(np.diff(r.time).min()) / max(1, int(o.record_every)))
     ref = converged(p, init, t_end, n, dt * reference_step, sliding=o.sliding,
                     inputs=inputs)
     errs = true_errors(quantities(r), ref, p.mu_s * p.F_z)
@@ -157,7 +162,13 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
                # the largest |F_y| against the friction limit (beyond 1: the model is
                # outside its range, whatever the verdict; docs/nonlinear_model.md)
                friction_ratio=r.summary["F_y_max_N"] / (p.mu_s * p.F_z),
-               friction_exceeded=bool(r.summary["friction_exceeded"]))
+               friction_exceeded=bool(r.summary["friction_exceeded"]),
+               # the hitch below the speed range the mesh was chosen for (its note)
+               speed_range=r.summary.get("speed_range_note"),
+               # warned by the speed range alone (before probe24a such a run was silent)
+               range_only=bool(warned and r.summary.get("speed_range_note")
+                               and not r.summary["relaxation_capped"]
+                               and not _estimate_or_residual_warns(r.summary, p)))
     return row
 
 
@@ -167,6 +178,46 @@ def hitch_sway(p: TowedWheelParams, amplitude: float) -> dict[str, Any]:
     (8); the towing speed v of the set."""
     A, w = amplitude * p.v, 0.8 * natural_frequency(p)
     return {"w": lambda t: A * math.sin(w * t), "wdot": lambda t: A * w * math.cos(w * t)}
+
+
+SPEED_PROFILES = ("accel", "brake", "stopgo")
+
+
+def speed_profile(p: TowedWheelParams, kind: str, t_end: float) -> dict[str, Any]:
+    """The hitch inputs of a towing speed that varies as a towing vehicle makes it: held
+    until 0.2 t_end, then a cosine ramp over T = min(3 s, 0.3 t_end) (the speed's rate
+    ``vdot`` with it): "accel" from 0.3 v to v, "brake" from v to 0.2 v, "stopgo" from v
+    to rest, held min(1 s, 0.1 t_end), and back to v over T; v the set's speed."""
+    if kind not in SPEED_PROFILES:
+        raise ParameterError(f"speed profile {kind!r} is not one of {SPEED_PROFILES}")
+    t1, T, hold = 0.2 * t_end, min(3.0, 0.3 * t_end), min(1.0, 0.1 * t_end)
+
+    def ramp(t: float, start: float) -> tuple[float, float]:
+        # the cosine step 0 -> 1 over [start, start + T] and its rate (1/s)
+        x = (t - start) / T
+        if x <= 0.0 or x >= 1.0:
+            return (0.0 if x <= 0.0 else 1.0), 0.0
+        return 0.5 * (1.0 - math.cos(math.pi * x)), 0.5 * math.pi / T * math.sin(math.pi * x)
+    if kind == "stopgo":
+        t2 = t1 + T + hold
+
+        def v(t: float) -> float:
+            return p.v * (1.0 - ramp(t, t1)[0] + ramp(t, t2)[0])
+
+        def vdot(t: float) -> float:
+            return p.v * (ramp(t, t2)[1] - ramp(t, t1)[1])
+        return {"v": v, "vdot": vdot}
+    a, b = (0.3 * p.v, p.v) if kind == "accel" else (p.v, 0.2 * p.v)
+    return {"v": lambda t: a + (b - a) * ramp(t, t1)[0],
+            "vdot": lambda t: (b - a) * ramp(t, t1)[1]}
+
+
+def profile_v_min(p: TowedWheelParams, kind: str) -> float:
+    """The slowest speed of ``speed_profile`` as v_min declares it: 0.3 v, 0.2 v, and for
+    a stop a speed at V = 0.5, at most v (any speed at V <= 1 asks the rule for its most
+    nodes; 0 would mean the start speed)."""
+    return (0.3 * p.v if kind == "accel" else 0.2 * p.v if kind == "brake"
+            else min(p.v, 0.5 * 2.0 * p.a * natural_frequency(p)))
 
 
 def random_set(rng: np.random.Generator) -> tuple[TowedWheelParams, dict[str, float], float]:
