@@ -78,6 +78,22 @@ def test_simulate_writes_its_folder(tmp_path, capsys):
     assert "amplitude" in capsys.readouterr().out                    # summary printed
 
 
+def test_simulate_warns_for_a_speed_below_the_declared_range(tmp_path, capsys):
+    """A v_min declared above the towing speed (point M at 0.2978 m/s, v_min = 3 m/s:
+    the mesh the rule's at 3 m/s, 61 nodes; at 0.2978 m/s it asks for 97): the FMUs'
+    monitor warns once, and so does the CLI now, on stderr with the remedy, and the
+    summary has speed_range_note and accuracy_warning (probe24a: silent; the run, 0.2 s,
+    is too short for its estimate to be judged, so the note is its only warning)."""
+    out = tmp_path / "run"
+    rc = main(["simulate", "--params", str(TABLE1), "--t-end", "0.2", "--no-progress",
+               "--setting", "v_min=3", "--out", str(out)])
+    err = capsys.readouterr().err
+    summ = json.loads((out / "summary.json").read_text())
+    assert rc == 0 and summ["n"] == 61 and summ["accuracy_warning"]
+    assert "(n = 61 from v_min = 3 m/s; the rule asks for n = 97 here)" in err, err
+    assert "declare the slowest speed in v_min" in summ["speed_range_note"]
+
+
 def test_simulate_summary_line_says_why_a_value_is_missing(tmp_path, capsys):
     """probe22a: a run at rest printed "frequency None Hz" and "energy residual None",
     and a moving one the residual to 17 digits: the line now says why a value is null

@@ -348,6 +348,19 @@ def test_simulate_says_when_the_hitch_slows_below_the_mesh_range():
     assert not r.summary["accuracy_warning"], r.summary
 
 
+def test_refine_does_not_rerun_for_the_speed_range_alone():
+    """A run warned only because its speed is below the mesh's range (point M at
+    0.2978 m/s with v_min = 3 m/s declared: 61 nodes where the rule asks for 97; 0.2 s,
+    too short for the estimate to be judged) is not re-run by refine: a finer step does
+    not give the nodes, and a re-run's explicit n would drop the range's check and end
+    silent on the same mesh.  refine_note names v_min."""
+    from towedwheel.params import TowedWheelParams
+    r = simulate(TowedWheelParams(), SolverOptions(v_min=3.0), t_end=0.2,
+                 initial={"psidot0": -2.0}, refine=2)
+    assert r.summary["n"] == 61 and r.summary["accuracy_warning"]
+    assert len(r.summary["refinements"]) == 1 and "v_min" in r.summary["refine_note"]
+
+
 def test_verdict_reference_under_a_braking_starts_from_the_smallest_step():
     """check_set's converged reference under a varying towing speed starts from the run's
     smallest step: the caravan braked from 25 to 5 m/s (verdict.speed_profile "brake")
