@@ -380,6 +380,27 @@ def test_verdict_reference_under_a_braking_starts_from_the_smallest_step():
     assert row["category"] in CATEGORIES
 
 
+def test_speed_profile_names_its_kinds():
+    """The profiles' speeds as documented (held until 0.2 t_end, a ramp over 0.3 t_end
+    here: accel 0.3 v -> v, brake v -> 0.2 v, stopgo v -> 0 held 0.1 t_end -> v; exact
+    at the holds, 1e-12 for the cosine's round-off); an unknown profile is one error
+    naming it and the kinds there are."""
+    from towedwheel.nonlinear.verdict import speed_profile
+    from towedwheel.params import ParameterError
+    p = envelope_params("caravan")
+    for kind, ends, mid in (("accel", (0.3, 1.0), None), ("brake", (1.0, 0.2), None),
+                            ("stopgo", (1.0, 1.0), 0.0)):
+        u = speed_profile(p, kind, 10.0)           # ramps over 3 s, stop held 1 s
+        assert (u["v"](0.0), u["v"](10.0)) == pytest.approx(
+            (ends[0] * p.v, ends[1] * p.v), rel=1e-12, abs=1e-12)
+        assert u["vdot"](0.0) == 0.0 == u["vdot"](10.0)
+        if mid is not None:
+            assert u["v"](5.5) == pytest.approx(mid, abs=1e-12)   # at rest in 5-6 s
+    with pytest.raises(ParameterError, match=r"speed profile 'ramp' is not one of "
+                                             r"\('accel', 'brake', 'stopgo'\)"):
+        speed_profile(envelope_params("caravan"), "ramp", 2.0)
+
+
 def _stats(st, n):
     """The run's statistics in a core's state (twcore.h: after S): T, max|psi|, int
     psi^2, max|F_y|, int F_y^2."""

@@ -126,7 +126,9 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
     twice the cost; at V >> 1 the default's coarsest level can be outside the asymptotic
     range, docs/testing.md).  ``refine``: the run is ``simulate(refine=...)``'s, judged
     at the n and dt of its last run.  ``inputs``: the hitch motion of ``simulate`` (the
-    run and its reference alike; e.g. ``hitch_sway``)."""
+    run and its reference alike; e.g. ``hitch_sway``, ``speed_profile``; where ``v`` is a
+    function, the step follows a varying speed and the reference starts from the run's
+    smallest step)."""
     d = to_dimensionless(p)
     row: dict[str, Any] = {"params": {k: float(v) for k, v in p.__dict__.items()},
                            "V": d.V, "L": d.L, "Sigma": d.Sigma, "init": init,
