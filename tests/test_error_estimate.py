@@ -307,6 +307,100 @@ def test_speed_below_the_mesh_range_warns_once():
     assert s.n == 97 and not [m for m in msgs if "below the speed range" in m]
 
 
+def test_simulate_says_when_the_hitch_slows_below_the_mesh_range():
+    """simulate() with a time-varying speed says what the FMUs' monitor says: the caravan
+    (its mesh, 49 nodes, chosen at the start's 25 m/s) braking to 5 m/s (V = 2.4: the rule
+    asks for 61) has ``speed_range_note`` naming the speed, the mesh, the rule's n and
+    v_min, and ``accuracy_warning`` (the run, 2 s, is shorter than the 10 natural periods
+    that judge the estimate: the note is the only warning).  Declared with v_min = 5 m/s
+    the mesh is the rule's there and the run is silent.  (probe24a: the summary said
+    nothing, while the co-simulation driver on the same inputs warned once.)"""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    p = envelope_params("caravan")
+
+    def v(t):                   # 25 m/s, braked to 5 m/s over 1 s from t = 0.5 s
+        x = min(max((t - 0.5) / 1.0, 0.0), 1.0)
+        return p.v - 0.4 * p.v * (1.0 - math.cos(math.pi * x))
+
+    def vdot(t):
+        x = (t - 0.5) / 1.0
+        return -0.4 * p.v * math.pi * math.sin(math.pi * x) if 0.0 < x < 1.0 else 0.0
+    inputs = {"v": v, "vdot": vdot}
+    r = simulate(p, SolverOptions(), t_end=2.0, inputs=inputs, initial={"psi0": 0.02})
+    note = r.summary.get("speed_range_note")
+    assert r.summary["n"] == rule_n(p, p.v) == 49
+    assert note and "v_min" in note and r.summary["accuracy_warning"], r.summary
+    need = rule_n(p, 5.0)                       # 61: the slowest speed's mesh
+    assert "(n = 49 from v_min = 25 m/s;" in note, note
+    # the first step below the range: the rule asks for 51 there (exact integers)
+    assert "the rule asks for n = 51 here" in note and 51 <= need, note
+    # the driver (the FMUs' monitor) on the same inputs: one warning, the same numbers
+    d = CoSimDriver(make_solver(p, SolverOptions(), v=v, vdot=vdot, psi0=0.02), 0.0)
+    msgs = [m for k in range(200) if (m := d.do_step(0.01 * k, 0.01, v=v(0.01 * k),
+                                                     vdot=vdot(0.01 * k)))]
+    assert len(msgs) == 1 and "(n = 49 from v_min = 25 m/s;" in msgs[0], msgs
+    assert "the rule asks for n = 51 here" in msgs[0], msgs
+    # the remedy the note names: v_min declared, the mesh is the rule's for it, silent
+    r = simulate(p, SolverOptions(v_min=5.0), t_end=2.0, inputs=inputs,
+                 initial={"psi0": 0.02})
+    assert r.summary["n"] == need and "speed_range_note" not in r.summary
+    assert not r.summary["accuracy_warning"], r.summary
+
+
+def test_refine_does_not_rerun_for_the_speed_range_alone():
+    """A run warned only because its speed is below the mesh's range (point M at
+    0.2978 m/s with v_min = 3 m/s declared: 61 nodes where the rule asks for 97; 0.2 s,
+    too short for the estimate to be judged) is not re-run by refine: a finer step does
+    not give the nodes, and a re-run's explicit n would drop the range's check and end
+    silent on the same mesh.  refine_note names v_min."""
+    from towedwheel.params import TowedWheelParams
+    r = simulate(TowedWheelParams(), SolverOptions(v_min=3.0), t_end=0.2,
+                 initial={"psidot0": -2.0}, refine=2)
+    assert r.summary["n"] == 61 and r.summary["accuracy_warning"]
+    assert len(r.summary["refinements"]) == 1 and "v_min" in r.summary["refine_note"]
+
+
+def test_verdict_reference_under_a_braking_starts_from_the_smallest_step():
+    """check_set's converged reference under a varying towing speed starts from the run's
+    smallest step: the caravan braked from 25 to 5 m/s (verdict.speed_profile "brake")
+    steps 2.24e-4 s at 25 m/s and 2.81e-4 s at 5 m/s (the step follows the speed); its
+    reference's coarsest level must not be coarser than the run was anywhere (it took
+    the last, largest step: probe24a).  The judged step is the run's smallest (exact:
+    the recorded steps, record_every = 1, to 1e-12 of the time's round-off)."""
+    from towedwheel.nonlinear.verdict import speed_profile
+    p = envelope_params("caravan")
+    inputs = speed_profile(p, "brake", 2.5)
+    r = simulate(p, SolverOptions(), t_end=2.5, inputs=inputs, initial={"psi0": 0.02},
+                 keep_solver=True)
+    steps = np.diff(r.time)
+    assert steps.max() > 1.2 * steps.min()             # the step followed the speed
+    row = check_set(p, {"psi0": 0.02, "psidot0": 0.0}, 2.5, inputs=inputs)
+    assert row["dt"] == pytest.approx(steps.min(), rel=1e-12) and row["dt"] < r.solver.dt
+    assert row["category"] in CATEGORIES
+
+
+def test_speed_profile_names_its_kinds():
+    """The profiles' speeds as documented (held until 0.2 t_end, a ramp over 0.3 t_end
+    here: accel 0.3 v -> v, brake v -> 0.2 v, stopgo v -> 0 held 0.1 t_end -> v; exact
+    at the holds, 1e-12 for the cosine's round-off); an unknown profile is one error
+    naming it and the kinds there are."""
+    from towedwheel.nonlinear.verdict import speed_profile
+    from towedwheel.params import ParameterError
+    p = envelope_params("caravan")
+    for kind, ends, mid in (("accel", (0.3, 1.0), None), ("brake", (1.0, 0.2), None),
+                            ("stopgo", (1.0, 1.0), 0.0)):
+        u = speed_profile(p, kind, 10.0)           # ramps over 3 s, stop held 1 s
+        assert (u["v"](0.0), u["v"](10.0)) == pytest.approx(
+            (ends[0] * p.v, ends[1] * p.v), rel=1e-12, abs=1e-12)
+        assert u["vdot"](0.0) == 0.0 == u["vdot"](10.0)
+        if mid is not None:
+            assert u["v"](5.5) == pytest.approx(mid, abs=1e-12)   # at rest in 5-6 s
+    with pytest.raises(ParameterError, match=r"speed profile 'ramp' is not one of "
+                                             r"\('accel', 'brake', 'stopgo'\)"):
+        speed_profile(envelope_params("caravan"), "ramp", 2.0)
+
+
 def _stats(st, n):
     """The run's statistics in a core's state (twcore.h: after S): T, max|psi|, int
     psi^2, max|F_y|, int F_y^2."""
