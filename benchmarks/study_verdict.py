@@ -2,7 +2,7 @@
 
     python benchmarks/study_verdict.py [--count 30] [--seed 1] [--accuracy 0.02]
                                        [--reference-step 1] [--refine 0] [--hitch-sway 0]
-                                       [--psi0 X] [--out FILE.json]
+                                       [--psi0 X] [--mesh-check] [--out FILE.json]
 
 Draws ``--count`` parameter sets (``towedwheel.nonlinear.verdict.random_set``: v 0.2-40
 m/s, l 0.02-5 m, a 0.005-0.15 m, sigma 1-8 a, k 1e4-1e8 N/m^2, F_z 50-3e4 N, caster
@@ -19,6 +19,12 @@ the mesh and the step together, starting at the default run's n and dt), and cla
 ``--hitch-sway A``: each set starts at rest (psi = 0) and its hitch sways laterally,
 w(t) = A v sin(0.8 omega_n t) (``verdict.hitch_sway``; the run and its reference alike):
 the estimate under hitch motion, the FMUs' other input.
+
+``--mesh-check``: each run is also compared with the same step on a mesh 4x finer
+(``verdict.mesh_alone``) and is inaccurate where it differs from that by more than the
+accuracy: the diagonal reference is blind to slip the mesh does not resolve (small
+disturbances, ``--psi0``, ``--hitch-sway``).  The column "mesh alone" is that difference;
+the counts say how many verdicts it changed.
 
 ``--refine K``: each run is ``simulate(refine=K)`` (re-runs at a finer step while it
 warns) and is judged at its last run's n and dt; a set whose reference would need a step
@@ -62,13 +68,17 @@ def main(argv=None) -> int:
     ap.add_argument("--psi0", type=float, default=None,
                     help="the disturbance psi(0) in rad instead of the sets' 0.05 (a small "
                          "one: the sliding zones at the patch's edges narrower than a cell)")
+    ap.add_argument("--mesh-check", action="store_true",
+                    help="also judge each run against the same step on a 4x finer mesh "
+                         "(verdict.mesh_alone; one more run per set at 4x the run's work)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     rng = np.random.default_rng(a.seed)
     rows = []
-    print("| # | V | L | Sigma | n | dt [s] | estimate | true error | worst quantity | "
-          "verdict | x real time | max abs F_y / (mu_s F_z) |")
-    print("|" + "---|" * 12)
+    mc = " mesh alone |" if a.mesh_check else ""
+    print("| # | V | L | Sigma | n | dt [s] | estimate | true error | worst quantity |" + mc
+          + " verdict | x real time | max abs F_y / (mu_s F_z) |")
+    print("|" + "---|" * (13 if a.mesh_check else 12))
     for k in range(a.count):
         p, init, t_end = random_set(rng)
         inputs = None
@@ -79,24 +89,34 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         try:
             r = check_set(p, init, t_end, accuracy=a.accuracy,
-                          reference_step=a.reference_step, refine=a.refine, inputs=inputs)
+                          reference_step=a.reference_step, refine=a.refine, inputs=inputs,
+                          mesh_check=a.mesh_check)
         except ParameterError as e:
             # the run was accepted; its converged reference (dt/4) is beyond the work
             # bound (a refined run at the 1e-6 s floor): no verdict for this set
             print(f"| {k} | | | | | | | | | no reference: {e} | | |", flush=True)
             continue
         r["wall_s"] = time.perf_counter() - t0
+        r["set"] = k
         rows.append(r)
         runs = f" ({r['runs']} runs)" if r.get("runs", 1) > 1 else ""
         print(f"| {k} | {r['V']:.3g} | {r['L']:.3g} | {r['Sigma']:.3g} | {r['n']} | "
               f"{r['dt']:.3g} | {r['estimate']:.3g} | {r['true_error']:.3g} | "
-              f"{r['worst']} | {r['category']}{runs} | {r['realtime_factor']:.0f} | "
+              f"{r['worst']} |"
+              + (f" {r['mesh_error']:.3g} ({r['mesh_worst']}) |" if a.mesh_check else "")
+              + f" {r['category']}{runs} |"
+              f" {r['realtime_factor']:.0f} | "
               f"{r.get('friction_ratio', 0.0):.3g}"
               f"{' (beyond)' if r.get('friction_exceeded') else ''} |", flush=True)
     counts = {c: sum(r["category"] == c for r in rows) for c in CATEGORIES}
     print("\n" + ", ".join(f"{c}: {v}" for c, v in counts.items())
           + f"; beyond the friction limit: {sum(bool(r.get('friction_exceeded')) for r in rows)}"
           f" of {len(rows)}")
+    if a.mesh_check:
+        changed = [r for r in rows if r["diagonal_accurate"] and r["mesh_error"] > a.accuracy]
+        print(f"the mesh-alone check made {len(changed)} of the diagonal's accurate runs "
+              f"inaccurate: " + (", ".join(f"#{r['set']} ({r['category']})"
+                                           for r in changed) or "none"))
     if a.out:
         with open(a.out, "w") as f:
             json.dump({"rows": rows, "counts": counts}, f, indent=1, default=float)

@@ -233,6 +233,49 @@ def test_verdict_reference_step(monkeypatch):
     assert seen[0][2] is None and seen[2][2] is sway
 
 
+def test_verdict_mesh_check_judges_against_the_same_step_on_a_finer_mesh(monkeypatch):
+    """check_set(mesh_check=True) (study_verdict.py --mesh-check): a run that the
+    diagonal reference finds accurate is inaccurate where it differs from the same step
+    on a 4x finer mesh by more than the accuracy (the diagonal cannot see slip the mesh
+    does not resolve); mesh_alone is that run, (4n - 3, dt)."""
+    from towedwheel.nonlinear import verdict
+    pt, p = POINTS["caravan"], envelope_params("caravan")
+    init = {"psi0": pt.psi0, "psidot0": pt.psidot0}
+    # mesh_alone is the run at 4n - 3 nodes and the run's own step, no estimate beside it
+    o = SolverOptions(n=81, dt=2e-4, error_estimate=False)
+    direct = verdict.quantities(simulate(p, o, t_end=0.02, initial=init))
+    assert verdict.mesh_alone(p, init, 0.02, 21, 2e-4) == direct   # the same run, bitwise
+    seen = []
+
+    def exact(p, init, t_end, n, dt, sliding=True, measure=None, inputs=None):
+        r = simulate(p, SolverOptions(n=n, dt=dt), t_end=t_end, initial=init)
+        return dict(verdict.quantities(r), uncertainty={}, finest={})
+
+    def finer(scale):
+        def fake(p, init, t_end, n, dt, sliding=True, inputs=None):
+            seen.append((n, dt))
+            q = verdict.quantities(simulate(p, SolverOptions(n=n, dt=dt), t_end=t_end,
+                                            initial=init))
+            return dict(q, P_slip=q["P_slip"] * scale)
+        return fake
+    # the diagonal reference is the run itself: accurate, whatever the mesh check says
+    monkeypatch.setattr(verdict, "converged", exact)
+    monkeypatch.setattr(verdict, "mesh_alone", finer(1.0))
+    row = verdict.check_set(p, init, 0.05, mesh_check=True)
+    assert seen[-1] == (row["n"], row["dt"]) == (49, pytest.approx(2.24e-4, rel=1e-2))
+    assert row["diagonal_accurate"] and row["mesh_error"] == 0.0
+    assert row["category"] == "accurate, silent"
+    # 10 % more slip on the finer mesh: 0.1 / 1.1 of the reference's slip power > 0.02
+    monkeypatch.setattr(verdict, "mesh_alone", finer(1.1))
+    row = verdict.check_set(p, init, 0.05, mesh_check=True)
+    assert row["diagonal_accurate"] and row["mesh_worst"] == "P_slip"
+    assert row["mesh_error"] == pytest.approx(0.1 / 1.1, rel=1e-9)   # _rel against the finer
+    assert row["category"] == "inaccurate, silent (miss)"
+    # without the check the same run is accurate
+    row = verdict.check_set(p, init, 0.05)
+    assert row["category"] == "accurate, silent" and "mesh_error" not in row
+
+
 # -- the FMU ---------------------------------------------------------------------------
 
 def test_native_fmu_reports_the_library_estimate(built):

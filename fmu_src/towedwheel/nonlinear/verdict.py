@@ -8,7 +8,9 @@ dissipated power, as the estimator; twcore.c ``tw_error_estimate``).  The conver
 is the Richardson limit of three runs refined by 2 in the mesh and the step together
 (n - 1 and 1/dt doubled), from the default run's n and dt, with the observed order
 (clamped to [0.5, 3]; where the differences change sign, the finest run, with the last
-difference as its uncertainty).  ``check_set`` classifies one run; ``random_set`` draws
+difference as its uncertainty).  ``check_set`` classifies one run (with ``mesh_check``, also against the same step on a
+mesh 4x finer, ``mesh_alone``: a diagonal reference cannot see slip the mesh does not
+resolve); ``random_set`` draws
 the realistic sets of the issue.  Used by ``benchmarks/study_verdict.py`` and
 ``tests/test_error_estimate.py``.
 """
@@ -25,7 +27,8 @@ from ..params import (ParameterError, TowedWheelParams, natural_frequency, stiff
 from .options import SolverOptions
 from .simulate import SimulationResult, simulate
 
-__all__ = ["CATEGORIES", "QUANTITIES", "quantities", "converged", "check_set", "random_set"]
+__all__ = ["CATEGORIES", "QUANTITIES", "quantities", "converged", "mesh_alone", "check_set",
+           "random_set"]
 
 CATEGORIES = ("accurate, silent", "inaccurate, warned", "accurate, warned (false alarm)",
               "inaccurate, silent (miss)", "refused")
@@ -99,6 +102,21 @@ def converged(p: TowedWheelParams, init: dict[str, Any], t_end: float, n: int, d
     return out
 
 
+def mesh_alone(p: TowedWheelParams, init: dict[str, Any], t_end: float, n: int, dt: float,
+               sliding: bool = True,
+               inputs: dict[str, Any] | None = None) -> dict[str, float]:
+    """The quantities of the run at the step dt on a mesh 4x finer (4n - 3 nodes).  The
+    converged reference refines the mesh and the step together; where only the edge
+    nodes slide (sliding zones narrower than a cell) the slip booked is their jump loss,
+    which every level of that diagonal repeats, so the reference is blind to it
+    (docs/nonlinear_model.md, "Slip the mesh does not resolve"; refined in the mesh
+    alone, such slip works halve with each doubling of n).  The run's difference to this
+    one is its mesh error at its own step, less the finer mesh's own (about a quarter of
+    it at first order): a lower bound of the error that the diagonal cannot show."""
+    o = SolverOptions(n=(n - 1) * 4 + 1, dt=dt, error_estimate=False, sliding=sliding)
+    return quantities(simulate(p, o, t_end=t_end, inputs=inputs, initial=init))
+
+
 def _rel(a: float, b: float, floor: float) -> float:
     s = max(abs(b), floor)
     return abs(a - b) / s if s > 0 else 0.0
@@ -118,14 +136,17 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
               accuracy: float = 0.02,
               options: SolverOptions | None = None,
               reference_step: float = 1.0, refine: int = 0,
-              inputs: dict[str, Any] | None = None) -> dict[str, Any]:
+              inputs: dict[str, Any] | None = None,
+              mesh_check: bool = False) -> dict[str, Any]:
     """One set: the default run (or ``options``), its estimate, its true error, the
     category (CATEGORIES).  The converged reference's coarsest level has the run's n and
     ``reference_step`` times its dt (0.5: a reference one level further converged, at
     twice the cost; at V >> 1 the default's coarsest level can be outside the asymptotic
     range, docs/testing.md).  ``refine``: the run is ``simulate(refine=...)``'s, judged
     at the n and dt of its last run.  ``inputs``: the hitch motion of ``simulate`` (the
-    run and its reference alike; e.g. ``hitch_sway``)."""
+    run and its reference alike; e.g. ``hitch_sway``).  ``mesh_check``: the run is also
+    inaccurate where it differs from ``mesh_alone`` by more than the accuracy (the row's
+    ``mesh_error``, ``mesh_errors``; the category from both)."""
     d = to_dimensionless(p)
     row: dict[str, Any] = {"params": {k: float(v) for k, v in p.__dict__.items()},
                            "V": d.V, "L": d.L, "Sigma": d.Sigma, "init": init,
@@ -143,9 +164,17 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
     n, dt = r.solver.n, r.solver.dt
     ref = converged(p, init, t_end, n, dt * reference_step, sliding=o.sliding,
                     inputs=inputs)
-    errs = true_errors(quantities(r), ref, p.mu_s * p.F_z)
+    q = quantities(r)
+    errs = true_errors(q, ref, p.mu_s * p.F_z)
     worst = max(errs, key=lambda k: errs[k])
     accurate = errs[worst] <= o.accuracy
+    if mesh_check:
+        merrs = true_errors(q, mesh_alone(p, init, t_end, n, dt, sliding=o.sliding,
+                                          inputs=inputs), p.mu_s * p.F_z)
+        mworst = max(merrs, key=lambda k: merrs[k])
+        row.update(mesh_errors=merrs, mesh_error=merrs[mworst], mesh_worst=mworst,
+                   diagonal_accurate=accurate)
+        accurate = accurate and merrs[mworst] <= o.accuracy
     warned = bool(r.summary["accuracy_warning"])
     cat = (CATEGORIES[0] if accurate and not warned else CATEGORIES[1] if warned and not
            accurate else CATEGORIES[2] if warned else CATEGORIES[3])
