@@ -3,7 +3,7 @@
     python benchmarks/study_verdict.py [--count 30] [--seed 1] [--accuracy 0.02]
                                        [--reference-step 1] [--refine 0] [--hitch-sway 0]
                                        [--psi0 X] [--speed-profile accel|brake|stopgo]
-                                       [--declare-v-min] [--out FILE.json]
+                                       [--declare-v-min] [--mesh-check] [--out FILE.json]
 
 Draws ``--count`` parameter sets (``towedwheel.nonlinear.verdict.random_set``: v 0.2-40
 m/s, l 0.02-5 m, a 0.005-0.15 m, sigma 1-8 a, k 1e4-1e8 N/m^2, F_z 50-3e4 N, caster
@@ -29,6 +29,12 @@ run's smallest).  ``--declare-v-min``: with it, v_min is the profile's slowest s
 (``verdict.profile_v_min``), so the mesh is chosen for it.  The column "range" says
 whether the run's summary has ``speed_range_note`` (the hitch below the mesh's range;
 "alone": the only warning of the run).
+
+``--mesh-check``: each run is also compared with the same step on a mesh 4x finer
+(``verdict.mesh_alone``) and is inaccurate where it differs from that by more than the
+accuracy: the diagonal reference is blind to slip the mesh does not resolve (small
+disturbances, ``--psi0``, ``--hitch-sway``).  The column "mesh alone" is that difference;
+the counts say how many verdicts it changed.
 
 ``--refine K``: each run is ``simulate(refine=K)`` (re-runs at a finer step while it
 warns) and is judged at its last run's n and dt; a set whose reference would need a step
@@ -79,6 +85,9 @@ def main(argv=None) -> int:
                          "0.3 v -> v, brake v -> 0.2 v, stopgo v -> 0 -> v")
     ap.add_argument("--declare-v-min", action="store_true",
                     help="with --speed-profile: declare the profile's slowest speed in v_min")
+    ap.add_argument("--mesh-check", action="store_true",
+                    help="also judge each run against the same step on a 4x finer mesh "
+                         "(verdict.mesh_alone; one more run per set at 4x the run's work)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     if a.declare_v_min and not a.speed_profile:
@@ -88,9 +97,10 @@ def main(argv=None) -> int:
                  "constant inputs)")
     rng = np.random.default_rng(a.seed)
     rows = []
-    print("| # | V | L | Sigma | n | dt [s] | estimate | true error | worst quantity | "
-          "verdict | x real time | max abs F_y / (mu_s F_z) | range |")
-    print("|" + "---|" * 13)
+    mc = " mesh alone |" if a.mesh_check else ""
+    print("| # | V | L | Sigma | n | dt [s] | estimate | true error | worst quantity |" + mc
+          + " verdict | x real time | max abs F_y / (mu_s F_z) | range |")
+    print("|" + "---|" * (14 if a.mesh_check else 13))
     for k in range(a.count):
         p, init, t_end = random_set(rng)
         inputs = None
@@ -106,18 +116,24 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         try:
             r = check_set(p, init, t_end, accuracy=a.accuracy, options=options,
-                          reference_step=a.reference_step, refine=a.refine, inputs=inputs)
+                          reference_step=a.reference_step, refine=a.refine, inputs=inputs,
+                          mesh_check=a.mesh_check)
         except ParameterError as e:
             # the run was accepted; its converged reference (dt/4) is beyond the work
             # bound (a refined run at the 1e-6 s floor): no verdict for this set
-            print(f"| {k} | | | | | | | | | no reference: {e} | | | |", flush=True)
+            print(f"| {k} | | | | | | | | |{' |' if a.mesh_check else ''} no reference: {e} "
+                  f"| | | |", flush=True)
             continue
         r["wall_s"] = time.perf_counter() - t0
+        r["set"] = k
         rows.append(r)
         runs = f" ({r['runs']} runs)" if r.get("runs", 1) > 1 else ""
         print(f"| {k} | {r['V']:.3g} | {r['L']:.3g} | {r['Sigma']:.3g} | {r['n']} | "
               f"{r['dt']:.3g} | {r['estimate']:.3g} | {r['true_error']:.3g} | "
-              f"{r['worst']} | {r['category']}{runs} | {r['realtime_factor']:.0f} | "
+              f"{r['worst']} |"
+              + (f" {r['mesh_error']:.3g} ({r['mesh_worst']}) |" if a.mesh_check else "")
+              + f" {r['category']}{runs} |"
+              f" {r['realtime_factor']:.0f} | "
               f"{r.get('friction_ratio', 0.0):.3g}"
               f"{' (beyond)' if r.get('friction_exceeded') else ''} | "
               f"{('below, alone' if r.get('range_only') else 'below') if r.get('speed_range') else ''} |", flush=True)
@@ -125,6 +141,11 @@ def main(argv=None) -> int:
     print("\n" + ", ".join(f"{c}: {v}" for c, v in counts.items())
           + f"; beyond the friction limit: {sum(bool(r.get('friction_exceeded')) for r in rows)}"
           f" of {len(rows)}")
+    if a.mesh_check:
+        changed = [r for r in rows if r["diagonal_accurate"] and r["mesh_error"] > a.accuracy]
+        print(f"the mesh-alone check made {len(changed)} of the diagonal's accurate runs "
+              f"inaccurate: " + (", ".join(f"#{r['set']} ({r['category']})"
+                                           for r in changed) or "none"))
     if a.out:
         with open(a.out, "w") as f:
             json.dump({"rows": rows, "counts": counts}, f, indent=1, default=float)
