@@ -259,7 +259,7 @@ def test_a_record_too_long_is_refused_before_the_run_with_the_record_every_that_
     fits, which then passes (exact integer arithmetic: no tolerance)."""
     import re
 
-    from towedwheel.nonlinear.simulate import MAX_RECORD_BYTES, check_record
+    from towedwheel.nonlinear.options import MAX_RECORD_BYTES, check_record
     from towedwheel.params import ParameterError
     nout = 17
     rows = MAX_RECORD_BYTES // (8 * (nout + 1))

@@ -17,7 +17,7 @@ from ..fields import Range, check_integer, check_number, param, validate
 from ..params import INITIAL_RANGES, SPEED_MAX, ParameterError, TowedWheelParams
 
 __all__ = ["SCHEMES", "SLIDING_RULES", "DEFAULT_N", "PERIODIC_N", "PERIODIC_ACCURACY", "DEFAULT_ACCURACY", "periodic_options", "SIGMA_RANGE", "INITIAL_RANGES", "check_initial", "check_simulate_arguments", "SolverOptions", "REFINE_MAX", "check_refine",
-           "check_solver_params", "check_inputs"]
+           "check_solver_params", "check_inputs", "MAX_RECORD_BYTES", "check_record"]
 
 
 SCHEMES = ("fast", "reference")
@@ -220,3 +220,29 @@ def check_refine(refine: Any, name: str = "refine") -> None:
         raise ParameterError(f"{name} = {refine!r} is out of range: refine (the most "
                              f"re-runs at a finer step) must be an integer in [0, "
                              f"{REFINE_MAX}]")
+
+
+#: the most memory the record of one simulate() run may take, bytes (the outputs, the
+#: time column and the q(x) frames): a longer t_end is refused before the run, naming
+#: the record_every that fits (an unchecked t_end = 1e12 s at M asked numpy for 362 PiB)
+MAX_RECORD_BYTES = 2 * 2**30
+
+
+def check_record(t_end: float, dt: float, nsteps: int, every: int, nout: int, n: int,
+                 q_every: int) -> None:
+    """ParameterError when the record of nsteps steps (every every-th kept, nout outputs
+    and the time, plus q(x) of n nodes every q_every steps) exceeds MAX_RECORD_BYTES."""
+    rows = nsteps // every + 1
+    nbytes = 8.0 * (nout + 1) * rows
+    if q_every:
+        nbytes += 8.0 * n * (nsteps // q_every + 1)
+    if nbytes <= MAX_RECORD_BYTES:
+        return
+    # the smallest k with nsteps // k + 1 rows within the limit (q(x) frames aside)
+    need = nsteps // (MAX_RECORD_BYTES // (8 * (nout + 1))) + 1
+    raise ParameterError(
+        f"t_end = {t_end:g} s is too long to record: {nsteps:.4g} steps of dt = {dt:.4g} s "
+        f"with record_every = {every}" + (f" and q_every = {q_every}" if q_every else "")
+        + f" keep {nbytes / 2**30:.3g} GiB, above the record's limit of "
+        f"{MAX_RECORD_BYTES / 2**30:g} GiB: keep every k-th step with record_every >= "
+        f"{max(need, every + 1)} (--setting record_every=K), or shorten t_end")

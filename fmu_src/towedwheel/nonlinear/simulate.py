@@ -21,7 +21,7 @@ import numpy as np
 from .._native import layout as _L
 from ..params import ParameterError, TowedWheelParams, natural_frequency
 from .model import OUTPUT_NAMES, friction_exceeded, friction_limit, friction_note
-from .options import SolverOptions, check_refine, check_simulate_arguments
+from .options import SolverOptions, check_record, check_refine, check_simulate_arguments
 from .base import NonlinearSolver
 from .solver import make_solver
 
@@ -289,7 +289,7 @@ def _settled(t_span: float, params: TowedWheelParams) -> bool:
     return t_span >= _L.EST_SETTLE * 2.0 * math.pi / natural_frequency(params)
 
 
-def _estimate_or_residual_warns(summ: dict[str, Any], params: TowedWheelParams) -> bool:
+def estimate_or_residual_warns(summ: dict[str, Any], params: TowedWheelParams) -> bool:
     """The energy residual above its tolerance, or the error estimate above the accuracy
     asked for (judged once the run has settled, ``_settled``)."""
     tol, est = summ["energy_tolerance"], summ["error_estimate"]["max"]
@@ -352,13 +352,13 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     noted = False         # the run before this one refined the mesh for unresolved slip
     dt_floor = 1.0 / _L.MAX_STEPS_PER_S      # the work bound (docs: the step rule)
     while res.summary["accuracy_warning"]:
-        if res.summary.get("relaxation_capped") and not _estimate_or_residual_warns(
+        if res.summary.get("relaxation_capped") and not estimate_or_residual_warns(
                 res.summary, params):
             note = ("not re-run: the run warns because its sliding relaxation stopped at "
                     "its cap (relaxation_capped_note), which a finer step does not mend")
             break
         if (res.summary.get("speed_range_note") and not res.summary.get("relaxation_capped")
-                and not _estimate_or_residual_warns(res.summary, params)):
+                and not estimate_or_residual_warns(res.summary, params)):
             note = ("not re-run: the run warns because the hitch was slower than the speed "
                     "range its mesh was chosen for (speed_range_note); declare the slowest "
                     "speed in v_min")
@@ -409,32 +409,6 @@ def simulate(params: TowedWheelParams, options: SolverOptions | None = None,
     if note is not None:
         res.summary["refine_note"] = note
     return res
-
-
-#: the most memory the record of one simulate() run may take, bytes (the outputs, the
-#: time column and the q(x) frames): a longer t_end is refused before the run, naming
-#: the record_every that fits (an unchecked t_end = 1e12 s at M asked numpy for 362 PiB)
-MAX_RECORD_BYTES = 2 * 2**30
-
-
-def check_record(t_end: float, dt: float, nsteps: int, every: int, nout: int, n: int,
-                 q_every: int) -> None:
-    """ParameterError when the record of nsteps steps (every every-th kept, nout outputs
-    and the time, plus q(x) of n nodes every q_every steps) exceeds MAX_RECORD_BYTES."""
-    rows = nsteps // every + 1
-    nbytes = 8.0 * (nout + 1) * rows
-    if q_every:
-        nbytes += 8.0 * n * (nsteps // q_every + 1)
-    if nbytes <= MAX_RECORD_BYTES:
-        return
-    # the smallest k with nsteps // k + 1 rows within the limit (q(x) frames aside)
-    need = nsteps // (MAX_RECORD_BYTES // (8 * (nout + 1))) + 1
-    raise ParameterError(
-        f"t_end = {t_end:g} s is too long to record: {nsteps:.4g} steps of dt = {dt:.4g} s "
-        f"with record_every = {every}" + (f" and q_every = {q_every}" if q_every else "")
-        + f" keep {nbytes / 2**30:.3g} GiB, above the record's limit of "
-        f"{MAX_RECORD_BYTES / 2**30:g} GiB: keep every k-th step with record_every >= "
-        f"{max(need, every + 1)} (--setting record_every=K), or shorten t_end")
 
 
 # rows of outputs per call of the core in simulate(): 1024 x 17 doubles (139 kB) stay in
@@ -580,7 +554,7 @@ def _simulate_once(params: TowedWheelParams, options: SolverOptions, t_end: floa
     range_note = solver.speed_range_note()
     if range_note:
         summ["speed_range_note"] = range_note
-    summ["accuracy_warning"] = bool(_estimate_or_residual_warns(summ, params)
+    summ["accuracy_warning"] = bool(estimate_or_residual_warns(summ, params)
                                     or (capped or 0) > 0 or range_note is not None)
     # beyond the friction limit (as the FMUs' warning): the largest recorded |F_y| (every
     # step at the default record_every = 1) above mu_s F_z, with sliding

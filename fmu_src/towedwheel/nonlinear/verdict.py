@@ -25,7 +25,7 @@ import numpy as np
 from ..params import (ParameterError, TowedWheelParams, natural_frequency, stiffness_integral,
                       to_dimensionless)
 from .options import SolverOptions
-from .simulate import SimulationResult, _estimate_or_residual_warns, simulate
+from .simulate import SimulationResult, estimate_or_residual_warns, simulate
 
 __all__ = ["CATEGORIES", "QUANTITIES", "SPEED_PROFILES", "quantities", "converged",
            "mesh_alone", "check_set", "random_set", "speed_profile", "profile_v_min"]
@@ -198,7 +198,7 @@ def check_set(p: TowedWheelParams, init: dict[str, Any], t_end: float,
                # warned by the speed range alone (before probe24a such a run was silent)
                range_only=bool(warned and r.summary.get("speed_range_note")
                                and not r.summary["relaxation_capped"]
-                               and not _estimate_or_residual_warns(r.summary, p)))
+                               and not estimate_or_residual_warns(r.summary, p)))
     return row
 
 
