@@ -105,7 +105,9 @@ def initialise(fmu, vr, start=None, exit=True):
 def assert_init_error(fmu, log, needle):
     """A bad start value: exitInitializationMode returns fmi2Error (status 3, never
     fatal) with a message of status 3 naming ``needle`` in ``log`` (a Logger), and a
-    doStep of the uninitialised instance is an error too; then the instance is freed."""
+    doStep of the uninitialised instance is an error too; then the instance is freed
+    (not terminated: the FMI 2.0 table allows only fmi2Reset and fmi2FreeInstance after a
+    failed initialisation, and this project's FMUs answer fmi2Terminate with fmi2Error)."""
     import pytest
     from fmpy.fmi1 import FMICallException
     with pytest.raises(FMICallException) as e:
@@ -115,7 +117,7 @@ def assert_init_error(fmu, log, needle):
     with pytest.raises(FMICallException) as e:
         fmu.doStep(0.0, 1e-3)
     assert e.value.status == 3                                  # not initialised: error
-    close(fmu)
+    fmu.freeInstance()
 
 
 def assert_valid(fmu_path):

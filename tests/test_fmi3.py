@@ -205,8 +205,7 @@ def test_statuses_as_fmi2(dir3):
     with pytest.raises(FMICallException) as e:
         bad.doStep(0.0, 1e-3)
     assert e.value.status == ERROR
-    bad.terminate()
-    bad.freeInstance()
+    bad.freeInstance()             # not fmi3Terminate: the instance was never initialised
 
 
 def test_state_rollback_serialise_and_refusals(dir3, built):

@@ -343,7 +343,7 @@ _OUT_OF_ORDER = [
     ("stepComplete", "setParameter"), ("stepFailed", "exitInitializationMode"),
     ("terminated", "terminate"), ("terminated", "doStep"), ("terminated", "setParameter"),
     ("terminated", "enterInitializationMode"), ("error", "exitInitializationMode"),
-    ("error", "doStep"), ("error", "enterInitializationMode")]
+    ("error", "doStep"), ("error", "enterInitializationMode"), ("error", "terminate")]
 _NAMES3 = {"instantiated": "Instantiated", "initializationMode": "Initialization Mode",
            "stepComplete": "Step Mode", "stepFailed": "Step Mode (the last step discarded)",
            "terminated": "Terminated",
@@ -399,6 +399,58 @@ def test_a_call_out_of_order_is_an_error_naming_the_call_and_the_state(built, mo
         fmu.exitInitializationMode()
         fmu.doStep(0.0, 1e-3)
         close(fmu)
+
+
+# -- terminate after a failed initialisation (probe24c session) ------------------------
+
+# a parameter beyond its range (each FMU's own message at fmi2ExitInitializationMode)
+_BAD = {"TowedWheelNative": ("l", 1e3), FMI3: ("l", 1e3), "TowedWheel": ("l", 1e3),
+        "TowingVehicleNative": ("m_car", 1e7), CAR3: ("m_car", 1e7),
+        "TowingCar": ("m_car", 1e7), "TowingVehicle": ("m_car", 1e7)}
+
+
+@pytest.mark.parametrize("model", list(_BAD))
+def test_terminate_after_a_failed_initialisation_is_an_error_naming_what_to_call(built,
+                                                                                  model):
+    """fmi2Terminate after a fmi2ExitInitializationMode that answered fmi2Error (a bad
+    parameter): FMI 2.0.4's table has no fmi2Terminate in the state error (fmi2Reset and
+    fmi2FreeInstance only), FMI 3.0.2: a call "not allowed in the current state ... must
+    return fmi3Error", and the Reference FMUs answer Error there.  Every FMU: Error (never
+    Fatal) with a message naming the call, the state and what to call instead, the
+    instance unchanged: reset, initialised with a valid value, it steps, and it frees.
+    Before the probe24c session every FMU answered OK (this project's clean-up code
+    terminated there; it frees such an instance now)."""
+    fmi3 = model in (FMI3, CAR3)
+    api = "fmi3" if fmi3 else "fmi2"
+    name, bad = _BAD[model]
+    fmu, vr = (slave3 if fmi3 else slave)(built.dir(model), model, init=False,
+                                          **({} if fmi3 else {"enter": False}))
+    setter = fmu.setFloat64 if fmi3 else fmu.setReal
+    good = (fmu.getFloat64 if fmi3 else fmu.getReal)([vr[name]])[0]
+
+    def initialise():
+        if fmi3:
+            fmu.enterInitializationMode(startTime=0.0)
+        else:
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+
+    initialise()
+    setter([vr[name]], [bad])
+    assert call_status(fmu.exitInitializationMode) == ERROR
+    assert fmu._log.has(ERROR, f"'{name}'"), fmu._log.messages       # the first error
+    fmu._log.messages.clear()
+    assert call_status(fmu.terminate) == ERROR                        # not OK, not Fatal
+    assert fmu._log.has(ERROR, f"{api}Terminate", "error" if not fmi3 else
+                        "after a failed fmi3ExitInitializationMode",
+                        f"{api}FreeInstance", f"{api}Reset"), fmu._log.messages
+    assert call_status(fmu.doStep, 0.0, 1e-3) == ERROR                # still not initialised
+    fmu.reset()                                                       # and it goes on
+    initialise()
+    setter([vr[name]], [good])
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 1e-3)
+    close(fmu)
 
 
 _NULL_INSTANCE = textwrap.dedent("""

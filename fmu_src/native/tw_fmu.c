@@ -264,9 +264,15 @@ int twf_terminate(twf *c, const char *fn)
     /* FMI 2.0 (4.2.4, the co-simulation state machine): fmi2Terminate only in
      * stepComplete or stepFailed; FMI 3.0: fmi3Terminate in the super state Initialized,
      * and "a function call not allowed in the current state ... must return fmi3Error".
-     * After fmi2ExitInitializationMode whatever it answered (an importer's clean-up
-     * terminates an instance whose initialisation failed).  Before the twenty-third
-     * session a second call, or one before initialisation, answered OK. */
+     * Not after a failed ExitInitializationMode (FMI 2.0's state error, where the table
+     * allows only Reset and FreeInstance; the Reference FMUs answer Error there too).
+     * Before the twenty-third session a second call, or one before initialisation,
+     * answered OK; before the probe24c session one after a failed initialisation (this
+     * project's clean-up code terminated there: it frees such an instance now). */
+    if (c->phase == TWF_STEP && !c->core)
+        return ERR(c, "%s in state %s: the instance was never initialised (nothing to "
+                   "terminate; call %sFreeInstance, or %sReset and initialise again)", fn,
+                   twf_state_name(c), c->api, c->api);
     if (c->phase == TWF_TERMINATED)
         return ERR(c, "%s in state %s: the instance is terminated already (call "
                    "%sTerminate once; %sReset to simulate again)", fn, twf_state_name(c),

@@ -390,14 +390,21 @@ class StatusSlave(Fmi2Slave):
 
     def terminate(self) -> None:
         # FMI 2.0 (4.2.4): fmi2Terminate only after initialisation (stepComplete or
-        # stepFailed; here also after a failed fmi2ExitInitializationMode, which an
-        # importer's clean-up terminates), once; before the twenty-third session a second
-        # call, or one before initialisation, answered fmi2OK
+        # stepFailed), once: not in the state error after a failed
+        # fmi2ExitInitializationMode, where the table allows only fmi2Reset and
+        # fmi2FreeInstance (the native FMUs' message, tw_fmu.c).  Before the twenty-third
+        # session a second call, or one before initialisation, answered fmi2OK; before
+        # the probe24c session one after a failed initialisation did
         self._verdict = 0
         if self._mode == "terminated":
             self.refuse("fmi2Terminate: the instance is terminated already (call "
                         "fmi2Terminate once; fmi2Reset to simulate again)")
-        elif self._mode not in ("stepping", "error"):
+        elif self._mode == "error":
+            self.refuse(f"fmi2Terminate in state error (after a failed "
+                        f"fmi2ExitInitializationMode: {self._error}): the instance was never "
+                        f"initialised (nothing to terminate; call fmi2FreeInstance, or "
+                        f"fmi2Reset and initialise again)")
+        elif self._mode != "stepping":
             self.refuse(f"fmi2Terminate before initialisation (mode: {self._mode}): allowed "
                         f"only after fmi2ExitInitializationMode (nothing to terminate; "
                         f"fmi2FreeInstance frees the instance)")

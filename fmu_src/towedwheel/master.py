@@ -424,12 +424,17 @@ class _Slave:
         except Exception as exc:  # noqa: BLE001 - fmpy raises a bare Exception here
             raise self.log.error(exc) from None
         self.name = name
+        # True once fmi2ExitInitializationMode answered OK: only such an instance is
+        # terminated (after a failed one the FMI 2.0 table allows fmi2FreeInstance or
+        # fmi2Reset, and the FMU answers fmi2Terminate with fmi2Error)
+        self.initialised = False
         try:
             self.fmu.setupExperiment(startTime=start)
             self.fmu.enterInitializationMode()
             for k, v in initial.items():
                 self.set(k, v)
             self.fmu.exitInitializationMode()
+            self.initialised = True
         except BaseException as exc:
             # the instance is freed (it was left allocated before the twentieth session)
             try:
@@ -470,7 +475,8 @@ class _Slave:
         return self.fmu.getReal([self.vr[n] for n in names])
 
     def close(self) -> None:
-        self.fmu.terminate()
+        if self.initialised:
+            self.fmu.terminate()
         self.fmu.freeInstance()
 
 

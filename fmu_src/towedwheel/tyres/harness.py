@@ -215,6 +215,7 @@ class FmuTyre:
         # as this object (an FMU may hold the pointer until it is unloaded)
         self.log = FmuLog("tyre FMU")
         self.fmu: Any = None      # fmpy's FMU2Slave while open
+        self.initialised = False  # its fmi2ExitInitializationMode answered OK
         self.t = 0.0              # the time the FMU has reached (for messages)
 
     @property
@@ -237,6 +238,7 @@ class FmuTyre:
 
         self.close()
         self.t = t0
+        self.initialised = False
         self.fmu = fmu2_slave(guid=self.md.guid, unzipDirectory=self.dir,
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
                               instanceName="tyre")
@@ -251,6 +253,7 @@ class FmuTyre:
             for name, val in self.start.items():
                 self._set(name, val)
             self.fmu.exitInitializationMode()
+            self.initialised = True
         except FMICallException as exc:
             # a start value or parameter the FMU refuses: its own message, one line
             msgs = "; ".join(m for _, m in self.log.messages[-3:]) or "no message"
@@ -300,12 +303,18 @@ class FmuTyre:
 
     def close(self) -> None:
         if self.fmu is not None:
-            try:
-                self.fmu.terminate()
-            except Exception:  # noqa: BLE001 - an FMU that failed to initialise
-                pass
+            # terminated only if initialised: after a failed fmi2ExitInitializationMode
+            # the FMI 2.0 table allows fmi2FreeInstance only (or fmi2Reset), and this
+            # project's FMUs answer fmi2Terminate there with fmi2Error (since the
+            # probe24c session; before, this terminated and ignored the answer)
+            if self.initialised:
+                try:
+                    self.fmu.terminate()
+                except Exception:  # noqa: BLE001 - close runs in clean-up: the run's
+                    pass           # own error, if any, is the one to report
             self.fmu.freeInstance()
             self.fmu = None
+            self.initialised = False
 
 
 def growth(tyre: FmuTyre, p: TowedWheelParams, hp: TyreHarnessParams,
