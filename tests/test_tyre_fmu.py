@@ -431,6 +431,37 @@ def test_harness_passes_every_wheel_parameter_to_the_fmu(tyre_fmu):
     assert dict(zip(names, got)) == {n: float(getattr(p, n)) for n in names}
 
 
+def test_harness_frees_a_tyre_fmu_that_failed_to_initialise_without_terminating(
+        tyre_fmu):
+    """FmuTyre.close after an open whose fmi2ExitInitializationMode failed (the FMU
+    refused a start value): fmi2FreeInstance only, no fmi2Terminate (FMI 2.0.4's table
+    has none in the state error; this project's FMUs answer it with fmi2Error since the
+    probe24c session, and before it the harness terminated there and ignored the
+    answer).  An initialised FMU is still terminated before it is freed."""
+    from towedwheel.tyres.harness import HarnessError
+    calls = []
+
+    def traced(tyre):
+        for name in ("terminate", "freeInstance"):
+            real = getattr(tyre.fmu, name)
+            setattr(tyre.fmu, name, lambda real=real, name=name: (calls.append(name),
+                                                                    real())[1])
+
+    bad = FmuTyre(tyre_fmu, {"model": "no_such_model"})
+    with pytest.raises(HarnessError, match="refused its initialisation"):
+        bad.open(TowedWheelParams())
+    traced(bad)
+    bad.close()
+    assert calls == ["freeInstance"] and bad.fmu is None
+    assert not any("Terminate" in m for _, m in bad.log.messages), bad.log.messages
+    calls.clear()
+    good = FmuTyre(tyre_fmu)
+    good.open(TowedWheelParams())
+    traced(good)
+    good.close()
+    assert calls == ["terminate", "freeInstance"]
+
+
 class _FakeTyre:
     """What FmuBackend reads of a tyre besides the runs (the runs are replaced)."""
     model_label = "synthetic"
