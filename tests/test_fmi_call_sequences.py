@@ -406,7 +406,8 @@ def test_a_call_out_of_order_is_an_error_naming_the_call_and_the_state(built, mo
 # a parameter beyond its range (each FMU's own message at fmi2ExitInitializationMode)
 _BAD = {"TowedWheelNative": ("l", 1e3), FMI3: ("l", 1e3), "TowedWheel": ("l", 1e3),
         "TowingVehicleNative": ("m_car", 1e7), CAR3: ("m_car", 1e7),
-        "TowingCar": ("m_car", 1e7), "TowingVehicle": ("m_car", 1e7)}
+        "TowingCar": ("m_car", 1e7), "TowingVehicle": ("m_car", 1e7),
+        "TyreModels": ("v", 0.0)}
 
 
 @pytest.mark.parametrize("model", list(_BAD))

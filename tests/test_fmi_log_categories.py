@@ -234,13 +234,6 @@ def test_terminate_twice_or_before_initialisation_is_error(built, model):
         f.freeInstance()
 
 
-@pytest.mark.parametrize("model", ["TowedWheelNative", "TowedWheel"])
-def test_terminate_after_a_failed_initialisation_is_ok(built, model):
-    """A bad parameter: fmi2ExitInitializationMode is fmi2Error; the clean-up's
-    fmi2Terminate then answers OK (the harness of towedwheel.tyres and the tests
-    terminate such an instance before freeing it)."""
-    fmu, vr = _fmu2(built.dir(model), logging_on=False, init=False)
-    initialise(fmu, vr, {"mu_d": 1.5}, exit=False)
-    assert _status(fmu.exitInitializationMode) == ERROR
-    assert _status(fmu.terminate) == OK
-    fmu.freeInstance()
+# fmi2Terminate after a failed initialisation: fmi2Error since the probe24c session (it was
+# test_terminate_after_a_failed_initialisation_is_ok here), tests/test_fmi_call_sequences.py
+# ::test_terminate_after_a_failed_initialisation_is_an_error_naming_what_to_call
