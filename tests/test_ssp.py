@@ -327,6 +327,11 @@ def test_every_engine_refuses_a_bad_run_naming_the_value(archive):
                 run(s, 0.01, record={"trailer": ["nope"]})
             with pytest.raises(ParameterError, match="component 'Nope' is not in the system"):
                 run(s, 0.01, record={"Nope": ["psi"]})
+            # a start value of a component the system lacks (probe24c: run_master and
+            # libcosim ignored it, ecos crashed its process with a segmentation fault)
+            with pytest.raises(ParameterError, match="initial values: component 'Nope' is "
+                                                     "not in the system"):
+                run(with_overrides(s, {"Nope": {"m": 1.0}}), 0.01, record=REC)
 
 
 def test_an_initial_value_an_fmu_refuses_is_an_error_in_every_engine(archive, tmp_path):

@@ -66,10 +66,11 @@ def _steps(system: SystemStructure, t_end: Any) -> int:
 def _check_names(system: SystemStructure, record: dict[str, list[str]] | None,
                  variables: dict[str, set[str]] | None = None,
                  overrides: dict[str, dict[str, Any]] | None = None) -> None:
-    """Every component named by a connection, ``record`` or ``overrides`` is one of the
-    system's, and (with ``variables``, {component: its FMU's variable names}) every
-    variable exists: a ParameterError naming it, before a step (before the twentieth
-    session a KeyError, or overrides of an unknown component silently ignored)."""
+    """Every component named by a connection, ``record``, ``overrides`` or a start value
+    of ``system.initial`` is one of the system's, and (with ``variables``, {component:
+    its FMU's variable names}) every variable exists: a ParameterError naming it, before
+    a step (before the twentieth session a KeyError, or overrides of an unknown
+    component silently ignored)."""
     comps = list(system.simulators)
 
     def comp(c: str, what: str) -> None:
@@ -94,6 +95,14 @@ def _check_names(system: SystemStructure, record: dict[str, list[str]] | None,
             var(c, v, "record")
     for c in (overrides or {}):
         comp(c, "initial_overrides")
+    for c, values in system.initial.items():
+        # a start value of a component the system lacks (a SystemStructure's own, or an
+        # override merged in by with_overrides): before the probe24c session ignored by
+        # run_master and libcosim, and ecos (ecospy 0.7.2) crashed its process with a
+        # segmentation fault in EcosSimulation()
+        comp(c, "initial values")
+        for v in values:
+            var(c, v, "initial values")
 
 
 def _initialises(system: SystemStructure) -> None:
