@@ -185,7 +185,9 @@ def test_bad_parameter_is_error_naming_it(built, start, needle):
         with pytest.raises(FMICallException):                            # never steps
             fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
     finally:
-        close(fmu)
+        # freed, not terminated: never initialised (fmi2Terminate is fmi2Error there
+        # since the probe24c session)
+        fmu.freeInstance()
 
 
 @pytest.mark.parametrize("model", [CAR, "TowingVehicle"])
@@ -315,7 +317,7 @@ def test_damper_stability_bound_uses_the_longer_axle_arm(built, a_f, b_r):
         assert e.value.status == 3                                      # fmi2Error
         assert fmu._log.has(3, "too stiff for h_max"), fmu._log.messages
     finally:
-        close(fmu)
+        fmu.freeInstance()                     # never initialised: freed, not terminated
     fmu, vr = _car(built, start=dict(base, c_vlow=0.98 * bound))        # initialises
     close(fmu)
 
