@@ -66,10 +66,11 @@ def _steps(system: SystemStructure, t_end: Any) -> int:
 def _check_names(system: SystemStructure, record: dict[str, list[str]] | None,
                  variables: dict[str, set[str]] | None = None,
                  overrides: dict[str, dict[str, Any]] | None = None) -> None:
-    """Every component named by a connection, ``record`` or ``overrides`` is one of the
-    system's, and (with ``variables``, {component: its FMU's variable names}) every
-    variable exists: a ParameterError naming it, before a step (before the twentieth
-    session a KeyError, or overrides of an unknown component silently ignored)."""
+    """Every component named by a connection, ``record``, ``overrides`` or a start value
+    of ``system.initial`` is one of the system's, and (with ``variables``, {component:
+    its FMU's variable names}) every variable exists: a ParameterError naming it, before
+    a step (before the twentieth session a KeyError, or overrides of an unknown
+    component silently ignored)."""
     comps = list(system.simulators)
 
     def comp(c: str, what: str) -> None:
@@ -94,6 +95,14 @@ def _check_names(system: SystemStructure, record: dict[str, list[str]] | None,
             var(c, v, "record")
     for c in (overrides or {}):
         comp(c, "initial_overrides")
+    for c, values in system.initial.items():
+        # a start value of a component the system lacks (a SystemStructure's own, or an
+        # override merged in by with_overrides): before the probe24c session ignored by
+        # run_master and libcosim, and ecos (ecospy 0.7.2) crashed its process with a
+        # segmentation fault in EcosSimulation()
+        comp(c, "initial values")
+        for v in values:
+            var(c, v, "initial values")
 
 
 def _initialises(system: SystemStructure) -> None:
@@ -424,12 +433,17 @@ class _Slave:
         except Exception as exc:  # noqa: BLE001 - fmpy raises a bare Exception here
             raise self.log.error(exc) from None
         self.name = name
+        # True once fmi2ExitInitializationMode answered OK: only such an instance is
+        # terminated (after a failed one the FMI 2.0 table allows fmi2FreeInstance or
+        # fmi2Reset, and the FMU answers fmi2Terminate with fmi2Error)
+        self.initialised = False
         try:
             self.fmu.setupExperiment(startTime=start)
             self.fmu.enterInitializationMode()
             for k, v in initial.items():
                 self.set(k, v)
             self.fmu.exitInitializationMode()
+            self.initialised = True
         except BaseException as exc:
             # the instance is freed (it was left allocated before the twentieth session)
             try:
@@ -470,7 +484,8 @@ class _Slave:
         return self.fmu.getReal([self.vr[n] for n in names])
 
     def close(self) -> None:
-        self.fmu.terminate()
+        if self.initialised:
+            self.fmu.terminate()
         self.fmu.freeInstance()
 
 
