@@ -70,8 +70,13 @@ def test_declared_bound_accepted_and_the_next_value_refused(fmu_dir, name, which
     log = Logger()
     with pytest.raises(Exception):
         slave(fmu_dir, f"{name}_beyond", logger=log, start=_start(name, beyond))
-    # fmi2Error at fmi2ExitInitializationMode, naming the variable
-    assert any(st == 3 and f"'{name}'" in m for st, m in log.messages), log.messages
+    # fmi2Error at fmi2ExitInitializationMode, naming the variable, with its whole
+    # description and unit where it has a unit (both FMUs alike: the pythonfmu FMU cut the
+    # description at 60 characters, "(negative: pushed wh, m)" for l)
+    var = {v.name: v for v in VARIABLES}[name]
+    what = f"({var.description}, {var.unit})" if var.unit else ""
+    assert any(st == 3 and f"'{name}'" in m and what in m for st, m in log.messages), \
+        log.messages
 
 
 _PHYS = {f for f in TowedWheelParams.__dataclass_fields__}

@@ -243,7 +243,9 @@ def check_ranges(values: dict[str, Any]) -> None:
         if var.range is None or var.causality == "output" or var.type != "Real":
             continue
         kind = "input" if var.causality == "input" else "parameter"
-        what = f"{var.name} ({var.description[:60]}, {var.unit})" if var.unit else var.name
+        # the whole description, as the library's (fields.py) and the native FMU's
+        # messages (cut at 60 characters it read "(negative: pushed wh, m)" for l)
+        what = f"{var.name} ({var.description}, {var.unit})" if var.unit else var.name
         check_number(kind, var.name, what, values[var.name], var.range)
 
 
