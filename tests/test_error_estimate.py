@@ -1052,3 +1052,136 @@ def test_the_cli_names_the_mesh_where_the_slip_is_not_resolved(tmp_path):
     assert "narrower than a mesh cell (n = 97)" in warn[0] and "raise n" in warn[0]
     assert "--refine 4 refines the mesh first here" in warn[0]
     assert "set --dt" not in warn[0] and "at first order in the step" not in warn[0]
+
+
+# -- mut24a: the speed range's watch, the profiles' rates, the verdict's steps ----------
+
+def test_speed_range_watched_only_where_the_fmus_monitor_watches_it():
+    """The speed range is watched where the FMUs' monitor watches it (twcore.c monitor:
+    with the error estimate on): point M at 0.2978 m/s with v_min = 3 m/s (61 nodes, the
+    rule asks for 97 there) notes it with the estimate, and without one neither the
+    library nor the co-simulation driver (the C monitor) on the same run says a word of
+    it.  The threshold is the rule's at the accuracy asked for: at accuracy = 0.01 the
+    mesh at 3 m/s is tests/_steprule.py's 121 nodes and the rule asks for 193 at 0.2978
+    m/s (above the 97 of the default accuracy's rule at rest: a threshold of the default
+    accuracy would find no speed that asks for more than 121).  Exact integers."""
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.nonlinear.solver import make_solver
+    from towedwheel.params import TowedWheelParams
+    p = TowedWheelParams()
+
+    def lib(**kw):
+        return simulate(p, SolverOptions(v_min=3.0, **kw), t_end=0.2,
+                        initial={"psidot0": -2.0}).summary
+
+    def driver(**kw):
+        d = CoSimDriver(make_solver(p, SolverOptions(v_min=3.0, **kw), psidot0=-2.0), 0.0)
+        return [m for k in range(20) if (m := d.do_step(0.01 * k, 0.01, v=p.v))]
+    assert "(n = 61 from v_min = 3 m/s; the rule asks for n = 97 here)" in lib()[
+        "speed_range_note"]
+    assert any("below the speed range" in m for m in driver())
+    s = lib(error_estimate=False)
+    assert s["n"] == 61 and "speed_range_note" not in s and not s["accuracy_warning"], s
+    assert not [m for m in driver(error_estimate=False) if "below the speed range" in m]
+    s = lib(accuracy=0.01)
+    assert rule_n(p, 3.0, 0.01) == s["n"] == 121 and rule_n(p, p.v, 0.01) == 193
+    assert "(n = 121 from v_min = 3 m/s; the rule asks for n = 193 here)" in s.get(
+        "speed_range_note", ""), s
+
+
+def test_speed_range_note_names_the_time_of_the_speed_it_names():
+    """The note's speed is the hitch's speed at the note's time: under the caravan's
+    braking (25 -> 5 m/s) v(t_note) is the noted speed.  Tolerance 2e-5 relative: both
+    are printed with %g (6 digits: 5e-6 of the speed; 5e-7 s of t ~ 1 s at |vdot| <= 31
+    m/s^2, 6e-7 of the speed), well below the one step later the note would be off by
+    (2.24e-4 s at ~30 m/s^2: 3e-4 of the speed)."""
+    import re
+    from towedwheel.nonlinear.verdict import speed_profile
+    p = envelope_params("caravan")
+    inputs = speed_profile(p, "brake", 2.5)
+    r = simulate(p, SolverOptions(), t_end=2.5, inputs=inputs, initial={"psi0": 0.02})
+    m = re.search(r"hitch speed (\S+) m/s at t = (\S+) s", r.summary["speed_range_note"])
+    assert m, r.summary
+    speed, t = float(m.group(1)), float(m.group(2))
+    assert 0.5 < t < 1.25 and speed < p.v                    # within the ramp (0.5-1.25 s)
+    assert inputs["v"](t) == pytest.approx(speed, rel=2e-5)
+
+
+def test_speed_profile_rates_are_the_speeds_derivatives():
+    """Each profile's vdot is the derivative of its v (the model takes both: a vdot that
+    is not v's is a different tow): the central difference over h = 1e-5 s at points in
+    the ramps and holds.  Tolerance 1e-6 of v: the difference's truncation h^2/6 |v'''|
+    (v''' <= v (pi/T)^3 / 2 ~ 14 m/s^3 at T = 3 s: 2.4e-10) and round-off (1e-16 v / h:
+    2.5e-10) far below; a rate off by a factor or a sign is off by ~|vdot| (up to 13
+    m/s^2)."""
+    from towedwheel.nonlinear.verdict import speed_profile
+    p = envelope_params("caravan")
+    h = 1e-5
+    for kind in ("accel", "brake", "stopgo"):
+        u = speed_profile(p, kind, 10.0)       # ramps 2-5 s (stopgo: and back 6-9 s)
+        for t in (1.0, 2.3, 3.5, 4.9, 5.5, 6.4, 7.5, 8.8, 9.5):
+            num = (u["v"](t + h) - u["v"](t - h)) / (2.0 * h)
+            assert u["vdot"](t) == pytest.approx(num, abs=1e-6 * p.v), (kind, t)
+        assert max(abs(u["vdot"](t)) for t in (3.5, 7.5)) > 1.0      # the ramps move
+
+
+def test_profile_v_min_is_the_profiles_slowest_speed():
+    """profile_v_min: the accel's start 0.3 v and the brake's end 0.2 v (the profiles'
+    own slowest speeds, speed_profile), and for a stop the speed at V = v / (2 a omega_n)
+    = 0.5 (params.to_dimensionless), at most v (a set slower than that declares its own
+    speed).  1e-12: round-off."""
+    from towedwheel.nonlinear.verdict import profile_v_min, speed_profile
+    from towedwheel.params import TowedWheelParams, to_dimensionless
+    p = envelope_params("caravan")                                   # V = 12
+    for kind in ("accel", "brake"):
+        u = speed_profile(p, kind, 10.0)
+        slowest = min(u["v"](t) for t in np.linspace(0.0, 10.0, 1001))
+        assert profile_v_min(p, kind) == pytest.approx(slowest, rel=1e-12)
+    v_stop = profile_v_min(p, "stopgo")
+    assert to_dimensionless(p.replace(v=v_stop)).V == pytest.approx(0.5, rel=1e-12)
+    slow = TowedWheelParams().replace(v=0.1)                          # V ~ 0.1 < 0.5
+    assert to_dimensionless(slow).V < 0.5 and profile_v_min(slow, "stopgo") == 0.1
+
+
+def test_verdict_steps_under_a_varying_speed_and_with_the_mesh_check(monkeypatch):
+    """check_set's steps: under a braking recorded every 2nd step the reference starts
+    from the run's smallest step (the smallest recorded interval / 2, against the same
+    run recorded every step: 1e-3, the step changes by far less between two steps);
+    with mesh_check and reference_step = 0.5 the finer mesh runs at the run's own step
+    and the run's hitch inputs, the reference at half the step."""
+    from towedwheel.nonlinear import verdict
+    p = envelope_params("caravan")
+    init = {"psi0": 0.02, "psidot0": 0.0}
+    inputs = verdict.speed_profile(p, "brake", 2.5)
+    seen = []
+
+    def stop(p, init, t_end, n, dt, sliding=True, measure=None, inputs=None):
+        seen.append(dt)
+        raise RuntimeError("stop")
+    monkeypatch.setattr(verdict, "converged", stop)
+    with pytest.raises(RuntimeError, match="stop"):
+        verdict.check_set(p, init, 2.5, inputs=inputs,
+                          options=SolverOptions(record_every=2))
+    r = simulate(p, SolverOptions(), t_end=2.5, inputs=inputs, initial=init)
+    assert seen[0] == pytest.approx(np.diff(r.time).min(), rel=1e-3)
+    # the mesh check: the finer mesh at the run's step and inputs (sway), the reference
+    # at reference_step times it
+    pt = POINTS["caravan"]
+    init = {"psi0": pt.psi0, "psidot0": pt.psidot0}
+    sway = verdict.hitch_sway(p, 0.02)
+    calls: dict[str, tuple] = {}
+
+    def exact(p, init, t_end, n, dt, sliding=True, measure=None, inputs=None):
+        calls["converged"] = (n, dt, inputs)
+        r = simulate(p, SolverOptions(n=n, dt=dt), t_end=t_end, initial=init, inputs=inputs)
+        return dict(verdict.quantities(r), uncertainty={}, finest={})
+
+    def finer(p, init, t_end, n, dt, sliding=True, inputs=None):
+        calls["mesh_alone"] = (n, dt, inputs)
+        return verdict.quantities(simulate(p, SolverOptions(n=n, dt=dt), t_end=t_end,
+                                           initial=init, inputs=inputs))
+    monkeypatch.setattr(verdict, "converged", exact)
+    monkeypatch.setattr(verdict, "mesh_alone", finer)
+    row = verdict.check_set(p, init, 0.05, inputs=sway, mesh_check=True, reference_step=0.5)
+    assert calls["mesh_alone"] == (row["n"], row["dt"], sway)
+    assert calls["converged"] == (row["n"], 0.5 * row["dt"], sway)

@@ -388,7 +388,10 @@ def test_a_call_out_of_order_is_an_error_naming_the_call_and_the_state(built, mo
         }[call]
         where = _NAMES3[state] if fmi3 else state
         assert call_status(do) == ERROR, (state, call)
-        assert fmu._log.has(ERROR, f"{api}{name}", where), (state, call, fmu._log.messages)
+        # the state named as the state ("in state X" / "(state X)"), not merely somewhere in
+        # the text (arguments swapped in a format put "instantiated" into a function name)
+        assert fmu._log.has(ERROR, f"{api}{name}", f"state {where}"), (
+            state, call, fmu._log.messages)
         assert _state_bytes(fmu, fmi3) == before, (state, call)     # exact: nothing changed
         fmu.reset()                                    # and the instance is usable
         if fmi3:
@@ -399,6 +402,37 @@ def test_a_call_out_of_order_is_an_error_naming_the_call_and_the_state(built, mo
         fmu.exitInitializationMode()
         fmu.doStep(0.0, 1e-3)
         close(fmu)
+
+
+@pytest.mark.parametrize("model", [FMI3, CAR3])
+def test_a_call_out_of_order_in_configuration_mode_names_configuration_mode(built, model):
+    """FMI 3.0.2's Configuration Mode (after fmi3EnterConfigurationMode):
+    fmi3EnterInitializationMode, fmi3DoStep, fmi3Terminate and a second
+    fmi3EnterConfigurationMode are not allowed there (fmi3ExitConfigurationMode first);
+    each is fmi3Error naming the call and the state Configuration Mode (the sweep above
+    starts from the other states only), and the instance goes on after
+    fmi3ExitConfigurationMode.  The vehicle has no structural parameter: its
+    fmi3EnterConfigurationMode is itself refused, naming why."""
+    fmu, vr = slave3(built.dir(model), model, init=False)
+    fmu._log.messages.clear()
+    if model == CAR3:
+        assert call_status(fmu.enterConfigurationMode) == ERROR
+        assert fmu._log.has(ERROR, "fmi3EnterConfigurationMode", "no structural parameters")
+        fmu.freeInstance()                       # never initialised: nothing to terminate
+        return
+    fmu.enterConfigurationMode()
+    for name, do in (("EnterInitializationMode", lambda: fmu.enterInitializationMode(
+            startTime=0.0)), ("DoStep", lambda: fmu.doStep(0.0, 1e-3)),
+                     ("Terminate", fmu.terminate),
+                     ("EnterConfigurationMode", fmu.enterConfigurationMode)):
+        assert call_status(do) == ERROR, name
+        assert fmu._log.has(ERROR, f"fmi3{name}", "state Configuration Mode"), (
+            name, fmu._log.messages)
+    fmu.exitConfigurationMode()
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 1e-3)
+    close(fmu)
 
 
 _NULL_INSTANCE = textwrap.dedent("""
