@@ -753,6 +753,52 @@ def test_a_rule_run_that_warns_names_a_step_that_meets_the_accuracy():
     assert len(w) == 1 and "lower --dt (at first order" in w[0], w
 
 
+# a shopping-trolley castor (probe24d: v = 0.5 m/s, a = 2.5 mm, F_z = 40 N, 50 Hz; V =
+# 0.32): the rule's run (n = 97) warns at an estimate of 0.46, of the slip power
+TROLLEY = dict(v=0.5, l=0.03, sigma=0.005, a=0.0025, J_A=2.776e-05, k=2e5, b=320.0,
+               b_t=0.0, F_z=40.0, mu_s=1.0, mu_d=0.7, m=0.05, l_c=0.015)
+
+
+def test_a_warning_does_not_name_a_step_below_the_work_bound():
+    """Where the step that would bring the estimate to half the accuracy is below the
+    work bound (1e6 steps per simulated second), which refuses it as dt, the core's
+    warning (FMUs, driver) and the CLI's say so and name the mesh instead of "set dt"
+    (before probe24d both named dt = 2.9e-07 s, which the same tools refuse; a step 8x
+    finer raised this run's estimate to 0.93, the mesh 8x finer lowered it to 0.001)."""
+    import contextlib
+    import io
+    import re
+    import tempfile
+
+    from towedwheel.cli import main
+    from towedwheel.cosim import CoSimDriver
+    from towedwheel.errors import ParameterError
+    from towedwheel.nonlinear.solver import make_solver
+    from towedwheel.params import TowedWheelParams
+    p = TowedWheelParams(**TROLLEY)
+    d = CoSimDriver(make_solver(p, SolverOptions(), psi0=0.05))
+    msgs = [m for k in range(50) if (m := d.do_step(0.01 * k, 0.01, v=p.v))
+            and "error estimate" in m]
+    assert len(msgs) == 1 and "chosen by the rule" in msgs[0], msgs
+    dt_fo = float(re.search(r"dt = ([0-9.e+-]+) s would bring the estimate to half",
+                            msgs[0]).group(1))
+    assert dt_fo < 1e-6, msgs[0]         # the case: below the bound (2.9e-07 s)
+    assert "below the smallest step allowed (1e-06 s" in msgs[0], msgs[0]
+    assert "raise n" in msgs[0] and "set dt" not in msgs[0], msgs[0]
+    with pytest.raises(ParameterError, match="dt"):   # why it is no remedy: refused
+        simulate(p, SolverOptions(dt=dt_fo), t_end=0.5, initial={"psi0": 0.05})
+    err = io.StringIO()
+    with tempfile.TemporaryDirectory() as out, contextlib.redirect_stderr(err):
+        main(["simulate", "--params", "table1_point_M", *sum(
+            (["--set", f"{k}={v}"] for k, v in TROLLEY.items()), []),
+            "--t-end", "0.5", "--psi0", "0.05", "--psidot0", "0", "--out", out,
+            "--no-progress"])
+    w = [ln for ln in err.getvalue().splitlines()
+         if "warning" in ln and "error estimate" in ln]
+    assert len(w) == 1 and "below the smallest step allowed, 1e-06 s" in w[0], w
+    assert "raise --n" in w[0] and "set --dt" not in w[0], w
+
+
 def test_speed_ramp_from_standstill_to_30_m_s():
     """The default FMU driver from standstill (the mesh for V -> 0: 97 nodes, which
     serves every faster speed) up a ramp to 30 m/s in 3 s at M with sliding: the step

@@ -697,6 +697,23 @@ static int monitor(tw_core *c, double t, double h, double speed)
                          "slip power converges with the mesh, not the step; estimates: psi "
                          "%.3g, F_y %.3g, slip power %.3g) (warned once)", worst, what[w],
                          grid_time(st), c->acc, e[2], c->n, e[0], e[1], e[2]);
+            else if (c->auto_mesh && st[TW_ST_CFL] > 0.0
+                     && 0.5 * st[TW_ST_DT] * c->acc / worst < 1.0 / TW_MAX_STEPS_PER_S)
+                /* that step would be below the work bound, which refuses it as dt: not a
+                 * remedy to name (a trolley castor at V = 0.32, 40 N: 2.9e-07 s); the mesh
+                 * is the lever left, and there the one that counts (a step 8x finer
+                 * raised its estimate from 0.46 to 0.93, the mesh 8x finer at the rule's
+                 * step brought it to 0.0011; docs/testing.md, probe24d) */
+                snprintf(c->msg, TW_MSG, "error estimate %.3g of %s at t = %g s is above "
+                         "accuracy = %g (estimates: psi %.3g, F_y %.3g, slip power %.3g; n "
+                         "= %d and dt = %.3g s chosen by the rule): the results are less "
+                         "accurate than asked for; at first order in the step, dt = %.2g s "
+                         "would bring the estimate to half the accuracy, below the smallest "
+                         "step allowed (%g s, %g steps per simulated second): raise n, or "
+                         "find n and dt offline with the CLI's --refine (warned once)",
+                         worst, what[w], grid_time(st), c->acc, e[0], e[1], e[2], c->n,
+                         st[TW_ST_DT], 0.5 * st[TW_ST_DT] * c->acc / worst,
+                         1.0 / TW_MAX_STEPS_PER_S, TW_MAX_STEPS_PER_S);
             else if (c->auto_mesh && st[TW_ST_CFL] > 0.0)
                 /* n and dt are the rule's already: the remedy is a finer step (the
                  * splitting's error is first order in it: docs/nonlinear_model.md,

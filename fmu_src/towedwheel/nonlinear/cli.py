@@ -31,6 +31,7 @@ import numpy as np
 from ..cli_common import (PARAMS_HELP, Given, OutputFolder, ParamsFile, add_progress_arg,
                           add_set_arg, add_settings_arg, refuse_given)
 from ..params import ParameterError, TowedWheelParams, apply_overrides, load_params
+from .base import MAX_STEPS_PER_S
 from .model import OUTPUT_NAMES, UNITS
 from .options import SCHEMES, SIGMA_RANGE, SLIDING_RULES, SolverOptions
 from .simulate import SimulationResult
@@ -179,9 +180,18 @@ def run(args: Namespace) -> int:
             # the splitting's error is first order in the step (docs/nonlinear_model.md,
             # section 5): the step that brings the estimate to half the accuracy at that
             # order (as the core's warning)
-            dt_fo = (f"at first order in the step, dt = "
-                     f"{0.5 * s['dt_s'] * s['accuracy'] / est['max']:.2g} s would bring the "
-                     f"estimate to half the accuracy" if est_bad else "")
+            dt_half = 0.5 * s["dt_s"] * s["accuracy"] / est["max"] if est_bad else 0.0
+            dt_floor = 1.0 / MAX_STEPS_PER_S
+            # a step below the work bound is refused (--dt, the FMUs' dt): not a remedy
+            # to name (the trolley castor at V = 0.32: 2.9e-07 s); the mesh is the lever
+            # left there, and at V < 1 the one that counts (a step 8x finer raised its
+            # estimate from 0.46 to 0.93, the mesh 8x finer at the rule's step to 0.0011)
+            below = est_bad and dt_half < dt_floor
+            dt_fo = (f"at first order in the step, dt = {dt_half:.2g} s would bring the "
+                     f"estimate to half the accuracy"
+                     + (f", below the smallest step allowed, {dt_floor:g} s "
+                        f"({MAX_STEPS_PER_S:g} steps per simulated second)" if below
+                        else "") if est_bad else "")
             if s.get("slip_unresolved_note"):
                 hint = (f"{s['slip_unresolved_note']}"
                         + ("; --refine 4 refines the mesh first here" if s["n_chosen"]
@@ -189,8 +199,11 @@ def run(args: Namespace) -> int:
             elif s["n_chosen"] and opts.dt == 0.0:
                 hint = (f"{'raise --refine' if args.refine else 're-run with --refine 4'}"
                         f", which refines the step (or the mesh) until the estimate is "
-                        f"within the accuracy, or set --dt"
+                        f"within the accuracy, or {'raise --n' if below else 'set --dt'}"
                         + (f" ({dt_fo})" if dt_fo else ""))
+            elif below:
+                hint = (f"raise --n ({dt_fo}); or leave n and dt to the rule (0) with "
+                        f"--refine 4")
             else:
                 hint = ("lower --dt" + (f" ({dt_fo})" if dt_fo else "")
                         + " or raise --n; or leave n and dt to the rule (0) with --refine 4")
