@@ -79,6 +79,28 @@ def test_declared_bound_accepted_and_the_next_value_refused(fmu_dir, name, which
         log.messages
 
 
+# the combination rules, each broken inside every declared range: the parameter it
+# names, and a piece of its message (the library's text)
+COMBINATIONS = [({"J_A": 1e-5, "m": 10.0, "l_c": 0.1}, "m", "J_A >= m l_c^2"),
+                ({"mu_s": 0.1, "mu_d": 0.15}, "mu_d", "(0, mu_s] = (0, 0.1]")]
+
+
+@pytest.mark.parametrize("start,name,why", COMBINATIONS)
+def test_combination_rules_refused_as_the_library_does(fmu_dir, start, name, why):
+    """A set that breaks a combination rule with every value in its declared range is
+    refused at initialisation, by both FMUs as by the library, naming the parameter
+    and the rule (before probe24d TowedWheelNative ran J_A = 1e-5 kg m^2 with m = 10 kg
+    at l_c = 0.1 m, an inertia about the king pin below the mass's own m l_c^2)."""
+    import re
+    with pytest.raises(ParameterError, match=f"'{name}'.*{re.escape(why)}"):
+        TowedWheelParams(**start)
+    log = Logger()
+    with pytest.raises(Exception):
+        slave(fmu_dir, f"combination_{name}", logger=log, start=start)
+    assert any(st == 3 and f"'{name}'" in m and why in m for st, m in log.messages), \
+        log.messages
+
+
 _PHYS = {f for f in TowedWheelParams.__dataclass_fields__}
 _OPTS = {f for f in SolverOptions.__dataclass_fields__}
 

@@ -61,6 +61,18 @@ int tw_check_params(const tw_params *p, int n, char *err, size_t errlen)
                      p->mu_s);
         return TW_ERROR;
     }
+    if (p->m * p->l_c * p->l_c > p->J_A * (1.0 + 1e-12)) {
+        /* the library's check (towedwheel.params.TowedWheelParams, the same message):
+         * J_A is about the king pin, so it holds at least m l_c^2 (before probe24d the
+         * native FMUs ran J_A = 1e-5 kg m^2 with m = 10 kg at l_c = 0.1 m, refused by
+         * the library and TowedWheel.fmu) */
+        if (err)
+            snprintf(err, errlen, "parameter 'm' = %g is out of range: m (mass of the "
+                     "towed structure, kg) must be in [0, J_A/l_c^2] = [0, %g] "
+                     "(parallel-axis theorem, J_A >= m l_c^2)", p->m,
+                     p->J_A / (p->l_c * p->l_c));
+        return TW_ERROR;
+    }
     if (!(p->sigma > 0.0)) {
         if (err)
             snprintf(err, errlen, "parameter 'sigma' = %g is out of range: sigma (relaxation "
