@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 
 import numpy as np
+
 import pytest
 
 from towedwheel.cli import main
@@ -189,6 +191,24 @@ def test_nonlinear_string_adapter(table1_path):
     assert res["amplitude_rad"] == pytest.approx(ref["amplitude_rad"], rel=1e-6)
     assert res["frequency_hz"] == pytest.approx(ref["frequency_hz"], rel=1e-6)
     assert abs(res["frequency_hz"] - p.f_n) < 0.05 * p.f_n     # Fig. 5c: near f_n = 2 Hz
+
+
+def test_nonlinear_string_adapter_without_sliding_runs_without_sliding(table1_path):
+    """The benchmark row's "no sliding" run is the run without sliding: Fig. 5a's large
+    orbit, no slip power.  Until probe24e it was the run with sliding (the options were
+    looked up where they no longer live and fell back to the defaults), and the row
+    printed the micro-shimmy twice, 0.0143 rad and 0.0702 W for both."""
+    from towedwheel.tyres.stretched_string import nonlinear_available, simulate_nonlinear
+    if not nonlinear_available():
+        pytest.skip("towedwheel.nonlinear not installed")
+    p = load_params(table1_path)
+    res = simulate_nonlinear(p, sliding=False)  # default 60 s (~0.4 s)
+    assert res["available"]
+    # Fig. 5a: about 0.7 rad without sliding, below pi/4; with sliding 0.0143 rad, so
+    # 0.5 separates the two runs by a factor of 35 either way
+    assert 0.5 < res["amplitude_rad"] < math.pi / 4
+    # nothing slides: the slip power is exactly zero, not small
+    assert res["mean_slip_power_w"] == 0.0
 
 
 def test_narrow_brush_windows_at_table1_are_found(table1_path):

@@ -112,9 +112,11 @@ def simulate_nonlinear(p: TowedWheelParams, sliding: bool, t_end: float = 60.0,
     if not nonlinear_available():
         return {"available": False, "reason": "towedwheel.nonlinear is not installed"}
     nl = importlib.import_module("towedwheel.nonlinear")
-    params_mod = importlib.import_module("towedwheel.params")
-    opts_cls = getattr(params_mod, "SolverOptions", None)
-    opts = opts_cls(sliding=sliding) if opts_cls is not None else None
+    # the options' home, imported by name: a getattr fallback to None once ran the run
+    # "without sliding" at the default options (with sliding) after SolverOptions moved
+    # out of towedwheel.params (issue 19), and the row printed it twice (probe24e)
+    opts = importlib.import_module("towedwheel.nonlinear.options").SolverOptions(
+        sliding=sliding)
     res = nl.simulate(p, opts, t_end=t_end, initial={"psidot0": psidot0})
     sm = res.summary
     return {"available": True, "amplitude_rad": sm.get("amplitude_rad"),
