@@ -425,6 +425,48 @@ def test_fmpy_compile_platform_binary(native_fmu, tmp_path):
     assert np.max(np.abs(a["psi"] - b["psi"])) < 1e-12        # rad; other flags, same code
 
 
+def _fmu_md_build_lines() -> list[str]:
+    """The command lines of docs/fmu.md's block "builds it for another platform"."""
+    text = (ROOT / "docs" / "fmu.md").read_text()
+    block = text.split("builds it for another\nplatform:\n\n```\n", 1)[1].split("```", 1)[0]
+    return [ln.split("   #", 1)[0].strip() for ln in block.splitlines() if ln.strip()]
+
+
+def test_the_docs_fmpy_build_line_runs_as_written(native_fmu, tmp_path):
+    """docs/fmu.md's fmpy line, copied as it stands, in a folder holding the FMU, builds a
+    binary that runs.  Until probe24e it handed fmpy the relative folder 'twn', which
+    fmpy 0.3.32's CMake looks for under its own c-code folder: "Cannot find source file:
+    twn/sources/fmi2Functions.c", exit status 1."""
+    import shutil
+    if shutil.which("cmake") is None:
+        pytest.skip("fmpy.build.build_platform_binary needs cmake")
+    (line,) = [ln for ln in _fmu_md_build_lines() if ln.startswith("python -c ")]
+    code = line[len("python -c "):].strip().strip('"')
+    shutil.copy(native_fmu, tmp_path / "TowedWheelNative.fmu")
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    d = tmp_path / "twn"
+    assert (d / "binaries" / "linux64" / "TowedWheelNative.so").is_file()
+    kw = dict(stop_time=2.0, output_interval=1e-2, start_values={"psidot0": -2.0},
+              output=["psi"])
+    a = fmpy.simulate_fmu(str(d), **kw)
+    b = fmpy.simulate_fmu(str(native_fmu), **kw)
+    assert np.max(np.abs(a["psi"] - b["psi"])) < 1e-12        # rad; other flags, same code
+
+
+def test_the_docs_compiler_lines_list_the_fmus_c_sources():
+    """docs/fmu.md's cc (macOS) and cl (MSVC) lines name every C file the FMU's sources/
+    holds, no more: a source added to the core and not to the doc leaves an importer
+    with undefined symbols."""
+    want = sorted(builder.NATIVE_SOURCES)
+    for tool in ("cc ", "cl "):
+        (line,) = [ln for ln in _fmu_md_build_lines() if ln.startswith(tool)]
+        got = sorted(w.replace("\\", "/").split("/", 1)[1] for w in line.split()
+                     if w.endswith(".c"))
+        assert got == want, tool
+
+
 EXIT_SCRIPT = ROOT / "benchmarks" / "fmu_exit_runs.py"
 
 
