@@ -274,3 +274,18 @@ def test_from_dimensionless_names_a_wrong_argument(table2_path):
         from_dimensionless(to_dimensionless(p), "x")
     with pytest.raises(ParameterError, match="d = 'x' is not a DimensionlessParams"):
         from_dimensionless("x", p)
+
+
+def test_the_cli_docs_base_example_loads_as_written(tmp_path):
+    """docs/cli.md's parameter-file example, copied as it stands beside the file it
+    names as its base: its three values over Table 1's, every other value Table 1's
+    (the docs' commands run as a user copies them, probe24e)."""
+    text = (PARAMS_DIR.parents[1] / "docs" / "cli.md").read_text()
+    example = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    base = re.search(r'base = "([^"]+)"', example).group(1)
+    (tmp_path / base).write_text((PARAMS_DIR / base).read_text())
+    (tmp_path / "mine.toml").write_text(example)
+    got, ref = load_params(tmp_path / "mine.toml"), load_params(PARAMS_DIR / base)
+    # the example's values as typed (exact: a TOML float is the double it spells)
+    assert (got.v, got.k, got.mu_d) == (0.2978, 62600.0, 0.7)
+    assert got.replace(v=ref.v, k=ref.k, mu_d=ref.mu_d) == ref
