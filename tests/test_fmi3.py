@@ -458,3 +458,63 @@ def test_set_string_with_more_values_than_variables_is_an_error(dir3):
     assert fmu.getString([vr["sliding_rule"]]) == before
     fmu.freeInstance()
 
+
+
+def test_q_is_the_state_at_the_grid_point_the_step_ended_on(dir3):
+    """q is the solver's state at its grid point t_g (the step's last, t + h <= t_g <
+    t + h + dt), not interpolated to the communication time as the scalar outputs are
+    (q_L, q_R, q_p00..q_p10: linear in time between the two grid points around t + h,
+    towedwheel.cosim).  Before the probe24h session the model description (and
+    docs/fmi.md) said q was "at the communication time": an importer comparing q on nq =
+    11 with q_p00..q_p10 found them 2.1e-6 m apart over the lane change (the step rule's
+    dt = 3.3e-4 s does not divide h = 1 ms).  Where the grid hits the communication
+    points (dt = 1e-4 s, h = 1 ms) the two agree to 1e-15 m (the rounding of the grid
+    times t0 + k dt against k h, measured 6.4e-17 m); elsewhere they differ by less than
+    one grid step's change, dt max |dq/dt| (the rate from consecutive q_p samples)."""
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    from towedwheel.cosim import PROFILE_NAMES
+    desc = ET.parse(Path(dir3) / "modelDescription.xml").getroot().find(
+        ".//Float64[@name='q']").get("description")
+    assert "grid point" in desc and "at the communication time" not in desc, desc
+    h = 1e-3
+    t = np.round(np.arange(0.0, 6.0 + h / 2, h), 12)
+    u = ramp_lane_change(t)
+    for start, on_grid in (({"dt": 1e-4}, True), ({}, False)):
+        fmu, vr = slave3(dir3, start=dict(start, psidot0=-2.0), nq=11)
+        refs = [vr["q"]] + [vr[p] for p in PROFILE_NAMES] + [vr["dt_step"]]
+        diff, rate, prev = 0.0, 0.0, None
+        for k in range(t.size - 1):
+            fmu.setFloat64([vr["v_hitch_x"], vr["v_hitch_y"], vr["a_hitch_y"]], list(u[k]))
+            fmu.doStep(k * h, h)
+            o = np.array(fmu.getFloat64(refs, nValues=23))
+            diff = max(diff, float(np.max(np.abs(o[:11] - o[11:22]))))
+            if prev is not None:
+                rate = max(rate, float(np.max(np.abs(o[11:22] - prev))) / h)
+            prev = o[11:22]
+        dt = o[22]
+        fmu.terminate()
+        fmu.freeInstance()
+        print(start, "dt", dt, "max |q - q_p|", diff, "bound dt max|dq/dt|", dt * rate)
+        if on_grid:
+            assert diff < 1e-15, diff
+        else:
+            assert 1e-9 < diff < dt * rate, (diff, dt * rate)
+
+
+def test_nq_out_of_range_message_names_the_value_set(dir3):
+    """A UInt64 nq beyond 2^53 is refused (fmi3Error, nq unchanged) with the value the
+    importer set in the message, exactly: before the probe24h session the check went
+    through a double and the message named 2^53 = 9007199254740992 for 2^53 + 1.
+    Integers: exact."""
+    log = Logger3()
+    fmu, vr = slave3(dir3, logger=log, init=False)
+    fmu.enterConfigurationMode()
+    for bad in (2 ** 53 + 1, 2 ** 64 - 1):
+        with pytest.raises(FMICallException) as e:
+            fmu.setUInt64([vr["nq"]], [bad])
+        assert e.value.status == ERROR and log.has(ERROR, f"'nq' = {bad} is out of range")
+    fmu.exitConfigurationMode()
+    assert fmu.getUInt64([vr["nq"]]) == [101]
+    fmu.freeInstance()

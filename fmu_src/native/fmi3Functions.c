@@ -287,9 +287,18 @@ fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], s
     INST(instance);
     if (check_call(c, vr, nvr, values, nValues, 'I', "fmi3SetUInt64", 1) != fmi3OK)
         return fmi3Error;
-    for (i = 0; i < nvr; i++)   /* all checked before any is set */
+    for (i = 0; i < nvr; i++) {   /* all checked before any is set */
+        /* nq out of range checked as an integer first: through a double a value beyond
+         * 2^53 would be named rounded in the message (2^53 + 1 as 2^53) */
+        if (vr[i] == twf_vr_nq(&c->m)
+            && (values[i] < (fmi3UInt64)TWF_NQ_MIN || values[i] > (fmi3UInt64)TWF_NQ_MAX))
+            return FAIL("fmi3SetUInt64: structural parameter 'nq' = %llu is out of range: "
+                        "nq (the points of q's output grid) must be an integer in [%g, %g]; "
+                        "value unchanged", (unsigned long long)values[i], TWF_NQ_MIN,
+                        TWF_NQ_MAX);
         if (twf_check_structural(&c->m, vr[i], (double)values[i], "fmi3SetUInt64") != TWF_OK)
             return fmi3Error;
+    }
     for (i = 0; i < nvr; i++) twf_set_value(&c->m, vr[i], (double)values[i]);
     return fmi3OK;
 }

@@ -348,7 +348,10 @@ def _q_output(mv, q_vr: int, nq_vr: int) -> None:
         "description": "lateral tyre deformation q on the output grid x_j = -a + 2 a j / "
                        "(nq - 1), j = 0 .. nq - 1 (j = 0 at the trailing edge R, nq - 1 at "
                        "the leading edge L), linear between the mesh's nodes (the mesh's "
-                       "own values where nq - 1 divides n - 1), at the communication time"})
+                       "own values where nq - 1 divides n - 1): the solver's state at the "
+                       "grid point the step ended on (t + h <= t_g < t + h + dt_step), not "
+                       "interpolated to the communication time as q_R, q_L and "
+                       "q_p00..q_p10 are"})
     ET.SubElement(q, "Dimension", {"valueReference": str(nq_vr)})
 
 
