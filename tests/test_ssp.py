@@ -392,6 +392,34 @@ def test_an_external_ssv_binding_is_applied_by_every_engine(archive, tmp_path):
         run_master(missing, 0.01, record=REC)
 
 
+def test_an_integer_parameter_of_an_external_ssv_is_applied_by_ecos(archive, tmp_path):
+    """An external .ssv (a set not named SSP_PARAMETER_SET, so run_ecos hands ecos the
+    structure read_ssp reads) that sets the trailer's Integer parameter n = 12 (the mesh
+    points, instead of the rule's choice): ecos runs the trailer with it, the same
+    trajectory as run_master and libcosim.  Before the probe24f session run_ecos turned
+    every int into a float, ecos found no real variable 'n' (its own one-line warning)
+    and ran the trailer at the rule's n: psi 3.2e-4 rad off the others over 10 s."""
+    from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
+    from towedwheel.ssv import write_ssv
+    from towedwheel.system import read_ssp
+    values = dict(read_ssp(archive[0], extract_to=tmp_path / "base").initial["trailer"],
+                  n=12)
+    ssv = write_ssv(tmp_path / "n12.ssv", values, "n12")
+    ext = _variant(archive[0], tmp_path, "n12", _trailer_bound_to("resources/n12.ssv"))
+    with zipfile.ZipFile(ext, "a") as z:
+        z.write(ssv, "resources/n12.ssv")
+    runs = {run.__name__: run(ext, 1.0, record=REC)
+            for run in (run_master, run_ecos, run_libcosim_isolated)}
+    # n = 12 changes the run (against the archive's own trailer, the rule's n): well
+    # above the engines' agreement, so the comparison below can see a dropped n
+    own = run_master(archive[0], 1.0, record=REC)
+    assert np.abs(own["trailer.psi"] - runs["run_master"]["trailer.psi"]).max() > 1e-6
+    # the documented agreement between the engines (1e-9 rad; measured 1e-14)
+    for name in ("run_ecos", "run_libcosim_isolated"):
+        assert np.abs(runs[name]["trailer.psi"] - runs["run_master"]["trailer.psi"]).max() \
+            < 1e-9, name
+
+
 @pytest.mark.parametrize("t_end, n", [(0.02049, 20), (0.0206, 21)])
 def test_every_engine_ends_at_the_communication_point_nearest_to_t_end(archive, t_end, n):
     """The runners' documented rule (docs/vehicle_cosim.md: the run ends at the

@@ -128,6 +128,30 @@ def _fmu_variables(system: SystemStructure) -> dict[str, set[str]]:
             for c, f in system.simulators.items()}
 
 
+def _ecos_values(system: SystemStructure) -> dict[str, Any]:
+    """{"component::variable": value} of the system's start values, each of the Python
+    type of its FMU variable's declared type (ecospy adds a float as a real, an int as an
+    integer, and ecos applies a value only to a variable of that type).  Before the
+    probe24f session every int went over as a float, so an Integer parameter (the
+    trailer's ``n``, ``sliding``, ``relax_substeps``) was dropped by ecos with one
+    warning of its own ("No variable named 'n' of type real") and the trailer ran at the
+    FMU's default: an archive whose .ssv set n = 20 gave psi 3.2e-4 rad and F_hitch_y
+    0.62 N off run_master's and libcosim's over 10 s."""
+    from fmpy.model_description import read_model_description
+    types = {c: {v.name: v.type for v in read_model_description(str(f)).modelVariables}
+             for c, f in system.simulators.items()}
+    out: dict[str, Any] = {}
+    for c, iv in system.initial.items():
+        for k, v in iv.items():
+            t = types.get(c, {}).get(k)
+            if t in ("Real", "Float64", "Float32") and _is_number(v):
+                v = float(v)
+            elif t in ("Integer", "Int32", "Int64") and _is_number(v):
+                v = int(v)      # integral: _initialises has set it in fmpy (_Slave.set)
+            out[f"{c}::{k}"] = v
+    return out
+
+
 def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
                  record: dict[str, list[str]] | None = None,
                  workdir: str | Path | None = None) -> dict[str, np.ndarray]:
@@ -290,9 +314,7 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
             structure = EcosSimulationStructure()
             for name, fmu in system.simulators.items():
                 structure.add_model(name, Path(fmu).resolve())
-            values = {f"{c}::{k}": (float(v) if isinstance(v, int) and not isinstance(v, bool)
-                                    else v)
-                      for c, iv in system.initial.items() for k, v in iv.items()}
+            values = _ecos_values(system)
             if values:
                 structure.add_parameter_set(SSP_PARAMETER_SET, values)
             for a, o, b, port in system.connections:
