@@ -420,6 +420,64 @@ def test_an_integer_parameter_of_an_external_ssv_is_applied_by_ecos(archive, tmp
             < 1e-9, name
 
 
+def test_a_value_not_of_its_variables_type_is_applied_alike_by_every_engine(archive,
+                                                                             tmp_path):
+    """A number written with another type than its FMU variable's, as a hand-written .ssv
+    or an OSP start value may have it: ``ssv:Real value="12"`` for the trailer's Integer
+    n in the archive's own set, and n = 12 (an int) with sliding = 1 (for the Boolean) as
+    start values of a SystemStructure: every engine applies them, the same trajectory
+    (the documented 1e-9 rad between the engines; measured 1e-14).  Before the probe24f
+    session ecos (warning "No variable named 'n' of type real") and libcosim (without a
+    word) dropped the archive's n, 3e-6 rad off run_master at 1 s, and run_libcosim of
+    the SystemStructure failed in libcosim ("Cannot assign a value of type 'real' to a
+    variable of type 'integer'": write_osp wrote every number as Real)."""
+    from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
+    from towedwheel.system import opened_system, with_overrides
+    real_n = _variant(archive[0], tmp_path, "real_n", lambda s: s.replace(
+        _M, '<ssv:Parameter name="n"><ssv:Real value="12" /></ssv:Parameter>' + _M))
+    own = run_master(archive[0], 1.0, record=REC)
+    with opened_system(archive[0]) as s:
+        structure = with_overrides(s, {"trailer": {"n": 12, "sliding": 1}})
+        for system in (real_n, structure):
+            runs = {run.__name__: run(system, 1.0, record=REC)
+                    for run in (run_master, run_ecos, run_libcosim_isolated)}
+            # n = 12 changes the run (the archive's trailer has the rule's n): far above
+            # the engines' agreement, so a dropped n shows
+            assert np.abs(own["trailer.psi"] - runs["run_master"]["trailer.psi"]).max() \
+                > 1e-6
+            for name in ("run_ecos", "run_libcosim_isolated"):
+                assert np.abs(runs[name]["trailer.psi"]
+                              - runs["run_master"]["trailer.psi"]).max() < 1e-9, name
+
+
+@pytest.mark.parametrize("value, said", [
+    ('<ssv:Real value="20.5" />', r"trailer\.n = 20\.5 is not an integer \(Integer variable\)"),
+    ('<ssv:String value="twenty" />', r"trailer\.n = 'twenty' is not a number"),
+])
+def test_a_bad_integer_value_is_refused_by_every_engine(archive, tmp_path, value, said):
+    """n = 20.5 for the trailer's Integer n: a ParameterError naming it in every engine
+    (before the probe24f session int() truncated it and every engine ran n = 20)."""
+    from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
+    from towedwheel.params import ParameterError
+    bad = _variant(archive[0], tmp_path, "bad_n", lambda s: s.replace(
+        _M, f'<ssv:Parameter name="n">{value}</ssv:Parameter>' + _M))
+    for run in (run_master, run_ecos, run_libcosim_isolated):
+        with pytest.raises(ParameterError, match=said):
+            run(bad, 0.01, record=REC)
+
+
+def test_a_string_for_a_boolean_is_refused(archive, tmp_path):
+    """``ssv:String value="false"`` for the trailer's Boolean sliding: a ParameterError
+    naming it (before the probe24f session bool("false") switched sliding on)."""
+    from towedwheel.master import run_master
+    from towedwheel.params import ParameterError
+    bad = _variant(archive[0], tmp_path, "bad_sliding", lambda s: s.replace(
+        _M, '<ssv:Parameter name="sliding"><ssv:String value="false" /></ssv:Parameter>'
+        + _M))
+    with pytest.raises(ParameterError, match=r"trailer\.sliding = 'false' is not a Boolean"):
+        run_master(bad, 0.01, record=REC)
+
+
 @pytest.mark.parametrize("t_end, n", [(0.02049, 20), (0.0206, 21)])
 def test_every_engine_ends_at_the_communication_point_nearest_to_t_end(archive, t_end, n):
     """The runners' documented rule (docs/vehicle_cosim.md: the run ends at the

@@ -128,28 +128,51 @@ def _fmu_variables(system: SystemStructure) -> dict[str, set[str]]:
             for c, f in system.simulators.items()}
 
 
-def _ecos_values(system: SystemStructure) -> dict[str, Any]:
-    """{"component::variable": value} of the system's start values, each of the Python
-    type of its FMU variable's declared type (ecospy adds a float as a real, an int as an
-    integer, and ecos applies a value only to a variable of that type).  Before the
-    probe24f session every int went over as a float, so an Integer parameter (the
-    trailer's ``n``, ``sliding``, ``relax_substeps``) was dropped by ecos with one
-    warning of its own ("No variable named 'n' of type real") and the trailer ran at the
-    FMU's default: an archive whose .ssv set n = 20 gave psi 3.2e-4 rad and F_hitch_y
-    0.62 N off run_master's and libcosim's over 10 s."""
+def _typed(system: SystemStructure) -> SystemStructure:
+    """``system`` with each start value of the Python type of its FMU variable's declared
+    type (a float for a Real, an int for an Integer).  ecos (ecospy adds a float as a
+    real, an int as an integer) and libcosim (an OSP file's or an archive's Real, Integer
+    elements) apply a value only to a variable of that type: ecos drops any other with a
+    warning of its own ("No variable named 'n' of type real"), libcosim drops an SSP
+    archive's without a word and refuses an OSP file's.  Before the probe24f session
+    run_ecos sent every int as a float, so an Integer parameter (the trailer's ``n``,
+    ``relax_substeps``) was dropped by ecos and the trailer ran at the FMU's default (an
+    .ssv with n = 20: psi 3.2e-4 rad and F_hitch_y 0.62 N off run_master over 10 s);
+    ``ssv:Real value="20"`` for n was dropped by ecos and libcosim loading the archive,
+    and run_libcosim of a SystemStructure with n = 20 failed in libcosim ("Cannot assign
+    a value of type 'real' to a variable of type 'integer'": write_osp wrote every
+    number as Real)."""
     from fmpy.model_description import read_model_description
     types = {c: {v.name: v.type for v in read_model_description(str(f)).modelVariables}
              for c, f in system.simulators.items()}
-    out: dict[str, Any] = {}
+    init: dict[str, dict[str, object]] = {}
     for c, iv in system.initial.items():
-        for k, v in iv.items():
+        init[c] = {}
+        for k, raw in iv.items():
             t = types.get(c, {}).get(k)
+            v: Any = raw
             if t in ("Real", "Float64", "Float32") and _is_number(v):
                 v = float(v)
-            elif t in ("Integer", "Int32", "Int64") and _is_number(v):
-                v = int(v)      # integral: _initialises has set it in fmpy (_Slave.set)
-            out[f"{c}::{k}"] = v
-    return out
+            elif t in ("Integer", "Int32", "Int64", "UInt32", "UInt64") and _is_number(v):
+                if not (math.isfinite(v) and v == int(v)):
+                    raise ParameterError(f"{c}.{k} = {v!r} is not an integer ({t} "
+                                         f"variable)")
+                v = int(v)
+            elif t == "Boolean" and _is_number(v):
+                if v not in (0, 1):
+                    raise ParameterError(f"{c}.{k} = {v!r} is not a Boolean (true, false, "
+                                         f"1 or 0)")
+                v = bool(v)
+            init[c][k] = v
+    return SystemStructure(base_step=system.base_step, start_time=system.start_time,
+                           simulators=dict(system.simulators), initial=init,
+                           connections=list(system.connections))
+
+
+def _retyped(system: SystemStructure, typed: SystemStructure) -> bool:
+    """Whether ``_typed`` changed the type of a start value of ``system``."""
+    return any(type(v) is not type(typed.initial[c][k])
+               for c, iv in system.initial.items() for k, v in iv.items())
 
 
 def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
@@ -172,6 +195,12 @@ def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
         _steps(system, t_end)
         _check_names(system, record, _fmu_variables(system))
         _initialises(system)
+        typed = _typed(system)
+        if _retyped(system, typed):
+            # a value not of its variable's type: libcosim would drop it from an archive
+            # (ssv:Real value="20" for the Integer n) and refuse it in an OSP file; the
+            # system goes over as an OSP file with the values typed by the FMUs
+            ssp_path, system = None, typed
         if ssp_path is not None:
             # libcosim reads the SSP archive itself; its step in integer nanoseconds
             ex = CosimExecution.from_ssp_file(str(ssp_path),
@@ -288,7 +317,15 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
             # ecos ran that component at its defaults, silently)
             ssp_path = None
     with opened_system(system) as system, private_tmpdir("towedwheel_ecos_"):
-        return _run_ecos(system, ssp_path, t_end, record)
+        typed = _typed(system)
+        if ssp_path is not None and _retyped(system, typed):
+            # a value whose type is not its variable's (an ssv:Real value="20" for the
+            # Integer n): ecos applies it only to a variable of that type and drops it
+            # with a warning of its own (before the probe24f session the trailer then ran
+            # at its default n while run_master applied 20); as a structure the values
+            # go over typed by the FMU
+            ssp_path = None
+        return _run_ecos(typed, ssp_path, t_end, record)
 
 
 def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
@@ -314,7 +351,8 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
             structure = EcosSimulationStructure()
             for name, fmu in system.simulators.items():
                 structure.add_model(name, Path(fmu).resolve())
-            values = _ecos_values(system)
+            values = {f"{c}::{k}": v for c, iv in system.initial.items()
+                      for k, v in iv.items()}
             if values:
                 structure.add_parameter_set(SSP_PARAMETER_SET, values)
             for a, o, b, port in system.connections:
@@ -493,6 +531,16 @@ class _Slave:
         if t in ("Real", "Integer") and not _is_number(value):
             raise ParameterError(f"{self.name}.{name} = {value!r} is not a number "
                                  f"({t} variable)")
+        if t == "Integer" and not (math.isfinite(value) and value == int(value)):
+            # int() would truncate: before the probe24f session n = 20.5 of an .ssv ran
+            # as n = 20 in every engine, without a word
+            raise ParameterError(f"{self.name}.{name} = {value!r} is not an integer "
+                                 f"(Integer variable)")
+        if t == "Boolean" and not (isinstance(value, bool) or (_is_number(value)
+                                                           and value in (0, 1))):
+            # bool() would make the string "false" true
+            raise ParameterError(f"{self.name}.{name} = {value!r} is not a Boolean "
+                                 f"(true, false, 1 or 0)")
         if t == "Real":
             self.fmu.setReal([self.vr[name]], [float(value)])
         elif t == "Integer":

@@ -149,7 +149,11 @@ def write_osp(system: SystemStructure, path: str | Path) -> Path:
             iv = ET.SubElement(ivs, "InitialValue", {"variable": var})
             if isinstance(val, bool):
                 ET.SubElement(iv, "Boolean", {"value": str(val).lower()})
-            elif isinstance(val, (int, float)):
+            elif isinstance(val, int):
+                # an Integer variable's value (libcosim refuses a Real for it: before the
+                # probe24f session every number was written as Real)
+                ET.SubElement(iv, "Integer", {"value": str(val)})
+            elif isinstance(val, float):
                 ET.SubElement(iv, "Real", {"value": repr(float(val))})
             else:
                 ET.SubElement(iv, "String", {"value": str(val)})
