@@ -289,6 +289,42 @@ def test_ecos_runs_the_fmi3_fmu(fmu3, dir3):
     assert d < 1e-12 and r["W_slip"][-1] > 1.0
 
 
+def test_the_fmi3_vehicle_system_in_each_master(fmu3, built):
+    """The vehicle system with both native FMUs as FMI 3.0 (the car and the trailer of
+    the SSP archive): ecos runs it with the FMI 2.0 system's trajectory (1e-9 rad, the
+    engines' documented agreement; measured 4.6e-14 rad over 10 s at 5 ms); run_master
+    (fmpy's FMI 2.0 slaves) and libcosim (no FMI 3.0) refuse it, a ParameterError naming
+    the component; a string for the trailer's Float64 l and 20.5 for its UInt64 n are
+    ParameterErrors naming them in ecos.  Before the probe24f session run_master failed
+    in fmpy ("Cannot find shared library ...") and libcosim with "Unable to create
+    execution from path", and ecos ran l = '0.4m' and n = 20.5 at the FMU's defaults
+    with a warning of its own (_initialises checks FMI 2.0 FMUs only)."""
+    from _tools import require_module
+    require_module("ecospy", "ecospy 0.7.2 (NTNU's ecos; needs libtbb12)")
+    from conftest import CAR, CAR3
+    from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
+    from towedwheel.params import ParameterError
+    from towedwheel.system import read_osp, with_overrides
+    from pathlib import Path
+    osp = read_osp(Path(__file__).resolve().parents[1] / "scenarios" / "vehicle"
+                   / "OspSystemStructure.xml")
+    two = with_overrides(osp, None, 5e-3)
+    two.simulators = {"car": built.fmu(CAR), "trailer": built.fmu("TowedWheelNative")}
+    three = with_overrides(osp, None, 5e-3)
+    three.simulators = {"car": built.fmu(CAR3), "trailer": fmu3}
+    rec = {"trailer": ["psi", "F_hitch_y"], "car": ["psi_c"]}
+    ref, got = run_master(two, 2.0, record=rec), run_ecos(three, 2.0, record=rec)
+    assert np.abs(got["trailer.psi"] - ref["trailer.psi"]).max() < 1e-9
+    for run, engine in ((run_master, "run_master"), (run_libcosim_isolated, "libcosim")):
+        with pytest.raises(ParameterError, match=f"component 'car': .* is an FMI 3.0 FMU; "
+                                                 f"{engine} runs FMI 2.0 FMUs only"):
+            run(three, 0.01, record=rec)
+    for values, said in (({"l": "0.4m"}, r"trailer\.l = '0\.4m' is not a number"),
+                         ({"n": 20.5}, r"trailer\.n = 20\.5 is not an integer")):
+        with pytest.raises(ParameterError, match=said):
+            run_ecos(with_overrides(three, {"trailer": values}), 0.01, record=rec)
+
+
 def test_do_step_flags_and_last_successful_time(dir3):
     """fmi3DoStep's returned arguments (FMI 3.0, 4.2.1): after a good step
     terminateSimulation false and lastSuccessfulTime = t + h; after a rejected input

@@ -128,6 +128,25 @@ def _fmu_variables(system: SystemStructure) -> dict[str, set[str]]:
             for c, f in system.simulators.items()}
 
 
+_NUMBER_TYPES = ("Real", "Integer", "Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16",
+                 "Int32", "UInt32", "Int64", "UInt64")
+
+
+def _fmi2_only(system: SystemStructure, engine: str) -> None:
+    """A ParameterError naming each component whose FMU is not FMI 2.0, for the engines
+    that run FMI 2.0 only (fmpy's FMI 2.0 slaves in run_master; libcosimpy 0.0.6):
+    before the probe24f session run_master failed in fmpy ("Cannot find shared library
+    .../binaries/linux64/...") and libcosim with "Unable to create execution from
+    path. Please check if path is correct."."""
+    from fmpy.model_description import read_model_description
+    for c, f in system.simulators.items():
+        version = read_model_description(str(f)).fmiVersion
+        if not version.startswith("2."):
+            raise ParameterError(f"component '{c}': {Path(f).name} is an FMI {version} FMU;"
+                                 f" {engine} runs FMI 2.0 FMUs only (run_ecos runs FMI "
+                                 f"3.0)")
+
+
 def _typed(system: SystemStructure) -> SystemStructure:
     """``system`` with each start value of the Python type of its FMU variable's declared
     type (a float for a Real, an int for an Integer).  ecos (ecospy adds a float as a
@@ -151,9 +170,17 @@ def _typed(system: SystemStructure) -> SystemStructure:
         for k, raw in iv.items():
             t = types.get(c, {}).get(k)
             v: Any = raw
+            if t in _NUMBER_TYPES and not _is_number(v):
+                # checked here for every FMI version (_Slave.set checks an FMI 2.0
+                # FMU's in fmpy; before the probe24f session ecos was handed an FMI 3.0
+                # FMU's l = '0.4m' and ran at l's default with a warning of its own)
+                raise ParameterError(f"{c}.{k} = {v!r} is not a number ({t} variable)")
+            if t == "Boolean" and not isinstance(v, bool) and not _is_number(v):
+                raise ParameterError(f"{c}.{k} = {v!r} is not a Boolean (true, false, "
+                                     f"1 or 0)")
             if t in ("Real", "Float64", "Float32") and _is_number(v):
                 v = float(v)
-            elif t in ("Integer", "Int32", "Int64", "UInt32", "UInt64") and _is_number(v):
+            elif t in _NUMBER_TYPES and _is_number(v):
                 if not (math.isfinite(v) and v == int(v)):
                     raise ParameterError(f"{c}.{k} = {v!r} is not an integer ({t} "
                                          f"variable)")
@@ -194,6 +221,7 @@ def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
             tempfile.TemporaryDirectory(prefix="osp_", ignore_cleanup_errors=True) as tmp:
         _steps(system, t_end)
         _check_names(system, record, _fmu_variables(system))
+        _fmi2_only(system, "libcosim")
         _initialises(system)
         typed = _typed(system)
         if _retyped(system, typed):
@@ -434,7 +462,9 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
     with opened_system(system) as checked:
         _steps(checked, t_end)
         _check_names(checked, record, _fmu_variables(checked))
+        _fmi2_only(checked, "libcosim")
         _initialises(checked)
+        _typed(checked)
     if not isinstance(system, SystemStructure):
         # an SSP archive goes to the child as a path (libcosim loads it there)
         system = str(Path(system).resolve()) if Path(system).suffix == ".ssp" \
@@ -588,6 +618,7 @@ def _run_master(system: SystemStructure, t_end: float, h: float | None, algorith
     h = system.base_step
     n = _steps(system, t_end)
     _check_names(system, record, overrides=initial_overrides)
+    _fmi2_only(system, "run_master")
     init = {k: dict(v) for k, v in system.initial.items()}
     slaves: dict[str, _Slave] = {}
     try:
