@@ -160,3 +160,32 @@ def test_c_stdout_captured_without_a_c_library_to_load(monkeypatch):
         with c_stdout_captured() as log:
             os.write(1, b"still captured\n")
         assert "still captured" in log[0], (exc, log)
+
+
+@pytest.mark.fmu
+def test_an_fmus_warning_reaches_stderr_in_every_engine(built, tmp_path, capfd):
+    """The trailer's accuracy warning (the lane change of the SSP archive at h = 10 ms:
+    the error estimate of F_y passes the accuracy 0.02 at t = 29.04 s; docs/fmu.md, "When
+    the FMU warns") is shown by run_master, run_ecos and libcosim alike.  Before
+    the probe24f session run_libcosim set libcosim's log level to ERROR, so libcosim,
+    which logs an FMU's fmi2Warning at its warning level, never showed it: the same
+    archive warned in two engines and ran silently in the third."""
+    from _tools import require_module
+    require_module("ecospy", "ecospy 0.7.2 (NTNU's ecos; needs libtbb12)")
+    from conftest import CAR
+
+    import towedwheel.fmu_build as builder
+    from towedwheel.master import run_ecos, run_libcosim_isolated, run_master
+    from towedwheel.system import opened_system, with_overrides
+    ssp = builder.build_ssp(tmp_path, built.fmu("TowedWheelNative"), built.fmu(CAR))
+    with opened_system(ssp) as s:
+        system = with_overrides(s, None, 0.01)
+        for run in (run_master, run_ecos, run_libcosim_isolated):
+            capfd.readouterr()
+            run(system, 30.0, record={"trailer": ["psi"]})
+            got = capfd.readouterr()
+            # run_master and run_ecos print it on stderr, libcosim in its own log format
+            # on stdout (its logger's stream)
+            err = got.err + got.out
+            assert "error estimate 0.02" in err and "is above accuracy = 0.02" in err, \
+                (run.__name__, err[-500:])

@@ -140,6 +140,8 @@ def _fmi2_only(system: SystemStructure, engine: str) -> None:
     path. Please check if path is correct."."""
     from fmpy.model_description import read_model_description
     for c, f in system.simulators.items():
+        if not Path(f).exists():
+            continue    # a test's stand-in slave (no file): _Slave reports a missing FMU
         version = read_model_description(str(f)).fmiVersion
         if not version.startswith("2."):
             raise ParameterError(f"component '{c}': {Path(f).name} is an FMI {version} FMU;"
@@ -214,7 +216,11 @@ def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
     ssp_path = None
     if not isinstance(system, SystemStructure) and Path(system).suffix == ".ssp":
         ssp_path = Path(system).resolve()
-    log_output_level(CosimLogLevel.ERROR)
+    # warnings: libcosim logs an FMU's fmi2Warning messages at that level (the trailer's
+    # accuracy and friction-limit warnings, which run_master and run_ecos pass on to
+    # stderr); at ERROR, before the probe24f session, they were not shown.  libcosim
+    # itself logs nothing at that level in these runs.
+    log_output_level(CosimLogLevel.WARNING)
     # the OSP file written for a SystemStructure: into workdir if given (kept), else a
     # temporary folder removed after the run (it used to stay, one per run)
     with opened_system(system) as system, \
