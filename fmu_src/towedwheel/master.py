@@ -128,6 +128,82 @@ def _fmu_variables(system: SystemStructure) -> dict[str, set[str]]:
             for c, f in system.simulators.items()}
 
 
+_NUMBER_TYPES = ("Real", "Integer", "Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16",
+                 "Int32", "UInt32", "Int64", "UInt64")
+
+
+def _fmi2_only(system: SystemStructure, engine: str) -> None:
+    """A ParameterError naming each component whose FMU is not FMI 2.0, for the engines
+    that run FMI 2.0 only (fmpy's FMI 2.0 slaves in run_master; libcosimpy 0.0.6):
+    before the probe24f session run_master failed in fmpy ("Cannot find shared library
+    .../binaries/linux64/...") and libcosim with "Unable to create execution from
+    path. Please check if path is correct."."""
+    from fmpy.model_description import read_model_description
+    for c, f in system.simulators.items():
+        if not Path(f).exists():
+            continue    # a test's stand-in slave (no file): _Slave reports a missing FMU
+        version = read_model_description(str(f)).fmiVersion
+        if not version.startswith("2."):
+            raise ParameterError(f"component '{c}': {Path(f).name} is an FMI {version} FMU;"
+                                 f" {engine} runs FMI 2.0 FMUs only (run_ecos runs FMI "
+                                 f"3.0)")
+
+
+def _typed(system: SystemStructure) -> SystemStructure:
+    """``system`` with each start value of the Python type of its FMU variable's declared
+    type (a float for a Real, an int for an Integer).  ecos (ecospy adds a float as a
+    real, an int as an integer) and libcosim (an OSP file's or an archive's Real, Integer
+    elements) apply a value only to a variable of that type: ecos drops any other with a
+    warning of its own ("No variable named 'n' of type real"), libcosim drops an SSP
+    archive's without a word and refuses an OSP file's.  Before the probe24f session
+    run_ecos sent every int as a float, so an Integer parameter (the trailer's ``n``,
+    ``relax_substeps``) was dropped by ecos and the trailer ran at the FMU's default (an
+    .ssv with n = 20: psi 3.2e-4 rad and F_hitch_y 0.62 N off run_master over 10 s);
+    ``ssv:Real value="20"`` for n was dropped by ecos and libcosim loading the archive,
+    and run_libcosim of a SystemStructure with n = 20 failed in libcosim ("Cannot assign
+    a value of type 'real' to a variable of type 'integer'": write_osp wrote every
+    number as Real)."""
+    from fmpy.model_description import read_model_description
+    types = {c: {v.name: v.type for v in read_model_description(str(f)).modelVariables}
+             for c, f in system.simulators.items()}
+    init: dict[str, dict[str, object]] = {}
+    for c, iv in system.initial.items():
+        init[c] = {}
+        for k, raw in iv.items():
+            t = types.get(c, {}).get(k)
+            v: Any = raw
+            if t in _NUMBER_TYPES and not _is_number(v):
+                # checked here for every FMI version (_Slave.set checks an FMI 2.0
+                # FMU's in fmpy; before the probe24f session ecos was handed an FMI 3.0
+                # FMU's l = '0.4m' and ran at l's default with a warning of its own)
+                raise ParameterError(f"{c}.{k} = {v!r} is not a number ({t} variable)")
+            if t == "Boolean" and not isinstance(v, bool) and not _is_number(v):
+                raise ParameterError(f"{c}.{k} = {v!r} is not a Boolean (true, false, "
+                                     f"1 or 0)")
+            if t in ("Real", "Float64", "Float32") and _is_number(v):
+                v = float(v)
+            elif t in _NUMBER_TYPES and _is_number(v):
+                if not (math.isfinite(v) and v == int(v)):
+                    raise ParameterError(f"{c}.{k} = {v!r} is not an integer ({t} "
+                                         f"variable)")
+                v = int(v)
+            elif t == "Boolean" and _is_number(v):
+                if v not in (0, 1):
+                    raise ParameterError(f"{c}.{k} = {v!r} is not a Boolean (true, false, "
+                                         f"1 or 0)")
+                v = bool(v)
+            init[c][k] = v
+    return SystemStructure(base_step=system.base_step, start_time=system.start_time,
+                           simulators=dict(system.simulators), initial=init,
+                           connections=list(system.connections))
+
+
+def _retyped(system: SystemStructure, typed: SystemStructure) -> bool:
+    """Whether ``_typed`` changed the type of a start value of ``system``."""
+    return any(type(v) is not type(typed.initial[c][k])
+               for c, iv in system.initial.items() for k, v in iv.items())
+
+
 def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
                  record: dict[str, list[str]] | None = None,
                  workdir: str | Path | None = None) -> dict[str, np.ndarray]:
@@ -140,14 +216,25 @@ def run_libcosim(system: SystemStructure | str | Path, t_end: float, *,
     ssp_path = None
     if not isinstance(system, SystemStructure) and Path(system).suffix == ".ssp":
         ssp_path = Path(system).resolve()
-    log_output_level(CosimLogLevel.ERROR)
+    # warnings: libcosim logs an FMU's fmi2Warning messages at that level (the trailer's
+    # accuracy and friction-limit warnings, which run_master and run_ecos pass on to
+    # stderr); at ERROR, before the probe24f session, they were not shown.  libcosim
+    # itself logs nothing at that level in these runs.
+    log_output_level(CosimLogLevel.WARNING)
     # the OSP file written for a SystemStructure: into workdir if given (kept), else a
     # temporary folder removed after the run (it used to stay, one per run)
     with opened_system(system) as system, \
             tempfile.TemporaryDirectory(prefix="osp_", ignore_cleanup_errors=True) as tmp:
         _steps(system, t_end)
         _check_names(system, record, _fmu_variables(system))
+        _fmi2_only(system, "libcosim")
         _initialises(system)
+        typed = _typed(system)
+        if _retyped(system, typed):
+            # a value not of its variable's type: libcosim would drop it from an archive
+            # (ssv:Real value="20" for the Integer n) and refuse it in an OSP file; the
+            # system goes over as an OSP file with the values typed by the FMUs
+            ssp_path, system = None, typed
         if ssp_path is not None:
             # libcosim reads the SSP archive itself; its step in integer nanoseconds
             ex = CosimExecution.from_ssp_file(str(ssp_path),
@@ -264,7 +351,15 @@ def run_ecos(system: SystemStructure | str | Path, t_end: float, *,
             # ecos ran that component at its defaults, silently)
             ssp_path = None
     with opened_system(system) as system, private_tmpdir("towedwheel_ecos_"):
-        return _run_ecos(system, ssp_path, t_end, record)
+        typed = _typed(system)
+        if ssp_path is not None and _retyped(system, typed):
+            # a value whose type is not its variable's (an ssv:Real value="20" for the
+            # Integer n): ecos applies it only to a variable of that type and drops it
+            # with a warning of its own (before the probe24f session the trailer then ran
+            # at its default n while run_master applied 20); as a structure the values
+            # go over typed by the FMU
+            ssp_path = None
+        return _run_ecos(typed, ssp_path, t_end, record)
 
 
 def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
@@ -290,9 +385,8 @@ def _run_ecos(system: SystemStructure, ssp_path: Path | None, t_end: float,
             structure = EcosSimulationStructure()
             for name, fmu in system.simulators.items():
                 structure.add_model(name, Path(fmu).resolve())
-            values = {f"{c}::{k}": (float(v) if isinstance(v, int) and not isinstance(v, bool)
-                                    else v)
-                      for c, iv in system.initial.items() for k, v in iv.items()}
+            values = {f"{c}::{k}": v for c, iv in system.initial.items()
+                      for k, v in iv.items()}
             if values:
                 structure.add_parameter_set(SSP_PARAMETER_SET, values)
             for a, o, b, port in system.connections:
@@ -374,7 +468,9 @@ def run_libcosim_isolated(system: SystemStructure | str | Path, t_end: float, *,
     with opened_system(system) as checked:
         _steps(checked, t_end)
         _check_names(checked, record, _fmu_variables(checked))
+        _fmi2_only(checked, "libcosim")
         _initialises(checked)
+        _typed(checked)
     if not isinstance(system, SystemStructure):
         # an SSP archive goes to the child as a path (libcosim loads it there)
         system = str(Path(system).resolve()) if Path(system).suffix == ".ssp" \
@@ -471,6 +567,16 @@ class _Slave:
         if t in ("Real", "Integer") and not _is_number(value):
             raise ParameterError(f"{self.name}.{name} = {value!r} is not a number "
                                  f"({t} variable)")
+        if t == "Integer" and not (math.isfinite(value) and value == int(value)):
+            # int() would truncate: before the probe24f session n = 20.5 of an .ssv ran
+            # as n = 20 in every engine, without a word
+            raise ParameterError(f"{self.name}.{name} = {value!r} is not an integer "
+                                 f"(Integer variable)")
+        if t == "Boolean" and not (isinstance(value, bool) or (_is_number(value)
+                                                           and value in (0, 1))):
+            # bool() would make the string "false" true
+            raise ParameterError(f"{self.name}.{name} = {value!r} is not a Boolean "
+                                 f"(true, false, 1 or 0)")
         if t == "Real":
             self.fmu.setReal([self.vr[name]], [float(value)])
         elif t == "Integer":
@@ -518,6 +624,7 @@ def _run_master(system: SystemStructure, t_end: float, h: float | None, algorith
     h = system.base_step
     n = _steps(system, t_end)
     _check_names(system, record, overrides=initial_overrides)
+    _fmi2_only(system, "run_master")
     init = {k: dict(v) for k, v in system.initial.items()}
     slaves: dict[str, _Slave] = {}
     try:
