@@ -40,7 +40,7 @@ LAYERS = {
     "towedwheel.tyres.fmu_variables": 2, "towedwheel.tyres.fmu_adapter": 2,
     "towedwheel.vehicle.fmu_variables": 2,
     "towedwheel.importer": 2, "towedwheel.system": 2, "towedwheel.ssp": 2,
-    "towedwheel.master": 2, "towedwheel.engine_logs": 2, "towedwheel.fmu_build": 2,
+    "towedwheel.master": 2, "towedwheel.system_checks": 2, "towedwheel.engine_logs": 2, "towedwheel.fmu_build": 2,
     "TowedWheel": 2, "TowingCar": 2, "TowingVehicle": 2, "TyreModels": 2,
     # scenarios and studies: what users run
     "towedwheel.scenarios": 3, "towedwheel.scenarios.micro_shimmy_region": 3,
