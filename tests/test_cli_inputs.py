@@ -252,6 +252,22 @@ def test_initial_state_outside_its_range_is_refused_naming_it(name, bad, edge, r
     assert main(base + [str(tmp_path / "b"), f"{flag}={edge}"]) == 0
 
 
+@pytest.mark.parametrize("flag,bad,rng", [("psi0", "inf", "[-3.14159, 3.14159]"),
+                                          ("psi0", "nan", "[-3.14159, 3.14159]"),
+                                          ("psidot0", "-inf", "[-1000, 1000]")])
+def test_a_non_finite_initial_state_is_refused_naming_its_range(flag, bad, rng, tmp_path,
+                                                                capsys):
+    """--psi0 inf (or nan, --psidot0 -inf): refused as a value outside the range is, with
+    the variable and its range in one line, exit 2 (before the twenty-fourth session the
+    CLI said only "--psi0 = inf must be finite")."""
+    base = ["simulate", "--params", str(TABLE1), "--t-end", "0.001", "--no-progress",
+            "--out", str(tmp_path / "a")]
+    assert main(base + [f"--{flag}={bad}"]) == 2
+    err = capsys.readouterr().err
+    assert f"'{flag}'" in err and "not finite" in err and rng in err, err
+    assert len(err.strip().splitlines()) == 1
+
+
 def test_a_record_too_long_is_refused_before_the_run_with_the_record_every_that_fits():
     """check_record: the record's bytes are 8 (outputs + 1) per kept row (the time column
     and the outputs) plus 8 n per q(x) frame; at MAX_RECORD_BYTES a run is accepted, one

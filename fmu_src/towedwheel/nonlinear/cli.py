@@ -106,10 +106,10 @@ def run(args: Namespace) -> int:
                          dt=args.dt, sliding_rule=args.sliding_rule, accuracy=args.accuracy)
     if args.setting:                     # --setting cfl=0.5 etc.: over the flags
         opts = apply_overrides(opts, args.setting)
-    for name in ("t_end", "psidot0", "psi0"):
-        val = getattr(args, name)
-        if not math.isfinite(val):
-            raise ParameterError(f"--{name.replace('_', '-')} = {val} must be finite")
+    if not math.isfinite(args.t_end):
+        raise ParameterError(f"--t-end = {args.t_end} must be finite")
+    # psi0 and psidot0: the library's check (simulate, check_initial), whose message names
+    # the range also for inf and nan (a check here said only "--psi0 = inf must be finite")
     from .options import check_refine
     check_refine(args.refine, "--refine")            # before any work
     progress = args.progress
