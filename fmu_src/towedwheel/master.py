@@ -14,7 +14,6 @@ Inputs are held over each step (zero-order hold), so the splitting error is O(h)
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +24,7 @@ from .importer import FmuError, FmuLog, fmu2_slave, unzipped
 from .params import ParameterError
 from .system import SystemStructure, opened_system, read_osp, with_overrides, write_osp
 from .system_checks import (check_names, communication_steps, fmi2_only, fmu_variables,
-                            is_number, retyped, typed_values)
+                            retyped, typed_value, typed_values)
 
 __all__ = ["run_master", "run_libcosim", "run_libcosim_isolated", "run_ecos"]
 
@@ -406,25 +405,13 @@ class _Slave:
             raise ParameterError(f"variable '{name}' does not exist in component "
                                  f"'{self.name}'")
         t = self.types[name]
-        if t in ("Real", "Integer") and not is_number(value):
-            raise ParameterError(f"{self.name}.{name} = {value!r} is not a number "
-                                 f"({t} variable)")
-        if t == "Integer" and not (math.isfinite(value) and value == int(value)):
-            # int() would truncate: before the probe24f session n = 20.5 of an .ssv ran
-            # as n = 20 in every engine, without a word
-            raise ParameterError(f"{self.name}.{name} = {value!r} is not an integer "
-                                 f"(Integer variable)")
-        if t == "Boolean" and not (isinstance(value, bool) or (is_number(value)
-                                                           and value in (0, 1))):
-            # bool() would make the string "false" true
-            raise ParameterError(f"{self.name}.{name} = {value!r} is not a Boolean "
-                                 f"(true, false, 1 or 0)")
+        value = typed_value(self.name, name, t, value)
         if t == "Real":
-            self.fmu.setReal([self.vr[name]], [float(value)])
+            self.fmu.setReal([self.vr[name]], [value])
         elif t == "Integer":
-            self.fmu.setInteger([self.vr[name]], [int(value)])
+            self.fmu.setInteger([self.vr[name]], [value])
         elif t == "Boolean":
-            self.fmu.setBoolean([self.vr[name]], [bool(value)])
+            self.fmu.setBoolean([self.vr[name]], [value])
         else:
             self.fmu.setString([self.vr[name]], [str(value)])
 

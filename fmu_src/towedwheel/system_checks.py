@@ -16,7 +16,7 @@ from .params import ParameterError
 from .system import SystemStructure
 
 __all__ = ["MAX_STEPS", "NUMBER_TYPES", "is_number", "communication_steps", "check_names",
-           "fmu_variables", "fmi2_only", "typed_values", "retyped"]
+           "fmu_variables", "fmi2_only", "typed_value", "typed_values", "retyped"]
 
 
 #: the most communication steps a run takes (its records are (n + 1) x k doubles)
@@ -124,6 +124,34 @@ def fmi2_only(system: SystemStructure, engine: str) -> None:
                                  f"3.0)")
 
 
+def typed_value(component: str, name: str, vtype: str | None, value: Any) -> Any:
+    """``value`` as the Python type of its variable's declared FMI type ``vtype`` (a
+    float for a Real or Float, an int for an Integer type, a bool for a Boolean; other
+    types and unknown variables as given), or a ParameterError naming
+    ``component.name``: a number type given no number, an integer type given a fraction
+    (int() would truncate: before the probe24f session n = 20.5 ran as n = 20 in every
+    engine), a Boolean given anything but true, false, 1 or 0 (bool() made the string
+    "false" true).  The one conversion of every engine: ``typed_values`` for ecos and
+    libcosim, the fmpy master's setter for its FMI 2.0 slaves."""
+    v = value
+    if vtype in NUMBER_TYPES:
+        if not is_number(v):
+            raise ParameterError(f"{component}.{name} = {v!r} is not a number ({vtype} "
+                                 f"variable)")
+        if vtype in ("Real", "Float64", "Float32"):
+            return float(v)
+        if not (math.isfinite(v) and v == int(v)):
+            raise ParameterError(f"{component}.{name} = {v!r} is not an integer ({vtype} "
+                                 f"variable)")
+        return int(v)
+    if vtype == "Boolean":
+        if not (isinstance(v, bool) or (is_number(v) and v in (0, 1))):
+            raise ParameterError(f"{component}.{name} = {v!r} is not a Boolean (true, "
+                                 f"false, 1 or 0)")
+        return bool(v)
+    return v
+
+
 def typed_values(system: SystemStructure) -> SystemStructure:
     """``system`` with each start value of the Python type of its FMU variable's declared
     type (a float for a Real, an int for an Integer).  ecos (ecospy adds a float as a
@@ -141,33 +169,8 @@ def typed_values(system: SystemStructure) -> SystemStructure:
     from fmpy.model_description import read_model_description
     types = {c: {v.name: v.type for v in read_model_description(str(f)).modelVariables}
              for c, f in system.simulators.items()}
-    init: dict[str, dict[str, object]] = {}
-    for c, iv in system.initial.items():
-        init[c] = {}
-        for k, raw in iv.items():
-            t = types.get(c, {}).get(k)
-            v: Any = raw
-            if t in NUMBER_TYPES and not is_number(v):
-                # checked here for every FMI version (_Slave.set checks an FMI 2.0
-                # FMU's in fmpy; before the probe24f session ecos was handed an FMI 3.0
-                # FMU's l = '0.4m' and ran at l's default with a warning of its own)
-                raise ParameterError(f"{c}.{k} = {v!r} is not a number ({t} variable)")
-            if t == "Boolean" and not isinstance(v, bool) and not is_number(v):
-                raise ParameterError(f"{c}.{k} = {v!r} is not a Boolean (true, false, "
-                                     f"1 or 0)")
-            if t in ("Real", "Float64", "Float32") and is_number(v):
-                v = float(v)
-            elif t in NUMBER_TYPES and is_number(v):
-                if not (math.isfinite(v) and v == int(v)):
-                    raise ParameterError(f"{c}.{k} = {v!r} is not an integer ({t} "
-                                         f"variable)")
-                v = int(v)
-            elif t == "Boolean" and is_number(v):
-                if v not in (0, 1):
-                    raise ParameterError(f"{c}.{k} = {v!r} is not a Boolean (true, false, "
-                                         f"1 or 0)")
-                v = bool(v)
-            init[c][k] = v
+    init = {c: {k: typed_value(c, k, types.get(c, {}).get(k), v) for k, v in iv.items()}
+            for c, iv in system.initial.items()}
     return SystemStructure(base_step=system.base_step, start_time=system.start_time,
                            simulators=dict(system.simulators), initial=init,
                            connections=list(system.connections))
